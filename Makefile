@@ -1,0 +1,46 @@
+# splitbottom: set-up and entry points.  `make demo` and `make test` bootstrap everything
+# on a fresh Debian machine: the virtualenv, the package, and the Debian `liggghts` package.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+DEMO_DIR ?= demo_out
+
+.PHONY: bootstrap liggghts venv demo test lint bench clean
+
+bootstrap: venv liggghts
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+liggghts:
+	@if command -v liggghts >/dev/null 2>&1; then \
+	  echo "liggghts: $$(command -v liggghts)"; \
+	else \
+	  echo "liggghts not on PATH: installing the Debian package"; \
+	  $(SUDO) apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts; \
+	fi
+
+demo: bootstrap
+	$(BIN)/splitbottom demo -o $(DEMO_DIR)
+
+lint: venv
+	$(BIN)/ruff check .
+
+test: bootstrap lint
+	$(BIN)/python -m pytest
+
+bench: bootstrap
+	$(BIN)/splitbottom bench band
+	$(BIN)/splitbottom bench read
+	$(BIN)/splitbottom bench dem
+
+clean:
+	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache

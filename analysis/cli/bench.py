@@ -1,0 +1,47 @@
+"""``splitbottom bench NAME``: run a benchmark script from ``benchmarks/``.
+
+The benchmarks are plain scripts (``benchmarks/bench_<name>.py``) so that they can also be run
+directly; this subcommand finds them in the source tree and passes the remaining arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import runpy
+import sys
+from pathlib import Path
+
+BENCH_DIR = Path(__file__).resolve().parents[2] / "benchmarks"
+
+
+def available() -> list[str]:
+    """Names of the benchmark scripts in the source tree."""
+    return sorted(p.stem.removeprefix("bench_") for p in BENCH_DIR.glob("bench_*.py"))
+
+
+def _bench(args) -> int:
+    names = available()
+    if args.name not in names:
+        raise LookupError(
+            f"unknown benchmark {args.name!r}; known: {', '.join(names) or 'none'} "
+            f"(looked in {BENCH_DIR}; benchmarks run from a source checkout)"
+        )
+    script = BENCH_DIR / f"bench_{args.name}.py"
+    old = sys.argv
+    sys.argv = [str(script), *args.rest]
+    try:
+        runpy.run_path(str(script), run_name="__main__")
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    finally:
+        sys.argv = old
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="run a benchmark script (band, read, dem, ...)")
+    p.add_argument("name", help=f"benchmark name ({', '.join(available())})")
+    p.add_argument(
+        "rest", nargs=argparse.REMAINDER, help="arguments passed to the benchmark script"
+    )
+    p.set_defaults(func=_bench)

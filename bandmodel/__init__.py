@@ -1,0 +1,1 @@
+"""The fluctuating band model of split-bottom shear (numpy/numba only)."""

@@ -1,0 +1,1 @@
+"""LIGGGHTS split-bottom cases: definitions, Jinja2 templates and the runner."""

@@ -1,0 +1,16 @@
+"""Shared fixtures.  DEM tests (marker ``dem``) need the real ``liggghts`` binary: they fail,
+not skip, when it is missing, because ``make test`` installs it."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def liggghts_bin() -> str:
+    path = shutil.which("liggghts")
+    if path is None:
+        pytest.fail("liggghts is not on PATH: run `make test` (it installs the Debian package)")
+    return path
