@@ -1,0 +1,176 @@
+"""The ensemble event loop (numba, ``prange`` over realizations).
+
+All state of a realization (``mu_eff``, half costs, local strain, RNG state, previous path) lives
+in per-batch arrays so that a run can be cut into chunks of events (for a progress bar) without
+changing a single number: each realization only ever draws from its own generator.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from bandmodel._config import NJIT, NJIT_PARALLEL
+from bandmodel._path import (
+    INF,
+    dijkstra_solve,
+    path_cost_padded,
+    sweep_solve,
+    vertical_cost,
+)
+from bandmodel._rng import trunc_normal, uniform
+
+SOLVER_SWEEP = 0
+SOLVER_DIJKSTRA = 1
+
+
+@njit(**NJIT)
+def _draw(s, gam, gamma0, m_p, sigma_p, m_r, sigma_r):
+    """One refreshed value: from P_p with probability exp(-gam/gamma0), else from P_r."""
+    if gamma0 > 0.0:
+        if uniform(s) < math.exp(-gam / gamma0):
+            return trunc_normal(s, m_p, sigma_p)
+    return trunc_normal(s, m_r, sigma_r)
+
+
+@njit(**NJIT_PARALLEL)
+def prepare(mu, hc, gam, rng, fac, m_p, sigma_p):
+    """Preparation: every site of every realization of the batch drawn from P_p (row-major)."""
+    B, H, W = mu.shape
+    for i in prange(B):
+        s = rng[i]
+        for z in range(H):
+            for y in range(W):
+                v = trunc_normal(s, m_p, sigma_p)
+                mu[i, z, y] = v
+                hc[i, z, y + 1] = v * fac[z, y]
+                gam[i, z, y] = 0.0
+            hc[i, z, 0] = 0.0
+            hc[i, z, W + 1] = 0.0
+
+
+@njit(**NJIT_PARALLEL)
+def run_chunk(
+    mu, hc, gam, rng, prev_n, prev_z, prev_y, fac,
+    n0, n1, r0,
+    m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
+    bulk_every, snap_mask, snap_index, snaps,
+    top_col, bulk_col, path_cost,
+):  # fmt: skip
+    """Events ``n0+1 .. n1`` (1-based) for every realization of the batch.
+
+    Parameters
+    ----------
+    mu, gam : (B, H, W) float64
+        ``mu_eff`` and accumulated local strain (state, updated).
+    hc : (B, H, W + 2) float64
+        Padded half costs ``mu * fac`` (state, updated).
+    rng : (B, 4) uint64
+        xoshiro256** states (updated).
+    prev_n, prev_z, prev_y : (B,), (B, H*W), (B, H*W) int64
+        Previous path (padded columns) of each realization, ``prev_n = 0`` before the first.
+    fac : (H, W) float64
+        Half-cost factor ``p(z) * r(y)**2 / 2``.
+    snap_mask, snap_index : (T + 1,) bool / int64; snaps : (n_snap, H, W) float64
+        Snapshot of realization ``r0 + i == 0`` after event n when ``snap_mask[n]``.
+    top_col : (B, n1 - n0) int64
+        Output: top-row column (0-based) of each event's path.
+    bulk_col : (B, n_bulk_chunk, H) int64
+        Output at events that are multiples of ``bulk_every``: per row, the path's boundary
+        column (largest column of the path in that row for the straight cell, smallest for the
+        cylinder: the moving side is beyond it).
+    path_cost : (B, n1 - n0) float64
+        Output: minimal cost of each event.
+    """
+    B, H, W = mu.shape
+    Wp = W + 2
+    L = H * W
+    first_bulk = 0
+    if bulk_every > 0:
+        first_bulk = (n0 // bulk_every) + 1  # index (1-based multiple) of first bulk event
+    for i in prange(B):
+        s = rng[i]
+        g = np.full((H, Wp), INF)
+        pred = np.zeros((H, Wp), dtype=np.int8)
+        rows = np.empty((H, 6), dtype=np.int64)
+        for z in range(H):
+            rows[z, 0] = W + 1
+            rows[z, 1] = 0
+        pz = np.empty(L, dtype=np.int64)
+        py = np.empty(L, dtype=np.int64)
+        stamp = np.zeros((H, W), dtype=np.int64)
+        # (sized once: conditional re-assignment of arrays inside prange confuses refcounting)
+        nd = H if solver == SOLVER_DIJKSTRA else 1
+        nh = 8 * L + 1 if solver == SOLVER_DIJKSTRA else 1
+        done = np.zeros((nd, Wp), dtype=np.uint8)
+        hk = np.empty(nh)
+        hv = np.empty(nh, dtype=np.int64)
+        bcol = np.empty(H, dtype=np.int64)
+        hci = hc[i]
+        src = W // 2 + 1
+        for n in range(n0 + 1, n1 + 1):
+            # --- exact minimal path
+            if solver == SOLVER_DIJKSTRA:
+                cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
+            else:
+                ub = vertical_cost(hci, src)
+                if prev_n[i] > 0:
+                    u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
+                    if u2 < ub:
+                        ub = u2
+                cost, npath = sweep_solve(hci, src, ub, g, pred, rows, pz, py)
+            k = n - n0 - 1
+            path_cost[i, k] = cost
+            top_col[i, k] = py[npath - 1] - 1
+            # --- bulk boundary columns (the moving side lies beyond them)
+            if bulk_every > 0 and n % bulk_every == 0:
+                for z in range(H):
+                    bcol[z] = -1 if not cylinder else W
+                for j in range(npath):
+                    z = pz[j]
+                    y = py[j] - 1
+                    if cylinder:
+                        if y < bcol[z]:
+                            bcol[z] = y
+                    elif y > bcol[z]:
+                        bcol[z] = y
+                kb = n // bulk_every - first_bulk
+                for z in range(H):
+                    bulk_col[i, kb, z] = bcol[z]
+            # --- strain, then refresh (path sites first, in path order, then neighbours)
+            for j in range(npath):
+                z = pz[j]
+                y = py[j] - 1
+                gam[i, z, y] += delta
+                stamp[z, y] = n
+            for j in range(npath):
+                z = pz[j]
+                y = py[j] - 1
+                v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
+                mu[i, z, y] = v
+                hci[z, y + 1] = v * fac[z, y]
+            if neighbours:
+                for j in range(npath):
+                    zc = pz[j]
+                    yc = py[j] - 1
+                    for dz in range(-1, 2):
+                        z = zc + dz
+                        if z < 0 or z >= H:
+                            continue
+                        for dy in range(-1, 2):
+                            y = yc + dy
+                            if y < 0 or y >= W or stamp[z, y] == n:
+                                continue
+                            stamp[z, y] = n
+                            v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
+                            mu[i, z, y] = v
+                            hci[z, y + 1] = v * fac[z, y]
+            # --- keep the path for the next upper bound
+            for j in range(npath):
+                prev_z[i, j] = pz[j]
+                prev_y[i, j] = py[j]
+            prev_n[i] = npath
+            if r0 + i == 0 and snap_mask[n]:
+                snaps[snap_index[n]] = mu[i]

@@ -1,0 +1,295 @@
+"""Public API of the band model: :func:`run`, :class:`BandResult`, :func:`minimal_path`."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bandmodel import _events, _path
+from bandmodel._rng import seed_states, trunc_normal_array
+from bandmodel.params import BandParams
+
+__all__ = [
+    "BandResult",
+    "run",
+    "minimal_path",
+    "cost_factor",
+    "site_cost",
+    "sample_truncated_gaussian",
+]
+
+log = logging.getLogger(__name__)
+
+#: Realizations simulated together (state memory ~ 0.2 MB each for H=30, W=120).
+BATCH = 256
+#: Events x realizations per kernel call between two progress reports.
+CHUNK_WORK = 40_000
+
+
+def cost_factor(params: BandParams) -> np.ndarray:
+    """Site-cost factor ``p(z) * r(y)**2`` with ``c = mu_eff * factor``, shape (H, W).
+
+    ``p(z) = H - z - 1/2`` is the cell-centred hydrostatic pressure (row 0 at the bottom);
+    ``r(y) = R_tilde + (y - W // 2)`` for the cylinder, ``r = 1`` for the straight cell.
+    """
+    H, W = params.H, params.W
+    p = H - np.arange(H, dtype=float) - 0.5
+    if params.geometry == "cylinder":
+        r = params.R_tilde + (np.arange(W, dtype=float) - W // 2)
+        return p[:, None] * (r * r)[None, :]
+    return np.repeat(p[:, None], W, axis=1)
+
+
+def site_cost(params: BandParams, mu_eff) -> np.ndarray:
+    """Site costs ``c = mu_eff * p(z) * r(y)**2`` of a field ``mu_eff`` of shape (H, W)."""
+    mu_eff = np.asarray(mu_eff, dtype=float)
+    if mu_eff.shape != (params.H, params.W):
+        raise ValueError(f"site_cost: mu_eff must have shape (H, W) = {(params.H, params.W)}")
+    return mu_eff * cost_factor(params)
+
+
+def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
+    """Exact minimal path from the bottom-row source to the top row for site costs ``c``.
+
+    Parameters
+    ----------
+    c : array_like, shape (H, W)
+        Site costs ``>= 0`` (finite); a step between sites i and j costs
+        ``dl * (c_i + c_j) / 2`` with ``dl = 1`` or ``√2`` (8 neighbours).
+    source : int, optional
+        Column of the source in row 0 (default ``W // 2``).
+    solver : {"exact", "dijkstra"}
+        The pruned row-sweep solver or the plain binary-heap Dijkstra (both exact).
+    upper_bound : float
+        Optional cost of some valid path (pruning bound of the ``exact`` solver).  A bound below
+        the optimum raises ValueError.
+
+    Returns
+    -------
+    cost : float
+        Minimal cost.
+    path : ndarray, shape (n, 2), int64
+        Sites ``(z, y)`` of the path, from ``(0, source)`` to a top-row site.
+    """
+    c = np.asarray(c, dtype=float)
+    if c.ndim != 2 or c.shape[0] < 2 or c.shape[1] < 1:
+        raise ValueError(f"minimal_path: c must have shape (H >= 2, W >= 1), got {c.shape}")
+    if not np.all(np.isfinite(c)) or np.any(c < 0):
+        raise ValueError("minimal_path: c must be finite and >= 0")
+    H, W = c.shape
+    source = W // 2 if source is None else int(source)
+    if not 0 <= source < W:
+        raise ValueError(f"minimal_path: source must be in [0, {W - 1}], got {source}")
+    if not (upper_bound >= 0):
+        raise ValueError(f"minimal_path: upper_bound must be >= 0, got {upper_bound}")
+    hc = np.zeros((H, W + 2))
+    hc[:, 1:-1] = 0.5 * c
+    g = np.full((H, W + 2), np.inf)
+    pred = np.zeros((H, W + 2), dtype=np.int8)
+    pz = np.empty(H * W, dtype=np.int64)
+    py = np.empty(H * W, dtype=np.int64)
+    if solver == "exact":
+        rows = np.empty((H, 6), dtype=np.int64)
+        rows[:, 0] = W + 1
+        rows[:, 1] = 0
+        cost, n = _path.sweep_solve(hc, source + 1, float(upper_bound), g, pred, rows, pz, py)
+    elif solver == "dijkstra":
+        done = np.zeros((H, W + 2), dtype=np.uint8)
+        hk = np.empty(8 * H * W + 1)
+        hv = np.empty(8 * H * W + 1, dtype=np.int64)
+        cost, n = _path.dijkstra_solve(hc, source + 1, g, pred, done, hk, hv, pz, py)
+    else:
+        raise ValueError(f"minimal_path: solver must be 'exact' or 'dijkstra', got {solver!r}")
+    if n == 0:
+        raise ValueError(
+            f"minimal_path: upper_bound={upper_bound} is below the optimum (no path within it)"
+        )
+    return cost, np.stack([pz[:n], py[:n] - 1], axis=1)
+
+
+def sample_truncated_gaussian(m, sigma, n, seed=0):
+    """``n`` exact samples of G(m, sigma), the Gaussian restricted to ``>= 0`` (numba sampler).
+
+    Parameters
+    ----------
+    m, sigma : float
+        Mean and standard deviation of the untruncated Gaussian (``sigma >= 0``).
+    n : int
+        Number of samples.
+    seed : int
+        Seed (``>= 0``) of the stream (that of realization 0).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    if not (np.isfinite(sigma) and sigma >= 0):
+        raise ValueError(f"sample_truncated_gaussian: sigma must be finite and >= 0, got {sigma}")
+    if not np.isfinite(m):
+        raise ValueError(f"sample_truncated_gaussian: m must be finite, got {m}")
+    return trunc_normal_array(int(seed), float(m), float(sigma), int(n))
+
+
+@dataclass
+class BandResult:
+    """Outputs of :func:`run`.
+
+    Attributes
+    ----------
+    params : BandParams
+    seed : int
+    surface_hist : ndarray, shape (T, W), int64, or None
+        Row ``n - 1``: over the R realizations, how often event n's path ended in each top-row
+        column.  In the straight cell the top-row sites with larger y than that column moved by
+        ``delta`` in event n (the cylinder: smaller y), so the histogram gives the ensemble
+        surface displacement profile exactly (:meth:`surface_displacement`).
+    bulk_hist : ndarray, shape (n_bulk, H, W), int64, or None
+        At events ``bulk_events``: per row z, the histogram of the path's boundary column in
+        that row (largest path column for the straight cell, smallest for the cylinder; the
+        sites beyond it are on the moving side).
+    bulk_events : ndarray, shape (n_bulk,), int64
+        1-based events of ``bulk_hist`` (empty when off).
+    snapshots : dict[int, ndarray (H, W) float64]
+        ``mu_eff`` of realization 0 after the requested events (0 = prepared state).
+    mu_final, gamma_loc_final : ndarray, shape (R, H, W), float32, or None
+        Final ``mu_eff`` and accumulated local strain (lattice units) of every realization,
+        when ``zone_stats``.
+    path_cost : ndarray, shape (R, T), float64
+        Minimal cost of each event (units of mu_eff * pressure * length).
+    """
+
+    params: BandParams
+    seed: int
+    surface_hist: np.ndarray | None
+    bulk_hist: np.ndarray | None
+    bulk_events: np.ndarray
+    snapshots: dict = field(default_factory=dict)
+    mu_final: np.ndarray | None = None
+    gamma_loc_final: np.ndarray | None = None
+    path_cost: np.ndarray | None = None
+
+    def surface_displacement(self) -> np.ndarray:
+        """Ensemble-mean accumulated surface displacement after each event, shape (T, W).
+
+        Row ``n - 1`` is the mean displacement (lattice units) of the top-row sites after n
+        events: each event moves the sites beyond its path's top column by ``delta``.
+        """
+        if self.surface_hist is None:
+            raise ValueError("surface_displacement: run with surface_hist=True")
+        p = self.params
+        h = self.surface_hist.astype(float)
+        if p.geometry == "cylinder":
+            # moving side: columns smaller than the path column
+            moved = np.cumsum(h[:, ::-1], axis=1)[:, ::-1] - h
+        else:
+            moved = np.cumsum(h, axis=1) - h
+        return p.delta * np.cumsum(moved, axis=0) / p.R
+
+
+def _check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"run: seed must be an integer >= 0, got {seed!r}")
+    if seed >= 2**63:
+        raise ValueError(f"run: seed must be < 2**63, got {seed}")
+    return int(seed)
+
+
+def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
+    """Run the ensemble of the fluctuating band model.
+
+    Each realization: every site drawn from ``P_p`` (row-major); then T events, each finding
+    the exact minimal path (see :func:`minimal_path`), recording it, adding ``delta`` to the
+    local strain of its sites and refreshing them (``P_r``, or ``P_p`` with probability
+    ``exp(-gamma_loc/gamma0)``; refresh ``path+neighbours`` also refreshes the 8 neighbours).
+    The displacement of the moving side by ``delta`` is bookkeeping only: translation along
+    the flow does not change the (y, z) field, so it enters only the histograms.
+
+    Parameters
+    ----------
+    params : BandParams
+    seed : int
+        Seed ``>= 0``; realization r uses its own generator seeded from ``(seed, r)``, so the
+        result is bit-for-bit identical for any thread count and batch size.
+    progress : callable, optional
+        Called with the total number of events done so far (over all realizations).
+
+    Returns
+    -------
+    BandResult
+    """
+    if not isinstance(params, BandParams):
+        raise TypeError("run: params must be a BandParams")
+    seed = _check_seed(seed)
+    p = params
+    H, W, R, T = p.H, p.W, p.R, p.T
+    fac = 0.5 * cost_factor(p)
+    surface = np.zeros((T, W), dtype=np.int64) if p.surface_hist else None
+    bulk_events = np.asarray(p.bulk_events, dtype=np.int64)
+    bulk = np.zeros((len(bulk_events), H, W), dtype=np.int64) if p.bulk_every else None
+    path_cost = np.empty((R, T))
+    snap_mask = np.zeros(T + 1, dtype=np.bool_)
+    snap_index = np.zeros(T + 1, dtype=np.int64)
+    for k, e in enumerate(p.snapshot_events):
+        snap_mask[e] = True
+        snap_index[e] = k
+    snaps = np.zeros((len(p.snapshot_events), H, W))
+    mu_final = np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None
+    gam_final = np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None
+    solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
+    done_events = 0
+    for r0 in range(0, R, BATCH):
+        B = min(BATCH, R - r0)
+        mu = np.empty((B, H, W))
+        hc = np.empty((B, H, W + 2))
+        gam = np.empty((B, H, W))
+        rng = seed_states(seed, r0, B)
+        _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p)
+        if r0 == 0 and snap_mask[0]:
+            snaps[snap_index[0]] = mu[0]
+        prev_n = np.zeros(B, dtype=np.int64)
+        prev_z = np.empty((B, H * W), dtype=np.int64)
+        prev_y = np.empty((B, H * W), dtype=np.int64)
+        step = max(1, CHUNK_WORK // B)
+        for n0 in range(0, T, step):
+            n1 = min(T, n0 + step)
+            if p.bulk_every:
+                nb = n1 // p.bulk_every - n0 // p.bulk_every
+            else:
+                nb = 0
+            top_col = np.empty((B, n1 - n0), dtype=np.int64)
+            bulk_col = np.empty((B, nb, H), dtype=np.int64)
+            _events.run_chunk(
+                mu, hc, gam, rng, prev_n, prev_z, prev_y, fac,
+                n0, n1, r0,
+                p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
+                p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
+                p.bulk_every, snap_mask, snap_index, snaps,
+                top_col, bulk_col, path_cost[r0 : r0 + B, n0:n1],
+            )  # fmt: skip
+            if surface is not None:
+                idx = (np.arange(n1 - n0)[None, :] * W + top_col).ravel()
+                surface[n0:n1] += np.bincount(idx, minlength=(n1 - n0) * W).reshape(-1, W)
+            if nb:
+                kb0 = n0 // p.bulk_every
+                idx = (np.arange(nb * H).reshape(1, nb, H) * W + bulk_col).ravel()
+                bulk[kb0 : kb0 + nb] += np.bincount(idx, minlength=nb * H * W).reshape(nb, H, W)
+            done_events += B * (n1 - n0)
+            if progress is not None:
+                progress(done_events)
+        if p.zone_stats:
+            mu_final[r0 : r0 + B] = mu
+            gam_final[r0 : r0 + B] = gam
+    snapshots = {int(e): snaps[k].copy() for k, e in enumerate(p.snapshot_events)}
+    return BandResult(
+        params=p,
+        seed=seed,
+        surface_hist=surface,
+        bulk_hist=bulk,
+        bulk_events=bulk_events,
+        snapshots=snapshots,
+        mu_final=mu_final,
+        gamma_loc_final=gam_final,
+        path_cost=path_cost,
+    )

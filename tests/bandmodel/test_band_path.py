@@ -1,0 +1,128 @@
+"""Exactness of the minimal-path solvers against the pure-Python Dijkstra in tests/naive.py."""
+
+from __future__ import annotations
+
+import naive
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from bandmodel import BandParams, cost_factor, minimal_path, site_cost
+
+
+@st.composite
+def lattices(draw):
+    """Random small lattices: H, W, geometry and a mu_eff field with zeros and ties."""
+    H = draw(st.integers(2, 9))
+    W = draw(st.integers(3, 11))
+    geometry = draw(st.sampled_from(["straight", "cylinder"]))
+    p = BandParams(H=H, W=W, geometry=geometry, R=1, T=1)
+    kind = draw(st.sampled_from(["continuous", "ties", "zeros", "mixed", "constant"]))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    if kind == "continuous":
+        mu = rng.gamma(2.0, 0.7, size=(H, W))
+    elif kind == "ties":
+        mu = rng.integers(0, 3, size=(H, W)).astype(float)
+    elif kind == "zeros":
+        mu = np.where(rng.random((H, W)) < 0.5, 0.0, rng.random((H, W)))
+    elif kind == "mixed":
+        mu = np.where(rng.random((H, W)) < 0.2, 0.0, rng.lognormal(0.0, 2.0, size=(H, W)))
+    else:
+        mu = np.full((H, W), float(rng.integers(0, 2)))
+    return p, mu
+
+
+def _check(p, mu, solver, upper_bound=np.inf):
+    c = site_cost(p, mu)
+    ref, _ = naive.shortest_path(c)
+    cost, path = minimal_path(c, solver=solver, upper_bound=upper_bound)
+    assert cost == pytest.approx(ref, rel=1e-9, abs=1e-12)
+    naive.check_path(path, p.H, p.W)
+    assert naive.path_cost(c, path) == pytest.approx(cost, rel=1e-9, abs=1e-12)
+    return ref
+
+
+@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(lattices())
+def test_sweep_solver_is_exact(lat):
+    p, mu = lat
+    _check(p, mu, "exact")
+
+
+@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(lattices(), st.sampled_from(["vertical", "optimum", "random"]))
+def test_sweep_solver_with_pruning_bound_is_exact(lat, which):
+    """The pruning bound may equal the optimum exactly (ties at the bound) or any path cost."""
+    p, mu = lat
+    c = site_cost(p, mu)
+    ref, ref_path = naive.shortest_path(c)
+    s = p.W // 2
+    if which == "vertical":
+        ub = naive.path_cost(c, [(z, s) for z in range(p.H)])
+    elif which == "optimum":
+        ub = ref
+    else:
+        ub = ref * 1.01
+    _check(p, mu, "exact", upper_bound=ub)
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(lattices())
+def test_dijkstra_solver_is_exact(lat):
+    p, mu = lat
+    _check(p, mu, "dijkstra")
+
+
+def test_detour_down_is_found():
+    """The only cheap route goes up, sideways, down to the bottom row and up again: the
+    sweep solver needs down passes and repeated up passes to find it."""
+    H, W = 7, 9
+    mu = np.full((H, W), 100.0)
+    mu[0:6, 4] = 0.0  # up column 4 from the split to row 5
+    mu[5, 4:7] = 0.0  # right along row 5 to column 6
+    mu[1:6, 6] = 0.0  # down column 6 to row 1
+    mu[1, 7] = 0.0  # right to the wall column
+    mu[1:, 8] = 0.0  # up the wall column to the top
+    p = BandParams(H=H, W=W, R=1, T=1)
+    cost = _check(p, mu, "exact")
+    _, path = minimal_path(site_cost(p, mu))
+    assert any(b[0] < a[0] for a, b in zip(path[:-1], path[1:], strict=True)), "no down step"
+    assert cost == 0.0
+
+
+def test_all_zero_and_constant_fields():
+    for H, W in [(2, 3), (5, 7), (30, 120)]:
+        p = BandParams(H=H, W=W, R=1, T=1)
+        cost, path = minimal_path(np.zeros((H, W)))
+        assert cost == 0.0
+        naive.check_path(path, H, W)
+        cost, path = minimal_path(site_cost(p, np.ones((H, W))))
+        # constant mu: the vertical path, cost sum over steps of (p_z + p_{z+1}) / 2
+        expect = sum((H - z - 0.5 + H - z - 1.5) / 2 for z in range(H - 1))
+        assert cost == pytest.approx(expect, rel=1e-12)
+
+
+def test_larger_random_lattices_match_naive():
+    rng = np.random.default_rng(7)
+    for H, W, geometry in [(30, 120, "straight"), (20, 40, "cylinder"), (40, 25, "straight")]:
+        p = BandParams(H=H, W=W, geometry=geometry, R=1, T=1)
+        for _ in range(3):
+            mu = rng.gamma(1.5, 0.6, size=(H, W))
+            _check(p, mu, "exact")
+
+
+def test_bound_below_optimum_is_an_error():
+    p = BandParams(H=4, W=5, R=1, T=1)
+    c = site_cost(p, np.ones((4, 5)))
+    with pytest.raises(ValueError, match="upper_bound"):
+        minimal_path(c, upper_bound=0.5)
+
+
+def test_cost_factor_geometry():
+    p = BandParams(H=3, W=5, geometry="cylinder", R_tilde=10.0, R=1, T=1)
+    f = cost_factor(p)
+    assert f[0, 2] == pytest.approx(2.5 * 100.0)
+    assert f[2, 0] == pytest.approx(0.5 * 64.0)
+    np.testing.assert_allclose(f, naive.cost_factor(p))

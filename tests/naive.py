@@ -1,0 +1,227 @@
+"""Slow, obviously-correct references for the band-model kernels (pure Python).
+
+- :func:`shortest_path`: textbook Dijkstra (``heapq``) over the 8-connected lattice with the
+  model's step cost ``dl * (c_i + c_j) / 2``; the target is the whole top row.
+- :func:`path_cost`, :func:`check_path`: recompute a path's cost / check its shape.
+- :class:`Xoshiro`, :func:`trunc_normal`: the generator and sampler re-written in plain Python
+  integers and ``math`` (same algorithms as ``bandmodel._rng``), so that
+- :func:`run_events` can replay a whole ensemble event by event and be compared with
+  ``bandmodel.run`` number by number.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+M64 = (1 << 64) - 1
+SQ2 = math.sqrt(2.0)
+
+
+# --------------------------------------------------------------------------- shortest path
+def neighbours(z, y, H, W):
+    """The 8 neighbours of (z, y) inside the lattice, with the step length."""
+    for dz in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            if dz == 0 and dy == 0:
+                continue
+            z2, y2 = z + dz, y + dy
+            if 0 <= z2 < H and 0 <= y2 < W:
+                yield z2, y2, (SQ2 if dz and dy else 1.0)
+
+
+def shortest_path(c, source=None):
+    """Minimal cost and one minimal path from (0, source) to any top-row site.
+
+    Parameters
+    ----------
+    c : array_like, shape (H, W)
+        Site costs >= 0.
+
+    Returns
+    -------
+    cost : float
+    path : list of (z, y)
+    """
+    c = np.asarray(c, dtype=float)
+    H, W = c.shape
+    s = W // 2 if source is None else source
+    dist = {(0, s): 0.0}
+    prev = {}
+    heap = [(0.0, (0, s))]
+    done = set()
+    while heap:
+        d, v = heapq.heappop(heap)
+        if v in done:
+            continue
+        done.add(v)
+        if v[0] == H - 1:
+            path = [v]
+            while path[-1] in prev:
+                path.append(prev[path[-1]])
+            return d, path[::-1]
+        z, y = v
+        for z2, y2, dl in neighbours(z, y, H, W):
+            nd = d + dl * (c[z, y] + c[z2, y2]) / 2
+            if nd < dist.get((z2, y2), math.inf):
+                dist[(z2, y2)] = nd
+                prev[(z2, y2)] = v
+                heapq.heappush(heap, (nd, (z2, y2)))
+    raise AssertionError("top row unreachable")
+
+
+def path_cost(c, path):
+    """Cost of a path (sequence of (z, y)) with the model's step cost."""
+    c = np.asarray(c, dtype=float)
+    tot = 0.0
+    for (z0, y0), (z1, y1) in zip(path[:-1], path[1:], strict=True):
+        dl = SQ2 if (z0 != z1 and y0 != y1) else 1.0
+        tot += dl * (c[z0, y0] + c[z1, y1]) / 2
+    return tot
+
+
+def check_path(path, H, W, source=None):
+    """Assert: starts at the split, ends on the top row, 8-neighbour steps, inside, simple."""
+    s = W // 2 if source is None else source
+    path = [tuple(int(v) for v in p) for p in path]
+    assert path[0] == (0, s), f"path starts at {path[0]}, not the split (0, {s})"
+    assert path[-1][0] == H - 1, f"path ends at {path[-1]}, not on the top row {H - 1}"
+    for z, y in path:
+        assert 0 <= z < H and 0 <= y < W, f"site {(z, y)} outside the lattice"
+    for (z0, y0), (z1, y1) in zip(path[:-1], path[1:], strict=True):
+        assert max(abs(z1 - z0), abs(y1 - y0)) == 1, f"step {(z0, y0)}->{(z1, y1)} not 8-conn."
+    assert len(set(path)) == len(path), "path visits a site twice"
+
+
+# --------------------------------------------------------------------------- random numbers
+def _mix(z):
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M64
+    return z ^ (z >> 31)
+
+
+class Xoshiro:
+    """xoshiro256** (Blackman & Vigna) seeded like ``bandmodel._rng.seed_states``."""
+
+    GOLDEN = 0x9E3779B97F4A7C15
+    STREAM = 0xD1B54A32D192ED03
+
+    def __init__(self, seed, r):
+        base = _mix((seed + self.GOLDEN) & M64)
+        x = (base + r * self.STREAM) & M64
+        self.s = []
+        for _ in range(4):
+            x = (x + self.GOLDEN) & M64
+            self.s.append(_mix(x))
+        if not any(self.s):
+            self.s[0] = self.GOLDEN
+
+    @staticmethod
+    def _rotl(x, k):
+        return ((x << k) | (x >> (64 - k))) & M64
+
+    def next_u64(self):
+        s = self.s
+        result = (self._rotl((s[1] * 5) & M64, 7) * 9) & M64
+        t = (s[1] << 17) & M64
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        s[3] = self._rotl(s[3], 45)
+        return result
+
+    def uniform(self):
+        return (self.next_u64() >> 11) * (1.0 / 9007199254740992.0)
+
+    def exponential(self):
+        return -math.log(1.0 - self.uniform())
+
+    def normal(self):
+        while True:
+            u = 2.0 * self.uniform() - 1.0
+            v = 2.0 * self.uniform() - 1.0
+            q = u * u + v * v
+            if 0.0 < q < 1.0:
+                return u * math.sqrt(-2.0 * math.log(q) / q)
+
+
+def trunc_normal(rng, m, sigma):
+    """G(m, sigma) restricted to >= 0; same algorithm as the kernel (see its docstring)."""
+    if sigma == 0.0:
+        return max(m, 0.0)
+    a = -m / sigma
+    if a <= 0.0:
+        while True:
+            z = rng.normal()
+            if z >= a:
+                break
+    elif a > 1e100:
+        return sigma * rng.exponential() / a
+    else:
+        lam = 0.5 * (a + math.sqrt(a * a + 4.0))
+        while True:
+            z = a + rng.exponential() / lam
+            if rng.uniform() <= math.exp(-0.5 * (z - lam) ** 2):
+                break
+    x = m + sigma * z
+    return x if x > 0.0 else 0.0
+
+
+# --------------------------------------------------------------------------- event loop
+def cost_factor(p):
+    """p(z) * r(y)**2, shape (H, W), written out site by site."""
+    f = np.empty((p.H, p.W))
+    for z in range(p.H):
+        for y in range(p.W):
+            r = p.R_tilde + (y - p.W // 2) if p.geometry == "cylinder" else 1.0
+            f[z, y] = (p.H - z - 0.5) * r * r
+    return f
+
+
+def run_events(p, seed):
+    """Replay an ensemble in pure Python; returns (path_cost (R, T), top_col (R, T), mu (R,H,W),
+    gamma (R, H, W), paths [R][T] list of site lists)."""
+    H, W = p.H, p.W
+    fac = cost_factor(p)
+    costs = np.empty((p.R, p.T))
+    tops = np.empty((p.R, p.T), dtype=int)
+    mus = np.empty((p.R, H, W))
+    gams = np.zeros((p.R, H, W))
+    paths = []
+    for r in range(p.R):
+        rng = Xoshiro(seed, r)
+        mu = np.array([[trunc_normal(rng, p.m_p, p.sigma_p) for _ in range(W)] for _ in range(H)])
+        gam = np.zeros((H, W))
+        mine = []
+        for n in range(p.T):
+            cost, path = shortest_path(mu * fac)
+            costs[r, n] = cost
+            tops[r, n] = path[-1][1]
+            mine.append(path)
+
+            def draw(z, y, gam=gam, rng=rng):
+                if p.gamma0 > 0 and rng.uniform() < math.exp(-gam[z, y] / p.gamma0):
+                    return trunc_normal(rng, p.m_p, p.sigma_p)
+                return trunc_normal(rng, p.m_r, p.sigma_r)
+
+            for z, y in path:
+                gam[z, y] += p.delta
+            for z, y in path:
+                mu[z, y] = draw(z, y)
+            if p.refresh == "path+neighbours":
+                seen = set(path)
+                for zc, yc in path:
+                    for dz in (-1, 0, 1):
+                        for dy in (-1, 0, 1):
+                            z, y = zc + dz, yc + dy
+                            if 0 <= z < H and 0 <= y < W and (z, y) not in seen:
+                                seen.add((z, y))
+                                mu[z, y] = draw(z, y)
+        mus[r] = mu
+        gams[r] = gam
+        paths.append(mine)
+    return costs, tops, mus, gams, paths
