@@ -1,0 +1,742 @@
+"""Observables of the fluctuating band model: surface profiles, w(γ), bulk w(z), μ_eff statistics.
+
+This module turns a :class:`bandmodel.BandResult` into the paper's observables with the
+definitions shared with DEM and experiment (:func:`analysis.fit_erf`,
+:func:`analysis.zone_strain`).  All lengths are in lattice units ``a`` (columns ``y = 0 .. W-1``,
+rows ``z = 0 .. H-1`` with row ``z`` centred at height ``z + 1/2`` above the bottom).
+
+Definitions
+-----------
+Surface profile of event ``n`` (exact, from the histogram of the path's top-row column)
+    ``D_n(y)`` is the fraction of realizations in which the top-row site ``y`` moved in event
+    ``n``.  In the straight cell the sites right of the path (larger ``y``) move, in the
+    cylindrical cell the sites on the disk side (smaller ``y``, i.e. smaller radius).  The site
+    *on* the path counts ½: the path is the slip line, the site it runs through is sheared
+    across its width, and counting it ½ makes ``D_n`` symmetric about the path, so the erf
+    centre ``y0`` carries no ±½ bias.  With ``h_n(y)`` the histogram (``R`` realizations)::
+
+        straight: D_n(y) = (sum_{y' < y} h_n(y') + h_n(y)/2) / R
+        cylinder: D_n(y) = (sum_{y' > y} h_n(y') + h_n(y)/2) / R
+
+    The standard error of ``D_n(y)`` follows from the same histogram (a realization contributes
+    1, ½ or 0); it is floored at the error of half a realization, ``sqrt(p(1-p)/R)`` with
+    ``p = 1/(2R)``, so that columns every realization agrees on do not get infinite weight.
+Width ``w_n``
+    From :func:`analysis.fit_erf` of ``D_n`` (for the cylinder of ``1 − D_n``, the same erf
+    reflected), weighted with the errors above; unit ``a`` (the paper's ``w̃``).  Its standard
+    error is the sandwich estimate with the exact (multinomial) covariance of the cumulative
+    profile, see :func:`profile_covariance`.
+Local strain
+    A top-row column accumulates ``δ/a`` per event whose path ends in it; the ensemble local
+    strain after ``n`` events is ``δ · (cumulative count of paths through column y) / R``.
+Stationary zone ``(y0_s, w_s)``
+    The erf fit of the surface profile averaged over the last :data:`STATIONARY_FRACTION` of the
+    events.  The window is declared stationary when the widths fitted to its two halves differ
+    by less than :data:`STATIONARY_TOLERANCE` (relative) plus three combined standard errors;
+    otherwise :class:`NotStationaryWarning` is issued and ``Stationary.ok`` is False.
+Strain ``γ_n``
+    :func:`analysis.zone_strain` of the local strain after ``n`` events over
+    ``[y0_s − w_s, y0_s + w_s]``.
+Bulk profile ``w(z)``
+    The same construction per row from ``bulk_hist`` (each counted path site of the row is a
+    weight; a row whose path sites are spread over several columns gives the path-density
+    profile), averaged over the recorded events of the stationary window.
+μ_eff zone statistics
+    Over the sites of the final μ_eff field with ``|y − y0(z)| ≤ w(z)``, the stationary bulk
+    zone of each row; without bulk data the zone of each row is the quarter circle
+    ``w(z) = w_s·sqrt(1 − (1 − z/H)²)`` centred on the straight line from the split to
+    ``y0_s``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from analysis.fit import ErfFit, erf_profile, fit_erf
+from analysis.strain import zone_strain
+
+__all__ = [
+    "BandRun",
+    "NotStationaryWarning",
+    "STATIONARY_FRACTION",
+    "STATIONARY_TOLERANCE",
+    "Stationary",
+    "profile_covariance",
+    "quarter_circle",
+    "run",
+    "select_events",
+    "surface_profile",
+]
+
+#: Fraction of the run (last events) whose averaged surface profile defines the stationary zone.
+STATIONARY_FRACTION = 0.25
+#: Largest relative change of w between the two halves of the stationary window.
+STATIONARY_TOLERANCE = 0.05
+
+
+class NotStationaryWarning(UserWarning):
+    """The last part of a run is too short or still drifting to define a stationary zone."""
+
+
+# --------------------------------------------------------------------------------------------
+# exact profiles from histograms
+# --------------------------------------------------------------------------------------------
+
+
+def surface_profile(hist, n_real, geometry: str = "straight"):
+    """Exact ensemble displacement profile from a histogram of path columns.
+
+    Parameters
+    ----------
+    hist : array_like, shape (..., W)
+        Counts of the path's column per lattice column (any leading shape, e.g. one row per
+        event).  Non-negative.
+    n_real : int or array_like, shape (...)
+        Number of realizations each histogram row sums over (``R`` for the surface; the row sum
+        for bulk rows).  Rows with ``n_real == 0`` give NaN.
+    geometry : {"straight", "cylinder"}
+        Straight cell: sites with larger ``y`` than the path move.  Cylinder: sites with smaller
+        ``y`` (smaller radius, the disk side) move.
+
+    Returns
+    -------
+    d : numpy.ndarray, shape (..., W)
+        Fraction of realizations in which the site moved (the path's own site counts ½).
+    d_err : numpy.ndarray, shape (..., W)
+        Standard error of ``d`` (floored at half a realization, see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        For negative counts, an unknown geometry or histograms with more counts than
+        ``n_real``.
+    """
+    h = np.asarray(hist, dtype=float)
+    if h.ndim < 1 or h.shape[-1] < 1:
+        raise ValueError(f"hist must have a last axis of columns, got shape {h.shape}")
+    if np.any(h < 0):
+        raise ValueError("hist: counts must be >= 0")
+    if geometry not in ("straight", "cylinder"):
+        raise ValueError(f"geometry must be 'straight' or 'cylinder', got {geometry!r}")
+    n = np.asarray(n_real, dtype=float)
+    n = np.broadcast_to(n, h.shape[:-1])[..., None]
+    total = h.sum(axis=-1, keepdims=True)
+    if np.any(total > n * (1 + 1e-12)):
+        raise ValueError("hist: a row holds more counts than n_real")
+    if geometry == "cylinder":
+        h = h[..., ::-1]
+    below = np.cumsum(h, axis=-1) - h  # paths strictly left of y (right of y for the cylinder)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = (below + 0.5 * h) / n
+        second = (below + 0.25 * h) / n  # E[X^2] with X in {1, 1/2, 0}
+        var = np.clip(second - d * d, 0.0, None)
+        p = 0.5 / n
+        var = np.maximum(var, p * (1 - p))
+        d_err = np.sqrt(var / n)
+    if geometry == "cylinder":
+        d, d_err = d[..., ::-1], d_err[..., ::-1]
+    # the cumulative sum above counts paths left of y; in the straight cell those sites are
+    # right of the path and moved.
+    bad = (n[..., 0] <= 0)
+    d[bad] = np.nan
+    d_err[bad] = np.nan
+    return d, d_err
+
+
+def profile_covariance(d, p, n):
+    """Exact covariance matrix of a moved-fraction profile of ``n`` independent paths.
+
+    A realization contributes ``X(y) ∈ {1, ½, 0}``; for two sites the product ``X(y1)X(y2)``
+    equals the value at the site farther on the moving side, so
+    ``Cov = (min(D_i, D_j) − D_i D_j − δ_ij p_i / 4) / n`` with ``p`` the fraction of paths in
+    each column.
+
+    Parameters
+    ----------
+    d : array_like, shape (W,)
+        Moved fraction (monotonic).
+    p : array_like, shape (W,)
+        Fraction of the paths through each column.
+    n : float
+        Number of paths.
+
+    Returns
+    -------
+    numpy.ndarray, shape (W, W)
+    """
+    d = np.asarray(d, dtype=float)
+    cov = np.minimum.outer(d, d) - np.multiply.outer(d, d)
+    cov[np.diag_indices_from(cov)] -= 0.25 * np.asarray(p, dtype=float)
+    return cov / n
+
+
+def _fit_profile(y, d, d_err, geometry: str, weighted: bool = True, p=None, n=None) -> ErfFit:
+    """erf fit of a moved-fraction profile; the cylinder profile is reflected (1 − D).
+
+    The fit itself is :func:`analysis.fit_erf`.  When the column fractions ``p`` of ``n``
+    independent paths are given, the standard errors are replaced by the sandwich estimate with
+    the exact covariance of the profile (:func:`profile_covariance`): the points of a
+    cumulative profile are strongly correlated, and the diagonal errors alone would understate
+    the error of ``w`` several-fold.
+    """
+    target = d if geometry == "straight" else 1.0 - d
+    fit = fit_erf(y, target, sigma=d_err if weighted else None)
+    if not fit.ok or p is None:
+        return fit
+    good = np.isfinite(target)
+    yy, s = y[good], (d_err[good] if weighted else np.ones(good.sum()))
+    u = (yy - fit.y0) / (np.sqrt(2.0) * fit.w)
+    g = np.exp(-u * u) / np.sqrt(np.pi)
+    jac = np.column_stack([-g / (np.sqrt(2.0) * fit.w), -g * u / fit.w])  # d/dy0, d/dw
+    wt = 1.0 / s**2
+    a = jac.T @ (wt[:, None] * jac)
+    cov = profile_covariance(d[good], np.asarray(p)[good], n)
+    wj = wt[:, None] * jac
+    b = wj.T @ cov @ wj
+    try:
+        ainv = np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        return replace(fit, w_err=float("nan"), y0_err=float("nan"))
+    c = ainv @ b @ ainv
+    err = np.sqrt(np.clip(np.diag(c), 0.0, None))
+    return replace(fit, y0_err=float(err[0]), w_err=float(err[1]))
+
+
+def quarter_circle(z_over_h):
+    """The quarter-circle bulk zone profile ``w(z)/w_top = sqrt(1 − (1 − z/H)²)``.
+
+    Parameters
+    ----------
+    z_over_h : array_like
+        Height above the bottom over the filling height, in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        The normalised width; 0 at the split (z = 0) and 1 at the surface.
+    """
+    x = np.clip(np.asarray(z_over_h, dtype=float), 0.0, 1.0)
+    return np.sqrt(1.0 - (1.0 - x) ** 2)
+
+
+def select_events(
+    T: int,
+    events: Iterable[int] | None = None,
+    every: int | None = None,
+    n_log: int | None = None,
+) -> np.ndarray:
+    """Choose the (1-based) events to analyse.
+
+    Parameters
+    ----------
+    T : int
+        Number of events of the run.
+    events : iterable of int, optional
+        Explicit events, 1..T.
+    every : int, optional
+        Every ``every``-th event (``every, 2·every, ...``) plus the last one.
+    n_log : int, optional
+        About ``n_log`` log-spaced events from 1 to T (duplicates removed).
+
+    Returns
+    -------
+    numpy.ndarray of int64
+        Sorted unique events; all events 1..T when no option is given.
+
+    Raises
+    ------
+    ValueError
+        For more than one option, events outside 1..T, ``every < 1`` or ``n_log < 1``.
+    """
+    given = [o is not None for o in (events, every, n_log)]
+    if sum(given) > 1:
+        raise ValueError("select_events: give at most one of events, every, n_log")
+    if T < 1:
+        raise ValueError(f"T must be >= 1, got {T}")
+    if events is not None:
+        ev = np.unique(np.asarray(list(events), dtype=np.int64))
+        if ev.size and (ev[0] < 1 or ev[-1] > T):
+            raise ValueError(f"events must lie in 1..{T}, got {ev[0]}..{ev[-1]}")
+        return ev
+    if every is not None:
+        if int(every) < 1:
+            raise ValueError(f"every must be >= 1, got {every}")
+        ev = np.arange(int(every), T + 1, int(every), dtype=np.int64)
+        return np.unique(np.append(ev, T))
+    if n_log is not None:
+        if int(n_log) < 1:
+            raise ValueError(f"n_log must be >= 1, got {n_log}")
+        ev = np.rint(np.geomspace(1, T, int(n_log))).astype(np.int64)
+        return np.unique(ev)
+    return np.arange(1, T + 1, dtype=np.int64)
+
+
+# --------------------------------------------------------------------------------------------
+# the run wrapper
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Stationary:
+    """The stationary surface zone of a run.
+
+    Attributes
+    ----------
+    y0, w : float
+        Centre and width of the zone (lattice units).
+    y0_err, w_err : float
+        Standard errors of the fit.
+    first_event, last_event : int
+        The averaging window (1-based, inclusive).
+    drift : float
+        Relative difference of the widths fitted to the two halves of the window.
+    ok : bool
+        True when the window passes the stationarity test.
+    reason : str
+        Why it does not (empty when ``ok``).
+    """
+
+    y0: float
+    w: float
+    y0_err: float
+    w_err: float
+    first_event: int
+    last_event: int
+    drift: float
+    ok: bool
+    reason: str
+
+
+def _param(params, name, default=None):
+    if isinstance(params, dict):
+        return params.get(name, default)
+    return getattr(params, name, default)
+
+
+class BandRun:
+    """A band-model result with the paper's observables.
+
+    Parameters
+    ----------
+    result : bandmodel.BandResult
+        Raw outputs (``surface_hist`` is required; the others are used when present).
+    params : bandmodel.BandParams or mapping
+        The run parameters (``H``, ``delta``, ``geometry``, ``R`` are read).
+    stationary_fraction : float, optional
+        Fraction of the last events averaged for the stationary zone (0 < f <= 1).
+
+    Notes
+    -----
+    Everything is computed lazily: only the events asked for are fitted.
+    """
+
+    def __init__(self, result, params, stationary_fraction: float = STATIONARY_FRACTION):
+        if not (0 < stationary_fraction <= 1):
+            raise ValueError(
+                f"stationary_fraction must be in (0, 1], got {stationary_fraction}"
+            )
+        hist = getattr(result, "surface_hist", None)
+        if hist is None:
+            raise ValueError("result.surface_hist is None: run with surface_hist=True")
+        hist = np.asarray(hist)
+        if hist.ndim != 2:
+            raise ValueError(f"result.surface_hist must be (T, W), got shape {hist.shape}")
+        self.result = result
+        self.params = params
+        self.stationary_fraction = float(stationary_fraction)
+        self.T, self.W = hist.shape
+        self.H = int(_param(params, "H"))
+        self.R = int(_param(params, "R", int(hist[0].sum())))
+        self.delta = float(_param(params, "delta", 1.0))
+        self.geometry = str(_param(params, "geometry", "straight"))
+        if self.geometry not in ("straight", "cylinder"):
+            raise ValueError(f"geometry must be 'straight' or 'cylinder', got {self.geometry!r}")
+        sums = hist.sum(axis=1)
+        if np.any(sums != self.R):
+            raise ValueError(
+                f"surface_hist rows must each sum to R = {self.R} (one top-row site per path)"
+            )
+        self.y = np.arange(self.W, dtype=float)
+        self._hist = hist
+        self._cum = None
+        self._stationary = None
+        self._fits: dict[tuple[int, int], ErfFit] = {}
+
+    # ---- surface ------------------------------------------------------------------------
+
+    def profile(self, event: int, block: int = 1):
+        """Surface profile of one event, optionally averaged over the ``block`` events ending
+        at it.
+
+        Returns
+        -------
+        d, d_err : numpy.ndarray, shape (W,)
+            Moved fraction and its standard error.
+        """
+        event = self._check_event(event)
+        lo = max(0, event - int(block))
+        counts = self._hist[lo:event].sum(axis=0)
+        return surface_profile(counts, self.R * (event - lo), self.geometry)
+
+    def fit(self, event: int, block: int = 1) -> ErfFit:
+        """erf fit of :meth:`profile` (cached)."""
+        key = (self._check_event(event), int(block))
+        if key not in self._fits:
+            event, block = key
+            lo = max(0, event - block)
+            counts = self._hist[lo:event].sum(axis=0)
+            n = self.R * (event - lo)
+            d, d_err = surface_profile(counts, n, self.geometry)
+            self._fits[key] = _fit_profile(
+                self.y, d, d_err, self.geometry, p=counts / n, n=n
+            )
+        return self._fits[key]
+
+    @property
+    def local_strain(self) -> np.ndarray:
+        """Accumulated local strain of each top-row column after each event, shape (T, W)."""
+        if self._cum is None:
+            self._cum = np.cumsum(self._hist, axis=0) * (self.delta / self.R)
+        return self._cum
+
+    @property
+    def stationary(self) -> Stationary:
+        """The stationary zone (fitted once; may warn :class:`NotStationaryWarning`)."""
+        if self._stationary is None:
+            self._stationary = self._fit_stationary()
+            if not self._stationary.ok:
+                warnings.warn(self._stationary.reason, NotStationaryWarning, stacklevel=2)
+        return self._stationary
+
+    def _window_fit(self, first: int, last: int) -> ErfFit:
+        counts = self._hist[first - 1:last].sum(axis=0)
+        d, _ = surface_profile(counts, self.R * (last - first + 1), self.geometry)
+        # unweighted: consecutive events are correlated, the binomial errors would be too small
+        return _fit_profile(self.y, d, None, self.geometry, weighted=False)
+
+    def _fit_stationary(self) -> Stationary:
+        n_win = max(1, int(round(self.stationary_fraction * self.T)))
+        first, last = self.T - n_win + 1, self.T
+        fit = self._window_fit(first, last)
+        if not fit.ok:
+            raise RuntimeError(
+                f"the stationary surface profile (events {first}..{last}) has no zone: "
+                f"{fit.reason}"
+            )
+        reasons = []
+        drift = float("nan")
+        if n_win < 4:
+            reasons.append(f"only {n_win} events in the stationary window")
+        else:
+            mid = first + n_win // 2
+            a, b = self._window_fit(first, mid - 1), self._window_fit(mid, last)
+            if a.ok and b.ok:
+                drift = abs(a.w - b.w) / fit.w
+                noise = 3 * math.hypot(a.w_err, b.w_err) / fit.w
+                if not drift <= STATIONARY_TOLERANCE + noise:
+                    reasons.append(
+                        f"w drifts by {100 * drift:.1f} % between the halves of the stationary "
+                        f"window (events {first}..{last}); run longer (more events T)"
+                    )
+            else:
+                reasons.append("a half of the stationary window has no zone")
+        ok = not reasons
+        return Stationary(
+            fit.y0, fit.w, fit.y0_err, fit.w_err, first, last, drift, ok,
+            "; ".join(reasons),
+        )
+
+    def gamma(self, events=None) -> np.ndarray:
+        """Strain γ_n (zone-averaged local strain) after each of ``events`` (default all)."""
+        ev = select_events(self.T, events)
+        st = self.stationary
+        return np.asarray(zone_strain(self.y, self.local_strain[ev - 1], st.y0, st.w))
+
+    def wgamma(
+        self,
+        events: Iterable[int] | None = None,
+        every: int | None = None,
+        n_log: int | None = None,
+        block: int = 1,
+    ) -> pd.DataFrame:
+        """The w(γ) table.
+
+        Parameters
+        ----------
+        events, every, n_log
+            Which events to fit (see :func:`select_events`; default all).
+        block : int
+            Average the profile over the ``block`` events ending at each event (default 1:
+            the single-event profile, as in the paper).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per event: ``event``, ``slider_displacement_lattice`` (n·δ),
+            ``gamma`` (dimensionless), ``w_lattice``, ``w_err_lattice``, ``y0_lattice``,
+            ``y0_err_lattice``, ``w_over_w_stationary``, ``w_over_w_stationary_err``,
+            ``fit_ok``, ``fit_reason``.  ``df.attrs`` holds the stationary zone.
+        """
+        ev = select_events(self.T, events, every, n_log)
+        st = self.stationary
+        fits = [self.fit(int(e), block) for e in ev]
+        w = np.array([f.w for f in fits])
+        w_err = np.array([f.w_err for f in fits])
+        rel = np.hypot(w_err / w, st.w_err / st.w) if ev.size else np.array([])
+        df = pd.DataFrame(
+            {
+                "event": ev,
+                "slider_displacement_lattice": ev * self.delta,
+                "gamma": self.gamma(ev),
+                "w_lattice": w,
+                "w_err_lattice": w_err,
+                "y0_lattice": [f.y0 for f in fits],
+                "y0_err_lattice": [f.y0_err for f in fits],
+                "w_over_w_stationary": w / st.w,
+                "w_over_w_stationary_err": w / st.w * rel,
+                "fit_ok": [f.ok for f in fits],
+                "fit_reason": [f.reason for f in fits],
+            }
+        )
+        df.attrs.update(self.stationary_attrs())
+        return df
+
+    def stationary_attrs(self) -> dict[str, Any]:
+        """The stationary zone as a flat dict (for ``DataFrame.attrs`` and files)."""
+        st = self.stationary
+        return {
+            "w_stationary_lattice": st.w,
+            "w_stationary_err_lattice": st.w_err,
+            "y0_stationary_lattice": st.y0,
+            "stationary_first_event": st.first_event,
+            "stationary_last_event": st.last_event,
+            "stationary_drift": st.drift,
+            "stationary_ok": st.ok,
+            "stationary_reason": st.reason,
+        }
+
+    def profiles(self, events: Sequence[int], block: int = 1) -> pd.DataFrame:
+        """Surface profiles with their erf fits, long format.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``event``, ``y_lattice``, ``D`` (moved fraction), ``D_err``, ``D_fit``
+            (the fitted erf, NaN when the fit failed), ``w_lattice``, ``y0_lattice``.
+        """
+        frames = []
+        for e in select_events(self.T, events):
+            d, d_err = self.profile(int(e), block)
+            f = self.fit(int(e), block)
+            fit_d = erf_profile(self.y, f.y0, f.w) if f.ok else np.full(self.W, np.nan)
+            if self.geometry == "cylinder":
+                fit_d = 1.0 - fit_d
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "event": int(e), "y_lattice": self.y, "D": d, "D_err": d_err,
+                        "D_fit": fit_d, "w_lattice": f.w, "y0_lattice": f.y0,
+                    }
+                )
+            )
+        cols = ["event", "y_lattice", "D", "D_err", "D_fit", "w_lattice", "y0_lattice"]
+        return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=cols)
+
+    def event_at_gamma(self, gamma: float) -> int:
+        """The first event whose strain reaches ``gamma`` (the last event if none does)."""
+        g = self.gamma()
+        idx = int(np.searchsorted(g, gamma, side="left"))
+        return min(idx, self.T - 1) + 1
+
+    # ---- bulk ---------------------------------------------------------------------------
+
+    def _bulk(self):
+        bh = getattr(self.result, "bulk_hist", None)
+        if bh is None:
+            raise ValueError("this run has no bulk histograms: run with bulk_every > 0")
+        be = np.asarray(self.result.bulk_events, dtype=np.int64)
+        return np.asarray(bh), be
+
+    def bulk_widths(self, which: str = "stationary") -> pd.DataFrame:
+        """Zone width per row, w(z), from the bulk histograms.
+
+        Parameters
+        ----------
+        which : {"stationary", "each"}
+            ``"stationary"``: one profile per row averaged over the recorded events inside the
+            stationary window; ``"each"``: every recorded event separately.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``event`` (−1 for the stationary average), ``row``, ``z_lattice`` (row
+            centre height), ``z_over_H``, ``w_lattice``, ``w_err_lattice``, ``y0_lattice``,
+            ``w_over_w_top`` (w over the top row's w of the same profile), ``quarter_circle``
+            and ``fit_ok``.
+        """
+        bh, be = self._bulk()
+        if which == "stationary":
+            st = self.stationary
+            sel = (be >= st.first_event) & (be <= st.last_event)
+            if not sel.any():
+                raise ValueError(
+                    f"no bulk histogram recorded in the stationary window "
+                    f"({st.first_event}..{st.last_event}); lower bulk_every"
+                )
+            groups = [(-1, bh[sel].sum(axis=0))]
+        elif which == "each":
+            groups = list(zip(be.tolist(), bh, strict=True))
+        else:
+            raise ValueError(f"which must be 'stationary' or 'each', got {which!r}")
+        frames = []
+        for event, h in groups:
+            d, d_err = surface_profile(h, h.sum(axis=-1), self.geometry)
+            tot = np.maximum(h.sum(axis=-1), 1)
+            fits = [
+                _fit_profile(
+                    self.y, d[z], d_err[z], self.geometry, weighted=event != -1,
+                    p=None if event == -1 else h[z] / tot[z], n=tot[z],
+                )
+                for z in range(h.shape[0])
+            ]
+            z = np.arange(h.shape[0]) + 0.5
+            w = np.array([f.w for f in fits])
+            frames.append(
+                pd.DataFrame(
+                    {
+                        "event": event, "row": np.arange(h.shape[0]), "z_lattice": z,
+                        "z_over_H": z / self.H, "w_lattice": w,
+                        "w_err_lattice": [f.w_err for f in fits],
+                        "y0_lattice": [f.y0 for f in fits],
+                        "w_over_w_top": w / w[-1], "quarter_circle": quarter_circle(z / self.H),
+                        "fit_ok": [f.ok for f in fits],
+                    }
+                )
+            )
+        return pd.concat(frames, ignore_index=True)
+
+    # ---- mu_eff ---------------------------------------------------------------------------
+
+    def zone_mask(self) -> np.ndarray:
+        """Boolean (H, W) mask of the stationary zone ``|y − y0(z)| <= w(z)`` (see module doc)."""
+        try:
+            bw = self.bulk_widths("stationary")
+            y0, w = bw["y0_lattice"].to_numpy(), bw["w_lattice"].to_numpy()
+            ok = bw["fit_ok"].to_numpy()
+        except ValueError:
+            ok = np.zeros(self.H, dtype=bool)
+        if not ok.all():
+            st = self.stationary
+            z_over_h = (np.arange(self.H) + 0.5) / self.H
+            split = self.W // 2
+            y0 = split + (st.y0 - split) * z_over_h
+            w = st.w * quarter_circle(z_over_h)
+        return np.abs(self.y[None, :] - y0[:, None]) <= w[:, None]
+
+    def zone_mu_stats(self) -> pd.DataFrame:
+        """Statistics of the final μ_eff field inside and outside the stationary zone.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Index ``region`` in ``zone`` (sites of :meth:`zone_mask`), ``zone_visited`` (zone
+            sites some path has refreshed, γ_loc > 0), ``outside``; columns ``n_sites``
+            (over all realizations), ``mu_mean``, ``mu_std`` (pooled over sites and
+            realizations), ``mu_mean_err`` (standard error from the spread of the
+            per-realization means), ``fraction_of_zone``.
+
+        Raises
+        ------
+        ValueError
+            When the run did not keep the final field (``zone_stats=False``).
+        """
+        mu = getattr(self.result, "mu_final", None)
+        if mu is None:
+            raise ValueError("this run has no final mu_eff field: run with zone_stats=True")
+        mu = np.asarray(mu, dtype=float)
+        mask = self.zone_mask()
+        regions = {"zone": np.broadcast_to(mask, mu.shape)}
+        gl = getattr(self.result, "gamma_loc_final", None)
+        if gl is not None:
+            regions["zone_visited"] = regions["zone"] & (np.asarray(gl) > 0)
+        regions["outside"] = np.broadcast_to(~mask, mu.shape)
+        n_zone = regions["zone"].sum()
+        rows = {}
+        for name, m in regions.items():
+            vals = mu[m]
+            per_real = np.array(
+                [mu[r][m[r]].mean() if m[r].any() else np.nan for r in range(mu.shape[0])]
+            )
+            per_real = per_real[np.isfinite(per_real)]
+            rows[name] = {
+                "n_sites": int(m.sum()),
+                "mu_mean": float(vals.mean()) if vals.size else float("nan"),
+                "mu_std": float(vals.std(ddof=1)) if vals.size > 1 else float("nan"),
+                "mu_mean_err": float(per_real.std(ddof=1) / np.sqrt(per_real.size))
+                if per_real.size > 1 else float("nan"),
+                "fraction_of_zone": float(m.sum() / n_zone) if n_zone else float("nan"),
+            }
+        df = pd.DataFrame.from_dict(rows, orient="index")
+        df.index.name = "region"
+        return df
+
+    def snapshots(self) -> dict[int, np.ndarray]:
+        """μ_eff snapshots of realization 0, ``{event: (H, W) array}`` (0 = preparation)."""
+        return dict(getattr(self.result, "snapshots", None) or {})
+
+    def _check_event(self, event: int) -> int:
+        e = int(event)
+        if not 1 <= e <= self.T:
+            raise ValueError(f"event must lie in 1..{self.T}, got {event}")
+        return e
+
+
+def run(
+    params,
+    seed: int = 0,
+    progress: bool | Callable[[int], None] | None = True,
+    stationary_fraction: float = STATIONARY_FRACTION,
+) -> BandRun:
+    """Run the band model and wrap the result with the paper's observables.
+
+    Parameters
+    ----------
+    params : bandmodel.BandParams or dict
+        Model parameters; a dict goes through ``BandParams.from_dict`` (errors name the field).
+    seed : int
+        Seed of the whole ensemble (bit-for-bit reproducible).
+    progress : bool or callable, optional
+        True shows a tqdm bar (stderr) over all R·T events; a callable receives the number of
+        events done; False/None shows nothing.
+    stationary_fraction : float
+        See :class:`BandRun`.
+
+    Returns
+    -------
+    BandRun
+    """
+    import bandmodel
+
+    if isinstance(params, dict):
+        params = bandmodel.BandParams.from_dict(params)
+    if progress is True:
+        from tqdm.auto import tqdm
+
+        total = int(params.R) * int(params.T)
+        with tqdm(total=total, unit="ev", unit_scale=True, desc=f"band H={params.H}") as bar:
+
+            def cb(n_done: int) -> None:
+                bar.update(int(n_done) - bar.n)
+
+            res = bandmodel.run(params, seed=seed, progress=cb)
+            bar.update(total - bar.n)
+    else:
+        res = bandmodel.run(params, seed=seed, progress=progress or None)
+    return BandRun(res, params, stationary_fraction=stationary_fraction)
