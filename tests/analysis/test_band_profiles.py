@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from analysis.band import (
-    profile_covariance,
     BandRun,
     NotStationaryWarning,
+    profile_covariance,
     quarter_circle,
     select_events,
     surface_profile,
@@ -214,7 +214,7 @@ def test_missing_outputs_are_named():
 
 def test_profile_covariance_matches_sampling():
     rng = np.random.default_rng(3)
-    W, n = 9, 50
+    n = 50
     probs = np.array([0.05, 0.1, 0.2, 0.3, 0.2, 0.1, 0.05, 0.0, 0.0])
     samples = []
     for _ in range(4000):
