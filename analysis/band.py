@@ -314,6 +314,19 @@ class Stationary:
     reason: str
 
 
+@dataclass
+class _Merged:
+    """Outputs of several runs merged by :meth:`BandRun.combine` (a BandResult look-alike)."""
+
+    surface_hist: np.ndarray
+    bulk_hist: np.ndarray | None
+    bulk_events: np.ndarray | None
+    mu_final: np.ndarray | None
+    gamma_loc_final: np.ndarray | None
+    path_cost: np.ndarray | None
+    snapshots: dict
+
+
 def _param(params, name, default=None):
     if isinstance(params, dict):
         return params.get(name, default)
@@ -507,6 +520,97 @@ class BandRun:
         )
         df.attrs.update(self.stationary_attrs())
         return df
+
+    def wgamma_binned(self, n_bins: int = 40) -> pd.DataFrame:
+        """w(γ) from profiles summed over log-spaced bins of consecutive events.
+
+        The first bins hold single events; later bins average the displacement profile over
+        more events (the exact ensemble-and-bin average), so a long run costs ``n_bins`` fits.
+
+        Parameters
+        ----------
+        n_bins : int
+            Number of log-spaced bins between event 1 and T (fewer when early bins coincide).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``first_event``, ``last_event``, ``event`` (bin centre, geometric),
+            ``gamma`` (mean over the bin), ``w_lattice``, ``w_err_lattice`` (treats the
+            bin's paths as independent, so it understates the error of long bins),
+            ``y0_lattice``, ``w_over_w_stationary``, ``w_over_w_stationary_err``, ``fit_ok``.
+        """
+        if int(n_bins) < 1:
+            raise ValueError(f"n_bins must be >= 1, got {n_bins}")
+        edges = np.unique(np.rint(np.geomspace(1, self.T + 1, int(n_bins) + 1)).astype(int))
+        st = self.stationary
+        g_all = self.gamma()
+        rows = []
+        for a, b in zip(edges[:-1], edges[1:], strict=True):  # events a .. b-1
+            counts = self._hist[a - 1:b - 1].sum(axis=0)
+            n = self.R * (b - a)
+            d, d_err = surface_profile(counts, n, self.geometry)
+            f = _fit_profile(self.y, d, d_err, self.geometry, p=counts / n, n=n)
+            rel = math.hypot(f.w_err / f.w, st.w_err / st.w) if f.ok else float("nan")
+            rows.append({
+                "first_event": int(a), "last_event": int(b - 1),
+                "event": float(np.sqrt(a * (b - 1))), "gamma": float(g_all[a - 1:b - 1].mean()),
+                "w_lattice": f.w, "w_err_lattice": f.w_err, "y0_lattice": f.y0,
+                "w_over_w_stationary": f.w / st.w,
+                "w_over_w_stationary_err": f.w / st.w * rel, "fit_ok": f.ok,
+            })
+        df = pd.DataFrame(rows)
+        df.attrs.update(self.stationary_attrs())
+        return df
+
+    @classmethod
+    def combine(cls, runs: Sequence[BandRun],
+                stationary_fraction: float | None = None) -> BandRun:
+        """One run from independent runs of the same parameters (their histograms summed).
+
+        Realizations are independent, so summing the histograms of runs with different seeds
+        is exactly a run with their total number of realizations.  Final fields are stacked
+        along the realization axis; snapshots are those of the first run.
+
+        Parameters
+        ----------
+        runs : sequence of BandRun
+            Runs with equal H, W, T, geometry and δ.
+        stationary_fraction : float, optional
+            Default: that of the first run.
+
+        Returns
+        -------
+        BandRun
+        """
+        if not runs:
+            raise ValueError("combine: no runs given")
+        first = runs[0]
+        for r in runs[1:]:
+            if (r.T, r.W, r.H, r.geometry, r.delta) != (
+                first.T, first.W, first.H, first.geometry, first.delta
+            ):
+                raise ValueError("combine: runs differ in T, W, H, geometry or delta")
+        res = [r.result for r in runs]
+
+        def _stack(name, op):
+            vals = [getattr(x, name, None) for x in res]
+            return None if any(v is None for v in vals) else op(vals)
+
+        b0 = getattr(res[0], "bulk_events", None)
+        merged = _Merged(
+            surface_hist=sum(np.asarray(x.surface_hist) for x in res),
+            bulk_hist=_stack("bulk_hist", lambda v: sum(np.asarray(a) for a in v)),
+            bulk_events=None if b0 is None else np.asarray(b0),
+            mu_final=_stack("mu_final", np.concatenate),
+            gamma_loc_final=_stack("gamma_loc_final", np.concatenate),
+            path_cost=_stack("path_cost", np.concatenate),
+            snapshots=dict(getattr(res[0], "snapshots", None) or {}),
+        )
+        params = {"H": first.H, "R": sum(r.R for r in runs), "delta": first.delta,
+                  "geometry": first.geometry}
+        frac = first.stationary_fraction if stationary_fraction is None else stationary_fraction
+        return cls(merged, params, stationary_fraction=frac)
 
     def stationary_attrs(self) -> dict[str, Any]:
         """The stationary zone as a flat dict (for ``DataFrame.attrs`` and files)."""

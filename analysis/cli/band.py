@@ -1,0 +1,72 @@
+"""``splitbottom band run|reproduce``: band-model runs and the paper's model results."""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+
+def _run(args) -> int:
+    from analysis.band import NotStationaryWarning
+    from analysis.band import run as band_run
+    from analysis.band_config import load_config
+    from analysis.band_output import write_run
+
+    cfg = load_config(args.config)  # all validation before any work
+    if args.seed is not None:
+        if args.seed < 0:
+            raise ValueError(f"--seed must be >= 0, got {args.seed}")
+        cfg = replace(cfg, seed=args.seed)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    brun = band_run(cfg.params, seed=cfg.seed, progress=True,
+                    stationary_fraction=cfg.analysis.stationary_fraction)
+    elapsed = time.perf_counter() - t0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NotStationaryWarning)
+        st = brun.stationary
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+    files = write_run(brun, cfg, out, elapsed_s=elapsed)
+    g_final = float(brun.gamma([brun.T])[0])
+    print(f"ran {brun.R} x {brun.T} events in {elapsed:.1f} s; stationary w = {st.w:.3f} "
+          f"± {st.w_err:.3f} a (events {st.first_event}..{st.last_event}), "
+          f"final γ = {g_final:.3g}" + ("" if st.ok else "  [NOT STATIONARY]"))
+    for role, path in files.items():
+        print(f"  {role:12s} {path}")
+    return 0
+
+
+def _reproduce(args) -> int:
+    from analysis.band_reproduce import reproduce
+
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    report = reproduce(out, quick=args.quick, seed=args.seed, progress=True,
+                       only=args.only)
+    print(report.text())
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("band", help="fluctuating band model: run a configuration, reproduce "
+                       "the paper's model results")
+    bsub = p.add_subparsers(dest="band_command", metavar="ACTION", required=True)
+
+    r = bsub.add_parser("run", help="run CONFIG.toml and write w(γ) table, histograms, plot")
+    r.add_argument("config", help="TOML configuration ([model], [run], [analysis])")
+    r.add_argument("-o", "--output", required=True, help="output directory")
+    r.add_argument("--seed", type=int, default=None, help="override [run].seed")
+    r.set_defaults(func=_run)
+
+    q = bsub.add_parser("reproduce", help="the paper's model figures (PNG + CSV) and exponents")
+    q.add_argument("-o", "--output", required=True, help="output directory")
+    q.add_argument("--quick", action="store_true", help="small H, R, T (a smoke run)")
+    q.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    q.add_argument("--only", nargs="*", default=None, metavar="PART",
+                   help="run only these parts (size, same, ratio, mr, snapshots, mu, bulk)")
+    q.set_defaults(func=_reproduce)
