@@ -1,0 +1,508 @@
+"""Readers for LIGGGHTS text dumps: ``dump custom`` (``ITEM: ATOMS``) and ``dump local``
+(``ITEM: ENTRIES``), plain or gzip, one file with many frames or one file per frame.
+
+The reader scans each file once, in large chunks, for the ``ITEM: TIMESTEP`` lines: it records
+each frame's byte offset, line number and header (timestep, count, box, boundary flags,
+columns) without touching the data lines beyond counting their newlines.  A frame is parsed
+only when it is accessed, by the numba tokenizer of :mod:`analysis.io._tokenize` (which skips
+unrequested columns), with a general slow path for what the tokenizer does not handle.
+"""
+
+from __future__ import annotations
+
+import gzip
+import warnings
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from analysis.io import _tokenize
+from analysis.io.frame import (
+    INT_COLUMNS,
+    DumpFormatError,
+    Frame,
+    TruncatedFrameWarning,
+)
+
+__all__ = ["TextDumpReader", "is_gzip", "sniff_text"]
+
+MARKER = b"ITEM: TIMESTEP"
+CHUNK = 1 << 24  # 16 MiB of (uncompressed) text per read while scanning
+GZIP_MAGIC = b"\x1f\x8b"
+
+#: Scaled column -> the box-unit column it is converted to when the latter is requested.
+SCALED = {"x": "xs", "y": "ys", "z": "zs", "xu": "xsu", "yu": "ysu", "zu": "zsu"}
+
+
+def is_gzip(path) -> bool:
+    with open(path, "rb") as fh:
+        return fh.read(2) == GZIP_MAGIC
+
+
+def _open(path):
+    return gzip.open(path, "rb") if is_gzip(path) else open(path, "rb")
+
+
+def _chunks(path, size=CHUNK):
+    """Yield the (uncompressed) content of a plain or gzip file in pieces of about ``size``.
+
+    For gzip, the stream is decompressed with :mod:`zlib` (multi-member files included) so
+    that a file cut short -- a run killed while writing -- yields everything up to the cut
+    instead of raising like :class:`gzip.GzipFile`.
+    """
+    with open(path, "rb") as fh:
+        if fh.read(2) != GZIP_MAGIC:
+            fh.seek(0)
+            while chunk := fh.read(size):
+                yield chunk
+            return
+        fh.seek(0)
+        dec = zlib.decompressobj(wbits=31)
+        while raw := fh.read(size // 4):
+            while raw:
+                out = dec.decompress(raw)
+                if out:
+                    yield out
+                if dec.eof:  # another gzip member may follow
+                    raw = dec.unused_data
+                    dec = zlib.decompressobj(wbits=31)
+                else:
+                    raw = b""
+        tail = dec.flush()
+        if tail:
+            yield tail
+
+
+def sniff_text(path) -> str | None:
+    """``"custom"`` or ``"local"`` for a LIGGGHTS text dump (plain or gzip), else None."""
+    try:
+        with _open(path) as fh:
+            head = fh.read(4096)
+    except (OSError, EOFError):
+        return None
+    if not head.startswith(MARKER):
+        return None
+    if b"ITEM: NUMBER OF ENTRIES" in head or b"ITEM: ENTRIES" in head:
+        return "local"
+    return "custom"
+
+
+@dataclass(frozen=True)
+class FrameIndex:
+    """Where a frame is and what its header says (made by the scan, no data parsed)."""
+
+    file: int  # index into the reader's file list
+    start: int  # byte offset of "ITEM: TIMESTEP" in the uncompressed stream
+    data_start: int  # byte offset of the first data line
+    end: int  # byte offset just past the frame
+    line: int  # 1-based line number of "ITEM: TIMESTEP"
+    data_lines: int  # newline-terminated lines between data_start and end
+    timestep: int
+    n: int
+    box: tuple
+    boundary: tuple
+    columns: tuple
+
+
+def _header_error(reason, path, frame, timestep, line):
+    return DumpFormatError(reason, path, frame=frame, timestep=timestep, line=line)
+
+
+def _parse_header(lines: list[bytes], path, frame: int, line0: int, kind: str):
+    """Parse the 9 header lines of a frame; returns (timestep, n, box, boundary, columns)."""
+    count_item = b"ITEM: NUMBER OF ATOMS" if kind == "custom" else b"ITEM: NUMBER OF ENTRIES"
+    body_item = b"ITEM: ATOMS" if kind == "custom" else b"ITEM: ENTRIES"
+    timestep = None
+    try:
+        timestep = int(lines[1])
+    except ValueError:
+        raise _header_error(
+            f"timestep {lines[1].decode(errors='replace').strip()!r} is not an integer",
+            path, frame, None, line0 + 1) from None
+    if not lines[2].startswith(count_item):
+        raise _header_error(
+            f"expected {count_item.decode()!r}, found {lines[2].decode(errors='replace')!r}",
+            path, frame, timestep, line0 + 2)
+    try:
+        n = int(lines[3])
+    except ValueError:
+        raise _header_error(
+            f"count {lines[3].decode(errors='replace').strip()!r} is not an integer",
+            path, frame, timestep, line0 + 3) from None
+    if n < 0:
+        raise _header_error(f"negative count {n}", path, frame, timestep, line0 + 3)
+    if not lines[4].startswith(b"ITEM: BOX BOUNDS"):
+        raise _header_error(
+            f"expected 'ITEM: BOX BOUNDS', found {lines[4].decode(errors='replace')!r}",
+            path, frame, timestep, line0 + 4)
+    flags = lines[4][len(b"ITEM: BOX BOUNDS"):].decode(errors="replace").split()
+    if flags[:3] == ["xy", "xz", "yz"]:
+        raise _header_error(
+            "triclinic box (tilt factors xy xz yz) is not supported; only orthogonal boxes "
+            "are read", path, frame, timestep, line0 + 4)
+    if len(flags) == 0:
+        flags = ["pp", "pp", "pp"]
+    if len(flags) != 3 or any(len(f) != 2 or set(f) - set("pfsm") for f in flags):
+        raise _header_error(
+            f"boundary flags {' '.join(flags)!r} are not three of pp/ff/fm/ss...",
+            path, frame, timestep, line0 + 4)
+    box = []
+    for k in range(3):
+        vals = lines[5 + k].split()
+        if len(vals) != 2:
+            raise _header_error(
+                f"box bounds line has {len(vals)} values, expected 2 (lo hi)"
+                + ("; 3 values mean a triclinic box, which is not supported"
+                   if len(vals) == 3 else ""),
+                path, frame, timestep, line0 + 5 + k)
+        try:
+            box.append((float(vals[0]), float(vals[1])))
+        except ValueError:
+            raise _header_error(
+                f"box bounds {lines[5 + k].decode(errors='replace').strip()!r} are not numbers",
+                path, frame, timestep, line0 + 5 + k) from None
+    if not lines[8].startswith(body_item):
+        raise _header_error(
+            f"expected {body_item.decode()!r}, found {lines[8].decode(errors='replace')!r}",
+            path, frame, timestep, line0 + 8)
+    columns = tuple(lines[8][len(body_item):].decode(errors="replace").split())
+    if not columns:
+        raise _header_error("no column names", path, frame, timestep, line0 + 8)
+    if len(set(columns)) != len(columns):
+        raise _header_error(
+            f"duplicate column names in {' '.join(columns)!r}", path, frame, timestep,
+            line0 + 8)
+    return timestep, n, tuple(box), tuple(flags), columns
+
+
+HEADER_LINES = 9
+
+
+def scan(path, file_index: int, kind: str, frame_base: int = 0):
+    """Index the frames of one (plain or gzip) text dump in one pass.
+
+    The file is read in chunks of :data:`CHUNK` bytes; only the ``ITEM: TIMESTEP`` lines are
+    looked for (``bytes.find``) and the nine header lines after each are parsed; the data
+    lines are only counted.
+
+    Returns
+    -------
+    frames : list of FrameIndex
+        The complete frames.
+    truncated : str or None
+        Why the last frame was dropped, or None.
+    """
+    frames: list[FrameIndex] = []
+    pending: dict | None = None  # the frame whose end is not known yet
+    buf = b""
+    buf_off = 0  # absolute offset of buf[0]; buf always starts at the start of a line
+    buf_line = 1  # line number of buf[0]
+    search = 0  # where to look for the next marker in buf
+    truncated = None
+
+    def close_pending(end_abs, end_line):
+        rec = dict(pending)
+        data_line = rec.pop("data_line")
+        frames.append(FrameIndex(end=end_abs, data_lines=end_line - data_line, **rec))
+
+    chunks = _chunks(path)
+    eof = False
+    while not eof:
+        chunk = next(chunks, b"")
+        eof = not chunk
+        buf += chunk
+        hold = None  # offset in buf of a marker whose header is not complete yet
+        while True:
+            k = buf.find(MARKER, search)
+            if k < 0:
+                break
+            if k > 0 and buf[k - 1] != 0x0A:  # not at the start of a line
+                search = k + 1
+                continue
+            p = k
+            ends = []
+            for _ in range(HEADER_LINES):
+                q = buf.find(b"\n", p)
+                if q < 0:
+                    break
+                ends.append(q)
+                p = q + 1
+            line = buf_line + buf.count(b"\n", 0, k)
+            if len(ends) < HEADER_LINES:
+                if eof:
+                    if pending is not None:
+                        close_pending(buf_off + k, line)
+                        pending = None
+                    truncated = (f"header of frame {frame_base + len(frames)} "
+                                 f"(line {line}) is incomplete")
+                hold = k
+                break
+            if pending is not None:
+                close_pending(buf_off + k, line)
+                pending = None
+            lines = []
+            s = k
+            for q in ends:
+                lines.append(buf[s:q])
+                s = q + 1
+            timestep, n, box, boundary, columns = _parse_header(
+                lines, path, frame_base + len(frames), line, kind)
+            pending = dict(
+                file=file_index, start=buf_off + k, data_start=buf_off + p, line=line,
+                data_line=line + HEADER_LINES, timestep=timestep, n=n, box=box,
+                boundary=boundary, columns=columns)
+            search = p
+        if truncated or eof:
+            break
+        # keep only the last, unfinished line (and an unfinished header)
+        cut = buf.rfind(b"\n") + 1
+        if hold is not None:
+            cut = min(cut, hold)
+        buf_line += buf.count(b"\n", 0, cut)
+        buf_off += cut
+        buf = buf[cut:]
+        search = max(0, search - cut)
+    if pending is not None and not truncated:
+        end_line = buf_line + buf.count(b"\n")
+        last = buf[buf.rfind(b"\n") + 1:]  # text after the last newline
+        got = end_line - pending["data_line"]
+        if last.strip() and len(last.split()) == len(pending["columns"]):
+            got += 1  # a complete last line without its newline
+            end_line += 1
+        if got < pending["n"]:
+            truncated = (f"frame {frame_base + len(frames)} (timestep "
+                         f"{pending['timestep']}, line {pending['line']}) has "
+                         f"{max(got, 0)} of {pending['n']} data lines")
+        else:
+            close_pending(buf_off + len(buf), end_line)
+    return frames, truncated
+
+
+class _GzipCursor:
+    """An open gzip stream kept between frame reads (sequential access is cheap)."""
+
+    def __init__(self):
+        self.path = None
+        self.fh = None
+
+    def read(self, path, start, end):
+        if self.path != path or self.fh is None or self.fh.tell() > start:
+            self.close()
+            self.fh = gzip.open(path, "rb")
+            self.path = path
+        self.fh.seek(start)
+        return self.fh.read(end - start)
+
+    def close(self):
+        if self.fh is not None:
+            self.fh.close()
+        self.fh = None
+        self.path = None
+
+
+class TextDumpReader:
+    """Index and read LIGGGHTS ``dump custom`` / ``dump local`` text files.
+
+    Parameters
+    ----------
+    paths : list of path
+        One file (many frames) or several (one or more frames each; ordered by timestep).
+    kind : {"custom", "local"}
+        ``dump custom`` (``ITEM: ATOMS``) or ``dump local`` (``ITEM: ENTRIES``).
+    columns : sequence of str, optional
+        Read only these columns (``id`` is always added when the dump has it, to sort).
+        ``x``/``y``/``z`` may be asked for in a dump with scaled ``xs``/``ys``/``zs``.
+    id_column : str, optional
+        Column the rows are sorted by (default ``"id"`` when present).
+    periodic : tuple of 3 bool, optional
+        Override the periodicity read from the boundary flags.
+    """
+
+    def __init__(self, paths, kind="custom", columns=None, id_column=None, periodic=None):
+        if kind not in ("custom", "local"):
+            raise ValueError(f"kind must be 'custom' or 'local', got {kind!r}")
+        self.format = kind
+        self.paths = [Path(p) for p in paths]
+        if not self.paths:
+            raise ValueError("no files to read")
+        self.path = self.paths[0] if len(self.paths) == 1 else self.paths[0].parent
+        self._gz = [is_gzip(p) for p in self.paths]
+        self._cursor = _GzipCursor()
+        self._periodic = None if periodic is None else tuple(bool(p) for p in periodic)
+        frames: list[FrameIndex] = []
+        truncated = []
+        for i, p in enumerate(self.paths):
+            fr, tr = scan(p, i, kind, frame_base=len(frames) if len(self.paths) == 1 else 0)
+            frames.extend(fr)
+            if tr:
+                truncated.append((i, p, tr))
+        if len(self.paths) > 1:
+            frames.sort(key=lambda f: f.timestep)
+        last_ts = max((f.timestep for f in frames), default=None)
+        for _, p, why in truncated:
+            if len(self.paths) > 1:
+                ts = _first_timestep(p)
+                if last_ts is not None and ts is not None and ts <= last_ts:
+                    raise DumpFormatError(
+                        f"truncated ({why}) but it is not the last file by timestep", p,
+                        timestep=ts)
+            warnings.warn(
+                f"{p}: {why}; the truncated frame is skipped, {len(frames)} complete "
+                f"frames are read", TruncatedFrameWarning, stacklevel=4)
+        if not frames:
+            raise DumpFormatError("no complete frame", self.paths[0])
+        self._frames = frames
+        self.columns = frames[0].columns
+        self.id_column = id_column if id_column is not None else (
+            "id" if "id" in self.columns else None)
+        if self.id_column is not None and self.id_column not in self.columns:
+            raise ValueError(
+                f"id_column {self.id_column!r} is not a column of {self.paths[0]}; "
+                f"columns: {', '.join(self.columns)}")
+        self.requested = None if columns is None else tuple(columns)
+        if self.requested is not None:
+            if isinstance(columns, str):
+                raise ValueError("columns must be a sequence of column names, not a string")
+            missing = [c for c in self.requested
+                       if c not in self.columns and SCALED.get(c) not in self.columns]
+            if missing:
+                raise ValueError(
+                    f"columns {missing} are not in {self.paths[0]}; available: "
+                    f"{', '.join(self.columns)}")
+            self.columns = tuple(self._output_names(self.columns))
+
+    # -- index -----------------------------------------------------------------------------
+    @property
+    def n_frames(self) -> int:
+        return len(self._frames)
+
+    def timestep(self, i: int) -> int:
+        return self._frames[i].timestep
+
+    def index(self, i: int) -> FrameIndex:
+        return self._frames[i]
+
+    def _output_names(self, file_columns):
+        names = list(self.requested)
+        if self.id_column and self.id_column in file_columns and self.id_column not in names:
+            names.insert(0, self.id_column)
+        return names
+
+    # -- frames ----------------------------------------------------------------------------
+    def _raw(self, fi: FrameIndex) -> bytes:
+        path = self.paths[fi.file]
+        if self._gz[fi.file]:
+            return self._cursor.read(path, fi.data_start, fi.end)
+        with open(path, "rb") as fh:
+            fh.seek(fi.data_start)
+            return fh.read(fi.end - fi.data_start)
+
+    def read_frame(self, i: int) -> Frame:
+        fi = self._frames[i]
+        path = self.paths[fi.file]
+        frame_no = i
+
+        def fail(reason, line):
+            return DumpFormatError(reason, path, frame=frame_no, timestep=fi.timestep, line=line)
+
+        data_line = fi.line + HEADER_LINES
+        if fi.data_lines < fi.n:
+            raise fail(f"{fi.data_lines} data lines, the header announces {fi.n}",
+                       data_line + fi.data_lines)
+        # which file columns to parse, and under which output name
+        if self.requested is None:
+            out_names = list(fi.columns)
+            src = list(fi.columns)
+        else:
+            out_names = self._output_names(fi.columns)
+            src = []
+            for name in out_names:
+                if name in fi.columns:
+                    src.append(name)
+                elif SCALED.get(name) in fi.columns:
+                    src.append(SCALED[name])
+                else:
+                    raise fail(f"column {name!r} is missing; columns: {' '.join(fi.columns)}",
+                               fi.line + HEADER_LINES - 1)
+        colmap = np.full(len(fi.columns), -1, dtype=np.int64)
+        slot = {}
+        for name in src:
+            if name not in slot:
+                slot[name] = len(slot)
+                colmap[fi.columns.index(name)] = slot[name]
+        raw = self._raw(fi)
+        status, row, table = _tokenize.parse(raw, fi.n, len(fi.columns), colmap, len(slot))
+        if status != _tokenize.OK:
+            table = _slow_parse(raw, fi, colmap, len(slot), fail, data_line)
+        lo = np.array([b[0] for b in fi.box])
+        length = np.array([b[1] - b[0] for b in fi.box])
+        data = {}
+        for name, s in zip(out_names, src, strict=True):
+            col = table[:, slot[s]]
+            if s != name:  # scaled -> box units
+                axis = "xyz".index(name[0])
+                col = lo[axis] + col * length[axis]
+            if name in INT_COLUMNS:
+                col = col.astype(np.int64)
+            data[name] = col
+        if self.id_column is not None and self.id_column in data and fi.n > 1:
+            ids = data[self.id_column]
+            if np.any(ids[1:] <= ids[:-1]):
+                order = np.argsort(ids, kind="stable")
+                data = {k: v[order] for k, v in data.items()}
+                ids = data[self.id_column]
+                dup = np.flatnonzero(ids[1:] == ids[:-1])
+                if dup.size:
+                    raise fail(f"duplicate {self.id_column} {ids[dup[0]]}", None)
+        periodic = self._periodic or tuple(b == "pp" for b in fi.boundary)
+        return Frame(fi.timestep, fi.box, periodic, data, boundary=fi.boundary,
+                     source=str(path))
+
+    def close(self):
+        self._cursor.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+def _first_timestep(path) -> int | None:
+    """Timestep on the second line of a (possibly truncated) dump, or None."""
+    try:
+        with _open(path) as fh:
+            fh.readline()
+            return int(fh.readline())
+    except (ValueError, OSError, EOFError):
+        return None
+
+
+def _slow_parse(raw: bytes, fi: FrameIndex, colmap, nout, fail, data_line):
+    """General parser (``float()`` per token) that also locates errors by line."""
+    out = np.empty((fi.n, nout), dtype=np.float64)
+    lines = raw.split(b"\n")
+    ncols = len(fi.columns)
+    want = [(j, int(k)) for j, k in enumerate(colmap) if k >= 0]
+    for r in range(fi.n):
+        if r >= len(lines):
+            raise fail(f"{r} data lines, the header announces {fi.n}", data_line + r)
+        toks = lines[r].split()
+        if len(toks) != ncols:
+            raise fail(f"{len(toks)} fields, the header names {ncols} columns "
+                       f"({' '.join(fi.columns)})", data_line + r)
+        for j, k in want:
+            try:
+                out[r, k] = float(toks[j])
+            except ValueError:
+                raise fail(
+                    f"field {j + 1} ({fi.columns[j]}) = {toks[j].decode(errors='replace')!r} "
+                    f"is not a number", data_line + r) from None
+    rest = b"\n".join(lines[fi.n:])
+    if rest.strip():
+        extra = next(i for i, ln in enumerate(lines[fi.n:]) if ln.strip())
+        raise fail(f"unexpected text after the {fi.n} announced data lines",
+                   data_line + fi.n + extra)
+    return out

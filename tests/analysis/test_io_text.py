@@ -1,0 +1,411 @@
+"""Reader tests for the text dumps: one base class of checks run on every format."""
+
+from __future__ import annotations
+
+import gzip
+import shutil
+import warnings
+
+import datafiles as D
+import numpy as np
+import pytest
+
+import analysis
+from analysis.io import DumpFormatError, TruncatedFrameWarning, UnknownFormatError
+
+
+def independent_read(path):
+    """Plain-Python reader of a dump custom/local text file: list of (timestep, box, cols, rows)
+    with rows as a float array in file order."""
+    opener = gzip.open if str(path).endswith(".gz") else open
+    with opener(path, "rt") as fh:
+        lines = fh.read().splitlines()
+    frames = []
+    i = 0
+    while i < len(lines):
+        assert lines[i] == "ITEM: TIMESTEP"
+        ts = int(lines[i + 1])
+        n = int(lines[i + 3])
+        box = np.array([[float(v) for v in lines[i + 5 + k].split()] for k in range(3)])
+        cols = lines[i + 8].split()[2:]
+        rows = np.array([[float(v) for v in ln.split()] for ln in lines[i + 9:i + 9 + n]])
+        frames.append((ts, box, cols, rows.reshape(n, len(cols))))
+        i += 9 + n
+    return frames
+
+
+def _half_digit(v):
+    """Half a unit in the 6th significant digit of v (the rounding of LIGGGHTS' %g)."""
+    mag = np.floor(np.log10(np.maximum(np.abs(v), 1e-300)))
+    return 0.5 * 10.0 ** (mag - 5)
+
+
+def _sorted_columns(cols, rows):
+    order = np.argsort(rows[:, cols.index("id")])
+    return {c: rows[order, k] for k, c in enumerate(cols)}
+
+
+class ReaderChecks:
+    """Checks every reader must pass; subclasses set the class attributes."""
+
+    path: str
+    fmt: str | None = None
+    timesteps: tuple
+    n: int
+    #: exact reference for frame 0 (dict of column -> array sorted by id), or None
+    reference_path: str | None = None
+    position_rtol = 0.0
+
+    @pytest.fixture(scope="class")
+    @classmethod
+    def traj(cls):
+        return analysis.read(cls.path, format=cls.fmt)
+
+    def test_frame_count_and_timesteps(self, traj):
+        assert len(traj) == len(self.timesteps)
+        assert tuple(traj.timesteps) == self.timesteps
+        assert [f.timestep for f in traj] == list(self.timesteps)
+        assert np.all(np.diff(traj.timesteps) > 0)
+
+    def test_indexing(self, traj):
+        assert traj[-1].timestep == self.timesteps[-1]
+        assert traj[len(traj) - 1].timestep == self.timesteps[-1]
+        sub = traj[1::2]
+        assert len(sub) == len(self.timesteps[1::2])
+        assert [f.timestep for f in sub] == list(self.timesteps[1::2])
+        assert sub[-1].timestep == self.timesteps[1::2][-1]
+        with pytest.raises(IndexError):
+            traj[len(traj)]
+
+    def test_ids_sorted_and_counts(self, traj):
+        for f in traj:
+            assert f.n == self.n
+            ids = f["id"]
+            assert ids.dtype == np.int64
+            assert np.all(np.diff(ids) > 0)
+            assert ids.shape == (f.n,)
+
+    def test_box_periodic_and_positions_inside(self, traj):
+        for f in traj:
+            assert f.box.shape == (3, 2) and f.box.dtype == np.float64
+            assert np.all(f.box[:, 1] > f.box[:, 0])
+            x = f.positions()
+            assert x.shape == (f.n, 3) and x.dtype == np.float64
+            # LIGGGHTS wraps only on reneighbouring steps: allow a grain radius outside
+            slack = 0.0011
+            assert np.all(x >= f.box[:, 0] - slack) and np.all(x <= f.box[:, 1] + slack)
+
+    def test_positions_agree_with_independent_reader(self, traj):
+        if self.reference_path is None:
+            pytest.skip("no text reference for this format")
+        ref = independent_read(self.reference_path)
+        by_ts = {ts: (box, cols, rows) for ts, box, cols, rows in ref}
+        for f in traj:
+            box, cols, rows = by_ts[f.timestep]
+            cols_sorted = _sorted_columns(cols, rows)
+            if "x" in cols:
+                expect = np.column_stack([cols_sorted[c] for c in "xyz"])
+            else:
+                lo, hi = box[:, 0], box[:, 1]
+                expect = lo + np.column_stack([cols_sorted[c + "s"] for c in "xyz"]) * (hi - lo)
+            if self.position_rtol == 0.0:
+                np.testing.assert_array_equal(f.positions(), expect)
+            else:
+                np.testing.assert_allclose(f.positions(), expect, rtol=self.position_rtol,
+                                           atol=1e-9)
+            np.testing.assert_array_equal(f["id"], cols_sorted["id"])
+
+
+class TextReaderChecks(ReaderChecks):
+    """Extra checks of the text readers (exact agreement of every column)."""
+
+    def test_every_column_agrees_to_the_last_digit(self, traj):
+        ref = independent_read(self.reference_path)
+        for f, (ts, box, cols, rows) in zip(traj, ref, strict=True):
+            assert f.timestep == ts
+            np.testing.assert_array_equal(f.box, box)
+            assert f.columns == tuple(cols)
+            expect = _sorted_columns(cols, rows)
+            for c in cols:
+                np.testing.assert_array_equal(f[c], expect[c], err_msg=c)
+
+    def test_column_selection(self):
+        traj = analysis.read(self.path, format=self.fmt, columns=["x", "y", "z", "type"])
+        full = analysis.read(self.path, format=self.fmt)
+        for f, g in zip(traj, full, strict=True):
+            assert f.columns == ("id", "x", "y", "z", "type")
+            np.testing.assert_array_equal(f.positions(), g.positions())
+            np.testing.assert_array_equal(f["type"], g["type"])
+            assert f["type"].dtype == np.int64
+
+    def test_unknown_column_lists_available(self):
+        with pytest.raises(ValueError, match="available:.*radius"):
+            analysis.read(self.path, format=self.fmt, columns=["x", "nope"])
+
+
+class TestPlain(TextReaderChecks):
+    path = D.SPHERES
+    reference_path = D.SPHERES
+    timesteps = D.SPHERES_TIMESTEPS
+    n = D.SPHERES_N
+
+    def test_periodic_from_flags(self, traj):
+        f = traj[0]
+        assert f.periodic == (True, True, False)
+        assert f.boundary == ("pp", "pp", "fm")
+
+    def test_int_and_float_columns(self, traj):
+        f = traj[0]
+        for c in ("id", "type", "ix", "iy", "iz"):
+            assert f[c].dtype == np.int64
+        for c in ("x", "vx", "radius", "c_cn", "f_avg[1]"):
+            assert f[c].dtype == np.float64
+        assert set(np.unique(f["radius"])) == {0.0009, 0.0011}
+
+    def test_file_ids_are_unsorted(self):
+        (ts, box, cols, rows), *_ = independent_read(D.SPHERES)
+        assert np.any(np.diff(rows[:, cols.index("id")]) < 0)
+
+    def test_unwrapped_positions_from_image_flags(self, traj):
+        f = traj[-1]
+        expect = f.positions() + np.column_stack([f[c] for c in ("ix", "iy", "iz")]) * f.lengths
+        np.testing.assert_array_equal(f.positions(unwrapped=True), expect)
+        assert np.any(f["ix"] != 0)
+
+
+class TestGzip(TextReaderChecks):
+    path = D.SPHERES_GZ
+    reference_path = D.SPHERES
+    timesteps = D.SPHERES_TIMESTEPS
+    n = D.SPHERES_N
+
+
+class TestPattern(TextReaderChecks):
+    path = D.SPHERES_PATTERN
+    timesteps = D.SPHERES_FRAME_TIMESTEPS
+    n = D.SPHERES_N
+
+    def test_every_column_agrees_to_the_last_digit(self, traj):
+        for f, p in zip(traj, D.SPHERES_FRAMES, strict=True):
+            (ts, box, cols, rows), = independent_read(p)
+            assert f.timestep == ts
+            expect = _sorted_columns(cols, rows)
+            for c in cols:
+                np.testing.assert_array_equal(f[c], expect[c], err_msg=c)
+
+    def test_positions_agree_with_independent_reader(self, traj):
+        # scaled xs ys zs against x y z of the single-file dump, both with 6 significant
+        # digits (%g): x ~ 1e-2 m is rounded to 5e-8 m, xs ~ 0.1..1 to 5e-7 (times L)
+        plain = analysis.read(D.SPHERES)
+        by_ts = {f.timestep: f for f in plain}
+        for f in traj:
+            g = by_ts[f.timestep]
+            np.testing.assert_array_equal(f["id"], g["id"])
+            x = g.positions()
+            xs = (x - g.box[:, 0]) / g.lengths
+            bound = _half_digit(x) + g.lengths * _half_digit(xs) + 1e-15
+            assert np.all(np.abs(f.positions() - g.positions()) <= bound)
+
+    def test_list_of_files_equals_pattern(self, traj):
+        other = analysis.read(list(reversed(D.SPHERES_FRAMES)))
+        assert tuple(other.timesteps) == tuple(traj.timesteps)
+
+    def test_no_image_flags(self, traj):
+        with pytest.raises(ValueError, match="no unwrapped positions"):
+            traj[0].positions(unwrapped=True)
+
+
+class TestInsertion(ReaderChecks):
+    path = D.INSERT
+    reference_path = D.INSERT
+    timesteps = tuple(range(0, 3001, 500))
+    n = None
+
+    def test_ids_sorted_and_counts(self, traj):
+        assert tuple(f.n for f in traj) == D.INSERT_COUNTS
+        for f in traj:
+            assert np.all(np.diff(f["id"]) > 0)
+
+    def test_empty_frame(self, traj):
+        f = traj[0]
+        assert f.n == 0 and f.positions().shape == (0, 3)
+
+
+class TestRods(TextReaderChecks):
+    path = D.RODS
+    reference_path = D.RODS
+    timesteps = tuple(range(20000, 28001, 2000))
+    n = D.RODS_N_SPHERES
+
+    def test_body_columns(self, traj):
+        f = traj[0]
+        assert f["mol"].dtype == np.int64
+        np.testing.assert_array_equal(f["mol"], f["id_multisphere"])
+        bodies, counts = np.unique(f["mol"], return_counts=True)
+        assert bodies.size == D.RODS_N_BODIES and np.all(counts == 4)
+
+
+class TestLocal:
+    def test_local_entries(self):
+        traj = analysis.read(D.RODS_LOCAL)
+        assert traj.format == "local" and len(traj) == 5
+        ref = independent_read(D.RODS_LOCAL)
+        for f, (ts, _box, cols, rows) in zip(traj, ref, strict=True):
+            assert f.n == D.RODS_N_BODIES and f.timestep == ts
+            for k, c in enumerate(cols):
+                np.testing.assert_array_equal(f[c], rows[:, k])  # file order, no id column
+            ex = np.column_stack([f[f"c_msex[{k}]"] for k in (1, 2, 3)])
+            np.testing.assert_allclose(np.linalg.norm(ex, axis=1), 1.0, atol=1e-5)
+
+    def test_local_sorted_by_id_column(self):
+        traj = analysis.read(D.RODS_LOCAL, id_column="c_msid", columns=["c_msx[1]"])
+        f = traj[0]
+        assert f.columns == ("c_msid", "c_msx[1]")
+        np.testing.assert_array_equal(f["c_msid"], np.arange(1, D.RODS_N_BODIES + 1))
+
+    def test_local_needs_format_local_for_custom_reader(self):
+        with pytest.raises(DumpFormatError, match="ITEM: NUMBER OF ATOMS"):
+            analysis.read(D.RODS_LOCAL, format="custom")
+
+
+# ------------------------------------------------------------------------- errors, warnings
+def test_truncated_last_frame_is_skipped_with_a_warning():
+    with pytest.warns(TruncatedFrameWarning, match="frame 3 .*timestep 23000"):
+        traj = analysis.read(D.SPHERES_TRUNCATED)
+    assert tuple(traj.timesteps) == D.SPHERES_TIMESTEPS[:3]
+    full = analysis.read(D.SPHERES)
+    for f, g in zip(traj, full, strict=False):
+        np.testing.assert_array_equal(f.positions(), g.positions())
+
+
+@pytest.mark.parametrize("cut", ["header", "line", "gzip"])
+def test_truncated_variants(tmp_path, cut):
+    text = open(D.SPHERES, "rb").read()
+    starts = [i for i in range(len(text)) if text.startswith(b"ITEM: TIMESTEP", i)]
+    if cut == "header":
+        data = text[:starts[5] + 40]
+    elif cut == "line":
+        data = text[:starts[5] + 2000]
+    else:
+        data = gzip.compress(text)[:-3000]
+    p = tmp_path / ("dump.cut.gz" if cut == "gzip" else "dump.cut")
+    p.write_bytes(data)
+    with pytest.warns(TruncatedFrameWarning):
+        traj = analysis.read(p)
+    n = len(traj)
+    assert n == (5 if cut != "gzip" else n)
+    assert n >= 1
+    for f in traj:
+        assert f.n == D.SPHERES_N
+
+
+def test_truncated_file_inside_a_pattern_is_last(tmp_path):
+    for p in D.SPHERES_FRAMES:
+        shutil.copy(p, tmp_path)
+    last = tmp_path / "dump.spheres_28000.txt"
+    last.write_bytes(last.read_bytes()[:5000])
+    with pytest.warns(TruncatedFrameWarning):
+        traj = analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+    assert tuple(traj.timesteps) == D.SPHERES_FRAME_TIMESTEPS[:-1]
+    first = tmp_path / "dump.spheres_20000.txt"
+    first.write_bytes(first.read_bytes()[:5000])
+    with pytest.raises(DumpFormatError, match="not the last file"):
+        analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+
+
+def _broken_copy(tmp_path, frame, row, new_line, gz=False):
+    lines = open(D.SPHERES, "rb").read().split(b"\n")
+    starts = [i for i, ln in enumerate(lines) if ln == b"ITEM: TIMESTEP"]
+    lineno = starts[frame] + 9 + row  # 0-based
+    lines[lineno] = new_line
+    data = b"\n".join(lines)
+    p = tmp_path / ("dump.broken.gz" if gz else "dump.broken")
+    p.write_bytes(gzip.compress(data) if gz else data)
+    return p, lineno + 1
+
+
+@pytest.mark.parametrize("gz", [False, True])
+@pytest.mark.parametrize(
+    "bad", [b"1 2 3", b"122 1 0.000644778 0.00097238 abc 1 0 0 1 1 1 1 1 1 1 1 1 1",
+            b"122 1 0.0006 0.0009 0.0008 1 0 0 1 1 1 1 1 1 1 1 1 1 7 7"],
+    ids=["too-few", "not-a-number", "too-many"])
+def test_malformed_line_names_file_frame_timestep_and_line(tmp_path, bad, gz):
+    path, line = _broken_copy(tmp_path, frame=4, row=17, new_line=bad, gz=gz)
+    traj = analysis.read(path)
+    traj[3]  # other frames stay readable
+    with pytest.raises(DumpFormatError) as err:
+        traj[4]
+    e = err.value
+    assert isinstance(e, ValueError)
+    assert (e.path, e.frame, e.timestep, e.line) == (str(path), 4, 24000, line)
+    msg = str(e)
+    assert str(path) in msg and "frame 4" in msg and "timestep 24000" in msg
+    assert f"line {line}" in msg
+
+
+def test_nan_and_long_numbers_take_the_general_path(tmp_path):
+    lines = open(D.SPHERES, "rb").read().split(b"\n")
+    cols = lines[8].split()[2:]
+    row = lines[9].split()
+    row[cols.index(b"vx")] = b"nan"
+    row[cols.index(b"x")] = b"0.00064477812345678912"
+    row[cols.index(b"y")] = b"9.7238e-400"
+    lines[9] = b" ".join(row)
+    p = tmp_path / "dump.nan"
+    p.write_bytes(b"\n".join(lines))
+    f = analysis.read(p)[0]
+    i = np.searchsorted(f["id"], int(row[0]))
+    assert np.isnan(f["vx"][i])
+    assert f["x"][i] == float("0.00064477812345678912")
+    assert f["y"][i] == 0.0
+
+
+def test_wrong_count_in_header(tmp_path):
+    text = open(D.SPHERES, "rb").read().replace(b"NUMBER OF ATOMS\n244", b"NUMBER OF ATOMS\n245", 2)
+    p = tmp_path / "dump.count"
+    p.write_bytes(text)
+    traj = analysis.read(p)
+    with pytest.raises(DumpFormatError, match="frame 0.*timestep 20000.*line 254"):
+        traj[0]
+
+
+def test_bad_header_fails_at_open(tmp_path):
+    text = open(D.SPHERES, "rb").read()
+    k = text.index(b"ITEM: TIMESTEP\n22000")
+    p = tmp_path / "dump.header"
+    p.write_bytes(text[:k] + text[k:].replace(b"22000", b"22x00", 1))
+    with pytest.raises(DumpFormatError, match="frame 2.*line 508.*not an integer"):
+        analysis.read(p)
+
+
+def test_triclinic_box_is_rejected_clearly(tmp_path):
+    text = open(D.SPHERES, "rb").read()
+    text = text.replace(b"ITEM: BOX BOUNDS pp pp fm\n0 0.012\n",
+                        b"ITEM: BOX BOUNDS xy xz yz pp pp fm\n0 0.012 0.001\n", 1)
+    p = tmp_path / "dump.tri"
+    p.write_bytes(text)
+    with pytest.raises(DumpFormatError, match="triclinic.*not supported") as err:
+        analysis.read(p)
+    assert err.value.line == 5 and err.value.frame == 0
+
+
+def test_unknown_format_lists_the_known_ones(tmp_path):
+    with pytest.raises(UnknownFormatError, match="known formats: custom, local, vtk"):
+        analysis.read(D.SPHERES, format="xyz")
+    p = tmp_path / "notes.txt"
+    p.write_text("hello\n")
+    with pytest.raises(ValueError, match="custom, local, vtk"):
+        analysis.read(p)
+
+
+def test_missing_files():
+    with pytest.raises(FileNotFoundError):
+        analysis.read("/nonexistent/dump.x")
+    with pytest.raises(FileNotFoundError, match="no file matches"):
+        analysis.read("/nonexistent/dump.*")
+
+
+def test_no_warning_on_complete_files():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert len(analysis.read(D.SPHERES)) == len(D.SPHERES_TIMESTEPS)
