@@ -1,4 +1,5 @@
-"""Reader tests for the text dumps: one base class of checks run on every format."""
+"""Reader tests: one base class of checks (ReaderChecks) run on every format: plain text,
+gzip, one file per frame, insertion, rods, dump local, legacy VTK and VTU."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import pytest
 
 import analysis
 from analysis.io import DumpFormatError, TruncatedFrameWarning, UnknownFormatError
+from analysis.io.vtk import MissingBoxWarning
 
 
 def independent_read(path):
@@ -409,3 +411,66 @@ def test_no_warning_on_complete_files():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert len(analysis.read(D.SPHERES)) == len(D.SPHERES_TIMESTEPS)
+
+
+# ------------------------------------------------------------------------------ VTK
+class VTKChecks(ReaderChecks):
+    timesteps = D.SPHERES_VTK_TIMESTEPS
+    n = D.SPHERES_N
+
+    def test_positions_agree_with_independent_reader(self, traj):
+        # VTK points are float32 of the double positions (the legacy ASCII file then rounds
+        # them to 6 digits, %g); the text dump has 6 digits (%g) of the double
+        text = {f.timestep: f for f in analysis.read(D.SPHERES)}
+        for f in traj:
+            g = text[f.timestep]
+            np.testing.assert_array_equal(f["id"], g["id"])
+            x = g.positions()
+            bound = 2 * _half_digit(x) + np.abs(x) * np.finfo(np.float32).eps
+            assert np.all(np.abs(f.positions() - x) <= bound)
+            v = np.column_stack([g[c] for c in ("vx", "vy", "vz")])
+            vv = np.column_stack([f[c] for c in ("vx", "vy", "vz")])
+            assert np.all(np.abs(vv - v) <= _half_digit(v) * 1.0001)
+            np.testing.assert_array_equal(f["radius"], g["radius"])
+            np.testing.assert_array_equal(f["type"], g["type"])
+            np.testing.assert_array_equal(f.box, g.box)
+
+    def test_columns(self, traj):
+        assert traj[0].columns == ("x", "y", "z", "id", "type", "vx", "vy", "vz", "radius")
+        assert traj[0].periodic == (False, False, False)
+
+    def test_column_selection_and_periodic_override(self):
+        traj = analysis.read(self.path, columns=["vx", "radius"], periodic=(True, True, False))
+        f = traj[0]
+        assert f.columns == ("id", "vx", "radius")
+        assert f.periodic == (True, True, False)
+        with pytest.raises(ValueError, match="available"):
+            analysis.read(self.path, columns=["c_nope"])
+
+
+class TestLegacyVTK(VTKChecks):
+    path = D.SPHERES_VTK_PATTERN
+
+
+class TestVTU(VTKChecks):
+    path = D.SPHERES_VTU_PATTERN
+
+
+def test_single_vtk_file_and_format_detection():
+    traj = analysis.read(D.SPHERES_VTU)
+    assert traj.format == "vtk" and len(traj) == 1 and traj[0].timestep == 20000
+
+
+def test_missing_bounding_box_warns(tmp_path):
+    shutil.copy(D.SPHERES_VTU, tmp_path)
+    with pytest.warns(MissingBoxWarning):
+        f = analysis.read(tmp_path / "spheres_20000.vtu")[0]
+    x = f.positions()
+    np.testing.assert_array_equal(f.box, np.column_stack([x.min(0), x.max(0)]))
+
+
+def test_broken_vtk_names_the_file(tmp_path):
+    p = tmp_path / "spheres_100.vtu"
+    p.write_text("<?xml version='1.0'?><VTKFile type='UnstructuredGrid'><oops")
+    with pytest.raises(DumpFormatError, match="spheres_100.vtu"):
+        analysis.read(p)
