@@ -1,0 +1,198 @@
+"""Packing fraction profiles with exact sphere–slab overlap volumes.
+
+The volume of a sphere (centre ``c``, radius ``R``) below the plane ``t`` is the spherical
+cap formula ``V(t) = π (R + s)² (2R − s) / 3`` with ``s = clip(t − c, −R, R)``, so the part of
+the sphere inside the slab ``lo <= t < hi`` is ``V(hi) − V(lo)`` — exact, with no
+discretisation.  A bin along the profile axis is the slab times the *cross-section*: the box
+extent (or the ``region`` bounds) along the two other axes.  Along those axes grains are
+selected by their centre (``lo <= centre < hi``), which counts every selected grain with its
+whole volume: unbiased for the mean density across the cross-section, and exact for a
+periodic lattice.  Along a periodic profile axis the images at ±L are included.
+
+Multisphere bodies: pass ``mol`` and every sphere is weighted by
+``V_body / Σ V_sphere`` of its body (:func:`analysis.observables.bodies.sphere_weights`), so a
+body counts once with its true (union) volume.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from analysis.observables._base import Observable, as_array
+from analysis.observables.bodies import sphere_weights
+
+__all__ = ["PackingProfile", "cap_volume_below", "slab_overlap"]
+
+_AXES = "xyz"
+
+
+def cap_volume_below(t, centre, radius):
+    """Volume of the sphere below the plane at coordinate ``t`` (spherical cap formula).
+
+    Parameters
+    ----------
+    t : array_like
+        Plane coordinate(s), broadcast against ``centre`` and ``radius``.
+    centre, radius : array_like
+        Sphere centre coordinate along the plane normal and radius.
+    """
+    r = np.asarray(radius, float)
+    s = np.clip(np.asarray(t, float) - np.asarray(centre, float), -r, r)
+    return np.pi * (r + s) ** 2 * (2.0 * r - s) / 3.0
+
+
+def slab_overlap(lo, hi, centre, radius):
+    """Exact volume of a sphere inside the slab ``lo <= t < hi``."""
+    return cap_volume_below(hi, centre, radius) - cap_volume_below(lo, centre, radius)
+
+
+class PackingProfile(Observable):
+    """Packing fraction in slabs along one axis, with exact overlap volumes.
+
+    Parameters
+    ----------
+    edges : array_like, shape (nbins + 1,)
+        Slab edges along ``axis`` (length unit of the dump).
+    axis : {0, 1, 2, "x", "y", "z"}
+        Profile axis (``"y"`` across the straight cell, ``"z"`` for height).
+    region : dict, optional
+        Bounds ``{axis: (lo, hi)}`` of the cross-section along the other axes (grains
+        selected by centre); missing axes use the box.
+    unit : str
+        Length unit for the column names.
+    chunk : int
+        Spheres per vectorised block (memory ~ chunk × nbins × 8 bytes).
+
+    Examples
+    --------
+    >>> phi = PackingProfile(edges, axis="y", region={"z": (z1, z2)}).compute(pos, rad, box)
+    >>> phi.profile
+    """
+
+    def __init__(self, edges, axis="y", region=None, unit="m", chunk=65536):
+        super().__init__()
+        self.edges = np.asarray(edges, float)
+        if self.edges.ndim != 1 or self.edges.size < 2 or not np.all(np.diff(self.edges) > 0):
+            raise ValueError("edges must be a 1-D strictly increasing array of >= 2 values")
+        self.axis = _axis(axis)
+        self.region = {}
+        for key, bounds in (region or {}).items():
+            ax = _axis(key)
+            if ax == self.axis:
+                raise ValueError(f"region must not bound the profile axis {_AXES[ax]}")
+            lo, hi = (float(b) for b in bounds)
+            if not lo < hi:
+                raise ValueError(f"region[{_AXES[ax]!r}] must be (lo, hi) with lo < hi")
+            self.region[ax] = (lo, hi)
+        self.unit = unit
+        self.chunk = int(chunk)
+
+    @property
+    def centres(self) -> np.ndarray:
+        """Slab centres, shape (nbins,)."""
+        return 0.5 * (self.edges[1:] + self.edges[:-1])
+
+    def compute(self, pos, radius, box, periodic=None, mol=None, volumes=None,
+                weights=None) -> PackingProfile:
+        """Packing fraction per slab.
+
+        Parameters
+        ----------
+        pos : array_like, shape (n, 3)
+            Sphere centres.
+        radius : array_like, shape (n,) or float
+            Sphere radii.
+        box : array_like, shape (3, 2)
+            Box bounds: the cross-section along axes not in ``region``, and the period.
+        periodic : sequence of 3 bool, optional
+        mol : array_like of int, shape (n,), optional
+            Body id per sphere for multisphere grains (see the module docstring).
+        volumes : float or dict, optional
+            Known body volume(s), passed to ``sphere_weights``.
+        weights : array_like, shape (n,), optional
+            Explicit per-sphere volume weights (overrides ``mol``).
+
+        Returns
+        -------
+        PackingProfile
+            self
+        """
+        pos = as_array(pos, "pos", (None, 3))
+        n = pos.shape[0]
+        radius = np.broadcast_to(np.asarray(radius, float), (n,)).copy()
+        if np.any(radius <= 0):
+            raise ValueError("radius must be > 0")
+        box = as_array(box, "box", (3, 2))
+        periodic = np.zeros(3, bool) if periodic is None else np.asarray(periodic, bool)
+        if weights is not None:
+            w = as_array(weights, "weights", (n,))
+        elif mol is not None:
+            w = sphere_weights(mol, pos, radius, box, periodic, volumes)
+        else:
+            w = np.ones(n)
+        area = 1.0
+        keep = np.ones(n, bool)
+        for ax in range(3):
+            if ax == self.axis:
+                continue
+            lo, hi = self.region.get(ax, tuple(box[ax]))
+            area *= hi - lo
+            if ax in self.region:
+                keep &= (pos[:, ax] >= lo) & (pos[:, ax] < hi)
+        c, r, w = pos[keep, self.axis], radius[keep], w[keep]
+        shifts = [0.0]
+        if periodic[self.axis]:
+            length = box[self.axis, 1] - box[self.axis, 0]
+            shifts = [0.0, -length, length]
+        solid = np.zeros(self.edges.size - 1)
+        for start in range(0, c.size, self.chunk):
+            cc, rr, ww = (a[start:start + self.chunk, None] for a in (c, r, w))
+            for sh in shifts:
+                below = cap_volume_below(self.edges[None, :], cc + sh, rr)
+                solid += (ww * np.diff(below, axis=1)).sum(axis=0)
+        volume = np.diff(self.edges) * area
+        self._set(phi=solid / volume, solid=solid, volume=volume, n=int(keep.sum()))
+        return self
+
+    def compute_frame(self, frame, mol=None, volumes=None) -> PackingProfile:
+        """:meth:`compute` on a reader frame; ``mol="mol"`` (or ``"id_multisphere"``) names
+        the body-id column for multisphere grains."""
+        body = frame[mol] if isinstance(mol, str) else mol
+        return self.compute(frame.positions(unwrapped=False), frame["radius"], frame.box,
+                            frame.periodic, mol=body, volumes=volumes)
+
+    @property
+    def phi(self) -> np.ndarray:
+        """Packing fraction per slab, shape (nbins,)."""
+        return self._get("phi")
+
+    @property
+    def solid_volume(self) -> np.ndarray:
+        """Grain volume inside each slab (length³)."""
+        return self._get("solid")
+
+    @property
+    def n_spheres(self) -> int:
+        """Spheres selected by the region."""
+        return self._get("n")
+
+    @property
+    def profile(self) -> pd.DataFrame:
+        """Table with the slab centre, its width and the packing fraction."""
+        ax = _AXES[self.axis]
+        return pd.DataFrame({
+            f"{ax} [{self.unit}]": self.centres,
+            f"width [{self.unit}]": np.diff(self.edges),
+            "phi [1]": self.phi,
+        })
+
+
+def _axis(axis) -> int:
+    if isinstance(axis, str):
+        if axis not in _AXES:
+            raise ValueError(f"axis must be one of 'x', 'y', 'z' or 0, 1, 2, got {axis!r}")
+        return _AXES.index(axis)
+    if axis not in (0, 1, 2):
+        raise ValueError(f"axis must be one of 'x', 'y', 'z' or 0, 1, 2, got {axis!r}")
+    return int(axis)
