@@ -16,7 +16,12 @@ from analysis.observables.orientation import (
     axes_from_spheres,
     cylinder_tangent,
 )
-from analysis.observables.packing import PackingProfile, cap_volume_below, slab_overlap
+from analysis.observables.packing import (
+    PackingProfile,
+    RadialPackingProfile,
+    cap_volume_below,
+    slab_overlap,
+)
 from analysis.observables.profiles import (
     CylinderProfile,
     StraightProfile,
@@ -34,6 +39,7 @@ __all__ = [
     "Nematic",
     "NotComputedError",
     "PackingProfile",
+    "RadialPackingProfile",
     "RelaxFit",
     "StraightProfile",
     "axes_from_inertia",

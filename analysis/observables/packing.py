@@ -9,6 +9,12 @@ selected by their centre (``lo <= centre < hi``), which counts every selected gr
 whole volume: unbiased for the mean density across the cross-section, and exact for a
 periodic lattice.  Along a periodic profile axis the images at ±L are included.
 
+Cylindrical cell: :class:`RadialPackingProfile` bins the distance ``ρ`` from the vertical axis
+in annuli ``r1 <= ρ < r2`` of volume ``π (r2² − r1²) Δz``; the overlap of a sphere with an
+annulus is taken as its slab overlap along the radial direction (the annulus treated as flat),
+which conserves every sphere's volume exactly and errs by O((R/ρ)²) per shell — documented
+as an approximation, not exact, near the axis.
+
 Multisphere bodies: pass ``mol`` and every sphere is weighted by
 ``V_body / Σ V_sphere`` of its body (:func:`analysis.observables.bodies.sphere_weights`), so a
 body counts once with its true (union) volume.
@@ -22,7 +28,7 @@ import pandas as pd
 from analysis.observables._base import Observable, as_array
 from analysis.observables.bodies import sphere_weights
 
-__all__ = ["PackingProfile", "cap_volume_below", "slab_overlap"]
+__all__ = ["PackingProfile", "RadialPackingProfile", "cap_volume_below", "slab_overlap"]
 
 _AXES = "xyz"
 
@@ -196,3 +202,68 @@ def _axis(axis) -> int:
     if axis not in (0, 1, 2):
         raise ValueError(f"axis must be one of 'x', 'y', 'z' or 0, 1, 2, got {axis!r}")
     return int(axis)
+
+
+class RadialPackingProfile(PackingProfile):
+    """Packing fraction in annuli about a vertical axis (cylindrical cell).
+
+    Parameters
+    ----------
+    edges : array_like, shape (nbins + 1,)
+        Annulus radii (>= 0, increasing).
+    centre : (float, float)
+        Position (x, y) of the axis.
+    z_range : (float, float), optional
+        Height window (grains selected by centre); the box z extent by default.
+    unit, chunk
+        As in :class:`PackingProfile`.
+    """
+
+    def __init__(self, edges, centre=(0.0, 0.0), z_range=None, unit="m", chunk=65536):
+        region = None if z_range is None else {"z": z_range}
+        super().__init__(edges, axis="x", region=None, unit=unit, chunk=chunk)
+        if self.edges[0] < 0:
+            raise ValueError("edges of a radial profile must be >= 0")
+        self.centre = np.asarray(centre, float)
+        if self.centre.shape != (2,):
+            raise ValueError(f"centre must be (x, y), got {centre!r}")
+        self.z_range = None if region is None else tuple(float(v) for v in z_range)
+        if self.z_range is not None and not self.z_range[0] < self.z_range[1]:
+            raise ValueError(f"z_range must be (z_lo, z_hi) with z_lo < z_hi, got {z_range!r}")
+
+    def compute(self, pos, radius, box, periodic=None, mol=None, volumes=None,
+                weights=None) -> RadialPackingProfile:
+        """Packing fraction per annulus; arguments as in :meth:`PackingProfile.compute`."""
+        pos = as_array(pos, "pos", (None, 3))
+        n = pos.shape[0]
+        radius = np.broadcast_to(np.asarray(radius, float), (n,)).copy()
+        if np.any(radius <= 0):
+            raise ValueError("radius must be > 0")
+        box = as_array(box, "box", (3, 2))
+        if weights is not None:
+            w = as_array(weights, "weights", (n,))
+        elif mol is not None:
+            w = sphere_weights(mol, pos, radius, box, periodic, volumes)
+        else:
+            w = np.ones(n)
+        zlo, zhi = self.z_range if self.z_range is not None else tuple(box[2])
+        keep = (pos[:, 2] >= zlo) & (pos[:, 2] < zhi)
+        rho = np.hypot(pos[keep, 0] - self.centre[0], pos[keep, 1] - self.centre[1])
+        r, w = radius[keep], w[keep]
+        solid = np.zeros(self.edges.size - 1)
+        for start in range(0, rho.size, self.chunk):
+            cc, rr, ww = (a[start:start + self.chunk, None] for a in (rho, r, w))
+            below = cap_volume_below(self.edges[None, :], cc, rr)
+            solid += (ww * np.diff(below, axis=1)).sum(axis=0)
+        volume = np.pi * np.diff(self.edges**2) * (zhi - zlo)
+        self._set(phi=solid / volume, solid=solid, volume=volume, n=int(keep.sum()))
+        return self
+
+    @property
+    def profile(self) -> pd.DataFrame:
+        """Table with the annulus centre, its width and the packing fraction."""
+        return pd.DataFrame({
+            f"r [{self.unit}]": self.centres,
+            f"width [{self.unit}]": np.diff(self.edges),
+            "phi [1]": self.phi,
+        })

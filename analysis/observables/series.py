@@ -1,0 +1,458 @@
+"""A whole run: zone profiles, w(γ), density(γ), S(γ) and Θ_av(γ) from a trajectory.
+
+:class:`ShearSeries` walks a trajectory once (consecutive frames, optionally every k-th) and
+
+1. bins the incremental displacement of every frame pair (surface layer, and horizontal
+   slices) and fits the erf zone profile to each (w, y0 per pair);
+2. fits the *stationary zone* ``(y0_s, w_s)`` to the surface profile averaged over the last
+   ``stationary_fraction`` of the pairs (or takes it from ``params.stationary_zone``);
+3. accumulates the strain γ with :func:`cumulative_strain` (zone strain of the cumulative
+   displacement profile); a pair is placed at the strain of its midpoint;
+4. per frame: the packing fraction profile across the cell in ``density_z`` and its value in
+   the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4);
+   for multisphere grains the rod axes, and S, Θ_av of the rods whose centre lies in the zone
+   centre region and in ``density_z``;
+5. fits the exponential relaxation of w, density, S and Θ_av against γ.
+
+Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+import pandas as pd
+
+from analysis.observables._base import Observable
+from analysis.observables.orientation import Nematic, axes_from_spheres, cylinder_tangent
+from analysis.observables.packing import PackingProfile, RadialPackingProfile
+from analysis.observables.profiles import (
+    CylinderProfile,
+    StraightProfile,
+    cumulative_strain,
+    fit_zone,
+    frame_column,
+)
+from analysis.observables.relax import RelaxFit, fit_relaxation
+
+__all__ = ["CellParams", "ShearSeries", "RUN_JSON_KEYS"]
+
+#: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
+RUN_JSON_KEYS = {
+    "geometry": "'straight' or 'cylinder'",
+    "d": "grain diameter [m] (sphere diameter, or rod diameter for multisphere rods)",
+    "timestep": "DEM timestep [s]",
+    "slider_speed": "straight cell: speed of the moving slider relative to the fixed one [m/s]",
+    "fixed_speed": "straight cell: speed of the 'fixed' side along x [m/s] (default 0)",
+    "omega": "cylindrical cell: angular velocity of the bottom disk [rad/s] (sign = sense)",
+    "axis": "cylindrical cell: [x, y] of the vertical axis [m] (default: box centre)",
+    "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
+    "dumps": "dump file or glob pattern, relative to the run directory",
+}
+
+
+@dataclass
+class CellParams:
+    """What the analysis must know about a run that a dump does not carry.
+
+    Attributes
+    ----------
+    geometry : {"straight", "cylinder"}
+    d : float
+        Grain diameter [m].
+    timestep : float
+        DEM timestep [s].
+    slider_speed : float, optional
+        Straight cell: relative slider speed [m/s].
+    omega : float, optional
+        Cylindrical cell: disk angular velocity [rad/s].
+    fixed_speed : float
+        Straight cell: x-speed of the fixed side [m/s].
+    axis : (float, float), optional
+        Cylindrical cell axis [m]; the box centre when None.
+    z_bottom : float, optional
+        Cell bottom [m]; the lowest grain bottom of the first frame when None.
+    bin_width : float
+        Profile bin width [d].
+    surface_depth : float
+        Surface-layer depth [d].
+    slices : list of (float, float)
+        Horizontal slices (z_lo, z_hi) above the bottom [d].
+    zone_halfwidth : float
+        Half width of the zone-centre region for density and rod order [d] (paper: 2).
+    density_z : (float, float), optional
+        Height window above the bottom for density and rod order [d]; default from 2 d above
+        the bottom to 2 d below the median surface height of the first frame.
+    stationary_fraction : float
+        Fraction of the last pairs averaged for the stationary zone, in (0, 1].
+    stationary_zone : (float, float), optional
+        (y0_s, w_s) [m] given explicitly instead of fitted.
+    every : int
+        Use every k-th frame.
+    """
+
+    geometry: str
+    d: float
+    timestep: float
+    slider_speed: float | None = None
+    omega: float | None = None
+    fixed_speed: float = 0.0
+    axis: tuple[float, float] | None = None
+    z_bottom: float | None = None
+    bin_width: float = 1.0
+    surface_depth: float = 1.5
+    slices: list = field(default_factory=list)
+    zone_halfwidth: float = 2.0
+    density_z: tuple[float, float] | None = None
+    stationary_fraction: float = 1.0 / 3.0
+    stationary_zone: tuple[float, float] | None = None
+    every: int = 1
+
+    def __post_init__(self):
+        if self.geometry not in ("straight", "cylinder"):
+            raise ValueError(f"geometry must be 'straight' or 'cylinder', got {self.geometry!r}")
+        for name in ("d", "timestep", "bin_width", "surface_depth", "zone_halfwidth"):
+            v = getattr(self, name)
+            if v is None or not (math.isfinite(float(v)) and float(v) > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if self.geometry == "straight":
+            if self.slider_speed is None or not self.slider_speed != 0:
+                raise ValueError("slider_speed [m/s] must be given and != 0 for the straight "
+                                 "cell (--slider-speed, or run.json 'slider_speed')")
+        elif self.omega is None or not self.omega != 0:
+            raise ValueError("omega [rad/s] must be given and != 0 for the cylindrical cell "
+                             "(--omega, or run.json 'omega')")
+        if not 0 < self.stationary_fraction <= 1:
+            raise ValueError(f"stationary_fraction must lie in (0, 1], got "
+                             f"{self.stationary_fraction}")
+        if int(self.every) < 1:
+            raise ValueError(f"every must be an integer >= 1, got {self.every}")
+        for lo, hi in self.slices:
+            if not lo < hi:
+                raise ValueError(f"slices must be (z_lo, z_hi) with z_lo < z_hi, got {(lo, hi)}")
+        if self.density_z is not None and not self.density_z[0] < self.density_z[1]:
+            raise ValueError(f"density_z must be (z_lo, z_hi) with z_lo < z_hi, got "
+                             f"{self.density_z}")
+        if self.stationary_zone is not None and not self.stationary_zone[1] > 0:
+            raise ValueError(f"stationary_zone must be (y0, w) with w > 0, got "
+                             f"{self.stationary_zone}")
+
+    @classmethod
+    def from_mapping(cls, data: dict, **overrides) -> CellParams:
+        """Build from a ``run.json`` mapping (keys :data:`RUN_JSON_KEYS`, unknown keys
+        ignored) with explicit values (not None) in ``overrides`` taking precedence."""
+        names = {f.name for f in fields(cls)}
+        merged = {k: v for k, v in data.items() if k in names}
+        if "d" not in merged and "grain_diameter" in data:
+            merged["d"] = data["grain_diameter"]
+        merged.update({k: v for k, v in overrides.items() if v is not None})
+        missing = [k for k in ("geometry", "d", "timestep") if k not in merged]
+        if missing:
+            raise ValueError(f"missing run parameters {missing}: give them as options or in "
+                             f"run.json")
+        return cls(**merged)
+
+    def as_dict(self) -> dict:
+        """Plain dict (JSON-serialisable)."""
+        return asdict(self)
+
+
+class ShearSeries(Observable):
+    """Profiles, widths, strain, density and rod order of a whole run.
+
+    Parameters
+    ----------
+    params : CellParams
+
+    Examples
+    --------
+    >>> series = ShearSeries(CellParams("straight", d=2e-3, timestep=1e-5,
+    ...                                 slider_speed=0.02)).compute(analysis.read("dump.*"))
+    >>> series.widths, series.density, series.relaxation
+    """
+
+    def __init__(self, params: CellParams):
+        super().__init__()
+        self.params = params
+
+    # ------------------------------------------------------------------ compute
+    def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None
+                ) -> ShearSeries:
+        """Analyse every (every-th) frame of ``trajectory``.
+
+        Parameters
+        ----------
+        trajectory : sequence of frames
+            ``analysis.read(...)`` result; frames need ``id``, positions and ``radius``
+            (``mol`` or ``id_multisphere`` for rods).
+        progress : callable, optional
+            Wraps the frame iterable (e.g. ``tqdm``) to show progress.
+
+        Raises
+        ------
+        ValueError
+            Fewer than two frames, missing columns, or no stationary zone could be fitted.
+        """
+        p = self.params
+        frames = trajectory[:: int(p.every)] if p.every > 1 else trajectory
+        n_frames = len(frames)
+        if n_frames < 2:
+            raise ValueError(f"need at least 2 frames for displacement profiles, got {n_frames}")
+        it = iter(progress(frames) if progress else frames)
+        first = next(it)
+        self._setup(first)
+        prev = first
+        frame_rows = [self._frame_observables(first)]
+        pair_rows, increments = [], []
+        profiles: dict[str, list] = {name: [] for name in self._layers}
+        for frame in it:
+            pair_rows.append(self._pair(prev, frame, profiles, increments))
+            frame_rows.append(self._frame_observables(frame))
+            prev = frame
+        self._conclude(pair_rows, frame_rows, profiles, increments)
+        return self
+
+    def _setup(self, frame) -> None:
+        p = self.params
+        d = p.d
+        box = frame.box
+        rad = frame_column(frame, "radius")
+        if rad is None:
+            raise ValueError(f"the dump needs a 'radius' column; columns: {frame.columns}")
+        pos = frame.positions()
+        self.z_bottom = float(p.z_bottom) if p.z_bottom is not None else float(
+            np.min(pos[:, 2] - rad))
+        if p.geometry == "straight":
+            lo, hi = box[1]
+            self.axis_xy = None
+        else:
+            self.axis_xy = tuple(p.axis) if p.axis is not None else (
+                float(box[0].mean()), float(box[1].mean()))
+            reach = min(self.axis_xy[0] - box[0, 0], box[0, 1] - self.axis_xy[0],
+                        self.axis_xy[1] - box[1, 0], box[1, 1] - self.axis_xy[1])
+            lo, hi = 0.0, reach
+        width = p.bin_width * d
+        nb = max(2, int(round((hi - lo) / width)))
+        self.edges = np.linspace(lo, hi, nb + 1)
+        self.fine_edges = np.linspace(lo, hi, 4 * nb + 1)
+        cls = StraightProfile if p.geometry == "straight" else CylinderProfile
+        extra = {} if p.geometry == "straight" else {"centre": self.axis_xy}
+        self._layers = {"surface": cls(self.edges, depth=p.surface_depth * d, **extra)}
+        for lo_d, hi_d in p.slices:
+            name = f"slice {lo_d:g}-{hi_d:g} d"
+            self._layers[name] = cls(self.edges, layer="slice", z_range=(
+                self.z_bottom + lo_d * d, self.z_bottom + hi_d * d), **extra)
+        if p.density_z is not None:
+            self.density_z = (self.z_bottom + p.density_z[0] * d,
+                              self.z_bottom + p.density_z[1] * d)
+        else:
+            surface = float(np.median(
+                _top_surface(pos, rad, self.fine_edges, p.geometry, self.axis_xy)))
+            self.density_z = (self.z_bottom + 2 * d, surface - 2 * d)
+            if not self.density_z[0] < self.density_z[1]:
+                self.density_z = (self.z_bottom, surface)
+        if p.geometry == "straight":
+            self._packing = PackingProfile(self.fine_edges, axis="y",
+                                           region={"z": self.density_z})
+        else:
+            self._packing = RadialPackingProfile(self.fine_edges, centre=self.axis_xy,
+                                                 z_range=self.density_z)
+        self.mol_column = next((c for c in ("mol", "id_multisphere")
+                                if frame_column(frame, c) is not None), None)
+
+    def _pair(self, f0, f1, profiles, increments) -> dict:
+        p = self.params
+        dt = (f1.timestep - f0.timestep) * p.timestep
+        if dt <= 0:
+            raise ValueError(f"frames must have increasing timesteps, got {f0.timestep} then "
+                             f"{f1.timestep}")
+        drive = (p.slider_speed if p.geometry == "straight" else p.omega) * dt
+        row = {"timestep0": f0.timestep, "timestep1": f1.timestep, "drive": drive}
+        for name, prof in self._layers.items():
+            prof.compute_frames(f0, f1, drive)
+            u = prof.displacement
+            if p.geometry == "straight" and p.fixed_speed:
+                u = u - p.fixed_speed * dt
+                drive_rel = drive - p.fixed_speed * dt
+                d_norm, d_err = u / drive_rel, prof.displacement_err / abs(drive_rel)
+            else:
+                d_norm, d_err = prof.normalised, prof.normalised_err
+            fit = fit_zone(prof.centres, d_norm, d_err)
+            profiles[name].append((d_norm, d_err, u, prof.count))
+            if name == "surface":
+                increments.append(u)
+            row.update({f"{name}: w": fit.w, f"{name}: w_err": fit.w_err,
+                        f"{name}: y0": fit.y0, f"{name}: y0_err": fit.y0_err,
+                        f"{name}: ok": fit.ok, f"{name}: reason": fit.reason,
+                        f"{name}: n": prof.n_grains})
+        return row
+
+    def _frame_observables(self, frame) -> dict:
+        pos = frame.positions()
+        rad = frame["radius"]
+        mol = frame[self.mol_column] if self.mol_column else None
+        phi = self._packing.compute(pos, rad, frame.box, frame.periodic, mol=mol).phi.copy()
+        row = {"timestep": frame.timestep, "phi_profile": phi, "rods": None}
+        if mol is not None:
+            bodies, centres, axes = axes_from_spheres(mol, pos, frame.box, frame.periodic)
+            if np.any(np.isfinite(axes[:, 0])):
+                row["rods"] = (centres, axes)
+        return row
+
+    def _conclude(self, pair_rows, frame_rows, profiles, increments) -> None:
+        p = self.params
+        d = p.d
+        x = 0.5 * (self.edges[1:] + self.edges[:-1])
+        n_pairs = len(pair_rows)
+        if p.stationary_zone is not None:
+            y0_s, w_s = (float(v) for v in p.stationary_zone)
+            stat_fit = None
+        else:
+            k0 = n_pairs - max(1, int(round(p.stationary_fraction * n_pairs)))
+            stack = np.array([prof[0] for prof in profiles["surface"][k0:]])
+            with np.errstate(invalid="ignore"):
+                mean = np.nanmean(stack, axis=0) if stack.size else stack
+                sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
+                       if len(stack) > 1 else None)
+            stat_fit = fit_zone(x, mean, sem if sem is not None and np.all(
+                np.isfinite(sem) & (sem > 0)) else None)
+            if not stat_fit.ok:
+                raise ValueError(f"no stationary zone in the surface profile averaged over the "
+                                 f"last {n_pairs - k0} pairs ({stat_fit.reason}); pass "
+                                 f"--stationary-zone Y0 W")
+            y0_s, w_s = stat_fit.y0, stat_fit.w
+        gamma = cumulative_strain(x, np.array(increments), y0_s, w_s, p.geometry)
+        gamma_frames = np.concatenate([[0.0], gamma])
+        gamma_pairs = 0.5 * (gamma_frames[1:] + gamma_frames[:-1])
+        widths = pd.DataFrame(pair_rows)
+        widths.insert(2, "gamma [1]", gamma_pairs)
+        coord = "y" if p.geometry == "straight" else "r"
+        du = "m" if p.geometry == "straight" else "rad"
+        prof_rows = []
+        for name, items in profiles.items():
+            for k, (dn, de, u, n) in enumerate(items):
+                prof_rows.append(pd.DataFrame({
+                    "pair": k, "layer": name, "gamma [1]": gamma_pairs[k],
+                    f"{coord} [m]": x, "D [1]": dn, "D_err [1]": de, f"u [{du}]": u,
+                    "n [1]": n}))
+        profile_table = pd.concat(prof_rows, ignore_index=True)
+        # density: zone-centre value from overlap-weighted fine bins
+        fine = 0.5 * (self.fine_edges[1:] + self.fine_edges[:-1])
+        lo, hi = y0_s - p.zone_halfwidth * d, y0_s + p.zone_halfwidth * d
+        overlap = np.clip(np.minimum(self.fine_edges[1:], hi)
+                          - np.maximum(self.fine_edges[:-1], lo), 0, None)
+        if self._packing.__class__ is RadialPackingProfile:
+            overlap = overlap * fine  # annulus volume ∝ r dr
+        if overlap.sum() <= 0:
+            raise ValueError(f"the zone centre region [{lo:g}, {hi:g}] lies outside the cell")
+        phi_prof = np.array([r["phi_profile"] for r in frame_rows])
+        density = pd.DataFrame({
+            "timestep": [r["timestep"] for r in frame_rows],
+            "gamma [1]": gamma_frames,
+            "phi_zone [1]": phi_prof @ overlap / overlap.sum(),
+        })
+        density_profiles = pd.DataFrame(phi_prof.T, columns=[
+            f"phi [1] @ gamma={g:.4g}" for g in gamma_frames])
+        density_profiles.insert(0, f"{coord} [m]", fine)
+        order = None
+        if any(r["rods"] is not None for r in frame_rows):
+            rows = []
+            for r, g in zip(frame_rows, gamma_frames, strict=True):
+                rows.append(self._order_row(r, g, lo, hi))
+            order = pd.DataFrame(rows)
+        # unweighted: the scatter of w between pairs exceeds the per-fit errors, so the
+        # parameter errors are scaled by the residuals (curve_fit absolute_sigma=False)
+        relax = {"w [m]": fit_relaxation(widths["gamma [1]"], widths["surface: w"]),
+                 "phi_zone [1]": fit_relaxation(density["gamma [1]"], density["phi_zone [1]"])}
+        if order is not None:
+            relax["S [1]"] = fit_relaxation(order["gamma [1]"], order["S [1]"])
+            relax["theta_av [deg]"] = fit_relaxation(order["gamma [1]"],
+                                                     order["theta_av [deg]"])
+        self._set(widths=widths, profiles=profile_table, density=density,
+                  density_profiles=density_profiles, order=order, relax=relax,
+                  stationary=(y0_s, w_s), stationary_fit=stat_fit, gamma=gamma_frames,
+                  n_frames=len(frame_rows))
+
+    def _order_row(self, row, gamma, lo, hi) -> dict:
+        base = {"timestep": row["timestep"], "gamma [1]": gamma}
+        empty = {"S [1]": np.nan, "theta_av [deg]": np.nan, "theta_mean [deg]": np.nan,
+                 "n_rods [1]": 0}
+        if row["rods"] is None:
+            return base | empty
+        centres, axes = row["rods"]
+        if self.params.geometry == "straight":
+            c = centres[:, 1]
+            flow = np.array([1.0, 0.0, 0.0])
+        else:
+            c = np.hypot(centres[:, 0] - self.axis_xy[0], centres[:, 1] - self.axis_xy[1])
+            flow = None
+        sel = ((c >= lo) & (c < hi) & (centres[:, 2] >= self.density_z[0])
+               & (centres[:, 2] < self.density_z[1]) & np.isfinite(axes[:, 0]))
+        if sel.sum() < 1:
+            return base | empty
+        if flow is None:
+            flow = cylinder_tangent(centres[sel], self.axis_xy)
+        nem = Nematic().compute(axes[sel], flow=flow)
+        return base | {"S [1]": nem.S, "theta_av [deg]": nem.theta_av,
+                       "theta_mean [deg]": nem.theta_mean, "n_rods [1]": nem.n_rods}
+
+    # ------------------------------------------------------------------ results
+    @property
+    def widths(self) -> pd.DataFrame:
+        """Per frame pair: timesteps, γ at the pair midpoint, and per layer w, y0, errors,
+        the fit flag and reason, grains used."""
+        return self._get("widths")
+
+    @property
+    def profiles(self) -> pd.DataFrame:
+        """Long table of all normalised profiles (pair, layer, γ, coordinate, D, D_err, u, n)."""
+        return self._get("profiles")
+
+    @property
+    def density(self) -> pd.DataFrame:
+        """Per frame: timestep, γ, packing fraction in the zone centre."""
+        return self._get("density")
+
+    @property
+    def density_profiles(self) -> pd.DataFrame:
+        """Packing fraction profile across the cell (fine bins), one column per frame."""
+        return self._get("density_profiles")
+
+    @property
+    def order(self) -> pd.DataFrame | None:
+        """Per frame: timestep, γ, S, Θ_av, Θ_mean, rods used; None without multisphere."""
+        return self._get("order")
+
+    @property
+    def relaxation(self) -> dict[str, RelaxFit]:
+        """Exponential relaxation fits against γ, keyed by quantity."""
+        return self._get("relax")
+
+    @property
+    def relaxation_table(self) -> pd.DataFrame:
+        """The relaxation fits as a table (one row per quantity)."""
+        return pd.DataFrame([{"quantity": k} | asdict(v) for k, v in self.relaxation.items()])
+
+    @property
+    def stationary_zone(self) -> tuple[float, float]:
+        """(y0_s, w_s) [m] used for γ."""
+        return self._get("stationary")
+
+    @property
+    def gamma(self) -> np.ndarray:
+        """γ at each analysed frame (0 at the first)."""
+        return self._get("gamma")
+
+
+def _top_surface(pos, rad, edges, geometry, axis_xy):
+    from analysis.observables.profiles import surface_height
+
+    if geometry == "straight":
+        coord = pos[:, 1]
+    else:
+        coord = np.hypot(pos[:, 0] - axis_xy[0], pos[:, 1] - axis_xy[1])
+    h = surface_height(coord, pos[:, 2], rad, edges)
+    return h[np.isfinite(h)]
