@@ -13,6 +13,7 @@ from analysis.observables.bodies import body_volume, chain_volume, group_bodies,
 from analysis.observables.orientation import (
     Nematic,
     axes_from_inertia,
+    axes_from_local_frame,
     axes_from_spheres,
     cylinder_tangent,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "RelaxFit",
     "StraightProfile",
     "axes_from_inertia",
+    "axes_from_local_frame",
     "axes_from_spheres",
     "binned_mean",
     "body_volume",

@@ -30,7 +30,13 @@ import pandas as pd
 from analysis.observables._base import Observable, as_array
 from analysis.observables.bodies import group_bodies
 
-__all__ = ["Nematic", "axes_from_inertia", "axes_from_spheres", "cylinder_tangent"]
+__all__ = [
+    "Nematic",
+    "axes_from_inertia",
+    "axes_from_local_frame",
+    "axes_from_spheres",
+    "cylinder_tangent",
+]
 
 
 def axes_from_spheres(mol, pos, box=None, periodic=None):
@@ -90,6 +96,42 @@ def axes_from_inertia(ex, ey, ez, inertia):
     pick = np.argmin(inertia, axis=1)
     u = e[np.arange(e.shape[0]), pick]
     return u / np.linalg.norm(u, axis=1, keepdims=True)
+
+
+def axes_from_local_frame(frame, ex="c_msex", ey="c_msey", ez="c_msez", inertia="c_msi",
+                          body_id="c_msid", xcm="c_msx"):
+    """Body ids, centres and rod axes from a ``dump local`` frame of ``compute multisphere``.
+
+    Parameters
+    ----------
+    frame : Frame
+        One frame of ``analysis.read(path, format="local")``.
+    ex, ey, ez, inertia, xcm : str
+        Names of the per-body vector computes (``ex_space``, ``ey_space``, ``ez_space``,
+        ``inertia``, ``xcm``); the columns are ``NAME[1]``, ``NAME[2]``, ``NAME[3]``.
+    body_id : str
+        Column of ``compute multisphere property id_multisphere``.
+
+    Returns
+    -------
+    bodies : numpy.ndarray of int, shape (nb,)
+    centres : numpy.ndarray, shape (nb, 3)
+    axes : numpy.ndarray, shape (nb, 3)
+    """
+    def vec(name):
+        try:
+            return np.column_stack([frame[f"{name}[{k}]"] for k in (1, 2, 3)])
+        except KeyError as exc:
+            raise ValueError(f"dump local has no vector {name!r} ({name}[1..3]); columns: "
+                             f"{', '.join(frame.columns)}") from exc
+
+    axes = axes_from_inertia(vec(ex), vec(ey), vec(ez), vec(inertia))
+    try:
+        ids = np.asarray(frame[body_id]).astype(np.int64)
+    except KeyError as exc:
+        raise ValueError(f"dump local has no body-id column {body_id!r}") from exc
+    order = np.argsort(ids)
+    return ids[order], vec(xcm)[order], axes[order]
 
 
 def cylinder_tangent(centres, axis_xy=(0.0, 0.0)):

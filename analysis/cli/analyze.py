@@ -1,0 +1,142 @@
+"""``splitbottom analyze``: zone profiles, w(γ), density(γ), S(γ) and Θ_av(γ) of a run.
+
+The target is a dump (file or glob pattern) or a run directory.  Run parameters come from a
+``run.json`` in the run directory (or beside the dump) — keys listed by
+``splitbottom analyze --help-keys`` — and explicit options override them, so dumps from any
+input script work with options alone.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+from pathlib import Path
+
+#: Dump names tried in a run directory when run.json has no "dumps" key.
+DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
+
+
+def _find_inputs(target: str):
+    """(dump path or pattern, run.json mapping, default output dir) for the target."""
+    path = Path(target)
+    if path.is_dir():
+        run_json = path / "run.json"
+        meta = json.loads(run_json.read_text()) if run_json.exists() else {}
+        if "dumps" in meta:
+            dumps = str(path / meta["dumps"])
+            if not glob.glob(dumps):
+                raise FileNotFoundError(f"run.json 'dumps' = {meta['dumps']!r} matches no file "
+                                        f"in {path}")
+        else:
+            dumps = None
+            for pattern in DEFAULT_DUMP_PATTERNS:
+                hits = sorted(p for p in glob.glob(str(path / pattern))
+                              if Path(p).is_file() and "local" not in Path(p).name)
+                if len(hits) == 1:
+                    dumps = hits[0]
+                    break
+                if len(hits) > 1:
+                    dumps = str(path / pattern)
+                    break
+            if dumps is None:
+                raise FileNotFoundError(f"no dump file in {path} (tried "
+                                        f"{', '.join(DEFAULT_DUMP_PATTERNS)}); give run.json "
+                                        f"'dumps' or the dump path")
+        return dumps, meta, path / "analysis"
+    first = sorted(glob.glob(target))
+    if not first:
+        raise FileNotFoundError(f"{target}: no such file or pattern")
+    run_json = Path(first[0]).parent / "run.json"
+    meta = json.loads(run_json.read_text()) if run_json.exists() else {}
+    return target, meta, Path(first[0]).parent / "analysis"
+
+
+def _analyze(args) -> int:
+    from tqdm import tqdm
+
+    from analysis.io import read
+    from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
+    from analysis.report import write_report
+
+    if args.help_keys:
+        for key, text in RUN_JSON_KEYS.items():
+            print(f"{key:<14} {text}")
+        return 0
+    if args.target is None:
+        raise ValueError("give a dump file, a dump pattern or a run directory")
+    dumps, meta, default_out = _find_inputs(args.target)
+    params = CellParams.from_mapping(
+        meta,
+        geometry=args.geometry, d=args.d, timestep=args.timestep,
+        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
+        axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
+        bin_width=args.bin_width, surface_depth=args.surface_depth,
+        slices=[tuple(s) for s in args.slice] if args.slice else None,
+        zone_halfwidth=args.zone_halfwidth,
+        density_z=tuple(args.density_z) if args.density_z else None,
+        stationary_fraction=args.stationary_fraction,
+        stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
+        every=args.every,
+    )
+    traj = read(dumps, format=args.format)
+    out = Path(args.out) if args.out else default_out
+    n = len(traj[:: params.every]) if params.every > 1 else len(traj)
+
+    def progress(frames):
+        return tqdm(frames, total=n, desc="frames", unit="frame", disable=args.no_progress)
+
+    series = ShearSeries(params).compute(traj, progress=progress)
+    files = write_report(series, out)
+    y0_s, w_s = series.stationary_zone
+    d = params.d
+    print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
+    print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
+          f"final strain γ = {series.gamma[-1]:.4g}")
+    for name, fit in series.relaxation.items():
+        if fit.ok:
+            print(f"γc[{name}] = {fit.gamma_c:.4g} ± {fit.gamma_c_err:.2g} "
+                  f"(x0 = {fit.x0:.4g}, x∞ = {fit.x_inf:.4g})")
+        else:
+            print(f"γc[{name}]: no fit ({fit.reason})")
+    print(f"wrote {len(files)} files to {out}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "analyze",
+        help="profiles, zone width, strain, density and rod order of a dump or run directory",
+        description=__doc__,
+    )
+    p.add_argument("target", nargs="?", metavar="DUMP_OR_RUN_DIR",
+                   help="dump file, glob pattern (quote it) or run directory")
+    p.add_argument("-o", "--out", help="output directory (default: <run dir>/analysis)")
+    p.add_argument("--format", help="dump format (default: detected)")
+    p.add_argument("--help-keys", action="store_true", help="list the run.json keys and exit")
+    g = p.add_argument_group("run parameters (override run.json)")
+    g.add_argument("--geometry", choices=("straight", "cylinder"))
+    g.add_argument("--d", type=float, help="grain diameter [m]")
+    g.add_argument("--timestep", type=float, help="DEM timestep [s]")
+    g.add_argument("--slider-speed", type=float, help="straight: relative slider speed [m/s]")
+    g.add_argument("--fixed-speed", type=float, help="straight: x-speed of the fixed side [m/s]")
+    g.add_argument("--omega", type=float, help="cylinder: disk angular velocity [rad/s]")
+    g.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"),
+                   help="cylinder: axis position [m] (default: box centre)")
+    g.add_argument("--z-bottom", type=float, help="cell bottom [m] (default: lowest grain)")
+    a = p.add_argument_group("analysis choices")
+    a.add_argument("--bin-width", type=float, help="profile bin width [d] (default 1)")
+    a.add_argument("--surface-depth", type=float, help="surface layer depth [d] (default 1.5)")
+    a.add_argument("--slice", type=float, nargs=2, action="append", metavar=("ZLO", "ZHI"),
+                   help="horizontal slice above the bottom [d]; repeatable")
+    a.add_argument("--zone-halfwidth", type=float,
+                   help="half width of the zone-centre region for density and S [d] (default 2)")
+    a.add_argument("--density-z", type=float, nargs=2, metavar=("ZLO", "ZHI"),
+                   help="height window for density and S above the bottom [d]")
+    a.add_argument("--stationary-fraction", type=float,
+                   help="fraction of the last frame pairs that define the stationary zone "
+                        "(default 1/3)")
+    a.add_argument("--stationary-zone", type=float, nargs=2, metavar=("Y0", "W"),
+                   help="stationary zone centre and width [m] instead of fitting it")
+    a.add_argument("--every", type=int, help="use every k-th frame (default 1)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=_analyze)

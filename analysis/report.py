@@ -1,0 +1,211 @@
+"""CSV tables and PNG plots of a :class:`~analysis.observables.series.ShearSeries`.
+
+Files written by :func:`write_report` into the output directory:
+
+``widths.csv``  per frame pair: γ, w, y0 (m) with errors and fit flags, per layer
+``profiles.csv``  every normalised profile D(y) or D(r) (long format)
+``density.csv``  per frame: γ and the packing fraction in the zone centre
+``density_profiles.csv``  packing fraction across the cell, one column per frame
+``order.csv``  per frame: γ, S, Θ_av, Θ_mean, rods used (multisphere runs only)
+``relaxation.csv``  exponential relaxation fits (x0, x∞, γc with errors, ok, reason)
+``summary.json``  parameters, stationary zone and the γc values
+``profiles.png``, ``w_vs_gamma.png``, ``density_vs_gamma.png``, ``order_vs_gamma.png``
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from analysis.fit import erf_profile  # noqa: E402
+
+__all__ = ["write_report"]
+
+
+def write_report(series, out_dir) -> list[Path]:
+    """Write the CSV tables, ``summary.json`` and the PNG plots of a computed series.
+
+    Parameters
+    ----------
+    series : ShearSeries
+        A computed series.
+    out_dir : str or pathlib.Path
+        Created if missing.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save_csv(df, name):
+        if df is not None:
+            df.to_csv(out / name, index=False)
+            written.append(out / name)
+
+    save_csv(series.widths, "widths.csv")
+    save_csv(series.profiles, "profiles.csv")
+    save_csv(series.density, "density.csv")
+    save_csv(series.density_profiles, "density_profiles.csv")
+    save_csv(series.order, "order.csv")
+    save_csv(series.relaxation_table, "relaxation.csv")
+    y0_s, w_s = series.stationary_zone
+    summary = {
+        "params": series.params.as_dict(),
+        "stationary_zone": {"y0 [m]": y0_s, "w [m]": w_s},
+        "n_frames": int(series.gamma.size),
+        "gamma_final": float(series.gamma[-1]),
+        "relaxation": {k: {"gamma_c": _num(v.gamma_c), "gamma_c_err": _num(v.gamma_c_err),
+                           "ok": v.ok, "reason": v.reason}
+                       for k, v in series.relaxation.items()},
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    written.append(out / "summary.json")
+    for plot in (_plot_profiles, _plot_widths, _plot_density, _plot_order):
+        path = plot(series, out)
+        if path is not None:
+            written.append(path)
+    return written
+
+
+def _num(v):
+    return None if not math.isfinite(v) else float(v)
+
+
+def _coord(series):
+    return "y" if series.params.geometry == "straight" else "r"
+
+
+def _plot_profiles(series, out):
+    d = series.params.d
+    prof = series.profiles
+    c = _coord(series)
+    layers = list(dict.fromkeys(prof["layer"]))
+    fig, axes = plt.subplots(1, len(layers), figsize=(5.5 * len(layers), 4.2), squeeze=False)
+    widths = series.widths
+    y0_s, w_s = series.stationary_zone
+    for ax, layer in zip(axes[0], layers, strict=True):
+        sub = prof[prof["layer"] == layer]
+        pairs = np.unique(sub["pair"])
+        pick = np.unique(np.linspace(0, pairs.size - 1, min(5, pairs.size)).round().astype(int))
+        cmap = plt.get_cmap("viridis")
+        for j, k in enumerate(pairs[pick]):
+            rows = sub[sub["pair"] == k]
+            color = cmap(j / max(1, pick.size - 1))
+            g = rows["gamma [1]"].iloc[0]
+            x = rows[f"{c} [m]"].to_numpy() / d
+            ax.errorbar(x, rows["D [1]"], yerr=rows["D_err [1]"], fmt="o", ms=3, color=color,
+                        label=f"γ = {g:.3g}")
+            w = widths[f"{layer}: w"].iloc[k]
+            y0 = widths[f"{layer}: y0"].iloc[k]
+            if np.isfinite(w):
+                xf = np.linspace(x.min(), x.max(), 300)
+                fit = erf_profile(xf, y0 / d, w / d)
+                dn = rows["D [1]"].to_numpy()
+                if np.nanmean(dn[-len(dn) // 3:]) < np.nanmean(dn[: len(dn) // 3]):
+                    fit = 1 - fit
+                ax.plot(xf, fit, "-", color=color, lw=1, label=f"  erf fit w = {w / d:.2f} d")
+        for edge in (y0_s - w_s, y0_s + w_s):
+            ax.axvline(edge / d, ls=":", color="grey")
+        ax.set_xlabel(f"{c} / d")
+        ax.set_ylabel("normalised displacement D")
+        ax.set_title(layer)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = out / "profiles.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _fit_curve(ax, fit, gmax, scale=1.0, color="k", label=""):
+    if not fit.ok:
+        ax.plot([], [], " ", label=f"{label}relaxation fit: {fit.reason}")
+        return
+    g = np.linspace(0, gmax, 300)
+    ax.plot(g, fit(g) / scale, "-", color=color,
+            label=f"{label}fit γc = {fit.gamma_c:.3g} ± {fit.gamma_c_err:.2g}")
+
+
+def _plot_widths(series, out):
+    d = series.params.d
+    wt = series.widths
+    layers = [c[: -len(": w")] for c in wt.columns if c.endswith(": w")]
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    g = wt["gamma [1]"].to_numpy()
+    for layer in layers:
+        ax.errorbar(g, wt[f"{layer}: w"] / d, yerr=wt[f"{layer}: w_err"] / d, fmt="o", ms=3,
+                    label=layer)
+    _fit_curve(ax, series.relaxation["w [m]"], np.nanmax(g), d, label="surface ")
+    ax.set_xlabel("strain γ")
+    ax.set_ylabel("zone width w / d")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "w_vs_gamma.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _plot_density(series, out):
+    d = series.params.d
+    den = series.density
+    prof = series.density_profiles
+    c = _coord(series)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    g = den["gamma [1]"].to_numpy()
+    a1.plot(g, den["phi_zone [1]"], "o", ms=3, label="zone centre")
+    _fit_curve(a1, series.relaxation["phi_zone [1]"], np.nanmax(g))
+    a1.set_xlabel("strain γ")
+    a1.set_ylabel("packing fraction φ")
+    a1.legend(fontsize=8)
+    cols = list(prof.columns[1:])
+    pick = np.unique(np.linspace(0, len(cols) - 1, min(4, len(cols))).round().astype(int))
+    for k in pick:
+        a2.plot(prof[f"{c} [m]"] / d, prof[cols[k]], "-", lw=1, label=cols[k].split("@ ")[1])
+    y0_s, _ = series.stationary_zone
+    hw = series.params.zone_halfwidth
+    for edge in (y0_s / d - hw, y0_s / d + hw):
+        a2.axvline(edge, ls="--", color="grey")
+    a2.set_xlabel(f"{c} / d")
+    a2.set_ylabel("packing fraction φ")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "density_vs_gamma.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _plot_order(series, out):
+    order = series.order
+    if order is None:
+        return None
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    g = order["gamma [1]"].to_numpy()
+    a1.plot(g, order["S [1]"], "o", ms=3, label="S")
+    _fit_curve(a1, series.relaxation["S [1]"], np.nanmax(g))
+    a1.set_xlabel("strain γ")
+    a1.set_ylabel("order parameter S")
+    a1.legend(fontsize=8)
+    a2.plot(g, order["theta_av [deg]"], "o", ms=3, label="Θ_av (director)")
+    a2.plot(g, order["theta_mean [deg]"], "s", ms=3, mfc="none", label="mean rod angle")
+    _fit_curve(a2, series.relaxation["theta_av [deg]"], np.nanmax(g))
+    a2.set_xlabel("strain γ")
+    a2.set_ylabel("angle to streamlines (deg)")
+    a2.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "order_vs_gamma.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
