@@ -1,0 +1,328 @@
+"""Render the LIGGGHTS inputs of a case, one input file per stage.
+
+Stages
+------
+``settle``
+    Creates the box and the rough bottom, inserts the grains at random positions (random
+    orientations for multisphere grains), integrates until the kinetic energy per grain is below
+    :attr:`Case.settle_ke_threshold` and writes ``restart/settled.restart``.  Its step count is
+    not fixed (``StageSpec.steps is None``); it gives up after :attr:`Case.settle_max_steps`
+    with a line starting ``ERROR: settle:`` and writes no restart.
+``shear`` (and ``reverse`` with ``protocol.reverse``)
+    Reads a restart, re-declares everything not stored in restarts (materials, pair style,
+    walls, multisphere templates and integrator, the driven/fixed bottom groups), drives the
+    bottom and runs to the stage end.  Steps are counted globally from the start of ``shear``
+    (step 0): ``shear`` is ``[0, shear_steps]``, ``reverse`` is
+    ``[shear_steps, shear_steps + reverse_steps]``, so restart and dump names never collide.
+
+Files written by the LIGGGHTS run (paths relative to the run directory)
+-------------------------------------------------------------------------
+* ``restart/settled.restart`` — end of settle;
+* ``restart/restart.<step>.bin`` — every ``output.restart_every`` steps (global step);
+* ``restart/<stage>.end.restart`` — end of ``shear`` / ``reverse``;
+* ``dumps/<stage>_surface.<step>.txt`` — one file per frame, grains within
+  ``output.surface_depth`` of the top (``dump_modify thresh``), when ``"surface"`` in
+  ``output.dumps``;
+* ``dumps/<stage>_grains.<step>.txt`` — one file per frame, all flowing grains, when
+  ``"bulk"`` in ``output.dumps``;
+* ``dumps/settle_insert.<step>.txt`` — multisphere only: one frame right after insertion.
+
+Dump files are LIGGGHTS ``dump custom`` text with the columns of :func:`dump_columns`
+(sorted by id; ``mol`` is the body id of multisphere grains; ``ix`` the periodic image
+along x, so the unwrapped x is ``x + ix * length``).  Frames are written on steps that are
+multiples of :attr:`Case.dump_every`; a resumed run rewrites the same file names, so the
+frames continue without gaps or duplicates.
+
+Thermo
+------
+Every ``output.thermo_every`` steps LIGGGHTS prints the columns :data:`THERMO_COLUMNS`
+(header line ``Step Atoms v_ngrain v_kegrain v_vmax [v_disp] f_dtcheck[1] f_dtcheck[2]``).
+``thermo_modify lost warn``: grains leaving the box show as a drop of ``Atoms``/``v_ngrain``
+and a ``WARNING: Lost atoms`` line, not a stop.  Marker lines: ``SETTLED: ...`` (settle
+converged), ``ERROR: settle: ...`` (did not), ``STAGE DONE: ...`` (shear/reverse finished).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import jinja2
+
+from .case import DT_MAX_HERTZ, DT_MAX_RAYLEIGH, Case
+
+__all__ = ["THERMO_COLUMNS", "StageSpec", "dump_columns", "liggghts_seed", "render_stage",
+           "stages"]
+
+#: thermo columns (header names) and their meaning, in print order; v_disp only in shear/reverse
+THERMO_COLUMNS: dict[str, str] = {
+    "Step": "global timestep",
+    "Atoms": "number of spheres in the box (grains, their multisphere spheres, bottom spheres)",
+    "v_ngrain": "number of flowing grains (bodies for multisphere)",
+    "v_kegrain": "translational kinetic energy per flowing grain (J); ke/multisphere for bodies",
+    "v_vmax": "largest speed of a flowing sphere (m/s)",
+    "v_disp": "signed slider displacement of the stage so far (m; cylinder: arc at R_s)",
+    "f_dtcheck[1]": "timestep / Rayleigh time (LIGGGHTS check/timestep/gran)",
+    "f_dtcheck[2]": "timestep / Hertz time",
+}
+
+_TEMPLATES = Path(__file__).with_name("templates")
+
+
+@dataclass(frozen=True)
+class StageSpec:
+    """One stage of a case.
+
+    Attributes
+    ----------
+    name : str
+        ``"settle"``, ``"shear"`` or ``"reverse"``.
+    steps : int or None
+        Number of steps of the stage (None for settle, which ends on its energy criterion).
+    first_step : int
+        Global step at which the stage starts (0 for settle and shear).
+    """
+
+    name: str
+    steps: int | None
+    first_step: int = 0
+
+    @property
+    def end_step(self) -> int | None:
+        """Global step at which the stage ends (None for settle)."""
+        return None if self.steps is None else self.first_step + self.steps
+
+
+def stages(case: Case) -> list[StageSpec]:
+    """The stages of ``case`` in run order."""
+    out = [StageSpec("settle", None, 0), StageSpec("shear", case.shear_steps, 0)]
+    if case.protocol["reverse"]:
+        out.append(StageSpec("reverse", case.reverse_steps, case.shear_steps))
+    return out
+
+
+@lru_cache(maxsize=1)
+def _env() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(_TEMPLATES)),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+        trim_blocks=False,
+        autoescape=False,
+    )
+
+
+def _is_prime(n: int) -> bool:
+    if n < 2:
+        return False
+    if n % 2 == 0:
+        return n == 2
+    f = 3
+    while f * f <= n:
+        if n % f == 0:
+            return False
+        f += 2
+    return True
+
+
+def liggghts_seed(seed: int, label: str) -> int:
+    """A prime > 10000 (what LIGGGHTS requires) derived from the case seed and a label."""
+    h = 0
+    for ch in f"{seed}:{label}":
+        h = (h * 131 + ord(ch)) % 50_000_000
+    n = 10_007 + h
+    while not _is_prime(n):
+        n += 1
+    return n
+
+
+def dump_columns(case: Case) -> list[str]:
+    """Columns of the per-frame dumps (``mol`` only for multisphere grains)."""
+    cols = ["id", "type"]
+    if case.is_multisphere:
+        cols.append("mol")
+    return cols + ["x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "radius"]
+
+
+def _g(x: float) -> str:
+    return f"{x:.10g}"
+
+
+def _matrix(diag: float, wall: float) -> str:
+    # types: 1 grains, 2 glued bottom spheres, 3 walls; row-major 3x3
+    m = [[diag, diag, wall], [diag, diag, wall], [wall, wall, wall]]
+    return " ".join(_g(v) for row in m for v in row)
+
+
+def _context(case: Case, stage: str) -> dict:
+    g, m, p, o = case.geometry, case.material, case.protocol, case.output
+    d = case.d
+    extent = case.max_grain_extent
+    ztop = case.insert_top + 2 * extent
+    if case.kind == "straight":
+        half = 0.5 * g["width"]
+        box = f"0.0 {_g(g['length'])} {_g(-half)} {_g(half)} 0.0 {_g(ztop)}"
+        boundary = "p f m"
+        processors = "1 * 1"
+        lo = case.base_height + 0.05 * d
+        insert_region = (
+            f"region          insreg block 0.0 {_g(g['length'])} {_g(-half + 0.02 * d)} "
+            f"{_g(half - 0.02 * d)} {_g(lo)} {_g(case.insert_top)} units box"
+        )
+    else:
+        ro = g["outer_radius"]
+        pad = 0.5 * d
+        box = f"{_g(-ro - pad)} {_g(ro + pad)} {_g(-ro - pad)} {_g(ro + pad)} 0.0 {_g(ztop)}"
+        boundary = "f f m"
+        processors = "* * 1"
+        lo = case.base_height + 0.05 * d
+        insert_region = (
+            f"region          insreg cylinder z 0.0 0.0 {_g(ro - 0.02 * d)} {_g(lo)} "
+            f"{_g(case.insert_top)} units box"
+        )
+    from .grains import rough_base
+
+    rolling = m["rolling_friction"] > 0
+    if case.is_multisphere:
+        templates = [
+            {"seed": liggghts_seed(case.seed, f"template{i}"), "n": t.n_spheres,
+             "spheres": t.liggghts_spheres(), "weight": _g(1.0 / len(case.templates))}
+            for i, t in enumerate(case.templates)
+        ]
+        spheres_per_grain = case.templates[0].n_spheres
+        if any(t.n_spheres != spheres_per_grain for t in case.templates):
+            raise AssertionError("all multisphere templates must have the same sphere count")
+    else:
+        templates = [
+            {"seed": liggghts_seed(case.seed, f"template{i}"), "radius": _g(0.5 * c.diameter),
+             "weight": _g(c.mass_fraction)}
+            for i, c in enumerate(case.size_classes)
+        ]
+        spheres_per_grain = 1
+    c = {
+        "name": case.name, "hash": case.hash(), "packing_hash": case.packing_hash(),
+        "stage": stage, "kind": case.kind, "shape": case.shape, "d": _g(d),
+        "dt": _g(case.timestep), "boundary": boundary, "processors": processors, "box": box,
+        "soft_particles": m["soft_particles"], "hard_particles": m["hard_particles"],
+        "skin": _g(0.5 * d), "E": _g(m["youngs_modulus"]), "nu": _g(m["poisson_ratio"]),
+        "restitution_matrix": _matrix(m["restitution"], m["restitution"]),
+        "friction_matrix": _matrix(m["friction"], m["wall_friction"]),
+        "rolling": rolling,
+        "rolling_matrix": _matrix(m["rolling_friction"], m["rolling_friction"]),
+        "rolling_model": " rolling_friction cdt" if rolling else "",
+        "vchar": _g(case.characteristic_velocity),
+        "thermo_every": o["thermo_every"],
+        "dt_max_rayleigh": DT_MAX_RAYLEIGH, "dt_max_hertz": DT_MAX_HERTZ,
+        "multisphere": case.is_multisphere, "templates": templates,
+        "spheres_per_grain": spheres_per_grain,
+        "dist_seed": liggghts_seed(case.seed, "distribution"),
+        "insert_seed": liggghts_seed(case.seed, "insert"),
+        "density": _g(m["density"]),
+        "n_grains": case.n_grains, "insert_region": insert_region,
+        "base_diameter": _g(g["base_diameter"]),
+        "y_fixed_wall": _g(-0.5 * g["width"]) if case.kind == "straight" else "",
+        "y_moving_wall": _g(0.5 * g["width"]) if case.kind == "straight" else "",
+        "outer_radius": _g(g.get("outer_radius", 0.0)),
+        "split_radius": _g(g.get("split_radius", 0.0)),
+    }
+    if stage == "settle":
+        base = rough_base(case.kind, g["base_diameter"], g["base_spacing"], g["base_jitter"],
+                          seed=case.seed, length=g.get("length", 0.0),
+                          width=g.get("width", 0.0), outer_radius=g.get("outer_radius", 0.0))
+        c["base"] = [[_g(v) for v in row] for row in base]
+        n = case.settle_check_steps
+        c.update(
+            check_steps=n, min_checks=case.settle_min_steps // n,
+            max_checks=case.settle_max_steps // n, min_steps=case.settle_min_steps,
+            max_steps=case.settle_max_steps, ke_threshold=_g(case.settle_ke_threshold),
+            insert_dump="settle_insert" if case.is_multisphere else "",
+        )
+    else:
+        sign = -1.0 if stage == "reverse" else 1.0
+        v = sign * case.drive_speed
+        c.update(
+            velocity=_g(v), dump_every=case.dump_every, restart_every=o["restart_every"],
+            dumps=list(o["dumps"]), surface_depth=_g(o["surface_depth"]),
+            dump_columns=" ".join(dump_columns(case)),
+            displacement_per_step=_g(v * case.timestep),
+            frame_displacement_d=_g(case.dump_every * case.drive_speed * case.timestep / d),
+        )
+        if case.kind == "cylinder":
+            c["rotation_period"] = _g(2 * math.pi / p["angular_velocity"])
+            c["rotation_axis_z"] = "1.0" if sign > 0 else "-1.0"
+            c["drive_text"] = f"bottom disk R_s = {c['split_radius']} m at Ω = " \
+                f"{_g(sign * p['angular_velocity'])} rad/s"
+        else:
+            c["drive_text"] = f"slider (y > 0 half-bottom and side wall) at v = {c['velocity']} m/s"
+    return c
+
+
+def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Path | None = None,
+                 start_step: int | None = None, steps: int | None = None) -> Path:
+    """Write the LIGGGHTS input of one stage into ``run_dir`` and return its path.
+
+    Parameters
+    ----------
+    case : Case
+        The validated case.
+    name : str
+        A stage name from :func:`stages`.
+    run_dir : path
+        Run directory; ``dumps/`` and ``restart/`` are created in it.  LIGGGHTS must run with
+        ``run_dir`` as working directory (all paths in the input are relative).
+    read_restart : path, optional
+        Restart to start from (required for shear/reverse; ignored for settle).  Relative paths
+        are relative to ``run_dir``.
+    start_step : int, optional
+        Global step of ``read_restart`` (default: the stage's first step).  For a resume, the
+        step of the latest ``restart/restart.<step>.bin``.
+    steps : int, optional
+        Steps to run from ``start_step`` (default: to the stage end).  ``start_step + steps``
+        must equal the stage end.
+
+    Returns
+    -------
+    pathlib.Path
+        ``run_dir/in.<name>.liggghts``.
+    """
+    specs = {s.name: s for s in stages(case)}
+    if name not in specs:
+        raise ValueError(f"render_stage: name must be one of {', '.join(specs)}, got {name!r}")
+    spec = specs[name]
+    run_dir = Path(run_dir)
+    (run_dir / "dumps").mkdir(parents=True, exist_ok=True)
+    (run_dir / "restart").mkdir(parents=True, exist_ok=True)
+    ctx = _context(case, name)
+    if name == "settle":
+        template = "settle.liggghts.j2"
+    else:
+        if read_restart is None:
+            raise ValueError(f"render_stage: stage {name!r} needs read_restart (a restart file)")
+        start = spec.first_step if start_step is None else int(start_step)
+        if not spec.first_step <= start <= spec.end_step:
+            raise ValueError(
+                f"render_stage: start_step must be in [{spec.first_step}, {spec.end_step}] "
+                f"for stage {name!r}, got {start}"
+            )
+        n = spec.end_step - start if steps is None else int(steps)
+        if start + n != spec.end_step:
+            raise ValueError(
+                f"render_stage: start_step + steps must be the stage end {spec.end_step} "
+                f"for stage {name!r}, got {start} + {n}"
+            )
+        restart = Path(read_restart)
+        if restart.is_absolute():
+            try:
+                restart = restart.relative_to(run_dir.resolve())
+            except ValueError:
+                pass
+        ctx.update(read_restart=restart.as_posix(), start_step=start, end_step=spec.end_step,
+                   first_step=spec.first_step)
+        template = "shear.liggghts.j2"
+    ctx["template"] = template
+    text = _env().get_template(template).render(c=ctx)
+    out = run_dir / f"in.{name}.liggghts"
+    out.write_text(text)
+    return out
