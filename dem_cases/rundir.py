@@ -1,0 +1,274 @@
+"""Run directories, their ``run.json`` record, and the cache of settled packings.
+
+A run directory (default ``runs/<case name>-<case hash>/``) holds::
+
+    case.toml                the case, as validated (Case.to_toml)
+    run.json                 status, timings, provenance (keys: see README "Running")
+    in.<stage>.liggghts      rendered inputs (dem_cases.render.render_stage)
+    log.<stage>[.r<step>]    LIGGGHTS log per stage attempt (.r<step>: resumed from <step>)
+    screen.<stage>[...]      LIGGGHTS screen stream (never ``-screen none``)
+    stdout.<stage>[...]      stdout/stderr of the process (mpirun and crash messages)
+    dumps/<kind>.<step>.txt  one dump file per frame
+    restart/                 settled.restart, restart.<step>.bin, <stage>.end.restart
+
+Frames and restarts are found by file name only; nothing here runs LIGGGHTS.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+
+__all__ = [
+    "RUN_JSON",
+    "RunDir",
+    "PackingCache",
+    "default_run_dir",
+    "frame_steps",
+    "read_run_json",
+    "utc_now",
+]
+
+RUN_JSON = "run.json"
+SCHEMA_VERSION = 1
+_FRAME_RE = re.compile(r"^(?P<kind>.+)\.(?P<step>\d+)\.txt$")
+_RESTART_RE = re.compile(r"^restart\.(?P<step>\d+)\.bin$")
+
+
+def utc_now() -> str:
+    """Current UTC time, ISO 8601 with seconds."""
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def default_run_dir(case, root: str | os.PathLike = "runs") -> Path:
+    """``<root>/<case.name>-<case.hash()>``: one folder per parameter set."""
+    return Path(root) / f"{case.name}-{case.hash()}"
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_run_json(run_dir: str | os.PathLike) -> dict:
+    """The ``run.json`` of a run directory, as a dict.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the directory has no run.json.
+    ValueError
+        When run.json is not valid JSON.
+    """
+    path = Path(run_dir) / RUN_JSON
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc})") from exc
+
+
+def frame_steps(directory: str | os.PathLike) -> dict[str, list[int]]:
+    """Dump frames in ``directory`` by kind: ``{kind: sorted timesteps}``.
+
+    Files are named ``<kind>.<timestep>.txt``; other files are ignored.
+    """
+    out: dict[str, list[int]] = {}
+    d = Path(directory)
+    if not d.is_dir():
+        return out
+    for p in d.iterdir():
+        m = _FRAME_RE.match(p.name)
+        if m:
+            out.setdefault(m["kind"], []).append(int(m["step"]))
+    return {k: sorted(v) for k, v in sorted(out.items())}
+
+
+class RunDir:
+    """One run directory: paths, ``run.json`` state, frames and restart files.
+
+    Parameters
+    ----------
+    path : path-like
+        The directory (created on :meth:`create`).
+    """
+
+    def __init__(self, path: str | os.PathLike) -> None:
+        self.path = Path(path)
+
+    # -- paths ---------------------------------------------------------------------------
+    @property
+    def run_json(self) -> Path:
+        return self.path / RUN_JSON
+
+    @property
+    def case_toml(self) -> Path:
+        return self.path / "case.toml"
+
+    @property
+    def dumps(self) -> Path:
+        return self.path / "dumps"
+
+    @property
+    def restart(self) -> Path:
+        return self.path / "restart"
+
+    @property
+    def settled_restart(self) -> Path:
+        return self.restart / "settled.restart"
+
+    def end_restart(self, stage: str) -> Path:
+        """``restart/<stage>.end.restart``, written at the end of a shear/reverse stage."""
+        return self.restart / f"{stage}.end.restart"
+
+    def create(self) -> RunDir:
+        """Create the directory with ``dumps/`` and ``restart/``."""
+        for d in (self.path, self.dumps, self.restart):
+            d.mkdir(parents=True, exist_ok=True)
+        return self
+
+    # -- run.json --------------------------------------------------------------------------
+    def exists(self) -> bool:
+        return self.run_json.is_file()
+
+    def load(self) -> dict:
+        """``run.json`` as a dict ({} when absent)."""
+        if not self.exists():
+            return {}
+        return read_run_json(self.path)
+
+    def save(self, state: dict) -> None:
+        """Write ``run.json`` atomically (a crash never leaves half a file)."""
+        state = dict(state)
+        state["schema"] = SCHEMA_VERSION
+        state["updated"] = utc_now()
+        _atomic_write_text(self.run_json, json.dumps(state, indent=2, sort_keys=False) + "\n")
+
+    # -- frames ------------------------------------------------------------------------------
+    def frames(self) -> dict[str, list[int]]:
+        """Dump frames present: ``{kind: sorted timesteps}``."""
+        return frame_steps(self.dumps)
+
+    def frame_path(self, kind: str, step: int) -> Path:
+        return self.dumps / f"{kind}.{step}.txt"
+
+    def remove_frames(self, *, after: int, before: int | None = None) -> list[Path]:
+        """Delete frames with ``after < step`` (and ``step < before`` when given).
+
+        Used before resuming from the restart at step ``after``: the resumed run writes those
+        frames again, so the dumps continue without gaps or duplicates.
+        """
+        removed = []
+        for kind, steps in self.frames().items():
+            for s in steps:
+                if s > after and (before is None or s < before):
+                    p = self.frame_path(kind, s)
+                    p.unlink(missing_ok=True)
+                    removed.append(p)
+        return removed
+
+    # -- restarts ----------------------------------------------------------------------------
+    def periodic_restarts(self) -> list[tuple[int, Path]]:
+        """``restart/restart.<step>.bin`` files as sorted ``(step, path)``."""
+        out = []
+        if self.restart.is_dir():
+            for p in self.restart.iterdir():
+                m = _RESTART_RE.match(p.name)
+                if m:
+                    out.append((int(m["step"]), p))
+        return sorted(out)
+
+    def remove_restarts(self, *, after: int, before: int | None = None) -> list[Path]:
+        """Delete periodic restart files with ``after < step`` (``< before`` when given)."""
+        removed = []
+        for s, p in self.periodic_restarts():
+            if s > after and (before is None or s < before):
+                p.unlink(missing_ok=True)
+                removed.append(p)
+        return removed
+
+    def clean_outputs(self) -> None:
+        """Remove every output (dumps, restarts, logs, inputs, run.json) for a fresh start."""
+        for d in (self.dumps, self.restart):
+            if d.is_dir():
+                shutil.rmtree(d)
+        for pattern in ("log.*", "screen.*", "stdout.*", "in.*.liggghts", RUN_JSON):
+            for p in self.path.glob(pattern):
+                if p.is_file():
+                    p.unlink()
+        self.create()
+
+
+class PackingCache:
+    """Settled packings keyed by ``case.packing_hash()``.
+
+    Layout: ``<root>/<packing_hash>/settled.restart`` plus ``meta.json`` (the case that made
+    it, the LIGGGHTS version, the grain count, the time).  Entries are written atomically
+    (temporary name, then rename), so a half-written restart is never reused.
+
+    Parameters
+    ----------
+    root : path-like
+        Cache directory.  :func:`dem_cases.runner.run_case` uses, in order: its ``cache_dir``
+        argument, ``$SPLITBOTTOM_CACHE``, or ``<parent of the run dir>/.cache``.
+    """
+
+    FILE = "settled.restart"
+
+    def __init__(self, root: str | os.PathLike) -> None:
+        self.root = Path(root)
+
+    def entry(self, packing_hash: str) -> Path:
+        if not re.fullmatch(r"[0-9a-zA-Z_-]+", packing_hash or ""):
+            raise ValueError(f"packing_hash must be a non-empty hex string, got {packing_hash!r}")
+        return self.root / packing_hash
+
+    def get(self, packing_hash: str) -> Path | None:
+        """Path of the cached settled restart, or None."""
+        p = self.entry(packing_hash) / self.FILE
+        meta = self.entry(packing_hash) / "meta.json"
+        return p if p.is_file() and meta.is_file() else None
+
+    def meta(self, packing_hash: str) -> dict:
+        p = self.entry(packing_hash) / "meta.json"
+        return json.loads(p.read_text()) if p.is_file() else {}
+
+    def put(self, packing_hash: str, restart: str | os.PathLike, meta: dict,
+            extra_files: Iterable[str | os.PathLike] = ()) -> Path:
+        """Store ``restart`` (and ``extra_files``, e.g. the settle log) under the hash."""
+        d = self.entry(packing_hash)
+        d.mkdir(parents=True, exist_ok=True)
+        for src in (restart, *extra_files):
+            src = Path(src)
+            name = self.FILE if src == Path(restart) else src.name
+            fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".tmp")
+            os.close(fd)
+            shutil.copyfile(src, tmp)
+            os.replace(tmp, d / name)
+        _atomic_write_text(d / "meta.json", json.dumps({**meta, "stored": utc_now()}, indent=2))
+        return d / self.FILE
+
+    def copy_to(self, packing_hash: str, dest: str | os.PathLike) -> Path:
+        """Copy the cached restart to ``dest`` (a copy, not a link: run directories stay
+        self-contained when the cache is cleared)."""
+        src = self.get(packing_hash)
+        if src is None:
+            raise KeyError(packing_hash)
+        dest = Path(dest)
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dest)
+        return dest

@@ -1,0 +1,766 @@
+"""Run LIGGGHTS on rendered split-bottom cases, watch it, and never fail silently.
+
+Two layers:
+
+* :func:`run_input` runs one LIGGGHTS input file (``liggghts -in in.X -log log.X -screen
+  screen.X`` with the run directory as working directory, under ``mpirun`` for ``np > 1``),
+  tails the log as it grows (:class:`LogMonitor`), reports progress through a callback, checks
+  new dump frames, and turns every failure into a :mod:`dem_cases.errors` exception.
+* :func:`run_case` renders a :class:`dem_cases.case.Case` stage by stage into a run directory,
+  reuses cached settled packings, resumes interrupted runs from the last complete restart, and
+  records everything in ``run.json``.
+
+Library code: nothing here prints; progress goes to the ``progress`` callback, messages to
+``logging``.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import (
+    BlowUpError,
+    DEMRunError,
+    DoubleIntegrationError,
+    LiggghtsCrash,
+    LiggghtsInputError,
+    LiggghtsNotFound,
+    LostGrainsError,
+    RestartError,
+    WallLimitExceeded,
+)
+
+__all__ = [
+    "Limits",
+    "LogMonitor",
+    "Progress",
+    "StageRun",
+    "ThermoBlock",
+    "find_liggghts",
+    "liggghts_command",
+    "parse_log",
+    "processor_grid",
+    "run_input",
+    "verify_restart",
+]
+
+log = logging.getLogger(__name__)
+
+INSTALL_HINT = (
+    "install it with `sudo apt-get install liggghts` (Debian/Ubuntu package, LIGGGHTS-PUBLIC "
+    "3.8.0) or run `make bootstrap` in the splitbottom checkout"
+)
+DOUBLE_INTEGRATION = "time integrated more than once"
+_NUM = r"[-+]?(?:\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|nan|inf|-?nan|-?inf)"
+_ROW_RE = re.compile(rf"^\s*{_NUM}(?:\s+{_NUM})*\s*$", re.IGNORECASE)
+_VERSION_RE = re.compile(r"LIGGGHTS \(Version ([^,)]+)")
+_LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
+
+
+# -------------------------------------------------------------------------------------------
+# log parsing
+# -------------------------------------------------------------------------------------------
+@dataclass
+class ThermoBlock:
+    """Thermo output of one ``run`` command: column names and rows (floats, NaN kept)."""
+
+    columns: list[str]
+    rows: list[list[float]] = field(default_factory=list)
+
+    def column(self, name: str) -> np.ndarray:
+        """One column as a float array, shape (n_rows,)."""
+        i = self.columns.index(name)
+        return np.array([r[i] for r in self.rows], dtype=float)
+
+
+@dataclass
+class Limits:
+    """Thresholds of the blow-up and lost-grain checks.
+
+    Parameters
+    ----------
+    ke_max : float or None
+        Largest allowed kinetic energy per grain (J) in the ``ke_columns``.
+    v_max : float or None
+        Largest allowed grain speed (m/s) in the ``v_columns`` and in dump frames
+        (columns ``vx vy vz``).
+    ke_columns : tuple of str
+        Thermo columns holding a per-grain kinetic energy (J).  NaN/inf there is a blow-up.
+        The plain ``KinEng`` column is not checked for NaN: LIGGGHTS prints ``nan`` for runs
+        with frozen wall grains restored from a restart while the grains are fine.
+    v_columns : tuple of str
+        Thermo columns holding a speed (m/s), e.g. a ``compute reduce max`` of the velocity.
+    atoms_column : str
+        Thermo column with the grain count; a drop below its running maximum is a loss.
+    check_dumps : bool
+        Read every completed dump frame and check positions/velocities for NaN and ``v_max``.
+    """
+
+    ke_max: float | None = None
+    v_max: float | None = None
+    ke_columns: tuple[str, ...] = ()
+    v_columns: tuple[str, ...] = ()
+    atoms_column: str = "Atoms"
+    check_dumps: bool = True
+
+
+def _to_float(tok: str) -> float:
+    t = tok.lower()
+    if "nan" in t:
+        return math.nan
+    return float(t)
+
+
+def _is_header(tokens: list[str]) -> bool:
+    return bool(tokens) and tokens[0] == "Step"
+
+
+class LogMonitor:
+    """Incremental parser and checker of a LIGGGHTS log (or screen) file.
+
+    Feed it lines (:meth:`feed`) or let it tail a growing file (:meth:`poll`).  It collects the
+    thermo blocks, ERROR and WARNING lines and the LIGGGHTS version, and raises the matching
+    :class:`~dem_cases.errors.DEMRunError` as soon as a line shows a failure.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        File to tail with :meth:`poll`.
+    limits : Limits, optional
+        Blow-up and lost-grain thresholds.
+    stage : str, optional
+        Stage name put into the exceptions.
+    atoms_expected : int, optional
+        Grain count the run starts with (e.g. read from a restart); a lower count is a loss.
+    context : int
+        How many recent lines the exceptions carry.
+    """
+
+    def __init__(self, path: str | os.PathLike | None = None, *, limits: Limits | None = None,
+                 stage: str | None = None, atoms_expected: int | None = None,
+                 context: int = 25) -> None:
+        self.path = Path(path) if path is not None else None
+        self.limits = limits or Limits()
+        self.stage = stage
+        self.blocks: list[ThermoBlock] = []
+        self.errors: list[str] = []
+        self.warnings: list[str] = []
+        self.version: str | None = None
+        self.step: int | None = None
+        self.atoms: int | None = None
+        self.atoms_max: int | None = atoms_expected
+        self.last_values: dict[str, float] = {}
+        self.loop_times: list[float] = []
+        self.recent: collections.deque[str] = collections.deque(maxlen=context)
+        self._offset = 0
+        self._partial = ""
+        self._in_block = False
+
+    # -- input -----------------------------------------------------------------------------
+    def poll(self, *, final: bool = False) -> int:
+        """Read what was appended to the file since the last call; return the line count.
+
+        The last, unterminated line is kept back until it is complete (or ``final``).
+        """
+        if self.path is None or not self.path.exists():
+            return 0
+        with open(self.path, "rb") as fh:
+            fh.seek(self._offset)
+            data = fh.read()
+        if not data and not (final and self._partial):
+            return 0
+        self._offset += len(data)
+        text = self._partial + data.decode("utf-8", errors="replace")
+        lines = text.split("\n")
+        self._partial = lines.pop()
+        if final and self._partial:
+            lines.append(self._partial)
+            self._partial = ""
+        for line in lines:
+            self.feed(line)
+        return len(lines)
+
+    def feed(self, line: str) -> None:
+        """Parse one line; raise a DEMRunError if it shows a failure."""
+        line = line.rstrip("\r\n")
+        self.recent.append(line)
+        stripped = line.strip()
+        if not stripped:
+            return
+        if self.version is None:
+            m = _VERSION_RE.search(line)
+            if m:
+                self.version = m.group(1).strip()
+        if stripped.startswith("ERROR"):
+            self.errors.append(stripped)
+            m = _LOST_RE.search(stripped)
+            if m:
+                raise LostGrainsError(
+                    f"LIGGGHTS stopped: grains lost (from {m[1]} to {m[2]})",
+                    log_lines=list(self.recent), stage=self.stage, step=self.step)
+            raise LiggghtsInputError(f"LIGGGHTS error: {stripped}", log_lines=list(self.recent),
+                                     stage=self.stage, step=self.step)
+        if stripped.startswith("WARNING"):
+            self.warnings.append(stripped)
+            if DOUBLE_INTEGRATION in stripped:
+                raise DoubleIntegrationError(
+                    "grains are integrated by more than one fix (LIGGGHTS warning 'One or more "
+                    "atoms are time integrated more than once'): check the fix nve/sphere, fix "
+                    "move and fix multisphere groups",
+                    log_lines=list(self.recent), stage=self.stage, step=self.step)
+            return
+        if stripped.startswith("Loop time of"):
+            self._in_block = False
+            try:
+                self.loop_times.append(float(stripped.split()[3]))
+            except (IndexError, ValueError):
+                pass
+            return
+        tokens = stripped.split()
+        if _is_header(tokens):
+            self.blocks.append(ThermoBlock(columns=tokens))
+            self._in_block = True
+            return
+        if self._in_block and _ROW_RE.match(stripped):
+            block = self.blocks[-1]
+            if len(tokens) != len(block.columns):
+                return
+            row = [_to_float(t) for t in tokens]
+            block.rows.append(row)
+            self._check_row(block.columns, row)
+
+    # -- checks ----------------------------------------------------------------------------
+    def _check_row(self, columns: list[str], row: list[float]) -> None:
+        values = dict(zip(columns, row, strict=True))
+        self.last_values = values
+        step = values.get("Step")
+        if step is not None and math.isfinite(step):
+            self.step = int(step)
+        lim = self.limits
+        for name in lim.ke_columns:
+            v = values.get(name)
+            if v is None:
+                continue
+            if not math.isfinite(v):
+                raise BlowUpError(f"kinetic energy per grain {name} = {v} (NaN/inf): the run "
+                                  "blew up (timestep too large or overlapping grains?)",
+                                  log_lines=list(self.recent), stage=self.stage, step=self.step)
+            if lim.ke_max is not None and v > lim.ke_max:
+                raise BlowUpError(f"kinetic energy per grain {name} = {v:.4g} J exceeds the limit "
+                                  f"{lim.ke_max:.4g} J: the run blew up (timestep too large?)",
+                                  log_lines=list(self.recent), stage=self.stage, step=self.step)
+        for name in lim.v_columns:
+            v = values.get(name)
+            if v is None:
+                continue
+            if not math.isfinite(v) or (lim.v_max is not None and abs(v) > lim.v_max):
+                raise BlowUpError(f"grain speed {name} = {v:.4g} m/s exceeds the limit "
+                                  f"{lim.v_max} m/s or is not finite: the run blew up",
+                                  log_lines=list(self.recent), stage=self.stage, step=self.step)
+        atoms = values.get(lim.atoms_column)
+        if atoms is not None and math.isfinite(atoms):
+            n = int(atoms)
+            if self.atoms_max is not None and n < self.atoms_max:
+                raise LostGrainsError(
+                    f"grains lost: {self.atoms_max - n} of {self.atoms_max} left the box "
+                    f"({n} remain)", log_lines=list(self.recent), stage=self.stage,
+                    step=self.step)
+            self.atoms = n
+            self.atoms_max = n if self.atoms_max is None else max(self.atoms_max, n)
+
+
+def parse_log(path_or_text: str | os.PathLike, *, limits: Limits | None = None) -> LogMonitor:
+    """Parse a whole LIGGGHTS log (a path, or the text itself when it contains a newline).
+
+    Returns the :class:`LogMonitor` (``blocks``, ``errors``, ``warnings``, ``version``,
+    ``step``, ``atoms``); raises the DEMRunError the log shows, if any.
+    """
+    mon = LogMonitor(limits=limits)
+    text = str(path_or_text)
+    if "\n" not in text and Path(text).exists():
+        text = Path(text).read_text(errors="replace")
+    for line in text.split("\n"):
+        mon.feed(line)
+    return mon
+
+
+def check_dump_frame(path: str | os.PathLike, *, v_max: float | None = None,
+                     stage: str | None = None) -> int:
+    """Check one text dump frame for NaN/inf positions or velocities and speeds > ``v_max``.
+
+    Returns the number of grains in the frame.  Frames without ``x``/``vx`` columns are only
+    counted.
+
+    Raises
+    ------
+    BlowUpError
+        On a non-finite coordinate or velocity, or a speed above ``v_max`` (m/s).
+    """
+    path = Path(path)
+    with open(path) as fh:
+        head = [fh.readline() for _ in range(9)]
+    step = int(head[1]) if head[1].strip().isdigit() else None
+    if not head[8].startswith("ITEM: ATOMS"):
+        return 0
+    cols = head[8].split()[2:]
+    n = int(head[3]) if head[3].strip().isdigit() else 0
+    if n == 0:
+        return 0
+    want = [c for c in ("x", "y", "z", "vx", "vy", "vz") if c in cols]
+    if not want:
+        return n
+    data = np.loadtxt(path, skiprows=9, usecols=[cols.index(c) for c in want], ndmin=2)
+    bad = ~np.isfinite(data)
+    if bad.any():
+        i = int(np.argwhere(bad)[0][0])
+        raise BlowUpError(f"non-finite position/velocity in dump frame {path.name} "
+                          f"(row {i}: {data[i].tolist()})", stage=stage, step=step,
+                          log_lines=[head[8].strip(), " ".join(map(str, data[i]))])
+    vcols = [want.index(c) for c in ("vx", "vy", "vz") if c in want]
+    if v_max is not None and vcols:
+        speed = np.sqrt((data[:, vcols] ** 2).sum(axis=1))
+        i = int(np.argmax(speed))
+        if speed[i] > v_max:
+            raise BlowUpError(f"grain speed {speed[i]:.4g} m/s in dump frame {path.name} "
+                              f"exceeds the limit {v_max:.4g} m/s: the run blew up",
+                              stage=stage, step=step,
+                              log_lines=[head[8].strip(), " ".join(map(str, data[i]))])
+    return n
+
+
+# -------------------------------------------------------------------------------------------
+# processes
+# -------------------------------------------------------------------------------------------
+def find_liggghts(binary: str | None = None) -> str:
+    """Absolute path of the LIGGGHTS binary (``$LIGGGHTS`` or ``liggghts`` on PATH).
+
+    Raises
+    ------
+    LiggghtsNotFound
+        With installation instructions.
+    """
+    name = binary or os.environ.get("LIGGGHTS") or "liggghts"
+    path = shutil.which(name)
+    if path is None:
+        raise LiggghtsNotFound(f"LIGGGHTS binary {name!r} not found on PATH: {INSTALL_HINT}")
+    return path
+
+
+def processor_grid(np_: int, lengths: Sequence[float] | None = None) -> tuple[int, int, int]:
+    """MPI processor grid ``(px, py, 1)`` for ``np_`` ranks: never split along z (gravity
+    piles the grains at the bottom), and split x/y so that sub-domains are as close to square
+    as the cell's horizontal extents ``lengths = (Lx, Ly[, Lz])`` allow.
+
+    Without ``lengths`` returns ``(0, 0, 1)``, meaning ``processors * * 1`` (LIGGGHTS chooses).
+    """
+    if np_ < 1:
+        raise ValueError(f"np must be >= 1, got {np_}")
+    if lengths is None:
+        return (0, 0, 1)
+    lx, ly = float(lengths[0]), float(lengths[1])
+    if not (lx > 0 and ly > 0):
+        raise ValueError(f"cell lengths must be positive, got {lengths}")
+    best = None
+    for px in range(1, np_ + 1):
+        if np_ % px:
+            continue
+        py = np_ // px
+        # interface area per unit height between sub-domains; ties broken by squareness
+        cut = (px - 1) * ly + (py - 1) * lx
+        shape = abs(math.log((lx / px) / (ly / py)))
+        key = (cut, shape)
+        if best is None or key < best[0]:
+            best = (key, (px, py, 1))
+    return best[1]
+
+
+def processors_line(grid: tuple[int, int, int]) -> str:
+    return "processors " + " ".join("*" if g == 0 else str(g) for g in grid)
+
+
+def set_processors(input_file: str | os.PathLike, grid: tuple[int, int, int]) -> None:
+    """Put a ``processors`` line into a rendered input: replace an existing one, else insert it
+    before the first box-defining command (``create_box``/``read_restart``/``read_data``)."""
+    path = Path(input_file)
+    lines = path.read_text().splitlines()
+    new = processors_line(grid)
+    for i, line in enumerate(lines):
+        if line.split()[:1] == ["processors"]:
+            lines[i] = new
+            break
+    else:
+        for i, line in enumerate(lines):
+            if line.split()[:1] and line.split()[0] in ("create_box", "read_restart",
+                                                        "read_data", "region"):
+                lines.insert(i, new)
+                break
+        else:
+            lines.insert(0, new)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def ensure_thermo_flush(input_file: str | os.PathLike) -> bool:
+    """Append ``flush yes`` to every ``thermo_modify`` line (and add ``thermo_modify flush
+    yes`` after a ``thermo_style`` not followed by one): LIGGGHTS block-buffers its log, and
+    the runner reads progress and failures from the log as it grows.  Returns True if changed.
+    """
+    path = Path(input_file)
+    lines = path.read_text().splitlines()
+    out, changed = [], False
+    for i, line in enumerate(lines):
+        words = line.split("#")[0].split()
+        if words[:1] == ["thermo_modify"] and "flush" not in words:
+            line = line.rstrip() + " flush yes"
+            changed = True
+        out.append(line)
+        if words[:1] == ["thermo_style"]:
+            nxt = next((ln.split() for ln in lines[i + 1:] if ln.strip()
+                        and not ln.strip().startswith("#")), [])
+            if nxt[:1] != ["thermo_modify"]:
+                out.append("thermo_modify flush yes")
+                changed = True
+    if changed:
+        path.write_text("\n".join(out) + "\n")
+    return changed
+
+
+def liggghts_command(input_name: str, log_name: str, screen_name: str, *, np: int = 1,
+                     binary: str | None = None, extra: Sequence[str] = ()) -> list[str]:
+    """The command line: ``[mpirun [--allow-run-as-root] -np N] liggghts -in .. -log ..
+    -screen ..`` (``--allow-run-as-root`` when running as root, ``--oversubscribe`` when N
+    exceeds the cores)."""
+    if np < 1:
+        raise ValueError(f"np must be >= 1, got {np}")
+    exe = find_liggghts(binary)
+    cmd = [exe, "-in", input_name, "-log", log_name, "-screen", screen_name, *extra]
+    if np == 1:
+        return cmd
+    mpirun = shutil.which(os.environ.get("MPIRUN", "mpirun"))
+    if mpirun is None:
+        raise LiggghtsNotFound(f"--np {np} needs mpirun, which is not on PATH: install Open MPI "
+                               "(`sudo apt-get install openmpi-bin`, pulled in by `liggghts`)")
+    pre = [mpirun]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        pre.append("--allow-run-as-root")
+    if np > (os.cpu_count() or 1):
+        pre.append("--oversubscribe")
+    return [*pre, "-np", str(np), *cmd]
+
+
+@dataclass
+class Progress:
+    """A progress report passed to the ``progress`` callback.
+
+    ``step`` is the newest timestep seen (thermo or dump frame); ``first_step``/``last_step``
+    bound the stage (``last_step`` None: open-ended, e.g. settling); ``values`` is the newest
+    thermo row by column name.
+    """
+
+    stage: str
+    step: int | None
+    first_step: int
+    last_step: int | None
+    atoms: int | None
+    elapsed_s: float
+    values: dict[str, float] = field(default_factory=dict)
+    done: bool = False
+
+
+@dataclass
+class StageRun:
+    """Outcome of one successful :func:`run_input` call."""
+
+    stage: str
+    command: list[str]
+    returncode: int
+    wall_s: float
+    step: int | None
+    atoms: int | None
+    version: str | None
+    warnings: list[str]
+    thermo: list[ThermoBlock]
+    frames_checked: int
+    log: Path
+    screen: Path
+
+
+def _kill(proc: subprocess.Popen, grace: float = 3.0) -> None:
+    """Stop the process group of ``proc`` (SIGTERM, then SIGKILL after ``grace`` s)."""
+    if proc.poll() is not None:
+        return
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+    except ProcessLookupError:
+        return
+    try:
+        proc.wait(timeout=grace)
+    except subprocess.TimeoutExpired:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+
+
+def _signal_name(returncode: int) -> str | None:
+    sig = -returncode if returncode < 0 else returncode - 128 if returncode > 128 else None
+    if sig is None:
+        return None
+    try:
+        return signal.Signals(sig).name
+    except ValueError:
+        return None
+
+
+class _FrameWatcher:
+    """Checks each dump frame once it is complete (a newer frame of its kind exists, or the
+    process ended)."""
+
+    def __init__(self, dumps: Path, limits: Limits, stage: str, since: int | None) -> None:
+        self.dumps, self.limits, self.stage = dumps, limits, stage
+        self.since = since
+        self.checked: set[Path] = set()
+        self.newest_step: int | None = None
+
+    def poll(self, *, final: bool = False) -> None:
+        from .rundir import frame_steps
+
+        for kind, steps in frame_steps(self.dumps).items():
+            if self.since is not None:
+                steps = [s for s in steps if s >= self.since]
+            if not steps:
+                continue
+            self.newest_step = max(self.newest_step or steps[-1], steps[-1])
+            complete = steps if final else steps[:-1]
+            if not self.limits.check_dumps:
+                continue
+            for s in complete:
+                p = self.dumps / f"{kind}.{s}.txt"
+                if p not in self.checked:
+                    check_dump_frame(p, v_max=self.limits.v_max, stage=self.stage)
+                    self.checked.add(p)
+
+
+def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = None,
+              stage: str | None = None, log_name: str | None = None,
+              screen_name: str | None = None, stdout_name: str | None = None, np: int = 1,
+              first_step: int = 0, last_step: int | None = None,
+              limits: Limits | None = None, atoms_expected: int | None = None,
+              progress: Callable[[Progress], None] | None = None,
+              deadline: float | None = None, dumps_dir: str | os.PathLike | None = "dumps",
+              poll_interval: float = 0.25, binary: str | None = None,
+              on_start: Callable[[subprocess.Popen], None] | None = None) -> StageRun:
+    """Run one LIGGGHTS input and watch it until it ends.
+
+    Parameters
+    ----------
+    input_file : path-like
+        The input; relative paths inside it resolve against ``cwd``.
+    cwd : path-like, optional
+        Working directory (the run directory); default: the input's directory.
+    stage : str, optional
+        Name used for the log files (``log.<stage>``...) and in errors; default: input stem.
+    np : int
+        MPI ranks; ``np > 1`` runs under ``mpirun``.
+    first_step, last_step : int
+        Timestep range of the run, for progress (``last_step`` None: unknown).
+    limits : Limits, optional
+        Blow-up/lost-grain thresholds.
+    atoms_expected : int, optional
+        Grain count at the start (e.g. from the restart): a lower count is a loss.
+    progress : callable, optional
+        Called with a :class:`Progress` at every poll that saw something new, and at the end.
+    deadline : float, optional
+        ``time.monotonic()`` value at which the run is stopped (:class:`WallLimitExceeded`).
+    dumps_dir : path-like or None
+        Directory (relative to ``cwd``) of ``<kind>.<step>.txt`` frames to check and to read
+        progress from; None disables.
+    poll_interval : float
+        Seconds between polls of the log (the process's exit is noticed at once).
+    on_start : callable, optional
+        Called with the ``Popen`` object right after the process started (tests use it).
+
+    Returns
+    -------
+    StageRun
+
+    Raises
+    ------
+    DEMRunError
+        The subclass that names the failure; the process is stopped first.
+    """
+    input_file = Path(input_file)
+    cwd = Path(cwd) if cwd is not None else input_file.parent
+    stage = stage or input_file.stem.removeprefix("in.")
+    log_name = log_name or f"log.{stage}"
+    screen_name = screen_name or f"screen.{stage}"
+    stdout_name = stdout_name or f"stdout.{stage}"
+    limits = limits or Limits()
+    in_arg = os.path.relpath(input_file.resolve(), cwd.resolve())
+    cmd = liggghts_command(in_arg, log_name, screen_name, np=np, binary=binary)
+    for name in (log_name, screen_name):
+        (cwd / name).unlink(missing_ok=True)
+    mon = LogMonitor(cwd / log_name, limits=limits, stage=stage, atoms_expected=atoms_expected)
+    frames = (_FrameWatcher(cwd / dumps_dir, limits, stage, since=first_step)
+              if dumps_dir is not None else None)
+    t0 = time.monotonic()
+    log.info("stage %s: %s (cwd %s)", stage, " ".join(cmd), cwd)
+    with open(cwd / stdout_name, "wb") as out:
+        try:
+            proc = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
+                                    stdin=subprocess.DEVNULL, start_new_session=True)
+        except OSError as exc:
+            raise LiggghtsNotFound(f"could not start {cmd[0]}: {exc}; {INSTALL_HINT}",
+                                   stage=stage) from exc
+        if on_start is not None:
+            on_start(proc)
+        last_report = None
+        try:
+            while True:
+                try:
+                    proc.wait(timeout=poll_interval)
+                    exited = True
+                except subprocess.TimeoutExpired:
+                    exited = False
+                mon.poll(final=exited)
+                if frames is not None:
+                    frames.poll(final=exited)
+                if progress is not None:
+                    step = mon.step
+                    if frames is not None and frames.newest_step is not None:
+                        step = max(step or 0, frames.newest_step)
+                    report = (step, mon.atoms)
+                    if report != last_report or exited:
+                        last_report = report
+                        progress(Progress(stage, step, first_step, last_step, mon.atoms,
+                                          time.monotonic() - t0, dict(mon.last_values)))
+                if exited:
+                    break
+                if deadline is not None and time.monotonic() > deadline:
+                    raise WallLimitExceeded(
+                        f"wall-clock limit reached after {time.monotonic() - t0:.1f} s in this "
+                        "stage; run again to resume from the last restart",
+                        log_lines=list(mon.recent), stage=stage, step=mon.step)
+        except BaseException:
+            _kill(proc)
+            raise
+    wall = time.monotonic() - t0
+    rc = proc.returncode
+    # ERROR lines may reach only the screen stream (error->one on a rank), check it too
+    scr = LogMonitor(cwd / screen_name, stage=stage)
+    try:
+        scr.poll(final=True)
+    except (LiggghtsInputError, LostGrainsError):
+        if rc != 0 or not mon.errors:
+            raise
+    if rc != 0:
+        tail = list(mon.recent) + _tail(cwd / stdout_name, 10)
+        sig = _signal_name(rc)
+        what = f"killed by signal {sig}" if sig else f"exited with code {rc}"
+        raise LiggghtsCrash(f"LIGGGHTS {what} without an ERROR line", returncode=rc,
+                            signal_name=sig, log_lines=tail, stage=stage, step=mon.step)
+    if progress is not None:
+        progress(Progress(stage, mon.step, first_step, last_step, mon.atoms, wall,
+                          dict(mon.last_values), done=True))
+    return StageRun(stage=stage, command=cmd, returncode=rc, wall_s=wall, step=mon.step,
+                    atoms=mon.atoms, version=mon.version, warnings=mon.warnings,
+                    thermo=mon.blocks, frames_checked=len(frames.checked) if frames else 0,
+                    log=cwd / log_name, screen=cwd / screen_name)
+
+
+def _tail(path: Path, n: int) -> list[str]:
+    try:
+        return path.read_text(errors="replace").splitlines()[-n:]
+    except OSError:
+        return []
+
+
+_RESTART_ATOMS_RE = re.compile(r"^\s*(\d+) atoms\s*$", re.MULTILINE)
+_RESTART_STEP_RE = re.compile(r"^RESTART_STEP (\d+)\s*$", re.MULTILINE)
+
+
+@dataclass
+class RestartInfo:
+    """What a readable restart file holds."""
+
+    path: Path
+    step: int
+    atoms: int
+
+
+def verify_restart(path: str | os.PathLike, *, binary: str | None = None,
+                   timeout: float = 60.0) -> RestartInfo:
+    """Check that LIGGGHTS can read a restart file completely (a file truncated by a killed
+    run fails with "Did not assign all atoms correctly"), and return its step and grain count.
+
+    Runs ``read_restart`` in a scratch directory: a fraction of a second.
+
+    Raises
+    ------
+    RestartError
+        When the file is missing or LIGGGHTS cannot read it.
+    """
+    import tempfile
+
+    path = Path(path).resolve()
+    if not path.is_file() or path.stat().st_size == 0:
+        raise RestartError(f"restart file {path} is missing or empty")
+    exe = find_liggghts(binary)
+    with tempfile.TemporaryDirectory(prefix="sb-restart-") as tmp:
+        (Path(tmp) / "in.check").write_text(
+            f"read_restart {path}\nvariable sbstep equal step\n"
+            'print "RESTART_STEP ${sbstep}"\n')
+        try:
+            subprocess.run([exe, "-in", "in.check", "-log", "log.check", "-screen",
+                            "screen.check"], cwd=tmp, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                           timeout=timeout, check=False, start_new_session=True)
+        except subprocess.TimeoutExpired as exc:
+            raise RestartError(f"reading restart {path} timed out") from exc
+        text = (Path(tmp) / "log.check").read_text(errors="replace") \
+            if (Path(tmp) / "log.check").exists() else ""
+    m_step = _RESTART_STEP_RE.search(text)
+    m_atoms = _RESTART_ATOMS_RE.search(text)
+    if "ERROR" in text or not m_step or not m_atoms:
+        lines = [ln for ln in text.splitlines() if ln.strip()][-8:]
+        raise RestartError(f"restart file {path.name} is incomplete or unreadable",
+                           log_lines=lines)
+    return RestartInfo(path=path, step=int(m_step[1]), atoms=int(m_atoms[1]))
+
+
+def last_good_restart(candidates: Iterable[tuple[int, Path]], *, binary: str | None = None,
+                      atoms: int | None = None) -> tuple[RestartInfo | None, list[str]]:
+    """Newest readable restart among ``(step, path)`` candidates (tried newest first).
+
+    Returns the :class:`RestartInfo` (None if none is usable) and the reasons the newer ones
+    were rejected.  A file whose stored step differs from its name, or whose grain count
+    differs from ``atoms``, is rejected too.
+    """
+    rejected = []
+    for step, p in sorted(candidates, reverse=True):
+        try:
+            info = verify_restart(p, binary=binary)
+        except RestartError as exc:
+            rejected.append(f"{p.name}: {exc.message}")
+            continue
+        if info.step != step:
+            rejected.append(f"{p.name}: holds step {info.step}")
+            continue
+        if atoms is not None and info.atoms != atoms:
+            rejected.append(f"{p.name}: {info.atoms} grains, expected {atoms}")
+            continue
+        return info, rejected
+    return None, rejected
