@@ -166,14 +166,18 @@ class RunDir:
     def frame_path(self, kind: str, step: int) -> Path:
         return self.dumps / f"{kind}.{step}.txt"
 
-    def remove_frames(self, *, after: int, before: int | None = None) -> list[Path]:
-        """Delete frames with ``after < step`` (and ``step < before`` when given).
+    def remove_frames(self, *, after: int, before: int | None = None,
+                      prefix: str = "") -> list[Path]:
+        """Delete frames with ``after < step`` (and ``step < before`` when given) of the kinds
+        starting with ``prefix`` (a stage writes ``<stage>_<kind>`` frames).
 
         Used before resuming from the restart at step ``after``: the resumed run writes those
         frames again, so the dumps continue without gaps or duplicates.
         """
         removed = []
         for kind, steps in self.frames().items():
+            if not kind.startswith(prefix):
+                continue
             for s in steps:
                 if s > after and (before is None or s < before):
                     p = self.frame_path(kind, s)

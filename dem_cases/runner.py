@@ -215,6 +215,11 @@ class LogMonitor:
                                      stage=self.stage, step=self.step)
         if stripped.startswith("WARNING"):
             self.warnings.append(stripped)
+            m = _LOST_RE.search(stripped)  # `thermo_modify lost warn`
+            if m and int(m[2]) < int(m[1]):
+                raise LostGrainsError(
+                    f"grains lost: {int(m[1]) - int(m[2])} of {m[1]} left the box",
+                    log_lines=list(self.recent), stage=self.stage, step=self.step)
             if DOUBLE_INTEGRATION in stripped:
                 raise DoubleIntegrationError(
                     "grains are integrated by more than one fix (LIGGGHTS warning 'One or more "
@@ -498,21 +503,26 @@ class StageRun:
 
 
 def _kill(proc: subprocess.Popen, grace: float = 3.0) -> None:
-    """Stop the process group of ``proc`` (SIGTERM, then SIGKILL after ``grace`` s)."""
+    """Stop ``proc`` (SIGTERM, which mpirun forwards to its ranks; SIGKILL after ``grace`` s)."""
     if proc.poll() is not None:
         return
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-    except ProcessLookupError:
-        return
+    proc.terminate()
     try:
         proc.wait(timeout=grace)
     except subprocess.TimeoutExpired:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        proc.kill()
         proc.wait()
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """Linux: deliver SIGKILL to LIGGGHTS when the runner dies, so a killed runner never
+    leaves an orphan simulation writing into the run directory."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 def _signal_name(returncode: int) -> str | None:
@@ -620,8 +630,9 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
     log.info("stage %s: %s (cwd %s)", stage, " ".join(cmd), cwd)
     with open(cwd / stdout_name, "wb") as out:
         try:
+            # same process group as the runner: Ctrl-C reaches LIGGGHTS too
             proc = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, start_new_session=True)
+                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
         except OSError as exc:
             raise LiggghtsNotFound(f"could not start {cmd[0]}: {exc}; {INSTALL_HINT}",
                                    stage=stage) from exc
@@ -764,3 +775,453 @@ def last_good_restart(candidates: Iterable[tuple[int, Path]], *, binary: str | N
             continue
         return info, rejected
     return None, rejected
+
+
+# -------------------------------------------------------------------------------------------
+# whole cases
+# -------------------------------------------------------------------------------------------
+#: thermo columns of the rendered inputs (dem_cases.render): grains, KE per grain, max speed
+CASE_KE_COLUMNS = ("kegrain",)
+CASE_V_COLUMNS = ("vmax",)
+#: blow-up limit: speeds beyond this multiple of the case's characteristic velocity
+V_LIMIT_FACTOR = 10.0
+V_LIMIT_FLOOR = 1.0  # m/s
+LOCK_FILE = ".lock"
+
+
+@dataclass
+class RunResult:
+    """Outcome of :func:`run_case`.
+
+    Attributes
+    ----------
+    run_dir : Path
+        The run directory.
+    status : str
+        ``"completed"`` (the only status a returned result has; failures raise).
+    state : dict
+        The final ``run.json`` content.
+    wall_s : float
+        Wall time of this call (s).
+    resumed : bool
+        Whether this call resumed an interrupted run.
+    packing_cache_hit : bool
+        Whether the settled packing came from the cache.
+    frames : dict
+        ``{kind: number of frames}``.
+    """
+
+    run_dir: Path
+    status: str
+    state: dict
+    wall_s: float
+    resumed: bool
+    packing_cache_hit: bool
+    frames: dict[str, int]
+
+    def summary_lines(self) -> list[str]:
+        """Human-readable summary (the CLI prints it)."""
+        st = self.state
+        lines = [f"run directory  {self.run_dir}",
+                 f"status         {self.status}" + ("  (resumed)" if self.resumed else "")]
+        for name, s in st.get("stages", {}).items():
+            extra = ""
+            if s.get("status") == "cached":
+                extra = "  (settled packing from the cache)"
+            elif s.get("resumed_from") is not None:
+                extra = f"  (resumed from step {s['resumed_from']})"
+            steps = s.get("last_step")
+            lines.append(f"  {name:<8} {s.get('status', '?'):<10} {s.get('wall_s', 0.0):8.1f} s"
+                         + (f"  to step {steps}" if steps is not None else "") + extra)
+        for kind, n in self.frames.items():
+            lines.append(f"  frames {kind}: {n}  ({st.get('dumps', {}).get(kind, '')})")
+        lines.append(f"grains         {st.get('n_grains')}   timestep {st.get('timestep_s')} s   "
+                     f"inertial number {st.get('inertial_number', float('nan')):.3g}")
+        lines.append(f"wall time      {self.wall_s:.1f} s (this call)")
+        return lines
+
+
+def _case_limits(case) -> Limits:
+    """Blow-up limits of a case: speeds above ``V_LIMIT_FACTOR`` times the characteristic
+    velocity (free fall from the insertion top, or the drive), at least ``V_LIMIT_FLOOR``."""
+    v_max = max(V_LIMIT_FACTOR * float(case.characteristic_velocity), V_LIMIT_FLOOR)
+    return Limits(ke_max=0.5 * float(case.grain_mass) * v_max**2, v_max=v_max,
+                  ke_columns=CASE_KE_COLUMNS, v_columns=CASE_V_COLUMNS)
+
+
+def _cell_lengths(case) -> tuple[float, float]:
+    g = case.geometry
+    if case.kind == "straight":
+        return float(g["length"]), float(g["width"])
+    r = float(g["outer_radius"])
+    return 2 * r, 2 * r
+
+
+def _geometry_record(case) -> dict:
+    g, p = case.geometry, case.protocol
+    rec = {"kind": case.kind, "d_m": case.d, "fill_height_m": g["fill_height"],
+           "drive_speed_m_s": case.drive_speed}
+    if case.kind == "straight":
+        rec.update(length_m=g["length"], width_m=g["width"], speed_m_s=p["speed"],
+                   split="y = 0, the y > 0 half-bottom moves along +x")
+    else:
+        rec.update(outer_radius_m=g["outer_radius"], split_radius_m=g["split_radius"],
+                   angular_velocity_rad_s=p["angular_velocity"],
+                   split="the bottom disk r < split_radius rotates about z at the origin")
+    rec["cell_size_m"] = list(_cell_lengths(case)) + [float(g["fill_height"])]
+    return rec
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _acquire_lock(run_dir: Path) -> Path:
+    from .errors import RunDirError
+
+    lock = run_dir / LOCK_FILE
+    try:
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        try:
+            pid = int(lock.read_text().strip() or 0)
+        except (OSError, ValueError):
+            pid = 0
+        if pid and pid != os.getpid() and _pid_alive(pid):
+            raise RunDirError(f"{run_dir} is being run by process {pid}") from None
+        lock.unlink(missing_ok=True)
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(str(os.getpid()))
+    return lock
+
+
+def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
+             progress: Callable[[Progress], None] | None = None,
+             wall_limit: float | None = None, resume: bool = True,
+             cache_dir: str | os.PathLike | None = None, use_cache: bool = True,
+             runs_root: str | os.PathLike = "runs", binary: str | None = None,
+             poll_interval: float = 0.25,
+             on_start: Callable[[subprocess.Popen], None] | None = None) -> RunResult:
+    """Render and run every stage of a case, resuming where an earlier run stopped.
+
+    Parameters
+    ----------
+    case : dem_cases.case.Case
+        The validated case.
+    run_dir : path-like, optional
+        Run directory; default ``<runs_root>/<case.name>-<case.hash()>``.
+    np : int
+        MPI ranks (``>= 1``); ``np > 1`` runs ``mpirun -np N`` with a ``processors px py 1``
+        line chosen from the cell's horizontal extents (:func:`processor_grid`).
+    progress : callable, optional
+        Receives :class:`Progress` reports (the CLI draws a tqdm bar from them).
+    wall_limit : float, optional
+        Wall-clock budget of this call in seconds; when it runs out LIGGGHTS is stopped,
+        run.json says ``"interrupted"`` and :class:`WallLimitExceeded` is raised.  Calling
+        again resumes.
+    resume : bool
+        True: continue an interrupted run from its last complete restart (or return at once
+        if it is complete).  False: delete the outputs and start afresh.
+    cache_dir : path-like, optional
+        Packing cache; default ``$SPLITBOTTOM_CACHE`` or ``<run_dir parent>/.cache``.
+    use_cache : bool
+        Reuse / store the settled packing by ``case.packing_hash()``.
+    binary : str, optional
+        LIGGGHTS executable (default ``$LIGGGHTS`` or ``liggghts``).
+    on_start : callable, optional
+        Called with each LIGGGHTS ``Popen`` (tests use it to kill a run).
+
+    Returns
+    -------
+    RunResult
+
+    Raises
+    ------
+    ValueError
+        Bad ``np``/``wall_limit`` (before anything runs).
+    DEMRunError
+        A subclass naming the failure; run.json records status and reason.
+    """
+    from .render import render_stage, stages
+    from .rundir import PackingCache, RunDir, default_run_dir, utc_now
+
+    if not isinstance(np, int) or np < 1:
+        raise ValueError(f"np: expected an integer >= 1, got {np!r}")
+    if wall_limit is not None and not wall_limit > 0:
+        raise ValueError(f"wall_limit: expected a positive number of seconds, got {wall_limit!r}")
+    exe = find_liggghts(binary)
+    if np > 1:
+        liggghts_command("x", "x", "x", np=np, binary=exe)  # fails early without mpirun
+    t0 = time.monotonic()
+    deadline = t0 + wall_limit if wall_limit is not None else None
+    rd = RunDir(run_dir if run_dir is not None else default_run_dir(case, runs_root))
+    rd.path.mkdir(parents=True, exist_ok=True)
+    lock = _acquire_lock(rd.path)
+    try:
+        return _run_case_locked(case, rd, np=np, progress=progress, deadline=deadline,
+                                resume=resume, cache_dir=cache_dir, use_cache=use_cache,
+                                exe=exe, poll_interval=poll_interval, on_start=on_start,
+                                t0=t0, render_stage=render_stage, stages=stages,
+                                PackingCache=PackingCache, utc_now=utc_now)
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use_cache, exe,
+                     poll_interval, on_start, t0, render_stage, stages, PackingCache,
+                     utc_now) -> RunResult:
+    from .errors import RunDirError
+
+    old = rd.load() if rd.exists() else {}
+    if old and old.get("case", {}).get("hash") != case.hash():
+        raise RunDirError(f"{rd.path} holds case {old.get('case', {}).get('name')!r} "
+                          f"(hash {old.get('case', {}).get('hash')}), not {case.name!r} "
+                          f"(hash {case.hash()}): choose another -o directory")
+    if old and resume and old.get("status") == "completed":
+        return RunResult(rd.path, "completed", old, time.monotonic() - t0, resumed=False,
+                         packing_cache_hit=bool(old.get("packing_cache", {}).get("hit")),
+                         frames={k: len(v) for k, v in rd.frames().items()})
+    if old and not resume:
+        rd.clean_outputs()
+        old = {}
+    rd.create()
+    resumed = bool(old)
+    case.to_toml(rd.case_toml)
+    specs = stages(case)
+    summary = case.summary()
+    grid = processor_grid(np, _cell_lengths(case)) if np > 1 else (1, 1, 1)
+    cache_root = Path(cache_dir or os.environ.get("SPLITBOTTOM_CACHE")
+                      or rd.path.parent / ".cache")
+    cache = PackingCache(cache_root)
+    limits = _case_limits(case)
+
+    # stage step ranges: shear-type stages continue the step count of the previous one
+    plan: list[dict] = []
+    step = 0
+    for spec in specs:
+        if spec.steps is None:
+            plan.append({"name": spec.name, "steps": None, "first_step": 0,
+                         "last_step": summary.get("settle_max_steps")})
+        else:
+            plan.append({"name": spec.name, "steps": int(spec.steps), "first_step": step,
+                         "last_step": step + int(spec.steps)})
+            step += int(spec.steps)
+
+    old_stages = old.get("stages", {})
+    state = {
+        "status": "running",
+        "reason": None,
+        "error": None,
+        "created": old.get("created", utc_now()),
+        "case": {"name": case.name, "hash": case.hash(), "packing_hash": case.packing_hash(),
+                 "file": "case.toml"},
+        "liggghts": {"binary": exe, "version": old.get("liggghts", {}).get("version"),
+                     "np": np, "mpirun": np > 1,
+                     "processors": processors_line(grid).split()[1:] if np > 1 else None},
+        "seeds": {"seed": case.seed},
+        "timestep_s": case.timestep,
+        "inertial_number": case.inertial_number,
+        "n_grains": case.n_grains,
+        "geometry": _geometry_record(case),
+        "dump_every": summary.get("dump_every"),
+        "restart_every": case.output.restart_every,
+        "dumps": {},
+        "frames": {},
+        "limits": {"v_max_m_s": limits.v_max, "ke_max_J": limits.ke_max},
+        "packing_cache": {"dir": str(cache_root), "hash": case.packing_hash(), "hit": False,
+                          "stored": False},
+        "stages": {},
+        "resumes": old.get("resumes", 0) + (1 if resumed else 0),
+        "case_summary": summary,
+        "wall_s": old.get("wall_s", 0.0),
+    }
+    for p in plan:
+        prev = old_stages.get(p["name"], {})
+        state["stages"][p["name"]] = {
+            "status": prev.get("status", "pending"), "steps": p["steps"],
+            "first_step": p["first_step"], "last_step": p["last_step"],
+            "wall_s": prev.get("wall_s", 0.0), "attempts": prev.get("attempts", []),
+            "input": f"in.{p['name']}.liggghts", "resumed_from": None,
+        }
+    if "packing_cache" in old:
+        state["packing_cache"].update({k: old["packing_cache"][k] for k in ("hit", "stored",
+                                       "source") if k in old["packing_cache"]})
+    rd.save(state)
+
+    cache_hit = False
+    atoms = None
+    current = None
+    prev_end: str | None = None
+    try:
+        for p in plan:
+            name = p["name"]
+            current = name
+            st = state["stages"][name]
+            if p["steps"] is None:
+                # ---------------- settle: cached, already done, or from scratch
+                settled = rd.settled_restart
+                if st["status"] in ("completed", "cached") and settled.is_file():
+                    info = verify_restart(settled, binary=exe)
+                    atoms = info.atoms
+                    prev_end = "restart/settled.restart"
+                    cache_hit = st["status"] == "cached"
+                    continue
+                hit = cache.get(case.packing_hash()) if use_cache else None
+                if hit is not None:
+                    try:
+                        info = verify_restart(hit, binary=exe)
+                    except RestartError:
+                        hit = None
+                if hit is not None:
+                    cache.copy_to(case.packing_hash(), settled)
+                    atoms = info.atoms
+                    cache_hit = True
+                    st.update(status="cached", atoms=atoms, last_step=info.step)
+                    state["packing_cache"].update(hit=True, source=str(hit),
+                                                  meta=cache.meta(case.packing_hash()))
+                    rd.save(state)
+                    prev_end = "restart/settled.restart"
+                    continue
+                settled.unlink(missing_ok=True)
+                rd.remove_frames(after=-1, prefix=f"{name}_")
+                res = _attempt(case, rd, state, p, read_restart=None, start_step=0,
+                               steps=None, np=np, grid=grid, limits=limits, exe=exe,
+                               progress=progress, deadline=deadline,
+                               poll_interval=poll_interval, on_start=on_start,
+                               atoms_expected=None, render_stage=render_stage,
+                               utc_now=utc_now)
+                if not settled.is_file():
+                    raise DEMRunError("settle stage ended without writing restart/"
+                                      "settled.restart", log_lines=_tail(res.log, 15),
+                                      stage=name, step=res.step)
+                info = verify_restart(settled, binary=exe)
+                atoms = info.atoms
+                st.update(status="completed", atoms=atoms, last_step=info.step)
+                if use_cache:
+                    cache.put(case.packing_hash(), settled,
+                              {"case": case.name, "case_hash": case.hash(),
+                               "run_dir": str(rd.path.resolve()), "atoms": atoms,
+                               "step": info.step, "liggghts": state["liggghts"]["version"]},
+                              extra_files=[res.log])
+                    state["packing_cache"].update(stored=True)
+                rd.save(state)
+                prev_end = "restart/settled.restart"
+                continue
+
+            # -------------------- shear / reverse
+            end = rd.end_restart(name)
+            first, last = p["first_step"], p["last_step"]
+            if st["status"] == "completed" and end.is_file():
+                atoms = verify_restart(end, binary=exe).atoms
+                prev_end = f"restart/{name}.end.restart"
+                continue
+            read_restart, start = prev_end, first
+            if st["attempts"] and resume:
+                began = min(a.get("started_epoch", 0.0) for a in st["attempts"])
+                cands = [(s, f) for s, f in rd.periodic_restarts()
+                         if first < s <= last and f.stat().st_mtime >= began - 1.0]
+                info, rejected = last_good_restart(cands, binary=exe, atoms=atoms)
+                st["rejected_restarts"] = rejected
+                if info is not None:
+                    read_restart = f"restart/{info.path.name}"
+                    start = info.step
+                    st["resumed_from"] = start
+            if read_restart is None:
+                raise RestartError(f"stage {name} has no restart to start from")
+            # frames after the restart step are written again by the resumed run
+            removed = rd.remove_frames(after=start, prefix=f"{name}_")
+            rd.remove_restarts(after=start, before=last + 1)
+            end.unlink(missing_ok=True)
+            if removed:
+                log.info("stage %s: removed %d frames after step %d", name, len(removed),
+                         start)
+            res = _attempt(case, rd, state, p, read_restart=read_restart, start_step=start,
+                           steps=last - start, np=np, grid=grid, limits=limits, exe=exe,
+                           progress=progress, deadline=deadline, poll_interval=poll_interval,
+                           on_start=on_start, atoms_expected=atoms,
+                           render_stage=render_stage, utc_now=utc_now)
+            if not end.is_file():
+                raise DEMRunError(f"stage {name} ended without writing restart/{end.name}",
+                                  log_lines=_tail(res.log, 15), stage=name, step=res.step)
+            if res.step is not None and res.step != last:
+                raise DEMRunError(f"stage {name} ended at step {res.step}, expected {last}",
+                                  log_lines=_tail(res.log, 15), stage=name, step=res.step)
+            st.update(status="completed", atoms=res.atoms)
+            atoms = res.atoms if res.atoms is not None else atoms
+            prev_end = f"restart/{name}.end.restart"
+            rd.save(state)
+        current = None
+    except BaseException as exc:
+        err = exc if isinstance(exc, DEMRunError) else None
+        status = err.status if err is not None else (
+            "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed")
+        state.update(status=status,
+                     reason=err.reason if err is not None else type(exc).__name__,
+                     error=err.to_dict() if err is not None else
+                     {"type": type(exc).__name__, "message": str(exc)})
+        if current is not None:
+            state["stages"][current]["status"] = status
+        _finish_state(rd, state, t0)
+        raise
+    state.update(status="completed", reason=None, error=None)
+    _finish_state(rd, state, t0)
+    return RunResult(rd.path, "completed", state, time.monotonic() - t0, resumed=resumed,
+                     packing_cache_hit=cache_hit,
+                     frames={k: v["count"] for k, v in state["frames"].items()})
+
+
+def _finish_state(rd, state: dict, t0: float) -> None:
+    frames = rd.frames()
+    state["frames"] = {k: {"count": len(v), "first_step": v[0], "last_step": v[-1]}
+                       for k, v in frames.items() if v}
+    state["dumps"] = {k: f"dumps/{k}.*.txt" for k in frames}
+    state["wall_s"] = state.get("wall_s", 0.0) + (time.monotonic() - t0)
+    rd.save(state)
+
+
+def _attempt(case, rd, state, p, *, read_restart, start_step, steps, np, grid, limits, exe,
+             progress, deadline, poll_interval, on_start, atoms_expected, render_stage,
+             utc_now) -> StageRun:
+    """Render and run one attempt of a stage; record it in ``state`` (saved to run.json)."""
+    name = p["name"]
+    st = state["stages"][name]
+    suffix = "" if read_restart is None or start_step == p["first_step"] else f".r{start_step}"
+    log_name, screen_name, stdout_name = (f"{x}.{name}{suffix}" for x in ("log", "screen",
+                                                                           "stdout"))
+    input_path = render_stage(case, name, rd.path, read_restart=read_restart,
+                              start_step=start_step, steps=steps)
+    ensure_thermo_flush(input_path)
+    if np > 1:
+        set_processors(input_path, grid)
+    attempt = {"started": utc_now(), "started_epoch": time.time(), "start_step": start_step,
+               "read_restart": read_restart, "log": log_name, "screen": screen_name,
+               "stdout": stdout_name, "status": "running"}
+    st["attempts"].append(attempt)
+    st["status"] = "running"
+    rd.save(state)
+    try:
+        res = run_input(input_path, cwd=rd.path, stage=name, log_name=log_name,
+                        screen_name=screen_name, stdout_name=stdout_name, np=np,
+                        first_step=start_step,
+                        last_step=p["last_step"], limits=limits, atoms_expected=atoms_expected,
+                        progress=progress, deadline=deadline, poll_interval=poll_interval,
+                        binary=exe, on_start=on_start)
+    except BaseException as exc:
+        attempt.update(status=getattr(exc, "status", "failed"), ended=utc_now(),
+                       wall_s=time.time() - attempt["started_epoch"])
+        st["wall_s"] = st.get("wall_s", 0.0) + attempt["wall_s"]
+        raise
+    attempt.update(status="completed", ended=utc_now(), wall_s=res.wall_s, end_step=res.step,
+                   command=res.command, warnings=res.warnings[-20:],
+                   frames_checked=res.frames_checked)
+    st["wall_s"] = st.get("wall_s", 0.0) + res.wall_s
+    if res.version:
+        state["liggghts"]["version"] = res.version
+    return res
