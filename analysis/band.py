@@ -18,14 +18,14 @@ Surface profile of event ``n`` (exact, from the histogram of the path's top-row 
         straight: D_n(y) = (sum_{y' < y} h_n(y') + h_n(y)/2) / R
         cylinder: D_n(y) = (sum_{y' > y} h_n(y') + h_n(y)/2) / R
 
-    The standard error of ``D_n(y)`` follows from the same histogram (a realization contributes
-    1, ½ or 0); it is floored at the error of half a realization, ``sqrt(p(1-p)/R)`` with
-    ``p = 1/(2R)``, so that columns every realization agrees on do not get infinite weight.
+    The standard error of ``D_n(y)`` (reported in the profile tables) follows from the same
+    histogram (a realization contributes 1, ½ or 0); it is floored at the error of half a
+    realization, ``sqrt(p(1-p)/R)`` with ``p = 1/(2R)``.
 Width ``w_n``
-    From :func:`analysis.fit_erf` of ``D_n`` (for the cylinder of ``1 − D_n``, the same erf
-    reflected), weighted with the errors above; unit ``a`` (the paper's ``w̃``).  Its standard
-    error is the sandwich estimate with the exact (multinomial) covariance of the cumulative
-    profile, see :func:`profile_covariance`.
+    From the unweighted :func:`analysis.fit_erf` of ``D_n`` (for the cylinder of ``1 − D_n``,
+    the same erf reflected), the least-squares estimator used for DEM and experiment; unit
+    ``a`` (the paper's ``w̃``).  Its standard error is the sandwich estimate with the exact
+    (multinomial) covariance of the cumulative profile, see :func:`profile_covariance`.
 Local strain
     A top-row column accumulates ``δ/a`` per event whose path ends in it; the ensemble local
     strain after ``n`` events is ``δ · (cumulative count of paths through column y) / R``.
@@ -177,29 +177,28 @@ def profile_covariance(d, p, n):
     return cov / n
 
 
-def _fit_profile(y, d, d_err, geometry: str, weighted: bool = True, p=None, n=None) -> ErfFit:
-    """erf fit of a moved-fraction profile; the cylinder profile is reflected (1 − D).
+def _fit_profile(y, d, geometry: str, p=None, n=None) -> ErfFit:
+    """Unweighted erf fit of a moved-fraction profile; the cylinder's is reflected (1 − D).
 
-    The fit itself is :func:`analysis.fit_erf`.  When the column fractions ``p`` of ``n``
-    independent paths are given, the standard errors are replaced by the sandwich estimate with
-    the exact covariance of the profile (:func:`profile_covariance`): the points of a
-    cumulative profile are strongly correlated, and the diagonal errors alone would understate
-    the error of ``w`` several-fold.
+    The fit is :func:`analysis.fit_erf` without weights, the least-squares fit used for DEM and
+    experiment, so that every width in this package is the same estimator.  When the column
+    fractions ``p`` of ``n`` independent paths are given, the standard errors are replaced by
+    the sandwich estimate with the exact covariance of the profile
+    (:func:`profile_covariance`): the points of a cumulative profile are strongly correlated,
+    and the fit's own residual-based errors would understate the error of ``w`` several-fold.
     """
     target = d if geometry == "straight" else 1.0 - d
-    fit = fit_erf(y, target, sigma=d_err if weighted else None)
+    fit = fit_erf(y, target)
     if not fit.ok or p is None:
         return fit
     good = np.isfinite(target)
-    yy, s = y[good], (d_err[good] if weighted else np.ones(good.sum()))
+    yy = y[good]
     u = (yy - fit.y0) / (np.sqrt(2.0) * fit.w)
     g = np.exp(-u * u) / np.sqrt(np.pi)
     jac = np.column_stack([-g / (np.sqrt(2.0) * fit.w), -g * u / fit.w])  # d/dy0, d/dw
-    wt = 1.0 / s**2
-    a = jac.T @ (wt[:, None] * jac)
+    a = jac.T @ jac
     cov = profile_covariance(d[good], np.asarray(p)[good], n)
-    wj = wt[:, None] * jac
-    b = wj.T @ cov @ wj
+    b = jac.T @ cov @ jac
     try:
         ainv = np.linalg.inv(a)
     except np.linalg.LinAlgError:
@@ -406,10 +405,8 @@ class BandRun:
             lo = max(0, event - block)
             counts = self._hist[lo:event].sum(axis=0)
             n = self.R * (event - lo)
-            d, d_err = surface_profile(counts, n, self.geometry)
-            self._fits[key] = _fit_profile(
-                self.y, d, d_err, self.geometry, p=counts / n, n=n
-            )
+            d, _ = surface_profile(counts, n, self.geometry)
+            self._fits[key] = _fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
         return self._fits[key]
 
     @property
@@ -431,8 +428,9 @@ class BandRun:
     def _window_fit(self, first: int, last: int) -> ErfFit:
         counts = self._hist[first - 1:last].sum(axis=0)
         d, _ = surface_profile(counts, self.R * (last - first + 1), self.geometry)
-        # unweighted: consecutive events are correlated, the binomial errors would be too small
-        return _fit_profile(self.y, d, None, self.geometry, weighted=False)
+        # errors from the fit residuals: consecutive events are correlated, the multinomial
+        # covariance of independent paths would understate them
+        return _fit_profile(self.y, d, self.geometry)
 
     def _fit_stationary(self) -> Stationary:
         n_win = max(1, int(round(self.stationary_fraction * self.T)))
@@ -549,8 +547,8 @@ class BandRun:
         for a, b in zip(edges[:-1], edges[1:], strict=True):  # events a .. b-1
             counts = self._hist[a - 1:b - 1].sum(axis=0)
             n = self.R * (b - a)
-            d, d_err = surface_profile(counts, n, self.geometry)
-            f = _fit_profile(self.y, d, d_err, self.geometry, p=counts / n, n=n)
+            d, _ = surface_profile(counts, n, self.geometry)
+            f = _fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
             rel = math.hypot(f.w_err / f.w, st.w_err / st.w) if f.ok else float("nan")
             rows.append({
                 "first_event": int(a), "last_event": int(b - 1),
@@ -701,11 +699,11 @@ class BandRun:
             raise ValueError(f"which must be 'stationary' or 'each', got {which!r}")
         frames = []
         for event, h in groups:
-            d, d_err = surface_profile(h, h.sum(axis=-1), self.geometry)
+            d, _ = surface_profile(h, h.sum(axis=-1), self.geometry)
             tot = np.maximum(h.sum(axis=-1), 1)
             fits = [
                 _fit_profile(
-                    self.y, d[z], d_err[z], self.geometry, weighted=event != -1,
+                    self.y, d[z], self.geometry,
                     p=None if event == -1 else h[z] / tot[z], n=tot[z],
                 )
                 for z in range(h.shape[0])

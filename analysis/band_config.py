@@ -116,14 +116,6 @@ def parse_config(data: dict[str, Any], source: str = "config") -> BandConfig:
     for t in _TABLES & set(data):
         if not isinstance(data[t], dict):
             raise ConfigError(f"{source}: [{t}] must be a table")
-    model = dict(data.get("model", {}))
-    if "snapshot_events" in model and isinstance(model["snapshot_events"], list):
-        model["snapshot_events"] = tuple(model["snapshot_events"])
-    try:
-        params = bandmodel.BandParams.from_dict(model)
-    except (ValueError, TypeError) as exc:
-        raise ConfigError(f"{source}: [model] {exc}") from exc
-
     run = dict(data.get("run", {}))
     seed = _int("run", "seed", run.pop("seed", 0), 0)
     if run:
@@ -146,6 +138,14 @@ def parse_config(data: dict[str, Any], source: str = "config") -> BandConfig:
         raise ConfigError(
             f"{source}: [analysis].stationary_fraction must be a number in (0, 1], got {frac!r}"
         )
+    model = dict(data.get("model", {}))
+    if "snapshot_events" in model and isinstance(model["snapshot_events"], list):
+        model["snapshot_events"] = tuple(model["snapshot_events"])
+    try:
+        params = bandmodel.BandParams.from_dict(model)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{source}: [model] {exc}") from exc
+
     prof = ana.get("profile_events", [])
     if not isinstance(prof, list):
         raise ConfigError(f"{source}: [analysis].profile_events must be a list of events")

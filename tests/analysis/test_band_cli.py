@@ -1,0 +1,140 @@
+"""`splitbottom band run|reproduce` and `splitbottom demo` on tiny real runs."""
+
+import json
+import tomllib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.band_config import ConfigError, load_config, parse_config
+from analysis.cli import main
+
+SMALL = """
+[model]
+H = 6
+R = 16
+T = 80
+m_p = 1.5
+sigma_p = 0.85
+m_r = 0.8
+sigma_r = 0.2
+bulk_every = 5
+zone_stats = true
+
+[run]
+seed = 3
+
+[analysis]
+events = "every"
+every = 4
+"""
+
+
+def _write(tmp_path, text, name="c.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_band_run_writes_all_files_and_params_rerun_identically(tmp_path, capsys):
+    cfg = _write(tmp_path, SMALL)
+    out = tmp_path / "out"
+    assert main(["band", "run", str(cfg), "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "stationary w" in printed
+    for f in ("wgamma.csv", "profiles.csv", "histograms.npz", "band.png", "params.toml",
+              "summary.json", "bulk_widths.csv", "zone_mu.csv"):
+        assert (out / f).stat().st_size > 0, f
+    wg = pd.read_csv(out / "wgamma.csv")
+    assert wg["event"].tolist() == list(range(4, 81, 4))
+    assert {"gamma", "w_lattice", "w_err_lattice", "y0_lattice", "w_over_w_stationary"} <= set(wg)
+    assert np.all(np.diff(wg["gamma"]) > 0)
+    npz = np.load(out / "histograms.npz")
+    assert npz["surface_hist"].shape == (80, 24)
+    assert npz["surface_hist"].sum(axis=1).tolist() == [16] * 80
+    assert npz["bulk_hist"].shape == (16, 6, 24)
+    saved = tomllib.loads(str(npz["params_toml"]))
+    assert saved["model"]["sigma_r"] == 0.2 and saved["run"]["seed"] == 3
+    # params.toml is a configuration that reruns exactly this run
+    out2 = tmp_path / "out2"
+    assert main(["band", "run", str(out / "params.toml"), "-o", str(out2)]) == 0
+    np.testing.assert_array_equal(np.load(out2 / "histograms.npz")["surface_hist"],
+                                  npz["surface_hist"])
+    # --seed overrides [run].seed
+    out3 = tmp_path / "out3"
+    assert main(["band", "run", str(cfg), "-o", str(out3), "--seed", "4"]) == 0
+    assert not np.array_equal(np.load(out3 / "histograms.npz")["surface_hist"],
+                              npz["surface_hist"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["T"] == 80 and summary["w_stationary_lattice"] > 0
+
+
+@pytest.mark.parametrize(
+    "edit, field",
+    [
+        (("sigma_r = 0.2", "sigma_r = -1.0"), "sigma_r"),
+        (("H = 6", "H = 1"), "H"),
+        (("T = 80", "T = 80\ncolour = 3"), "colour"),
+        (('every = 4', 'every = 0'), "[analysis].every"),
+        (('events = "every"', 'events = "sometimes"'), "[analysis].events"),
+        (("seed = 3", "seed = -2"), "[run].seed"),
+        (("[run]", "[rnu]"), "rnu"),
+    ],
+)
+def test_bad_config_is_a_clear_error_naming_the_field(tmp_path, capsys, edit, field):
+    cfg = _write(tmp_path, SMALL.replace(*edit))
+    out = tmp_path / "out"
+    assert main(["band", "run", str(cfg), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert field in err
+    assert not out.exists()  # validated before any work
+
+
+def test_config_file_errors():
+    with pytest.raises(ConfigError, match="not found"):
+        load_config("/nonexistent/band.toml")
+    with pytest.raises(ConfigError, match="surface_hist"):
+        parse_config({"model": {"surface_hist": False}})
+
+
+def test_example_config_is_valid():
+    from pathlib import Path
+
+    cfg = load_config(Path(__file__).parents[2] / "examples" / "band.toml")
+    assert cfg.params.m_p == 1.5 and cfg.params.sigma_r == 0.2
+
+
+def test_reproduce_quick_writes_every_part(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["band", "reproduce", "-o", str(out), "--quick"]) == 0
+    text = capsys.readouterr().out
+    assert "alpha" in text and "comparison" not in text.split("\n")[0]
+    for f in ("size_collapse.png", "size_exponents.csv", "size_curves.csv", "same_distribution.png",
+              "ratio_collapse.png", "mr_series.png", "snapshots.png", "zone_mu.csv",
+              "bulk_profile.png", "bulk_profile.csv", "comparison.csv", "summary.json"):
+        assert (out / f).stat().st_size > 0, f
+    ex = pd.read_csv(out / "size_exponents.csv")
+    assert set(ex["exponent"]) == {"alpha", "beta_half", "beta_min", "nu_half"}
+    assert np.isfinite(ex.set_index("exponent").loc["alpha", "value"])
+    snaps = pd.read_csv(out / "snapshots.csv")
+    assert snaps["event"].iloc[0] == 0 and len(snaps) == 4
+    comp = pd.read_csv(out / "comparison.csv")
+    assert "⟨μ_eff⟩ in zone" in set(comp["quantity"])
+
+
+def test_reproduce_rejects_unknown_part(tmp_path, capsys):
+    assert main(["band", "reproduce", "-o", str(tmp_path), "--only", "sizes"]) == 1
+    assert "unknown part" in capsys.readouterr().err
+
+
+def test_demo_writes_wgamma_table_and_plot(tmp_path, capsys, monkeypatch):
+    import analysis.cli.demo as demo
+
+    small = {**demo.DEMO_CONFIG, "model": {**demo.DEMO_CONFIG["model"], "H": 6, "R": 8,
+                                          "T": 60}}
+    monkeypatch.setattr(demo, "DEMO_CONFIG", small)
+    assert main(["demo", "-o", str(tmp_path)]) == 0
+    assert (tmp_path / "band" / "wgamma.csv").exists()
+    assert (tmp_path / "band" / "band.png").exists()
+    assert "stationary zone width" in capsys.readouterr().out
