@@ -752,7 +752,8 @@ class BandRun:
             sites some path has refreshed, γ_loc > 0), ``outside``; columns ``n_sites``
             (over all realizations), ``mu_mean``, ``mu_std`` (pooled over sites and
             realizations), ``mu_mean_err`` (standard error from the spread of the
-            per-realization means), ``fraction_of_zone``.
+            per-realization means), ``mu_mean_spread`` (that spread: the standard deviation
+            over realizations of the region's mean), ``fraction_of_zone``.
 
         Raises
         ------
@@ -782,6 +783,8 @@ class BandRun:
                 "mu_mean": float(vals.mean()) if vals.size else float("nan"),
                 "mu_std": float(vals.std(ddof=1)) if vals.size > 1 else float("nan"),
                 "mu_mean_err": float(per_real.std(ddof=1) / np.sqrt(per_real.size))
+                if per_real.size > 1 else float("nan"),
+                "mu_mean_spread": float(per_real.std(ddof=1))
                 if per_real.size > 1 else float("nan"),
                 "fraction_of_zone": float(m.sum() / n_zone) if n_zone else float("nan"),
             }

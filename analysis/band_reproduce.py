@@ -9,10 +9,13 @@ Parts
 size
     w/w_stationary vs γ for P_p = G(1.5, 0.85), P_r = G(0.8, 0.2) at several H̃, the collapse
     w* = w̃/H̃^α, γ* = γ/H̃^β, and the fitted exponents: α from a log-log fit of the stationary
-    width w_s(H̃); β from log-log fits of two characteristic strains, γ_half (where w/w_s first
-    falls half-way from its initial value to 1) and γ_min (the position of the minimum).
-    The exponent ν of the characteristic *event count* n_half ∝ H̃^ν is reported too, because
-    it fixes β for any other strain definition (e.g. the nominal strain nδ/H̃ has β = ν − 1).
+    width w_s(H̃); β three ways: the β minimising the spread of the w/w_s(γ/H̃^β) curves
+    (:func:`collapse_beta`), a log-log fit of the decay strain γ_c (:func:`curve_features`),
+    and of the position γ_min of the minimum when there is one.  The exponent ν of the decay
+    *event count* n_c ∝ H̃^ν is reported too, because it fixes β for any other strain
+    definition (e.g. the nominal strain nδ/H̃ has β = ν − 1).
+    Run lengths grow as T ∝ H̃^1.6 so that every height ends at about the same γ/H̃ (the
+    paper's β = 1 and α = 0.6 assumed only for choosing T).
 same
     The same with P_p = P_r = G(0.8, 0.2): no minimum expected.
 ratio
@@ -92,10 +95,10 @@ class Scale:
         return max(20, int(round(self.T_ref * (H / self.H_ref) ** self.T_exp)))
 
 
-FULL = Scale(sizes=(10, 20, 40, 80), same_sizes=(20, 40), H_cases=20, H_big=100, R=128, K=4,
-             T_ref=2000, H_ref=20, T_exp=1.0, T_big=6000, R_big=32, n_bins=45)
-QUICK = Scale(sizes=(6, 10), same_sizes=(8,), H_cases=8, H_big=12, R=16, K=4,
-              T_ref=150, H_ref=8, T_exp=1.0, T_big=200, R_big=8, n_bins=20,
+FULL = Scale(sizes=(10, 14, 20, 28, 40), same_sizes=(10, 20), H_cases=16, H_big=100, R=128,
+             K=4, T_ref=3000, H_ref=20, T_exp=1.6, T_big=8000, R_big=16, n_bins=45)
+QUICK = Scale(sizes=(6, 8, 10), same_sizes=(8,), H_cases=8, H_big=12, R=16, K=4,
+              T_ref=150, H_ref=8, T_exp=1.6, T_big=200, R_big=8, n_bins=20,
               ratio_mr=(0.4, 0.8), mr_series=(0.8, 0.2))
 
 
@@ -137,43 +140,101 @@ def _log_interp(x0, x1, y0, y1, level):
     return float(math.exp(math.log(x0) + t * (math.log(x1) - math.log(x0))))
 
 
+def _smooth(r: np.ndarray) -> np.ndarray:
+    """Running mean over three neighbouring log-spaced bins (ends: two)."""
+    if r.size < 3:
+        return r.copy()
+    out = np.convolve(r, np.ones(3) / 3, mode="same")
+    out[0] = r[:2].mean()
+    out[-1] = r[-2:].mean()
+    return out
+
+
 def curve_features(binned: pd.DataFrame) -> dict[str, float]:
     """Characteristic numbers of a w/w_s(γ) curve from :meth:`BandRun.wgamma_binned`.
 
     Returns
     -------
     dict
-        ``r0`` (w/w_s of the first bin, event 1), ``r_min`` (smallest w/w_s), ``gamma_min``
-        (its position, refined by a parabola in log γ through the neighbouring bins; NaN when
-        the smallest value is in the last bin), ``gamma_half`` and ``event_half`` (where w/w_s
-        first falls to ``(r0 + 1)/2``, log-interpolated; NaN when r0 <= 1), ``depth``
-        (``1 − r_min``).
+        ``r0``: initial w/w_s (mean of the first three bins, i.e. events 1-3);
+        ``gamma_c``, ``event_c``: the decay strain and event count,
+        ``ln γ_c = ln γ_1 + ∫ (r − 1) d ln γ / (r0 − 1)`` over the run (the area of the excess
+        width in log strain; for ``r = 1 + A exp(−γ/g)`` it is ∝ g), NaN when r0 <= 1;
+        ``r_min``, ``gamma_min``: the smallest w/w_s of the curve smoothed over three bins and
+        its position (NaN when it lies in the last three bins, i.e. no interior minimum);
+        ``depth = 1 − r_min``.
     """
     d = binned[binned["fit_ok"] & (binned["gamma"] > 0)]
     g = d["gamma"].to_numpy()
     ev = d["event"].to_numpy()
     r = d["w_over_w_stationary"].to_numpy()
     nan = float("nan")
-    out = {"r0": float(r[0]) if r.size else nan, "r_min": nan, "gamma_min": nan,
-           "gamma_half": nan, "event_half": nan, "depth": nan}
-    if r.size < 3:
+    out = {"r0": nan, "r_min": nan, "gamma_min": nan, "gamma_c": nan, "event_c": nan,
+           "depth": nan}
+    if r.size < 4:
         return out
-    i = int(np.argmin(r))
-    out["r_min"] = float(r[i])
-    out["depth"] = 1.0 - float(r[i])
-    if 0 < i < r.size - 1:
-        x = np.log(g[i - 1:i + 2])
-        a, b, _ = np.polyfit(x, r[i - 1:i + 2], 2)
-        xm = -b / (2 * a) if a > 0 else x[1]
-        out["gamma_min"] = float(np.exp(np.clip(xm, x[0], x[2])))
-    if r[0] > 1:
-        level = 0.5 * (r[0] + 1.0)
-        below = np.nonzero(r <= level)[0]
-        if below.size and below[0] > 0:
-            j = int(below[0])
-            out["gamma_half"] = _log_interp(g[j - 1], g[j], r[j - 1], r[j], level)
-            out["event_half"] = _log_interp(ev[j - 1], ev[j], r[j - 1], r[j], level)
+    r0 = float(r[:3].mean())
+    out["r0"] = r0
+    rs = _smooth(r)
+    i = int(np.argmin(rs[: rs.size]))
+    out["r_min"] = float(rs[i])
+    out["depth"] = 1.0 - float(rs[i])
+    if i < rs.size - 3:
+        out["gamma_min"] = float(g[i])
+    if r0 > 1:
+        for key, x in (("gamma_c", g), ("event_c", ev)):
+            lx = np.log(x)
+            area = float(np.trapezoid(r - 1.0, lx))
+            out[key] = float(np.exp(lx[0] + area / (r0 - 1.0)))
     return out
+
+
+def collapse_beta(curves: list[tuple[float, pd.DataFrame]],
+                  betas=None) -> tuple[float, np.ndarray]:
+    """β that best collapses w/w_s(γ/H̃^β) curves of several heights.
+
+    The cost of a β is the mean squared difference between every pair of curves (smoothed
+    over three bins, interpolated linearly in log γ*) on their common γ* range, each pair on
+    30 points; pairs without overlap are skipped.
+
+    Parameters
+    ----------
+    curves : list of (H, binned DataFrame)
+    betas : array_like, optional
+        Grid scanned (default −1 to 3 in steps of 0.01).
+
+    Returns
+    -------
+    beta : float
+        The minimiser (NaN when no pair overlaps).
+    cost : numpy.ndarray
+        The cost on the grid.
+    """
+    betas = np.linspace(-1.0, 3.0, 401) if betas is None else np.asarray(betas, float)
+    prepared = []
+    for H, b in curves:
+        d = b[b["fit_ok"] & (b["gamma"] > 0)]
+        prepared.append((math.log(H), np.log(d["gamma"].to_numpy()),
+                         _smooth(d["w_over_w_stationary"].to_numpy())))
+    cost = np.full(len(betas), np.nan)
+    for k, beta in enumerate(betas):
+        tot, n = 0.0, 0
+        for i in range(len(prepared)):
+            for j in range(i + 1, len(prepared)):
+                hi, xi, ri = prepared[i]
+                hj, xj, rj = prepared[j]
+                xi_, xj_ = xi - beta * hi, xj - beta * hj
+                lo, up = max(xi_[0], xj_[0]), min(xi_[-1], xj_[-1])
+                if up <= lo:
+                    continue
+                grid = np.linspace(lo, up, 30)
+                tot += float(np.mean((np.interp(grid, xi_, ri) - np.interp(grid, xj_, rj)) ** 2))
+                n += 1
+        if n:
+            cost[k] = tot / n
+    if not np.any(np.isfinite(cost)):
+        return float("nan"), cost
+    return float(betas[int(np.nanargmin(cost))]), cost
 
 
 def power_law_fit(x, y, y_err=None) -> tuple[float, float, float]:
@@ -244,6 +305,8 @@ class CaseResult:
     features: dict[str, float]
     errors: dict[str, float]
     run_time_s: float
+    loo_features: list = field(default_factory=list)
+    loo_binned: list = field(default_factory=list)
 
 
 class _Progress:
@@ -299,14 +362,17 @@ def _run_case(name: str, params: dict, seed: int, K: int, n_bins: int, prog: _Pr
         feats = curve_features(binned)
         feats["w_s"] = full.stationary.w
         feats["gamma_final"] = float(full.gamma([full.T])[0])
-        loo_feats = []
+        loo_feats, loo_binned = [], []
         for r in loo:
-            f = curve_features(r.wgamma_binned(n_bins))
+            lb = r.wgamma_binned(n_bins)
+            f = curve_features(lb)
             f["w_s"] = r.stationary.w
             f["gamma_final"] = float(r.gamma([r.T])[0])
             loo_feats.append(f)
+            loo_binned.append(lb)
     errors = {k: _jackknife(feats[k], [f[k] for f in loo_feats]) for k in feats}
-    return CaseResult(name, params, full, loo, binned, feats, errors, elapsed)
+    return CaseResult(name, params, full, loo, binned, feats, errors, elapsed, loo_feats,
+                      loo_binned)
 
 
 def _case_row(c: CaseResult, **extra) -> dict:
@@ -316,7 +382,7 @@ def _case_row(c: CaseResult, **extra) -> dict:
            "sigma_r": c.params["sigma_r"], "w_stationary_lattice": st.w,
            "w_stationary_err_lattice": c.errors["w_s"], "stationary_ok": st.ok,
            "stationary_drift": st.drift}
-    for k in ("r0", "r_min", "depth", "gamma_half", "event_half", "gamma_min", "gamma_final"):
+    for k in ("r0", "r_min", "depth", "gamma_c", "event_c", "gamma_min", "gamma_final"):
         row[k] = c.features[k]
         row[k + "_err"] = c.errors[k]
     row["has_minimum"] = bool(
@@ -350,60 +416,69 @@ def _params(H, T, R, prep=G_PREP, refr=G_REFR, **kw):
 
 def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
     cases = [
-        _run_case(f"size_H{H}", _params(H, sc.T(H), sc.R), seed + 100 * i, sc.K, sc.n_bins, prog)
+        _run_case(f"size_H{H}", _params(H, sc.T(H), sc.R, bulk_every=max(1, sc.T(H) // 200)),
+                  seed + 100 * i, sc.K, sc.n_bins, prog)
         for i, H in enumerate(sc.sizes)
     ]
     table = pd.DataFrame([_case_row(c) for c in cases])
     H = np.array(sc.sizes, float)
 
-    def exps(per_case_feats):
-        ws = [f["w_s"] for f in per_case_feats]
-        gh = [f["gamma_half"] for f in per_case_feats]
-        gm = [f["gamma_min"] for f in per_case_feats]
-        nh = [f["event_half"] for f in per_case_feats]
+    # γ_min only where the full ensemble shows a significant minimum, and only from 3 heights
+    sig_min = table["has_minimum"].to_numpy()
+
+    def exps(per_case_feats, binned):
+        col = {k: [f[k] for f in per_case_feats] for k in ("w_s", "gamma_c", "gamma_min",
+                                                           "event_c")}
+        col["gamma_min"] = [g if ok else float("nan")
+                            for g, ok in zip(col["gamma_min"], sig_min, strict=True)]
+        if sum(sig_min) < 3:
+            col["gamma_min"] = [float("nan")] * len(sig_min)
         return {
-            "alpha": power_law_fit(H, ws)[0], "beta_half": power_law_fit(H, gh)[0],
-            "beta_min": power_law_fit(H, gm)[0], "nu_half": power_law_fit(H, nh)[0],
+            "alpha": power_law_fit(H, col["w_s"])[0],
+            "beta_c": power_law_fit(H, col["gamma_c"])[0],
+            "beta_collapse": collapse_beta(list(zip(sc.sizes, binned, strict=True)))[0],
+            "beta_min": power_law_fit(H, col["gamma_min"])[0],
+            "nu_c": power_law_fit(H, col["event_c"])[0],
         }
 
-    full = exps([c.features for c in cases])
-    loo = []
-    for k in range(sc.K):
-        fk = []
-        for c in cases:
-            r = c.loo[k]
-            f = curve_features(r.wgamma_binned(sc.n_bins))
-            f["w_s"] = r.stationary.w
-            fk.append(f)
-        loo.append(exps(fk))
+    full = exps([c.features for c in cases], [c.binned for c in cases])
+    loo = [exps([c.loo_features[k] for c in cases], [c.loo_binned[k] for c in cases])
+           for k in range(len(cases[0].loo))]
     fit_err = {
         "alpha": power_law_fit(H, table["w_stationary_lattice"],
                                table["w_stationary_err_lattice"])[1],
-        "beta_half": power_law_fit(H, table["gamma_half"], table["gamma_half_err"])[1],
-        "beta_min": power_law_fit(H, table["gamma_min"], table["gamma_min_err"])[1],
-        "nu_half": power_law_fit(H, table["event_half"], table["event_half_err"])[1],
+        "beta_c": power_law_fit(H, table["gamma_c"], table["gamma_c_err"])[1],
+        "beta_collapse": float("nan"),
+        "beta_min": power_law_fit(H, table["gamma_min"].where(sig_min),
+                                  table["gamma_min_err"])[1] if sum(sig_min) >= 3
+        else float("nan"),
+        "nu_c": power_law_fit(H, table["event_c"], table["event_c_err"])[1],
     }
-    ex_rows = []
-    for k, v in full.items():
-        ex_rows.append({"exponent": k, "value": v,
-                        "err_jackknife": _jackknife(v, [d[k] for d in loo]),
-                        "err_fit": fit_err[k], "n_sizes": len(sc.sizes)})
-    ex = pd.DataFrame(ex_rows)
+    what = {
+        "alpha": "w_s ∝ H̃^α (log-log fit)",
+        "beta_c": "decay strain γ_c ∝ H̃^β (log-log fit)",
+        "beta_collapse": "β minimising the spread of w/w_s vs γ/H̃^β",
+        "beta_min": "position of the minimum γ_min ∝ H̃^β (NaN: fewer than 3 heights with a "
+                    "significant minimum)",
+        "nu_c": "decay event count n_c ∝ H̃^ν (nominal strain nδ/H̃ has β = ν − 1)",
+    }
+    ex = pd.DataFrame([
+        {"exponent": k, "value": v, "err_jackknife": _jackknife(v, [d[k] for d in loo]),
+         "err_fit": fit_err[k], "n_sizes": len(sc.sizes), "definition": what[k]}
+        for k, v in full.items()
+    ]).set_index("exponent")
     curves = _curves(cases)
-    a, b = full["alpha"], full["beta_half"]
+    a, b = full["alpha"], full["beta_collapse"]
     curves["w_star"] = curves["w_lattice"] / curves["H"] ** a
     curves["gamma_star"] = curves["gamma"] / curves["H"] ** b
     curves["w_star_paper"] = curves["w_lattice"] / curves["H"] ** PAPER["alpha"]
     curves["gamma_star_paper"] = curves["gamma"] / curves["H"] ** PAPER["beta"]
     _write(rep, out, "size_runs", table)
-    _write(rep, out, "size_exponents", ex)
+    _write(rep, out, "size_exponents", ex.reset_index())
     _write(rep, out, "size_curves", curves)
-    rep.numbers.update({
-        "alpha": a, "alpha_err": ex.loc[0, "err_jackknife"],
-        "beta (gamma_half)": b, "beta_err (gamma_half)": ex.loc[1, "err_jackknife"],
-        "beta (gamma_min)": full["beta_min"], "beta_err (gamma_min)": ex.loc[2, "err_jackknife"],
-        "nu (event_half)": full["nu_half"], "nu_err (event_half)": ex.loc[3, "err_jackknife"],
-    })
+    for k in full:
+        rep.numbers[k] = float(ex.loc[k, "value"])
+        rep.numbers[k + "_err"] = float(ex.loc[k, "err_jackknife"])
 
     fig, axes = new_figure(2, 2, width=5.2, height=4.0)
     cm = _colors(len(cases))
@@ -429,7 +504,7 @@ def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
         ax.legend(fontsize=8)
     ax = axes[1, 1]
     for col, ycol, lab in (("C0", "w_stationary_lattice", "w_s (lattice units)"),
-                           ("C1", "gamma_half", "γ_half"), ("C2", "gamma_min", "γ_min")):
+                           ("C1", "gamma_c", "γ_c"), ("C2", "gamma_min", "γ_min")):
         yerr = table[ycol.replace("_lattice", "") + "_err" if ycol != "w_stationary_lattice"
                      else "w_stationary_err_lattice"]
         ax.errorbar(H, table[ycol], yerr=yerr, fmt="o", color=col, label=lab, capsize=2)
@@ -555,7 +630,7 @@ def _part_mr(sc: Scale, seed, prog, out: Path, rep: Report):
         rep.numbers[f"mr: depth of minimum, m_r={r['m_r']}"] = float(r["depth"])
 
 
-def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts):
+def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts, size_cases=None):
     H, T = sc.H_big, sc.T_big
     snap = sorted({0, *np.unique(np.rint(np.geomspace(1, T, 120)).astype(int)).tolist()})
     p = _params(H, T, sc.R_big, snapshot_events=tuple(snap), zone_stats=True,
@@ -574,29 +649,35 @@ def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts):
         last = max(snaps)
         targets.append((f"{g_all[last - 1]:.3g} (end of run, stationary)", last))
         rows = []
-        fig, axes = new_figure(4, 1, width=7.5, height=2.3)
-        half = min(brun.W // 2, int(max(4 * st.w, H)))
+        fig, axes = new_figure(2, 2, width=5.0, height=4.2)
+        half = min(brun.W // 2, int(max(6 * st.w, H / 4)))
         y_lo, y_hi = int(round(st.y0)) - half, int(round(st.y0)) + half
         z = np.arange(H) + 0.5
-        for ax, (lab, e) in zip(axes[:, 0], targets, strict=True):
+        for ax, (lab, e) in zip(axes.ravel(), targets, strict=True):
             field_ = np.asarray(snaps[e])
             im = ax.imshow(field_[:, max(0, y_lo):y_hi + 1], origin="lower", aspect="auto",
                            extent=(max(0, y_lo) - 0.5, min(brun.W - 1, y_hi) + 0.5, 0, H),
                            cmap="viridis", vmin=0, vmax=2.5)
             w_now = brun.fit(e).w if e > 0 else brun.fit(1).w
+            changed = (field_ != np.asarray(snaps[0]))[:, max(0, y_lo):y_hi + 1]
+            if changed.any():
+                ax.contour(np.arange(max(0, y_lo), max(0, y_lo) + changed.shape[1]), z,
+                           changed.astype(float), levels=[0.5], colors="red",
+                           linewidths=0.7)
             for sgn in (-1, 1):
                 ax.plot(st.y0 + sgn * w_now * quarter_circle(z / H), z, "w--", lw=1)
                 ax.plot(st.y0 + sgn * st.w * quarter_circle(z / H), z, "w:", lw=0.8)
-            ax.set_title(f"event {e}, γ = {lab}; dashed: w of this event, dotted: w_s",
-                         fontsize=8)
+            ax.set_title(f"event {e}, γ = {lab}", fontsize=9)
             ax.set_ylabel("z (a)")
+            ax.set_xlabel("y (lattice units a)")
             fig.colorbar(im, ax=ax, label="μ_eff", pad=0.01)
             rows.append({"event": e, "gamma": float(g_all[e - 1]) if e else 0.0,
                          "label": lab, "w_lattice": w_now})
             np.save(out / f"snapshot_event{e}.npy", field_)
-        axes[-1, 0].set_xlabel("y (lattice units a)")
         fig.suptitle(f"μ_eff snapshots of one realization, H̃={H}, P_p=G(1.5,0.85), "
-                     f"P_r=G(0.8,0.2)", fontsize=9)
+                     f"P_r=G(0.8,0.2); white dashed: y0 ± w of this event (quarter-circle "
+                     f"shape), dotted: stationary;\nred: sites refreshed since the preparation",
+                     fontsize=9)
         _write(rep, out, "snapshots", pd.DataFrame(rows))
         _save(rep, fig, out / "snapshots.png")
     if "mu" in parts:
@@ -605,6 +686,8 @@ def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts):
         _write(rep, out, "zone_mu", zs_out)
         rep.numbers["<mu_eff> in zone"] = float(zs.loc["zone", "mu_mean"])
         rep.numbers["std mu_eff in zone"] = float(zs.loc["zone", "mu_std"])
+        rep.numbers["std over realizations of zone-mean mu_eff"] = float(
+            zs.loc["zone", "mu_mean_spread"])
         if "zone_visited" in zs.index:
             rep.numbers["<mu_eff> refreshed zone sites"] = float(zs.loc["zone_visited", "mu_mean"])
             rep.numbers["std mu_eff refreshed zone sites"] = float(
@@ -624,23 +707,33 @@ def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts):
         ax.legend(fontsize=8)
         _save(rep, fig, out / "zone_mu.png")
     if "bulk" in parts:
-        bw = brun.bulk_widths("stationary")
-        _write(rep, out, "bulk_profile", bw)
-        ok = bw[bw["fit_ok"]]
-        dev = ok["w_over_w_top"] - ok["quarter_circle"]
-        rep.numbers["bulk: rms(w/w_top − quarter circle)"] = float(np.sqrt(np.mean(dev**2)))
-        fig, axes = new_figure(1, 1, width=4.8, height=4.2)
+        runs = [(c.run.H, c.run) for c in (size_cases or [])] + [(H, brun)]
+        frames = []
+        fig, axes = new_figure(1, 1, width=5.0, height=4.4)
         ax = axes[0, 0]
-        ax.plot(ok["w_over_w_top"], ok["z_over_H"], "o", ms=3, label=f"model, H̃={H}")
+        cols = _colors(len(runs))
+        for (h, r), col in zip(runs, cols, strict=True):
+            bw = r.bulk_widths("stationary")
+            bw.insert(0, "H", h)
+            bw.insert(1, "R", r.R)
+            frames.append(bw)
+            ok = bw[bw["fit_ok"]]
+            dev = ok["w_over_w_top"] - ok["quarter_circle"]
+            rms = float(np.sqrt(np.mean(dev**2)))
+            rep.numbers[f"bulk: rms(w/w_top − quarter circle), H={h}, R={r.R}"] = rms
+            ax.plot(ok["w_over_w_top"], ok["z_over_H"], "o-", ms=3, lw=0.8, color=col,
+                    label=f"H̃={h}, R={r.R} (rms dev {rms:.3f})")
+        _write(rep, out, "bulk_profile", pd.concat(frames, ignore_index=True))
         zz = np.linspace(0, 1, 200)
-        ax.plot(quarter_circle(zz), zz, "k--", label="quarter circle")
+        ax.plot(quarter_circle(zz), zz, "k--", lw=1.5, label="quarter circle")
         ax.set_xlabel("w(z) / w_top")
         ax.set_ylabel("z / H")
-        ax.set_xlim(0, 1.15)
+        ax.set_xlim(0, 1.3)
         ax.set_ylim(0, 1)
-        ax.set_title("stationary bulk zone profile", fontsize=9)
+        ax.set_title("stationary bulk zone profile, P_p=G(1.5,0.85), P_r=G(0.8,0.2)",
+                     fontsize=9)
         ax.grid(True, alpha=0.25)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7, loc="lower right")
         _save(rep, fig, out / "bulk_profile.png")
 
 
@@ -655,12 +748,11 @@ def _comparison(rep: Report) -> pd.DataFrame:
     rows = []
     if "alpha" in n:
         rows.append(("α (w_s ∝ H̃^α)", "0.6", fmt(n["alpha"], n["alpha_err"])))
-        rows.append(("β (γ_half ∝ H̃^β)", "1.0",
-                     fmt(n["beta (gamma_half)"], n["beta_err (gamma_half)"])))
-        rows.append(("β (γ_min ∝ H̃^β)", "1.0",
-                     fmt(n["beta (gamma_min)"], n["beta_err (gamma_min)"])))
-        rows.append(("ν (event count n_half ∝ H̃^ν)", "—",
-                     fmt(n["nu (event_half)"], n["nu_err (event_half)"])))
+        rows.append(("β (collapse of w/w_s vs γ/H̃^β)", "1.0",
+                     fmt(n["beta_collapse"], n["beta_collapse_err"])))
+        rows.append(("β (decay strain γ_c ∝ H̃^β)", "1.0", fmt(n["beta_c"], n["beta_c_err"])))
+        rows.append(("β (γ_min ∝ H̃^β)", "1.0", fmt(n["beta_min"], n["beta_min_err"])))
+        rows.append(("ν (decay event count n_c ∝ H̃^ν)", "—", fmt(n["nu_c"], n["nu_c_err"])))
     if "<mu_eff> in zone" in n:
         rows.append(("⟨μ_eff⟩ in zone", "0.83", fmt(n["<mu_eff> in zone"])))
         rows.append(("std μ_eff in zone", "0.058", fmt(n["std mu_eff in zone"])))
@@ -670,9 +762,17 @@ def _comparison(rep: Report) -> pd.DataFrame:
                      f"(min w/w_s = {n['same: r_min (deepest, P_p=P_r)']:.3f})"))
     for key in [k for k in n if k.startswith("ratio: rms")]:
         rows.append((key.replace("ratio: ", "σ_r/m_r collapse: "), "collapse", fmt(n[key])))
-    if "bulk: rms(w/w_top − quarter circle)" in n:
-        rows.append(("bulk profile vs quarter circle (rms)", "quarter circle",
-                     fmt(n["bulk: rms(w/w_top − quarter circle)"])))
+    if "<mu_eff> refreshed zone sites" in n:
+        rows.append(("⟨μ_eff⟩, std of refreshed zone sites", "0.83, 0.058",
+                     f"{n['<mu_eff> refreshed zone sites']:.3g}, "
+                     f"{n['std mu_eff refreshed zone sites']:.3g}"))
+    if "std over realizations of zone-mean mu_eff" in n:
+        rows.append(("std over realizations of the zone mean μ_eff", "(0.058?)",
+                     fmt(n["std over realizations of zone-mean mu_eff"])))
+    for key in [k for k in n if k.startswith("bulk: rms")]:
+        rows.append((key.replace("bulk: rms(w/w_top − quarter circle)",
+                                 "bulk w/w_top vs quarter circle, rms"),
+                     "quarter circle", fmt(n[key])))
     return pd.DataFrame(rows, columns=["quantity", "paper", "this model"])
 
 
@@ -748,7 +848,7 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=T
             _part_mr(sc, seed, prog, out, rep)
         big = [p for p in ("snapshots", "mu", "bulk") if p in parts]
         if big:
-            _part_big(sc, seed, prog, out, rep, big)
+            _part_big(sc, seed, prog, out, rep, big, size_cases)
     finally:
         prog.close()
     rep.run_time_s = time.perf_counter() - t0
