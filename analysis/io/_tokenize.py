@@ -35,100 +35,103 @@ _MAX_DIGITS = 15
 
 
 @njit(**NJIT)
-def _is_blank(c):
-    return c == 32 or c == 9 or c == 13  # space, tab, carriage return
-
-
-@njit(**NJIT)
 def parse_block(buf, nrows, ncols, colmap, out, pow10):
     """Parse ``nrows`` rows of ``ncols`` whitespace-separated numbers.
 
     Parameters
     ----------
-    buf : numpy.ndarray of uint8, shape (nbytes,)
-        The data lines of one frame (``\\n``-terminated; the last terminator may be missing).
+    buf : numpy.ndarray of uint8, shape (nbytes + 1,)
+        The data lines of one frame (``\\n``-terminated; the last terminator may be
+        missing), followed by one NUL sentinel byte, so the loops need no bounds checks.
     nrows, ncols : int
         Rows and fields per row announced by the header.
     colmap : numpy.ndarray of int64, shape (ncols,)
-        For each field, the output column it goes to, or -1 to skip it unparsed.
-    out : numpy.ndarray of float64, shape (nrows, nout)
-        Filled in place.
+        For each field, the output row it goes to, or -1 to skip it unparsed.
+    out : numpy.ndarray of float64, shape (nout, nrows)
+        Filled in place, one contiguous row per parsed column.
     pow10 : numpy.ndarray of float64, shape (23,)
         Exact powers of ten.
 
     Returns
     -------
     status : int
-        ``OK`` or one of the error codes of this module.
+        ``OK`` or one of the codes of this module.
     row : int
         0-based row where the problem is.
     """
-    n = buf.shape[0]
     pos = 0
+    n = buf.shape[0] - 1
     for r in range(nrows):
         for c in range(ncols):
-            while pos < n and _is_blank(buf[pos]):
+            ch = buf[pos]
+            while ch == 32 or ch == 9 or ch == 13:
                 pos += 1
+                ch = buf[pos]
             if pos >= n:
-                if c == 0:
-                    return TOO_FEW_ROWS, r
-                return BAD_FIELD_COUNT, r
-            if buf[pos] == 10:
+                return (TOO_FEW_ROWS if c == 0 else BAD_FIELD_COUNT), r
+            if ch == 10:
                 return BAD_FIELD_COUNT, r
             k = colmap[c]
             if k < 0:
-                while pos < n and buf[pos] != 10 and not _is_blank(buf[pos]):
+                while ch > 32:
                     pos += 1
+                    ch = buf[pos]
                 continue
-            neg = False
-            ch = buf[pos]
-            if ch == 45:  # '-'
-                neg = True
+            neg = ch == 45
+            if neg or ch == 43:
                 pos += 1
-            elif ch == 43:  # '+'
-                pos += 1
-            mant = 0
-            ndig = 0  # significant digits kept in mant
-            nread = 0  # digits read at all
-            exp10 = 0
-            while pos < n and 48 <= buf[pos] <= 57:
-                d = buf[pos] - 48
+                ch = buf[pos]
+            nread = 0
+            while ch == 48:
                 nread += 1
-                if mant != 0 or d != 0:
-                    ndig += 1
-                    mant = mant * 10 + d
                 pos += 1
-            if pos < n and buf[pos] == 46:  # '.'
+                ch = buf[pos]
+            mant = 0
+            ndig = 0
+            while 48 <= ch <= 57:
+                mant = mant * 10 + (ch - 48)
+                ndig += 1
                 pos += 1
-                while pos < n and 48 <= buf[pos] <= 57:
-                    d = buf[pos] - 48
-                    nread += 1
-                    if mant != 0 or d != 0:
-                        ndig += 1
-                        mant = mant * 10 + d
-                    exp10 -= 1
+                ch = buf[pos]
+            exp10 = 0
+            if ch == 46:
+                pos += 1
+                ch = buf[pos]
+                if ndig == 0:
+                    while ch == 48:
+                        nread += 1
+                        exp10 -= 1
+                        pos += 1
+                        ch = buf[pos]
+                start = pos
+                while 48 <= ch <= 57:
+                    mant = mant * 10 + (ch - 48)
                     pos += 1
-            if nread == 0 or ndig > _MAX_DIGITS:
+                    ch = buf[pos]
+                nf = pos - start
+                ndig += nf
+                exp10 -= nf
+            if ndig + nread == 0 or ndig > 15:
                 return FALLBACK, r
-            if pos < n and (buf[pos] == 101 or buf[pos] == 69):  # 'e' 'E'
+            if ch == 101 or ch == 69:
                 pos += 1
-                eneg = False
-                if pos < n and buf[pos] == 45:
-                    eneg = True
+                ch = buf[pos]
+                eneg = ch == 45
+                if eneg or ch == 43:
                     pos += 1
-                elif pos < n and buf[pos] == 43:
-                    pos += 1
+                    ch = buf[pos]
                 e = 0
                 ne = 0
-                while pos < n and 48 <= buf[pos] <= 57:
+                while 48 <= ch <= 57:
                     if e < 10000:
-                        e = e * 10 + (buf[pos] - 48)
+                        e = e * 10 + (ch - 48)
                     ne += 1
                     pos += 1
+                    ch = buf[pos]
                 if ne == 0:
                     return FALLBACK, r
                 exp10 += -e if eneg else e
-            if pos < n and buf[pos] != 10 and not _is_blank(buf[pos]):
+            if ch > 32:
                 return FALLBACK, r
             if mant == 0:
                 v = 0.0
@@ -140,22 +143,27 @@ def parse_block(buf, nrows, ncols, colmap, out, pow10):
                 v = float(mant) / pow10[-exp10]
             else:
                 return FALLBACK, r
-            out[r, k] = -v if neg else v
-        while pos < n and _is_blank(buf[pos]):
+            out[k, r] = -v if neg else v
+        ch = buf[pos]
+        while ch == 32 or ch == 9 or ch == 13:
             pos += 1
-        if pos < n and buf[pos] != 10:
+            ch = buf[pos]
+        if ch != 10 and pos < n:
             return BAD_FIELD_COUNT, r
         pos += 1
     while pos < n:
-        if buf[pos] != 10 and not _is_blank(buf[pos]):
+        ch = buf[pos]
+        if ch != 10 and ch != 32 and ch != 9 and ch != 13:
             return EXTRA_DATA, nrows
         pos += 1
     return OK, 0
 
 
 def parse(buf, nrows: int, ncols: int, colmap: np.ndarray, nout: int):
-    """Run :func:`parse_block` on bytes; returns ``(status, row, out)``."""
-    arr = np.frombuffer(buf, dtype=np.uint8)
-    out = np.empty((nrows, nout), dtype=np.float64)
-    status, row = parse_block(arr, nrows, ncols, colmap, out, _POW10)
+    """Run :func:`parse_block` on a sentinel-terminated uint8 array.
+
+    Returns ``(status, row, out)`` with ``out`` of shape (nout, nrows).
+    """
+    out = np.empty((nout, nrows), dtype=np.float64)
+    status, row = parse_block(buf, nrows, ncols, colmap, out, _POW10)
     return int(status), int(row), out

@@ -57,14 +57,14 @@ class DumpFormatError(ValueError):
         self.path = str(path)
         self.frame = frame
         self.timestep = timestep
-        self.line = line
+        self.line = None if line is None else int(line)
         where = [f"file {self.path}"]
         if frame is not None:
             where.append(f"frame {frame}")
         if timestep is not None:
             where.append(f"timestep {timestep}")
         if line is not None:
-            where.append(f"line {line}")
+            where.append(f"line {self.line}")
         super().__init__(f"{', '.join(where)}: {reason}")
 
 

@@ -11,6 +11,7 @@ unrequested columns), with a general slow path for what the tokenizer does not h
 from __future__ import annotations
 
 import gzip
+import mmap
 import warnings
 import zlib
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from analysis.io.frame import (
 __all__ = ["TextDumpReader", "is_gzip", "sniff_text"]
 
 MARKER = b"ITEM: TIMESTEP"
-CHUNK = 1 << 24  # 16 MiB of (uncompressed) text per read while scanning
+CHUNK = 1 << 22  # 4 MiB of (uncompressed) text per read while scanning
 GZIP_MAGIC = b"\x1f\x8b"
 
 #: Scaled column -> the box-unit column it is converted to when the latter is requested.
@@ -97,8 +98,8 @@ class FrameIndex:
     start: int  # byte offset of "ITEM: TIMESTEP" in the uncompressed stream
     data_start: int  # byte offset of the first data line
     end: int  # byte offset just past the frame
-    line: int  # 1-based line number of "ITEM: TIMESTEP"
-    data_lines: int  # newline-terminated lines between data_start and end
+    line: int | None  # 1-based line number of "ITEM: TIMESTEP" (None: count on demand)
+    data_lines: int | None  # newline-terminated lines in the data (None: not counted)
     timestep: int
     n: int
     box: tuple
@@ -181,7 +182,99 @@ HEADER_LINES = 9
 
 
 def scan(path, file_index: int, kind: str, frame_base: int = 0):
-    """Index the frames of one (plain or gzip) text dump in one pass.
+    """Index the frames of one text dump in one pass: ``(frames, truncated)``.
+
+    Plain files are memory-mapped and searched for the markers without copying or counting
+    lines (line numbers are counted only when an error message needs them); gzip files are
+    decompressed once in chunks.  ``truncated`` says why the last frame was dropped, or is
+    None.
+    """
+    if is_gzip(path):
+        return _scan_stream(path, file_index, kind, frame_base)
+    return _scan_plain(path, file_index, kind, frame_base)
+
+
+def count_lines(path, offset: int) -> int:
+    """Newlines in the first ``offset`` (uncompressed) bytes of a file."""
+    total = 0
+    done = 0
+    for chunk in _chunks(path):
+        take = chunk[: offset - done]
+        total += take.count(b"\n")
+        done += len(take)
+        if done >= offset:
+            break
+    return total
+
+
+def _scan_plain(path, file_index, kind, frame_base):
+    frames: list[FrameIndex] = []
+    truncated = None
+    with open(path, "rb") as fh:
+        size = fh.seek(0, 2)
+        if size == 0:
+            return frames, "the file is empty"
+        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            starts = []
+            k = mm.find(MARKER, 0)
+            while k >= 0:
+                if k == 0 or mm[k - 1] == 0x0A:
+                    starts.append(k)
+                k = mm.find(MARKER, k + len(MARKER))
+            for j, k in enumerate(starts):
+                end = starts[j + 1] if j + 1 < len(starts) else size
+                p = k
+                ends = []
+                for _ in range(HEADER_LINES):
+                    q = mm.find(b"\n", p, end)
+                    if q < 0:
+                        break
+                    ends.append(q)
+                    p = q + 1
+                if len(ends) < HEADER_LINES:
+                    if j + 1 == len(starts):
+                        line = 1 + count_lines(path, k)
+                        truncated = (f"header of frame {frame_base + len(frames)} "
+                                     f"(line {line}) is incomplete")
+                        break
+                    raise DumpFormatError(
+                        "incomplete header (fewer than 9 lines before the next frame)", path,
+                        frame=frame_base + j, line=1 + count_lines(path, k))
+                lines = []
+                s = k
+                for q in ends:
+                    lines.append(mm[s:q])
+                    s = q + 1
+                try:
+                    timestep, n, box, boundary, columns = _parse_header(
+                        lines, path, frame_base + j, 1, kind)
+                except DumpFormatError as exc:  # put the real line number in
+                    line = count_lines(path, k) + exc.line
+                    raise DumpFormatError(exc.reason, path, frame=exc.frame,
+                                          timestep=exc.timestep, line=line) from None
+                data_lines = None
+                if j + 1 == len(starts):  # the last frame: is it complete?
+                    block = np.frombuffer(mm, dtype=np.uint8, count=end - p, offset=p)
+                    data_lines = int(np.count_nonzero(block == 0x0A))
+                    del block
+                    last = mm[mm.rfind(b"\n", p, end) + 1:end] if data_lines else mm[p:end]
+                    if last.strip() and len(last.split()) == len(columns):
+                        data_lines += 1  # a complete last line without its newline
+                    if data_lines < n:
+                        truncated = (f"frame {frame_base + len(frames)} (timestep "
+                                     f"{timestep}) has {data_lines} of {n} data lines")
+                        break
+                frames.append(FrameIndex(
+                    file=file_index, start=k, data_start=p, end=end, line=None,
+                    data_lines=data_lines, timestep=timestep, n=n, box=box,
+                    boundary=boundary, columns=columns))
+    if not frames and truncated is None and not starts:
+        raise DumpFormatError("no 'ITEM: TIMESTEP' line: not a LIGGGHTS text dump", path)
+    return frames, truncated
+
+
+def _scan_stream(path, file_index: int, kind: str, frame_base: int = 0):
+    """Index the frames of one (plain or gzip) text dump in one streaming pass.
 
     The file is read in chunks of :data:`CHUNK` bytes; only the ``ITEM: TIMESTEP`` lines are
     looked for (``bytes.find``) and the nine header lines after each are parsed; the data
@@ -198,9 +291,16 @@ def scan(path, file_index: int, kind: str, frame_base: int = 0):
     pending: dict | None = None  # the frame whose end is not known yet
     buf = b""
     buf_off = 0  # absolute offset of buf[0]; buf always starts at the start of a line
-    buf_line = 1  # line number of buf[0]
+    cnt_pos = 0  # newlines of buf are counted up to here ...
+    cnt_line = 1  # ... and this is the line number at cnt_pos
     search = 0  # where to look for the next marker in buf
     truncated = None
+
+    def line_at(k):
+        nonlocal cnt_pos, cnt_line
+        cnt_line += buf.count(b"\n", cnt_pos, k)
+        cnt_pos = k
+        return cnt_line
 
     def close_pending(end_abs, end_line):
         rec = dict(pending)
@@ -229,7 +329,7 @@ def scan(path, file_index: int, kind: str, frame_base: int = 0):
                     break
                 ends.append(q)
                 p = q + 1
-            line = buf_line + buf.count(b"\n", 0, k)
+            line = line_at(k)
             if len(ends) < HEADER_LINES:
                 if eof:
                     if pending is not None:
@@ -260,12 +360,13 @@ def scan(path, file_index: int, kind: str, frame_base: int = 0):
         cut = buf.rfind(b"\n") + 1
         if hold is not None:
             cut = min(cut, hold)
-        buf_line += buf.count(b"\n", 0, cut)
+        line_at(cut)
         buf_off += cut
         buf = buf[cut:]
+        cnt_pos = 0
         search = max(0, search - cut)
     if pending is not None and not truncated:
-        end_line = buf_line + buf.count(b"\n")
+        end_line = line_at(len(buf))
         last = buf[buf.rfind(b"\n") + 1:]  # text after the last newline
         got = end_line - pending["data_line"]
         if last.strip() and len(last.split()) == len(pending["columns"]):
@@ -391,13 +492,30 @@ class TextDumpReader:
         return names
 
     # -- frames ----------------------------------------------------------------------------
-    def _raw(self, fi: FrameIndex) -> bytes:
+    def _raw(self, fi: FrameIndex) -> np.ndarray:
+        """The data lines of a frame as uint8, plus one NUL sentinel byte."""
         path = self.paths[fi.file]
+        size = fi.end - fi.data_start
+        buf = np.empty(size + 1, dtype=np.uint8)
         if self._gz[fi.file]:
-            return self._cursor.read(path, fi.data_start, fi.end)
-        with open(path, "rb") as fh:
-            fh.seek(fi.data_start)
-            return fh.read(fi.end - fi.data_start)
+            buf[:size] = np.frombuffer(self._cursor.read(path, fi.data_start, fi.end),
+                                       dtype=np.uint8)
+        else:
+            with open(path, "rb", buffering=0) as fh:
+                fh.seek(fi.data_start)
+                got = fh.readinto(memoryview(buf)[:size])
+            if got != size:
+                raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
+                                      path, timestep=fi.timestep)
+        buf[size] = 0
+        return buf
+
+    def _line(self, i: int):
+        """Line number of frame i's ``ITEM: TIMESTEP`` (a lazy callable for messages)."""
+        fi = self._frames[i]
+        if fi.line is not None:
+            return fi.line
+        return _LazyLine(self.paths[fi.file], fi.start)
 
     def read_frame(self, i: int) -> Frame:
         fi = self._frames[i]
@@ -407,8 +525,9 @@ class TextDumpReader:
         def fail(reason, line):
             return DumpFormatError(reason, path, frame=frame_no, timestep=fi.timestep, line=line)
 
-        data_line = fi.line + HEADER_LINES
-        if fi.data_lines < fi.n:
+        line0 = self._line(i)
+        data_line = line0 + HEADER_LINES
+        if fi.data_lines is not None and fi.data_lines < fi.n:
             raise fail(f"{fi.data_lines} data lines, the header announces {fi.n}",
                        data_line + fi.data_lines)
         # which file columns to parse, and under which output name
@@ -425,7 +544,7 @@ class TextDumpReader:
                     src.append(SCALED[name])
                 else:
                     raise fail(f"column {name!r} is missing; columns: {' '.join(fi.columns)}",
-                               fi.line + HEADER_LINES - 1)
+                               line0 + HEADER_LINES - 1)
         colmap = np.full(len(fi.columns), -1, dtype=np.int64)
         slot = {}
         for name in src:
@@ -435,12 +554,12 @@ class TextDumpReader:
         raw = self._raw(fi)
         status, row, table = _tokenize.parse(raw, fi.n, len(fi.columns), colmap, len(slot))
         if status != _tokenize.OK:
-            table = _slow_parse(raw, fi, colmap, len(slot), fail, data_line)
+            table = _slow_parse(raw[:-1].tobytes(), fi, colmap, len(slot), fail, data_line)
         lo = np.array([b[0] for b in fi.box])
         length = np.array([b[1] - b[0] for b in fi.box])
         data = {}
         for name, s in zip(out_names, src, strict=True):
-            col = table[:, slot[s]]
+            col = table[slot[s]]
             if s != name:  # scaled -> box units
                 axis = "xyz".index(name[0])
                 col = lo[axis] + col * length[axis]
@@ -448,14 +567,13 @@ class TextDumpReader:
                 col = col.astype(np.int64)
             data[name] = col
         if self.id_column is not None and self.id_column in data and fi.n > 1:
-            ids = data[self.id_column]
-            if np.any(ids[1:] <= ids[:-1]):
-                order = np.argsort(ids, kind="stable")
+            order = id_order(data[self.id_column])
+            if order is not None:
                 data = {k: v[order] for k, v in data.items()}
-                ids = data[self.id_column]
-                dup = np.flatnonzero(ids[1:] == ids[:-1])
-                if dup.size:
-                    raise fail(f"duplicate {self.id_column} {ids[dup[0]]}", None)
+            ids = data[self.id_column]
+            dup = np.flatnonzero(ids[1:] == ids[:-1])
+            if dup.size:
+                raise fail(f"duplicate {self.id_column} {ids[dup[0]]}", None)
         periodic = self._periodic or tuple(b == "pp" for b in fi.boundary)
         return Frame(fi.timestep, fi.box, periodic, data, boundary=fi.boundary,
                      source=str(path))
@@ -470,6 +588,44 @@ class TextDumpReader:
             pass
 
 
+class _LazyLine:
+    """A line number counted only when it is used (in an error message)."""
+
+    def __init__(self, path, offset, delta=0):
+        self.path, self.offset, self.delta = path, offset, delta
+
+    def __add__(self, other):
+        return _LazyLine(self.path, self.offset, self.delta + other)
+
+    __radd__ = __add__
+
+    def __int__(self):
+        return 1 + count_lines(self.path, self.offset) + self.delta
+
+    __index__ = __int__
+
+
+def id_order(ids: np.ndarray) -> np.ndarray | None:
+    """Permutation that sorts ``ids`` (None when already strictly increasing).
+
+    LIGGGHTS ids are dense positive integers, so a scatter into ``ids - min`` (O(n)) replaces
+    the O(n log n) argsort whenever the id range is at most 4 n; duplicates fall back to
+    argsort so that the caller sees them side by side.
+    """
+    if ids.size < 2 or bool(np.all(ids[1:] > ids[:-1])):
+        return None
+    if ids.dtype.kind in "iu":
+        lo = int(ids.min())
+        span = int(ids.max()) - lo + 1
+        if span <= 4 * ids.size:
+            slots = np.full(span, -1, dtype=np.int64)
+            slots[ids - lo] = np.arange(ids.size)
+            order = slots[slots >= 0]
+            if order.size == ids.size:
+                return order
+    return np.argsort(ids, kind="stable")
+
+
 def _first_timestep(path) -> int | None:
     """Timestep on the second line of a (possibly truncated) dump, or None."""
     try:
@@ -482,7 +638,7 @@ def _first_timestep(path) -> int | None:
 
 def _slow_parse(raw: bytes, fi: FrameIndex, colmap, nout, fail, data_line):
     """General parser (``float()`` per token) that also locates errors by line."""
-    out = np.empty((fi.n, nout), dtype=np.float64)
+    out = np.empty((nout, fi.n), dtype=np.float64)
     lines = raw.split(b"\n")
     ncols = len(fi.columns)
     want = [(j, int(k)) for j, k in enumerate(colmap) if k >= 0]
@@ -495,7 +651,7 @@ def _slow_parse(raw: bytes, fi: FrameIndex, colmap, nout, fail, data_line):
                        f"({' '.join(fi.columns)})", data_line + r)
         for j, k in want:
             try:
-                out[r, k] = float(toks[j])
+                out[k, r] = float(toks[j])
             except ValueError:
                 raise fail(
                     f"field {j + 1} ({fi.columns[j]}) = {toks[j].decode(errors='replace')!r} "

@@ -1,0 +1,235 @@
+"""``splitbottom bench read``: speed and memory of the text dump reader against numpy.loadtxt.
+
+Writes (or reuses, with ``--file``) a LIGGGHTS-style ``dump custom`` text file of 12 columns
+(``id type x y z ix iy iz vx vy vz radius``, ``%g`` numbers, unsorted ids) in a temporary
+directory, then in the same run times
+
+1. the index scan (``analysis.read``), no frame parsed;
+2. reading all columns of all frames (scan included);
+3. reading 4 of the 12 columns (``id x y z``) of all frames;
+4. ``numpy.loadtxt`` on the same file, frame by frame (header lines skipped);
+5. ``pandas.read_csv(engine="c")`` on the same file, frame by frame, for reference;
+
+and reports MB/s (file bytes / wall time; best of ``--repeat``), and the peak traced memory
+(tracemalloc) while streaming the first frames and all frames, which must not grow with the
+number of frames.  The values read are checked against numpy.loadtxt.
+
+Usage: ``splitbottom bench read [--quick] [--size-mb 120] [--file DUMP] [--repeat 3]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import io
+import itertools
+import os
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+import analysis
+
+COLUMNS = ("id", "type", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "radius")
+SUBSET = ("id", "x", "y", "z")
+
+
+def write_dump(path: Path, n_particles: int, n_frames: int, seed: int = 1) -> int:
+    """Write a synthetic dump custom file; returns its size in bytes.
+
+    Four distinct frame bodies (random positions in a 0.1 m box, small velocities, shuffled
+    ids) are formatted with ``%g`` like LIGGGHTS and cycled over the frames with their own
+    headers, so writing 100 MB takes seconds.
+    """
+    rng = np.random.default_rng(seed)
+    bodies = []
+    for _ in range(min(4, n_frames)):
+        ids = rng.permutation(n_particles) + 1
+        a = np.empty((n_particles, 12))
+        a[:, 0] = ids
+        a[:, 1] = rng.integers(1, 3, n_particles)
+        a[:, 2:5] = rng.uniform(0.0, 0.1, (n_particles, 3))
+        a[:, 5:8] = rng.integers(-3, 4, (n_particles, 3))
+        a[:, 8:11] = rng.normal(0.0, 0.05, (n_particles, 3))
+        a[:, 11] = rng.choice([0.0009, 0.0011], n_particles)
+        buf = io.StringIO()
+        np.savetxt(buf, a, fmt=["%d", "%d", "%g", "%g", "%g", "%d", "%d", "%d", "%g", "%g",
+                                "%g", "%g"], delimiter=" ", newline=" \n")
+        bodies.append(buf.getvalue().encode())
+    with open(path, "wb") as fh:
+        for k in range(n_frames):
+            header = (
+                f"ITEM: TIMESTEP\n{1000 * k}\nITEM: NUMBER OF ATOMS\n{n_particles}\n"
+                "ITEM: BOX BOUNDS pp pp fm\n0 0.1\n0 0.1\n0 0.1\n"
+                f"ITEM: ATOMS {' '.join(COLUMNS)} \n"
+            )
+            fh.write(header.encode())
+            fh.write(bodies[k % len(bodies)])
+    return path.stat().st_size
+
+
+def read_all(path, columns=None):
+    traj = analysis.read(path, columns=columns)
+    total = 0
+    for f in traj:
+        total += f.n
+    return traj, total
+
+
+def loadtxt_all(path, usecols=None):
+    """numpy.loadtxt frame by frame on the same file (the 9 header lines are skipped)."""
+    out = []
+    with open(path) as fh:
+        while True:
+            header = list(itertools.islice(fh, 9))
+            if not header:
+                break
+            n = int(header[3])
+            a = np.loadtxt(itertools.islice(fh, n), usecols=usecols, ndmin=2)
+            out.append(a.shape[0])
+    return out
+
+
+def pandas_all(path, usecols=None):
+    import pandas as pd
+
+    traj = analysis.read(path)
+    reader = traj.reader
+    out = []
+    with open(path, "rb") as fh:
+        for i in range(reader.n_frames):
+            fi = reader.index(i)
+            fh.seek(fi.data_start)
+            block = fh.read(fi.end - fi.data_start)
+            df = pd.read_csv(io.BytesIO(block), sep=" ", header=None, engine="c",
+                             usecols=usecols)
+            out.append(len(df))
+    return out
+
+
+def best_time(fn, repeat):
+    times = []
+    result = None
+    for _ in range(repeat):
+        gc.collect()
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), result
+
+
+def peak_memory(path, n_frames):
+    """Peak traced memory (bytes) while streaming the first ``n_frames`` frames."""
+    gc.collect()
+    tracemalloc.start()
+    traj = analysis.read(path)
+    for k, f in enumerate(traj):
+        f.positions()
+        if k + 1 >= n_frames:
+            break
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak
+
+
+def check_values(path):
+    """The reader and numpy.loadtxt give the same numbers (first and last frame)."""
+    traj = analysis.read(path)
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    n = int(lines[3])
+    per = 9 + n
+    for k in (0, len(traj) - 1):
+        a = np.loadtxt(lines[k * per + 9:(k + 1) * per])
+        a = a[np.argsort(a[:, 0])]
+        f = traj[k]
+        for j, c in enumerate(COLUMNS):
+            if not np.array_equal(f[c], a[:, j]):
+                raise AssertionError(f"column {c} of frame {k} differs from numpy.loadtxt")
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="splitbottom bench read", description=__doc__.split("\n")[0])
+    p.add_argument("--quick", action="store_true", help="small file, one repeat (smoke test)")
+    p.add_argument("--size-mb", type=float, default=120.0, help="size of the generated dump")
+    p.add_argument("--particles", type=int, default=20000, help="particles per frame")
+    p.add_argument("--file", help="use this existing 12-column dump instead of generating one")
+    p.add_argument("--repeat", type=int, default=3, help="best of this many runs")
+    p.add_argument("--no-loadtxt", action="store_true", help="skip the numpy.loadtxt baseline")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.size_mb, args.particles, args.repeat = 1.5, 2000, 1
+    if args.size_mb <= 0 or args.particles <= 0 or args.repeat < 1:
+        raise SystemExit("--size-mb and --particles must be > 0 and --repeat >= 1")
+
+    with tempfile.TemporaryDirectory(prefix="bench_read_") as tmp:
+        if args.file:
+            path = Path(args.file)
+            size = path.stat().st_size
+        else:
+            path = Path(tmp) / "dump.bench"
+            bytes_per_frame = args.particles * 84 + 150
+            n_frames = max(3, int(np.ceil(args.size_mb * 1e6 / bytes_per_frame)))
+            t0 = time.perf_counter()
+            size = write_dump(path, args.particles, n_frames)
+            print(f"wrote {path.name}: {size / 1e6:.1f} MB, {n_frames} frames of "
+                  f"{args.particles} particles, 12 columns ({time.perf_counter() - t0:.1f} s)")
+        mb = size / 1e6
+        analysis.read(path)[0]  # compile the numba tokenizer (cached) outside the timings
+        check_values(path) if mb < 20 else None
+
+        rows = []
+        t_scan, traj = best_time(lambda: analysis.read(path), args.repeat)
+        n_frames = len(traj)
+        rows.append(("index scan (analysis.read)", t_scan))
+        t_all, _ = best_time(lambda: read_all(path), args.repeat)
+        rows.append((f"analysis.read, all {len(COLUMNS)} columns", t_all))
+        t_sub, _ = best_time(lambda: read_all(path, columns=list(SUBSET)), args.repeat)
+        rows.append((f"analysis.read, {len(SUBSET)} columns ({' '.join(SUBSET)})", t_sub))
+        t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
+        rows.append(("pandas.read_csv(engine='c') per frame", t_pd))
+        t_lt = None
+        if not args.no_loadtxt:
+            t_lt, _ = best_time(lambda: loadtxt_all(path), 1)
+            rows.append(("numpy.loadtxt per frame (1 run)", t_lt))
+
+        print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
+              f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
+              f"{os.cpu_count()} cpus")
+        print(f"{'reader':48s} {'time/s':>8s} {'MB/s':>8s}")
+        for name, t in rows:
+            print(f"{name:48s} {t:8.3f} {mb / t:8.1f}")
+        if t_lt is not None:
+            print(f"\nall columns: {t_lt / t_all:.1f}x numpy.loadtxt "
+                  f"(target >= 2x, >= 200 MB/s: {mb / t_all:.0f} MB/s)")
+        print(f"{len(SUBSET)} of {len(COLUMNS)} columns: {t_all / t_sub:.2f}x faster than all "
+              f"columns")
+
+        few = max(2, n_frames // 4)
+        peak_few = peak_memory(path, few)
+        peak_all = peak_memory(path, n_frames)
+        frame_mb = mb / n_frames
+        print(f"\npeak traced memory (tracemalloc) streaming {few} frames: "
+              f"{peak_few / 1e6:.1f} MB; all {n_frames} frames: {peak_all / 1e6:.1f} MB "
+              f"(one frame of text is {frame_mb:.1f} MB; file {mb:.1f} MB)")
+        growth = peak_all / max(peak_few, 1)
+        print(f"memory growth all/few frames: {growth:.2f} (streaming: ~1)")
+        try:
+            import resource
+
+            rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+            print(f"max RSS of this process: {rss:.0f} MB")
+        except ImportError:  # pragma: no cover - not on Linux
+            pass
+        if growth > 1.5:
+            print("WARNING: peak memory grows with the number of frames", file=sys.stderr)
+            return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
