@@ -112,14 +112,16 @@ def pandas_all(path, usecols=None):
 
 
 def best_time(fn, repeat):
-    times = []
+    """Best wall time and best CPU time (this process) of ``repeat`` runs, and the result."""
+    wall, cpu = [], []
     result = None
     for _ in range(repeat):
         gc.collect()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return (min(wall), min(cpu)), result
 
 
 def peak_memory(path, n_frames):
@@ -187,7 +189,7 @@ def main(argv=None) -> int:
         n_frames = len(traj)
         rows.append(("index scan (analysis.read)", t_scan))
         t_all, _ = best_time(lambda: read_all(path), args.repeat)
-        rows.append((f"analysis.read, all {len(COLUMNS)} columns", t_all))
+        rows.append((f"analysis.read, all {len(COLUMNS)} columns (scan incl.)", t_all))
         t_sub, _ = best_time(lambda: read_all(path, columns=list(SUBSET)), args.repeat)
         rows.append((f"analysis.read, {len(SUBSET)} columns ({' '.join(SUBSET)})", t_sub))
         t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
@@ -200,14 +202,17 @@ def main(argv=None) -> int:
         print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
               f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
               f"{os.cpu_count()} cpus")
-        print(f"{'reader':48s} {'time/s':>8s} {'MB/s':>8s}")
-        for name, t in rows:
-            print(f"{name:48s} {t:8.3f} {mb / t:8.1f}")
+        print("MB/s = file MB / time; 'cpu' uses this process's CPU time (robust to a loaded "
+              "machine)")
+        print(f"{'reader':44s} {'wall/s':>7s} {'MB/s':>7s} {'cpu/s':>7s} {'MB/s cpu':>8s}")
+        for name, (w, c) in rows:
+            print(f"{name:44s} {w:7.3f} {mb / w:7.1f} {c:7.3f} {mb / max(c, 1e-9):8.1f}")
         if t_lt is not None:
-            print(f"\nall columns: {t_lt / t_all:.1f}x numpy.loadtxt "
-                  f"(target >= 2x, >= 200 MB/s: {mb / t_all:.0f} MB/s)")
-        print(f"{len(SUBSET)} of {len(COLUMNS)} columns: {t_all / t_sub:.2f}x faster than all "
-              f"columns")
+            print(f"\nall columns: {t_lt[0] / t_all[0]:.1f}x numpy.loadtxt wall, "
+                  f"{t_lt[1] / t_all[1]:.1f}x cpu (target >= 2x); {mb / t_all[0]:.0f} MB/s wall, "
+                  f"{mb / t_all[1]:.0f} MB/s cpu (target >= 200)")
+        print(f"{len(SUBSET)} of {len(COLUMNS)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
+              f"all columns (wall), {t_all[1] / t_sub[1]:.2f}x (cpu)")
 
         few = max(2, n_frames // 4)
         peak_few = peak_memory(path, few)

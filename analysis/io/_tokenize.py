@@ -133,6 +133,10 @@ def parse_block(buf, nrows, ncols, colmap, out, pow10):
                 exp10 += -e if eneg else e
             if ch > 32:
                 return FALLBACK, r
+            if exp10 < -22 or exp10 > 22:  # trailing zeros (1.000000E-12) may bring it in
+                while mant != 0 and mant % 10 == 0 and exp10 < -22:
+                    mant //= 10
+                    exp10 += 1
             if mant == 0:
                 v = 0.0
             elif exp10 == 0:

@@ -1,0 +1,122 @@
+"""The numba tokenizer against an obviously-correct reference (``float()`` per token)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from analysis.io import _tokenize
+
+
+def reference(text: bytes, nrows: int, ncols: int, colmap):
+    """Slow reference: split lines and fields, float() each requested field."""
+    lines = [ln for ln in text.split(b"\n")]
+    out = np.empty((max(colmap) + 1 if max(colmap) >= 0 else 0, nrows))
+    for r in range(nrows):
+        toks = lines[r].split()
+        assert len(toks) == ncols
+        for c, k in enumerate(colmap):
+            if k >= 0:
+                out[k, r] = float(toks[c])
+    return out
+
+
+def run_kernel(text: bytes, nrows, ncols, colmap):
+    buf = np.empty(len(text) + 1, dtype=np.uint8)
+    buf[:-1] = np.frombuffer(text, dtype=np.uint8)
+    buf[-1] = 0
+    cm = np.asarray(colmap, dtype=np.int64)
+    nout = int(cm.max()) + 1 if cm.size and cm.max() >= 0 else 0
+    return _tokenize.parse(buf, nrows, ncols, cm, nout)
+
+
+FORMATS = ["%g", "%.6g", "%.10g", "%.15g", "%.3f", "%e", "%.2e", "%.12E", "%d"]
+
+finite = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e30, max_value=1e30)
+numbers = st.one_of(
+    finite,
+    st.floats(min_value=-1e-3, max_value=1e-3),
+    st.integers(min_value=-(10**12), max_value=10**12),
+)
+
+
+def fmt(v, f):
+    if f == "%d":
+        return b"%d" % int(v)
+    return (f % v).encode()
+
+
+@st.composite
+def blocks(draw):
+    nrows = draw(st.integers(0, 6))
+    ncols = draw(st.integers(1, 6))
+    colmap = draw(st.lists(st.booleans(), min_size=ncols, max_size=ncols))
+    cm, k = [], 0
+    for want in colmap:
+        cm.append(k if want else -1)
+        k += want
+    lines = []
+    for _ in range(nrows):
+        toks = [fmt(draw(numbers), draw(st.sampled_from(FORMATS))) for _ in range(ncols)]
+        sep = draw(st.sampled_from([b" ", b"  ", b"\t", b" \t "]))
+        lead = draw(st.sampled_from([b"", b" "]))
+        trail = draw(st.sampled_from([b"", b" ", b"\r"]))
+        lines.append(lead + sep.join(toks) + trail)
+    text = b"\n".join(lines) + draw(st.sampled_from([b"\n", b"", b"\n\n", b"\n  \n"]))
+    return text, nrows, ncols, cm
+
+
+def _needs_fallback(text):
+    """Some token has more than 15 significant digits or a decimal exponent beyond 22."""
+    for tok in text.split():
+        t = tok.lstrip(b"+-")
+        mant, _, exp = t.lower().partition(b"e")
+        intpart, _, frac = mant.partition(b".")
+        digits = (intpart + frac).lstrip(b"0")
+        e = (int(exp) if exp else 0) - len(frac)
+        sig = digits.rstrip(b"0")
+        e += len(digits) - len(sig)
+        if len(digits) > 15 or (sig and abs(e) > 22):
+            return True
+    return False
+
+
+@settings(max_examples=400, deadline=None)
+@given(blocks())
+def test_kernel_equals_float_reference(block):
+    text, nrows, ncols, cm = block
+    status, row, out = run_kernel(text, nrows, ncols, cm)
+    ref = reference(text, nrows, ncols, cm)
+    if status == _tokenize.OK:
+        np.testing.assert_array_equal(out, ref)
+        # bitwise: the sign of zero too
+        assert np.array_equal(np.signbit(out), np.signbit(ref))
+    else:
+        assert status == _tokenize.FALLBACK, (status, row)
+        assert _needs_fallback(text)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=1, max_size=20))
+def test_liggghts_default_format_takes_the_fast_path(values):
+    text = b"".join((b"%g \n" % v) for v in values)
+    status, _, out = run_kernel(text, len(values), 1, [0])
+    ref = [float(b"%g" % v) for v in values]
+    if status == _tokenize.OK:
+        np.testing.assert_array_equal(out[0], ref)
+    else:  # only exponents beyond +-22 leave the fast path
+        assert any(abs(v) > 0 and not 1e-16 <= abs(v) < 1e22 for v in values)
+
+
+def test_error_codes():
+    assert run_kernel(b"1 2\n3\n", 2, 2, [0, 1])[:2] == (_tokenize.BAD_FIELD_COUNT, 1)
+    assert run_kernel(b"1 2\n3 4 5\n", 2, 2, [0, 1])[:2] == (_tokenize.BAD_FIELD_COUNT, 1)
+    assert run_kernel(b"1 2\n", 2, 2, [0, 1])[:2] == (_tokenize.TOO_FEW_ROWS, 1)
+    assert run_kernel(b"1 2\n3 4\n5 6\n", 2, 2, [0, 1])[:2] == (_tokenize.EXTRA_DATA, 2)
+    assert run_kernel(b"1 x\n", 1, 2, [0, 1])[:2] == (_tokenize.FALLBACK, 0)
+    assert run_kernel(b"1 nan\n", 1, 2, [0, 1])[:2] == (_tokenize.FALLBACK, 0)
+    # a skipped column is not parsed at all
+    status, _, out = run_kernel(b"1 x\n", 1, 2, [0, -1])
+    assert status == _tokenize.OK and out[0, 0] == 1.0
+    assert run_kernel(b"", 0, 3, [0, 1, 2])[0] == _tokenize.OK
