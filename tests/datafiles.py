@@ -21,11 +21,13 @@ SPHERES_FRAMES = sorted(str(p) for p in (DATA_DIR / "spheres_frames").glob("dump
 #: (5) dump.spheres cut in the middle of a line of its 4th frame (3 complete frames).
 SPHERES_TRUNCATED = str(DATA_DIR / "dump.spheres_truncated")
 #: (6) ``dump custom/vtk`` of the same run: legacy VTK (POLYDATA, version 5.1) and XML .vtu,
-#: timesteps 20000 and 24000, with the ``spheres_boundingBox_*`` box files.
+#: timesteps 20000 and 24000, with the ``spheres_boundingBox_*`` box files; one .vtp.
 SPHERES_VTK_PATTERN = str(DATA_DIR / "spheres_vtk" / "spheres_*[0-9].vtk")
 SPHERES_VTU_PATTERN = str(DATA_DIR / "spheres_vtk" / "spheres_*[0-9].vtu")
 SPHERES_VTK = str(DATA_DIR / "spheres_vtk" / "spheres_20000.vtk")
 SPHERES_VTU = str(DATA_DIR / "spheres_vtk" / "spheres_20000.vtu")
+#: XML PolyData (.vtp) of timestep 24000 (its box: spheres_boundingBox_24000.vtr)
+SPHERES_VTP = str(DATA_DIR / "spheres_vtk" / "spheres_24000.vtp")
 #: timesteps present in each of the above
 SPHERES_TIMESTEPS = tuple(range(20000, 28001, 1000))
 SPHERES_FRAME_TIMESTEPS = tuple(range(20000, 28001, 2000))
@@ -34,7 +36,7 @@ SPHERES_N = 244
 
 #: (2) 40 multisphere rods (4 spheres of r = 1 mm, 1 mm apart) = 160 spheres, box 16 x 16 x 30 mm,
 #: 5 frames (20000..28000 every 2000); columns ``id type mol id_multisphere x y z ix iy iz
-#: vx vy vz radius``.
+#: xu yu zu vx vy vz radius``.
 RODS = str(DATA_DIR / "dump.rods")
 #: ``dump local`` of ``compute multisphere`` properties, one row per body: c_msid (body id),
 #: c_msx[1..3] (xcm), c_msm (mass), c_msi[1..3] (principal moments), c_msex/ey/ez[1..3]

@@ -246,6 +246,17 @@ class TestRods(TextReaderChecks):
         bodies, counts = np.unique(f["mol"], return_counts=True)
         assert bodies.size == D.RODS_N_BODIES and np.all(counts == 4)
 
+    def test_unwrapped_columns(self, traj):
+        for f in traj:
+            xu = f.positions(unwrapped=True)
+            np.testing.assert_array_equal(xu, np.column_stack([f["xu"], f["yu"], f["zu"]]))
+            images = np.column_stack([f[c] for c in ("ix", "iy", "iz")])
+            # xu and x + ix * L agree to the 6 digits of %g
+            x = f.positions()
+            assert np.all(np.abs(xu - (x + images * f.lengths))
+                          <= _half_digit(xu) + _half_digit(x) + 1e-15)
+        assert np.any(traj[-1]["ix"] != 0)
+
 
 class TestLocal:
     def test_local_entries(self):
@@ -454,6 +465,15 @@ class TestLegacyVTK(VTKChecks):
 
 class TestVTU(VTKChecks):
     path = D.SPHERES_VTU_PATTERN
+
+
+def test_vtp_polydata():
+    (f,) = analysis.read(D.SPHERES_VTP)
+    g = analysis.read(D.SPHERES_VTU_PATTERN)[1]
+    assert f.timestep == g.timestep == 24000
+    np.testing.assert_array_equal(f.box, g.box)
+    for c in g.columns:
+        np.testing.assert_array_equal(f[c], g[c], err_msg=c)
 
 
 def test_single_vtk_file_and_format_detection():

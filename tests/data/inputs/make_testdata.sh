@@ -22,6 +22,7 @@ for ts in 20000 24000; do
     cp "$s/spheres_$ts.vtk" "$s/spheres_$ts.vtu" "$s/spheres_boundingBox_$ts.vtk" \
        "$s/spheres_boundingBox_$ts.vtr" "$data/spheres_vtk/"
 done
+cp "$s/spheres_24000.vtp" "$data/spheres_vtk/"  # XML PolyData (its box is the .vtr above)
 # a run killed while writing: the first 3 frames and half of the 4th, cut mid-line
 python3 - "$s/dump.spheres" "$data/dump.spheres_truncated" <<'PY'
 import sys
