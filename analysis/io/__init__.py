@@ -171,6 +171,17 @@ def read(path_or_pattern, format: str | None = None, columns=None, id_column=Non
         raise UnknownFormatError(
             f"unknown format {format!r}; known formats: {', '.join(known_formats())}"
         )
+    if columns is not None:
+        if isinstance(columns, (str, bytes)) or not all(isinstance(c, str) for c in columns):
+            raise ValueError(
+                f"columns must be a sequence of column names (str), got {columns!r}")
+        columns = list(columns)
+    if periodic is not None:
+        periodic = tuple(periodic)
+        if len(periodic) != 3:
+            raise ValueError(f"periodic must have 3 entries (x, y, z), got {len(periodic)}")
+    if id_column is not None and not isinstance(id_column, str):
+        raise ValueError(f"id_column must be a column name (str), got {id_column!r}")
     paths = _expand(path_or_pattern)
     fmt = format or _detect(paths[0])
     reader = _READERS[fmt](paths, columns=columns, id_column=id_column, periodic=periodic)

@@ -464,8 +464,6 @@ class TextDumpReader:
                 f"columns: {', '.join(self.columns)}")
         self.requested = None if columns is None else tuple(columns)
         if self.requested is not None:
-            if isinstance(columns, str):
-                raise ValueError("columns must be a sequence of column names, not a string")
             missing = [c for c in self.requested
                        if c not in self.columns and SCALED.get(c) not in self.columns]
             if missing:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import gzip
 import shutil
 import warnings
+import zlib
 
 import datafiles as D
 import numpy as np
@@ -303,13 +304,19 @@ def test_truncated_variants(tmp_path, cut):
         data = gzip.compress(text)[:-3000]
     p = tmp_path / ("dump.cut.gz" if cut == "gzip" else "dump.cut")
     p.write_bytes(data)
+    if cut == "gzip":  # what survives of the text: the frames that end before the cut
+        prefix = zlib.decompressobj(wbits=31).decompress(data)
+        expected = sum(1 for k in range(len(starts) - 1) if starts[k + 1] <= len(prefix))
+        assert 0 < expected < len(starts)
+    else:
+        expected = 5
     with pytest.warns(TruncatedFrameWarning):
         traj = analysis.read(p)
-    n = len(traj)
-    assert n == (5 if cut != "gzip" else n)
-    assert n >= 1
-    for f in traj:
+    assert len(traj) == expected
+    full = analysis.read(D.SPHERES)
+    for f, g in zip(traj, full, strict=False):
         assert f.n == D.SPHERES_N
+        np.testing.assert_array_equal(f.positions(), g.positions())
 
 
 def test_truncated_file_inside_a_pattern_is_last(tmp_path):
@@ -494,3 +501,11 @@ def test_broken_vtk_names_the_file(tmp_path):
     p.write_text("<?xml version='1.0'?><VTKFile type='UnstructuredGrid'><oops")
     with pytest.raises(DumpFormatError, match="spheres_100.vtu"):
         analysis.read(p)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"columns": "x"}, "columns"), ({"columns": [1, 2]}, "columns"),
+    ({"periodic": (True, False)}, "periodic"), ({"id_column": 3}, "id_column")])
+def test_bad_arguments_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        analysis.read(D.SPHERES, **kwargs)
