@@ -385,7 +385,8 @@ def test_wrong_count_in_header(tmp_path):
     p = tmp_path / "dump.count"
     p.write_bytes(text)
     traj = analysis.read(p)
-    with pytest.raises(DumpFormatError, match="frame 0.*timestep 20000.*line 254"):
+    with pytest.raises(DumpFormatError, match="frame 0.*timestep 20000.*line 254: 244 data "
+                       "lines, the header announces 245"):
         traj[0]
 
 
