@@ -444,17 +444,12 @@ class TextDumpReader:
                 truncated.append((i, p, tr))
         if len(self.paths) > 1:
             frames.sort(key=lambda f: f.timestep)
-        last_ts = max((f.timestep for f in frames), default=None)
         for _, p, why in truncated:
-            if len(self.paths) > 1:
-                ts = _first_timestep(p)
-                if last_ts is not None and ts is not None and ts <= last_ts:
-                    raise DumpFormatError(
-                        f"truncated ({why}) but it is not the last file by timestep", p,
-                        timestep=ts)
+            # the last frame of this file is incomplete: a run still writing, or killed (and
+            # perhaps restarted into the next file of a pattern); its complete frames are kept
             warnings.warn(
-                f"{p}: {why}; the truncated frame is skipped, {len(frames)} complete "
-                f"frames are read", TruncatedFrameWarning, stacklevel=4)
+                f"{p}: {why}; the truncated frame is skipped ({len(frames)} complete "
+                f"frames are read)", TruncatedFrameWarning, stacklevel=4)
         if not frames:
             raise DumpFormatError("no complete frame", self.paths[0])
         self._frames = frames
@@ -625,16 +620,6 @@ def id_order(ids: np.ndarray) -> np.ndarray | None:
             if order.size == ids.size:
                 return order
     return np.argsort(ids, kind="stable")
-
-
-def _first_timestep(path) -> int | None:
-    """Timestep on the second line of a (possibly truncated) dump, or None."""
-    try:
-        with _open(path) as fh:
-            fh.readline()
-            return int(fh.readline())
-    except (ValueError, OSError, EOFError):
-        return None
 
 
 def _slow_parse(raw: bytes, fi: FrameIndex, colmap, nout, fail, data_line):

@@ -319,18 +319,22 @@ def test_truncated_variants(tmp_path, cut):
         np.testing.assert_array_equal(f.positions(), g.positions())
 
 
-def test_truncated_file_inside_a_pattern_is_last(tmp_path):
+def test_truncated_files_inside_a_pattern(tmp_path):
     for p in D.SPHERES_FRAMES:
         shutil.copy(p, tmp_path)
     last = tmp_path / "dump.spheres_28000.txt"
     last.write_bytes(last.read_bytes()[:5000])
-    with pytest.warns(TruncatedFrameWarning):
+    with pytest.warns(TruncatedFrameWarning, match="dump.spheres_28000.txt"):
         traj = analysis.read(str(tmp_path / "dump.spheres_*.txt"))
     assert tuple(traj.timesteps) == D.SPHERES_FRAME_TIMESTEPS[:-1]
+    # a run killed and restarted: a truncated file before others is skipped too, with a warning
     first = tmp_path / "dump.spheres_20000.txt"
     first.write_bytes(first.read_bytes()[:5000])
-    with pytest.raises(DumpFormatError, match="not the last file"):
-        analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+    with pytest.warns(TruncatedFrameWarning) as record:
+        traj = analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+    assert tuple(traj.timesteps) == D.SPHERES_FRAME_TIMESTEPS[1:-1]
+    named = sorted(str(w.message).split(":")[0].rsplit("/", 1)[-1] for w in record)
+    assert named == ["dump.spheres_20000.txt", "dump.spheres_28000.txt"]
 
 
 def _broken_copy(tmp_path, frame, row, new_line, gz=False):
