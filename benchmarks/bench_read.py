@@ -7,8 +7,10 @@ directory, then in the same run times
 1. the index scan (``analysis.read``), no frame parsed;
 2. reading all columns of all frames (scan included);
 3. reading 4 of the 12 columns (``id x y z``) of all frames;
-4. ``numpy.loadtxt`` on the same file, frame by frame (header lines skipped);
-5. ``pandas.read_csv(engine="c")`` on the same file, frame by frame, for reference;
+4. ``numpy.loadtxt`` on the same file, frame by frame (header lines skipped), all columns
+   and the same 4 columns (``usecols``);
+5. ``pandas.read_csv(engine="c")`` on the same frames, all columns and ``usecols``, for
+   reference (the library a hand-written tokenizer has to beat);
 
 and reports MB/s (file bytes / wall time; best of ``--repeat``), and the peak traced memory
 (tracemalloc) while streaming the first frames and all frames, which must not grow with the
@@ -182,6 +184,7 @@ def main(argv=None) -> int:
                   f"{args.particles} particles, 12 columns ({time.perf_counter() - t0:.1f} s)")
         mb = size / 1e6
         analysis.read(path)[0]  # compile the numba tokenizer (cached) outside the timings
+        import pandas  # noqa: F401  (import time is not reading time)
         check_values(path) if mb < 20 else None
 
         rows = []
@@ -192,12 +195,17 @@ def main(argv=None) -> int:
         rows.append((f"analysis.read, all {len(COLUMNS)} columns (scan incl.)", t_all))
         t_sub, _ = best_time(lambda: read_all(path, columns=list(SUBSET)), args.repeat)
         rows.append((f"analysis.read, {len(SUBSET)} columns ({' '.join(SUBSET)})", t_sub))
+        sub_idx = [COLUMNS.index(c) for c in SUBSET]
         t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
         rows.append(("pandas.read_csv(engine='c') per frame", t_pd))
+        t_pd4, _ = best_time(lambda: pandas_all(path, usecols=sub_idx), args.repeat)
+        rows.append((f"pandas.read_csv, usecols {len(SUBSET)} columns", t_pd4))
         t_lt = None
         if not args.no_loadtxt:
             t_lt, _ = best_time(lambda: loadtxt_all(path), 1)
             rows.append(("numpy.loadtxt per frame (1 run)", t_lt))
+            t_lt4, _ = best_time(lambda: loadtxt_all(path, usecols=sub_idx), 1)
+            rows.append((f"numpy.loadtxt, usecols {len(SUBSET)} columns (1 run)", t_lt4))
 
         print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
               f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
