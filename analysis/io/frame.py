@@ -275,6 +275,18 @@ class Trajectory(Sequence):
         for i in self._indices:
             yield self._reader.read_frame(int(i))
 
+    def close(self) -> None:
+        """Release open files (a gzip stream kept between reads); frames stay readable."""
+        close = getattr(self._reader, "close", None)
+        if close is not None:
+            close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
     def unwrapped(self, method: str = "auto"):
         """Iterate over ``(frame, unwrapped_positions)`` pairs; see :func:`analysis.io.unwrap`."""
         from analysis.io.unwrap import unwrap
