@@ -57,14 +57,14 @@ class DumpFormatError(ValueError):
         self.path = str(path)
         self.frame = frame
         self.timestep = timestep
-        self.line = line
+        self.line = None if line is None else int(line)
         where = [f"file {self.path}"]
         if frame is not None:
             where.append(f"frame {frame}")
         if timestep is not None:
             where.append(f"timestep {timestep}")
         if line is not None:
-            where.append(f"line {line}")
+            where.append(f"line {self.line}")
         super().__init__(f"{', '.join(where)}: {reason}")
 
 
@@ -274,6 +274,18 @@ class Trajectory(Sequence):
     def __iter__(self) -> Iterator[Frame]:
         for i in self._indices:
             yield self._reader.read_frame(int(i))
+
+    def close(self) -> None:
+        """Release open files (a gzip stream kept between reads); frames stay readable."""
+        close = getattr(self._reader, "close", None)
+        if close is not None:
+            close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     def unwrapped(self, method: str = "auto"):
         """Iterate over ``(frame, unwrapped_positions)`` pairs; see :func:`analysis.io.unwrap`."""

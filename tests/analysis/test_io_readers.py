@@ -6,6 +6,7 @@ from __future__ import annotations
 import gzip
 import shutil
 import warnings
+import zlib
 
 import datafiles as D
 import numpy as np
@@ -246,6 +247,17 @@ class TestRods(TextReaderChecks):
         bodies, counts = np.unique(f["mol"], return_counts=True)
         assert bodies.size == D.RODS_N_BODIES and np.all(counts == 4)
 
+    def test_unwrapped_columns(self, traj):
+        for f in traj:
+            xu = f.positions(unwrapped=True)
+            np.testing.assert_array_equal(xu, np.column_stack([f["xu"], f["yu"], f["zu"]]))
+            images = np.column_stack([f[c] for c in ("ix", "iy", "iz")])
+            # xu and x + ix * L agree to the 6 digits of %g
+            x = f.positions()
+            assert np.all(np.abs(xu - (x + images * f.lengths))
+                          <= _half_digit(xu) + _half_digit(x) + 1e-15)
+        assert np.any(traj[-1]["ix"] != 0)
+
 
 class TestLocal:
     def test_local_entries(self):
@@ -292,27 +304,37 @@ def test_truncated_variants(tmp_path, cut):
         data = gzip.compress(text)[:-3000]
     p = tmp_path / ("dump.cut.gz" if cut == "gzip" else "dump.cut")
     p.write_bytes(data)
+    if cut == "gzip":  # what survives of the text: the frames that end before the cut
+        prefix = zlib.decompressobj(wbits=31).decompress(data)
+        expected = sum(1 for k in range(len(starts) - 1) if starts[k + 1] <= len(prefix))
+        assert 0 < expected < len(starts)
+    else:
+        expected = 5
     with pytest.warns(TruncatedFrameWarning):
         traj = analysis.read(p)
-    n = len(traj)
-    assert n == (5 if cut != "gzip" else n)
-    assert n >= 1
-    for f in traj:
+    assert len(traj) == expected
+    full = analysis.read(D.SPHERES)
+    for f, g in zip(traj, full, strict=False):
         assert f.n == D.SPHERES_N
+        np.testing.assert_array_equal(f.positions(), g.positions())
 
 
-def test_truncated_file_inside_a_pattern_is_last(tmp_path):
+def test_truncated_files_inside_a_pattern(tmp_path):
     for p in D.SPHERES_FRAMES:
         shutil.copy(p, tmp_path)
     last = tmp_path / "dump.spheres_28000.txt"
     last.write_bytes(last.read_bytes()[:5000])
-    with pytest.warns(TruncatedFrameWarning):
+    with pytest.warns(TruncatedFrameWarning, match="dump.spheres_28000.txt"):
         traj = analysis.read(str(tmp_path / "dump.spheres_*.txt"))
     assert tuple(traj.timesteps) == D.SPHERES_FRAME_TIMESTEPS[:-1]
+    # a run killed and restarted: a truncated file before others is skipped too, with a warning
     first = tmp_path / "dump.spheres_20000.txt"
     first.write_bytes(first.read_bytes()[:5000])
-    with pytest.raises(DumpFormatError, match="not the last file"):
-        analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+    with pytest.warns(TruncatedFrameWarning) as record:
+        traj = analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+    assert tuple(traj.timesteps) == D.SPHERES_FRAME_TIMESTEPS[1:-1]
+    named = sorted(str(w.message).split(":")[0].rsplit("/", 1)[-1] for w in record)
+    assert named == ["dump.spheres_20000.txt", "dump.spheres_28000.txt"]
 
 
 def _broken_copy(tmp_path, frame, row, new_line, gz=False):
@@ -367,7 +389,8 @@ def test_wrong_count_in_header(tmp_path):
     p = tmp_path / "dump.count"
     p.write_bytes(text)
     traj = analysis.read(p)
-    with pytest.raises(DumpFormatError, match="frame 0.*timestep 20000.*line 254"):
+    with pytest.raises(DumpFormatError, match="frame 0.*timestep 20000.*line 254: 244 data "
+                       "lines, the header announces 245"):
         traj[0]
 
 
@@ -456,6 +479,15 @@ class TestVTU(VTKChecks):
     path = D.SPHERES_VTU_PATTERN
 
 
+def test_vtp_polydata():
+    (f,) = analysis.read(D.SPHERES_VTP)
+    g = analysis.read(D.SPHERES_VTU_PATTERN)[1]
+    assert f.timestep == g.timestep == 24000
+    np.testing.assert_array_equal(f.box, g.box)
+    for c in g.columns:
+        np.testing.assert_array_equal(f[c], g[c], err_msg=c)
+
+
 def test_single_vtk_file_and_format_detection():
     traj = analysis.read(D.SPHERES_VTU)
     assert traj.format == "vtk" and len(traj) == 1 and traj[0].timestep == 20000
@@ -474,3 +506,11 @@ def test_broken_vtk_names_the_file(tmp_path):
     p.write_text("<?xml version='1.0'?><VTKFile type='UnstructuredGrid'><oops")
     with pytest.raises(DumpFormatError, match="spheres_100.vtu"):
         analysis.read(p)
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"columns": "x"}, "columns"), ({"columns": [1, 2]}, "columns"),
+    ({"periodic": (True, False)}, "periodic"), ({"id_column": 3}, "id_column")])
+def test_bad_arguments_name_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        analysis.read(D.SPHERES, **kwargs)
