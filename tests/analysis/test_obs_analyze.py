@@ -1,0 +1,180 @@
+"""`splitbottom analyze` end to end on synthetic dumps written by the test.
+
+The synthetic straight cell is a LIGGGHTS `dump custom` text file (written here, in the
+format of the shipped real dumps) whose grains move between frames with an erf profile of
+known width; the width relaxes exponentially with the paper's strain γ (computed here with
+the same definition, analytically), the zone centre dilates (its grains shrink), and rods
+align.  The analysis must
+recover the characteristic strains.
+"""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.special import erf
+
+import analysis
+from analysis.cli import main
+from analysis.observables.series import CellParams, ShearSeries
+
+D = 1e-3  # m
+DT = 1e-5  # s
+V = 0.01  # m/s
+STEPS = 3000  # timesteps between frames: the slider moves 0.3 d per pair
+W0, W_INF, GC_W = 4.0 * D, 2.0 * D, 0.4
+PHI_DROP, GC_PHI = 0.06, 0.2
+W_S = W_INF  # the stationary zone the analysis should find
+
+
+def _write_frame(fh, ts, box, bounds, cols, data, rng):
+    order = rng.permutation(len(data[cols[0]]))  # unsorted ids, as LIGGGHTS writes them
+    fh.write(f"ITEM: TIMESTEP\n{ts}\nITEM: NUMBER OF ATOMS\n{len(order)}\n")
+    fh.write(f"ITEM: BOX BOUNDS {bounds}\n")
+    for lo, hi in box:
+        fh.write(f"{lo:.10g} {hi:.10g}\n")
+    fh.write("ITEM: ATOMS " + " ".join(cols) + " \n")
+    table = np.column_stack([data[c] for c in cols])[order]
+    fmt = ["%d" if c in ("id", "type", "mol", "ix", "iy", "iz") else "%.9g" for c in cols]
+    np.savetxt(fh, table, fmt=fmt)
+
+
+def synthetic_straight_cell(path, n_pairs=50, n=3600, rods=False, seed=0):
+    """Write a synthetic straight-cell dump; returns the true γ after each pair."""
+    rng = np.random.default_rng(seed)
+    box = np.array([[0, 8 * D], [-15 * D, 15 * D], [0, 14 * D]])
+    lx = box[0, 1]
+    if rods:
+        nb, k, spacing = n // 3, 3, 0.5 * D
+        centre = np.column_stack([rng.uniform(0, lx, nb), rng.uniform(-15 * D, 15 * D, nb),
+                                  rng.uniform(D, 10 * D, nb)])
+        iso = rng.normal(size=(nb, 3))
+        iso /= np.linalg.norm(iso, axis=1, keepdims=True)
+        tilt = np.radians(10.0)
+        target = np.array([np.cos(tilt), np.sin(tilt), 0.0])
+        sign = np.where(rng.random(nb) < 0.5, -1.0, 1.0)[:, None]
+    else:
+        centre = np.column_stack([rng.uniform(0, lx, n), rng.uniform(-15 * D, 15 * D, n),
+                                  rng.uniform(D / 2, 10 * D, n)])
+    unwrapped_x = centre[:, 0].copy()
+    gamma = 0.0
+    gammas = []
+    ds = V * STEPS * DT
+    with open(path, "w") as fh:
+        for step in range(n_pairs + 1):
+            # dilation of the zone centre, mimicked by shrinking the grains there: the
+            # packing fraction falls as 1/(1 + eps) smoothly
+            eps = PHI_DROP * (1 - np.exp(-gamma / GC_PHI))
+            weight = np.exp(-0.5 * (centre[:, 1] / (3 * D)) ** 2)
+            radius = 0.5 * D * (1 + eps * weight) ** (-1 / 3)
+            if rods:
+                f = 1 - np.exp(-gamma / 0.5)
+                axes = (1 - f) * iso + f * sign * target
+                axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+                t = (np.arange(k) - (k - 1) / 2) * spacing
+                pos = (np.column_stack([unwrapped_x, centre[:, 1:]])[:, None]
+                       + t[None, :, None] * axes[:, None]).reshape(-1, 3)
+                mol = np.repeat(np.arange(1, nb + 1), k)
+                radius = np.repeat(radius, k)
+            else:
+                pos = np.column_stack([unwrapped_x, centre[:, 1:]])
+                mol = None
+            image = np.floor(pos[:, 0] / lx).astype(int)
+            data = {"id": np.arange(1, len(pos) + 1), "type": np.ones(len(pos), int),
+                    "x": pos[:, 0] - image * lx, "y": pos[:, 1], "z": pos[:, 2],
+                    "ix": image, "iy": np.zeros(len(pos), int), "iz": np.zeros(len(pos), int),
+                    "radius": radius}
+            cols = ["id", "type", "x", "y", "z", "ix", "iy", "iz", "radius"]
+            if mol is not None:
+                data["mol"] = mol
+                cols.insert(2, "mol")
+            _write_frame(fh, step * STEPS, box, "pp ff fm", cols, data, rng)
+            if step == n_pairs:
+                break
+            # displacement of the next pair: erf profile with the width at the current γ
+            w = W_INF + (W0 - W_INF) * np.exp(-gamma / GC_W)
+            prof = 0.5 * (1 + erf(centre[:, 1] / (np.sqrt(2) * w)))
+            unwrapped_x += ds * prof + rng.normal(0, 0.02 * D, len(prof))
+            # the paper's strain: mean of d(Δx)/dy over [−w_s, w_s] of the erf profile
+            gamma += ds * erf(W_S / (np.sqrt(2) * w)) / (2 * W_S)
+            gammas.append(gamma)
+    return np.array(gammas)
+
+
+@pytest.fixture(scope="module")
+def spheres_dump(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cell") / "dump.synthetic"
+    gammas = synthetic_straight_cell(path)
+    return path, gammas
+
+
+def test_series_recovers_strain_width_and_their_relaxation(spheres_dump):
+    path, gammas = spheres_dump
+    params = CellParams("straight", d=D, timestep=DT, slider_speed=V, slices=[(1.0, 4.0)])
+    series = ShearSeries(params).compute(analysis.read(str(path)))
+    y0_s, w_s = series.stationary_zone
+    assert abs(y0_s) < 0.1 * D and w_s == pytest.approx(W_S, rel=0.1)
+    # γ from the binned cumulative displacement against the analytic γ of the generator
+    np.testing.assert_allclose(series.gamma[1:], gammas * W_S / w_s, rtol=0.05)
+    wt = series.widths
+    assert wt["surface: ok"].all()
+    first = wt["surface: w"].iloc[0]
+    assert first == pytest.approx(W0, rel=0.1)
+    fit = series.relaxation["w [m]"]
+    assert fit.ok, fit.reason
+    # γc in the analysis' own strain: the generator's γc rescaled by its zone width
+    assert fit.gamma_c == pytest.approx(GC_W * W_S / w_s, rel=0.15)
+    assert fit.x_inf == pytest.approx(W_INF, rel=0.1)
+    # the slice below the surface moves like the surface in this synthetic field
+    assert np.nanmedian(np.abs(wt["slice 1-4 d: w"] - wt["surface: w"])) < 0.2 * D
+    phi = series.density["phi_zone [1]"].to_numpy()
+    assert phi[-1] < phi[0] * (1 - 0.5 * PHI_DROP)
+    pf = series.relaxation["phi_zone [1]"]
+    assert pf.ok and pf.gamma_c == pytest.approx(GC_PHI * W_S / w_s, rel=0.3)
+    assert series.order is None
+
+
+def test_cli_writes_tables_and_plots_from_a_run_directory(spheres_dump, tmp_path, capsys):
+    path, _ = spheres_dump
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "dump.synthetic").write_bytes(path.read_bytes())
+    (run / "run.json").write_text(json.dumps({
+        "geometry": "straight", "d": D, "timestep": DT, "slider_speed": V,
+        "dumps": "dump.synthetic"}))
+    out = tmp_path / "out"
+    assert main(["analyze", str(run), "-o", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "γc[w [m]]" in text and "stationary zone" in text
+    for name in ("widths.csv", "profiles.csv", "density.csv", "density_profiles.csv",
+                 "relaxation.csv", "summary.json", "profiles.png", "w_vs_gamma.png",
+                 "density_vs_gamma.png"):
+        assert (out / name).stat().st_size > 0, name
+    widths = pd.read_csv(out / "widths.csv")
+    assert {"gamma [1]", "surface: w", "surface: w_err"} <= set(widths.columns)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["relaxation"]["w [m]"]["ok"]
+
+
+def test_cli_needs_the_drive_for_a_bare_dump(spheres_dump, tmp_path, capsys):
+    path, _ = spheres_dump
+    code = main(["analyze", str(path), "-o", str(tmp_path), "--geometry", "straight",
+                 "--d", str(D), "--timestep", str(DT)])
+    assert code == 1
+    assert "slider_speed" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="stationary_fraction"):
+        CellParams("straight", d=D, timestep=DT, slider_speed=V, stationary_fraction=2)
+
+
+def test_rods_align_and_order_is_reported(tmp_path):
+    path = tmp_path / "dump.rods_synthetic"
+    synthetic_straight_cell(path, n_pairs=30, n=4500, rods=True, seed=1)
+    out = tmp_path / "out"
+    code = main(["analyze", str(path), "-o", str(out), "--geometry", "straight", "--d", str(D),
+                 "--timestep", str(DT), "--slider-speed", str(V), "--no-progress"])
+    assert code == 0
+    order = pd.read_csv(out / "order.csv")
+    assert order["S [1]"].iloc[0] < 0.3 < 0.8 < order["S [1]"].iloc[-1]
+    assert order["theta_av [deg]"].iloc[-1] == pytest.approx(10.0, abs=2.0)
+    assert (out / "order_vs_gamma.png").stat().st_size > 0
