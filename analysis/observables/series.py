@@ -20,6 +20,7 @@ Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field, fields
 
@@ -313,7 +314,8 @@ class ShearSeries(Observable):
         else:
             k0 = n_pairs - max(1, int(round(p.stationary_fraction * n_pairs)))
             stack = np.array([prof[0] for prof in profiles["surface"][k0:]])
-            with np.errstate(invalid="ignore"):
+            with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)  # bins empty in every pair
                 mean = np.nanmean(stack, axis=0) if stack.size else stack
                 sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
                        if len(stack) > 1 else None)

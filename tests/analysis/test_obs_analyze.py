@@ -182,3 +182,58 @@ def test_rods_align_and_order_is_reported(tmp_path):
     assert order["S [1]"].iloc[0] < 0.3 < 0.8 < order["S [1]"].iloc[-1]
     assert order["theta_av [deg]"].iloc[-1] == pytest.approx(10.0, abs=2.0)
     assert (out / "order_vs_gamma.png").stat().st_size > 0
+
+
+def synthetic_cylinder_cell(path, n_pairs=40, n=6000, seed=2, r_zone=12 * D):
+    """A synthetic cylindrical cell: grains rotate about the z axis by Δθ_disk D(r) with
+    D(r) = 1 − Φ((r − R)/w) and w relaxing with γ; returns the width of every pair."""
+    rng = np.random.default_rng(seed)
+    box = np.array([[-21 * D, 21 * D], [-21 * D, 21 * D], [0, 8 * D]])
+    r = 20 * D * np.sqrt(rng.uniform(0, 1, n))
+    theta = rng.uniform(-np.pi, np.pi, n)
+    z = rng.uniform(D / 2, 5 * D, n)
+    dtheta = OMEGA * STEPS * DT
+    gamma, widths = 0.0, []
+    with open(path, "w") as fh:
+        for step in range(n_pairs + 1):
+            data = {"id": np.arange(1, n + 1), "type": np.ones(n, int),
+                    "x": r * np.cos(theta), "y": r * np.sin(theta), "z": z,
+                    "radius": np.full(n, D / 2)}
+            _write_frame(fh, step * STEPS, box, "ff ff fm", list(data), data, rng)
+            if step == n_pairs:
+                break
+            w = W_INF + (W0 - W_INF) * np.exp(-gamma / GC_W)
+            theta = theta + dtheta * 0.5 * (1 - erf((r - r_zone) / (np.sqrt(2) * w)))
+            theta += rng.normal(0, 0.02 * D, n) / r
+            # zone strain of r ∂(Δθ)/∂r over [R − w_s, R + w_s], by quadrature
+            rr = np.linspace(r_zone - W_S, r_zone + W_S, 2001)
+            slope = rr * dtheta * np.exp(-0.5 * ((rr - r_zone) / w) ** 2) / (np.sqrt(2 * np.pi) * w)
+            gamma += np.trapezoid(slope, rr) / (2 * W_S)
+            widths.append(w)
+    return np.array(widths)
+
+
+OMEGA = 0.3 * D / (12 * D) / (STEPS * DT)  # the disk edge moves 0.3 d per pair
+
+
+def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
+    path = tmp_path / "dump.cylinder"
+    synthetic_cylinder_cell(path)
+    params = CellParams("cylinder", d=D, timestep=DT, omega=OMEGA)
+    series = ShearSeries(params).compute(analysis.read(str(path)))
+    r0, w_s = series.stationary_zone
+    assert r0 == pytest.approx(12 * D, abs=0.2 * D) and w_s == pytest.approx(W_S, rel=0.1)
+    wt = series.widths
+    assert wt["surface: w"].iloc[0] == pytest.approx(W0, rel=0.1)
+    fit = series.relaxation["w [m]"]
+    assert fit.ok and fit.gamma_c == pytest.approx(GC_W * W_S / w_s, rel=0.2)
+    prof = series.profiles
+    assert "r [m]" in prof.columns and "u [rad]" in prof.columns
+    first = prof[(prof["pair"] == 0) & (prof["layer"] == "surface") & (prof["r [m]"] > 2 * D)
+                 & (prof["r [m]"] < 20 * D)]
+    # the disk side co-rotates, the outside stands still: D(r) = 1 − Φ((r − R)/w0)
+    # (bin averages of the curved profile add up to 0.02)
+    expect = 0.5 * (1 - erf((first["r [m]"] - 12 * D) / (np.sqrt(2) * W0)))
+    assert np.all(np.abs(first["D [1]"] - expect) < 4 * first["D_err [1]"] + 0.02)
+    phi = series.density["phi_zone [1]"]
+    assert np.all((phi > 0.3) & (phi < 0.7))
