@@ -9,6 +9,7 @@ points, no strain range, a flat curve, a failed fit, or a γc the data cannot re
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -81,7 +82,8 @@ def fit_relaxation(gamma, x, sigma=None, min_contrast=0.0) -> RelaxFit:
     -------
     RelaxFit
         Flagged (``ok=False``) when γc is not resolved: γc below the smallest strain step
-        or above 10× the strain range, or its relative error above 1.
+        or above 10× the strain range, its relative error above 1, or the amplitude
+        ``|x0 − x∞|`` not larger than twice its error.
 
     Raises
     ------
@@ -109,7 +111,7 @@ def fit_relaxation(gamma, x, sigma=None, min_contrast=0.0) -> RelaxFit:
     if span <= 0:
         return RelaxFit.failed("no strain range (all gamma equal)", n)
     contrast = float(np.ptp(x))
-    if contrast <= min_contrast or contrast == 0:
+    if contrast <= min_contrast or contrast <= 1e-9 * float(np.max(np.abs(x))):
         return RelaxFit.failed(f"flat curve (range {contrast:.3g})", n)
     tail = max(2, n // 5)
     x_inf0 = float(np.mean(x[-tail:]))
@@ -131,6 +133,8 @@ def fit_relaxation(gamma, x, sigma=None, min_contrast=0.0) -> RelaxFit:
     except (RuntimeError, ValueError) as exc:
         return RelaxFit.failed(f"fit did not converge: {exc}", n)
     err = np.sqrt(np.diag(pcov)) if np.all(np.isfinite(pcov)) else np.full(3, np.nan)
+    if not np.all(np.isfinite(err) & (err > 0)):
+        return RelaxFit.failed("parameter errors not available (degenerate covariance)", n)
     gc, gce = float(popt[2]), float(err[2])
     if gc < step:
         return RelaxFit.failed(f"gamma_c = {gc:.3g} below the smallest strain step {step:.3g}",
@@ -139,5 +143,10 @@ def fit_relaxation(gamma, x, sigma=None, min_contrast=0.0) -> RelaxFit:
         return RelaxFit.failed(f"gamma_c = {gc:.3g} beyond 10x the strain range {span:.3g}", n)
     if not np.isfinite(gce) or gce > gc:
         return RelaxFit.failed(f"gamma_c = {gc:.3g} not resolved (error {gce:.3g})", n)
+    amp = abs(popt[0] - popt[1])
+    amp_err = math.hypot(err[0], err[1])
+    if not amp > 2 * amp_err:
+        return RelaxFit.failed(f"no relaxation: amplitude {amp:.3g} within 2 errors "
+                               f"({amp_err:.3g})", n)
     return RelaxFit(float(popt[0]), float(popt[1]), gc, float(err[0]), float(err[1]), gce,
                     True, "", n)

@@ -2,6 +2,7 @@
 
 import datafiles as df
 import numpy as np
+import pandas as pd
 import pytest
 
 import analysis
@@ -93,3 +94,25 @@ def test_rod_axes_from_spheres_and_from_dump_local_agree():
         s2 = Nematic().compute(ax2).S
         assert s1 == pytest.approx(s2, abs=1e-4)
         assert 0 < s1 < 0.6  # 40 rods inserted with random orientation
+
+
+def test_analyze_cli_on_the_shipped_dumps(tmp_path, capsys):
+    from analysis.cli import main
+
+    common = ["--geometry", "straight", "--d", "2e-3", "--timestep", str(DT), "--no-progress"]
+    # the shallow bed slides rigidly: no zone, a clear error that says what to do
+    assert main(["analyze", df.SPHERES, "-o", str(tmp_path / "s"), "--slider-speed",
+                 str(PLATE_SPEED), *common]) == 1
+    assert "--stationary-zone" in capsys.readouterr().err
+    out = tmp_path / "r"
+    assert main(["analyze", df.RODS, "-o", str(out), "--slider-speed", "0.1",
+                 "--stationary-zone", "0.008", "0.004", "--zone-halfwidth", "8",
+                 "--density-z", "0", "15", *common]) == 0
+    order = pd.read_csv(out / "order.csv")
+    assert list(order["timestep"]) == list(range(20000, 28001, 2000))
+    assert order["n_rods [1]"].eq(df.RODS_N_BODIES).all()  # the region holds every rod
+    f = analysis.read(df.RODS)[-1]
+    axes = axes_from_spheres(f["mol"], f.positions(), f.box, f.periodic)[2]
+    assert order["S [1]"].iloc[-1] == pytest.approx(Nematic().compute(axes).S, abs=1e-9)
+    relax = pd.read_csv(out / "relaxation.csv")
+    assert set(relax["quantity"]) == {"w [m]", "phi_zone [1]", "S [1]", "theta_av [deg]"}

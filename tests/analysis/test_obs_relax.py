@@ -1,5 +1,7 @@
 """Exponential relaxation fits: recovery of γc and flagged degenerate data."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -37,10 +39,12 @@ def test_unweighted_fit_and_unsorted_input():
     (np.linspace(0, 1, 10), np.full(10, 2.0), "flat"),
     (np.linspace(0, 1, 10), np.full(10, np.nan), "too few"),
     (np.linspace(0, 1, 30), np.linspace(1, 0, 30), "gamma_c"),  # a line: γc not resolved
+    (np.linspace(0, 1, 30), np.full(30, 0.531) + 1e-17 * np.arange(30), "flat"),
+    (np.linspace(0, 3, 40), 1 + np.random.default_rng(0).normal(0, 0.01, 40), "gamma_c|relax"),
 ])
 def test_degenerate_data_give_flagged_results(g, x, reason):
     fit = fit_relaxation(g, x)
-    assert isinstance(fit, RelaxFit) and not fit.ok and reason in fit.reason
+    assert isinstance(fit, RelaxFit) and not fit.ok and re.search(reason, fit.reason)
     assert np.isnan(fit.gamma_c) and np.isnan(fit.gamma_c_err)
 
 
