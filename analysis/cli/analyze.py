@@ -12,6 +12,8 @@ import glob
 import json
 from pathlib import Path
 
+from analysis.observables.series import flatten_run_json
+
 #: Dump names tried in a run directory when run.json has no "dumps" key.
 DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
 
@@ -22,10 +24,11 @@ def _find_inputs(target: str):
     if path.is_dir():
         run_json = path / "run.json"
         meta = json.loads(run_json.read_text()) if run_json.exists() else {}
-        if "dumps" in meta:
-            dumps = str(path / meta["dumps"])
+        pattern = flatten_run_json(meta).get("dumps")
+        if pattern is not None:
+            dumps = str(path / pattern)
             if not glob.glob(dumps):
-                raise FileNotFoundError(f"run.json 'dumps' = {meta['dumps']!r} matches no file "
+                raise FileNotFoundError(f"run.json 'dumps' = {pattern!r} matches no file "
                                         f"in {path}")
         else:
             dumps = None

@@ -60,7 +60,9 @@ def match_displacements(ids0, pos0, ids1, pos1, box=None, periodic=None, image0=
         Periodic axes.  Without image flags, a displacement along a periodic axis is taken as
         its minimum image (valid while grains move less than half a box length per step).
     image0, image1 : array_like of int, shape (n0, 3), (n1, 3), optional
-        Image flags (``ix iy iz``); when both are given they unwrap exactly.
+        Image flags (``ix iy iz``); when both are given they unwrap exactly (also beyond half
+        a period).  Do not pass the per-sphere flags of multisphere bodies (see
+        ``_frame_args``): LIGGGHTS does not keep them consistent.
 
     Returns
     -------
@@ -285,7 +287,11 @@ class _ZoneProfile(Observable):
 
 
 def fit_zone(x, d, sigma=None) -> ErfFit:
-    """Erf fit of a zone profile that may rise or fall with ``x`` (falling: fit ``1 − D``)."""
+    """Erf fit of a zone profile that may rise or fall with ``x`` (falling: fit ``1 − D``).
+
+    A fit whose centre lies outside the binned range, or whose width exceeds that range,
+    is returned flagged: such a profile does not contain its zone.
+    """
     x = np.asarray(x, float)
     d = np.asarray(d, float)
     good = np.isfinite(d)
@@ -294,7 +300,11 @@ def fit_zone(x, d, sigma=None) -> ErfFit:
         dg = d[good]
         if np.mean(dg[-third:]) < np.mean(dg[:third]):
             d = 1.0 - d
-    return fit_erf(x, d, sigma)
+    fit = fit_erf(x, d, sigma)
+    if fit.ok and not (x.min() <= fit.y0 <= x.max() and fit.w <= np.ptp(x)):
+        return ErfFit.failed(f"zone outside the profile (y0 = {fit.y0:.3g}, w = {fit.w:.3g}, "
+                             f"range [{x.min():.3g}, {x.max():.3g}])", fit.n_points)
+    return fit
 
 
 class StraightProfile(_ZoneProfile):
@@ -477,10 +487,20 @@ def frame_column(frame, name):
 
 
 def _frame_args(f0, f1) -> dict:
-    """Keyword arguments of ``compute`` (ids, positions, radius, box, images) for two frames."""
+    """Keyword arguments of ``compute`` (ids, positions, radius, box, images) for two frames.
+
+    Image flags are used only for frames without a body-id column: LIGGGHTS' ``fix
+    multisphere`` does not keep the per-sphere ``ix iy iz`` up to date when a body's spheres
+    are re-wrapped (seen in dem_cases rod runs: a sphere jumps by one period with unchanged
+    flags, and sphere positions can lie outside the box), so multisphere frames use the
+    minimum image.
+    """
+    multisphere = any(frame_column(f, c) is not None for f in (f0, f1)
+                      for c in ("mol", "id_multisphere"))
+
     def cols(f):
         img = [frame_column(f, k) for k in ("ix", "iy", "iz")]
-        img = None if any(c is None for c in img) else np.column_stack(img)
+        img = None if multisphere or any(c is None for c in img) else np.column_stack(img)
         return f["id"], f.positions(unwrapped=False), img
 
     i0, p0, im0 = cols(f0)

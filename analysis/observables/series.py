@@ -39,7 +39,7 @@ from analysis.observables.profiles import (
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
 
-__all__ = ["CellParams", "ShearSeries", "RUN_JSON_KEYS"]
+__all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
 RUN_JSON_KEYS = {
@@ -53,6 +53,44 @@ RUN_JSON_KEYS = {
     "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
     "dumps": "dump file or glob pattern, relative to the run directory",
 }
+
+
+#: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
+DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
+
+
+def flatten_run_json(meta: dict) -> dict:
+    """Map a run.json onto :data:`RUN_JSON_KEYS`.
+
+    Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
+    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s}`` with the cylinder axis at
+    the origin; ``dumps: {kind: pattern}``, of which the first of :data:`DUMP_PREFERENCE`
+    present is used).  Flat keys win over nested ones.
+    """
+    flat = {}
+    geo = meta.get("geometry")
+    if isinstance(geo, dict):
+        if "kind" in geo:
+            flat["geometry"] = geo["kind"]
+        for src, dst in (("d_m", "d"), ("speed_m_s", "slider_speed"),
+                         ("angular_velocity_rad_s", "omega")):
+            if src in geo:
+                flat[dst] = geo[src]
+        if geo.get("kind") == "cylinder":
+            flat["axis"] = tuple(geo.get("axis_m", (0.0, 0.0)))
+    if "timestep_s" in meta:
+        flat["timestep"] = meta["timestep_s"]
+    dumps = meta.get("dumps")
+    if isinstance(dumps, dict) and dumps:
+        key = next((k for k in DUMP_PREFERENCE if k in dumps), next(iter(dumps)))
+        flat["dumps"] = dumps[key]
+    for key, value in meta.items():
+        if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
+                "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
+            flat[key] = value
+    if "d" not in flat and "grain_diameter" in meta:
+        flat["d"] = meta["grain_diameter"]
+    return flat
 
 
 @dataclass
@@ -146,9 +184,9 @@ class CellParams:
         """Build from a ``run.json`` mapping (keys :data:`RUN_JSON_KEYS`, unknown keys
         ignored) with explicit values (not None) in ``overrides`` taking precedence."""
         names = {f.name for f in fields(cls)}
-        merged = {k: v for k, v in data.items() if k in names}
-        if "d" not in merged and "grain_diameter" in data:
-            merged["d"] = data["grain_diameter"]
+        flat = flatten_run_json(data)
+        merged = {k: v for k, v in data.items() if k in names and not isinstance(v, dict)}
+        merged.update({k: v for k, v in flat.items() if k in names})
         merged.update({k: v for k, v in overrides.items() if v is not None})
         missing = [k for k in ("geometry", "d", "timestep") if k not in merged]
         if missing:

@@ -237,3 +237,47 @@ def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     assert np.all(np.abs(first["D [1]"] - expect) < 4 * first["D_err [1]"] + 0.02)
     phi = series.density["phi_zone [1]"]
     assert np.all((phi > 0.3) & (phi < 0.7))
+
+
+def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys):
+    from analysis.observables.series import flatten_run_json
+
+    path, _ = spheres_dump
+    meta = {"timestep_s": DT,
+            "geometry": {"kind": "straight", "d_m": D, "speed_m_s": V,
+                         "split": "y = 0, the y > 0 half-bottom moves along +x"},
+            "dumps": {"shear_surface": "dumps/none.*.txt", "shear_grains": "dumps/g.*.txt"}}
+    flat = flatten_run_json(meta)
+    assert flat == {"geometry": "straight", "d": D, "slider_speed": V, "timestep": DT,
+                    "dumps": "dumps/g.*.txt"}
+    cyl = flatten_run_json({"geometry": {"kind": "cylinder", "d_m": D,
+                                         "angular_velocity_rad_s": 2.0}})
+    assert cyl["omega"] == 2.0 and cyl["axis"] == (0.0, 0.0)
+    run = tmp_path / "run"
+    (run / "dumps").mkdir(parents=True)
+    (run / "dumps" / "g.0.txt").write_bytes(path.read_bytes())
+    (run / "run.json").write_text(json.dumps(meta))
+    assert main(["analyze", str(run), "--no-progress"]) == 0
+    assert (run / "analysis" / "w_vs_gamma.png").exists()
+    assert "stationary zone" in capsys.readouterr().out
+
+
+def test_multisphere_frames_ignore_stale_image_flags():
+    # fix multisphere re-wraps a body's spheres without updating their ix: a sphere that
+    # crosses x = L keeps ix = 0.  The frame wrapper must use the minimum image then.
+    box = np.array([[0, 8 * D], [-4 * D, 4 * D], [0, 4 * D]])
+    ids = np.arange(1, 5)
+    y = np.array([-3, -1, 1, 3]) * D
+    x0 = np.array([7.9, 7.9, 7.9, 7.9]) * D
+    x1 = np.mod(x0 + 0.3 * D, 8 * D)
+    frames = []
+    for x in (x0, x1):
+        data = {"id": ids, "mol": np.array([1, 1, 2, 2]), "x": x, "y": y,
+                "z": np.full(4, D), "ix": np.zeros(4, int), "iy": np.zeros(4, int),
+                "iz": np.zeros(4, int), "radius": np.full(4, D / 2)}
+        frames.append(analysis.Frame(0, box, (True, False, False), data))
+    from analysis.observables import StraightProfile
+
+    prof = StraightProfile(np.linspace(-4 * D, 4 * D, 5), layer="all").compute_frames(
+        *frames, 0.3 * D)
+    np.testing.assert_allclose(prof.normalised, 1.0)
