@@ -14,6 +14,9 @@ from pathlib import Path
 
 from analysis.observables.series import flatten_run_json
 
+#: keys of --local-names (arguments of analysis.observables.axes_from_local_frame)
+LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
+
 #: Dump names tried in a run directory when run.json has no "dumps" key.
 DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
 
@@ -88,7 +91,16 @@ def _analyze(args) -> int:
     def progress(frames):
         return tqdm(frames, total=n, desc="frames", unit="frame", disable=args.no_progress)
 
-    series = ShearSeries(params).compute(traj, progress=progress)
+    local = names = None
+    if args.local:
+        local = read(args.local, format="local")
+        names = dict(item.split("=", 1) for item in args.local_names.split(",")) \
+            if args.local_names else None
+        if names and not set(names) <= LOCAL_KEYS:
+            raise ValueError(f"--local-names keys must be among {sorted(LOCAL_KEYS)}, "
+                             f"got {sorted(names)}")
+    series = ShearSeries(params).compute(traj, progress=progress, local=local,
+                                         local_names=names)
     files = write_report(series, out)
     y0_s, w_s = series.stationary_zone
     d = params.d
@@ -141,5 +153,11 @@ def register(sub) -> None:
     a.add_argument("--stationary-zone", type=float, nargs=2, metavar=("Y0", "W"),
                    help="stationary zone centre and width [m] instead of fitting it")
     a.add_argument("--every", type=int, help="use every k-th frame (default 1)")
+    a.add_argument("--local", metavar="DUMP_LOCAL",
+                   help="dump local of compute multisphere: rod axes from ex/ey/ez_space and "
+                        "the principal moments instead of the sphere centres")
+    a.add_argument("--local-names", metavar="KEY=COLUMN,...",
+                   help="compute names in the dump local (default ex=c_msex,ey=c_msey,"
+                        "ez=c_msez,inertia=c_msi,body_id=c_msid,xcm=c_msx)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_analyze)

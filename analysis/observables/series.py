@@ -28,7 +28,12 @@ import numpy as np
 import pandas as pd
 
 from analysis.observables._base import Observable
-from analysis.observables.orientation import Nematic, axes_from_spheres, cylinder_tangent
+from analysis.observables.orientation import (
+    Nematic,
+    axes_from_local_frame,
+    axes_from_spheres,
+    cylinder_tangent,
+)
 from analysis.observables.packing import PackingProfile, RadialPackingProfile
 from analysis.observables.profiles import (
     CylinderProfile,
@@ -218,8 +223,8 @@ class ShearSeries(Observable):
         self.params = params
 
     # ------------------------------------------------------------------ compute
-    def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None
-                ) -> ShearSeries:
+    def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None,
+                local=None, local_names: dict | None = None) -> ShearSeries:
         """Analyse every (every-th) frame of ``trajectory``.
 
         Parameters
@@ -229,6 +234,13 @@ class ShearSeries(Observable):
             (``mol`` or ``id_multisphere`` for rods).
         progress : callable, optional
             Wraps the frame iterable (e.g. ``tqdm``) to show progress.
+        local : sequence of frames, optional
+            A ``dump local`` of ``compute multisphere`` (``analysis.read(..., format="local")``);
+            rod axes and centres of a frame come from its local frame of the same timestep
+            (:func:`axes_from_local_frame`) instead of the sphere centres.
+        local_names : dict, optional
+            Column names passed to :func:`axes_from_local_frame` (``ex``, ``ey``, ``ez``,
+            ``inertia``, ``body_id``, ``xcm``).
 
         Raises
         ------
@@ -240,6 +252,10 @@ class ShearSeries(Observable):
         n_frames = len(frames)
         if n_frames < 2:
             raise ValueError(f"need at least 2 frames for displacement profiles, got {n_frames}")
+        self._local = None
+        if local is not None:
+            self._local = (local, {int(t): i for i, t in enumerate(local.timesteps)},
+                           dict(local_names or {}))
         it = iter(progress(frames) if progress else frames)
         first = next(it)
         self._setup(first)
@@ -335,7 +351,17 @@ class ShearSeries(Observable):
         mol = frame[self.mol_column] if self.mol_column else None
         phi = self._packing.compute(pos, rad, frame.box, frame.periodic, mol=mol).phi.copy()
         row = {"timestep": frame.timestep, "phi_profile": phi, "rods": None}
-        if mol is not None:
+        if self._local is not None:
+            traj, index, names = self._local
+            if frame.timestep not in index:
+                raise ValueError(f"the dump local has no frame at timestep {frame.timestep} "
+                                 f"(it has {len(index)} frames)")
+            _, centres, axes = axes_from_local_frame(traj[index[frame.timestep]], **names)
+            lo, length = frame.box[:, 0], frame.lengths
+            per = np.asarray(frame.periodic)
+            centres = np.where(per, lo + np.mod(centres - lo, length), centres)
+            row["rods"] = (centres, axes)
+        elif mol is not None:
             bodies, centres, axes = axes_from_spheres(mol, pos, frame.box, frame.periodic)
             if np.any(np.isfinite(axes[:, 0])):
                 row["rods"] = (centres, axes)

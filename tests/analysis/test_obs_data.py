@@ -116,3 +116,20 @@ def test_analyze_cli_on_the_shipped_dumps(tmp_path, capsys):
     assert order["S [1]"].iloc[-1] == pytest.approx(Nematic().compute(axes).S, abs=1e-9)
     relax = pd.read_csv(out / "relaxation.csv")
     assert set(relax["quantity"]) == {"w [m]", "phi_zone [1]", "S [1]", "theta_av [deg]"}
+
+
+def test_analyze_rod_axes_from_the_dump_local_match_the_spheres(tmp_path):
+    from analysis.cli import main
+
+    common = ["--geometry", "straight", "--d", "2e-3", "--timestep", str(DT), "--no-progress",
+              "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004",
+              "--zone-halfwidth", "8", "--density-z", "0", "15"]
+    assert main(["analyze", df.RODS, "-o", str(tmp_path / "s"), *common]) == 0
+    assert main(["analyze", df.RODS, "-o", str(tmp_path / "l"), "--local", df.RODS_LOCAL,
+                 "--local-names", "ex=c_msex,ey=c_msey,ez=c_msez,inertia=c_msi", *common]) == 0
+    spheres = pd.read_csv(tmp_path / "s" / "order.csv")
+    local = pd.read_csv(tmp_path / "l" / "order.csv")
+    np.testing.assert_allclose(local["S [1]"], spheres["S [1]"], atol=1e-4)
+    np.testing.assert_allclose(local["theta_av [deg]"], spheres["theta_av [deg]"], atol=0.05)
+    assert main(["analyze", df.RODS, "-o", str(tmp_path / "x"), "--local", df.RODS_LOCAL,
+                 "--local-names", "axis=c_msex", *common]) == 1
