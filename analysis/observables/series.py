@@ -20,6 +20,7 @@ Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field, fields
 
@@ -27,7 +28,12 @@ import numpy as np
 import pandas as pd
 
 from analysis.observables._base import Observable
-from analysis.observables.orientation import Nematic, axes_from_spheres, cylinder_tangent
+from analysis.observables.orientation import (
+    Nematic,
+    axes_from_local_frame,
+    axes_from_spheres,
+    cylinder_tangent,
+)
 from analysis.observables.packing import PackingProfile, RadialPackingProfile
 from analysis.observables.profiles import (
     CylinderProfile,
@@ -38,7 +44,7 @@ from analysis.observables.profiles import (
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
 
-__all__ = ["CellParams", "ShearSeries", "RUN_JSON_KEYS"]
+__all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
 RUN_JSON_KEYS = {
@@ -52,6 +58,44 @@ RUN_JSON_KEYS = {
     "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
     "dumps": "dump file or glob pattern, relative to the run directory",
 }
+
+
+#: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
+DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
+
+
+def flatten_run_json(meta: dict) -> dict:
+    """Map a run.json onto :data:`RUN_JSON_KEYS`.
+
+    Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
+    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s}`` with the cylinder axis at
+    the origin; ``dumps: {kind: pattern}``, of which the first of :data:`DUMP_PREFERENCE`
+    present is used).  Flat keys win over nested ones.
+    """
+    flat = {}
+    geo = meta.get("geometry")
+    if isinstance(geo, dict):
+        if "kind" in geo:
+            flat["geometry"] = geo["kind"]
+        for src, dst in (("d_m", "d"), ("speed_m_s", "slider_speed"),
+                         ("angular_velocity_rad_s", "omega")):
+            if src in geo:
+                flat[dst] = geo[src]
+        if geo.get("kind") == "cylinder":
+            flat["axis"] = tuple(geo.get("axis_m", (0.0, 0.0)))
+    if "timestep_s" in meta:
+        flat["timestep"] = meta["timestep_s"]
+    dumps = meta.get("dumps")
+    if isinstance(dumps, dict) and dumps:
+        key = next((k for k in DUMP_PREFERENCE if k in dumps), next(iter(dumps)))
+        flat["dumps"] = dumps[key]
+    for key, value in meta.items():
+        if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
+                "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
+            flat[key] = value
+    if "d" not in flat and "grain_diameter" in meta:
+        flat["d"] = meta["grain_diameter"]
+    return flat
 
 
 @dataclass
@@ -145,9 +189,9 @@ class CellParams:
         """Build from a ``run.json`` mapping (keys :data:`RUN_JSON_KEYS`, unknown keys
         ignored) with explicit values (not None) in ``overrides`` taking precedence."""
         names = {f.name for f in fields(cls)}
-        merged = {k: v for k, v in data.items() if k in names}
-        if "d" not in merged and "grain_diameter" in data:
-            merged["d"] = data["grain_diameter"]
+        flat = flatten_run_json(data)
+        merged = {k: v for k, v in data.items() if k in names and not isinstance(v, dict)}
+        merged.update({k: v for k, v in flat.items() if k in names})
         merged.update({k: v for k, v in overrides.items() if v is not None})
         missing = [k for k in ("geometry", "d", "timestep") if k not in merged]
         if missing:
@@ -179,8 +223,8 @@ class ShearSeries(Observable):
         self.params = params
 
     # ------------------------------------------------------------------ compute
-    def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None
-                ) -> ShearSeries:
+    def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None,
+                local=None, local_names: dict | None = None) -> ShearSeries:
         """Analyse every (every-th) frame of ``trajectory``.
 
         Parameters
@@ -190,6 +234,13 @@ class ShearSeries(Observable):
             (``mol`` or ``id_multisphere`` for rods).
         progress : callable, optional
             Wraps the frame iterable (e.g. ``tqdm``) to show progress.
+        local : sequence of frames, optional
+            A ``dump local`` of ``compute multisphere`` (``analysis.read(..., format="local")``);
+            rod axes and centres of a frame come from its local frame of the same timestep
+            (:func:`axes_from_local_frame`) instead of the sphere centres.
+        local_names : dict, optional
+            Column names passed to :func:`axes_from_local_frame` (``ex``, ``ey``, ``ez``,
+            ``inertia``, ``body_id``, ``xcm``).
 
         Raises
         ------
@@ -201,6 +252,10 @@ class ShearSeries(Observable):
         n_frames = len(frames)
         if n_frames < 2:
             raise ValueError(f"need at least 2 frames for displacement profiles, got {n_frames}")
+        self._local = None
+        if local is not None:
+            self._local = (local, {int(t): i for i, t in enumerate(local.timesteps)},
+                           dict(local_names or {}))
         it = iter(progress(frames) if progress else frames)
         first = next(it)
         self._setup(first)
@@ -296,7 +351,17 @@ class ShearSeries(Observable):
         mol = frame[self.mol_column] if self.mol_column else None
         phi = self._packing.compute(pos, rad, frame.box, frame.periodic, mol=mol).phi.copy()
         row = {"timestep": frame.timestep, "phi_profile": phi, "rods": None}
-        if mol is not None:
+        if self._local is not None:
+            traj, index, names = self._local
+            if frame.timestep not in index:
+                raise ValueError(f"the dump local has no frame at timestep {frame.timestep} "
+                                 f"(it has {len(index)} frames)")
+            _, centres, axes = axes_from_local_frame(traj[index[frame.timestep]], **names)
+            lo, length = frame.box[:, 0], frame.lengths
+            per = np.asarray(frame.periodic)
+            centres = np.where(per, lo + np.mod(centres - lo, length), centres)
+            row["rods"] = (centres, axes)
+        elif mol is not None:
             bodies, centres, axes = axes_from_spheres(mol, pos, frame.box, frame.periodic)
             if np.any(np.isfinite(axes[:, 0])):
                 row["rods"] = (centres, axes)
@@ -313,7 +378,8 @@ class ShearSeries(Observable):
         else:
             k0 = n_pairs - max(1, int(round(p.stationary_fraction * n_pairs)))
             stack = np.array([prof[0] for prof in profiles["surface"][k0:]])
-            with np.errstate(invalid="ignore"):
+            with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)  # bins empty in every pair
                 mean = np.nanmean(stack, axis=0) if stack.size else stack
                 sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
                        if len(stack) > 1 else None)
