@@ -35,8 +35,10 @@ frames continue without gaps or duplicates.
 
 Thermo
 ------
-Every ``output.thermo_every`` steps LIGGGHTS prints the columns :data:`THERMO_COLUMNS`
-(header line ``Step Atoms v_ngrain v_kegrain v_vmax [v_disp] f_dtcheck[1] f_dtcheck[2]``).
+Every ``output.thermo_every`` steps (and at the end of every ``run``) LIGGGHTS prints the
+columns :data:`THERMO_COLUMNS`.  LIGGGHTS drops the ``v_`` prefix in the header, so the header
+line reads ``Step Atoms ngrain kegrain vmax`` (settle) and ``Step Atoms ngrain kegrain vmax
+disp`` (shear/reverse); ``thermo_modify ... flush yes`` makes the log grow line by line.
 ``thermo_modify lost warn``: grains leaving the box show as a drop of ``Atoms``/``v_ngrain``
 and a ``WARNING: Lost atoms`` line, not a stop.  Marker lines: ``SETTLED: ...`` (settle
 converged), ``ERROR: settle: ...`` (did not), ``STAGE DONE: ...`` (shear/reverse finished).
@@ -44,6 +46,7 @@ converged), ``ERROR: settle: ...`` (did not), ``STAGE DONE: ...`` (shear/reverse
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -56,16 +59,16 @@ from .case import DT_MAX_HERTZ, DT_MAX_RAYLEIGH, Case
 __all__ = ["THERMO_COLUMNS", "StageSpec", "dump_columns", "liggghts_seed", "render_stage",
            "stages"]
 
-#: thermo columns (header names) and their meaning, in print order; v_disp only in shear/reverse
+#: thermo header names and their meaning, in print order
 THERMO_COLUMNS: dict[str, str] = {
     "Step": "global timestep",
     "Atoms": "number of spheres in the box (grains, their multisphere spheres, bottom spheres)",
-    "v_ngrain": "number of flowing grains (bodies for multisphere)",
-    "v_kegrain": "translational kinetic energy per flowing grain (J); ke/multisphere for bodies",
-    "v_vmax": "largest speed of a flowing sphere (m/s)",
-    "v_disp": "signed slider displacement of the stage so far (m; cylinder: arc at R_s)",
-    "f_dtcheck[1]": "timestep / Rayleigh time (LIGGGHTS check/timestep/gran)",
-    "f_dtcheck[2]": "timestep / Hertz time",
+    "ngrain": "number of flowing grains (bodies for multisphere); variable v_ngrain",
+    "kegrain": "translational kinetic energy per flowing grain (J), compute ke or "
+               "ke/multisphere; variable v_kegrain",
+    "vmax": "largest speed of a flowing sphere (m/s); variable v_vmax",
+    "disp": "signed slider displacement of the stage so far (m; cylinder: arc at R_s); "
+            "shear/reverse only; variable v_disp",
 }
 
 _TEMPLATES = Path(__file__).with_name("templates")
@@ -129,10 +132,8 @@ def _is_prime(n: int) -> bool:
 
 def liggghts_seed(seed: int, label: str) -> int:
     """A prime > 10000 (what LIGGGHTS requires) derived from the case seed and a label."""
-    h = 0
-    for ch in f"{seed}:{label}":
-        h = (h * 131 + ord(ch)) % 50_000_000
-    n = 10_007 + h
+    h = int.from_bytes(hashlib.sha256(f"{seed}:{label}".encode()).digest()[:8], "big")
+    n = 10_007 + h % 900_000_000
     while not _is_prime(n):
         n += 1
     return n
