@@ -432,9 +432,14 @@ def ensure_thermo_flush(input_file: str | os.PathLike) -> bool:
             changed = True
         out.append(line)
         if words[:1] == ["thermo_style"]:
-            nxt = next((ln.split() for ln in lines[i + 1:] if ln.strip()
-                        and not ln.strip().startswith("#")), [])
-            if nxt[:1] != ["thermo_modify"]:
+            # a thermo_modify before the next run gets "flush yes" appended above
+            later = []
+            for ln in lines[i + 1:]:
+                w = ln.split("#")[0].split()[:1]
+                if w in (["run"], ["thermo_style"]):
+                    break
+                later.append(w)
+            if ["thermo_modify"] not in later:
                 out.append("thermo_modify flush yes")
                 changed = True
     if changed:
@@ -781,8 +786,9 @@ def last_good_restart(candidates: Iterable[tuple[int, Path]], *, binary: str | N
 # whole cases
 # -------------------------------------------------------------------------------------------
 #: thermo columns of the rendered inputs (dem_cases.render): grains, KE per grain, max speed
-CASE_KE_COLUMNS = ("kegrain",)
-CASE_V_COLUMNS = ("vmax",)
+# (LIGGGHTS prints v_name columns as "name" in the thermo header; both spellings are checked)
+CASE_KE_COLUMNS = ("kegrain", "v_kegrain")
+CASE_V_COLUMNS = ("vmax", "v_vmax")
 #: blow-up limit: speeds beyond this multiple of the case's characteristic velocity
 V_LIMIT_FACTOR = 10.0
 V_LIMIT_FLOOR = 1.0  # m/s
@@ -870,6 +876,17 @@ def _geometry_record(case) -> dict:
                    split="the bottom disk r < split_radius rotates about z at the origin")
     rec["cell_size_m"] = list(_cell_lengths(case)) + [float(g["fill_height"])]
     return rec
+
+
+def _seeds(case) -> dict:
+    """The case seed and the LIGGGHTS seeds (primes) the rendered inputs derive from it."""
+    from .render import liggghts_seed
+
+    out = {"seed": case.seed, "insert": liggghts_seed(case.seed, "insert"),
+           "distribution": liggghts_seed(case.seed, "distribution")}
+    n_templates = len(case.templates) if case.is_multisphere else len(case.size_classes)
+    out["templates"] = [liggghts_seed(case.seed, f"template{i}") for i in range(n_templates)]
+    return out
 
 
 def _pid_alive(pid: int) -> bool:
@@ -1002,17 +1019,16 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
     cache = PackingCache(cache_root)
     limits = _case_limits(case)
 
-    # stage step ranges: shear-type stages continue the step count of the previous one
+    # stage step ranges (global steps; settle counts its own, bounded by settle_max_steps)
     plan: list[dict] = []
-    step = 0
     for spec in specs:
         if spec.steps is None:
             plan.append({"name": spec.name, "steps": None, "first_step": 0,
-                         "last_step": summary.get("settle_max_steps")})
+                         "last_step": int(case.settle_max_steps)})
         else:
-            plan.append({"name": spec.name, "steps": int(spec.steps), "first_step": step,
-                         "last_step": step + int(spec.steps)})
-            step += int(spec.steps)
+            plan.append({"name": spec.name, "steps": int(spec.steps),
+                         "first_step": int(spec.first_step),
+                         "last_step": int(spec.first_step) + int(spec.steps)})
 
     old_stages = old.get("stages", {})
     state = {
@@ -1025,7 +1041,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
         "liggghts": {"binary": exe, "version": old.get("liggghts", {}).get("version"),
                      "np": np, "mpirun": np > 1,
                      "processors": processors_line(grid).split()[1:] if np > 1 else None},
-        "seeds": {"seed": case.seed},
+        "seeds": _seeds(case),
         "timestep_s": case.timestep,
         "inertial_number": case.inertial_number,
         "n_grains": case.n_grains,

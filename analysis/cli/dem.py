@@ -135,7 +135,9 @@ def _render(args) -> int:
 def _presets(args) -> int:
     from dem_cases.presets import list_presets
 
-    rows = [(p.name, str(p.n_grains), f"{p.expected_runtime_s:.0f}", p.description)
+    rows = [(p.name, str(p.n_grains),
+             "?" if p.expected_runtime_s is None else f"{p.expected_runtime_s:.0f}",
+             p.description)
             for p in list_presets()]
     head = ("name", "grains", "expected s (2 cores)", "description")
     w = [max(len(r[i]) for r in [head, *rows]) for i in range(3)]

@@ -62,10 +62,13 @@ pair_coeff * *
 timestep {dt}
 fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
 {wall}
-fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant 2500 radius constant 0.001
+fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant 2500 &
+    radius constant 0.001
 fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0
 region ins block 0 0.02 0 0.02 0.005 0.035 units box
-fix ins all insert/pack seed 32452867 distributiontemplate pdd1 maxattempt 200 insert_every once overlapcheck yes all_in yes vel constant 0. 0. {top_vel} region ins particles_in_region {n}
+fix ins all insert/pack seed 32452867 distributiontemplate pdd1 maxattempt 200 &
+    insert_every once overlapcheck yes all_in yes vel constant 0. 0. {top_vel} &
+    region ins particles_in_region {n}
 fix integr all nve/sphere
 variable kepg equal ke/(atoms+1e-20)
 thermo_style custom step atoms ke v_kepg
@@ -292,3 +295,14 @@ def test_two_mpi_ranks_use_the_processor_grid(tmp_path, liggghts_bin):
     res = run_input(p, np=2, limits=LIMITS)
     assert res.atoms == 200
     assert "1 by 2 by 1 MPI processor grid" in res.log.read_text()
+
+
+def test_thermo_flush_is_added_once(tmp_path):
+    p = tmp_path / "in.x"
+    p.write_text("thermo_style custom step atoms\nthermo 100\nthermo_modify lost warn\nrun 10\n"
+                 "thermo_style custom step\nrun 5\n")
+    assert ensure_thermo_flush(p)
+    lines = p.read_text().splitlines()
+    assert lines[2] == "thermo_modify lost warn flush yes"
+    assert lines[5] == "thermo_modify flush yes" and p.read_text().count("flush yes") == 2
+    assert not ensure_thermo_flush(p)

@@ -1,0 +1,246 @@
+"""run_case on the tiny straight-cell spheres preset (real LIGGGHTS): run.json, packing cache,
+kill-and-resume, wall limit, and the guards of the run directory.
+
+The shear stage is shortened to 2 d of slider displacement (about 19k steps) and restarts are
+written every 5000 steps, so that a run can be killed after its first restart.  One settled
+packing is made per session and reused through the packing cache.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dem_cases import errors
+from dem_cases.case import Case
+from dem_cases.rundir import RunDir, read_run_json
+from dem_cases.runner import run_case
+
+PRESET = "tiny_spheres_straight"
+
+
+def small_case(**protocol) -> Case:
+    d = Case.from_preset(PRESET).to_dict()
+    d["protocol"].update({"shear_displacement": 0.004, **protocol})
+    d["output"].update(restart_every=5000)
+    return Case.from_dict(d)
+
+
+def assert_frames_contiguous(run_dir: Path, case: Case, stage="shear"):
+    """Frames of every kind are exactly the steps 0, k, 2k, ..., end (k = dump_every) and each
+    file is a complete LIGGGHTS dump frame."""
+    rd = RunDir(run_dir)
+    frames = rd.frames()
+    kinds = [k for k in frames if k.startswith(stage + "_")]
+    assert kinds, frames
+    k = case.dump_every
+    want = list(range(0, case.shear_steps + 1, k))
+    for kind in kinds:
+        assert frames[kind] == want, (kind, frames[kind], want)
+        for s in want:
+            lines = rd.frame_path(kind, s).read_text().splitlines()
+            assert lines[0] == "ITEM: TIMESTEP" and int(lines[1]) == s
+            n = int(lines[3])
+            assert len(lines) == 9 + n and n > 0
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("packing-cache")
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory, cache_dir, liggghts_bin):
+    case = small_case()
+    run_dir = tmp_path_factory.mktemp("runs") / "first"
+    seen = []
+    res = run_case(case, run_dir, cache_dir=cache_dir, progress=seen.append)
+    return case, run_dir, res, seen
+
+
+@pytest.mark.dem
+def test_run_case_completes_and_documents_the_run(first_run):
+    case, run_dir, res, seen = first_run
+    assert res.status == "completed" and not res.packing_cache_hit
+    st = read_run_json(run_dir)
+    assert st["status"] == "completed" and st["reason"] is None
+    assert st["case"] == {"name": case.name, "hash": case.hash(),
+                          "packing_hash": case.packing_hash(), "file": "case.toml"}
+    assert Case.from_toml(run_dir / "case.toml").hash() == case.hash()
+    assert st["liggghts"]["version"] == "LIGGGHTS-PUBLIC 3.8.0"
+    assert st["timestep_s"] == case.timestep and st["inertial_number"] > 0
+    assert st["geometry"]["d_m"] == case.d and st["geometry"]["speed_m_s"] == 0.02
+    assert st["seeds"]["seed"] == case.seed
+    assert list(st["stages"]) == ["settle", "shear"]
+    assert all(s["status"] == "completed" and s["wall_s"] > 0 for s in st["stages"].values())
+    assert st["stages"]["shear"]["atoms"] == st["stages"]["settle"]["atoms"]
+    assert set(st["dumps"]) == {"shear_surface", "shear_grains"}
+    assert st["dumps"]["shear_surface"] == "dumps/shear_surface.*.txt"
+    assert st["packing_cache"]["stored"] and not st["packing_cache"]["hit"]
+    assert_frames_contiguous(run_dir, case)
+    assert (run_dir / "restart" / "shear.end.restart").is_file()
+    # progress reports: both stages, steps increasing within a stage, shear reaches its end
+    shear = [p.step for p in seen if p.stage == "shear" and p.step is not None]
+    assert shear == sorted(shear) and shear[-1] == case.shear_steps
+    assert {p.stage for p in seen} == {"settle", "shear"}
+    assert "completed" in "\n".join(res.summary_lines())
+
+
+@pytest.mark.dem
+def test_a_completed_run_is_not_run_again(first_run, cache_dir):
+    case, run_dir, res, _ = first_run
+    before = read_run_json(run_dir)
+    t0 = time.monotonic()
+    again = run_case(case, run_dir, cache_dir=cache_dir)
+    assert again.status == "completed" and time.monotonic() - t0 < 2
+    assert read_run_json(run_dir)["stages"] == before["stages"]
+
+
+@pytest.mark.dem
+def test_same_packing_reuses_the_cached_settled_restart(first_run, cache_dir, tmp_path):
+    case, _, _, _ = first_run
+    faster = small_case(speed=0.03)
+    assert faster.packing_hash() == case.packing_hash() and faster.hash() != case.hash()
+    res = run_case(faster, tmp_path / "faster", cache_dir=cache_dir)
+    st = res.state
+    assert res.packing_cache_hit and st["packing_cache"]["hit"]
+    assert st["stages"]["settle"]["status"] == "cached"
+    assert st["stages"]["settle"]["attempts"] == []  # LIGGGHTS did not settle again
+    assert st["stages"]["shear"]["status"] == "completed"
+    assert_frames_contiguous(tmp_path / "faster", faster)
+
+
+@pytest.mark.dem
+def test_killed_run_resumes_without_gaps_or_duplicate_frames(first_run, cache_dir, tmp_path):
+    case = small_case()
+    run_dir = tmp_path / "killed"
+    run_dir.mkdir()
+    case.to_toml(tmp_path / "case.toml")
+    env = {**os.environ, "SPLITBOTTOM_CACHE": str(cache_dir)}
+    # the whole CLI (python + LIGGGHTS) in its own session, so that one SIGKILL ends both
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "analysis.cli", "dem", "run", str(tmp_path / "case.toml"),
+         "-o", str(run_dir), "--no-progress"], env=env, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rd = RunDir(run_dir)
+    first_restart = None
+    deadline = time.monotonic() + 90
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            restarts = [s for s, _ in rd.periodic_restarts()]
+            if restarts and first_restart is None:
+                first_restart = restarts[0]
+            # a frame after the first restart exists: that restart file is closed
+            frames = rd.frames().get("shear_surface", [])
+            if first_restart is not None and frames and frames[-1] > first_restart:
+                break
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert first_restart is not None, "no restart was written before the deadline"
+    st = read_run_json(run_dir)
+    assert st["status"] == "running"  # killed hard: nothing could record the end
+    killed_frames = rd.frames()["shear_surface"]
+    assert killed_frames[-1] < case.shear_steps
+
+    res = run_case(case, run_dir, cache_dir=cache_dir)
+    st = res.state
+    assert res.resumed and st["status"] == "completed" and st["resumes"] == 1
+    shear = st["stages"]["shear"]
+    assert len(shear["attempts"]) == 2
+    assert shear["resumed_from"] >= first_restart
+    assert shear["attempts"][1]["read_restart"] == f"restart/restart.{shear['resumed_from']}.bin"
+    assert shear["attempts"][1]["log"] == f"log.shear.r{shear['resumed_from']}"
+    assert_frames_contiguous(run_dir, case)
+    # the final state is reached: the end restart, the last frame at the stage end
+    assert (run_dir / "restart" / "shear.end.restart").is_file()
+    last = rd.frame_path("shear_grains", case.shear_steps).read_text().splitlines()
+    assert int(last[3]) == case.n_grains
+    # resumed frames continue the motion: the driven side keeps moving
+    xs = []
+    for s in (0, case.shear_steps):
+        lines = rd.frame_path("shear_grains", s).read_text().splitlines()
+        cols = lines[8].split()[2:]
+        a = np.loadtxt(lines[9:], ndmin=2)
+        x = a[:, cols.index("x")] + a[:, cols.index("ix")] * case.geometry["length"]
+        moving = a[:, cols.index("y")] > 0.3 * case.geometry["width"]
+        xs.append(x[moving].mean())
+    assert xs[1] - xs[0] > 0.3 * case.shear_displacement
+
+
+@pytest.mark.dem
+def test_wall_limit_interrupts_and_the_run_resumes(first_run, cache_dir, tmp_path):
+    case = small_case()
+    run_dir = tmp_path / "limited"
+    t0 = time.monotonic()
+    with pytest.raises(errors.WallLimitExceeded):
+        run_case(case, run_dir, cache_dir=cache_dir, wall_limit=1.5)
+    assert time.monotonic() - t0 < 6
+    st = read_run_json(run_dir)
+    assert st["status"] == "interrupted" and st["reason"] == "wall-limit"
+    assert st["error"]["type"] == "WallLimitExceeded"
+    assert st["stages"]["shear"]["status"] == "interrupted"
+    # the frames written so far stay readable
+    for kind, steps in RunDir(run_dir).frames().items():
+        for s in steps:
+            lines = RunDir(run_dir).frame_path(kind, s).read_text().splitlines()
+            assert int(lines[1]) == s and len(lines) == 9 + int(lines[3])
+    res = run_case(case, run_dir, cache_dir=cache_dir)
+    assert res.state["status"] == "completed"
+    assert_frames_contiguous(run_dir, case)
+
+
+def test_run_dir_of_another_case_is_refused(tmp_path, liggghts_bin):
+    case = small_case()
+    other = small_case(speed=0.03)
+    RunDir(tmp_path).save({"case": {"name": other.name, "hash": other.hash()}})
+    with pytest.raises(errors.RunDirError, match="choose another -o"):
+        run_case(case, tmp_path)
+
+
+def test_bad_arguments_fail_before_anything_runs(tmp_path, liggghts_bin):
+    case = small_case()
+    with pytest.raises(ValueError, match="np"):
+        run_case(case, tmp_path / "x", np=0)
+    with pytest.raises(ValueError, match="wall_limit"):
+        run_case(case, tmp_path / "x", wall_limit=-1)
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_running_directory_is_locked(tmp_path, liggghts_bin):
+    case = small_case()
+    (tmp_path / ".lock").write_text(str(os.getppid()))  # a live process that is not us
+    with pytest.raises(errors.RunDirError, match="being run by process"):
+        run_case(case, tmp_path)
+
+
+@pytest.mark.dem
+def test_a_liggghts_error_inside_a_case_is_recorded_in_run_json(first_run, cache_dir,
+                                                                 tmp_path, monkeypatch):
+    import dem_cases.render as render
+
+    real = render.render_stage
+
+    def broken(case, name, run_dir, **kw):
+        path = real(case, name, run_dir, **kw)
+        if name == "shear":  # a real LIGGGHTS error in the middle of the input
+            text = path.read_text().replace("run ", "fix broken all no/such/style 1\nrun ", 1)
+            path.write_text(text)
+        return path
+
+    monkeypatch.setattr(render, "render_stage", broken)
+    case = small_case()
+    with pytest.raises(errors.LiggghtsInputError):
+        run_case(case, tmp_path / "broken", cache_dir=cache_dir)
+    st = read_run_json(tmp_path / "broken")
+    assert st["status"] == "failed" and st["reason"] == "liggghts-error"
+    assert st["stages"]["shear"]["status"] == "failed"
+    assert any("no/such/style" in ln for ln in st["error"]["log_lines"])
