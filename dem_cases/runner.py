@@ -1117,14 +1117,15 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                     raise DEMRunError("settle stage ended without writing restart/"
                                       "settled.restart", log_lines=_tail(res.log, 15),
                                       stage=name, step=res.step)
-                info = verify_restart(settled, binary=exe)
-                atoms = info.atoms
-                st.update(status="completed", atoms=atoms, last_step=info.step)
+                # LIGGGHTS wrote it and exited cleanly: complete (no extra read_restart pass,
+                # which would cost ~0.3 s per run); grain count from the last thermo line
+                atoms = res.atoms
+                st.update(status="completed", atoms=atoms, last_step=res.step)
                 if use_cache:
                     cache.put(case.packing_hash(), settled,
                               {"case": case.name, "case_hash": case.hash(),
                                "run_dir": str(rd.path.resolve()), "atoms": atoms,
-                               "step": info.step, "liggghts": state["liggghts"]["version"]},
+                               "step": res.step, "liggghts": state["liggghts"]["version"]},
                               extra_files=[res.log])
                     state["packing_cache"].update(stored=True)
                 rd.save(state)

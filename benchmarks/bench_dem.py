@@ -1,0 +1,183 @@
+"""``splitbottom bench dem``: cost of the DEM runner and of scene-aware output.
+
+For a small spheres case (default: the ``tiny_spheres_straight`` preset) it measures, in the
+same process and on the same machine:
+
+1. the whole runner — ``splitbottom dem run CASE -o DIR --no-progress`` as a subprocess
+   (Python start-up, rendering, log tailing, frame checks, run.json, packing cache) and
+   ``run_case()`` called in-process — against bare ``liggghts -in`` runs of the very inputs the
+   runner rendered (settle, then shear), run one after the other by ``subprocess.run``;
+   overhead target <= 3 %;
+2. dump bytes and shear-stage wall time with scene-aware output (``output.dumps =
+   ["surface"]``: only grains near the surface, via ``dump_modify thresh``) against full dumps
+   (``["bulk"]``: every grain in every frame), both from the same cached settled packing;
+3. grain-steps per second of the bare shear run.
+
+The variants run interleaved ``--repeat`` times and the medians are reported.  ``--quick``
+shortens the shear to 1 d of slider displacement and runs each variant once (a smoke test).
+Speed is printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _case(preset: str, shear_d: float | None, dumps: list[str] | None = None):
+    from dem_cases.case import Case
+
+    d = Case.from_preset(preset).to_dict()
+    if shear_d is not None:
+        d["protocol"]["shear_displacement"] = shear_d * d["grains"]["diameter"]
+        d["protocol"].pop("shear_strain", None)
+    if dumps is not None:
+        d["output"]["dumps"] = dumps
+    return Case.from_dict(d)
+
+
+def _bare(run_dir: Path, stages: list[str], exe: str) -> dict[str, float]:
+    """Run the rendered inputs of ``run_dir`` with plain ``liggghts -in``; wall time per stage."""
+    out = {}
+    for name in stages:
+        t0 = time.perf_counter()
+        subprocess.run([exe, "-in", f"in.{name}.liggghts", "-log", f"log.{name}", "-screen",
+                        f"screen.{name}"], cwd=run_dir, check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+        out[name] = time.perf_counter() - t0
+    return out
+
+
+def _fresh_copy_of_inputs(src: Path, dst: Path) -> None:
+    dst.mkdir(parents=True)
+    (dst / "dumps").mkdir()
+    (dst / "restart").mkdir()
+    for p in src.glob("in.*.liggghts"):
+        shutil.copy(p, dst / p.name)
+
+
+def _cpu() -> float:
+    """CPU seconds (user + system) of this process and its waited-for children."""
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
+def _dump_bytes(run_dir: Path) -> int:
+    return sum(p.stat().st_size for p in (run_dir / "dumps").glob("*.txt"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="splitbottom bench dem", description=__doc__.split("\n")[0])
+    ap.add_argument("--preset", default="tiny_spheres_straight", help="a spheres preset")
+    ap.add_argument("--repeat", type=int, default=3, help="interleaved repetitions (median)")
+    ap.add_argument("--quick", action="store_true", help="smoke test: 1 d of shear, 1 repeat")
+    ap.add_argument("--keep", metavar="DIR", help="keep the run directories under DIR")
+    args = ap.parse_args(argv)
+    if args.repeat < 1:
+        raise SystemExit("--repeat must be >= 1")
+
+    from dem_cases.render import stages
+    from dem_cases.runner import find_liggghts, run_case
+
+    exe = find_liggghts()
+    repeat = 1 if args.quick else args.repeat
+    shear_d = 1.0 if args.quick else None
+    case = _case(args.preset, shear_d)
+    if case.shape != "sphere":
+        raise SystemExit(f"--preset {args.preset}: a spheres case is needed, got {case.shape}")
+    names = [s.name for s in stages(case)]
+    root = Path(args.keep or tempfile.mkdtemp(prefix="bench-dem-"))
+    root.mkdir(parents=True, exist_ok=True)
+    print(f"case {case.name}: {case.n_grains} grains, dt {case.timestep:.3g} s, "
+          f"shear {case.shear_steps} steps, dumps {list(case.output['dumps'])}; "
+          f"{repeat} repeat(s), work dir {root}")
+    case_toml = root / "case.toml"
+    case.to_toml(case_toml)
+
+    cli, inproc, bare = [], [], []
+    cpu = {"cli": [], "run_case": [], "bare": []}
+    bare_stage: dict[str, list[float]] = {n: [] for n in names}
+    runner_stage: dict[str, list[float]] = {n: [] for n in names}
+    for i in range(repeat):
+        # (a) the CLI as a user runs it; no cache, so that it settles too
+        d_cli = root / f"cli{i}"
+        t0, c0 = time.perf_counter(), _cpu()
+        subprocess.run([sys.executable, "-m", "analysis.cli", "dem", "run", str(case_toml),
+                        "-o", str(d_cli), "--no-progress", "--no-cache"], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        cli.append(time.perf_counter() - t0)
+        cpu["cli"].append(_cpu() - c0)
+        # (b) run_case in this process, with a progress callback like the CLI's
+        d_run = root / f"runner{i}"
+        t0, c0 = time.perf_counter(), _cpu()
+        # a fresh cache per repeat: the runner settles and stores the packing every time
+        res = run_case(case, d_run, cache_dir=root / f"cache{i}", progress=lambda p: None)
+        inproc.append(time.perf_counter() - t0)
+        cpu["run_case"].append(_cpu() - c0)
+        for n in names:
+            runner_stage[n].append(res.state["stages"][n]["wall_s"])
+        # (c) bare liggghts on the same rendered inputs
+        d_bare = root / f"bare{i}"
+        _fresh_copy_of_inputs(d_run, d_bare)
+        t0, c0 = time.perf_counter(), _cpu()
+        per = _bare(d_bare, names, exe)
+        bare.append(time.perf_counter() - t0)
+        cpu["bare"].append(_cpu() - c0)
+        for n in names:
+            bare_stage[n].append(per[n])
+    med = statistics.median
+    b = med(bare)
+    print(f"\n1. runner overhead (wall time, median of {repeat})")
+    print(f"   bare liggghts -in (settle + shear)   {b:8.2f} s")
+    print(f"   run_case() in-process                {med(inproc):8.2f} s   "
+          f"overhead {100 * (med(inproc) / b - 1):+6.2f} %")
+    print(f"   splitbottom dem run (CLI process)    {med(cli):8.2f} s   "
+          f"overhead {100 * (med(cli) / b - 1):+6.2f} %")
+    cb = med(cpu["bare"])
+    print(f"   CPU time (user+sys; insensitive to other load on the machine): bare {cb:.2f} s, "
+          f"run_case {med(cpu['run_case']):.2f} s ({100 * (med(cpu['run_case']) / cb - 1):+.2f} "
+          f"%), CLI {med(cpu['cli']):.2f} s ({100 * (med(cpu['cli']) / cb - 1):+.2f} %)")
+    for n in names:
+        print(f"   stage {n:<8} bare {med(bare_stage[n]):7.2f} s   LIGGGHTS under the runner "
+              f"{med(runner_stage[n]):7.2f} s")
+
+    # 2. scene-aware output: surface-only vs every grain, from the same settled packing
+    cache = root / "cache0"  # holds the packing settled in section 1 (same packing hash)
+    surf, full = _case(args.preset, shear_d, ["surface"]), _case(args.preset, shear_d, ["bulk"])
+    if surf.packing_hash() != case.packing_hash():
+        run_case(surf, root / "warm", cache_dir=cache)  # settle once, fill the cache
+    t_s, t_f, b_s, b_f = [], [], 0, 0
+    for i in range(repeat):
+        for c, times, tag in ((surf, t_s, "surface"), (full, t_f, "bulk")):
+            d = root / f"{tag}{i}"
+            r = run_case(c, d, cache_dir=cache)
+            times.append(r.state["stages"]["shear"]["wall_s"])
+            if tag == "surface":
+                b_s = _dump_bytes(d)
+            else:
+                b_f = _dump_bytes(d)
+    print(f"\n2. scene-aware output, shear stage ({surf.shear_steps} steps, frames every "
+          f"{surf.dump_every} steps)")
+    print(f"   surface-only dumps  {b_s / 1e6:8.3f} MB   {med(t_s):7.2f} s")
+    print(f"   full (bulk) dumps   {b_f / 1e6:8.3f} MB   {med(t_f):7.2f} s")
+    print(f"   bytes saved {100 * (1 - b_s / b_f):.1f} %, time saved "
+          f"{100 * (1 - med(t_s) / med(t_f)):+.1f} %")
+
+    # 3. grain-steps per second of bare LIGGGHTS
+    gs = case.n_grains * case.shear_steps / med(bare_stage["shear"])
+    print(f"\n3. grain-steps per second (bare shear, 1 rank): {gs:.3g} "
+          f"({case.n_grains} grains x {case.shear_steps} steps)")
+    if not args.keep:
+        shutil.rmtree(root, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
