@@ -319,6 +319,9 @@ def _validate(raw: dict) -> dict:
                         + SCHEMA["grains"]["diameter"].expected())
     d = _check_value("grains", "diameter", SCHEMA["grains"]["diameter"], graw["diameter"], 0.0)
 
+    if "kind" not in raw["geometry"]:
+        raise CaseError("geometry.kind: required; expected "
+                        + SCHEMA["geometry"]["kind"].expected())
     selectors = {
         "kind": raw["geometry"].get("kind"),
         "shape": graw.get("shape", SCHEMA["grains"]["shape"].default),

@@ -166,7 +166,6 @@ def _context(case: Case, stage: str) -> dict:
         half = 0.5 * g["width"]
         box = f"0.0 {_g(g['length'])} {_g(-half)} {_g(half)} 0.0 {_g(ztop)}"
         boundary = "p f m"
-        processors = "1 * 1"
         lo = case.base_height + 0.05 * d
         insert_region = (
             f"region          insreg block 0.0 {_g(g['length'])} {_g(-half + 0.02 * d)} "
@@ -177,7 +176,6 @@ def _context(case: Case, stage: str) -> dict:
         pad = 0.5 * d
         box = f"{_g(-ro - pad)} {_g(ro + pad)} {_g(-ro - pad)} {_g(ro + pad)} 0.0 {_g(ztop)}"
         boundary = "f f m"
-        processors = "* * 1"
         lo = case.base_height + 0.05 * d
         insert_region = (
             f"region          insreg cylinder z 0.0 0.0 {_g(ro - 0.02 * d)} {_g(lo)} "
@@ -205,7 +203,7 @@ def _context(case: Case, stage: str) -> dict:
     c = {
         "name": case.name, "hash": case.hash(), "packing_hash": case.packing_hash(),
         "stage": stage, "kind": case.kind, "shape": case.shape, "d": _g(d),
-        "dt": _g(case.timestep), "boundary": boundary, "processors": processors, "box": box,
+        "dt": _g(case.timestep), "boundary": boundary, "box": box,
         "soft_particles": m["soft_particles"], "hard_particles": m["hard_particles"],
         "skin": _g(0.5 * d), "E": _g(m["youngs_modulus"]), "nu": _g(m["poisson_ratio"]),
         "restitution_matrix": _matrix(m["restitution"], m["restitution"]),

@@ -1,0 +1,129 @@
+"""Grain geometry: rods, clumps, size classes, union volumes, the rough bottom."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dem_cases.grains import (
+    clump_templates,
+    rod_ripple,
+    rod_template,
+    rough_base,
+    sphere_classes,
+    union_volume,
+)
+
+
+def lens_union(r: float, s: float) -> float:
+    """Analytic volume of two equal spheres (radius r) with centres s apart."""
+    if s >= 2 * r:
+        return 2 * 4 / 3 * math.pi * r**3
+    cap = math.pi * (4 * r + s) * (2 * r - s) ** 2 / 12  # lens volume
+    return 2 * 4 / 3 * math.pi * r**3 - cap
+
+
+@pytest.mark.parametrize("s", [0.0, 0.3, 1.0, 1.9, 2.5])
+def test_union_volume_two_spheres(s):
+    v = union_volume(np.array([[0, 0, 0], [s, 0, 0]], float), np.array([1.0, 1.0]))
+    assert math.isclose(v, lens_union(1.0, s), rel_tol=0.01)
+
+
+@given(aspect=st.floats(1.5, 8.0), spacing=st.floats(0.1, 0.9))
+@settings(max_examples=40, deadline=None)
+def test_rod_geometry(aspect, spacing):
+    d = 0.002
+    t = rod_template(d, aspect, spacing)
+    xs = t.centers[:, 0]
+    # end to end length L, spacing within the requested maximum, centred
+    assert math.isclose(xs.max() - xs.min() + d, aspect * d, rel_tol=1e-9)
+    assert np.all(np.diff(xs) <= spacing * d * (1 + 1e-9))
+    assert abs(xs.mean()) < 1e-12
+    # union volume between the sphere chain bound and the spherocylinder of the same L
+    sphero = math.pi / 4 * d**2 * (aspect - 1) * d + math.pi / 6 * d**3
+    assert t.volume <= sphero * (1 + 1e-6)
+    ripple = rod_ripple(np.diff(xs)[0] / d)
+    # the chain loses at most the ripple's share of the cross-section
+    assert t.volume >= sphero * (1 - 2 * ripple) - 1e-15
+
+
+def test_rod_volume_matches_monte_carlo():
+    t = rod_template(0.002, 3.5, 0.35)
+    assert math.isclose(t.volume, union_volume(t.centers, t.radii, n_points=400_000),
+                        rel_tol=0.01)
+
+
+def test_rod_ripple_default_is_small():
+    assert rod_ripple(0.35) < 0.032
+    assert rod_ripple(0.0) == 0.0
+
+
+def test_clumps_have_the_equivalent_diameter_and_are_seeded():
+    ts = clump_templates(0.0018, 5, 3, 0.6, seed=11)
+    assert len(ts) == 3
+    for t in ts:
+        assert t.n_spheres == 5
+        assert math.isclose(t.equivalent_diameter, 0.0018, rel_tol=1e-9)
+        # the stated volume is the union volume of the spheres (to Monte Carlo precision)
+        assert math.isclose(union_volume(t.centers, t.radii, seed=99), t.volume, rel_tol=0.02)
+        # centred on the centre of volume, irregular (not a sphere)
+        assert t.bounding_radius > 0.55 * 0.0018
+    again = clump_templates(0.0018, 5, 3, 0.6, seed=11)
+    assert all(np.array_equal(a.centers, b.centers) for a, b in zip(ts, again, strict=True))
+    other = clump_templates(0.0018, 5, 3, 0.6, seed=12)
+    assert not np.allclose(other[0].centers, ts[0].centers)
+
+
+@pytest.mark.parametrize("poly", [0.0, 0.05, 0.15])
+def test_sphere_classes(poly):
+    cls = sphere_classes(0.002, poly, 5)
+    assert math.isclose(sum(c.number_fraction for c in cls), 1.0)
+    assert math.isclose(sum(c.mass_fraction for c in cls), 1.0)
+    mean = sum(c.number_fraction * c.diameter for c in cls)
+    assert math.isclose(mean, 0.002, rel_tol=1e-6)
+    if poly:
+        std = math.sqrt(sum(c.number_fraction * (c.diameter - mean) ** 2 for c in cls))
+        # a normal truncated at 2 sigma, binned: std a little below sigma
+        assert 0.75 * poly * 0.002 < std < poly * 0.002
+        assert min(c.diameter for c in cls) >= 0.002 * (1 - 2 * poly)
+
+
+def _largest_hole(xy: np.ndarray, grid: np.ndarray) -> float:
+    d2 = ((grid[:, None, :] - xy[None, :, :]) ** 2).sum(axis=2)
+    return float(np.sqrt(d2.min(axis=1)).max())
+
+
+def test_rough_base_straight_is_periodic_and_has_no_holes():
+    d, length, width = 0.002, 0.012, 0.028
+    pts = rough_base("straight", d, 0.8, 0.25, seed=3, length=length, width=width)
+    assert np.all((pts[:, 0] >= 0) & (pts[:, 0] < length))
+    assert np.all(np.abs(pts[:, 1]) <= width / 2)
+    assert np.all((pts[:, 2] >= d / 2) & (pts[:, 2] <= 0.65 * d))
+    # periodic images included: a grain of diameter d touching the floor at a point farther than
+    # ~d from every base centre would be needed to reach the floor; holes stay well below that
+    xy = np.concatenate([pts[:, :2] + [s * length, 0] for s in (-1, 0, 1)])
+    gx, gy = np.meshgrid(np.linspace(0, length, 60), np.linspace(-width / 2 + d / 2,
+                                                                   width / 2 - d / 2, 120))
+    hole = _largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()]))
+    assert hole < 0.7 * d
+
+
+def test_rough_base_cylinder_fills_the_disk():
+    d, ro = 0.002, 0.016
+    pts = rough_base("cylinder", d, 0.8, 0.25, seed=3, outer_radius=ro)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    assert r.max() <= ro
+    g = np.linspace(-ro + d, ro - d, 70)
+    gx, gy = np.meshgrid(g, g)
+    grid = np.column_stack([gx.ravel(), gy.ravel()])
+    grid = grid[np.hypot(grid[:, 0], grid[:, 1]) < ro - d]
+    assert _largest_hole(pts[:, :2], grid) < 0.7 * d
+
+
+def test_rough_base_rejects_unknown_kind():
+    with pytest.raises(ValueError, match="kind"):
+        rough_base("annulus", 0.002, 0.8, 0.2, seed=1)
