@@ -722,7 +722,10 @@ def verify_restart(path: str | os.PathLike, *, binary: str | None = None,
     """Check that LIGGGHTS can read a restart file completely (a file truncated by a killed
     run fails with "Did not assign all atoms correctly"), and return its step and grain count.
 
-    Runs ``read_restart`` in a scratch directory: a fraction of a second.
+    Runs ``read_restart`` in a scratch directory (a fraction of a second) with the screen on
+    a line-buffered stdout (``stdbuf -oL``): for multisphere restarts LIGGGHTS complains at exit
+    that the body data was not claimed and segfaults while shutting down, after the file was
+    read; only what it printed up to then counts.
 
     Raises
     ------
@@ -735,22 +738,31 @@ def verify_restart(path: str | os.PathLike, *, binary: str | None = None,
     if not path.is_file() or path.stat().st_size == 0:
         raise RestartError(f"restart file {path} is missing or empty")
     exe = find_liggghts(binary)
+    stdbuf = shutil.which("stdbuf")
     with tempfile.TemporaryDirectory(prefix="sb-restart-") as tmp:
         (Path(tmp) / "in.check").write_text(
             f"read_restart {path}\nvariable sbstep equal step\n"
             'print "RESTART_STEP ${sbstep}"\n')
+        cmd = [exe, "-in", "in.check", "-log", "log.check"]
+        if stdbuf:
+            cmd = [stdbuf, "-oL", *cmd]  # screen = stdout, line-buffered
+        else:
+            cmd += ["-screen", "screen.check"]
         try:
-            subprocess.run([exe, "-in", "in.check", "-log", "log.check", "-screen",
-                            "screen.check"], cwd=tmp, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
-                           timeout=timeout, check=False, start_new_session=True)
+            proc = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE,
+                                  stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                                  timeout=timeout, check=False, start_new_session=True)
         except subprocess.TimeoutExpired as exc:
             raise RestartError(f"reading restart {path} timed out") from exc
-        text = (Path(tmp) / "log.check").read_text(errors="replace") \
-            if (Path(tmp) / "log.check").exists() else ""
+        text = proc.stdout.decode(errors="replace")
+        for name in ("screen.check", "log.check"):
+            f = Path(tmp) / name
+            if f.exists():
+                text += "\n" + f.read_text(errors="replace")
     m_step = _RESTART_STEP_RE.search(text)
     m_atoms = _RESTART_ATOMS_RE.search(text)
-    if "ERROR" in text or not m_step or not m_atoms:
+    before = text[: m_step.start()] if m_step else text
+    if "ERROR" in before or not m_step or not m_atoms:
         lines = [ln for ln in text.splitlines() if ln.strip()][-8:]
         raise RestartError(f"restart file {path.name} is incomplete or unreadable",
                            log_lines=lines)
@@ -1040,7 +1052,8 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                  "file": "case.toml"},
         "liggghts": {"binary": exe, "version": old.get("liggghts", {}).get("version"),
                      "np": np, "mpirun": np > 1,
-                     "processors": processors_line(grid).split()[1:] if np > 1 else None},
+                     "processors": processors_line(grid).removeprefix("processors ")
+                     if np > 1 else None},
         "seeds": _seeds(case),
         "timestep_s": case.timestep,
         "inertial_number": case.inertial_number,

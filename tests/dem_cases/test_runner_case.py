@@ -182,7 +182,7 @@ def test_wall_limit_interrupts_and_the_run_resumes(first_run, cache_dir, tmp_pat
     run_dir = tmp_path / "limited"
     t0 = time.monotonic()
     with pytest.raises(errors.WallLimitExceeded):
-        run_case(case, run_dir, cache_dir=cache_dir, wall_limit=1.5)
+        run_case(case, run_dir, cache_dir=cache_dir, wall_limit=1.0)
     assert time.monotonic() - t0 < 6
     st = read_run_json(run_dir)
     assert st["status"] == "interrupted" and st["reason"] == "wall-limit"
@@ -244,3 +244,14 @@ def test_a_liggghts_error_inside_a_case_is_recorded_in_run_json(first_run, cache
     assert st["status"] == "failed" and st["reason"] == "liggghts-error"
     assert st["stages"]["shear"]["status"] == "failed"
     assert any("no/such/style" in ln for ln in st["error"]["log_lines"])
+
+
+@pytest.mark.dem
+def test_two_mpi_ranks_split_the_cell_along_its_width(first_run, cache_dir, tmp_path):
+    case = small_case(shear_displacement=0.002)
+    res = run_case(case, tmp_path / "np2", np=2, cache_dir=cache_dir)
+    lig = res.state["liggghts"]
+    assert lig["np"] == 2 and lig["mpirun"] and lig["processors"] == "1 2 1"  # width > length
+    assert "1 by 2 by 1 MPI processor grid" in (tmp_path / "np2" / "log.shear").read_text()
+    assert "mpirun" in res.state["stages"]["shear"]["attempts"][0]["command"][0]
+    assert_frames_contiguous(tmp_path / "np2", case)
