@@ -59,6 +59,7 @@ def _atomic_write_text(path: Path, text: str) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -262,6 +263,7 @@ class PackingCache:
             fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".tmp")
             os.close(fd)
             shutil.copyfile(src, tmp)
+            os.chmod(tmp, 0o644)  # mkstemp makes 0600; the cache may be shared
             os.replace(tmp, d / name)
         _atomic_write_text(d / "meta.json", json.dumps({**meta, "stored": utc_now()}, indent=2))
         return d / self.FILE

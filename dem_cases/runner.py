@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import render as _render
 from .errors import (
     BlowUpError,
     DEMRunError,
@@ -40,8 +41,10 @@ from .errors import (
     LiggghtsNotFound,
     LostGrainsError,
     RestartError,
+    RunDirError,
     WallLimitExceeded,
 )
+from .rundir import PackingCache, RunDir, default_run_dir, frame_steps, utc_now
 
 __all__ = [
     "Limits",
@@ -551,8 +554,6 @@ class _FrameWatcher:
         self.newest_step: int | None = None
 
     def poll(self, *, final: bool = False) -> None:
-        from .rundir import frame_steps
-
         for kind, steps in frame_steps(self.dumps).items():
             if self.since is not None:
                 steps = [s for s in steps if s >= self.since]
@@ -892,8 +893,7 @@ def _geometry_record(case) -> dict:
 
 def _seeds(case) -> dict:
     """The case seed and the LIGGGHTS seeds (primes) the rendered inputs derive from it."""
-    from .render import liggghts_seed
-
+    liggghts_seed = _render.liggghts_seed
     out = {"seed": case.seed, "insert": liggghts_seed(case.seed, "insert"),
            "distribution": liggghts_seed(case.seed, "distribution")}
     n_templates = len(case.templates) if case.is_multisphere else len(case.size_classes)
@@ -912,8 +912,6 @@ def _pid_alive(pid: int) -> bool:
 
 
 def _acquire_lock(run_dir: Path) -> Path:
-    from .errors import RunDirError
-
     lock = run_dir / LOCK_FILE
     try:
         fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
@@ -978,9 +976,6 @@ def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
     DEMRunError
         A subclass naming the failure; run.json records status and reason.
     """
-    from .render import render_stage, stages
-    from .rundir import PackingCache, RunDir, default_run_dir, utc_now
-
     if not isinstance(np, int) or np < 1:
         raise ValueError(f"np: expected an integer >= 1, got {np!r}")
     if wall_limit is not None and not wall_limit > 0:
@@ -996,18 +991,13 @@ def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
     try:
         return _run_case_locked(case, rd, np=np, progress=progress, deadline=deadline,
                                 resume=resume, cache_dir=cache_dir, use_cache=use_cache,
-                                exe=exe, poll_interval=poll_interval, on_start=on_start,
-                                t0=t0, render_stage=render_stage, stages=stages,
-                                PackingCache=PackingCache, utc_now=utc_now)
+                                exe=exe, poll_interval=poll_interval, on_start=on_start, t0=t0)
     finally:
         lock.unlink(missing_ok=True)
 
 
-def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use_cache, exe,
-                     poll_interval, on_start, t0, render_stage, stages, PackingCache,
-                     utc_now) -> RunResult:
-    from .errors import RunDirError
-
+def _run_case_locked(case, rd: RunDir, *, np, progress, deadline, resume, cache_dir,
+                     use_cache, exe, poll_interval, on_start, t0) -> RunResult:
     old = rd.load() if rd.exists() else {}
     if old and old.get("case", {}).get("hash") != case.hash():
         raise RunDirError(f"{rd.path} holds case {old.get('case', {}).get('name')!r} "
@@ -1023,7 +1013,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
     rd.create()
     resumed = bool(old)
     case.to_toml(rd.case_toml)
-    specs = stages(case)
+    specs = _render.stages(case)
     summary = case.summary()
     grid = processor_grid(np, _cell_lengths(case)) if np > 1 else (1, 1, 1)
     cache_root = Path(cache_dir or os.environ.get("SPLITBOTTOM_CACHE")
@@ -1099,6 +1089,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                 if st["status"] in ("completed", "cached") and settled.is_file():
                     info = verify_restart(settled, binary=exe)
                     atoms = info.atoms
+                    st.update(atoms=atoms, last_step=info.step)
                     prev_end = "restart/settled.restart"
                     cache_hit = st["status"] == "cached"
                     continue
@@ -1124,8 +1115,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                                steps=None, np=np, grid=grid, limits=limits, exe=exe,
                                progress=progress, deadline=deadline,
                                poll_interval=poll_interval, on_start=on_start,
-                               atoms_expected=None, render_stage=render_stage,
-                               utc_now=utc_now)
+                               atoms_expected=None)
                 if not settled.is_file():
                     raise DEMRunError("settle stage ended without writing restart/"
                                       "settled.restart", log_lines=_tail(res.log, 15),
@@ -1175,8 +1165,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
             res = _attempt(case, rd, state, p, read_restart=read_restart, start_step=start,
                            steps=last - start, np=np, grid=grid, limits=limits, exe=exe,
                            progress=progress, deadline=deadline, poll_interval=poll_interval,
-                           on_start=on_start, atoms_expected=atoms,
-                           render_stage=render_stage, utc_now=utc_now)
+                           on_start=on_start, atoms_expected=atoms)
             if not end.is_file():
                 raise DEMRunError(f"stage {name} ended without writing restart/{end.name}",
                                   log_lines=_tail(res.log, 15), stage=name, step=res.step)
@@ -1216,16 +1205,15 @@ def _finish_state(rd, state: dict, t0: float) -> None:
     rd.save(state)
 
 
-def _attempt(case, rd, state, p, *, read_restart, start_step, steps, np, grid, limits, exe,
-             progress, deadline, poll_interval, on_start, atoms_expected, render_stage,
-             utc_now) -> StageRun:
+def _attempt(case, rd: RunDir, state, p, *, read_restart, start_step, steps, np, grid, limits,
+             exe, progress, deadline, poll_interval, on_start, atoms_expected) -> StageRun:
     """Render and run one attempt of a stage; record it in ``state`` (saved to run.json)."""
     name = p["name"]
     st = state["stages"][name]
     suffix = "" if read_restart is None or start_step == p["first_step"] else f".r{start_step}"
     log_name, screen_name, stdout_name = (f"{x}.{name}{suffix}" for x in ("log", "screen",
                                                                            "stdout"))
-    input_path = render_stage(case, name, rd.path, read_restart=read_restart,
+    input_path = _render.render_stage(case, name, rd.path, read_restart=read_restart,
                               start_step=start_step, steps=steps)
     ensure_thermo_flush(input_path)
     if np > 1:
