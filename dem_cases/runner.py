@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import render as _render
 from .errors import (
     BlowUpError,
     DEMRunError,
@@ -40,8 +41,10 @@ from .errors import (
     LiggghtsNotFound,
     LostGrainsError,
     RestartError,
+    RunDirError,
     WallLimitExceeded,
 )
+from .rundir import PackingCache, RunDir, default_run_dir, frame_steps, utc_now
 
 __all__ = [
     "Limits",
@@ -551,8 +554,6 @@ class _FrameWatcher:
         self.newest_step: int | None = None
 
     def poll(self, *, final: bool = False) -> None:
-        from .rundir import frame_steps
-
         for kind, steps in frame_steps(self.dumps).items():
             if self.since is not None:
                 steps = [s for s in steps if s >= self.since]
@@ -722,7 +723,10 @@ def verify_restart(path: str | os.PathLike, *, binary: str | None = None,
     """Check that LIGGGHTS can read a restart file completely (a file truncated by a killed
     run fails with "Did not assign all atoms correctly"), and return its step and grain count.
 
-    Runs ``read_restart`` in a scratch directory: a fraction of a second.
+    Runs ``read_restart`` in a scratch directory (a fraction of a second) with the screen on
+    a line-buffered stdout (``stdbuf -oL``): for multisphere restarts LIGGGHTS complains at exit
+    that the body data was not claimed and segfaults while shutting down, after the file was
+    read; only what it printed up to then counts.
 
     Raises
     ------
@@ -735,22 +739,31 @@ def verify_restart(path: str | os.PathLike, *, binary: str | None = None,
     if not path.is_file() or path.stat().st_size == 0:
         raise RestartError(f"restart file {path} is missing or empty")
     exe = find_liggghts(binary)
+    stdbuf = shutil.which("stdbuf")
     with tempfile.TemporaryDirectory(prefix="sb-restart-") as tmp:
         (Path(tmp) / "in.check").write_text(
             f"read_restart {path}\nvariable sbstep equal step\n"
             'print "RESTART_STEP ${sbstep}"\n')
+        cmd = [exe, "-in", "in.check", "-log", "log.check"]
+        if stdbuf:
+            cmd = [stdbuf, "-oL", *cmd]  # screen = stdout, line-buffered
+        else:
+            cmd += ["-screen", "screen.check"]
         try:
-            subprocess.run([exe, "-in", "in.check", "-log", "log.check", "-screen",
-                            "screen.check"], cwd=tmp, stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
-                           timeout=timeout, check=False, start_new_session=True)
+            proc = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE,
+                                  stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+                                  timeout=timeout, check=False, start_new_session=True)
         except subprocess.TimeoutExpired as exc:
             raise RestartError(f"reading restart {path} timed out") from exc
-        text = (Path(tmp) / "log.check").read_text(errors="replace") \
-            if (Path(tmp) / "log.check").exists() else ""
+        text = proc.stdout.decode(errors="replace")
+        for name in ("screen.check", "log.check"):
+            f = Path(tmp) / name
+            if f.exists():
+                text += "\n" + f.read_text(errors="replace")
     m_step = _RESTART_STEP_RE.search(text)
     m_atoms = _RESTART_ATOMS_RE.search(text)
-    if "ERROR" in text or not m_step or not m_atoms:
+    before = text[: m_step.start()] if m_step else text
+    if "ERROR" in before or not m_step or not m_atoms:
         lines = [ln for ln in text.splitlines() if ln.strip()][-8:]
         raise RestartError(f"restart file {path.name} is incomplete or unreadable",
                            log_lines=lines)
@@ -880,8 +893,7 @@ def _geometry_record(case) -> dict:
 
 def _seeds(case) -> dict:
     """The case seed and the LIGGGHTS seeds (primes) the rendered inputs derive from it."""
-    from .render import liggghts_seed
-
+    liggghts_seed = _render.liggghts_seed
     out = {"seed": case.seed, "insert": liggghts_seed(case.seed, "insert"),
            "distribution": liggghts_seed(case.seed, "distribution")}
     n_templates = len(case.templates) if case.is_multisphere else len(case.size_classes)
@@ -900,8 +912,6 @@ def _pid_alive(pid: int) -> bool:
 
 
 def _acquire_lock(run_dir: Path) -> Path:
-    from .errors import RunDirError
-
     lock = run_dir / LOCK_FILE
     try:
         fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
@@ -966,9 +976,6 @@ def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
     DEMRunError
         A subclass naming the failure; run.json records status and reason.
     """
-    from .render import render_stage, stages
-    from .rundir import PackingCache, RunDir, default_run_dir, utc_now
-
     if not isinstance(np, int) or np < 1:
         raise ValueError(f"np: expected an integer >= 1, got {np!r}")
     if wall_limit is not None and not wall_limit > 0:
@@ -984,18 +991,13 @@ def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
     try:
         return _run_case_locked(case, rd, np=np, progress=progress, deadline=deadline,
                                 resume=resume, cache_dir=cache_dir, use_cache=use_cache,
-                                exe=exe, poll_interval=poll_interval, on_start=on_start,
-                                t0=t0, render_stage=render_stage, stages=stages,
-                                PackingCache=PackingCache, utc_now=utc_now)
+                                exe=exe, poll_interval=poll_interval, on_start=on_start, t0=t0)
     finally:
         lock.unlink(missing_ok=True)
 
 
-def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use_cache, exe,
-                     poll_interval, on_start, t0, render_stage, stages, PackingCache,
-                     utc_now) -> RunResult:
-    from .errors import RunDirError
-
+def _run_case_locked(case, rd: RunDir, *, np, progress, deadline, resume, cache_dir,
+                     use_cache, exe, poll_interval, on_start, t0) -> RunResult:
     old = rd.load() if rd.exists() else {}
     if old and old.get("case", {}).get("hash") != case.hash():
         raise RunDirError(f"{rd.path} holds case {old.get('case', {}).get('name')!r} "
@@ -1011,7 +1013,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
     rd.create()
     resumed = bool(old)
     case.to_toml(rd.case_toml)
-    specs = stages(case)
+    specs = _render.stages(case)
     summary = case.summary()
     grid = processor_grid(np, _cell_lengths(case)) if np > 1 else (1, 1, 1)
     cache_root = Path(cache_dir or os.environ.get("SPLITBOTTOM_CACHE")
@@ -1040,7 +1042,8 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                  "file": "case.toml"},
         "liggghts": {"binary": exe, "version": old.get("liggghts", {}).get("version"),
                      "np": np, "mpirun": np > 1,
-                     "processors": processors_line(grid).split()[1:] if np > 1 else None},
+                     "processors": processors_line(grid).removeprefix("processors ")
+                     if np > 1 else None},
         "seeds": _seeds(case),
         "timestep_s": case.timestep,
         "inertial_number": case.inertial_number,
@@ -1086,6 +1089,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                 if st["status"] in ("completed", "cached") and settled.is_file():
                     info = verify_restart(settled, binary=exe)
                     atoms = info.atoms
+                    st.update(atoms=atoms, last_step=info.step)
                     prev_end = "restart/settled.restart"
                     cache_hit = st["status"] == "cached"
                     continue
@@ -1111,8 +1115,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
                                steps=None, np=np, grid=grid, limits=limits, exe=exe,
                                progress=progress, deadline=deadline,
                                poll_interval=poll_interval, on_start=on_start,
-                               atoms_expected=None, render_stage=render_stage,
-                               utc_now=utc_now)
+                               atoms_expected=None)
                 if not settled.is_file():
                     raise DEMRunError("settle stage ended without writing restart/"
                                       "settled.restart", log_lines=_tail(res.log, 15),
@@ -1162,8 +1165,7 @@ def _run_case_locked(case, rd, *, np, progress, deadline, resume, cache_dir, use
             res = _attempt(case, rd, state, p, read_restart=read_restart, start_step=start,
                            steps=last - start, np=np, grid=grid, limits=limits, exe=exe,
                            progress=progress, deadline=deadline, poll_interval=poll_interval,
-                           on_start=on_start, atoms_expected=atoms,
-                           render_stage=render_stage, utc_now=utc_now)
+                           on_start=on_start, atoms_expected=atoms)
             if not end.is_file():
                 raise DEMRunError(f"stage {name} ended without writing restart/{end.name}",
                                   log_lines=_tail(res.log, 15), stage=name, step=res.step)
@@ -1203,16 +1205,15 @@ def _finish_state(rd, state: dict, t0: float) -> None:
     rd.save(state)
 
 
-def _attempt(case, rd, state, p, *, read_restart, start_step, steps, np, grid, limits, exe,
-             progress, deadline, poll_interval, on_start, atoms_expected, render_stage,
-             utc_now) -> StageRun:
+def _attempt(case, rd: RunDir, state, p, *, read_restart, start_step, steps, np, grid, limits,
+             exe, progress, deadline, poll_interval, on_start, atoms_expected) -> StageRun:
     """Render and run one attempt of a stage; record it in ``state`` (saved to run.json)."""
     name = p["name"]
     st = state["stages"][name]
     suffix = "" if read_restart is None or start_step == p["first_step"] else f".r{start_step}"
     log_name, screen_name, stdout_name = (f"{x}.{name}{suffix}" for x in ("log", "screen",
                                                                            "stdout"))
-    input_path = render_stage(case, name, rd.path, read_restart=read_restart,
+    input_path = _render.render_stage(case, name, rd.path, read_restart=read_restart,
                               start_step=start_step, steps=steps)
     ensure_thermo_flush(input_path)
     if np > 1:
