@@ -65,6 +65,9 @@ PAPER = {
 
 PARTS = ("size", "same", "ratio", "mr", "snapshots", "mu", "bulk")
 
+#: A curve has settled once its smoothed w/w_s is within this of 1 (collapse fits stop there).
+TRANSIENT_EXCESS = 0.03
+
 G_PREP = {"m_p": 1.5, "sigma_p": 0.85}
 G_REFR = {"m_r": 0.8, "sigma_r": 0.2}
 
@@ -161,7 +164,8 @@ def curve_features(binned: pd.DataFrame) -> dict[str, float]:
         ``ln γ_c = ln γ_1 + ∫ (r − 1) d ln γ / (r0 − 1)`` over the run (the area of the excess
         width in log strain; for ``r = 1 + A exp(−γ/g)`` it is ∝ g), NaN when r0 <= 1;
         ``r_min``, ``gamma_min``: the smallest w/w_s of the curve smoothed over three bins and
-        its position (NaN when it lies in the last three bins, i.e. no interior minimum);
+        its position (NaN when it lies in the last three bins or is not below 1, i.e. no
+        interior minimum);
         ``depth = 1 − r_min``.
     """
     d = binned[binned["fit_ok"] & (binned["gamma"] > 0)]
@@ -179,7 +183,7 @@ def curve_features(binned: pd.DataFrame) -> dict[str, float]:
     i = int(np.argmin(rs[: rs.size]))
     out["r_min"] = float(rs[i])
     out["depth"] = 1.0 - float(rs[i])
-    if i < rs.size - 3:
+    if i < rs.size - 3 and rs[i] < 1.0:
         out["gamma_min"] = float(g[i])
     if r0 > 1:
         for key, x in (("gamma_c", g), ("event_c", ev)):
@@ -195,13 +199,16 @@ def collapse_beta(curves: list[tuple[float, pd.DataFrame]],
 
     The cost of a β is the mean squared difference between every pair of curves (smoothed
     over three bins, interpolated linearly in log γ*) on their common γ* range, each pair on
-    30 points; pairs without overlap are skipped.
+    30 points, each curve up to where it first settles within :data:`TRANSIENT_EXCESS` of
+    w_s (the stationary tails carry no information on β).  A β at which some pair overlaps
+    over less than half of the shorter curve's log-strain range is not admissible (cost NaN):
+    sliding the curves apart until little overlaps would otherwise look like a collapse.
 
     Parameters
     ----------
     curves : list of (H, binned DataFrame)
     betas : array_like, optional
-        Grid scanned (default −1 to 3 in steps of 0.01).
+        Grid scanned (default −2 to 3 in steps of 0.01).
 
     Returns
     -------
@@ -210,27 +217,33 @@ def collapse_beta(curves: list[tuple[float, pd.DataFrame]],
     cost : numpy.ndarray
         The cost on the grid.
     """
-    betas = np.linspace(-1.0, 3.0, 401) if betas is None else np.asarray(betas, float)
+    betas = np.linspace(-2.0, 3.0, 501) if betas is None else np.asarray(betas, float)
     prepared = []
     for H, b in curves:
         d = b[b["fit_ok"] & (b["gamma"] > 0)]
-        prepared.append((math.log(H), np.log(d["gamma"].to_numpy()),
-                         _smooth(d["w_over_w_stationary"].to_numpy())))
+        x, r = np.log(d["gamma"].to_numpy()), _smooth(d["w_over_w_stationary"].to_numpy())
+        settled = np.nonzero(r <= 1.0 + TRANSIENT_EXCESS)[0]
+        end = int(settled[0]) + 1 if settled.size and settled[0] >= 3 else x.size
+        prepared.append((math.log(H), x[:end], r[:end]))
     cost = np.full(len(betas), np.nan)
     for k, beta in enumerate(betas):
-        tot, n = 0.0, 0
+        tot, n, admissible = 0.0, 0, True
         for i in range(len(prepared)):
             for j in range(i + 1, len(prepared)):
                 hi, xi, ri = prepared[i]
                 hj, xj, rj = prepared[j]
                 xi_, xj_ = xi - beta * hi, xj - beta * hj
                 lo, up = max(xi_[0], xj_[0]), min(xi_[-1], xj_[-1])
-                if up <= lo:
-                    continue
+                shorter = min(xi[-1] - xi[0], xj[-1] - xj[0])
+                if up - lo < 0.5 * shorter:
+                    admissible = False
+                    break
                 grid = np.linspace(lo, up, 30)
                 tot += float(np.mean((np.interp(grid, xi_, ri) - np.interp(grid, xj_, rj)) ** 2))
                 n += 1
-        if n:
+            if not admissible:
+                break
+        if admissible and n:
             cost[k] = tot / n
     if not np.any(np.isfinite(cost)):
         return float("nan"), cost
@@ -531,19 +544,24 @@ def _part_same(sc: Scale, seed, prog, out: Path, rep: Report, size_cases):
     table = pd.DataFrame([_case_row(c) for c in cases])
     _write(rep, out, "same_runs", table)
     _write(rep, out, "same_curves", _curves(cases))
-    fig, axes = new_figure(1, 1, width=6.0, height=4.2)
-    ax = axes[0, 0]
+    fig, axes = new_figure(1, 2, width=5.6, height=4.2)
     by_h = {c.run.H: c for c in size_cases or []}
     cm = _colors(len(cases))
-    for c, col in zip(cases, cm, strict=True):
-        plot_wgamma(ax, c.binned, label=f"P_p = P_r = G(0.8,0.2), H̃={c.run.H}", color=col,
-                    marker="^")
-        if c.run.H in by_h:
-            plot_wgamma(ax, by_h[c.run.H].binned, color=col, marker=".",
-                        label=f"P_p = G(1.5,0.85), H̃={c.run.H}", errorbars=False)
-    ax.set_title("P_p = P_r: no minimum expected", fontsize=9)
-    ax.legend(fontsize=8)
+    for ax, norm in zip(axes[0], (True, False), strict=True):
+        for c, col in zip(cases, cm, strict=True):
+            plot_wgamma(ax, c.binned, label=f"P_p = P_r = G(0.8,0.2), H̃={c.run.H}", color=col,
+                        marker="^", normalized=norm)
+            if c.run.H in by_h:
+                plot_wgamma(ax, by_h[c.run.H].binned, color=col, marker=".", normalized=norm,
+                            label=f"P_p = G(1.5,0.85), H̃={c.run.H}", errorbars=False)
+        ax.legend(fontsize=7)
+    axes[0, 0].set_title("P_p = P_r: no minimum expected", fontsize=9)
+    axes[0, 1].set_title("absolute widths (paper: same stationary width)", fontsize=9)
     _save(rep, fig, out / "same_distribution.png")
+    for c in cases:
+        if c.run.H in by_h:
+            rep.numbers[f"same: w_s(P_p=P_r)/w_s(P_p=G(1.5,0.85)), H={c.run.H}"] = float(
+                c.run.stationary.w / by_h[c.run.H].run.stationary.w)
     rep.numbers["same: r_min (deepest, P_p=P_r)"] = float(table["r_min"].min())
     rep.numbers["same: any minimum"] = bool(table["has_minimum"].any())
     if size_cases:
@@ -760,6 +778,12 @@ def _comparison(rep: Report) -> pd.DataFrame:
         rows.append(("minimum when P_p = P_r", "no",
                      f"{'yes' if n['same: any minimum'] else 'no'} "
                      f"(min w/w_s = {n['same: r_min (deepest, P_p=P_r)']:.3f})"))
+    for key in [k for k in n if k.startswith("same: w_s")]:
+        rows.append((key.replace("same: ", "stationary width ratio "), "1 (same width)",
+                     fmt(n[key])))
+    for key in [k for k in n if k.startswith("mr: depth")]:
+        rows.append((key.replace("mr: ", "P_p=G(0.8,0.7) series: "),
+                     "0 at m_r=0.8, growing as m_r falls", fmt(n[key])))
     for key in [k for k in n if k.startswith("ratio: rms")]:
         rows.append((key.replace("ratio: ", "σ_r/m_r collapse: "), "collapse", fmt(n[key])))
     if "<mu_eff> refreshed zone sites" in n:

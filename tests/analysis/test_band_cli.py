@@ -115,7 +115,7 @@ def test_reproduce_quick_writes_every_part(tmp_path, capsys):
               "bulk_profile.png", "bulk_profile.csv", "comparison.csv", "summary.json"):
         assert (out / f).stat().st_size > 0, f
     ex = pd.read_csv(out / "size_exponents.csv")
-    assert set(ex["exponent"]) == {"alpha", "beta_half", "beta_min", "nu_half"}
+    assert set(ex["exponent"]) == {"alpha", "beta_c", "beta_collapse", "beta_min", "nu_c"}
     assert np.isfinite(ex.set_index("exponent").loc["alpha", "value"])
     snaps = pd.read_csv(out / "snapshots.csv")
     assert snaps["event"].iloc[0] == 0 and len(snaps) == 4

@@ -183,6 +183,7 @@ def test_bulk_widths_follow_quarter_circle():
     assert len(each) == 30 * 20
 
 
+@pytest.mark.filterwarnings("ignore::analysis.band.NotStationaryWarning")
 def test_zone_mu_stats_on_constructed_field():
     res, params, _, _ = _synthetic(T=100, R=20, W=41, H=10, tau=10.0)
     rng = np.random.default_rng(0)
@@ -223,3 +224,35 @@ def test_profile_covariance_matches_sampling():
     emp = np.cov(np.array(samples).T)
     d, _ = surface_profile(probs * n, n)
     np.testing.assert_allclose(profile_covariance(d, probs, n), emp, atol=6e-4)
+
+
+def _binned(gamma, r):
+    import pandas as pd
+
+    return pd.DataFrame({"gamma": gamma, "event": gamma * 10, "w_over_w_stationary": r,
+                         "fit_ok": True})
+
+
+def test_curve_features_of_an_exponential_decay():
+    from analysis.band_reproduce import curve_features
+
+    g = np.geomspace(0.01, 1000, 60)
+    f1 = curve_features(_binned(g, 1 + 0.5 * np.exp(-g / 2.0)))
+    f2 = curve_features(_binned(g, 1 + 0.5 * np.exp(-g / 8.0)))
+    assert f1["r0"] == pytest.approx(1.5, abs=0.01)
+    assert f2["gamma_c"] / f1["gamma_c"] == pytest.approx(4.0, rel=0.05)
+    assert np.isnan(f1["gamma_min"])  # monotonic: no interior minimum
+    r = 1 + 0.5 * np.exp(-g / 2.0) - 0.2 * np.exp(-np.log(g / 20) ** 2)
+    dip = curve_features(_binned(g, r))
+    assert dip["gamma_min"] == pytest.approx(20, rel=0.3) and dip["depth"] > 0.15
+
+
+def test_collapse_beta_recovers_a_known_shift():
+    from analysis.band_reproduce import collapse_beta, power_law_fit
+
+    g = np.geomspace(0.01, 1e4, 80)
+    curves = [(H, _binned(g, 1 + 0.6 * np.exp(-g / (0.5 * H**0.7)))) for H in (10, 20, 40)]
+    beta, cost = collapse_beta(curves)
+    assert beta == pytest.approx(0.7, abs=0.03)
+    p, p_err, c = power_law_fit([10, 20, 40], [2 * 10**0.6, 2 * 20**0.6, 2 * 40**0.6])
+    assert p == pytest.approx(0.6) and c == pytest.approx(2.0)
