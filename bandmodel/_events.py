@@ -15,6 +15,8 @@ from numba import njit, prange
 from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel._path import (
     INF,
+    cross_init,
+    cross_sites_changed,
     dijkstra_solve,
     path_cost_padded,
     sweep_solve,
@@ -36,8 +38,9 @@ def _draw(s, gam, gamma0, m_p, sigma_p, m_r, sigma_r):
 
 
 @njit(**NJIT_PARALLEL)
-def prepare(mu, hc, gam, rng, fac, m_p, sigma_p):
-    """Preparation: every site of every realization of the batch drawn from P_p (row-major)."""
+def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
+    """Preparation: every site of every realization of the batch drawn from P_p (row-major);
+    then the crossing bounds ``mc``, ``bc`` (see ``bandmodel._path.cross_init``)."""
     B, H, W = mu.shape
     for i in prange(B):
         s = rng[i]
@@ -49,11 +52,12 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p):
                 gam[i, z, y] = 0.0
             hc[i, z, 0] = 0.0
             hc[i, z, W + 1] = 0.0
+        cross_init(hc[i], mc[i], bc[i])
 
 
 @njit(**NJIT_PARALLEL)
 def run_chunk(
-    mu, hc, gam, rng, prev_n, prev_z, prev_y, fac,
+    mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
@@ -73,6 +77,8 @@ def run_chunk(
         Previous path (padded columns) of each realization, ``prev_n = 0`` before the first.
     fac : (H, W) float64
         Half-cost factor ``p(z) * r(y)**2 / 2``.
+    mc, bc : (B, H - 1, W + 2), (B, H - 1) float64
+        Crossing bounds of the current field (state, updated with every refreshed site).
     snap_mask, snap_index : (T + 1,) bool / int64; snaps : (n_snap, H, W) float64
         Snapshot of realization ``r0 + i == 0`` after event n when ``snap_mask[n]``.
     top_col : (B, n1 - n0) int64
@@ -94,6 +100,11 @@ def run_chunk(
         s = rng[i]
         g = np.full((H, Wp), INF)
         pred = np.zeros((H, Wp), dtype=np.int8)
+        flag = np.zeros(Wp, dtype=np.int64)
+        hrow = np.zeros(H)
+        stale = np.zeros(H - 1, dtype=np.bool_)
+        rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
+        ry = np.empty(L, dtype=np.int64)
         rows = np.empty((H, 6), dtype=np.int64)
         for z in range(H):
             rows[z, 0] = W + 1
@@ -109,6 +120,9 @@ def run_chunk(
         hv = np.empty(nh, dtype=np.int64)
         bcol = np.empty(H, dtype=np.int64)
         hci = hc[i]
+        mci = mc[i]
+        bci = bc[i]
+        cross_sites_changed(hci, mci, bci, stale, rz, ry, 0, hrow)
         src = W // 2 + 1
         for n in range(n0 + 1, n1 + 1):
             # --- exact minimal path
@@ -120,7 +134,7 @@ def run_chunk(
                     u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
                     if u2 < ub:
                         ub = u2
-                cost, npath = sweep_solve(hci, src, ub, g, pred, rows, pz, py)
+                cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, flag, pz, py)
             k = n - n0 - 1
             path_cost[i, k] = cost
             top_col[i, k] = py[npath - 1] - 1
@@ -151,6 +165,9 @@ def run_chunk(
                 v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
                 mu[i, z, y] = v
                 hci[z, y + 1] = v * fac[z, y]
+                rz[j] = z
+                ry[j] = y + 1
+            nref = npath
             if neighbours:
                 for j in range(npath):
                     zc = pz[j]
@@ -167,6 +184,10 @@ def run_chunk(
                             v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
                             mu[i, z, y] = v
                             hci[z, y + 1] = v * fac[z, y]
+                            rz[nref] = z
+                            ry[nref] = y + 1
+                            nref += 1
+            cross_sites_changed(hci, mci, bci, stale, rz, ry, nref, hrow)
             # --- keep the path for the next upper bound
             for j in range(npath):
                 prev_z[i, j] = pz[j]

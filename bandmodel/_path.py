@@ -88,68 +88,202 @@ def _extract(pred, zt, yt, pz, py):
     return n
 
 
-@njit(**NJIT)
-def _hscan(g, hc, pred, z, a, b, W, lim):
-    """Propagate the changes of row z in columns [a, b] along the row (both directions).
+# ----------------------------------------------------------------------------------------------
+# lower bound on the cost to the top: cheapest step across each row boundary
 
-    Returns the extended range of changed columns.  Stops once a site is not improved and lies
-    outside [a, b]: nothing beyond it can change (non-negative weights).
+
+# Performance note: numba keeps reference counting of array arguments around calls of helpers
+# that branch (even when inlined), which costs ~25 ns per call: far too much for per-row or
+# per-site helpers.  The hot loops below are therefore written out by hand (one code location
+# each), and only once-per-solve helpers take arrays.
+
+
+@njit(**NJIT)
+def cross_init(hc, mc, bc):
+    """Fill ``mc[k, y]`` (cheapest step from row k into (k+1, y)) and ``bc[k] = min_y mc[k]``.
+
+    ``mc`` has shape (H - 1, W + 2) (padded columns), ``bc`` shape (H - 1,).  Every path from
+    row z to the top crosses each boundary k >= z at least once, with distinct steps, so
+    ``sum(bc[z:])`` is a lower bound of its remaining cost.
     """
-    nb = b
-    y = a + 1
-    while y <= W:
-        cand = g[z, y - 1] + (hc[z, y - 1] + hc[z, y])
-        if cand < g[z, y] and cand <= lim:
-            g[z, y] = cand
-            pred[z, y] = 4
-            if y > nb:
-                nb = y
-        elif y > b:
-            break
-        y += 1
-    na = a
-    y = b - 1
-    while y >= 1:
-        cand = g[z, y + 1] + (hc[z, y + 1] + hc[z, y])
-        if cand < g[z, y] and cand <= lim:
-            g[z, y] = cand
-            pred[z, y] = 5
-            if y < na:
-                na = y
-        elif y < a:
-            break
-        y -= 1
-    return na, nb
+    H = hc.shape[0]
+    W = hc.shape[1] - 2
+    for k in range(H - 1):
+        best = INF
+        for y in range(1, W + 1):
+            h = hc[k + 1, y]
+            m = hc[k, y] + h
+            if y > 1:
+                d = SQ2 * (hc[k, y - 1] + h)
+                m = d if d < m else m
+            if y < W:
+                d = SQ2 * (hc[k, y + 1] + h)
+                m = d if d < m else m
+            mc[k, y] = m
+            best = m if m < best else best
+        bc[k] = best
 
 
 @njit(**NJIT)
-def _vrelax(g, hc, pred, z, n, a, b, lim, kl, k0, kr):
-    """Relax row z from the neighbouring row n over columns [a, b]; returns changed range."""
-    ca = b + 1
-    cb = a - 1
-    for y in range(a, b + 1):
-        hz = hc[z, y]
-        best = g[n, y] + (hc[n, y] + hz)
-        code = k0
-        cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + hz)
-        if cl < best:
-            best = cl
-            code = kl
-        cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + hz)
-        if cr < best:
-            best = cr
-            code = kr
-        if best < g[z, y] and best <= lim:
-            g[z, y] = best
-            pred[z, y] = code
-            if y < ca:
-                ca = y
-            cb = y
-    return ca, cb
+def cross_sites_changed(hc, mc, bc, stale, sz, sy, ns, hrow):
+    """Update the crossing bounds after the half costs of sites ``(sz[j], sy[j]), j < ns``
+    (padded columns) changed, then ``hrow[z] = sum(bc[z:])`` (``hrow[H-1] = 0``).
+
+    A row minimum is recomputed in full only when the entry that held it increased.
+    ``stale`` is an (H - 1,) bool work array (all False on entry and exit).
+    """
+    H = hc.shape[0]
+    W = hc.shape[1] - 2
+    for j in range(ns):
+        z = sz[j]
+        y = sy[j]
+        # entries touched: (z - 1, y) [steps into (z, y)] and (z, y - 1 .. y + 1)
+        for t in range(4):
+            if t == 0:
+                k = z - 1
+                x = y
+            else:
+                k = z
+                x = y + t - 2
+            if k < 0 or k > H - 2 or x < 1 or x > W:
+                continue
+            h = hc[k + 1, x]
+            m = hc[k, x] + h
+            if x > 1:
+                d = SQ2 * (hc[k, x - 1] + h)
+                m = d if d < m else m
+            if x < W:
+                d = SQ2 * (hc[k, x + 1] + h)
+                m = d if d < m else m
+            old = mc[k, x]
+            mc[k, x] = m
+            if m < bc[k]:
+                bc[k] = m
+            elif m > old and old == bc[k]:
+                stale[k] = True
+    for k in range(H - 1):
+        if stale[k]:
+            best = INF
+            for y in range(1, W + 1):
+                m = mc[k, y]
+                best = m if m < best else best
+            bc[k] = best
+            stale[k] = False
+    hrow[H - 1] = 0.0
+    for k in range(H - 2, -1, -1):
+        hrow[k] = hrow[k + 1] + bc[k]
 
 
 @njit(**NJIT)
-def sweep_solve(hc, src, ubound, g, pred, rows, pz, py):
+def _reverse(pz, py, n):
+    i = 0
+    j = n - 1
+    while i < j:
+        t = pz[i]
+        pz[i] = pz[j]
+        pz[j] = t
+        t = py[i]
+        py[i] = py[j]
+        py[j] = t
+        i += 1
+        j -= 1
+
+
+@njit(**NJIT)
+def _extract_tight(g, hc, src, top, yt, pz, py):
+    """Path from the source to (top, yt) along tight steps, source first; returns its length.
+
+    A step u -> v is tight when ``g[u] + w(u, v) == g[v]`` bit for bit, with ``w`` computed by
+    exactly the expression used when labelling: at the fixpoint the last improvement of every
+    labelled site is tight.  Fast path: walk back along tight steps with strictly decreasing
+    labels (first in the fixed neighbour order).  If it gets stuck (zero-cost plateaus, where
+    labels tie), a breadth-first search over tight steps finds the path with fewest sites.
+    """
+    z = top
+    y = yt
+    pz[0] = z
+    py[0] = y
+    n = 1
+    while z != 0 or y != src:
+        gv = g[z, y]
+        hv = hc[z, y]
+        found = False
+        for k in range(1, 9):
+            z2 = z + DZ[k]
+            if z2 < 0 or z2 >= top:
+                continue
+            y2 = y + DY[k]
+            gu = g[z2, y2]
+            if gu < gv:
+                s = hc[z2, y2] + hv
+                if z2 != z and y2 != y:
+                    s = SQ2 * s
+                if gu + s == gv:
+                    z = z2
+                    y = y2
+                    found = True
+                    break
+        if not found:
+            return _extract_bfs(g, hc, src, top, yt, pz, py)
+        pz[n] = z
+        py[n] = y
+        n += 1
+    _reverse(pz, py, n)
+    return n
+
+
+@njit(**NJIT)
+def _extract_bfs(g, hc, src, top, yt, pz, py):
+    """Breadth-first search over tight steps (ties allowed) from the target to the source."""
+    H = g.shape[0]
+    Wp = g.shape[1]
+    par = np.full(H * Wp, -1, dtype=np.int64)
+    queue = np.empty(H * Wp, dtype=np.int64)
+    t = top * Wp + yt
+    par[t] = t
+    queue[0] = t
+    head = 0
+    tail = 1
+    s = src  # flat index of (0, src)
+    while head < tail and par[s] < 0:
+        v = queue[head]
+        head += 1
+        z = v // Wp
+        y = v - z * Wp
+        gv = g[z, y]
+        hv = hc[z, y]
+        for k in range(1, 9):
+            z2 = z + DZ[k]
+            if z2 < 0 or z2 >= top:
+                continue
+            y2 = y + DY[k]
+            u = z2 * Wp + y2
+            gu = g[z2, y2]
+            if par[u] < 0 and gu <= gv:
+                w = hc[z2, y2] + hv
+                if z2 != z and y2 != y:
+                    w = SQ2 * w
+                if gu + w == gv:
+                    par[u] = v
+                    queue[tail] = u
+                    tail += 1
+    if par[s] < 0:
+        return 0
+    n = 0
+    v = s
+    while True:
+        z = v // Wp
+        pz[n] = z
+        py[n] = v - z * Wp
+        n += 1
+        if v == t:
+            break
+        v = par[v]
+    return n
+
+
+@njit(**NJIT)
+def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
     """Exact minimal path by pruned label-correcting row sweeps.
 
     Parameters
@@ -159,48 +293,48 @@ def sweep_solve(hc, src, ubound, g, pred, rows, pz, py):
     src : int
         Padded column of the source in row 0.
     ubound : float
-        Cost of any valid path (or ``inf``).  Sites whose tentative distance exceeds
-        ``ubound * (1 + PRUNE_MARGIN)`` are never labelled: every site of an optimal path has
-        distance <= optimum <= ubound, so pruning cannot change the result.
+        Cost of any valid path (or ``inf``).
+    hrow : ndarray, shape (H,)
+        Lower bound of the cost from any site of row z to the top (e.g. from
+        :func:`cross_sites_changed`; zeros are valid).
     g : ndarray, shape (H, W + 2), float64
-        Work array; must be ``inf`` everywhere outside the windows recorded in ``rows`` on
-        entry (call with all-``inf`` and ``rows[:, 0] = W + 1, rows[:, 1] = 0`` the first time);
-        left in the same state for the next call.
-    pred : ndarray, shape (H, W + 2), int8
-        Work array of predecessor direction codes.
+        Work array; ``inf`` everywhere outside the windows recorded in ``rows`` on entry (the
+        first time: all ``inf`` and ``rows[:, 0] = W + 1, rows[:, 1] = 0``); left so.
     rows : ndarray, shape (H, 6), int64
-        Work array: per row the labelled window ``[lo, hi]`` and the pending ranges to
-        propagate up and down.
+        Work array: per row the labelled window [0, 1] and the column ranges pending
+        propagation up [2, 3] and down [4, 5].
+    flag : ndarray, shape (W + 2,), int64
+        Work array.
     pz, py : ndarray, shape (>= H * W,), int64
         Output: the path's rows and padded columns, source first.
 
     Returns
     -------
     cost : float
-        Exact minimal cost.
+        Exact minimal cost (``inf`` with ``n = 0`` only if ``ubound`` is below the optimum).
     n : int
         Number of sites of the path.
 
     Notes
     -----
-    Label-correcting: row z is relaxed from row z-1 (up pass) or z+1 (down pass) over the
-    columns that changed there, then the changes are propagated along the row to the right and
-    left.  Up and down passes alternate until no label changes: then every labelled site holds
-    the exact distance restricted to paths through labelled sites, and every site of an optimal
-    path is labelled (it is within the bound).  Top-row sites are terminal: they are never
-    relaxed from (any path through the top row has a prefix ending there that costs no more).
-    Ties are broken deterministically (strict improvement only; candidates in a fixed order).
-    The predecessor graph is acyclic even with zero-cost steps because labels only improve
-    strictly, so the path is simple.
+    A site of row z is labelled only if its tentative distance g satisfies
+    ``g <= ubound * (1 + PRUNE_MARGIN) - hrow[z]``.  Every site of an optimal path has
+    ``g + (true cost to the top) <= optimum <= ubound`` and ``hrow[z]`` is at most its true cost
+    to the top, so pruning never removes it.  Row z is relaxed from row z - 1 (up pass) or
+    z + 1 (down pass) over the columns that changed there, and the changes are propagated along
+    the row (right, then left; a scan stops at the first site outside the changed range that it
+    does not improve).  Up and down passes alternate until no label changes; then every
+    labelled site holds the exact distance restricted to labelled sites, which include an
+    optimal path.  Top sites are terminal (a path through the top row has a prefix ending there
+    that costs no more).  Labels only improve strictly, candidates are visited in a fixed order,
+    and the path is read back along tight steps, so the result is deterministic.  Updates are
+    branch-free where the improvement pattern is unpredictable.
     """
     H = hc.shape[0]
     W = hc.shape[1] - 2
     top = H - 1
-    # reset the previous windows
     for z in range(H):
-        lo = rows[z, 0]
-        hi = rows[z, 1]
-        for y in range(lo, hi + 1):
+        for y in range(rows[z, 0], rows[z, 1] + 1):
             g[z, y] = INF
         rows[z, 0] = W + 1
         rows[z, 1] = 0
@@ -209,74 +343,108 @@ def sweep_solve(hc, src, ubound, g, pred, rows, pz, py):
         rows[z, 4] = W + 1
         rows[z, 5] = 0
     lim = ubound + ubound * PRUNE_MARGIN
+    if not (hrow[0] <= lim):
+        return INF, 0
     g[0, src] = 0.0
-    pred[0, src] = 0
-    a, b = _hscan(g, hc, pred, 0, src, src, W, lim)
-    rows[0, 0] = a
-    rows[0, 1] = b
-    rows[0, 2] = a
-    rows[0, 3] = b
+    # the source row is processed as if relaxed from an (empty) row below
+    first = True
     while True:
         changed = False
-        # up pass: row z from row z-1
-        for z in range(1, H):
-            pa = rows[z - 1, 2]
-            pb = rows[z - 1, 3]
-            if pa > pb:
-                continue
-            rows[z - 1, 2] = W + 1
-            rows[z - 1, 3] = 0
-            a = pa - 1 if pa > 1 else 1
-            b = pb + 1 if pb < W else W
-            ca, cb = _vrelax(g, hc, pred, z, z - 1, a, b, lim, 1, 2, 3)
-            if ca > cb:
-                continue
-            changed = True
-            if z < top:
-                ca, cb = _hscan(g, hc, pred, z, ca, cb, W, lim)
-                if ca < rows[z, 2]:
-                    rows[z, 2] = ca
-                if cb > rows[z, 3]:
-                    rows[z, 3] = cb
-                if ca < rows[z, 4]:
-                    rows[z, 4] = ca
-                if cb > rows[z, 5]:
-                    rows[z, 5] = cb
-            if ca < rows[z, 0]:
-                rows[z, 0] = ca
-            if cb > rows[z, 1]:
-                rows[z, 1] = cb
-        # down pass: row z from row z+1 (the top row is terminal, never a source)
-        for z in range(H - 3, -1, -1):
-            pa = rows[z + 1, 4]
-            pb = rows[z + 1, 5]
-            if pa > pb:
-                continue
-            rows[z + 1, 4] = W + 1
-            rows[z + 1, 5] = 0
-            a = pa - 1 if pa > 1 else 1
-            b = pb + 1 if pb < W else W
-            ca, cb = _vrelax(g, hc, pred, z, z + 1, a, b, lim, 6, 7, 8)
-            if ca > cb:
-                continue
-            changed = True
-            ca, cb = _hscan(g, hc, pred, z, ca, cb, W, lim)
-            if ca < rows[z, 2]:
-                rows[z, 2] = ca
-            if cb > rows[z, 3]:
-                rows[z, 3] = cb
-            if z > 0:
-                if ca < rows[z, 4]:
-                    rows[z, 4] = ca
-                if cb > rows[z, 5]:
-                    rows[z, 5] = cb
-            if ca < rows[z, 0]:
-                rows[z, 0] = ca
-            if cb > rows[z, 1]:
-                rows[z, 1] = cb
+        for d in range(2):
+            if d == 0:
+                z = 0 if first else 1
+                zend = H
+                dz = 1
+                pi = 2
+            else:
+                z = H - 3
+                zend = -1
+                dz = -1
+                pi = 4
+            while z != zend:
+                limz = lim - hrow[z]
+                if first:
+                    ca = src
+                    cb = src
+                    first = False
+                else:
+                    n = z - dz
+                    pa = rows[n, pi]
+                    pb = rows[n, pi + 1]
+                    if pa > pb:
+                        z += dz
+                        continue
+                    rows[n, pi] = W + 1
+                    rows[n, pi + 1] = 0
+                    a = pa - 1 if pa > 1 else 1
+                    b = pb + 1 if pb < W else W
+                    # relax row z from row n over [a, b] (vectorisable)
+                    for y in range(a, b + 1):
+                        h = hc[z, y]
+                        c0 = g[n, y] + (hc[n, y] + h)
+                        cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + h)
+                        cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + h)
+                        m = c0 if c0 < cl else cl
+                        m = m if m < cr else cr
+                        cur = g[z, y]
+                        imp = (m < cur) & (m <= limz)
+                        g[z, y] = m if imp else cur
+                        flag[y] = 1 if imp else 0
+                    ca = b + 1
+                    cb = a - 1
+                    for y in range(a, b + 1):
+                        if flag[y]:
+                            ca = y
+                            break
+                    if ca > b:
+                        z += dz
+                        continue
+                    for y in range(b, a - 1, -1):
+                        if flag[y]:
+                            cb = y
+                            break
+                changed = True
+                if z < top:
+                    # propagate along the row: right ...
+                    a = ca
+                    b = cb
+                    prev = g[z, a]
+                    y = a + 1
+                    while y <= W:
+                        cand = prev + (hc[z, y - 1] + hc[z, y])
+                        cur = g[z, y]
+                        imp = (cand < cur) & (cand <= limz)
+                        new = cand if imp else cur
+                        g[z, y] = new
+                        cb = y if (imp & (y > cb)) else cb
+                        if (not imp) & (y > b):
+                            break
+                        prev = new
+                        y += 1
+                    # ... and left
+                    prev = g[z, b]
+                    y = b - 1
+                    while y >= 1:
+                        cand = prev + (hc[z, y + 1] + hc[z, y])
+                        cur = g[z, y]
+                        imp = (cand < cur) & (cand <= limz)
+                        new = cand if imp else cur
+                        g[z, y] = new
+                        ca = y if (imp & (y < ca)) else ca
+                        if (not imp) & (y < a):
+                            break
+                        prev = new
+                        y -= 1
+                    rows[z, 2] = min(rows[z, 2], ca)
+                    rows[z, 3] = max(rows[z, 3], cb)
+                    if z > 0:
+                        rows[z, 4] = min(rows[z, 4], ca)
+                        rows[z, 5] = max(rows[z, 5], cb)
+                rows[z, 0] = min(rows[z, 0], ca)
+                rows[z, 1] = max(rows[z, 1], cb)
+                z += dz
         if not changed:
             break
-    # pending-down of rows near the bottom that were never consumed: clear (row 0 has none)
     best = INF
     yt = -1
     for y in range(rows[top, 0], rows[top, 1] + 1):
@@ -284,9 +452,8 @@ def sweep_solve(hc, src, ubound, g, pred, rows, pz, py):
             best = g[top, y]
             yt = y
     if yt < 0:
-        # only possible when ubound is below the optimum (an invalid bound): no path labelled
         return INF, 0
-    n = _extract(pred, top, yt, pz, py)
+    n = _extract_tight(g, hc, src, top, yt, pz, py)
     return best, n
 
 

@@ -94,7 +94,17 @@ def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
         rows = np.empty((H, 6), dtype=np.int64)
         rows[:, 0] = W + 1
         rows[:, 1] = 0
-        cost, n = _path.sweep_solve(hc, source + 1, float(upper_bound), g, pred, rows, pz, py)
+        mc = np.zeros((H - 1, W + 2))
+        bc = np.zeros(H - 1)
+        hrow = np.zeros(H)
+        _path.cross_init(hc, mc, bc)
+        empty = np.zeros(0, dtype=np.int64)
+        stale = np.zeros(H - 1, dtype=np.bool_)
+        _path.cross_sites_changed(hc, mc, bc, stale, empty, empty, 0, hrow)
+        flag = np.zeros(W + 2, dtype=np.int64)
+        cost, n = _path.sweep_solve(
+            hc, source + 1, float(upper_bound), hrow, g, rows, flag, pz, py
+        )
     elif solver == "dijkstra":
         done = np.zeros((H, W + 2), dtype=np.uint8)
         hk = np.empty(8 * H * W + 1)
@@ -244,8 +254,10 @@ def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
         mu = np.empty((B, H, W))
         hc = np.empty((B, H, W + 2))
         gam = np.empty((B, H, W))
+        mc = np.zeros((B, H - 1, W + 2))
+        bc = np.zeros((B, H - 1))
         rng = seed_states(seed, r0, B)
-        _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p)
+        _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p, mc, bc)
         if r0 == 0 and snap_mask[0]:
             snaps[snap_index[0]] = mu[0]
         prev_n = np.zeros(B, dtype=np.int64)
@@ -261,7 +273,7 @@ def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(
-                mu, hc, gam, rng, prev_n, prev_z, prev_y, fac,
+                mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
                 n0, n1, r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
