@@ -126,3 +126,38 @@ def test_cost_factor_geometry():
     assert f[0, 2] == pytest.approx(2.5 * 100.0)
     assert f[2, 0] == pytest.approx(0.5 * 64.0)
     np.testing.assert_allclose(f, naive.cost_factor(p))
+
+
+def test_crossing_bound_is_maintained_incrementally():
+    """After random site changes, the incrementally updated crossing bounds equal a full
+    recomputation, and the bound never exceeds the true cost to the top."""
+    from bandmodel import _path
+
+    rng = np.random.default_rng(3)
+    H, W = 9, 14
+    hc = np.zeros((H, W + 2))
+    hc[:, 1:-1] = rng.gamma(1.5, 0.6, size=(H, W))
+    mc = np.zeros((H - 1, W + 2))
+    bc = np.zeros(H - 1)
+    _path.cross_init(hc, mc, bc)
+    stale = np.zeros(H - 1, dtype=np.bool_)
+    hrow = np.zeros(H)
+    for _ in range(200):
+        k = rng.integers(1, 12)
+        sz = rng.integers(0, H, size=k)
+        sy = rng.integers(1, W + 1, size=k)
+        hc[sz, sy] = np.where(rng.random(k) < 0.2, 0.0, rng.gamma(1.5, 0.6, size=k))
+        _path.cross_sites_changed(hc, mc, bc, stale, sz, sy, k, hrow)
+        mc2 = np.zeros_like(mc)
+        bc2 = np.zeros_like(bc)
+        _path.cross_init(hc, mc2, bc2)
+        np.testing.assert_array_equal(mc, mc2)
+        np.testing.assert_array_equal(bc, bc2)
+        np.testing.assert_allclose(hrow[:-1], np.cumsum(bc2[::-1])[::-1], rtol=1e-12)
+        assert not stale.any()
+    c = 2 * hc[:, 1:-1]
+    for z in range(H - 1):
+        for y in range(W):
+            # true cost to the top from (z, y): shortest path from that source on rows z..H-1
+            ref, _ = naive.shortest_path(c[z:], source=y)
+            assert hrow[z] <= ref * (1 + 1e-12)
