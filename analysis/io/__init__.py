@@ -83,8 +83,14 @@ def _vtk_factory(paths, columns=None, id_column=None, periodic=None):
     return VTKDumpReader(paths, columns=columns, id_column=id_column, periodic=periodic)
 
 
+def _local_factory(paths, columns=None, id_column=None, periodic=None):
+    from analysis.io.local import LocalDumpReader
+
+    return LocalDumpReader(paths, columns=columns, id_column=id_column, periodic=periodic)
+
+
 register_format("custom", _text_factory("custom"))
-register_format("local", _text_factory("local"))
+register_format("local", _local_factory)
 register_format("vtk", _vtk_factory, extensions=(".vtk", ".vtu", ".vtp"))
 
 

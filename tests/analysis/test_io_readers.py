@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import analysis
+import analysis.io.local
 from analysis.io import DumpFormatError, TruncatedFrameWarning, UnknownFormatError
 from analysis.io.vtk import MissingBoxWarning
 
@@ -269,7 +270,10 @@ class TestLocal:
             for k, c in enumerate(cols):
                 np.testing.assert_array_equal(f[c], rows[:, k])  # file order, no id column
             ex = np.column_stack([f[f"c_msex[{k}]"] for k in (1, 2, 3)])
+            np.testing.assert_array_equal(analysis.io.local.vector(f, "c_msex"), ex)
             np.testing.assert_allclose(np.linalg.norm(ex, axis=1), 1.0, atol=1e-5)
+        with pytest.raises(KeyError, match="c_nope"):
+            analysis.io.local.vector(traj[0], "c_nope")
 
     def test_local_sorted_by_id_column(self):
         traj = analysis.read(D.RODS_LOCAL, id_column="c_msid", columns=["c_msx[1]"])
