@@ -497,9 +497,15 @@ class TextDumpReader:
             buf[:size] = np.frombuffer(self._cursor.read(path, fi.data_start, fi.end),
                                        dtype=np.uint8)
         else:
+            view = memoryview(buf)[:size]
+            got = 0
             with open(path, "rb", buffering=0) as fh:
                 fh.seek(fi.data_start)
-                got = fh.readinto(memoryview(buf)[:size])
+                while got < size:
+                    k = fh.readinto(view[got:])
+                    if not k:
+                        break
+                    got += k
             if got != size:
                 raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
                                       path, timestep=fi.timestep)
