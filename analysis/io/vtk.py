@@ -20,6 +20,7 @@ POLYDATA nor ``.vtp``/``.vtr``, so those go through pyvista (VTK's own readers).
 
 from __future__ import annotations
 
+import glob
 import re
 import warnings
 from pathlib import Path
@@ -69,6 +70,11 @@ def _box_file(path: Path, timestep: int) -> Path | None:
             p = path.with_name(stem + ext)
             if p.is_file():
                 return p
+    # any other placement of "boundingBox" around the same prefix and timestep
+    base = prefix.rstrip("_")
+    for p in sorted(path.parent.glob(f"{glob.escape(base)}*boundingBox*{ts}.*")):
+        if p.suffix.lower() in (".vtk", ".vtr", ".vtu") and timestep_from_name(p) == timestep:
+            return p
     return None
 
 

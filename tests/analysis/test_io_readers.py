@@ -518,3 +518,11 @@ def test_broken_vtk_names_the_file(tmp_path):
 def test_bad_arguments_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         analysis.read(D.SPHERES, **kwargs)
+
+
+def test_bounding_box_found_under_another_naming(tmp_path):
+    shutil.copy(D.SPHERES_VTU, tmp_path / "dump20000.vtu")
+    box = D.DATA_DIR / "spheres_vtk" / "spheres_boundingBox_20000.vtr"
+    shutil.copy(box, tmp_path / "dump_boundingBox20000.vtr")
+    (f,) = analysis.read(tmp_path / "dump20000.vtu")
+    np.testing.assert_array_equal(f.box, [[0, 0.012], [0, 0.012], [0, 0.024]])
