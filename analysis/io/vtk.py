@@ -51,8 +51,7 @@ class MissingBoxWarning(UserWarning):
 
 def timestep_from_name(path) -> int:
     """The timestep LIGGGHTS put in place of ``*``: the last integer in the file name."""
-    stem = Path(path).name.split(".")[0]
-    m = _TS_RE.search(stem)
+    m = _TS_RE.search(Path(path).stem)
     if m is None:
         raise DumpFormatError("no timestep (integer) in the file name of a VTK dump", path)
     return int(m.group(1))
@@ -73,7 +72,8 @@ def _box_file(path: Path, timestep: int) -> Path | None:
     # any other placement of "boundingBox" around the same prefix and timestep
     base = prefix.rstrip("_")
     for p in sorted(path.parent.glob(f"{glob.escape(base)}*boundingBox*{ts}.*")):
-        if p.suffix.lower() in (".vtk", ".vtr", ".vtu") and timestep_from_name(p) == timestep:
+        m = _TS_RE.search(p.stem)
+        if p.suffix.lower() in (".vtk", ".vtr", ".vtu") and m and int(m.group(1)) == timestep:
             return p
     return None
 

@@ -521,8 +521,13 @@ def test_bad_arguments_name_the_field(kwargs, field):
 
 
 def test_bounding_box_found_under_another_naming(tmp_path):
-    shutil.copy(D.SPHERES_VTU, tmp_path / "dump20000.vtu")
     box = D.DATA_DIR / "spheres_vtk" / "spheres_boundingBox_20000.vtr"
-    shutil.copy(box, tmp_path / "dump_boundingBox20000.vtr")
-    (f,) = analysis.read(tmp_path / "dump20000.vtu")
-    np.testing.assert_array_equal(f.box, [[0, 0.012], [0, 0.012], [0, 0.024]])
+    for frame_name, box_name in [("dump20000.vtu", "dump_boundingBox20000.vtr"),
+                                 ("dump.20000.vtu", "dump.boundingBox.20000.vtr")]:
+        d = tmp_path / frame_name
+        d.mkdir()
+        shutil.copy(D.SPHERES_VTU, d / frame_name)
+        shutil.copy(box, d / box_name)
+        (f,) = analysis.read(d / frame_name)
+        assert f.timestep == 20000
+        np.testing.assert_array_equal(f.box, [[0, 0.012], [0, 0.012], [0, 0.024]])
