@@ -161,7 +161,7 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="small file, one repeat (smoke test)")
     p.add_argument("--size-mb", type=float, default=120.0, help="size of the generated dump")
     p.add_argument("--particles", type=int, default=20000, help="particles per frame")
-    p.add_argument("--file", help="use this existing 12-column dump instead of generating one")
+    p.add_argument("--file", help="time this existing dump custom file instead of a generated one")
     p.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     p.add_argument("--no-loadtxt", action="store_true", help="skip the numpy.loadtxt baseline")
     args = p.parse_args(argv)
@@ -185,27 +185,30 @@ def main(argv=None) -> int:
         mb = size / 1e6
         analysis.read(path)[0]  # compile the numba tokenizer (cached) outside the timings
         import pandas  # noqa: F401  (import time is not reading time)
-        check_values(path) if mb < 20 else None
+        if not args.file and mb < 20:
+            check_values(path)
+        columns = analysis.read(path).columns
+        subset = SUBSET if set(SUBSET) <= set(columns) else columns[:4]
 
         rows = []
         t_scan, traj = best_time(lambda: analysis.read(path), args.repeat)
         n_frames = len(traj)
         rows.append(("index scan (analysis.read)", t_scan))
         t_all, _ = best_time(lambda: read_all(path), args.repeat)
-        rows.append((f"analysis.read, all {len(COLUMNS)} columns (scan incl.)", t_all))
-        t_sub, _ = best_time(lambda: read_all(path, columns=list(SUBSET)), args.repeat)
-        rows.append((f"analysis.read, {len(SUBSET)} columns ({' '.join(SUBSET)})", t_sub))
-        sub_idx = [COLUMNS.index(c) for c in SUBSET]
+        rows.append((f"analysis.read, all {len(columns)} columns (scan incl.)", t_all))
+        t_sub, _ = best_time(lambda: read_all(path, columns=list(subset)), args.repeat)
+        rows.append((f"analysis.read, {len(subset)} columns ({' '.join(subset)})", t_sub))
+        sub_idx = [columns.index(c) for c in subset]
         t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
         rows.append(("pandas.read_csv(engine='c') per frame", t_pd))
         t_pd4, _ = best_time(lambda: pandas_all(path, usecols=sub_idx), args.repeat)
-        rows.append((f"pandas.read_csv, usecols {len(SUBSET)} columns", t_pd4))
+        rows.append((f"pandas.read_csv, usecols {len(subset)} columns", t_pd4))
         t_lt = None
         if not args.no_loadtxt:
             t_lt, _ = best_time(lambda: loadtxt_all(path), 1)
             rows.append(("numpy.loadtxt per frame (1 run)", t_lt))
             t_lt4, _ = best_time(lambda: loadtxt_all(path, usecols=sub_idx), 1)
-            rows.append((f"numpy.loadtxt, usecols {len(SUBSET)} columns (1 run)", t_lt4))
+            rows.append((f"numpy.loadtxt, usecols {len(subset)} columns (1 run)", t_lt4))
 
         print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
               f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
@@ -219,7 +222,7 @@ def main(argv=None) -> int:
             print(f"\nall columns: {t_lt[0] / t_all[0]:.1f}x numpy.loadtxt wall, "
                   f"{t_lt[1] / t_all[1]:.1f}x cpu (target >= 2x); {mb / t_all[0]:.0f} MB/s wall, "
                   f"{mb / t_all[1]:.0f} MB/s cpu (target >= 200)")
-        print(f"{len(SUBSET)} of {len(COLUMNS)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
+        print(f"{len(subset)} of {len(columns)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
               f"all columns (wall), {t_all[1] / t_sub[1]:.2f}x (cpu)")
 
         few = max(2, n_frames // 4)
