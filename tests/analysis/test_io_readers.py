@@ -398,21 +398,36 @@ def test_wrong_count_in_header(tmp_path):
         traj[0]
 
 
-def test_bad_header_fails_at_open(tmp_path):
+def _write(tmp_path, name, data, gz):
+    p = tmp_path / (name + (".gz" if gz else ""))
+    p.write_bytes(gzip.compress(data) if gz else data)
+    return p
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_bad_header_fails_at_open(tmp_path, gz):
     text = open(D.SPHERES, "rb").read()
     k = text.index(b"ITEM: TIMESTEP\n22000")
-    p = tmp_path / "dump.header"
-    p.write_bytes(text[:k] + text[k:].replace(b"22000", b"22x00", 1))
+    p = _write(tmp_path, "dump.header", text[:k] + text[k:].replace(b"22000", b"22x00", 1), gz)
     with pytest.raises(DumpFormatError, match="frame 2.*line 508.*not an integer"):
         analysis.read(p)
 
 
-def test_triclinic_box_is_rejected_clearly(tmp_path):
+@pytest.mark.parametrize("gz", [False, True])
+def test_bad_box_line(tmp_path, gz):
+    text = open(D.SPHERES, "rb").read()
+    k = text.index(b"ITEM: TIMESTEP\n21000")
+    p = _write(tmp_path, "dump.box", text[:k] + text[k:].replace(b"0 0.024", b"0 zz", 1), gz)
+    with pytest.raises(DumpFormatError, match="frame 1, timestep 21000, line 261: box bounds"):
+        analysis.read(p)
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_triclinic_box_is_rejected_clearly(tmp_path, gz):
     text = open(D.SPHERES, "rb").read()
     text = text.replace(b"ITEM: BOX BOUNDS pp pp fm\n0 0.012\n",
                         b"ITEM: BOX BOUNDS xy xz yz pp pp fm\n0 0.012 0.001\n", 1)
-    p = tmp_path / "dump.tri"
-    p.write_bytes(text)
+    p = _write(tmp_path, "dump.tri", text, gz)
     with pytest.raises(DumpFormatError, match="triclinic.*not supported") as err:
         analysis.read(p)
     assert err.value.line == 5 and err.value.frame == 0
