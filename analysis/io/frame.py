@@ -173,6 +173,16 @@ class Frame:
             positions, from ``xu yu zu`` (or ``xsu``...), else ``x + ix * Lx`` from the image
             flags.  Without image flags use :meth:`Trajectory.unwrapped`, which unwraps
             from frame-to-frame minimum-image displacements.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3), float64
+            Positions in the dump's length unit, rows sorted by id.
+
+        Raises
+        ------
+        ValueError
+            When the frame has no usable position (or image) columns.
         """
         lo = self.box[:, 0]
         length = self.lengths
