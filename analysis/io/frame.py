@@ -8,6 +8,8 @@ that a reader has indexed; it parses a frame only when it is asked for.
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
@@ -70,6 +72,18 @@ class DumpFormatError(ValueError):
 
 class TruncatedFrameWarning(UserWarning):
     """The last frame of a dump is incomplete (the run is still writing, or was killed)."""
+
+
+def user_stacklevel() -> int:
+    """``stacklevel`` for :func:`warnings.warn` that points at the first caller outside
+    ``analysis.io`` (call it from the function that warns)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    frame = sys._getframe(1)
+    level = 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == here:
+        frame = frame.f_back
+        level += 1
+    return level
 
 
 def _as_box(box) -> np.ndarray:

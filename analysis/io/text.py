@@ -28,6 +28,7 @@ from analysis.io.frame import (
     DumpFormatError,
     Frame,
     TruncatedFrameWarning,
+    user_stacklevel,
 )
 
 __all__ = ["TextDumpReader", "is_gzip", "sniff_text"]
@@ -449,7 +450,7 @@ class TextDumpReader:
             # perhaps restarted into the next file of a pattern); its complete frames are kept
             warnings.warn(
                 f"{p}: {why}; the truncated frame is skipped ({len(frames)} complete "
-                f"frames are read)", TruncatedFrameWarning, stacklevel=4)
+                f"frames are read)", TruncatedFrameWarning, stacklevel=user_stacklevel())
         if not frames:
             raise DumpFormatError("no complete frame", self.paths[0])
         self._frames = frames

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.io.frame import INT_COLUMNS, DumpFormatError, Frame
+from analysis.io.frame import INT_COLUMNS, DumpFormatError, Frame, user_stacklevel
 
 __all__ = ["MissingBoxWarning", "VTKDumpReader", "timestep_from_name"]
 
@@ -209,7 +209,7 @@ class VTKDumpReader:
             box = _read_box(box_path)
         else:
             warnings.warn(f"{path}: no boundingBox file beside it; using the bounds of the "
-                          f"points as the box", MissingBoxWarning, stacklevel=3)
+                          f"points as the box", MissingBoxWarning, stacklevel=user_stacklevel())
             box = (np.column_stack([points.min(axis=0), points.max(axis=0)]) if len(points)
                    else np.zeros((3, 2)) + [0.0, 1.0])
         return Frame(ts, box, self._periodic, data, source=str(path))

@@ -288,8 +288,9 @@ class TestLocal:
 
 # ------------------------------------------------------------------------- errors, warnings
 def test_truncated_last_frame_is_skipped_with_a_warning():
-    with pytest.warns(TruncatedFrameWarning, match="frame 3 .*timestep 23000"):
+    with pytest.warns(TruncatedFrameWarning, match="frame 3 .*timestep 23000") as record:
         traj = analysis.read(D.SPHERES_TRUNCATED)
+    assert record[0].filename == __file__  # points at the caller of analysis.read
     assert tuple(traj.timesteps) == D.SPHERES_TIMESTEPS[:3]
     full = analysis.read(D.SPHERES)
     for f, g in zip(traj, full, strict=False):
