@@ -219,12 +219,16 @@ def _scan_plain(path, file_index, kind, frame_base):
         if size == 0:
             return frames, "the file is empty"
         with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            # find the first byte with memchr (~15 GB/s; a 14-byte find runs at ~1.5 GB/s)
+            # and check the marker there: "I" starts only ITEM lines in numeric data
             starts = []
-            k = mm.find(MARKER, 0)
+            k = mm.find(b"I", 0)
             while k >= 0:
-                if k == 0 or mm[k - 1] == 0x0A:
+                if mm[k:k + len(MARKER)] == MARKER and (k == 0 or mm[k - 1] == 0x0A):
                     starts.append(k)
-                k = mm.find(MARKER, k + len(MARKER))
+                    k = mm.find(b"I", k + len(MARKER))
+                else:
+                    k = mm.find(b"I", k + 1)
             for j, k in enumerate(starts):
                 end = starts[j + 1] if j + 1 < len(starts) else size
                 p = k
