@@ -8,6 +8,8 @@ that a reader has indexed; it parses a frame only when it is asked for.
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
@@ -70,6 +72,18 @@ class DumpFormatError(ValueError):
 
 class TruncatedFrameWarning(UserWarning):
     """The last frame of a dump is incomplete (the run is still writing, or was killed)."""
+
+
+def user_stacklevel() -> int:
+    """``stacklevel`` for :func:`warnings.warn` that points at the first caller outside
+    ``analysis.io`` (call it from the function that warns)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    frame = sys._getframe(1)
+    level = 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == here:
+        frame = frame.f_back
+        level += 1
+    return level
 
 
 def _as_box(box) -> np.ndarray:
@@ -173,6 +187,16 @@ class Frame:
             positions, from ``xu yu zu`` (or ``xsu``...), else ``x + ix * Lx`` from the image
             flags.  Without image flags use :meth:`Trajectory.unwrapped`, which unwraps
             from frame-to-frame minimum-image displacements.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3), float64
+            Positions in the dump's length unit, rows sorted by id.
+
+        Raises
+        ------
+        ValueError
+            When the frame has no usable position (or image) columns.
         """
         lo = self.box[:, 0]
         length = self.lengths

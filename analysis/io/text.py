@@ -28,6 +28,7 @@ from analysis.io.frame import (
     DumpFormatError,
     Frame,
     TruncatedFrameWarning,
+    user_stacklevel,
 )
 
 __all__ = ["TextDumpReader", "is_gzip", "sniff_text"]
@@ -218,12 +219,16 @@ def _scan_plain(path, file_index, kind, frame_base):
         if size == 0:
             return frames, "the file is empty"
         with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            # find the first byte with memchr (~15 GB/s; a 14-byte find runs at ~1.5 GB/s)
+            # and check the marker there: "I" starts only ITEM lines in numeric data
             starts = []
-            k = mm.find(MARKER, 0)
+            k = mm.find(b"I", 0)
             while k >= 0:
-                if k == 0 or mm[k - 1] == 0x0A:
+                if mm[k:k + len(MARKER)] == MARKER and (k == 0 or mm[k - 1] == 0x0A):
                     starts.append(k)
-                k = mm.find(MARKER, k + len(MARKER))
+                    k = mm.find(b"I", k + len(MARKER))
+                else:
+                    k = mm.find(b"I", k + 1)
             for j, k in enumerate(starts):
                 end = starts[j + 1] if j + 1 < len(starts) else size
                 p = k
@@ -449,7 +454,7 @@ class TextDumpReader:
             # perhaps restarted into the next file of a pattern); its complete frames are kept
             warnings.warn(
                 f"{p}: {why}; the truncated frame is skipped ({len(frames)} complete "
-                f"frames are read)", TruncatedFrameWarning, stacklevel=4)
+                f"frames are read)", TruncatedFrameWarning, stacklevel=user_stacklevel())
         if not frames:
             raise DumpFormatError("no complete frame", self.paths[0])
         self._frames = frames
@@ -497,9 +502,15 @@ class TextDumpReader:
             buf[:size] = np.frombuffer(self._cursor.read(path, fi.data_start, fi.end),
                                        dtype=np.uint8)
         else:
+            view = memoryview(buf)[:size]
+            got = 0
             with open(path, "rb", buffering=0) as fh:
                 fh.seek(fi.data_start)
-                got = fh.readinto(memoryview(buf)[:size])
+                while got < size:
+                    k = fh.readinto(view[got:])
+                    if not k:
+                        break
+                    got += k
             if got != size:
                 raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
                                       path, timestep=fi.timestep)

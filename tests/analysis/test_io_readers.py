@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import analysis
+import analysis.io.local
 from analysis.io import DumpFormatError, TruncatedFrameWarning, UnknownFormatError
 from analysis.io.vtk import MissingBoxWarning
 
@@ -269,7 +270,10 @@ class TestLocal:
             for k, c in enumerate(cols):
                 np.testing.assert_array_equal(f[c], rows[:, k])  # file order, no id column
             ex = np.column_stack([f[f"c_msex[{k}]"] for k in (1, 2, 3)])
+            np.testing.assert_array_equal(analysis.io.local.vector(f, "c_msex"), ex)
             np.testing.assert_allclose(np.linalg.norm(ex, axis=1), 1.0, atol=1e-5)
+        with pytest.raises(KeyError, match="c_nope"):
+            analysis.io.local.vector(traj[0], "c_nope")
 
     def test_local_sorted_by_id_column(self):
         traj = analysis.read(D.RODS_LOCAL, id_column="c_msid", columns=["c_msx[1]"])
@@ -284,8 +288,9 @@ class TestLocal:
 
 # ------------------------------------------------------------------------- errors, warnings
 def test_truncated_last_frame_is_skipped_with_a_warning():
-    with pytest.warns(TruncatedFrameWarning, match="frame 3 .*timestep 23000"):
+    with pytest.warns(TruncatedFrameWarning, match="frame 3 .*timestep 23000") as record:
         traj = analysis.read(D.SPHERES_TRUNCATED)
+    assert record[0].filename == __file__  # points at the caller of analysis.read
     assert tuple(traj.timesteps) == D.SPHERES_TIMESTEPS[:3]
     full = analysis.read(D.SPHERES)
     for f, g in zip(traj, full, strict=False):
@@ -394,21 +399,36 @@ def test_wrong_count_in_header(tmp_path):
         traj[0]
 
 
-def test_bad_header_fails_at_open(tmp_path):
+def _write(tmp_path, name, data, gz):
+    p = tmp_path / (name + (".gz" if gz else ""))
+    p.write_bytes(gzip.compress(data) if gz else data)
+    return p
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_bad_header_fails_at_open(tmp_path, gz):
     text = open(D.SPHERES, "rb").read()
     k = text.index(b"ITEM: TIMESTEP\n22000")
-    p = tmp_path / "dump.header"
-    p.write_bytes(text[:k] + text[k:].replace(b"22000", b"22x00", 1))
+    p = _write(tmp_path, "dump.header", text[:k] + text[k:].replace(b"22000", b"22x00", 1), gz)
     with pytest.raises(DumpFormatError, match="frame 2.*line 508.*not an integer"):
         analysis.read(p)
 
 
-def test_triclinic_box_is_rejected_clearly(tmp_path):
+@pytest.mark.parametrize("gz", [False, True])
+def test_bad_box_line(tmp_path, gz):
+    text = open(D.SPHERES, "rb").read()
+    k = text.index(b"ITEM: TIMESTEP\n21000")
+    p = _write(tmp_path, "dump.box", text[:k] + text[k:].replace(b"0 0.024", b"0 zz", 1), gz)
+    with pytest.raises(DumpFormatError, match="frame 1, timestep 21000, line 261: box bounds"):
+        analysis.read(p)
+
+
+@pytest.mark.parametrize("gz", [False, True])
+def test_triclinic_box_is_rejected_clearly(tmp_path, gz):
     text = open(D.SPHERES, "rb").read()
     text = text.replace(b"ITEM: BOX BOUNDS pp pp fm\n0 0.012\n",
                         b"ITEM: BOX BOUNDS xy xz yz pp pp fm\n0 0.012 0.001\n", 1)
-    p = tmp_path / "dump.tri"
-    p.write_bytes(text)
+    p = _write(tmp_path, "dump.tri", text, gz)
     with pytest.raises(DumpFormatError, match="triclinic.*not supported") as err:
         analysis.read(p)
     assert err.value.line == 5 and err.value.frame == 0
@@ -514,3 +534,16 @@ def test_broken_vtk_names_the_file(tmp_path):
 def test_bad_arguments_name_the_field(kwargs, field):
     with pytest.raises(ValueError, match=field):
         analysis.read(D.SPHERES, **kwargs)
+
+
+def test_bounding_box_found_under_another_naming(tmp_path):
+    box = D.DATA_DIR / "spheres_vtk" / "spheres_boundingBox_20000.vtr"
+    for frame_name, box_name in [("dump20000.vtu", "dump_boundingBox20000.vtr"),
+                                 ("dump.20000.vtu", "dump.boundingBox.20000.vtr")]:
+        d = tmp_path / frame_name
+        d.mkdir()
+        shutil.copy(D.SPHERES_VTU, d / frame_name)
+        shutil.copy(box, d / box_name)
+        (f,) = analysis.read(d / frame_name)
+        assert f.timestep == 20000
+        np.testing.assert_array_equal(f.box, [[0, 0.012], [0, 0.012], [0, 0.024]])
