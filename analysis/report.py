@@ -6,6 +6,7 @@ Files written by :func:`write_report` into the output directory:
 ``profiles.csv``  every normalised profile D(y) or D(r) (long format)
 ``density.csv``  per frame: γ and the packing fraction in the zone centre
 ``density_profiles.csv``  packing fraction across the cell, one column per frame
+``density_height.csv``  packing fraction against height, one column per frame
 ``order.csv``  per frame: γ, S, Θ_av, Θ_mean, rods used (multisphere runs only)
 ``relaxation.csv``  exponential relaxation fits (x0, x∞, γc with errors, ok, reason)
 ``summary.json``  parameters, stationary zone and the γc values
@@ -57,6 +58,7 @@ def write_report(series, out_dir) -> list[Path]:
     save_csv(series.profiles, "profiles.csv")
     save_csv(series.density, "density.csv")
     save_csv(series.density_profiles, "density_profiles.csv")
+    save_csv(series.height_profiles, "density_height.csv")
     save_csv(series.order, "order.csv")
     save_csv(series.relaxation_table, "relaxation.csv")
     y0_s, w_s = series.stationary_zone
@@ -162,7 +164,7 @@ def _plot_density(series, out):
     den = series.density
     prof = series.density_profiles
     c = _coord(series)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.2))
     g = den["gamma [1]"].to_numpy()
     a1.plot(g, den["phi_zone [1]"], "o", ms=3, label="zone centre")
     _fit_curve(a1, series.relaxation["phi_zone [1]"], np.nanmax(g))
@@ -180,6 +182,14 @@ def _plot_density(series, out):
     a2.set_xlabel(f"{c} / d")
     a2.set_ylabel("packing fraction φ")
     a2.legend(fontsize=8)
+    hp = series.height_profiles
+    z0 = hp["z [m]"].iloc[0]
+    for k in pick:
+        col = hp.columns[1 + k]
+        a3.plot(hp[col], (hp["z [m]"] - z0) / d, "-", lw=1, label=col.split("@ ")[1])
+    a3.set_xlabel("packing fraction φ (whole cell)")
+    a3.set_ylabel("height above the bottom / d")
+    a3.legend(fontsize=8)
     fig.tight_layout()
     path = out / "density_vs_gamma.png"
     fig.savefig(path, dpi=110)

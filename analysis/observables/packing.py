@@ -100,7 +100,7 @@ class PackingProfile(Observable):
         return 0.5 * (self.edges[1:] + self.edges[:-1])
 
     def compute(self, pos, radius, box, periodic=None, mol=None, volumes=None,
-                weights=None) -> PackingProfile:
+                weights=None, select=None, area=None) -> PackingProfile:
         """Packing fraction per slab.
 
         Parameters
@@ -118,6 +118,11 @@ class PackingProfile(Observable):
             Known body volume(s), passed to ``sphere_weights``.
         weights : array_like, shape (n,), optional
             Explicit per-sphere volume weights (overrides ``mol``).
+        select : array_like of bool, shape (n,), optional
+            Extra selection of spheres by centre (e.g. ``ρ < R`` in a cylinder), combined
+            with ``region``; give the matching cross-section as ``area``.
+        area : float, optional
+            Cross-section of a bin (length²), overriding the region/box product.
 
         Returns
         -------
@@ -137,15 +142,21 @@ class PackingProfile(Observable):
             w = sphere_weights(mol, pos, radius, box, periodic, volumes)
         else:
             w = np.ones(n)
-        area = 1.0
+        section = 1.0
         keep = np.ones(n, bool)
         for ax in range(3):
             if ax == self.axis:
                 continue
             lo, hi = self.region.get(ax, tuple(box[ax]))
-            area *= hi - lo
+            section *= hi - lo
             if ax in self.region:
                 keep &= (pos[:, ax] >= lo) & (pos[:, ax] < hi)
+        if select is not None:
+            keep &= as_array(select, "select", (n,), dtype=bool)
+        if area is not None:
+            if not area > 0:
+                raise ValueError(f"area must be > 0, got {area}")
+            section = float(area)
         c, r, w = pos[keep, self.axis], radius[keep], w[keep]
         shifts = [0.0]
         if periodic[self.axis]:
@@ -157,7 +168,7 @@ class PackingProfile(Observable):
             for sh in shifts:
                 below = cap_volume_below(self.edges[None, :], cc + sh, rr)
                 solid += (ww * np.diff(below, axis=1)).sum(axis=0)
-        volume = np.diff(self.edges) * area
+        volume = np.diff(self.edges) * section
         self._set(phi=solid / volume, solid=solid, volume=volume, n=int(keep.sum()))
         return self
 

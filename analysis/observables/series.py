@@ -9,7 +9,8 @@
 3. accumulates the strain γ with :func:`cumulative_strain` (zone strain of the cumulative
    displacement profile); a pair is placed at the strain of its midpoint;
 4. per frame: the packing fraction profile across the cell in ``density_z`` and its value in
-   the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4);
+   the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4),
+   and the packing fraction against height over the whole cell (bins d/2);
    for multisphere grains the rod axes, and S, Θ_av of the rods whose centre lies in the zone
    centre region and in ``density_z``;
 5. fits the exponential relaxation of w, density, S and Θ_av against γ.
@@ -315,6 +316,10 @@ class ShearSeries(Observable):
         else:
             self._packing = RadialPackingProfile(self.fine_edges, centre=self.axis_xy,
                                                  z_range=self.density_z)
+        top = float(np.max(pos[:, 2] + rad)) + d
+        nz = max(2, int(np.ceil((top - self.z_bottom) / (0.5 * d))))
+        self.z_edges = np.linspace(self.z_bottom, self.z_bottom + nz * 0.5 * d, nz + 1)
+        self._height = PackingProfile(self.z_edges, axis="z")
         self.mol_column = next((c for c in ("mol", "id_multisphere")
                                 if frame_column(frame, c) is not None), None)
 
@@ -350,7 +355,15 @@ class ShearSeries(Observable):
         rad = frame["radius"]
         mol = frame[self.mol_column] if self.mol_column else None
         phi = self._packing.compute(pos, rad, frame.box, frame.periodic, mol=mol).phi.copy()
-        row = {"timestep": frame.timestep, "phi_profile": phi, "rods": None}
+        if self.params.geometry == "straight":
+            height = self._height.compute(pos, rad, frame.box, frame.periodic, mol=mol)
+        else:
+            reach = self.edges[-1]
+            inside = np.hypot(pos[:, 0] - self.axis_xy[0], pos[:, 1] - self.axis_xy[1]) < reach
+            height = self._height.compute(pos, rad, frame.box, frame.periodic, mol=mol,
+                                          select=inside, area=np.pi * reach**2)
+        row = {"timestep": frame.timestep, "phi_profile": phi, "phi_height": height.phi.copy(),
+               "rods": None}
         if self._local is not None:
             traj, index, names = self._local
             if frame.timestep not in index:
@@ -423,6 +436,10 @@ class ShearSeries(Observable):
         density_profiles = pd.DataFrame(phi_prof.T, columns=[
             f"phi [1] @ gamma={g:.4g}" for g in gamma_frames])
         density_profiles.insert(0, f"{coord} [m]", fine)
+        height_profiles = pd.DataFrame(
+            np.array([r["phi_height"] for r in frame_rows]).T,
+            columns=[f"phi [1] @ gamma={g:.4g}" for g in gamma_frames])
+        height_profiles.insert(0, "z [m]", 0.5 * (self.z_edges[1:] + self.z_edges[:-1]))
         order = None
         if any(r["rods"] is not None for r in frame_rows):
             rows = []
@@ -438,7 +455,8 @@ class ShearSeries(Observable):
             relax["theta_av [deg]"] = fit_relaxation(order["gamma [1]"],
                                                      order["theta_av [deg]"])
         self._set(widths=widths, profiles=profile_table, density=density,
-                  density_profiles=density_profiles, order=order, relax=relax,
+                  density_profiles=density_profiles, height_profiles=height_profiles,
+                  order=order, relax=relax,
                   stationary=(y0_s, w_s), stationary_fit=stat_fit, gamma=gamma_frames,
                   n_frames=len(frame_rows))
 
@@ -486,6 +504,12 @@ class ShearSeries(Observable):
     def density_profiles(self) -> pd.DataFrame:
         """Packing fraction profile across the cell (fine bins), one column per frame."""
         return self._get("density_profiles")
+
+    @property
+    def height_profiles(self) -> pd.DataFrame:
+        """Packing fraction against height (bins d/2 from the bottom) over the whole cell
+        (straight) or the disk of radius ``r_max`` (cylinder), one column per frame."""
+        return self._get("height_profiles")
 
     @property
     def order(self) -> pd.DataFrame | None:

@@ -237,6 +237,12 @@ def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     assert np.all(np.abs(first["D [1]"] - expect) < 4 * first["D_err [1]"] + 0.02)
     phi = series.density["phi_zone [1]"]
     assert np.all((phi > 0.3) & (phi < 0.7))
+    # height profile over the disk r < r_max: 6000 spheres spread over 0.5 d < z < 5 d
+    hp = series.height_profiles
+    bulk = hp[(hp["z [m]"] > 1.5 * D) & (hp["z [m]"] < 4 * D)].iloc[:, 1:].to_numpy()
+    r_max = series.edges[-1]
+    expect = 6000 * np.pi / 6 * D**3 / (np.pi * r_max**2 * 4.5 * D)
+    assert np.mean(bulk) == pytest.approx(expect, rel=0.03)
 
 
 def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys):

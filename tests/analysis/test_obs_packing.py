@@ -127,3 +127,22 @@ def test_errors_and_not_computed():
         prof.compute(np.zeros((2, 3)), -1.0, np.array([[0, 1]] * 3))
     with pytest.raises(ValueError, match="box"):
         prof.compute(np.zeros((2, 3)), 0.1, np.zeros((3, 3)))
+
+
+def test_select_and_area_define_a_custom_cross_section():
+    # simple cubic lattice cut to a disk of radius 4.6 a about the centre: the height
+    # profile over that disk, with the disk's spheres and the disk area
+    pos = _lattice([[0.5, 0.5, 0.5]], (10, 10, 6)).astype(float)
+    box = np.array([[0, 10], [0, 10], [0, 6]], float)
+    rho = np.hypot(pos[:, 0] - 5, pos[:, 1] - 5)
+    inside = rho < 4.6
+    edges = np.arange(0, 6.5, 1.0)
+    prof = PackingProfile(edges, axis="z").compute(pos, 0.5, box, select=inside,
+                                                   area=inside.sum() / 6)
+    np.testing.assert_allclose(prof.phi, np.pi / 6, rtol=1e-12)
+    same = PackingProfile(edges, axis="z").compute(pos, 0.5, box, select=np.ones(600, bool),
+                                                   area=100.0)
+    np.testing.assert_allclose(same.phi, PackingProfile(edges, axis="z").compute(
+        pos, 0.5, box).phi)
+    with pytest.raises(ValueError, match="area"):
+        PackingProfile(edges, axis="z").compute(pos, 0.5, box, area=0.0)
