@@ -120,6 +120,65 @@ def body_volume(centres, radii, n_samples=2**17, seed=0, line_tol=1e-2):
     return float(np.prod(hi - lo) * inside.mean())
 
 
+#: Relative rounding of a body's sorted pair distances and radii in the shape key; dump
+#: positions carry ~6 significant digits, and the volume changes far less than this.
+SHAPE_DECIMALS = 3
+_VOLUME_CACHE: dict = {}
+
+
+def _body_volumes(inverse, nb, pos, radius, line_tol=1e-2) -> np.ndarray:
+    """Union volume of every body, vectorised per sphere count.
+
+    Chains of equal spheres (every centre within ``line_tol`` radii of the best line) get
+    the exact :func:`chain_volume`, body by body; other shapes are computed once per
+    distinct shape (sorted radii and pair distances in units of the largest radius, rounded
+    to :data:`SHAPE_DECIMALS`) by :func:`body_volume`, cached across calls.
+    """
+    order = np.argsort(inverse, kind="stable")
+    count = np.bincount(inverse, minlength=nb)
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    vb = np.empty(nb)
+    for k in np.unique(count):
+        sel = np.flatnonzero(count == k)
+        idx = order[start[sel][:, None] + np.arange(k)[None, :]]  # (nbk, k) sphere indices
+        c, r = pos[idx], radius[idx]
+        rmax = r.max(axis=1)
+        if k == 1:
+            vb[sel] = 4.0 / 3.0 * np.pi * r[:, 0] ** 3
+            continue
+        rel = c - c.mean(axis=1, keepdims=True)
+        _, _, vt = np.linalg.svd(rel, full_matrices=False)
+        t = np.einsum("bkj,bj->bk", rel, vt[:, 0])
+        off = np.linalg.norm(rel - t[:, :, None] * vt[:, 0][:, None, :], axis=-1).max(axis=1)
+        chain = (np.ptp(r, axis=1) <= 1e-6 * rmax) & (off <= line_tol * rmax)
+        if chain.any():
+            g = np.diff(np.sort(t[chain], axis=1), axis=1)
+            rc = rmax[chain][:, None]
+            seg = np.where(g < 2 * rc, np.pi * (rc * rc * g - g**3 / 12.0),
+                           4.0 / 3.0 * np.pi * rc**3)
+            vb[sel[chain]] = 4.0 / 3.0 * np.pi * rc[:, 0] ** 3 + seg.sum(axis=1)
+        other = np.flatnonzero(~chain)
+        if other.size == 0:
+            continue
+        c, r, rm = c[other], r[other], rmax[other][:, None]
+        iu = np.triu_indices(k, 1)
+        dist = np.linalg.norm(c[:, :, None] - c[:, None, :], axis=-1)[:, iu[0], iu[1]]
+        # the shape in units of the largest radius; the volume scales with rmax³
+        key = np.column_stack([np.round(np.sort(r, axis=1) / rm, SHAPE_DECIMALS),
+                               np.round(np.sort(dist, axis=1) / rm, SHAPE_DECIMALS)])
+        uniq, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        unit_vols = np.empty(len(uniq))
+        for u, (row, j) in enumerate(zip(uniq, first, strict=True)):
+            tkey = (int(k), *row.tolist())
+            if tkey not in _VOLUME_CACHE:
+                if len(_VOLUME_CACHE) > 4096:
+                    _VOLUME_CACHE.clear()
+                _VOLUME_CACHE[tkey] = body_volume(c[j] / rm[j], r[j] / rm[j], line_tol=0)
+            unit_vols[u] = _VOLUME_CACHE[tkey]
+        vb[sel[other]] = unit_vols[inv.ravel()] * rm[:, 0] ** 3
+    return vb
+
+
 def sphere_weights(mol, pos, radius, box=None, periodic=None, volumes=None):
     """Per-sphere volume weights that make a body's spheres add up to its true volume.
 
@@ -149,18 +208,7 @@ def sphere_weights(mol, pos, radius, box=None, periodic=None, volumes=None):
     sphere_vol = 4.0 / 3.0 * np.pi * radius**3
     total = np.bincount(inverse, sphere_vol, minlength=bodies.size)
     if volumes is None:
-        vb = np.empty(bodies.size)
-        order = np.argsort(inverse, kind="stable")
-        splits = np.split(order, np.cumsum(np.bincount(inverse, minlength=bodies.size))[:-1])
-        cache: dict = {}
-        for b, idx in enumerate(splits):
-            c, r = unwrapped[idx], radius[idx]
-            dist = np.sort(np.linalg.norm(c[:, None] - c[None], axis=-1).ravel())
-            key = (idx.size, tuple(np.round(np.sort(r) / r.max(), 6)),
-                   tuple(np.round(dist / r.max(), 6)), round(float(r.max()), 12))
-            if key not in cache:
-                cache[key] = body_volume(c, r)
-            vb[b] = cache[key]
+        vb = _body_volumes(inverse, bodies.size, unwrapped, radius)
     elif np.ndim(volumes) == 0 and not isinstance(volumes, dict):
         vb = np.full(bodies.size, float(volumes))
     else:

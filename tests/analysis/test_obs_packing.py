@@ -146,3 +146,27 @@ def test_select_and_area_define_a_custom_cross_section():
         pos, 0.5, box).phi)
     with pytest.raises(ValueError, match="area"):
         PackingProfile(edges, axis="z").compute(pos, 0.5, box, area=0.0)
+
+
+def test_body_volumes_vectorised_against_one_by_one():
+    rng = np.random.default_rng(3)
+    pos, mol, rad, expect = [], [], [], []
+    body = 0
+    for k in (1, 2, 3, 4):
+        for shape in ("chain", "bent", "mixed"):
+            body += 1
+            r = np.full(k, 0.5) if shape != "mixed" else rng.uniform(0.3, 0.6, k)
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            c = np.arange(k)[:, None] * 0.4 * axis + rng.uniform(0, 5, 3)
+            if shape == "bent" and k > 2:
+                c[1] += 0.2 * np.cross(axis, [0, 0, 1])
+            pos.append(c)
+            mol += [body] * k
+            rad.append(r)
+            expect.append(body_volume(c, r) / np.sum(4 / 3 * np.pi * r**3))
+    pos, rad = np.concatenate(pos), np.concatenate(rad)
+    w = sphere_weights(np.array(mol), pos, rad)
+    got = [w[np.array(mol) == b][0] for b in range(1, body + 1)]
+    # chains exactly; other shapes via the shape cache (key rounded to 1e-3 radii)
+    np.testing.assert_allclose(got, expect, rtol=3e-3)
