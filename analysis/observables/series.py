@@ -20,6 +20,7 @@ Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
 
 from __future__ import annotations
 
+import logging
 import math
 import warnings
 from collections.abc import Callable, Iterable
@@ -44,6 +45,8 @@ from analysis.observables.profiles import (
     frame_column,
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
 
@@ -257,17 +260,26 @@ class ShearSeries(Observable):
         if local is not None:
             self._local = (local, {int(t): i for i, t in enumerate(local.timesteps)},
                            dict(local_names or {}))
-        it = iter(progress(frames) if progress else frames)
-        first = next(it)
-        self._setup(first)
-        prev = first
-        frame_rows = [self._frame_observables(first)]
-        pair_rows, increments = [], []
-        profiles: dict[str, list] = {name: [] for name in self._layers}
-        for frame in it:
-            pair_rows.append(self._pair(prev, frame, profiles, increments))
+        prev = None
+        frame_rows, pair_rows, increments = [], [], []
+        profiles: dict[str, list] = {}
+        skipped = 0
+        for frame in progress(frames) if progress else frames:
+            if frame.n == 0:  # e.g. before insertion: nothing to analyse
+                skipped += 1
+                continue
+            if prev is None:
+                self._setup(frame)
+                profiles = {name: [] for name in self._layers}
+            else:
+                pair_rows.append(self._pair(prev, frame, profiles, increments))
             frame_rows.append(self._frame_observables(frame))
             prev = frame
+        if skipped:
+            logger.warning("skipped %d frame(s) without particles", skipped)
+        if len(frame_rows) < 2:
+            raise ValueError(f"need at least 2 frames with particles, got {len(frame_rows)} "
+                             f"of {n_frames}")
         self._conclude(pair_rows, frame_rows, profiles, increments)
         return self
 

@@ -133,3 +133,16 @@ def test_analyze_rod_axes_from_the_dump_local_match_the_spheres(tmp_path):
     np.testing.assert_allclose(local["theta_av [deg]"], spheres["theta_av [deg]"], atol=0.05)
     assert main(["analyze", df.RODS, "-o", str(tmp_path / "x"), "--local", df.RODS_LOCAL,
                  "--local-names", "axis=c_msex", *common]) == 1
+
+
+def test_series_on_a_dump_with_insertion_skips_empty_frames(caplog):
+    from analysis.observables.series import CellParams, ShearSeries
+
+    params = CellParams("straight", d=2e-3, timestep=DT, slider_speed=0.1,
+                        stationary_zone=(0.006, 0.002), density_z=(0, 10))
+    series = ShearSeries(params).compute(analysis.read(df.INSERT))
+    assert "skipped 1 frame" in caplog.text
+    n_frames = sum(1 for c in df.INSERT_COUNTS if c)
+    assert len(series.density) == n_frames and len(series.widths) == n_frames - 1
+    # grains are matched by id across the changing counts
+    np.testing.assert_array_equal(series.widths["surface: n"] > 0, True)

@@ -284,3 +284,15 @@ def test_bad_inputs_are_value_errors():
         prof.compute(ids, np.zeros((3, 3)), ids, np.zeros((3, 3)), 1.0, periodic=PERIODIC)
     with pytest.raises(ValueError, match="edges"):
         StraightProfile([1.0, 0.0], layer="all")
+
+
+def test_fit_zone_flags_a_zone_outside_the_profile():
+    from analysis.observables import fit_zone
+
+    y = np.linspace(-10, 10, 21)
+    inside = fit_zone(y, erf_profile(y, 2.0, 1.5))
+    assert inside.ok and inside.w == pytest.approx(1.5, rel=1e-6)
+    falling = fit_zone(y, 1 - erf_profile(y, 2.0, 1.5))
+    assert falling.ok and falling.y0 == pytest.approx(2.0, rel=1e-6)
+    outside = fit_zone(y, erf_profile(y, 14.0, 2.0) + 0.3 * (y > 9))
+    assert not outside.ok and "outside" in outside.reason
