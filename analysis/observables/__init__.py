@@ -34,14 +34,18 @@ from analysis.observables.profiles import (
     surface_height,
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation, relaxation
+from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries, flatten_run_json
 
 __all__ = [
+    "RUN_JSON_KEYS",
+    "CellParams",
     "CylinderProfile",
     "Nematic",
     "NotComputedError",
     "PackingProfile",
     "RadialPackingProfile",
     "RelaxFit",
+    "ShearSeries",
     "StraightProfile",
     "axes_from_inertia",
     "axes_from_local_frame",
@@ -54,6 +58,7 @@ __all__ = [
     "cylinder_tangent",
     "fit_relaxation",
     "fit_zone",
+    "flatten_run_json",
     "group_bodies",
     "match_displacements",
     "relaxation",
