@@ -1,11 +1,14 @@
 """Readers for LIGGGHTS text dumps: ``dump custom`` (``ITEM: ATOMS``) and ``dump local``
 (``ITEM: ENTRIES``), plain or gzip, one file with many frames or one file per frame.
 
-The reader scans each file once, in large chunks, for the ``ITEM: TIMESTEP`` lines: it records
-each frame's byte offset, line number and header (timestep, count, box, boundary flags,
-columns) without touching the data lines beyond counting their newlines.  A frame is parsed
-only when it is accessed, by the numba tokenizer of :mod:`analysis.io._tokenize` (which skips
-unrequested columns), with a general slow path for what the tokenizer does not handle.
+The reader scans each file once for the ``ITEM: TIMESTEP`` lines and records each frame's byte
+offset and header (timestep, count, box, boundary flags, columns) without parsing the data
+lines: plain files are memory-mapped and searched with ``mmap.find`` (about 1.5 GB/s; line
+numbers are counted only when an error message needs one, and the data lines only for the
+last frame, to detect truncation); gzip files are decompressed once, in chunks.  A frame is
+parsed only when it is accessed, by the numba tokenizer of :mod:`analysis.io._tokenize`
+(which skips unrequested columns), with a general slow path (``float()`` per field) for what
+the tokenizer does not handle, which also locates errors to the line.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from analysis.io.frame import (
     DumpFormatError,
     Frame,
     TruncatedFrameWarning,
+    user_stacklevel,
 )
 
 __all__ = ["TextDumpReader", "is_gzip", "sniff_text"]
@@ -215,12 +219,16 @@ def _scan_plain(path, file_index, kind, frame_base):
         if size == 0:
             return frames, "the file is empty"
         with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+            # find the first byte with memchr (~15 GB/s; a 14-byte find runs at ~1.5 GB/s)
+            # and check the marker there: "I" starts only ITEM lines in numeric data
             starts = []
-            k = mm.find(MARKER, 0)
+            k = mm.find(b"I", 0)
             while k >= 0:
-                if k == 0 or mm[k - 1] == 0x0A:
+                if mm[k:k + len(MARKER)] == MARKER and (k == 0 or mm[k - 1] == 0x0A):
                     starts.append(k)
-                k = mm.find(MARKER, k + len(MARKER))
+                    k = mm.find(b"I", k + len(MARKER))
+                else:
+                    k = mm.find(b"I", k + 1)
             for j, k in enumerate(starts):
                 end = starts[j + 1] if j + 1 < len(starts) else size
                 p = k
@@ -441,17 +449,12 @@ class TextDumpReader:
                 truncated.append((i, p, tr))
         if len(self.paths) > 1:
             frames.sort(key=lambda f: f.timestep)
-        last_ts = max((f.timestep for f in frames), default=None)
         for _, p, why in truncated:
-            if len(self.paths) > 1:
-                ts = _first_timestep(p)
-                if last_ts is not None and ts is not None and ts <= last_ts:
-                    raise DumpFormatError(
-                        f"truncated ({why}) but it is not the last file by timestep", p,
-                        timestep=ts)
+            # the last frame of this file is incomplete: a run still writing, or killed (and
+            # perhaps restarted into the next file of a pattern); its complete frames are kept
             warnings.warn(
-                f"{p}: {why}; the truncated frame is skipped, {len(frames)} complete "
-                f"frames are read", TruncatedFrameWarning, stacklevel=4)
+                f"{p}: {why}; the truncated frame is skipped ({len(frames)} complete "
+                f"frames are read)", TruncatedFrameWarning, stacklevel=user_stacklevel())
         if not frames:
             raise DumpFormatError("no complete frame", self.paths[0])
         self._frames = frames
@@ -464,8 +467,6 @@ class TextDumpReader:
                 f"columns: {', '.join(self.columns)}")
         self.requested = None if columns is None else tuple(columns)
         if self.requested is not None:
-            if isinstance(columns, str):
-                raise ValueError("columns must be a sequence of column names, not a string")
             missing = [c for c in self.requested
                        if c not in self.columns and SCALED.get(c) not in self.columns]
             if missing:
@@ -501,9 +502,15 @@ class TextDumpReader:
             buf[:size] = np.frombuffer(self._cursor.read(path, fi.data_start, fi.end),
                                        dtype=np.uint8)
         else:
+            view = memoryview(buf)[:size]
+            got = 0
             with open(path, "rb", buffering=0) as fh:
                 fh.seek(fi.data_start)
-                got = fh.readinto(memoryview(buf)[:size])
+                while got < size:
+                    k = fh.readinto(view[got:])
+                    if not k:
+                        break
+                    got += k
             if got != size:
                 raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
                                       path, timestep=fi.timestep)
@@ -626,22 +633,17 @@ def id_order(ids: np.ndarray) -> np.ndarray | None:
     return np.argsort(ids, kind="stable")
 
 
-def _first_timestep(path) -> int | None:
-    """Timestep on the second line of a (possibly truncated) dump, or None."""
-    try:
-        with _open(path) as fh:
-            fh.readline()
-            return int(fh.readline())
-    except (ValueError, OSError, EOFError):
-        return None
-
-
 def _slow_parse(raw: bytes, fi: FrameIndex, colmap, nout, fail, data_line):
     """General parser (``float()`` per token) that also locates errors by line."""
     out = np.empty((nout, fi.n), dtype=np.float64)
     lines = raw.split(b"\n")
     ncols = len(fi.columns)
     want = [(j, int(k)) for j, k in enumerate(colmap) if k >= 0]
+    n_lines = raw.count(b"\n") + (1 if raw and not raw.endswith(b"\n") else 0)
+    while n_lines and not lines[n_lines - 1].strip():
+        n_lines -= 1  # trailing blank lines
+    if n_lines < fi.n:
+        raise fail(f"{n_lines} data lines, the header announces {fi.n}", data_line + n_lines)
     for r in range(fi.n):
         if r >= len(lines):
             raise fail(f"{r} data lines, the header announces {fi.n}", data_line + r)

@@ -20,13 +20,14 @@ POLYDATA nor ``.vtp``/``.vtr``, so those go through pyvista (VTK's own readers).
 
 from __future__ import annotations
 
+import glob
 import re
 import warnings
 from pathlib import Path
 
 import numpy as np
 
-from analysis.io.frame import INT_COLUMNS, DumpFormatError, Frame
+from analysis.io.frame import INT_COLUMNS, DumpFormatError, Frame, user_stacklevel
 
 __all__ = ["MissingBoxWarning", "VTKDumpReader", "timestep_from_name"]
 
@@ -50,8 +51,7 @@ class MissingBoxWarning(UserWarning):
 
 def timestep_from_name(path) -> int:
     """The timestep LIGGGHTS put in place of ``*``: the last integer in the file name."""
-    stem = Path(path).name.split(".")[0]
-    m = _TS_RE.search(stem)
+    m = _TS_RE.search(Path(path).stem)
     if m is None:
         raise DumpFormatError("no timestep (integer) in the file name of a VTK dump", path)
     return int(m.group(1))
@@ -69,6 +69,12 @@ def _box_file(path: Path, timestep: int) -> Path | None:
             p = path.with_name(stem + ext)
             if p.is_file():
                 return p
+    # any other placement of "boundingBox" around the same prefix and timestep
+    base = prefix.rstrip("_")
+    for p in sorted(path.parent.glob(f"{glob.escape(base)}*boundingBox*{ts}.*")):
+        m = _TS_RE.search(p.stem)
+        if p.suffix.lower() in (".vtk", ".vtr", ".vtu") and m and int(m.group(1)) == timestep:
+            return p
     return None
 
 
@@ -203,7 +209,7 @@ class VTKDumpReader:
             box = _read_box(box_path)
         else:
             warnings.warn(f"{path}: no boundingBox file beside it; using the bounds of the "
-                          f"points as the box", MissingBoxWarning, stacklevel=3)
+                          f"points as the box", MissingBoxWarning, stacklevel=user_stacklevel())
             box = (np.column_stack([points.min(axis=0), points.max(axis=0)]) if len(points)
                    else np.zeros((3, 2)) + [0.0, 1.0])
         return Frame(ts, box, self._periodic, data, source=str(path))
