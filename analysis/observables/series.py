@@ -9,7 +9,8 @@
 3. accumulates the strain γ with :func:`cumulative_strain` (zone strain of the cumulative
    displacement profile); a pair is placed at the strain of its midpoint;
 4. per frame: the packing fraction profile across the cell in ``density_z`` and its value in
-   the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4);
+   the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4),
+   and the packing fraction against height over the whole cell (bins d/2);
    for multisphere grains the rod axes, and S, Θ_av of the rods whose centre lies in the zone
    centre region and in ``density_z``;
 5. fits the exponential relaxation of w, density, S and Θ_av against γ.
@@ -19,6 +20,7 @@ Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
 
 from __future__ import annotations
 
+import logging
 import math
 import warnings
 from collections.abc import Callable, Iterable
@@ -43,6 +45,8 @@ from analysis.observables.profiles import (
     frame_column,
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
 
@@ -256,17 +260,26 @@ class ShearSeries(Observable):
         if local is not None:
             self._local = (local, {int(t): i for i, t in enumerate(local.timesteps)},
                            dict(local_names or {}))
-        it = iter(progress(frames) if progress else frames)
-        first = next(it)
-        self._setup(first)
-        prev = first
-        frame_rows = [self._frame_observables(first)]
-        pair_rows, increments = [], []
-        profiles: dict[str, list] = {name: [] for name in self._layers}
-        for frame in it:
-            pair_rows.append(self._pair(prev, frame, profiles, increments))
+        prev = None
+        frame_rows, pair_rows, increments = [], [], []
+        profiles: dict[str, list] = {}
+        skipped = 0
+        for frame in progress(frames) if progress else frames:
+            if frame.n == 0:  # e.g. before insertion: nothing to analyse
+                skipped += 1
+                continue
+            if prev is None:
+                self._setup(frame)
+                profiles = {name: [] for name in self._layers}
+            else:
+                pair_rows.append(self._pair(prev, frame, profiles, increments))
             frame_rows.append(self._frame_observables(frame))
             prev = frame
+        if skipped:
+            logger.warning("skipped %d frame(s) without particles", skipped)
+        if len(frame_rows) < 2:
+            raise ValueError(f"need at least 2 frames with particles, got {len(frame_rows)} "
+                             f"of {n_frames}")
         self._conclude(pair_rows, frame_rows, profiles, increments)
         return self
 
@@ -315,6 +328,10 @@ class ShearSeries(Observable):
         else:
             self._packing = RadialPackingProfile(self.fine_edges, centre=self.axis_xy,
                                                  z_range=self.density_z)
+        top = float(np.max(pos[:, 2] + rad)) + d
+        nz = max(2, int(np.ceil((top - self.z_bottom) / (0.5 * d))))
+        self.z_edges = np.linspace(self.z_bottom, self.z_bottom + nz * 0.5 * d, nz + 1)
+        self._height = PackingProfile(self.z_edges, axis="z")
         self.mol_column = next((c for c in ("mol", "id_multisphere")
                                 if frame_column(frame, c) is not None), None)
 
@@ -350,7 +367,15 @@ class ShearSeries(Observable):
         rad = frame["radius"]
         mol = frame[self.mol_column] if self.mol_column else None
         phi = self._packing.compute(pos, rad, frame.box, frame.periodic, mol=mol).phi.copy()
-        row = {"timestep": frame.timestep, "phi_profile": phi, "rods": None}
+        if self.params.geometry == "straight":
+            height = self._height.compute(pos, rad, frame.box, frame.periodic, mol=mol)
+        else:
+            reach = self.edges[-1]
+            inside = np.hypot(pos[:, 0] - self.axis_xy[0], pos[:, 1] - self.axis_xy[1]) < reach
+            height = self._height.compute(pos, rad, frame.box, frame.periodic, mol=mol,
+                                          select=inside, area=np.pi * reach**2)
+        row = {"timestep": frame.timestep, "phi_profile": phi, "phi_height": height.phi.copy(),
+               "rods": None}
         if self._local is not None:
             traj, index, names = self._local
             if frame.timestep not in index:
@@ -423,6 +448,10 @@ class ShearSeries(Observable):
         density_profiles = pd.DataFrame(phi_prof.T, columns=[
             f"phi [1] @ gamma={g:.4g}" for g in gamma_frames])
         density_profiles.insert(0, f"{coord} [m]", fine)
+        height_profiles = pd.DataFrame(
+            np.array([r["phi_height"] for r in frame_rows]).T,
+            columns=[f"phi [1] @ gamma={g:.4g}" for g in gamma_frames])
+        height_profiles.insert(0, "z [m]", 0.5 * (self.z_edges[1:] + self.z_edges[:-1]))
         order = None
         if any(r["rods"] is not None for r in frame_rows):
             rows = []
@@ -438,7 +467,8 @@ class ShearSeries(Observable):
             relax["theta_av [deg]"] = fit_relaxation(order["gamma [1]"],
                                                      order["theta_av [deg]"])
         self._set(widths=widths, profiles=profile_table, density=density,
-                  density_profiles=density_profiles, order=order, relax=relax,
+                  density_profiles=density_profiles, height_profiles=height_profiles,
+                  order=order, relax=relax,
                   stationary=(y0_s, w_s), stationary_fit=stat_fit, gamma=gamma_frames,
                   n_frames=len(frame_rows))
 
@@ -486,6 +516,12 @@ class ShearSeries(Observable):
     def density_profiles(self) -> pd.DataFrame:
         """Packing fraction profile across the cell (fine bins), one column per frame."""
         return self._get("density_profiles")
+
+    @property
+    def height_profiles(self) -> pd.DataFrame:
+        """Packing fraction against height (bins d/2 from the bottom) over the whole cell
+        (straight) or the disk of radius ``r_max`` (cylinder), one column per frame."""
+        return self._get("height_profiles")
 
     @property
     def order(self) -> pd.DataFrame | None:
