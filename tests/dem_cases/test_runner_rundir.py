@@ -1,0 +1,88 @@
+"""Run directory bookkeeping: frames, restarts, run.json, packing cache (no LIGGGHTS)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from dem_cases.rundir import PackingCache, RunDir, frame_steps, read_run_json
+
+
+def touch(p, text="x"):
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(text)
+
+
+def test_frames_are_found_by_kind_and_sorted_numerically(tmp_path):
+    for s in (0, 4673, 9346, 14019):
+        touch(tmp_path / "dumps" / f"shear_surface.{s}.txt")
+    touch(tmp_path / "dumps" / "settle_insert.1.txt")
+    touch(tmp_path / "dumps" / "notes.txt")
+    touch(tmp_path / "dumps" / "shear_surface.12.txt.tmp")
+    assert frame_steps(tmp_path / "dumps") == {"settle_insert": [1],
+                                                "shear_surface": [0, 4673, 9346, 14019]}
+    assert frame_steps(tmp_path / "missing") == {}
+
+
+def test_remove_frames_after_a_restart_step_only_for_the_stage(tmp_path):
+    rd = RunDir(tmp_path).create()
+    for s in (0, 100, 200, 300):
+        touch(rd.frame_path("shear_grains", s))
+        touch(rd.frame_path("reverse_grains", s + 300))
+    removed = rd.remove_frames(after=150, prefix="shear_")
+    assert sorted(p.name for p in removed) == ["shear_grains.200.txt", "shear_grains.300.txt"]
+    assert rd.frames() == {"reverse_grains": [300, 400, 500, 600], "shear_grains": [0, 100]}
+
+
+def test_periodic_restarts_and_their_removal(tmp_path):
+    rd = RunDir(tmp_path).create()
+    for s in (5000, 10000, 15000):
+        touch(rd.restart / f"restart.{s}.bin")
+    touch(rd.restart / "settled.restart")
+    assert [s for s, _ in rd.periodic_restarts()] == [5000, 10000, 15000]
+    rd.remove_restarts(after=5000, before=12000)
+    assert [s for s, _ in rd.periodic_restarts()] == [5000, 15000]
+    assert rd.settled_restart.is_file()
+
+
+def test_run_json_is_written_whole_and_read_back(tmp_path):
+    rd = RunDir(tmp_path)
+    rd.save({"status": "running", "stages": {}})
+    st = read_run_json(tmp_path)
+    assert st["status"] == "running" and st["schema"] == 1 and "updated" in st
+    assert not list(tmp_path.glob(".run.json.*"))  # no temporary left behind
+    (tmp_path / "run.json").write_text("{broken")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        read_run_json(tmp_path)
+
+
+def test_clean_outputs_keeps_the_case_and_nothing_else(tmp_path):
+    rd = RunDir(tmp_path).create()
+    for name in ("log.shear", "screen.shear", "stdout.shear", "in.shear.liggghts", "run.json",
+                 "case.toml"):
+        touch(tmp_path / name)
+    touch(rd.frame_path("shear_grains", 0))
+    touch(rd.restart / "restart.10.bin")
+    rd.clean_outputs()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml", "dumps", "restart"]
+    assert rd.frames() == {} and rd.periodic_restarts() == []
+
+
+def test_packing_cache_round_trip(tmp_path):
+    cache = PackingCache(tmp_path / "cache")
+    assert cache.get("abc123") is None
+    src = tmp_path / "settled.restart"
+    src.write_bytes(b"\x00\x01restart")
+    log = tmp_path / "log.settle"
+    log.write_text("SETTLED")
+    cache.put("abc123", src, {"atoms": 641}, extra_files=[log])
+    hit = cache.get("abc123")
+    assert hit is not None and hit.read_bytes() == src.read_bytes()
+    assert cache.meta("abc123")["atoms"] == 641
+    assert json.loads((tmp_path / "cache" / "abc123" / "meta.json").read_text())["stored"]
+    assert (tmp_path / "cache" / "abc123" / "log.settle").read_text() == "SETTLED"
+    dest = cache.copy_to("abc123", tmp_path / "run" / "restart" / "settled.restart")
+    assert dest.read_bytes() == src.read_bytes() and not dest.is_symlink()
+    with pytest.raises(ValueError, match="packing_hash"):
+        cache.entry("../evil")
