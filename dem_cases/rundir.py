@@ -83,17 +83,21 @@ def read_run_json(run_dir: str | os.PathLike) -> dict:
         raise ValueError(f"{path}: not valid JSON ({exc})") from exc
 
 
-def frame_steps(directory: str | os.PathLike) -> dict[str, list[int]]:
+def frame_steps(directory: str | os.PathLike, prefix: str = "") -> dict[str, list[int]]:
     """Dump frames in ``directory`` by kind: ``{kind: sorted timesteps}``.
 
-    Files are named ``<kind>.<timestep>.txt``; other files are ignored.
+    Files are named ``<kind>.<timestep>.txt``; other files are ignored, and so are kinds not
+    starting with ``prefix``.
     """
     out: dict[str, list[int]] = {}
-    d = Path(directory)
-    if not d.is_dir():
+    try:
+        names = os.listdir(directory)
+    except (FileNotFoundError, NotADirectoryError):
         return out
-    for p in d.iterdir():
-        m = _FRAME_RE.match(p.name)
+    for name in names:
+        if not name.startswith(prefix):
+            continue
+        m = _FRAME_RE.match(name)
         if m:
             out.setdefault(m["kind"], []).append(int(m["step"]))
     return {k: sorted(v) for k, v in sorted(out.items())}

@@ -71,6 +71,7 @@ _NUM = r"[-+]?(?:\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|nan|inf|-?nan
 _ROW_RE = re.compile(rf"^\s*{_NUM}(?:\s+{_NUM})*\s*$", re.IGNORECASE)
 _VERSION_RE = re.compile(r"LIGGGHTS \(Version ([^,)]+)")
 _LOST_RE = re.compile(r"Lost atoms: original (\d+) current (\d+)")
+FRAME_POLL_S = 1.0  # seconds between scans of dumps/ for new frames
 
 
 # -------------------------------------------------------------------------------------------
@@ -547,14 +548,17 @@ class _FrameWatcher:
     """Checks each dump frame once it is complete (a newer frame of its kind exists, or the
     process ended)."""
 
-    def __init__(self, dumps: Path, limits: Limits, stage: str, since: int | None) -> None:
+    def __init__(self, dumps: Path, limits: Limits, stage: str, since: int | None,
+                 prefix: str = "") -> None:
         self.dumps, self.limits, self.stage = dumps, limits, stage
-        self.since = since
+        self.since, self.prefix = since, prefix
         self.checked: set[Path] = set()
         self.newest_step: int | None = None
 
     def poll(self, *, final: bool = False) -> None:
-        for kind, steps in frame_steps(self.dumps).items():
+        for kind, steps in frame_steps(self.dumps, self.prefix).items():
+            if not kind.startswith(self.prefix):
+                continue
             if self.since is not None:
                 steps = [s for s in steps if s >= self.since]
             if not steps:
@@ -578,7 +582,8 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
               progress: Callable[[Progress], None] | None = None,
               deadline: float | None = None, dumps_dir: str | os.PathLike | None = "dumps",
               poll_interval: float = 0.25, binary: str | None = None,
-              on_start: Callable[[subprocess.Popen], None] | None = None) -> StageRun:
+              on_start: Callable[[subprocess.Popen], None] | None = None,
+              frame_prefix: str = "") -> StageRun:
     """Run one LIGGGHTS input and watch it until it ends.
 
     Parameters
@@ -608,6 +613,8 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
         Seconds between polls of the log (the process's exit is noticed at once).
     on_start : callable, optional
         Called with the ``Popen`` object right after the process started (tests use it).
+    frame_prefix : str
+        Only frames whose kind starts with this are this run's (``"<stage>_"`` in cases).
 
     Returns
     -------
@@ -630,7 +637,8 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
     for name in (log_name, screen_name):
         (cwd / name).unlink(missing_ok=True)
     mon = LogMonitor(cwd / log_name, limits=limits, stage=stage, atoms_expected=atoms_expected)
-    frames = (_FrameWatcher(cwd / dumps_dir, limits, stage, since=first_step)
+    frames = (_FrameWatcher(cwd / dumps_dir, limits, stage, since=first_step,
+                            prefix=frame_prefix)
               if dumps_dir is not None else None)
     t0 = time.monotonic()
     log.info("stage %s: %s (cwd %s)", stage, " ".join(cmd), cwd)
@@ -645,6 +653,7 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
         if on_start is not None:
             on_start(proc)
         last_report = None
+        last_frames = t0
         try:
             while True:
                 try:
@@ -653,8 +662,11 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
                 except subprocess.TimeoutExpired:
                     exited = False
                 mon.poll(final=exited)
-                if frames is not None:
+                now = time.monotonic()
+                if frames is not None and (exited or now - last_frames >= FRAME_POLL_S):
+                    # listing dumps/ costs more than reading the log: once a second
                     frames.poll(final=exited)
+                    last_frames = now
                 if progress is not None:
                     step = mon.step
                     if frames is not None and frames.newest_step is not None:
@@ -676,13 +688,12 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
             raise
     wall = time.monotonic() - t0
     rc = proc.returncode
-    # ERROR lines may reach only the screen stream (error->one on a rank), check it too
-    scr = LogMonitor(cwd / screen_name, stage=stage)
-    try:
-        scr.poll(final=True)
-    except (LiggghtsInputError, LostGrainsError):
-        if rc != 0 or not mon.errors:
-            raise
+    # ERROR lines may reach only the screen stream (error->one on a rank): look there too
+    screen_errors = _error_lines(cwd / screen_name)
+    if screen_errors:
+        raise LiggghtsInputError(f"LIGGGHTS error: {screen_errors[0]}",
+                                 log_lines=list(mon.recent)[-10:] + screen_errors[:5],
+                                 stage=stage, step=mon.step)
     if rc != 0:
         tail = list(mon.recent) + _tail(cwd / stdout_name, 10)
         sig = _signal_name(rc)
@@ -696,6 +707,15 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
                     atoms=mon.atoms, version=mon.version, warnings=mon.warnings,
                     thermo=mon.blocks, frames_checked=len(frames.checked) if frames else 0,
                     log=cwd / log_name, screen=cwd / screen_name)
+
+
+def _error_lines(path: Path) -> list[str]:
+    """Lines of ``path`` that start with ``ERROR`` (a plain scan, no thermo parsing)."""
+    try:
+        with open(path, errors="replace") as fh:
+            return [ln.strip() for ln in fh if ln.startswith("ERROR")]
+    except OSError:
+        return []
 
 
 def _tail(path: Path, n: int) -> list[str]:
@@ -1230,7 +1250,7 @@ def _attempt(case, rd: RunDir, state, p, *, read_restart, start_step, steps, np,
                         first_step=start_step,
                         last_step=p["last_step"], limits=limits, atoms_expected=atoms_expected,
                         progress=progress, deadline=deadline, poll_interval=poll_interval,
-                        binary=exe, on_start=on_start)
+                        binary=exe, on_start=on_start, frame_prefix=f"{name}_")
     except BaseException as exc:
         attempt.update(status=getattr(exc, "status", "failed"), ended=utc_now(),
                        wall_s=time.time() - attempt["started_epoch"])
