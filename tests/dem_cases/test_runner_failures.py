@@ -306,3 +306,76 @@ def test_thermo_flush_is_added_once(tmp_path):
     assert lines[2] == "thermo_modify lost warn flush yes"
     assert lines[5] == "thermo_modify flush yes" and p.read_text().count("flush yes") == 2
     assert not ensure_thermo_flush(p)
+
+
+MULTISPHERE_BOX = """\
+atom_style granular
+atom_modify map array
+boundary p p f
+newton off
+communicate single vel yes
+units si
+region reg block 0 0.02 0 0.02 0 0.04 units box
+create_box 1 reg
+neighbor 0.001 bin
+neigh_modify delay 0
+fix m1 all property/global youngsModulus peratomtype 5.e6
+fix m2 all property/global poissonsRatio peratomtype 0.45
+fix m3 all property/global coefficientRestitution peratomtypepair 1 0.3
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+pair_style gran model hertz tangential history
+pair_coeff * *
+timestep 0.00001
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix zwall all wall/gran model hertz tangential history primitive type 1 zplane 0.0
+fix pts1 all particletemplate/multisphere 15485863 atom_type 1 density constant 2500 &
+    nspheres 3 ntry 1000000 spheres 0 0 0 0.001 0.0007 0 0 0.001 0.0014 0 0 0.001 type 1
+fix pdd1 all particledistribution/discrete 32452843 1 pts1 1.0
+region ins block 0.003 0.017 0.003 0.017 0.005 0.035 units box
+fix ins all insert/pack seed 32452867 distributiontemplate pdd1 maxattempt 200 &
+    insert_every once overlapcheck yes all_in yes vel constant 0. 0. 0. orientation random &
+    region ins particles_in_region 30
+fix ms all multisphere
+thermo_style custom step atoms
+thermo 500
+thermo_modify flush yes
+restart 1000 restart/restart.*.bin
+run 2000
+"""
+
+
+@pytest.mark.dem
+def test_multisphere_restart_is_verified_although_liggghts_segfaults_at_exit(tmp_path,
+                                                                          liggghts_bin):
+    # reading a multisphere restart without `fix multisphere` makes LIGGGHTS 3.8.0 complain
+    # and segfault while shutting down, before flushing its log: the check reads the
+    # line-buffered screen instead
+    p = write_input(tmp_path, MULTISPHERE_BOX)
+    res = run_input(p, limits=LIMITS)
+    assert res.atoms == 90  # 30 rods of 3 spheres
+    info = verify_restart(tmp_path / "restart" / "restart.2000.bin")
+    assert info.step == 2000 and info.atoms == 90
+    good = tmp_path / "restart" / "restart.2000.bin"
+    cut = tmp_path / "restart" / "restart.3000.bin"
+    cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with pytest.raises(errors.RestartError):
+        verify_restart(cut)
+
+
+@pytest.mark.dem
+def test_newest_truncated_restart_falls_back_to_the_previous_one(tmp_path, liggghts_bin):
+    from dem_cases.runner import last_good_restart
+
+    p = write_input(tmp_path, box_input(steps=3000, restart_every=1000))
+    run_input(p, limits=LIMITS)
+    rst = tmp_path / "restart"
+    newest = rst / "restart.3000.bin"
+    newest.write_bytes(newest.read_bytes()[:4000])  # what a kill during the write leaves
+    (rst / "restart.2000.bin").rename(rst / "restart.2500.bin")  # name and content disagree
+    cands = [(int(f.name.split(".")[1]), f) for f in rst.glob("restart.*.bin")]
+    info, rejected = last_good_restart(cands, atoms=200)
+    assert info is not None and info.step == 1000
+    assert any("restart.3000.bin" in r and "incomplete" in r for r in rejected)
+    assert any("restart.2500.bin" in r and "holds step 2000" in r for r in rejected)
+    info, rejected = last_good_restart(cands, atoms=201)
+    assert info is None and len(rejected) == 3
