@@ -681,7 +681,8 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
                 if deadline is not None and time.monotonic() > deadline:
                     raise WallLimitExceeded(
                         f"wall-clock limit reached after {time.monotonic() - t0:.1f} s in this "
-                        "stage; run again to resume from the last restart",
+                        "stage; run again to resume (shear/reverse continue from their last "
+                        "restart, settling starts over)",
                         log_lines=list(mon.recent), stage=stage, step=mon.step)
         except BaseException:
             _kill(proc)
