@@ -6,6 +6,7 @@ that preset.  Dumps are read with plain numpy.  Each preset takes 15-50 s on one
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -258,3 +259,12 @@ def test_rod_orientations_random_at_insertion(runs, name):
     assert s < 0.15, s
     # the check would catch parallel insertion: aligned copies of one axis give S = 1
     assert nematic_order(np.repeat(axes[:1], len(axes), axis=0)) > 0.99
+
+
+@pytest.mark.parametrize("name", ["tiny_rods_straight", "tiny_rods_cylinder"])
+def test_rod_mass_matches_liggghts_template(runs, name):
+    case, run_dir = runs(name)
+    log = (run_dir / "log.settle").read_text(errors="replace")
+    masses = [float(m) for m in re.findall(r"^\s*mass = ([-+0-9.eE]+),", log, re.MULTILINE)]
+    assert len(masses) == len(case.templates)
+    assert masses[0] == pytest.approx(case.grain_mass, rel=0.01)
