@@ -22,6 +22,7 @@ from analysis.observables.packing import (
     RadialPackingProfile,
     cap_volume_below,
     slab_overlap,
+    sphere_cylinder_volume,
 )
 from analysis.observables.profiles import (
     CylinderProfile,
@@ -64,6 +65,7 @@ __all__ = [
     "relaxation",
     "select_layer",
     "slab_overlap",
+    "sphere_cylinder_volume",
     "sphere_weights",
     "surface_height",
 ]

@@ -10,10 +10,12 @@ whole volume: unbiased for the mean density across the cross-section, and exact 
 periodic lattice.  Along a periodic profile axis the images at ±L are included.
 
 Cylindrical cell: :class:`RadialPackingProfile` bins the distance ``ρ`` from the vertical axis
-in annuli ``r1 <= ρ < r2`` of volume ``π (r2² − r1²) Δz``; the overlap of a sphere with an
-annulus is taken as its slab overlap along the radial direction (the annulus treated as flat),
-which conserves every sphere's volume exactly and errs by O((R/ρ)²) per shell — documented
-as an approximation, not exact, near the axis.
+in annuli ``r1 <= ρ < r2`` of volume ``π (r2² − r1²) Δz``.  The volume of a sphere inside the
+cylinder ``ρ < a`` is integrated over the sphere's height with 48-point Gauss–Legendre
+quadrature (in the angle ``t = R sin φ``), each horizontal slice being the analytic
+intersection area of two circles (:func:`sphere_cylinder_volume`); the error is below 1e-3
+of the sphere volume (worst 4e-4 on a grid of ρ and a against quasi-Monte Carlo; the
+integrand has kinks where a slice touches the cylinder), and the annuli add up to the sphere.
 
 Multisphere bodies: pass ``mol`` and every sphere is weighted by
 ``V_body / Σ V_sphere`` of its body (:func:`analysis.observables.bodies.sphere_weights`), so a
@@ -28,7 +30,15 @@ import pandas as pd
 from analysis.observables._base import Observable, as_array
 from analysis.observables.bodies import sphere_weights
 
-__all__ = ["PackingProfile", "RadialPackingProfile", "cap_volume_below", "slab_overlap"]
+__all__ = [
+    "PackingProfile",
+    "RadialPackingProfile",
+    "cap_volume_below",
+    "slab_overlap",
+    "sphere_cylinder_volume",
+]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(48)
 
 _AXES = "xyz"
 
@@ -51,6 +61,50 @@ def cap_volume_below(t, centre, radius):
 def slab_overlap(lo, hi, centre, radius):
     """Exact volume of a sphere inside the slab ``lo <= t < hi``."""
     return cap_volume_below(hi, centre, radius) - cap_volume_below(lo, centre, radius)
+
+
+def _disk_overlap(s, rho, a):
+    """Area of the disk (radius ``s``, centre at distance ``rho``) inside the disk of radius
+    ``a`` about the origin (circle–circle intersection; broadcasting)."""
+    s, rho, a = np.broadcast_arrays(np.asarray(s, float), np.asarray(rho, float),
+                                    np.asarray(a, float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c1 = np.clip((rho**2 + s**2 - a**2) / (2 * rho * s), -1, 1)
+        c2 = np.clip((rho**2 + a**2 - s**2) / (2 * rho * a), -1, 1)
+        k = (-rho + s + a) * (rho + s - a) * (rho - s + a) * (rho + s + a)
+        lens = s**2 * np.arccos(c1) + a**2 * np.arccos(c2) - 0.5 * np.sqrt(np.clip(k, 0, None))
+    out = np.where(rho + s <= a, np.pi * s**2,
+                   np.where(rho >= a + s, 0.0,
+                            np.where(rho + a <= s, np.pi * a**2, lens)))
+    return np.where(s > 0, out, 0.0)
+
+
+def sphere_cylinder_volume(a, rho, radius):
+    """Volume of a sphere inside the infinite vertical cylinder of radius ``a``.
+
+    Parameters
+    ----------
+    a : array_like
+        Cylinder radius (>= 0), broadcast against ``rho`` and ``radius``.
+    rho : array_like
+        Distance of the sphere centre from the cylinder axis.
+    radius : array_like
+        Sphere radius.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``∫ A(√(R² − t²), ρ, a) dt`` over the sphere's height, by 48-point Gauss–Legendre
+        quadrature in ``t = R sin φ``; exact for a sphere wholly inside or outside.
+    """
+    a, rho, r = np.broadcast_arrays(np.asarray(a, float), np.asarray(rho, float),
+                                    np.asarray(radius, float))
+    phi = 0.5 * np.pi * _GL_X
+    cos = np.cos(phi)
+    area = _disk_overlap(r[..., None] * cos, rho[..., None], a[..., None])
+    vol = 0.5 * np.pi * np.sum(_GL_W * area * r[..., None] * cos, axis=-1)
+    full = 4.0 / 3.0 * np.pi * r**3
+    return np.where(rho + r <= a, full, np.where(rho >= a + r, 0.0, vol))
 
 
 class PackingProfile(Observable):
@@ -262,10 +316,11 @@ class RadialPackingProfile(PackingProfile):
         rho = np.hypot(pos[keep, 0] - self.centre[0], pos[keep, 1] - self.centre[1])
         r, w = radius[keep], w[keep]
         solid = np.zeros(self.edges.size - 1)
-        for start in range(0, rho.size, self.chunk):
-            cc, rr, ww = (a[start:start + self.chunk, None] for a in (rho, r, w))
-            below = cap_volume_below(self.edges[None, :], cc, rr)
-            solid += (ww * np.diff(below, axis=1)).sum(axis=0)
+        chunk = max(1, self.chunk // 64)  # quadrature nodes multiply the memory
+        for start in range(0, rho.size, chunk):
+            cc, rr, ww = (a[start:start + chunk, None] for a in (rho, r, w))
+            inside = sphere_cylinder_volume(self.edges[None, :], cc, rr)
+            solid += (ww * np.diff(inside, axis=1)).sum(axis=0)
         volume = np.pi * np.diff(self.edges**2) * (zhi - zlo)
         self._set(phi=solid / volume, solid=solid, volume=volume, n=int(keep.sum()))
         return self

@@ -11,6 +11,7 @@ from analysis.observables import (
     body_volume,
     chain_volume,
     slab_overlap,
+    sphere_cylinder_volume,
     sphere_weights,
 )
 
@@ -170,3 +171,29 @@ def test_body_volumes_vectorised_against_one_by_one():
     got = [w[np.array(mol) == b][0] for b in range(1, body + 1)]
     # chains exactly; other shapes via the shape cache (key rounded to 1e-3 radii)
     np.testing.assert_allclose(got, expect, rtol=3e-3)
+
+
+def test_radial_profile_conserves_volume_and_approximates_annuli():
+    from analysis.observables import RadialPackingProfile
+
+    rng = np.random.default_rng(4)
+    n = 400
+    rho = rng.uniform(2, 9, n)
+    ang = rng.uniform(0, 2 * np.pi, n)
+    pos = np.column_stack([1 + rho * np.cos(ang), 2 + rho * np.sin(ang), rng.uniform(1, 4, n)])
+    box = np.array([[-10, 12], [-9, 13], [0, 5]], float)
+    edges = np.linspace(0, 10, 21)
+    prof = RadialPackingProfile(edges, centre=(1, 2)).compute(pos, 0.5, box)
+    np.testing.assert_allclose(prof.solid_volume.sum(), n * np.pi / 6, rtol=1e-12)
+    assert list(prof.profile.columns) == ["r [m]", "width [m]", "phi [1]"]
+    # a sphere near the axis split by cylinders: quadrature against quasi-Monte Carlo
+    from scipy.stats import qmc
+
+    pts = qmc.Sobol(3, seed=5).random(2**20) - 0.5
+    pts = pts[np.sum(pts**2, axis=1) <= 0.25]
+    vol = np.pi / 6
+    for rho in (0.0, 0.3, 0.75, 1.5):
+        r_pts = np.hypot(pts[:, 0] + rho, pts[:, 1])
+        for a in (0.2, 0.5, rho, rho + 0.3, 1.2):
+            got = sphere_cylinder_volume(a, rho, 0.5)
+            assert got == pytest.approx(vol * np.mean(r_pts < a), abs=1e-3 * vol), (rho, a)
