@@ -99,12 +99,14 @@ def sphere_cylinder_volume(a, rho, radius):
     """
     a, rho, r = np.broadcast_arrays(np.asarray(a, float), np.asarray(rho, float),
                                     np.asarray(radius, float))
-    phi = 0.5 * np.pi * _GL_X
-    cos = np.cos(phi)
-    area = _disk_overlap(r[..., None] * cos, rho[..., None], a[..., None])
-    vol = 0.5 * np.pi * np.sum(_GL_W * area * r[..., None] * cos, axis=-1)
-    full = 4.0 / 3.0 * np.pi * r**3
-    return np.where(rho + r <= a, full, np.where(rho >= a + r, 0.0, vol))
+    out = np.where(rho + r <= a, 4.0 / 3.0 * np.pi * r**3, 0.0)
+    cut = (rho + r > a) & (rho < a + r)  # the cylinder surface crosses the sphere
+    if cut.any():
+        cos = np.cos(0.5 * np.pi * _GL_X)
+        rc, pc, ac = r[cut][:, None], rho[cut][:, None], a[cut][:, None]
+        area = _disk_overlap(rc * cos, pc, ac)
+        out[cut] = 0.5 * np.pi * np.sum(_GL_W * area * rc * cos, axis=-1)
+    return out
 
 
 class PackingProfile(Observable):
@@ -316,9 +318,8 @@ class RadialPackingProfile(PackingProfile):
         rho = np.hypot(pos[keep, 0] - self.centre[0], pos[keep, 1] - self.centre[1])
         r, w = radius[keep], w[keep]
         solid = np.zeros(self.edges.size - 1)
-        chunk = max(1, self.chunk // 64)  # quadrature nodes multiply the memory
-        for start in range(0, rho.size, chunk):
-            cc, rr, ww = (a[start:start + chunk, None] for a in (rho, r, w))
+        for start in range(0, rho.size, self.chunk):
+            cc, rr, ww = (a[start:start + self.chunk, None] for a in (rho, r, w))
             inside = sphere_cylinder_volume(self.edges[None, :], cc, rr)
             solid += (ww * np.diff(inside, axis=1)).sum(axis=0)
         volume = np.pi * np.diff(self.edges**2) * (zhi - zlo)
