@@ -84,7 +84,14 @@ def _analyze(args) -> int:
         stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
         every=args.every,
     )
-    traj = read(dumps, format=args.format)
+    periodic = None
+    if args.periodic is not None:
+        flags = args.periodic.lower()
+        if len(flags) != 3 or set(flags) - {"p", "f"}:
+            raise ValueError(f"--periodic must be 3 letters p (periodic) or f (fixed) for x y z, "
+                             f"e.g. 'pff'; got {args.periodic!r}")
+        periodic = tuple(c == "p" for c in flags)
+    traj = read(dumps, format=args.format, periodic=periodic)
     out = Path(args.out) if args.out else default_out
     n = len(traj[:: params.every]) if params.every > 1 else len(traj)
 
@@ -127,6 +134,8 @@ def register(sub) -> None:
                    help="dump file, glob pattern (quote it) or run directory")
     p.add_argument("-o", "--out", help="output directory (default: <run dir>/analysis)")
     p.add_argument("--format", help="dump format (default: detected)")
+    p.add_argument("--periodic", metavar="XYZ",
+                   help="override the periodicity, e.g. 'pff' (VTK dumps carry none)")
     p.add_argument("--help-keys", action="store_true", help="list the run.json keys and exit")
     g = p.add_argument_group("run parameters (override run.json)")
     g.add_argument("--geometry", choices=("straight", "cylinder"))

@@ -332,6 +332,7 @@ class ShearSeries(Observable):
         nz = max(2, int(np.ceil((top - self.z_bottom) / (0.5 * d))))
         self.z_edges = np.linspace(self.z_bottom, self.z_bottom + nz * 0.5 * d, nz + 1)
         self._height = PackingProfile(self.z_edges, axis="z")
+        self._warned_period = False
         self.mol_column = next((c for c in ("mol", "id_multisphere")
                                 if frame_column(frame, c) is not None), None)
 
@@ -343,6 +344,15 @@ class ShearSeries(Observable):
                              f"{f1.timestep}")
         drive = (p.slider_speed if p.geometry == "straight" else p.omega) * dt
         row = {"timestep0": f0.timestep, "timestep1": f1.timestep, "drive": drive}
+        if (p.geometry == "straight" and f0.periodic[0] and not self._warned_period
+                and abs(drive) > 0.4 * f0.lengths[0]
+                and (self.mol_column or frame_column(f0, "ix") is None)):
+            self._warned_period = True
+            logger.warning(
+                "the slider moves %.3g m between frames %d and %d, more than 0.4 of the x "
+                "period %.3g m, and the displacements come from the minimum image (no usable "
+                "image flags): fast grains are ambiguous; use dumps written more often",
+                drive, f0.timestep, f1.timestep, f0.lengths[0])
         for name, prof in self._layers.items():
             prof.compute_frames(f0, f1, drive)
             u = prof.displacement

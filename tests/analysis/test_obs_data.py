@@ -146,3 +146,18 @@ def test_series_on_a_dump_with_insertion_skips_empty_frames(caplog):
     assert len(series.density) == n_frames and len(series.widths) == n_frames - 1
     # grains are matched by id across the changing counts
     np.testing.assert_array_equal(series.widths["surface: n"] > 0, True)
+
+
+def test_analyze_vtk_dumps_warns_when_frames_are_too_far_apart(tmp_path, caplog, capsys):
+    from analysis.cli import main
+
+    args = ["analyze", df.SPHERES_VTK_PATTERN, "-o", str(tmp_path), "--geometry", "straight",
+            "--d", "2e-3", "--timestep", str(DT), "--slider-speed", str(PLATE_SPEED),
+            "--stationary-zone", "0.006", "0.002", "--no-progress"]
+    assert main([*args, "--periodic", "ppf"]) == 0
+    # 4000 steps apart the bed moves 8 mm of the 12 mm period, and VTK has no image flags
+    assert "minimum image" in caplog.text
+    prof = pd.read_csv(tmp_path / "profiles.csv")
+    np.testing.assert_allclose(prof["u [m]"], PLATE_SPEED * 4000 * DT - 0.012, atol=1e-4)
+    assert main([*args, "--periodic", "pxf"]) == 1
+    assert "--periodic" in capsys.readouterr().err
