@@ -117,7 +117,7 @@ def test_matching_by_id_against_a_loop(seed, n0, n1):
     assert sorted(ref) == list(ids)
     for k, a in enumerate(ids):
         np.testing.assert_allclose(start[k], ref[a][0])
-        np.testing.assert_allclose(np.abs(disp[k]), np.abs(ref[a][1]), atol=1e-12)
+        np.testing.assert_allclose(disp[k], ref[a][1], atol=1e-12)
 
 
 def test_counts_may_change_between_frames():
