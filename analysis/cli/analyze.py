@@ -12,8 +12,6 @@ import glob
 import json
 from pathlib import Path
 
-from analysis.observables.series import flatten_run_json
-
 #: keys of --local-names (arguments of analysis.observables.axes_from_local_frame)
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 
@@ -23,6 +21,8 @@ DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
 
 def _find_inputs(target: str):
     """(dump path or pattern, run.json mapping, default output dir) for the target."""
+    from analysis.observables.series import flatten_run_json
+
     path = Path(target)
     if path.is_dir():
         run_json = path / "run.json"
