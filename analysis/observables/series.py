@@ -72,9 +72,10 @@ def flatten_run_json(meta: dict) -> dict:
     """Map a run.json onto :data:`RUN_JSON_KEYS`.
 
     Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
-    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s}`` with the cylinder axis at
-    the origin; ``dumps: {kind: pattern}``, of which the first of :data:`DUMP_PREFERENCE`
-    present is used).  Flat keys win over nested ones.
+    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
+    the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
+    of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
+    nested ones.
     """
     flat = {}
     geo = meta.get("geometry")
@@ -82,7 +83,7 @@ def flatten_run_json(meta: dict) -> dict:
         if "kind" in geo:
             flat["geometry"] = geo["kind"]
         for src, dst in (("d_m", "d"), ("speed_m_s", "slider_speed"),
-                         ("angular_velocity_rad_s", "omega")):
+                         ("angular_velocity_rad_s", "omega"), ("z_bottom_m", "z_bottom")):
             if src in geo:
                 flat[dst] = geo[src]
         if geo.get("kind") == "cylinder":

@@ -259,6 +259,9 @@ def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys)
     cyl = flatten_run_json({"geometry": {"kind": "cylinder", "d_m": D,
                                          "angular_velocity_rad_s": 2.0}})
     assert cyl["omega"] == 2.0 and cyl["axis"] == (0.0, 0.0)
+    cyl = flatten_run_json({"geometry": {"kind": "cylinder", "axis_m": [0.1, 0.2],
+                                         "z_bottom_m": 0.003}, "z_bottom": 0.004})
+    assert cyl["axis"] == (0.1, 0.2) and cyl["z_bottom"] == 0.004  # flat keys win
     run = tmp_path / "run"
     (run / "dumps").mkdir(parents=True)
     (run / "dumps" / "g.0.txt").write_bytes(path.read_bytes())
