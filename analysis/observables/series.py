@@ -72,9 +72,10 @@ def flatten_run_json(meta: dict) -> dict:
     """Map a run.json onto :data:`RUN_JSON_KEYS`.
 
     Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
-    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s}`` with the cylinder axis at
-    the origin; ``dumps: {kind: pattern}``, of which the first of :data:`DUMP_PREFERENCE`
-    present is used).  Flat keys win over nested ones.
+    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
+    the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
+    of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
+    nested ones.
     """
     flat = {}
     geo = meta.get("geometry")
@@ -82,7 +83,7 @@ def flatten_run_json(meta: dict) -> dict:
         if "kind" in geo:
             flat["geometry"] = geo["kind"]
         for src, dst in (("d_m", "d"), ("speed_m_s", "slider_speed"),
-                         ("angular_velocity_rad_s", "omega")):
+                         ("angular_velocity_rad_s", "omega"), ("z_bottom_m", "z_bottom")):
             if src in geo:
                 flat[dst] = geo[src]
         if geo.get("kind") == "cylinder":
@@ -332,6 +333,7 @@ class ShearSeries(Observable):
         nz = max(2, int(np.ceil((top - self.z_bottom) / (0.5 * d))))
         self.z_edges = np.linspace(self.z_bottom, self.z_bottom + nz * 0.5 * d, nz + 1)
         self._height = PackingProfile(self.z_edges, axis="z")
+        self._warned_period = False
         self.mol_column = next((c for c in ("mol", "id_multisphere")
                                 if frame_column(frame, c) is not None), None)
 
@@ -343,6 +345,15 @@ class ShearSeries(Observable):
                              f"{f1.timestep}")
         drive = (p.slider_speed if p.geometry == "straight" else p.omega) * dt
         row = {"timestep0": f0.timestep, "timestep1": f1.timestep, "drive": drive}
+        if (p.geometry == "straight" and f0.periodic[0] and not self._warned_period
+                and abs(drive) > 0.4 * f0.lengths[0]
+                and (self.mol_column or frame_column(f0, "ix") is None)):
+            self._warned_period = True
+            logger.warning(
+                "the slider moves %.3g m between frames %d and %d, more than 0.4 of the x "
+                "period %.3g m, and the displacements come from the minimum image (no usable "
+                "image flags): fast grains are ambiguous; use dumps written more often",
+                drive, f0.timestep, f1.timestep, f0.lengths[0])
         for name, prof in self._layers.items():
             prof.compute_frames(f0, f1, drive)
             u = prof.displacement
