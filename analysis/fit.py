@@ -112,7 +112,8 @@ def fit_erf(y, d, sigma=None) -> ErfFit:
     -------
     ErfFit
         Width, centre and their standard errors, or a flagged result (``ok = False``, NaN and
-        a reason) for a profile that is too short, flat, non-finite or does not converge.
+        a reason) for a profile that is too short, flat, non-finite, does not converge, or
+        whose fitted zone lies outside the data (centre off the range, or wider than it).
 
     Raises
     ------
@@ -162,5 +163,12 @@ def fit_erf(y, d, sigma=None) -> ErfFit:
             )
     except (RuntimeError, ValueError) as exc:
         return ErfFit.failed(f"fit did not converge: {exc}", n)
+    y0_fit, w_fit = float(popt[0]), float(popt[1])
+    if not (y.min() <= y0_fit <= y.max() and w_fit <= span):
+        # the optimum sits at a bound or off the data: the profile does not contain its zone
+        return ErfFit.failed(
+            f"zone outside the profile (y0 = {y0_fit:.3g}, w = {w_fit:.3g}, "
+            f"range [{y.min():.3g}, {y.max():.3g}])", n,
+        )
     err = np.sqrt(np.diag(pcov)) if np.all(np.isfinite(pcov)) else np.array([np.nan, np.nan])
-    return ErfFit(float(popt[1]), float(popt[0]), float(err[1]), float(err[0]), True, "", n)
+    return ErfFit(w_fit, y0_fit, float(err[1]), float(err[0]), True, "", n)

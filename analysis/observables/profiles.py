@@ -290,7 +290,7 @@ def fit_zone(x, d, sigma=None) -> ErfFit:
     """Erf fit of a zone profile that may rise or fall with ``x`` (falling: fit ``1 − D``).
 
     A fit whose centre lies outside the binned range, or whose width exceeds that range,
-    is returned flagged: such a profile does not contain its zone.
+    is returned flagged by :func:`analysis.fit_erf`: such a profile does not contain its zone.
     """
     x = np.asarray(x, float)
     d = np.asarray(d, float)
@@ -300,11 +300,7 @@ def fit_zone(x, d, sigma=None) -> ErfFit:
         dg = d[good]
         if np.mean(dg[-third:]) < np.mean(dg[:third]):
             d = 1.0 - d
-    fit = fit_erf(x, d, sigma)
-    if fit.ok and not (x.min() <= fit.y0 <= x.max() and fit.w <= np.ptp(x)):
-        return ErfFit.failed(f"zone outside the profile (y0 = {fit.y0:.3g}, w = {fit.w:.3g}, "
-                             f"range [{x.min():.3g}, {x.max():.3g}])", fit.n_points)
-    return fit
+    return fit_erf(x, d, sigma)
 
 
 class StraightProfile(_ZoneProfile):

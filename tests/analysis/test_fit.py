@@ -63,3 +63,10 @@ def test_fit_never_raises_and_is_close(y0, w, noise, seed):
     fit = fit_erf(y, erf_profile(y, y0, w) + rng.normal(0, noise, y.size))
     assert fit.ok
     assert abs(fit.w - w) < 0.15 * w + 5 * noise + 0.05
+
+
+def test_zone_outside_the_profile_is_flagged():
+    # only the rising foot of a zone centred far right of the data: no zone inside the profile
+    y = np.linspace(-10, 5.5, 32)
+    fit = fit_erf(y, erf_profile(y, 6.0, 2.0))  # D rises to 0.4 only
+    assert not fit.ok and "zone outside" in fit.reason
