@@ -100,7 +100,6 @@ def run_chunk(
         s = rng[i]
         g = np.full((H, Wp), INF)
         pred = np.zeros((H, Wp), dtype=np.int8)
-        flag = np.zeros(Wp, dtype=np.int64)
         hrow = np.zeros(H)
         stale = np.zeros(H - 1, dtype=np.bool_)
         rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
@@ -134,7 +133,7 @@ def run_chunk(
                     u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
                     if u2 < ub:
                         ub = u2
-                cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, flag, pz, py)
+                cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, pz, py)
             k = n - n0 - 1
             path_cost[i, k] = cost
             top_col[i, k] = py[npath - 1] - 1

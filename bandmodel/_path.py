@@ -283,7 +283,7 @@ def _extract_bfs(g, hc, src, top, yt, pz, py):
 
 
 @njit(**NJIT)
-def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
+def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     """Exact minimal path by pruned label-correcting row sweeps.
 
     Parameters
@@ -303,8 +303,6 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
     rows : ndarray, shape (H, 6), int64
         Work array: per row the labelled window [0, 1] and the column ranges pending
         propagation up [2, 3] and down [4, 5].
-    flag : ndarray, shape (W + 2,), int64
-        Work array.
     pz, py : ndarray, shape (>= H * W,), int64
         Output: the path's rows and padded columns, source first.
 
@@ -378,7 +376,10 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
                     rows[n, pi + 1] = 0
                     a = pa - 1 if pa > 1 else 1
                     b = pb + 1 if pb < W else W
-                    # relax row z from row n over [a, b] (vectorisable)
+                    # relax row z from row n over [a, b] (vectorisable: selects and integer
+                    # min/max reductions only)
+                    ca = W + 1
+                    cb = 0
                     for y in range(a, b + 1):
                         h = hc[z, y]
                         c0 = g[n, y] + (hc[n, y] + h)
@@ -389,23 +390,18 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
                         cur = g[z, y]
                         imp = (m < cur) & (m <= limz)
                         g[z, y] = m if imp else cur
-                        flag[y] = 1 if imp else 0
-                    ca = b + 1
-                    cb = a - 1
-                    for y in range(a, b + 1):
-                        if flag[y]:
-                            ca = y
-                            break
-                    if ca > b:
+                        ya = y if imp else W + 1
+                        yb = y if imp else 0
+                        ca = ya if ya < ca else ca
+                        cb = yb if yb > cb else cb
+                    if ca > cb:
                         z += dz
                         continue
-                    for y in range(b, a - 1, -1):
-                        if flag[y]:
-                            cb = y
-                            break
                 changed = True
                 if z < top:
-                    # propagate along the row: right ...
+                    # propagate the changes in [a, b] along the row: right ...  (branch-free
+                    # updates: the improvement pattern is unpredictable; a scan stops at the
+                    # first site beyond [a, b] that it does not improve)
                     a = ca
                     b = cb
                     prev = g[z, a]
