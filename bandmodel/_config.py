@@ -8,4 +8,3 @@ NJIT = {"cache": True, "nogil": True, "fastmath": False, "error_model": "numpy"}
 
 #: Flags for the parallel ensemble drivers (``prange`` over realizations).
 NJIT_PARALLEL = {**NJIT, "parallel": True}
-

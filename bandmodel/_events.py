@@ -18,6 +18,7 @@ from bandmodel._path import (
     cross_init,
     cross_sites_changed,
     dijkstra_solve,
+    directed_cost,
     path_cost_padded,
     sweep_solve,
     vertical_cost,
@@ -101,6 +102,7 @@ def run_chunk(
         g = np.full((H, Wp), INF)
         pred = np.zeros((H, Wp), dtype=np.int8)
         hrow = np.zeros(H)
+        dbuf = np.empty((2, Wp))
         stale = np.zeros(H - 1, dtype=np.bool_)
         rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
         ry = np.empty(L, dtype=np.int64)
@@ -128,11 +130,15 @@ def run_chunk(
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
             else:
+                # pruning bound: the previous path re-costed on the refreshed field (first
+                # event: the cheapest directed path), or the vertical path if cheaper
                 ub = vertical_cost(hci, src)
                 if prev_n[i] > 0:
                     u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
-                    if u2 < ub:
-                        ub = u2
+                else:
+                    u2 = directed_cost(hci, src, dbuf)
+                if u2 < ub:
+                    ub = u2
                 cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, pz, py)
             k = n - n0 - 1
             path_cost[i, k] = cost

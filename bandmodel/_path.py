@@ -59,6 +59,39 @@ def vertical_cost(hc, src):
 
 
 @njit(**NJIT)
+def directed_cost(hc, src, buf):
+    """Cost of the cheapest *directed* path (one site per row: up or diagonal steps only).
+
+    A valid path, so an upper bound of the optimum; used as the pruning bound of the first
+    event, when no previous path exists.  ``buf`` is an (2, W + 2) work array.  O(H W).
+    """
+    H = hc.shape[0]
+    Wp = hc.shape[1]
+    for y in range(Wp):
+        buf[0, y] = INF
+    buf[0, src] = 0.0
+    for z in range(1, H):
+        a = (z - 1) & 1
+        b = z & 1
+        lo = src - z if src - z > 1 else 1
+        hi = src + z if src + z < Wp - 2 else Wp - 2
+        for y in range(Wp):
+            buf[b, y] = INF
+        for y in range(lo, hi + 1):
+            h = hc[z, y]
+            c0 = buf[a, y] + (hc[z - 1, y] + h)
+            cl = buf[a, y - 1] + SQ2 * (hc[z - 1, y - 1] + h)
+            cr = buf[a, y + 1] + SQ2 * (hc[z - 1, y + 1] + h)
+            m = c0 if c0 < cl else cl
+            buf[b, y] = m if m < cr else cr
+    best = INF
+    for y in range(Wp):
+        v = buf[(H - 1) & 1, y]
+        best = v if v < best else best
+    return best
+
+
+@njit(**NJIT)
 def _extract(pred, zt, yt, pz, py):
     """Follow predecessor codes from ``(zt, yt)`` to the source; path written source first."""
     n = 0

@@ -101,9 +101,7 @@ def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
         empty = np.zeros(0, dtype=np.int64)
         stale = np.zeros(H - 1, dtype=np.bool_)
         _path.cross_sites_changed(hc, mc, bc, stale, empty, empty, 0, hrow)
-        cost, n = _path.sweep_solve(
-            hc, source + 1, float(upper_bound), hrow, g, rows, pz, py
-        )
+        cost, n = _path.sweep_solve(hc, source + 1, float(upper_bound), hrow, g, rows, pz, py)
     elif solver == "dijkstra":
         done = np.zeros((H, W + 2), dtype=np.uint8)
         hk = np.empty(8 * H * W + 1)

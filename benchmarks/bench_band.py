@@ -69,27 +69,29 @@ def throughput(quick):
 
 
 def scaling(quick):
-    Hs = (10, 20, 30) if quick else (10, 20, 30, 50, 100, 200)
-    R = numba.get_num_threads() * (1 if quick else 2)
-    print("2. time per event vs H (W = 4H), exact solver")
+    """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H)."""
+    Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
+    R = numba.get_num_threads()
+    print("2. time per event vs H (W = 4H), exact solver, events 4H+1 .. 4H+n after preparation")
     print(
-        f"   {'H':>5} {'W':>5} {'T':>6} {'us/event':>10} {'ns/event/site':>14} {'rel. to H=10':>13}"
+        f"   {'H':>5} {'W':>5} {'n':>5} {'CPU us/event':>13} {'ns/event/site':>14} "
+        f"{'rel. to H=10':>13}"
     )
     first = None
     for H in Hs:
-        p = BandParams(H=H, R=R, T=2)
-        run(p)  # compiled already; warms caches
-        T = int(max(10, min(400, 400 * (30 / H) ** 2))) if not quick else 10
-        w1, _, _ = timed(dataclasses.replace(p, T=T), seed=3)
-        w2, _, _ = timed(dataclasses.replace(p, T=2 * T), seed=3)
-        per = max(w2 - w1, 1e-9) / (R * T) * numba.get_num_threads()  # per event per core
+        T1 = 4 * H if not quick else 10
+        n = max(40, 4 * H) if not quick else 10
+        p = BandParams(H=H, R=R, T=T1)
+        _, c1, _ = timed(p, seed=3)
+        _, c2, _ = timed(dataclasses.replace(p, T=T1 + n), seed=3)
+        per = max(c2 - c1, 1e-9) / (R * n)
         per_site = per / (H * 4 * H)
         first = first or per_site
         print(
-            f"   {H:>5} {4 * H:>5} {T:>6} {per * 1e6:>10.1f} {per_site * 1e9:>14.2f} "
+            f"   {H:>5} {4 * H:>5} {n:>5} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
             f"{per_site / first:>13.2f}"
         )
-    print("   (per event and core; a constant last column = growth with the lattice area)")
+    print("   (CPU time of all threads per event; a constant last column = growth with the area)")
     print()
 
 

@@ -161,3 +161,30 @@ def test_crossing_bound_is_maintained_incrementally():
             # true cost to the top from (z, y): shortest path from that source on rows z..H-1
             ref, _ = naive.shortest_path(c[z:], source=y)
             assert hrow[z] <= ref * (1 + 1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(lattices())
+def test_directed_bound_is_the_best_directed_path(lat):
+    """The first event's pruning bound: the cheapest path with one site per row (brute-force
+    dynamic programme here), never below the optimum."""
+    from bandmodel import _path
+
+    p, mu = lat
+    c = site_cost(p, mu)
+    H, W = c.shape
+    hc = np.zeros((H, W + 2))
+    hc[:, 1:-1] = 0.5 * c
+    got = _path.directed_cost(hc, p.split + 1, np.empty((2, W + 2)))
+    best = {p.split: 0.0}
+    for z in range(1, H):
+        nxt = {}
+        for y0, g0 in best.items():
+            for y1 in (y0 - 1, y0, y0 + 1):
+                if 0 <= y1 < W:
+                    dl = 1.0 if y1 == y0 else np.sqrt(2.0)
+                    v = g0 + dl * (c[z - 1, y0] + c[z, y1]) / 2
+                    nxt[y1] = min(nxt.get(y1, np.inf), v)
+        best = nxt
+    assert got == pytest.approx(min(best.values()), rel=1e-9, abs=1e-12)
+    assert got >= naive.shortest_path(c)[0] * (1 - 1e-12)
