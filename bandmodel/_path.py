@@ -59,6 +59,39 @@ def vertical_cost(hc, src):
 
 
 @njit(**NJIT)
+def directed_cost(hc, src, buf):
+    """Cost of the cheapest *directed* path (one site per row: up or diagonal steps only).
+
+    A valid path, so an upper bound of the optimum; used as the pruning bound of the first
+    event, when no previous path exists.  ``buf`` is an (2, W + 2) work array.  O(H W).
+    """
+    H = hc.shape[0]
+    Wp = hc.shape[1]
+    for y in range(Wp):
+        buf[0, y] = INF
+    buf[0, src] = 0.0
+    for z in range(1, H):
+        a = (z - 1) & 1
+        b = z & 1
+        lo = src - z if src - z > 1 else 1
+        hi = src + z if src + z < Wp - 2 else Wp - 2
+        for y in range(Wp):
+            buf[b, y] = INF
+        for y in range(lo, hi + 1):
+            h = hc[z, y]
+            c0 = buf[a, y] + (hc[z - 1, y] + h)
+            cl = buf[a, y - 1] + SQ2 * (hc[z - 1, y - 1] + h)
+            cr = buf[a, y + 1] + SQ2 * (hc[z - 1, y + 1] + h)
+            m = c0 if c0 < cl else cl
+            buf[b, y] = m if m < cr else cr
+    best = INF
+    for y in range(Wp):
+        v = buf[(H - 1) & 1, y]
+        best = v if v < best else best
+    return best
+
+
+@njit(**NJIT)
 def _extract(pred, zt, yt, pz, py):
     """Follow predecessor codes from ``(zt, yt)`` to the source; path written source first."""
     n = 0
@@ -283,7 +316,7 @@ def _extract_bfs(g, hc, src, top, yt, pz, py):
 
 
 @njit(**NJIT)
-def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
+def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     """Exact minimal path by pruned label-correcting row sweeps.
 
     Parameters
@@ -303,8 +336,6 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
     rows : ndarray, shape (H, 6), int64
         Work array: per row the labelled window [0, 1] and the column ranges pending
         propagation up [2, 3] and down [4, 5].
-    flag : ndarray, shape (W + 2,), int64
-        Work array.
     pz, py : ndarray, shape (>= H * W,), int64
         Output: the path's rows and padded columns, source first.
 
@@ -378,7 +409,10 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
                     rows[n, pi + 1] = 0
                     a = pa - 1 if pa > 1 else 1
                     b = pb + 1 if pb < W else W
-                    # relax row z from row n over [a, b] (vectorisable)
+                    # relax row z from row n over [a, b] (vectorisable: selects and integer
+                    # min/max reductions only)
+                    ca = W + 1
+                    cb = 0
                     for y in range(a, b + 1):
                         h = hc[z, y]
                         c0 = g[n, y] + (hc[n, y] + h)
@@ -389,23 +423,18 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, flag, pz, py):
                         cur = g[z, y]
                         imp = (m < cur) & (m <= limz)
                         g[z, y] = m if imp else cur
-                        flag[y] = 1 if imp else 0
-                    ca = b + 1
-                    cb = a - 1
-                    for y in range(a, b + 1):
-                        if flag[y]:
-                            ca = y
-                            break
-                    if ca > b:
+                        ya = y if imp else W + 1
+                        yb = y if imp else 0
+                        ca = ya if ya < ca else ca
+                        cb = yb if yb > cb else cb
+                    if ca > cb:
                         z += dz
                         continue
-                    for y in range(b, a - 1, -1):
-                        if flag[y]:
-                            cb = y
-                            break
                 changed = True
                 if z < top:
-                    # propagate along the row: right ...
+                    # propagate the changes in [a, b] along the row: right ...  (branch-free
+                    # updates: the improvement pattern is unpredictable; a scan stops at the
+                    # first site beyond [a, b] that it does not improve)
                     a = ca
                     b = cb
                     prev = g[z, a]
