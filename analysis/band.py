@@ -562,8 +562,8 @@ class BandRun:
         return df
 
     @classmethod
-    def combine(cls, runs: Sequence[BandRun],
-                stationary_fraction: float | None = None) -> BandRun:
+    def combine(cls, runs: Sequence[BandRun], stationary_fraction: float | None = None,
+                surface_only: bool = False) -> BandRun:
         """One run from independent runs of the same parameters (their histograms summed).
 
         Realizations are independent, so summing the histograms of runs with different seeds
@@ -576,6 +576,8 @@ class BandRun:
             Runs with equal H, W, T, geometry and δ.
         stationary_fraction : float, optional
             Default: that of the first run.
+        surface_only : bool
+            Merge only the surface histograms (w(γ) and γ; saves memory for resampling).
 
         Returns
         -------
@@ -592,6 +594,8 @@ class BandRun:
         res = [r.result for r in runs]
 
         def _stack(name, op):
+            if surface_only:
+                return None
             vals = [getattr(x, name, None) for x in res]
             return None if any(v is None for v in vals) else op(vals)
 
@@ -599,11 +603,11 @@ class BandRun:
         merged = _Merged(
             surface_hist=sum(np.asarray(x.surface_hist) for x in res),
             bulk_hist=_stack("bulk_hist", lambda v: sum(np.asarray(a) for a in v)),
-            bulk_events=None if b0 is None else np.asarray(b0),
+            bulk_events=None if b0 is None or surface_only else np.asarray(b0),
             mu_final=_stack("mu_final", np.concatenate),
             gamma_loc_final=_stack("gamma_loc_final", np.concatenate),
             path_cost=_stack("path_cost", np.concatenate),
-            snapshots=dict(getattr(res[0], "snapshots", None) or {}),
+            snapshots={} if surface_only else dict(getattr(res[0], "snapshots", None) or {}),
         )
         params = {"H": first.H, "R": sum(r.R for r in runs), "delta": first.delta,
                   "geometry": first.geometry}

@@ -370,7 +370,8 @@ def _run_case(name: str, params: dict, seed: int, K: int, n_bins: int, prog: _Pr
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NotStationaryWarning)
         full = BandRun.combine(subs)
-        loo = [BandRun.combine(subs[:k] + subs[k + 1:]) for k in range(K)] if K > 1 else []
+        loo = [BandRun.combine(subs[:k] + subs[k + 1:], surface_only=True)
+               for k in range(K)] if K > 1 else []
         binned = full.wgamma_binned(n_bins)
         feats = curve_features(binned)
         feats["w_s"] = full.stationary.w
@@ -652,7 +653,7 @@ def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts, size_cases=N
     H, T = sc.H_big, sc.T_big
     snap = sorted({0, *np.unique(np.rint(np.geomspace(1, T, 120)).astype(int)).tolist()})
     p = _params(H, T, sc.R_big, snapshot_events=tuple(snap), zone_stats=True,
-                bulk_every=max(1, T // 400))
+                bulk_every=max(1, T // 200))
     c = _run_case(f"big_H{H}", p, seed + 4000, 1 if sc.R_big < 8 else 4, sc.n_bins, prog)
     brun = c.run
     st = brun.stationary
