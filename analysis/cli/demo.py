@@ -12,7 +12,7 @@ from pathlib import Path
 #: The demo configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
     "model": {"H": 16, "m_p": 1.5, "sigma_p": 0.85, "m_r": 0.8, "sigma_r": 0.2,
-              "R": 96, "T": 1500, "bulk_every": 10, "zone_stats": True},
+              "R": 128, "T": 4000, "bulk_every": 20, "zone_stats": True},
     "run": {"seed": 0},
     "analysis": {"events": "log", "n_events": 150},
 }
