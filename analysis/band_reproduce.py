@@ -43,7 +43,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -93,6 +93,7 @@ class Scale:
     n_bins: int
     ratio_mr: tuple[float, ...] = (0.4, 0.8, 1.2)
     mr_series: tuple[float, ...] = (0.8, 0.6, 0.4, 0.2)
+    refresh: str = "path"
 
     def T(self, H: int) -> int:
         return max(20, int(round(self.T_ref * (H / self.H_ref) ** self.T_exp)))
@@ -103,6 +104,12 @@ FULL = Scale(sizes=(10, 14, 20, 28, 40), same_sizes=(10, 20), H_cases=16, H_big=
 QUICK = Scale(sizes=(6, 8, 10), same_sizes=(8,), H_cases=8, H_big=12, R=16, K=4,
               T_ref=150, H_ref=8, T_exp=1.6, T_big=200, R_big=8, n_bins=20,
               ratio_mr=(0.4, 0.8), mr_series=(0.8, 0.2))
+#: With the path's neighbours refreshed the transient is over by γ ≈ 10 (not ≈ 200): shorter.
+FULL_NEIGHBOURS = replace(FULL, refresh="path+neighbours", T_ref=600, T_big=2000)
+QUICK_NEIGHBOURS = replace(QUICK, refresh="path+neighbours", T_ref=60, T_big=80)
+SCALES = {("path", False): FULL, ("path", True): QUICK,
+          ("path+neighbours", False): FULL_NEIGHBOURS, ("path+neighbours", True): QUICK_NEIGHBOURS}
+REFRESH_DIRS = {"path": "refresh_path", "path+neighbours": "refresh_neighbours"}
 
 
 @dataclass
@@ -111,6 +118,7 @@ class Report:
 
     outdir: Path
     quick: bool
+    refresh: str = "path"
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
     numbers: dict[str, float | str | bool] = field(default_factory=dict)
@@ -424,13 +432,13 @@ def _curves(cases: list[CaseResult], **labels) -> pd.DataFrame:
 # --------------------------------------------------------------------------------------------
 
 
-def _params(H, T, R, prep=G_PREP, refr=G_REFR, **kw):
-    return {"H": H, "T": T, "R": R, **prep, **refr, **kw}
+def _params(sc: Scale, H, T, R, prep=G_PREP, refr=G_REFR, **kw):
+    return {"H": H, "T": T, "R": R, **prep, **refr, "refresh": sc.refresh, **kw}
 
 
 def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
     cases = [
-        _run_case(f"size_H{H}", _params(H, sc.T(H), sc.R, bulk_every=max(1, sc.T(H) // 200)),
+        _run_case(f"size_H{H}", _params(sc, H, sc.T(H), sc.R, bulk_every=max(1, sc.T(H) // 200)),
                   seed + 100 * i, sc.K, sc.n_bins, prog)
         for i, H in enumerate(sc.sizes)
     ]
@@ -538,7 +546,7 @@ def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
 
 def _part_same(sc: Scale, seed, prog, out: Path, rep: Report, size_cases):
     cases = [
-        _run_case(f"same_H{H}", _params(H, sc.T(H), sc.R, prep={"m_p": 0.8, "sigma_p": 0.2}),
+        _run_case(f"same_H{H}", _params(sc, H, sc.T(H), sc.R, prep={"m_p": 0.8, "sigma_p": 0.2}),
                   seed + 1000 + 100 * i, sc.K, sc.n_bins, prog)
         for i, H in enumerate(sc.same_sizes)
     ]
@@ -578,7 +586,7 @@ def _part_ratio(sc: Scale, seed, prog, out: Path, rep: Report):
     i = 0
     for ratio in (0.5, 0.25):
         for m in sc.ratio_mr:
-            p = _params(sc.H_cases, sc.T(sc.H_cases), sc.R,
+            p = _params(sc, sc.H_cases, sc.T(sc.H_cases), sc.R,
                         refr={"m_r": m, "sigma_r": round(ratio * m, 6)})
             c = _run_case(f"ratio{ratio}_mr{m}", p, seed + 2000 + 100 * i, sc.K, sc.n_bins, prog)
             c.params["ratio"] = ratio
@@ -629,7 +637,7 @@ def _part_ratio(sc: Scale, seed, prog, out: Path, rep: Report):
 
 def _part_mr(sc: Scale, seed, prog, out: Path, rep: Report):
     cases = [
-        _run_case(f"mr{m}", _params(sc.H_cases, sc.T(sc.H_cases), sc.R,
+        _run_case(f"mr{m}", _params(sc, sc.H_cases, sc.T(sc.H_cases), sc.R,
                                     prep={"m_p": 0.8, "sigma_p": 0.7},
                                     refr={"m_r": m, "sigma_r": 0.7}),
                   seed + 3000 + 100 * i, sc.K, sc.n_bins, prog)
@@ -652,7 +660,7 @@ def _part_mr(sc: Scale, seed, prog, out: Path, rep: Report):
 def _part_big(sc: Scale, seed, prog, out: Path, rep: Report, parts, size_cases=None):
     H, T = sc.H_big, sc.T_big
     snap = sorted({0, *np.unique(np.rint(np.geomspace(1, T, 120)).astype(int)).tolist()})
-    p = _params(H, T, sc.R_big, snapshot_events=tuple(snap), zone_stats=True,
+    p = _params(sc, H, T, sc.R_big, snapshot_events=tuple(snap), zone_stats=True,
                 bulk_every=max(1, T // 200))
     c = _run_case(f"big_H{H}", p, seed + 4000, 1 if sc.R_big < 8 else 4, sc.n_bins, prog)
     brun = c.run
@@ -816,12 +824,14 @@ def _write(rep: Report, out: Path, name: str, df: pd.DataFrame):
 
 
 def _save(rep: Report, fig, path: Path):
+    fig.text(0.995, 0.003, f"refresh = {rep.refresh}", ha="right", va="bottom", fontsize=7,
+             color="0.35")
     rep.files.append(save(fig, path))
 
 
-def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
-              only: list[str] | None = None, scale: Scale | None = None) -> Report:
-    """Run the paper's model cases and write PNG + CSV per part.
+def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
+                  only: list[str] | None = None, scale: Scale | None = None) -> Report:
+    """Run the paper's model cases for one refresh mode and write PNG + CSV per part.
 
     Parameters
     ----------
@@ -836,7 +846,7 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=T
     only : list of str, optional
         Subset of :data:`PARTS`.
     scale : Scale, optional
-        Override the run sizes.
+        Run sizes and refresh mode (default :data:`FULL`, or :data:`QUICK` when ``quick``).
 
     Returns
     -------
@@ -849,7 +859,7 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=T
     sc = scale or (QUICK if quick else FULL)
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    rep = Report(out, quick)
+    rep = Report(out, quick, sc.refresh)
     total = 0
     if "size" in parts:
         total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.sizes)
@@ -886,4 +896,50 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=T
         {"quick": quick, "seed": seed, "scale": sc.__dict__, "numbers": summary},
         indent=2, default=str))
     rep.files.append(out / "summary.json")
+    return rep
+
+
+def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
+              only: list[str] | None = None, refresh: str = "both") -> Report:
+    """The paper's model results for one or both refresh modes.
+
+    Each mode writes its parts into ``outdir/refresh_path`` or ``outdir/refresh_neighbours``
+    (see :func:`reproduce_one`); ``outdir/comparison.csv`` puts the paper's values next to
+    each mode's.
+
+    Parameters
+    ----------
+    refresh : {"both", "path", "path+neighbours"}
+        Which refresh modes to run (the model default ``path`` refreshes only the path's
+        sites; ``path+neighbours`` also its 8 neighbours).
+    outdir, quick, seed, progress, only
+        As for :func:`reproduce_one`.
+
+    Returns
+    -------
+    Report
+        Numbers prefixed by the mode, the merged comparison table and all files.
+    """
+    modes = ["path", "path+neighbours"] if refresh == "both" else [refresh]
+    if any(m not in REFRESH_DIRS for m in modes):
+        raise ValueError(f"refresh must be 'both', 'path' or 'path+neighbours', got {refresh!r}")
+    if only and set(only) - set(PARTS):
+        raise ValueError(f"unknown part(s) {sorted(set(only) - set(PARTS))}; "
+                         f"known: {', '.join(PARTS)}")
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = Report(out, quick, refresh)
+    t0 = time.perf_counter()
+    comp = None
+    for m in modes:
+        sub = reproduce_one(out / REFRESH_DIRS[m], quick=quick, seed=seed, progress=progress,
+                            only=only, scale=SCALES[(m, quick)])
+        rep.files += sub.files
+        rep.numbers.update({f"[{m}] {k}": v for k, v in sub.numbers.items()})
+        c = sub.tables["comparison"].rename(columns={"this model": f"refresh = {m}"})
+        comp = c if comp is None else comp.merge(c, on=["quantity", "paper"], how="outer",
+                                                 sort=False)
+    rep.run_time_s = time.perf_counter() - t0
+    rep.numbers["total run time (s)"] = rep.run_time_s
+    _write(rep, out, "comparison", comp.fillna("—"))
     return rep

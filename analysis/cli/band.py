@@ -47,7 +47,7 @@ def _reproduce(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     report = reproduce(out, quick=args.quick, seed=args.seed, progress=True,
-                       only=args.only)
+                       only=args.only, refresh=args.refresh)
     print(report.text())
     return 0
 
@@ -67,6 +67,8 @@ def register(sub) -> None:
     q.add_argument("-o", "--output", required=True, help="output directory")
     q.add_argument("--quick", action="store_true", help="small H, R, T (a smoke run)")
     q.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    q.add_argument("--refresh", choices=["both", "path", "path+neighbours"], default="both",
+                   help="refresh mode(s) to run (default both; each writes its own subdirectory)")
     q.add_argument("--only", nargs="*", default=None, metavar="PART",
                    help="run only these parts (size, same, ratio, mr, snapshots, mu, bulk)")
     q.set_defaults(func=_reproduce)

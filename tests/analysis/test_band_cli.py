@@ -109,17 +109,20 @@ def test_reproduce_quick_writes_every_part(tmp_path, capsys):
     out = tmp_path / "rep"
     assert main(["band", "reproduce", "-o", str(out), "--quick"]) == 0
     text = capsys.readouterr().out
-    assert "alpha" in text and "comparison" not in text.split("\n")[0]
-    for f in ("size_collapse.png", "size_exponents.csv", "size_curves.csv", "same_distribution.png",
-              "ratio_collapse.png", "mr_series.png", "snapshots.png", "zone_mu.csv",
-              "bulk_profile.png", "bulk_profile.csv", "comparison.csv", "summary.json"):
-        assert (out / f).stat().st_size > 0, f
-    ex = pd.read_csv(out / "size_exponents.csv")
-    assert set(ex["exponent"]) == {"alpha", "beta_c", "beta_collapse", "beta_min", "nu_c"}
-    assert np.isfinite(ex.set_index("exponent").loc["alpha", "value"])
-    snaps = pd.read_csv(out / "snapshots.csv")
-    assert snaps["event"].iloc[0] == 0 and len(snaps) == 4
+    assert "[path] alpha" in text and "[path+neighbours] alpha" in text
+    for sub in ("refresh_path", "refresh_neighbours"):
+        for f in ("size_collapse.png", "size_exponents.csv", "size_curves.csv",
+                  "same_distribution.png", "ratio_collapse.png", "mr_series.png",
+                  "snapshots.png", "zone_mu.csv", "bulk_profile.png", "bulk_profile.csv",
+                  "comparison.csv", "summary.json"):
+            assert (out / sub / f).stat().st_size > 0, (sub, f)
+        ex = pd.read_csv(out / sub / "size_exponents.csv")
+        assert set(ex["exponent"]) == {"alpha", "beta_c", "beta_collapse", "beta_min", "nu_c"}
+        assert np.isfinite(ex.set_index("exponent").loc["alpha", "value"])
+        snaps = pd.read_csv(out / sub / "snapshots.csv")
+        assert snaps["event"].iloc[0] == 0 and len(snaps) == 4
     comp = pd.read_csv(out / "comparison.csv")
+    assert {"quantity", "paper", "refresh = path", "refresh = path+neighbours"} <= set(comp)
     assert "⟨μ_eff⟩ in zone" in set(comp["quantity"])
 
 
