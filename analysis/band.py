@@ -291,7 +291,8 @@ class Stationary:
     y0, w : float
         Centre and width of the zone (lattice units).
     y0_err, w_err : float
-        Standard errors of the fit.
+        Standard errors: the fit's, for ``w`` at least half the difference of the widths of
+        the window's two halves (consecutive events are correlated).
     first_event, last_event : int
         The averaging window (1-based, inclusive).
     drift : float
@@ -459,8 +460,11 @@ class BandRun:
             else:
                 reasons.append("a half of the stationary window has no zone")
         ok = not reasons
+        # the fit's own error ignores that consecutive events are correlated; the half
+        # difference of the two half-window widths is an honest floor for it
+        w_err = fit.w_err if not np.isfinite(drift) else max(fit.w_err, 0.5 * drift * fit.w)
         return Stationary(
-            fit.y0, fit.w, fit.y0_err, fit.w_err, first, last, drift, ok,
+            fit.y0, fit.w, fit.y0_err, w_err, first, last, drift, ok,
             "; ".join(reasons),
         )
 

@@ -1,7 +1,10 @@
 """``splitbottom demo -o DIR``: the main job of ``make demo``.
 
 For now a band-model run of the paper's reference case (P_p = G(1.5, 0.85), P_r = G(0.8, 0.2),
-straight cell) writing the w(γ) table and plot; well under two minutes on two cores.
+straight cell) writing the w(γ) table and plot; well under two minutes on two cores.  It
+refreshes the path and its neighbours (``refresh = "path+neighbours"``), the mode in which the
+model shows the paper's transient (wide initial zone, a minimum near γ ≈ 2, stationary by
+γ ≈ 10); see the README's band section for the model default ``"path"``.
 """
 
 from __future__ import annotations
@@ -11,8 +14,9 @@ from pathlib import Path
 
 #: The demo configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
-    "model": {"H": 16, "m_p": 1.5, "sigma_p": 0.85, "m_r": 0.8, "sigma_r": 0.2,
-              "R": 128, "T": 4000, "bulk_every": 20, "zone_stats": True},
+    "model": {"H": 20, "m_p": 1.5, "sigma_p": 0.85, "m_r": 0.8, "sigma_r": 0.2,
+              "refresh": "path+neighbours", "R": 128, "T": 800, "bulk_every": 5,
+              "zone_stats": True},
     "run": {"seed": 0},
     "analysis": {"events": "log", "n_events": 150},
 }
