@@ -13,7 +13,7 @@ from analysis.strain import local_strain, zone_strain
 
 @pytest.fixture(scope="module")
 def small_run():
-    p = bandmodel.BandParams(H=8, R=64, T=400, bulk_every=4, zone_stats=True,
+    p = bandmodel.BandParams(H=8, R=128, T=400, bulk_every=4, zone_stats=True,
                              snapshot_events=(0, 10, 400))
     return band_run(p, seed=11, progress=False)
 
