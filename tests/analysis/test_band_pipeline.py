@@ -93,3 +93,15 @@ def test_short_run_is_flagged_not_stationary():
         st = r.stationary
     assert not st.ok and "only 3 events" in st.reason
     assert any(issubclass(w.category, NotStationaryWarning) for w in caught)
+
+
+def test_cylinder_profiles_move_on_the_disk_side():
+    p = bandmodel.BandParams(H=8, R=64, T=200, geometry="cylinder", R_tilde=40.0)
+    r = band_run(p, seed=5, progress=False)
+    d, _ = r.profile(200)
+    assert d[0] == 1.0 and d[-1] == 0.0  # small y (small radius) moves, large y stays
+    assert np.all(np.diff(d) <= 0)
+    wg = r.wgamma(events=[1, 100, 200])
+    assert wg["fit_ok"].all() and (wg["w_lattice"] > 0).all()
+    st = r.stationary
+    assert abs(st.y0 - r.W // 2) < r.W / 4
