@@ -535,24 +535,29 @@ class Case:
         return self._p["seed"]
 
     @property
-    def geometry(self) -> dict:
-        return dict(self._p["geometry"])
+    def geometry(self) -> _Section:
+        """The [geometry] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["geometry"]))
 
     @property
-    def grains(self) -> dict:
-        return dict(self._p["grains"])
+    def grains(self) -> _Section:
+        """The [grains] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["grains"]))
 
     @property
-    def material(self) -> dict:
-        return dict(self._p["material"])
+    def material(self) -> _Section:
+        """The [material] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["material"]))
 
     @property
-    def protocol(self) -> dict:
-        return dict(self._p["protocol"])
+    def protocol(self) -> _Section:
+        """The [protocol] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["protocol"]))
 
     @property
     def output(self) -> _Section:
-        return _Section(self._p["output"])
+        """The [output] parameters (a copy; ``case.output.restart_every``)."""
+        return _Section(copy.deepcopy(self._p["output"]))
 
     @property
     def kind(self) -> str:

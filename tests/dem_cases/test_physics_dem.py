@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from dem_cases.case import GRAVITY, Case
+from dem_cases.errors import DEMRunError
 from dem_cases.runner import run_case
 
 pytestmark = pytest.mark.dem
@@ -268,3 +269,13 @@ def test_rod_mass_matches_liggghts_template(runs, name):
     masses = [float(m) for m in re.findall(r"^\s*mass = ([-+0-9.eE]+),", log, re.MULTILINE)]
     assert len(masses) == len(case.templates)
     assert masses[0] == pytest.approx(case.grain_mass, rel=0.01)
+
+
+def test_settle_that_does_not_converge_fails_loudly(tmp_path, liggghts_bin):
+    d = Case.from_preset("tiny_spheres_straight").to_dict()
+    d["protocol"].update(settle_ke=1e-9, settle_max_time=0.01)  # impossible in the time
+    case = Case.from_dict(d)
+    with pytest.raises(DEMRunError) as info:
+        run_case(case, tmp_path / "run", use_cache=False, binary=liggghts_bin)
+    assert "ERROR: settle" in str(info.value) + "\n".join(info.value.log_lines)
+    assert not (tmp_path / "run" / "restart" / "settled.restart").exists()
