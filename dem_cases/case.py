@@ -58,6 +58,7 @@ __all__ = [
     "DT_MAX_RAYLEIGH",
     "DT_RAYLEIGH_FRACTION",
     "GRAVITY",
+    "MODEL_VERSION",
     "SCHEMA",
     "Case",
     "CaseError",
@@ -69,6 +70,9 @@ DT_RAYLEIGH_FRACTION = 0.10
 DT_HERTZ_FRACTION = 0.04
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
+#: enters both hashes: bump it when a change of the schema or of the rendered inputs changes
+#: what a case simulates, so that stale run directories and cached packings are not reused
+MODEL_VERSION = 1
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
 _ERF1 = math.erf(1.0 / math.sqrt(2.0))
 
@@ -588,6 +592,7 @@ class Case:
         d.pop("name")
         d.pop("description")
         d["timestep"] = self.timestep
+        d["model_version"] = MODEL_VERSION
         return self._digest(d)
 
     def packing_hash(self) -> str:
@@ -605,6 +610,7 @@ class Case:
         return self._digest({
             "geometry": g, "grains": self._p["grains"], "material": self._p["material"],
             "fill": fill, "seed": self.seed, "timestep": self.timestep,
+            "model_version": MODEL_VERSION,
         })
 
     # ---- grains ------------------------------------------------------------------------------
