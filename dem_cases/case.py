@@ -58,6 +58,7 @@ __all__ = [
     "DT_MAX_RAYLEIGH",
     "DT_RAYLEIGH_FRACTION",
     "GRAVITY",
+    "MODEL_VERSION",
     "SCHEMA",
     "Case",
     "CaseError",
@@ -69,6 +70,9 @@ DT_RAYLEIGH_FRACTION = 0.10
 DT_HERTZ_FRACTION = 0.04
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
+#: enters both hashes: bump it when a change of the schema or of the rendered inputs changes
+#: what a case simulates, so that stale run directories and cached packings are not reused
+MODEL_VERSION = 1
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
 _ERF1 = math.erf(1.0 / math.sqrt(2.0))
 
@@ -535,24 +539,29 @@ class Case:
         return self._p["seed"]
 
     @property
-    def geometry(self) -> dict:
-        return dict(self._p["geometry"])
+    def geometry(self) -> _Section:
+        """The [geometry] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["geometry"]))
 
     @property
-    def grains(self) -> dict:
-        return dict(self._p["grains"])
+    def grains(self) -> _Section:
+        """The [grains] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["grains"]))
 
     @property
-    def material(self) -> dict:
-        return dict(self._p["material"])
+    def material(self) -> _Section:
+        """The [material] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["material"]))
 
     @property
-    def protocol(self) -> dict:
-        return dict(self._p["protocol"])
+    def protocol(self) -> _Section:
+        """The [protocol] parameters (a copy; item or attribute access)."""
+        return _Section(copy.deepcopy(self._p["protocol"]))
 
     @property
     def output(self) -> _Section:
-        return _Section(self._p["output"])
+        """The [output] parameters (a copy; ``case.output.restart_every``)."""
+        return _Section(copy.deepcopy(self._p["output"]))
 
     @property
     def kind(self) -> str:
@@ -583,6 +592,7 @@ class Case:
         d.pop("name")
         d.pop("description")
         d["timestep"] = self.timestep
+        d["model_version"] = MODEL_VERSION
         return self._digest(d)
 
     def packing_hash(self) -> str:
@@ -600,6 +610,7 @@ class Case:
         return self._digest({
             "geometry": g, "grains": self._p["grains"], "material": self._p["material"],
             "fill": fill, "seed": self.seed, "timestep": self.timestep,
+            "model_version": MODEL_VERSION,
         })
 
     # ---- grains ------------------------------------------------------------------------------
