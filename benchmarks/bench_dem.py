@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeat < 1:
         raise SystemExit("--repeat must be >= 1")
 
-    from dem_cases.render import stages
+    from dem_cases.render import render_stage, stages
     from dem_cases.runner import find_liggghts, run_case
 
     exe = find_liggghts()
@@ -132,46 +132,65 @@ def main(argv: list[str] | None = None) -> int:
         cpu["bare"].append(_cpu() - c0)
         for n in names:
             bare_stage[n].append(per[n])
+    best = min  # least-disturbed run: the machine is shared, noise only adds time
     med = statistics.median
-    b = med(bare)
-    print(f"\n1. runner overhead (wall time, median of {repeat})")
-    print(f"   bare liggghts -in (settle + shear)   {b:8.2f} s")
-    print(f"   run_case() in-process                {med(inproc):8.2f} s   "
-          f"overhead {100 * (med(inproc) / b - 1):+6.2f} %")
-    print(f"   splitbottom dem run (CLI process)    {med(cli):8.2f} s   "
-          f"overhead {100 * (med(cli) / b - 1):+6.2f} %")
-    cb = med(cpu["bare"])
-    print(f"   CPU time (user+sys; insensitive to other load on the machine): bare {cb:.2f} s, "
-          f"run_case {med(cpu['run_case']):.2f} s ({100 * (med(cpu['run_case']) / cb - 1):+.2f} "
-          f"%), CLI {med(cpu['cli']):.2f} s ({100 * (med(cpu['cli']) / cb - 1):+.2f} %)")
+
+    def row(label, wall, cpu_s, ref_wall, ref_cpu):
+        return (f"   {label:<36} wall min {best(wall):7.2f} s (median {med(wall):7.2f})  "
+                f"{100 * (best(wall) / best(ref_wall) - 1):+6.2f} %   CPU {med(cpu_s):6.2f} s  "
+                f"{100 * (med(cpu_s) / med(ref_cpu) - 1):+6.2f} %")
+
+    print(f"\n1. runner overhead against bare liggghts ({repeat} interleaved repeats; wall: "
+          "min and median, overhead from the min; CPU: user+sys of the process tree, median)")
+    print(f"   {'bare liggghts -in (settle + shear)':<36} wall min {best(bare):7.2f} s (median "
+          f"{med(bare):7.2f})             CPU {med(cpu['bare']):6.2f} s")
+    print(row("run_case() in-process", inproc, cpu["run_case"], bare, cpu["bare"]))
+    print(row("splitbottom dem run (CLI process)", cli, cpu["cli"], bare, cpu["bare"]))
     for n in names:
-        print(f"   stage {n:<8} bare {med(bare_stage[n]):7.2f} s   LIGGGHTS under the runner "
-              f"{med(runner_stage[n]):7.2f} s")
+        print(f"   stage {n:<8} LIGGGHTS wall: bare min {best(bare_stage[n]):7.2f} s, under the "
+              f"runner min {best(runner_stage[n]):7.2f} s")
+    # fixed costs, independent of the run length
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import analysis.cli as c; c.build_parser()"],
+                   check=True)
+    startup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for n, spec in zip(names, stages(case), strict=True):
+        render_stage(case, n, root / "render", read_restart=None if spec.steps is None
+                     else "restart/settled.restart")
+    render_s = time.perf_counter() - t0
+    print(f"   fixed costs: CLI start-up (python, imports, parser) {startup:.2f} s; rendering "
+          f"{render_s:.3f} s; so the CLI is within 3 % of bare LIGGGHTS for runs longer than "
+          f"about {(startup + render_s) / 0.03:.0f} s")
 
     # 2. scene-aware output: surface-only vs every grain, from the same settled packing
     cache = root / "cache0"  # holds the packing settled in section 1 (same packing hash)
     surf, full = _case(args.preset, shear_d, ["surface"]), _case(args.preset, shear_d, ["bulk"])
     if surf.packing_hash() != case.packing_hash():
         run_case(surf, root / "warm", cache_dir=cache)  # settle once, fill the cache
-    t_s, t_f, b_s, b_f = [], [], 0, 0
+    t_s, t_f, c_s, c_f, b_s, b_f = [], [], [], [], 0, 0
     for i in range(repeat):
-        for c, times, tag in ((surf, t_s, "surface"), (full, t_f, "bulk")):
+        for c, times, cpus, tag in ((surf, t_s, c_s, "surface"), (full, t_f, c_f, "bulk")):
             d = root / f"{tag}{i}"
+            c0 = _cpu()
             r = run_case(c, d, cache_dir=cache)
+            cpus.append(_cpu() - c0)
             times.append(r.state["stages"]["shear"]["wall_s"])
             if tag == "surface":
                 b_s = _dump_bytes(d)
             else:
                 b_f = _dump_bytes(d)
     print(f"\n2. scene-aware output, shear stage ({surf.shear_steps} steps, frames every "
-          f"{surf.dump_every} steps)")
-    print(f"   surface-only dumps  {b_s / 1e6:8.3f} MB   {med(t_s):7.2f} s")
-    print(f"   full (bulk) dumps   {b_f / 1e6:8.3f} MB   {med(t_f):7.2f} s")
-    print(f"   bytes saved {100 * (1 - b_s / b_f):.1f} %, time saved "
-          f"{100 * (1 - med(t_s) / med(t_f)):+.1f} %")
+          f"{surf.dump_every} steps; wall min / CPU median)")
+    for label, nbytes, t, c in (("surface-only dumps", b_s, t_s, c_s),
+                                ("full (bulk) dumps", b_f, t_f, c_f)):
+        print(f"   {label:<19} {nbytes / 1e6:8.3f} MB   {best(t):7.2f} s   CPU {med(c):6.2f} s")
+    print(f"   bytes saved {100 * (1 - b_s / b_f):.1f} %, wall saved "
+          f"{100 * (1 - best(t_s) / best(t_f)):+.1f} %, CPU saved "
+          f"{100 * (1 - med(c_s) / med(c_f)):+.1f} %")
 
     # 3. grain-steps per second of bare LIGGGHTS
-    gs = case.n_grains * case.shear_steps / med(bare_stage["shear"])
+    gs = case.n_grains * case.shear_steps / best(bare_stage["shear"])
     print(f"\n3. grain-steps per second (bare shear, 1 rank): {gs:.3g} "
           f"({case.n_grains} grains x {case.shear_steps} steps)")
     if not args.keep:
