@@ -6,12 +6,14 @@ that preset.  Dumps are read with plain numpy.  Each preset takes 15-50 s on one
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dem_cases.case import GRAVITY, Case
+from dem_cases.errors import DEMRunError
 from dem_cases.runner import run_case
 
 pytestmark = pytest.mark.dem
@@ -258,3 +260,22 @@ def test_rod_orientations_random_at_insertion(runs, name):
     assert s < 0.15, s
     # the check would catch parallel insertion: aligned copies of one axis give S = 1
     assert nematic_order(np.repeat(axes[:1], len(axes), axis=0)) > 0.99
+
+
+@pytest.mark.parametrize("name", ["tiny_rods_straight", "tiny_rods_cylinder"])
+def test_rod_mass_matches_liggghts_template(runs, name):
+    case, run_dir = runs(name)
+    log = (run_dir / "log.settle").read_text(errors="replace")
+    masses = [float(m) for m in re.findall(r"^\s*mass = ([-+0-9.eE]+),", log, re.MULTILINE)]
+    assert len(masses) == len(case.templates)
+    assert masses[0] == pytest.approx(case.grain_mass, rel=0.01)
+
+
+def test_settle_that_does_not_converge_fails_loudly(tmp_path, liggghts_bin):
+    d = Case.from_preset("tiny_spheres_straight").to_dict()
+    d["protocol"].update(settle_ke=1e-9, settle_max_time=0.01)  # impossible in the time
+    case = Case.from_dict(d)
+    with pytest.raises(DEMRunError) as info:
+        run_case(case, tmp_path / "run", use_cache=False, binary=liggghts_bin)
+    assert "ERROR: settle" in str(info.value) + "\n".join(info.value.log_lines)
+    assert not (tmp_path / "run" / "restart" / "settled.restart").exists()
