@@ -1,7 +1,7 @@
 """``splitbottom bench dem``: cost of the DEM runner and of scene-aware output.
 
-For a small spheres case (default: the ``tiny_spheres_straight`` preset) it measures, in the
-same process and on the same machine:
+For a small spheres case (default: the ``small_glass_beads_straight`` preset, 1750 grains;
+``--quick``: ``tiny_spheres_straight``) it measures, in the same process and machine:
 
 1. the whole runner — ``splitbottom dem run CASE -o DIR --no-progress`` as a subprocess
    (Python start-up, rendering, log tailing, frame checks, run.json, packing cache) and
@@ -13,8 +13,9 @@ same process and on the same machine:
    (``["bulk"]``: every grain in every frame), both from the same cached settled packing;
 3. grain-steps per second of the bare shear run.
 
-The variants run interleaved ``--repeat`` times and the medians are reported.  ``--quick``
-shortens the shear to 1 d of slider displacement and runs each variant once (a smoke test).
+The variants run interleaved ``--repeat`` times (wall: the minimum, CPU: the median).
+``--quick`` uses the tiny preset, shortens the shear to 1 d of slider displacement and runs
+each variant once (a smoke test).
 Speed is printed, never asserted.
 """
 
@@ -75,9 +76,12 @@ def _dump_bytes(run_dir: Path) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="splitbottom bench dem", description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="tiny_spheres_straight", help="a spheres preset")
-    ap.add_argument("--repeat", type=int, default=3, help="interleaved repetitions (median)")
-    ap.add_argument("--quick", action="store_true", help="smoke test: 1 d of shear, 1 repeat")
+    ap.add_argument("--preset", default=None,
+                    help="a spheres preset (default small_glass_beads_straight; with --quick "
+                         "tiny_spheres_straight)")
+    ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions")
+    ap.add_argument("--quick", action="store_true",
+                    help="smoke test: the tiny preset, 1 d of shear, 1 repeat")
     ap.add_argument("--keep", metavar="DIR", help="keep the run directories under DIR")
     args = ap.parse_args(argv)
     if args.repeat < 1:
@@ -88,6 +92,8 @@ def main(argv: list[str] | None = None) -> int:
 
     exe = find_liggghts()
     repeat = 1 if args.quick else args.repeat
+    args.preset = args.preset or ("tiny_spheres_straight" if args.quick
+                                  else "small_glass_beads_straight")
     shear_d = 1.0 if args.quick else None
     case = _case(args.preset, shear_d)
     if case.shape != "sphere":
