@@ -70,6 +70,12 @@ def _cpu() -> float:
     return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
 
+def _self_cpu() -> float:
+    """CPU seconds of this Python process only (the runner's own work, no LIGGGHTS)."""
+    a = resource.getrusage(resource.RUSAGE_SELF)
+    return a.ru_utime + a.ru_stime
+
+
 def _dump_bytes(run_dir: Path) -> int:
     return sum(p.stat().st_size for p in (run_dir / "dumps").glob("*.txt"))
 
@@ -108,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     case.to_toml(case_toml)
 
     cli, inproc, bare = [], [], []
-    cpu = {"cli": [], "run_case": [], "bare": []}
+    cpu = {"cli": [], "run_case": [], "bare": [], "runner_self": []}
     bare_stage: dict[str, list[float]] = {n: [] for n in names}
     runner_stage: dict[str, list[float]] = {n: [] for n in names}
     for i in range(repeat):
@@ -122,11 +128,12 @@ def main(argv: list[str] | None = None) -> int:
         cpu["cli"].append(_cpu() - c0)
         # (b) run_case in this process, with a progress callback like the CLI's
         d_run = root / f"runner{i}"
-        t0, c0 = time.perf_counter(), _cpu()
+        t0, c0, s0 = time.perf_counter(), _cpu(), _self_cpu()
         # a fresh cache per repeat: the runner settles and stores the packing every time
         res = run_case(case, d_run, cache_dir=root / f"cache{i}", progress=lambda p: None)
         inproc.append(time.perf_counter() - t0)
         cpu["run_case"].append(_cpu() - c0)
+        cpu["runner_self"].append(_self_cpu() - s0)
         for n in names:
             runner_stage[n].append(res.state["stages"][n]["wall_s"])
         # (c) bare liggghts on the same rendered inputs
@@ -152,6 +159,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{med(bare):7.2f})             CPU {med(cpu['bare']):6.2f} s")
     print(row("run_case() in-process", inproc, cpu["run_case"], bare, cpu["bare"]))
     print(row("splitbottom dem run (CLI process)", cli, cpu["cli"], bare, cpu["bare"]))
+    rs = med(cpu["runner_self"])
+    print(f"   the runner's own CPU (Python: render, tail, frame checks, run.json) {rs:.2f} s = "
+          f"{100 * rs / med(cpu['bare']):.2f} % of the bare LIGGGHTS CPU")
     for n in names:
         print(f"   stage {n:<8} LIGGGHTS wall: bare min {best(bare_stage[n]):7.2f} s, under the "
               f"runner min {best(runner_stage[n]):7.2f} s")

@@ -24,6 +24,7 @@ import re
 import shutil
 import signal
 import subprocess
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -50,13 +51,21 @@ __all__ = [
     "Limits",
     "LogMonitor",
     "Progress",
+    "RestartInfo",
+    "RunResult",
     "StageRun",
     "ThermoBlock",
+    "check_dump_frame",
+    "ensure_thermo_flush",
     "find_liggghts",
+    "last_good_restart",
     "liggghts_command",
     "parse_log",
     "processor_grid",
+    "processors_line",
+    "run_case",
     "run_input",
+    "set_processors",
     "verify_restart",
 ]
 
@@ -654,13 +663,15 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
             on_start(proc)
         last_report = None
         last_frames = t0
+        # a thread blocks in waitpid and sets `ended`: the loop sleeps on the event, so the
+        # runner wakes once per poll_interval (Popen.wait(timeout) would poll every 50 ms,
+        # stealing the core from LIGGGHTS on a busy machine) and still notices the exit at once
+        ended = threading.Event()
+        threading.Thread(target=lambda: (proc.wait(), ended.set()), daemon=True,
+                         name=f"wait-{stage}").start()
         try:
             while True:
-                try:
-                    proc.wait(timeout=poll_interval)
-                    exited = True
-                except subprocess.TimeoutExpired:
-                    exited = False
+                exited = ended.wait(poll_interval)
                 mon.poll(final=exited)
                 now = time.monotonic()
                 if frames is not None and (exited or now - last_frames >= FRAME_POLL_S):
