@@ -13,6 +13,10 @@ For a small spheres case (default: the ``small_glass_beads_straight`` preset, 17
    (``["bulk"]``: every grain in every frame), both from the same cached settled packing;
 3. grain-steps per second of the bare shear run.
 
+Wall times on a shared machine are noisy; two load-robust figures are printed too: the
+runner's own CPU time (the Python process alone), and the ratio of LIGGGHTS's own "Loop time"
+in interleaved runner/bare pairs of a short shear (``--pairs``) from one cached packing.
+
 The variants run interleaved ``--repeat`` times (wall: the minimum, CPU: the median).
 ``--quick`` uses the tiny preset, shortens the shear to 1 d of slider displacement and runs
 each variant once (a smoke test).
@@ -70,6 +74,13 @@ def _cpu() -> float:
     return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
 
+def _loop_time(log: Path) -> float:
+    """LIGGGHTS's own "Loop time of T" of the last run in a log (s)."""
+    import re
+
+    return float(re.findall(r"Loop time of ([\d.eE+-]+)", log.read_text())[-1])
+
+
 def _self_cpu() -> float:
     """CPU seconds of this Python process only (the runner's own work, no LIGGGHTS)."""
     a = resource.getrusage(resource.RUSAGE_SELF)
@@ -86,6 +97,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="a spheres preset (default small_glass_beads_straight; with --quick "
                          "tiny_spheres_straight)")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions")
+    ap.add_argument("--pairs", type=int, default=4,
+                    help="interleaved runner/bare pairs of a 2 d shear for the loop-time ratio")
     ap.add_argument("--quick", action="store_true",
                     help="smoke test: the tiny preset, 1 d of shear, 1 repeat")
     ap.add_argument("--keep", metavar="DIR", help="keep the run directories under DIR")
@@ -178,6 +191,24 @@ def main(argv: list[str] | None = None) -> int:
     print(f"   fixed costs: CLI start-up (python, imports, parser) {startup:.2f} s; rendering "
           f"{render_s:.3f} s; so the CLI is within 3 % of bare LIGGGHTS for runs longer than "
           f"about {(startup + render_s) / 0.03:.0f} s")
+
+    # 1b. paired shear runs from one cached packing: LIGGGHTS's own loop time, runner vs bare
+    pairs = 1 if args.quick else max(args.pairs, 1)
+    short = _case(args.preset, 1.0 if args.quick else 2.0)
+    pair_cache = root / "cache0"
+    ratios, loops_r, loops_b = [], [], []
+    for i in range(pairs):
+        d_r, d_b = root / f"pair_runner{i}", root / f"pair_bare{i}"
+        run_case(short, d_r, cache_dir=pair_cache)
+        _fresh_copy_of_inputs(d_r, d_b)
+        shutil.copy(d_r / "restart" / "settled.restart", d_b / "restart" / "settled.restart")
+        _bare(d_b, ["shear"], exe)
+        loops_r.append(_loop_time(d_r / "log.shear"))
+        loops_b.append(_loop_time(d_b / "log.shear"))
+        ratios.append(loops_r[-1] / loops_b[-1])
+    print(f"   paired shear runs ({pairs} x {short.shear_steps} steps, same cached packing, "
+          f"interleaved): LIGGGHTS loop time under the runner / bare: median ratio "
+          f"{med(ratios):.3f}, min {best(loops_r):.2f} s vs {best(loops_b):.2f} s")
 
     # 2. scene-aware output: surface-only vs every grain, from the same settled packing
     cache = root / "cache0"  # holds the packing settled in section 1 (same packing hash)
