@@ -1,7 +1,7 @@
 """``splitbottom bench dem``: cost of the DEM runner and of scene-aware output.
 
-For a small spheres case (default: the ``tiny_spheres_straight`` preset) it measures, in the
-same process and on the same machine:
+For a small spheres case (default: the ``small_glass_beads_straight`` preset, 1750 grains;
+``--quick``: ``tiny_spheres_straight``) it measures, in the same process and machine:
 
 1. the whole runner — ``splitbottom dem run CASE -o DIR --no-progress`` as a subprocess
    (Python start-up, rendering, log tailing, frame checks, run.json, packing cache) and
@@ -13,8 +13,13 @@ same process and on the same machine:
    (``["bulk"]``: every grain in every frame), both from the same cached settled packing;
 3. grain-steps per second of the bare shear run.
 
-The variants run interleaved ``--repeat`` times and the medians are reported.  ``--quick``
-shortens the shear to 1 d of slider displacement and runs each variant once (a smoke test).
+Wall times on a shared machine are noisy; two load-robust figures are printed too: the
+runner's own CPU time (the Python process alone), and the ratio of LIGGGHTS's own "Loop time"
+in interleaved runner/bare pairs of a short shear (``--pairs``) from one cached packing.
+
+The variants run interleaved ``--repeat`` times (wall: the minimum, CPU: the median).
+``--quick`` uses the tiny preset, shortens the shear to 1 d of slider displacement and runs
+each variant once (a smoke test).
 Speed is printed, never asserted.
 """
 
@@ -69,25 +74,45 @@ def _cpu() -> float:
     return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
 
+def _loop_time(log: Path) -> float:
+    """LIGGGHTS's own "Loop time of T" of the last run in a log (s)."""
+    import re
+
+    return float(re.findall(r"Loop time of ([\d.eE+-]+)", log.read_text())[-1])
+
+
+def _self_cpu() -> float:
+    """CPU seconds of this Python process only (the runner's own work, no LIGGGHTS)."""
+    a = resource.getrusage(resource.RUSAGE_SELF)
+    return a.ru_utime + a.ru_stime
+
+
 def _dump_bytes(run_dir: Path) -> int:
     return sum(p.stat().st_size for p in (run_dir / "dumps").glob("*.txt"))
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="splitbottom bench dem", description=__doc__.split("\n")[0])
-    ap.add_argument("--preset", default="tiny_spheres_straight", help="a spheres preset")
-    ap.add_argument("--repeat", type=int, default=3, help="interleaved repetitions (median)")
-    ap.add_argument("--quick", action="store_true", help="smoke test: 1 d of shear, 1 repeat")
+    ap.add_argument("--preset", default=None,
+                    help="a spheres preset (default small_glass_beads_straight; with --quick "
+                         "tiny_spheres_straight)")
+    ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions")
+    ap.add_argument("--pairs", type=int, default=4,
+                    help="interleaved runner/bare pairs of a 2 d shear for the loop-time ratio")
+    ap.add_argument("--quick", action="store_true",
+                    help="smoke test: the tiny preset, 1 d of shear, 1 repeat")
     ap.add_argument("--keep", metavar="DIR", help="keep the run directories under DIR")
     args = ap.parse_args(argv)
     if args.repeat < 1:
         raise SystemExit("--repeat must be >= 1")
 
-    from dem_cases.render import stages
+    from dem_cases.render import render_stage, stages
     from dem_cases.runner import find_liggghts, run_case
 
     exe = find_liggghts()
     repeat = 1 if args.quick else args.repeat
+    args.preset = args.preset or ("tiny_spheres_straight" if args.quick
+                                  else "small_glass_beads_straight")
     shear_d = 1.0 if args.quick else None
     case = _case(args.preset, shear_d)
     if case.shape != "sphere":
@@ -102,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     case.to_toml(case_toml)
 
     cli, inproc, bare = [], [], []
-    cpu = {"cli": [], "run_case": [], "bare": []}
+    cpu = {"cli": [], "run_case": [], "bare": [], "runner_self": []}
     bare_stage: dict[str, list[float]] = {n: [] for n in names}
     runner_stage: dict[str, list[float]] = {n: [] for n in names}
     for i in range(repeat):
@@ -116,11 +141,12 @@ def main(argv: list[str] | None = None) -> int:
         cpu["cli"].append(_cpu() - c0)
         # (b) run_case in this process, with a progress callback like the CLI's
         d_run = root / f"runner{i}"
-        t0, c0 = time.perf_counter(), _cpu()
+        t0, c0, s0 = time.perf_counter(), _cpu(), _self_cpu()
         # a fresh cache per repeat: the runner settles and stores the packing every time
         res = run_case(case, d_run, cache_dir=root / f"cache{i}", progress=lambda p: None)
         inproc.append(time.perf_counter() - t0)
         cpu["run_case"].append(_cpu() - c0)
+        cpu["runner_self"].append(_self_cpu() - s0)
         for n in names:
             runner_stage[n].append(res.state["stages"][n]["wall_s"])
         # (c) bare liggghts on the same rendered inputs
@@ -132,46 +158,86 @@ def main(argv: list[str] | None = None) -> int:
         cpu["bare"].append(_cpu() - c0)
         for n in names:
             bare_stage[n].append(per[n])
+    best = min  # least-disturbed run: the machine is shared, noise only adds time
     med = statistics.median
-    b = med(bare)
-    print(f"\n1. runner overhead (wall time, median of {repeat})")
-    print(f"   bare liggghts -in (settle + shear)   {b:8.2f} s")
-    print(f"   run_case() in-process                {med(inproc):8.2f} s   "
-          f"overhead {100 * (med(inproc) / b - 1):+6.2f} %")
-    print(f"   splitbottom dem run (CLI process)    {med(cli):8.2f} s   "
-          f"overhead {100 * (med(cli) / b - 1):+6.2f} %")
-    cb = med(cpu["bare"])
-    print(f"   CPU time (user+sys; insensitive to other load on the machine): bare {cb:.2f} s, "
-          f"run_case {med(cpu['run_case']):.2f} s ({100 * (med(cpu['run_case']) / cb - 1):+.2f} "
-          f"%), CLI {med(cpu['cli']):.2f} s ({100 * (med(cpu['cli']) / cb - 1):+.2f} %)")
+
+    def row(label, wall, cpu_s, ref_wall, ref_cpu):
+        return (f"   {label:<36} wall min {best(wall):7.2f} s (median {med(wall):7.2f})  "
+                f"{100 * (best(wall) / best(ref_wall) - 1):+6.2f} %   CPU {med(cpu_s):6.2f} s  "
+                f"{100 * (med(cpu_s) / med(ref_cpu) - 1):+6.2f} %")
+
+    print(f"\n1. runner overhead against bare liggghts ({repeat} interleaved repeats; wall: "
+          "min and median, overhead from the min; CPU: user+sys of the process tree, median)")
+    print(f"   {'bare liggghts -in (settle + shear)':<36} wall min {best(bare):7.2f} s (median "
+          f"{med(bare):7.2f})             CPU {med(cpu['bare']):6.2f} s")
+    print(row("run_case() in-process", inproc, cpu["run_case"], bare, cpu["bare"]))
+    print(row("splitbottom dem run (CLI process)", cli, cpu["cli"], bare, cpu["bare"]))
+    rs = med(cpu["runner_self"])
+    print(f"   the runner's own CPU (Python: render, tail, frame checks, run.json) {rs:.2f} s = "
+          f"{100 * rs / med(cpu['bare']):.2f} % of the bare LIGGGHTS CPU")
     for n in names:
-        print(f"   stage {n:<8} bare {med(bare_stage[n]):7.2f} s   LIGGGHTS under the runner "
-              f"{med(runner_stage[n]):7.2f} s")
+        print(f"   stage {n:<8} LIGGGHTS wall: bare min {best(bare_stage[n]):7.2f} s, under the "
+              f"runner min {best(runner_stage[n]):7.2f} s")
+    # fixed costs, independent of the run length
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import analysis.cli as c; c.build_parser()"],
+                   check=True)
+    startup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for n, spec in zip(names, stages(case), strict=True):
+        render_stage(case, n, root / "render", read_restart=None if spec.steps is None
+                     else "restart/settled.restart")
+    render_s = time.perf_counter() - t0
+    print(f"   fixed costs: CLI start-up (python, imports, parser) {startup:.2f} s; rendering "
+          f"{render_s:.3f} s; so the CLI is within 3 % of bare LIGGGHTS for runs longer than "
+          f"about {(startup + render_s) / 0.03:.0f} s")
+
+    # 1b. paired shear runs from one cached packing: LIGGGHTS's own loop time, runner vs bare
+    pairs = 1 if args.quick else max(args.pairs, 1)
+    short = _case(args.preset, 1.0 if args.quick else 2.0)
+    pair_cache = root / "cache0"
+    ratios, loops_r, loops_b = [], [], []
+    for i in range(pairs):
+        d_r, d_b = root / f"pair_runner{i}", root / f"pair_bare{i}"
+        run_case(short, d_r, cache_dir=pair_cache)
+        _fresh_copy_of_inputs(d_r, d_b)
+        shutil.copy(d_r / "restart" / "settled.restart", d_b / "restart" / "settled.restart")
+        _bare(d_b, ["shear"], exe)
+        loops_r.append(_loop_time(d_r / "log.shear"))
+        loops_b.append(_loop_time(d_b / "log.shear"))
+        ratios.append(loops_r[-1] / loops_b[-1])
+    print(f"   paired shear runs ({pairs} x {short.shear_steps} steps, same cached packing, "
+          f"interleaved): LIGGGHTS loop time under the runner / bare: median ratio "
+          f"{med(ratios):.3f}, min {best(loops_r):.2f} s vs {best(loops_b):.2f} s")
 
     # 2. scene-aware output: surface-only vs every grain, from the same settled packing
     cache = root / "cache0"  # holds the packing settled in section 1 (same packing hash)
     surf, full = _case(args.preset, shear_d, ["surface"]), _case(args.preset, shear_d, ["bulk"])
     if surf.packing_hash() != case.packing_hash():
         run_case(surf, root / "warm", cache_dir=cache)  # settle once, fill the cache
-    t_s, t_f, b_s, b_f = [], [], 0, 0
+    t_s, t_f, c_s, c_f, b_s, b_f = [], [], [], [], 0, 0
     for i in range(repeat):
-        for c, times, tag in ((surf, t_s, "surface"), (full, t_f, "bulk")):
+        for c, times, cpus, tag in ((surf, t_s, c_s, "surface"), (full, t_f, c_f, "bulk")):
             d = root / f"{tag}{i}"
+            c0 = _cpu()
             r = run_case(c, d, cache_dir=cache)
+            cpus.append(_cpu() - c0)
             times.append(r.state["stages"]["shear"]["wall_s"])
             if tag == "surface":
                 b_s = _dump_bytes(d)
             else:
                 b_f = _dump_bytes(d)
     print(f"\n2. scene-aware output, shear stage ({surf.shear_steps} steps, frames every "
-          f"{surf.dump_every} steps)")
-    print(f"   surface-only dumps  {b_s / 1e6:8.3f} MB   {med(t_s):7.2f} s")
-    print(f"   full (bulk) dumps   {b_f / 1e6:8.3f} MB   {med(t_f):7.2f} s")
-    print(f"   bytes saved {100 * (1 - b_s / b_f):.1f} %, time saved "
-          f"{100 * (1 - med(t_s) / med(t_f)):+.1f} %")
+          f"{surf.dump_every} steps; wall min / CPU median)")
+    for label, nbytes, t, c in (("surface-only dumps", b_s, t_s, c_s),
+                                ("full (bulk) dumps", b_f, t_f, c_f)):
+        print(f"   {label:<19} {nbytes / 1e6:8.3f} MB   {best(t):7.2f} s   CPU {med(c):6.2f} s")
+    print(f"   bytes saved {100 * (1 - b_s / b_f):.1f} %, wall saved "
+          f"{100 * (1 - best(t_s) / best(t_f)):+.1f} %, CPU saved "
+          f"{100 * (1 - med(c_s) / med(c_f)):+.1f} %")
 
     # 3. grain-steps per second of bare LIGGGHTS
-    gs = case.n_grains * case.shear_steps / med(bare_stage["shear"])
+    gs = case.n_grains * case.shear_steps / best(bare_stage["shear"])
     print(f"\n3. grain-steps per second (bare shear, 1 rank): {gs:.3g} "
           f"({case.n_grains} grains x {case.shear_steps} steps)")
     if not args.keep:
