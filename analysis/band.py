@@ -43,7 +43,8 @@ Bulk profile ``w(z)``
     profile), averaged over the recorded events of the stationary window.
 μ_eff zone statistics
     Over the sites of the final μ_eff field with ``|y − y0(z)| ≤ w(z)``, the stationary bulk
-    zone of each row; without bulk data the zone of each row is the quarter circle
+    zone of each row; without bulk data (or when a row's bulk fit fails) the zone of each row
+    is the quarter circle
     ``w(z) = w_s·sqrt(1 − (1 − z/H)²)`` centred on the straight line from the split to
     ``y0_s``.
 """
