@@ -108,6 +108,10 @@ def _expand(path_or_pattern) -> list[Path]:
         else:
             paths = [Path(text)]
     for p in paths:
+        if p.is_dir():
+            raise IsADirectoryError(
+                f"{p} is a directory; pass a dump file, a glob pattern (e.g. '{p}/dump.*') or "
+                f"a list of files")
         if not p.is_file():
             raise FileNotFoundError(f"no such dump file: {p}")
     return paths

@@ -448,6 +448,8 @@ def test_missing_files():
         analysis.read("/nonexistent/dump.x")
     with pytest.raises(FileNotFoundError, match="no file matches"):
         analysis.read("/nonexistent/dump.*")
+    with pytest.raises(IsADirectoryError, match="glob pattern"):
+        analysis.read(D.DATA_DIR)
 
 
 def test_no_warning_on_complete_files():
