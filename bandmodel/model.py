@@ -22,8 +22,13 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: Realizations simulated together (state memory ~ 0.2 MB each for H=30, W=120).
+#: Most realizations simulated together (their state lives in memory at the same time).
 BATCH = 256
+#: Memory budget of a batch's state, bytes; the batch shrinks for large lattices.
+BATCH_MEMORY = 256 * 2**20
+#: State bytes per lattice site and realization (mu, half costs, strain, crossing bounds,
+#: previous path), for the batch size.
+_STATE_BYTES_PER_SITE = 56
 #: Events x realizations per kernel call between two progress reports.
 CHUNK_WORK = 40_000
 
@@ -246,8 +251,9 @@ def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
     gam_final = np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None
     solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
     done_events = 0
-    for r0 in range(0, R, BATCH):
-        B = min(BATCH, R - r0)
+    batch = max(1, min(BATCH, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * H * (W + 2))))
+    for r0 in range(0, R, batch):
+        B = min(batch, R - r0)
         mu = np.empty((B, H, W))
         hc = np.empty((B, H, W + 2))
         gam = np.empty((B, H, W))
