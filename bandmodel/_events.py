@@ -140,6 +140,8 @@ def run_chunk(
                 if u2 < ub:
                     ub = u2
                 cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, pz, py)
+                if npath == 0:  # defensive only: the 1e-9 margin keeps the bound valid
+                    cost, npath = sweep_solve(hci, src, INF, hrow * 0.0, g, rows, pz, py)
             k = n - n0 - 1
             path_cost[i, k] = cost
             top_col[i, k] = py[npath - 1] - 1
