@@ -208,7 +208,7 @@ def _check_seed(seed) -> int:
     return int(seed)
 
 
-def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
+def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandResult:
     """Run the ensemble of the fluctuating band model.
 
     Each realization: every site drawn from ``P_p`` (row-major); then T events, each finding
@@ -225,7 +225,11 @@ def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
         Seed ``>= 0``; realization r uses its own generator seeded from ``(seed, r)``, so the
         result is bit-for-bit identical for any thread count and batch size.
     progress : callable, optional
-        Called with the total number of events done so far (over all realizations).
+        Called with the total number of events done so far (over all realizations), after
+        every chunk of events.
+    chunk : int, optional
+        Events per kernel call (per realization) between two progress reports; default
+        ``CHUNK_WORK // batch size``.  Does not change any result.
 
     Returns
     -------
@@ -234,6 +238,8 @@ def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
     if not isinstance(params, BandParams):
         raise TypeError("run: params must be a BandParams")
     seed = _check_seed(seed)
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
+        raise ValueError(f"run: chunk must be an integer >= 1 (or None), got {chunk!r}")
     p = params
     H, W, R, T = p.H, p.W, p.R, p.T
     fac = 0.5 * cost_factor(p)
@@ -266,7 +272,7 @@ def run(params: BandParams, seed: int = 0, progress=None) -> BandResult:
         prev_n = np.zeros(B, dtype=np.int64)
         prev_z = np.empty((B, H * W), dtype=np.int64)
         prev_y = np.empty((B, H * W), dtype=np.int64)
-        step = max(1, CHUNK_WORK // B)
+        step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
         for n0 in range(0, T, step):
             n1 = min(T, n0 + step)
             if p.bulk_every:

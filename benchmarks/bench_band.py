@@ -69,29 +69,40 @@ def throughput(quick):
 
 
 def scaling(quick):
-    """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H)."""
+    """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H).
+
+    One run per H; the progress callback after every 5 events gives the process CPU time per
+    chunk, and the median over the chunks after the warm-up is robust to other users' load.
+    """
     Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
     R = numba.get_num_threads()
-    print("2. time per event vs H (W = 4H), exact solver, events 4H+1 .. 4H+n after preparation")
+    print("2. time per event vs H (W = 4H), exact solver, events after a warm-up of 4H events")
     print(
-        f"   {'H':>5} {'W':>5} {'n':>5} {'CPU us/event':>13} {'ns/event/site':>14} "
+        f"   {'H':>5} {'W':>5} {'events':>7} {'CPU us/event':>13} {'ns/event/site':>14} "
         f"{'rel. to H=10':>13}"
     )
     first = None
     for H in Hs:
         T1 = 4 * H if not quick else 10
-        n = max(40, 4 * H) if not quick else 10
-        p = BandParams(H=H, R=R, T=T1)
-        _, c1, _ = timed(p, seed=3)
-        _, c2, _ = timed(dataclasses.replace(p, T=T1 + n), seed=3)
-        per = max(c2 - c1, 1e-9) / (R * n)
+        n = max(100, 2 * H) if not quick else 10
+        stamps = []
+        run(
+            BandParams(H=H, R=R, T=T1 + n),
+            seed=3,
+            chunk=5,
+            progress=lambda k, stamps=stamps: stamps.append((k, time.process_time())),
+        )
+        k, t = np.array(stamps).T
+        keep = k > R * T1
+        per = float(np.median(np.diff(t[keep]) / np.diff(k[keep])))
         per_site = per / (H * 4 * H)
         first = first or per_site
         print(
-            f"   {H:>5} {4 * H:>5} {n:>5} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
+            f"   {H:>5} {4 * H:>5} {n:>7} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
             f"{per_site / first:>13.2f}"
         )
-    print("   (CPU time of all threads per event; a constant last column = growth with the area)")
+    print("   (median CPU time of all threads per event; a constant last column = growth with")
+    print("   the lattice area)")
     print()
 
 

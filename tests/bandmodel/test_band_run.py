@@ -184,3 +184,13 @@ def test_progress_callback_reaches_total():
     p = BandParams(**SMALL)
     run(p, seed=0, progress=seen.append)
     assert seen and seen[-1] == p.R * p.T and seen == sorted(seen)
+
+
+def test_chunk_size_changes_nothing_and_is_validated():
+    p = BandParams(**SMALL)
+    a = run(p, seed=8)
+    b = run(p, seed=8, chunk=3)
+    np.testing.assert_array_equal(a.path_cost, b.path_cost)
+    np.testing.assert_array_equal(a.surface_hist, b.surface_hist)
+    with pytest.raises(ValueError, match="chunk"):
+        run(p, chunk=0)
