@@ -43,7 +43,8 @@ Bulk profile ``w(z)``
     profile), averaged over the recorded events of the stationary window.
 μ_eff zone statistics
     Over the sites of the final μ_eff field with ``|y − y0(z)| ≤ w(z)``, the stationary bulk
-    zone of each row; without bulk data the zone of each row is the quarter circle
+    zone of each row; without bulk data (or when a row's bulk fit fails) the zone of each row
+    is the quarter circle
     ``w(z) = w_s·sqrt(1 − (1 − z/H)²)`` centred on the straight line from the split to
     ``y0_s``.
 """
@@ -291,7 +292,8 @@ class Stationary:
     y0, w : float
         Centre and width of the zone (lattice units).
     y0_err, w_err : float
-        Standard errors of the fit.
+        Standard errors: the fit's, for ``w`` at least half the difference of the widths of
+        the window's two halves (consecutive events are correlated).
     first_event, last_event : int
         The averaging window (1-based, inclusive).
     drift : float
@@ -459,8 +461,11 @@ class BandRun:
             else:
                 reasons.append("a half of the stationary window has no zone")
         ok = not reasons
+        # the fit's own error ignores that consecutive events are correlated; the half
+        # difference of the two half-window widths is an honest floor for it
+        w_err = fit.w_err if not np.isfinite(drift) else max(fit.w_err, 0.5 * drift * fit.w)
         return Stationary(
-            fit.y0, fit.w, fit.y0_err, fit.w_err, first, last, drift, ok,
+            fit.y0, fit.w, fit.y0_err, w_err, first, last, drift, ok,
             "; ".join(reasons),
         )
 
@@ -562,8 +567,8 @@ class BandRun:
         return df
 
     @classmethod
-    def combine(cls, runs: Sequence[BandRun],
-                stationary_fraction: float | None = None) -> BandRun:
+    def combine(cls, runs: Sequence[BandRun], stationary_fraction: float | None = None,
+                surface_only: bool = False) -> BandRun:
         """One run from independent runs of the same parameters (their histograms summed).
 
         Realizations are independent, so summing the histograms of runs with different seeds
@@ -576,6 +581,8 @@ class BandRun:
             Runs with equal H, W, T, geometry and δ.
         stationary_fraction : float, optional
             Default: that of the first run.
+        surface_only : bool
+            Merge only the surface histograms (w(γ) and γ; saves memory for resampling).
 
         Returns
         -------
@@ -592,6 +599,8 @@ class BandRun:
         res = [r.result for r in runs]
 
         def _stack(name, op):
+            if surface_only:
+                return None
             vals = [getattr(x, name, None) for x in res]
             return None if any(v is None for v in vals) else op(vals)
 
@@ -599,11 +608,11 @@ class BandRun:
         merged = _Merged(
             surface_hist=sum(np.asarray(x.surface_hist) for x in res),
             bulk_hist=_stack("bulk_hist", lambda v: sum(np.asarray(a) for a in v)),
-            bulk_events=None if b0 is None else np.asarray(b0),
+            bulk_events=None if b0 is None or surface_only else np.asarray(b0),
             mu_final=_stack("mu_final", np.concatenate),
             gamma_loc_final=_stack("gamma_loc_final", np.concatenate),
             path_cost=_stack("path_cost", np.concatenate),
-            snapshots=dict(getattr(res[0], "snapshots", None) or {}),
+            snapshots={} if surface_only else dict(getattr(res[0], "snapshots", None) or {}),
         )
         params = {"H": first.H, "R": sum(r.R for r in runs), "delta": first.delta,
                   "geometry": first.geometry}
