@@ -143,8 +143,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
                               doc="radius R_s of the rotating bottom disk, in [2 d, R_o - 2 d]"),
         "fill_height": Field("length", None, lo=0.0, lo_open=True,
                              doc="filling height H above the rough bottom (>= 2 d)"),
-        "base_spacing": Field("float", 0.8, 0.5, 1.0,
-                              doc="rough bottom: lattice spacing of the glued spheres / d_base"),
+        "base_spacing": Field("float", None, 0.5, 1.0,
+                              doc="rough bottom: lattice spacing of the glued spheres / d_base "
+                                  "(default 1.0 for rods, 0.8 otherwise)"),
         "base_jitter": Field("float", 0.25, 0.0, 0.45,
                              doc="rough bottom: random in-plane shift / lattice spacing"),
         "base_diameter": Field("length", "1 d", lo=0.0, lo_open=True,
@@ -428,6 +429,11 @@ def _cross_check(c: dict) -> None:
             f"got {m['rolling_friction']:g}"
         )
 
+    if g["base_spacing"] is None:
+        # rods grip a coarser bottom better (deeper pockets); with spacing 1.0 the largest hole
+        # (< 0.8 d) still keeps a rod (radius d/2) off the floor.  Spheres and clumps (whose
+        # spheres are smaller than d) keep the denser 0.8.
+        g["base_spacing"] = 1.0 if gr["shape"] == "rod" else 0.8
     if p["fill_fraction"] is None:
         p["fill_fraction"] = _DEFAULT_FILL[gr["shape"]]
     if (p["shear_displacement"] is None) == (p["shear_strain"] is None):

@@ -112,6 +112,18 @@ def test_rough_base_straight_is_periodic_and_has_no_holes():
     assert hole < 0.7 * d
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_rough_base_for_rods_keeps_rods_off_the_floor(seed):
+    # spacing 1.0 (the rods' default): a rod sphere (diameter d) touching the floor would need
+    # a hole of radius >= d around it (bottom spheres sit at z >= d/2)
+    d, length, width = 0.002, 0.016, 0.036
+    pts = rough_base("straight", d, 1.0, 0.25, seed=seed, length=length, width=width)
+    xy = np.concatenate([pts[:, :2] + [s * length, 0] for s in (-1, 0, 1)])
+    gx, gy = np.meshgrid(np.linspace(0, length, 60), np.linspace(-width / 2 + d / 2,
+                                                                   width / 2 - d / 2, 150))
+    assert _largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()])) < 0.85 * d
+
+
 def test_rough_base_cylinder_fills_the_disk():
     d, ro = 0.002, 0.016
     pts = rough_base("cylinder", d, 0.8, 0.25, seed=3, outer_radius=ro)

@@ -225,8 +225,8 @@ def test_shear_zone_cylinder(runs, name):
     angle = thermo(run_dir / "log.shear")["disp"][-1] / case.geometry["split_radius"]
     edges = np.array([0.0, 2 * case.d, ro - 2 * case.d, ro])
     profile = cylinder_profile(frames(run_dir, "shear_grains"), edges) / angle
-    # the core turns with the bottom disk; rods slip a little on the bumps of the bottom spheres
-    assert profile[0] > (0.7 if case.shape == "sphere" else 0.6), profile
+    # the core turns with the bottom disk
+    assert profile[0] > 0.7, profile
     assert abs(profile[2]) < 0.15, profile  # the rim stays with the container
     assert profile[0] > profile[1] > profile[2]
 
