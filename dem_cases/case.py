@@ -58,6 +58,7 @@ __all__ = [
     "DT_MAX_RAYLEIGH",
     "DT_RAYLEIGH_FRACTION",
     "GRAVITY",
+    "MODEL_VERSION",
     "SCHEMA",
     "Case",
     "CaseError",
@@ -69,6 +70,9 @@ DT_RAYLEIGH_FRACTION = 0.10
 DT_HERTZ_FRACTION = 0.04
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
+#: enters both hashes: bump it when a change of the schema or of the rendered inputs changes
+#: what a case simulates, so that stale run directories and cached packings are not reused
+MODEL_VERSION = 1
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
 _ERF1 = math.erf(1.0 / math.sqrt(2.0))
 
@@ -139,8 +143,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
                               doc="radius R_s of the rotating bottom disk, in [2 d, R_o - 2 d]"),
         "fill_height": Field("length", None, lo=0.0, lo_open=True,
                              doc="filling height H above the rough bottom (>= 2 d)"),
-        "base_spacing": Field("float", 0.8, 0.5, 1.0,
-                              doc="rough bottom: lattice spacing of the glued spheres / d_base"),
+        "base_spacing": Field("float", None, 0.5, 1.0,
+                              doc="rough bottom: lattice spacing of the glued spheres / d_base "
+                                  "(default 1.0 for rods, 0.8 otherwise)"),
         "base_jitter": Field("float", 0.25, 0.0, 0.45,
                              doc="rough bottom: random in-plane shift / lattice spacing"),
         "base_diameter": Field("length", "1 d", lo=0.0, lo_open=True,
@@ -424,6 +429,11 @@ def _cross_check(c: dict) -> None:
             f"got {m['rolling_friction']:g}"
         )
 
+    if g["base_spacing"] is None:
+        # rods grip a coarser bottom better (deeper pockets); with spacing 1.0 the largest hole
+        # (< 0.8 d) still keeps a rod (radius d/2) off the floor.  Spheres and clumps (whose
+        # spheres are smaller than d) keep the denser 0.8.
+        g["base_spacing"] = 1.0 if gr["shape"] == "rod" else 0.8
     if p["fill_fraction"] is None:
         p["fill_fraction"] = _DEFAULT_FILL[gr["shape"]]
     if (p["shear_displacement"] is None) == (p["shear_strain"] is None):
@@ -588,6 +598,7 @@ class Case:
         d.pop("name")
         d.pop("description")
         d["timestep"] = self.timestep
+        d["model_version"] = MODEL_VERSION
         return self._digest(d)
 
     def packing_hash(self) -> str:
@@ -605,6 +616,7 @@ class Case:
         return self._digest({
             "geometry": g, "grains": self._p["grains"], "material": self._p["material"],
             "fill": fill, "seed": self.seed, "timestep": self.timestep,
+            "model_version": MODEL_VERSION,
         })
 
     # ---- grains ------------------------------------------------------------------------------
