@@ -255,3 +255,50 @@ def test_two_mpi_ranks_split_the_cell_along_its_width(first_run, cache_dir, tmp_
     assert "1 by 2 by 1 MPI processor grid" in (tmp_path / "np2" / "log.shear").read_text()
     assert "mpirun" in res.state["stages"]["shear"]["attempts"][0]["command"][0]
     assert_frames_contiguous(tmp_path / "np2", case)
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for f in Path(f"/proc/{pid}/task").glob("*/children"):
+        out += [int(x) for x in f.read_text().split()]
+    return out
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return True
+    return state in ("Z", "X")  # dead, waiting to be reaped by init
+
+
+@pytest.mark.dem
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_liggghts_dies_with_a_killed_runner(first_run, cache_dir, tmp_path):
+    run_dir = tmp_path / "orphan"
+    script = ("import sys; from dem_cases.runner import run_case; from dem_cases.case import "
+              f"Case; run_case(Case.from_toml(sys.argv[1]), {str(run_dir)!r}, "
+              f"cache_dir={str(cache_dir)!r})")
+    small_case(shear_displacement=0.02).to_toml(tmp_path / "case.toml")  # ~90k steps
+    proc = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "case.toml")],
+                            start_new_session=True)
+    kids: list[int] = []
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not kids:
+            if (run_dir / "log.shear").is_file():
+                kids = [k for k in _children(proc.pid) if not _gone(k)]
+            time.sleep(0.05)
+        assert kids, "LIGGGHTS did not start"
+        os.kill(proc.pid, signal.SIGKILL)  # only the runner, not its process group
+        proc.wait()
+        deadline = time.monotonic() + 2  # far shorter than the remaining shear
+        while time.monotonic() < deadline and not all(_gone(k) for k in kids):
+            time.sleep(0.05)
+        assert all(_gone(k) for k in kids), "LIGGGHTS outlived the runner"
+    finally:
+        for pid in [proc.pid, *kids]:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
