@@ -360,6 +360,13 @@ def test_multisphere_restart_is_verified_although_liggghts_segfaults_at_exit(tmp
     cut.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
     with pytest.raises(errors.RestartError):
         verify_restart(cut)
+    # the same read as a run of its own: LIGGGHTS segfaults on exit before flushing any
+    # output, so there is no ERROR line to show, only the signal
+    crash = tmp_path / "in.crash.liggghts"
+    crash.write_text("read_restart restart/restart.2000.bin\n")
+    with pytest.raises(errors.LiggghtsCrash) as exc:
+        run_input(crash, limits=LIMITS)
+    assert exc.value.signal_name == "SIGSEGV" and "killed by signal SIGSEGV" in str(exc.value)
 
 
 @pytest.mark.dem
