@@ -1012,6 +1012,7 @@ def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
         raise ValueError(f"np: expected an integer >= 1, got {np!r}")
     if wall_limit is not None and not wall_limit > 0:
         raise ValueError(f"wall_limit: expected a positive number of seconds, got {wall_limit!r}")
+    case.summary()  # derived quantities (timestep limit, ...): a CaseError before any file
     exe = find_liggghts(binary)
     if np > 1:
         liggghts_command("x", "x", "x", np=np, binary=exe)  # fails early without mpirun

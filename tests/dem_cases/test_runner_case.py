@@ -302,3 +302,4 @@ def test_liggghts_dies_with_a_killed_runner(first_run, cache_dir, tmp_path):
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+
