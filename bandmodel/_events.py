@@ -15,7 +15,6 @@ from numba import njit, prange
 from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel._path import (
     INF,
-    ROWS_COLS,
     cross_init,
     cross_sites_changed,
     dijkstra_solve,
@@ -107,7 +106,7 @@ def run_chunk(
         stale = np.zeros(H - 1, dtype=np.bool_)
         rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
         ry = np.empty(L, dtype=np.int64)
-        rows = np.zeros((H, ROWS_COLS), dtype=np.int64)
+        rows = np.empty((H, 6), dtype=np.int64)
         for z in range(H):
             rows[z, 0] = W + 1
             rows[z, 1] = 0

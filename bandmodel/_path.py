@@ -315,15 +315,6 @@ def _extract_bfs(g, hc, src, top, yt, pz, py):
     return n
 
 
-#: Most pending column segments kept per row and direction by :func:`sweep_solve` (more are
-#: merged into the last one, which only widens the work, never loses a change).
-KSEG = 8
-#: Segments closer than this many columns are merged on insertion.
-SEG_GAP = 4
-#: Columns of the ``rows`` work array of :func:`sweep_solve`.
-ROWS_COLS = 4 + 4 * KSEG
-
-
 @njit(**NJIT)
 def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     """Exact minimal path by pruned label-correcting row sweeps.
@@ -342,10 +333,9 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     g : ndarray, shape (H, W + 2), float64
         Work array; ``inf`` everywhere outside the windows recorded in ``rows`` on entry (the
         first time: all ``inf`` and ``rows[:, 0] = W + 1, rows[:, 1] = 0``); left so.
-    rows : ndarray, shape (H, ROWS_COLS), int64
-        Work array: per row the labelled window [0, 1], the numbers of pending column segments
-        up [2] and down [3], then ``KSEG`` (start, end) segments pending propagation up and
-        ``KSEG`` pending down.
+    rows : ndarray, shape (H, 6), int64
+        Work array: per row the labelled window [0, 1] and the column ranges pending
+        propagation up [2, 3] and down [4, 5].
     pz, py : ndarray, shape (>= H * W,), int64
         Output: the path's rows and padded columns, source first.
 
@@ -362,35 +352,32 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     ``g <= ubound * (1 + PRUNE_MARGIN) - hrow[z]``.  Every site of an optimal path has
     ``g + (true cost to the top) <= optimum <= ubound`` and ``hrow[z]`` is at most its true cost
     to the top, so pruning never removes it.  Row z is relaxed from row z - 1 (up pass) or
-    z + 1 (down pass) over the column segments that changed there (a short list per row, so
-    that late passes with few scattered changes touch only those), and each segment's changes
-    are propagated along the row (right, then left; a scan stops at the first site outside the
-    segment that it does not improve).  Every site whose label dropped is thus checked against
-    all its neighbours: in the row by the scans (a site lowered by a scan from one side is
-    consistent with that side and the scan goes on to the other), across rows because its
-    segment is queued for both neighbouring rows.  Up and down passes alternate until no label
-    changes; then every labelled site holds the exact distance restricted to labelled sites,
-    which include an optimal path.  Top sites are terminal (a path through the top row has a
-    prefix ending there that costs no more).  Labels only improve strictly, candidates are
-    visited in a fixed order, and the path is read back along tight steps, so the result is
-    deterministic.  Updates are branch-free where the improvement pattern is unpredictable.
+    z + 1 (down pass) over the columns that changed there, and the changes are propagated along
+    the row (right, then left; a scan stops at the first site outside the changed range that it
+    does not improve).  Up and down passes alternate until no label changes; then every
+    labelled site holds the exact distance restricted to labelled sites, which include an
+    optimal path.  Top sites are terminal (a path through the top row has a prefix ending there
+    that costs no more).  Labels only improve strictly, candidates are visited in a fixed order,
+    and the path is read back along tight steps, so the result is deterministic.  Updates are
+    branch-free where the improvement pattern is unpredictable.
     """
     H = hc.shape[0]
     W = hc.shape[1] - 2
     top = H - 1
-    K = (rows.shape[1] - 4) // 4
     for z in range(H):
         for y in range(rows[z, 0], rows[z, 1] + 1):
             g[z, y] = INF
         rows[z, 0] = W + 1
         rows[z, 1] = 0
-        rows[z, 2] = 0
+        rows[z, 2] = W + 1
         rows[z, 3] = 0
+        rows[z, 4] = W + 1
+        rows[z, 5] = 0
     lim = ubound + ubound * PRUNE_MARGIN
     if not (hrow[0] <= lim):
         return INF, 0
     g[0, src] = 0.0
-    # the source row is processed as if relaxed from a one-segment row below
+    # the source row is processed as if relaxed from an (empty) row below
     first = True
     while True:
         changed = False
@@ -399,103 +386,91 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
                 z = 0 if first else 1
                 zend = H
                 dz = 1
+                pi = 2
             else:
                 z = H - 3
                 zend = -1
                 dz = -1
+                pi = 4
             while z != zend:
                 limz = lim - hrow[z]
-                n = z - dz
                 if first:
-                    nseg = 1
+                    ca = src
+                    cb = src
+                    first = False
                 else:
-                    nseg = rows[n, 2 + d]
-                    rows[n, 2 + d] = 0
-                base = 4 + 2 * K * d
-                for sgi in range(nseg):
-                    if first:
-                        ca = src
-                        cb = src
-                        first = False
-                    else:
-                        pa = rows[n, base + 2 * sgi]
-                        pb = rows[n, base + 2 * sgi + 1]
-                        a = pa - 1 if pa > 1 else 1
-                        b = pb + 1 if pb < W else W
-                        # relax row z from row n over [a, b] (vectorisable: selects and
-                        # integer min/max reductions only)
-                        ca = W + 1
-                        cb = 0
-                        for y in range(a, b + 1):
-                            h = hc[z, y]
-                            c0 = g[n, y] + (hc[n, y] + h)
-                            cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + h)
-                            cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + h)
-                            m = c0 if c0 < cl else cl
-                            m = m if m < cr else cr
-                            cur = g[z, y]
-                            imp = (m < cur) & (m <= limz)
-                            g[z, y] = m if imp else cur
-                            ya = y if imp else W + 1
-                            yb = y if imp else 0
-                            ca = ya if ya < ca else ca
-                            cb = yb if yb > cb else cb
-                        if ca > cb:
-                            continue
-                    changed = True
-                    if z < top:
-                        # propagate the changes in [a, b] along the row: right ...
-                        # (branch-free updates: the improvement pattern is unpredictable; a
-                        # scan stops at the first site beyond [a, b] that it does not improve)
-                        a = ca
-                        b = cb
-                        prev = g[z, a]
-                        y = a + 1
-                        while y <= W:
-                            cand = prev + (hc[z, y - 1] + hc[z, y])
-                            cur = g[z, y]
-                            imp = (cand < cur) & (cand <= limz)
-                            new = cand if imp else cur
-                            g[z, y] = new
-                            cb = y if (imp & (y > cb)) else cb
-                            if (not imp) & (y > b):
-                                break
-                            prev = new
-                            y += 1
-                        # ... and left
-                        prev = g[z, b]
-                        y = b - 1
-                        while y >= 1:
-                            cand = prev + (hc[z, y + 1] + hc[z, y])
-                            cur = g[z, y]
-                            imp = (cand < cur) & (cand <= limz)
-                            new = cand if imp else cur
-                            g[z, y] = new
-                            ca = y if (imp & (y < ca)) else ca
-                            if (not imp) & (y < a):
-                                break
-                            prev = new
-                            y -= 1
-                        # queue [ca, cb] for the rows above (dd = 0) and below (dd = 1)
-                        for dd in range(2):
-                            if dd == 1 and z == 0:
-                                continue
-                            cnt = rows[z, 2 + dd]
-                            b2 = 4 + 2 * K * dd
-                            if cnt > 0:
-                                j = b2 + 2 * (cnt - 1)
-                                la = rows[z, j]
-                                lb = rows[z, j + 1]
-                                if cnt == K or (ca <= lb + SEG_GAP and cb + SEG_GAP >= la):
-                                    rows[z, j] = min(la, ca)
-                                    rows[z, j + 1] = max(lb, cb)
-                                    continue
-                            j = b2 + 2 * cnt
-                            rows[z, j] = ca
-                            rows[z, j + 1] = cb
-                            rows[z, 2 + dd] = cnt + 1
-                    rows[z, 0] = min(rows[z, 0], ca)
-                    rows[z, 1] = max(rows[z, 1], cb)
+                    n = z - dz
+                    pa = rows[n, pi]
+                    pb = rows[n, pi + 1]
+                    if pa > pb:
+                        z += dz
+                        continue
+                    rows[n, pi] = W + 1
+                    rows[n, pi + 1] = 0
+                    a = pa - 1 if pa > 1 else 1
+                    b = pb + 1 if pb < W else W
+                    # relax row z from row n over [a, b] (vectorisable: selects and integer
+                    # min/max reductions only)
+                    ca = W + 1
+                    cb = 0
+                    for y in range(a, b + 1):
+                        h = hc[z, y]
+                        c0 = g[n, y] + (hc[n, y] + h)
+                        cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + h)
+                        cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + h)
+                        m = c0 if c0 < cl else cl
+                        m = m if m < cr else cr
+                        cur = g[z, y]
+                        imp = (m < cur) & (m <= limz)
+                        g[z, y] = m if imp else cur
+                        ya = y if imp else W + 1
+                        yb = y if imp else 0
+                        ca = ya if ya < ca else ca
+                        cb = yb if yb > cb else cb
+                    if ca > cb:
+                        z += dz
+                        continue
+                changed = True
+                if z < top:
+                    # propagate the changes in [a, b] along the row: right ...  (branch-free
+                    # updates: the improvement pattern is unpredictable; a scan stops at the
+                    # first site beyond [a, b] that it does not improve)
+                    a = ca
+                    b = cb
+                    prev = g[z, a]
+                    y = a + 1
+                    while y <= W:
+                        cand = prev + (hc[z, y - 1] + hc[z, y])
+                        cur = g[z, y]
+                        imp = (cand < cur) & (cand <= limz)
+                        new = cand if imp else cur
+                        g[z, y] = new
+                        cb = y if (imp & (y > cb)) else cb
+                        if (not imp) & (y > b):
+                            break
+                        prev = new
+                        y += 1
+                    # ... and left
+                    prev = g[z, b]
+                    y = b - 1
+                    while y >= 1:
+                        cand = prev + (hc[z, y + 1] + hc[z, y])
+                        cur = g[z, y]
+                        imp = (cand < cur) & (cand <= limz)
+                        new = cand if imp else cur
+                        g[z, y] = new
+                        ca = y if (imp & (y < ca)) else ca
+                        if (not imp) & (y < a):
+                            break
+                        prev = new
+                        y -= 1
+                    rows[z, 2] = min(rows[z, 2], ca)
+                    rows[z, 3] = max(rows[z, 3], cb)
+                    if z > 0:
+                        rows[z, 4] = min(rows[z, 4], ca)
+                        rows[z, 5] = max(rows[z, 5], cb)
+                rows[z, 0] = min(rows[z, 0], ca)
+                rows[z, 1] = max(rows[z, 1], cb)
                 z += dz
         if not changed:
             break

@@ -96,7 +96,7 @@ def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
     pz = np.empty(H * W, dtype=np.int64)
     py = np.empty(H * W, dtype=np.int64)
     if solver == "exact":
-        rows = np.zeros((H, _path.ROWS_COLS), dtype=np.int64)
+        rows = np.empty((H, 6), dtype=np.int64)
         rows[:, 0] = W + 1
         rows[:, 1] = 0
         mc = np.zeros((H - 1, W + 2))
