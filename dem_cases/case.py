@@ -72,7 +72,7 @@ DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
 #: enters both hashes: bump it when a change of the schema or of the rendered inputs changes
 #: what a case simulates, so that stale run directories and cached packings are not reused
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
 _ERF1 = math.erf(1.0 / math.sqrt(2.0))
 
@@ -472,11 +472,38 @@ class Case:
         self._p = _validate(params)
         # derived checks that need the timestep must run now, before any work
         _ = self.timestep
+        self._check_bottom_holes()
         if self.n_grains < 10:
             raise CaseError(
                 f"geometry.fill_height: the cell holds only {self.n_grains} grains; "
                 "expected a cell with at least 10 grains"
             )
+
+    def _check_bottom_holes(self) -> None:
+        """Refuse a rough bottom whose holes let the smallest grain spheres reach the floor."""
+        g = self._p["geometry"]
+        r_b = 0.5 * g["base_diameter"]
+        hole = _grains.largest_hole(self.rough_base(), self.kind, length=g.get("length", 0.0),
+                                    width=g.get("width", 0.0),
+                                    outer_radius=g.get("outer_radius", 0.0), margin=r_b)
+        if self.shape == "sphere":
+            r_min = min(c.diameter for c in self.size_classes) / 2
+        else:
+            r_min = min(float(t.radii.min()) for t in self.templates)
+        if r_min <= hole**2 / (4 * r_b):
+            raise CaseError(
+                f"geometry.base_spacing: the rough bottom has holes of radius {hole:.3g} m "
+                f"through which grain spheres of radius {r_min:.3g} m reach the floor; expected "
+                "a smaller base_spacing or base_jitter, or a smaller base_diameter"
+            )
+
+    def rough_base(self):
+        """Centres of the glued bottom spheres, shape (n, 3) (m); see grains.rough_base."""
+        g = self._p["geometry"]
+        return _grains.rough_base(self.kind, g["base_diameter"], g["base_spacing"],
+                                  g["base_jitter"], seed=self.seed, length=g.get("length", 0.0),
+                                  width=g.get("width", 0.0),
+                                  outer_radius=g.get("outer_radius", 0.0))
 
     # ---- construction ------------------------------------------------------------------------
     @classmethod

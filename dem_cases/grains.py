@@ -302,8 +302,45 @@ def rough_base(kind: str, base_diameter: float, spacing: float, jitter: float, s
                for i in range(-n - 1, n + 1)]
         xy = np.array(pts)
         xy += rng.uniform(-jitter, jitter, xy.shape) * a
-        xy = xy[np.hypot(xy[:, 0], xy[:, 1]) <= rmax]
+        # keep a full ring at the rim: points just outside are pulled onto r = rmax instead
+        # of being dropped (dropping them leaves holes next to the container wall)
+        rad = np.hypot(xy[:, 0], xy[:, 1])
+        xy = xy[rad <= rmax + 0.5 * a]
+        rad = np.hypot(xy[:, 0], xy[:, 1])
+        xy *= np.minimum(1.0, rmax / np.maximum(rad, 1e-300))[:, None]
     else:
         raise ValueError(f"rough_base: kind must be 'straight' or 'cylinder', got {kind!r}")
     z = r * (1.0 + 0.3 * rng.random(len(xy)))
     return np.column_stack([xy, z])
+
+
+def largest_hole(base: np.ndarray, kind: str, *, length: float = 0.0, width: float = 0.0,
+                 outer_radius: float = 0.0, margin: float = 0.0, n_grid: int = 20_000) -> float:
+    """Radius of the largest empty circle of the rough bottom's footprint (m).
+
+    The floor is sampled on a grid (about ``n_grid`` points, periodic images included for the
+    straight cell, ``margin`` kept from the side walls / container); the result is the largest
+    distance from a sample to the nearest bottom-sphere centre in the plane.
+
+    A sphere of radius R touching the floor at horizontal distance h from a bottom sphere
+    (radius r_b, centre height >= r_b) does not overlap it when ``h >= 2 sqrt(r_b R)``, so
+    grains reach the floor only if ``R <= hole**2 / (4 r_b)``.
+    """
+    from scipy.spatial import cKDTree
+
+    xy = base[:, :2]
+    if kind == "straight":
+        xy = np.concatenate([xy + [s * length, 0.0] for s in (-1, 0, 1)])
+        nx = max(2, int(math.sqrt(n_grid * length / width)))
+        ny = max(2, n_grid // nx)
+        gx, gy = np.meshgrid(np.linspace(0.0, length, nx),
+                             np.linspace(-0.5 * width + margin, 0.5 * width - margin, ny))
+        grid = np.column_stack([gx.ravel(), gy.ravel()])
+    else:
+        n = max(2, int(math.sqrt(n_grid * 4 / math.pi)))
+        g = np.linspace(-outer_radius, outer_radius, n)
+        gx, gy = np.meshgrid(g, g)
+        grid = np.column_stack([gx.ravel(), gy.ravel()])
+        grid = grid[np.hypot(grid[:, 0], grid[:, 1]) <= outer_radius - margin]
+    dist, _ = cKDTree(xy).query(grid)
+    return float(dist.max())

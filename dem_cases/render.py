@@ -181,8 +181,6 @@ def _context(case: Case, stage: str) -> dict:
             f"region          insreg cylinder z 0.0 0.0 {_g(ro - 0.02 * d)} {_g(lo)} "
             f"{_g(case.insert_top)} units box"
         )
-    from .grains import rough_base
-
     rolling = m["rolling_friction"] > 0
     if case.is_multisphere:
         templates = [
@@ -227,9 +225,7 @@ def _context(case: Case, stage: str) -> dict:
         "split_radius": _g(g.get("split_radius", 0.0)),
     }
     if stage == "settle":
-        base = rough_base(case.kind, g["base_diameter"], g["base_spacing"], g["base_jitter"],
-                          seed=case.seed, length=g.get("length", 0.0),
-                          width=g.get("width", 0.0), outer_radius=g.get("outer_radius", 0.0))
+        base = case.rough_base()
         c["base"] = [[_g(v) for v in row] for row in base]
         n = case.settle_check_steps
         c.update(

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from dem_cases.grains import (
     clump_templates,
+    largest_hole,
     rod_ripple,
     rod_template,
     rough_base,
@@ -132,8 +133,32 @@ def test_rough_base_cylinder_fills_the_disk():
     g = np.linspace(-ro + d, ro - d, 70)
     gx, gy = np.meshgrid(g, g)
     grid = np.column_stack([gx.ravel(), gy.ravel()])
-    grid = grid[np.hypot(grid[:, 0], grid[:, 1]) < ro - d]
+    grid = grid[np.hypot(grid[:, 0], grid[:, 1]) < ro - d / 2]  # up to the wall contact
     assert _largest_hole(pts[:, :2], grid) < 0.7 * d
+
+
+@pytest.mark.parametrize(("kind", "kw"), [
+    ("straight", {"length": 0.016, "width": 0.036}),
+    ("cylinder", {"outer_radius": 0.02}),
+])
+def test_largest_hole_matches_brute_force(kind, kw):
+    d = 0.002
+    pts = rough_base(kind, d, 1.0, 0.25, seed=5, **kw)
+    fast = largest_hole(pts, kind, margin=d / 2, **kw)
+    if kind == "straight":
+        xy = np.concatenate([pts[:, :2] + [s * kw["length"], 0] for s in (-1, 0, 1)])
+        gx, gy = np.meshgrid(np.linspace(0, kw["length"], 80),
+                             np.linspace(-kw["width"] / 2 + d / 2, kw["width"] / 2 - d / 2, 180))
+        grid = np.column_stack([gx.ravel(), gy.ravel()])
+    else:
+        xy = pts[:, :2]
+        g = np.linspace(-kw["outer_radius"], kw["outer_radius"], 160)
+        gx, gy = np.meshgrid(g, g)
+        grid = np.column_stack([gx.ravel(), gy.ravel()])
+        grid = grid[np.hypot(grid[:, 0], grid[:, 1]) <= kw["outer_radius"] - d / 2]
+    slow = _largest_hole(xy, grid)
+    assert fast == pytest.approx(slow, rel=0.05)
+    assert fast < 0.85 * d  # a rod sphere (radius d/2) needs h >= 2 sqrt(r_b R) = d
 
 
 def test_rough_base_rejects_unknown_kind():

@@ -180,6 +180,16 @@ def test_rolling_friction_refused_for_rods():
         Case.from_dict(d)
 
 
+def test_rough_bottom_with_holes_is_refused():
+    # coarse big bottom spheres: a sphere of radius d/2 would reach the floor between them
+    d = copy.deepcopy(BASE)
+    d["geometry"].update(base_spacing=1.0, base_jitter=0.45, base_diameter="2 d")
+    with pytest.raises(CaseError, match=r"geometry.base_spacing: .*holes of radius"):
+        Case.from_dict(d)
+    d["geometry"].update(base_spacing=0.8, base_jitter=0.25)
+    assert Case.from_dict(d).geometry["base_diameter"] == 0.004
+
+
 def test_rod_needs_aspect_ratio():
     with pytest.raises(CaseError, match="grains.aspect_ratio: required"):
         Case.from_dict(with_(BASE, "grains.shape", "rod"))
