@@ -1,0 +1,111 @@
+"""``splitbottom calibrate CURVE.csv|ANALYZE_DIR|RUN_DIR -o DIR``: fit the band model to w(γ).
+
+The curve is a CSV with ``gamma, w[, w_err]`` (w in grain diameters), a ``splitbottom
+analyze`` output directory (``widths.csv`` + ``summary.json``) or a dem_cases run directory
+(analyzed first when ``analysis/`` is missing; its filling height comes from run.json).
+Writes calibration.csv/json, landscape.csv, model_curve.csv and calibration.png; the model
+evaluations are cached in DIR/cache, so a rerun (or a resumed, interrupted one) is fast.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+
+def add_fit_args(p) -> None:
+    """Options shared by ``calibrate``, ``compare`` and ``demo``."""
+    g = p.add_argument_group("calibration")
+    g.add_argument("--height-d", type=float,
+                   help="filling height H in grain diameters (default: from run.json)")
+    g.add_argument("--w-stationary", type=float,
+                   help="stationary width in d (default: analyze's stationary zone, or the "
+                        "mean w of the last third of the γ range)")
+    g.add_argument("--H-tilde", type=int, dest="H_tilde",
+                   help="fix H̃ = H/a instead of solving it from the height")
+    g.add_argument("--fit", choices=("ratio", "gamma0"), default="ratio",
+                   help="'gamma0': fit γ0 as well as σ_r/m_r (default: only σ_r/m_r)")
+    g.add_argument("--gamma0", type=float, default=0.0,
+                   help="γ0 when not fitted (0 = off; default 0)")
+    g.add_argument("--refresh", choices=("path", "path+neighbours"), default="path+neighbours",
+                   help="band-model refresh mode (default path+neighbours: the paper's transient)")
+    g.add_argument("--R", type=int, help="realizations per model evaluation (default 256, "
+                                         "quick 96)")
+    g.add_argument("--seed", type=int, default=0, help="seed of all evaluations (default 0)")
+    g.add_argument("--seed-boot", type=int, default=0,
+                   help="refits with N further seeds for the model-noise spread (default 0)")
+    g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+
+
+def config_from_args(args):
+    from analysis.calibrate import CalibrationConfig
+
+    kw = {"fit_gamma0": args.fit == "gamma0", "gamma0": args.gamma0, "refresh": args.refresh,
+          "seed": args.seed, "n_seed_boot": args.seed_boot}
+    if args.R is not None:
+        kw["R"] = args.R
+    return CalibrationConfig.quick(**kw) if args.quick else CalibrationConfig(**kw)
+
+
+def load_target(target: str, no_progress: bool = False):
+    """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed)."""
+    from analysis.calibrate import load_curve
+    from analysis.compare import analyze_run
+
+    p = Path(target)
+    if p.is_dir() and (p / "run.json").exists() and not (p / "analysis" / "widths.csv").exists():
+        from tqdm import tqdm
+
+        print(f"{p}: no analysis/ yet: analyzing the dumps (as `splitbottom analyze {p}`)")
+        analyze_run(p, progress=lambda fr: tqdm(fr, desc="frames", unit="frame",
+                                                disable=no_progress, file=sys.stderr))
+    return load_curve(p)
+
+
+def fit_target(curve, meta, args, out: Path):
+    """Run :func:`analysis.calibrate.calibrate` with a progress bar; returns the result."""
+    from tqdm import tqdm
+
+    from analysis.calibrate import calibrate
+
+    height = args.height_d if args.height_d is not None else meta.get("height_d")
+    if height is None and args.H_tilde is None:
+        raise ValueError(f"{meta['source']}: the filling height is unknown: pass --height-d H "
+                         f"(in grain diameters) or --H-tilde")
+    ws = args.w_stationary if args.w_stationary is not None else meta.get("w_stationary_d")
+    cfg = config_from_args(args)
+    with tqdm(desc="band-model evaluations", unit="eval", disable=args.no_progress,
+              file=sys.stderr) as bar:
+        res = calibrate(curve, height, w_stationary_d=ws, H_tilde=args.H_tilde, config=cfg,
+                        cache_dir=out / "cache",
+                        progress=lambda n: bar.update(n - bar.n))
+    return res
+
+
+def _calibrate(args) -> int:
+    from analysis.compare import write_calibration
+
+    out = Path(args.output)
+    curve, meta = load_target(args.target, args.no_progress)
+    print(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "
+          f"{curve['gamma'].max():.3g}")
+    t0 = time.perf_counter()
+    res = fit_target(curve, meta, args, out)
+    files = write_calibration(res, out, label=Path(meta["source"]).name)
+    print("\n".join(res.summary_lines()))
+    print(f"calibration took {time.perf_counter() - t0:.1f} s")
+    for role, path in files.items():
+        print(f"  {role:10s} {path}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("calibrate", help="fit band-model parameters (σ_r/m_r, γ0, a, H̃) to a "
+                                         "measured w(γ)", description=__doc__)
+    p.add_argument("target", metavar="CURVE_OR_DIR",
+                   help="CSV (gamma, w[, w_err] in d), analyze output dir or run dir")
+    p.add_argument("-o", "--output", required=True, help="output directory")
+    add_fit_args(p)
+    p.set_defaults(func=_calibrate)

@@ -1,0 +1,39 @@
+"""``splitbottom compare RUN_DIR -o DIR``: a DEM run's w(γ) against the calibrated band model.
+
+Analyzes the run when ``RUN_DIR/analysis`` is missing, calibrates the band model against its
+surface w(γ) (cached in DIR/cache) and writes comparison.csv/png next to the calibration files.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from analysis.cli.calibrate import add_fit_args, fit_target, load_target
+
+
+def _compare(args) -> int:
+    from analysis.compare import write_calibration, write_comparison
+
+    out = Path(args.output)
+    curve, meta = load_target(args.run_dir, args.no_progress)
+    t0 = time.perf_counter()
+    res = fit_target(curve, meta, args, out)
+    files = write_calibration(res, out, label="DEM")
+    files.update(write_comparison(res, out, label="DEM"))
+    print("\n".join(res.summary_lines()))
+    rms = float((res.curve["w_over_ws"] - res.curve["w_model_over_ws"]).pow(2).mean() ** 0.5)
+    print(f"RMS(data − model) of w/w_s = {rms:.3f} over {len(res.curve)} points; "
+          f"{time.perf_counter() - t0:.1f} s")
+    for role, path in files.items():
+        print(f"  {role:16s} {path}")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("compare", help="DEM w(γ) against the calibrated band model (PNG, CSV)",
+                       description=__doc__)
+    p.add_argument("run_dir", metavar="RUN_DIR", help="dem_cases run dir or analyze output dir")
+    p.add_argument("-o", "--output", required=True, help="output directory")
+    add_fit_args(p)
+    p.set_defaults(func=_compare)

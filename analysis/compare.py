@@ -1,0 +1,215 @@
+"""DEM (or experiment) w(γ) against the calibrated band model: tables and the overlay plot.
+
+:func:`analyze_run` gives a dem_cases run directory its ``analysis/`` outputs (the same as
+``splitbottom analyze RUN_DIR``), :func:`comparison_table` puts the measured and the
+calibrated model ``w/w_s`` side by side on the measured strains, and :func:`plot_calibration`
+/ :func:`plot_comparison` draw them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+__all__ = ["analyze_run", "comparison_table", "plot_calibration", "plot_comparison",
+           "write_calibration", "write_comparison"]
+
+
+def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
+    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots) unless it exists.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory (``run.json``) whose run completed.
+    progress : callable, optional
+        Wraps the frame iterator (e.g. a tqdm factory ``frames -> iterable``).
+    force : bool
+        Recompute even when ``analysis/widths.csv`` exists.
+
+    Returns
+    -------
+    pathlib.Path
+        The analysis directory.
+    """
+    from analysis.cli.analyze import _find_inputs
+    from analysis.io import read
+    from analysis.observables.series import CellParams, ShearSeries
+    from analysis.report import write_report
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "run.json").exists():
+        raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
+    out = run_dir / "analysis"
+    if (out / "widths.csv").exists() and not force:
+        return out
+    dumps, meta, _ = _find_inputs(str(run_dir))
+    params = CellParams.from_mapping(meta)
+    series = ShearSeries(params).compute(read(dumps), progress=progress)
+    write_report(series, out)
+    return out
+
+
+def comparison_table(result) -> pd.DataFrame:
+    """Measured and calibrated-model widths on the measured strains.
+
+    Parameters
+    ----------
+    result : analysis.calibrate.CalibrationResult
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``gamma``, ``w_d``, ``w_err_d``, ``w_over_ws``, ``w_over_ws_err``, ``model_w_d``,
+        ``model_w_over_ws``, ``model_w_over_ws_err``, ``residual_over_ws`` (data − model).
+    """
+    c = result.curve
+    ws = result.w_stationary_d
+    return pd.DataFrame({
+        "gamma": c["gamma"], "w_d": c["w"], "w_err_d": c["w_err"],
+        "w_over_ws": c["w_over_ws"], "w_over_ws_err": c["w_err"] / ws,
+        "model_w_d": c["w_model"], "model_w_over_ws": c["w_model_over_ws"],
+        "model_w_over_ws_err": c["w_model_err"] / ws,
+        "residual_over_ws": c["w_over_ws"] - c["w_model_over_ws"],
+    })
+
+
+def _title(result) -> str:
+    g0 = (f"γ0 = {result.gamma0:.2g}" if result.fit_gamma0 or result.gamma0 > 0
+          else "γ0 off")
+    return (f"σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err:.3f}, {g0}, "
+            f"H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
+
+
+def plot_calibration(result, path, label: str = "data") -> Path:
+    """Two panels: w(γ) data with the best model, and the χ² landscape.
+
+    Parameters
+    ----------
+    result : analysis.calibrate.CalibrationResult
+    path : path-like
+        PNG file to write.
+    label : str
+        Legend label of the data.
+    """
+    c, m = result.curve, result.model
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    gmax = float(c["gamma"].max())
+    err = c["w_err"] if np.all(np.isfinite(c["w_err"])) else None
+    ax.errorbar(c["gamma"], c["w"], yerr=err, fmt="o", ms=4, color="C0", label=label)
+    sel = m["gamma"] <= 1.3 * gmax
+    ax.plot(m["gamma"][sel], m["w_d"][sel], "-", color="C3", label="band model (best)")
+    ax.fill_between(c["gamma"], c["w_model"] - c["w_model_err"],
+                    c["w_model"] + c["w_model_err"], color="C3", alpha=0.2, lw=0)
+    ax.axhline(result.w_stationary_d, color="0.5", ls=":", label="w_s (data)")
+    ax.set_xlabel("strain γ")
+    ax.set_ylabel("zone width w [d]")
+    ax.set_title(_title(result), fontsize=9)
+    ax.legend(fontsize=8)
+    land = result.landscape[(result.landscape["H_tilde"] == result.H_tilde)
+                            & (result.landscape["seed"] == result.config.get("seed", 0))]
+    if result.fit_gamma0:
+        sc = bx.scatter(land["ratio"], land["gamma0"], c=np.log10(land["chi2"]), cmap="viridis",
+                        s=25)
+        bx.set_yscale("log")
+        bx.plot([result.ratio], [result.gamma0], "r*", ms=14, label="best")
+        bx.set_ylabel("γ0")
+        fig.colorbar(sc, ax=bx, label="log10 χ²")
+    else:
+        land = land.sort_values("ratio")
+        bx.plot(land["ratio"], land["chi2"], "o", ms=4, color="C0", label="evaluations")
+        bx.axvline(result.ratio, color="C3", ls="--", label="best")
+        if np.isfinite(result.ratio_err):
+            bx.axvspan(result.ratio - result.ratio_err, result.ratio + result.ratio_err,
+                       color="C3", alpha=0.15, label="± 1σ")
+        bx.set_ylabel("χ²")
+        bx.set_yscale("log")
+    bx.set_xlabel("σ_r / m_r")
+    bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
+                 f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
+    bx.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_comparison(result, path, label: str = "DEM") -> Path:
+    """Overlay of w/w_s against γ: the measured curve and the calibrated band model.
+
+    Parameters
+    ----------
+    result : analysis.calibrate.CalibrationResult
+    path : path-like
+        PNG file to write.
+    label : str
+        Legend label of the measured curve.
+    """
+    t = comparison_table(result)
+    m = result.model
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
+                                 gridspec_kw={"height_ratios": [3, 1]})
+    err = t["w_over_ws_err"] if np.all(np.isfinite(t["w_over_ws_err"])) else None
+    ax.errorbar(t["gamma"], t["w_over_ws"], yerr=err, fmt="o", ms=4, color="C0",
+                label=f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)")
+    gmax = float(t["gamma"].max())
+    sel = m["gamma"] <= 1.3 * gmax
+    ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",
+            label=f"band model: w̃/w̃_s (w̃_s = {result.w_s_model:.2f} a)")
+    ax.fill_between(t["gamma"], t["model_w_over_ws"] - t["model_w_over_ws_err"],
+                    t["model_w_over_ws"] + t["model_w_over_ws_err"], color="C3", alpha=0.2,
+                    lw=0)
+    ax.axhline(1.0, color="0.5", ls=":")
+    ax.set_ylabel("w / w_s")
+    ax.set_title(_title(result), fontsize=9)
+    ax.legend(fontsize=8)
+    bx.axhline(0.0, color="0.5", lw=0.8)
+    bx.plot(t["gamma"], t["residual_over_ws"], "o", ms=4, color="C0")
+    bx.set_xlabel("strain γ")
+    bx.set_ylabel("data − model")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:
+    """Write ``calibration.csv`` (data and model on the data's γ), ``calibration.json``,
+    ``landscape.csv``, ``model_curve.csv`` and ``calibration.png`` into ``out_dir``.
+
+    Returns
+    -------
+    dict
+        ``{role: path}``.
+    """
+    import json
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"table": out / "calibration.csv", "summary": out / "calibration.json",
+             "landscape": out / "landscape.csv", "model": out / "model_curve.csv"}
+    result.curve.to_csv(files["table"], index=False)
+    files["summary"].write_text(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
+    result.landscape.to_csv(files["landscape"], index=False)
+    result.model.to_csv(files["model"], index=False)
+    files["plot"] = plot_calibration(result, out / "calibration.png", label=label)
+    return files
+
+
+def write_comparison(result, out_dir, label: str = "DEM") -> dict[str, Path]:
+    """Write ``comparison.csv`` (:func:`comparison_table`) and ``comparison.png``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "comparison.csv"
+    comparison_table(result).to_csv(path, index=False)
+    return {"comparison": path, "comparison_plot": plot_comparison(result,
+                                                                   out / "comparison.png",
+                                                                   label=label)}
