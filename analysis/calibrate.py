@@ -4,9 +4,9 @@ Following the paper ("Model results"), the *shape* of ``w/w_s`` against γ fixes
 distribution through ``σ_r/m_r`` (``m_r`` fixed, default 0.8) and optionally the
 strain-dependent refresh ``γ0``; the lattice length ``a`` (in grain diameters ``d``) then
 follows from the stationary width, ``w_s[d] = w̃_s · a``, and the reduced height from the
-filling height, ``H̃ = H[d] / a``.  Because ``w̃_s`` depends on ``H̃`` the two conditions are
-solved together: ``H̃`` is the integer that best satisfies ``H̃ = H[d] · w̃_s(H̃) / w_s[d]``
-(a scan over small integers), refitted until ``H̃`` no longer changes.
+filling height, ``H̃ = H[d] / a``.  Because ``w̃_s`` depends on ``H̃`` (and on σ_r/m_r) the
+two conditions are solved together by a scan: at each integer ``H̃`` the shape is fitted, and
+``H̃`` is the integer that best satisfies ``H̃ = H[d] · w̃_s(H̃) / w_s[d]``.
 
 Each model evaluation is a stochastic ensemble; all parameter values use the same seeds
 (common random numbers), so the χ² landscape is smooth enough for a coarse grid scan followed
@@ -86,8 +86,6 @@ class CalibrationConfig:
         Integers scanned for ``H̃``.
     gamma_target : float
         Minimum strain a model run reaches (its last 25 % define w̃_s).
-    max_iter : int
-        Refits after ``H̃`` changed.
     """
 
     fit_gamma0: bool = False
@@ -102,10 +100,9 @@ class CalibrationConfig:
     geometry: str = "straight"
     R: int = 256
     seed: int = 0
-    n_seed_boot: int = 0
+    n_seed_boot: int = 3
     H_tilde_range: tuple[int, int] = (4, 40)
     gamma_target: float = 20.0
-    max_iter: int = 3
 
     def __post_init__(self):
         def bad(name, allowed):
@@ -137,7 +134,8 @@ class CalibrationConfig:
     @classmethod
     def quick(cls, **kw) -> CalibrationConfig:
         """Coarse settings for smoke runs (5-point grid, R = 96)."""
-        base = {"n_grid": 5, "R": 96, "H_tilde_range": (4, 16), "max_iter": 2}
+        base = {"n_grid": 5, "R": 96, "H_tilde_range": (4, 16),
+                "n_seed_boot": 0}
         base.update(kw)
         return cls(**base)
 
@@ -415,6 +413,8 @@ class CalibrationResult:
         σ_r/m_r and its error (curvature of χ²).
     ratio_seed_std : float
         Spread of the best ratio over further seeds (NaN when ``n_seed_boot = 0``).
+    ratio_err_total : float
+        ``hypot(ratio_err, ratio_seed_std)`` of the finite ones (the error to quote).
     gamma0, gamma0_err : float
         γ0 (fixed value and NaN error when not fitted).
     H_tilde : int
@@ -430,7 +430,8 @@ class CalibrationResult:
         Best :class:`bandmodel.BandParams` fields.
     curve : pandas.DataFrame
         On the data's γ grid: ``gamma, w, w_err, w_model, w_model_err, w_over_ws,
-        w_model_over_ws, pull``.
+        w_model_over_ws, pull, used`` (``used``: in χ²; strains below the model's first
+        event are not).
     model : pandas.DataFrame
         The best model curve on its own events: ``gamma, w_d, w_over_ws``.
     landscape : pandas.DataFrame
@@ -445,6 +446,7 @@ class CalibrationResult:
     ratio: float
     ratio_err: float
     ratio_seed_std: float
+    ratio_err_total: float
     gamma0: float
     gamma0_err: float
     fit_gamma0: bool
@@ -492,9 +494,10 @@ class CalibrationResult:
         g0 = (f"γ0 = {self.gamma0:.3g} ± {self.gamma0_err:.2g}" if self.fit_gamma0
               else f"γ0 = {self.gamma0:g} (fixed)")
         seed = ("" if not math.isfinite(self.ratio_seed_std)
-                else f" (seed spread {self.ratio_seed_std:.2g})")
+                else f" (curvature {self.ratio_err:.2g}, seed spread "
+                     f"{self.ratio_seed_std:.2g})")
         return [
-            f"σ_r/m_r = {self.ratio:.3f} ± {self.ratio_err:.3f}{seed};  {g0}",
+            f"σ_r/m_r = {self.ratio:.3f} ± {self.ratio_err_total:.3f}{seed};  {g0}",
             f"H̃ = {self.H_tilde},  a = {self.a_d:.3f} ± {self.a_err_d:.3f} d  "
             f"(w_s = {self.w_stationary_d:.3f} d = {self.w_s_model:.3f} a;  H̃·a = "
             f"{self.H_tilde * self.a_d:.2f} d vs H = {self.height_d:.2f} d)",
@@ -519,6 +522,15 @@ class _Objective:
         self.cover = float(self.g.max())
         self.rows: list[dict] = []
         self.n_eval = 0
+        self.mask = np.ones(self.g.size, bool)
+
+    def set_mask(self, m: ModelCurve) -> None:
+        """Use only the data strains the model resolves: γ >= strain after its first event."""
+        g1 = float(m.gamma[0]) if m.gamma.size else 0.0
+        mask = self.g >= g1
+        if mask.sum() < MIN_POINTS:  # keep the largest strains
+            mask = self.g >= np.sort(self.g)[-MIN_POINTS]
+        self.mask = mask
 
     def curve(self, H, ratio, gamma0, seed):
         p = _band_params(self.cfg, H, ratio, gamma0, self.cover)
@@ -536,7 +548,7 @@ class _Objective:
             var = self.e ** 2 + (self.w_s * fe) ** 2
         else:
             var = np.ones_like(self.w)
-        c2 = float(np.sum((self.w - self.w_s * f) ** 2 / var))
+        c2 = float(np.sum(((self.w - self.w_s * f) ** 2 / var)[self.mask]))
         if not math.isfinite(c2):
             c2 = 1e12
         self.rows.append({"H_tilde": int(H), "ratio": float(ratio), "gamma0": float(gamma0),
@@ -648,76 +660,68 @@ def calibrate(
         cfg.gamma0 if cfg.gamma0 > 0 else math.sqrt(cfg.gamma0_bounds[0] * cfg.gamma0_bounds[1]))
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
 
-    def best_H(ratio, gamma0):
-        if H_tilde is not None:
-            return int(H_tilde)
-        # H̃ with H̃ ≈ H_d · w̃_s(H̃) / w_s: scan upward, w̃_s/H̃ falls with H̃
-        best, best_mis = hmin, math.inf
-        for H in range(hmin, hmax + 1):
-            m = obj.curve(H, ratio, gamma0, cfg.seed)
-            mis = abs(H - height_d * m.w_s / w_stationary_d)
-            if mis < best_mis:
-                best, best_mis = H, mis
-            elif H > best + 2:
-                break
-        return best
-
-    history = []
-    H = best_H(ratio, gamma0)
-    visited: dict[int, tuple] = {}
-    chi2_best = math.nan
-    for _ in range(max(1, cfg.max_iter)):
+    def fit_at(H, ratio, gamma0):
+        """Grid scan + bounded refinement at fixed H̃: (ratio, gamma0, χ²)."""
+        obj.set_mask(obj.curve(H, ratio, gamma0, cfg.seed))
         if not cfg.fit_gamma0:
             grid = np.linspace(r_lo, r_hi, cfg.n_grid)
             vals = [obj.chi2(H, r, gamma0) for r in grid]
             k = int(np.argmin(vals))
             lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-            res = optimize.minimize_scalar(lambda r, H=H, g0=gamma0: obj.chi2(H, r, g0),
+            res = optimize.minimize_scalar(lambda r: obj.chi2(H, r, gamma0),
                                            bounds=(lo, hi), method="bounded",
                                            options={"xatol": 1e-3 * (r_hi - r_lo),
                                                     "maxiter": 20})
-            ratio = float(res.x) if res.fun <= vals[k] else float(grid[k])
-            chi2_best = min(float(res.fun), float(vals[k]))
-        else:
-            gr = np.linspace(r_lo, r_hi, cfg.n_grid)
-            gg = np.linspace(lg_lo, lg_hi, cfg.n_grid)
-            vals = np.array([[obj.chi2(H, r, math.exp(lg)) for lg in gg] for r in gr])
-            i, j = np.unravel_index(int(np.argmin(vals)), vals.shape)
-            res = optimize.minimize(
-                lambda x, H=H: obj.chi2(H, x[0], math.exp(x[1])),
-                x0=[gr[i], gg[j]], method="Nelder-Mead",
-                bounds=[(r_lo, r_hi), (lg_lo, lg_hi)],
-                options={"xatol": 1e-3, "fatol": 1e-3, "maxfev": 40,
-                         "initial_simplex": [[gr[i], gg[j]],
-                                             [gr[i] + 0.5 * (gr[1] - gr[0]), gg[j]],
-                                             [gr[i], gg[j] + 0.5 * (gg[1] - gg[0])]]})
-            if res.fun <= vals[i, j]:
-                ratio, gamma0 = float(res.x[0]), float(math.exp(res.x[1]))
-                chi2_best = float(res.fun)
-            else:
-                ratio, gamma0 = float(gr[i]), float(math.exp(gg[j]))
-                chi2_best = float(vals[i, j])
-        history.append({"H_tilde": H, "ratio": ratio, "gamma0": gamma0, "chi2": chi2_best})
-        H_new = best_H(ratio, gamma0)
+            if res.fun <= vals[k]:
+                return float(res.x), gamma0, float(res.fun)
+            return float(grid[k]), gamma0, float(vals[k])
+        gr = np.linspace(r_lo, r_hi, cfg.n_grid)
+        gg = np.linspace(lg_lo, lg_hi, cfg.n_grid)
+        vals = np.array([[obj.chi2(H, r, math.exp(lg)) for lg in gg] for r in gr])
+        i, j = np.unravel_index(int(np.argmin(vals)), vals.shape)
+        res = optimize.minimize(
+            lambda x: obj.chi2(H, x[0], math.exp(x[1])),
+            x0=[gr[i], gg[j]], method="Nelder-Mead",
+            bounds=[(r_lo, r_hi), (lg_lo, lg_hi)],
+            options={"xatol": 1e-3, "fatol": 1e-3, "maxfev": 40,
+                     "initial_simplex": [[gr[i], gg[j]],
+                                         [gr[i] + 0.5 * (gr[1] - gr[0]), gg[j]],
+                                         [gr[i], gg[j] + 0.5 * (gg[1] - gg[0])]]})
+        if res.fun <= vals[i, j]:
+            return float(res.x[0]), float(math.exp(res.x[1])), float(res.fun)
+        return float(gr[i]), float(math.exp(gg[j])), float(vals[i, j])
+
+    # H̃ scan: at each H̃ the shape fit gives (σ_r/m_r, γ0) and w̃_s; the height condition
+    # H̃ = H_d · w̃_s / w_s (i.e. H̃·a = H_d) picks H̃.  The mismatch H̃ − H_d·w̃_s/w_s grows
+    # with H̃ (w̃_s ∝ H̃^0.6), so the scan stops after its first sign change.
+    history = []
+    fits: dict[int, tuple] = {}
+    H_scan = [int(H_tilde)] if H_tilde is not None else range(hmin, hmax + 1)
+    for H in H_scan:
+        ratio, gamma0, c2 = fit_at(H, ratio, gamma0)
         m = obj.curve(H, ratio, gamma0, cfg.seed)
-        visited[H] = (abs(H - height_d * m.w_s / w_stationary_d), ratio, gamma0, chi2_best)
-        if H_new == H:
+        mis = H - height_d * m.w_s / w_stationary_d if math.isfinite(height_d) else math.nan
+        fits[H] = (ratio, gamma0, c2, mis)
+        history.append({"H_tilde": H, "ratio": ratio, "gamma0": gamma0, "chi2": c2,
+                        "mismatch_lattice": mis, "w_s_model": m.w_s,
+                        "n_fitted": int(obj.mask.sum())})
+        if mis > 0:
             break
-        if H_new in visited:  # a cycle: keep the most consistent of the visited H̃
-            H = min(visited, key=lambda k: visited[k][0])
-            _, ratio, gamma0, chi2_best = visited[H]
-            notes.append(f"H̃ alternated between {sorted(visited)}: kept {H}")
-            break
-        H = H_new
+    if H_tilde is not None:
+        H = int(H_tilde)
     else:
-        H = min(visited, key=lambda k: visited[k][0])
-        _, ratio, gamma0, chi2_best = visited[H]
-        notes.append(f"H̃ did not settle within {cfg.max_iter} refits: kept {H}")
-    if H_tilde is None and H in (hmin, hmax):
-        notes.append(f"H̃ = {H} is at the edge of the scanned range {cfg.H_tilde_range}: the "
-                     f"measured w_s/H = {w_stationary_d / height_d:.3f} is outside what the "
-                     f"model gives in that range")
-    n = len(data)
+        H = min(fits, key=lambda k: abs(fits[k][3]))
+        mis_all = [v[3] for v in fits.values()]
+        if all(v > 0 for v in mis_all) or all(v < 0 for v in mis_all):
+            notes.append(f"H̃ = {H} is at the edge of the scanned range {cfg.H_tilde_range}: "
+                         f"the measured w_s/H = {w_stationary_d / height_d:.3f} is outside "
+                         f"what the model gives there (H̃·a ≠ H)")
+    ratio, gamma0, chi2_best, _ = fits[H]
+    obj.set_mask(obj.curve(H, ratio, gamma0, cfg.seed))
+    n = int(obj.mask.sum())
+    if n < len(data):
+        notes.append(f"{len(data) - n} point(s) at γ below the model's strain per event "
+                     f"({obj.g[obj.mask].min():.3g} at H̃ = {H}) are not fitted (used = False)")
     n_par = 2 if cfg.fit_gamma0 else 1
     dof = max(n - n_par, 1)
     chi2_best = obj.chi2(H, ratio, gamma0)
@@ -771,13 +775,16 @@ def calibrate(
         "w_over_ws": data["w"] / w_stationary_d, "w_model_over_ws": f,
     })
     curve_df["pull"] = (curve_df["w"] - curve_df["w_model"]) / np.sqrt(
-        (obj.e if obj.weighted else np.full(n, math.sqrt(max(chi2_red, 1e-12)))) ** 2
+        (obj.e if obj.weighted else np.full(len(data), math.sqrt(max(chi2_red, 1e-12)))) ** 2
         + (curve_df["w_model_err"] if obj.weighted else 0) ** 2)
+    curve_df["used"] = obj.mask
     good = np.isfinite(best.w)
     model_df = pd.DataFrame({"gamma": best.gamma[good], "w_d": a * best.w[good],
                              "w_over_ws": best.w[good] / best.w_s})
     return CalibrationResult(
         ratio=ratio, ratio_err=float(ratio_err), ratio_seed_std=seed_std,
+        ratio_err_total=float(np.sqrt(np.nansum([ratio_err ** 2, seed_std ** 2]))
+                              if np.isfinite([ratio_err, seed_std]).any() else math.nan),
         gamma0=float(gamma0), gamma0_err=float(gamma0_err), fit_gamma0=cfg.fit_gamma0,
         H_tilde=int(H), a_d=float(a), a_err_d=float(a_err),
         w_stationary_d=float(w_stationary_d), w_s_model=float(best.w_s),

@@ -83,7 +83,7 @@ def comparison_table(result) -> pd.DataFrame:
 def _title(result) -> str:
     g0 = (f"γ0 = {result.gamma0:.2g}" if result.fit_gamma0 or result.gamma0 > 0
           else "γ0 off")
-    return (f"σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err:.3f}, {g0}, "
+    return (f"σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err_total:.3f}, {g0}, "
             f"H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
 
 
@@ -125,8 +125,9 @@ def plot_calibration(result, path, label: str = "data") -> Path:
         land = land.sort_values("ratio")
         bx.plot(land["ratio"], land["chi2"], "o", ms=4, color="C0", label="evaluations")
         bx.axvline(result.ratio, color="C3", ls="--", label="best")
-        if np.isfinite(result.ratio_err):
-            bx.axvspan(result.ratio - result.ratio_err, result.ratio + result.ratio_err,
+        if np.isfinite(result.ratio_err_total):
+            bx.axvspan(result.ratio - result.ratio_err_total,
+                       result.ratio + result.ratio_err_total,
                        color="C3", alpha=0.15, label="± 1σ")
         bx.set_ylabel("χ²")
         bx.set_yscale("log")

@@ -33,8 +33,9 @@ def add_fit_args(p) -> None:
     g.add_argument("--R", type=int, help="realizations per model evaluation (default 256, "
                                          "quick 96)")
     g.add_argument("--seed", type=int, default=0, help="seed of all evaluations (default 0)")
-    g.add_argument("--seed-boot", type=int, default=0,
-                   help="refits with N further seeds for the model-noise spread (default 0)")
+    g.add_argument("--seed-boot", type=int,
+                   help="refits with N further seeds for the model-noise spread (default 3, "
+                        "quick 0)")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
@@ -43,7 +44,9 @@ def config_from_args(args):
     from analysis.calibrate import CalibrationConfig
 
     kw = {"fit_gamma0": args.fit == "gamma0", "gamma0": args.gamma0, "refresh": args.refresh,
-          "seed": args.seed, "n_seed_boot": args.seed_boot}
+          "seed": args.seed}
+    if args.seed_boot is not None:
+        kw["n_seed_boot"] = args.seed_boot
     if args.R is not None:
         kw["R"] = args.R
     return CalibrationConfig.quick(**kw) if args.quick else CalibrationConfig(**kw)
