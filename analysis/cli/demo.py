@@ -82,7 +82,8 @@ def _demo(args) -> int:
           f"-> {run_dir}")
     bars = _Bars(enabled=not args.no_progress)
     try:
-        res = run_case(case, run_dir, np=args.np, progress=bars)
+        res = run_case(case, run_dir, np=args.np, progress=bars,
+                       cache_dir=out / "dem" / ".cache")
     except DEMRunError as exc:
         bars.close()
         print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)

@@ -1,0 +1,49 @@
+"""``splitbottom calibrate --quick`` on the shipped DEM example curve writes its files."""
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from analysis.cli import main
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_dem.csv"
+
+
+def test_calibrate_quick_on_example(tmp_path, capsys):
+    out = tmp_path / "cal"
+    rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
+               "--w-stationary", "3.007", "--quick", "--no-progress"])
+    assert rc == 0
+    for name in ("calibration.csv", "calibration.json", "landscape.csv", "model_curve.csv",
+                 "calibration.png"):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / "calibration.json").read_text())
+    assert 0.05 <= summary["ratio"] <= 1.0
+    assert summary["H_tilde"] >= 4 and summary["a_d"] > 0
+    table = pd.read_csv(out / "calibration.csv")
+    assert len(table) == 20 and {"w_model", "w_model_over_ws", "used"} <= set(table.columns)
+    text = capsys.readouterr().out
+    assert "σ_r/m_r" in text and "χ²" in text
+    # a rerun is served from the cache
+    rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
+               "--w-stationary", "3.007", "--quick", "--no-progress"])
+    assert rc == 0
+    again = json.loads((out / "calibration.json").read_text())
+    assert again["cache_hits"] == again["n_eval"] and again["ratio"] == summary["ratio"]
+
+
+def test_calibrate_needs_a_height(tmp_path, capsys):
+    rc = main(["calibrate", str(EXAMPLE), "-o", str(tmp_path / "c"), "--quick",
+               "--no-progress"])
+    assert rc == 1
+    assert "--height-d" in capsys.readouterr().err
+
+
+def test_calibrate_bad_csv(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("gamma,w\n0.1,2\n0.2,nan\n0.3,3\n0.4,3\n")
+    rc = main(["calibrate", str(bad), "-o", str(tmp_path / "c"), "--height-d", "5",
+               "--no-progress"])
+    assert rc == 1
+    assert "column 'w'" in capsys.readouterr().err

@@ -1,0 +1,46 @@
+"""The demo pipeline and ``splitbottom compare`` on a tiny real LIGGGHTS run (via the runner)."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from analysis.cli import main
+
+
+@pytest.fixture(scope="module")
+def demo_dir(tmp_path_factory, liggghts_bin):
+    out = tmp_path_factory.mktemp("demo")
+    rc = main(["demo", "-o", str(out), "--preset", "tiny_spheres_straight", "--quick",
+               "--no-progress"])
+    assert rc == 0
+    return out
+
+
+@pytest.mark.dem
+def test_demo_runs_the_whole_pipeline(demo_dir):
+    summary = json.loads((demo_dir / "summary.json").read_text())
+    run = demo_dir / "dem" / "tiny_spheres_straight"
+    assert json.loads((run / "run.json").read_text())["status"] == "completed"
+    assert (run / "analysis" / "widths.csv").exists()
+    assert summary["n_points"] >= 5
+    cal = summary["calibration"]
+    assert cal["H_tilde"] >= 4 and cal["a_d"] > 0 and cal["chi2"] >= 0
+    for name in ("calibration.png", "comparison.png", "comparison.csv"):
+        assert (demo_dir / "calibration" / name).stat().st_size > 0
+    assert (demo_dir / "band" / "band.png").exists()
+
+
+@pytest.mark.dem
+def test_compare_on_the_run_dir(demo_dir, tmp_path, capsys):
+    run = demo_dir / "dem" / "tiny_spheres_straight"
+    rc = main(["compare", str(run), "-o", str(tmp_path / "cmp"), "--quick", "--no-progress"])
+    assert rc == 0
+    t = pd.read_csv(tmp_path / "cmp" / "comparison.csv")
+    widths = pd.read_csv(run / "analysis" / "widths.csv")
+    assert len(t) == int(widths["surface: ok"].sum())
+    # the table is the measured curve: w_d = widths.csv's w / d
+    assert t["w_d"].iloc[0] == pytest.approx(widths["surface: w"].iloc[0] / 2e-3, rel=1e-9)
+    assert t["model_w_over_ws"].between(0.2, 5).all()
+    assert (tmp_path / "cmp" / "comparison.png").stat().st_size > 0
+    assert "RMS(data − model)" in capsys.readouterr().out

@@ -1,0 +1,71 @@
+"""Bad calibration inputs raise ValueError naming the column or field, before any model run."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calibrate import CalibrationConfig, calibrate, load_curve, validate_curve
+
+GOOD = pd.DataFrame({"gamma": [0.1, 0.5, 1.0, 2.0, 3.0], "w": [3.0, 2.0, 2.2, 2.4, 2.4]})
+
+
+@pytest.mark.parametrize("df, match", [
+    (GOOD.drop(columns="gamma"), "column 'gamma' is missing"),
+    (GOOD.drop(columns="w"), "column 'w' is missing"),
+    (GOOD.assign(w=[3.0, np.nan, 2.2, 2.4, 2.4]), "column 'w' has 1 non-finite"),
+    (GOOD.assign(gamma=[0.1, np.inf, 1.0, 2.0, 3.0]), "column 'gamma' has 1 non-finite"),
+    (GOOD.assign(w_err=[0.1, 0.1, "x", 0.1, 0.1]), "column 'w_err' has 1 non-finite"),
+    (GOOD.assign(w=[3.0, 0.0, 2.2, 2.4, 2.4]), "column 'w' has values <= 0"),
+    (GOOD.assign(gamma=[-0.1, 0.5, 1.0, 2.0, 3.0]), "negative"),
+    (GOOD.iloc[:3], "3 point"),
+    (GOOD.assign(gamma=1.0), "spans no range"),
+])
+def test_bad_curves(df, match):
+    with pytest.raises(ValueError, match=match):
+        validate_curve(df)
+
+
+def test_good_curve_sorted_with_nan_errors():
+    out = validate_curve(GOOD.iloc[::-1])
+    assert list(out["gamma"]) == sorted(GOOD["gamma"])
+    assert out["w_err"].isna().all()
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"height_d": -1.0}, "height_d"),
+    ({"height_d": float("nan")}, "height_d"),
+    ({"height_d": None}, "height_d"),
+    ({"height_d": 5.0, "w_stationary_d": 0.0}, "w_stationary_d"),
+    ({"height_d": 5.0, "H_tilde": 1}, "H_tilde"),
+])
+def test_bad_calibrate_arguments(kw, match):
+    with pytest.raises(ValueError, match=match):
+        calibrate(GOOD, **kw)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"ratio_bounds": (0.5, 0.1)}, "ratio_bounds"),
+    ({"gamma0_bounds": (0.0, 1.0)}, "gamma0_bounds"),
+    ({"n_grid": 2}, "n_grid"),
+    ({"R": 2}, "CalibrationConfig.R"),
+    ({"H_tilde_range": (1, 5)}, "H_tilde_range"),
+    ({"gamma0": -1.0}, "gamma0"),
+])
+def test_bad_config(kw, match):
+    with pytest.raises(ValueError, match=match):
+        CalibrationConfig(**kw)
+
+
+def test_load_curve_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        load_curve(tmp_path / "missing.csv")
+    with pytest.raises(FileNotFoundError, match="widths.csv"):
+        load_curve(tmp_path)
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "run.json").write_text("{}")
+    with pytest.raises(FileNotFoundError, match="splitbottom analyze"):
+        load_curve(tmp_path / "run")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("strain,width\n0.1,2\n0.2,3\n0.3,3\n0.4,3\n")
+    with pytest.raises(ValueError, match="column 'gamma' is missing"):
+        load_curve(bad)

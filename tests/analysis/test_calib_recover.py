@@ -1,0 +1,60 @@
+"""The calibration recovers the parameters of a synthetic w(γ) made by the band model itself.
+
+The synthetic curve comes from an independent seed (99) and more realizations than the fit
+uses, so its noise is not the fit's (common random numbers would make recovery trivial).
+"""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calibrate import CalibrationConfig, _band_params, calibrate, model_curve
+
+A_D = 1.5  # lattice length in grain diameters of the synthetic "experiment"
+
+
+def synthetic(H, ratio, gamma0=0.0, seed=99):
+    cfg = CalibrationConfig.quick()
+    p = _band_params(cfg, H, ratio, gamma0, 8.0)
+    p["R"] = 256
+    m = model_curve(p, seed, 8.0)
+    g = np.linspace(0.5, 8.0, 12)
+    f, fe = m.shape_at(g)
+    df = pd.DataFrame({"gamma": g, "w": A_D * m.w_s * f, "w_err": A_D * m.w_s * fe})
+    return df, A_D * m.w_s
+
+
+@pytest.mark.parametrize("truth", [0.15, 0.5])
+def test_ratio_recovered_at_fixed_H_tilde(truth):
+    df, ws = synthetic(6, truth)
+    cfg = CalibrationConfig.quick(R=128, n_seed_boot=2)
+    r = calibrate(df, height_d=6 * A_D, w_stationary_d=ws, H_tilde=6, config=cfg)
+    assert np.isfinite(r.ratio_err_total) and r.ratio_err_total > 0
+    assert abs(r.ratio - truth) < 3 * r.ratio_err_total + 0.02
+    assert r.a_d == pytest.approx(A_D, rel=0.1)
+    assert r.chi2_red < 3
+    # the other half of the range is clearly worse
+    far = r.landscape[(r.landscape["ratio"] - truth).abs() > 0.3]
+    assert far["chi2"].min() > r.chi2
+
+
+def test_height_condition_recovers_H_tilde_and_a():
+    df, ws = synthetic(6, 0.15)
+    cfg = CalibrationConfig.quick(R=128, n_seed_boot=2)
+    r = calibrate(df, height_d=6 * A_D, w_stationary_d=ws, config=cfg)
+    assert abs(r.H_tilde - 6) <= 1
+    assert abs(r.ratio - 0.15) < 3 * r.ratio_err_total + 0.03
+    assert r.a_d * r.H_tilde == pytest.approx(6 * A_D, rel=0.2)
+    assert [h["H_tilde"] for h in r.history][0] == cfg.H_tilde_range[0]
+
+
+def test_cache_makes_a_rerun_free(tmp_path):
+    df, ws = synthetic(5, 0.3)
+    cfg = CalibrationConfig.quick(R=64)
+    r1 = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5, config=cfg,
+                   cache_dir=tmp_path / "cache")
+    assert any((tmp_path / "cache").glob("*.npz"))
+    r2 = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5, config=cfg,
+                   cache_dir=tmp_path / "cache")
+    assert r2.cache_hits == r2.n_eval  # every evaluation came from disk
+    assert r2.ratio == r1.ratio and r2.chi2 == r1.chi2
