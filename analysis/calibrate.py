@@ -718,6 +718,11 @@ def calibrate(
                          f"what the model gives there (H̃·a ≠ H)")
     ratio, gamma0, chi2_best, _ = fits[H]
     obj.set_mask(obj.curve(H, ratio, gamma0, cfg.seed))
+    for name, val, lo, hi in (("σ_r/m_r", ratio, r_lo, r_hi),) + (
+            (("γ0", gamma0, *cfg.gamma0_bounds),) if cfg.fit_gamma0 else ()):
+        if min(abs(val - lo), abs(val - hi)) <= 1e-3 * (hi - lo):
+            notes.append(f"{name} = {val:.3g} is at a bound of its range [{lo:g}, {hi:g}]: the "
+                         f"data do not bracket a minimum there")
     n = int(obj.mask.sum())
     if n < len(data):
         notes.append(f"{len(data) - n} point(s) at γ below the model's strain per event "
@@ -729,9 +734,12 @@ def calibrate(
     scale = max(chi2_red, 1.0) if obj.weighted else chi2_red
     gamma0_err = math.nan
     if not cfg.fit_gamma0:
-        pts = [(r["ratio"], r["chi2"]) for r in obj.rows
-               if r["H_tilde"] == H and r["seed"] == cfg.seed and r["gamma0"] == gamma0]
-        xs, ys = np.array(pts).T
+        # parabola through the coarse-grid points within two spacings of the best (the
+        # refinement points lie too close together to measure a curvature in a noisy χ²)
+        grid = np.linspace(r_lo, r_hi, cfg.n_grid)
+        near = grid[np.abs(grid - ratio) <= 2.01 * (grid[1] - grid[0])]
+        xs = np.concatenate([near, [ratio]])
+        ys = np.array([obj.chi2(H, r, gamma0) for r in xs])
         ratio_err = _parabola_err(xs, ys, ratio, scale)
         if not math.isfinite(ratio_err):
             notes.append("χ² not convex near the minimum: no curvature error for σ_r/m_r "

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 __all__ = ["analyze_run", "comparison_table", "plot_calibration", "plot_comparison",
-           "write_calibration", "write_comparison"]
+           "rms_residual", "write_calibration", "write_comparison"]
 
 
 def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
@@ -67,7 +67,8 @@ def comparison_table(result) -> pd.DataFrame:
     -------
     pandas.DataFrame
         ``gamma``, ``w_d``, ``w_err_d``, ``w_over_ws``, ``w_over_ws_err``, ``model_w_d``,
-        ``model_w_over_ws``, ``model_w_over_ws_err``, ``residual_over_ws`` (data − model).
+        ``model_w_over_ws``, ``model_w_over_ws_err``, ``residual_over_ws`` (data − model),
+        ``used`` (the point is in χ²).
     """
     c = result.curve
     ws = result.w_stationary_d
@@ -77,6 +78,7 @@ def comparison_table(result) -> pd.DataFrame:
         "model_w_d": c["w_model"], "model_w_over_ws": c["w_model_over_ws"],
         "model_w_over_ws_err": c["w_model_err"] / ws,
         "residual_over_ws": c["w_over_ws"] - c["w_model_over_ws"],
+        "used": c["used"] if "used" in c else True,
     })
 
 
@@ -101,12 +103,18 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     c, m = result.curve, result.model
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
     gmax = float(c["gamma"].max())
-    err = c["w_err"] if np.all(np.isfinite(c["w_err"])) else None
-    ax.errorbar(c["gamma"], c["w"], yerr=err, fmt="o", ms=4, color="C0", label=label)
+    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    has_err = bool(np.all(np.isfinite(c["w_err"])))
+    for sel, kw in ((used, {"fmt": "o", "label": label}),
+                    (~used, {"fmt": "o", "mfc": "none", "label": f"{label} (not fitted: γ "
+                                                                   f"below one model event)"})):
+        if sel.any():
+            ax.errorbar(c["gamma"][sel], c["w"][sel], yerr=c["w_err"][sel] if has_err else None,
+                        ms=4, color="C0", **kw)
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_d"][sel], "-", color="C3", label="band model (best)")
-    ax.fill_between(c["gamma"], c["w_model"] - c["w_model_err"],
-                    c["w_model"] + c["w_model_err"], color="C3", alpha=0.2, lw=0)
+    ax.fill_between(c["gamma"][used], (c["w_model"] - c["w_model_err"])[used],
+                    (c["w_model"] + c["w_model_err"])[used], color="C3", alpha=0.2, lw=0)
     ax.axhline(result.w_stationary_d, color="0.5", ls=":", label="w_s (data)")
     ax.set_xlabel("strain γ")
     ax.set_ylabel("zone width w [d]")
@@ -157,22 +165,30 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     m = result.model
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
                                  gridspec_kw={"height_ratios": [3, 1]})
-    err = t["w_over_ws_err"] if np.all(np.isfinite(t["w_over_ws_err"])) else None
-    ax.errorbar(t["gamma"], t["w_over_ws"], yerr=err, fmt="o", ms=4, color="C0",
-                label=f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)")
+    used = t["used"].to_numpy(bool)
+    has_err = bool(np.all(np.isfinite(t["w_over_ws_err"])))
+    for sel, kw in ((used, {"fmt": "o", "label": f"{label}: w/w_s (w_s = "
+                                                 f"{result.w_stationary_d:.2f} d)"}),
+                    (~used, {"fmt": "o", "mfc": "none", "label": "not fitted (γ below one "
+                                                                  "model event)"})):
+        if sel.any():
+            ax.errorbar(t["gamma"][sel], t["w_over_ws"][sel],
+                        yerr=t["w_over_ws_err"][sel] if has_err else None, ms=4, color="C0",
+                        **kw)
     gmax = float(t["gamma"].max())
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",
             label=f"band model: w̃/w̃_s (w̃_s = {result.w_s_model:.2f} a)")
-    ax.fill_between(t["gamma"], t["model_w_over_ws"] - t["model_w_over_ws_err"],
-                    t["model_w_over_ws"] + t["model_w_over_ws_err"], color="C3", alpha=0.2,
-                    lw=0)
+    ax.fill_between(t["gamma"][used], (t["model_w_over_ws"] - t["model_w_over_ws_err"])[used],
+                    (t["model_w_over_ws"] + t["model_w_over_ws_err"])[used], color="C3",
+                    alpha=0.2, lw=0)
     ax.axhline(1.0, color="0.5", ls=":")
     ax.set_ylabel("w / w_s")
     ax.set_title(_title(result), fontsize=9)
     ax.legend(fontsize=8)
     bx.axhline(0.0, color="0.5", lw=0.8)
-    bx.plot(t["gamma"], t["residual_over_ws"], "o", ms=4, color="C0")
+    bx.plot(t["gamma"][used], t["residual_over_ws"][used], "o", ms=4, color="C0")
+    bx.plot(t["gamma"][~used], t["residual_over_ws"][~used], "o", ms=4, color="C0", mfc="none")
     bx.set_xlabel("strain γ")
     bx.set_ylabel("data − model")
     fig.tight_layout()
@@ -214,3 +230,11 @@ def write_comparison(result, out_dir, label: str = "DEM") -> dict[str, Path]:
     return {"comparison": path, "comparison_plot": plot_comparison(result,
                                                                    out / "comparison.png",
                                                                    label=label)}
+
+
+def rms_residual(result) -> tuple[float, int]:
+    """RMS of (data − model) of w/w_s over the fitted points, and their number."""
+    c = result.curve
+    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    r = (c["w_over_ws"] - c["w_model_over_ws"]).to_numpy(float)[used]
+    return float(np.sqrt(np.mean(r ** 2))), int(used.sum())

@@ -13,7 +13,7 @@ from analysis.cli.calibrate import add_fit_args, fit_target, load_target
 
 
 def _compare(args) -> int:
-    from analysis.compare import write_calibration, write_comparison
+    from analysis.compare import rms_residual, write_calibration, write_comparison
 
     out = Path(args.output)
     curve, meta = load_target(args.run_dir, args.no_progress)
@@ -22,8 +22,8 @@ def _compare(args) -> int:
     files = write_calibration(res, out, label="DEM")
     files.update(write_comparison(res, out, label="DEM"))
     print("\n".join(res.summary_lines()))
-    rms = float((res.curve["w_over_ws"] - res.curve["w_model_over_ws"]).pow(2).mean() ** 0.5)
-    print(f"RMS(data − model) of w/w_s = {rms:.3f} over {len(res.curve)} points; "
+    rms, n_used = rms_residual(res)
+    print(f"RMS(data − model) of w/w_s = {rms:.3f} over the {n_used} fitted points; "
           f"{time.perf_counter() - t0:.1f} s")
     for role, path in files.items():
         print(f"  {role:16s} {path}")

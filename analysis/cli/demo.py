@@ -28,9 +28,10 @@ DEMO_CONFIG = {
 }
 
 
-#: DEM preset of the demo: 1083 spheres, H = 8 d, 20 profile frame pairs up to γ ≈ 1.1,
-#: ~25 s CPU (README preset table); the tiny_* presets give only 8 pairs up to γ ≈ 0.5.
-DEMO_PRESET = "small_rape_seeds_straight"
+#: DEM preset of the demo: 1750 spheres, straight cell 8 × 24 d, H = 8 d, 39 profile frame
+#: pairs up to γ ≈ 1.3, ~35 s CPU.  small_rape_seeds_straight (20 pairs) leaves σ_r/m_r at the
+#: bound of its range; the tiny_* presets give only 8 pairs up to γ ≈ 0.5.
+DEMO_PRESET = "small_glass_beads_straight"
 
 
 def _band_part(args) -> dict:
@@ -66,7 +67,7 @@ def _demo(args) -> int:
 
     from analysis.cli.calibrate import fit_target
     from analysis.cli.dem import _Bars
-    from analysis.compare import analyze_run, write_calibration, write_comparison
+    from analysis.compare import analyze_run, rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
     from dem_cases.errors import DEMRunError
     from dem_cases.runner import run_case
@@ -113,7 +114,7 @@ def _demo(args) -> int:
     files = write_calibration(cal, cal_dir, label=f"DEM {args.preset}")
     files.update(write_comparison(cal, cal_dir, label=f"DEM {args.preset}"))
     t_cal = time.perf_counter() - t0
-    rms = float((cal.curve["w_over_ws"] - cal.curve["w_model_over_ws"]).pow(2).mean() ** 0.5)
+    rms, n_used = rms_residual(cal)
     wall = time.perf_counter() - t_start
     summary = {
         "preset": args.preset, "run_dir": str(run_dir), "analysis_dir": str(an),
@@ -131,7 +132,7 @@ def _demo(args) -> int:
     print("band model calibrated against it:")
     for line in cal.summary_lines():
         print("  " + line)
-    print(f"RMS(DEM − model) of w/w_s = {rms:.3f}")
+    print(f"RMS(DEM − model) of w/w_s = {rms:.3f} over the {n_used} fitted points")
     print(f"plots: {files['plot']}, {files['comparison_plot']}, {an / 'w_vs_gamma.png'}, "
           f"{band['files'].get('plot', out / 'band' / 'band.png')}")
     print(f"tables: {files['comparison']}, {files['table']}; summary: {out / 'summary.json'}")
