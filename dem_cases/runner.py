@@ -911,13 +911,13 @@ def _cell_lengths(case) -> tuple[float, float]:
 def _geometry_record(case) -> dict:
     g, p = case.geometry, case.protocol
     rec = {"kind": case.kind, "d_m": case.d, "fill_height_m": g["fill_height"],
-           "drive_speed_m_s": case.drive_speed}
+           "drive_speed_m_s": case.drive_speed, "z_bottom_m": case.base_height}
     if case.kind == "straight":
         rec.update(length_m=g["length"], width_m=g["width"], speed_m_s=p["speed"],
                    split="y = 0, the y > 0 half-bottom moves along +x")
     else:
         rec.update(outer_radius_m=g["outer_radius"], split_radius_m=g["split_radius"],
-                   angular_velocity_rad_s=p["angular_velocity"],
+                   angular_velocity_rad_s=p["angular_velocity"], axis_m=[0.0, 0.0],
                    split="the bottom disk r < split_radius rotates about z at the origin")
     rec["cell_size_m"] = list(_cell_lengths(case)) + [float(g["fill_height"])]
     return rec
