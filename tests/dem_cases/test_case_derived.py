@@ -5,32 +5,13 @@ from __future__ import annotations
 import copy
 import json
 import math
-import tomllib
-from pathlib import Path
 
 import pytest
+from case_helpers import BASE, CYL, GOLDEN, with_
 
 from dem_cases.case import Case, CaseError
 from dem_cases.presets import list_presets, preset_path
 from dem_cases.render import stages
-
-GOLDEN = Path(__file__).with_name("golden")
-BASE = tomllib.loads((GOLDEN / "unit_straight.toml").read_text())
-CYL = tomllib.loads((GOLDEN / "unit_cylinder.toml").read_text())
-
-
-def with_(base: dict, path: str, value) -> dict:
-    """Copy of ``base`` with ``section.key`` set (value ``...`` deletes it)."""
-    d = copy.deepcopy(base)
-    *secs, key = path.split(".")
-    target = d
-    for s in secs:
-        target = target[s]
-    if value is ...:
-        target.pop(key, None)
-    else:
-        target[key] = value
-    return d
 
 
 def reference_rayleigh(r, rho, E, nu):

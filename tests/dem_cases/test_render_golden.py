@@ -12,33 +12,16 @@ import copy
 import json
 import os
 import re
-import tomllib
 from pathlib import Path
 
 import jinja2
 import pytest
+from case_helpers import BASE, GOLDEN, with_  # noqa: E402
 
 from dem_cases.case import Case
 from dem_cases.presets import list_presets
 from dem_cases.render import _env, dump_columns, liggghts_seed, render_stage, stages
 
-GOLDEN = Path(__file__).with_name("golden")
-BASE = tomllib.loads((GOLDEN / "unit_straight.toml").read_text())
-CYL = tomllib.loads((GOLDEN / "unit_cylinder.toml").read_text())
-
-
-def with_(base: dict, path: str, value) -> dict:
-    """Copy of ``base`` with ``section.key`` set (value ``...`` deletes it)."""
-    d = copy.deepcopy(base)
-    *secs, key = path.split(".")
-    target = d
-    for s in secs:
-        target = target[s]
-    if value is ...:
-        target.pop(key, None)
-    else:
-        target[key] = value
-    return d
 UPDATE = os.environ.get("SPLITBOTTOM_UPDATE_GOLDEN") == "1"
 GOLDEN_PRESETS = ["tiny_spheres_straight", "tiny_spheres_cylinder", "tiny_rods_straight",
                   "tiny_rods_cylinder", "small_corundum_cylinder"]
