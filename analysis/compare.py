@@ -127,6 +127,7 @@ def plot_calibration(result, path, label: str = "data") -> Path:
                         s=25)
         bx.set_yscale("log")
         bx.plot([result.ratio], [result.gamma0], "r*", ms=14, label="best")
+        bx.legend(loc="upper left", fontsize=8)
         bx.set_ylabel("γ0")
         fig.colorbar(sc, ax=bx, label="log10 χ²")
     else:

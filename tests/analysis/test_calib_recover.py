@@ -58,3 +58,20 @@ def test_cache_makes_a_rerun_free(tmp_path):
                    cache_dir=tmp_path / "cache")
     assert r2.cache_hits == r2.n_eval  # every evaluation came from disk
     assert r2.ratio == r1.ratio and r2.chi2 == r1.chi2
+
+
+def test_two_parameter_fit_with_gamma0():
+    df, ws = synthetic(5, 0.25, gamma0=1.0)
+    cfg = CalibrationConfig.quick(R=128, fit_gamma0=True, gamma0_bounds=(0.1, 10.0))
+    r = calibrate(df, height_d=5 * A_D, w_stationary_d=ws, H_tilde=5, config=cfg)
+    assert r.fit_gamma0 and 0.1 <= r.gamma0 <= 10.0
+    # the fit is at least as good as every grid point, and γ0 = 1 is found within a factor 3
+    land = r.landscape
+    on_grid = np.isclose(land["ratio"].to_numpy()[:, None],
+                         np.linspace(*cfg.ratio_bounds, cfg.n_grid)[None, :]).any(axis=1)
+    on_grid &= np.isclose(np.log(land["gamma0"].to_numpy())[:, None],
+                          np.linspace(*np.log(cfg.gamma0_bounds), cfg.n_grid)[None, :]).any(axis=1)
+    assert on_grid.sum() >= cfg.n_grid ** 2
+    assert r.chi2 <= land["chi2"][on_grid].min() + 1e-9
+    assert 1 / 3 < r.gamma0 < 3.0
+    assert abs(r.ratio - 0.25) < 0.25
