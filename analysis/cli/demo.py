@@ -65,7 +65,7 @@ def _demo(args) -> int:
 
     from tqdm import tqdm
 
-    from analysis.cli.calibrate import fit_target
+    from analysis.cli.calibrate import config_from_args, fit_target
     from analysis.cli.dem import _Bars
     from analysis.compare import analyze_run, rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
@@ -77,6 +77,7 @@ def _demo(args) -> int:
     if args.band_only:
         _band_part(args)
         return 0
+    config_from_args(args)  # a bad calibration option fails now, not after the DEM run
     case = Case.from_preset(args.preset)
     run_dir = out / "dem" / args.preset
     print(f"[1/4] DEM: preset {args.preset}: {case.n_grains} grains, dt {case.timestep:.3g} s "

@@ -69,3 +69,26 @@ def test_load_curve_errors(tmp_path):
     bad.write_text("strain,width\n0.1,2\n0.2,3\n0.3,3\n0.4,3\n")
     with pytest.raises(ValueError, match="column 'gamma' is missing"):
         load_curve(bad)
+
+
+def test_load_curve_from_an_analyze_directory(tmp_path):
+    import json
+
+    d = 2e-3
+    widths = pd.DataFrame({
+        "timestep0": range(6), "timestep1": range(1, 7),
+        "gamma [1]": [0.05, 0.1, 0.2, 0.3, 0.4, 0.5],
+        "surface: w": np.array([6.0, 3.0, 2.5, np.nan, 2.4, 2.5]) * d,
+        "surface: w_err": np.array([0.2, 0.1, 0.1, np.nan, 0.1, 0.1]) * d,
+        "surface: ok": [True, True, True, False, True, True],
+    })
+    widths.to_csv(tmp_path / "widths.csv", index=False)
+    (tmp_path / "summary.json").write_text(json.dumps(
+        {"params": {"d": d}, "stationary_zone": {"y0 [m]": 0.0, "w [m]": 2.45 * d}}))
+    curve, meta = load_curve(tmp_path)
+    assert list(curve["w"]) == pytest.approx([6.0, 3.0, 2.5, 2.4, 2.5])  # failed fit dropped
+    assert list(curve["w_err"]) == pytest.approx([0.2, 0.1, 0.1, 0.1, 0.1])
+    assert meta["w_stationary_d"] == pytest.approx(2.45) and meta["d_m"] == d
+    (tmp_path / "summary.json").write_text(json.dumps({"params": {}}))
+    with pytest.raises(ValueError, match="params.d"):
+        load_curve(tmp_path)
