@@ -76,6 +76,9 @@ class CalibrationConfig:
         Refresh mean and preparation distribution (lattice μ_eff units).
     refresh, geometry : str
         Band-model options (see :class:`bandmodel.BandParams`).
+    split_radius_over_height : float or None
+        Cylinder only: R_s/H of the cell, so that ``R̃ = R_s/a = H̃ · R_s/H`` at every H̃;
+        the lattice width is then ``W = min(4 H̃, 2⌈R̃⌉ − 1)`` (the model needs ``R̃ > W//2``).
     R : int
         Realizations per model evaluation.
     seed : int
@@ -98,6 +101,7 @@ class CalibrationConfig:
     sigma_p: float = 0.85
     refresh: str = "path+neighbours"
     geometry: str = "straight"
+    split_radius_over_height: float | None = None
     R: int = 256
     seed: int = 0
     n_seed_boot: int = 3
@@ -130,6 +134,13 @@ class CalibrationConfig:
             bad("gamma_target", "a finite number > 0")
         if not (math.isfinite(self.m_r) and self.m_r > 0):
             bad("m_r", "a finite number > 0")
+        if self.geometry not in ("straight", "cylinder"):
+            bad("geometry", "'straight' or 'cylinder'")
+        if self.geometry == "cylinder":
+            q = self.split_radius_over_height
+            if q is None or not (math.isfinite(q) and q > 0.5):
+                bad("split_radius_over_height", "a finite R_s/H > 0.5 for the cylinder "
+                                                "(--split-radius-d)")
 
     @classmethod
     def quick(cls, **kw) -> CalibrationConfig:
@@ -207,7 +218,8 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
     -------
     (pandas.DataFrame, dict)
         The validated curve and metadata: ``source``, and when known ``height_d`` (filling
-        height in d), ``w_stationary_d`` (stationary width in d), ``d_m``, ``run_dir``.
+        height in d), ``w_stationary_d`` (stationary width in d), ``d_m``, ``run_dir``,
+        ``geometry`` and (cylinder run directories) ``split_radius_d``.
     """
     p = Path(path)
     meta: dict[str, Any] = {"source": str(p)}
@@ -226,6 +238,10 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
         geo = run.get("geometry", {}) if isinstance(run.get("geometry"), dict) else {}
         if geo.get("fill_height_m") and geo.get("d_m"):
             meta["height_d"] = float(geo["fill_height_m"]) / float(geo["d_m"])
+        if geo.get("kind"):
+            meta["geometry"] = str(geo["kind"])
+        if geo.get("split_radius_m") and geo.get("d_m"):
+            meta["split_radius_d"] = float(geo["split_radius_m"]) / float(geo["d_m"])
         an = p / "analysis"
         if not (an / "widths.csv").exists():
             raise FileNotFoundError(f"{p}: no analysis/widths.csv; run `splitbottom analyze "
@@ -240,6 +256,7 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
     if not d:
         raise ValueError(f"{an}/summary.json: params.d (grain diameter) is missing")
     meta["d_m"] = float(d)
+    meta.setdefault("geometry", summary.get("params", {}).get("geometry", "straight"))
     for col in ("gamma [1]", "surface: w"):
         if col not in widths.columns:
             raise ValueError(f"{an}/widths.csv: column {col!r} is missing")
@@ -347,10 +364,15 @@ def _band_params(cfg: CalibrationConfig, H: int, ratio: float, gamma0: float,
     # γ per event ≈ 2 / H̃ (measured: T = 30 H̃ reaches γ ≈ 60-70 for H̃ = 4..12)
     g_need = max(cfg.gamma_target, 2.0 * gamma_cover)
     T = int(max(40, math.ceil(g_need * H / 2.0)))
-    return {"H": int(H), "geometry": cfg.geometry, "m_p": float(cfg.m_p),
-            "sigma_p": float(cfg.sigma_p), "m_r": float(cfg.m_r),
-            "sigma_r": float(ratio) * float(cfg.m_r), "refresh": cfg.refresh,
-            "gamma0": float(gamma0), "R": int(cfg.R), "T": T}
+    p = {"H": int(H), "geometry": cfg.geometry, "m_p": float(cfg.m_p),
+         "sigma_p": float(cfg.sigma_p), "m_r": float(cfg.m_r),
+         "sigma_r": float(ratio) * float(cfg.m_r), "refresh": cfg.refresh,
+         "gamma0": float(gamma0), "R": int(cfg.R), "T": T}
+    if cfg.geometry == "cylinder":
+        r_tilde = float(cfg.split_radius_over_height) * H
+        p["R_tilde"] = r_tilde
+        p["W"] = int(max(3, min(4 * H, 2 * math.ceil(r_tilde) - 1)))
+    return p
 
 
 def model_curve(params: dict, seed: int, gamma_cover: float,

@@ -30,6 +30,10 @@ def add_fit_args(p) -> None:
                    help="γ0 when not fitted (0 = off; default 0)")
     g.add_argument("--refresh", choices=("path", "path+neighbours"), default="path+neighbours",
                    help="band-model refresh mode (default path+neighbours: the paper's transient)")
+    g.add_argument("--geometry", choices=("straight", "cylinder"),
+                   help="band-model cell (default: the run's geometry, else straight)")
+    g.add_argument("--split-radius-d", type=float,
+                   help="cylinder: split radius R_s in d (default: from run.json)")
     g.add_argument("--R", type=int, help="realizations per model evaluation (default 256, "
                                          "quick 96)")
     g.add_argument("--seed", type=int, default=0, help="seed of all evaluations (default 0)")
@@ -40,11 +44,24 @@ def add_fit_args(p) -> None:
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
 
-def config_from_args(args):
+def config_from_args(args, meta=None, height=None):
     from analysis.calibrate import CalibrationConfig
 
+    meta = meta or {}
     kw = {"fit_gamma0": args.fit == "gamma0", "gamma0": args.gamma0, "refresh": args.refresh,
           "seed": args.seed}
+    geometry = args.geometry or meta.get("geometry", "straight")
+    kw["geometry"] = geometry
+    if geometry == "cylinder":
+        rs = args.split_radius_d if args.split_radius_d is not None else meta.get(
+            "split_radius_d")
+        if rs is None:
+            raise ValueError("cylinder: the split radius is unknown: pass --split-radius-d R_s "
+                             "(in grain diameters)")
+        if height is None or not height > 0:
+            raise ValueError("cylinder: the filling height is needed for R̃ = H̃·R_s/H: pass "
+                             "--height-d")
+        kw["split_radius_over_height"] = float(rs) / float(height)
     if args.seed_boot is not None:
         kw["n_seed_boot"] = args.seed_boot
     if args.R is not None:
@@ -78,7 +95,7 @@ def fit_target(curve, meta, args, out: Path):
         raise ValueError(f"{meta['source']}: the filling height is unknown: pass --height-d H "
                          f"(in grain diameters) or --H-tilde")
     ws = args.w_stationary if args.w_stationary is not None else meta.get("w_stationary_d")
-    cfg = config_from_args(args)
+    cfg = config_from_args(args, meta, height)
     with tqdm(desc="band-model evaluations", unit="eval", disable=args.no_progress,
               file=sys.stderr) as bar:
         res = calibrate(curve, height, w_stationary_d=ws, H_tilde=args.H_tilde, config=cfg,

@@ -60,6 +60,7 @@ def _band_part(args) -> dict:
 
 
 def _demo(args) -> int:
+    import copy
     import json
     import sys
 
@@ -77,8 +78,10 @@ def _demo(args) -> int:
     if args.band_only:
         _band_part(args)
         return 0
-    config_from_args(args)  # a bad calibration option fails now, not after the DEM run
     case = Case.from_preset(args.preset)
+    early = copy.copy(args)  # a bad calibration option fails now, not after the DEM run
+    early.geometry = "straight"
+    config_from_args(early)
     run_dir = out / "dem" / args.preset
     print(f"[1/4] DEM: preset {args.preset}: {case.n_grains} grains, dt {case.timestep:.3g} s "
           f"-> {run_dir}")

@@ -75,3 +75,23 @@ def test_two_parameter_fit_with_gamma0():
     assert r.chi2 <= land["chi2"][on_grid].min() + 1e-9
     assert 1 / 3 < r.gamma0 < 3.0
     assert abs(r.ratio - 0.25) < 0.25
+
+
+def test_cylinder_ratio_recovered():
+    cfg = CalibrationConfig.quick(R=128, n_seed_boot=2, geometry="cylinder",
+                                  split_radius_over_height=7 / 3)
+    p = _band_params(cfg, 5, 0.3, 0.0, 8.0)
+    assert p["R_tilde"] == pytest.approx(5 * 7 / 3) and p["W"] // 2 < p["R_tilde"]
+    p["R"] = 256
+    m = model_curve(p, 99, 8.0)
+    g = np.linspace(0.5, 8.0, 12)
+    f, fe = m.shape_at(g)
+    df = pd.DataFrame({"gamma": g, "w": A_D * m.w_s * f, "w_err": A_D * m.w_s * fe})
+    r = calibrate(df, height_d=5 * A_D, w_stationary_d=A_D * m.w_s, H_tilde=5, config=cfg)
+    assert r.params["geometry"] == "cylinder"
+    assert abs(r.ratio - 0.3) < 3 * r.ratio_err_total + 0.02
+
+
+def test_cylinder_config_needs_the_split_radius():
+    with pytest.raises(ValueError, match="split_radius_over_height"):
+        CalibrationConfig(geometry="cylinder")
