@@ -232,9 +232,11 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
     if not p.is_dir():
         raise FileNotFoundError(f"{p}: no such file or directory")
     an = p
-    if (p / "run.json").exists():
-        meta["run_dir"] = str(p)
-        run = json.loads((p / "run.json").read_text())
+    run_dir = p if (p / "run.json").exists() else (
+        p.parent if (p.parent / "run.json").exists() and (p / "widths.csv").exists() else None)
+    if run_dir is not None:  # a run directory, or the analysis/ directory inside one
+        meta["run_dir"] = str(run_dir)
+        run = json.loads((run_dir / "run.json").read_text())
         geo = run.get("geometry", {}) if isinstance(run.get("geometry"), dict) else {}
         if geo.get("fill_height_m") and geo.get("d_m"):
             meta["height_d"] = float(geo["fill_height_m"]) / float(geo["d_m"])
@@ -242,7 +244,7 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
             meta["geometry"] = str(geo["kind"])
         if geo.get("split_radius_m") and geo.get("d_m"):
             meta["split_radius_d"] = float(geo["split_radius_m"]) / float(geo["d_m"])
-        an = p / "analysis"
+        an = p / "analysis" if run_dir == p else p
         if not (an / "widths.csv").exists():
             raise FileNotFoundError(f"{p}: no analysis/widths.csv; run `splitbottom analyze "
                                     f"{p}` first")
