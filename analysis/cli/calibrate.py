@@ -40,6 +40,9 @@ def add_fit_args(p) -> None:
     g.add_argument("--seed-boot", type=int,
                    help="refits with N further seeds for the model-noise spread (default 3, "
                         "quick 0)")
+    g.add_argument("--unweighted", action="store_true",
+                   help="ignore w_err: σ_i = 1 and errors scaled by the residuals (when the "
+                        "per-fit errors understate the frame-to-frame scatter)")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
@@ -96,6 +99,8 @@ def fit_target(curve, meta, args, out: Path):
                          f"(in grain diameters) or --H-tilde")
     ws = args.w_stationary if args.w_stationary is not None else meta.get("w_stationary_d")
     cfg = config_from_args(args, meta, height)
+    if args.unweighted:
+        curve = curve.drop(columns="w_err")
     with tqdm(desc="band-model evaluations", unit="eval", disable=args.no_progress,
               file=sys.stderr) as bar:
         res = calibrate(curve, height, w_stationary_d=ws, H_tilde=args.H_tilde, config=cfg,

@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from analysis.cli import main
 
@@ -47,3 +48,16 @@ def test_calibrate_bad_csv(tmp_path, capsys):
                "--no-progress"])
     assert rc == 1
     assert "column 'w'" in capsys.readouterr().err
+
+
+def test_calibrate_unweighted(tmp_path):
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8", "--quick",
+                 "--unweighted", "--no-progress"]) == 0
+    summary = json.loads((out / "calibration.json").read_text())
+    assert summary["weighted"] is False
+    # without --w-stationary: the mean w of the last third of the γ range
+    table = pd.read_csv(out / "calibration.csv")
+    tail = table["gamma"] >= table["gamma"].min() + 2 / 3 * (table["gamma"].max()
+                                                             - table["gamma"].min())
+    assert summary["w_stationary_d"] == pytest.approx(table["w"][tail].mean())
