@@ -332,6 +332,7 @@ class ModelCache:
         self.misses = 0
 
     def get(self, key: str) -> ModelCurve | None:
+        """The cached curve of ``key`` (memory, then disk), or None; counts a hit."""
         if key in self.mem:
             self.hits += 1
             return self.mem[key]
@@ -351,6 +352,7 @@ class ModelCache:
         return None
 
     def put(self, key: str, m: ModelCurve) -> None:
+        """Store ``m`` (written to a temporary file, then renamed: never half a file)."""
         self.misses += 1
         self.mem[key] = m
         if self.dir is not None:
