@@ -60,12 +60,13 @@ def _band_part(args) -> dict:
 
 
 def _demo(args) -> int:
+    import copy
     import json
     import sys
 
     from tqdm import tqdm
 
-    from analysis.cli.calibrate import fit_target
+    from analysis.cli.calibrate import config_from_args, fit_target
     from analysis.cli.dem import _Bars
     from analysis.compare import analyze_run, rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
@@ -78,6 +79,9 @@ def _demo(args) -> int:
         _band_part(args)
         return 0
     case = Case.from_preset(args.preset)
+    early = copy.copy(args)  # a bad calibration option fails now, not after the DEM run
+    early.geometry = "straight"
+    config_from_args(early)
     run_dir = out / "dem" / args.preset
     print(f"[1/4] DEM: preset {args.preset}: {case.n_grains} grains, dt {case.timestep:.3g} s "
           f"-> {run_dir}")
