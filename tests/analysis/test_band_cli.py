@@ -137,7 +137,7 @@ def test_demo_writes_wgamma_table_and_plot(tmp_path, capsys, monkeypatch):
     small = {**demo.DEMO_CONFIG, "model": {**demo.DEMO_CONFIG["model"], "H": 6, "R": 8,
                                           "T": 60}}
     monkeypatch.setattr(demo, "DEMO_CONFIG", small)
-    assert main(["demo", "-o", str(tmp_path)]) == 0
+    assert main(["demo", "-o", str(tmp_path), "--band-only"]) == 0
     assert (tmp_path / "band" / "wgamma.csv").exists()
     assert (tmp_path / "band" / "band.png").exists()
     assert "stationary zone width" in capsys.readouterr().out
