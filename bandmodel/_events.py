@@ -15,6 +15,7 @@ from numba import njit, prange
 from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel._path import (
     INF,
+    QBUCKETS,
     cross_init,
     cross_sites_changed,
     dijkstra_solve,
@@ -103,6 +104,8 @@ def run_chunk(
         pred = np.zeros((H, Wp), dtype=np.int8)
         hrow = np.zeros(H)
         dbuf = np.empty((2, Wp))
+        qnext = np.full(H * Wp + QBUCKETS, -1, dtype=np.int64)
+        inq = np.zeros(H * Wp, dtype=np.uint8)
         stale = np.zeros(H - 1, dtype=np.bool_)
         rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
         ry = np.empty(L, dtype=np.int64)
@@ -139,9 +142,11 @@ def run_chunk(
                     u2 = directed_cost(hci, src, dbuf)
                 if u2 < ub:
                     ub = u2
-                cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, pz, py)
+                cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, qnext, inq, pz, py)
                 if npath == 0:  # defensive only: the 1e-9 margin keeps the bound valid
-                    cost, npath = sweep_solve(hci, src, INF, hrow * 0.0, g, rows, pz, py)
+                    cost, npath = sweep_solve(
+                        hci, src, INF, hrow * 0.0, g, rows, qnext, inq, pz, py
+                    )
             k = n - n0 - 1
             path_cost[i, k] = cost
             top_col[i, k] = py[npath - 1] - 1

@@ -315,8 +315,126 @@ def _extract_bfs(g, hc, src, top, yt, pz, py):
     return n
 
 
+#: Up/down iterations of :func:`sweep_solve` before the bucket queue takes over.
+SWEEPS = 3
+#: Buckets of the queue of :func:`_queue_finish`.
+QBUCKETS = 256
+
+
 @njit(**NJIT)
-def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
+def _queue_finish(hc, hrow, lim, g, rows, qnext, inq):
+    """Finish :func:`sweep_solve` by label correcting with an approximate-priority bucket queue.
+
+    Only the steps across rows out of the ranges pending propagation in ``rows`` may still
+    lower a label (rows are consistent along themselves after every sweep): those steps are
+    relaxed first and the sites they lower seed the queue.  A popped site relaxes its 8
+    neighbours (pruned at ``lim - hrow[z]``; top sites are terminal); a neighbour whose label
+    drops is queued unless it already is.  Buckets are intervals of tentative distance (a
+    dropped label goes to its bucket, or the current one if that is earlier), so the order is
+    approximately Dijkstra's;
+    the result does not depend on the order: the queue empties only when no step can lower a
+    label, the same fixpoint as the sweeps.  ``qnext`` holds the per-site links then the bucket
+    heads (all ``-1`` on entry and exit), ``inq`` the in-queue flags (all 0 on entry and exit).
+    """
+    H = hc.shape[0]
+    Wp = hc.shape[1]
+    W = Wp - 2
+    top = H - 1
+    NB = qnext.shape[0] - H * Wp
+    hb = H * Wp  # offset of the bucket heads
+    # key range of the buckets: from about the smallest pending label to the pruning limit
+    lo = INF
+    for z in range(top - 1):
+        if rows[z, 2] <= rows[z, 3]:
+            a = rows[z, 2]
+            while a <= rows[z, 3] and g[z, a] == INF:
+                a += 1
+            if a <= rows[z, 3]:
+                v = g[z, a]
+                lo = v if v < lo else lo
+    if lo == INF:
+        lo = 0.0
+    width = (lim - lo) / NB
+    if not (width > 0.0):
+        width = 1.0
+    inv = 1.0 / width
+    for pi in range(2, 6, 2):
+        for z in range(top):
+            pa = rows[z, pi]
+            pb = rows[z, pi + 1]
+            if pa > pb:
+                continue
+            rows[z, pi] = W + 1
+            rows[z, pi + 1] = 0
+            n = z + 1 if pi == 2 else z - 1
+            if n < 0:
+                continue
+            limz = lim - hrow[n]
+            a = pa - 1 if pa > 1 else 1
+            b = pb + 1 if pb < W else W
+            for y in range(a, b + 1):
+                h = hc[n, y]
+                c0 = g[z, y] + (hc[z, y] + h)
+                cl = g[z, y - 1] + SQ2 * (hc[z, y - 1] + h)
+                cr = g[z, y + 1] + SQ2 * (hc[z, y + 1] + h)
+                m = c0 if c0 < cl else cl
+                m = m if m < cr else cr
+                if m < g[n, y] and m <= limz:
+                    g[n, y] = m
+                    if y < rows[n, 0]:
+                        rows[n, 0] = y
+                    if y > rows[n, 1]:
+                        rows[n, 1] = y
+                    u = n * Wp + y
+                    if n < top and inq[u] == 0:
+                        x = (m - lo) * inv
+                        k = int(x) if x < NB - 1 else NB - 1
+                        k = k if k > 0 else 0
+                        inq[u] = 1
+                        qnext[u] = qnext[hb + k]
+                        qnext[hb + k] = u
+    cur = 0
+    while cur < NB:
+        u = qnext[hb + cur]
+        if u < 0:
+            cur += 1
+            continue
+        qnext[hb + cur] = qnext[u]
+        qnext[u] = -1
+        inq[u] = 0
+        z = u // Wp
+        y = u - z * Wp
+        gu = g[z, y]
+        hu = hc[z, y]
+        for z2 in range(z - 1, z + 2):
+            if z2 < 0 or z2 > top:
+                continue
+            limz = lim - hrow[z2]
+            for y2 in range(y - 1, y + 2):
+                if y2 < 1 or y2 > W or (z2 == z and y2 == y):
+                    continue
+                w = hc[z2, y2] + hu
+                if z2 != z and y2 != y:
+                    w = SQ2 * w
+                cand = gu + w
+                if cand < g[z2, y2] and cand <= limz:
+                    g[z2, y2] = cand
+                    if y2 < rows[z2, 0]:
+                        rows[z2, 0] = y2
+                    if y2 > rows[z2, 1]:
+                        rows[z2, 1] = y2
+                    v = z2 * Wp + y2
+                    if z2 < top and inq[v] == 0:
+                        x = (cand - lo) * inv
+                        k = int(x) if x < NB - 1 else NB - 1
+                        k = k if k > cur else cur
+                        inq[v] = 1
+                        qnext[v] = qnext[hb + k]
+                        qnext[hb + k] = v
+
+
+@njit(**NJIT)
+def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEPS):
     """Exact minimal path by pruned label-correcting row sweeps.
 
     Parameters
@@ -336,8 +454,15 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     rows : ndarray, shape (H, 6), int64
         Work array: per row the labelled window [0, 1] and the column ranges pending
         propagation up [2, 3] and down [4, 5].
+    qnext : ndarray, shape (H * (W + 2) + QBUCKETS,), int64
+        Work array of the bucket queue: all ``-1`` on entry (the first time), left so.
+    inq : ndarray, shape (H * (W + 2),), uint8
+        Work array: all 0 on entry (the first time), left so.
     pz, py : ndarray, shape (>= H * W,), int64
         Output: the path's rows and padded columns, source first.
+    sweeps : int
+        Up/down iterations before the remaining changes are finished by the bucket queue
+        (:func:`_queue_finish`); a large value means sweeps only.
 
     Returns
     -------
@@ -379,7 +504,12 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, pz, py):
     g[0, src] = 0.0
     # the source row is processed as if relaxed from an (empty) row below
     first = True
+    it = 0
     while True:
+        if it == sweeps:
+            _queue_finish(hc, hrow, lim, g, rows, qnext, inq)
+            break
+        it += 1
         changed = False
         for d in range(2):
             if d == 0:

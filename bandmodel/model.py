@@ -55,7 +55,7 @@ def site_cost(params: BandParams, mu_eff) -> np.ndarray:
     return mu_eff * cost_factor(params)
 
 
-def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
+def minimal_path(c, source=None, solver="exact", upper_bound=np.inf, sweeps=None):
     """Exact minimal path from the bottom-row source to the top row for site costs ``c``.
 
     Parameters
@@ -70,6 +70,9 @@ def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
     upper_bound : float
         Optional cost of some valid path (pruning bound of the ``exact`` solver).  A bound below
         the optimum raises ValueError.
+    sweeps : int, optional
+        ``exact`` solver: up/down sweep iterations (``>= 1``) before a bucket queue finishes
+        the remaining changes (default ``bandmodel._path.SWEEPS``); the result is the same.
 
     Returns
     -------
@@ -87,6 +90,9 @@ def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
     source = W // 2 if source is None else int(source)
     if not 0 <= source < W:
         raise ValueError(f"minimal_path: source must be in [0, {W - 1}], got {source}")
+    sweeps = _path.SWEEPS if sweeps is None else sweeps
+    if isinstance(sweeps, bool) or not isinstance(sweeps, (int, np.integer)) or sweeps < 1:
+        raise ValueError(f"minimal_path: sweeps must be an integer >= 1, got {sweeps!r}")
     if not (upper_bound >= 0):
         raise ValueError(f"minimal_path: upper_bound must be >= 0, got {upper_bound}")
     hc = np.zeros((H, W + 2))
@@ -106,7 +112,11 @@ def minimal_path(c, source=None, solver="exact", upper_bound=np.inf):
         empty = np.zeros(0, dtype=np.int64)
         stale = np.zeros(H - 1, dtype=np.bool_)
         _path.cross_sites_changed(hc, mc, bc, stale, empty, empty, 0, hrow)
-        cost, n = _path.sweep_solve(hc, source + 1, float(upper_bound), hrow, g, rows, pz, py)
+        qnext = np.full(H * (W + 2) + _path.QBUCKETS, -1, dtype=np.int64)
+        inq = np.zeros(H * (W + 2), dtype=np.uint8)
+        cost, n = _path.sweep_solve(
+            hc, source + 1, float(upper_bound), hrow, g, rows, qnext, inq, pz, py, sweeps
+        )
     elif solver == "dijkstra":
         done = np.zeros((H, W + 2), dtype=np.uint8)
         hk = np.empty(8 * H * W + 1)

@@ -34,10 +34,10 @@ def lattices(draw):
     return p, mu
 
 
-def _check(p, mu, solver, upper_bound=np.inf):
+def _check(p, mu, solver, upper_bound=np.inf, sweeps=None):
     c = site_cost(p, mu)
     ref, _ = naive.shortest_path(c)
-    cost, path = minimal_path(c, solver=solver, upper_bound=upper_bound)
+    cost, path = minimal_path(c, solver=solver, upper_bound=upper_bound, sweeps=sweeps)
     assert cost == pytest.approx(ref, rel=1e-9, abs=1e-12)
     naive.check_path(path, p.H, p.W)
     assert naive.path_cost(c, path) == pytest.approx(cost, rel=1e-9, abs=1e-12)
@@ -66,6 +66,22 @@ def test_sweep_solver_with_pruning_bound_is_exact(lat, which):
     else:
         ub = ref * 1.01
     _check(p, mu, "exact", upper_bound=ub)
+
+
+@settings(max_examples=800, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(lattices(), st.sampled_from([1, 2]), st.sampled_from(["none", "optimum", "random"]))
+def test_sweeps_finished_by_bucket_queue_are_exact(lat, sweeps, which):
+    """After 1 or 2 up/down iterations the bucket queue finishes the labels (the default 3
+    rarely reaches it on small lattices); with and without a tight pruning bound."""
+    p, mu = lat
+    ref, _ = naive.shortest_path(site_cost(p, mu))
+    ub = {"none": np.inf, "optimum": ref, "random": ref * 1.01}[which]
+    _check(p, mu, "exact", upper_bound=ub, sweeps=sweeps)
+
+
+def test_sweeps_argument_is_validated():
+    with pytest.raises(ValueError, match="sweeps"):
+        minimal_path(np.ones((3, 4)), sweeps=0)
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -110,7 +126,8 @@ def test_larger_random_lattices_match_naive():
         p = BandParams(H=H, W=W, geometry=geometry, R=1, T=1)
         for _ in range(3):
             mu = rng.gamma(1.5, 0.6, size=(H, W))
-            _check(p, mu, "exact")
+            for sweeps in (None, 1, 2):
+                _check(p, mu, "exact", sweeps=sweeps)
 
 
 def test_bound_below_optimum_is_an_error():
