@@ -3,13 +3,17 @@
 Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with python).
 
 1. Throughput for H = 30, W = 120, P_p = G(1.5, 0.85), P_r = G(0.8, 0.2) on all numba threads:
-   the fast exact solver (``solver="exact"``, pruned row sweeps) next to a plain binary-heap
-   Dijkstra written in numba (``solver="dijkstra"``), both inside the same event loop (draws,
-   refresh, bookkeeping included), so "paths/s" is events/s of the whole model.  Every run
-   starts from the prepared state (the transient is included).  Both solvers are exact: the
-   script checks that they give the same costs on a common run.
-2. Time per event vs H from 10 to 200 (W = 4H), from the difference of runs with T and 2T
-   events (preparation and the first events excluded), normalised by the lattice area.
+   the fast exact solver (``solver="exact"``, pruned row sweeps finished by a bucket queue)
+   next to a plain binary-heap Dijkstra written in numba (``solver="dijkstra"``), both inside
+   the same event loop (draws, refresh, bookkeeping included), so "paths/s" is events/s of the
+   whole model; also the exact solver on 1 thread.  Every run starts from the prepared state
+   (the transient is included); the three runs are repeated interleaved and the best of each
+   kept.  The CPU seconds of each numba thread (from /proc) show whether all threads worked,
+   and the CPU time per path with 2 threads against 1 thread shows the parallel overhead
+   (false sharing, memory bandwidth).  Both solvers are exact: the script checks that they give
+   the same costs on a common run.
+2. CPU time per event vs H from 10 to 200 (W = 4H): one run per H with a progress report every
+   5 events, median over the reports after a warm-up of 4H events, normalised by the area.
 3. Run time vs error of the w(γ) curve: the erf width w at a common γ grid against a large
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
@@ -40,29 +44,92 @@ def timed(p, seed=0):
     return time.perf_counter() - t0, time.process_time() - c0, res
 
 
+def thread_cpu():
+    """CPU seconds (user + system) of every thread of this process, from /proc (Linux)."""
+    out = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    try:
+        tids = os.listdir("/proc/self/task")
+    except OSError:
+        return out
+    for tid in tids:
+        try:
+            with open(f"/proc/self/task/{tid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        out[tid] = (int(fields[11]) + int(fields[12])) / tick
+    return out
+
+
+def timed_threads(p, seed, threads):
+    """Like :func:`timed` with ``threads`` numba threads; also the CPU seconds of the busiest
+    ``threads`` threads during the run (shows whether every thread really worked)."""
+    old = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        before = thread_cpu()
+        wall, cpu, res = timed(p, seed)
+        after = thread_cpu()
+    finally:
+        numba.set_num_threads(old)
+    per = sorted((after[t] - before.get(t, 0.0) for t in after), reverse=True)[:threads]
+    return wall, cpu, per, res
+
+
 def throughput(quick):
     base = BandParams(H=30, W=120, m_p=1.5, sigma_p=0.85, m_r=0.8, sigma_r=0.2)
     # compile (numba cache) and check that both solvers agree on a common run
     a = run(dataclasses.replace(base, R=4, T=60), seed=1)
     b = run(dataclasses.replace(base, R=4, T=60, solver="dijkstra"), seed=1)
     same = np.allclose(a.path_cost, b.path_cost, rtol=1e-9, atol=0)
-    R, T = (16, 100) if quick else (256, 2000)
+    R, T = (16, 100) if quick else (256, 1000)
     Rd, Td = (8, 50) if quick else (64, 500)
-    wall, cpu, _ = timed(dataclasses.replace(base, R=R, T=T), seed=2)
-    wall_d, cpu_d, _ = timed(dataclasses.replace(base, R=Rd, T=Td, solver="dijkstra"), seed=2)
-    n, nd = R * T, Rd * Td
+    R1, T1 = (8, 100) if quick else (128, 1000)
+    nthreads = numba.get_num_threads()
+    reps = 1 if quick else 3
+    best = {}
+    # interleaved repetitions, best wall time of each kept: the machine's load changes between
+    # runs, and the best of several is the least disturbed one
+    for _ in range(reps):
+        for key, p, threads in (
+            ("exact", dataclasses.replace(base, R=R, T=T), nthreads),
+            ("dijkstra", dataclasses.replace(base, R=Rd, T=Td, solver="dijkstra"), nthreads),
+            ("exact1", dataclasses.replace(base, R=R1, T=T1), 1),
+        ):
+            got = timed_threads(p, 2, threads)[:3]
+            if key not in best or got[0] < best[key][0]:
+                best[key] = got
+    wall, cpu, per = best["exact"]
+    wall1, cpu1, _ = best["exact1"]
+    wall_d, cpu_d, _ = best["dijkstra"]
+    n, n1, nd = R * T, R1 * T1, Rd * Td
     rate, rate_d = n / wall, nd / wall_d
     print("1. exact minimal paths per second, H=30, W=120, P_p=G(1.5,0.85), P_r=G(0.8,0.2)")
-    print(f"   numba threads: {numba.get_num_threads()}, load average: {os.getloadavg()[0]:.2f}")
-    print(f"   {'solver':<26} {'R x T':>12} {'paths/s':>10} {'CPU us/path':>12}")
     print(
-        f"   {'exact (pruned sweeps)':<26} {f'{R}x{T}':>12} {rate:>10,.0f} {cpu / n * 1e6:>12.2f}"
+        f"   numba threads: {nthreads}, load average: {os.getloadavg()[0]:.2f}; "
+        f"best of {reps} interleaved runs each, every run from the prepared state"
+    )
+    print(f"   {'solver':<30} {'R x T':>10} {'paths/s':>10} {'CPU us/path':>12}")
+    rows = [
+        (f"exact, {nthreads} threads", R, T, rate, cpu / n),
+        ("exact, 1 thread", R1, T1, n1 / wall1, cpu1 / n1),
+        (f"dijkstra (binary heap), {nthreads} thr", Rd, Td, rate_d, cpu_d / nd),
+    ]
+    for name, r_, t_, rt, c in rows:
+        print(f"   {name:<30} {f'{r_}x{t_}':>10} {rt:>10,.0f} {c * 1e6:>12.2f}")
+    speed_cpu = (cpu_d / nd) / (cpu / n)
+    print(f"   speed-up over dijkstra: {rate / rate_d:.1f}x wall, {speed_cpu:.1f}x CPU")
+    share = ", ".join(f"{c:.2f}" for c in per)
+    print(
+        f"   exact, {nthreads} threads: CPU s of the {nthreads} busiest threads: {share} "
+        f"(wall {wall:.2f} s); CPU per path {nthreads} threads / 1 thread: "
+        f"{(cpu / n) / (cpu1 / n1):.2f}"
     )
     print(
-        f"   {'dijkstra (binary heap)':<26} {f'{Rd}x{Td}':>12} {rate_d:>10,.0f} "
-        f"{cpu_d / nd * 1e6:>12.2f}"
+        f"   CPU-bound rate ({nthreads} threads x 1 / CPU per path), reached when no other "
+        f"process competes for the cores: {nthreads / (cpu / n):,.0f} paths/s"
     )
-    print(f"   speed-up: {rate / rate_d:.1f}x wall, {(cpu_d / nd) / (cpu / n):.1f}x CPU")
     print(f"   solvers agree on a common run (60 events x 4): {same}")
     print()
     return rate, rate_d
