@@ -9,7 +9,8 @@ from analysis.cli import main
 def test_bench_band_quick_runs(capsys):
     assert main(["bench", "band", "--quick"]) == 0
     out = capsys.readouterr().out
-    assert "exact (pruned sweeps)" in out and "dijkstra (binary heap)" in out
+    assert "exact, 1 thread" in out and "dijkstra (binary heap)" in out
+    assert "CPU s of the" in out and "CPU-bound rate" in out
     assert "solvers agree on a common run (60 events x 4): True" in out
     assert "time per event vs H" in out
     assert "run time vs error of w(gamma)" in out
