@@ -13,7 +13,8 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
    (false sharing, memory bandwidth).  Both solvers are exact: the script checks that they give
    the same costs on a common run.
 2. CPU time per event vs H from 10 to 200 (W = 4H): one run per H with a progress report every
-   5 events, median over the reports after a warm-up of 4H events, normalised by the area.
+   max(5, 2000 // H) events, median over the reports after a warm-up of 4H events, normalised
+   by the area.
 3. Run time vs error of the w(γ) curve: the erf width w at a common γ grid against a large
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
@@ -138,8 +139,9 @@ def throughput(quick):
 def scaling(quick):
     """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H).
 
-    One run per H; the progress callback after every 5 events gives the process CPU time per
-    chunk, and the median over the chunks after the warm-up is robust to other users' load.
+    One run per H; the progress callback after every chunk of events gives the process CPU
+    time per chunk, and the median over the chunks after the warm-up is robust to other
+    users' load.
     """
     Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
     R = numba.get_num_threads()
@@ -151,12 +153,15 @@ def scaling(quick):
     first = None
     for H in Hs:
         T1 = 4 * H if not quick else 10
-        n = max(100, 2 * H) if not quick else 10
+        # >= ~20 progress reports after the warm-up, each >= ~0.1 ms of work (kernel-call
+        # overhead negligible)
+        step = max(5, 2000 // H) if not quick else 5
+        n = max(20 * step, 2 * H) if not quick else 10
         stamps = []
         run(
             BandParams(H=H, R=R, T=T1 + n),
             seed=3,
-            chunk=5,
+            chunk=step,
             progress=lambda k, stamps=stamps: stamps.append((k, time.process_time())),
         )
         k, t = np.array(stamps).T
