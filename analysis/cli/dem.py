@@ -139,7 +139,7 @@ def _presets(args) -> int:
              "?" if p.expected_runtime_s is None else f"{p.expected_runtime_s:.0f}",
              p.description)
             for p in list_presets()]
-    head = ("name", "grains", "expected s (2 cores)", "description")
+    head = ("name", "grains", "expected s (1 rank, idle core)", "description")
     w = [max(len(r[i]) for r in [head, *rows]) for i in range(3)]
     for r in [head, *rows]:
         print(f"{r[0]:<{w[0]}}  {r[1]:>{w[1]}}  {r[2]:>{w[2]}}  {r[3]}")
