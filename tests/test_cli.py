@@ -16,10 +16,13 @@ def test_unknown_benchmark_is_a_clear_error(capsys):
     assert "unknown benchmark" in err and "known:" in err
 
 
-def test_doctor_reports_numba_and_liggghts(liggghts_bin):
+def test_doctor_reports_numba_and_liggghts(liggghts_bin, tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "analysis.cli", "doctor"], capture_output=True, text=True
+        [sys.executable, "-m", "analysis.cli", "doctor"], capture_output=True, text=True,
+        cwd=tmp_path,
     )
     assert "numba threads" in out.stdout
     assert liggghts_bin in out.stdout
+    assert "LIGGGHTS-PUBLIC 3.8.0" in out.stdout
     assert out.returncode == 0
+    assert list(tmp_path.iterdir()) == []  # leaves no log.liggghts behind

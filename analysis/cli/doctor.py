@@ -6,6 +6,7 @@ import os
 import re
 import shutil
 import subprocess
+import tempfile
 
 
 def liggghts_info() -> dict[str, str | None]:
@@ -15,10 +16,13 @@ def liggghts_info() -> dict[str, str | None]:
     if path is None:
         return info
     try:
-        # `liggghts -h` prints the version banner and exits without reading an input.
-        out = subprocess.run(
-            [path, "-h"], capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL
-        ).stdout
+        # `liggghts -h` prints the version banner and exits without reading an input; it still
+        # opens log.liggghts in its working directory, so run it in a scratch directory.
+        with tempfile.TemporaryDirectory(prefix="splitbottom-doctor-") as scratch:
+            out = subprocess.run(
+                [path, "-h"], capture_output=True, text=True, timeout=30,
+                stdin=subprocess.DEVNULL, cwd=scratch,
+            ).stdout
     except (OSError, subprocess.TimeoutExpired) as exc:
         info["version"] = f"could not run: {exc}"
         return info
