@@ -89,6 +89,16 @@ def _title(result) -> str:
             f"H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
 
 
+def _points(ax, x, y, yerr, used, label_used: str, label_unused: str) -> None:
+    """Measured points: filled where fitted (``used``), open where left out of χ²."""
+    has_err = bool(np.all(np.isfinite(yerr)))
+    for sel, kw in ((used, {"label": label_used}),
+                    (~used, {"mfc": "none", "label": label_unused})):
+        if sel.any():
+            ax.errorbar(x[sel], y[sel], yerr=yerr[sel] if has_err else None, fmt="o", ms=4,
+                        color="C0", **kw)
+
+
 def plot_calibration(result, path, label: str = "data") -> Path:
     """Two panels: w(γ) data with the best model, and the χ² landscape.
 
@@ -104,13 +114,8 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
     gmax = float(c["gamma"].max())
     used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
-    has_err = bool(np.all(np.isfinite(c["w_err"])))
-    for sel, kw in ((used, {"fmt": "o", "label": label}),
-                    (~used, {"fmt": "o", "mfc": "none", "label": f"{label} (not fitted: γ "
-                                                                   f"below one model event)"})):
-        if sel.any():
-            ax.errorbar(c["gamma"][sel], c["w"][sel], yerr=c["w_err"][sel] if has_err else None,
-                        ms=4, color="C0", **kw)
+    _points(ax, c["gamma"], c["w"], c["w_err"], used, label,
+            f"{label} (not fitted: γ below one model event)")
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_d"][sel], "-", color="C3", label="band model (best)")
     ax.fill_between(c["gamma"][used], (c["w_model"] - c["w_model_err"])[used],
@@ -167,15 +172,9 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
                                  gridspec_kw={"height_ratios": [3, 1]})
     used = t["used"].to_numpy(bool)
-    has_err = bool(np.all(np.isfinite(t["w_over_ws_err"])))
-    for sel, kw in ((used, {"fmt": "o", "label": f"{label}: w/w_s (w_s = "
-                                                 f"{result.w_stationary_d:.2f} d)"}),
-                    (~used, {"fmt": "o", "mfc": "none", "label": "not fitted (γ below one "
-                                                                  "model event)"})):
-        if sel.any():
-            ax.errorbar(t["gamma"][sel], t["w_over_ws"][sel],
-                        yerr=t["w_over_ws_err"][sel] if has_err else None, ms=4, color="C0",
-                        **kw)
+    _points(ax, t["gamma"], t["w_over_ws"], t["w_over_ws_err"], used,
+            f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)",
+            "not fitted (γ below one model event)")
     gmax = float(t["gamma"].max())
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",
