@@ -185,19 +185,9 @@ class PackingProfile(Observable):
         PackingProfile
             self
         """
-        pos = as_array(pos, "pos", (None, 3))
+        pos, radius, box, periodic, w = _grain_inputs(
+            pos, radius, box, periodic, mol, volumes, weights)
         n = pos.shape[0]
-        radius = np.broadcast_to(np.asarray(radius, float), (n,)).copy()
-        if np.any(radius <= 0):
-            raise ValueError("radius must be > 0")
-        box = as_array(box, "box", (3, 2))
-        periodic = np.zeros(3, bool) if periodic is None else np.asarray(periodic, bool)
-        if weights is not None:
-            w = as_array(weights, "weights", (n,))
-        elif mol is not None:
-            w = sphere_weights(mol, pos, radius, box, periodic, volumes)
-        else:
-            w = np.ones(n)
         section = 1.0
         keep = np.ones(n, bool)
         for ax in range(3):
@@ -301,18 +291,8 @@ class RadialPackingProfile(PackingProfile):
     def compute(self, pos, radius, box, periodic=None, mol=None, volumes=None,
                 weights=None) -> RadialPackingProfile:
         """Packing fraction per annulus; arguments as in :meth:`PackingProfile.compute`."""
-        pos = as_array(pos, "pos", (None, 3))
-        n = pos.shape[0]
-        radius = np.broadcast_to(np.asarray(radius, float), (n,)).copy()
-        if np.any(radius <= 0):
-            raise ValueError("radius must be > 0")
-        box = as_array(box, "box", (3, 2))
-        if weights is not None:
-            w = as_array(weights, "weights", (n,))
-        elif mol is not None:
-            w = sphere_weights(mol, pos, radius, box, periodic, volumes)
-        else:
-            w = np.ones(n)
+        pos, radius, box, periodic, w = _grain_inputs(
+            pos, radius, box, periodic, mol, volumes, weights)
         zlo, zhi = self.z_range if self.z_range is not None else tuple(box[2])
         keep = (pos[:, 2] >= zlo) & (pos[:, 2] < zhi)
         rho = np.hypot(pos[keep, 0] - self.centre[0], pos[keep, 1] - self.centre[1])
@@ -334,3 +314,26 @@ class RadialPackingProfile(PackingProfile):
             f"width [{self.unit}]": np.diff(self.edges),
             "phi [1]": self.phi,
         })
+
+
+def _grain_inputs(pos, radius, box, periodic, mol, volumes, weights):
+    """Validated positions (n, 3), radii (n,), box (3, 2), periodic flags (3,) and the volume
+    weight of each sphere.
+
+    The weight is ``weights`` when given; else, for multisphere grains (``mol``), the share of
+    its body's true volume that each sphere carries (:func:`sphere_weights`); else 1.
+    """
+    pos = as_array(pos, "pos", (None, 3))
+    n = pos.shape[0]
+    radius = np.broadcast_to(np.asarray(radius, float), (n,)).copy()
+    if np.any(radius <= 0):
+        raise ValueError("radius must be > 0")
+    box = as_array(box, "box", (3, 2))
+    periodic = np.zeros(3, bool) if periodic is None else np.asarray(periodic, bool)
+    if weights is not None:
+        w = as_array(weights, "weights", (n,))
+    elif mol is not None:
+        w = sphere_weights(mol, pos, radius, box, periodic, volumes)
+    else:
+        w = np.ones(n)
+    return pos, radius, box, periodic, w
