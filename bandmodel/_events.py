@@ -16,11 +16,14 @@ from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel._path import (
     INF,
     QBUCKETS,
+    STRIP_SITE_FACTOR,
     cross_init,
     cross_sites_changed,
     dijkstra_solve,
     directed_cost,
     path_cost_padded,
+    strip_hrow,
+    strip_values,
     sweep_solve,
     vertical_cost,
 )
@@ -28,6 +31,24 @@ from bandmodel._rng import trunc_normal, uniform
 
 SOLVER_SWEEP = 0
 SOLVER_DIJKSTRA = 1
+
+#: Strip bounds (``bandmodel._path.strip_values``) are used from this lattice height on; below
+#: it the row-crossing bound already leaves a window that costs less than the strips.
+STRIP_MIN_H = 48
+#: Height (rows) of a strip.
+STRIP_ROWS = 16
+#: The strip crossings are recomputed when the budget of the changes since the last
+#: computation has eaten more than half of their gain over the row-crossing bound at row 0 ...
+STRIP_KEEP = 0.5
+#: ... but not more often than every this many events (a recomputation costs a few solves).
+STRIP_MIN_EVENTS = 16
+
+
+def strip_height(H, solver=SOLVER_SWEEP):
+    """Strip height used for an H-row lattice (0: no strip bounds)."""
+    if solver != SOLVER_SWEEP or H < STRIP_MIN_H or (H - 1) // STRIP_ROWS < 1:
+        return 0
+    return STRIP_ROWS
 
 
 @njit(**NJIT)
@@ -37,6 +58,17 @@ def _draw(s, gam, gamma0, m_p, sigma_p, m_r, sigma_r):
         if uniform(s) < math.exp(-gam / gamma0):
             return trunc_normal(s, m_p, sigma_p)
     return trunc_normal(s, m_r, sigma_r)
+
+
+@njit(**NJIT)
+def _budget(rowbud, sref, hc, z, y, new):
+    """Budget of the strip bounds when the half cost of (z, y) (padded) becomes ``new``."""
+    r = sref[z, y]
+    d0 = hc[z, y] - r
+    d1 = new - r
+    d0 = d0 if d0 < 0.0 else 0.0
+    d1 = d1 if d1 < 0.0 else 0.0
+    rowbud[z] += STRIP_SITE_FACTOR * (d1 - d0)
 
 
 @njit(**NJIT_PARALLEL)
@@ -60,6 +92,7 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
 @njit(**NJIT_PARALLEL)
 def run_chunk(
     mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
+    strip_k, sval, rowbud, sref, slast, sex0,
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
@@ -81,6 +114,12 @@ def run_chunk(
         Half-cost factor ``p(z) * r(y)**2 / 2``.
     mc, bc : (B, H - 1, W + 2), (B, H - 1) float64
         Crossing bounds of the current field (state, updated with every refreshed site).
+    strip_k : int
+        Strip height of the strip bounds (0: row-crossing bound only).
+    sval, rowbud, sref, slast, sex0 : (B, H // strip_k), (B, H), (B, H, W + 2), (B,), (B,)
+        Strip-bound state: the strips' crossing costs, the per-row budget of changes since
+        they were computed, the half costs then, the event then (-1: never) and the bound's
+        gain over the row-crossing bound at row 0 then (``sref`` may be (B, 1, 1) when off).
     snap_mask, snap_index : (T + 1,) bool / int64; snaps : (n_snap, H, W) float64
         Snapshot of realization ``r0 + i == 0`` after event n when ``snap_mask[n]``.
     top_col : (B, n1 - n0) int64
@@ -123,6 +162,15 @@ def run_chunk(
         hk = np.empty(nh)
         hv = np.empty(nh, dtype=np.int64)
         bcol = np.empty(H, dtype=np.int64)
+        ks = strip_k + 1 if strip_k > 0 else 1
+        sg = np.full((ks, Wp), INF)
+        srows = np.empty((ks, 6), dtype=np.int64)
+        for z in range(ks):
+            srows[z, 0] = W + 1
+            srows[z, 1] = 0
+        sq = np.full(ks * Wp + QBUCKETS, -1, dtype=np.int64)
+        sinq = np.zeros(ks * Wp, dtype=np.uint8)
+        shloc = np.empty(ks)
         hci = hc[i]
         mci = mc[i]
         bci = bc[i]
@@ -142,6 +190,26 @@ def run_chunk(
                     u2 = directed_cost(hci, src, dbuf)
                 if u2 < ub:
                     ub = u2
+                if strip_k > 0:
+                    hb0 = strip_hrow(bci, strip_k, sval[i], rowbud[i], hrow)
+                    if prev_n[i] > 0 and (
+                        slast[i] < 0
+                        or (
+                            n - slast[i] >= STRIP_MIN_EVENTS
+                            and hrow[0] - hb0 < STRIP_KEEP * sex0[i]
+                        )
+                    ):
+                        strip_values(
+                            hci, bci, strip_k, prev_z[i], prev_y[i], prev_n[i], sval[i],
+                            sg, srows, sq, sinq, shloc, pz, py,
+                        )  # fmt: skip
+                        for z in range(H):
+                            rowbud[i, z] = 0.0
+                            for y in range(Wp):
+                                sref[i, z, y] = hci[z, y]
+                        hb0 = strip_hrow(bci, strip_k, sval[i], rowbud[i], hrow)
+                        sex0[i] = hrow[0] - hb0
+                        slast[i] = n
                 cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, qnext, inq, pz, py)
                 if npath == 0:  # defensive only: the 1e-9 margin keeps the bound valid
                     cost, npath = sweep_solve(
@@ -176,6 +244,8 @@ def run_chunk(
                 y = py[j] - 1
                 v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
                 mu[i, z, y] = v
+                if strip_k > 0:
+                    _budget(rowbud[i], sref[i], hci, z, y + 1, v * fac[z, y])
                 hci[z, y + 1] = v * fac[z, y]
                 rz[j] = z
                 ry[j] = y + 1
@@ -195,6 +265,8 @@ def run_chunk(
                             stamp[z, y] = n
                             v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
                             mu[i, z, y] = v
+                            if strip_k > 0:
+                                _budget(rowbud[i], sref[i], hci, z, y + 1, v * fac[z, y])
                             hci[z, y + 1] = v * fac[z, y]
                             rz[nref] = z
                             ry[nref] = y + 1

@@ -442,7 +442,9 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEP
     hc : ndarray, shape (H, W + 2)
         Padded half costs (see module docstring).
     src : int
-        Padded column of the source in row 0.
+        Padded column of the source in row 0; ``0`` (the pad column) makes every site of row
+        0 a source and returns the cost only (``n = 0``): the cheapest crossing of the lattice
+        from its bottom row to its top row (used for the strip bounds).
     ubound : float
         Cost of any valid path (or ``inf``).
     hrow : ndarray, shape (H,)
@@ -501,7 +503,11 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEP
     lim = ubound + ubound * PRUNE_MARGIN
     if not (hrow[0] <= lim):
         return INF, 0
-    g[0, src] = 0.0
+    if src == 0:  # every site of row 0 is a source (strip crossings)
+        for y in range(1, W + 1):
+            g[0, y] = 0.0
+    else:
+        g[0, src] = 0.0
     # the source row is processed as if relaxed from an (empty) row below
     first = True
     it = 0
@@ -525,8 +531,8 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEP
             while z != zend:
                 limz = lim - hrow[z]
                 if first:
-                    ca = src
-                    cb = src
+                    ca = src if src > 0 else 1
+                    cb = src if src > 0 else W
                     first = False
                 else:
                     n = z - dz
@@ -612,8 +618,82 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEP
             yt = y
     if yt < 0:
         return INF, 0
+    if src == 0:
+        return best, 0
     n = _extract_tight(g, hc, src, top, yt, pz, py)
     return best, n
+
+
+# ----------------------------------------------------------------------------------------------
+# strip bounds: the cheapest crossing of k consecutive rows, kept valid between recomputations
+
+
+#: A site's half cost enters a simple path's cost with a factor of at most 2 * sqrt(2) (the
+#: steps into and out of it); a change of the half cost by d < 0 lowers any path by <= -C * d.
+STRIP_SITE_FACTOR = 2.0 * SQ2
+
+
+@njit(**NJIT)
+def strip_values(hc, bc, k, pz, py, n, sval, g, rows, qnext, inq, hloc, wz, wy):
+    """Exact cheapest crossings of the strips of rows ``[j k, (j + 1) k]`` (``j < len(sval)``).
+
+    A crossing goes from any site of the strip's bottom row to any site of its top row inside
+    the strip; ``sval[j]`` is its minimal cost on the half costs ``hc``.  Every path from row
+    ``j k`` to the top contains such a crossing (from its last visit of row ``j k`` before its
+    first visit of row ``(j + 1) k``), with steps disjoint from those of the other strips.
+
+    The crossing of the path ``(pz, py, n)`` (any valid path, e.g. the previous event's)
+    re-costed is the pruning bound of each strip solve, and the row-crossing sums of ``bc``
+    are its lower bounds.  ``g``, ``rows``, ``qnext``, ``inq`` are :func:`sweep_solve` work
+    arrays for a (k + 1)-row lattice, ``hloc`` a (k + 1,) work array, ``wz``/``wy`` unused
+    path buffers.  A strip whose solve fails (impossible but for rounding) gets 0.
+    """
+    for j in range(sval.shape[0]):
+        z0 = j * k
+        z1 = z0 + k
+        i1 = 0
+        while pz[i1] != z1:
+            i1 += 1
+        i0 = i1
+        while pz[i0] > z0:
+            i0 -= 1
+        ub = path_cost_padded(hc, pz[i0:], py[i0:], i1 - i0 + 1)
+        hloc[k] = 0.0
+        for r in range(k - 1, -1, -1):
+            hloc[r] = hloc[r + 1] + bc[z0 + r]
+        cost, _ = sweep_solve(hc[z0 : z1 + 1], 0, ub, hloc, g, rows, qnext, inq, wz, wy)
+        sval[j] = cost if cost < INF else 0.0
+
+
+@njit(**NJIT)
+def strip_hrow(bc, k, sval, rowbud, hrow):
+    """Lower bound of the cost to the top from each row, with the strip crossings.
+
+    ``hrow[z] = max(bc[z] + hrow[z + 1], sval[j] + B_j + hrow[z + k])`` for a strip start
+    ``z = j k`` (else the first term), ``hrow[H - 1] = 0``: the strip's crossing and the rest
+    above it use disjoint steps.  ``B_j = sum(rowbud[z : z + k + 1]) <= 0`` is the largest
+    decrease of any crossing since ``sval`` was computed (``rowbud[r]``: ``STRIP_SITE_FACTOR``
+    times the sum over row r of ``min(0, hc - hc_at_computation)``).  Returns the row-only
+    bound ``sum(bc)`` of row 0.
+    """
+    H = hrow.shape[0]
+    ns = sval.shape[0]
+    hrow[H - 1] = 0.0
+    hb = 0.0
+    for z in range(H - 2, -1, -1):
+        hb += bc[z]
+        v = hrow[z + 1] + bc[z]
+        j = z // k
+        if j < ns and z == j * k:
+            b = 0.0
+            for r in range(z, z + k + 1):
+                b += rowbud[r]
+            s = sval[j] + b
+            if s > 0.0:
+                s += hrow[z + k]
+                v = s if s > v else v
+        hrow[z] = v
+    return hb
 
 
 # ----------------------------------------------------------------------------------------------

@@ -27,8 +27,8 @@ BATCH = 256
 #: Memory budget of a batch's state, bytes; the batch shrinks for large lattices.
 BATCH_MEMORY = 256 * 2**20
 #: State bytes per lattice site and realization (mu, half costs, strain, crossing bounds,
-#: previous path), for the batch size.
-_STATE_BYTES_PER_SITE = 56
+#: previous path, strip-bound reference costs), for the batch size.
+_STATE_BYTES_PER_SITE = 64
 #: Events x realizations per kernel call between two progress reports.
 CHUNK_WORK = 40_000
 
@@ -282,6 +282,13 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
         prev_n = np.zeros(B, dtype=np.int64)
         prev_z = np.empty((B, H * W), dtype=np.int64)
         prev_y = np.empty((B, H * W), dtype=np.int64)
+        strip_k = _events.strip_height(H, solver)
+        ns = (H - 1) // strip_k if strip_k else 1
+        sval = np.zeros((B, ns))
+        rowbud = np.zeros((B, H))
+        sref = np.zeros((B, H, W + 2) if strip_k else (B, 1, 1))
+        slast = np.full(B, -1, dtype=np.int64)
+        sex0 = np.zeros(B)
         step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
         for n0 in range(0, T, step):
             n1 = min(T, n0 + step)
@@ -293,6 +300,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(
                 mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
+                strip_k, sval, rowbud, sref, slast, sex0,
                 n0, n1, r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,

@@ -2,6 +2,8 @@
 
 - :func:`shortest_path`: textbook Dijkstra (``heapq``) over the 8-connected lattice with the
   model's step cost ``dl * (c_i + c_j) / 2``; the target is the whole top row.
+- :func:`distances_to_top`, :func:`strip_crossing`: costs to the top row from every site, and
+  the cheapest crossing of a strip of rows (references of the pruning bounds).
 - :func:`path_cost`, :func:`check_path`: recompute a path's cost / check its shape.
 - :class:`Xoshiro`, :func:`trunc_normal`: the generator and sampler re-written in plain Python
   integers and ``math`` (same algorithms as ``bandmodel._rng``), so that
@@ -70,6 +72,35 @@ def shortest_path(c, source=None):
                 prev[(z2, y2)] = v
                 heapq.heappush(heap, (nd, (z2, y2)))
     raise AssertionError("top row unreachable")
+
+
+def distances_to_top(c):
+    """Minimal cost from every site to the top row (multi-source Dijkstra from the top row;
+    the step cost is symmetric), shape (H, W)."""
+    c = np.asarray(c, dtype=float)
+    H, W = c.shape
+    dist = np.full((H, W), math.inf)
+    heap = []
+    for y in range(W):
+        dist[H - 1, y] = 0.0
+        heap.append((0.0, (H - 1, y)))
+    heapq.heapify(heap)
+    while heap:
+        d, (z, y) = heapq.heappop(heap)
+        if d > dist[z, y]:
+            continue
+        for z2, y2, dl in neighbours(z, y, H, W):
+            nd = d + dl * (c[z, y] + c[z2, y2]) / 2
+            if nd < dist[z2, y2]:
+                dist[z2, y2] = nd
+                heapq.heappush(heap, (nd, (z2, y2)))
+    return dist
+
+
+def strip_crossing(c, z0, z1):
+    """Cheapest path from any site of row z0 to any site of row z1 inside rows z0..z1."""
+    c = np.asarray(c, dtype=float)[z0 : z1 + 1]
+    return float(distances_to_top(c)[0].min())
 
 
 def path_cost(c, path):

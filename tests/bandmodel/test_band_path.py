@@ -205,3 +205,107 @@ def test_directed_bound_is_the_best_directed_path(lat):
         best = nxt
     assert got == pytest.approx(min(best.values()), rel=1e-9, abs=1e-12)
     assert got >= naive.shortest_path(c)[0] * (1 - 1e-12)
+
+
+# --------------------------------------------------------------------------- strip bounds
+def _strip_work(k, W):
+    from bandmodel import _path
+
+    Wp = W + 2
+    rows = np.empty((k + 1, 6), dtype=np.int64)
+    rows[:, 0] = W + 1
+    rows[:, 1] = 0
+    return (
+        np.full((k + 1, Wp), np.inf),
+        rows,
+        np.full((k + 1) * Wp + _path.QBUCKETS, -1, dtype=np.int64),
+        np.zeros((k + 1) * Wp, dtype=np.uint8),
+        np.empty(k + 1),
+        np.empty(1, dtype=np.int64),
+        np.empty(1, dtype=np.int64),
+    )
+
+
+def _padded(c, path):
+    hc = np.zeros((c.shape[0], c.shape[1] + 2))
+    hc[:, 1:-1] = 0.5 * c
+    pz = np.ascontiguousarray(path[:, 0], dtype=np.int64)
+    py = np.ascontiguousarray(path[:, 1] + 1, dtype=np.int64)
+    return hc, pz, py
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(lattices(), st.integers(1, 8))
+def test_strip_values_are_the_exact_strip_crossings(lat, k):
+    """Every strip's value equals the pure-Python cheapest crossing of its rows."""
+    from bandmodel import _path
+
+    p, mu = lat
+    H, W = mu.shape
+    if (H - 1) // k < 1:
+        k = H - 1
+    c = site_cost(p, mu)
+    _, path = minimal_path(c)
+    hc, pz, py = _padded(c, path)
+    mc = np.zeros((H - 1, W + 2))
+    bc = np.zeros(H - 1)
+    _path.cross_init(hc, mc, bc)
+    sval = np.zeros((H - 1) // k)
+    _path.strip_values(hc, bc, k, pz, py, len(pz), sval, *_strip_work(k, W))
+    for j, s in enumerate(sval):
+        ref = naive.strip_crossing(c, j * k, (j + 1) * k)
+        assert s == pytest.approx(ref, rel=1e-9, abs=1e-12)
+
+
+def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
+    """After random changes of site costs (budgeted as the event loop does), the strip bound of
+    every row stays at most the true minimal cost from that row to the top, and it is the
+    recursion of its docstring; right after a recomputation it is tighter than the rows."""
+    from bandmodel import _events, _path
+
+    rng = np.random.default_rng(8)
+    H, W, k = 23, 17, 4
+    gained = 0
+    for rep in range(25):
+        c = rng.gamma(1.5, 0.6, size=(H, W)) * (H - np.arange(H) - 0.5)[:, None]
+        _, path = minimal_path(c)
+        hc, pz, py = _padded(c, path)
+        mc = np.zeros((H - 1, W + 2))
+        bc = np.zeros(H - 1)
+        _path.cross_init(hc, mc, bc)
+        sval = np.zeros((H - 1) // k)
+        _path.strip_values(hc, bc, k, pz, py, len(pz), sval, *_strip_work(k, W))
+        sref = hc.copy()
+        rowbud = np.zeros(H)
+        hrow = np.zeros(H)
+        hb0 = _path.strip_hrow(bc, k, sval, rowbud, hrow)
+        assert hb0 == pytest.approx(bc.sum(), rel=1e-12)
+        gained += hrow[0] > hb0 * (1 + 1e-9)
+        for _ in range(4):
+            dtop = naive.distances_to_top(2 * hc[:, 1:-1]).min(axis=1)
+            assert np.all(hrow <= dtop * (1 + 1e-12) + 1e-12)
+            # slow recursion of the documented formula
+            ref = np.zeros(H)
+            for z in range(H - 2, -1, -1):
+                ref[z] = ref[z + 1] + bc[z]
+                if z % k == 0 and z // k < len(sval):
+                    s = sval[z // k] + rowbud[z : z + k + 1].sum()
+                    if s > 0:
+                        ref[z] = max(ref[z], s + ref[z + k])
+            np.testing.assert_allclose(hrow, ref, rtol=1e-12)
+            # change some sites (mostly along the last path, as an event does)
+            n = rng.integers(1, 2 * H)
+            pick = rng.integers(0, len(pz), size=n)
+            sz = pz[pick]
+            sy = py[pick]
+            if rep % 3 == 0:
+                sz = rng.integers(0, H, size=n)
+                sy = rng.integers(1, W + 1, size=n)
+            for z, y in zip(sz, sy, strict=True):
+                new = hc[z, y] * rng.choice([0.0, 0.3, 0.9, 1.5])
+                _events._budget(rowbud, sref, hc, z, y, new)
+                hc[z, y] = new
+            stale = np.zeros(H - 1, dtype=np.bool_)
+            _path.cross_sites_changed(hc, mc, bc, stale, sz, sy, len(sz), hrow)
+            _path.strip_hrow(bc, k, sval, rowbud, hrow)
+    assert gained >= 20

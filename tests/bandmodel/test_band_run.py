@@ -194,3 +194,32 @@ def test_chunk_size_changes_nothing_and_is_validated():
     np.testing.assert_array_equal(a.surface_hist, b.surface_hist)
     with pytest.raises(ValueError, match="chunk"):
         run(p, chunk=0)
+
+
+# --------------------------------------------------------------------------- strip bounds
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(),
+        dict(geometry="cylinder", R_tilde=200.0),
+        dict(refresh="path+neighbours", gamma0=2.0),
+        dict(m_p=0.8, sigma_p=0.7, m_r=0.3, sigma_r=0.7),
+    ],
+)
+def test_strip_bounds_change_no_result(monkeypatch, kw):
+    """Lattices tall enough for the strip bounds give bit-for-bit the run without them (the
+    bounds only prune), and the costs agree with the independent Dijkstra solver."""
+    from bandmodel import _events
+
+    p = BandParams(H=50, W=120, R=2, T=40, bulk_every=10, zone_stats=True, **kw)
+    assert _events.strip_height(p.H) > 0
+    a = run(p, seed=9)
+    monkeypatch.setattr(_events, "STRIP_MIN_H", 10**9)
+    assert _events.strip_height(p.H) == 0
+    b = run(p, seed=9)
+    np.testing.assert_array_equal(a.path_cost, b.path_cost)
+    np.testing.assert_array_equal(a.surface_hist, b.surface_hist)
+    np.testing.assert_array_equal(a.bulk_hist, b.bulk_hist)
+    np.testing.assert_array_equal(a.mu_final, b.mu_final)
+    c = run(dataclasses.replace(p, solver="dijkstra", T=12), seed=9)
+    np.testing.assert_allclose(a.path_cost[:, :12], c.path_cost, rtol=1e-9)
