@@ -35,20 +35,25 @@ SOLVER_DIJKSTRA = 1
 #: Strip bounds (``bandmodel._path.strip_values``) are used from this lattice height on; below
 #: it the row-crossing bound already leaves a window that costs less than the strips.
 STRIP_MIN_H = 48
-#: Height (rows) of a strip.
-STRIP_ROWS = 16
+#: Height (rows) of a strip: about H / 5, within these limits.
+STRIP_ROWS = (16, 64)
 #: The strip crossings are recomputed when the budget of the changes since the last
 #: computation has eaten more than half of their gain over the row-crossing bound at row 0 ...
 STRIP_KEEP = 0.5
-#: ... but not more often than every this many events (a recomputation costs a few solves).
+#: ... but not within a spacing of events that starts here (a recomputation costs a few solves)
+#: and doubles whenever the bound decayed within twice the spacing (fields that change fast,
+#: e.g. refreshes of the path's neighbours, would otherwise pay a recomputation every few
+#: events for little gain), halves (down to the start) when it lasted longer, at most:
 STRIP_MIN_EVENTS = 16
+STRIP_MAX_EVENTS = 1024
 
 
 def strip_height(H, solver=SOLVER_SWEEP):
     """Strip height used for an H-row lattice (0: no strip bounds)."""
-    if solver != SOLVER_SWEEP or H < STRIP_MIN_H or (H - 1) // STRIP_ROWS < 1:
+    k = min(max(H // 5, STRIP_ROWS[0]), STRIP_ROWS[1])
+    if solver != SOLVER_SWEEP or H < STRIP_MIN_H or (H - 1) // k < 1:
         return 0
-    return STRIP_ROWS
+    return k
 
 
 @njit(**NJIT)
@@ -92,7 +97,7 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
 @njit(**NJIT_PARALLEL)
 def run_chunk(
     mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-    strip_k, sval, rowbud, sref, slast, sex0,
+    strip_k, tval, rowbud, sref, slast, sex0,
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
@@ -116,9 +121,10 @@ def run_chunk(
         Crossing bounds of the current field (state, updated with every refreshed site).
     strip_k : int
         Strip height of the strip bounds (0: row-crossing bound only).
-    sval, rowbud, sref, slast, sex0 : (B, H // strip_k), (B, H), (B, H, W + 2), (B,), (B,)
-        Strip-bound state: the strips' crossing costs, the per-row budget of changes since
-        they were computed, the half costs then, the event then (-1: never) and the bound's
+    tval, rowbud, sref, slast, sex0 : (B, H), (B, H), (B, H, W + 2), (B, 2), (B,)
+        Strip-bound state (``bandmodel._path.strip_values``): the rows' costs to their strip
+        top, the per-row budget of changes since they were computed, the half costs then, the
+        event then (-1: never) with the current spacing of recomputations, and the bound's
         gain over the row-crossing bound at row 0 then (``sref`` may be (B, 1, 1) when off).
     snap_mask, snap_index : (T + 1,) bool / int64; snaps : (n_snap, H, W) float64
         Snapshot of realization ``r0 + i == 0`` after event n when ``snap_mask[n]``.
@@ -163,6 +169,8 @@ def run_chunk(
         hv = np.empty(nh, dtype=np.int64)
         bcol = np.empty(H, dtype=np.int64)
         ks = strip_k + 1 if strip_k > 0 else 1
+        nstrip = (H - 1) // strip_k if strip_k > 0 else 0
+        sfb = np.empty((ks, Wp))
         sg = np.full((ks, Wp), INF)
         srows = np.empty((ks, 6), dtype=np.int64)
         for z in range(ks):
@@ -170,7 +178,6 @@ def run_chunk(
             srows[z, 1] = 0
         sq = np.full(ks * Wp + QBUCKETS, -1, dtype=np.int64)
         sinq = np.zeros(ks * Wp, dtype=np.uint8)
-        shloc = np.empty(ks)
         hci = hc[i]
         mci = mc[i]
         bci = bc[i]
@@ -191,25 +198,30 @@ def run_chunk(
                 if u2 < ub:
                     ub = u2
                 if strip_k > 0:
-                    hb0 = strip_hrow(bci, strip_k, sval[i], rowbud[i], hrow)
-                    if prev_n[i] > 0 and (
-                        slast[i] < 0
-                        or (
-                            n - slast[i] >= STRIP_MIN_EVENTS
-                            and hrow[0] - hb0 < STRIP_KEEP * sex0[i]
-                        )
-                    ):
+                    hb0 = strip_hrow(bci, strip_k, nstrip, tval[i], rowbud[i], hrow)
+                    due = slast[i, 0] < 0
+                    if not due and hrow[0] - hb0 < STRIP_KEEP * sex0[i]:
+                        age = n - slast[i, 0]
+                        gap = slast[i, 1]
+                        if age >= gap:
+                            due = True
+                            if age < 2 * gap:
+                                gap = min(2 * gap, STRIP_MAX_EVENTS)
+                            else:
+                                gap = max(gap // 2, STRIP_MIN_EVENTS)
+                            slast[i, 1] = gap
+                    if prev_n[i] > 0 and due:
                         strip_values(
-                            hci, bci, strip_k, prev_z[i], prev_y[i], prev_n[i], sval[i],
-                            sg, srows, sq, sinq, shloc, pz, py,
+                            hci, strip_k, nstrip, prev_z[i], prev_y[i], prev_n[i], tval[i],
+                            sfb, sg, srows, sq, sinq, pz, py,
                         )  # fmt: skip
                         for z in range(H):
                             rowbud[i, z] = 0.0
                             for y in range(Wp):
                                 sref[i, z, y] = hci[z, y]
-                        hb0 = strip_hrow(bci, strip_k, sval[i], rowbud[i], hrow)
+                        hb0 = strip_hrow(bci, strip_k, nstrip, tval[i], rowbud[i], hrow)
                         sex0[i] = hrow[0] - hb0
-                        slast[i] = n
+                        slast[i, 0] = n
                 cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, qnext, inq, pz, py)
                 if npath == 0:  # defensive only: the 1e-9 margin keeps the bound valid
                     cost, npath = sweep_solve(

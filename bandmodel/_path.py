@@ -634,21 +634,26 @@ STRIP_SITE_FACTOR = 2.0 * SQ2
 
 
 @njit(**NJIT)
-def strip_values(hc, bc, k, pz, py, n, sval, g, rows, qnext, inq, hloc, wz, wy):
-    """Exact cheapest crossings of the strips of rows ``[j k, (j + 1) k]`` (``j < len(sval)``).
+def strip_values(hc, k, ns, pz, py, n, tval, fb, g, rows, qnext, inq, wz, wy):
+    """Cheapest way from each row of a strip to the strip's top row, for the strips
+    ``[j k, (j + 1) k]``, ``j < ns``.
 
-    A crossing goes from any site of the strip's bottom row to any site of its top row inside
-    the strip; ``sval[j]`` is its minimal cost on the half costs ``hc``.  Every path from row
-    ``j k`` to the top contains such a crossing (from its last visit of row ``j k`` before its
-    first visit of row ``(j + 1) k``), with steps disjoint from those of the other strips.
+    ``tval[z]`` (``j k <= z < (j + 1) k``) is the minimum over the sites of row z of the
+    cheapest path to row ``(j + 1) k`` that stays inside the strip.  Every path from row z to
+    the top contains such a path (from its last visit of row z before its first visit of row
+    ``(j + 1) k``), so ``tval[z]`` plus a bound from row ``(j + 1) k`` bounds it from below.
 
-    The crossing of the path ``(pz, py, n)`` (any valid path, e.g. the previous event's)
-    re-costed is the pruning bound of each strip solve, and the row-crossing sums of ``bc``
-    are its lower bounds.  ``g``, ``rows``, ``qnext``, ``inq`` are :func:`sweep_solve` work
-    arrays for a (k + 1)-row lattice, ``hloc`` a (k + 1,) work array, ``wz``/``wy`` unused
-    path buffers.  A strip whose solve fails (impossible but for rounding) gets 0.
+    Each strip is solved once, backwards: every site of its top row is a source, on the strip
+    copied upside down into ``fb`` ((k + 1, W + 2) work array), with :func:`sweep_solve`
+    (``g``, ``rows``, ``qnext``, ``inq``: its work arrays for k + 1 rows; ``wz``/``wy``
+    unused path buffers).  Labels are pruned only at the cost of the strip's crossing by the
+    path ``(pz, py, n)`` (any valid path, e.g. the previous event's) re-costed, ``ub``: every
+    site whose cost to the strip top is at most ``ub`` then holds it exactly, so a row minimum
+    is exact, or above ``ub`` when no site of the row is labelled (``tval = ub`` then).
     """
-    for j in range(sval.shape[0]):
+    Wp = hc.shape[1]
+    zero = np.zeros(k + 1)
+    for j in range(ns):
         z0 = j * k
         z1 = z0 + k
         i1 = 0
@@ -658,40 +663,46 @@ def strip_values(hc, bc, k, pz, py, n, sval, g, rows, qnext, inq, hloc, wz, wy):
         while pz[i0] > z0:
             i0 -= 1
         ub = path_cost_padded(hc, pz[i0:], py[i0:], i1 - i0 + 1)
-        hloc[k] = 0.0
-        for r in range(k - 1, -1, -1):
-            hloc[r] = hloc[r + 1] + bc[z0 + r]
-        cost, _ = sweep_solve(hc[z0 : z1 + 1], 0, ub, hloc, g, rows, qnext, inq, wz, wy)
-        sval[j] = cost if cost < INF else 0.0
+        for r in range(k + 1):
+            for y in range(Wp):
+                fb[r, y] = hc[z1 - r, y]
+        sweep_solve(fb, 0, ub, zero, g, rows, qnext, inq, wz, wy)
+        for r in range(1, k + 1):
+            m = ub
+            for y in range(rows[r, 0], rows[r, 1] + 1):
+                v = g[r, y]
+                m = v if v < m else m
+            tval[z1 - r] = m
 
 
 @njit(**NJIT)
-def strip_hrow(bc, k, sval, rowbud, hrow):
-    """Lower bound of the cost to the top from each row, with the strip crossings.
+def strip_hrow(bc, k, ns, tval, rowbud, hrow):
+    """Lower bound of the cost to the top from each row, with the strip values.
 
-    ``hrow[z] = max(bc[z] + hrow[z + 1], sval[j] + B_j + hrow[z + k])`` for a strip start
-    ``z = j k`` (else the first term), ``hrow[H - 1] = 0``: the strip's crossing and the rest
-    above it use disjoint steps.  ``B_j = sum(rowbud[z : z + k + 1]) <= 0`` is the largest
-    decrease of any crossing since ``sval`` was computed (``rowbud[r]``: ``STRIP_SITE_FACTOR``
-    times the sum over row r of ``min(0, hc - hc_at_computation)``).  Returns the row-only
-    bound ``sum(bc)`` of row 0.
+    For a row z of strip j (``j k <= z < z1 = (j + 1) k``, ``j < ns``)
+    ``hrow[z] = max(bc[z] + hrow[z + 1], tval[z] + B(z) + hrow[z1])``, else the first term;
+    ``hrow[H - 1] = 0``.  The path to the strip top and the rest above it use disjoint steps.
+    ``B(z) = sum(rowbud[z : z1 + 1]) <= 0`` is the largest decrease of any such path since
+    ``tval`` was computed (``rowbud[r]``: ``STRIP_SITE_FACTOR`` times the sum over row r of
+    ``min(0, hc - hc_at_computation)``).  Returns the row-only bound ``sum(bc)`` of row 0.
     """
     H = hrow.shape[0]
-    ns = sval.shape[0]
     hrow[H - 1] = 0.0
     hb = 0.0
+    b = 0.0
     for z in range(H - 2, -1, -1):
         hb += bc[z]
         v = hrow[z + 1] + bc[z]
         j = z // k
-        if j < ns and z == j * k:
-            b = 0.0
-            for r in range(z, z + k + 1):
-                b += rowbud[r]
-            s = sval[j] + b
-            if s > 0.0:
-                s += hrow[z + k]
-                v = s if s > v else v
+        if j < ns:
+            z1 = (j + 1) * k
+            if z == z1 - 1:
+                b = rowbud[z1]
+            b += rowbud[z]
+            t = tval[z] + b
+            if t > 0.0:
+                t += hrow[z1]
+                v = t if t > v else v
         hrow[z] = v
     return hb
 

@@ -283,11 +283,12 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
         prev_z = np.empty((B, H * W), dtype=np.int64)
         prev_y = np.empty((B, H * W), dtype=np.int64)
         strip_k = _events.strip_height(H, solver)
-        ns = (H - 1) // strip_k if strip_k else 1
-        sval = np.zeros((B, ns))
+        tval = np.zeros((B, H))
         rowbud = np.zeros((B, H))
         sref = np.zeros((B, H, W + 2) if strip_k else (B, 1, 1))
-        slast = np.full(B, -1, dtype=np.int64)
+        slast = np.empty((B, 2), dtype=np.int64)
+        slast[:, 0] = -1
+        slast[:, 1] = _events.STRIP_MIN_EVENTS
         sex0 = np.zeros(B)
         step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
         for n0 in range(0, T, step):
@@ -300,7 +301,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(
                 mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-                strip_k, sval, rowbud, sref, slast, sex0,
+                strip_k, tval, rowbud, sref, slast, sex0,
                 n0, n1, r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,

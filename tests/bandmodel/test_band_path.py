@@ -216,11 +216,11 @@ def _strip_work(k, W):
     rows[:, 0] = W + 1
     rows[:, 1] = 0
     return (
+        np.empty((k + 1, Wp)),
         np.full((k + 1, Wp), np.inf),
         rows,
         np.full((k + 1) * Wp + _path.QBUCKETS, -1, dtype=np.int64),
         np.zeros((k + 1) * Wp, dtype=np.uint8),
-        np.empty(k + 1),
         np.empty(1, dtype=np.int64),
         np.empty(1, dtype=np.int64),
     )
@@ -236,25 +236,29 @@ def _padded(c, path):
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices(), st.integers(1, 8))
-def test_strip_values_are_the_exact_strip_crossings(lat, k):
-    """Every strip's value equals the pure-Python cheapest crossing of its rows."""
+def test_strip_values_are_the_exact_costs_to_the_strip_top(lat, k):
+    """Every row's strip value equals the pure-Python minimum over the row of the cheapest
+    path to the strip's top row inside the strip, or exceeds the strip's crossing cost."""
     from bandmodel import _path
 
     p, mu = lat
     H, W = mu.shape
     if (H - 1) // k < 1:
         k = H - 1
+    ns = (H - 1) // k
     c = site_cost(p, mu)
     _, path = minimal_path(c)
     hc, pz, py = _padded(c, path)
-    mc = np.zeros((H - 1, W + 2))
-    bc = np.zeros(H - 1)
-    _path.cross_init(hc, mc, bc)
-    sval = np.zeros((H - 1) // k)
-    _path.strip_values(hc, bc, k, pz, py, len(pz), sval, *_strip_work(k, W))
-    for j, s in enumerate(sval):
-        ref = naive.strip_crossing(c, j * k, (j + 1) * k)
-        assert s == pytest.approx(ref, rel=1e-9, abs=1e-12)
+    tval = np.full(H, -1.0)
+    _path.strip_values(hc, k, ns, pz, py, len(pz), tval, *_strip_work(k, W))
+    for j in range(ns):
+        d = naive.distances_to_top(c[j * k : (j + 1) * k + 1]).min(axis=1)
+        for r in range(k):
+            if d[r] <= d[0]:
+                assert tval[j * k + r] == pytest.approx(d[r], rel=1e-9, abs=1e-12)
+            else:
+                assert d[0] * (1 - 1e-9) - 1e-12 <= tval[j * k + r] <= d[r] * (1 + 1e-9) + 1e-12
+    assert np.all(tval[ns * k :] == -1.0)
 
 
 def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
@@ -273,12 +277,13 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
         mc = np.zeros((H - 1, W + 2))
         bc = np.zeros(H - 1)
         _path.cross_init(hc, mc, bc)
-        sval = np.zeros((H - 1) // k)
-        _path.strip_values(hc, bc, k, pz, py, len(pz), sval, *_strip_work(k, W))
+        ns = (H - 1) // k
+        tval = np.zeros(H)
+        _path.strip_values(hc, k, ns, pz, py, len(pz), tval, *_strip_work(k, W))
         sref = hc.copy()
         rowbud = np.zeros(H)
         hrow = np.zeros(H)
-        hb0 = _path.strip_hrow(bc, k, sval, rowbud, hrow)
+        hb0 = _path.strip_hrow(bc, k, ns, tval, rowbud, hrow)
         assert hb0 == pytest.approx(bc.sum(), rel=1e-12)
         gained += hrow[0] > hb0 * (1 + 1e-9)
         for _ in range(4):
@@ -288,10 +293,11 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
             ref = np.zeros(H)
             for z in range(H - 2, -1, -1):
                 ref[z] = ref[z + 1] + bc[z]
-                if z % k == 0 and z // k < len(sval):
-                    s = sval[z // k] + rowbud[z : z + k + 1].sum()
-                    if s > 0:
-                        ref[z] = max(ref[z], s + ref[z + k])
+                if z // k < ns:
+                    z1 = (z // k + 1) * k
+                    t = tval[z] + rowbud[z : z1 + 1].sum()
+                    if t > 0:
+                        ref[z] = max(ref[z], t + ref[z1])
             np.testing.assert_allclose(hrow, ref, rtol=1e-12)
             # change some sites (mostly along the last path, as an event does)
             n = rng.integers(1, 2 * H)
@@ -307,5 +313,5 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
                 hc[z, y] = new
             stale = np.zeros(H - 1, dtype=np.bool_)
             _path.cross_sites_changed(hc, mc, bc, stale, sz, sy, len(sz), hrow)
-            _path.strip_hrow(bc, k, sval, rowbud, hrow)
+            _path.strip_hrow(bc, k, ns, tval, rowbud, hrow)
     assert gained >= 20
