@@ -35,8 +35,9 @@ SOLVER_DIJKSTRA = 1
 #: Strip bounds (``bandmodel._path.strip_values``) are used from this lattice height on; below
 #: it the row-crossing bound already leaves a window that costs less than the strips.
 STRIP_MIN_H = 48
-#: Height (rows) of a strip: about H / 5, within these limits.
-STRIP_ROWS = (16, 64)
+#: Strip heights: k0 = max(STRIP_ROWS, H // 10) and its doublings up to H - 1 (each height adds
+#: rows' bounds over a longer range; a recomputation costs about one solve per height).
+STRIP_ROWS = 16
 #: The strip crossings are recomputed when the budget of the changes since the last
 #: computation has eaten more than half of their gain over the row-crossing bound at row 0 ...
 STRIP_KEEP = 0.5
@@ -48,12 +49,15 @@ STRIP_MIN_EVENTS = 16
 STRIP_MAX_EVENTS = 1024
 
 
-def strip_height(H, solver=SOLVER_SWEEP):
-    """Strip height used for an H-row lattice (0: no strip bounds)."""
-    k = min(max(H // 5, STRIP_ROWS[0]), STRIP_ROWS[1])
-    if solver != SOLVER_SWEEP or H < STRIP_MIN_H or (H - 1) // k < 1:
-        return 0
-    return k
+def strip_heights(H, solver=SOLVER_SWEEP):
+    """Strip heights used for an H-row lattice (empty: no strip bounds), int64 array."""
+    kk = []
+    if solver == SOLVER_SWEEP and H >= STRIP_MIN_H:
+        k = max(STRIP_ROWS, H // 10)
+        while k <= H - 1:
+            kk.append(k)
+            k *= 2
+    return np.array(kk, dtype=np.int64)
 
 
 @njit(**NJIT)
@@ -97,7 +101,7 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
 @njit(**NJIT_PARALLEL)
 def run_chunk(
     mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-    strip_k, tval, rowbud, sref, slast, sex0,
+    kk, tval, rowbud, sref, slast, sex0,
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
@@ -119,9 +123,9 @@ def run_chunk(
         Half-cost factor ``p(z) * r(y)**2 / 2``.
     mc, bc : (B, H - 1, W + 2), (B, H - 1) float64
         Crossing bounds of the current field (state, updated with every refreshed site).
-    strip_k : int
-        Strip height of the strip bounds (0: row-crossing bound only).
-    tval, rowbud, sref, slast, sex0 : (B, H), (B, H), (B, H, W + 2), (B, 2), (B,)
+    kk : (n_k,) int64
+        Strip heights of the strip bounds (empty: row-crossing bound only).
+    tval, rowbud, sref, slast, sex0 : (B, n_k, H), (B, H), (B, H, W + 2), (B, 2), (B,)
         Strip-bound state (``bandmodel._path.strip_values``): the rows' costs to their strip
         top, the per-row budget of changes since they were computed, the half costs then, the
         event then (-1: never) with the current spacing of recomputations, and the bound's
@@ -168,8 +172,9 @@ def run_chunk(
         hk = np.empty(nh)
         hv = np.empty(nh, dtype=np.int64)
         bcol = np.empty(H, dtype=np.int64)
-        ks = strip_k + 1 if strip_k > 0 else 1
-        nstrip = (H - 1) // strip_k if strip_k > 0 else 0
+        strips = kk.shape[0] > 0
+        ks = kk.max() + 1 if strips else 1
+        cbud = np.empty(H + 1)
         sfb = np.empty((ks, Wp))
         sg = np.full((ks, Wp), INF)
         srows = np.empty((ks, 6), dtype=np.int64)
@@ -197,8 +202,8 @@ def run_chunk(
                     u2 = directed_cost(hci, src, dbuf)
                 if u2 < ub:
                     ub = u2
-                if strip_k > 0:
-                    hb0 = strip_hrow(bci, strip_k, nstrip, tval[i], rowbud[i], hrow)
+                if strips:
+                    hb0 = strip_hrow(bci, kk, tval[i], rowbud[i], cbud, hrow)
                     due = slast[i, 0] < 0
                     if not due and hrow[0] - hb0 < STRIP_KEEP * sex0[i]:
                         age = n - slast[i, 0]
@@ -212,14 +217,14 @@ def run_chunk(
                             slast[i, 1] = gap
                     if prev_n[i] > 0 and due:
                         strip_values(
-                            hci, strip_k, nstrip, prev_z[i], prev_y[i], prev_n[i], tval[i],
+                            hci, kk, prev_z[i], prev_y[i], prev_n[i], tval[i],
                             sfb, sg, srows, sq, sinq, pz, py,
                         )  # fmt: skip
                         for z in range(H):
                             rowbud[i, z] = 0.0
                             for y in range(Wp):
                                 sref[i, z, y] = hci[z, y]
-                        hb0 = strip_hrow(bci, strip_k, nstrip, tval[i], rowbud[i], hrow)
+                        hb0 = strip_hrow(bci, kk, tval[i], rowbud[i], cbud, hrow)
                         sex0[i] = hrow[0] - hb0
                         slast[i, 0] = n
                 cost, npath = sweep_solve(hci, src, ub, hrow, g, rows, qnext, inq, pz, py)
@@ -256,7 +261,7 @@ def run_chunk(
                 y = py[j] - 1
                 v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
                 mu[i, z, y] = v
-                if strip_k > 0:
+                if strips:
                     _budget(rowbud[i], sref[i], hci, z, y + 1, v * fac[z, y])
                 hci[z, y + 1] = v * fac[z, y]
                 rz[j] = z
@@ -277,7 +282,7 @@ def run_chunk(
                             stamp[z, y] = n
                             v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
                             mu[i, z, y] = v
-                            if strip_k > 0:
+                            if strips:
                                 _budget(rowbud[i], sref[i], hci, z, y + 1, v * fac[z, y])
                             hci[z, y + 1] = v * fac[z, y]
                             rz[nref] = z

@@ -634,75 +634,84 @@ STRIP_SITE_FACTOR = 2.0 * SQ2
 
 
 @njit(**NJIT)
-def strip_values(hc, k, ns, pz, py, n, tval, fb, g, rows, qnext, inq, wz, wy):
+def strip_values(hc, kk, pz, py, n, tval, fb, g, rows, qnext, inq, wz, wy):
     """Cheapest way from each row of a strip to the strip's top row, for the strips
-    ``[j k, (j + 1) k]``, ``j < ns``.
+    ``[j k, (j + 1) k]`` (``(j + 1) k <= H - 1``) of each strip height ``k = kk[p]``.
 
-    ``tval[z]`` (``j k <= z < (j + 1) k``) is the minimum over the sites of row z of the
-    cheapest path to row ``(j + 1) k`` that stays inside the strip.  Every path from row z to
-    the top contains such a path (from its last visit of row z before its first visit of row
-    ``(j + 1) k``), so ``tval[z]`` plus a bound from row ``(j + 1) k`` bounds it from below.
+    ``tval[p, z]`` (``j k <= z < (j + 1) k``) is the minimum over the sites of row z of the
+    cheapest path to row ``(j + 1) k`` that stays inside the strip (rows above the last
+    strip: untouched).  Every path from row z to the top contains such a path (from its last
+    visit of row z before its first visit of row ``(j + 1) k``), so ``tval[p, z]`` plus a
+    bound from row ``(j + 1) k`` bounds it from below.
 
     Each strip is solved once, backwards: every site of its top row is a source, on the strip
-    copied upside down into ``fb`` ((k + 1, W + 2) work array), with :func:`sweep_solve`
-    (``g``, ``rows``, ``qnext``, ``inq``: its work arrays for k + 1 rows; ``wz``/``wy``
-    unused path buffers).  Labels are pruned only at the cost of the strip's crossing by the
-    path ``(pz, py, n)`` (any valid path, e.g. the previous event's) re-costed, ``ub``: every
-    site whose cost to the strip top is at most ``ub`` then holds it exactly, so a row minimum
-    is exact, or above ``ub`` when no site of the row is labelled (``tval = ub`` then).
+    copied upside down into ``fb`` ((max(kk) + 1, W + 2) work array), with
+    :func:`sweep_solve` (``g``, ``rows``, ``qnext``, ``inq``: its work arrays for
+    max(kk) + 1 rows; ``wz``/``wy`` unused path buffers).  Labels are pruned only at the cost
+    of the strip's crossing by the path ``(pz, py, n)`` (any valid path, e.g. the previous
+    event's) re-costed, ``ub``: every site whose cost to the strip top is at most ``ub`` then
+    holds it exactly, so a row minimum is exact, or above ``ub`` when no site of the row is
+    labelled (``tval = ub`` then).
     """
+    H = hc.shape[0]
     Wp = hc.shape[1]
-    zero = np.zeros(k + 1)
-    for j in range(ns):
-        z0 = j * k
-        z1 = z0 + k
-        i1 = 0
-        while pz[i1] != z1:
-            i1 += 1
-        i0 = i1
-        while pz[i0] > z0:
-            i0 -= 1
-        ub = path_cost_padded(hc, pz[i0:], py[i0:], i1 - i0 + 1)
-        for r in range(k + 1):
-            for y in range(Wp):
-                fb[r, y] = hc[z1 - r, y]
-        sweep_solve(fb, 0, ub, zero, g, rows, qnext, inq, wz, wy)
-        for r in range(1, k + 1):
-            m = ub
-            for y in range(rows[r, 0], rows[r, 1] + 1):
-                v = g[r, y]
-                m = v if v < m else m
-            tval[z1 - r] = m
+    zero = np.zeros(H)
+    for p in range(kk.shape[0]):
+        k = kk[p]
+        for j in range((H - 1) // k):
+            z0 = j * k
+            z1 = z0 + k
+            i1 = 0
+            while pz[i1] != z1:
+                i1 += 1
+            i0 = i1
+            while pz[i0] > z0:
+                i0 -= 1
+            ub = path_cost_padded(hc, pz[i0:], py[i0:], i1 - i0 + 1)
+            for r in range(k + 1):
+                for y in range(Wp):
+                    fb[r, y] = hc[z1 - r, y]
+            sweep_solve(
+                fb[: k + 1], 0, ub, zero[: k + 1], g[: k + 1], rows[: k + 1],
+                qnext[: (k + 1) * Wp + QBUCKETS], inq[: (k + 1) * Wp], wz, wy,
+            )  # fmt: skip
+            for r in range(1, k + 1):
+                m = ub
+                for y in range(rows[r, 0], rows[r, 1] + 1):
+                    v = g[r, y]
+                    m = v if v < m else m
+                tval[p, z1 - r] = m
 
 
 @njit(**NJIT)
-def strip_hrow(bc, k, ns, tval, rowbud, hrow):
+def strip_hrow(bc, kk, tval, rowbud, cbud, hrow):
     """Lower bound of the cost to the top from each row, with the strip values.
 
-    For a row z of strip j (``j k <= z < z1 = (j + 1) k``, ``j < ns``)
-    ``hrow[z] = max(bc[z] + hrow[z + 1], tval[z] + B(z) + hrow[z1])``, else the first term;
-    ``hrow[H - 1] = 0``.  The path to the strip top and the rest above it use disjoint steps.
-    ``B(z) = sum(rowbud[z : z1 + 1]) <= 0`` is the largest decrease of any such path since
-    ``tval`` was computed (``rowbud[r]``: ``STRIP_SITE_FACTOR`` times the sum over row r of
-    ``min(0, hc - hc_at_computation)``).  Returns the row-only bound ``sum(bc)`` of row 0.
+    ``hrow[z] = max(bc[z] + hrow[z + 1], max_p (tval[p, z] + B_p(z) + hrow[z1_p]))`` over
+    the strip heights ``k = kk[p]`` for which row z lies in a strip ``[j k, z1_p = (j + 1) k]``
+    (``z1_p <= H - 1``); ``hrow[H - 1] = 0``.  The path to the strip top and the rest above it
+    use disjoint steps.  ``B_p(z) = sum(rowbud[z : z1_p + 1]) <= 0`` is the largest decrease
+    of any such path since ``tval`` was computed (``rowbud[r]``: ``STRIP_SITE_FACTOR`` times
+    the sum over row r of ``min(0, hc - hc_at_computation)``).  ``cbud``: (H + 1,) work
+    array.  Returns the row-only bound ``sum(bc)`` of row 0.
     """
     H = hrow.shape[0]
+    cbud[H] = 0.0
+    for z in range(H - 1, -1, -1):
+        cbud[z] = cbud[z + 1] + rowbud[z]
     hrow[H - 1] = 0.0
     hb = 0.0
-    b = 0.0
     for z in range(H - 2, -1, -1):
         hb += bc[z]
         v = hrow[z + 1] + bc[z]
-        j = z // k
-        if j < ns:
-            z1 = (j + 1) * k
-            if z == z1 - 1:
-                b = rowbud[z1]
-            b += rowbud[z]
-            t = tval[z] + b
-            if t > 0.0:
-                t += hrow[z1]
-                v = t if t > v else v
+        for p in range(kk.shape[0]):
+            k = kk[p]
+            z1 = (z // k + 1) * k
+            if z1 <= H - 1:
+                t = tval[p, z] + (cbud[z] - cbud[z1 + 1])
+                if t > 0.0:
+                    t += hrow[z1]
+                    v = t if t > v else v
         hrow[z] = v
     return hb
 

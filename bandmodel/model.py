@@ -282,10 +282,10 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
         prev_n = np.zeros(B, dtype=np.int64)
         prev_z = np.empty((B, H * W), dtype=np.int64)
         prev_y = np.empty((B, H * W), dtype=np.int64)
-        strip_k = _events.strip_height(H, solver)
-        tval = np.zeros((B, H))
+        kk = _events.strip_heights(H, solver)
+        tval = np.zeros((B, len(kk), H))
         rowbud = np.zeros((B, H))
-        sref = np.zeros((B, H, W + 2) if strip_k else (B, 1, 1))
+        sref = np.zeros((B, H, W + 2) if len(kk) else (B, 1, 1))
         slast = np.empty((B, 2), dtype=np.int64)
         slast[:, 0] = -1
         slast[:, 1] = _events.STRIP_MIN_EVENTS
@@ -301,7 +301,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(
                 mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-                strip_k, tval, rowbud, sref, slast, sex0,
+                kk, tval, rowbud, sref, slast, sex0,
                 n0, n1, r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,

@@ -235,30 +235,31 @@ def _padded(c, path):
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(lattices(), st.integers(1, 8))
-def test_strip_values_are_the_exact_costs_to_the_strip_top(lat, k):
+@given(lattices(), st.lists(st.integers(1, 8), min_size=1, max_size=3))
+def test_strip_values_are_the_exact_costs_to_the_strip_top(lat, heights):
     """Every row's strip value equals the pure-Python minimum over the row of the cheapest
     path to the strip's top row inside the strip, or exceeds the strip's crossing cost."""
     from bandmodel import _path
 
     p, mu = lat
     H, W = mu.shape
-    if (H - 1) // k < 1:
-        k = H - 1
-    ns = (H - 1) // k
+    kk = np.array([min(k, H - 1) for k in heights], dtype=np.int64)
     c = site_cost(p, mu)
     _, path = minimal_path(c)
     hc, pz, py = _padded(c, path)
-    tval = np.full(H, -1.0)
-    _path.strip_values(hc, k, ns, pz, py, len(pz), tval, *_strip_work(k, W))
-    for j in range(ns):
-        d = naive.distances_to_top(c[j * k : (j + 1) * k + 1]).min(axis=1)
-        for r in range(k):
-            if d[r] <= d[0]:
-                assert tval[j * k + r] == pytest.approx(d[r], rel=1e-9, abs=1e-12)
-            else:
-                assert d[0] * (1 - 1e-9) - 1e-12 <= tval[j * k + r] <= d[r] * (1 + 1e-9) + 1e-12
-    assert np.all(tval[ns * k :] == -1.0)
+    tval = np.full((len(kk), H), -1.0)
+    _path.strip_values(hc, kk, pz, py, len(pz), tval, *_strip_work(int(kk.max()), W))
+    for q, k in enumerate(kk):
+        ns = (H - 1) // k
+        for j in range(ns):
+            d = naive.distances_to_top(c[j * k : (j + 1) * k + 1]).min(axis=1)
+            for r in range(k):
+                got = tval[q, j * k + r]
+                if d[r] <= d[0]:
+                    assert got == pytest.approx(d[r], rel=1e-9, abs=1e-12)
+                else:
+                    assert d[0] * (1 - 1e-9) - 1e-12 <= got <= d[r] * (1 + 1e-9) + 1e-12
+        assert np.all(tval[q, ns * k :] == -1.0)
 
 
 def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
@@ -268,7 +269,8 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
     from bandmodel import _events, _path
 
     rng = np.random.default_rng(8)
-    H, W, k = 23, 17, 4
+    H, W = 23, 17
+    kk = np.array([3, 4, 8], dtype=np.int64)
     gained = 0
     for rep in range(25):
         c = rng.gamma(1.5, 0.6, size=(H, W)) * (H - np.arange(H) - 0.5)[:, None]
@@ -277,13 +279,13 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
         mc = np.zeros((H - 1, W + 2))
         bc = np.zeros(H - 1)
         _path.cross_init(hc, mc, bc)
-        ns = (H - 1) // k
-        tval = np.zeros(H)
-        _path.strip_values(hc, k, ns, pz, py, len(pz), tval, *_strip_work(k, W))
+        tval = np.zeros((len(kk), H))
+        _path.strip_values(hc, kk, pz, py, len(pz), tval, *_strip_work(8, W))
         sref = hc.copy()
         rowbud = np.zeros(H)
+        cbud = np.empty(H + 1)
         hrow = np.zeros(H)
-        hb0 = _path.strip_hrow(bc, k, ns, tval, rowbud, hrow)
+        hb0 = _path.strip_hrow(bc, kk, tval, rowbud, cbud, hrow)
         assert hb0 == pytest.approx(bc.sum(), rel=1e-12)
         gained += hrow[0] > hb0 * (1 + 1e-9)
         for _ in range(4):
@@ -293,11 +295,12 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
             ref = np.zeros(H)
             for z in range(H - 2, -1, -1):
                 ref[z] = ref[z + 1] + bc[z]
-                if z // k < ns:
+                for q, k in enumerate(kk):
                     z1 = (z // k + 1) * k
-                    t = tval[z] + rowbud[z : z1 + 1].sum()
-                    if t > 0:
-                        ref[z] = max(ref[z], t + ref[z1])
+                    if z1 <= H - 1:
+                        t = tval[q, z] + rowbud[z : z1 + 1].sum()
+                        if t > 0:
+                            ref[z] = max(ref[z], t + ref[z1])
             np.testing.assert_allclose(hrow, ref, rtol=1e-12)
             # change some sites (mostly along the last path, as an event does)
             n = rng.integers(1, 2 * H)
@@ -313,5 +316,5 @@ def test_strip_bound_with_budget_stays_below_the_cost_to_the_top():
                 hc[z, y] = new
             stale = np.zeros(H - 1, dtype=np.bool_)
             _path.cross_sites_changed(hc, mc, bc, stale, sz, sy, len(sz), hrow)
-            _path.strip_hrow(bc, k, ns, tval, rowbud, hrow)
+            _path.strip_hrow(bc, kk, tval, rowbud, cbud, hrow)
     assert gained >= 20

@@ -212,10 +212,10 @@ def test_strip_bounds_change_no_result(monkeypatch, kw):
     from bandmodel import _events
 
     p = BandParams(H=50, W=120, R=2, T=40, bulk_every=10, zone_stats=True, **kw)
-    assert _events.strip_height(p.H) > 0
+    assert len(_events.strip_heights(p.H)) > 0
     a = run(p, seed=9)
     monkeypatch.setattr(_events, "STRIP_MIN_H", 10**9)
-    assert _events.strip_height(p.H) == 0
+    assert len(_events.strip_heights(p.H)) == 0
     b = run(p, seed=9)
     np.testing.assert_array_equal(a.path_cost, b.path_cost)
     np.testing.assert_array_equal(a.surface_hist, b.surface_hist)
