@@ -14,7 +14,9 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
    the same costs on a common run.
 2. CPU time per event vs H from 10 to 200 (W = 4H): one run per H with a progress report every
    max(5, 2000 // H) events, median over the reports after a warm-up of 4H events, normalised
-   by the area.
+   by the area.  From H = 48 on, the solver also prunes with the strip bounds
+   (``bandmodel._path.strip_values``); the baseline next to it is the same run with the
+   row-crossing bound only (strip bounds switched off), interleaved, best of the repeats.
 3. Run time vs error of the w(γ) curve: the erf width w at a common γ grid against a large
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
@@ -136,45 +138,70 @@ def throughput(quick):
     return rate, rate_d
 
 
-def scaling(quick):
-    """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H).
+def _per_event(H, R, quick, strips=True):
+    """Median CPU time per event after the warm-up (see :func:`scaling`)."""
+    from bandmodel import _events
 
-    One run per H; the progress callback after every chunk of events gives the process CPU
-    time per chunk, and the median over the chunks after the warm-up is robust to other
-    users' load.
-    """
-    Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
-    R = numba.get_num_threads()
-    print("2. time per event vs H (W = 4H), exact solver, events after a warm-up of 4H events")
-    print(
-        f"   {'H':>5} {'W':>5} {'events':>7} {'CPU us/event':>13} {'ns/event/site':>14} "
-        f"{'rel. to H=10':>13}"
-    )
-    first = None
-    for H in Hs:
-        T1 = 4 * H if not quick else 10
-        # >= ~20 progress reports after the warm-up, each >= ~0.1 ms of work (kernel-call
-        # overhead negligible)
-        step = max(5, 2000 // H) if not quick else 5
-        n = max(20 * step, 2 * H) if not quick else 10
-        stamps = []
+    T1 = 4 * H if not quick else 10
+    # >= ~20 progress reports after the warm-up, each >= ~0.1 ms of work (kernel-call
+    # overhead negligible)
+    step = max(5, 2000 // H) if not quick else 5
+    n = max(20 * step, 2 * H) if not quick else 10
+    stamps = []
+    saved = _events.STRIP_MIN_H
+    if not strips:
+        _events.STRIP_MIN_H = 10**9
+    try:
         run(
             BandParams(H=H, R=R, T=T1 + n),
             seed=3,
             chunk=step,
             progress=lambda k, stamps=stamps: stamps.append((k, time.process_time())),
         )
-        k, t = np.array(stamps).T
-        keep = k > R * T1
-        per = float(np.median(np.diff(t[keep]) / np.diff(k[keep])))
+    finally:
+        _events.STRIP_MIN_H = saved
+    k, t = np.array(stamps).T
+    keep = k > R * T1
+    return float(np.median(np.diff(t[keep]) / np.diff(k[keep]))), n
+
+
+def scaling(quick, repeat=2):
+    """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H).
+
+    One run per H; the progress callback after every chunk of events gives the process CPU
+    time per chunk, and the median over the chunks after the warm-up is robust to other
+    users' load; best of ``repeat`` runs.  Where the strip bounds are active, the same run
+    without them is the baseline (interleaved, best of ``repeat`` too).
+    """
+    from bandmodel import _events
+
+    Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
+    R = numba.get_num_threads()
+    print("2. time per event vs H (W = 4H), exact solver, events after a warm-up of 4H events")
+    print(
+        f"   {'H':>5} {'W':>5} {'events':>7} {'CPU us/event':>13} {'ns/event/site':>14} "
+        f"{'rel. to H=10':>13} {'row bound only: us/event':>25} {'speed-up':>9}"
+    )
+    first = None
+    for H in Hs:
+        strips = len(_events.strip_heights(H)) > 0
+        per, base = [], []
+        for _ in range(repeat):
+            t, n = _per_event(H, R, quick)
+            per.append(t)
+            if strips:
+                base.append(_per_event(H, R, quick, strips=False)[0])
+        per = min(per)
         per_site = per / (H * 4 * H)
         first = first or per_site
+        extra = f"{min(base) * 1e6:>25.1f} {min(base) / per:>8.2f}x" if strips else f"{'-':>25}"
         print(
             f"   {H:>5} {4 * H:>5} {n:>7} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
-            f"{per_site / first:>13.2f}"
+            f"{per_site / first:>13.2f} {extra}"
         )
-    print("   (median CPU time of all threads per event; a constant last column = growth with")
-    print("   the lattice area)")
+    print("   (median CPU time of all threads per event; a constant or falling 'rel.' column =")
+    print("   growth no faster than the lattice area; strip bounds from H = "
+          f"{_events.STRIP_MIN_H} on)")
     print()
 
 
