@@ -14,3 +14,11 @@ def test_bench_band_quick_runs(capsys):
     assert "solvers agree on a common run (60 events x 4): True" in out
     assert "time per event vs H" in out
     assert "run time vs error of w(gamma)" in out
+
+
+def test_bench_band_window_quick_runs(capsys):
+    assert main(["bench", "band_window", "--quick"]) == 0
+    out = capsys.readouterr().out
+    assert "pruned window" in out
+    row = out.strip().splitlines()[-1].split()
+    assert row[0] == "50" and int(row[-3]) > 0  # strips recomputed at least once
