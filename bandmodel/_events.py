@@ -36,17 +36,21 @@ SOLVER_DIJKSTRA = 1
 #: it the row-crossing bound already leaves a window that costs less than the strips.
 STRIP_MIN_H = 48
 #: Strip heights: k0 = max(STRIP_ROWS, H // 10) and its doublings up to H - 1 (each height adds
-#: rows' bounds over a longer range; a recomputation costs about one solve per height).
+#: rows' bounds over a longer range; a recomputation solves every strip of every height
+#: backwards, about 20 event solves at H = 200: ``splitbottom bench band_window``).
 STRIP_ROWS = 16
 #: The strip crossings are recomputed when the budget of the changes since the last
 #: computation has eaten more than half of their gain over the row-crossing bound at row 0 ...
 STRIP_KEEP = 0.5
-#: ... but not within a spacing of events that starts here (a recomputation costs a few solves)
-#: and doubles whenever the bound decayed within twice the spacing (fields that change fast,
-#: e.g. refreshes of the path's neighbours, would otherwise pay a recomputation every few
-#: events for little gain), halves (down to the start) when it lasted longer, at most:
+#: ... but not within a spacing of events that starts here and doubles whenever the bound
+#: decayed within twice the spacing (fields that change fast, e.g. refreshes of the path's
+#: neighbours, would otherwise pay a recomputation every few events for little gain), halves
+#: (down to the start) when it lasted longer, at most:
 STRIP_MIN_EVENTS = 16
 STRIP_MAX_EVENTS = 1024
+#: A recomputation after this many events in any case (it also resets the rounding of the
+#: incrementally summed budget, far below the solver's 1e-9 relative pruning margin anyway).
+STRIP_RENEW_EVENTS = 4096
 
 
 def strip_heights(H, solver=SOLVER_SWEEP):
@@ -204,7 +208,7 @@ def run_chunk(
                     ub = u2
                 if strips:
                     hb0 = strip_hrow(bci, kk, tval[i], rowbud[i], cbud, hrow)
-                    due = slast[i, 0] < 0
+                    due = slast[i, 0] < 0 or n - slast[i, 0] >= STRIP_RENEW_EVENTS
                     if not due and hrow[0] - hb0 < STRIP_KEEP * sex0[i]:
                         age = n - slast[i, 0]
                         gap = slast[i, 1]

@@ -183,6 +183,7 @@ def scaling(quick, repeat=2):
         f"{'rel. to H=10':>13} {'row bound only: us/event':>25} {'speed-up':>9}"
     )
     first = None
+    times = []
     for H in Hs:
         strips = len(_events.strip_heights(H)) > 0
         per, base = [], []
@@ -192,6 +193,7 @@ def scaling(quick, repeat=2):
             if strips:
                 base.append(_per_event(H, R, quick, strips=False)[0])
         per = min(per)
+        times.append(per)
         per_site = per / (H * 4 * H)
         first = first or per_site
         extra = f"{min(base) * 1e6:>25.1f} {min(base) / per:>8.2f}x" if strips else f"{'-':>25}"
@@ -199,6 +201,17 @@ def scaling(quick, repeat=2):
             f"   {H:>5} {4 * H:>5} {n:>7} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
             f"{per_site / first:>13.2f} {extra}"
         )
+    lh = np.log(np.array(Hs, dtype=float))
+    lt = np.log(np.array(times))
+    slope = np.polyfit(lh, lt, 1)[0]
+    local = np.diff(lt) / np.diff(lh)
+    end = (lt[-1] - lt[0]) / (lh[-1] - lh[0])
+    print(
+        f"   growth exponent d log(time) / d log(H): {slope:.2f} fitted over H = "
+        f"{Hs[0]}..{Hs[-1]}, {end:.2f} end to end, between neighbours "
+        + ", ".join(f"{x:.2f}" for x in local)
+        + " (lattice area: 2)"
+    )
     print("   (median CPU time of all threads per event; a constant or falling 'rel.' column =")
     print("   growth no faster than the lattice area; strip bounds from H = "
           f"{_events.STRIP_MIN_H} on)")

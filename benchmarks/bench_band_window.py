@@ -80,7 +80,7 @@ def diagnose(H, seed=1, quick=False):
         else:
             ub = min(ub, _path.directed_cost(hc, src, np.empty((2, Wp))))
         hb0 = _path.strip_hrow(bc, kk, tval, rowbud, cbud, hrow) if len(kk) else 0.0
-        due = last < 0
+        due = last < 0 or n - last >= _events.STRIP_RENEW_EVENTS
         if not due and len(kk) and hrow[0] - hb0 < _events.STRIP_KEEP * gain0:
             if n - last >= gap:
                 due = True
