@@ -165,7 +165,7 @@ def _per_event(H, R, quick, strips=True):
     return float(np.median(np.diff(t[keep]) / np.diff(k[keep]))), n
 
 
-def scaling(quick, repeat=2):
+def scaling(quick, repeat=2, Hs=None):
     """CPU time per event (per core) after a warm-up of 4H events, vs H (W = 4H).
 
     One run per H; the progress callback after every chunk of events gives the process CPU
@@ -175,7 +175,8 @@ def scaling(quick, repeat=2):
     """
     from bandmodel import _events
 
-    Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
+    if Hs is None:
+        Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
     R = numba.get_num_threads()
     print("2. time per event vs H (W = 4H), exact solver, events after a warm-up of 4H events")
     print(
@@ -203,9 +204,9 @@ def scaling(quick, repeat=2):
         )
     lh = np.log(np.array(Hs, dtype=float))
     lt = np.log(np.array(times))
-    slope = np.polyfit(lh, lt, 1)[0]
+    slope = np.polyfit(lh, lt, 1)[0] if len(Hs) > 1 else np.nan
     local = np.diff(lt) / np.diff(lh)
-    end = (lt[-1] - lt[0]) / (lh[-1] - lh[0])
+    end = (lt[-1] - lt[0]) / (lh[-1] - lh[0]) if len(Hs) > 1 else np.nan
     print(
         f"   growth exponent d log(time) / d log(H): {slope:.2f} fitted over H = "
         f"{Hs[0]}..{Hs[-1]}, {end:.2f} end to end, between neighbours "
@@ -267,9 +268,16 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes (smoke test)")
     ap.add_argument("--threads", type=int, default=None, help="numba threads (default all)")
+    ap.add_argument(
+        "--H", type=int, nargs="+", default=None,
+        help="only the time-per-event table, for these lattice heights (e.g. --H 300 400)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     if args.threads:
         numba.set_num_threads(args.threads)
+    if args.H:
+        scaling(args.quick, Hs=tuple(args.H))
+        return 0
     throughput(args.quick)
     scaling(args.quick)
     wgamma_error(args.quick)

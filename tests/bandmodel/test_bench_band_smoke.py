@@ -22,3 +22,11 @@ def test_bench_band_window_quick_runs(capsys):
     assert "pruned window" in out
     row = out.strip().splitlines()[-1].split()
     assert row[0] == "50" and int(row[-3]) > 0  # strips recomputed at least once
+
+
+def test_bench_band_scaling_only_for_chosen_heights(capsys):
+    assert main(["bench", "band", "--quick", "--H", "12", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "time per event vs H" in out and "exact minimal paths per second" not in out
+    rows = [ln.split() for ln in out.splitlines() if ln.strip()[:2] in ("12", "50")]
+    assert [r[0] for r in rows] == ["12", "50"] and rows[1][-1].endswith("x")
