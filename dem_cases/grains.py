@@ -104,12 +104,13 @@ def sphere_classes(diameter: float, polydispersity: float, n_classes: int = 5) -
     """
     if polydispersity == 0.0:
         return [SizeClass(diameter, 1.0, 1.0)]
-    from scipy.stats import truncnorm
-
     sigma = polydispersity * diameter
     edges = np.linspace(diameter - 2 * sigma, diameter + 2 * sigma, n_classes + 1)
-    dist = truncnorm(-2.0, 2.0, loc=diameter, scale=sigma)
-    number = np.diff(dist.cdf(edges))
+    # Gaussian truncated to +-2 sigma: class probabilities are differences of the normal CDF
+    # (the truncation only normalises them); math.erf, no scipy.stats import (~0.6 s)
+    cdf = np.array([0.5 * (1.0 + math.erf((e - diameter) / (sigma * math.sqrt(2.0))))
+                    for e in edges])
+    number = np.diff(cdf)
     number /= number.sum()
     centres = 0.5 * (edges[1:] + edges[:-1])
     mass = number * centres**3

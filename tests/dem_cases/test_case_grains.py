@@ -164,3 +164,21 @@ def test_largest_hole_matches_brute_force(kind, kw):
 def test_rough_base_rejects_unknown_kind():
     with pytest.raises(ValueError, match="kind"):
         rough_base("annulus", 0.002, 0.8, 0.2, seed=1)
+
+
+def test_sphere_classes_match_scipy_truncnorm():
+    """The size classes' number fractions are those of scipy's truncated normal (the module
+    computes them with math.erf to keep scipy.stats out of the CLI start-up)."""
+    from scipy.stats import truncnorm
+
+    for pd, n in ((0.05, 5), (0.2, 7), (0.01, 2)):
+        d = 1e-3
+        got = sphere_classes(d, pd, n)
+        edges = np.linspace(d * (1 - 2 * pd), d * (1 + 2 * pd), n + 1)
+        ref = np.diff(truncnorm(-2.0, 2.0, loc=d, scale=pd * d).cdf(edges))
+        np.testing.assert_allclose([k.number_fraction for k in got], ref / ref.sum(), rtol=1e-12)
+        centres = 0.5 * (edges[1:] + edges[:-1])
+        np.testing.assert_allclose([k.diameter for k in got], centres, rtol=1e-15)
+        m = ref * centres**3
+        np.testing.assert_allclose([k.mass_fraction for k in got], m / m.sum(), rtol=1e-12)
+    assert [(k.diameter, k.number_fraction) for k in sphere_classes(2e-3, 0.0)] == [(2e-3, 1.0)]
