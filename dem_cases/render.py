@@ -18,6 +18,8 @@ Stages
 Files written by the LIGGGHTS run (paths relative to the run directory)
 -------------------------------------------------------------------------
 * ``restart/settled.restart`` — end of settle;
+* ``restart/settle.<step>.bin`` — every :func:`settle_restart_every` steps of settle (for a
+  resume of an interrupted settle; removed by the runner once settle is complete);
 * ``restart/restart.<step>.bin`` — every ``output.restart_every`` steps (global step);
 * ``restart/<stage>.end.restart`` — end of ``shear`` / ``reverse``;
 * ``dumps/<stage>_surface.<step>.txt`` — one file per frame, grains within
@@ -233,6 +235,7 @@ def _context(case: Case, stage: str) -> dict:
             max_checks=case.settle_max_steps // n, min_steps=case.settle_min_steps,
             max_steps=case.settle_max_steps, ke_threshold=_g(case.settle_ke_threshold),
             insert_dump="settle_insert" if case.is_multisphere else "",
+            settle_restart_every=settle_restart_every(case), read_restart="",
         )
     else:
         sign = -1.0 if stage == "reverse" else 1.0
@@ -254,6 +257,24 @@ def _context(case: Case, stage: str) -> dict:
     return c
 
 
+def settle_restart_every(case: Case) -> int:
+    """Steps between the settle stage's restarts: ``output.restart_every`` rounded to a
+    multiple of the kinetic-energy check interval (at least one check)."""
+    n = case.settle_check_steps
+    return n * max(1, round(case.output["restart_every"] / n))
+
+
+def _relative(path, run_dir: Path) -> str:
+    """``path`` relative to ``run_dir`` when it lies inside it (LIGGGHTS runs there)."""
+    p = Path(path)
+    if p.is_absolute():
+        try:
+            p = p.relative_to(run_dir.resolve())
+        except ValueError:
+            pass
+    return p.as_posix()
+
+
 def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Path | None = None,
                  start_step: int | None = None, steps: int | None = None) -> Path:
     """Write the LIGGGHTS input of one stage into ``run_dir`` and return its path.
@@ -268,11 +289,12 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
         Run directory; ``dumps/`` and ``restart/`` are created in it.  LIGGGHTS must run with
         ``run_dir`` as working directory (all paths in the input are relative).
     read_restart : path, optional
-        Restart to start from (required for shear/reverse; ignored for settle).  Relative paths
-        are relative to ``run_dir``.
+        Restart to start from (required for shear/reverse; for settle only when it resumes from
+        one of its own ``restart/settle.<step>.bin``).  Relative paths are relative to
+        ``run_dir``.
     start_step : int, optional
         Global step of ``read_restart`` (default: the stage's first step).  For a resume, the
-        step of the latest ``restart/restart.<step>.bin``.
+        step of the latest ``restart/restart.<step>.bin`` (settle: ``settle.<step>.bin``).
     steps : int, optional
         Steps to run from ``start_step`` (default: to the stage end).  ``start_step + steps``
         must equal the stage end.
@@ -292,6 +314,18 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
     ctx = _context(case, name)
     if name == "settle":
         template = "settle.liggghts.j2"
+        if read_restart is not None:
+            start = int(start_step) if start_step is not None else -1
+            every = ctx["settle_restart_every"]
+            if start <= 0 or start % every or start >= case.settle_max_steps:
+                raise ValueError(
+                    f"render_stage: start_step of a resumed settle must be a positive multiple "
+                    f"of {every} (its restart interval) below {case.settle_max_steps}, "
+                    f"got {start_step}"
+                )
+            done = (start - 1) // ctx["check_steps"]
+            ctx.update(read_restart=_relative(read_restart, run_dir), start_step=start,
+                       done_checks=done, next_check=min(done + 2, ctx["max_checks"]))
     else:
         if read_restart is None:
             raise ValueError(f"render_stage: stage {name!r} needs read_restart (a restart file)")
@@ -307,14 +341,8 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
                 f"render_stage: start_step + steps must be the stage end {spec.end_step} "
                 f"for stage {name!r}, got {start} + {n}"
             )
-        restart = Path(read_restart)
-        if restart.is_absolute():
-            try:
-                restart = restart.relative_to(run_dir.resolve())
-            except ValueError:
-                pass
-        ctx.update(read_restart=restart.as_posix(), start_step=start, end_step=spec.end_step,
-                   first_step=spec.first_step)
+        ctx.update(read_restart=_relative(read_restart, run_dir), start_step=start,
+                   end_step=spec.end_step, first_step=spec.first_step)
         template = "shear.liggghts.j2"
     ctx["template"] = template
     text = _env().get_template(template).render(c=ctx)

@@ -38,7 +38,7 @@ __all__ = [
 RUN_JSON = "run.json"
 SCHEMA_VERSION = 1
 _FRAME_RE = re.compile(r"^(?P<kind>.+)\.(?P<step>\d+)\.txt$")
-_RESTART_RE = re.compile(r"^restart\.(?P<step>\d+)\.bin$")
+_RESTART_RE = re.compile(r"^(?P<prefix>restart|settle)\.(?P<step>\d+)\.bin$")
 
 
 def utc_now() -> str:
@@ -191,20 +191,22 @@ class RunDir:
         return removed
 
     # -- restarts ----------------------------------------------------------------------------
-    def periodic_restarts(self) -> list[tuple[int, Path]]:
-        """``restart/restart.<step>.bin`` files as sorted ``(step, path)``."""
+    def periodic_restarts(self, prefix: str = "restart") -> list[tuple[int, Path]]:
+        """``restart/<prefix>.<step>.bin`` files as sorted ``(step, path)`` (prefix
+        ``restart``: shear/reverse, global steps; ``settle``: the settle stage's own steps)."""
         out = []
         if self.restart.is_dir():
             for p in self.restart.iterdir():
                 m = _RESTART_RE.match(p.name)
-                if m:
+                if m and m["prefix"] == prefix:
                     out.append((int(m["step"]), p))
         return sorted(out)
 
-    def remove_restarts(self, *, after: int, before: int | None = None) -> list[Path]:
+    def remove_restarts(self, *, after: int, before: int | None = None,
+                        prefix: str = "restart") -> list[Path]:
         """Delete periodic restart files with ``after < step`` (``< before`` when given)."""
         removed = []
-        for s, p in self.periodic_restarts():
+        for s, p in self.periodic_restarts(prefix):
             if s > after and (before is None or s < before):
                 p.unlink(missing_ok=True)
                 removed.append(p)

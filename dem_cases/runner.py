@@ -1143,8 +1143,24 @@ def _run_case_locked(case, rd: RunDir, *, np, progress, deadline, resume, cache_
                     prev_end = "restart/settled.restart"
                     continue
                 settled.unlink(missing_ok=True)
-                rd.remove_frames(after=-1, prefix=f"{name}_")
-                res = _attempt(case, rd, state, p, read_restart=None, start_step=0,
+                # an interrupted settle continues from its newest readable periodic restart
+                read_restart, start = None, 0
+                if st["attempts"] and resume:
+                    began = min(a.get("started_epoch", 0.0) for a in st["attempts"])
+                    cands = [(s, f) for s, f in rd.periodic_restarts("settle")
+                             if 0 < s < case.settle_max_steps
+                             and f.stat().st_mtime >= began - 1.0]
+                    info, rejected = last_good_restart(cands, binary=exe)
+                    st["rejected_restarts"] = rejected
+                    if info is not None:
+                        read_restart, start = f"restart/{info.path.name}", info.step
+                        st["resumed_from"] = start
+                if read_restart is None:
+                    rd.remove_frames(after=-1, prefix=f"{name}_")
+                    rd.remove_restarts(after=-1, prefix="settle")
+                else:
+                    rd.remove_restarts(after=start, prefix="settle")
+                res = _attempt(case, rd, state, p, read_restart=read_restart, start_step=start,
                                steps=None, np=np, grid=grid, limits=limits, exe=exe,
                                progress=progress, deadline=deadline,
                                poll_interval=poll_interval, on_start=on_start,
@@ -1153,6 +1169,8 @@ def _run_case_locked(case, rd: RunDir, *, np, progress, deadline, resume, cache_
                     raise DEMRunError("settle stage ended without writing restart/"
                                       "settled.restart", log_lines=_tail(res.log, 15),
                                       stage=name, step=res.step)
+                # its periodic restarts are only for a resume of the stage
+                rd.remove_restarts(after=-1, prefix="settle")
                 # LIGGGHTS wrote it and exited cleanly: complete (no extra read_restart pass,
                 # which would cost ~0.3 s per run); grain count from the last thermo line
                 atoms = res.atoms

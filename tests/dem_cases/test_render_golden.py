@@ -246,3 +246,35 @@ def test_every_preset_renders(tmp_path, name):
     for text in texts.values():
         assert "None" not in text
     assert (tmp_path / "dumps").is_dir() and (tmp_path / "restart").is_dir()
+
+
+@pytest.mark.parametrize("name", ["tiny_spheres_straight", "tiny_rods_cylinder"])
+def test_resumed_settle_reads_its_restart_and_keeps_counting_checks(tmp_path, name):
+    from dem_cases.render import settle_restart_every
+
+    case = Case.from_preset(name)
+    every = settle_restart_every(case)
+    assert every % case.settle_check_steps == 0 and every > 0
+    fresh = render_stage(case, "settle", tmp_path / "a").read_text()
+    assert f"restart         {every} restart/settle.*.bin" in fresh
+    start = 2 * every
+    text = render_stage(case, "settle", tmp_path / "b", read_restart="restart/x.bin",
+                        start_step=start).read_text()
+    lines = [ln.split() for ln in text.splitlines() if ln and not ln.startswith("#")]
+    cmds = [ln[0] for ln in lines]
+    assert "read_restart" in cmds and "create_box" not in cmds and "create_atoms" not in cmds
+    assert not any("insert/pack" in ln for ln in map(" ".join, lines))
+    i = cmds.index("reset_timestep")
+    assert lines[i] == ["reset_timestep", str(start)] and cmds[i + 1] == "run"
+    done = (start - 1) // case.settle_check_steps
+    n = case.settle_max_steps // case.settle_check_steps
+    assert ["variable", "settle_i", "loop", str(done + 2), str(n)] in lines
+    assert "write_restart   restart/settled.restart" in text
+    # groups re-declared and the integrator of the grain kind
+    assert ["group", "flow", "type", "1"] in lines
+    integr = [ln for ln in lines if ln[:2] == ["fix", "integr"]]
+    assert integr == [["fix", "integr", "flow", "multisphere", "allow_group_and_set", "yes"]
+                      if case.is_multisphere else ["fix", "integr", "flow", "nve/sphere"]]
+    for bad in (0, every + 1, case.settle_max_steps + every):
+        with pytest.raises(ValueError, match="start_step of a resumed settle"):
+            render_stage(case, "settle", tmp_path / "c", read_restart="r", start_step=bad)

@@ -304,3 +304,56 @@ def test_liggghts_dies_with_a_killed_runner(first_run, cache_dir, tmp_path):
             except ProcessLookupError:
                 pass
 
+
+
+@pytest.mark.dem
+@pytest.mark.parametrize("preset", [PRESET, "tiny_rods_straight"])
+def test_killed_settle_resumes_from_its_own_restart(tmp_path, liggghts_bin, preset):
+    """SIGKILL while settling: the resumed run reads the newest settle restart (no settling from
+    scratch), finishes the packing and the shear, and leaves no settle restarts behind."""
+    d = Case.from_preset(preset).to_dict()
+    d["protocol"].update(shear_displacement=0.001)
+    d["output"].update(restart_every=2000, dumps=["surface", "bulk"])
+    case = Case.from_dict(d)
+    run_dir = tmp_path / "killed-settle"
+    run_dir.mkdir()
+    case.to_toml(tmp_path / "case.toml")
+    cache = tmp_path / "empty-cache"
+    env = {**os.environ, "SPLITBOTTOM_CACHE": str(cache)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "analysis.cli", "dem", "run", str(tmp_path / "case.toml"),
+         "-o", str(run_dir), "--no-progress"], env=env, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rd = RunDir(run_dir)
+    seen = []
+    deadline = time.monotonic() + 90
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            seen = [s for s, _ in rd.periodic_restarts("settle")]
+            if len(seen) >= 2:  # the first one is closed
+                break
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert len(seen) >= 2, f"settle wrote {seen} before the deadline"
+    assert not rd.settled_restart.is_file()
+    assert read_run_json(run_dir)["stages"]["settle"]["status"] == "running"
+
+    res = run_case(case, run_dir, cache_dir=cache)
+    st = res.state
+    assert res.resumed and st["status"] == "completed"
+    settle = st["stages"]["settle"]
+    assert settle["status"] == "completed" and len(settle["attempts"]) == 2
+    start = settle["resumed_from"]
+    assert start in seen and start > 0
+    assert settle["attempts"][1]["read_restart"] == f"restart/settle.{start}.bin"
+    assert settle["attempts"][1]["log"] == f"log.settle.r{start}"
+    log = (run_dir / f"log.settle.r{start}").read_text()
+    assert "SETTLED: step" in log and f"reset_timestep  {start}" in log
+    assert int(log.rsplit("SETTLED: step", 1)[1].split()[0]) > start  # (last: the output)
+    assert rd.settled_restart.is_file() and rd.periodic_restarts("settle") == []
+    assert st["stages"]["shear"]["status"] == "completed"
+    last = rd.frame_path("shear_grains", case.shear_steps).read_text().splitlines()
+    per_grain = case.templates[0].n_spheres if case.is_multisphere else 1
+    assert int(last[3]) == case.n_grains * per_grain  # no grain lost across the resume
