@@ -27,7 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.io.frame import INT_COLUMNS, DumpFormatError, Frame, user_stacklevel
+from analysis.io.frame import (
+    INT_COLUMNS,
+    DumpFormatError,
+    Frame,
+    TruncatedFrameWarning,
+    user_stacklevel,
+)
 
 __all__ = ["MissingBoxWarning", "VTKDumpReader", "timestep_from_name"]
 
@@ -78,9 +84,86 @@ def _box_file(path: Path, timestep: int) -> Path | None:
     return None
 
 
+def legacy_incomplete(path) -> str | None:
+    """Why a legacy ASCII ``.vtk`` frame is incomplete, or None when it is whole.
+
+    VTK's legacy reader does not notice a file cut short (a run killed while writing, or still
+    writing): it zero-fills the missing values or drops the missing arrays without an error.
+    This walks the sections LIGGGHTS writes (``POINTS n``: 3n values, ``VERTICES a b`` with
+    ``OFFSETS`` (a values) and ``CONNECTIVITY`` (b values), ``FIELD name k`` with k arrays
+    ``name ncomp ntuples type``) and counts the values; the file must also end with a newline.
+    Binary legacy files are not checked.
+    """
+    data = Path(path).read_bytes()
+    if not data:
+        return "the file is empty"
+    head = data[:400].upper()
+    if b"BINARY" in head.split(b"DATASET")[0]:
+        return None
+    if not data.endswith(b"\n"):
+        return "the last line is cut short"
+    need = 0  # values still expected in the current section
+    what = ""
+    arrays = 0  # FIELD arrays still to come
+    cells = None  # (offsets, connectivity) of a VERTICES/... header
+    seen = set()
+    for raw in data.decode("ascii", "replace").splitlines()[4:]:
+        tok = raw.split()
+        if not tok:
+            continue
+        if need > 0:
+            need -= len(tok)
+            if need < 0:
+                return f"section {what} holds more values than declared"
+            continue
+        key = tok[0].upper()
+        try:
+            if cells is not None and key not in ("OFFSETS", "CONNECTIVITY"):
+                # legacy format < 5: the cell list follows its header directly
+                need, what, cells = cells[1] - len(tok), "cells", None
+                if need < 0:
+                    return "section cells holds more values than declared"
+                continue
+            seen.add(key)
+            if key == "POINTS":
+                need, what = 3 * int(tok[1]), "POINTS"
+            elif key in ("VERTICES", "LINES", "POLYGONS", "CELLS"):
+                cells = (int(tok[1]), int(tok[2]))
+            elif key == "OFFSETS":
+                need, what = cells[0], key
+            elif key == "CONNECTIVITY":
+                need, what, cells = cells[1], key, None
+            elif key in ("POINT_DATA", "CELL_DATA", "METADATA", "INFORMATION", "NAME", "DATA"):
+                continue
+            elif key == "FIELD":
+                arrays = int(tok[2])
+            elif arrays > 0 and len(tok) == 4:
+                need, what = int(tok[1]) * int(tok[2]), f"array {tok[0]}"
+                arrays -= 1
+            else:
+                return f"unexpected line {raw[:60]!r}"
+        except (IndexError, ValueError, TypeError):
+            return f"malformed section header {raw[:60]!r}"
+    if need > 0:
+        return f"{need} values of {what} are missing"
+    if "POINTS" not in seen:
+        return "no POINTS section"
+    if cells is not None or ("OFFSETS" in seen) != ("CONNECTIVITY" in seen):
+        return "the cell list is missing"
+    if "POINT_DATA" in seen and "FIELD" not in seen:
+        return "the point data are missing"
+    if arrays > 0:
+        return f"{arrays} point-data arrays are missing"
+    return None
+
+
 def _read_mesh(path: Path):
     """Points (n, 3) float64 and point-data dict of a VTK dump frame."""
     suffix = path.suffix.lower()
+    if suffix == ".vtk":
+        why = legacy_incomplete(path)
+        if why is not None:
+            raise DumpFormatError(f"incomplete legacy VTK file: {why}", path)
     if suffix == ".vtu":
         import meshio.vtu
 
@@ -93,7 +176,9 @@ def _read_mesh(path: Path):
     import pyvista
 
     try:
-        mesh = pyvista.read(path)
+        # VTK reports most read errors through its log only: turn them into exceptions
+        with pyvista.VtkErrorCatcher(raise_errors=True):
+            mesh = pyvista.read(path)
     except Exception as exc:  # VTK reader errors
         raise DumpFormatError(f"VTK cannot read it: {exc}", path) from exc
     if mesh.n_points == 0 and path.stat().st_size > 200:
@@ -134,6 +219,20 @@ class VTKDumpReader:
         steps = [t for t, _ in self._files]
         if len(set(steps)) != len(steps):
             raise DumpFormatError("two VTK files carry the same timestep", paths[0].parent)
+        # the newest frame may still be written (or was cut by a kill): skip it, as the text
+        # reader skips a truncated last frame; an incomplete earlier frame is an error on read
+        if len(self._files) > 1:
+            ts, last = self._files[-1]
+            _, pdata0 = _read_mesh(self._files[0][1])  # an error here is the first file's
+            try:
+                _, pdata = _read_mesh(last)
+                lost = sorted(set(pdata0) - set(pdata))
+                if lost:
+                    raise DumpFormatError(f"arrays {lost} of the first frame are missing", last)
+            except DumpFormatError as exc:
+                warnings.warn(f"{last}: last frame (timestep {ts}) skipped: {exc.reason}",
+                              TruncatedFrameWarning, stacklevel=user_stacklevel())
+                self._files.pop()
         self.paths = [p for _, p in self._files]
         self.path = self.paths[0] if len(self.paths) == 1 else self.paths[0].parent
         self._periodic = (False, False, False) if periodic is None else tuple(

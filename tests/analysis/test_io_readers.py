@@ -549,3 +549,70 @@ def test_bounding_box_found_under_another_naming(tmp_path):
         (f,) = analysis.read(d / frame_name)
         assert f.timestep == 20000
         np.testing.assert_array_equal(f.box, [[0, 0.012], [0, 0.012], [0, 0.024]])
+
+
+def _vtk_copy(tmp_path, suffix):
+    src = D.DATA_DIR / "spheres_vtk"
+    d = tmp_path / suffix
+    d.mkdir()
+    for p in src.iterdir():
+        shutil.copy(p, d)
+    return d, d / f"spheres_24000.{suffix}", sorted(d.glob(f"spheres_[0-9]*.{suffix}"))
+
+
+@pytest.mark.parametrize("suffix", ["vtk", "vtu"])
+@pytest.mark.parametrize("frac", [0.01, 0.3, 0.7, 0.999])
+def test_cut_last_vtk_frame_is_skipped_with_a_warning(tmp_path, suffix, frac):
+    """A frame file cut short (still written, or the run was killed) is the last frame: it is
+    skipped like a truncated text frame, and the complete ones read as before.  VTK's legacy
+    reader alone would zero-fill the missing values."""
+    d, last, files = _vtk_copy(tmp_path, suffix)
+    whole = analysis.read(files)[0]
+    data = last.read_bytes()
+    last.write_bytes(data[: int(len(data) * frac)])
+    with pytest.warns(TruncatedFrameWarning, match="timestep 24000"):
+        traj = analysis.read(files)
+    assert len(traj) == 1
+    f = traj[0]
+    assert f.timestep == 20000
+    for c in whole.columns:
+        np.testing.assert_array_equal(f[c], whole[c])
+
+
+def test_legacy_vtk_cut_after_any_line_is_skipped(tmp_path):
+    """Cut after any of its lines (a cut inside a line shows as a missing final newline), the
+    last legacy frame is skipped: by the value counts of ``legacy_incomplete`` or, for a cut
+    between sections, by the arrays missing against the first frame.  Complete files pass."""
+    from analysis.io.vtk import legacy_incomplete
+
+    d, last, files = _vtk_copy(tmp_path, "vtk")
+    assert legacy_incomplete(last) is None and legacy_incomplete(files[0]) is None
+    lines = last.read_bytes().splitlines(keepends=True)
+    for k in range(0, len(lines)):
+        last.write_bytes(b"".join(lines[:k]))
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            traj = analysis.read(files)
+        assert len(traj) == 1, k
+        assert any(issubclass(x.category, TruncatedFrameWarning) for x in w), k
+    last.write_bytes(b"".join(lines)[:-3])
+    assert "cut short" in legacy_incomplete(last)
+    last.write_bytes(b"".join(lines) + b"0 0 0\n")
+    assert "unexpected line" in legacy_incomplete(last)
+    last.write_bytes(b"".join(lines))
+    assert len(analysis.read(files)) == 2
+
+
+def test_cut_vtk_frame_before_the_last_or_alone_is_an_error(tmp_path):
+    d, _, files = _vtk_copy(tmp_path, "vtk")
+    first = files[0]
+    data = first.read_bytes()
+    first.write_bytes(data[: len(data) // 2])
+    with pytest.raises(DumpFormatError, match="spheres_20000.vtk.*incomplete legacy VTK"):
+        analysis.read(files)
+    first.write_bytes(data)
+    files[1].write_bytes(b"".join(files[1].read_bytes().splitlines(keepends=True)[:150]))
+    with pytest.warns(TruncatedFrameWarning):
+        assert len(analysis.read(files)) == 1
+    with pytest.raises(DumpFormatError, match="spheres_24000.vtk.*incomplete legacy VTK"):
+        analysis.read(files[1])  # a single cut frame: nothing to fall back to
