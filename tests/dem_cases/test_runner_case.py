@@ -51,6 +51,19 @@ def assert_frames_contiguous(run_dir: Path, case: Case, stage="shear"):
             assert len(lines) == 9 + n and n > 0
 
 
+def _spawn_cli_run(case: Case, run_dir: Path, cache: Path) -> subprocess.Popen:
+    """``splitbottom dem run`` of ``case`` into ``run_dir`` as a subprocess in its own session
+    (so that one SIGKILL of its process group ends python and LIGGGHTS together)."""
+    run_dir.mkdir()
+    toml = run_dir.parent / f"{run_dir.name}.case.toml"
+    case.to_toml(toml)
+    env = {**os.environ, "SPLITBOTTOM_CACHE": str(cache)}
+    return subprocess.Popen(
+        [sys.executable, "-m", "analysis.cli", "dem", "run", str(toml), "-o", str(run_dir),
+         "--no-progress"], env=env, start_new_session=True,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
 @pytest.fixture(scope="module")
 def cache_dir(tmp_path_factory):
     return tmp_path_factory.mktemp("packing-cache")
@@ -122,14 +135,7 @@ def test_same_packing_reuses_the_cached_settled_restart(first_run, cache_dir, tm
 def test_killed_run_resumes_without_gaps_or_duplicate_frames(first_run, cache_dir, tmp_path):
     case = small_case()
     run_dir = tmp_path / "killed"
-    run_dir.mkdir()
-    case.to_toml(tmp_path / "case.toml")
-    env = {**os.environ, "SPLITBOTTOM_CACHE": str(cache_dir)}
-    # the whole CLI (python + LIGGGHTS) in its own session, so that one SIGKILL ends both
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "analysis.cli", "dem", "run", str(tmp_path / "case.toml"),
-         "-o", str(run_dir), "--no-progress"], env=env, start_new_session=True,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = _spawn_cli_run(case, run_dir, cache_dir)
     rd = RunDir(run_dir)
     first_restart = None
     deadline = time.monotonic() + 90
@@ -316,14 +322,8 @@ def test_killed_settle_resumes_from_its_own_restart(tmp_path, liggghts_bin, pres
     d["output"].update(restart_every=2000, dumps=["surface", "bulk"])
     case = Case.from_dict(d)
     run_dir = tmp_path / "killed-settle"
-    run_dir.mkdir()
-    case.to_toml(tmp_path / "case.toml")
     cache = tmp_path / "empty-cache"
-    env = {**os.environ, "SPLITBOTTOM_CACHE": str(cache)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "analysis.cli", "dem", "run", str(tmp_path / "case.toml"),
-         "-o", str(run_dir), "--no-progress"], env=env, start_new_session=True,
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = _spawn_cli_run(case, run_dir, cache)
     rd = RunDir(run_dir)
     seen = []
     deadline = time.monotonic() + 90
