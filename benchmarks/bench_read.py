@@ -11,6 +11,8 @@ directory, then in the same run times
    and the same 4 columns (``usecols``);
 5. ``pandas.read_csv(engine="c")`` on the same frames, all columns and ``usecols``, for
    reference (the library a hand-written tokenizer has to beat);
+6. the same dump gzip-compressed: ``analysis.read`` of the ``.gz`` against the bare gzip
+   decompression (the floor) and the plain file;
 
 and reports MB/s (file bytes / wall time; best of ``--repeat``), and the peak traced memory
 (tracemalloc) while streaming the first frames and all frames, which must not grow with the
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import gzip
 import io
 import itertools
 import os
@@ -224,6 +227,31 @@ def main(argv=None) -> int:
                   f"{mb / t_all[1]:.0f} MB/s cpu (target >= 200)")
         print(f"{len(subset)} of {len(columns)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
               f"all columns (wall), {t_all[1] / t_sub[1]:.2f}x (cpu)")
+
+        # gzip: the same dump compressed (level 1); the reader decompresses it once into a
+        # temporary file and then reads it like the plain one
+        gz = Path(tmp) / "dump.bench.gz"
+        t0 = time.perf_counter()
+        with open(path, "rb") as src, gzip.open(gz, "wb", compresslevel=1) as dst:
+            while chunk := src.read(1 << 24):
+                dst.write(chunk)
+        print(f"\ngzip: {gz.stat().st_size / 1e6:.1f} MB compressed (level 1, "
+              f"{time.perf_counter() - t0:.1f} s)")
+
+        def inflate():
+            with gzip.open(gz, "rb") as fh:
+                while fh.read(1 << 24):
+                    pass
+
+        g_dec, _ = best_time(inflate, args.repeat)
+        g_all, _ = best_time(lambda: read_all(gz), args.repeat)
+        g_sub, _ = best_time(lambda: read_all(gz, columns=list(subset)), args.repeat)
+        for name, (w, c) in (("gzip decompression alone (the floor)", g_dec),
+                             (f"analysis.read .gz, all {len(columns)} columns", g_all),
+                             (f"analysis.read .gz, {len(subset)} columns", g_sub)):
+            print(f"{name:44s} {w:7.3f} {mb / w:7.1f} {c:7.3f} {mb / max(c, 1e-9):8.1f}")
+        print(f"(MB/s of uncompressed bytes) all columns from .gz: {g_all[0] / g_dec[0]:.2f}x "
+              f"the decompression alone, {g_all[0] / t_all[0]:.2f}x the plain file")
 
         few = max(2, n_frames // 4)
         peak_few = peak_memory(path, few)

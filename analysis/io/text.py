@@ -5,7 +5,8 @@ The reader scans each file once for the ``ITEM: TIMESTEP`` lines and records eac
 offset and header (timestep, count, box, boundary flags, columns) without parsing the data
 lines: plain files are memory-mapped and searched with ``mmap.find`` (about 1.5 GB/s; line
 numbers are counted only when an error message needs one, and the data lines only for the
-last frame, to detect truncation); gzip files are decompressed once, in chunks.  A frame is
+last frame, to detect truncation); gzip files are decompressed once, in chunks, into a
+temporary file that is then scanned and read the same way (removed by ``close``).  A frame is
 parsed only when it is accessed, by the numba tokenizer of :mod:`analysis.io._tokenize`
 (which skips unrequested columns), with a general slow path (``float()`` per field) for what
 the tokenizer does not handle, which also locates errors to the line.
@@ -15,7 +16,10 @@ from __future__ import annotations
 
 import gzip
 import mmap
+import os
+import tempfile
 import warnings
+import weakref
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -389,6 +393,28 @@ def _scan_stream(path, file_index: int, kind: str, frame_base: int = 0):
     return frames, truncated
 
 
+def _decompress_to_temp(path) -> Path:
+    """Decompress a gzip file (cut-short files up to the cut) into a temporary file."""
+    fd, name = tempfile.mkstemp(prefix=f"{Path(path).name}.", suffix=".dump")
+    try:
+        with os.fdopen(fd, "wb") as out:
+            for chunk in _chunks(path):
+                out.write(chunk)
+    except BaseException:
+        os.unlink(name)
+        raise
+    return Path(name)
+
+
+def _remove_files(paths):
+    for p in paths:
+        try:
+            os.unlink(p)
+        except OSError:
+            pass
+    paths.clear()
+
+
 class _GzipCursor:
     """An open gzip stream kept between frame reads (sequential access is cheap)."""
 
@@ -440,10 +466,25 @@ class TextDumpReader:
         self._gz = [is_gzip(p) for p in self.paths]
         self._cursor = _GzipCursor()
         self._periodic = None if periodic is None else tuple(bool(p) for p in periodic)
+        # gzip files are decompressed once, into a temporary file that is then indexed and
+        # read like a plain dump (memory-mapped scan, direct reads); removed on close
+        self._data = list(self.paths)
+        self._tmp: list[Path] = []
+        self._finalizer = weakref.finalize(self, _remove_files, self._tmp)
         frames: list[FrameIndex] = []
         truncated = []
         for i, p in enumerate(self.paths):
-            fr, tr = scan(p, i, kind, frame_base=len(frames) if len(self.paths) == 1 else 0)
+            base = len(frames) if len(self.paths) == 1 else 0
+            if self._gz[i]:
+                self._data[i] = _decompress_to_temp(p)
+                self._tmp.append(self._data[i])
+                try:
+                    fr, tr = _scan_plain(self._data[i], i, kind, base)
+                except DumpFormatError as exc:  # name the .gz file, not the temporary one
+                    raise DumpFormatError(exc.reason, p, frame=exc.frame,
+                                          timestep=exc.timestep, line=exc.line) from None
+            else:
+                fr, tr = scan(p, i, kind, frame_base=base)
             frames.extend(fr)
             if tr:
                 truncated.append((i, p, tr))
@@ -493,12 +534,24 @@ class TextDumpReader:
         return names
 
     # -- frames ----------------------------------------------------------------------------
+    def _data_path(self, i: int) -> Path:
+        """The plain file holding file i's text (its temporary copy for gzip, decompressed
+        again when :meth:`close` removed it)."""
+        path = self._data[i]
+        if self._gz[i] and not path.exists():
+            path = self._data[i] = _decompress_to_temp(self.paths[i])
+            if not self._finalizer.alive:
+                self._tmp = []
+                self._finalizer = weakref.finalize(self, _remove_files, self._tmp)
+            self._tmp.append(path)
+        return path
+
     def _raw(self, fi: FrameIndex) -> np.ndarray:
         """The data lines of a frame as uint8, plus one NUL sentinel byte."""
-        path = self.paths[fi.file]
+        path = self._data_path(fi.file)
         size = fi.end - fi.data_start
         buf = np.empty(size + 1, dtype=np.uint8)
-        if self._gz[fi.file]:
+        if self._gz[fi.file] and path == self.paths[fi.file]:  # (not decompressed: unused)
             buf[:size] = np.frombuffer(self._cursor.read(path, fi.data_start, fi.end),
                                        dtype=np.uint8)
         else:
@@ -522,7 +575,7 @@ class TextDumpReader:
         fi = self._frames[i]
         if fi.line is not None:
             return fi.line
-        return _LazyLine(self.paths[fi.file], fi.start)
+        return _LazyLine(self._data_path(fi.file), fi.start)
 
     def read_frame(self, i: int) -> Frame:
         fi = self._frames[i]
@@ -586,7 +639,10 @@ class TextDumpReader:
                      source=str(path))
 
     def close(self):
+        """Close the gzip stream and remove the temporary decompressed files (a later frame
+        read decompresses again)."""
         self._cursor.close()
+        self._finalizer()
 
     def __del__(self):
         try:

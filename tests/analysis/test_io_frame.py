@@ -86,10 +86,25 @@ def test_same_columns_any_order_selection():
         np.testing.assert_array_equal(a[c], b[c])
 
 
-def test_context_manager_closes_gzip_stream():
+def test_context_manager_removes_the_decompressed_copy():
+    """A gzip dump is decompressed once into a temporary file (indexed and read like a plain
+    dump); closing removes it, and a later read decompresses again."""
     with analysis.read(D.SPHERES_GZ) as traj:
-        traj[3]
-        assert traj.reader._cursor.fh is not None
-    assert traj.reader._cursor.fh is None
-    assert traj[1].timestep == D.SPHERES_TIMESTEPS[1]  # reopens on demand
+        plain = traj.reader._data[0]
+        assert plain != D.SPHERES_GZ and plain.is_file()
+        a = traj[3]
+    assert not plain.exists()
+    b = traj[3]  # reopens on demand
+    assert b.timestep == a.timestep == D.SPHERES_TIMESTEPS[3]
+    np.testing.assert_array_equal(a.positions(), b.positions())
+    again = traj.reader._data[0]
+    assert again.is_file()
     traj.close()
+    assert not again.exists()
+    reader = analysis.read(D.SPHERES_GZ).reader
+    left = reader._data[0]
+    del reader
+    import gc
+
+    gc.collect()
+    assert not left.exists()  # also removed when the reader is garbage-collected
