@@ -193,12 +193,13 @@ def scan(path, file_index: int, kind: str, frame_base: int = 0):
     """Index the frames of one text dump in one pass: ``(frames, truncated)``.
 
     Plain files are memory-mapped and searched for the markers without copying or counting
-    lines (line numbers are counted only when an error message needs them); gzip files are
-    decompressed once in chunks.  ``truncated`` says why the last frame was dropped, or is
-    None.
+    lines (line numbers are counted only when an error message needs them); a gzip file must be
+    decompressed first (:class:`TextDumpReader` does).  ``truncated`` says why the last frame
+    was dropped, or is None.
     """
     if is_gzip(path):
-        return _scan_stream(path, file_index, kind, frame_base)
+        raise ValueError(f"scan: {path} is gzip-compressed; decompress it first "
+                         "(TextDumpReader does, into a temporary file)")
     return _scan_plain(path, file_index, kind, frame_base)
 
 
@@ -285,114 +286,6 @@ def _scan_plain(path, file_index, kind, frame_base):
     return frames, truncated
 
 
-def _scan_stream(path, file_index: int, kind: str, frame_base: int = 0):
-    """Index the frames of one (plain or gzip) text dump in one streaming pass.
-
-    The file is read in chunks of :data:`CHUNK` bytes; only the ``ITEM: TIMESTEP`` lines are
-    looked for (``bytes.find``) and the nine header lines after each are parsed; the data
-    lines are only counted.
-
-    Returns
-    -------
-    frames : list of FrameIndex
-        The complete frames.
-    truncated : str or None
-        Why the last frame was dropped, or None.
-    """
-    frames: list[FrameIndex] = []
-    pending: dict | None = None  # the frame whose end is not known yet
-    buf = b""
-    buf_off = 0  # absolute offset of buf[0]; buf always starts at the start of a line
-    cnt_pos = 0  # newlines of buf are counted up to here ...
-    cnt_line = 1  # ... and this is the line number at cnt_pos
-    search = 0  # where to look for the next marker in buf
-    truncated = None
-
-    def line_at(k):
-        nonlocal cnt_pos, cnt_line
-        cnt_line += buf.count(b"\n", cnt_pos, k)
-        cnt_pos = k
-        return cnt_line
-
-    def close_pending(end_abs, end_line):
-        rec = dict(pending)
-        data_line = rec.pop("data_line")
-        frames.append(FrameIndex(end=end_abs, data_lines=end_line - data_line, **rec))
-
-    chunks = _chunks(path)
-    eof = False
-    while not eof:
-        chunk = next(chunks, b"")
-        eof = not chunk
-        buf += chunk
-        hold = None  # offset in buf of a marker whose header is not complete yet
-        while True:
-            k = buf.find(MARKER, search)
-            if k < 0:
-                break
-            if k > 0 and buf[k - 1] != 0x0A:  # not at the start of a line
-                search = k + 1
-                continue
-            p = k
-            ends = []
-            for _ in range(HEADER_LINES):
-                q = buf.find(b"\n", p)
-                if q < 0:
-                    break
-                ends.append(q)
-                p = q + 1
-            line = line_at(k)
-            if len(ends) < HEADER_LINES:
-                if eof:
-                    if pending is not None:
-                        close_pending(buf_off + k, line)
-                        pending = None
-                    truncated = (f"header of frame {frame_base + len(frames)} "
-                                 f"(line {line}) is incomplete")
-                hold = k
-                break
-            if pending is not None:
-                close_pending(buf_off + k, line)
-                pending = None
-            lines = []
-            s = k
-            for q in ends:
-                lines.append(buf[s:q])
-                s = q + 1
-            timestep, n, box, boundary, columns = _parse_header(
-                lines, path, frame_base + len(frames), line, kind)
-            pending = dict(
-                file=file_index, start=buf_off + k, data_start=buf_off + p, line=line,
-                data_line=line + HEADER_LINES, timestep=timestep, n=n, box=box,
-                boundary=boundary, columns=columns)
-            search = p
-        if truncated or eof:
-            break
-        # keep only the last, unfinished line (and an unfinished header)
-        cut = buf.rfind(b"\n") + 1
-        if hold is not None:
-            cut = min(cut, hold)
-        line_at(cut)
-        buf_off += cut
-        buf = buf[cut:]
-        cnt_pos = 0
-        search = max(0, search - cut)
-    if pending is not None and not truncated:
-        end_line = line_at(len(buf))
-        last = buf[buf.rfind(b"\n") + 1:]  # text after the last newline
-        got = end_line - pending["data_line"]
-        if last.strip() and len(last.split()) == len(pending["columns"]):
-            got += 1  # a complete last line without its newline
-            end_line += 1
-        if got < pending["n"]:
-            truncated = (f"frame {frame_base + len(frames)} (timestep "
-                         f"{pending['timestep']}, line {pending['line']}) has "
-                         f"{max(got, 0)} of {pending['n']} data lines")
-        else:
-            close_pending(buf_off + len(buf), end_line)
-    return frames, truncated
-
-
 def _decompress_to_temp(path) -> Path:
     """Decompress a gzip file (cut-short files up to the cut) into a temporary file."""
     fd, name = tempfile.mkstemp(prefix=f"{Path(path).name}.", suffix=".dump")
@@ -413,28 +306,6 @@ def _remove_files(paths):
         except OSError:
             pass
     paths.clear()
-
-
-class _GzipCursor:
-    """An open gzip stream kept between frame reads (sequential access is cheap)."""
-
-    def __init__(self):
-        self.path = None
-        self.fh = None
-
-    def read(self, path, start, end):
-        if self.path != path or self.fh is None or self.fh.tell() > start:
-            self.close()
-            self.fh = gzip.open(path, "rb")
-            self.path = path
-        self.fh.seek(start)
-        return self.fh.read(end - start)
-
-    def close(self):
-        if self.fh is not None:
-            self.fh.close()
-        self.fh = None
-        self.path = None
 
 
 class TextDumpReader:
@@ -464,7 +335,6 @@ class TextDumpReader:
             raise ValueError("no files to read")
         self.path = self.paths[0] if len(self.paths) == 1 else self.paths[0].parent
         self._gz = [is_gzip(p) for p in self.paths]
-        self._cursor = _GzipCursor()
         self._periodic = None if periodic is None else tuple(bool(p) for p in periodic)
         # gzip files are decompressed once, into a temporary file that is then indexed and
         # read like a plain dump (memory-mapped scan, direct reads); removed on close
@@ -551,22 +421,18 @@ class TextDumpReader:
         path = self._data_path(fi.file)
         size = fi.end - fi.data_start
         buf = np.empty(size + 1, dtype=np.uint8)
-        if self._gz[fi.file] and path == self.paths[fi.file]:  # (not decompressed: unused)
-            buf[:size] = np.frombuffer(self._cursor.read(path, fi.data_start, fi.end),
-                                       dtype=np.uint8)
-        else:
-            view = memoryview(buf)[:size]
-            got = 0
-            with open(path, "rb", buffering=0) as fh:
-                fh.seek(fi.data_start)
-                while got < size:
-                    k = fh.readinto(view[got:])
-                    if not k:
-                        break
-                    got += k
-            if got != size:
-                raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
-                                      path, timestep=fi.timestep)
+        view = memoryview(buf)[:size]
+        got = 0
+        with open(path, "rb", buffering=0) as fh:
+            fh.seek(fi.data_start)
+            while got < size:
+                k = fh.readinto(view[got:])
+                if not k:
+                    break
+                got += k
+        if got != size:
+            raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
+                                  self.paths[fi.file], timestep=fi.timestep)
         buf[size] = 0
         return buf
 
@@ -639,9 +505,8 @@ class TextDumpReader:
                      source=str(path))
 
     def close(self):
-        """Close the gzip stream and remove the temporary decompressed files (a later frame
-        read decompresses again)."""
-        self._cursor.close()
+        """Remove the temporary decompressed copies of gzip files (a later frame read
+        decompresses again)."""
         self._finalizer()
 
     def __del__(self):
