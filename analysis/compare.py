@@ -17,6 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis.figures import save_pyplot  # noqa: E402
+
 __all__ = ["analyze_run", "comparison_table", "plot_calibration", "plot_comparison",
            "rms_residual", "write_calibration", "write_comparison"]
 
@@ -149,11 +151,7 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
                  f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
     bx.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_pyplot(fig, path)
 
 
 def plot_comparison(result, path, label: str = "DEM") -> Path:
@@ -191,11 +189,7 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     bx.plot(t["gamma"][~used], t["residual_over_ws"][~used], "o", ms=4, color="C0", mfc="none")
     bx.set_xlabel("strain γ")
     bx.set_ylabel("data − model")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_pyplot(fig, path)
 
 
 def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:

@@ -25,6 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from analysis.figures import save_pyplot  # noqa: E402
 from analysis.fit import erf_profile  # noqa: E402
 
 __all__ = ["write_report"]
@@ -123,11 +124,7 @@ def _plot_profiles(series, out):
         ax.set_ylabel("normalised displacement D")
         ax.set_title(layer)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = out / "profiles.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_pyplot(fig, out / "profiles.png")
 
 
 def _fit_curve(ax, fit, gmax, scale=1.0, color="k", label=""):
@@ -152,11 +149,7 @@ def _plot_widths(series, out):
     ax.set_xlabel("strain γ")
     ax.set_ylabel("zone width w / d")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "w_vs_gamma.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_pyplot(fig, out / "w_vs_gamma.png")
 
 
 def _plot_density(series, out):
@@ -190,11 +183,7 @@ def _plot_density(series, out):
     a3.set_xlabel("packing fraction φ (whole cell)")
     a3.set_ylabel("height above the bottom / d")
     a3.legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "density_vs_gamma.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_pyplot(fig, out / "density_vs_gamma.png")
 
 
 def _plot_order(series, out):
@@ -214,8 +203,4 @@ def _plot_order(series, out):
     a2.set_xlabel("strain γ")
     a2.set_ylabel("angle to streamlines (deg)")
     a2.legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "order_vs_gamma.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_pyplot(fig, out / "order_vs_gamma.png")
