@@ -92,6 +92,22 @@ def directed_cost(hc, src, buf):
 
 
 @njit(**NJIT)
+def _reverse(pz, py, n):
+    """Reverse the first ``n`` sites of a path in place."""
+    i = 0
+    j = n - 1
+    while i < j:
+        t = pz[i]
+        pz[i] = pz[j]
+        pz[j] = t
+        t = py[i]
+        py[i] = py[j]
+        py[j] = t
+        i += 1
+        j -= 1
+
+
+@njit(**NJIT)
 def _extract(pred, zt, yt, pz, py):
     """Follow predecessor codes from ``(zt, yt)`` to the source; path written source first."""
     n = 0
@@ -106,18 +122,7 @@ def _extract(pred, zt, yt, pz, py):
             break
         z += DZ[k]
         y += DY[k]
-    # reverse in place
-    i = 0
-    j = n - 1
-    while i < j:
-        t = pz[i]
-        pz[i] = pz[j]
-        pz[j] = t
-        t = py[i]
-        py[i] = py[j]
-        py[j] = t
-        i += 1
-        j -= 1
+    _reverse(pz, py, n)
     return n
 
 
@@ -205,21 +210,6 @@ def cross_sites_changed(hc, mc, bc, stale, sz, sy, ns, hrow):
     hrow[H - 1] = 0.0
     for k in range(H - 2, -1, -1):
         hrow[k] = hrow[k + 1] + bc[k]
-
-
-@njit(**NJIT)
-def _reverse(pz, py, n):
-    i = 0
-    j = n - 1
-    while i < j:
-        t = pz[i]
-        pz[i] = pz[j]
-        pz[j] = t
-        t = py[i]
-        py[i] = py[j]
-        py[j] = t
-        i += 1
-        j -= 1
 
 
 @njit(**NJIT)
