@@ -260,16 +260,10 @@ def run_chunk(
                 y = py[j] - 1
                 gam[i, z, y] += delta
                 stamp[z, y] = n
+            # the sites to refresh (padded columns): the path, then its new neighbours
             for j in range(npath):
-                z = pz[j]
-                y = py[j] - 1
-                v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
-                mu[i, z, y] = v
-                if strips:
-                    _budget(rowbud[i], sref[i], hci, z, y + 1, v * fac[z, y])
-                hci[z, y + 1] = v * fac[z, y]
-                rz[j] = z
-                ry[j] = y + 1
+                rz[j] = pz[j]
+                ry[j] = py[j]
             nref = npath
             if neighbours:
                 for j in range(npath):
@@ -284,14 +278,18 @@ def run_chunk(
                             if y < 0 or y >= W or stamp[z, y] == n:
                                 continue
                             stamp[z, y] = n
-                            v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
-                            mu[i, z, y] = v
-                            if strips:
-                                _budget(rowbud[i], sref[i], hci, z, y + 1, v * fac[z, y])
-                            hci[z, y + 1] = v * fac[z, y]
                             rz[nref] = z
                             ry[nref] = y + 1
                             nref += 1
+            for j in range(nref):
+                z = rz[j]
+                y = ry[j] - 1
+                v = _draw(s, gam[i, z, y], gamma0, m_p, sigma_p, m_r, sigma_r)
+                mu[i, z, y] = v
+                c = v * fac[z, y]
+                if strips:
+                    _budget(rowbud[i], sref[i], hci, z, y + 1, c)
+                hci[z, y + 1] = c
             cross_sites_changed(hci, mci, bci, stale, rz, ry, nref, hrow)
             # --- keep the path for the next upper bound
             for j in range(npath):
