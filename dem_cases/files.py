@@ -1,0 +1,82 @@
+"""File helpers shared by the whole suite: atomic writes, canonical digests, JSON cleaning.
+
+``dem_cases`` is the lowest layer that writes files (``analysis`` imports it, never the reverse),
+so the one copy of each helper lives here and ``analysis`` imports it from ``dem_cases.files``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["atomic_write_bytes", "atomic_write_text", "canonical_digest", "json_clean",
+           "write_json"]
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically: a temporary file in the same folder, fsync'd, renamed.
+
+    A reader sees either the old file or the whole new one, never a partial write; an error
+    (disk full, interrupt) leaves the old file in place and removes the temporary one.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """:func:`atomic_write_bytes` of ``text`` encoded as UTF-8."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def canonical_digest(obj: Any, length: int = 12) -> str:
+    """The first ``length`` hex digits of the SHA-256 of ``obj`` as canonical JSON.
+
+    Canonical: keys sorted, no whitespace, objects JSON does not know written with ``repr``.
+    Equal parameter sets give equal digests on every machine; this is the run directories' key.
+    """
+    blob = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=repr)
+    return hashlib.sha256(blob.encode()).hexdigest()[:length]
+
+
+def json_clean(value: Any) -> Any:
+    """``value`` made strict-JSON ready: NaN/inf → ``None``, numpy scalars and arrays → Python.
+
+    Dicts, lists and tuples are cleaned recursively (tuples become lists); paths become strings.
+    """
+    if isinstance(value, dict):
+        return {str(k): json_clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_clean(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_clean(value.tolist())
+    if isinstance(value, np.generic):
+        return json_clean(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return value
+
+
+def write_json(path: str | os.PathLike, obj: Any, *, indent: int = 2) -> None:
+    """Write ``json_clean(obj)`` atomically as UTF-8 JSON (non-ASCII kept), ending in a newline."""
+    text = json.dumps(json_clean(obj), indent=indent, ensure_ascii=False, allow_nan=False)
+    atomic_write_text(path, text + "\n")
