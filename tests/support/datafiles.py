@@ -6,7 +6,7 @@ All files are real LIGGGHTS 3.8.0 output made by the inputs in ``tests/data/inpu
 
 from pathlib import Path
 
-DATA_DIR = Path(__file__).resolve().parent / "data"
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 
 #: (1) 244 spheres (r = 0.9 / 1.1 mm), box 12 x 12 x 24 mm, boundary ``pp pp fm``, bottom
 #: plane sheared along x; 9 frames (timesteps 20000..28000 every 1000), unsorted ids, columns

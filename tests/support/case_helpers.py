@@ -6,7 +6,7 @@ import copy
 import tomllib
 from pathlib import Path
 
-GOLDEN = Path(__file__).parent / "dem_cases" / "golden"
+GOLDEN = Path(__file__).resolve().parent.parent / "dem_cases" / "golden"
 BASE = tomllib.loads((GOLDEN / "unit_straight.toml").read_text())
 CYL = tomllib.loads((GOLDEN / "unit_cylinder.toml").read_text())
 
