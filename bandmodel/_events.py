@@ -102,6 +102,8 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
         cross_init(hc[i], mc[i], bc[i])
 
 
+# length: the event loop of a numba kernel; helper calls per event cost speed (numba
+# reference counting), measured when the solver was written.
 @njit(**NJIT_PARALLEL)
 def run_chunk(
     mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,

@@ -311,6 +311,8 @@ SWEEPS = 3
 QBUCKETS = 256
 
 
+# length: a numba kernel; the bucket queue's relaxation steps are written out inline, like
+# the sweeps of sweep_solve below (per-step helper calls cost speed there).
 @njit(**NJIT)
 def _queue_finish(hc, hrow, lim, g, rows, qnext, inq):
     """Finish :func:`sweep_solve` by label correcting with an approximate-priority bucket queue.
@@ -423,6 +425,8 @@ def _queue_finish(hc, hrow, lim, g, rows, qnext, inq):
                         qnext[hb + k] = v
 
 
+# length: a numba kernel; the up/down sweeps are written out by hand because a per-row
+# helper cost speed (numba reference counting, measured when the solver was written).
 @njit(**NJIT)
 def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEPS):
     """Exact minimal path by pruned label-correcting row sweeps.

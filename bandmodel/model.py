@@ -218,6 +218,52 @@ def _check_seed(seed) -> int:
     return int(seed)
 
 
+def _outputs(p: BandParams):
+    """The result arrays of :func:`run`: surface and bulk histograms, bulk event numbers, path
+    costs and the final μ_eff / γ_loc fields (``None`` for what ``p`` does not ask for)."""
+    H, W, R, T = p.H, p.W, p.R, p.T
+    bulk_events = np.asarray(p.bulk_events, dtype=np.int64)
+    return (
+        np.zeros((T, W), dtype=np.int64) if p.surface_hist else None,
+        np.zeros((len(bulk_events), H, W), dtype=np.int64) if p.bulk_every else None,
+        bulk_events,
+        np.empty((R, T)),
+        np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None,
+        np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None,
+    )
+
+
+def _batch_state(B: int, H: int, W: int, n_strips: int) -> dict[str, np.ndarray]:
+    """The per-realization state arrays of one batch of ``B`` realizations (see run_chunk)."""
+    slast = np.empty((B, 2), dtype=np.int64)
+    slast[:, 0] = -1
+    slast[:, 1] = _events.STRIP_MIN_EVENTS
+    return {
+        "mu": np.empty((B, H, W)), "hc": np.empty((B, H, W + 2)), "gam": np.empty((B, H, W)),
+        "mc": np.zeros((B, H - 1, W + 2)), "bc": np.zeros((B, H - 1)),
+        "prev_n": np.zeros(B, dtype=np.int64),
+        "prev_z": np.empty((B, H * W), dtype=np.int64),
+        "prev_y": np.empty((B, H * W), dtype=np.int64),
+        "tval": np.zeros((B, n_strips, H)), "rowbud": np.zeros((B, H)),
+        "sref": np.zeros((B, H, W + 2) if n_strips else (B, 1, 1)),
+        "slast": slast, "sex0": np.zeros(B),
+    }
+
+
+def _add_histograms(surface, bulk, top_col, bulk_col, n0: int, n1: int, bulk_every: int):
+    """Add one chunk's top-row columns (events n0..n1) and bulk boundary columns in place."""
+    W = surface.shape[1] if surface is not None else None
+    if surface is not None:
+        idx = (np.arange(n1 - n0)[None, :] * W + top_col).ravel()
+        surface[n0:n1] += np.bincount(idx, minlength=(n1 - n0) * W).reshape(-1, W)
+    nb = bulk_col.shape[1]
+    if nb:
+        _, H, Wb = bulk.shape
+        kb0 = n0 // bulk_every
+        idx = (np.arange(nb * H).reshape(1, nb, H) * Wb + bulk_col).ravel()
+        bulk[kb0 : kb0 + nb] += np.bincount(idx, minlength=nb * H * Wb).reshape(nb, H, Wb)
+
+
 def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandResult:
     """Run the ensemble of the fluctuating band model.
 
@@ -253,43 +299,25 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
     p = params
     H, W, R, T = p.H, p.W, p.R, p.T
     fac = 0.5 * cost_factor(p)
-    surface = np.zeros((T, W), dtype=np.int64) if p.surface_hist else None
-    bulk_events = np.asarray(p.bulk_events, dtype=np.int64)
-    bulk = np.zeros((len(bulk_events), H, W), dtype=np.int64) if p.bulk_every else None
-    path_cost = np.empty((R, T))
+    surface, bulk, bulk_events, path_cost, mu_final, gam_final = _outputs(p)
     snap_mask = np.zeros(T + 1, dtype=np.bool_)
     snap_index = np.zeros(T + 1, dtype=np.int64)
     for k, e in enumerate(p.snapshot_events):
         snap_mask[e] = True
         snap_index[e] = k
     snaps = np.zeros((len(p.snapshot_events), H, W))
-    mu_final = np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None
-    gam_final = np.empty((R, H, W), dtype=np.float32) if p.zone_stats else None
     solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
     done_events = 0
     batch = max(1, min(BATCH, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * H * (W + 2))))
+    kk = _events.strip_heights(H, solver)
     for r0 in range(0, R, batch):
         B = min(batch, R - r0)
-        mu = np.empty((B, H, W))
-        hc = np.empty((B, H, W + 2))
-        gam = np.empty((B, H, W))
-        mc = np.zeros((B, H - 1, W + 2))
-        bc = np.zeros((B, H - 1))
+        st = _batch_state(B, H, W, len(kk))
+        mu, hc, gam, mc, bc = st["mu"], st["hc"], st["gam"], st["mc"], st["bc"]
         rng = seed_states(seed, r0, B)
         _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p, mc, bc)
         if r0 == 0 and snap_mask[0]:
             snaps[snap_index[0]] = mu[0]
-        prev_n = np.zeros(B, dtype=np.int64)
-        prev_z = np.empty((B, H * W), dtype=np.int64)
-        prev_y = np.empty((B, H * W), dtype=np.int64)
-        kk = _events.strip_heights(H, solver)
-        tval = np.zeros((B, len(kk), H))
-        rowbud = np.zeros((B, H))
-        sref = np.zeros((B, H, W + 2) if len(kk) else (B, 1, 1))
-        slast = np.empty((B, 2), dtype=np.int64)
-        slast[:, 0] = -1
-        slast[:, 1] = _events.STRIP_MIN_EVENTS
-        sex0 = np.zeros(B)
         step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
         for n0 in range(0, T, step):
             n1 = min(T, n0 + step)
@@ -300,21 +328,15 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(
-                mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-                kk, tval, rowbud, sref, slast, sex0,
+                mu, hc, gam, rng, st["prev_n"], st["prev_z"], st["prev_y"], fac, mc, bc,
+                kk, st["tval"], st["rowbud"], st["sref"], st["slast"], st["sex0"],
                 n0, n1, r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
                 p.bulk_every, snap_mask, snap_index, snaps,
                 top_col, bulk_col, path_cost[r0 : r0 + B, n0:n1],
             )  # fmt: skip
-            if surface is not None:
-                idx = (np.arange(n1 - n0)[None, :] * W + top_col).ravel()
-                surface[n0:n1] += np.bincount(idx, minlength=(n1 - n0) * W).reshape(-1, W)
-            if nb:
-                kb0 = n0 // p.bulk_every
-                idx = (np.arange(nb * H).reshape(1, nb, H) * W + bulk_col).ravel()
-                bulk[kb0 : kb0 + nb] += np.bincount(idx, minlength=nb * H * W).reshape(nb, H, W)
+            _add_histograms(surface, bulk, top_col, bulk_col, n0, n1, p.bulk_every)
             done_events += B * (n1 - n0)
             if progress is not None:
                 progress(done_events)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from bandmodel._config import NJIT
+from bandmodel import NJIT
 
 __all__ = ["OK", "FALLBACK", "parse_block"]
 
@@ -34,6 +34,8 @@ _POW10 = np.array([float(10**k) for k in range(23)], dtype=np.float64)
 _MAX_DIGITS = 15
 
 
+# length: a numba tokenizer kernel: one pass over the bytes with the number-parsing state
+# machine written inline, as the hot loop of the dump reader.
 @njit(**NJIT)
 def parse_block(buf, nrows, ncols, colmap, out, pow10):
     """Parse ``nrows`` rows of ``ncols`` whitespace-separated numbers.
