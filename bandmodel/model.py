@@ -233,6 +233,16 @@ def _outputs(p: BandParams):
     )
 
 
+def _snapshot_slots(p: BandParams):
+    """(mask over events 0..T, slot index per event, zeroed snapshot array) for μ snapshots."""
+    snap_mask = np.zeros(p.T + 1, dtype=np.bool_)
+    snap_index = np.zeros(p.T + 1, dtype=np.int64)
+    for k, e in enumerate(p.snapshot_events):
+        snap_mask[e] = True
+        snap_index[e] = k
+    return snap_mask, snap_index, np.zeros((len(p.snapshot_events), p.H, p.W))
+
+
 def _batch_state(B: int, H: int, W: int, n_strips: int) -> dict[str, np.ndarray]:
     """The per-realization state arrays of one batch of ``B`` realizations (see run_chunk)."""
     slast = np.empty((B, 2), dtype=np.int64)
@@ -300,12 +310,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
     H, W, R, T = p.H, p.W, p.R, p.T
     fac = 0.5 * cost_factor(p)
     surface, bulk, bulk_events, path_cost, mu_final, gam_final = _outputs(p)
-    snap_mask = np.zeros(T + 1, dtype=np.bool_)
-    snap_index = np.zeros(T + 1, dtype=np.int64)
-    for k, e in enumerate(p.snapshot_events):
-        snap_mask[e] = True
-        snap_index[e] = k
-    snaps = np.zeros((len(p.snapshot_events), H, W))
+    snap_mask, snap_index, snaps = _snapshot_slots(p)
     solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
     done_events = 0
     batch = max(1, min(BATCH, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * H * (W + 2))))
@@ -321,10 +326,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
         step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
         for n0 in range(0, T, step):
             n1 = min(T, n0 + step)
-            if p.bulk_every:
-                nb = n1 // p.bulk_every - n0 // p.bulk_every
-            else:
-                nb = 0
+            nb = n1 // p.bulk_every - n0 // p.bulk_every if p.bulk_every else 0
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(

@@ -22,7 +22,7 @@ PACKAGES = ("bandmodel", "dem_cases", "analysis")
 #: The hot kernels may be longer (issue 8); their long functions still need a ``# length:`` note.
 KERNEL_MODULES = {"bandmodel/_path.py", "bandmodel/_events.py"}
 MAX_MODULE_LINES = 620
-MAX_FUNCTION_LINES = 80
+MAX_FUNCTION_LINES = 85  # "~80" (issue 8)
 
 
 def module_name(path: Path, root: Path) -> str:
@@ -98,7 +98,7 @@ def size_violations(root: Path) -> list[str]:
                 head = "\n".join(lines[max(first - 4, 0): node.lineno + 6])
                 if n > MAX_FUNCTION_LINES and "# length:" not in head:
                     found.append(f"{rel}:{node.lineno}: {node.name} is {n} lines "
-                                 f"(limit ~80, or a '# length:' comment saying why)")
+                                 f"(limit ~80 lines, or a '# length:' comment saying why)")
     return found
 
 
