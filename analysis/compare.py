@@ -1,7 +1,6 @@
 """DEM (or experiment) w(γ) against the calibrated band model: tables and the overlay plot.
 
-:func:`analyze_run` gives a dem_cases run directory its ``analysis/`` outputs (the same as
-``splitbottom analyze RUN_DIR``), :func:`comparison_table` puts the measured and the
+:func:`comparison_table` puts the measured and the
 calibrated model ``w/w_s`` side by side on the measured strains, and :func:`plot_calibration`
 / :func:`plot_comparison` draw them.
 """
@@ -19,43 +18,8 @@ import pandas as pd  # noqa: E402
 
 from analysis.figures import save_pyplot  # noqa: E402
 
-__all__ = ["analyze_run", "comparison_table", "plot_calibration", "plot_comparison",
+__all__ = ["comparison_table", "plot_calibration", "plot_comparison",
            "rms_residual", "write_calibration", "write_comparison"]
-
-
-def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
-    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots) unless it exists.
-
-    Parameters
-    ----------
-    run_dir : path-like
-        A dem_cases run directory (``run.json``) whose run completed.
-    progress : callable, optional
-        Wraps the frame iterator (e.g. a tqdm factory ``frames -> iterable``).
-    force : bool
-        Recompute even when ``analysis/widths.csv`` exists.
-
-    Returns
-    -------
-    pathlib.Path
-        The analysis directory.
-    """
-    from analysis.cli.analyze import _find_inputs
-    from analysis.io import read
-    from analysis.observables.series import CellParams, ShearSeries
-    from analysis.report import write_report
-
-    run_dir = Path(run_dir)
-    if not (run_dir / "run.json").exists():
-        raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
-    out = run_dir / "analysis"
-    if (out / "widths.csv").exists() and not force:
-        return out
-    dumps, meta, _ = _find_inputs(str(run_dir))
-    params = CellParams.from_mapping(meta)
-    series = ShearSeries(params).compute(read(dumps), progress=progress)
-    write_report(series, out)
-    return out
 
 
 def comparison_table(result) -> pd.DataFrame:

@@ -140,7 +140,7 @@ def test_a_forbidden_import_is_found(tmp_path, name, source):
 @pytest.mark.parametrize("name, source", [
     ("analysis/cli/commands/dem.py", "from analysis.cli._progress import Bars\n"),
     ("analysis/band/observables.py", "from ._stats import jackknife\nfrom .. import fit\n"),
-    ("analysis/fit.py", "from bandmodel import BandParams\nfrom dem_cases.files import write_json\n"),
+    ("analysis/fit.py", "from bandmodel import NJIT\nfrom dem_cases.files import write_json\n"),
     ("dem_cases/runner.py", "from dem_cases.liggghts._x import y\n"),
 ])
 def test_allowed_imports_pass(tmp_path, name, source):

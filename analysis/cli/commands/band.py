@@ -14,6 +14,7 @@ def _run(args) -> int:
     from analysis.band import run as band_run
     from analysis.band_config import load_config
     from analysis.band_output import write_run
+    from analysis.cli._progress import Counter
 
     cfg = load_config(args.config)  # all validation before any work
     if args.seed is not None:
@@ -23,8 +24,9 @@ def _run(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    brun = band_run(cfg.params, seed=cfg.seed, progress=True,
-                    stationary_fraction=cfg.analysis.stationary_fraction)
+    with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
+        brun = band_run(cfg.params, seed=cfg.seed, progress=bar,
+                        stationary_fraction=cfg.analysis.stationary_fraction)
     elapsed = time.perf_counter() - t0
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", NotStationaryWarning)
@@ -43,11 +45,13 @@ def _run(args) -> int:
 
 def _reproduce(args) -> int:
     from analysis.band_reproduce import reproduce
+    from analysis.cli._progress import Counter
 
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    report = reproduce(out, quick=args.quick, seed=args.seed, progress=True,
-                       only=args.only, refresh=args.refresh)
+    with Counter("band reproduce", "ev", unit_scale=True) as bar:
+        report = reproduce(out, quick=args.quick, seed=args.seed, progress=bar,
+                           only=args.only, refresh=args.refresh)
     print(report.text())
     return 0
 

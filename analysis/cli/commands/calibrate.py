@@ -9,7 +9,6 @@ evaluations are cached in DIR/cache, so a rerun (or a resumed, interrupted one) 
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
@@ -47,66 +46,37 @@ def add_fit_args(p) -> None:
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
 
-def config_from_args(args, meta=None, height=None):
-    from analysis.calibrate import CalibrationConfig
+def fit_options(args):
+    """The :class:`~analysis.pipeline.FitOptions` of the parsed calibration options."""
+    from analysis.pipeline import FitOptions
 
-    meta = meta or {}
-    kw = {"fit_gamma0": args.fit == "gamma0", "gamma0": args.gamma0, "refresh": args.refresh,
-          "seed": args.seed}
-    geometry = args.geometry or meta.get("geometry", "straight")
-    kw["geometry"] = geometry
-    if geometry == "cylinder":
-        rs = args.split_radius_d if args.split_radius_d is not None else meta.get(
-            "split_radius_d")
-        if rs is None:
-            raise ValueError("cylinder: the split radius is unknown: pass --split-radius-d R_s "
-                             "(in grain diameters)")
-        if height is None or not height > 0:
-            raise ValueError("cylinder: the filling height is needed for R̃ = H̃·R_s/H: pass "
-                             "--height-d")
-        kw["split_radius_over_height"] = float(rs) / float(height)
-    if args.seed_boot is not None:
-        kw["n_seed_boot"] = args.seed_boot
-    if args.R is not None:
-        kw["R"] = args.R
-    return CalibrationConfig.quick(**kw) if args.quick else CalibrationConfig(**kw)
+    return FitOptions(
+        height_d=args.height_d, w_stationary=args.w_stationary, H_tilde=args.H_tilde,
+        fit=args.fit, gamma0=args.gamma0, refresh=args.refresh, geometry=args.geometry,
+        split_radius_d=args.split_radius_d, R=args.R, seed=args.seed, seed_boot=args.seed_boot,
+        unweighted=args.unweighted, quick=args.quick)
 
 
 def load_target(target: str, no_progress: bool = False):
     """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed)."""
-    from analysis.calibrate import load_curve
-    from analysis.compare import analyze_run
+    from analysis.cli._progress import Counter
+    from analysis.pipeline import load_target as load
+    from analysis.pipeline import needs_analysis
 
-    p = Path(target)
-    if p.is_dir() and (p / "run.json").exists() and not (p / "analysis" / "widths.csv").exists():
-        from tqdm import tqdm
-
-        print(f"{p}: no analysis/ yet: analyzing the dumps (as `splitbottom analyze {p}`)")
-        analyze_run(p, progress=lambda fr: tqdm(fr, desc="frames", unit="frame",
-                                                disable=no_progress, file=sys.stderr))
-    return load_curve(p)
+    if needs_analysis(target):
+        print(f"{target}: no analysis/ yet: analyzing the dumps (as `splitbottom analyze "
+              f"{target}`)")
+    return load(target, progress=Counter("frames", "frame", enabled=not no_progress).wrap)
 
 
 def fit_target(curve, meta, args, out: Path):
-    """Run :func:`analysis.calibrate.calibrate` with a progress bar; returns the result."""
-    from tqdm import tqdm
+    """Calibrate with a progress bar over the model evaluations; returns the result."""
+    from analysis.cli._progress import Counter
+    from analysis.pipeline import fit_curve
 
-    from analysis.calibrate import calibrate
-
-    height = args.height_d if args.height_d is not None else meta.get("height_d")
-    if height is None and args.H_tilde is None:
-        raise ValueError(f"{meta['source']}: the filling height is unknown: pass --height-d H "
-                         f"(in grain diameters) or --H-tilde")
-    ws = args.w_stationary if args.w_stationary is not None else meta.get("w_stationary_d")
-    cfg = config_from_args(args, meta, height)
-    if args.unweighted:
-        curve = curve.drop(columns="w_err")
-    with tqdm(desc="band-model evaluations", unit="eval", disable=args.no_progress,
-              file=sys.stderr) as bar:
-        res = calibrate(curve, height, w_stationary_d=ws, H_tilde=args.H_tilde, config=cfg,
-                        cache_dir=out / "cache",
-                        progress=lambda n: bar.update(n - bar.n))
-    return res
+    options = fit_options(args)
+    with Counter("band-model evaluations", "eval", enabled=not args.no_progress) as bar:
+        return fit_curve(curve, meta, options, out, progress=bar)
 
 
 def _calibrate(args) -> int:

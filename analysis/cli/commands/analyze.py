@@ -8,60 +8,17 @@ input script work with options alone.
 
 from __future__ import annotations
 
-import glob
-import json
 from pathlib import Path
 
 #: keys of --local-names (arguments of analysis.observables.axes_from_local_frame)
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 
-#: Dump names tried in a run directory when run.json has no "dumps" key.
-DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
-
-
-def _find_inputs(target: str):
-    """(dump path or pattern, run.json mapping, default output dir) for the target."""
-    from analysis.observables.series import flatten_run_json
-
-    path = Path(target)
-    if path.is_dir():
-        run_json = path / "run.json"
-        meta = json.loads(run_json.read_text()) if run_json.exists() else {}
-        pattern = flatten_run_json(meta).get("dumps")
-        if pattern is not None:
-            dumps = str(path / pattern)
-            if not glob.glob(dumps):
-                raise FileNotFoundError(f"run.json 'dumps' = {pattern!r} matches no file "
-                                        f"in {path}")
-        else:
-            dumps = None
-            for pattern in DEFAULT_DUMP_PATTERNS:
-                hits = sorted(p for p in glob.glob(str(path / pattern))
-                              if Path(p).is_file() and "local" not in Path(p).name)
-                if len(hits) == 1:
-                    dumps = hits[0]
-                    break
-                if len(hits) > 1:
-                    dumps = str(path / pattern)
-                    break
-            if dumps is None:
-                raise FileNotFoundError(f"no dump file in {path} (tried "
-                                        f"{', '.join(DEFAULT_DUMP_PATTERNS)}); give run.json "
-                                        f"'dumps' or the dump path")
-        return dumps, meta, path / "analysis"
-    first = sorted(glob.glob(target))
-    if not first:
-        raise FileNotFoundError(f"{target}: no such file or pattern")
-    run_json = Path(first[0]).parent / "run.json"
-    meta = json.loads(run_json.read_text()) if run_json.exists() else {}
-    return target, meta, Path(first[0]).parent / "analysis"
-
 
 def _analyze(args) -> int:
-    from tqdm import tqdm
-
+    from analysis.cli._progress import Counter
     from analysis.io import read
     from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
+    from analysis.pipeline import find_inputs
     from analysis.report import write_report
 
     if args.help_keys:
@@ -70,7 +27,7 @@ def _analyze(args) -> int:
         return 0
     if args.target is None:
         raise ValueError("give a dump file, a dump pattern or a run directory")
-    dumps, meta, default_out = _find_inputs(args.target)
+    dumps, meta, default_out = find_inputs(args.target)
     params = CellParams.from_mapping(
         meta,
         geometry=args.geometry, d=args.d, timestep=args.timestep,
@@ -95,8 +52,10 @@ def _analyze(args) -> int:
     out = Path(args.out) if args.out else default_out
     n = len(traj[:: params.every]) if params.every > 1 else len(traj)
 
+    bar = Counter("frames", "frame", enabled=not args.no_progress)
+
     def progress(frames):
-        return tqdm(frames, total=n, desc="frames", unit="frame", disable=args.no_progress)
+        return bar.wrap(frames, total=n)
 
     local = names = None
     if args.local:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from analysis.cli.calibrate import add_fit_args, fit_target, load_target
+from analysis.cli.commands.calibrate import add_fit_args, fit_target, load_target
 
 
 def _compare(args) -> int:

@@ -32,50 +32,8 @@ def _load_case(args):
     return Case.from_toml(path), None
 
 
-class _Bars:
-    """Progress callback drawing one tqdm bar per stage (ETA from tqdm's rate estimate)."""
-
-    def __init__(self, enabled: bool = True) -> None:
-        self.enabled = enabled
-        self.bar = None
-        self.stage = None
-
-    def __call__(self, p) -> None:
-        if not self.enabled:
-            return
-        from tqdm import tqdm
-
-        if p.stage != self.stage:
-            self.close()
-            self.stage = p.stage
-            total = None if p.last_step is None else max(p.last_step - p.first_step, 1)
-            desc = p.stage if p.stage != "settle" else "settle (bounded)"
-            self.bar = tqdm(total=total, desc=f"{desc:>16}", unit="step", unit_scale=True,
-                            dynamic_ncols=True, file=sys.stderr, initial=0)
-            self.first = p.first_step
-        if p.step is not None:
-            n = p.step - self.first
-            if self.bar.total is not None:
-                n = min(n, self.bar.total)
-            self.bar.update(max(n - self.bar.n, 0))
-        post = {}
-        if p.atoms is not None:
-            post["atoms"] = p.atoms
-        for key in ("kegrain", "vmax"):
-            if key in p.values:
-                post[key] = f"{p.values[key]:.3g}"
-        if post:
-            self.bar.set_postfix(post, refresh=False)
-        if p.done and self.bar.total is not None and p.stage != "settle":
-            self.bar.update(self.bar.total - self.bar.n)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-
-
 def _run(args) -> int:
+    from analysis.cli._progress import StageBars
     from dem_cases.errors import DEMRunError
     from dem_cases.rundir import default_run_dir
     from dem_cases.runner import run_case
@@ -89,7 +47,7 @@ def _run(args) -> int:
           f"{case.n_grains} grains, dt {case.timestep:.3g} s, inertial number "
           f"{case.inertial_number:.3g}")
     print(f"run directory {run_dir}")
-    bars = _Bars(enabled=not args.no_progress)
+    bars = StageBars(enabled=not args.no_progress)
     try:
         res = run_case(case, run_dir, np=args.np, progress=bars, wall_limit=args.wall_limit,
                        resume=not args.fresh, cache_dir=args.cache_dir,

@@ -1,12 +1,13 @@
-"""``splitbottom doctor``: what this machine offers the suite."""
+"""What this machine offers the runner: the LIGGGHTS binary and its version, MPI."""
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
 import tempfile
+
+__all__ = ["liggghts_info", "mpi_info"]
 
 
 def liggghts_info() -> dict[str, str | None]:
@@ -45,30 +46,3 @@ def mpi_info() -> dict[str, str | None]:
         return {"path": path, "version": first[0] if first else "?"}
     except (OSError, subprocess.TimeoutExpired) as exc:
         return {"path": path, "version": f"could not run: {exc}"}
-
-
-def _doctor(args) -> int:
-    import numba
-
-    lig = liggghts_info()
-    mpi = mpi_info()
-    threads = os.environ.get("NUMBA_NUM_THREADS", "unset")
-    rows = [
-        ("liggghts", lig["path"] or "MISSING (make bootstrap, or: apt-get install liggghts)"),
-        ("liggghts version", lig["version"] or "-"),
-        ("mpirun", mpi["path"] or "missing"),
-        ("mpi version", mpi["version"] or "-"),
-        ("numba", numba.__version__),
-        ("numba threads",
-         f"{numba.get_num_threads()} (NUMBA_NUM_THREADS={threads}, cores {os.cpu_count()})"),
-        ("numba threading layer", str(numba.config.THREADING_LAYER)),
-    ]
-    width = max(len(k) for k, _ in rows)
-    for k, v in rows:
-        print(f"{k:<{width}}  {v}")
-    return 0 if lig["path"] else 1
-
-
-def register(sub) -> None:
-    p = sub.add_parser("doctor", help="report LIGGGHTS, MPI and numba on this machine")
-    p.set_defaults(func=_doctor)

@@ -1,0 +1,1 @@
+"""One module per ``splitbottom`` command; each defines ``register(subparsers)``."""

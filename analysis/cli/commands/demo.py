@@ -1,0 +1,79 @@
+"""``splitbottom demo -o DIR``: the main job of ``make demo``.
+
+The whole pipeline on a small real DEM case: run the preset through the dem_cases runner
+(``DIR/dem/<preset>``, resumable: rerunning continues or reuses it), analyze its dumps
+(``DIR/dem/<preset>/analysis``), calibrate the band model against its surface w(γ) and write
+the comparison (``DIR/calibration``), plus the band-model reference run (``DIR/band``) and
+``DIR/summary.json``.  ``--band-only`` runs only the band-model part below.
+
+The band-model part: a run of the paper's reference case (P_p = G(1.5, 0.85), P_r = G(0.8, 0.2),
+straight cell) writing the w(γ) table and plot; well under two minutes on two cores.  It
+refreshes the path and its neighbours (``refresh = "path+neighbours"``), the mode in which the
+model shows the paper's transient (wide initial zone, a minimum near γ ≈ 2, stationary by
+γ ≈ 10); see the documentation's band-model page for the model default ``"path"``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from analysis.cli.commands.calibrate import add_fit_args, fit_options
+from analysis.pipeline import DEMO_PRESET
+
+
+def _band_bar(enabled: bool):
+    from analysis.cli._progress import Counter
+    from analysis.pipeline import DEMO_CONFIG
+
+    H = DEMO_CONFIG["model"]["H"]
+    return Counter(f"band H={H}", "ev", enabled=enabled, unit_scale=True)
+
+
+def _demo(args) -> int:
+    from analysis.cli._progress import Counter, StageBars
+    from analysis.pipeline import DemoProgress, band_reference, demo_run_dir, run_demo
+    from dem_cases.errors import DEMRunError
+
+    out = Path(args.output)
+    shown = not args.no_progress
+    if args.band_only:
+        with _band_bar(True) as bar:
+            band_reference(out, notify=print, progress=bar)
+        return 0
+    bars = [StageBars(enabled=shown), _band_bar(True),
+            Counter("band-model evaluations", "eval", enabled=shown)]
+
+    def notify(line: str) -> None:
+        for bar in bars:  # a line is printed between stages: close the finished stage's bar
+            bar.close()
+        print(line)
+
+    progress = DemoProgress(dem=bars[0], events=bars[1], evaluations=bars[2],
+                            frames=Counter("frames", "frame", enabled=shown).wrap)
+    try:
+        run_demo(out, preset=args.preset, np=args.np, options=fit_options(args),
+                 notify=notify, progress=progress)
+    except DEMRunError as exc:
+        run_dir = demo_run_dir(out, args.preset)
+        print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(f"resume with: splitbottom demo -o {out}  (or splitbottom dem run {run_dir})",
+              file=sys.stderr)
+        return 1
+    finally:
+        for bar in bars:
+            bar.close()
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("demo", help="the main job of `make demo`: DEM run, analysis, band-model "
+                                    "calibration and comparison", description=__doc__)
+    p.add_argument("-o", "--output", default="demo_out", help="output directory")
+    p.add_argument("--band-only", action="store_true",
+                   help="only the band-model reference run (DIR/band), ~15 s")
+    p.add_argument("--preset", default=DEMO_PRESET,
+                   help=f"DEM preset (default {DEMO_PRESET}; `splitbottom dem presets`)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks of the DEM run (default 1)")
+    add_fit_args(p)
+    p.set_defaults(func=_demo)

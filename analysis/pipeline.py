@@ -1,0 +1,318 @@
+"""Pipelines the command line runs: a run's inputs, its analysis, a calibration, the demo.
+
+Library functions with callbacks: they never print. The CLI passes ``notify`` (a callable
+receiving the lines to show, e.g. ``print``) and progress callbacks (see
+:mod:`analysis.cli._progress` for the protocols).
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+__all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DEFAULT_DUMP_PATTERNS", "FitOptions", "analyze_run",
+           "band_reference", "demo_run_dir", "find_inputs", "fit_curve", "load_target",
+           "needs_analysis", "run_demo"]
+
+#: Dump names tried in a run directory when run.json has no "dumps" key.
+DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
+
+#: The demo's band-model configuration (a small version of examples/band.toml).
+DEMO_CONFIG = {
+    "model": {"H": 20, "m_p": 1.5, "sigma_p": 0.85, "m_r": 0.8, "sigma_r": 0.2,
+              "refresh": "path+neighbours", "R": 128, "T": 800, "bulk_every": 5,
+              "zone_stats": True},
+    "run": {"seed": 0},
+    "analysis": {"events": "log", "n_events": 150},
+}
+
+#: DEM preset of the demo: 1750 spheres, straight cell 8 × 24 d, H = 8 d, 39 profile frame
+#: pairs up to γ ≈ 1.3, ~35 s CPU.  small_rape_seeds_straight (20 pairs) leaves σ_r/m_r at the
+#: bound of its range; the tiny_* presets give only 8 pairs up to γ ≈ 0.5.
+DEMO_PRESET = "small_glass_beads_straight"
+
+Notify = Callable[[str], None]
+
+
+def _quiet(_line: str) -> None:
+    """The default ``notify``: show nothing."""
+
+
+# ---- a run's inputs and its analysis ---------------------------------------------------------
+def _dumps_in_dir(path: Path, meta: dict) -> str:
+    from analysis.observables.series import flatten_run_json
+
+    pattern = flatten_run_json(meta).get("dumps")
+    if pattern is not None:
+        dumps = str(path / pattern)
+        if not glob.glob(dumps):
+            raise FileNotFoundError(f"run.json 'dumps' = {pattern!r} matches no file in {path}")
+        return dumps
+    for pattern in DEFAULT_DUMP_PATTERNS:
+        hits = sorted(p for p in glob.glob(str(path / pattern))
+                      if Path(p).is_file() and "local" not in Path(p).name)
+        if len(hits) == 1:
+            return hits[0]
+        if len(hits) > 1:
+            return str(path / pattern)
+    raise FileNotFoundError(f"no dump file in {path} (tried {', '.join(DEFAULT_DUMP_PATTERNS)}); "
+                            f"give run.json 'dumps' or the dump path")
+
+
+def find_inputs(target: str | Path) -> tuple[str, dict, Path]:
+    """The inputs of a dump, dump pattern or run directory.
+
+    Parameters
+    ----------
+    target : str or path-like
+        A dump file, a glob pattern of dump files, or a run directory.
+
+    Returns
+    -------
+    dumps : str
+        The dump path or pattern to read.
+    meta : dict
+        The ``run.json`` beside the dumps (empty when there is none).
+    default_out : pathlib.Path
+        Where the analysis goes by default (``<dir>/analysis``).
+    """
+    path = Path(target)
+    if path.is_dir():
+        run_json = path / "run.json"
+        meta = json.loads(run_json.read_text()) if run_json.exists() else {}
+        return _dumps_in_dir(path, meta), meta, path / "analysis"
+    first = sorted(glob.glob(str(target)))
+    if not first:
+        raise FileNotFoundError(f"{target}: no such file or pattern")
+    run_json = Path(first[0]).parent / "run.json"
+    meta = json.loads(run_json.read_text()) if run_json.exists() else {}
+    return str(target), meta, Path(first[0]).parent / "analysis"
+
+
+def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
+    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots) unless it exists.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory (``run.json``) whose run completed.
+    progress : callable, optional
+        Wraps the frame iterator (``frames -> iterable``, e.g. a progress bar).
+    force : bool
+        Recompute even when ``analysis/widths.csv`` exists.
+
+    Returns
+    -------
+    pathlib.Path
+        The analysis directory.
+    """
+    from analysis.io import read
+    from analysis.observables.series import CellParams, ShearSeries
+    from analysis.report import write_report
+
+    run_dir = Path(run_dir)
+    if not (run_dir / "run.json").exists():
+        raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
+    out = run_dir / "analysis"
+    if (out / "widths.csv").exists() and not force:
+        return out
+    dumps, meta, _ = find_inputs(run_dir)
+    params = CellParams.from_mapping(meta)
+    series = ShearSeries(params).compute(read(dumps), progress=progress)
+    write_report(series, out)
+    return out
+
+
+def needs_analysis(target: str | Path) -> bool:
+    """True for a run directory that :func:`load_target` analyses first (no ``analysis/``)."""
+    p = Path(target)
+    return p.is_dir() and (p / "run.json").exists() and not (p / "analysis" / "widths.csv").exists()
+
+
+def load_target(target: str | Path, progress=None):
+    """(curve, meta) of a CSV, an analyze directory or a run directory (analysed if needed).
+
+    ``progress`` wraps the frame iterator when the run is analysed first.
+    """
+    from analysis.calibrate import load_curve
+
+    if needs_analysis(target):
+        analyze_run(target, progress=progress)
+    return load_curve(Path(target))
+
+
+# ---- calibration -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FitOptions:
+    """The calibration choices of ``calibrate``, ``compare`` and ``demo`` (their options).
+
+    ``None`` means: take it from the curve's metadata (``run.json``, analyze's summary) or the
+    configuration's default. Lengths in grain diameters.
+    """
+
+    height_d: float | None = None
+    w_stationary: float | None = None
+    H_tilde: int | None = None
+    fit: str = "ratio"
+    gamma0: float = 0.0
+    refresh: str = "path+neighbours"
+    geometry: str | None = None
+    split_radius_d: float | None = None
+    R: int | None = None
+    seed: int = 0
+    seed_boot: int | None = None
+    unweighted: bool = False
+    quick: bool = False
+
+    def config(self, meta: dict | None = None, height: float | None = None):
+        """The validated :class:`~analysis.calibrate.CalibrationConfig` for a curve's metadata."""
+        from analysis.calibrate import CalibrationConfig
+
+        meta = meta or {}
+        kw = {"fit_gamma0": self.fit == "gamma0", "gamma0": self.gamma0,
+              "refresh": self.refresh, "seed": self.seed}
+        geometry = self.geometry or meta.get("geometry", "straight")
+        kw["geometry"] = geometry
+        if geometry == "cylinder":
+            rs = self.split_radius_d if self.split_radius_d is not None else meta.get(
+                "split_radius_d")
+            if rs is None:
+                raise ValueError("cylinder: the split radius is unknown: pass --split-radius-d "
+                                 "R_s (in grain diameters)")
+            if height is None or not height > 0:
+                raise ValueError("cylinder: the filling height is needed for R̃ = H̃·R_s/H: "
+                                 "pass --height-d")
+            kw["split_radius_over_height"] = float(rs) / float(height)
+        if self.seed_boot is not None:
+            kw["n_seed_boot"] = self.seed_boot
+        if self.R is not None:
+            kw["R"] = self.R
+        return CalibrationConfig.quick(**kw) if self.quick else CalibrationConfig(**kw)
+
+
+def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
+    """Calibrate the band model against a measured w(γ) (model evaluations cached in out/cache).
+
+    ``progress(n)`` is called with the number of model evaluations done so far.
+    """
+    from analysis.calibrate import calibrate
+
+    height = options.height_d if options.height_d is not None else meta.get("height_d")
+    if height is None and options.H_tilde is None:
+        raise ValueError(f"{meta['source']}: the filling height is unknown: pass --height-d H "
+                         f"(in grain diameters) or --H-tilde")
+    ws = options.w_stationary if options.w_stationary is not None else meta.get(
+        "w_stationary_d")
+    cfg = options.config(meta, height)
+    if options.unweighted:
+        curve = curve.drop(columns="w_err")
+    return calibrate(curve, height, w_stationary_d=ws, H_tilde=options.H_tilde, config=cfg,
+                     cache_dir=Path(out) / "cache", progress=progress)
+
+
+# ---- the demo ----------------------------------------------------------------------------
+def band_reference(out: Path, notify: Notify = _quiet, progress=None) -> dict:
+    """The demo's band-model reference run of the paper's case into ``out/band``."""
+    from analysis.band import run as band_run
+    from analysis.band_config import parse_config
+    from analysis.band_output import write_run
+
+    cfg = parse_config(DEMO_CONFIG, source="demo")
+    t0 = time.perf_counter()
+    brun = band_run(cfg.params, seed=cfg.seed, progress=progress)
+    elapsed = time.perf_counter() - t0
+    files = write_run(brun, cfg, Path(out) / "band", elapsed_s=elapsed)
+    st = brun.stationary
+    wg = brun.wgamma(n_log=8)
+    notify(f"band model demo: H~={brun.H}, R={brun.R}, T={brun.T} in {elapsed:.1f} s")
+    notify(f"stationary zone width w_s = {st.w:.3f} ± {st.w_err:.3f} lattice units"
+           + ("" if st.ok else "  [not stationary: " + st.reason + "]"))
+    notify(wg[["event", "gamma", "w_lattice", "w_err_lattice", "w_over_w_stationary"]]
+           .to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    for role, path in files.items():
+        notify(f"  {role:12s} {path}")
+    return {"H": brun.H, "R": brun.R, "T": brun.T, "w_s_lattice": st.w,
+            "w_s_err_lattice": st.w_err, "stationary_ok": st.ok, "wall_s": elapsed,
+            "files": {k: str(v) for k, v in files.items()}}
+
+
+def demo_run_dir(out: Path, preset: str = DEMO_PRESET) -> Path:
+    """The demo's DEM run directory under ``out``."""
+    return Path(out) / "dem" / preset
+
+
+@dataclass
+class DemoProgress:
+    """The demo's progress callbacks (each optional): DEM stages, frames, events, evaluations."""
+
+    dem: Callable | None = None
+    frames: Callable | None = None
+    events: Callable | None = None
+    evaluations: Callable | None = None
+
+
+def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
+             options: FitOptions | None = None, notify: Notify = _quiet,
+             progress: DemoProgress | None = None) -> dict:
+    """The main job of ``make demo``: DEM run, analysis, band reference, calibration.
+
+    Returns the summary written to ``out/summary.json``. A failed DEM run raises
+    :class:`dem_cases.errors.DEMRunError` (the run directory resumes on the next call).
+    """
+    from analysis.compare import rms_residual, write_calibration, write_comparison
+    from dem_cases.case import Case
+    from dem_cases.files import write_json
+    from dem_cases.runner import run_case
+
+    t_start = time.perf_counter()
+    out, options, progress = Path(out), options or FitOptions(), progress or DemoProgress()
+    case = Case.from_preset(preset)
+    replace(options, geometry="straight").config()  # bad options fail now, not after the DEM
+    run_dir = demo_run_dir(out, preset)
+    notify(f"[1/4] DEM: preset {preset}: {case.n_grains} grains, dt {case.timestep:.3g} s "
+           f"-> {run_dir}")
+    res = run_case(case, run_dir, np=np, progress=progress.dem, cache_dir=out / "dem" / ".cache")
+    t_dem = time.perf_counter() - t_start
+    notify(f"      {res.status} in {res.wall_s:.1f} s (this call)")
+    notify("[2/4] analysis of the dumps (as `splitbottom analyze RUN_DIR`)")
+    an = analyze_run(run_dir, progress=progress.frames)
+    curve, meta = load_target(run_dir)
+    notify(f"      {an}: {len(curve)} w(γ) points, γ up to {curve['gamma'].max():.3g}, "
+           f"w_s = {meta.get('w_stationary_d', float('nan')):.3f} d, "
+           f"H = {meta.get('height_d', float('nan')):.2f} d")
+    notify("[3/4] band model: reference run of the paper's case")
+    band = band_reference(out, notify, progress=progress.events)
+    notify("[4/4] calibration of the band model against the DEM w(γ)")
+    cal_dir = out / "calibration"
+    t0 = time.perf_counter()
+    cal = fit_curve(curve, meta, options, cal_dir, progress=progress.evaluations)
+    files = write_calibration(cal, cal_dir, label=f"DEM {preset}")
+    files.update(write_comparison(cal, cal_dir, label=f"DEM {preset}"))
+    t_cal = time.perf_counter() - t0
+    rms, n_used = rms_residual(cal)
+    wall = time.perf_counter() - t_start
+    summary = {
+        "preset": preset, "run_dir": str(run_dir), "analysis_dir": str(an),
+        "dem_wall_s": t_dem, "calibration_wall_s": t_cal, "total_wall_s": wall,
+        "n_points": len(curve), "gamma_max": float(curve["gamma"].max()),
+        "rms_w_over_ws": rms, "calibration": cal.to_dict(), "band_reference": band,
+        "files": {k: str(v) for k, v in files.items()},
+    }
+    write_json(out / "summary.json", summary)
+    notify("\n=== demo summary ===")
+    notify(f"DEM {preset}: {case.n_grains} grains, {len(curve)} frame pairs, "
+           f"γ up to {curve['gamma'].max():.2f}, w_s = {cal.w_stationary_d:.2f} d, "
+           f"first w = {curve['w'].iloc[0]:.2f} d")
+    notify("band model calibrated against it:")
+    for line in cal.summary_lines():
+        notify("  " + line)
+    notify(f"RMS(DEM − model) of w/w_s = {rms:.3f} over the {n_used} fitted points")
+    notify(f"plots: {files['plot']}, {files['comparison_plot']}, {an / 'w_vs_gamma.png'}, "
+           f"{band['files'].get('plot', out / 'band' / 'band.png')}")
+    notify(f"tables: {files['comparison']}, {files['table']}; summary: {out / 'summary.json'}")
+    notify(f"total wall time {wall:.1f} s (DEM {t_dem:.1f} s, calibration {t_cal:.1f} s)")
+    return summary
