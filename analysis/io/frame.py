@@ -173,9 +173,6 @@ class Frame:
         """Box edge lengths, shape (3,)."""
         return self.box[:, 1] - self.box[:, 0]
 
-    def has_positions(self) -> bool:
-        return any(all(c in self._data for c in t) for t in WRAPPED_POSITIONS + UNWRAPPED_POSITIONS)
-
     def positions(self, unwrapped: bool = False) -> np.ndarray:
         """Particle positions, shape (n, 3), length units.
 

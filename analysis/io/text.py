@@ -509,12 +509,6 @@ class TextDumpReader:
         decompresses again)."""
         self._finalizer()
 
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # pragma: no cover - interpreter shutdown
-            pass
-
 
 class _LazyLine:
     """A line number counted only when it is used (in an error message)."""

@@ -64,6 +64,21 @@ class RelaxFit:
         return relaxation(gamma, self.x0, self.x_inf, self.gamma_c)
 
 
+def _finite_sorted(gamma, x, sigma):
+    """(γ, x, σ or None): the finite points (σ > 0 where given), sorted by γ."""
+    g = np.asarray(gamma, float)
+    x = np.asarray(x, float)
+    if g.ndim != 1 or g.shape != x.shape:
+        raise ValueError(f"fit_relaxation: gamma and x must be 1-D of equal length, "
+                         f"got {g.shape} and {x.shape}")
+    s = None if sigma is None else np.asarray(sigma, float)
+    if s is not None and s.shape != g.shape:
+        raise ValueError(f"fit_relaxation: sigma must have shape {g.shape}, got {s.shape}")
+    good = np.isfinite(g) & np.isfinite(x) & (True if s is None else np.isfinite(s) & (s > 0))
+    order = np.argsort(g[good])
+    return g[good][order], x[good][order], None if s is None else s[good][order]
+
+
 def fit_relaxation(gamma, x, sigma=None, min_contrast=0.0) -> RelaxFit:
     """Fit an exponential relaxation to x(γ).
 
@@ -90,23 +105,10 @@ def fit_relaxation(gamma, x, sigma=None, min_contrast=0.0) -> RelaxFit:
     ValueError
         If the arrays do not share one 1-D shape.
     """
-    g = np.asarray(gamma, float)
-    x = np.asarray(x, float)
-    if g.ndim != 1 or g.shape != x.shape:
-        raise ValueError(f"fit_relaxation: gamma and x must be 1-D of equal length, "
-                         f"got {g.shape} and {x.shape}")
-    s = None if sigma is None else np.asarray(sigma, float)
-    if s is not None and s.shape != g.shape:
-        raise ValueError(f"fit_relaxation: sigma must have shape {g.shape}, got {s.shape}")
-    good = np.isfinite(g) & np.isfinite(x) & (True if s is None else np.isfinite(s) & (s > 0))
-    n = int(good.sum())
+    g, x, s = _finite_sorted(gamma, x, sigma)
+    n = g.size
     if n < MIN_POINTS:
         return RelaxFit.failed(f"too few finite points ({n} < {MIN_POINTS})", n)
-    g, x = g[good], x[good]
-    s = None if s is None else s[good]
-    order = np.argsort(g)
-    g, x = g[order], x[order]
-    s = None if s is None else s[order]
     span = float(np.ptp(g))
     if span <= 0:
         return RelaxFit.failed("no strain range (all gamma equal)", n)
