@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 
+import hyp  # noqa: F401  (registers and loads the hypothesis profile: tests/support/hyp.py)
 import pytest
 
 

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,7 +51,7 @@ def test_shape_mismatch_raises_named_error():
         fit_erf(np.arange(5.0), np.arange(4.0))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(
     y0=st.floats(-5, 5),
     w=st.floats(0.3, 6),

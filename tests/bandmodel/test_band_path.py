@@ -5,6 +5,7 @@ from __future__ import annotations
 import naive
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -44,14 +45,14 @@ def _check(p, mu, solver, upper_bound=np.inf, sweeps=None):
     return ref
 
 
-@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(1500), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices())
 def test_sweep_solver_is_exact(lat):
     p, mu = lat
     _check(p, mu, "exact")
 
 
-@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(600), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices(), st.sampled_from(["vertical", "optimum", "random"]))
 def test_sweep_solver_with_pruning_bound_is_exact(lat, which):
     """The pruning bound may equal the optimum exactly (ties at the bound) or any path cost."""
@@ -68,7 +69,7 @@ def test_sweep_solver_with_pruning_bound_is_exact(lat, which):
     _check(p, mu, "exact", upper_bound=ub)
 
 
-@settings(max_examples=800, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(800), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices(), st.sampled_from([1, 2]), st.sampled_from(["none", "optimum", "random"]))
 def test_sweeps_finished_by_bucket_queue_are_exact(lat, sweeps, which):
     """After 1 or 2 up/down iterations the bucket queue finishes the labels (the default 3
@@ -84,7 +85,7 @@ def test_sweeps_argument_is_validated():
         minimal_path(np.ones((3, 4)), sweeps=0)
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(400), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices())
 def test_dijkstra_solver_is_exact(lat):
     p, mu = lat
@@ -180,7 +181,7 @@ def test_crossing_bound_is_maintained_incrementally():
             assert hrow[z] <= ref * (1 + 1e-12)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(lattices())
 def test_directed_bound_is_the_best_directed_path(lat):
     """The first event's pruning bound: the cheapest path with one site per row (brute-force
@@ -234,7 +235,7 @@ def _padded(c, path):
     return hc, pz, py
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(400), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices(), st.lists(st.integers(1, 8), min_size=1, max_size=3))
 def test_strip_values_are_the_exact_costs_to_the_strip_top(lat, heights):
     """Every row's strip value equals the pure-Python minimum over the row of the cheapest

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -82,7 +83,7 @@ def _needs_fallback(text):
     return False
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=examples(400), deadline=None)
 @given(blocks())
 def test_kernel_equals_float_reference(block):
     text, nrows, ncols, cm = block
@@ -97,7 +98,7 @@ def test_kernel_equals_float_reference(block):
         assert _needs_fallback(text)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=1, max_size=20))
 def test_liggghts_default_format_takes_the_fast_path(values):
     text = b"".join((b"%g \n" % v) for v in values)

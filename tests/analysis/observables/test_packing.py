@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -64,7 +65,7 @@ def test_region_selects_by_centre_and_sets_the_cross_section():
         PackingProfile(edges, axis="y", region={"y": (0, 1)})
 
 
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=examples(50), deadline=None)
 @given(st.floats(-3, 3), st.floats(0.1, 2), st.floats(-3, 3), st.floats(0.01, 3))
 def test_slab_overlap_against_numerical_integration(c, r, lo, width):
     hi = lo + width

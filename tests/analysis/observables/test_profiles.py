@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -93,7 +94,7 @@ def test_image_flags_and_minimum_image_agree():
     np.testing.assert_allclose(d_img, true, atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(st.integers(0, 2**31), st.integers(1, 40), st.integers(1, 40))
 def test_matching_by_id_against_a_loop(seed, n0, n1):
     rng = np.random.default_rng(seed)
