@@ -2,8 +2,8 @@
 
 Choose one with ``HYPOTHESIS_PROFILE=thorough make test`` (the variable, not hypothesis'
 ``--hypothesis-profile`` option, which would not scale the counts). Tests size their example
-counts with :func:`examples`, so the profile scales every property test at once: ``ci`` runs the counts written in the tests,
-``thorough`` ten times as many.
+counts with :func:`examples`, so the profile scales every property test at once: ``ci`` runs
+the counts written in the tests, ``thorough`` ten times as many.
 """
 
 from __future__ import annotations
