@@ -22,21 +22,28 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
    are exact and give identical results), so R is the only accuracy knob.
 
 Wall-clock figures depend on what else runs on the machine: the load average is printed, and
-so is the CPU time per path (per-core efficiency, less sensitive to other users).
+so is the CPU time per path (per-core efficiency, less sensitive to other users).  Every
+printed figure is also written as JSON under ``benchmarks/results/`` (see ``_results.py``).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import datetime
 import os
+import sys
 import time
 import warnings
+from pathlib import Path
 
 import numba
 import numpy as np
 
 from bandmodel import BandParams, run
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_result  # noqa: E402
 
 
 def timed(p, seed=0):
@@ -81,6 +88,7 @@ def timed_threads(p, seed, threads):
 
 
 def throughput(quick):
+    """Section 1: paths per second of both solvers; returns its figures."""
     base = BandParams(H=30, W=120, m_p=1.5, sigma_p=0.85, m_r=0.8, sigma_r=0.2)
     # compile (numba cache) and check that both solvers agree on a common run
     a = run(dataclasses.replace(base, R=4, T=60), seed=1)
@@ -135,7 +143,17 @@ def throughput(quick):
     )
     print(f"   solvers agree on a common run (60 events x 4): {same}")
     print()
-    return rate, rate_d
+    return {
+        "H": 30, "W": 120, "numba_threads": nthreads, "repeats": reps,
+        "load_average_1min": os.getloadavg()[0],
+        "solvers": [{"solver": name, "R": r_, "T": t_, "paths_per_s": rt,
+                     "cpu_us_per_path": c * 1e6} for name, r_, t_, rt, c in rows],
+        "speedup_wall": rate / rate_d, "speedup_cpu": speed_cpu,
+        "busiest_thread_cpu_s": per, "exact_wall_s": wall,
+        "cpu_per_path_ratio_threads": (cpu / n) / (cpu1 / n1),
+        "cpu_bound_rate_paths_per_s": nthreads / (cpu / n),
+        "solvers_agree": bool(same),
+    }  # fmt: skip
 
 
 def _per_event(H, R, quick, strips=True):
@@ -185,6 +203,7 @@ def scaling(quick, repeat=2, Hs=None):
     )
     first = None
     times = []
+    table = []
     for H in Hs:
         strips = len(_events.strip_heights(H)) > 0
         per, base = [], []
@@ -198,6 +217,10 @@ def scaling(quick, repeat=2, Hs=None):
         per_site = per / (H * 4 * H)
         first = first or per_site
         extra = f"{min(base) * 1e6:>25.1f} {min(base) / per:>8.2f}x" if strips else f"{'-':>25}"
+        table.append({"H": H, "W": 4 * H, "events": n, "cpu_us_per_event": per * 1e6,
+                      "ns_per_event_per_site": per_site * 1e9, "rel_to_first": per_site / first,
+                      "row_bound_only_us_per_event": min(base) * 1e6 if strips else None,
+                      "strip_speedup": min(base) / per if strips else None})  # fmt: skip
         print(
             f"   {H:>5} {4 * H:>5} {n:>7} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
             f"{per_site / first:>13.2f} {extra}"
@@ -217,9 +240,13 @@ def scaling(quick, repeat=2, Hs=None):
     print("   growth no faster than the lattice area; strip bounds from H = "
           f"{_events.STRIP_MIN_H} on)")
     print()
+    return {"table": table, "growth_exponent_fit": slope, "growth_exponent_end_to_end": end,
+            "growth_exponent_neighbours": [float(x) for x in local],
+            "strip_min_H": _events.STRIP_MIN_H}  # fmt: skip
 
 
 def wgamma_error(quick):
+    """Section 3: RMS error of w(γ) against a large reference ensemble, vs R."""
     from analysis.band import BandRun
 
     H, T = (10, 60) if quick else (30, 400)
@@ -251,6 +278,7 @@ def wgamma_error(quick):
         "   error = RMS over a log grid in gamma of |w_R - w_ref| / w_stationary, mean over seeds"
     )
     print(f"   {'solver':<10} {'R':>6} {'wall s':>8} {'RMS error':>10}")
+    table = []
     for R in Rs:
         errs, walls = [], []
         for s in seeds:
@@ -261,7 +289,11 @@ def wgamma_error(quick):
             errs.append(np.sqrt(np.mean((wi - w_grid) ** 2)) / w_s)
             walls.append(wall)
         print(f"   {'exact':<10} {R:>6} {np.mean(walls):>8.2f} {np.mean(errs):>10.4f}")
+        table.append({"solver": "exact", "R": R, "wall_s": float(np.mean(walls)),
+                      "rms_error": float(np.mean(errs))})
     print("   (no inexact solver exists: 'dijkstra' is exact too and gives the same curves)")
+    return {"H": H, "T": T, "R_ref": R_ref, "ref_wall_s": wall_ref, "w_stationary": w_s,
+            "seeds": list(seeds), "table": table}
 
 
 def main(argv=None):
@@ -273,14 +305,17 @@ def main(argv=None):
         help="only the time-per-event table, for these lattice heights (e.g. --H 300 400)",
     )  # fmt: skip
     args = ap.parse_args(argv)
+    started = datetime.datetime.now(datetime.UTC)
     if args.threads:
         numba.set_num_threads(args.threads)
     if args.H:
-        scaling(args.quick, Hs=tuple(args.H))
-        return 0
-    throughput(args.quick)
-    scaling(args.quick)
-    wgamma_error(args.quick)
+        figures = {"scaling": scaling(args.quick, Hs=tuple(args.H))}
+    else:
+        figures = {"throughput": throughput(args.quick), "scaling": scaling(args.quick),
+                   "wgamma_error": wgamma_error(args.quick)}
+    name = "band_scaling" if args.H else "band"
+    path = write_result(name, figures, args=args, quick=args.quick, started=started)
+    print(f"results: {path}", file=sys.stderr)
     return 0
 
 
