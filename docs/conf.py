@@ -1,0 +1,113 @@
+"""Sphinx configuration of the splitbottom documentation.
+
+Build with ``make docs`` (``sphinx-build -b html docs docs/_build/html``); ``make test`` builds
+it with warnings as errors (``-W --keep-going``).  Generated sources (``api/``,
+``auto_examples/``) are written into ``docs/`` at build time and are not committed.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import types
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(DOCS / "_ext"))
+
+# gallery examples and autodoc import matplotlib: never open a window
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+project = "splitbottom"
+author = "the splitbottom developers"
+copyright = "the splitbottom developers, MIT licence"
+release = version = "0.1.0"
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "numpydoc",
+    "sphinx_gallery.gen_gallery",
+    "splitbottom_cli",
+    "splitbottom_schema",
+    "splitbottom_bench",
+]
+
+templates_path = ["_templates"]
+exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints",
+                    "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip",
+                    "auto_examples/*.json", "auto_examples/*.md5"]
+default_role = "literal"  # `x` in prose is code, as in the docstrings' plain backticks
+nitpicky = False
+
+# ``python -m analysis.cli`` modules run the CLI on import: autosummary imports every module it
+# lists (even private ones, to skip mocks), so stand in a mock for each ``__main__`` first
+PACKAGES = ("bandmodel", "dem_cases", "analysis")
+for _main in (m for pkg in PACKAGES for m in (ROOT / pkg).rglob("__main__.py")):
+    _name = ".".join(_main.relative_to(ROOT).with_suffix("").parts)
+    _mock = types.ModuleType(_name)
+    _mock.__sphinx_mock__ = True
+    sys.modules.setdefault(_name, _mock)
+
+# Workaround until the docstring is fixed: ``analysis.observables.profiles.cumulative_strain``
+# writes ``|γ|`` in its Returns section, which RST reads as a substitution reference.
+rst_prolog = r"""
+.. |γ| replace:: \|γ\|
+"""
+
+# -- API reference: autosummary over the three packages, numpydoc docstrings ------------------
+autosummary_generate = True
+autosummary_generate_overwrite = True
+autosummary_imported_members = False
+autosummary_ignore_module_all = False
+autodoc_default_options = {"members": True, "show-inheritance": True}
+autodoc_member_order = "bysource"
+autodoc_typehints = "none"  # numpydoc's Parameters sections carry the types
+autodoc_inherit_docstrings = False  # pydantic/dataclass bases must not leak their docstrings
+autoclass_content = "class"
+numpydoc_show_class_members = False  # members are documented by autodoc, not as tables
+numpydoc_show_inherited_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_validation_checks: set[str] = set()  # no style validation at build time
+numpydoc_xref_param_type = False
+numpydoc_attributes_as_param_list = True
+
+# -- Gallery of runnable examples --------------------------------------------------------------
+sphinx_gallery_conf = {
+    "examples_dirs": ["examples"],
+    "gallery_dirs": ["auto_examples"],
+    "filename_pattern": r"/plot_",
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "within_subsection_order": "FileNameSortKey",
+    "matplotlib_animations": False,
+    "image_scrapers": ("matplotlib",),
+    "reset_modules": ("matplotlib",),
+    "abort_on_example_error": True,
+    "show_memory": False,
+    "run_stale_examples": False,
+    "plot_gallery": "True",
+}
+
+# -- HTML --------------------------------------------------------------------------------------
+html_theme = "pydata_sphinx_theme"
+html_title = "splitbottom"
+html_static_path: list[str] = []
+html_show_sourcelink = False
+html_theme_options = {
+    "navigation_depth": 3,
+    "show_toc_level": 2,
+    "navbar_align": "left",
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
+}
+html_context = {"default_mode": "light"}
+
+# -- Generated reference pages -----------------------------------------------------------------
+#: Where the benchmark results are read from (see benchmarks/_results.py).
+splitbottom_bench_results = str(ROOT / "benchmarks" / "results")
