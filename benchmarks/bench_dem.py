@@ -20,12 +20,14 @@ in interleaved runner/bare pairs of a short shear (``--pairs``) from one cached 
 The variants run interleaved ``--repeat`` times (wall: the minimum, CPU: the median).
 ``--quick`` uses the tiny preset, shortens the shear to 1 d of slider displacement and runs
 each variant once (a smoke test).
-Speed is printed, never asserted.
+Speed is printed, never asserted; every printed figure is also written as JSON under
+``benchmarks/results/`` (see ``_results.py``).
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import resource
 import shutil
 import statistics
@@ -34,6 +36,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_result  # noqa: E402
 
 
 def _case(preset: str, shear_d: float | None, dumps: list[str] | None = None):
@@ -87,11 +92,21 @@ def _self_cpu() -> float:
     return a.ru_utime + a.ru_stime
 
 
+# the CLI's parser as ``splitbottom`` builds it (``analysis.cli.main`` after the reshape)
+_STARTUP = """
+try:
+    from analysis.cli.main import build_parser
+except ImportError:
+    from analysis.cli import build_parser
+build_parser()
+"""
+
+
 def _dump_bytes(run_dir: Path) -> int:
     return sum(p.stat().st_size for p in (run_dir / "dumps").glob("*.txt"))
 
 
-def main(argv: list[str] | None = None) -> int:
+def _parse(argv):
     ap = argparse.ArgumentParser(prog="splitbottom bench dem", description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default=None,
                     help="a spheres preset (default small_glass_beads_straight; with --quick "
@@ -105,28 +120,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.repeat < 1:
         raise SystemExit("--repeat must be >= 1")
+    return args
 
-    from dem_cases.render import render_stage, stages
-    from dem_cases.runner import find_liggghts, run_case
 
-    exe = find_liggghts()
-    repeat = 1 if args.quick else args.repeat
-    args.preset = args.preset or ("tiny_spheres_straight" if args.quick
-                                  else "small_glass_beads_straight")
-    shear_d = 1.0 if args.quick else None
-    case = _case(args.preset, shear_d)
-    if case.shape != "sphere":
-        raise SystemExit(f"--preset {args.preset}: a spheres case is needed, got {case.shape}")
-    names = [s.name for s in stages(case)]
-    root = Path(args.keep or tempfile.mkdtemp(prefix="bench-dem-"))
-    root.mkdir(parents=True, exist_ok=True)
-    print(f"case {case.name}: {case.n_grains} grains, dt {case.timestep:.3g} s, "
-          f"shear {case.shear_steps} steps, dumps {list(case.output['dumps'])}; "
-          f"{repeat} repeat(s), work dir {root}")
-    case_toml = root / "case.toml"
-    case.to_toml(case_toml)
+def _measure_overhead(case, case_toml, names, root, exe, repeat):
+    """Section 1 measurements: the CLI, ``run_case()`` and bare LIGGGHTS, interleaved."""
+    from dem_cases.runner import run_case
 
-    cli, inproc, bare = [], [], []
+    m = {"cli": [], "run_case": [], "bare": []}
     cpu = {"cli": [], "run_case": [], "bare": [], "runner_self": []}
     bare_stage: dict[str, list[float]] = {n: [] for n in names}
     runner_stage: dict[str, list[float]] = {n: [] for n in names}
@@ -137,14 +138,14 @@ def main(argv: list[str] | None = None) -> int:
         subprocess.run([sys.executable, "-m", "analysis.cli", "dem", "run", str(case_toml),
                         "-o", str(d_cli), "--no-progress", "--no-cache"], check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        cli.append(time.perf_counter() - t0)
+        m["cli"].append(time.perf_counter() - t0)
         cpu["cli"].append(_cpu() - c0)
         # (b) run_case in this process, with a progress callback like the CLI's
         d_run = root / f"runner{i}"
         t0, c0, s0 = time.perf_counter(), _cpu(), _self_cpu()
         # a fresh cache per repeat: the runner settles and stores the packing every time
-        res = run_case(case, d_run, cache_dir=root / f"cache{i}", progress=lambda p: None)
-        inproc.append(time.perf_counter() - t0)
+        res = run_case(case, d_run, cache_dir=root / f"cache{i}", progress=lambda *a: None)
+        m["run_case"].append(time.perf_counter() - t0)
         cpu["run_case"].append(_cpu() - c0)
         cpu["runner_self"].append(_self_cpu() - s0)
         for n in names:
@@ -154,45 +155,78 @@ def main(argv: list[str] | None = None) -> int:
         _fresh_copy_of_inputs(d_run, d_bare)
         t0, c0 = time.perf_counter(), _cpu()
         per = _bare(d_bare, names, exe)
-        bare.append(time.perf_counter() - t0)
+        m["bare"].append(time.perf_counter() - t0)
         cpu["bare"].append(_cpu() - c0)
         for n in names:
             bare_stage[n].append(per[n])
+    return m, cpu, bare_stage, runner_stage
+
+
+def _overhead(case, case_toml, names, root, exe, repeat):
+    """Section 1: runner overhead against bare LIGGGHTS; prints it and returns its figures."""
+    m, cpu, bare_stage, runner_stage = _measure_overhead(case, case_toml, names, root, exe,
+                                                         repeat)
     best = min  # least-disturbed run: the machine is shared, noise only adds time
     med = statistics.median
+    bare = m["bare"]
 
-    def row(label, wall, cpu_s, ref_wall, ref_cpu):
-        return (f"   {label:<36} wall min {best(wall):7.2f} s (median {med(wall):7.2f})  "
-                f"{100 * (best(wall) / best(ref_wall) - 1):+6.2f} %   CPU {med(cpu_s):6.2f} s  "
-                f"{100 * (med(cpu_s) / med(ref_cpu) - 1):+6.2f} %")
+    def row(label, key):
+        wall, cpu_s = m[key], cpu[key]
+        print(f"   {label:<36} wall min {best(wall):7.2f} s (median {med(wall):7.2f})  "
+              f"{100 * (best(wall) / best(bare) - 1):+6.2f} %   CPU {med(cpu_s):6.2f} s  "
+              f"{100 * (med(cpu_s) / med(cpu['bare']) - 1):+6.2f} %")
+        return {"variant": label, "wall_min_s": best(wall), "wall_median_s": med(wall),
+                "wall_overhead_percent": 100 * (best(wall) / best(bare) - 1),
+                "cpu_median_s": med(cpu_s),
+                "cpu_overhead_percent": 100 * (med(cpu_s) / med(cpu["bare"]) - 1)}
 
     print(f"\n1. runner overhead against bare liggghts ({repeat} interleaved repeats; wall: "
           "min and median, overhead from the min; CPU: user+sys of the process tree, median)")
     print(f"   {'bare liggghts -in (settle + shear)':<36} wall min {best(bare):7.2f} s (median "
           f"{med(bare):7.2f})             CPU {med(cpu['bare']):6.2f} s")
-    print(row("run_case() in-process", inproc, cpu["run_case"], bare, cpu["bare"]))
-    print(row("splitbottom dem run (CLI process)", cli, cpu["cli"], bare, cpu["bare"]))
+    rows = [{"variant": "bare liggghts -in (settle + shear)", "wall_min_s": best(bare),
+             "wall_median_s": med(bare), "wall_overhead_percent": 0.0,
+             "cpu_median_s": med(cpu["bare"]), "cpu_overhead_percent": 0.0}]
+    rows.append(row("run_case() in-process", "run_case"))
+    rows.append(row("splitbottom dem run (CLI process)", "cli"))
     rs = med(cpu["runner_self"])
     print(f"   the runner's own CPU (Python: render, tail, frame checks, run.json) {rs:.2f} s = "
           f"{100 * rs / med(cpu['bare']):.2f} % of the bare LIGGGHTS CPU")
+    stages = []
     for n in names:
         print(f"   stage {n:<8} LIGGGHTS wall: bare min {best(bare_stage[n]):7.2f} s, under the "
               f"runner min {best(runner_stage[n]):7.2f} s")
-    # fixed costs, independent of the run length
+        stages.append({"stage": n, "bare_min_s": best(bare_stage[n]),
+                       "runner_min_s": best(runner_stage[n])})
+    fig = {"repeat": repeat, "variants": rows, "runner_self_cpu_s": rs,
+           "runner_self_cpu_percent": 100 * rs / med(cpu["bare"]), "stages": stages}
+    return fig, best(bare_stage["shear"])
+
+
+def _fixed_costs(case, names, root):
+    """CLI start-up and rendering time, independent of the run length."""
+    from dem_cases.render import render_stage, stages
+
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import analysis.cli as c; c.build_parser()"],
-                   check=True)
+    subprocess.run([sys.executable, "-c", _STARTUP], check=True)
     startup = time.perf_counter() - t0
     t0 = time.perf_counter()
     for n, spec in zip(names, stages(case), strict=True):
         render_stage(case, n, root / "render", read_restart=None if spec.steps is None
                      else "restart/settled.restart")
     render_s = time.perf_counter() - t0
+    within = (startup + render_s) / 0.03
     print(f"   fixed costs: CLI start-up (python, imports, parser) {startup:.2f} s; rendering "
           f"{render_s:.3f} s; so the CLI is within 3 % of bare LIGGGHTS for runs longer than "
-          f"about {(startup + render_s) / 0.03:.0f} s")
+          f"about {within:.0f} s")
+    return {"cli_startup_s": startup, "render_s": render_s, "within_3_percent_after_s": within}
 
-    # 1b. paired shear runs from one cached packing: LIGGGHTS's own loop time, runner vs bare
+
+def _paired(args, root, exe):
+    """Section 1b: LIGGGHTS's own loop time in paired shear runs from one cached packing."""
+    from dem_cases.runner import run_case
+
+    med = statistics.median
     pairs = 1 if args.quick else max(args.pairs, 1)
     short = _case(args.preset, 1.0 if args.quick else 2.0)
     pair_cache = root / "cache0"
@@ -208,9 +242,16 @@ def main(argv: list[str] | None = None) -> int:
         ratios.append(loops_r[-1] / loops_b[-1])
     print(f"   paired shear runs ({pairs} x {short.shear_steps} steps, same cached packing, "
           f"interleaved): LIGGGHTS loop time under the runner / bare: median ratio "
-          f"{med(ratios):.3f}, min {best(loops_r):.2f} s vs {best(loops_b):.2f} s")
+          f"{med(ratios):.3f}, min {min(loops_r):.2f} s vs {min(loops_b):.2f} s")
+    return {"pairs": pairs, "shear_steps": short.shear_steps, "loop_ratio_median": med(ratios),
+            "loop_runner_min_s": min(loops_r), "loop_bare_min_s": min(loops_b)}
 
-    # 2. scene-aware output: surface-only vs every grain, from the same settled packing
+
+def _scene_output(args, case, shear_d, root, repeat):
+    """Section 2: surface-only vs every grain, from the same settled packing."""
+    from dem_cases.runner import run_case
+
+    best, med = min, statistics.median
     cache = root / "cache0"  # holds the packing settled in section 1 (same packing hash)
     surf, full = _case(args.preset, shear_d, ["surface"]), _case(args.preset, shear_d, ["bulk"])
     if surf.packing_hash() != case.packing_hash():
@@ -229,19 +270,58 @@ def main(argv: list[str] | None = None) -> int:
                 b_f = _dump_bytes(d)
     print(f"\n2. scene-aware output, shear stage ({surf.shear_steps} steps, frames every "
           f"{surf.dump_every} steps; wall min / CPU median)")
+    rows = []
     for label, nbytes, t, c in (("surface-only dumps", b_s, t_s, c_s),
                                 ("full (bulk) dumps", b_f, t_f, c_f)):
         print(f"   {label:<19} {nbytes / 1e6:8.3f} MB   {best(t):7.2f} s   CPU {med(c):6.2f} s")
-    print(f"   bytes saved {100 * (1 - b_s / b_f):.1f} %, wall saved "
-          f"{100 * (1 - best(t_s) / best(t_f)):+.1f} %, CPU saved "
-          f"{100 * (1 - med(c_s) / med(c_f)):+.1f} %")
+        rows.append({"dumps": label, "mb": nbytes / 1e6, "wall_min_s": best(t),
+                     "cpu_median_s": med(c)})
+    saved = {"bytes_saved_percent": 100 * (1 - b_s / b_f),
+             "wall_saved_percent": 100 * (1 - best(t_s) / best(t_f)),
+             "cpu_saved_percent": 100 * (1 - med(c_s) / med(c_f))}
+    print(f"   bytes saved {saved['bytes_saved_percent']:.1f} %, wall saved "
+          f"{saved['wall_saved_percent']:+.1f} %, CPU saved {saved['cpu_saved_percent']:+.1f} %")
+    return {"shear_steps": surf.shear_steps, "dump_every": surf.dump_every, "dumps": rows,
+            **saved}
 
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parse(argv)
+    started = datetime.datetime.now(datetime.UTC)
+    from dem_cases.render import stages
+    from dem_cases.runner import find_liggghts
+
+    exe = find_liggghts()
+    repeat = 1 if args.quick else args.repeat
+    args.preset = args.preset or ("tiny_spheres_straight" if args.quick
+                                  else "small_glass_beads_straight")
+    shear_d = 1.0 if args.quick else None
+    case = _case(args.preset, shear_d)
+    if case.shape != "sphere":
+        raise SystemExit(f"--preset {args.preset}: a spheres case is needed, got {case.shape}")
+    names = [s.name for s in stages(case)]
+    root = Path(args.keep or tempfile.mkdtemp(prefix="bench-dem-"))
+    root.mkdir(parents=True, exist_ok=True)
+    print(f"case {case.name}: {case.n_grains} grains, dt {case.timestep:.3g} s, "
+          f"shear {case.shear_steps} steps, dumps {list(case.output['dumps'])}; "
+          f"{repeat} repeat(s), work dir {root}")
+    case_toml = root / "case.toml"
+    case.to_toml(case_toml)
+    figures = {"case": {"preset": args.preset, "name": case.name, "n_grains": case.n_grains,
+                        "timestep_s": case.timestep, "shear_steps": case.shear_steps}}
+    figures["overhead"], bare_shear = _overhead(case, case_toml, names, root, exe, repeat)
+    figures["fixed_costs"] = _fixed_costs(case, names, root)
+    figures["paired_loop_time"] = _paired(args, root, exe)
+    figures["scene_output"] = _scene_output(args, case, shear_d, root, repeat)
     # 3. grain-steps per second of bare LIGGGHTS
-    gs = case.n_grains * case.shear_steps / best(bare_stage["shear"])
+    gs = case.n_grains * case.shear_steps / bare_shear
     print(f"\n3. grain-steps per second (bare shear, 1 rank): {gs:.3g} "
           f"({case.n_grains} grains x {case.shear_steps} steps)")
+    figures["grain_steps_per_s"] = {"bare_shear_1_rank": gs}
     if not args.keep:
         shutil.rmtree(root, ignore_errors=True)
+    path = write_result("dem", figures, args=args, quick=args.quick, started=started)
+    print(f"results: {path}", file=sys.stderr)
     return 0
 
 

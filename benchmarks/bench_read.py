@@ -16,7 +16,8 @@ directory, then in the same run times
 
 and reports MB/s (file bytes / wall time; best of ``--repeat``), and the peak traced memory
 (tracemalloc) while streaming the first frames and all frames, which must not grow with the
-number of frames.  The values read are checked against numpy.loadtxt.
+number of frames.  The values read are checked against numpy.loadtxt.  Every printed figure
+is also written as JSON under ``benchmarks/results/`` (see ``_results.py``).
 
 Usage: ``splitbottom bench read [--quick] [--size-mb 120] [--file DUMP] [--repeat 3]``
 """
@@ -24,6 +25,7 @@ Usage: ``splitbottom bench read [--quick] [--size-mb 120] [--file DUMP] [--repea
 from __future__ import annotations
 
 import argparse
+import datetime
 import gc
 import gzip
 import io
@@ -38,6 +40,9 @@ from pathlib import Path
 import numpy as np
 
 import analysis
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_result  # noqa: E402
 
 COLUMNS = ("id", "type", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "radius")
 SUBSET = ("id", "x", "y", "z")
@@ -159,7 +164,15 @@ def check_values(path):
                 raise AssertionError(f"column {c} of frame {k} differs from numpy.loadtxt")
 
 
-def main(argv=None) -> int:
+def _row(name, t, mb):
+    """One printed reader row (wall, MB/s, CPU, MB/s of CPU) and its JSON record."""
+    w, c = t
+    print(f"{name:44s} {w:7.3f} {mb / w:7.1f} {c:7.3f} {mb / max(c, 1e-9):8.1f}")
+    return {"reader": name, "wall_s": w, "mb_per_s": mb / w, "cpu_s": c,
+            "mb_per_s_cpu": mb / max(c, 1e-9)}
+
+
+def _parse(argv):
     p = argparse.ArgumentParser(prog="splitbottom bench read", description=__doc__.split("\n")[0])
     p.add_argument("--quick", action="store_true", help="small file, one repeat (smoke test)")
     p.add_argument("--size-mb", type=float, default=120.0, help="size of the generated dump")
@@ -172,19 +185,126 @@ def main(argv=None) -> int:
         args.size_mb, args.particles, args.repeat = 1.5, 2000, 1
     if args.size_mb <= 0 or args.particles <= 0 or args.repeat < 1:
         raise SystemExit("--size-mb and --particles must be > 0 and --repeat >= 1")
+    return args
 
+
+def _input(args, tmp):
+    """The dump to time: ``--file`` or a generated one in ``tmp``; (path, bytes, figures)."""
+    if args.file:
+        path = Path(args.file)
+        return path, path.stat().st_size, {"generated": False}
+    path = Path(tmp) / "dump.bench"
+    bytes_per_frame = args.particles * 84 + 150
+    n_frames = max(3, int(np.ceil(args.size_mb * 1e6 / bytes_per_frame)))
+    t0 = time.perf_counter()
+    size = write_dump(path, args.particles, n_frames)
+    took = time.perf_counter() - t0
+    print(f"wrote {path.name}: {size / 1e6:.1f} MB, {n_frames} frames of "
+          f"{args.particles} particles, 12 columns ({took:.1f} s)")
+    return path, size, {"generated": True, "particles": args.particles, "write_s": took}
+
+
+def _plain(path, mb, args, columns, subset):
+    """Sections 1-5 on the plain file: printed table; (figures, all-columns time)."""
+    rows = []
+    t_scan, traj = best_time(lambda: analysis.read(path), args.repeat)
+    n_frames = len(traj)
+    rows.append(("index scan (analysis.read)", t_scan))
+    t_all, _ = best_time(lambda: read_all(path), args.repeat)
+    rows.append((f"analysis.read, all {len(columns)} columns (scan incl.)", t_all))
+    t_sub, _ = best_time(lambda: read_all(path, columns=list(subset)), args.repeat)
+    rows.append((f"analysis.read, {len(subset)} columns ({' '.join(subset)})", t_sub))
+    sub_idx = [columns.index(c) for c in subset]
+    t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
+    rows.append(("pandas.read_csv(engine='c') per frame", t_pd))
+    t_pd4, _ = best_time(lambda: pandas_all(path, usecols=sub_idx), args.repeat)
+    rows.append((f"pandas.read_csv, usecols {len(subset)} columns", t_pd4))
+    t_lt = None
+    if not args.no_loadtxt:
+        t_lt, _ = best_time(lambda: loadtxt_all(path), 1)
+        rows.append(("numpy.loadtxt per frame (1 run)", t_lt))
+        t_lt4, _ = best_time(lambda: loadtxt_all(path, usecols=sub_idx), 1)
+        rows.append((f"numpy.loadtxt, usecols {len(subset)} columns (1 run)", t_lt4))
+
+    print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
+          f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
+          f"{os.cpu_count()} cpus")
+    print("MB/s = file MB / time; 'cpu' uses this process's CPU time (robust to a loaded "
+          "machine)")
+    print(f"{'reader':44s} {'wall/s':>7s} {'MB/s':>7s} {'cpu/s':>7s} {'MB/s cpu':>8s}")
+    fig = {"file_mb": mb, "n_frames": n_frames, "repeat": args.repeat,
+           "numpy": np.__version__, "readers": [_row(name, t, mb) for name, t in rows]}
+    if t_lt is not None:
+        print(f"\nall columns: {t_lt[0] / t_all[0]:.1f}x numpy.loadtxt wall, "
+              f"{t_lt[1] / t_all[1]:.1f}x cpu (target >= 2x); {mb / t_all[0]:.0f} MB/s wall, "
+              f"{mb / t_all[1]:.0f} MB/s cpu (target >= 200)")
+        fig["speedup_over_loadtxt_wall"] = t_lt[0] / t_all[0]
+        fig["speedup_over_loadtxt_cpu"] = t_lt[1] / t_all[1]
+    print(f"{len(subset)} of {len(columns)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
+          f"all columns (wall), {t_all[1] / t_sub[1]:.2f}x (cpu)")
+    fig["subset_speedup_wall"] = t_all[0] / t_sub[0]
+    fig["subset_speedup_cpu"] = t_all[1] / t_sub[1]
+    return fig, t_all, n_frames
+
+
+def _gzip(path, tmp, mb, args, columns, subset, t_all):
+    """Section 6: the same dump gzip-compressed (level 1); the reader decompresses it once
+    into a temporary file and then reads it like the plain one."""
+    gz = Path(tmp) / "dump.bench.gz"
+    t0 = time.perf_counter()
+    with open(path, "rb") as src, gzip.open(gz, "wb", compresslevel=1) as dst:
+        while chunk := src.read(1 << 24):
+            dst.write(chunk)
+    gz_mb, took = gz.stat().st_size / 1e6, time.perf_counter() - t0
+    print(f"\ngzip: {gz_mb:.1f} MB compressed (level 1, {took:.1f} s)")
+
+    def inflate():
+        with gzip.open(gz, "rb") as fh:
+            while fh.read(1 << 24):
+                pass
+
+    g_dec, _ = best_time(inflate, args.repeat)
+    g_all, _ = best_time(lambda: read_all(gz), args.repeat)
+    g_sub, _ = best_time(lambda: read_all(gz, columns=list(subset)), args.repeat)
+    rows = [_row(name, t, mb) for name, t in (
+        ("gzip decompression alone (the floor)", g_dec),
+        (f"analysis.read .gz, all {len(columns)} columns", g_all),
+        (f"analysis.read .gz, {len(subset)} columns", g_sub))]
+    print(f"(MB/s of uncompressed bytes) all columns from .gz: {g_all[0] / g_dec[0]:.2f}x "
+          f"the decompression alone, {g_all[0] / t_all[0]:.2f}x the plain file")
+    return {"compressed_mb": gz_mb, "compress_s": took, "readers": rows,
+            "all_vs_decompression": g_all[0] / g_dec[0], "all_vs_plain": g_all[0] / t_all[0]}
+
+
+def _memory(path, mb, n_frames):
+    """Peak traced memory streaming a quarter of the frames and all of them."""
+    few = max(2, n_frames // 4)
+    peak_few = peak_memory(path, few)
+    peak_all = peak_memory(path, n_frames)
+    frame_mb = mb / n_frames
+    print(f"\npeak traced memory (tracemalloc) streaming {few} frames: "
+          f"{peak_few / 1e6:.1f} MB; all {n_frames} frames: {peak_all / 1e6:.1f} MB "
+          f"(one frame of text is {frame_mb:.1f} MB; file {mb:.1f} MB)")
+    growth = peak_all / max(peak_few, 1)
+    print(f"memory growth all/few frames: {growth:.2f} (streaming: ~1)")
+    fig = {"frames_few": few, "peak_few_mb": peak_few / 1e6, "peak_all_mb": peak_all / 1e6,
+           "frame_mb": frame_mb, "growth": growth, "max_rss_mb": None}
+    try:
+        import resource
+
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+        print(f"max RSS of this process: {rss:.0f} MB")
+        fig["max_rss_mb"] = rss
+    except ImportError:  # pragma: no cover - not on Linux
+        pass
+    return fig
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    started = datetime.datetime.now(datetime.UTC)
     with tempfile.TemporaryDirectory(prefix="bench_read_") as tmp:
-        if args.file:
-            path = Path(args.file)
-            size = path.stat().st_size
-        else:
-            path = Path(tmp) / "dump.bench"
-            bytes_per_frame = args.particles * 84 + 150
-            n_frames = max(3, int(np.ceil(args.size_mb * 1e6 / bytes_per_frame)))
-            t0 = time.perf_counter()
-            size = write_dump(path, args.particles, n_frames)
-            print(f"wrote {path.name}: {size / 1e6:.1f} MB, {n_frames} frames of "
-                  f"{args.particles} particles, 12 columns ({time.perf_counter() - t0:.1f} s)")
+        path, size, source = _input(args, tmp)
         mb = size / 1e6
         analysis.read(path)[0]  # compile the numba tokenizer (cached) outside the timings
         import pandas  # noqa: F401  (import time is not reading time)
@@ -192,86 +312,15 @@ def main(argv=None) -> int:
             check_values(path)
         columns = analysis.read(path).columns
         subset = SUBSET if set(SUBSET) <= set(columns) else columns[:4]
-
-        rows = []
-        t_scan, traj = best_time(lambda: analysis.read(path), args.repeat)
-        n_frames = len(traj)
-        rows.append(("index scan (analysis.read)", t_scan))
-        t_all, _ = best_time(lambda: read_all(path), args.repeat)
-        rows.append((f"analysis.read, all {len(columns)} columns (scan incl.)", t_all))
-        t_sub, _ = best_time(lambda: read_all(path, columns=list(subset)), args.repeat)
-        rows.append((f"analysis.read, {len(subset)} columns ({' '.join(subset)})", t_sub))
-        sub_idx = [columns.index(c) for c in subset]
-        t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
-        rows.append(("pandas.read_csv(engine='c') per frame", t_pd))
-        t_pd4, _ = best_time(lambda: pandas_all(path, usecols=sub_idx), args.repeat)
-        rows.append((f"pandas.read_csv, usecols {len(subset)} columns", t_pd4))
-        t_lt = None
-        if not args.no_loadtxt:
-            t_lt, _ = best_time(lambda: loadtxt_all(path), 1)
-            rows.append(("numpy.loadtxt per frame (1 run)", t_lt))
-            t_lt4, _ = best_time(lambda: loadtxt_all(path, usecols=sub_idx), 1)
-            rows.append((f"numpy.loadtxt, usecols {len(subset)} columns (1 run)", t_lt4))
-
-        print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
-              f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
-              f"{os.cpu_count()} cpus")
-        print("MB/s = file MB / time; 'cpu' uses this process's CPU time (robust to a loaded "
-              "machine)")
-        print(f"{'reader':44s} {'wall/s':>7s} {'MB/s':>7s} {'cpu/s':>7s} {'MB/s cpu':>8s}")
-        for name, (w, c) in rows:
-            print(f"{name:44s} {w:7.3f} {mb / w:7.1f} {c:7.3f} {mb / max(c, 1e-9):8.1f}")
-        if t_lt is not None:
-            print(f"\nall columns: {t_lt[0] / t_all[0]:.1f}x numpy.loadtxt wall, "
-                  f"{t_lt[1] / t_all[1]:.1f}x cpu (target >= 2x); {mb / t_all[0]:.0f} MB/s wall, "
-                  f"{mb / t_all[1]:.0f} MB/s cpu (target >= 200)")
-        print(f"{len(subset)} of {len(columns)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
-              f"all columns (wall), {t_all[1] / t_sub[1]:.2f}x (cpu)")
-
-        # gzip: the same dump compressed (level 1); the reader decompresses it once into a
-        # temporary file and then reads it like the plain one
-        gz = Path(tmp) / "dump.bench.gz"
-        t0 = time.perf_counter()
-        with open(path, "rb") as src, gzip.open(gz, "wb", compresslevel=1) as dst:
-            while chunk := src.read(1 << 24):
-                dst.write(chunk)
-        print(f"\ngzip: {gz.stat().st_size / 1e6:.1f} MB compressed (level 1, "
-              f"{time.perf_counter() - t0:.1f} s)")
-
-        def inflate():
-            with gzip.open(gz, "rb") as fh:
-                while fh.read(1 << 24):
-                    pass
-
-        g_dec, _ = best_time(inflate, args.repeat)
-        g_all, _ = best_time(lambda: read_all(gz), args.repeat)
-        g_sub, _ = best_time(lambda: read_all(gz, columns=list(subset)), args.repeat)
-        for name, (w, c) in (("gzip decompression alone (the floor)", g_dec),
-                             (f"analysis.read .gz, all {len(columns)} columns", g_all),
-                             (f"analysis.read .gz, {len(subset)} columns", g_sub)):
-            print(f"{name:44s} {w:7.3f} {mb / w:7.1f} {c:7.3f} {mb / max(c, 1e-9):8.1f}")
-        print(f"(MB/s of uncompressed bytes) all columns from .gz: {g_all[0] / g_dec[0]:.2f}x "
-              f"the decompression alone, {g_all[0] / t_all[0]:.2f}x the plain file")
-
-        few = max(2, n_frames // 4)
-        peak_few = peak_memory(path, few)
-        peak_all = peak_memory(path, n_frames)
-        frame_mb = mb / n_frames
-        print(f"\npeak traced memory (tracemalloc) streaming {few} frames: "
-              f"{peak_few / 1e6:.1f} MB; all {n_frames} frames: {peak_all / 1e6:.1f} MB "
-              f"(one frame of text is {frame_mb:.1f} MB; file {mb:.1f} MB)")
-        growth = peak_all / max(peak_few, 1)
-        print(f"memory growth all/few frames: {growth:.2f} (streaming: ~1)")
-        try:
-            import resource
-
-            rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-            print(f"max RSS of this process: {rss:.0f} MB")
-        except ImportError:  # pragma: no cover - not on Linux
-            pass
-        if growth > 1.5:
-            print("WARNING: peak memory grows with the number of frames", file=sys.stderr)
-            return 1
+        plain, t_all, n_frames = _plain(path, mb, args, columns, subset)
+        gz = _gzip(path, tmp, mb, args, columns, subset, t_all)
+        memory = _memory(path, mb, n_frames)
+    figures = {"input": source, "plain": plain, "gzip": gz, "memory": memory}
+    out = write_result("read", figures, args=args, quick=args.quick, started=started)
+    print(f"results: {out}", file=sys.stderr)
+    if memory["growth"] > 1.5:
+        print("WARNING: peak memory grows with the number of frames", file=sys.stderr)
+        return 1
     return 0
 
 
