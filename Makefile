@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO_DIR ?= demo_out
 
-.PHONY: bootstrap liggghts venv demo test lint bench clean
+.PHONY: bootstrap liggghts venv demo test lint docs bench clean
 
 bootstrap: venv liggghts
 
@@ -34,7 +34,12 @@ demo: bootstrap
 lint: venv
 	$(BIN)/ruff check .
 
-test: bootstrap lint
+# the documentation site (docs/_build/html/index.html); warnings are errors, so that `make test`
+# catches broken docstrings, examples and generated pages
+docs: venv
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
+
+test: bootstrap lint docs
 	$(BIN)/python -m pytest
 
 bench: bootstrap

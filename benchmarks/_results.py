@@ -20,6 +20,7 @@ import platform
 import socket
 import subprocess
 import sys
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -38,9 +39,17 @@ __all__ = ["DEFAULT_DIR", "ENV_VAR", "SCHEMA", "git_commit", "machine_info", "re
 
 
 def results_dir() -> Path:
-    """Where results go: ``$SPLITBOTTOM_BENCH_RESULTS`` or ``benchmarks/results/``."""
+    """Where results go: ``$SPLITBOTTOM_BENCH_RESULTS`` or ``benchmarks/results/``.
+
+    Under pytest without the variable (a smoke test that forgot to set it) they go to the
+    temporary directory instead: tests never write into the repository.
+    """
     env = os.environ.get(ENV_VAR)
-    return Path(env) if env else DEFAULT_DIR
+    if env:
+        return Path(env)
+    if os.environ.get("PYTEST_CURRENT_TEST"):
+        return Path(tempfile.gettempdir()) / "splitbottom_bench_results"
+    return DEFAULT_DIR
 
 
 def _git(*args: str) -> str | None:

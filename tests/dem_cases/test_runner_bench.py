@@ -9,6 +9,14 @@ import pytest
 from analysis.cli import main
 
 
+@pytest.fixture(autouse=True)
+def _bench_results_in_tmp(tmp_path, monkeypatch):
+    """Benchmark results go to a temporary directory, never into benchmarks/results/."""
+    out = tmp_path / "bench_results"
+    monkeypatch.setenv("SPLITBOTTOM_BENCH_RESULTS", str(out))
+    return out
+
+
 @pytest.mark.dem
 def test_bench_dem_quick_prints_every_figure(capsys, liggghts_bin):
     assert main(["bench", "dem", "--quick"]) == 0
