@@ -9,7 +9,7 @@ DEMO_DIR ?= demo_out
 # numba compiles each kernel once into this cache; later runs (and test workers) load it.
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
-.PHONY: bootstrap liggghts venv demo test lint bench clean
+.PHONY: bootstrap liggghts venv demo test lint docs bench clean
 
 bootstrap: venv liggghts
 
@@ -36,7 +36,12 @@ demo: bootstrap
 lint: venv
 	$(BIN)/ruff check .
 
-test: bootstrap lint
+# the documentation site (docs/_build/html/index.html); warnings are errors, so that `make test`
+# catches broken docstrings, examples and generated pages
+docs: venv
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
+
+test: bootstrap lint docs
 	$(BIN)/python -m pytest
 
 bench: bootstrap
