@@ -12,8 +12,8 @@ from pathlib import Path
 def _run(args) -> int:
     from analysis.band import NotStationaryWarning
     from analysis.band import run as band_run
-    from analysis.band_config import load_config
-    from analysis.band_output import write_run
+    from analysis.band.config import load_config
+    from analysis.band.output import write_run
 
     cfg = load_config(args.config)  # all validation before any work
     if args.seed is not None:
@@ -42,7 +42,7 @@ def _run(args) -> int:
 
 
 def _reproduce(args) -> int:
-    from analysis.band_reproduce import reproduce
+    from analysis.band.reproduce import reproduce
 
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)

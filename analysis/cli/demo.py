@@ -36,8 +36,8 @@ DEMO_PRESET = "small_glass_beads_straight"
 
 def _band_part(args) -> dict:
     from analysis.band import run as band_run
-    from analysis.band_config import parse_config
-    from analysis.band_output import write_run
+    from analysis.band.config import parse_config
+    from analysis.band.output import write_run
 
     cfg = parse_config(DEMO_CONFIG, source="demo")
     out = Path(args.output) / "band"

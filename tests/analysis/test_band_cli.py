@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.band_config import ConfigError, load_config, parse_config
+from analysis.band.config import ConfigError, load_config, parse_config
 from analysis.cli import main
 
 SMALL = """

@@ -234,7 +234,7 @@ def _binned(gamma, r):
 
 
 def test_curve_features_of_an_exponential_decay():
-    from analysis.band_reproduce import curve_features
+    from analysis.band.reproduce import curve_features
 
     g = np.geomspace(0.01, 1000, 60)
     f1 = curve_features(_binned(g, 1 + 0.5 * np.exp(-g / 2.0)))
@@ -248,7 +248,7 @@ def test_curve_features_of_an_exponential_decay():
 
 
 def test_collapse_beta_recovers_a_known_shift():
-    from analysis.band_reproduce import collapse_beta, power_law_fit
+    from analysis.band.reproduce import collapse_beta, power_law_fit
 
     g = np.geomspace(0.01, 1e4, 80)
     curves = [(H, _binned(g, 1 + 0.6 * np.exp(-g / (0.5 * H**0.7)))) for H in (10, 20, 40)]

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from analysis.band import STATIONARY_FRACTION
+from analysis.band.stationary import STATIONARY_FRACTION
 
 __all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "load_config", "parse_config"]
 

@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from analysis.band import BandRun, NotStationaryWarning
-from analysis.band_config import BandConfig
-from analysis.band_plot import plot_run, save
+from analysis.band.config import BandConfig
+from analysis.band.observables import BandRun
+from analysis.band.plot import plot_run, save
+from analysis.band.stationary import NotStationaryWarning
 
 __all__ = ["default_profile_events", "write_run"]
 

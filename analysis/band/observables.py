@@ -1,52 +1,6 @@
-"""Observables of the fluctuating band model: surface profiles, w(γ), bulk w(z), μ_eff statistics.
+"""The band-model run with the paper's observables (:class:`BandRun`) and :func:`run`.
 
-This module turns a :class:`bandmodel.BandResult` into the paper's observables with the
-definitions shared with DEM and experiment (:func:`analysis.fit_erf`,
-:func:`analysis.zone_strain`).  All lengths are in lattice units ``a`` (columns ``y = 0 .. W-1``,
-rows ``z = 0 .. H-1`` with row ``z`` centred at height ``z + 1/2`` above the bottom).
-
-Definitions
------------
-Surface profile of event ``n`` (exact, from the histogram of the path's top-row column)
-    ``D_n(y)`` is the fraction of realizations in which the top-row site ``y`` moved in event
-    ``n``.  In the straight cell the sites right of the path (larger ``y``) move, in the
-    cylindrical cell the sites on the disk side (smaller ``y``, i.e. smaller radius).  The site
-    *on* the path counts ½: the path is the slip line, the site it runs through is sheared
-    across its width, and counting it ½ makes ``D_n`` symmetric about the path, so the erf
-    centre ``y0`` carries no ±½ bias.  With ``h_n(y)`` the histogram (``R`` realizations)::
-
-        straight: D_n(y) = (sum_{y' < y} h_n(y') + h_n(y)/2) / R
-        cylinder: D_n(y) = (sum_{y' > y} h_n(y') + h_n(y)/2) / R
-
-    The standard error of ``D_n(y)`` (reported in the profile tables) follows from the same
-    histogram (a realization contributes 1, ½ or 0); it is floored at the error of half a
-    realization, ``sqrt(p(1-p)/R)`` with ``p = 1/(2R)``.
-Width ``w_n``
-    From the unweighted :func:`analysis.fit_erf` of ``D_n`` (for the cylinder of ``1 − D_n``,
-    the same erf reflected), the least-squares estimator used for DEM and experiment; unit
-    ``a`` (the paper's ``w̃``).  Its standard error is the sandwich estimate with the exact
-    (multinomial) covariance of the cumulative profile, see :func:`profile_covariance`.
-Local strain
-    A top-row column accumulates ``δ/a`` per event whose path ends in it; the ensemble local
-    strain after ``n`` events is ``δ · (cumulative count of paths through column y) / R``.
-Stationary zone ``(y0_s, w_s)``
-    The erf fit of the surface profile averaged over the last :data:`STATIONARY_FRACTION` of the
-    events.  The window is declared stationary when the widths fitted to its two halves differ
-    by less than :data:`STATIONARY_TOLERANCE` (relative) plus three combined standard errors;
-    otherwise :class:`NotStationaryWarning` is issued and ``Stationary.ok`` is False.
-Strain ``γ_n``
-    :func:`analysis.zone_strain` of the local strain after ``n`` events over
-    ``[y0_s − w_s, y0_s + w_s]``.
-Bulk profile ``w(z)``
-    The same construction per row from ``bulk_hist`` (each counted path site of the row is a
-    weight; a row whose path sites are spread over several columns gives the path-density
-    profile), averaged over the recorded events of the stationary window.
-μ_eff zone statistics
-    Over the sites of the final μ_eff field with ``|y − y0(z)| ≤ w(z)``, the stationary bulk
-    zone of each row; without bulk data (or when a row's bulk fit fails) the zone of each row
-    is the quarter circle
-    ``w(z) = w_s·sqrt(1 − (1 − z/H)²)`` centred on the straight line from the split to
-    ``y0_s``.
+The definitions of the observables are those of :mod:`analysis.band`.
 """
 
 from __future__ import annotations
@@ -54,265 +8,24 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from analysis.fit import ErfFit, erf_profile, fit_erf
+from analysis.band.profiles import fit_profile, quarter_circle, select_events, surface_profile
+from analysis.band.stationary import (
+    STATIONARY_FRACTION,
+    NotStationaryWarning,
+    Stationary,
+    fit_stationary,
+)
+from analysis.band.stats import region_stats
+from analysis.fit import ErfFit, erf_profile
 from analysis.strain import zone_strain
 
-__all__ = [
-    "BandRun",
-    "NotStationaryWarning",
-    "STATIONARY_FRACTION",
-    "STATIONARY_TOLERANCE",
-    "Stationary",
-    "profile_covariance",
-    "quarter_circle",
-    "run",
-    "select_events",
-    "surface_profile",
-]
-
-#: Fraction of the run (last events) whose averaged surface profile defines the stationary zone.
-STATIONARY_FRACTION = 0.25
-#: Largest relative change of w between the two halves of the stationary window.
-STATIONARY_TOLERANCE = 0.05
-
-
-class NotStationaryWarning(UserWarning):
-    """The last part of a run is too short or still drifting to define a stationary zone."""
-
-
-# --------------------------------------------------------------------------------------------
-# exact profiles from histograms
-# --------------------------------------------------------------------------------------------
-
-
-def surface_profile(hist, n_real, geometry: str = "straight"):
-    """Exact ensemble displacement profile from a histogram of path columns.
-
-    Parameters
-    ----------
-    hist : array_like, shape (..., W)
-        Counts of the path's column per lattice column (any leading shape, e.g. one row per
-        event).  Non-negative.
-    n_real : int or array_like, shape (...)
-        Number of realizations each histogram row sums over (``R`` for the surface; the row sum
-        for bulk rows).  Rows with ``n_real == 0`` give NaN.
-    geometry : {"straight", "cylinder"}
-        Straight cell: sites with larger ``y`` than the path move.  Cylinder: sites with smaller
-        ``y`` (smaller radius, the disk side) move.
-
-    Returns
-    -------
-    d : numpy.ndarray, shape (..., W)
-        Fraction of realizations in which the site moved (the path's own site counts ½).
-    d_err : numpy.ndarray, shape (..., W)
-        Standard error of ``d`` (floored at half a realization, see the module docstring).
-
-    Raises
-    ------
-    ValueError
-        For negative counts, an unknown geometry or histograms with more counts than
-        ``n_real``.
-    """
-    h = np.asarray(hist, dtype=float)
-    if h.ndim < 1 or h.shape[-1] < 1:
-        raise ValueError(f"hist must have a last axis of columns, got shape {h.shape}")
-    if np.any(h < 0):
-        raise ValueError("hist: counts must be >= 0")
-    if geometry not in ("straight", "cylinder"):
-        raise ValueError(f"geometry must be 'straight' or 'cylinder', got {geometry!r}")
-    n = np.asarray(n_real, dtype=float)
-    n = np.broadcast_to(n, h.shape[:-1])[..., None]
-    total = h.sum(axis=-1, keepdims=True)
-    if np.any(total > n * (1 + 1e-12)):
-        raise ValueError("hist: a row holds more counts than n_real")
-    if geometry == "cylinder":
-        h = h[..., ::-1]
-    below = np.cumsum(h, axis=-1) - h  # paths strictly left of y (right of y for the cylinder)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        d = (below + 0.5 * h) / n
-        second = (below + 0.25 * h) / n  # E[X^2] with X in {1, 1/2, 0}
-        var = np.clip(second - d * d, 0.0, None)
-        p = 0.5 / n
-        var = np.maximum(var, p * (1 - p))
-        d_err = np.sqrt(var / n)
-    if geometry == "cylinder":
-        d, d_err = d[..., ::-1], d_err[..., ::-1]
-    # the cumulative sum above counts paths left of y; in the straight cell those sites are
-    # right of the path and moved.
-    bad = (n[..., 0] <= 0)
-    d[bad] = np.nan
-    d_err[bad] = np.nan
-    return d, d_err
-
-
-def profile_covariance(d, p, n):
-    """Exact covariance matrix of a moved-fraction profile of ``n`` independent paths.
-
-    A realization contributes ``X(y) ∈ {1, ½, 0}``; for two sites the product ``X(y1)X(y2)``
-    equals the value at the site farther on the moving side, so
-    ``Cov = (min(D_i, D_j) − D_i D_j − δ_ij p_i / 4) / n`` with ``p`` the fraction of paths in
-    each column.
-
-    Parameters
-    ----------
-    d : array_like, shape (W,)
-        Moved fraction (monotonic).
-    p : array_like, shape (W,)
-        Fraction of the paths through each column.
-    n : float
-        Number of paths.
-
-    Returns
-    -------
-    numpy.ndarray, shape (W, W)
-    """
-    d = np.asarray(d, dtype=float)
-    cov = np.minimum.outer(d, d) - np.multiply.outer(d, d)
-    cov[np.diag_indices_from(cov)] -= 0.25 * np.asarray(p, dtype=float)
-    return cov / n
-
-
-def _fit_profile(y, d, geometry: str, p=None, n=None) -> ErfFit:
-    """Unweighted erf fit of a moved-fraction profile; the cylinder's is reflected (1 − D).
-
-    The fit is :func:`analysis.fit_erf` without weights, the least-squares fit used for DEM and
-    experiment, so that every width in this package is the same estimator.  When the column
-    fractions ``p`` of ``n`` independent paths are given, the standard errors are replaced by
-    the sandwich estimate with the exact covariance of the profile
-    (:func:`profile_covariance`): the points of a cumulative profile are strongly correlated,
-    and the fit's own residual-based errors would understate the error of ``w`` several-fold.
-    """
-    target = d if geometry == "straight" else 1.0 - d
-    fit = fit_erf(y, target)
-    if not fit.ok or p is None:
-        return fit
-    good = np.isfinite(target)
-    yy = y[good]
-    u = (yy - fit.y0) / (np.sqrt(2.0) * fit.w)
-    g = np.exp(-u * u) / np.sqrt(np.pi)
-    jac = np.column_stack([-g / (np.sqrt(2.0) * fit.w), -g * u / fit.w])  # d/dy0, d/dw
-    a = jac.T @ jac
-    cov = profile_covariance(d[good], np.asarray(p)[good], n)
-    b = jac.T @ cov @ jac
-    try:
-        ainv = np.linalg.inv(a)
-    except np.linalg.LinAlgError:
-        return replace(fit, w_err=float("nan"), y0_err=float("nan"))
-    c = ainv @ b @ ainv
-    err = np.sqrt(np.clip(np.diag(c), 0.0, None))
-    return replace(fit, y0_err=float(err[0]), w_err=float(err[1]))
-
-
-def quarter_circle(z_over_h):
-    """The quarter-circle bulk zone profile ``w(z)/w_top = sqrt(1 − (1 − z/H)²)``.
-
-    Parameters
-    ----------
-    z_over_h : array_like
-        Height above the bottom over the filling height, in [0, 1].
-
-    Returns
-    -------
-    numpy.ndarray
-        The normalised width; 0 at the split (z = 0) and 1 at the surface.
-    """
-    x = np.clip(np.asarray(z_over_h, dtype=float), 0.0, 1.0)
-    return np.sqrt(1.0 - (1.0 - x) ** 2)
-
-
-def select_events(
-    T: int,
-    events: Iterable[int] | None = None,
-    every: int | None = None,
-    n_log: int | None = None,
-) -> np.ndarray:
-    """Choose the (1-based) events to analyse.
-
-    Parameters
-    ----------
-    T : int
-        Number of events of the run.
-    events : iterable of int, optional
-        Explicit events, 1..T.
-    every : int, optional
-        Every ``every``-th event (``every, 2·every, ...``) plus the last one.
-    n_log : int, optional
-        About ``n_log`` log-spaced events from 1 to T (duplicates removed).
-
-    Returns
-    -------
-    numpy.ndarray of int64
-        Sorted unique events; all events 1..T when no option is given.
-
-    Raises
-    ------
-    ValueError
-        For more than one option, events outside 1..T, ``every < 1`` or ``n_log < 1``.
-    """
-    given = [o is not None for o in (events, every, n_log)]
-    if sum(given) > 1:
-        raise ValueError("select_events: give at most one of events, every, n_log")
-    if T < 1:
-        raise ValueError(f"T must be >= 1, got {T}")
-    if events is not None:
-        ev = np.unique(np.asarray(list(events), dtype=np.int64))
-        if ev.size and (ev[0] < 1 or ev[-1] > T):
-            raise ValueError(f"events must lie in 1..{T}, got {ev[0]}..{ev[-1]}")
-        return ev
-    if every is not None:
-        if int(every) < 1:
-            raise ValueError(f"every must be >= 1, got {every}")
-        ev = np.arange(int(every), T + 1, int(every), dtype=np.int64)
-        return np.unique(np.append(ev, T))
-    if n_log is not None:
-        if int(n_log) < 1:
-            raise ValueError(f"n_log must be >= 1, got {n_log}")
-        ev = np.rint(np.geomspace(1, T, int(n_log))).astype(np.int64)
-        return np.unique(ev)
-    return np.arange(1, T + 1, dtype=np.int64)
-
-
-# --------------------------------------------------------------------------------------------
-# the run wrapper
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Stationary:
-    """The stationary surface zone of a run.
-
-    Attributes
-    ----------
-    y0, w : float
-        Centre and width of the zone (lattice units).
-    y0_err, w_err : float
-        Standard errors: the fit's, for ``w`` at least half the difference of the widths of
-        the window's two halves (consecutive events are correlated).
-    first_event, last_event : int
-        The averaging window (1-based, inclusive).
-    drift : float
-        Relative difference of the widths fitted to the two halves of the window.
-    ok : bool
-        True when the window passes the stationarity test.
-    reason : str
-        Why it does not (empty when ``ok``).
-    """
-
-    y0: float
-    w: float
-    y0_err: float
-    w_err: float
-    first_event: int
-    last_event: int
-    drift: float
-    ok: bool
-    reason: str
+__all__ = ["BandRun", "run"]
 
 
 @dataclass
@@ -408,7 +121,7 @@ class BandRun:
             counts = self._hist[lo:event].sum(axis=0)
             n = self.R * (event - lo)
             d, _ = surface_profile(counts, n, self.geometry)
-            self._fits[key] = _fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
+            self._fits[key] = fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
         return self._fits[key]
 
     @property
@@ -422,52 +135,11 @@ class BandRun:
     def stationary(self) -> Stationary:
         """The stationary zone (fitted once; may warn :class:`NotStationaryWarning`)."""
         if self._stationary is None:
-            self._stationary = self._fit_stationary()
+            self._stationary = fit_stationary(self._hist, self.R, self.y, self.geometry,
+                                              self.stationary_fraction)
             if not self._stationary.ok:
                 warnings.warn(self._stationary.reason, NotStationaryWarning, stacklevel=2)
         return self._stationary
-
-    def _window_fit(self, first: int, last: int) -> ErfFit:
-        counts = self._hist[first - 1:last].sum(axis=0)
-        d, _ = surface_profile(counts, self.R * (last - first + 1), self.geometry)
-        # errors from the fit residuals: consecutive events are correlated, the multinomial
-        # covariance of independent paths would understate them
-        return _fit_profile(self.y, d, self.geometry)
-
-    def _fit_stationary(self) -> Stationary:
-        n_win = max(1, int(round(self.stationary_fraction * self.T)))
-        first, last = self.T - n_win + 1, self.T
-        fit = self._window_fit(first, last)
-        if not fit.ok:
-            raise RuntimeError(
-                f"the stationary surface profile (events {first}..{last}) has no zone: "
-                f"{fit.reason}"
-            )
-        reasons = []
-        drift = float("nan")
-        if n_win < 4:
-            reasons.append(f"only {n_win} events in the stationary window")
-        else:
-            mid = first + n_win // 2
-            a, b = self._window_fit(first, mid - 1), self._window_fit(mid, last)
-            if a.ok and b.ok:
-                drift = abs(a.w - b.w) / fit.w
-                noise = 3 * math.hypot(a.w_err, b.w_err) / fit.w
-                if not drift <= STATIONARY_TOLERANCE + noise:
-                    reasons.append(
-                        f"w drifts by {100 * drift:.1f} % between the halves of the stationary "
-                        f"window (events {first}..{last}); run longer (more events T)"
-                    )
-            else:
-                reasons.append("a half of the stationary window has no zone")
-        ok = not reasons
-        # the fit's own error ignores that consecutive events are correlated; the half
-        # difference of the two half-window widths is an honest floor for it
-        w_err = fit.w_err if not np.isfinite(drift) else max(fit.w_err, 0.5 * drift * fit.w)
-        return Stationary(
-            fit.y0, fit.w, fit.y0_err, w_err, first, last, drift, ok,
-            "; ".join(reasons),
-        )
 
     def gamma(self, events=None) -> np.ndarray:
         """Strain γ_n (zone-averaged local strain) after each of ``events`` (default all)."""
@@ -553,7 +225,7 @@ class BandRun:
             counts = self._hist[a - 1:b - 1].sum(axis=0)
             n = self.R * (b - a)
             d, _ = surface_profile(counts, n, self.geometry)
-            f = _fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
+            f = fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
             rel = math.hypot(f.w_err / f.w, st.w_err / st.w) if f.ok else float("nan")
             rows.append({
                 "first_event": int(a), "last_event": int(b - 1),
@@ -711,7 +383,7 @@ class BandRun:
             d, _ = surface_profile(h, h.sum(axis=-1), self.geometry)
             tot = np.maximum(h.sum(axis=-1), 1)
             fits = [
-                _fit_profile(
+                fit_profile(
                     self.y, d[z], self.geometry,
                     p=None if event == -1 else h[z] / tot[z], n=tot[z],
                 )
@@ -779,27 +451,7 @@ class BandRun:
         if gl is not None:
             regions["zone_visited"] = regions["zone"] & (np.asarray(gl) > 0)
         regions["outside"] = np.broadcast_to(~mask, mu.shape)
-        n_zone = regions["zone"].sum()
-        rows = {}
-        for name, m in regions.items():
-            vals = mu[m]
-            per_real = np.array(
-                [mu[r][m[r]].mean() if m[r].any() else np.nan for r in range(mu.shape[0])]
-            )
-            per_real = per_real[np.isfinite(per_real)]
-            rows[name] = {
-                "n_sites": int(m.sum()),
-                "mu_mean": float(vals.mean()) if vals.size else float("nan"),
-                "mu_std": float(vals.std(ddof=1)) if vals.size > 1 else float("nan"),
-                "mu_mean_err": float(per_real.std(ddof=1) / np.sqrt(per_real.size))
-                if per_real.size > 1 else float("nan"),
-                "mu_mean_spread": float(per_real.std(ddof=1))
-                if per_real.size > 1 else float("nan"),
-                "fraction_of_zone": float(m.sum() / n_zone) if n_zone else float("nan"),
-            }
-        df = pd.DataFrame.from_dict(rows, orient="index")
-        df.index.name = "region"
-        return df
+        return region_stats(mu, regions)
 
     def snapshots(self) -> dict[int, np.ndarray]:
         """μ_eff snapshots of realization 0, ``{event: (H, W) array}`` (0 = preparation)."""

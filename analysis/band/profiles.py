@@ -1,0 +1,209 @@
+"""Exact ensemble profiles of the band model from histograms of path columns, and their erf fits.
+
+The definitions (moved fraction, its error, the sandwich error of the width) are those of
+:mod:`analysis.band`.  All lengths are in lattice units ``a``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import replace
+
+import numpy as np
+
+from analysis.fit import ErfFit, fit_erf
+
+__all__ = [
+    "fit_profile",
+    "profile_covariance",
+    "quarter_circle",
+    "select_events",
+    "surface_profile",
+]
+
+
+def surface_profile(hist, n_real, geometry: str = "straight"):
+    """Exact ensemble displacement profile from a histogram of path columns.
+
+    Parameters
+    ----------
+    hist : array_like, shape (..., W)
+        Counts of the path's column per lattice column (any leading shape, e.g. one row per
+        event).  Non-negative.
+    n_real : int or array_like, shape (...)
+        Number of realizations each histogram row sums over (``R`` for the surface; the row sum
+        for bulk rows).  Rows with ``n_real == 0`` give NaN.
+    geometry : {"straight", "cylinder"}
+        Straight cell: sites with larger ``y`` than the path move.  Cylinder: sites with smaller
+        ``y`` (smaller radius, the disk side) move.
+
+    Returns
+    -------
+    d : numpy.ndarray, shape (..., W)
+        Fraction of realizations in which the site moved (the path's own site counts ½).
+    d_err : numpy.ndarray, shape (..., W)
+        Standard error of ``d`` (floored at half a realization, see the module docstring).
+
+    Raises
+    ------
+    ValueError
+        For negative counts, an unknown geometry or histograms with more counts than
+        ``n_real``.
+    """
+    h = np.asarray(hist, dtype=float)
+    if h.ndim < 1 or h.shape[-1] < 1:
+        raise ValueError(f"hist must have a last axis of columns, got shape {h.shape}")
+    if np.any(h < 0):
+        raise ValueError("hist: counts must be >= 0")
+    if geometry not in ("straight", "cylinder"):
+        raise ValueError(f"geometry must be 'straight' or 'cylinder', got {geometry!r}")
+    n = np.asarray(n_real, dtype=float)
+    n = np.broadcast_to(n, h.shape[:-1])[..., None]
+    total = h.sum(axis=-1, keepdims=True)
+    if np.any(total > n * (1 + 1e-12)):
+        raise ValueError("hist: a row holds more counts than n_real")
+    if geometry == "cylinder":
+        h = h[..., ::-1]
+    below = np.cumsum(h, axis=-1) - h  # paths strictly left of y (right of y for the cylinder)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = (below + 0.5 * h) / n
+        second = (below + 0.25 * h) / n  # E[X^2] with X in {1, 1/2, 0}
+        var = np.clip(second - d * d, 0.0, None)
+        p = 0.5 / n
+        var = np.maximum(var, p * (1 - p))
+        d_err = np.sqrt(var / n)
+    if geometry == "cylinder":
+        d, d_err = d[..., ::-1], d_err[..., ::-1]
+    # the cumulative sum above counts paths left of y; in the straight cell those sites are
+    # right of the path and moved.
+    bad = (n[..., 0] <= 0)
+    d[bad] = np.nan
+    d_err[bad] = np.nan
+    return d, d_err
+
+
+def profile_covariance(d, p, n):
+    """Exact covariance matrix of a moved-fraction profile of ``n`` independent paths.
+
+    A realization contributes ``X(y) ∈ {1, ½, 0}``; for two sites the product ``X(y1)X(y2)``
+    equals the value at the site farther on the moving side, so
+    ``Cov = (min(D_i, D_j) − D_i D_j − δ_ij p_i / 4) / n`` with ``p`` the fraction of paths in
+    each column.
+
+    Parameters
+    ----------
+    d : array_like, shape (W,)
+        Moved fraction (monotonic).
+    p : array_like, shape (W,)
+        Fraction of the paths through each column.
+    n : float
+        Number of paths.
+
+    Returns
+    -------
+    numpy.ndarray, shape (W, W)
+    """
+    d = np.asarray(d, dtype=float)
+    cov = np.minimum.outer(d, d) - np.multiply.outer(d, d)
+    cov[np.diag_indices_from(cov)] -= 0.25 * np.asarray(p, dtype=float)
+    return cov / n
+
+
+def fit_profile(y, d, geometry: str, p=None, n=None) -> ErfFit:
+    """Unweighted erf fit of a moved-fraction profile; the cylinder's is reflected (1 − D).
+
+    The fit is :func:`analysis.fit_erf` without weights, the least-squares fit used for DEM and
+    experiment, so that every width in this package is the same estimator.  When the column
+    fractions ``p`` of ``n`` independent paths are given, the standard errors are replaced by
+    the sandwich estimate with the exact covariance of the profile
+    (:func:`profile_covariance`): the points of a cumulative profile are strongly correlated,
+    and the fit's own residual-based errors would understate the error of ``w`` several-fold.
+    """
+    target = d if geometry == "straight" else 1.0 - d
+    fit = fit_erf(y, target)
+    if not fit.ok or p is None:
+        return fit
+    good = np.isfinite(target)
+    yy = y[good]
+    u = (yy - fit.y0) / (np.sqrt(2.0) * fit.w)
+    g = np.exp(-u * u) / np.sqrt(np.pi)
+    jac = np.column_stack([-g / (np.sqrt(2.0) * fit.w), -g * u / fit.w])  # d/dy0, d/dw
+    a = jac.T @ jac
+    cov = profile_covariance(d[good], np.asarray(p)[good], n)
+    b = jac.T @ cov @ jac
+    try:
+        ainv = np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        return replace(fit, w_err=float("nan"), y0_err=float("nan"))
+    c = ainv @ b @ ainv
+    err = np.sqrt(np.clip(np.diag(c), 0.0, None))
+    return replace(fit, y0_err=float(err[0]), w_err=float(err[1]))
+
+
+def quarter_circle(z_over_h):
+    """The quarter-circle bulk zone profile ``w(z)/w_top = sqrt(1 − (1 − z/H)²)``.
+
+    Parameters
+    ----------
+    z_over_h : array_like
+        Height above the bottom over the filling height, in [0, 1].
+
+    Returns
+    -------
+    numpy.ndarray
+        The normalised width; 0 at the split (z = 0) and 1 at the surface.
+    """
+    x = np.clip(np.asarray(z_over_h, dtype=float), 0.0, 1.0)
+    return np.sqrt(1.0 - (1.0 - x) ** 2)
+
+
+def select_events(
+    T: int,
+    events: Iterable[int] | None = None,
+    every: int | None = None,
+    n_log: int | None = None,
+) -> np.ndarray:
+    """Choose the (1-based) events to analyse.
+
+    Parameters
+    ----------
+    T : int
+        Number of events of the run.
+    events : iterable of int, optional
+        Explicit events, 1..T.
+    every : int, optional
+        Every ``every``-th event (``every, 2·every, ...``) plus the last one.
+    n_log : int, optional
+        About ``n_log`` log-spaced events from 1 to T (duplicates removed).
+
+    Returns
+    -------
+    numpy.ndarray of int64
+        Sorted unique events; all events 1..T when no option is given.
+
+    Raises
+    ------
+    ValueError
+        For more than one option, events outside 1..T, ``every < 1`` or ``n_log < 1``.
+    """
+    given = [o is not None for o in (events, every, n_log)]
+    if sum(given) > 1:
+        raise ValueError("select_events: give at most one of events, every, n_log")
+    if T < 1:
+        raise ValueError(f"T must be >= 1, got {T}")
+    if events is not None:
+        ev = np.unique(np.asarray(list(events), dtype=np.int64))
+        if ev.size and (ev[0] < 1 or ev[-1] > T):
+            raise ValueError(f"events must lie in 1..{T}, got {ev[0]}..{ev[-1]}")
+        return ev
+    if every is not None:
+        if int(every) < 1:
+            raise ValueError(f"every must be >= 1, got {every}")
+        ev = np.arange(int(every), T + 1, int(every), dtype=np.int64)
+        return np.unique(np.append(ev, T))
+    if n_log is not None:
+        if int(n_log) < 1:
+            raise ValueError(f"n_log must be >= 1, got {n_log}")
+        ev = np.rint(np.geomspace(1, T, int(n_log))).astype(np.int64)
+        return np.unique(ev)
+    return np.arange(1, T + 1, dtype=np.int64)

@@ -1,0 +1,176 @@
+"""The reproduce driver: every part for one refresh mode, or both, and the comparison table."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from analysis.band.reproduce.big import _part_big
+from analysis.band.reproduce.cases import _Progress, _write
+from analysis.band.reproduce.parts import _part_mr, _part_ratio, _part_same, _part_size
+from analysis.band.reproduce.scales import FULL, PARTS, QUICK, REFRESH_DIRS, SCALES, Report, Scale
+
+
+def _comparison(rep: Report) -> pd.DataFrame:
+    n = rep.numbers
+
+    def fmt(v, e=None):
+        if v is None or (isinstance(v, float) and not np.isfinite(v)):
+            return "n/a"
+        return f"{v:.3g} ± {e:.2g}" if e is not None and np.isfinite(e) else f"{v:.3g}"
+
+    rows = []
+    if "alpha" in n:
+        rows.append(("α (w_s ∝ H̃^α)", "0.6", fmt(n["alpha"], n["alpha_err"])))
+        rows.append(("β (collapse of w/w_s vs γ/H̃^β)", "1.0",
+                     fmt(n["beta_collapse"], n["beta_collapse_err"])))
+        rows.append(("β (decay strain γ_c ∝ H̃^β)", "1.0", fmt(n["beta_c"], n["beta_c_err"])))
+        rows.append(("β (γ_min ∝ H̃^β)", "1.0", fmt(n["beta_min"], n["beta_min_err"])))
+        rows.append(("ν (decay event count n_c ∝ H̃^ν)", "—", fmt(n["nu_c"], n["nu_c_err"])))
+    if "<mu_eff> in zone" in n:
+        rows.append(("⟨μ_eff⟩ in zone", "0.83", fmt(n["<mu_eff> in zone"])))
+        rows.append(("std μ_eff in zone", "0.058", fmt(n["std mu_eff in zone"])))
+    if "same: any minimum" in n:
+        rows.append(("minimum when P_p = P_r", "no",
+                     f"{'yes' if n['same: any minimum'] else 'no'} "
+                     f"(min w/w_s = {n['same: r_min (deepest, P_p=P_r)']:.3f})"))
+    for key in [k for k in n if k.startswith("same: w_s")]:
+        rows.append((key.replace("same: ", "stationary width ratio "), "1 (same width)",
+                     fmt(n[key])))
+    for key in [k for k in n if k.startswith("mr: depth")]:
+        rows.append((key.replace("mr: ", "P_p=G(0.8,0.7) series: "),
+                     "0 at m_r=0.8, growing as m_r falls", fmt(n[key])))
+    for key in [k for k in n if k.startswith("ratio: rms")]:
+        rows.append((key.replace("ratio: ", "σ_r/m_r collapse: "), "collapse", fmt(n[key])))
+    if "<mu_eff> refreshed zone sites" in n:
+        rows.append(("⟨μ_eff⟩, std of refreshed zone sites", "0.83, 0.058",
+                     f"{n['<mu_eff> refreshed zone sites']:.3g}, "
+                     f"{n['std mu_eff refreshed zone sites']:.3g}"))
+    if "std over realizations of zone-mean mu_eff" in n:
+        rows.append(("std over realizations of the zone mean μ_eff", "(0.058?)",
+                     fmt(n["std over realizations of zone-mean mu_eff"])))
+    for key in [k for k in n if k.startswith("bulk: rms")]:
+        rows.append((key.replace("bulk: rms(w/w_top − quarter circle)",
+                                 "bulk w/w_top vs quarter circle, rms"),
+                     "quarter circle", fmt(n[key])))
+    return pd.DataFrame(rows, columns=["quantity", "paper", "this model"])
+
+
+def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
+                  only: list[str] | None = None, scale: Scale | None = None) -> Report:
+    """Run the paper's model cases for one refresh mode and write PNG + CSV per part.
+
+    Parameters
+    ----------
+    outdir : path
+        Output directory (created).
+    quick : bool
+        Small H̃, R, T (:data:`QUICK`), a smoke run of every code path.
+    seed : int
+        Base seed; every case derives its own.
+    progress : bool or callable
+        tqdm bar over all events (True), a callable receiving the events done, or nothing.
+    only : list of str, optional
+        Subset of :data:`PARTS`.
+    scale : Scale, optional
+        Run sizes and refresh mode (default :data:`FULL`, or :data:`QUICK` when ``quick``).
+
+    Returns
+    -------
+    Report
+    """
+    parts = list(PARTS) if not only else list(only)
+    bad = set(parts) - set(PARTS)
+    if bad:
+        raise ValueError(f"unknown part(s) {sorted(bad)}; known: {', '.join(PARTS)}")
+    sc = scale or (QUICK if quick else FULL)
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = Report(out, quick, sc.refresh)
+    total = 0
+    if "size" in parts:
+        total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.sizes)
+    if "same" in parts:
+        total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.same_sizes)
+    if "ratio" in parts:
+        total += 2 * len(sc.ratio_mr) * sc.R // sc.K * sc.K * sc.T(sc.H_cases)
+    if "mr" in parts:
+        total += len(sc.mr_series) * sc.R // sc.K * sc.K * sc.T(sc.H_cases)
+    if {"snapshots", "mu", "bulk"} & set(parts):
+        total += sc.R_big * sc.T_big
+    prog = _Progress(total, progress)
+    t0 = time.perf_counter()
+    try:
+        size_cases = _part_size(sc, seed, prog, out, rep) if "size" in parts else None
+        if "same" in parts:
+            _part_same(sc, seed, prog, out, rep, size_cases)
+        if "ratio" in parts:
+            _part_ratio(sc, seed, prog, out, rep)
+        if "mr" in parts:
+            _part_mr(sc, seed, prog, out, rep)
+        big = [p for p in ("snapshots", "mu", "bulk") if p in parts]
+        if big:
+            _part_big(sc, seed, prog, out, rep, big, size_cases)
+    finally:
+        prog.close()
+    rep.run_time_s = time.perf_counter() - t0
+    rep.numbers["run time (s)"] = rep.run_time_s
+    comp = _comparison(rep)
+    _write(rep, out, "comparison", comp)
+    summary = {k: (v if not isinstance(v, float) or np.isfinite(v) else None)
+               for k, v in rep.numbers.items()}
+    (out / "summary.json").write_text(json.dumps(
+        {"quick": quick, "seed": seed, "scale": sc.__dict__, "numbers": summary},
+        indent=2, default=str))
+    rep.files.append(out / "summary.json")
+    return rep
+
+
+def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
+              only: list[str] | None = None, refresh: str = "both") -> Report:
+    """The paper's model results for one or both refresh modes.
+
+    Each mode writes its parts into ``outdir/refresh_path`` or ``outdir/refresh_neighbours``
+    (see :func:`reproduce_one`); ``outdir/comparison.csv`` puts the paper's values next to
+    each mode's.
+
+    Parameters
+    ----------
+    refresh : {"both", "path", "path+neighbours"}
+        Which refresh modes to run (the model default ``path`` refreshes only the path's
+        sites; ``path+neighbours`` also its 8 neighbours).
+    outdir, quick, seed, progress, only
+        As for :func:`reproduce_one`.
+
+    Returns
+    -------
+    Report
+        Numbers prefixed by the mode, the merged comparison table and all files.
+    """
+    modes = ["path", "path+neighbours"] if refresh == "both" else [refresh]
+    if any(m not in REFRESH_DIRS for m in modes):
+        raise ValueError(f"refresh must be 'both', 'path' or 'path+neighbours', got {refresh!r}")
+    if only and set(only) - set(PARTS):
+        raise ValueError(f"unknown part(s) {sorted(set(only) - set(PARTS))}; "
+                         f"known: {', '.join(PARTS)}")
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = Report(out, quick, refresh)
+    t0 = time.perf_counter()
+    comp = None
+    for m in modes:
+        sub = reproduce_one(out / REFRESH_DIRS[m], quick=quick, seed=seed, progress=progress,
+                            only=only, scale=SCALES[(m, quick)])
+        rep.files += sub.files
+        rep.numbers.update({f"[{m}] {k}": v for k, v in sub.numbers.items()})
+        c = sub.tables["comparison"].rename(columns={"this model": f"refresh = {m}"})
+        comp = c if comp is None else comp.merge(c, on=["quantity", "paper"], how="outer",
+                                                 sort=False)
+    rep.run_time_s = time.perf_counter() - t0
+    rep.numbers["total run time (s)"] = rep.run_time_s
+    _write(rep, out, "comparison", comp.fillna("—"))
+    return rep
