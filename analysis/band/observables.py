@@ -467,7 +467,7 @@ class BandRun:
 def run(
     params,
     seed: int = 0,
-    progress: bool | Callable[[int], None] | None = True,
+    progress: Callable[[int, int], None] | None = None,
     stationary_fraction: float = STATIONARY_FRACTION,
 ) -> BandRun:
     """Run the band model and wrap the result with the paper's observables.
@@ -478,31 +478,37 @@ def run(
         Model parameters; a dict goes through ``BandParams.from_dict`` (errors name the field).
     seed : int
         Seed of the whole ensemble (bit-for-bit reproducible).
-    progress : bool or callable, optional
-        True shows a tqdm bar (stderr) over all R·T events; a callable receives the number of
-        events done; False/None shows nothing.
+    progress : callable, optional
+        Called as ``progress(done, total)`` with the events done so far and ``total = R·T``
+        (cumulative counts, after every chunk of events).  None (or False) reports nothing.
     stationary_fraction : float
         See :class:`BandRun`.
 
     Returns
     -------
     BandRun
+
+    Raises
+    ------
+    TypeError
+        When ``progress`` is neither a callable nor None/False (the library draws no bars).
     """
     import bandmodel
 
     if isinstance(params, dict):
         params = bandmodel.BandParams.from_dict(params)
-    if progress is True:
-        from tqdm.auto import tqdm
-
+    if progress is False:
+        progress = None
+    if progress is not None and not callable(progress):
+        raise TypeError(
+            f"progress must be a callable progress(done, total) or None, got {progress!r}"
+        )
+    cb = None
+    if progress is not None:
         total = int(params.R) * int(params.T)
-        with tqdm(total=total, unit="ev", unit_scale=True, desc=f"band H={params.H}") as bar:
 
-            def cb(n_done: int) -> None:
-                bar.update(int(n_done) - bar.n)
+        def cb(n_done: int) -> None:
+            progress(int(n_done), total)
 
-            res = bandmodel.run(params, seed=seed, progress=cb)
-            bar.update(total - bar.n)
-    else:
-        res = bandmodel.run(params, seed=seed, progress=progress or None)
+    res = bandmodel.run(params, seed=seed, progress=cb)
     return BandRun(res, params, stationary_fraction=stationary_fraction)

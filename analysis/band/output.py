@@ -13,6 +13,7 @@ from analysis.band.config import BandConfig
 from analysis.band.observables import BandRun
 from analysis.band.plot import plot_run, save
 from analysis.band.stationary import NotStationaryWarning
+from dem_cases.files import atomic_write_text, json_clean
 
 __all__ = ["default_profile_events", "write_run"]
 
@@ -94,5 +95,6 @@ def write_run(brun: BandRun, cfg: BandConfig, outdir: str | Path, title: str | N
         summary["zone_mu_std"] = float(zs.loc["zone", "mu_std"])
     summary["stationary_ok"] = bool(st.ok)
     files["summary"] = out / "summary.json"
-    files["summary"].write_text(json.dumps(summary, indent=2, default=float))
+    # json_clean: numpy scalars -> Python, NaN -> None (strict JSON); otherwise as json.dumps
+    atomic_write_text(files["summary"], json.dumps(json_clean(summary), indent=2))
     return files

@@ -10,6 +10,8 @@ from pathlib import Path
 
 
 def _run(args) -> int:
+    from tqdm.auto import tqdm
+
     from analysis.band import NotStationaryWarning
     from analysis.band import run as band_run
     from analysis.band.config import load_config
@@ -23,8 +25,11 @@ def _run(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    brun = band_run(cfg.params, seed=cfg.seed, progress=True,
-                    stationary_fraction=cfg.analysis.stationary_fraction)
+    with tqdm(total=cfg.params.R * cfg.params.T, unit="ev", unit_scale=True,
+              desc=f"band H={cfg.params.H}") as bar:
+        brun = band_run(cfg.params, seed=cfg.seed,
+                        progress=lambda done, total: bar.update(done - bar.n),
+                        stationary_fraction=cfg.analysis.stationary_fraction)
     elapsed = time.perf_counter() - t0
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", NotStationaryWarning)
@@ -42,12 +47,20 @@ def _run(args) -> int:
 
 
 def _reproduce(args) -> int:
+    from tqdm.auto import tqdm
+
     from analysis.band.reproduce import reproduce
 
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    report = reproduce(out, quick=args.quick, seed=args.seed, progress=True,
-                       only=args.only, refresh=args.refresh)
+    with tqdm(unit="ev", unit_scale=True, desc="band reproduce") as bar:
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        report = reproduce(out, quick=args.quick, seed=args.seed, progress=progress,
+                           only=args.only, refresh=args.refresh)
     print(report.text())
     return 0
 

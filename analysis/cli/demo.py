@@ -35,6 +35,8 @@ DEMO_PRESET = "small_glass_beads_straight"
 
 
 def _band_part(args) -> dict:
+    from tqdm.auto import tqdm
+
     from analysis.band import run as band_run
     from analysis.band.config import parse_config
     from analysis.band.output import write_run
@@ -42,7 +44,10 @@ def _band_part(args) -> dict:
     cfg = parse_config(DEMO_CONFIG, source="demo")
     out = Path(args.output) / "band"
     t0 = time.perf_counter()
-    brun = band_run(cfg.params, seed=cfg.seed, progress=True)
+    with tqdm(total=cfg.params.R * cfg.params.T, unit="ev", unit_scale=True,
+              desc=f"band H={cfg.params.H}") as bar:
+        brun = band_run(cfg.params, seed=cfg.seed,
+                        progress=lambda done, total: bar.update(done - bar.n))
     elapsed = time.perf_counter() - t0
     files = write_run(brun, cfg, out, elapsed_s=elapsed)
     st = brun.stationary

@@ -37,36 +37,42 @@ class CaseResult:
 
 
 class _Progress:
-    """One tqdm bar over all events of all cases (each run reports its own count)."""
+    """One cumulative event count over all runs of a reproduce call, reported as
+    ``callback(done, total)`` (each run reports its own count, shifted by the runs before it).
+    """
 
-    def __init__(self, total: int, enabled):
-        self.bar = None
-        self.callback: Callable[[int], None] | None = None
-        if enabled is True:
-            from tqdm.auto import tqdm
-
-            self.bar = tqdm(total=total, unit="ev", unit_scale=True, desc="band reproduce")
-        elif callable(enabled):
-            self.callback = enabled
+    def __init__(self, total: int, callback: Callable[[int, int], None] | None = None):
+        if callback is False:
+            callback = None
+        if callback is not None and not callable(callback):
+            raise TypeError(
+                f"progress must be a callable progress(done, total) or None, got {callback!r}"
+            )
+        self.callback = callback
+        self.total = int(total)
         self.done = 0
+        self.reported = 0
 
-    def for_run(self, n_run: int):
+    def _report(self, now: int) -> None:
+        self.reported = now
+        self.callback(now, self.total)
+
+    def for_run(self, n_run: int) -> Callable[[int, int], None] | None:
+        """The ``progress(done, total)`` callback of the next run of ``n_run`` events."""
         base = self.done
-
-        def cb(n: int) -> None:
-            now = base + int(n)
-            if self.bar is not None:
-                self.bar.update(now - self.bar.n)
-            elif self.callback is not None:
-                self.callback(now)
-
         self.done += n_run
+        if self.callback is None:
+            return None
+
+        def cb(n: int, _total: int) -> None:
+            self._report(base + int(n))
+
         return cb
 
-    def close(self):
-        if self.bar is not None:
-            self.bar.update(self.done - self.bar.n)
-            self.bar.close()
+    def close(self) -> None:
+        """Report the final count (the events of every run started)."""
+        if self.callback is not None and self.reported != self.done:
+            self._report(self.done)
 
 
 def _run_case(name: str, params: dict, seed: int, K: int, n_bins: int, prog: _Progress,

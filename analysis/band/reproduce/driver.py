@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from analysis.band.reproduce.big import _part_big
 from analysis.band.reproduce.cases import _Progress, _write
 from analysis.band.reproduce.parts import _part_mr, _part_ratio, _part_same, _part_size
 from analysis.band.reproduce.scales import FULL, PARTS, QUICK, REFRESH_DIRS, SCALES, Report, Scale
+from dem_cases.files import atomic_write_text, json_clean
 
 
 def _comparison(rep: Report) -> pd.DataFrame:
@@ -60,7 +62,38 @@ def _comparison(rep: Report) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["quantity", "paper", "this model"])
 
 
-def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
+def _total_events(sc: Scale, parts) -> int:
+    """Events (realizations × events) of all runs of the given parts."""
+    total = 0
+    if "size" in parts:
+        total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.sizes)
+    if "same" in parts:
+        total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.same_sizes)
+    if "ratio" in parts:
+        total += 2 * len(sc.ratio_mr) * sc.R // sc.K * sc.K * sc.T(sc.H_cases)
+    if "mr" in parts:
+        total += len(sc.mr_series) * sc.R // sc.K * sc.K * sc.T(sc.H_cases)
+    if {"snapshots", "mu", "bulk"} & set(parts):
+        total += sc.R_big * sc.T_big
+    return total
+
+
+def _shifted(progress, offset: int, total: int):
+    """``progress`` of one mode as part of the count over all modes (None stays None)."""
+    if progress is None or progress is False:
+        return None
+    if not callable(progress):
+        raise TypeError(f"progress must be a callable progress(done, total) or None, "
+                        f"got {progress!r}")
+
+    def cb(done: int, _total: int) -> None:
+        progress(offset + int(done), total)
+
+    return cb
+
+
+def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0,
+                  progress: Callable[[int, int], None] | None = None,
                   only: list[str] | None = None, scale: Scale | None = None) -> Report:
     """Run the paper's model cases for one refresh mode and write PNG + CSV per part.
 
@@ -72,8 +105,9 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0, progre
         Small H̃, R, T (:data:`QUICK`), a smoke run of every code path.
     seed : int
         Base seed; every case derives its own.
-    progress : bool or callable
-        tqdm bar over all events (True), a callable receiving the events done, or nothing.
+    progress : callable, optional
+        Called as ``progress(done, total)`` with the events (realizations × events) done so
+        far over all runs of this call and their total; None reports nothing.
     only : list of str, optional
         Subset of :data:`PARTS`.
     scale : Scale, optional
@@ -91,17 +125,7 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0, progre
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     rep = Report(out, quick, sc.refresh)
-    total = 0
-    if "size" in parts:
-        total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.sizes)
-    if "same" in parts:
-        total += sum(sc.R // sc.K * sc.K * sc.T(H) for H in sc.same_sizes)
-    if "ratio" in parts:
-        total += 2 * len(sc.ratio_mr) * sc.R // sc.K * sc.K * sc.T(sc.H_cases)
-    if "mr" in parts:
-        total += len(sc.mr_series) * sc.R // sc.K * sc.K * sc.T(sc.H_cases)
-    if {"snapshots", "mu", "bulk"} & set(parts):
-        total += sc.R_big * sc.T_big
+    total = _total_events(sc, parts)
     prog = _Progress(total, progress)
     t0 = time.perf_counter()
     try:
@@ -121,16 +145,16 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0, progre
     rep.numbers["run time (s)"] = rep.run_time_s
     comp = _comparison(rep)
     _write(rep, out, "comparison", comp)
-    summary = {k: (v if not isinstance(v, float) or np.isfinite(v) else None)
-               for k, v in rep.numbers.items()}
-    (out / "summary.json").write_text(json.dumps(
-        {"quick": quick, "seed": seed, "scale": sc.__dict__, "numbers": summary},
-        indent=2, default=str))
+    # json_clean turns NaN into None; json.dumps as before (ASCII escapes, no final newline)
+    summary = json_clean({"quick": quick, "seed": seed, "scale": sc.__dict__,
+                          "numbers": rep.numbers})
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, default=str))
     rep.files.append(out / "summary.json")
     return rep
 
 
-def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=True,
+def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0,
+              progress: Callable[[int, int], None] | None = None,
               only: list[str] | None = None, refresh: str = "both") -> Report:
     """The paper's model results for one or both refresh modes.
 
@@ -143,8 +167,10 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=T
     refresh : {"both", "path", "path+neighbours"}
         Which refresh modes to run (the model default ``path`` refreshes only the path's
         sites; ``path+neighbours`` also its 8 neighbours).
-    outdir, quick, seed, progress, only
+    outdir, quick, seed, only
         As for :func:`reproduce_one`.
+    progress : callable, optional
+        ``progress(done, total)``, counted over all modes together.
 
     Returns
     -------
@@ -162,8 +188,11 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0, progress=T
     rep = Report(out, quick, refresh)
     t0 = time.perf_counter()
     comp = None
-    for m in modes:
-        sub = reproduce_one(out / REFRESH_DIRS[m], quick=quick, seed=seed, progress=progress,
+    parts = list(PARTS) if not only else list(only)
+    totals = [_total_events(SCALES[(m, quick)], parts) for m in modes]
+    for i, m in enumerate(modes):
+        sub = reproduce_one(out / REFRESH_DIRS[m], quick=quick, seed=seed,
+                            progress=_shifted(progress, sum(totals[:i]), sum(totals)),
                             only=only, scale=SCALES[(m, quick)])
         rep.files += sub.files
         rep.numbers.update({f"[{m}] {k}": v for k, v in sub.numbers.items()})

@@ -21,36 +21,42 @@ from analysis.band.reproduce.curves import collapse_beta
 from analysis.band.reproduce.scales import PAPER, Report, Scale
 from analysis.band.stats import jackknife, power_law_fit
 
+_DEFINITIONS = {
+    "alpha": "w_s ∝ H̃^α (log-log fit)",
+    "beta_c": "decay strain γ_c ∝ H̃^β (log-log fit)",
+    "beta_collapse": "β minimising the spread of w/w_s vs γ/H̃^β",
+    "beta_min": "position of the minimum γ_min ∝ H̃^β (NaN: fewer than 3 heights with a "
+                "significant minimum)",
+    "nu_c": "decay event count n_c ∝ H̃^ν (nominal strain nδ/H̃ has β = ν − 1)",
+}
 
-def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
-    cases = [
-        _run_case(f"size_H{H}", _params(sc, H, sc.T(H), sc.R, bulk_every=max(1, sc.T(H) // 200)),
-                  seed + 100 * i, sc.K, sc.n_bins, prog)
-        for i, H in enumerate(sc.sizes)
-    ]
-    table = pd.DataFrame([_case_row(c) for c in cases])
+
+def _exponents(sizes, per_case_feats, binned, sig_min) -> dict[str, float]:
+    """The exponents of one set of per-height features (the full ensemble or a jackknife one)."""
+    H = np.array(sizes, float)
+    col = {k: [f[k] for f in per_case_feats] for k in ("w_s", "gamma_c", "gamma_min",
+                                                       "event_c")}
+    col["gamma_min"] = [g if ok else float("nan")
+                        for g, ok in zip(col["gamma_min"], sig_min, strict=True)]
+    if sum(sig_min) < 3:
+        col["gamma_min"] = [float("nan")] * len(sig_min)
+    return {
+        "alpha": power_law_fit(H, col["w_s"])[0],
+        "beta_c": power_law_fit(H, col["gamma_c"])[0],
+        "beta_collapse": collapse_beta(list(zip(sizes, binned, strict=True)))[0],
+        "beta_min": power_law_fit(H, col["gamma_min"])[0],
+        "nu_c": power_law_fit(H, col["event_c"])[0],
+    }
+
+
+def _size_exponents(sc: Scale, cases, table: pd.DataFrame) -> pd.DataFrame:
+    """The exponent table: values, jackknife and fit errors (index ``exponent``)."""
     H = np.array(sc.sizes, float)
-
     # γ_min only where the full ensemble shows a significant minimum, and only from 3 heights
     sig_min = table["has_minimum"].to_numpy()
-
-    def exps(per_case_feats, binned):
-        col = {k: [f[k] for f in per_case_feats] for k in ("w_s", "gamma_c", "gamma_min",
-                                                           "event_c")}
-        col["gamma_min"] = [g if ok else float("nan")
-                            for g, ok in zip(col["gamma_min"], sig_min, strict=True)]
-        if sum(sig_min) < 3:
-            col["gamma_min"] = [float("nan")] * len(sig_min)
-        return {
-            "alpha": power_law_fit(H, col["w_s"])[0],
-            "beta_c": power_law_fit(H, col["gamma_c"])[0],
-            "beta_collapse": collapse_beta(list(zip(sc.sizes, binned, strict=True)))[0],
-            "beta_min": power_law_fit(H, col["gamma_min"])[0],
-            "nu_c": power_law_fit(H, col["event_c"])[0],
-        }
-
-    full = exps([c.features for c in cases], [c.binned for c in cases])
-    loo = [exps([c.loo_features[k] for c in cases], [c.loo_binned[k] for c in cases])
+    full = _exponents(sc.sizes, [c.features for c in cases], [c.binned for c in cases], sig_min)
+    loo = [_exponents(sc.sizes, [c.loo_features[k] for c in cases],
+                      [c.loo_binned[k] for c in cases], sig_min)
            for k in range(len(cases[0].loo))]
     fit_err = {
         "alpha": power_law_fit(H, table["w_stationary_lattice"],
@@ -62,21 +68,23 @@ def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
         else float("nan"),
         "nu_c": power_law_fit(H, table["event_c"], table["event_c_err"])[1],
     }
-    what = {
-        "alpha": "w_s ∝ H̃^α (log-log fit)",
-        "beta_c": "decay strain γ_c ∝ H̃^β (log-log fit)",
-        "beta_collapse": "β minimising the spread of w/w_s vs γ/H̃^β",
-        "beta_min": "position of the minimum γ_min ∝ H̃^β (NaN: fewer than 3 heights with a "
-                    "significant minimum)",
-        "nu_c": "decay event count n_c ∝ H̃^ν (nominal strain nδ/H̃ has β = ν − 1)",
-    }
-    ex = pd.DataFrame([
+    return pd.DataFrame([
         {"exponent": k, "value": v, "err_jackknife": jackknife(v, [d[k] for d in loo]),
-         "err_fit": fit_err[k], "n_sizes": len(sc.sizes), "definition": what[k]}
+         "err_fit": fit_err[k], "n_sizes": len(sc.sizes), "definition": _DEFINITIONS[k]}
         for k, v in full.items()
     ]).set_index("exponent")
+
+
+def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
+    cases = [
+        _run_case(f"size_H{H}", _params(sc, H, sc.T(H), sc.R, bulk_every=max(1, sc.T(H) // 200)),
+                  seed + 100 * i, sc.K, sc.n_bins, prog)
+        for i, H in enumerate(sc.sizes)
+    ]
+    table = pd.DataFrame([_case_row(c) for c in cases])
+    ex = _size_exponents(sc, cases, table)
     curves = _curves(cases)
-    a, b = full["alpha"], full["beta_collapse"]
+    a, b = ex.loc["alpha", "value"], ex.loc["beta_collapse", "value"]
     curves["w_star"] = curves["w_lattice"] / curves["H"] ** a
     curves["gamma_star"] = curves["gamma"] / curves["H"] ** b
     curves["w_star_paper"] = curves["w_lattice"] / curves["H"] ** PAPER["alpha"]
@@ -84,10 +92,16 @@ def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
     _write(rep, out, "size_runs", table)
     _write(rep, out, "size_exponents", ex.reset_index())
     _write(rep, out, "size_curves", curves)
-    for k in full:
+    for k in ex.index:
         rep.numbers[k] = float(ex.loc[k, "value"])
         rep.numbers[k + "_err"] = float(ex.loc[k, "err_jackknife"])
+    _plot_size(sc, cases, table, curves, a, b, out, rep)
+    return cases
 
+
+def _plot_size(sc: Scale, cases, table, curves, a, b, out: Path, rep: Report) -> None:
+    """The four panels of ``size_collapse.png``."""
+    H = np.array(sc.sizes, float)
     fig, axes = new_figure(2, 2, width=5.2, height=4.0)
     cm = _colors(len(cases))
     for c, col in zip(cases, cm, strict=True):
@@ -127,7 +141,6 @@ def _part_size(sc: Scale, seed, prog, out: Path, rep: Report):
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=7)
     _save(rep, fig, out / "size_collapse.png")
-    return cases
 
 
 def _part_same(sc: Scale, seed, prog, out: Path, rep: Report, size_cases):
