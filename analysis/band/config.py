@@ -19,10 +19,13 @@ Errors are :class:`ConfigError` (a ValueError) naming the table and field.
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
+
+from pydantic import ConfigDict, Field, StrictInt, TypeAdapter, ValidationError, field_validator
+from pydantic.dataclasses import dataclass
 
 from analysis.band.stationary import STATIONARY_FRACTION
 
@@ -33,19 +36,42 @@ class ConfigError(ValueError):
     """A band-model configuration field is missing, unknown or out of range."""
 
 
-@dataclass(frozen=True)
-class AnalysisOptions:
-    """How a run is analysed (see the module docstring for the fields)."""
+_Count = Annotated[StrictInt, Field(ge=1)]
+_FORBID = ConfigDict(extra="forbid")
 
-    events: str = "log"
-    n_events: int = 200
-    every: int = 10
-    block: int = 1
-    stationary_fraction: float = STATIONARY_FRACTION
-    profile_events: tuple[int, ...] = ()
+
+@dataclass(frozen=True, config=_FORBID)
+class AnalysisOptions:
+    """How a run is analysed (see the module docstring for the fields).
+
+    A pydantic dataclass: the fields are validated on construction (integers strictly, no
+    bools), :class:`pydantic.ValidationError` on bad values; :func:`parse_config` turns that
+    into a :class:`ConfigError` naming the field.
+    """
+
+    events: Literal["all", "every", "log"] = "log"
+    n_events: _Count = 200
+    every: _Count = 10
+    block: _Count = 1
+    stationary_fraction: Annotated[float, Field(gt=0, le=1, strict=True)] = STATIONARY_FRACTION
+    profile_events: tuple[_Count, ...] = ()
+
+    @field_validator("profile_events", mode="before")
+    @classmethod
+    def _list_from_table(cls, value, info):
+        # a configuration table gives a list; anything else there is not a list of events
+        if (info.context or {}).get("table") and not isinstance(value, list):
+            raise ValueError("not a list")
+        return value
 
     def selection(self) -> dict[str, Any]:
-        """Keyword arguments for :meth:`analysis.band.BandRun.wgamma`."""
+        """Keyword arguments for :meth:`analysis.band.BandRun.wgamma`.
+
+        Returns
+        -------
+        dict
+            ``n_log`` or ``every`` (by :attr:`events`) and ``block``.
+        """
         if self.events == "log":
             return {"n_log": self.n_events, "block": self.block}
         if self.events == "every":
@@ -53,21 +79,42 @@ class AnalysisOptions:
         return {"block": self.block}
 
     def to_dict(self) -> dict[str, Any]:
-        d = dict(self.__dict__)
+        """The options as a TOML-serialisable dict (``profile_events`` as a list).
+
+        Returns
+        -------
+        dict
+        """
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         d["profile_events"] = list(self.profile_events)
         return d
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=ConfigDict(extra="forbid", arbitrary_types_allowed=True))
 class BandConfig:
-    """A validated configuration: model parameters, seed and analysis options."""
+    """A validated configuration: model parameters, seed and analysis options.
+
+    Attributes
+    ----------
+    params : bandmodel.BandParams
+        The model parameters.
+    seed : int
+        Ensemble seed (>= 0).
+    analysis : AnalysisOptions
+    """
 
     params: Any
-    seed: int = 0
-    analysis: AnalysisOptions = field(default_factory=AnalysisOptions)
+    seed: Annotated[StrictInt, Field(ge=0)] = 0
+    analysis: AnalysisOptions = dataclasses.field(default_factory=AnalysisOptions)
 
     def to_toml_dict(self) -> dict[str, Any]:
-        """A TOML-serialisable dict (``None`` entries dropped, tuples as lists)."""
+        """A TOML-serialisable dict (``None`` entries dropped, tuples as lists).
+
+        Returns
+        -------
+        dict
+            Tables ``model``, ``run`` and ``analysis``.
+        """
         model = {
             k: (list(v) if isinstance(v, tuple) else v)
             for k, v in self.params.to_dict().items()
@@ -77,18 +124,117 @@ class BandConfig:
 
 
 _TABLES = {"model", "run", "analysis"}
+_Table = Annotated[dict, Field(strict=True, default_factory=dict)]
 
 
-def _int(table: str, key: str, value, lo: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"[{table}].{key} must be an integer, got {value!r}")
-    if lo is not None and value < lo:
-        raise ConfigError(f"[{table}].{key} must be >= {lo}, got {value}")
-    return value
+@dataclass(frozen=True, config=_FORBID)
+class _Tables:
+    """The top level of a configuration: three optional tables."""
+
+    model: _Table
+    run: _Table
+    analysis: _Table
+
+
+@dataclass(frozen=True, config=_FORBID)
+class _RunTable:
+    """The ``[run]`` table."""
+
+    seed: Annotated[StrictInt, Field(ge=0)] = 0
+
+
+def _errors(cls, data: dict, **context) -> tuple[Any, dict[str, list[dict]]]:
+    """Validate ``data`` as ``cls``; (instance or None, errors grouped by top-level field).
+
+    Unknown fields are grouped under ``"__extra__"``.
+    """
+    try:
+        return TypeAdapter(cls).validate_python(data, context=context), {}
+    except ValidationError as exc:
+        groups: dict[str, list[dict]] = {}
+        for err in exc.errors():
+            key = "__extra__" if err["type"] == "unexpected_keyword_argument" else err["loc"][0]
+            groups.setdefault(key, []).append(err)
+        return None, groups
+
+
+def _int_message(table: str, key: str, err: dict) -> str:
+    """Today's message of an integer field: type first, then the lower bound."""
+    if err["type"] == "greater_than_equal":
+        return f"[{table}].{key} must be >= {err['ctx']['ge']}, got {err['input']}"
+    return f"[{table}].{key} must be an integer, got {err['input']!r}"
+
+
+def _check_tables(data: dict, source: str) -> None:
+    _, errs = _errors(_Tables, data)
+    if "__extra__" in errs:
+        unknown = sorted(str(e["loc"][0]) for e in errs["__extra__"])
+        raise ConfigError(f"{source}: unknown table(s) {unknown}; allowed: {sorted(_TABLES)}")
+    for t in ("model", "run", "analysis"):
+        if t in errs:
+            raise ConfigError(f"{source}: [{t}] must be a table")
+
+
+def _parse_run(run: dict, source: str) -> int:
+    parsed, errs = _errors(_RunTable, run)
+    if "seed" in errs:
+        raise ConfigError(_int_message("run", "seed", errs["seed"][0]))
+    if "__extra__" in errs:
+        unknown = sorted(str(e["loc"][0]) for e in errs["__extra__"])
+        raise ConfigError(f"{source}: unknown field(s) [run].{unknown}; allowed: ['seed']")
+    return parsed.seed
+
+
+def _analysis_error(errs: dict, keys, source: str) -> None:
+    """Raise today's message for the first of ``keys`` with an error."""
+    for key in keys:
+        if key not in errs:
+            continue
+        err = errs[key][0]
+        if key == "__extra__":
+            extra = sorted(str(e["loc"][0]) for e in errs[key])
+            allowed = sorted(AnalysisOptions.__dataclass_fields__)
+            raise ConfigError(
+                f"{source}: unknown field(s) [analysis].{extra}; allowed: {allowed}"
+            )
+        if key == "events":
+            raise ConfigError(
+                f"{source}: [analysis].events must be 'all', 'every' or 'log', "
+                f"got {err['input']!r}"
+            )
+        if key == "stationary_fraction":
+            raise ConfigError(
+                f"{source}: [analysis].stationary_fraction must be a number in (0, 1], "
+                f"got {err['input']!r}"
+            )
+        if key == "profile_events":
+            if len(err["loc"]) < 2:
+                raise ConfigError(
+                    f"{source}: [analysis].profile_events must be a list of events"
+                )
+            raise ConfigError(_int_message("analysis", "profile_events[]", err))
+        raise ConfigError(_int_message("analysis", key, err))
+
+
+def _parse_model(model: dict, source: str):
+    import bandmodel
+
+    model = dict(model)
+    if "snapshot_events" in model and isinstance(model["snapshot_events"], list):
+        model["snapshot_events"] = tuple(model["snapshot_events"])
+    try:
+        return bandmodel.BandParams.from_dict(model)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{source}: [model] {exc}") from exc
 
 
 def parse_config(data: dict[str, Any], source: str = "config") -> BandConfig:
     """Validate a configuration dict (as read from TOML).
+
+    The checks (and so the first error reported) run in a fixed order: tables, ``[run]``,
+    unknown ``[analysis]`` fields, ``events``, ``stationary_fraction``, ``[model]``
+    (:meth:`bandmodel.BandParams.from_dict`), ``profile_events``, the integer options,
+    ``surface_hist``.
 
     Parameters
     ----------
@@ -106,62 +252,20 @@ def parse_config(data: dict[str, Any], source: str = "config") -> BandConfig:
     ConfigError
         Naming the offending ``[table].field`` and the allowed values.
     """
-    import bandmodel
-
-    unknown = set(data) - _TABLES
-    if unknown:
-        raise ConfigError(
-            f"{source}: unknown table(s) {sorted(unknown)}; allowed: {sorted(_TABLES)}"
-        )
-    for t in _TABLES & set(data):
-        if not isinstance(data[t], dict):
-            raise ConfigError(f"{source}: [{t}] must be a table")
-    run = dict(data.get("run", {}))
-    seed = _int("run", "seed", run.pop("seed", 0), 0)
-    if run:
-        raise ConfigError(f"{source}: unknown field(s) [run].{sorted(run)}; allowed: ['seed']")
-
-    ana = dict(data.get("analysis", {}))
-    allowed = set(AnalysisOptions.__dataclass_fields__)
-    extra = set(ana) - allowed
-    if extra:
-        raise ConfigError(
-            f"{source}: unknown field(s) [analysis].{sorted(extra)}; allowed: {sorted(allowed)}"
-        )
-    events = ana.get("events", "log")
-    if events not in ("all", "every", "log"):
-        raise ConfigError(
-            f"{source}: [analysis].events must be 'all', 'every' or 'log', got {events!r}"
-        )
-    frac = ana.get("stationary_fraction", STATIONARY_FRACTION)
-    if isinstance(frac, bool) or not isinstance(frac, int | float) or not 0 < frac <= 1:
-        raise ConfigError(
-            f"{source}: [analysis].stationary_fraction must be a number in (0, 1], got {frac!r}"
-        )
-    model = dict(data.get("model", {}))
-    if "snapshot_events" in model and isinstance(model["snapshot_events"], list):
-        model["snapshot_events"] = tuple(model["snapshot_events"])
-    try:
-        params = bandmodel.BandParams.from_dict(model)
-    except (ValueError, TypeError) as exc:
-        raise ConfigError(f"{source}: [model] {exc}") from exc
-
-    prof = ana.get("profile_events", [])
-    if not isinstance(prof, list):
-        raise ConfigError(f"{source}: [analysis].profile_events must be a list of events")
-    prof = tuple(_int("analysis", "profile_events[]", e, 1) for e in prof)
+    _check_tables(data, source)
+    seed = _parse_run(data.get("run", {}), source)
+    opts, errs = _errors(AnalysisOptions, dict(data.get("analysis", {})), table=True)
+    _analysis_error(errs, ("__extra__", "events", "stationary_fraction"), source)
+    params = _parse_model(data.get("model", {}), source)
+    _analysis_error(errs, ("profile_events",), source)
+    prof = opts.profile_events if opts is not None else ()
+    if opts is None:  # only integer options are left failing; the range check comes first
+        prof = tuple(data["analysis"].get("profile_events", ()))
     if prof and max(prof) > params.T:
         raise ConfigError(
             f"{source}: [analysis].profile_events must lie in 1..T = {params.T}, got {max(prof)}"
         )
-    opts = AnalysisOptions(
-        events=events,
-        n_events=_int("analysis", "n_events", ana.get("n_events", 200), 1),
-        every=_int("analysis", "every", ana.get("every", 10), 1),
-        block=_int("analysis", "block", ana.get("block", 1), 1),
-        stationary_fraction=float(frac),
-        profile_events=prof,
-    )
+    _analysis_error(errs, ("n_events", "every", "block"), source)
     if not params.surface_hist:
         raise ConfigError(f"{source}: [model].surface_hist must be true: w(γ) needs it")
     return BandConfig(params=params, seed=seed, analysis=opts)

@@ -118,6 +118,22 @@ def fit_profile(y, d, geometry: str, p=None, n=None) -> ErfFit:
     the sandwich estimate with the exact covariance of the profile
     (:func:`profile_covariance`): the points of a cumulative profile are strongly correlated,
     and the fit's own residual-based errors would understate the error of ``w`` several-fold.
+
+    Parameters
+    ----------
+    y : numpy.ndarray, shape (W,)
+        Column positions.
+    d : numpy.ndarray, shape (W,)
+        Moved fraction (:func:`surface_profile`).
+    geometry : {"straight", "cylinder"}
+    p : numpy.ndarray, shape (W,), optional
+        Fraction of the paths through each column (for the sandwich errors).
+    n : float, optional
+        Number of independent paths behind ``d``.
+
+    Returns
+    -------
+    analysis.fit.ErfFit
     """
     target = d if geometry == "straight" else 1.0 - d
     fit = fit_erf(y, target)

@@ -33,14 +33,14 @@ def power_law_fit(x, y, y_err=None) -> tuple[float, float, float]:
         return nan, nan, nan
     lx, ly = np.log(x), np.log(y)
     sig = e / y
-    weighted = np.all(np.isfinite(sig) & (sig > 0))
+    weighted = bool(np.all(np.isfinite(sig) & (sig > 0)))
     wts = 1.0 / sig if weighted else np.ones_like(ly)
-    A = np.column_stack([lx, np.ones_like(lx)])
-    Aw = A * wts[:, None]
-    coef, *_ = np.linalg.lstsq(Aw, ly * wts, rcond=None)
-    resid = (ly - A @ coef) * wts
+    # "unscaled": the covariance inv(AᵀWA) of the weights as given; it is scaled below by
+    # max(1, χ²/dof) (weighted) or the residual variance (unweighted), while polyfit's
+    # cov=True would always scale by χ²/dof (and refuses two points).
+    coef, cov = np.polyfit(lx, ly, 1, w=wts, cov="unscaled")
+    resid = (ly - np.polyval(coef, lx)) * wts
     dof = x.size - 2
-    cov = np.linalg.inv(Aw.T @ Aw)
     if weighted:
         chi2 = float(resid @ resid) / dof if dof > 0 else 1.0
         cov = cov * max(1.0, chi2)
