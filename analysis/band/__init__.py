@@ -5,8 +5,8 @@ definitions shared with DEM and experiment (:func:`analysis.fit_erf`,
 :func:`analysis.zone_strain`).  All lengths are in lattice units ``a`` (columns ``y = 0 .. W-1``,
 rows ``z = 0 .. H-1`` with row ``z`` centred at height ``z + 1/2`` above the bottom).
 
-Definitions
------------
+.. rubric:: Definitions
+
 Surface profile of event ``n`` (exact, from the histogram of the path's top-row column)
     ``D_n(y)`` is the fraction of realizations in which the top-row site ``y`` moved in event
     ``n``.  In the straight cell the sites right of the path (larger ``y``) move, in the
@@ -48,8 +48,8 @@ Bulk profile ``w(z)``
     ``w(z) = w_s·sqrt(1 − (1 − z/H)²)`` centred on the straight line from the split to
     ``y0_s``.
 
-Modules
--------
+.. rubric:: Modules
+
 :mod:`~analysis.band.profiles`
     Exact profiles from histograms and their erf fits.
 :mod:`~analysis.band.stationary`

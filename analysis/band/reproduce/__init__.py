@@ -4,8 +4,8 @@
 :class:`Report` whose numbers are the measured ones (nothing is hard-coded from the paper;
 the paper's values only appear as labelled reference lines and in the comparison table).
 
-Parts
------
+.. rubric:: Parts
+
 size
     w/w_stationary vs γ for P_p = G(1.5, 0.85), P_r = G(0.8, 0.2) at several H̃, the collapse
     w* = w̃/H̃^α, γ* = γ/H̃^β, and the fitted exponents: α from a log-log fit of the stationary
@@ -27,8 +27,8 @@ snapshots, mu, bulk
     μ_eff snapshots at γ ≈ 0, 0.5, 2.5 and the end; the stationary mean and standard deviation of
     μ_eff inside the zone; the bulk zone profile w(z)/w_top against the quarter circle.
 
-Errors
-------
+.. rubric:: Errors
+
 Every case is run as ``K`` independent sub-ensembles (seeds ``seed + k``); the curves use
 their sum (exactly one ensemble of all realizations) and every derived number gets a
 delete-one jackknife error over the sub-ensembles.  Exponent errors are jackknife errors
