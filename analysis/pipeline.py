@@ -218,8 +218,8 @@ def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
 def band_reference(out: Path, notify: Notify = _quiet, progress=None) -> dict:
     """The demo's band-model reference run of the paper's case into ``out/band``."""
     from analysis.band import run as band_run
-    from analysis.band_config import parse_config
-    from analysis.band_output import write_run
+    from analysis.band.config import parse_config
+    from analysis.band.output import write_run
 
     cfg = parse_config(DEMO_CONFIG, source="demo")
     t0 = time.perf_counter()
