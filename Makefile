@@ -37,8 +37,10 @@ lint: venv
 	$(BIN)/ruff check .
 
 # the documentation site (docs/_build/html/index.html); warnings are errors, so that `make test`
-# catches broken docstrings, examples and generated pages
+# catches broken docstrings, examples and generated pages; the generated API pages are made anew
+# each time, so that a moved module leaves no stale page behind
 docs: venv
+	rm -rf docs/api
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
 test: bootstrap lint docs
