@@ -15,18 +15,15 @@ Files written by :func:`write_report` into the output directory:
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
-import matplotlib
+import matplotlib as mpl
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from analysis.figures import save_pyplot  # noqa: E402
-from analysis.fit import erf_profile  # noqa: E402
+from analysis.figures import save_figure
+from analysis.fit import erf_profile
+from dem_cases.files import write_json
 
 __all__ = ["write_report"]
 
@@ -68,21 +65,17 @@ def write_report(series, out_dir) -> list[Path]:
         "stationary_zone": {"y0 [m]": y0_s, "w [m]": w_s},
         "n_frames": int(series.gamma.size),
         "gamma_final": float(series.gamma[-1]),
-        "relaxation": {k: {"gamma_c": _num(v.gamma_c), "gamma_c_err": _num(v.gamma_c_err),
+        "relaxation": {k: {"gamma_c": v.gamma_c, "gamma_c_err": v.gamma_c_err,
                            "ok": v.ok, "reason": v.reason}
                        for k, v in series.relaxation.items()},
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary)
     written.append(out / "summary.json")
     for plot in (_plot_profiles, _plot_widths, _plot_density, _plot_order):
         path = plot(series, out)
         if path is not None:
             written.append(path)
     return written
-
-
-def _num(v):
-    return None if not math.isfinite(v) else float(v)
 
 
 def _coord(series):
@@ -94,14 +87,15 @@ def _plot_profiles(series, out):
     prof = series.profiles
     c = _coord(series)
     layers = list(dict.fromkeys(prof["layer"]))
-    fig, axes = plt.subplots(1, len(layers), figsize=(5.5 * len(layers), 4.2), squeeze=False)
+    fig = Figure(figsize=(5.5 * len(layers), 4.2))
+    axes = fig.subplots(1, len(layers), squeeze=False)
     widths = series.widths
     y0_s, w_s = series.stationary_zone
     for ax, layer in zip(axes[0], layers, strict=True):
         sub = prof[prof["layer"] == layer]
         pairs = np.unique(sub["pair"])
         pick = np.unique(np.linspace(0, pairs.size - 1, min(5, pairs.size)).round().astype(int))
-        cmap = plt.get_cmap("viridis")
+        cmap = mpl.colormaps["viridis"]
         for j, k in enumerate(pairs[pick]):
             rows = sub[sub["pair"] == k]
             color = cmap(j / max(1, pick.size - 1))
@@ -124,7 +118,7 @@ def _plot_profiles(series, out):
         ax.set_ylabel("normalised displacement D")
         ax.set_title(layer)
         ax.legend(fontsize=7)
-    return save_pyplot(fig, out / "profiles.png")
+    return save_figure(fig, out / "profiles.png")
 
 
 def _fit_curve(ax, fit, gmax, scale=1.0, color="k", label=""):
@@ -140,7 +134,8 @@ def _plot_widths(series, out):
     d = series.params.d
     wt = series.widths
     layers = [c[: -len(": w")] for c in wt.columns if c.endswith(": w")]
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig = Figure(figsize=(5.5, 4.2))
+    ax = fig.subplots()
     g = wt["gamma [1]"].to_numpy()
     for layer in layers:
         ax.errorbar(g, wt[f"{layer}: w"] / d, yerr=wt[f"{layer}: w_err"] / d, fmt="o", ms=3,
@@ -149,7 +144,7 @@ def _plot_widths(series, out):
     ax.set_xlabel("strain γ")
     ax.set_ylabel("zone width w / d")
     ax.legend(fontsize=8)
-    return save_pyplot(fig, out / "w_vs_gamma.png")
+    return save_figure(fig, out / "w_vs_gamma.png")
 
 
 def _plot_density(series, out):
@@ -157,7 +152,8 @@ def _plot_density(series, out):
     den = series.density
     prof = series.density_profiles
     c = _coord(series)
-    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig = Figure(figsize=(15, 4.2))
+    a1, a2, a3 = fig.subplots(1, 3)
     g = den["gamma [1]"].to_numpy()
     a1.plot(g, den["phi_zone [1]"], "o", ms=3, label="zone centre")
     _fit_curve(a1, series.relaxation["phi_zone [1]"], np.nanmax(g))
@@ -183,14 +179,15 @@ def _plot_density(series, out):
     a3.set_xlabel("packing fraction φ (whole cell)")
     a3.set_ylabel("height above the bottom / d")
     a3.legend(fontsize=8)
-    return save_pyplot(fig, out / "density_vs_gamma.png")
+    return save_figure(fig, out / "density_vs_gamma.png")
 
 
 def _plot_order(series, out):
     order = series.order
     if order is None:
         return None
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig = Figure(figsize=(11, 4.2))
+    a1, a2 = fig.subplots(1, 2)
     g = order["gamma [1]"].to_numpy()
     a1.plot(g, order["S [1]"], "o", ms=3, label="S")
     _fit_curve(a1, series.relaxation["S [1]"], np.nanmax(g))
@@ -203,4 +200,4 @@ def _plot_order(series, out):
     a2.set_xlabel("strain γ")
     a2.set_ylabel("angle to streamlines (deg)")
     a2.legend(fontsize=8)
-    return save_pyplot(fig, out / "order_vs_gamma.png")
+    return save_figure(fig, out / "order_vs_gamma.png")

@@ -48,7 +48,7 @@ def add_fit_args(p) -> None:
 
 
 def config_from_args(args, meta=None, height=None):
-    from analysis.calibrate import CalibrationConfig
+    from analysis.calibration import CalibrationConfig
 
     meta = meta or {}
     kw = {"fit_gamma0": args.fit == "gamma0", "gamma0": args.gamma0, "refresh": args.refresh,
@@ -74,7 +74,7 @@ def config_from_args(args, meta=None, height=None):
 
 def load_target(target: str, no_progress: bool = False):
     """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed)."""
-    from analysis.calibrate import load_curve
+    from analysis.calibration import load_curve
     from analysis.compare import analyze_run
 
     p = Path(target)
@@ -88,10 +88,10 @@ def load_target(target: str, no_progress: bool = False):
 
 
 def fit_target(curve, meta, args, out: Path):
-    """Run :func:`analysis.calibrate.calibrate` with a progress bar; returns the result."""
+    """Run :func:`analysis.calibration.calibrate` with a progress bar; returns the result."""
     from tqdm import tqdm
 
-    from analysis.calibrate import calibrate
+    from analysis.calibration import calibrate
 
     height = args.height_d if args.height_d is not None else meta.get("height_d")
     if height is None and args.H_tilde is None:
@@ -105,12 +105,12 @@ def fit_target(curve, meta, args, out: Path):
               file=sys.stderr) as bar:
         res = calibrate(curve, height, w_stationary_d=ws, H_tilde=args.H_tilde, config=cfg,
                         cache_dir=out / "cache",
-                        progress=lambda n: bar.update(n - bar.n))
+                        progress=lambda done, total: bar.update(done - bar.n))
     return res
 
 
 def _calibrate(args) -> int:
-    from analysis.compare import write_calibration
+    from analysis.calibration.compare import write_calibration
 
     out = Path(args.output)
     curve, meta = load_target(args.target, args.no_progress)

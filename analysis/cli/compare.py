@@ -13,7 +13,7 @@ from analysis.cli.calibrate import add_fit_args, fit_target, load_target
 
 
 def _compare(args) -> int:
-    from analysis.compare import rms_residual, write_calibration, write_comparison
+    from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
 
     out = Path(args.output)
     curve, meta = load_target(args.run_dir, args.no_progress)

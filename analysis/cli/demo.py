@@ -66,9 +66,10 @@ def _demo(args) -> int:
 
     from tqdm import tqdm
 
+    from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
     from analysis.cli.calibrate import config_from_args, fit_target
     from analysis.cli.dem import _Bars
-    from analysis.compare import analyze_run, rms_residual, write_calibration, write_comparison
+    from analysis.compare import analyze_run
     from dem_cases.case import Case
     from dem_cases.errors import DEMRunError
     from dem_cases.runner import run_case
@@ -103,7 +104,7 @@ def _demo(args) -> int:
     an = analyze_run(run_dir, progress=lambda fr: tqdm(fr, desc="frames", unit="frame",
                                                          disable=args.no_progress,
                                                          file=sys.stderr))
-    from analysis.calibrate import load_curve
+    from analysis.calibration import load_curve
 
     curve, meta = load_curve(run_dir)
     print(f"      {an}: {len(curve)} w(γ) points, γ up to {curve['gamma'].max():.3g}, "

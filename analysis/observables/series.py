@@ -21,14 +21,16 @@ Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
 from __future__ import annotations
 
 import logging
-import math
 import warnings
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict
+from typing import ClassVar, Literal
 
 import numpy as np
 import pandas as pd
+from pydantic import Field, field_validator, model_validator
 
+from analysis.io.rundir import RUN_JSON_KEYS, flatten_run_json
 from analysis.observables._base import Observable
 from analysis.observables.orientation import (
     Nematic,
@@ -45,71 +47,30 @@ from analysis.observables.profiles import (
     frame_column,
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
+from analysis.validation import ConfigModel, invalid
 
 logger = logging.getLogger(__name__)
 
 __all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
 
-#: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
-RUN_JSON_KEYS = {
-    "geometry": "'straight' or 'cylinder'",
-    "d": "grain diameter [m] (sphere diameter, or rod diameter for multisphere rods)",
-    "timestep": "DEM timestep [s]",
-    "slider_speed": "straight cell: speed of the moving slider relative to the fixed one [m/s]",
-    "fixed_speed": "straight cell: speed of the 'fixed' side along x [m/s] (default 0)",
-    "omega": "cylindrical cell: angular velocity of the bottom disk [rad/s] (sign = sense)",
-    "axis": "cylindrical cell: [x, y] of the vertical axis [m] (default: box centre)",
-    "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
-    "dumps": "dump file or glob pattern, relative to the run directory",
-}
+_POSITIVE = {"allowed": "must be a finite number > 0"}
 
 
-#: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
-DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
+def _allowed(text: str) -> dict:
+    return {"allowed": text}
 
 
-def flatten_run_json(meta: dict) -> dict:
-    """Map a run.json onto :data:`RUN_JSON_KEYS`.
-
-    Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
-    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
-    the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
-    of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
-    nested ones.
-    """
-    flat = {}
-    geo = meta.get("geometry")
-    if isinstance(geo, dict):
-        if "kind" in geo:
-            flat["geometry"] = geo["kind"]
-        for src, dst in (("d_m", "d"), ("speed_m_s", "slider_speed"),
-                         ("angular_velocity_rad_s", "omega"), ("z_bottom_m", "z_bottom")):
-            if src in geo:
-                flat[dst] = geo[src]
-        if geo.get("kind") == "cylinder":
-            flat["axis"] = tuple(geo.get("axis_m", (0.0, 0.0)))
-    if "timestep_s" in meta:
-        flat["timestep"] = meta["timestep_s"]
-    dumps = meta.get("dumps")
-    if isinstance(dumps, dict) and dumps:
-        key = next((k for k in DUMP_PREFERENCE if k in dumps), next(iter(dumps)))
-        flat["dumps"] = dumps[key]
-    for key, value in meta.items():
-        if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
-                "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
-            flat[key] = value
-    if "d" not in flat and "grain_diameter" in meta:
-        flat["d"] = meta["grain_diameter"]
-    return flat
-
-
-@dataclass
-class CellParams:
+class CellParams(ConfigModel):
     """What the analysis must know about a run that a dump does not carry.
+
+    A validated model: ``geometry``, ``d`` and ``timestep`` may be given positionally, the
+    rest by keyword; an invalid value raises :class:`ValueError` naming the field, e.g.
+    ``stationary_fraction must lie in (0, 1], got 2``.
 
     Attributes
     ----------
     geometry : {"straight", "cylinder"}
+        The cell.
     d : float
         Grain diameter [m].
     timestep : float
@@ -143,30 +104,64 @@ class CellParams:
         Use every k-th frame.
     """
 
-    geometry: str
-    d: float
-    timestep: float
-    slider_speed: float | None = None
-    omega: float | None = None
-    fixed_speed: float = 0.0
-    axis: tuple[float, float] | None = None
-    z_bottom: float | None = None
-    bin_width: float = 1.0
-    surface_depth: float = 1.5
-    slices: list = field(default_factory=list)
-    zone_halfwidth: float = 2.0
-    density_z: tuple[float, float] | None = None
-    stationary_fraction: float = 1.0 / 3.0
-    stationary_zone: tuple[float, float] | None = None
-    every: int = 1
+    positional: ClassVar[int] = 3
 
-    def __post_init__(self):
-        if self.geometry not in ("straight", "cylinder"):
-            raise ValueError(f"geometry must be 'straight' or 'cylinder', got {self.geometry!r}")
-        for name in ("d", "timestep", "bin_width", "surface_depth", "zone_halfwidth"):
-            v = getattr(self, name)
-            if v is None or not (math.isfinite(float(v)) and float(v) > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+    geometry: Literal["straight", "cylinder"] = Field(
+        json_schema_extra=_allowed("must be 'straight' or 'cylinder'"))
+    d: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
+    timestep: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
+    slider_speed: float | None = Field(None, json_schema_extra=_allowed(
+        "[m/s] must be a number != 0 (given for the straight cell)"))
+    omega: float | None = Field(None, json_schema_extra=_allowed(
+        "[rad/s] must be a number != 0 (given for the cylindrical cell)"))
+    fixed_speed: float = Field(0.0, json_schema_extra=_allowed("[m/s] must be a number"))
+    axis: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
+        "must be (x, y) [m]"))
+    z_bottom: float | None = Field(None, json_schema_extra=_allowed("[m] must be a number"))
+    bin_width: float = Field(1.0, gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
+    surface_depth: float = Field(1.5, gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
+    slices: list[tuple[float, float]] = Field(default_factory=list, json_schema_extra=_allowed(
+        "must be a list of (z_lo, z_hi) with z_lo < z_hi"))
+    zone_halfwidth: float = Field(2.0, gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
+    density_z: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
+        "must be (z_lo, z_hi) with z_lo < z_hi"))
+    stationary_fraction: float = Field(1.0 / 3.0, gt=0, le=1,
+                                       json_schema_extra=_allowed("must lie in (0, 1]"))
+    stationary_zone: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
+        "must be (y0, w) with w > 0"))
+    every: int = Field(1, ge=1, json_schema_extra=_allowed("must be an integer >= 1"))
+
+    @classmethod
+    def invalid_message(cls, name: str, value) -> str:
+        """``<field> <allowed>, got <value>``."""
+        return f"{name} {cls.allowed(name)}, got {value!r}"
+
+    @field_validator("slices", mode="wrap")
+    @classmethod
+    def _slices(cls, v, handler) -> list:
+        out = handler(v)
+        for raw, (lo, hi) in zip(v, out, strict=True):
+            if not lo < hi:
+                raise ValueError(f"slices must be (z_lo, z_hi) with z_lo < z_hi, got "
+                                 f"{tuple(raw)}")
+        return out
+
+    @field_validator("density_z")
+    @classmethod
+    def _density_z(cls, v):
+        if v is not None and not v[0] < v[1]:
+            raise invalid()
+        return v
+
+    @field_validator("stationary_zone")
+    @classmethod
+    def _stationary_zone(cls, v):
+        if v is not None and not v[1] > 0:
+            raise invalid()
+        return v
+
+    @model_validator(mode="after")
+    def _drive(self) -> CellParams:
         if self.geometry == "straight":
             if self.slider_speed is None or not self.slider_speed != 0:
                 raise ValueError("slider_speed [m/s] must be given and != 0 for the straight "
@@ -174,26 +169,25 @@ class CellParams:
         elif self.omega is None or not self.omega != 0:
             raise ValueError("omega [rad/s] must be given and != 0 for the cylindrical cell "
                              "(--omega, or run.json 'omega')")
-        if not 0 < self.stationary_fraction <= 1:
-            raise ValueError(f"stationary_fraction must lie in (0, 1], got "
-                             f"{self.stationary_fraction}")
-        if int(self.every) < 1:
-            raise ValueError(f"every must be an integer >= 1, got {self.every}")
-        for lo, hi in self.slices:
-            if not lo < hi:
-                raise ValueError(f"slices must be (z_lo, z_hi) with z_lo < z_hi, got {(lo, hi)}")
-        if self.density_z is not None and not self.density_z[0] < self.density_z[1]:
-            raise ValueError(f"density_z must be (z_lo, z_hi) with z_lo < z_hi, got "
-                             f"{self.density_z}")
-        if self.stationary_zone is not None and not self.stationary_zone[1] > 0:
-            raise ValueError(f"stationary_zone must be (y0, w) with w > 0, got "
-                             f"{self.stationary_zone}")
+        return self
 
     @classmethod
     def from_mapping(cls, data: dict, **overrides) -> CellParams:
-        """Build from a ``run.json`` mapping (keys :data:`RUN_JSON_KEYS`, unknown keys
-        ignored) with explicit values (not None) in ``overrides`` taking precedence."""
-        names = {f.name for f in fields(cls)}
+        """Build from a ``run.json`` mapping, explicit values in ``overrides`` first.
+
+        Parameters
+        ----------
+        data : dict
+            A run.json mapping (keys :data:`RUN_JSON_KEYS` or the dem_cases layout, see
+            :func:`~analysis.io.rundir.flatten_run_json`; unknown keys are ignored).
+        **overrides
+            Field values that win over ``data`` (None = not given).
+
+        Returns
+        -------
+        CellParams
+        """
+        names = set(cls.model_fields)
         flat = flatten_run_json(data)
         merged = {k: v for k, v in data.items() if k in names and not isinstance(v, dict)}
         merged.update({k: v for k, v in flat.items() if k in names})
@@ -205,8 +199,14 @@ class CellParams:
         return cls(**merged)
 
     def as_dict(self) -> dict:
-        """Plain dict (JSON-serialisable)."""
-        return asdict(self)
+        """Plain dict (JSON-serialisable).
+
+        Returns
+        -------
+        dict
+            The fields.
+        """
+        return self.model_dump()
 
 
 class ShearSeries(Observable):

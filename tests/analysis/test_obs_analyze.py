@@ -246,7 +246,7 @@ def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
 
 
 def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys):
-    from analysis.observables.series import flatten_run_json
+    from analysis.io.rundir import flatten_run_json
 
     path, _ = spheres_dump
     meta = {"timestep_s": DT,

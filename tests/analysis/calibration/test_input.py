@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.calibrate import CalibrationConfig, calibrate, load_curve, validate_curve
+from analysis.calibration import CalibrationConfig, calibrate, load_curve, validate_curve
 
 GOOD = pd.DataFrame({"gamma": [0.1, 0.5, 1.0, 2.0, 3.0], "w": [3.0, 2.0, 2.2, 2.4, 2.4]})
 

@@ -8,7 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.calibrate import CalibrationConfig, _band_params, calibrate, model_curve
+from analysis.calibration import CalibrationConfig, calibrate, model_curve
+from analysis.calibration.model import _band_params
 
 A_D = 1.5  # lattice length in grain diameters of the synthetic "experiment"
 

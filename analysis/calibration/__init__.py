@@ -1,0 +1,60 @@
+"""Calibration of the fluctuating band model against a measured shear-zone width w(γ).
+
+The shape of ``w/w_s`` against γ fixes ``σ_r/m_r`` (and optionally γ0), the stationary width
+the lattice length ``a`` and the filling height ``H̃``; see :mod:`analysis.calibration.fit`.
+
+Modules
+-------
+:mod:`~analysis.calibration.config`
+    :class:`CalibrationConfig`, the validated settings.
+:mod:`~analysis.calibration.data`
+    :func:`load_curve` and :func:`validate_curve`: the measured curve.
+:mod:`~analysis.calibration.model`
+    :func:`model_curve`, :class:`ModelCurve`, :class:`ModelCache`: band-model evaluations.
+:mod:`~analysis.calibration.fit`
+    :func:`calibrate`: the fit.
+:mod:`~analysis.calibration.result`
+    :class:`CalibrationResult`.
+:mod:`~analysis.calibration.compare`
+    Comparison tables, plots and the output files (imported on first use: matplotlib).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from analysis.calibration.config import CalibrationConfig
+from analysis.calibration.data import MIN_POINTS, load_curve, validate_curve
+from analysis.calibration.fit import calibrate
+from analysis.calibration.model import CACHE_VERSION, ModelCache, ModelCurve, model_curve
+from analysis.calibration.result import CalibrationResult
+
+#: names of :mod:`analysis.calibration.compare`, imported on first use (matplotlib)
+_COMPARE = ("comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
+            "write_calibration", "write_comparison")
+
+__all__ = [
+    "CACHE_VERSION",
+    "MIN_POINTS",
+    "CalibrationConfig",
+    "CalibrationResult",
+    "ModelCache",
+    "ModelCurve",
+    "calibrate",
+    "load_curve",
+    "model_curve",
+    "validate_curve",
+    *_COMPARE,
+]
+
+
+def __getattr__(name):
+    if name not in _COMPARE:
+        raise AttributeError(f"module 'analysis.calibration' has no attribute {name!r}")
+    value = getattr(importlib.import_module("analysis.calibration.compare"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_COMPARE))

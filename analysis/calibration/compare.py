@@ -1,0 +1,244 @@
+"""Measured w(γ) against the calibrated band model: tables, plots and the output files.
+
+:func:`comparison_table` puts the measured and the calibrated model ``w/w_s`` side by side on
+the measured strains, :func:`plot_calibration` / :func:`plot_comparison` draw them (on
+:class:`matplotlib.figure.Figure` objects, no pyplot state), and :func:`write_calibration` /
+:func:`write_comparison` write the files of ``splitbottom calibrate`` and ``compare``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from analysis.figures import save_figure
+from dem_cases.files import write_json
+
+__all__ = ["comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
+           "write_calibration", "write_comparison"]
+
+
+def comparison_table(result) -> pd.DataFrame:
+    """Measured and calibrated-model widths on the measured strains.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``gamma``, ``w_d``, ``w_err_d``, ``w_over_ws``, ``w_over_ws_err``, ``model_w_d``,
+        ``model_w_over_ws``, ``model_w_over_ws_err``, ``residual_over_ws`` (data − model),
+        ``used`` (the point is in χ²).
+    """
+    c = result.curve
+    ws = result.w_stationary_d
+    return pd.DataFrame({
+        "gamma": c["gamma"], "w_d": c["w"], "w_err_d": c["w_err"],
+        "w_over_ws": c["w_over_ws"], "w_over_ws_err": c["w_err"] / ws,
+        "model_w_d": c["w_model"], "model_w_over_ws": c["w_model_over_ws"],
+        "model_w_over_ws_err": c["w_model_err"] / ws,
+        "residual_over_ws": c["w_over_ws"] - c["w_model_over_ws"],
+        "used": c["used"] if "used" in c else True,
+    })
+
+
+def _title(result) -> str:
+    g0 = (f"γ0 = {result.gamma0:.2g}" if result.fit_gamma0 or result.gamma0 > 0
+          else "γ0 off")
+    return (f"σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err_total:.3f}, {g0}, "
+            f"H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
+
+
+def _points(ax, x, y, yerr, used, label_used: str, label_unused: str) -> None:
+    """Measured points: filled where fitted (``used``), open where left out of χ²."""
+    has_err = bool(np.all(np.isfinite(yerr)))
+    for sel, kw in ((used, {"label": label_used}),
+                    (~used, {"mfc": "none", "label": label_unused})):
+        if sel.any():
+            ax.errorbar(x[sel], y[sel], yerr=yerr[sel] if has_err else None, fmt="o", ms=4,
+                        color="C0", **kw)
+
+
+def plot_calibration(result, path, label: str = "data") -> Path:
+    """Two panels: w(γ) data with the best model, and the χ² landscape.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+    path : path-like
+        PNG file to write.
+    label : str
+        Legend label of the data.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    c, m = result.curve, result.model
+    fig = Figure(figsize=(11, 4.2))
+    ax, bx = fig.subplots(1, 2)
+    gmax = float(c["gamma"].max())
+    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    _points(ax, c["gamma"], c["w"], c["w_err"], used, label,
+            f"{label} (not fitted: γ below one model event)")
+    sel = m["gamma"] <= 1.3 * gmax
+    ax.plot(m["gamma"][sel], m["w_d"][sel], "-", color="C3", label="band model (best)")
+    ax.fill_between(c["gamma"][used], (c["w_model"] - c["w_model_err"])[used],
+                    (c["w_model"] + c["w_model_err"])[used], color="C3", alpha=0.2, lw=0)
+    ax.axhline(result.w_stationary_d, color="0.5", ls=":", label="w_s (data)")
+    ax.set_xlabel("strain γ")
+    ax.set_ylabel("zone width w [d]")
+    ax.set_title(_title(result), fontsize=9)
+    ax.legend(fontsize=8)
+    land = result.landscape[(result.landscape["H_tilde"] == result.H_tilde)
+                            & (result.landscape["seed"] == result.config.get("seed", 0))]
+    if result.fit_gamma0:
+        sc = bx.scatter(land["ratio"], land["gamma0"], c=np.log10(land["chi2"]), cmap="viridis",
+                        s=25)
+        bx.set_yscale("log")
+        bx.plot([result.ratio], [result.gamma0], "r*", ms=14, label="best")
+        bx.legend(loc="upper left", fontsize=8)
+        bx.set_ylabel("γ0")
+        fig.colorbar(sc, ax=bx, label="log10 χ²")
+    else:
+        land = land.sort_values("ratio")
+        bx.plot(land["ratio"], land["chi2"], "o", ms=4, color="C0", label="evaluations")
+        bx.axvline(result.ratio, color="C3", ls="--", label="best")
+        if np.isfinite(result.ratio_err_total):
+            bx.axvspan(result.ratio - result.ratio_err_total,
+                       result.ratio + result.ratio_err_total,
+                       color="C3", alpha=0.15, label="± 1σ")
+        bx.set_ylabel("χ²")
+        bx.set_yscale("log")
+    bx.set_xlabel("σ_r / m_r")
+    bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
+                 f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
+    bx.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_comparison(result, path, label: str = "DEM") -> Path:
+    """Overlay of w/w_s against γ: the measured curve and the calibrated band model.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+    path : path-like
+        PNG file to write.
+    label : str
+        Legend label of the measured curve.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    t = comparison_table(result)
+    m = result.model
+    fig = Figure(figsize=(7, 6))
+    ax, bx = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    used = t["used"].to_numpy(bool)
+    _points(ax, t["gamma"], t["w_over_ws"], t["w_over_ws_err"], used,
+            f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)",
+            "not fitted (γ below one model event)")
+    gmax = float(t["gamma"].max())
+    sel = m["gamma"] <= 1.3 * gmax
+    ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",
+            label=f"band model: w̃/w̃_s (w̃_s = {result.w_s_model:.2f} a)")
+    ax.fill_between(t["gamma"][used], (t["model_w_over_ws"] - t["model_w_over_ws_err"])[used],
+                    (t["model_w_over_ws"] + t["model_w_over_ws_err"])[used], color="C3",
+                    alpha=0.2, lw=0)
+    ax.axhline(1.0, color="0.5", ls=":")
+    ax.set_ylabel("w / w_s")
+    ax.set_title(_title(result), fontsize=9)
+    ax.legend(fontsize=8)
+    bx.axhline(0.0, color="0.5", lw=0.8)
+    bx.plot(t["gamma"][used], t["residual_over_ws"][used], "o", ms=4, color="C0")
+    bx.plot(t["gamma"][~used], t["residual_over_ws"][~used], "o", ms=4, color="C0", mfc="none")
+    bx.set_xlabel("strain γ")
+    bx.set_ylabel("data − model")
+    return save_figure(fig, path)
+
+
+def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:
+    """Write ``calibration.csv`` (data and model on the data's γ), ``calibration.json``,
+    ``landscape.csv``, ``model_curve.csv`` and ``calibration.png`` into ``out_dir``.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+    out_dir : path-like
+        Output directory (created).
+    label : str
+        Legend label of the data in the plot.
+
+    Returns
+    -------
+    dict
+        ``{role: path}``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"table": out / "calibration.csv", "summary": out / "calibration.json",
+             "landscape": out / "landscape.csv", "model": out / "model_curve.csv"}
+    result.curve.to_csv(files["table"], index=False)
+    write_json(files["summary"], result.to_dict())
+    result.landscape.to_csv(files["landscape"], index=False)
+    result.model.to_csv(files["model"], index=False)
+    files["plot"] = plot_calibration(result, out / "calibration.png", label=label)
+    return files
+
+
+def write_comparison(result, out_dir, label: str = "DEM") -> dict[str, Path]:
+    """Write ``comparison.csv`` (:func:`comparison_table`) and ``comparison.png``.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+    out_dir : path-like
+        Output directory (created).
+    label : str
+        Legend label of the measured curve in the plot.
+
+    Returns
+    -------
+    dict
+        ``{"comparison": csv path, "comparison_plot": png path}``.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "comparison.csv"
+    comparison_table(result).to_csv(path, index=False)
+    return {"comparison": path, "comparison_plot": plot_comparison(result,
+                                                                   out / "comparison.png",
+                                                                   label=label)}
+
+
+def rms_residual(result) -> tuple[float, int]:
+    """RMS of (data − model) of w/w_s over the fitted points, and their number.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+
+    Returns
+    -------
+    (float, int)
+        The RMS residual and the number of fitted points.
+    """
+    c = result.curve
+    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    r = (c["w_over_ws"] - c["w_model_over_ws"]).to_numpy(float)[used]
+    return float(np.sqrt(np.mean(r ** 2))), int(used.sum())

@@ -1,0 +1,134 @@
+"""Settings of a calibration (:class:`CalibrationConfig`, a validated pydantic model)."""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import ConfigDict, Field, field_validator, model_validator
+
+from analysis.validation import ConfigModel, invalid
+
+__all__ = ["CalibrationConfig"]
+
+
+def _allowed(text: str) -> dict:
+    return {"allowed": text}
+
+
+class CalibrationConfig(ConfigModel):
+    """Settings of a calibration.
+
+    Parameters
+    ----------
+    fit_gamma0 : bool
+        Also fit γ0 (strain-dependent refresh); otherwise ``gamma0`` is kept fixed.
+    gamma0 : float
+        γ0 when not fitted (0 = off), start value otherwise.
+    ratio_bounds : (float, float)
+        Search range of ``σ_r/m_r`` (``0 <= lo < hi``).
+    gamma0_bounds : (float, float)
+        Search range of γ0 (``0 < lo < hi``; scanned logarithmically).
+    n_grid : int
+        Grid points per fitted parameter of the coarse scan (``>= 3``).
+    m_r, m_p, sigma_p : float
+        Refresh mean and preparation distribution (lattice μ_eff units).
+    refresh, geometry : str
+        Band-model options (see :class:`bandmodel.BandParams`).
+    split_radius_over_height : float or None
+        Cylinder only: R_s/H of the cell, so that ``R̃ = R_s/a = H̃ · R_s/H`` at every H̃;
+        the lattice width is then ``W = min(4 H̃, 2⌈R̃⌉ − 1)`` (the model needs ``R̃ > W//2``).
+    R : int
+        Realizations per model evaluation.
+    seed : int
+        Seed of every evaluation (common random numbers).
+    n_seed_boot : int
+        Further seeds ``seed + 1 ..`` whose refits give the model-noise spread (0 = off).
+    H_tilde_range : (int, int)
+        Integers scanned for ``H̃``.
+    gamma_target : float
+        Minimum strain a model run reaches (its last 25 % define w̃_s).
+
+    Raises
+    ------
+    ValueError
+        A field is out of range: the message names the field, its value and what is allowed,
+        e.g. ``CalibrationConfig.R = 2 is invalid: allowed an integer >= 8``.
+    """
+
+    model_config = ConfigDict(frozen=True)
+
+    fit_gamma0: bool = False
+    gamma0: float = Field(0.0, ge=0, allow_inf_nan=False,
+                          json_schema_extra=_allowed("a finite number >= 0"))
+    ratio_bounds: tuple[float, float] = Field(
+        (0.05, 1.0), json_schema_extra=_allowed("two finite numbers 0 <= lo < hi"))
+    gamma0_bounds: tuple[float, float] = Field(
+        (0.1, 10.0), json_schema_extra=_allowed("two finite numbers 0 < lo < hi"))
+    n_grid: int = Field(9, ge=3, json_schema_extra=_allowed("an integer >= 3"))
+    m_r: float = Field(0.8, gt=0, allow_inf_nan=False,
+                       json_schema_extra=_allowed("a finite number > 0"))
+    m_p: float = Field(1.5, json_schema_extra=_allowed("a number"))
+    sigma_p: float = Field(0.85, json_schema_extra=_allowed("a number"))
+    refresh: str = Field("path+neighbours", json_schema_extra=_allowed("a band-model refresh "
+                                                                       "mode"))
+    geometry: Literal["straight", "cylinder"] = Field(
+        "straight", json_schema_extra=_allowed("'straight' or 'cylinder'"))
+    split_radius_over_height: float | None = Field(
+        None, json_schema_extra=_allowed("a finite R_s/H > 0.5 for the cylinder "
+                                         "(--split-radius-d)"))
+    R: int = Field(256, ge=8, json_schema_extra=_allowed("an integer >= 8"))
+    seed: int = Field(0, json_schema_extra=_allowed("an integer"))
+    n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
+    H_tilde_range: tuple[int, int] = Field(
+        (4, 40), json_schema_extra=_allowed("two integers 2 <= lo <= hi"))
+    gamma_target: float = Field(20.0, gt=0, allow_inf_nan=False,
+                                json_schema_extra=_allowed("a finite number > 0"))
+
+    @field_validator("ratio_bounds")
+    @classmethod
+    def _ratio_bounds(cls, v: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = v
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+            raise invalid()
+        return v
+
+    @field_validator("gamma0_bounds")
+    @classmethod
+    def _gamma0_bounds(cls, v: tuple[float, float]) -> tuple[float, float]:
+        lo, hi = v
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise invalid()
+        return v
+
+    @field_validator("H_tilde_range")
+    @classmethod
+    def _h_tilde_range(cls, v: tuple[int, int]) -> tuple[int, int]:
+        if not 2 <= v[0] <= v[1]:
+            raise invalid()
+        return v
+
+    @model_validator(mode="after")
+    def _cylinder_needs_the_split_radius(self) -> CalibrationConfig:
+        q = self.split_radius_over_height
+        if self.geometry == "cylinder" and (q is None or not (math.isfinite(q) and q > 0.5)):
+            raise ValueError(self.invalid_message("split_radius_over_height", q))
+        return self
+
+    @classmethod
+    def quick(cls, **kw) -> CalibrationConfig:
+        """Coarse settings for smoke runs (5-point grid, R = 96).
+
+        Parameters
+        ----------
+        **kw
+            Fields that override the quick settings.
+
+        Returns
+        -------
+        CalibrationConfig
+        """
+        base = {"n_grid": 5, "R": 96, "H_tilde_range": (4, 16),
+                "n_seed_boot": 0}
+        base.update(kw)
+        return cls(**base)

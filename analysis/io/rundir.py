@@ -1,0 +1,105 @@
+"""The ``run.json`` of a run directory: the one parser of its layout.
+
+A run directory holds the dumps of one DEM run and a ``run.json`` that says what the dumps do
+not carry (geometry, grain diameter, timestep, drive).  Two layouts are understood: flat keys
+(:data:`RUN_JSON_KEYS`, for run directories written by hand), and the layout the ``dem_cases``
+runner writes (``timestep_s``; ``geometry: {kind, d_m, ...}``; ``dumps: {kind: pattern}``).
+:func:`flatten_run_json` maps both onto the flat keys; the observables
+(:meth:`analysis.observables.series.CellParams.from_mapping`) and the calibration
+(:func:`analysis.calibration.load_curve`) read them from there.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+__all__ = ["DUMP_PREFERENCE", "RUN_JSON_KEYS", "flatten_run_json", "is_run_dir",
+           "read_run_json"]
+
+#: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
+RUN_JSON_KEYS = {
+    "geometry": "'straight' or 'cylinder'",
+    "d": "grain diameter [m] (sphere diameter, or rod diameter for multisphere rods)",
+    "timestep": "DEM timestep [s]",
+    "slider_speed": "straight cell: speed of the moving slider relative to the fixed one [m/s]",
+    "fixed_speed": "straight cell: speed of the 'fixed' side along x [m/s] (default 0)",
+    "omega": "cylindrical cell: angular velocity of the bottom disk [rad/s] (sign = sense)",
+    "axis": "cylindrical cell: [x, y] of the vertical axis [m] (default: box centre)",
+    "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
+    "dumps": "dump file or glob pattern, relative to the run directory",
+}
+
+#: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
+DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
+
+#: dem_cases ``geometry`` keys -> flat keys (lengths in m, speeds in m/s)
+_GEOMETRY_KEYS = (("d_m", "d"), ("speed_m_s", "slider_speed"),
+                  ("angular_velocity_rad_s", "omega"), ("z_bottom_m", "z_bottom"),
+                  ("fill_height_m", "fill_height"), ("split_radius_m", "split_radius"))
+
+
+def is_run_dir(path) -> bool:
+    """Whether ``path`` is a directory with a ``run.json``."""
+    return (Path(path) / "run.json").exists()
+
+
+def read_run_json(run_dir) -> dict:
+    """The ``run.json`` mapping of a run directory.
+
+    Parameters
+    ----------
+    run_dir : str or pathlib.Path
+        The run directory.
+
+    Returns
+    -------
+    dict
+        The mapping as written (see :func:`flatten_run_json` for its meaning).
+    """
+    return json.loads((Path(run_dir) / "run.json").read_text())
+
+
+def flatten_run_json(meta: dict) -> dict:
+    """Map a run.json onto :data:`RUN_JSON_KEYS`.
+
+    Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
+    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
+    the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
+    of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
+    nested ones.  The dem_cases layout also gives ``fill_height`` and ``split_radius`` [m]
+    (from ``geometry: {fill_height_m, split_radius_m}``) when present.
+
+    Parameters
+    ----------
+    meta : dict
+        A run.json mapping.
+
+    Returns
+    -------
+    dict
+        The flat keys found.
+    """
+    flat = {}
+    geo = meta.get("geometry")
+    if isinstance(geo, dict):
+        if "kind" in geo:
+            flat["geometry"] = geo["kind"]
+        for src, dst in _GEOMETRY_KEYS:
+            if src in geo:
+                flat[dst] = geo[src]
+        if geo.get("kind") == "cylinder":
+            flat["axis"] = tuple(geo.get("axis_m", (0.0, 0.0)))
+    if "timestep_s" in meta:
+        flat["timestep"] = meta["timestep_s"]
+    dumps = meta.get("dumps")
+    if isinstance(dumps, dict) and dumps:
+        key = next((k for k in DUMP_PREFERENCE if k in dumps), next(iter(dumps)))
+        flat["dumps"] = dumps[key]
+    for key, value in meta.items():
+        if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
+                "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
+            flat[key] = value
+    if "d" not in flat and "grain_diameter" in meta:
+        flat["d"] = meta["grain_diameter"]
+    return flat
