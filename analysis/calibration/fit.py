@@ -342,6 +342,23 @@ def _seed_spread(obj, sp, H, ratio, gamma0) -> float:
     return float(np.std(fits + [ratio], ddof=1))
 
 
+def _errors(obj, sp, H, ratio, gamma0, n_data, notes):
+    """χ², dof and the errors at the best (H̃, ratio, γ0): (χ², dof, σ ratio, σ γ0, seed std)."""
+    cfg = obj.cfg
+    n_err = 9 if cfg.fit_gamma0 else 6  # Hessian or parabola points
+    obj.expect(3 + n_err + cfg.n_seed_boot * (_MAXITER_SEED + 1))
+    obj.set_mask(obj.curve(H, ratio, gamma0, cfg.seed))
+    _range_notes(obj, sp, H, ratio, gamma0, n_data, notes)
+    n_par = 2 if cfg.fit_gamma0 else 1
+    dof = max(int(obj.mask.sum()) - n_par, 1)
+    chi2_best = obj.chi2(H, ratio, gamma0)
+    chi2_red = chi2_best / dof
+    scale = max(chi2_red, 1.0) if obj.weighted else chi2_red
+    ratio_err, gamma0_err = _curvature_errors(obj, sp, H, ratio, gamma0, scale, notes)
+    seed_std = _seed_spread(obj, sp, H, ratio, gamma0)
+    return chi2_best, dof, ratio_err, gamma0_err, seed_std
+
+
 # ----------------------------------------------------------------------------- result
 def _tables(obj, data, best: ModelCurve, a: float, chi2_red: float):
     """The data-and-model table on the data's γ, and the best model on its own events."""
@@ -425,18 +442,10 @@ def calibrate(
     sp = _Space.of(cfg)
     notes: list[str] = []
     H, fits, history = _scan_height(obj, sp, height_d, H_tilde, notes)
-    ratio, gamma0, chi2_best, _ = fits[H]
-    n_err = 9 if cfg.fit_gamma0 else 6  # Hessian or parabola points
-    obj.expect(3 + n_err + cfg.n_seed_boot * (_MAXITER_SEED + 1))
-    obj.set_mask(obj.curve(H, ratio, gamma0, cfg.seed))
-    _range_notes(obj, sp, H, ratio, gamma0, len(data), notes)
-    n_par = 2 if cfg.fit_gamma0 else 1
-    dof = max(int(obj.mask.sum()) - n_par, 1)
-    chi2_best = obj.chi2(H, ratio, gamma0)
+    ratio, gamma0, _, _ = fits[H]
+    chi2_best, dof, ratio_err, gamma0_err, seed_std = _errors(obj, sp, H, ratio, gamma0,
+                                                              len(data), notes)
     chi2_red = chi2_best / dof
-    scale = max(chi2_red, 1.0) if obj.weighted else chi2_red
-    ratio_err, gamma0_err = _curvature_errors(obj, sp, H, ratio, gamma0, scale, notes)
-    seed_std = _seed_spread(obj, sp, H, ratio, gamma0)
     best = obj.curve(H, ratio, gamma0, cfg.seed)
     obj.finish()
     if not best.stationary_ok:

@@ -92,3 +92,26 @@ def test_load_curve_from_an_analyze_directory(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps({"params": {}}))
     with pytest.raises(ValueError, match="params.d"):
         load_curve(tmp_path)
+
+
+def test_load_curve_from_a_dem_cases_run_directory(tmp_path):
+    """run.json (dem_cases layout, parsed by analysis.io.rundir) gives H, geometry and R_s in d."""
+    import json
+
+    d = 2e-3
+    run = tmp_path / "run"
+    (run / "analysis").mkdir(parents=True)
+    (run / "run.json").write_text(json.dumps({
+        "timestep_s": 1e-5,
+        "geometry": {"kind": "cylinder", "d_m": d, "fill_height_m": 8 * d,
+                     "split_radius_m": 12 * d, "angular_velocity_rad_s": 1.0},
+        "dumps": {"shear_grains": "dumps/g.*.txt"}}))
+    pd.DataFrame({"gamma [1]": [0.1, 0.2, 0.3, 0.4], "surface: w": np.array([5, 4, 3, 3]) * d,
+                  "surface: ok": True}).to_csv(run / "analysis" / "widths.csv", index=False)
+    (run / "analysis" / "summary.json").write_text(json.dumps({"params": {"d": d}}))
+    for target in (run, run / "analysis"):
+        curve, meta = load_curve(target)
+        assert list(curve["w"]) == pytest.approx([5, 4, 3, 3])
+        assert meta["height_d"] == pytest.approx(8) and meta["split_radius_d"] == pytest.approx(12)
+        assert meta["geometry"] == "cylinder" and meta["run_dir"] == str(run)
+        assert "w_stationary_d" not in meta
