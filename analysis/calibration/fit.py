@@ -147,6 +147,18 @@ def _parabola_err(x, y, xbest, scale):
 
 def _hessian_cov(fun, x0, h, scale):
     """Covariance 2·scale·H⁻¹ from a central finite-difference Hessian of χ²."""
+    # Kept by hand instead of scipy.differentiate.hessian, for a measured reason.  χ² here is
+    # a band-model ensemble (model noise; one evaluation ≈ 0.3-1 s) and needs one large, fixed
+    # step h on a 9-point stencil.  scipy's hessian is adaptive (nested jacobians, Richardson
+    # steps shrinking towards the noise).  Measured on the `--fit gamma0` calibration of
+    # examples/wgamma_glass_beads_dem.csv (README numbers; 2-core machine under load):
+    #   this stencil: 9 points, σ(σ_r/m_r) = 0.0299, σ(γ0) = 0.347, corr −0.05;
+    #   hessian(order=2, maxiter=1, initial_step=h/2) (the nearest fixed stencil; its cross
+    #   term then uses h/2): 13 points (8 new model runs, 9.4 s), 0.0359, 0.417, corr +0.55
+    #   (the cross term is model noise);
+    #   hessian() with its defaults: 1265 points (1252 new model runs, 660 s), and the result
+    #   is not positive definite (no errors at all).
+
     x0 = np.asarray(x0, float)
     n = x0.size
     f0 = fun(x0)
