@@ -96,3 +96,14 @@ def test_cylinder_ratio_recovered():
 def test_cylinder_config_needs_the_split_radius():
     with pytest.raises(ValueError, match="split_radius_over_height"):
         CalibrationConfig(geometry="cylinder")
+
+
+def test_progress_reports_done_and_total():
+    df, ws = synthetic(5, 0.3)
+    calls = []
+    r = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                  config=CalibrationConfig.quick(R=32),
+                  progress=lambda done, total: calls.append((done, total)))
+    done = [c[0] for c in calls]
+    assert done[:-1] == list(range(1, r.n_eval + 1)) and calls[-1] == (r.n_eval, r.n_eval)
+    assert all(d <= t for d, t in calls)
