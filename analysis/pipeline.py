@@ -7,19 +7,14 @@ receiving the lines to show, e.g. ``print``) and progress callbacks (see
 
 from __future__ import annotations
 
-import glob
-import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-__all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DEFAULT_DUMP_PATTERNS", "FitOptions", "analyze_run",
-           "band_reference", "demo_run_dir", "find_inputs", "fit_curve", "load_target",
-           "needs_analysis", "run_demo"]
-
-#: Dump names tried in a run directory when run.json has no "dumps" key.
-DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
+__all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DemoProgress", "FitOptions", "analyze_run",
+           "band_reference", "demo_run_dir", "fit_curve", "load_target", "needs_analysis",
+           "run_demo"]
 
 #: The demo's band-model configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
@@ -42,57 +37,7 @@ def _quiet(_line: str) -> None:
     """The default ``notify``: show nothing."""
 
 
-# ---- a run's inputs and its analysis ---------------------------------------------------------
-def _dumps_in_dir(path: Path, meta: dict) -> str:
-    from analysis.observables.series import flatten_run_json
-
-    pattern = flatten_run_json(meta).get("dumps")
-    if pattern is not None:
-        dumps = str(path / pattern)
-        if not glob.glob(dumps):
-            raise FileNotFoundError(f"run.json 'dumps' = {pattern!r} matches no file in {path}")
-        return dumps
-    for pattern in DEFAULT_DUMP_PATTERNS:
-        hits = sorted(p for p in glob.glob(str(path / pattern))
-                      if Path(p).is_file() and "local" not in Path(p).name)
-        if len(hits) == 1:
-            return hits[0]
-        if len(hits) > 1:
-            return str(path / pattern)
-    raise FileNotFoundError(f"no dump file in {path} (tried {', '.join(DEFAULT_DUMP_PATTERNS)}); "
-                            f"give run.json 'dumps' or the dump path")
-
-
-def find_inputs(target: str | Path) -> tuple[str, dict, Path]:
-    """The inputs of a dump, dump pattern or run directory.
-
-    Parameters
-    ----------
-    target : str or path-like
-        A dump file, a glob pattern of dump files, or a run directory.
-
-    Returns
-    -------
-    dumps : str
-        The dump path or pattern to read.
-    meta : dict
-        The ``run.json`` beside the dumps (empty when there is none).
-    default_out : pathlib.Path
-        Where the analysis goes by default (``<dir>/analysis``).
-    """
-    path = Path(target)
-    if path.is_dir():
-        run_json = path / "run.json"
-        meta = json.loads(run_json.read_text()) if run_json.exists() else {}
-        return _dumps_in_dir(path, meta), meta, path / "analysis"
-    first = sorted(glob.glob(str(target)))
-    if not first:
-        raise FileNotFoundError(f"{target}: no such file or pattern")
-    run_json = Path(first[0]).parent / "run.json"
-    meta = json.loads(run_json.read_text()) if run_json.exists() else {}
-    return str(target), meta, Path(first[0]).parent / "analysis"
-
-
+# ---- a run's analysis ----------------------------------------------------------------------
 def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
     """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots) unless it exists.
 
@@ -111,6 +56,7 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
         The analysis directory.
     """
     from analysis.io import read
+    from analysis.io.rundir import find_inputs
     from analysis.observables.series import CellParams, ShearSeries
     from analysis.report import write_report
 
@@ -138,7 +84,7 @@ def load_target(target: str | Path, progress=None):
 
     ``progress`` wraps the frame iterator when the run is analysed first.
     """
-    from analysis.calibrate import load_curve
+    from analysis.calibration import load_curve
 
     if needs_analysis(target):
         analyze_run(target, progress=progress)
@@ -169,8 +115,8 @@ class FitOptions:
     quick: bool = False
 
     def config(self, meta: dict | None = None, height: float | None = None):
-        """The validated :class:`~analysis.calibrate.CalibrationConfig` for a curve's metadata."""
-        from analysis.calibrate import CalibrationConfig
+        """The validated :class:`~analysis.calibration.CalibrationConfig` for a curve's metadata."""
+        from analysis.calibration import CalibrationConfig
 
         meta = meta or {}
         kw = {"fit_gamma0": self.fit == "gamma0", "gamma0": self.gamma0,
@@ -199,7 +145,7 @@ def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
 
     ``progress(n)`` is called with the number of model evaluations done so far.
     """
-    from analysis.calibrate import calibrate
+    from analysis.calibration import calibrate
 
     height = options.height_d if options.height_d is not None else meta.get("height_d")
     if height is None and options.H_tilde is None:
@@ -263,7 +209,7 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     Returns the summary written to ``out/summary.json``. A failed DEM run raises
     :class:`dem_cases.errors.DEMRunError` (the run directory resumes on the next call).
     """
-    from analysis.compare import rms_residual, write_calibration, write_comparison
+    from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
     from dem_cases.files import write_json
     from dem_cases.runner import run_case

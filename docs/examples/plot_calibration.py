@@ -18,10 +18,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-try:  # the calibration layer's module before and after the reshape into subpackages
-    from analysis.calibration import CalibrationConfig, calibrate, load_curve
-except ImportError:
-    from analysis.calibrate import CalibrationConfig, calibrate, load_curve
+from analysis.calibration import CalibrationConfig, calibrate, load_curve
 
 try:  # run by sphinx-gallery (no __file__) or as a script from anywhere
     ROOT = Path(__file__).resolve().parents[2]

@@ -17,8 +17,8 @@ LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 def _analyze(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.io import read
+    from analysis.io.rundir import find_inputs
     from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
-    from analysis.pipeline import find_inputs
     from analysis.report import write_report
 
     if args.help_keys:

@@ -80,7 +80,7 @@ def fit_target(curve, meta, args, out: Path):
 
 
 def _calibrate(args) -> int:
-    from analysis.compare import write_calibration
+    from analysis.calibration.compare import write_calibration
 
     out = Path(args.output)
     curve, meta = load_target(args.target, args.no_progress)

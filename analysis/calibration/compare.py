@@ -1,25 +1,24 @@
-"""DEM (or experiment) w(γ) against the calibrated band model: tables and the overlay plot.
+"""Measured w(γ) against the calibrated band model: tables, plots and the output files.
 
-:func:`comparison_table` puts the measured and the
-calibrated model ``w/w_s`` side by side on the measured strains, and :func:`plot_calibration`
-/ :func:`plot_comparison` draw them.
+:func:`comparison_table` puts the measured and the calibrated model ``w/w_s`` side by side on
+the measured strains, :func:`plot_calibration` / :func:`plot_comparison` draw them (on
+:class:`matplotlib.figure.Figure` objects, no pyplot state), and :func:`write_calibration` /
+:func:`write_comparison` write the files of ``splitbottom calibrate`` and ``compare``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from analysis.figures import save_figure
+from dem_cases.files import write_json
 
-from analysis.figures import save_pyplot  # noqa: E402
-
-__all__ = ["comparison_table", "plot_calibration", "plot_comparison",
-           "rms_residual", "write_calibration", "write_comparison"]
+__all__ = ["comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
+           "write_calibration", "write_comparison"]
 
 
 def comparison_table(result) -> pd.DataFrame:
@@ -27,7 +26,8 @@ def comparison_table(result) -> pd.DataFrame:
 
     Parameters
     ----------
-    result : analysis.calibrate.CalibrationResult
+    result : analysis.calibration.CalibrationResult
+        The calibration.
 
     Returns
     -------
@@ -70,14 +70,21 @@ def plot_calibration(result, path, label: str = "data") -> Path:
 
     Parameters
     ----------
-    result : analysis.calibrate.CalibrationResult
+    result : analysis.calibration.CalibrationResult
+        The calibration.
     path : path-like
         PNG file to write.
     label : str
         Legend label of the data.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     c, m = result.curve, result.model
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig = Figure(figsize=(11, 4.2))
+    ax, bx = fig.subplots(1, 2)
     gmax = float(c["gamma"].max())
     used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
     _points(ax, c["gamma"], c["w"], c["w_err"], used, label,
@@ -115,7 +122,7 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
                  f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
     bx.legend(fontsize=8)
-    return save_pyplot(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_comparison(result, path, label: str = "DEM") -> Path:
@@ -123,16 +130,22 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
 
     Parameters
     ----------
-    result : analysis.calibrate.CalibrationResult
+    result : analysis.calibration.CalibrationResult
+        The calibration.
     path : path-like
         PNG file to write.
     label : str
         Legend label of the measured curve.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
     """
     t = comparison_table(result)
     m = result.model
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(7, 6), sharex=True,
-                                 gridspec_kw={"height_ratios": [3, 1]})
+    fig = Figure(figsize=(7, 6))
+    ax, bx = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     used = t["used"].to_numpy(bool)
     _points(ax, t["gamma"], t["w_over_ws"], t["w_over_ws_err"], used,
             f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)",
@@ -153,26 +166,33 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     bx.plot(t["gamma"][~used], t["residual_over_ws"][~used], "o", ms=4, color="C0", mfc="none")
     bx.set_xlabel("strain γ")
     bx.set_ylabel("data − model")
-    return save_pyplot(fig, path)
+    return save_figure(fig, path)
 
 
 def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:
     """Write ``calibration.csv`` (data and model on the data's γ), ``calibration.json``,
     ``landscape.csv``, ``model_curve.csv`` and ``calibration.png`` into ``out_dir``.
 
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+    out_dir : path-like
+        Output directory (created).
+    label : str
+        Legend label of the data in the plot.
+
     Returns
     -------
     dict
         ``{role: path}``.
     """
-    import json
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {"table": out / "calibration.csv", "summary": out / "calibration.json",
              "landscape": out / "landscape.csv", "model": out / "model_curve.csv"}
     result.curve.to_csv(files["table"], index=False)
-    files["summary"].write_text(json.dumps(result.to_dict(), indent=2, ensure_ascii=False))
+    write_json(files["summary"], result.to_dict())
     result.landscape.to_csv(files["landscape"], index=False)
     result.model.to_csv(files["model"], index=False)
     files["plot"] = plot_calibration(result, out / "calibration.png", label=label)
@@ -180,7 +200,22 @@ def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:
 
 
 def write_comparison(result, out_dir, label: str = "DEM") -> dict[str, Path]:
-    """Write ``comparison.csv`` (:func:`comparison_table`) and ``comparison.png``."""
+    """Write ``comparison.csv`` (:func:`comparison_table`) and ``comparison.png``.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+    out_dir : path-like
+        Output directory (created).
+    label : str
+        Legend label of the measured curve in the plot.
+
+    Returns
+    -------
+    dict
+        ``{"comparison": csv path, "comparison_plot": png path}``.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "comparison.csv"
@@ -191,7 +226,18 @@ def write_comparison(result, out_dir, label: str = "DEM") -> dict[str, Path]:
 
 
 def rms_residual(result) -> tuple[float, int]:
-    """RMS of (data − model) of w/w_s over the fitted points, and their number."""
+    """RMS of (data − model) of w/w_s over the fitted points, and their number.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration.
+
+    Returns
+    -------
+    (float, int)
+        The RMS residual and the number of fitted points.
+    """
     c = result.curve
     used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
     r = (c["w_over_ws"] - c["w_model_over_ws"]).to_numpy(float)[used]
