@@ -1,12 +1,38 @@
 """Shared fixtures.  DEM tests (marker ``dem``) need the real ``liggghts`` binary: they fail,
-not skip, when it is missing, because ``make test`` installs it."""
+not skip, when it is missing, because ``make test`` installs it.
+
+Under pytest-xdist every worker gets its own copy of the numba cache (``$NUMBA_CACHE_DIR/<worker>``,
+copied from the cache that ``make test`` warms before the workers start): numba's on-disk cache
+is not safe to write from several processes at once (numba issue #4807), and a kernel compiled for
+a new signature by one worker must not race another worker's write. numba reads the variable when
+it is first imported, which happens after this module is loaded.
+"""
 
 from __future__ import annotations
 
+import os
 import shutil
+from pathlib import Path
 
 import hyp  # noqa: F401  (registers and loads the hypothesis profile: tests/support/hyp.py)
 import pytest
+
+
+def _worker_numba_cache() -> None:
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    base = os.environ.get("NUMBA_CACHE_DIR")
+    if not worker or not base:
+        return
+    mine = Path(base) / "workers" / worker
+    if not mine.exists():
+        if Path(base).is_dir():
+            shutil.copytree(base, mine, ignore=shutil.ignore_patterns("workers"))
+        else:
+            mine.mkdir(parents=True)
+    os.environ["NUMBA_CACHE_DIR"] = str(mine)
+
+
+_worker_numba_cache()
 
 
 @pytest.fixture(scope="session")
