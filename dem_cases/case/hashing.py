@@ -1,0 +1,72 @@
+"""The two hashes of a case: the run directory's key and the settled packing's key.
+
+Both are :func:`dem_cases.files.canonical_digest` (12 hex digits) of canonical parameter
+mappings; bump :data:`MODEL_VERSION` when a change of the schema or of the rendered inputs
+changes what a case simulates.
+"""
+
+from __future__ import annotations
+
+import copy
+
+from ..files import canonical_digest
+
+__all__ = ["MODEL_VERSION", "case_hash", "packing_hash"]
+
+#: enters both hashes: bump it when a change of the schema or of the rendered inputs changes
+#: what a case simulates, so that stale run directories and cached packings are not reused
+MODEL_VERSION = 2
+
+
+def case_hash(params: dict, timestep: float) -> str:
+    """12 hex digits of the canonical parameters (name and description excluded).
+
+    Parameters
+    ----------
+    params : dict
+        :meth:`Case.to_dict` (defaults filled, lengths in metres, None fields omitted).
+    timestep : float
+        The case's timestep (s).
+
+    Returns
+    -------
+    str
+        The hash of the case.
+    """
+    d = copy.deepcopy(params)
+    d.pop("name")
+    d.pop("description")
+    d["timestep"] = timestep
+    d["model_version"] = MODEL_VERSION
+    return canonical_digest(d)
+
+
+def packing_hash(params: dict, timestep: float) -> str:
+    """12 hex digits of what determines the settled packing.
+
+    Geometry (without the split radius: the cylinder's split only matters once it rotates),
+    grains, material, fill/settle parameters, seed and the timestep.  The drive, shear targets
+    and output do not enter.
+
+    Parameters
+    ----------
+    params : dict
+        The canonical parameters (the validated case's dict, None fields kept).
+    timestep : float
+        The case's timestep (s).
+
+    Returns
+    -------
+    str
+        The packing hash.
+    """
+    g = dict(params["geometry"])
+    g.pop("split_radius", None)
+    p = params["protocol"]
+    fill = {k: p[k] for k in ("fill_fraction", "insert_fraction", "settle_ke",
+                              "settle_check", "settle_max_time")}
+    return canonical_digest({
+        "geometry": g, "grains": params["grains"], "material": params["material"],
+        "fill": fill, "seed": params["seed"], "timestep": timestep,
+        "model_version": MODEL_VERSION,
+    })
