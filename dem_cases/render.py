@@ -57,9 +57,10 @@ from pathlib import Path
 import jinja2
 
 from .case import DT_MAX_HERTZ, DT_MAX_RAYLEIGH, Case
+from .liggghts.process import processor_grid, processors_line
 
-__all__ = ["THERMO_COLUMNS", "StageSpec", "dump_columns", "liggghts_seed", "render_stage",
-           "stages"]
+__all__ = ["SETTLED_RESTART", "THERMO_COLUMNS", "StageSpec", "dump_columns", "liggghts_seed",
+           "render_all", "render_stage", "settle_restart_every", "stages"]
 
 #: thermo header names and their meaning, in print order
 THERMO_COLUMNS: dict[str, str] = {
@@ -76,9 +77,12 @@ THERMO_COLUMNS: dict[str, str] = {
 _TEMPLATES = Path(__file__).with_name("templates")
 
 
+SETTLED_RESTART = "restart/settled.restart"
+
+
 @dataclass(frozen=True)
 class StageSpec:
-    """One stage of a case.
+    """One stage of a case, and how it chains to the stage before it.
 
     Attributes
     ----------
@@ -88,23 +92,48 @@ class StageSpec:
         Number of steps of the stage (None for settle, which ends on its energy criterion).
     first_step : int
         Global step at which the stage starts (0 for settle and shear).
+    read_restart : str or None
+        Restart the stage starts from, relative to the run directory (the previous stage's
+        :attr:`end_restart`; None for settle, which creates the packing).
+    end_restart : str
+        Restart the stage writes when it ends, relative to the run directory.
+    max_steps : int or None
+        Settle only: the step after which settling gives up (:attr:`Case.settle_max_steps`).
     """
 
     name: str
     steps: int | None
     first_step: int = 0
+    read_restart: str | None = None
+    end_restart: str = ""
+    max_steps: int | None = None
 
     @property
     def end_step(self) -> int | None:
         """Global step at which the stage ends (None for settle)."""
         return None if self.steps is None else self.first_step + self.steps
 
+    @property
+    def last_step(self) -> int:
+        """Last step the stage can reach: :attr:`end_step`, or ``max_steps`` for settle."""
+        return self.max_steps if self.steps is None else self.end_step
+
 
 def stages(case: Case) -> list[StageSpec]:
-    """The stages of ``case`` in run order."""
-    out = [StageSpec("settle", None, 0), StageSpec("shear", case.shear_steps, 0)]
-    if case.protocol["reverse"]:
-        out.append(StageSpec("reverse", case.reverse_steps, case.shear_steps))
+    """The stages of ``case`` in run order, each starting from the restart of the one before.
+
+    This is the one definition of the stage chain: :func:`render_all`, the runner and the
+    ``run.json`` record use it.
+    """
+    out = [StageSpec("settle", None, 0, None, SETTLED_RESTART,
+                     max_steps=int(case.settle_max_steps))]
+    names = ["shear"] + (["reverse"] if case.protocol["reverse"] else [])
+    step = 0
+    for name in names:
+        n = int(case.shear_steps if name == "shear" else case.reverse_steps)
+        out.append(StageSpec(name, n, step, out[-1].end_restart,
+                             f"restart/{name}.end.restart"))
+        step += n
     return out
 
 
@@ -159,31 +188,33 @@ def _matrix(diag: float, wall: float) -> str:
     return " ".join(_g(v) for row in m for v in row)
 
 
-def _context(case: Case, stage: str) -> dict:
-    g, m, p, o = case.geometry, case.material, case.protocol, case.output
-    d = case.d
-    extent = case.max_grain_extent
-    ztop = case.insert_top + 2 * extent
+def _box_context(case: Case) -> dict:
+    """Simulation box, boundary and insertion region."""
+    g, d = case.geometry, case.d
+    ztop = case.insert_top + 2 * case.max_grain_extent
+    lo = case.base_height + 0.05 * d
     if case.kind == "straight":
         half = 0.5 * g["width"]
-        box = f"0.0 {_g(g['length'])} {_g(-half)} {_g(half)} 0.0 {_g(ztop)}"
-        boundary = "p f m"
-        lo = case.base_height + 0.05 * d
-        insert_region = (
-            f"region          insreg block 0.0 {_g(g['length'])} {_g(-half + 0.02 * d)} "
-            f"{_g(half - 0.02 * d)} {_g(lo)} {_g(case.insert_top)} units box"
-        )
-    else:
-        ro = g["outer_radius"]
-        pad = 0.5 * d
-        box = f"{_g(-ro - pad)} {_g(ro + pad)} {_g(-ro - pad)} {_g(ro + pad)} 0.0 {_g(ztop)}"
-        boundary = "f f m"
-        lo = case.base_height + 0.05 * d
-        insert_region = (
+        return {
+            "box": f"0.0 {_g(g['length'])} {_g(-half)} {_g(half)} 0.0 {_g(ztop)}",
+            "boundary": "p f m",
+            "insert_region": (
+                f"region          insreg block 0.0 {_g(g['length'])} {_g(-half + 0.02 * d)} "
+                f"{_g(half - 0.02 * d)} {_g(lo)} {_g(case.insert_top)} units box"),
+        }
+    ro = g["outer_radius"]
+    pad = 0.5 * d
+    return {
+        "box": f"{_g(-ro - pad)} {_g(ro + pad)} {_g(-ro - pad)} {_g(ro + pad)} 0.0 {_g(ztop)}",
+        "boundary": "f f m",
+        "insert_region": (
             f"region          insreg cylinder z 0.0 0.0 {_g(ro - 0.02 * d)} {_g(lo)} "
-            f"{_g(case.insert_top)} units box"
-        )
-    rolling = m["rolling_friction"] > 0
+            f"{_g(case.insert_top)} units box"),
+    }
+
+
+def _template_context(case: Case) -> dict:
+    """Grain templates (multisphere bodies or sphere size classes) and their seeds."""
     if case.is_multisphere:
         templates = [
             {"seed": liggghts_seed(case.seed, f"template{i}"), "n": t.n_spheres,
@@ -200,60 +231,86 @@ def _context(case: Case, stage: str) -> dict:
             for i, c in enumerate(case.size_classes)
         ]
         spheres_per_grain = 1
-    c = {
-        "name": case.name, "hash": case.hash(), "packing_hash": case.packing_hash(),
-        "stage": stage, "kind": case.kind, "shape": case.shape, "d": _g(d),
-        "dt": _g(case.timestep), "boundary": boundary, "box": box,
+    return {"multisphere": case.is_multisphere, "templates": templates,
+            "spheres_per_grain": spheres_per_grain}
+
+
+def _material_context(case: Case) -> dict:
+    """Contact model: moduli, coefficient matrices, rolling friction."""
+    m = case.material
+    rolling = m["rolling_friction"] > 0
+    return {
         "soft_particles": m["soft_particles"], "hard_particles": m["hard_particles"],
-        "skin": _g(0.5 * d), "E": _g(m["youngs_modulus"]), "nu": _g(m["poisson_ratio"]),
+        "skin": _g(0.5 * case.d), "E": _g(m["youngs_modulus"]), "nu": _g(m["poisson_ratio"]),
         "restitution_matrix": _matrix(m["restitution"], m["restitution"]),
         "friction_matrix": _matrix(m["friction"], m["wall_friction"]),
         "rolling": rolling,
         "rolling_matrix": _matrix(m["rolling_friction"], m["rolling_friction"]),
         "rolling_model": " rolling_friction cdt" if rolling else "",
+        "density": _g(m["density"]),
+    }
+
+
+def _settle_context(case: Case) -> dict:
+    """What only the settle stage needs: the rough bottom and the settling loop."""
+    n = case.settle_check_steps
+    return {
+        "base": [[_g(v) for v in row] for row in case.rough_base()],
+        "check_steps": n, "min_checks": case.settle_min_steps // n,
+        "max_checks": case.settle_max_steps // n, "min_steps": case.settle_min_steps,
+        "max_steps": case.settle_max_steps, "ke_threshold": _g(case.settle_ke_threshold),
+        "insert_dump": "settle_insert" if case.is_multisphere else "",
+        "settle_restart_every": settle_restart_every(case), "read_restart": "",
+    }
+
+
+def _drive_context(case: Case, stage: str, split_radius: str) -> dict:
+    """What only shear/reverse need: the drive, frames and restarts."""
+    o, p = case.output, case.protocol
+    sign = -1.0 if stage == "reverse" else 1.0
+    v = sign * case.drive_speed
+    c = {
+        "velocity": _g(v), "dump_every": case.dump_every, "restart_every": o["restart_every"],
+        "dumps": list(o["dumps"]), "surface_depth": _g(o["surface_depth"]),
+        "dump_columns": " ".join(dump_columns(case)),
+        "displacement_per_step": _g(v * case.timestep),
+        "frame_displacement_d": _g(case.dump_every * case.drive_speed * case.timestep / case.d),
+    }
+    if case.kind == "cylinder":
+        c["rotation_period"] = _g(2 * math.pi / p["angular_velocity"])
+        c["rotation_axis_z"] = "1.0" if sign > 0 else "-1.0"
+        c["drive_text"] = f"bottom disk R_s = {split_radius} m at Ω = " \
+            f"{_g(sign * p['angular_velocity'])} rad/s"
+    else:
+        c["drive_text"] = f"slider (y > 0 half-bottom and side wall) at v = {c['velocity']} m/s"
+    return c
+
+
+def _context(case: Case, stage: str, np: int = 1) -> dict:
+    """The template variables ``c`` of one stage (``np``: MPI ranks, for ``processors``)."""
+    g = case.geometry
+    c = {
+        "name": case.name, "hash": case.hash(), "packing_hash": case.packing_hash(),
+        "stage": stage, "kind": case.kind, "shape": case.shape, "d": _g(case.d),
+        "dt": _g(case.timestep),
+        "processors": processors_line(processor_grid(np, case.cell_lengths)) if np > 1 else "",
         "vchar": _g(case.characteristic_velocity),
-        "thermo_every": o["thermo_every"],
+        "thermo_every": case.output["thermo_every"],
         "dt_max_rayleigh": DT_MAX_RAYLEIGH, "dt_max_hertz": DT_MAX_HERTZ,
-        "multisphere": case.is_multisphere, "templates": templates,
-        "spheres_per_grain": spheres_per_grain,
         "dist_seed": liggghts_seed(case.seed, "distribution"),
         "insert_seed": liggghts_seed(case.seed, "insert"),
-        "density": _g(m["density"]),
-        "n_grains": case.n_grains, "insert_region": insert_region,
+        "n_grains": case.n_grains,
         "base_diameter": _g(g["base_diameter"]),
         "y_fixed_wall": _g(-0.5 * g["width"]) if case.kind == "straight" else "",
         "y_moving_wall": _g(0.5 * g["width"]) if case.kind == "straight" else "",
         "outer_radius": _g(g.get("outer_radius", 0.0)),
         "split_radius": _g(g.get("split_radius", 0.0)),
+        **_box_context(case), **_material_context(case), **_template_context(case),
     }
     if stage == "settle":
-        base = case.rough_base()
-        c["base"] = [[_g(v) for v in row] for row in base]
-        n = case.settle_check_steps
-        c.update(
-            check_steps=n, min_checks=case.settle_min_steps // n,
-            max_checks=case.settle_max_steps // n, min_steps=case.settle_min_steps,
-            max_steps=case.settle_max_steps, ke_threshold=_g(case.settle_ke_threshold),
-            insert_dump="settle_insert" if case.is_multisphere else "",
-            settle_restart_every=settle_restart_every(case), read_restart="",
-        )
+        c.update(_settle_context(case))
     else:
-        sign = -1.0 if stage == "reverse" else 1.0
-        v = sign * case.drive_speed
-        c.update(
-            velocity=_g(v), dump_every=case.dump_every, restart_every=o["restart_every"],
-            dumps=list(o["dumps"]), surface_depth=_g(o["surface_depth"]),
-            dump_columns=" ".join(dump_columns(case)),
-            displacement_per_step=_g(v * case.timestep),
-            frame_displacement_d=_g(case.dump_every * case.drive_speed * case.timestep / d),
-        )
-        if case.kind == "cylinder":
-            c["rotation_period"] = _g(2 * math.pi / p["angular_velocity"])
-            c["rotation_axis_z"] = "1.0" if sign > 0 else "-1.0"
-            c["drive_text"] = f"bottom disk R_s = {c['split_radius']} m at Ω = " \
-                f"{_g(sign * p['angular_velocity'])} rad/s"
-        else:
-            c["drive_text"] = f"slider (y > 0 half-bottom and side wall) at v = {c['velocity']} m/s"
+        c.update(_drive_context(case, stage, c["split_radius"]))
     return c
 
 
@@ -275,8 +332,46 @@ def _relative(path, run_dir: Path) -> str:
     return p.as_posix()
 
 
+def _settle_resume(case: Case, ctx: dict, run_dir: Path, read_restart, start_step) -> None:
+    """Context of a settle resumed from one of its own periodic restarts."""
+    start = int(start_step) if start_step is not None else -1
+    every = ctx["settle_restart_every"]
+    if start <= 0 or start % every or start >= case.settle_max_steps:
+        raise ValueError(
+            f"render_stage: start_step of a resumed settle must be a positive multiple "
+            f"of {every} (its restart interval) below {case.settle_max_steps}, "
+            f"got {start_step}"
+        )
+    done = (start - 1) // ctx["check_steps"]
+    ctx.update(read_restart=_relative(read_restart, run_dir), start_step=start,
+               done_checks=done, next_check=min(done + 2, ctx["max_checks"]))
+
+
+def _drive_range(spec: StageSpec, ctx: dict, run_dir: Path, read_restart, start_step,
+                 steps) -> None:
+    """Context of the step range of a shear/reverse run (possibly resumed)."""
+    name = spec.name
+    if read_restart is None:
+        raise ValueError(f"render_stage: stage {name!r} needs read_restart (a restart file)")
+    start = spec.first_step if start_step is None else int(start_step)
+    if not spec.first_step <= start <= spec.end_step:
+        raise ValueError(
+            f"render_stage: start_step must be in [{spec.first_step}, {spec.end_step}] "
+            f"for stage {name!r}, got {start}"
+        )
+    n = spec.end_step - start if steps is None else int(steps)
+    if start + n != spec.end_step:
+        raise ValueError(
+            f"render_stage: start_step + steps must be the stage end {spec.end_step} "
+            f"for stage {name!r}, got {start} + {n}"
+        )
+    ctx.update(read_restart=_relative(read_restart, run_dir), start_step=start,
+               end_step=spec.end_step, first_step=spec.first_step)
+
+
 def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Path | None = None,
-                 start_step: int | None = None, steps: int | None = None) -> Path:
+                 start_step: int | None = None, steps: int | None = None,
+                 np: int = 1) -> Path:
     """Write the LIGGGHTS input of one stage into ``run_dir`` and return its path.
 
     Parameters
@@ -298,6 +393,9 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
     steps : int, optional
         Steps to run from ``start_step`` (default: to the stage end).  ``start_step + steps``
         must equal the stage end.
+    np : int
+        MPI ranks the input is for: ``np > 1`` adds a ``processors px py 1`` line (see
+        :func:`dem_cases.liggghts.process.processor_grid`); ``np = 1`` renders none.
 
     Returns
     -------
@@ -307,45 +405,41 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
     specs = {s.name: s for s in stages(case)}
     if name not in specs:
         raise ValueError(f"render_stage: name must be one of {', '.join(specs)}, got {name!r}")
-    spec = specs[name]
     run_dir = Path(run_dir)
     (run_dir / "dumps").mkdir(parents=True, exist_ok=True)
     (run_dir / "restart").mkdir(parents=True, exist_ok=True)
-    ctx = _context(case, name)
+    ctx = _context(case, name, np)
     if name == "settle":
         template = "settle.liggghts.j2"
         if read_restart is not None:
-            start = int(start_step) if start_step is not None else -1
-            every = ctx["settle_restart_every"]
-            if start <= 0 or start % every or start >= case.settle_max_steps:
-                raise ValueError(
-                    f"render_stage: start_step of a resumed settle must be a positive multiple "
-                    f"of {every} (its restart interval) below {case.settle_max_steps}, "
-                    f"got {start_step}"
-                )
-            done = (start - 1) // ctx["check_steps"]
-            ctx.update(read_restart=_relative(read_restart, run_dir), start_step=start,
-                       done_checks=done, next_check=min(done + 2, ctx["max_checks"]))
+            _settle_resume(case, ctx, run_dir, read_restart, start_step)
     else:
-        if read_restart is None:
-            raise ValueError(f"render_stage: stage {name!r} needs read_restart (a restart file)")
-        start = spec.first_step if start_step is None else int(start_step)
-        if not spec.first_step <= start <= spec.end_step:
-            raise ValueError(
-                f"render_stage: start_step must be in [{spec.first_step}, {spec.end_step}] "
-                f"for stage {name!r}, got {start}"
-            )
-        n = spec.end_step - start if steps is None else int(steps)
-        if start + n != spec.end_step:
-            raise ValueError(
-                f"render_stage: start_step + steps must be the stage end {spec.end_step} "
-                f"for stage {name!r}, got {start} + {n}"
-            )
-        ctx.update(read_restart=_relative(read_restart, run_dir), start_step=start,
-                   end_step=spec.end_step, first_step=spec.first_step)
         template = "shear.liggghts.j2"
+        _drive_range(specs[name], ctx, run_dir, read_restart, start_step, steps)
     ctx["template"] = template
     text = _env().get_template(template).render(c=ctx)
     out = run_dir / f"in.{name}.liggghts"
     out.write_text(text)
     return out
+
+
+def render_all(case: Case, run_dir: str | Path, *, np: int = 1) -> list[Path]:
+    """Render every stage's input of ``case`` into ``run_dir``, each from its stage's start.
+
+    Parameters
+    ----------
+    case : Case
+        The validated case.
+    run_dir : path
+        Run directory (created with ``dumps/`` and ``restart/``).
+    np : int
+        MPI ranks the inputs are for (see :func:`render_stage`).
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``run_dir/in.<stage>.liggghts`` in run order (:func:`stages`).
+    """
+    return [render_stage(case, spec.name, run_dir, read_restart=spec.read_restart,
+                         start_step=spec.first_step, steps=spec.steps, np=np)
+            for spec in stages(case)]

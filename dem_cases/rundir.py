@@ -25,6 +25,8 @@ import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
+from .files import write_json
+
 __all__ = [
     "RUN_JSON",
     "RunDir",
@@ -49,21 +51,6 @@ def utc_now() -> str:
 def default_run_dir(case, root: str | os.PathLike = "runs") -> Path:
     """``<root>/<case.name>-<case.hash()>``: one folder per parameter set."""
     return Path(root) / f"{case.name}-{case.hash()}"
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def read_run_json(run_dir: str | os.PathLike) -> dict:
@@ -156,12 +143,16 @@ class RunDir:
             return {}
         return read_run_json(self.path)
 
-    def save(self, state: dict) -> None:
-        """Write ``run.json`` atomically (a crash never leaves half a file)."""
-        state = dict(state)
+    def save(self, state) -> None:
+        """Write ``run.json`` atomically (a crash never leaves half a file).
+
+        ``state`` is a dict or a :class:`dem_cases.state.RunState` (anything with
+        ``to_dict()``); ``schema`` and ``updated`` are added.
+        """
+        state = dict(state.to_dict() if hasattr(state, "to_dict") else state)
         state["schema"] = SCHEMA_VERSION
         state["updated"] = utc_now()
-        _atomic_write_text(self.run_json, json.dumps(state, indent=2, sort_keys=False) + "\n")
+        write_json(self.run_json, state)
 
     # -- frames ------------------------------------------------------------------------------
     def frames(self) -> dict[str, list[int]]:
@@ -271,7 +262,7 @@ class PackingCache:
             shutil.copyfile(src, tmp)
             os.chmod(tmp, 0o644)  # mkstemp makes 0600; the cache may be shared
             os.replace(tmp, d / name)
-        _atomic_write_text(d / "meta.json", json.dumps({**meta, "stored": utc_now()}, indent=2))
+        write_json(d / "meta.json", {**meta, "stored": utc_now()})
         return d / self.FILE
 
     def copy_to(self, packing_hash: str, dest: str | os.PathLike) -> Path:

@@ -109,24 +109,13 @@ def _run(args) -> int:
 
 
 def _render(args) -> int:
-    from dem_cases.render import render_stage, stages
+    from dem_cases.render import render_all
     from dem_cases.rundir import RunDir, default_run_dir
 
     case, run_dir = _load_case(args)
     rd = RunDir(args.output or run_dir or default_run_dir(case, args.runs_root)).create()
     case.to_toml(rd.case_toml)
-    written = [rd.case_toml]
-    step, prev = 0, None
-    for spec in stages(case):
-        if spec.steps is None:
-            written.append(render_stage(case, spec.name, rd.path, read_restart=None,
-                                        start_step=0, steps=None))
-            prev = "restart/settled.restart"
-        else:
-            written.append(render_stage(case, spec.name, rd.path, read_restart=prev,
-                                        start_step=step, steps=spec.steps))
-            step += spec.steps
-            prev = f"restart/{spec.name}.end.restart"
+    written = [rd.case_toml, *render_all(case, rd.path)]
     for p in written:
         print(p)
     return 0

@@ -187,6 +187,15 @@ class CasePhysics:
         return math.pi * g["outer_radius"] ** 2
 
     @property
+    def cell_lengths(self) -> tuple[float, float]:
+        """Horizontal extents of the cell (m): ``(length, width)``, or ``(2 R_o, 2 R_o)``."""
+        g = self._p["geometry"]
+        if self.kind == "straight":
+            return float(g["length"]), float(g["width"])
+        r = float(g["outer_radius"])
+        return 2 * r, 2 * r
+
+    @property
     def n_grains(self) -> int:
         """Number of grains inserted: ``fill_fraction * area * H / grain volume``."""
         g, p = self._p["geometry"], self._p["protocol"]

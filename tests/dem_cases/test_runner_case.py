@@ -224,9 +224,19 @@ def test_bad_arguments_fail_before_anything_runs(tmp_path, liggghts_bin):
 
 def test_a_running_directory_is_locked(tmp_path, liggghts_bin):
     case = small_case()
-    (tmp_path / ".lock").write_text(str(os.getppid()))  # a live process that is not us
-    with pytest.raises(errors.RunDirError, match="being run by process"):
-        run_case(case, tmp_path)
+    # a live process that is not us holds the lock (an OS file lock) and wrote its PID into it
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import os, sys, time, filelock; "
+         "lock = filelock.FileLock(sys.argv[1], timeout=5); lock.acquire(); "
+         "open(sys.argv[1], 'w').write(str(os.getpid())); print('locked', flush=True); "
+         "time.sleep(60)", str(tmp_path / ".lock")], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(errors.RunDirError, match="being run by process"):
+            run_case(case, tmp_path)
+    finally:
+        holder.kill()
+        holder.wait()
 
 
 @pytest.mark.dem

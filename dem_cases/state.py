@@ -1,0 +1,113 @@
+"""The typed state of a run: :class:`RunState` and its :class:`StageState` per stage.
+
+Both serialise (:meth:`RunState.to_dict`) to the ``run.json`` layout the runner has always
+written (same keys, same order), so run directories from before read the same.  Attempts stay
+plain dicts (they are a log of what happened, with keys added as an attempt progresses).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["RunState", "StageState"]
+
+
+@dataclass
+class StageState:
+    """One stage in ``run.json["stages"]``.
+
+    Attributes
+    ----------
+    status : str
+        ``pending``, ``running``, ``completed``, ``cached`` (settle from the packing cache),
+        ``failed`` or ``interrupted``.
+    steps, first_step, last_step : int or None
+        The stage's step range (``steps`` None for settle).
+    wall_s : float
+        Wall time of every attempt of the stage (s).
+    attempts : list of dict
+        One record per LIGGGHTS run of the stage.
+    input : str
+        The rendered input file name.
+    resumed_from : int or None
+        The restart step the latest attempt resumed from.
+    atoms : int or None
+        Grain count at the end of the stage (written once known).
+    rejected_restarts : list of str or None
+        Why newer restarts were not usable for a resume (written once a resume was tried).
+    """
+
+    status: str
+    steps: int | None
+    first_step: int
+    last_step: int
+    wall_s: float = 0.0
+    attempts: list[dict] = field(default_factory=list)
+    input: str = ""
+    resumed_from: int | None = None
+    atoms: int | None = None
+    rejected_restarts: list[str] | None = None
+    _known: set[str] = field(default_factory=set, repr=False, compare=False)
+
+    def record(self, **values: Any) -> None:
+        """Set fields (``atoms``, ``last_step``, ...); ``atoms`` is written from then on."""
+        for key, value in values.items():
+            setattr(self, key, value)
+            self._known.add(key)
+
+    def to_dict(self) -> dict:
+        """The ``run.json`` record of the stage."""
+        out = {"status": self.status, "steps": self.steps, "first_step": self.first_step,
+               "last_step": self.last_step, "wall_s": self.wall_s, "attempts": self.attempts,
+               "input": self.input, "resumed_from": self.resumed_from}
+        if "atoms" in self._known:
+            out["atoms"] = self.atoms
+        if self.rejected_restarts is not None:
+            out["rejected_restarts"] = self.rejected_restarts
+        return out
+
+
+@dataclass
+class RunState:
+    """The whole ``run.json`` of a run directory (``schema`` and ``updated`` are added on save).
+
+    The attributes are the top-level keys of ``run.json``, in order; ``stages`` maps stage
+    names (in run order) to :class:`StageState`.
+    """
+
+    status: str
+    created: str
+    case: dict
+    liggghts: dict
+    seeds: dict
+    timestep_s: float
+    inertial_number: float
+    n_grains: int
+    geometry: dict
+    dump_every: int | None
+    restart_every: int
+    limits: dict
+    packing_cache: dict
+    case_summary: dict
+    reason: str | None = None
+    error: dict | None = None
+    dumps: dict = field(default_factory=dict)
+    frames: dict = field(default_factory=dict)
+    stages: dict[str, StageState] = field(default_factory=dict)
+    resumes: int = 0
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        """The ``run.json`` content (keys in the order the runner always wrote them)."""
+        return {
+            "status": self.status, "reason": self.reason, "error": self.error,
+            "created": self.created, "case": self.case, "liggghts": self.liggghts,
+            "seeds": self.seeds, "timestep_s": self.timestep_s,
+            "inertial_number": self.inertial_number, "n_grains": self.n_grains,
+            "geometry": self.geometry, "dump_every": self.dump_every,
+            "restart_every": self.restart_every, "dumps": self.dumps, "frames": self.frames,
+            "limits": self.limits, "packing_cache": self.packing_cache,
+            "stages": {k: v.to_dict() for k, v in self.stages.items()},
+            "resumes": self.resumes, "case_summary": self.case_summary, "wall_s": self.wall_s,
+        }
