@@ -197,3 +197,24 @@ def test_lengths_in_d_equal_metres():
     b["protocol"]["shear_displacement"] = "8 mm"
     assert Case.from_dict(b) == a
     assert Case.from_dict(b).hash() == a.hash()
+
+
+def test_reference_rst_is_valid_and_lists_every_field():
+    """The schema's reference page comes from the models: valid reST, one table per section."""
+    import docutils.core
+    import docutils.utils
+
+    from dem_cases.case.schema import reference_rst
+
+    text = reference_rst()
+    doc = docutils.core.publish_doctree(
+        text, settings_overrides={"report_level": docutils.utils.Reporter.WARNING_LEVEL,
+                                  "halt_level": docutils.utils.Reporter.WARNING_LEVEL})
+    tables = [n for n in doc.findall() if n.tagname == "table"]
+    assert len(tables) == len(SCHEMA)
+    for section, fields in SCHEMA.items():
+        if section:
+            assert f"[{section}]" in text
+        for key in fields:
+            assert f"``{key}``" in text
+    assert "[0.0001, 0.05]" in text  # grains.diameter's range

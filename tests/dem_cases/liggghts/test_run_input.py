@@ -15,18 +15,16 @@ from pathlib import Path
 import pytest
 
 from dem_cases import errors
-from dem_cases.runner import (
-    Limits,
-    LogMonitor,
-    check_dump_frame,
+from dem_cases.liggghts.checks import check_dump_frame
+from dem_cases.liggghts.log import Limits, LogMonitor, parse_log
+from dem_cases.liggghts.process import (
     ensure_thermo_flush,
     liggghts_command,
-    parse_log,
     processor_grid,
     run_input,
     set_processors,
-    verify_restart,
 )
+from dem_cases.liggghts.restart import verify_restart
 
 # grain mass of a d = 2 mm glass sphere, kg; free fall from the 4 cm box top gives < 1 m/s
 GRAIN_MASS = 2500 * 3.141592653589793 / 6 * 0.002**3
@@ -371,7 +369,7 @@ def test_multisphere_restart_is_verified_although_liggghts_segfaults_at_exit(tmp
 
 @pytest.mark.dem
 def test_newest_truncated_restart_falls_back_to_the_previous_one(tmp_path, liggghts_bin):
-    from dem_cases.runner import last_good_restart
+    from dem_cases.liggghts.restart import last_good_restart
 
     p = write_input(tmp_path, box_input(steps=3000, restart_every=1000))
     run_input(p, limits=LIMITS)

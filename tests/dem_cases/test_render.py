@@ -2,7 +2,7 @@
 
 The golden files hold every rendered line except the ``create_atoms`` lines of the rough
 bottom (replaced by their count).  Regenerate after an intended change with
-``SPLITBOTTOM_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/dem_cases/test_render_golden.py``
+``SPLITBOTTOM_UPDATE_GOLDEN=1 .venv/bin/python -m pytest tests/dem_cases/test_render.py``
 and review the diff.
 """
 
@@ -278,3 +278,37 @@ def test_resumed_settle_reads_its_restart_and_keeps_counting_checks(tmp_path, na
     for bad in (0, every + 1, case.settle_max_steps + every):
         with pytest.raises(ValueError, match="start_step of a resumed settle"):
             render_stage(case, "settle", tmp_path / "c", read_restart="r", start_step=bad)
+
+
+def test_render_all_is_the_stage_chain(tmp_path):
+    """dem_cases.render.render_all renders what chaining render_stage by hand gives."""
+    from dem_cases.render import render_all as render_every_stage
+
+    case = Case.from_preset("tiny_spheres_cylinder")
+    by_hand = render_all(case, tmp_path / "a")
+    paths = render_every_stage(case, tmp_path / "b")
+    assert [p.name for p in paths] == [f"in.{s.name}.liggghts" for s in stages(case)]
+    assert {p.name.split(".")[1]: p.read_text() for p in paths} == by_hand
+
+
+def test_processors_are_a_template_variable(tmp_path):
+    """np > 1 puts `processors px py 1` right after `units si`; np = 1 renders none."""
+    case = Case.from_preset("tiny_spheres_straight")
+    for spec in stages(case):
+        kw = {} if spec.read_restart is None else {"read_restart": spec.read_restart}
+        serial = render_stage(case, spec.name, tmp_path / "1", **kw).read_text()
+        mpi = render_stage(case, spec.name, tmp_path / "2", np=2, **kw).read_text()
+        assert "processors" not in serial
+        lines = mpi.splitlines()
+        i = lines.index("processors 1 2 1")  # the cell is wider than long
+        assert lines[i - 1].startswith("units")
+        assert "\n".join(lines[:i] + lines[i + 1:]) + "\n" == serial
+
+
+def test_stages_chain_their_restarts():
+    case = Case.from_preset("tiny_spheres_cylinder")
+    specs = stages(case)
+    assert specs[0].read_restart is None and specs[0].last_step == case.settle_max_steps
+    for prev, spec in zip(specs, specs[1:], strict=False):
+        assert spec.read_restart == prev.end_restart
+        assert spec.last_step == spec.end_step == spec.first_step + spec.steps
