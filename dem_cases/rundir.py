@@ -21,11 +21,10 @@ import json
 import os
 import re
 import shutil
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
-from .files import write_json
+from .files import atomic_write_bytes, write_json
 
 __all__ = [
     "RUN_JSON",
@@ -257,11 +256,7 @@ class PackingCache:
         for src in (restart, *extra_files):
             src = Path(src)
             name = self.FILE if src == Path(restart) else src.name
-            fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=".tmp")
-            os.close(fd)
-            shutil.copyfile(src, tmp)
-            os.chmod(tmp, 0o644)  # mkstemp makes 0600; the cache may be shared
-            os.replace(tmp, d / name)
+            atomic_write_bytes(d / name, src.read_bytes())  # mode 0644: the cache may be shared
         write_json(d / "meta.json", {**meta, "stored": utc_now()})
         return d / self.FILE
 

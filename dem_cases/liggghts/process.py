@@ -301,15 +301,7 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
     t0 = time.monotonic()
     log.info("stage %s: %s (cwd %s)", stage, " ".join(cmd), cwd)
     with open(cwd / names.stdout, "wb") as out:
-        try:
-            # same process group as the runner: Ctrl-C reaches LIGGGHTS too
-            proc = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
-                                    stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
-        except OSError as exc:
-            raise LiggghtsNotFound(f"could not start {cmd[0]}: {exc}; {INSTALL_HINT}",
-                                   stage=stage) from exc
-        if on_start is not None:
-            on_start(proc)
+        proc = _start(cmd, cwd, out, stage, on_start)
         try:
             _watch(proc, mon, frames, stage=stage, t0=t0, span=(first_step, last_step),
                    progress=progress, deadline=deadline, poll_interval=poll_interval)
@@ -326,6 +318,21 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
                     warnings=mon.warnings, thermo=mon.blocks,
                     frames_checked=len(frames.checked) if frames else 0,
                     log=cwd / names.log, screen=cwd / names.screen)
+
+
+def _start(cmd: list[str], cwd: Path, out, stage: str,
+           on_start: Callable[[subprocess.Popen], None] | None) -> subprocess.Popen:
+    """Start LIGGGHTS with stdout/stderr to ``out``, dying with the runner."""
+    try:
+        # same process group as the runner: Ctrl-C reaches LIGGGHTS too
+        proc = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
+    except OSError as exc:
+        raise LiggghtsNotFound(f"could not start {cmd[0]}: {exc}; {INSTALL_HINT}",
+                               stage=stage) from exc
+    if on_start is not None:
+        on_start(proc)
+    return proc
 
 
 @dataclass(frozen=True)
