@@ -19,6 +19,7 @@ from typing import Annotated, Any, Literal
 
 import annotated_types as at
 from pydantic import (
+    AfterValidator,
     BaseModel,
     BeforeValidator,
     ConfigDict,
@@ -119,7 +120,7 @@ _DUMPS = ("surface", "bulk")
 Number = Annotated[float, BeforeValidator(_number)]
 Length = Annotated[float, BeforeValidator(_length)]
 DumpList = Annotated[list[Literal[_DUMPS]], BeforeValidator(_dump_list),
-                     at.Predicate(lambda v: bool(v))]
+                     AfterValidator(_unique_dumps)]
 
 
 def _f(kind: str, default: Any = None, *, lo: float | None = None, hi: float | None = None,
