@@ -7,7 +7,7 @@ plain dicts (they are a log of what happened, with keys added as an attempt prog
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 __all__ = ["RunState", "StageState"]
@@ -56,6 +56,18 @@ class StageState:
             setattr(self, key, value)
             self._known.add(key)
 
+    @classmethod
+    def from_dict(cls, d: dict) -> StageState:
+        """A stage record read from ``run.json`` (missing keys get their defaults)."""
+        st = cls(status=d.get("status", "pending"), steps=d.get("steps"),
+                 first_step=d.get("first_step", 0), last_step=d.get("last_step", 0),
+                 wall_s=d.get("wall_s", 0.0), attempts=list(d.get("attempts", [])),
+                 input=d.get("input", ""), resumed_from=d.get("resumed_from"),
+                 rejected_restarts=d.get("rejected_restarts"))
+        if "atoms" in d:
+            st.record(atoms=d["atoms"])
+        return st
+
     def to_dict(self) -> dict:
         """The ``run.json`` record of the stage."""
         out = {"status": self.status, "steps": self.steps, "first_step": self.first_step,
@@ -97,6 +109,33 @@ class RunState:
     stages: dict[str, StageState] = field(default_factory=dict)
     resumes: int = 0
     wall_s: float = 0.0
+
+    @classmethod
+    def from_dict(cls, d: dict) -> RunState:
+        """A state read from ``run.json`` (``schema`` and ``updated`` are dropped).
+
+        Parameters
+        ----------
+        d : dict
+            The parsed ``run.json`` (:func:`dem_cases.rundir.read_run_json`).
+
+        Returns
+        -------
+        RunState
+            With one :class:`StageState` per stage, in the file's order.
+        """
+        names = [f.name for f in fields(cls)]
+        kw = {k: d.get(k) for k in names if k != "stages" and k in d}
+        for k in ("dumps", "frames", "case", "liggghts", "seeds", "geometry", "limits",
+                  "packing_cache", "case_summary"):
+            kw.setdefault(k, {})
+        kw.setdefault("status", "unknown")
+        kw.setdefault("created", "")
+        for k in ("timestep_s", "inertial_number", "n_grains", "dump_every", "restart_every"):
+            kw.setdefault(k, None)
+        state = cls(**kw)
+        state.stages = {k: StageState.from_dict(v) for k, v in d.get("stages", {}).items()}
+        return state
 
     def to_dict(self) -> dict:
         """The ``run.json`` content (keys in the order the runner always wrote them)."""

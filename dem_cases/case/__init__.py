@@ -13,8 +13,8 @@ unit ``d`` (grain diameters, ``grains.diameter``), ``mm``, ``cm`` or ``m``: ``wi
 Lengths are resolved to metres on load; :meth:`Case.to_dict` gives the resolved values, so
 ``"40 d"`` and ``0.08`` (with d = 2 mm) are the same case with the same hash.
 
-Modules
--------
+The subpackage's modules:
+
 ``schema``
     The section models, :func:`~dem_cases.case.schema.validate_case`, :class:`CaseError`.
 ``checks``

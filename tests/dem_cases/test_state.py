@@ -37,3 +37,12 @@ def test_layout_and_optional_stage_keys(tmp_path):
     back = read_run_json(tmp_path)
     assert list(back) == TOP_KEYS + ["schema", "updated"]
     assert back["stages"] == d["stages"]
+
+
+def test_from_dict_round_trips(tmp_path):
+    st = _state()
+    st.stages["settle"].record(atoms=641)
+    RunDir(tmp_path).create().save(st)
+    back = RunState.from_dict(read_run_json(tmp_path))
+    assert back.to_dict() == st.to_dict()
+    assert back.stages["settle"].atoms == 641 and "atoms" not in back.to_dict()["stages"]["shear"]
