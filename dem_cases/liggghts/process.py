@@ -292,12 +292,8 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
     limits = limits or Limits()
     in_arg = os.path.relpath(input_file.resolve(), cwd.resolve())
     cmd = liggghts_command(in_arg, names.log, names.screen, np=np, binary=binary)
-    for name in (names.log, names.screen):
-        (cwd / name).unlink(missing_ok=True)
-    mon = LogMonitor(cwd / names.log, limits=limits, stage=stage, atoms_expected=atoms_expected)
-    frames = (FrameWatcher(cwd / dumps_dir, limits, stage, since=first_step,
-                           prefix=frame_prefix)
-              if dumps_dir is not None else None)
+    mon, frames = _watchers(cwd, names, limits, stage, atoms_expected, dumps_dir, first_step,
+                            frame_prefix)
     t0 = time.monotonic()
     log.info("stage %s: %s (cwd %s)", stage, " ".join(cmd), cwd)
     with open(cwd / names.stdout, "wb") as out:
@@ -318,6 +314,19 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
                     warnings=mon.warnings, thermo=mon.blocks,
                     frames_checked=len(frames.checked) if frames else 0,
                     log=cwd / names.log, screen=cwd / names.screen)
+
+
+def _watchers(cwd: Path, names: _Names, limits: Limits, stage: str,
+              atoms_expected: int | None, dumps_dir, first_step: int,
+              frame_prefix: str) -> tuple[LogMonitor, FrameWatcher | None]:
+    """Remove the log/screen of an earlier attempt; the log monitor and the frame watcher."""
+    for name in (names.log, names.screen):
+        (cwd / name).unlink(missing_ok=True)
+    mon = LogMonitor(cwd / names.log, limits=limits, stage=stage, atoms_expected=atoms_expected)
+    frames = (FrameWatcher(cwd / dumps_dir, limits, stage, since=first_step,
+                           prefix=frame_prefix)
+              if dumps_dir is not None else None)
+    return mon, frames
 
 
 def _start(cmd: list[str], cwd: Path, out, stage: str,
