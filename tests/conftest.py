@@ -41,3 +41,11 @@ def liggghts_bin() -> str:
     if path is None:
         pytest.fail("liggghts is not on PATH: run `make test` (it installs the Debian package)")
     return path
+
+
+@pytest.fixture
+def bench_results(tmp_path, monkeypatch) -> Path:
+    """Benchmark results go to a temporary directory, never into benchmarks/results/."""
+    out = tmp_path / "bench_results"
+    monkeypatch.setenv("SPLITBOTTOM_BENCH_RESULTS", str(out))
+    return out

@@ -9,13 +9,7 @@ import pytest
 
 from analysis.cli import main
 
-
-@pytest.fixture(autouse=True)
-def _bench_results_in_tmp(tmp_path, monkeypatch):
-    """Benchmark results go to a temporary directory, never into benchmarks/results/."""
-    out = tmp_path / "bench_results"
-    monkeypatch.setenv("SPLITBOTTOM_BENCH_RESULTS", str(out))
-    return out
+pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
 def test_bench_band_quick_runs(capsys):
@@ -28,14 +22,14 @@ def test_bench_band_quick_runs(capsys):
     assert "run time vs error of w(gamma)" in out
 
 
-def test_bench_band_window_quick_runs(capsys, _bench_results_in_tmp):
+def test_bench_band_window_quick_runs(capsys, bench_results):
     assert main(["bench", "band_window", "--quick"]) == 0
     out = capsys.readouterr().out
     assert "pruned window" in out
     row = out.strip().splitlines()[-1].split()
     assert row[0] == "50" and int(row[-3]) > 0  # strips recomputed at least once
     # the same figures as JSON, with the commit and machine, in the redirected directory
-    (path,) = _bench_results_in_tmp.glob("band_window-*-quick.json")
+    (path,) = bench_results.glob("band_window-*-quick.json")
     rec = json.loads(path.read_text())
     assert rec["bench"] == "band_window" and rec["quick"] and rec["cpu_count"] >= 1
     assert {"commit", "hostname", "load_average", "timestamp", "command"} <= set(rec)

@@ -8,13 +8,7 @@ import pytest
 
 from analysis.cli import main
 
-
-@pytest.fixture(autouse=True)
-def _bench_results_in_tmp(tmp_path, monkeypatch):
-    """Benchmark results go to a temporary directory, never into benchmarks/results/."""
-    out = tmp_path / "bench_results"
-    monkeypatch.setenv("SPLITBOTTOM_BENCH_RESULTS", str(out))
-    return out
+pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
 @pytest.mark.dem
