@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -35,7 +36,7 @@ def test_union_volume_two_spheres(s):
 
 
 @given(aspect=st.floats(1.5, 8.0), spacing=st.floats(0.1, 0.9))
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 def test_rod_geometry(aspect, spacing):
     d = 0.002
     t = rod_template(d, aspect, spacing)

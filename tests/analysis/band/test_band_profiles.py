@@ -4,6 +4,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,7 +51,7 @@ def test_two_paths_profile():
     assert d_err[0] == pytest.approx(np.sqrt(p * (1 - p) / 2))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(
     cols=st.lists(st.integers(0, 8), min_size=1, max_size=30),
     geometry=st.sampled_from(["straight", "cylinder"]),
