@@ -44,7 +44,7 @@ docs: venv
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
 test: bootstrap lint docs
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 bench: bootstrap
 	$(BIN)/splitbottom bench band

@@ -94,10 +94,7 @@ def _self_cpu() -> float:
 
 # the CLI's parser as ``splitbottom`` builds it (``analysis.cli.main`` after the reshape)
 _STARTUP = """
-try:
-    from analysis.cli.main import build_parser
-except ImportError:
-    from analysis.cli import build_parser
+from analysis.cli.main import build_parser
 build_parser()
 """
 
@@ -203,17 +200,15 @@ def _overhead(case, case_toml, names, root, exe, repeat):
     return fig, best(bare_stage["shear"])
 
 
-def _fixed_costs(case, names, root):
+def _fixed_costs(case, root):
     """CLI start-up and rendering time, independent of the run length."""
-    from dem_cases.render import render_stage, stages
+    from dem_cases.render import render_all
 
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", _STARTUP], check=True)
     startup = time.perf_counter() - t0
     t0 = time.perf_counter()
-    for n, spec in zip(names, stages(case), strict=True):
-        render_stage(case, n, root / "render", read_restart=None if spec.steps is None
-                     else "restart/settled.restart")
+    render_all(case, root / "render")
     render_s = time.perf_counter() - t0
     within = (startup + render_s) / 0.03
     print(f"   fixed costs: CLI start-up (python, imports, parser) {startup:.2f} s; rendering "
@@ -310,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     figures = {"case": {"preset": args.preset, "name": case.name, "n_grains": case.n_grains,
                         "timestep_s": case.timestep, "shear_steps": case.shear_steps}}
     figures["overhead"], bare_shear = _overhead(case, case_toml, names, root, exe, repeat)
-    figures["fixed_costs"] = _fixed_costs(case, names, root)
+    figures["fixed_costs"] = _fixed_costs(case, root)
     figures["paired_loop_time"] = _paired(args, root, exe)
     figures["scene_output"] = _scene_output(args, case, shear_d, root, repeat)
     # 3. grain-steps per second of bare LIGGGHTS

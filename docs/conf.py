@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import sys
-import types
 from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
@@ -43,21 +42,6 @@ exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "**.ipynb_ch
                     "auto_examples/*.json", "auto_examples/*.md5"]
 default_role = "literal"  # `x` in prose is code, as in the docstrings' plain backticks
 nitpicky = False
-
-# ``python -m analysis.cli`` modules run the CLI on import: autosummary imports every module it
-# lists (even private ones, to skip mocks), so stand in a mock for each ``__main__`` first
-PACKAGES = ("bandmodel", "dem_cases", "analysis")
-for _main in (m for pkg in PACKAGES for m in (ROOT / pkg).rglob("__main__.py")):
-    _name = ".".join(_main.relative_to(ROOT).with_suffix("").parts)
-    _mock = types.ModuleType(_name)
-    _mock.__sphinx_mock__ = True
-    sys.modules.setdefault(_name, _mock)
-
-# Workaround until the docstring is fixed: ``analysis.observables.profiles.cumulative_strain``
-# writes ``|γ|`` in its Returns section, which RST reads as a substitution reference.
-rst_prolog = r"""
-.. |γ| replace:: \|γ\|
-"""
 
 # -- API reference: autosummary over the three packages, numpydoc docstrings ------------------
 autosummary_generate = True

@@ -1,5 +1,8 @@
+"""``python -m analysis.cli``: the ``splitbottom`` command."""
+
 import sys
 
 from analysis.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":
+    sys.exit(main())

@@ -433,7 +433,7 @@ def cumulative_strain(centres, increments, y0_s, w_s, geometry="straight"):
     Returns
     -------
     numpy.ndarray, shape (nsteps,)
-        |γ| accumulated up to and including each step (dimensionless).
+        ``|γ|`` accumulated up to and including each step (dimensionless).
     """
     if geometry not in ("straight", "cylinder"):
         raise ValueError(f"geometry must be 'straight' or 'cylinder', got {geometry!r}")

@@ -1,14 +1,12 @@
 """``.. splitbottom-cli::``: the command-line reference, generated from the argparse parser.
 
-The parser is ``build_parser()`` of ``analysis.cli.main`` (the layout after the reshape) or,
-failing that, of ``analysis.cli``.  Every command and subcommand gets a section with its help
-text and its ``--help`` output, walking the subparsers recursively.
+The parser is :func:`analysis.cli.main.build_parser`.  Every command and subcommand gets a
+section with its help text and its ``--help`` output, walking the subparsers recursively.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 
 from _rstgen import GeneratedRST, escape
@@ -18,16 +16,10 @@ LEVELS = "-~^\""
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``splitbottom`` parser, from wherever the CLI defines it."""
-    for name in ("analysis.cli.main", "analysis.cli"):
-        try:
-            module = importlib.import_module(name)
-        except ImportError:
-            continue
-        fn = getattr(module, "build_parser", None)
-        if callable(fn):
-            return fn()
-    raise ImportError("no build_parser() in analysis.cli.main or analysis.cli")
+    """The ``splitbottom`` parser."""
+    from analysis.cli.main import build_parser as build
+
+    return build()
 
 
 def subcommands(parser: argparse.ArgumentParser):
