@@ -153,3 +153,41 @@ def test_sizes_are_checked(tmp_path):
                             "analysis/ok.py": f"def g():\n    # length: a kernel\n{body}\n"})
     found = size_violations(root)
     assert len(found) == 1 and "analysis/long.py:1: f is 91 lines" in found[0]
+
+
+#: Import names of the distributions the README's layout table names (import name -> name).
+DIST_NAMES = {"jinja2": "jinja2", "tomli_w": "tomli-w", "annotated_types": "pydantic",
+              "pydantic_core": "pydantic"}
+
+
+def third_party_imports(pkg: str, root: Path = ROOT) -> set[str]:
+    """Distributions imported by ``pkg`` (stdlib and the suite's own packages left out)."""
+    import sys
+
+    names = set()
+    for path in (root / pkg).rglob("*.py"):
+        for _, mod in imported_modules(path, root):
+            top = mod.split(".")[0]
+            if top and top not in sys.stdlib_module_names and top not in PACKAGES:
+                names.add(DIST_NAMES.get(top, top))
+    return names
+
+
+def readme_imports() -> dict[str, set[str]]:
+    """``{package: names}`` from the import column of the README's layout table."""
+    import re
+
+    table = {}
+    for line in (ROOT / "README.md").read_text().splitlines():
+        m = re.match(r"\| `(\w+)/` \|[^|]*\| ([^|]*) \|$", line)
+        if m and m.group(1) in PACKAGES:
+            text = re.sub(r"\(.*?\)|the other two", "", m.group(2))
+            table[m.group(1)] = {w.strip() for w in re.split(r"[,;]", text) if w.strip()}
+    return table
+
+
+def test_readme_import_table_is_true():
+    table = readme_imports()
+    assert set(table) == set(PACKAGES)
+    for pkg in PACKAGES:
+        assert table[pkg] == third_party_imports(pkg), pkg
