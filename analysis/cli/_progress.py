@@ -21,7 +21,25 @@ from tqdm import tqdm
 __all__ = ["Counter", "StageBars"]
 
 
-class Counter:
+class _Bar:
+    """One tqdm bar at a time (``self.bar``), closed by :meth:`close` or at the end of a
+    ``with`` block."""
+
+    bar: tqdm | None = None
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class Counter(_Bar):
     """A tqdm bar fed by ``(done, total)`` callbacks; a context manager that closes it.
 
     Parameters
@@ -57,19 +75,8 @@ class Counter:
         return tqdm(frames, total=total, desc=self.desc, unit=self.unit, file=sys.stderr,
                     disable=not self.enabled)
 
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
 
-    def __enter__(self) -> Counter:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-class StageBars:
+class StageBars(_Bar):
     """Progress callback of the DEM runner: one bar per stage, ETA from tqdm's rate estimate.
 
     Each report has ``stage``, ``step``, ``first_step``, ``last_step`` (``None`` for the
@@ -108,14 +115,3 @@ class StageBars:
             self.bar.set_postfix(post, refresh=False)
         if p.done and self.bar.total is not None and p.stage != "settle":
             self.bar.update(self.bar.total - self.bar.n)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-
-    def __enter__(self) -> StageBars:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()

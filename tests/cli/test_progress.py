@@ -1,0 +1,50 @@
+"""The CLI's tqdm adapters follow the library's progress protocols."""
+
+from types import SimpleNamespace
+
+from analysis.cli._progress import Counter, StageBars
+
+
+def test_counter_takes_done_and_total_or_done_alone(capsys):
+    with Counter("events", "ev") as bar:
+        bar(10, 40)
+        assert (bar.bar.n, bar.bar.total) == (10, 40)
+        bar(40, 40)
+        assert bar.bar.n == 40
+    assert bar.bar is None  # closed by the with block
+    with Counter("evaluations", "eval") as bar:
+        bar(3)
+        bar(7)
+        assert (bar.bar.n, bar.bar.total) == (7, None)
+    assert "events" in capsys.readouterr().err  # bars go to stderr
+
+
+def test_counter_wraps_a_frame_loop():
+    bar = Counter("frames", "frame")
+    assert list(bar.wrap(range(5))) == [0, 1, 2, 3, 4]
+
+
+def test_disabled_bars_draw_nothing(capsys):
+    with Counter("events", "ev", enabled=False) as bar:
+        bar(5, 10)
+    report = SimpleNamespace(stage="shear", step=50, first_step=0, last_step=100, atoms=10,
+                             values={}, done=False)
+    StageBars(enabled=False)(report)
+    assert capsys.readouterr().err == ""
+
+
+def test_stage_bars_one_bar_per_stage():
+    bars = StageBars()
+
+    def report(stage, step, last, done=False):
+        return SimpleNamespace(stage=stage, step=step, first_step=0, last_step=last, atoms=7,
+                               values={"kegrain": 1e-3}, done=done)
+
+    bars(report("settle", 100, None))
+    assert bars.bar.total is None and bars.bar.n == 100
+    bars(report("shear", 30, 60))
+    assert (bars.stage, bars.bar.n, bars.bar.total) == ("shear", 30, 60)
+    bars(report("shear", 55, 60, done=True))
+    assert bars.bar.n == 60  # a finished stage fills its bar
+    bars.close()
+    assert bars.bar is None
