@@ -43,8 +43,13 @@ docs: venv
 	rm -rf docs/api
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
+# pytest-xdist on TEST_WORKERS processes (2 halves the wall time on 2 cores); the numba kernels are
+# compiled once before the workers start, and each worker gets its own copy of that cache
+# (tests/conftest.py), as numba's on-disk cache is not safe to write from several processes
+TEST_WORKERS ?= 2
 test: bootstrap lint docs
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(BIN)/python tests/support/warmup.py
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) $(PYTEST_ARGS)
 
 bench: bootstrap
 	$(BIN)/splitbottom bench band

@@ -45,6 +45,7 @@ def _check(p, mu, solver, upper_bound=np.inf, sweeps=None):
     return ref
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(1500), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(lattices())
 def test_sweep_solver_is_exact(lat):

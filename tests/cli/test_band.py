@@ -105,6 +105,7 @@ def test_example_config_is_valid():
     assert cfg.params.m_p == 1.5 and cfg.params.sigma_r == 0.2
 
 
+@pytest.mark.slow
 def test_reproduce_quick_writes_every_part(tmp_path, capsys):
     out = tmp_path / "rep"
     assert main(["band", "reproduce", "-o", str(out), "--quick"]) == 0

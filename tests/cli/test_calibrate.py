@@ -11,6 +11,7 @@ from analysis.cli import main
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_dem.csv"
 
 
+@pytest.mark.slow
 def test_calibrate_quick_on_example(tmp_path, capsys):
     out = tmp_path / "cal"
     rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
@@ -50,6 +51,7 @@ def test_calibrate_bad_csv(tmp_path, capsys):
     assert "column 'w'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_calibrate_unweighted(tmp_path):
     out = tmp_path / "cal"
     assert main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8", "--quick",

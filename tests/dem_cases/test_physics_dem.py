@@ -168,6 +168,7 @@ def runs(tmp_path_factory, liggghts_bin):
     return get
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", TINY)
 def test_grain_count_no_losses_bounded_energy(runs, name):
     case, run_dir = runs(name)

@@ -78,6 +78,7 @@ def first_run(tmp_path_factory, cache_dir, liggghts_bin):
     return case, run_dir, res, seen
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_run_case_completes_and_documents_the_run(first_run):
     case, run_dir, res, seen = first_run
@@ -117,6 +118,7 @@ def test_a_completed_run_is_not_run_again(first_run, cache_dir):
     assert read_run_json(run_dir)["stages"] == before["stages"]
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_same_packing_reuses_the_cached_settled_restart(first_run, cache_dir, tmp_path):
     case, _, _, _ = first_run
@@ -131,6 +133,7 @@ def test_same_packing_reuses_the_cached_settled_restart(first_run, cache_dir, tm
     assert_frames_contiguous(tmp_path / "faster", faster)
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_killed_run_resumes_without_gaps_or_duplicate_frames(first_run, cache_dir, tmp_path):
     case = small_case()
@@ -183,6 +186,7 @@ def test_killed_run_resumes_without_gaps_or_duplicate_frames(first_run, cache_di
     assert xs[1] - xs[0] > 0.3 * case.shear_displacement
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_wall_limit_interrupts_and_the_run_resumes(first_run, cache_dir, tmp_path):
     case = small_case()
@@ -322,6 +326,7 @@ def test_liggghts_dies_with_a_killed_runner(first_run, cache_dir, tmp_path):
 
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 @pytest.mark.parametrize("preset", [PRESET, "tiny_rods_straight"])
 def test_killed_settle_resumes_from_its_own_restart(tmp_path, liggghts_bin, preset):

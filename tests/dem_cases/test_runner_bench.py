@@ -11,6 +11,7 @@ from analysis.cli import main
 pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_bench_dem_quick_prints_every_figure(capsys, liggghts_bin):
     assert main(["bench", "dem", "--quick"]) == 0

@@ -17,6 +17,7 @@ def demo_dir(tmp_path_factory, liggghts_bin):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_demo_runs_the_whole_pipeline(demo_dir):
     summary = json.loads((demo_dir / "summary.json").read_text())
@@ -31,6 +32,7 @@ def test_demo_runs_the_whole_pipeline(demo_dir):
     assert (demo_dir / "band" / "band.png").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_compare_on_the_run_dir(demo_dir, tmp_path, capsys):
     run = demo_dir / "dem" / "tiny_spheres_straight"

@@ -25,6 +25,7 @@ def synthetic(H, ratio, gamma0=0.0, seed=99):
     return df, A_D * m.w_s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("truth", [0.15, 0.5])
 def test_ratio_recovered_at_fixed_H_tilde(truth):
     df, ws = synthetic(6, truth)
@@ -39,6 +40,7 @@ def test_ratio_recovered_at_fixed_H_tilde(truth):
     assert far["chi2"].min() > r.chi2
 
 
+@pytest.mark.slow
 def test_height_condition_recovers_H_tilde_and_a():
     df, ws = synthetic(6, 0.15)
     cfg = CalibrationConfig.quick(R=128, n_seed_boot=2)
@@ -49,6 +51,7 @@ def test_height_condition_recovers_H_tilde_and_a():
     assert [h["H_tilde"] for h in r.history][0] == cfg.H_tilde_range[0]
 
 
+@pytest.mark.slow
 def test_cache_makes_a_rerun_free(tmp_path):
     df, ws = synthetic(5, 0.3)
     cfg = CalibrationConfig.quick(R=64)
@@ -61,6 +64,7 @@ def test_cache_makes_a_rerun_free(tmp_path):
     assert r2.ratio == r1.ratio and r2.chi2 == r1.chi2
 
 
+@pytest.mark.slow
 def test_two_parameter_fit_with_gamma0():
     df, ws = synthetic(5, 0.25, gamma0=1.0)
     cfg = CalibrationConfig.quick(R=128, fit_gamma0=True, gamma0_bounds=(0.1, 10.0))
@@ -78,6 +82,7 @@ def test_two_parameter_fit_with_gamma0():
     assert abs(r.ratio - 0.25) < 0.25
 
 
+@pytest.mark.slow
 def test_cylinder_ratio_recovered():
     cfg = CalibrationConfig.quick(R=128, n_seed_boot=2, geometry="cylinder",
                                   split_radius_over_height=7 / 3)
@@ -98,6 +103,7 @@ def test_cylinder_config_needs_the_split_radius():
         CalibrationConfig(geometry="cylinder")
 
 
+@pytest.mark.slow
 def test_progress_reports_done_and_total():
     df, ws = synthetic(5, 0.3)
     calls = []

@@ -171,6 +171,7 @@ def test_cli_needs_the_drive_for_a_bare_dump(spheres_dump, tmp_path, capsys):
         CellParams("straight", d=D, timestep=DT, slider_speed=V, stationary_fraction=2)
 
 
+@pytest.mark.slow
 def test_rods_align_and_order_is_reported(tmp_path):
     path = tmp_path / "dump.rods_synthetic"
     synthetic_straight_cell(path, n_pairs=30, n=4500, rods=True, seed=1)
@@ -216,6 +217,7 @@ def synthetic_cylinder_cell(path, n_pairs=40, n=6000, seed=2, r_zone=12 * D):
 OMEGA = 0.3 * D / (12 * D) / (STEPS * DT)  # the disk edge moves 0.3 d per pair
 
 
+@pytest.mark.slow
 def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     path = tmp_path / "dump.cylinder"
     synthetic_cylinder_cell(path)

@@ -118,6 +118,7 @@ def test_analyze_cli_on_the_shipped_dumps(tmp_path, capsys):
     assert set(relax["quantity"]) == {"w [m]", "phi_zone [1]", "S [1]", "theta_av [deg]"}
 
 
+@pytest.mark.slow
 def test_analyze_rod_axes_from_the_dump_local_match_the_spheres(tmp_path):
     from analysis.cli import main
 
