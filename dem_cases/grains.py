@@ -303,6 +303,17 @@ def rough_base(kind: str, base_diameter: float, spacing: float, jitter: float, s
                for i in range(-n - 1, n + 1)]
         xy = np.array(pts)
         xy += rng.uniform(-jitter, jitter, xy.shape) * a
+        # rows |j| > n: the rows above cover only n * dy = 0.87 n a < rmax, which left holes at
+        # the top and bottom of large disks; the extra rows come after (their shifts drawn
+        # only when a row can reach the disk), so smaller disks keep their exact bottom
+        ny = int(math.ceil((rmax + a) / dy)) + 1
+        extra = np.array([((i + 0.5 * (j % 2)) * a, j * dy)
+                          for j in [*range(-ny, -n), *range(n + 1, ny + 1)]
+                          for i in range(-n - 1, n + 1)]).reshape(-1, 2)
+        extra = extra[np.abs(extra[:, 1]) - jitter * a <= rmax + 0.5 * a]
+        if len(extra):
+            extra += rng.uniform(-jitter, jitter, extra.shape) * a
+            xy = np.concatenate([xy, extra])
         # keep a full ring at the rim: points just outside are pulled onto r = rmax instead
         # of being dropped (dropping them leaves holes next to the container wall)
         rad = np.hypot(xy[:, 0], xy[:, 1])

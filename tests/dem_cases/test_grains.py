@@ -126,14 +126,18 @@ def test_rough_base_for_rods_keeps_rods_off_the_floor(seed):
     assert _largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()])) < 0.85 * d
 
 
-def test_rough_base_cylinder_fills_the_disk():
-    d, ro = 0.002, 0.016
+@pytest.mark.parametrize("ro", [0.016, 0.064])  # 8 d and 32 d: large disks had bare rims
+def test_rough_base_cylinder_fills_the_disk(ro):
+    d = 0.002
     pts = rough_base("cylinder", d, 0.8, 0.25, seed=3, outer_radius=ro)
     r = np.hypot(pts[:, 0], pts[:, 1])
     assert r.max() <= ro
-    g = np.linspace(-ro + d, ro - d, 70)
-    gx, gy = np.meshgrid(g, g)
-    grid = np.column_stack([gx.ravel(), gy.ravel()])
+    if ro < 0.03:
+        g = np.linspace(-ro + d, ro - d, 70)
+        gx, gy = np.meshgrid(g, g)
+        grid = np.column_stack([gx.ravel(), gy.ravel()])
+    else:  # about one random sample per d² (the brute force of a fine grid takes ~40 s)
+        grid = np.random.default_rng(0).uniform(-ro, ro, (4000, 2))
     grid = grid[np.hypot(grid[:, 0], grid[:, 1]) < ro - d / 2]  # up to the wall contact
     assert _largest_hole(pts[:, :2], grid) < 0.7 * d
 
