@@ -1,9 +1,10 @@
 """A split-bottom DEM case: schema, validation, units, timestep, derived quantities, hashes.
 
 A case has five TOML sections (``geometry``, ``grains``, ``material``, ``protocol``,
-``output``) plus top-level ``name``, ``description`` and ``seed``.  Every field is validated
-before anything runs; an invalid or unknown field raises :class:`CaseError` naming the field
-and what is allowed.  The fields are the pydantic models of :mod:`dem_cases.case.schema`
+``output``) plus top-level ``name``, ``description``, ``seed`` and ``realizations`` (see
+:mod:`dem_cases.ensemble`).  Every field is validated before anything runs; an invalid or
+unknown field raises :class:`CaseError` naming the field and what is allowed.  The fields
+are the pydantic models of :mod:`dem_cases.case.schema`
 (:func:`~dem_cases.case.schema.reference_rst` writes their reference tables).
 
 Units

@@ -129,6 +129,11 @@ class Case(CasePhysics):
         return self._p["seed"]
 
     @property
+    def realizations(self) -> int:
+        """Number of independent realizations asked for (see :mod:`dem_cases.ensemble`)."""
+        return self._p["realizations"]
+
+    @property
     def geometry(self) -> _Section:
         """The [geometry] parameters (a copy; item or attribute access)."""
         return _Section(copy.deepcopy(self._p["geometry"]))
@@ -172,7 +177,8 @@ class Case(CasePhysics):
 
     # ---- hashes ------------------------------------------------------------------------------
     def hash(self) -> str:
-        """12 hex digits of the canonical parameters (name and description excluded)."""
+        """12 hex digits of the canonical parameters (name, description and realizations
+        excluded: one run simulates the same thing whatever the ensemble's size)."""
         return hashing.case_hash(self.to_dict(), self.timestep)
 
     def packing_hash(self) -> str:

@@ -19,7 +19,7 @@ MODEL_VERSION = 2
 
 
 def case_hash(params: dict, timestep: float) -> str:
-    """12 hex digits of the canonical parameters (name and description excluded).
+    """12 hex digits of the canonical parameters (name, description, realizations excluded).
 
     Parameters
     ----------
@@ -36,6 +36,9 @@ def case_hash(params: dict, timestep: float) -> str:
     d = copy.deepcopy(params)
     d.pop("name")
     d.pop("description")
+    # the number of realizations does not change what one run simulates: an ensemble's hash
+    # (dem_cases.ensemble.ensemble_hash) adds it to this one
+    d.pop("realizations", None)
     d["timestep"] = timestep
     d["model_version"] = MODEL_VERSION
     return canonical_digest(d)

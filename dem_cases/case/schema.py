@@ -149,6 +149,10 @@ class TopLevel(_Section):
     description: StrictStr = _f("str", "", doc="free text")
     seed: StrictInt = _f("int", 12345, lo=1, hi=2**31 - 1,
                          doc="master seed of every random choice")
+    realizations: StrictInt = _f("int", 1, lo=1, hi=10_000,
+                                 doc="independent realizations (packings and runs) of the "
+                                     "case, from seeds derived from seed; not in the case "
+                                     "hash (see dem_cases.ensemble)")
 
 
 class Geometry(_Section):
