@@ -493,8 +493,9 @@ def run_ensemble(case: Case, ensemble_dir: str | os.PathLike | None = None, *, n
     ed = EnsembleDir(ensemble_dir if ensemble_dir is not None
                      else default_ensemble_dir(case, runs_root, n))
     ed.path.mkdir(parents=True, exist_ok=True)
-    run_case_kwargs.setdefault("cache_dir", os.environ.get("SPLITBOTTOM_CACHE")
-                               or str(ed.path.resolve().parent / ".cache"))
+    if run_case_kwargs.get("cache_dir") is None:
+        run_case_kwargs["cache_dir"] = (os.environ.get("SPLITBOTTOM_CACHE")
+                                        or str(ed.path.resolve().parent / ".cache"))
     with _locked(ed.path):
         manifest = ed.prepare(case, cases)
         job = _EnsembleJob(ed, manifest, cases, np, progress, run_case_kwargs)

@@ -45,3 +45,27 @@ def test_status_reports_stage_and_error(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "failed (lost-grains)" in out and "LostGrainsError: grains lost" in out
     assert "shear_surface: 3 (steps 0..200)" in out
+
+
+def test_ensemble_run_records_failures_and_status_lists_realizations(tmp_path, capsys,
+                                                                      monkeypatch):
+    """`dem run --realizations 3` writes an ensemble directory; with no LIGGGHTS binary every
+    realization fails with its reason, the command says so (exit 1), and `dem status` lists
+    the realizations."""
+    monkeypatch.setenv("LIGGGHTS", str(tmp_path / "no-liggghts"))
+    ens = tmp_path / "ens"
+    code = main(["dem", "run", "--preset", "tiny_spheres_straight", "--realizations", "3",
+                 "-o", str(ens), "--no-progress"])
+    out, err = capsys.readouterr()
+    assert code == 1
+    assert "ensemble of 3 realizations" in out and "0/3 realizations completed" in out
+    assert "3 of 3 realizations did not complete" in err
+    assert (ens / "ensemble.json").is_file() and (ens / "case.toml").is_file()
+    assert main(["dem", "status", str(ens)]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert "0/3 realizations completed" in lines[0]
+    assert [ln.split()[0] for ln in lines[1:]] == ["r000", "r001", "r002"]
+    assert all("failed" in ln and "liggghts-missing" in ln for ln in lines[1:])
+    # the ensemble directory resumes with its own N; another N is refused
+    assert main(["dem", "run", str(ens), "--realizations", "2", "--no-progress"]) == 1
+    assert "ensemble of 3 realizations" in capsys.readouterr().err

@@ -1,13 +1,16 @@
 """``splitbottom dem run|render|presets|status``: LIGGGHTS split-bottom cases.
 
 ``run`` renders a case into its run directory, runs every stage with a progress bar and ends
-with a summary; run again on an interrupted directory to resume.  ``render`` only writes the
-inputs.  ``presets`` lists the shipped cases.  ``status`` reads run.json.
+with a summary; run again on an interrupted directory to resume.  A case with
+``realizations = N > 1`` (or ``--realizations N``) runs an ensemble
+(:func:`dem_cases.ensemble.run_ensemble`) into an ensemble directory.  ``render`` only writes
+the inputs.  ``presets`` lists the shipped cases.  ``status`` reads run.json or ensemble.json.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -25,11 +28,70 @@ def _load_case(args):
     if path.is_dir():
         toml = path / "case.toml"
         if not toml.is_file():
-            raise ValueError(f"{path} is a directory without case.toml: not a run directory")
+            raise ValueError(f"{path} is a directory without case.toml: not a run or "
+                             "ensemble directory")
         return Case.from_toml(toml), path
     if not path.is_file():
         raise ValueError(f"case file {path} does not exist")
     return Case.from_toml(path), None
+
+
+def _n_realizations(args, case, run_dir) -> int | None:
+    """The ensemble size asked for (``--realizations`` over the case's field), or None for a
+    plain run; an ensemble directory given as CASE is resumed with its own N."""
+    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+
+    if run_dir is not None and is_ensemble_dir(run_dir):
+        n = EnsembleDir(run_dir).load()["n_realizations"]
+        if args.realizations is not None and args.realizations != n:
+            raise ValueError(f"--realizations {args.realizations}: {run_dir} is an ensemble of "
+                             f"{n} realizations")
+        return n
+    n = args.realizations if args.realizations is not None else case.realizations
+    if n < 1:
+        raise ValueError(f"--realizations: expected an integer >= 1, got {n}")
+    return n if n > 1 else None
+
+
+@contextlib.contextmanager
+def _ensemble_executor(args):
+    """Where the realizations of an ensemble run: the one place an executor is chosen.
+
+    Yields None (one realization after another in this process, with the per-run bars); a
+    ``concurrent.futures.Executor`` yielded here (e.g. a dask ``client.get_executor()``) runs
+    them in parallel.
+    """
+    yield None
+
+
+def _run_ensemble(args, case, ens_dir, n: int) -> int:
+    from analysis.cli._progress import Counter, StageBars
+    from dem_cases.ensemble import default_ensemble_dir, run_ensemble
+
+    ens_dir = Path(args.output) if args.output else ens_dir
+    if ens_dir is None:
+        ens_dir = default_ensemble_dir(case, args.runs_root, n)
+    print(f"case {case.name} (hash {case.hash()}): ensemble of {n} realizations, "
+          f"{case.n_grains} grains each, dt {case.timestep:.3g} s")
+    print(f"ensemble directory {ens_dir}")
+    bars = StageBars(enabled=not args.no_progress)
+    with _ensemble_executor(args) as executor, \
+            Counter("realizations", "run", enabled=not args.no_progress) as count:
+        try:
+            res = run_ensemble(case, ens_dir, n=n, np=args.np, executor=executor,
+                               progress=count, run_progress=bars if executor is None else None,
+                               wall_limit=args.wall_limit, resume=not args.fresh,
+                               cache_dir=args.cache_dir, use_cache=not args.no_cache)
+        finally:
+            bars.close()
+    print("\n".join(res.summary_lines()))
+    if res.failed:
+        interrupted = all(r["status"] == "interrupted" for r in res.manifest["realizations"]
+                          if r["status"] != "completed")
+        print(f"{len(res.failed)} of {n} realizations did not complete; run again to retry: "
+              f"splitbottom dem run {ens_dir}", file=sys.stderr)
+        return 3 if interrupted else 1
+    return 0
 
 
 def _run(args) -> int:
@@ -39,6 +101,9 @@ def _run(args) -> int:
     from dem_cases.runner import run_case
 
     case, run_dir = _load_case(args)
+    n = _n_realizations(args, case, run_dir)
+    if n is not None:
+        return _run_ensemble(args, case, run_dir, n)
     if args.output:
         run_dir = Path(args.output)
     if run_dir is None:
@@ -93,11 +158,29 @@ def _presets(args) -> int:
     return 0
 
 
+def _ensemble_status(d: Path) -> int:
+    from dem_cases.ensemble import EnsembleDir, overall_status, status_lines
+
+    ed = EnsembleDir(d)
+    m = ed.load()
+    recs = ed.records()
+    status = overall_status(recs)
+    done = sum(r["status"] == "completed" for r in recs)
+    print(f"{d}: ensemble {m['case']['name']} [{m['case']['ensemble_hash']}] {status} "
+          f"({done}/{len(recs)} realizations completed)")
+    print("\n".join(status_lines(recs)))
+    return 0 if status == "completed" else 1
+
+
 def _status(args) -> int:
+    from dem_cases.ensemble import is_ensemble_dir
     from dem_cases.rundir import read_run_json
 
     code = 0
     for d in args.run_dirs:
+        if is_ensemble_dir(d):
+            code = max(code, _ensemble_status(d))
+            continue
         try:
             st = read_run_json(d)
         except FileNotFoundError:
@@ -138,6 +221,9 @@ def register(sub) -> None:
     r = dsub.add_parser("run", help="render and run a case (resumes an interrupted run)")
     _case_args(r)
     r.add_argument("--np", type=int, default=1, help="MPI ranks (mpirun), default 1")
+    r.add_argument("--realizations", type=int, metavar="N",
+                   help="run an ensemble of N realizations (overrides the case's "
+                   "`realizations`; N > 1 writes an ensemble directory)")
     r.add_argument("--wall-limit", type=float, metavar="S",
                    help="stop after S seconds of wall time (resumable)")
     r.add_argument("--fresh", action="store_true", help="delete earlier outputs, start afresh")
@@ -154,6 +240,7 @@ def register(sub) -> None:
     pr = dsub.add_parser("presets", help="list shipped presets with size and run time")
     pr.set_defaults(func=_presets)
 
-    s = dsub.add_parser("status", help="status of run directories (from run.json)")
+    s = dsub.add_parser("status", help="status of run or ensemble directories (run.json, "
+                        "ensemble.json)")
     s.add_argument("run_dirs", nargs="+", type=Path)
     s.set_defaults(func=_status)
