@@ -9,6 +9,8 @@
   integers and ``math`` (same algorithms as ``bandmodel._rng``), so that
 - :func:`run_events` can replay a whole ensemble event by event and be compared with
   ``bandmodel.run`` number by number.
+- :func:`pooled_profile`: the pooled displacement profile of an ensemble's realizations, binned
+  grain by grain from scratch (reference of :mod:`analysis.ensemble.pool`).
 """
 
 from __future__ import annotations
@@ -256,3 +258,43 @@ def run_events(p, seed):
         gams[r] = gam
         paths.append(mine)
     return costs, tops, mus, gams, paths
+
+
+# --------------------------------------------------------------------------- ensemble pooling
+def pooled_profile(grains, edges, drive):
+    """Reference of the ensemble pooling: bin the grains of every realization from scratch.
+
+    Parameters
+    ----------
+    grains : list of (array, array)
+        For each realization, the binned coordinate and the displacement of each grain of one
+        frame pair (the same pair in every realization).
+    edges : array_like
+        Increasing bin edges (a grain on the last edge is outside, as ``np.digitize`` puts it).
+    drive : float
+        The drive of the pair.
+
+    Returns
+    -------
+    mean, D, D_err, n : list of float / int, one value per bin
+        Mean displacement, mean / drive, its standard error ``std(ddof=1) / sqrt(n) / |drive|``
+        (NaN with fewer than 2 grains; mean NaN without grains) and the grain count.
+    """
+    edges = [float(e) for e in edges]
+    members = [[] for _ in range(len(edges) - 1)]
+    for coord, disp in grains:
+        for c, u in zip(coord, disp, strict=True):
+            for b in range(len(edges) - 1):
+                if edges[b] <= c < edges[b + 1]:
+                    members[b].append(float(u))
+                    break
+    mean, dn, de, n = [], [], [], []
+    for vals in members:
+        k = len(vals)
+        m = sum(vals) / k if k else math.nan
+        var = sum((v - m) ** 2 for v in vals) / (k - 1) if k > 1 else math.nan
+        mean.append(m)
+        dn.append(m / drive)
+        de.append(math.sqrt(var / k) / abs(drive) if k > 1 else math.nan)
+        n.append(k)
+    return mean, dn, de, n

@@ -1,0 +1,310 @@
+"""The ensemble analysis: every realization analysed, pooled, fitted, its errors, the files.
+
+:func:`analyze_ensemble` analyses each completed realization as a single run
+(:func:`analysis.pipeline.analyze_run`: tables in ``<run>/analysis/``), pools them
+(:mod:`analysis.ensemble.pool`), computes the jackknife errors, the error against N and the
+centre wander (:mod:`analysis.ensemble.stats`) and writes into ``ENSEMBLE/analysis/``:
+
+``widths.csv``  per pair: ``pair``, ``gamma [1]``, ``gamma_err [1]`` and per layer
+    ``<layer>: w``, ``: w_err``, ``: y0``, ``: y0_err`` (m; errors by the jackknife over
+    realizations, or the fit's covariance with one realization), ``: ok``, ``: reason``,
+    ``: w_fit_err``, plus ``n_realizations`` — the single-run columns, so the readers of a
+    run's ``widths.csv`` (:func:`analysis.calibration.load_curve`) read it as they are
+``profiles.csv``  the pooled profiles (the single-run columns plus ``n_realizations``)
+``realizations.csv``  per realization: index, analysis directory, y0_s, w_s, first/last w
+``error_vs_n.csv``  the error of w(γ) against the number of realizations pooled
+``summary.json``  parameters, N, the stationary zone ± errors, the centre wander, the
+    per-realization w_s, the fitted exponent of the error against N
+``w_vs_gamma.png``, ``error_vs_n.png``
+
+:func:`ensemble_curves` returns the pooled w(γ) and the per-realization ones (what a
+bootstrap over realizations in the calibration needs).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from analysis.ensemble.pool import (
+    EnsembleProfiles,
+    PoolEstimate,
+    estimate,
+    read_realization,
+)
+from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
+from analysis.figures import save_figure
+from dem_cases.ensemble import EnsembleDir
+from dem_cases.files import write_json
+
+__all__ = ["EnsembleAnalysis", "analyze_ensemble", "ensemble_curves", "write_ensemble_report"]
+
+
+@dataclass
+class EnsembleAnalysis:
+    """The pooled analysis of an ensemble (see :func:`analyze_ensemble`).
+
+    Attributes
+    ----------
+    profiles : EnsembleProfiles
+    pooled : PoolEstimate
+        The estimate of all realizations pooled.
+    errors : JackknifeErrors
+    singles : list of PoolEstimate
+        Each realization alone (the same estimator).
+    wander : dict
+        :func:`analysis.ensemble.stats.centre_wander`.
+    error_table : pandas.DataFrame
+        :func:`analysis.ensemble.stats.error_vs_n`.
+    excluded : list of dict
+        Realizations not analysed (not completed): index, status, reason.
+    """
+
+    profiles: EnsembleProfiles
+    pooled: PoolEstimate
+    errors: JackknifeErrors
+    singles: list
+    wander: dict
+    error_table: pd.DataFrame
+    excluded: list
+
+    @classmethod
+    def compute(cls, ens: EnsembleProfiles, excluded: list | None = None, n_subsets: int = 4,
+                seed: int = 0) -> EnsembleAnalysis:
+        """Pool, fit and compute the errors of stacked realizations."""
+        pooled = estimate(ens)
+        if not pooled.stationary_ok:
+            raise ValueError(f"no stationary zone in the pooled surface profile of "
+                             f"{ens.n_realizations} realizations ({pooled.stationary_reason})")
+        errors = jackknife_errors(ens, full=pooled)
+        singles = [estimate(ens, [r], ["surface"]) for r in range(ens.n_realizations)]
+        return cls(ens, pooled, errors, singles, centre_wander(ens, pooled, singles),
+                   error_vs_n(ens, n_subsets=n_subsets, seed=seed), list(excluded or []))
+
+    @property
+    def n_realizations(self) -> int:
+        return self.profiles.n_realizations
+
+    @property
+    def widths(self) -> pd.DataFrame:
+        """Per pair: γ ± err, and per layer w, y0 ± errors (m), fit flags, N."""
+        p, e, n = self.pooled, self.errors, self.n_realizations
+        df = pd.DataFrame({"pair": np.arange(self.profiles.n_pairs), "gamma [1]": p.gamma,
+                           "gamma_err [1]": e.gamma, "drive": self.profiles.drive})
+        for ly in p.w:
+            jk = n > 1
+            ok = p.ok[ly] & (e.complete[ly] if jk else True)
+            reason = [r if r or not jk or c else "a leave-one-out fit failed"
+                      for r, c in zip(p.reason[ly], e.complete[ly], strict=True)]
+            df[f"{ly}: w"] = p.w[ly]
+            df[f"{ly}: w_err"] = e.w[ly] if jk else p.w_fit_err[ly]
+            df[f"{ly}: y0"] = p.y0[ly]
+            df[f"{ly}: y0_err"] = e.y0[ly] if jk else p.y0_fit_err[ly]
+            df[f"{ly}: ok"] = ok
+            df[f"{ly}: reason"] = reason
+            df[f"{ly}: w_fit_err"] = p.w_fit_err[ly]
+        df["n_realizations"] = n
+        return df
+
+    @property
+    def profile_table(self) -> pd.DataFrame:
+        """The pooled profiles in the long format of a run's ``profiles.csv``."""
+        ens = self.profiles
+        pooled = ens.pool()
+        geo = ens.geometry == "straight"
+        coord, du = ("y [m]", "u [m]") if geo else ("r [m]", "u [rad]")
+        rows = []
+        for ly in ens.layers:
+            for k in range(ens.n_pairs):
+                rows.append(pd.DataFrame({
+                    "pair": k, "layer": ly, "gamma [1]": self.pooled.gamma[k], coord: ens.x,
+                    "D [1]": pooled[ly]["D"][k], "D_err [1]": pooled[ly]["D_err"][k],
+                    du: pooled[ly]["u"][k], "n [1]": pooled[ly]["n"][k],
+                    "n_realizations": ens.n_realizations}))
+        return pd.concat(rows, ignore_index=True)
+
+    @property
+    def realization_table(self) -> pd.DataFrame:
+        """Per realization: its analysis directory and single-realization estimates (m)."""
+        return pd.DataFrame({
+            "index": np.arange(self.n_realizations),
+            "analysis_dir": list(self.profiles.sources),
+            "y0_s [m]": [s.y0_s for s in self.singles],
+            "w_s [m]": [s.w_s for s in self.singles],
+            "w_first [m]": [s.w["surface"][0] for s in self.singles],
+            "w_last [m]": [s.w["surface"][-1] for s in self.singles]})
+
+    def summary(self) -> dict:
+        """The ``summary.json`` content (JSON-ready after :func:`json_clean`)."""
+        p, e = self.pooled, self.errors
+        t = self.error_table
+        return {
+            "kind": "ensemble",
+            "params": self.profiles.params,
+            "n_realizations": self.n_realizations,
+            "errors": "jackknife over realizations (delete-one)" if self.n_realizations > 1
+            else "erf fit covariance (one realization: no jackknife)",
+            "stationary_zone": {"y0 [m]": p.y0_s, "y0_err [m]": e.y0_s, "w [m]": p.w_s,
+                                "w_err [m]": e.w_s},
+            "centre_wander": self.wander,
+            "gamma_final": float(p.gamma_frames[-1]),
+            "n_pairs": self.profiles.n_pairs,
+            "realizations": self.realization_table.to_dict(orient="records"),
+            "excluded": self.excluded,
+            "error_vs_n": {"slope": t.attrs.get("slope"), "slope_err": t.attrs.get("slope_err"),
+                           "expected_slope": -0.5},
+        }
+
+
+def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], None] | None
+                     = None, frames=None, force: bool = False, n_subsets: int = 4,
+                     seed: int = 0) -> tuple[EnsembleAnalysis, Path]:
+    """Analyse every completed realization, pool them and write the ensemble's report.
+
+    Parameters
+    ----------
+    ensemble_dir : path-like
+        An ensemble directory (``ensemble.json``, :mod:`dem_cases.ensemble`).
+    out : path-like, optional
+        Output directory (default ``ENSEMBLE/analysis``).
+    progress : callable, optional
+        ``(done, total)`` over the realizations analysed.
+    frames : callable, optional
+        Frame-iterator wrapper passed to :func:`analysis.pipeline.analyze_run`.
+    force : bool
+        Re-analyse realizations that already have ``analysis/widths.csv``.
+    n_subsets, seed : int
+        Random subsets per size of the error-against-N table, and their seed.
+
+    Returns
+    -------
+    (EnsembleAnalysis, pathlib.Path)
+        The analysis and the output directory.
+
+    Raises
+    ------
+    ValueError
+        No completed realization, disagreeing realizations, or no pooled stationary zone.
+    """
+    from analysis.pipeline import analyze_run
+
+    ed = EnsembleDir(ensemble_dir)
+    recs = ed.records()
+    done = [r for r in recs if r["status"] == "completed"]
+    excluded = [{"index": r["index"], "status": r["status"], "reason": r.get("reason")}
+                for r in recs if r["status"] != "completed"]
+    if not done:
+        raise ValueError(f"{ed.path}: no completed realization to analyse (run `splitbottom "
+                         f"dem run {ed.path}`)")
+    tables = []
+    for i, r in enumerate(done):
+        an = analyze_run(ed.path / r["run_dir"], progress=frames, force=force)
+        tables.append(read_realization(an))
+        if progress is not None:
+            progress(i + 1, len(done))
+    result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), excluded,
+                                      n_subsets=n_subsets, seed=seed)
+    out = Path(out) if out is not None else ed.analysis
+    write_ensemble_report(result, out)
+    return result, out
+
+
+def write_ensemble_report(result: EnsembleAnalysis, out) -> list[Path]:
+    """Write the tables, ``summary.json`` and the plots of an ensemble analysis.
+
+    Parameters
+    ----------
+    result : EnsembleAnalysis
+    out : path-like
+        Created if missing.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    for name, df in (("widths.csv", result.widths), ("profiles.csv", result.profile_table),
+                     ("realizations.csv", result.realization_table),
+                     ("error_vs_n.csv", result.error_table)):
+        df.to_csv(out / name, index=False)
+        files.append(out / name)
+    write_json(out / "summary.json", result.summary())
+    files.append(out / "summary.json")
+    files.append(_plot_widths(result, out / "w_vs_gamma.png"))
+    files.append(_plot_error_vs_n(result, out / "error_vs_n.png"))
+    return files
+
+
+def _plot_widths(result: EnsembleAnalysis, path: Path) -> Path:
+    d = result.profiles.d
+    wt = result.widths
+    fig = Figure(figsize=(6, 4.4))
+    ax = fig.subplots()
+    for r, s in enumerate(result.singles):
+        ax.plot(s.gamma, s.w["surface"] / d, "-", color="0.75", lw=0.8,
+                label="single realizations" if r == 0 else None)
+    ok = wt["surface: ok"].to_numpy(bool)
+    ax.errorbar(wt["gamma [1]"][ok], wt["surface: w"][ok] / d,
+                yerr=wt["surface: w_err"][ok] / d, xerr=wt["gamma_err [1]"][ok], fmt="o",
+                ms=3.5, color="C0", capsize=2,
+                label=f"pooled, N = {result.n_realizations} (jackknife errors)")
+    p, e = result.pooled, result.errors
+    ax.axhline(p.w_s / d, ls="--", color="C1",
+               label=f"w_s = {p.w_s / d:.2f} ± {e.w_s / d:.2f} d" if math.isfinite(e.w_s)
+               else f"w_s = {p.w_s / d:.2f} d")
+    ax.set_xlabel("strain γ")
+    ax.set_ylabel("zone width w / d")
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def _plot_error_vs_n(result: EnsembleAnalysis, path: Path) -> Path:
+    d = result.profiles.d
+    t = result.error_table
+    fig = Figure(figsize=(5.5, 4.2))
+    ax = fig.subplots()
+    if len(t):
+        ax.loglog(t["n_realizations"], t["w_err_mean [m]"] / d, "o", label="mean error of w")
+        ax.loglog(t["n_realizations"], t["reference [m]"] / d, "--", color="grey",
+                  label="∝ N^-1/2")
+        slope = t.attrs.get("slope")
+        if slope is not None and math.isfinite(slope):
+            ax.set_title(f"fitted exponent {slope:.2f} ± {t.attrs['slope_err']:.2f}",
+                         fontsize=9)
+    ax.set_xlabel("realizations pooled N")
+    ax.set_ylabel("error of w / d (mean over pairs)")
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def ensemble_curves(ensemble_dir) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
+    """The pooled w(γ) of an analysed ensemble and the w(γ) of each realization.
+
+    Parameters
+    ----------
+    ensemble_dir : path-like
+        An ensemble directory whose ``analysis/`` was written by :func:`analyze_ensemble`.
+
+    Returns
+    -------
+    (pandas.DataFrame, list of pandas.DataFrame)
+        The pooled curve (``gamma``, ``w``, ``w_err`` in d, jackknife errors) and the
+        realizations' curves (the same columns, the single-run fit errors), validated as
+        :func:`analysis.calibration.load_curve` returns them, in the order of
+        ``realizations.csv``.
+    """
+    from analysis.calibration.data import load_curve
+
+    ed = EnsembleDir(ensemble_dir)
+    pooled, _ = load_curve(ed.path)
+    reals = pd.read_csv(ed.analysis / "realizations.csv")
+    return pooled, [load_curve(Path(a))[0] for a in reals["analysis_dir"]]
