@@ -74,20 +74,31 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
 
 
 def needs_analysis(target: str | Path) -> bool:
-    """True for a run directory that :func:`load_target` analyses first (no ``analysis/``)."""
+    """True for a run or ensemble directory that :func:`load_target` analyses first (no
+    ``analysis/widths.csv``)."""
+    from dem_cases.ensemble import is_ensemble_dir
+
     p = Path(target)
-    return p.is_dir() and (p / "run.json").exists() and not (p / "analysis" / "widths.csv").exists()
+    return p.is_dir() and ((p / "run.json").exists() or is_ensemble_dir(p)) \
+        and not (p / "analysis" / "widths.csv").exists()
 
 
 def load_target(target: str | Path, progress=None):
-    """(curve, meta) of a CSV, an analyze directory or a run directory (analysed if needed).
+    """(curve, meta) of a CSV, an analyze directory, a run directory or an ensemble directory
+    (analysed if needed: :func:`analyze_run`, :func:`analysis.ensemble.analyze_ensemble`).
 
-    ``progress`` wraps the frame iterator when the run is analysed first.
+    ``progress`` wraps the frame iterator when a run is analysed first.
     """
     from analysis.calibration import load_curve
+    from dem_cases.ensemble import is_ensemble_dir
 
     if needs_analysis(target):
-        analyze_run(target, progress=progress)
+        if is_ensemble_dir(target):
+            from analysis.ensemble import analyze_ensemble
+
+            analyze_ensemble(target, frames=progress)
+        else:
+            analyze_run(target, progress=progress)
     return load_curve(Path(target))
 
 

@@ -1,8 +1,11 @@
 """The measured curve: reading (:func:`load_curve`) and checking (:func:`validate_curve`) w(γ).
 
 A curve comes from a CSV (``gamma, w[, w_err]``, w in grain diameters), from a ``splitbottom
-analyze`` output directory (``widths.csv`` + ``summary.json``) or from a run directory
-(``run.json``, read by :mod:`analysis.io.rundir`) whose ``analysis/`` holds those files.
+analyze`` output directory (``widths.csv`` + ``summary.json``), from a run directory
+(``run.json``, read by :mod:`analysis.io.rundir`) whose ``analysis/`` holds those files, or
+from an ensemble directory (``ensemble.json``) whose ``analysis/`` holds the pooled curve
+(:mod:`analysis.ensemble`; ``w_err`` from the jackknife over realizations; the
+per-realization curves: :func:`analysis.ensemble.ensemble_curves`).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.io.rundir import flatten_run_json, is_run_dir, read_run_json
+from dem_cases.ensemble import is_ensemble_dir
 
 __all__ = ["MIN_POINTS", "load_curve", "validate_curve"]
 
@@ -82,14 +86,16 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
         A CSV with ``gamma, w[, w_err]`` (w in d); or a directory with ``widths.csv`` and
         ``summary.json`` (``splitbottom analyze`` output); or a dem_cases run directory
         (``run.json``) whose ``analysis/`` subdirectory holds those files (run
-        :func:`analysis.pipeline.analyze_run` first if it does not).
+        :func:`analysis.pipeline.analyze_run` first if it does not); or an ensemble
+        directory (``ensemble.json``) analysed by :func:`analysis.ensemble.analyze_ensemble`.
 
     Returns
     -------
     (pandas.DataFrame, dict)
         The validated curve and metadata: ``source``, and when known ``height_d`` (filling
         height in d), ``w_stationary_d`` (stationary width in d), ``d_m``, ``run_dir``,
-        ``geometry`` and (cylinder run directories) ``split_radius_d``.
+        ``geometry`` and (cylinder run directories) ``split_radius_d``; for an ensemble also
+        ``ensemble_dir``, ``n_realizations`` and ``realization_analysis_dirs``.
     """
     p = Path(path)
     meta: dict[str, Any] = {"source": str(p)}
@@ -101,6 +107,8 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
         return validate_curve(df, str(p)), meta
     if not p.is_dir():
         raise FileNotFoundError(f"{p}: no such file or directory")
+    if is_ensemble_dir(p) or (p.name == "analysis" and is_ensemble_dir(p.parent)):
+        return _ensemble_curve(p if is_ensemble_dir(p) else p.parent, meta)
     an = p
     run_dir = p if is_run_dir(p) else (
         p.parent if is_run_dir(p.parent) and (p / "widths.csv").exists() else None)
@@ -114,6 +122,25 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
     if not (an / "widths.csv").exists():
         raise FileNotFoundError(f"{an}: no widths.csv (not a `splitbottom analyze` directory, "
                                 f"not a run directory with run.json)")
+    df = _analysis_curve(an, meta)
+    return validate_curve(df, f"{an}/widths.csv"), meta
+
+
+def _ensemble_curve(ens: Path, meta: dict[str, Any]) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """The pooled curve of an analysed ensemble directory (errors: jackknife over
+    realizations); ``meta`` gains ``ensemble_dir``, ``n_realizations`` and
+    ``realization_analysis_dirs`` (each realization's ``analysis/``)."""
+    an = ens / "analysis"
+    if not (an / "widths.csv").exists():
+        raise FileNotFoundError(f"{ens}: no analysis/widths.csv; run `splitbottom analyze "
+                                f"{ens}` first")
+    summary = json.loads((an / "summary.json").read_text())
+    reals = pd.read_csv(an / "realizations.csv")
+    dirs = [ens / a for a in reals["analysis_dir"]]  # relative to the ensemble directory
+    if is_run_dir(dirs[0].parent):
+        meta.update(_run_meta(read_run_json(dirs[0].parent)))
+    meta.update(ensemble_dir=str(ens), n_realizations=int(summary["n_realizations"]),
+                realization_analysis_dirs=[str(a) for a in dirs])
     df = _analysis_curve(an, meta)
     return validate_curve(df, f"{an}/widths.csv"), meta
 

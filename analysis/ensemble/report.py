@@ -24,6 +24,7 @@ bootstrap over realizations in the calibration needs).
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -73,6 +74,8 @@ class EnsembleAnalysis:
     wander: dict
     error_table: pd.DataFrame
     excluded: list
+    #: the ensemble directory: realizations.csv gives the analysis directories relative to it
+    base: Path | None = None
 
     @classmethod
     def compute(cls, ens: EnsembleProfiles, excluded: list | None = None, n_subsets: int = 4,
@@ -134,7 +137,8 @@ class EnsembleAnalysis:
         """Per realization: its analysis directory and single-realization estimates (m)."""
         return pd.DataFrame({
             "index": np.arange(self.n_realizations),
-            "analysis_dir": list(self.profiles.sources),
+            "analysis_dir": [os.path.relpath(s, self.base) if self.base is not None else s
+                             for s in self.profiles.sources],
             "y0_s [m]": [s.y0_s for s in self.singles],
             "w_s [m]": [s.w_s for s in self.singles],
             "w_first [m]": [s.w["surface"][0] for s in self.singles],
@@ -160,6 +164,36 @@ class EnsembleAnalysis:
             "error_vs_n": {"slope": t.attrs.get("slope"), "slope_err": t.attrs.get("slope_err"),
                            "expected_slope": -0.5},
         }
+
+
+    def summary_lines(self) -> list[str]:
+        """Human-readable summary in grain diameters (the CLI prints it)."""
+        s = self.summary()
+        d = self.profiles.d
+        st, cw = s["stationary_zone"], s["centre_wander"]
+        wt = self.widths
+        lines = [f"ensemble of {s['n_realizations']} realizations ({s['errors']}), "
+                 f"{s['n_pairs']} frame pairs, γ up to {s['gamma_final']:.3g}",
+                 f"stationary zone (pooled): y0 = {st['y0 [m]'] / d:.3f} ± "
+                 f"{st['y0_err [m]'] / d:.3f} d, w_s = {st['w [m]'] / d:.3f} ± "
+                 f"{st['w_err [m]'] / d:.3f} d",
+                 f"centre wander: y0_s spread {cw['y0_s_spread [m]'] / d:.3f} d over "
+                 f"realizations, {cw['y0_pair_spread [m]'] / d:.3f} d over pairs; it adds "
+                 f"{cw['added_in_quadrature [m]'] / d:.3f} d in quadrature to w_s "
+                 f"(centred {cw['w_centred [m]'] / d:.3f} d, uncentred "
+                 f"{cw['w_uncentred [m]'] / d:.3f} d)",
+                 "per-realization w_s: " + ", ".join(f"{r['w_s [m]'] / d:.2f}"
+                                                      for r in s["realizations"]) + " d",
+                 f"error of w against N: exponent {s['error_vs_n']['slope']:.2f} ± "
+                 f"{s['error_vs_n']['slope_err']:.2f} (N^-1/2: -0.5)",
+                 "  gamma   ±err      w/d   ±err   ok"]
+        for _, r in wt.iterrows():
+            lines.append(f"  {r['gamma [1]']:.4f} {r['gamma_err [1]']:.4f}  "
+                         f"{r['surface: w'] / d:6.3f} {r['surface: w_err'] / d:6.3f}  "
+                         f"{'yes' if r['surface: ok'] else 'no: ' + str(r['surface: reason'])}")
+        for e in s["excluded"]:
+            lines.append(f"excluded realization {e['index']}: {e['status']} ({e['reason']})")
+        return lines
 
 
 def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], None] | None
@@ -210,6 +244,7 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
             progress(i + 1, len(done))
     result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), excluded,
                                       n_subsets=n_subsets, seed=seed)
+    result.base = ed.path
     out = Path(out) if out is not None else ed.analysis
     write_ensemble_report(result, out)
     return result, out
@@ -300,11 +335,11 @@ def ensemble_curves(ensemble_dir) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
         The pooled curve (``gamma``, ``w``, ``w_err`` in d, jackknife errors) and the
         realizations' curves (the same columns, the single-run fit errors), validated as
         :func:`analysis.calibration.load_curve` returns them, in the order of
-        ``realizations.csv``.
+        ``realizations.csv`` (whose ``analysis_dir`` is relative to the ensemble directory).
     """
     from analysis.calibration.data import load_curve
 
     ed = EnsembleDir(ensemble_dir)
     pooled, _ = load_curve(ed.path)
     reals = pd.read_csv(ed.analysis / "realizations.csv")
-    return pooled, [load_curve(Path(a))[0] for a in reals["analysis_dir"]]
+    return pooled, [load_curve(ed.path / a)[0] for a in reals["analysis_dir"]]

@@ -1,6 +1,8 @@
 """``splitbottom analyze``: zone profiles, w(γ), density(γ), S(γ) and Θ_av(γ) of a run.
 
-The target is a dump (file or glob pattern) or a run directory.  Run parameters come from a
+The target is a dump (file or glob pattern), a run directory or an ensemble directory (each
+realization analysed as a run, then pooled: :func:`analysis.ensemble.analyze_ensemble`,
+output ``ENSEMBLE/analysis/``).  Run parameters come from a
 ``run.json`` in the run directory (or beside the dump) — keys listed by
 ``splitbottom analyze --help-keys`` — and explicit options override them, so dumps from any
 input script work with options alone.
@@ -14,19 +16,47 @@ from pathlib import Path
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 
 
+#: options that change a single run's analysis; an ensemble's realizations use their defaults
+_RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed",
+                "fixed_speed", "omega", "axis", "z_bottom", "bin_width", "surface_depth",
+                "slice", "zone_halfwidth", "density_z", "stationary_fraction",
+                "stationary_zone", "every", "local", "local_names")
+
+
+def _analyze_ensemble(args) -> int:
+    from analysis.cli._progress import Counter
+    from analysis.ensemble import analyze_ensemble
+
+    given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
+    if given:
+        raise ValueError(f"{args.target} is an ensemble directory: {', '.join(given)} cannot be "
+                         f"applied (each realization is analysed with its run's defaults)")
+    frames = Counter("frames", "frame", enabled=not args.no_progress)
+    with Counter("realizations", "run", enabled=not args.no_progress) as bar:
+        result, out = analyze_ensemble(args.target, args.out, progress=bar, frames=frames.wrap,
+                                       force=args.force)
+    print("\n".join(result.summary_lines()))
+    print(f"wrote the pooled tables and plots to {out}")
+    return 0
+
+
 def _analyze(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
     from analysis.report import write_report
+    from dem_cases.ensemble import is_ensemble_dir
 
     if args.help_keys:
         for key, text in RUN_JSON_KEYS.items():
             print(f"{key:<14} {text}")
         return 0
     if args.target is None:
-        raise ValueError("give a dump file, a dump pattern or a run directory")
+        raise ValueError("give a dump file, a dump pattern, a run directory or an ensemble "
+                         "directory")
+    if is_ensemble_dir(args.target):
+        return _analyze_ensemble(args)
     dumps, meta, default_out = find_inputs(args.target)
     params = CellParams.from_mapping(
         meta,
@@ -90,8 +120,12 @@ def register(sub) -> None:
         description=__doc__,
     )
     p.add_argument("target", nargs="?", metavar="DUMP_OR_RUN_DIR",
-                   help="dump file, glob pattern (quote it) or run directory")
-    p.add_argument("-o", "--out", help="output directory (default: <run dir>/analysis)")
+                   help="dump file, glob pattern (quote it), run directory or ensemble "
+                        "directory")
+    p.add_argument("-o", "--out", help="output directory (default: <run or ensemble "
+                                       "dir>/analysis)")
+    p.add_argument("--force", action="store_true",
+                   help="ensemble: re-analyse realizations that have an analysis already")
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
                    help="override the periodicity, e.g. 'pff' (VTK dumps carry none)")

@@ -2,6 +2,9 @@
 
 Analyzes the run when ``RUN_DIR/analysis`` is missing, calibrates the band model against its
 surface w(γ) (cached in DIR/cache) and writes comparison.csv/png next to the calibration files.
+An ensemble directory (``ensemble.json``) is analysed and pooled first
+(:func:`analysis.ensemble.analyze_ensemble`); the calibration uses the pooled w(γ) with the
+jackknife errors over realizations.
 """
 
 from __future__ import annotations
@@ -17,6 +20,9 @@ def _compare(args) -> int:
 
     out = Path(args.output)
     curve, meta = load_target(args.run_dir, args.no_progress)
+    if meta.get("n_realizations"):
+        print(f"{meta['ensemble_dir']}: pooled w(γ) of {meta['n_realizations']} realizations "
+              f"(errors: jackknife over realizations)")
     t0 = time.perf_counter()
     res = fit_target(curve, meta, args, out)
     files = write_calibration(res, out, label="DEM")
@@ -33,7 +39,8 @@ def _compare(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("compare", help="DEM w(γ) against the calibrated band model (PNG, CSV)",
                        description=__doc__)
-    p.add_argument("run_dir", metavar="RUN_DIR", help="dem_cases run dir or analyze output dir")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="dem_cases run dir, ensemble dir (the "
+                   "pooled curve with its jackknife errors) or analyze output dir")
     p.add_argument("-o", "--output", required=True, help="output directory")
     add_fit_args(p)
     p.set_defaults(func=_compare)
