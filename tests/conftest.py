@@ -49,3 +49,22 @@ def bench_results(tmp_path, monkeypatch) -> Path:
     out = tmp_path / "bench_results"
     monkeypatch.setenv("SPLITBOTTOM_BENCH_RESULTS", str(out))
     return out
+
+
+@pytest.fixture(scope="session")
+def tiny_ensemble(liggghts_bin, tmp_path_factory):
+    """Two realizations of ``tiny_spheres_straight`` run with the real LIGGGHTS, in parallel on
+    a thread pool (the executor path of :func:`dem_cases.ensemble.run_ensemble`); about 12 s
+    of CPU each.  Returns the :class:`~dem_cases.ensemble.EnsembleResult`."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from dem_cases.case import Case
+    from dem_cases.ensemble import run_ensemble
+
+    root = tmp_path_factory.mktemp("tiny_ensemble")
+    case = Case.from_preset("tiny_spheres_straight")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        res = run_ensemble(case, root / "ens", n=2, executor=pool, binary=liggghts_bin,
+                           cache_dir=root / ".cache")
+    assert res.status == "completed", res.summary_lines()
+    return res
