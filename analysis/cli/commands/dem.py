@@ -225,7 +225,8 @@ def register(sub) -> None:
                    help="run an ensemble of N realizations (overrides the case's "
                    "`realizations`; N > 1 writes an ensemble directory)")
     r.add_argument("--wall-limit", type=float, metavar="S",
-                   help="stop after S seconds of wall time (resumable)")
+                   help="stop after S seconds of wall time (resumable; for an ensemble, per "
+                   "realization)")
     r.add_argument("--fresh", action="store_true", help="delete earlier outputs, start afresh")
     r.add_argument("--cache-dir", help="settled-packing cache (default RUNS_ROOT/.cache or "
                    "$SPLITBOTTOM_CACHE)")
