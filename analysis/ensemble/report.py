@@ -5,17 +5,25 @@
 (:mod:`analysis.ensemble.pool`), computes the jackknife errors, the error against N and the
 centre wander (:mod:`analysis.ensemble.stats`) and writes into ``ENSEMBLE/analysis/``:
 
-``widths.csv``  per pair: ``pair``, ``gamma [1]``, ``gamma_err [1]`` and per layer
-    ``<layer>: w``, ``: w_err``, ``: y0``, ``: y0_err`` (m; errors by the jackknife over
-    realizations, or the fit's covariance with one realization), ``: ok``, ``: reason``,
-    ``: w_fit_err``, plus ``n_realizations`` — the single-run columns, so the readers of a
-    run's ``widths.csv`` (:func:`analysis.calibration.load_curve`) read it as they are
-``profiles.csv``  the pooled profiles (the single-run columns plus ``n_realizations``)
-``realizations.csv``  per realization: index, analysis directory, y0_s, w_s, first/last w
-``error_vs_n.csv``  the error of w(γ) against the number of realizations pooled
-``summary.json``  parameters, N, the stationary zone ± errors, the centre wander, the
-    per-realization w_s, the fitted exponent of the error against N
+``widths.csv``
+    Per pair: ``pair``, ``gamma [1]``, ``gamma_err [1]`` and per layer ``<layer>: w``,
+    ``: w_err``, ``: y0``, ``: y0_err`` (m; errors by the jackknife over realizations, or the
+    fit's covariance with one realization), ``: ok``, ``: reason``, ``: w_fit_err``, plus
+    ``n_realizations``: the single-run columns, so the readers of a run's ``widths.csv``
+    (:func:`analysis.calibration.load_curve`) read it as they are.
+``profiles.csv``
+    The pooled profiles (the single-run columns plus ``n_realizations``).
+``realizations.csv``
+    Per realization: index, analysis directory (relative to the ensemble directory), y0_s,
+    w_s, first and last w.
+``error_vs_n.csv``
+    The error of w(γ) against the number of realizations pooled.
+``summary.json``
+    Parameters, N, the stationary zone ± errors, the centre wander, the per-realization w_s,
+    the fitted exponent of the error against N.
 ``w_vs_gamma.png``, ``error_vs_n.png``
+    The pooled w(γ) with its error bars over the single realizations' curves; the error
+    against N with the N^-1/2 reference.
 
 :func:`ensemble_curves` returns the pooled w(γ) and the per-realization ones (what a
 bootstrap over realizations in the calibration needs).
