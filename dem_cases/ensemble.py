@@ -29,7 +29,8 @@ Layout of an ensemble directory (default ``runs/<name>-x<N>-<ensemble hash>/``):
 the module-level, picklable :func:`run_realization`, which takes the realization's case as TOML
 text or a plain dict.  A finished realization is skipped, an interrupted one resumes as
 :func:`dem_cases.runner.run_case` resumes, a failed one is recorded with its reason in the
-manifest and does not stop the others.
+manifest and does not stop the others.  The manifest and the directory are
+:class:`EnsembleDir` (module :mod:`dem_cases.ensembledir`, re-exported here).
 
 Library code: nothing here prints; progress goes to callbacks.
 """
@@ -37,7 +38,6 @@ Library code: nothing here prints; progress goes to callbacks.
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import time
 import tomllib
@@ -50,34 +50,42 @@ from typing import Any
 import filelock
 
 from .case import Case, CaseError
+from .ensembledir import (
+    MANIFEST,
+    REALIZATIONS_DIR,
+    STATUSES,
+    EnsembleDir,
+    ensemble_hash,
+    is_ensemble_dir,
+    overall_status,
+    status_lines,
+)
 from .errors import DEMRunError, RunDirError
-from .files import atomic_write_text, canonical_digest, write_json
-from .rundir import RUN_JSON, read_run_json, utc_now
+from .files import canonical_digest
+from .rundir import utc_now
 from .runner import run_case
 
 __all__ = [
     "MANIFEST",
     "REALIZATIONS_DIR",
     "SEED_MODULUS",
+    "STATUSES",
     "EnsembleDir",
     "EnsembleResult",
     "default_ensemble_dir",
     "ensemble_hash",
     "is_ensemble_dir",
+    "overall_status",
     "realization_cases",
     "realization_seed",
     "run_ensemble",
     "run_realization",
+    "status_lines",
 ]
 
-MANIFEST = "ensemble.json"
-REALIZATIONS_DIR = "realizations"
-MANIFEST_SCHEMA = 1
 #: case seeds live in [1, SEED_MODULUS]; the modulus is prime (2^31 - 1)
 SEED_MODULUS = 2**31 - 1
 LOCK_FILE = ".lock"
-#: statuses of a realization in the manifest; "completed" is the only finished one
-STATUSES = ("pending", "submitted", "running", "completed", "failed", "interrupted")
 
 
 # ---- seeds and cases ---------------------------------------------------------------------------
@@ -147,22 +155,11 @@ def realization_cases(case: Case, n: int | None = None) -> list[Case]:
     return out
 
 
-def ensemble_hash(case: Case, n: int | None = None) -> str:
-    """12 hex digits of the case hash and the number of realizations."""
-    n = case.realizations if n is None else n
-    return canonical_digest({"case": case.hash(), "realizations": n})
-
-
 def default_ensemble_dir(case: Case, root: str | os.PathLike = "runs",
                          n: int | None = None) -> Path:
     """``<root>/<case.name>-x<N>-<ensemble hash>``."""
     n = case.realizations if n is None else n
     return Path(root) / f"{case.name}-x{n}-{ensemble_hash(case, n)}"
-
-
-def is_ensemble_dir(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is an ensemble directory (holds ``ensemble.json``), not a run."""
-    return (Path(path) / MANIFEST).is_file()
 
 
 def _case_from_data(data: str | dict) -> Case:
@@ -173,160 +170,6 @@ def _case_from_data(data: str | dict) -> Case:
             raise CaseError(f"realization case: not valid TOML: {exc}") from exc
         return Case.from_dict(raw)
     return Case.from_dict(data)
-
-
-# ---- the manifest ------------------------------------------------------------------------------
-class EnsembleDir:
-    """One ensemble directory: its manifest, case and realization run directories.
-
-    Parameters
-    ----------
-    path : path-like
-        The directory.
-    """
-
-    def __init__(self, path: str | os.PathLike) -> None:
-        self.path = Path(path)
-
-    @property
-    def manifest(self) -> Path:
-        return self.path / MANIFEST
-
-    @property
-    def case_toml(self) -> Path:
-        return self.path / "case.toml"
-
-    @property
-    def analysis(self) -> Path:
-        """Default folder of the pooled analysis."""
-        return self.path / "analysis"
-
-    def exists(self) -> bool:
-        return self.manifest.is_file()
-
-    def load(self) -> dict:
-        """The manifest as a dict.
-
-        Raises
-        ------
-        RunDirError
-            When there is no manifest or it is not valid JSON.
-        """
-        if not self.exists():
-            raise RunDirError(f"{self.path}: not an ensemble directory (no {MANIFEST})")
-        try:
-            return _read_json(self.manifest)
-        except ValueError as exc:
-            raise RunDirError(str(exc)) from exc
-
-    def save(self, manifest: dict) -> None:
-        """Write the manifest atomically, with ``updated`` and the overall ``status``."""
-        manifest = dict(manifest, updated=utc_now())
-        manifest["status"] = overall_status(manifest["realizations"])
-        write_json(self.manifest, manifest)
-
-    def case(self) -> Case:
-        """The ensemble's case, from ``case.toml``."""
-        return Case.from_toml(self.case_toml)
-
-    def run_dirs(self) -> list[Path]:
-        """The realizations' run directories (absolute), by index."""
-        return [self.path / r["run_dir"] for r in self.load()["realizations"]]
-
-    def records(self, refresh: bool = True) -> list[dict]:
-        """The per-realization records of the manifest.
-
-        Parameters
-        ----------
-        refresh : bool
-            Take the status of a realization from its ``run.json`` when that says more (a run
-            in progress, or finished by another process).
-
-        Returns
-        -------
-        list of dict
-            ``index, seed, hash, run_dir, status, reason`` (and ``wall_s``, ``error``).
-        """
-        recs = [dict(r) for r in self.load()["realizations"]]
-        if refresh:
-            for r in recs:
-                run_json = self.path / r["run_dir"] / RUN_JSON
-                if r["status"] != "completed" and run_json.is_file():
-                    with contextlib.suppress(ValueError, OSError):
-                        st = read_run_json(run_json.parent)
-                        r["status"] = st.get("status", r["status"])
-                        r["reason"] = st.get("reason", r.get("reason"))
-        return recs
-
-    def prepare(self, case: Case, cases: list[Case]) -> dict:
-        """Create the directory (or check it holds this ensemble) and return its manifest.
-
-        Records of an earlier call are kept (statuses, reasons); a realization whose run.json
-        says completed is marked completed.
-        """
-        eh = ensemble_hash(case, len(cases))
-        old = self.load() if self.exists() else None
-        if old is not None and old.get("case", {}).get("ensemble_hash") != eh:
-            raise RunDirError(
-                f"{self.path} holds ensemble {old.get('case', {}).get('name')!r} (ensemble "
-                f"hash {old.get('case', {}).get('ensemble_hash')}), not {case.name!r} with "
-                f"{len(cases)} realizations (hash {eh}): choose another -o directory")
-        self.path.mkdir(parents=True, exist_ok=True)
-        (self.path / REALIZATIONS_DIR).mkdir(exist_ok=True)
-        import tomli_w
-
-        d = dict(case.to_dict(), realizations=len(cases))
-        atomic_write_text(self.case_toml, tomli_w.dumps(d))
-        old_recs = {r["index"]: r for r in (old or {}).get("realizations", [])}
-        recs = []
-        for i, c in enumerate(cases):
-            rec = {"index": i, "seed": c.seed, "hash": c.hash(),
-                   "run_dir": f"{REALIZATIONS_DIR}/r{i:03d}-{c.hash()}", "status": "pending",
-                   "reason": None}
-            rec.update({k: v for k, v in old_recs.get(i, {}).items() if k not in rec
-                        or k in ("status", "reason")})
-            if _run_completed(self.path / rec["run_dir"]):
-                rec.update(status="completed", reason=None)
-            elif rec["status"] in ("running", "submitted"):  # left by a process that died
-                rec.update(status="interrupted", reason="interrupted")
-            recs.append(rec)
-        manifest = {
-            "schema": MANIFEST_SCHEMA, "kind": "splitbottom-ensemble",
-            "created": (old or {}).get("created", utc_now()),
-            "case": {"name": case.name, "hash": case.hash(), "ensemble_hash": eh,
-                     "seed": case.seed, "file": "case.toml"},
-            "n_realizations": len(cases), "realizations": recs,
-        }
-        self.save(manifest)
-        return self.load()
-
-
-def _read_json(path: Path) -> dict:
-    """A JSON file as a dict (ValueError naming the file when it is not valid JSON)."""
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc})") from exc
-
-
-def overall_status(records: list[dict]) -> str:
-    """``completed`` when every realization is, ``failed`` when one failed and none is left to
-    run, ``running`` while some run, else ``pending`` / ``interrupted``."""
-    st = {r["status"] for r in records}
-    if st == {"completed"}:
-        return "completed"
-    if st & {"running", "submitted"}:
-        return "running"
-    if st <= {"completed", "failed"}:
-        return "failed"
-    return "interrupted" if "interrupted" in st else "pending"
-
-
-def _run_completed(run_dir: Path) -> bool:
-    try:
-        return read_run_json(run_dir).get("status") == "completed"
-    except (FileNotFoundError, ValueError, OSError):
-        return False
 
 
 @contextlib.contextmanager
@@ -427,17 +270,6 @@ class EnsembleResult:
         lines += status_lines(recs)
         lines.append(f"wall time      {self.wall_s:.1f} s (this call)")
         return lines
-
-
-def status_lines(records: list[dict]) -> list[str]:
-    """One line per realization: index, seed, status, wall time, reason, run directory."""
-    out = []
-    for r in records:
-        wall = r.get("wall_s")
-        out.append(f"  r{r['index']:03d}  seed {r['seed']:<10} {r['status']:<11} "
-                   + (f"{wall:8.1f} s" if wall is not None else " " * 10)
-                   + f"  {r['run_dir']}" + (f"  ({r['reason']})" if r.get("reason") else ""))
-    return out
 
 
 def run_ensemble(case: Case, ensemble_dir: str | os.PathLike | None = None, *, np: int = 1,
