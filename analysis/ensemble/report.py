@@ -186,10 +186,11 @@ class EnsembleAnalysis:
                  f"{st['y0_err [m]'] / d:.3f} d, w_s = {st['w [m]'] / d:.3f} ± "
                  f"{st['w_err [m]'] / d:.3f} d",
                  f"centre wander: y0_s spread {cw['y0_s_spread [m]'] / d:.3f} d over "
-                 f"realizations, {cw['y0_pair_spread [m]'] / d:.3f} d over pairs; it adds "
-                 f"{cw['added_in_quadrature [m]'] / d:.3f} d in quadrature to w_s "
-                 f"(centred {cw['w_centred [m]'] / d:.3f} d, uncentred "
-                 f"{cw['w_uncentred [m]'] / d:.3f} d)",
+                 f"realizations, {cw['y0_pair_spread [m]'] / d:.3f} d over pairs (rms "
+                 f"{cw['wander_rms [m]'] / d:.3f} d): it adds at most "
+                 f"{cw['added_by_wander [m]'] / d:.3f} d to w_s (w_s without it "
+                 f"{cw['w_s_without_wander [m]'] / d:.3f} d; fitted check: centred "
+                 f"{cw['w_centred [m]'] / d:.3f} d, uncentred {cw['w_uncentred [m]'] / d:.3f} d)",
                  "per-realization w_s: " + ", ".join(f"{r['w_s [m]'] / d:.2f}"
                                                       for r in s["realizations"]) + " d",
                  f"error of w against N: exponent {s['error_vs_n']['slope']:.2f} ± "
@@ -323,9 +324,9 @@ def _plot_error_vs_n(result: EnsembleAnalysis, path: Path) -> Path:
         if slope is not None and math.isfinite(slope):
             ax.set_title(f"fitted exponent {slope:.2f} ± {t.attrs['slope_err']:.2f}",
                          fontsize=9)
+        ax.legend(fontsize=8)
     ax.set_xlabel("realizations pooled N")
     ax.set_ylabel("error of w / d (mean over pairs)")
-    ax.legend(fontsize=8)
     return save_figure(fig, path)
 
 

@@ -14,14 +14,18 @@ Error against N (:func:`error_vs_n`)
     is the error of one realization.  Independent realizations make it fall like m^-1/2.
 
 Centre wander (:func:`centre_wander`)
-    What the wander of the zone centre adds to the pooled stationary width: the spread of the
-    per-realization stationary centres ``y0_s^(r)`` (each realization alone, the same rule), the
-    spread of the per-pair centres within a realization's stationary pairs, and the width of
-    the average of the per-realization stationary profiles fitted without and with each profile
-    shifted so that its own centre sits at the pooled one (``w_uncentred``,
-    ``w_centred``); ``added_in_quadrature = sqrt(max(w_uncentred² − w_centred², 0))`` is the
-    broadening the between-realization wander causes (a Gaussian wander of standard deviation
-    s adds s in quadrature to the erf width).
+    What the wander of the zone centre adds to the pooled stationary width.  Measured: the
+    spread of the per-realization stationary centres ``y0_s^(r)`` (each realization alone, the
+    same rule) and the rms spread of the per-pair centres over a realization's stationary
+    pairs; both include the estimation noise of a centre, so they bound the true wander from
+    above.  A Gaussian wander of standard deviation s adds s in quadrature to the erf width,
+    so with ``wander_rms² = (N−1)/N · spread_r² + spread_pairs²`` (the variance of the centres
+    about the pooled one) the pooled w_s would be ``w_s_without_wander =
+    sqrt(w_s² − wander_rms²)`` without it; ``added_by_wander = w_s − w_s_without_wander``.
+    Fitted, as a check: the average of the per-realization stationary profiles without and
+    with each profile shifted onto the pooled centre, fitted unweighted (``w_uncentred``,
+    ``w_centred``, ``added_in_quadrature = sqrt(max(w_uncentred² − w_centred², 0))``; the
+    difference of two fits, noisy for small N).
 """
 
 from __future__ import annotations
@@ -213,7 +217,8 @@ def centre_wander(ens: EnsembleProfiles, pooled: PoolEstimate,
     dict
         ``y0_s_spread [m]`` (std over realizations of ``y0_s^(r)``),
         ``y0_pair_spread [m]`` (rms over realizations of the std of the per-pair centres over
-        the stationary pairs), ``w_uncentred [m]``, ``w_centred [m]``,
+        the stationary pairs), ``wander_rms [m]``, ``w_s_without_wander [m]``,
+        ``added_by_wander [m]``, ``w_uncentred [m]``, ``w_centred [m]``,
         ``added_in_quadrature [m]`` (see the module docstring), ``w_s_single_mean [m]`` and
         ``w_s_single_spread [m]``.
     """
@@ -237,9 +242,13 @@ def centre_wander(ens: EnsembleProfiles, pooled: PoolEstimate,
         added = math.sqrt(max(w_unc**2 - w_cen**2, 0.0)) if np.isfinite(w_unc + w_cen) \
             else math.nan
     n = ens.n_realizations
-    return {"y0_s_spread [m]": float(np.nanstd(y0s, ddof=1)) if n > 1 else math.nan,
-            "y0_pair_spread [m]": float(np.sqrt(np.mean(np.square(pair_sd))))
-            if pair_sd else math.nan,
+    spread_r = float(np.nanstd(y0s, ddof=1)) if n > 1 else math.nan
+    spread_p = float(np.sqrt(np.mean(np.square(pair_sd)))) if pair_sd else math.nan
+    rms = math.sqrt(np.nan_to_num(spread_r) ** 2 * (n - 1) / n + np.nan_to_num(spread_p) ** 2)
+    w0 = math.sqrt(max(pooled.w_s**2 - rms**2, 0.0))
+    return {"y0_s_spread [m]": spread_r, "y0_pair_spread [m]": spread_p,
+            "wander_rms [m]": rms, "w_s_without_wander [m]": w0,
+            "added_by_wander [m]": pooled.w_s - w0,
             "w_uncentred [m]": w_unc, "w_centred [m]": w_cen,
             "added_in_quadrature [m]": added,
             "w_s_single_mean [m]": float(np.nanmean(ws)) if np.isfinite(ws).any()
@@ -256,13 +265,9 @@ def _shift(x: np.ndarray, prof: np.ndarray, s: float) -> np.ndarray:
 
 
 def _mean_width(x: np.ndarray, profs: list[np.ndarray]) -> float:
-    """Width of the erf fit of the mean of profiles, weighted by their standard error."""
-    stack = np.array(profs)
+    """Width of the unweighted erf fit of the mean of profiles (a like-for-like check: the
+    standard errors over a few stationary pairs are too noisy to weight by)."""
     with np.errstate(invalid="ignore"):
-        mean = np.nanmean(stack, axis=0)
-        sem = np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack)) if len(stack) > 1 \
-            else None
-    if sem is not None and not np.all(np.isfinite(sem) & (sem > 0)):
-        sem = None
-    fit = fit_zone(x, mean, sem)
+        mean = np.nanmean(np.array(profs), axis=0)
+    fit = fit_zone(x, mean)
     return float(fit.w) if fit.ok else math.nan

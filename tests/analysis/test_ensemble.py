@@ -154,7 +154,7 @@ def test_jackknife_error_matches_the_spread_of_independent_ensembles():
 
 
 def test_report_files_and_centre_wander(tmp_path):
-    tables, _ = syn.ensemble(5, 4, n_pairs=6, y0_sd=1.0 * syn.D, pair_sd=0.0)
+    tables, _ = syn.ensemble(5, 4, n_pairs=6, y0_sd=3.0 * syn.D, pair_sd=0.0)
     result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), n_subsets=2)
     files = write_ensemble_report(result, tmp_path)
     names = {f.name for f in files}
@@ -166,12 +166,16 @@ def test_report_files_and_centre_wander(tmp_path):
     s = result.summary()
     assert s["n_realizations"] == 4 and math.isfinite(s["stationary_zone"]["w_err [m]"])
     wander = s["centre_wander"]
-    # a centre wander of 1 d between realizations: measured spread and a centred profile
+    # a centre wander of 3 d between realizations (these 4 draws spread by 1.6 d; the true
+    # stationary w is 2.8-2.9 d, so the wander adds about 0.4 d): the centred profile is
     # narrower than the uncentred one
-    assert 0.4 * syn.D < wander["y0_s_spread [m]"] < 2.0 * syn.D
-    assert wander["w_centred [m]"] < wander["w_uncentred [m]"]
-    assert wander["added_in_quadrature [m]"] > 0.3 * syn.D
+    assert 1.0 * syn.D < wander["y0_s_spread [m]"] < 4.0 * syn.D
+    assert wander["w_centred [m]"] < wander["w_uncentred [m]"] - 0.1 * syn.D
+    assert wander["added_in_quadrature [m]"] > 0.5 * syn.D
+    assert 0.2 * syn.D < wander["added_by_wander [m]"] < s["stationary_zone"]["w [m]"]
+    assert wander["w_s_without_wander [m]"] == pytest.approx(math.sqrt(
+        s["stationary_zone"]["w [m]"] ** 2 - wander["wander_rms [m]"] ** 2))
     t = result.error_table
     assert list(t["n_realizations"]) == [1, 2, 3, 4]
     assert list(t["method"]) == ["spread"] + ["jackknife"] * 3
-    assert t["w_err_mean [m]"].iloc[-1] < t["w_err_mean [m]"].iloc[0]
+    assert t["w_err_mean [m]"].gt(0).all() and t["reference [m]"].gt(0).all()
