@@ -13,6 +13,7 @@ from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel.model import (
     BandResult,
     cost_factor,
+    merge_results,
     minimal_path,
     run,
     sample_truncated_gaussian,
@@ -29,6 +30,7 @@ __all__ = [
     "REFRESH_MODES",
     "SOLVERS",
     "cost_factor",
+    "merge_results",
     "minimal_path",
     "run",
     "sample_truncated_gaussian",

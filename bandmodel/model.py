@@ -13,6 +13,7 @@ from bandmodel.params import BandParams
 
 __all__ = [
     "BandResult",
+    "merge_results",
     "run",
     "minimal_path",
     "cost_factor",
@@ -218,6 +219,15 @@ def _check_seed(seed) -> int:
     return int(seed)
 
 
+def _check_options(first, chunk) -> int:
+    """Check ``chunk``; the checked ``first_realization``."""
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
+        raise ValueError(f"run: chunk must be an integer >= 1 (or None), got {chunk!r}")
+    if isinstance(first, bool) or not isinstance(first, (int, np.integer)) or first < 0:
+        raise ValueError(f"run: first_realization must be an integer >= 0, got {first!r}")
+    return int(first)
+
+
 def _outputs(p: BandParams):
     """The result arrays of :func:`run`: surface and bulk histograms, bulk event numbers, path
     costs and the final μ_eff / γ_loc fields (``None`` for what ``p`` does not ask for)."""
@@ -274,7 +284,8 @@ def _add_histograms(surface, bulk, top_col, bulk_col, n0: int, n1: int, bulk_eve
         bulk[kb0 : kb0 + nb] += np.bincount(idx, minlength=nb * H * Wb).reshape(nb, H, Wb)
 
 
-def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandResult:
+def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
+        first_realization: int = 0) -> BandResult:
     """Run the ensemble of the fluctuating band model.
 
     Each realization: every site drawn from ``P_p`` (row-major); then T events, each finding
@@ -296,6 +307,9 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
     chunk : int, optional
         Events per kernel call (per realization) between two progress reports; default
         ``CHUNK_WORK // batch size``.  Does not change any result.
+    first_realization : int
+        First realization (``>= 0``): the run holds realizations ``first_realization + (0 ..
+        R-1)``; :func:`merge_results` merges shards bit for bit (snapshots: realization 0).
 
     Returns
     -------
@@ -303,9 +317,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
     """
     if not isinstance(params, BandParams):
         raise TypeError("run: params must be a BandParams")
-    seed = _check_seed(seed)
-    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
-        raise ValueError(f"run: chunk must be an integer >= 1 (or None), got {chunk!r}")
+    seed, first = _check_seed(seed), _check_options(first_realization, chunk)
     p = params
     H, W, R, T = p.H, p.W, p.R, p.T
     fac = 0.5 * cost_factor(p)
@@ -319,9 +331,9 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
         B = min(batch, R - r0)
         st = _batch_state(B, H, W, len(kk))
         mu, hc, gam, mc, bc = st["mu"], st["hc"], st["gam"], st["mc"], st["bc"]
-        rng = seed_states(seed, r0, B)
+        rng = seed_states(seed, first + r0, B)
         _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p, mc, bc)
-        if r0 == 0 and snap_mask[0]:
+        if first + r0 == 0 and snap_mask[0]:
             snaps[snap_index[0]] = mu[0]
         step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
         for n0 in range(0, T, step):
@@ -332,7 +344,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
             _events.run_chunk(
                 mu, hc, gam, rng, st["prev_n"], st["prev_z"], st["prev_y"], fac, mc, bc,
                 kk, st["tval"], st["rowbud"], st["sref"], st["slast"], st["sex0"],
-                n0, n1, r0,
+                n0, n1, first + r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
                 p.bulk_every, snap_mask, snap_index, snaps,
@@ -357,3 +369,54 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None) -> BandRes
         gamma_loc_final=gam_final,
         path_cost=path_cost,
     )
+
+
+def merge_results(parts) -> BandResult:
+    """One ensemble from shards of consecutive realizations of the same parameters and seed.
+
+    Shard ``k`` is ``run(replace(params, R=R_k), seed, first_realization=r_k)`` with
+    ``r_{k+1} = r_k + R_k`` and ``r_0 = 0``.  The histograms are sums of integers and the
+    per-realization arrays are concatenated in realization order, so the merge is bit for bit
+    the single run of ``R = sum(R_k)`` realizations.
+
+    Parameters
+    ----------
+    parts : sequence of (int, BandResult)
+        ``(first_realization, result)`` of each shard, in any order.
+
+    Returns
+    -------
+    BandResult
+        With ``params.R`` the total number of realizations.
+    """
+    from dataclasses import replace
+
+    parts = sorted(((int(r), res) for r, res in parts), key=lambda x: x[0])
+    if not parts:
+        raise ValueError("merge_results: no shards given")
+    first = parts[0][1]
+    nxt = 0
+    for r, res in parts:
+        if r != nxt:
+            raise ValueError(f"merge_results: shards must cover realizations 0.. without gaps "
+                             f"or overlaps; expected one starting at {nxt}, got {r}")
+        if replace(res.params, R=first.params.R) != first.params or res.seed != first.seed:
+            raise ValueError("merge_results: shards differ in parameters (besides R) or seed")
+        nxt += res.params.R
+    res = [x for _, x in parts]
+
+    def _sum(name):
+        vals = [getattr(x, name) for x in res]
+        return None if vals[0] is None else np.sum(vals, axis=0, dtype=np.int64)
+
+    def _cat(name):
+        vals = [getattr(x, name) for x in res]
+        return None if vals[0] is None else np.concatenate(vals, axis=0)
+
+    return BandResult(
+        params=replace(first.params, R=nxt), seed=first.seed,
+        surface_hist=_sum("surface_hist"), bulk_hist=_sum("bulk_hist"),
+        bulk_events=first.bulk_events.copy(),
+        snapshots={k: v.copy() for k, v in first.snapshots.items()},
+        mu_final=_cat("mu_final"), gamma_loc_final=_cat("gamma_loc_final"),
+        path_cost=_cat("path_cost"))

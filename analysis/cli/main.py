@@ -15,7 +15,8 @@ import sys
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules under analysis/cli/commands/, in the order of ``--help``.
-COMMANDS = ("analyze", "band", "bench", "calibrate", "compare", "dem", "demo", "doctor")
+COMMANDS = ("analyze", "band", "bench", "calibrate", "compare", "dem", "demo", "doctor",
+            "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,82 @@
+"""``splitbottom sweep SWEEP.toml -o DIR`` and ``splitbottom sweep status DIR``."""
+
+from __future__ import annotations
+
+from analysis.cli._progress import Counter
+
+
+def _status(args) -> int:
+    from analysis.sweep.table import sweep_status
+
+    if not args.output and not args.dir:
+        raise ValueError("sweep status: give the sweep directory (splitbottom sweep status DIR)")
+    st = sweep_status(args.dir or args.output)
+    for p in st["points"]:
+        msg = f"  {p['message'].splitlines()[0]}" if p["message"] else ""
+        print(f"{p['point']:>4}  {p['state']:<8} {p['label']}{msg}")
+    c = st["counts"]
+    print(f"{len(st['points'])} points: {c['done']} done, {c['running']} running, "
+          f"{c['failed']} failed, {c['pending']} pending")
+    return 0
+
+
+def _run(args) -> int:
+    from analysis.sweep.engine import Engine
+    from analysis.sweep.runner import run_sweep
+    from analysis.sweep.spec import load_sweep
+
+    if args.dir is not None:
+        raise ValueError(f"sweep: unexpected argument {args.dir!r} (did you mean -o DIR?)")
+    if not args.output:
+        raise ValueError("sweep: give the output directory with -o DIR")
+    sweep = load_sweep(args.target)
+    if args.np is not None:
+        if args.np < 1:
+            raise ValueError(f"--np: expected an integer >= 1, got {args.np}")
+        sweep.options = sweep.options.model_copy(update={"np": args.np})
+    if not args.keep_going:
+        sweep.check()
+    print(f"sweep {sweep.name}: {len(sweep.points)} points -> {args.output}")
+    with Counter("points", "point", enabled=not args.no_progress) as bar:
+        if args.sequential:
+            res = run_sweep(sweep, args.output, None, keep_going=args.keep_going,
+                            progress=bar)
+        else:
+            np_ = sweep.options.np
+            with Engine(args.scheduler, args.scheduler_file, n_workers=args.workers,
+                        threads_per_worker=np_) as eng:
+                res = run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
+                                progress=bar)
+    print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")
+                                  if c in res.table]).to_string(index=False))
+    for _, row in res.table[res.table["status"] != "completed"].iterrows():
+        print(f"point {row['point']}: {row['status']}: {str(row['message']).splitlines()[0]}")
+    print(f"{res.ran} run, {res.skipped} already complete, {res.failed} failed in "
+          f"{res.wall_s:.1f} s; table: {', '.join(str(p) for p in res.files.values())}")
+    return 1 if res.failed else 0
+
+
+def _sweep(args) -> int:
+    return _status(args) if args.target == "status" else _run(args)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sweep", help="run a sweep of DEM cases / band models on dask "
+                       "(SWEEP.toml -o DIR), or show its status (status DIR)")
+    p.add_argument("target", help="the sweep file, or 'status'")
+    p.add_argument("dir", nargs="?", default=None, help="with 'status': the sweep directory")
+    p.add_argument("-o", "--output", help="sweep directory")
+    p.add_argument("--np", type=int, default=None,
+                   help="MPI ranks (cores held) of each DEM point (default: the file's np)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="use a running dask scheduler (tcp://host:8786)")
+    p.add_argument("--scheduler-file", default=None, metavar="FILE",
+                   help="use a running dask cluster by its scheduler file")
+    p.add_argument("--workers", type=int, default=None,
+                   help="embedded LocalCluster: worker processes (default cores // np)")
+    p.add_argument("--sequential", action="store_true",
+                   help="no dask: run the points here one after another")
+    p.add_argument("--keep-going", action="store_true",
+                   help="run the valid points even if some are invalid (recorded as failed)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_sweep)

@@ -1,0 +1,292 @@
+"""The execution engine of sweeps: a dask.distributed client with a ``cores`` resource.
+
+:class:`Engine` is a context manager around a :class:`distributed.Client`: by default an
+embedded :class:`distributed.LocalCluster` sized to the machine (worker processes on the
+loopback interface), or an existing cluster (``scheduler`` address or ``scheduler_file``, e.g.
+a dask-jobqueue ``SLURMCluster``).
+
+Cores
+    Every worker advertises the resource ``cores`` (its thread count on the embedded cluster).
+    A task submitted with ``cores=k`` holds ``k`` of them while it runs (``resources={"cores":
+    k}``), so a DEM point run with ``mpirun -np k`` never shares its cores: the scheduler runs
+    at most ``cores / k`` of them at once on a worker.  Asking for more cores than any worker
+    has raises ValueError at once (such a task would wait forever).
+numba's cache
+    numba's on-disk cache written by several processes at once can be corrupted (numba issues
+    #4807, #10128).  Every worker gets its own ``NUMBA_CACHE_DIR`` (a copy of the parent's
+    warm cache when there is one, see :class:`NumbaCachePlugin`), set before the worker
+    imports any kernel; kernels compiled on a worker go to its own directory only.
+Retries
+    :meth:`Engine.submit` retries a task that raised (``retries``); a task lost with its worker
+    is rescheduled by the scheduler itself.  Task functions that must not be retried (a
+    validation error, a physics failure) return their failure instead of raising it (see
+    :mod:`analysis.sweep.tasks`).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from concurrent.futures import Executor
+from pathlib import Path
+
+from distributed.diagnostics.plugin import WorkerPlugin
+
+__all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "available_cores"]
+
+#: Retries of a task that raised (a LIGGGHTS crash, an I/O error) before it counts as failed.
+DEFAULT_RETRIES = 2
+
+
+def available_cores() -> int:
+    """Cores this process may use (the CPU affinity mask, else ``os.cpu_count()``)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def _worker_key(name) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name))
+
+
+class NumbaCachePlugin(WorkerPlugin):
+    """Worker plugin: a ``NUMBA_CACHE_DIR`` of its own for every worker process.
+
+    The directory is ``<base>/workers/<worker name>-<pid>``, a copy of ``<base>`` (without its
+    ``workers/``) when ``<base>`` holds a warm cache.  ``base`` defaults to the worker's
+    ``$NUMBA_CACHE_DIR`` or ``<tmp>/splitbottom-numba``.  The plugin must run before the worker
+    imports numba kernels; dask runs it when the worker starts, before any task.
+
+    Parameters
+    ----------
+    base : str, optional
+        The shared (read-only) cache directory.
+    """
+
+    name = "splitbottom-numba-cache"
+
+    def __init__(self, base: str | None = None):
+        self.base = base
+        self.path: str | None = None
+
+    def setup(self, worker) -> None:
+        """Create and select the worker's cache directory."""
+        base = Path(self.base or os.environ.get("NUMBA_CACHE_DIR")
+                    or Path(tempfile.gettempdir()) / "splitbottom-numba")
+        mine = base / "workers" / f"{_worker_key(worker.name)}-{os.getpid()}"
+        if not mine.exists():
+            if base.is_dir():
+                shutil.copytree(base, mine, ignore=shutil.ignore_patterns("workers"),
+                                dirs_exist_ok=True)
+            else:
+                mine.mkdir(parents=True, exist_ok=True)
+        os.environ["NUMBA_CACHE_DIR"] = str(mine)
+        try:  # numba already imported in this process: point its config there as well
+            import sys
+
+            config = sys.modules.get("numba.core.config")
+            if config is not None:
+                config.CACHE_DIR = str(mine)
+        except AttributeError:  # pragma: no cover
+            pass
+        self.path = str(mine)
+
+    def teardown(self, worker) -> None:
+        """Remove the worker's copy (its kernels are compiled again next time, or copied)."""
+        if self.path:
+            shutil.rmtree(self.path, ignore_errors=True)
+
+
+class Engine:
+    """A dask client for sweeps: an embedded LocalCluster or an existing cluster.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of a running scheduler (``tcp://host:8786``).
+    scheduler_file : path-like, optional
+        Scheduler file of a running cluster (``dask scheduler --scheduler-file``).
+    n_workers : int, optional
+        Embedded cluster: worker processes (default ``available_cores() //
+        threads_per_worker``, at least 1).
+    threads_per_worker : int
+        Embedded cluster: threads, and so ``cores``, of each worker (``>= 1``).  A sweep of
+        ``--np k`` points wants ``threads_per_worker >= k``.
+    processes : bool
+        Embedded cluster: worker processes (True) or threads of this process (False).
+    retries : int
+        Default retries of :meth:`submit` and :meth:`executor`.
+    numba_cache : str, optional
+        Base of the per-worker numba caches (default ``$NUMBA_CACHE_DIR``).
+    warmup : callable, optional
+        Called in this process before the workers start (compile numba kernels once into the
+        base cache, which every worker then copies).
+
+    Examples
+    --------
+    >>> with Engine(n_workers=2) as eng:                        # doctest: +SKIP
+    ...     futs = eng.map(pow, [1, 2, 3], [2, 2, 2], cores=1)
+    ...     [f.result() for f in futs]
+    [1, 4, 9]
+    """
+
+    def __init__(self, scheduler: str | None = None, scheduler_file=None,
+                 n_workers: int | None = None, threads_per_worker: int = 1, *,
+                 processes: bool = True, retries: int = DEFAULT_RETRIES,
+                 numba_cache: str | None = None, warmup=None):
+        if scheduler is not None and scheduler_file is not None:
+            raise ValueError("Engine: give scheduler or scheduler_file, not both")
+        for name, v in (("n_workers", n_workers), ("threads_per_worker", threads_per_worker)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+                raise ValueError(f"Engine: {name} must be an integer >= 1, got {v!r}")
+        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+            raise ValueError(f"Engine: retries must be an integer >= 0, got {retries!r}")
+        self.scheduler = scheduler
+        self.scheduler_file = None if scheduler_file is None else str(scheduler_file)
+        self.threads_per_worker = threads_per_worker
+        self.n_workers = n_workers
+        self.processes = processes
+        self.retries = retries
+        self.numba_cache = numba_cache or os.environ.get("NUMBA_CACHE_DIR")
+        self.warmup = warmup
+        self.cluster = None
+        self.client = None
+
+    # ---- life cycle ----------------------------------------------------------------------
+    @property
+    def embedded(self) -> bool:
+        """Whether the engine runs its own LocalCluster."""
+        return self.scheduler is None and self.scheduler_file is None
+
+    def start(self) -> Engine:
+        """Start the cluster (embedded) or connect to it; idempotent."""
+        if self.client is not None:
+            return self
+        from distributed import Client, LocalCluster
+
+        if self.warmup is not None:
+            self.warmup()
+        if self.embedded:
+            n = self.n_workers or max(1, available_cores() // self.threads_per_worker)
+            net = {"host": "127.0.0.1", "scheduler_port": 0} if self.processes else {}
+            self.cluster = LocalCluster(
+                n_workers=n, threads_per_worker=self.threads_per_worker,
+                processes=self.processes, dashboard_address=":0",
+                resources={"cores": self.threads_per_worker}, silence_logs=40, **net)
+            self.client = Client(self.cluster)
+        else:
+            self.client = Client(address=self.scheduler, scheduler_file=self.scheduler_file)
+        if self.processes or not self.embedded:
+            self.client.register_plugin(NumbaCachePlugin(self.numba_cache if self.embedded
+                                                         else None))
+        if self.embedded:
+            self.client.wait_for_workers(len(self.cluster.workers))
+        return self
+
+    def close(self) -> None:
+        """Close the client (and the embedded cluster)."""
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+
+    def __enter__(self) -> Engine:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # ---- resources -----------------------------------------------------------------------
+    def worker_cores(self) -> dict[str, float]:
+        """``{worker address: cores}`` of the workers connected now."""
+        info = self._client().scheduler_info(n_workers=-1)["workers"]
+        return {addr: float(w.get("resources", {}).get("cores", 0)) for addr, w in info.items()}
+
+    def total_cores(self) -> float:
+        """Sum of the ``cores`` resource of the connected workers."""
+        return sum(self.worker_cores().values())
+
+    def _check_cores(self, cores) -> dict:
+        if isinstance(cores, bool) or not isinstance(cores, int) or cores < 1:
+            raise ValueError(f"cores must be an integer >= 1, got {cores!r}")
+        have = self.worker_cores()
+        if have and max(have.values()) < cores:
+            raise ValueError(
+                f"a task asks for {cores} cores but the largest worker has "
+                f"{max(have.values()):g} (resource 'cores'); start workers with "
+                f"--resources cores={cores} (or more threads per worker)")
+        return {"cores": cores}
+
+    def _client(self):
+        if self.client is None:
+            raise RuntimeError("Engine: not started (use it as a context manager)")
+        return self.client
+
+    # ---- work ----------------------------------------------------------------------------
+    def executor(self, cores: int = 1, retries: int | None = None) -> Executor:
+        """A :class:`concurrent.futures.Executor` whose tasks each hold ``cores`` cores.
+
+        Parameters
+        ----------
+        cores : int
+            Cores (resource ``cores``) held by each task.
+        retries : int, optional
+            Retries of a task that raised (default: the engine's).
+
+        Returns
+        -------
+        concurrent.futures.Executor
+            dask's ``ClientExecutor`` (its futures are :class:`distributed.Future`).
+        """
+        return self._client().get_executor(
+            resources=self._check_cores(cores), pure=False,
+            retries=self.retries if retries is None else retries)
+
+    def submit(self, fn, *args, cores: int = 1, retries: int | None = None, key=None,
+               **kwargs):
+        """Submit ``fn(*args, **kwargs)`` as a task holding ``cores`` cores.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable (module-level) function.
+        *args, **kwargs
+            Its arguments.
+        cores : int
+            Cores held by the task.
+        retries : int, optional
+            Retries when it raises (default: the engine's).
+        key : str, optional
+            The task's key (default: a fresh one).
+
+        Returns
+        -------
+        distributed.Future
+        """
+        return self._client().submit(fn, *args, resources=self._check_cores(cores),
+                                     retries=self.retries if retries is None else retries,
+                                     pure=False, key=key, **kwargs)
+
+    def map(self, fn, *iterables, cores: int = 1, retries: int | None = None) -> list:
+        """Submit ``fn`` over ``iterables`` (like :func:`map`); one task each.
+
+        Parameters
+        ----------
+        fn : callable
+            A picklable function.
+        *iterables
+            Its arguments.
+        cores : int
+            Cores held by each task.
+        retries : int, optional
+            Retries when a task raises.
+
+        Returns
+        -------
+        list of distributed.Future
+        """
+        return [self.submit(fn, *args, cores=cores, retries=retries)
+                for args in zip(*iterables, strict=True)]

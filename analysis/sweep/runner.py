@@ -1,0 +1,261 @@
+"""Run a sweep: each point a task on the engine, completed points skipped.
+
+Directory layout of ``splitbottom sweep SWEEP.toml -o DIR``::
+
+    DIR/sweep.json              manifest: the sweep file, its digest, every point and its key
+    DIR/sweep.toml              a copy of the sweep file
+    DIR/runs/<name>-<hash>/     one content-addressed DEM run directory per point (+ analysis/)
+    DIR/runs/.cache/            the packing cache the points share
+    DIR/band/<digest>/          one directory per band-model point (write_run's files)
+    DIR/points/<index>.json     the last outcome of each point (status, message)
+    DIR/results.csv             the results table (and results.parquet with pyarrow)
+
+A point whose run directory is complete (``run.json`` completed and, with ``analyze``,
+``analysis/widths.csv``) or whose band directory has its ``summary.json`` is skipped, so a
+sweep started again after an interruption runs only what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from dem_cases.files import write_json
+from dem_cases.rundir import utc_now
+
+from . import tasks
+from .shards import shard_ranges
+from .spec import Point, Sweep
+from .table import point_complete, results_table, write_table
+
+__all__ = ["SweepResult", "run_sweep"]
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass
+class SweepResult:
+    """Outcome of :func:`run_sweep`.
+
+    Attributes
+    ----------
+    out : Path
+        The sweep directory.
+    table : pandas.DataFrame
+        The results table (one row per point).
+    ran : int
+        Points run by this call.
+    skipped : int
+        Points found complete.
+    failed : int
+        Points that failed (validation, physics, or retries exhausted).
+    wall_s : float
+        Wall time of the call.
+    files : dict
+        ``{"csv": path, "parquet": path}`` (parquet only with pyarrow).
+    """
+
+    out: Path
+    table: object
+    ran: int
+    skipped: int
+    failed: int
+    wall_s: float
+    files: dict
+
+
+def _manifest(sweep: Sweep, out: Path) -> None:
+    try:
+        old = json.loads((out / "sweep.json").read_text())
+    except (OSError, ValueError):
+        old = {}
+    write_json(out / "sweep.json", {
+        "sweep": sweep.name, "file": str(sweep.path.resolve()), "digest": sweep.digest,
+        "created": old.get("created", utc_now()), "updated": utc_now(),
+        "options": sweep.options.model_dump(),
+        "points": [{"index": p.index, "overrides": p.overrides, "key": p.key,
+                    "run_dir": _rel(p.run_dir(out), out), "band_dir": _rel(p.band_dir(out), out),
+                    "invalid": p.error} for p in sweep.points]})
+    shutil.copyfile(sweep.path, out / "sweep.toml")
+
+
+def _rel(path: Path | None, out: Path) -> str | None:
+    return None if path is None else str(path.relative_to(out))
+
+
+def _record(out: Path, point: Point, rec: dict) -> dict:
+    rec = {"index": point.index, "key": point.key, "updated": utc_now(), **rec}
+    write_json(out / "points" / f"{point.index}.json", rec)
+    return rec
+
+
+def _band_point(engine, point: Point, out: Path, shards: int) -> list:
+    """Submit the shards of a band-model point; the caller merges them."""
+    from analysis.band.config import parse_config
+
+    cfg = parse_config(point.band, source=str(point.band_dir(out)))
+    ranges = shard_ranges(cfg.params.R, shards)
+    return [engine.submit(tasks.run_band_point, point.band, str(point.band_dir(out)), r,
+                          cores=1) for r in ranges]
+
+
+def _finish_band(point: Point, out: Path, parts: list, t0: float) -> dict:
+    import bandmodel
+
+    return tasks.write_band_point(point.band, point.band_dir(out), bandmodel.merge_results(parts),
+                                  time.perf_counter() - t0)
+
+
+def _safe(fn, *args) -> dict:
+    """``fn(*args)`` in this process; any failure is the point's record (no retries here)."""
+    try:
+        return fn(*args)
+    except Exception as exc:
+        return tasks.failure_record(exc)
+
+
+def _band_here(p: Point, out: Path) -> dict:
+    t0 = time.perf_counter()
+    part = tasks.run_band_point(p.band, str(p.band_dir(out)))
+    if isinstance(part, dict):
+        return part
+    return _finish_band(p, out, [part], t0)
+
+
+def _sequential(sweep: Sweep, todo: list[Point], out: Path, progress, done: int,
+                total: int) -> int:
+    """Run the points here, one after another (``engine=None``)."""
+    opts = sweep.options
+    failed = 0
+    for p in todo:
+        rec = {"status": "completed"}
+        if p.case is not None:
+            rec = _safe(tasks.run_dem_point, p.case_raw, str(p.run_dir(out)), opts.np,
+                        opts.analyze, str(out / "runs" / ".cache"))
+        if p.band is not None and rec["status"] == "completed":
+            rec = _safe(_band_here, p, out)
+        failed += rec["status"] != "completed"
+        _record(out, p, rec)
+        done += 1
+        if progress is not None:
+            progress(done, total)
+    return failed
+
+
+@dataclass
+class _BandState:
+    """The shards of a band-model point still running, and those done."""
+
+    pending: int
+    parts: list
+    failure: dict | None = None
+
+
+def _distributed(engine, sweep: Sweep, todo: list[Point], out: Path, progress, done: int,
+                 total: int) -> int:
+    """Run the points as tasks on ``engine``; record each as it ends."""
+    from distributed import as_completed
+
+    opts = sweep.options
+    owner: dict = {}
+    bands: dict[int, _BandState] = {}
+    started = {p.index: time.perf_counter() for p in todo}
+    ac = as_completed()
+
+    def submit_band(p: Point) -> None:
+        futs = _band_point(engine, p, out, opts.shards)
+        bands[p.index] = _BandState(len(futs), [])
+        for f in futs:
+            owner[f.key] = (p, "shard")
+            ac.add(f)
+
+    for p in todo:
+        if p.case is not None:
+            f = engine.submit(tasks.run_dem_point, p.case_raw, str(p.run_dir(out)), opts.np,
+                              opts.analyze, str(out / "runs" / ".cache"), cores=opts.np)
+            owner[f.key] = (p, "dem")
+            ac.add(f)
+        else:
+            submit_band(p)
+    failed = 0
+    for fut in ac:
+        p, kind = owner.pop(fut.key)
+        try:
+            res = fut.result()
+        except Exception as exc:  # retries exhausted, or the worker was lost too often
+            res = tasks.failure_record(exc)
+        if kind == "dem" and p.band is not None and res.get("status") == "completed":
+            submit_band(p)
+            continue
+        if kind == "shard":
+            st = bands[p.index]
+            st.pending -= 1
+            if isinstance(res, dict):
+                st.failure = st.failure or res
+            else:
+                st.parts.append(res)
+            if st.pending:
+                continue
+            res = st.failure or _safe(_finish_band, p, out, st.parts, started[p.index])
+        failed += res.get("status") != "completed"
+        _record(out, p, res)
+        done += 1
+        if progress is not None:
+            progress(done, total)
+    return failed
+
+
+def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,
+              progress: Progress | None = None) -> SweepResult:
+    """Run every point of a sweep that is not complete, and write the results table.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        From :func:`analysis.sweep.spec.load_sweep`.
+    out : path-like
+        The sweep directory (see the module docstring for its layout).
+    engine : analysis.sweep.engine.Engine, optional
+        Where the points run (started); None runs them here one after another.
+    keep_going : bool
+        Run the valid points even when some are invalid (those are recorded ``failed`` with
+        their message); False raises :class:`~analysis.sweep.spec.SweepError` listing them
+        before anything runs.
+    progress : callable, optional
+        ``progress(done, total)`` in points (completed ones count as done at once).
+
+    Returns
+    -------
+    SweepResult
+    """
+    t0 = time.perf_counter()
+    if not keep_going:
+        sweep.check()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _manifest(sweep, out)
+    total, done, failed, todo = len(sweep.points), 0, 0, []
+    for p in sweep.points:
+        if p.error is not None:
+            _record(out, p, {"status": "failed", "reason": "invalid", "error": "SweepError",
+                             "message": p.error})
+            failed += 1
+            done += 1
+        elif point_complete(p, out, sweep.options.analyze):
+            done += 1
+        else:
+            todo.append(p)
+    skipped = done - failed
+    if progress is not None:
+        progress(done, total)
+    if todo:
+        run = _sequential if engine is None else _distributed
+        args = (sweep, todo, out, progress, done, total)
+        failed += run(*args) if engine is None else run(engine, *args)
+    table = results_table(sweep, out)
+    files = write_table(table, out)
+    return SweepResult(out, table, len(todo), skipped, failed, time.perf_counter() - t0, files)

@@ -1,0 +1,224 @@
+"""The results table of a sweep and its status (done / running / failed / pending).
+
+One row per point: ``point``, one column per override key, ``status``, ``message``, the
+point's directories and its key observables:
+
+``w_s [d]``, ``w_s_err [d]``
+    DEM: the stationary zone width of ``analysis/summary.json`` in grain diameters, and the
+    standard error of the mean of the fitted surface widths over the same stationary window
+    (last ``stationary_fraction`` of the frame pairs).  Band model: ``w_s [lattice]`` and its
+    error from the band run's ``summary.json``.
+``gamma_min``, ``gamma_max``
+    Range of the zone strain γ of the fitted frame pairs.
+``phi_zone``
+    Mean packing fraction in the zone centre over the stationary window (``density.csv``).
+``S``
+    Mean nematic order of rods over the stationary window (``order.csv``), NaN for spheres.
+``wall_s``, ``core_s``
+    Wall time of the run from ``run.json`` and core-seconds (wall time × MPI ranks).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["STATES", "dem_observables", "point_complete", "results_table", "sweep_status",
+           "write_table"]
+
+#: The states of :func:`sweep_status`.
+STATES = ("done", "running", "failed", "pending")
+
+
+def _json(path: Path) -> dict | None:
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _dem_complete(run_dir: Path, analyze: bool) -> bool:
+    st = _json(run_dir / "run.json")
+    if not st or st.get("status") != "completed":
+        return False
+    return not analyze or (run_dir / "analysis" / "widths.csv").is_file()
+
+
+def point_complete(point, out: Path, analyze: bool = True) -> bool:
+    """Whether every part of a point (DEM run and analysis, band run) is on disk."""
+    rd, bd = point.run_dir(out), point.band_dir(out)
+    if rd is not None and not _dem_complete(rd, analyze):
+        return False
+    return bd is None or (bd / "summary.json").is_file()
+
+
+def _window(df: pd.DataFrame, frac: float) -> pd.DataFrame:
+    n = len(df)
+    return df.iloc[n - max(1, int(round(frac * n))):] if n else df
+
+
+def dem_observables(run_dir: Path) -> dict:
+    """The key observables of an analysed DEM run directory (NaN where missing)."""
+    nan = math.nan
+    rec = {"w_s [d]": nan, "w_s_err [d]": nan, "gamma_min": nan, "gamma_max": nan,
+           "phi_zone": nan, "S": nan, "wall_s": nan, "core_s": nan}
+    st = _json(run_dir / "run.json") or {}
+    if "wall_s" in st:
+        rec["wall_s"] = float(st["wall_s"])
+        rec["core_s"] = rec["wall_s"] * int((st.get("liggghts") or {}).get("np") or 1)
+    an = run_dir / "analysis"
+    summary = _json(an / "summary.json")
+    if summary is None:
+        return rec
+    d = float(summary["params"]["d"])
+    frac = float(summary["params"].get("stationary_fraction") or 1 / 3)
+    rec["w_s [d]"] = float(summary["stationary_zone"]["w [m]"]) / d
+    widths = pd.read_csv(an / "widths.csv")
+    ok = widths[widths["surface: ok"].astype(bool)]
+    if len(ok):
+        rec["gamma_min"] = float(ok["gamma [1]"].min())
+        rec["gamma_max"] = float(ok["gamma [1]"].max())
+        w = _window(ok, frac)["surface: w"].to_numpy(float)
+        if len(w) > 1:
+            rec["w_s_err [d]"] = float(np.std(w, ddof=1) / np.sqrt(len(w)) / d)
+    if (an / "density.csv").is_file():
+        rec["phi_zone"] = float(_window(pd.read_csv(an / "density.csv"), frac)
+                                ["phi_zone [1]"].mean())
+    if (an / "order.csv").is_file():
+        order = pd.read_csv(an / "order.csv")
+        if "S [1]" in order:
+            rec["S"] = float(_window(order, frac)["S [1]"].mean())
+    return rec
+
+
+def _band_observables(band_dir: Path) -> dict:
+    s = _json(band_dir / "summary.json") or {}
+    return {"w_s [lattice]": s.get("w_stationary_lattice", math.nan),
+            "w_s_err [lattice]": s.get("w_stationary_err_lattice", math.nan),
+            "band_wall_s": s.get("run_time_s", math.nan)}
+
+
+def results_table(sweep, out) -> pd.DataFrame:
+    """The results table of a sweep directory (see the module docstring for the columns).
+
+    Parameters
+    ----------
+    sweep : analysis.sweep.spec.Sweep
+        The sweep.
+    out : path-like
+        Its directory.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    out = Path(out)
+    keys = list(dict.fromkeys(k for p in sweep.points for k in p.overrides))
+    rows = []
+    for p in sweep.points:
+        row = {"point": p.index, **{k: p.overrides.get(k) for k in keys}}
+        rec = _json(out / "points" / f"{p.index}.json") or {}
+        done = p.error is None and point_complete(p, out, sweep.options.analyze)
+        row["status"] = "completed" if done else rec.get("status", "pending")
+        row["message"] = "" if done else rec.get("message", p.error or "")
+        rd, bd = p.run_dir(out), p.band_dir(out)
+        if rd is not None:
+            row["run_dir"] = str(rd.relative_to(out))
+            row.update(dem_observables(rd))
+        if bd is not None:
+            row["band_dir"] = str(bd.relative_to(out))
+            row.update(_band_observables(bd))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
+    """``results.csv`` and, when pyarrow is importable, ``results.parquet``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+    out : path-like
+        The sweep directory.
+
+    Returns
+    -------
+    dict
+        ``{"csv": path[, "parquet": path]}``.
+    """
+    from dem_cases.files import atomic_write_text
+
+    out = Path(out)
+    files = {"csv": out / "results.csv"}
+    atomic_write_text(files["csv"], table.to_csv(index=False))
+    if importlib.util.find_spec("pyarrow") is None:
+        return files
+    files["parquet"] = out / "results.parquet"
+    table.astype({c: str for c in table.columns if table[c].dtype == object}).to_parquet(
+        files["parquet"], index=False)
+    return files
+
+
+def _lock_held(run_dir: Path) -> bool:
+    import filelock
+
+    path = run_dir / ".lock"
+    if not path.exists():
+        return False
+    lock = filelock.FileLock(path, timeout=0, thread_local=False)
+    try:
+        lock.acquire()
+    except filelock.Timeout:
+        return True
+    lock.release()
+    return False
+
+
+def sweep_status(out) -> dict:
+    """Points done / running / failed / pending of a sweep directory.
+
+    ``running``: the point's run directory is locked by a live runner (its OS file lock,
+    ``dem_cases.runner``); ``failed``: its last outcome (``points/<i>.json``) failed and it is
+    not complete; ``pending``: everything else not complete.
+
+    Parameters
+    ----------
+    out : path-like
+        A sweep directory (``sweep.json``).
+
+    Returns
+    -------
+    dict
+        ``{"counts": {state: n}, "points": [{"point", "state", "label", "message"}]}``.
+    """
+    out = Path(out)
+    manifest = _json(out / "sweep.json")
+    if manifest is None:
+        raise FileNotFoundError(f"{out}: no sweep.json (not a sweep directory)")
+    analyze = manifest.get("options", {}).get("analyze", True)
+    points = []
+    for p in manifest["points"]:
+        rd = out / p["run_dir"] if p.get("run_dir") else None
+        bd = out / p["band_dir"] if p.get("band_dir") else None
+        rec = _json(out / "points" / f"{p['index']}.json") or {}
+        complete = (p.get("invalid") is None
+                    and (rd is None or _dem_complete(rd, analyze))
+                    and (bd is None or (bd / "summary.json").is_file()))
+        if complete:
+            state = "done"
+        elif rd is not None and _lock_held(rd):
+            state = "running"
+        elif rec.get("status") == "failed" or p.get("invalid"):
+            state = "failed"
+        else:
+            state = "pending"
+        label = ", ".join(f"{k}={v!r}" for k, v in p["overrides"].items()) or "base"
+        points.append({"point": p["index"], "state": state, "label": label,
+                       "message": "" if complete else rec.get("message", p.get("invalid") or "")})
+    counts = {s: sum(q["state"] == s for q in points) for s in STATES}
+    return {"counts": counts, "points": points}

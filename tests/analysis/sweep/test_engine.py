@@ -1,0 +1,107 @@
+"""The engine on a real 2-worker LocalCluster: cores resource, retries, numba caches."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.sweep import tasks
+from analysis.sweep.engine import Engine
+from dem_cases.errors import BlowUpError, LiggghtsCrash
+
+
+def _pid_sleep(dt: float):
+    t0 = time.time()
+    time.sleep(dt)
+    return os.getpid(), t0, time.time()
+
+
+def test_two_workers_run_tasks_in_parallel(engine):
+    assert sorted(engine.worker_cores().values()) == [1.0, 1.0]
+    res = [f.result() for f in engine.map(_pid_sleep, [0.5, 0.5])]
+    assert len({pid for pid, _, _ in res}) == 2
+    (_, a0, a1), (_, b0, b1) = res
+    assert min(a1, b1) > max(a0, b0)  # overlapped in time
+
+
+def test_a_task_holding_more_cores_than_a_worker_is_refused(engine):
+    with pytest.raises(ValueError, match="asks for 2 cores but the largest worker has 1"):
+        engine.submit(_pid_sleep, 0.0, cores=2)
+
+
+def test_executor_is_a_concurrent_futures_executor(engine):
+    from concurrent.futures import Executor
+
+    ex = engine.executor(cores=1)
+    assert isinstance(ex, Executor)
+    assert list(ex.map(pow, [2, 3], [3, 2])) == [8, 9]
+
+
+def test_cores_are_never_oversubscribed():
+    """One worker with 2 cores: tasks holding 2 cores run one at a time, 1-core tasks two."""
+    with Engine(n_workers=1, threads_per_worker=2, processes=False) as eng:
+        two = [f.result() for f in [eng.submit(_pid_sleep, 0.3, cores=2) for _ in range(2)]]
+        one = [f.result() for f in [eng.submit(_pid_sleep, 0.3, cores=1) for _ in range(2)]]
+    (_, a0, a1), (_, b0, b1) = sorted(two, key=lambda x: x[1])
+    assert b0 >= a1 - 0.01  # the second started after the first ended
+    (_, a0, a1), (_, b0, b1) = sorted(one, key=lambda x: x[1])
+    assert b0 < a1  # overlapped
+
+
+def _counted_failure(path: str, kind: str):
+    with open(path, "a") as fh:
+        fh.write("x")
+    if kind == "crash":
+        raise LiggghtsCrash("LIGGGHTS died of SIGSEGV", returncode=-11, signal_name="SIGSEGV")
+    raise BlowUpError("kinetic energy exploded")
+
+
+def test_a_crash_is_retried_a_physics_failure_is_not(engine, tmp_path):
+    crash, blow = tmp_path / "crash", tmp_path / "blow"
+    f1 = engine.submit(tasks.guarded, _counted_failure, str(crash), "crash", retries=2)
+    f2 = engine.submit(tasks.guarded, _counted_failure, str(blow), "blow", retries=2)
+    with pytest.raises(LiggghtsCrash):
+        f1.result()
+    out = f2.result()
+    assert crash.read_text() == "xxx"  # 1 + 2 retries
+    assert blow.read_text() == "x"  # once
+    assert out["status"] == "failed" and out["reason"] == "blow-up"
+    assert "kinetic energy exploded" in out["message"]
+
+
+def _band_on_worker(seed: int):
+    import bandmodel
+
+    p = bandmodel.BandParams(H=7, R=3, T=15, geometry="cylinder", refresh="path+neighbours",
+                             bulk_every=3, zone_stats=True)
+    res = bandmodel.run(p, seed=seed)
+    cache = os.environ.get("NUMBA_CACHE_DIR")
+    return cache, len(list(Path(cache).rglob("*.nbi"))), res.surface_hist, res.path_cost
+
+
+@pytest.mark.slow
+def test_cold_start_of_two_workers_compiling_numba_is_safe(tmp_path, monkeypatch):
+    """Empty cache, two worker processes compiling the same cached kernels at once: each
+    writes its own cache directory, both give the in-process result."""
+    import bandmodel
+
+    base = tmp_path / "numba"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(base))
+    with Engine(n_workers=2, processes=True, numba_cache=str(base)) as eng:
+        futs = [eng.submit(_band_on_worker, s) for s in (1, 2)]
+        out = [f.result() for f in futs]
+    dirs = [Path(d) for d, _, _, _ in out]
+    assert len(set(dirs)) == 2 and all(d.parent == base / "workers" for d in dirs)
+    assert all(n > 0 for _, n, _, _ in out)  # each compiled into its own cache
+    p = bandmodel.BandParams(H=7, R=3, T=15, geometry="cylinder", refresh="path+neighbours",
+                             bulk_every=3, zone_stats=True)
+    for s, (_, _, hist, cost) in zip((1, 2), out, strict=True):
+        ref = bandmodel.run(p, seed=s)
+        np.testing.assert_array_equal(hist, ref.surface_hist)
+        np.testing.assert_array_equal(cost, ref.path_cost)
+    # nothing was written into the shared base
+    assert not [f for f in base.rglob("*.nbi") if "workers" not in f.relative_to(base).parts]
