@@ -126,16 +126,23 @@ def _band_here(p: Point, out: Path) -> dict:
     return _finish_band(p, out, [part], t0)
 
 
+def _dem_args(sweep: Sweep, out: Path) -> tuple:
+    opts = sweep.options
+    return opts.np, opts.analyze, str(out / "runs" / ".cache")
+
+
 def _sequential(sweep: Sweep, todo: list[Point], out: Path, progress, done: int,
                 total: int) -> int:
     """Run the points here, one after another (``engine=None``)."""
-    opts = sweep.options
     failed = 0
     for p in todo:
         rec = {"status": "completed"}
-        if p.case is not None:
-            rec = _safe(tasks.run_dem_point, p.case_raw, str(p.run_dir(out)), opts.np,
-                        opts.analyze, str(out / "runs" / ".cache"))
+        for case_dict, rd in p.dem_runs(out, prepare=True):
+            rec = _safe(tasks.run_dem_point, case_dict, str(rd), *_dem_args(sweep, out))
+            if rec["status"] != "completed":
+                break
+        if p.realizations > 1:
+            p.dem_runs(out, prepare=True)  # the ensemble's manifest sees the finished runs
         if p.band is not None and rec["status"] == "completed":
             rec = _safe(_band_here, p, out)
         failed += rec["status"] != "completed"
@@ -147,9 +154,10 @@ def _sequential(sweep: Sweep, todo: list[Point], out: Path, progress, done: int,
 
 
 @dataclass
-class _BandState:
-    """The shards of a band-model point still running, and those done."""
+class _Group:
+    """The tasks of one part of a point (its DEM runs, or its band shards) still running."""
 
+    kind: str
     pending: int
     parts: list
     failure: dict | None = None
@@ -160,47 +168,51 @@ def _distributed(engine, sweep: Sweep, todo: list[Point], out: Path, progress, d
     """Run the points as tasks on ``engine``; record each as it ends."""
     from distributed import as_completed
 
-    opts = sweep.options
     owner: dict = {}
-    bands: dict[int, _BandState] = {}
+    groups: dict[int, _Group] = {}
     started = {p.index: time.perf_counter() for p in todo}
     ac = as_completed()
 
-    def submit_band(p: Point) -> None:
-        futs = _band_point(engine, p, out, opts.shards)
-        bands[p.index] = _BandState(len(futs), [])
+    def submit(p: Point, kind: str, futs: list) -> None:
+        groups[p.index] = _Group(kind, len(futs), [])
         for f in futs:
-            owner[f.key] = (p, "shard")
+            owner[f.key] = p
             ac.add(f)
 
     for p in todo:
         if p.case is not None:
-            f = engine.submit(tasks.run_dem_point, p.case_raw, str(p.run_dir(out)), opts.np,
-                              opts.analyze, str(out / "runs" / ".cache"), cores=opts.np)
-            owner[f.key] = (p, "dem")
-            ac.add(f)
+            submit(p, "dem", [engine.submit(tasks.run_dem_point, case_dict, str(rd),
+                                            *_dem_args(sweep, out), cores=sweep.options.np)
+                              for case_dict, rd in p.dem_runs(out, prepare=True)])
         else:
-            submit_band(p)
+            submit(p, "shard", _band_point(engine, p, out, sweep.options.shards))
     failed = 0
     for fut in ac:
-        p, kind = owner.pop(fut.key)
+        p = owner.pop(fut.key)
+        g = groups[p.index]
         try:
             res = fut.result()
         except Exception as exc:  # retries exhausted, or the worker was lost too often
             res = tasks.failure_record(exc)
-        if kind == "dem" and p.band is not None and res.get("status") == "completed":
-            submit_band(p)
+        g.pending -= 1
+        if isinstance(res, dict) and res.get("status") != "completed":
+            g.failure = g.failure or res
+        else:
+            g.parts.append(res)
+        if g.pending:
             continue
-        if kind == "shard":
-            st = bands[p.index]
-            st.pending -= 1
-            if isinstance(res, dict):
-                st.failure = st.failure or res
-            else:
-                st.parts.append(res)
-            if st.pending:
-                continue
-            res = st.failure or _safe(_finish_band, p, out, st.parts, started[p.index])
+        if g.kind == "dem" and p.realizations > 1:
+            p.dem_runs(out, prepare=True)  # the ensemble's manifest sees the finished runs
+        if g.kind == "dem" and p.band is not None and g.failure is None:
+            submit(p, "shard", _band_point(engine, p, out, sweep.options.shards))
+            continue
+        if g.failure is not None:
+            res = g.failure
+        elif g.kind == "shard":
+            res = _safe(_finish_band, p, out, g.parts, started[p.index])
+        else:
+            res = {"status": "completed", "runs": len(g.parts),
+                   "wall_s": time.perf_counter() - started[p.index]}
         failed += res.get("status") != "completed"
         _record(out, p, res)
         done += 1

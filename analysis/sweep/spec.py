@@ -108,11 +108,42 @@ class Point:
             parts.append(canonical_digest(self.band))
         return "-".join(parts) or canonical_digest(self.overrides)
 
+    @property
+    def realizations(self) -> int:
+        """DEM realizations of the point (the case's ``realizations``, default 1)."""
+        return int(getattr(self.case, "realizations", 1) or 1)
+
     def run_dir(self, root: Path) -> Path | None:
-        """``<root>/runs/<case name>-<case hash>``: the content-addressed run directory."""
+        """The content-addressed run directory ``<root>/runs/<case name>-<case hash>``, or
+        for ``realizations > 1`` the ensemble directory (``dem_cases.ensemble``)."""
         if self.case is None:
             return None
+        if self.realizations > 1:
+            from dem_cases.ensemble import default_ensemble_dir
+
+            return default_ensemble_dir(self.case, Path(root) / "runs")
         return Path(root) / "runs" / f"{self.case.name}-{self.case.hash()}"
+
+    def dem_runs(self, root: Path, prepare: bool = False) -> list[tuple[dict, Path]]:
+        """``(case mapping, run directory)`` of each DEM run of the point.
+
+        One run, or each realization of an ensemble in its ensemble directory (``prepare``
+        writes the ensemble's manifest; without it an ensemble not yet prepared has none).
+        """
+        rd = self.run_dir(root)
+        if rd is None:
+            return []
+        if self.realizations == 1:
+            return [(self.case_raw, rd)]
+        from dem_cases.ensemble import EnsembleDir, realization_cases
+
+        cases = realization_cases(self.case)
+        ed = EnsembleDir(rd)
+        if prepare:
+            ed.prepare(self.case, cases)
+        elif not ed.exists():
+            return []
+        return list(zip((c.to_dict() for c in cases), ed.run_dirs(), strict=True))
 
     def band_dir(self, root: Path) -> Path | None:
         """``<root>/band/<digest of the configuration>``."""

@@ -50,10 +50,12 @@ def _dem_complete(run_dir: Path, analyze: bool) -> bool:
 
 
 def point_complete(point, out: Path, analyze: bool = True) -> bool:
-    """Whether every part of a point (DEM run and analysis, band run) is on disk."""
-    rd, bd = point.run_dir(out), point.band_dir(out)
-    if rd is not None and not _dem_complete(rd, analyze):
-        return False
+    """Whether every part of a point (DEM runs and analyses, band run) is on disk."""
+    if point.case is not None:
+        runs = point.dem_runs(out)
+        if not runs or not all(_dem_complete(rd, analyze) for _, rd in runs):
+            return False
+    bd = point.band_dir(out)
     return bd is None or (bd / "summary.json").is_file()
 
 
@@ -96,6 +98,23 @@ def dem_observables(run_dir: Path) -> dict:
     return rec
 
 
+def _point_observables(point, out: Path) -> dict:
+    """A DEM point's observables; an ensemble: means over its realizations, and the error of
+    ``w_s`` from their scatter."""
+    runs = [rd for _, rd in point.dem_runs(out)]
+    if point.realizations == 1 or not runs:
+        return dem_observables(point.run_dir(out))
+    recs = pd.DataFrame([dem_observables(rd) for rd in runs])
+    rec = recs.mean(numeric_only=True).to_dict()
+    for k in ("wall_s", "core_s"):
+        rec[k] = float(recs[k].sum())
+    w = recs["w_s [d]"].dropna()
+    if len(w) > 1:
+        rec["w_s_err [d]"] = float(w.std(ddof=1) / np.sqrt(len(w)))
+    rec["realizations"] = len(runs)
+    return rec
+
+
 def _band_observables(band_dir: Path) -> dict:
     s = _json(band_dir / "summary.json") or {}
     return {"w_s [lattice]": s.get("w_stationary_lattice", math.nan),
@@ -129,7 +148,7 @@ def results_table(sweep, out) -> pd.DataFrame:
         rd, bd = p.run_dir(out), p.band_dir(out)
         if rd is not None:
             row["run_dir"] = str(rd.relative_to(out))
-            row.update(dem_observables(rd))
+            row.update(_point_observables(p, out))
         if bd is not None:
             row["band_dir"] = str(bd.relative_to(out))
             row.update(_band_observables(bd))

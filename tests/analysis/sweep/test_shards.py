@@ -40,6 +40,7 @@ def test_sharded_in_process_equals_unsharded():
     _assert_same(run_sharded(P, seed=5, shards=3), bandmodel.run(P, seed=5))
 
 
+@pytest.mark.slow
 def test_sharded_on_two_workers_equals_unsharded(engine):
     ref = bandmodel.run(P, seed=11)
     got = run_sharded(P, seed=11, shards=4, executor=engine.executor(cores=1))

@@ -1,7 +1,7 @@
 """Sweeps of tiny DEM points on the real 2-worker LocalCluster with real LIGGGHTS.
 
-One session-scoped sweep (two valid points and an invalid one) serves the table, status and
-re-run tests; the killed-worker test runs a point of its own.
+One session-scoped sweep (``swept`` in conftest.py: two valid points and an invalid one)
+serves the table, status and re-run tests; the killed-worker test runs a point of its own.
 """
 
 from __future__ import annotations
@@ -21,28 +21,6 @@ from analysis.sweep.table import sweep_status
 from dem_cases.rundir import RunDir
 
 pytestmark = [pytest.mark.dem, pytest.mark.slow]
-
-SWEEP = """
-[sweep]
-case = "tiny_spheres_straight"
-[grid]
-material.friction = [0.4, 0.5]
-[[points]]
-material.friction = -0.2
-"""
-
-
-@pytest.fixture(scope="session")
-def swept(engine, tmp_path_factory, liggghts_bin):
-    root = tmp_path_factory.mktemp("sweep")
-    path = root / "friction.toml"
-    path.write_text(SWEEP)
-    sw = load_sweep(path)
-    seen = []
-    res = run_sweep(sw, root / "out", engine, keep_going=True,
-                    progress=lambda d, t: seen.append((d, t)))
-    return sw, res, seen
-
 
 def test_sweep_completes_and_its_table_is_right(swept):
     sw, res, seen = swept
@@ -119,3 +97,13 @@ def test_a_killed_worker_retries_the_point_which_resumes(engine, tmp_path, liggg
     assert state["status"] == "completed" and state["resumes"] >= 1
     assert state["stages"]["shear"]["resumed_from"] > 0
     _frames_ok(rd)
+
+
+def test_status_command_prints_the_counts(swept, capsys):
+    from analysis.cli import main
+
+    _, res, _ = swept
+    assert main(["sweep", "status", str(res.out)]) == 0
+    out = capsys.readouterr().out
+    assert "3 points: 2 done, 0 running, 1 failed, 0 pending" in out
+    assert "material.friction=-0.2" in out

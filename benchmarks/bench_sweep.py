@@ -1,0 +1,160 @@
+"""``splitbottom bench sweep``: speed-up of a sweep on a 2-worker LocalCluster, and overhead.
+
+The same work twice, from fresh directories (and fresh packing caches):
+
+1. sequential: four tiny DEM points (``tiny_spheres_straight`` with four frictions, each run
+   and analysed) and one band-model ensemble, one after another in this process
+   (``run_sweep(..., engine=None)`` and ``bandmodel.run``);
+2. distributed: the same sweep on an embedded ``LocalCluster`` of ``--workers`` processes
+   (one core each), and the band ensemble in ``--workers`` shards
+   (``analysis.sweep.shards.run_sharded``).
+
+Reported: wall times, the speed-up sequential / distributed of each part and of the total, and
+the engine's overhead per task: the wall time of ``--trivial`` trivial tasks submitted through
+the engine divided by their number, and the round trip of one task.  Cluster start-up is timed
+apart.  ``--quick``: two DEM points with a 1 d shear and a small band ensemble (a smoke run).
+On a shared machine the speed-up is bounded by the idle cores: the load average is printed and
+stored with the figures.  Speed is printed, never asserted; every figure is also written as JSON
+(``_results.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_result  # noqa: E402
+
+FRICTIONS = (0.3, 0.4, 0.5, 0.6)
+
+
+def _sweep_file(root: Path, frictions, quick: bool) -> Path:
+    grid = ", ".join(str(f) for f in frictions)
+    extra = '"protocol.shear_displacement" = ["1 d"]\n' if quick else ""
+    path = root / "bench.toml"
+    path.write_text(f'[sweep]\ncase = "tiny_spheres_straight"\n[grid]\n'
+                    f'"material.friction" = [{grid}]\n{extra}')
+    return path
+
+
+def _band_params(quick: bool):
+    import bandmodel
+
+    return bandmodel.BandParams(H=12 if quick else 20, R=8 if quick else 64,
+                                T=100 if quick else 800, refresh="path+neighbours")
+
+
+def _noop(x):
+    return x
+
+
+def _overhead(eng, n: int) -> dict:
+    eng.submit(_noop, 0).result()  # the task function is known to the workers
+    t0 = time.perf_counter()
+    eng.submit(_noop, 1).result()
+    one = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    futs = eng.map(_noop, range(n))
+    eng.client.gather(futs)
+    many = time.perf_counter() - t0
+    return {"round_trip_one_task_s": one, "trivial_tasks": n, "per_task_s": many / n}
+
+
+def _sequential(sweep_path: Path, work: Path, params) -> dict:
+    import bandmodel
+    from analysis.sweep.runner import run_sweep
+    from analysis.sweep.spec import load_sweep
+
+    t0 = time.perf_counter()
+    res = run_sweep(load_sweep(sweep_path), work / "seq", None)
+    t_dem = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    ref = bandmodel.run(params, seed=3)
+    t_band = time.perf_counter() - t0
+    return {"dem_s": t_dem, "band_s": t_band, "failed": res.failed, "ref": ref}
+
+
+def _distributed(sweep_path: Path, work: Path, params, workers: int, trivial: int) -> dict:
+    from analysis.sweep.engine import Engine
+    from analysis.sweep.runner import run_sweep
+    from analysis.sweep.shards import run_sharded
+    from analysis.sweep.spec import load_sweep
+
+    t0 = time.perf_counter()
+    with Engine(n_workers=workers, threads_per_worker=1) as eng:
+        t_start = time.perf_counter() - t0
+        over = _overhead(eng, trivial)
+        t0 = time.perf_counter()
+        res = run_sweep(load_sweep(sweep_path), work / "dist", eng)
+        t_dem = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        merged = run_sharded(params, seed=3, shards=workers, executor=eng.executor(cores=1))
+        t_band = time.perf_counter() - t0
+    return {"start_s": t_start, "dem_s": t_dem, "band_s": t_band, "failed": res.failed,
+            "merged": merged, **over}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="splitbottom bench sweep",
+                                 description=__doc__.split("\n")[0])
+    ap.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
+    ap.add_argument("--trivial", type=int, default=200, help="trivial tasks for the overhead")
+    ap.add_argument("--quick", action="store_true", help="2 short points, small ensemble")
+    ap.add_argument("--keep", metavar="DIR", help="keep the sweep directories under DIR")
+    args = ap.parse_args(argv)
+    started = datetime.datetime.now(datetime.UTC)
+    frictions = FRICTIONS[:2] if args.quick else FRICTIONS
+    params = _band_params(args.quick)
+    with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
+        work = Path(args.keep) if args.keep else Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        os.environ.pop("SPLITBOTTOM_CACHE", None)  # each sweep its own packing cache
+        sweep_path = _sweep_file(work, frictions, args.quick)
+        load0 = os.getloadavg()[0]
+        seq = _sequential(sweep_path, work, params)
+        dist = _distributed(sweep_path, work, params, args.workers, args.trivial)
+        load1 = os.getloadavg()[0]
+    same = (seq["ref"].surface_hist.tobytes() == dist["merged"].surface_hist.tobytes()
+            and seq["ref"].path_cost.tobytes() == dist["merged"].path_cost.tobytes())
+    tot_seq, tot_dist = seq["dem_s"] + seq["band_s"], dist["dem_s"] + dist["band_s"]
+    figures = {
+        "work": {"dem_points": len(frictions), "band_H": params.H, "band_R": params.R,
+                 "band_T": params.T, "workers": args.workers,
+                 "load_average_1min_before": load0, "load_average_1min_after": load1},
+        "sequential": {"dem_s": seq["dem_s"], "band_s": seq["band_s"], "total_s": tot_seq},
+        "distributed": {"cluster_start_s": dist["start_s"], "dem_s": dist["dem_s"],
+                        "band_s": dist["band_s"], "total_s": tot_dist},
+        "speed_up": {"dem": seq["dem_s"] / dist["dem_s"], "band": seq["band_s"] / dist["band_s"],
+                     "total": tot_seq / tot_dist},
+        "engine_overhead": {"round_trip_one_task_s": dist["round_trip_one_task_s"],
+                            "per_task_s": dist["per_task_s"],
+                            "trivial_tasks": dist["trivial_tasks"]},
+        "checks": {"failed_points": seq["failed"] + dist["failed"],
+                   "sharded_band_bit_for_bit": same},
+    }
+    print(f"sweep of {len(frictions)} tiny DEM points + band ensemble H={params.H} "
+          f"R={params.R} T={params.T}; {args.workers} workers; load average "
+          f"{load0:.1f} -> {load1:.1f} on {os.cpu_count()} CPUs")
+    print(f"{'':14}{'sequential':>12}{'distributed':>13}{'speed-up':>10}")
+    for part, key in (("DEM points", "dem_s"), ("band ensemble", "band_s")):
+        print(f"{part:14}{seq[key]:11.1f}s{dist[key]:12.1f}s"
+              f"{seq[key] / dist[key]:9.2f}x")
+    print(f"{'total':14}{tot_seq:11.1f}s{tot_dist:12.1f}s{tot_seq / tot_dist:9.2f}x")
+    print(f"cluster start-up {dist['start_s']:.1f} s (not in the totals)")
+    print(f"engine overhead: one task round trip {dist['round_trip_one_task_s'] * 1e3:.1f} ms, "
+          f"{dist['per_task_s'] * 1e3:.2f} ms per task over {args.trivial} trivial tasks")
+    print(f"failed points {figures['checks']['failed_points']}; sharded band ensemble bit for "
+          f"bit the single run: {same}")
+    path = write_result("sweep", figures, args=args, quick=args.quick, started=started)
+    print(f"results: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
