@@ -98,3 +98,19 @@ model.sigma_r = [0.1, 0.2]
                             "b.toml"))
     assert "point 0 (model.sigma_r=-1.0)" in bad.points[0].error
     assert "[model]" in bad.points[0].error and "sigma_r" in bad.points[0].error
+
+
+def test_an_ensemble_point_is_one_run_per_realization(tmp_path):
+    from analysis.sweep.table import point_complete
+    from dem_cases.ensemble import is_ensemble_dir, realization_seed
+
+    sw = load_sweep(_write(tmp_path, '[sweep]\ncase = "tiny_spheres_straight"\n'
+                           '[[points]]\nrealizations = 3\n'))
+    (p,) = sw.points
+    assert p.realizations == 3 and p.dem_runs(tmp_path) == []  # not prepared yet
+    runs = p.dem_runs(tmp_path, prepare=True)
+    assert is_ensemble_dir(p.run_dir(tmp_path))
+    assert [c["seed"] for c, _ in runs] == [realization_seed(p.case.seed, i) for i in range(3)]
+    assert len({rd for _, rd in runs}) == 3
+    assert all(rd.parent == p.run_dir(tmp_path) / "realizations" for _, rd in runs)
+    assert not point_complete(p, tmp_path)
