@@ -209,7 +209,18 @@ class Engine:
         """Sum of the ``cores`` resource of the connected workers."""
         return sum(self.worker_cores().values())
 
-    def _check_cores(self, cores) -> dict:
+    def check_cores(self, cores) -> dict:
+        """The task resources ``{"cores": cores}``; ValueError when no worker has that many.
+
+        Parameters
+        ----------
+        cores : int
+            Cores a task would hold.
+
+        Returns
+        -------
+        dict
+        """
         if isinstance(cores, bool) or not isinstance(cores, int) or cores < 1:
             raise ValueError(f"cores must be an integer >= 1, got {cores!r}")
         have = self.worker_cores()
@@ -242,7 +253,7 @@ class Engine:
             dask's ``ClientExecutor`` (its futures are :class:`distributed.Future`).
         """
         return self._client().get_executor(
-            resources=self._check_cores(cores), pure=False,
+            resources=self.check_cores(cores), pure=False,
             retries=self.retries if retries is None else retries)
 
     def submit(self, fn, *args, cores: int = 1, retries: int | None = None, key=None,
@@ -266,7 +277,7 @@ class Engine:
         -------
         distributed.Future
         """
-        return self._client().submit(fn, *args, resources=self._check_cores(cores),
+        return self._client().submit(fn, *args, resources=self.check_cores(cores),
                                      retries=self.retries if retries is None else retries,
                                      pure=False, key=key, **kwargs)
 

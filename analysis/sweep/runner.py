@@ -247,6 +247,8 @@ def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,
     t0 = time.perf_counter()
     if not keep_going:
         sweep.check()
+    if engine is not None and any(p.case is not None for p in sweep.points):
+        engine.check_cores(sweep.options.np)  # before anything runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _manifest(sweep, out)

@@ -73,14 +73,12 @@ def test_a_crash_is_retried_a_physics_failure_is_not(engine, tmp_path):
     assert "kinetic energy exploded" in out["message"]
 
 
-def _band_on_worker(seed: int):
+def _numba_on_worker(seed: int):
     import bandmodel
 
-    p = bandmodel.BandParams(H=7, R=3, T=15, geometry="cylinder", refresh="path+neighbours",
-                             bulk_every=3, zone_stats=True)
-    res = bandmodel.run(p, seed=seed)
+    x = bandmodel.sample_truncated_gaussian(0.8, 0.3, 1000, seed=seed)  # cached numba kernels
     cache = os.environ.get("NUMBA_CACHE_DIR")
-    return cache, len(list(Path(cache).rglob("*.nbi"))), res.surface_hist, res.path_cost
+    return cache, len(list(Path(cache).rglob("*.nbi"))), x
 
 
 @pytest.mark.slow
@@ -92,16 +90,11 @@ def test_cold_start_of_two_workers_compiling_numba_is_safe(tmp_path, monkeypatch
     base = tmp_path / "numba"
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(base))
     with Engine(n_workers=2, processes=True, numba_cache=str(base)) as eng:
-        futs = [eng.submit(_band_on_worker, s) for s in (1, 2)]
-        out = [f.result() for f in futs]
-    dirs = [Path(d) for d, _, _, _ in out]
+        out = [f.result() for f in [eng.submit(_numba_on_worker, s) for s in (1, 2)]]
+    dirs = [Path(d) for d, _, _ in out]
     assert len(set(dirs)) == 2 and all(d.parent == base / "workers" for d in dirs)
-    assert all(n > 0 for _, n, _, _ in out)  # each compiled into its own cache
-    p = bandmodel.BandParams(H=7, R=3, T=15, geometry="cylinder", refresh="path+neighbours",
-                             bulk_every=3, zone_stats=True)
-    for s, (_, _, hist, cost) in zip((1, 2), out, strict=True):
-        ref = bandmodel.run(p, seed=s)
-        np.testing.assert_array_equal(hist, ref.surface_hist)
-        np.testing.assert_array_equal(cost, ref.path_cost)
+    assert all(n > 0 for _, n, _ in out)  # each compiled into its own cache
+    for s, (_, _, x) in zip((1, 2), out, strict=True):
+        np.testing.assert_array_equal(x, bandmodel.sample_truncated_gaussian(0.8, 0.3, 1000, s))
     # nothing was written into the shared base
     assert not [f for f in base.rglob("*.nbi") if "workers" not in f.relative_to(base).parts]

@@ -1,0 +1,42 @@
+"""A band-model sweep: points in shards on the 2 workers, the same files as one process."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.sweep.runner import run_sweep
+from analysis.sweep.spec import load_sweep
+
+BAND = """
+[sweep]
+shards = 2
+[band.model]
+H = 6
+R = 6
+T = 40
+refresh = "path+neighbours"
+[band.run]
+seed = 3
+[grid]
+model.sigma_r = [0.1, 0.3]
+"""
+
+
+@pytest.mark.slow
+def test_band_points_sharded_on_workers_equal_the_sequential_sweep(engine, tmp_path):
+    path = tmp_path / "band.toml"
+    path.write_text(BAND)
+    dist = run_sweep(load_sweep(path), tmp_path / "dist", engine)
+    seq = run_sweep(load_sweep(path), tmp_path / "seq", None)
+    assert list(dist.table["status"]) == ["completed", "completed"]
+    assert dist.table["w_s [lattice]"].notna().all()
+    cols = ["model.sigma_r", "w_s [lattice]", "w_s_err [lattice]", "band_dir"]
+    assert dist.table[cols].equals(seq.table[cols])
+    for d in dist.table["band_dir"]:
+        a = np.load(tmp_path / "dist" / d / "histograms.npz")
+        b = np.load(tmp_path / "seq" / d / "histograms.npz")
+        assert a["surface_hist"].tobytes() == b["surface_hist"].tobytes()
+        assert a["path_cost"].tobytes() == b["path_cost"].tobytes()
+    again = run_sweep(load_sweep(path), tmp_path / "dist", engine)
+    assert again.ran == 0 and again.skipped == 2
