@@ -7,6 +7,12 @@ The zone profile of the paper (Eq. 1) is
 with ``y`` the coordinate along the shear gradient, ``y0`` the zone centre and ``w`` the zone
 width.  :func:`fit_erf` never raises from inside scipy for a profile that carries no zone; it
 returns an :class:`ErfFit` with ``ok = False``, NaN parameters and the reason.
+
+Weighting: every width of this package (DEM pairs, DEM ensembles, band model) is the
+*unweighted* least-squares fit; ``sigma`` stays available for other uses.  Bin width: a profile
+binned in bins of width ``b`` is the true profile averaged over a box of width ``b``, whose
+fitted width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
+``w = sqrt(w_fit² − b²/12)``.  Both choices are measured in the docs (:doc:`/science/definitions`).
 """
 
 from __future__ import annotations
@@ -95,7 +101,7 @@ def _initial_guess(y: np.ndarray, d: np.ndarray) -> tuple[float, float]:
     return y0, float(w)
 
 
-def fit_erf(y, d, sigma=None) -> ErfFit:
+def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
     """Fit the erf zone profile D(y) to a normalised displacement profile.
 
     Parameters
@@ -106,7 +112,11 @@ def fit_erf(y, d, sigma=None) -> ErfFit:
         Normalised displacement (0 on the fixed side, 1 on the moving side).
     sigma : array_like, shape (n,), optional
         Standard errors of ``d``; used as absolute weights when given (zeros are replaced by
-        the smallest positive error).
+        the smallest positive error).  The package's own widths are fitted unweighted.
+    bin_width : float, optional
+        Width ``b`` of the bins the profile was averaged over; the fitted width is corrected
+        for the box average, ``w = sqrt(w_fit² − b²/12)`` (its error scaled by
+        ``w_fit / w``).  A zone narrower than that (``w_fit² <= b²/12``) is flagged.
 
     Returns
     -------
@@ -171,4 +181,21 @@ def fit_erf(y, d, sigma=None) -> ErfFit:
             f"range [{y.min():.3g}, {y.max():.3g}])", n,
         )
     err = np.sqrt(np.diag(pcov)) if np.all(np.isfinite(pcov)) else np.array([np.nan, np.nan])
-    return ErfFit(w_fit, y0_fit, float(err[1]), float(err[0]), True, "", n)
+    w_err = float(err[1])
+    if bin_width is not None:
+        w_fit, w_err = _bin_corrected(w_fit, w_err, float(bin_width))
+        if not np.isfinite(w_fit):
+            return ErfFit.failed(f"zone narrower than the bin correction (w_fit² <= b²/12, "
+                                 f"b = {bin_width:.3g})", n)
+    return ErfFit(w_fit, y0_fit, w_err, float(err[0]), True, "", n)
+
+
+def _bin_corrected(w_fit: float, w_err: float, b: float) -> tuple[float, float]:
+    """``sqrt(w_fit² − b²/12)`` and its error; NaN when the zone is narrower than that."""
+    if not (np.isfinite(b) and b >= 0):
+        raise ValueError(f"fit_erf: bin_width must be a finite width >= 0, got {b}")
+    w2 = w_fit * w_fit - b * b / 12.0
+    if w2 <= 0:
+        return float("nan"), float("nan")
+    w = float(np.sqrt(w2))
+    return w, w_err * w_fit / w

@@ -310,6 +310,8 @@ def _initial_state(job: _Job, old: dict, cache_root: Path) -> RunState:
         wall_s=old.get("wall_s", 0.0))
     old_stages = old.get("stages", {})
     for spec in _render.stages(case):
+        if spec.name == "shear":
+            state.shear_start_step = spec.first_step  # the drive starts here: γ = 0
         prev = old_stages.get(spec.name, {})
         state.stages[spec.name] = StageState(
             status=prev.get("status", "pending"), steps=spec.steps,

@@ -85,7 +85,8 @@ class RunState:
     """The whole ``run.json`` of a run directory (``schema`` and ``updated`` are added on save).
 
     The attributes are the top-level keys of ``run.json``, in order; ``stages`` maps stage
-    names (in run order) to :class:`StageState`.
+    names (in run order) to :class:`StageState`.  ``shear_start_step`` is the step at which
+    the drive starts (the shear stage's first step): the origin γ = 0 of the analysis.
     """
 
     status: str
@@ -106,6 +107,7 @@ class RunState:
     error: dict | None = None
     dumps: dict = field(default_factory=dict)
     frames: dict = field(default_factory=dict)
+    shear_start_step: int | None = None
     stages: dict[str, StageState] = field(default_factory=dict)
     resumes: int = 0
     wall_s: float = 0.0
@@ -146,6 +148,7 @@ class RunState:
             "inertial_number": self.inertial_number, "n_grains": self.n_grains,
             "geometry": self.geometry, "dump_every": self.dump_every,
             "restart_every": self.restart_every, "dumps": self.dumps, "frames": self.frames,
+            "shear_start_step": self.shear_start_step,
             "limits": self.limits, "packing_cache": self.packing_cache,
             "stages": {k: v.to_dict() for k, v in self.stages.items()},
             "resumes": self.resumes, "case_summary": self.case_summary, "wall_s": self.wall_s,

@@ -29,6 +29,8 @@ RUN_JSON_KEYS = {
     "axis": "cylindrical cell: [x, y] of the vertical axis [m] (default: box centre)",
     "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
     "dumps": "dump file or glob pattern, relative to the run directory",
+    "shear_start": "timestep at which the drive started, γ = 0 (default: the first frame)",
+    "types": "LIGGGHTS atom types of the flowing grains, e.g. [1] (default [1]; null: all)",
 }
 
 #: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
@@ -69,7 +71,9 @@ def flatten_run_json(meta: dict) -> dict:
     the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
     of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
     nested ones.  The dem_cases layout also gives ``fill_height`` and ``split_radius`` [m]
-    (from ``geometry: {fill_height_m, split_radius_m}``) when present.
+    (from ``geometry: {fill_height_m, split_radius_m}``) when present, and ``shear_start``
+    from ``shear_start_step`` (or, in run directories written before that key, from
+    ``stages.shear.first_step``).
 
     Parameters
     ----------
@@ -101,6 +105,12 @@ def flatten_run_json(meta: dict) -> dict:
         if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
                 "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
             flat[key] = value
+    start = meta.get("shear_start_step")
+    shear = meta.get("stages", {}).get("shear") if isinstance(meta.get("stages"), dict) else None
+    if start is None and isinstance(shear, dict):
+        start = shear.get("first_step")
+    if start is not None and "shear_start" not in flat:
+        flat["shear_start"] = int(start)
     if "d" not in flat and "grain_diameter" in meta:
         flat["d"] = meta["grain_diameter"]
     return flat

@@ -205,8 +205,9 @@ class _ZoneProfile(Observable):
     disp_unit = "m"
 
     def __init__(self, edges, layer="surface", depth=None, z_range=None, quantile=1.0,
-                 unit="m"):
+                 unit="m", bin_correction=False):
         super().__init__()
+        self.bin_correction = bool(bin_correction)
         self.edges = _check_edges(edges)
         if layer not in ("surface", "slice", "all"):
             raise ValueError(f"layer must be 'surface', 'slice' or 'all', got {layer!r}")
@@ -221,6 +222,29 @@ class _ZoneProfile(Observable):
     def centres(self) -> np.ndarray:
         """Bin centres, shape (nbins,)."""
         return 0.5 * (self.edges[1:] + self.edges[:-1])
+
+    def compute_grains(self, coord, z, radius, disp, norm) -> _ZoneProfile:
+        """Bin given per-grain displacements (e.g. accumulated since the start of shear).
+
+        Parameters
+        ----------
+        coord, z : array_like, shape (m,)
+            Binned coordinate and height of each grain.
+        radius : array_like, shape (m,), optional
+            Grain radii (for the surface height); 0 if None.
+        disp : array_like, shape (m,)
+            Displacement along the flow (length, or rad for the cylinder).
+        norm : float
+            The drive displacement over the same interval (!= 0).
+
+        Returns
+        -------
+        self
+        """
+        self._finish(np.asarray(coord, float), np.asarray(z, float),
+                     None if radius is None else np.asarray(radius, float),
+                     np.asarray(disp, float), norm)
+        return self
 
     def _finish(self, coord, z, radius, disp, norm):
         if not (np.isfinite(norm) and norm != 0):
@@ -279,18 +303,43 @@ class _ZoneProfile(Observable):
 
     @property
     def fit(self) -> ErfFit:
-        """Erf fit of :attr:`normalised` (``1 − D`` when the profile falls), weighted by its
-        standard errors."""
+        """Unweighted erf fit of :attr:`normalised` (``1 − D`` when the profile falls), the
+        width corrected for the bin width when the profile was made with
+        ``bin_correction=True``."""
         if self._get("fit") is None:
-            self._results["fit"] = fit_zone(self.centres, self.normalised, self.normalised_err)
+            self._results["fit"] = fit_zone(self.centres, self.normalised,
+                                            bin_width=self.fit_bin_width)
         return self._results["fit"]
 
+    @property
+    def fit_bin_width(self) -> float | None:
+        """The bin width the fit corrects for (None without ``bin_correction``)."""
+        return float(np.mean(np.diff(self.edges))) if self.bin_correction else None
 
-def fit_zone(x, d, sigma=None) -> ErfFit:
+
+def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
     """Erf fit of a zone profile that may rise or fall with ``x`` (falling: fit ``1 − D``).
 
-    A fit whose centre lies outside the binned range, or whose width exceeds that range,
-    is returned flagged by :func:`analysis.fit_erf`: such a profile does not contain its zone.
+    The one estimator of the zone width: DEM pairs, DEM ensembles and the band model call it
+    (or :func:`analysis.fit_erf`) unweighted, ``sigma=None`` (the choice is measured in
+    ``benchmarks/estimator_weighting.py``).  A fit whose centre lies outside the binned range,
+    or whose width exceeds that range, is returned flagged by :func:`analysis.fit_erf`: such a
+    profile does not contain its zone.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Bin centres.
+    d : array_like, shape (n,)
+        Normalised displacement profile.
+    sigma : array_like, shape (n,), optional
+        Absolute weights (see :func:`analysis.fit_erf`); not used by the package's widths.
+    bin_width : float, optional
+        Correct the width for the averaging over bins of this width (``w² − b²/12``).
+
+    Returns
+    -------
+    analysis.fit.ErfFit
     """
     x = np.asarray(x, float)
     d = np.asarray(d, float)
@@ -300,7 +349,7 @@ def fit_zone(x, d, sigma=None) -> ErfFit:
         dg = d[good]
         if np.mean(dg[-third:]) < np.mean(dg[:third]):
             d = 1.0 - d
-    return fit_erf(x, d, sigma)
+    return fit_erf(x, d, sigma, bin_width=bin_width)
 
 
 class StraightProfile(_ZoneProfile):
@@ -320,6 +369,10 @@ class StraightProfile(_ZoneProfile):
         Surface-height quantile per bin (1 = highest grain top).
     unit : str
         Length unit written into the column names.
+    bin_correction : bool
+        Correct the fitted width for the bin width (``w² − b²/12``, see
+        :func:`analysis.fit_erf`); :class:`~analysis.observables.series.ShearSeries` turns it
+        on by default (``CellParams.bin_correction``).
 
     Examples
     --------
@@ -330,8 +383,8 @@ class StraightProfile(_ZoneProfile):
     coordinate = "y"
 
     def __init__(self, y_edges, layer="surface", depth=None, z_range=None, quantile=1.0,
-                 unit="m"):
-        super().__init__(y_edges, layer, depth, z_range, quantile, unit)
+                 unit="m", bin_correction=False):
+        super().__init__(y_edges, layer, depth, z_range, quantile, unit, bin_correction)
         self.disp_unit = unit
 
     def compute(self, ids0, pos0, ids1, pos1, slider_dx, radius=None, box=None, periodic=None,
@@ -355,9 +408,25 @@ class StraightProfile(_ZoneProfile):
         ids, start, disp = match_displacements(ids0, pos0, ids1, pos1, box, periodic,
                                                image0, image1)
         rad = _matched_radius(radius, ids0, ids)
-        mid = start + 0.5 * disp
-        self._finish(mid[:, 1], mid[:, 2], rad, disp[:, 0], slider_dx)
+        coord, z, along = self.grain_coordinates(start, disp)
+        self._finish(coord, z, rad, along, slider_dx)
         return self
+
+    @staticmethod
+    def grain_coordinates(start, disp):
+        """Binned coordinate ``y``, height ``z`` (both at the midpoint) and x-displacement.
+
+        Parameters
+        ----------
+        start, disp : numpy.ndarray, shape (m, 3)
+            Start positions and (unwrapped) displacement vectors.
+
+        Returns
+        -------
+        coord, z, along : numpy.ndarray, shape (m,)
+        """
+        mid = start + 0.5 * disp
+        return mid[:, 1], mid[:, 2], disp[:, 0]
 
     def compute_frames(self, frame0, frame1, slider_dx) -> StraightProfile:
         """:meth:`compute` on two reader frames (uses ``ix iy iz`` and ``radius`` if present)."""
@@ -373,7 +442,7 @@ class CylinderProfile(_ZoneProfile):
         Bin edges of the distance from the cell axis.
     centre : (float, float)
         Position (x, y) of the vertical cell axis.
-    layer, depth, z_range, quantile, unit
+    layer, depth, z_range, quantile, unit, bin_correction
         As in :class:`StraightProfile`.
     """
 
@@ -381,8 +450,8 @@ class CylinderProfile(_ZoneProfile):
     disp_unit = "rad"
 
     def __init__(self, r_edges, centre=(0.0, 0.0), layer="surface", depth=None, z_range=None,
-                 quantile=1.0, unit="m"):
-        super().__init__(r_edges, layer, depth, z_range, quantile, unit)
+                 quantile=1.0, unit="m", bin_correction=False):
+        super().__init__(r_edges, layer, depth, z_range, quantile, unit, bin_correction)
         self.centre = np.asarray(centre, float)
         if self.centre.shape != (2,) or not np.all(np.isfinite(self.centre)):
             raise ValueError(f"centre must be two finite numbers (x, y), got {centre!r}")
@@ -401,14 +470,29 @@ class CylinderProfile(_ZoneProfile):
         ids, start, disp = match_displacements(ids0, pos0, ids1, pos1, box, periodic,
                                                image0, image1)
         rad = _matched_radius(radius, ids0, ids)
-        end = start + disp
+        coord, z, along = self.grain_coordinates(start, disp)
+        self._finish(coord, z, rad, along, dtheta_disk)
+        return self
+
+    def grain_coordinates(self, start, disp):
+        """Mean distance ``r`` from the axis, midpoint height ``z`` and angle ``Δθ`` (wrapped
+        into (−π, π]) of each grain.
+
+        Parameters
+        ----------
+        start, disp : numpy.ndarray, shape (m, 3)
+            Start positions and displacement vectors.
+
+        Returns
+        -------
+        coord, z, along : numpy.ndarray, shape (m,)
+        """
         p0 = start[:, :2] - self.centre
-        p1 = end[:, :2] - self.centre
+        p1 = start[:, :2] + disp[:, :2] - self.centre
         dtheta = np.angle(np.exp(1j * (np.arctan2(p1[:, 1], p1[:, 0])
                                        - np.arctan2(p0[:, 1], p0[:, 0]))))
         r = 0.5 * (np.hypot(*p0.T) + np.hypot(*p1.T))
-        self._finish(r, start[:, 2] + 0.5 * disp[:, 2], rad, dtheta, dtheta_disk)
-        return self
+        return r, start[:, 2] + 0.5 * disp[:, 2], dtheta
 
     def compute_frames(self, frame0, frame1, dtheta_disk) -> CylinderProfile:
         """:meth:`compute` on two reader frames."""

@@ -24,14 +24,13 @@ import logging
 import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import asdict
-from typing import ClassVar, Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import Field, field_validator, model_validator
 
 from analysis.io.rundir import RUN_JSON_KEYS, flatten_run_json
 from analysis.observables._base import Observable
+from analysis.observables.cell import CellParams
 from analysis.observables.orientation import (
     Nematic,
     axes_from_local_frame,
@@ -42,171 +41,18 @@ from analysis.observables.packing import PackingProfile, RadialPackingProfile
 from analysis.observables.profiles import (
     CylinderProfile,
     StraightProfile,
+    _frame_args,
     cumulative_strain,
     fit_zone,
     frame_column,
+    match_displacements,
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
-from analysis.validation import ConfigModel, invalid
+from analysis.observables.transient import CumulativeDisplacement, keep_types, pre_shear_strain
 
 logger = logging.getLogger(__name__)
 
 __all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
-
-_POSITIVE = {"allowed": "must be a finite number > 0"}
-
-
-def _allowed(text: str) -> dict:
-    return {"allowed": text}
-
-
-class CellParams(ConfigModel):
-    """What the analysis must know about a run that a dump does not carry.
-
-    A validated model: ``geometry``, ``d`` and ``timestep`` may be given positionally, the
-    rest by keyword; an invalid value raises :class:`ValueError` naming the field, e.g.
-    ``stationary_fraction must lie in (0, 1], got 2``.
-
-    Attributes
-    ----------
-    geometry : {"straight", "cylinder"}
-        The cell.
-    d : float
-        Grain diameter [m].
-    timestep : float
-        DEM timestep [s].
-    slider_speed : float, optional
-        Straight cell: relative slider speed [m/s].
-    omega : float, optional
-        Cylindrical cell: disk angular velocity [rad/s].
-    fixed_speed : float
-        Straight cell: x-speed of the fixed side [m/s].
-    axis : (float, float), optional
-        Cylindrical cell axis [m]; the box centre when None.
-    z_bottom : float, optional
-        Cell bottom [m]; the lowest grain bottom of the first frame when None.
-    bin_width : float
-        Profile bin width [d].
-    surface_depth : float
-        Surface-layer depth [d].
-    slices : list of (float, float)
-        Horizontal slices (z_lo, z_hi) above the bottom [d].
-    zone_halfwidth : float
-        Half width of the zone-centre region for density and rod order [d] (paper: 2).
-    density_z : (float, float), optional
-        Height window above the bottom for density and rod order [d]; default from 2 d above
-        the bottom to 2 d below the median surface height of the first frame.
-    stationary_fraction : float
-        Fraction of the last pairs averaged for the stationary zone, in (0, 1].
-    stationary_zone : (float, float), optional
-        (y0_s, w_s) [m] given explicitly instead of fitted.
-    every : int
-        Use every k-th frame.
-    """
-
-    positional: ClassVar[int] = 3
-
-    geometry: Literal["straight", "cylinder"] = Field(
-        json_schema_extra=_allowed("must be 'straight' or 'cylinder'"))
-    d: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
-    timestep: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
-    slider_speed: float | None = Field(None, json_schema_extra=_allowed(
-        "[m/s] must be a number != 0 (given for the straight cell)"))
-    omega: float | None = Field(None, json_schema_extra=_allowed(
-        "[rad/s] must be a number != 0 (given for the cylindrical cell)"))
-    fixed_speed: float = Field(0.0, json_schema_extra=_allowed("[m/s] must be a number"))
-    axis: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
-        "must be (x, y) [m]"))
-    z_bottom: float | None = Field(None, json_schema_extra=_allowed("[m] must be a number"))
-    bin_width: float = Field(1.0, gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
-    surface_depth: float = Field(1.5, gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
-    slices: list[tuple[float, float]] = Field(default_factory=list, json_schema_extra=_allowed(
-        "must be a list of (z_lo, z_hi) with z_lo < z_hi"))
-    zone_halfwidth: float = Field(2.0, gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
-    density_z: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
-        "must be (z_lo, z_hi) with z_lo < z_hi"))
-    stationary_fraction: float = Field(1.0 / 3.0, gt=0, le=1,
-                                       json_schema_extra=_allowed("must lie in (0, 1]"))
-    stationary_zone: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
-        "must be (y0, w) with w > 0"))
-    every: int = Field(1, ge=1, json_schema_extra=_allowed("must be an integer >= 1"))
-
-    @classmethod
-    def invalid_message(cls, name: str, value) -> str:
-        """``<field> <allowed>, got <value>``."""
-        return f"{name} {cls.allowed(name)}, got {value!r}"
-
-    @field_validator("slices", mode="wrap")
-    @classmethod
-    def _slices(cls, v, handler) -> list:
-        out = handler(v)
-        for raw, (lo, hi) in zip(v, out, strict=True):
-            if not lo < hi:
-                raise ValueError(f"slices must be (z_lo, z_hi) with z_lo < z_hi, got "
-                                 f"{tuple(raw)}")
-        return out
-
-    @field_validator("density_z")
-    @classmethod
-    def _density_z(cls, v):
-        if v is not None and not v[0] < v[1]:
-            raise invalid()
-        return v
-
-    @field_validator("stationary_zone")
-    @classmethod
-    def _stationary_zone(cls, v):
-        if v is not None and not v[1] > 0:
-            raise invalid()
-        return v
-
-    @model_validator(mode="after")
-    def _drive(self) -> CellParams:
-        if self.geometry == "straight":
-            if self.slider_speed is None or not self.slider_speed != 0:
-                raise ValueError("slider_speed [m/s] must be given and != 0 for the straight "
-                                 "cell (--slider-speed, or run.json 'slider_speed')")
-        elif self.omega is None or not self.omega != 0:
-            raise ValueError("omega [rad/s] must be given and != 0 for the cylindrical cell "
-                             "(--omega, or run.json 'omega')")
-        return self
-
-    @classmethod
-    def from_mapping(cls, data: dict, **overrides) -> CellParams:
-        """Build from a ``run.json`` mapping, explicit values in ``overrides`` first.
-
-        Parameters
-        ----------
-        data : dict
-            A run.json mapping (keys :data:`RUN_JSON_KEYS` or the dem_cases layout, see
-            :func:`~analysis.io.rundir.flatten_run_json`; unknown keys are ignored).
-        **overrides
-            Field values that win over ``data`` (None = not given).
-
-        Returns
-        -------
-        CellParams
-        """
-        names = set(cls.model_fields)
-        flat = flatten_run_json(data)
-        merged = {k: v for k, v in data.items() if k in names and not isinstance(v, dict)}
-        merged.update({k: v for k, v in flat.items() if k in names})
-        merged.update({k: v for k, v in overrides.items() if v is not None})
-        missing = [k for k in ("geometry", "d", "timestep") if k not in merged]
-        if missing:
-            raise ValueError(f"missing run parameters {missing}: give them as options or in "
-                             f"run.json")
-        return cls(**merged)
-
-    def as_dict(self) -> dict:
-        """Plain dict (JSON-serialisable).
-
-        Returns
-        -------
-        dict
-            The fields.
-        """
-        return self.model_dump()
 
 
 class ShearSeries(Observable):
@@ -264,9 +110,13 @@ class ShearSeries(Observable):
         prev = None
         frame_rows, pair_rows, increments = [], [], []
         profiles: dict[str, list] = {}
-        skipped = 0
+        skipped = before = 0
         for frame in progress(frames) if progress else frames:
-            if frame.n == 0:  # e.g. before insertion: nothing to analyse
+            if p.shear_start is not None and frame.timestep < p.shear_start:
+                before += 1  # before the drive started: not part of the transient
+                continue
+            frame = keep_types(frame, p.types)
+            if frame.n == 0:  # e.g. before insertion, or only base grains: nothing to analyse
                 skipped += 1
                 continue
             if prev is None:
@@ -276,8 +126,12 @@ class ShearSeries(Observable):
                 pair_rows.append(self._pair(prev, frame, profiles, increments))
             frame_rows.append(self._frame_observables(frame))
             prev = frame
+        if before:
+            logger.info("skipped %d frame(s) before the shear start (step %d)", before,
+                        p.shear_start)
         if skipped:
-            logger.warning("skipped %d frame(s) without particles", skipped)
+            logger.warning("skipped %d frame(s) without particles%s", skipped,
+                           "" if p.types is None else f" of types {p.types}")
         if len(frame_rows) < 2:
             raise ValueError(f"need at least 2 frames with particles, got {len(frame_rows)} "
                              f"of {n_frames}")
@@ -309,11 +163,17 @@ class ShearSeries(Observable):
         self.fine_edges = np.linspace(lo, hi, 4 * nb + 1)
         cls = StraightProfile if p.geometry == "straight" else CylinderProfile
         extra = {} if p.geometry == "straight" else {"centre": self.axis_xy}
+        extra["bin_correction"] = p.bin_correction
         self._layers = {"surface": cls(self.edges, depth=p.surface_depth * d, **extra)}
         for lo_d, hi_d in p.slices:
             name = f"slice {lo_d:g}-{hi_d:g} d"
             self._layers[name] = cls(self.edges, layer="slice", z_range=(
                 self.z_bottom + lo_d * d, self.z_bottom + hi_d * d), **extra)
+        self.first_timestep = int(frame.timestep)
+        self._cumulative = None
+        self._surface_increments = []
+        if p.profile == "cumulative":
+            self._cumulative = CumulativeDisplacement(frame["id"], frame.positions(), rad)
         if p.density_z is not None:
             self.density_z = (self.z_bottom + p.density_z[0] * d,
                               self.z_bottom + p.density_z[1] * d)
@@ -354,24 +214,46 @@ class ShearSeries(Observable):
                 "period %.3g m, and the displacements come from the minimum image (no usable "
                 "image flags): fast grains are ambiguous; use dumps written more often",
                 drive, f0.timestep, f1.timestep, f0.lengths[0])
+        if self._cumulative is not None:
+            self._accumulate(f0, f1, drive)
+            row["timestep0"] = self.first_timestep
         for name, prof in self._layers.items():
             prof.compute_frames(f0, f1, drive)
-            u = prof.displacement
-            if p.geometry == "straight" and p.fixed_speed:
-                u = u - p.fixed_speed * dt
-                drive_rel = drive - p.fixed_speed * dt
-                d_norm, d_err = u / drive_rel, prof.displacement_err / abs(drive_rel)
-            else:
-                d_norm, d_err = prof.normalised, prof.normalised_err
-            fit = fit_zone(prof.centres, d_norm, d_err)
-            profiles[name].append((d_norm, d_err, u, prof.count))
+            u, d_norm, d_err = self._relative(prof, dt)
             if name == "surface":
                 increments.append(u)
+                self._surface_increments.append(d_norm)
+            if self._cumulative is not None:
+                c = self._cumulative
+                coord, z, _ = prof.grain_coordinates(c.start, c.disp)
+                prof.compute_grains(coord, z, c.radius, c.along, c.drive)
+                u, d_norm, d_err = self._relative(prof, (f1.timestep - self.first_timestep)
+                                                  * p.timestep)
+            fit = fit_zone(prof.centres, d_norm, bin_width=prof.fit_bin_width)
+            profiles[name].append((d_norm, d_err, u, prof.count))
             row.update({f"{name}: w": fit.w, f"{name}: w_err": fit.w_err,
                         f"{name}: y0": fit.y0, f"{name}: y0_err": fit.y0_err,
                         f"{name}: ok": fit.ok, f"{name}: reason": fit.reason,
                         f"{name}: n": prof.n_grains})
         return row
+
+    def _relative(self, prof, dt):
+        """Displacement, D and its error of a computed profile, relative to the fixed side."""
+        p = self.params
+        if p.geometry == "straight" and p.fixed_speed:
+            u = prof.displacement - p.fixed_speed * dt
+            drive_rel = prof._get("norm") - p.fixed_speed * dt
+            return u, u / drive_rel, prof.displacement_err / abs(drive_rel)
+        return prof.displacement, prof.normalised, prof.normalised_err
+
+    def _accumulate(self, f0, f1, drive) -> None:
+        """Add the pair's per-grain displacements to the cumulative record."""
+        a = _frame_args(f0, f1)
+        ids, start, disp = match_displacements(a["ids0"], a["pos0"], a["ids1"], a["pos1"],
+                                               a["box"], a["periodic"], a["image0"],
+                                               a["image1"])
+        _, _, along = self._layers["surface"].grain_coordinates(start, disp)
+        self._cumulative.add(ids, disp, along, drive)
 
     def _frame_observables(self, frame) -> dict:
         pos = frame.positions()
@@ -412,23 +294,26 @@ class ShearSeries(Observable):
             y0_s, w_s = (float(v) for v in p.stationary_zone)
             stat_fit = None
         else:
+            # the stationary zone is that of the increment profiles (also with the
+            # cumulative option, whose late profiles still carry the transient)
             k0 = n_pairs - max(1, int(round(p.stationary_fraction * n_pairs)))
-            stack = np.array([prof[0] for prof in profiles["surface"][k0:]])
+            stack = np.array(self._surface_increments[k0:])
             with warnings.catch_warnings(), np.errstate(invalid="ignore"):
                 warnings.simplefilter("ignore", RuntimeWarning)  # bins empty in every pair
                 mean = np.nanmean(stack, axis=0) if stack.size else stack
-                sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
-                       if len(stack) > 1 else None)
-            stat_fit = fit_zone(x, mean, sem if sem is not None and np.all(
-                np.isfinite(sem) & (sem > 0)) else None)
+            stat_fit = fit_zone(x, mean, bin_width=self._layers["surface"].fit_bin_width)
             if not stat_fit.ok:
                 raise ValueError(f"no stationary zone in the surface profile averaged over the "
                                  f"last {n_pairs - k0} pairs ({stat_fit.reason}); pass "
                                  f"--stationary-zone Y0 W")
             y0_s, w_s = stat_fit.y0, stat_fit.w
         gamma = cumulative_strain(x, np.array(increments), y0_s, w_s, p.geometry)
-        gamma_frames = np.concatenate([[0.0], gamma])
-        gamma_pairs = 0.5 * (gamma_frames[1:] + gamma_frames[:-1])
+        gamma0 = self._gamma_before_first_frame(gamma[0], pair_rows[0])
+        gamma_frames = gamma0 + np.concatenate([[0.0], gamma])
+        if p.profile == "cumulative":  # a profile since the start belongs to its end
+            gamma_pairs = gamma_frames[1:]
+        else:  # an increment belongs to the strain at its midpoint
+            gamma_pairs = 0.5 * (gamma_frames[1:] + gamma_frames[:-1])
         widths = pd.DataFrame(pair_rows)
         widths.insert(2, "gamma [1]", gamma_pairs)
         coord = "y" if p.geometry == "straight" else "r"
@@ -481,7 +366,19 @@ class ShearSeries(Observable):
                   density_profiles=density_profiles, height_profiles=height_profiles,
                   order=order, relax=relax,
                   stationary=(y0_s, w_s), stationary_fit=stat_fit, gamma=gamma_frames,
-                  n_frames=len(frame_rows))
+                  gamma0=gamma0, n_frames=len(frame_rows))
+
+    def _gamma_before_first_frame(self, first_gamma, first_row) -> float:
+        """γ0: the strain between the recorded shear start and the first analysed frame.
+
+        The drive runs at constant speed, so the drive before the first frame over the drive
+        of the first pair is the ratio of their timestep spans.
+        """
+        p = self.params
+        if p.shear_start is None or self.first_timestep <= p.shear_start:
+            return 0.0
+        span = first_row["timestep1"] - self.first_timestep
+        return pre_shear_strain(first_gamma, span, self.first_timestep - p.shear_start)
 
     def _order_row(self, row, gamma, lo, hi) -> dict:
         base = {"timestep": row["timestep"], "gamma [1]": gamma}
@@ -556,8 +453,14 @@ class ShearSeries(Observable):
 
     @property
     def gamma(self) -> np.ndarray:
-        """γ at each analysed frame (0 at the first)."""
+        """γ at each analysed frame (γ0 at the first, 0 at the recorded shear start)."""
         return self._get("gamma")
+
+    @property
+    def gamma0(self) -> float:
+        """Strain before the first analysed frame (0 unless the frames start after
+        ``CellParams.shear_start``)."""
+        return self._get("gamma0")
 
 
 def _top_surface(pos, rad, edges, geometry, axis_xy):
