@@ -9,7 +9,7 @@ width.  :func:`fit_erf` never raises from inside scipy for a profile that carrie
 returns an :class:`ErfFit` with ``ok = False``, NaN parameters and the reason.
 
 Weighting: every width of this package (DEM pairs, DEM ensembles, band model) is the
-*unweighted* least-squares fit; ``sigma`` stays available for other uses.  Bin width: a profile
+least-squares fit weighted by the standard error of each point of the profile.  Bin width: a profile
 binned in bins of width ``b`` is the true profile averaged over a box of width ``b``, whose
 fitted width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
 ``w = sqrt(w_fit² − b²/12)``.  Both choices are measured in the docs (:doc:`/science/definitions`).
@@ -112,7 +112,7 @@ def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
         Normalised displacement (0 on the fixed side, 1 on the moving side).
     sigma : array_like, shape (n,), optional
         Standard errors of ``d``; used as absolute weights when given (zeros are replaced by
-        the smallest positive error).  The package's own widths are fitted unweighted.
+        the smallest positive error).  The package's own widths are all fitted weighted.
     bin_width : float, optional
         Width ``b`` of the bins the profile was averaged over; the fitted width is corrected
         for the box average, ``w = sqrt(w_fit² − b²/12)`` (its error scaled by

@@ -120,8 +120,9 @@ class BandRun:
             lo = max(0, event - block)
             counts = self._hist[lo:event].sum(axis=0)
             n = self.R * (event - lo)
-            d, _ = surface_profile(counts, n, self.geometry)
-            self._fits[key] = fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
+            d, d_err = surface_profile(counts, n, self.geometry)
+            self._fits[key] = fit_profile(self.y, d, self.geometry, p=counts / n, n=n,
+                                          d_err=d_err)
         return self._fits[key]
 
     @property
@@ -224,8 +225,8 @@ class BandRun:
         for a, b in zip(edges[:-1], edges[1:], strict=True):  # events a .. b-1
             counts = self._hist[a - 1:b - 1].sum(axis=0)
             n = self.R * (b - a)
-            d, _ = surface_profile(counts, n, self.geometry)
-            f = fit_profile(self.y, d, self.geometry, p=counts / n, n=n)
+            d, d_err = surface_profile(counts, n, self.geometry)
+            f = fit_profile(self.y, d, self.geometry, p=counts / n, n=n, d_err=d_err)
             rel = math.hypot(f.w_err / f.w, st.w_err / st.w) if f.ok else float("nan")
             rows.append({
                 "first_event": int(a), "last_event": int(b - 1),
@@ -380,12 +381,12 @@ class BandRun:
             raise ValueError(f"which must be 'stationary' or 'each', got {which!r}")
         frames = []
         for event, h in groups:
-            d, _ = surface_profile(h, h.sum(axis=-1), self.geometry)
+            d, d_err = surface_profile(h, h.sum(axis=-1), self.geometry)
             tot = np.maximum(h.sum(axis=-1), 1)
             fits = [
                 fit_profile(
                     self.y, d[z], self.geometry,
-                    p=None if event == -1 else h[z] / tot[z], n=tot[z],
+                    p=None if event == -1 else h[z] / tot[z], n=tot[z], d_err=d_err[z],
                 )
                 for z in range(h.shape[0])
             ]

@@ -83,8 +83,8 @@ def window_fit(hist, R: int, y, geometry: str, first: int, last: int) -> ErfFit:
     analysis.fit.ErfFit
     """
     counts = hist[first - 1:last].sum(axis=0)
-    d, _ = surface_profile(counts, R * (last - first + 1), geometry)
-    return fit_profile(y, d, geometry)
+    d, d_err = surface_profile(counts, R * (last - first + 1), geometry)
+    return fit_profile(y, d, geometry, d_err=d_err)
 
 
 def fit_stationary(hist, R: int, y, geometry: str,

@@ -303,12 +303,12 @@ class _ZoneProfile(Observable):
 
     @property
     def fit(self) -> ErfFit:
-        """Unweighted erf fit of :attr:`normalised` (``1 − D`` when the profile falls), the
-        width corrected for the bin width when the profile was made with
+        """Erf fit of :attr:`normalised` (``1 − D`` when the profile falls) weighted by its
+        standard errors, the width corrected for the bin width when the profile was made with
         ``bin_correction=True``."""
         if self._get("fit") is None:
             self._results["fit"] = fit_zone(self.centres, self.normalised,
-                                            bin_width=self.fit_bin_width)
+                                            self.normalised_err, bin_width=self.fit_bin_width)
         return self._results["fit"]
 
     @property
@@ -321,8 +321,9 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
     """Erf fit of a zone profile that may rise or fall with ``x`` (falling: fit ``1 − D``).
 
     The one estimator of the zone width: DEM pairs, DEM ensembles and the band model call it
-    (or :func:`analysis.fit_erf`) unweighted, ``sigma=None`` (the choice is measured in
-    ``benchmarks/estimator_weighting.py``).  A fit whose centre lies outside the binned range,
+    (or :func:`analysis.fit_erf`) weighted by the standard error of each point of the profile
+    (the choice is measured by ``benchmarks/estimator_weighting.py``, see
+    :doc:`/science/definitions`).  A fit whose centre lies outside the binned range,
     or whose width exceeds that range, is returned flagged by :func:`analysis.fit_erf`: such a
     profile does not contain its zone.
 
@@ -333,7 +334,8 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
     d : array_like, shape (n,)
         Normalised displacement profile.
     sigma : array_like, shape (n,), optional
-        Absolute weights (see :func:`analysis.fit_erf`); not used by the package's widths.
+        Standard errors of ``d``, the absolute weights (see :func:`analysis.fit_erf`); points
+        with a non-finite error are left out.
     bin_width : float, optional
         Correct the width for the averaging over bins of this width (``w² − b²/12``).
 

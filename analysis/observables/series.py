@@ -229,7 +229,7 @@ class ShearSeries(Observable):
                 prof.compute_grains(coord, z, c.radius, c.along, c.drive)
                 u, d_norm, d_err = self._relative(prof, (f1.timestep - self.first_timestep)
                                                   * p.timestep)
-            fit = fit_zone(prof.centres, d_norm, bin_width=prof.fit_bin_width)
+            fit = fit_zone(prof.centres, d_norm, d_err, bin_width=prof.fit_bin_width)
             profiles[name].append((d_norm, d_err, u, prof.count))
             row.update({f"{name}: w": fit.w, f"{name}: w_err": fit.w_err,
                         f"{name}: y0": fit.y0, f"{name}: y0_err": fit.y0_err,
@@ -301,7 +301,11 @@ class ShearSeries(Observable):
             with warnings.catch_warnings(), np.errstate(invalid="ignore"):
                 warnings.simplefilter("ignore", RuntimeWarning)  # bins empty in every pair
                 mean = np.nanmean(stack, axis=0) if stack.size else stack
-            stat_fit = fit_zone(x, mean, bin_width=self._layers["surface"].fit_bin_width)
+                sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
+                       if len(stack) > 1 else None)
+            usable = sem is not None and np.all(np.isfinite(sem) & (sem > 0))
+            stat_fit = fit_zone(x, mean, sem if usable else None,
+                                bin_width=self._layers["surface"].fit_bin_width)
             if not stat_fit.ok:
                 raise ValueError(f"no stationary zone in the surface profile averaged over the "
                                  f"last {n_pairs - k0} pairs ({stat_fit.reason}); pass "

@@ -28,6 +28,9 @@ def _analyze(args) -> int:
     if args.target is None:
         raise ValueError("give a dump file, a dump pattern or a run directory")
     dumps, meta, default_out = find_inputs(args.target)
+    if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
+        raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
+                         f"{' '.join(args.types)}")
     params = CellParams.from_mapping(
         meta,
         geometry=args.geometry, d=args.d, timestep=args.timestep,
@@ -39,8 +42,12 @@ def _analyze(args) -> int:
         density_z=tuple(args.density_z) if args.density_z else None,
         stationary_fraction=args.stationary_fraction,
         stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
-        every=args.every,
+        every=args.every, profile=args.profile, shear_start=args.shear_start,
+        types=None if args.types in (None, ["all"]) else [int(t) for t in args.types],
+        bin_correction=False if args.no_bin_correction else None,
     )
+    if args.types == ["all"]:
+        params = params.model_copy(update={"types": None})
     periodic = None
     if args.periodic is not None:
         flags = args.periodic.lower()
@@ -72,7 +79,8 @@ def _analyze(args) -> int:
     d = params.d
     print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
     print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
-          f"final strain γ = {series.gamma[-1]:.4g}")
+          f"final strain γ = {series.gamma[-1]:.4g}"
+          + (f" (γ0 = {series.gamma0:.4g} before the first frame)" if series.gamma0 else ""))
     for name, fit in series.relaxation.items():
         if fit.ok:
             print(f"γc[{name}] = {fit.gamma_c:.4g} ± {fit.gamma_c_err:.2g} "
@@ -121,6 +129,17 @@ def register(sub) -> None:
     a.add_argument("--stationary-zone", type=float, nargs=2, metavar=("Y0", "W"),
                    help="stationary zone centre and width [m] instead of fitting it")
     a.add_argument("--every", type=int, help="use every k-th frame (default 1)")
+    a.add_argument("--profile", choices=("increment", "cumulative"),
+                   help="transient profile: displacement between consecutive frames over the "
+                        "drive's (default, the paper's) or since the first frame")
+    a.add_argument("--shear-start", type=int, metavar="STEP",
+                   help="timestep at which the drive started, γ = 0 (default: run.json "
+                        "shear_start_step, else the first frame)")
+    a.add_argument("--types", nargs="+", metavar="TYPE",
+                   help="atom types of the flowing grains to keep (default 1; 'all' keeps "
+                        "every grain, e.g. the rough base too)")
+    a.add_argument("--no-bin-correction", action="store_true",
+                   help="do not correct the fitted widths for the bin width (w² − b²/12)")
     a.add_argument("--local", metavar="DUMP_LOCAL",
                    help="dump local of compute multisphere: rod axes from ex/ey/ez_space and "
                         "the principal moments instead of the sphere centres")
