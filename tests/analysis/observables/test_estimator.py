@@ -2,6 +2,7 @@
 γ origin at the shear start, the cumulative profile, and the flowing grains by atom type."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import analysis
@@ -232,3 +233,47 @@ def test_base_grains_below_zero_are_not_profiled_with_the_default_types():
     every = ShearSeries(_params(stationary_zone=zone, types=None)).compute(frames)
     assert every.widths["surface: n"].iloc[0] == 600
     assert not np.isclose(every.widths["surface: w"].iloc[0], 3.0, rtol=0.3)
+
+
+def _write_dump(path, frames):
+    cols = ["id", "type", "x", "y", "z", "radius"]
+    with open(path, "w") as fh:
+        for f in frames:
+            fh.write(f"ITEM: TIMESTEP\n{f.timestep}\nITEM: NUMBER OF ATOMS\n{f.n}\n"
+                     "ITEM: BOX BOUNDS pp ff ff\n")
+            for lo, hi in f.box:
+                fh.write(f"{lo:.10g} {hi:.10g}\n")
+            fh.write("ITEM: ATOMS " + " ".join(cols) + "\n")
+            np.savetxt(fh, np.column_stack([f[c] for c in cols]),
+                       fmt=["%d", "%d", "%.10g", "%.10g", "%.10g", "%.10g"])
+
+
+def test_cli_options_of_the_estimator(tmp_path, capsys):
+    from analysis.cli import main
+
+    frames = _frames(np.full(8, 3.0), base=True, base_only_first=True, t0=2000)
+    dump = tmp_path / "dump.foreign"
+    _write_dump(dump, frames[:1] + frames[2:])  # the base alone, then from the 2nd pair on
+    common = ["analyze", str(dump), "--no-progress", "--geometry", "straight", "--d", "1",
+              "--timestep", str(DT), "--slider-speed", str(V), "--stationary-zone", "0", "3"]
+    out = tmp_path / "out"
+    assert main(common + ["-o", str(out), "--types", "1", "--shear-start", "2000",
+                          "--profile", "cumulative", "--no-bin-correction"]) == 0
+    text = capsys.readouterr().out
+    assert "before the first frame" in text
+    widths = pd.read_csv(out / "widths.csv")
+    assert len(widths) == 6 and (widths["timestep0"] == 4000).all()
+    np.testing.assert_allclose(widths["surface: w"], 3.0, rtol=0.03)
+    # γ at the first pair's end: 3 pairs of the constant zone, 1 of them before the first frame
+    ds = V * STEPS * DT
+    assert widths["gamma [1]"].iloc[0] == pytest.approx(
+        3 * ds * erf_one_sigma() / 6.0, rel=0.05)
+    assert main(common + ["-o", str(tmp_path / "bad"), "--types", "one"]) == 1
+    assert "--types" in capsys.readouterr().err
+
+
+def erf_one_sigma():
+    """erf(w_s / (√2 w)) at w = w_s: the zone strain of an erf profile is ds·that/(2 w_s)."""
+    from scipy.special import erf
+
+    return erf(1 / np.sqrt(2))
