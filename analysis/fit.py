@@ -130,31 +130,10 @@ def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
     ValueError
         If ``y``, ``d`` (and ``sigma``) do not have the same one-dimensional shape.
     """
-    y = np.asarray(y, dtype=float)
-    d = np.asarray(d, dtype=float)
-    if y.ndim != 1 or y.shape != d.shape:
-        raise ValueError(
-            f"fit_erf: y and d must be 1-D of equal length, got {y.shape} and {d.shape}"
-        )
-    s = None
-    if sigma is not None:
-        s = np.asarray(sigma, dtype=float)
-        if s.shape != y.shape:
-            raise ValueError(f"fit_erf: sigma must have the shape of y {y.shape}, got {s.shape}")
-    good = np.isfinite(y) & np.isfinite(d)
-    if s is not None:
-        good &= np.isfinite(s)
-    n = int(good.sum())
+    y, d, s = _finite_inputs(y, d, sigma)
+    n = y.size
     if n < MIN_POINTS:
         return ErfFit.failed(f"too few finite points ({n} < {MIN_POINTS})", n)
-    y, d = y[good], d[good]
-    if s is not None:
-        s = s[good]
-        pos = s[s > 0]
-        if pos.size == 0:
-            s = None
-        else:
-            s = np.where(s > 0, s, pos.min())
     if np.ptp(d) < MIN_CONTRAST:
         return ErfFit.failed(f"flat profile (range {np.ptp(d):.3g} < {MIN_CONTRAST})", n)
     if np.ptp(y) <= 0:
@@ -188,6 +167,29 @@ def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
             return ErfFit.failed(f"zone narrower than the bin correction (w_fit² <= b²/12, "
                                  f"b = {bin_width:.3g})", n)
     return ErfFit(w_fit, y0_fit, w_err, float(err[0]), True, "", n)
+
+
+def _finite_inputs(y, d, sigma):
+    """The finite points of ``y, d`` (and ``sigma``, zeros replaced by its smallest positive
+    value; None when no error is positive)."""
+    y = np.asarray(y, dtype=float)
+    d = np.asarray(d, dtype=float)
+    if y.ndim != 1 or y.shape != d.shape:
+        raise ValueError(
+            f"fit_erf: y and d must be 1-D of equal length, got {y.shape} and {d.shape}"
+        )
+    s = None
+    if sigma is not None:
+        s = np.asarray(sigma, dtype=float)
+        if s.shape != y.shape:
+            raise ValueError(f"fit_erf: sigma must have the shape of y {y.shape}, got {s.shape}")
+    good = np.isfinite(y) & np.isfinite(d)
+    if s is not None:
+        good &= np.isfinite(s)
+        s = s[good]
+        pos = s[s > 0]
+        s = None if pos.size == 0 else np.where(s > 0, s, pos.min())
+    return y[good], d[good], s
 
 
 def _bin_corrected(w_fit: float, w_err: float, b: float) -> tuple[float, float]:

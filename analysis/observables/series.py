@@ -290,27 +290,7 @@ class ShearSeries(Observable):
         d = p.d
         x = 0.5 * (self.edges[1:] + self.edges[:-1])
         n_pairs = len(pair_rows)
-        if p.stationary_zone is not None:
-            y0_s, w_s = (float(v) for v in p.stationary_zone)
-            stat_fit = None
-        else:
-            # the stationary zone is that of the increment profiles (also with the
-            # cumulative option, whose late profiles still carry the transient)
-            k0 = n_pairs - max(1, int(round(p.stationary_fraction * n_pairs)))
-            stack = np.array(self._surface_increments[k0:])
-            with warnings.catch_warnings(), np.errstate(invalid="ignore"):
-                warnings.simplefilter("ignore", RuntimeWarning)  # bins empty in every pair
-                mean = np.nanmean(stack, axis=0) if stack.size else stack
-                sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
-                       if len(stack) > 1 else None)
-            usable = sem is not None and np.all(np.isfinite(sem) & (sem > 0))
-            stat_fit = fit_zone(x, mean, sem if usable else None,
-                                bin_width=self._layers["surface"].fit_bin_width)
-            if not stat_fit.ok:
-                raise ValueError(f"no stationary zone in the surface profile averaged over the "
-                                 f"last {n_pairs - k0} pairs ({stat_fit.reason}); pass "
-                                 f"--stationary-zone Y0 W")
-            y0_s, w_s = stat_fit.y0, stat_fit.w
+        y0_s, w_s, stat_fit = self._stationary_zone(x, n_pairs)
         gamma = cumulative_strain(x, np.array(increments), y0_s, w_s, p.geometry)
         gamma0 = self._gamma_before_first_frame(gamma[0], pair_rows[0])
         gamma_frames = gamma0 + np.concatenate([[0.0], gamma])
@@ -371,6 +351,31 @@ class ShearSeries(Observable):
                   order=order, relax=relax,
                   stationary=(y0_s, w_s), stationary_fit=stat_fit, gamma=gamma_frames,
                   gamma0=gamma0, n_frames=len(frame_rows))
+
+    def _stationary_zone(self, x, n_pairs):
+        """(y0_s, w_s, fit): given, or fitted to the mean increment profile at the end."""
+        p = self.params
+        if p.stationary_zone is not None:
+            y0_s, w_s = (float(v) for v in p.stationary_zone)
+            stat_fit = None
+        else:
+            # the stationary zone is that of the increment profiles (also with the
+            # cumulative option, whose late profiles still carry the transient)
+            k0 = n_pairs - max(1, int(round(p.stationary_fraction * n_pairs)))
+            stack = np.array(self._surface_increments[k0:])
+            with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)  # bins empty in every pair
+                mean = np.nanmean(stack, axis=0) if stack.size else stack
+                sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
+                       if len(stack) > 1 else None)
+            # weighted, as every width, by the standard error of the mean over the pairs
+            stat_fit = fit_zone(x, mean, sem, bin_width=self._layers["surface"].fit_bin_width)
+            if not stat_fit.ok:
+                raise ValueError(f"no stationary zone in the surface profile averaged over the "
+                                 f"last {n_pairs - k0} pairs ({stat_fit.reason}); pass "
+                                 f"--stationary-zone Y0 W")
+            y0_s, w_s = stat_fit.y0, stat_fit.w
+        return y0_s, w_s, stat_fit
 
     def _gamma_before_first_frame(self, first_gamma, first_row) -> float:
         """γ0: the strain between the recorded shear start and the first analysed frame.
