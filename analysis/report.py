@@ -65,6 +65,7 @@ def write_report(series, out_dir) -> list[Path]:
         "stationary_zone": {"y0 [m]": y0_s, "w [m]": w_s},
         "n_frames": int(series.gamma.size),
         "gamma_final": float(series.gamma[-1]),
+        "gamma0": float(series.gamma0),
         "relaxation": {k: {"gamma_c": v.gamma_c, "gamma_c_err": v.gamma_c_err,
                            "ok": v.ok, "reason": v.reason}
                        for k, v in series.relaxation.items()},
