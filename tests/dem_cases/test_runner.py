@@ -98,6 +98,9 @@ def test_run_case_completes_and_documents_the_run(first_run):
     assert st["stages"]["shear"]["atoms"] == st["stages"]["settle"]["atoms"]
     assert set(st["dumps"]) == {"shear_surface", "shear_grains"}
     assert st["dumps"]["shear_surface"] == "dumps/shear_surface.*.txt"
+    # the origin γ = 0 of the analysis: the drive starts at the shear stage's first step
+    assert st["shear_start_step"] == st["stages"]["shear"]["first_step"]
+    assert st["frames"]["shear_grains"]["first_step"] >= st["shear_start_step"]
     assert st["packing_cache"]["stored"] and not st["packing_cache"]["hit"]
     assert_frames_contiguous(run_dir, case)
     assert (run_dir / "restart" / "shear.end.restart").is_file()
