@@ -133,8 +133,10 @@ class ShearSeries(Observable):
             logger.warning("skipped %d frame(s) without particles%s", skipped,
                            "" if p.types is None else f" of types {p.types}")
         if len(frame_rows) < 2:
-            raise ValueError(f"need at least 2 frames with particles, got {len(frame_rows)} "
-                             f"of {n_frames}")
+            kinds = "" if p.types is None else f" of the flowing types {p.types} (--types)"
+            start = "" if p.shear_start is None else f" from the shear start {p.shear_start}"
+            raise ValueError(f"need at least 2 frames with particles{kinds}{start}, got "
+                             f"{len(frame_rows)} of {n_frames}")
         self._conclude(pair_rows, frame_rows, profiles, increments)
         return self
 
