@@ -101,7 +101,7 @@ def _initial_guess(y: np.ndarray, d: np.ndarray) -> tuple[float, float]:
     return y0, float(w)
 
 
-def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
+def fit_erf(y, d, sigma=None, *, bin_width=None, absolute_sigma=True) -> ErfFit:
     """Fit the erf zone profile D(y) to a normalised displacement profile.
 
     Parameters
@@ -117,6 +117,10 @@ def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
         Width ``b`` of the bins the profile was averaged over; the fitted width is corrected
         for the box average, ``w = sqrt(w_fit² − b²/12)`` (its error scaled by
         ``w_fit / w``).  A zone narrower than that (``w_fit² <= b²/12``) is flagged.
+    absolute_sigma : bool
+        True: the parameter errors follow from ``sigma`` as given; False: ``sigma`` only
+        weights the points and the errors are scaled by the residuals (for correlated points
+        whose ``sigma`` would understate the errors).
 
     Returns
     -------
@@ -147,7 +151,7 @@ def fit_erf(y, d, sigma=None, *, bin_width=None) -> ErfFit:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", OptimizeWarning)
             popt, pcov = curve_fit(
-                erf_profile, y, d, p0=p0, sigma=s, absolute_sigma=s is not None,
+                erf_profile, y, d, p0=p0, sigma=s, absolute_sigma=absolute_sigma and s is not None,
                 bounds=(lo, hi), maxfev=2000,
             )
     except (RuntimeError, ValueError) as exc:

@@ -14,8 +14,13 @@ and its binomial errors of :func:`analysis.band.profiles.surface_profile`, fitte
 those errors and unweighted.  Its reference is the unweighted fit of the *expected* profile
 (R → ∞), so the bias is that of the estimator on noisy data.
 
-Run: ``python benchmarks/estimator_weighting.py [--n 1000] [--seed 0]``.  The bin-width
-correction is off here (both fits see the same bins; it does not change the comparison).
+``--demo-band`` prints instead how much the weighting moves the widths of the demo's band-model
+run (``analysis.pipeline.DEMO_CONFIG``): the same event profiles fitted weighted and
+unweighted, at a few events and for the stationary zone.
+
+Run: ``python benchmarks/estimator_weighting.py [--n 1000] [--seed 0] [--demo-band]``.
+The bin-width correction is off here (both fits see the same bins; it does not change the
+comparison).
 """
 
 from __future__ import annotations
@@ -101,11 +106,40 @@ def measure_band(n, seed, R, w, width=41):
     return rows
 
 
+def demo_band() -> None:
+    """Weighted against unweighted widths of the demo's band-model run, event by event."""
+    from analysis.band import run
+    from analysis.band.config import parse_config
+    from analysis.band.profiles import surface_profile as profile_of
+    from analysis.pipeline import DEMO_CONFIG
+
+    cfg = parse_config(DEMO_CONFIG, source="demo")
+    brun = run(cfg.params, seed=cfg.seed)
+    print(f"demo band model H~={brun.H}, R={brun.R}, T={brun.T}")
+    print(f"{'event':>6} {'w weighted':>11} {'w unweighted':>13} {'change':>8}")
+    for event in (1, 3, 10, 30, 100, 300, brun.T):
+        d, d_err = brun.profile(event)
+        wt = fit_zone(brun.y, d, d_err).w
+        un = fit_zone(brun.y, d).w
+        print(f"{event:6d} {wt:11.3f} {un:13.3f} {wt / un - 1:+8.2%}")
+    st = brun.stationary
+    first = brun.T - int(round(brun.stationary_fraction * brun.T)) + 1
+    hist = np.asarray(brun.result.surface_hist)
+    d, _ = profile_of(hist[first - 1:].sum(axis=0), brun.R * (brun.T - first + 1))
+    un = fit_zone(brun.y, d).w
+    print(f"{'w_s':>6} {st.w:11.3f} {un:13.3f} {st.w / un - 1:+8.2%}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=1000, help="profiles per case")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--demo-band", action="store_true",
+                    help="the weighting's effect on the demo's band-model widths")
     args = ap.parse_args(argv)
+    if args.demo_band:
+        demo_band()
+        return 0
     print(f"{'w [d]':>6} {'s_fl':>5} {'s_zn':>5} {'n/bin':>6}  {'fit':<10} {'bias':>8} "
           f"{'scatter':>8} {'rms':>8} {'failed':>6}")
     for w, s_floor, s_zone, grains in CASES:

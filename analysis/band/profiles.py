@@ -109,7 +109,8 @@ def profile_covariance(d, p, n):
     return cov / n
 
 
-def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None) -> ErfFit:
+def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None,
+                absolute_sigma=True) -> ErfFit:
     """Erf fit of a moved-fraction profile weighted by its standard errors; the cylinder's is
     reflected (1 − D).
 
@@ -139,13 +140,15 @@ def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None)
         Correct the width for averaging over bins of this width (see
         :func:`analysis.fit_erf`); the band model's own widths are not corrected (its lattice
         sites are the model, not bins of an analysis).
+    absolute_sigma : bool
+        Passed to :func:`analysis.fit_erf` (False: errors scaled by the residuals).
 
     Returns
     -------
     analysis.fit.ErfFit
     """
     target = d if geometry == "straight" else 1.0 - d
-    fit = fit_erf(y, target, d_err, bin_width=bin_width)
+    fit = fit_erf(y, target, d_err, bin_width=bin_width, absolute_sigma=absolute_sigma)
     if not fit.ok or p is None:
         return fit
     good = np.isfinite(target) & (np.isfinite(d_err) if d_err is not None else True)

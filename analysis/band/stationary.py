@@ -63,8 +63,9 @@ class Stationary:
 def window_fit(hist, R: int, y, geometry: str, first: int, last: int) -> ErfFit:
     """erf fit of the surface profile summed over events ``first .. last`` (1-based, inclusive).
 
-    The errors are the fit's own (from the residuals): consecutive events are correlated, the
-    multinomial covariance of independent paths would understate them.
+    Weighted by the binomial errors of the summed profile (the one weighting), the errors
+    scaled by the residuals: consecutive events are correlated, the multinomial covariance of
+    independent paths would understate them.
 
     Parameters
     ----------
@@ -84,7 +85,7 @@ def window_fit(hist, R: int, y, geometry: str, first: int, last: int) -> ErfFit:
     """
     counts = hist[first - 1:last].sum(axis=0)
     d, d_err = surface_profile(counts, R * (last - first + 1), geometry)
-    return fit_profile(y, d, geometry, d_err=d_err)
+    return fit_profile(y, d, geometry, d_err=d_err, absolute_sigma=False)
 
 
 def fit_stationary(hist, R: int, y, geometry: str,
