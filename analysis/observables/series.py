@@ -1,13 +1,19 @@
 """A whole run: zone profiles, w(γ), density(γ), S(γ) and Θ_av(γ) from a trajectory.
 
-:class:`ShearSeries` walks a trajectory once (consecutive frames, optionally every k-th) and
+:class:`ShearSeries` walks a trajectory once (consecutive frames, optionally every k-th; only
+the grains of the flowing types ``params.types``; no frame before ``params.shear_start``) and
 
 1. bins the incremental displacement of every frame pair (surface layer, and horizontal
-   slices) and fits the erf zone profile to each (w, y0 per pair);
-2. fits the *stationary zone* ``(y0_s, w_s)`` to the surface profile averaged over the last
-   ``stationary_fraction`` of the pairs (or takes it from ``params.stationary_zone``);
+   slices) and fits the erf zone profile to each (w, y0 per pair), weighted by the per-bin
+   standard errors and corrected for the bin width (``params.bin_correction``); with
+   ``params.profile = "cumulative"`` the fitted profile is the displacement since the first
+   frame instead;
+2. fits the *stationary zone* ``(y0_s, w_s)`` to the surface increment profile averaged over
+   the last ``stationary_fraction`` of the pairs (or takes it from ``params.stationary_zone``);
 3. accumulates the strain γ with :func:`cumulative_strain` (zone strain of the cumulative
-   displacement profile); a pair is placed at the strain of its midpoint;
+   displacement profile), from γ0 at the first frame (the strain since the recorded shear
+   start, :func:`~analysis.observables.transient.pre_shear_strain`); an increment is placed at
+   the strain of its midpoint, a cumulative profile at that of its end;
 4. per frame: the packing fraction profile across the cell in ``density_z`` and its value in
    the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4),
    and the packing fraction against height over the whole cell (bins d/2);
@@ -15,6 +21,7 @@
    centre region and in ``density_z``;
 5. fits the exponential relaxation of w, density, S and Θ_av against γ.
 
+The definitions and their measured justification: :doc:`/science/definitions`.
 Lengths in :class:`CellParams` that are given "in d" are multiplied by ``d``.
 """
 
