@@ -113,6 +113,9 @@ class FitOptions:
     seed_boot: int | None = None
     unweighted: bool = False
     quick: bool = False
+    strain_scale: float | None = None
+    n_boot: int | None = None
+    force: bool = False
 
     def config(self, meta: dict | None = None, height: float | None = None):
         """The validated :class:`~analysis.calibration.CalibrationConfig` for a curve's metadata."""
@@ -120,7 +123,11 @@ class FitOptions:
 
         meta = meta or {}
         kw = {"fit_gamma0": self.fit == "gamma0", "gamma0": self.gamma0,
-              "refresh": self.refresh, "seed": self.seed}
+              "refresh": self.refresh, "seed": self.seed, "allow_unreliable": self.force}
+        if self.strain_scale is not None:  # fixed strain scale; None fits it
+            kw.update(fit_strain_scale=False, strain_scale=self.strain_scale)
+        if self.n_boot is not None:
+            kw["n_boot"] = self.n_boot
         geometry = self.geometry or meta.get("geometry", "straight")
         kw["geometry"] = geometry
         if geometry == "cylinder":
@@ -143,9 +150,15 @@ class FitOptions:
 def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
     """Calibrate the band model against a measured w(γ) (model evaluations cached in out/cache).
 
-    ``progress(n)`` is called with the number of model evaluations done so far.
+    ``curve`` is a table or a :class:`~analysis.calibration.CalibrationTarget` (pooled curve
+    with its realizations, for the bootstrap).  ``progress(n)`` is called with the number of
+    model evaluations done so far.  Raises :class:`~analysis.calibration.CalibrationError`
+    when the calibration is not meaningful (unless ``options.force``).
     """
+    from dataclasses import replace as _replace
+
     from analysis.calibration import calibrate
+    from analysis.calibration.target import CalibrationTarget
 
     height = options.height_d if options.height_d is not None else meta.get("height_d")
     if height is None and options.H_tilde is None:
@@ -155,7 +168,10 @@ def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
         "w_stationary_d")
     cfg = options.config(meta, height)
     if options.unweighted:
-        curve = curve.drop(columns="w_err")
+        if isinstance(curve, CalibrationTarget):
+            curve = _replace(curve, curve=curve.curve.drop(columns="w_err"))
+        else:
+            curve = curve.drop(columns="w_err")
     return calibrate(curve, height, w_stationary_d=ws, H_tilde=options.H_tilde, config=cfg,
                      cache_dir=Path(out) / "cache", progress=progress)
 

@@ -9,8 +9,8 @@ __all__ = ["BandParams", "GEOMETRIES", "REFRESH_MODES", "SOLVERS"]
 
 #: Cell geometries: ``straight`` (linear split-bottom cell) and ``cylinder`` (cost times r²).
 GEOMETRIES = ("straight", "cylinder")
-#: Which sites an event refreshes: the path only, or the path and its 8 neighbours.
-REFRESH_MODES = ("path", "path+neighbours")
+#: Which sites an event refreshes: the path and its 8 neighbours (the default), or the path only.
+REFRESH_MODES = ("path+neighbours", "path")
 #: Minimal-path solvers.  Both are exact (the true minimum over all 8-connected paths):
 #: ``exact`` is the fast pruned row-sweep solver, ``dijkstra`` the plain binary-heap Dijkstra
 #: kept as the speed baseline.
@@ -52,8 +52,10 @@ class BandParams:
     delta : float
         Displacement of the moving side per event (lattice units), ``> 0``.  It is also the
         local strain δ/a that every site on the event's path accumulates.
-    refresh : {"path", "path+neighbours"}
-        Sites refreshed after each event: the path, or the path and its 8 neighbours.
+    refresh : {"path+neighbours", "path"}
+        Sites refreshed after each event: the path and its 8 neighbours (default: the paper's
+        "changes its properties in the vicinity of the yielding path", and the mode that
+        reproduces its transient), or the path only.
     gamma0 : float
         Strain-dependent refresh (``>= 0``): a refreshed value is drawn from ``P_p`` with
         probability ``exp(-gamma_loc / gamma0)``, else from ``P_r``; ``gamma_loc`` is the
@@ -86,7 +88,7 @@ class BandParams:
     m_r: float = 0.8
     sigma_r: float = 0.2
     delta: float = 1.0
-    refresh: str = "path"
+    refresh: str = "path+neighbours"
     gamma0: float = 0.0
     R: int = 100
     T: int = 1000

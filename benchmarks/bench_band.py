@@ -21,6 +21,10 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
 
+Every run refreshes the path only (``refresh = "path"``, :data:`REFRESH`): the model's default
+until it became ``"path+neighbours"``, kept here so that the recorded results stay comparable
+(``--refresh path+neighbours`` measures the new default).
+
 Wall-clock figures depend on what else runs on the machine: the load average is printed, and
 so is the CPU time per path (per-core efficiency, less sensitive to other users).  Every
 printed figure is also written as JSON under ``benchmarks/results/`` (see ``_results.py``).
@@ -44,6 +48,9 @@ from bandmodel import BandParams, run
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import write_result  # noqa: E402
+
+#: Refresh mode of every run (``--refresh``); ``path`` keeps the recorded results comparable.
+REFRESH = "path"
 
 
 def timed(p, seed=0):
@@ -89,7 +96,8 @@ def timed_threads(p, seed, threads):
 
 def throughput(quick):
     """Section 1: paths per second of both solvers; returns its figures."""
-    base = BandParams(H=30, W=120, m_p=1.5, sigma_p=0.85, m_r=0.8, sigma_r=0.2)
+    base = BandParams(H=30, W=120, m_p=1.5, sigma_p=0.85, m_r=0.8, sigma_r=0.2,
+                      refresh=REFRESH)
     # compile (numba cache) and check that both solvers agree on a common run
     a = run(dataclasses.replace(base, R=4, T=60), seed=1)
     b = run(dataclasses.replace(base, R=4, T=60, solver="dijkstra"), seed=1)
@@ -171,7 +179,7 @@ def _per_event(H, R, quick, strips=True):
         _events.STRIP_MIN_H = 10**9
     try:
         run(
-            BandParams(H=H, R=R, T=T1 + n),
+            BandParams(H=H, R=R, T=T1 + n, refresh=REFRESH),
             seed=3,
             chunk=step,
             progress=lambda k, stamps=stamps: stamps.append((k, time.process_time())),
@@ -253,7 +261,7 @@ def wgamma_error(quick):
     R_ref = 64 if quick else 4096
     Rs = (4, 16) if quick else (16, 64, 256, 1024)
     seeds = (11,) if quick else (11, 12, 13)
-    base = BandParams(H=H, T=T)
+    base = BandParams(H=H, T=T, refresh=REFRESH)
 
     def curve(res):
         with warnings.catch_warnings():
@@ -304,7 +312,11 @@ def main(argv=None):
         "--H", type=int, nargs="+", default=None,
         help="only the time-per-event table, for these lattice heights (e.g. --H 300 400)",
     )  # fmt: skip
+    ap.add_argument("--refresh", choices=("path", "path+neighbours"), default="path",
+                    help="band-model refresh of every run (default path, as the recorded runs)")
     args = ap.parse_args(argv)
+    global REFRESH
+    REFRESH = args.refresh
     started = datetime.datetime.now(datetime.UTC)
     if args.threads:
         numba.set_num_threads(args.threads)

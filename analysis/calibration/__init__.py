@@ -9,10 +9,19 @@ Modules
     :class:`CalibrationConfig`, the validated settings.
 :mod:`~analysis.calibration.data`
     :func:`load_curve` and :func:`validate_curve`: the measured curve.
+:mod:`~analysis.calibration.target`
+    :class:`CalibrationTarget`: the pooled curve with its realizations and pool (bootstrap);
+    :func:`curve_from_widths`, :func:`mean_pool`.
 :mod:`~analysis.calibration.model`
     :func:`model_curve`, :class:`ModelCurve`, :class:`ModelCache`: band-model evaluations.
+:mod:`~analysis.calibration.objective`
+    The χ², profiled over the strain scale.
 :mod:`~analysis.calibration.fit`
     :func:`calibrate`: the fit.
+:mod:`~analysis.calibration.uncertainty`, :mod:`~analysis.calibration.bootstrap`
+    Curvature and model-seed errors; the bootstrap over DEM realizations.
+:mod:`~analysis.calibration.checks`
+    :class:`CalibrationError` and the failure rules.
 :mod:`~analysis.calibration.result`
     :class:`CalibrationResult`.
 :mod:`~analysis.calibration.compare`
@@ -23,11 +32,13 @@ from __future__ import annotations
 
 import importlib
 
+from analysis.calibration.checks import CalibrationError
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import MIN_POINTS, load_curve, validate_curve
 from analysis.calibration.fit import calibrate
 from analysis.calibration.model import CACHE_VERSION, ModelCache, ModelCurve, model_curve
 from analysis.calibration.result import CalibrationResult
+from analysis.calibration.target import CalibrationTarget, as_target, curve_from_widths, mean_pool
 
 #: names of :mod:`analysis.calibration.compare`, imported on first use (matplotlib)
 _COMPARE = ("comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
@@ -37,11 +48,16 @@ __all__ = [
     "CACHE_VERSION",
     "MIN_POINTS",
     "CalibrationConfig",
+    "CalibrationError",
     "CalibrationResult",
+    "CalibrationTarget",
     "ModelCache",
     "ModelCurve",
+    "as_target",
     "calibrate",
+    "curve_from_widths",
     "load_curve",
+    "mean_pool",
     "model_curve",
     "validate_curve",
     *_COMPARE,

@@ -45,9 +45,34 @@ class CalibrationConfig(ConfigModel):
     n_seed_boot : int
         Further seeds ``seed + 1 ..`` whose refits give the model-noise spread (0 = off).
     H_tilde_range : (int, int)
-        Integers scanned for ``H̃``.
+        Integers scanned for ``H̃`` (``4 <= lo <= hi``).
     gamma_target : float
         Minimum strain a model run reaches (its last 25 % define w̃_s).
+    fit_strain_scale : bool
+        Also fit the strain scale ``s`` (the model's displacement per event δ, in lattice
+        units: measured γ = s × model strain at δ = 1).  Free of model runs: every model
+        curve is rescaled in γ (see the docs, "strain per event").
+    strain_scale : float
+        ``s`` when not fitted (1 = the model's strain per event at δ = 1), start otherwise.
+    strain_scale_bounds : (float, float)
+        Search range of ``s`` (``0 < lo < hi``; scanned logarithmically).
+    n_boot : int
+        Bootstrap refits over the DEM realizations (resample realizations with replacement,
+        re-pool, re-fit on the cached model curves); used when the target has >= 2
+        realizations; 0 = off.
+    boot_seed : int
+        Seed of the bootstrap resampling.
+    max_below_first_event : float
+        Largest fraction of the measured points allowed at strains below the model's first
+        event (the model is constant there); more is a failure.
+    max_chi2_red : float
+        Largest χ²/dof (weighted by the curve's errors) of a meaningful fit; more is a failure.
+    height_tolerance_sigma : float
+        ``|H̃·a − H|`` may exceed half a lattice step by this many σ of ``H̃·a`` before the
+        height condition fails.
+    allow_unreliable : bool
+        Return the numbers of a failed calibration anyway, flagged (``reliable = False``, the
+        reasons in ``failures`` and ``notes``), instead of raising ``CalibrationError``.
 
     Raises
     ------
@@ -81,9 +106,23 @@ class CalibrationConfig(ConfigModel):
     seed: int = Field(0, json_schema_extra=_allowed("an integer"))
     n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     H_tilde_range: tuple[int, int] = Field(
-        (4, 40), json_schema_extra=_allowed("two integers 2 <= lo <= hi"))
+        (4, 40), json_schema_extra=_allowed("two integers 4 <= lo <= hi (a lattice of 2-3 "
+                                            "rows is no model of a cell)"))
     gamma_target: float = Field(20.0, gt=0, allow_inf_nan=False,
                                 json_schema_extra=_allowed("a finite number > 0"))
+    fit_strain_scale: bool = True
+    strain_scale: float = Field(1.0, gt=0, allow_inf_nan=False,
+                                json_schema_extra=_allowed("a finite number > 0"))
+    strain_scale_bounds: tuple[float, float] = Field(
+        (0.03, 3.0), json_schema_extra=_allowed("two finite numbers 0 < lo < hi"))
+    n_boot: int = Field(20, ge=0, json_schema_extra=_allowed("an integer >= 0"))
+    boot_seed: int = Field(0, json_schema_extra=_allowed("an integer"))
+    max_below_first_event: float = Field(
+        1.0 / 3.0, ge=0, le=1, json_schema_extra=_allowed("a fraction in [0, 1]"))
+    max_chi2_red: float = Field(3.0, gt=0, json_schema_extra=_allowed("a number > 0"))
+    height_tolerance_sigma: float = Field(2.0, ge=0,
+                                          json_schema_extra=_allowed("a number >= 0"))
+    allow_unreliable: bool = False
 
     @field_validator("ratio_bounds")
     @classmethod
@@ -93,7 +132,7 @@ class CalibrationConfig(ConfigModel):
             raise invalid()
         return v
 
-    @field_validator("gamma0_bounds")
+    @field_validator("gamma0_bounds", "strain_scale_bounds")
     @classmethod
     def _gamma0_bounds(cls, v: tuple[float, float]) -> tuple[float, float]:
         lo, hi = v
@@ -104,7 +143,7 @@ class CalibrationConfig(ConfigModel):
     @field_validator("H_tilde_range")
     @classmethod
     def _h_tilde_range(cls, v: tuple[int, int]) -> tuple[int, int]:
-        if not 2 <= v[0] <= v[1]:
+        if not 4 <= v[0] <= v[1]:
             raise invalid()
         return v
 
@@ -117,7 +156,7 @@ class CalibrationConfig(ConfigModel):
 
     @classmethod
     def quick(cls, **kw) -> CalibrationConfig:
-        """Coarse settings for smoke runs (5-point grid, R = 96).
+        """Coarse settings for smoke runs (5-point grid, R = 96, 10 bootstrap refits).
 
         Parameters
         ----------
@@ -129,6 +168,6 @@ class CalibrationConfig(ConfigModel):
         CalibrationConfig
         """
         base = {"n_grid": 5, "R": 96, "H_tilde_range": (4, 16),
-                "n_seed_boot": 0}
+                "n_seed_boot": 0, "n_boot": 10}
         base.update(kw)
         return cls(**base)

@@ -29,14 +29,15 @@ def validate_curve(df: pd.DataFrame, source: str = "curve") -> pd.DataFrame:
     ----------
     df : pandas.DataFrame
         Columns ``gamma`` (strain, >= 0), ``w`` (width in grain diameters, > 0) and optionally
-        ``w_err`` (> 0).
+        ``w_err`` (> 0; an ensemble's jackknife error of w) and ``gamma_err`` (>= 0).
     source : str
         Name used in error messages.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``gamma``, ``w`` and ``w_err`` (NaN when not given), sorted by ``gamma``.
+        Columns ``gamma``, ``w``, ``w_err`` (NaN when not given) and ``gamma_err`` (0 when not
+        given), sorted by ``gamma``.
 
     Raises
     ------
@@ -53,7 +54,9 @@ def validate_curve(df: pd.DataFrame, source: str = "curve") -> pd.DataFrame:
     out = pd.DataFrame({"gamma": pd.to_numeric(df["gamma"], errors="coerce"),
                         "w": pd.to_numeric(df["w"], errors="coerce")})
     out["w_err"] = pd.to_numeric(df["w_err"], errors="coerce") if "w_err" in df else np.nan
-    for col in ("gamma", "w") + (("w_err",) if "w_err" in df else ()):
+    out["gamma_err"] = pd.to_numeric(df["gamma_err"], errors="coerce") if "gamma_err" in df \
+        else 0.0
+    for col in ("gamma", "w") + tuple(c for c in ("w_err", "gamma_err") if c in df):
         bad = ~np.isfinite(out[col].to_numpy(float))
         if bad.any():
             raise ValueError(f"{source}: column {col!r} has {int(bad.sum())} non-finite "
@@ -65,6 +68,8 @@ def validate_curve(df: pd.DataFrame, source: str = "curve") -> pd.DataFrame:
         raise ValueError(f"{source}: column 'w' has values <= 0; allowed > 0 (grain diameters)")
     if "w_err" in df and (out["w_err"] <= 0).any():
         raise ValueError(f"{source}: column 'w_err' has values <= 0; allowed > 0")
+    if (out["gamma_err"] < 0).any():
+        raise ValueError(f"{source}: column 'gamma_err' has values < 0; allowed >= 0")
     if len(out) < MIN_POINTS:
         raise ValueError(f"{source}: {len(out)} point(s); need at least {MIN_POINTS} (gamma, w) "
                          f"points")

@@ -21,8 +21,10 @@ from dem_cases.files import atomic_write_bytes, canonical_digest
 
 __all__ = ["CACHE_VERSION", "ModelCache", "ModelCurve", "model_curve"]
 
-#: Bumped when the cached model curve (or its key) changes meaning.
-CACHE_VERSION = 2
+#: Bumped when the cached model curve (or its key) changes meaning.  3: the key holds every
+#: :class:`bandmodel.BandParams` field with its default filled in (the default refresh became
+#: ``path+neighbours``; a key made of the given fields only would have served old-default runs).
+CACHE_VERSION = 3
 
 
 @dataclass
@@ -55,18 +57,54 @@ class ModelCurve:
     stationary_ok: bool
     gamma_end: float
 
-    def shape_at(self, gamma) -> tuple[np.ndarray, np.ndarray]:
-        """``f = w̃/w̃_s`` and its error, interpolated linearly in γ (held beyond the ends)."""
-        g = np.asarray(gamma, float)
+    @property
+    def gamma_first(self) -> float:
+        """Strain after the first event (strain scale 1): the model's strain per event."""
+        return float(self.gamma[0]) if self.gamma.size else math.nan
+
+    def shape_at(self, gamma, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """``f = w̃/w̃_s`` and its error at the measured strains ``gamma``.
+
+        Parameters
+        ----------
+        gamma : array_like
+            Measured strains.
+        scale : float
+            Strain scale ``s`` (> 0): the model's strain is multiplied by ``s``, i.e. the
+            measured γ corresponds to the model strain ``γ / s``.
+
+        Returns
+        -------
+        (ndarray, ndarray)
+            ``f`` and its error, interpolated linearly in γ between events and held beyond the
+            ends: below the first event the model's width is the first event's (during event 1
+            its displacement profile is event 1's profile).
+        """
+        g = np.asarray(gamma, float) / float(scale)
         good = np.isfinite(self.w)
         f = self.w[good] / self.w_s
         fe = np.hypot(self.w_err[good] / self.w_s, f * self.w_s_err / self.w_s)
         return np.interp(g, self.gamma[good], f), np.interp(g, self.gamma[good], fe)
 
+    def slope_at(self, gamma, scale: float = 1.0) -> np.ndarray:
+        """``df/dγ`` at the measured strains (piecewise linear model curve, 0 beyond the ends)."""
+        g = np.asarray(gamma, float) / float(scale)
+        good = np.isfinite(self.w)
+        x, f = self.gamma[good], self.w[good] / self.w_s
+        if x.size < 2:
+            return np.zeros_like(g)
+        k = np.clip(np.searchsorted(x, g, side="right") - 1, 0, x.size - 2)
+        sl = (f[k + 1] - f[k]) / np.where(x[k + 1] > x[k], x[k + 1] - x[k], np.inf)
+        return np.where((g < x[0]) | (g > x[-1]), 0.0, sl) / float(scale)
+
 
 def _key(params: dict, seed: int, gamma_cover: float) -> str:
-    """Cache key of one evaluation: the canonical digest of everything it depends on."""
-    return canonical_digest({"v": CACHE_VERSION, "p": params, "seed": int(seed),
+    """Cache key of one evaluation: the canonical digest of everything it depends on (all
+    band-model fields, defaults filled in, so a changed default never serves an old run)."""
+    from bandmodel import BandParams
+
+    full = BandParams.from_dict(params).to_dict()
+    return canonical_digest({"v": CACHE_VERSION, "p": full, "seed": int(seed),
                              "cover": round(float(gamma_cover), 6)}, length=20)
 
 

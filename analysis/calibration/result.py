@@ -19,22 +19,49 @@ class CalibrationResult:
     Attributes
     ----------
     ratio, ratio_err : float
-        σ_r/m_r and its error (curvature of χ²).
+        σ_r/m_r and its error (curvature of χ², marginal over the strain scale).
     ratio_seed_std : float
         Spread of the best ratio over further seeds (NaN when ``n_seed_boot = 0``).
+    ratio_boot_std : float
+        Spread of the best ratio over the bootstrap over DEM realizations (NaN without).
     ratio_err_total : float
-        ``hypot(ratio_err, ratio_seed_std)`` of the finite ones (the error to quote).
+        The error to quote: the data part (``ratio_boot_std`` when the bootstrap ran, else
+        ``ratio_err``) and ``ratio_seed_std`` in quadrature.
     gamma0, gamma0_err : float
-        γ0 (fixed value and NaN error when not fitted).
+        γ0 of the model (in model strain: multiply by ``strain_scale`` for the measured
+        strain); fixed value and NaN error when not fitted.
+    strain_scale, strain_scale_err : float
+        The strain scale s: measured γ = s × model strain at one lattice displacement per
+        event (the model's δ).  Its error: bootstrap when it ran, else curvature.
+    fit_strain_scale : bool
+    gamma_first_event : float
+        Measured strain of the model's first event (``s · γ_1``).
+    n_below_first_event : int
+        Measured points below it (the model's width is the first event's there).
     H_tilde : int
         Reduced height H̃ = H/a.
+    H_tilde_err : float
+        σ of H̃ from the height condition's uncertainty (NaN when H̃ was fixed).
     a_d, a_err_d : float
-        Lattice length a in grain diameters (``w_s / w̃_s``) and its error.
+        Lattice length a in grain diameters (``w_s / w̃_s``) and its error (w̃_s's, the
+        data's stationary width (bootstrap when it ran) and H̃'s σ propagated).
     w_stationary_d, w_s_model : float
         Stationary width of the data (d) and of the best model (lattice units).
     height_d : float
         Filling height of the cell (d); ``H̃ · a`` differs from it by ``height_mismatch``.
     chi2, dof, chi2_red : float
+        χ² with the curve's errors (``weighted``), its degrees of freedom, χ²/dof.
+    weighted : bool
+        The curve had ``w_err``.
+    reliable : bool
+        No failure rule fired (``False`` only when forced with ``allow_unreliable``).
+    failures : list of str
+        The failed rules (empty when reliable).
+    n_realizations, n_boot : int
+        Realizations behind the curve (1: a single run) and bootstrap refits done.
+    bootstrap : list of dict
+        One row per bootstrap refit (``ratio, gamma0, strain_scale, a_d, w_stationary_d,
+        chi2``).
     params : dict
         Best :class:`bandmodel.BandParams` fields.
     curve : pandas.DataFrame
@@ -55,11 +82,18 @@ class CalibrationResult:
     ratio: float
     ratio_err: float
     ratio_seed_std: float
+    ratio_boot_std: float
     ratio_err_total: float
     gamma0: float
     gamma0_err: float
     fit_gamma0: bool
+    strain_scale: float
+    strain_scale_err: float
+    fit_strain_scale: bool
+    gamma_first_event: float
+    n_below_first_event: int
     H_tilde: int
+    H_tilde_err: float
     a_d: float
     a_err_d: float
     w_stationary_d: float
@@ -70,6 +104,11 @@ class CalibrationResult:
     dof: int
     chi2_red: float
     weighted: bool
+    reliable: bool
+    failures: list
+    n_realizations: int
+    n_boot: int
+    bootstrap: list
     params: dict
     curve: pd.DataFrame
     model: pd.DataFrame
@@ -90,15 +129,27 @@ class CalibrationResult:
         """Human-readable lines for the CLI."""
         g0 = (f"γ0 = {self.gamma0:.3g} ± {self.gamma0_err:.2g}" if self.fit_gamma0
               else f"γ0 = {self.gamma0:g} (fixed)")
-        seed = ("" if not math.isfinite(self.ratio_seed_std)
-                else f" (curvature {self.ratio_err:.2g}, seed spread "
-                     f"{self.ratio_seed_std:.2g})")
-        return [
+        parts = [f"curvature {self.ratio_err:.2g}"]
+        if math.isfinite(self.ratio_boot_std):
+            parts.append(f"bootstrap over {self.n_realizations} realizations "
+                         f"{self.ratio_boot_std:.2g} ({self.n_boot} refits)")
+        if math.isfinite(self.ratio_seed_std):
+            parts.append(f"seed spread {self.ratio_seed_std:.2g}")
+        seed = f" ({', '.join(parts)})" if len(parts) > 1 else ""
+        sc = (f"strain scale s = {self.strain_scale:.3g} ± {self.strain_scale_err:.2g}"
+              if self.fit_strain_scale else f"strain scale s = {self.strain_scale:g} (fixed)")
+        h_err = (f" (± {self.H_tilde_err:.2g} from the height condition)"
+                 if math.isfinite(self.H_tilde_err) else "")
+        flag = [] if self.reliable else [
+            "UNRELIABLE (forced): " + "; ".join(self.failures)]
+        return flag + [
             f"σ_r/m_r = {self.ratio:.3f} ± {self.ratio_err_total:.3f}{seed};  {g0}",
-            f"H̃ = {self.H_tilde},  a = {self.a_d:.3f} ± {self.a_err_d:.3f} d  "
+            f"{sc}: the model's first event is at γ = {self.gamma_first_event:.3g} "
+            f"({self.n_below_first_event} point(s) below it)",
+            f"H̃ = {self.H_tilde}{h_err},  a = {self.a_d:.3f} ± {self.a_err_d:.3f} d  "
             f"(w_s = {self.w_stationary_d:.3f} d = {self.w_s_model:.3f} a;  H̃·a = "
             f"{self.H_tilde * self.a_d:.2f} d vs H = {self.height_d:.2f} d)",
             f"χ² = {self.chi2:.2f} for {self.dof} dof (χ²/dof = {self.chi2_red:.2f}"
             f"{'' if self.weighted else ', unweighted: errors scaled by residuals'});  "
             f"{self.n_eval} model evaluations, {self.cache_hits} from the cache",
-        ] + [f"note: {n}" for n in self.notes]
+        ] + [f"note: {n}" for n in self.notes if not n.startswith("UNRELIABLE")]

@@ -148,17 +148,27 @@ def test_bit_identical_for_any_thread_count_and_batch(monkeypatch):
     assert not np.array_equal(a.path_cost, run(p, seed=124).path_cost)
 
 
-def test_fixed_seed_regression():
+@pytest.mark.parametrize("refresh", ["path", "path+neighbours"])
+def test_fixed_seed_regression(refresh):
     """Values produced once by this kernel (verified against tests/naive.py by the replay test
-    above) with ``run(BandParams(H=10, R=4, T=50), seed=2026)``; they must never change."""
-    res = run(BandParams(H=10, R=4, T=50), seed=2026)
+    above) with ``run(BandParams(H=10, R=4, T=50, refresh=...), seed=2026)``; they must never
+    change.  (``path`` was the default when its values were recorded; ``path+neighbours``,
+    the default since, recorded when it became the default.)"""
+    res = run(BandParams(H=10, R=4, T=50, refresh=refresh), seed=2026)
     got = [res.path_cost[0, 0], res.path_cost[3, 49], res.path_cost.sum()]
-    np.testing.assert_allclose(got, REGRESSION, rtol=1e-12)
-    assert int((res.surface_hist * np.arange(40)).sum()) == REGRESSION_COLSUM
+    np.testing.assert_allclose(got, REGRESSION[refresh], rtol=1e-12)
+    assert int((res.surface_hist * np.arange(40)).sum()) == REGRESSION_COLSUM[refresh]
 
 
-REGRESSION = [54.234972498679376, 41.897716658476725, 8534.989213089973]
-REGRESSION_COLSUM = 4070
+def test_default_refresh_is_path_and_neighbours():
+    assert BandParams().refresh == "path+neighbours"
+    res = run(BandParams(H=10, R=4, T=50), seed=2026)
+    np.testing.assert_allclose(res.path_cost.sum(), REGRESSION["path+neighbours"][2], rtol=1e-12)
+
+
+REGRESSION = {"path": [54.234972498679376, 41.897716658476725, 8534.989213089973],
+              "path+neighbours": [54.234972498679376, 32.70756057236933, 6804.638285347493]}
+REGRESSION_COLSUM = {"path": 4070, "path+neighbours": 4030}
 
 
 # --------------------------------------------------------------------------- stability

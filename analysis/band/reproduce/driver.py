@@ -13,7 +13,7 @@ import pandas as pd
 from analysis.band.reproduce.big import _part_big
 from analysis.band.reproduce.cases import _Progress, _write
 from analysis.band.reproduce.parts import _part_mr, _part_ratio, _part_same, _part_size
-from analysis.band.reproduce.scales import FULL, PARTS, QUICK, REFRESH_DIRS, SCALES, Report, Scale
+from analysis.band.reproduce.scales import PARTS, REFRESH_DIRS, SCALES, Report, Scale
 from dem_cases.files import atomic_write_text, json_clean
 
 
@@ -102,7 +102,7 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0,
     outdir : path
         Output directory (created).
     quick : bool
-        Small H̃, R, T (:data:`QUICK`), a smoke run of every code path.
+        Small H̃, R, T (:data:`QUICK_NEIGHBOURS`), a smoke run of every code path.
     seed : int
         Base seed; every case derives its own.
     progress : callable, optional
@@ -111,7 +111,8 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0,
     only : list of str, optional
         Subset of :data:`PARTS`.
     scale : Scale, optional
-        Run sizes and refresh mode (default :data:`FULL`, or :data:`QUICK` when ``quick``).
+        Run sizes and refresh mode (default: the model's default refresh ``path+neighbours``,
+        :data:`FULL_NEIGHBOURS`, or :data:`QUICK_NEIGHBOURS` when ``quick``).
 
     Returns
     -------
@@ -121,7 +122,7 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0,
     bad = set(parts) - set(PARTS)
     if bad:
         raise ValueError(f"unknown part(s) {sorted(bad)}; known: {', '.join(PARTS)}")
-    sc = scale or (QUICK if quick else FULL)
+    sc = scale or SCALES[("path+neighbours", quick)]
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     rep = Report(out, quick, sc.refresh)
@@ -165,8 +166,8 @@ def reproduce(outdir: str | Path, quick: bool = False, seed: int = 0,
     Parameters
     ----------
     refresh : {"both", "path", "path+neighbours"}
-        Which refresh modes to run (the model default ``path`` refreshes only the path's
-        sites; ``path+neighbours`` also its 8 neighbours).
+        Which refresh modes to run (the model default ``path+neighbours`` refreshes the path's
+        sites and their 8 neighbours; ``path`` only the path's sites).
     outdir, quick, seed, only
         As for :func:`reproduce_one`.
     progress : callable, optional

@@ -48,17 +48,18 @@ class Scale:
     n_bins: int
     ratio_mr: tuple[float, ...] = (0.4, 0.8, 1.2)
     mr_series: tuple[float, ...] = (0.8, 0.6, 0.4, 0.2)
-    refresh: str = "path"
+    refresh: str = "path+neighbours"
 
     def T(self, H: int) -> int:
         return max(20, int(round(self.T_ref * (H / self.H_ref) ** self.T_exp)))
 
 
 FULL = Scale(sizes=(10, 14, 20, 28, 40), same_sizes=(10, 20), H_cases=16, H_big=100, R=128,
-             K=4, T_ref=3000, H_ref=20, T_exp=1.6, T_big=8000, R_big=16, n_bins=45)
+             K=4, T_ref=3000, H_ref=20, T_exp=1.6, T_big=8000, R_big=16, n_bins=45,
+             refresh="path")
 QUICK = Scale(sizes=(6, 8, 10), same_sizes=(8,), H_cases=8, H_big=12, R=16, K=4,
               T_ref=150, H_ref=8, T_exp=1.6, T_big=200, R_big=8, n_bins=20,
-              ratio_mr=(0.4, 0.8), mr_series=(0.8, 0.2))
+              ratio_mr=(0.4, 0.8), mr_series=(0.8, 0.2), refresh="path")
 #: With the path's neighbours refreshed the transient is over by γ ≈ 10 (not ≈ 200): shorter.
 FULL_NEIGHBOURS = replace(FULL, refresh="path+neighbours", T_ref=600, T_big=2000)
 QUICK_NEIGHBOURS = replace(QUICK, refresh="path+neighbours", T_ref=60, T_big=80)
@@ -73,7 +74,7 @@ class Report:
 
     outdir: Path
     quick: bool
-    refresh: str = "path"
+    refresh: str = "path+neighbours"
     tables: dict[str, pd.DataFrame] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
     numbers: dict[str, float | str | bool] = field(default_factory=dict)

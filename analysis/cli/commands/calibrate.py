@@ -42,6 +42,16 @@ def add_fit_args(p) -> None:
     g.add_argument("--unweighted", action="store_true",
                    help="ignore w_err: σ_i = 1 and errors scaled by the residuals (when the "
                         "per-fit errors understate the frame-to-frame scatter)")
+    g.add_argument("--strain-scale", type=float, dest="strain_scale",
+                   help="fix the strain scale s (measured γ = s × model strain at one lattice "
+                        "displacement per event; default: fitted)")
+    g.add_argument("--boot", type=int, dest="n_boot",
+                   help="bootstrap refits over the DEM realizations (default 20, quick 10; "
+                        "0 = off; needs an ensemble)")
+    g.add_argument("--force", action="store_true",
+                   help="return the numbers of a calibration that is not meaningful (H̃ at "
+                        "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
+                        "too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
@@ -54,7 +64,8 @@ def fit_options(args):
         height_d=args.height_d, w_stationary=args.w_stationary, H_tilde=args.H_tilde,
         fit=args.fit, gamma0=args.gamma0, refresh=args.refresh, geometry=args.geometry,
         split_radius_d=args.split_radius_d, R=args.R, seed=args.seed, seed_boot=args.seed_boot,
-        unweighted=args.unweighted, quick=args.quick)
+        unweighted=args.unweighted, quick=args.quick, strain_scale=args.strain_scale,
+        n_boot=args.n_boot, force=args.force)
 
 
 def load_target(target: str, no_progress: bool = False):

@@ -1,0 +1,134 @@
+"""Bootstrap over DEM realizations: the part of the parameter errors due to the DEM ensemble.
+
+Each of ``n_boot`` refits draws N realizations with replacement, re-pools them with the
+target's ``pool`` and refits the shape at the calibration's H̃ on the model curves already
+evaluated there (the cached grid and refinement points; no new model run): σ_r/m_r from a
+parabola through the evaluated ratios within two grid spacings of the bootstrap minimum of
+the profiled χ²
+(2-D with γ0: the best evaluated point), the strain scale from that curve's profile, and
+``a = w_s / w̃_s`` with the re-pooled stationary width.  H̃ is kept at the calibration's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from analysis.calibration.data import validate_curve
+from analysis.calibration.model import ModelCache, _band_params, model_curve
+from analysis.calibration.objective import _Objective
+
+__all__ = ["bootstrap"]
+
+
+def _tail_mean(data: pd.DataFrame) -> float:
+    g = data["gamma"]
+    return float(data["w"][g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())].mean())
+
+
+def _candidates(obj: _Objective, H: int):
+    """The evaluated (ratio, γ0) at H̃ with the fit's seed, and their model curves."""
+    seen, out = set(), []
+    view = ModelCache(None)
+    view.mem = obj.cache.mem  # the same curves; hits not counted in the calibration's cache
+    cfg = obj.cfg
+    for r in obj.rows:
+        key = (round(r["ratio"], 12), round(r["gamma0"], 12))
+        if r["H_tilde"] != H or r["seed"] != cfg.seed or key in seen:
+            continue
+        seen.add(key)
+        p = _band_params(cfg, H, r["ratio"], r["gamma0"], obj.cover)
+        out.append((r["ratio"], r["gamma0"], model_curve(p, cfg.seed, obj.cover, view)))
+    return out
+
+
+def _refit(ob: _Objective, cands, fit_gamma0: bool, window: float):
+    """(ratio, γ0, s, w̃_s, χ²) of the best candidate, the ratio refined by a parabola
+    through the candidates within ``window`` of it."""
+    prof = [ob.profile(m) for _, _, m in cands]
+    c2 = np.array([p[0] for p in prof])
+    k = int(np.argmin(c2))
+    ratio, gamma0, m = cands[k]
+    if not fit_gamma0:
+        rr = np.array([c[0] for c in cands])
+        near = np.abs(rr - ratio) <= window
+        if len(np.unique(rr[near])) >= 3:
+            c = np.polyfit(rr[near], c2[near], 2)
+            if c[0] > 0:
+                ratio = float(np.clip(-c[1] / (2 * c[0]), rr[near].min(), rr[near].max()))
+        srt = np.argsort(rr)
+        w_s = float(np.interp(ratio, rr[srt], [cands[i][2].w_s for i in srt]))
+        s = float(np.exp(np.interp(ratio, rr[srt], np.log([prof[i][1] for i in srt]))))
+    else:
+        w_s, s = m.w_s, prof[k][1]
+    return ratio, gamma0, s, w_s, float(c2[k])
+
+
+def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
+              notes: list[str]) -> pd.DataFrame | None:
+    """Refit ``cfg.n_boot`` re-pooled resamples of the target's realizations.
+
+    Parameters
+    ----------
+    obj : _Objective
+        The calibration's objective (its evaluated model curves are reused).
+    target : CalibrationTarget
+        With ``realizations`` (>= 2) and ``pool``.
+    H : int
+        The calibration's H̃.
+    w_s_given : float or None
+        A stationary width given by the caller (d): each resample's is then scaled by the
+        ratio of its tail mean to the pooled curve's; None uses each resample's tail mean.
+    notes : list of str
+        Appended to (resamples that could not be pooled or validated).
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        One row per refit: ``ratio, gamma0, strain_scale, a_d, w_stationary_d, chi2``; None
+        when the bootstrap is off or impossible.
+    """
+    cfg = obj.cfg
+    if cfg.n_boot <= 0 or not target.can_bootstrap:
+        return None
+    cands = _candidates(obj, H)
+    if len(cands) < 3:
+        notes.append("bootstrap skipped: fewer than 3 model curves evaluated at the best H̃")
+        return None
+    # two coarse-grid spacings: the grid points there and the refinement points between
+    window = 2.01 * (cfg.ratio_bounds[1] - cfg.ratio_bounds[0]) / (cfg.n_grid - 1)
+    reals = list(target.realizations)
+    n = len(reals)
+    rng = np.random.default_rng(cfg.boot_seed)
+    base_tail = _tail_mean(validate_curve(target.curve))
+    rows, skipped = [], 0
+    for _ in range(cfg.n_boot):
+        pick = rng.integers(0, n, n)
+        try:
+            cb = validate_curve(target.pool([reals[i] for i in pick]), "bootstrap resample")
+        except ValueError:
+            skipped += 1  # e.g. all draws the same realization: no spread, w_err = 0
+            continue
+        w_s = (w_s_given * _tail_mean(cb) / base_tail) if w_s_given else _tail_mean(cb)
+        ob = _Objective(cb, w_s, cfg, obj.cache, None, cover=obj.cover)
+        ratio, gamma0, s, w_s_model, c2 = _refit(ob, cands, cfg.fit_gamma0, window)
+        rows.append({"ratio": ratio, "gamma0": gamma0, "strain_scale": s,
+                     "a_d": w_s / w_s_model, "w_stationary_d": w_s, "chi2": c2})
+    if skipped:
+        notes.append(f"bootstrap: {skipped} of {cfg.n_boot} resamples could not be pooled "
+                     f"(no spread) and were skipped")
+    if len(rows) < 2:
+        return None
+    return pd.DataFrame(rows)
+
+
+def boot_std(df: pd.DataFrame | None, col: str, log: bool = False) -> float:
+    """Standard deviation of a bootstrap column (of its log, times the mean, when ``log``)."""
+    if df is None or len(df) < 2:
+        return math.nan
+    v = df[col].to_numpy(float)
+    if log and np.all(v > 0):
+        return float(np.exp(np.mean(np.log(v))) * np.std(np.log(v), ddof=1))
+    return float(np.std(v, ddof=1))

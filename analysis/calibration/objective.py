@@ -1,0 +1,139 @@
+"""χ² of the band model against a measured curve, profiled over the strain scale.
+
+χ² (``n`` data points, strain scale ``s``)::
+
+    χ²(s) = Σ_i (w_i − w_s f(γ_i/s))² / (σ_i² + (w_s σ_f,i)² + (w_s f'(γ_i/s)/s · σ_γ,i)²)
+
+with ``f = w̃/w̃_s`` the model curve (linear between events, the first event's value below
+it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``σ_i = 1`` and
+no model or γ term) and ``σ_γ,i`` its ``gamma_err``.  When the strain scale is fitted, every
+model curve's χ² is minimised over ``s`` (a log grid, then a bounded 1-D refinement): a
+rescaling of γ, no model run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from analysis.calibration.config import CalibrationConfig
+from analysis.calibration.model import ModelCurve, _band_params, model_curve
+
+#: Grid points of the strain-scale scan per model curve, and most refinement evaluations.
+_N_SCALE, _MAXITER_SCALE = 41, 25
+
+
+@dataclass(frozen=True)
+class _Space:
+    """The searched ranges: σ_r/m_r in ``[r_lo, r_hi]``, log γ0 in ``[lg_lo, lg_hi]``."""
+
+    r_lo: float
+    r_hi: float
+    lg_lo: float
+    lg_hi: float
+
+    @classmethod
+    def of(cls, cfg: CalibrationConfig) -> _Space:
+        return cls(*cfg.ratio_bounds, math.log(cfg.gamma0_bounds[0]),
+                   math.log(cfg.gamma0_bounds[1]))
+
+    def ratio_grid(self, n: int) -> np.ndarray:
+        return np.linspace(self.r_lo, self.r_hi, n)
+
+    def log_gamma0_grid(self, n: int) -> np.ndarray:
+        return np.linspace(self.lg_lo, self.lg_hi, n)
+
+
+class _Objective:
+    """χ² of the model against the data, counting (and caching) every model evaluation.
+
+    ``progress(done, total)`` is called after each evaluation; ``total`` is the expected
+    number (:meth:`expect` revises it stage by stage; exact on the last call).
+    """
+
+    def __init__(self, data, w_s, cfg, cache, progress, cover=None):
+        self.g = data["gamma"].to_numpy(float)
+        self.w = data["w"].to_numpy(float)
+        e = data["w_err"].to_numpy(float)
+        self.weighted = bool(np.all(np.isfinite(e)))
+        self.e = e if self.weighted else np.ones_like(self.w)
+        ge = data["gamma_err"].to_numpy(float) if "gamma_err" in data else np.zeros_like(self.g)
+        self.ge = np.where(np.isfinite(ge), ge, 0.0)
+        self.w_s = float(w_s)
+        self.cfg = cfg
+        self.cache = cache
+        self.progress = progress
+        self.cover = float(self.g.max()) if cover is None else float(cover)
+        self.rows: list[dict] = []
+        self.n_eval = 0
+        self.total = 0
+        lo, hi = cfg.strain_scale_bounds
+        self.log_s = (np.linspace(math.log(lo), math.log(hi), _N_SCALE) if cfg.fit_strain_scale
+                      else np.array([math.log(cfg.strain_scale)]))
+
+    def expect(self, k: int) -> None:
+        """About ``k`` more evaluations are to come in the next stage."""
+        self.total = self.n_eval + int(k)
+
+    def finish(self) -> None:
+        """Report the final count (``total = done``)."""
+        if self.progress is not None:
+            self.progress(self.n_eval, self.n_eval)
+
+    def curve(self, H, ratio, gamma0, seed=None) -> ModelCurve:
+        """The model curve (run or cached) at (H̃, σ_r/m_r, γ0), counted as one evaluation."""
+        seed = self.cfg.seed if seed is None else seed
+        p = _band_params(self.cfg, H, ratio, gamma0, self.cover)
+        m = model_curve(p, seed, self.cover, self.cache)
+        self.n_eval += 1
+        self.total = max(self.total, self.n_eval)
+        if self.progress is not None:
+            self.progress(self.n_eval, self.total)
+        return m
+
+    def chi2_at(self, m: ModelCurve, s: float) -> float:
+        """χ² of model curve ``m`` at strain scale ``s``."""
+        f, fe = m.shape_at(self.g, s)
+        if self.weighted:
+            var = self.e ** 2 + (self.w_s * fe) ** 2
+            if np.any(self.ge > 0):
+                var = var + (self.w_s * m.slope_at(self.g, s) * self.ge) ** 2
+        else:
+            var = np.ones_like(self.w)
+        c2 = float(np.sum((self.w - self.w_s * f) ** 2 / var))
+        return c2 if math.isfinite(c2) else 1e12
+
+    def profile(self, m: ModelCurve) -> tuple[float, float]:
+        """(min over s of χ², the best s) of one model curve (s fixed when not fitted)."""
+        from scipy import optimize
+
+        vals = np.array([self.chi2_at(m, math.exp(x)) for x in self.log_s])
+        k = int(np.argmin(vals))
+        if self.log_s.size == 1:
+            return float(vals[0]), math.exp(float(self.log_s[0]))
+        lo, hi = self.log_s[max(k - 1, 0)], self.log_s[min(k + 1, self.log_s.size - 1)]
+        res = optimize.minimize_scalar(lambda x: self.chi2_at(m, math.exp(x)), bounds=(lo, hi),
+                                       method="bounded",
+                                       options={"xatol": 1e-4, "maxiter": _MAXITER_SCALE})
+        if res.fun <= vals[k]:
+            return float(res.fun), math.exp(float(res.x))
+        return float(vals[k]), math.exp(float(self.log_s[k]))
+
+    def chi2(self, H, ratio, gamma0, seed=None) -> float:
+        """Profiled χ² at (H̃, σ_r/m_r, γ0); the landscape row records the best s."""
+        seed = self.cfg.seed if seed is None else seed
+        m = self.curve(H, ratio, gamma0, seed)
+        c2, s = self.profile(m)
+        self.rows.append({"H_tilde": int(H), "ratio": float(ratio), "gamma0": float(gamma0),
+                          "seed": int(seed), "strain_scale": float(s), "chi2": c2})
+        return c2
+
+    def best_scale(self, m: ModelCurve) -> float:
+        """The best strain scale of model curve ``m``."""
+        return self.profile(m)[1]
+
+    def n_below(self, m: ModelCurve, s: float) -> int:
+        """Measured points at strains below the model's first event ``s · γ_1``."""
+        return int(np.sum(self.g < s * m.gamma_first))
