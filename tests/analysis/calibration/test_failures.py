@@ -1,0 +1,131 @@
+"""A calibration that is not meaningful fails with its reason (or, forced, is flagged)."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calibration import (
+    CalibrationConfig,
+    CalibrationError,
+    calibrate,
+    curve_from_widths,
+    mean_pool,
+    model_curve,
+    validate_curve,
+)
+from analysis.calibration.model import _band_params
+
+#: cheap settings: 3-point grid, R = 32, no seed refits
+CHEAP = {"n_grid": 3, "R": 32, "n_seed_boot": 0, "H_tilde_range": (4, 8)}
+
+
+def _curve(H=5, ratio=0.3, g=None, rel_err=0.05, s=0.5):
+    p = _band_params(CalibrationConfig.quick(), H, ratio, 0.0, 6.0)
+    p["R"] = 64
+    m = model_curve(p, 42, 6.0)
+    g = np.geomspace(0.05, 5.0, 16) if g is None else g
+    f, _ = m.shape_at(g, s)
+    w = 1.5 * m.w_s * f
+    return pd.DataFrame({"gamma": g, "w": w, "w_err": rel_err * w}), 1.5 * m.w_s
+
+
+@pytest.mark.slow
+def test_edge_of_the_H_tilde_range_is_an_error():
+    df, ws = _curve()
+    # H = 2 d with w_s = 1.5 w̃_s: even H̃ = 4 gives H̃·a > H; the condition has no root
+    with pytest.raises(CalibrationError, match="edge of the scanned range") as exc:
+        calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
+    assert len(exc.value.reasons) == 1 and "--force" in str(exc.value)
+
+
+@pytest.mark.slow
+def test_forced_edge_returns_flagged_numbers():
+    df, ws = _curve()
+    r = calibrate(df, height_d=2.0, w_stationary_d=ws,
+                  config=CalibrationConfig(**CHEAP, allow_unreliable=True))
+    assert not r.reliable and r.H_tilde == 4
+    assert any("edge" in f for f in r.failures)
+    assert any(n.startswith("UNRELIABLE (forced)") for n in r.notes)
+    assert r.to_dict()["reliable"] is False
+    assert r.summary_lines()[0].startswith("UNRELIABLE")
+
+
+@pytest.mark.slow
+def test_transient_below_the_first_event_is_an_error():
+    """With s fixed at 1 the model's first event (γ ≈ 0.3 at H̃ = 5) lies above most of a
+    curve that ends at γ = 0.4."""
+    df, ws = _curve(g=np.geomspace(0.01, 0.4, 12), s=0.5)
+    cfg = CalibrationConfig(**CHEAP, fit_strain_scale=False, strain_scale=1.0,
+                            allow_unreliable=True)
+    r = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5, config=cfg)
+    assert r.n_below_first_event > 12 / 3
+    assert any("below the model's strain resolution" in f for f in r.failures)
+    with pytest.raises(CalibrationError, match="first event"):
+        calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                  config=cfg.model_copy(update={"allow_unreliable": False}))
+
+
+@pytest.mark.slow
+def test_chi2_far_above_one_is_an_error_and_unweighted_is_a_note():
+    df, ws = _curve(rel_err=0.01)
+    rng = np.random.default_rng(0)
+    noisy = df.assign(w=df["w"] * (1 + 0.3 * rng.standard_normal(len(df))))
+    cfg = CalibrationConfig(**CHEAP, allow_unreliable=True)
+    r = calibrate(noisy, height_d=7.5, w_stationary_d=ws, H_tilde=5, config=cfg)
+    assert r.chi2_red > 3 and any("χ²/dof" in f for f in r.failures)
+    r = calibrate(noisy.drop(columns="w_err"), height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                  config=cfg)
+    assert not any("χ²/dof" in f for f in r.failures)
+    assert any("no w_err" in n for n in r.notes)
+
+
+@pytest.mark.slow
+def test_height_mismatch_is_an_error_with_a_fixed_H_tilde():
+    df, ws = _curve()
+    cfg = CalibrationConfig(**CHEAP, allow_unreliable=True)
+    # H̃ = 5 fits the shape, but H = 30 d is far from H̃·a ≈ 7.5 d
+    r = calibrate(df, height_d=30.0, w_stationary_d=ws, H_tilde=5, config=cfg)
+    assert any("differs from the filling height" in f for f in r.failures)
+    assert r.height_mismatch == pytest.approx(5 * r.a_d - 30.0)
+
+
+# ---------------------------------------------------------------------- the target's tables
+def test_curve_from_widths_reads_both_table_formats():
+    single = pd.DataFrame({"pair": [0, 1, 2], "gamma [1]": [0.1, 0.2, 0.3],
+                           "surface: w": [4e-3, 3e-3, np.nan],
+                           "surface: w_err": [4e-4, 3e-4, 1e-4],
+                           "surface: ok": [True, True, False]})
+    c = curve_from_widths(single, d=2e-3)
+    assert list(c["w"]) == pytest.approx([2.0, 1.5]) and list(c["pair"]) == [0, 1]
+    assert list(c["w_err"]) == pytest.approx([0.2, 0.15])
+    pooled = pd.DataFrame({"pair": [0, 1], "gamma [1]": [0.1, 0.2], "gamma_err": [0.01, 0.02],
+                           "w [m]": [4e-3, 3e-3], "w_err": [2e-4, 1e-4]})
+    c = curve_from_widths(pooled, d=2e-3)
+    assert list(c["w_err"]) == pytest.approx([0.1, 0.05])
+    assert list(c["gamma_err"]) == pytest.approx([0.01, 0.02])
+    with pytest.raises(ValueError, match="no width column"):
+        curve_from_widths(pooled.drop(columns="w [m]"), d=2e-3)
+
+
+def test_mean_pool_against_a_naive_average():
+    rng = np.random.default_rng(3)
+    curves = [pd.DataFrame({"pair": np.arange(5), "gamma": np.linspace(0.1, 1, 5) + 0.01 * k,
+                            "w": rng.uniform(1, 3, 5)}) for k in range(4)]
+    pooled = mean_pool(curves)
+    for i in range(5):
+        ws = [c["w"][i] for c in curves]
+        assert pooled["w"][i] == pytest.approx(sum(ws) / 4)
+        mean = sum(ws) / 4
+        se = (sum((x - mean) ** 2 for x in ws) / 3) ** 0.5 / 2
+        assert pooled["w_err"][i] == pytest.approx(se)
+    # rows are matched by pair, whatever their order
+    shuffled = [c.sample(frac=1, random_state=k) for k, c in enumerate(curves)]
+    pd.testing.assert_frame_equal(mean_pool(shuffled), pooled)
+    assert validate_curve(pooled)["gamma_err"].gt(0).all()
+
+
+def test_gamma_err_is_validated():
+    df = pd.DataFrame({"gamma": [0.1, 0.2, 0.3, 0.4], "w": [3, 2, 2, 2],
+                       "gamma_err": [0.01, -0.01, 0.0, 0.0]})
+    with pytest.raises(ValueError, match="gamma_err"):
+        validate_curve(df)

@@ -1,0 +1,98 @@
+"""The strain scale s (the model's δ) and its recovery from a synthetic DEM ensemble.
+
+The synthetic "DEM" curve is the band model itself at known parameters (independent seed 99,
+R = 256, more than the fit's), its strain multiplied by a known s and its length by a known
+a; 16 "realizations" get a relative noise of 30 % each (the per-pair scatter of one DEM run
+is ±40-50 %, issue 9), so the pooled curve's errors are about 7.5 %, as for an ensemble of
+16 DEM runs.  The points start at γ = 0.03, below the model's first event.
+"""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calibration import (
+    CalibrationConfig,
+    CalibrationTarget,
+    calibrate,
+    mean_pool,
+    model_curve,
+)
+from analysis.calibration.model import _band_params
+
+A_D = 1.5
+
+
+def _truth(H, ratio, gamma0=0.0, seed=99, R=256):
+    p = _band_params(CalibrationConfig.quick(), H, ratio, gamma0, 8.0)
+    p["R"] = R
+    return model_curve(p, seed, 8.0)
+
+
+def _ensemble(m, s, n=16, noise=0.3, seed=1, g=None):
+    g = np.geomspace(0.03, 5.0, 30) if g is None else g
+    f, _ = m.shape_at(g, s)
+    rng = np.random.default_rng(seed)
+    return [pd.DataFrame({"gamma": g, "w": A_D * m.w_s * f * (1 + noise * rng.standard_normal(
+        g.size))}) for _ in range(n)]
+
+
+def test_strain_scale_is_the_models_delta():
+    """A model run with δ = s is the δ = 1 run with every strain multiplied by s (same
+    events, same widths): fitting s rescales model curves instead of running the model."""
+    base = {"H": 5, "R": 16, "T": 40, "m_p": 1.5, "sigma_p": 0.85, "m_r": 0.8,
+            "sigma_r": 0.24}
+    one = model_curve(dict(base), 3, 2.0)
+    s = 0.37
+    scaled = model_curve(dict(base, delta=s), 3, 2.0)
+    n = 20  # events 1..20 are fitted in both (δ = s needs more events to cover γ = 2)
+    np.testing.assert_allclose(scaled.gamma[:n], s * one.gamma[:n], rtol=1e-9)
+    np.testing.assert_allclose(scaled.w[:n], one.w[:n], rtol=1e-9)
+    assert scaled.w_s == pytest.approx(one.w_s, rel=1e-9)
+    g = np.array([0.01, 0.05, 0.2, 0.6, 1.5])
+    np.testing.assert_allclose(one.shape_at(g, s)[0], scaled.shape_at(g)[0], rtol=1e-9)
+    # below the first event the model's width is the first event's
+    assert one.shape_at([1e-4], s)[0][0] == pytest.approx(one.w[0] / one.w_s)
+
+
+@pytest.mark.slow
+def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
+    H, ratio, s = 5, 0.3, 0.35
+    m = _truth(H, ratio)
+    reals = _ensemble(m, s)
+    target = CalibrationTarget(curve=mean_pool(reals), realizations=reals, pool=mean_pool)
+    r = calibrate(target, height_d=H * A_D, config=CalibrationConfig.quick(R=64, n_boot=10))
+    assert r.reliable and not r.failures
+    assert r.n_realizations == 16 and r.n_boot == 10
+    assert math.isfinite(r.ratio_boot_std) and r.ratio_boot_std > 0
+    assert abs(r.H_tilde - H) <= 1
+    assert abs(r.ratio - ratio) < 3 * r.ratio_err_total
+    # the invariant of the strain scale is the measured strain of the model's first event
+    # (s · γ_1; γ_1 depends on H̃): compare it when H̃ is off by one
+    g1_true = s * m.gamma_first
+    assert abs(r.gamma_first_event - g1_true) < 3 * r.strain_scale_err / r.strain_scale \
+        * r.gamma_first_event
+    if r.H_tilde == H:
+        assert abs(r.strain_scale - s) < 3 * r.strain_scale_err
+    assert abs(r.a_d - A_D) < 3 * r.a_err_d
+    assert 0.3 < r.chi2_red < 2.0
+
+
+@pytest.mark.slow
+def test_bootstrap_spread_grows_with_the_realizations_noise(tmp_path):
+    """The bootstrap over realizations measures the DEM ensemble's error: 4× the noise per
+    realization gives a clearly larger spread of σ_r/m_r (the model curves come from the
+    cache the second time)."""
+    m = _truth(5, 0.3)
+    cfg = CalibrationConfig.quick(R=32, n_boot=16, allow_unreliable=True)
+    spread = []
+    for noise in (0.1, 0.4):
+        reals = _ensemble(m, 0.5, noise=noise, seed=7)
+        target = CalibrationTarget(curve=mean_pool(reals), realizations=reals, pool=mean_pool)
+        r = calibrate(target, height_d=5 * A_D, H_tilde=5, config=cfg,
+                      cache_dir=tmp_path / "cache")
+        assert r.n_boot == 16
+        spread.append(r.ratio_boot_std)
+    assert spread[1] > 2 * spread[0]
