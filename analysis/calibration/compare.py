@@ -34,7 +34,8 @@ def comparison_table(result) -> pd.DataFrame:
     pandas.DataFrame
         ``gamma``, ``w_d``, ``w_err_d``, ``w_over_ws``, ``w_over_ws_err``, ``model_w_d``,
         ``model_w_over_ws``, ``model_w_over_ws_err``, ``residual_over_ws`` (data − model),
-        ``used`` (the point is in χ²).
+        ``used`` (the point is in χ²), ``below_first_event`` (γ below the model's first
+        event, where the model's width is the first event's).
     """
     c = result.curve
     ws = result.w_stationary_d
@@ -45,18 +46,28 @@ def comparison_table(result) -> pd.DataFrame:
         "model_w_over_ws_err": c["w_model_err"] / ws,
         "residual_over_ws": c["w_over_ws"] - c["w_model_over_ws"],
         "used": c["used"] if "used" in c else True,
+        "below_first_event": c["below_first_event"] if "below_first_event" in c else False,
     })
 
 
 def _title(result) -> str:
     g0 = (f"γ0 = {result.gamma0:.2g}" if result.fit_gamma0 or result.gamma0 > 0
           else "γ0 off")
-    return (f"σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err_total:.3f}, {g0}, "
-            f"H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
+    flag = "" if getattr(result, "reliable", True) else "UNRELIABLE (forced): "
+    return (f"{flag}σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err_total:.3f}, {g0}, "
+            f"s = {result.strain_scale:.2g}, H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
+
+
+def _resolved(c) -> np.ndarray:
+    """Points the model resolves: fitted and not below its first event."""
+    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    if "below_first_event" in c:
+        used &= ~c["below_first_event"].to_numpy(bool)
+    return used
 
 
 def _points(ax, x, y, yerr, used, label_used: str, label_unused: str) -> None:
-    """Measured points: filled where fitted (``used``), open where left out of χ²."""
+    """Measured points: filled where resolved by the model (``used``), open elsewhere."""
     has_err = bool(np.all(np.isfinite(yerr)))
     for sel, kw in ((used, {"label": label_used}),
                     (~used, {"mfc": "none", "label": label_unused})):
@@ -86,9 +97,9 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     fig = Figure(figsize=(11, 4.2))
     ax, bx = fig.subplots(1, 2)
     gmax = float(c["gamma"].max())
-    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    used = _resolved(c)
     _points(ax, c["gamma"], c["w"], c["w_err"], used, label,
-            f"{label} (not fitted: γ below one model event)")
+            f"{label} (γ below the model's first event)")
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_d"][sel], "-", color="C3", label="band model (best)")
     ax.fill_between(c["gamma"][used], (c["w_model"] - c["w_model_err"])[used],
@@ -146,10 +157,10 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     m = result.model
     fig = Figure(figsize=(7, 6))
     ax, bx = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
-    used = t["used"].to_numpy(bool)
+    used = _resolved(t)
     _points(ax, t["gamma"], t["w_over_ws"], t["w_over_ws_err"], used,
             f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)",
-            "not fitted (γ below one model event)")
+            "γ below the model's first event")
     gmax = float(t["gamma"].max())
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",

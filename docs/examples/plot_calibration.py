@@ -8,10 +8,13 @@ band model's refresh distribution through ``σ_r/m_r``: the *shape* of ``w/w_s``
 fitted, the lattice length ``a`` follows from the stationary width and ``H̃`` from the filling
 height (see :doc:`/science/calibration`).
 
-To keep the example fast it uses the coarse settings (``CalibrationConfig.quick``: a 5-point
-grid, R = 96) and fixes ``H̃ = 4`` (where the full calibration ends up for this run); the
-command ``splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out --height-d 8
---w-stationary 2.364`` runs the full one.
+One run of an 8 d deep cell does **not** calibrate: its zone is wider relative to the height
+than the model's at any H̃ >= 4, so the height condition has no solution (the full command
+``splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out --height-d 8
+--w-stationary 2.364`` fails with that reason).  The example forces the fit through
+(``allow_unreliable=True``) at ``H̃ = 4`` with the coarse settings
+(``CalibrationConfig.quick``: a 5-point grid, R = 96) to show what the flags say; the
+strain scale s is fitted as always.
 """
 
 from pathlib import Path
@@ -28,21 +31,25 @@ curve, meta = load_curve(ROOT / "examples" / "wgamma_glass_beads_dem.csv")
 print(curve.head())
 
 res = calibrate(curve, height_d=8.0, w_stationary_d=2.364, H_tilde=4,
-                config=CalibrationConfig.quick())
+                config=CalibrationConfig.quick(allow_unreliable=True))
 print("\n".join(res.summary_lines()))
+print("reliable:", res.reliable)
+for reason in res.failures:
+    print("failed:", reason)
 
 # %%
 # Data against the best model: both as ``w/w_s``; open symbols are the points at strains below
-# the model's first event, which the model cannot resolve and which are left out of χ².
+# the model's first event, where the model's width is the first event's.
 c = res.curve
-used, skipped = c[c["used"]], c[~c["used"]]
+used, skipped = c[~c["below_first_event"]], c[c["below_first_event"]]
 fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
 ax.errorbar(used["gamma"], used["w_over_ws"], yerr=used["w_err"] / res.w_stationary_d,
-            fmt="o", ms=4, label="DEM (fitted)")
+            fmt="o", ms=4, label="DEM")
 ax.plot(skipped["gamma"], skipped["w_over_ws"], "o", mfc="none", ms=4, color="C0",
         label="DEM (below the first model event)")
-ax.plot(used["gamma"], used["w_model_over_ws"], "-", color="C1",
-        label=f"band model, σ_r/m_r = {res.ratio:.2f}")
+ax.plot(c["gamma"], c["w_model_over_ws"], "-", color="C1",
+        label=f"band model, σ_r/m_r = {res.ratio:.2f}, s = {res.strain_scale:.2g} "
+              f"(UNRELIABLE)")
 ax.set_xscale("log")
 ax.set_xlabel("strain γ")
 ax.set_ylabel("w / w_s")

@@ -12,10 +12,24 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_
 
 
 @pytest.mark.slow
-def test_calibrate_quick_on_example(tmp_path, capsys):
+def test_calibrate_fails_with_its_reason_on_the_single_run_example(tmp_path, capsys):
+    """The shipped single-run curve (w_s/H = 0.38) lies outside what the model gives at any
+    H̃ >= 4: the calibration fails, naming the reason, and writes no numbers."""
     out = tmp_path / "cal"
     rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
                "--w-stationary", "3.007", "--quick", "--no-progress"])
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "calibration not meaningful" in err and "edge of the scanned range" in err
+    assert "--force" in err
+    assert not (out / "calibration.json").exists()
+
+
+@pytest.mark.slow
+def test_calibrate_quick_on_example(tmp_path, capsys):
+    out = tmp_path / "cal"
+    rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
+               "--w-stationary", "3.007", "--quick", "--no-progress", "--force"])
     assert rc == 0
     for name in ("calibration.csv", "calibration.json", "landscape.csv", "model_curve.csv",
                  "calibration.png"):
@@ -25,11 +39,12 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
     assert summary["H_tilde"] >= 4 and summary["a_d"] > 0
     table = pd.read_csv(out / "calibration.csv")
     assert len(table) == 20 and {"w_model", "w_model_over_ws", "used"} <= set(table.columns)
+    assert summary["reliable"] is False and summary["failures"]
     text = capsys.readouterr().out
-    assert "σ_r/m_r" in text and "χ²" in text
+    assert "σ_r/m_r" in text and "χ²" in text and "UNRELIABLE (forced)" in text
     # a rerun is served from the cache
     rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
-               "--w-stationary", "3.007", "--quick", "--no-progress"])
+               "--w-stationary", "3.007", "--quick", "--no-progress", "--force"])
     assert rc == 0
     again = json.loads((out / "calibration.json").read_text())
     assert again["cache_hits"] == again["n_eval"] and again["ratio"] == summary["ratio"]
@@ -55,7 +70,7 @@ def test_calibrate_bad_csv(tmp_path, capsys):
 def test_calibrate_unweighted(tmp_path):
     out = tmp_path / "cal"
     assert main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8", "--quick",
-                 "--unweighted", "--no-progress"]) == 0
+                 "--unweighted", "--no-progress", "--force"]) == 0
     summary = json.loads((out / "calibration.json").read_text())
     assert summary["weighted"] is False
     # without --w-stationary: the mean w of the last third of the γ range

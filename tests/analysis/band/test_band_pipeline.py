@@ -45,7 +45,7 @@ def test_count_strain_is_the_gradient_of_the_displacement(small_run):
         np.testing.assert_allclose(grad[1:-1], smooth, atol=1e-9)
         g_grad = zone_strain(y, grad, st.y0, st.w)
         # the [1/4, 1/2, 1/4] smoothing moves strain across the zone's edges: ≈ 11 % at
-        # H̃ = 8 with the default refresh path+neighbours (≈ 8 % with refresh = "path")
+        # H̃ = 8 with the default refresh path+neighbours (measured: 26.8 vs 24.2 at n = 400)
         assert small_run.gamma([n])[0] == pytest.approx(g_grad, rel=0.15)
 
 

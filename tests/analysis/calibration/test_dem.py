@@ -11,8 +11,9 @@ from analysis.cli import main
 @pytest.fixture(scope="module")
 def demo_dir(tmp_path_factory, liggghts_bin):
     out = tmp_path_factory.mktemp("demo")
+    # a single tiny run does not calibrate (H̃ at the edge): --force flags the numbers
     rc = main(["demo", "-o", str(out), "--preset", "tiny_spheres_straight", "--quick",
-               "--no-progress"])
+               "--no-progress", "--force"])
     assert rc == 0
     return out
 
@@ -27,6 +28,9 @@ def test_demo_runs_the_whole_pipeline(demo_dir):
     assert summary["n_points"] >= 5
     cal = summary["calibration"]
     assert cal["H_tilde"] >= 4 and cal["a_d"] > 0 and cal["chi2"] >= 0
+    for key in ("chi2_red", "height_mismatch", "height_d", "notes", "reliable", "failures",
+                "strain_scale"):
+        assert key in cal, key
     for name in ("calibration.png", "comparison.png", "comparison.csv"):
         assert (demo_dir / "calibration" / name).stat().st_size > 0
     assert (demo_dir / "band" / "band.png").exists()
@@ -36,7 +40,8 @@ def test_demo_runs_the_whole_pipeline(demo_dir):
 @pytest.mark.dem
 def test_compare_on_the_run_dir(demo_dir, tmp_path, capsys):
     run = demo_dir / "dem" / "tiny_spheres_straight"
-    rc = main(["compare", str(run), "-o", str(tmp_path / "cmp"), "--quick", "--no-progress"])
+    rc = main(["compare", str(run), "-o", str(tmp_path / "cmp"), "--quick", "--no-progress",
+               "--force"])
     assert rc == 0
     t = pd.read_csv(tmp_path / "cmp" / "comparison.csv")
     widths = pd.read_csv(run / "analysis" / "widths.csv")

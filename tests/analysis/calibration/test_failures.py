@@ -129,3 +129,23 @@ def test_gamma_err_is_validated():
                        "gamma_err": [0.01, -0.01, 0.0, 0.0]})
     with pytest.raises(ValueError, match="gamma_err"):
         validate_curve(df)
+
+
+def test_paper_table_puts_ours_next_to_the_papers():
+    from analysis.calibration.paper import PAPER, paper_table, paper_table_rst
+
+    empty = paper_table()
+    assert list(empty["material"]) == list(PAPER)
+    assert (empty["ours: σ_r/m_r"] == "not calibrated yet").all()
+    assert list(empty["paper: σ_r/m_r"]) == ["0.38", "0.33"]
+    ours = {"ratio": 0.35, "ratio_err_total": 0.04, "a_d": 2.5, "a_err_d": 0.3, "H_tilde": 6,
+            "strain_scale": 0.4, "strain_scale_err": 0.05, "chi2_red": 1.1, "gamma0": 2.0,
+            "gamma0_err": 0.5, "fit_gamma0": True, "n_realizations": 8, "reliable": True}
+    t = paper_table({"corundum": ours})
+    row = t[t["material"] == "corundum"].iloc[0]
+    assert row["ours: σ_r/m_r"] == "0.35 ± 0.04" and row["ours: H̃"] == "6"
+    assert row["ours: γ0 (measured strain)"] == "0.8 ± 0.2"  # s · γ0 of the model
+    assert "not calibrated yet" in t[t["material"] == "silica gel beads"].iloc[0].to_list()
+    with pytest.raises(ValueError, match="unknown material"):
+        paper_table({"sand": ours})
+    assert ".. list-table::" in paper_table_rst() and "generated" in paper_table_rst()
