@@ -20,7 +20,7 @@ from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
 from analysis.calibration.objective import _Objective
 
-__all__ = ["bootstrap"]
+__all__ = ["boot_std", "bootstrap"]
 
 
 def _tail_mean(data: pd.DataFrame) -> float:
@@ -125,7 +125,22 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
 
 
 def boot_std(df: pd.DataFrame | None, col: str, log: bool = False) -> float:
-    """Standard deviation of a bootstrap column (of its log, times the mean, when ``log``)."""
+    """Standard deviation of a bootstrap column.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame or None
+        The bootstrap table of :func:`bootstrap`.
+    col : str
+        Column name.
+    log : bool
+        Spread of the log times the geometric mean (for positive scale parameters).
+
+    Returns
+    -------
+    float
+        NaN without at least two refits.
+    """
     if df is None or len(df) < 2:
         return math.nan
     v = df[col].to_numpy(float)

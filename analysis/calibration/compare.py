@@ -60,7 +60,7 @@ def _title(result) -> str:
 
 def _resolved(c) -> np.ndarray:
     """Points the model resolves: fitted and not below its first event."""
-    used = c["used"].to_numpy(bool) if "used" in c else np.ones(len(c), bool)
+    used = c["used"].to_numpy(bool).copy() if "used" in c else np.ones(len(c), bool)
     if "below_first_event" in c:
         used &= ~c["below_first_event"].to_numpy(bool)
     return used

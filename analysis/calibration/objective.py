@@ -21,6 +21,8 @@ import numpy as np
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.model import ModelCurve, _band_params, model_curve
 
+__all__: list[str] = []
+
 #: Grid points of the strain-scale scan per model curve, and most refinement evaluations.
 _N_SCALE, _MAXITER_SCALE = 41, 25
 
