@@ -303,6 +303,15 @@ def calibrate(
     H, fits, history, bracketed = _scan_height(obj, sp, height_d, H_tilde)
     verdict.edge(bracketed, H, cfg.H_tilde_range, w_s, height_d)
     verdict.settle()  # nothing else is meaningful at the edge: fail before the error runs
+    return _assess(obj, sp, target, data, cache, (H, fits, history), height_d, w_s,
+                   w_stationary_d, verdict)
+
+
+def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
+            verdict) -> CalibrationResult:
+    """Errors, bootstrap, the failure rules and the result, at the scan's best H̃."""
+    cfg, notes = obj.cfg, verdict.notes
+    H, fits, history = scan
     ratio, gamma0, _, _ = fits[H]
     best = obj.curve(H, ratio, gamma0)
     s = obj.best_scale(best)
