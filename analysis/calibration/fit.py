@@ -235,6 +235,34 @@ def _height_spread(history, H: int, height_d: float, w_s: float, ws_rel_err: flo
     return float(sig_h), float(abs(da) * sig_h)
 
 
+def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ratio_err):
+    """(a, σ_a, σ_H̃): a = w_s/w̃_s with the errors of w̃_s (model noise), of w_s (bootstrap,
+    else the tail's standard error), of σ_r/m_r through d ln w̃_s / d(σ_r/m_r) over the
+    evaluated curves, and of H̃ (:func:`_height_spread`), in quadrature (conservative: the
+    bootstrap's spread of a already holds part of the ratio's)."""
+    from analysis.calibration.bootstrap import _candidates
+
+    a, a_err = _lattice_length(data, w_s, best)
+    a_boot = boot_std(boot, "a_d")
+    tail = _tail(data)
+    ws_rel = (float(data["w"][tail].std(ddof=1)) / math.sqrt(int(tail.sum())) / w_s
+              if tail.sum() > 1 else math.nan)
+    if math.isfinite(a_boot):  # the data part from the bootstrap, the model's w̃_s error kept
+        a_err = math.hypot(a * best.w_s_err / best.w_s, a_boot)
+        ws_rel = boot_std(boot, "w_stationary_d") / w_s
+    cfg = obj.cfg
+    window = 2.01 * (cfg.ratio_bounds[1] - cfg.ratio_bounds[0]) / (cfg.n_grid - 1)
+    c = [(r, m.w_s) for r, g0, m in _candidates(obj, H)
+         if math.isclose(g0, gamma0, rel_tol=1e-9, abs_tol=1e-12) and abs(r - ratio) <= window]
+    if len({round(r, 9) for r, _ in c}) >= 3 and math.isfinite(ratio_err):
+        dln = float(np.polyfit([r for r, _ in c], np.log([w for _, w in c]), 1)[0])
+        a_err = math.hypot(a_err, a * abs(dln) * ratio_err)
+    H_err, a_err_H = _height_spread(history, H, height_d, w_s, ws_rel, best)
+    if math.isfinite(a_err_H):
+        a_err = math.hypot(a_err, a_err_H)
+    return a, a_err, H_err
+
+
 def _quote(curv: float, boot: float, seed: float) -> float:
     """The error to quote: the data part (bootstrap when done, else curvature) and the
     model-seed spread in quadrature (NaN when neither is known)."""
@@ -324,19 +352,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
     obj.finish()
     if not best.stationary_ok:
         notes.append("the best model run is not stationary by the band-model test")
-    a, a_err = _lattice_length(data, w_s, best)
-    a_boot = boot_std(boot, "a_d")
-    if math.isfinite(a_boot):  # the data part from the bootstrap, the model's w̃_s error kept
-        a_err = math.hypot(a * best.w_s_err / best.w_s, a_boot)
-    tail = _tail(data)
-    ws_rel = (float(data["w"][tail].std(ddof=1)) / math.sqrt(int(tail.sum())) / w_s
-              if tail.sum() > 1 else math.nan)
-    if math.isfinite(a_boot):
-        ws_rel = boot_std(boot, "w_stationary_d") / w_s
-    H_err, a_err_H = _height_spread(history, H, height_d, w_s, ws_rel, best)
-    if math.isfinite(a_err_H):
-        a_err = math.hypot(a_err, a_err_H)
     ratio_boot = boot_std(boot, "ratio")
+    a, a_err, H_err = _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio,
+                               gamma0, _quote(ratio_err, ratio_boot, seed_std))
     verdict.height(H, a, a_err, height_d, cfg.height_tolerance_sigma)
     verdict.below_first_event(obj.n_below(best, s), len(data), s * best.gamma_first, H,
                               cfg.max_below_first_event)

@@ -2,6 +2,9 @@
 
 The synthetic curve comes from an independent seed (99) and more realizations than the fit
 uses, so its noise is not the fit's (common random numbers would make recovery trivial).
+Its strain is the model's at one lattice displacement per event (strain scale 1) and starts
+at γ = 0.5, so these fits keep the strain scale fixed at 1 (``FIXED_S``); the fitted strain
+scale is tested in test_strain_scale.py.
 """
 
 import numpy as np
@@ -12,6 +15,7 @@ from analysis.calibration import CalibrationConfig, calibrate, model_curve
 from analysis.calibration.model import _band_params
 
 A_D = 1.5  # lattice length in grain diameters of the synthetic "experiment"
+FIXED_S = {"fit_strain_scale": False, "strain_scale": 1.0}
 
 
 def synthetic(H, ratio, gamma0=0.0, seed=99):
@@ -29,7 +33,7 @@ def synthetic(H, ratio, gamma0=0.0, seed=99):
 @pytest.mark.parametrize("truth", [0.15, 0.5])
 def test_ratio_recovered_at_fixed_H_tilde(truth):
     df, ws = synthetic(6, truth)
-    cfg = CalibrationConfig.quick(R=128, n_seed_boot=2)
+    cfg = CalibrationConfig.quick(**FIXED_S, R=128, n_seed_boot=2)
     r = calibrate(df, height_d=6 * A_D, w_stationary_d=ws, H_tilde=6, config=cfg)
     assert np.isfinite(r.ratio_err_total) and r.ratio_err_total > 0
     assert abs(r.ratio - truth) < 3 * r.ratio_err_total + 0.02
@@ -43,7 +47,7 @@ def test_ratio_recovered_at_fixed_H_tilde(truth):
 @pytest.mark.slow
 def test_height_condition_recovers_H_tilde_and_a():
     df, ws = synthetic(6, 0.15)
-    cfg = CalibrationConfig.quick(R=128, n_seed_boot=2)
+    cfg = CalibrationConfig.quick(**FIXED_S, R=128, n_seed_boot=2)
     r = calibrate(df, height_d=6 * A_D, w_stationary_d=ws, config=cfg)
     assert abs(r.H_tilde - 6) <= 1
     assert abs(r.ratio - 0.15) < 3 * r.ratio_err_total + 0.03
@@ -54,7 +58,7 @@ def test_height_condition_recovers_H_tilde_and_a():
 @pytest.mark.slow
 def test_cache_makes_a_rerun_free(tmp_path):
     df, ws = synthetic(5, 0.3)
-    cfg = CalibrationConfig.quick(R=64)
+    cfg = CalibrationConfig.quick(**FIXED_S, R=64)
     r1 = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5, config=cfg,
                    cache_dir=tmp_path / "cache")
     assert any((tmp_path / "cache").glob("*.npz"))
@@ -67,7 +71,7 @@ def test_cache_makes_a_rerun_free(tmp_path):
 @pytest.mark.slow
 def test_two_parameter_fit_with_gamma0():
     df, ws = synthetic(5, 0.25, gamma0=1.0)
-    cfg = CalibrationConfig.quick(R=128, fit_gamma0=True, gamma0_bounds=(0.1, 10.0))
+    cfg = CalibrationConfig.quick(**FIXED_S, R=128, fit_gamma0=True, gamma0_bounds=(0.1, 10.0))
     r = calibrate(df, height_d=5 * A_D, w_stationary_d=ws, H_tilde=5, config=cfg)
     assert r.fit_gamma0 and 0.1 <= r.gamma0 <= 10.0
     # the fit is at least as good as every grid point, and γ0 = 1 is found within a factor 3
@@ -84,7 +88,7 @@ def test_two_parameter_fit_with_gamma0():
 
 @pytest.mark.slow
 def test_cylinder_ratio_recovered():
-    cfg = CalibrationConfig.quick(R=128, n_seed_boot=2, geometry="cylinder",
+    cfg = CalibrationConfig.quick(**FIXED_S, R=128, n_seed_boot=2, geometry="cylinder",
                                   split_radius_over_height=7 / 3)
     p = _band_params(cfg, 5, 0.3, 0.0, 8.0)
     assert p["R_tilde"] == pytest.approx(5 * 7 / 3) and p["W"] // 2 < p["R_tilde"]
@@ -108,7 +112,7 @@ def test_progress_reports_done_and_total():
     df, ws = synthetic(5, 0.3)
     calls = []
     r = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5,
-                  config=CalibrationConfig.quick(R=32),
+                  config=CalibrationConfig.quick(**FIXED_S, R=32),
                   progress=lambda done, total: calls.append((done, total)))
     done = [c[0] for c in calls]
     assert done[:-1] == list(range(1, r.n_eval + 1)) and calls[-1] == (r.n_eval, r.n_eval)

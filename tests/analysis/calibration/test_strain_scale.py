@@ -59,11 +59,11 @@ def test_strain_scale_is_the_models_delta():
 
 @pytest.mark.slow
 def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
-    H, ratio, s = 5, 0.3, 0.35
+    H, ratio, s = 6, 0.3, 0.35
     m = _truth(H, ratio)
     reals = _ensemble(m, s)
     target = CalibrationTarget(curve=mean_pool(reals), realizations=reals, pool=mean_pool)
-    r = calibrate(target, height_d=H * A_D, config=CalibrationConfig.quick(R=64, n_boot=10))
+    r = calibrate(target, height_d=H * A_D, config=CalibrationConfig.quick(n_boot=10))
     assert r.reliable and not r.failures
     assert r.n_realizations == 16 and r.n_boot == 10
     assert math.isfinite(r.ratio_boot_std) and r.ratio_boot_std > 0
