@@ -8,9 +8,9 @@ the comparison (``DIR/calibration``), plus the band-model reference run (``DIR/b
 
 The band-model part: a run of the paper's reference case (P_p = G(1.5, 0.85), P_r = G(0.8, 0.2),
 straight cell) writing the w(γ) table and plot; well under two minutes on two cores.  It
-refreshes the path and its neighbours (``refresh = "path+neighbours"``), the mode in which the
-model shows the paper's transient (wide initial zone, a minimum near γ ≈ 2, stationary by
-γ ≈ 10); see the documentation's band-model page for the model default ``"path"``.
+refreshes the path and its neighbours (``refresh = "path+neighbours"``, the model default),
+the mode in which the model shows the paper's transient (wide initial zone, a minimum near
+γ ≈ 2, stationary by γ ≈ 10); see the documentation's band-model page for ``"path"``.
 """
 
 from __future__ import annotations
