@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+
+import pytest
+
 from analysis.cli import main
 from dem_cases.case import Case
 from dem_cases.presets import list_presets
@@ -55,7 +59,7 @@ def test_ensemble_run_records_failures_and_status_lists_realizations(tmp_path, c
     monkeypatch.setenv("LIGGGHTS", str(tmp_path / "no-liggghts"))
     ens = tmp_path / "ens"
     code = main(["dem", "run", "--preset", "tiny_spheres_straight", "--realizations", "3",
-                 "-o", str(ens), "--no-progress"])
+                 "-o", str(ens), "--no-progress", "--sequential"])
     out, err = capsys.readouterr()
     assert code == 1
     assert "ensemble of 3 realizations" in out and "0/3 realizations completed" in out
@@ -69,3 +73,19 @@ def test_ensemble_run_records_failures_and_status_lists_realizations(tmp_path, c
     # the ensemble directory resumes with its own N; another N is refused
     assert main(["dem", "run", str(ens), "--realizations", "2", "--no-progress"]) == 1
     assert "ensemble of 3 realizations" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_ensemble_run_goes_through_the_dask_engine(tmp_path, capsys, monkeypatch):
+    """Without --sequential the realizations run on an embedded 2-worker LocalCluster (real
+    worker processes, which inherit the environment): each realization's failure comes back
+    from its worker with its reason, as in the sequential run."""
+    monkeypatch.setenv("LIGGGHTS", str(tmp_path / "no-liggghts"))
+    ens = tmp_path / "ens"
+    code = main(["dem", "run", "--preset", "tiny_spheres_straight", "--realizations", "2",
+                 "-o", str(ens), "--no-progress", "--workers", "2"])
+    out, err = capsys.readouterr()
+    assert code == 1, (out, err)
+    assert "0/2 realizations completed" in out and "2 of 2 realizations did not complete" in err
+    manifest = json.loads((ens / "ensemble.json").read_text())
+    assert [r["reason"] for r in manifest["realizations"]] == ["liggghts-missing"] * 2

@@ -14,6 +14,9 @@ import contextlib
 import sys
 from pathlib import Path
 
+from analysis.cli._engine import add_engine_options
+from analysis.cli._engine import engine as _engine
+
 
 def _load_case(args):
     from dem_cases.case import Case
@@ -54,14 +57,16 @@ def _n_realizations(args, case, run_dir) -> int | None:
 
 
 @contextlib.contextmanager
-def _ensemble_executor(args):
+def _ensemble_executor(args, n: int):
     """Where the realizations of an ensemble run: the one place an executor is chosen.
 
-    Yields None (one realization after another in this process, with the per-run bars); a
-    ``concurrent.futures.Executor`` yielded here (e.g. a dask ``client.get_executor()``) runs
-    them in parallel.
+    Yields None with ``--sequential`` (one realization after another in this process, with
+    the per-run bars), else the executor of a dask engine (an embedded ``LocalCluster`` of
+    ``min(N, cores // np)`` workers, or ``--scheduler``/``--scheduler-file``) whose tasks each
+    hold ``--np`` cores.
     """
-    yield None
+    with _engine(args, threads_per_worker=args.np, n_tasks=n) as eng:
+        yield None if eng is None else eng.executor(cores=args.np)
 
 
 def _run_ensemble(args, case, ens_dir, n: int) -> int:
@@ -75,7 +80,7 @@ def _run_ensemble(args, case, ens_dir, n: int) -> int:
           f"{case.n_grains} grains each, dt {case.timestep:.3g} s")
     print(f"ensemble directory {ens_dir}")
     bars = StageBars(enabled=not args.no_progress)
-    with _ensemble_executor(args) as executor, \
+    with _ensemble_executor(args, n) as executor, \
             Counter("realizations", "run", enabled=not args.no_progress) as count:
         try:
             res = run_ensemble(case, ens_dir, n=n, np=args.np, executor=executor,
@@ -232,6 +237,7 @@ def register(sub) -> None:
                    "$SPLITBOTTOM_CACHE)")
     r.add_argument("--no-cache", action="store_true", help="neither reuse nor store packings")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_engine_options(r, "realizations of an ensemble")
     r.set_defaults(func=_run)
 
     rr = dsub.add_parser("render", help="write the LIGGGHTS inputs of a case, run nothing")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from analysis.cli._engine import add_engine_options, engine
 from analysis.cli._progress import Counter
 
 
@@ -21,7 +22,6 @@ def _status(args) -> int:
 
 
 def _run(args) -> int:
-    from analysis.sweep.engine import Engine
     from analysis.sweep.runner import run_sweep
     from analysis.sweep.spec import load_sweep
 
@@ -37,16 +37,9 @@ def _run(args) -> int:
     if not args.keep_going:
         sweep.check()
     print(f"sweep {sweep.name}: {len(sweep.points)} points -> {args.output}")
-    with Counter("points", "point", enabled=not args.no_progress) as bar:
-        if args.sequential:
-            res = run_sweep(sweep, args.output, None, keep_going=args.keep_going,
-                            progress=bar)
-        else:
-            np_ = sweep.options.np
-            with Engine(args.scheduler, args.scheduler_file, n_workers=args.workers,
-                        threads_per_worker=np_) as eng:
-                res = run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
-                                progress=bar)
+    with Counter("points", "point", enabled=not args.no_progress) as bar, \
+            engine(args, threads_per_worker=sweep.options.np) as eng:
+        res = run_sweep(sweep, args.output, eng, keep_going=args.keep_going, progress=bar)
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")
                                   if c in res.table]).to_string(index=False))
     for _, row in res.table[res.table["status"] != "completed"].iterrows():
@@ -68,14 +61,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", help="sweep directory")
     p.add_argument("--np", type=int, default=None,
                    help="MPI ranks (cores held) of each DEM point (default: the file's np)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="use a running dask scheduler (tcp://host:8786)")
-    p.add_argument("--scheduler-file", default=None, metavar="FILE",
-                   help="use a running dask cluster by its scheduler file")
-    p.add_argument("--workers", type=int, default=None,
-                   help="embedded LocalCluster: worker processes (default cores // np)")
-    p.add_argument("--sequential", action="store_true",
-                   help="no dask: run the points here one after another")
+    add_engine_options(p, "points")
     p.add_argument("--keep-going", action="store_true",
                    help="run the valid points even if some are invalid (recorded as failed)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -1,0 +1,38 @@
+"""The dask engine options shared by the commands that run many tasks (``dem run`` of an
+ensemble, ``sweep``): parsing only; the engine itself is :class:`analysis.sweep.engine.Engine`."""
+
+from __future__ import annotations
+
+import contextlib
+
+
+def add_engine_options(p, what: str) -> None:
+    """Add ``--scheduler``, ``--scheduler-file``, ``--workers`` and ``--sequential`` to ``p``."""
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="use a running dask scheduler (tcp://host:8786)")
+    p.add_argument("--scheduler-file", default=None, metavar="FILE",
+                   help="use a running dask cluster by its scheduler file")
+    p.add_argument("--workers", type=int, default=None,
+                   help="embedded LocalCluster: worker processes (default cores // np)")
+    p.add_argument("--sequential", action="store_true",
+                   help=f"no dask: run the {what} here one after another")
+
+
+@contextlib.contextmanager
+def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
+    """The engine the options ask for (None with ``--sequential``), started and closed.
+
+    An embedded cluster gets at most ``n_tasks`` workers (no idle worker processes).
+    """
+    if args.sequential:
+        yield None
+        return
+    from analysis.sweep.engine import Engine, available_cores
+
+    workers = args.workers
+    if workers is None and n_tasks is not None and args.scheduler is None \
+            and args.scheduler_file is None:
+        workers = max(1, min(n_tasks, available_cores() // threads_per_worker))
+    with Engine(args.scheduler, args.scheduler_file, n_workers=workers,
+                threads_per_worker=threads_per_worker) as eng:
+        yield eng
