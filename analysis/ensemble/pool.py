@@ -295,9 +295,18 @@ class PoolEstimate:
     stationary_reason: str
 
 
-def _fit_pairs(x, prof) -> tuple[np.ndarray, ...]:
-    # the single-run estimator and weighting (ShearSeries._pair: fit_zone(x, D, D_err))
-    fits = [fit_zone(x, prof["D"][k], prof["D_err"][k]) for k in range(len(prof["D"]))]
+def fit_bin_width(ens: EnsembleProfiles) -> float | None:
+    """The bin width the fits correct for, as in the single-run analysis (None when the
+    realizations were analysed without the bin correction)."""
+    if not ens.params.get("bin_correction", True) or ens.x.size < 2:
+        return None
+    return float(np.mean(np.diff(ens.x)))
+
+
+def _fit_pairs(x, prof, bin_width) -> tuple[np.ndarray, ...]:
+    # the single-run estimator and weighting (ShearSeries._pair: fit_zone(x, D, D_err, b))
+    fits = [fit_zone(x, prof["D"][k], prof["D_err"][k], bin_width=bin_width)
+            for k in range(len(prof["D"]))]
     return (np.array([f.w for f in fits]), np.array([f.y0 for f in fits]),
             np.array([f.w_err for f in fits]), np.array([f.y0_err for f in fits]),
             np.array([f.ok for f in fits], bool), [f.reason for f in fits])
@@ -323,7 +332,7 @@ def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
     res: dict[str, dict] = {q: {} for q in ("w", "y0", "w_fit_err", "y0_fit_err", "ok",
                                             "reason")}
     for layer in layers:
-        vals = _fit_pairs(ens.x, pooled[layer])
+        vals = _fit_pairs(ens.x, pooled[layer], fit_bin_width(ens))
         for q, v in zip(res, vals, strict=True):
             res[q][layer] = v
     fixed = ens.params.get("stationary_zone")
@@ -333,7 +342,7 @@ def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
     else:
         mean, sem, _ = stationary_profile(pooled["surface"]["D"],
                                           float(ens.params.get("stationary_fraction", 1 / 3)))
-        fit = fit_zone(ens.x, mean, sem)
+        fit = fit_zone(ens.x, mean, sem, bin_width=fit_bin_width(ens))
         y0_s, w_s, st_ok, st_reason = fit.y0, fit.w, fit.ok, fit.reason
     n = ens.n_pairs
     if st_ok:

@@ -82,7 +82,9 @@ def test_one_realization_alone_is_the_single_run_fit():
     prof = tables[1].profiles
     for k in (0, 5, 11):
         rows = prof[(prof["pair"] == k) & (prof["layer"] == "surface")]
-        fit = fit_zone(rows["y [m]"], rows["D [1]"], rows["D_err [1]"])
+        # the single run's fit corrects for its bins (ShearSeries: fit_zone(..., bin_width=b))
+        b = float(np.mean(np.diff(rows["y [m]"])))
+        fit = fit_zone(rows["y [m]"], rows["D [1]"], rows["D_err [1]"], bin_width=b)
         assert est.w["surface"][k] == pytest.approx(fit.w, rel=1e-9)
         assert est.y0["surface"][k] == pytest.approx(fit.y0, rel=1e-9, abs=1e-12)
     assert est.stationary_ok and est.gamma[0] > 0 and np.all(np.diff(est.gamma) > 0)
