@@ -102,6 +102,18 @@ def load_target(target: str | Path, progress=None):
     return load_curve(Path(target))
 
 
+def calibration_target(curve, meta: dict):
+    """What the calibration fits: for an ensemble a
+    :class:`~analysis.calibration.target.CalibrationTarget` whose bootstrap re-pools
+    resamples of the realizations (:func:`analysis.ensemble.target.ensemble_target`), else
+    the curve itself."""
+    if meta.get("realization_analysis_dirs") and len(meta["realization_analysis_dirs"]) > 1:
+        from analysis.ensemble.target import ensemble_target
+
+        return ensemble_target(curve, meta)
+    return curve
+
+
 # ---- calibration -------------------------------------------------------------------------
 @dataclass(frozen=True)
 class FitOptions:
@@ -178,6 +190,8 @@ def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
     ws = options.w_stationary if options.w_stationary is not None else meta.get(
         "w_stationary_d")
     cfg = options.config(meta, height)
+    if not isinstance(curve, CalibrationTarget):
+        curve = calibration_target(curve, meta)
     if options.unweighted:
         if isinstance(curve, CalibrationTarget):
             curve = _replace(curve, curve=curve.curve.drop(columns="w_err"))

@@ -1,0 +1,59 @@
+"""An ensemble as a calibration target: the bootstrap's pool re-pools resamples exactly as the
+ensemble is pooled (synthetic ensembles, no LIGGGHTS)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import synthetic_ensemble as syn
+
+from analysis.calibration.target import CalibrationTarget
+from analysis.ensemble import EnsembleProfiles, estimate
+from analysis.ensemble.target import ensemble_target, pooled_curve
+from analysis.pipeline import calibration_target
+
+
+@pytest.fixture(scope="module")
+def ens():
+    tables, _ = syn.ensemble(5, 4)
+    return EnsembleProfiles.from_tables(tables)
+
+
+def test_pooled_curve_is_the_pooled_estimate_in_grain_diameters(ens):
+    cur = pooled_curve(ens, range(4))
+    est = estimate(ens, list(range(4)), layers=["surface"])
+    k = cur["pair"].to_numpy()
+    assert len(cur) >= 0.8 * ens.n_pairs
+    np.testing.assert_allclose(cur["w"], est.w["surface"][k] / ens.d, rtol=1e-12)
+    np.testing.assert_allclose(cur["gamma"], est.gamma[k], rtol=1e-12)
+    assert np.all(cur["w_err"] > 0) and np.all(np.isfinite(cur["w_err"]))
+
+
+def test_a_realization_drawn_twice_pools_like_itself(ens):
+    # duplicated grains leave every bin mean unchanged: the pool of [2, 2] is realization 2's
+    # up to the weights (the per-bin variances' n − 1 differs from 2n − 1: relative 1e-4)
+    twice, once = pooled_curve(ens, [2, 2]), pooled_curve(ens, [2])
+    np.testing.assert_allclose(twice["w"], once["w"], rtol=2e-3)
+    other = pooled_curve(ens, [1])
+    assert np.max(np.abs(other["w"].to_numpy() / once["w"].to_numpy() - 1)) > 2e-2
+
+
+def test_ensemble_meta_gives_a_target_that_can_bootstrap(tmp_path, ens):
+    dirs = []
+    tables, _ = syn.ensemble(5, 4)
+    for i, t in enumerate(tables):
+        a = tmp_path / f"r{i}" / "analysis"
+        a.mkdir(parents=True)
+        t.profiles.to_csv(a / "profiles.csv", index=False)
+        t.widths.to_csv(a / "widths.csv", index=False)
+        (a / "summary.json").write_text(__import__("json").dumps(t.summary))
+        dirs.append(str(a))
+    curve = pooled_curve(ens, range(4))
+    target = calibration_target(curve, {"realization_analysis_dirs": dirs, "source": "syn"})
+    assert isinstance(target, CalibrationTarget) and target.can_bootstrap
+    assert target.n_realizations == 4
+    np.testing.assert_allclose(target.pool([0, 1, 2, 3])["w"], curve["w"], rtol=1e-12)
+    # a single run stays a bare curve
+    assert calibration_target(curve, {"source": "run"}) is curve
+    with pytest.raises(ValueError, match="not an ensemble"):
+        ensemble_target(curve, {"source": "x"})
