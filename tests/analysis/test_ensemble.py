@@ -130,7 +130,10 @@ def test_jackknife_error_falls_as_n_to_the_minus_half():
     the 12 pairs, the mean error at N = 4 is known to about 1/sqrt(2·3·12) = 12 %, at N = 64 to
     3 %.  The exponent fitted through the three points (a lever arm of ln 16 = 2.8) then has a
     standard deviation of about 0.05: a tolerance of ±0.15 is three of them.  Each N^1/2·error
-    is within 25 % (2 σ at N = 4) of their mean.
+    is within 25 % (2 σ at N = 4) of their mean.  Measured with these seeds: 0.070, 0.046,
+    0.022 d, exponent −0.41; averaged over 8 ensembles of 4 and 3 of 16 (seeds 300...), N^1/2·
+    error is 0.146 ± 0.006 d and 0.161 ± 0.008 d: the jackknife of 4 realizations reads about
+    10 % low, a small-N bias inside the tolerance.
     """
     ns = np.array([4, 16, 64])
     errs = np.array([_mean_jackknife_error(100 + i, n)[0] for i, n in enumerate(ns)])
