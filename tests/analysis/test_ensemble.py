@@ -156,6 +156,7 @@ def test_jackknife_error_matches_the_spread_of_independent_ensembles():
     assert jk == pytest.approx(spread, rel=0.25), (jk, spread)
 
 
+@pytest.mark.slow
 def test_report_files_and_centre_wander(tmp_path):
     tables, _ = syn.ensemble(5, 4, n_pairs=6, y0_sd=3.0 * syn.D, pair_sd=0.0)
     result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), n_subsets=2)
@@ -182,3 +183,15 @@ def test_report_files_and_centre_wander(tmp_path):
     assert list(t["n_realizations"]) == [1, 2, 3, 4]
     assert list(t["method"]) == ["spread"] + ["jackknife"] * 3
     assert t["w_err_mean [m]"].gt(0).all() and t["reference [m]"].gt(0).all()
+
+
+def test_an_ensemble_without_completed_realizations_is_a_clear_error(tmp_path):
+    from analysis.pipeline import load_target, needs_analysis
+    from dem_cases.case import Case
+    from dem_cases.ensemble import run_ensemble
+
+    case = Case.from_preset("tiny_spheres_straight")
+    run_ensemble(case, tmp_path / "e", n=2, binary=str(tmp_path / "no-liggghts"))
+    assert needs_analysis(tmp_path / "e")
+    with pytest.raises(ValueError, match="no completed realization"):
+        load_target(tmp_path / "e")

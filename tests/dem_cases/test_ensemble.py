@@ -163,3 +163,18 @@ def test_bad_np_before_any_file(tmp_path):
     with pytest.raises(ValueError, match="np: expected"):
         ens.run_ensemble(Case.from_dict(BASE), tmp_path / "e", np=0)
     assert not (tmp_path / "e").exists()
+
+
+def test_the_task_pickles_to_another_process(tmp_path):
+    """The executor path with a process pool: run_realization and its arguments go to another
+    Python process (as to a dask worker) and its record comes back into the manifest."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    case = Case.from_dict(with_(BASE, "realizations", 2))
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+        res = ens.run_ensemble(case, tmp_path / "e", executor=pool, binary=MISSING)
+    assert res.failed == {0: "liggghts-missing", 1: "liggghts-missing"}
+    m = _assert_manifest(tmp_path / "e", 2)
+    assert all("not found" in r["error"]["message"] for r in m["realizations"])
