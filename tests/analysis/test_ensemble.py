@@ -132,7 +132,10 @@ def test_jackknife_error_falls_as_n_to_the_minus_half():
     the 12 pairs, the mean error at N = 4 is known to about 1/sqrt(2·3·12) = 12 %, at N = 64 to
     3 %.  The exponent fitted through the three points (a lever arm of ln 16 = 2.8) then has a
     standard deviation of about 0.05: a tolerance of ±0.15 is three of them.  Each N^1/2·error
-    is within 25 % (2 σ at N = 4) of their mean.
+    is within 25 % (2 σ at N = 4) of their mean.  Measured with these seeds: 0.070, 0.046,
+    0.022 d, exponent −0.41; averaged over 8 ensembles of 4 and 3 of 16 (seeds 300...), N^1/2·
+    error is 0.146 ± 0.006 d and 0.161 ± 0.008 d: the jackknife of 4 realizations reads about
+    10 % low, a small-N bias inside the tolerance.
     """
     ns = np.array([4, 16, 64])
     errs = np.array([_mean_jackknife_error(100 + i, n)[0] for i, n in enumerate(ns)])
@@ -155,6 +158,7 @@ def test_jackknife_error_matches_the_spread_of_independent_ensembles():
     assert jk == pytest.approx(spread, rel=0.25), (jk, spread)
 
 
+@pytest.mark.slow
 def test_report_files_and_centre_wander(tmp_path):
     tables, _ = syn.ensemble(5, 4, n_pairs=6, y0_sd=3.0 * syn.D, pair_sd=0.0)
     result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), n_subsets=2)
@@ -181,3 +185,15 @@ def test_report_files_and_centre_wander(tmp_path):
     assert list(t["n_realizations"]) == [1, 2, 3, 4]
     assert list(t["method"]) == ["spread"] + ["jackknife"] * 3
     assert t["w_err_mean [m]"].gt(0).all() and t["reference [m]"].gt(0).all()
+
+
+def test_an_ensemble_without_completed_realizations_is_a_clear_error(tmp_path):
+    from analysis.pipeline import load_target, needs_analysis
+    from dem_cases.case import Case
+    from dem_cases.ensemble import run_ensemble
+
+    case = Case.from_preset("tiny_spheres_straight")
+    run_ensemble(case, tmp_path / "e", n=2, binary=str(tmp_path / "no-liggghts"))
+    assert needs_analysis(tmp_path / "e")
+    with pytest.raises(ValueError, match="no completed realization"):
+        load_target(tmp_path / "e")
