@@ -80,7 +80,8 @@ def _manifest(sweep: Sweep, out: Path) -> None:
         "points": [{"index": p.index, "overrides": p.overrides, "key": p.key,
                     "run_dir": _rel(p.run_dir(out), out), "band_dir": _rel(p.band_dir(out), out),
                     "invalid": p.error} for p in sweep.points]})
-    shutil.copyfile(sweep.path, out / "sweep.toml")
+    if not (out / "sweep.toml").exists() or not (out / "sweep.toml").samefile(sweep.path):
+        shutil.copyfile(sweep.path, out / "sweep.toml")
 
 
 def _rel(path: Path | None, out: Path) -> str | None:

@@ -10,8 +10,9 @@ point's directories and its key observables:
     error from the band run's ``summary.json``.
 ``gamma_min``, ``gamma_max``
     Range of the zone strain γ of the fitted frame pairs.
-``phi_zone``
-    Mean packing fraction in the zone centre over the stationary window (``density.csv``).
+``phi_zone``, ``phi_zone_err``
+    Mean packing fraction in the zone centre over the stationary window (``density.csv``),
+    and the standard error of that mean over the window's frames.
 ``S``
     Mean nematic order of rods over the stationary window (``order.csv``), NaN for spheres.
 ``wall_s``, ``core_s``
@@ -68,7 +69,7 @@ def dem_observables(run_dir: Path) -> dict:
     """The key observables of an analysed DEM run directory (NaN where missing)."""
     nan = math.nan
     rec = {"w_s [d]": nan, "w_s_err [d]": nan, "gamma_min": nan, "gamma_max": nan,
-           "phi_zone": nan, "S": nan, "wall_s": nan, "core_s": nan}
+           "phi_zone": nan, "phi_zone_err": nan, "S": nan, "wall_s": nan, "core_s": nan}
     st = _json(run_dir / "run.json") or {}
     if "wall_s" in st:
         rec["wall_s"] = float(st["wall_s"])
@@ -89,8 +90,10 @@ def dem_observables(run_dir: Path) -> dict:
         if len(w) > 1:
             rec["w_s_err [d]"] = float(np.std(w, ddof=1) / np.sqrt(len(w)) / d)
     if (an / "density.csv").is_file():
-        rec["phi_zone"] = float(_window(pd.read_csv(an / "density.csv"), frac)
-                                ["phi_zone [1]"].mean())
+        phi = _window(pd.read_csv(an / "density.csv"), frac)["phi_zone [1]"].to_numpy(float)
+        rec["phi_zone"] = float(phi.mean())
+        if len(phi) > 1:
+            rec["phi_zone_err"] = float(phi.std(ddof=1) / np.sqrt(len(phi)))
     if (an / "order.csv").is_file():
         order = pd.read_csv(an / "order.csv")
         if "S [1]" in order:
@@ -198,12 +201,22 @@ def _lock_held(run_dir: Path) -> bool:
     return False
 
 
+def _run_dirs(rd: Path | None) -> list[Path]:
+    """The run directories of a point: its own, or its ensemble's realizations."""
+    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+
+    if rd is None:
+        return []
+    return EnsembleDir(rd).run_dirs() if is_ensemble_dir(rd) else [rd]
+
+
 def sweep_status(out) -> dict:
     """Points done / running / failed / pending of a sweep directory.
 
-    ``running``: the point's run directory is locked by a live runner (its OS file lock,
-    ``dem_cases.runner``); ``failed``: its last outcome (``points/<i>.json``) failed and it is
-    not complete; ``pending``: everything else not complete.
+    ``running``: the point's run directory (or one of its ensemble's) is locked by a live
+    runner (its OS file lock, ``dem_cases.runner``); ``failed``: its last outcome
+    (``points/<i>.json``) failed and it is not complete; ``pending``: everything else not
+    complete.
 
     Parameters
     ----------
@@ -225,12 +238,14 @@ def sweep_status(out) -> dict:
         rd = out / p["run_dir"] if p.get("run_dir") else None
         bd = out / p["band_dir"] if p.get("band_dir") else None
         rec = _json(out / "points" / f"{p['index']}.json") or {}
+        runs = _run_dirs(rd)
         complete = (p.get("invalid") is None
-                    and (rd is None or _dem_complete(rd, analyze))
+                    and (rd is None or (bool(runs) and all(_dem_complete(r, analyze)
+                                                           for r in runs)))
                     and (bd is None or (bd / "summary.json").is_file()))
         if complete:
             state = "done"
-        elif rd is not None and _lock_held(rd):
+        elif any(_lock_held(r) for r in runs):
             state = "running"
         elif rec.get("status") == "failed" or p.get("invalid"):
             state = "failed"
