@@ -277,3 +277,27 @@ def erf_one_sigma():
     from scipy.special import erf
 
     return erf(1 / np.sqrt(2))
+
+
+def test_cylinder_cumulative_profile_beyond_half_a_turn():
+    # the disk side turns 0.3 rad per pair, 12 pairs: 3.6 rad > π since the first frame
+    rng = np.random.default_rng(4)
+    n, dtheta, omega = 6000, 0.3, 0.3 / (STEPS * DT)
+    r = np.sqrt(rng.uniform(0, 18**2, n))
+    phi = rng.uniform(-np.pi, np.pi, n)
+    z = rng.uniform(0.5, 4.0, n)
+    frac = 1 - erf_profile(r, 10.0, 2.0)
+    box = np.array([[-20.0, 20.0], [-20.0, 20.0], [0.0, 6.0]])
+    frames = []
+    for k in range(13):
+        a = phi + k * dtheta * frac
+        data = {"id": np.arange(n), "type": np.ones(n, int), "x": r * np.cos(a),
+                "y": r * np.sin(a), "z": z, "radius": np.full(n, 0.5)}
+        frames.append(analysis.Frame(k * STEPS, box, (False, False, False), data))
+    params = CellParams("cylinder", D, DT, omega=omega, axis=(0.0, 0.0), profile="cumulative",
+                        stationary_zone=(10.0, 2.0))
+    series = ShearSeries(params).compute(frames)
+    t = series.profiles
+    last = t[(t["pair"] == 11) & (t["layer"] == "surface")]
+    assert last["D [1]"].iloc[0] == pytest.approx(1.0, abs=1e-3)
+    np.testing.assert_allclose(series.widths["surface: w"], 2.0, rtol=0.03)
