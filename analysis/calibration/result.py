@@ -129,6 +129,8 @@ class CalibrationResult:
         """Human-readable lines for the CLI."""
         g0 = (f"γ0 = {self.gamma0:.3g} ± {self.gamma0_err:.2g}" if self.fit_gamma0
               else f"γ0 = {self.gamma0:g} (fixed)")
+        if self.gamma0 > 0:
+            g0 += f" in model strain (s·γ0 = {self.strain_scale * self.gamma0:.3g} measured)"
         parts = [f"curvature {self.ratio_err:.2g}"]
         if math.isfinite(self.ratio_boot_std):
             parts.append(f"bootstrap over {self.n_realizations} realizations "
