@@ -28,7 +28,7 @@ DEMO_CONFIG = {
 #: DEM preset of the demo: 1750 spheres, straight cell 8 × 24 d, H = 8 d, 39 profile frame
 #: pairs up to γ ≈ 1.3, ~35 s CPU.  small_rape_seeds_straight (20 pairs) leaves σ_r/m_r at the
 #: bound of its range; the tiny_* presets give only 8 pairs up to γ ≈ 0.5.
-DEMO_PRESET = "small_glass_beads_straight"
+DEMO_PRESET = "demo_glass_beads_straight"
 
 Notify = Callable[[str], None]
 
@@ -234,39 +234,77 @@ def demo_run_dir(out: Path, preset: str = DEMO_PRESET) -> Path:
 
 @dataclass
 class DemoProgress:
-    """The demo's progress callbacks (each optional): DEM stages, frames, events, evaluations."""
+    """The demo's progress callbacks (each optional): DEM stages (sequential runs), frames,
+    realizations done ``(done, total)``, band-model events, calibration evaluations."""
 
     dem: Callable | None = None
     frames: Callable | None = None
+    runs: Callable | None = None
     events: Callable | None = None
     evaluations: Callable | None = None
 
 
+def _demo_dem(case, run_dir: Path, out: Path, np: int, executor, progress: DemoProgress,
+              notify: Notify) -> tuple[int, float]:
+    """Run the demo's DEM case (an ensemble when the preset asks for realizations) and analyse
+    it; returns (realizations, DEM wall time of this call)."""
+    from dem_cases.ensemble import run_ensemble
+    from dem_cases.errors import DEMRunError
+    from dem_cases.runner import run_case
+
+    t0 = time.perf_counter()
+    n = case.realizations
+    where = "in parallel on the dask engine" if executor is not None else "one after another"
+    notify(f"[1/4] DEM: preset {case.name}: {n} realization(s) of {case.n_grains} grains, "
+           f"dt {case.timestep:.3g} s, {where} -> {run_dir}")
+    cache = out / "dem" / ".cache"
+    if n > 1:
+        res = run_ensemble(case, run_dir, np=np, executor=executor, progress=progress.runs,
+                           run_progress=progress.dem if executor is None else None,
+                           cache_dir=cache)
+        if res.failed:
+            i, reason = next(iter(res.failed.items()))
+            raise DEMRunError(f"{len(res.failed)} of {n} realizations did not complete "
+                              f"(realization {i}: {reason}); run again to resume")
+        notify(f"      {res.status}: {n} realizations in {res.wall_s:.1f} s (this call)")
+    else:
+        res = run_case(case, run_dir, np=np, progress=progress.dem, cache_dir=cache)
+        notify(f"      {res.status} in {res.wall_s:.1f} s (this call)")
+    return n, time.perf_counter() - t0
+
+
 def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
              options: FitOptions | None = None, notify: Notify = _quiet,
-             progress: DemoProgress | None = None) -> dict:
-    """The main job of ``make demo``: DEM run, analysis, band reference, calibration.
+             progress: DemoProgress | None = None, executor=None,
+             realizations: int | None = None) -> dict:
+    """The main job of ``make demo``: DEM ensemble, analysis, band reference, calibration.
 
-    Returns the summary written to ``out/summary.json``. A failed DEM run raises
-    :class:`dem_cases.errors.DEMRunError` (the run directory resumes on the next call).
+    ``executor`` (a ``concurrent.futures.Executor``, e.g. the dask engine's) runs the
+    realizations in parallel; None runs them one after another.  ``realizations`` overrides
+    the preset's ensemble size.  Returns the summary written
+    to ``out/summary.json``.  A failed DEM run raises :class:`dem_cases.errors.DEMRunError`
+    (the run directories resume on the next call); a calibration that is not meaningful raises
+    :class:`~analysis.calibration.CalibrationError` with its reasons.
     """
     from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
     from dem_cases.files import write_json
-    from dem_cases.runner import run_case
 
     t_start = time.perf_counter()
     out, options, progress = Path(out), options or FitOptions(), progress or DemoProgress()
     case = Case.from_preset(preset)
+    if realizations is not None:
+        case = Case.from_dict(case.to_dict() | {"realizations": realizations})
     replace(options, geometry="straight").config()  # bad options fail now, not after the DEM
     run_dir = demo_run_dir(out, preset)
-    notify(f"[1/4] DEM: preset {preset}: {case.n_grains} grains, dt {case.timestep:.3g} s "
-           f"-> {run_dir}")
-    res = run_case(case, run_dir, np=np, progress=progress.dem, cache_dir=out / "dem" / ".cache")
-    t_dem = time.perf_counter() - t_start
-    notify(f"      {res.status} in {res.wall_s:.1f} s (this call)")
-    notify("[2/4] analysis of the dumps (as `splitbottom analyze RUN_DIR`)")
-    an = analyze_run(run_dir, progress=progress.frames)
+    n_real, t_dem = _demo_dem(case, run_dir, out, np, executor, progress, notify)
+    notify("[2/4] analysis of the dumps (as `splitbottom analyze DIR`)")
+    if n_real > 1:
+        from analysis.ensemble import analyze_ensemble
+
+        _, an = analyze_ensemble(run_dir, frames=progress.frames)
+    else:
+        an = analyze_run(run_dir, progress=progress.frames)
     curve, meta = load_target(run_dir)
     notify(f"      {an}: {len(curve)} w(γ) points, γ up to {curve['gamma'].max():.3g}, "
            f"w_s = {meta.get('w_stationary_d', float('nan')):.3f} d, "
@@ -284,6 +322,7 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     wall = time.perf_counter() - t_start
     summary = {
         "preset": preset, "run_dir": str(run_dir), "analysis_dir": str(an),
+        "realizations": n_real,
         "dem_wall_s": t_dem, "calibration_wall_s": t_cal, "total_wall_s": wall,
         "n_points": len(curve), "gamma_max": float(curve["gamma"].max()),
         "rms_w_over_ws": rms, "calibration": cal.to_dict(), "band_reference": band,
@@ -291,7 +330,8 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     }
     write_json(out / "summary.json", summary)
     notify("\n=== demo summary ===")
-    notify(f"DEM {preset}: {case.n_grains} grains, {len(curve)} frame pairs, "
+    notify(f"DEM {preset}: {n_real} realization(s) of {case.n_grains} grains, "
+           f"{len(curve)} frame pairs, "
            f"γ up to {curve['gamma'].max():.2f}, w_s = {cal.w_stationary_d:.2f} d, "
            f"first w = {curve['w'].iloc[0]:.2f} d")
     notify("band model calibrated against it:")

@@ -1,10 +1,13 @@
 """``splitbottom demo -o DIR``: the main job of ``make demo``.
 
-The whole pipeline on a small real DEM case: run the preset through the dem_cases runner
-(``DIR/dem/<preset>``, resumable: rerunning continues or reuses it), analyze its dumps
-(``DIR/dem/<preset>/analysis``), calibrate the band model against its surface w(γ) and write
-the comparison (``DIR/calibration``), plus the band-model reference run (``DIR/band``) and
-``DIR/summary.json``.  ``--band-only`` runs only the band-model part below.
+The whole pipeline on a small real DEM ensemble: run the preset's realizations (4 for the
+default ``demo_glass_beads_straight``, H/d = 15.6) in parallel on the dask engine
+(``DIR/dem/<preset>``, an ensemble directory, resumable: rerunning continues or reuses it),
+analyze and pool them (``DIR/dem/<preset>/analysis``), calibrate the band model against the
+pooled surface w(γ) with the ensemble's errors and a bootstrap over realizations, and write the
+comparison (``DIR/calibration``), plus the band-model reference run (``DIR/band``) and
+``DIR/summary.json``.  A calibration that is not meaningful exits 1 with its reasons.
+``--band-only`` runs only the band-model part below.
 
 The band-model part: a run of the paper's reference case (P_p = G(1.5, 0.85), P_r = G(0.8, 0.2),
 straight cell) writing the w(γ) table and plot; well under two minutes on two cores.  It
@@ -15,11 +18,18 @@ the mode in which the model shows the paper's transient (wide initial zone, a mi
 
 from __future__ import annotations
 
+import contextlib
 import sys
 from pathlib import Path
 
+from analysis.cli._engine import add_engine_options, engine
 from analysis.cli.commands.calibrate import add_fit_args, fit_options
 from analysis.pipeline import DEMO_PRESET
+
+
+@contextlib.contextmanager
+def _none():
+    yield None
 
 
 def _band_bar(enabled: bool):
@@ -49,11 +59,25 @@ def _demo(args) -> int:
             bar.close()
         print(line)
 
-    progress = DemoProgress(dem=bars[0], events=bars[1], evaluations=bars[2],
+    runs = Counter("realizations", "run", enabled=shown)
+    bars.append(runs)
+    progress = DemoProgress(dem=bars[0], events=bars[1], evaluations=bars[2], runs=runs,
                             frames=Counter("frames", "frame", enabled=shown).wrap)
+    from analysis.calibration import CalibrationError
+    from dem_cases.case import Case
+
+    n = args.realizations or Case.from_preset(args.preset).realizations
     try:
-        run_demo(out, preset=args.preset, np=args.np, options=fit_options(args),
-                 notify=notify, progress=progress)
+        with engine(args, threads_per_worker=args.np, n_tasks=n) if n > 1 else _none() as eng:
+            run_demo(out, preset=args.preset, np=args.np, options=fit_options(args),
+                     notify=notify, progress=progress,
+                     executor=None if eng is None else eng.executor(cores=args.np),
+                     realizations=args.realizations)
+    except CalibrationError as exc:
+        print(f"splitbottom demo: the calibration is not meaningful: {exc}", file=sys.stderr)
+        print("the DEM runs and their analysis are kept; `--force` reports the numbers "
+              "anyway, flagged", file=sys.stderr)
+        return 1
     except DEMRunError as exc:
         run_dir = demo_run_dir(out, args.preset)
         print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
@@ -75,5 +99,8 @@ def register(sub) -> None:
     p.add_argument("--preset", default=DEMO_PRESET,
                    help=f"DEM preset (default {DEMO_PRESET}; `splitbottom dem presets`)")
     p.add_argument("--np", type=int, default=1, help="MPI ranks of the DEM run (default 1)")
+    p.add_argument("--realizations", type=int, default=None, metavar="N",
+                   help="size of the DEM ensemble (default: the preset's)")
     add_fit_args(p)
+    add_engine_options(p, "realizations of the DEM ensemble")
     p.set_defaults(func=_demo)

@@ -51,3 +51,24 @@ def test_compare_on_the_run_dir(demo_dir, tmp_path, capsys):
     assert t["model_w_over_ws"].between(0.2, 5).all()
     assert (tmp_path / "cmp" / "comparison.png").stat().st_size > 0
     assert "RMS(data − model)" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@pytest.mark.dem
+def test_demo_of_an_ensemble_on_the_engine(tmp_path, liggghts_bin):
+    """The demo's ensemble path: 2 realizations in parallel on a 2-worker LocalCluster, pooled,
+    calibrated against the pooled curve with the bootstrap over realizations."""
+    out = tmp_path / "demo"
+    rc = main(["demo", "-o", str(out), "--preset", "tiny_spheres_straight", "--quick",
+               "--realizations", "2", "--workers", "2", "--no-progress", "--force"])
+    assert rc == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["realizations"] == 2 and summary["gamma_max"] > 0
+    ens = out / "dem" / "tiny_spheres_straight"
+    manifest = json.loads((ens / "ensemble.json").read_text())
+    assert [r["status"] for r in manifest["realizations"]] == ["completed"] * 2
+    widths = pd.read_csv(ens / "analysis" / "widths.csv")
+    assert widths["n_realizations"].eq(2).all()
+    cal = summary["calibration"]
+    for key in ("chi2_red", "height_mismatch", "height_d", "H_tilde", "notes"):
+        assert key in cal, key
