@@ -54,6 +54,11 @@ DT_RAYLEIGH_FRACTION = 0.10
 DT_HERTZ_FRACTION = 0.04
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
+#: inertial number above which a case gets a warning (outside the quasi-static regime the
+#: widths depend on the drive speed).  Provisional: the literature's dense-flow regime starts
+#: near I ~ 1e-3 and the shipped presets run at I ~ 0.014-0.021; the value is to be set from
+#: ``splitbottom bench accuracy`` (the speed axis) once its full study has run
+QUASI_STATIC_MAX_I = 0.05
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
 ERF1 = math.erf(1.0 / math.sqrt(2.0))
 
@@ -341,6 +346,17 @@ class CasePhysics:
     def settle_ke_threshold(self) -> float:
         """Kinetic energy per grain (J) below which the packing counts as settled."""
         return self._p["protocol"]["settle_ke"] * self.grain_mass * GRAVITY * self.d
+
+    def regime_warnings(self) -> list[str]:
+        """Warnings about the physical regime of the case (empty when none), e.g. an inertial
+        number above :data:`QUASI_STATIC_MAX_I`."""
+        out = []
+        i_num = self.inertial_number
+        if i_num > QUASI_STATIC_MAX_I:
+            out.append(f"inertial number {i_num:.3g} > {QUASI_STATIC_MAX_I:g}: the drive is "
+                       f"outside the quasi-static regime, the zone widths depend on the speed "
+                       f"(lower protocol.speed / protocol.angular_velocity)")
+        return out
 
     # ---- physics summary ---------------------------------------------------------------------
     @property

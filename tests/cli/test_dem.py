@@ -89,3 +89,17 @@ def test_ensemble_run_goes_through_the_dask_engine(tmp_path, capsys, monkeypatch
     assert "0/2 realizations completed" in out and "2 of 2 realizations did not complete" in err
     manifest = json.loads((ens / "ensemble.json").read_text())
     assert [r["reason"] for r in manifest["realizations"]] == ["liggghts-missing"] * 2
+
+
+def test_render_warns_outside_the_quasi_static_regime(tmp_path, capsys):
+    from dem_cases.case.physics import QUASI_STATIC_MAX_I
+
+    d = Case.from_preset("tiny_spheres_straight").to_dict()
+    slow = Case.from_dict(d)
+    assert slow.inertial_number < QUASI_STATIC_MAX_I and slow.regime_warnings() == []
+    d["protocol"]["speed"] *= 2 * QUASI_STATIC_MAX_I / slow.inertial_number  # I ∝ speed
+    fast = tmp_path / "fast.toml"
+    Case.from_dict(d).to_toml(fast)
+    assert main(["dem", "render", str(fast), "-o", str(tmp_path / "r")]) == 0
+    err = capsys.readouterr().err
+    assert "outside the quasi-static regime" in err and "inertial number" in err

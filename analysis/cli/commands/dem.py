@@ -18,6 +18,11 @@ from analysis.cli._engine import add_engine_options
 from analysis.cli._engine import engine as _engine
 
 
+def _warn_regime(case) -> None:
+    for line in case.regime_warnings():
+        print(f"warning: case {case.name}: {line}", file=sys.stderr)
+
+
 def _load_case(args):
     from dem_cases.case import Case
 
@@ -106,6 +111,7 @@ def _run(args) -> int:
     from dem_cases.runner import run_case
 
     case, run_dir = _load_case(args)
+    _warn_regime(case)
     n = _n_realizations(args, case, run_dir)
     if n is not None:
         return _run_ensemble(args, case, run_dir, n)
@@ -141,6 +147,7 @@ def _render(args) -> int:
     from dem_cases.rundir import RunDir, default_run_dir
 
     case, run_dir = _load_case(args)
+    _warn_regime(case)
     rd = RunDir(args.output or run_dir or default_run_dir(case, args.runs_root)).create()
     case.to_toml(rd.case_toml)
     written = [rd.case_toml, *render_all(case, rd.path)]
