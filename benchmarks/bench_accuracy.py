@@ -1,0 +1,381 @@
+"""``splitbottom bench accuracy``: DEM run time against the error of w_s and of w(γ).
+
+One-factor-at-a-time study around a base case (default: the ``calib_glass_beads_straight``
+preset with a shorter shear, 30 d of slider displacement, γ ≈ 2.7): each axis varies one knob
+and every other knob stays at the base value.
+
+======================  =============================================  ==========================
+axis                    values                                         reference (most accurate)
+======================  =============================================  ==========================
+``speed``               inertial number I ≈ 0.005 … 0.1 (slider speed)  the slowest
+``youngs_modulus``      5e6, 2e7, 1e8 Pa (soft limit of the build: 5e6)  the stiffest
+``dt_fraction``         0.5, 1, 1.5 × the automatic timestep             the smallest
+``length``              3, 5, 8 d (periodic length of the cell)          the longest
+``realizations``        N = 1, 2, 4, 8 (subsets of the base ensemble)    all N
+======================  =============================================  ==========================
+
+Every point is an ensemble (:mod:`dem_cases.ensemble`) of ``--n`` realizations with the same
+seeds as the base ensemble (common random numbers: where only the drive changes the packings
+are the very same, through the packing cache, so the difference to the reference is the effect
+of the knob and not seed noise).  The base values of every axis are the base ensemble itself.
+A combined reference (slowest *and* stiffest *and* ...) would cost more than the whole study;
+each axis is measured against its own most accurate value instead.
+
+Errors, relative to the reference's stationary width ``w_s,ref``:
+
+- ``err_ws``: ``|w_s − w_s,ref| / w_s,ref``;
+- ``err_curve``: RMS over a common γ grid (the overlap of both strain ranges, γ ≥ 0.05) of
+  ``(w(γ) − w_ref(γ)) / w_s,ref``, both curves pooled over the point's realizations;
+- ``z_ws``: the w_s difference in units of its jackknife error (|z| < 2: not resolved).
+
+CPU time: the LIGGGHTS CPU time of the point's realizations (user + sys of the child processes,
+measured around each realization's run on the worker; a realization resumed after an
+interruption adds its attempts).  The Pareto front is the set of points no other point beats in
+both CPU time and ``err_curve``.
+
+The study is resumable: every realization is a content-addressed run directory under
+``-o DIR/points/`` and a finished one is skipped; an interrupted study started again recomputes
+nothing finished.  Runs go through the dask engine (:mod:`analysis.sweep.engine`, an embedded
+``LocalCluster`` of ``--workers`` single-core workers) when it is importable, else one after
+the other.  ``--quick`` runs the ``tiny_spheres_straight`` preset with 4 d of shear, two values
+per axis and at most 2 realizations: a smoke run of a few minutes.
+
+Outputs: ``DIR/accuracy.csv`` (one row per point), ``DIR/pareto.png`` and the JSON result under
+``benchmarks/results/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import datetime
+import json
+import resource
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import write_result  # noqa: E402
+
+FULL = {
+    "preset": "calib_glass_beads_straight",
+    "shear_d": 30.0,
+    "n_base": 8,
+    "n_point": 2,
+    "speed": [0.25, 0.5, 1.0, 2.5, 5.0],  # × the base speed (base I ≈ 0.019)
+    "youngs_modulus": [5e6, 2e7, 1e8],
+    "dt_fraction": [0.5, 1.0, 1.5],
+    "length_d": [3.0, 5.0, 8.0],
+}
+QUICK = {
+    "preset": "tiny_spheres_straight",
+    "shear_d": 4.0,
+    "n_base": 2,
+    "n_point": 1,
+    "speed": [0.5, 1.0],
+    "youngs_modulus": [5e6, 2e7],
+    "dt_fraction": [0.5, 1.0],
+    "length_d": [6.0, 8.0],
+}
+#: the axis value whose run is the most accurate (the reference of the axis)
+REFERENCE = {"speed": min, "youngs_modulus": max, "dt_fraction": min, "length_d": max}
+GAMMA_MIN = 0.05
+
+
+@dataclass
+class Point:
+    """One point of the study: an axis value and the case it runs."""
+
+    axis: str
+    value: float
+    case: object  # dem_cases.case.Case with realizations = n
+    n: int
+    base: bool = False
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        return f"{self.axis}={self.value:g}"
+
+
+def base_case_dict(spec: dict) -> dict:
+    """The base case as a plain dict (preset with the study's shear)."""
+    from dem_cases.case import Case
+
+    d = Case.from_preset(spec["preset"]).to_dict()
+    d["protocol"]["shear_displacement"] = spec["shear_d"] * d["grains"]["diameter"]
+    d["protocol"].pop("shear_strain", None)
+    d["name"] = f"accuracy_{spec['preset']}"
+    return d
+
+
+def _with(d: dict, axis: str, value: float, base_dt: float) -> dict:
+    d = copy.deepcopy(d)
+    if axis == "speed":
+        key = "speed" if d["geometry"]["kind"] == "straight" else "angular_velocity"
+        d["protocol"][key] = d["protocol"][key] * value
+    elif axis == "youngs_modulus":
+        d["material"]["youngs_modulus"] = value
+    elif axis == "dt_fraction":
+        d["protocol"]["dt"] = base_dt * value
+    elif axis == "length_d":
+        d["geometry"]["length"] = value * d["grains"]["diameter"]
+    else:
+        raise ValueError(f"unknown axis {axis!r}")
+    return d
+
+
+def study_points(spec: dict) -> list[Point]:
+    """The points of the study, the base ensemble first (its members serve every axis)."""
+    from dem_cases.case import Case
+
+    base = base_case_dict(spec)
+    base_case = Case.from_dict(base | {"realizations": spec["n_base"]})
+    base_dt = base_case.summary()["timestep_s"]
+    base_values = {"speed": 1.0, "youngs_modulus": base["material"]["youngs_modulus"],
+                   "dt_fraction": 1.0, "length_d": base["geometry"]["length"]
+                   / base["grains"]["diameter"]}
+    points = [Point("base", 0.0, base_case, spec["n_base"], base=True)]
+    for axis in ("speed", "youngs_modulus", "dt_fraction", "length_d"):
+        for v in spec[axis]:
+            if np.isclose(v, base_values[axis]):
+                continue
+            d = _with(base, axis, v, base_dt) | {"realizations": spec["n_point"]}
+            points.append(Point(axis, float(v), Case.from_dict(d), spec["n_point"]))
+    return points
+
+
+# ------------------------------------------------------------------ running
+def _cpu_file(root: Path, run_hash: str) -> Path:
+    return root / "cpu" / f"{run_hash}.json"
+
+
+def run_timed(case_data: dict, run_dir: str, cpu_path: str) -> dict:
+    """Run one realization (on a worker) and add the LIGGGHTS CPU time it took to ``cpu_path``.
+
+    Module-level and picklable: the engine ships it to a dask worker.
+    """
+    from dem_cases.ensemble import run_realization
+    from dem_cases.files import write_json
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = run_realization(case_data, run_dir)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    spent = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    path = Path(cpu_path)
+    old = json.loads(path.read_text()) if path.is_file() else {"cpu_s": 0.0, "attempts": 0}
+    if spent > 0.5:  # a finished realization skipped at once adds nothing
+        write_json(path, {"cpu_s": old["cpu_s"] + spent, "attempts": old["attempts"] + 1})
+    return out
+
+
+def _engine(workers: int):
+    try:
+        from analysis.sweep.engine import Engine
+    except ImportError:  # the engine is optional: run in turn
+        return None
+    return Engine(n_workers=workers)
+
+
+def run_study(points: list[Point], root: Path, workers: int = 2, progress=None) -> None:
+    """Run every realization of every point (finished ones are skipped at once)."""
+    import concurrent.futures as cf
+
+    from dem_cases.ensemble import realization_cases
+
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "cpu").mkdir(exist_ok=True)
+    tasks = []
+    for p in points:
+        for i, c in enumerate(realization_cases(p.case)):
+            run_dir = root / "points" / f"{c.name}-r{i:03d}-{c.hash()}"
+            tasks.append((c.to_dict(), str(run_dir), str(_cpu_file(root, c.hash()))))
+    unique = list({t[1]: t for t in tasks}.values())
+    engine = _engine(workers)
+    done = 0
+    if engine is None:
+        for t in unique:
+            run_timed(*t)
+            done += 1
+            if progress:
+                progress(done, len(unique))
+        return
+    with engine as eng, eng.executor(cores=1) as ex:
+        futures = [ex.submit(run_timed, *t) for t in unique]
+        for f in cf.as_completed(futures):
+            f.result()
+            done += 1
+            if progress:
+                progress(done, len(unique))
+
+
+# ------------------------------------------------------------------ analysis
+def _realization_dirs(p: Point, root: Path) -> list[Path]:
+    from dem_cases.ensemble import realization_cases
+
+    return [root / "points" / f"{c.name}-r{i:03d}-{c.hash()}"
+            for i, c in enumerate(realization_cases(p.case))]
+
+
+def _profiles(dirs: list[Path]):
+    from analysis.ensemble.pool import EnsembleProfiles, read_realization
+    from analysis.pipeline import analyze_run
+
+    return EnsembleProfiles.from_tables([read_realization(analyze_run(d)) for d in dirs])
+
+
+def _curve(ens, members) -> dict:
+    from analysis.ensemble.pool import estimate
+    from analysis.ensemble.stats import jackknife_errors
+
+    est = estimate(ens, members=members, layers=["surface"])
+    jk = jackknife_errors(ens, members=members, layers=["surface"]) if len(members) > 1 else None
+    return {"gamma": est.gamma, "w": est.w["surface"], "w_s": est.w_s,
+            "w_s_err": float(jk.w_s) if jk is not None else float("nan"),
+            "w_err": jk.w["surface"] if jk is not None else np.full_like(est.gamma, np.nan)}
+
+
+def curve_error(cur: dict, ref: dict) -> float:
+    """RMS of ``(w − w_ref) / w_s,ref`` on the overlap of the two strain ranges (γ ≥ 0.05)."""
+    ok_c, ok_r = np.isfinite(cur["w"]), np.isfinite(ref["w"])
+    if ok_c.sum() < 2 or ok_r.sum() < 2:
+        return float("nan")
+    g = ref["gamma"][ok_r]
+    lo = max(GAMMA_MIN, cur["gamma"][ok_c].min(), g.min())
+    hi = min(cur["gamma"][ok_c].max(), g.max())
+    grid = g[(g >= lo) & (g <= hi)]
+    if grid.size < 2:
+        return float("nan")
+    diff = (np.interp(grid, cur["gamma"][ok_c], cur["w"][ok_c])
+            - np.interp(grid, g, ref["w"][ok_r]))
+    return float(np.sqrt(np.mean(diff**2)) / ref["w_s"])
+
+
+def _cpu(p: Point, root: Path, members) -> float:
+    from dem_cases.ensemble import realization_cases
+
+    cases = realization_cases(p.case)
+    total = 0.0
+    for i in members:
+        path = _cpu_file(root, cases[i].hash())
+        total += json.loads(path.read_text())["cpu_s"] if path.is_file() else float("nan")
+    return total
+
+
+def _row(p: Point, label_value, n, cur, ref, cpu, d) -> dict:
+    run = p.case.summary()
+    z = (cur["w_s"] - ref["w_s"]) / np.hypot(cur["w_s_err"], ref["w_s_err"])
+    return {"axis": p.axis, "value": label_value, "N": n,
+            "inertial_number": run["inertial_number"], "timestep_s": run["timestep_s"],
+            "youngs_modulus_Pa": p.case.to_dict()["material"]["youngs_modulus"],
+            "length_d": p.case.to_dict()["geometry"]["length"] / d,
+            "cpu_s": cpu, "w_s_d": cur["w_s"] / d, "w_s_err_d": cur["w_s_err"] / d,
+            "err_ws": abs(cur["w_s"] - ref["w_s"]) / ref["w_s"],
+            "err_curve": curve_error(cur, ref), "z_ws": float(z)}
+
+
+def analyse_study(points: list[Point], root: Path, spec: dict):
+    """One row per point: its knobs, CPU time, w_s and its errors against the axis reference."""
+    import pandas as pd
+
+    base = points[0]
+    d = base.case.to_dict()["grains"]["diameter"]
+    base_dirs = _realization_dirs(base, root)
+    base_ens = _profiles(base_dirs)
+    members_point = list(range(spec["n_point"]))
+    base_full = _curve(base_ens, list(range(base.n)))
+    base_sub = _curve(base_ens, members_point)
+    rows = []
+    for m in sorted({1, 2, 4, base.n} & set(range(1, base.n + 1))):
+        cur = _curve(base_ens, list(range(m)))
+        rows.append(_row(base, m, m, cur, base_full, _cpu(base, root, range(m)), d)
+                    | {"axis": "realizations"})
+    base_values = {"speed": 1.0, "youngs_modulus": base.case.to_dict()["material"][
+        "youngs_modulus"], "dt_fraction": 1.0, "length_d": base.case.to_dict()["geometry"][
+        "length"] / d}
+    for axis in ("speed", "youngs_modulus", "dt_fraction", "length_d"):
+        pts = [p for p in points if p.axis == axis]
+        curves = {p.value: _curve(_profiles(_realization_dirs(p, root)), members_point)
+                  for p in pts}
+        curves[base_values[axis]] = base_sub
+        ref_value = REFERENCE[axis](curves)
+        by_value = {p.value: p for p in pts}
+        for v, cur in sorted(curves.items()):
+            p = by_value.get(v, base)
+            cpu = _cpu(p, root, members_point)
+            rows.append(_row(p, v, spec["n_point"], cur, curves[ref_value], cpu, d)
+                        | {"axis": axis, "reference": bool(v == ref_value)})
+    df = pd.DataFrame(rows)
+    df["pareto"] = pareto_front(df["cpu_s"].to_numpy(), df["err_curve"].to_numpy())
+    return df
+
+
+def pareto_front(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
+    """True for the points that no other point beats in both cost and error (NaN: never)."""
+    ok = np.isfinite(cost) & np.isfinite(err) & (err > 0)
+    front = np.zeros(cost.size, bool)
+    for i in np.flatnonzero(ok):
+        better = ok & (cost <= cost[i]) & (err <= err[i]) & ((cost < cost[i]) | (err < err[i]))
+        front[i] = not better.any()
+    return front
+
+
+def plot_pareto(df, path: Path) -> Path:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 4.4))
+    ax = fig.add_subplot()
+    for axis, g in df.groupby("axis"):
+        ok = g["err_curve"] > 0
+        ax.loglog(g["cpu_s"][ok], g["err_curve"][ok], "o-", label=axis)
+        for _, r in g[ok].iterrows():
+            ax.annotate(f"{r['value']:g}", (r["cpu_s"], r["err_curve"]), fontsize=7,
+                        xytext=(3, 3), textcoords="offset points")
+    front = df[df["pareto"]].sort_values("cpu_s")
+    ax.loglog(front["cpu_s"], front["err_curve"], "k--", lw=1, label="Pareto front")
+    ax.set_xlabel("LIGGGHTS CPU time of the point [s]")
+    ax.set_ylabel("RMS error of w(γ) / w_s of the reference")
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    return path
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="splitbottom bench accuracy", description=__doc__.split(
+        "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-o", "--out", type=Path, default=Path("runs/accuracy"),
+                    help="study directory (resumable; default runs/accuracy[-quick])")
+    ap.add_argument("--quick", action="store_true", help="tiny preset, minutes")
+    ap.add_argument("--workers", type=int, default=2, help="engine workers (one core each)")
+    ap.add_argument("--analyse-only", action="store_true",
+                    help="only tabulate the finished realizations")
+    args = ap.parse_args(argv)
+    spec = QUICK if args.quick else FULL
+    root = args.out if args.out != Path("runs/accuracy") or not args.quick else Path(
+        "runs/accuracy-quick")
+    started = datetime.datetime.now(datetime.UTC)
+    points = study_points(spec)
+    n_runs = len({str(d) for p in points for d in _realization_dirs(p, root)})
+    print(f"accuracy study: {len(points)} points, {n_runs} realizations, in {root}")
+    if not args.analyse_only:
+        run_study(points, root, args.workers,
+                  progress=lambda i, n: print(f"  realizations done: {i}/{n}", flush=True))
+    df = analyse_study(points, root, spec)
+    root.mkdir(parents=True, exist_ok=True)
+    df.to_csv(root / "accuracy.csv", index=False)
+    plot_pareto(df, root / "pareto.png")
+    with np.printoptions(precision=3):
+        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print(f"wrote {root / 'accuracy.csv'} and {root / 'pareto.png'}")
+    rows = json.loads(df.to_json(orient="records"))
+    path = write_result("accuracy", {"points": rows}, args=args, quick=args.quick,
+                        started=started)
+    print(f"result: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
