@@ -180,7 +180,8 @@ def _engine(workers: int):
     return Engine(n_workers=workers)
 
 
-def run_study(points: list[Point], root: Path, workers: int = 2, progress=None) -> None:
+def run_study(points: list[Point], root: Path, workers: int | None = 2,
+              progress=None) -> None:
     """Run every realization of every point (finished ones are skipped at once)."""
     import concurrent.futures as cf
 
@@ -194,7 +195,7 @@ def run_study(points: list[Point], root: Path, workers: int = 2, progress=None) 
             run_dir = root / "points" / f"{c.name}-r{i:03d}-{c.hash()}"
             tasks.append((c.to_dict(), str(run_dir), str(_cpu_file(root, c.hash()))))
     unique = list({t[1]: t for t in tasks}.values())
-    engine = _engine(workers)
+    engine = _engine(workers) if workers else None
     done = 0
     if engine is None:
         for t in unique:
@@ -350,6 +351,7 @@ def main(argv=None) -> int:
                     help="study directory (resumable; default runs/accuracy[-quick])")
     ap.add_argument("--quick", action="store_true", help="tiny preset, minutes")
     ap.add_argument("--workers", type=int, default=2, help="engine workers (one core each)")
+    ap.add_argument("--sequential", action="store_true", help="no dask: one run after another")
     ap.add_argument("--analyse-only", action="store_true",
                     help="only tabulate the finished realizations")
     args = ap.parse_args(argv)
@@ -361,7 +363,7 @@ def main(argv=None) -> int:
     n_runs = len({str(d) for p in points for d in _realization_dirs(p, root)})
     print(f"accuracy study: {len(points)} points, {n_runs} realizations, in {root}")
     if not args.analyse_only:
-        run_study(points, root, args.workers,
+        run_study(points, root, None if args.sequential else args.workers,
                   progress=lambda i, n: print(f"  realizations done: {i}/{n}", flush=True))
     df = analyse_study(points, root, spec)
     root.mkdir(parents=True, exist_ok=True)
