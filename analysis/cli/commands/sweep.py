@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 from analysis.cli._progress import Counter
 
 
@@ -36,6 +38,8 @@ def _run(args) -> int:
         sweep.options = sweep.options.model_copy(update={"np": args.np})
     if not args.keep_going:
         sweep.check()
+    if not getattr(args, "verbose", False):  # dask logs its start-up at INFO by default
+        logging.getLogger("distributed").setLevel(logging.WARNING)
     print(f"sweep {sweep.name}: {len(sweep.points)} points -> {args.output}")
     with Counter("points", "point", enabled=not args.no_progress) as bar:
         if args.sequential:
