@@ -4,6 +4,7 @@ ensemble, ``sweep``): parsing only; the engine itself is :class:`analysis.sweep.
 from __future__ import annotations
 
 import contextlib
+import logging
 
 
 def add_engine_options(p, what: str) -> None:
@@ -28,6 +29,9 @@ def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
         yield None
         return
     from analysis.sweep.engine import Engine, available_cores
+
+    if not getattr(args, "verbose", False):  # dask logs its start-up at INFO by default
+        logging.getLogger("distributed").setLevel(logging.WARNING)
 
     workers = args.workers
     if workers is None and n_tasks is not None and args.scheduler is None \
