@@ -115,7 +115,23 @@ def _point_observables(point, out: Path) -> dict:
     if len(w) > 1:
         rec["w_s_err [d]"] = float(w.std(ddof=1) / np.sqrt(len(w)))
     rec["realizations"] = len(runs)
+    rec.update(_pooled_observables(point.run_dir(out)))
     return rec
+
+
+def _pooled_observables(ensemble_dir: Path) -> dict:
+    """w_s of the pooled ensemble (:func:`analysis.ensemble.analyze_ensemble`: one profile of
+    all realizations' grains, jackknife error) instead of the mean of the realizations' w_s;
+    empty while the ensemble cannot be pooled (realizations missing or not analysed)."""
+    from analysis.ensemble import analyze_ensemble
+
+    try:
+        result, _ = analyze_ensemble(ensemble_dir)
+    except (OSError, ValueError, KeyError):
+        return {}
+    d, st = result.profiles.d, result.summary()["stationary_zone"]
+    return {"w_s [d]": st["w [m]"] / d, "w_s_err [d]": st["w_err [m]"] / d,
+            "gamma_max": result.summary()["gamma_final"], "pooled": True}
 
 
 def _band_observables(band_dir: Path) -> dict:
