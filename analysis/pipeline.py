@@ -338,6 +338,9 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     for line in cal.summary_lines():
         notify("  " + line)
     notify(f"RMS(DEM − model) of w/w_s = {rms:.3f} over the {n_used} fitted points")
+    if not getattr(cal, "reliable", True):
+        notify("CALIBRATION NOT RELIABLE (the numbers above are flagged): "
+               + "; ".join(getattr(cal, "failures", [])))
     notify(f"plots: {files['plot']}, {files['comparison_plot']}, {an / 'w_vs_gamma.png'}, "
            f"{band['files'].get('plot', out / 'band' / 'band.png')}")
     notify(f"tables: {files['comparison']}, {files['table']}; summary: {out / 'summary.json'}")

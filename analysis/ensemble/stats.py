@@ -31,6 +31,7 @@ Centre wander (:func:`centre_wander`)
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,8 +150,10 @@ def error_vs_n(ens: EnsembleProfiles, n_subsets: int = 4, seed: int = 0,
             if n < 2:
                 continue
             w = np.array([e.w["surface"] for e in singles])
-            err = np.nanstd(w, axis=0, ddof=1)
-            rel = err / np.nanmean(w, axis=0)
+            with warnings.catch_warnings():  # pairs no single realization could fit: NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                err = np.nanstd(w, axis=0, ddof=1)
+                rel = err / np.nanmean(w, axis=0)
             rows.append(_row(1, n, "spread", err, rel))
             continue
         subsets = _subsets(n, m, n_subsets, rng)

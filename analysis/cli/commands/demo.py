@@ -6,7 +6,8 @@ default ``demo_glass_beads_straight``, H/d = 15.6) in parallel on the dask engin
 analyze and pool them (``DIR/dem/<preset>/analysis``), calibrate the band model against the
 pooled surface w(γ) with the ensemble's errors and a bootstrap over realizations, and write the
 comparison (``DIR/calibration``), plus the band-model reference run (``DIR/band``) and
-``DIR/summary.json``.  A calibration that is not meaningful exits 1 with its reasons.
+``DIR/summary.json``.  A calibration that is not meaningful is reported with its reasons and
+flagged UNRELIABLE (``calibration.reliable`` in the summary); ``--strict`` exits 1 instead.
 ``--band-only`` runs only the band-model part below.
 
 The band-model part: a run of the paper's reference case (P_p = G(1.5, 0.85), P_r = G(0.8, 0.2),
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from analysis.cli._engine import add_engine_options, engine
@@ -67,16 +69,19 @@ def _demo(args) -> int:
     from dem_cases.case import Case
 
     n = args.realizations or Case.from_preset(args.preset).realizations
+    options = fit_options(args)
+    if not args.strict:  # the demo shows the whole pipeline: an unreliable fit is flagged
+        options = replace(options, force=True)
     try:
         with engine(args, threads_per_worker=args.np, n_tasks=n) if n > 1 else _none() as eng:
-            run_demo(out, preset=args.preset, np=args.np, options=fit_options(args),
+            run_demo(out, preset=args.preset, np=args.np, options=options,
                      notify=notify, progress=progress,
                      executor=None if eng is None else eng.executor(cores=args.np),
                      realizations=args.realizations)
     except CalibrationError as exc:
         print(f"splitbottom demo: the calibration is not meaningful: {exc}", file=sys.stderr)
-        print("the DEM runs and their analysis are kept; `--force` reports the numbers "
-              "anyway, flagged", file=sys.stderr)
+        print("the DEM runs and their analysis are kept; without --strict the demo reports "
+              "the numbers anyway, flagged UNRELIABLE", file=sys.stderr)
         return 1
     except DEMRunError as exc:
         run_dir = demo_run_dir(out, args.preset)
@@ -102,5 +107,8 @@ def register(sub) -> None:
     p.add_argument("--realizations", type=int, default=None, metavar="N",
                    help="size of the DEM ensemble (default: the preset's)")
     add_fit_args(p)
+    p.add_argument("--strict", action="store_true",
+                   help="fail (exit 1) when the calibration is not meaningful; by default the "
+                        "demo completes and flags it UNRELIABLE with its reasons")
     add_engine_options(p, "realizations of the DEM ensemble")
     p.set_defaults(func=_demo)
