@@ -10,7 +10,7 @@ axis                    values                                         reference
 ``speed``               inertial number I ≈ 0.005 … 0.1 (slider speed)  the slowest
 ``youngs_modulus``      5e6, 2e7, 1e8 Pa (soft limit of the build: 5e6)  the stiffest
 ``dt_fraction``         0.5, 1, 1.5 × the automatic timestep             the smallest
-``length``              3, 5, 8 d (periodic length of the cell)          the longest
+``length``              4, 5, 8 d (periodic length of the cell, >= 4 d)  the longest
 ``realizations``        N = 1, 2, 4, 8 (subsets of the base ensemble)    all N
 ======================  =============================================  ==========================
 
@@ -68,7 +68,7 @@ FULL = {
     "speed": [0.25, 0.5, 1.0, 2.5, 5.0],  # × the base speed (base I ≈ 0.019)
     "youngs_modulus": [5e6, 2e7, 1e8],
     "dt_fraction": [0.5, 1.0, 1.5],
-    "length_d": [3.0, 5.0, 8.0],
+    "length_d": [4.0, 5.0, 8.0],
 }
 QUICK = {
     "preset": "tiny_spheres_straight",
