@@ -18,13 +18,13 @@
      - 0.38
      - —
      - 3.1
-     - not calibrated yet
-     -  
-     -  
-     -  
-     -  
-     -  
-     -  
+     - 0.191 ± 0.06 (UNRELIABLE, forced)
+     - off
+     - 6.01 ± 2.9
+     - 4
+     - 0.232 ± 0.14
+     - 1.65
+     - 4
    * - corundum
      - 0.33
      - 1
@@ -37,3 +37,4 @@
      -  
      -  
 
+- silica gel beads: demo_glass_beads_straight (spheres, H/d = 15.6), 4 realizations
