@@ -124,10 +124,11 @@ def _pooled_observables(ensemble_dir: Path) -> dict:
     all realizations' grains, jackknife error) instead of the mean of the realizations' w_s;
     empty while the ensemble cannot be pooled (realizations missing or not analysed)."""
     from analysis.ensemble import analyze_ensemble
+    from dem_cases.errors import RunDirError
 
     try:
         result, _ = analyze_ensemble(ensemble_dir)
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, RunDirError):
         return {}
     d, st = result.profiles.d, result.summary()["stationary_zone"]
     return {"w_s [d]": st["w [m]"] / d, "w_s_err [d]": st["w_err [m]"] / d,
