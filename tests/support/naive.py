@@ -11,6 +11,9 @@
   ``bandmodel.run`` number by number.
 - :func:`pooled_profile`: the pooled displacement profile of an ensemble's realizations, binned
   grain by grain from scratch (reference of :mod:`analysis.ensemble.pool`).
+- :func:`coarse_grain_dense`: kernel sums and their gradients on a grid by dense numpy
+  broadcasting over every (grain, grid point) pair, the kernels written from their formulas
+  (reference of :func:`analysis.fields.kernels.deposit`; also the benchmark's numpy baseline).
 """
 
 from __future__ import annotations
@@ -298,3 +301,47 @@ def pooled_profile(grains, edges, drive):
         de.append(math.sqrt(var / k) / abs(drive) if k > 1 else math.nan)
         n.append(k)
     return mean, dn, de, n
+
+
+# --------------------------------------------------------------------------- coarse graining
+def coarse_grain_dense(a, z, weights, a_centres, z_centres, kernel, width, cutoff=3.0,
+                       chunk=256):
+    """Dense reference of the coarse-graining deposit.
+
+    ``val[k, i, j] = Σ_n w[k, n] ψ(|(a_i, z_j) − (a_n, z_n)|)`` with the 2-D Gaussian
+    ``exp(−ρ²/2c²) / (2πc²(1 − exp(−k²/2)))`` for ρ < k c or the 2-D Lucy kernel
+    ``5/(πc²) (1 + 3q)(1 − q)³``, q = ρ/c < 1, and the gradients of ``val`` with respect to
+    the evaluation point by the kernel's derivative.  Every grain meets every grid point
+    (chunks of ``chunk`` grains bound the memory).
+    """
+    a = np.asarray(a, float)
+    z = np.asarray(z, float)
+    w = np.atleast_2d(np.asarray(weights, float))
+    A = np.asarray(a_centres, float)[None, :, None]
+    Z = np.asarray(z_centres, float)[None, None, :]
+    c = float(width)
+    shape = (w.shape[0], A.shape[1], Z.shape[2])
+    val, ga, gz = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    for s in range(0, a.size, chunk):
+        ra = A - a[s:s + chunk, None, None]
+        rz = Z - z[s:s + chunk, None, None]
+        rho = np.sqrt(ra**2 + rz**2)
+        if kernel == "gaussian":
+            h = cutoff**2 / 2
+            norm = 1 / (2 * np.pi * c**2 * (1 - (1 + h) * np.exp(-h)))
+            inside = rho < cutoff * c
+            psi = np.where(inside, norm * (np.exp(-rho**2 / (2 * c**2)) - np.exp(-h)), 0.0)
+            dpsi_drho = np.where(inside, -rho / c**2 * norm * np.exp(-rho**2 / (2 * c**2)), 0.0)
+        else:
+            q = rho / c
+            inside = q < 1
+            psi = np.where(inside, 5 / (np.pi * c**2) * (1 + 3 * q) * (1 - q) ** 3, 0.0)
+            dpsi_drho = np.where(inside, 5 / (np.pi * c**2) * -12 * q * (1 - q) ** 2 / c, 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit_a = np.where(rho > 0, ra / rho, 0.0)
+            unit_z = np.where(rho > 0, rz / rho, 0.0)
+        ws = w[:, s:s + chunk]
+        val += np.einsum("kn,nij->kij", ws, psi)
+        ga += np.einsum("kn,nij->kij", ws, dpsi_drho * unit_a)
+        gz += np.einsum("kn,nij->kij", ws, dpsi_drho * unit_z)
+    return val, ga, gz

@@ -1,0 +1,14 @@
+"""Coarse-grained continuum fields (packing fraction, velocity, strain rate) of DEM runs.
+
+>>> from analysis.fields import FieldOptions, compute_fields            # doctest: +SKIP
+>>> f = compute_fields(analysis.read(dumps), cell, FieldOptions(width=1.0))  # doctest: +SKIP
+>>> f.packing, f.velocity, f.shear_rate                                  # doctest: +SKIP
+
+See :doc:`/analysis/fields` for the definitions.
+"""
+
+from analysis.fields.compute import FieldOptions, Fields, compute_fields, fields_from_samples
+from analysis.fields.kernels import Grid, Kernel, deposit
+
+__all__ = ["FieldOptions", "Fields", "Grid", "Kernel", "compute_fields", "deposit",
+           "fields_from_samples"]

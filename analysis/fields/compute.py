@@ -1,0 +1,345 @@
+"""Coarse-grained continuum fields of a run: packing fraction, velocity and strain rate.
+
+:func:`compute_fields` walks chosen frames of a trajectory and deposits every flowing grain
+(``CellParams.types``) with the kernel of :mod:`analysis.fields.kernels` onto a grid in
+``(y, z)`` (straight cell) or ``(r, z)`` (cylinder), averaged over x (θ) and over the frames.
+With ``S_V = Σ V_i ψ_i`` and ``S_p = Σ V_i u_i ψ_i`` (``V_i`` the grain volume) averaged over
+the samples:
+
+* packing fraction ``φ = S_V / L_x`` (straight, ``L_x`` the box length along x) or
+  ``φ = S_V / (Δθ r)`` (cylinder, ``Δθ`` the angular extent of the cell, 2π by default);
+* velocity ``u = S_p / S_V`` (volume-weighted: the momentum density over the mass density for
+  grains of one material): ``v_x`` [m/s] in the straight cell, the angular velocity ``ω``
+  [rad/s] in the cylinder;
+* strain rates from the analytic kernel gradients, ``∂u/∂a = (∂S_p S_V − S_p ∂S_V) / S_V²``:
+  ``|∂u/∂y|``, ``|∂u/∂z|`` (straight) or ``|r ∂ω/∂r|``, ``|r ∂ω/∂z|`` (cylinder), and the
+  shear-rate magnitude ``sqrt(γ̇_a² + γ̇_z²)``.
+
+A sample is a pair of consecutive chosen frames (``velocity = "positions"``: the grains at the
+midpoint of their displacement, ``u`` the displacement over the time between the frames) or
+one frame (``velocity = "columns"``: positions and the ``vx vy`` columns of the dump).
+Definitions, the kernels and their smoothing: :doc:`/analysis/fields`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+import numpy as np
+import pandas as pd
+from pydantic import Field
+
+from analysis.fields.kernels import Grid, Kernel, deposit
+from analysis.observables.cell import CellParams
+from analysis.observables.profiles import _frame_args, frame_column, match_displacements
+from analysis.observables.transient import keep_types
+from analysis.validation import ConfigModel
+
+__all__ = ["FieldOptions", "Fields", "compute_fields", "fields_from_samples"]
+
+
+def _allowed(text: str) -> dict:
+    return {"allowed": text}
+
+
+class FieldOptions(ConfigModel):
+    """Choices of the coarse graining (lengths in grain diameters d).
+
+    Attributes
+    ----------
+    kernel : {"gaussian", "lucy"}
+        The kernel (:class:`~analysis.fields.kernels.Kernel`).
+    width : float
+        Kernel width c [d] (Gaussian standard deviation, Lucy support radius).
+    cutoff : float
+        Gaussian cutoff in units of c (MercuryCG's 3).
+    spacing : float
+        Grid spacing [d].
+    velocity : {"positions", "columns"}
+        Velocities from the displacement between consecutive chosen frames, or from the
+        dump's ``vx vy`` columns.
+    every : int
+        Use every k-th frame.
+    frames : list of int, optional
+        Explicit frame indices (after ``every`` would pick); default every frame from the
+        shear start (``CellParams.shear_start``).
+    theta_extent : float
+        Cylinder: angular extent of the cell [rad].
+    """
+
+    positional: ClassVar[int] = 0
+
+    kernel: Literal["gaussian", "lucy"] = Field(
+        "gaussian", json_schema_extra=_allowed("must be 'gaussian' or 'lucy'"))
+    width: float = Field(1.0, gt=0, allow_inf_nan=False,
+                         json_schema_extra=_allowed("[d] must be a finite number > 0"))
+    cutoff: float = Field(3.0, gt=0, allow_inf_nan=False,
+                          json_schema_extra=_allowed("[c] must be a finite number > 0"))
+    spacing: float = Field(0.25, gt=0, allow_inf_nan=False,
+                           json_schema_extra=_allowed("[d] must be a finite number > 0"))
+    velocity: Literal["positions", "columns"] = Field(
+        "positions", json_schema_extra=_allowed("must be 'positions' or 'columns'"))
+    every: int = Field(1, ge=1, json_schema_extra=_allowed("must be an integer >= 1"))
+    frames: list[int] | None = Field(None, json_schema_extra=_allowed(
+        "must be a list of frame indices"))
+    theta_extent: float = Field(2 * math.pi, gt=0, le=2 * math.pi, json_schema_extra=_allowed(
+        "[rad] must lie in (0, 2π]"))
+
+
+@dataclass
+class Fields:
+    """Coarse-grained fields on a grid (arrays of shape (na, nz); NaN where no grain reaches).
+
+    Attributes
+    ----------
+    geometry : str
+        ``"straight"`` (a = y) or ``"cylinder"`` (a = r).
+    a, z : numpy.ndarray
+        Grid centres [m].
+    packing : numpy.ndarray
+        Packing fraction φ.
+    velocity : numpy.ndarray
+        ``v_x`` [m/s] (straight) or ``ω`` [rad/s] (cylinder).
+    rate_a, rate_z : numpy.ndarray
+        ``|∂u/∂y|``, ``|∂u/∂z|`` (straight) or ``|r ∂ω/∂r|``, ``|r ∂ω/∂z|`` [1/s].
+    shear_rate : numpy.ndarray
+        ``sqrt(rate_a² + rate_z²)`` [1/s].
+    n_samples : int
+        Frame pairs (or frames) averaged.
+    kernel : Kernel
+        The kernel used (width in m).
+    """
+
+    geometry: str
+    a: np.ndarray
+    z: np.ndarray
+    packing: np.ndarray
+    velocity: np.ndarray
+    rate_a: np.ndarray
+    rate_z: np.ndarray
+    shear_rate: np.ndarray
+    n_samples: int
+    kernel: Kernel
+    meta: dict = field(default_factory=dict)
+
+    NAMES: ClassVar[tuple[str, ...]] = ("packing", "velocity", "rate_a", "rate_z",
+                                        "shear_rate")
+
+    @property
+    def a_name(self) -> str:
+        """``"y"`` or ``"r"``."""
+        return "y" if self.geometry == "straight" else "r"
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per grid point: ``a, z`` and every field (long format)."""
+        A, Z = np.meshgrid(self.a, self.z, indexing="ij")
+        data = {f"{self.a_name} [m]": A.ravel(), "z [m]": Z.ravel()}
+        for name in self.NAMES:
+            data[name] = getattr(self, name).ravel()
+        return pd.DataFrame(data)
+
+
+class _Accumulator:
+    """Sums ``S_V``, ``S_p`` and their gradients over samples."""
+
+    def __init__(self, grid: Grid, kernel: Kernel):
+        self.grid, self.kernel = grid, kernel
+        self.sums = tuple(np.zeros((2, grid.na, grid.nz)) for _ in range(3))
+        self.n = 0
+
+    def add(self, a, z, volume, u) -> None:
+        deposit(a, z, np.vstack([volume, volume * u]), self.grid, self.kernel, out=self.sums)
+        self.n += 1
+
+    def fields(self, geometry: str, line_measure) -> Fields:
+        (sv, sp), (gva, gpa), (gvz, gpz) = (s / max(self.n, 1) for s in self.sums)
+        a = self.grid.a
+        with np.errstate(invalid="ignore", divide="ignore"):
+            reached = sv > 1e-12 * max(float(sv.max()), 1e-300)
+            u = np.where(reached, sp / sv, np.nan)
+            du_da = np.where(reached, (gpa * sv - sp * gva) / sv**2, np.nan)
+            du_dz = np.where(reached, (gpz * sv - sp * gvz) / sv**2, np.nan)
+            packing = sv / line_measure(a)[:, None]
+        if geometry == "cylinder":
+            du_da, du_dz = a[:, None] * du_da, a[:, None] * du_dz
+        ra, rz = np.abs(du_da), np.abs(du_dz)
+        return Fields(geometry, a, self.grid.z, packing, u, ra, rz, np.hypot(ra, rz),
+                      self.n, self.kernel)
+
+
+def fields_from_samples(samples, grid: Grid, kernel: Kernel, geometry: str = "straight",
+                        length: float = 1.0, theta_extent: float = 2 * math.pi) -> Fields:
+    """Fields from explicit samples (the core of :func:`compute_fields`).
+
+    Parameters
+    ----------
+    samples : iterable of (a, z, volume, u)
+        Per sample, arrays of shape (n,): grain coordinates [m], volumes [m³] and velocities.
+    grid : Grid
+        The grid.
+    kernel : Kernel
+        The kernel (width in m).
+    geometry : {"straight", "cylinder"}
+        Straight: ``φ = S_V / length``; cylinder: ``φ = S_V / (theta_extent r)`` and the
+        strain rates carry the factor r.
+    length : float
+        Straight cell: length of the cell along x [m].
+    theta_extent : float
+        Cylinder: angular extent [rad].
+
+    Returns
+    -------
+    Fields
+    """
+    acc = _Accumulator(grid, kernel)
+    for a, z, vol, u in samples:
+        acc.add(a, z, vol, u)
+    if geometry == "straight":
+        def measure(a):
+            return np.full(a.shape, float(length))
+    else:
+        def measure(a):
+            return theta_extent * a
+    return acc.fields(geometry, measure)
+
+
+def _chosen_frames(trajectory, cell: CellParams, options: FieldOptions) -> list[int]:
+    n = len(trajectory)
+    if options.frames is not None:
+        bad = [i for i in options.frames if not -n <= i < n]
+        if bad:
+            raise ValueError(f"fields: frames {bad} outside the trajectory's {n} frames")
+        return [i % n for i in options.frames]
+    idx = list(range(0, n, options.every))
+    if cell.shear_start is not None:
+        idx = [i for i in idx if trajectory.timestep(i) >= cell.shear_start] \
+            if hasattr(trajectory, "timestep") else \
+            [i for i in idx if trajectory[i].timestep >= cell.shear_start]
+    return idx
+
+
+def _volume(frame) -> np.ndarray:
+    rad = frame_column(frame, "radius")
+    if rad is None:
+        raise ValueError(f"fields: the dump needs a 'radius' column; columns: {frame.columns}")
+    return 4.0 / 3.0 * np.pi * np.asarray(rad, float) ** 3
+
+
+def _plane(pos, geometry, axis):
+    if geometry == "straight":
+        return pos[:, 1], pos[:, 2]
+    return np.hypot(pos[:, 0] - axis[0], pos[:, 1] - axis[1]), pos[:, 2]
+
+
+def _pair_sample(f0, f1, cell: CellParams, axis):
+    args = _frame_args(f0, f1)
+    radius = args.pop("radius")
+    ids, start, disp = match_displacements(**args)
+    vol = 4.0 / 3.0 * np.pi * np.asarray(radius, float)[_index_of(np.asarray(f0["id"]), ids)] ** 3
+    dt = (int(f1.timestep) - int(f0.timestep)) * cell.timestep
+    if dt <= 0:
+        raise ValueError(f"fields: frames at timesteps {f0.timestep}, {f1.timestep} are not "
+                         "in increasing order")
+    mid = start + 0.5 * disp
+    a, z = _plane(mid, cell.geometry, axis)
+    if cell.geometry == "straight":
+        u = disp[:, 0] / dt
+    else:
+        p0 = start[:, :2] - axis
+        p1 = p0 + disp[:, :2]
+        dth = np.arctan2(p0[:, 0] * p1[:, 1] - p0[:, 1] * p1[:, 0],
+                         np.einsum("ij,ij->i", p0, p1))
+        u = dth / dt
+    return a, z, vol, u
+
+
+def _index_of(ids_all, ids):
+    order = np.argsort(ids_all)
+    return order[np.searchsorted(ids_all, ids, sorter=order)]
+
+
+def _column_sample(f, cell: CellParams, axis):
+    pos = f.positions(unwrapped=False)
+    vx, vy = frame_column(f, "vx"), frame_column(f, "vy")
+    if vx is None or vy is None:
+        raise ValueError(f"fields: velocity = 'columns' needs vx, vy columns; the dump has "
+                         f"{f.columns}")
+    a, z = _plane(pos, cell.geometry, axis)
+    if cell.geometry == "straight":
+        u = np.asarray(vx, float)
+    else:
+        x, y = pos[:, 0] - axis[0], pos[:, 1] - axis[1]
+        u = (x * np.asarray(vy, float) - y * np.asarray(vx, float)) / (x * x + y * y)
+    return a, z, _volume(f), u
+
+
+def _setup(frame, cell: CellParams, options: FieldOptions):
+    box = np.asarray(frame.box, float)
+    pos = frame.positions(unwrapped=False)
+    rad = np.asarray(frame["radius"], float)
+    zlo = cell.z_bottom if cell.z_bottom is not None else float(np.min(pos[:, 2] - rad))
+    zhi = float(np.max(pos[:, 2] + rad))
+    if cell.geometry == "straight":
+        axis = None
+        a_range = (box[1, 0], box[1, 1])
+    else:
+        axis = np.asarray(cell.axis if cell.axis is not None else box[:2].mean(axis=1))
+        reach = float(np.max(np.hypot(pos[:, 0] - axis[0], pos[:, 1] - axis[1]) + rad))
+        a_range = (0.0, reach)
+    grid = Grid.spanning(a_range, (zlo, zhi), options.spacing * cell.d)
+    kernel = Kernel(options.kernel, options.width * cell.d, options.cutoff)
+    return grid, kernel, axis, float(box[0, 1] - box[0, 0])
+
+
+def compute_fields(trajectory, cell: CellParams, options: FieldOptions | None = None,
+                   progress: Callable[[int, int], None] | None = None) -> Fields:
+    """Coarse-grained fields of a trajectory, averaged over its chosen frames.
+
+    Parameters
+    ----------
+    trajectory : sequence of frames
+        ``analysis.read(...)``; frames need ``id``, positions, ``radius`` (and ``vx vy`` for
+        ``velocity = "columns"``).
+    cell : CellParams
+        Geometry, d, timestep, axis, grain types, shear start.
+    options : FieldOptions, optional
+        Kernel, width, grid and frame choices.
+    progress : callable, optional
+        Called with cumulative ``(done, total)`` samples.
+
+    Returns
+    -------
+    Fields
+    """
+    options = options or FieldOptions()
+    idx = _chosen_frames(trajectory, cell, options)
+    pairs = options.velocity == "positions"
+    if len(idx) < (2 if pairs else 1):
+        raise ValueError(f"fields: {len(idx)} frame(s) chosen; velocity = "
+                         f"{options.velocity!r} needs at least {2 if pairs else 1}")
+    first = keep_types(trajectory[idx[0]], cell.types)
+    grid, kernel, axis, length = _setup(first, cell, options)
+    samples = _samples(trajectory, idx, cell, axis, pairs, progress, first)
+    out = fields_from_samples(samples, grid, kernel, cell.geometry, length,
+                              options.theta_extent)
+    out.meta = {"frames": [int(i) for i in idx], "timesteps": [
+        int(trajectory[i].timestep) for i in (idx[0], idx[-1])], "options": options.model_dump()}
+    return out
+
+
+def _samples(trajectory, idx: Sequence[int], cell, axis, pairs, progress, first):
+    total = len(idx) - 1 if pairs else len(idx)
+    prev = first
+    for k in range(total):
+        if pairs:
+            cur = keep_types(trajectory[idx[k + 1]], cell.types)
+            yield _pair_sample(prev, cur, cell, axis)
+            prev = cur
+        else:
+            f = prev if k == 0 else keep_types(trajectory[idx[k]], cell.types)
+            yield _column_sample(f, cell, axis)
+        if progress is not None:
+            progress(k + 1, total)
