@@ -1,0 +1,197 @@
+"""Correctness of the coarse-grained fields: lattices, rigid motion, imposed shear profiles,
+convergence, and the fields of a real LIGGGHTS dump."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.special import erf
+
+import analysis
+from analysis.fields import FieldOptions, Grid, Kernel, compute_fields, fields_from_samples
+from analysis.fit import fit_erf
+from analysis.observables.cell import CellParams
+from tests.support.datafiles import SPHERES
+
+S = 1.0  # lattice spacing
+R = 0.45  # grain radius
+V = 4 / 3 * math.pi * R**3
+L = 40.0  # lattice extent in y and z
+
+
+def lattice(offset=(0.0, 0.0)):
+    y, z = np.meshgrid(np.arange(0, L, S) + offset[0], np.arange(0, L, S) + offset[1],
+                       indexing="ij")
+    return y.ravel(), z.ravel()
+
+
+def grid():
+    return Grid.spanning((0, L), (0, L), 0.5)
+
+
+def interior(f, margin):
+    ia = (f.a > margin) & (f.a < L - margin)
+    iz = (f.z > margin) & (f.z < L - margin)
+    return np.ix_(ia, iz)
+
+
+def cg(u_of, kernel, offsets=((0.0, 0.0),)):
+    samples = []
+    for off in offsets:
+        y, z = lattice(off)
+        samples.append((y, z, np.full(y.size, V), u_of(y, z)))
+    return fields_from_samples(samples, grid(), kernel, "straight", length=S)
+
+
+# a cutoff of 5 c makes the Gaussian's lattice sums exact to ~1e-7 (at 3 c the kink at the
+# cutoff leaves 2e-4); the Lucy kernel's are exact to a few 1e-3 at c = 3 s
+KERNELS = [Kernel("gaussian", 1.0 * S, 5.0), Kernel("lucy", 3.0 * S)]
+
+
+@pytest.mark.parametrize("kernel", KERNELS, ids=lambda k: k.name)
+def test_uniform_lattice_gives_exact_packing_fraction(kernel):
+    f = cg(lambda y, z: np.zeros_like(y), kernel)
+    phi = f.packing[interior(f, kernel.radius + S)]
+    exact = V / S**3
+    tol = 1e-6 if kernel.name == "gaussian" else 2e-3
+    np.testing.assert_allclose(phi, exact, rtol=tol)
+    # near the walls the kernel reaches outside the grains: lower, as stated in the docs
+    assert f.packing[0, f.z.size // 2] < 0.9 * exact
+
+
+@pytest.mark.parametrize("kernel", KERNELS, ids=lambda k: k.name)
+def test_rigid_translation_has_zero_strain_rate(kernel):
+    rng = np.random.default_rng(0)
+    offsets = rng.uniform(0, S, (3, 2))
+    f = cg(lambda y, z: np.full_like(y, 0.37), kernel, offsets)
+    inside = np.isfinite(f.velocity)
+    assert inside.sum() > 0.9 * f.velocity.size
+    np.testing.assert_allclose(f.velocity[inside], 0.37, rtol=1e-12)
+    assert np.nanmax(f.shear_rate) < 1e-10  # including near the walls
+
+
+@pytest.mark.parametrize("kernel", KERNELS, ids=lambda k: k.name)
+def test_linear_shear_gives_its_rate_exactly(kernel):
+    g_y, g_z = 0.3, -0.1
+    f = cg(lambda y, z: g_y * y + g_z * z, kernel)
+    sel = interior(f, kernel.radius + S)
+    tol = (1e-5 if kernel.name == "gaussian" else 5e-3) * math.hypot(g_y, g_z)
+    np.testing.assert_allclose(f.rate_a[sel], abs(g_y), atol=tol)
+    np.testing.assert_allclose(f.rate_z[sel], abs(g_z), atol=tol)
+    np.testing.assert_allclose(f.shear_rate[sel], math.hypot(g_y, g_z), atol=tol)
+
+
+def erf_u(y0, w):
+    return lambda y, z: 0.5 * (1 + erf((y - y0) / (math.sqrt(2) * w)))
+
+
+@pytest.mark.parametrize("c", [1.0, 1.5, 3.0])
+def test_erf_profile_is_smoothed_to_width_sqrt_w2_plus_c2(c):
+    # Gaussian of std c on an erf of std w: an erf of std sqrt(w² + c²); cutoff 5 c makes the
+    # truncation negligible (kernel.std says how much a shorter cutoff narrows it)
+    y0, w = 20.3, 2.0
+    kernel = Kernel("gaussian", c, 5.0)
+    f = cg(erf_u(y0, w), kernel)
+    ws = math.hypot(w, c)
+    row = f.z.size // 2
+    ok = (f.a > 5 * c + S) & (f.a < L - 5 * c - S)
+    np.testing.assert_allclose(f.velocity[ok, row], erf_u(y0, ws)(f.a[ok], 0), atol=2e-5)
+    rate = np.exp(-0.5 * ((f.a[ok] - y0) / ws) ** 2) / (math.sqrt(2 * math.pi) * ws)
+    np.testing.assert_allclose(f.rate_a[ok, row], rate, atol=2e-5)
+    assert np.nanmax(f.rate_z[ok, row]) < 1e-6
+    fit = fit_erf(f.a[ok], f.velocity[ok, row])
+    assert fit.w == pytest.approx(ws, rel=1e-3)
+
+
+def test_width_converges_to_the_imposed_one_as_c_shrinks():
+    y0, w = 20.0, 2.0
+    errors = []
+    for c in (2.0, 1.0, 0.5):
+        f = cg(erf_u(y0, w), Kernel("gaussian", c, 4.0), offsets=[(k / 4, 0) for k in range(4)])
+        row = f.z.size // 2
+        ok = (f.a > 10) & (f.a < 30)
+        errors.append(abs(fit_erf(f.a[ok], f.velocity[ok, row]).w - w))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.05 * w
+
+
+def test_noise_averages_out_as_frames_grow():
+    # grains jittered around the lattice with noisy velocities: the error of the mean
+    # velocity field shrinks like 1/sqrt(frames)
+    rng = np.random.default_rng(7)
+    kernel = Kernel("gaussian", 1.0, 3.0)
+    exact = 0.1
+
+    def run(n):
+        samples = []
+        for _ in range(n):
+            y, z = lattice()
+            y = y + rng.uniform(-0.2, 0.2, y.size)
+            z = z + rng.uniform(-0.2, 0.2, z.size)
+            samples.append((y, z, np.full(y.size, V), exact + rng.normal(0, 0.05, y.size)))
+        f = fields_from_samples(samples, grid(), kernel, "straight", length=S)
+        return np.sqrt(np.mean((f.velocity[interior(f, 4)] - exact) ** 2))
+
+    e4, e64 = run(4), run(64)
+    assert e64 < 0.4 * e4  # 1/sqrt(16) = 0.25 expected
+
+
+def test_cylinder_packing_and_rigid_rotation():
+    # a full ring lattice: grains on circles r = k s, spaced s along the arc, rotating rigidly
+    rs, zs, ths = [], [], []
+    for r in np.arange(2 * S, 30 * S, S):
+        n = int(round(2 * math.pi * r / S))
+        th = 2 * math.pi * np.arange(n) / n
+        for z in np.arange(0, 20 * S, S):
+            rs.append(np.full(n, r))
+            zs.append(np.full(n, z))
+            ths.append(th)
+    r, z = np.concatenate(rs), np.concatenate(zs)
+    kernel = Kernel("gaussian", 1.0, 3.0)
+    f = fields_from_samples([(r, z, np.full(r.size, V), np.full(r.size, 0.2))],
+                            Grid.spanning((0, 32), (0, 20), 0.5), kernel, "cylinder")
+    ia, iz = (f.a > 8) & (f.a < 25), (f.z > 5) & (f.z < 15)
+    np.testing.assert_allclose(f.packing[np.ix_(ia, iz)], V / S**3, rtol=2e-2)
+    np.testing.assert_allclose(f.velocity[np.ix_(ia, iz)], 0.2)
+    assert np.nanmax(f.shear_rate) < 1e-10
+
+
+# ---- a real LIGGGHTS dump ------------------------------------------------------------------
+CELL = CellParams("straight", 2e-3, 1e-5, slider_speed=0.02, types=None)
+
+
+def test_fields_of_a_real_dump_positions_and_columns_agree():
+    traj = analysis.read(SPHERES)
+    opts = FieldOptions(width=1.0, spacing=0.5)
+    fp = compute_fields(traj, CELL, opts)
+    fc = compute_fields(traj, CELL, opts.model_copy(update={"velocity": "columns"}))
+    assert fp.n_samples == len(traj) - 1 and fc.n_samples == len(traj)
+    bulk = (fp.z > fp.z[0] + 3e-3) & (fp.z < fp.z[-1] - 5e-3)
+    phi = fp.packing[:, bulk]
+    assert 0.45 < np.nanmean(phi) < 0.7
+    # the volume in the field is the grains' volume, less what the kernel spreads past the grid
+    frame = traj[0]
+    total = (4 / 3 * np.pi * frame["radius"] ** 3).sum()
+    box = frame.box
+    g = fc.a[1] - fc.a[0], fc.z[1] - fc.z[0]
+    cg_total = np.nansum(fc.packing) * (box[0, 1] - box[0, 0]) * g[0] * g[1]
+    assert 0.8 * total < cg_total <= 1.0001 * total
+    # both velocity estimates see the same flow (bottom sheared along x)
+    both = np.isfinite(fp.velocity) & np.isfinite(fc.velocity) & (fp.packing > 0.3)
+    corr = np.corrcoef(fp.velocity[both], fc.velocity[both])[0, 1]
+    assert corr > 0.6  # instantaneous v against the mean over 1000 steps
+    assert np.mean(fp.velocity[both]) == pytest.approx(np.mean(fc.velocity[both]), rel=0.5)
+
+
+def test_field_options_and_frames_are_checked():
+    traj = analysis.read(SPHERES)
+    with pytest.raises(ValueError, match="width"):
+        FieldOptions(width=0)
+    with pytest.raises(ValueError, match="outside the trajectory"):
+        compute_fields(traj, CELL, FieldOptions(frames=[0, 99]))
+    with pytest.raises(ValueError, match="needs at least 2"):
+        compute_fields(traj, CELL, FieldOptions(frames=[3]))
+    f = compute_fields(traj, CELL, FieldOptions(frames=[0, 4, 8]))
+    assert f.n_samples == 2 and f.meta["frames"] == [0, 4, 8]
+    df = f.to_frame()
+    assert list(df.columns[:2]) == ["y [m]", "z [m]"] and len(df) == f.a.size * f.z.size
