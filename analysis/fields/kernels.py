@@ -153,6 +153,12 @@ def _deposit(a, z, w, a0, da, na, z0, dz, nz, kind, c, radius, norm, shift, val,
     r2max = radius * radius
     inv_c2 = 1.0 / (c * c)
     lucy_d = 12.0 * norm * inv_c2  # |dψ/dρ| / ρ = 12 norm (1 − q)² / c²
+    mwa = int(2.0 * radius / da) + 3
+    mwz = int(2.0 * radius / dz) + 3
+    psi = np.zeros((mwa, mwz))
+    dpa = np.zeros((mwa, mwz))
+    dpz = np.zeros((mwa, mwz))
+    ez = np.zeros(mwz)
     for i in range(n):
         ai = a[i]
         zi = z[i]
@@ -160,27 +166,41 @@ def _deposit(a, z, w, a0, da, na, z0, dz, nz, kind, c, radius, norm, shift, val,
         ihi = min(na - 1, int(math.floor((ai + radius - a0) / da - 0.5)))
         jlo = max(0, int(math.ceil((zi - radius - z0) / dz - 0.5)))
         jhi = min(nz - 1, int(math.floor((zi + radius - z0) / dz - 0.5)))
-        for ia in range(ilo, ihi + 1):
-            ra = a0 + (ia + 0.5) * da - ai
-            for iz in range(jlo, jhi + 1):
-                rz = z0 + (iz + 0.5) * dz - zi
+        if ihi < ilo or jhi < jlo:
+            continue
+        # the kernel and its gradient on the grain's window, once for every weight
+        if kind == 0:
+            for jz in range(jhi - jlo + 1):
+                rz = z0 + (jlo + jz + 0.5) * dz - zi
+                ez[jz] = math.exp(-0.5 * rz * rz * inv_c2)
+        for ja in range(ihi - ilo + 1):
+            ra = a0 + (ilo + ja + 0.5) * da - ai
+            ea = norm * math.exp(-0.5 * ra * ra * inv_c2) if kind == 0 else 0.0
+            for jz in range(jhi - jlo + 1):
+                rz = z0 + (jlo + jz + 0.5) * dz - zi
                 r2 = ra * ra + rz * rz
                 if r2 >= r2max:
-                    continue
-                if kind == 0:
-                    ex = norm * math.exp(-0.5 * r2 * inv_c2)
-                    psi = ex - norm * shift
-                    dpsi = -ex * inv_c2
+                    p = 0.0
+                    dp = 0.0
+                elif kind == 0:
+                    ex = ea * ez[jz]
+                    p = ex - norm * shift
+                    dp = -ex * inv_c2
                 else:
                     q = math.sqrt(r2) / c
                     om = 1.0 - q
-                    psi = norm * (1.0 + 3.0 * q) * om * om * om
-                    dpsi = -lucy_d * om * om
-                for k in range(nw):
-                    wk = w[k, i]
-                    val[k, ia, iz] += wk * psi
-                    ga[k, ia, iz] += wk * dpsi * ra
-                    gz[k, ia, iz] += wk * dpsi * rz
+                    p = norm * (1.0 + 3.0 * q) * om * om * om
+                    dp = -lucy_d * om * om
+                psi[ja, jz] = p
+                dpa[ja, jz] = dp * ra
+                dpz[ja, jz] = dp * rz
+        for k in range(nw):
+            wk = w[k, i]
+            for ja in range(ihi - ilo + 1):
+                for jz in range(jhi - jlo + 1):
+                    val[k, ilo + ja, jlo + jz] += wk * psi[ja, jz]
+                    ga[k, ilo + ja, jlo + jz] += wk * dpa[ja, jz]
+                    gz[k, ilo + ja, jlo + jz] += wk * dpz[ja, jz]
 
 
 def deposit(a, z, weights, grid: Grid, kernel: Kernel, out=None):
