@@ -9,6 +9,8 @@ See :doc:`/analysis/fields` for the definitions.
 
 from analysis.fields.compute import FieldOptions, Fields, compute_fields, fields_from_samples
 from analysis.fields.kernels import Grid, Kernel, deposit
+from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 
-__all__ = ["FieldOptions", "Fields", "Grid", "Kernel", "compute_fields", "deposit",
+__all__ = ["FieldOptions", "Fields", "Grid", "Kernel", "Stress", "compute_fields", "contact_stress",
+           "contacts_of_frame", "deposit",
            "fields_from_samples"]
