@@ -27,6 +27,10 @@ Files written by the LIGGGHTS run (paths relative to the run directory)
   ``output.dumps``;
 * ``dumps/<stage>_grains.<step>.txt`` — one file per frame, all flowing grains, when
   ``"bulk"`` in ``output.dumps``;
+* ``dumps/<stage>_contacts.<step>.txt`` — one ``dump local`` file per frame of the
+  grain–grain contacts (``compute pair/gran/local pos id force``: both centres, both ids,
+  the periodic flag and the force on the first grain), when ``"contacts"`` in
+  ``output.dumps`` (off by default; read by :mod:`analysis.fields.stress`);
 * ``dumps/settle_insert.<step>.txt`` — multisphere only: one frame right after insertion.
 
 Dump files are LIGGGHTS ``dump custom`` text with the columns of :func:`dump_columns`

@@ -14,9 +14,10 @@ points, each deposited with :func:`analysis.fields.kernels.deposit`.
 
 Pressure ``p = tr σ / 3``, shear stress on the flow direction (x, θ)
 ``τ = sqrt(s_{1,a}² + s_{1,z}²)`` of the symmetric part ``s = (σ + σᵀ)/2``, friction
-``μ = τ/p``.  Only grain–grain contacts enter (``compute pair/gran/local``; the rough base is
-made of grains, so its contacts count); contacts with mesh walls are not in that output and
-are excluded: read σ only farther than a kernel radius from the side walls.
+``μ = τ/p``.  Only grain–grain contacts enter (``compute pair/gran/local``): those between
+flowing grains and with the grains of the rough base (real forces), not those among base
+grains (see :func:`contacts_of_frame`); contacts with mesh walls are not in that output and
+are excluded: read σ only farther than a kernel radius from the side walls and the base.
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ class Stress:
             return np.where(p > 0, self.shear_stress / p, np.nan)
 
 
-def contacts_of_frame(frame, box=None, periodic=None):
+def contacts_of_frame(frame, box=None, periodic=None, ids=None):
     """``(x1, x2, f)`` arrays of shape (m, 3) from a frame of the contact dump.
 
     Parameters
@@ -89,6 +90,12 @@ def contacts_of_frame(frame, box=None, periodic=None):
     box, periodic : optional
         Box bounds (3, 2) and periodic axes; default the frame's.  The branch vector uses the
         minimum image along periodic axes.
+    ids : array_like of int, optional
+        Ids of the flowing grains: only contacts with at least one of them are kept.  The
+        grains of the rough base are frozen in place and overlap each other by up to half a
+        diameter, so their mutual "forces" are large and meaningless (measured on
+        ``tiny_spheres_straight``: 1.3 N against 2·10⁻⁴ N between flowing grains); pass the
+        ids of ``CellParams.types`` to drop them.
 
     Returns
     -------
@@ -101,6 +108,10 @@ def contacts_of_frame(frame, box=None, periodic=None):
         raise ValueError(f"contact dump {getattr(frame, 'source', '')}: columns {missing} "
                          f"missing; has {cols}")
     get = [np.asarray(frame[n], float) for n in names]
+    if ids is not None:
+        ids = np.asarray(ids, np.int64)
+        keep = np.isin(get[6].astype(np.int64), ids) | np.isin(get[7].astype(np.int64), ids)
+        get = [g[keep] for g in get]
     x1 = np.column_stack(get[0:3])
     x2 = np.column_stack(get[3:6])
     f = np.column_stack(get[9:12])

@@ -116,7 +116,7 @@ def _unique_dumps(value: list[str]) -> list[str]:
     return sorted(set(value), key=_DUMPS.index)
 
 
-_DUMPS = ("surface", "bulk")
+_DUMPS = ("surface", "bulk", "contacts")
 Number = Annotated[float, BeforeValidator(_number)]
 Length = Annotated[float, BeforeValidator(_length)]
 DumpList = Annotated[list[Literal[_DUMPS]], BeforeValidator(_dump_list),
@@ -263,7 +263,8 @@ class Output(_Section):
     """``[output]``: dumps, restarts and thermo output."""
 
     dumps: DumpList = _f("list", ["surface"],
-                         doc="per-frame dumps: grains near the surface and/or all grains")
+                         doc="per-frame dumps: grains near the surface and/or all grains; "
+                         "\"contacts\" adds the pair forces (dump local, off by default)")
     profile_every: Length | None = _f("length", None, lo=0.0, lo_open=True, unit="m",
                                       doc="slider displacement between frames (default 0.5 d)")
     profile_every_strain: Number | None = _f("float", None, lo=0.0, hi=10.0, lo_open=True,

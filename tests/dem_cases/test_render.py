@@ -142,6 +142,20 @@ def test_bulk_only_output_has_no_surface_dump(tmp_path):
     assert "dumps/shear_grains.*.txt" in text.read_text()
 
 
+def test_contacts_output_is_off_by_default_and_adds_a_local_dump(tmp_path):
+    plain = render_stage(Case.from_dict(BASE), "shear", tmp_path,
+                         read_restart=Path("restart/settled.restart")).read_text()
+    assert "pair/gran/local" not in plain and "dump local" not in plain
+    case = Case.from_dict(with_(BASE, "output.dumps", ["bulk", "contacts"]))
+    lines = commands(render_stage(case, "shear", tmp_path / "c",
+                                  read_restart=Path("restart/settled.restart")).read_text())
+    assert "compute pairs all pair/gran/local pos id force" in [" ".join(ln.split())
+                                                               for ln in lines]
+    dump = next(ln.split() for ln in lines if ln.startswith("dump ") and " local " in ln)
+    assert dump[5] == "dumps/shear_contacts.*.txt"
+    assert dump[6:] == [f"c_pairs[{k}]" for k in range(1, 13)]
+
+
 def test_shear_stage_lines(rendered):
     c = Case.from_preset("tiny_spheres_straight")
     shear = commands(rendered["tiny_spheres_straight"]["shear"])

@@ -89,3 +89,12 @@ def test_cylinder_contact_in_the_local_basis():
     expect = np.zeros((3, 3))
     expect[1, 1] = 1.5 * 0.5
     np.testing.assert_allclose(total, expect, atol=2e-3)
+
+
+def test_contacts_among_base_grains_are_dropped():
+    fr = _frame([[0, 0.5, 5, 0, -0.5, 5, 1, 2, 0, 0.3, 2.0, 0],
+                 [0, 0.5, 1, 0, -0.5, 1, 3, 4, 0, 0.0, 900.0, 0],   # two base grains
+                 [0, 0.5, 2, 0, -0.5, 2, 3, 2, 0, 0.0, 1.0, 0]])   # base grain 3, flowing 2
+    x1, _, f = contacts_of_frame(fr, ids=[1, 2])
+    np.testing.assert_allclose(f[:, 1], [2.0, 1.0])
+    assert len(contacts_of_frame(fr)[0]) == 3
