@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 import analysis
-from analysis.fields import FieldOptions, Grid, Kernel, compute_fields, contact_stress, \
-    contacts_of_frame
+from analysis.fields import (
+    FieldOptions,
+    Grid,
+    Kernel,
+    compute_fields,
+    contact_stress,
+    contacts_of_frame,
+)
 from analysis.io.rundir import find_inputs
 from analysis.observables.cell import CellParams
 from dem_cases.case import Case
