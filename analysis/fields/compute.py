@@ -215,9 +215,9 @@ def _chosen_frames(trajectory, cell: CellParams, options: FieldOptions) -> list[
         return [i % n for i in options.frames]
     idx = list(range(0, n, options.every))
     if cell.shear_start is not None:
-        idx = [i for i in idx if trajectory.timestep(i) >= cell.shear_start] \
-            if hasattr(trajectory, "timestep") else \
-            [i for i in idx if trajectory[i].timestep >= cell.shear_start]
+        steps = trajectory.timesteps if hasattr(trajectory, "timesteps") else [
+            f.timestep for f in trajectory]
+        idx = [i for i in idx if steps[i] >= cell.shear_start]
     return idx
 
 

@@ -1,0 +1,35 @@
+"""``splitbottom export``: a run or an ensemble as ParaView files (:mod:`analysis.export`)."""
+
+from __future__ import annotations
+
+
+def _export(args) -> int:
+    from analysis.cli._progress import Counter
+    from analysis.export import export
+    from analysis.fields import FieldOptions
+
+    opts = FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
+    with Counter("frames", "frame", enabled=not args.no_progress) as bar:
+        written = export(args.target, args.out, fmt=args.format, every=args.every,
+                         with_fields=not args.no_fields, field_options=opts, progress=bar)
+    for pvd in written:
+        print(f"wrote {pvd}" + ("" if args.no_fields else f" and {pvd.parent / 'fields.vtr'}"))
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``export`` command."""
+    p = sub.add_parser("export", help="write a run or ensemble as ParaView files (.vtp/.vtu, "
+                                      ".vtr fields, .pvd)")
+    p.add_argument("target", help="a run directory or an ensemble directory")
+    p.add_argument("-o", "--out", required=True, help="output directory")
+    p.add_argument("--format", choices=("vtp", "vtu"), default="vtp",
+                   help="frames as PolyData (vtp, default) or UnstructuredGrid (vtu)")
+    p.add_argument("--every", type=int, default=1, help="export every k-th frame")
+    p.add_argument("--no-fields", action="store_true", help="skip the coarse-grained fields")
+    p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
+                   help="coarse-graining kernel of the fields")
+    p.add_argument("--width", type=float, default=1.0, help="kernel width c [d]")
+    p.add_argument("--spacing", type=float, default=0.25, help="field grid spacing [d]")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_export)

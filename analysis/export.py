@@ -1,0 +1,233 @@
+"""ParaView output of a run or an ensemble: grains as point data, coarse-grained fields as a
+rectilinear grid, and a ``.pvd`` time series (``splitbottom export``).
+
+For a run directory, :func:`export_run` writes into ``OUT``:
+
+- ``frames/frame_<timestep>.vtp`` (or ``.vtu``): one file per frame, the grain centres as
+  points with the arrays ``id``, ``type``, ``radius``, ``displacement`` (3 components, since
+  the first exported frame at or after the shear start, unwrapped), ``velocity`` (the ``vx vy
+  vz`` columns, or the displacement since the previous frame over the time between them)
+  and ``body`` (the multisphere body id, when the dump has ``mol`` / ``id_multisphere``);
+- ``grains.pvd``: the time series of those files (``timestep`` attribute = simulated time
+  since the shear start, in s);
+- ``fields.vtr``: the coarse-grained fields of :func:`analysis.fields.compute_fields`
+  averaged over the exported frames, as point data of a rectilinear grid whose points are
+  ``(x, y, z) = (0, a, z)`` (straight cell, a = y) or ``(a, 0, z)`` (cylinder, a = r).
+
+An ensemble directory gets one such folder per realization, ``OUT/<realization>/``.
+Everything goes through pyvista (VTK's own writers), so the files open in ParaView.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from dem_cases.files import atomic_write_text
+
+__all__ = ["FORMATS", "export", "export_run", "fields_grid", "frame_points", "write_pvd"]
+
+FORMATS = ("vtp", "vtu")
+
+
+def frame_points(frame, displacement, velocity, body_column=None):
+    """A ``pyvista.PolyData`` of one frame's grains with their point data.
+
+    Parameters
+    ----------
+    frame : analysis.io.Frame
+        The frame (rows sorted by id).
+    displacement, velocity : numpy.ndarray, shape (n, 3)
+        Per grain, in the frame's row order.
+    body_column : str, optional
+        Name of the body-id column (multisphere).
+
+    Returns
+    -------
+    pyvista.PolyData
+    """
+    import pyvista as pv
+
+    poly = pv.PolyData(np.asarray(frame.positions(unwrapped=False), float))
+    poly.point_data["id"] = np.asarray(frame["id"], np.int64)
+    for name in ("type", "radius"):
+        if name in frame.columns:
+            poly.point_data[name] = np.asarray(frame[name])
+    poly.point_data["displacement"] = np.asarray(displacement, float)
+    poly.point_data["velocity"] = np.asarray(velocity, float)
+    if body_column is not None:
+        poly.point_data["body"] = np.asarray(frame[body_column], np.int64)
+    return poly
+
+
+def fields_grid(fields):
+    """A ``pyvista.RectilinearGrid`` holding a :class:`~analysis.fields.Fields` as point data.
+
+    Parameters
+    ----------
+    fields : analysis.fields.Fields
+        The fields.
+
+    Returns
+    -------
+    pyvista.RectilinearGrid
+    """
+    import pyvista as pv
+
+    zero = np.zeros(1)
+    if fields.geometry == "straight":
+        grid = pv.RectilinearGrid(zero, fields.a, fields.z)
+    else:
+        grid = pv.RectilinearGrid(fields.a, zero, fields.z)
+    for name in fields.NAMES:
+        # VTK orders points x fastest: (a, z) arrays flattened with a fastest
+        grid.point_data[name] = np.asarray(getattr(fields, name), float).ravel(order="F")
+    return grid
+
+
+def write_pvd(path, entries) -> Path:
+    """Write a ParaView collection file.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.pvd`` file.
+    entries : iterable of (float, str)
+        ``(time, file name relative to the .pvd)``.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    root = ET.Element("VTKFile", type="Collection", version="0.1")
+    coll = ET.SubElement(root, "Collection")
+    for time, name in entries:
+        ET.SubElement(coll, "DataSet", timestep=repr(float(time)), group="", part="0",
+                      file=str(name))
+    ET.indent(root)
+    path = Path(path)
+    atomic_write_text(path, ET.tostring(root, encoding="unicode") + "\n")
+    return path
+
+
+def _velocities(frame, prev, prev_pos, pos, dt):
+    cols = [c for c in ("vx", "vy", "vz") if c in frame.columns]
+    if len(cols) == 3:
+        return np.column_stack([np.asarray(frame[c], float) for c in cols])
+    v = np.zeros((frame.n, 3))
+    if prev is not None and dt > 0:
+        ids, pids = np.asarray(frame["id"]), np.asarray(prev["id"])
+        common, i, j = np.intersect1d(ids, pids, return_indices=True)
+        v[i] = (pos[i] - prev_pos[j]) / dt
+    return v
+
+
+def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool = True,
+               field_options=None, progress: Callable[[int, int], None] | None = None) -> Path:
+    """Write one run's frames, ``grains.pvd`` and ``fields.vtr`` into ``out_dir``.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory (or anything :func:`analysis.io.rundir.find_inputs` takes).
+    out_dir : path-like
+        Created if missing.
+    fmt : {"vtp", "vtu"}
+        PolyData or UnstructuredGrid (vertex cells) for the frames.
+    every : int
+        Export every k-th frame.
+    with_fields : bool
+        Also write ``fields.vtr``.
+    field_options : analysis.fields.FieldOptions, optional
+        Options of the coarse graining (its ``every`` is replaced by ``every``).
+    progress : callable, optional
+        Called with cumulative ``(done, total)`` frames.
+
+    Returns
+    -------
+    pathlib.Path
+        The ``grains.pvd`` file.
+    """
+    from analysis.io import read, unwrap
+    from analysis.io.rundir import find_inputs
+    from analysis.observables.cell import CellParams
+
+    if fmt not in FORMATS:
+        raise ValueError(f"export format = {fmt!r} is invalid: allowed {', '.join(FORMATS)}")
+    dumps, meta, _ = find_inputs(run_dir)
+    cell = CellParams.from_mapping(meta) if meta else None
+    traj = read(dumps)
+    start = cell.shear_start if cell is not None and cell.shear_start is not None else None
+    steps = traj.timesteps
+    idx = [i for i in range(0, len(traj), every) if start is None or steps[i] >= start]
+    if not idx:
+        raise ValueError(f"{run_dir}: no frame at or after the shear start (step {start})")
+    out = Path(out_dir)
+    (out / "frames").mkdir(parents=True, exist_ok=True)
+    first = traj[idx[0]]
+    body = next((c for c in ("mol", "id_multisphere") if c in first.columns), None)
+    method = "minimum_image" if body else "auto"
+    dt_step = cell.timestep if cell is not None else 1.0
+    ref = {}
+    entries = []
+    prev = prev_pos = None
+    frames = (traj[i] for i in idx)
+    for k, (frame, pos) in enumerate(unwrap(frames, method=method)):
+        ids = np.asarray(frame["id"])
+        if k == 0:
+            ref = dict(zip(ids.tolist(), pos, strict=True))
+        disp = np.array([pos[r] - ref[i] if i in ref else np.zeros(3)
+                         for r, i in enumerate(ids.tolist())]).reshape(-1, 3)
+        dt = 0.0 if prev is None else (frame.timestep - prev.timestep) * dt_step
+        vel = _velocities(frame, prev, prev_pos, pos, dt)
+        poly = frame_points(frame, disp, vel, body)
+        name = f"frames/frame_{int(frame.timestep)}.{fmt}"
+        (poly if fmt == "vtp" else poly.cast_to_unstructured_grid()).save(out / name)
+        entries.append(((frame.timestep - first.timestep) * dt_step, name))
+        prev, prev_pos = frame, pos
+        if progress is not None:
+            progress(k + 1, len(idx))
+    pvd = write_pvd(out / "grains.pvd", entries)
+    if with_fields and cell is not None and len(idx) >= 2:
+        from analysis.fields import FieldOptions, compute_fields
+
+        opts = (field_options or FieldOptions()).model_copy(update={"every": every})
+        fields_grid(compute_fields(traj, cell, opts)).save(out / "fields.vtr")
+    return pvd
+
+
+def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool = True,
+           field_options=None, progress=None) -> list[Path]:
+    """Export a run directory or every realization of an ensemble directory.
+
+    Parameters
+    ----------
+    target : path-like
+        A run directory (``run.json``) or an ensemble directory (``ensemble.json``).
+    out_dir : path-like
+        Output folder; an ensemble's realizations go to ``out_dir/<realization>/``.
+    fmt, every, with_fields, field_options, progress
+        As for :func:`export_run`.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The ``grains.pvd`` files written.
+    """
+    from dem_cases.ensemble import is_ensemble_dir
+
+    target, out_dir = Path(target), Path(out_dir)
+    if is_ensemble_dir(target):
+        runs = sorted(p for p in (target / "realizations").iterdir()
+                      if (p / "run.json").exists())
+        if not runs:
+            raise FileNotFoundError(f"{target}: ensemble without realization run directories")
+        return [export_run(r, out_dir / r.name, fmt, every, with_fields, field_options,
+                           progress) for r in runs]
+    if not (target / "run.json").exists():
+        raise FileNotFoundError(f"{target}: neither a run directory (run.json) nor an "
+                                "ensemble directory (ensemble.json)")
+    return [export_run(target, out_dir, fmt, every, with_fields, field_options, progress)]

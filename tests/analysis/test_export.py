@@ -1,0 +1,95 @@
+"""`splitbottom export`: the written ParaView files read back equal (pyvista, VTK's readers)."""
+
+import json
+import shutil
+import xml.etree.ElementTree as ET
+
+import meshio
+import numpy as np
+import pytest
+import pyvista as pv
+
+import analysis
+from analysis.cli import main
+from analysis.export import export
+from analysis.fields import FieldOptions, compute_fields
+from analysis.io import unwrap
+from analysis.observables.cell import CellParams
+from tests.support.datafiles import RODS, SPHERES
+
+META = {"geometry": "straight", "d": 0.002, "timestep": 1e-5, "slider_speed": 0.02,
+        "types": None}
+
+
+def make_run(root, dump=SPHERES, **extra):
+    root.mkdir(parents=True)
+    shutil.copy(dump, root / "dump.txt")
+    (root / "run.json").write_text(json.dumps({**META, "dumps": "dump.txt", **extra}))
+    return root
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("export")
+    run = make_run(tmp / "run")
+    (pvd,) = export(run, tmp / "out", "vtp", field_options=FieldOptions(spacing=0.5))
+    return run, tmp / "out", pvd
+
+
+def test_frames_read_back_equal(exported):
+    run, out, pvd = exported
+    traj = analysis.read(str(run / "dump.txt"))
+    entries = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
+    assert len(entries) == len(traj)
+    times = [float(e.get("timestep")) for e in entries]
+    assert times[0] == 0 and np.all(np.diff(times) > 0)
+    frames = list(unwrap(traj))
+    first_pos = frames[0][1]
+    for e, (frame, pos) in zip(entries, frames, strict=True):
+        m = pv.read(out / e.get("file"))
+        np.testing.assert_array_equal(m.points, frame.positions(unwrapped=False))
+        np.testing.assert_array_equal(m.point_data["id"], frame["id"])
+        np.testing.assert_array_equal(m.point_data["type"], frame["type"])
+        np.testing.assert_array_equal(m.point_data["radius"], frame["radius"])
+        v = np.column_stack([frame["vx"], frame["vy"], frame["vz"]])
+        np.testing.assert_array_equal(m.point_data["velocity"], v)
+        np.testing.assert_allclose(m.point_data["displacement"], pos - first_pos, atol=1e-15)
+    assert np.abs(m.point_data["displacement"][:, 0]).max() > 0  # the bottom shears the bed
+
+
+def test_fields_read_back_equal(exported):
+    run, out, _ = exported
+    f = compute_fields(analysis.read(str(run / "dump.txt")), CellParams.from_mapping(META),
+                       FieldOptions(spacing=0.5))
+    g = pv.read(out / "fields.vtr")
+    assert g.dimensions == (1, f.a.size, f.z.size)
+    np.testing.assert_array_equal(np.unique(g.points[:, 1]), f.a)
+    for name in f.NAMES:
+        back = np.asarray(g.point_data[name]).reshape(f.a.size, f.z.size, order="F")
+        np.testing.assert_array_equal(back, getattr(f, name))
+
+
+def test_vtu_and_bodies_and_the_cli(tmp_path):
+    run = make_run(tmp_path / "rods", RODS)
+    assert main(["export", str(run), "-o", str(tmp_path / "o"), "--format", "vtu",
+                 "--no-fields", "--no-progress"]) == 0
+    files = sorted((tmp_path / "o" / "frames").glob("*.vtu"))
+    traj = analysis.read(str(run / "dump.txt"))
+    assert len(files) == len(traj) and not (tmp_path / "o" / "fields.vtr").exists()
+    last = traj[-1]
+    m = meshio.read(files[-1])  # meshio's reader, not VTK's
+    np.testing.assert_array_equal(m.point_data["body"], last["mol"])
+    np.testing.assert_array_equal(m.point_data["id"], last["id"])
+
+
+def test_ensemble_exports_each_realization_and_bad_targets_fail(tmp_path):
+    ens = tmp_path / "ens"
+    for k in ("r0", "r1"):
+        make_run(ens / "realizations" / k)
+    (ens / "ensemble.json").write_text("{}")
+    written = export(ens, tmp_path / "out", with_fields=False)
+    assert [p.parent.name for p in written] == ["r0", "r1"] and all(p.exists() for p in written)
+    with pytest.raises(FileNotFoundError, match="neither a run directory"):
+        export(tmp_path, tmp_path / "x")
+    with pytest.raises(ValueError, match="export format = 'vtk'"):
+        export(ens / "realizations" / "r0", tmp_path / "y", "vtk")
