@@ -9,9 +9,9 @@ DEMO_DIR ?= demo_out
 # numba compiles each kernel once into this cache; later runs (and test workers) load it.
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
-.PHONY: bootstrap liggghts venv demo test lint docs bench clean
+.PHONY: bootstrap liggghts chromium venv demo test lint docs bench clean
 
-bootstrap: venv liggghts
+bootstrap: venv liggghts chromium
 
 venv: $(VENV)/.installed
 
@@ -28,6 +28,16 @@ liggghts:
 	  echo "liggghts not on PATH: installing the Debian package"; \
 	  $(SUDO) apt-get update -qq && \
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts; \
+	fi
+
+# headless Chromium: the report test renders index.html in it (tests/analysis/test_htmlreport.py)
+chromium:
+	@if command -v chromium >/dev/null 2>&1; then \
+	  echo "chromium: $$(command -v chromium)"; \
+	else \
+	  echo "chromium not on PATH: installing the Debian package"; \
+	  $(SUDO) apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
 	fi
 
 demo: bootstrap

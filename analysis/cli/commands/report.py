@@ -1,0 +1,24 @@
+"""``splitbottom report``: one self-contained ``index.html`` (:mod:`analysis.htmlreport`)."""
+
+from __future__ import annotations
+
+
+def _report(args) -> int:
+    from analysis.fields import FieldOptions
+    from analysis.htmlreport import write_html_report
+
+    path = write_html_report(args.target, args.out,
+                             field_options=FieldOptions(width=args.width, spacing=args.spacing))
+    print(f"wrote {path}")
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``report`` command."""
+    p = sub.add_parser("report", help="write one self-contained index.html for a run, an "
+                                      "ensemble or a calibration directory")
+    p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
+    p.add_argument("-o", "--out", required=True, help="output directory")
+    p.add_argument("--width", type=float, default=1.0, help="kernel width of the maps [d]")
+    p.add_argument("--spacing", type=float, default=0.5, help="grid spacing of the maps [d]")
+    p.set_defaults(func=_report)

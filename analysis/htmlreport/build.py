@@ -1,0 +1,209 @@
+"""Build ``index.html``: the case and its provenance, w(γ), profiles with their fits,
+packing fraction and S/Θ_av against γ, the coarse-grained velocity and packing maps, the
+table of characteristic strains and, for a calibration, the calibrated model.
+
+Every image is embedded as a base64 PNG, the page loads nothing from the network, and a
+section that does not apply to the target says so instead of being left out (the section
+list is :data:`SECTIONS`).
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from jinja2 import Environment, PackageLoader, select_autoescape
+from matplotlib.figure import Figure
+
+from dem_cases.files import atomic_write_text
+
+__all__ = ["SECTIONS", "fields_figure", "write_html_report"]
+
+#: (id, title) of the sections of every report, in page order.
+SECTIONS = (
+    ("provenance", "Case and provenance"),
+    ("widths", "Zone width w(γ)"),
+    ("profiles", "Profiles and their fits"),
+    ("density", "Packing fraction and rod order against γ"),
+    ("fields", "Coarse-grained velocity and packing fraction"),
+    ("strains", "Characteristic strains"),
+    ("calibration", "Calibrated band model"),
+)
+
+_PLOTS = {"widths": ["w_vs_gamma.png", "error_vs_n.png"], "profiles": ["profiles.png"],
+          "density": ["density_vs_gamma.png", "order_vs_gamma.png"]}
+
+
+def _png(path: Path) -> str:
+    return base64.b64encode(Path(path).read_bytes()).decode("ascii")
+
+
+def _fig_png(fig: Figure) -> str:
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def fields_figure(fields) -> Figure:
+    """Maps of the coarse-grained velocity and packing fraction (a matplotlib Figure).
+
+    Parameters
+    ----------
+    fields : analysis.fields.Fields
+        The fields.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = Figure(figsize=(10, 3.6))
+    d = fields.kernel.width  # axes in units of the kernel width's length unit (m)
+    unit = "m/s" if fields.geometry == "straight" else "rad/s"
+    for k, (name, label) in enumerate((("velocity", f"u [{unit}]"), ("packing", "φ"))):
+        ax = fig.add_subplot(1, 2, k + 1)
+        mesh = ax.pcolormesh(fields.a * 1e3, fields.z * 1e3, getattr(fields, name).T,
+                             shading="nearest")
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(f"{fields.a_name} [mm]")
+        ax.set_ylabel("z [mm]")
+        ax.set_aspect("equal")
+        ax.set_title(f"{label}, {fields.kernel.name} c = {d * 1e3:.2g} mm")
+    return fig
+
+
+def _kind(target: Path) -> str:
+    from dem_cases.ensemble import is_ensemble_dir
+
+    if (target / "calibration.json").exists():
+        return "calibration"
+    if is_ensemble_dir(target):
+        return "ensemble"
+    if (target / "run.json").exists():
+        return "run"
+    raise FileNotFoundError(f"{target}: not a run directory (run.json), an ensemble directory "
+                            "(ensemble.json) or a calibration directory (calibration.json)")
+
+
+def _table(df: pd.DataFrame) -> str:
+    return df.to_html(index=False, float_format=lambda v: f"{v:.4g}", border=0, na_rep="–")
+
+
+def _provenance(target: Path, kind: str) -> dict:
+    name = {"run": "run.json", "ensemble": "ensemble.json",
+            "calibration": "calibration.json"}[kind]
+    meta = json.loads((target / name).read_text())
+    flat = {k: v for k, v in meta.items() if not isinstance(v, (dict, list))}
+    tables = [_table(pd.DataFrame({"key": list(flat), "value": [str(v) for v in
+                                                                flat.values()]}))]
+    case = target / "case.toml"
+    return {"tables": tables, "pre": case.read_text() if case.exists() else "",
+            "text": f"from {name}" + (" and case.toml" if case.exists() else "")}
+
+
+def _run_dirs(target: Path, kind: str) -> list[Path]:
+    if kind == "run":
+        return [target]
+    if kind == "ensemble":
+        return sorted(p for p in (target / "realizations").iterdir()
+                      if (p / "run.json").exists())
+    return []
+
+
+def _fields_section(run: Path, options) -> dict:
+    from analysis.fields import FieldOptions, compute_fields
+    from analysis.io import read
+    from analysis.io.rundir import find_inputs
+    from analysis.observables.cell import CellParams
+
+    dumps, meta, _ = find_inputs(run)
+    f = compute_fields(read(dumps), CellParams.from_mapping(meta), options or FieldOptions())
+    return {"images": [{"data": _fig_png(fields_figure(f)),
+                        "alt": f"coarse-grained fields of {run.name}, {f.n_samples} frame "
+                               "pairs averaged"}],
+            "text": "velocity from the displacements between consecutive frames, averaged "
+                    "over x (θ) and over the frames (see the fields page of the docs)"}
+
+
+def _analysis_sections(an: Path) -> dict:
+    out = {}
+    for sid, names in _PLOTS.items():
+        imgs = [{"data": _png(an / n), "alt": n} for n in names if (an / n).exists()]
+        out[sid] = {"images": imgs}
+    relax = an / "relaxation.csv"
+    if relax.exists():
+        out["strains"] = {"tables": [_table(pd.read_csv(relax))]}
+    return out
+
+
+def write_html_report(target, out_dir, field_options=None, analyze: bool = True) -> Path:
+    """Write ``out_dir/index.html`` for a run, an ensemble or a calibration directory.
+
+    Parameters
+    ----------
+    target : path-like
+        A run directory (``run.json``), an ensemble directory (``ensemble.json``) or a
+        calibration output directory (``calibration.json``, ``splitbottom calibrate -o``).
+    out_dir : path-like
+        Created if missing.
+    field_options : analysis.fields.FieldOptions, optional
+        Coarse graining of the velocity map (run: the run; ensemble: its first realization).
+    analyze : bool
+        Analyse a run or ensemble first when its ``analysis/`` is missing.
+
+    Returns
+    -------
+    pathlib.Path
+        The ``index.html`` written.
+    """
+    from analysis.pipeline import load_target, needs_analysis
+
+    target, out = Path(target), Path(out_dir)
+    kind = _kind(target)
+    if kind != "calibration" and analyze and needs_analysis(target):
+        load_target(target)
+    sections = {sid: {} for sid, _ in SECTIONS}
+    sections["provenance"] = _provenance(target, kind)
+    if kind in ("run", "ensemble"):
+        runs = _run_dirs(target, kind)
+        if kind == "ensemble" and runs:
+            # profiles, density and strains of the first realization; w(γ) pooled
+            first = _analysis_sections(runs[0] / "analysis")
+            note = f"realization {runs[0].name} (the first of {len(runs)})"
+            for sec in first.values():
+                sec["text"] = note
+            sections.update(first)
+        own = _analysis_sections(target / "analysis")
+        sections.update({k: v for k, v in own.items() if v.get("images") or v.get("tables")})
+        if kind == "ensemble":
+            sections["widths"]["text"] = (f"pooled over {len(runs)} realizations "
+                                          "(errors of the ensemble's pooling)")
+        if runs:
+            sections["fields"] = _fields_section(runs[0], field_options)
+    else:
+        sections["calibration"] = _calibration_section(target)
+    env = Environment(loader=PackageLoader("analysis.htmlreport", "templates"),
+                      autoescape=select_autoescape(["html", "j2"]))
+    page = env.get_template("index.html.j2").render(
+        title=f"{target.name} ({kind})", kind=kind, target=str(target),
+        written=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        sections=[{"id": sid, "title": title, "images": [], "tables": [], "pre": "",
+                   "text": "", **sections[sid]} for sid, title in SECTIONS])
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "index.html"
+    atomic_write_text(path, page)
+    return path
+
+
+def _calibration_section(target: Path) -> dict:
+    summary = json.loads((target / "calibration.json").read_text())
+    flat = {k: v for k, v in summary.items() if isinstance(v, (int, float, str, bool))
+            and not (isinstance(v, float) and not np.isfinite(v))}
+    imgs = [{"data": _png(p), "alt": p.name} for p in sorted(target.glob("*.png"))]
+    return {"images": imgs, "tables": [_table(pd.DataFrame(
+        {"quantity": list(flat), "value": [str(v) for v in flat.values()]}))]}

@@ -1,0 +1,65 @@
+"""`splitbottom report`: index.html rendered in a real headless Chromium (Debian `chromium`,
+installed by `make bootstrap`): every image decodes, every section is there, no console
+error, nothing fetched from the network."""
+
+import json
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from analysis.cli import main
+from analysis.htmlreport import SECTIONS, write_html_report
+
+
+def chromium() -> str:
+    path = shutil.which("chromium")
+    if path is None:
+        pytest.fail("chromium is not on PATH: run `make bootstrap` (it installs the Debian "
+                    "package)")
+    return path
+
+
+def render(html, tmp_path):
+    """The DOM after load and the browser's console log."""
+    proc = subprocess.run(
+        [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+         f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
+         "--virtual-time-budget=10000", "--dump-dom", html.as_uri()],
+        capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout, proc.stderr
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
+    # the conftest's two-realization ensemble of tiny_spheres_straight (real LIGGGHTS)
+    assert main(["report", str(tiny_ensemble.ensemble_dir), "-o", str(tmp_path / "rep")]) == 0
+    html = tmp_path / "rep" / "index.html"
+    text = html.read_text()
+    # self-contained: no reference to anything outside the page
+    assert not re.search(r"""(src|href)=["'](?!data:|#)""", text)
+    dom, log = render(html, tmp_path)
+    body = re.search(r"<body([^>]*)>", dom).group(1)
+    attrs = dict(re.findall(r'data-([a-z-]+)="(\d+)"', body))
+    assert int(attrs["images-total"]) >= 4  # w(γ), profiles, density, fields
+    assert attrs["images-ok"] == attrs["images-total"]
+    assert int(attrs["sections"]) == len(SECTIONS)
+    for sid, title in SECTIONS:
+        assert f'id="{sid}"' in dom and title in dom
+    console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
+    assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
+
+
+def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
+    cal = tmp_path / "cal"
+    cal.mkdir()
+    (cal / "calibration.json").write_text(json.dumps({"m_p": 1.5, "sigma_p": 0.8,
+                                                      "chi2": 3.2, "nested": {"a": 1}}))
+    page = write_html_report(cal, tmp_path / "out").read_text()
+    assert "m_p" in page and "1.5" in page and 'id="calibration"' in page
+    assert "not available for this target" in page  # the run-only sections say so
+    with pytest.raises(FileNotFoundError, match="not a run directory"):
+        write_html_report(tmp_path / "out", tmp_path / "x")
