@@ -195,3 +195,59 @@ def test_field_options_and_frames_are_checked():
     assert f.n_samples == 2 and f.meta["frames"] == [0, 4, 8]
     df = f.to_frame()
     assert list(df.columns[:2]) == ["y [m]", "z [m]"] and len(df) == f.a.size * f.z.size
+
+
+def _frames_rotated(omega, dt_steps, timestep, n=400, seed=2):
+    from analysis.io import Frame
+
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(2e-3, 20e-3, n)
+    th = rng.uniform(-np.pi, np.pi, n)
+    z = rng.uniform(1e-3, 10e-3, n)
+    box = np.array([[-0.025, 0.025], [-0.025, 0.025], [0.0, 0.02]])
+    frames = []
+    for k in range(3):
+        t = th + omega * k * dt_steps * timestep
+        data = {"id": np.arange(1, n + 1), "type": np.ones(n, int),
+                "x": r * np.cos(t), "y": r * np.sin(t), "z": z,
+                "radius": np.full(n, 1e-3)}
+        frames.append(Frame(k * dt_steps, box, (False, False, False), data))
+    return frames
+
+
+def test_trajectory_of_a_rigid_rotation_gives_omega_and_no_shear():
+    # compute_fields on frames: angles across ±π unwrap, ω = Δθ/Δt exactly
+    omega, steps, timestep = 2.5, 1000, 1e-5
+    frames = _frames_rotated(omega, steps, timestep)
+    cell = CellParams("cylinder", 2e-3, timestep, omega=omega, axis=(0.0, 0.0))
+    f = compute_fields(frames, cell, FieldOptions(width=1.0, spacing=1.0))
+    assert f.n_samples == 2
+    ok = np.isfinite(f.velocity)
+    assert ok.sum() > 0.5 * ok.size
+    np.testing.assert_allclose(f.velocity[ok], omega, rtol=1e-9)
+    assert np.nanmax(f.shear_rate) < 1e-6 * omega
+
+
+def test_trajectory_of_a_shear_across_the_periodic_x_boundary():
+    from analysis.io import Frame
+
+    rng = np.random.default_rng(4)
+    n, g, dt_steps, timestep = 3000, 5.0, 100, 1e-4
+    x = rng.uniform(0, 0.01, n)
+    y = rng.uniform(0, 0.03, n)
+    z = rng.uniform(0, 0.01, n)
+    box = np.array([[0, 0.01], [0, 0.03], [0, 0.01]])
+    frames = []
+    for k in range(2):
+        xs = (x + g * y * k * dt_steps * timestep) % 0.01  # wraps for large y
+        frames.append(Frame(k * dt_steps, box, (True, False, False),
+                            {"id": np.arange(1, n + 1), "x": xs, "y": y, "z": z,
+                             "radius": np.full(n, 5e-4)}))
+    cell = CellParams("straight", 1e-3, timestep, slider_speed=1.0, types=None)
+    f = compute_fields(frames, cell, FieldOptions(width=2.0, spacing=1.0, cutoff=3.0))
+    inner = (f.a > 8e-3) & (f.a < 0.022)
+    mid = (f.z > 3e-3) & (f.z < 7e-3)
+    sel = np.ix_(inner, mid)
+    # u = g y at the midpoints: the kernel's linear-field property on random grains
+    np.testing.assert_allclose(f.rate_a[sel], g, rtol=0.1)
+    assert np.nanmedian(f.velocity[sel] / (g * f.a[inner, None])) == pytest.approx(1, rel=0.02)
