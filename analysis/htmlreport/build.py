@@ -141,7 +141,8 @@ def _analysis_sections(an: Path) -> dict:
     return out
 
 
-def write_html_report(target, out_dir, field_options=None, analyze: bool = True) -> Path:
+def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
+                      calibration=None) -> Path:
     """Write ``out_dir/index.html`` for a run, an ensemble or a calibration directory.
 
     Parameters
@@ -155,6 +156,9 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True)
         Coarse graining of the velocity map (run: the run; ensemble: its first realization).
     analyze : bool
         Analyse a run or ensemble first when its ``analysis/`` is missing.
+    calibration : path-like, optional
+        A calibration directory (``calibration.json``) of this run or ensemble: its model and
+        parameters fill the calibration section.
 
     Returns
     -------
@@ -184,9 +188,14 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True)
             sections["widths"]["text"] = (f"pooled over {len(runs)} realizations "
                                           "(errors of the ensemble's pooling)")
         if runs:
-            sections["fields"] = _fields_section(runs[0], field_options)
+            try:
+                sections["fields"] = _fields_section(runs[0], field_options)
+            except (FileNotFoundError, ValueError) as exc:  # no dumps, too few frames
+                sections["fields"] = {"text": f"not available: {exc}"}
     else:
         sections["calibration"] = _calibration_section(target)
+    if calibration is not None:
+        sections["calibration"] = _calibration_section(Path(calibration))
     env = Environment(loader=PackageLoader("analysis.htmlreport", "templates"),
                       autoescape=select_autoescape(["html", "j2"]))
     page = env.get_template("index.html.j2").render(

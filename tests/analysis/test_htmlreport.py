@@ -61,5 +61,11 @@ def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
     page = write_html_report(cal, tmp_path / "out").read_text()
     assert "m_p" in page and "1.5" in page and 'id="calibration"' in page
     assert "not available for this target" in page  # the run-only sections say so
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "run.json").write_text(json.dumps({"name": "r"}))
+    page = write_html_report(run, tmp_path / "o2", analyze=False, calibration=cal).read_text()
+    assert "sigma_p" in page and "r (run)" in page
+    assert "not available: no dump file" in page
     with pytest.raises(FileNotFoundError, match="not a run directory"):
         write_html_report(tmp_path / "out", tmp_path / "x")

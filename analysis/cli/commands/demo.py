@@ -63,6 +63,11 @@ def _demo(args) -> int:
     finally:
         for bar in bars:
             bar.close()
+    from analysis.htmlreport import write_html_report
+
+    page = write_html_report(demo_run_dir(out, args.preset), out / "report",
+                             calibration=out / "calibration")
+    print(f"report: {page}")
     return 0
 
 

@@ -28,6 +28,9 @@ def test_demo_runs_the_whole_pipeline(demo_dir):
     assert summary["n_points"] >= 5
     cal = summary["calibration"]
     assert cal["H_tilde"] >= 4 and cal["a_d"] > 0 and cal["chi2"] >= 0
+    # the demo ends with the one-page report of the run and its calibration
+    page = (demo_dir / "report" / "index.html").read_text()
+    assert 'id="calibration"' in page and "calibration.png" in page
     for key in ("chi2_red", "height_mismatch", "height_d", "notes", "reliable", "failures",
                 "strain_scale"):
         assert key in cal, key
