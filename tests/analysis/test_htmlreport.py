@@ -65,7 +65,7 @@ def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
     run.mkdir()
     (run / "run.json").write_text(json.dumps({"name": "r"}))
     page = write_html_report(run, tmp_path / "o2", analyze=False, calibration=cal).read_text()
-    assert "sigma_p" in page and "r (run)" in page
+    assert "sigma_p" in page and "run (run)" in page
     assert "not available: no dump file" in page
     with pytest.raises(FileNotFoundError, match="not a run directory"):
         write_html_report(tmp_path / "out", tmp_path / "x")
