@@ -251,3 +251,28 @@ def test_trajectory_of_a_shear_across_the_periodic_x_boundary():
     # u = g y at the midpoints: the kernel's linear-field property on random grains
     np.testing.assert_allclose(f.rate_a[sel], g, rtol=0.1)
     assert np.nanmedian(f.velocity[sel] / (g * f.a[inner, None])) == pytest.approx(1, rel=0.02)
+
+
+@pytest.mark.parametrize("cutoff", [3.0, 5.0])
+def test_zone_width_profile_removes_the_kernel(cutoff):
+    from analysis.fields import zone_width_profile
+
+    # u = drive · erf profile of width w(z) = 1.5 + z/20, centre 20.2; c = 1.5
+    drive, y0 = 0.02, 20.2
+
+    def u(y, z):
+        return drive * erf_u(y0, 1.5 + z / 20)(y, z)
+
+    kernel = Kernel("gaussian", 1.5, cutoff)
+    f = cg(u, kernel, offsets=[(0.25 * i, 0) for i in range(4)])
+    table = zone_width_profile(f, drive)
+    inner = table[(table["z [m]"] > 10) & (table["z [m]"] < 30)]
+    assert inner["ok"].all() and len(inner) > 30
+    np.testing.assert_allclose(inner["w [m]"], 1.5 + inner["z [m]"] / 20, rtol=2e-2)
+    np.testing.assert_allclose(inner["y0 [m]"], y0, atol=1e-3)
+    # falling profile (moving side at low y): fitted as 1 − D, same width
+    g = cg(lambda y, z: drive - u(y, z), kernel, offsets=[(0.25 * i, 0) for i in range(4)])
+    np.testing.assert_allclose(zone_width_profile(g, drive)["w [m]"], table["w [m]"],
+                               rtol=1e-6)
+    with pytest.raises(ValueError, match="drive = 0"):
+        zone_width_profile(f, 0)
