@@ -39,16 +39,23 @@ def _quiet(_line: str) -> None:
 
 # ---- a run's analysis ----------------------------------------------------------------------
 def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
-    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots) unless it exists.
+    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots, manifest.json) unless it
+    is current.
+
+    The analysis is reused only when its ``manifest.json`` says it was completed from the
+    run's present frames, case hash and (default) analysis options
+    (:func:`analysis.outputs.analysis_is_current`); an analysis of an interrupted run that was
+    resumed since, of a run started afresh, or without a manifest is recomputed, its old files
+    removed first.
 
     Parameters
     ----------
     run_dir : path-like
-        A dem_cases run directory (``run.json``) whose run completed.
+        A dem_cases run directory (``run.json``).
     progress : callable, optional
         Wraps the frame iterator (``frames -> iterable``, e.g. a progress bar).
     force : bool
-        Recompute even when ``analysis/widths.csv`` exists.
+        Recompute even when the analysis is current.
 
     Returns
     -------
@@ -58,29 +65,42 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import CellParams, ShearSeries
+    from analysis.outputs import analysis_is_current, open_output, run_state
     from analysis.report import write_report
+    from dem_cases.provenance import describe_input
 
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").exists():
         raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
     out = run_dir / "analysis"
-    if (out / "widths.csv").exists() and not force:
-        return out
     dumps, meta, _ = find_inputs(run_dir)
     params = CellParams.from_mapping(meta)
-    series = ShearSeries(params).compute(read(dumps), progress=progress)
-    write_report(series, out)
+    options = params.as_dict()
+    if not force and analysis_is_current(run_dir, options):
+        return out
+    manifest = open_output(out, "analyze", {"target": str(run_dir)},
+                           [describe_input(run_dir, "target")], overwrite=True,
+                           extra={"run_state": run_state(run_dir, options)})
+    with manifest:
+        series = ShearSeries(params).compute(read(dumps), progress=progress)
+        write_report(series, out)
     return out
 
 
 def needs_analysis(target: str | Path) -> bool:
-    """True for a run or ensemble directory that :func:`load_target` analyses first (no
-    ``analysis/widths.csv``)."""
+    """True for a run or ensemble directory that :func:`load_target` analyses first: a run
+    whose ``analysis/`` is missing or stale (:func:`analysis.outputs.analysis_is_current`), an
+    ensemble whose pooled analysis is (:func:`analysis.outputs.ensemble_analysis_is_current`)."""
+    from analysis.outputs import analysis_is_current, default_options, \
+        ensemble_analysis_is_current
     from dem_cases.ensemble import is_ensemble_dir
 
     p = Path(target)
-    return p.is_dir() and ((p / "run.json").exists() or is_ensemble_dir(p)) \
-        and not (p / "analysis" / "widths.csv").exists()
+    if not p.is_dir():
+        return False
+    if is_ensemble_dir(p):
+        return not ensemble_analysis_is_current(p)
+    return (p / "run.json").exists() and not analysis_is_current(p, default_options(p))
 
 
 def load_target(target: str | Path, progress=None):

@@ -207,7 +207,8 @@ class EnsembleAnalysis:
 
 def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], None] | None
                      = None, frames=None, force: bool = False, n_subsets: int = 4,
-                     seed: int = 0) -> tuple[EnsembleAnalysis, Path]:
+                     seed: int = 0, overwrite: bool = False,
+                     arguments: dict | None = None) -> tuple[EnsembleAnalysis, Path]:
     """Analyse every completed realization, pool them and write the ensemble's report.
 
     Parameters
@@ -224,6 +225,11 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
         Re-analyse realizations that already have ``analysis/widths.csv``.
     n_subsets, seed : int
         Random subsets per size of the error-against-N table, and their seed.
+    overwrite : bool
+        Replace another command's results in ``out`` (``ENSEMBLE/analysis`` is the
+        ensemble's own and always replaced).
+    arguments : dict, optional
+        The command's arguments, recorded in ``out/manifest.json``.
 
     Returns
     -------
@@ -235,7 +241,9 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
     ValueError
         No completed realization, disagreeing realizations, or no pooled stationary zone.
     """
+    from analysis.outputs import ensemble_state, open_output
     from analysis.pipeline import analyze_run
+    from dem_cases.provenance import describe_input
 
     ed = EnsembleDir(ensemble_dir)
     recs = ed.records()
@@ -254,8 +262,13 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
     result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), excluded,
                                       n_subsets=n_subsets, seed=seed)
     result.base = ed.path
+    own = out is None
     out = Path(out) if out is not None else ed.analysis
-    write_ensemble_report(result, out)
+    manifest = open_output(out, "analyze", arguments or {"target": str(ed.path)},
+                           [describe_input(ed.path, "target")], overwrite=overwrite or own,
+                           extra={"realizations": ensemble_state(ed.path)})
+    with manifest:
+        write_ensemble_report(result, out)
     return result, out
 
 

@@ -26,6 +26,7 @@ _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed
 def _analyze_ensemble(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.ensemble import analyze_ensemble
+    from analysis.outputs import arguments_of
 
     given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
     if given:
@@ -34,7 +35,8 @@ def _analyze_ensemble(args) -> int:
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with Counter("realizations", "run", enabled=not args.no_progress) as bar:
         result, out = analyze_ensemble(args.target, args.out, progress=bar, frames=frames.wrap,
-                                       force=args.force)
+                                       force=args.force, overwrite=args.overwrite,
+                                       arguments=arguments_of(args))
     print("\n".join(result.summary_lines()))
     print(f"wrote the pooled tables and plots to {out}")
     return 0
@@ -45,6 +47,7 @@ def _analyze(args) -> int:
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
+    from analysis.outputs import analysis_inputs, arguments_of, open_output
     from analysis.report import write_report
     from dem_cases.ensemble import is_ensemble_dir
 
@@ -102,9 +105,13 @@ def _analyze(args) -> int:
         if names and not set(names) <= LOCAL_KEYS:
             raise ValueError(f"--local-names keys must be among {sorted(LOCAL_KEYS)}, "
                              f"got {sorted(names)}")
-    series = ShearSeries(params).compute(traj, progress=progress, local=local,
-                                         local_names=names)
-    files = write_report(series, out)
+    inputs, extra = analysis_inputs(args.target, params.as_dict(), args.local)
+    manifest = open_output(out, "analyze", arguments_of(args), inputs, extra=extra,
+                           overwrite=args.overwrite or args.out is None)
+    with manifest:
+        series = ShearSeries(params).compute(traj, progress=progress, local=local,
+                                             local_names=names)
+        files = write_report(series, out)
     y0_s, w_s = series.stationary_zone
     d = params.d
     print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
@@ -134,6 +141,9 @@ def register(sub) -> None:
                                        "dir>/analysis)")
     p.add_argument("--force", action="store_true",
                    help="ensemble: re-analyse realizations that have an analysis already")
+    p.add_argument("--overwrite", action="store_true",
+                   help="-o holds another command's or another input's results: remove them "
+                        "first (default: refuse)")
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
                    help="override the periodicity, e.g. 'pff' (VTK dumps carry none)")

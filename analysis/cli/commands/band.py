@@ -16,24 +16,32 @@ def _run(args) -> int:
     from analysis.band.output import write_run
     from analysis.cli._progress import Counter
 
+    from analysis.outputs import arguments_of, open_output
+    from dem_cases.files import canonical_digest
+    from dem_cases.provenance import describe_input
+
     cfg = load_config(args.config)  # all validation before any work
+    config_input = describe_input(args.config, "config",
+                                  content_hash=canonical_digest(cfg.to_toml_dict()))
     if args.seed is not None:
         if args.seed < 0:
             raise ValueError(f"--seed must be >= 0, got {args.seed}")
         cfg = replace(cfg, seed=args.seed)
     out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
-        brun = band_run(cfg.params, seed=cfg.seed, progress=bar,
-                        stationary_fraction=cfg.analysis.stationary_fraction)
-    elapsed = time.perf_counter() - t0
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", NotStationaryWarning)
-        st = brun.stationary
-    for w in caught:
-        print(f"warning: {w.message}", file=sys.stderr)
-    files = write_run(brun, cfg, out, elapsed_s=elapsed)
+    manifest = open_output(out, "band run", arguments_of(args), [config_input],
+                           overwrite=args.overwrite)
+    with manifest:
+        t0 = time.perf_counter()
+        with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
+            brun = band_run(cfg.params, seed=cfg.seed, progress=bar,
+                            stationary_fraction=cfg.analysis.stationary_fraction)
+        elapsed = time.perf_counter() - t0
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", NotStationaryWarning)
+            st = brun.stationary
+        for w in caught:
+            print(f"warning: {w.message}", file=sys.stderr)
+        files = write_run(brun, cfg, out, elapsed_s=elapsed)
     g_final = float(brun.gamma([brun.T])[0])
     print(f"ran {brun.R} x {brun.T} events in {elapsed:.1f} s; stationary w = {st.w:.3f} "
           f"± {st.w_err:.3f} a (events {st.first_event}..{st.last_event}), "
@@ -65,6 +73,9 @@ def register(sub) -> None:
     r.add_argument("config", help="TOML configuration ([model], [run], [analysis])")
     r.add_argument("-o", "--output", required=True, help="output directory")
     r.add_argument("--seed", type=int, default=None, help="override [run].seed")
+    r.add_argument("--overwrite", action="store_true",
+                   help="-o holds another command's or another configuration's results: "
+                        "remove them first (default: refuse)")
     r.set_defaults(func=_run)
 
     q = bsub.add_parser("reproduce", help="the paper's model figures (PNG + CSV) and exponents")

@@ -53,6 +53,9 @@ def add_fit_args(p) -> None:
                         "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
                         "too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="-o holds another command's or another input's results: remove them "
+                        "first (default: refuse; a rerun on the same input keeps the cache)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
 
@@ -90,6 +93,15 @@ def fit_target(curve, meta, args, out: Path):
         return fit_curve(curve, meta, options, out, progress=bar)
 
 
+def claim_output(args, command: str, target: str):
+    """The output directory's manifest (:func:`analysis.outputs.open_output`) of
+    ``calibrate``/``compare``: the model-evaluation cache survives a rerun on the same input."""
+    from analysis.outputs import arguments_of, open_output, target_inputs
+
+    return open_output(args.output, command, arguments_of(args), target_inputs(target),
+                       overwrite=args.overwrite, keep=("cache",))
+
+
 def _calibrate(args) -> int:
     from analysis.calibration.compare import write_calibration
 
@@ -98,8 +110,9 @@ def _calibrate(args) -> int:
     print(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "
           f"{curve['gamma'].max():.3g}")
     t0 = time.perf_counter()
-    res = fit_target(curve, meta, args, out)
-    files = write_calibration(res, out, label=Path(meta["source"]).name)
+    with claim_output(args, "calibrate", args.target):
+        res = fit_target(curve, meta, args, out)
+        files = write_calibration(res, out, label=Path(meta["source"]).name)
     print("\n".join(res.summary_lines()))
     print(f"calibration took {time.perf_counter() - t0:.1f} s")
     for role, path in files.items():

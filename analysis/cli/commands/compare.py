@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from analysis.cli.commands.calibrate import add_fit_args, fit_target, load_target
+from analysis.cli.commands.calibrate import add_fit_args, claim_output, fit_target, load_target
 
 
 def _compare(args) -> int:
@@ -24,9 +24,10 @@ def _compare(args) -> int:
         print(f"{meta['ensemble_dir']}: pooled w(γ) of {meta['n_realizations']} realizations "
               f"(errors: jackknife over realizations)")
     t0 = time.perf_counter()
-    res = fit_target(curve, meta, args, out)
-    files = write_calibration(res, out, label="DEM")
-    files.update(write_comparison(res, out, label="DEM"))
+    with claim_output(args, "compare", args.run_dir):
+        res = fit_target(curve, meta, args, out)
+        files = write_calibration(res, out, label="DEM")
+        files.update(write_comparison(res, out, label="DEM"))
     print("\n".join(res.summary_lines()))
     rms, n_used = rms_residual(res)
     print(f"RMS(data − model) of w/w_s = {rms:.3f} over the {n_used} fitted points; "

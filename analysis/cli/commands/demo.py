@@ -35,10 +35,16 @@ def _demo(args) -> int:
     from analysis.pipeline import DemoProgress, band_reference, demo_run_dir, run_demo
     from dem_cases.errors import DEMRunError
 
+    from analysis.outputs import arguments_of, open_output
+
     out = Path(args.output)
     shown = not args.no_progress
+    what = [{"role": "preset", "kind": "preset", "key": f"preset:{args.preset}",
+             "band_only": args.band_only}]
+    manifest = open_output(out, "demo", arguments_of(args), what, overwrite=args.overwrite,
+                           keep=("dem",))
     if args.band_only:
-        with _band_bar(True) as bar:
+        with manifest, _band_bar(True) as bar:
             band_reference(out, notify=print, progress=bar)
         return 0
     bars = [StageBars(enabled=shown), _band_bar(True),
@@ -54,7 +60,11 @@ def _demo(args) -> int:
     try:
         run_demo(out, preset=args.preset, np=args.np, options=fit_options(args),
                  notify=notify, progress=progress)
-    except DEMRunError as exc:
+        manifest.finish("completed")
+    except BaseException as exc:
+        manifest.finish("failed", exc)
+        if not isinstance(exc, DEMRunError):
+            raise
         run_dir = demo_run_dir(out, args.preset)
         print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         print(f"resume with: splitbottom demo -o {out}  (or splitbottom dem run {run_dir})",

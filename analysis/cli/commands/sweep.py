@@ -22,6 +22,7 @@ def _status(args) -> int:
 
 
 def _run(args) -> int:
+    from analysis.outputs import arguments_of, open_output, target_inputs
     from analysis.sweep.runner import run_sweep
     from analysis.sweep.spec import load_sweep
 
@@ -37,7 +38,10 @@ def _run(args) -> int:
     if not args.keep_going:
         sweep.check()
     print(f"sweep {sweep.name}: {len(sweep.points)} points -> {args.output}")
-    with Counter("points", "point", enabled=not args.no_progress) as bar, \
+    manifest = open_output(args.output, "sweep", arguments_of(args),
+                           target_inputs(args.target, "sweep"), overwrite=args.overwrite,
+                           clear=False)
+    with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
             engine(args, threads_per_worker=sweep.options.np) as eng:
         res = run_sweep(sweep, args.output, eng, keep_going=args.keep_going, progress=bar)
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")
@@ -64,5 +68,8 @@ def register(sub) -> None:
     add_engine_options(p, "points")
     p.add_argument("--keep-going", action="store_true",
                    help="run the valid points even if some are invalid (recorded as failed)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="-o holds another command's or another sweep's results: remove them "
+                        "first (default: refuse; the same sweep resumes)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)
