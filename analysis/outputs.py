@@ -98,14 +98,19 @@ def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None 
 
 
 def run_state(run_dir: str | os.PathLike, options: Mapping) -> dict:
-    """What a run's analysis depends on: the case hash, run status, every frame (kind →
-    timesteps) and a digest of the analysis options."""
+    """What a run's analysis depends on: the case hash, run status and creation time, every
+    frame (kind → timesteps, and a digest of the dump files' names, sizes and modification
+    times) and a digest of the analysis options."""
     from dem_cases.rundir import RunDir, read_run_json
 
     rd = RunDir(run_dir)
     meta = read_run_json(rd.path)
+    files = sorted(rd.dumps.glob("*.txt")) if rd.dumps.is_dir() else []
+    stats = [(p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in files]
     return {"case_hash": (meta.get("case") or {}).get("hash"), "status": meta.get("status"),
-            "frames": rd.frames(), "options": canonical_digest(dict(options), 16)}
+            "created": meta.get("created"), "frames": rd.frames(),
+            "frame_files": canonical_digest(stats, 16),
+            "options": canonical_digest(dict(options), 16)}
 
 
 def analysis_is_current(run_dir: str | os.PathLike, options: Mapping,

@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 from analysis.figures import save_figure
 from analysis.fit import erf_profile
 from dem_cases.files import write_json
+from dem_cases.provenance import provenance
 
 __all__ = ["write_report"]
 
@@ -64,6 +65,7 @@ def write_report(series, out_dir) -> list[Path]:
         "params": series.params.as_dict(),
         "stationary_zone": {"y0 [m]": y0_s, "w [m]": w_s},
         "n_frames": int(series.gamma.size),
+        "provenance": provenance(),
         "gamma_final": float(series.gamma[-1]),
         "gamma0": float(series.gamma0),
         "relaxation": {k: {"gamma_c": v.gamma_c, "gamma_c_err": v.gamma_c_err,

@@ -184,7 +184,7 @@ def _identity(command: str, inputs: Sequence[dict]) -> dict:
 
 
 def _describe(manifest: Mapping) -> str:
-    """``\`command\` on path (key), ...`` of a manifest, for messages."""
+    """The command and input paths (keys) of a manifest, for messages."""
     ident = manifest.get("identity")
     if not ident:
         return f"`{manifest.get('command')}` of unknown inputs"

@@ -25,6 +25,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .files import atomic_write_bytes, write_json
+from .provenance import provenance
 
 __all__ = [
     "RUN_JSON",
@@ -151,6 +152,7 @@ class RunDir:
         state = dict(state.to_dict() if hasattr(state, "to_dict") else state)
         state["schema"] = SCHEMA_VERSION
         state["updated"] = utc_now()
+        state["provenance"] = provenance()
         write_json(self.run_json, state)
 
     # -- frames ------------------------------------------------------------------------------
@@ -203,8 +205,9 @@ class RunDir:
         return removed
 
     def clean_outputs(self) -> None:
-        """Remove every output (dumps, restarts, logs, inputs, run.json) for a fresh start."""
-        for d in (self.dumps, self.restart):
+        """Remove every output (dumps, restarts, logs, inputs, run.json) and the results
+        derived from them (``analysis/``) for a fresh start."""
+        for d in (self.dumps, self.restart, self.path / "analysis"):
             if d.is_dir():
                 shutil.rmtree(d)
         for pattern in ("log.*", "screen.*", "stdout.*", "in.*.liggghts", RUN_JSON):

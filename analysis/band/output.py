@@ -14,6 +14,7 @@ from analysis.band.observables import BandRun
 from analysis.band.plot import plot_run, save
 from analysis.band.stationary import NotStationaryWarning
 from dem_cases.files import atomic_write_text, json_clean
+from dem_cases.provenance import provenance
 
 __all__ = ["default_profile_events", "write_run"]
 
@@ -78,7 +79,8 @@ def write_run(brun: BandRun, cfg: BandConfig, outdir: str | Path, title: str | N
     files["plot"] = save(fig, out / "band.png")
 
     summary = {**brun.stationary_attrs(), "T": brun.T, "R": brun.R, "H": brun.H, "W": brun.W,
-               "gamma_final": float(brun.gamma([brun.T])[0]), "run_time_s": elapsed_s}
+               "gamma_final": float(brun.gamma([brun.T])[0]), "run_time_s": elapsed_s,
+               "provenance": provenance()}
     if getattr(res, "bulk_hist", None) is not None:
         try:
             bw = brun.bulk_widths()

@@ -51,6 +51,7 @@ from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, 
 from analysis.figures import save_figure
 from dem_cases.ensemble import EnsembleDir
 from dem_cases.files import write_json
+from dem_cases.provenance import provenance
 
 __all__ = ["EnsembleAnalysis", "analyze_ensemble", "ensemble_curves", "write_ensemble_report"]
 
@@ -294,7 +295,7 @@ def write_ensemble_report(result: EnsembleAnalysis, out) -> list[Path]:
                      ("error_vs_n.csv", result.error_table)):
         df.to_csv(out / name, index=False)
         files.append(out / name)
-    write_json(out / "summary.json", result.summary())
+    write_json(out / "summary.json", {**result.summary(), "provenance": provenance()})
     files.append(out / "summary.json")
     files.append(_plot_widths(result, out / "w_vs_gamma.png"))
     files.append(_plot_error_vs_n(result, out / "error_vs_n.png"))

@@ -1,0 +1,113 @@
+"""manifest.json: provenance records and the output-directory guard (dem_cases.provenance)."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from dem_cases.provenance import (
+    MANIFEST,
+    Manifest,
+    OutputConflict,
+    describe_input,
+    provenance,
+    read_manifest,
+)
+
+
+def _manifest(out, src, command="band run"):
+    return Manifest(out, command, {"x": 1}, [describe_input(src, "config")])
+
+
+def test_manifest_records_inputs_versions_and_status(tmp_path, liggghts_bin):
+    src = tmp_path / "a.toml"
+    src.write_text("[model]\nH = 8\n")
+    out = tmp_path / "out"
+    with _manifest(out, src).claim():
+        m = read_manifest(out)
+        assert m["status"] == "running" and m["finished"] is None
+        (out / "result.csv").write_text("1\n")
+    m = read_manifest(out)
+    assert m["status"] == "completed" and m["finished"] >= m["started"]
+    rec = m["inputs"][0]
+    assert rec["size"] == src.stat().st_size and rec["mtime"] == src.stat().st_mtime
+    assert len(rec["sha256"]) == 64 and rec["role"] == "config"
+    for lib in ("numpy", "numba", "scipy", "pandas", "dask"):
+        assert m["versions"][lib], lib
+    assert "3.8" in m["versions"]["liggghts"]  # the real binary's banner
+    assert m["version"] == provenance()["version"] != "unknown"
+    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", m["git_commit"]), m["git_commit"]
+
+
+def test_failed_command_leaves_status_failed_with_the_reason(tmp_path):
+    src = tmp_path / "a.toml"
+    src.write_text("x = 1\n")
+    with pytest.raises(ZeroDivisionError), _manifest(tmp_path / "o", src).claim():
+        1 / 0
+    m = read_manifest(tmp_path / "o")
+    assert m["status"] == "failed" and m["error"]["type"] == "ZeroDivisionError"
+
+
+def test_other_inputs_are_refused_and_overwrite_removes_every_old_file(tmp_path):
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text("x = 1\n")
+    b.write_text("x = 2\n")
+    out = tmp_path / "o"
+    with _manifest(out, a).claim():
+        (out / "old.csv").write_text("stale")
+        (out / "sub").mkdir()
+        (out / "sub" / "f").write_text("stale")
+    with pytest.raises(OutputConflict) as err:
+        _manifest(out, b).claim()
+    msg = str(err.value)
+    assert str(out) in msg and str(a) in msg and str(b) in msg and "--overwrite" in msg
+    assert (out / "old.csv").exists()  # a refusal touches nothing
+    with pytest.raises(OutputConflict, match="`band run`.*`calibrate`"):
+        _manifest(out, a, command="calibrate").claim()
+    with _manifest(out, b).claim(force=True):
+        pass
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST]
+    assert json.loads((out / MANIFEST).read_text())["inputs"][0]["path"] == str(b)
+
+
+def test_same_command_and_inputs_clear_old_results_but_keep_what_is_asked(tmp_path):
+    a = tmp_path / "a.toml"
+    a.write_text("x = 1\n")
+    out = tmp_path / "o"
+    with _manifest(out, a).claim():
+        (out / "old.csv").write_text("stale")
+        (out / "cache").mkdir()
+    with _manifest(out, a).claim(keep=("cache",)):
+        pass
+    assert sorted(p.name for p in out.iterdir()) == ["cache", MANIFEST]
+    with _manifest(out, a).claim(clear=False):
+        (out / "resumable").write_text("")
+    with _manifest(out, a).claim(clear=False):
+        pass
+    assert (out / "resumable").exists()
+
+
+def test_a_directory_of_foreign_files_is_refused(tmp_path):
+    a = tmp_path / "a.toml"
+    a.write_text("x = 1\n")
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    with pytest.raises(OutputConflict, match=r"no manifest\.json.*notes\.txt"):
+        _manifest(out, a).claim()
+    (out / ".git").mkdir()
+    with pytest.raises(OutputConflict, match="git"):
+        _manifest(out, a).claim(force=True)
+    assert (out / "notes.txt").exists()
+
+
+def test_run_directories_are_keyed_by_their_case_hash(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "run.json").write_text(json.dumps({"case": {"hash": "abc123"}, "status":
+                                              "completed", "frames": {"s": {"count": 3}}}))
+    rec = describe_input(run)
+    assert rec["key"] == "run:abc123" and rec["frames"] == {"s": 3}
+    assert describe_input(tmp_path / "nope")["kind"] == "missing"
