@@ -1,0 +1,87 @@
+"""Output directories of the commands: manifest.json, no stale file, reruns (issue 11)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from analysis.cli import main
+from tests.support import datafiles as df
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_dem.csv"
+BAND_A = "[model]\nH = 8\nR = 8\nT = 50\nbulk_every = 5\nzone_stats = true\n[run]\nseed = 1\n"
+BAND_B = "[model]\nH = 8\nR = 8\nT = 40\n[run]\nseed = 1\n"
+
+
+def _manifest(out: Path) -> dict:
+    return json.loads((out / "manifest.json").read_text())
+
+
+@pytest.mark.slow
+def test_band_run_with_another_config_is_refused_and_overwrite_leaves_no_stale_file(
+        tmp_path, capsys):
+    a, b, out = tmp_path / "a.toml", tmp_path / "b.toml", tmp_path / "out"
+    a.write_text(BAND_A)
+    b.write_text(BAND_B)
+    assert main(["band", "run", str(a), "-o", str(out)]) == 0
+    assert (out / "bulk_widths.csv").exists() and (out / "zone_mu.csv").exists()
+    m = _manifest(out)
+    assert m["command"] == "band run" and m["status"] == "completed"
+    assert m["inputs"][0]["path"] == str(a) and m["inputs"][0]["hash"]
+    capsys.readouterr()
+    assert main(["band", "run", str(b), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert str(out) in err and str(a) in err and str(b) in err and "--overwrite" in err
+    assert main(["band", "run", str(b), "-o", str(out), "--overwrite"]) == 0
+    assert not (out / "bulk_widths.csv").exists() and not (out / "zone_mu.csv").exists()
+    assert _manifest(out)["inputs"][0]["path"] == str(b)
+    # the same command on the same config reruns in place
+    (out / "stale.txt").write_text("old")
+    assert main(["band", "run", str(b), "-o", str(out), "--seed", "2"]) == 0
+    assert not (out / "stale.txt").exists()
+    assert _manifest(out)["arguments"]["seed"] == 2
+
+
+@pytest.mark.slow
+def test_analyze_rods_then_spheres_into_one_directory(tmp_path, capsys):
+    common = ["--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5", "--no-progress",
+              "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004",
+              "--zone-halfwidth", "8", "--density-z", "0", "15"]
+    out = tmp_path / "o"
+    assert main(["analyze", df.RODS, "-o", str(out), *common]) == 0
+    assert (out / "order.csv").exists()
+    m = _manifest(out)
+    assert m["command"] == "analyze" and m["inputs"][0]["path"] == str(Path(df.RODS).resolve())
+    assert m["options"]["d"] == 2e-3
+    capsys.readouterr()
+    assert main(["analyze", df.SPHERES, "-o", str(out), *common]) == 1
+    err = capsys.readouterr().err
+    assert "dump.rods" in err and "dump.spheres" in err and "--overwrite" in err
+    assert main(["analyze", df.SPHERES, "-o", str(out), "--overwrite", *common]) == 0
+    assert not (out / "order.csv").exists()  # the rods' order table did not survive
+    assert (out / "widths.csv").exists()
+
+
+def test_calibrate_twice_into_one_directory(tmp_path, capsys):
+    """Without a filling height the calibration fails at once, inside its output directory:
+    enough to see the directory claimed, refused and cleared."""
+    other = tmp_path / "other.csv"
+    shutil.copy(EXAMPLE, other)
+    out = tmp_path / "cal"
+    args = ["-o", str(out), "--quick", "--no-progress"]
+    assert main(["calibrate", str(EXAMPLE), *args]) == 1
+    m = _manifest(out)
+    assert m["command"] == "calibrate" and m["status"] == "failed"
+    assert "filling height is unknown" in m["error"]["message"]
+    (out / "stale.csv").write_text("old")
+    capsys.readouterr()
+    assert main(["calibrate", str(other), *args]) == 1
+    err = capsys.readouterr().err
+    assert "other.csv" in err and EXAMPLE.name in err and "--overwrite" in err
+    assert (out / "stale.csv").exists()
+    main(["calibrate", str(other), *args, "--overwrite"])
+    assert not (out / "stale.csv").exists()
+    assert _manifest(out)["inputs"][0]["path"] == str(other)
