@@ -20,9 +20,9 @@ from pathlib import Path
 from dem_cases.files import canonical_digest
 from dem_cases.provenance import Manifest, OutputConflict, describe_input, read_manifest
 
-__all__ = ["OutputConflict", "analysis_is_current", "arguments_of", "default_options",
-           "analysis_inputs", "ensemble_analysis_is_current", "ensemble_state", "open_output", "run_state",
-           "target_inputs"]
+__all__ = ["OutputConflict", "analysis_inputs", "analysis_is_current", "arguments_of",
+           "default_options", "ensemble_analysis_is_current", "ensemble_state", "open_output",
+           "run_state", "target_inputs"]
 
 
 def arguments_of(namespace) -> dict:

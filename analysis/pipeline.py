@@ -91,8 +91,7 @@ def needs_analysis(target: str | Path) -> bool:
     """True for a run or ensemble directory that :func:`load_target` analyses first: a run
     whose ``analysis/`` is missing or stale (:func:`analysis.outputs.analysis_is_current`), an
     ensemble whose pooled analysis is (:func:`analysis.outputs.ensemble_analysis_is_current`)."""
-    from analysis.outputs import analysis_is_current, default_options, \
-        ensemble_analysis_is_current
+    from analysis.outputs import analysis_is_current, default_options, ensemble_analysis_is_current
     from dem_cases.ensemble import is_ensemble_dir
 
     p = Path(target)

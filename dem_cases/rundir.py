@@ -204,6 +204,54 @@ class RunDir:
                 removed.append(p)
         return removed
 
+    def outputs(self) -> list[Path]:
+        """What a run left here: dump frames, restart files and logs (the rendered inputs and
+        case.toml are not outputs)."""
+        found = [p for d in (self.dumps, self.restart) if d.is_dir() for p in d.iterdir()]
+        for pattern in ("log.*", "screen.*", "stdout.*"):
+            found += [p for p in self.path.glob(pattern) if p.is_file()]
+        return sorted(found)
+
+    def case_hash_on_disk(self) -> str | None:
+        """The case hash this directory belongs to: run.json's, else that of its case.toml
+        (``"unreadable"`` when case.toml is not a valid case), None when neither exists."""
+        if self.exists():
+            return (self.load().get("case") or {}).get("hash")
+        if self.case_toml.is_file():
+            from .case import Case
+
+            try:
+                return Case.from_toml(self.case_toml).hash()
+            except (ValueError, OSError):
+                return "unreadable"
+        return None
+
+    def check_owner(self, case, *, fresh: bool = False) -> None:
+        """Refuse a directory another case's run (or unknown outputs) would be lost in.
+
+        Raises :class:`dem_cases.errors.RunDirError` when run.json or case.toml belong to
+        another case (whatever other files are missing), or when there is no run.json but
+        there are outputs and ``fresh`` is False (they cannot be resumed, and are not
+        overwritten without ``fresh``).
+        """
+        from .errors import RunDirError
+
+        on_disk = self.case_hash_on_disk()
+        if on_disk is not None and on_disk != case.hash():
+            src = self.run_json if self.exists() else self.case_toml
+            raise RunDirError(f"{self.path} belongs to another case ({src.name}: hash "
+                              f"{on_disk}), not {case.name!r} (hash {case.hash()}): nothing "
+                              f"was changed; choose another -o directory")
+        if not self.exists() and not fresh:
+            outs = self.outputs()
+            if outs:
+                names = ", ".join(str(p.relative_to(self.path)) for p in outs[:3])
+                raise RunDirError(
+                    f"{self.path} holds run outputs ({len(outs)} files: {names}"
+                    f"{', ...' if len(outs) > 3 else ''}) but no {RUN_JSON}: they cannot be "
+                    f"resumed; start afresh with `splitbottom dem run --fresh` (deletes "
+                    f"them) or choose another -o directory")
+
     def clean_outputs(self) -> None:
         """Remove every output (dumps, restarts, logs, inputs, run.json) and the results
         derived from them (``analysis/``) for a fresh start."""

@@ -59,6 +59,7 @@ __all__ = [
     "StageState",
     "ThermoBlock",
     "check_dump_frame",
+    "render_case",
     "ensure_thermo_flush",
     "find_liggghts",
     "last_good_restart",
@@ -324,23 +325,45 @@ def _initial_state(job: _Job, old: dict, cache_root: Path) -> RunState:
     return state
 
 
-def _check_old(case, rd: RunDir, old: dict) -> None:
+def _check_old(case, rd: RunDir, old: dict, resume: bool = True) -> None:
     if old and old.get("case", {}).get("hash") != case.hash():
         raise RunDirError(f"{rd.path} holds case {old.get('case', {}).get('name')!r} "
                           f"(hash {old.get('case', {}).get('hash')}), not {case.name!r} "
                           f"(hash {case.hash()}): choose another -o directory")
+    rd.check_owner(case, fresh=not resume)
+
+
+def render_case(case, run_dir: str | os.PathLike) -> list[Path]:
+    """Write ``case.toml`` and every stage's input into ``run_dir`` (``splitbottom dem render``).
+
+    The directory is locked while it is written and checked first
+    (:meth:`~dem_cases.rundir.RunDir.check_owner`): a run directory of another case, one being
+    run, or one with outputs but no run.json is refused untouched.
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``case.toml`` and the inputs, in run order.
+    """
+    rd = RunDir(run_dir)
+    rd.check_owner(case)
+    rd.create()
+    with _locked(rd.path):
+        rd.check_owner(case)
+        case.to_toml(rd.case_toml)
+        return [rd.case_toml, *_render.render_all(case, rd.path)]
 
 
 def _run_locked(job: _Job, cache_dir) -> RunResult:
     """:func:`run_case` once the run directory is locked."""
     case, rd = job.case, job.rd
     old = rd.load() if rd.exists() else {}
-    _check_old(case, rd, old)
+    _check_old(case, rd, old, job.resume)
     if old and job.resume and old.get("status") == "completed":
         return RunResult(rd.path, "completed", old, time.monotonic() - job.t0, resumed=False,
                          packing_cache_hit=bool(old.get("packing_cache", {}).get("hit")),
                          frames={k: len(v) for k, v in rd.frames().items()})
-    if old and not job.resume:
+    if not job.resume and (old or rd.outputs()):
         rd.clean_outputs()
         old = {}
     rd.create()

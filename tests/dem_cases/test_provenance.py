@@ -45,7 +45,7 @@ def test_failed_command_leaves_status_failed_with_the_reason(tmp_path):
     src = tmp_path / "a.toml"
     src.write_text("x = 1\n")
     with pytest.raises(ZeroDivisionError), _manifest(tmp_path / "o", src).claim():
-        1 / 0
+        raise ZeroDivisionError("division by zero")
     m = read_manifest(tmp_path / "o")
     assert m["status"] == "failed" and m["error"]["type"] == "ZeroDivisionError"
 

@@ -15,7 +15,6 @@ def _run(args) -> int:
     from analysis.band.config import load_config
     from analysis.band.output import write_run
     from analysis.cli._progress import Counter
-
     from analysis.outputs import arguments_of, open_output
     from dem_cases.files import canonical_digest
     from dem_cases.provenance import describe_input

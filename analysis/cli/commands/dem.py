@@ -99,6 +99,20 @@ def _run_ensemble(args, case, ens_dir, n: int) -> int:
     return 0
 
 
+def _run_json_line(run_dir: Path) -> str:
+    """What run.json says now (never what it was expected to say)."""
+    from dem_cases.rundir import RunDir
+
+    rd = RunDir(run_dir)
+    if not rd.exists():
+        return f"{rd.run_json}: none (nothing was run)"
+    try:
+        st = rd.load()
+    except ValueError as exc:
+        return str(exc)
+    return f"run.json: {rd.run_json} (status {st.get('status')}, reason {st.get('reason')})"
+
+
 def _run(args) -> int:
     from analysis.cli._progress import StageBars
     from dem_cases.errors import DEMRunError
@@ -125,8 +139,7 @@ def _run(args) -> int:
     except DEMRunError as exc:
         bars.close()
         print(f"splitbottom dem run: {type(exc).__name__}: {exc}", file=sys.stderr)
-        print(f"run.json: {run_dir / 'run.json'} (status {exc.status}, reason {exc.reason})",
-              file=sys.stderr)
+        print(_run_json_line(run_dir), file=sys.stderr)
         if exc.status == "interrupted":
             print(f"resume with: splitbottom dem run {run_dir}", file=sys.stderr)
         return 3 if exc.status == "interrupted" else 1
@@ -137,13 +150,11 @@ def _run(args) -> int:
 
 
 def _render(args) -> int:
-    from dem_cases.render import render_all
-    from dem_cases.rundir import RunDir, default_run_dir
+    from dem_cases.rundir import default_run_dir
+    from dem_cases.runner import render_case
 
     case, run_dir = _load_case(args)
-    rd = RunDir(args.output or run_dir or default_run_dir(case, args.runs_root)).create()
-    case.to_toml(rd.case_toml)
-    written = [rd.case_toml, *render_all(case, rd.path)]
+    written = render_case(case, args.output or run_dir or default_run_dir(case, args.runs_root))
     for p in written:
         print(p)
     return 0

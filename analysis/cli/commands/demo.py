@@ -32,10 +32,9 @@ def _band_bar(enabled: bool):
 
 def _demo(args) -> int:
     from analysis.cli._progress import Counter, StageBars
+    from analysis.outputs import arguments_of, open_output
     from analysis.pipeline import DemoProgress, band_reference, demo_run_dir, run_demo
     from dem_cases.errors import DEMRunError
-
-    from analysis.outputs import arguments_of, open_output
 
     out = Path(args.output)
     shown = not args.no_progress
