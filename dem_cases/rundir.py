@@ -239,9 +239,11 @@ class RunDir:
         on_disk = self.case_hash_on_disk()
         if on_disk is not None and on_disk != case.hash():
             src = self.run_json if self.exists() else self.case_toml
-            raise RunDirError(f"{self.path} belongs to another case ({src.name}: hash "
-                              f"{on_disk}), not {case.name!r} (hash {case.hash()}): nothing "
-                              f"was changed; choose another -o directory")
+            name = (self.load().get("case") or {}).get("name") if self.exists() else None
+            raise RunDirError(f"{self.path} belongs to another case ({src.name}: "
+                              f"{name + ', ' if name else ''}hash {on_disk}), not "
+                              f"{case.name!r} (hash {case.hash()}): nothing was changed; "
+                              f"choose another -o directory")
         if not self.exists() and not fresh:
             outs = self.outputs()
             if outs:

@@ -326,10 +326,7 @@ def _initial_state(job: _Job, old: dict, cache_root: Path) -> RunState:
 
 
 def _check_old(case, rd: RunDir, old: dict, resume: bool = True) -> None:
-    if old and old.get("case", {}).get("hash") != case.hash():
-        raise RunDirError(f"{rd.path} holds case {old.get('case', {}).get('name')!r} "
-                          f"(hash {old.get('case', {}).get('hash')}), not {case.name!r} "
-                          f"(hash {case.hash()}): choose another -o directory")
+    """Refuse another case's run directory and unresumable outputs (before any change)."""
     rd.check_owner(case, fresh=not resume)
 
 
