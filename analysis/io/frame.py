@@ -17,9 +17,11 @@ import numpy as np
 
 __all__ = [
     "DumpFormatError",
+    "FINITE_COLUMNS",
     "Frame",
     "INT_COLUMNS",
     "TruncatedFrameWarning",
+    "check_finite",
     "Trajectory",
     "UnknownFormatError",
 ]
@@ -68,6 +70,33 @@ class DumpFormatError(ValueError):
         if line is not None:
             where.append(f"line {self.line}")
         super().__init__(f"{', '.join(where)}: {reason}")
+
+
+#: per-atom columns that must be finite for an analysis (:func:`check_finite`)
+FINITE_COLUMNS = ("x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "vx", "vy", "vz",
+                  "radius")
+
+
+def check_finite(frame, index: int | None = None) -> None:
+    """Refuse a frame with NaN or inf positions, velocities or radii.
+
+    Raises
+    ------
+    DumpFormatError
+        Naming the file, the frame index, the timestep and, per column, how many atoms.
+    """
+    bad = {}
+    for name in FINITE_COLUMNS:
+        if name in frame:
+            n = int(np.count_nonzero(~np.isfinite(np.asarray(frame[name], dtype=float))))
+            if n:
+                bad[name] = n
+    if bad:
+        what = ", ".join(f"{name}: {n}" for name, n in bad.items())
+        raise DumpFormatError(f"non-finite (NaN or inf) values in {max(bad.values())} of "
+                              f"{frame.n} atoms ({what}); the run blew up or the file is "
+                              f"damaged — no grain is dropped silently", frame.source or "?",
+                              frame=index, timestep=frame.timestep)
 
 
 class TruncatedFrameWarning(UserWarning):

@@ -35,6 +35,7 @@ from dataclasses import asdict
 import numpy as np
 import pandas as pd
 
+from analysis.io.frame import check_finite
 from analysis.io.rundir import RUN_JSON_KEYS, flatten_run_json
 from analysis.observables._base import Observable
 from analysis.observables.cell import CellParams
@@ -118,7 +119,8 @@ class ShearSeries(Observable):
         frame_rows, pair_rows, increments = [], [], []
         profiles: dict[str, list] = {}
         skipped = before = 0
-        for frame in progress(frames) if progress else frames:
+        for index, frame in enumerate(progress(frames) if progress else frames):
+            check_finite(frame, index * int(p.every))
             if p.shear_start is not None and frame.timestep < p.shear_start:
                 before += 1  # before the drive started: not part of the transient
                 continue
