@@ -7,11 +7,18 @@ defaults that depend on other fields (``base_spacing``, ``fill_fraction``, ``pro
 
 from __future__ import annotations
 
+import math
+import os
 import re
 
 from .schema import SCHEMA, SECTIONS, CaseError, expected
 
-__all__ = ["DEFAULT_FILL", "cross_check"]
+__all__ = ["DEFAULT_FILL", "MAX_PARTICLES", "cross_check", "particle_limit"]
+
+#: default limit on the grains and on the base spheres a case may imply (a LIGGGHTS run of
+#: this size takes days; the rough base alone would need ~GBs before LIGGGHTS starts);
+#: ``$SPLITBOTTOM_MAX_PARTICLES`` overrides it
+MAX_PARTICLES = 2_000_000
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 #: settled packing fraction by grain shape when ``protocol.fill_fraction`` is not given
@@ -116,6 +123,42 @@ def _check_protocol(c: dict) -> None:
         )
 
 
+def particle_limit() -> int:
+    """The limit on grains and base spheres: ``$SPLITBOTTOM_MAX_PARTICLES`` or
+    :data:`MAX_PARTICLES`."""
+    raw = os.environ.get("SPLITBOTTOM_MAX_PARTICLES")
+    if raw is None:
+        return MAX_PARTICLES
+    try:
+        return int(float(raw))
+    except ValueError:
+        raise CaseError(f"$SPLITBOTTOM_MAX_PARTICLES: expected a number, got {raw!r}") from None
+
+
+def _check_size(c: dict) -> None:
+    """Refuse a cell whose grains or rough-base spheres exceed :func:`particle_limit` (before
+    any array is allocated: ``length = "1e9 d"`` would need GBs for the base alone)."""
+    g, gr, p = c["geometry"], c["grains"], c["protocol"]
+    d = gr["diameter"]
+    if g["kind"] == "straight":
+        area, extent = g["length"] * g["width"], f"length × width = {g['length']:g} × " \
+                                                 f"{g['width']:g} m"
+    else:
+        area, extent = math.pi * g["outer_radius"] ** 2, f"outer_radius {g['outer_radius']:g} m"
+    a = g["base_spacing"] * g["base_diameter"]
+    n_base = area / (a * a * math.sqrt(3.0) / 2.0)
+    n_grains = p["fill_fraction"] * area * g["fill_height"] / (math.pi / 6.0 * d**3)
+    limit = particle_limit()
+    for what, n in (("rough-base spheres", n_base), ("grains (spheres of diameter d)",
+                                                     n_grains)):
+        if n > limit:
+            raise CaseError(
+                f"geometry: the cell ({extent}, fill_height {g['fill_height']:g} m, d = "
+                f"{d:g} m) implies about {n:.3g} {what}, above the limit of {limit:g}; "
+                f"expected a smaller cell (lengths are in metres unless given as \"N d\"), "
+                f"or raise $SPLITBOTTOM_MAX_PARTICLES")
+
+
 def _check_output(c: dict) -> None:
     o = c["output"]
     if o["profile_every"] is not None and o["profile_every_strain"] is not None:
@@ -145,4 +188,5 @@ def cross_check(c: dict) -> None:
     _check_geometry(c)
     _check_material(c)
     _check_protocol(c)
+    _check_size(c)
     _check_output(c)

@@ -221,3 +221,21 @@ def test_reference_rst_is_valid_and_lists_every_field():
         for key in fields:
             assert f"``{key}``" in text
     assert "[0.0001, 0.05]" in text  # grains.diameter's range
+
+
+def test_an_absurd_cell_is_refused_before_any_allocation(monkeypatch):
+    """length = "1e9 d" used to grow past 4.4 GB in grains.rough_base."""
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(CaseError, match=r"geometry: .*about 2\.\d+e\+10 rough-base spheres, "
+                                        r"above the limit of 2e\+06"):
+        Case.from_dict(with_(BASE, "geometry.length", "1e9 d"))
+    assert time.perf_counter() - t0 < 1.0
+    big = with_(with_(BASE, "geometry.length", "200 d"), "geometry.fill_height", "400 d")
+    with pytest.raises(CaseError, match="grains"):
+        Case.from_dict(with_(big, "geometry.width", "100 d"))
+    monkeypatch.setenv("SPLITBOTTOM_MAX_PARTICLES", "1e12")
+    assert Case.from_dict(with_(big, "geometry.width", "100 d")).n_grains > 2e6
+    with pytest.raises(CaseError, match=r"rough-base spheres, above the limit of 1e\+12"):
+        Case.from_dict(with_(BASE, "geometry.length", "1e12 d"))
