@@ -29,7 +29,8 @@ from pydantic.dataclasses import dataclass
 
 from analysis.band.stationary import STATIONARY_FRACTION
 
-__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "load_config", "parse_config"]
+__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
+           "memory_limit", "parse_config"]
 
 
 class ConfigError(ValueError):
@@ -268,7 +269,60 @@ def parse_config(data: dict[str, Any], source: str = "config") -> BandConfig:
     _analysis_error(errs, ("n_events", "every", "block"), source)
     if not params.surface_hist:
         raise ConfigError(f"{source}: [model].surface_hist must be true: w(γ) needs it")
+    _check_memory(params, source)
     return BandConfig(params=params, seed=seed, analysis=opts)
+
+
+#: bytes per lattice site of one solver thread's work arrays and of one realization's state
+#: (bandmodel.model); H = 1500, R = 2 measured 1.06 GB peak RSS against 1.44 GB estimated
+_SOLVER_BYTES_PER_SITE, _STATE_BYTES_PER_SITE = 16, 64
+
+
+def estimate_bytes(params) -> int:
+    """Memory a band-model run of ``params`` needs (bytes, an upper estimate).
+
+    The batch's realization states (batch size as :func:`bandmodel.run` picks it), each
+    solver thread's work arrays and the recorded histograms.
+    """
+    from bandmodel.model import BATCH, BATCH_MEMORY
+    from numba import config as numba_config
+
+    H, W, T = int(params.H), int(params.W), int(params.T)
+    site = H * (W + 2)
+    batch = max(1, min(BATCH, int(params.R), BATCH_MEMORY // (_STATE_BYTES_PER_SITE * site)))
+    threads = int(numba_config.NUMBA_NUM_THREADS)
+    R = int(params.R)
+    out = 8 * T * W + 8 * R * T  # surface histogram, path costs
+    if params.bulk_every:
+        out += 8 * len(params.bulk_events) * H * W
+    if params.zone_stats:
+        out += 2 * 4 * R * H * W
+    return batch * _STATE_BYTES_PER_SITE * site + threads * _SOLVER_BYTES_PER_SITE * site + out
+
+
+def memory_limit() -> int:
+    """Bytes a band-model run may use: ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` (GiB), else half of
+    this machine's memory."""
+    import os
+
+    raw = os.environ.get("SPLITBOTTOM_MEMORY_LIMIT_GB")
+    if raw is not None:
+        try:
+            return int(float(raw) * 2**30)
+        except ValueError:
+            raise ConfigError(f"$SPLITBOTTOM_MEMORY_LIMIT_GB: expected a number of GiB, got "
+                              f"{raw!r}") from None
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+
+
+def _check_memory(params, source: str) -> None:
+    need, limit = estimate_bytes(params), memory_limit()
+    if need > limit:
+        raise ConfigError(
+            f"{source}: [model] H = {params.H}, W = {params.W}, T = {params.T} would need "
+            f"about {need / 2**30:.3g} GiB, above the limit of {limit / 2**30:.3g} GiB (half "
+            f"of this machine's memory, or $SPLITBOTTOM_MEMORY_LIMIT_GB); expected a smaller "
+            f"lattice")
 
 
 def load_config(path: str | Path) -> BandConfig:
@@ -287,4 +341,11 @@ def load_config(path: str | Path) -> BandConfig:
         raise ConfigError(f"config file not found: {path}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
+    if not data.get("model"):
+        raise ConfigError(f"{path}: no [model] table, or an empty one: a configuration names "
+                          f"at least the lattice and distributions it runs, e.g. [model] H, "
+                          f"m_p, sigma_p, m_r, sigma_r, R, T (see examples/band.toml); tables "
+                          f"allowed: {sorted(_TABLES)}")
     return parse_config(data, source=str(path))
