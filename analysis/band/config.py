@@ -284,8 +284,9 @@ def estimate_bytes(params) -> int:
     The batch's realization states (batch size as :func:`bandmodel.run` picks it), each
     solver thread's work arrays and the recorded histograms.
     """
-    from bandmodel.model import BATCH, BATCH_MEMORY
     from numba import config as numba_config
+
+    from bandmodel.model import BATCH, BATCH_MEMORY
 
     H, W, T = int(params.H), int(params.W), int(params.T)
     site = H * (W + 2)

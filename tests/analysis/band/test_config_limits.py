@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import time
 
-import bandmodel
 import pytest
 
+import bandmodel
 from analysis.band.config import ConfigError, estimate_bytes, load_config, parse_config
 
 
