@@ -14,7 +14,7 @@ from pathlib import Path
 
 __all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DemoProgress", "FitOptions", "analyze_run",
            "band_reference", "demo_run_dir", "fit_curve", "load_target", "needs_analysis",
-           "run_demo"]
+           "partial_run_note", "run_demo"]
 
 #: The demo's band-model configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
@@ -100,6 +100,32 @@ def needs_analysis(target: str | Path) -> bool:
     if is_ensemble_dir(p):
         return not ensemble_analysis_is_current(p)
     return (p / "run.json").exists() and not analysis_is_current(p, default_options(p))
+
+
+def partial_run_note(target: str | Path) -> str | None:
+    """A warning line when ``target`` is a run that has not completed (its w(γ) covers only
+    the frames written so far) or an ensemble with realizations that have not; else None."""
+    from analysis.io.rundir import read_run_json
+    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+
+    p = Path(target)
+    if is_ensemble_dir(p):
+        recs = EnsembleDir(p).records()
+        left = [r for r in recs if r["status"] != "completed"]
+        if left:
+            return (f"{p}: PARTIAL ensemble: {len(left)} of {len(recs)} realizations not "
+                    f"completed (pooled over the completed ones); run `splitbottom dem run "
+                    f"{p}` to finish them")
+        return None
+    if not (p.is_dir() and (p / "run.json").is_file()):
+        return None
+    st = read_run_json(p)
+    if st.get("status") in (None, "completed"):
+        return None
+    frames = {k: v.get("count") for k, v in (st.get("frames") or {}).items()}
+    return (f"{p}: PARTIAL run: status {st.get('status')!r}"
+            f"{' (' + st['reason'] + ')' if st.get('reason') else ''}, frames so far {frames}; "
+            f"w(γ) covers only these; resume with `splitbottom dem run {p}`")
 
 
 def load_target(target: str | Path, progress=None):

@@ -65,8 +65,8 @@ def read_run_json(run_dir: str | os.PathLike) -> dict:
     """
     path = Path(run_dir) / RUN_JSON
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not valid JSON ({exc})") from exc
 
 

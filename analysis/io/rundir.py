@@ -59,8 +59,18 @@ def read_run_json(run_dir) -> dict:
     -------
     dict
         The mapping as written (see :func:`flatten_run_json` for its meaning).
+
+    Raises
+    ------
+    ValueError
+        Naming the file, when run.json is not UTF-8 JSON (e.g. a damaged file).
     """
-    return json.loads((Path(run_dir) / "run.json").read_text())
+    path = Path(run_dir) / "run.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc}); restore it or start the run "
+                         f"afresh (splitbottom dem run --fresh)") from exc
 
 
 def flatten_run_json(meta: dict) -> dict:

@@ -69,9 +69,16 @@ def _chunks(path, size=CHUNK):
             return
         fh.seek(0)
         dec = zlib.decompressobj(wbits=31)
+        done = 0
         while raw := fh.read(size // 4):
             while raw:
-                out = dec.decompress(raw)
+                try:
+                    out = dec.decompress(raw)
+                except zlib.error as exc:
+                    where = f" after {done} uncompressed bytes" if done else ""
+                    raise DumpFormatError(f"corrupt gzip data ({exc}){where}; the file is "
+                                          f"damaged", path) from None
+                done += len(out)
                 if out:
                     yield out
                 if dec.eof:  # another gzip member may follow
@@ -89,6 +96,8 @@ def sniff_text(path) -> str | None:
     try:
         with _open(path) as fh:
             head = fh.read(4096)
+    except zlib.error as exc:
+        raise DumpFormatError(f"corrupt gzip data ({exc}); the file is damaged", path) from None
     except (OSError, EOFError):
         return None
     if not head.startswith(MARKER):

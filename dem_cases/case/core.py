@@ -77,6 +77,8 @@ class Case(CasePhysics):
                 raw = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
             raise CaseError(f"{path}: not valid TOML: {exc}") from exc
+        except UnicodeDecodeError as exc:
+            raise CaseError(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
         meta = raw.pop("preset", {})  # preset metadata (expected_runtime_s), not a parameter
         if not isinstance(meta, dict) or set(meta) - {"expected_runtime_s"}:
             raise CaseError(f"{path}: [preset] may only hold expected_runtime_s, got {meta!r}")

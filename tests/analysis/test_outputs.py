@@ -12,7 +12,8 @@ import json
 import pytest
 
 from analysis.outputs import analysis_is_current, default_options
-from analysis.pipeline import analyze_run, load_target, needs_analysis
+from analysis.cli.commands.calibrate import load_target as cli_load_target
+from analysis.pipeline import analyze_run, load_target, needs_analysis, partial_run_note
 from dem_cases.case import Case
 from dem_cases.errors import RunDirError, WallLimitExceeded
 from dem_cases.rundir import RunDir
@@ -36,11 +37,16 @@ def _interrupted_run(case, run, cache, binary) -> int:
 
 @pytest.mark.dem
 @pytest.mark.slow
-def test_analysis_follows_the_run_and_the_run_directory_is_protected(liggghts_bin, tmp_path):
+def test_analysis_follows_the_run_and_the_run_directory_is_protected(liggghts_bin, tmp_path,
+                                                                     capsys):
     case = Case.from_preset("tiny_spheres_straight")
     run, cache = tmp_path / "run", tmp_path / ".cache"
     n_partial = _interrupted_run(case, run, cache, liggghts_bin)
-    an = analyze_run(run)
+    note = partial_run_note(run)
+    assert "PARTIAL run" in note and "interrupted" in note and "dem run" in note
+    cli_load_target(str(run), no_progress=True)  # what compare/calibrate print first
+    assert "warning:" in capsys.readouterr().out and "PARTIAL run" in note
+    an = run / "analysis"
     first = json.loads((an / "summary.json").read_text())["n_frames"]
     manifest = json.loads((an / "manifest.json").read_text())
     assert manifest["run_state"]["status"] == "interrupted"
@@ -54,7 +60,7 @@ def test_analysis_follows_the_run_and_the_run_directory_is_protected(liggghts_bi
     curve, meta = load_target(run)  # what compare/calibrate do: analyse again, all frames
     assert json.loads((an / "summary.json").read_text())["n_frames"] == n_all
     assert json.loads((an / "manifest.json").read_text())["run_state"]["status"] == "completed"
-    assert not needs_analysis(run)
+    assert not needs_analysis(run) and partial_run_note(run) is None
 
     # another case never touches the run directory
     before = {p: p.read_bytes() for p in (run / "case.toml", run / "in.shear.liggghts")}

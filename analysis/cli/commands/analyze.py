@@ -48,6 +48,7 @@ def _analyze(args) -> int:
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
     from analysis.outputs import analysis_inputs, arguments_of, open_output
+    from analysis.pipeline import partial_run_note
     from analysis.report import write_report
     from dem_cases.ensemble import is_ensemble_dir
 
@@ -61,6 +62,9 @@ def _analyze(args) -> int:
     if is_ensemble_dir(args.target):
         return _analyze_ensemble(args)
     dumps, meta, default_out = find_inputs(args.target)
+    note = partial_run_note(args.target)
+    if note:
+        print(f"warning: {note}")
     if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
         raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
                          f"{' '.join(args.types)}")

@@ -75,11 +75,14 @@ def load_target(target: str, no_progress: bool = False):
     """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed)."""
     from analysis.cli._progress import Counter
     from analysis.pipeline import load_target as load
-    from analysis.pipeline import needs_analysis
+    from analysis.pipeline import needs_analysis, partial_run_note
 
+    note = partial_run_note(target)
+    if note:
+        print(f"warning: {note}")
     if needs_analysis(target):
-        print(f"{target}: no analysis/ yet: analyzing the dumps (as `splitbottom analyze "
-              f"{target}`)")
+        print(f"{target}: no current analysis/ (missing, or the run changed since): analyzing "
+              f"the dumps (as `splitbottom analyze {target}`)")
     return load(target, progress=Counter("frames", "frame", enabled=not no_progress).wrap)
 
 

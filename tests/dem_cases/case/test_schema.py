@@ -239,3 +239,10 @@ def test_an_absurd_cell_is_refused_before_any_allocation(monkeypatch):
     assert Case.from_dict(with_(big, "geometry.width", "100 d")).n_grains > 2e6
     with pytest.raises(CaseError, match=r"rough-base spheres, above the limit of 1e\+12"):
         Case.from_dict(with_(BASE, "geometry.length", "1e12 d"))
+
+
+def test_a_non_utf8_case_file_names_the_file(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes('name = "größe"\n'.encode("latin-1"))
+    with pytest.raises(CaseError, match=r"latin1\.toml: not UTF-8"):
+        Case.from_toml(path)

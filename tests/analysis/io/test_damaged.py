@@ -1,0 +1,31 @@
+"""Damaged inputs give errors that name the file (issue 11)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import analysis
+from analysis.io.frame import DumpFormatError
+from analysis.io.rundir import read_run_json
+from tests.support import datafiles as df
+
+
+@pytest.mark.parametrize("where", [0.1, 0.5])
+def test_a_corrupt_gzip_names_the_file(tmp_path, where):
+    data = bytearray(Path(df.SPHERES_GZ).read_bytes())
+    at = int(len(data) * where)
+    for i in range(at, at + 60):
+        data[i] ^= 0xFF
+    bad = tmp_path / "dump.bad.gz"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(DumpFormatError, match=r"dump\.bad\.gz: corrupt gzip data"):
+        list(analysis.read(str(bad)))
+
+
+@pytest.mark.parametrize("content", [b'{"status": "running", "case":', b"\xff\xfe{}"])
+def test_a_corrupt_run_json_names_the_file(tmp_path, content):
+    (tmp_path / "run.json").write_bytes(content)
+    with pytest.raises(ValueError, match=r"run\.json: not valid JSON"):
+        read_run_json(tmp_path)
