@@ -11,8 +11,8 @@ import json
 
 import pytest
 
-from analysis.outputs import analysis_is_current, default_options
 from analysis.cli.commands.calibrate import load_target as cli_load_target
+from analysis.outputs import analysis_is_current, default_options
 from analysis.pipeline import analyze_run, load_target, needs_analysis, partial_run_note
 from dem_cases.case import Case
 from dem_cases.errors import RunDirError, WallLimitExceeded
