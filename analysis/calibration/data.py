@@ -20,10 +20,14 @@ import pandas as pd
 from analysis.io.rundir import flatten_run_json, is_run_dir, read_run_json
 from dem_cases.ensemble import is_ensemble_dir
 
-__all__ = ["MIN_POINTS", "load_curve", "validate_curve"]
+__all__ = ["MIN_POINTS", "MIN_WIDTH_D", "load_curve", "validate_curve"]
 
 #: Fewest (γ, w) points a curve may have.
 MIN_POINTS = 4
+
+
+#: the smallest median width [d] a measured curve may have (below: a unit mix-up, w in m)
+MIN_WIDTH_D = 0.05
 
 
 def validate_curve(df: pd.DataFrame, source: str = "curve") -> pd.DataFrame:
@@ -70,6 +74,12 @@ def validate_curve(df: pd.DataFrame, source: str = "curve") -> pd.DataFrame:
         raise ValueError(f"{source}: column 'gamma' has negative values; allowed >= 0")
     if (out["w"] <= 0).any():
         raise ValueError(f"{source}: column 'w' has values <= 0; allowed > 0 (grain diameters)")
+    w_med = float(out["w"].median())
+    if w_med < MIN_WIDTH_D:
+        raise ValueError(
+            f"{source}: column 'w' has median {w_med:.3g}, but widths are in grain diameters "
+            f"and a zone narrower than {MIN_WIDTH_D} d is no shear zone: these look like "
+            f"metres (or millimetres) — divide w (and w_err) by the grain diameter d")
     if "w_err" in df and (out["w_err"] <= 0).any():
         raise ValueError(f"{source}: column 'w_err' has values <= 0; allowed > 0")
     if (out["gamma_err"] < 0).any():

@@ -4,12 +4,37 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
+import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from analysis.io.rundir import flatten_run_json
 from analysis.validation import ConfigModel, invalid
 
-__all__ = ["CellParams"]
+__all__ = ["CellParams", "check_diameter"]
+
+#: the grain diameter given and the dump's radii may differ by this factor at most
+DIAMETER_FACTOR = 5.0
+
+
+def check_diameter(d: float, frame) -> None:
+    """Refuse a grain diameter ``d`` [m] that the dump's radii contradict by more than
+    :data:`DIAMETER_FACTOR` (``--d 2`` meant as mm): a ValueError naming both values, the
+    file and the likely unit mix-up.  Frames without a ``radius`` column pass."""
+    if "radius" not in frame or frame.n == 0:
+        return
+    r = np.asarray(frame["radius"], dtype=float)
+    r = r[np.isfinite(r) & (r > 0)]
+    if r.size == 0:
+        return
+    d_dump = 2.0 * float(np.median(r))
+    ratio = d / d_dump
+    if not 1 / DIAMETER_FACTOR <= ratio <= DIAMETER_FACTOR:
+        hint = (" — metres given as millimetres?" if 300 < ratio < 3000 else
+                " — millimetres given as metres?" if 1 / 3000 < ratio < 1 / 300 else "")
+        raise ValueError(
+            f"d = {d:g} m, but the grains of {frame.source or 'the dump'} (timestep "
+            f"{frame.timestep}) have diameter {d_dump:g} m (2 × median radius), a factor "
+            f"{ratio:.3g}{hint}; give --d in metres (e.g. --d {d_dump:g})")
 
 _POSITIVE = {"allowed": "must be a finite number > 0"}
 

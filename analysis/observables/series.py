@@ -38,7 +38,7 @@ import pandas as pd
 from analysis.io.frame import check_finite
 from analysis.io.rundir import RUN_JSON_KEYS, flatten_run_json
 from analysis.observables._base import Observable
-from analysis.observables.cell import CellParams
+from analysis.observables.cell import CellParams, check_diameter
 from analysis.observables.orientation import (
     Nematic,
     axes_from_local_frame,
@@ -129,6 +129,7 @@ class ShearSeries(Observable):
                 skipped += 1
                 continue
             if prev is None:
+                check_diameter(p.d, frame)
                 self._setup(frame)
                 profiles = {name: [] for name in self._layers}
             else:

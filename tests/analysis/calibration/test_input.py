@@ -115,3 +115,22 @@ def test_load_curve_from_a_dem_cases_run_directory(tmp_path):
         assert meta["height_d"] == pytest.approx(8) and meta["split_radius_d"] == pytest.approx(12)
         assert meta["geometry"] == "cylinder" and meta["run_dir"] == str(run)
         assert "w_stationary_d" not in meta
+
+
+def test_widths_in_metres_are_refused_before_any_evaluation(tmp_path, capsys):
+    """w given in metres used to run 38 s and report a = 0.003 d with only a note."""
+    from pathlib import Path
+
+    from analysis.cli import main
+
+    example = Path(__file__).resolve().parents[3] / "examples" / "wgamma_rape_seeds_dem.csv"
+    curve = pd.read_csv(example, comment="#")
+    metres = curve.assign(w=curve["w"] * 2e-3)
+    with pytest.raises(ValueError, match=r"median 0\.00\d+.*look like metres.*divide w"):
+        validate_curve(metres, "m.csv")
+    validate_curve(curve.assign(w=curve["w"] * 0.1))  # small but plausible widths in d pass
+    path = tmp_path / "m.csv"
+    metres.to_csv(path, index=False)
+    assert main(["calibrate", str(path), "-o", str(tmp_path / "c"), "--height-d", "8",
+                 "--quick", "--no-progress"]) == 1
+    assert "look like metres" in capsys.readouterr().err
