@@ -342,6 +342,7 @@ def render_case(case, run_dir: str | os.PathLike) -> list[Path]:
     list of pathlib.Path
         ``case.toml`` and the inputs, in run order.
     """
+    case.summary()  # derived quantities (timestep bounds, ...): a CaseError before any file
     rd = RunDir(run_dir)
     rd.check_owner(case)
     rd.create()

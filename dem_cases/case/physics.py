@@ -54,6 +54,8 @@ DT_RAYLEIGH_FRACTION = 0.10
 DT_HERTZ_FRACTION = 0.04
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
+#: smallest accepted protocol.dt as a fraction of the automatic timestep
+DT_MIN_FRACTION = 1e-3
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
 ERF1 = math.erf(1.0 / math.sqrt(2.0))
 
@@ -279,10 +281,18 @@ class CasePhysics:
         """The timestep (s): ``protocol.dt`` if given (checked), else automatic."""
         dt = self._p["protocol"]["dt"]
         limit = self.timestep_limit
+        auto = min(DT_RAYLEIGH_FRACTION * self.rayleigh_time,
+                   DT_HERTZ_FRACTION * self.hertz_time)
+        auto = float(f"{auto:.3g}")
         if dt is None:
-            auto = min(DT_RAYLEIGH_FRACTION * self.rayleigh_time,
-                       DT_HERTZ_FRACTION * self.hertz_time)
-            return float(f"{auto:.3g}")
+            return auto
+        if dt < DT_MIN_FRACTION * auto:
+            raise CaseError(
+                f"protocol.dt: {dt:g} s is below {DT_MIN_FRACTION:g} × the automatic timestep "
+                f"{auto:.4g} s (from the Rayleigh time {self.rayleigh_time:.4g} s): the run "
+                f"would take over {1 / DT_MIN_FRACTION:g} times as many steps; expected dt in "
+                f"[{DT_MIN_FRACTION * auto:.4g}, {limit:.4g}] s (omit it for the automatic one)"
+            )
         if dt > limit:
             raise CaseError(
                 f"protocol.dt: {dt:g} s is above the stable limit {limit:.4g} s "

@@ -246,3 +246,12 @@ def test_a_non_utf8_case_file_names_the_file(tmp_path):
     path.write_bytes('name = "größe"\n'.encode("latin-1"))
     with pytest.raises(CaseError, match=r"latin1\.toml: not UTF-8"):
         Case.from_toml(path)
+
+
+def test_a_timestep_far_below_the_automatic_one_is_refused():
+    """dt = 1e-30 used to pass validation and fail inside LIGGGHTS."""
+    auto = Case.from_dict(BASE).timestep
+    with pytest.raises(CaseError, match=r"protocol\.dt: 1e-30 s is below 0\.001 × the "
+                                        r"automatic timestep"):
+        Case.from_dict(with_(BASE, "protocol.dt", 1e-30)).summary()
+    assert Case.from_dict(with_(BASE, "protocol.dt", 0.01 * auto)).timestep == 0.01 * auto
