@@ -91,6 +91,31 @@ def _chunks(path, size=CHUNK):
             yield tail
 
 
+def _check_names_against_headers(paths, frames) -> None:
+    """Refuse files (one frame each) whose names number them in another order than their
+    TIMESTEP headers (``dump.*.txt`` of LIGGGHTS names each file by its timestep): a renamed or
+    mixed-up file would otherwise be silently reordered."""
+    import re
+
+    by_file: dict[int, list] = {}
+    for f in frames:
+        by_file.setdefault(f.file, []).append(f.timestep)
+    nums = {}
+    for i, p in enumerate(paths):
+        found = re.findall(r"\d+", Path(p).name)
+        if not found or len(by_file.get(i, [])) != 1:
+            return
+        nums[i] = int(found[-1])
+    order = sorted(nums, key=lambda i: (nums[i], i))
+    for a, b in zip(order, order[1:], strict=False):
+        if by_file[a][0] > by_file[b][0]:
+            raise DumpFormatError(
+                f"the file names and TIMESTEP headers disagree: {Path(paths[a]).name} (named "
+                f"{nums[a]}) holds timestep {by_file[a][0]}, {Path(paths[b]).name} (named "
+                f"{nums[b]}) holds timestep {by_file[b][0]}; rename or remove the mixed-up "
+                f"file", paths[b])
+
+
 def sniff_text(path) -> str | None:
     """``"custom"`` or ``"local"`` for a LIGGGHTS text dump (plain or gzip), else None."""
     try:
@@ -368,6 +393,7 @@ class TextDumpReader:
             if tr:
                 truncated.append((i, p, tr))
         if len(self.paths) > 1:
+            _check_names_against_headers(self.paths, frames)
             frames.sort(key=lambda f: f.timestep)
         for _, p, why in truncated:
             # the last frame of this file is incomplete: a run still writing, or killed (and

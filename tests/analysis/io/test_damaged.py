@@ -29,3 +29,17 @@ def test_a_corrupt_run_json_names_the_file(tmp_path, content):
     (tmp_path / "run.json").write_bytes(content)
     with pytest.raises(ValueError, match=r"run\.json: not valid JSON"):
         read_run_json(tmp_path)
+
+
+def test_file_names_that_disagree_with_their_timestep_headers_are_refused(tmp_path):
+    src = sorted((Path(df.SPHERES).parent / "spheres_frames").glob("dump.spheres_*.txt"))
+    a, b = src[0], src[1]  # timesteps 20000, 22000 (one frame each)
+    (tmp_path / a.name).write_bytes(b.read_bytes())  # named 20000, holds 22000
+    (tmp_path / b.name).write_bytes(a.read_bytes())
+    with pytest.raises(DumpFormatError, match=r"dump\.spheres_20000\.txt \(named 20000\) "
+                                              r"holds timestep 22000"):
+        analysis.read(str(tmp_path / "dump.spheres_*.txt"))
+    for p in src:  # the shipped files agree
+        (tmp_path / p.name).write_bytes(p.read_bytes())
+    steps = list(analysis.read(str(tmp_path / "dump.spheres_*.txt")).timesteps)
+    assert steps == sorted(int(p.stem.split("_")[-1]) for p in src)
