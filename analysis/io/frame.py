@@ -20,6 +20,7 @@ __all__ = [
     "FINITE_COLUMNS",
     "Frame",
     "INT_COLUMNS",
+    "MissingColumnError",
     "TruncatedFrameWarning",
     "check_finite",
     "Trajectory",
@@ -70,6 +71,13 @@ class DumpFormatError(ValueError):
         if line is not None:
             where.append(f"line {self.line}")
         super().__init__(f"{', '.join(where)}: {reason}")
+
+
+class MissingColumnError(KeyError):
+    """A frame lacks a column; the message names the file and the timestep."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
 
 
 #: per-atom columns that must be finite for an analysis (:func:`check_finite`)
@@ -183,8 +191,10 @@ class Frame:
         try:
             return self._data[name]
         except KeyError:
-            raise KeyError(
-                f"no column {name!r} in this frame; columns: {', '.join(self._data)}"
+            where = f"file {self.source}, " if self.source else ""
+            raise MissingColumnError(
+                f"{where}timestep {self.timestep}: no column {name!r} in this frame; columns: "
+                f"{', '.join(self._data)}"
             ) from None
 
     def __contains__(self, name) -> bool:

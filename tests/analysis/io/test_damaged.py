@@ -43,3 +43,21 @@ def test_file_names_that_disagree_with_their_timestep_headers_are_refused(tmp_pa
         (tmp_path / p.name).write_bytes(p.read_bytes())
     steps = list(analysis.read(str(tmp_path / "dump.spheres_*.txt")).timesteps)
     assert steps == sorted(int(p.stem.split("_")[-1]) for p in src)
+
+
+def test_a_frame_missing_a_column_names_file_and_timestep(tmp_path):
+    src = sorted((Path(df.SPHERES).parent / "spheres_frames").glob("dump.spheres_*.txt"))
+    for p in src:
+        (tmp_path / p.name).write_bytes(p.read_bytes())
+    victim = tmp_path / src[2].name
+    lines = victim.read_text().splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
+    j = lines[i].split()[2:].index("radius")
+    body = [" ".join(w for k, w in enumerate(ln.split()) if k != j) for ln in lines[i + 1:]]
+    head = "ITEM: ATOMS " + " ".join(w for k, w in enumerate(lines[i].split()[2:]) if k != j)
+    victim.write_text("\n".join([*lines[:i], head, *body]) + "\n")
+    frame = analysis.read(str(tmp_path / "dump.spheres_*.txt"))[2]
+    with pytest.raises(KeyError) as err:
+        frame["radius"]
+    assert str(err.value).startswith(f"file {victim}, timestep {frame.timestep}: no column "
+                                     f"'radius'")
