@@ -85,3 +85,24 @@ def test_calibrate_twice_into_one_directory(tmp_path, capsys):
     main(["calibrate", str(other), *args, "--overwrite"])
     assert not (out / "stale.csv").exists()
     assert _manifest(out)["inputs"][0]["path"] == str(other)
+
+
+def test_dem_run_and_render_refuse_a_directory_they_would_damage(tmp_path, capsys):
+    run = tmp_path / "run"
+    (run / "dumps").mkdir(parents=True)
+    (run / "dumps" / "shear_surface.0.txt").write_text("ITEM: TIMESTEP\n0\n")
+    assert main(["dem", "run", "--preset", "tiny_spheres_straight", "-o", str(run),
+                 "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "no run.json" in err and "--fresh" in err and "another -o" in err
+    assert "status failed" not in err and "none (nothing was run)" in err
+    assert not (run / "run.json").exists() and not (run / "case.toml").exists()
+    # a rendered directory of one case is not rendered over by another
+    assert main(["dem", "render", "--preset", "tiny_spheres_straight", "-o",
+                 str(tmp_path / "r")]) == 0
+    before = (tmp_path / "r" / "case.toml").read_text()
+    capsys.readouterr()
+    assert main(["dem", "render", "--preset", "tiny_rods_straight", "-o",
+                 str(tmp_path / "r")]) == 1
+    assert "belongs to another case" in capsys.readouterr().err
+    assert (tmp_path / "r" / "case.toml").read_text() == before
