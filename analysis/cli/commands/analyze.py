@@ -42,6 +42,22 @@ def _analyze_ensemble(args) -> int:
     return 0
 
 
+def _print_result(series, traj, n: int, params) -> None:
+    """The summary lines of ``analyze``: frames, stationary zone, final strain, γc fits."""
+    y0_s, w_s = series.stationary_zone
+    d = params.d
+    print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
+    print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
+          f"final strain γ = {series.gamma[-1]:.4g}"
+          + (f" (γ0 = {series.gamma0:.4g} before the first frame)" if series.gamma0 else ""))
+    for name, fit in series.relaxation.items():
+        if fit.ok:
+            print(f"γc[{name}] = {fit.gamma_c:.4g} ± {fit.gamma_c_err:.2g} "
+                  f"(x0 = {fit.x0:.4g}, x∞ = {fit.x_inf:.4g})")
+        else:
+            print(f"γc[{name}]: no fit ({fit.reason})")
+
+
 def _analyze(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.io import read
@@ -116,18 +132,7 @@ def _analyze(args) -> int:
         series = ShearSeries(params).compute(traj, progress=progress, local=local,
                                              local_names=names)
         files = write_report(series, out)
-    y0_s, w_s = series.stationary_zone
-    d = params.d
-    print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
-    print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
-          f"final strain γ = {series.gamma[-1]:.4g}"
-          + (f" (γ0 = {series.gamma0:.4g} before the first frame)" if series.gamma0 else ""))
-    for name, fit in series.relaxation.items():
-        if fit.ok:
-            print(f"γc[{name}] = {fit.gamma_c:.4g} ± {fit.gamma_c_err:.2g} "
-                  f"(x0 = {fit.x0:.4g}, x∞ = {fit.x_inf:.4g})")
-        else:
-            print(f"γc[{name}]: no fit ({fit.reason})")
+    _print_result(series, traj, n, params)
     print(f"wrote {len(files)} files to {out}")
     return 0
 
