@@ -127,7 +127,8 @@ def _analyze(args) -> int:
                              f"got {sorted(names)}")
     inputs, extra = analysis_inputs(args.target, params.as_dict(), args.local)
     manifest = open_output(out, "analyze", arguments_of(args), inputs, extra=extra,
-                           overwrite=args.overwrite or args.out is None)
+                           overwrite=args.overwrite or (
+                               args.out is None and (out.parent / "run.json").is_file()))
     with manifest:
         series = ShearSeries(params).compute(traj, progress=progress, local=local,
                                              local_names=names)
