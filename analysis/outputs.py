@@ -57,7 +57,7 @@ def analysis_inputs(target: str | os.PathLike, options: Mapping,
 def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None = None,
                 inputs: Sequence[dict] = (), *, overwrite: bool = False,
                 keep: Iterable[str] = (), clear: bool = True, extra: Mapping | None = None,
-                flag: str = "--overwrite") -> Manifest:
+                flag: str = "--overwrite", legacy: Iterable[str] = ()) -> Manifest:
     """Claim ``out`` for ``command`` on ``inputs``: check, clear, write the manifest.
 
     Parameters
@@ -80,6 +80,9 @@ def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None 
         More manifest fields.
     flag : str
         The option named in the refusal.
+    legacy : iterable of str
+        Names a directory this command wrote before manifests existed holds; a directory
+        with only these (and no manifest) is taken as the command's own.
 
     Returns
     -------
@@ -93,7 +96,7 @@ def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None 
         ``out`` holds other results and ``overwrite`` is False.
     """
     m = Manifest(out, command, arguments, inputs, extra)
-    m.flag = flag
+    m.flag, m.legacy = flag, set(legacy)
     return m.claim(force=overwrite, keep=keep, clear=clear)
 
 

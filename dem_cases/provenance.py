@@ -218,6 +218,9 @@ class Manifest:
         self.out = Path(out)
         #: the command-line option that overrides a conflict (named in the refusal)
         self.flag = "--overwrite"
+        #: names a directory this command wrote before manifests existed may hold: such a
+        #: directory (no manifest, nothing else) counts as this command's own
+        self.legacy: set[str] = set()
         self.data: dict[str, Any] = {
             "command": command, "arguments": dict(arguments or {}), "inputs": list(inputs),
             "identity": _identity(command, inputs), **provenance(),
@@ -234,7 +237,7 @@ class Manifest:
         old = read_manifest(self.out)
         if old is None:
             entries = [p.name for p in self.out.iterdir()] if self.out.is_dir() else []
-            if not entries:
+            if not entries or (self.legacy and set(entries) <= self.legacy):
                 return None
             return (f"{self.out} is not empty and has no {MANIFEST} (files not written by a "
                     f"splitbottom command: {', '.join(sorted(entries)[:5])}"

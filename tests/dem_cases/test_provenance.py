@@ -111,3 +111,20 @@ def test_run_directories_are_keyed_by_their_case_hash(tmp_path):
     rec = describe_input(run)
     assert rec["key"] == "run:abc123" and rec["frames"] == {"s": 3}
     assert describe_input(tmp_path / "nope")["kind"] == "missing"
+
+
+def test_a_directory_written_before_manifests_is_adopted_when_it_holds_only_known_names(
+        tmp_path):
+    a = tmp_path / "a.toml"
+    a.write_text("x = 1\n")
+    out = tmp_path / "demo_out"
+    (out / "dem").mkdir(parents=True)
+    (out / "summary.json").write_text("{}")
+    m = _manifest(out, a, command="demo")
+    m.legacy = {"dem", "band", "calibration", "summary.json"}
+    m.claim(keep=("dem",))
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "dem"]
+    (out / "notes.txt").write_text("mine")
+    (out / MANIFEST).unlink()
+    with pytest.raises(OutputConflict, match="notes.txt"):
+        m.claim(keep=("dem",))

@@ -41,7 +41,7 @@ def _demo(args) -> int:
     what = [{"role": "preset", "kind": "preset", "key": f"preset:{args.preset}",
              "band_only": args.band_only}]
     manifest = open_output(out, "demo", arguments_of(args), what, overwrite=args.overwrite,
-                           keep=("dem",))
+                           keep=("dem",), legacy=("dem", "band", "calibration", "summary.json"))
     if args.band_only:
         with manifest, _band_bar(True) as bar:
             band_reference(out, notify=print, progress=bar)
