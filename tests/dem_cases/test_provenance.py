@@ -123,7 +123,7 @@ def test_a_directory_written_before_manifests_is_adopted_when_it_holds_only_know
     m = _manifest(out, a, command="demo")
     m.legacy = {"dem", "band", "calibration", "summary.json"}
     m.claim(keep=("dem",))
-    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "dem"]
+    assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "dem"])
     (out / "notes.txt").write_text("mine")
     (out / MANIFEST).unlink()
     with pytest.raises(OutputConflict, match="notes.txt"):
