@@ -16,6 +16,7 @@ before the new ones are written, so no stale file survives a rerun.
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import json
@@ -37,6 +38,10 @@ MANIFEST = "manifest.json"
 #: files up to this size (bytes) get a SHA-256 digest in the manifest; larger ones size+mtime
 SMALL_FILE = 1 << 20
 _LIBRARIES = ("numpy", "numba", "scipy", "pandas", "dask", "pydantic", "matplotlib")
+
+
+#: errnos of a full disk, a file-size limit and a full quota
+_FULL = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT}
 
 
 class OutputConflict(ValueError):
@@ -326,3 +331,8 @@ class Manifest:
                 self.finish(status, exc)
             except OSError:
                 pass  # e.g. disk full: the original error is the one to report
+            if isinstance(exc, OSError) and exc.errno in _FULL:
+                where = f" ({exc.filename})" if exc.filename else ""
+                raise OSError(exc.errno, f"{exc.strerror}{where} while writing the results "
+                                         f"into {self.out}: free space (or raise the file-size "
+                                         f"limit) and rerun; {MANIFEST} says {status}") from exc

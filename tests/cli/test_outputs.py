@@ -106,3 +106,30 @@ def test_dem_run_and_render_refuse_a_directory_they_would_damage(tmp_path, capsy
                  str(tmp_path / "r")]) == 1
     assert "belongs to another case" in capsys.readouterr().err
     assert (tmp_path / "r" / "case.toml").read_text() == before
+
+
+FSIZE_SCRIPT = """
+import resource, signal, sys
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (20000, 20000))
+from analysis.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.slow
+def test_a_write_error_says_where_and_leaves_the_manifest_failed(tmp_path):
+    """A real file-size limit (RLIMIT_FSIZE, errno EFBIG like a full disk's ENOSPC) in a
+    child process: the message names the directory and the manifest is not left running."""
+    import subprocess
+    import sys
+
+    cfg, out = tmp_path / "a.toml", tmp_path / "out"
+    cfg.write_text(BAND_A)
+    proc = subprocess.run([sys.executable, "-c", FSIZE_SCRIPT, "band", "run", str(cfg), "-o",
+                           str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1
+    assert f"while writing the results into {out}" in proc.stderr
+    assert "manifest.json says failed" in proc.stderr
+    m = _manifest(out)
+    assert m["status"] == "failed" and m["finished"] and "File too large" in m["error"]["message"]
