@@ -155,6 +155,25 @@ class RunDir:
         state["provenance"] = provenance()
         write_json(self.run_json, state)
 
+    def mark_failed_in_place(self) -> bool:
+        """Turn run.json's top-level ``"status": "running"`` into ``"failed"`` by rewriting
+        those bytes in place (same length: no block is allocated, so it works on a full disk
+        where :meth:`save` cannot).  True when the file now says failed."""
+        old, new = b'\n  "status": "running"', b'\n  "status": "failed" '
+        try:
+            with open(self.run_json, "r+b") as fh:
+                data = fh.read()
+                at = data.find(old)
+                if at < 0:
+                    return False
+                fh.seek(at)
+                fh.write(new)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError:
+            return False
+        return True
+
     # -- frames ------------------------------------------------------------------------------
     def frames(self) -> dict[str, list[int]]:
         """Dump frames present: ``{kind: sorted timesteps}``."""

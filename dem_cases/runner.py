@@ -404,7 +404,10 @@ def _record_failure(job: _Job, exc: BaseException, current: str | None) -> None:
                                                          "message": str(exc)}
     if current is not None:
         state.stages[current].status = status
-    _finish_state(job.rd, state, job.t0)
+    try:
+        _finish_state(job.rd, state, job.t0)
+    except OSError:  # e.g. the disk is full: at least run.json must not say "running"
+        job.rd.mark_failed_in_place()
 
 
 def _settle(job: _Job, spec) -> None:

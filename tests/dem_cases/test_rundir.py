@@ -86,3 +86,19 @@ def test_packing_cache_round_trip(tmp_path):
     assert dest.read_bytes() == src.read_bytes() and not dest.is_symlink()
     with pytest.raises(ValueError, match="packing_hash"):
         cache.entry("../evil")
+
+
+def test_mark_failed_in_place_keeps_the_size_and_the_rest_of_run_json(tmp_path):
+    """The disk-full fallback of the runner: run.json must not keep saying "running"."""
+    import json
+
+    from dem_cases.rundir import RunDir
+
+    rd = RunDir(tmp_path).create()
+    rd.save({"status": "running", "stages": {"shear": {"status": "running"}}, "wall_s": 1.5})
+    size = rd.run_json.stat().st_size
+    assert rd.mark_failed_in_place()
+    st = json.loads(rd.run_json.read_text())
+    assert st["status"] == "failed" and st["stages"]["shear"]["status"] == "running"
+    assert st["wall_s"] == 1.5 and rd.run_json.stat().st_size == size
+    assert not rd.mark_failed_in_place()  # nothing left to mark
