@@ -35,7 +35,7 @@ from dataclasses import asdict
 import numpy as np
 import pandas as pd
 
-from analysis.io.frame import check_finite
+from analysis.io.frame import DumpFormatError, check_finite
 from analysis.io.rundir import RUN_JSON_KEYS, flatten_run_json
 from analysis.observables._base import Observable
 from analysis.observables.cell import CellParams, check_diameter
@@ -58,9 +58,15 @@ from analysis.observables.profiles import (
 from analysis.observables.relax import RelaxFit, fit_relaxation
 from analysis.observables.transient import CumulativeDisplacement, keep_types, pre_shear_strain
 
+
+class NonFiniteFrameWarning(UserWarning):
+    """A frame with non-finite values was skipped (``skip_nonfinite``)."""
+
+
 logger = logging.getLogger(__name__)
 
-__all__ = ["CellParams", "RUN_JSON_KEYS", "ShearSeries", "flatten_run_json"]
+__all__ = ["CellParams", "NonFiniteFrameWarning", "RUN_JSON_KEYS", "ShearSeries",
+           "flatten_run_json"]
 
 
 class ShearSeries(Observable):
@@ -83,7 +89,8 @@ class ShearSeries(Observable):
 
     # ------------------------------------------------------------------ compute
     def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None,
-                local=None, local_names: dict | None = None) -> ShearSeries:
+                local=None, local_names: dict | None = None,
+                skip_nonfinite: bool = False) -> ShearSeries:
         """Analyse every (every-th) frame of ``trajectory``.
 
         Parameters
@@ -100,6 +107,10 @@ class ShearSeries(Observable):
         local_names : dict, optional
             Column names passed to :func:`axes_from_local_frame` (``ex``, ``ey``, ``ez``,
             ``inertia``, ``body_id``, ``xcm``).
+        skip_nonfinite : bool
+            Skip a frame with NaN/inf positions, velocities or radii with a
+            :class:`NonFiniteFrameWarning` instead of raising the
+            :class:`~analysis.io.frame.DumpFormatError` that names it.
 
         Raises
         ------
@@ -120,7 +131,14 @@ class ShearSeries(Observable):
         profiles: dict[str, list] = {}
         skipped = before = 0
         for index, frame in enumerate(progress(frames) if progress else frames):
-            check_finite(frame, index * int(p.every))
+            try:
+                check_finite(frame, index * int(p.every))
+            except DumpFormatError as exc:
+                if not skip_nonfinite:
+                    raise
+                warnings.warn(f"{exc}: frame skipped (--skip-nonfinite)", NonFiniteFrameWarning,
+                              stacklevel=2)
+                continue
             if p.shear_start is not None and frame.timestep < p.shear_start:
                 before += 1  # before the drive started: not part of the transient
                 continue

@@ -131,7 +131,8 @@ def _analyze(args) -> int:
                                args.out is None and (out.parent / "run.json").is_file()))
     with manifest:
         series = ShearSeries(params).compute(traj, progress=progress, local=local,
-                                             local_names=names)
+                                             local_names=names,
+                                             skip_nonfinite=args.skip_nonfinite)
         files = write_report(series, out)
     _print_result(series, traj, n, params)
     print(f"wrote {len(files)} files to {out}")
@@ -200,5 +201,8 @@ def register(sub) -> None:
     a.add_argument("--local-names", metavar="KEY=COLUMN,...",
                    help="compute names in the dump local (default ex=c_msex,ey=c_msey,"
                         "ez=c_msez,inertia=c_msi,body_id=c_msid,xcm=c_msx)")
+    p.add_argument("--skip-nonfinite", action="store_true",
+                   help="skip frames with NaN/inf positions, velocities or radii (with a "
+                        "warning naming each) instead of refusing the dump")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_analyze)

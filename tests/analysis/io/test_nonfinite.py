@@ -56,3 +56,16 @@ def test_inf_is_refused_too(tmp_path):
     with pytest.raises(DumpFormatError, match="x: 1"):
         check_finite(analysis.read(str(bad))[0], 0)
     check_finite(analysis.read(df.RODS)[0], 0)  # the clean file passes
+
+
+def test_skip_nonfinite_skips_the_frame_with_a_named_warning(tmp_path):
+    from analysis.observables.series import CellParams, NonFiniteFrameWarning, ShearSeries
+
+    bad = tmp_path / "dump.rods"
+    step = _poison(df.RODS, bad, frame=2, n_atoms=60)
+    params = CellParams("straight", d=2e-3, timestep=1e-5, slider_speed=0.1,
+                        stationary_zone=(0.008, 0.004))
+    clean = ShearSeries(params).compute(analysis.read(df.RODS))
+    with pytest.warns(NonFiniteFrameWarning, match=rf"frame 2, timestep {step}.*x: 60.*skipped"):
+        series = ShearSeries(params).compute(analysis.read(str(bad)), skip_nonfinite=True)
+    assert series.gamma.size == clean.gamma.size - 1  # that frame only, no grain dropped
