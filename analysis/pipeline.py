@@ -14,7 +14,7 @@ from pathlib import Path
 
 __all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DemoProgress", "FitOptions", "analyze_run",
            "band_reference", "demo_run_dir", "fit_curve", "load_target", "needs_analysis",
-           "run_demo"]
+           "partial_run_note", "run_demo"]
 
 #: The demo's band-model configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
@@ -39,16 +39,23 @@ def _quiet(_line: str) -> None:
 
 # ---- a run's analysis ----------------------------------------------------------------------
 def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
-    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots) unless it exists.
+    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots, manifest.json) unless it
+    is current.
+
+    The analysis is reused only when its ``manifest.json`` says it was completed from the
+    run's present frames, case hash and (default) analysis options
+    (:func:`analysis.outputs.analysis_is_current`); an analysis of an interrupted run that was
+    resumed since, of a run started afresh, or without a manifest is recomputed, its old files
+    removed first.
 
     Parameters
     ----------
     run_dir : path-like
-        A dem_cases run directory (``run.json``) whose run completed.
+        A dem_cases run directory (``run.json``).
     progress : callable, optional
         Wraps the frame iterator (``frames -> iterable``, e.g. a progress bar).
     force : bool
-        Recompute even when ``analysis/widths.csv`` exists.
+        Recompute even when the analysis is current.
 
     Returns
     -------
@@ -58,29 +65,67 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import CellParams, ShearSeries
+    from analysis.outputs import analysis_is_current, open_output, run_state
     from analysis.report import write_report
+    from dem_cases.provenance import describe_input
 
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").exists():
         raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
     out = run_dir / "analysis"
-    if (out / "widths.csv").exists() and not force:
-        return out
     dumps, meta, _ = find_inputs(run_dir)
     params = CellParams.from_mapping(meta)
-    series = ShearSeries(params).compute(read(dumps), progress=progress)
-    write_report(series, out)
+    options = params.as_dict()
+    if not force and analysis_is_current(run_dir, options):
+        return out
+    manifest = open_output(out, "analyze", {"target": str(run_dir)},
+                           [describe_input(run_dir, "target")], overwrite=True,
+                           extra={"run_state": run_state(run_dir, options)})
+    with manifest:
+        series = ShearSeries(params).compute(read(dumps), progress=progress)
+        write_report(series, out)
     return out
 
 
 def needs_analysis(target: str | Path) -> bool:
-    """True for a run or ensemble directory that :func:`load_target` analyses first (no
-    ``analysis/widths.csv``)."""
+    """True for a run or ensemble directory that :func:`load_target` analyses first: a run
+    whose ``analysis/`` is missing or stale (:func:`analysis.outputs.analysis_is_current`), an
+    ensemble whose pooled analysis is (:func:`analysis.outputs.ensemble_analysis_is_current`)."""
+    from analysis.outputs import analysis_is_current, default_options, ensemble_analysis_is_current
     from dem_cases.ensemble import is_ensemble_dir
 
     p = Path(target)
-    return p.is_dir() and ((p / "run.json").exists() or is_ensemble_dir(p)) \
-        and not (p / "analysis" / "widths.csv").exists()
+    if not p.is_dir():
+        return False
+    if is_ensemble_dir(p):
+        return not ensemble_analysis_is_current(p)
+    return (p / "run.json").exists() and not analysis_is_current(p, default_options(p))
+
+
+def partial_run_note(target: str | Path) -> str | None:
+    """A warning line when ``target`` is a run that has not completed (its w(γ) covers only
+    the frames written so far) or an ensemble with realizations that have not; else None."""
+    from analysis.io.rundir import read_run_json
+    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+
+    p = Path(target)
+    if is_ensemble_dir(p):
+        recs = EnsembleDir(p).records()
+        left = [r for r in recs if r["status"] != "completed"]
+        if left:
+            return (f"{p}: PARTIAL ensemble: {len(left)} of {len(recs)} realizations not "
+                    f"completed (pooled over the completed ones); run `splitbottom dem run "
+                    f"{p}` to finish them")
+        return None
+    if not (p.is_dir() and (p / "run.json").is_file()):
+        return None
+    st = read_run_json(p)
+    if st.get("status") in (None, "completed"):
+        return None
+    frames = {k: v.get("count") for k, v in (st.get("frames") or {}).items()}
+    return (f"{p}: PARTIAL run: status {st.get('status')!r}"
+            f"{' (' + st['reason'] + ')' if st.get('reason') else ''}, frames so far {frames}; "
+            f"w(γ) covers only these; resume with `splitbottom dem run {p}`")
 
 
 def load_target(target: str | Path, progress=None):

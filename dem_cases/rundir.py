@@ -25,6 +25,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from .files import atomic_write_bytes, write_json
+from .provenance import provenance
 
 __all__ = [
     "RUN_JSON",
@@ -64,8 +65,8 @@ def read_run_json(run_dir: str | os.PathLike) -> dict:
     """
     path = Path(run_dir) / RUN_JSON
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not valid JSON ({exc})") from exc
 
 
@@ -151,7 +152,27 @@ class RunDir:
         state = dict(state.to_dict() if hasattr(state, "to_dict") else state)
         state["schema"] = SCHEMA_VERSION
         state["updated"] = utc_now()
+        state["provenance"] = provenance()
         write_json(self.run_json, state)
+
+    def mark_failed_in_place(self) -> bool:
+        """Turn run.json's top-level ``"status": "running"`` into ``"failed"`` by rewriting
+        those bytes in place (same length: no block is allocated, so it works on a full disk
+        where :meth:`save` cannot).  True when the file now says failed."""
+        old, new = b'\n  "status": "running"', b'\n  "status": "failed" '
+        try:
+            with open(self.run_json, "r+b") as fh:
+                data = fh.read()
+                at = data.find(old)
+                if at < 0:
+                    return False
+                fh.seek(at)
+                fh.write(new)
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError:
+            return False
+        return True
 
     # -- frames ------------------------------------------------------------------------------
     def frames(self) -> dict[str, list[int]]:
@@ -202,9 +223,60 @@ class RunDir:
                 removed.append(p)
         return removed
 
+    def outputs(self) -> list[Path]:
+        """What a run left here: dump frames, restart files and logs (the rendered inputs and
+        case.toml are not outputs)."""
+        found = [p for d in (self.dumps, self.restart) if d.is_dir() for p in d.iterdir()]
+        for pattern in ("log.*", "screen.*", "stdout.*"):
+            found += [p for p in self.path.glob(pattern) if p.is_file()]
+        return sorted(found)
+
+    def case_hash_on_disk(self) -> str | None:
+        """The case hash this directory belongs to: run.json's, else that of its case.toml
+        (``"unreadable"`` when case.toml is not a valid case), None when neither exists."""
+        if self.exists():
+            return (self.load().get("case") or {}).get("hash")
+        if self.case_toml.is_file():
+            from .case import Case
+
+            try:
+                return Case.from_toml(self.case_toml).hash()
+            except (ValueError, OSError):
+                return "unreadable"
+        return None
+
+    def check_owner(self, case, *, fresh: bool = False) -> None:
+        """Refuse a directory another case's run (or unknown outputs) would be lost in.
+
+        Raises :class:`dem_cases.errors.RunDirError` when run.json or case.toml belong to
+        another case (whatever other files are missing), or when there is no run.json but
+        there are outputs and ``fresh`` is False (they cannot be resumed, and are not
+        overwritten without ``fresh``).
+        """
+        from .errors import RunDirError
+
+        on_disk = self.case_hash_on_disk()
+        if on_disk is not None and on_disk != case.hash():
+            src = self.run_json if self.exists() else self.case_toml
+            name = (self.load().get("case") or {}).get("name") if self.exists() else None
+            raise RunDirError(f"{self.path} belongs to another case ({src.name}: "
+                              f"{name + ', ' if name else ''}hash {on_disk}), not "
+                              f"{case.name!r} (hash {case.hash()}): nothing was changed; "
+                              f"choose another -o directory")
+        if not self.exists() and not fresh:
+            outs = self.outputs()
+            if outs:
+                names = ", ".join(str(p.relative_to(self.path)) for p in outs[:3])
+                raise RunDirError(
+                    f"{self.path} holds run outputs ({len(outs)} files: {names}"
+                    f"{', ...' if len(outs) > 3 else ''}) but no {RUN_JSON}: they cannot be "
+                    f"resumed; start afresh with `splitbottom dem run --fresh` (deletes "
+                    f"them) or choose another -o directory")
+
     def clean_outputs(self) -> None:
-        """Remove every output (dumps, restarts, logs, inputs, run.json) for a fresh start."""
-        for d in (self.dumps, self.restart):
+        """Remove every output (dumps, restarts, logs, inputs, run.json) and the results
+        derived from them (``analysis/``) for a fresh start."""
+        for d in (self.dumps, self.restart, self.path / "analysis"):
             if d.is_dir():
                 shutil.rmtree(d)
         for pattern in ("log.*", "screen.*", "stdout.*", "in.*.liggghts", RUN_JSON):

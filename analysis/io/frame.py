@@ -17,9 +17,12 @@ import numpy as np
 
 __all__ = [
     "DumpFormatError",
+    "FINITE_COLUMNS",
     "Frame",
     "INT_COLUMNS",
+    "MissingColumnError",
     "TruncatedFrameWarning",
+    "check_finite",
     "Trajectory",
     "UnknownFormatError",
 ]
@@ -68,6 +71,40 @@ class DumpFormatError(ValueError):
         if line is not None:
             where.append(f"line {self.line}")
         super().__init__(f"{', '.join(where)}: {reason}")
+
+
+class MissingColumnError(KeyError):
+    """A frame lacks a column; the message names the file and the timestep."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+#: per-atom columns that must be finite for an analysis (:func:`check_finite`)
+FINITE_COLUMNS = ("x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "vx", "vy", "vz",
+                  "radius")
+
+
+def check_finite(frame, index: int | None = None) -> None:
+    """Refuse a frame with NaN or inf positions, velocities or radii.
+
+    Raises
+    ------
+    DumpFormatError
+        Naming the file, the frame index, the timestep and, per column, how many atoms.
+    """
+    bad = {}
+    for name in FINITE_COLUMNS:
+        if name in frame:
+            n = int(np.count_nonzero(~np.isfinite(np.asarray(frame[name], dtype=float))))
+            if n:
+                bad[name] = n
+    if bad:
+        what = ", ".join(f"{name}: {n}" for name, n in bad.items())
+        raise DumpFormatError(f"non-finite (NaN or inf) values in {max(bad.values())} of "
+                              f"{frame.n} atoms ({what}); the run blew up or the file is "
+                              f"damaged — no grain is dropped silently", frame.source or "?",
+                              frame=index, timestep=frame.timestep)
 
 
 class TruncatedFrameWarning(UserWarning):
@@ -154,8 +191,10 @@ class Frame:
         try:
             return self._data[name]
         except KeyError:
-            raise KeyError(
-                f"no column {name!r} in this frame; columns: {', '.join(self._data)}"
+            where = f"file {self.source}, " if self.source else ""
+            raise MissingColumnError(
+                f"{where}timestep {self.timestep}: no column {name!r} in this frame; columns: "
+                f"{', '.join(self._data)}"
             ) from None
 
     def __contains__(self, name) -> bool:

@@ -26,6 +26,7 @@ _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed
 def _analyze_ensemble(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.ensemble import analyze_ensemble
+    from analysis.outputs import arguments_of
 
     given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
     if given:
@@ -34,10 +35,27 @@ def _analyze_ensemble(args) -> int:
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with Counter("realizations", "run", enabled=not args.no_progress) as bar:
         result, out = analyze_ensemble(args.target, args.out, progress=bar, frames=frames.wrap,
-                                       force=args.force)
+                                       force=args.force, overwrite=args.overwrite,
+                                       arguments=arguments_of(args))
     print("\n".join(result.summary_lines()))
     print(f"wrote the pooled tables and plots to {out}")
     return 0
+
+
+def _print_result(series, traj, n: int, params) -> None:
+    """The summary lines of ``analyze``: frames, stationary zone, final strain, γc fits."""
+    y0_s, w_s = series.stationary_zone
+    d = params.d
+    print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
+    print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
+          f"final strain γ = {series.gamma[-1]:.4g}"
+          + (f" (γ0 = {series.gamma0:.4g} before the first frame)" if series.gamma0 else ""))
+    for name, fit in series.relaxation.items():
+        if fit.ok:
+            print(f"γc[{name}] = {fit.gamma_c:.4g} ± {fit.gamma_c_err:.2g} "
+                  f"(x0 = {fit.x0:.4g}, x∞ = {fit.x_inf:.4g})")
+        else:
+            print(f"γc[{name}]: no fit ({fit.reason})")
 
 
 def _analyze(args) -> int:
@@ -45,6 +63,8 @@ def _analyze(args) -> int:
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
+    from analysis.outputs import analysis_inputs, arguments_of, open_output
+    from analysis.pipeline import partial_run_note
     from analysis.report import write_report
     from dem_cases.ensemble import is_ensemble_dir
 
@@ -58,6 +78,9 @@ def _analyze(args) -> int:
     if is_ensemble_dir(args.target):
         return _analyze_ensemble(args)
     dumps, meta, default_out = find_inputs(args.target)
+    note = partial_run_note(args.target)
+    if note:
+        print(f"warning: {note}")
     if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
         raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
                          f"{' '.join(args.types)}")
@@ -102,21 +125,16 @@ def _analyze(args) -> int:
         if names and not set(names) <= LOCAL_KEYS:
             raise ValueError(f"--local-names keys must be among {sorted(LOCAL_KEYS)}, "
                              f"got {sorted(names)}")
-    series = ShearSeries(params).compute(traj, progress=progress, local=local,
-                                         local_names=names)
-    files = write_report(series, out)
-    y0_s, w_s = series.stationary_zone
-    d = params.d
-    print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
-    print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
-          f"final strain γ = {series.gamma[-1]:.4g}"
-          + (f" (γ0 = {series.gamma0:.4g} before the first frame)" if series.gamma0 else ""))
-    for name, fit in series.relaxation.items():
-        if fit.ok:
-            print(f"γc[{name}] = {fit.gamma_c:.4g} ± {fit.gamma_c_err:.2g} "
-                  f"(x0 = {fit.x0:.4g}, x∞ = {fit.x_inf:.4g})")
-        else:
-            print(f"γc[{name}]: no fit ({fit.reason})")
+    inputs, extra = analysis_inputs(args.target, params.as_dict(), args.local)
+    manifest = open_output(out, "analyze", arguments_of(args), inputs, extra=extra,
+                           overwrite=args.overwrite or (
+                               args.out is None and (out.parent / "run.json").is_file()))
+    with manifest:
+        series = ShearSeries(params).compute(traj, progress=progress, local=local,
+                                             local_names=names,
+                                             skip_nonfinite=args.skip_nonfinite)
+        files = write_report(series, out)
+    _print_result(series, traj, n, params)
     print(f"wrote {len(files)} files to {out}")
     return 0
 
@@ -134,6 +152,9 @@ def register(sub) -> None:
                                        "dir>/analysis)")
     p.add_argument("--force", action="store_true",
                    help="ensemble: re-analyse realizations that have an analysis already")
+    p.add_argument("--overwrite", action="store_true",
+                   help="-o holds another command's or another input's results: remove them "
+                        "first (default: refuse)")
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
                    help="override the periodicity, e.g. 'pff' (VTK dumps carry none)")
@@ -180,5 +201,8 @@ def register(sub) -> None:
     a.add_argument("--local-names", metavar="KEY=COLUMN,...",
                    help="compute names in the dump local (default ex=c_msex,ey=c_msey,"
                         "ez=c_msez,inertia=c_msi,body_id=c_msid,xcm=c_msx)")
+    p.add_argument("--skip-nonfinite", action="store_true",
+                   help="skip frames with NaN/inf positions, velocities or radii (with a "
+                        "warning naming each) instead of refusing the dump")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_analyze)

@@ -53,6 +53,9 @@ def add_fit_args(p) -> None:
                         "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
                         "too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="-o holds another command's or another input's results: remove them "
+                        "first (default: refuse; a rerun on the same input keeps the cache)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
 
@@ -72,11 +75,14 @@ def load_target(target: str, no_progress: bool = False):
     """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed)."""
     from analysis.cli._progress import Counter
     from analysis.pipeline import load_target as load
-    from analysis.pipeline import needs_analysis
+    from analysis.pipeline import needs_analysis, partial_run_note
 
+    note = partial_run_note(target)
+    if note:
+        print(f"warning: {note}")
     if needs_analysis(target):
-        print(f"{target}: no analysis/ yet: analyzing the dumps (as `splitbottom analyze "
-              f"{target}`)")
+        print(f"{target}: no current analysis/ (missing, or the run changed since): analyzing "
+              f"the dumps (as `splitbottom analyze {target}`)")
     return load(target, progress=Counter("frames", "frame", enabled=not no_progress).wrap)
 
 
@@ -90,6 +96,15 @@ def fit_target(curve, meta, args, out: Path):
         return fit_curve(curve, meta, options, out, progress=bar)
 
 
+def claim_output(args, command: str, target: str):
+    """The output directory's manifest (:func:`analysis.outputs.open_output`) of
+    ``calibrate``/``compare``: the model-evaluation cache survives a rerun on the same input."""
+    from analysis.outputs import arguments_of, open_output, target_inputs
+
+    return open_output(args.output, command, arguments_of(args), target_inputs(target),
+                       overwrite=args.overwrite, keep=("cache",))
+
+
 def _calibrate(args) -> int:
     from analysis.calibration.compare import write_calibration
 
@@ -98,8 +113,9 @@ def _calibrate(args) -> int:
     print(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "
           f"{curve['gamma'].max():.3g}")
     t0 = time.perf_counter()
-    res = fit_target(curve, meta, args, out)
-    files = write_calibration(res, out, label=Path(meta["source"]).name)
+    with claim_output(args, "calibrate", args.target):
+        res = fit_target(curve, meta, args, out)
+        files = write_calibration(res, out, label=Path(meta["source"]).name)
     print("\n".join(res.summary_lines()))
     print(f"calibration took {time.perf_counter() - t0:.1f} s")
     for role, path in files.items():

@@ -44,13 +44,18 @@ def _band_bar(enabled: bool):
 
 def _demo(args) -> int:
     from analysis.cli._progress import Counter, StageBars
+    from analysis.outputs import arguments_of, open_output
     from analysis.pipeline import DemoProgress, band_reference, demo_run_dir, run_demo
     from dem_cases.errors import DEMRunError
 
     out = Path(args.output)
     shown = not args.no_progress
+    what = [{"role": "preset", "kind": "preset", "key": f"preset:{args.preset}",
+             "band_only": args.band_only}]
+    manifest = open_output(out, "demo", arguments_of(args), what, overwrite=args.overwrite,
+                           keep=("dem",), legacy=("dem", "band", "calibration", "summary.json"))
     if args.band_only:
-        with _band_bar(True) as bar:
+        with manifest, _band_bar(True) as bar:
             band_reference(out, notify=print, progress=bar)
         return 0
     bars = [StageBars(enabled=shown), _band_bar(True),
@@ -78,12 +83,17 @@ def _demo(args) -> int:
                      notify=notify, progress=progress,
                      executor=None if eng is None else eng.executor(cores=args.np),
                      realizations=args.realizations)
-    except CalibrationError as exc:
-        print(f"splitbottom demo: the calibration is not meaningful: {exc}", file=sys.stderr)
-        print("the DEM runs and their analysis are kept; without --strict the demo reports "
-              "the numbers anyway, flagged UNRELIABLE", file=sys.stderr)
-        return 1
-    except DEMRunError as exc:
+        manifest.finish("completed")
+    except BaseException as exc:
+        manifest.finish("failed", exc)
+        if isinstance(exc, CalibrationError):
+            print(f"splitbottom demo: the calibration is not meaningful: {exc}",
+                  file=sys.stderr)
+            print("the DEM runs and their analysis are kept; without --strict the demo "
+                  "reports the numbers anyway, flagged UNRELIABLE", file=sys.stderr)
+            return 1
+        if not isinstance(exc, DEMRunError):
+            raise
         run_dir = demo_run_dir(out, args.preset)
         print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         print(f"resume with: splitbottom demo -o {out}  (or splitbottom dem run {run_dir})",
