@@ -38,7 +38,8 @@ The study is resumable: every realization is a content-addressed run directory u
 nothing finished.  Runs go through the dask engine (:mod:`analysis.sweep.engine`, an embedded
 ``LocalCluster`` of ``--workers`` single-core workers) when it is importable, else one after
 the other.  ``--quick`` runs the ``tiny_spheres_straight`` preset with 4 d of shear, two values
-per axis and at most 2 realizations: a smoke run of a few minutes.
+per axis (the other one cheaper than the base) and at most 2 realizations: a smoke run of a
+few minutes.
 
 Outputs: ``DIR/accuracy.csv`` (one row per point), ``DIR/pareto.png`` and the JSON result under
 ``benchmarks/results/``.
@@ -70,15 +71,15 @@ FULL = {
     "dt_fraction": [0.5, 1.0, 1.5],
     "length_d": [4.0, 5.0, 8.0],
 }
-QUICK = {
+QUICK = {  # every other value is cheaper than the base (faster, larger dt, shorter cell)
     "preset": "tiny_spheres_straight",
     "shear_d": 4.0,
     "n_base": 2,
     "n_point": 1,
-    "speed": [0.5, 1.0],
-    "youngs_modulus": [5e6, 2e7],
-    "dt_fraction": [0.5, 1.0],
-    "length_d": [6.0, 8.0],
+    "speed": [1.0, 2.0],
+    "youngs_modulus": [5e6, 1e7],
+    "dt_fraction": [1.0, 1.5],
+    "length_d": [4.0, 6.0],
 }
 #: the axis value whose run is the most accurate (the reference of the axis)
 REFERENCE = {"speed": min, "youngs_modulus": max, "dt_fraction": min, "length_d": max}

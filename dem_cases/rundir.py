@@ -147,7 +147,7 @@ class RunDir:
         """Write ``run.json`` atomically (a crash never leaves half a file).
 
         ``state`` is a dict or a :class:`dem_cases.state.RunState` (anything with
-        ``to_dict()``); ``schema`` and ``updated`` are added.
+        ``to_dict()``); ``schema``, ``updated`` and ``provenance`` are added.
         """
         state = dict(state.to_dict() if hasattr(state, "to_dict") else state)
         state["schema"] = SCHEMA_VERSION

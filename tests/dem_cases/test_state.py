@@ -36,7 +36,7 @@ def test_layout_and_optional_stage_keys(tmp_path):
     assert list(d["stages"]["shear"]) == STAGE_KEYS + ["rejected_restarts"]
     RunDir(tmp_path).create().save(st)
     back = read_run_json(tmp_path)
-    assert list(back) == TOP_KEYS + ["schema", "updated"]
+    assert list(back) == TOP_KEYS + ["schema", "updated", "provenance"]
     assert back["stages"] == d["stages"]
 
 
