@@ -124,15 +124,19 @@ def _pooled_observables(ensemble_dir: Path) -> dict:
     all realizations' grains, jackknife error) instead of the mean of the realizations' w_s;
     empty while the ensemble cannot be pooled (realizations missing or not analysed)."""
     from analysis.ensemble import analyze_ensemble
+    from analysis.outputs import ensemble_analysis_is_current
     from dem_cases.errors import RunDirError
 
     try:
-        result, _ = analyze_ensemble(ensemble_dir)
+        if ensemble_analysis_is_current(ensemble_dir):  # pooled already: read, don't redo
+            s = json.loads((Path(ensemble_dir) / "analysis" / "summary.json").read_text())
+        else:
+            s = analyze_ensemble(ensemble_dir)[0].summary()
     except (OSError, ValueError, KeyError, RunDirError):
         return {}
-    d, st = result.profiles.d, result.summary()["stationary_zone"]
+    d, st = float(s["params"]["d"]), s["stationary_zone"]
     return {"w_s [d]": st["w [m]"] / d, "w_s_err [d]": st["w_err [m]"] / d,
-            "gamma_max": result.summary()["gamma_final"], "pooled": True}
+            "gamma_max": s["gamma_final"], "pooled": True}
 
 
 def _band_observables(band_dir: Path) -> dict:

@@ -18,4 +18,9 @@ def test_an_ensemble_point_reports_the_pooled_w_s(tiny_ensemble):
     st = result.summary()["stationary_zone"]
     assert rec["pooled"] and rec["w_s [d]"] == pytest.approx(st["w [m]"] / result.profiles.d)
     assert rec["w_s_err [d]"] > 0
+    # a current pooled analysis is read, not redone
+    summary = tiny_ensemble.ensemble_dir / "analysis" / "summary.json"
+    stamp = summary.stat().st_mtime_ns
+    assert _pooled_observables(tiny_ensemble.ensemble_dir) == rec
+    assert summary.stat().st_mtime_ns == stamp
     assert _pooled_observables(tiny_ensemble.ensemble_dir / "nowhere") == {}
