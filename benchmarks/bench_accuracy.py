@@ -345,6 +345,23 @@ def plot_pareto(df, path: Path) -> Path:
     return path
 
 
+def _claim_study(root: Path, spec: dict) -> None:
+    """A study directory holds one study: ``study.json`` records its spec, and another spec
+    (``--quick`` into a full study's directory, say) is refused instead of mixing the two."""
+    from dem_cases.files import write_json
+
+    path = root / "study.json"
+    if path.is_file():
+        old = json.loads(path.read_text())
+        if old != json.loads(json.dumps(spec)):
+            raise SystemExit(f"bench accuracy: {root} holds another study ({path}: preset "
+                             f"{old.get('preset')!r}, shear {old.get('shear_d')} d); use "
+                             f"another -o DIR")
+        return
+    root.mkdir(parents=True, exist_ok=True)
+    write_json(path, spec)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="splitbottom bench accuracy", description=__doc__.split(
         "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -360,6 +377,7 @@ def main(argv=None) -> int:
     root = args.out if args.out != Path("runs/accuracy") or not args.quick else Path(
         "runs/accuracy-quick")
     started = datetime.datetime.now(datetime.UTC)
+    _claim_study(root, spec)
     points = study_points(spec)
     n_runs = len({str(d) for p in points for d in _realization_dirs(p, root)})
     print(f"accuracy study: {len(points)} points, {n_runs} realizations, in {root}")

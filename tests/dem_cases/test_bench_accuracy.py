@@ -69,3 +69,10 @@ def test_quick_study_runs_and_resumes(tmp_path, capsys, liggghts_bin):
     assert [p.stat().st_mtime_ns for p in runs] == stamps  # nothing rerun
     assert time.perf_counter() - t0 < 60
     assert "accuracy study: 5 points, 6 realizations" in capsys.readouterr().out
+
+
+def test_a_study_directory_refuses_another_study(bench, tmp_path):
+    bench._claim_study(tmp_path, bench.QUICK)
+    bench._claim_study(tmp_path, bench.QUICK)  # the same study resumes
+    with pytest.raises(SystemExit, match="holds another study"):
+        bench._claim_study(tmp_path, bench.FULL)
