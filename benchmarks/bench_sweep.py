@@ -3,16 +3,20 @@
 The same work twice, from fresh directories (and fresh packing caches):
 
 1. sequential: four tiny DEM points (``tiny_spheres_straight`` with four frictions, each run
-   and analysed) and one band-model ensemble, one after another in this process
-   (``run_sweep(..., engine=None)`` and ``bandmodel.run``);
+   and analysed) and one band-model ensemble on one numba thread, one after another in this
+   process (``run_sweep(..., engine=None)`` and ``bandmodel.run``);
 2. distributed: the same sweep on an embedded ``LocalCluster`` of ``--workers`` processes
    (one core each), and the band ensemble in ``--workers`` shards
    (``analysis.sweep.shards.run_sharded``).
 
 Reported: wall times, the speed-up sequential / distributed of each part and of the total, and
 the engine's overhead per task: the wall time of ``--trivial`` trivial tasks submitted through
-the engine divided by their number, and the round trip of one task.  Cluster start-up is timed
-apart.  ``--quick``: two DEM points with a 1 d shear and a small band ensemble (a smoke run).
+the engine divided by their number, and the round trip of one task.  Cluster start-up and a
+warm-up (one extra DEM point per worker and a tiny band run, in both legs alike: the first
+LIGGGHTS start and numba's compile or cache load) are timed apart.  For context the band
+ensemble is also timed on numba's threads in this process (``prange`` over realizations
+already uses every core of one machine; shards pay off across machines).  ``--quick``: two
+DEM points with a 1 d shear and a small band ensemble (a smoke run).
 On a shared machine the speed-up is bounded by the idle cores: the load average is printed and
 stored with the figures.  Speed is printed, never asserted; every figure is also written as JSON
 (``_results.py``).
@@ -32,12 +36,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import write_result  # noqa: E402
 
 FRICTIONS = (0.3, 0.4, 0.5, 0.6)
+WARM_FRICTIONS = (0.35, 0.45, 0.55, 0.65, 0.25, 0.7, 0.2, 0.75)
 
 
-def _sweep_file(root: Path, frictions, quick: bool) -> Path:
+def _sweep_file(root: Path, frictions, quick: bool, name: str = "bench.toml") -> Path:
     grid = ", ".join(str(f) for f in frictions)
     extra = '"protocol.shear_displacement" = ["1 d"]\n' if quick else ""
-    path = root / "bench.toml"
+    path = root / name
     path.write_text(f'[sweep]\ncase = "tiny_spheres_straight"\n[grid]\n'
                     f'"material.friction" = [{grid}]\n{extra}')
     return path
@@ -46,8 +51,19 @@ def _sweep_file(root: Path, frictions, quick: bool) -> Path:
 def _band_params(quick: bool):
     import bandmodel
 
-    return bandmodel.BandParams(H=12 if quick else 20, R=8 if quick else 64,
+    return bandmodel.BandParams(H=12 if quick else 20, R=8 if quick else 512,
                                 T=100 if quick else 800, refresh="path+neighbours")
+
+
+def _warm_band(params) -> float:
+    """Compile (or load) the band kernels of ``params`` with a tiny run; its wall time."""
+    import dataclasses
+
+    import bandmodel
+
+    t0 = time.perf_counter()
+    bandmodel.run(dataclasses.replace(params, R=2, T=5), seed=0)
+    return time.perf_counter() - t0
 
 
 def _noop(x):
@@ -66,21 +82,37 @@ def _overhead(eng, n: int) -> dict:
     return {"round_trip_one_task_s": one, "trivial_tasks": n, "per_task_s": many / n}
 
 
-def _sequential(sweep_path: Path, work: Path, params) -> dict:
+def _sequential(sweep_path: Path, warm_path: Path, work: Path, params) -> dict:
+    import numba
+
     import bandmodel
     from analysis.sweep.runner import run_sweep
     from analysis.sweep.spec import load_sweep
 
+    t0 = time.perf_counter()  # warm-up, not timed: kernels compiled or loaded, first LIGGGHTS
+    run_sweep(load_sweep(warm_path), work / "seq-warm", None)
+    _warm_band(params)
+    t_warm = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = run_sweep(load_sweep(sweep_path), work / "seq", None)
     t_dem = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    ref = bandmodel.run(params, seed=3)
-    t_band = time.perf_counter() - t0
-    return {"dem_s": t_dem, "band_s": t_band, "failed": res.failed, "ref": ref}
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # sequential: one core, as one worker has
+    try:
+        t0 = time.perf_counter()
+        ref = bandmodel.run(params, seed=3)
+        t_band = time.perf_counter() - t0
+    finally:
+        numba.set_num_threads(threads)
+    t0 = time.perf_counter()  # context: the same ensemble on numba's threads in this process
+    bandmodel.run(params, seed=3)
+    t_band_threads = time.perf_counter() - t0
+    return {"warm_s": t_warm, "dem_s": t_dem, "band_s": t_band, "failed": res.failed,
+            "ref": ref, "band_threads_s": t_band_threads, "numba_threads": threads}
 
 
-def _distributed(sweep_path: Path, work: Path, params, workers: int, trivial: int) -> dict:
+def _distributed(sweep_path: Path, warm_path: Path, work: Path, params, workers: int,
+                 trivial: int) -> dict:
     from analysis.sweep.engine import Engine
     from analysis.sweep.runner import run_sweep
     from analysis.sweep.shards import run_sharded
@@ -90,14 +122,18 @@ def _distributed(sweep_path: Path, work: Path, params, workers: int, trivial: in
     with Engine(n_workers=workers, threads_per_worker=1) as eng:
         t_start = time.perf_counter() - t0
         over = _overhead(eng, trivial)
+        t0 = time.perf_counter()  # warm-up, not timed: the same as the sequential leg's
+        run_sweep(load_sweep(warm_path), work / "dist-warm", eng)
+        eng.client.run(_warm_band, params)
+        t_warm = time.perf_counter() - t0
         t0 = time.perf_counter()
         res = run_sweep(load_sweep(sweep_path), work / "dist", eng)
         t_dem = time.perf_counter() - t0
         t0 = time.perf_counter()
         merged = run_sharded(params, seed=3, shards=workers, executor=eng.executor(cores=1))
         t_band = time.perf_counter() - t0
-    return {"start_s": t_start, "dem_s": t_dem, "band_s": t_band, "failed": res.failed,
-            "merged": merged, **over}
+    return {"start_s": t_start, "warm_s": t_warm, "dem_s": t_dem, "band_s": t_band,
+            "failed": res.failed, "merged": merged, **over}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -116,9 +152,12 @@ def main(argv: list[str] | None = None) -> int:
         work.mkdir(parents=True, exist_ok=True)
         os.environ.pop("SPLITBOTTOM_CACHE", None)  # each sweep its own packing cache
         sweep_path = _sweep_file(work, frictions, args.quick)
+        # one warm-up point per worker, other frictions: each leg's first LIGGGHTS runs and
+        # numba loads are paid before the clock starts, in both legs alike
+        warm_path = _sweep_file(work, WARM_FRICTIONS[:args.workers], args.quick, "warm.toml")
         load0 = os.getloadavg()[0]
-        seq = _sequential(sweep_path, work, params)
-        dist = _distributed(sweep_path, work, params, args.workers, args.trivial)
+        seq = _sequential(sweep_path, warm_path, work, params)
+        dist = _distributed(sweep_path, warm_path, work, params, args.workers, args.trivial)
         load1 = os.getloadavg()[0]
     same = (seq["ref"].surface_hist.tobytes() == dist["merged"].surface_hist.tobytes()
             and seq["ref"].path_cost.tobytes() == dist["merged"].path_cost.tobytes())
@@ -127,8 +166,12 @@ def main(argv: list[str] | None = None) -> int:
         "work": {"dem_points": len(frictions), "band_H": params.H, "band_R": params.R,
                  "band_T": params.T, "workers": args.workers,
                  "load_average_1min_before": load0, "load_average_1min_after": load1},
-        "sequential": {"dem_s": seq["dem_s"], "band_s": seq["band_s"], "total_s": tot_seq},
-        "distributed": {"cluster_start_s": dist["start_s"], "dem_s": dist["dem_s"],
+        "sequential": {"warm_up_s": seq["warm_s"], "dem_s": seq["dem_s"],
+                       "band_s": seq["band_s"], "total_s": tot_seq,
+                       "band_numba_threads_s": seq["band_threads_s"],
+                       "numba_threads": seq["numba_threads"]},
+        "distributed": {"cluster_start_s": dist["start_s"], "warm_up_s": dist["warm_s"],
+                        "dem_s": dist["dem_s"],
                         "band_s": dist["band_s"], "total_s": tot_dist},
         "speed_up": {"dem": seq["dem_s"] / dist["dem_s"], "band": seq["band_s"] / dist["band_s"],
                      "total": tot_seq / tot_dist},
@@ -146,7 +189,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{part:14}{seq[key]:11.1f}s{dist[key]:12.1f}s"
               f"{seq[key] / dist[key]:9.2f}x")
     print(f"{'total':14}{tot_seq:11.1f}s{tot_dist:12.1f}s{tot_seq / tot_dist:9.2f}x")
-    print(f"cluster start-up {dist['start_s']:.1f} s (not in the totals)")
+    print(f"cluster start-up {dist['start_s']:.1f} s; warm-up {seq['warm_s']:.1f} s sequential, "
+          f"{dist['warm_s']:.1f} s distributed (neither in the totals)")
+    print(f"band ensemble in this process on numba's {seq['numba_threads']} threads: "
+          f"{seq['band_threads_s']:.1f} s (sequential leg: 1 thread)")
     print(f"engine overhead: one task round trip {dist['round_trip_one_task_s'] * 1e3:.1f} ms, "
           f"{dist['per_task_s'] * 1e3:.2f} ms per task over {args.trivial} trivial tasks")
     print(f"failed points {figures['checks']['failed_points']}; sharded band ensemble bit for "

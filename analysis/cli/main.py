@@ -12,6 +12,8 @@ import importlib
 import logging
 import sys
 
+from analysis.numbacache import ensure_cache_dir
+
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules under analysis/cli/commands/, in the order of ``--help``.
@@ -36,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``splitbottom`` console script."""
+    ensure_cache_dir()  # before any numba kernel is imported (the workers copy this cache)
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

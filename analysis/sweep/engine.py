@@ -15,7 +15,12 @@ numba's cache
     numba's on-disk cache written by several processes at once can be corrupted (numba issues
     #4807, #10128).  Every worker gets its own ``NUMBA_CACHE_DIR`` (a copy of the parent's
     warm cache when there is one, see :class:`NumbaCachePlugin`), set before the worker
-    imports any kernel; kernels compiled on a worker go to its own directory only.
+    imports any kernel; kernels compiled on a worker go to its own directory while it runs.
+    When the worker closes, the kernels it compiled that the base lacks are copied back under
+    a file lock, each file written to a temporary name and renamed into place (readers never
+    see half a file, and an existing file of the base is never replaced), so the next engine
+    starts warm.  The ``splitbottom`` command gives numba a persistent base
+    (:func:`analysis.numbacache.ensure_cache_dir`).
 Retries
     :meth:`Engine.submit` retries a task that raised (``retries``); a task lost with its worker
     is rescheduled by the scheduler itself.  Task functions that must not be retried (a
@@ -32,8 +37,9 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from distributed.diagnostics.plugin import WorkerPlugin
+from filelock import FileLock
 
-__all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "available_cores"]
+__all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "available_cores", "merge_cache"]
 
 #: Retries of a task that raised (a LIGGGHTS crash, an I/O error) before it counts as failed.
 DEFAULT_RETRIES = 2
@@ -52,7 +58,8 @@ def _worker_key(name) -> str:
 
 
 class NumbaCachePlugin(WorkerPlugin):
-    """Worker plugin: a ``NUMBA_CACHE_DIR`` of its own for every worker process.
+    """Worker plugin: a ``NUMBA_CACHE_DIR`` of its own for every worker process, and numba's
+    threads limited to the worker's thread count.
 
     The directory is ``<base>/workers/<worker name>-<pid>``, a copy of ``<base>`` (without its
     ``workers/``) when ``<base>`` holds a warm cache.  ``base`` defaults to the worker's
@@ -92,11 +99,72 @@ class NumbaCachePlugin(WorkerPlugin):
         except AttributeError:  # pragma: no cover
             pass
         self.path = str(mine)
+        self._limit_numba_threads(worker)
+
+    @staticmethod
+    def _limit_numba_threads(worker) -> None:
+        """numba's threads on a worker: its thread count, not the machine's cores.
+
+        Without it every worker's ``prange`` kernels start one thread per core of the machine,
+        and n workers oversubscribe the cores n times.
+        """
+        n = getattr(getattr(worker, "state", None), "nthreads", None) or getattr(
+            worker, "nthreads", None)
+        if not n:
+            return
+        os.environ["NUMBA_NUM_THREADS"] = str(int(n))
+        import sys
+
+        if "numba" in sys.modules:  # already loaded: limit the threads of its pool instead
+            import numba
+
+            numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
 
     def teardown(self, worker) -> None:
-        """Remove the worker's copy (its kernels are compiled again next time, or copied)."""
+        """Copy the kernels this worker compiled back into the base, then remove its copy."""
         if self.path:
-            shutil.rmtree(self.path, ignore_errors=True)
+            try:
+                merge_cache(Path(self.path), Path(self.path).parent.parent)
+            finally:
+                shutil.rmtree(self.path, ignore_errors=True)
+
+
+def merge_cache(mine: Path, base: Path) -> list[Path]:
+    """Copy numba cache entries of ``mine`` that ``base`` lacks into ``base``; return them.
+
+    An entry is an index file (``*.nbi``) with its data files (``<stem>.<n>.nbc``); it is copied
+    only when the base has no index of that name, data files first and the index last, each
+    through a temporary file renamed into place, under ``base/.merge.lock``.  A base index is
+    never replaced, so a reader sees either the old entry or the complete new one.
+
+    Parameters
+    ----------
+    mine, base : pathlib.Path
+        The worker's cache directory and the shared base.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The index files added to the base.
+    """
+    if not mine.is_dir():
+        return []
+    base.mkdir(parents=True, exist_ok=True)
+    added = []
+    with FileLock(str(base / ".merge.lock"), timeout=60):
+        for nbi in sorted(mine.rglob("*.nbi")):
+            rel = nbi.relative_to(mine)
+            if "workers" in rel.parts or (base / rel).exists():
+                continue
+            stem = nbi.name[: -len(".nbi")]
+            for f in sorted(nbi.parent.glob(f"{stem}.*.nbc")) + [nbi]:
+                dest = base / f.relative_to(mine)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
+                shutil.copyfile(f, tmp)
+                os.replace(tmp, dest)
+            added.append(base / rel)
+    return added
 
 
 class Engine:

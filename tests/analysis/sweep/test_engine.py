@@ -33,6 +33,19 @@ def test_a_task_holding_more_cores_than_a_worker_is_refused(engine):
         engine.submit(_pid_sleep, 0.0, cores=2)
 
 
+def _numba_threads(_):
+    import numba
+
+    return numba.get_num_threads(), os.environ.get("NUMBA_NUM_THREADS")
+
+
+def test_numba_threads_of_a_worker_are_its_threads_not_the_machines_cores(engine):
+    """Two 1-thread workers on this machine: numba's prange kernels use one thread each, not
+    one per core each (which would oversubscribe the cores twice)."""
+    out = [f.result() for f in engine.map(_numba_threads, [0, 1])]
+    assert out == [(1, "1"), (1, "1")]
+
+
 def test_executor_is_a_concurrent_futures_executor(engine):
     from concurrent.futures import Executor
 
@@ -75,10 +88,12 @@ def test_a_crash_is_retried_a_physics_failure_is_not(engine, tmp_path):
 
 def _numba_on_worker(seed: int):
     import bandmodel
+    from bandmodel.model import trunc_normal_array
 
     x = bandmodel.sample_truncated_gaussian(0.8, 0.3, 1000, seed=seed)  # cached numba kernels
     cache = os.environ.get("NUMBA_CACHE_DIR")
-    return cache, len(list(Path(cache).rglob("*.nbi"))), x
+    hits = sum(trunc_normal_array.stats.cache_hits.values())
+    return cache, len(list(Path(cache).rglob("*.nbi"))), x, hits
 
 
 @pytest.mark.slow
@@ -89,12 +104,22 @@ def test_cold_start_of_two_workers_compiling_numba_is_safe(tmp_path, monkeypatch
 
     base = tmp_path / "numba"
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(base))
+    def shared():
+        return sorted(f.relative_to(base) for f in base.rglob("*.nbi")
+                      if "workers" not in f.relative_to(base).parts)
+
     with Engine(n_workers=2, processes=True, numba_cache=str(base)) as eng:
         out = [f.result() for f in [eng.submit(_numba_on_worker, s) for s in (1, 2)]]
-    dirs = [Path(d) for d, _, _ in out]
+        assert shared() == []  # while they run nothing is written into the shared base
+    dirs = [Path(d) for d, _, _, _ in out]
     assert len(set(dirs)) == 2 and all(d.parent == base / "workers" for d in dirs)
-    assert all(n > 0 for _, n, _ in out)  # each compiled into its own cache
-    for s, (_, _, x) in zip((1, 2), out, strict=True):
+    assert all(n > 0 and hits == 0 for _, n, _, hits in out)  # each compiled into its own
+    for s, (_, _, x, _) in zip((1, 2), out, strict=True):
         np.testing.assert_array_equal(x, bandmodel.sample_truncated_gaussian(0.8, 0.3, 1000, s))
-    # nothing was written into the shared base
-    assert not [f for f in base.rglob("*.nbi") if "workers" not in f.relative_to(base).parts]
+    # on close the kernels they compiled were merged back and their copies removed, so the
+    # next engine starts warm and compiles nothing
+    assert shared() and not [p for p in (base / "workers").iterdir()]
+    with Engine(n_workers=1, processes=True, numba_cache=str(base)) as eng:
+        d, n, x, hits = eng.submit(_numba_on_worker, 3).result()
+    assert hits > 0  # loaded from the copy of the base, not compiled anew
+    np.testing.assert_array_equal(x, bandmodel.sample_truncated_gaussian(0.8, 0.3, 1000, 3))
