@@ -7,6 +7,7 @@ directly; this subcommand finds them in the source tree and passes the remaining
 from __future__ import annotations
 
 import argparse
+import logging
 import runpy
 import sys
 from pathlib import Path
@@ -27,6 +28,12 @@ def _bench(args) -> int:
             f"(looked in {BENCH_DIR}; benchmarks run from a source checkout)"
         )
     script = BENCH_DIR / f"bench_{args.name}.py"
+    if not args.verbose:  # benchmarks on the dask engine: its start-up is logged at INFO
+        try:  # distributed sets its loggers' levels when imported: import it first
+            import distributed  # noqa: F401
+        except ImportError:  # pragma: no cover - the sweep extra is not installed
+            pass
+        logging.getLogger("distributed").setLevel(logging.WARNING)
     old = sys.argv
     sys.argv = [str(script), *args.rest]
     try:
