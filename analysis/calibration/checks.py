@@ -76,12 +76,18 @@ class Verdict:
         return not self.failures
 
     # ---- the rules ---------------------------------------------------------------------
-    def edge(self, bracketed: bool, H: int, h_range, w_s: float, height_d: float) -> None:
-        """Rule 1: the height condition has no root inside the H̃ range."""
+    def edge(self, bracketed: bool, H: int, h_range, w_s: float, height_d: float,
+             reach: str = "") -> None:
+        """Rule 1: the height condition has no root inside the H̃ range.
+
+        ``reach`` (see :func:`~analysis.calibration.fit.reach_note`) says what the model gives
+        at that edge and which σ_r/m_r would give the measured w_s/H there.
+        """
         if not bracketed:
             self.fail(f"H̃ = {H} is at the edge of the scanned range {tuple(h_range)}: the "
                       f"height condition H̃·a = H has no solution inside it (measured "
-                      f"w_s/H = {w_s / height_d:.3f} is outside what the model gives there)")
+                      f"w_s/H = {w_s / height_d:.3f} is outside what the model gives there"
+                      f"{'; ' + reach if reach else ''})")
 
     def height(self, H: int, a: float, a_err: float, height_d: float, k_sigma: float) -> None:
         """Rule 2: H̃·a against the filling height H, beyond half a step plus k σ."""

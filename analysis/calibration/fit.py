@@ -166,6 +166,36 @@ def _scan_height(obj, sp, height_d, H_tilde):
     return H, fits, history, bracketed
 
 
+def reach_note(obj, H: int, height_d: float, ratio: float, gamma0: float, dof: int) -> str:
+    """What the model gives at H̃ = ``H`` against the measured ``w_s/H``, from the curves the
+    shape fit evaluated there: its w̃_s/H̃ at the best σ_r/m_r, and the σ_r/m_r (interpolated
+    between evaluated curves) at which it would equal the measured ratio, with the shape's
+    χ²/dof there — how far the data's transient is from a consistent calibration."""
+    from analysis.calibration.bootstrap import _candidates
+
+    if not math.isfinite(height_d):
+        return ""
+    c = sorted((r, m) for r, g0, m in _candidates(obj, H)
+               if math.isclose(g0, gamma0, rel_tol=1e-9, abs_tol=1e-12))
+    if len(c) < 2:
+        return ""
+    r = np.array([x for x, _ in c])
+    q = np.array([m.w_s / H for _, m in c])  # the model's w̃_s/H̃ = w_s/H with a = H/H̃
+    c2 = np.array([obj.profile(m)[0] for _, m in c])
+    target = obj.w_s / height_d
+    q_best = float(np.interp(ratio, r, q))
+    text = (f"at H̃ = {H} the model gives w_s/H = {q_best:.3f} at the best-fitting σ_r/m_r = "
+            f"{ratio:.3g}")
+    order = np.argsort(q)
+    if q.min() <= target <= q.max() and np.all(np.diff(q[order]) > 0):
+        r_need = float(np.interp(target, q[order], r[order]))
+        c2_need = float(np.interp(r_need, r, c2))
+        return (text + f" and {target:.3f} at σ_r/m_r ≈ {r_need:.3g}, where the shape fits with "
+                f"χ²/dof ≈ {c2_need / dof:.2f} (against {float(c2.min()) / dof:.2f} at best)")
+    return (text + f"; over σ_r/m_r in [{r.min():.3g}, {r.max():.3g}] it spans "
+            f"{q.min():.3f}–{q.max():.3f}")
+
+
 def _range_notes(obj, sp, ratio, gamma0, s, notes) -> None:
     """Notes on fitted values at a bound of their range."""
     cfg = obj.cfg
@@ -329,7 +359,10 @@ def calibrate(
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
     H, fits, history, bracketed = _scan_height(obj, sp, height_d, H_tilde)
-    verdict.edge(bracketed, H, cfg.H_tilde_range, w_s, height_d)
+    reach = "" if bracketed else reach_note(
+        obj, H, height_d, fits[H][0], fits[H][1],
+        max(len(data) - 1 - int(cfg.fit_gamma0) - int(cfg.fit_strain_scale), 1))
+    verdict.edge(bracketed, H, cfg.H_tilde_range, w_s, height_d, reach)
     verdict.settle()  # nothing else is meaningful at the edge: fail before the error runs
     return _assess(obj, sp, target, data, cache, (H, fits, history), height_d, w_s,
                    w_stationary_d, verdict)

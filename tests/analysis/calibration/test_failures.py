@@ -149,3 +149,39 @@ def test_paper_table_puts_ours_next_to_the_papers():
     with pytest.raises(ValueError, match="unknown material"):
         paper_table({"sand": ours})
     assert ".. list-table::" in paper_table_rst() and "generated" in paper_table_rst()
+
+
+def test_reach_note_names_the_ratio_that_would_give_the_measured_width():
+    """At H̃ = 4 with curves evaluated at σ_r/m_r = 0.2, 0.35, 0.5: a measured w_s/H equal to
+    the model's at 0.42 (run apart) is placed at ≈ 0.42 by interpolation, with the shape's
+    χ²/dof there above the best one (the data are a σ_r/m_r = 0.3 curve)."""
+    import re
+
+    from analysis.calibration.fit import reach_note
+    from analysis.calibration.model import ModelCache
+    from analysis.calibration.objective import _Objective
+
+    df, ws = _curve()
+    cfg = CalibrationConfig(**CHEAP)
+    obj = _Objective(validate_curve(df), ws, cfg, ModelCache(None), None)
+    for r in (0.2, 0.35, 0.5):
+        obj.chi2(4, r, 0.0)
+    q = model_curve(_band_params(cfg, 4, 0.42, 0.0, obj.cover), cfg.seed, obj.cover).w_s / 4
+    text = reach_note(obj, 4, ws / q, 0.2, 0.0, len(df) - 2)
+    m = re.fullmatch(r"at H̃ = 4 the model gives w_s/H = ([0-9.]+) at the best-fitting "
+                     r"σ_r/m_r = 0.2 and ([0-9.]+) at σ_r/m_r ≈ ([0-9.]+), where the shape fits "
+                     r"with χ²/dof ≈ ([0-9.]+) \(against ([0-9.]+) at best\)", text)
+    assert m, text
+    assert float(m.group(2)) == pytest.approx(q, abs=1e-3)
+    assert float(m.group(1)) < q  # a narrower zone at 0.2
+    assert abs(float(m.group(3)) - 0.42) < 0.04
+    assert float(m.group(4)) >= float(m.group(5))
+
+
+@pytest.mark.slow
+def test_edge_error_says_what_the_model_spans_when_no_ratio_reaches():
+    df, ws = _curve()
+    with pytest.raises(CalibrationError, match=r"at H̃ = 4 the model gives w_s/H = [0-9.]+ at "
+                       r"the best-fitting σ_r/m_r = [0-9.]+; over σ_r/m_r in \[[0-9.]+, "
+                       r"[0-9.]+\] it spans [0-9.]+–[0-9.]+"):
+        calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
