@@ -123,3 +123,28 @@ def test_cold_start_of_two_workers_compiling_numba_is_safe(tmp_path, monkeypatch
         d, n, x, hits = eng.submit(_numba_on_worker, 3).result()
     assert hits > 0  # loaded from the copy of the base, not compiled anew
     np.testing.assert_array_equal(x, bandmodel.sample_truncated_gaussian(0.8, 0.3, 1000, 3))
+
+
+def test_merge_cache_adds_missing_entries_whole_and_never_replaces_one(tmp_path):
+    """An entry is an index (.nbi) with its data files (.N.nbc): a missing entry is copied
+    whole; an entry the base already has is left as it is; no temporary file remains."""
+    from analysis.sweep.engine import merge_cache
+
+    mine, base = tmp_path / "base" / "workers" / "w-1", tmp_path / "base"
+    for name, text in (("pkg_abc/f-10.py311.nbi", "new index"), ("pkg_abc/f-10.py311.1.nbc", "d1"),
+                       ("pkg_abc/f-10.py311.2.nbc", "d2"), ("pkg_abc/g-20.py311.nbi", "mine"),
+                       ("pkg_abc/g-20.py311.1.nbc", "mine data")):
+        (mine / name).parent.mkdir(parents=True, exist_ok=True)
+        (mine / name).write_text(text)
+    (base / "pkg_abc").mkdir(parents=True, exist_ok=True)
+    (base / "pkg_abc/g-20.py311.nbi").write_text("base index")
+    (base / "pkg_abc/g-20.py311.1.nbc").write_text("base data")
+    added = merge_cache(mine, base)
+    assert added == [base / "pkg_abc/f-10.py311.nbi"]
+    assert (base / "pkg_abc/f-10.py311.1.nbc").read_text() == "d1"
+    assert (base / "pkg_abc/f-10.py311.2.nbc").read_text() == "d2"
+    assert (base / "pkg_abc/f-10.py311.nbi").read_text() == "new index"
+    assert (base / "pkg_abc/g-20.py311.nbi").read_text() == "base index"  # never replaced
+    assert (base / "pkg_abc/g-20.py311.1.nbc").read_text() == "base data"
+    assert not list(base.rglob("*.tmp"))
+    assert merge_cache(mine, base) == []  # idempotent
