@@ -324,6 +324,7 @@ def run_ensemble(case: Case, ensemble_dir: str | os.PathLike | None = None, *, n
     n = len(cases)
     ed = EnsembleDir(ensemble_dir if ensemble_dir is not None
                      else default_ensemble_dir(case, runs_root, n))
+    ed.check_not_a_run(case)  # before the lock file: a refused directory is left unchanged
     ed.path.mkdir(parents=True, exist_ok=True)
     if run_case_kwargs.get("cache_dir") is None:
         run_case_kwargs["cache_dir"] = (os.environ.get("SPLITBOTTOM_CACHE")

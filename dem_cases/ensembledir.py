@@ -119,6 +119,14 @@ class EnsembleDir:
                         r["reason"] = st.get("reason", r.get("reason"))
         return recs
 
+    def check_not_a_run(self, case: Case) -> None:
+        """Refuse the run directory of a single run (its run.json, no ensemble manifest)."""
+        if not self.exists() and (self.path / RUN_JSON).is_file():
+            raise RunDirError(
+                f"{self.path} is the run directory of a single run ({RUN_JSON}), not an "
+                f"ensemble directory: nothing was changed; give the ensemble of "
+                f"{case.name!r} another -o directory")
+
     def prepare(self, case: Case, cases: list[Case]) -> dict:
         """Create the directory (or check it holds this ensemble) and return its manifest.
 
@@ -126,6 +134,7 @@ class EnsembleDir:
         says completed is marked completed.
         """
         eh = ensemble_hash(case, len(cases))
+        self.check_not_a_run(case)
         old = self.load() if self.exists() else None
         if old is not None and old.get("case", {}).get("ensemble_hash") != eh:
             raise RunDirError(

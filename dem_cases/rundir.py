@@ -255,6 +255,11 @@ class RunDir:
         """
         from .errors import RunDirError
 
+        if (self.path / "ensemble.json").is_file():
+            raise RunDirError(f"{self.path} is an ensemble directory (ensemble.json), not the "
+                              f"run directory of a single run: nothing was changed; run "
+                              f"{case.name!r} with --realizations N into it, or choose another "
+                              f"-o directory")
         on_disk = self.case_hash_on_disk()
         if on_disk is not None and on_disk != case.hash():
             src = self.run_json if self.exists() else self.case_toml

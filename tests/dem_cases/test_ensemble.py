@@ -178,3 +178,27 @@ def test_the_task_pickles_to_another_process(tmp_path):
     assert res.failed == {0: "liggghts-missing", 1: "liggghts-missing"}
     m = _assert_manifest(tmp_path / "e", 2)
     assert all("not found" in r["error"]["message"] for r in m["realizations"])
+
+
+def test_an_ensemble_into_a_single_run_directory_is_refused_and_changes_nothing(tmp_path):
+    """Found by hand: `dem run CASE --realizations 4 -o DIR` where DIR holds a completed single
+    run wrote ensemble.json and realizations/ beside its run.json."""
+    case = Case.from_dict(with_(BASE, "realizations", 4))
+    single = RunDir(tmp_path / "run").create()
+    single.save({"status": "completed", "case": {"hash": case.hash()}})
+    before = sorted(p.name for p in single.path.iterdir())
+    with pytest.raises(RunDirError, match="run directory of a single run"):
+        ens.run_ensemble(case, single.path, binary=MISSING)
+    assert sorted(p.name for p in single.path.iterdir()) == before
+
+
+def test_a_single_run_into_an_ensemble_directory_is_refused(tmp_path):
+    from dem_cases.runner import run_case
+
+    case = Case.from_dict(with_(BASE, "realizations", 2))
+    ens.run_ensemble(case, tmp_path / "e", binary=MISSING)
+    before = sorted(p.name for p in (tmp_path / "e").iterdir())
+    one = Case.from_dict(with_(BASE, "realizations", 1))
+    with pytest.raises(RunDirError, match="is an ensemble directory"):
+        run_case(one, tmp_path / "e", binary="/bin/true")  # found; refused before it runs
+    assert sorted(p.name for p in (tmp_path / "e").iterdir()) == before
