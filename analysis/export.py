@@ -7,7 +7,10 @@ For a run directory, :func:`export_run` writes into ``OUT``:
   points with the arrays ``id``, ``type``, ``radius``, ``displacement`` (3 components, since
   the first exported frame at or after the shear start, unwrapped), ``velocity`` (the ``vx vy
   vz`` columns, or the displacement since the previous frame over the time between them)
-  and ``body`` (the multisphere body id, when the dump has ``mol`` / ``id_multisphere``);
+  and, for multisphere bodies (a ``mol`` / ``id_multisphere`` column), ``body`` (the body
+  id) and ``axis`` (the unit rod axis of the sphere's body, the principal axis of the
+  body's sphere centres from :func:`analysis.observables.axes_from_spheres`; head-tail
+  symmetric, so its sign is arbitrary);
 - ``grains.pvd``: the time series of those files (``timestep`` attribute = simulated time
   since the shear start, in s);
 - ``fields.vtr``: the coarse-grained fields of :func:`analysis.fields.compute_fields`
@@ -21,19 +24,54 @@ Everything goes through pyvista (VTK's own writers), so the files open in ParaVi
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from dem_cases.files import atomic_write_text
 
-__all__ = ["FORMATS", "export", "export_run", "fields_grid", "frame_points", "write_pvd"]
+__all__ = ["FORMATS", "GrainFrame", "export", "export_run", "fields_grid", "frame_points",
+           "grain_frames", "rod_axes", "write_pvd"]
 
 FORMATS = ("vtp", "vtu")
 
 
-def frame_points(frame, displacement, velocity, body_column=None):
+#: Columns that carry the multisphere body id of a sphere, in order of preference.
+BODY_COLUMNS = ("mol", "id_multisphere")
+
+
+def rod_axes(frame, body_column: str) -> np.ndarray:
+    """The unit axis of every sphere's multisphere body, shape (n, 3), in row order.
+
+    The axis of a body is the principal axis of its sphere centres (bodies straddling a
+    periodic boundary made whole first), :func:`analysis.observables.axes_from_spheres`;
+    NaN for single-sphere bodies.
+
+    Parameters
+    ----------
+    frame : analysis.io.Frame
+        A frame with the column ``body_column``.
+    body_column : str
+        ``"mol"`` or ``"id_multisphere"``.
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    from analysis.observables import axes_from_spheres
+
+    if body_column not in frame.columns:
+        raise ValueError(f"rod axes: no body-id column {body_column!r} in the frame; columns: "
+                         f"{', '.join(frame.columns)}")
+    mol = np.asarray(frame[body_column], np.int64)
+    bodies, _, axes = axes_from_spheres(mol, frame.positions(unwrapped=False), frame.box,
+                                        frame.periodic)
+    return axes[np.searchsorted(bodies, mol)]
+
+
+def frame_points(frame, displacement, velocity, body_column=None, axes=None):
     """A ``pyvista.PolyData`` of one frame's grains with their point data.
 
     Parameters
@@ -43,7 +81,9 @@ def frame_points(frame, displacement, velocity, body_column=None):
     displacement, velocity : numpy.ndarray, shape (n, 3)
         Per grain, in the frame's row order.
     body_column : str, optional
-        Name of the body-id column (multisphere).
+        Name of the body-id column (multisphere): written as ``body``.
+    axes : numpy.ndarray, shape (n, 3), optional
+        Rod axis of each sphere's body (:func:`rod_axes`): written as ``axis``.
 
     Returns
     -------
@@ -60,6 +100,8 @@ def frame_points(frame, displacement, velocity, body_column=None):
     poly.point_data["velocity"] = np.asarray(velocity, float)
     if body_column is not None:
         poly.point_data["body"] = np.asarray(frame[body_column], np.int64)
+    if axes is not None:
+        poly.point_data["axis"] = np.asarray(axes, float)
     return poly
 
 
@@ -125,6 +167,93 @@ def _velocities(frame, prev, prev_pos, pos, dt):
     return v
 
 
+@dataclass
+class GrainFrame:
+    """One exported frame: the grains and what :func:`frame_points` writes of them.
+
+    Attributes
+    ----------
+    frame : analysis.io.Frame
+        The frame as read (rows sorted by id).
+    time : float
+        Simulated time since the first exported frame [s] (timesteps when the run has no
+        ``run.json`` timestep).
+    displacement : numpy.ndarray, shape (n, 3)
+        Unwrapped displacement since the first exported frame [m] (zero for grains not in it).
+    velocity : numpy.ndarray, shape (n, 3)
+        The ``vx vy vz`` columns, or the displacement since the previous frame over the time
+        between them (zero in the first frame).
+    body_column : str or None
+        The multisphere body-id column, if any.
+    axes : numpy.ndarray, shape (n, 3), or None
+        Rod axis of each sphere's body (:func:`rod_axes`), for multisphere dumps.
+    cell : analysis.observables.cell.CellParams or None
+        The run's cell, when it has a ``run.json``.
+    """
+
+    frame: object
+    time: float
+    displacement: np.ndarray
+    velocity: np.ndarray
+    body_column: str | None
+    axes: np.ndarray | None
+    cell: object
+
+
+def grain_frames(run_dir, every: int = 1, progress: Callable[[int, int], None] | None = None
+                 ) -> Iterator[GrainFrame]:
+    """Iterate over the frames of a run from the shear start, with displacements and axes.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory (or anything :func:`analysis.io.rundir.find_inputs` takes).
+    every : int
+        Every k-th frame (displacements are unwrapped across the frames taken).
+    progress : callable, optional
+        Called with cumulative ``(done, total)`` frames.
+
+    Yields
+    ------
+    GrainFrame
+    """
+    from analysis.io import read, unwrap
+    from analysis.io.rundir import find_inputs
+    from analysis.observables.cell import CellParams
+
+    if int(every) < 1:
+        raise ValueError(f"every = {every!r} is invalid: allowed an integer >= 1")
+    dumps, meta, _ = find_inputs(run_dir)
+    cell = CellParams.from_mapping(meta) if meta else None
+    traj = read(dumps)
+    start = cell.shear_start if cell is not None and cell.shear_start is not None else None
+    steps = traj.timesteps
+    idx = [i for i in range(0, len(traj), int(every)) if start is None or steps[i] >= start]
+    if not idx:
+        raise ValueError(f"{run_dir}: no frame at or after the shear start (step {start})")
+    first = traj[idx[0]]
+    body = next((c for c in BODY_COLUMNS if c in first.columns), None)
+    method = "minimum_image" if body else "auto"
+    dt_step = cell.timestep if cell is not None else 1.0
+    ref = {}
+    prev = prev_pos = None
+    frames = (traj[i] for i in idx)
+    for k, (frame, pos) in enumerate(unwrap(frames, method=method)):
+        ids = np.asarray(frame["id"])
+        if k == 0:
+            ref = dict(zip(ids.tolist(), pos, strict=True))
+        disp = np.array([pos[r] - ref[i] if i in ref else np.zeros(3)
+                         for r, i in enumerate(ids.tolist())]).reshape(-1, 3)
+        dt = 0.0 if prev is None else (frame.timestep - prev.timestep) * dt_step
+        vel = _velocities(frame, prev, prev_pos, pos, dt)
+        axes = rod_axes(frame, body) if body is not None else None
+        yield GrainFrame(frame, (frame.timestep - first.timestep) * dt_step, disp, vel, body,
+                         axes, cell)
+        prev, prev_pos = frame, pos
+        if progress is not None:
+            progress(k + 1, len(idx))
+
+
 def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool = True,
                field_options=None, progress: Callable[[int, int], None] | None = None) -> Path:
     """Write one run's frames, ``grains.pvd`` and ``fields.vtr`` into ``out_dir``.
@@ -151,51 +280,27 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
     pathlib.Path
         The ``grains.pvd`` file.
     """
-    from analysis.io import read, unwrap
-    from analysis.io.rundir import find_inputs
-    from analysis.observables.cell import CellParams
-
     if fmt not in FORMATS:
         raise ValueError(f"export format = {fmt!r} is invalid: allowed {', '.join(FORMATS)}")
-    dumps, meta, _ = find_inputs(run_dir)
-    cell = CellParams.from_mapping(meta) if meta else None
-    traj = read(dumps)
-    start = cell.shear_start if cell is not None and cell.shear_start is not None else None
-    steps = traj.timesteps
-    idx = [i for i in range(0, len(traj), every) if start is None or steps[i] >= start]
-    if not idx:
-        raise ValueError(f"{run_dir}: no frame at or after the shear start (step {start})")
     out = Path(out_dir)
     (out / "frames").mkdir(parents=True, exist_ok=True)
-    first = traj[idx[0]]
-    body = next((c for c in ("mol", "id_multisphere") if c in first.columns), None)
-    method = "minimum_image" if body else "auto"
-    dt_step = cell.timestep if cell is not None else 1.0
-    ref = {}
     entries = []
-    prev = prev_pos = None
-    frames = (traj[i] for i in idx)
-    for k, (frame, pos) in enumerate(unwrap(frames, method=method)):
-        ids = np.asarray(frame["id"])
-        if k == 0:
-            ref = dict(zip(ids.tolist(), pos, strict=True))
-        disp = np.array([pos[r] - ref[i] if i in ref else np.zeros(3)
-                         for r, i in enumerate(ids.tolist())]).reshape(-1, 3)
-        dt = 0.0 if prev is None else (frame.timestep - prev.timestep) * dt_step
-        vel = _velocities(frame, prev, prev_pos, pos, dt)
-        poly = frame_points(frame, disp, vel, body)
-        name = f"frames/frame_{int(frame.timestep)}.{fmt}"
+    cell = None
+    for g in grain_frames(run_dir, every, progress):
+        cell = g.cell
+        name = f"frames/frame_{int(g.frame.timestep)}.{fmt}"
+        poly = frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes)
         (poly if fmt == "vtp" else poly.cast_to_unstructured_grid()).save(out / name)
-        entries.append(((frame.timestep - first.timestep) * dt_step, name))
-        prev, prev_pos = frame, pos
-        if progress is not None:
-            progress(k + 1, len(idx))
+        entries.append((g.time, name))
     pvd = write_pvd(out / "grains.pvd", entries)
-    if with_fields and cell is not None and len(idx) >= 2:
+    if with_fields and cell is not None and len(entries) >= 2:
         from analysis.fields import FieldOptions, compute_fields
+        from analysis.io import read
+        from analysis.io.rundir import find_inputs
 
         opts = (field_options or FieldOptions()).model_copy(update={"every": every})
-        fields_grid(compute_fields(traj, cell, opts)).save(out / "fields.vtr")
+        fields_grid(compute_fields(read(find_inputs(run_dir)[0]), cell, opts)).save(
+            out / "fields.vtr")
     return pvd
 
 

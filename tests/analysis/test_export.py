@@ -80,6 +80,18 @@ def test_vtu_and_bodies_and_the_cli(tmp_path):
     m = meshio.read(files[-1])  # meshio's reader, not VTK's
     np.testing.assert_array_equal(m.point_data["body"], last["mol"])
     np.testing.assert_array_equal(m.point_data["id"], last["id"])
+    # the rod axis of each sphere's body: unit, shared by the body's spheres, and along the
+    # line through its sphere centres (the 4 spheres of a rod are collinear)
+    axis = m.point_data["axis"]
+    np.testing.assert_allclose(np.linalg.norm(axis, axis=1), 1.0, rtol=1e-12)
+    pos = last.positions(unwrapped=True)  # the dump's xu yu zu: bodies whole
+    for body in np.unique(last["mol"])[:10]:
+        sel = last["mol"] == body
+        assert np.ptp(axis[sel], axis=0).max() == 0
+        rel = pos[sel] - pos[sel].mean(axis=0)
+        off_axis = rel - np.outer(rel @ axis[sel][0], axis[sel][0])
+        assert np.abs(off_axis).max() < 1e-5 * np.abs(rel).max()  # dump: 6 digits
+    assert np.abs(rel @ axis[sel][0]).max() > 1e-3  # rods 3 mm long: not a degenerate check
 
 
 def test_ensemble_exports_each_realization_and_bad_targets_fail(tmp_path):
