@@ -90,8 +90,8 @@ def test_vtu_and_bodies_and_the_cli(tmp_path):
         assert np.ptp(axis[sel], axis=0).max() == 0
         rel = pos[sel] - pos[sel].mean(axis=0)
         off_axis = rel - np.outer(rel @ axis[sel][0], axis[sel][0])
-        assert np.abs(off_axis).max() < 1e-5 * np.abs(rel).max()  # dump: 6 digits
-    assert np.abs(rel @ axis[sel][0]).max() > 1e-3  # rods 3 mm long: not a degenerate check
+        assert np.abs(off_axis).max() < 1e-7  # m; the dump has 6 digits (~1e-8 m); rods 3 mm
+    assert np.abs(rel @ axis[sel][0]).max() > 1e-3  # the spheres do spread along the axis
 
 
 def test_ensemble_exports_each_realization_and_bad_targets_fail(tmp_path):
