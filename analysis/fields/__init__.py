@@ -9,9 +9,10 @@ See :doc:`/analysis/fields` for the definitions.
 
 from analysis.fields.compute import FieldOptions, Fields, compute_fields, fields_from_samples
 from analysis.fields.kernels import Grid, Kernel, deposit
+from analysis.fields.run import RunFields, contact_dumps, field_maps, run_fields, write_fields
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 from analysis.fields.zone import zone_width_profile
 
-__all__ = ["FieldOptions", "Fields", "Grid", "Kernel", "Stress", "compute_fields", "contact_stress",
-           "contacts_of_frame", "deposit",
-           "fields_from_samples", "zone_width_profile"]
+__all__ = ["FieldOptions", "Fields", "Grid", "Kernel", "RunFields", "Stress", "compute_fields",
+           "contact_dumps", "contact_stress", "contacts_of_frame", "deposit", "field_maps",
+           "fields_from_samples", "run_fields", "write_fields", "zone_width_profile"]

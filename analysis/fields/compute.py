@@ -111,6 +111,11 @@ class Fields:
         Frame pairs (or frames) averaged.
     kernel : Kernel
         The kernel used (width in m).
+    meta : dict
+        Frames, timesteps and options of :func:`compute_fields`.
+    grid : Grid or None
+        The grid of ``a`` and ``z`` (e.g. to coarse-grain the contact stress on the same
+        points).
     """
 
     geometry: str
@@ -124,6 +129,7 @@ class Fields:
     n_samples: int
     kernel: Kernel
     meta: dict = field(default_factory=dict)
+    grid: Grid | None = None
 
     NAMES: ClassVar[tuple[str, ...]] = ("packing", "velocity", "rate_a", "rate_z",
                                         "shear_rate")
@@ -167,7 +173,7 @@ class _Accumulator:
             du_da, du_dz = a[:, None] * du_da, a[:, None] * du_dz
         ra, rz = np.abs(du_da), np.abs(du_dz)
         return Fields(geometry, a, self.grid.z, packing, u, ra, rz, np.hypot(ra, rz),
-                      self.n, self.kernel)
+                      self.n, self.kernel, grid=self.grid)
 
 
 def fields_from_samples(samples, grid: Grid, kernel: Kernel, geometry: str = "straight",

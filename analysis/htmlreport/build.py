@@ -1,6 +1,7 @@
 """Build ``index.html``: the case and its provenance, w(γ), profiles with their fits,
-packing fraction and S/Θ_av against γ, the coarse-grained velocity and packing maps, the
-table of characteristic strains and, for a calibration, the calibrated model.
+packing fraction and S/Θ_av against γ, the coarse-grained velocity, packing, shear-rate and
+μ = τ/p maps, the table of characteristic strains, a 3-D snapshot of the cell rendered
+off-screen with pyvista and, for a calibration, the calibrated model.
 
 Every image is embedded as a base64 PNG, the page loads nothing from the network, and a
 section that does not apply to the target says so instead of being left out (the section
@@ -22,7 +23,7 @@ from matplotlib.figure import Figure
 
 from dem_cases.files import atomic_write_text
 
-__all__ = ["SECTIONS", "fields_figure", "write_html_report"]
+__all__ = ["SECTIONS", "write_html_report"]
 
 #: (id, title) of the sections of every report, in page order.
 SECTIONS = (
@@ -30,8 +31,9 @@ SECTIONS = (
     ("widths", "Zone width w(γ)"),
     ("profiles", "Profiles and their fits"),
     ("density", "Packing fraction and rod order against γ"),
-    ("fields", "Coarse-grained velocity and packing fraction"),
+    ("fields", "Coarse-grained velocity and friction μ = τ/p"),
     ("strains", "Characteristic strains"),
+    ("snapshot", "3D snapshot of the cell"),
     ("calibration", "Calibrated band model"),
 )
 
@@ -48,33 +50,6 @@ def _fig_png(fig: Figure) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
     return base64.b64encode(buf.getvalue()).decode("ascii")
-
-
-def fields_figure(fields) -> Figure:
-    """Maps of the coarse-grained velocity and packing fraction (a matplotlib Figure).
-
-    Parameters
-    ----------
-    fields : analysis.fields.Fields
-        The fields.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    fig = Figure(figsize=(10, 3.6))
-    d = fields.kernel.width  # axes in units of the kernel width's length unit (m)
-    unit = "m/s" if fields.geometry == "straight" else "rad/s"
-    for k, (name, label) in enumerate((("velocity", f"u [{unit}]"), ("packing", "φ"))):
-        ax = fig.add_subplot(1, 2, k + 1)
-        mesh = ax.pcolormesh(fields.a * 1e3, fields.z * 1e3, getattr(fields, name).T,
-                             shading="nearest")
-        fig.colorbar(mesh, ax=ax, label=label)
-        ax.set_xlabel(f"{fields.a_name} [mm]")
-        ax.set_ylabel("z [mm]")
-        ax.set_aspect("equal")
-        ax.set_title(f"{label}, {fields.kernel.name} c = {d * 1e3:.2g} mm")
-    return fig
 
 
 def _kind(target: Path) -> str:
@@ -116,18 +91,37 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
 
 
 def _fields_section(run: Path, options) -> dict:
-    from analysis.fields import FieldOptions, compute_fields
-    from analysis.io import read
-    from analysis.io.rundir import find_inputs
-    from analysis.observables.cell import CellParams
+    from analysis.fields import FieldOptions, field_maps, run_fields
 
-    dumps, meta, _ = find_inputs(run)
-    f = compute_fields(read(dumps), CellParams.from_mapping(meta), options or FieldOptions())
-    return {"images": [{"data": _fig_png(fields_figure(f)),
-                        "alt": f"coarse-grained fields of {run.name}, {f.n_samples} frame "
-                               "pairs averaged"}],
-            "text": "velocity from the displacements between consecutive frames, averaged "
-                    "over x (θ) and over the frames (see the fields page of the docs)"}
+    rf = run_fields(run, options or FieldOptions())
+    f = rf.fields
+    text = (f"{f.kernel.name} kernel of width c = {f.kernel.width * 1e3:.3g} mm on the "
+            f"{f.a_name}–z plane, averaged over the flow direction and {f.n_samples} "
+            "samples; velocity from the displacements between consecutive frames of "
+            f"{Path(rf.source['dumps']).name} (see the fields page of the docs). ")
+    if rf.stress is None:
+        text += ("μ = τ/p needs the contact dump, which this run did not write (add "
+                 "\"contacts\" to the case's [output] dumps).")
+    else:
+        mu = rf.mu_bulk()
+        text += (f"Contact stress from {len(rf.source['contact_frames'])} frames of "
+                 f"{Path(rf.source['contacts']).name}; μ is shown farther than a kernel "
+                 f"radius from the walls and the base, where φ ≥ 0.3: median "
+                 f"{np.nanmedian(mu):.3f} over {int(np.isfinite(mu).sum())} grid points.")
+    return {"images": [{"data": _fig_png(field_maps(rf)),
+                        "alt": f"coarse-grained fields of {run.name}"}], "text": text}
+
+
+def _snapshot_section(run: Path) -> dict:
+    from analysis.snapshot import render_snapshot
+
+    snap = render_snapshot(run)
+    return {"images": [{"data": base64.b64encode(snap.png).decode("ascii"),
+                        "alt": f"{run.name} at step {snap.timestep}: {snap.n_grains} grains "
+                               "coloured by their displacement since the shear start "
+                               f"(up to {snap.max_displacement:.3g} d)"}],
+            "text": "rendered off-screen with pyvista (VTK); the last frame of the dump the "
+                    "fields use"}
 
 
 def _analysis_sections(an: Path) -> dict:
@@ -188,10 +182,17 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
             sections["widths"]["text"] = (f"pooled over {len(runs)} realizations "
                                           "(errors of the ensemble's pooling)")
         if runs:
-            try:
-                sections["fields"] = _fields_section(runs[0], field_options)
-            except (FileNotFoundError, ValueError) as exc:  # no dumps, too few frames
-                sections["fields"] = {"text": f"not available: {exc}"}
+            for sid, make in (("fields", lambda r: _fields_section(r, field_options)),
+                              ("snapshot", _snapshot_section)):
+                try:
+                    sections[sid] = make(runs[0])
+                except (FileNotFoundError, ValueError, RuntimeError) as exc:
+                    # no dumps, too few frames, no off-screen rendering
+                    sections[sid] = {"text": f"not available: {exc}"}
+            if kind == "ensemble":
+                for sid in ("fields", "snapshot"):
+                    sections[sid]["text"] = (f"realization {runs[0].name}: "
+                                             + sections[sid].get("text", ""))
     else:
         sections["calibration"] = _calibration_section(target)
     if calibration is not None:

@@ -49,3 +49,12 @@ RODS_N_SPHERES = 160
 #: 0, 30, 60, 79, 98, 112, 120 particles.
 INSERT = str(DATA_DIR / "dump.insert")
 INSERT_COUNTS = (0, 30, 60, 79, 98, 112, 120)
+
+#: (8) a ``dem_cases`` run directory of ``tiny_spheres_straight`` (481 spheres on a rough base,
+#: straight cell 6 d × 14 d, H = 5 d, sheared 2 d at 0.02 m/s) with ``[output] dumps =
+#: ["bulk", "contacts"]``: ``run.json``, ``case.toml``, ``in.shear.liggghts`` and the shear
+#: stage's 5 frames (timesteps 0, 4673, ... 18692) of ``dumps/shear_grains.*.txt.gz`` (flowing
+#: grains, type 1) and ``dumps/shear_contacts.*.txt.gz`` (``compute pair/gran/local pos id
+#: force``, ~1550 contacts a frame, among them those with the base grains, ids not in the
+#: grain dump); gzip'd, with the dump patterns of run.json ending in ``.gz``.
+CONTACTS_RUN = str(DATA_DIR / "contacts_run")

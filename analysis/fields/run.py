@@ -1,0 +1,259 @@
+"""The fields of a run directory: the grains' fields and, with a contact dump, σ and μ = τ/p.
+
+:func:`run_fields` reads a dem_cases run directory (its ``run.json`` gives the cell), computes
+:func:`~analysis.fields.compute_fields` over the chosen frames and, when the run wrote a
+contact dump (``"contacts"`` in the case's ``[output] dumps``: ``run.json`` lists it as
+``dumps.shear_contacts``), the contact stress of :func:`~analysis.fields.contact_stress` on
+the same grid from the contact frames between the first and the last chosen frame.
+:func:`field_maps` draws the maps, :func:`write_fields` writes them with the grids
+(``splitbottom fields RUN -o DIR``).
+
+The stress misses the contacts with mesh walls (see :mod:`analysis.fields.stress`), and every
+field is diluted where the kernel reaches past the grains: :meth:`RunFields.bulk` marks the
+grid points farther than a kernel radius from the side walls (the grid's a-edges) and the base
+(its lower z-edge) where φ ≥ :data:`BULK_PHI` (below the free surface); μ is drawn only
+there.
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from analysis.fields.compute import FieldOptions, Fields, compute_fields
+from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
+
+__all__ = ["BULK_PHI", "RunFields", "contact_dumps", "field_maps", "run_fields",
+           "write_fields"]
+
+#: Packing fraction below which a grid point counts as outside the bed (free surface).
+BULK_PHI = 0.3
+
+
+def contact_dumps(run_dir) -> str | None:
+    """The glob pattern of a run directory's contact dump, or None when it has none.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory; its ``run.json`` ``dumps`` mapping names the contact dump
+        (``shear_contacts``, or another key ending in ``contacts``).
+
+    Returns
+    -------
+    str or None
+    """
+    from analysis.io.rundir import is_run_dir, read_run_json
+
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir() or not is_run_dir(run_dir):
+        return None
+    dumps = read_run_json(run_dir).get("dumps")
+    if not isinstance(dumps, dict):
+        return None
+    keys = sorted((k for k in dumps if k.endswith("contacts")),
+                  key=lambda k: k != "shear_contacts")
+    for key in keys:
+        pattern = str(run_dir / dumps[key])
+        if glob.glob(pattern):
+            return pattern
+    return None
+
+
+@dataclass
+class RunFields:
+    """Fields of one run.
+
+    Attributes
+    ----------
+    fields : Fields
+        Packing fraction, velocity, strain rates.
+    stress : Stress or None
+        Contact stress on the same grid (None without a contact dump).
+    cell : analysis.observables.cell.CellParams
+        The run's cell.
+    source : dict
+        ``dumps`` (the grain dump pattern), ``contacts`` (the contact dump pattern or None),
+        ``contact_frames`` (timesteps of the contact frames averaged).
+    """
+
+    fields: Fields
+    stress: Stress | None
+    cell: object
+    source: dict
+
+    def bulk(self) -> np.ndarray:
+        """Boolean (na, nz): farther than a kernel radius from the side walls and the base,
+        and φ ≥ :data:`BULK_PHI`."""
+        f = self.fields
+        r = f.kernel.radius
+        grid = f.grid
+        a_lo, a_hi = grid.a0, grid.a0 + grid.na * grid.da
+        if f.geometry == "cylinder":
+            a_lo = -np.inf  # the axis is no wall
+        ok_a = (f.a > a_lo + r) & (f.a < a_hi - r)
+        ok_z = f.z > grid.z0 + r
+        with np.errstate(invalid="ignore"):
+            dense = np.nan_to_num(f.packing) >= BULK_PHI
+        return ok_a[:, None] & ok_z[None, :] & dense
+
+    def mu_bulk(self) -> np.ndarray:
+        """μ = τ/p inside :meth:`bulk`, NaN elsewhere (and everywhere without a stress)."""
+        if self.stress is None:
+            return np.full(self.fields.packing.shape, np.nan)
+        return np.where(self.bulk(), self.stress.mu, np.nan)
+
+
+def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
+               n_quad: int = 5, progress: Callable[[int, int], None] | None = None
+               ) -> RunFields:
+    """Coarse-grained fields of a run directory, with the contact stress when it has one.
+
+    Parameters
+    ----------
+    target : path-like
+        A dem_cases run directory (``run.json``; the geometry, d and timestep come from it).
+    options : FieldOptions, optional
+        Kernel, width, grid and frames.
+    stress : bool
+        Coarse-grain the contact dump too, when the run has one.
+    n_quad : int
+        Gauss–Legendre points of the branch-vector integral.
+    progress : callable, optional
+        Called with cumulative ``(done, total)`` samples of the grain fields.
+
+    Returns
+    -------
+    RunFields
+    """
+    from analysis.io import read
+    from analysis.io.rundir import find_inputs
+    from analysis.observables.cell import CellParams
+    from analysis.observables.transient import keep_types
+
+    options = options or FieldOptions()
+    dumps, meta, _ = find_inputs(target)
+    if not meta:
+        raise ValueError(f"{target}: the fields need a run directory with run.json (geometry, "
+                         "d, timestep); a bare dump has none")
+    cell = CellParams.from_mapping(meta)
+    traj = read(dumps)
+    f = compute_fields(traj, cell, options, progress)
+    source = {"dumps": dumps, "contacts": None, "contact_frames": []}
+    st = None
+    pattern = contact_dumps(target) if stress else None
+    if pattern is not None:
+        local = read(pattern, format="local")
+        lo, hi = f.meta["timesteps"]
+        sel = [i for i, t in enumerate(local.timesteps) if lo <= int(t) <= hi]
+        if not sel:
+            raise ValueError(f"{pattern}: no contact frame between the chosen grain frames' "
+                             f"timesteps {lo} and {hi} (contact frames at "
+                             f"{list(map(int, local.timesteps))})")
+        first = traj[f.meta["frames"][0]]
+        ids = None if cell.types is None else keep_types(first, cell.types)["id"]
+        box = np.asarray(first.box, float)
+        axis = (cell.axis if cell.axis is not None else tuple(box[:2].mean(axis=1)))
+        st = contact_stress((contacts_of_frame(local[i], ids=ids) for i in sel), f.grid,
+                            f.kernel, cell.geometry, length=float(box[0, 1] - box[0, 0]),
+                            theta_extent=options.theta_extent, axis=axis, n_quad=n_quad)
+        source.update(contacts=pattern, contact_frames=[int(local.timesteps[i]) for i in sel])
+    return RunFields(f, st, cell, source)
+
+
+def _panel(fig, ax, f: Fields, values, label, title, **kw):
+    mesh = ax.pcolormesh(f.a * 1e3, f.z * 1e3, np.asarray(values, float).T, shading="nearest",
+                         **kw)
+    fig.colorbar(mesh, ax=ax, label=label)
+    ax.set_xlabel(f"{f.a_name} [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_aspect("equal")
+    ax.set_title(title, fontsize=9)
+
+
+def field_maps(rf: RunFields) -> Figure:
+    """Maps of u, φ, the shear rate and (with a contact dump) μ = τ/p in the bulk.
+
+    Parameters
+    ----------
+    rf : RunFields
+        The fields of a run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    f = rf.fields
+    unit = "m/s" if f.geometry == "straight" else "rad/s"
+    width = 2.2 * max(2.0, 3.2 * (f.a[-1] - f.a[0]) / max(f.z[-1] - f.z[0], 1e-12))
+    fig = Figure(figsize=(min(width, 16.0), 7.2))
+    axes = fig.subplots(2, 2)
+    kern = f"{f.kernel.name} c = {f.kernel.width * 1e3:.2g} mm, {f.n_samples} samples"
+    _panel(fig, axes[0, 0], f, f.velocity, f"u [{unit}]", f"velocity ({kern})")
+    _panel(fig, axes[0, 1], f, f.packing, "φ", "packing fraction", vmin=0)
+    _panel(fig, axes[1, 0], f, f.shear_rate, "|γ̇| [1/s]", "shear-rate magnitude", vmin=0)
+    ax = axes[1, 1]
+    if rf.stress is None:
+        ax.set_axis_off()
+        ax.text(0.5, 0.5, "μ = τ/p: no contact dump in this run\n(add \"contacts\" to the "
+                "case's [output] dumps)", ha="center", va="center", transform=ax.transAxes,
+                fontsize=9)
+    else:
+        _panel(fig, ax, f, rf.mu_bulk(), "μ = τ/p", f"friction μ = τ/p in the bulk "
+               f"({len(rf.source['contact_frames'])} contact frames)", vmin=0,
+               vmax=max(0.6, float(np.nanpercentile(rf.mu_bulk(), 98)) if
+                        np.isfinite(rf.mu_bulk()).any() else 0.6))
+    fig.tight_layout()
+    return fig
+
+
+def write_fields(rf: RunFields, out_dir) -> list[Path]:
+    """Write ``fields.csv``, ``fields.npz``, ``fields.png`` and ``fields.json`` into ``out_dir``.
+
+    ``fields.csv`` has one row per grid point (``y [m]`` or ``r [m]``, ``z [m]``, the fields
+    of :attr:`Fields.NAMES`, and with a stress ``p [Pa]``, ``tau [Pa]``, ``mu``, ``bulk``);
+    ``fields.npz`` the grid axes ``a``, ``z`` and every field as (na, nz) arrays (with a
+    stress also ``sigma``, (3, 3, na, nz)); ``fields.json`` the options, frames and sources.
+
+    Parameters
+    ----------
+    rf : RunFields
+        The fields of a run.
+    out_dir : path-like
+        Created if missing.
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
+    from dem_cases.files import atomic_write_text
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    f = rf.fields
+    df = f.to_frame()
+    arrays = {"a": f.a, "z": f.z, **{n: getattr(f, n) for n in f.NAMES},
+              "bulk": rf.bulk()}
+    if rf.stress is not None:
+        st = rf.stress
+        df["p [Pa]"] = st.pressure.ravel()
+        df["tau [Pa]"] = st.shear_stress.ravel()
+        df["mu"] = st.mu.ravel()
+        arrays.update(sigma=st.sigma, pressure=st.pressure, shear_stress=st.shear_stress,
+                      mu=st.mu)
+    df["bulk"] = rf.bulk().ravel()
+    paths = [out / "fields.csv", out / "fields.npz", out / "fields.png", out / "fields.json"]
+    atomic_write_text(paths[0], df.to_csv(index=False))
+    np.savez_compressed(paths[1], **arrays)
+    field_maps(rf).savefig(paths[2], dpi=110)
+    info = {"geometry": f.geometry, "a": f.a_name, "n_samples": f.n_samples,
+            "kernel": {"name": f.kernel.name, "width_m": f.kernel.width,
+                       "cutoff": f.kernel.cutoff}, **f.meta, **rf.source}
+    atomic_write_text(paths[3], json.dumps(info, indent=2, default=str) + "\n")
+    return paths
