@@ -11,6 +11,7 @@ import pytest
 
 from analysis.cli import main
 from analysis.htmlreport import SECTIONS, write_html_report
+from tests.support.datafiles import CONTACTS_RUN
 
 
 def chromium() -> str:
@@ -42,15 +43,35 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     # self-contained: no reference to anything outside the page
     assert not re.search(r"""(src|href)=["'](?!data:|#)""", text)
     dom, log = render(html, tmp_path)
-    body = re.search(r"<body([^>]*)>", dom).group(1)
-    attrs = dict(re.findall(r'data-([a-z-]+)="(\d+)"', body))
-    assert int(attrs["images-total"]) >= 4  # w(γ), profiles, density, fields
+    attrs = rendered_attrs(dom)
+    assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot
     assert attrs["images-ok"] == attrs["images-total"]
-    assert int(attrs["sections"]) == len(SECTIONS)
+    assert attrs["sections"] == len(SECTIONS)
     for sid, title in SECTIONS:
         assert f'id="{sid}"' in dom and title in dom
     console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
     assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
+
+
+def rendered_attrs(dom):
+    body = re.search(r"<body([^>]*)>", dom).group(1)
+    return {k: int(v) for k, v in re.findall(r'data-([a-z-]+)="(\d+)"', body)}
+
+
+def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
+    # a real tiny run with a contact dump (tests/data/contacts_run), not re-analysed: the
+    # fields section carries the u/φ/γ̇/μ maps, the snapshot section the pyvista render
+    html = write_html_report(CONTACTS_RUN, tmp_path / "rep", analyze=False)
+    text = html.read_text()
+    fields = re.search(r'<section id="fields">(.*?)</section>', text, re.S).group(1)
+    assert "Contact stress from 5 frames" in fields and "median 0." in fields
+    snapshot = re.search(r'<section id="snapshot">(.*?)</section>', text, re.S).group(1)
+    assert "481 grains coloured by their displacement" in snapshot
+    assert fields.count("data:image/png") == 1 and snapshot.count("data:image/png") == 1
+    dom, _ = render(html, tmp_path)
+    attrs = rendered_attrs(dom)
+    assert attrs["images-total"] == 2 and attrs["images-ok"] == 2
+    assert attrs["sections"] == len(SECTIONS)
 
 
 def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
