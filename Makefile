@@ -1,5 +1,6 @@
 # splitbottom: set-up and entry points.  `make demo` and `make test` bootstrap everything
-# on a fresh Debian machine: the virtualenv, the package, and the Debian `liggghts` package.
+# on a fresh Debian machine: the virtualenv, the package, and the Debian packages `liggghts`,
+# `chromium` and the EGL/Mesa libraries of off-screen rendering.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -9,9 +10,9 @@ DEMO_DIR ?= demo_out
 # numba compiles each kernel once into this cache; later runs (and test workers) load it.
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
-.PHONY: bootstrap liggghts chromium venv demo test lint docs bench clean
+.PHONY: bootstrap liggghts chromium render venv demo test lint docs bench clean
 
-bootstrap: venv liggghts chromium
+bootstrap: venv liggghts chromium render
 
 venv: $(VENV)/.installed
 
@@ -21,24 +22,30 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
-liggghts:
-	@if command -v liggghts >/dev/null 2>&1; then \
-	  echo "liggghts: $$(command -v liggghts)"; \
+# $(call apt_ensure,PROBE,PACKAGES,WHY): run the shell test PROBE; when it fails, install the Debian
+# PACKAGES (one `apt-get update` first, as a fresh machine has no package lists yet)
+define apt_ensure
+	@if $(1) >/dev/null 2>&1; then \
+	  echo "$(3): found"; \
 	else \
-	  echo "liggghts not on PATH: installing the Debian package"; \
+	  echo "$(3): installing the Debian package(s) $(2)"; \
 	  $(SUDO) apt-get update -qq && \
-	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts; \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(2); \
 	fi
+endef
+
+liggghts:
+	$(call apt_ensure,command -v liggghts,liggghts,liggghts)
 
 # headless Chromium: the report test renders index.html in it (tests/analysis/test_htmlreport.py)
 chromium:
-	@if command -v chromium >/dev/null 2>&1; then \
-	  echo "chromium: $$(command -v chromium)"; \
-	else \
-	  echo "chromium not on PATH: installing the Debian package"; \
-	  $(SUDO) apt-get update -qq && \
-	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
-	fi
+	$(call apt_ensure,command -v chromium,chromium,chromium)
+
+# off-screen rendering of the report's 3D snapshot (analysis/snapshot.py): VTK's EGL window,
+# rendered in software by Mesa when there is no display and no GPU
+RENDER_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
+render:
+	$(call apt_ensure,dpkg -s $(RENDER_PACKAGES),$(RENDER_PACKAGES),EGL/Mesa for off-screen rendering)
 
 demo: bootstrap
 	$(BIN)/splitbottom demo -o $(DEMO_DIR)
