@@ -33,6 +33,7 @@ import pandas as pd
 from pydantic import Field
 
 from analysis.fields.kernels import Grid, Kernel, deposit
+from analysis.observables.bodies import sphere_weights
 from analysis.observables.cell import CellParams
 from analysis.observables.profiles import _frame_args, frame_column, match_displacements
 from analysis.observables.transient import keep_types
@@ -228,10 +229,19 @@ def _chosen_frames(trajectory, cell: CellParams, options: FieldOptions) -> list[
 
 
 def _volume(frame) -> np.ndarray:
+    """Grain volumes in the frame's row order; a multisphere sphere (``mol`` /
+    ``id_multisphere`` column) carries its share of its body's true volume
+    (:func:`analysis.observables.sphere_weights`), so that overlapping spheres count once."""
     rad = frame_column(frame, "radius")
     if rad is None:
         raise ValueError(f"fields: the dump needs a 'radius' column; columns: {frame.columns}")
-    return 4.0 / 3.0 * np.pi * np.asarray(rad, float) ** 3
+    rad = np.asarray(rad, float)
+    vol = 4.0 / 3.0 * np.pi * rad**3
+    body = next((c for c in ("mol", "id_multisphere") if c in frame.columns), None)
+    if body is not None:
+        vol = vol * sphere_weights(np.asarray(frame[body]), frame.positions(unwrapped=False),
+                                   rad, frame.box, frame.periodic)
+    return vol
 
 
 def _plane(pos, geometry, axis):
@@ -242,9 +252,9 @@ def _plane(pos, geometry, axis):
 
 def _pair_sample(f0, f1, cell: CellParams, axis):
     args = _frame_args(f0, f1)
-    radius = args.pop("radius")
+    args.pop("radius")
     ids, start, disp = match_displacements(**args)
-    vol = 4.0 / 3.0 * np.pi * np.asarray(radius, float)[_index_of(np.asarray(f0["id"]), ids)] ** 3
+    vol = _volume(f0)[_index_of(np.asarray(f0["id"]), ids)]
     dt = (int(f1.timestep) - int(f0.timestep)) * cell.timestep
     if dt <= 0:
         raise ValueError(f"fields: frames at timesteps {f0.timestep}, {f1.timestep} are not "

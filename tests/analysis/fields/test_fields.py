@@ -276,3 +276,32 @@ def test_zone_width_profile_removes_the_kernel(cutoff):
                                rtol=1e-6)
     with pytest.raises(ValueError, match="drive = 0"):
         zone_width_profile(f, 0)
+
+
+def test_multisphere_rods_count_their_true_volume():
+    # a lattice of rigid rods along x (4 spheres of radius 0.5, 0.5 apart; one rod per
+    # 3.5 × 1.2 × 1.2 cell): φ in the interior is the union volume of a rod over the cell
+    # volume, not the sum of its overlapping spheres (which is 31 % more)
+    from analysis.io import Frame
+
+    r, gap, lx, s = 0.5, 0.5, 3.5, 1.2  # a body shorter than half the box (unwrapping)
+    yz = np.stack(np.meshgrid(np.arange(30) * s, np.arange(30) * s, indexing="ij"),
+                  -1).reshape(-1, 2)
+    n_b = len(yz)
+    xs = 0.3 + gap * np.arange(4)
+    pos = np.column_stack([np.tile(xs, n_b), np.repeat(yz[:, 0], 4), np.repeat(yz[:, 1], 4)])
+    mol = np.repeat(np.arange(1, n_b + 1), 4)
+    data = {"id": np.arange(1, 4 * n_b + 1), "mol": mol, "x": pos[:, 0], "y": pos[:, 1],
+            "z": pos[:, 2], "radius": np.full(4 * n_b, r), "vx": np.zeros(4 * n_b),
+            "vy": np.zeros(4 * n_b)}
+    box = np.array([[0.0, lx], [0.0, 30 * s], [0.0, 30 * s]])
+    frame = Frame(0, box, (True, False, False), data)
+    cell = CellParams("straight", 1.0, 1.0, slider_speed=1.0, types=None)
+    f = compute_fields([frame], cell, FieldOptions(width=s, cutoff=5.0, spacing=0.3,
+                                                   velocity="columns"))
+    sphere = 4 / 3 * math.pi * r**3
+    lens = math.pi * (4 * r + gap) * (2 * r - gap) ** 2 / 12  # two spheres' overlap
+    union = 4 * sphere - 3 * lens
+    inner = np.ix_((f.a > 8) & (f.a < 26), (f.z > 8) & (f.z < 26))
+    np.testing.assert_allclose(f.packing[inner], union / (lx * s * s), rtol=1e-5)
+    assert 4 * sphere / union > 1.3  # what counting the spheres alone would give
