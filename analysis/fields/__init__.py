@@ -11,8 +11,9 @@ from analysis.fields.compute import FieldOptions, Fields, compute_fields, fields
 from analysis.fields.kernels import Grid, Kernel, deposit
 from analysis.fields.run import RunFields, contact_dumps, field_maps, run_fields, write_fields
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
-from analysis.fields.zone import zone_width_profile
+from analysis.fields.zone import BulkZone, bed_height, bulk_zone, zone_width_profile
 
-__all__ = ["FieldOptions", "Fields", "Grid", "Kernel", "RunFields", "Stress", "compute_fields",
-           "contact_dumps", "contact_stress", "contacts_of_frame", "deposit", "field_maps",
-           "fields_from_samples", "run_fields", "write_fields", "zone_width_profile"]
+__all__ = ["BulkZone", "FieldOptions", "Fields", "Grid", "Kernel", "RunFields", "Stress",
+           "bed_height", "bulk_zone", "compute_fields", "contact_dumps", "contact_stress",
+           "contacts_of_frame", "deposit", "field_maps", "fields_from_samples", "run_fields",
+           "write_fields", "zone_width_profile"]

@@ -305,3 +305,36 @@ def test_multisphere_rods_count_their_true_volume():
     inner = np.ix_((f.a > 8) & (f.a < 26), (f.z > 8) & (f.z < 26))
     np.testing.assert_allclose(f.packing[inner], union / (lx * s * s), rtol=1e-5)
     assert 4 * sphere / union > 1.3  # what counting the spheres alone would give
+
+
+def test_bulk_zone_recovers_a_quarter_circle_and_the_bed_height():
+    from analysis.band import quarter_circle
+    from analysis.fields import bulk_zone
+
+    # a bed of 30 lattice rows (step at z = −0.5 and 29.5: H = 30) whose zone width follows
+    # w = 3 · quarter_circle(z/H) (floored at 0.3 so the erf stays resolvable on the grid)
+    drive, y0, w_top, h = 0.02, 20.2, 3.0, 30.0
+
+    def u(y, z):
+        return drive * erf_u(y0, np.maximum(w_top * quarter_circle((z + 0.5) / h), 0.3))(y, z)
+
+    samples = []
+    for k in range(4):
+        y, z = np.meshgrid(np.arange(0, L, S) + k / 4, np.arange(0, h, S), indexing="ij")
+        y, z = y.ravel(), z.ravel()
+        samples.append((y, z, np.full(y.size, V), u(y, z)))
+    f = fields_from_samples(samples, grid(), Kernel("gaussian", 1.0, 3.0), "straight",
+                            length=S)
+    bz = bulk_zone(f, drive, z_bottom=-0.5)
+    assert bz.height == pytest.approx(h, abs=0.05)
+    assert bz.w_top == pytest.approx(w_top, rel=0.02)
+    upper = bz.table[bz.table["z_over_H"].between(0.2, 0.9)]
+    assert len(upper) > 20
+    np.testing.assert_allclose(upper["w_over_w_top"], upper["quarter_circle"], atol=0.03)
+    assert bz.rms < 0.05
+    # a linear w(z) is no quarter circle: the rms deviation says so
+    lin = [(y_, z_, v_, drive * erf_u(y0, 0.3 + 2.7 * (z_ + 0.5) / h)(y_, z_))
+           for y_, z_, v_, _ in samples]
+    bl = bulk_zone(fields_from_samples(lin, grid(), Kernel("gaussian", 1.0, 3.0), "straight",
+                                       length=S), drive, z_bottom=-0.5)
+    assert bl.rms > 2 * bz.rms and bl.rms > 0.08
