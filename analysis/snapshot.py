@@ -83,7 +83,7 @@ def render_frame(positions, radius, displacement_d, box=None, window_size=(1000,
     """
     _offscreen_env()
     import pyvista as pv
-    from PIL import Image
+    from matplotlib.image import imsave
 
     pos = np.asarray(positions, float).reshape(-1, 3)
     if pos.shape[0] == 0:
@@ -118,7 +118,7 @@ def render_frame(positions, radius, displacement_d, box=None, window_size=(1000,
         raise RuntimeError("snapshot: the off-screen render is blank; VTK needs an X display "
                            f"or EGL (Debian {', '.join(RENDER_PACKAGES)})")
     buf = io.BytesIO()
-    Image.fromarray(np.asarray(img)).save(buf, format="PNG")
+    imsave(buf, np.asarray(img), format="png")
     return buf.getvalue()
 
 
