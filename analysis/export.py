@@ -15,7 +15,9 @@ For a run directory, :func:`export_run` writes into ``OUT``:
   since the shear start, in s);
 - ``fields.vtr``: the coarse-grained fields of :func:`analysis.fields.compute_fields`
   averaged over the exported frames, as point data of a rectilinear grid whose points are
-  ``(x, y, z) = (0, a, z)`` (straight cell, a = y) or ``(a, 0, z)`` (cylinder, a = r).
+  ``(x, y, z) = (0, a, z)`` (straight cell, a = y) or ``(a, 0, z)`` (cylinder, a = r); with a
+  contact dump also the stress (``pressure``, ``shear_stress``, ``mu``, ``sigma``) of
+  :func:`analysis.fields.run_fields`.
 
 An ensemble directory gets one such folder per realization, ``OUT/<realization>/``.
 Everything goes through pyvista (VTK's own writers), so the files open in ParaView.
@@ -32,8 +34,8 @@ import numpy as np
 
 from dem_cases.files import atomic_write_text
 
-__all__ = ["FORMATS", "GrainFrame", "export", "export_run", "fields_grid", "frame_points",
-           "grain_frames", "rod_axes", "write_pvd"]
+__all__ = ["FORMATS", "STRESS_NAMES", "GrainFrame", "export", "export_run", "fields_grid",
+           "frame_points", "grain_frames", "rod_axes", "write_pvd"]
 
 FORMATS = ("vtp", "vtu")
 
@@ -105,13 +107,20 @@ def frame_points(frame, displacement, velocity, body_column=None, axes=None):
     return poly
 
 
-def fields_grid(fields):
+#: Stress arrays of ``fields.vtr`` when the run has a contact dump (:class:`Stress` properties).
+STRESS_NAMES = ("pressure", "shear_stress", "mu")
+
+
+def fields_grid(fields, stress=None):
     """A ``pyvista.RectilinearGrid`` holding a :class:`~analysis.fields.Fields` as point data.
 
     Parameters
     ----------
     fields : analysis.fields.Fields
         The fields.
+    stress : analysis.fields.Stress, optional
+        The contact stress on the same grid: adds ``pressure``, ``shear_stress``, ``mu`` and
+        ``sigma`` (9 components, row-major ``σ_xx, σ_xy, …``; in the cylinder ``r, θ, z``).
 
     Returns
     -------
@@ -124,9 +133,20 @@ def fields_grid(fields):
         grid = pv.RectilinearGrid(zero, fields.a, fields.z)
     else:
         grid = pv.RectilinearGrid(fields.a, zero, fields.z)
+
+    def flat(values):  # VTK orders points x fastest: (a, z) arrays flattened with a fastest
+        return np.asarray(values, float).ravel(order="F")
+
     for name in fields.NAMES:
-        # VTK orders points x fastest: (a, z) arrays flattened with a fastest
-        grid.point_data[name] = np.asarray(getattr(fields, name), float).ravel(order="F")
+        grid.point_data[name] = flat(getattr(fields, name))
+    if stress is not None:
+        if stress.sigma.shape[2:] != fields.packing.shape:
+            raise ValueError(f"fields_grid: stress grid {stress.sigma.shape[2:]} differs from "
+                             f"the fields' {fields.packing.shape}")
+        for name in STRESS_NAMES:
+            grid.point_data[name] = flat(getattr(stress, name))
+        grid.point_data["sigma"] = np.column_stack(
+            [flat(stress.sigma[i, j]) for i in range(3) for j in range(3)])
     return grid
 
 
@@ -294,13 +314,11 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
         entries.append((g.time, name))
     pvd = write_pvd(out / "grains.pvd", entries)
     if with_fields and cell is not None and len(entries) >= 2:
-        from analysis.fields import FieldOptions, compute_fields
-        from analysis.io import read
-        from analysis.io.rundir import find_inputs
+        from analysis.fields import FieldOptions, run_fields
 
         opts = (field_options or FieldOptions()).model_copy(update={"every": every})
-        fields_grid(compute_fields(read(find_inputs(run_dir)[0]), cell, opts)).save(
-            out / "fields.vtr")
+        rf = run_fields(run_dir, opts)
+        fields_grid(rf.fields, rf.stress).save(out / "fields.vtr")
     return pvd
 
 

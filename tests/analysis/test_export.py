@@ -105,3 +105,23 @@ def test_ensemble_exports_each_realization_and_bad_targets_fail(tmp_path):
         export(tmp_path, tmp_path / "x")
     with pytest.raises(ValueError, match="export format = 'vtk'"):
         export(ens / "realizations" / "r0", tmp_path / "y", "vtk")
+
+
+def test_fields_of_a_run_with_contacts_carry_the_stress(tmp_path):
+    from analysis.fields import run_fields
+    from tests.support.datafiles import CONTACTS_RUN
+
+    opts = FieldOptions(spacing=0.5)
+    (pvd,) = export(CONTACTS_RUN, tmp_path / "out", field_options=opts)
+    g = pv.read(tmp_path / "out" / "fields.vtr")
+    rf = run_fields(CONTACTS_RUN, opts)
+    shape = rf.fields.packing.shape
+
+    def back(name):
+        return np.asarray(g.point_data[name]).reshape(*shape, -1, order="F").squeeze()
+
+    np.testing.assert_array_equal(back("mu"), rf.stress.mu)
+    np.testing.assert_array_equal(back("pressure"), rf.stress.pressure)
+    sigma = np.asarray(g.point_data["sigma"]).reshape(shape[0], shape[1], 9, order="F")
+    np.testing.assert_array_equal(sigma[..., 5], rf.stress.sigma[1, 2])  # σ_yz
+    assert np.nanmax(rf.stress.pressure) > 0
