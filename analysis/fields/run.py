@@ -103,6 +103,15 @@ class RunFields:
             dense = np.nan_to_num(f.packing) >= BULK_PHI
         return ok_a[:, None] & ok_z[None, :] & dense
 
+    def summary(self) -> dict:
+        """``n_samples``, ``grid`` (na, nz), ``contact_frames`` (count), ``mu_median`` (the
+        median of :meth:`mu_bulk`, NaN without a stress) and ``n_bulk`` (its grid points)."""
+        mu = self.mu_bulk()
+        n = int(np.isfinite(mu).sum())
+        return {"n_samples": self.fields.n_samples, "grid": self.fields.packing.shape,
+                "contact_frames": len(self.source["contact_frames"]),
+                "mu_median": float(np.nanmedian(mu)) if n else float("nan"), "n_bulk": n}
+
     def mu_bulk(self) -> np.ndarray:
         """μ = τ/p inside :meth:`bulk`, NaN elsewhere (and everywhere without a stress)."""
         if self.stress is None:

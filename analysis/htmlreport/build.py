@@ -103,11 +103,11 @@ def _fields_section(run: Path, options) -> dict:
         text += ("μ = τ/p needs the contact dump, which this run did not write (add "
                  "\"contacts\" to the case's [output] dumps).")
     else:
-        mu = rf.mu_bulk()
-        text += (f"Contact stress from {len(rf.source['contact_frames'])} frames of "
+        info = rf.summary()
+        text += (f"Contact stress from {info['contact_frames']} frames of "
                  f"{Path(rf.source['contacts']).name}; μ is shown farther than a kernel "
                  f"radius from the walls and the base, where φ ≥ 0.3: median "
-                 f"{np.nanmedian(mu):.3f} over {int(np.isfinite(mu).sum())} grid points.")
+                 f"{info['mu_median']:.3f} over {info['n_bulk']} grid points.")
     return {"images": [{"data": _fig_png(field_maps(rf)),
                         "alt": f"coarse-grained fields of {run.name}"}], "text": text}
 

@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 
 def _fields(args) -> int:
     from analysis.cli._progress import Counter
@@ -15,17 +13,15 @@ def _fields(args) -> int:
     with Counter("samples", "sample", enabled=not args.no_progress) as bar:
         rf = run_fields(args.run, opts, stress=not args.no_stress, progress=bar)
     paths = write_fields(rf, args.out)
-    f = rf.fields
-    print(f"{f.n_samples} samples on a {f.a.size} x {f.z.size} grid ({f.a_name}, z), "
+    f, info = rf.fields, rf.summary()
+    print(f"{info['n_samples']} samples on a {f.a.size} x {f.z.size} grid ({f.a_name}, z), "
           f"{f.kernel.name} c = {args.width:g} d")
     if rf.stress is None:
         print("no contact stress: " + ("--no-stress" if args.no_stress else
                                        "the run has no contact dump"))
     else:
-        mu = rf.mu_bulk()
-        print(f"contact stress from {len(rf.source['contact_frames'])} contact frames; "
-              f"bulk μ = τ/p median {np.nanmedian(mu):.3f} over {np.isfinite(mu).sum()} "
-              "grid points")
+        print(f"contact stress from {info['contact_frames']} contact frames; bulk μ = τ/p "
+              f"median {info['mu_median']:.3f} over {info['n_bulk']} grid points")
     for p in paths:
         print(f"wrote {p}")
     return 0
