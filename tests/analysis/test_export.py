@@ -80,6 +80,18 @@ def test_vtu_and_bodies_and_the_cli(tmp_path):
     m = meshio.read(files[-1])  # meshio's reader, not VTK's
     np.testing.assert_array_equal(m.point_data["body"], last["mol"])
     np.testing.assert_array_equal(m.point_data["id"], last["id"])
+    # the rod axis of each sphere's body: unit, shared by the body's spheres, and along the
+    # line through its sphere centres (the 4 spheres of a rod are collinear)
+    axis = m.point_data["axis"]
+    np.testing.assert_allclose(np.linalg.norm(axis, axis=1), 1.0, rtol=1e-12)
+    pos = last.positions(unwrapped=True)  # the dump's xu yu zu: bodies whole
+    for body in np.unique(last["mol"])[:10]:
+        sel = last["mol"] == body
+        assert np.ptp(axis[sel], axis=0).max() == 0
+        rel = pos[sel] - pos[sel].mean(axis=0)
+        off_axis = rel - np.outer(rel @ axis[sel][0], axis[sel][0])
+        assert np.abs(off_axis).max() < 1e-7  # m; the dump has 6 digits (~1e-8 m); rods 3 mm
+    assert np.abs(rel @ axis[sel][0]).max() > 1e-3  # the spheres do spread along the axis
 
 
 def test_ensemble_exports_each_realization_and_bad_targets_fail(tmp_path):
@@ -93,3 +105,23 @@ def test_ensemble_exports_each_realization_and_bad_targets_fail(tmp_path):
         export(tmp_path, tmp_path / "x")
     with pytest.raises(ValueError, match="export format = 'vtk'"):
         export(ens / "realizations" / "r0", tmp_path / "y", "vtk")
+
+
+def test_fields_of_a_run_with_contacts_carry_the_stress(tmp_path):
+    from analysis.fields import run_fields
+    from tests.support.datafiles import CONTACTS_RUN
+
+    opts = FieldOptions(spacing=0.5)
+    (pvd,) = export(CONTACTS_RUN, tmp_path / "out", field_options=opts)
+    g = pv.read(tmp_path / "out" / "fields.vtr")
+    rf = run_fields(CONTACTS_RUN, opts)
+    shape = rf.fields.packing.shape
+
+    def back(name):
+        return np.asarray(g.point_data[name]).reshape(*shape, -1, order="F").squeeze()
+
+    np.testing.assert_array_equal(back("mu"), rf.stress.mu)
+    np.testing.assert_array_equal(back("pressure"), rf.stress.pressure)
+    sigma = np.asarray(g.point_data["sigma"]).reshape(shape[0], shape[1], 9, order="F")
+    np.testing.assert_array_equal(sigma[..., 5], rf.stress.sigma[1, 2])  # σ_yz
+    assert np.nanmax(rf.stress.pressure) > 0

@@ -276,3 +276,65 @@ def test_zone_width_profile_removes_the_kernel(cutoff):
                                rtol=1e-6)
     with pytest.raises(ValueError, match="drive = 0"):
         zone_width_profile(f, 0)
+
+
+def test_multisphere_rods_count_their_true_volume():
+    # a lattice of rigid rods along x (4 spheres of radius 0.5, 0.5 apart; one rod per
+    # 3.5 × 1.2 × 1.2 cell): φ in the interior is the union volume of a rod over the cell
+    # volume, not the sum of its overlapping spheres (which is 31 % more)
+    from analysis.io import Frame
+
+    r, gap, lx, s = 0.5, 0.5, 3.5, 1.2  # a body shorter than half the box (unwrapping)
+    yz = np.stack(np.meshgrid(np.arange(30) * s, np.arange(30) * s, indexing="ij"),
+                  -1).reshape(-1, 2)
+    n_b = len(yz)
+    xs = 0.3 + gap * np.arange(4)
+    pos = np.column_stack([np.tile(xs, n_b), np.repeat(yz[:, 0], 4), np.repeat(yz[:, 1], 4)])
+    mol = np.repeat(np.arange(1, n_b + 1), 4)
+    data = {"id": np.arange(1, 4 * n_b + 1), "mol": mol, "x": pos[:, 0], "y": pos[:, 1],
+            "z": pos[:, 2], "radius": np.full(4 * n_b, r), "vx": np.zeros(4 * n_b),
+            "vy": np.zeros(4 * n_b)}
+    box = np.array([[0.0, lx], [0.0, 30 * s], [0.0, 30 * s]])
+    frame = Frame(0, box, (True, False, False), data)
+    cell = CellParams("straight", 1.0, 1.0, slider_speed=1.0, types=None)
+    f = compute_fields([frame], cell, FieldOptions(width=s, cutoff=5.0, spacing=0.3,
+                                                   velocity="columns"))
+    sphere = 4 / 3 * math.pi * r**3
+    lens = math.pi * (4 * r + gap) * (2 * r - gap) ** 2 / 12  # two spheres' overlap
+    union = 4 * sphere - 3 * lens
+    inner = np.ix_((f.a > 8) & (f.a < 26), (f.z > 8) & (f.z < 26))
+    np.testing.assert_allclose(f.packing[inner], union / (lx * s * s), rtol=1e-5)
+    assert 4 * sphere / union > 1.3  # what counting the spheres alone would give
+
+
+def test_bulk_zone_recovers_a_quarter_circle_and_the_bed_height():
+    from analysis.band import quarter_circle
+    from analysis.fields import bulk_zone
+
+    # a bed of 30 lattice rows (step at z = −0.5 and 29.5: H = 30) whose zone width follows
+    # w = 3 · quarter_circle(z/H) (floored at 0.3 so the erf stays resolvable on the grid)
+    drive, y0, w_top, h = 0.02, 20.2, 3.0, 30.0
+
+    def u(y, z):
+        return drive * erf_u(y0, np.maximum(w_top * quarter_circle((z + 0.5) / h), 0.3))(y, z)
+
+    samples = []
+    for k in range(4):
+        y, z = np.meshgrid(np.arange(0, L, S) + k / 4, np.arange(0, h, S), indexing="ij")
+        y, z = y.ravel(), z.ravel()
+        samples.append((y, z, np.full(y.size, V), u(y, z)))
+    f = fields_from_samples(samples, grid(), Kernel("gaussian", 1.0, 3.0), "straight",
+                            length=S)
+    bz = bulk_zone(f, drive, z_bottom=-0.5)
+    assert bz.height == pytest.approx(h, abs=0.05)
+    assert bz.w_top == pytest.approx(w_top, rel=0.02)
+    upper = bz.table[bz.table["z_over_H"].between(0.2, 0.9)]
+    assert len(upper) > 20
+    np.testing.assert_allclose(upper["w_over_w_top"], upper["quarter_circle"], atol=0.03)
+    assert bz.rms < 0.05
+    # a linear w(z) is no quarter circle: the rms deviation says so
+    lin = [(y_, z_, v_, drive * erf_u(y0, 0.3 + 2.7 * (z_ + 0.5) / h)(y_, z_))
+           for y_, z_, v_, _ in samples]
+    bl = bulk_zone(fields_from_samples(lin, grid(), Kernel("gaussian", 1.0, 3.0), "straight",
+                                       length=S), drive, z_bottom=-0.5)
+    assert bl.rms > 2 * bz.rms and bl.rms > 0.08
