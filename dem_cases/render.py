@@ -44,7 +44,7 @@ Thermo
 Every ``output.thermo_every`` steps (and at the end of every ``run``) LIGGGHTS prints the
 columns :data:`THERMO_COLUMNS`.  LIGGGHTS drops the ``v_`` prefix in the header, so the header
 line reads ``Step Atoms ngrain kegrain vmax`` (settle) and ``Step Atoms ngrain kegrain vmax
-disp`` (shear/reverse); ``thermo_modify ... flush yes`` makes the log grow line by line.
+disp fdrive`` (shear/reverse); ``thermo_modify ... flush yes`` makes the log grow line by line.
 ``thermo_modify lost warn``: grains leaving the box show as a drop of ``Atoms``/``v_ngrain``
 and a ``WARNING: Lost atoms`` line, not a stop.  Marker lines: ``SETTLED: ...`` (settle
 converged), ``ERROR: settle: ...`` (did not), ``STAGE DONE: ...`` (shear/reverse finished).
@@ -76,6 +76,9 @@ THERMO_COLUMNS: dict[str, str] = {
     "vmax": "largest speed of a flowing sphere (m/s); variable v_vmax",
     "disp": "signed slider displacement of the stage so far (m; cylinder: arc at R_s); "
             "shear/reverse only; variable v_disp",
+    "fdrive": "load of the drive: the grains' force along x on the moving half-bottom (N, "
+              "straight) or their torque about the axis on the rotating disk (N m, cylinder); "
+              "shear/reverse only; variable v_fdrive",
 }
 
 _TEMPLATES = Path(__file__).with_name("templates")

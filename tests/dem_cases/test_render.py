@@ -172,7 +172,8 @@ def test_shear_stage_lines(rendered):
     cols = " ".join(dump_columns(c))
     assert f"dump            surface flow custom {c.dump_every} dumps/shear_surface.*.txt {cols}" \
         in shear
-    assert "thermo_style    custom step atoms v_ngrain v_kegrain v_vmax v_disp" in shear
+    assert "thermo_style    custom step atoms v_ngrain v_kegrain v_vmax v_disp v_fdrive" in shear
+    assert "compute         fdrive basemoving reduce sum fx" in shear
 
 
 def test_reverse_stage_turns_the_drive_around(rendered):

@@ -1,0 +1,175 @@
+"""Ensemble statistics of observables and the tests a regression check applies.
+
+Each observable of a case is summarised over the realizations of an ensemble by its mean,
+sample standard deviation (``ddof = 1``) and the number ``n`` of realizations where it was
+measured (finite).  A check compares a baseline summary with the check's summary:
+
+Welch's t-test (both ``n >= 2``)
+    ``t = (m_c - m_b) / sqrt(s_b²/n_b + s_c²/n_c)`` with Welch–Satterthwaite degrees of
+    freedom (:func:`scipy.stats.ttest_ind_from_stats` with ``equal_var=False``): the tolerance
+    comes from both spreads, so a change of the spread does not pass for a change of the mean.
+Prediction test (one side has a single value)
+    ``t = (x - m) / (s sqrt(1 + 1/n))`` with ``n - 1`` degrees of freedom, ``s`` the spread of
+    the side with ``n >= 2`` (the new value is compared with the interval where one more
+    realization of that ensemble would fall).
+Exact (no spread on either side, e.g. the grain count)
+    equal means pass (p = 1), different means fail (p = 0).
+
+The two-sided p-values of all observables of a check (every case of the baseline) are then
+Holm-corrected (:func:`holm`, written out below: scipy has no Holm step-down and statsmodels is
+not a dependency), so that the probability of flagging at least one observable when nothing
+changed (the family-wise false-alarm rate) is at most ``alpha``.  The t-tests assume roughly
+normal realization-to-realization scatter; ``splitbottom bench regress`` measures the actual
+false-alarm rate.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import stats
+
+__all__ = ["Comparison", "Summary", "compare", "holm", "summarise"]
+
+#: relative tolerance under which two zero-spread means count as equal
+EXACT_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Mean, sample standard deviation (ddof 1; 0 for n = 1) and count of the finite values."""
+
+    mean: float
+    std: float
+    n: int
+
+    @classmethod
+    def of(cls, values: Iterable[float]) -> Summary:
+        v = np.asarray([x for x in values if x is not None], dtype=float)
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            return cls(math.nan, math.nan, 0)
+        return cls(float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0, int(v.size))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def summarise(rows: Sequence[Mapping[str, float]]) -> dict[str, Summary]:
+    """``{observable: Summary}`` over realizations (``rows``: one mapping per realization)."""
+    names = sorted({k for r in rows for k in r})
+    return {k: Summary.of(r.get(k, math.nan) for r in rows) for k in names}
+
+
+@dataclass
+class Comparison:
+    """One observable of one case compared: the row of the check's table.
+
+    ``z`` is the difference in units of its error (``(now - baseline) / se``; ±inf for a
+    different zero-spread value), ``p`` the two-sided p-value, ``p_holm`` the Holm-adjusted
+    p-value, ``verdict`` ``ok``, ``REGRESSION`` or ``untested`` (with ``note``).
+    """
+
+    case: str
+    observable: str
+    unit: str
+    baseline: Summary
+    now: Summary
+    test: str
+    z: float
+    p: float
+    p_holm: float = math.nan
+    verdict: str = "untested"
+    note: str = ""
+
+    @property
+    def difference(self) -> float:
+        return self.now.mean - self.baseline.mean
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["difference"] = self.difference
+        return d
+
+
+def _test(b: Summary, c: Summary) -> tuple[str, float, float, str]:
+    """(test, z, p, note) for a baseline and a check summary."""
+    if b.n == 0 or c.n == 0:
+        return "none", math.nan, math.nan, "not measured in the " + (
+            "baseline" if b.n == 0 else "check")
+    if b.std == 0 and c.std == 0 and (b.n >= 2 or c.n >= 2):
+        same = math.isclose(b.mean, c.mean, rel_tol=EXACT_RTOL, abs_tol=0.0)
+        return "exact", (0.0 if same else math.copysign(math.inf, c.mean - b.mean)), \
+            (1.0 if same else 0.0), ""
+    if b.n >= 2 and c.n >= 2:
+        res = stats.ttest_ind_from_stats(c.mean, c.std, c.n, b.mean, b.std, b.n,
+                                         equal_var=False)
+        return "welch", float(res.statistic), float(res.pvalue), ""
+    if b.n >= 2 or c.n >= 2:
+        ens, one = (b, c) if b.n >= 2 else (c, b)
+        se = ens.std * math.sqrt(1.0 + 1.0 / ens.n)
+        z = (c.mean - b.mean) / se
+        return "prediction", z, float(2.0 * stats.t.sf(abs(z), ens.n - 1)), ""
+    return "none", math.nan, math.nan, "one realization on each side: no spread to test with"
+
+
+def holm(p: Sequence[float]) -> np.ndarray:
+    """Holm's step-down adjusted p-values (NaN entries are left out and stay NaN).
+
+    ``p_(i) -> max_{j <= i} min(1, (m - j + 1) p_(j))`` over the sorted p-values; rejecting
+    where the adjusted value is ``<= alpha`` controls the family-wise error rate at ``alpha``
+    for any dependence between the tests (Holm 1979).
+    """
+    p = np.asarray(p, dtype=float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    m = ok.size
+    if m == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    adj = np.minimum(1.0, (m - np.arange(m)) * p[order])
+    out[order] = np.maximum.accumulate(adj)
+    return out
+
+
+def compare(baseline: Mapping[str, Mapping[str, Summary]],
+            now: Mapping[str, Mapping[str, Summary]], alpha: float = 0.01,
+            units: Mapping[str, str] | None = None) -> list[Comparison]:
+    """Compare every observable of every case; Holm-correct across all of them.
+
+    Parameters
+    ----------
+    baseline, now : mapping
+        ``{case: {observable: Summary}}``.  Observables of the baseline missing from the
+        check are untested (and reported), extra ones of the check are ignored.
+    alpha : float
+        Family-wise false-alarm rate over all the tested observables, in (0, 1).
+    units : mapping, optional
+        ``{observable: unit}`` for the table.
+
+    Returns
+    -------
+    list of Comparison
+        In case, then baseline order.
+    """
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha: expected a family-wise false-alarm rate in (0, 1), got "
+                         f"{alpha!r}")
+    units = units or {}
+    rows: list[Comparison] = []
+    for case, obs in baseline.items():
+        cur = now.get(case, {})
+        for name, b in obs.items():
+            c = cur.get(name, Summary(math.nan, math.nan, 0))
+            test, z, p, note = _test(b, c)
+            rows.append(Comparison(case, name, units.get(name, "?"), b, c, test, z, p,
+                                   note=note))
+    adj = holm([r.p for r in rows])
+    for r, pa in zip(rows, adj, strict=True):
+        r.p_holm = float(pa)
+        if math.isfinite(pa):
+            r.verdict = "REGRESSION" if pa <= alpha else "ok"
+    return rows
