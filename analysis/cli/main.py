@@ -16,7 +16,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules under analysis/cli/commands/, in the order of ``--help``.
 COMMANDS = ("analyze", "band", "bench", "calibrate", "compare", "dem", "demo", "doctor",
-            "export", "report", "sweep")
+            "export", "regress", "report", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

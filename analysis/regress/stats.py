@@ -12,8 +12,14 @@ Prediction test (one side has a single value)
     ``t = (x - m) / (s sqrt(1 + 1/n))`` with ``n - 1`` degrees of freedom, ``s`` the spread of
     the side with ``n >= 2`` (the new value is compared with the interval where one more
     realization of that ensemble would fall).
-Exact (no spread on either side, e.g. the grain count)
-    equal means pass (p = 1), different means fail (p = 0).
+Exact (observables fixed by the case, :data:`EXACT`: the grain count, the lost grains)
+    equal means pass (p = 1), different means fail (p = 0) (when one varies between
+    realizations, it is tested as the others are).
+Fisher (another observable without spread on either side, e.g. the settle steps when every
+realization stops at the same check)
+    the realizations equal to the baseline's constant value against those that are not,
+    Fisher's exact test on the 2×2 table (:func:`scipy.stats.fisher_exact`): a constant that
+    changed is flagged only when enough realizations say so (``1 / C(n_b + n_c, n_c)``).
 
 The two-sided p-values of all observables of a check (every case of the baseline) are then
 Holm-corrected (:func:`holm`, written out below: scipy has no Holm step-down and statsmodels is
@@ -32,10 +38,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import stats
 
-__all__ = ["Comparison", "Summary", "compare", "holm", "summarise"]
+__all__ = ["EXACT", "Comparison", "Summary", "compare", "holm", "summarise"]
 
 #: relative tolerance under which two zero-spread means count as equal
 EXACT_RTOL = 1e-9
+#: observables the case determines exactly: any change is a regression
+EXACT = frozenset({"n_grains", "lost_grains"})
 
 
 @dataclass(frozen=True)
@@ -95,15 +103,20 @@ class Comparison:
         return d
 
 
-def _test(b: Summary, c: Summary) -> tuple[str, float, float, str]:
+def _test(b: Summary, c: Summary, exact: bool = False) -> tuple[str, float, float, str]:
     """(test, z, p, note) for a baseline and a check summary."""
     if b.n == 0 or c.n == 0:
         return "none", math.nan, math.nan, "not measured in the " + (
             "baseline" if b.n == 0 else "check")
+    same = math.isclose(b.mean, c.mean, rel_tol=EXACT_RTOL, abs_tol=0.0)
+    z_exact = 0.0 if same else math.copysign(math.inf, c.mean - b.mean)
+    if exact and b.std == 0 and c.std == 0:  # (one that varies is tested as any other)
+        return "exact", z_exact, (1.0 if same else 0.0), ""
     if b.std == 0 and c.std == 0 and (b.n >= 2 or c.n >= 2):
-        same = math.isclose(b.mean, c.mean, rel_tol=EXACT_RTOL, abs_tol=0.0)
-        return "exact", (0.0 if same else math.copysign(math.inf, c.mean - b.mean)), \
-            (1.0 if same else 0.0), ""
+        if same:
+            return "fisher", 0.0, 1.0, ""
+        p = stats.fisher_exact([[b.n, 0], [0, c.n]]).pvalue
+        return "fisher", z_exact, float(p), ""
     if b.n >= 2 and c.n >= 2:
         res = stats.ttest_ind_from_stats(c.mean, c.std, c.n, b.mean, b.std, b.n,
                                          equal_var=False)
@@ -137,7 +150,8 @@ def holm(p: Sequence[float]) -> np.ndarray:
 
 def compare(baseline: Mapping[str, Mapping[str, Summary]],
             now: Mapping[str, Mapping[str, Summary]], alpha: float = 0.01,
-            units: Mapping[str, str] | None = None) -> list[Comparison]:
+            units: Mapping[str, str] | None = None,
+            exact: Iterable[str] = EXACT) -> list[Comparison]:
     """Compare every observable of every case; Holm-correct across all of them.
 
     Parameters
@@ -149,6 +163,8 @@ def compare(baseline: Mapping[str, Mapping[str, Summary]],
         Family-wise false-alarm rate over all the tested observables, in (0, 1).
     units : mapping, optional
         ``{observable: unit}`` for the table.
+    exact : iterable of str
+        Observables compared exactly (default :data:`EXACT`).
 
     Returns
     -------
@@ -159,12 +175,13 @@ def compare(baseline: Mapping[str, Mapping[str, Summary]],
         raise ValueError(f"alpha: expected a family-wise false-alarm rate in (0, 1), got "
                          f"{alpha!r}")
     units = units or {}
+    exact = frozenset(exact)
     rows: list[Comparison] = []
     for case, obs in baseline.items():
         cur = now.get(case, {})
         for name, b in obs.items():
             c = cur.get(name, Summary(math.nan, math.nan, 0))
-            test, z, p, note = _test(b, c)
+            test, z, p, note = _test(b, c, name in exact)
             rows.append(Comparison(case, name, units.get(name, "?"), b, c, test, z, p,
                                    note=note))
     adj = holm([r.p for r in rows])

@@ -358,8 +358,8 @@ def _current_case(cb: CaseBaseline, override: Case | None) -> tuple[Case, str]:
 def check(baseline_dir: str | os.PathLike, m: int = 3, *, runs: Sequence[str] = (),
           cases: Sequence[str] = (), alpha: float = DEFAULT_ALPHA,
           runs_root: str | os.PathLike = "runs", np: int = 1, executor=None,
-          seed_offset: int = 0, notify: Notify = _quiet, progress=None,
-          **run_case_kwargs) -> CheckResult:
+          seed_offset: int = 0, only: Sequence[str] = (), notify: Notify = _quiet,
+          progress=None, **run_case_kwargs) -> CheckResult:
     """Check every case of a baseline: run ``m`` fresh realizations (or use ``runs``),
     compare every observable.
 
@@ -381,6 +381,8 @@ def check(baseline_dir: str | os.PathLike, m: int = 3, *, runs: Sequence[str] = 
         As for :func:`record`.
     seed_offset : int
         Which block of fresh seeds (see the module docstring).
+    only : sequence of str
+        Check only these cases of the baseline (names); the Holm family is then theirs.
     notify : callable
         Receives progress lines.
 
@@ -390,6 +392,11 @@ def check(baseline_dir: str | os.PathLike, m: int = 3, *, runs: Sequence[str] = 
     """
     t0 = time.monotonic()
     base = load_baseline(baseline_dir)  # every file is validated before anything runs
+    if only:
+        missing = [n for n in only if n not in base.cases]
+        if missing:
+            raise RegressError(f"{base.path}: no case {missing} (has {', '.join(base.cases)})")
+        base = Baseline(base.path, {n: base.cases[n] for n in only}, base.index)
     if not 0.0 < alpha < 1.0:
         raise RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), got "
                            f"{alpha!r}")

@@ -1,0 +1,115 @@
+"""``splitbottom regress record|check``: regression baselines of DEM cases.
+
+``record`` runs each case as an ensemble and writes a baseline directory
+(:func:`analysis.regress.record`); ``check`` runs fresh realizations (or takes ``--runs``) and
+compares every observable (:func:`analysis.regress.check`), printing the table, writing JUnit
+XML with ``--junit``, and exiting 1 on a regression.  The realizations run on the dask engine
+(``--sequential`` for none).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from analysis.cli._engine import add_engine_options
+from analysis.cli._engine import engine as _engine
+
+
+def _executor(args, n_tasks: int):
+    import contextlib
+
+    @contextlib.contextmanager
+    def cm():
+        with _engine(args, threads_per_worker=args.np, n_tasks=n_tasks) as eng:
+            yield None if eng is None else eng.executor(cores=args.np)
+
+    return cm()
+
+
+def _run_kwargs(args) -> dict:
+    return {"cache_dir": args.cache_dir, "use_cache": not args.no_cache}
+
+
+def _record(args) -> int:
+    from analysis.outputs import arguments_of
+    from analysis.regress import record
+    from analysis.regress.workflow import RegressError
+
+    if args.realizations < 2:
+        raise RegressError(f"--realizations: a baseline needs at least 2, got "
+                           f"{args.realizations}")
+    with _executor(args, args.realizations) as ex:
+        base = record(args.cases, args.output, args.realizations, runs_root=args.runs_root,
+                      np=args.np, executor=ex, seed=args.seed, overwrite=args.overwrite,
+                      notify=print, arguments=arguments_of(args), **_run_kwargs(args))
+    for name, cb in base.cases.items():
+        print(f"{name}: {len(cb.observables)} observables, {cb.n} realizations, hash "
+              f"{cb.case_hash}, LIGGGHTS {cb.provenance.get('liggghts')}")
+    print(f"baseline {base.path}")
+    return 0
+
+
+def _check(args) -> int:
+    from analysis.regress import check
+
+    with _executor(args, args.realizations) as ex:
+        res = check(args.baseline, args.realizations, runs=args.runs or (),
+                    cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
+                    np=args.np, executor=ex, seed_offset=args.seed_offset,
+                    notify=lambda s: print(s, file=sys.stderr), **_run_kwargs(args))
+    for line in res.notes():
+        print(line)
+    print("\n".join(res.table_lines(only_moved=args.only_moved)))
+    print(res.summary_line())
+    if args.junit:
+        print(f"JUnit XML: {res.write_junit(args.junit)}")
+    return 0 if res.passed else 1
+
+
+def _common(p, what: str) -> None:
+    p.add_argument("--realizations", type=int, default=None, metavar="N",
+                   help=f"realizations per case ({what})")
+    p.add_argument("--runs-root", default="runs", help="where the ensembles run "
+                   "(content-addressed, resumable; default runs/)")
+    p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1)")
+    p.add_argument("--cache-dir", help="settled-packing cache (default RUNS_ROOT/.cache)")
+    p.add_argument("--no-cache", action="store_true", help="neither reuse nor store packings")
+    add_engine_options(p, "realizations")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("regress", help="regression baselines of DEM cases: record, check")
+    rsub = p.add_subparsers(dest="regress_command", metavar="ACTION")
+    p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
+
+    r = rsub.add_parser("record", help="run each case N times and store its observables' "
+                        "ensemble statistics")
+    r.add_argument("cases", nargs="+", metavar="CASE_OR_PRESET",
+                   help="case TOML files or preset names")
+    r.add_argument("-o", "--output", required=True, metavar="BASELINE_DIR",
+                   help="the baseline directory")
+    r.add_argument("--seed", type=int, default=None,
+                   help="base seed of every case instead of its own")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace other results in BASELINE_DIR")
+    _common(r, "default 5")
+    r.set_defaults(func=_record, realizations=5)
+
+    c = rsub.add_parser("check", help="rerun the baseline's cases (or take --runs) and compare "
+                        "every observable; exit 1 on a regression")
+    c.add_argument("baseline", metavar="BASELINE_DIR")
+    c.add_argument("--runs", nargs="+", metavar="DIR",
+                   help="existing run or ensemble directories instead of running")
+    c.add_argument("--case", action="append", metavar="CASE_OR_PRESET",
+                   help="run this case instead of the baseline's source (matched by name; "
+                   "repeatable)")
+    c.add_argument("--alpha", type=float, default=0.01,
+                   help="family-wise false-alarm rate over all observables (Holm; default "
+                   "0.01)")
+    c.add_argument("--seed-offset", type=int, default=0, metavar="K",
+                   help="use the K-th block of fresh seeds (default 0)")
+    c.add_argument("--junit", metavar="FILE", help="write JUnit XML")
+    c.add_argument("--only-moved", action="store_true",
+                   help="print only the observables that moved")
+    _common(c, "default 3")
+    c.set_defaults(func=_check, realizations=3)
