@@ -4,14 +4,15 @@ Each observable of a case is summarised over the realizations of an ensemble by 
 sample standard deviation (``ddof = 1``) and the number ``n`` of realizations where it was
 measured (finite).  A check compares a baseline summary with the check's summary:
 
-Welch's t-test (both ``n >= 2``)
-    ``t = (m_c - m_b) / sqrt(s_b²/n_b + s_c²/n_c)`` with Welch–Satterthwaite degrees of
-    freedom (:func:`scipy.stats.ttest_ind_from_stats` with ``equal_var=False``): the tolerance
-    comes from both spreads, so a change of the spread does not pass for a change of the mean.
-Prediction test (one side has a single value)
-    ``t = (x - m) / (s sqrt(1 + 1/n))`` with ``n - 1`` degrees of freedom, ``s`` the spread of
-    the side with ``n >= 2`` (the new value is compared with the interval where one more
-    realization of that ensemble would fall).
+Student's two-sample t-test (pooled variance; ``n_b + n_c >= 3``, one of them ``>= 2``)
+    ``t = (m_c - m_b) / (s_p sqrt(1/n_b + 1/n_c))`` with the pooled variance
+    ``s_p² = ((n_b - 1) s_b² + (n_c - 1) s_c²) / (n_b + n_c - 2)`` and ``n_b + n_c - 2``
+    degrees of freedom (:func:`scipy.stats.ttest_ind_from_stats`).  The tolerance comes from
+    both ensembles' spreads.  Under the null hypothesis of a check — the same case, other
+    seeds — both ensembles have the same variance, and this test is exact for normal scatter,
+    whereas Welch's test with 2 check realizations flags 2.5 times the stated family-wise rate
+    (measured in ``tests/analysis/regress/test_regress_stats.py``).  With one check realization
+    it is the prediction interval of one more realization of the baseline.
 Exact (observables fixed by the case, :data:`EXACT`: the grain count, the lost grains)
     equal means pass (p = 1), different means fail (p = 0) (when one varies between
     realizations, it is tested as the others are).
@@ -117,15 +118,10 @@ def _test(b: Summary, c: Summary, exact: bool = False) -> tuple[str, float, floa
             return "fisher", 0.0, 1.0, ""
         p = stats.fisher_exact([[b.n, 0], [0, c.n]]).pvalue
         return "fisher", z_exact, float(p), ""
-    if b.n >= 2 and c.n >= 2:
-        res = stats.ttest_ind_from_stats(c.mean, c.std, c.n, b.mean, b.std, b.n,
-                                         equal_var=False)
-        return "welch", float(res.statistic), float(res.pvalue), ""
     if b.n >= 2 or c.n >= 2:
-        ens, one = (b, c) if b.n >= 2 else (c, b)
-        se = ens.std * math.sqrt(1.0 + 1.0 / ens.n)
-        z = (c.mean - b.mean) / se
-        return "prediction", z, float(2.0 * stats.t.sf(abs(z), ens.n - 1)), ""
+        res = stats.ttest_ind_from_stats(c.mean, c.std, c.n, b.mean, b.std, b.n,
+                                         equal_var=True)
+        return "student", float(res.statistic), float(res.pvalue), ""
     return "none", math.nan, math.nan, "one realization on each side: no spread to test with"
 
 

@@ -176,7 +176,8 @@ def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
         raise RegressError(f"two cases share a name ({names}): a baseline keys cases by name")
     inputs = [describe_input(s, "case") for _, s in cases if not s.startswith("preset:")]
     manifest = open_output(out, "regress record", arguments or {"cases": list(specs), "n": n},
-                           inputs, overwrite=overwrite)
+                           inputs, overwrite=overwrite, keep=("README.md",),
+                           legacy=("README.md",))
     out = Path(out)
     with manifest:
         for case, source in cases:
@@ -392,18 +393,19 @@ def check(baseline_dir: str | os.PathLike, m: int = 3, *, runs: Sequence[str] = 
     """
     t0 = time.monotonic()
     base = load_baseline(baseline_dir)  # every file is validated before anything runs
+    given = _given_runs(base, runs)
     if only:
         missing = [n for n in only if n not in base.cases]
         if missing:
             raise RegressError(f"{base.path}: no case {missing} (has {', '.join(base.cases)})")
         base = Baseline(base.path, {n: base.cases[n] for n in only}, base.index)
+        given = {n: v for n, v in given.items() if n in base.cases}
     if not 0.0 < alpha < 1.0:
         raise RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), got "
                            f"{alpha!r}")
     if isinstance(m, bool) or not isinstance(m, int) or m < 1:
         raise RegressError(f"--realizations: expected an integer >= 1, got {m!r}")
     overrides = _overrides(base, cases)
-    given = _given_runs(base, runs)
     plan = {}
     for name, cb in base.cases.items():
         case, source = _current_case(cb, overrides.get(name))
