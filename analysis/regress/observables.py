@@ -5,28 +5,28 @@ its LIGGGHTS logs and its analysis (``RUN/analysis/``, written by
 :func:`analysis.pipeline.analyze_run` when missing or stale) — and returns one number per
 observable.  Lengths are in grain diameters ``d``.
 
-==========================  =====  ======================================================
-observable                  unit   what
-==========================  =====  ======================================================
-``n_grains``                1      flowing grains at the end of the shear (thermo ngrain)
-``lost_grains``             1      grains inserted minus grains left at the end
-``settle_steps``            1      timesteps the settle took (the KE criterion was met)
-``ke_settled``              J      kinetic energy per grain at the end of the settle
-``ke_sheared``              J      mean kinetic energy per grain over the 2nd half of the shear
-``drive_force``             N      mean Σ f_x on the moving half-bottom, 2nd half of the shear
-                                   (straight cells; ``drive_torque`` N m for cylinders);
-                                   only for runs whose inputs record it (thermo ``fdrive``)
-``phi_bulk_settled``        1      packing fraction of the bulk (1 d from the bottom and from
-                                   the nominal fill height) in the first frame
-``phi_bulk_sheared``        1      the same in the last frame
-``phi(z=Z)``                1      packing fraction against height (last frame), bin centre
-                                   ``Z`` d above the bottom, bins inside the fill height
-``w(gamma=G)``, ``y0(...)`` d      surface zone width and centre at strain ``G``
-                                   (interpolated in γ between frame pairs)
-``gamma_final``             1      strain reached at the end of the shear
-``w_s``, ``y0_s``           d      stationary zone width and centre
-``S_final``, ``theta_av``   1, °   rods: nematic order and director angle, last frame
-==========================  =====  ======================================================
+============================  =====  =============================================================
+observable                    unit   what
+============================  =====  =============================================================
+``n_grains``                  1      flowing grains at the end of the shear (thermo ngrain)
+``lost_grains``               1      grains inserted minus grains left at the end
+``settle_steps``              1      timesteps the settle took (the KE criterion was met)
+``ke_settled``                J      kinetic energy per grain at the end of the settle
+``ke_sheared``                J      mean kinetic energy per grain, 2nd half of the shear
+``drive_force``               N      mean Σ f_x of the grains on the moving half-bottom, 2nd half
+                                     of the shear (straight cells; ``drive_torque`` in N m for
+                                     cylinders); runs whose inputs record it (thermo ``fdrive``)
+``phi_bulk_settled``          1      packing fraction of the bulk (1 d from the bottom and from
+                                     the nominal fill height) in the first frame
+``phi_bulk_sheared``          1      the same in the last frame
+``phi(z=Z)``                  1      packing fraction against height (last frame), bin centre
+                                     ``Z`` d above the bottom, bins inside the fill height
+``w(gamma=G)``, ``y0(...)``   d      surface zone width and centre at strain ``G``
+                                     (interpolated in γ between frame pairs)
+``gamma_final``               1      strain reached at the end of the shear
+``w_s``, ``y0_s``             d      stationary zone width and centre
+``S_final``, ``theta_av``     1, °   rods: nematic order and director angle, last frame
+============================  =====  =============================================================
 
 Which strains ``G`` are used is the baseline's choice (:func:`gamma_points`), so a check
 interpolates the same strains as its baseline.

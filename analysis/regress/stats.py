@@ -16,9 +16,9 @@ Student's two-sample t-test (pooled variance; ``n_b + n_c >= 3``, one of them ``
 Exact (observables fixed by the case, :data:`EXACT`: the grain count, the lost grains)
     equal means pass (p = 1), different means fail (p = 0) (when one varies between
     realizations, it is tested as the others are).
-Fisher (another observable without spread on either side, e.g. the settle steps when every
-realization stops at the same check)
-    the realizations equal to the baseline's constant value against those that are not,
+Fisher (another observable without spread on either side)
+    e.g. the settle steps when every realization stops at the same check: the realizations
+    equal to the baseline's constant value against those that are not,
     Fisher's exact test on the 2×2 table (:func:`scipy.stats.fisher_exact`): a constant that
     changed is flagged only when enough realizations say so (``1 / C(n_b + n_c, n_c)``).
 

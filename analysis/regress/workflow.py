@@ -174,7 +174,8 @@ def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
     names = [c.name for c, _ in cases]
     if len(set(names)) != len(names):
         raise RegressError(f"two cases share a name ({names}): a baseline keys cases by name")
-    inputs = [describe_input(s, "case") for _, s in cases if not s.startswith("preset:")]
+    inputs = [describe_input(_source_path(s), "case", content_hash=case_key(c))
+              for c, s in cases]  # keyed by the cases' physics: a rerun needs no --overwrite
     manifest = open_output(out, "regress record", arguments or {"cases": list(specs), "n": n},
                            inputs, overwrite=overwrite, keep=("README.md",),
                            legacy=("README.md",))
@@ -203,6 +204,15 @@ def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
                    f"({time.monotonic() - t0:.0f} s) -> {out / case.name}")
         write_index(out, names, dict(provenance(), recorded=_utc()))
     return load_baseline(out)
+
+
+def _source_path(source: str) -> Path:
+    """The file of a case source (a preset's TOML file in the package)."""
+    if source.startswith("preset:"):
+        import dem_cases.presets
+
+        return Path(dem_cases.presets.__file__).parent / f"{source.removeprefix('preset:')}.toml"
+    return Path(source)
 
 
 def _utc() -> str:

@@ -33,11 +33,14 @@ def _run_kwargs(args) -> dict:
 def _record(args) -> int:
     from analysis.outputs import arguments_of
     from analysis.regress import record
+    from analysis.regress.baseline import resolve_case
     from analysis.regress.workflow import RegressError
 
     if args.realizations < 2:
         raise RegressError(f"--realizations: a baseline needs at least 2, got "
                            f"{args.realizations}")
+    for spec in args.cases:  # bad cases fail now, before the engine starts
+        resolve_case(spec)
     with _executor(args, args.realizations) as ex:
         base = record(args.cases, args.output, args.realizations, runs_root=args.runs_root,
                       np=args.np, executor=ex, seed=args.seed, overwrite=args.overwrite,
@@ -50,8 +53,13 @@ def _record(args) -> int:
 
 
 def _check(args) -> int:
-    from analysis.regress import check
+    from analysis.regress import check, load_baseline
+    from analysis.regress.baseline import RegressError
 
+    load_baseline(args.baseline)  # a bad baseline or option fails before the engine starts
+    if not 0.0 < args.alpha < 1.0:
+        raise RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), got "
+                           f"{args.alpha}")
     with _executor(args, args.realizations) as ex:
         res = check(args.baseline, args.realizations, runs=args.runs or (),
                     cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,

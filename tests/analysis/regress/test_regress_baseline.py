@@ -1,0 +1,163 @@
+"""Baseline files (write, read back, refuse malformed ones naming file and field), case keys
+and diffs, the check's table and JUnit XML, and the CLI's refusals before any run."""
+
+from __future__ import annotations
+
+import math
+from xml.etree import ElementTree as ET
+
+import pytest
+
+from analysis.cli import main
+from analysis.regress.baseline import (
+    CaseBaseline,
+    RegressError,
+    case_diff,
+    case_key,
+    load_baseline,
+    write_case_baseline,
+    write_index,
+)
+from analysis.regress.stats import Summary, compare
+from analysis.regress.workflow import CaseCheck, CheckResult, check_seed
+from dem_cases.case import Case
+
+OBS = {"n_grains": Summary(481.0, 0.0, 4), "w_s": Summary(2.3, 0.3, 4),
+       "w(gamma=0.10)": Summary(2.5, 0.1, 4), "drive_force": Summary(math.nan, math.nan, 0),
+       "phi(z=0.25d)": Summary(0.58, 0.01, 4)}
+
+
+def _case(**material) -> Case:
+    case = Case.from_preset("tiny_spheres_straight")
+    d = case.to_dict()
+    d["material"] = dict(d["material"]) | material
+    return Case.from_dict(d)
+
+
+def write_baseline(out, case=None):
+    case = case or _case()
+    cb = CaseBaseline(name=case.name, source="preset:tiny_spheres_straight", case=case,
+                      case_hash=case.hash(), key=case_key(case), seeds=[1, 2, 3, 4],
+                      gamma_points=[0.1], observables=OBS,
+                      units={"n_grains": "1", "w_s": "d", "w(gamma=0.10)": "d",
+                             "drive_force": "N", "phi(z=0.25d)": "1"},
+                      provenance={"liggghts": "LIGGGHTS-PUBLIC 3.8.0"})
+    rows = [{"index": i, "seed": s, "w_s": 2.3} for i, s in enumerate(cb.seeds)]
+    write_case_baseline(out, cb, rows)
+    write_index(out, [case.name], {"version": "test"})
+    return out
+
+
+def test_round_trip(tmp_path):
+    base = load_baseline(write_baseline(tmp_path / "b"))
+    cb = base.cases["tiny_spheres_straight"]
+    assert cb.observables["w_s"] == OBS["w_s"]
+    assert cb.observables["drive_force"].n == 0  # not measured: no mean/std in the file
+    assert cb.units["w(gamma=0.10)"] == "d"
+    assert cb.seeds == [1, 2, 3, 4] and cb.gamma_points == [0.1]
+    assert cb.case.hash() == _case().hash()
+    prof = (tmp_path / "b" / "tiny_spheres_straight" / "phi_z.csv").read_text().splitlines()
+    assert prof[0] == "z [d],phi mean [1],phi std [1],n" and prof[1].startswith("0.25,0.58,")
+
+
+def test_missing_index(tmp_path):
+    (tmp_path / "b").mkdir()
+    with pytest.raises(RegressError, match=r"regress\.toml: missing"):
+        load_baseline(tmp_path / "b")
+    with pytest.raises(RegressError, match="no such baseline directory"):
+        load_baseline(tmp_path / "nothing")
+
+
+def test_malformed_toml_names_the_file(tmp_path):
+    b = write_baseline(tmp_path / "b")
+    f = b / "tiny_spheres_straight" / "baseline.toml"
+    f.write_text(f.read_text() + "\n[broken\n")
+    with pytest.raises(RegressError, match=r"tiny_spheres_straight/baseline\.toml: not valid "
+                       r"TOML"):
+        load_baseline(b)
+
+
+@pytest.mark.parametrize(("old", "new", "field"), [
+    ("seeds = [", "seedz = [", "ensemble.seeds"),
+    ('name = "tiny_spheres_straight"', "name = 3", "case.name"),
+    ("mean = 2.3\n", 'mean = "x"\n', 'observables."w_s".mean'),
+    ("schema = 1", "schema = 7", "schema"),
+])
+def test_bad_field_names_file_and_field(tmp_path, old, new, field):
+    b = write_baseline(tmp_path / "b")
+    f = b / "tiny_spheres_straight" / "baseline.toml"
+    text = f.read_text()
+    assert old in text
+    f.write_text(text.replace(old, new, 1))
+    with pytest.raises(RegressError) as exc:
+        load_baseline(b)
+    assert "baseline.toml" in str(exc.value) and field in str(exc.value)
+
+
+def test_case_key_and_diff():
+    a, b = _case(), _case(friction=0.3)
+    reseeded = Case.from_dict(a.to_dict() | {"seed": 77})
+    assert case_key(a) == case_key(reseeded) and a.hash() != reseeded.hash()
+    assert case_key(a) != case_key(b)
+    assert case_diff(a, b) == ["material.friction: 0.5 -> 0.3"]
+    assert case_diff(a, reseeded) == []
+    stiff = _case(youngs_modulus=2e7)
+    assert any(line.startswith("timestep (derived)") for line in case_diff(a, stiff))
+
+
+def test_check_seeds_are_fresh():
+    from dem_cases.ensemble import realization_seed
+
+    base = {realization_seed(1001, i) for i in range(8)}
+    checks = {check_seed(1001, 8, k) for k in range(20)}
+    assert not base & checks and len(checks) == 20
+
+
+def _result(tmp_path, now):
+    base = load_baseline(write_baseline(tmp_path / "b"))
+    rows = compare({n: cb.observables for n, cb in base.cases.items()},
+                   {"tiny_spheres_straight": now}, 0.01, base.cases["tiny_spheres_straight"].units)
+    changed = _case(friction=0.3)
+    cc = CaseCheck("tiny_spheres_straight", changed, "given", [9, 10], [],
+                   changed=case_diff(base.cases["tiny_spheres_straight"].case, changed),
+                   liggghts="LIGGGHTS-PUBLIC 3.9.0")
+    return CheckResult(base, 0.01, rows, {"tiny_spheres_straight": cc})
+
+
+def test_table_notes_and_junit(tmp_path):
+    now = {"n_grains": Summary(481.0, 0.0, 3), "w_s": Summary(4.0, 0.3, 3),
+           "w(gamma=0.10)": Summary(2.45, 0.1, 3), "drive_force": Summary(-0.005, 1e-4, 3)}
+    res = _result(tmp_path, now)
+    assert not res.passed
+    assert [r.observable for r in res.regressions] == ["w_s"]
+    table = res.table_lines()
+    assert table[0].split() == ["case", "observable", "unit", "baseline", "now", "diff/err", "p",
+                                "p_holm", "verdict"]
+    assert len(res.table_lines(only_moved=True)) == 2
+    notes = "\n".join(res.notes())
+    assert "material.friction: 0.5 -> 0.3" in notes
+    assert "LIGGGHTS LIGGGHTS-PUBLIC 3.8.0 (baseline) -> LIGGGHTS-PUBLIC 3.9.0 (now)" in notes
+    assert "drive_force (not measured in the baseline)" in notes
+    assert "phi(z=0.25d) (not measured in the check)" in notes
+    assert res.summary_line().startswith("FAILED: 1 observable(s) moved (3 observables tested")
+    suite = ET.parse(res.write_junit(tmp_path / "junit.xml")).getroot().find("testsuite")
+    assert (suite.get("tests"), suite.get("failures"), suite.get("skipped")) == ("5", "1", "2")
+    failed = [tc.get("name") for tc in suite.iter("testcase") if tc.find("failure") is not None]
+    assert failed == ["w_s"]
+
+
+def test_cli_refuses_before_running(tmp_path, capsys):
+    assert main(["regress", "check", str(tmp_path / "none")]) == 1
+    assert "no such baseline directory" in capsys.readouterr().err
+    assert main(["regress", "record", "no_such_preset", "-o", str(tmp_path / "o"),
+                 "--sequential"]) == 1
+    assert "neither a case file nor a preset" in capsys.readouterr().err
+    assert main(["regress", "record", "tiny_spheres_straight", "-o", str(tmp_path / "o"),
+                 "--realizations", "1", "--sequential"]) == 1
+    assert "at least 2" in capsys.readouterr().err
+    b = write_baseline(tmp_path / "b")
+    assert main(["regress", "check", str(b), "--alpha", "2", "--sequential"]) == 1
+    assert "--alpha" in capsys.readouterr().err
+    assert main(["regress", "check", str(b), "--runs", str(tmp_path), "--sequential"]) == 1
+    assert "neither a run directory" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
