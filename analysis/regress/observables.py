@@ -64,7 +64,7 @@ def observable_unit(name: str) -> str:
     return "?"
 
 
-def gamma_points(gamma_final: list[float], fractions=(0.25, 0.5, 0.9)) -> list[float]:
+def gamma_points(gamma_final: list[float], fractions=(0.25, 0.5, 0.75)) -> list[float]:
     """The strains at which w and y0 are recorded: fractions of the smallest final strain of
     the realizations, rounded to 0.01 (so that a check interpolates inside its range too)."""
     g = [x for x in gamma_final if x is not None and math.isfinite(x) and x > 0]

@@ -22,6 +22,8 @@ from analysis.regress.stats import Summary, compare
 from analysis.regress.workflow import CaseCheck, CheckResult, check_seed
 from dem_cases.case import Case
 
+pytest_plugins = ["pytester"]
+
 OBS = {"n_grains": Summary(481.0, 0.0, 4), "w_s": Summary(2.3, 0.3, 4),
        "w(gamma=0.10)": Summary(2.5, 0.1, 4), "drive_force": Summary(math.nan, math.nan, 0),
        "phi(z=0.25d)": Summary(0.58, 0.01, 4)}
@@ -161,3 +163,21 @@ def test_cli_refuses_before_running(tmp_path, capsys):
     assert main(["regress", "check", str(b), "--runs", str(tmp_path), "--sequential"]) == 1
     assert "neither a run directory" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_plugin_reports_a_broken_baseline_at_collection(pytester, tmp_path):
+    b = write_baseline(tmp_path / "b")
+    f = b / "tiny_spheres_straight" / "baseline.toml"
+    f.write_text(f.read_text().replace("seeds = [", "seedz = [", 1))
+    res = pytester.runpytest_inprocess("--splitbottom-baselines", str(b), "-p",
+                                       "no:cacheprovider")
+    assert res.ret != 0
+    out = res.stdout.str()
+    assert "baseline.toml: field 'ensemble.seeds' is missing" in out
+
+
+def test_plugin_collects_one_item_per_case(pytester, tmp_path):
+    b = write_baseline(tmp_path / "b")
+    res = pytester.runpytest_inprocess("--splitbottom-baselines", str(b), "--collect-only",
+                                       "-q", "-p", "no:cacheprovider")
+    assert "regress.toml::tiny_spheres_straight" in res.stdout.str()
