@@ -1,0 +1,49 @@
+"""`splitbottom bench regress`: its pure parts and its command line (the full benchmark runs
+~45 tiny DEM runs: it is a benchmark, not a test; `--quick` is its smoke run)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+from scipy import stats
+
+from analysis.cli import main
+
+BENCH = Path(__file__).resolve().parents[3] / "benchmarks" / "bench_regress.py"
+
+
+@pytest.fixture(scope="module")
+def bench():
+    spec = importlib.util.spec_from_file_location("bench_regress", BENCH)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["bench_regress"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_clopper_pearson(bench):
+    assert bench.clopper_pearson(0, 10) == (0.0, pytest.approx(0.3085, abs=1e-4))
+    lo, hi = bench.clopper_pearson(3, 10)
+    # the interval's ends are where the binomial tail probabilities are 2.5 %
+    assert stats.binom.sf(2, 10, lo) == pytest.approx(0.025, rel=1e-6)
+    assert stats.binom.cdf(3, 10, hi) == pytest.approx(0.025, rel=1e-6)
+
+
+def test_changes_are_valid_cases(bench):
+    from analysis.regress import case_diff
+    from dem_cases.case import Case
+
+    base = Case.from_preset("tiny_spheres_straight")
+    for label, change in bench.CHANGES.items():
+        diff = case_diff(base, bench._changed(base, change))
+        assert diff, label
+        assert all(any(f"{sec}.{k}:" in d for d in diff)
+                   for sec, fields in change.items() for k in fields), (label, diff)
+
+
+def test_help(capsys):
+    assert main(["bench", "regress", "--help"]) == 0
+    assert "false" in capsys.readouterr().out.lower()
