@@ -14,7 +14,8 @@ Three parts, on one preset (default ``tiny_spheres_straight``), every run at one
 3. Power: real changes of the case — friction 0.5 → 0.3, polydispersity 0 → 10 %, Young's
    modulus 5e6 → 2e7 Pa, a shorter settle (``settle_ke`` 1e-4 → 1e-2 and ``settle_check``
    0.01 → 0.002 s) — with ``--power-m`` fresh realizations each; for m = 1, 2, 4, …
-   (the first m of them) whether the check flags the change and which observables it flags.
+   (the first m of them) whether the check flags the change, which observables it flags and
+   which observable came closest (its difference in errors, p and Holm p).
 
 Resumable: every realization is a content-addressed run directory under ``-o DIR/runs`` (an
 interrupted benchmark started again runs only what is missing).  Sized for about 40 CPU-minutes
@@ -79,6 +80,15 @@ def _compare(cb, dirs, alpha):
 
     return compare({cb.name: cb.observables}, {cb.name: _summaries(dirs, cb.gamma_points)},
                    alpha, cb.units)
+
+
+def _closest(rows) -> str:
+    """The observable nearest to being flagged: name, difference in errors, Holm p."""
+    tested = [r for r in rows if math.isfinite(r.p_holm)]
+    if not tested:
+        return ""
+    r = min(tested, key=lambda r: (r.p_holm, r.p))
+    return f"{r.observable} ({r.z:+.2g} err, p {r.p:.2g}, Holm {r.p_holm:.2g})"
 
 
 def _runs(case, n, root, executor):
@@ -148,7 +158,7 @@ def main(argv=None) -> int:
             raw_p.append(p)
             flagged = [r.observable for r in rows if r.verdict == "REGRESSION"]
             rec = {"check": k, "seed": case.seed, "flagged": ";".join(flagged),
-                   "min_p": float(np.nanmin(p))}
+                   "min_p": float(np.nanmin(p)), "closest": _closest(rows)}
             for a in ALPHAS:
                 rec[f"alarm@{a:g}"] = bool(np.nanmin(holm(p)) <= a)
             fa_rows.append(rec)
@@ -188,7 +198,8 @@ def main(argv=None) -> int:
                 if flagged and first is None:
                     first = m
                 power_rows.append({"change": label, "m": m, "detected": bool(flagged),
-                                   "n flagged": len(flagged), "flagged": ";".join(flagged)})
+                                   "n flagged": len(flagged), "flagged": ";".join(flagged),
+                                   "closest": _closest(rows)})
                 print(f"  {label}, m = {m}: {'DETECTED' if flagged else 'not detected'} "
                       f"{flagged}", flush=True)
         power = pd.DataFrame(power_rows)
