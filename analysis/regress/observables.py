@@ -10,7 +10,7 @@ observable                    unit   what
 ============================  =====  =============================================================
 ``n_grains``                  1      flowing grains at the end of the shear (thermo ngrain)
 ``lost_grains``               1      grains inserted minus grains left at the end
-``settle_steps``              1      timesteps the settle took (the KE criterion was met)
+``settle_time``               s      time the settle took (the KE criterion was met)
 ``ke_settled``                J      kinetic energy per grain at the end of the settle
 ``ke_sheared``                J      mean kinetic energy per grain, 2nd half of the shear
 ``drive_force``               N      mean Σ f_x of the grains on the moving half-bottom, 2nd half
@@ -46,7 +46,7 @@ __all__ = ["OBSERVABLE_UNITS", "gamma_points", "observable_unit", "run_observabl
 
 #: units of the fixed observables (the generated ones: :func:`observable_unit`)
 OBSERVABLE_UNITS = {
-    "n_grains": "1", "lost_grains": "1", "settle_steps": "1", "ke_settled": "J",
+    "n_grains": "1", "lost_grains": "1", "settle_time": "s", "ke_settled": "J",
     "ke_sheared": "J", "drive_force": "N", "drive_torque": "N m", "phi_bulk_settled": "1",
     "phi_bulk_sheared": "1", "gamma_final": "1", "w_s": "d", "y0_s": "d", "S_final": "1",
     "theta_av": "deg",
@@ -109,7 +109,8 @@ def thermo_observables(run_dir: str | Path) -> dict[str, float]:
     settle = _rows(_logs(run_dir, meta, "settle"))
     shear = _rows(_logs(run_dir, meta, "shear"))
     if not settle.empty:
-        out["settle_steps"] = float(settle["Step"].iloc[-1])
+        # in seconds, not timesteps: a stiffer material (smaller timestep) is not a slower settle
+        out["settle_time"] = float(settle["Step"].iloc[-1]) * float(meta["timestep_s"])
         out["ke_settled"] = float(settle["kegrain"].iloc[-1])
         inserted = float(settle["ngrain"].max())
     else:

@@ -17,7 +17,7 @@ Exact (observables fixed by the case, :data:`EXACT`: the grain count, the lost g
     equal means pass (p = 1), different means fail (p = 0) (when one varies between
     realizations, it is tested as the others are).
 Fisher (another observable without spread on either side)
-    e.g. the settle steps when every realization stops at the same check: the realizations
+    e.g. the settle time when every realization stops at the same check: the realizations
     equal to the baseline's constant value against those that are not,
     Fisher's exact test on the 2×2 table (:func:`scipy.stats.fisher_exact`): a constant that
     changed is flagged only when enough realizations say so (``1 / C(n_b + n_c, n_c)``).

@@ -68,11 +68,11 @@ def test_exact_observables():
 
 
 def test_constant_observable_uses_fisher():
-    """A constant that is not fixed by the case (settle steps) changes with a seed now and
+    """A constant that is not fixed by the case (settle time) changes with a seed now and
     then: one differing realization must not be a regression, many must."""
-    b = {"c": {"settle_steps": Summary(14961.0, 0.0, 6)}}
-    one = compare(b, {"c": {"settle_steps": Summary(15896.0, 0.0, 1)}})[0]
-    many = compare(b, {"c": {"settle_steps": Summary(15896.0, 0.0, 6)}})[0]
+    b = {"c": {"settle_time": Summary(0.16, 0.0, 6)}}
+    one = compare(b, {"c": {"settle_time": Summary(0.17, 0.0, 1)}})[0]
+    many = compare(b, {"c": {"settle_time": Summary(0.17, 0.0, 6)}})[0]
     assert one.test == "fisher" and one.verdict == "ok"
     assert one.p == pytest.approx(stats.fisher_exact([[6, 0], [0, 1]]).pvalue)
     assert many.verdict == "REGRESSION"  # p = 1 / C(12, 6)
