@@ -21,24 +21,24 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
+# $(call apt_install,COMMAND,PACKAGE): install the Debian PACKAGE unless COMMAND is on PATH
+# (apt-get update first: a fresh machine's package lists are empty)
+define apt_install
+@if command -v $(1) >/dev/null 2>&1; then \
+  echo "$(1): $$(command -v $(1))"; \
+else \
+  echo "$(1) not on PATH: installing the Debian package $(2)"; \
+  $(SUDO) apt-get update -qq && \
+  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(2); \
+fi
+endef
+
 liggghts:
-	@if command -v liggghts >/dev/null 2>&1; then \
-	  echo "liggghts: $$(command -v liggghts)"; \
-	else \
-	  echo "liggghts not on PATH: installing the Debian package"; \
-	  $(SUDO) apt-get update -qq && \
-	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts; \
-	fi
+	$(call apt_install,liggghts,liggghts)
 
 # headless Chromium: the report test renders index.html in it (tests/analysis/test_htmlreport.py)
 chromium:
-	@if command -v chromium >/dev/null 2>&1; then \
-	  echo "chromium: $$(command -v chromium)"; \
-	else \
-	  echo "chromium not on PATH: installing the Debian package"; \
-	  $(SUDO) apt-get update -qq && \
-	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
-	fi
+	$(call apt_install,chromium,chromium)
 
 demo: bootstrap
 	$(BIN)/splitbottom demo -o $(DEMO_DIR)
