@@ -14,6 +14,8 @@ from typing import Any, ClassVar
 from pydantic import BaseModel, ConfigDict, ValidationError
 from pydantic_core import PydanticCustomError
 
+from dem_cases.validation_errors import error_field, first_error
+
 __all__ = ["ConfigModel", "invalid"]
 
 
@@ -54,8 +56,8 @@ class ConfigModel(BaseModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            err = exc.errors()[0]
-            name = str(err["loc"][0]) if err["loc"] else ""
+            err = first_error(exc)
+            name = error_field(err)
             if err["type"] == "extra_forbidden":
                 raise TypeError(f"{cls.__name__}() got an unexpected keyword argument "
                                 f"{name!r}") from None

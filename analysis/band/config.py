@@ -28,6 +28,7 @@ from pydantic import ConfigDict, Field, StrictInt, TypeAdapter, ValidationError,
 from pydantic.dataclasses import dataclass
 
 from analysis.band.stationary import STATIONARY_FRACTION
+from dem_cases.validation_errors import errors_by_field
 
 __all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
            "memory_limit", "parse_config"]
@@ -152,11 +153,7 @@ def _errors(cls, data: dict, **context) -> tuple[Any, dict[str, list[dict]]]:
     try:
         return TypeAdapter(cls).validate_python(data, context=context), {}
     except ValidationError as exc:
-        groups: dict[str, list[dict]] = {}
-        for err in exc.errors():
-            key = "__extra__" if err["type"] == "unexpected_keyword_argument" else err["loc"][0]
-            groups.setdefault(key, []).append(err)
-        return None, groups
+        return None, errors_by_field(exc, extra="__extra__")
 
 
 def _int_message(table: str, key: str, err: dict) -> str:

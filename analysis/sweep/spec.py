@@ -41,6 +41,7 @@ from pydantic import ValidationError as _PydanticError
 from dem_cases.case import SCHEMA, Case
 from dem_cases.case.schema import SECTIONS
 from dem_cases.files import canonical_digest
+from dem_cases.validation_errors import error_location, first_error
 
 __all__ = ["BAND_TABLES", "Point", "Sweep", "SweepError", "SweepOptions", "load_sweep"]
 
@@ -350,8 +351,8 @@ def load_sweep(path: str | Path) -> Sweep:
     try:
         opts = SweepOptions.model_validate(raw.get("sweep", {}))
     except _PydanticError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
+        err = first_error(exc)
+        loc = error_location(err)
         raise SweepError(f"{src}: [sweep] {loc} = {err.get('input')!r}: {err['msg']}") from None
     case0, band0 = _base_case(opts, src), _base_band(raw, opts, src)
     if case0 is None and band0 is None:

@@ -32,6 +32,8 @@ from pydantic import (
 )
 from pydantic.fields import FieldInfo
 
+from ..validation_errors import errors_by_field
+
 __all__ = [
     "SCHEMA",
     "SECTIONS",
@@ -370,8 +372,7 @@ def _validate_section(sec: str, src: dict, selectors: dict, d: float) -> dict:
     try:
         model = SECTION_MODELS[sec].model_validate(data, context={"d": d})
     except ValidationError as exc:
-        for err in exc.errors():
-            errors.setdefault(str(err["loc"][0]), err)
+        errors = {key: errs[0] for key, errs in errors_by_field(exc).items()}
     for key, f in schema.items():
         name = f"{sec}.{key}" if sec else key
         if key in src and key not in applying:
