@@ -13,6 +13,7 @@ class                       raised when
 ``LiggghtsCrash``           non-zero exit without an ERROR line, or death by a signal
 ``DoubleIntegrationError``  the "time integrated more than once" warning
 ``BlowUpError``             NaN/inf or exploding kinetic energy or velocities
+``DumpWriteError``          a dump frame LIGGGHTS wrote is empty or short (a full disk)
 ``LostGrainsError``         the grain count dropped (or LIGGGHTS stopped on "Lost atoms")
 ``WallLimitExceeded``       the wall-clock limit was reached (the run stays resumable)
 ``RestartError``            no usable restart file to resume from / a corrupt restart file
@@ -31,6 +32,7 @@ __all__ = [
     "LiggghtsCrash",
     "DoubleIntegrationError",
     "BlowUpError",
+    "DumpWriteError",
     "LostGrainsError",
     "WallLimitExceeded",
     "RestartError",
@@ -141,6 +143,14 @@ class BlowUpError(DEMRunError):
     or grains overlap at insertion)."""
 
     reason = "blow-up"
+
+
+class DumpWriteError(DEMRunError):
+    """A dump frame LIGGGHTS wrote is empty or has fewer atom lines than its header says:
+    LIGGGHTS does not check its writes, so this is how a full disk (or quota) shows.  The run
+    stays resumable from its last good restart once there is space."""
+
+    reason = "dump-write"
 
 
 class LostGrainsError(DEMRunError):

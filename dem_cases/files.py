@@ -24,7 +24,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically: a temporary file in the same folder, fsync'd, renamed.
 
     A reader sees either the old file or the whole new one, never a partial write; an error
-    (disk full, interrupt) leaves the old file in place and removes the temporary one.
+    (disk full, interrupt) leaves the old file in place and removes the temporary one.  An
+    :class:`OSError` names ``path`` (a full disk's bare ``[Errno 28]`` names no file).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -36,6 +37,11 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if exc.filename is not None or exc.errno is None:
+            raise
+        raise OSError(exc.errno, f"{exc.strerror} (writing)", str(path)) from exc
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -24,7 +24,7 @@ import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
-from .files import atomic_write_bytes, write_json
+from .files import atomic_write_bytes, json_clean, write_json
 from .provenance import provenance
 
 __all__ = [
@@ -67,7 +67,8 @@ def read_run_json(run_dir: str | os.PathLike) -> dict:
     try:
         return json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc})") from exc
+        raise ValueError(f"{path}: not valid JSON ({exc}); restore it or start the run "
+                         f"afresh (splitbottom dem run --fresh)") from exc
 
 
 def frame_steps(directory: str | os.PathLike, prefix: str = "") -> dict[str, list[int]]:
@@ -88,6 +89,11 @@ def frame_steps(directory: str | os.PathLike, prefix: str = "") -> dict[str, lis
         if m:
             out.setdefault(m["kind"], []).append(int(m["step"]))
     return {k: sorted(v) for k, v in sorted(out.items())}
+
+
+#: outputs of a run beside dumps/ and restart/: the logs, and the restart LIGGGHTS writes
+#: into its working directory when it is stopped by a signal (a wall limit, Ctrl-C)
+_OUTPUT_PATTERNS = ("log.*", "screen.*", "stdout.*", "restart_forced_*")
 
 
 class RunDir:
@@ -154,6 +160,27 @@ class RunDir:
         state["updated"] = utc_now()
         state["provenance"] = provenance()
         write_json(self.run_json, state)
+
+    def save_failure_in_place(self, state) -> bool:
+        """Write ``state`` (a failure: status, reason, error) over run.json in place, as compact
+        JSON, when it is no longer than the file is now: no block is allocated, so it works on
+        a full disk where :meth:`save` cannot.  Falls back to :meth:`mark_failed_in_place`.
+        True when run.json now says failed."""
+        state = dict(state.to_dict() if hasattr(state, "to_dict") else state)
+        state.update(schema=SCHEMA_VERSION, updated=utc_now(), provenance=provenance())
+        data = json.dumps(json_clean(state), separators=(",", ":"), ensure_ascii=False,
+                          allow_nan=False).encode("utf-8") + b"\n"
+        try:
+            with open(self.run_json, "r+b") as fh:
+                if len(data) <= os.fstat(fh.fileno()).st_size:
+                    fh.write(data)
+                    fh.truncate()
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                    return True
+        except OSError:
+            pass
+        return self.mark_failed_in_place()
 
     def mark_failed_in_place(self) -> bool:
         """Turn run.json's top-level ``"status": "running"`` into ``"failed"`` by rewriting
@@ -227,15 +254,20 @@ class RunDir:
         """What a run left here: dump frames, restart files and logs (the rendered inputs and
         case.toml are not outputs)."""
         found = [p for d in (self.dumps, self.restart) if d.is_dir() for p in d.iterdir()]
-        for pattern in ("log.*", "screen.*", "stdout.*"):
+        for pattern in _OUTPUT_PATTERNS:
             found += [p for p in self.path.glob(pattern) if p.is_file()]
         return sorted(found)
 
     def case_hash_on_disk(self) -> str | None:
-        """The case hash this directory belongs to: run.json's, else that of its case.toml
-        (``"unreadable"`` when case.toml is not a valid case), None when neither exists."""
+        """The case hash this directory belongs to: run.json's, else (run.json missing or not
+        JSON) that of its case.toml (``"unreadable"`` when case.toml is not a valid case
+        either), None when neither exists."""
         if self.exists():
-            return (self.load().get("case") or {}).get("hash")
+            try:
+                return (self.load().get("case") or {}).get("hash")
+            except ValueError:
+                if not self.case_toml.is_file():
+                    return "unreadable"
         if self.case_toml.is_file():
             from .case import Case
 
@@ -256,9 +288,20 @@ class RunDir:
         from .errors import RunDirError
 
         on_disk = self.case_hash_on_disk()
+        try:
+            recorded = self.load()
+        except ValueError as exc:  # a damaged run.json: only --fresh of its own case goes on
+            if on_disk == case.hash() and fresh:
+                return
+            if on_disk == case.hash():
+                raise RunDirError(f"{exc} (its case.toml is this case's)") from None
+            raise RunDirError(f"{self.run_json} is not valid JSON and {self.case_toml.name} "
+                              f"is missing or of another case (hash {on_disk}), not "
+                              f"{case.name!r}: nothing was changed; choose another -o "
+                              f"directory") from None
         if on_disk is not None and on_disk != case.hash():
-            src = self.run_json if self.exists() else self.case_toml
-            name = (self.load().get("case") or {}).get("name") if self.exists() else None
+            src = self.run_json if recorded else self.case_toml
+            name = (recorded.get("case") or {}).get("name")
             raise RunDirError(f"{self.path} belongs to another case ({src.name}: "
                               f"{name + ', ' if name else ''}hash {on_disk}), not "
                               f"{case.name!r} (hash {case.hash()}): nothing was changed; "
@@ -279,7 +322,7 @@ class RunDir:
         for d in (self.dumps, self.restart, self.path / "analysis"):
             if d.is_dir():
                 shutil.rmtree(d)
-        for pattern in ("log.*", "screen.*", "stdout.*", "in.*.liggghts", RUN_JSON):
+        for pattern in (*_OUTPUT_PATTERNS, "in.*.liggghts", RUN_JSON):
             for p in self.path.glob(pattern):
                 if p.is_file():
                     p.unlink()

@@ -134,6 +134,9 @@ class RunResult:
         lines.append(f"grains         {st.get('n_grains')}   timestep {st.get('timestep_s')} s   "
                      f"inertial number {st.get('inertial_number', float('nan')):.3g}")
         lines.append(f"wall time      {self.wall_s:.1f} s (this call)")
+        if st.get("cpu_s"):
+            lines.append(f"CPU time       {st['cpu_s']:.1f} s (LIGGGHTS, every stage and "
+                         f"attempt)")
         return lines
 
 
@@ -317,7 +320,8 @@ def _initial_state(job: _Job, old: dict, cache_root: Path) -> RunState:
         state.stages[spec.name] = StageState(
             status=prev.get("status", "pending"), steps=spec.steps,
             first_step=spec.first_step, last_step=spec.last_step,
-            wall_s=prev.get("wall_s", 0.0), attempts=prev.get("attempts", []),
+            wall_s=prev.get("wall_s", 0.0), cpu_s=prev.get("cpu_s", 0.0),
+            attempts=prev.get("attempts", []),
             input=f"in.{spec.name}.liggghts")
     if "packing_cache" in old:
         state.packing_cache.update({k: old["packing_cache"][k] for k in ("hit", "stored",
@@ -355,13 +359,13 @@ def render_case(case, run_dir: str | os.PathLike) -> list[Path]:
 def _run_locked(job: _Job, cache_dir) -> RunResult:
     """:func:`run_case` once the run directory is locked."""
     case, rd = job.case, job.rd
-    old = rd.load() if rd.exists() else {}
-    _check_old(case, rd, old, job.resume)
+    _check_old(case, rd, {}, job.resume)  # refuses a damaged run.json unless fresh
+    old = rd.load() if job.resume else {}
     if old and job.resume and old.get("status") == "completed":
         return RunResult(rd.path, "completed", old, time.monotonic() - job.t0, resumed=False,
                          packing_cache_hit=bool(old.get("packing_cache", {}).get("hit")),
                          frames={k: len(v) for k, v in rd.frames().items()})
-    if not job.resume and (old or rd.outputs()):
+    if not job.resume and (rd.exists() or rd.outputs()):
         rd.clean_outputs()
         old = {}
     rd.create()
@@ -406,8 +410,8 @@ def _record_failure(job: _Job, exc: BaseException, current: str | None) -> None:
         state.stages[current].status = status
     try:
         _finish_state(job.rd, state, job.t0)
-    except OSError:  # e.g. the disk is full: at least run.json must not say "running"
-        job.rd.mark_failed_in_place()
+    except OSError:  # e.g. the disk is full: run.json must still say failed, and why
+        job.rd.save_failure_in_place(state)
 
 
 def _settle(job: _Job, spec) -> None:
@@ -532,6 +536,7 @@ def _finish_state(rd: RunDir, state: RunState, t0: float) -> None:
                     for k, v in frames.items() if v}
     state.dumps = {k: f"dumps/{k}.*.txt" for k in frames}
     state.wall_s = state.wall_s + (time.monotonic() - t0)
+    state.cpu_s = sum(st.cpu_s for st in state.stages.values())
     rd.save(state)
 
 
@@ -560,13 +565,16 @@ def _attempt(job: _Job, spec, *, read_restart, start_step, steps, atoms_expected
                         binary=job.exe, on_start=job.on_start, frame_prefix=f"{name}_")
     except BaseException as exc:
         attempt.update(status=getattr(exc, "status", "failed"), ended=utc_now(),
-                       wall_s=time.time() - attempt["started_epoch"])
+                       wall_s=time.time() - attempt["started_epoch"],
+                       cpu_s=getattr(exc, "cpu_s", None))
         st.wall_s += attempt["wall_s"]
+        st.cpu_s += attempt["cpu_s"] or 0.0
         raise
-    attempt.update(status="completed", ended=utc_now(), wall_s=res.wall_s, end_step=res.step,
-                   command=res.command, warnings=res.warnings[-20:],
+    attempt.update(status="completed", ended=utc_now(), wall_s=res.wall_s, cpu_s=res.cpu_s,
+                   end_step=res.step, command=res.command, warnings=res.warnings[-20:],
                    frames_checked=res.frames_checked)
     st.wall_s += res.wall_s
+    st.cpu_s += res.cpu_s or 0.0
     if res.version:
         state.liggghts["version"] = res.version
     return res

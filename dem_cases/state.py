@@ -26,6 +26,9 @@ class StageState:
         The stage's step range (``steps`` None for settle).
     wall_s : float
         Wall time of every attempt of the stage (s).
+    cpu_s : float
+        CPU time (user + system, every MPI rank) of the LIGGGHTS processes of every attempt
+        of the stage (s; 0 for a settled packing from the cache).
     attempts : list of dict
         One record per LIGGGHTS run of the stage.
     input : str
@@ -43,6 +46,7 @@ class StageState:
     first_step: int
     last_step: int
     wall_s: float = 0.0
+    cpu_s: float = 0.0
     attempts: list[dict] = field(default_factory=list)
     input: str = ""
     resumed_from: int | None = None
@@ -61,7 +65,8 @@ class StageState:
         """A stage record read from ``run.json`` (missing keys get their defaults)."""
         st = cls(status=d.get("status", "pending"), steps=d.get("steps"),
                  first_step=d.get("first_step", 0), last_step=d.get("last_step", 0),
-                 wall_s=d.get("wall_s", 0.0), attempts=list(d.get("attempts", [])),
+                 wall_s=d.get("wall_s", 0.0), cpu_s=d.get("cpu_s", 0.0),
+                 attempts=list(d.get("attempts", [])),
                  input=d.get("input", ""), resumed_from=d.get("resumed_from"),
                  rejected_restarts=d.get("rejected_restarts"))
         if "atoms" in d:
@@ -71,7 +76,8 @@ class StageState:
     def to_dict(self) -> dict:
         """The ``run.json`` record of the stage."""
         out = {"status": self.status, "steps": self.steps, "first_step": self.first_step,
-               "last_step": self.last_step, "wall_s": self.wall_s, "attempts": self.attempts,
+               "last_step": self.last_step, "wall_s": self.wall_s, "cpu_s": self.cpu_s,
+               "attempts": self.attempts,
                "input": self.input, "resumed_from": self.resumed_from}
         if "atoms" in self._known:
             out["atoms"] = self.atoms
@@ -111,6 +117,8 @@ class RunState:
     stages: dict[str, StageState] = field(default_factory=dict)
     resumes: int = 0
     wall_s: float = 0.0
+    #: LIGGGHTS CPU time of every stage and attempt (s): the sum of the stages' ``cpu_s``
+    cpu_s: float = 0.0
 
     @classmethod
     def from_dict(cls, d: dict) -> RunState:
@@ -152,4 +160,5 @@ class RunState:
             "limits": self.limits, "packing_cache": self.packing_cache,
             "stages": {k: v.to_dict() for k, v in self.stages.items()},
             "resumes": self.resumes, "case_summary": self.case_summary, "wall_s": self.wall_s,
+            "cpu_s": self.cpu_s,
         }

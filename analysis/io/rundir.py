@@ -12,7 +12,6 @@ runner writes (``timestep_s``; ``geometry: {kind, d_m, ...}``; ``dumps: {kind: p
 from __future__ import annotations
 
 import glob
-import json
 from pathlib import Path
 
 __all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "RUN_JSON_KEYS", "find_inputs",
@@ -48,7 +47,7 @@ def is_run_dir(path) -> bool:
 
 
 def read_run_json(run_dir) -> dict:
-    """The ``run.json`` mapping of a run directory.
+    """The ``run.json`` mapping of a run directory (:func:`dem_cases.rundir.read_run_json`).
 
     Parameters
     ----------
@@ -65,12 +64,9 @@ def read_run_json(run_dir) -> dict:
     ValueError
         Naming the file, when run.json is not UTF-8 JSON (e.g. a damaged file).
     """
-    path = Path(run_dir) / "run.json"
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc}); restore it or start the run "
-                         f"afresh (splitbottom dem run --fresh)") from exc
+    from dem_cases.rundir import read_run_json as read
+
+    return read(run_dir)
 
 
 def flatten_run_json(meta: dict) -> dict:

@@ -15,8 +15,10 @@ point's directories and its key observables:
     and the standard error of that mean over the window's frames.
 ``S``
     Mean nematic order of rods over the stationary window (``order.csv``), NaN for spheres.
-``wall_s``, ``core_s``
-    Wall time of the run from ``run.json`` and core-seconds (wall time × MPI ranks).
+``wall_s``, ``cpu_s``, ``core_s``
+    From ``run.json``: the wall time of the run, the CPU time LIGGGHTS used (user + system
+    of every rank, every stage and attempt, measured per process with ``wait4``; NaN for runs
+    recorded before it was), and the core-seconds it held (wall time × MPI ranks).
 """
 
 from __future__ import annotations
@@ -69,11 +71,14 @@ def dem_observables(run_dir: Path) -> dict:
     """The key observables of an analysed DEM run directory (NaN where missing)."""
     nan = math.nan
     rec = {"w_s [d]": nan, "w_s_err [d]": nan, "gamma_min": nan, "gamma_max": nan,
-           "phi_zone": nan, "phi_zone_err": nan, "S": nan, "wall_s": nan, "core_s": nan}
+           "phi_zone": nan, "phi_zone_err": nan, "S": nan, "wall_s": nan, "cpu_s": nan,
+           "core_s": nan}
     st = _json(run_dir / "run.json") or {}
     if "wall_s" in st:
         rec["wall_s"] = float(st["wall_s"])
         rec["core_s"] = rec["wall_s"] * int((st.get("liggghts") or {}).get("np") or 1)
+    if st.get("cpu_s"):
+        rec["cpu_s"] = float(st["cpu_s"])
     an = run_dir / "analysis"
     summary = _json(an / "summary.json")
     if summary is None:
@@ -111,6 +116,8 @@ def _point_observables(point, out: Path) -> dict:
     rec = recs.mean(numeric_only=True).to_dict()
     for k in ("wall_s", "core_s"):
         rec[k] = float(recs[k].sum())
+    # NaN unless every realization recorded its CPU time (a part would understate it)
+    rec["cpu_s"] = float(recs["cpu_s"].sum(min_count=len(recs)))
     w = recs["w_s [d]"].dropna()
     if len(w) > 1:
         rec["w_s_err [d]"] = float(w.std(ddof=1) / np.sqrt(len(w)))

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BlowUpError
+from ..errors import BlowUpError, DumpWriteError
 from ..rundir import frame_steps
 from .log import Limits
 
@@ -25,15 +25,22 @@ def check_dump_frame(path: str | os.PathLike, *, v_max: float | None = None,
     ------
     BlowUpError
         On a non-finite coordinate or velocity, or a speed above ``v_max`` (m/s).
+    DumpWriteError
+        The frame is empty, its header is cut short, or it has fewer atom lines than its
+        ``NUMBER OF ATOMS`` (LIGGGHTS could not write it: a full disk).
     """
     path = Path(path)
     with open(path) as fh:
         head = [fh.readline() for _ in range(9)]
+        n_lines = sum(1 for line in fh if line.strip())
     step = int(head[1]) if head[1].strip().isdigit() else None
-    if not head[8].startswith("ITEM: ATOMS"):
-        return 0
+    if not head[8].startswith("ITEM: ATOMS") or not head[3].strip().isdigit():
+        _write_failed(path, "is empty" if not head[0] else "has an incomplete header", stage,
+                      step)
     cols = head[8].split()[2:]
-    n = int(head[3]) if head[3].strip().isdigit() else 0
+    n = int(head[3])
+    if n_lines < n:
+        _write_failed(path, f"holds {n_lines} of its {n} atom lines", stage, step)
     if n == 0:
         return 0
     want = [c for c in ("x", "y", "z", "vx", "vy", "vz") if c in cols]
@@ -56,6 +63,17 @@ def check_dump_frame(path: str | os.PathLike, *, v_max: float | None = None,
                               stage=stage, step=step,
                               log_lines=[head[8].strip(), " ".join(map(str, data[i]))])
     return n
+
+
+def _write_failed(path: Path, what: str, stage: str | None, step: int | None) -> None:
+    import shutil
+
+    try:
+        free = f"{shutil.disk_usage(path.parent).free / 2**20:.1f} MiB free"
+    except OSError:
+        free = "free space unknown"
+    raise DumpWriteError(f"dump frame {path} {what}: LIGGGHTS could not write it (is the disk "
+                         f"full? {free} on {path.parent})", stage=stage, step=step)
 
 
 class FrameWatcher:

@@ -3,6 +3,7 @@ watched run of an input file (:func:`run_input`)."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import os
@@ -15,7 +16,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import LiggghtsCrash, LiggghtsInputError, LiggghtsNotFound, WallLimitExceeded
+from ..errors import (
+    DumpWriteError,
+    LiggghtsCrash,
+    LiggghtsInputError,
+    LiggghtsNotFound,
+    WallLimitExceeded,
+)
 from .checks import FrameWatcher
 from .log import Limits, LogMonitor, ThermoBlock
 
@@ -190,6 +197,9 @@ class StageRun:
     command: list[str]
     returncode: int
     wall_s: float
+    #: CPU time (user + system) of the LIGGGHTS process and its ranks, from wait4 (None when
+    #: unknown)
+    cpu_s: float | None
     step: int | None
     atoms: int | None
     version: str | None
@@ -210,6 +220,39 @@ def _kill(proc: subprocess.Popen, grace: float = 3.0) -> None:
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+
+
+def _cpu_of(proc: subprocess.Popen, timeout: float = 5.0) -> float | None:
+    """``proc.cpu_s`` once :func:`_reap` has set it (it may still be running after a kill)."""
+    end = time.monotonic() + timeout
+    while not hasattr(proc, "cpu_s") and time.monotonic() < end:
+        time.sleep(0.01)
+    return getattr(proc, "cpu_s", None)
+
+
+def _reap(proc: subprocess.Popen) -> None:
+    """Wait for ``proc`` with ``os.wait4``, which gives this child's own resource usage (its
+    ranks' too: mpirun reaps them), and set ``proc.returncode`` and ``proc.cpu_s`` (user +
+    system seconds; None when unknown).
+
+    ``getrusage(RUSAGE_CHILDREN)`` deltas would mix the stages that an ensemble runs at once
+    on a thread pool; ``wait4`` is per child.  Popen's own lock keeps its ``poll`` from
+    reaping the child first.
+    """
+    cpu = None
+    try:
+        with getattr(proc, "_waitpid_lock", contextlib.nullcontext()):
+            if proc.returncode is None:
+                try:
+                    _, status, usage = os.wait4(proc.pid, 0)
+                except ChildProcessError:  # reaped elsewhere: the exit code is Popen's
+                    pass
+                else:
+                    cpu = usage.ru_utime + usage.ru_stime
+                    proc.returncode = os.waitstatus_to_exitcode(status)
+        proc.wait()
+    finally:
+        proc.cpu_s = cpu
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
@@ -301,8 +344,17 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
         try:
             _watch(proc, mon, frames, stage=stage, t0=t0, span=(first_step, last_step),
                    progress=progress, deadline=deadline, poll_interval=poll_interval)
-        except BaseException:
+        except DumpWriteError as exc:
+            # a crash leaves its last frame short too: then the crash is the failure to report
+            exited = proc.poll() is not None
             _kill(proc)
+            exc.cpu_s = _cpu_of(proc)
+            if exited:
+                _check_exit(proc.returncode, mon, cwd, names, stage)
+            raise
+        except BaseException as exc:
+            _kill(proc)
+            exc.cpu_s = _cpu_of(proc)  # what the stopped attempt cost (run.json records it)
             raise
     wall = time.monotonic() - t0
     _check_exit(proc.returncode, mon, cwd, names, stage)
@@ -310,7 +362,7 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
         progress(Progress(stage, mon.step, first_step, last_step, mon.atoms, wall,
                           dict(mon.last_values), done=True))
     return StageRun(stage=stage, command=cmd, returncode=proc.returncode, wall_s=wall,
-                    step=mon.step, atoms=mon.atoms, version=mon.version,
+                    cpu_s=_cpu_of(proc), step=mon.step, atoms=mon.atoms, version=mon.version,
                     warnings=mon.warnings, thermo=mon.blocks,
                     frames_checked=len(frames.checked) if frames else 0,
                     log=cwd / names.log, screen=cwd / names.screen)
@@ -366,7 +418,7 @@ def _watch(proc: subprocess.Popen, mon: LogMonitor, frames: FrameWatcher | None,
     last_report = None
     last_frames = t0
     ended = threading.Event()
-    threading.Thread(target=lambda: (proc.wait(), ended.set()), daemon=True,
+    threading.Thread(target=lambda: (_reap(proc), ended.set()), daemon=True,
                      name=f"wait-{stage}").start()
     while True:
         exited = ended.wait(poll_interval)

@@ -54,3 +54,23 @@ def test_a_second_call_skips_the_finished_realizations(tiny_ensemble, liggghts_b
                        n=2, binary=liggghts_bin)
     assert res.status == "completed" and res.ran == [] and res.wall_s < 5
     assert [r["status"] for r in EnsembleDir(res.ensemble_dir).records()] == ["completed"] * 2
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_run_json_records_each_runs_own_liggghts_cpu_time(tiny_ensemble):
+    """The two realizations ran at the same time on a thread pool: each run.json has the CPU
+    time of its own LIGGGHTS processes (wait4), per stage and in total, never more than the
+    stage's wall time on one rank (a RUSAGE_CHILDREN delta would count the other run's too);
+    the sweep table's cpu_s is run.json's."""
+    from analysis.sweep.table import dem_observables
+
+    for d in tiny_ensemble.run_dirs:
+        st = read_run_json(d)
+        stages = st["stages"]
+        assert stages["shear"]["cpu_s"] > 0
+        assert st["cpu_s"] == pytest.approx(sum(s["cpu_s"] for s in stages.values()))
+        for s in stages.values():
+            assert s["cpu_s"] <= s["wall_s"] + 0.5
+            assert s["cpu_s"] == pytest.approx(sum(a["cpu_s"] for a in s["attempts"]))
+        assert dem_observables(d)["cpu_s"] == st["cpu_s"]

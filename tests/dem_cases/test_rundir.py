@@ -102,3 +102,37 @@ def test_mark_failed_in_place_keeps_the_size_and_the_rest_of_run_json(tmp_path):
     assert st["status"] == "failed" and st["stages"]["shear"]["status"] == "running"
     assert st["wall_s"] == 1.5 and rd.run_json.stat().st_size == size
     assert not rd.mark_failed_in_place()  # nothing left to mark
+
+
+def test_the_restart_liggghts_writes_when_stopped_is_an_output_and_goes_with_fresh(tmp_path):
+    """A wall limit stops LIGGGHTS with SIGTERM, and it leaves restart_forced_liggghts_<pid>
+    .data in the run directory: `dem run --fresh` kept those of the old run."""
+    rd = RunDir(tmp_path).create()
+    touch(tmp_path / "dumps" / "shear_surface.0.txt")
+    forced = tmp_path / "restart_forced_liggghts_4547.data"
+    touch(forced)
+    touch(tmp_path / "case.toml")
+    assert forced in rd.outputs()
+    rd.clean_outputs()
+    assert not forced.exists() and rd.outputs() == [] and (tmp_path / "case.toml").exists()
+
+
+def test_a_damaged_run_json_is_started_afresh_only_by_its_own_case(tmp_path):
+    """`dem run --fresh` is what the message about a damaged run.json advises: it must work
+    for the case of the directory's case.toml, and for no other case."""
+    from dem_cases.case import Case
+    from dem_cases.errors import RunDirError
+
+    case, other = Case.from_preset("tiny_spheres_straight"), Case.from_preset("tiny_rods_straight")
+    rd = RunDir(tmp_path).create()
+    case.to_toml(rd.case_toml)
+    rd.run_json.write_text('{"status": "running", "case":')
+    with pytest.raises(RunDirError, match=r"run\.json: not valid JSON.*--fresh.*this case's"):
+        rd.check_owner(case)
+    rd.check_owner(case, fresh=True)
+    with pytest.raises(RunDirError, match=r"not valid JSON and case\.toml is missing or of "
+                                          r"another case.*nothing was changed"):
+        rd.check_owner(other, fresh=True)
+    rd.case_toml.unlink()
+    with pytest.raises(RunDirError, match="nothing was changed"):
+        rd.check_owner(case, fresh=True)

@@ -134,6 +134,7 @@ def test_clean_run_reports_progress_and_checks_frames(tmp_path, liggghts_bin):
     assert res.returncode == 0 and res.step == 4000 and res.atoms == 200
     assert res.version == "LIGGGHTS-PUBLIC 3.8.0"
     assert res.frames_checked == 5  # steps 0, 1000, ..., 4000
+    assert 0 < res.cpu_s <= res.wall_s + 0.2  # wait4: this process's CPU, one rank
     steps = [s.step for s in seen if s.step is not None]
     assert steps == sorted(steps) and seen[-1].done and seen[-1].step == 4000
     assert (tmp_path / "log.box").is_file() and (tmp_path / "screen.box").is_file()
@@ -195,6 +196,7 @@ def test_wall_limit_stops_the_run(tmp_path, liggghts_bin):
         run_input(p, limits=LIMITS, deadline=time.monotonic() + 1.5)
     assert time.monotonic() - t0 < 8
     assert exc.value.status == "interrupted"
+    assert 0 < exc.value.cpu_s < 8  # the stopped attempt's CPU time is known too
 
 
 @pytest.mark.dem
