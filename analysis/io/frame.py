@@ -191,11 +191,14 @@ class Frame:
         try:
             return self._data[name]
         except KeyError:
-            where = f"file {self.source}, " if self.source else ""
             raise MissingColumnError(
-                f"{where}timestep {self.timestep}: no column {name!r} in this frame; columns: "
+                f"{self._where()}: no column {name!r} in this frame; columns: "
                 f"{', '.join(self._data)}"
             ) from None
+
+    def _where(self) -> str:
+        """``file F, timestep T`` for messages (the file when known)."""
+        return (f"file {self.source}, " if self.source else "") + f"timestep {self.timestep}"
 
     def __contains__(self, name) -> bool:
         return name in self._data
@@ -245,8 +248,9 @@ class Frame:
                 images = self._stack(IMAGE_COLUMNS).astype(np.float64)
                 return self.positions(unwrapped=False) + images * length
             raise ValueError(
-                "frame has no unwrapped positions (xu yu zu) and no image flags (ix iy iz); "
-                "use Trajectory.unwrapped() to unwrap from minimum-image displacements"
+                f"{self._where()}: frame has no unwrapped positions (xu yu zu) and no image "
+                "flags (ix iy iz); use Trajectory.unwrapped() to unwrap from minimum-image "
+                "displacements"
             )
         if all(c in self._data for c in WRAPPED_POSITIONS[0]):
             return self._stack(WRAPPED_POSITIONS[0])
@@ -258,7 +262,7 @@ class Frame:
         if all(c in self._data for c in UNWRAPPED_POSITIONS[0]):
             return self._stack(UNWRAPPED_POSITIONS[0])
         raise ValueError(
-            f"frame has no position columns (x y z, xs ys zs or xu yu zu); "
+            f"{self._where()}: frame has no position columns (x y z, xs ys zs or xu yu zu); "
             f"columns: {', '.join(self._data)}"
         )
 

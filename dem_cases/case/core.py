@@ -70,7 +70,7 @@ class Case(CasePhysics):
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Case:
-        """A case from a TOML file."""
+        """A case from a TOML file; a :class:`CaseError` names the file."""
         path = Path(path)
         try:
             with path.open("rb") as fh:
@@ -82,7 +82,10 @@ class Case(CasePhysics):
         meta = raw.pop("preset", {})  # preset metadata (expected_runtime_s), not a parameter
         if not isinstance(meta, dict) or set(meta) - {"expected_runtime_s"}:
             raise CaseError(f"{path}: [preset] may only hold expected_runtime_s, got {meta!r}")
-        return cls(raw)
+        try:
+            return cls(raw)
+        except CaseError as exc:
+            raise CaseError(f"{path}: {exc}") from None
 
     @classmethod
     def from_preset(cls, name: str) -> Case:

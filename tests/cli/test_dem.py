@@ -103,3 +103,28 @@ def test_render_warns_outside_the_quasi_static_regime(tmp_path, capsys):
     assert main(["dem", "render", str(fast), "-o", str(tmp_path / "r")]) == 0
     err = capsys.readouterr().err
     assert "outside the quasi-static regime" in err and "inertial number" in err
+
+
+@pytest.mark.parametrize(("change", "expect"), [
+    (('length = "6 d"', 'length = "1e9 d"'), r"rough-base spheres, above the limit"),
+    (("speed = 0.02", "speed = 0.02\ndt = 1e-30"), r"protocol\.dt: 1e-30 s is below 0\.001 × "
+                                                   r"the automatic timestep .*Rayleigh time"),
+])
+def test_an_absurd_case_file_is_refused_naming_the_file_before_any_work(tmp_path, capsys,
+                                                                       change, expect):
+    """`length = "1e9 d"` grew past 4.4 GB; dt = 1e-30 failed inside LIGGGHTS."""
+    import re
+    import time
+
+    from dem_cases.presets import preset_path
+
+    case = tmp_path / "absurd.toml"
+    case.write_text(preset_path("tiny_spheres_straight").read_text().replace(*change))
+    for cmd in ("render", "run"):
+        t0 = time.perf_counter()
+        assert main(["dem", cmd, str(case), "-o", str(tmp_path / "r"), "--no-progress"]
+                    if cmd == "run" else ["dem", cmd, str(case), "-o", str(tmp_path / "r")]) == 1
+        assert time.perf_counter() - t0 < 10
+        err = capsys.readouterr().err
+        assert f"error: {case}: " in err and re.search(expect, err), err
+    assert not (tmp_path / "r").exists()

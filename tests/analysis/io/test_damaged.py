@@ -61,3 +61,25 @@ def test_a_frame_missing_a_column_names_file_and_timestep(tmp_path):
         frame["radius"]
     assert str(err.value).startswith(f"file {victim}, timestep {frame.timestep}: no column "
                                      f"'radius'")
+
+
+def test_a_frame_missing_a_position_column_names_file_and_timestep(tmp_path, capsys):
+    """`analyze` of frames one of which lacks ys said only "frame has no position columns"."""
+    from analysis.cli import main
+
+    src = sorted((Path(df.SPHERES).parent / "spheres_frames").glob("dump.spheres_*.txt"))
+    for p in src:
+        (tmp_path / p.name).write_bytes(p.read_bytes())
+    victim = tmp_path / src[2].name
+    lines = victim.read_text().splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
+    j = lines[i].split()[2:].index("ys")
+    body = [" ".join(w for k, w in enumerate(ln.split()) if k != j) for ln in lines[i + 1:]]
+    head = "ITEM: ATOMS " + " ".join(w for k, w in enumerate(lines[i].split()[2:]) if k != j)
+    victim.write_text("\n".join([*lines[:i], head, *body]) + "\n")
+    assert main(["analyze", str(tmp_path / "dump.spheres_*.txt"), "-o", str(tmp_path / "o"),
+                 "--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5",
+                 "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004",
+                 "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert f"file {victim}, timestep 24000: frame has no position columns" in err
