@@ -14,7 +14,7 @@ from pathlib import Path
 
 __all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DemoProgress", "FitOptions", "analyze_run",
            "band_reference", "demo_run_dir", "fit_curve", "load_target", "needs_analysis",
-           "partial_run_note", "run_demo"]
+           "partial_run_note", "run_demo", "run_status"]
 
 #: The demo's band-model configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
@@ -83,7 +83,7 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
                            extra={"run_state": run_state(run_dir, options)})
     with manifest:
         series = ShearSeries(params).compute(read(dumps), progress=progress)
-        write_report(series, out)
+        write_report(series, out, run=run_status(run_dir))
     return out
 
 
@@ -102,30 +102,59 @@ def needs_analysis(target: str | Path) -> bool:
     return (p / "run.json").exists() and not analysis_is_current(p, default_options(p))
 
 
-def partial_run_note(target: str | Path) -> str | None:
-    """A warning line when ``target`` is a run that has not completed (its w(γ) covers only
-    the frames written so far) or an ensemble with realizations that have not; else None."""
+def run_status(target: str | Path) -> dict | None:
+    """How complete the run or ensemble behind ``target`` is, as the summaries record it
+    (``summary.json`` key ``run``, ``calibration.json`` key ``target_run``): read from the
+    run's run.json, the ensemble's records, or the ``run`` an analyze directory's summary.json
+    recorded; None for a dump, a CSV or an analysis of dumps without run.json.
+
+    Returns
+    -------
+    dict or None
+        A run: ``path``, ``status``, ``reason``, ``frames`` (kind → count) and ``partial`` (not
+        completed: its w(γ) covers only the frames written so far).  An ensemble: ``status``,
+        ``completed`` and ``realizations`` counts and ``partial``.
+    """
     from analysis.io.rundir import read_run_json
-    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir, overall_status
 
     p = Path(target)
     if is_ensemble_dir(p):
         recs = EnsembleDir(p).records()
-        left = [r for r in recs if r["status"] != "completed"]
-        if left:
-            return (f"{p}: PARTIAL ensemble: {len(left)} of {len(recs)} realizations not "
-                    f"completed (pooled over the completed ones); run `splitbottom dem run "
-                    f"{p}` to finish them")
-        return None
+        done = sum(r["status"] == "completed" for r in recs)
+        return {"status": overall_status(recs), "completed": done, "realizations": len(recs),
+                "partial": done < len(recs)}
+    if p.is_dir() and not (p / "run.json").is_file() and (p / "summary.json").is_file():
+        import json
+
+        try:
+            return json.loads((p / "summary.json").read_text(encoding="utf-8")).get("run")
+        except (ValueError, UnicodeDecodeError, AttributeError):
+            return None
     if not (p.is_dir() and (p / "run.json").is_file()):
         return None
     st = read_run_json(p)
-    if st.get("status") in (None, "completed"):
+    return {"path": str(p), "status": st.get("status"), "reason": st.get("reason"),
+            "frames": {k: v.get("count") for k, v in (st.get("frames") or {}).items()},
+            "partial": st.get("status") not in (None, "completed")}
+
+
+def partial_run_note(target: str | Path) -> str | None:
+    """A warning line when ``target`` is a run that has not completed (its w(γ) covers only
+    the frames written so far) or an ensemble with realizations that have not; else None."""
+    p = Path(target)
+    st = run_status(p)
+    if not st or not st["partial"]:
         return None
-    frames = {k: v.get("count") for k, v in (st.get("frames") or {}).items()}
-    return (f"{p}: PARTIAL run: status {st.get('status')!r}"
-            f"{' (' + st['reason'] + ')' if st.get('reason') else ''}, frames so far {frames}; "
-            f"w(γ) covers only these; resume with `splitbottom dem run {p}`")
+    if "realizations" in st:
+        return (f"{p}: PARTIAL ensemble: {st['realizations'] - st['completed']} of "
+                f"{st['realizations']} realizations not completed (pooled over the completed "
+                f"ones); run `splitbottom dem run {p}` to finish them")
+    run = st.get("path", p)
+    return (f"{p}: PARTIAL run{'' if run == str(p) else ' ' + str(run)}: status "
+            f"{st['status']!r}{' (' + st['reason'] + ')' if st.get('reason') else ''}, frames "
+            f"so far {st['frames']}; w(γ) covers only these; resume with `splitbottom dem run "
+            f"{run}`")
 
 
 def load_target(target: str | Path, progress=None):
@@ -334,6 +363,7 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
     from dem_cases.files import write_json
+    from dem_cases.provenance import provenance
 
     t_start = time.perf_counter()
     out, options, progress = Path(out), options or FitOptions(), progress or DemoProgress()
@@ -360,7 +390,7 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     cal_dir = out / "calibration"
     t0 = time.perf_counter()
     cal = fit_curve(curve, meta, options, cal_dir, progress=progress.evaluations)
-    files = write_calibration(cal, cal_dir, label=f"DEM {preset}")
+    files = write_calibration(cal, cal_dir, label=f"DEM {preset}", run=run_status(run_dir))
     files.update(write_comparison(cal, cal_dir, label=f"DEM {preset}"))
     t_cal = time.perf_counter() - t0
     rms, n_used = rms_residual(cal)
@@ -371,7 +401,7 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
         "dem_wall_s": t_dem, "calibration_wall_s": t_cal, "total_wall_s": wall,
         "n_points": len(curve), "gamma_max": float(curve["gamma"].max()),
         "rms_w_over_ws": rms, "calibration": cal.to_dict(), "band_reference": band,
-        "files": {k: str(v) for k, v in files.items()},
+        "files": {k: str(v) for k, v in files.items()}, "provenance": provenance(),
     }
     write_json(out / "summary.json", summary)
     notify("\n=== demo summary ===")

@@ -29,7 +29,7 @@ from dem_cases.provenance import provenance
 __all__ = ["write_report"]
 
 
-def write_report(series, out_dir) -> list[Path]:
+def write_report(series, out_dir, run: dict | None = None) -> list[Path]:
     """Write the CSV tables, ``summary.json`` and the PNG plots of a computed series.
 
     Parameters
@@ -38,6 +38,9 @@ def write_report(series, out_dir) -> list[Path]:
         A computed series.
     out_dir : str or pathlib.Path
         Created if missing.
+    run : dict, optional
+        How complete the analysed run is (:func:`analysis.pipeline.run_status`), recorded as
+        ``summary.json`` key ``run``: a partial run's summary says so.
 
     Returns
     -------
@@ -65,6 +68,8 @@ def write_report(series, out_dir) -> list[Path]:
         "params": series.params.as_dict(),
         "stationary_zone": {"y0 [m]": y0_s, "w [m]": w_s},
         "n_frames": int(series.gamma.size),
+        "skipped_frames": list(series.skipped_frames),
+        "run": run,
         "provenance": provenance(),
         "gamma_final": float(series.gamma[-1]),
         "gamma0": float(series.gamma0),

@@ -180,7 +180,8 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     return save_figure(fig, path)
 
 
-def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:
+def write_calibration(result, out_dir, label: str = "data",
+                      run: dict | None = None) -> dict[str, Path]:
     """Write ``calibration.csv`` (data and model on the data's γ), ``calibration.json``,
     ``landscape.csv``, ``model_curve.csv`` and ``calibration.png`` into ``out_dir``.
 
@@ -192,18 +193,24 @@ def write_calibration(result, out_dir, label: str = "data") -> dict[str, Path]:
         Output directory (created).
     label : str
         Legend label of the data in the plot.
+    run : dict, optional
+        How complete the run calibrated against is (:func:`analysis.pipeline.run_status`),
+        recorded as ``calibration.json`` key ``target_run``.
 
     Returns
     -------
     dict
         ``{role: path}``.
     """
+    from dem_cases.provenance import provenance
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {"table": out / "calibration.csv", "summary": out / "calibration.json",
              "landscape": out / "landscape.csv", "model": out / "model_curve.csv"}
     result.curve.to_csv(files["table"], index=False)
-    write_json(files["summary"], result.to_dict())
+    write_json(files["summary"], {**result.to_dict(), "target_run": run,
+                                  "provenance": provenance()})
     result.landscape.to_csv(files["landscape"], index=False)
     result.model.to_csv(files["model"], index=False)
     files["plot"] = plot_calibration(result, out / "calibration.png", label=label)

@@ -188,8 +188,7 @@ def _analysis_curve(an: Path, meta: dict[str, Any]) -> pd.DataFrame:
     for col in ("gamma [1]", "surface: w"):
         if col not in widths.columns:
             raise ValueError(f"{an}/widths.csv: column {col!r} is missing")
-    ok = widths["surface: ok"].astype(bool) if "surface: ok" in widths else True
-    wd = widths[ok]
+    wd = widths[widths["surface: ok"].astype(bool)] if "surface: ok" in widths else widths
     df = pd.DataFrame({"gamma": wd["gamma [1]"], "w": wd["surface: w"] / d})
     if "surface: w_err" in wd:
         df["w_err"] = wd["surface: w_err"] / d

@@ -86,6 +86,9 @@ class ShearSeries(Observable):
     def __init__(self, params: CellParams):
         super().__init__()
         self.params = params
+        #: frames skipped for non-finite values (``skip_nonfinite``): frame index, timestep,
+        #: file
+        self.skipped_frames: list[dict] = []
 
     # ------------------------------------------------------------------ compute
     def compute(self, trajectory, progress: Callable[[Iterable], Iterable] | None = None,
@@ -130,12 +133,15 @@ class ShearSeries(Observable):
         frame_rows, pair_rows, increments = [], [], []
         profiles: dict[str, list] = {}
         skipped = before = 0
+        self.skipped_frames = []
         for index, frame in enumerate(progress(frames) if progress else frames):
             try:
                 check_finite(frame, index * int(p.every))
             except DumpFormatError as exc:
                 if not skip_nonfinite:
                     raise
+                self.skipped_frames.append({"frame": index * int(p.every),
+                                            "timestep": frame.timestep, "file": frame.source})
                 warnings.warn(f"{exc}: frame skipped (--skip-nonfinite)", NonFiniteFrameWarning,
                               stacklevel=2)
                 continue

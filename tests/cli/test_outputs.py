@@ -133,3 +133,38 @@ def test_a_write_error_says_where_and_leaves_the_manifest_failed(tmp_path):
     assert "manifest.json says failed" in proc.stderr
     m = _manifest(out)
     assert m["status"] == "failed" and m["finished"] and "File too large" in m["error"]["message"]
+
+
+def test_analyze_and_calibrate_of_a_partial_run_say_so_in_the_output_and_the_summaries(
+        tmp_path, capsys):
+    """compare/calibrate/analyze of an interrupted run: PARTIAL at the start and the end of
+    the output, and in summary.json (``run``) and calibration.json (``target_run``)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(df.RODS, run / "dump.rods")
+    (run / "run.json").write_text(json.dumps({
+        "status": "interrupted", "reason": "wall-limit", "dumps": "dump.rods",
+        "frames": {"shear_grains": {"count": 5}}, "geometry": "straight", "d": 2e-3,
+        "timestep": 1e-5, "slider_speed": 0.1}))
+    assert main(["analyze", str(run), "-o", str(tmp_path / "an"), "--no-progress",
+                 "--stationary-zone", "0.008", "0.004"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert "PARTIAL run" in out[0] and "PARTIAL run" in out[-1] and "wall-limit" in out[-1]
+    summary = json.loads((tmp_path / "an" / "summary.json").read_text())
+    assert summary["run"]["partial"] and summary["run"]["status"] == "interrupted"
+    assert summary["run"]["path"] == str(run)
+    # the calibration of that analysis (its widths replaced by a measured curve, as the rods'
+    # five frames give too few points): the curve covers the interrupted run only
+    import pandas as pd
+
+    curve = pd.read_csv(EXAMPLE, comment="#")
+    pd.DataFrame({"gamma [1]": curve["gamma"], "surface: w": curve["w"] * 2e-3,
+                  "surface: w_err": curve["w_err"] * 2e-3}).to_csv(
+        tmp_path / "an" / "widths.csv", index=False)
+    assert main(["calibrate", str(tmp_path / "an"), "-o", str(tmp_path / "cal"), "--quick",
+                 "--no-progress", "--height-d", "8", "--w-stationary", "3.007"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert "PARTIAL run " + str(run) in out[0] and "PARTIAL run" in out[-1]
+    assert f"splitbottom dem run {run}`" in out[-1]
+    cal = json.loads((tmp_path / "cal" / "calibration.json").read_text())
+    assert cal["target_run"]["partial"] and cal["provenance"]["version"]

@@ -10,7 +10,10 @@ input script work with options alone.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
+
+from analysis.cli._args import add_no_progress, add_output, add_overwrite
 
 #: keys of --local-names (arguments of analysis.observables.axes_from_local_frame)
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
@@ -62,9 +65,14 @@ def _analyze(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.io import read
     from analysis.io.rundir import find_inputs
-    from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
+    from analysis.observables.series import (
+        RUN_JSON_KEYS,
+        CellParams,
+        NonFiniteFrameWarning,
+        ShearSeries,
+    )
     from analysis.outputs import analysis_inputs, arguments_of, open_output
-    from analysis.pipeline import partial_run_note
+    from analysis.pipeline import partial_run_note, run_status
     from analysis.report import write_report
     from dem_cases.ensemble import is_ensemble_dir
 
@@ -129,14 +137,29 @@ def _analyze(args) -> int:
     manifest = open_output(out, "analyze", arguments_of(args), inputs, extra=extra,
                            overwrite=args.overwrite or (
                                args.out is None and (out.parent / "run.json").is_file()))
-    with manifest:
+    with manifest, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NonFiniteFrameWarning)
         series = ShearSeries(params).compute(traj, progress=progress, local=local,
                                              local_names=names,
                                              skip_nonfinite=args.skip_nonfinite)
-        files = write_report(series, out)
+        files = write_report(series, out, run=run_status(args.target))
+    _print_warnings(caught)
     _print_result(series, traj, n, params)
     print(f"wrote {len(files)} files to {out}")
+    if note:
+        print(f"warning: {note}")
     return 0
+
+
+def _print_warnings(caught) -> None:
+    """The skipped frames as ``warning:`` lines; any other warning as it was."""
+    from analysis.observables.series import NonFiniteFrameWarning
+
+    for w in caught:
+        if issubclass(w.category, NonFiniteFrameWarning):
+            print(f"warning: {w.message}")
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def register(sub) -> None:
@@ -148,13 +171,11 @@ def register(sub) -> None:
     p.add_argument("target", nargs="?", metavar="DUMP_OR_RUN_DIR",
                    help="dump file, glob pattern (quote it), run directory or ensemble "
                         "directory")
-    p.add_argument("-o", "--out", help="output directory (default: <run or ensemble "
-                                       "dir>/analysis)")
+    add_output(p, dest="out", required=False,
+               help="output directory (default: <run or ensemble dir>/analysis)")
     p.add_argument("--force", action="store_true",
                    help="ensemble: re-analyse realizations that have an analysis already")
-    p.add_argument("--overwrite", action="store_true",
-                   help="-o holds another command's or another input's results: remove them "
-                        "first (default: refuse)")
+    add_overwrite(p)
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
                    help="override the periodicity, e.g. 'pff' (VTK dumps carry none)")
@@ -204,5 +225,5 @@ def register(sub) -> None:
     p.add_argument("--skip-nonfinite", action="store_true",
                    help="skip frames with NaN/inf positions, velocities or radii (with a "
                         "warning naming each) instead of refusing the dump")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_no_progress(p)
     p.set_defaults(func=_analyze)

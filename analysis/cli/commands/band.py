@@ -8,6 +8,8 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
+from analysis.cli._args import add_output, add_overwrite
+
 
 def _run(args) -> int:
     from analysis.band import NotStationaryWarning
@@ -70,15 +72,13 @@ def register(sub) -> None:
 
     r = bsub.add_parser("run", help="run CONFIG.toml and write w(γ) table, histograms, plot")
     r.add_argument("config", help="TOML configuration ([model], [run], [analysis])")
-    r.add_argument("-o", "--output", required=True, help="output directory")
+    add_output(r)
     r.add_argument("--seed", type=int, default=None, help="override [run].seed")
-    r.add_argument("--overwrite", action="store_true",
-                   help="-o holds another command's or another configuration's results: "
-                        "remove them first (default: refuse)")
+    add_overwrite(r, "another configuration's")
     r.set_defaults(func=_run)
 
     q = bsub.add_parser("reproduce", help="the paper's model figures (PNG + CSV) and exponents")
-    q.add_argument("-o", "--output", required=True, help="output directory")
+    add_output(q)
     q.add_argument("--quick", action="store_true", help="small H, R, T (a smoke run)")
     q.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     q.add_argument("--refresh", choices=["both", "path", "path+neighbours"], default="both",

@@ -12,6 +12,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from analysis.cli._args import add_no_progress, add_output, add_overwrite
+
 
 def add_fit_args(p) -> None:
     """Options shared by ``calibrate``, ``compare`` and ``demo``."""
@@ -53,10 +55,8 @@ def add_fit_args(p) -> None:
                         "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
                         "too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="-o holds another command's or another input's results: remove them "
-                        "first (default: refuse; a rerun on the same input keeps the cache)")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    add_overwrite(p, note="a rerun on the same input keeps the cache")
+    add_no_progress(p)
 
 
 def fit_options(args):
@@ -72,18 +72,27 @@ def fit_options(args):
 
 
 def load_target(target: str, no_progress: bool = False):
-    """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed)."""
+    """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed);
+    a partial run is warned about first (:func:`partial_note`)."""
     from analysis.cli._progress import Counter
     from analysis.pipeline import load_target as load
-    from analysis.pipeline import needs_analysis, partial_run_note
+    from analysis.pipeline import needs_analysis
 
-    note = partial_run_note(target)
-    if note:
-        print(f"warning: {note}")
+    partial_note(target)
     if needs_analysis(target):
         print(f"{target}: no current analysis/ (missing, or the run changed since): analyzing "
               f"the dumps (as `splitbottom analyze {target}`)")
     return load(target, progress=Counter("frames", "frame", enabled=not no_progress).wrap)
+
+
+def partial_note(target: str) -> None:
+    """Print the ``warning: ... PARTIAL run`` line of a run that has not completed (at the
+    start of the output, and again at its end)."""
+    from analysis.pipeline import partial_run_note
+
+    note = partial_run_note(target)
+    if note:
+        print(f"warning: {note}")
 
 
 def fit_target(curve, meta, args, out: Path):
@@ -107,6 +116,7 @@ def claim_output(args, command: str, target: str):
 
 def _calibrate(args) -> int:
     from analysis.calibration.compare import write_calibration
+    from analysis.pipeline import run_status
 
     out = Path(args.output)
     curve, meta = load_target(args.target, args.no_progress)
@@ -115,11 +125,13 @@ def _calibrate(args) -> int:
     t0 = time.perf_counter()
     with claim_output(args, "calibrate", args.target):
         res = fit_target(curve, meta, args, out)
-        files = write_calibration(res, out, label=Path(meta["source"]).name)
+        files = write_calibration(res, out, label=Path(meta["source"]).name,
+                                  run=run_status(args.target))
     print("\n".join(res.summary_lines()))
     print(f"calibration took {time.perf_counter() - t0:.1f} s")
     for role, path in files.items():
         print(f"  {role:10s} {path}")
+    partial_note(args.target)
     return 0
 
 
@@ -128,6 +140,6 @@ def register(sub) -> None:
                                          "measured w(γ)", description=__doc__)
     p.add_argument("target", metavar="CURVE_OR_DIR",
                    help="CSV (gamma, w[, w_err] in d), analyze output dir or run dir")
-    p.add_argument("-o", "--output", required=True, help="output directory")
+    add_output(p)
     add_fit_args(p)
     p.set_defaults(func=_calibrate)

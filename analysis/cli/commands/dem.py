@@ -14,6 +14,7 @@ import contextlib
 import sys
 from pathlib import Path
 
+from analysis.cli._args import add_no_progress
 from analysis.cli._engine import add_engine_options
 from analysis.cli._engine import engine as _engine
 
@@ -21,6 +22,19 @@ from analysis.cli._engine import engine as _engine
 def _warn_regime(case) -> None:
     for line in case.regime_warnings():
         print(f"warning: case {case.name}: {line}", file=sys.stderr)
+
+
+def _case_file(path: Path):
+    """The case of a TOML file, its derived quantities checked (the timestep against the
+    Rayleigh time, ...): every error names the file."""
+    from dem_cases.case import Case, CaseError
+
+    case = Case.from_toml(path)
+    try:
+        case.summary()
+    except CaseError as exc:
+        raise CaseError(f"{path}: {exc}") from None
+    return case
 
 
 def _load_case(args):
@@ -38,10 +52,10 @@ def _load_case(args):
         if not toml.is_file():
             raise ValueError(f"{path} is a directory without case.toml: not a run or "
                              "ensemble directory")
-        return Case.from_toml(toml), path
+        return _case_file(toml), path
     if not path.is_file():
         raise ValueError(f"case file {path} does not exist")
-    return Case.from_toml(path), None
+    return _case_file(path), None
 
 
 def _n_realizations(args, case, run_dir) -> int | None:
@@ -120,8 +134,8 @@ def _run_json_line(run_dir: Path) -> str:
 
 def _run(args) -> int:
     from analysis.cli._progress import StageBars
-    from dem_cases.errors import DEMRunError
-    from dem_cases.rundir import default_run_dir
+    from dem_cases.errors import DEMRunError, DumpWriteError
+    from dem_cases.rundir import RunDir, default_run_dir
     from dem_cases.runner import run_case
 
     case, run_dir = _load_case(args)
@@ -148,7 +162,17 @@ def _run(args) -> int:
         print(_run_json_line(run_dir), file=sys.stderr)
         if exc.status == "interrupted":
             print(f"resume with: splitbottom dem run {run_dir}", file=sys.stderr)
+        elif isinstance(exc, DumpWriteError):
+            print(f"free space, then resume with: splitbottom dem run {run_dir}",
+                  file=sys.stderr)
         return 3 if exc.status == "interrupted" else 1
+    except OSError as exc:  # a full disk, a lost mount, permissions: the run stays resumable
+        bars.close()
+        print(f"splitbottom dem run: error: {exc}", file=sys.stderr)
+        print(_run_json_line(run_dir), file=sys.stderr)
+        if RunDir(run_dir).exists():
+            print(f"fix that, then resume with: splitbottom dem run {run_dir}", file=sys.stderr)
+        return 1
     finally:
         bars.close()
     print("\n".join(res.summary_lines()))
@@ -254,7 +278,7 @@ def register(sub) -> None:
     r.add_argument("--cache-dir", help="settled-packing cache (default RUNS_ROOT/.cache or "
                    "$SPLITBOTTOM_CACHE)")
     r.add_argument("--no-cache", action="store_true", help="neither reuse nor store packings")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_no_progress(r)
     add_engine_options(r, "realizations of an ensemble")
     r.set_defaults(func=_run)
 

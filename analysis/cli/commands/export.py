@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from analysis.cli._args import add_field_grid, add_no_progress, add_output
+
 
 def _export(args) -> int:
     from analysis.cli._progress import Counter
@@ -22,14 +24,13 @@ def register(sub) -> None:
     p = sub.add_parser("export", help="write a run or ensemble as ParaView files (.vtp/.vtu, "
                                       ".vtr fields, .pvd)")
     p.add_argument("target", help="a run directory or an ensemble directory")
-    p.add_argument("-o", "--out", required=True, help="output directory")
+    add_output(p, dest="out")
     p.add_argument("--format", choices=("vtp", "vtu"), default="vtp",
                    help="frames as PolyData (vtp, default) or UnstructuredGrid (vtu)")
     p.add_argument("--every", type=int, default=1, help="export every k-th frame")
     p.add_argument("--no-fields", action="store_true", help="skip the coarse-grained fields")
     p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
                    help="coarse-graining kernel of the fields")
-    p.add_argument("--width", type=float, default=1.0, help="kernel width c [d]")
-    p.add_argument("--spacing", type=float, default=0.25, help="field grid spacing [d]")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_field_grid(p, width="the fields", spacing=0.25)
+    add_no_progress(p)
     p.set_defaults(func=_export)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from analysis.cli._args import add_field_grid, add_output
+
 
 def _report(args) -> int:
     from analysis.fields import FieldOptions
@@ -18,7 +20,6 @@ def register(sub) -> None:
     p = sub.add_parser("report", help="write one self-contained index.html for a run, an "
                                       "ensemble or a calibration directory")
     p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
-    p.add_argument("-o", "--out", required=True, help="output directory")
-    p.add_argument("--width", type=float, default=1.0, help="kernel width of the maps [d]")
-    p.add_argument("--spacing", type=float, default=0.5, help="grid spacing of the maps [d]")
+    add_output(p, dest="out")
+    add_field_grid(p, width="the maps", spacing=0.5)
     p.set_defaults(func=_report)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from analysis.cli._args import add_no_progress, add_overwrite
 from analysis.cli._engine import add_engine_options, engine
 from analysis.cli._progress import Counter
 
@@ -68,8 +69,6 @@ def register(sub) -> None:
     add_engine_options(p, "points")
     p.add_argument("--keep-going", action="store_true",
                    help="run the valid points even if some are invalid (recorded as failed)")
-    p.add_argument("--overwrite", action="store_true",
-                   help="-o holds another command's or another sweep's results: remove them "
-                        "first (default: refuse; the same sweep resumes)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_overwrite(p, "another sweep's", note="the same sweep resumes")
+    add_no_progress(p)
     p.set_defaults(func=_sweep)

@@ -69,3 +69,22 @@ def test_skip_nonfinite_skips_the_frame_with_a_named_warning(tmp_path):
     with pytest.warns(NonFiniteFrameWarning, match=rf"frame 2, timestep {step}.*x: 60.*skipped"):
         series = ShearSeries(params).compute(analysis.read(str(bad)), skip_nonfinite=True)
     assert series.gamma.size == clean.gamma.size - 1  # that frame only, no grain dropped
+
+
+def test_analyze_skip_nonfinite_prints_a_warning_line_and_records_the_frame(tmp_path, capsys):
+    """The CLI: a `warning:` line naming the frame (not a Python warning with a source line),
+    and summary.json lists the skipped frame."""
+    import json
+
+    bad = tmp_path / "dump.rods"
+    step = _poison(df.RODS, bad, frame=2, n_atoms=60)
+    out = tmp_path / "o"
+    assert main(["analyze", str(bad), "-o", str(out), "--skip-nonfinite", "--geometry",
+                 "straight", "--d", "2e-3", "--timestep", "1e-5", "--no-progress",
+                 "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004"]) == 0
+    cap = capsys.readouterr()
+    line = next(ln for ln in cap.out.splitlines() if ln.startswith("warning:"))
+    assert f"frame 2, timestep {step}" in line and "x: 60" in line and "skipped" in line
+    assert "NonFiniteFrameWarning" not in cap.err
+    skipped = json.loads((out / "summary.json").read_text())["skipped_frames"]
+    assert skipped == [{"frame": 2, "timestep": step, "file": str(bad)}]
