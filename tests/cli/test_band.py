@@ -117,6 +117,7 @@ def test_reproduce_quick_writes_every_part(tmp_path, capsys):
                   "snapshots.png", "zone_mu.csv", "bulk_profile.png", "bulk_profile.csv",
                   "comparison.csv", "summary.json"):
             assert (out / sub / f).stat().st_size > 0, (sub, f)
+        assert json.loads((out / sub / "summary.json").read_text())["provenance"]["version"]
         ex = pd.read_csv(out / sub / "size_exponents.csv")
         assert set(ex["exponent"]) == {"alpha", "beta_c", "beta_collapse", "beta_min", "nu_c"}
         assert np.isfinite(ex.set_index("exponent").loc["alpha", "value"])

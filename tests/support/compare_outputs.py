@@ -21,7 +21,7 @@ import pandas as pd
 
 #: Names of fields that differ between two runs of the same inputs (clocks, paths, provenance).
 VOLATILE = re.compile(r"wall|time|elapsed|started|ended|finished|host|pid|cpu|path|files|"
-                      r"_dir$|^dir$|source|created|stored|updated")
+                      r"_dir$|^dir$|source|created|stored|updated|provenance|git_commit")
 SKIP_PARTS = {"cache", ".cache", "restart"}
 
 

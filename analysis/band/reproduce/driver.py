@@ -15,6 +15,7 @@ from analysis.band.reproduce.cases import _Progress, _write
 from analysis.band.reproduce.parts import _part_mr, _part_ratio, _part_same, _part_size
 from analysis.band.reproduce.scales import PARTS, REFRESH_DIRS, SCALES, Report, Scale
 from dem_cases.files import atomic_write_text, json_clean
+from dem_cases.provenance import provenance
 
 
 def _comparison(rep: Report) -> pd.DataFrame:
@@ -148,7 +149,7 @@ def reproduce_one(outdir: str | Path, quick: bool = False, seed: int = 0,
     _write(rep, out, "comparison", comp)
     # json_clean turns NaN into None; json.dumps as before (ASCII escapes, no final newline)
     summary = json_clean({"quick": quick, "seed": seed, "scale": sc.__dict__,
-                          "numbers": rep.numbers})
+                          "numbers": rep.numbers, "provenance": provenance()})
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, default=str))
     rep.files.append(out / "summary.json")
     return rep
