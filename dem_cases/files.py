@@ -11,13 +11,14 @@ import json
 import math
 import os
 import tempfile
+import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "canonical_digest", "json_clean",
-           "write_json"]
+           "read_toml", "write_json"]
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
@@ -86,3 +87,23 @@ def write_json(path: str | os.PathLike, obj: Any, *, indent: int = 2) -> None:
     """Write ``json_clean(obj)`` atomically as UTF-8 JSON (non-ASCII kept), ending in a newline."""
     text = json.dumps(json_clean(obj), indent=indent, ensure_ascii=False, allow_nan=False)
     atomic_write_text(path, text + "\n")
+
+
+def read_toml(path: str | os.PathLike, error: type[Exception] = ValueError) -> dict:
+    """The mapping of a TOML file (cases, band configurations, sweep files).
+
+    Raises
+    ------
+    error
+        Naming the file, when it is not valid TOML or not UTF-8 text.
+    OSError
+        When it cannot be read (the callers say what the file was for).
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc

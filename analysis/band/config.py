@@ -20,7 +20,6 @@ Errors are :class:`ConfigError` (a ValueError) naming the table and field.
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -28,6 +27,7 @@ from pydantic import ConfigDict, Field, StrictInt, TypeAdapter, ValidationError,
 from pydantic.dataclasses import dataclass
 
 from analysis.band.stationary import STATIONARY_FRACTION
+from dem_cases.files import read_toml
 from dem_cases.validation_errors import errors_by_field
 
 __all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
@@ -333,14 +333,9 @@ def load_config(path: str | Path) -> BandConfig:
     """
     path = Path(path)
     try:
-        with path.open("rb") as fh:
-            data = tomllib.load(fh)
+        data = read_toml(path, ConfigError)
     except FileNotFoundError as exc:
         raise ConfigError(f"config file not found: {path}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
     if not data.get("model"):
         raise ConfigError(f"{path}: no [model] table, or an empty one: a configuration names "
                           f"at least the lattice and distributions it runs, e.g. [model] H, "

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import copy
 import itertools
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
@@ -40,7 +39,7 @@ from pydantic import ValidationError as _PydanticError
 
 from dem_cases.case import SCHEMA, Case
 from dem_cases.case.schema import SECTIONS
-from dem_cases.files import canonical_digest
+from dem_cases.files import canonical_digest, read_toml
 from dem_cases.validation_errors import error_location, first_error
 
 __all__ = ["BAND_TABLES", "Point", "Sweep", "SweepError", "SweepOptions", "load_sweep"]
@@ -256,11 +255,7 @@ def _base_case(opts: SweepOptions, src: Path) -> dict | None:
             raise SweepError(f"{src}: [sweep] case: {exc}") from None
     if not path.is_file():
         raise SweepError(f"{src}: [sweep] case = {opts.case!r}: no such file {path}")
-    try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    raw = read_toml(path, SweepError)
     raw.pop("preset", None)
     return raw
 
@@ -276,12 +271,9 @@ def _base_band(raw: dict, opts: SweepOptions, src: Path) -> dict | None:
         return None
     path = src.parent / opts.band
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
+        return read_toml(path, SweepError)
     except OSError as exc:
         raise SweepError(f"{src}: [sweep] band = {opts.band!r}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{path}: not valid TOML: {exc}") from None
 
 
 def _point(i: int, ov: dict, case0: dict | None, band0: dict | None, src: Path) -> Point:
@@ -339,12 +331,9 @@ def load_sweep(path: str | Path) -> Sweep:
     """
     src = Path(path)
     try:
-        with src.open("rb") as fh:
-            raw = tomllib.load(fh)
+        raw = read_toml(src, SweepError)
     except OSError as exc:
         raise SweepError(f"{src}: cannot read the sweep file: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{src}: not valid TOML: {exc}") from None
     unknown = sorted(set(raw) - set(_TOP))
     if unknown:
         raise SweepError(f"{src}: unknown table(s) {unknown}; allowed: {list(_TOP)}")

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import copy
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from .. import grains
+from ..files import read_toml
 from . import hashing
 from .checks import cross_check
 from .physics import CasePhysics
@@ -72,13 +72,7 @@ class Case(CasePhysics):
     def from_toml(cls, path: str | Path) -> Case:
         """A case from a TOML file; a :class:`CaseError` names the file."""
         path = Path(path)
-        try:
-            with path.open("rb") as fh:
-                raw = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise CaseError(f"{path}: not valid TOML: {exc}") from exc
-        except UnicodeDecodeError as exc:
-            raise CaseError(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
+        raw = read_toml(path, CaseError)
         meta = raw.pop("preset", {})  # preset metadata (expected_runtime_s), not a parameter
         if not isinstance(meta, dict) or set(meta) - {"expected_runtime_s"}:
             raise CaseError(f"{path}: [preset] may only hold expected_runtime_s, got {meta!r}")
