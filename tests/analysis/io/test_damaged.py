@@ -45,17 +45,24 @@ def test_file_names_that_disagree_with_their_timestep_headers_are_refused(tmp_pa
     assert steps == sorted(int(p.stem.split("_")[-1]) for p in src)
 
 
-def test_a_frame_missing_a_column_names_file_and_timestep(tmp_path):
+def _frames_with_a_column_dropped(tmp_path: Path, column: str) -> Path:
+    """The five shipped frames copied into ``tmp_path``, the third without ``column``; the
+    file of the third."""
     src = sorted((Path(df.SPHERES).parent / "spheres_frames").glob("dump.spheres_*.txt"))
     for p in src:
         (tmp_path / p.name).write_bytes(p.read_bytes())
     victim = tmp_path / src[2].name
     lines = victim.read_text().splitlines()
     i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
-    j = lines[i].split()[2:].index("radius")
+    j = lines[i].split()[2:].index(column)
     body = [" ".join(w for k, w in enumerate(ln.split()) if k != j) for ln in lines[i + 1:]]
     head = "ITEM: ATOMS " + " ".join(w for k, w in enumerate(lines[i].split()[2:]) if k != j)
     victim.write_text("\n".join([*lines[:i], head, *body]) + "\n")
+    return victim
+
+
+def test_a_frame_missing_a_column_names_file_and_timestep(tmp_path):
+    victim = _frames_with_a_column_dropped(tmp_path, "radius")
     frame = analysis.read(str(tmp_path / "dump.spheres_*.txt"))[2]
     with pytest.raises(KeyError) as err:
         frame["radius"]
@@ -67,16 +74,7 @@ def test_a_frame_missing_a_position_column_names_file_and_timestep(tmp_path, cap
     """`analyze` of frames one of which lacks ys said only "frame has no position columns"."""
     from analysis.cli import main
 
-    src = sorted((Path(df.SPHERES).parent / "spheres_frames").glob("dump.spheres_*.txt"))
-    for p in src:
-        (tmp_path / p.name).write_bytes(p.read_bytes())
-    victim = tmp_path / src[2].name
-    lines = victim.read_text().splitlines()
-    i = next(k for k, ln in enumerate(lines) if ln.startswith("ITEM: ATOMS"))
-    j = lines[i].split()[2:].index("ys")
-    body = [" ".join(w for k, w in enumerate(ln.split()) if k != j) for ln in lines[i + 1:]]
-    head = "ITEM: ATOMS " + " ".join(w for k, w in enumerate(lines[i].split()[2:]) if k != j)
-    victim.write_text("\n".join([*lines[:i], head, *body]) + "\n")
+    victim = _frames_with_a_column_dropped(tmp_path, "ys")
     assert main(["analyze", str(tmp_path / "dump.spheres_*.txt"), "-o", str(tmp_path / "o"),
                  "--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5",
                  "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004",
