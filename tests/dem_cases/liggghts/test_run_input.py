@@ -32,14 +32,9 @@ KE_MAX = 0.5 * GRAIN_MASS * 5.0**2  # 5 m/s: far above anything a settling box r
 LIMITS = Limits(ke_max=KE_MAX, v_max=5.0, ke_columns=("kepg",))
 
 
-def box_input(*, dt=1e-5, steps=4000, boundary="p p f", bottom_wall=True, lost="ignore",
-              extra="", n=200, pre_run=0, restart_every=0, dump_every=1000, thermo=500,
-              top_vel=0.0) -> str:
-    """A settling box of ``n`` spheres, d = 2 mm, in a 2 x 2 x 4 cm cell."""
-    wall = ("fix zwall all wall/gran model hertz tangential history primitive type 1 "
-            "zplane 0.0") if bottom_wall else ""
-    rst = f"restart {restart_every} restart/restart.*.bin" if restart_every else ""
-    pre = f"run {pre_run}" if pre_run else ""
+def box_setup(dt: float = 1e-5, boundary: str = "p p f") -> str:
+    """The 2 x 2 x 4 cm box, its material (E = 5 MPa, ν = 0.45, e = 0.3, μ = 0.5), Hertz
+    contacts, the timestep and gravity: what every input of these tests starts with."""
     return f"""\
 atom_style granular
 atom_modify map array
@@ -58,7 +53,19 @@ fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
 pair_style gran model hertz tangential history
 pair_coeff * *
 timestep {dt}
-fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+fix gravi all gravity 9.81 vector 0.0 0.0 -1.0"""
+
+
+def box_input(*, dt=1e-5, steps=4000, boundary="p p f", bottom_wall=True, lost="ignore",
+              extra="", n=200, pre_run=0, restart_every=0, dump_every=1000, thermo=500,
+              top_vel=0.0) -> str:
+    """A settling box of ``n`` spheres, d = 2 mm, in a 2 x 2 x 4 cm cell."""
+    wall = ("fix zwall all wall/gran model hertz tangential history primitive type 1 "
+            "zplane 0.0") if bottom_wall else ""
+    rst = f"restart {restart_every} restart/restart.*.bin" if restart_every else ""
+    pre = f"run {pre_run}" if pre_run else ""
+    return f"""\
+{box_setup(dt, boundary)}
 {wall}
 fix pts1 all particletemplate/sphere 15485863 atom_type 1 density constant 2500 &
     radius constant 0.001
@@ -260,25 +267,7 @@ def test_thermo_flush_is_added_once(tmp_path):
     assert not ensure_thermo_flush(p)
 
 
-MULTISPHERE_BOX = """\
-atom_style granular
-atom_modify map array
-boundary p p f
-newton off
-communicate single vel yes
-units si
-region reg block 0 0.02 0 0.02 0 0.04 units box
-create_box 1 reg
-neighbor 0.001 bin
-neigh_modify delay 0
-fix m1 all property/global youngsModulus peratomtype 5.e6
-fix m2 all property/global poissonsRatio peratomtype 0.45
-fix m3 all property/global coefficientRestitution peratomtypepair 1 0.3
-fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
-pair_style gran model hertz tangential history
-pair_coeff * *
-timestep 0.00001
-fix gravi all gravity 9.81 vector 0.0 0.0 -1.0
+MULTISPHERE_BOX = box_setup() + """
 fix zwall all wall/gran model hertz tangential history primitive type 1 zplane 0.0
 fix pts1 all particletemplate/multisphere 15485863 atom_type 1 density constant 2500 &
     nspheres 3 ntry 1000000 spheres 0 0 0 0.001 0.0007 0 0 0.001 0.0014 0 0 0.001 type 1
