@@ -19,7 +19,8 @@ def check_dump_frame(path: str | os.PathLike, *, v_max: float | None = None,
     """Check one text dump frame for NaN/inf positions or velocities and speeds > ``v_max``.
 
     Returns the number of grains in the frame.  Frames without ``x``/``vx`` columns are only
-    counted.
+    counted; a ``dump local`` frame (``ITEM: ENTRIES``, e.g. the contacts) is only checked for
+    completeness (0 is returned).
 
     Raises
     ------
@@ -34,14 +35,16 @@ def check_dump_frame(path: str | os.PathLike, *, v_max: float | None = None,
         head = [fh.readline() for _ in range(9)]
         n_lines = sum(1 for line in fh if line.strip())
     step = int(head[1]) if head[1].strip().isdigit() else None
-    if not head[8].startswith("ITEM: ATOMS") or not head[3].strip().isdigit():
+    local = head[8].startswith("ITEM: ENTRIES")  # a dump local (contacts): checked for size
+    if not (head[8].startswith("ITEM: ATOMS") or local) or not head[3].strip().isdigit():
         _write_failed(path, "is empty" if not head[0] else "has an incomplete header", stage,
                       step)
     cols = head[8].split()[2:]
     n = int(head[3])
     if n_lines < n:
-        _write_failed(path, f"holds {n_lines} of its {n} atom lines", stage, step)
-    if n == 0:
+        _write_failed(path, f"holds {n_lines} of its {n} {'entry' if local else 'atom'} lines",
+                      stage, step)
+    if n == 0 or local:
         return 0
     want = [c for c in ("x", "y", "z", "vx", "vy", "vz") if c in cols]
     if not want:

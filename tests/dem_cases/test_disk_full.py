@@ -43,6 +43,14 @@ def test_empty_and_short_dump_frames_are_write_errors_naming_the_file(tmp_path):
     empty.write_text("")
     with pytest.raises(DumpWriteError, match=rf"{empty} is empty"):
         check_dump_frame(empty)
+    local = dumps / "shear_contacts.0.txt"  # a dump local (the contacts option) is complete
+    local.write_text("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS pp pp ff\n"
+                     "0 1\n0 1\n0 1\nITEM: ENTRIES c_pairs[1] c_pairs[2]\n1 2\n3 4\n")
+    assert check_dump_frame(local) == 0
+    local.write_text("\n".join(local.read_text().splitlines()[:-1]) + "\n")
+    with pytest.raises(DumpWriteError, match="holds 1 of its 2 entry lines"):
+        check_dump_frame(local)
+    local.unlink()
     (dumps / "shear_grains.300.txt").write_text("")  # a newer frame: 200 is complete
     short.unlink()
     watcher = FrameWatcher(dumps, Limits(), "shear", since=0, prefix="shear_")
