@@ -27,6 +27,16 @@ def test_a_lattice_beyond_the_memory_limit_is_refused_with_the_estimate(monkeypa
         parse_config({"model": {"H": 20}})
 
 
+def test_h_20000_is_refused_and_its_estimate_is_not_below_what_it_took(monkeypatch):
+    """H = 20000 (default R, T) took 11.9 GiB before any check; on a machine whose limit is
+    below that it must be refused before work, and the estimate must not understate it."""
+    monkeypatch.setenv("SPLITBOTTOM_MEMORY_LIMIT_GB", "8")
+    with pytest.raises(ConfigError, match=r"h2\.toml: \[model\] H = 20000, W = 80000.* above "
+                                          r"the limit of 8 GiB"):
+        parse_config({"model": {"H": 20000}}, source="h2.toml")
+    assert estimate_bytes(bandmodel.BandParams.from_dict({"H": 20000})) > 11.9 * 2**30
+
+
 def test_the_estimate_bounds_a_small_run_from_above():
     """Reference: the arrays bandmodel.run allocates for one batch of a small lattice."""
     p = bandmodel.BandParams.from_dict({"H": 20, "R": 4, "T": 10, "zone_stats": True})
