@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "canonical_digest", "json_clean",
-           "read_toml", "write_json"]
+           "read_toml", "write_json", "write_json_in_place"]
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
@@ -107,3 +107,24 @@ def read_toml(path: str | os.PathLike, error: type[Exception] = ValueError) -> d
         raise error(f"{path}: not valid TOML: {exc}") from exc
     except UnicodeDecodeError as exc:
         raise error(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
+
+
+def write_json_in_place(path: str | os.PathLike, obj: Any) -> bool:
+    """Write ``json_clean(obj)`` over ``path`` in place, as compact JSON, when it fits in the
+    blocks the file holds now: no block is allocated, so it works on a full disk where
+    :func:`write_json` cannot.  For a last record (a failure) only: a crash while writing
+    could leave half a file.  True when written."""
+    data = json.dumps(json_clean(obj), separators=(",", ":"), ensure_ascii=False,
+                      allow_nan=False).encode("utf-8") + b"\n"
+    try:
+        with open(path, "r+b") as fh:
+            st = os.fstat(fh.fileno())
+            if len(data) > max(st.st_size, st.st_blocks * 512):
+                return False
+            fh.write(data)
+            fh.truncate()
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError:
+        return False
+    return True

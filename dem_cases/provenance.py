@@ -29,7 +29,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from .files import canonical_digest, write_json
+from .files import canonical_digest, write_json, write_json_in_place
 
 __all__ = ["MANIFEST", "SMALL_FILE", "Manifest", "OutputConflict", "describe_input",
            "git_commit", "library_versions", "package_version", "provenance", "read_manifest"]
@@ -329,10 +329,12 @@ class Manifest:
             status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
             try:
                 self.finish(status, exc)
-            except OSError:
-                pass  # e.g. disk full: the original error is the one to report
+                says = f"{MANIFEST} says {status}"
+            except OSError:  # e.g. disk full: the original error is the one to report
+                says = (f"{MANIFEST} says {status}" if write_json_in_place(self.path, self.data)
+                        else f"{MANIFEST} could not be updated (it may still say running)")
             if isinstance(exc, OSError) and exc.errno in _FULL:
                 where = f" ({exc.filename})" if exc.filename else ""
                 raise OSError(exc.errno, f"{exc.strerror}{where} while writing the results "
                                          f"into {self.out}: free space (or raise the file-size "
-                                         f"limit) and rerun; {MANIFEST} says {status}") from exc
+                                         f"limit) and rerun; {says}") from exc

@@ -24,7 +24,7 @@ import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
-from .files import atomic_write_bytes, json_clean, write_json
+from .files import atomic_write_bytes, write_json, write_json_in_place
 from .provenance import provenance
 
 __all__ = [
@@ -168,19 +168,7 @@ class RunDir:
         True when run.json now says failed."""
         state = dict(state.to_dict() if hasattr(state, "to_dict") else state)
         state.update(schema=SCHEMA_VERSION, updated=utc_now(), provenance=provenance())
-        data = json.dumps(json_clean(state), separators=(",", ":"), ensure_ascii=False,
-                          allow_nan=False).encode("utf-8") + b"\n"
-        try:
-            with open(self.run_json, "r+b") as fh:
-                if len(data) <= os.fstat(fh.fileno()).st_size:
-                    fh.write(data)
-                    fh.truncate()
-                    fh.flush()
-                    os.fsync(fh.fileno())
-                    return True
-        except OSError:
-            pass
-        return self.mark_failed_in_place()
+        return write_json_in_place(self.run_json, state) or self.mark_failed_in_place()
 
     def mark_failed_in_place(self) -> bool:
         """Turn run.json's top-level ``"status": "running"`` into ``"failed"`` by rewriting

@@ -79,9 +79,9 @@ def test_a_failure_on_a_full_disk_is_written_over_run_json_with_its_reason(tmp_p
     st = json.loads(rd.run_json.read_text())
     assert st["status"] == "failed" and st["reason"] == "dump-write"
     assert st["error"]["type"] == "DumpWriteError" and st["frames"] == state["frames"]
-    # a failure record longer than run.json: at least the status is made true
+    # a failure record longer than run.json's blocks: at least the status is made true
     write_json(rd.run_json, state)
-    assert rd.save_failure_in_place({**failed, "error": {"message": "x" * 10_000}})
+    assert rd.save_failure_in_place({**failed, "error": {"message": "x" * 100_000}})
     st = json.loads(rd.run_json.read_text())
     assert st["status"] == "failed" and st["reason"] is None
 
@@ -114,3 +114,26 @@ def test_dem_run_on_a_full_disk_says_where_what_run_json_says_and_how_to_resume(
     assert f"No space left on device (writing): '{run / 'run.json'}'" in err
     assert "(status failed, reason OSError)" in err
     assert f"resume with: splitbottom dem run {run}" in err
+
+
+def test_a_manifest_on_a_full_disk_says_failed_and_the_message_says_so_truly(tmp_path,
+                                                                            monkeypatch):
+    from dem_cases.provenance import Manifest
+
+    m = Manifest(tmp_path / "out", "band run", {}, []).claim()
+
+    def full(*_a, **_k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr("dem_cases.provenance.write_json", full)
+    with pytest.raises(OSError, match=r"into .*out: free space .*; manifest\.json says failed"):
+        with m:
+            raise OSError(errno.ENOSPC, "No space left on device", "out/bulk_widths.csv")
+    saved = json.loads(m.path.read_text())
+    assert saved["status"] == "failed" and "No space left" in saved["error"]["message"]
+    # not even that (here: the manifest is not a file): the message does not pretend
+    m.path.unlink()
+    m.path.mkdir()
+    with pytest.raises(OSError, match=r"manifest\.json could not be updated"):
+        with m:
+            raise OSError(errno.ENOSPC, "No space left on device")
