@@ -418,8 +418,13 @@ def _watch(proc: subprocess.Popen, mon: LogMonitor, frames: FrameWatcher | None,
     last_report = None
     last_frames = t0
     ended = threading.Event()
-    threading.Thread(target=lambda: (_reap(proc), ended.set()), daemon=True,
-                     name=f"wait-{stage}").start()
+    def reap() -> None:
+        try:
+            _reap(proc)
+        finally:
+            ended.set()
+
+    threading.Thread(target=reap, daemon=True, name=f"wait-{stage}").start()
     while True:
         exited = ended.wait(poll_interval)
         mon.poll(final=exited)
