@@ -12,7 +12,7 @@ import signal
 import subprocess
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -341,21 +341,9 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
     log.info("stage %s: %s (cwd %s)", stage, " ".join(cmd), cwd)
     with open(cwd / names.stdout, "wb") as out:
         proc = _start(cmd, cwd, out, stage, on_start)
-        try:
+        with _stopped_on_error(proc, mon, cwd, names, stage):
             _watch(proc, mon, frames, stage=stage, t0=t0, span=(first_step, last_step),
                    progress=progress, deadline=deadline, poll_interval=poll_interval)
-        except DumpWriteError as exc:
-            # a crash leaves its last frame short too: then the crash is the failure to report
-            exited = proc.poll() is not None
-            _kill(proc)
-            exc.cpu_s = _cpu_of(proc)
-            if exited:
-                _check_exit(proc.returncode, mon, cwd, names, stage)
-            raise
-        except BaseException as exc:
-            _kill(proc)
-            exc.cpu_s = _cpu_of(proc)  # what the stopped attempt cost (run.json records it)
-            raise
     wall = time.monotonic() - t0
     _check_exit(proc.returncode, mon, cwd, names, stage)
     if progress is not None:
@@ -366,6 +354,28 @@ def run_input(input_file: str | os.PathLike, *, cwd: str | os.PathLike | None = 
                     warnings=mon.warnings, thermo=mon.blocks,
                     frames_checked=len(frames.checked) if frames else 0,
                     log=cwd / names.log, screen=cwd / names.screen)
+
+
+@contextlib.contextmanager
+def _stopped_on_error(proc: subprocess.Popen, mon: LogMonitor, cwd: Path, names: _Names,
+                      stage: str) -> Iterator[None]:
+    """Stop ``proc`` when the watch raises; the error carries the attempt's CPU time
+    (``cpu_s``, recorded in run.json).  A short dump frame of a process that had already
+    exited by itself is reported as its crash when it crashed (a crash leaves its last frame
+    short too)."""
+    try:
+        yield
+    except DumpWriteError as exc:
+        exited = proc.poll() is not None
+        _kill(proc)
+        exc.cpu_s = _cpu_of(proc)
+        if exited:
+            _check_exit(proc.returncode, mon, cwd, names, stage)
+        raise
+    except BaseException as exc:
+        _kill(proc)
+        exc.cpu_s = _cpu_of(proc)
+        raise
 
 
 def _watchers(cwd: Path, names: _Names, limits: Limits, stage: str,

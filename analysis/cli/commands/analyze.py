@@ -61,13 +61,37 @@ def _print_result(series, traj, n: int, params) -> None:
             print(f"γc[{name}]: no fit ({fit.reason})")
 
 
+def _cell_params(args, meta: dict):
+    """The :class:`~analysis.observables.series.CellParams` of run.json's keys (``meta``)
+    overridden by the explicit options."""
+    from analysis.observables.series import CellParams
+
+    params = CellParams.from_mapping(
+        meta,
+        geometry=args.geometry, d=args.d, timestep=args.timestep,
+        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
+        axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
+        bin_width=args.bin_width, surface_depth=args.surface_depth,
+        slices=[tuple(s) for s in args.slice] if args.slice else None,
+        zone_halfwidth=args.zone_halfwidth,
+        density_z=tuple(args.density_z) if args.density_z else None,
+        stationary_fraction=args.stationary_fraction,
+        stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
+        every=args.every, profile=args.profile, shear_start=args.shear_start,
+        types=None if args.types in (None, ["all"]) else [int(t) for t in args.types],
+        bin_correction=False if args.no_bin_correction else None,
+    )
+    if args.types == ["all"]:
+        params = params.model_copy(update={"types": None})
+    return params
+
+
 def _analyze(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import (
         RUN_JSON_KEYS,
-        CellParams,
         NonFiniteFrameWarning,
         ShearSeries,
     )
@@ -92,23 +116,7 @@ def _analyze(args) -> int:
     if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
         raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
                          f"{' '.join(args.types)}")
-    params = CellParams.from_mapping(
-        meta,
-        geometry=args.geometry, d=args.d, timestep=args.timestep,
-        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
-        axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
-        bin_width=args.bin_width, surface_depth=args.surface_depth,
-        slices=[tuple(s) for s in args.slice] if args.slice else None,
-        zone_halfwidth=args.zone_halfwidth,
-        density_z=tuple(args.density_z) if args.density_z else None,
-        stationary_fraction=args.stationary_fraction,
-        stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
-        every=args.every, profile=args.profile, shear_start=args.shear_start,
-        types=None if args.types in (None, ["all"]) else [int(t) for t in args.types],
-        bin_correction=False if args.no_bin_correction else None,
-    )
-    if args.types == ["all"]:
-        params = params.model_copy(update={"types": None})
+    params = _cell_params(args, meta)
     periodic = None
     if args.periodic is not None:
         flags = args.periodic.lower()
