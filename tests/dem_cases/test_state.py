@@ -8,8 +8,8 @@ from dem_cases.state import RunState, StageState
 TOP_KEYS = ["status", "reason", "error", "created", "case", "liggghts", "seeds", "timestep_s",
             "inertial_number", "n_grains", "geometry", "dump_every", "restart_every", "dumps",
             "frames", "shear_start_step", "limits", "packing_cache", "stages", "resumes",
-            "case_summary", "wall_s"]
-STAGE_KEYS = ["status", "steps", "first_step", "last_step", "wall_s", "attempts", "input",
+            "case_summary", "wall_s", "cpu_s"]
+STAGE_KEYS = ["status", "steps", "first_step", "last_step", "wall_s", "cpu_s", "attempts", "input",
               "resumed_from"]
 
 
