@@ -162,7 +162,8 @@ def test_analyze_and_calibrate_of_a_partial_run_say_so_in_the_output_and_the_sum
                   "surface: w_err": curve["w_err"] * 2e-3}).to_csv(
         tmp_path / "an" / "widths.csv", index=False)
     assert main(["calibrate", str(tmp_path / "an"), "-o", str(tmp_path / "cal"), "--quick",
-                 "--no-progress", "--height-d", "8", "--w-stationary", "3.007", "--force"]) == 0
+                 "--no-progress", "--height-d", "8", "--w-stationary", "3.007", "--force",
+                 "--R", "32"]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     assert "PARTIAL run " + str(run) in out[0] and "PARTIAL run" in out[-1]
     assert f"splitbottom dem run {run}`" in out[-1]
