@@ -11,20 +11,22 @@ import json
 import math
 import os
 import tempfile
+import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "canonical_digest", "json_clean",
-           "write_json"]
+           "read_toml", "write_json", "write_json_in_place"]
 
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically: a temporary file in the same folder, fsync'd, renamed.
 
     A reader sees either the old file or the whole new one, never a partial write; an error
-    (disk full, interrupt) leaves the old file in place and removes the temporary one.
+    (disk full, interrupt) leaves the old file in place and removes the temporary one.  An
+    :class:`OSError` names ``path`` (a full disk's bare ``[Errno 28]`` names no file).
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -36,6 +38,11 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
             os.fsync(fh.fileno())
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if exc.filename is not None or exc.errno is None:
+            raise
+        raise OSError(exc.errno, f"{exc.strerror} (writing)", str(path)) from exc
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -80,3 +87,44 @@ def write_json(path: str | os.PathLike, obj: Any, *, indent: int = 2) -> None:
     """Write ``json_clean(obj)`` atomically as UTF-8 JSON (non-ASCII kept), ending in a newline."""
     text = json.dumps(json_clean(obj), indent=indent, ensure_ascii=False, allow_nan=False)
     atomic_write_text(path, text + "\n")
+
+
+def read_toml(path: str | os.PathLike, error: type[Exception] = ValueError) -> dict:
+    """The mapping of a TOML file (cases, band configurations, sweep files).
+
+    Raises
+    ------
+    error
+        Naming the file, when it is not valid TOML or not UTF-8 text.
+    OSError
+        When it cannot be read (the callers say what the file was for).
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
+
+
+def write_json_in_place(path: str | os.PathLike, obj: Any) -> bool:
+    """Write ``json_clean(obj)`` over ``path`` in place, as compact JSON, when it fits in the
+    blocks the file holds now: no block is allocated, so it works on a full disk where
+    :func:`write_json` cannot.  For a last record (a failure) only: a crash while writing
+    could leave half a file.  True when written."""
+    data = json.dumps(json_clean(obj), separators=(",", ":"), ensure_ascii=False,
+                      allow_nan=False).encode("utf-8") + b"\n"
+    try:
+        with open(path, "r+b") as fh:
+            st = os.fstat(fh.fileno())
+            if len(data) > max(st.st_size, st.st_blocks * 512):
+                return False
+            fh.write(data)
+            fh.truncate()
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError:
+        return False
+    return True

@@ -10,7 +10,10 @@ input script work with options alone.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
+
+from analysis.cli._args import add_no_progress, add_output, add_overwrite
 
 #: keys of --local-names (arguments of analysis.observables.axes_from_local_frame)
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
@@ -58,13 +61,42 @@ def _print_result(series, traj, n: int, params) -> None:
             print(f"γc[{name}]: no fit ({fit.reason})")
 
 
+def _cell_params(args, meta: dict):
+    """The :class:`~analysis.observables.series.CellParams` of run.json's keys (``meta``)
+    overridden by the explicit options."""
+    from analysis.observables.series import CellParams
+
+    params = CellParams.from_mapping(
+        meta,
+        geometry=args.geometry, d=args.d, timestep=args.timestep,
+        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
+        axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
+        bin_width=args.bin_width, surface_depth=args.surface_depth,
+        slices=[tuple(s) for s in args.slice] if args.slice else None,
+        zone_halfwidth=args.zone_halfwidth,
+        density_z=tuple(args.density_z) if args.density_z else None,
+        stationary_fraction=args.stationary_fraction,
+        stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
+        every=args.every, profile=args.profile, shear_start=args.shear_start,
+        types=None if args.types in (None, ["all"]) else [int(t) for t in args.types],
+        bin_correction=False if args.no_bin_correction else None,
+    )
+    if args.types == ["all"]:
+        params = params.model_copy(update={"types": None})
+    return params
+
+
 def _analyze(args) -> int:
     from analysis.cli._progress import Counter
     from analysis.io import read
     from analysis.io.rundir import find_inputs
-    from analysis.observables.series import RUN_JSON_KEYS, CellParams, ShearSeries
+    from analysis.observables.series import (
+        RUN_JSON_KEYS,
+        NonFiniteFrameWarning,
+        ShearSeries,
+    )
     from analysis.outputs import analysis_inputs, arguments_of, open_output
-    from analysis.pipeline import partial_run_note
+    from analysis.pipeline import partial_run_note, run_status
     from analysis.report import write_report
     from dem_cases.ensemble import is_ensemble_dir
 
@@ -84,23 +116,7 @@ def _analyze(args) -> int:
     if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
         raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
                          f"{' '.join(args.types)}")
-    params = CellParams.from_mapping(
-        meta,
-        geometry=args.geometry, d=args.d, timestep=args.timestep,
-        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
-        axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
-        bin_width=args.bin_width, surface_depth=args.surface_depth,
-        slices=[tuple(s) for s in args.slice] if args.slice else None,
-        zone_halfwidth=args.zone_halfwidth,
-        density_z=tuple(args.density_z) if args.density_z else None,
-        stationary_fraction=args.stationary_fraction,
-        stationary_zone=tuple(args.stationary_zone) if args.stationary_zone else None,
-        every=args.every, profile=args.profile, shear_start=args.shear_start,
-        types=None if args.types in (None, ["all"]) else [int(t) for t in args.types],
-        bin_correction=False if args.no_bin_correction else None,
-    )
-    if args.types == ["all"]:
-        params = params.model_copy(update={"types": None})
+    params = _cell_params(args, meta)
     periodic = None
     if args.periodic is not None:
         flags = args.periodic.lower()
@@ -129,14 +145,29 @@ def _analyze(args) -> int:
     manifest = open_output(out, "analyze", arguments_of(args), inputs, extra=extra,
                            overwrite=args.overwrite or (
                                args.out is None and (out.parent / "run.json").is_file()))
-    with manifest:
+    with manifest, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NonFiniteFrameWarning)
         series = ShearSeries(params).compute(traj, progress=progress, local=local,
                                              local_names=names,
                                              skip_nonfinite=args.skip_nonfinite)
-        files = write_report(series, out)
+        files = write_report(series, out, run=run_status(args.target))
+    _print_warnings(caught)
     _print_result(series, traj, n, params)
     print(f"wrote {len(files)} files to {out}")
+    if note:
+        print(f"warning: {note}")
     return 0
+
+
+def _print_warnings(caught) -> None:
+    """The skipped frames as ``warning:`` lines; any other warning as it was."""
+    from analysis.observables.series import NonFiniteFrameWarning
+
+    for w in caught:
+        if issubclass(w.category, NonFiniteFrameWarning):
+            print(f"warning: {w.message}")
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def register(sub) -> None:
@@ -148,13 +179,11 @@ def register(sub) -> None:
     p.add_argument("target", nargs="?", metavar="DUMP_OR_RUN_DIR",
                    help="dump file, glob pattern (quote it), run directory or ensemble "
                         "directory")
-    p.add_argument("-o", "--out", help="output directory (default: <run or ensemble "
-                                       "dir>/analysis)")
+    add_output(p, dest="out", required=False,
+               help="output directory (default: <run or ensemble dir>/analysis)")
     p.add_argument("--force", action="store_true",
                    help="ensemble: re-analyse realizations that have an analysis already")
-    p.add_argument("--overwrite", action="store_true",
-                   help="-o holds another command's or another input's results: remove them "
-                        "first (default: refuse)")
+    add_overwrite(p)
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
                    help="override the periodicity, e.g. 'pff' (VTK dumps carry none)")
@@ -204,5 +233,5 @@ def register(sub) -> None:
     p.add_argument("--skip-nonfinite", action="store_true",
                    help="skip frames with NaN/inf positions, velocities or radii (with a "
                         "warning naming each) instead of refusing the dump")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_no_progress(p)
     p.set_defaults(func=_analyze)
