@@ -186,9 +186,13 @@ def reach_note(obj, H: int, height_d: float, ratio: float, gamma0: float, dof: i
     q_best = float(np.interp(ratio, r, q))
     text = (f"at H̃ = {H} the model gives w_s/H = {q_best:.3f} at the best-fitting σ_r/m_r = "
             f"{ratio:.3g}")
-    order = np.argsort(q)
-    if q.min() <= target <= q.max() and np.all(np.diff(q[order]) > 0):
-        r_need = float(np.interp(target, q[order], r[order]))
+    # the crossings of q = target between neighbouring evaluated ratios (q is noisy, not
+    # always monotonic), interpolated linearly; the one nearest the best ratio is quoted
+    d = q - target
+    cross = [r[i] + (r[i + 1] - r[i]) * d[i] / (d[i] - d[i + 1])
+             for i in range(len(r) - 1) if d[i] == 0 or d[i] * d[i + 1] < 0]
+    if cross:
+        r_need = float(min(cross, key=lambda x: abs(x - ratio)))
         c2_need = float(np.interp(r_need, r, c2))
         return (text + f" and {target:.3f} at σ_r/m_r ≈ {r_need:.3g}, where the shape fits with "
                 f"χ²/dof ≈ {c2_need / dof:.2f} (against {float(c2.min()) / dof:.2f} at best)")
