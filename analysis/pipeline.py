@@ -213,6 +213,7 @@ class FitOptions:
     strain_scale: float | None = None
     n_boot: int | None = None
     force: bool = False
+    gamma_min: float | None = None
 
     def config(self, meta: dict | None = None, height: float | None = None):
         """The validated :class:`~analysis.calibration.CalibrationConfig` for a curve's metadata."""
@@ -225,6 +226,8 @@ class FitOptions:
             kw.update(fit_strain_scale=False, strain_scale=self.strain_scale)
         if self.n_boot is not None:
             kw["n_boot"] = self.n_boot
+        kw["gamma_min"] = (self.gamma_min if self.gamma_min is not None
+                           else onset_strain(meta.get("grain_shape")))
         geometry = self.geometry or meta.get("geometry", "straight")
         kw["geometry"] = geometry
         if geometry == "cylinder":
@@ -242,6 +245,21 @@ class FitOptions:
         if self.R is not None:
             kw["R"] = self.R
         return CalibrationConfig.quick(**kw) if self.quick else CalibrationConfig(**kw)
+
+
+#: The strain where the paper sees the transient start ("when the strain reached about
+#: γ ≈ 0.1 ... approximately a factor of 2 smaller for the case of spherical beads"): below it
+#: a curve shows the loading of the packing, which the band model (plastic events only) lacks.
+ONSET_STRAIN = {"sphere": 0.05}
+ONSET_STRAIN_NONSPHERICAL = 0.1
+
+
+def onset_strain(shape: str | None) -> float:
+    """The default ``gamma_min`` of a curve of grains of ``shape`` (0 when it is unknown: a
+    CSV from elsewhere is fitted whole unless ``--gamma-min`` says otherwise)."""
+    if not shape:
+        return 0.0
+    return ONSET_STRAIN.get(shape, ONSET_STRAIN_NONSPHERICAL)
 
 
 def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):

@@ -112,6 +112,10 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
             skipped += 1  # e.g. all draws the same realization: no spread, w_err = 0
             continue
         w_s = (w_s_given * _tail_mean(cb) / base_tail) if w_s_given else _tail_mean(cb)
+        cb = cb[cb["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
+        if len(cb) < 5:
+            skipped += 1
+            continue
         ob = _Objective(cb, w_s, cfg, obj.cache, None, cover=obj.cover)
         ratio, gamma0, s, w_s_model, c2 = _refit(ob, cands, cfg.fit_gamma0, window)
         rows.append({"ratio": ratio, "gamma0": gamma0, "strain_scale": s,

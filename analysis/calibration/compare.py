@@ -99,7 +99,7 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     gmax = float(c["gamma"].max())
     used = _resolved(c)
     _points(ax, c["gamma"], c["w"], c["w_err"], used, label,
-            f"{label} (γ below the model's first event)")
+            f"{label} (not fitted: γ below γ_min or the model's first event)")
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_d"][sel], "-", color="C3", label="band model (best)")
     ax.fill_between(c["gamma"][used], (c["w_model"] - c["w_model_err"])[used],
@@ -160,7 +160,7 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     used = _resolved(t)
     _points(ax, t["gamma"], t["w_over_ws"], t["w_over_ws_err"], used,
             f"{label}: w/w_s (w_s = {result.w_stationary_d:.2f} d)",
-            "γ below the model's first event")
+            "not fitted: γ below γ_min or the model's first event")
     gmax = float(t["gamma"].max())
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",

@@ -62,6 +62,13 @@ class CalibrationConfig(ConfigModel):
         realizations; 0 = off.
     boot_seed : int
         Seed of the bootstrap resampling.
+    gamma_min : float
+        Points at strains below it are shown but not fitted (0 = fit every point).  The band
+        model has no elastic response: its first event is already plastic flow, while a DEM
+        or experimental curve starts with the loading of the packing, where the profile of
+        an increment spans much of the cell.  The paper: the decrease "starts when the strain
+        reached about γ ≈ 0.1", and "these numbers are approximately a factor of 2 smaller
+        for the case of spherical beads" (≈ 0.05).
     max_below_first_event : float
         Largest fraction of the measured points allowed at strains below the model's first
         event (the model is constant there); more is a failure.
@@ -117,6 +124,8 @@ class CalibrationConfig(ConfigModel):
         (0.03, 3.0), json_schema_extra=_allowed("two finite numbers 0 < lo < hi"))
     n_boot: int = Field(20, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     boot_seed: int = Field(0, json_schema_extra=_allowed("an integer"))
+    gamma_min: float = Field(0.0, ge=0, allow_inf_nan=False,
+                             json_schema_extra=_allowed("a finite strain >= 0"))
     max_below_first_event: float = Field(
         1.0 / 3.0, ge=0, le=1, json_schema_extra=_allowed("a fraction in [0, 1]"))
     max_chi2_red: float = Field(3.0, gt=0, json_schema_extra=_allowed("a number > 0"))

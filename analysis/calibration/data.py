@@ -171,6 +171,9 @@ def _run_meta(run: dict) -> dict[str, Any]:
         meta["geometry"] = str(flat["geometry"])
     if flat.get("split_radius") and d:
         meta["split_radius_d"] = float(flat["split_radius"]) / float(d)
+    shape = (run.get("case_summary") or {}).get("shape")
+    if shape:
+        meta["grain_shape"] = str(shape)
     return meta
 
 

@@ -68,6 +68,18 @@ def _check_inputs(curve, height_d, w_stationary_d, H_tilde):
     return data, height_d, w_stationary_d
 
 
+def _fitted(data: pd.DataFrame, gamma_min: float, source: str = "") -> pd.DataFrame:
+    """The points at γ >= ``gamma_min`` (all when it is 0); at least 5 are needed."""
+    if gamma_min <= 0:
+        return data
+    out = data[data["gamma"].to_numpy(float) >= gamma_min].reset_index(drop=True)
+    if len(out) < 5:
+        raise ValueError(f"{source + ': ' if source else ''}gamma_min = {gamma_min:g} leaves "
+                         f"{len(out)} of {len(data)} points (γ up to {data['gamma'].max():.3g}):"
+                         f" at least 5 are needed; lower --gamma-min")
+    return out
+
+
 def _tail(data: pd.DataFrame):
     """The points in the last third of the γ range."""
     g = data["gamma"]
@@ -225,10 +237,11 @@ def _tables(obj, data, best: ModelCurve, s: float, a: float, chi2_red: float):
         "gamma_err": data["gamma_err"], "w_model": w_s * f, "w_model_err": w_s * fe,
         "w_over_ws": data["w"] / w_s, "w_model_over_ws": f,
     })
+    e = (data["w_err"].to_numpy(float) if obj.weighted
+         else np.full(len(data), math.sqrt(max(chi2_red, 1e-12))))
     curve_df["pull"] = (curve_df["w"] - curve_df["w_model"]) / np.sqrt(
-        (obj.e if obj.weighted else np.full(len(data), math.sqrt(max(chi2_red, 1e-12)))) ** 2
-        + (curve_df["w_model_err"] if obj.weighted else 0) ** 2)
-    curve_df["used"] = True
+        e ** 2 + (curve_df["w_model_err"] if obj.weighted else 0) ** 2)
+    curve_df["used"] = data["gamma"].to_numpy(float) >= obj.cfg.gamma_min
     curve_df["below_first_event"] = data["gamma"].to_numpy(float) < s * best.gamma_first
     good = np.isfinite(best.w)
     model_df = pd.DataFrame({"gamma": s * best.gamma[good], "w_d": a * best.w[good],
@@ -357,15 +370,22 @@ def calibrate(
     cfg = config or CalibrationConfig()
     target = as_target(curve)
     data, height_d, w_s = _check_inputs(target.curve, height_d, w_stationary_d, H_tilde)
+    fitted = _fitted(data, cfg.gamma_min)
     cache = ModelCache(cache_dir)
-    obj = _Objective(data, w_s, cfg, cache, progress)
+    obj = _Objective(fitted, w_s, cfg, cache, progress)
     sp = _Space.of(cfg)
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
     H, fits, history, bracketed = _scan_height(obj, sp, height_d, H_tilde)
+    if not bracketed and abs(fits[H][3]) <= 0.5:
+        # the root lies within half a lattice row of the edge: H̃ is the integer nearest it
+        bracketed = True
+        notes.append(f"the height condition's root H̃ = {H - fits[H][3]:.2f} lies just outside "
+                     f"the scanned range {tuple(cfg.H_tilde_range)}, within half a row of "
+                     f"H̃ = {H}, the integer nearest it")
     reach = "" if bracketed else reach_note(
         obj, H, height_d, fits[H][0], fits[H][1],
-        max(len(data) - 1 - int(cfg.fit_gamma0) - int(cfg.fit_strain_scale), 1))
+        max(obj.g.size - 1 - int(cfg.fit_gamma0) - int(cfg.fit_strain_scale), 1))
     verdict.edge(bracketed, H, cfg.H_tilde_range, w_s, height_d, reach)
     verdict.settle()  # nothing else is meaningful at the edge: fail before the error runs
     return _assess(obj, sp, target, data, cache, (H, fits, history), height_d, w_s,
@@ -381,7 +401,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
     best = obj.curve(H, ratio, gamma0)
     s = obj.best_scale(best)
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
-    dof = max(len(data) - n_par, 1)
+    dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
     chi2_best, ratio_err, gamma0_err, s_err, seed_std = errors(obj, sp, H, ratio, gamma0, s,
                                                                dof, notes)
@@ -393,7 +413,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
     a, a_err, H_err = _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio,
                                gamma0, _quote(ratio_err, ratio_boot, seed_std))
     verdict.height(H, a, a_err, height_d, cfg.height_tolerance_sigma)
-    verdict.below_first_event(obj.n_below(best, s), len(data), s * best.gamma_first, H,
+    verdict.below_first_event(obj.n_below(best, s), obj.g.size, s * best.gamma_first, H,
                               cfg.max_below_first_event)
     verdict.chi2(chi2_best, dof, obj.weighted, cfg.max_chi2_red)
     verdict.settle()

@@ -47,6 +47,11 @@ def add_fit_args(p) -> None:
     g.add_argument("--strain-scale", type=float, dest="strain_scale",
                    help="fix the strain scale s (measured γ = s × model strain at one lattice "
                         "displacement per event; default: fitted)")
+    g.add_argument("--gamma-min", type=float, dest="gamma_min",
+                   help="fit only points at γ >= this (the others are shown, not fitted: the "
+                        "band model has no elastic loading); default from the run's grains, "
+                        "the paper's onset of the transient: 0.05 for spheres, 0.1 for other "
+                        "shapes; 0 for a CSV")
     g.add_argument("--boot", type=int, dest="n_boot",
                    help="bootstrap refits over the DEM realizations (default 20, quick 10; "
                         "0 = off; needs an ensemble)")
@@ -68,7 +73,7 @@ def fit_options(args):
         fit=args.fit, gamma0=args.gamma0, refresh=args.refresh, geometry=args.geometry,
         split_radius_d=args.split_radius_d, R=args.R, seed=args.seed, seed_boot=args.seed_boot,
         unweighted=args.unweighted, quick=args.quick, strain_scale=args.strain_scale,
-        n_boot=args.n_boot, force=args.force)
+        n_boot=args.n_boot, force=args.force, gamma_min=args.gamma_min)
 
 
 def load_target(target: str, no_progress: bool = False):

@@ -185,3 +185,62 @@ def test_edge_error_says_what_the_model_spans_when_no_ratio_reaches():
                        r"the best-fitting σ_r/m_r = [0-9.]+; over σ_r/m_r in \[[0-9.]+, "
                        r"[0-9.]+\] it spans [0-9.]+–[0-9.]+"):
         calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
+
+
+def test_onset_strain_defaults_follow_the_paper():
+    from analysis.pipeline import FitOptions, onset_strain
+
+    assert onset_strain("sphere") == 0.05 and onset_strain("multisphere") == 0.1
+    assert onset_strain(None) == 0.0  # a CSV from elsewhere: fitted whole
+    assert FitOptions().config({"grain_shape": "sphere"}).gamma_min == 0.05
+    assert FitOptions(gamma_min=0.0).config({"grain_shape": "sphere"}).gamma_min == 0.0
+
+
+def _wild_onset(df):
+    """The curve with three 'loading' points before γ = 0.05, far wider than any model
+    event (as a DEM increment spanning the cell)."""
+    head = pd.DataFrame({"gamma": [0.01, 0.02, 0.04], "w": [20.0, 15.0, 11.0],
+                         "w_err": [0.5, 0.5, 0.5]})
+    return pd.concat([head, df[df["gamma"] >= 0.05]], ignore_index=True)
+
+
+@pytest.mark.slow
+def test_gamma_min_fits_only_the_points_past_the_onset_and_shows_the_others():
+    df, ws = _curve(H=5, s=0.5)
+    cfg = dict(CHEAP, n_grid=3)
+    ref = calibrate(df, height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                    config=CalibrationConfig(**cfg, allow_unreliable=True))
+    wild = _wild_onset(df)
+    r = calibrate(wild, height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                  config=CalibrationConfig(**cfg, gamma_min=0.05, allow_unreliable=True))
+    # the same fit as without the loading points, which are in the table but not used
+    assert r.ratio == pytest.approx(ref.ratio) and r.chi2 == pytest.approx(ref.chi2)
+    assert r.dof == ref.dof and len(r.curve) == len(wild)
+    assert list(r.curve["used"][:3]) == [False] * 3 and r.curve["used"][3:].all()
+    bad = calibrate(wild, height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                    config=CalibrationConfig(**cfg, allow_unreliable=True))
+    assert bad.chi2 > 2 * ref.chi2  # fitted, the loading points ruin the fit
+    with pytest.raises(ValueError, match="gamma_min = 10 leaves 0 of"):
+        calibrate(wild, height_d=7.5, w_stationary_d=ws, H_tilde=5,
+                  config=CalibrationConfig(**cfg, gamma_min=10.0))
+
+
+@pytest.mark.slow
+def test_a_root_within_half_a_row_of_the_edge_rounds_to_it_and_one_beyond_fails():
+    """The shape fit at H̃ = 4 gives a (``a4``, a calibration at fixed H̃ = 4): H = 3.75 a4
+    puts the height condition's root at H̃ = 3.75 (nearest integer 4: accepted, with a note);
+    H = 3.2 a4 puts it at 3.2 (the edge rule fails)."""
+    import re
+
+    df, ws = _curve(H=4, s=0.5)
+    cfg = CalibrationConfig(**CHEAP)
+    a4 = calibrate(df, height_d=4 * 1.5, w_stationary_d=ws, H_tilde=4,
+                   config=cfg.model_copy(update={"allow_unreliable": True})).a_d
+    r = calibrate(df, height_d=3.75 * a4, w_stationary_d=ws,
+                  config=cfg.model_copy(update={"allow_unreliable": True}))
+    assert r.H_tilde == 4 and not any("edge" in f for f in r.failures), r.failures
+    note = [n for n in r.notes if "within half a row of H̃ = 4" in n]
+    assert note, r.notes
+    assert float(re.search(r"root H̃ = ([0-9.]+)", note[0]).group(1)) == pytest.approx(3.75)
+    with pytest.raises(CalibrationError, match="edge of the scanned range"):
+        calibrate(df, height_d=3.2 * a4, w_stationary_d=ws, config=cfg)
