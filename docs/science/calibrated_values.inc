@@ -18,12 +18,12 @@
      - 0.38
      - —
      - 3.1
-     - 0.191 ± 0.06 (UNRELIABLE, forced)
+     - 0.321 ± 0.089
      - off
-     - 6.01 ± 2.9
+     - 4.21 ± 2
      - 4
-     - 0.232 ± 0.14
-     - 1.65
+     - 0.752 ± 0.22
+     - 1.04
      - 4
    * - corundum
      - 0.33
@@ -37,4 +37,4 @@
      -  
      -  
 
-- silica gel beads: demo_glass_beads_straight (spheres, H/d = 15.6), 4 realizations
+- silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.3; fitted from γ ≥ 0.05), 4 realizations
