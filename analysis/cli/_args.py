@@ -23,6 +23,22 @@ def add_no_progress(p) -> None:
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
 
 
+def add_kernel(p, what: str = "the fields") -> None:
+    """``--kernel``: the coarse-graining kernel of :class:`analysis.fields.FieldOptions`."""
+    p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
+                   help=f"coarse-graining kernel of {what} (default gaussian)")
+
+
+def claim(args, command: str, target: str, *, dest: str = "out"):
+    """The manifest of ``-o`` (:func:`analysis.outputs.open_output`) for ``command`` on the
+    ``target`` directory: another command's or another target's results are refused unless
+    ``--overwrite`` (then removed first)."""
+    from analysis.outputs import arguments_of, open_output, target_inputs
+
+    return open_output(getattr(args, dest), command, arguments_of(args), target_inputs(target),
+                       overwrite=args.overwrite)
+
+
 def add_field_grid(p, *, width: str, spacing: float) -> None:
     """``--width`` (kernel width c, default 1 d) and ``--spacing`` (grid spacing, default
     ``spacing`` d) of :class:`analysis.fields.FieldOptions`; ``width`` names what the kernel

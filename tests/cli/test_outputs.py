@@ -169,3 +169,31 @@ def test_analyze_and_calibrate_of_a_partial_run_say_so_in_the_output_and_the_sum
     assert f"splitbottom dem run {run}`" in out[-1]
     cal = json.loads((tmp_path / "cal" / "calibration.json").read_text())
     assert cal["target_run"]["partial"] and cal["provenance"]["version"]
+
+
+def _other_run(tmp_path: Path) -> Path:
+    """A copy of tests/data/contacts_run that claims another case (another input key)."""
+    other = tmp_path / "other_run"
+    shutil.copytree(df.CONTACTS_RUN, other)
+    run = json.loads((other / "run.json").read_text())
+    run["case"]["hash"] = "0123456789ab"
+    (other / "run.json").write_text(json.dumps(run))
+    return other
+
+
+@pytest.mark.parametrize("command", [["fields", "--no-progress"],
+                                     ["export", "--every", "5", "--no-progress"], ["report"]])
+def test_fields_export_report_refuse_another_runs_results_and_change_nothing(
+        tmp_path, capsys, command):
+    """Found in review: `fields`, `export` and `report` wrote into -o without a manifest, so a
+    second run's files replaced or sat beside the first's without a word."""
+    out, run = tmp_path / "out", tmp_path / "run"
+    shutil.copytree(df.CONTACTS_RUN, run)  # report analyses its run in place
+    assert main([command[0], str(run), "-o", str(out), *command[1:]]) == 0
+    assert _manifest(out)["command"] == command[0]
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    capsys.readouterr()
+    assert main([command[0], str(_other_run(tmp_path)), "-o", str(out), *command[1:]]) == 1
+    err = capsys.readouterr().err
+    assert "refusing to mix results" in err and "--overwrite" in err
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-from analysis.cli._args import add_field_grid, add_no_progress, add_output
+from analysis.cli._args import (
+    add_field_grid,
+    add_kernel,
+    add_no_progress,
+    add_output,
+    add_overwrite,
+    claim,
+)
 
 
 def _export(args) -> int:
@@ -11,7 +18,8 @@ def _export(args) -> int:
     from analysis.fields import FieldOptions
 
     opts = FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
-    with Counter("frames", "frame", enabled=not args.no_progress) as bar:
+    with claim(args, "export", args.target), \
+            Counter("frames", "frame", enabled=not args.no_progress) as bar:
         written = export(args.target, args.out, fmt=args.format, every=args.every,
                          with_fields=not args.no_fields, field_options=opts, progress=bar)
     for pvd in written:
@@ -25,12 +33,12 @@ def register(sub) -> None:
                                       ".vtr fields, .pvd)")
     p.add_argument("target", help="a run directory or an ensemble directory")
     add_output(p, dest="out")
+    add_overwrite(p, "another run's")
     p.add_argument("--format", choices=("vtp", "vtu"), default="vtp",
                    help="frames as PolyData (vtp, default) or UnstructuredGrid (vtu)")
     p.add_argument("--every", type=int, default=1, help="export every k-th frame")
     p.add_argument("--no-fields", action="store_true", help="skip the coarse-grained fields")
-    p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
-                   help="coarse-graining kernel of the fields")
+    add_kernel(p)
     add_field_grid(p, width="the fields", spacing=0.25)
     add_no_progress(p)
     p.set_defaults(func=_export)

@@ -3,6 +3,15 @@
 
 from __future__ import annotations
 
+from analysis.cli._args import (
+    add_field_grid,
+    add_kernel,
+    add_no_progress,
+    add_output,
+    add_overwrite,
+    claim,
+)
+
 
 def _fields(args) -> int:
     from analysis.cli._progress import Counter
@@ -10,9 +19,10 @@ def _fields(args) -> int:
 
     opts = FieldOptions(kernel=args.kernel, width=args.width, cutoff=args.cutoff,
                         spacing=args.spacing, every=args.every, velocity=args.velocity)
-    with Counter("samples", "sample", enabled=not args.no_progress) as bar:
-        rf = run_fields(args.run, opts, stress=not args.no_stress, progress=bar)
-    paths = write_fields(rf, args.out)
+    with claim(args, "fields", args.run):
+        with Counter("samples", "sample", enabled=not args.no_progress) as bar:
+            rf = run_fields(args.run, opts, stress=not args.no_stress, progress=bar)
+        paths = write_fields(rf, args.out)
     f, info = rf.fields, rf.summary()
     print(f"{info['n_samples']} samples on a {f.a.size} x {f.z.size} grid ({f.a_name}, z), "
           f"{f.kernel.name} c = {args.width:g} d")
@@ -32,17 +42,16 @@ def register(sub) -> None:
     p = sub.add_parser("fields", help="coarse-grained fields of a run (φ, u, strain rate, μ "
                                       "with a contact dump) as CSV/NPZ and PNG maps")
     p.add_argument("run", help="a run directory (run.json)")
-    p.add_argument("-o", "--out", required=True, help="output directory")
-    p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
-                   help="coarse-graining kernel (default gaussian)")
-    p.add_argument("--width", type=float, default=1.0, help="kernel width c [d] (default 1)")
+    add_output(p, dest="out")
+    add_overwrite(p, "another run's")
+    add_kernel(p)
     p.add_argument("--cutoff", type=float, default=3.0,
                    help="Gaussian cutoff in units of c (default 3)")
-    p.add_argument("--spacing", type=float, default=0.25, help="grid spacing [d] (default 0.25)")
+    add_field_grid(p, width="the fields", spacing=0.25)
     p.add_argument("--every", type=int, default=1, help="use every k-th frame")
     p.add_argument("--velocity", choices=("positions", "columns"), default="positions",
                    help="velocities from consecutive frames' displacements (default) or the "
                         "dump's vx vy columns")
     p.add_argument("--no-stress", action="store_true", help="skip the contact stress")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_no_progress(p)
     p.set_defaults(func=_fields)

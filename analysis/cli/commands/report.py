@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
-from analysis.cli._args import add_field_grid, add_output
+from analysis.cli._args import add_field_grid, add_output, add_overwrite, claim
 
 
 def _report(args) -> int:
     from analysis.fields import FieldOptions
     from analysis.htmlreport import write_html_report
 
-    path = write_html_report(args.target, args.out,
-                             field_options=FieldOptions(width=args.width, spacing=args.spacing))
+    with claim(args, "report", args.target):
+        path = write_html_report(args.target, args.out,
+                                 field_options=FieldOptions(width=args.width,
+                                                            spacing=args.spacing))
     print(f"wrote {path}")
     return 0
 
@@ -21,5 +23,6 @@ def register(sub) -> None:
                                       "ensemble or a calibration directory")
     p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
     add_output(p, dest="out")
+    add_overwrite(p, "another target's")
     add_field_grid(p, width="the maps", spacing=0.5)
     p.set_defaults(func=_report)
