@@ -18,7 +18,8 @@ ensemble is also timed on numba's threads in this process (``prange`` over reali
 already uses every core of one machine; shards pay off across machines).  ``--quick``: two
 DEM points with a 1 d shear and a small band ensemble (a smoke run).
 On a shared machine the speed-up is bounded by the idle cores: the load average is printed and
-stored with the figures.  Speed is printed, never asserted; every figure is also written as JSON
+stored with the figures, and so is the CPU steal of each leg (``/proc/stat``: the time a
+virtual machine's hypervisor gave to other guests).  Speed is printed, never asserted; every figure is also written as JSON
 (``_results.py``).
 """
 
@@ -64,6 +65,24 @@ def _warm_band(params) -> float:
     t0 = time.perf_counter()
     bandmodel.run(dataclasses.replace(params, R=2, T=5), seed=0)
     return time.perf_counter() - t0
+
+
+def _proc_stat() -> tuple[int, int] | None:
+    """(steal, total) jiffies of all CPUs from ``/proc/stat`` (None off Linux)."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(v) for v in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def _steal(before, after) -> float | None:
+    """Fraction of the CPU time the hypervisor gave to other guests between two samples:
+    on a shared VM it slows both legs unevenly, so it is stored with the figures."""
+    if before is None or after is None or after[1] <= before[1]:
+        return None
+    return (after[0] - before[0]) / (after[1] - before[1])
 
 
 def _noop(x):
@@ -156,16 +175,21 @@ def main(argv: list[str] | None = None) -> int:
         # numba loads are paid before the clock starts, in both legs alike
         warm_path = _sweep_file(work, WARM_FRICTIONS[:args.workers], args.quick, "warm.toml")
         load0 = os.getloadavg()[0]
+        st0 = _proc_stat()
         seq = _sequential(sweep_path, warm_path, work, params)
+        st1 = _proc_stat()
         dist = _distributed(sweep_path, warm_path, work, params, args.workers, args.trivial)
+        st2 = _proc_stat()
         load1 = os.getloadavg()[0]
+    steal = {"sequential": _steal(st0, st1), "distributed": _steal(st1, st2)}
     same = (seq["ref"].surface_hist.tobytes() == dist["merged"].surface_hist.tobytes()
             and seq["ref"].path_cost.tobytes() == dist["merged"].path_cost.tobytes())
     tot_seq, tot_dist = seq["dem_s"] + seq["band_s"], dist["dem_s"] + dist["band_s"]
     figures = {
         "work": {"dem_points": len(frictions), "band_H": params.H, "band_R": params.R,
                  "band_T": params.T, "workers": args.workers,
-                 "load_average_1min_before": load0, "load_average_1min_after": load1},
+                 "load_average_1min_before": load0, "load_average_1min_after": load1,
+                 "steal_fraction": steal},
         "sequential": {"warm_up_s": seq["warm_s"], "dem_s": seq["dem_s"],
                        "band_s": seq["band_s"], "total_s": tot_seq,
                        "band_numba_threads_s": seq["band_threads_s"],
@@ -184,6 +208,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"sweep of {len(frictions)} tiny DEM points + band ensemble H={params.H} "
           f"R={params.R} T={params.T}; {args.workers} workers; load average "
           f"{load0:.1f} -> {load1:.1f} on {os.cpu_count()} CPUs")
+    if None not in steal.values():
+        print(f"CPU steal by the hypervisor: {steal['sequential']:.0%} in the sequential leg, "
+              f"{steal['distributed']:.0%} in the distributed one (a shared VM: the speed-up "
+              "is bounded by the CPU it is given)")
     print(f"{'':14}{'sequential':>12}{'distributed':>13}{'speed-up':>10}")
     for part, key in (("DEM points", "dem_s"), ("band ensemble", "band_s")):
         print(f"{part:14}{seq[key]:11.1f}s{dist[key]:12.1f}s"

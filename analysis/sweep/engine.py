@@ -45,6 +45,21 @@ __all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "available_cores", "
 DEFAULT_RETRIES = 2
 
 
+#: dask settings of the embedded cluster.  Its tasks are single-core LIGGGHTS processes and
+#: numba kernels that keep every core busy, so dask's own background work steals from them:
+#: the statistical profiler samples every thread every 10 ms, the GIL monitor every 1 ms, the
+#: system and memory monitors every 0.5 s / 0.1 s.  The task results are small and nobody
+#: reads the profiles of an embedded cluster: profiling and GIL monitoring are off and the
+#: monitors slowed (measured in ``splitbottom bench sweep``; an existing scheduler keeps its
+#: own configuration).
+QUIET_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
 def available_cores() -> int:
     """Cores this process may use (the CPU affinity mask, else ``os.cpu_count()``)."""
     try:
@@ -232,6 +247,7 @@ class Engine:
         """Start the cluster (embedded) or connect to it; idempotent."""
         if self.client is not None:
             return self
+        import dask
         from distributed import Client, LocalCluster
 
         if self.warmup is not None:
@@ -239,10 +255,11 @@ class Engine:
         if self.embedded:
             n = self.n_workers or max(1, available_cores() // self.threads_per_worker)
             net = {"host": "127.0.0.1", "scheduler_port": 0} if self.processes else {}
-            self.cluster = LocalCluster(
-                n_workers=n, threads_per_worker=self.threads_per_worker,
-                processes=self.processes, dashboard_address=":0",
-                resources={"cores": self.threads_per_worker}, silence_logs=40, **net)
+            with dask.config.set(QUIET_CONFIG):  # the workers inherit it from the nanny
+                self.cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=self.threads_per_worker,
+                    processes=self.processes, dashboard_address=":0",
+                    resources={"cores": self.threads_per_worker}, silence_logs=40, **net)
             self.client = Client(self.cluster)
         else:
             self.client = Client(address=self.scheduler, scheduler_file=self.scheduler_file)
