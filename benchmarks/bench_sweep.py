@@ -85,6 +85,14 @@ def _steal(before, after) -> float | None:
     return (after[0] - before[0]) / (after[1] - before[1])
 
 
+def _own_cpu_s() -> float:
+    """CPU seconds of the calling process itself (not of its children, e.g. LIGGGHTS)."""
+    import psutil
+
+    t = psutil.Process().cpu_times()
+    return t.user + t.system
+
+
 def _noop(x):
     return x
 
@@ -145,13 +153,18 @@ def _distributed(sweep_path: Path, warm_path: Path, work: Path, params, workers:
         run_sweep(load_sweep(warm_path), work / "dist-warm", eng)
         eng.client.run(_warm_band, params)
         t_warm = time.perf_counter() - t0
+        cpu0 = _own_cpu_s() + sum(eng.client.run(_own_cpu_s).values())
         t0 = time.perf_counter()
         res = run_sweep(load_sweep(sweep_path), work / "dist", eng)
         t_dem = time.perf_counter() - t0
+        # dask's own CPU (scheduler, client and worker processes, LIGGGHTS excluded) during
+        # the DEM points, as a share of one core: what the engine takes from LIGGGHTS
+        engine_cpu = (_own_cpu_s() + sum(eng.client.run(_own_cpu_s).values()) - cpu0) / t_dem
         t0 = time.perf_counter()
         merged = run_sharded(params, seed=3, shards=workers, executor=eng.executor(cores=1))
         t_band = time.perf_counter() - t0
     return {"start_s": t_start, "warm_s": t_warm, "dem_s": t_dem, "band_s": t_band,
+            "engine_cpu_share": engine_cpu,
             "failed": res.failed, "merged": merged, **over}
 
 
@@ -201,6 +214,7 @@ def main(argv: list[str] | None = None) -> int:
                      "total": tot_seq / tot_dist},
         "engine_overhead": {"round_trip_one_task_s": dist["round_trip_one_task_s"],
                             "per_task_s": dist["per_task_s"],
+                            "cpu_share_during_dem": dist["engine_cpu_share"],
                             "trivial_tasks": dist["trivial_tasks"]},
         "checks": {"failed_points": seq["failed"] + dist["failed"],
                    "sharded_band_bit_for_bit": same},
@@ -222,7 +236,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"band ensemble in this process on numba's {seq['numba_threads']} threads: "
           f"{seq['band_threads_s']:.1f} s (sequential leg: 1 thread)")
     print(f"engine overhead: one task round trip {dist['round_trip_one_task_s'] * 1e3:.1f} ms, "
-          f"{dist['per_task_s'] * 1e3:.2f} ms per task over {args.trivial} trivial tasks")
+          f"{dist['per_task_s'] * 1e3:.2f} ms per task over {args.trivial} trivial tasks; "
+          f"dask's own CPU during the DEM points {dist['engine_cpu_share']:.1%} of a core "
+          "(scheduler, client, workers; the runners' polling and analyses included)")
     print(f"failed points {figures['checks']['failed_points']}; sharded band ensemble bit for "
           f"bit the single run: {same}")
     path = write_result("sweep", figures, args=args, quick=args.quick, started=started)

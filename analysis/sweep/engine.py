@@ -47,12 +47,17 @@ DEFAULT_RETRIES = 2
 
 #: dask settings of the embedded cluster.  Its tasks are single-core LIGGGHTS processes and
 #: numba kernels that keep every core busy, so dask's own background work steals from them:
-#: the statistical profiler samples every thread every 10 ms, the GIL monitor every 1 ms, the
-#: system and memory monitors every 0.5 s / 0.1 s.  The task results are small and nobody
-#: reads the profiles of an embedded cluster: profiling and GIL monitoring are off and the
-#: monitors slowed (measured in ``splitbottom bench sweep``; an existing scheduler keeps its
-#: own configuration).
+#: every process's event-loop tick runs every 20 ms, the scheduler's work stealing every
+#: 100 ms, the statistical profiler samples every thread every 10 ms, the GIL monitor every
+#: 1 ms, the system and memory monitors every 0.5 s / 0.1 s.  Measured with 2 workers whose
+#: tasks sleep 20 s (this machine): 5.2 s of CPU with dask's defaults (a quarter of a core:
+#: 9 % per worker, 10 % for scheduler and client), 0.67 s with these settings.  Tasks last
+#: seconds to hours, their results are small and nobody reads the profiles of an embedded
+#: cluster, so: profiling and GIL monitoring off, tick 0.5 s, stealing 1 s, monitors slower.
+#: An existing scheduler keeps its own configuration.
 QUIET_CONFIG = {
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.scheduler.work-stealing-interval": "1s",
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.gil.enabled": False,
     "distributed.admin.system-monitor.interval": "2s",

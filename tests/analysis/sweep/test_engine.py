@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from analysis.sweep import tasks
-from analysis.sweep.engine import Engine
+from analysis.sweep.engine import QUIET_CONFIG, Engine
 from dem_cases.errors import BlowUpError, LiggghtsCrash
 
 
@@ -44,6 +44,34 @@ def test_numba_threads_of_a_worker_are_its_threads_not_the_machines_cores(engine
     one per core each (which would oversubscribe the cores twice)."""
     out = [f.result() for f in engine.map(_numba_threads, [0, 1])]
     assert out == [(1, "1"), (1, "1")]
+
+
+def _dask_settings():
+    import dask
+
+    return {k: dask.config.get(k) for k in QUIET_CONFIG}
+
+
+def _own_cpu_s():
+    import psutil
+
+    t = psutil.Process().cpu_times()  # this worker process only, not its children
+    return t.user + t.system
+
+
+def test_workers_of_the_embedded_cluster_stay_quiet_while_tasks_wait(engine):
+    """The workers run with QUIET_CONFIG (passed on by their nannies), and a worker whose task
+    waits (as one waiting on LIGGGHTS does) spends under 4 % of a core on dask itself (dask's
+    defaults: 7-9 %, measured; QUIET_CONFIG: < 1 %)."""
+    assert engine.client.run(_dask_settings) == {w: QUIET_CONFIG
+                                                  for w in engine.client.run(_own_cpu_s)}
+    before = engine.client.run(_own_cpu_s)
+    t0 = time.perf_counter()
+    [f.result() for f in engine.map(_pid_sleep, [3.0, 3.0])]
+    wall = time.perf_counter() - t0
+    after = engine.client.run(_own_cpu_s)
+    shares = {w: (after[w] - before[w]) / wall for w in before}
+    assert all(s < 0.04 for s in shares.values()), shares
 
 
 def test_executor_is_a_concurrent_futures_executor(engine):
