@@ -28,10 +28,16 @@ Errors, relative to the reference's stationary width ``w_s,ref``:
   ``(w(γ) − w_ref(γ)) / w_s,ref``, both curves pooled over the point's realizations;
 - ``z_ws``: the w_s difference in units of its jackknife error (|z| < 2: not resolved).
 
-CPU time: the LIGGGHTS CPU time of the point's realizations (user + sys of the child processes,
-measured around each realization's run on the worker; a realization resumed after an
-interruption adds its attempts).  The Pareto front is the set of points no other point beats in
-both CPU time and ``err_curve``.
+Cost.  ``grain_steps``: grains × (settle + shear) timesteps of the point's realizations run
+afresh (the settle of its packing counted also where the study took that packing from the
+cache).  ``cpu_s``: grain_steps × the study's median LIGGGHTS CPU time per grain-step (user +
+sys of the completed attempts, from run.json).  The CPU time a run measures on this shared
+virtual machine varies by a factor ~2 with the hypervisor's steal (the same tiny point took
+13.5 s and 27 s of CPU in one day), far more than the knobs change the cost per grain-step,
+so the front is drawn on this modelled cost; ``cpu_per_grain_step_measured`` (per point) and
+``cpu_recorded_s`` (what the runs' workers measured around them; an interrupted attempt is
+missing from it) are in the table too.  The Pareto front is the set of points no other point
+beats in both ``cpu_s`` and ``err_curve``.
 
 The study is resumable: every realization is a content-addressed run directory under
 ``-o DIR/points/`` and a finished one is skipped; an interrupted study started again recomputes
@@ -256,6 +262,63 @@ def curve_error(cur: dict, ref: dict) -> float:
     return float(np.sqrt(np.mean(diff**2)) / ref["w_s"])
 
 
+def _completed_attempt(stage: dict) -> dict | None:
+    done = [a for a in stage.get("attempts", []) if a.get("status") == "completed"]
+    return done[-1] if done else None
+
+
+def _run_costs(root: Path) -> tuple[dict, dict]:
+    """From the run.json of every realization of the study: ``{packing hash: settle steps}``
+    and ``{run hash: {"grains", "shear_steps", "cpu_per_grain_step"}}``.
+
+    The CPU per grain and step is that of the completed attempts that recorded their CPU time
+    (user + sys of LIGGGHTS, in run.json), over the steps those attempts ran.
+    """
+    settle, runs = {}, {}
+    for path in sorted((root / "points").glob("*/run.json")):
+        meta = json.loads(path.read_text())
+        summ, stages = meta.get("case_summary", {}), meta.get("stages", {})
+        n = meta.get("n_grains") or summ.get("n_grains")
+        cpu = steps = 0.0
+        for name, st in stages.items():
+            att = _completed_attempt(st) if isinstance(st, dict) else None
+            if att is None:
+                continue
+            if name == "settle":
+                settle[summ.get("packing_hash")] = att["end_step"]
+            if att.get("cpu_s") and att["end_step"] > att["start_step"]:
+                cpu += att["cpu_s"]
+                steps += att["end_step"] - att["start_step"]
+        runs[summ.get("hash")] = {
+            "grains": n, "shear_steps": summ.get("shear_steps", 0) + summ.get("reverse_steps", 0),
+            "packing_hash": summ.get("packing_hash"),
+            "cpu_per_grain_step": cpu / (steps * n) if steps and n else float("nan")}
+    return settle, runs
+
+
+def _grain_steps(p: Point, members, costs) -> float:
+    """Grain-steps a user pays for the point's realizations run afresh: settle (its packing's
+    steps, also where the study took the packing from the cache) plus shear."""
+    from dem_cases.ensemble import realization_cases
+
+    settle, runs = costs[0], costs[1]
+    total = 0.0
+    for i in members:
+        r = runs.get(realization_cases(p.case)[i].hash())
+        if r is None or r["packing_hash"] not in settle:
+            return float("nan")
+        total += r["grains"] * (settle[r["packing_hash"]] + r["shear_steps"])
+    return total
+
+
+def _cpu_per_grain_step(p: Point, members, costs) -> float:
+    from dem_cases.ensemble import realization_cases
+
+    vals = [costs[1].get(realization_cases(p.case)[i].hash(), {}).get(
+        "cpu_per_grain_step", float("nan")) for i in members]
+    return float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
+
+
 def _cpu(p: Point, root: Path, members) -> float:
     from dem_cases.ensemble import realization_cases
 
@@ -267,14 +330,18 @@ def _cpu(p: Point, root: Path, members) -> float:
     return total
 
 
-def _row(p: Point, label_value, n, cur, ref, cpu, d) -> dict:
+def _row(p: Point, label_value, members, cur, ref, root, costs, d) -> dict:
     run = p.case.summary()
     z = (cur["w_s"] - ref["w_s"]) / np.hypot(cur["w_s_err"], ref["w_s_err"])
-    return {"axis": p.axis, "value": label_value, "N": n,
+    steps = _grain_steps(p, members, costs)
+    return {"axis": p.axis, "value": label_value, "N": len(members),
             "inertial_number": run["inertial_number"], "timestep_s": run["timestep_s"],
             "youngs_modulus_Pa": p.case.to_dict()["material"]["youngs_modulus"],
             "length_d": p.case.to_dict()["geometry"]["length"] / d,
-            "cpu_s": cpu, "w_s_d": cur["w_s"] / d, "w_s_err_d": cur["w_s_err"] / d,
+            "grain_steps": steps, "cpu_s": steps * costs[2],
+            "cpu_recorded_s": _cpu(p, root, members),
+            "cpu_per_grain_step_measured": _cpu_per_grain_step(p, members, costs),
+            "w_s_d": cur["w_s"] / d, "w_s_err_d": cur["w_s_err"] / d,
             "err_ws": abs(cur["w_s"] - ref["w_s"]) / ref["w_s"],
             "err_curve": curve_error(cur, ref), "z_ws": float(z)}
 
@@ -285,6 +352,9 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
 
     base = points[0]
     d = base.case.to_dict()["grains"]["diameter"]
+    settle, runs = _run_costs(root)
+    per = np.array([r["cpu_per_grain_step"] for r in runs.values()], float)
+    costs = (settle, runs, float(np.nanmedian(per)) if np.isfinite(per).any() else float("nan"))
     base_dirs = _realization_dirs(base, root)
     base_ens = _profiles(base_dirs)
     members_point = list(range(spec["n_point"]))
@@ -293,7 +363,7 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
     rows = []
     for m in sorted({1, 2, 4, base.n} & set(range(1, base.n + 1))):
         cur = _curve(base_ens, list(range(m)))
-        rows.append(_row(base, m, m, cur, base_full, _cpu(base, root, range(m)), d)
+        rows.append(_row(base, m, list(range(m)), cur, base_full, root, costs, d)
                     | {"axis": "realizations"})
     base_values = {"speed": 1.0, "youngs_modulus": base.case.to_dict()["material"][
         "youngs_modulus"], "dt_fraction": 1.0, "length_d": base.case.to_dict()["geometry"][
@@ -307,8 +377,7 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
         by_value = {p.value: p for p in pts}
         for v, cur in sorted(curves.items()):
             p = by_value.get(v, base)
-            cpu = _cpu(p, root, members_point)
-            rows.append(_row(p, v, spec["n_point"], cur, curves[ref_value], cpu, d)
+            rows.append(_row(p, v, members_point, cur, curves[ref_value], root, costs, d)
                         | {"axis": axis, "reference": bool(v == ref_value)})
     df = pd.DataFrame(rows)
     df["pareto"] = pareto_front(df["cpu_s"].to_numpy(), df["err_curve"].to_numpy())
@@ -338,7 +407,7 @@ def plot_pareto(df, path: Path) -> Path:
                         xytext=(3, 3), textcoords="offset points")
     front = df[df["pareto"]].sort_values("cpu_s")
     ax.loglog(front["cpu_s"], front["err_curve"], "k--", lw=1, label="Pareto front")
-    ax.set_xlabel("LIGGGHTS CPU time of the point [s]")
+    ax.set_xlabel("CPU time of the point [s] (grain-steps × median CPU per grain-step)")
     ax.set_ylabel("RMS error of w(γ) / w_s of the reference")
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=120, bbox_inches="tight")
@@ -390,6 +459,10 @@ def main(argv=None) -> int:
     plot_pareto(df, root / "pareto.png")
     with np.printoptions(precision=3):
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    per = df["cpu_per_grain_step_measured"].dropna()
+    if len(per):
+        print(f"LIGGGHTS CPU per grain-step measured: median {np.median(per):.3g} s, range "
+              f"{per.min():.3g}–{per.max():.3g} s over {len(per)} rows")
     print(f"wrote {root / 'accuracy.csv'} and {root / 'pareto.png'}")
     rows = json.loads(df.to_json(orient="records"))
     path = write_result("accuracy", {"points": rows}, args=args, quick=args.quick,
