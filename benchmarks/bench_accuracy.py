@@ -187,6 +187,15 @@ def _engine(workers: int):
     return Engine(n_workers=workers)
 
 
+def _cost_estimate(case_data: dict) -> float:
+    """Grain-steps of a realization, its settle guessed at a tenth of the settle budget."""
+    from dem_cases.case import Case
+
+    summ = Case.from_dict(case_data).summary()
+    return summ["n_grains"] * (summ["shear_steps"] + summ["reverse_steps"]
+                               + 0.1 * summ["settle_max_steps"])
+
+
 def run_study(points: list[Point], root: Path, workers: int | None = 2,
               progress=None) -> None:
     """Run every realization of every point (finished ones are skipped at once)."""
@@ -201,7 +210,11 @@ def run_study(points: list[Point], root: Path, workers: int | None = 2,
         for i, c in enumerate(realization_cases(p.case)):
             run_dir = root / "points" / f"{c.name}-r{i:03d}-{c.hash()}"
             tasks.append((c.to_dict(), str(run_dir), str(_cpu_file(root, c.hash()))))
-    unique = list({t[1]: t for t in tasks}.values())
+    # the base ensemble first (every axis compares with it), then the cheapest points: a
+    # study stopped part way has the most axes complete (see analyse_study's skipping)
+    base_dirs = {str(d) for p in points if p.base for d in _realization_dirs(p, root)}
+    unique = sorted({t[1]: t for t in tasks}.values(),
+                    key=lambda t: (t[1] not in base_dirs, _cost_estimate(t[0])))
     engine = _engine(workers) if workers else None
     done = 0
     if engine is None:
@@ -226,6 +239,17 @@ def _realization_dirs(p: Point, root: Path) -> list[Path]:
 
     return [root / "points" / f"{c.name}-r{i:03d}-{c.hash()}"
             for i, c in enumerate(realization_cases(p.case))]
+
+
+def _finished(p: Point, root: Path) -> bool:
+    """Whether every realization of ``p`` has completed (run.json status)."""
+    for d in _realization_dirs(p, root):
+        try:
+            if json.loads((d / "run.json").read_text()).get("status") != "completed":
+                return False
+        except (OSError, ValueError):
+            return False
+    return True
 
 
 def _profiles(dirs: list[Path]):
@@ -351,6 +375,13 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
     import pandas as pd
 
     base = points[0]
+    if not _finished(base, root):
+        raise SystemExit(f"bench accuracy: the base ensemble in {root} is not finished; run "
+                         "the study (without --analyse-only) to complete it")
+    pending = [p.label for p in points[1:] if not _finished(p, root)]
+    if pending:
+        print(f"not finished, left out of the table: {', '.join(pending)}")
+    points = [base] + [p for p in points[1:] if _finished(p, root)]
     d = base.case.to_dict()["grains"]["diameter"]
     settle, runs = _run_costs(root)
     per = np.array([r["cpu_per_grain_step"] for r in runs.values()], float)
@@ -381,6 +412,7 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
                         | {"axis": axis, "reference": bool(v == ref_value)})
     df = pd.DataFrame(rows)
     df["pareto"] = pareto_front(df["cpu_s"].to_numpy(), df["err_curve"].to_numpy())
+    df.attrs["pending"] = pending
     return df
 
 
@@ -465,7 +497,8 @@ def main(argv=None) -> int:
               f"{per.min():.3g}–{per.max():.3g} s over {len(per)} rows")
     print(f"wrote {root / 'accuracy.csv'} and {root / 'pareto.png'}")
     rows = json.loads(df.to_json(orient="records"))
-    path = write_result("accuracy", {"points": rows}, args=args, quick=args.quick,
+    path = write_result("accuracy", {"points": rows, "pending": df.attrs.get("pending", [])},
+                        args=args, quick=args.quick,
                         started=started)
     print(f"result: {path}")
     return 0

@@ -19,8 +19,8 @@ already uses every core of one machine; shards pay off across machines).  ``--qu
 DEM points with a 1 d shear and a small band ensemble (a smoke run).
 On a shared machine the speed-up is bounded by the idle cores: the load average is printed and
 stored with the figures, and so is the CPU steal of each leg (``/proc/stat``: the time a
-virtual machine's hypervisor gave to other guests).  Speed is printed, never asserted; every figure is also written as JSON
-(``_results.py``).
+virtual machine's hypervisor gave to other guests).  Speed is printed, never asserted; every
+figure is also written as JSON (``_results.py``).
 """
 
 from __future__ import annotations

@@ -5,6 +5,7 @@ nothing)."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import sys
 import time
 from pathlib import Path
@@ -50,7 +51,7 @@ def test_curve_error_is_the_rms_difference_over_the_common_range(bench):
 @pytest.mark.slow
 @pytest.mark.dem
 @pytest.mark.usefixtures("bench_results")
-def test_quick_study_runs_and_resumes(tmp_path, capsys, liggghts_bin):
+def test_quick_study_runs_and_resumes(tmp_path, capsys, liggghts_bin, bench):
     out = tmp_path / "acc"
     assert main(["bench", "accuracy", "--quick", "-o", str(out), "--workers", "2"]) == 0
     df = pd.read_csv(out / "accuracy.csv")
@@ -69,6 +70,16 @@ def test_quick_study_runs_and_resumes(tmp_path, capsys, liggghts_bin):
     assert [p.stat().st_mtime_ns for p in runs] == stamps  # nothing rerun
     assert time.perf_counter() - t0 < 60
     assert "accuracy study: 5 points, 6 realizations" in capsys.readouterr().out
+    # a study stopped part way: the unfinished point is left out, the others tabulated
+    speed2 = next(p for p in bench.study_points(bench.QUICK) if p.label == "speed=2")
+    meta_path = bench._realization_dirs(speed2, out)[0] / "run.json"
+    meta = json.loads(meta_path.read_text())
+    meta_path.write_text(json.dumps(meta | {"status": "running"}))
+    assert main(["bench", "accuracy", "--quick", "-o", str(out), "--analyse-only"]) == 0
+    assert "not finished, left out of the table: speed=2" in capsys.readouterr().out
+    part = pd.read_csv(out / "accuracy.csv")
+    assert sorted(part.loc[part["axis"] == "speed", "value"]) == [1.0]
+    assert len(part) == len(df) - 1
 
 
 def test_a_study_directory_refuses_another_study(bench, tmp_path):

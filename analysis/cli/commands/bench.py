@@ -39,6 +39,9 @@ def _bench(args) -> int:
     try:
         runpy.run_path(str(script), run_name="__main__")
     except SystemExit as exc:
+        if isinstance(exc.code, str):  # sys.exit("message"): print it and fail, as Python does
+            print(exc.code, file=sys.stderr)
+            return 1
         return int(exc.code or 0)
     finally:
         sys.argv = old
