@@ -255,6 +255,13 @@ def _reap(proc: subprocess.Popen) -> None:
         proc.cpu_s = cpu
 
 
+# util-linux's setpriv sets the parent-death signal and execs LIGGGHTS (the pid stays the same):
+# with it Popen needs no preexec_fn and starts the child by vfork, so no fork handlers run in
+# the child (numba's TBB layer prints "Attempted to fork from a non-main thread" on every fork
+# from a dask worker's task thread) and no Python code runs between fork and exec
+_SETPRIV = (["setpriv", "--pdeathsig", "KILL"] if shutil.which("setpriv") else [])
+
+
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
     """Linux: deliver SIGKILL to LIGGGHTS when the runner dies, so a killed runner never
     leaves an orphan simulation writing into the run directory."""
@@ -396,8 +403,9 @@ def _start(cmd: list[str], cwd: Path, out, stage: str,
     """Start LIGGGHTS with stdout/stderr to ``out``, dying with the runner."""
     try:
         # same process group as the runner: Ctrl-C reaches LIGGGHTS too
-        proc = subprocess.Popen(cmd, cwd=cwd, stdout=out, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
+        proc = subprocess.Popen(_SETPRIV + cmd if _SETPRIV else cmd, cwd=cwd, stdout=out,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                preexec_fn=None if _SETPRIV else _die_with_parent)
     except OSError as exc:
         raise LiggghtsNotFound(f"could not start {cmd[0]}: {exc}; {INSTALL_HINT}",
                                stage=stage) from exc

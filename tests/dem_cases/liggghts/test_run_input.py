@@ -148,6 +148,34 @@ def test_clean_run_reports_progress_and_checks_frames(tmp_path, liggghts_bin):
 
 
 @pytest.mark.dem
+def test_a_run_started_from_a_task_thread_after_numba_forks_quietly(tmp_path, liggghts_bin,
+                                                                     capfd):
+    """A dask worker runs LIGGGHTS from a task thread after numba's parallel kernels started
+    their thread pool: the child is started without fork handlers (setpriv, no preexec_fn), so
+    numba's "Attempted to fork from a non-main thread" is not printed for each run."""
+    import numba
+    import numpy as np
+
+    @numba.njit(parallel=True, cache=False)
+    def _total(a):
+        s = 0.0
+        for i in numba.prange(a.size):
+            s += a[i]
+        return s
+
+    assert _total(np.ones(1000)) == 1000.0  # the threading layer is up in this process
+    p = write_input(tmp_path, box_input(steps=500))
+    out: list = []
+    t = threading.Thread(target=lambda: out.append(
+        run_input(p, stage="box", last_step=500, limits=LIMITS, poll_interval=0.05)))
+    t.start()
+    t.join()
+    assert out and out[0].returncode == 0
+    err = capfd.readouterr().err
+    assert "Attempted to fork" not in err, err
+
+
+@pytest.mark.dem
 def test_error_line_raises_input_error_with_the_line(tmp_path, liggghts_bin):
     p = write_input(tmp_path, box_input(extra="fix broken all no/such/style 1"))
     with pytest.raises(errors.LiggghtsInputError) as exc:
