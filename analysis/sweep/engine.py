@@ -30,12 +30,14 @@ Retries
 
 from __future__ import annotations
 
+import itertools
 import os
 import shutil
 import tempfile
 from concurrent.futures import Executor
 from pathlib import Path
 
+from distributed.cfexecutor import ClientExecutor
 from distributed.diagnostics.plugin import WorkerPlugin
 from filelock import FileLock
 
@@ -241,6 +243,14 @@ class Engine:
         self.warmup = warmup
         self.cluster = None
         self.client = None
+        self._submitted = itertools.count()  # FIFO priorities (see _fifo_priority)
+
+    def _fifo_priority(self) -> int:
+        """The dask priority of the next task: decreasing with each submission.  Among tasks of
+        equal priority dask runs the newest first (measured: 12 tasks submitted to one worker
+        ran 0, 11, 10, ..., 1), so a study submitted base first ran its base last; with these
+        priorities tasks start in the order they were submitted."""
+        return -next(self._submitted)
 
     # ---- life cycle ----------------------------------------------------------------------
     @property
@@ -340,11 +350,12 @@ class Engine:
         Returns
         -------
         concurrent.futures.Executor
-            dask's ``ClientExecutor`` (its futures are :class:`distributed.Future`).
+            dask's ``ClientExecutor`` (its futures are :class:`concurrent.futures.Future`),
+            whose tasks start in the order they were submitted.
         """
-        return self._client().get_executor(
-            resources=self.check_cores(cores), pure=False,
-            retries=self.retries if retries is None else retries)
+        return _FifoExecutor(self._client(), self._fifo_priority,
+                             resources=self.check_cores(cores), pure=False,
+                             retries=self.retries if retries is None else retries)
 
     def submit(self, fn, *args, cores: int = 1, retries: int | None = None, key=None,
                **kwargs):
@@ -366,10 +377,12 @@ class Engine:
         Returns
         -------
         distributed.Future
+            Tasks start in the order they were submitted (priority decreasing by one each).
         """
         return self._client().submit(fn, *args, resources=self.check_cores(cores),
                                      retries=self.retries if retries is None else retries,
-                                     pure=False, key=key, **kwargs)
+                                     pure=False, key=key, priority=self._fifo_priority(),
+                                     **kwargs)
 
     def map(self, fn, *iterables, cores: int = 1, retries: int | None = None) -> list:
         """Submit ``fn`` over ``iterables`` (like :func:`map`); one task each.
@@ -391,3 +404,16 @@ class Engine:
         """
         return [self.submit(fn, *args, cores=cores, retries=retries)
                 for args in zip(*iterables, strict=True)]
+
+
+class _FifoExecutor(ClientExecutor):
+    """dask's ``ClientExecutor`` whose tasks start in the order they were submitted (each gets
+    the engine's next FIFO priority; see :meth:`Engine._fifo_priority`)."""
+
+    def __init__(self, client, priority, **kwargs):
+        super().__init__(client, **kwargs)
+        self._priority = priority
+
+    def submit(self, fn, *args, **kwargs):
+        # ClientExecutor passes keyword arguments to Client.submit, not to fn
+        return super().submit(fn, *args, priority=self._priority(), **kwargs)

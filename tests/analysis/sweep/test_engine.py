@@ -82,6 +82,23 @@ def test_executor_is_a_concurrent_futures_executor(engine):
     assert list(ex.map(pow, [2, 3], [3, 2])) == [8, 9]
 
 
+def _started_at(i: int):
+    t0 = time.time()
+    time.sleep(0.02)
+    return i, t0
+
+
+def test_tasks_start_in_the_order_they_were_submitted():
+    """dask alone runs equal-priority tasks newest first; a study that submits its base
+    ensemble first must run it first (through submit and through the executor)."""
+    with Engine(n_workers=1, threads_per_worker=1, processes=False) as eng:
+        by_submit = [f.result() for f in [eng.submit(_started_at, i) for i in range(10)]]
+        with eng.executor(cores=1) as ex:
+            by_executor = [f.result() for f in [ex.submit(_started_at, i) for i in range(10)]]
+    for res in (by_submit, by_executor):
+        assert [i for i, _ in sorted(res, key=lambda r: r[1])] == list(range(10))
+
+
 def test_cores_are_never_oversubscribed():
     """One worker with 2 cores: tasks holding 2 cores run one at a time, 1-core tasks two."""
     with Engine(n_workers=1, threads_per_worker=2, processes=False) as eng:
