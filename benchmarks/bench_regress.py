@@ -13,7 +13,8 @@ Three parts, on one preset (default ``tiny_spheres_straight``), every run at one
    one printed).
 3. Power: real changes of the case — friction 0.5 → 0.3, polydispersity 0 → 10 %, Young's
    modulus 5e6 → 2e7 Pa, a shorter settle (``settle_ke`` 1e-4 → 1e-2 and ``settle_check``
-   0.01 → 0.002 s) — with ``--power-m`` fresh realizations each; for m = 1, 2, 4, …
+   0.01 → 0.002 s), Young's modulus 5e6 → 1e8 Pa (the stiffest of ``bench accuracy``) — with
+   ``--power-m`` fresh realizations each; for m = 1, 2, 4, …
    (the first m of them) whether the check flags the change, which observables it flags and
    which observable came closest (its difference in errors, p and Holm p).
 
@@ -46,6 +47,9 @@ CHANGES = {
     "polydispersity 0->10%": {"grains": {"polydispersity": 0.10}},
     "youngs_modulus 5e6->2e7": {"material": {"youngs_modulus": 2e7}},
     "shorter settle": {"protocol": {"settle_ke": 1e-2, "settle_check": 0.002}},
+    # the stiffest modulus of bench accuracy (docs/dem/accuracy.rst): the E of the presets
+    # (5e6, the soft limit of the Debian build) is on that study's front, this one off it
+    "youngs_modulus 5e6->1e8": {"material": {"youngs_modulus": 1e8}},
 }
 QUICK_CHANGES = ("friction 0.5->0.3",)
 ALPHAS = (0.01, 0.05, 0.1, 0.2)
@@ -118,6 +122,11 @@ def main(argv=None) -> int:
     ap.add_argument("--power-m", type=int, default=4, help="realizations per changed case")
     ap.add_argument("--alpha", type=float, default=0.01, help="stated family-wise rate")
     ap.add_argument("--quick", action="store_true", help="smoke run, a few minutes")
+    ap.add_argument("--changes", nargs="+", choices=list(CHANGES), default=None,
+                    metavar="CHANGE", help="only these changes of the power part (default all: "
+                    + "; ".join(CHANGES) + ")")
+    ap.add_argument("--power-only", action="store_true",
+                    help="the baseline and the power part, no false-alarm checks")
     ap.add_argument("--workers", type=int, default=None,
                     help="run on the dask engine with this many single-core workers "
                     "(default: one run at a time here)")
@@ -127,7 +136,10 @@ def main(argv=None) -> int:
     root = args.out or Path("runs/bench_regress" + ("-quick" if args.quick else ""))
     root.mkdir(parents=True, exist_ok=True)
     started = datetime.datetime.now(datetime.UTC)
-    changes = {k: v for k, v in CHANGES.items() if not args.quick or k in QUICK_CHANGES}
+    wanted = args.changes or (QUICK_CHANGES if args.quick else list(CHANGES))
+    changes = {k: v for k, v in CHANGES.items() if k in wanted}
+    if args.power_only:
+        args.k = 0
     n_runs = args.n_baseline + args.k * args.m + len(changes) * args.power_m
     print(f"bench regress: {args.preset}, baseline {args.n_baseline}, {args.k} checks x "
           f"{args.m}, {len(changes)} changes x {args.power_m}: {n_runs} runs in {root}",
@@ -164,29 +176,32 @@ def main(argv=None) -> int:
             fa_rows.append(rec)
             print(f"  check {k}: seed {case.seed}, min p {rec['min_p']:.3g}, "
                   f"flagged {flagged or 'nothing'}", flush=True)
-        fa = pd.DataFrame(fa_rows)
-        fa.to_csv(root / "false_alarms.csv", index=False)
-        allp = np.concatenate(raw_p)
-        allp = allp[np.isfinite(allp)]
-        fa_table = []
-        for a in ALPHAS:
-            k_alarm = int(fa[f"alarm@{a:g}"].sum())
-            lo, hi = clopper_pearson(k_alarm, args.k)
-            fa_table.append({"alpha (stated)": a, "false alarms": k_alarm, "checks": args.k,
-                             "rate": k_alarm / args.k, "95% lo": lo, "95% hi": hi,
-                             "consistent": bool(lo <= a <= hi)})
-        calib = {f"raw p < {q:g}": float(np.mean(allp < q)) for q in (0.01, 0.05, 0.2)}
-        calib["raw p-values"] = int(allp.size)
-        print("\nfalse alarms (family-wise, Holm over the observables of a check):")
-        print(pd.DataFrame(fa_table).to_string(index=False, float_format=lambda v: f"{v:.3g}"))
-        print("calibration of the single tests: " + ", ".join(
-            f"{k} = {v:.3g}" if isinstance(v, float) else f"{k} = {v}"
-            for k, v in calib.items()), flush=True)
+        fa_table, calib = [], {}
+        if args.k:
+            fa = pd.DataFrame(fa_rows)
+            fa.to_csv(root / "false_alarms.csv", index=False)
+            allp = np.concatenate(raw_p)
+            allp = allp[np.isfinite(allp)]
+            for a in ALPHAS:
+                k_alarm = int(fa[f"alarm@{a:g}"].sum())
+                lo, hi = clopper_pearson(k_alarm, args.k)
+                fa_table.append({"alpha (stated)": a, "false alarms": k_alarm,
+                                 "checks": args.k, "rate": k_alarm / args.k, "95% lo": lo,
+                                 "95% hi": hi, "consistent": bool(lo <= a <= hi)})
+            calib = {f"raw p < {q:g}": float(np.mean(allp < q)) for q in (0.01, 0.05, 0.2)}
+            calib["raw p-values"] = int(allp.size)
+            print("\nfalse alarms (family-wise, Holm over the observables of a check):")
+            print(pd.DataFrame(fa_table).to_string(index=False,
+                                                   float_format=lambda v: f"{v:.3g}"))
+            print("calibration of the single tests: " + ", ".join(
+                f"{k} = {v:.3g}" if isinstance(v, float) else f"{k} = {v}"
+                for k, v in calib.items()), flush=True)
 
         # ---- power -------------------------------------------------------------------------
         power_rows = []
         ms = sorted({m for m in (1, 2, 4, 8) if m <= args.power_m} | {args.power_m})
-        for j, (label, change) in enumerate(changes.items()):
+        for label, change in changes.items():
+            j = list(CHANGES).index(label)  # its seed block does not depend on --changes
             case = _changed(cb.case, change)
             case = Case.from_dict(case.to_dict() | {"seed": check_seed(cb.case.seed, cb.n,
                                                                        1000 + j)})
@@ -215,9 +230,11 @@ def main(argv=None) -> int:
                "false_alarm_checks": fa_rows, "power": power_rows,
                "setup": {"preset": args.preset, "n_baseline": args.n_baseline, "k": args.k,
                          "m": args.m, "power_m": args.power_m, "alpha": args.alpha,
+                         "changes": list(changes),
                          "observables": len(cb.observables)}}
     path = write_result("regress", figures, args=args, quick=args.quick, started=started)
-    print(f"wrote {root / 'false_alarms.csv'}, {root / 'power.csv'}; result: {path}")
+    print(f"wrote {root / 'power.csv'}" + (f", {root / 'false_alarms.csv'}" if args.k else "")
+          + f"; result: {path}")
     return 0 if all(math.isfinite(r["rate"]) for r in fa_table) else 1
 
 
