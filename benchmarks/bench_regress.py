@@ -124,7 +124,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="smoke run, a few minutes")
     ap.add_argument("--changes", nargs="+", choices=list(CHANGES), default=None,
                     metavar="CHANGE", help="only these changes of the power part (default all: "
-                    + "; ".join(CHANGES) + ")")
+                    + "; ".join(CHANGES).replace("%", "%%") + ")")
     ap.add_argument("--power-only", action="store_true",
                     help="the baseline and the power part, no false-alarm checks")
     ap.add_argument("--workers", type=int, default=None,
