@@ -232,7 +232,11 @@ def main(argv=None) -> int:
                          "m": args.m, "power_m": args.power_m, "alpha": args.alpha,
                          "changes": list(changes),
                          "observables": len(cb.observables)}}
-    path = write_result("regress", figures, args=args, quick=args.quick, started=started)
+    # a part of the benchmark (some changes, no false alarms) is stored under its own name, so
+    # that the documentation's newest full run stays the whole benchmark
+    part = args.power_only or (args.changes is not None and set(changes) != set(CHANGES))
+    path = write_result("regress_power" if part else "regress", figures, args=args,
+                        quick=args.quick, started=started)
     print(f"wrote {root / 'power.csv'}" + (f", {root / 'false_alarms.csv'}" if args.k else "")
           + f"; result: {path}")
     return 0 if all(math.isfinite(r["rate"]) for r in fa_table) else 1

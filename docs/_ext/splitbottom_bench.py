@@ -20,6 +20,8 @@ TITLES = {
     "band_window": "Exact solver's pruning window (``splitbottom bench band_window``)",
     "read": "Dump reader (``splitbottom bench read``)",
     "dem": "DEM runner (``splitbottom bench dem``)",
+    "regress_power": "Regression checks, the power part for chosen changes "
+                     "(``bench regress --power-only --changes ...``)",
 }
 
 
