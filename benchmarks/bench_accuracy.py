@@ -155,6 +155,50 @@ def study_points(spec: dict) -> list[Point]:
     return points
 
 
+AXES = ("speed", "youngs_modulus", "dt_fraction", "length_d")
+
+
+def parse_more(items: list[str] | None, spec: dict) -> list[tuple[str, float, int]]:
+    """``--more AXIS=VALUE:N`` options as ``(axis, value, N)``, checked against the study."""
+    out = []
+    for item in items or []:
+        try:
+            left, n = item.rsplit(":", 1)
+            axis, value = left.split("=", 1)
+            value, n = float(value), int(n)
+        except ValueError:
+            raise SystemExit(f"bench accuracy: --more {item!r}: expected AXIS=VALUE:N, e.g. "
+                             "youngs_modulus=1e8:4") from None
+        if axis not in AXES:
+            raise SystemExit(f"bench accuracy: --more {item!r}: the axis must be one of "
+                             f"{', '.join(AXES)}")
+        if not any(np.isclose(value, v) for v in spec[axis]):
+            raise SystemExit(f"bench accuracy: --more {item!r}: {value:g} is not a value of "
+                             f"the study's {axis} axis ({', '.join(f'{v:g}' for v in spec[axis])})")
+        if n <= spec["n_point"]:
+            raise SystemExit(f"bench accuracy: --more {item!r}: N must exceed the "
+                             f"{spec['n_point']} realizations every point has")
+        out.append((axis, value, n))
+    return out
+
+
+def more_points(points: list[Point], more: list[tuple[str, float, int]]) -> list[Point]:
+    """Points of ``--more``: a study point with N realizations (its first ones are the study
+    point's own, as the realizations of a case do not depend on their number)."""
+    from dem_cases.case import Case
+
+    out = []
+    for axis, value, n in more:
+        match = [p for p in points if p.axis == axis and np.isclose(p.value, value)]
+        if not match:  # the base value of the axis: the base ensemble is already the larger
+            raise SystemExit(f"bench accuracy: --more {axis}={value:g}: that is the base value, "
+                             f"whose ensemble has {points[0].n} realizations already")
+        p = match[0]
+        out.append(Point(axis, p.value, Case.from_dict(p.case.to_dict() | {"realizations": n}),
+                         n, extra={"more": True}))
+    return out
+
+
 # ------------------------------------------------------------------ running
 def _cpu_file(root: Path, run_hash: str) -> Path:
     return root / "cpu" / f"{run_hash}.json"
@@ -416,6 +460,30 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
     return df
 
 
+def analyse_more(extras: list[Point], base: Point, root: Path) -> list[dict]:
+    """Each ``--more`` point against the base ensemble over the same seeds (its first N
+    members; the packings differ where the knob changes the settle): w_s of both with their
+    jackknife errors over the N realizations, their difference in units of its error, and
+    the RMS difference of the two w(γ) curves relative to the base's w_s."""
+    rows = []
+    d = base.case.to_dict()["grains"]["diameter"]
+    for p in extras:
+        if not _finished(p, root):
+            print(f"--more {p.label}:{p.n}: not finished, left out")
+            continue
+        members = list(range(min(p.n, base.n)))
+        cur = _curve(_profiles(_realization_dirs(p, root)), list(range(p.n)))
+        ref = _curve(_profiles(_realization_dirs(base, root)), members)
+        diff = cur["w_s"] - ref["w_s"]
+        rows.append({"axis": p.axis, "value": p.value, "N": p.n, "w_s_d": cur["w_s"] / d,
+                     "w_s_err_d": cur["w_s_err"] / d, "base_N": len(members),
+                     "base_w_s_d": ref["w_s"] / d, "base_w_s_err_d": ref["w_s_err"] / d,
+                     "diff_ws": diff / ref["w_s"],
+                     "z_ws": float(diff / np.hypot(cur["w_s_err"], ref["w_s_err"])),
+                     "err_curve_vs_base": curve_error(cur, ref)})
+    return rows
+
+
 def pareto_front(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
     """True for the points that no other point beats in both cost and error (NaN: never)."""
     ok = np.isfinite(cost) & np.isfinite(err) & (err > 0)
@@ -473,6 +541,9 @@ def main(argv=None) -> int:
     ap.add_argument("--sequential", action="store_true", help="no dask: one run after another")
     ap.add_argument("--analyse-only", action="store_true",
                     help="only tabulate the finished realizations")
+    ap.add_argument("--more", action="append", metavar="AXIS=VALUE:N",
+                    help="also run N realizations of one point (e.g. youngs_modulus=1e8:4) and "
+                    "compare it with the base ensemble over the same seeds; repeatable")
     args = ap.parse_args(argv)
     spec = QUICK if args.quick else FULL
     root = args.out if args.out != Path("runs/accuracy") or not args.quick else Path(
@@ -480,10 +551,11 @@ def main(argv=None) -> int:
     started = datetime.datetime.now(datetime.UTC)
     _claim_study(root, spec)
     points = study_points(spec)
-    n_runs = len({str(d) for p in points for d in _realization_dirs(p, root)})
+    extras = more_points(points, parse_more(args.more, spec))
+    n_runs = len({str(d) for p in points + extras for d in _realization_dirs(p, root)})
     print(f"accuracy study: {len(points)} points, {n_runs} realizations, in {root}")
     if not args.analyse_only:
-        run_study(points, root, None if args.sequential else args.workers,
+        run_study(points + extras, root, None if args.sequential else args.workers,
                   progress=lambda i, n: print(f"  realizations done: {i}/{n}", flush=True))
     df = analyse_study(points, root, spec)
     root.mkdir(parents=True, exist_ok=True)
@@ -496,8 +568,16 @@ def main(argv=None) -> int:
         print(f"LIGGGHTS CPU per grain-step measured: median {np.median(per):.3g} s, range "
               f"{per.min():.3g}–{per.max():.3g} s over {len(per)} rows")
     print(f"wrote {root / 'accuracy.csv'} and {root / 'pareto.png'}")
+    more = analyse_more(extras, points[0], root)
+    if more:
+        import pandas as pd
+
+        print("\n--more: points with more realizations against the base ensemble over the "
+              "same seeds")
+        print(pd.DataFrame(more).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     rows = json.loads(df.to_json(orient="records"))
-    path = write_result("accuracy", {"points": rows, "pending": df.attrs.get("pending", [])},
+    path = write_result("accuracy", {"points": rows, "pending": df.attrs.get("pending", []),
+                                     "more": more},
                         args=args, quick=args.quick,
                         started=started)
     print(f"result: {path}")

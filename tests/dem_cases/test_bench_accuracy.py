@@ -87,3 +87,26 @@ def test_a_study_directory_refuses_another_study(bench, tmp_path):
     bench._claim_study(tmp_path, bench.QUICK)  # the same study resumes
     with pytest.raises(SystemExit, match="holds another study"):
         bench._claim_study(tmp_path, bench.FULL)
+
+
+def test_more_realizations_of_a_point_extend_its_own(bench, tmp_path):
+    """``--more AXIS=VALUE:N``: the point's first realizations are the study's own run
+    directories (nothing of the study is run again), and bad options are refused by name."""
+    spec = bench.QUICK
+    points = bench.study_points(spec)
+    base_e = points[0].case.to_dict()["material"]["youngs_modulus"]
+    value = next(v for v in spec["youngs_modulus"] if not np.isclose(v, base_e))
+    (extra,) = bench.more_points(points, bench.parse_more([f"youngs_modulus={value:g}:3"],
+                                                         spec))
+    (study_point,) = [p for p in points if p.axis == "youngs_modulus" and p.value == value]
+    more_dirs = bench._realization_dirs(extra, tmp_path)
+    assert extra.n == 3 and len(more_dirs) == 3
+    assert more_dirs[:study_point.n] == bench._realization_dirs(study_point, tmp_path)
+    for bad, msg in (("youngs_modulus=1e8", "AXIS=VALUE:N"), ("friction=0.3:4", "axis must"),
+                     ("youngs_modulus=3e9:4", "not a value"),
+                     (f"youngs_modulus={value:g}:1", "must exceed")):
+        with pytest.raises(SystemExit, match=msg):
+            bench.parse_more([bad], spec)
+    assert any(np.isclose(base_e, v) for v in spec["youngs_modulus"])
+    with pytest.raises(SystemExit, match="base value"):
+        bench.more_points(points, bench.parse_more([f"youngs_modulus={base_e:g}:4"], spec))
