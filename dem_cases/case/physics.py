@@ -55,10 +55,11 @@ DT_HERTZ_FRACTION = 0.04
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
 #: inertial number above which a case gets a warning (outside the quasi-static regime the
-#: widths depend on the drive speed).  Provisional: the literature's dense-flow regime starts
-#: near I ~ 1e-3 and the shipped presets run at I ~ 0.014-0.021; the value is to be set from
-#: ``splitbottom bench accuracy`` (the speed axis) once its full study has run
-QUASI_STATIC_MAX_I = 0.05
+#: widths depend on the drive speed).  Measured by ``splitbottom bench accuracy`` (speed axis,
+#: calib_glass_beads_straight, docs/dem/accuracy.rst): I = 0.0047, 0.0093 and 0.019 give the
+#: same w_s and w(γ) within the seed noise, I = 0.047 a w_s 16 % wider and a w(γ) 2.5× the
+#: noise away, I = 0.093 a w_s 2.4× wider; the bound is the geometric mean of 0.019 and 0.047
+QUASI_STATIC_MAX_I = 0.03
 #: smallest accepted protocol.dt as a fraction of the automatic timestep
 DT_MIN_FRACTION = 1e-3
 #: erf(1/sqrt(2)): fraction of an erf profile's rise inside [y0 - w, y0 + w]
