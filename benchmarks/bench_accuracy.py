@@ -507,6 +507,12 @@ def plot_pareto(df, path: Path) -> Path:
                         xytext=(3, 3), textcoords="offset points")
     front = df[df["pareto"]].sort_values("cpu_s")
     ax.loglog(front["cpu_s"], front["err_curve"], "k--", lw=1, label="Pareto front")
+    # the seed noise of a point: N realizations of the base against all of the base's
+    n_point = df.loc[df["axis"] != "realizations", "N"].max()
+    noise = df.loc[(df["axis"] == "realizations") & (df["N"] == n_point), "err_curve"]
+    if len(noise) and np.isfinite(noise.iloc[0]) and noise.iloc[0] > 0:
+        ax.axhline(noise.iloc[0], color="0.5", ls=":", lw=1,
+                   label=f"seed noise of N = {n_point:g} (base, against all its realizations)")
     ax.set_xlabel("CPU time of the point [s] (grain-steps × median CPU per grain-step)")
     ax.set_ylabel("RMS error of w(γ) / w_s of the reference")
     ax.legend(fontsize=8)
