@@ -59,7 +59,7 @@ import datetime
 import json
 import resource
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -90,6 +90,7 @@ QUICK = {  # every other value is cheaper than the base (faster, larger dt, shor
 #: the axis value whose run is the most accurate (the reference of the axis)
 REFERENCE = {"speed": min, "youngs_modulus": max, "dt_fraction": min, "length_d": max}
 GAMMA_MIN = 0.05
+AXES = ("speed", "youngs_modulus", "dt_fraction", "length_d")
 
 
 @dataclass
@@ -101,7 +102,6 @@ class Point:
     case: object  # dem_cases.case.Case with realizations = n
     n: int
     base: bool = False
-    extra: dict = field(default_factory=dict)
 
     @property
     def label(self) -> str:
@@ -146,16 +146,13 @@ def study_points(spec: dict) -> list[Point]:
                    "dt_fraction": 1.0, "length_d": base["geometry"]["length"]
                    / base["grains"]["diameter"]}
     points = [Point("base", 0.0, base_case, spec["n_base"], base=True)]
-    for axis in ("speed", "youngs_modulus", "dt_fraction", "length_d"):
+    for axis in AXES:
         for v in spec[axis]:
             if np.isclose(v, base_values[axis]):
                 continue
             d = _with(base, axis, v, base_dt) | {"realizations": spec["n_point"]}
             points.append(Point(axis, float(v), Case.from_dict(d), spec["n_point"]))
     return points
-
-
-AXES = ("speed", "youngs_modulus", "dt_fraction", "length_d")
 
 
 def parse_more(items: list[str] | None, spec: dict) -> list[tuple[str, float, int]]:
@@ -195,7 +192,7 @@ def more_points(points: list[Point], more: list[tuple[str, float, int]]) -> list
                              f"whose ensemble has {points[0].n} realizations already")
         p = match[0]
         out.append(Point(axis, p.value, Case.from_dict(p.case.to_dict() | {"realizations": n}),
-                         n, extra={"more": True}))
+                         n))
     return out
 
 
@@ -443,7 +440,7 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
     base_values = {"speed": 1.0, "youngs_modulus": base.case.to_dict()["material"][
         "youngs_modulus"], "dt_fraction": 1.0, "length_d": base.case.to_dict()["geometry"][
         "length"] / d}
-    for axis in ("speed", "youngs_modulus", "dt_fraction", "length_d"):
+    for axis in AXES:
         pts = [p for p in points if p.axis == axis]
         curves = {p.value: _curve(_profiles(_realization_dirs(p, root)), members_point)
                   for p in pts}
@@ -467,13 +464,16 @@ def analyse_more(extras: list[Point], base: Point, root: Path) -> list[dict]:
     the RMS difference of the two w(γ) curves relative to the base's w_s."""
     rows = []
     d = base.case.to_dict()["grains"]["diameter"]
+    base_ens = None
     for p in extras:
         if not _finished(p, root):
             print(f"--more {p.label}:{p.n}: not finished, left out")
             continue
+        if base_ens is None:
+            base_ens = _profiles(_realization_dirs(base, root))
         members = list(range(min(p.n, base.n)))
         cur = _curve(_profiles(_realization_dirs(p, root)), list(range(p.n)))
-        ref = _curve(_profiles(_realization_dirs(base, root)), members)
+        ref = _curve(base_ens, members)
         diff = cur["w_s"] - ref["w_s"]
         rows.append({"axis": p.axis, "value": p.value, "N": p.n, "w_s_d": cur["w_s"] / d,
                      "w_s_err_d": cur["w_s_err"] / d, "base_N": len(members),

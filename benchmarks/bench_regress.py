@@ -177,6 +177,10 @@ def main(argv=None) -> int:
             print(f"  check {k}: seed {case.seed}, min p {rec['min_p']:.3g}, "
                   f"flagged {flagged or 'nothing'}", flush=True)
         fa_table, calib = [], {}
+        stale = root / "false_alarms.csv"
+        if not args.k and stale.is_file():  # an earlier full run's table: not of this run
+            stale.unlink()
+            print(f"removed {stale} of an earlier run (this run has no false-alarm checks)")
         if args.k:
             fa = pd.DataFrame(fa_rows)
             fa.to_csv(root / "false_alarms.csv", index=False)

@@ -259,7 +259,7 @@ def _reap(proc: subprocess.Popen) -> None:
 # with it Popen needs no preexec_fn and starts the child by vfork, so no fork handlers run in
 # the child (numba's TBB layer prints "Attempted to fork from a non-main thread" on every fork
 # from a dask worker's task thread) and no Python code runs between fork and exec
-_SETPRIV = (["setpriv", "--pdeathsig", "KILL"] if shutil.which("setpriv") else [])
+_SETPRIV = ["setpriv", "--pdeathsig", "KILL"] if shutil.which("setpriv") else []
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child between fork and exec
@@ -403,7 +403,7 @@ def _start(cmd: list[str], cwd: Path, out, stage: str,
     """Start LIGGGHTS with stdout/stderr to ``out``, dying with the runner."""
     try:
         # same process group as the runner: Ctrl-C reaches LIGGGHTS too
-        proc = subprocess.Popen(_SETPRIV + cmd if _SETPRIV else cmd, cwd=cwd, stdout=out,
+        proc = subprocess.Popen(_SETPRIV + cmd, cwd=cwd, stdout=out,
                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 preexec_fn=None if _SETPRIV else _die_with_parent)
     except OSError as exc:
