@@ -5,7 +5,9 @@ only in their seed.  Realization ``i`` is the case with the seed :func:`realizat
 ``(case.seed, i)`` and ``realizations = 1``; realization 0 keeps the case's own seed, so a
 one-realization ensemble is today's single run.  Every derived seed (the case seed and, from
 it, the LIGGGHTS primes of :func:`dem_cases.render.liggghts_seed` and the rough bottom's
-jitter) changes with the realization, so the packings are independent.
+jitter) changes with the realization, so the packings are independent.  The grains do not:
+a clump case's realizations share their case's clump shapes (``grains.clump_seed``), hence
+its timestep, steps and frame strains, so their frames can be pooled.
 
 Hashes
 ------
@@ -148,6 +150,9 @@ def realization_cases(case: Case, n: int | None = None) -> list[Case]:
     out = []
     for i in range(n):
         d = dict(base, seed=realization_seed(case.seed, i), realizations=1)
+        if case.shape == "clump" and i > 0:
+            # the grains are the case's: only the packing and the run are drawn afresh
+            d["grains"] = dict(base["grains"], clump_seed=case.clump_seed)
         try:
             out.append(Case.from_dict(d))
         except CaseError as exc:

@@ -68,8 +68,10 @@ def packing_hash(params: dict, timestep: float) -> str:
     p = params["protocol"]
     fill = {k: p[k] for k in ("fill_fraction", "insert_fraction", "settle_ke",
                               "settle_check", "settle_max_time")}
+    # a field added later enters only when set, so the packings cached before keep their hash
+    gr = {k: v for k, v in params["grains"].items() if not (k == "clump_seed" and v is None)}
     return canonical_digest({
-        "geometry": g, "grains": params["grains"], "material": params["material"],
+        "geometry": g, "grains": gr, "material": params["material"],
         "fill": fill, "seed": params["seed"], "timestep": timestep,
         "model_version": MODEL_VERSION,
     })

@@ -155,8 +155,19 @@ class CasePhysics:
         if self.shape == "clump":
             return grains.clump_templates(gr["diameter"], gr["clump_spheres"],
                                            gr["clump_templates"], gr["clump_spread"],
-                                           seed=self.seed)
+                                           seed=self.clump_seed)
         return []
+
+    @property
+    def clump_seed(self) -> int:
+        """Seed of the clump shapes: ``grains.clump_seed``, else the case seed.
+
+        The realizations of an ensemble set it to their ensemble case's seed
+        (:func:`dem_cases.ensemble.realization_cases`): they differ in packing and run, not in
+        the grains themselves -- otherwise the automatic timestep (from the smallest clump
+        sphere) and hence the frames' strains would differ between realizations.
+        """
+        return self._p["grains"].get("clump_seed") or self.seed
 
     @property
     def grain_volume(self) -> float:

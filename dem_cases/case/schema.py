@@ -208,6 +208,10 @@ class Grains(_Section):
                                     doc="number of distinct random clump shapes")
     clump_spread: Number = _f("float", 0.6, lo=0.1, hi=1.5, only=("shape", "clump"),
                               doc="irregularity: ball of sphere centres / sphere radius")
+    clump_seed: StrictInt | None = _f("int", None, lo=1, hi=2**31 - 1, only=("shape", "clump"),
+                                      doc="seed of the random clump shapes (default: the case "
+                                          "seed); the realizations of an ensemble share their "
+                                          "case's shapes")
 
 
 class Material(_Section):

@@ -84,6 +84,27 @@ def test_realization_cases_have_own_seed_hash_and_one_realization():
         ens.realization_cases(case, 0)
 
 
+def test_clump_realizations_share_the_case_shapes_and_timestep_but_not_the_packing():
+    # the shapes set the timestep (smallest clump sphere), hence the steps of a stage and the
+    # strains of its frames: realizations with their own shapes could not be pooled frame by
+    # frame (calib_corundum_straight: dt 6.89e-6 / 7.36e-6 / 7.16e-6 / 6.95e-6 s before)
+    case = Case.from_preset("calib_corundum_straight")
+    cases = ens.realization_cases(case)
+    assert len({c.seed for c in cases}) == len(cases) == 4
+    ref = [(t.radii.tolist(), t.centers.tolist()) for t in case.templates]
+    for c in cases:
+        assert [(t.radii.tolist(), t.centers.tolist()) for t in c.templates] == ref
+        assert c.timestep == case.timestep
+    assert cases[0].hash() == case.hash() and "clump_seed" not in cases[0].to_dict()["grains"]
+    assert len({c.hash() for c in cases}) == len({c.packing_hash() for c in cases}) == 4
+    # a case seed of its own draws other shapes, unless the clump seed is given
+    other = Case.from_dict(dict(case.to_dict(), seed=cases[1].seed))
+    assert [t.radii.tolist() for t in other.templates] != [r for r, _ in ref]
+    assert cases[1].templates[0].radii.tolist() == ref[0][0]
+    with pytest.raises(CaseError, match="clump_seed"):
+        Case.from_dict(with_(BASE, "grains.clump_seed", 7))  # BASE has spheres
+
+
 def _assert_manifest(path, n):
     m = json.loads((path / ens.MANIFEST).read_text())
     assert m["n_realizations"] == n and len(m["realizations"]) == n
