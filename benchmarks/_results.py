@@ -34,8 +34,45 @@ SCHEMA = 1
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_DIR = REPO / "benchmarks" / "results"
 
-__all__ = ["DEFAULT_DIR", "ENV_VAR", "SCHEMA", "git_commit", "machine_info", "results_dir",
-           "write_result"]
+__all__ = ["DEFAULT_DIR", "ENV_VAR", "SCHEMA", "claim_directory", "git_commit", "machine_info",
+           "results_dir", "write_result"]
+
+
+def claim_directory(root: Path, spec: Mapping[str, Any], bench: str, name: str) -> None:
+    """A benchmark directory holds one benchmark: ``root/name`` records ``spec`` (what its
+    runs and tables depend on); a directory with another spec is refused instead of mixing
+    the two (``--quick`` into a full study's directory, another preset, ...).
+
+    Parameters
+    ----------
+    root : Path
+        The benchmark's resumable directory (``-o``).
+    spec : mapping
+        JSON-able identity of the benchmark's runs.
+    bench : str
+        The command, for the message (``"bench accuracy"``).
+    name : str
+        File name of the record (``study.json``, ``bench.json``).
+
+    Raises
+    ------
+    SystemExit
+        ``root`` holds a benchmark of another spec (the message names both).
+    """
+    import json
+
+    path = root / name
+    if path.is_file():
+        old = json.loads(path.read_text())
+        new = json.loads(json.dumps(spec))
+        if old != new:
+            diff = ", ".join(f"{k} {old.get(k)!r} (asked: {new.get(k)!r})"
+                             for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k))
+            raise SystemExit(f"{bench}: {root} holds another benchmark ({path}: {diff}); use "
+                             f"another -o DIR")
+        return
+    root.mkdir(parents=True, exist_ok=True)
+    write_json(path, spec)
 
 
 def results_dir() -> Path:

@@ -65,7 +65,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _results import write_result  # noqa: E402
+from _results import claim_directory, write_result  # noqa: E402
 
 FULL = {
     "preset": "calib_glass_beads_straight",
@@ -523,18 +523,7 @@ def plot_pareto(df, path: Path) -> Path:
 def _claim_study(root: Path, spec: dict) -> None:
     """A study directory holds one study: ``study.json`` records its spec, and another spec
     (``--quick`` into a full study's directory, say) is refused instead of mixing the two."""
-    from dem_cases.files import write_json
-
-    path = root / "study.json"
-    if path.is_file():
-        old = json.loads(path.read_text())
-        if old != json.loads(json.dumps(spec)):
-            raise SystemExit(f"bench accuracy: {root} holds another study ({path}: preset "
-                             f"{old.get('preset')!r}, shear {old.get('shear_d')} d); use "
-                             f"another -o DIR")
-        return
-    root.mkdir(parents=True, exist_ok=True)
-    write_json(path, spec)
+    claim_directory(root, spec, "bench accuracy", "study.json")
 
 
 def main(argv=None) -> int:

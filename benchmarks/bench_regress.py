@@ -40,7 +40,7 @@ import pandas as pd
 from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _results import write_result  # noqa: E402
+from _results import claim_directory, write_result  # noqa: E402
 
 CHANGES = {
     "friction 0.5->0.3": {"material": {"friction": 0.3}},
@@ -134,7 +134,10 @@ def main(argv=None) -> int:
     if args.quick:
         args.n_baseline, args.k, args.m, args.power_m = 3, 2, 1, 1
     root = args.out or Path("runs/bench_regress" + ("-quick" if args.quick else ""))
-    root.mkdir(parents=True, exist_ok=True)
+    # the baseline (and every table compared with it) is of one preset and N: another preset
+    # into the same directory would silently replace the baseline and power.csv
+    claim_directory(root, {"preset": args.preset, "n_baseline": args.n_baseline},
+                    "bench regress", "bench.json")
     started = datetime.datetime.now(datetime.UTC)
     wanted = args.changes or (QUICK_CHANGES if args.quick else list(CHANGES))
     changes = {k: v for k, v in CHANGES.items() if k in wanted}

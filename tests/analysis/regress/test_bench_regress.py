@@ -47,3 +47,12 @@ def test_changes_are_valid_cases(bench):
 def test_help(capsys):
     assert main(["bench", "regress", "--help"]) == 0
     assert "false" in capsys.readouterr().out.lower()
+
+
+def test_a_directory_of_another_preset_is_refused_before_any_run(bench, tmp_path, capsys):
+    # the first call records its baseline's identity; the refused one must not start a run
+    (tmp_path / "bench.json").write_text('{"preset": "tiny_rods_straight", "n_baseline": 8}')
+    with pytest.raises(SystemExit, match="tiny_rods_straight.*asked: 'tiny_spheres_straight'"):
+        bench.main(["-o", str(tmp_path), "--preset", "tiny_spheres_straight"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json"]
+    assert "bench regress:" not in capsys.readouterr().out
