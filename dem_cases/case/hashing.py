@@ -16,6 +16,10 @@ __all__ = ["MODEL_VERSION", "case_hash", "packing_hash"]
 #: enters both hashes: bump it when a change of the schema or of the rendered inputs changes
 #: what a case simulates, so that stale run directories and cached packings are not reused
 MODEL_VERSION = 2
+#: enters the packing hash of multisphere cases only: 2 = the settled restart is written after
+#: a ``run 0`` (version 1 restarts could hold a body whose centre had crossed the periodic
+#: boundary since the last reneighbouring; LIGGGHTS deletes such a body when it reads them)
+MULTISPHERE_PACKING_VERSION = 2
 
 
 def case_hash(params: dict, timestep: float) -> str:
@@ -74,4 +78,6 @@ def packing_hash(params: dict, timestep: float) -> str:
         "geometry": g, "grains": gr, "material": params["material"],
         "fill": fill, "seed": params["seed"], "timestep": timestep,
         "model_version": MODEL_VERSION,
+        **({"multisphere_packing_version": MULTISPHERE_PACKING_VERSION}
+           if params["grains"]["shape"] != "sphere" else {}),
     })

@@ -58,6 +58,22 @@ def test_golden_skeletons(tmp_path, name):
         assert skeleton(text) == path.read_text(), f"{path.name} differs from the rendered input"
 
 
+@pytest.mark.parametrize("name", ["tiny_rods_straight", "small_corundum_cylinder",
+                                  "tiny_spheres_straight"])
+def test_multisphere_restarts_are_written_right_after_a_reneighbouring(tmp_path, name):
+    # calib_corundum_straight lost one clump (4 spheres) at the first steps of the shear in
+    # 2 of 3 realizations: its centre had crossed the periodic boundary since the settle's last
+    # reneighbouring, write_restart stored it outside the box and LIGGGHTS deleted the body on
+    # reading; the same packing re-settled with `run 0` before write_restart lost nothing
+    case = Case.from_preset(name)
+    for stage, text in render_all(case, tmp_path).items():
+        lines = commands(text)
+        for i, line in enumerate(lines):
+            if line.startswith("write_restart"):
+                remapped = lines[i - 1].split() == ["run", "0"]
+                assert remapped == case.is_multisphere, (stage, lines[i - 1])
+
+
 def test_update_golden_hashes():
     path = GOLDEN / "hashes.json"
     if UPDATE:
