@@ -135,6 +135,12 @@ def _with(d: dict, axis: str, value: float, base_dt: float) -> dict:
     return d
 
 
+def base_values(d: dict) -> dict[str, float]:
+    """Each axis' value at the base case ``d`` (a case dict)."""
+    return {"speed": 1.0, "youngs_modulus": d["material"]["youngs_modulus"],
+            "dt_fraction": 1.0, "length_d": d["geometry"]["length"] / d["grains"]["diameter"]}
+
+
 def study_points(spec: dict) -> list[Point]:
     """The points of the study, the base ensemble first (its members serve every axis)."""
     from dem_cases.case import Case
@@ -142,13 +148,11 @@ def study_points(spec: dict) -> list[Point]:
     base = base_case_dict(spec)
     base_case = Case.from_dict(base | {"realizations": spec["n_base"]})
     base_dt = base_case.summary()["timestep_s"]
-    base_values = {"speed": 1.0, "youngs_modulus": base["material"]["youngs_modulus"],
-                   "dt_fraction": 1.0, "length_d": base["geometry"]["length"]
-                   / base["grains"]["diameter"]}
+    at_base = base_values(base)
     points = [Point("base", 0.0, base_case, spec["n_base"], base=True)]
     for axis in AXES:
         for v in spec[axis]:
-            if np.isclose(v, base_values[axis]):
+            if np.isclose(v, at_base[axis]):
                 continue
             d = _with(base, axis, v, base_dt) | {"realizations": spec["n_point"]}
             points.append(Point(axis, float(v), Case.from_dict(d), spec["n_point"]))
@@ -437,14 +441,12 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
         cur = _curve(base_ens, list(range(m)))
         rows.append(_row(base, m, list(range(m)), cur, base_full, root, costs, d)
                     | {"axis": "realizations"})
-    base_values = {"speed": 1.0, "youngs_modulus": base.case.to_dict()["material"][
-        "youngs_modulus"], "dt_fraction": 1.0, "length_d": base.case.to_dict()["geometry"][
-        "length"] / d}
+    at_base = base_values(base.case.to_dict())
     for axis in AXES:
         pts = [p for p in points if p.axis == axis]
         curves = {p.value: _curve(_profiles(_realization_dirs(p, root)), members_point)
                   for p in pts}
-        curves[base_values[axis]] = base_sub
+        curves[at_base[axis]] = base_sub
         ref_value = REFERENCE[axis](curves)
         by_value = {p.value: p for p in pts}
         for v, cur in sorted(curves.items()):
