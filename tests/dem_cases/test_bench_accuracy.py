@@ -85,7 +85,8 @@ def test_quick_study_runs_and_resumes(tmp_path, capsys, liggghts_bin, bench):
 def test_a_study_directory_refuses_another_study(bench, tmp_path):
     bench._claim_study(tmp_path, bench.QUICK)
     bench._claim_study(tmp_path, bench.QUICK)  # the same study resumes
-    with pytest.raises(SystemExit, match="holds another benchmark.*preset .tiny_spheres_straight. .asked: .calib_glass_beads_straight."):
+    other = "holds another benchmark.*preset 'tiny_spheres_straight' .asked: 'calib_glass_beads"
+    with pytest.raises(SystemExit, match=other):
         bench._claim_study(tmp_path, bench.FULL)
 
 
