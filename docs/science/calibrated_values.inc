@@ -29,12 +29,13 @@
      - 0.33
      - 1
      - 1.95
-     - not calibrated yet
-     -  
-     -  
-     -  
-     -  
-     -  
-     -  
+     - 0.404 ± 0.1
+     - ≥ 3.6 (at its bound)
+     - 3.11 ± 0.46
+     - 4
+     - 0.36 ± 0.07
+     - 1.42
+     - 4
 
 - silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.3; fitted from γ ≥ 0.05), 4 realizations
+- corundum: calib_corundum_straight (4-sphere clumps, H/d = 15.6, straight cell 5 × 36 d, γ up to 6.7; fitted from γ ≥ 0.1 with the second strain scale γ0), 4 realizations

@@ -146,6 +146,12 @@ def test_paper_table_puts_ours_next_to_the_papers():
     assert row["ours: σ_r/m_r"] == "0.35 ± 0.04" and row["ours: H̃"] == "6"
     assert row["ours: γ0 (measured strain)"] == "0.8 ± 0.2"  # s · γ0 of the model
     assert "not calibrated yet" in t[t["material"] == "silica gel beads"].iloc[0].to_list()
+    # a fitted γ0 at the top of its range is a lower bound (corundum's DEM ensemble)
+    at_top = ours | {"gamma0": 10.0, "config": {"gamma0_bounds": [0.1, 10.0]}}
+    row = paper_table({"corundum": at_top}).iloc[1]
+    assert row["ours: γ0 (measured strain)"] == "≥ 4 (at its bound)"
+    inside = ours | {"config": {"gamma0_bounds": [0.1, 10.0]}}
+    assert paper_table({"corundum": inside}).iloc[1]["ours: γ0 (measured strain)"] == "0.8 ± 0.2"
     with pytest.raises(ValueError, match="unknown material"):
         paper_table({"sand": ours})
     assert ".. list-table::" in paper_table_rst() and "generated" in paper_table_rst()
