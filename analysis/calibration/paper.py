@@ -42,11 +42,9 @@ def _ours(cal: dict) -> dict[str, str]:
     g0 = (_fmt(cal["gamma0"] * s, cal.get("gamma0_err", math.nan) * s)
           if cal.get("fit_gamma0") or cal.get("gamma0", 0) > 0 else "off")
     lo, hi = (cal.get("config") or {}).get("gamma0_bounds", (math.nan, math.nan))
-    if cal.get("fit_gamma0") and math.isclose(cal["gamma0"], hi, rel_tol=1e-3):
-        # at the top of its range the fit only bounds it from below
-        g0 = f"≥ {_fmt(cal['gamma0'] * s, None, 2)} (at its bound)"
-    elif cal.get("fit_gamma0") and math.isclose(cal["gamma0"], lo, rel_tol=1e-3):
-        g0 = f"≤ {_fmt(cal['gamma0'] * s, None, 2)} (at its bound)"
+    for bound, sign in ((hi, "≥"), (lo, "≤")):  # at a bound the fit only bounds it
+        if cal.get("fit_gamma0") and math.isclose(cal["gamma0"], bound, rel_tol=1e-3):
+            g0 = f"{sign} {_fmt(cal['gamma0'] * s, None, 2)} (at its bound)"
     flag = "" if cal.get("reliable", True) else " (UNRELIABLE, forced)"
     return {
         "ours: σ_r/m_r": _fmt(cal["ratio"], cal.get("ratio_err_total")) + flag,

@@ -167,7 +167,8 @@ class CasePhysics:
         the grains themselves -- otherwise the automatic timestep (from the smallest clump
         sphere) and hence the frames' strains would differ between realizations.
         """
-        return self._p["grains"].get("clump_seed") or self.seed
+        seed = self._p["grains"].get("clump_seed")
+        return self.seed if seed is None else seed
 
     @property
     def grain_volume(self) -> float:
