@@ -1,7 +1,8 @@
 """Bootstrap over DEM realizations: the part of the parameter errors due to the DEM ensemble.
 
 Each of ``n_boot`` refits draws N realizations with replacement, re-pools them with the
-target's ``pool`` and refits the shape at the calibration's H̃ on the model curves already
+target's ``pool``, weights the re-pooled curve with the full ensemble's errors
+(:func:`resample_curve`) and refits the shape at the calibration's H̃ on the model curves already
 evaluated there (the cached grid and refinement points; no new model run): σ_r/m_r from a
 parabola through the evaluated ratios within two grid spacings of the bootstrap minimum of
 the profiled χ²
@@ -12,15 +13,17 @@ the profiled χ²
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 import pandas as pd
 
+from analysis.calibration.checks import at_bound
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
 from analysis.calibration.objective import _Objective
 
-__all__ = ["boot_std", "bootstrap"]
+__all__ = ["boot_std", "bootstrap", "bound_note", "resample_curve"]
 
 
 def _tail_mean(data: pd.DataFrame) -> float:
@@ -103,29 +106,71 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
     n = len(reals)
     rng = np.random.default_rng(cfg.boot_seed)
     base_tail = _tail_mean(validate_curve(target.curve))
-    rows, skipped = [], 0
+    full = target.pool(reals)
+    rows, skipped = [], Counter()
     for _ in range(cfg.n_boot):
         pick = rng.integers(0, n, n)
         try:
-            cb = validate_curve(target.pool([reals[i] for i in pick]), "bootstrap resample")
-        except ValueError:
-            skipped += 1  # e.g. all draws the same realization: no spread, w_err = 0
+            cb = validate_curve(resample_curve(target.pool([reals[i] for i in pick]), full),
+                                "bootstrap resample")
+        except ValueError as exc:  # e.g. every draw the same realization: w_err = 0
+            skipped[str(exc).removeprefix("bootstrap resample: ")] += 1
             continue
         w_s = (w_s_given * _tail_mean(cb) / base_tail) if w_s_given else _tail_mean(cb)
         cb = cb[cb["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
         if len(cb) < 5:
-            skipped += 1
+            skipped[f"fewer than 5 points at gamma >= {cfg.gamma_min:g}"] += 1
             continue
         ob = _Objective(cb, w_s, cfg, obj.cache, None, cover=obj.cover)
         ratio, gamma0, s, w_s_model, c2 = _refit(ob, cands, cfg.fit_gamma0, window)
         rows.append({"ratio": ratio, "gamma0": gamma0, "strain_scale": s,
                      "a_d": w_s / w_s_model, "w_stationary_d": w_s, "chi2": c2})
-    if skipped:
-        notes.append(f"bootstrap: {skipped} of {cfg.n_boot} resamples could not be pooled "
-                     f"(no spread) and were skipped")
+    for reason, count in skipped.items():
+        notes.append(f"bootstrap: {count} of {cfg.n_boot} resamples skipped ({reason})")
+    note = bound_note([r["ratio"] for r in rows], cfg.ratio_bounds)
+    if note:
+        notes.append(note)
     if len(rows) < 2:
         return None
     return pd.DataFrame(rows)
+
+
+def resample_curve(resample: pd.DataFrame, full: pd.DataFrame) -> pd.DataFrame:
+    """A resample's w(γ) weighted as the full ensemble's fit is: its ``w_err`` and
+    ``gamma_err`` replaced by those of the pool of all realizations (``full``), matched by
+    ``pair`` (by position when a pool has no ``pair`` and the lengths agree).
+
+    The resample's own jackknife errors, from 4 draws of which some repeat, scatter
+    pointwise by a factor of ~100 around the full ensemble's (measured on
+    ``calib_glass_beads_straight``: 0.009–6.7 ×); a handful of points with a tiny error then
+    decide the refit and resamples jump to a corner of the parameter range.  The bootstrap
+    measures how the parameters move when the realizations are redrawn, with the weights of
+    the estimator held fixed.
+    """
+    out = resample.copy()
+    if "pair" in resample.columns and "pair" in full.columns:
+        errs = full.set_index("pair")[["w_err", "gamma_err"]]
+        keep = out["pair"].isin(errs.index).to_numpy()
+        out = out[keep].reset_index(drop=True)
+        out["w_err"] = errs.loc[out["pair"], "w_err"].to_numpy()
+        out["gamma_err"] = errs.loc[out["pair"], "gamma_err"].to_numpy()
+    elif len(out) == len(full):
+        out["w_err"] = full["w_err"].to_numpy()
+        out["gamma_err"] = full["gamma_err"].to_numpy()
+    return out
+
+
+def bound_note(ratios, bounds) -> str:
+    """A note when bootstrap refits put σ_r/m_r at a bound of its range ("" when none do):
+    the resamples then switch to another valley of χ² and the spread is not a small-error
+    estimate."""
+    lo, hi = bounds
+    at = sum(at_bound(r, lo, hi) for r in ratios)
+    if not at:
+        return ""
+    return (f"bootstrap: {at} of {len(ratios)} refits put σ_r/m_r at a bound of its range "
+            f"[{lo:g}, {hi:g}]: resamples of the DEM realizations switch to another χ² valley, "
+            f"so the ensemble does not pin the solution (more realizations would)")
 
 
 def boot_std(df: pd.DataFrame | None, col: str, log: bool = False) -> float:

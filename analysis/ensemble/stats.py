@@ -92,7 +92,8 @@ def jackknife_errors(ens: EnsembleProfiles, members=None, layers=None,
     members = list(range(ens.n_realizations)) if members is None else list(members)
     full = full if full is not None else estimate(ens, members, layers)
     layers = list(full.w)
-    loo = [estimate(ens, [m for m in members if m != r], layers) for r in members] \
+    # delete-one by position: a resample that draws a realization twice leaves out one copy
+    loo = [estimate(ens, members[:i] + members[i + 1:], layers) for i in range(len(members))] \
         if len(members) > 1 else []
     k = ens.n_pairs
     nan_k = np.full(k, np.nan)

@@ -3,8 +3,11 @@ resample of its realizations (the calibration's bootstrap over realizations).
 
 The resample is pooled exactly as the ensemble is (:func:`analysis.ensemble.pool.estimate`:
 grains of the chosen realizations binned together, the one erf fit), with jackknife errors
-over the drawn realizations as ``w_err``, so every bootstrap refit sees the same estimator and
-the same weighting as the fit of the full ensemble.
+over the drawn realizations as ``w_err`` and the pairs a leave-one-out fit failed at left out,
+so every bootstrap refit sees the same estimator as the fit of the full ensemble.  The
+bootstrap then weights each resample with the full ensemble's errors
+(:func:`analysis.calibration.bootstrap.resample_curve`): a resample's own jackknife errors,
+from a few repeated draws, are far noisier than the weights of the fit.
 """
 
 from __future__ import annotations
@@ -34,16 +37,20 @@ def pooled_curve(ens: EnsembleProfiles, members: Sequence[int]) -> pd.DataFrame:
     -------
     pandas.DataFrame
         ``pair``, ``gamma``, ``w``, ``w_err`` (jackknife over ``members``; NaN for one
-        member) in grain diameters, the failed fits left out.
+        member) in grain diameters; the failed fits and, as in the ensemble's own widths table,
+        the pairs a leave-one-out fit failed at are left out.
     """
     members = [int(i) for i in members]
     est = estimate(ens, members, layers=["surface"])
+    ok = est.ok["surface"] & np.isfinite(est.w["surface"]) & np.isfinite(est.gamma)
     if len(members) > 1:
-        jk = jackknife_errors(ens, members, layers=["surface"])
+        jk = jackknife_errors(ens, members, layers=["surface"], full=est)
         w_err, g_err = jk.w["surface"], jk.gamma
+        # the ensemble's own rule (EnsembleAnalysis.widths): a pair whose leave-one-out fit
+        # failed has no error and is not used
+        ok &= jk.complete["surface"] & np.isfinite(w_err) & np.isfinite(g_err)
     else:
         w_err = g_err = np.full(ens.n_pairs, np.nan)
-    ok = est.ok["surface"] & np.isfinite(est.w["surface"]) & np.isfinite(est.gamma)
     d = ens.d
     return pd.DataFrame({"pair": np.flatnonzero(ok), "gamma": est.gamma[ok],
                          "w": est.w["surface"][ok] / d, "w_err": w_err[ok] / d,

@@ -8,7 +8,7 @@ import pytest
 import synthetic_ensemble as syn
 
 from analysis.calibration.target import CalibrationTarget
-from analysis.ensemble import EnsembleProfiles, estimate
+from analysis.ensemble import EnsembleProfiles, estimate, jackknife_errors
 from analysis.ensemble.target import ensemble_target, pooled_curve
 from analysis.pipeline import calibration_target
 
@@ -57,3 +57,49 @@ def test_ensemble_meta_gives_a_target_that_can_bootstrap(tmp_path, ens):
     assert calibration_target(curve, {"source": "run"}) is curve
     with pytest.raises(ValueError, match="not an ensemble"):
         ensemble_target(curve, {"source": "x"})
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    # few, noisy grains: single realizations' fits fail at some pairs, as in a real ensemble
+    tables, _ = syn.ensemble(5, 4, noise=1.5, n_grains=120, n_pairs=30)
+    return EnsembleProfiles.from_tables(tables)
+
+
+def test_a_resample_drawing_a_realization_twice_leaves_out_one_copy_at_a_time(noisy):
+    # the textbook delete-one jackknife of the resample [0, 0, 1, 3], written out: leave out
+    # each position in turn (leaving out "realization 0" would drop both copies)
+    members = [0, 0, 1, 3]
+    full = estimate(noisy, members, layers=["surface"])
+    loo = np.array([estimate(noisy, members[:i] + members[i + 1:], ["surface"]).w["surface"]
+                    for i in range(4)])
+    ref = np.sqrt(3 / 4 * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0))
+    jk = jackknife_errors(noisy, members, layers=["surface"], full=full)
+    fine = np.isfinite(ref)
+    assert fine.sum() >= 10
+    np.testing.assert_allclose(jk.w["surface"][fine], ref[fine], rtol=1e-12)
+    # value-wise deletion would differ (it drops both copies of 0): the test can tell them apart
+    loo_v = np.array([estimate(noisy, [m for m in members if m != r], ["surface"]).w["surface"]
+                      for r in members])
+    ref_v = np.sqrt(3 / 4 * np.sum((loo_v - loo_v.mean(axis=0)) ** 2, axis=0))
+    both = fine & np.isfinite(ref_v)
+    assert np.max(np.abs(ref_v[both] / ref[both] - 1)) > 0.05
+
+
+def test_every_bootstrap_resample_of_a_noisy_ensemble_is_a_valid_curve(noisy):
+    # pairs a leave-one-out fit failed at have no error and are left out, as in the ensemble's
+    # widths table (they made resamples fail validation: 7 of 20 skipped on corundum)
+    from analysis.calibration.data import validate_curve
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        pick = [int(i) for i in rng.integers(0, 4, 4)]
+        if len(set(pick)) == 1:
+            continue
+        cur = validate_curve(pooled_curve(noisy, pick), "resample")
+        assert np.all(np.isfinite(cur["w_err"])) and np.all(cur["w_err"] > 0)
+    full = pooled_curve(noisy, range(4))
+    jk = jackknife_errors(noisy, list(range(4)), layers=["surface"])
+    est = estimate(noisy, list(range(4)), layers=["surface"])
+    kept = est.ok["surface"] & jk.complete["surface"]
+    assert 0 < kept.sum() < noisy.n_pairs  # some pairs are left out, most are kept
+    np.testing.assert_array_equal(full["pair"], np.flatnonzero(kept))
