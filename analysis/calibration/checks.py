@@ -5,7 +5,9 @@ Failures (a :class:`CalibrationError` naming every reason, unless ``allow_unreli
 1. **H̃ at the edge**: the height condition ``H̃·a = H`` has no root inside ``H_tilde_range``
    (its mismatch has one sign over the whole scan), so the best H̃ is a bound, not a solution.
 2. **Height inconsistent**: ``|H̃·a − H|`` exceeds half a lattice step (``a/2``: H̃ is an
-   integer) plus ``height_tolerance_sigma`` standard errors of ``H̃·a``.
+   integer) plus ``height_tolerance_sigma`` standard errors of ``H̃·a``; or by more than
+   ``max_height_mismatch`` of H whatever its error (a lattice half again as deep as the cell,
+   or half as deep, is no model of it: a large error of a must not make any depth pass).
 3. **Transient below the model's resolution**: more than ``max_below_first_event`` of the
    measured points lie at strains below the model's first event (the model's width is
    constant there).
@@ -21,7 +23,14 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["CalibrationError", "Verdict"]
+__all__ = ["CalibrationError", "Verdict", "at_bound"]
+
+
+def at_bound(val: float, lo: float, hi: float, log: bool = False) -> bool:
+    """Whether ``val`` lies at ``lo`` or ``hi`` (within 1e-3 of the range; on a log scale for
+    positive scale parameters)."""
+    v, a, b = (math.log(val), math.log(lo), math.log(hi)) if log else (val, lo, hi)
+    return min(abs(v - a), abs(v - b)) <= 1e-3 * (b - a)
 
 
 class CalibrationError(RuntimeError):
@@ -89,8 +98,10 @@ class Verdict:
                       f"w_s/H = {w_s / height_d:.3f} is outside what the model gives there"
                       f"{'; ' + reach if reach else ''})")
 
-    def height(self, H: int, a: float, a_err: float, height_d: float, k_sigma: float) -> None:
-        """Rule 2: H̃·a against the filling height H, beyond half a step plus k σ."""
+    def height(self, H: int, a: float, a_err: float, height_d: float, k_sigma: float,
+               max_fraction: float = math.inf) -> None:
+        """Rule 2: H̃·a against the filling height H, beyond half a step plus k σ, or beyond
+        ``max_fraction`` of H whatever σ is."""
         if not math.isfinite(height_d):
             return
         tol = 0.5 * a + k_sigma * H * (a_err if math.isfinite(a_err) else 0.0)
@@ -99,6 +110,11 @@ class Verdict:
             self.fail(f"H̃·a = {H * a:.2f} d differs from the filling height H = "
                       f"{height_d:.2f} d by {mis:+.2f} d, more than a/2 + {k_sigma:g}σ = "
                       f"{tol:.2f} d")
+        elif abs(mis) > max_fraction * height_d:
+            self.fail(f"H̃·a = {H * a:.2f} ± {H * a_err:.2f} d differs from the filling height "
+                      f"H = {height_d:.2f} d by {abs(mis) / height_d:.0%} of H, more than "
+                      f"{max_fraction:.0%}: within its error only because a's error is large "
+                      f"(a = {a:.2f} ± {a_err:.2f} d), the lattice is no model of this depth")
 
     def below_first_event(self, n_below: int, n: int, g1: float, H: int,
                           max_fraction: float) -> None:

@@ -77,6 +77,9 @@ class CalibrationConfig(ConfigModel):
     height_tolerance_sigma : float
         ``|H̃·a − H|`` may exceed half a lattice step by this many σ of ``H̃·a`` before the
         height condition fails.
+    max_height_mismatch : float
+        Largest ``|H̃·a − H| / H`` whatever the error of ``H̃·a`` (0.5: a lattice 1.5× or 0.5×
+        the cell's depth is no model of it, however uncertain a is); more is a failure.
     allow_unreliable : bool
         Return the numbers of a failed calibration anyway, flagged (``reliable = False``, the
         reasons in ``failures`` and ``notes``), instead of raising ``CalibrationError``.
@@ -131,6 +134,8 @@ class CalibrationConfig(ConfigModel):
     max_chi2_red: float = Field(3.0, gt=0, json_schema_extra=_allowed("a number > 0"))
     height_tolerance_sigma: float = Field(2.0, ge=0,
                                           json_schema_extra=_allowed("a number >= 0"))
+    max_height_mismatch: float = Field(0.5, gt=0,
+                                       json_schema_extra=_allowed("a fraction of H > 0"))
     allow_unreliable: bool = False
 
     @field_validator("ratio_bounds")

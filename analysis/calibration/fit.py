@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.calibration.bootstrap import boot_std, bootstrap
-from analysis.calibration.checks import Verdict
+from analysis.calibration.checks import Verdict, at_bound
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
@@ -221,8 +221,7 @@ def _range_notes(obj, sp, ratio, gamma0, s, notes) -> None:
     if cfg.fit_strain_scale:
         checks.append(("the strain scale s", s, *cfg.strain_scale_bounds, True))
     for name, val, lo, hi, log in checks:
-        v, a, b = (math.log(val), math.log(lo), math.log(hi)) if log else (val, lo, hi)
-        if min(abs(v - a), abs(v - b)) <= 1e-3 * (b - a):
+        if at_bound(val, lo, hi, log):
             notes.append(f"{name} = {val:.3g} is at a bound of its range [{lo:g}, {hi:g}]: the "
                          f"data do not bracket a minimum there")
 
@@ -412,7 +411,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
     ratio_boot = boot_std(boot, "ratio")
     a, a_err, H_err = _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio,
                                gamma0, _quote(ratio_err, ratio_boot, seed_std))
-    verdict.height(H, a, a_err, height_d, cfg.height_tolerance_sigma)
+    verdict.height(H, a, a_err, height_d, cfg.height_tolerance_sigma, cfg.max_height_mismatch)
     verdict.below_first_event(obj.n_below(best, s), obj.g.size, s * best.gamma_first, H,
                               cfg.max_below_first_event)
     verdict.chi2(chi2_best, dof, obj.weighted, cfg.max_chi2_red)

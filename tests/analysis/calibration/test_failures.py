@@ -1,5 +1,7 @@
 """A calibration that is not meaningful fails with its reason (or, forced, is flagged)."""
 
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -250,3 +252,48 @@ def test_a_root_within_half_a_row_of_the_edge_rounds_to_it_and_one_beyond_fails(
     assert float(re.search(r"root H̃ = ([0-9.]+)", note[0]).group(1)) == pytest.approx(3.75)
     with pytest.raises(CalibrationError, match="edge of the scanned range"):
         calibrate(df, height_d=3.2 * a4, w_stationary_d=ws, config=cfg)
+
+
+def test_a_large_error_of_a_does_not_let_any_depth_pass():
+    from analysis.calibration.checks import Verdict
+    # corundum's one-scale fit: H̃ = 5, a = 7.7 ± 5.5 d, H = 15.6 d: H̃·a = 38.7 d is within
+    # 2σ (55 d) of H only because a is so uncertain
+    v = Verdict(True, [])
+    v.height(5, 7.73, 5.46, 15.6, 2.0, max_fraction=math.inf)
+    assert v.reliable
+    v.height(5, 7.73, 5.46, 15.6, 2.0, max_fraction=0.5)
+    assert not v.reliable and "148% of H" in v.failures[0] and "a's error is large" in \
+        v.failures[0]
+    # the committed calibrations pass: silica gel beads (H̃ = 4, a = 4.21 ± 1.97 d) and
+    # corundum with γ0 (H̃ = 4, a = 3.11 ± 0.46 d)
+    for a, a_err in ((4.207, 1.966), (3.109, 0.457)):
+        v = Verdict(True, [])
+        v.height(4, a, a_err, 15.6, 2.0, max_fraction=CalibrationConfig().max_height_mismatch)
+        assert v.reliable, v.failures
+
+
+def test_bootstrap_refits_at_a_bound_are_noted():
+    from analysis.calibration.bootstrap import bound_note
+    assert bound_note([0.40, 0.29, 0.41], (0.05, 0.5)) == ""
+    note = bound_note([0.40, 0.05, 0.41, 0.0500001, 0.5], (0.05, 0.5))
+    assert note.startswith("bootstrap: 3 of 5 refits put σ_r/m_r at a bound")
+
+
+def test_a_bootstrap_resample_is_weighted_with_the_full_ensembles_errors():
+    from analysis.calibration.bootstrap import resample_curve
+    full = pd.DataFrame({"pair": [0, 1, 2, 3], "gamma": [0.1, 0.2, 0.3, 0.4],
+                         "w": [4.0, 3.0, 2.5, 2.4], "w_err": [0.4, 0.3, 0.2, 0.1],
+                         "gamma_err": [0.01, 0.02, 0.03, 0.04]})
+    # the resample lost pair 0 (a failed fit) and has its own, noisier errors
+    res = pd.DataFrame({"pair": [1, 2, 3], "gamma": [0.21, 0.31, 0.41], "w": [3.1, 2.6, 2.3],
+                        "w_err": [0.003, 0.9, 0.05], "gamma_err": [0.0, 0.1, 0.2]})
+    out = resample_curve(res, full)
+    assert list(out["w"]) == [3.1, 2.6, 2.3] and list(out["gamma"]) == [0.21, 0.31, 0.41]
+    assert list(out["w_err"]) == [0.3, 0.2, 0.1]
+    assert list(out["gamma_err"]) == [0.02, 0.03, 0.04]
+    # a pair the full pool does not have is dropped; without pairs, matched by position
+    extra = pd.concat([res, pd.DataFrame({"pair": [7], "gamma": [0.9], "w": [2.0],
+                                          "w_err": [0.1], "gamma_err": [0.0]})])
+    assert list(resample_curve(extra, full)["pair"]) == [1, 2, 3]
+    nopair = resample_curve(res.drop(columns="pair"), full.drop(columns="pair").iloc[1:])
+    assert list(nopair["w_err"]) == [0.3, 0.2, 0.1]
