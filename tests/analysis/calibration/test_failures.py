@@ -264,12 +264,19 @@ def test_a_large_error_of_a_does_not_let_any_depth_pass():
     v.height(5, 7.73, 5.46, 15.6, 2.0, max_fraction=0.5)
     assert not v.reliable and "148% of H" in v.failures[0] and "a's error is large" in \
         v.failures[0]
-    # the committed calibrations pass: silica gel beads (H̃ = 4, a = 4.21 ± 1.97 d) and
-    # corundum with γ0 (H̃ = 4, a = 3.11 ± 0.46 d)
-    for a, a_err in ((4.207, 1.966), (3.109, 0.457)):
+    # the committed calibrations (docs/science/calibrations: silica gel beads, corundum with
+    # γ0) pass the rule with their own numbers
+    import json
+    from pathlib import Path
+    docs = Path(__file__).resolve().parents[3] / "docs" / "science" / "calibrations"
+    files = sorted(docs.glob("*.json"))
+    assert len(files) >= 2
+    for f in files:
+        r = json.loads(f.read_text())
         v = Verdict(True, [])
-        v.height(4, a, a_err, 15.6, 2.0, max_fraction=CalibrationConfig().max_height_mismatch)
-        assert v.reliable, v.failures
+        v.height(r["H_tilde"], r["a_d"], r["a_err_d"], r["height_d"], 2.0,
+                 max_fraction=CalibrationConfig().max_height_mismatch)
+        assert v.reliable, (f.name, v.failures)
 
 
 def test_bootstrap_refits_at_a_bound_are_noted():
