@@ -137,6 +137,25 @@ def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
     return _fit_ratio(obj, sp, H, gamma0)
 
 
+def _neighbour_note(obj: _Objective, sp: _Space, H: int, nb: int, chi2: float,
+                    height_d: float) -> str:
+    """How strongly the transient prefers an H̃ that the height condition put at the range's
+    edge: the shape fit at the next lattice inside the range, ``nb``, against ``chi2`` at H̃.
+
+    The height condition changes little from one lattice to the next (w̃_s/H̃ falls slowly
+    with H̃), so it alone does not tell an edge H̃ from its neighbour; the χ² of the shape does.
+    """
+    ratio, gamma0, c2 = _fit_at(obj, sp, nb, 0.25, obj.cfg.gamma0)
+    m = obj.curve(nb, ratio, gamma0, obj.cfg.seed)
+    text = (f"at the next lattice, H̃ = {nb}, the best shape fit has χ² = {c2:.1f} against "
+            f"{chi2:.1f} at H̃ = {H} (Δχ² = {c2 - chi2:+.1f}; σ_r/m_r = {ratio:.3g}")
+    if math.isfinite(height_d):
+        text += f", H̃·a = {nb * obj.w_s / m.w_s:.1f} d against H = {height_d:.1f} d"
+    verdict = ("the transient prefers the edge" if c2 > chi2 else
+               "the transient does not prefer the edge: the height condition alone chose it")
+    return text + f"): {verdict}"
+
+
 # ----------------------------------------------------------------------------- H̃ scan
 def _scan_height(obj, sp, height_d, H_tilde):
     """Solve the height condition by a scan over H̃.
@@ -382,6 +401,9 @@ def calibrate(
         notes.append(f"the height condition's root H̃ = {H - fits[H][3]:.2f} lies just outside "
                      f"the scanned range {tuple(cfg.H_tilde_range)}, within half a row of "
                      f"H̃ = {H}, the integer nearest it")
+        nb = H + 1 if fits[H][3] > 0 else H - 1
+        if cfg.H_tilde_range[0] <= nb <= cfg.H_tilde_range[1]:
+            notes.append(_neighbour_note(obj, sp, H, nb, fits[H][2], height_d))
     reach = "" if bracketed else reach_note(
         obj, H, height_d, fits[H][0], fits[H][1],
         max(obj.g.size - 1 - int(cfg.fit_gamma0) - int(cfg.fit_strain_scale), 1))

@@ -250,6 +250,18 @@ def test_a_root_within_half_a_row_of_the_edge_rounds_to_it_and_one_beyond_fails(
     note = [n for n in r.notes if "within half a row of H̃ = 4" in n]
     assert note, r.notes
     assert float(re.search(r"root H̃ = ([0-9.]+)", note[0]).group(1)) == pytest.approx(3.75)
+    # how strongly the shape prefers the edge: the fit at H̃ = 5, the same as a calibration
+    # with H̃ fixed at 5 (same grid, seed and data)
+    nb = [n for n in r.notes if n.startswith("at the next lattice, H̃ = 5")]
+    assert len(nb) == 1, r.notes
+    c5, c4 = (float(v) for v in re.search(r"χ² = ([0-9.]+) against ([0-9.]+)", nb[0]).groups())
+    r5 = calibrate(df, height_d=3.75 * a4, w_stationary_d=ws, H_tilde=5,
+                   config=cfg.model_copy(update={"allow_unreliable": True}))
+    assert c5 == pytest.approx(r5.chi2, abs=0.051) and c4 == pytest.approx(r.chi2, abs=0.051)
+    # the verdict follows the numbers (at these coarse settings, R = 32 and a 3-point grid,
+    # the 4-row curve of R = 64 is not fitted best at H̃ = 4: χ² 74 against 5.3)
+    assert nb[0].endswith("the transient prefers the edge" if c5 > c4 else
+                          "the height condition alone chose it")
     with pytest.raises(CalibrationError, match="edge of the scanned range"):
         calibrate(df, height_d=3.2 * a4, w_stationary_d=ws, config=cfg)
 
