@@ -39,7 +39,9 @@ class CalibrationConfig(ConfigModel):
         Cylinder only: R_s/H of the cell, so that ``R̃ = R_s/a = H̃ · R_s/H`` at every H̃;
         the lattice width is then ``W = min(4 H̃, 2⌈R̃⌉ − 1)`` (the model needs ``R̃ > W//2``).
     R : int
-        Realizations per model evaluation.
+        Realizations per model evaluation (1024: at 256 the model's own noise, σ_r/m_r spread
+        over seeds 0.056, exceeded the error of an 8-realization DEM ensemble, 0.021, and sent
+        its fit to a corner; docs/science/calibration.rst).
     seed : int
         Seed of every evaluation (common random numbers).
     n_seed_boot : int
@@ -112,7 +114,7 @@ class CalibrationConfig(ConfigModel):
     split_radius_over_height: float | None = Field(
         None, json_schema_extra=_allowed("a finite R_s/H > 0.5 for the cylinder "
                                          "(--split-radius-d)"))
-    R: int = Field(256, ge=8, json_schema_extra=_allowed("an integer >= 8"))
+    R: int = Field(1024, ge=8, json_schema_extra=_allowed("an integer >= 8"))
     seed: int = Field(0, json_schema_extra=_allowed("an integer"))
     n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     H_tilde_range: tuple[int, int] = Field(

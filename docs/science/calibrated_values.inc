@@ -18,13 +18,13 @@
      - 0.38
      - —
      - 3.1
-     - 0.321 ± 0.066
+     - 0.328 ± 0.019
      - off
-     - 4.21 ± 0.59
+     - 4.01 ± 0.21
      - 4
-     - 0.752 ± 0.17
-     - 1.04
-     - 4
+     - 0.802 ± 0.4
+     - 1.89
+     - 8
    * - corundum
      - 0.33
      - 1
@@ -37,5 +37,5 @@
      - 1.42
      - 4
 
-- silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.3; fitted from γ ≥ 0.05), 4 realizations
+- silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.4; fitted from γ ≥ 0.05), 8 realizations
 - corundum: calib_corundum_straight (4-sphere clumps, H/d = 15.6, straight cell 5 × 36 d, γ up to 6.7; fitted from γ ≥ 0.1 with the second strain scale γ0), 4 realizations

@@ -35,7 +35,7 @@ def add_fit_args(p) -> None:
                    help="band-model cell (default: the run's geometry, else straight)")
     g.add_argument("--split-radius-d", type=float,
                    help="cylinder: split radius R_s in d (default: from run.json)")
-    g.add_argument("--R", type=int, help="realizations per model evaluation (default 256, "
+    g.add_argument("--R", type=int, help="realizations per model evaluation (default 1024, "
                                          "quick 96)")
     g.add_argument("--seed", type=int, default=0, help="seed of all evaluations (default 0)")
     g.add_argument("--seed-boot", type=int,
