@@ -17,7 +17,7 @@ Modules
 :mod:`~analysis.calibration.objective`
     The χ², profiled over the strain scale.
 :mod:`~analysis.calibration.fit`
-    :func:`calibrate`: the fit.
+    :func:`calibrate`: the fit; :func:`select_height`: which H̃ the height scan chooses.
 :mod:`~analysis.calibration.uncertainty`, :mod:`~analysis.calibration.bootstrap`
     Curvature and model-seed errors; the bootstrap over DEM realizations.
 :mod:`~analysis.calibration.checks`
@@ -35,7 +35,7 @@ import importlib
 from analysis.calibration.checks import CalibrationError
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import MIN_POINTS, load_curve, validate_curve
-from analysis.calibration.fit import calibrate
+from analysis.calibration.fit import calibrate, choice_note, select_height
 from analysis.calibration.model import CACHE_VERSION, ModelCache, ModelCurve, model_curve
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import CalibrationTarget, as_target, curve_from_widths, mean_pool
@@ -55,10 +55,12 @@ __all__ = [
     "ModelCurve",
     "as_target",
     "calibrate",
+    "choice_note",
     "curve_from_widths",
     "load_curve",
     "mean_pool",
     "model_curve",
+    "select_height",
     "validate_curve",
     *_COMPARE,
 ]

@@ -6,7 +6,8 @@ strain-dependent refresh ``γ0``; the lattice length ``a`` (in grain diameters `
 follows from the stationary width, ``w_s[d] = w̃_s · a``, and the reduced height from the
 filling height, ``H̃ = H[d] / a``.  Because ``w̃_s`` depends on ``H̃`` (and on σ_r/m_r) the
 two conditions are solved together by a scan: at each integer ``H̃`` the shape is fitted, and
-``H̃`` is the integer that best satisfies ``H̃ = H[d] · w̃_s(H̃) / w_s[d]``.
+among the integers that satisfy ``H̃ = H[d] · w̃_s(H̃) / w_s[d]`` within half a row the one whose
+shape fits best is ``H̃`` (:func:`select_height`).
 
 The paper never defines the model's strain.  Here the measured γ is ``s`` times the model's
 zone strain at one lattice displacement per event (``δ = 1``): ``s`` is the model's δ, pure
@@ -42,7 +43,7 @@ from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import as_target
 from analysis.calibration.uncertainty import errors
 
-__all__ = ["calibrate"]
+__all__ = ["calibrate", "choice_note", "select_height"]
 
 #: Most evaluations of one bounded 1-D refinement, one 2-D refinement.
 _MAXITER_1D, _MAXFEV_2D = 20, 40
@@ -137,32 +138,48 @@ def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
     return _fit_ratio(obj, sp, H, gamma0)
 
 
-def _neighbour_note(obj: _Objective, sp: _Space, H: int, nb: int, chi2: float,
-                    height_d: float) -> str:
-    """How strongly the transient prefers an H̃ that the height condition put at the range's
-    edge: the shape fit at the next lattice inside the range, ``nb``, against ``chi2`` at H̃.
-
-    The height condition changes little from one lattice to the next (w̃_s/H̃ falls slowly
-    with H̃), so it alone does not tell an edge H̃ from its neighbour; the χ² of the shape does.
-    """
-    ratio, gamma0, c2 = _fit_at(obj, sp, nb, 0.25, obj.cfg.gamma0)
-    m = obj.curve(nb, ratio, gamma0, obj.cfg.seed)
-    text = (f"at the next lattice, H̃ = {nb}, the best shape fit has χ² = {c2:.1f} against "
-            f"{chi2:.1f} at H̃ = {H} (Δχ² = {c2 - chi2:+.1f}; σ_r/m_r = {ratio:.3g}")
-    if math.isfinite(height_d):
-        text += f", H̃·a = {nb * obj.w_s / m.w_s:.1f} d against H = {height_d:.1f} d"
-    verdict = ("the transient prefers the edge" if c2 > chi2 else
-               "the transient does not prefer the edge: the height condition alone chose it")
-    return text + f"): {verdict}"
-
-
 # ----------------------------------------------------------------------------- H̃ scan
+#: A lattice satisfies the height condition when the condition's root lies within half a row
+#: of it (H̃ is an integer): ``|mismatch| <= 0.5``.
+_HALF_ROW = 0.5
+
+
+def select_height(fits: dict[int, tuple]) -> int:
+    """The H̃ a height scan chooses, from ``{H̃: (ratio, γ0, χ², mismatch in rows)}``.
+
+    Among the lattices that satisfy the height condition as well as an integer H̃ can
+    (``|mismatch| <= 0.5``), the one whose transient shape fits best (lowest χ²; ties to the
+    smaller H̃); when none does, the one nearest the condition's root.  The height condition
+    tells neighbouring lattices apart only weakly (the shape fit's σ_r/m_r moves with H̃, so
+    the mismatch need not even be monotonic: corundum's ran −0.28, −0.84, −0.90, −0.43, +0.14
+    rows over H̃ = 4…8); the shape's χ² is the information left to choose with.
+    """
+    ok = [h for h, v in fits.items() if abs(v[3]) <= _HALF_ROW]
+    if ok:
+        return min(ok, key=lambda h: (fits[h][2], h))
+    return min(fits, key=lambda h: abs(fits[h][3]))
+
+
+def choice_note(fits: dict[int, tuple], H: int) -> str:
+    """A note when several lattices satisfy the height condition: their mismatches and χ²,
+    and by how much the chosen ``H`` fits better than the next ("" when only one does)."""
+    ok = sorted(h for h, v in fits.items() if abs(v[3]) <= _HALF_ROW)
+    if len(ok) < 2 or H not in ok:
+        return ""
+    rows = ", ".join(f"{h} ({fits[h][3]:+.2f}, {fits[h][2]:.1f})" for h in ok)
+    nxt = min((h for h in ok if h != H), key=lambda h: fits[h][2])
+    return (f"lattices that satisfy the height condition within half a row (mismatch in rows, "
+            f"χ²): H̃ = {rows}; the transient's shape fits best at H̃ = {H} (the next, "
+            f"H̃ = {nxt}, has Δχ² = {fits[nxt][2] - fits[H][2]:+.1f})")
+
+
 def _scan_height(obj, sp, height_d, H_tilde):
     """Solve the height condition by a scan over H̃.
 
     At each H̃ the shape fit gives (σ_r/m_r, γ0, s) and w̃_s; the height condition
-    H̃ = H_d · w̃_s / w_s (i.e. H̃·a = H_d) picks H̃.  The mismatch H̃ − H_d·w̃_s/w_s grows
-    with H̃ (w̃_s ∝ H̃^0.65), so the scan stops after its first sign change.
+    H̃ = H_d · w̃_s / w_s (i.e. H̃·a = H_d) has the mismatch H̃ − H_d·w̃_s/w_s in rows, which
+    grows with H̃ on the whole (w̃_s ∝ H̃^0.65); the scan stops at the first lattice beyond
+    half a row above the root, and :func:`select_height` chooses among the scanned ones.
 
     Returns
     -------
@@ -187,11 +204,11 @@ def _scan_height(obj, sp, height_d, H_tilde):
         history.append({"H_tilde": H, "ratio": ratio, "gamma0": gamma0, "strain_scale": s,
                         "chi2": c2, "mismatch_lattice": mis, "w_s_model": m.w_s,
                         "n_below_first_event": obj.n_below(m, s)})
-        if mis > 0:
+        if mis > _HALF_ROW:
             break
     if H_tilde is not None:
         return int(H_tilde), fits, history, True
-    H = min(fits, key=lambda k: abs(fits[k][3]))
+    H = select_height(fits)
     mis_all = [v[3] for v in fits.values()]
     bracketed = not (all(v > 0 for v in mis_all) or all(v < 0 for v in mis_all))
     return H, fits, history, bracketed
@@ -395,15 +412,16 @@ def calibrate(
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
     H, fits, history, bracketed = _scan_height(obj, sp, height_d, H_tilde)
-    if not bracketed and abs(fits[H][3]) <= 0.5:
-        # the root lies within half a lattice row of the edge: H̃ is the integer nearest it
+    if not bracketed and abs(fits[H][3]) <= _HALF_ROW:
+        # no sign change, but a lattice satisfies the condition within half a row
         bracketed = True
-        notes.append(f"the height condition's root H̃ = {H - fits[H][3]:.2f} lies just outside "
-                     f"the scanned range {tuple(cfg.H_tilde_range)}, within half a row of "
-                     f"H̃ = {H}, the integer nearest it")
-        nb = H + 1 if fits[H][3] > 0 else H - 1
-        if cfg.H_tilde_range[0] <= nb <= cfg.H_tilde_range[1]:
-            notes.append(_neighbour_note(obj, sp, H, nb, fits[H][2], height_d))
+        edge = min(fits) if fits[min(fits)][3] > 0 else max(fits)
+        if abs(fits[edge][3]) <= _HALF_ROW:
+            notes.append(f"the height condition's root H̃ = {edge - fits[edge][3]:.2f} lies "
+                         f"just outside the scanned range {tuple(cfg.H_tilde_range)}, within "
+                         f"half a row of H̃ = {edge}")
+    if H_tilde is None and (note := choice_note(fits, H)):
+        notes.append(note)
     reach = "" if bracketed else reach_note(
         obj, H, height_d, fits[H][0], fits[H][1],
         max(obj.g.size - 1 - int(cfg.fit_gamma0) - int(cfg.fit_strain_scale), 1))

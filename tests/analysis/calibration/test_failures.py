@@ -250,20 +250,44 @@ def test_a_root_within_half_a_row_of_the_edge_rounds_to_it_and_one_beyond_fails(
     note = [n for n in r.notes if "within half a row of H̃ = 4" in n]
     assert note, r.notes
     assert float(re.search(r"root H̃ = ([0-9.]+)", note[0]).group(1)) == pytest.approx(3.75)
-    # how strongly the shape prefers the edge: the fit at H̃ = 5, the same as a calibration
-    # with H̃ fixed at 5 (same grid, seed and data)
-    nb = [n for n in r.notes if n.startswith("at the next lattice, H̃ = 5")]
-    assert len(nb) == 1, r.notes
-    c5, c4 = (float(v) for v in re.search(r"χ² = ([0-9.]+) against ([0-9.]+)", nb[0]).groups())
-    r5 = calibrate(df, height_d=3.75 * a4, w_stationary_d=ws, H_tilde=5,
-                   config=cfg.model_copy(update={"allow_unreliable": True}))
-    assert c5 == pytest.approx(r5.chi2, abs=0.051) and c4 == pytest.approx(r.chi2, abs=0.051)
-    # the verdict follows the numbers (at these coarse settings, R = 32 and a 3-point grid,
-    # the 4-row curve of R = 64 is not fitted best at H̃ = 4: χ² 74 against 5.3)
-    assert nb[0].endswith("the transient prefers the edge" if c5 > c4 else
-                          "the height condition alone chose it")
+    # every scanned lattice within half a row of the condition is a candidate, and the
+    # shape's χ² chooses among them; each candidate's χ² is that of a calibration with H̃
+    # fixed there (same grid, seed and data)
+    rows = {h["H_tilde"]: h for h in r.history}
+    ok = sorted(h for h, v in rows.items() if abs(v["mismatch_lattice"]) <= 0.5)
+    assert 4 in ok and max(rows) == max(ok) + 1  # the scan stops one lattice beyond
+    assert r.H_tilde == min(ok, key=lambda h: rows[h]["chi2"])
+    for h in ok:
+        rh = calibrate(df, height_d=3.75 * a4, w_stationary_d=ws, H_tilde=h,
+                       config=cfg.model_copy(update={"allow_unreliable": True}))
+        assert rows[h]["chi2"] == pytest.approx(rh.chi2, abs=0.051), h
+    if len(ok) > 1:
+        assert any(n.startswith("lattices that satisfy the height condition") for n in r.notes)
     with pytest.raises(CalibrationError, match="edge of the scanned range"):
         calibrate(df, height_d=3.2 * a4, w_stationary_d=ws, config=cfg)
+
+
+#: corundum's height scan at R = 1024 (σ_r/m_r, γ0, χ², mismatch in rows), 2026-12-22
+CORUNDUM_SCAN = {4: (0.31, 1.0, 215.7, -0.28), 5: (0.40, 1.0, 217.3, -0.84),
+                 6: (0.64, 7.5, 224.1, -0.90), 7: (0.64, 7.5, 219.4, -0.43),
+                 8: (0.64, 7.5, 229.8, +0.14)}
+
+
+def test_the_shape_chooses_among_the_lattices_that_satisfy_the_height_condition():
+    from analysis.calibration import choice_note, select_height
+
+    # 4, 7 and 8 lie within half a row; 8 is nearest the root, 4 fits the shape best
+    assert select_height(CORUNDUM_SCAN) == 4
+    note = choice_note(CORUNDUM_SCAN, 4)
+    assert "H̃ = 4 (-0.28, 215.7), 7 (-0.43, 219.4), 8 (+0.14, 229.8)" in note
+    assert "the next, H̃ = 7, has Δχ² = +3.7" in note
+    # none within half a row: the one nearest the root (the rule-2 check then judges it)
+    far = {h: (r, g, c, m * 3) for h, (r, g, c, m) in CORUNDUM_SCAN.items()}
+    assert select_height(far) == 8 and choice_note(far, 8) == ""
+    # a single candidate gets no note; equal χ² goes to the smaller lattice
+    one = {4: (0.3, 0, 10.0, -0.9), 5: (0.3, 0, 12.0, 0.2)}
+    assert select_height(one) == 5 and choice_note(one, 5) == ""
+    assert select_height({4: (0.3, 0, 10.0, 0.4), 5: (0.3, 0, 10.0, -0.1)}) == 4
 
 
 def test_a_large_error_of_a_does_not_let_any_depth_pass():
