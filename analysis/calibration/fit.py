@@ -296,28 +296,39 @@ def _lattice_length(data, w_stationary_d: float, best: ModelCurve) -> tuple[floa
 
 
 def _height_spread(history, H: int, height_d: float, w_s: float, ws_rel_err: float,
-                   best: ModelCurve) -> tuple[float, float]:
-    """(σ of H̃, the resulting σ of a) from the height condition's own uncertainty.
+                   best: ModelCurve, chi2_red: float) -> tuple[float, float]:
+    """(σ of H̃, the resulting σ of a) from the choice among the scanned lattices.
 
-    ``mis(H̃) = H̃ − H_d · w̃_s(H̃) / w_s`` has the error ``σ_mis = (H_d w̃_s / w_s) ·
-    hypot(σ_w̃s/w̃_s, σ_ws/w_s)``; with its slope between the scanned neighbours of H̃,
-    ``σ_H̃ = σ_mis / |slope|`` (capped at 10) and ``σ_a = |da/dH̃| σ_H̃`` with
-    ``a(H̃) = w_s / w̃_s(H̃)``.  NaN when H̃ was fixed or has no scanned neighbour.
+    A lattice competes with H̃ when its height mismatch lies within half a row plus the
+    mismatch's error, ``σ_mis = (H_d w̃_s / w_s) · hypot(σ_w̃s/w̃_s, σ_ws/w_s)`` (the relative
+    errors of H̃'s best curve and of w_s), and :func:`select_height` chooses among them by the
+    shape's χ².  Each competitor is weighted by its likelihood against H̃'s,
+    ``exp(−Δχ² / (2 max(χ²/dof, 1)))`` (the errors scaled by sqrt(χ²/dof) when it exceeds 1,
+    as the parameter errors are); σ_H̃ and σ_a are the weighted RMS distances of their H̃ and
+    of their ``a = w_s / w̃_s`` from H̃'s.  Zero when the shape's χ² leaves no competitor a
+    weight; NaN when H̃ was fixed or only one lattice was scanned.
     """
     rows = {h["H_tilde"]: h for h in history}
-    nb = [k for k in (H + 1, H - 1) if k in rows]
-    if not nb or not math.isfinite(height_d):
+    if len(rows) < 2 or H not in rows or not math.isfinite(height_d):
         return math.nan, math.nan
-    k = nb[0]
-    slope = (rows[k]["mismatch_lattice"] - rows[H]["mismatch_lattice"]) / (k - H)
     rel = math.hypot(best.w_s_err / best.w_s, ws_rel_err if math.isfinite(ws_rel_err) else 0)
-    sig_mis = height_d * best.w_s / w_s * rel
-    sig_h = min(sig_mis / abs(slope), 10.0) if abs(slope) > 1e-9 else 10.0
-    da = (w_s / rows[k]["w_s_model"] - w_s / rows[H]["w_s_model"]) / (k - H)
-    return float(sig_h), float(abs(da) * sig_h)
+    scale = 2.0 * max(chi2_red, 1.0) if math.isfinite(chi2_red) else 2.0
+    a_H = w_s / rows[H]["w_s_model"]
+    num_h = num_a = 0.0
+    norm = 1.0  # H̃ itself, at distance 0
+    for h, row in rows.items():
+        sig_mis = (h - row["mismatch_lattice"]) * rel  # H_d w̃_s(h) / w_s = h − mismatch
+        if h == H or abs(row["mismatch_lattice"]) > _HALF_ROW + abs(sig_mis):
+            continue
+        wgt = math.exp(-max(row["chi2"] - rows[H]["chi2"], 0.0) / scale)
+        norm += wgt
+        num_h += wgt * (h - H) ** 2
+        num_a += wgt * (w_s / row["w_s_model"] - a_H) ** 2
+    return float(math.sqrt(num_h / norm)), float(math.sqrt(num_a / norm))
 
 
-def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ratio_err):
+def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ratio_err,
+             chi2_red):
     """(a, σ_a, σ_H̃): a = w_s/w̃_s with the errors of w̃_s (model noise), of w_s (bootstrap,
     else the tail's standard error), of σ_r/m_r through d ln w̃_s / d(σ_r/m_r) over the
     evaluated curves, and of H̃ (:func:`_height_spread`), in quadrature (conservative: the
@@ -339,7 +350,7 @@ def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ra
     if len({round(r, 9) for r, _ in c}) >= 3 and math.isfinite(ratio_err):
         dln = float(np.polyfit([r for r, _ in c], np.log([w for _, w in c]), 1)[0])
         a_err = math.hypot(a_err, a * abs(dln) * ratio_err)
-    H_err, a_err_H = _height_spread(history, H, height_d, w_s, ws_rel, best)
+    H_err, a_err_H = _height_spread(history, H, height_d, w_s, ws_rel, best, chi2_red)
     if math.isfinite(a_err_H):
         a_err = math.hypot(a_err, a_err_H)
     return a, a_err, H_err
@@ -450,7 +461,8 @@ def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
         notes.append("the best model run is not stationary by the band-model test")
     ratio_boot = boot_std(boot, "ratio")
     a, a_err, H_err = _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio,
-                               gamma0, _quote(ratio_err, ratio_boot, seed_std))
+                               gamma0, _quote(ratio_err, ratio_boot, seed_std),
+                               chi2_best / dof)
     verdict.height(H, a, a_err, height_d, cfg.height_tolerance_sigma, cfg.max_height_mismatch)
     verdict.below_first_event(obj.n_below(best, s), obj.g.size, s * best.gamma_first, H,
                               cfg.max_below_first_event)

@@ -41,7 +41,8 @@ class CalibrationResult:
     H_tilde : int
         Reduced height H̃ = H/a.
     H_tilde_err : float
-        σ of H̃ from the height condition's uncertainty (NaN when H̃ was fixed).
+        σ of H̃ from the choice among the lattices that satisfy the height condition within
+        its error, weighted by the shape's χ² (NaN when H̃ was fixed).
     a_d, a_err_d : float
         Lattice length a in grain diameters (``w_s / w̃_s``) and its error (w̃_s's, the
         data's stationary width (bootstrap when it ran) and H̃'s σ propagated).
@@ -140,7 +141,7 @@ class CalibrationResult:
         seed = f" ({', '.join(parts)})" if len(parts) > 1 else ""
         sc = (f"strain scale s = {self.strain_scale:.3g} ± {self.strain_scale_err:.2g}"
               if self.fit_strain_scale else f"strain scale s = {self.strain_scale:g} (fixed)")
-        h_err = (f" (± {self.H_tilde_err:.2g} from the height condition)"
+        h_err = (f" (± {self.H_tilde_err:.2g} from the choice among lattices)"
                  if math.isfinite(self.H_tilde_err) else "")
         flag = [] if self.reliable else [
             "UNRELIABLE (forced): " + "; ".join(self.failures)]

@@ -340,3 +340,36 @@ def test_a_bootstrap_resample_is_weighted_with_the_full_ensembles_errors():
     assert list(resample_curve(extra, full)["pair"]) == [1, 2, 3]
     nopair = resample_curve(res.drop(columns="pair"), full.drop(columns="pair").iloc[1:])
     assert list(nopair["w_err"]) == [0.3, 0.2, 0.1]
+
+
+def test_the_error_of_H_tilde_is_the_chi2_weighted_spread_of_the_competing_lattices():
+    from analysis.calibration.fit import _height_spread
+    from analysis.calibration.model import ModelCurve
+
+    best = ModelCurve.__new__(ModelCurve)  # only its w̃_s and error are read
+    best.w_s, best.w_s_err = 1.0, 0.0
+
+    def hist(*rows):  # (H̃, mismatch in rows, χ², w̃_s)
+        return [{"H_tilde": h, "mismatch_lattice": m, "chi2": c, "w_s_model": w}
+                for h, m, c, w in rows]
+
+    w_s = 4.0  # a = w_s / w̃_s: 4 d at H̃ = 4, 2 d at H̃ = 5
+    # H̃ = 5 fits the shape as well: equal weights, RMS distance sqrt(1/2) row, sqrt(2) d
+    sh, sa = _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.2, 50.0, 2.0)), 4, 16.0, w_s,
+                            0.0, best, 1.0)
+    assert sh == pytest.approx(math.sqrt(0.5)) and sa == pytest.approx(2 / math.sqrt(2))
+    # Δχ² = 4 at χ²/dof = 2: weight exp(-4 / 4) against 1
+    wgt = math.exp(-1.0)
+    sh, sa = _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.2, 54.0, 2.0)), 4, 16.0, w_s,
+                            0.0, best, 2.0)
+    assert sh == pytest.approx(math.sqrt(wgt / (1 + wgt)))
+    assert sa == pytest.approx(2 * math.sqrt(wgt / (1 + wgt)))
+    # a lattice beyond half a row (plus the mismatch's error, 0 here) does not compete
+    assert _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.7, 50.0, 2.0)), 4, 16.0, w_s, 0.0,
+                          best, 1.0) == (0.0, 0.0)
+    # ... unless the mismatch's error reaches it: 10 % of (5 - 0.7) = 0.43 rows
+    assert _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.7, 50.0, 2.0)), 4, 16.0, w_s, 0.1,
+                          best, 1.0)[0] == pytest.approx(math.sqrt(0.5))
+    # one lattice (H̃ fixed, or a scan of one): unknown
+    assert all(math.isnan(v) for v in _height_spread(hist((4, 0.1, 50.0, 1.0)), 4, 16.0, w_s,
+                                                     0.0, best, 1.0))
