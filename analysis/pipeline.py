@@ -25,9 +25,9 @@ DEMO_CONFIG = {
     "analysis": {"events": "log", "n_events": 150},
 }
 
-#: DEM preset of the demo: 1750 spheres, straight cell 8 × 24 d, H = 8 d, 39 profile frame
-#: pairs up to γ ≈ 1.3, ~35 s CPU.  small_rape_seeds_straight (20 pairs) leaves σ_r/m_r at the
-#: bound of its range; the tiny_* presets give only 8 pairs up to γ ≈ 0.5.
+#: DEM preset of the demo: 4 realizations of 3198 spheres in the calibration preset's straight
+#: cell (5 × 36 d, H = 15.6 d), sheared 30 d (γ ≈ 2.5); the former 4 × 30 d cell did not
+#: calibrate at R = 1024 (docs/science/calibration.rst, "The demo").
 DEMO_PRESET = "demo_glass_beads_straight"
 
 Notify = Callable[[str], None]

@@ -29,12 +29,12 @@
      - 0.33
      - 1
      - 1.95
-     - 0.642 ± 0.15
-     - 2.53 ± 1.8
-     - 1.98 ± 0.18
-     - 8
-     - 0.337 ± 0.066
-     - 2.03
+     - 0.309 ± 0.051
+     - 1.06 ± 0.2
+     - 3.64 ± 1.1
+     - 4
+     - 0.195 ± 0.1
+     - 1.91
      - 4
 
 - silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.4; fitted from γ ≥ 0.05), 8 realizations
