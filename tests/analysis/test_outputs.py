@@ -21,18 +21,20 @@ from dem_cases.runner import render_case, run_case
 
 
 def _interrupted_run(case, run, cache, binary) -> int:
-    """Run until the wall limit stops the shear with >= 4 frames (limits grow until one
-    does: the machine's speed varies); the number of frames."""
+    """Run until the wall limit stops the shear with >= 6 of its 9 frames (limits grow until
+    one does: the machine's speed varies); the number of frames.  A calibration needs 4
+    w(γ) points, i.e. 5 frames (4 pairs), and one more allows a pair whose fit fails: with
+    >= 4 frames a loaded machine stopped at 4 frames, 3 points, and the test failed there."""
     for limit in (7, 9, 11, 13, 16, 20):
         try:
             run_case(case, run, wall_limit=limit, resume=False, cache_dir=cache, binary=binary)
         except WallLimitExceeded:
             n = len(RunDir(run).frames().get("shear_surface", []))
-            if n >= 4:
+            if n >= 6:
                 return n
         else:
             continue  # completed within the limit: the next, larger limit will not help
-    pytest.fail("no wall limit interrupted the shear stage with >= 4 frames")
+    pytest.fail("no wall limit interrupted the shear stage with >= 6 frames")
 
 
 @pytest.mark.dem
