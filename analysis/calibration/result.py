@@ -141,8 +141,9 @@ class CalibrationResult:
         seed = f" ({', '.join(parts)})" if len(parts) > 1 else ""
         sc = (f"strain scale s = {self.strain_scale:.3g} ± {self.strain_scale_err:.2g}"
               if self.fit_strain_scale else f"strain scale s = {self.strain_scale:g} (fixed)")
-        h_err = (f" (± {self.H_tilde_err:.2g} from the choice among lattices)"
-                 if math.isfinite(self.H_tilde_err) else "")
+        h_err = ("" if not math.isfinite(self.H_tilde_err) else
+                 f" (± {self.H_tilde_err:.2g} from the choice among lattices)"
+                 if self.H_tilde_err >= 0.01 else " (± < 0.01: the shape rules out the others)")
         flag = [] if self.reliable else [
             "UNRELIABLE (forced): " + "; ".join(self.failures)]
         return flag + [
