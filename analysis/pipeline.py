@@ -13,8 +13,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 __all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DemoProgress", "FitOptions", "analyze_run",
-           "band_reference", "demo_run_dir", "fit_curve", "load_target", "needs_analysis",
-           "partial_run_note", "run_demo", "run_status"]
+           "band_reference", "check_model_cache", "demo_run_dir", "fit_curve", "load_target",
+           "needs_analysis", "partial_run_note", "run_demo", "run_status"]
 
 #: The demo's band-model configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
@@ -214,6 +214,9 @@ class FitOptions:
     n_boot: int | None = None
     force: bool = False
     gamma_min: float | None = None
+    #: directory of the model-evaluation cache (None: ``OUT/cache``); an evaluation depends on
+    #: the band-model parameters, seed and R only, so calibrations of other data can share it
+    model_cache: str | None = None
 
     def config(self, meta: dict | None = None, height: float | None = None):
         """The validated :class:`~analysis.calibration.CalibrationConfig` for a curve's metadata."""
@@ -262,6 +265,18 @@ def onset_strain(shape: str | None) -> float:
     return ONSET_STRAIN.get(shape, ONSET_STRAIN_NONSPHERICAL)
 
 
+def check_model_cache(path) -> Path | None:
+    """``path`` as a Path (None when not given); ValueError when it exists and is not a
+    directory."""
+    if not path:
+        return None
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"--model-cache {p}: not a directory (expected the cache directory of "
+                         f"band-model evaluations, e.g. another calibration's OUTPUT/cache)")
+    return p
+
+
 def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
     """Calibrate the band model against a measured w(γ) (model evaluations cached in out/cache).
 
@@ -289,8 +304,9 @@ def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
             curve = _replace(curve, curve=curve.curve.drop(columns="w_err"))
         else:
             curve = curve.drop(columns="w_err")
+    cache = check_model_cache(options.model_cache) or Path(out) / "cache"
     return calibrate(curve, height, w_stationary_d=ws, H_tilde=options.H_tilde, config=cfg,
-                     cache_dir=Path(out) / "cache", progress=progress)
+                     cache_dir=cache, progress=progress)
 
 
 # ---- the demo ----------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -78,3 +79,28 @@ def test_calibrate_unweighted(tmp_path):
     tail = table["gamma"] >= table["gamma"].min() + 2 / 3 * (table["gamma"].max()
                                                              - table["gamma"].min())
     assert summary["w_stationary_d"] == pytest.approx(table["w"][tail].mean())
+
+
+@pytest.mark.slow
+def test_a_shared_model_cache_serves_the_calibration_of_another_curve(tmp_path, capsys):
+    """An evaluation depends on the model, not on the data: a second curve calibrated with
+    the first one's cache reuses its evaluations and gives the numbers of an unshared
+    calibration; a cache path that is a file is refused before any work."""
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    opts = ["--height-d", "8", "--w-stationary", "3.007", "--quick", "--no-progress", "--force"]
+    assert main(["calibrate", str(EXAMPLE), "-o", str(a), *opts]) == 0
+    other = tmp_path / "other.csv"
+    df = pd.read_csv(EXAMPLE, comment="#")
+    df["w"] *= np.linspace(1.1, 0.95, len(df))  # another transient
+    df.to_csv(other, index=False)
+    assert main(["calibrate", str(other), "-o", str(b), "--model-cache", str(a / "cache"),
+                 *opts]) == 0
+    assert main(["calibrate", str(other), "-o", str(c), *opts]) == 0
+    jb, jc = (json.loads((d / "calibration.json").read_text()) for d in (b, c))
+    assert not (b / "cache").exists() and jb["cache_hits"] > jc["cache_hits"]
+    for key in ("ratio", "chi2", "a_d", "H_tilde", "strain_scale"):
+        assert jb[key] == jc[key], key
+    capsys.readouterr()
+    assert main(["calibrate", str(other), "-o", str(tmp_path / "d"), "--model-cache",
+                 str(other), *opts]) == 1
+    assert "--model-cache" in capsys.readouterr().err and not (tmp_path / "d").exists()

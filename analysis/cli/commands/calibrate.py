@@ -60,20 +60,29 @@ def add_fit_args(p) -> None:
                         "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
                         "too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
+    g.add_argument("--model-cache", dest="model_cache", metavar="DIR",
+                   help="band-model evaluation cache to use instead of OUTPUT/cache, e.g. "
+                        "another calibration's: an evaluation depends on the model's parameters, "
+                        "seed and R, not on the data, so calibrations of related curves share "
+                        "most of their evaluations")
     add_overwrite(p, note="a rerun on the same input keeps the cache")
     add_no_progress(p)
 
 
 def fit_options(args):
-    """The :class:`~analysis.pipeline.FitOptions` of the parsed calibration options."""
-    from analysis.pipeline import FitOptions
+    """The :class:`~analysis.pipeline.FitOptions` of the parsed calibration options (a
+    ``--model-cache`` that is a file is refused here, before any work)."""
+    from analysis.pipeline import FitOptions, check_model_cache
+
+    check_model_cache(args.model_cache)
 
     return FitOptions(
         height_d=args.height_d, w_stationary=args.w_stationary, H_tilde=args.H_tilde,
         fit=args.fit, gamma0=args.gamma0, refresh=args.refresh, geometry=args.geometry,
         split_radius_d=args.split_radius_d, R=args.R, seed=args.seed, seed_boot=args.seed_boot,
         unweighted=args.unweighted, quick=args.quick, strain_scale=args.strain_scale,
-        n_boot=args.n_boot, force=args.force, gamma_min=args.gamma_min)
+        n_boot=args.n_boot, force=args.force, gamma_min=args.gamma_min,
+        model_cache=args.model_cache)
 
 
 def load_target(target: str, no_progress: bool = False):
@@ -121,8 +130,9 @@ def claim_output(args, command: str, target: str):
 
 def _calibrate(args) -> int:
     from analysis.calibration.compare import write_calibration
-    from analysis.pipeline import run_status
+    from analysis.pipeline import check_model_cache, run_status
 
+    check_model_cache(args.model_cache)  # before the dumps are analysed
     out = Path(args.output)
     curve, meta = load_target(args.target, args.no_progress)
     print(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "

@@ -26,8 +26,9 @@ from analysis.cli.commands.calibrate import (
 
 def _compare(args) -> int:
     from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
-    from analysis.pipeline import run_status
+    from analysis.pipeline import check_model_cache, run_status
 
+    check_model_cache(args.model_cache)  # before the dumps are analysed
     out = Path(args.output)
     curve, meta = load_target(args.run_dir, args.no_progress)
     if meta.get("n_realizations"):
