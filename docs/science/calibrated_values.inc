@@ -29,13 +29,13 @@
      - 0.33
      - 1
      - 1.95
-     - 0.309 ± 0.051
-     - 1.06 ± 0.2
-     - 3.64 ± 1.1
+     - 0.263 ± 0.18
+     - 0.431 ± 0.33
+     - 4.18 ± 1.2
      - 4
-     - 0.195 ± 0.1
-     - 1.91
-     - 4
+     - 0.0684 ± 0.07
+     - 0.863
+     - 8
 
 - silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.4; fitted from γ ≥ 0.05), 8 realizations
-- corundum: calib_corundum_straight (4-sphere clumps, H/d = 15.6, straight cell 5 × 36 d, γ up to 6.7; fitted from γ ≥ 0.1 with the second strain scale γ0), 4 realizations
+- corundum: calib_corundum_straight (4-sphere clumps, H/d = 15.6, straight cell 5 × 36 d, γ up to 6.5; fitted from γ ≥ 0.1 with the second strain scale γ0), 8 realizations

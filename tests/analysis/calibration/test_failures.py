@@ -267,7 +267,7 @@ def test_a_root_within_half_a_row_of_the_edge_rounds_to_it_and_one_beyond_fails(
         calibrate(df, height_d=3.2 * a4, w_stationary_d=ws, config=cfg)
 
 
-#: corundum's height scan at R = 1024 (σ_r/m_r, γ0, χ², mismatch in rows), 2026-12-22
+#: corundum's height scan, 4 realizations, R = 1024 (σ_r/m_r, γ0, χ², mismatch in rows), 2026-12-22
 CORUNDUM_SCAN = {4: (0.31, 1.0, 215.7, -0.28), 5: (0.40, 1.0, 217.3, -0.84),
                  6: (0.64, 7.5, 224.1, -0.90), 7: (0.64, 7.5, 219.4, -0.43),
                  8: (0.64, 7.5, 229.8, +0.14)}
