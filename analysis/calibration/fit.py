@@ -144,6 +144,11 @@ def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
 _HALF_ROW = 0.5
 
 
+def _admissible(fits: dict[int, tuple]) -> list[int]:
+    """The scanned lattices that satisfy the height condition within half a row, ascending."""
+    return sorted(h for h, v in fits.items() if abs(v[3]) <= _HALF_ROW)
+
+
 def select_height(fits: dict[int, tuple]) -> int:
     """The H̃ a height scan chooses, from ``{H̃: (ratio, γ0, χ², mismatch in rows)}``.
 
@@ -154,7 +159,7 @@ def select_height(fits: dict[int, tuple]) -> int:
     the mismatch need not even be monotonic: corundum's ran −0.28, −0.84, −0.90, −0.43, +0.14
     rows over H̃ = 4…8); the shape's χ² is the information left to choose with.
     """
-    ok = [h for h, v in fits.items() if abs(v[3]) <= _HALF_ROW]
+    ok = _admissible(fits)
     if ok:
         return min(ok, key=lambda h: (fits[h][2], h))
     return min(fits, key=lambda h: abs(fits[h][3]))
@@ -163,7 +168,7 @@ def select_height(fits: dict[int, tuple]) -> int:
 def choice_note(fits: dict[int, tuple], H: int) -> str:
     """A note when several lattices satisfy the height condition: their mismatches and χ²,
     and by how much the chosen ``H`` fits better than the next ("" when only one does)."""
-    ok = sorted(h for h, v in fits.items() if abs(v[3]) <= _HALF_ROW)
+    ok = _admissible(fits)
     if len(ok) < 2 or H not in ok:
         return ""
     rows = ", ".join(f"{h} ({fits[h][3]:+.2f}, {fits[h][2]:.1f})" for h in ok)

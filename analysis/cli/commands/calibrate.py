@@ -109,13 +109,12 @@ def partial_note(target: str) -> None:
         print(f"warning: {note}")
 
 
-def fit_target(curve, meta, args, out: Path):
+def fit_target(curve, meta, options, out: Path, no_progress: bool = False):
     """Calibrate with a progress bar over the model evaluations; returns the result."""
     from analysis.cli._progress import Counter
     from analysis.pipeline import fit_curve
 
-    options = fit_options(args)
-    with Counter("band-model evaluations", "eval", enabled=not args.no_progress) as bar:
+    with Counter("band-model evaluations", "eval", enabled=not no_progress) as bar:
         return fit_curve(curve, meta, options, out, progress=bar)
 
 
@@ -130,16 +129,16 @@ def claim_output(args, command: str, target: str):
 
 def _calibrate(args) -> int:
     from analysis.calibration.compare import write_calibration
-    from analysis.pipeline import check_model_cache, run_status
+    from analysis.pipeline import run_status
 
-    check_model_cache(args.model_cache)  # before the dumps are analysed
+    options = fit_options(args)  # checked before the dumps are analysed
     out = Path(args.output)
     curve, meta = load_target(args.target, args.no_progress)
     print(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "
           f"{curve['gamma'].max():.3g}")
     t0 = time.perf_counter()
     with claim_output(args, "calibrate", args.target):
-        res = fit_target(curve, meta, args, out)
+        res = fit_target(curve, meta, options, out, args.no_progress)
         files = write_calibration(res, out, label=Path(meta["source"]).name,
                                   run=run_status(args.target))
     print("\n".join(res.summary_lines()))

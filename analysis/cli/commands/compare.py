@@ -18,6 +18,7 @@ from analysis.cli._args import add_output
 from analysis.cli.commands.calibrate import (
     add_fit_args,
     claim_output,
+    fit_options,
     fit_target,
     load_target,
     partial_note,
@@ -26,9 +27,9 @@ from analysis.cli.commands.calibrate import (
 
 def _compare(args) -> int:
     from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
-    from analysis.pipeline import check_model_cache, run_status
+    from analysis.pipeline import run_status
 
-    check_model_cache(args.model_cache)  # before the dumps are analysed
+    options = fit_options(args)  # checked before the dumps are analysed
     out = Path(args.output)
     curve, meta = load_target(args.run_dir, args.no_progress)
     if meta.get("n_realizations"):
@@ -36,7 +37,7 @@ def _compare(args) -> int:
               f"(errors: jackknife over realizations)")
     t0 = time.perf_counter()
     with claim_output(args, "compare", args.run_dir):
-        res = fit_target(curve, meta, args, out)
+        res = fit_target(curve, meta, options, out, args.no_progress)
         files = write_calibration(res, out, label="DEM", run=run_status(args.run_dir))
         files.update(write_comparison(res, out, label="DEM"))
     print("\n".join(res.summary_lines()))
