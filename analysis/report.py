@@ -26,7 +26,7 @@ from analysis.fit import erf_profile
 from dem_cases.files import write_json
 from dem_cases.provenance import provenance
 
-__all__ = ["write_report"]
+__all__ = ["plot_profiles", "write_report"]
 
 
 def write_report(series, out_dir, run: dict | None = None) -> list[Path]:
@@ -91,14 +91,40 @@ def _coord(series):
 
 
 def _plot_profiles(series, out):
-    d = series.params.d
-    prof = series.profiles
-    c = _coord(series)
+    return plot_profiles(series.profiles, series.widths, series.params.d, _coord(series),
+                         series.stationary_zone, out / "profiles.png")
+
+
+def plot_profiles(prof, widths, d: float, coord: str, stationary_zone, path,
+                  note: str = "") -> Path:
+    """Up to five profiles of each layer, spread over the strain, with their erf fits.
+
+    Parameters
+    ----------
+    prof : pandas.DataFrame
+        Long-format profiles (``profiles.csv``): ``pair``, ``layer``, ``gamma [1]``,
+        ``{coord} [m]``, ``D [1]``, ``D_err [1]``.
+    widths : pandas.DataFrame
+        One row per pair (row k = pair k) with ``{layer}: w`` and ``{layer}: y0`` (m).
+    d : float
+        Grain diameter (m): the plot's unit.
+    coord : str
+        ``"y"`` (straight) or ``"r"`` (cylinder).
+    stationary_zone : (float, float)
+        ``(y0_s, w_s)`` (m), drawn as dotted lines at y0_s ± w_s.
+    path : path-like
+        The PNG written.
+    note : str
+        Appended to each panel's title (e.g. "pooled over 4 realizations").
+
+    Returns
+    -------
+    pathlib.Path
+    """
     layers = list(dict.fromkeys(prof["layer"]))
     fig = Figure(figsize=(5.5 * len(layers), 4.2))
     axes = fig.subplots(1, len(layers), squeeze=False)
-    widths = series.widths
-    y0_s, w_s = series.stationary_zone
+    y0_s, w_s = stationary_zone
     for ax, layer in zip(axes[0], layers, strict=True):
         sub = prof[prof["layer"] == layer]
         pairs = np.unique(sub["pair"])
@@ -108,7 +134,7 @@ def _plot_profiles(series, out):
             rows = sub[sub["pair"] == k]
             color = cmap(j / max(1, pick.size - 1))
             g = rows["gamma [1]"].iloc[0]
-            x = rows[f"{c} [m]"].to_numpy() / d
+            x = rows[f"{coord} [m]"].to_numpy() / d
             ax.errorbar(x, rows["D [1]"], yerr=rows["D_err [1]"], fmt="o", ms=3, color=color,
                         label=f"γ = {g:.3g}")
             w = widths[f"{layer}: w"].iloc[k]
@@ -122,11 +148,11 @@ def _plot_profiles(series, out):
                 ax.plot(xf, fit, "-", color=color, lw=1, label=f"  erf fit w = {w / d:.2f} d")
         for edge in (y0_s - w_s, y0_s + w_s):
             ax.axvline(edge / d, ls=":", color="grey")
-        ax.set_xlabel(f"{c} / d")
+        ax.set_xlabel(f"{coord} / d")
         ax.set_ylabel("normalised displacement D")
-        ax.set_title(layer)
+        ax.set_title(f"{layer}, {note}" if note else layer)
         ax.legend(fontsize=7)
-    return save_figure(fig, out / "profiles.png")
+    return save_figure(fig, path)
 
 
 def _fit_curve(ax, fit, gmax, scale=1.0, color="k", label=""):

@@ -21,9 +21,10 @@ centre wander (:mod:`analysis.ensemble.stats`) and writes into ``ENSEMBLE/analys
 ``summary.json``
     Parameters, N, the stationary zone ± errors, the centre wander, the per-realization w_s,
     the fitted exponent of the error against N.
-``w_vs_gamma.png``, ``error_vs_n.png``
+``w_vs_gamma.png``, ``error_vs_n.png``, ``profiles.png``
     The pooled w(γ) with its error bars over the single realizations' curves; the error
-    against N with the N^-1/2 reference.
+    against N with the N^-1/2 reference; up to five pooled profiles per layer with the erf
+    fits that gave their widths.
 
 :func:`ensemble_curves` returns the pooled w(γ) and the per-realization ones (what a
 bootstrap over realizations in the calibration needs).
@@ -49,6 +50,7 @@ from analysis.ensemble.pool import (
 )
 from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
 from analysis.figures import save_figure
+from analysis.report import plot_profiles
 from dem_cases.ensemble import EnsembleDir
 from dem_cases.files import write_json
 from dem_cases.provenance import provenance
@@ -299,6 +301,11 @@ def write_ensemble_report(result: EnsembleAnalysis, out) -> list[Path]:
     files.append(out / "summary.json")
     files.append(_plot_widths(result, out / "w_vs_gamma.png"))
     files.append(_plot_error_vs_n(result, out / "error_vs_n.png"))
+    p = result.pooled
+    files.append(plot_profiles(result.profile_table, result.widths, result.profiles.d,
+                               "y" if result.profiles.geometry == "straight" else "r",
+                               (p.y0_s, p.w_s), out / "profiles.png",
+                               note=f"pooled over {result.n_realizations} realizations"))
     return files
 
 

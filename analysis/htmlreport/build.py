@@ -170,7 +170,8 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
     if kind in ("run", "ensemble"):
         runs = _run_dirs(target, kind)
         if kind == "ensemble" and runs:
-            # profiles, density and strains of the first realization; w(γ) pooled
+            # density and strains of the first realization; w(γ) and the profiles
+            # pooled (the ensemble's own analysis, below)
             first = _analysis_sections(runs[0] / "analysis")
             note = f"realization {runs[0].name} (the first of {len(runs)})"
             for sec in first.values():
@@ -181,6 +182,10 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
         if kind == "ensemble":
             sections["widths"]["text"] = (f"pooled over {len(runs)} realizations "
                                           "(errors of the ensemble's pooling)")
+            if own.get("profiles", {}).get("images"):
+                sections["profiles"]["text"] = (
+                    f"pooled over {len(runs)} realizations: the profiles whose erf fits "
+                    "give the widths above")
         if runs:
             for sid, make in (("fields", lambda r: _fields_section(r, field_options)),
                               ("snapshot", _snapshot_section)):

@@ -165,7 +165,7 @@ def test_report_files_and_centre_wander(tmp_path):
     files = write_ensemble_report(result, tmp_path)
     names = {f.name for f in files}
     assert {"widths.csv", "profiles.csv", "summary.json", "error_vs_n.csv", "w_vs_gamma.png",
-            "error_vs_n.png", "realizations.csv"} <= names
+            "error_vs_n.png", "realizations.csv", "profiles.png"} <= names
     wt = result.widths
     assert wt["surface: ok"].all() and (wt["n_realizations"] == 4).all()
     assert np.all(wt["surface: w_err"] > 0) and np.all(wt["gamma_err [1]"] > 0)

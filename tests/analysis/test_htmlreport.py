@@ -42,6 +42,9 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     text = html.read_text()
     # self-contained: no reference to anything outside the page
     assert not re.search(r"""(src|href)=["'](?!data:|#)""", text)
+    # the profiles are the pooled ones the widths come from, not one realization's
+    profiles = re.search(r'<section id="profiles">(.*?)</section>', text, re.S).group(1)
+    assert "pooled over 2 realizations" in profiles and profiles.count("data:image/png") == 1
     dom, log = render(html, tmp_path)
     attrs = rendered_attrs(dom)
     assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot
