@@ -21,20 +21,31 @@ from dem_cases.runner import render_case, run_case
 
 
 def _interrupted_run(case, run, cache, binary) -> int:
-    """Run until the wall limit stops the shear with >= 6 of its 9 frames (limits grow until
-    one does: the machine's speed varies); the number of frames.  A calibration needs 4
-    w(γ) points, i.e. 5 frames (4 pairs), and one more allows a pair whose fit fails: with
-    >= 4 frames a loaded machine stopped at 4 frames, 3 points, and the test failed there."""
-    for limit in (7, 9, 11, 13, 16, 20):
+    """Run until the wall limit stops the shear with >= 6 of its 9 frames; the number of
+    frames.  A calibration needs 4 w(γ) points, i.e. 5 frames (4 pairs), and one more allows
+    a pair whose fit fails (with >= 4 frames a loaded machine stopped at 4 frames, 3 points,
+    and the test failed there).  The machine's speed varies, so the limit is searched: it
+    grows while a run stops too early and is bisected between a limit that stopped too early
+    and one that let the run complete (fixed steps of 2 s once jumped over the window)."""
+    limit, early, complete = 7.0, None, None
+    for _ in range(12):
         try:
             run_case(case, run, wall_limit=limit, resume=False, cache_dir=cache, binary=binary)
         except WallLimitExceeded:
             n = len(RunDir(run).frames().get("shear_surface", []))
             if n >= 6:
                 return n
+            early = limit
         else:
-            continue  # completed within the limit: the next, larger limit will not help
-    pytest.fail("no wall limit interrupted the shear stage with >= 6 frames")
+            complete = limit
+        if complete is None:
+            limit = 1.5 * limit
+        elif early is None:
+            limit = complete / 1.5
+        else:
+            limit = 0.5 * (early + complete)
+    pytest.fail(f"no wall limit interrupted the shear stage with >= 6 frames (last tried: "
+                f"{early} s stopped too early, {complete} s completed)")
 
 
 @pytest.mark.dem
