@@ -26,7 +26,7 @@ from analysis.fit import erf_profile
 from dem_cases.files import write_json
 from dem_cases.provenance import provenance
 
-__all__ = ["plot_profiles", "write_report"]
+__all__ = ["plot_profiles", "plot_relaxation", "write_report"]
 
 
 def write_report(series, out_dir, run: dict | None = None) -> list[Path]:
@@ -155,7 +155,9 @@ def plot_profiles(prof, widths, d: float, coord: str, stationary_zone, path,
     return save_figure(fig, path)
 
 
-def _fit_curve(ax, fit, gmax, scale=1.0, color="k", label=""):
+def plot_relaxation(ax, fit, gmax, scale=1.0, color="k", label=""):
+    """Draw a :class:`analysis.observables.relax.RelaxFit` on ``ax`` from γ = 0 to ``gmax``
+    (values divided by ``scale``), or its failure reason in the legend."""
     if not fit.ok:
         ax.plot([], [], " ", label=f"{label}relaxation fit: {fit.reason}")
         return
@@ -174,7 +176,7 @@ def _plot_widths(series, out):
     for layer in layers:
         ax.errorbar(g, wt[f"{layer}: w"] / d, yerr=wt[f"{layer}: w_err"] / d, fmt="o", ms=3,
                     label=layer)
-    _fit_curve(ax, series.relaxation["w [m]"], np.nanmax(g), d, label="surface ")
+    plot_relaxation(ax, series.relaxation["w [m]"], np.nanmax(g), d, label="surface ")
     ax.set_xlabel("strain γ")
     ax.set_ylabel("zone width w / d")
     ax.legend(fontsize=8)
@@ -190,7 +192,7 @@ def _plot_density(series, out):
     a1, a2, a3 = fig.subplots(1, 3)
     g = den["gamma [1]"].to_numpy()
     a1.plot(g, den["phi_zone [1]"], "o", ms=3, label="zone centre")
-    _fit_curve(a1, series.relaxation["phi_zone [1]"], np.nanmax(g))
+    plot_relaxation(a1, series.relaxation["phi_zone [1]"], np.nanmax(g))
     a1.set_xlabel("strain γ")
     a1.set_ylabel("packing fraction φ")
     a1.legend(fontsize=8)
@@ -224,13 +226,13 @@ def _plot_order(series, out):
     a1, a2 = fig.subplots(1, 2)
     g = order["gamma [1]"].to_numpy()
     a1.plot(g, order["S [1]"], "o", ms=3, label="S")
-    _fit_curve(a1, series.relaxation["S [1]"], np.nanmax(g))
+    plot_relaxation(a1, series.relaxation["S [1]"], np.nanmax(g))
     a1.set_xlabel("strain γ")
     a1.set_ylabel("order parameter S")
     a1.legend(fontsize=8)
     a2.plot(g, order["theta_av [deg]"], "o", ms=3, label="Θ_av (director)")
     a2.plot(g, order["theta_mean [deg]"], "s", ms=3, mfc="none", label="mean rod angle")
-    _fit_curve(a2, series.relaxation["theta_av [deg]"], np.nanmax(g))
+    plot_relaxation(a2, series.relaxation["theta_av [deg]"], np.nanmax(g))
     a2.set_xlabel("strain γ")
     a2.set_ylabel("angle to streamlines (deg)")
     a2.legend(fontsize=8)

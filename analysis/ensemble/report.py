@@ -25,6 +25,14 @@ centre wander (:mod:`analysis.ensemble.stats`) and writes into ``ENSEMBLE/analys
     The pooled w(γ) with its error bars over the single realizations' curves; the error
     against N with the N^-1/2 reference; up to five pooled profiles per layer with the erf
     fits that gave their widths.
+``relaxation.csv``
+    Exponential relaxation fits (x0, x∞, γc with errors) of the pooled w(γ) and of the
+    averaged packing fraction and rod order, weighted by their ensemble errors.
+``density.csv``, ``order.csv``, ``density_vs_gamma.png``, ``order_vs_gamma.png``
+    The zone-centre packing fraction (and, for rods, S, Θ_av) per frame, averaged over the
+    realizations with their standard errors, at the pooled γ
+    (:func:`analysis.ensemble.frames.frame_means`); written when every realization's
+    analysis has the table.
 
 :func:`ensemble_curves` returns the pooled w(γ) and the per-realization ones (what a
 bootstrap over realizations in the calibration needs).
@@ -35,13 +43,14 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from analysis.ensemble.frames import err_column, frame_means
 from analysis.ensemble.pool import (
     EnsembleProfiles,
     PoolEstimate,
@@ -50,7 +59,8 @@ from analysis.ensemble.pool import (
 )
 from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
 from analysis.figures import save_figure
-from analysis.report import plot_profiles
+from analysis.observables.relax import fit_relaxation
+from analysis.report import plot_profiles, plot_relaxation
 from dem_cases.ensemble import EnsembleDir
 from dem_cases.files import write_json
 from dem_cases.provenance import provenance
@@ -306,7 +316,60 @@ def write_ensemble_report(result: EnsembleAnalysis, out) -> list[Path]:
                                "y" if result.profiles.geometry == "straight" else "r",
                                (p.y0_s, p.w_s), out / "profiles.png",
                                note=f"pooled over {result.n_realizations} realizations"))
+    relax = {}
+    wt = result.widths
+    ok = wt["surface: ok"].to_numpy(bool)
+    relax["w [m]"] = fit_relaxation(wt["gamma [1]"].to_numpy()[ok],
+                                    wt["surface: w"].to_numpy()[ok],
+                                    _sigma(wt["surface: w_err"].to_numpy()[ok]))
+    for table, plot, ylabels in (
+            ("density.csv", "density_vs_gamma.png", {"phi_zone [1]": "packing fraction φ"}),
+            ("order.csv", "order_vs_gamma.png",
+             {"S [1]": "order parameter S", "theta_av [deg]": "Θ_av (deg)"})):
+        means = frame_means(result.profiles.sources, table, p.gamma_frames)
+        if means is None:
+            continue
+        means.to_csv(out / table, index=False)
+        files.append(out / table)
+        for col in ylabels:
+            relax[col] = fit_relaxation(means["gamma [1]"].to_numpy(),
+                                        means[col].to_numpy(),
+                                        _sigma(means[err_column(col)].to_numpy()))
+        files.append(_plot_frame_means(means, ylabels, relax, result.n_realizations,
+                                       out / plot))
+    pd.DataFrame([{"quantity": k} | asdict(v) for k, v in relax.items()]).to_csv(
+        out / "relaxation.csv", index=False)
+    files.append(out / "relaxation.csv")
     return files
+
+
+def _sigma(err) -> np.ndarray | None:
+    """The ensemble errors as fit weights, or None (unweighted) unless all are finite and
+    positive (one realization has none)."""
+    e = np.asarray(err, dtype=float)
+    return e if e.size and np.all(np.isfinite(e) & (e > 0)) else None
+
+
+def _plot_frame_means(means: pd.DataFrame, ylabels: dict, relax: dict, n: int,
+                      path: Path) -> Path:
+    """Each quantity against the pooled γ: the mean ± its standard error, the band between
+    the realizations' lowest and highest values, and its relaxation fit."""
+    fig = Figure(figsize=(5.5 * len(ylabels), 4.2))
+    axes = fig.subplots(1, len(ylabels), squeeze=False)[0]
+    g = means["gamma [1]"].to_numpy()
+    for ax, (col, label) in zip(axes, ylabels.items(), strict=True):
+        lo = err_column(col).replace("_err", "_min", 1)
+        hi = err_column(col).replace("_err", "_max", 1)
+        ax.fill_between(g, means[lo], means[hi], color="C0", alpha=0.2,
+                        label=f"range of the {n} realizations")
+        ax.errorbar(g, means[col], yerr=means[err_column(col)], fmt="o", ms=3, color="C0",
+                    label="mean ± standard error")
+        plot_relaxation(ax, relax[col], float(np.nanmax(g)))
+        ax.set_xlabel("strain γ (pooled)")
+        ax.set_ylabel(label)
+        ax.set_title(f"zone centre, mean over {n} realizations", fontsize=9)
+        ax.legend(fontsize=8)
+    return save_figure(fig, path)
 
 
 def _plot_widths(result: EnsembleAnalysis, path: Path) -> Path:

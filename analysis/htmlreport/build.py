@@ -170,8 +170,8 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
     if kind in ("run", "ensemble"):
         runs = _run_dirs(target, kind)
         if kind == "ensemble" and runs:
-            # density and strains of the first realization; w(γ) and the profiles
-            # pooled (the ensemble's own analysis, below)
+            # realization 0's sections, replaced by the ensemble's own analysis where it has
+            # them (w(γ) and the profiles pooled, density and strains averaged/fitted)
             first = _analysis_sections(runs[0] / "analysis")
             note = f"realization {runs[0].name} (the first of {len(runs)})"
             for sec in first.values():
@@ -186,6 +186,14 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
                 sections["profiles"]["text"] = (
                     f"pooled over {len(runs)} realizations: the profiles whose erf fits "
                     "give the widths above")
+            if own.get("density", {}).get("images"):
+                sections["density"]["text"] = (
+                    f"zone centre, mean over {len(runs)} realizations frame by frame "
+                    "(error bars: standard error; band: their range)")
+            if own.get("strains", {}).get("tables"):
+                sections["strains"]["text"] = (
+                    f"relaxation fits of the pooled w(γ) and of the density averaged over "
+                    f"{len(runs)} realizations, weighted by the ensemble errors")
         if runs:
             for sid, make in (("fields", lambda r: _fields_section(r, field_options)),
                               ("snapshot", _snapshot_section)):

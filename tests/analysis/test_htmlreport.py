@@ -45,6 +45,11 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     # the profiles are the pooled ones the widths come from, not one realization's
     profiles = re.search(r'<section id="profiles">(.*?)</section>', text, re.S).group(1)
     assert "pooled over 2 realizations" in profiles and profiles.count("data:image/png") == 1
+    # the packing fraction and the characteristic strains are the ensemble's, not realization 0's
+    density = re.search(r'<section id="density">(.*?)</section>', text, re.S).group(1)
+    assert "mean over 2 realizations" in density and density.count("data:image/png") == 1
+    strains = re.search(r'<section id="strains">(.*?)</section>', text, re.S).group(1)
+    assert "averaged over 2 realizations" in strains and "phi_zone [1]" in strains
     dom, log = render(html, tmp_path)
     attrs = rendered_attrs(dom)
     assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot
