@@ -18,6 +18,8 @@ the samples:
 A sample is a pair of consecutive chosen frames (``velocity = "positions"``: the grains at the
 midpoint of their displacement, ``u`` the displacement over the time between the frames) or
 one frame (``velocity = "columns"``: positions and the ``vx vy`` columns of the dump).
+:func:`pooled_fields` pools the samples of several realizations of one case into one average
+(the fields of an ensemble, as its profiles are pooled before their fit).
 Definitions, the kernels and their smoothing: :doc:`/analysis/fields`.
 """
 
@@ -39,7 +41,7 @@ from analysis.observables.profiles import _frame_args, frame_column, match_displ
 from analysis.observables.transient import keep_types
 from analysis.validation import ConfigModel
 
-__all__ = ["FieldOptions", "Fields", "compute_fields", "fields_from_samples"]
+__all__ = ["FieldOptions", "Fields", "compute_fields", "fields_from_samples", "pooled_fields"]
 
 
 def _allowed(text: str) -> dict:
@@ -330,19 +332,93 @@ def compute_fields(trajectory, cell: CellParams, options: FieldOptions | None = 
     -------
     Fields
     """
+    out = pooled_fields([trajectory], [cell], options, progress)
+    out.meta = {k: v[0] if k in ("frames", "timesteps") else v for k, v in out.meta.items()}
+    return out
+
+
+def pooled_fields(trajectories, cells, options: FieldOptions | None = None,
+                  progress: Callable[[int, int], None] | None = None,
+                  grid: Grid | None = None) -> Fields:
+    """Coarse-grained fields of several realizations of one case, their samples pooled.
+
+    Every chosen sample of every trajectory is deposited on one grid (spanning all of their
+    first chosen frames) and the sums are averaged over all samples together, so the packing
+    fraction is the sample-weighted mean of the realizations' and the velocity the ratio of
+    the pooled momentum and volume densities (not a mean of the realizations' velocities).
+
+    Parameters
+    ----------
+    trajectories : sequence of trajectories
+        One per realization (see :func:`compute_fields`).
+    cells : sequence of CellParams
+        The realizations' cells: one geometry, d and box length along x.
+    options : FieldOptions, optional
+    progress : callable, optional
+        Called with cumulative ``(done, total)`` samples over all realizations.
+    grid : Grid, optional
+        The grid (default: the one spanning every realization's first chosen frame).
+
+    Returns
+    -------
+    Fields
+        ``meta["frames"]`` and ``meta["timesteps"]`` are lists with one entry per realization.
+
+    Raises
+    ------
+    ValueError
+        Too few frames in a realization, or realizations of different cells.
+    """
     options = options or FieldOptions()
-    idx = _chosen_frames(trajectory, cell, options)
+    trajectories, cells = list(trajectories), list(cells)
+    if not trajectories or len(trajectories) != len(cells):
+        raise ValueError(f"fields: need one cell per trajectory, got {len(trajectories)} "
+                         f"trajectories and {len(cells)} cells")
     pairs = options.velocity == "positions"
-    if len(idx) < (2 if pairs else 1):
-        raise ValueError(f"fields: {len(idx)} frame(s) chosen; velocity = "
-                         f"{options.velocity!r} needs at least {2 if pairs else 1}")
-    first = keep_types(trajectory[idx[0]], cell.types)
-    grid, kernel, axis, length = _setup(first, cell, options)
-    samples = _samples(trajectory, idx, cell, axis, pairs, progress, first)
-    out = fields_from_samples(samples, grid, kernel, cell.geometry, length,
+    preps = []
+    for k, (traj, cell) in enumerate(zip(trajectories, cells, strict=True)):
+        idx = _chosen_frames(traj, cell, options)
+        if len(idx) < (2 if pairs else 1):
+            which = f"realization {k}: " if len(trajectories) > 1 else ""
+            raise ValueError(f"fields: {which}{len(idx)} frame(s) chosen; velocity = "
+                             f"{options.velocity!r} needs at least {2 if pairs else 1}")
+        first = keep_types(traj[idx[0]], cell.types)
+        preps.append((idx, first, _setup(first, cell, options)))
+    c0 = cells[0]
+    length = preps[0][2][3]
+    for k, (cell, (_, _, setup)) in enumerate(zip(cells, preps, strict=True)):
+        if (cell.geometry, cell.d) != (c0.geometry, c0.d) or not math.isclose(
+                setup[3], length, rel_tol=1e-9):
+            raise ValueError(f"fields: realization {k} has another cell ({cell.geometry}, "
+                             f"d = {cell.d:g} m, length {setup[3]:g} m) than realization 0 "
+                             f"({c0.geometry}, d = {c0.d:g} m, length {length:g} m)")
+    if grid is None:
+        grids = [setup[0] for _, _, setup in preps]
+        grid = Grid.spanning(
+            (min(g.a0 for g in grids), max(g.a0 + g.na * g.da for g in grids)),
+            (min(g.z0 for g in grids), max(g.z0 + g.nz * g.dz for g in grids)),
+            options.spacing * c0.d)
+    kernel = preps[0][2][1]
+    totals = [len(idx) - 1 if pairs else len(idx) for idx, _, _ in preps]
+
+    def all_samples():
+        done = 0
+        for traj, cell, (idx, first, setup), total in zip(trajectories, cells, preps, totals,
+                                                          strict=True):
+            def step(k, _total, offset=done):
+                if progress is not None:
+                    progress(offset + k, sum(totals))
+            yield from _samples(traj, idx, cell, setup[2], pairs, step, first)
+            done += total
+
+    out = fields_from_samples(all_samples(), grid, kernel, c0.geometry, length,
                               options.theta_extent)
-    out.meta = {"frames": [int(i) for i in idx], "timesteps": [
-        int(trajectory[i].timestep) for i in (idx[0], idx[-1])], "options": options.model_dump()}
+    out.meta = {"frames": [[int(i) for i in idx] for idx, _, _ in preps],
+                "timesteps": [[int(traj[idx[0]].timestep), int(traj[idx[-1]].timestep)]
+                              for traj, (idx, _, _) in zip(trajectories, preps, strict=True)],
+                "options": options.model_dump()}
+    if len(trajectories) > 1:
+        out.meta["realizations"] = len(trajectories)
     return out
 
 

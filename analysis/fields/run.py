@@ -6,7 +6,9 @@ contact dump (``"contacts"`` in the case's ``[output] dumps``: ``run.json`` list
 ``dumps.shear_contacts``), the contact stress of :func:`~analysis.fields.contact_stress` on
 the same grid from the contact frames between the first and the last chosen frame.
 :func:`field_maps` draws the maps, :func:`write_fields` writes them with the grids
-(``splitbottom fields RUN -o DIR``).
+(``splitbottom fields RUN -o DIR``).  Given an ensemble directory, :func:`run_fields` pools
+the samples (and contact frames) of all its completed realizations into one average on one
+grid (``splitbottom fields ENSEMBLE -o DIR``).
 
 The stress misses the contacts with mesh walls (see :mod:`analysis.fields.stress`), and every
 field is diluted where the kernel reaches past the grains: :meth:`RunFields.bulk` marks the
@@ -26,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis.fields.compute import FieldOptions, Fields, compute_fields
+from analysis.fields.compute import FieldOptions, Fields, pooled_fields
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 
 __all__ = ["BULK_PHI", "RunFields", "contact_dumps", "field_maps", "run_fields",
@@ -122,12 +124,17 @@ class RunFields:
 def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
                n_quad: int = 5, progress: Callable[[int, int], None] | None = None
                ) -> RunFields:
-    """Coarse-grained fields of a run directory, with the contact stress when it has one.
+    """Coarse-grained fields of a run directory, with the contact stress when it has one;
+    of an ensemble directory, pooled over its completed realizations.
 
     Parameters
     ----------
     target : path-like
-        A dem_cases run directory (``run.json``; the geometry, d and timestep come from it).
+        A dem_cases run directory (``run.json``; the geometry, d and timestep come from it),
+        or an ensemble directory (``ensemble.json``): the samples of all its completed
+        realizations are pooled (:func:`~analysis.fields.compute.pooled_fields`), and so
+        are their contact frames (the stress is used only when every realization has a
+        contact dump).
     options : FieldOptions, optional
         Kernel, width, grid and frames.
     stress : bool
@@ -140,40 +147,75 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
     Returns
     -------
     RunFields
+        For an ensemble, ``source`` also has ``realizations`` (the run directories) and
+        ``dumps``/``contacts`` are lists, one per realization.
     """
     from analysis.io import read
     from analysis.io.rundir import find_inputs
     from analysis.observables.cell import CellParams
-    from analysis.observables.transient import keep_types
+    from dem_cases.ensembledir import EnsembleDir, is_ensemble_dir
 
     options = options or FieldOptions()
-    dumps, meta, _ = find_inputs(target)
-    if not meta:
-        raise ValueError(f"{target}: the fields need a run directory with run.json (geometry, "
-                         "d, timestep); a bare dump has none")
-    cell = CellParams.from_mapping(meta)
-    traj = read(dumps)
-    f = compute_fields(traj, cell, options, progress)
-    source = {"dumps": dumps, "contacts": None, "contact_frames": []}
-    st = None
-    pattern = contact_dumps(target) if stress else None
-    if pattern is not None:
-        local = read(pattern, format="local")
-        lo, hi = f.meta["timesteps"]
-        sel = [i for i, t in enumerate(local.timesteps) if lo <= int(t) <= hi]
-        if not sel:
-            raise ValueError(f"{pattern}: no contact frame between the chosen grain frames' "
-                             f"timesteps {lo} and {hi} (contact frames at "
-                             f"{list(map(int, local.timesteps))})")
-        first = traj[f.meta["frames"][0]]
-        ids = None if cell.types is None else keep_types(first, cell.types)["id"]
+    ensemble = is_ensemble_dir(target)
+    if ensemble:
+        ed = EnsembleDir(target)
+        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
+        if not runs:
+            raise ValueError(f"{ed.path}: no completed realization to coarse-grain (run "
+                             f"`splitbottom dem run {ed.path}`)")
+    else:
+        runs = [Path(target)]
+    dumps, cells, trajs = [], [], []
+    for run in runs:
+        pattern, meta, _ = find_inputs(run)
+        if not meta:
+            raise ValueError(f"{run}: the fields need a run directory with run.json "
+                             "(geometry, d, timestep); a bare dump has none")
+        dumps.append(pattern)
+        cells.append(CellParams.from_mapping(meta))
+        trajs.append(read(pattern))
+    f = pooled_fields(trajs, cells, options, progress)
+    patterns = [contact_dumps(run) if stress else None for run in runs]
+    st, frames = None, []
+    if all(p is not None for p in patterns):
+        samples = []
+        for k, pattern in enumerate(patterns):
+            samples.append(_contact_samples(pattern, trajs[k], cells[k], f.meta, k))
+            frames.append(samples[-1][1])
+        cell, first = cells[0], trajs[0][f.meta["frames"][0][0]]
         box = np.asarray(first.box, float)
         axis = (cell.axis if cell.axis is not None else tuple(box[:2].mean(axis=1)))
-        st = contact_stress((contacts_of_frame(local[i], ids=ids) for i in sel), f.grid,
-                            f.kernel, cell.geometry, length=float(box[0, 1] - box[0, 0]),
+        st = contact_stress((c for gen, _ in samples for c in gen), f.grid, f.kernel,
+                            cell.geometry, length=float(box[0, 1] - box[0, 0]),
                             theta_extent=options.theta_extent, axis=axis, n_quad=n_quad)
-        source.update(contacts=pattern, contact_frames=[int(local.timesteps[i]) for i in sel])
-    return RunFields(f, st, cell, source)
+    if not ensemble:
+        f.meta = {k: v[0] if k in ("frames", "timesteps") else v for k, v in f.meta.items()}
+        source = {"dumps": dumps[0], "contacts": patterns[0] if st is not None else None,
+                  "contact_frames": frames[0] if frames else []}
+    else:
+        source = {"dumps": dumps, "contacts": patterns if st is not None else None,
+                  "contact_frames": [t for fr in frames for t in fr],
+                  "realizations": [str(r) for r in runs]}
+    return RunFields(f, st, cells[0], source)
+
+
+def _contact_samples(pattern: str, traj, cell, meta: dict, k: int):
+    """(generator of contact samples, their timesteps) of realization ``k``: its contact
+    frames between its first and last chosen grain frames."""
+    from analysis.io import read
+    from analysis.observables.transient import keep_types
+
+    local = read(pattern, format="local")
+    lo, hi = meta["timesteps"][k]
+    sel = [i for i, t in enumerate(local.timesteps) if lo <= int(t) <= hi]
+    if not sel:
+        raise ValueError(f"{pattern}: no contact frame between the chosen grain frames' "
+                         f"timesteps {lo} and {hi} (contact frames at "
+                         f"{list(map(int, local.timesteps))})")
+    first = traj[meta["frames"][k][0]]
+    ids = None if cell.types is None else keep_types(first, cell.types)["id"]
+    return ((contacts_of_frame(local[i], ids=ids) for i in sel),
+            [int(local.timesteps[i]) for i in sel])
 
 
 def _panel(fig, ax, f: Fields, values, label, title, **kw):

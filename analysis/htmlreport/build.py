@@ -90,26 +90,34 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
     return []
 
 
-def _fields_section(run: Path, options) -> dict:
+def _fields_section(target: Path, options) -> dict:
     from analysis.fields import FieldOptions, field_maps, run_fields
 
-    rf = run_fields(run, options or FieldOptions())
+    rf = run_fields(target, options or FieldOptions())
     f = rf.fields
+    runs = rf.source.get("realizations")
+    dumps = (f"{Path(rf.source['dumps']).name}" if runs is None else
+             f"{Path(rf.source['dumps'][0]).name} of each of {len(runs)} realizations, their "
+             "samples pooled")
     text = (f"{f.kernel.name} kernel of width c = {f.kernel.width * 1e3:.3g} mm on the "
             f"{f.a_name}–z plane, averaged over the flow direction and {f.n_samples} "
             "samples; velocity from the displacements between consecutive frames of "
-            f"{Path(rf.source['dumps']).name} (see the fields page of the docs). ")
+            f"{dumps} (see the fields page of the docs). ")
     if rf.stress is None:
         text += ("μ = τ/p needs the contact dump, which this run did not write (add "
-                 "\"contacts\" to the case's [output] dumps).")
+                 "\"contacts\" to the case's [output] dumps)." if runs is None else
+                 "μ = τ/p needs a contact dump in every realization (add \"contacts\" to "
+                 "the case's [output] dumps).")
     else:
         info = rf.summary()
-        text += (f"Contact stress from {info['contact_frames']} frames of "
-                 f"{Path(rf.source['contacts']).name}; μ is shown farther than a kernel "
-                 f"radius from the walls and the base, where φ ≥ 0.3: median "
+        contacts = rf.source["contacts"]
+        name = Path(contacts if runs is None else contacts[0]).name
+        text += (f"Contact stress from {info['contact_frames']} frames of {name}"
+                 f"{'' if runs is None else ' (all realizations)'}; μ is shown farther than "
+                 f"a kernel radius from the walls and the base, where φ ≥ 0.3: median "
                  f"{info['mu_median']:.3f} over {info['n_bulk']} grid points.")
     return {"images": [{"data": _fig_png(field_maps(rf)),
-                        "alt": f"coarse-grained fields of {run.name}"}], "text": text}
+                        "alt": f"coarse-grained fields of {target.name}"}], "text": text}
 
 
 def _snapshot_section(run: Path) -> dict:
@@ -147,7 +155,8 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
     out_dir : path-like
         Created if missing.
     field_options : analysis.fields.FieldOptions, optional
-        Coarse graining of the velocity map (run: the run; ensemble: its first realization).
+        Coarse graining of the fields (an ensemble's are pooled over its completed
+        realizations).
     analyze : bool
         Analyse a run or ensemble first when its ``analysis/`` is missing.
     calibration : path-like, optional
@@ -195,17 +204,18 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
                     f"relaxation fits of the pooled w(γ) and of the density averaged over "
                     f"{len(runs)} realizations, weighted by the ensemble errors")
         if runs:
-            for sid, make in (("fields", lambda r: _fields_section(r, field_options)),
-                              ("snapshot", _snapshot_section)):
+            # the fields of an ensemble pool its realizations; the snapshot is one grain
+            # configuration, realization 0's
+            for sid, make in (("fields", lambda: _fields_section(target, field_options)),
+                              ("snapshot", lambda: _snapshot_section(runs[0]))):
                 try:
-                    sections[sid] = make(runs[0])
+                    sections[sid] = make()
                 except (FileNotFoundError, ValueError, RuntimeError) as exc:
                     # no dumps, too few frames, no off-screen rendering
                     sections[sid] = {"text": f"not available: {exc}"}
             if kind == "ensemble":
-                for sid in ("fields", "snapshot"):
-                    sections[sid]["text"] = (f"realization {runs[0].name}: "
-                                             + sections[sid].get("text", ""))
+                sections["snapshot"]["text"] = (f"realization {runs[0].name}: "
+                                                + sections["snapshot"].get("text", ""))
     else:
         sections["calibration"] = _calibration_section(target)
     if calibration is not None:

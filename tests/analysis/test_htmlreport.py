@@ -50,6 +50,8 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     assert "mean over 2 realizations" in density and density.count("data:image/png") == 1
     strains = re.search(r'<section id="strains">(.*?)</section>', text, re.S).group(1)
     assert "averaged over 2 realizations" in strains and "phi_zone [1]" in strains
+    fields = re.search(r'<section id="fields">(.*?)</section>', text, re.S).group(1)
+    assert "each of 2 realizations, their samples pooled" in fields
     dom, log = render(html, tmp_path)
     attrs = rendered_attrs(dom)
     assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot

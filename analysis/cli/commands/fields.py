@@ -1,5 +1,6 @@
-"""``splitbottom fields RUN -o DIR``: the coarse-grained fields of a run as CSV/NPZ and maps
-(:func:`analysis.fields.run_fields`, :func:`analysis.fields.write_fields`)."""
+"""``splitbottom fields RUN|ENSEMBLE -o DIR``: the coarse-grained fields of a run (or pooled
+over an ensemble's realizations) as CSV/NPZ and maps (:func:`analysis.fields.run_fields`,
+:func:`analysis.fields.write_fields`)."""
 
 from __future__ import annotations
 
@@ -24,8 +25,10 @@ def _fields(args) -> int:
             rf = run_fields(args.run, opts, stress=not args.no_stress, progress=bar)
         paths = write_fields(rf, args.out)
     f, info = rf.fields, rf.summary()
-    print(f"{info['n_samples']} samples on a {f.a.size} x {f.z.size} grid ({f.a_name}, z), "
-          f"{f.kernel.name} c = {args.width:g} d")
+    pooled = (f" pooled over {len(rf.source['realizations'])} realizations"
+              if "realizations" in rf.source else "")
+    print(f"{info['n_samples']} samples{pooled} on a {f.a.size} x {f.z.size} grid "
+          f"({f.a_name}, z), {f.kernel.name} c = {args.width:g} d")
     if rf.stress is None:
         print("no contact stress: " + ("--no-stress" if args.no_stress else
                                        "the run has no contact dump"))
@@ -41,7 +44,8 @@ def register(sub) -> None:
     """Add the ``fields`` command."""
     p = sub.add_parser("fields", help="coarse-grained fields of a run (φ, u, strain rate, μ "
                                       "with a contact dump) as CSV/NPZ and PNG maps")
-    p.add_argument("run", help="a run directory (run.json)")
+    p.add_argument("run", help="a run directory (run.json), or an ensemble directory "
+                               "(ensemble.json): its completed realizations pooled")
     add_output(p, dest="out")
     add_overwrite(p, "another run's")
     add_kernel(p)
