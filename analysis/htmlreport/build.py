@@ -143,6 +143,51 @@ def _analysis_sections(an: Path) -> dict:
     return out
 
 
+def _dem_sections(target: Path, kind: str, field_options) -> dict:
+    """The sections of a run or an ensemble (all but the provenance and the calibration)."""
+    sections = {sid: {} for sid, _ in SECTIONS if sid not in ("provenance", "calibration")}
+    runs = _run_dirs(target, kind)
+    if kind == "ensemble" and runs:
+        # realization 0's sections, replaced by the ensemble's own analysis where it has
+        # them (w(γ) and the profiles pooled, density and strains averaged/fitted)
+        first = _analysis_sections(runs[0] / "analysis")
+        note = f"realization {runs[0].name} (the first of {len(runs)})"
+        for sec in first.values():
+            sec["text"] = note
+        sections.update(first)
+    own = _analysis_sections(target / "analysis")
+    sections.update({k: v for k, v in own.items() if v.get("images") or v.get("tables")})
+    if kind == "ensemble":
+        sections["widths"]["text"] = (f"pooled over {len(runs)} realizations "
+                                      "(errors of the ensemble's pooling)")
+        if own.get("profiles", {}).get("images"):
+            sections["profiles"]["text"] = (
+                f"pooled over {len(runs)} realizations: the profiles whose erf fits "
+                "give the widths above")
+        if own.get("density", {}).get("images"):
+            sections["density"]["text"] = (
+                f"zone centre, mean over {len(runs)} realizations frame by frame "
+                "(error bars: standard error; band: their range)")
+        if own.get("strains", {}).get("tables"):
+            sections["strains"]["text"] = (
+                f"relaxation fits of the pooled w(γ) and of the density averaged over "
+                f"{len(runs)} realizations, weighted by the ensemble errors")
+    if runs:
+        # the fields of an ensemble pool its realizations; the snapshot is one grain
+        # configuration, realization 0's
+        for sid, make in (("fields", lambda: _fields_section(target, field_options)),
+                          ("snapshot", lambda: _snapshot_section(runs[0]))):
+            try:
+                sections[sid] = make()
+            except (FileNotFoundError, ValueError, RuntimeError) as exc:
+                # no dumps, too few frames, no off-screen rendering
+                sections[sid] = {"text": f"not available: {exc}"}
+        if kind == "ensemble":
+            sections["snapshot"]["text"] = (f"realization {runs[0].name}: "
+                                            + sections["snapshot"].get("text", ""))
+    return sections
+
+
 def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
                       calibration=None) -> Path:
     """Write ``out_dir/index.html`` for a run, an ensemble or a calibration directory.
@@ -177,45 +222,7 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
     sections = {sid: {} for sid, _ in SECTIONS}
     sections["provenance"] = _provenance(target, kind)
     if kind in ("run", "ensemble"):
-        runs = _run_dirs(target, kind)
-        if kind == "ensemble" and runs:
-            # realization 0's sections, replaced by the ensemble's own analysis where it has
-            # them (w(γ) and the profiles pooled, density and strains averaged/fitted)
-            first = _analysis_sections(runs[0] / "analysis")
-            note = f"realization {runs[0].name} (the first of {len(runs)})"
-            for sec in first.values():
-                sec["text"] = note
-            sections.update(first)
-        own = _analysis_sections(target / "analysis")
-        sections.update({k: v for k, v in own.items() if v.get("images") or v.get("tables")})
-        if kind == "ensemble":
-            sections["widths"]["text"] = (f"pooled over {len(runs)} realizations "
-                                          "(errors of the ensemble's pooling)")
-            if own.get("profiles", {}).get("images"):
-                sections["profiles"]["text"] = (
-                    f"pooled over {len(runs)} realizations: the profiles whose erf fits "
-                    "give the widths above")
-            if own.get("density", {}).get("images"):
-                sections["density"]["text"] = (
-                    f"zone centre, mean over {len(runs)} realizations frame by frame "
-                    "(error bars: standard error; band: their range)")
-            if own.get("strains", {}).get("tables"):
-                sections["strains"]["text"] = (
-                    f"relaxation fits of the pooled w(γ) and of the density averaged over "
-                    f"{len(runs)} realizations, weighted by the ensemble errors")
-        if runs:
-            # the fields of an ensemble pool its realizations; the snapshot is one grain
-            # configuration, realization 0's
-            for sid, make in (("fields", lambda: _fields_section(target, field_options)),
-                              ("snapshot", lambda: _snapshot_section(runs[0]))):
-                try:
-                    sections[sid] = make()
-                except (FileNotFoundError, ValueError, RuntimeError) as exc:
-                    # no dumps, too few frames, no off-screen rendering
-                    sections[sid] = {"text": f"not available: {exc}"}
-            if kind == "ensemble":
-                sections["snapshot"]["text"] = (f"realization {runs[0].name}: "
-                                                + sections["snapshot"].get("text", ""))
+        sections.update(_dem_sections(target, kind, field_options))
     else:
         sections["calibration"] = _calibration_section(target)
     if calibration is not None:
