@@ -23,7 +23,12 @@ from matplotlib.figure import Figure
 
 from dem_cases.files import atomic_write_text
 
-__all__ = ["SECTIONS", "write_html_report"]
+__all__ = ["MAP_SPACING", "SECTIONS", "write_html_report"]
+
+#: Grid spacing [d] of the report's field maps (``splitbottom report --spacing``'s default):
+#: half the default kernel width c = 1 d resolves the maps, and the contact stress of an
+#: ensemble costs a quarter of it at 0.25 d (the stress deposit dominates the report).
+MAP_SPACING = 0.5
 
 #: (id, title) of the sections of every report, in page order.
 SECTIONS = (
@@ -93,7 +98,7 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
 def _fields_section(target: Path, options) -> dict:
     from analysis.fields import FieldOptions, field_maps, run_fields
 
-    rf = run_fields(target, options or FieldOptions())
+    rf = run_fields(target, options or FieldOptions(spacing=MAP_SPACING))
     f = rf.fields
     runs = rf.source.get("realizations")
     dumps = (f"{Path(rf.source['dumps']).name}" if runs is None else
@@ -201,7 +206,7 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
         Created if missing.
     field_options : analysis.fields.FieldOptions, optional
         Coarse graining of the fields (an ensemble's are pooled over its completed
-        realizations).
+        realizations); default the kernel's defaults on a :data:`MAP_SPACING` grid.
     analyze : bool
         Analyse a run or ensemble first when its ``analysis/`` is missing.
     calibration : path-like, optional

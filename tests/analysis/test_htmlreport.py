@@ -100,3 +100,12 @@ def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
     assert "not available: no dump file" in page
     with pytest.raises(FileNotFoundError, match="not a run directory"):
         write_html_report(tmp_path / "out", tmp_path / "x")
+
+
+def test_the_report_command_and_the_demo_draw_the_maps_on_one_grid():
+    # write_html_report's default (what the demo gets) is `splitbottom report`'s default
+    from analysis.cli import build_parser
+    from analysis.htmlreport import MAP_SPACING
+
+    args = build_parser().parse_args(["report", "TARGET", "-o", "OUT"])
+    assert args.spacing == MAP_SPACING

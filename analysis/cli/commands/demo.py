@@ -104,6 +104,8 @@ def _demo(args) -> int:
             bar.close()
     from analysis.htmlreport import write_html_report
 
+    print("writing the report (fields and contact stress of every realization, snapshot) ...",
+          flush=True)
     page = write_html_report(demo_run_dir(out, args.preset), out / "report",
                              calibration=out / "calibration")
     print(f"report: {page}")

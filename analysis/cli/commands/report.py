@@ -24,5 +24,6 @@ def register(sub) -> None:
     p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
     add_output(p, dest="out")
     add_overwrite(p, "another target's")
+    # analysis.htmlreport.MAP_SPACING (not imported: the CLI starts without matplotlib)
     add_field_grid(p, width="the maps", spacing=0.5)
     p.set_defaults(func=_report)
