@@ -146,6 +146,10 @@ def plot_profiles(prof, widths, d: float, coord: str, stationary_zone, path,
                 if np.nanmean(dn[-len(dn) // 3:]) < np.nanmean(dn[: len(dn) // 3]):
                     fit = 1 - fit
                 ax.plot(xf, fit, "-", color=color, lw=1, label=f"  erf fit w = {w / d:.2f} d")
+            elif f"{layer}: reason" in widths:
+                why = widths[f"{layer}: reason"].iloc[k]
+                ax.plot([], [], " ", label=f"  no fit: {why}" if isinstance(why, str) else
+                        "  no fit")
         for edge in (y0_s - w_s, y0_s + w_s):
             ax.axvline(edge / d, ls=":", color="grey")
         ax.set_xlabel(f"{coord} / d")
