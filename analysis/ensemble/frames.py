@@ -26,10 +26,11 @@ __all__ = ["err_column", "frame_means"]
 _FRAME_COLUMNS = ("timestep", "gamma [1]")
 
 
-def err_column(col: str) -> str:
-    """``"phi_zone [1]"`` → ``"phi_zone_err [1]"`` (the tables' naming of errors)."""
+def err_column(col: str, suffix: str = "err") -> str:
+    """``"phi_zone [1]"`` → ``"phi_zone_err [1]"`` (the tables' naming of errors; ``suffix``
+    ``"min"``/``"max"`` names the realizations' range)."""
     m = re.fullmatch(r"(.*?) (\[.*\])", col)
-    return f"{m.group(1)}_err {m.group(2)}" if m else f"{col}_err"
+    return f"{m.group(1)}_{suffix} {m.group(2)}" if m else f"{col}_{suffix}"
 
 
 def frame_means(sources, name: str, gamma_frames) -> pd.DataFrame | None:
@@ -89,7 +90,7 @@ def frame_means(sources, name: str, gamma_frames) -> pd.DataFrame | None:
             sd = np.nanstd(stack, axis=0, ddof=1)
             out[err_column(col)] = np.where(good > 1, sd / np.sqrt(np.maximum(good, 1)),
                                             np.nan)
-            out[err_column(col).replace("_err", "_min", 1)] = np.nanmin(stack, axis=0)
-            out[err_column(col).replace("_err", "_max", 1)] = np.nanmax(stack, axis=0)
+            out[err_column(col, "min")] = np.nanmin(stack, axis=0)
+            out[err_column(col, "max")] = np.nanmax(stack, axis=0)
     out["n_realizations"] = len(tables)
     return pd.DataFrame(out)

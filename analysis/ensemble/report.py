@@ -358,10 +358,8 @@ def _plot_frame_means(means: pd.DataFrame, ylabels: dict, relax: dict, n: int,
     axes = fig.subplots(1, len(ylabels), squeeze=False)[0]
     g = means["gamma [1]"].to_numpy()
     for ax, (col, label) in zip(axes, ylabels.items(), strict=True):
-        lo = err_column(col).replace("_err", "_min", 1)
-        hi = err_column(col).replace("_err", "_max", 1)
-        ax.fill_between(g, means[lo], means[hi], color="C0", alpha=0.2,
-                        label=f"range of the {n} realizations")
+        ax.fill_between(g, means[err_column(col, "min")], means[err_column(col, "max")],
+                        color="C0", alpha=0.2, label=f"range of the {n} realizations")
         ax.errorbar(g, means[col], yerr=means[err_column(col)], fmt="o", ms=3, color="C0",
                     label="mean ± standard error")
         plot_relaxation(ax, relax[col], float(np.nanmax(g)))

@@ -53,7 +53,8 @@ def test_frame_means_equal_the_naive_loop(tmp_path):
         mean, err, lo, hi = _naive(tables, col, k)
         assert m[col].iloc[k] == pytest.approx(mean, rel=1e-12)
         assert m[err_column(col)].iloc[k] == pytest.approx(err, rel=1e-12)
-        assert m["phi_zone_min [1]"].iloc[k] == lo and m["phi_zone_max [1]"].iloc[k] == hi
+        assert m[err_column(col, "min")].iloc[k] == lo and m[err_column(col, "max")].iloc[k] == hi
+        assert "phi_zone_min [1]" in m and "phi_zone_max [1]" in m
     one = frame_means(dirs[:1], "density.csv", g)
     assert one[col].equals(tables[0][col]) and one[err_column(col)].isna().all()
 
