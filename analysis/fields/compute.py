@@ -333,8 +333,14 @@ def compute_fields(trajectory, cell: CellParams, options: FieldOptions | None = 
     Fields
     """
     out = pooled_fields([trajectory], [cell], options, progress)
-    out.meta = {k: v[0] if k in ("frames", "timesteps") else v for k, v in out.meta.items()}
+    out.meta = one_realization_meta(out.meta)
     return out
+
+
+def one_realization_meta(meta: dict) -> dict:
+    """The ``meta`` of :func:`pooled_fields` over one trajectory as :func:`compute_fields`
+    gives it: ``frames`` and ``timesteps`` of that trajectory, not lists of one."""
+    return {k: v[0] if k in ("frames", "timesteps") else v for k, v in meta.items()}
 
 
 def pooled_fields(trajectories, cells, options: FieldOptions | None = None,

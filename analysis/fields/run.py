@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis.fields.compute import FieldOptions, Fields, pooled_fields
+from analysis.fields.compute import FieldOptions, Fields, one_realization_meta, pooled_fields
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 
 __all__ = ["BULK_PHI", "RunFields", "contact_dumps", "field_maps", "run_fields",
@@ -189,7 +189,7 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
                             cell.geometry, length=float(box[0, 1] - box[0, 0]),
                             theta_extent=options.theta_extent, axis=axis, n_quad=n_quad)
     if not ensemble:
-        f.meta = {k: v[0] if k in ("frames", "timesteps") else v for k, v in f.meta.items()}
+        f.meta = one_realization_meta(f.meta)
         source = {"dumps": dumps[0], "contacts": patterns[0] if st is not None else None,
                   "contact_frames": frames[0] if frames else []}
     else:

@@ -90,8 +90,11 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
     if kind == "run":
         return [target]
     if kind == "ensemble":
-        return sorted(p for p in (target / "realizations").iterdir()
-                      if (p / "run.json").exists())
+        # the completed realizations: those the ensemble's analysis and fields pool
+        from dem_cases.ensemble import EnsembleDir
+
+        ed = EnsembleDir(target)
+        return [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
     return []
 
 
