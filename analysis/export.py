@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dem_cases.files import atomic_write_text
+from splitbase.files import atomic_write_text
 
 __all__ = ["FORMATS", "STRESS_NAMES", "GrainFrame", "export", "export_run", "fields_grid",
            "frame_points", "grain_frames", "rod_axes", "write_pvd"]

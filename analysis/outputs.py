@@ -2,7 +2,7 @@
 
 Every command that writes a directory (``analyze``, ``band run``, ``calibrate``, ``compare``,
 ``demo``, ``sweep``, ensemble analysis) opens it with :func:`open_output`: the directory gets
-a ``manifest.json`` (:class:`dem_cases.provenance.Manifest`), a directory holding another
+a ``manifest.json`` (:class:`splitbase.provenance.Manifest`), a directory holding another
 command's or other inputs' results is refused unless ``overwrite``, and old results are
 removed before new ones are written.
 
@@ -17,8 +17,8 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from dem_cases.files import canonical_digest
-from dem_cases.provenance import Manifest, OutputConflict, describe_input, read_manifest
+from splitbase.files import canonical_digest
+from splitbase.provenance import Manifest, OutputConflict, describe_input, read_manifest
 
 __all__ = ["OutputConflict", "analysis_inputs", "analysis_is_current", "arguments_of",
            "default_options", "ensemble_analysis_is_current", "ensemble_state", "open_output",
@@ -31,7 +31,7 @@ def arguments_of(namespace) -> dict:
 
 
 def target_inputs(target: str | os.PathLike, role: str = "target") -> list[dict]:
-    """:func:`~dem_cases.provenance.describe_input` records of a file, directory or glob."""
+    """:func:`~splitbase.provenance.describe_input` records of a file, directory or glob."""
     import glob
 
     p = Path(target)
@@ -69,7 +69,7 @@ def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None 
     arguments : mapping, optional
         The command's arguments (recorded).
     inputs : sequence of dict
-        :func:`~dem_cases.provenance.describe_input` records.
+        :func:`~splitbase.provenance.describe_input` records.
     overwrite : bool
         Remove another command's or other inputs' results instead of refusing.
     keep : iterable of str
@@ -86,13 +86,13 @@ def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None 
 
     Returns
     -------
-    dem_cases.provenance.Manifest
+    splitbase.provenance.Manifest
         Use it as a context manager: status ``completed`` on success, ``failed`` with the
         error otherwise.
 
     Raises
     ------
-    dem_cases.provenance.OutputConflict
+    splitbase.provenance.OutputConflict
         ``out`` holds other results and ``overwrite`` is False.
     """
     m = Manifest(out, command, arguments, inputs, extra)
@@ -161,6 +161,6 @@ def ensemble_analysis_is_current(ensemble_dir: str | os.PathLike,
 def _json_roundtrip(obj):
     import json
 
-    from dem_cases.files import json_clean
+    from splitbase.files import json_clean
 
     return json.loads(json.dumps(json_clean(obj)))

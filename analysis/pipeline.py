@@ -67,7 +67,7 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
     from analysis.observables.series import CellParams, ShearSeries
     from analysis.outputs import analysis_is_current, open_output, run_state
     from analysis.report import write_report
-    from dem_cases.provenance import describe_input
+    from splitbase.provenance import describe_input
 
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").exists():
@@ -396,8 +396,8 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     """
     from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
     from dem_cases.case import Case
-    from dem_cases.files import write_json
-    from dem_cases.provenance import provenance
+    from splitbase.files import write_json
+    from splitbase.provenance import provenance
 
     t_start = time.perf_counter()
     out, options, progress = Path(out), options or FitOptions(), progress or DemoProgress()

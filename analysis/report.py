@@ -23,8 +23,8 @@ from matplotlib.figure import Figure
 
 from analysis.figures import save_figure
 from analysis.fit import erf_profile
-from dem_cases.files import write_json
-from dem_cases.provenance import provenance
+from splitbase.files import write_json
+from splitbase.provenance import provenance
 
 __all__ = ["plot_profiles", "plot_relaxation", "write_report"]
 

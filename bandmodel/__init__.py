@@ -4,12 +4,8 @@
 >>> res = run(BandParams(H=10, R=4, T=20), seed=1)
 >>> res.surface_hist.shape
 (20, 40)
-
-The numba flags of every kernel of the suite (``NJIT``, ``NJIT_PARALLEL``) are public here so
-that the dump reader's kernels in ``analysis`` compile with the same ones.
 """
 
-from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel.model import (
     BandResult,
     cost_factor,
@@ -25,8 +21,6 @@ __all__ = [
     "BandParams",
     "BandResult",
     "GEOMETRIES",
-    "NJIT",
-    "NJIT_PARALLEL",
     "REFRESH_MODES",
     "SOLVERS",
     "cost_factor",

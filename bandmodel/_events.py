@@ -12,7 +12,6 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from bandmodel._config import NJIT, NJIT_PARALLEL
 from bandmodel._path import (
     INF,
     QBUCKETS,
@@ -28,6 +27,7 @@ from bandmodel._path import (
     vertical_cost,
 )
 from bandmodel._rng import trunc_normal, uniform
+from splitbase.jit import NJIT, NJIT_PARALLEL
 
 SOLVER_SWEEP = 0
 SOLVER_DIJKSTRA = 1

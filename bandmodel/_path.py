@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from bandmodel._config import NJIT
+from splitbase.jit import NJIT
 
 SQ2 = math.sqrt(2.0)
 INF = np.inf

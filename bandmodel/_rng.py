@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from bandmodel._config import NJIT
+from splitbase.jit import NJIT
 
 __all__ = ["seed_states", "next_u64", "uniform", "normal", "exponential", "trunc_normal"]
 

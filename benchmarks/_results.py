@@ -25,7 +25,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from dem_cases.files import write_json
+from splitbase.files import write_json
 
 #: Environment variable that redirects the results directory (used by the smoke tests).
 ENV_VAR = "SPLITBOTTOM_BENCH_RESULTS"

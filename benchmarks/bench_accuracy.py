@@ -211,7 +211,7 @@ def run_timed(case_data: dict, run_dir: str, cpu_path: str) -> dict:
     Module-level and picklable: the engine ships it to a dask worker.
     """
     from dem_cases.ensemble import run_realization
-    from dem_cases.files import write_json
+    from splitbase.files import write_json
 
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = run_realization(case_data, run_dir)

@@ -51,6 +51,9 @@ from typing import Any
 
 import filelock
 
+from splitbase.files import canonical_digest
+from splitbase.provenance import utc_now
+
 from .case import Case, CaseError
 from .ensembledir import (
     MANIFEST,
@@ -63,8 +66,6 @@ from .ensembledir import (
     status_lines,
 )
 from .errors import DEMRunError, RunDirError
-from .files import canonical_digest
-from .rundir import utc_now
 from .runner import run_case
 
 __all__ = [

@@ -1,7 +1,7 @@
 """The ensemble directory: its manifest ``ensemble.json``, case and realization run directories.
 
 Split from :mod:`dem_cases.ensemble` (which re-exports every public name here); see there for
-the layout.  The manifest is written atomically (:func:`dem_cases.files.write_json`).
+the layout.  The manifest is written atomically (:func:`splitbase.files.write_json`).
 """
 
 from __future__ import annotations
@@ -11,10 +11,12 @@ import json
 import os
 from pathlib import Path
 
+from splitbase.files import atomic_write_text, canonical_digest, write_json
+from splitbase.provenance import utc_now
+
 from .case import Case
 from .errors import RunDirError
-from .files import atomic_write_text, canonical_digest, write_json
-from .rundir import RUN_JSON, read_run_json, utc_now
+from .rundir import RUN_JSON, read_run_json
 
 __all__ = ["MANIFEST", "REALIZATIONS_DIR", "STATUSES", "EnsembleDir", "ensemble_hash",
            "is_ensemble_dir", "overall_status", "status_lines"]

@@ -16,7 +16,6 @@ Frames and restarts are found by file name only; nothing here runs LIGGGHTS.
 
 from __future__ import annotations
 
-import datetime as _dt
 import json
 import os
 import re
@@ -24,8 +23,8 @@ import shutil
 from collections.abc import Iterable
 from pathlib import Path
 
-from .files import atomic_write_bytes, write_json, write_json_in_place
-from .provenance import provenance
+from splitbase.files import atomic_write_bytes, write_json, write_json_in_place
+from splitbase.provenance import provenance, utc_now
 
 __all__ = [
     "RUN_JSON",
@@ -34,18 +33,12 @@ __all__ = [
     "default_run_dir",
     "frame_steps",
     "read_run_json",
-    "utc_now",
 ]
 
 RUN_JSON = "run.json"
 SCHEMA_VERSION = 1
 _FRAME_RE = re.compile(r"^(?P<kind>.+)\.(?P<step>\d+)\.txt$")
 _RESTART_RE = re.compile(r"^(?P<prefix>restart|settle)\.(?P<step>\d+)\.bin$")
-
-
-def utc_now() -> str:
-    """Current UTC time, ISO 8601 with seconds."""
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def default_run_dir(case, root: str | os.PathLike = "runs") -> Path:

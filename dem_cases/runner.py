@@ -25,6 +25,8 @@ from pathlib import Path
 
 import filelock
 
+from splitbase.provenance import utc_now
+
 from . import render as _render
 from .errors import DEMRunError, RestartError, RunDirError
 from .liggghts.checks import check_dump_frame
@@ -43,7 +45,7 @@ from .liggghts.process import (
     set_processors,
 )
 from .liggghts.restart import RestartInfo, last_good_restart, verify_restart
-from .rundir import PackingCache, RunDir, default_run_dir, utc_now
+from .rundir import PackingCache, RunDir, default_run_dir
 from .state import RunState, StageState
 
 __all__ = [

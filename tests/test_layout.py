@@ -1,8 +1,11 @@
 """The package layout's rules, read from the source with ``ast``.
 
-- ``bandmodel`` imports neither ``dem_cases`` nor ``analysis``;
-- ``dem_cases`` never imports ``analysis``;
-- nothing outside ``analysis/cli/`` imports ``analysis.cli``;
+- the packages form layers (:data:`LAYERS`): ``splitbase``, the neutral base, imports none of
+  the others; ``bandmodel`` and ``dem_cases`` import only the base; ``analysis`` all three;
+- no import cycle among the modules (package ``__init__`` modules included);
+- nothing runs back up inside ``analysis`` (:data:`TIERS`): the library below the pipelines
+  never imports ``analysis.pipelines``, the pipelines never import the sweep engine, the
+  regression workflow or the CLI, and nothing outside ``analysis/cli/`` imports ``analysis.cli``;
 - no module imports another top-level package's private (``_name``) module;
 - no module outside the kernels is over ~600 lines, no function over ~80 lines, unless a
   ``# length:`` comment just above it or in its first lines says why.
@@ -18,7 +21,22 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("bandmodel", "dem_cases", "analysis")
+PACKAGES = ("splitbase", "bandmodel", "dem_cases", "analysis")
+#: package -> the project's packages it may import (besides itself)
+LAYERS = {"splitbase": set(), "bandmodel": {"splitbase"}, "dem_cases": {"splitbase"},
+          "analysis": {"splitbase", "bandmodel", "dem_cases"}}
+#: tiers inside ``analysis``: a module imports only modules of its own tier or below (the rest
+#: of ``analysis`` is tier 0: readers, observables, fits, ensembles, band, calibration, fields,
+#: the report's builder)
+TIERS = {"analysis.pipelines": 1, "analysis.sweep": 2, "analysis.regress": 2, "analysis.cli": 3}
+
+
+def tier(module: str) -> int:
+    """The :data:`TIERS` rank of ``module`` (0 for the rest of ``analysis``)."""
+    for prefix, rank in TIERS.items():
+        if module == prefix or module.startswith(prefix + "."):
+            return rank
+    return 0
 #: The hot kernels may be longer (issue 8); their long functions still need a ``# length:`` note.
 KERNEL_MODULES = {"bandmodel/_path.py", "bandmodel/_events.py"}
 MAX_MODULE_LINES = 620
@@ -66,11 +84,13 @@ def violations(root: Path) -> list[str]:
                 parts = mod.split(".")
                 top = parts[0]
                 rules = [
-                    (pkg == "bandmodel" and top in ("dem_cases", "analysis"),
-                     "bandmodel imports neither dem_cases nor analysis"),
-                    (pkg == "dem_cases" and top == "analysis", "dem_cases never imports analysis"),
+                    (top in PACKAGES and top != pkg and top not in LAYERS[pkg],
+                     f"{pkg} imports only {sorted(LAYERS[pkg]) or 'none of the others'}"),
                     (parts[:2] == ["analysis", "cli"] and not me.startswith("analysis.cli"),
                      "only analysis/cli/ imports analysis.cli"),
+                    (top == pkg == "analysis" and parts[:2] != ["analysis", "cli"]
+                     and tier(mod) > tier(me),
+                     "an import back up the tiers of analysis"),
                     (top in PACKAGES and top != pkg and any(p.startswith("_") for p in parts[1:]),
                      "private module of another package"),
                 ]
@@ -79,6 +99,65 @@ def violations(root: Path) -> list[str]:
                         found.setdefault((str(rel), line, rule), f"{rel}:{line}: imports {mod} "
                                                                  f"({rule})")
     return list(found.values())
+
+
+def import_graph(root: Path) -> dict[str, set[str]]:
+    """``{module: modules of the project it imports}``, every import (function-level too)
+    resolved to the module or package that holds the name."""
+    modules = {module_name(p, root): p for pkg in PACKAGES for p in sorted((root / pkg).rglob(
+        "*.py"))}
+
+    def owner(name: str) -> str | None:
+        while name and name not in modules:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    graph = {}
+    for me, path in modules.items():
+        targets = {owner(mod) for _, mod in imported_modules(path, root)}
+        graph[me] = {t for t in targets if t and t != me and not me.startswith(t + ".")}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm,
+    iterative): each is an import cycle."""
+    index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
+    for start in graph:
+        if start in index:
+            continue
+        work = [(start, iter(sorted(graph[start])))]
+        index[start] = low[start] = counter[0]
+        counter[0] += 1
+        stack.append(start)
+        on.add(start)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is not None:
+                if w not in index:
+                    index[w] = low[w] = counter[0]
+                    counter[0] += 1
+                    stack.append(w)
+                    on.add(w)
+                    work.append((w, iter(sorted(graph.get(w, ())))))
+                elif w in on:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                scc = []
+                while True:
+                    w = stack.pop()
+                    on.discard(w)
+                    scc.append(w)
+                    if w == v:
+                        break
+                if len(scc) > 1:
+                    out.append(sorted(scc))
+    return out
 
 
 def size_violations(root: Path) -> list[str]:
@@ -106,6 +185,18 @@ def test_dependency_rules_hold():
     assert violations(ROOT) == []
 
 
+def test_no_import_cycle():
+    assert cycles(import_graph(ROOT)) == []
+
+
+def test_a_cycle_is_found(tmp_path):
+    root = _tree(tmp_path, {"analysis/a.py": "def f():\n    from analysis import b\n",
+                            "analysis/b.py": "from analysis.c import x\n",
+                            "analysis/c.py": "from . import a\n",
+                            "analysis/d.py": "from analysis import a\n"})
+    assert cycles(import_graph(root)) == [["analysis.a", "analysis.b", "analysis.c"]]
+
+
 def test_module_and_function_sizes():
     assert size_violations(ROOT) == []
 
@@ -128,8 +219,14 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
     ("dem_cases/runner.py", "from analysis import io\n"),
     ("analysis/pipeline.py", "from analysis.cli.commands.dem import run\n"),
     ("analysis/band/observables.py", "from ..cli import main\n"),
-    ("analysis/io/text.py", "from bandmodel._config import NJIT\n"),
-    ("analysis/io/text.py", "from bandmodel import _config\n"),
+    ("analysis/io/text.py", "from bandmodel._path import solve\n"),
+    ("analysis/io/text.py", "from bandmodel import _path\n"),
+    ("splitbase/files.py", "from dem_cases.case import Case\n"),
+    ("splitbase/jit.py", "def f():\n    import analysis\n"),
+    ("dem_cases/runner.py", "from bandmodel import run\n"),
+    ("analysis/ensemble/pool.py", "from analysis.pipelines import analyze_run\n"),
+    ("analysis/pipelines/demo.py", "from analysis.sweep.engine import Engine\n"),
+    ("analysis/fields/run.py", "def f():\n    from analysis.regress import check\n"),
 ])
 def test_a_forbidden_import_is_found(tmp_path, name, source):
     root = _tree(tmp_path, {name: source})
@@ -140,7 +237,10 @@ def test_a_forbidden_import_is_found(tmp_path, name, source):
 @pytest.mark.parametrize("name, source", [
     ("analysis/cli/commands/dem.py", "from analysis.cli._progress import Bars\n"),
     ("analysis/band/observables.py", "from ._stats import jackknife\nfrom .. import fit\n"),
-    ("analysis/fit.py", "from bandmodel import NJIT\nfrom dem_cases.files import write_json\n"),
+    ("analysis/fit.py", "from splitbase.jit import NJIT\nfrom splitbase.files import write_json\n"),
+    ("bandmodel/model.py", "from splitbase.jit import NJIT\n"),
+    ("analysis/sweep/tasks.py", "from analysis.pipelines import analyze_run\n"),
+    ("analysis/cli/commands/demo.py", "from analysis.pipelines.demo import run_demo\n"),
     ("dem_cases/runner.py", "from dem_cases.liggghts._x import y\n"),
 ])
 def test_allowed_imports_pass(tmp_path, name, source):

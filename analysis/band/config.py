@@ -27,8 +27,8 @@ from pydantic import ConfigDict, Field, StrictInt, TypeAdapter, ValidationError,
 from pydantic.dataclasses import dataclass
 
 from analysis.band.stationary import STATIONARY_FRACTION
-from dem_cases.files import read_toml
 from dem_cases.validation_errors import errors_by_field
+from splitbase.files import read_toml
 
 __all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
            "memory_limit", "parse_config"]

@@ -13,8 +13,8 @@ from analysis.band.config import BandConfig
 from analysis.band.observables import BandRun
 from analysis.band.plot import plot_run, save
 from analysis.band.stationary import NotStationaryWarning
-from dem_cases.files import atomic_write_text, json_clean
-from dem_cases.provenance import provenance
+from splitbase.files import atomic_write_text, json_clean
+from splitbase.provenance import provenance
 
 __all__ = ["default_profile_events", "write_run"]
 

@@ -1,11 +1,11 @@
-"""Statistics helpers of the band-model analysis: power-law fits, jackknife errors, region means."""
+"""Statistics helpers of the band-model analysis: power-law fits and region means."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["jackknife", "power_law_fit", "region_stats"]
+__all__ = ["power_law_fit", "region_stats"]
 
 
 def power_law_fit(x, y, y_err=None) -> tuple[float, float, float]:
@@ -49,29 +49,6 @@ def power_law_fit(x, y, y_err=None) -> tuple[float, float, float]:
     else:
         cov = cov * nan
     return float(coef[0]), float(np.sqrt(cov[0, 0])), float(np.exp(coef[1]))
-
-
-def jackknife(full: float, leave_one_out: list[float]) -> float:
-    """Delete-one jackknife standard error from the leave-one-out estimates.
-
-    Parameters
-    ----------
-    full : float
-        The estimate from all sub-ensembles (not used by the formula; kept for the call sites).
-    leave_one_out : list of float
-        The estimates with each sub-ensemble left out in turn.
-
-    Returns
-    -------
-    float
-        ``sqrt((k − 1)/k · Σ (v_i − mean v)²)``; NaN for fewer than two estimates or any
-        non-finite one.
-    """
-    v = np.asarray(leave_one_out, float)
-    if v.size < 2 or not np.all(np.isfinite(v)):
-        return float("nan")
-    k = v.size
-    return float(np.sqrt((k - 1) / k * np.sum((v - v.mean()) ** 2)))
 
 
 def region_stats(values: np.ndarray, regions: dict[str, np.ndarray]) -> pd.DataFrame:

@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from analysis.figures import save_figure
-from dem_cases.files import write_json
+from splitbase.files import write_json
 
 __all__ = ["comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
            "write_calibration", "write_comparison"]
@@ -202,7 +202,7 @@ def write_calibration(result, out_dir, label: str = "data",
     dict
         ``{role: path}``.
     """
-    from dem_cases.provenance import provenance
+    from splitbase.provenance import provenance
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.calibration.config import CalibrationConfig
-from dem_cases.files import atomic_write_bytes, canonical_digest
+from splitbase.files import atomic_write_bytes, canonical_digest
 
 __all__ = ["CACHE_VERSION", "ModelCache", "ModelCurve", "model_curve"]
 

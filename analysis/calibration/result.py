@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, fields
 
 import pandas as pd
 
-from dem_cases.files import json_clean
+from splitbase.files import json_clean
 
 __all__ = ["CalibrationResult"]
 

@@ -12,7 +12,7 @@ import importlib
 import logging
 import sys
 
-from analysis.numbacache import ensure_cache_dir
+from splitbase.numbacache import ensure_cache_dir
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 

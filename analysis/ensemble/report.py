@@ -62,8 +62,8 @@ from analysis.figures import save_figure
 from analysis.observables.relax import fit_relaxation
 from analysis.report import plot_profiles, plot_relaxation
 from dem_cases.ensemble import EnsembleDir
-from dem_cases.files import write_json
-from dem_cases.provenance import provenance
+from splitbase.files import write_json
+from splitbase.provenance import provenance
 
 __all__ = ["EnsembleAnalysis", "analyze_ensemble", "ensemble_curves", "write_ensemble_report"]
 
@@ -256,7 +256,7 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
     """
     from analysis.outputs import ensemble_state, open_output
     from analysis.pipeline import analyze_run
-    from dem_cases.provenance import describe_input
+    from splitbase.provenance import describe_input
 
     ed = EnsembleDir(ensemble_dir)
     recs = ed.records()

@@ -37,9 +37,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from analysis.band.stats import jackknife, power_law_fit
+from analysis.band.stats import power_law_fit
 from analysis.ensemble.pool import EnsembleProfiles, PoolEstimate, estimate, stationary_profile
 from analysis.observables.profiles import fit_zone
+from splitbase.stats import jackknife
 
 __all__ = ["JackknifeErrors", "centre_wander", "error_vs_n", "jackknife_errors",
            "subset_sizes"]

@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from bandmodel import NJIT
+from splitbase.jit import NJIT
 
 __all__ = ["GAUSSIAN", "Grid", "KERNELS", "Kernel", "LUCY", "deposit"]
 

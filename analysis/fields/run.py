@@ -283,7 +283,7 @@ def write_fields(rf: RunFields, out_dir) -> list[Path]:
     -------
     list of pathlib.Path
     """
-    from dem_cases.files import atomic_write_text
+    from splitbase.files import atomic_write_text
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,7 +21,7 @@ import pandas as pd
 from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
-from dem_cases.files import atomic_write_text
+from splitbase.files import atomic_write_text
 
 __all__ = ["MAP_SPACING", "SECTIONS", "write_html_report"]
 

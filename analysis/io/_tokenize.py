@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from bandmodel import NJIT
+from splitbase.jit import NJIT
 
 __all__ = ["OK", "FALLBACK", "parse_block"]
 

@@ -31,7 +31,7 @@ import pandas as pd
 
 from analysis.regress.stats import Summary
 from dem_cases.case import MODEL_VERSION, Case, CaseError
-from dem_cases.files import atomic_write_text, canonical_digest
+from splitbase.files import atomic_write_text, canonical_digest
 
 __all__ = ["INDEX", "SCHEMA", "Baseline", "CaseBaseline", "RegressError", "case_diff",
            "case_key", "load_baseline", "resolve_case", "write_case_baseline", "write_index"]
@@ -86,7 +86,7 @@ def resolve_case(spec: str) -> tuple[Case, str]:
     RegressError
         Neither a readable case file nor a preset (the message lists the presets).
     """
-    from dem_cases.presets import list_presets
+    from dem_cases.case import list_presets
 
     if spec.startswith("preset:"):
         spec = spec.removeprefix("preset:")

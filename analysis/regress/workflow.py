@@ -158,7 +158,7 @@ def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
         As :func:`load_baseline` reads it back.
     """
     from analysis.outputs import open_output
-    from dem_cases.provenance import describe_input, provenance
+    from splitbase.provenance import describe_input, provenance
 
     if isinstance(n, bool) or not isinstance(n, int) or n < 2:
         raise RegressError(f"--realizations: a baseline needs at least 2 realizations (their "
@@ -216,7 +216,7 @@ def _source_path(source: str) -> Path:
 
 
 def _utc() -> str:
-    from dem_cases.rundir import utc_now
+    from splitbase.provenance import utc_now
 
     return utc_now()
 

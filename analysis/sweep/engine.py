@@ -20,7 +20,7 @@ numba's cache
     a file lock, each file written to a temporary name and renamed into place (readers never
     see half a file, and an existing file of the base is never replaced), so the next engine
     starts warm.  The ``splitbottom`` command gives numba a persistent base
-    (:func:`analysis.numbacache.ensure_cache_dir`).
+    (:func:`splitbase.numbacache.ensure_cache_dir`).
 Retries
     :meth:`Engine.submit` retries a task that raised (``retries``); a task lost with its worker
     is rescheduled by the scheduler itself.  Task functions that must not be retried (a

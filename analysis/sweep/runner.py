@@ -24,8 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from dem_cases.files import write_json
-from dem_cases.rundir import utc_now
+from splitbase.files import write_json
+from splitbase.provenance import utc_now
 
 from . import tasks
 from .shards import shard_ranges

@@ -39,8 +39,8 @@ from pydantic import ValidationError as _PydanticError
 
 from dem_cases.case import SCHEMA, Case
 from dem_cases.case.schema import SECTIONS
-from dem_cases.files import canonical_digest, read_toml
 from dem_cases.validation_errors import error_location, first_error
+from splitbase.files import canonical_digest, read_toml
 
 __all__ = ["BAND_TABLES", "Point", "Sweep", "SweepError", "SweepOptions", "load_sweep"]
 

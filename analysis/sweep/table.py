@@ -201,7 +201,7 @@ def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
     dict
         ``{"csv": path[, "parquet": path]}``.
     """
-    from dem_cases.files import atomic_write_text
+    from splitbase.files import atomic_write_text
 
     out = Path(out)
     files = {"csv": out / "results.csv"}

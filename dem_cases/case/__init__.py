@@ -26,6 +26,8 @@ The subpackage's modules:
     The case hash and the packing hash.
 ``core``
     :class:`Case`.
+``presets``
+    :func:`~dem_cases.case.presets.list_presets`: the shipped presets as cases.
 """
 
 from .core import Case
@@ -37,6 +39,7 @@ from .physics import (
     DT_RAYLEIGH_FRACTION,
     GRAVITY,
 )
+from .presets import PresetInfo, list_presets
 from .schema import SCHEMA, CaseError, parse_length
 
 __all__ = [
@@ -49,5 +52,7 @@ __all__ = [
     "SCHEMA",
     "Case",
     "CaseError",
+    "PresetInfo",
+    "list_presets",
     "parse_length",
 ]

@@ -6,8 +6,10 @@ import copy
 from pathlib import Path
 from typing import Any
 
+from splitbase.files import read_toml
+
 from .. import grains
-from ..files import read_toml
+from ..presets import preset_path
 from . import hashing
 from .checks import cross_check
 from .physics import CasePhysics
@@ -83,9 +85,7 @@ class Case(CasePhysics):
 
     @classmethod
     def from_preset(cls, name: str) -> Case:
-        """A shipped preset by name (see :func:`dem_cases.presets.list_presets`)."""
-        from ..presets import preset_path
-
+        """A shipped preset by name (see :func:`dem_cases.case.list_presets`)."""
         return cls.from_toml(preset_path(name))
 
     def to_dict(self) -> dict:

@@ -1,6 +1,6 @@
 """The two hashes of a case: the run directory's key and the settled packing's key.
 
-Both are :func:`dem_cases.files.canonical_digest` (12 hex digits) of canonical parameter
+Both are :func:`splitbase.files.canonical_digest` (12 hex digits) of canonical parameter
 mappings; bump :data:`MODEL_VERSION` when a change of the schema or of the rendered inputs
 changes what a case simulates.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import copy
 
-from ..files import canonical_digest
+from splitbase.files import canonical_digest
 
 __all__ = ["MODEL_VERSION", "case_hash", "packing_hash"]
 

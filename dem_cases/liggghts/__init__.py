@@ -9,7 +9,7 @@
     :func:`~dem_cases.liggghts.restart.last_good_restart`.
 ``checks``
     :func:`~dem_cases.liggghts.checks.check_dump_frame`.
-``environment``
-    :func:`~dem_cases.liggghts.environment.liggghts_info`,
-    :func:`~dem_cases.liggghts.environment.mpi_info` (``splitbottom doctor``).
+
+The machine's LIGGGHTS binary and MPI (``splitbottom doctor``) are found by
+:mod:`splitbase.environment`.
 """

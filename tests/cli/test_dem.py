@@ -8,7 +8,7 @@ import pytest
 
 from analysis.cli import main
 from dem_cases.case import Case
-from dem_cases.presets import list_presets
+from dem_cases.case import list_presets
 from dem_cases.rundir import RunDir
 
 

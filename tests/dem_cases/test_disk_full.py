@@ -17,10 +17,10 @@ import pytest
 
 from analysis.cli import main
 from dem_cases.errors import DumpWriteError
-from dem_cases.files import write_json
 from dem_cases.liggghts.checks import FrameWatcher, check_dump_frame
 from dem_cases.liggghts.log import Limits
 from dem_cases.rundir import RunDir
+from splitbase.files import write_json
 from tests.support import datafiles as df
 
 FRAME = Path(df.SPHERES).parent / "spheres_frames" / "dump.spheres_20000.txt"
@@ -90,7 +90,7 @@ def test_a_write_error_names_the_file(tmp_path, monkeypatch):
     def full(_fd):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr("dem_cases.files.os.fsync", full)
+    monkeypatch.setattr("splitbase.files.os.fsync", full)
     with pytest.raises(OSError, match=r"No space left on device \(writing\): '.*run\.json'"):
         write_json(tmp_path / "run.json", {"status": "running"})
     assert list(tmp_path.iterdir()) == []  # no temporary file left behind
@@ -118,14 +118,14 @@ def test_dem_run_on_a_full_disk_says_where_what_run_json_says_and_how_to_resume(
 
 def test_a_manifest_on_a_full_disk_says_failed_and_the_message_says_so_truly(tmp_path,
                                                                             monkeypatch):
-    from dem_cases.provenance import Manifest
+    from splitbase.provenance import Manifest
 
     m = Manifest(tmp_path / "out", "band run", {}, []).claim()
 
     def full(*_a, **_k):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr("dem_cases.provenance.write_json", full)
+    monkeypatch.setattr("splitbase.provenance.write_json", full)
     with pytest.raises(OSError, match=r"into .*out: free space .*; manifest\.json says failed"):
         with m:
             raise OSError(errno.ENOSPC, "No space left on device", "out/bulk_widths.csv")

@@ -1,4 +1,4 @@
-"""manifest.json: provenance records and the output-directory guard (dem_cases.provenance)."""
+"""manifest.json: provenance records and the output-directory guard (splitbase.provenance)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from dem_cases.provenance import (
+from splitbase.provenance import (
     MANIFEST,
     Manifest,
     OutputConflict,

@@ -17,7 +17,7 @@ from analysis.band.plot import save
 from analysis.band.reproduce.curves import curve_features
 from analysis.band.reproduce.scales import G_PREP, G_REFR, Report, Scale
 from analysis.band.stationary import NotStationaryWarning
-from analysis.band.stats import jackknife
+from splitbase.stats import jackknife
 
 
 @dataclass

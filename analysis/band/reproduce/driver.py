@@ -14,8 +14,8 @@ from analysis.band.reproduce.big import _part_big
 from analysis.band.reproduce.cases import _Progress, _write
 from analysis.band.reproduce.parts import _part_mr, _part_ratio, _part_same, _part_size
 from analysis.band.reproduce.scales import PARTS, REFRESH_DIRS, SCALES, Report, Scale
-from dem_cases.files import atomic_write_text, json_clean
-from dem_cases.provenance import provenance
+from splitbase.files import atomic_write_text, json_clean
+from splitbase.provenance import provenance
 
 
 def _comparison(rep: Report) -> pd.DataFrame:

@@ -19,7 +19,8 @@ from analysis.band.reproduce.cases import (
 )
 from analysis.band.reproduce.curves import collapse_beta
 from analysis.band.reproduce.scales import PAPER, Report, Scale
-from analysis.band.stats import jackknife, power_law_fit
+from analysis.band.stats import power_law_fit
+from splitbase.stats import jackknife
 
 _DEFINITIONS = {
     "alpha": "w_s ∝ H̃^α (log-log fit)",

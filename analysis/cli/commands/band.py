@@ -18,8 +18,8 @@ def _run(args) -> int:
     from analysis.band.output import write_run
     from analysis.cli._progress import Counter
     from analysis.outputs import arguments_of, open_output
-    from dem_cases.files import canonical_digest
-    from dem_cases.provenance import describe_input
+    from splitbase.files import canonical_digest
+    from splitbase.provenance import describe_input
 
     cfg = load_config(args.config)  # all validation before any work
     config_input = describe_input(args.config, "config",

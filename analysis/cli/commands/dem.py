@@ -192,7 +192,7 @@ def _render(args) -> int:
 
 
 def _presets(args) -> int:
-    from dem_cases.presets import list_presets
+    from dem_cases.case import list_presets
 
     rows = [(p.name, str(p.n_grains),
              "?" if p.expected_runtime_s is None else f"{p.expected_runtime_s:.0f}",

@@ -8,7 +8,7 @@ import os
 def _doctor(args) -> int:
     import numba
 
-    from dem_cases.liggghts.environment import liggghts_info, mpi_info
+    from splitbase.environment import liggghts_info, mpi_info
 
     lig = liggghts_info()
     mpi = mpi_info()

@@ -118,7 +118,7 @@ def test_an_ensemble_point_is_one_run_per_realization(tmp_path):
 
 def test_a_sweep_file_or_base_band_that_is_not_utf8_is_named(tmp_path):
     """A non-UTF-8 sweep file gave a bare UnicodeDecodeError (one TOML reader now:
-    dem_cases.files.read_toml)."""
+    splitbase.files.read_toml)."""
     bad = tmp_path / "latin.toml"
     bad.write_bytes(b'[sweep]\n# caf\xe9\ncase = "tiny_spheres_straight"\n')
     with pytest.raises(SweepError, match=r"latin\.toml: not UTF-8 text"):

@@ -10,12 +10,13 @@ It also guards the directory: :meth:`Manifest.claim` refuses a directory that ho
 command's results or results of other inputs (unless ``force``), and clears the old results
 before the new ones are written, so no stale file survives a rerun.
 
-``dem_cases`` is the lowest layer that writes files, so this module lives here and
-``analysis`` imports it (``dem_cases`` never imports ``analysis``).
+It lives in the neutral base (:mod:`splitbase`): ``dem_cases`` and ``analysis`` both write
+manifests.
 """
 
 from __future__ import annotations
 
+import datetime as _dt
 import errno
 import functools
 import hashlib
@@ -29,10 +30,12 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from .environment import liggghts_info
 from .files import canonical_digest, write_json, write_json_in_place
 
 __all__ = ["MANIFEST", "SMALL_FILE", "Manifest", "OutputConflict", "describe_input",
-           "git_commit", "library_versions", "package_version", "provenance", "read_manifest"]
+           "git_commit", "library_versions", "package_version", "provenance", "read_manifest",
+           "utc_now"]
 
 MANIFEST = "manifest.json"
 #: files up to this size (bytes) get a SHA-256 digest in the manifest; larger ones size+mtime
@@ -42,6 +45,11 @@ _LIBRARIES = ("numpy", "numba", "scipy", "pandas", "dask", "pydantic", "matplotl
 
 #: errnos of a full disk, a file-size limit and a full quota
 _FULL = {errno.ENOSPC, errno.EFBIG, errno.EDQUOT}
+
+
+def utc_now() -> str:
+    """Current UTC time, ISO 8601 with seconds."""
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 class OutputConflict(ValueError):
@@ -82,8 +90,6 @@ def provenance() -> dict[str, str]:
 
 @functools.lru_cache(maxsize=1)
 def _liggghts_version() -> str | None:
-    from .liggghts.environment import liggghts_info
-
     return liggghts_info()["version"]
 
 
@@ -218,8 +224,6 @@ class Manifest:
 
     def __init__(self, out: str | os.PathLike, command: str, arguments: Mapping | None = None,
                  inputs: Sequence[dict] = (), extra: Mapping | None = None) -> None:
-        from .rundir import utc_now
-
         self.out = Path(out)
         #: the command-line option that overrides a conflict (named in the refusal)
         self.flag = "--overwrite"
@@ -312,8 +316,6 @@ class Manifest:
 
     def finish(self, status: str = "completed", error: BaseException | None = None) -> None:
         """Record the end time and the final status (with the error for ``failed``)."""
-        from .rundir import utc_now
-
         self.data.update(status=status, finished=utc_now())
         if error is not None:
             self.data["error"] = {"type": type(error).__name__, "message": str(error)}

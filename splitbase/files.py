@@ -1,7 +1,7 @@
 """File helpers shared by the whole suite: atomic writes, canonical digests, JSON cleaning.
 
 ``dem_cases`` is the lowest layer that writes files (``analysis`` imports it, never the reverse),
-so the one copy of each helper lives here and ``analysis`` imports it from ``dem_cases.files``.
+so the one copy of each helper lives here and ``analysis`` imports it from ``splitbase.files``.
 """
 
 from __future__ import annotations
