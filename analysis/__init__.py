@@ -10,8 +10,8 @@ from __future__ import annotations
 import importlib
 
 _LAZY = {
-    "ErfFit": "analysis.fit",
-    "fit_erf": "analysis.fit",
+    "ErfFit": "analysis.erffit",
+    "fit_erf": "analysis.erffit",
     "Frame": "analysis.io",
     "Trajectory": "analysis.io",
     "read": "analysis.io",

@@ -66,7 +66,7 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
     from analysis.io.rundir import find_inputs
     from analysis.observables.series import CellParams, ShearSeries
     from analysis.outputs import analysis_is_current, open_output, run_state
-    from analysis.report import write_report
+    from analysis.results import write_run_results
     from splitbase.provenance import describe_input
 
     run_dir = Path(run_dir)
@@ -83,7 +83,7 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
                            extra={"run_state": run_state(run_dir, options)})
     with manifest:
         series = ShearSeries(params).compute(read(dumps), progress=progress)
-        write_report(series, out, run=run_status(run_dir))
+        write_run_results(series, out, run=run_status(run_dir))
     return out
 
 
@@ -312,13 +312,13 @@ def fit_curve(curve, meta: dict, options: FitOptions, out: Path, progress=None):
 # ---- the demo ----------------------------------------------------------------------------
 def band_reference(out: Path, notify: Notify = _quiet, progress=None) -> dict:
     """The demo's band-model reference run of the paper's case into ``out/band``."""
-    from analysis.band import run as band_run
+    from analysis.band import simulate
     from analysis.band.config import parse_config
     from analysis.band.output import write_run
 
     cfg = parse_config(DEMO_CONFIG, source="demo")
     t0 = time.perf_counter()
-    brun = band_run(cfg.params, seed=cfg.seed, progress=progress)
+    brun = simulate(cfg.params, seed=cfg.seed, progress=progress)
     elapsed = time.perf_counter() - t0
     files = write_run(brun, cfg, Path(out) / "band", elapsed_s=elapsed)
     st = brun.stationary

@@ -108,13 +108,13 @@ def measure_band(n, seed, R, w, width=41):
 
 def demo_band() -> None:
     """Weighted against unweighted widths of the demo's band-model run, event by event."""
-    from analysis.band import run
+    from analysis.band import simulate
     from analysis.band.config import parse_config
     from analysis.band.profiles import surface_profile as profile_of
     from analysis.pipeline import DEMO_CONFIG
 
     cfg = parse_config(DEMO_CONFIG, source="demo")
-    brun = run(cfg.params, seed=cfg.seed)
+    brun = simulate(cfg.params, seed=cfg.seed)
     print(f"demo band model H~={brun.H}, R={brun.R}, T={brun.T}")
     print(f"{'event':>6} {'w weighted':>11} {'w unweighted':>13} {'change':>8}")
     for event in (1, 3, 10, 30, 100, 300, brun.T):

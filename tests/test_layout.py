@@ -214,7 +214,7 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
 
 
 @pytest.mark.parametrize("name, source", [
-    ("bandmodel/model.py", "import analysis.fit\n"),
+    ("bandmodel/model.py", "import analysis.erffit\n"),
     ("bandmodel/model.py", "def f():\n    from dem_cases.case import Case\n"),
     ("dem_cases/runner.py", "from analysis import io\n"),
     ("analysis/pipeline.py", "from analysis.cli.commands.dem import run\n"),
@@ -237,7 +237,7 @@ def test_a_forbidden_import_is_found(tmp_path, name, source):
 @pytest.mark.parametrize("name, source", [
     ("analysis/cli/commands/dem.py", "from analysis.cli._progress import Bars\n"),
     ("analysis/band/observables.py", "from ._stats import jackknife\nfrom .. import fit\n"),
-    ("analysis/fit.py", "from splitbase.jit import NJIT\nfrom splitbase.files import write_json\n"),
+    ("analysis/erffit.py", "from splitbase.jit import NJIT\nfrom splitbase import files\n"),
     ("bandmodel/model.py", "from splitbase.jit import NJIT\n"),
     ("analysis/sweep/tasks.py", "from analysis.pipelines import analyze_run\n"),
     ("analysis/cli/commands/demo.py", "from analysis.pipelines.demo import run_demo\n"),

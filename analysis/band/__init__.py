@@ -56,7 +56,7 @@ Bulk profile ``w(z)``
 :mod:`~analysis.band.stationary`
     The stationary zone.
 :mod:`~analysis.band.observables`
-    :class:`BandRun` and :func:`run`.
+    :class:`BandRun` and :func:`simulate` (:func:`bandmodel.run` with the observables).
 :mod:`~analysis.band.stats`
     Power-law fits, jackknife errors, region statistics.
 :mod:`~analysis.band.config`, :mod:`~analysis.band.output`, :mod:`~analysis.band.plot`
@@ -65,7 +65,7 @@ Bulk profile ``w(z)``
     The paper's model results (``splitbottom band reproduce``).
 """
 
-from analysis.band.observables import BandRun, run
+from analysis.band.observables import BandRun, simulate
 from analysis.band.profiles import (
     profile_covariance,
     quarter_circle,
@@ -87,7 +87,7 @@ __all__ = [
     "Stationary",
     "profile_covariance",
     "quarter_circle",
-    "run",
     "select_events",
+    "simulate",
     "surface_profile",
 ]

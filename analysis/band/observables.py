@@ -1,4 +1,4 @@
-"""The band-model run with the paper's observables (:class:`BandRun`) and :func:`run`.
+"""The band-model run with the paper's observables (:class:`BandRun`) and :func:`simulate`.
 
 The definitions of the observables are those of :mod:`analysis.band`.
 """
@@ -22,10 +22,10 @@ from analysis.band.stationary import (
     fit_stationary,
 )
 from analysis.band.stats import region_stats
-from analysis.fit import ErfFit, erf_profile
+from analysis.erffit import ErfFit, erf_profile
 from analysis.strain import zone_strain
 
-__all__ = ["BandRun", "run"]
+__all__ = ["BandRun", "simulate"]
 
 
 @dataclass
@@ -465,7 +465,7 @@ class BandRun:
         return e
 
 
-def run(
+def simulate(
     params,
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,

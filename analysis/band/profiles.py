@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from analysis.fit import ErfFit, fit_erf
+from analysis.erffit import ErfFit, fit_erf
 
 __all__ = [
     "fit_profile",
@@ -145,7 +145,7 @@ def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None,
 
     Returns
     -------
-    analysis.fit.ErfFit
+    analysis.erffit.ErfFit
     """
     target = d if geometry == "straight" else 1.0 - d
     fit = fit_erf(y, target, d_err, bin_width=bin_width, absolute_sigma=absolute_sigma)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.band.profiles import fit_profile, surface_profile
-from analysis.fit import ErfFit
+from analysis.erffit import ErfFit
 
 __all__ = [
     "NotStationaryWarning",
@@ -81,7 +81,7 @@ def window_fit(hist, R: int, y, geometry: str, first: int, last: int) -> ErfFit:
 
     Returns
     -------
-    analysis.fit.ErfFit
+    analysis.erffit.ErfFit
     """
     counts = hist[first - 1:last].sum(axis=0)
     d, d_err = surface_profile(counts, R * (last - first + 1), geometry)

@@ -1,6 +1,6 @@
 """Band-model curves for the calibration: one ensemble run reduced to w̃(γ) and w̃_s.
 
-:func:`model_curve` runs the band model (:func:`analysis.band.run`) for one parameter set and
+:func:`model_curve` runs the band model (:func:`analysis.band.simulate`) for one parameter set and
 seed, or fetches the result from a :class:`ModelCache` (``<dir>/<key>.npz``, the key being the
 canonical digest of the parameters, the seed and the strain covered).
 """
@@ -197,8 +197,7 @@ def model_curve(params: dict, seed: int, gamma_cover: float,
     -------
     ModelCurve
     """
-    from analysis.band import NotStationaryWarning
-    from analysis.band import run as band_run
+    from analysis.band import NotStationaryWarning, simulate
 
     key = _key(params, seed, gamma_cover)
     if cache is not None:
@@ -207,7 +206,7 @@ def model_curve(params: dict, seed: int, gamma_cover: float,
             return hit
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NotStationaryWarning)
-        r = band_run(params, seed=seed, progress=False)
+        r = simulate(params, seed=seed, progress=False)
         st = r.stationary
         g = r.gamma()
     n_cov = int(min(r.T, np.searchsorted(g, gamma_cover, side="right") + 2))

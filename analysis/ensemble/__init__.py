@@ -16,14 +16,14 @@ from the spread over realizations (delete-one jackknife).  Modules:
 """
 
 from analysis.ensemble.pool import EnsembleProfiles, PoolEstimate, estimate, read_realization
-from analysis.ensemble.report import (
+from analysis.ensemble.results import (
     EnsembleAnalysis,
     analyze_ensemble,
     ensemble_curves,
-    write_ensemble_report,
+    write_ensemble_results,
 )
 from analysis.ensemble.stats import centre_wander, error_vs_n, jackknife_errors
 
 __all__ = ["EnsembleAnalysis", "EnsembleProfiles", "PoolEstimate", "analyze_ensemble",
            "centre_wander", "ensemble_curves", "error_vs_n", "estimate", "jackknife_errors",
-           "read_realization", "write_ensemble_report"]
+           "read_realization", "write_ensemble_results"]

@@ -2,7 +2,7 @@
 
 At every height z of a :class:`~analysis.fields.Fields` grid the velocity across the cell is
 normalised by the drive, ``D(a) = (u − u_fixed) / drive`` (``1 − D`` when it falls with a,
-as for the cylinder), and the erf zone profile is fitted with :func:`analysis.fit.fit_erf`,
+as for the cylinder), and the erf zone profile is fitted with :func:`analysis.erffit.fit_erf`,
 the one erf estimator of the package.  The kernel smooths an erf of width w into one of width
 ``sqrt(w² + s²)`` (s = :attr:`Kernel.std`); the fit removes it with the same correction that
 removes a bin's box average, passing the equivalent bin width ``b = √12 s`` (``b²/12 = s²``).
@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.band.profiles import quarter_circle
-from analysis.fit import fit_erf
+from analysis.erffit import fit_erf
 
 __all__ = ["BulkZone", "bed_height", "bulk_zone", "zone_width_profile"]
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from analysis.fit import ErfFit, fit_erf
+from analysis.erffit import ErfFit, fit_erf
 from analysis.observables._base import Observable, as_array
 from analysis.strain import local_strain, zone_strain
 
@@ -341,7 +341,7 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
 
     Returns
     -------
-    analysis.fit.ErfFit
+    analysis.erffit.ErfFit
     """
     x = np.asarray(x, float)
     d = np.asarray(d, float)

@@ -26,8 +26,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 import analysis
-from analysis.band import quarter_circle
-from analysis.band import run as band_run
+from analysis.band import quarter_circle, simulate
 from analysis.fields import FieldOptions, bulk_zone, compute_fields
 from analysis.io.rundir import find_inputs
 from analysis.observables.cell import CellParams
@@ -78,7 +77,7 @@ def dem_profile(run, from_d, width, spacing, window):
 
 def band_profile(h_rows, R, seed=0):
     t0 = time.perf_counter()
-    br = band_run({**BAND, "H": h_rows, "R": R}, seed=seed)
+    br = simulate({**BAND, "H": h_rows, "R": R}, seed=seed)
     bw = br.bulk_widths("stationary")
     ok = bw[bw["fit_ok"]].copy()
     # normalised like the DEM profile: w_top of the least-squares quarter-circle fit

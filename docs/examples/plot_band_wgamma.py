@@ -16,13 +16,13 @@ import warnings
 
 import matplotlib.pyplot as plt
 
-from analysis.band import run
+from analysis.band import simulate
 
 params = {"H": 14, "R": 64, "T": 300, "refresh": "path+neighbours", "bulk_every": 10}
 with warnings.catch_warnings():
     # a short run may not pass the stationarity test; the warning says so
     warnings.simplefilter("ignore")
-    band = run(params, seed=0, progress=None)
+    band = simulate(params, seed=0, progress=None)
     wg = band.wgamma(n_log=80)
 
 st = band.stationary

@@ -21,7 +21,7 @@ import numpy as np
 from PIL import Image
 
 from analysis.fields import FieldOptions, field_maps, run_fields
-from analysis.htmlreport import SECTIONS, write_html_report
+from analysis.report import SECTIONS, write_html_report
 from analysis.snapshot import render_snapshot
 
 try:  # run by sphinx-gallery (no __file__) or as a script from anywhere
@@ -31,7 +31,7 @@ except NameError:
 RUN = ROOT / "tests" / "data" / "contacts_run"
 
 # %%
-# The page: every section of :data:`analysis.htmlreport.SECTIONS`, the images embedded.
+# The page: every section of :data:`analysis.report.SECTIONS`, the images embedded.
 out = Path(tempfile.mkdtemp()) / "report"
 page = write_html_report(RUN, out, field_options=FieldOptions(width=1.0, spacing=0.5),
                          analyze=False)

@@ -23,7 +23,7 @@ from analysis.ensemble import (
     estimate,
     jackknife_errors,
     read_realization,
-    write_ensemble_report,
+    write_ensemble_results,
 )
 from analysis.ensemble.pool import RealizationTables
 from analysis.observables.profiles import fit_zone
@@ -162,7 +162,7 @@ def test_jackknife_error_matches_the_spread_of_independent_ensembles():
 def test_report_files_and_centre_wander(tmp_path):
     tables, _ = syn.ensemble(5, 4, n_pairs=6, y0_sd=3.0 * syn.D, pair_sd=0.0)
     result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), n_subsets=2)
-    files = write_ensemble_report(result, tmp_path)
+    files = write_ensemble_results(result, tmp_path)
     names = {f.name for f in files}
     assert {"widths.csv", "profiles.csv", "summary.json", "error_vs_n.csv", "w_vs_gamma.png",
             "error_vs_n.png", "realizations.csv", "profiles.png"} <= names

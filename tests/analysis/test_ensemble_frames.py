@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 import synthetic_ensemble as syn
 
-from analysis.ensemble import EnsembleAnalysis, EnsembleProfiles, write_ensemble_report
+from analysis.ensemble import EnsembleAnalysis, EnsembleProfiles, write_ensemble_results
 from analysis.ensemble.frames import err_column, frame_means
 
 
@@ -86,7 +86,7 @@ def test_ensemble_report_averages_density_and_fits_its_relaxation(tmp_path):
         dirs.append(str(d))
     result.profiles = dataclasses.replace(result.profiles, sources=tuple(dirs))
     out = tmp_path / "analysis"
-    names = {f.name for f in write_ensemble_report(result, out)}
+    names = {f.name for f in write_ensemble_results(result, out)}
     assert {"density.csv", "density_vs_gamma.png", "relaxation.csv"} <= names
     assert "order.csv" not in names
     relax = pd.read_csv(out / "relaxation.csv").set_index("quantity")

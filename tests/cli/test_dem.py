@@ -7,8 +7,7 @@ import json
 import pytest
 
 from analysis.cli import main
-from dem_cases.case import Case
-from dem_cases.case import list_presets
+from dem_cases.case import Case, list_presets
 from dem_cases.rundir import RunDir
 
 

@@ -18,8 +18,7 @@ import jinja2
 import pytest
 from case_helpers import BASE, GOLDEN, with_  # noqa: E402
 
-from dem_cases.case import Case
-from dem_cases.case import list_presets
+from dem_cases.case import Case, list_presets
 from dem_cases.render import _env, dump_columns, liggghts_seed, render_stage, stages
 
 UPDATE = os.environ.get("SPLITBOTTOM_UPDATE_GOLDEN") == "1"

@@ -4,7 +4,7 @@ Each realization's grains of pair k sit at uniform random y across the cell; the
 displacement is ``drive · D(y)`` with the erf profile of width ``w(k)`` about a centre that
 wanders between realizations (and pairs), plus Gaussian noise.  The tables are binned by the
 real per-run binning (:func:`analysis.observables.profiles.binned_mean`) and laid out as
-:func:`analysis.report.write_report` writes them, so :mod:`analysis.ensemble` reads them as it
+:func:`analysis.results.write_run_results` writes them, so :mod:`analysis.ensemble` reads them as it
 reads a run's ``analysis/``.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.ensemble.pool import RealizationTables
-from analysis.fit import erf_profile
+from analysis.erffit import erf_profile
 from analysis.observables.profiles import binned_mean
 
 D = 2e-3

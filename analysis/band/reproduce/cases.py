@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.band.observables import BandRun
-from analysis.band.observables import run as band_run
+from analysis.band.observables import BandRun, simulate
 from analysis.band.plot import save
 from analysis.band.reproduce.curves import curve_features
 from analysis.band.reproduce.scales import G_PREP, G_REFR, Report, Scale
@@ -84,7 +83,7 @@ def _run_case(name: str, params: dict, seed: int, K: int, n_bins: int, prog: _Pr
     subs = []
     for k in range(K):
         cb = prog.for_run(sub_params.R * sub_params.T)
-        subs.append(band_run(sub_params, seed=seed + k, progress=cb,
+        subs.append(simulate(sub_params, seed=seed + k, progress=cb,
                              stationary_fraction=stationary_fraction))
     elapsed = time.perf_counter() - t0
     with warnings.catch_warnings():

@@ -97,7 +97,7 @@ def _analyze(args) -> int:
     )
     from analysis.outputs import analysis_inputs, arguments_of, open_output
     from analysis.pipeline import partial_run_note, run_status
-    from analysis.report import write_report
+    from analysis.results import write_run_results
     from dem_cases.ensemble import is_ensemble_dir
 
     if args.help_keys:
@@ -150,7 +150,7 @@ def _analyze(args) -> int:
         series = ShearSeries(params).compute(traj, progress=progress, local=local,
                                              local_names=names,
                                              skip_nonfinite=args.skip_nonfinite)
-        files = write_report(series, out, run=run_status(args.target))
+        files = write_run_results(series, out, run=run_status(args.target))
     _print_warnings(caught)
     _print_result(series, traj, n, params)
     print(f"wrote {len(files)} files to {out}")

@@ -12,8 +12,7 @@ from analysis.cli._args import add_output, add_overwrite
 
 
 def _run(args) -> int:
-    from analysis.band import NotStationaryWarning
-    from analysis.band import run as band_run
+    from analysis.band import NotStationaryWarning, simulate
     from analysis.band.config import load_config
     from analysis.band.output import write_run
     from analysis.cli._progress import Counter
@@ -34,7 +33,7 @@ def _run(args) -> int:
     with manifest:
         t0 = time.perf_counter()
         with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
-            brun = band_run(cfg.params, seed=cfg.seed, progress=bar,
+            brun = simulate(cfg.params, seed=cfg.seed, progress=bar,
                             stationary_fraction=cfg.analysis.stationary_fraction)
         elapsed = time.perf_counter() - t0
         with warnings.catch_warnings(record=True) as caught:

@@ -102,7 +102,7 @@ def _demo(args) -> int:
     finally:
         for bar in bars:
             bar.close()
-    from analysis.htmlreport import write_html_report
+    from analysis.report import write_html_report
 
     print("writing the report (fields and contact stress of every realization, snapshot) ...",
           flush=True)

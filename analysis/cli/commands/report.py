@@ -1,4 +1,4 @@
-"""``splitbottom report``: one self-contained ``index.html`` (:mod:`analysis.htmlreport`)."""
+"""``splitbottom report``: one self-contained ``index.html`` (:mod:`analysis.report`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from analysis.cli._args import add_field_grid, add_output, add_overwrite, claim
 
 def _report(args) -> int:
     from analysis.fields import FieldOptions
-    from analysis.htmlreport import write_html_report
+    from analysis.report import write_html_report
 
     with claim(args, "report", args.target):
         path = write_html_report(args.target, args.out,
@@ -24,6 +24,6 @@ def register(sub) -> None:
     p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
     add_output(p, dest="out")
     add_overwrite(p, "another target's")
-    # analysis.htmlreport.MAP_SPACING (not imported: the CLI starts without matplotlib)
+    # analysis.report.MAP_SPACING (not imported: the CLI starts without matplotlib)
     add_field_grid(p, width="the maps", spacing=0.5)
     p.set_defaults(func=_report)

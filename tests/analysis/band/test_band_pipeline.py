@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import bandmodel
-from analysis.band import BandRun, NotStationaryWarning, surface_profile
-from analysis.band import run as band_run
+from analysis.band import BandRun, NotStationaryWarning, simulate, surface_profile
 from analysis.strain import local_strain, zone_strain
 
 
@@ -15,7 +14,7 @@ from analysis.strain import local_strain, zone_strain
 def small_run():
     p = bandmodel.BandParams(H=8, R=128, T=400, bulk_every=4, zone_stats=True,
                              snapshot_events=(0, 10, 400))
-    return band_run(p, seed=11, progress=False)
+    return simulate(p, seed=11, progress=False)
 
 
 def test_profiles_are_the_kernels_displacement_with_half_path_site(small_run):
@@ -77,7 +76,7 @@ def test_bulk_mu_and_snapshots(small_run):
 def test_combined_runs_equal_one_larger_ensemble(small_run):
     p = small_run.result.params
     q = bandmodel.BandParams.from_dict({**p.to_dict(), "R": 8, "T": 50, "snapshot_events": ()})
-    a, b = band_run(q, 1, False), band_run(q, 2, False)
+    a, b = simulate(q, 1, False), simulate(q, 2, False)
     c = BandRun.combine([a, b])
     assert c.R == 16
     np.testing.assert_array_equal(c.result.surface_hist,
@@ -89,7 +88,7 @@ def test_combined_runs_equal_one_larger_ensemble(small_run):
 
 def test_short_run_is_flagged_not_stationary():
     p = bandmodel.BandParams(H=12, R=16, T=12)
-    r = band_run(p, seed=0, progress=False)
+    r = simulate(p, seed=0, progress=False)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", NotStationaryWarning)
         st = r.stationary
@@ -99,7 +98,7 @@ def test_short_run_is_flagged_not_stationary():
 
 def test_cylinder_profiles_move_on_the_disk_side():
     p = bandmodel.BandParams(H=8, R=64, T=200, geometry="cylinder", R_tilde=40.0)
-    r = band_run(p, seed=5, progress=False)
+    r = simulate(p, seed=5, progress=False)
     d, _ = r.profile(200)
     assert d[0] == 1.0 and d[-1] == 0.0  # small y (small radius) moves, large y stays
     assert np.all(np.diff(d) <= 0)

@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 
 import bandmodel
-from analysis.band import run as band_run
+from analysis.band import simulate
 from analysis.band.config import AnalysisOptions, parse_config
 from analysis.band.reproduce.cases import _Progress
 
@@ -13,7 +13,7 @@ from analysis.band.reproduce.cases import _Progress
 def test_run_reports_cumulative_events_and_their_total():
     p = bandmodel.BandParams(H=6, R=8, T=30)
     calls = []
-    band_run(p, seed=1, progress=lambda done, total: calls.append((done, total)))
+    simulate(p, seed=1, progress=lambda done, total: calls.append((done, total)))
     assert calls, "no progress reported"
     done = [d for d, _ in calls]
     assert done == sorted(done) and done[-1] == p.R * p.T
@@ -22,7 +22,7 @@ def test_run_reports_cumulative_events_and_their_total():
 
 def test_run_rejects_a_non_callable_progress():
     with pytest.raises(TypeError, match="progress"):
-        band_run(bandmodel.BandParams(H=6, R=2, T=5), progress=True)
+        simulate(bandmodel.BandParams(H=6, R=2, T=5), progress=True)
 
 
 def test_reproduce_counter_shifts_each_run_and_closes_at_the_total():

@@ -8,8 +8,8 @@ import pytest
 from scipy.special import erf
 
 import analysis
+from analysis.erffit import fit_erf
 from analysis.fields import FieldOptions, Grid, Kernel, compute_fields, fields_from_samples
-from analysis.fit import fit_erf
 from analysis.observables.cell import CellParams
 from tests.support.datafiles import SPHERES
 

@@ -7,7 +7,7 @@ import pytest
 
 import analysis
 from analysis.band.profiles import fit_profile, surface_profile
-from analysis.fit import erf_profile
+from analysis.erffit import erf_profile
 from analysis.io.rundir import flatten_run_json
 from analysis.observables import StraightProfile, fit_zone
 from analysis.observables.series import CellParams, ShearSeries

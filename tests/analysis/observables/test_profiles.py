@@ -6,7 +6,7 @@ from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.fit import erf_profile
+from analysis.erffit import erf_profile
 from analysis.observables import (
     CylinderProfile,
     NotComputedError,

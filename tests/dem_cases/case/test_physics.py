@@ -9,8 +9,7 @@ import math
 import pytest
 from case_helpers import BASE, CYL, GOLDEN, with_
 
-from dem_cases.case import Case, CaseError
-from dem_cases.case import list_presets
+from dem_cases.case import Case, CaseError, list_presets
 from dem_cases.presets import preset_path
 from dem_cases.render import stages
 

@@ -60,12 +60,12 @@ from analysis.ensemble.pool import (
 from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
 from analysis.figures import save_figure
 from analysis.observables.relax import fit_relaxation
-from analysis.report import plot_profiles, plot_relaxation
+from analysis.results import plot_profiles, plot_relaxation
 from dem_cases.ensemble import EnsembleDir
 from splitbase.files import write_json
 from splitbase.provenance import provenance
 
-__all__ = ["EnsembleAnalysis", "analyze_ensemble", "ensemble_curves", "write_ensemble_report"]
+__all__ = ["EnsembleAnalysis", "analyze_ensemble", "ensemble_curves", "write_ensemble_results"]
 
 
 @dataclass
@@ -281,11 +281,11 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
                            [describe_input(ed.path, "target")], overwrite=overwrite or own,
                            extra={"realizations": ensemble_state(ed.path)})
     with manifest:
-        write_ensemble_report(result, out)
+        write_ensemble_results(result, out)
     return result, out
 
 
-def write_ensemble_report(result: EnsembleAnalysis, out) -> list[Path]:
+def write_ensemble_results(result: EnsembleAnalysis, out) -> list[Path]:
     """Write the tables, ``summary.json`` and the plots of an ensemble analysis.
 
     Parameters

@@ -235,7 +235,7 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
         sections["calibration"] = _calibration_section(target)
     if calibration is not None:
         sections["calibration"] = _calibration_section(Path(calibration))
-    env = Environment(loader=PackageLoader("analysis.htmlreport", "templates"),
+    env = Environment(loader=PackageLoader("analysis.report", "templates"),
                       autoescape=select_autoescape(["html", "j2"]))
     page = env.get_template("index.html.j2").render(
         title=f"{target.name} ({kind})", kind=kind, target=str(target),

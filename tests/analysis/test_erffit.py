@@ -4,7 +4,7 @@ from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.fit import erf_profile, fit_erf
+from analysis.erffit import erf_profile, fit_erf
 
 
 def test_exact_profile_recovered():

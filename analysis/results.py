@@ -1,6 +1,6 @@
 """CSV tables and PNG plots of a :class:`~analysis.observables.series.ShearSeries`.
 
-Files written by :func:`write_report` into the output directory:
+Files written by :func:`write_run_results` into the output directory:
 
 ``widths.csv``  per frame pair: γ, w, y0 (m) with errors and fit flags, per layer
 ``profiles.csv``  every normalised profile D(y) or D(r) (long format)
@@ -21,15 +21,15 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
+from analysis.erffit import erf_profile
 from analysis.figures import save_figure
-from analysis.fit import erf_profile
 from splitbase.files import write_json
 from splitbase.provenance import provenance
 
-__all__ = ["plot_profiles", "plot_relaxation", "write_report"]
+__all__ = ["plot_profiles", "plot_relaxation", "write_run_results"]
 
 
-def write_report(series, out_dir, run: dict | None = None) -> list[Path]:
+def write_run_results(series, out_dir, run: dict | None = None) -> list[Path]:
     """Write the CSV tables, ``summary.json`` and the PNG plots of a computed series.
 
     Parameters

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 
 from analysis.cli import main
-from analysis.htmlreport import SECTIONS, write_html_report
+from analysis.report import SECTIONS, write_html_report
 from tests.support.datafiles import CONTACTS_RUN
 
 
@@ -105,7 +105,7 @@ def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
 def test_the_report_command_and_the_demo_draw_the_maps_on_one_grid():
     # write_html_report's default (what the demo gets) is `splitbottom report`'s default
     from analysis.cli import build_parser
-    from analysis.htmlreport import MAP_SPACING
+    from analysis.report import MAP_SPACING
 
     args = build_parser().parse_args(["report", "TARGET", "-o", "OUT"])
     assert args.spacing == MAP_SPACING
