@@ -8,7 +8,7 @@ removed before new ones are written.
 
 A run's ``analysis/`` is a derived result: :func:`analysis_is_current` tells whether it was
 computed from the run's present frames, case and analysis options (its manifest's
-``run_state``), and :func:`analysis.pipeline.analyze_run` recomputes it when not.
+``run_state``), and :func:`analysis.pipelines.analyze.analyze_run` recomputes it when not.
 """
 
 from __future__ import annotations
@@ -128,7 +128,7 @@ def analysis_is_current(run_dir: str | os.PathLike, options: Mapping,
 
 
 def default_options(run_dir: str | os.PathLike) -> dict:
-    """The analysis options :func:`analysis.pipeline.analyze_run` uses for a run (its
+    """The analysis options :func:`analysis.pipelines.analyze.analyze_run` uses for a run (its
     run.json's :class:`~analysis.observables.cell.CellParams`)."""
     from analysis.io.rundir import read_run_json
     from analysis.observables.cell import CellParams

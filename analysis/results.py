@@ -39,7 +39,7 @@ def write_run_results(series, out_dir, run: dict | None = None) -> list[Path]:
     out_dir : str or pathlib.Path
         Created if missing.
     run : dict, optional
-        How complete the analysed run is (:func:`analysis.pipeline.run_status`), recorded as
+        How complete the analysed run is (:func:`analysis.pipelines.status.run_status`), recorded as
         ``summary.json`` key ``run``: a partial run's summary says so.
 
     Returns

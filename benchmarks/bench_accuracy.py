@@ -299,7 +299,7 @@ def _finished(p: Point, root: Path) -> bool:
 
 def _profiles(dirs: list[Path]):
     from analysis.ensemble.pool import EnsembleProfiles, read_realization
-    from analysis.pipeline import analyze_run
+    from analysis.pipelines.analyze import analyze_run
 
     return EnsembleProfiles.from_tables([read_realization(analyze_run(d)) for d in dirs])
 

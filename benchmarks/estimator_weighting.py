@@ -15,7 +15,7 @@ those errors and unweighted.  Its reference is the unweighted fit of the *expect
 (R → ∞), so the bias is that of the estimator on noisy data.
 
 ``--demo-band`` prints instead how much the weighting moves the widths of the demo's band-model
-run (``analysis.pipeline.DEMO_CONFIG``): the same event profiles fitted weighted and
+run (``analysis.pipelines.demo.DEMO_CONFIG``): the same event profiles fitted weighted and
 unweighted, at a few events and for the stationary zone.
 
 Run: ``python benchmarks/estimator_weighting.py [--n 1000] [--seed 0] [--demo-band]``.
@@ -111,7 +111,7 @@ def demo_band() -> None:
     from analysis.band import simulate
     from analysis.band.config import parse_config
     from analysis.band.profiles import surface_profile as profile_of
-    from analysis.pipeline import DEMO_CONFIG
+    from analysis.pipelines.demo import DEMO_CONFIG
 
     cfg = parse_config(DEMO_CONFIG, source="demo")
     brun = simulate(cfg.params, seed=cfg.seed)

@@ -194,7 +194,7 @@ def write_calibration(result, out_dir, label: str = "data",
     label : str
         Legend label of the data in the plot.
     run : dict, optional
-        How complete the run calibrated against is (:func:`analysis.pipeline.run_status`),
+        How complete the run calibrated against is (:func:`analysis.pipelines.status.run_status`),
         recorded as ``calibration.json`` key ``target_run``.
 
     Returns

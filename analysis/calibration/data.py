@@ -101,8 +101,9 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
         A CSV with ``gamma, w[, w_err]`` (w in d); or a directory with ``widths.csv`` and
         ``summary.json`` (``splitbottom analyze`` output); or a dem_cases run directory
         (``run.json``) whose ``analysis/`` subdirectory holds those files (run
-        :func:`analysis.pipeline.analyze_run` first if it does not); or an ensemble
-        directory (``ensemble.json``) analysed by :func:`analysis.ensemble.analyze_ensemble`.
+        :func:`analysis.pipelines.analyze.analyze_run` first if it does not); or an ensemble
+        directory (``ensemble.json``) analysed by
+        :func:`analysis.pipelines.analyze.analyze_ensemble`.
 
     Returns
     -------

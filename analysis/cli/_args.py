@@ -3,6 +3,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import re
+from collections.abc import Mapping
+
 
 def add_output(p, *, dest: str = "output", required: bool = True,
                help: str = "output directory", **kw) -> None:
@@ -46,3 +50,19 @@ def add_field_grid(p, *, width: str, spacing: float) -> None:
     p.add_argument("--width", type=float, default=1.0, help=f"kernel width c of {width} [d]")
     p.add_argument("--spacing", type=float, default=spacing,
                    help=f"grid spacing of {width} [d] (default {spacing:g})")
+
+
+@contextlib.contextmanager
+def flag_errors(flags: Mapping[str, str]):
+    """Re-raise a library ``ValueError`` with the command-line flags beside the parameters
+    it names: the library speaks in parameters (``height_d``), the CLI in flags
+    (``--height-d``); ``flags`` maps the one to the other."""
+    try:
+        yield
+    except ValueError as exc:
+        text = str(exc)
+        for name, flag in flags.items():
+            text = re.sub(rf"\b{re.escape(name)}\b(?! \()", f"{name} ({flag})", text)
+        if text == str(exc):
+            raise
+        raise ValueError(text) from exc

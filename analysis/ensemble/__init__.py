@@ -11,19 +11,23 @@ from the spread over realizations (delete-one jackknife).  Modules:
     Reading the realizations' tables, pooling any subset exactly, the pooled estimate.
 ``stats``
     Jackknife errors, the error against N, the centre wander.
-``report``
-    :func:`analyze_ensemble` (the whole analysis and its files), :func:`ensemble_curves`.
+``frames``, ``target``
+    Frame-by-frame means over realizations; the calibration target of an ensemble.
+``results``
+    :class:`EnsembleAnalysis`, its files, :func:`ensemble_curves`.
+
+The pipeline that analyses every realization and writes the pooled files is
+:func:`analysis.pipelines.analyze.analyze_ensemble`.
 """
 
 from analysis.ensemble.pool import EnsembleProfiles, PoolEstimate, estimate, read_realization
 from analysis.ensemble.results import (
     EnsembleAnalysis,
-    analyze_ensemble,
     ensemble_curves,
     write_ensemble_results,
 )
 from analysis.ensemble.stats import centre_wander, error_vs_n, jackknife_errors
 
-__all__ = ["EnsembleAnalysis", "EnsembleProfiles", "PoolEstimate", "analyze_ensemble",
-           "centre_wander", "ensemble_curves", "error_vs_n", "estimate", "jackknife_errors",
+__all__ = ["EnsembleAnalysis", "EnsembleProfiles", "PoolEstimate", "centre_wander",
+           "ensemble_curves", "error_vs_n", "estimate", "jackknife_errors",
            "read_realization", "write_ensemble_results"]

@@ -1,7 +1,7 @@
 """Pooling the displacement profiles of an ensemble's realizations, and the pooled estimate.
 
 Each realization's analysis (``<run>/analysis/profiles.csv``, ``widths.csv``,
-``summary.json``, written by :func:`analysis.pipeline.analyze_run`) gives per frame pair k,
+``summary.json``, written by :func:`analysis.pipelines.analyze.analyze_run`) gives per frame pair k,
 layer and bin: the mean displacement ``u``, its standard error, and the grain count ``n``.
 :class:`EnsembleProfiles` turns them back into per-bin sums (``Σ n``, ``Σ u``, ``Σ u²`` over
 grains) so that any subset of realizations pools exactly as if all its grains had been binned
@@ -49,7 +49,7 @@ def read_realization(analysis_dir: str | Path) -> RealizationTables:
     Parameters
     ----------
     analysis_dir : path-like
-        A ``<run>/analysis`` directory written by :func:`analysis.pipeline.analyze_run`.
+        A ``<run>/analysis`` directory written by :func:`analysis.pipelines.analyze.analyze_run`.
 
     Returns
     -------

@@ -1,9 +1,10 @@
-"""The ensemble analysis: every realization analysed, pooled, fitted, its errors, the files.
+"""The ensemble analysis: the realizations pooled, fitted, their errors, the files.
 
-:func:`analyze_ensemble` analyses each completed realization as a single run
-(:func:`analysis.pipeline.analyze_run`: tables in ``<run>/analysis/``), pools them
-(:mod:`analysis.ensemble.pool`), computes the jackknife errors, the error against N and the
-centre wander (:mod:`analysis.ensemble.stats`) and writes into ``ENSEMBLE/analysis/``:
+:class:`EnsembleAnalysis` pools the realizations' analyses (each a single run's tables,
+``<run>/analysis/``; :mod:`analysis.ensemble.pool`), computes the jackknife errors, the error
+against N and the centre wander (:mod:`analysis.ensemble.stats`); :func:`write_ensemble_results`
+writes into ``ENSEMBLE/analysis/`` (the pipeline that runs it all:
+:func:`analysis.pipelines.analyze.analyze_ensemble`):
 
 ``widths.csv``
     Per pair: ``pair``, ``gamma [1]``, ``gamma_err [1]`` and per layer ``<layer>: w``,
@@ -42,7 +43,6 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -55,7 +55,6 @@ from analysis.ensemble.pool import (
     EnsembleProfiles,
     PoolEstimate,
     estimate,
-    read_realization,
 )
 from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
 from analysis.figures import save_figure
@@ -65,12 +64,12 @@ from dem_cases.ensemble import EnsembleDir
 from splitbase.files import write_json
 from splitbase.provenance import provenance
 
-__all__ = ["EnsembleAnalysis", "analyze_ensemble", "ensemble_curves", "write_ensemble_results"]
+__all__ = ["EnsembleAnalysis", "ensemble_curves", "write_ensemble_results"]
 
 
 @dataclass
 class EnsembleAnalysis:
-    """The pooled analysis of an ensemble (see :func:`analyze_ensemble`).
+    """The pooled analysis of an ensemble (see :func:`analysis.pipelines.analyze.analyze_ensemble`).
 
     Attributes
     ----------
@@ -218,73 +217,6 @@ class EnsembleAnalysis:
         return lines
 
 
-def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], None] | None
-                     = None, frames=None, force: bool = False, n_subsets: int = 4,
-                     seed: int = 0, overwrite: bool = False,
-                     arguments: dict | None = None) -> tuple[EnsembleAnalysis, Path]:
-    """Analyse every completed realization, pool them and write the ensemble's report.
-
-    Parameters
-    ----------
-    ensemble_dir : path-like
-        An ensemble directory (``ensemble.json``, :mod:`dem_cases.ensemble`).
-    out : path-like, optional
-        Output directory (default ``ENSEMBLE/analysis``).
-    progress : callable, optional
-        ``(done, total)`` over the realizations analysed.
-    frames : callable, optional
-        Frame-iterator wrapper passed to :func:`analysis.pipeline.analyze_run`.
-    force : bool
-        Re-analyse realizations that already have ``analysis/widths.csv``.
-    n_subsets, seed : int
-        Random subsets per size of the error-against-N table, and their seed.
-    overwrite : bool
-        Replace another command's results in ``out`` (``ENSEMBLE/analysis`` is the
-        ensemble's own and always replaced).
-    arguments : dict, optional
-        The command's arguments, recorded in ``out/manifest.json``.
-
-    Returns
-    -------
-    (EnsembleAnalysis, pathlib.Path)
-        The analysis and the output directory.
-
-    Raises
-    ------
-    ValueError
-        No completed realization, disagreeing realizations, or no pooled stationary zone.
-    """
-    from analysis.outputs import ensemble_state, open_output
-    from analysis.pipeline import analyze_run
-    from splitbase.provenance import describe_input
-
-    ed = EnsembleDir(ensemble_dir)
-    recs = ed.records()
-    done = [r for r in recs if r["status"] == "completed"]
-    excluded = [{"index": r["index"], "status": r["status"], "reason": r.get("reason")}
-                for r in recs if r["status"] != "completed"]
-    if not done:
-        raise ValueError(f"{ed.path}: no completed realization to analyse (run `splitbottom "
-                         f"dem run {ed.path}`)")
-    tables = []
-    for i, r in enumerate(done):
-        an = analyze_run(ed.path / r["run_dir"], progress=frames, force=force)
-        tables.append(read_realization(an))
-        if progress is not None:
-            progress(i + 1, len(done))
-    result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), excluded,
-                                      n_subsets=n_subsets, seed=seed)
-    result.base = ed.path
-    own = out is None
-    out = Path(out) if out is not None else ed.analysis
-    manifest = open_output(out, "analyze", arguments or {"target": str(ed.path)},
-                           [describe_input(ed.path, "target")], overwrite=overwrite or own,
-                           extra={"realizations": ensemble_state(ed.path)})
-    with manifest:
-        write_ensemble_results(result, out)
-    return result, out
-
-
 def write_ensemble_results(result: EnsembleAnalysis, out) -> list[Path]:
     """Write the tables, ``summary.json`` and the plots of an ensemble analysis.
 
@@ -418,7 +350,8 @@ def ensemble_curves(ensemble_dir) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
     Parameters
     ----------
     ensemble_dir : path-like
-        An ensemble directory whose ``analysis/`` was written by :func:`analyze_ensemble`.
+        An ensemble directory whose ``analysis/`` was written by
+        :func:`analysis.pipelines.analyze.analyze_ensemble`.
 
     Returns
     -------

@@ -2,7 +2,7 @@
 
 :func:`run_observables` reads a completed :mod:`dem_cases` run directory — its ``run.json``,
 its LIGGGHTS logs and its analysis (``RUN/analysis/``, written by
-:func:`analysis.pipeline.analyze_run` when missing or stale) — and returns one number per
+:func:`analysis.pipelines.analyze.analyze_run` when missing or stale) — and returns one number per
 observable.  Lengths are in grain diameters ``d``.
 
 ============================  =====  =============================================================
@@ -40,6 +40,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from analysis.pipelines.analyze import analyze_run
 
 __all__ = ["OBSERVABLE_UNITS", "gamma_points", "observable_unit", "run_observables",
            "thermo_observables"]
@@ -200,7 +202,7 @@ def run_observables(run_dir: str | Path, gammas: list[float] | None = None,
         Strains at which the surface w and y0 are interpolated (none when omitted).
     analyse : bool
         Analyse the run first when its analysis is missing or stale
-        (:func:`analysis.pipeline.analyze_run`).
+        (:func:`analysis.pipelines.analyze.analyze_run`).
 
     Returns
     -------
@@ -223,8 +225,6 @@ def run_observables(run_dir: str | Path, gammas: list[float] | None = None,
         raise ValueError(f"{run_dir}: run status {meta.get('status')!r}, not completed: "
                          f"finish it with `splitbottom dem run {run_dir}`")
     if analyse:
-        from analysis.pipeline import analyze_run
-
         analyze_run(run_dir)
     out = thermo_observables(run_dir)
     out.update(analysis_observables(run_dir / "analysis", meta, gammas))

@@ -196,8 +196,7 @@ def _dem_sections(target: Path, kind: str, field_options) -> dict:
     return sections
 
 
-def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
-                      calibration=None) -> Path:
+def write_html_report(target, out_dir, field_options=None, calibration=None) -> Path:
     """Write ``out_dir/index.html`` for a run, an ensemble or a calibration directory.
 
     Parameters
@@ -210,8 +209,6 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
     field_options : analysis.fields.FieldOptions, optional
         Coarse graining of the fields (an ensemble's are pooled over its completed
         realizations); default the kernel's defaults on a :data:`MAP_SPACING` grid.
-    analyze : bool
-        Analyse a run or ensemble first when its ``analysis/`` is missing.
     calibration : path-like, optional
         A calibration directory (``calibration.json``) of this run or ensemble: its model and
         parameters fill the calibration section.
@@ -220,13 +217,14 @@ def write_html_report(target, out_dir, field_options=None, analyze: bool = True,
     -------
     pathlib.Path
         The ``index.html`` written.
-    """
-    from analysis.pipeline import load_target, needs_analysis
 
+    Notes
+    -----
+    The page shows the target's analysis as it is; :func:`analysis.pipelines.products.report`
+    analyses a run or an ensemble first when its analysis is missing or stale.
+    """
     target, out = Path(target), Path(out_dir)
     kind = _kind(target)
-    if kind != "calibration" and analyze and needs_analysis(target):
-        load_target(target)
     sections = {sid: {} for sid, _ in SECTIONS}
     sections["provenance"] = _provenance(target, kind)
     if kind in ("run", "ensemble"):

@@ -12,6 +12,12 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from analysis.band import BandRun
+from analysis.band.config import parse_config
+from analysis.pipelines.analyze import analyze_run
+from analysis.pipelines.band import write_band
+from analysis.sweep.shards import run_shard
+from dem_cases.case import Case
 from dem_cases.errors import (
     BlowUpError,
     DoubleIntegrationError,
@@ -19,6 +25,7 @@ from dem_cases.errors import (
     LiggghtsNotFound,
     LostGrainsError,
 )
+from dem_cases.runner import run_case
 
 __all__ = ["FINAL_ERRORS", "failure_record", "guarded", "run_band_point", "run_dem_point"]
 
@@ -69,7 +76,7 @@ def run_dem_point(case_dict: dict, run_dir: str, np: int = 1, analyze: bool = Tr
     np : int
         MPI ranks.
     analyze : bool
-        Run :func:`analysis.pipeline.analyze_run` after the run.
+        Run :func:`analysis.pipelines.analyze.analyze_run` after the run.
     cache_dir : str, optional
         Packing cache shared by the points.
 
@@ -83,10 +90,6 @@ def run_dem_point(case_dict: dict, run_dir: str, np: int = 1, analyze: bool = Tr
 
 
 def _dem_point(case_dict, run_dir, np, analyze, cache_dir) -> dict:
-    from analysis.pipeline import analyze_run
-    from dem_cases.case import Case
-    from dem_cases.runner import run_case
-
     t0 = time.perf_counter()
     case = Case.from_dict(case_dict)
     res = run_case(case, run_dir, np=np, cache_dir=cache_dir)
@@ -118,16 +121,12 @@ def run_band_point(config: dict, out_dir: str, shard: tuple[int, int] | None = N
 
 
 def _band_shard(config, out_dir, shard):
-    from analysis.band.config import parse_config
-
-    from .shards import run_shard
-
     cfg = parse_config(config, source=str(out_dir))
     return run_shard(cfg.params, cfg.seed, *(shard or (0, cfg.params.R)))
 
 
 def write_band_point(config: dict, out_dir: str | Path, result, elapsed_s: float) -> dict:
-    """Write a (merged) band-model point with :func:`analysis.band.output.write_run`.
+    """Write a (merged) band-model point (:func:`analysis.pipelines.band.write_band`).
 
     Parameters
     ----------
@@ -145,13 +144,8 @@ def write_band_point(config: dict, out_dir: str | Path, result, elapsed_s: float
     dict
         The point's record (``status``, ``out_dir``, ``w_s``, ``w_s_err``).
     """
-    from analysis.band import BandRun
-    from analysis.band.config import parse_config
-    from analysis.band.output import write_run
-
     cfg = parse_config(config, source=str(out_dir))
     brun = BandRun(result, cfg.params, stationary_fraction=cfg.analysis.stationary_fraction)
-    write_run(brun, cfg, out_dir, elapsed_s=elapsed_s)
-    st = brun.stationary
+    st = write_band(brun, cfg, out_dir, elapsed_s).stationary
     return {"status": "completed", "out_dir": str(out_dir), "w_s": st.w, "w_s_err": st.w_err,
             "wall_s": elapsed_s}

@@ -12,7 +12,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["preset_names", "preset_path"]
+__all__ = ["DEMO_PRESET", "preset_names", "preset_path"]
+
+#: The preset of ``make demo`` (``splitbottom demo``): 4 realizations of 3198 spheres in the
+#: calibration preset's straight cell (5 × 36 d, H = 15.6 d), sheared 30 d (γ ≈ 2.5); the
+#: former 4 × 30 d cell did not calibrate at R = 1024 (docs/science/calibration.rst, "The demo").
+DEMO_PRESET = "demo_glass_beads_straight"
 
 _DIR = Path(__file__).parent
 

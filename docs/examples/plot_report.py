@@ -33,8 +33,7 @@ RUN = ROOT / "tests" / "data" / "contacts_run"
 # %%
 # The page: every section of :data:`analysis.report.SECTIONS`, the images embedded.
 out = Path(tempfile.mkdtemp()) / "report"
-page = write_html_report(RUN, out, field_options=FieldOptions(width=1.0, spacing=0.5),
-                         analyze=False)
+page = write_html_report(RUN, out, field_options=FieldOptions(width=1.0, spacing=0.5))
 html = page.read_text()
 print(f"{page.name}: {len(html) / 1e3:.0f} kB, {html.count('data:image/png')} embedded images")
 for sid, title in SECTIONS:

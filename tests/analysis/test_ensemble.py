@@ -188,7 +188,8 @@ def test_report_files_and_centre_wander(tmp_path):
 
 
 def test_an_ensemble_without_completed_realizations_is_a_clear_error(tmp_path):
-    from analysis.pipeline import load_target, needs_analysis
+    from analysis.pipelines.analyze import load_target
+    from analysis.pipelines.status import needs_analysis
     from dem_cases.case import Case
     from dem_cases.ensemble import run_ensemble
 

@@ -10,7 +10,7 @@ import synthetic_ensemble as syn
 from analysis.calibration.target import CalibrationTarget
 from analysis.ensemble import EnsembleProfiles, estimate, jackknife_errors
 from analysis.ensemble.target import ensemble_target, pooled_curve
-from analysis.pipeline import calibration_target
+from analysis.pipelines.analyze import calibration_target
 
 
 @pytest.fixture(scope="module")

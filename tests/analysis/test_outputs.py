@@ -11,9 +11,10 @@ import json
 
 import pytest
 
-from analysis.cli.commands.calibrate import load_target as cli_load_target
+from analysis.cli.commands.calibrate import partial_note
 from analysis.outputs import analysis_is_current, default_options
-from analysis.pipeline import analyze_run, load_target, needs_analysis, partial_run_note
+from analysis.pipelines.analyze import analyze_run, load_target
+from analysis.pipelines.status import needs_analysis, partial_run_note
 from dem_cases.case import Case
 from dem_cases.errors import RunDirError, WallLimitExceeded
 from dem_cases.rundir import RunDir
@@ -57,7 +58,8 @@ def test_analysis_follows_the_run_and_the_run_directory_is_protected(liggghts_bi
     n_partial = _interrupted_run(case, run, cache, liggghts_bin)
     note = partial_run_note(run)
     assert "PARTIAL run" in note and "interrupted" in note and "dem run" in note
-    cli_load_target(str(run), no_progress=True)  # what compare/calibrate print first
+    partial_note(str(run))  # what compare/calibrate print first, before the analysis
+    load_target(run)
     assert "warning:" in capsys.readouterr().out and "PARTIAL run" in note
     an = run / "analysis"
     first = json.loads((an / "summary.json").read_text())["n_frames"]

@@ -71,7 +71,7 @@ def rendered_attrs(dom):
 def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
     # a real tiny run with a contact dump (tests/data/contacts_run), not re-analysed: the
     # fields section carries the u/φ/γ̇/μ maps, the snapshot section the pyvista render
-    html = write_html_report(CONTACTS_RUN, tmp_path / "rep", analyze=False)
+    html = write_html_report(CONTACTS_RUN, tmp_path / "rep")
     text = html.read_text()
     fields = re.search(r'<section id="fields">(.*?)</section>', text, re.S).group(1)
     assert "Contact stress from 5 frames" in fields and "median 0." in fields
@@ -95,7 +95,7 @@ def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
     (run / "run.json").write_text(json.dumps({"name": "r"}))
-    page = write_html_report(run, tmp_path / "o2", analyze=False, calibration=cal).read_text()
+    page = write_html_report(run, tmp_path / "o2", calibration=cal).read_text()
     assert "sigma_p" in page and "run (run)" in page
     assert "not available: no dump file" in page
     with pytest.raises(FileNotFoundError, match="not a run directory"):

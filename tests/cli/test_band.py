@@ -134,7 +134,7 @@ def test_reproduce_rejects_unknown_part(tmp_path, capsys):
 
 
 def test_demo_writes_wgamma_table_and_plot(tmp_path, capsys, monkeypatch):
-    import analysis.pipeline as demo
+    import analysis.pipelines.demo as demo
 
     small = {**demo.DEMO_CONFIG, "model": {**demo.DEMO_CONFIG["model"], "H": 6, "R": 8,
                                           "T": 60}}

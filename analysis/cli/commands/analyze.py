@@ -1,23 +1,15 @@
 """``splitbottom analyze``: zone profiles, w(γ), density(γ), S(γ) and Θ_av(γ) of a run.
 
 The target is a dump (file or glob pattern), a run directory or an ensemble directory (each
-realization analysed as a run, then pooled: :func:`analysis.ensemble.analyze_ensemble`,
-output ``ENSEMBLE/analysis/``).  Run parameters come from a
-``run.json`` in the run directory (or beside the dump) — keys listed by
-``splitbottom analyze --help-keys`` — and explicit options override them, so dumps from any
-input script work with options alone.
+realization analysed as a run, then pooled, output ``ENSEMBLE/analysis/``); the pipeline is
+:func:`analysis.pipelines.analyze.analyze`.  Run parameters come from a ``run.json`` in the
+run directory (or beside the dump) — keys listed by ``splitbottom analyze --help-keys`` — and
+explicit options override them, so dumps from any input script work with options alone.
 """
 
 from __future__ import annotations
 
-import warnings
-from pathlib import Path
-
 from analysis.cli._args import add_no_progress, add_output, add_overwrite
-
-#: keys of --local-names (arguments of analysis.observables.axes_from_local_frame)
-LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
-
 
 #: options that change a single run's analysis; an ensemble's realizations use their defaults
 _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed",
@@ -26,30 +18,12 @@ _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed
                 "stationary_zone", "every", "local", "local_names")
 
 
-def _analyze_ensemble(args) -> int:
-    from analysis.cli._progress import Counter
-    from analysis.ensemble import analyze_ensemble
-    from analysis.outputs import arguments_of
-
-    given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
-    if given:
-        raise ValueError(f"{args.target} is an ensemble directory: {', '.join(given)} cannot be "
-                         f"applied (each realization is analysed with its run's defaults)")
-    frames = Counter("frames", "frame", enabled=not args.no_progress)
-    with Counter("realizations", "run", enabled=not args.no_progress) as bar:
-        result, out = analyze_ensemble(args.target, args.out, progress=bar, frames=frames.wrap,
-                                       force=args.force, overwrite=args.overwrite,
-                                       arguments=arguments_of(args))
-    print("\n".join(result.summary_lines()))
-    print(f"wrote the pooled tables and plots to {out}")
-    return 0
-
-
-def _print_result(series, traj, n: int, params) -> None:
+def _print_result(res) -> None:
     """The summary lines of ``analyze``: frames, stationary zone, final strain, γc fits."""
+    series, params = res.series, res.params
     y0_s, w_s = series.stationary_zone
     d = params.d
-    print(f"{traj!r}: {n} frames, geometry {params.geometry}, d = {d:g} m")
+    print(f"{res.trajectory!r}: {res.n_frames} frames, geometry {params.geometry}, d = {d:g} m")
     print(f"stationary zone: y0 = {y0_s / d:.3f} d, w = {w_s / d:.3f} d; "
           f"final strain γ = {series.gamma[-1]:.4g}"
           + (f" (γ0 = {series.gamma0:.4g} before the first frame)" if series.gamma0 else ""))
@@ -61,13 +35,13 @@ def _print_result(series, traj, n: int, params) -> None:
             print(f"γc[{name}]: no fit ({fit.reason})")
 
 
-def _cell_params(args, meta: dict):
-    """The :class:`~analysis.observables.series.CellParams` of run.json's keys (``meta``)
-    overridden by the explicit options."""
-    from analysis.observables.series import CellParams
-
-    params = CellParams.from_mapping(
-        meta,
+def _cell_overrides(args) -> dict:
+    """The run parameters and analysis choices given on the command line (keywords of
+    :meth:`~analysis.observables.cell.CellParams.from_mapping`; None: not given)."""
+    if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
+        raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
+                         f"{' '.join(args.types)}")
+    cell = dict(
         geometry=args.geometry, d=args.d, timestep=args.timestep,
         slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
         axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
@@ -82,22 +56,29 @@ def _cell_params(args, meta: dict):
         bin_correction=False if args.no_bin_correction else None,
     )
     if args.types == ["all"]:
-        params = params.model_copy(update={"types": None})
-    return params
+        cell["types"] = None  # every grain (not: the default types)
+    elif args.types is None:
+        del cell["types"]
+    return cell
+
+
+def _periodic(text: str | None):
+    """``--periodic pff`` as (True, False, False)."""
+    if text is None:
+        return None
+    flags = text.lower()
+    if len(flags) != 3 or set(flags) - {"p", "f"}:
+        raise ValueError(f"--periodic must be 3 letters p (periodic) or f (fixed) for x y z, "
+                         f"e.g. 'pff'; got {text!r}")
+    return tuple(c == "p" for c in flags)
 
 
 def _analyze(args) -> int:
     from analysis.cli._progress import Counter
-    from analysis.io import read
-    from analysis.io.rundir import find_inputs
-    from analysis.observables.series import (
-        RUN_JSON_KEYS,
-        NonFiniteFrameWarning,
-        ShearSeries,
-    )
-    from analysis.outputs import analysis_inputs, arguments_of, open_output
-    from analysis.pipeline import partial_run_note, run_status
-    from analysis.results import write_run_results
+    from analysis.observables.series import RUN_JSON_KEYS
+    from analysis.outputs import arguments_of
+    from analysis.pipelines.analyze import analyze
+    from analysis.pipelines.status import partial_run_note
     from dem_cases.ensemble import is_ensemble_dir
 
     if args.help_keys:
@@ -107,67 +88,36 @@ def _analyze(args) -> int:
     if args.target is None:
         raise ValueError("give a dump file, a dump pattern, a run directory or an ensemble "
                          "directory")
-    if is_ensemble_dir(args.target):
-        return _analyze_ensemble(args)
-    dumps, meta, default_out = find_inputs(args.target)
-    note = partial_run_note(args.target)
+    ensemble = is_ensemble_dir(args.target)
+    given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
+    if ensemble and given:
+        raise ValueError(f"{args.target} is an ensemble directory: {', '.join(given)} cannot be "
+                         f"applied (each realization is analysed with its run's defaults)")
+    note = None if ensemble else partial_run_note(args.target)
     if note:
         print(f"warning: {note}")
-    if args.types and args.types != ["all"] and not all(t.isdigit() for t in args.types):
-        raise ValueError(f"--types must be atom types (integers >= 0) or 'all', got "
-                         f"{' '.join(args.types)}")
-    params = _cell_params(args, meta)
-    periodic = None
-    if args.periodic is not None:
-        flags = args.periodic.lower()
-        if len(flags) != 3 or set(flags) - {"p", "f"}:
-            raise ValueError(f"--periodic must be 3 letters p (periodic) or f (fixed) for x y z, "
-                             f"e.g. 'pff'; got {args.periodic!r}")
-        periodic = tuple(c == "p" for c in flags)
-    traj = read(dumps, format=args.format, periodic=periodic)
-    out = Path(args.out) if args.out else default_out
-    n = len(traj[:: params.every]) if params.every > 1 else len(traj)
-
-    bar = Counter("frames", "frame", enabled=not args.no_progress)
-
-    def progress(frames):
-        return bar.wrap(frames, total=n)
-
-    local = names = None
-    if args.local:
-        local = read(args.local, format="local")
-        names = dict(item.split("=", 1) for item in args.local_names.split(",")) \
-            if args.local_names else None
-        if names and not set(names) <= LOCAL_KEYS:
-            raise ValueError(f"--local-names keys must be among {sorted(LOCAL_KEYS)}, "
-                             f"got {sorted(names)}")
-    inputs, extra = analysis_inputs(args.target, params.as_dict(), args.local)
-    manifest = open_output(out, "analyze", arguments_of(args), inputs, extra=extra,
-                           overwrite=args.overwrite or (
-                               args.out is None and (out.parent / "run.json").is_file()))
-    with manifest, warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", NonFiniteFrameWarning)
-        series = ShearSeries(params).compute(traj, progress=progress, local=local,
-                                             local_names=names,
-                                             skip_nonfinite=args.skip_nonfinite)
-        files = write_run_results(series, out, run=run_status(args.target))
-    _print_warnings(caught)
-    _print_result(series, traj, n, params)
-    print(f"wrote {len(files)} files to {out}")
+    names = (dict(item.split("=", 1) for item in args.local_names.split(","))
+             if args.local_names else None)
+    dumps = {"format": args.format, "periodic": _periodic(args.periodic), "local": args.local,
+             "local_names": names, "skip_nonfinite": args.skip_nonfinite}
+    frames = Counter("frames", "frame", enabled=not args.no_progress)
+    with Counter("realizations", "run", enabled=not args.no_progress and ensemble) as runs:
+        res = analyze(args.target, args.out, cell=_cell_overrides(args), force=args.force,
+                      overwrite=args.overwrite, arguments=arguments_of(args),
+                      progress=frames.wrap, realizations=runs, **dumps)
+    frames.close()
+    if ensemble:
+        result, out = res
+        print("\n".join(result.summary_lines()))
+        print(f"wrote the pooled tables and plots to {out}")
+        return 0
+    for line in res.skipped:
+        print(f"warning: {line}")
+    _print_result(res)
+    print(f"wrote {len(res.files)} files to {res.out}")
     if note:
         print(f"warning: {note}")
     return 0
-
-
-def _print_warnings(caught) -> None:
-    """The skipped frames as ``warning:`` lines; any other warning as it was."""
-    from analysis.observables.series import NonFiniteFrameWarning
-
-    for w in caught:
-        if issubclass(w.category, NonFiniteFrameWarning):
-            print(f"warning: {w.message}")
-        else:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def register(sub) -> None:

@@ -3,50 +3,28 @@
 from __future__ import annotations
 
 import sys
-import time
-import warnings
-from dataclasses import replace
 from pathlib import Path
 
 from analysis.cli._args import add_output, add_overwrite
 
 
 def _run(args) -> int:
-    from analysis.band import NotStationaryWarning, simulate
-    from analysis.band.config import load_config
-    from analysis.band.output import write_run
     from analysis.cli._progress import Counter
-    from analysis.outputs import arguments_of, open_output
-    from splitbase.files import canonical_digest
-    from splitbase.provenance import describe_input
+    from analysis.outputs import arguments_of
+    from analysis.pipelines.band import as_config, run_band
 
-    cfg = load_config(args.config)  # all validation before any work
-    config_input = describe_input(args.config, "config",
-                                  content_hash=canonical_digest(cfg.to_toml_dict()))
-    if args.seed is not None:
-        if args.seed < 0:
-            raise ValueError(f"--seed must be >= 0, got {args.seed}")
-        cfg = replace(cfg, seed=args.seed)
-    out = Path(args.output)
-    manifest = open_output(out, "band run", arguments_of(args), [config_input],
-                           overwrite=args.overwrite)
-    with manifest:
-        t0 = time.perf_counter()
-        with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
-            brun = simulate(cfg.params, seed=cfg.seed, progress=bar,
-                            stationary_fraction=cfg.analysis.stationary_fraction)
-        elapsed = time.perf_counter() - t0
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", NotStationaryWarning)
-            st = brun.stationary
-        for w in caught:
-            print(f"warning: {w.message}", file=sys.stderr)
-        files = write_run(brun, cfg, out, elapsed_s=elapsed)
+    cfg = as_config(args.config)  # all validation before any work
+    with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
+        res = run_band(cfg, args.output, seed=args.seed, progress=bar, source=args.config,
+                       overwrite=args.overwrite, arguments=arguments_of(args))
+    for line in res.warnings:
+        print(f"warning: {line}", file=sys.stderr)
+    brun, st = res.run, res.stationary
     g_final = float(brun.gamma([brun.T])[0])
-    print(f"ran {brun.R} x {brun.T} events in {elapsed:.1f} s; stationary w = {st.w:.3f} "
+    print(f"ran {brun.R} x {brun.T} events in {res.elapsed_s:.1f} s; stationary w = {st.w:.3f} "
           f"± {st.w_err:.3f} a (events {st.first_event}..{st.last_event}), "
           f"final γ = {g_final:.3g}" + ("" if st.ok else "  [NOT STATIONARY]"))
-    for role, path in files.items():
+    for role, path in res.files.items():
         print(f"  {role:12s} {path}")
     return 0
 

@@ -9,10 +9,7 @@ evaluations are cached in DIR/cache, so a rerun (or a resumed, interrupted one) 
 
 from __future__ import annotations
 
-import time
-from pathlib import Path
-
-from analysis.cli._args import add_no_progress, add_output, add_overwrite
+from analysis.cli._args import add_no_progress, add_output, add_overwrite, flag_errors
 
 
 def add_fit_args(p) -> None:
@@ -20,16 +17,16 @@ def add_fit_args(p) -> None:
     g = p.add_argument_group("calibration")
     g.add_argument("--height-d", type=float,
                    help="filling height H in grain diameters (default: from run.json)")
-    g.add_argument("--w-stationary", type=float,
+    g.add_argument("--w-stationary", type=float, dest="w_stationary_d",
                    help="stationary width in d (default: analyze's stationary zone, or the "
                         "mean w of the last third of the γ range)")
     g.add_argument("--H-tilde", type=int, dest="H_tilde",
                    help="fix H̃ = H/a instead of solving it from the height")
     g.add_argument("--fit", choices=("ratio", "gamma0"), default="ratio",
                    help="'gamma0': fit γ0 as well as σ_r/m_r (default: only σ_r/m_r)")
-    g.add_argument("--gamma0", type=float, default=0.0,
+    g.add_argument("--gamma0", type=float,
                    help="γ0 when not fitted (0 = off; default 0)")
-    g.add_argument("--refresh", choices=("path", "path+neighbours"), default="path+neighbours",
+    g.add_argument("--refresh", choices=("path", "path+neighbours"),
                    help="band-model refresh mode (default path+neighbours: the paper's transient)")
     g.add_argument("--geometry", choices=("straight", "cylinder"),
                    help="band-model cell (default: the run's geometry, else straight)")
@@ -37,7 +34,7 @@ def add_fit_args(p) -> None:
                    help="cylinder: split radius R_s in d (default: from run.json)")
     g.add_argument("--R", type=int, help="realizations per model evaluation (default 1024, "
                                          "quick 96)")
-    g.add_argument("--seed", type=int, default=0, help="seed of all evaluations (default 0)")
+    g.add_argument("--seed", type=int, help="seed of all evaluations (default 0)")
     g.add_argument("--seed-boot", type=int,
                    help="refits with N further seeds for the model-noise spread (default 3, "
                         "quick 0)")
@@ -69,81 +66,77 @@ def add_fit_args(p) -> None:
     add_no_progress(p)
 
 
+#: the parameters of FitOptions and CalibrationConfig that errors name, and their flags
+FLAGS = {"height_d": "--height-d", "w_stationary_d": "--w-stationary", "H_tilde": "--H-tilde",
+         "split_radius_d": "--split-radius-d", "model_cache": "--model-cache",
+         "n_seed_boot": "--seed-boot", "n_boot": "--boot", "gamma_min": "--gamma-min",
+         "strain_scale": "--strain-scale"}
+
+#: calibration options that are fields of CalibrationConfig (dest -> field); the rest of
+#: add_fit_args' options are those of FitOptions, under their own names
+_SETTINGS = {"gamma0": "gamma0", "refresh": "refresh", "geometry": "geometry", "R": "R",
+             "seed": "seed", "seed_boot": "n_seed_boot", "gamma_min": "gamma_min",
+             "n_boot": "n_boot"}
+
+
 def fit_options(args):
-    """The :class:`~analysis.pipeline.FitOptions` of the parsed calibration options (a
-    ``--model-cache`` that is a file is refused here, before any work)."""
-    from analysis.pipeline import FitOptions, check_model_cache
+    """The :class:`~analysis.pipelines.calibrate.FitOptions` of the parsed calibration
+    options, validated (a ``--model-cache`` that is a file is refused here, before any
+    work)."""
+    from analysis.pipelines.calibrate import FitOptions
 
-    check_model_cache(args.model_cache)
-
-    return FitOptions(
-        height_d=args.height_d, w_stationary=args.w_stationary, H_tilde=args.H_tilde,
-        fit=args.fit, gamma0=args.gamma0, refresh=args.refresh, geometry=args.geometry,
-        split_radius_d=args.split_radius_d, R=args.R, seed=args.seed, seed_boot=args.seed_boot,
-        unweighted=args.unweighted, quick=args.quick, strain_scale=args.strain_scale,
-        n_boot=args.n_boot, force=args.force, gamma_min=args.gamma_min,
-        model_cache=args.model_cache)
+    with flag_errors(FLAGS):
+        return _fit_options(args, FitOptions)
 
 
-def load_target(target: str, no_progress: bool = False):
-    """(curve, meta) of a CSV, an analyze directory or a run directory (analyzed if needed);
-    a partial run is warned about first (:func:`partial_note`)."""
-    from analysis.cli._progress import Counter
-    from analysis.pipeline import load_target as load
-    from analysis.pipeline import needs_analysis
-
-    partial_note(target)
-    if needs_analysis(target):
-        print(f"{target}: no current analysis/ (missing, or the run changed since): analyzing "
-              f"the dumps (as `splitbottom analyze {target}`)")
-    return load(target, progress=Counter("frames", "frame", enabled=not no_progress).wrap)
+def _fit_options(args, FitOptions):
+    settings = {field: getattr(args, dest) for dest, field in _SETTINGS.items()
+                if getattr(args, dest) is not None}
+    settings["fit_gamma0"] = args.fit == "gamma0"
+    if args.strain_scale is not None:  # a fixed strain scale; None fits it
+        settings.update(fit_strain_scale=False, strain_scale=args.strain_scale)
+    if args.force:
+        settings["allow_unreliable"] = True
+    return FitOptions(height_d=args.height_d, w_stationary_d=args.w_stationary_d,
+                      H_tilde=args.H_tilde, split_radius_d=args.split_radius_d,
+                      unweighted=args.unweighted, quick=args.quick,
+                      model_cache=args.model_cache, settings=settings)
 
 
 def partial_note(target: str) -> None:
     """Print the ``warning: ... PARTIAL run`` line of a run that has not completed (at the
     start of the output, and again at its end)."""
-    from analysis.pipeline import partial_run_note
+    from analysis.pipelines.status import partial_run_note
 
     note = partial_run_note(target)
     if note:
         print(f"warning: {note}")
 
 
-def fit_target(curve, meta, options, out: Path, no_progress: bool = False):
-    """Calibrate with a progress bar over the model evaluations; returns the result."""
+def calibrate_command(args, target: str, compare: bool):
+    """``calibrate`` and ``compare``: the pipeline with a progress bar over the model
+    evaluations; prints the partial-run warning first and last; returns the result."""
     from analysis.cli._progress import Counter
-    from analysis.pipeline import fit_curve
+    from analysis.outputs import arguments_of
+    from analysis.pipelines.calibrate import calibrate_target
 
-    with Counter("band-model evaluations", "eval", enabled=not no_progress) as bar:
-        return fit_curve(curve, meta, options, out, progress=bar)
-
-
-def claim_output(args, command: str, target: str):
-    """The output directory's manifest (:func:`analysis.outputs.open_output`) of
-    ``calibrate``/``compare``: the model-evaluation cache survives a rerun on the same input."""
-    from analysis.outputs import arguments_of, open_output, target_inputs
-
-    return open_output(args.output, command, arguments_of(args), target_inputs(target),
-                       overwrite=args.overwrite, keep=("cache",))
+    options = fit_options(args)  # checked before the dumps are analysed
+    partial_note(target)
+    frames = Counter("frames", "frame", enabled=not args.no_progress)
+    with flag_errors(FLAGS), \
+            Counter("band-model evaluations", "eval", enabled=not args.no_progress) as bar:
+        done = calibrate_target(target, args.output, options, compare=compare,
+                                overwrite=args.overwrite, arguments=arguments_of(args),
+                                progress=bar, frames=frames.wrap, notify=print)
+    frames.close()
+    return done
 
 
 def _calibrate(args) -> int:
-    from analysis.calibration.compare import write_calibration
-    from analysis.pipeline import run_status
-
-    options = fit_options(args)  # checked before the dumps are analysed
-    out = Path(args.output)
-    curve, meta = load_target(args.target, args.no_progress)
-    print(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "
-          f"{curve['gamma'].max():.3g}")
-    t0 = time.perf_counter()
-    with claim_output(args, "calibrate", args.target):
-        res = fit_target(curve, meta, options, out, args.no_progress)
-        files = write_calibration(res, out, label=Path(meta["source"]).name,
-                                  run=run_status(args.target))
-    print("\n".join(res.summary_lines()))
-    print(f"calibration took {time.perf_counter() - t0:.1f} s")
-    for role, path in files.items():
+    done = calibrate_command(args, args.target, compare=False)
+    print("\n".join(done.result.summary_lines()))
+    print(f"calibration took {done.wall_s:.1f} s")
+    for role, path in done.files.items():
         print(f"  {role:10s} {path}")
     partial_note(args.target)
     return 0

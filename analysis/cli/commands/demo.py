@@ -21,12 +21,11 @@ from __future__ import annotations
 
 import contextlib
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 from analysis.cli._engine import add_engine_options, engine
 from analysis.cli.commands.calibrate import add_fit_args, fit_options
-from analysis.pipeline import DEMO_PRESET
+from dem_cases.presets import DEMO_PRESET
 
 
 @contextlib.contextmanager
@@ -36,24 +35,53 @@ def _none():
 
 def _band_bar(enabled: bool):
     from analysis.cli._progress import Counter
-    from analysis.pipeline import DEMO_CONFIG
+    from analysis.pipelines.demo import DEMO_CONFIG
 
     H = DEMO_CONFIG["model"]["H"]
     return Counter(f"band H={H}", "ev", enabled=enabled, unit_scale=True)
 
 
+def _failed(exc: BaseException, out: Path, preset: str) -> int | None:
+    """Print why the demo failed and return its exit status; None for an error the CLI's
+    handler reports."""
+    from analysis.calibration import CalibrationError
+    from analysis.pipelines.demo import demo_run_dir
+    from dem_cases.errors import DEMRunError
+
+    if isinstance(exc, CalibrationError):
+        print(f"splitbottom demo: the calibration is not meaningful: {exc}", file=sys.stderr)
+        print("the DEM runs and their analysis are kept; without --strict the demo "
+              "reports the numbers anyway, flagged UNRELIABLE", file=sys.stderr)
+        return 1
+    if not isinstance(exc, DEMRunError):
+        return None
+    print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+    print(f"resume with: splitbottom demo -o {out}  (or splitbottom dem run "
+          f"{demo_run_dir(out, preset)})", file=sys.stderr)
+    return 1
+
+
 def _demo(args) -> int:
     from analysis.cli._progress import Counter, StageBars
-    from analysis.outputs import arguments_of, open_output
-    from analysis.pipeline import DemoProgress, band_reference, demo_run_dir, run_demo
-    from dem_cases.errors import DEMRunError
+    from analysis.outputs import arguments_of
+    from analysis.pipelines.demo import (
+        DemoProgress,
+        band_reference,
+        claim_demo,
+        demo_case,
+        demo_report,
+        run_demo,
+    )
 
     out = Path(args.output)
     shown = not args.no_progress
-    what = [{"role": "preset", "kind": "preset", "key": f"preset:{args.preset}",
-             "band_only": args.band_only}]
-    manifest = open_output(out, "demo", arguments_of(args), what, overwrite=args.overwrite,
-                           keep=("dem",), legacy=("dem", "band", "calibration", "summary.json"))
+    options = fit_options(args)  # bad options fail now, not after the DEM
+    if not args.strict:  # the demo shows the whole pipeline: an unreliable fit is flagged
+        options = options.model_copy(update={"settings": {**options.settings,
+                                                          "allow_unreliable": True}})
+    n = demo_case(args.preset, args.realizations).realizations
+    manifest = claim_demo(out, args.preset, args.band_only, overwrite=args.overwrite,
+                          arguments=arguments_of(args))
     if args.band_only:
         with manifest, _band_bar(True) as bar:
             band_reference(out, notify=print, progress=bar)
@@ -70,13 +98,6 @@ def _demo(args) -> int:
     bars.append(runs)
     progress = DemoProgress(dem=bars[0], events=bars[1], evaluations=bars[2], runs=runs,
                             frames=Counter("frames", "frame", enabled=shown).wrap)
-    from analysis.calibration import CalibrationError
-    from dem_cases.case import Case
-
-    n = args.realizations or Case.from_preset(args.preset).realizations
-    options = fit_options(args)
-    if not args.strict:  # the demo shows the whole pipeline: an unreliable fit is flagged
-        options = replace(options, force=True)
     try:
         with engine(args, threads_per_worker=args.np, n_tasks=n) if n > 1 else _none() as eng:
             run_demo(out, preset=args.preset, np=args.np, options=options,
@@ -86,29 +107,16 @@ def _demo(args) -> int:
         manifest.finish("completed")
     except BaseException as exc:
         manifest.finish("failed", exc)
-        if isinstance(exc, CalibrationError):
-            print(f"splitbottom demo: the calibration is not meaningful: {exc}",
-                  file=sys.stderr)
-            print("the DEM runs and their analysis are kept; without --strict the demo "
-                  "reports the numbers anyway, flagged UNRELIABLE", file=sys.stderr)
-            return 1
-        if not isinstance(exc, DEMRunError):
+        status = _failed(exc, out, args.preset)
+        if status is None:
             raise
-        run_dir = demo_run_dir(out, args.preset)
-        print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-        print(f"resume with: splitbottom demo -o {out}  (or splitbottom dem run {run_dir})",
-              file=sys.stderr)
-        return 1
+        return status
     finally:
         for bar in bars:
             bar.close()
-    from analysis.report import write_html_report
-
     print("writing the report (fields and contact stress of every realization, snapshot) ...",
           flush=True)
-    page = write_html_report(demo_run_dir(out, args.preset), out / "report",
-                             calibration=out / "calibration")
-    print(f"report: {page}")
+    print(f"report: {demo_report(out, args.preset)}")
     return 0
 
 

@@ -10,20 +10,21 @@ from analysis.cli._args import (
     add_no_progress,
     add_output,
     add_overwrite,
-    claim,
 )
 
 
 def _fields(args) -> int:
     from analysis.cli._progress import Counter
-    from analysis.fields import FieldOptions, run_fields, write_fields
+    from analysis.fields import FieldOptions
+    from analysis.outputs import arguments_of
+    from analysis.pipelines.products import fields
 
     opts = FieldOptions(kernel=args.kernel, width=args.width, cutoff=args.cutoff,
                         spacing=args.spacing, every=args.every, velocity=args.velocity)
-    with claim(args, "fields", args.run):
-        with Counter("samples", "sample", enabled=not args.no_progress) as bar:
-            rf = run_fields(args.run, opts, stress=not args.no_stress, progress=bar)
-        paths = write_fields(rf, args.out)
+    with Counter("samples", "sample", enabled=not args.no_progress) as bar:
+        rf, paths = fields(args.run, args.out, opts, stress=not args.no_stress,
+                           overwrite=args.overwrite, arguments=arguments_of(args),
+                           progress=bar)
     f, info = rf.fields, rf.summary()
     pooled = (f" pooled over {len(rf.source['realizations'])} realizations"
               if "realizations" in rf.source else "")

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-from analysis.cli._args import add_field_grid, add_output, add_overwrite, claim
+from analysis.cli._args import add_field_grid, add_output, add_overwrite
 
 
 def _report(args) -> int:
     from analysis.fields import FieldOptions
-    from analysis.report import write_html_report
+    from analysis.outputs import arguments_of
+    from analysis.pipelines.products import report
 
-    with claim(args, "report", args.target):
-        path = write_html_report(args.target, args.out,
-                                 field_options=FieldOptions(width=args.width,
-                                                            spacing=args.spacing))
+    path = report(args.target, args.out, FieldOptions(width=args.width, spacing=args.spacing),
+                  overwrite=args.overwrite, arguments=arguments_of(args))
     print(f"wrote {path}")
     return 0
 

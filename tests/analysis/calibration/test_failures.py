@@ -196,12 +196,13 @@ def test_edge_error_says_what_the_model_spans_when_no_ratio_reaches():
 
 
 def test_onset_strain_defaults_follow_the_paper():
-    from analysis.pipeline import FitOptions, onset_strain
+    from analysis.pipelines.calibrate import FitOptions, onset_strain
 
     assert onset_strain("sphere") == 0.05 and onset_strain("multisphere") == 0.1
     assert onset_strain(None) == 0.0  # a CSV from elsewhere: fitted whole
     assert FitOptions().config({"grain_shape": "sphere"}).gamma_min == 0.05
-    assert FitOptions(gamma_min=0.0).config({"grain_shape": "sphere"}).gamma_min == 0.0
+    fixed = FitOptions(settings={"gamma_min": 0.0})
+    assert fixed.config({"grain_shape": "sphere"}).gamma_min == 0.0
 
 
 def _wild_onset(df):

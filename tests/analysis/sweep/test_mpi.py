@@ -17,7 +17,7 @@ import math
 
 import pytest
 
-from analysis.pipeline import analyze_run
+from analysis.pipelines.analyze import analyze_run
 from analysis.sweep.table import dem_observables
 from dem_cases.case import Case
 from dem_cases.runner import run_case

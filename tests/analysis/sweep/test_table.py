@@ -10,7 +10,7 @@ import pytest
 def test_an_ensemble_point_reports_the_pooled_w_s(tiny_ensemble):
     """An ensemble point's w_s is the pooled ensemble's (one profile of every realization's
     grains) with its jackknife error, not the mean of the realizations' w_s."""
-    from analysis.ensemble import analyze_ensemble
+    from analysis.pipelines.analyze import analyze_ensemble
     from analysis.sweep.table import _pooled_observables
 
     rec = _pooled_observables(tiny_ensemble.ensemble_dir)

@@ -1,0 +1,326 @@
+"""Analyse dumps, a run or an ensemble; load the w(γ) a calibration fits.
+
+:func:`analyze` is ``splitbottom analyze``: a dump, a dump pattern or a run directory
+(:func:`analyze_dumps`) or an ensemble directory (:func:`analyze_ensemble`).
+:func:`analyze_run` is the default analysis of a run directory, reused while it is current
+(what the ensemble analysis, the calibration, the sweep tasks and the regression checks run).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from analysis.calibration import load_curve
+from analysis.ensemble.pool import EnsembleProfiles, read_realization
+from analysis.ensemble.results import EnsembleAnalysis, write_ensemble_results
+from analysis.ensemble.target import ensemble_target
+from analysis.io import read
+from analysis.io.rundir import find_inputs
+from analysis.observables.cell import CellParams
+from analysis.observables.series import NonFiniteFrameWarning, ShearSeries
+from analysis.outputs import (
+    analysis_inputs,
+    analysis_is_current,
+    ensemble_state,
+    open_output,
+    run_state,
+)
+from analysis.pipelines.status import needs_analysis, partial_run_note, run_status
+from analysis.results import write_run_results
+from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+from splitbase.provenance import describe_input
+
+__all__ = ["LOCAL_KEYS", "RunAnalysis", "analyze", "analyze_dumps", "analyze_ensemble",
+           "analyze_run", "calibration_target", "ensure_analysis", "load_target"]
+
+#: keys of ``local_names`` (arguments of :func:`analysis.observables.axes_from_local_frame`)
+LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
+
+
+def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
+    """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots, manifest.json) unless it
+    is current.
+
+    The analysis is reused only when its ``manifest.json`` says it was completed from the
+    run's present frames, case hash and (default) analysis options
+    (:func:`analysis.outputs.analysis_is_current`); an analysis of an interrupted run that was
+    resumed since, of a run started afresh, or without a manifest is recomputed, its old files
+    removed first.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory (``run.json``).
+    progress : callable, optional
+        Wraps the frame iterator (``frames -> iterable``, e.g. a progress bar).
+    force : bool
+        Recompute even when the analysis is current.
+
+    Returns
+    -------
+    pathlib.Path
+        The analysis directory.
+    """
+    run_dir = Path(run_dir)
+    if not (run_dir / "run.json").exists():
+        raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
+    out = run_dir / "analysis"
+    dumps, meta, _ = find_inputs(run_dir)
+    params = CellParams.from_mapping(meta)
+    options = params.as_dict()
+    if not force and analysis_is_current(run_dir, options):
+        return out
+    manifest = open_output(out, "analyze", {"target": str(run_dir)},
+                           [describe_input(run_dir, "target")], overwrite=True,
+                           extra={"run_state": run_state(run_dir, options)})
+    with manifest:
+        series = ShearSeries(params).compute(read(dumps), progress=progress)
+        write_run_results(series, out, run=run_status(run_dir))
+    return out
+
+
+@dataclass
+class RunAnalysis:
+    """What :func:`analyze_dumps` computed and wrote.
+
+    Attributes
+    ----------
+    series : ShearSeries
+        The computed observables.
+    trajectory : Trajectory
+        The dumps read.
+    n_frames : int
+        Frames analysed (after ``every``).
+    params : CellParams
+        The run parameters used.
+    out : pathlib.Path
+        The output directory.
+    files : list of pathlib.Path
+        The files written.
+    skipped : list of str
+        One message per frame skipped for non-finite values (``skip_nonfinite``).
+    partial : str or None
+        :func:`~analysis.pipelines.status.partial_run_note` of the target.
+    """
+
+    series: ShearSeries
+    trajectory: object
+    n_frames: int
+    params: CellParams
+    out: Path
+    files: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    partial: str | None = None
+
+
+def analyze_dumps(target, out=None, *, cell: Mapping | None = None, format: str | None = None,
+                  periodic: tuple[bool, bool, bool] | None = None, local=None,
+                  local_names: Mapping[str, str] | None = None, skip_nonfinite: bool = False,
+                  overwrite: bool = False, arguments: Mapping | None = None,
+                  progress: Callable | None = None) -> RunAnalysis:
+    """Analyse a dump, a dump pattern or a run directory into ``out``.
+
+    Parameters
+    ----------
+    target : str or path-like
+        A dump file, a glob pattern of dump files or a run directory.
+    out : path-like, optional
+        Output directory (default ``<run dir or the dumps' dir>/analysis``).
+    cell : mapping, optional
+        Run parameters and analysis choices that override run.json's
+        (keywords of :meth:`~analysis.observables.cell.CellParams.from_mapping`; None values
+        are ignored).
+    format : str, optional
+        Dump format (default: detected).
+    periodic : (bool, bool, bool), optional
+        Override the periodicity read from the dumps.
+    local : str, optional
+        A ``dump local`` of the multisphere bodies (rod axes and moments).
+    local_names : mapping, optional
+        Its column names (keys :data:`LOCAL_KEYS`).
+    skip_nonfinite : bool
+        Skip frames with non-finite values (listed in :attr:`RunAnalysis.skipped`) instead
+        of refusing the dump.
+    overwrite : bool
+        Replace another command's or another input's results in ``out``.
+    arguments : mapping, optional
+        The command's arguments, recorded in ``out/manifest.json``.
+    progress : callable, optional
+        ``progress(frames, total=None)`` wraps the frame iterator (e.g.
+        :meth:`analysis.cli._progress.Counter.wrap`).
+
+    Returns
+    -------
+    RunAnalysis
+    """
+    if local_names and not set(local_names) <= LOCAL_KEYS:
+        raise ValueError(f"local_names: keys must be among {sorted(LOCAL_KEYS)}, got "
+                         f"{sorted(local_names)}")
+    dumps, meta, default_out = find_inputs(target)
+    params = CellParams.from_mapping(meta, **{k: v for k, v in (cell or {}).items()
+                                              if v is not None})
+    if cell and "types" in cell and cell["types"] is None:
+        params = params.model_copy(update={"types": None})
+    traj = read(dumps, format=format, periodic=periodic)
+    # the default output of a run directory is the run's own: its old analysis is replaced
+    own = out is None and (default_out.parent / "run.json").is_file()
+    out = Path(out) if out is not None else default_out
+    n = len(traj[:: params.every]) if params.every > 1 else len(traj)
+    local_frames = read(local, format="local") if local else None
+    inputs, extra = analysis_inputs(target, params.as_dict(), local)
+    manifest = open_output(out, "analyze", arguments or {"target": str(target)}, inputs,
+                           extra=extra, overwrite=overwrite or own)
+    with manifest, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NonFiniteFrameWarning)
+        series = ShearSeries(params).compute(
+            traj, progress=None if progress is None else (lambda fr: progress(fr, n)),
+            local=local_frames, local_names=local_names, skip_nonfinite=skip_nonfinite)
+        files = write_run_results(series, out, run=run_status(target))
+    skipped = []
+    for w in caught:
+        if issubclass(w.category, NonFiniteFrameWarning):
+            skipped.append(str(w.message))
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return RunAnalysis(series, traj, n, params, out, files, skipped, partial_run_note(target))
+
+
+def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], None] | None
+                     = None, frames=None, force: bool = False, n_subsets: int = 4,
+                     seed: int = 0, overwrite: bool = False,
+                     arguments: dict | None = None) -> tuple[EnsembleAnalysis, Path]:
+    """Analyse every completed realization, pool them and write the ensemble's report.
+
+    Parameters
+    ----------
+    ensemble_dir : path-like
+        An ensemble directory (``ensemble.json``, :mod:`dem_cases.ensemble`).
+    out : path-like, optional
+        Output directory (default ``ENSEMBLE/analysis``).
+    progress : callable, optional
+        ``(done, total)`` over the realizations analysed.
+    frames : callable, optional
+        Frame-iterator wrapper passed to :func:`analyze_run`.
+    force : bool
+        Re-analyse realizations that already have ``analysis/widths.csv``.
+    n_subsets, seed : int
+        Random subsets per size of the error-against-N table, and their seed.
+    overwrite : bool
+        Replace another command's results in ``out`` (``ENSEMBLE/analysis`` is the
+        ensemble's own and always replaced).
+    arguments : dict, optional
+        The command's arguments, recorded in ``out/manifest.json``.
+
+    Returns
+    -------
+    (EnsembleAnalysis, pathlib.Path)
+        The analysis and the output directory.
+
+    Raises
+    ------
+    ValueError
+        No completed realization, disagreeing realizations, or no pooled stationary zone.
+    """
+    ed = EnsembleDir(ensemble_dir)
+    recs = ed.records()
+    done = [r for r in recs if r["status"] == "completed"]
+    excluded = [{"index": r["index"], "status": r["status"], "reason": r.get("reason")}
+                for r in recs if r["status"] != "completed"]
+    if not done:
+        raise ValueError(f"{ed.path}: no completed realization to analyse (run `splitbottom "
+                         f"dem run {ed.path}`)")
+    tables = []
+    for i, r in enumerate(done):
+        an = analyze_run(ed.path / r["run_dir"], progress=frames, force=force)
+        tables.append(read_realization(an))
+        if progress is not None:
+            progress(i + 1, len(done))
+    result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), excluded,
+                                      n_subsets=n_subsets, seed=seed)
+    result.base = ed.path
+    own = out is None
+    out = Path(out) if out is not None else ed.analysis
+    manifest = open_output(out, "analyze", arguments or {"target": str(ed.path)},
+                           [describe_input(ed.path, "target")], overwrite=overwrite or own,
+                           extra={"realizations": ensemble_state(ed.path)})
+    with manifest:
+        write_ensemble_results(result, out)
+    return result, out
+
+
+def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = False,
+            overwrite: bool = False, arguments: Mapping | None = None,
+            progress: Callable | None = None, realizations: Callable | None = None, **dumps):
+    """``splitbottom analyze``: an ensemble directory through :func:`analyze_ensemble`,
+    anything else through :func:`analyze_dumps`.
+
+    Parameters
+    ----------
+    target : str or path-like
+        A dump, a dump pattern, a run directory or an ensemble directory.
+    out : path-like, optional
+        Output directory (default ``<target>/analysis``).
+    cell : mapping, optional
+        Run-parameter overrides (not allowed for an ensemble: each realization is analysed
+        with its run's own).
+    force : bool
+        Ensemble: re-analyse realizations whose analysis is current.
+    overwrite, arguments
+        As in :func:`analyze_dumps`.
+    progress : callable, optional
+        Frame-iterator wrapper ``(frames, total=None) -> iterable``.
+    realizations : callable, optional
+        Ensemble: ``(done, total)`` over the realizations.
+    **dumps
+        Further keywords of :func:`analyze_dumps` (not allowed for an ensemble).
+
+    Returns
+    -------
+    RunAnalysis or (EnsembleAnalysis, pathlib.Path)
+    """
+    if is_ensemble_dir(target):
+        given = sorted(k for k, v in {**(cell or {}), **dumps}.items()
+                       if v not in (None, False))
+        if given:
+            raise ValueError(f"{target} is an ensemble directory: {', '.join(given)} cannot be "
+                             f"applied (each realization is analysed with its run's defaults)")
+        return analyze_ensemble(target, out, progress=realizations, frames=progress,
+                                force=force, overwrite=overwrite, arguments=arguments)
+    return analyze_dumps(target, out, cell=cell, overwrite=overwrite, arguments=arguments,
+                         progress=progress, **dumps)
+
+
+def ensure_analysis(target: str | Path, progress=None) -> bool:
+    """Analyse a run or an ensemble directory whose analysis is missing or stale
+    (:func:`~analysis.pipelines.status.needs_analysis`: :func:`analyze_run`,
+    :func:`analyze_ensemble`); True when it did.  ``progress`` wraps the frame iterator."""
+    if not needs_analysis(target):
+        return False
+    if is_ensemble_dir(target):
+        analyze_ensemble(target, frames=progress)
+    else:
+        analyze_run(target, progress=progress)
+    return True
+
+
+def load_target(target: str | Path, progress=None):
+    """(curve, meta) of a CSV, an analyze directory, a run directory or an ensemble directory
+    (analysed first when needed: :func:`ensure_analysis`).
+
+    ``progress`` wraps the frame iterator when a run is analysed first.
+    """
+    ensure_analysis(target, progress)
+    return load_curve(Path(target))
+
+
+def calibration_target(curve, meta: dict):
+    """What the calibration fits: for an ensemble a
+    :class:`~analysis.calibration.target.CalibrationTarget` whose bootstrap re-pools
+    resamples of the realizations (:func:`analysis.ensemble.target.ensemble_target`), else
+    the curve itself."""
+    if meta.get("realization_analysis_dirs") and len(meta["realization_analysis_dirs"]) > 1:
+        return ensemble_target(curve, meta)
+    return curve

@@ -1,0 +1,123 @@
+"""Run the band model and write it: ``splitbottom band run``, the demo's reference run and
+the band points of a sweep all go through :func:`write_band` (and :func:`run_band`)."""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from analysis.band import BandRun, NotStationaryWarning, simulate
+from analysis.band.config import BandConfig, load_config, parse_config
+from analysis.band.output import write_run
+from analysis.outputs import open_output
+from splitbase.files import canonical_digest
+from splitbase.provenance import describe_input
+
+__all__ = ["BandOutcome", "as_config", "run_band", "write_band"]
+
+
+@dataclass
+class BandOutcome:
+    """A band-model run and its files.
+
+    Attributes
+    ----------
+    run : BandRun
+    config : BandConfig
+    files : dict
+        File role -> path (:func:`analysis.band.output.write_run`).
+    elapsed_s : float
+        Wall time of the model run.
+    warnings : list of str
+        The stationarity warnings (the run did not reach its stationary state).
+    """
+
+    run: BandRun
+    config: BandConfig
+    files: dict
+    elapsed_s: float
+    warnings: list
+
+    @property
+    def stationary(self):
+        """The stationary zone (:attr:`analysis.band.BandRun.stationary`)."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotStationaryWarning)
+            return self.run.stationary
+
+
+def as_config(config, source: str = "config") -> BandConfig:
+    """A :class:`~analysis.band.config.BandConfig` from itself, a configuration dict
+    (``[model]``, ``[run]``, ``[analysis]`` tables) or a TOML file's path."""
+    if isinstance(config, BandConfig):
+        return config
+    if isinstance(config, Mapping):
+        return parse_config(dict(config), source=source)
+    return load_config(config)
+
+
+def write_band(brun: BandRun, cfg: BandConfig, out, elapsed_s: float) -> BandOutcome:
+    """Write a band-model run into ``out`` (:func:`analysis.band.output.write_run`); the
+    stationarity warnings are collected, not shown."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NotStationaryWarning)
+        _ = brun.stationary
+    files = write_run(brun, cfg, Path(out), elapsed_s=elapsed_s)
+    return BandOutcome(brun, cfg, files, elapsed_s, [str(w.message) for w in caught])
+
+
+def run_band(config, out, *, seed: int | None = None, progress: Callable | None = None,
+             claim: bool = True, overwrite: bool = False, arguments: Mapping | None = None,
+             source=None) -> BandOutcome:
+    """Run the band model of ``config`` and write it into ``out``.
+
+    Parameters
+    ----------
+    config : BandConfig, dict or path-like
+        The configuration (validated before any work: :func:`as_config`).
+    out : path-like
+        Output directory.
+    seed : int, optional
+        Override the configuration's seed (>= 0).
+    progress : callable, optional
+        ``(done, total)`` over the events.
+    claim : bool
+        Claim ``out`` with its own ``manifest.json`` (False when a caller's manifest covers
+        it, as the demo's does).
+    overwrite : bool
+        Replace another command's or another configuration's results in ``out``.
+    arguments : mapping, optional
+        The command's arguments, recorded in the manifest.
+    source : path-like, optional
+        The configuration's file, recorded in the manifest (default: ``config`` when it is a
+        path).
+
+    Returns
+    -------
+    BandOutcome
+    """
+    cfg = as_config(config, source=str(config) if not isinstance(config, Mapping) else "config")
+    if source is None and isinstance(config, (str, Path)):
+        source = config
+    digest = canonical_digest(cfg.to_toml_dict())  # of the configuration as given
+    record = (describe_input(source, "config", content_hash=digest) if source is not None
+              else {"role": "config", "kind": "band config", "key": digest})
+    if seed is not None:
+        if seed < 0:
+            raise ValueError(f"seed must be >= 0, got {seed}")
+        cfg = replace(cfg, seed=seed)
+    out = Path(out)
+
+    def go() -> BandOutcome:
+        t0 = time.perf_counter()
+        brun = simulate(cfg.params, seed=cfg.seed, progress=progress,
+                        stationary_fraction=cfg.analysis.stationary_fraction)
+        return write_band(brun, cfg, out, time.perf_counter() - t0)
+
+    if not claim:
+        return go()
+    with open_output(out, "band run", arguments, [record], overwrite=overwrite):
+        return go()

@@ -1,0 +1,61 @@
+"""The coarse-grained fields (``splitbottom fields``) and the HTML report (``splitbottom
+report``) of a run, an ensemble or a calibration, each into its own claimed directory."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+from analysis.fields import FieldOptions, run_fields, write_fields
+from analysis.outputs import open_output, target_inputs
+from analysis.pipelines.analyze import ensure_analysis
+from analysis.report import write_html_report
+
+__all__ = ["fields", "report"]
+
+
+def fields(target, out, options: FieldOptions | None = None, *, stress: bool = True,
+           overwrite: bool = False, arguments: Mapping | None = None,
+           progress: Callable | None = None):
+    """Coarse-grain a run (or the completed realizations of an ensemble, pooled) and write
+    the fields into ``out``.
+
+    Parameters
+    ----------
+    target : path-like
+        A run directory (``run.json``) or an ensemble directory (``ensemble.json``).
+    out : path-like
+        Output directory.
+    options : FieldOptions, optional
+        Kernel, width, grid and velocity source.
+    stress : bool
+        Also the contact stress and μ = τ/p (when the run has a contact dump).
+    overwrite : bool
+        Replace another command's or another target's results in ``out``.
+    arguments : mapping, optional
+        The command's arguments, recorded in ``out/manifest.json``.
+    progress : callable, optional
+        ``(done, total)`` over the samples.
+
+    Returns
+    -------
+    (RunFields, list of pathlib.Path)
+        The fields (:func:`analysis.fields.run_fields`) and the files written.
+    """
+    with open_output(out, "fields", arguments or {"target": str(target)},
+                     target_inputs(target), overwrite=overwrite):
+        rf = run_fields(target, options or FieldOptions(), stress=stress, progress=progress)
+        paths = write_fields(rf, out)
+    return rf, paths
+
+
+def report(target, out, options: FieldOptions | None = None, *, overwrite: bool = False,
+           arguments: Mapping | None = None) -> Path:
+    """Write ``out/index.html`` for a run, an ensemble or a calibration directory
+    (:func:`analysis.report.write_html_report`), a run or an ensemble analysed first when its
+    analysis is missing or stale; returns the page's path."""
+    if not (Path(target) / "calibration.json").is_file():
+        ensure_analysis(target)
+    with open_output(out, "report", arguments or {"target": str(target)},
+                     target_inputs(target), overwrite=overwrite):
+        return Path(write_html_report(target, out, field_options=options))
