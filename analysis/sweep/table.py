@@ -129,7 +129,8 @@ def _point_observables(point, out: Path) -> dict:
 def _pooled_observables(ensemble_dir: Path) -> dict:
     """w_s of the pooled ensemble (:func:`analysis.pipelines.analyze.analyze_ensemble`: one
     profile of all realizations' grains, jackknife error) instead of the mean of the
-    realizations' w_s; empty while the ensemble cannot be pooled (realizations missing or not analysed)."""
+    realizations' w_s; empty while the ensemble cannot be pooled (realizations missing or not
+    analysed)."""
     from analysis.outputs import ensemble_analysis_is_current
     from analysis.pipelines.analyze import analyze_ensemble
     from dem_cases.errors import RunDirError
