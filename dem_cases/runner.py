@@ -155,7 +155,7 @@ def _geometry_record(case) -> dict:
     rec = {"kind": case.kind, "d_m": case.d, "fill_height_m": g["fill_height"],
            "drive_speed_m_s": case.drive_speed, "z_bottom_m": case.base_height}
     if case.kind == "straight":
-        rec.update(length_m=g["length"], width_m=g["width"], speed_m_s=p["speed"],
+        rec.update(length_m=g["length"], width_m=g["width"], speed=p["speed"],
                    split="y = 0, the y > 0 half-bottom moves along +x")
     else:
         rec.update(outer_radius_m=g["outer_radius"], split_radius_m=g["split_radius"],

@@ -36,9 +36,12 @@ def zone_width_profile(fields, drive: float, fixed: float = 0.0, min_points: int
     fields : analysis.fields.Fields
         Coarse-grained fields (velocity in m/s or rad/s).
     drive : float
-        Velocity of the moving side relative to the fixed one (``slider_speed`` or ``omega``).
+        The drive: speed [m/s] of the moving side relative to the fixed one (straight,
+        ``CellParams.speed``) or angular velocity [rad/s] of the disk (cylinder,
+        ``CellParams.omega``).
     fixed : float
-        Velocity of the fixed side.
+        Straight cell: speed of the fixed side [m/s] (``CellParams.fixed_speed``); 0 for the
+        cylinder.
     min_points : int
         Heights with fewer grid points reached by grains are skipped.
 

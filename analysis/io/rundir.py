@@ -14,15 +14,16 @@ from __future__ import annotations
 import glob
 from pathlib import Path
 
-__all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "RUN_JSON_KEYS", "find_inputs",
-           "flatten_run_json", "is_run_dir", "read_run_json"]
+__all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
+           "find_inputs", "flatten_run_json", "is_run_dir", "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
 RUN_JSON_KEYS = {
     "geometry": "'straight' or 'cylinder'",
     "d": "grain diameter [m] (sphere diameter, or rod diameter for multisphere rods)",
     "timestep": "DEM timestep [s]",
-    "slider_speed": "straight cell: speed of the moving slider relative to the fixed one [m/s]",
+    "speed": "straight cell: speed of the moving slider relative to the fixed one [m/s] "
+             "(was 'slider_speed', still read)",
     "fixed_speed": "straight cell: speed of the 'fixed' side along x [m/s] (default 0)",
     "omega": "cylindrical cell: angular velocity of the bottom disk [rad/s] (sign = sense)",
     "axis": "cylindrical cell: [x, y] of the vertical axis [m] (default: box centre)",
@@ -35,10 +36,15 @@ RUN_JSON_KEYS = {
 #: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
 DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
 
-#: dem_cases ``geometry`` keys -> flat keys (lengths in m, speeds in m/s)
-_GEOMETRY_KEYS = (("d_m", "d"), ("speed_m_s", "slider_speed"),
+#: dem_cases ``geometry`` keys -> flat keys (lengths in m, speeds in m/s); a later key wins,
+#: so the present name (``speed``) over the one older run.json files carry (``speed_m_s``)
+_GEOMETRY_KEYS = (("d_m", "d"), ("speed_m_s", "speed"), ("speed", "speed"),
                   ("angular_velocity_rad_s", "omega"), ("z_bottom_m", "z_bottom"),
                   ("fill_height_m", "fill_height"), ("split_radius_m", "split_radius"))
+
+#: flat keys of older run.json files (and analysis outputs) -> their present name; like the
+#: other flat keys they win over the nested ones, and the present name wins over the old one
+OLD_FLAT_KEYS = {"slider_speed": "speed"}
 
 
 def is_run_dir(path) -> bool:
@@ -73,13 +79,15 @@ def flatten_run_json(meta: dict) -> dict:
     """Map a run.json onto :data:`RUN_JSON_KEYS`.
 
     Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
-    ``geometry: {kind, d_m, speed_m_s | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
+    ``geometry: {kind, d_m, speed | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
     the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
     of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
     nested ones.  The dem_cases layout also gives ``fill_height`` and ``split_radius`` [m]
     (from ``geometry: {fill_height_m, split_radius_m}``) when present, and ``shear_start``
     from ``shear_start_step`` (or, in run directories written before that key, from
-    ``stages.shear.first_step``).
+    ``stages.shear.first_step``).  The names of older run.json files are still read: the flat
+    keys of :data:`OLD_FLAT_KEYS` (``slider_speed`` for ``speed``), ``geometry.speed_m_s`` for
+    ``geometry.speed``, and ``grain_diameter`` for ``d`` when nothing else gives it.
 
     Parameters
     ----------
@@ -117,6 +125,9 @@ def flatten_run_json(meta: dict) -> dict:
         start = shear.get("first_step")
     if start is not None and "shear_start" not in flat:
         flat["shear_start"] = int(start)
+    for old, new in OLD_FLAT_KEYS.items():
+        if old in meta and new not in meta and not isinstance(meta[old], dict):
+            flat[new] = meta[old]
     if "d" not in flat and "grain_diameter" in meta:
         flat["d"] = meta["grain_diameter"]
     return flat

@@ -58,8 +58,9 @@ class CellParams(ConfigModel):
         Grain diameter [m].
     timestep : float
         DEM timestep [s].
-    slider_speed : float, optional
-        Straight cell: relative slider speed [m/s].
+    speed : float, optional
+        Straight cell: relative slider speed [m/s] (the case file's ``protocol.speed``, and
+        run.json's ``speed``; the older name ``slider_speed`` of a run.json is still read).
     omega : float, optional
         Cylindrical cell: disk angular velocity [rad/s].
     fixed_speed : float
@@ -109,7 +110,7 @@ class CellParams(ConfigModel):
         json_schema_extra=_allowed("must be 'straight' or 'cylinder'"))
     d: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
     timestep: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
-    slider_speed: float | None = Field(None, json_schema_extra=_allowed(
+    speed: float | None = Field(None, json_schema_extra=_allowed(
         "[m/s] must be a number != 0 (given for the straight cell)"))
     omega: float | None = Field(None, json_schema_extra=_allowed(
         "[rad/s] must be a number != 0 (given for the cylindrical cell)"))
@@ -176,9 +177,9 @@ class CellParams(ConfigModel):
     @model_validator(mode="after")
     def _drive(self) -> CellParams:
         if self.geometry == "straight":
-            if self.slider_speed is None or not self.slider_speed != 0:
-                raise ValueError("slider_speed [m/s] must be given and != 0 for the straight "
-                                 "cell (--slider-speed, or run.json 'slider_speed')")
+            if self.speed is None or not self.speed != 0:
+                raise ValueError("speed [m/s] must be given and != 0 for the straight cell "
+                                 "(--speed, or run.json 'speed')")
         elif self.omega is None or not self.omega != 0:
             raise ValueError("omega [rad/s] must be given and != 0 for the cylindrical cell "
                              "(--omega, or run.json 'omega')")

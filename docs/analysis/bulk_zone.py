@@ -40,11 +40,11 @@ def dem_profile(run, from_d, width, spacing, window):
     cell = CellParams.from_mapping(meta)
     traj = analysis.read(dumps)
     steps = np.asarray(traj.timesteps, float)
-    moved = (steps - steps[0]) * cell.timestep * cell.slider_speed / cell.d
+    moved = (steps - steps[0]) * cell.timestep * cell.speed / cell.d
     frames = [int(i) for i in np.flatnonzero(moved >= from_d)]
     opts = FieldOptions(width=width, spacing=spacing)
     f = compute_fields(traj, cell, opts.model_copy(update={"frames": frames}))
-    bz = bulk_zone(f, cell.slider_speed, cell.z_bottom)
+    bz = bulk_zone(f, cell.speed, cell.z_bottom)
     # windows of `window` d of slider displacement: the spread of w(z) between them is the
     # statistical error of a window (the fit's own errors treat the correlated grid points as
     # independent and are far smaller); the error of the mean over n windows is std/sqrt(n)
@@ -54,7 +54,7 @@ def dem_profile(run, from_d, width, spacing, window):
         fr = [int(i) for i in np.flatnonzero((moved >= lo) & (moved <= hi + 1e-9))]
         if len(fr) >= 2:
             wins.append(bulk_zone(compute_fields(traj, cell, opts.model_copy(
-                update={"frames": fr})), cell.slider_speed, cell.z_bottom))
+                update={"frames": fr})), cell.speed, cell.z_bottom))
     z_t = bz.table["z [m]"].to_numpy()
     w_wins = np.array([np.interp(z_t, w.table["z [m]"], w.table["w [m]"], left=np.nan,
                                  right=np.nan) for w in wins])

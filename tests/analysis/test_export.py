@@ -17,7 +17,7 @@ from analysis.io import unwrap
 from analysis.observables.cell import CellParams
 from tests.support.datafiles import RODS, SPHERES
 
-META = {"geometry": "straight", "d": 0.002, "timestep": 1e-5, "slider_speed": 0.02,
+META = {"geometry": "straight", "d": 0.002, "timestep": 1e-5, "speed": 0.02,
         "types": None}
 
 

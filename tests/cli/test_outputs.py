@@ -48,7 +48,7 @@ def test_band_run_with_another_config_is_refused_and_overwrite_leaves_no_stale_f
 @pytest.mark.slow
 def test_analyze_rods_then_spheres_into_one_directory(tmp_path, capsys):
     common = ["--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5", "--no-progress",
-              "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004",
+              "--speed", "0.1", "--stationary-zone", "0.008", "0.004",
               "--zone-halfwidth", "8", "--density-z", "0", "15"]
     out = tmp_path / "o"
     assert main(["analyze", df.RODS, "-o", str(out), *common]) == 0
@@ -145,7 +145,7 @@ def test_analyze_and_calibrate_of_a_partial_run_say_so_in_the_output_and_the_sum
     (run / "run.json").write_text(json.dumps({
         "status": "interrupted", "reason": "wall-limit", "dumps": "dump.rods",
         "frames": {"shear_grains": {"count": 5}}, "geometry": "straight", "d": 2e-3,
-        "timestep": 1e-5, "slider_speed": 0.1}))
+        "timestep": 1e-5, "speed": 0.1}))
     assert main(["analyze", str(run), "-o", str(tmp_path / "an"), "--no-progress",
                  "--stationary-zone", "0.008", "0.004"]) == 0
     out = capsys.readouterr().out.strip().splitlines()

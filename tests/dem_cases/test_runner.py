@@ -90,7 +90,7 @@ def test_run_case_completes_and_documents_the_run(first_run):
     assert Case.from_toml(run_dir / "case.toml").hash() == case.hash()
     assert st["liggghts"]["version"] == "LIGGGHTS-PUBLIC 3.8.0"
     assert st["timestep_s"] == case.timestep and st["inertial_number"] > 0
-    assert st["geometry"]["d_m"] == case.d and st["geometry"]["speed_m_s"] == 0.02
+    assert st["geometry"]["d_m"] == case.d and st["geometry"]["speed"] == 0.02
     assert st["geometry"]["z_bottom_m"] == case.base_height  # read by splitbottom analyze
     assert st["seeds"]["seed"] == case.seed
     assert list(st["stages"]) == ["settle", "shear"]

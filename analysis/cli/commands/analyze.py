@@ -20,7 +20,7 @@ LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 
 
 #: options that change a single run's analysis; an ensemble's realizations use their defaults
-_RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed",
+_RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "speed",
                 "fixed_speed", "omega", "axis", "z_bottom", "bin_width", "surface_depth",
                 "slice", "zone_halfwidth", "density_z", "stationary_fraction",
                 "stationary_zone", "every", "local", "local_names")
@@ -69,7 +69,7 @@ def _cell_params(args, meta: dict):
     params = CellParams.from_mapping(
         meta,
         geometry=args.geometry, d=args.d, timestep=args.timestep,
-        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
+        speed=args.speed, fixed_speed=args.fixed_speed, omega=args.omega,
         axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
         bin_width=args.bin_width, surface_depth=args.surface_depth,
         slices=[tuple(s) for s in args.slice] if args.slice else None,
@@ -192,7 +192,9 @@ def register(sub) -> None:
     g.add_argument("--geometry", choices=("straight", "cylinder"))
     g.add_argument("--d", type=float, help="grain diameter [m]")
     g.add_argument("--timestep", type=float, help="DEM timestep [s]")
-    g.add_argument("--slider-speed", type=float, help="straight: relative slider speed [m/s]")
+    g.add_argument("--speed", "--slider-speed", dest="speed", type=float,
+                   help="straight: relative slider speed [m/s] (run.json 'speed'; "
+                        "--slider-speed is the deprecated old spelling)")
     g.add_argument("--fixed-speed", type=float, help="straight: x-speed of the fixed side [m/s]")
     g.add_argument("--omega", type=float, help="cylinder: disk angular velocity [rad/s]")
     g.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"),

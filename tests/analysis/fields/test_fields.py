@@ -157,7 +157,7 @@ def test_cylinder_packing_and_rigid_rotation():
 
 
 # ---- a real LIGGGHTS dump ------------------------------------------------------------------
-CELL = CellParams("straight", 2e-3, 1e-5, slider_speed=0.02, types=None)
+CELL = CellParams("straight", 2e-3, 1e-5, speed=0.02, types=None)
 
 
 def test_fields_of_a_real_dump_positions_and_columns_agree():
@@ -243,7 +243,7 @@ def test_trajectory_of_a_shear_across_the_periodic_x_boundary():
         frames.append(Frame(k * dt_steps, box, (True, False, False),
                             {"id": np.arange(1, n + 1), "x": xs, "y": y, "z": z,
                              "radius": np.full(n, 5e-4)}))
-    cell = CellParams("straight", 1e-3, timestep, slider_speed=1.0, types=None)
+    cell = CellParams("straight", 1e-3, timestep, speed=1.0, types=None)
     f = compute_fields(frames, cell, FieldOptions(width=2.0, spacing=1.0, cutoff=3.0))
     inner = (f.a > 8e-3) & (f.a < 0.022)
     mid = (f.z > 3e-3) & (f.z < 7e-3)
@@ -296,7 +296,7 @@ def test_multisphere_rods_count_their_true_volume():
             "vy": np.zeros(4 * n_b)}
     box = np.array([[0.0, lx], [0.0, 30 * s], [0.0, 30 * s]])
     frame = Frame(0, box, (True, False, False), data)
-    cell = CellParams("straight", 1.0, 1.0, slider_speed=1.0, types=None)
+    cell = CellParams("straight", 1.0, 1.0, speed=1.0, types=None)
     f = compute_fields([frame], cell, FieldOptions(width=s, cutoff=5.0, spacing=0.3,
                                                    velocity="columns"))
     sphere = 4 / 3 * math.pi * r**3

@@ -90,7 +90,7 @@ def test_run_without_contacts_and_bad_targets(tmp_path):
     run.mkdir()
     shutil.copy(SPHERES, run / "dump.txt")
     (run / "run.json").write_text(json.dumps({"geometry": "straight", "d": 0.002,
-                                              "timestep": 1e-5, "slider_speed": 0.02,
+                                              "timestep": 1e-5, "speed": 0.02,
                                               "types": None, "dumps": "dump.txt"}))
     got = run_fields(run, OPTS)
     assert got.stress is None and contact_dumps(run) is None

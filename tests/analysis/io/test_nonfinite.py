@@ -42,7 +42,7 @@ def test_nan_positions_name_file_frame_timestep_column_and_count(tmp_path, capsy
     assert str(bad) in msg and "frame 2" in msg and f"timestep {step}" in msg
     assert "x: 60" in msg and f"60 of {frame.n} atoms" in msg
     common = ["--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5", "--no-progress",
-              "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004"]
+              "--speed", "0.1", "--stationary-zone", "0.008", "0.004"]
     out = tmp_path / "o"
     assert main(["analyze", str(bad), "-o", str(out), *common]) == 1
     err = capsys.readouterr().err
@@ -63,7 +63,7 @@ def test_skip_nonfinite_skips_the_frame_with_a_named_warning(tmp_path):
 
     bad = tmp_path / "dump.rods"
     step = _poison(df.RODS, bad, frame=2, n_atoms=60)
-    params = CellParams("straight", d=2e-3, timestep=1e-5, slider_speed=0.1,
+    params = CellParams("straight", d=2e-3, timestep=1e-5, speed=0.1,
                         stationary_zone=(0.008, 0.004))
     clean = ShearSeries(params).compute(analysis.read(df.RODS))
     with pytest.warns(NonFiniteFrameWarning, match=rf"frame 2, timestep {step}.*x: 60.*skipped"):
@@ -81,7 +81,7 @@ def test_analyze_skip_nonfinite_prints_a_warning_line_and_records_the_frame(tmp_
     out = tmp_path / "o"
     assert main(["analyze", str(bad), "-o", str(out), "--skip-nonfinite", "--geometry",
                  "straight", "--d", "2e-3", "--timestep", "1e-5", "--no-progress",
-                 "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004"]) == 0
+                 "--speed", "0.1", "--stationary-zone", "0.008", "0.004"]) == 0
     cap = capsys.readouterr()
     line = next(ln for ln in cap.out.splitlines() if ln.startswith("warning:"))
     assert f"frame 2, timestep {step}" in line and "x: 60" in line and "skipped" in line

@@ -110,7 +110,7 @@ def spheres_dump(tmp_path_factory):
 
 def test_series_recovers_strain_width_and_their_relaxation(spheres_dump):
     path, true_w = spheres_dump
-    params = CellParams("straight", d=D, timestep=DT, slider_speed=V, slices=[(1.0, 4.0)])
+    params = CellParams("straight", d=D, timestep=DT, speed=V, slices=[(1.0, 4.0)])
     series = ShearSeries(params).compute(analysis.read(str(path)))
     y0_s, w_s = series.stationary_zone
     assert abs(y0_s) < 0.1 * D and w_s == pytest.approx(W_S, rel=0.1)
@@ -145,7 +145,7 @@ def test_cli_writes_tables_and_plots_from_a_run_directory(spheres_dump, tmp_path
     run.mkdir()
     (run / "dump.synthetic").write_bytes(path.read_bytes())
     (run / "run.json").write_text(json.dumps({
-        "geometry": "straight", "d": D, "timestep": DT, "slider_speed": V,
+        "geometry": "straight", "d": D, "timestep": DT, "speed": V,
         "dumps": "dump.synthetic"}))
     out = tmp_path / "out"
     assert main(["analyze", str(run), "-o", str(out), "--no-progress"]) == 0
@@ -166,9 +166,9 @@ def test_cli_needs_the_drive_for_a_bare_dump(spheres_dump, tmp_path, capsys):
     code = main(["analyze", str(path), "-o", str(tmp_path), "--geometry", "straight",
                  "--d", str(D), "--timestep", str(DT)])
     assert code == 1
-    assert "slider_speed" in capsys.readouterr().err
+    assert "speed [m/s] must be given" in capsys.readouterr().err
     with pytest.raises(ValueError, match="stationary_fraction"):
-        CellParams("straight", d=D, timestep=DT, slider_speed=V, stationary_fraction=2)
+        CellParams("straight", d=D, timestep=DT, speed=V, stationary_fraction=2)
 
 
 @pytest.mark.slow
@@ -177,7 +177,7 @@ def test_rods_align_and_order_is_reported(tmp_path):
     synthetic_straight_cell(path, n_pairs=30, n=4500, rods=True, seed=1)
     out = tmp_path / "out"
     code = main(["analyze", str(path), "-o", str(out), "--geometry", "straight", "--d", str(D),
-                 "--timestep", str(DT), "--slider-speed", str(V), "--no-progress"])
+                 "--timestep", str(DT), "--speed", str(V), "--no-progress"])
     assert code == 0
     order = pd.read_csv(out / "order.csv")
     assert order["S [1]"].iloc[0] < 0.3 < 0.8 < order["S [1]"].iloc[-1]
@@ -252,11 +252,11 @@ def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys)
 
     path, _ = spheres_dump
     meta = {"timestep_s": DT,
-            "geometry": {"kind": "straight", "d_m": D, "speed_m_s": V,
+            "geometry": {"kind": "straight", "d_m": D, "speed": V,
                          "split": "y = 0, the y > 0 half-bottom moves along +x"},
             "dumps": {"shear_surface": "dumps/none.*.txt", "shear_grains": "dumps/g.*.txt"}}
     flat = flatten_run_json(meta)
-    assert flat == {"geometry": "straight", "d": D, "slider_speed": V, "timestep": DT,
+    assert flat == {"geometry": "straight", "d": D, "speed": V, "timestep": DT,
                     "dumps": "dumps/g.*.txt"}
     cyl = flatten_run_json({"geometry": {"kind": "cylinder", "d_m": D,
                                          "angular_velocity_rad_s": 2.0}})

@@ -101,11 +101,11 @@ def test_analyze_cli_on_the_shipped_dumps(tmp_path, capsys):
 
     common = ["--geometry", "straight", "--d", "2e-3", "--timestep", str(DT), "--no-progress"]
     # the shallow bed slides rigidly: no zone, a clear error that says what to do
-    assert main(["analyze", df.SPHERES, "-o", str(tmp_path / "s"), "--slider-speed",
+    assert main(["analyze", df.SPHERES, "-o", str(tmp_path / "s"), "--speed",
                  str(PLATE_SPEED), *common]) == 1
     assert "--stationary-zone" in capsys.readouterr().err
     out = tmp_path / "r"
-    assert main(["analyze", df.RODS, "-o", str(out), "--slider-speed", "0.1",
+    assert main(["analyze", df.RODS, "-o", str(out), "--speed", "0.1",
                  "--stationary-zone", "0.008", "0.004", "--zone-halfwidth", "8",
                  "--density-z", "0", "15", *common]) == 0
     order = pd.read_csv(out / "order.csv")
@@ -123,7 +123,7 @@ def test_analyze_rod_axes_from_the_dump_local_match_the_spheres(tmp_path):
     from analysis.cli import main
 
     common = ["--geometry", "straight", "--d", "2e-3", "--timestep", str(DT), "--no-progress",
-              "--slider-speed", "0.1", "--stationary-zone", "0.008", "0.004",
+              "--speed", "0.1", "--stationary-zone", "0.008", "0.004",
               "--zone-halfwidth", "8", "--density-z", "0", "15"]
     assert main(["analyze", df.RODS, "-o", str(tmp_path / "s"), *common]) == 0
     assert main(["analyze", df.RODS, "-o", str(tmp_path / "l"), "--local", df.RODS_LOCAL,
@@ -139,7 +139,7 @@ def test_analyze_rod_axes_from_the_dump_local_match_the_spheres(tmp_path):
 def test_series_on_a_dump_with_insertion_skips_empty_frames(caplog):
     from analysis.observables.series import CellParams, ShearSeries
 
-    params = CellParams("straight", d=2e-3, timestep=DT, slider_speed=0.1,
+    params = CellParams("straight", d=2e-3, timestep=DT, speed=0.1,
                         stationary_zone=(0.006, 0.002), density_z=(0, 10))
     series = ShearSeries(params).compute(analysis.read(df.INSERT))
     assert "skipped 1 frame" in caplog.text
@@ -153,7 +153,7 @@ def test_analyze_vtk_dumps_warns_when_frames_are_too_far_apart(tmp_path, caplog,
     from analysis.cli import main
 
     args = ["analyze", df.SPHERES_VTK_PATTERN, "-o", str(tmp_path), "--geometry", "straight",
-            "--d", "2e-3", "--timestep", str(DT), "--slider-speed", str(PLATE_SPEED),
+            "--d", "2e-3", "--timestep", str(DT), "--speed", str(PLATE_SPEED),
             "--stationary-zone", "0.006", "0.002", "--no-progress"]
     assert main([*args, "--periodic", "ppf"]) == 0
     # 4000 steps apart the bed moves 8 mm of the 12 mm period, and VTK has no image flags

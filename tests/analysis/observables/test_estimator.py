@@ -53,7 +53,7 @@ def test_bin_correction_through_the_dem_path_with_noisy_grains():
 def test_default_bins_bias_is_measured_not_negligible_for_narrow_zones():
     # at the default bin (1 d) the uncorrected bias on w is b²/(24 w²): 0.7 % at w = 2.4 d,
     # 2 % at w = 1.5 d; CellParams corrects it by default
-    assert CellParams("straight", 1e-3, 1e-5, slider_speed=0.01).bin_correction
+    assert CellParams("straight", 1e-3, 1e-5, speed=0.01).bin_correction
     for w, expect in ((2.4, 0.0072), (1.5, 0.0185)):
         assert np.sqrt(w * w + 1 / 12) / w - 1 == pytest.approx(expect, rel=0.03)
 
@@ -149,7 +149,7 @@ def _frames(widths, n=3000, t0=0, base=False, base_only_first=False, seed=0, noi
 
 
 def _params(**kw):
-    return CellParams("straight", D, DT, slider_speed=V, **kw)
+    return CellParams("straight", D, DT, speed=V, **kw)
 
 
 WIDTHS = np.linspace(4.0, 2.0, 12)
@@ -189,7 +189,7 @@ def test_run_json_records_of_the_shear_start_are_read():
     old = {"stages": {"settle": {"first_step": 0}, "shear": {"first_step": 40}}}
     assert flatten_run_json(old)["shear_start"] == 40
     params = CellParams.from_mapping({"geometry": "straight", "d": 1, "timestep": 1,
-                                      "slider_speed": 1, "shear_start_step": 7})
+                                      "speed": 1, "shear_start_step": 7})
     assert params.shear_start == 7
 
 
@@ -255,7 +255,7 @@ def test_cli_options_of_the_estimator(tmp_path, capsys):
     dump = tmp_path / "dump.foreign"
     _write_dump(dump, frames[:1] + frames[2:])  # the base alone, then from the 2nd pair on
     common = ["analyze", str(dump), "--no-progress", "--geometry", "straight", "--d", "1",
-              "--timestep", str(DT), "--slider-speed", str(V), "--stationary-zone", "0", "3"]
+              "--timestep", str(DT), "--speed", str(V), "--stationary-zone", "0", "3"]
     out = tmp_path / "out"
     assert main(common + ["-o", str(out), "--types", "1", "--shear-start", "2000",
                           "--profile", "cumulative", "--no-bin-correction"]) == 0

@@ -1,0 +1,56 @@
+"""run.json keys: the present names, and the older names still read (``flatten_run_json``)."""
+
+import json
+
+import pytest
+
+from analysis.cli.main import build_parser
+from analysis.io.rundir import find_inputs, flatten_run_json, read_run_json
+from analysis.observables.cell import CellParams
+from tests.support import datafiles as df
+
+
+def test_a_real_run_directory_with_the_old_speed_key_is_read():
+    # tests/data/contacts_run was written when run.json said geometry.speed_m_s
+    meta = read_run_json(df.CONTACTS_RUN)
+    assert "speed_m_s" in meta["geometry"] and "speed" not in meta["geometry"]
+    flat = flatten_run_json(meta)
+    assert flat["speed"] == 0.02 and "slider_speed" not in flat
+    params = CellParams.from_mapping(meta)
+    assert params.speed == 0.02 and params.d == 0.002 and params.timestep == 1.07e-05
+    _, meta_found, _ = find_inputs(df.CONTACTS_RUN)
+    assert CellParams.from_mapping(meta_found) == params
+
+
+def test_the_present_geometry_speed_key_is_read_and_wins_over_the_old_one():
+    geo = {"kind": "straight", "d_m": 2e-3, "speed": 0.03}
+    assert flatten_run_json({"geometry": geo})["speed"] == 0.03
+    both = flatten_run_json({"geometry": {**geo, "speed_m_s": 0.5}})
+    assert both["speed"] == 0.03
+
+
+def test_the_old_flat_slider_speed_key_is_read():
+    old = {"geometry": "straight", "d": 1e-3, "timestep": 1e-5, "slider_speed": 0.04}
+    flat = flatten_run_json(old)
+    assert flat["speed"] == 0.04 and "slider_speed" not in flat
+    assert CellParams.from_mapping(old).speed == 0.04
+    # a flat key wins over the nested one, the present name over the old one
+    nested = {"geometry": {"kind": "straight", "speed": 0.5}, "slider_speed": 0.04}
+    assert flatten_run_json(nested)["speed"] == 0.04
+    assert flatten_run_json({**old, "speed": 0.06})["speed"] == 0.06
+    # an explicit option wins over both
+    assert CellParams.from_mapping(old, speed=0.07).speed == 0.07
+
+
+def test_an_old_analysis_summary_with_slider_speed_gives_the_same_params(tmp_path):
+    # the params of an analysis written before the rename (summary.json "params")
+    new = CellParams("straight", 2e-3, 1e-5, speed=0.02).as_dict()
+    old = {("slider_speed" if k == "speed" else k): v for k, v in new.items()}
+    (tmp_path / "run.json").write_text(json.dumps(old))
+    assert CellParams.from_mapping(read_run_json(tmp_path)).as_dict() == new
+
+
+@pytest.mark.parametrize("flag", ["--speed", "--slider-speed"])
+def test_the_analyze_speed_option_and_its_deprecated_spelling(flag):
+    args = build_parser().parse_args(["analyze", "dump.x", flag, "0.02"])
+    assert args.speed == 0.02 and not hasattr(args, "slider_speed")
