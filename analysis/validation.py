@@ -1,7 +1,8 @@
 """Base class of the analysis' configuration objects (pydantic v2 models).
 
 Every configuration object of ``analysis`` (:class:`~analysis.calibration.CalibrationConfig`,
-:class:`~analysis.observables.series.CellParams`) is a :class:`ConfigModel`: pydantic checks the
+:class:`~analysis.observables.series.CellParams`, :class:`~analysis.fields.FieldOptions`,
+:class:`~analysis.sweep.spec.SweepOptions`) is a :class:`ConfigModel`: pydantic checks the
 types and the ranges declared on the fields, and a failure is raised as one
 :class:`ValueError` that names the field, the value and what is allowed (the text of each
 field's ``allowed`` entry), not as pydantic's multi-line report.

@@ -1,8 +1,8 @@
 """The one reading of :class:`pydantic.ValidationError` that the configuration loaders share.
 
-Cases (:mod:`dem_cases.case.schema`), band configurations (:mod:`analysis.band.config`),
-sweep files (:mod:`analysis.sweep.spec`) and the analysis' configuration objects
-(:class:`analysis.validation.ConfigModel`) turn pydantic's report into messages of their own;
+Cases (:mod:`dem_cases.case.schema`), band configurations (:mod:`analysis.band.config`)
+and the analysis' configuration objects (:class:`analysis.validation.ConfigModel`, the
+``[sweep]`` table of a sweep file among them) turn pydantic's report into messages of their own;
 each needs the same few facts of it — the errors grouped by the top-level field they concern,
 unknown fields apart, the first error, a location as text.  They take them from here.
 

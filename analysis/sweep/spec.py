@@ -32,14 +32,13 @@ import copy
 import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictInt, StrictStr
-from pydantic import ValidationError as _PydanticError
+from pydantic import Field, StrictBool, StrictInt, StrictStr
 
+from analysis.validation import ConfigModel
 from dem_cases.case import SCHEMA, Case
 from dem_cases.case.schema import SECTIONS
-from dem_cases.validation_errors import error_location, first_error
 from splitbase.files import canonical_digest, read_toml
 
 __all__ = ["BAND_TABLES", "Point", "Sweep", "SweepError", "SweepOptions", "load_sweep"]
@@ -53,17 +52,29 @@ class SweepError(ValueError):
     """An invalid sweep file or point; the message names the file, the point and the key."""
 
 
-class SweepOptions(BaseModel):
-    """The ``[sweep]`` table."""
+def _allowed(text: str) -> dict:
+    return {"allowed": text}
 
-    model_config = ConfigDict(extra="forbid")
 
-    name: StrictStr | None = None
-    case: StrictStr | None = None
-    band: StrictStr | None = None
-    np: Annotated[StrictInt, Field(ge=1)] = 1
-    analyze: StrictBool = True
-    shards: Annotated[StrictInt, Field(ge=1)] = 2
+class SweepOptions(ConfigModel):
+    """The ``[sweep]`` table (see the module docstring): a :class:`ConfigModel`, so a bad
+    value raises one :class:`ValueError` naming the key, the value and what is allowed, and an
+    unknown key a :class:`TypeError`; :func:`load_sweep` reports either as a
+    :class:`SweepError` naming the file."""
+
+    name: StrictStr | None = Field(None, json_schema_extra=_allowed("a string"))
+    case: StrictStr | None = Field(None, json_schema_extra=_allowed(
+        "a preset name or a case TOML path"))
+    band: StrictStr | None = Field(None, json_schema_extra=_allowed(
+        "a band-model TOML path"))
+    np: StrictInt = Field(1, ge=1, json_schema_extra=_allowed("an integer >= 1"))
+    analyze: StrictBool = Field(True, json_schema_extra=_allowed("true or false"))
+    shards: StrictInt = Field(2, ge=1, json_schema_extra=_allowed("an integer >= 1"))
+
+    @classmethod
+    def invalid_message(cls, name: str, value: Any) -> str:
+        """``<key> = <value> is invalid: allowed ...`` (the key as the sweep file names it)."""
+        return f"{name} = {value!r} is invalid: allowed {cls.allowed(name)}"
 
 
 @dataclass
@@ -337,12 +348,17 @@ def load_sweep(path: str | Path) -> Sweep:
     unknown = sorted(set(raw) - set(_TOP))
     if unknown:
         raise SweepError(f"{src}: unknown table(s) {unknown}; allowed: {list(_TOP)}")
+    table = raw.get("sweep", {})
+    if not isinstance(table, dict):
+        raise SweepError(f"{src}: [sweep] must be a table, got {table!r}")
+    unknown = sorted(set(table) - set(SweepOptions.model_fields))
+    if unknown:
+        raise SweepError(f"{src}: [sweep] unknown key(s) {unknown}; allowed: "
+                         f"{list(SweepOptions.model_fields)}")
     try:
-        opts = SweepOptions.model_validate(raw.get("sweep", {}))
-    except _PydanticError as exc:
-        err = first_error(exc)
-        loc = error_location(err)
-        raise SweepError(f"{src}: [sweep] {loc} = {err.get('input')!r}: {err['msg']}") from None
+        opts = SweepOptions(**table)
+    except ValueError as exc:
+        raise SweepError(f"{src}: [sweep] {exc}") from None
     case0, band0 = _base_case(opts, src), _base_band(raw, opts, src)
     if case0 is None and band0 is None:
         raise SweepError(f"{src}: [sweep] names no case and no band model: give case = PRESET "

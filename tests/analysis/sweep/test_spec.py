@@ -71,6 +71,13 @@ def test_errors_of_the_file_itself(tmp_path):
         load_sweep(_write(tmp_path, "[sweep]\nnp = 2\n"))
     with pytest.raises(SweepError, match=r"\[sweep\] np = 0"):
         load_sweep(_write(tmp_path, '[sweep]\ncase = "tiny_spheres_straight"\nnp = 0\n'))
+    # [sweep] is a ConfigModel: the same one-line messages as the other configurations
+    with pytest.raises(SweepError, match=r"\[sweep\] np = 0 is invalid: allowed an integer >= 1"):
+        load_sweep(_write(tmp_path, '[sweep]\ncase = "tiny_spheres_straight"\nnp = 0\n'))
+    with pytest.raises(SweepError, match=r"\[sweep\] analyze = 1 is invalid: allowed true or"):
+        load_sweep(_write(tmp_path, '[sweep]\ncase = "tiny_spheres_straight"\nanalyze = 1\n'))
+    with pytest.raises(SweepError, match=r"\[sweep\] unknown key\(s\) \['cores'\]"):
+        load_sweep(_write(tmp_path, '[sweep]\ncase = "tiny_spheres_straight"\ncores = 2\n'))
     with pytest.raises(SweepError, match=r"unknown table\(s\) \['grids'\]"):
         load_sweep(_write(tmp_path, '[sweep]\ncase = "tiny_spheres_straight"\n[grids]\n'))
 
@@ -126,3 +133,15 @@ def test_a_sweep_file_or_base_band_that_is_not_utf8_is_named(tmp_path):
     (tmp_path / "band.toml").write_bytes(b"[model]\n# caf\xe9\nH = 8\n")
     with pytest.raises(SweepError, match=r"band\.toml: not UTF-8 text"):
         load_sweep(_write(tmp_path, '[sweep]\nband = "band.toml"\n'))
+
+
+def test_sweep_options_are_a_config_model():
+    from analysis.sweep.spec import SweepOptions
+    from analysis.validation import ConfigModel
+
+    assert issubclass(SweepOptions, ConfigModel)
+    assert SweepOptions(case="x").np == 1
+    with pytest.raises(TypeError, match="unexpected keyword argument 'cores'"):
+        SweepOptions(cores=2)
+    with pytest.raises(ValueError, match=r"shards = 0 is invalid: allowed an integer >= 1"):
+        SweepOptions(shards=0)
