@@ -159,7 +159,7 @@ def _geometry_record(case) -> dict:
                    split="y = 0, the y > 0 half-bottom moves along +x")
     else:
         rec.update(outer_radius_m=g["outer_radius"], split_radius_m=g["split_radius"],
-                   angular_velocity_rad_s=p["angular_velocity"], axis_m=[0.0, 0.0],
+                   angular_velocity=p["angular_velocity"], axis_m=[0.0, 0.0],
                    split="the bottom disk r < split_radius rotates about z at the origin")
     rec["cell_size_m"] = list(case.cell_lengths) + [float(g["fill_height"])]
     return rec

@@ -38,7 +38,7 @@ def zone_width_profile(fields, drive: float, fixed: float = 0.0, min_points: int
     drive : float
         The drive: speed [m/s] of the moving side relative to the fixed one (straight,
         ``CellParams.speed``) or angular velocity [rad/s] of the disk (cylinder,
-        ``CellParams.omega``).
+        ``CellParams.angular_velocity``).
     fixed : float
         Straight cell: speed of the fixed side [m/s] (``CellParams.fixed_speed``); 0 for the
         cylinder.

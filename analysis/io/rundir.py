@@ -25,7 +25,8 @@ RUN_JSON_KEYS = {
     "speed": "straight cell: speed of the moving slider relative to the fixed one [m/s] "
              "(was 'slider_speed', still read)",
     "fixed_speed": "straight cell: speed of the 'fixed' side along x [m/s] (default 0)",
-    "omega": "cylindrical cell: angular velocity of the bottom disk [rad/s] (sign = sense)",
+    "angular_velocity": "cylindrical cell: angular velocity of the bottom disk [rad/s] "
+                        "(sign = sense; was 'omega', still read)",
     "axis": "cylindrical cell: [x, y] of the vertical axis [m] (default: box centre)",
     "z_bottom": "height of the cell bottom [m] (default: lowest grain bottom of frame 0)",
     "dumps": "dump file or glob pattern, relative to the run directory",
@@ -37,14 +38,16 @@ RUN_JSON_KEYS = {
 DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
 
 #: dem_cases ``geometry`` keys -> flat keys (lengths in m, speeds in m/s); a later key wins,
-#: so the present name (``speed``) over the one older run.json files carry (``speed_m_s``)
+#: so the present name (``speed``, ``angular_velocity``) over the one older run.json files
+#: carry (``speed_m_s``, ``angular_velocity_rad_s``)
 _GEOMETRY_KEYS = (("d_m", "d"), ("speed_m_s", "speed"), ("speed", "speed"),
-                  ("angular_velocity_rad_s", "omega"), ("z_bottom_m", "z_bottom"),
+                  ("angular_velocity_rad_s", "angular_velocity"),
+                  ("angular_velocity", "angular_velocity"), ("z_bottom_m", "z_bottom"),
                   ("fill_height_m", "fill_height"), ("split_radius_m", "split_radius"))
 
 #: flat keys of older run.json files (and analysis outputs) -> their present name; like the
 #: other flat keys they win over the nested ones, and the present name wins over the old one
-OLD_FLAT_KEYS = {"slider_speed": "speed"}
+OLD_FLAT_KEYS = {"slider_speed": "speed", "omega": "angular_velocity"}
 
 
 def is_run_dir(path) -> bool:
@@ -79,15 +82,17 @@ def flatten_run_json(meta: dict) -> dict:
     """Map a run.json onto :data:`RUN_JSON_KEYS`.
 
     Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
-    ``geometry: {kind, d_m, speed | angular_velocity_rad_s, z_bottom_m, axis_m}`` with
+    ``geometry: {kind, d_m, speed | angular_velocity, z_bottom_m, axis_m}`` with
     the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
     of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
     nested ones.  The dem_cases layout also gives ``fill_height`` and ``split_radius`` [m]
     (from ``geometry: {fill_height_m, split_radius_m}``) when present, and ``shear_start``
     from ``shear_start_step`` (or, in run directories written before that key, from
     ``stages.shear.first_step``).  The names of older run.json files are still read: the flat
-    keys of :data:`OLD_FLAT_KEYS` (``slider_speed`` for ``speed``), ``geometry.speed_m_s`` for
-    ``geometry.speed``, and ``grain_diameter`` for ``d`` when nothing else gives it.
+    keys of :data:`OLD_FLAT_KEYS` (``slider_speed`` for ``speed``, ``omega`` for
+    ``angular_velocity``), ``geometry.speed_m_s`` and ``geometry.angular_velocity_rad_s`` for
+    ``geometry.speed`` and ``geometry.angular_velocity``, and ``grain_diameter`` for ``d``
+    when nothing else gives it.
 
     Parameters
     ----------

@@ -61,8 +61,10 @@ class CellParams(ConfigModel):
     speed : float, optional
         Straight cell: relative slider speed [m/s] (the case file's ``protocol.speed``, and
         run.json's ``speed``; the older name ``slider_speed`` of a run.json is still read).
-    omega : float, optional
-        Cylindrical cell: disk angular velocity [rad/s].
+    angular_velocity : float, optional
+        Cylindrical cell: disk angular velocity [rad/s] (the case file's
+        ``protocol.angular_velocity``, and run.json's; the older name ``omega`` of a run.json
+        is still read).
     fixed_speed : float
         Straight cell: x-speed of the fixed side [m/s].
     axis : (float, float), optional
@@ -112,7 +114,7 @@ class CellParams(ConfigModel):
     timestep: float = Field(gt=0, allow_inf_nan=False, json_schema_extra=_POSITIVE)
     speed: float | None = Field(None, json_schema_extra=_allowed(
         "[m/s] must be a number != 0 (given for the straight cell)"))
-    omega: float | None = Field(None, json_schema_extra=_allowed(
+    angular_velocity: float | None = Field(None, json_schema_extra=_allowed(
         "[rad/s] must be a number != 0 (given for the cylindrical cell)"))
     fixed_speed: float = Field(0.0, json_schema_extra=_allowed("[m/s] must be a number"))
     axis: tuple[float, float] | None = Field(None, json_schema_extra=_allowed(
@@ -180,9 +182,10 @@ class CellParams(ConfigModel):
             if self.speed is None or not self.speed != 0:
                 raise ValueError("speed [m/s] must be given and != 0 for the straight cell "
                                  "(--speed, or run.json 'speed')")
-        elif self.omega is None or not self.omega != 0:
-            raise ValueError("omega [rad/s] must be given and != 0 for the cylindrical cell "
-                             "(--omega, or run.json 'omega')")
+        elif self.angular_velocity is None or not self.angular_velocity != 0:
+            raise ValueError("angular_velocity [rad/s] must be given and != 0 for the "
+                             "cylindrical cell (--angular-velocity, or run.json "
+                             "'angular_velocity')")
         return self
 
     @classmethod

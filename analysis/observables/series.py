@@ -239,7 +239,7 @@ class ShearSeries(Observable):
         if dt <= 0:
             raise ValueError(f"frames must have increasing timesteps, got {f0.timestep} then "
                              f"{f1.timestep}")
-        drive = (p.speed if p.geometry == "straight" else p.omega) * dt
+        drive = (p.speed if p.geometry == "straight" else p.angular_velocity) * dt
         row = {"timestep0": f0.timestep, "timestep1": f1.timestep, "drive": drive}
         if (p.geometry == "straight" and f0.periodic[0] and not self._warned_period
                 and abs(drive) > 0.4 * f0.lengths[0]

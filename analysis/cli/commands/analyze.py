@@ -21,7 +21,7 @@ LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 
 #: options that change a single run's analysis; an ensemble's realizations use their defaults
 _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "speed",
-                "fixed_speed", "omega", "axis", "z_bottom", "bin_width", "surface_depth",
+                "fixed_speed", "angular_velocity", "axis", "z_bottom", "bin_width", "surface_depth",
                 "slice", "zone_halfwidth", "density_z", "stationary_fraction",
                 "stationary_zone", "every", "local", "local_names")
 
@@ -69,7 +69,8 @@ def _cell_params(args, meta: dict):
     params = CellParams.from_mapping(
         meta,
         geometry=args.geometry, d=args.d, timestep=args.timestep,
-        speed=args.speed, fixed_speed=args.fixed_speed, omega=args.omega,
+        speed=args.speed, fixed_speed=args.fixed_speed,
+        angular_velocity=args.angular_velocity,
         axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
         bin_width=args.bin_width, surface_depth=args.surface_depth,
         slices=[tuple(s) for s in args.slice] if args.slice else None,
@@ -196,7 +197,9 @@ def register(sub) -> None:
                    help="straight: relative slider speed [m/s] (run.json 'speed'; "
                         "--slider-speed is the deprecated old spelling)")
     g.add_argument("--fixed-speed", type=float, help="straight: x-speed of the fixed side [m/s]")
-    g.add_argument("--omega", type=float, help="cylinder: disk angular velocity [rad/s]")
+    g.add_argument("--angular-velocity", "--omega", dest="angular_velocity", type=float,
+                   help="cylinder: disk angular velocity [rad/s] (run.json "
+                        "'angular_velocity'; --omega is the deprecated old spelling)")
     g.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"),
                    help="cylinder: axis position [m] (default: box centre)")
     g.add_argument("--z-bottom", type=float, help="cell bottom [m] (default: lowest grain)")

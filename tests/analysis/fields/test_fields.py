@@ -219,7 +219,7 @@ def test_trajectory_of_a_rigid_rotation_gives_omega_and_no_shear():
     # compute_fields on frames: angles across ±π unwrap, ω = Δθ/Δt exactly
     omega, steps, timestep = 2.5, 1000, 1e-5
     frames = _frames_rotated(omega, steps, timestep)
-    cell = CellParams("cylinder", 2e-3, timestep, omega=omega, axis=(0.0, 0.0))
+    cell = CellParams("cylinder", 2e-3, timestep, angular_velocity=omega, axis=(0.0, 0.0))
     f = compute_fields(frames, cell, FieldOptions(width=1.0, spacing=1.0))
     assert f.n_samples == 2
     ok = np.isfinite(f.velocity)

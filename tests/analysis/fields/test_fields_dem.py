@@ -24,7 +24,7 @@ def test_cylinder_fields_show_the_split(tmp_path, liggghts_bin):
     dumps, meta, _ = find_inputs(run)
     cell = CellParams.from_mapping(meta)
     f = compute_fields(analysis.read(dumps), cell, FieldOptions(width=0.75, spacing=0.5))
-    dd, omega = cell.d, cell.omega
+    dd, omega = cell.d, cell.angular_velocity
     rs = 5.5 * dd
     # the θ-average (1/(2π r)) leaves no trend with r: the column content is the same at
     # r ≈ 3 d and r ≈ 6 d (the bed is only 2.5 d deep, so φ itself is diluted by the kernel

@@ -50,7 +50,31 @@ def test_an_old_analysis_summary_with_slider_speed_gives_the_same_params(tmp_pat
     assert CellParams.from_mapping(read_run_json(tmp_path)).as_dict() == new
 
 
+def test_the_angular_velocity_under_its_present_and_old_names():
+    new = {"geometry": {"kind": "cylinder", "d_m": 1e-3, "angular_velocity": 2.0},
+           "timestep_s": 1e-5}
+    old = {"geometry": {"kind": "cylinder", "d_m": 1e-3, "angular_velocity_rad_s": 2.0},
+           "timestep_s": 1e-5}
+    for meta in (new, old):
+        flat = flatten_run_json(meta)
+        assert flat["angular_velocity"] == 2.0 and "omega" not in flat
+        assert CellParams.from_mapping(meta).angular_velocity == 2.0
+    both = {"geometry": {**new["geometry"], "angular_velocity_rad_s": 9.0}}
+    assert flatten_run_json(both)["angular_velocity"] == 2.0
+    flat_old = {"geometry": "cylinder", "d": 1e-3, "timestep": 1e-5, "omega": -1.5}
+    assert CellParams.from_mapping(flat_old).angular_velocity == -1.5
+    assert flatten_run_json({**flat_old, "angular_velocity": 3.0})["angular_velocity"] == 3.0
+    with pytest.raises(ValueError, match="angular_velocity .* must be given"):
+        CellParams("cylinder", 1e-3, 1e-5)
+
+
 @pytest.mark.parametrize("flag", ["--speed", "--slider-speed"])
 def test_the_analyze_speed_option_and_its_deprecated_spelling(flag):
     args = build_parser().parse_args(["analyze", "dump.x", flag, "0.02"])
     assert args.speed == 0.02 and not hasattr(args, "slider_speed")
+
+
+@pytest.mark.parametrize("flag", ["--angular-velocity", "--omega"])
+def test_the_analyze_angular_velocity_option_and_its_deprecated_spelling(flag):
+    args = build_parser().parse_args(["analyze", "dump.x", flag, "0.5"])
+    assert args.angular_velocity == 0.5 and not hasattr(args, "omega")

@@ -221,7 +221,7 @@ OMEGA = 0.3 * D / (12 * D) / (STEPS * DT)  # the disk edge moves 0.3 d per pair
 def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     path = tmp_path / "dump.cylinder"
     synthetic_cylinder_cell(path)
-    params = CellParams("cylinder", d=D, timestep=DT, omega=OMEGA)
+    params = CellParams("cylinder", d=D, timestep=DT, angular_velocity=OMEGA)
     series = ShearSeries(params).compute(analysis.read(str(path)))
     r0, w_s = series.stationary_zone
     assert r0 == pytest.approx(12 * D, abs=0.2 * D) and w_s == pytest.approx(W_S, rel=0.1)
@@ -259,8 +259,8 @@ def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys)
     assert flat == {"geometry": "straight", "d": D, "speed": V, "timestep": DT,
                     "dumps": "dumps/g.*.txt"}
     cyl = flatten_run_json({"geometry": {"kind": "cylinder", "d_m": D,
-                                         "angular_velocity_rad_s": 2.0}})
-    assert cyl["omega"] == 2.0 and cyl["axis"] == (0.0, 0.0)
+                                         "angular_velocity": 2.0}})
+    assert cyl["angular_velocity"] == 2.0 and cyl["axis"] == (0.0, 0.0)
     cyl = flatten_run_json({"geometry": {"kind": "cylinder", "axis_m": [0.1, 0.2],
                                          "z_bottom_m": 0.003}, "z_bottom": 0.004})
     assert cyl["axis"] == (0.1, 0.2) and cyl["z_bottom"] == 0.004  # flat keys win

@@ -294,8 +294,8 @@ def test_cylinder_cumulative_profile_beyond_half_a_turn():
         data = {"id": np.arange(n), "type": np.ones(n, int), "x": r * np.cos(a),
                 "y": r * np.sin(a), "z": z, "radius": np.full(n, 0.5)}
         frames.append(analysis.Frame(k * STEPS, box, (False, False, False), data))
-    params = CellParams("cylinder", D, DT, omega=omega, axis=(0.0, 0.0), profile="cumulative",
-                        stationary_zone=(10.0, 2.0))
+    params = CellParams("cylinder", D, DT, angular_velocity=omega, axis=(0.0, 0.0),
+                        profile="cumulative", stationary_zone=(10.0, 2.0))
     series = ShearSeries(params).compute(frames)
     t = series.profiles
     last = t[(t["pair"] == 11) & (t["layer"] == "surface")]
