@@ -23,6 +23,8 @@ def test_cylinder_fields_show_the_split(tmp_path, liggghts_bin):
         == "completed"
     dumps, meta, _ = find_inputs(run)
     cell = CellParams.from_mapping(meta)
+    assert meta["geometry"]["angular_velocity"] == d["protocol"]["angular_velocity"]
+    assert cell.angular_velocity == d["protocol"]["angular_velocity"]  # one name throughout
     f = compute_fields(analysis.read(dumps), cell, FieldOptions(width=0.75, spacing=0.5))
     dd, omega = cell.d, cell.angular_velocity
     rs = 5.5 * dd
