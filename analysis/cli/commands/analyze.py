@@ -12,8 +12,8 @@ from __future__ import annotations
 from analysis.cli._args import add_no_progress, add_output, add_overwrite
 
 #: options that change a single run's analysis; an ensemble's realizations use their defaults
-_RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "slider_speed",
-                "fixed_speed", "omega", "axis", "z_bottom", "bin_width", "surface_depth",
+_RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "speed",
+                "fixed_speed", "angular_velocity", "axis", "z_bottom", "bin_width", "surface_depth",
                 "slice", "zone_halfwidth", "density_z", "stationary_fraction",
                 "stationary_zone", "every", "local", "local_names")
 
@@ -43,7 +43,8 @@ def _cell_overrides(args) -> dict:
                          f"{' '.join(args.types)}")
     cell = dict(
         geometry=args.geometry, d=args.d, timestep=args.timestep,
-        slider_speed=args.slider_speed, fixed_speed=args.fixed_speed, omega=args.omega,
+        speed=args.speed, fixed_speed=args.fixed_speed,
+        angular_velocity=args.angular_velocity,
         axis=tuple(args.axis) if args.axis else None, z_bottom=args.z_bottom,
         bin_width=args.bin_width, surface_depth=args.surface_depth,
         slices=[tuple(s) for s in args.slice] if args.slice else None,
@@ -142,9 +143,13 @@ def register(sub) -> None:
     g.add_argument("--geometry", choices=("straight", "cylinder"))
     g.add_argument("--d", type=float, help="grain diameter [m]")
     g.add_argument("--timestep", type=float, help="DEM timestep [s]")
-    g.add_argument("--slider-speed", type=float, help="straight: relative slider speed [m/s]")
+    g.add_argument("--speed", "--slider-speed", dest="speed", type=float,
+                   help="straight: relative slider speed [m/s] (run.json 'speed'; "
+                        "--slider-speed is the deprecated old spelling)")
     g.add_argument("--fixed-speed", type=float, help="straight: x-speed of the fixed side [m/s]")
-    g.add_argument("--omega", type=float, help="cylinder: disk angular velocity [rad/s]")
+    g.add_argument("--angular-velocity", "--omega", dest="angular_velocity", type=float,
+                   help="cylinder: disk angular velocity [rad/s] (run.json "
+                        "'angular_velocity'; --omega is the deprecated old spelling)")
     g.add_argument("--axis", type=float, nargs=2, metavar=("X", "Y"),
                    help="cylinder: axis position [m] (default: box centre)")
     g.add_argument("--z-bottom", type=float, help="cell bottom [m] (default: lowest grain)")
