@@ -84,7 +84,7 @@ def _analyze(args) -> int:
 
     if args.help_keys:
         for key, text in RUN_JSON_KEYS.items():
-            print(f"{key:<14} {text}")
+            print(f"{key:<17} {text}")
         return 0
     if args.target is None:
         raise ValueError("give a dump file, a dump pattern, a run directory or an ensemble "
