@@ -13,11 +13,16 @@ computed from the run's present frames, case and analysis options (its manifest'
 
 from __future__ import annotations
 
+import glob
+import json
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from splitbase.files import canonical_digest
+from analysis.observables.cell import CellParams
+from dem_cases.ensemble import EnsembleDir
+from dem_cases.rundir import RunDir, read_run_json
+from splitbase.files import canonical_digest, json_clean
 from splitbase.provenance import Manifest, OutputConflict, describe_input, read_manifest
 
 __all__ = ["OutputConflict", "analysis_inputs", "analysis_is_current", "arguments_of",
@@ -32,8 +37,6 @@ def arguments_of(namespace) -> dict:
 
 def target_inputs(target: str | os.PathLike, role: str = "target") -> list[dict]:
     """:func:`~splitbase.provenance.describe_input` records of a file, directory or glob."""
-    import glob
-
     p = Path(target)
     if p.exists():
         return [describe_input(p, role)]
@@ -104,8 +107,6 @@ def run_state(run_dir: str | os.PathLike, options: Mapping) -> dict:
     """What a run's analysis depends on: the case hash, run status and creation time, every
     frame (kind → timesteps, and a digest of the dump files' names, sizes and modification
     times) and a digest of the analysis options."""
-    from dem_cases.rundir import RunDir, read_run_json
-
     rd = RunDir(run_dir)
     meta = read_run_json(rd.path)
     files = sorted(rd.dumps.glob("*.txt")) if rd.dumps.is_dir() else []
@@ -130,17 +131,12 @@ def analysis_is_current(run_dir: str | os.PathLike, options: Mapping,
 def default_options(run_dir: str | os.PathLike) -> dict:
     """The analysis options :func:`analysis.pipelines.analyze.analyze_run` uses for a run (its
     run.json's :class:`~analysis.observables.cell.CellParams`)."""
-    from analysis.io.rundir import read_run_json
-    from analysis.observables.cell import CellParams
-
     return CellParams.from_mapping(read_run_json(Path(run_dir))).as_dict()
 
 
 def ensemble_state(ensemble_dir: str | os.PathLike) -> dict:
     """What an ensemble's pooled analysis depends on: the :func:`run_state` (default options)
     of every realization, by run directory."""
-    from dem_cases.ensemble import EnsembleDir
-
     out = {}
     for d in EnsembleDir(ensemble_dir).run_dirs():
         if (d / "run.json").is_file():
@@ -159,8 +155,5 @@ def ensemble_analysis_is_current(ensemble_dir: str | os.PathLike,
 
 
 def _json_roundtrip(obj):
-    import json
-
-    from splitbase.files import json_clean
 
     return json.loads(json.dumps(json_clean(obj)))

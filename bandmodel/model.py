@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -389,8 +389,6 @@ def merge_results(parts) -> BandResult:
     BandResult
         With ``params.R`` the total number of realizations.
     """
-    from dataclasses import replace
-
     parts = sorted(((int(r), res) for r, res in parts), key=lambda x: x[0])
     if not parts:
         raise ValueError("merge_results: no shards given")

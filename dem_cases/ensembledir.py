@@ -11,6 +11,8 @@ import json
 import os
 from pathlib import Path
 
+import tomli_w
+
 from splitbase.files import atomic_write_text, canonical_digest, write_json
 from splitbase.provenance import utc_now
 
@@ -145,8 +147,6 @@ class EnsembleDir:
                 f"{len(cases)} realizations (hash {eh}): choose another -o directory")
         self.path.mkdir(parents=True, exist_ok=True)
         (self.path / REALIZATIONS_DIR).mkdir(exist_ok=True)
-        import tomli_w
-
         d = dict(case.to_dict(), realizations=len(cases))
         atomic_write_text(self.case_toml, tomli_w.dumps(d))
         old_recs = {r["index"]: r for r in (old or {}).get("realizations", [])}

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 __all__ = [
     "MultisphereTemplate",
@@ -338,8 +339,6 @@ def largest_hole(base: np.ndarray, kind: str, *, length: float = 0.0, width: flo
     (radius r_b, centre height >= r_b) does not overlap it when ``h >= 2 sqrt(r_b R)``, so
     grains reach the floor only if ``R <= hole**2 / (4 r_b)``.
     """
-    from scipy.spatial import cKDTree
-
     xy = base[:, :2]
     if kind == "straight":
         xy = np.concatenate([xy + [s * length, 0.0] for s in (-1, 0, 1)])

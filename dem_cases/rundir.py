@@ -26,6 +26,9 @@ from pathlib import Path
 from splitbase.files import atomic_write_bytes, write_json, write_json_in_place
 from splitbase.provenance import provenance, utc_now
 
+from .case import Case
+from .errors import RunDirError
+
 __all__ = [
     "RUN_JSON",
     "RunDir",
@@ -250,8 +253,6 @@ class RunDir:
                 if not self.case_toml.is_file():
                     return "unreadable"
         if self.case_toml.is_file():
-            from .case import Case
-
             try:
                 return Case.from_toml(self.case_toml).hash()
             except (ValueError, OSError):
@@ -266,8 +267,6 @@ class RunDir:
         there are outputs and ``fresh`` is False (they cannot be resumed, and are not
         overwritten without ``fresh``).
         """
-        from .errors import RunDirError
-
         if (self.path / "ensemble.json").is_file():
             raise RunDirError(f"{self.path} is an ensemble directory (ensemble.json), not the "
                               f"run directory of a single run: nothing was changed; run "

@@ -20,13 +20,17 @@ Errors are :class:`ConfigError` (a ValueError) naming the table and field.
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+from numba import config as numba_config
 from pydantic import ConfigDict, Field, StrictInt, TypeAdapter, ValidationError, field_validator
 from pydantic.dataclasses import dataclass
 
+import bandmodel
 from analysis.band.stationary import STATIONARY_FRACTION
+from bandmodel.model import BATCH, BATCH_MEMORY
 from dem_cases.validation_errors import errors_by_field
 from splitbase.files import read_toml
 
@@ -215,8 +219,6 @@ def _analysis_error(errs: dict, keys, source: str) -> None:
 
 
 def _parse_model(model: dict, source: str):
-    import bandmodel
-
     model = dict(model)
     if "snapshot_events" in model and isinstance(model["snapshot_events"], list):
         model["snapshot_events"] = tuple(model["snapshot_events"])
@@ -281,10 +283,6 @@ def estimate_bytes(params) -> int:
     The batch's realization states (batch size as :func:`bandmodel.run` picks it), each
     solver thread's work arrays and the recorded histograms.
     """
-    from numba import config as numba_config
-
-    from bandmodel.model import BATCH, BATCH_MEMORY
-
     H, W, T = int(params.H), int(params.W), int(params.T)
     site = H * (W + 2)
     batch = max(1, min(BATCH, int(params.R), BATCH_MEMORY // (_STATE_BYTES_PER_SITE * site)))
@@ -301,8 +299,6 @@ def estimate_bytes(params) -> int:
 def memory_limit() -> int:
     """Bytes a band-model run may use: ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` (GiB), else half of
     this machine's memory."""
-    import os
-
     raw = os.environ.get("SPLITBOTTOM_MEMORY_LIMIT_GB")
     if raw is not None:
         try:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+import bandmodel
 from analysis.band.profiles import fit_profile, quarter_circle, select_events, surface_profile
 from analysis.band.stationary import (
     STATIONARY_FRACTION,
@@ -494,8 +495,6 @@ def simulate(
     TypeError
         When ``progress`` is neither a callable nor None/False (the library draws no bars).
     """
-    import bandmodel
-
     if isinstance(params, dict):
         params = bandmodel.BandParams.from_dict(params)
     if progress is False:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 __all__ = ["new_figure", "plot_profiles", "plot_run", "plot_wgamma", "save"]
@@ -99,7 +100,5 @@ def plot_run(wg: pd.DataFrame, prof: pd.DataFrame, gammas: dict[int, float], tit
 
 
 def _cmap(n: int):
-    from matplotlib import colormaps
-
     cm = colormaps["viridis"]
     return [cm(x) for x in np.linspace(0.0, 0.85, max(n, 1))]

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import math
 
+from scipy import stats
+
 __all__ = ["CalibrationError", "Verdict", "at_bound"]
 
 
@@ -131,8 +133,6 @@ class Verdict:
 
     def chi2(self, chi2: float, dof: int, weighted: bool, max_red: float) -> None:
         """Rule 4 (and its warnings): χ²/dof with the curve's errors."""
-        from scipy import stats
-
         red = chi2 / dof
         if not weighted:
             self.notes.append(f"no w_err: χ²/dof = {red:.3g} is in units of an assumed error "

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 
 from analysis.figures import save_figure
 from splitbase.files import write_json
+from splitbase.provenance import provenance
 
 __all__ = ["comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
            "write_calibration", "write_comparison"]
@@ -202,8 +203,6 @@ def write_calibration(result, out_dir, label: str = "data",
     dict
         ``{role: path}``.
     """
-    from splitbase.provenance import provenance
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {"table": out / "calibration.csv", "summary": out / "calibration.json",

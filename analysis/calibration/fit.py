@@ -32,8 +32,9 @@ from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
+from scipy import optimize
 
-from analysis.calibration.bootstrap import boot_std, bootstrap
+from analysis.calibration.bootstrap import _candidates, boot_std, bootstrap
 from analysis.calibration.checks import Verdict, at_bound
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import validate_curve
@@ -90,8 +91,6 @@ def _tail(data: pd.DataFrame):
 # ----------------------------------------------------------------------------- shape fit
 def _fit_ratio(obj: _Objective, sp: _Space, H: int, gamma0: float):
     """Grid scan + bounded refinement of σ_r/m_r at fixed H̃, γ0: (ratio, gamma0, χ²)."""
-    from scipy import optimize
-
     cfg = obj.cfg
     grid = sp.ratio_grid(cfg.n_grid)
     vals = [obj.chi2(H, r, gamma0) for r in grid]
@@ -108,8 +107,6 @@ def _fit_ratio(obj: _Objective, sp: _Space, H: int, gamma0: float):
 
 def _fit_ratio_gamma0(obj: _Objective, sp: _Space, H: int):
     """Grid scan + Nelder–Mead of (σ_r/m_r, log γ0) at fixed H̃: (ratio, gamma0, χ²)."""
-    from scipy import optimize
-
     cfg = obj.cfg
     gr = sp.ratio_grid(cfg.n_grid)
     gg = sp.log_gamma0_grid(cfg.n_grid)
@@ -224,8 +221,6 @@ def reach_note(obj, H: int, height_d: float, ratio: float, gamma0: float, dof: i
     shape fit evaluated there: its w̃_s/H̃ at the best σ_r/m_r, and the σ_r/m_r (interpolated
     between evaluated curves) at which it would equal the measured ratio, with the shape's
     χ²/dof there — how far the data's transient is from a consistent calibration."""
-    from analysis.calibration.bootstrap import _candidates
-
     if not math.isfinite(height_d):
         return ""
     c = sorted((r, m) for r, g0, m in _candidates(obj, H)
@@ -338,8 +333,6 @@ def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ra
     else the tail's standard error), of σ_r/m_r through d ln w̃_s / d(σ_r/m_r) over the
     evaluated curves, and of H̃ (:func:`_height_spread`), in quadrature (conservative: the
     bootstrap's spread of a already holds part of the ratio's)."""
-    from analysis.calibration.bootstrap import _candidates
-
     a, a_err = _lattice_length(data, w_s, best)
     a_boot = boot_std(boot, "a_d")
     tail = _tail(data)

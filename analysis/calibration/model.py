@@ -16,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.band import NotStationaryWarning, simulate
 from analysis.calibration.config import CalibrationConfig
+from bandmodel import BandParams
 from splitbase.files import atomic_write_bytes, canonical_digest
 
 __all__ = ["CACHE_VERSION", "ModelCache", "ModelCurve", "model_curve"]
@@ -101,8 +103,6 @@ class ModelCurve:
 def _key(params: dict, seed: int, gamma_cover: float) -> str:
     """Cache key of one evaluation: the canonical digest of everything it depends on (all
     band-model fields, defaults filled in, so a changed default never serves an old run)."""
-    from bandmodel import BandParams
-
     full = BandParams.from_dict(params).to_dict()
     return canonical_digest({"v": CACHE_VERSION, "p": full, "seed": int(seed),
                              "cover": round(float(gamma_cover), 6)}, length=20)
@@ -197,8 +197,6 @@ def model_curve(params: dict, seed: int, gamma_cover: float,
     -------
     ModelCurve
     """
-    from analysis.band import NotStationaryWarning, simulate
-
     key = _key(params, seed, gamma_cover)
     if cache is not None:
         hit = cache.get(key)

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import optimize
 
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.model import ModelCurve, _band_params, model_curve
@@ -109,8 +110,6 @@ class _Objective:
 
     def profile(self, m: ModelCurve) -> tuple[float, float]:
         """(min over s of χ², the best s) of one model curve (s fixed when not fitted)."""
-        from scipy import optimize
-
         vals = np.array([self.chi2_at(m, math.exp(x)) for x in self.log_s])
         k = int(np.argmin(vals))
         if self.log_s.size == 1:

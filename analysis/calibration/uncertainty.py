@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import optimize
 
 __all__ = ["errors"]
 
@@ -98,8 +99,6 @@ def _curvature_errors(obj, sp, H, ratio, gamma0, scale, notes):
 
 def _seed_spread(obj, sp, H, ratio, gamma0) -> float:
     """Standard deviation of the best σ_r/m_r over the seed and ``n_seed_boot`` further ones."""
-    from scipy import optimize
-
     cfg = obj.cfg
     if cfg.n_seed_boot <= 0:
         return math.nan

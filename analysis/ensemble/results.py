@@ -50,6 +50,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from analysis.calibration.data import load_curve
 from analysis.ensemble.frames import err_column, frame_means
 from analysis.ensemble.pool import (
     EnsembleProfiles,
@@ -361,8 +362,6 @@ def ensemble_curves(ensemble_dir) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
         :func:`analysis.calibration.load_curve` returns them, in the order of
         ``realizations.csv`` (whose ``analysis_dir`` is relative to the ensemble directory).
     """
-    from analysis.calibration.data import load_curve
-
     ed = EnsembleDir(ensemble_dir)
     pooled, _ = load_curve(ed.path)
     reals = pd.read_csv(ed.analysis / "realizations.csv")

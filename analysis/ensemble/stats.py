@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 import pandas as pd
@@ -194,8 +195,6 @@ def _subsets(n: int, m: int, k: int, rng: np.random.Generator) -> list[list[int]
     if m == n:
         return [list(range(n))]
     if math.comb(n, m) <= k:
-        from itertools import combinations
-
         return [list(c) for c in combinations(range(n), m)]
     out: list[list[int]] = []
     while len(out) < k:

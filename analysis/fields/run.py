@@ -30,6 +30,12 @@ from matplotlib.figure import Figure
 
 from analysis.fields.compute import FieldOptions, Fields, one_realization_meta, pooled_fields
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
+from analysis.io import read
+from analysis.io.rundir import find_inputs, is_run_dir, read_run_json
+from analysis.observables.cell import CellParams
+from analysis.observables.transient import keep_types
+from dem_cases.ensembledir import EnsembleDir, is_ensemble_dir
+from splitbase.files import atomic_write_text
 
 __all__ = ["BULK_PHI", "RunFields", "contact_dumps", "field_maps", "run_fields",
            "write_fields"]
@@ -51,8 +57,6 @@ def contact_dumps(run_dir) -> str | None:
     -------
     str or None
     """
-    from analysis.io.rundir import is_run_dir, read_run_json
-
     run_dir = Path(run_dir)
     if not run_dir.is_dir() or not is_run_dir(run_dir):
         return None
@@ -150,11 +154,6 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
         For an ensemble, ``source`` also has ``realizations`` (the run directories) and
         ``dumps``/``contacts`` are lists, one per realization.
     """
-    from analysis.io import read
-    from analysis.io.rundir import find_inputs
-    from analysis.observables.cell import CellParams
-    from dem_cases.ensembledir import EnsembleDir, is_ensemble_dir
-
     options = options or FieldOptions()
     ensemble = is_ensemble_dir(target)
     if ensemble:
@@ -202,9 +201,6 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
 def _contact_samples(pattern: str, traj, cell, meta: dict, k: int):
     """(generator of contact samples, their timesteps) of realization ``k``: its contact
     frames between its first and last chosen grain frames."""
-    from analysis.io import read
-    from analysis.observables.transient import keep_types
-
     local = read(pattern, format="local")
     lo, hi = meta["timesteps"][k]
     sel = [i for i, t in enumerate(local.timesteps) if lo <= int(t) <= hi]
@@ -283,8 +279,6 @@ def write_fields(rf: RunFields, out_dir) -> list[Path]:
     -------
     list of pathlib.Path
     """
-    from splitbase.files import atomic_write_text
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     f = rf.fields

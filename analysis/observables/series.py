@@ -54,6 +54,7 @@ from analysis.observables.profiles import (
     fit_zone,
     frame_column,
     match_displacements,
+    surface_height,
 )
 from analysis.observables.relax import RelaxFit, fit_relaxation
 from analysis.observables.transient import CumulativeDisplacement, keep_types, pre_shear_strain
@@ -509,8 +510,6 @@ class ShearSeries(Observable):
 
 
 def _top_surface(pos, rad, edges, geometry, axis_xy):
-    from analysis.observables.profiles import surface_height
-
     if geometry == "straight":
         coord = pos[:, 1]
     else:

@@ -28,9 +28,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
+import tomli_w
 
 from analysis.regress.stats import Summary
-from dem_cases.case import MODEL_VERSION, Case, CaseError
+from dem_cases.case import MODEL_VERSION, Case, CaseError, list_presets
 from splitbase.files import atomic_write_text, canonical_digest
 
 __all__ = ["INDEX", "SCHEMA", "Baseline", "CaseBaseline", "RegressError", "case_diff",
@@ -86,8 +87,6 @@ def resolve_case(spec: str) -> tuple[Case, str]:
     RegressError
         Neither a readable case file nor a preset (the message lists the presets).
     """
-    from dem_cases.case import list_presets
-
     if spec.startswith("preset:"):
         spec = spec.removeprefix("preset:")
         as_file = False
@@ -144,8 +143,6 @@ def _num(v) -> float:
 
 def write_case_baseline(out: Path, cb: CaseBaseline, rows: list[dict]) -> Path:
     """Write ``out/<name>/`` (baseline.toml, case.toml, realizations.csv, phi_z.csv)."""
-    import tomli_w
-
     d = Path(out) / cb.name
     d.mkdir(parents=True, exist_ok=True)
     atomic_write_text(d / "case.toml", tomli_w.dumps(cb.case.to_dict()))
@@ -177,8 +174,6 @@ def write_case_baseline(out: Path, cb: CaseBaseline, rows: list[dict]) -> Path:
 
 def write_index(out: Path, names: list[str], provenance: dict) -> Path:
     """Write ``out/regress.toml``."""
-    import tomli_w
-
     doc = {"schema": SCHEMA, "kind": "splitbottom-regress-baseline", "cases": names,
            "provenance": provenance}
     atomic_write_text(Path(out) / INDEX, tomli_w.dumps(doc))

@@ -42,6 +42,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.pipelines.analyze import analyze_run
+from dem_cases.liggghts.log import parse_log
 
 __all__ = ["OBSERVABLE_UNITS", "gamma_points", "observable_unit", "run_observables",
            "thermo_observables"]
@@ -90,8 +91,6 @@ def _logs(run_dir: Path, meta: dict, stage: str) -> list[Path]:
 
 def _rows(logs: list[Path]) -> pd.DataFrame:
     """Every thermo row of these logs (later rows of a repeated step win)."""
-    from dem_cases.liggghts.log import parse_log
-
     frames = []
     for p in logs:
         for b in parse_log(p).blocks:

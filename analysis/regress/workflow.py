@@ -20,6 +20,7 @@ Library code: nothing here prints; ``notify`` receives lines to show.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -28,6 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+import dem_cases.presets
+from analysis.outputs import open_output
 from analysis.regress.baseline import (
     Baseline,
     CaseBaseline,
@@ -42,6 +45,14 @@ from analysis.regress.baseline import (
 from analysis.regress.observables import gamma_points, observable_unit, run_observables
 from analysis.regress.stats import Comparison, Summary, compare, summarise
 from dem_cases.case import Case
+from dem_cases.ensemble import (
+    EnsembleDir,
+    default_ensemble_dir,
+    is_ensemble_dir,
+    realization_seed,
+    run_ensemble,
+)
+from splitbase.provenance import describe_input, provenance, utc_now
 
 __all__ = ["DEFAULT_ALPHA", "CheckResult", "CaseCheck", "check", "check_seed", "observe",
            "record", "run_realizations"]
@@ -64,8 +75,6 @@ def observe(run_dir: str) -> dict:
 
 def check_seed(case_seed: int, n_baseline: int, offset: int = 0) -> int:
     """The base seed of a check's ensemble (see the module docstring)."""
-    from dem_cases.ensemble import realization_seed
-
     if isinstance(offset, bool) or not isinstance(offset, int) or offset < 0:
         raise ValueError(f"seed offset: expected an integer >= 0, got {offset!r}")
     return realization_seed(case_seed, n_baseline + offset)
@@ -76,8 +85,6 @@ def run_realizations(case: Case, n: int, runs_root: str | os.PathLike, *, np: in
     """Run (or resume) ``n`` realizations of ``case`` as an ensemble under ``runs_root``;
     returns their run directories.  A failed realization raises RegressError (rerun to
     resume the others' finished work)."""
-    from dem_cases.ensemble import default_ensemble_dir, run_ensemble
-
     ens = default_ensemble_dir(case, runs_root, n)
     res = run_ensemble(case, ens, n=n, np=np, executor=executor, progress=progress,
                        **run_case_kwargs)
@@ -101,8 +108,6 @@ def _rows(run_dirs: Sequence[Path], gammas: list[float]) -> list[dict]:
 
 
 def _liggghts_version(run_dirs: Sequence[Path]) -> str | None:
-    import json
-
     for d in run_dirs:
         try:
             v = (json.loads((Path(d) / "run.json").read_text()).get("liggghts") or {}) \
@@ -157,9 +162,6 @@ def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
     Baseline
         As :func:`load_baseline` reads it back.
     """
-    from analysis.outputs import open_output
-    from splitbase.provenance import describe_input, provenance
-
     if isinstance(n, bool) or not isinstance(n, int) or n < 2:
         raise RegressError(f"--realizations: a baseline needs at least 2 realizations (their "
                            f"spread is the tolerance), got {n!r}")
@@ -209,15 +211,11 @@ def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
 def _source_path(source: str) -> Path:
     """The file of a case source (a preset's TOML file in the package)."""
     if source.startswith("preset:"):
-        import dem_cases.presets
-
         return Path(dem_cases.presets.__file__).parent / f"{source.removeprefix('preset:')}.toml"
     return Path(source)
 
 
 def _utc() -> str:
-    from splitbase.provenance import utc_now
-
     return utc_now()
 
 
@@ -336,8 +334,6 @@ def _ms(s: Summary) -> str:
 
 def _run_dirs_of(paths: Sequence[str | os.PathLike]) -> list[Path]:
     """Run directories of the given run or ensemble directories (completed realizations)."""
-    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
-
     out = []
     for p in paths:
         p = Path(p)

@@ -8,7 +8,9 @@ shard of realizations ``r0 .. r0 + n - 1`` runs anywhere with ``first_realizatio
 from __future__ import annotations
 
 import dataclasses
-from concurrent.futures import Executor
+from concurrent.futures import Executor, as_completed
+
+import bandmodel
 
 __all__ = ["run_shard", "run_sharded", "shard_ranges"]
 
@@ -56,8 +58,6 @@ def run_shard(params, seed: int, first: int, count: int):
     tuple of (int, bandmodel.BandResult)
         ``(first, result)`` as :func:`bandmodel.merge_results` takes it.
     """
-    import bandmodel
-
     part = dataclasses.replace(params, R=int(count))
     return int(first), bandmodel.run(part, seed=seed, first_realization=int(first))
 
@@ -84,8 +84,6 @@ def run_sharded(params, seed: int = 0, shards: int = 2, executor: Executor | Non
     bandmodel.BandResult
         Bit for bit ``bandmodel.run(params, seed)``.
     """
-    import bandmodel
-
     ranges = shard_ranges(params.R, shards)
     total = len(ranges)
     parts = []
@@ -95,8 +93,6 @@ def run_sharded(params, seed: int = 0, shards: int = 2, executor: Executor | Non
             if progress is not None:
                 progress(len(parts), total)
     else:
-        from concurrent.futures import as_completed
-
         futs = [executor.submit(run_shard, params, seed, r0, n) for r0, n in ranges]
         for fut in as_completed(futs):
             parts.append(fut.result())

@@ -36,9 +36,12 @@ from typing import Any
 
 from pydantic import Field, StrictBool, StrictInt, StrictStr
 
+from analysis.band.config import ConfigError, parse_config
 from analysis.validation import ConfigModel
-from dem_cases.case import SCHEMA, Case
+from dem_cases.case import SCHEMA, Case, CaseError
 from dem_cases.case.schema import SECTIONS
+from dem_cases.ensemble import EnsembleDir, default_ensemble_dir, realization_cases
+from dem_cases.presets import preset_path
 from splitbase.files import canonical_digest, read_toml
 
 __all__ = ["BAND_TABLES", "Point", "Sweep", "SweepError", "SweepOptions", "load_sweep"]
@@ -130,8 +133,6 @@ class Point:
         if self.case is None:
             return None
         if self.realizations > 1:
-            from dem_cases.ensemble import default_ensemble_dir
-
             return default_ensemble_dir(self.case, Path(root) / "runs")
         return Path(root) / "runs" / f"{self.case.name}-{self.case.hash()}"
 
@@ -146,8 +147,6 @@ class Point:
             return []
         if self.realizations == 1:
             return [(self.case_raw, rd)]
-        from dem_cases.ensemble import EnsembleDir, realization_cases
-
         cases = realization_cases(self.case)
         ed = EnsembleDir(rd)
         if prepare:
@@ -256,8 +255,6 @@ def _overrides(raw: dict, src: Path) -> list[dict[str, Any]]:
 def _base_case(opts: SweepOptions, src: Path) -> dict | None:
     if opts.case is None:
         return None
-    from dem_cases.presets import preset_path
-
     path = src.parent / opts.case
     if not (opts.case.endswith(".toml") or path.is_file()):
         try:
@@ -289,9 +286,6 @@ def _base_band(raw: dict, opts: SweepOptions, src: Path) -> dict | None:
 
 def _point(i: int, ov: dict, case0: dict | None, band0: dict | None, src: Path) -> Point:
     """Apply the overrides and validate; a failure becomes the point's ``error``."""
-    from analysis.band.config import ConfigError, parse_config
-    from dem_cases.case import CaseError
-
     pt = Point(i, ov)
     where = f"{src}: point {i} ({pt.label})"
     case_ov = {k: v for k, v in ov.items() if _kind(k, src) == "case"}

@@ -28,8 +28,15 @@ import json
 import math
 from pathlib import Path
 
+import filelock
 import numpy as np
 import pandas as pd
+
+from analysis.outputs import ensemble_analysis_is_current
+from analysis.pipelines.analyze import analyze_ensemble
+from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
+from dem_cases.errors import RunDirError
+from splitbase.files import atomic_write_text
 
 __all__ = ["STATES", "dem_observables", "point_complete", "results_table", "sweep_status",
            "write_table"]
@@ -131,10 +138,6 @@ def _pooled_observables(ensemble_dir: Path) -> dict:
     profile of all realizations' grains, jackknife error) instead of the mean of the
     realizations' w_s; empty while the ensemble cannot be pooled (realizations missing or not
     analysed)."""
-    from analysis.outputs import ensemble_analysis_is_current
-    from analysis.pipelines.analyze import analyze_ensemble
-    from dem_cases.errors import RunDirError
-
     try:
         if ensemble_analysis_is_current(ensemble_dir):  # pooled already: read, don't redo
             s = json.loads((Path(ensemble_dir) / "analysis" / "summary.json").read_text())
@@ -202,8 +205,6 @@ def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
     dict
         ``{"csv": path[, "parquet": path]}``.
     """
-    from splitbase.files import atomic_write_text
-
     out = Path(out)
     files = {"csv": out / "results.csv"}
     atomic_write_text(files["csv"], table.to_csv(index=False))
@@ -216,8 +217,6 @@ def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
 
 
 def _lock_held(run_dir: Path) -> bool:
-    import filelock
-
     path = run_dir / ".lock"
     if not path.exists():
         return False
@@ -232,8 +231,6 @@ def _lock_held(run_dir: Path) -> bool:
 
 def _run_dirs(rd: Path | None) -> list[Path]:
     """The run directories of a point: its own, or its ensemble's realizations."""
-    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
-
     if rd is None:
         return []
     return EnsembleDir(rd).run_dirs() if is_ensemble_dir(rd) else [rd]

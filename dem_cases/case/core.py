@@ -6,6 +6,8 @@ import copy
 from pathlib import Path
 from typing import Any
 
+import tomli_w
+
 from splitbase.files import read_toml
 
 from .. import grains
@@ -99,8 +101,6 @@ class Case(CasePhysics):
 
     def to_toml(self, path: str | Path) -> Path:
         """Write :meth:`to_dict` as TOML; ``Case.from_toml`` reads it back to an equal case."""
-        import tomli_w
-
         path = Path(path)
         path.write_text(tomli_w.dumps(self.to_dict()))
         return path

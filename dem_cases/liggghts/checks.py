@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -69,8 +70,6 @@ def check_dump_frame(path: str | os.PathLike, *, v_max: float | None = None,
 
 
 def _write_failed(path: Path, what: str, stage: str | None, step: int | None) -> None:
-    import shutil
-
     try:
         free = f"{shutil.disk_usage(path.parent).free / 2**20:.1f} MiB free"
     except OSError:

@@ -4,6 +4,7 @@ watched run of an input file (:func:`run_input`)."""
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import math
 import os
@@ -266,8 +267,6 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child between 
     """Linux: deliver SIGKILL to LIGGGHTS when the runner dies, so a killed runner never
     leaves an orphan simulation writing into the run directory."""
     try:
-        import ctypes
-
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass

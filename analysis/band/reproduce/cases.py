@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
 
+import bandmodel
 from analysis.band.observables import BandRun, simulate
 from analysis.band.plot import save
 from analysis.band.reproduce.curves import curve_features
@@ -76,8 +78,6 @@ class _Progress:
 
 def _run_case(name: str, params: dict, seed: int, K: int, n_bins: int, prog: _Progress,
               stationary_fraction: float = 0.25) -> CaseResult:
-    import bandmodel
-
     sub_params = bandmodel.BandParams.from_dict({**params, "R": params["R"] // K})
     t0 = time.perf_counter()
     subs = []
@@ -143,8 +143,6 @@ def _params(sc: Scale, H, T, R, prep=G_PREP, refr=G_REFR, **kw):
 
 
 def _colors(n):
-    from matplotlib import colormaps
-
     cm = colormaps["plasma"]
     return [cm(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
 
