@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from splitbase.extras import optional
 from splitbase.files import atomic_write_text
 
 __all__ = ["FORMATS", "STRESS_NAMES", "GrainFrame", "export", "export_run", "fields_grid",
@@ -91,7 +92,8 @@ def frame_points(frame, displacement, velocity, body_column=None, axes=None):
     -------
     pyvista.PolyData
     """
-    import pyvista as pv
+    with optional("viz", "the ParaView export"):
+        import pyvista as pv
 
     poly = pv.PolyData(np.asarray(frame.positions(unwrapped=False), float))
     poly.point_data["id"] = np.asarray(frame["id"], np.int64)
@@ -126,7 +128,8 @@ def fields_grid(fields, stress=None):
     -------
     pyvista.RectilinearGrid
     """
-    import pyvista as pv
+    with optional("viz", "the ParaView export"):
+        import pyvista as pv
 
     zero = np.zeros(1)
     if fields.geometry == "straight":
@@ -339,9 +342,16 @@ def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool 
     -------
     list of pathlib.Path
         The ``grains.pvd`` files written.
+
+    Raises
+    ------
+    splitbase.extras.MissingExtra
+        When pyvista is not installed (the ``viz`` extra).
     """
     from dem_cases.ensemble import is_ensemble_dir
 
+    with optional("viz", "the ParaView export"):  # before any dump is read or file written
+        import pyvista  # noqa: F401
     target, out_dir = Path(target), Path(out_dir)
     if is_ensemble_dir(target):
         runs = sorted(p for p in (target / "realizations").iterdir()

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from splitbase.extras import optional
+
 __all__ = ["Snapshot", "render_frame", "render_snapshot"]
 
 #: Debian packages of the software (Mesa) EGL path of VTK's off-screen rendering.
@@ -80,10 +82,14 @@ def render_frame(positions, radius, displacement_d, box=None, window_size=(1000,
     ------
     RuntimeError
         When VTK cannot render off-screen (the message names the packages it needs).
+    splitbase.extras.MissingExtra
+        When pyvista is not installed (the ``viz`` extra).
     """
     _offscreen_env()
-    import pyvista as pv
     from matplotlib.image import imsave
+
+    with optional("viz", "the 3-D snapshot"):
+        import pyvista as pv
 
     pos = np.asarray(positions, float).reshape(-1, 3)
     if pos.shape[0] == 0:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import contextlib
 import logging
 
+from splitbase.extras import optional
+
 
 def add_engine_options(p, what: str) -> None:
     """Add ``--scheduler``, ``--scheduler-file``, ``--workers`` and ``--sequential`` to ``p``."""
@@ -28,7 +30,8 @@ def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
     if args.sequential:
         yield None
         return
-    from analysis.sweep.engine import Engine, available_cores
+    with optional("distributed", "the dask engine (--sequential runs without it)"):
+        from analysis.sweep.engine import Engine, available_cores
 
     if not getattr(args, "verbose", False):  # dask logs its start-up at INFO by default
         logging.getLogger("distributed").setLevel(logging.WARNING)

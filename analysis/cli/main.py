@@ -12,6 +12,7 @@ import importlib
 import logging
 import sys
 
+from splitbase.extras import MissingExtra
 from splitbase.numbacache import ensure_cache_dir
 
 __all__ = ["COMMANDS", "build_parser", "main"]
@@ -53,7 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (ValueError, OSError, RuntimeError, LookupError) as exc:
+    except (ValueError, OSError, RuntimeError, LookupError, MissingExtra) as exc:
+        # MissingExtra: an optional dependency is not installed (the message names its extra)
         if args.traceback:
             raise
         print(f"splitbottom {args.command}: error: {exc}", file=sys.stderr)

@@ -34,6 +34,7 @@ from analysis.io.frame import (
     TruncatedFrameWarning,
     user_stacklevel,
 )
+from splitbase.extras import optional
 
 __all__ = ["MissingBoxWarning", "VTKDumpReader", "timestep_from_name"]
 
@@ -173,7 +174,8 @@ def _read_mesh(path: Path):
         except Exception as exc:  # meshio raises ReadError and assorted parser errors
             raise DumpFormatError(f"meshio cannot read it: {exc}", path) from exc
         return np.asarray(mesh.points, dtype=np.float64), dict(mesh.point_data)
-    import pyvista
+    with optional("viz", "reading legacy VTK and .vtp dumps"):
+        import pyvista
 
     try:
         # VTK reports most read errors through its log only: turn them into exceptions
@@ -188,7 +190,8 @@ def _read_mesh(path: Path):
 
 
 def _read_box(path: Path) -> np.ndarray:
-    import pyvista
+    with optional("viz", "reading legacy VTK and .vtp dumps"):
+        import pyvista
 
     try:
         b = pyvista.read(path).bounds

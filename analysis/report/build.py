@@ -1,7 +1,8 @@
 """Build ``index.html``: the case and its provenance, w(γ), profiles with their fits,
 packing fraction and S/Θ_av against γ, the coarse-grained velocity, packing, shear-rate and
 μ = τ/p maps, the table of characteristic strains, a 3-D snapshot of the cell rendered
-off-screen with pyvista and, for a calibration, the calibrated model.
+off-screen with pyvista (the ``viz`` extra; without it the section says so) and, for a
+calibration, the calibrated model.
 
 Every image is embedded as a base64 PNG, the page loads nothing from the network, and a
 section that does not apply to the target says so instead of being left out (the section
@@ -21,6 +22,7 @@ import pandas as pd
 from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
+from splitbase.extras import MissingExtra
 from splitbase.files import atomic_write_text
 
 __all__ = ["MAP_SPACING", "SECTIONS", "write_html_report"]
@@ -187,8 +189,8 @@ def _dem_sections(target: Path, kind: str, field_options) -> dict:
                           ("snapshot", lambda: _snapshot_section(runs[0]))):
             try:
                 sections[sid] = make()
-            except (FileNotFoundError, ValueError, RuntimeError) as exc:
-                # no dumps, too few frames, no off-screen rendering
+            except (FileNotFoundError, ValueError, RuntimeError, MissingExtra) as exc:
+                # no dumps, too few frames, no off-screen rendering, no pyvista (viz extra)
                 sections[sid] = {"text": f"not available: {exc}"}
         if kind == "ensemble":
             sections["snapshot"]["text"] = (f"realization {runs[0].name}: "

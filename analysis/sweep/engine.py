@@ -37,9 +37,13 @@ import tempfile
 from concurrent.futures import Executor
 from pathlib import Path
 
-from distributed.cfexecutor import ClientExecutor
-from distributed.diagnostics.plugin import WorkerPlugin
 from filelock import FileLock
+
+from splitbase.extras import optional
+
+with optional("distributed", "the dask engine (sweeps, ensembles in parallel)"):
+    from distributed.cfexecutor import ClientExecutor
+    from distributed.diagnostics.plugin import WorkerPlugin
 
 __all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "available_cores", "merge_cache"]
 
@@ -262,8 +266,9 @@ class Engine:
         """Start the cluster (embedded) or connect to it; idempotent."""
         if self.client is not None:
             return self
-        import dask
-        from distributed import Client, LocalCluster
+        with optional("distributed", "the dask engine (sweeps, ensembles in parallel)"):
+            import dask
+            from distributed import Client, LocalCluster
 
         if self.warmup is not None:
             self.warmup()

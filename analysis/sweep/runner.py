@@ -24,6 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from splitbase.extras import optional
 from splitbase.files import write_json
 from splitbase.provenance import utc_now
 
@@ -167,7 +168,8 @@ class _Group:
 def _distributed(engine, sweep: Sweep, todo: list[Point], out: Path, progress, done: int,
                  total: int) -> int:
     """Run the points as tasks on ``engine``; record each as it ends."""
-    from distributed import as_completed
+    with optional("distributed", "a sweep on the dask engine"):
+        from distributed import as_completed
 
     owner: dict = {}
     groups: dict[int, _Group] = {}
