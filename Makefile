@@ -1,6 +1,6 @@
 # splitbottom: set-up and entry points.  `make demo` and `make test` bootstrap everything
-# on a fresh Debian machine: the virtualenv, the package, and the Debian packages `liggghts`,
-# `chromium` and the EGL/Mesa libraries of off-screen rendering.
+# on a fresh Debian machine: the virtualenv, the package with all its extras, and the Debian
+# packages `liggghts`, `chromium` and the EGL/Mesa libraries of off-screen rendering.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -10,7 +10,10 @@ DEMO_DIR ?= demo_out
 # numba compiles each kernel once into this cache; later runs (and test workers) load it.
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 
-.PHONY: bootstrap liggghts chromium render venv demo test lint docs bench clean
+BARE_VENV := .venv-bare
+BARE_RUN := $(CURDIR)/tests/data/contacts_run
+
+.PHONY: bootstrap liggghts chromium render venv bare demo test lint docs bench clean
 
 bootstrap: venv liggghts chromium render
 
@@ -19,7 +22,7 @@ venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[all,test]'
 	touch $@
 
 # $(call apt_ensure,PROBE,PACKAGES,WHY): run the shell test PROBE; when it fails, install the Debian
@@ -47,6 +50,25 @@ RENDER_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri
 render:
 	$(call apt_ensure,dpkg -s $(RENDER_PACKAGES),$(RENDER_PACKAGES),EGL/Mesa for off-screen rendering)
 
+# `pip install .` without extras (no dask, no pyvista/VTK) into a fresh $(BARE_VENV), then
+# `splitbottom analyze` of a small run of tests/data in a temporary directory: the core works
+# alone.  setuptools builds in ./build, emptied first so that no module removed from the source
+# lingers there and gets installed.
+bare:
+	rm -rf $(BARE_VENV) build
+	$(PYTHON) -m venv $(BARE_VENV)
+	$(BARE_VENV)/bin/python -m pip install --quiet .
+	rm -rf build
+	@out=$$(mktemp -d) && trap 'rm -rf "$$out"' EXIT && cd "$$out" && \
+	  if $(CURDIR)/$(BARE_VENV)/bin/python -c "import importlib.util as u, sys; \
+	    sys.exit(any(u.find_spec(m) for m in ('dask', 'distributed', 'pyvista', 'vtk')))"; \
+	  then echo "bare: no dask, distributed, pyvista or vtk installed"; \
+	  else echo "bare: an optional dependency was installed by 'pip install .'"; exit 1; fi && \
+	  $(CURDIR)/$(BARE_VENV)/bin/splitbottom analyze $(BARE_RUN) -o "$$out/analysis" \
+	    --no-progress && \
+	  test -s "$$out/analysis/widths.csv" && test -s "$$out/analysis/summary.json" && \
+	  echo "bare: splitbottom analyze wrote widths.csv and summary.json"
+
 demo: bootstrap
 	$(BIN)/splitbottom demo -o $(DEMO_DIR)
 
@@ -64,7 +86,7 @@ docs: venv
 # compiled once before the workers start, and each worker gets its own copy of that cache
 # (tests/conftest.py), as numba's on-disk cache is not safe to write from several processes
 TEST_WORKERS ?= 2
-test: bootstrap lint docs
+test: bootstrap bare lint docs
 	$(BIN)/python tests/support/warmup.py
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) $(PYTEST_ARGS)
 
@@ -74,4 +96,4 @@ bench: bootstrap
 	$(BIN)/splitbottom bench dem
 
 clean:
-	rm -rf $(VENV) $(DEMO_DIR) .pytest_cache
+	rm -rf $(VENV) $(BARE_VENV) build $(DEMO_DIR) .pytest_cache
