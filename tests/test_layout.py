@@ -257,7 +257,7 @@ def test_sizes_are_checked(tmp_path):
 
 #: Import names of the distributions the README's layout table names (import name -> name).
 DIST_NAMES = {"jinja2": "jinja2", "tomli_w": "tomli-w", "annotated_types": "pydantic",
-              "pydantic_core": "pydantic", "distributed": "dask"}
+              "pydantic_core": "pydantic", "distributed": "dask", "lazy_loader": "lazy-loader"}
 
 
 def third_party_imports(pkg: str, root: Path = ROOT) -> set[str]:

@@ -30,7 +30,7 @@ Modules
 
 from __future__ import annotations
 
-import importlib
+import lazy_loader
 
 from analysis.calibration.checks import CalibrationError
 from analysis.calibration.config import CalibrationConfig
@@ -40,9 +40,10 @@ from analysis.calibration.model import CACHE_VERSION, ModelCache, ModelCurve, mo
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import CalibrationTarget, as_target, curve_from_widths, mean_pool
 
-#: names of :mod:`analysis.calibration.compare`, imported on first use (matplotlib)
-_COMPARE = ("comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
-            "write_calibration", "write_comparison")
+#: the names of :mod:`analysis.calibration.compare` are imported on first use (matplotlib)
+__getattr__, _, _COMPARE = lazy_loader.attach(__name__, submod_attrs={"compare": [
+    "comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
+    "write_calibration", "write_comparison"]})
 
 __all__ = [
     "CACHE_VERSION",
@@ -66,13 +67,5 @@ __all__ = [
 ]
 
 
-def __getattr__(name):
-    if name not in _COMPARE:
-        raise AttributeError(f"module 'analysis.calibration' has no attribute {name!r}")
-    value = getattr(importlib.import_module("analysis.calibration.compare"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_COMPARE))
+def __dir__():  # lazy_loader's lists the lazy names only; the module's own names stay in dir()
+    return sorted(set(globals()) | set(__all__))

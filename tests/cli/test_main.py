@@ -45,4 +45,4 @@ def test_cli_start_up_imports_neither_scipy_nor_numba():
     assert out.stdout.split("\n")[:2] == ["[]", "True True"]
     err = subprocess.run([sys.executable, "-c", "import analysis; analysis.nope"],
                          capture_output=True, text=True)
-    assert "module 'analysis' has no attribute 'nope'" in err.stderr
+    assert "AttributeError" in err.stderr and "nope" in err.stderr
