@@ -57,12 +57,13 @@ def without_extras(commands: list[list[str]], cwd: Path) -> tuple[dict, str]:
 
 def test_the_core_imports_and_analyzes_without_dask_and_pyvista(tmp_path):
     """``import`` of the core modules and ``splitbottom analyze`` of a run never reach an
-    extra: the import chain of io, observables, the pipeline, band, calibration, the report
+    extra: the import chain of io, observables, the pipelines, band, calibration, the report
     and the CLI's commands, and the analysis itself."""
     code = ("import analysis.io, analysis.observables, analysis.band, analysis.calibration\n"
             "import analysis.calibration.compare, analysis.ensemble, analysis.fields\n"
             "import analysis.report, analysis.sweep.runner, bandmodel, dem_cases.runner\n"
-            "from analysis.pipeline import analyze_run\n"
+            "import analysis.pipelines.analyze, analysis.pipelines.band\n"
+            "import analysis.pipelines.calibrate, analysis.pipelines.products\n"
             "from analysis.cli import build_parser\n"
             "from analysis.cli.commands import analyze, band, calibrate, compare\n"
             "build_parser()\n" + RUN_CLI)
