@@ -6,8 +6,8 @@ does) on a grid of spacing ``--spacing`` d with a Gaussian of width ``--c`` d cu
 ``--cutoff`` c, and in the same run with
 
 1. ``analysis.fields.deposit`` (numba; compiled before timing);
-2. the dense numpy reference ``tests/support/naive.py:coarse_grain_dense`` (every grain meets
-   every grid point, chunked broadcasting), the one the tests compare against;
+2. a dense numpy baseline (every grain meets every grid point, chunked broadcasting; the
+   benchmark's own: the tests check the deposit against ``tests/support/naive.py``);
 3. a windowed numpy loop (per grain, the kernel on the grid points within the cutoff,
    vectorised over that window) -- what one writes in numpy when the dense one is too big.
 
@@ -32,18 +32,37 @@ from analysis.fields import Grid, Kernel, deposit
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-sys.path.insert(0, str(HERE.parent))
 from _results import write_result  # noqa: E402
 
-from tests.support.naive import coarse_grain_dense  # noqa: E402
+
+def _gaussian(ra, rz, kernel: Kernel):
+    """The cut and shifted Gaussian ψ and its radial factor ψ'(ρ)/ρ at offsets (ra, rz)."""
+    c, rad, norm, shift = kernel.width, kernel.radius, kernel.norm, kernel.shift
+    r2 = ra**2 + rz**2
+    ex = np.where(r2 < rad * rad, norm * np.exp(-0.5 * r2 / c**2), 0.0)
+    return np.where(r2 < rad * rad, ex - norm * shift, 0.0), -ex / c**2
+
+
+def dense_numpy(a, z, w, grid: Grid, kernel: Kernel, chunk=256):
+    """Plain numpy, every grain against every grid point (chunks of grains bound the memory)."""
+    val = np.zeros((w.shape[0], grid.na, grid.nz))
+    ga, gz = np.zeros_like(val), np.zeros_like(val)
+    for s in range(0, a.size, chunk):
+        ra = grid.a[None, :, None] - a[s:s + chunk, None, None]
+        rz = grid.z[None, None, :] - z[s:s + chunk, None, None]
+        psi, dpsi = _gaussian(ra, rz, kernel)
+        ws = w[:, s:s + chunk]
+        val += np.einsum("kn,nij->kij", ws, psi)
+        ga += np.einsum("kn,nij->kij", ws, dpsi * ra)
+        gz += np.einsum("kn,nij->kij", ws, dpsi * rz)
+    return val, ga, gz
 
 
 def windowed_numpy(a, z, w, grid: Grid, kernel: Kernel):
     """Plain numpy, one grain at a time over the grid points of its window."""
     val = np.zeros((w.shape[0], grid.na, grid.nz))
     ga, gz = np.zeros_like(val), np.zeros_like(val)
-    ac, zc = grid.a, grid.z
-    c, rad, norm, shift = kernel.width, kernel.radius, kernel.norm, kernel.shift
+    ac, zc, rad = grid.a, grid.z, kernel.radius
     for i in range(a.size):
         ia = np.flatnonzero(np.abs(ac - a[i]) < rad)
         iz = np.flatnonzero(np.abs(zc - z[i]) < rad)
@@ -51,10 +70,7 @@ def windowed_numpy(a, z, w, grid: Grid, kernel: Kernel):
             continue
         ra = (ac[ia] - a[i])[:, None]
         rz = (zc[iz] - z[i])[None, :]
-        r2 = ra**2 + rz**2
-        ex = np.where(r2 < rad * rad, norm * np.exp(-0.5 * r2 / c**2), 0.0)
-        psi = np.where(r2 < rad * rad, ex - norm * shift, 0.0)
-        dpsi = -ex / c**2
+        psi, dpsi = _gaussian(ra, rz, kernel)
         sl = np.ix_(range(w.shape[0]), ia, iz)
         val[sl] += w[:, i, None, None] * psi
         ga[sl] += w[:, i, None, None] * dpsi * ra
@@ -100,8 +116,7 @@ def main(argv=None) -> int:
     kernel = Kernel("gaussian", args.c, args.cutoff)
     deposit(a[:10], z[:10], w[:, :10], grid, kernel)  # compile
     t_numba, out = best(lambda: deposit(a, z, w, grid, kernel), args.repeat)
-    t_dense, ref = best(lambda: coarse_grain_dense(a, z, w, grid.a, grid.z, "gaussian",
-                                                   args.c, args.cutoff), args.repeat)
+    t_dense, ref = best(lambda: dense_numpy(a, z, w, grid, kernel), args.repeat)
     t_win, win = best(lambda: windowed_numpy(a, z, w, grid, kernel), args.repeat)
     scale = np.abs(ref[0]).max()
     err = max(float(np.abs(x - y).max()) / scale for x, y in zip(out, ref, strict=True))
@@ -125,7 +140,7 @@ def main(argv=None) -> int:
     for r in rows:
         print(f"{r['implementation']:<16} {r['s/frame']:>10.4f} {r['ns/grain/frame']:>15.0f} "
               f"{r['speed-up']:>9.1f}")
-    print(f"max relative difference to the dense reference: numba {err:.1e}, "
+    print(f"max relative difference to the dense numpy baseline: numba {err:.1e}, "
           f"windowed {err_w:.1e}")
     path = write_result("fields", {"setup": setup, "timings": rows}, args=args,
                         quick=args.quick, started=started)

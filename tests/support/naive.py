@@ -13,7 +13,7 @@
   grain by grain from scratch (reference of :mod:`analysis.ensemble.pool`).
 - :func:`coarse_grain_dense`: kernel sums and their gradients on a grid by dense numpy
   broadcasting over every (grain, grid point) pair, the kernels written from their formulas
-  (reference of :func:`analysis.fields.kernels.deposit`; also the benchmark's numpy baseline).
+  (reference of :func:`analysis.fields.kernels.deposit`).
 """
 
 from __future__ import annotations
