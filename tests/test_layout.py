@@ -291,3 +291,24 @@ def test_readme_import_table_is_true():
     assert set(table) == set(PACKAGES)
     for pkg in PACKAGES:
         assert table[pkg] == third_party_imports(pkg), pkg
+
+
+def benchmark_imports_of_tests(root: Path = ROOT) -> list[str]:
+    """Imports of the test suite (the ``tests`` package or a module of ``tests/support``) in
+    ``benchmarks/``: a benchmark is a script of its own, and the tests' references stay theirs."""
+    support = {p.stem for p in (root / "tests" / "support").glob("*.py")}
+    return [f"{path.relative_to(root)}:{line}: imports {mod}"
+            for path in sorted((root / "benchmarks").rglob("*.py"))
+            for line, mod in imported_modules(path, root)
+            if mod.split(".")[0] in {"tests"} | support]
+
+
+def test_benchmarks_import_nothing_from_the_tests(tmp_path):
+    assert benchmark_imports_of_tests() == []
+    (tmp_path / "tests" / "support").mkdir(parents=True)
+    (tmp_path / "tests" / "support" / "naive.py").write_text("")
+    (tmp_path / "benchmarks").mkdir()
+    (tmp_path / "benchmarks" / "bench_x.py").write_text(
+        "import numpy\nfrom tests.support.naive import f\nimport naive\n")
+    assert [f.split(": ")[1] for f in benchmark_imports_of_tests(tmp_path)] == [
+        "imports tests.support.naive", "imports tests.support.naive.f", "imports naive"]
