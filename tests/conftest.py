@@ -6,6 +6,9 @@ copied from the cache that ``make test`` warms before the workers start): numba'
 is not safe to write from several processes at once (numba issue #4807), and a kernel compiled for
 a new signature by one worker must not race another worker's write. numba reads the variable when
 it is first imported, which happens after this module is loaded.
+
+A test not marked ``slow`` that takes longer than 5 s is listed at the end of the session, and
+fails it beyond 10 s (``tests/support/slowcheck.py``; ini option ``slow_test_seconds``).
 """
 
 from __future__ import annotations
@@ -16,6 +19,9 @@ from pathlib import Path
 
 import hyp  # noqa: F401  (registers and loads the hypothesis profile: tests/support/hyp.py)
 import pytest
+from slowcheck import pytest_addoption, pytest_configure  # noqa: F401  (the slow-marker check)
+
+pytest_plugins = ["pytester"]  # tests/test_slow_check.py
 
 
 def _worker_numba_cache() -> None:
