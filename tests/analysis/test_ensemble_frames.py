@@ -1,12 +1,12 @@
 """Per-frame ensemble averages (packing fraction, rod order) and the ensemble's relaxation
-fits, against a naive loop over realizations and frames (no LIGGGHTS)."""
+fits, against a naive loop over realizations and frames (``naive.frame_stats``; no
+LIGGGHTS)."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
-import statistics
 
+import naive
 import numpy as np
 import pandas as pd
 import pytest
@@ -14,13 +14,6 @@ import synthetic_ensemble as syn
 
 from analysis.ensemble import EnsembleAnalysis, EnsembleProfiles, write_ensemble_results
 from analysis.ensemble.frames import err_column, frame_means
-
-
-def _naive(tables: list[pd.DataFrame], col: str, k: int) -> tuple[float, float, float, float]:
-    """(mean, standard error, min, max) of frame k over the realizations, by hand."""
-    vals = [float(t[col].iloc[k]) for t in tables if math.isfinite(t[col].iloc[k])]
-    err = statistics.stdev(vals) / math.sqrt(len(vals)) if len(vals) > 1 else math.nan
-    return statistics.fmean(vals), err, min(vals), max(vals)
 
 
 def _write(tmp_path, n: int, n_frames: int, seed: int = 1) -> tuple[list, list]:
@@ -50,7 +43,7 @@ def test_frame_means_equal_the_naive_loop(tmp_path):
     assert (m["n_realizations"] == 4).all()
     col = "phi_zone [1]"
     for k in range(7):
-        mean, err, lo, hi = _naive(tables, col, k)
+        mean, err, lo, hi = naive.frame_stats(tables, col, k)
         assert m[col].iloc[k] == pytest.approx(mean, rel=1e-12)
         assert m[err_column(col)].iloc[k] == pytest.approx(err, rel=1e-12)
         assert m[err_column(col, "min")].iloc[k] == lo and m[err_column(col, "max")].iloc[k] == hi

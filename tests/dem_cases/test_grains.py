@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import naive
 import numpy as np
 import pytest
 from hyp import examples
@@ -94,11 +95,6 @@ def test_sphere_classes(poly):
         assert min(c.diameter for c in cls) >= 0.002 * (1 - 2 * poly)
 
 
-def _largest_hole(xy: np.ndarray, grid: np.ndarray) -> float:
-    d2 = ((grid[:, None, :] - xy[None, :, :]) ** 2).sum(axis=2)
-    return float(np.sqrt(d2.min(axis=1)).max())
-
-
 def test_rough_base_straight_is_periodic_and_has_no_holes():
     d, length, width = 0.002, 0.012, 0.028
     pts = rough_base("straight", d, 0.8, 0.25, seed=3, length=length, width=width)
@@ -110,7 +106,7 @@ def test_rough_base_straight_is_periodic_and_has_no_holes():
     xy = np.concatenate([pts[:, :2] + [s * length, 0] for s in (-1, 0, 1)])
     gx, gy = np.meshgrid(np.linspace(0, length, 60), np.linspace(-width / 2 + d / 2,
                                                                    width / 2 - d / 2, 120))
-    hole = _largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()]))
+    hole = naive.largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()]))
     assert hole < 0.7 * d
 
 
@@ -123,7 +119,7 @@ def test_rough_base_for_rods_keeps_rods_off_the_floor(seed):
     xy = np.concatenate([pts[:, :2] + [s * length, 0] for s in (-1, 0, 1)])
     gx, gy = np.meshgrid(np.linspace(0, length, 60), np.linspace(-width / 2 + d / 2,
                                                                    width / 2 - d / 2, 150))
-    assert _largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()])) < 0.85 * d
+    assert naive.largest_hole(xy, np.column_stack([gx.ravel(), gy.ravel()])) < 0.85 * d
 
 
 @pytest.mark.parametrize("ro", [0.016, 0.064])  # 8 d and 32 d: large disks had bare rims
@@ -139,7 +135,7 @@ def test_rough_base_cylinder_fills_the_disk(ro):
     else:  # about one random sample per d² (the brute force of a fine grid takes ~40 s)
         grid = np.random.default_rng(0).uniform(-ro, ro, (4000, 2))
     grid = grid[np.hypot(grid[:, 0], grid[:, 1]) < ro - d / 2]  # up to the wall contact
-    assert _largest_hole(pts[:, :2], grid) < 0.7 * d
+    assert naive.largest_hole(pts[:, :2], grid) < 0.7 * d
 
 
 @pytest.mark.parametrize(("kind", "kw"), [
@@ -161,7 +157,7 @@ def test_largest_hole_matches_brute_force(kind, kw):
         gx, gy = np.meshgrid(g, g)
         grid = np.column_stack([gx.ravel(), gy.ravel()])
         grid = grid[np.hypot(grid[:, 0], grid[:, 1]) <= kw["outer_radius"] - d / 2]
-    slow = _largest_hole(xy, grid)
+    slow = naive.largest_hole(xy, grid)
     assert fast == pytest.approx(slow, rel=0.05)
     assert fast < 0.85 * d  # a rod sphere (radius d/2) needs h >= 2 sqrt(r_b R) = d
 

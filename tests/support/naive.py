@@ -1,4 +1,4 @@
-"""Slow, obviously-correct references for the band-model kernels (pure Python).
+"""Slow, obviously-correct references of the fast code (pure Python, or dense numpy).
 
 - :func:`shortest_path`: textbook Dijkstra (``heapq``) over the 8-connected lattice with the
   model's step cost ``dl * (c_i + c_j) / 2``; the target is the whole top row.
@@ -9,17 +9,28 @@
   integers and ``math`` (same algorithms as ``bandmodel._rng``), so that
 - :func:`run_events` can replay a whole ensemble event by event and be compared with
   ``bandmodel.run`` number by number.
+- :func:`moved_fraction`: the band model's surface profile, realization by realization
+  (reference of :func:`analysis.band.surface_profile`).
 - :func:`pooled_profile`: the pooled displacement profile of an ensemble's realizations, binned
   grain by grain from scratch (reference of :mod:`analysis.ensemble.pool`).
 - :func:`coarse_grain_dense`: kernel sums and their gradients on a grid by dense numpy
   broadcasting over every (grain, grid point) pair, the kernels written from their formulas
   (reference of :func:`analysis.fields.kernels.deposit`).
+- :func:`parse_block`, :func:`needs_fallback`: the dump tokenizer by ``split`` and ``float()``,
+  and when its exact fast path does not apply (references of ``analysis.io._tokenize``).
+- :func:`frame_stats`: an ensemble's per-frame mean, error and range over the realizations
+  (reference of :func:`analysis.ensemble.frames.frame_means`).
+- :func:`holm`: Holm's adjusted p-values by the definition (reference of
+  :func:`analysis.regress.stats.holm`).
+- :func:`largest_hole`: the largest hole of a rough base by brute force over a grid (reference
+  of :func:`dem_cases.grains.largest_hole`).
 """
 
 from __future__ import annotations
 
 import heapq
 import math
+import statistics
 
 import numpy as np
 
@@ -263,6 +274,21 @@ def run_events(p, seed):
     return costs, tops, mus, gams, paths
 
 
+# --------------------------------------------------------------------------- band profiles
+def moved_fraction(columns, W, geometry):
+    """The surface profile of the band model by looping over realizations (the obvious
+    definition): a site beyond a realization's path column moved (1), the path's own site
+    half (1/2); "beyond" is the larger y for the straight cell, the smaller for the cylinder."""
+    d = np.zeros(W)
+    for yp in columns:
+        for y in range(W):
+            if y == yp:
+                d[y] += 0.5
+            elif (y > yp) == (geometry == "straight"):
+                d[y] += 1.0
+    return d / len(columns)
+
+
 # --------------------------------------------------------------------------- ensemble pooling
 def pooled_profile(grains, edges, drive):
     """Reference of the ensemble pooling: bin the grains of every realization from scratch.
@@ -345,3 +371,68 @@ def coarse_grain_dense(a, z, weights, a_centres, z_centres, kernel, width, cutof
         ga += np.einsum("kn,nij->kij", ws, dpsi_drho * unit_a)
         gz += np.einsum("kn,nij->kij", ws, dpsi_drho * unit_z)
     return val, ga, gz
+
+
+# --------------------------------------------------------------------------- dump tokenizer
+def parse_block(text: bytes, nrows: int, ncols: int, colmap):
+    """Reference of the dump tokenizer (``analysis.io._tokenize.parse_block``): split the lines
+    and fields, ``float()`` each requested field into row ``colmap[c]`` of the output."""
+    lines = text.split(b"\n")
+    out = np.empty((max(colmap) + 1 if max(colmap) >= 0 else 0, nrows))
+    for r in range(nrows):
+        toks = lines[r].split()
+        assert len(toks) == ncols
+        for c, k in enumerate(colmap):
+            if k >= 0:
+                out[k, r] = float(toks[c])
+    return out
+
+
+def needs_fallback(text: bytes) -> bool:
+    """Some token of ``text`` has more than 15 significant digits or a decimal exponent beyond
+    22 in magnitude: the tokenizer's exact fast path does not apply (Clinger's condition)."""
+    for tok in text.split():
+        t = tok.lstrip(b"+-")
+        mant, _, exp = t.lower().partition(b"e")
+        intpart, _, frac = mant.partition(b".")
+        digits = (intpart + frac).lstrip(b"0")
+        e = (int(exp) if exp else 0) - len(frac)
+        sig = digits.rstrip(b"0")
+        e += len(digits) - len(sig)
+        if len(digits) > 15 or (sig and abs(e) > 22):
+            return True
+    return False
+
+
+# --------------------------------------------------------------------------- ensemble frames
+def frame_stats(tables, col: str, k: int) -> tuple[float, float, float, float]:
+    """(mean, standard error, min, max) of row ``k`` of column ``col`` over the realizations'
+    tables, the non-finite values left out (reference of :func:`analysis.ensemble.frames.
+    frame_means`)."""
+    vals = [float(t[col].iloc[k]) for t in tables if math.isfinite(t[col].iloc[k])]
+    err = statistics.stdev(vals) / math.sqrt(len(vals)) if len(vals) > 1 else math.nan
+    return statistics.fmean(vals), err, min(vals), max(vals)
+
+
+# --------------------------------------------------------------------------- regression statistics
+def holm(p):
+    """Holm by its definition: reject H_(i) when p_(j) <= alpha / (m - j + 1) for all j <= i;
+    the adjusted p-value is the smallest alpha that rejects it (reference of
+    :func:`analysis.regress.stats.holm`)."""
+    p = list(p)
+    m = len(p)
+    order = sorted(range(m), key=lambda i: p[i])
+    out = [0.0] * m
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[i]))
+        out[i] = running
+    return out
+
+
+# --------------------------------------------------------------------------- rough base
+def largest_hole(xy, grid) -> float:
+    """The largest distance from a point of ``grid`` (shape (m, 2)) to its nearest point of
+    ``xy`` (shape (n, 2)), by brute force (reference of :func:`dem_cases.grains.largest_hole`)."""
+    d2 = ((np.asarray(grid)[:, None, :] - np.asarray(xy)[None, :, :]) ** 2).sum(axis=2)
+    return float(np.sqrt(d2.min(axis=1)).max())

@@ -2,6 +2,7 @@
 
 from types import SimpleNamespace
 
+import naive
 import numpy as np
 import pytest
 from hyp import examples
@@ -17,18 +18,6 @@ from analysis.band import (
     surface_profile,
 )
 from analysis.strain import zone_strain
-
-
-def _brute_profile(columns, W, geometry):
-    """Moved fraction by looping over realizations (the obvious definition)."""
-    d = np.zeros(W)
-    for yp in columns:
-        for y in range(W):
-            if y == yp:
-                d[y] += 0.5
-            elif (y > yp) == (geometry == "straight"):
-                d[y] += 1.0
-    return d / len(columns)
 
 
 @pytest.mark.parametrize("geometry", ["straight", "cylinder"])
@@ -60,9 +49,9 @@ def test_profile_matches_brute_force(cols, geometry):
     W = 9
     h = np.bincount(cols, minlength=W)
     d, d_err = surface_profile(h, len(cols), geometry)
-    np.testing.assert_allclose(d, _brute_profile(cols, W, geometry), atol=1e-12)
+    np.testing.assert_allclose(d, naive.moved_fraction(cols, W, geometry), atol=1e-12)
     # the standard error is the spread of the per-realization values (or the floor)
-    vals = np.array([[_brute_profile([c], W, geometry)[y] for y in range(W)] for c in cols])
+    vals = np.array([[naive.moved_fraction([c], W, geometry)[y] for y in range(W)] for c in cols])
     n = len(cols)
     p = 0.5 / n
     expect = np.sqrt(np.maximum(vals.var(axis=0), p * (1 - p)) / n)

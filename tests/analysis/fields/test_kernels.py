@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from naive import coarse_grain_dense
 
 from analysis.fields import Grid, Kernel, deposit
-from tests.support.naive import coarse_grain_dense
 
 
 @pytest.mark.parametrize("name,cutoff", [("gaussian", 3.0), ("gaussian", 2.0), ("lucy", 1.0)])

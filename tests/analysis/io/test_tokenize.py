@@ -1,26 +1,15 @@
-"""The numba tokenizer against an obviously-correct reference (``float()`` per token)."""
+"""The numba tokenizer against an obviously-correct reference (``float()`` per token:
+``naive.parse_block``)."""
 
 from __future__ import annotations
 
+import naive
 import numpy as np
 from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from analysis.io import _tokenize
-
-
-def reference(text: bytes, nrows: int, ncols: int, colmap):
-    """Slow reference: split lines and fields, float() each requested field."""
-    lines = [ln for ln in text.split(b"\n")]
-    out = np.empty((max(colmap) + 1 if max(colmap) >= 0 else 0, nrows))
-    for r in range(nrows):
-        toks = lines[r].split()
-        assert len(toks) == ncols
-        for c, k in enumerate(colmap):
-            if k >= 0:
-                out[k, r] = float(toks[c])
-    return out
 
 
 def run_kernel(text: bytes, nrows, ncols, colmap):
@@ -68,34 +57,19 @@ def blocks(draw):
     return text, nrows, ncols, cm
 
 
-def _needs_fallback(text):
-    """Some token has more than 15 significant digits or a decimal exponent beyond 22."""
-    for tok in text.split():
-        t = tok.lstrip(b"+-")
-        mant, _, exp = t.lower().partition(b"e")
-        intpart, _, frac = mant.partition(b".")
-        digits = (intpart + frac).lstrip(b"0")
-        e = (int(exp) if exp else 0) - len(frac)
-        sig = digits.rstrip(b"0")
-        e += len(digits) - len(sig)
-        if len(digits) > 15 or (sig and abs(e) > 22):
-            return True
-    return False
-
-
 @settings(max_examples=examples(400), deadline=None)
 @given(blocks())
 def test_kernel_equals_float_reference(block):
     text, nrows, ncols, cm = block
     status, row, out = run_kernel(text, nrows, ncols, cm)
-    ref = reference(text, nrows, ncols, cm)
+    ref = naive.parse_block(text, nrows, ncols, cm)
     if status == _tokenize.OK:
         np.testing.assert_array_equal(out, ref)
         # bitwise: the sign of zero too
         assert np.array_equal(np.signbit(out), np.signbit(ref))
     else:
         assert status == _tokenize.FALLBACK, (status, row)
-        assert _needs_fallback(text)
+        assert naive.needs_fallback(text)
 
 
 @settings(max_examples=examples(200), deadline=None)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 
+import naive
 import numpy as np
 import pytest
 from scipy import stats
@@ -12,25 +13,11 @@ from scipy import stats
 from analysis.regress.stats import EXACT, Summary, compare, holm
 
 
-def holm_naive(p):
-    """Holm by its definition: reject H_(i) when p_(j) <= alpha / (m - j + 1) for all j <= i;
-    the adjusted p-value is the smallest alpha that rejects it."""
-    p = list(p)
-    m = len(p)
-    order = sorted(range(m), key=lambda i: p[i])
-    out = [0.0] * m
-    running = 0.0
-    for rank, i in enumerate(order):
-        running = max(running, min(1.0, (m - rank) * p[i]))
-        out[i] = running
-    return out
-
-
 @pytest.mark.parametrize("seed", range(20))
 def test_holm_matches_definition(seed):
     rng = np.random.default_rng(seed)
     p = rng.uniform(0, 1, rng.integers(1, 15)) ** 2
-    np.testing.assert_allclose(holm(p), holm_naive(p))
+    np.testing.assert_allclose(holm(p), naive.holm(p))
 
 
 def test_holm_leaves_nan_out():
@@ -153,4 +140,4 @@ def test_summary_ignores_nan():
 
 def test_holm_every_order():
     for perm in itertools.permutations([0.001, 0.01, 0.02, 0.5]):
-        np.testing.assert_allclose(holm(perm), holm_naive(perm))
+        np.testing.assert_allclose(holm(perm), naive.holm(perm))
