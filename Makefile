@@ -37,7 +37,7 @@ endef
 liggghts:
 	$(call apt_ensure,command -v liggghts,liggghts,liggghts)
 
-# headless Chromium: the report test renders index.html in it (tests/analysis/test_report.py)
+# headless Chromium: the report test renders index.html in it (tests/analysis/report/test_report.py)
 chromium:
 	$(call apt_ensure,command -v chromium,chromium,chromium)
 
