@@ -1,5 +1,6 @@
 """A full disk during a DEM run: named, run.json true (failed, with the reason), resumable
-(issue 11).
+(issue 11).  The base's pieces (a write error names its file, manifest.json on a full disk) are
+tested in ``tests/splitbase/``.
 
 A real full disk (a 1.5 MiB tmpfs, which needs root) showed what happens: LIGGGHTS does not
 check its writes and ends "cleanly" with empty dump frames, and the next run.json save fails
@@ -86,16 +87,6 @@ def test_a_failure_on_a_full_disk_is_written_over_run_json_with_its_reason(tmp_p
     assert st["status"] == "failed" and st["reason"] is None
 
 
-def test_a_write_error_names_the_file(tmp_path, monkeypatch):
-    def full(_fd):
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr("splitbase.files.os.fsync", full)
-    with pytest.raises(OSError, match=r"No space left on device \(writing\): '.*run\.json'"):
-        write_json(tmp_path / "run.json", {"status": "running"})
-    assert list(tmp_path.iterdir()) == []  # no temporary file left behind
-
-
 def test_dem_run_on_a_full_disk_says_where_what_run_json_says_and_how_to_resume(
         tmp_path, capsys, monkeypatch):
     run = tmp_path / "run"
@@ -114,26 +105,3 @@ def test_dem_run_on_a_full_disk_says_where_what_run_json_says_and_how_to_resume(
     assert f"No space left on device (writing): '{run / 'run.json'}'" in err
     assert "(status failed, reason OSError)" in err
     assert f"resume with: splitbottom dem run {run}" in err
-
-
-def test_a_manifest_on_a_full_disk_says_failed_and_the_message_says_so_truly(tmp_path,
-                                                                            monkeypatch):
-    from splitbase.provenance import Manifest
-
-    m = Manifest(tmp_path / "out", "band run", {}, []).claim()
-
-    def full(*_a, **_k):
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr("splitbase.provenance.write_json", full)
-    with pytest.raises(OSError, match=r"into .*out: free space .*; manifest\.json says failed"):
-        with m:
-            raise OSError(errno.ENOSPC, "No space left on device", "out/bulk_widths.csv")
-    saved = json.loads(m.path.read_text())
-    assert saved["status"] == "failed" and "No space left" in saved["error"]["message"]
-    # not even that (here: the manifest is not a file): the message does not pretend
-    m.path.unlink()
-    m.path.mkdir()
-    with pytest.raises(OSError, match=r"manifest\.json could not be updated"):
-        with m:
-            raise OSError(errno.ENOSPC, "No space left on device")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import re
 
@@ -128,3 +129,24 @@ def test_a_directory_written_before_manifests_is_adopted_when_it_holds_only_know
     (out / MANIFEST).unlink()
     with pytest.raises(OutputConflict, match="notes.txt"):
         m.claim(keep=("dem",))
+
+
+def test_a_manifest_on_a_full_disk_says_failed_and_the_message_says_so_truly(tmp_path,
+                                                                            monkeypatch):
+    m = Manifest(tmp_path / "out", "band run", {}, []).claim()
+
+    def full(*_a, **_k):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr("splitbase.provenance.write_json", full)
+    with pytest.raises(OSError, match=r"into .*out: free space .*; manifest\.json says failed"):
+        with m:
+            raise OSError(errno.ENOSPC, "No space left on device", "out/bulk_widths.csv")
+    saved = json.loads(m.path.read_text())
+    assert saved["status"] == "failed" and "No space left" in saved["error"]["message"]
+    # not even that (here: the manifest is not a file): the message does not pretend
+    m.path.unlink()
+    m.path.mkdir()
+    with pytest.raises(OSError, match=r"manifest\.json could not be updated"):
+        with m:
+            raise OSError(errno.ENOSPC, "No space left on device")
