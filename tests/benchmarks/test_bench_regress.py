@@ -12,7 +12,7 @@ from scipy import stats
 
 from analysis.cli import main
 
-BENCH = Path(__file__).resolve().parents[3] / "benchmarks" / "bench_regress.py"
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_regress.py"
 
 
 @pytest.fixture(scope="module")
