@@ -1,5 +1,7 @@
 """`splitbottom bench read --quick` runs (speed is never asserted: this keeps the script alive)."""
 
+import json
+
 import pytest
 
 from analysis.cli import main
@@ -7,8 +9,18 @@ from analysis.cli import main
 pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
-def test_bench_read_quick(capsys):
-    assert main(["bench", "read", "--quick"]) == 0
-    out = capsys.readouterr().out
-    assert "numpy.loadtxt" in out and "MB/s" in out
-    assert "memory growth" in out
+def test_bench_read_quick(bench_results):
+    assert main(["bench", "read", "--quick"]) == 0  # 1: the peak memory grew with the frames
+    (path,) = bench_results.glob("read-*-quick.json")
+    rec = json.loads(path.read_text())
+    assert rec["bench"] == "read" and rec["quick"] and rec["figures"]["input"]["generated"]
+    plain = rec["figures"]["plain"]
+    readers = [r["reader"] for r in plain["readers"]]
+    assert "index scan (analysis.read)" in readers
+    assert "numpy.loadtxt per frame (1 run)" in readers  # the baseline of the speed-up
+    assert all(r["wall_s"] > 0 and r["mb_per_s"] > 0 for r in plain["readers"])
+    assert plain["speedup_over_loadtxt_wall"] > 0 and plain["subset_speedup_wall"] > 0
+    assert plain["n_frames"] >= 3 and plain["file_mb"] > 0
+    assert len(rec["figures"]["gzip"]["readers"]) == 3
+    memory = rec["figures"]["memory"]  # streaming: the peak does not grow with the frames
+    assert 0 < memory["growth"] <= 1.5 and memory["peak_all_mb"] > 0

@@ -140,6 +140,16 @@ def test_demo_writes_wgamma_table_and_plot(tmp_path, capsys, monkeypatch):
                                           "T": 60}}
     monkeypatch.setattr(demo, "DEMO_CONFIG", small)
     assert main(["demo", "-o", str(tmp_path), "--band-only"]) == 0
-    assert (tmp_path / "band" / "wgamma.csv").exists()
-    assert (tmp_path / "band" / "band.png").exists()
-    assert "stationary zone width" in capsys.readouterr().out
+    band = tmp_path / "band"
+    assert (band / "band.png").stat().st_size > 0
+    wg = pd.read_csv(band / "wgamma.csv")
+    assert len(wg) > 0 and np.all(np.diff(wg["gamma"]) > 0)
+    assert {"event", "gamma", "w_lattice", "w_err_lattice", "w_over_w_stationary"} <= set(wg)
+    # the printed "stationary zone width w_s = ..." is the summary's
+    summary = json.loads((band / "summary.json").read_text())
+    assert (summary["H"], summary["R"], summary["T"]) == (6, 8, 60)
+    assert isinstance(summary["stationary_ok"], bool)
+    if summary["stationary_ok"]:
+        assert summary["w_stationary_lattice"] > 0 and summary["w_stationary_err_lattice"] > 0
+    else:
+        assert summary["stationary_reason"]
