@@ -12,14 +12,25 @@ from analysis.cli import main
 pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
-def test_bench_band_quick_runs(capsys):
+def test_bench_band_quick_runs(bench_results):
+    """Every section's figures reach the JSON record (the printed tables are made from them)."""
     assert main(["bench", "band", "--quick"]) == 0
-    out = capsys.readouterr().out
-    assert "exact, 1 thread" in out and "dijkstra (binary heap)" in out
-    assert "CPU s of the" in out and "CPU-bound rate" in out
-    assert "solvers agree on a common run (60 events x 4): True" in out
-    assert "time per event vs H" in out
-    assert "run time vs error of w(gamma)" in out
+    (path,) = bench_results.glob("band-*-quick.json")
+    rec = json.loads(path.read_text())
+    assert rec["bench"] == "band" and rec["quick"]
+    fig = rec["figures"]
+    thr = fig["throughput"]
+    assert thr["solvers_agree"] is True  # both solvers on a common run (60 events x 4)
+    names = [s["solver"] for s in thr["solvers"]]
+    assert "exact, 1 thread" in names and any(n.startswith("dijkstra (binary heap)")
+                                             for n in names)
+    assert all(s["paths_per_s"] > 0 and s["cpu_us_per_path"] > 0 for s in thr["solvers"])
+    assert thr["cpu_bound_rate_paths_per_s"] > 0 and len(thr["busiest_thread_cpu_s"]) >= 1
+    table = fig["scaling"]["table"]  # time per event vs H
+    assert len(table) >= 2 and all(r["cpu_us_per_event"] > 0 for r in table)
+    assert [r["H"] for r in table] == sorted(r["H"] for r in table)
+    err = fig["wgamma_error"]  # run time vs error of w(gamma)
+    assert err["table"] and all(r["wall_s"] > 0 and r["rms_error"] >= 0 for r in err["table"])
 
 
 def test_bench_band_window_quick_runs(capsys, bench_results):
