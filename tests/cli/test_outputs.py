@@ -135,6 +135,7 @@ def test_a_write_error_says_where_and_leaves_the_manifest_failed(tmp_path):
     assert m["status"] == "failed" and m["finished"] and "File too large" in m["error"]["message"]
 
 
+@pytest.mark.slow
 def test_analyze_and_calibrate_of_a_partial_run_say_so_in_the_output_and_the_summaries(
         tmp_path, capsys):
     """compare/calibrate/analyze of an interrupted run: PARTIAL at the start and the end of

@@ -153,6 +153,8 @@ def packing_fraction(case: Case, frame: dict) -> float:
 # ------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory, liggghts_bin):
+    """``runs(name)`` runs the preset on first use (inside the test that asks first, 14-54 s
+    on a loaded 2-core machine): every test using it is marked ``slow``."""
     cache = tmp_path_factory.mktemp("packing-cache")
     done = {}
 
@@ -194,6 +196,7 @@ def test_grain_count_no_losses_bounded_energy(runs, name):
     assert shear["kegrain"][0] < case.settle_ke_threshold
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", TINY)
 def test_settled_packing_fraction_plausible(runs, name):
     case, run_dir = runs(name)
@@ -203,6 +206,7 @@ def test_settled_packing_fraction_plausible(runs, name):
     assert lo < phi < hi, phi
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["tiny_spheres_straight", "tiny_rods_straight"])
 def test_shear_zone_straight(runs, name):
     case, run_dir = runs(name)
@@ -219,6 +223,7 @@ def test_shear_zone_straight(runs, name):
     assert np.all(np.diff(profile) > -0.1), profile  # rises across the split
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["tiny_spheres_cylinder", "tiny_rods_cylinder"])
 def test_shear_zone_cylinder(runs, name):
     case, run_dir = runs(name)
@@ -232,6 +237,7 @@ def test_shear_zone_cylinder(runs, name):
     assert profile[0] > profile[1] > profile[2]
 
 
+@pytest.mark.slow
 def test_reverse_turns_the_core_back(runs):
     case, run_dir = runs("tiny_spheres_cylinder")
     rev = thermo(run_dir / "log.reverse")
@@ -248,6 +254,7 @@ def test_reverse_turns_the_core_back(runs):
     assert rev["ngrain"].min() == case.n_grains
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["tiny_rods_straight", "tiny_rods_cylinder"])
 def test_rod_orientations_random_at_insertion(runs, name):
     case, run_dir = runs(name)
@@ -263,6 +270,7 @@ def test_rod_orientations_random_at_insertion(runs, name):
     assert nematic_order(np.repeat(axes[:1], len(axes), axis=0)) > 0.99
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["tiny_rods_straight", "tiny_rods_cylinder"])
 def test_rod_mass_matches_liggghts_template(runs, name):
     case, run_dir = runs(name)

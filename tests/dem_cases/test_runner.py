@@ -270,6 +270,7 @@ def test_a_liggghts_error_inside_a_case_is_recorded_in_run_json(first_run, cache
     assert any("no/such/style" in ln for ln in st["error"]["log_lines"])
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_two_mpi_ranks_split_the_cell_along_its_width(first_run, cache_dir, tmp_path):
     case = small_case(shear_displacement=0.002)

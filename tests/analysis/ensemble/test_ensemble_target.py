@@ -86,6 +86,7 @@ def test_a_resample_drawing_a_realization_twice_leaves_out_one_copy_at_a_time(no
     assert np.max(np.abs(ref_v[both] / ref[both] - 1)) > 0.05
 
 
+@pytest.mark.slow
 def test_every_bootstrap_resample_of_a_noisy_ensemble_is_a_valid_curve(noisy):
     # pairs a leave-one-out fit failed at have no error and are left out, as in the ensemble's
     # widths table (they made resamples fail validation: 7 of 20 skipped on corundum)

@@ -59,6 +59,7 @@ def test_realizations_of_different_cells_are_refused():
         pooled_fields([traj, traj], [cell], OPTS)
 
 
+@pytest.mark.slow
 @pytest.mark.dem
 def test_pooled_fields_are_the_weighted_combination_of_the_realizations(tiny_ensemble,
                                                                         tmp_path, capsys):

@@ -59,6 +59,7 @@ def test_the_baseline_is_readable_and_of_this_preset():
         "(tests/data/baselines/README.md)"
 
 
+@pytest.mark.slow
 def test_tiny_preset_passes_against_its_baseline(tiny_ensemble):
     res = check(BASELINES, runs=[str(tiny_ensemble.ensemble_dir)])
     assert res.passed, "\n".join(res.notes() + res.table_lines())
@@ -71,6 +72,7 @@ def test_tiny_preset_passes_against_its_baseline(tiny_ensemble):
     assert all(r.now.n == 2 for r in res.rows if r.verdict != "untested")
 
 
+@pytest.mark.slow
 def test_a_friction_change_is_flagged(friction_run, tmp_path):
     res = check(BASELINES, runs=[str(friction_run)], alpha=0.05)
     assert not res.passed, "\n".join(res.table_lines())
@@ -81,6 +83,7 @@ def test_a_friction_change_is_flagged(friction_run, tmp_path):
     assert "<failure" in junit
 
 
+@pytest.mark.slow
 def test_pytest_plugin_items(pytester, tiny_ensemble, friction_run):
     ok = pytester.runpytest_inprocess("--splitbottom-baselines", str(BASELINES),
                                       "--splitbottom-runs", str(tiny_ensemble.ensemble_dir),

@@ -68,6 +68,7 @@ def rendered_attrs(dom):
     return {k: int(v) for k, v in re.findall(r'data-([a-z-]+)="(\d+)"', body)}
 
 
+@pytest.mark.slow
 def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
     # a real tiny run with a contact dump (tests/data/contacts_run), not re-analysed: the
     # fields section carries the u/φ/γ̇/μ maps, the snapshot section the pyvista render
