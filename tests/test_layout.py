@@ -312,3 +312,17 @@ def test_benchmarks_import_nothing_from_the_tests(tmp_path):
         "import numpy\nfrom tests.support.naive import f\nimport naive\n")
     assert [f.split(": ")[1] for f in benchmark_imports_of_tests(tmp_path)] == [
         "imports tests.support.naive", "imports tests.support.naive.f", "imports naive"]
+
+
+#: directories of tests/ that mirror no package: helpers, data, the CLI's tests (analysis/cli,
+#: by command) and the benchmarks' smoke tests (benchmarks/)
+TEST_DIRS_OF_THEIR_OWN = {"support", "data", "cli", "benchmarks"}
+
+
+def test_test_directories_mirror_the_packages():
+    tests = ROOT / "tests"
+    unmatched = sorted(
+        str(d.relative_to(tests)) for d in {p.parent for p in tests.rglob("test_*.py")}
+        if d != tests and d.relative_to(tests).parts[0] not in TEST_DIRS_OF_THEIR_OWN
+        and not (ROOT / d.relative_to(tests)).is_dir())
+    assert unmatched == [], "test directories without a package directory of the same path"
