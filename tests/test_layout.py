@@ -291,3 +291,38 @@ def test_readme_import_table_is_true():
     assert set(table) == set(PACKAGES)
     for pkg in PACKAGES:
         assert table[pkg] == third_party_imports(pkg), pkg
+
+
+def benchmark_imports_of_tests(root: Path = ROOT) -> list[str]:
+    """Imports of the test suite (the ``tests`` package or a module of ``tests/support``) in
+    ``benchmarks/``: a benchmark is a script of its own, and the tests' references stay theirs."""
+    support = {p.stem for p in (root / "tests" / "support").glob("*.py")}
+    return [f"{path.relative_to(root)}:{line}: imports {mod}"
+            for path in sorted((root / "benchmarks").rglob("*.py"))
+            for line, mod in imported_modules(path, root)
+            if mod.split(".")[0] in {"tests"} | support]
+
+
+def test_benchmarks_import_nothing_from_the_tests(tmp_path):
+    assert benchmark_imports_of_tests() == []
+    (tmp_path / "tests" / "support").mkdir(parents=True)
+    (tmp_path / "tests" / "support" / "naive.py").write_text("")
+    (tmp_path / "benchmarks").mkdir()
+    (tmp_path / "benchmarks" / "bench_x.py").write_text(
+        "import numpy\nfrom tests.support.naive import f\nimport naive\n")
+    assert [f.split(": ")[1] for f in benchmark_imports_of_tests(tmp_path)] == [
+        "imports tests.support.naive", "imports tests.support.naive.f", "imports naive"]
+
+
+#: directories of tests/ that mirror no package: helpers, data, the CLI's tests (analysis/cli,
+#: by command) and the benchmarks' smoke tests (benchmarks/)
+TEST_DIRS_OF_THEIR_OWN = {"support", "data", "cli", "benchmarks"}
+
+
+def test_test_directories_mirror_the_packages():
+    tests = ROOT / "tests"
+    unmatched = sorted(
+        str(d.relative_to(tests)) for d in {p.parent for p in tests.rglob("test_*.py")}
+        if d != tests and d.relative_to(tests).parts[0] not in TEST_DIRS_OF_THEIR_OWN
+        and not (ROOT / d.relative_to(tests)).is_dir())
+    assert unmatched == [], "test directories without a package directory of the same path"
