@@ -272,7 +272,7 @@ def test_dem_cases_run_json_layout_is_understood(spheres_dump, tmp_path, capsys)
     assert (run / "analysis" / "w_vs_gamma.png").stat().st_size > 0
     # the analysis ran with the parameters read from run.json, and fitted a stationary zone
     summary = json.loads((run / "analysis" / "summary.json").read_text())
-    for key in ("geometry", "d", "slider_speed", "timestep"):
+    for key in ("geometry", "d", "speed", "timestep"):
         assert summary["params"][key] == flat[key], key
     y0, w = summary["stationary_zone"]["y0 [m]"], summary["stationary_zone"]["w [m]"]
     assert np.isfinite(y0) and w > 0
