@@ -31,8 +31,8 @@ from pydantic.dataclasses import dataclass
 import bandmodel
 from analysis.band.stationary import STATIONARY_FRACTION
 from bandmodel.model import BATCH, BATCH_MEMORY
-from dem_cases.validation_errors import errors_by_field
 from splitbase.files import read_toml
+from splitbase.validation import errors_by_field
 
 __all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
            "memory_limit", "parse_config"]

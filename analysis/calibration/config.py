@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field, field_validator, model_validator
 
-from analysis.validation import ConfigModel, invalid
+from splitbase.validation import ConfigModel, invalid
 
 __all__ = ["CalibrationConfig"]
 

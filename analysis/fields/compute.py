@@ -39,7 +39,7 @@ from analysis.observables.bodies import sphere_weights
 from analysis.observables.cell import CellParams
 from analysis.observables.profiles import _frame_args, frame_column, match_displacements
 from analysis.observables.transient import keep_types
-from analysis.validation import ConfigModel
+from splitbase.validation import ConfigModel
 
 __all__ = ["FieldOptions", "Fields", "compute_fields", "fields_from_samples", "pooled_fields"]
 

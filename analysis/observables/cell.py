@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from analysis.io.rundir import flatten_run_json
-from analysis.validation import ConfigModel, invalid
+from splitbase.validation import ConfigModel, invalid
 
 __all__ = ["CellParams", "check_diameter"]
 

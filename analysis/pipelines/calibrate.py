@@ -23,7 +23,7 @@ from analysis.calibration.target import CalibrationTarget
 from analysis.outputs import open_output, target_inputs
 from analysis.pipelines.analyze import calibration_target, load_target
 from analysis.pipelines.status import needs_analysis, run_status
-from analysis.validation import ConfigModel
+from splitbase.validation import ConfigModel
 
 __all__ = ["ONSET_STRAIN", "ONSET_STRAIN_NONSPHERICAL", "Calibrated", "FitOptions",
            "calibrate_target", "fit_curve", "onset_strain"]

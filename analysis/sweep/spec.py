@@ -37,12 +37,12 @@ from typing import Any
 from pydantic import Field, StrictBool, StrictInt, StrictStr
 
 from analysis.band.config import ConfigError, parse_config
-from analysis.validation import ConfigModel
 from dem_cases.case import SCHEMA, Case, CaseError
 from dem_cases.case.schema import SECTIONS
 from dem_cases.ensemble import EnsembleDir, default_ensemble_dir, realization_cases
 from dem_cases.presets import preset_path
 from splitbase.files import canonical_digest, read_toml
+from splitbase.validation import ConfigModel
 
 __all__ = ["BAND_TABLES", "Point", "Sweep", "SweepError", "SweepOptions", "load_sweep"]
 

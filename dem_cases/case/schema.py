@@ -32,7 +32,7 @@ from pydantic import (
 )
 from pydantic.fields import FieldInfo
 
-from ..validation_errors import errors_by_field
+from splitbase.validation import errors_by_field
 
 __all__ = [
     "SCHEMA",

@@ -137,7 +137,7 @@ def test_a_sweep_file_or_base_band_that_is_not_utf8_is_named(tmp_path):
 
 def test_sweep_options_are_a_config_model():
     from analysis.sweep.spec import SweepOptions
-    from analysis.validation import ConfigModel
+    from splitbase.validation import ConfigModel
 
     assert issubclass(SweepOptions, ConfigModel)
     assert SweepOptions(case="x").np == 1

@@ -1,11 +1,14 @@
-"""Base class of the analysis' configuration objects (pydantic v2 models).
+"""Validated configuration, one mechanism for the whole suite: :class:`ConfigModel` (a pydantic
+v2 model whose failures are one-line :class:`ValueError` messages naming the field, the value
+and what is allowed) and the one reading of :class:`pydantic.ValidationError` that the
+configuration loaders share (cases, :mod:`dem_cases.case.schema`; band configurations,
+:mod:`analysis.band.config`; the analysis' configuration objects): the errors grouped by the
+top-level field they concern, unknown fields apart, the first error, a location as text.
 
 Every configuration object of ``analysis`` (:class:`~analysis.calibration.CalibrationConfig`,
-:class:`~analysis.observables.series.CellParams`, :class:`~analysis.fields.FieldOptions`,
-:class:`~analysis.sweep.spec.SweepOptions`) is a :class:`ConfigModel`: pydantic checks the
-types and the ranges declared on the fields, and a failure is raised as one
-:class:`ValueError` that names the field, the value and what is allowed (the text of each
-field's ``allowed`` entry), not as pydantic's multi-line report.
+:class:`~analysis.observables.cell.CellParams`, :class:`~analysis.fields.FieldOptions`,
+:class:`~analysis.pipelines.calibrate.FitOptions`, the ``[sweep]`` table of a sweep file) is a
+:class:`ConfigModel`.
 """
 
 from __future__ import annotations
@@ -15,9 +18,50 @@ from typing import Any, ClassVar
 from pydantic import BaseModel, ConfigDict, ValidationError
 from pydantic_core import PydanticCustomError
 
-from dem_cases.validation_errors import error_field, first_error
+__all__ = ["EXTRA_TYPES", "ConfigModel", "error_field", "error_location", "errors_by_field",
+           "first_error", "invalid"]
 
-__all__ = ["ConfigModel", "invalid"]
+
+#: pydantic's error types of an unknown field: a model's and a dataclass's
+EXTRA_TYPES = frozenset({"extra_forbidden", "unexpected_keyword_argument"})
+
+
+def error_field(err: dict[str, Any]) -> str:
+    """The top-level field an error of ``ValidationError.errors()`` concerns (``""`` for the
+    whole object)."""
+    return str(err["loc"][0]) if err["loc"] else ""
+
+
+def error_location(err: dict[str, Any]) -> str:
+    """An error's location as dotted text (``"grid.friction"``)."""
+    return ".".join(str(x) for x in err["loc"])
+
+
+def first_error(exc: ValidationError) -> dict[str, Any]:
+    """The first error of ``exc`` (the one a one-line message reports)."""
+    return exc.errors()[0]
+
+
+def errors_by_field(exc: ValidationError, extra: str | None = None) -> dict[str, list[dict]]:
+    """The errors of ``exc`` grouped by :func:`error_field`, in pydantic's order.
+
+    Parameters
+    ----------
+    exc : pydantic.ValidationError
+    extra : str, optional
+        Group the errors of unknown fields (:data:`EXTRA_TYPES`) under this key instead of
+        under their own names.
+
+    Returns
+    -------
+    dict of str to list of dict
+        Field name (or ``extra``) → its errors, each a dict of ``ValidationError.errors()``.
+    """
+    groups: dict[str, list[dict]] = {}
+    for err in exc.errors():
+        key = extra if extra is not None and err["type"] in EXTRA_TYPES else error_field(err)
+        groups.setdefault(key, []).append(err)
+    return groups
 
 
 def invalid() -> PydanticCustomError:
