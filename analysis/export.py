@@ -32,6 +32,12 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.fields import FieldOptions, run_fields
+from analysis.io import read, unwrap
+from analysis.io.rundir import find_inputs
+from analysis.observables import axes_from_spheres
+from analysis.observables.cell import CellParams
+from dem_cases.ensemble import is_ensemble_dir
 from splitbase.extras import optional
 from splitbase.files import atomic_write_text
 
@@ -63,8 +69,6 @@ def rod_axes(frame, body_column: str) -> np.ndarray:
     -------
     numpy.ndarray
     """
-    from analysis.observables import axes_from_spheres
-
     if body_column not in frame.columns:
         raise ValueError(f"rod axes: no body-id column {body_column!r} in the frame; columns: "
                          f"{', '.join(frame.columns)}")
@@ -240,10 +244,6 @@ def grain_frames(run_dir, every: int = 1, progress: Callable[[int, int], None] |
     ------
     GrainFrame
     """
-    from analysis.io import read, unwrap
-    from analysis.io.rundir import find_inputs
-    from analysis.observables.cell import CellParams
-
     if int(every) < 1:
         raise ValueError(f"every = {every!r} is invalid: allowed an integer >= 1")
     dumps, meta, _ = find_inputs(run_dir)
@@ -317,8 +317,6 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
         entries.append((g.time, name))
     pvd = write_pvd(out / "grains.pvd", entries)
     if with_fields and cell is not None and len(entries) >= 2:
-        from analysis.fields import FieldOptions, run_fields
-
         opts = (field_options or FieldOptions()).model_copy(update={"every": every})
         rf = run_fields(run_dir, opts)
         fields_grid(rf.fields, rf.stress).save(out / "fields.vtr")
@@ -348,8 +346,6 @@ def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool 
     splitbase.extras.MissingExtra
         When pyvista is not installed (the ``viz`` extra).
     """
-    from dem_cases.ensemble import is_ensemble_dir
-
     with optional("viz", "the ParaView export"):  # before any dump is read or file written
         import pyvista  # noqa: F401
     target, out_dir = Path(target), Path(out_dir)

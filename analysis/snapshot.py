@@ -16,7 +16,9 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib.image import imsave
 
+from analysis.export import grain_frames
 from splitbase.extras import optional
 
 __all__ = ["Snapshot", "render_frame", "render_snapshot"]
@@ -86,8 +88,6 @@ def render_frame(positions, radius, displacement_d, box=None, window_size=(1000,
         When pyvista is not installed (the ``viz`` extra).
     """
     _offscreen_env()
-    from matplotlib.image import imsave
-
     with optional("viz", "the 3-D snapshot"):
         import pyvista as pv
 
@@ -147,8 +147,6 @@ def render_snapshot(run_dir, frame: int = -1, every: int = 1,
     -------
     Snapshot
     """
-    from analysis.export import grain_frames
-
     if frame == -1:  # only the last frame is kept while the displacements are followed
         chosen = deque(grain_frames(run_dir, every), maxlen=1)[0]
     else:

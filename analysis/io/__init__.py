@@ -35,7 +35,10 @@ from analysis.io.frame import (
     TruncatedFrameWarning,
     UnknownFormatError,
 )
+from analysis.io.local import LocalDumpReader
+from analysis.io.text import TextDumpReader, sniff_text
 from analysis.io.unwrap import unwrap
+from analysis.io.vtk import VTKDumpReader
 
 __all__ = [
     "DumpFormatError",
@@ -69,8 +72,6 @@ def known_formats() -> list[str]:
 
 def _text_factory(kind):
     def factory(paths, columns=None, id_column=None, periodic=None):
-        from analysis.io.text import TextDumpReader
-
         return TextDumpReader(paths, kind=kind, columns=columns, id_column=id_column,
                               periodic=periodic)
 
@@ -78,14 +79,10 @@ def _text_factory(kind):
 
 
 def _vtk_factory(paths, columns=None, id_column=None, periodic=None):
-    from analysis.io.vtk import VTKDumpReader
-
     return VTKDumpReader(paths, columns=columns, id_column=id_column, periodic=periodic)
 
 
 def _local_factory(paths, columns=None, id_column=None, periodic=None):
-    from analysis.io.local import LocalDumpReader
-
     return LocalDumpReader(paths, columns=columns, id_column=id_column, periodic=periodic)
 
 
@@ -118,8 +115,6 @@ def _expand(path_or_pattern) -> list[Path]:
 
 
 def _detect(path: Path) -> str:
-    from analysis.io.text import sniff_text
-
     suffixes = [s.lower() for s in path.suffixes]
     for s in reversed(suffixes):
         if s in _EXTENSIONS:

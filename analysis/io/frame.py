@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.io.unwrap import unwrap
+
 __all__ = [
     "DumpFormatError",
     "FINITE_COLUMNS",
@@ -353,8 +355,6 @@ class Trajectory(Sequence):
 
     def unwrapped(self, method: str = "auto"):
         """Iterate over ``(frame, unwrapped_positions)`` pairs; see :func:`analysis.io.unwrap`."""
-        from analysis.io.unwrap import unwrap
-
         return unwrap(self, method=method)
 
     def __repr__(self) -> str:

@@ -14,6 +14,8 @@ from __future__ import annotations
 import glob
 from pathlib import Path
 
+from dem_cases.rundir import read_run_json as read
+
 __all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
            "find_inputs", "flatten_run_json", "is_run_dir", "read_run_json"]
 
@@ -73,8 +75,6 @@ def read_run_json(run_dir) -> dict:
     ValueError
         Naming the file, when run.json is not UTF-8 JSON (e.g. a damaged file).
     """
-    from dem_cases.rundir import read_run_json as read
-
     return read(run_dir)
 
 

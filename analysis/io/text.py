@@ -17,6 +17,7 @@ from __future__ import annotations
 import gzip
 import mmap
 import os
+import re
 import tempfile
 import warnings
 import weakref
@@ -95,8 +96,6 @@ def _check_names_against_headers(paths, frames) -> None:
     """Refuse files (one frame each) whose names number them in another order than their
     TIMESTEP headers (``dump.*.txt`` of LIGGGHTS names each file by its timestep): a renamed or
     mixed-up file would otherwise be silently reordered."""
-    import re
-
     by_file: dict[int, list] = {}
     for f in frames:
         by_file.setdefault(f.file, []).append(f.timestep)

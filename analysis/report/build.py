@@ -22,6 +22,9 @@ import pandas as pd
 from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
+from analysis.fields import FieldOptions, field_maps, run_fields
+from analysis.snapshot import render_snapshot
+from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from splitbase.extras import MissingExtra
 from splitbase.files import atomic_write_text
 
@@ -60,8 +63,6 @@ def _fig_png(fig: Figure) -> str:
 
 
 def _kind(target: Path) -> str:
-    from dem_cases.ensemble import is_ensemble_dir
-
     if (target / "calibration.json").exists():
         return "calibration"
     if is_ensemble_dir(target):
@@ -93,16 +94,12 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
         return [target]
     if kind == "ensemble":
         # the completed realizations: those the ensemble's analysis and fields pool
-        from dem_cases.ensemble import EnsembleDir
-
         ed = EnsembleDir(target)
         return [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
     return []
 
 
 def _fields_section(target: Path, options) -> dict:
-    from analysis.fields import FieldOptions, field_maps, run_fields
-
     rf = run_fields(target, options or FieldOptions(spacing=MAP_SPACING))
     f = rf.fields
     runs = rf.source.get("realizations")
@@ -131,8 +128,6 @@ def _fields_section(target: Path, options) -> dict:
 
 
 def _snapshot_section(run: Path) -> dict:
-    from analysis.snapshot import render_snapshot
-
     snap = render_snapshot(run)
     return {"images": [{"data": base64.b64encode(snap.png).decode("ascii"),
                         "alt": f"{run.name} at step {snap.timestep}: {snap.n_grains} grains "

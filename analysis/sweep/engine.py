@@ -33,10 +33,12 @@ from __future__ import annotations
 import itertools
 import os
 import shutil
+import sys
 import tempfile
 from concurrent.futures import Executor
 from pathlib import Path
 
+import numba
 from filelock import FileLock
 
 from splitbase.extras import optional
@@ -117,8 +119,6 @@ class NumbaCachePlugin(WorkerPlugin):
                 mine.mkdir(parents=True, exist_ok=True)
         os.environ["NUMBA_CACHE_DIR"] = str(mine)
         try:  # numba already imported in this process: point its config there as well
-            import sys
-
             config = sys.modules.get("numba.core.config")
             if config is not None:
                 config.CACHE_DIR = str(mine)
@@ -139,11 +139,7 @@ class NumbaCachePlugin(WorkerPlugin):
         if not n:
             return
         os.environ["NUMBA_NUM_THREADS"] = str(int(n))
-        import sys
-
         if "numba" in sys.modules:  # already loaded: limit the threads of its pool instead
-            import numba
-
             numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
 
     def teardown(self, worker) -> None:

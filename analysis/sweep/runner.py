@@ -24,6 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import bandmodel
+from analysis.band.config import parse_config
 from splitbase.extras import optional
 from splitbase.files import write_json
 from splitbase.provenance import utc_now
@@ -97,8 +99,6 @@ def _record(out: Path, point: Point, rec: dict) -> dict:
 
 def _band_point(engine, point: Point, out: Path, shards: int) -> list:
     """Submit the shards of a band-model point; the caller merges them."""
-    from analysis.band.config import parse_config
-
     cfg = parse_config(point.band, source=str(point.band_dir(out)))
     ranges = shard_ranges(cfg.params.R, shards)
     return [engine.submit(tasks.run_band_point, point.band, str(point.band_dir(out)), r,
@@ -106,8 +106,6 @@ def _band_point(engine, point: Point, out: Path, shards: int) -> list:
 
 
 def _finish_band(point: Point, out: Path, parts: list, t0: float) -> dict:
-    import bandmodel
-
     return tasks.write_band_point(point.band, point.band_dir(out), bandmodel.merge_results(parts),
                                   time.perf_counter() - t0)
 
