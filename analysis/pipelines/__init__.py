@@ -8,7 +8,7 @@ passes progress callbacks and ``notify`` (a callable receiving the lines to show
 :mod:`~analysis.pipelines.analyze`
     Analyse dumps, a run or an ensemble; load what a calibration fits.
 :mod:`~analysis.pipelines.band`
-    Run the band model and write it.
+    Run the band model and write it; the paper's model results (``reproduce``).
 :mod:`~analysis.pipelines.calibrate`
     :class:`~analysis.pipelines.calibrate.FitOptions`; calibrate and compare.
 :mod:`~analysis.pipelines.demo`

@@ -12,11 +12,14 @@ from pathlib import Path
 from analysis.band import BandRun, NotStationaryWarning, simulate
 from analysis.band.config import BandConfig, load_config, parse_config
 from analysis.band.output import write_run
+from analysis.band.reproduce import reproduce
 from analysis.outputs import open_output
 from splitbase.files import canonical_digest
 from splitbase.provenance import describe_input
 
-__all__ = ["BandOutcome", "as_config", "run_band", "write_band"]
+#: reproduce: the paper's model results (``splitbottom band reproduce``), here so that the
+#: command line finds every band-model pipeline in this module
+__all__ = ["BandOutcome", "as_config", "reproduce", "run_band", "write_band"]
 
 
 @dataclass
