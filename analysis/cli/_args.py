@@ -7,6 +7,10 @@ import contextlib
 import re
 from collections.abc import Mapping
 
+from analysis.cli._lazy import load
+
+outputs = load("analysis.outputs")
+
 
 def add_output(p, *, dest: str = "output", required: bool = True,
                help: str = "output directory", **kw) -> None:
@@ -37,10 +41,8 @@ def claim(args, command: str, target: str, *, dest: str = "out"):
     """The manifest of ``-o`` (:func:`analysis.outputs.open_output`) for ``command`` on the
     ``target`` directory: another command's or another target's results are refused unless
     ``--overwrite`` (then removed first)."""
-    from analysis.outputs import arguments_of, open_output, target_inputs
-
-    return open_output(getattr(args, dest), command, arguments_of(args), target_inputs(target),
-                       overwrite=args.overwrite)
+    return outputs.open_output(getattr(args, dest), command, outputs.arguments_of(args),
+                               outputs.target_inputs(target), overwrite=args.overwrite)
 
 
 def add_field_grid(p, *, width: str, spacing: float) -> None:

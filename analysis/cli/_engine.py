@@ -30,6 +30,9 @@ def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
     if args.sequential:
         yield None
         return
+    # imported here, not through analysis.cli._lazy: the import fails without the distributed
+    # extra, and must fail as MissingExtra on every call (a lazy proxy whose first import
+    # failed stays half-initialised in sys.modules)
     with optional("distributed", "the dask engine (--sequential runs without it)"):
         from analysis.sweep.engine import Engine, available_cores
 

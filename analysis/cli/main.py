@@ -3,6 +3,17 @@
 Every module of :mod:`analysis.cli.commands` defines ``register(subparsers)``, which adds its
 parsers and sets ``func`` (called with the parsed namespace, returning an exit code) on each.
 The commands parse and print only; the work is done by library functions they call.
+
+Building the tree imports every command module, so each reaches the library's heavy modules
+through one mechanism, a ``lazy_loader.load`` proxy bound at its top
+(:func:`analysis.cli._lazy.load`: ``analyze_pipeline = load("analysis.pipelines.analyze")``,
+imported on the first ``analyze_pipeline.analyze`` in the handler), and light ones (tqdm's
+``_progress``, ``dem_cases.errors``, ``splitbase.*``, under ~30 ms) with plain imports.  Measured
+on a 2-core machine (minimum of 5): ``build_parser()`` in a fresh interpreter takes 0.13 s (0.14 s
+with the proxies), importing the pipelines (analyze, calibrate, demo, products, band) 2.4 s —
+what every command, ``--help`` and ``dem run`` too, would pay with plain top-level imports.
+``tests/cli/test_startup.py`` checks that the parser imports neither scipy, numba, matplotlib nor
+pandas, and that no function imports but the few that say why.
 """
 
 from __future__ import annotations

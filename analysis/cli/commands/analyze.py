@@ -10,6 +10,14 @@ explicit options override them, so dumps from any input script work with options
 from __future__ import annotations
 
 from analysis.cli._args import add_no_progress, add_output, add_overwrite
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
+
+analyze_pipeline = load("analysis.pipelines.analyze")
+status_pipeline = load("analysis.pipelines.status")
+observables = load("analysis.observables")
+outputs = load("analysis.outputs")
+dem_ensemble = load("dem_cases.ensemble")
 
 #: options that change a single run's analysis; an ensemble's realizations use their defaults
 _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "speed",
@@ -75,26 +83,19 @@ def _periodic(text: str | None):
 
 
 def _analyze(args) -> int:
-    from analysis.cli._progress import Counter
-    from analysis.observables.series import RUN_JSON_KEYS
-    from analysis.outputs import arguments_of
-    from analysis.pipelines.analyze import analyze
-    from analysis.pipelines.status import partial_run_note
-    from dem_cases.ensemble import is_ensemble_dir
-
     if args.help_keys:
-        for key, text in RUN_JSON_KEYS.items():
+        for key, text in observables.RUN_JSON_KEYS.items():
             print(f"{key:<17} {text}")
         return 0
     if args.target is None:
         raise ValueError("give a dump file, a dump pattern, a run directory or an ensemble "
                          "directory")
-    ensemble = is_ensemble_dir(args.target)
+    ensemble = dem_ensemble.is_ensemble_dir(args.target)
     given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
     if ensemble and given:
         raise ValueError(f"{args.target} is an ensemble directory: {', '.join(given)} cannot be "
                          f"applied (each realization is analysed with its run's defaults)")
-    note = None if ensemble else partial_run_note(args.target)
+    note = None if ensemble else status_pipeline.partial_run_note(args.target)
     if note:
         print(f"warning: {note}")
     names = (dict(item.split("=", 1) for item in args.local_names.split(","))
@@ -103,9 +104,10 @@ def _analyze(args) -> int:
              "local_names": names, "skip_nonfinite": args.skip_nonfinite}
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with Counter("realizations", "run", enabled=not args.no_progress and ensemble) as runs:
-        res = analyze(args.target, args.out, cell=_cell_overrides(args), force=args.force,
-                      overwrite=args.overwrite, arguments=arguments_of(args),
-                      progress=frames.wrap, realizations=runs, **dumps)
+        res = analyze_pipeline.analyze(args.target, args.out, cell=_cell_overrides(args),
+                                       force=args.force, overwrite=args.overwrite,
+                                       arguments=outputs.arguments_of(args),
+                                       progress=frames.wrap, realizations=runs, **dumps)
     frames.close()
     if ensemble:
         result, out = res

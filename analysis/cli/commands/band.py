@@ -6,17 +6,19 @@ import sys
 from pathlib import Path
 
 from analysis.cli._args import add_output, add_overwrite
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
+
+band_pipeline = load("analysis.pipelines.band")
+outputs = load("analysis.outputs")
 
 
 def _run(args) -> int:
-    from analysis.cli._progress import Counter
-    from analysis.outputs import arguments_of
-    from analysis.pipelines.band import as_config, run_band
-
-    cfg = as_config(args.config)  # all validation before any work
+    cfg = band_pipeline.as_config(args.config)  # all validation before any work
     with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
-        res = run_band(cfg, args.output, seed=args.seed, progress=bar, source=args.config,
-                       overwrite=args.overwrite, arguments=arguments_of(args))
+        res = band_pipeline.run_band(cfg, args.output, seed=args.seed, progress=bar,
+                                     source=args.config, overwrite=args.overwrite,
+                                     arguments=outputs.arguments_of(args))
     for line in res.warnings:
         print(f"warning: {line}", file=sys.stderr)
     brun, st = res.run, res.stationary
@@ -30,14 +32,11 @@ def _run(args) -> int:
 
 
 def _reproduce(args) -> int:
-    from analysis.band.reproduce import reproduce
-    from analysis.cli._progress import Counter
-
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     with Counter("band reproduce", "ev", unit_scale=True) as bar:
-        report = reproduce(out, quick=args.quick, seed=args.seed, progress=bar,
-                           only=args.only, refresh=args.refresh)
+        report = band_pipeline.reproduce(out, quick=args.quick, seed=args.seed, progress=bar,
+                                         only=args.only, refresh=args.refresh)
     print(report.text())
     return 0
 

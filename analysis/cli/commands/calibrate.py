@@ -10,6 +10,12 @@ evaluations are cached in DIR/cache, so a rerun (or a resumed, interrupted one) 
 from __future__ import annotations
 
 from analysis.cli._args import add_no_progress, add_output, add_overwrite, flag_errors
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
+
+calibrate_pipeline = load("analysis.pipelines.calibrate")
+status_pipeline = load("analysis.pipelines.status")
+outputs = load("analysis.outputs")
 
 
 def add_fit_args(p) -> None:
@@ -83,13 +89,11 @@ def fit_options(args):
     """The :class:`~analysis.pipelines.calibrate.FitOptions` of the parsed calibration
     options, validated (a ``--model-cache`` that is a file is refused here, before any
     work)."""
-    from analysis.pipelines.calibrate import FitOptions
-
     with flag_errors(FLAGS):
-        return _fit_options(args, FitOptions)
+        return _fit_options(args)
 
 
-def _fit_options(args, FitOptions):
+def _fit_options(args):
     settings = {field: getattr(args, dest) for dest, field in _SETTINGS.items()
                 if getattr(args, dest) is not None}
     settings["fit_gamma0"] = args.fit == "gamma0"
@@ -97,18 +101,16 @@ def _fit_options(args, FitOptions):
         settings.update(fit_strain_scale=False, strain_scale=args.strain_scale)
     if args.force:
         settings["allow_unreliable"] = True
-    return FitOptions(height_d=args.height_d, w_stationary_d=args.w_stationary_d,
-                      H_tilde=args.H_tilde, split_radius_d=args.split_radius_d,
-                      unweighted=args.unweighted, quick=args.quick,
-                      model_cache=args.model_cache, settings=settings)
+    return calibrate_pipeline.FitOptions(
+        height_d=args.height_d, w_stationary_d=args.w_stationary_d, H_tilde=args.H_tilde,
+        split_radius_d=args.split_radius_d, unweighted=args.unweighted, quick=args.quick,
+        model_cache=args.model_cache, settings=settings)
 
 
 def partial_note(target: str) -> None:
     """Print the ``warning: ... PARTIAL run`` line of a run that has not completed (at the
     start of the output, and again at its end)."""
-    from analysis.pipelines.status import partial_run_note
-
-    note = partial_run_note(target)
+    note = status_pipeline.partial_run_note(target)
     if note:
         print(f"warning: {note}")
 
@@ -116,18 +118,15 @@ def partial_note(target: str) -> None:
 def calibrate_command(args, target: str, compare: bool):
     """``calibrate`` and ``compare``: the pipeline with a progress bar over the model
     evaluations; prints the partial-run warning first and last; returns the result."""
-    from analysis.cli._progress import Counter
-    from analysis.outputs import arguments_of
-    from analysis.pipelines.calibrate import calibrate_target
-
     options = fit_options(args)  # checked before the dumps are analysed
     partial_note(target)
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with flag_errors(FLAGS), \
             Counter("band-model evaluations", "eval", enabled=not args.no_progress) as bar:
-        done = calibrate_target(target, args.output, options, compare=compare,
-                                overwrite=args.overwrite, arguments=arguments_of(args),
-                                progress=bar, frames=frames.wrap, notify=print)
+        done = calibrate_pipeline.calibrate_target(
+            target, args.output, options, compare=compare, overwrite=args.overwrite,
+            arguments=outputs.arguments_of(args), progress=bar, frames=frames.wrap,
+            notify=print)
     frames.close()
     return done
 

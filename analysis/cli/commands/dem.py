@@ -17,6 +17,14 @@ from pathlib import Path
 from analysis.cli._args import add_no_progress
 from analysis.cli._engine import add_engine_options
 from analysis.cli._engine import engine as _engine
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter, StageBars
+from dem_cases.errors import DEMRunError, DumpWriteError
+
+dem_case = load("dem_cases.case")
+dem_ensemble = load("dem_cases.ensemble")
+dem_rundir = load("dem_cases.rundir")
+dem_runner = load("dem_cases.runner")
 
 
 def _warn_regime(case) -> None:
@@ -27,23 +35,19 @@ def _warn_regime(case) -> None:
 def _case_file(path: Path):
     """The case of a TOML file, its derived quantities checked (the timestep against the
     Rayleigh time, ...): every error names the file."""
-    from dem_cases.case import Case, CaseError
-
-    case = Case.from_toml(path)
+    case = dem_case.Case.from_toml(path)
     try:
         case.summary()
-    except CaseError as exc:
-        raise CaseError(f"{path}: {exc}") from None
+    except dem_case.CaseError as exc:
+        raise dem_case.CaseError(f"{path}: {exc}") from None
     return case
 
 
 def _load_case(args):
-    from dem_cases.case import Case
-
     if getattr(args, "preset", None):
         if args.case:
             raise ValueError("give either CASE or --preset, not both")
-        return Case.from_preset(args.preset), None
+        return dem_case.Case.from_preset(args.preset), None
     if not args.case:
         raise ValueError("give a case file (CASE.toml), a run directory, or --preset NAME")
     path = Path(args.case)
@@ -61,10 +65,8 @@ def _load_case(args):
 def _n_realizations(args, case, run_dir) -> int | None:
     """The ensemble size asked for (``--realizations`` over the case's field), or None for a
     plain run; an ensemble directory given as CASE is resumed with its own N."""
-    from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
-
-    if run_dir is not None and is_ensemble_dir(run_dir):
-        n = EnsembleDir(run_dir).load()["n_realizations"]
+    if run_dir is not None and dem_ensemble.is_ensemble_dir(run_dir):
+        n = dem_ensemble.EnsembleDir(run_dir).load()["n_realizations"]
         if args.realizations is not None and args.realizations != n:
             raise ValueError(f"--realizations {args.realizations}: {run_dir} is an ensemble of "
                              f"{n} realizations")
@@ -89,12 +91,9 @@ def _ensemble_executor(args, n: int):
 
 
 def _run_ensemble(args, case, ens_dir, n: int) -> int:
-    from analysis.cli._progress import Counter, StageBars
-    from dem_cases.ensemble import default_ensemble_dir, run_ensemble
-
     ens_dir = Path(args.output) if args.output else ens_dir
     if ens_dir is None:
-        ens_dir = default_ensemble_dir(case, args.runs_root, n)
+        ens_dir = dem_ensemble.default_ensemble_dir(case, args.runs_root, n)
     print(f"case {case.name} (hash {case.hash()}): ensemble of {n} realizations, "
           f"{case.n_grains} grains each, dt {case.timestep:.3g} s")
     print(f"ensemble directory {ens_dir}")
@@ -102,10 +101,10 @@ def _run_ensemble(args, case, ens_dir, n: int) -> int:
     with _ensemble_executor(args, n) as executor, \
             Counter("realizations", "run", enabled=not args.no_progress) as count:
         try:
-            res = run_ensemble(case, ens_dir, n=n, np=args.np, executor=executor,
-                               progress=count, run_progress=bars if executor is None else None,
-                               wall_limit=args.wall_limit, resume=not args.fresh,
-                               cache_dir=args.cache_dir, use_cache=not args.no_cache)
+            res = dem_ensemble.run_ensemble(
+                case, ens_dir, n=n, np=args.np, executor=executor, progress=count,
+                run_progress=bars if executor is None else None, wall_limit=args.wall_limit,
+                resume=not args.fresh, cache_dir=args.cache_dir, use_cache=not args.no_cache)
         finally:
             bars.close()
     print("\n".join(res.summary_lines()))
@@ -120,9 +119,7 @@ def _run_ensemble(args, case, ens_dir, n: int) -> int:
 
 def _run_json_line(run_dir: Path) -> str:
     """What run.json says now (never what it was expected to say)."""
-    from dem_cases.rundir import RunDir
-
-    rd = RunDir(run_dir)
+    rd = dem_rundir.RunDir(run_dir)
     if not rd.exists():
         return f"{rd.run_json}: none (nothing was run)"
     try:
@@ -133,11 +130,6 @@ def _run_json_line(run_dir: Path) -> str:
 
 
 def _run(args) -> int:
-    from analysis.cli._progress import StageBars
-    from dem_cases.errors import DEMRunError, DumpWriteError
-    from dem_cases.rundir import RunDir, default_run_dir
-    from dem_cases.runner import run_case
-
     case, run_dir = _load_case(args)
     _warn_regime(case)
     n = _n_realizations(args, case, run_dir)
@@ -146,16 +138,16 @@ def _run(args) -> int:
     if args.output:
         run_dir = Path(args.output)
     if run_dir is None:
-        run_dir = default_run_dir(case, args.runs_root)
+        run_dir = dem_rundir.default_run_dir(case, args.runs_root)
     print(f"case {case.name} (hash {case.hash()}, packing {case.packing_hash()}): "
           f"{case.n_grains} grains, dt {case.timestep:.3g} s, inertial number "
           f"{case.inertial_number:.3g}")
     print(f"run directory {run_dir}")
     bars = StageBars(enabled=not args.no_progress)
     try:
-        res = run_case(case, run_dir, np=args.np, progress=bars, wall_limit=args.wall_limit,
-                       resume=not args.fresh, cache_dir=args.cache_dir,
-                       use_cache=not args.no_cache)
+        res = dem_runner.run_case(case, run_dir, np=args.np, progress=bars,
+                                  wall_limit=args.wall_limit, resume=not args.fresh,
+                                  cache_dir=args.cache_dir, use_cache=not args.no_cache)
     except DEMRunError as exc:
         bars.close()
         print(f"splitbottom dem run: {type(exc).__name__}: {exc}", file=sys.stderr)
@@ -170,7 +162,7 @@ def _run(args) -> int:
         bars.close()
         print(f"splitbottom dem run: error: {exc}", file=sys.stderr)
         print(_run_json_line(run_dir), file=sys.stderr)
-        if RunDir(run_dir).exists():
+        if dem_rundir.RunDir(run_dir).exists():
             print(f"fix that, then resume with: splitbottom dem run {run_dir}", file=sys.stderr)
         return 1
     finally:
@@ -180,24 +172,20 @@ def _run(args) -> int:
 
 
 def _render(args) -> int:
-    from dem_cases.rundir import default_run_dir
-    from dem_cases.runner import render_case
-
     case, run_dir = _load_case(args)
     _warn_regime(case)
-    written = render_case(case, args.output or run_dir or default_run_dir(case, args.runs_root))
+    written = dem_runner.render_case(
+        case, args.output or run_dir or dem_rundir.default_run_dir(case, args.runs_root))
     for p in written:
         print(p)
     return 0
 
 
 def _presets(args) -> int:
-    from dem_cases.case import list_presets
-
     rows = [(p.name, str(p.n_grains),
              "?" if p.expected_runtime_s is None else f"{p.expected_runtime_s:.0f}",
              p.description)
-            for p in list_presets()]
+            for p in dem_case.list_presets()]
     head = ("name", "grains", "expected s (1 rank, idle core)", "description")
     w = [max(len(r[i]) for r in [head, *rows]) for i in range(3)]
     for r in [head, *rows]:
@@ -206,30 +194,25 @@ def _presets(args) -> int:
 
 
 def _ensemble_status(d: Path) -> int:
-    from dem_cases.ensemble import EnsembleDir, overall_status, status_lines
-
-    ed = EnsembleDir(d)
+    ed = dem_ensemble.EnsembleDir(d)
     m = ed.load()
     recs = ed.records()
-    status = overall_status(recs)
+    status = dem_ensemble.overall_status(recs)
     done = sum(r["status"] == "completed" for r in recs)
     print(f"{d}: ensemble {m['case']['name']} [{m['case']['ensemble_hash']}] {status} "
           f"({done}/{len(recs)} realizations completed)")
-    print("\n".join(status_lines(recs)))
+    print("\n".join(dem_ensemble.status_lines(recs)))
     return 0 if status == "completed" else 1
 
 
 def _status(args) -> int:
-    from dem_cases.ensemble import is_ensemble_dir
-    from dem_cases.rundir import read_run_json
-
     code = 0
     for d in args.run_dirs:
-        if is_ensemble_dir(d):
+        if dem_ensemble.is_ensemble_dir(d):
             code = max(code, _ensemble_status(d))
             continue
         try:
-            st = read_run_json(d)
+            st = dem_rundir.read_run_json(d)
         except FileNotFoundError:
             print(f"{d}: no run.json")
             code = 1

@@ -24,8 +24,15 @@ import sys
 from pathlib import Path
 
 from analysis.cli._engine import add_engine_options, engine
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter, StageBars
 from analysis.cli.commands.calibrate import add_fit_args, fit_options
+from dem_cases.errors import DEMRunError
 from dem_cases.presets import DEMO_PRESET
+
+demo_pipeline = load("analysis.pipelines.demo")
+calibration = load("analysis.calibration")
+outputs = load("analysis.outputs")
 
 
 @contextlib.contextmanager
@@ -34,21 +41,14 @@ def _none():
 
 
 def _band_bar(enabled: bool):
-    from analysis.cli._progress import Counter
-    from analysis.pipelines.demo import DEMO_CONFIG
-
-    H = DEMO_CONFIG["model"]["H"]
+    H = demo_pipeline.DEMO_CONFIG["model"]["H"]
     return Counter(f"band H={H}", "ev", enabled=enabled, unit_scale=True)
 
 
 def _failed(exc: BaseException, out: Path, preset: str) -> int | None:
     """Print why the demo failed and return its exit status; None for an error the CLI's
     handler reports."""
-    from analysis.calibration import CalibrationError
-    from analysis.pipelines.demo import demo_run_dir
-    from dem_cases.errors import DEMRunError
-
-    if isinstance(exc, CalibrationError):
+    if isinstance(exc, calibration.CalibrationError):
         print(f"splitbottom demo: the calibration is not meaningful: {exc}", file=sys.stderr)
         print("the DEM runs and their analysis are kept; without --strict the demo "
               "reports the numbers anyway, flagged UNRELIABLE", file=sys.stderr)
@@ -57,34 +57,24 @@ def _failed(exc: BaseException, out: Path, preset: str) -> int | None:
         return None
     print(f"splitbottom demo: DEM run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
     print(f"resume with: splitbottom demo -o {out}  (or splitbottom dem run "
-          f"{demo_run_dir(out, preset)})", file=sys.stderr)
+          f"{demo_pipeline.demo_run_dir(out, preset)})", file=sys.stderr)
     return 1
 
 
 def _demo(args) -> int:
-    from analysis.cli._progress import Counter, StageBars
-    from analysis.outputs import arguments_of
-    from analysis.pipelines.demo import (
-        DemoProgress,
-        band_reference,
-        claim_demo,
-        demo_case,
-        demo_report,
-        run_demo,
-    )
-
     out = Path(args.output)
     shown = not args.no_progress
     options = fit_options(args)  # bad options fail now, not after the DEM
     if not args.strict:  # the demo shows the whole pipeline: an unreliable fit is flagged
         options = options.model_copy(update={"settings": {**options.settings,
                                                           "allow_unreliable": True}})
-    n = demo_case(args.preset, args.realizations).realizations
-    manifest = claim_demo(out, args.preset, args.band_only, overwrite=args.overwrite,
-                          arguments=arguments_of(args))
+    n = demo_pipeline.demo_case(args.preset, args.realizations).realizations
+    manifest = demo_pipeline.claim_demo(out, args.preset, args.band_only,
+                                        overwrite=args.overwrite,
+                                        arguments=outputs.arguments_of(args))
     if args.band_only:
         with manifest, _band_bar(True) as bar:
-            band_reference(out, notify=print, progress=bar)
+            demo_pipeline.band_reference(out, notify=print, progress=bar)
         return 0
     bars = [StageBars(enabled=shown), _band_bar(True),
             Counter("band-model evaluations", "eval", enabled=shown)]
@@ -96,14 +86,15 @@ def _demo(args) -> int:
 
     runs = Counter("realizations", "run", enabled=shown)
     bars.append(runs)
-    progress = DemoProgress(dem=bars[0], events=bars[1], evaluations=bars[2], runs=runs,
-                            frames=Counter("frames", "frame", enabled=shown).wrap)
+    progress = demo_pipeline.DemoProgress(
+        dem=bars[0], events=bars[1], evaluations=bars[2], runs=runs,
+        frames=Counter("frames", "frame", enabled=shown).wrap)
     try:
         with engine(args, threads_per_worker=args.np, n_tasks=n) if n > 1 else _none() as eng:
-            run_demo(out, preset=args.preset, np=args.np, options=options,
-                     notify=notify, progress=progress,
-                     executor=None if eng is None else eng.executor(cores=args.np),
-                     realizations=args.realizations)
+            demo_pipeline.run_demo(
+                out, preset=args.preset, np=args.np, options=options, notify=notify,
+                progress=progress, executor=None if eng is None else eng.executor(cores=args.np),
+                realizations=args.realizations)
         manifest.finish("completed")
     except BaseException as exc:
         manifest.finish("failed", exc)
@@ -116,7 +107,7 @@ def _demo(args) -> int:
             bar.close()
     print("writing the report (fields and contact stress of every realization, snapshot) ...",
           flush=True)
-    print(f"report: {demo_report(out, args.preset)}")
+    print(f"report: {demo_pipeline.demo_report(out, args.preset)}")
     return 0
 
 

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import os
 
+from splitbase.environment import liggghts_info, mpi_info
+
 
 def _doctor(args) -> int:
+    # imported here, not through analysis.cli._lazy: a proxy would put "numba" in sys.modules
+    # when the parser is built, and splitbase.numbacache.ensure_cache_dir (and the engine's
+    # workers) read that as "numba is imported already"
     import numba
-
-    from splitbase.environment import liggghts_info, mpi_info
 
     lig = liggghts_info()
     mpi = mpi_info()

@@ -10,18 +10,20 @@ from analysis.cli._args import (
     add_overwrite,
     claim,
 )
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
+
+analysis_export = load("analysis.export")
+analysis_fields = load("analysis.fields")
 
 
 def _export(args) -> int:
-    from analysis.cli._progress import Counter
-    from analysis.export import export
-    from analysis.fields import FieldOptions
-
-    opts = FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
+    opts = analysis_fields.FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
     with claim(args, "export", args.target), \
             Counter("frames", "frame", enabled=not args.no_progress) as bar:
-        written = export(args.target, args.out, fmt=args.format, every=args.every,
-                         with_fields=not args.no_fields, field_options=opts, progress=bar)
+        written = analysis_export.export(args.target, args.out, fmt=args.format,
+                                         every=args.every, with_fields=not args.no_fields,
+                                         field_options=opts, progress=bar)
     for pvd in written:
         print(f"wrote {pvd}" + ("" if args.no_fields else f" and {pvd.parent / 'fields.vtr'}"))
     return 0

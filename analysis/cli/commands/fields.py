@@ -11,20 +11,22 @@ from analysis.cli._args import (
     add_output,
     add_overwrite,
 )
+from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
+
+products_pipeline = load("analysis.pipelines.products")
+analysis_fields = load("analysis.fields")
+outputs = load("analysis.outputs")
 
 
 def _fields(args) -> int:
-    from analysis.cli._progress import Counter
-    from analysis.fields import FieldOptions
-    from analysis.outputs import arguments_of
-    from analysis.pipelines.products import fields
-
-    opts = FieldOptions(kernel=args.kernel, width=args.width, cutoff=args.cutoff,
-                        spacing=args.spacing, every=args.every, velocity=args.velocity)
+    opts = analysis_fields.FieldOptions(kernel=args.kernel, width=args.width,
+                                        cutoff=args.cutoff, spacing=args.spacing,
+                                        every=args.every, velocity=args.velocity)
     with Counter("samples", "sample", enabled=not args.no_progress) as bar:
-        rf, paths = fields(args.run, args.out, opts, stress=not args.no_stress,
-                           overwrite=args.overwrite, arguments=arguments_of(args),
-                           progress=bar)
+        rf, paths = products_pipeline.fields(args.run, args.out, opts, stress=not args.no_stress,
+                                             overwrite=args.overwrite,
+                                             arguments=outputs.arguments_of(args), progress=bar)
     f, info = rf.fields, rf.summary()
     pooled = (f" pooled over {len(rf.source['realizations'])} realizations"
               if "realizations" in rf.source else "")

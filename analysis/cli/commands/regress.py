@@ -9,15 +9,19 @@ XML with ``--junit``, and exiting 1 on a regression.  The realizations run on th
 
 from __future__ import annotations
 
+import contextlib
 import sys
 
+from analysis import regress
 from analysis.cli._engine import add_engine_options
 from analysis.cli._engine import engine as _engine
+from analysis.cli._lazy import load
+
+regress_baseline = load("analysis.regress.baseline")
+outputs = load("analysis.outputs")
 
 
 def _executor(args, n_tasks: int):
-    import contextlib
-
     @contextlib.contextmanager
     def cm():
         with _engine(args, threads_per_worker=args.np, n_tasks=n_tasks) as eng:
@@ -31,20 +35,16 @@ def _run_kwargs(args) -> dict:
 
 
 def _record(args) -> int:
-    from analysis.outputs import arguments_of
-    from analysis.regress import record
-    from analysis.regress.baseline import resolve_case
-    from analysis.regress.workflow import RegressError
-
     if args.realizations < 2:
-        raise RegressError(f"--realizations: a baseline needs at least 2, got "
-                           f"{args.realizations}")
+        raise regress.RegressError(f"--realizations: a baseline needs at least 2, got "
+                                   f"{args.realizations}")
     for spec in args.cases:  # bad cases fail now, before the engine starts
-        resolve_case(spec)
+        regress_baseline.resolve_case(spec)
     with _executor(args, args.realizations) as ex:
-        base = record(args.cases, args.output, args.realizations, runs_root=args.runs_root,
-                      np=args.np, executor=ex, seed=args.seed, overwrite=args.overwrite,
-                      notify=print, arguments=arguments_of(args), **_run_kwargs(args))
+        base = regress.record(args.cases, args.output, args.realizations,
+                              runs_root=args.runs_root, np=args.np, executor=ex, seed=args.seed,
+                              overwrite=args.overwrite, notify=print,
+                              arguments=outputs.arguments_of(args), **_run_kwargs(args))
     for name, cb in base.cases.items():
         print(f"{name}: {len(cb.observables)} observables, {cb.n} realizations, hash "
               f"{cb.case_hash}, LIGGGHTS {cb.provenance.get('liggghts')}")
@@ -53,18 +53,15 @@ def _record(args) -> int:
 
 
 def _check(args) -> int:
-    from analysis.regress import check, load_baseline
-    from analysis.regress.baseline import RegressError
-
-    load_baseline(args.baseline)  # a bad baseline or option fails before the engine starts
+    regress.load_baseline(args.baseline)  # a bad baseline or option fails before the engine starts
     if not 0.0 < args.alpha < 1.0:
-        raise RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), got "
-                           f"{args.alpha}")
+        raise regress.RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), "
+                                   f"got {args.alpha}")
     with _executor(args, args.realizations) as ex:
-        res = check(args.baseline, args.realizations, runs=args.runs or (),
-                    cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
-                    np=args.np, executor=ex, seed_offset=args.seed_offset,
-                    notify=lambda s: print(s, file=sys.stderr), **_run_kwargs(args))
+        res = regress.check(args.baseline, args.realizations, runs=args.runs or (),
+                            cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
+                            np=args.np, executor=ex, seed_offset=args.seed_offset,
+                            notify=lambda s: print(s, file=sys.stderr), **_run_kwargs(args))
     for line in res.notes():
         print(line)
     print("\n".join(res.table_lines(only_moved=args.only_moved)))

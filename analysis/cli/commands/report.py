@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from analysis.cli._args import add_field_grid, add_output, add_overwrite
+from analysis.cli._lazy import load
+
+products_pipeline = load("analysis.pipelines.products")
+analysis_fields = load("analysis.fields")
+outputs = load("analysis.outputs")
 
 
 def _report(args) -> int:
-    from analysis.fields import FieldOptions
-    from analysis.outputs import arguments_of
-    from analysis.pipelines.products import report
-
-    path = report(args.target, args.out, FieldOptions(width=args.width, spacing=args.spacing),
-                  overwrite=args.overwrite, arguments=arguments_of(args))
+    options = analysis_fields.FieldOptions(width=args.width, spacing=args.spacing)
+    path = products_pipeline.report(args.target, args.out, options, overwrite=args.overwrite,
+                                    arguments=outputs.arguments_of(args))
     print(f"wrote {path}")
     return 0
 

@@ -4,15 +4,19 @@ from __future__ import annotations
 
 from analysis.cli._args import add_no_progress, add_overwrite
 from analysis.cli._engine import add_engine_options, engine
+from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
+
+sweep_runner = load("analysis.sweep.runner")
+sweep_spec = load("analysis.sweep.spec")
+sweep_table = load("analysis.sweep.table")
+outputs = load("analysis.outputs")
 
 
 def _status(args) -> int:
-    from analysis.sweep.table import sweep_status
-
     if not args.output and not args.dir:
         raise ValueError("sweep status: give the sweep directory (splitbottom sweep status DIR)")
-    st = sweep_status(args.dir or args.output)
+    st = sweep_table.sweep_status(args.dir or args.output)
     for p in st["points"]:
         msg = f"  {p['message'].splitlines()[0]}" if p["message"] else ""
         print(f"{p['point']:>4}  {p['state']:<8} {p['label']}{msg}")
@@ -23,15 +27,11 @@ def _status(args) -> int:
 
 
 def _run(args) -> int:
-    from analysis.outputs import arguments_of, open_output, target_inputs
-    from analysis.sweep.runner import run_sweep
-    from analysis.sweep.spec import load_sweep
-
     if args.dir is not None:
         raise ValueError(f"sweep: unexpected argument {args.dir!r} (did you mean -o DIR?)")
     if not args.output:
         raise ValueError("sweep: give the output directory with -o DIR")
-    sweep = load_sweep(args.target)
+    sweep = sweep_spec.load_sweep(args.target)
     if args.np is not None:
         if args.np < 1:
             raise ValueError(f"--np: expected an integer >= 1, got {args.np}")
@@ -39,12 +39,13 @@ def _run(args) -> int:
     if not args.keep_going:
         sweep.check()
     print(f"sweep {sweep.name}: {len(sweep.points)} points -> {args.output}")
-    manifest = open_output(args.output, "sweep", arguments_of(args),
-                           target_inputs(args.target, "sweep"), overwrite=args.overwrite,
-                           clear=False)
+    manifest = outputs.open_output(args.output, "sweep", outputs.arguments_of(args),
+                                   outputs.target_inputs(args.target, "sweep"),
+                                   overwrite=args.overwrite, clear=False)
     with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
             engine(args, threads_per_worker=sweep.options.np) as eng:
-        res = run_sweep(sweep, args.output, eng, keep_going=args.keep_going, progress=bar)
+        res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
+                                     progress=bar)
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")
                                   if c in res.table]).to_string(index=False))
     for _, row in res.table[res.table["status"] != "completed"].iterrows():
