@@ -10,7 +10,8 @@
 - no module outside the kernels is over ~600 lines, no function over ~80 lines, unless a
   ``# length:`` comment just above it or in its first lines says why.
 
-Function-level imports count as much as top-level ones.
+Function-level imports count as much as top-level ones, and so do the command line's lazy
+ones (``name = load("a.b")``, :func:`analysis.cli._lazy.load`).
 """
 
 from __future__ import annotations
@@ -43,6 +44,10 @@ MAX_MODULE_LINES = 620
 MAX_FUNCTION_LINES = 85  # "~80" (issue 8)
 
 
+#: the modules whose ``load(name)`` imports ``name`` (lazily)
+LAZY_LOADERS = {"analysis.cli._lazy", "lazy_loader"}
+
+
 def module_name(path: Path, root: Path) -> str:
     parts = list(path.relative_to(root).with_suffix("").parts)
     if parts[-1] == "__init__":
@@ -53,14 +58,23 @@ def module_name(path: Path, root: Path) -> str:
 def imported_modules(path: Path, root: Path) -> list[tuple[int, str]]:
     """(line, absolute module name) of every import in ``path``, relative ones resolved.
 
-    ``from a.b import c`` yields ``a.b`` and ``a.b.c`` (``c`` may be a module).
+    ``from a.b import c`` yields ``a.b`` and ``a.b.c`` (``c`` may be a module); a lazy
+    ``load("a.b")`` (of ``analysis.cli._lazy`` or ``lazy_loader``) yields ``a.b``.
     """
     tree = ast.parse(path.read_text(), filename=str(path))
     here = module_name(path, root).split(".")
     package = here if path.name == "__init__.py" else here[:-1]
+    loads = {a.asname or a.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
+             and node.module in LAZY_LOADERS for a in node.names if a.name == "load"}
     out = []
     for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
+        if isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant) \
+                and isinstance(node.args[0].value, str) and (
+                    getattr(node.func, "id", None) in loads
+                    or (getattr(node.func, "attr", None) == "load"
+                        and getattr(node.func.value, "id", None) == "lazy_loader")):
+            out.append((node.lineno, node.args[0].value))
+        elif isinstance(node, ast.Import):
             out += [(node.lineno, a.name) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             if node.level:
@@ -227,6 +241,9 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
     ("analysis/ensemble/pool.py", "from analysis.pipelines import analyze_run\n"),
     ("analysis/pipelines/demo.py", "from analysis.sweep.engine import Engine\n"),
     ("analysis/fields/run.py", "def f():\n    from analysis.regress import check\n"),
+    ("analysis/cli/commands/dem.py", "from analysis.cli._lazy import load\n"
+                                     "path = load('bandmodel._path')\n"),
+    ("dem_cases/runner.py", "import lazy_loader\nio = lazy_loader.load('analysis.io')\n"),
 ])
 def test_a_forbidden_import_is_found(tmp_path, name, source):
     root = _tree(tmp_path, {name: source})
