@@ -28,7 +28,8 @@ def load(name: str) -> types.ModuleType:
     silenced: the parents named here are light, ``tests/cli/test_startup.py`` checks that
     building the parser imports no heavy library) but does not bind the proxy in its parent,
     so that ``import a.b`` followed by ``a.b.x`` (or ``monkeypatch.setattr("a.b.x", ...)``)
-    would fail with "module 'a' has no attribute 'b'"; this binds it.
+    would fail with "module 'a' has no attribute 'b'"; this binds it.  A module that does not
+    exist (a misspelt name) raises ModuleNotFoundError now, when the parser is built.
 
     Not for a module whose import may fail on purpose (an optional extra): a proxy whose
     first access fails stays in ``sys.modules`` half-initialised (Python 3.11's
@@ -36,7 +37,7 @@ def load(name: str) -> types.ModuleType:
     ImportError again; such imports stay inside their function, under
     :func:`splitbase.extras.optional`.
     """
-    module = lazy_loader.load(name, suppress_warning=True)
+    module = lazy_loader.load(name, error_on_import=True, suppress_warning=True)
     parent, _, child = name.rpartition(".")
     if parent and child not in vars(sys.modules[parent]):  # never over a name of the parent's
         setattr(sys.modules[parent], child, module)
