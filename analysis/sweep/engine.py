@@ -38,7 +38,6 @@ import tempfile
 from concurrent.futures import Executor
 from pathlib import Path
 
-import numba
 from filelock import FileLock
 
 from splitbase.extras import optional
@@ -139,7 +138,11 @@ class NumbaCachePlugin(WorkerPlugin):
         if not n:
             return
         os.environ["NUMBA_NUM_THREADS"] = str(int(n))
-        if "numba" in sys.modules:  # already loaded: limit the threads of its pool instead
+        # numba is not imported here: it reads NUMBA_NUM_THREADS (and NUMBA_CACHE_DIR) when it
+        # is first imported, so this module (unpickled on every worker before the plugin's
+        # setup) must not import it; when it is loaded already, limit its pool instead
+        numba = sys.modules.get("numba")
+        if numba is not None:
             numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
 
     def teardown(self, worker) -> None:
