@@ -7,10 +7,6 @@ import contextlib
 import re
 from collections.abc import Mapping
 
-from analysis.cli._lazy import load
-
-outputs = load("analysis.outputs")
-
 
 def add_output(p, *, dest: str = "output", required: bool = True,
                help: str = "output directory", **kw) -> None:
@@ -35,14 +31,6 @@ def add_kernel(p, what: str = "the fields") -> None:
     """``--kernel``: the coarse-graining kernel of :class:`analysis.fields.FieldOptions`."""
     p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
                    help=f"coarse-graining kernel of {what} (default gaussian)")
-
-
-def claim(args, command: str, target: str, *, dest: str = "out"):
-    """The manifest of ``-o`` (:func:`analysis.outputs.open_output`) for ``command`` on the
-    ``target`` directory: another command's or another target's results are refused unless
-    ``--overwrite`` (then removed first)."""
-    return outputs.open_output(getattr(args, dest), command, outputs.arguments_of(args),
-                               outputs.target_inputs(target), overwrite=args.overwrite)
 
 
 def add_field_grid(p, *, width: str, spacing: float) -> None:

@@ -1,17 +1,19 @@
-"""The coarse-grained fields (``splitbottom fields``) and the HTML report (``splitbottom
-report``) of a run, an ensemble or a calibration, each into its own claimed directory."""
+"""The coarse-grained fields (``splitbottom fields``), the ParaView files (``splitbottom
+export``) and the HTML report (``splitbottom report``) of a run, an ensemble or a calibration,
+each into its own claimed directory."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
+from analysis.export import export as export_files
 from analysis.fields import FieldOptions, run_fields, write_fields
 from analysis.outputs import open_output, target_inputs
 from analysis.pipelines.analyze import ensure_analysis
 from analysis.report import write_html_report
 
-__all__ = ["fields", "report"]
+__all__ = ["export", "fields", "report"]
 
 
 def fields(target, out, options: FieldOptions | None = None, *, stress: bool = True,
@@ -47,6 +49,19 @@ def fields(target, out, options: FieldOptions | None = None, *, stress: bool = T
         rf = run_fields(target, options or FieldOptions(), stress=stress, progress=progress)
         paths = write_fields(rf, out)
     return rf, paths
+
+
+def export(target, out, fmt: str = "vtp", *, every: int = 1, with_fields: bool = True,
+           options: FieldOptions | None = None, overwrite: bool = False,
+           arguments: Mapping | None = None, progress: Callable | None = None) -> list[Path]:
+    """Write a run (or every realization of an ensemble) as ParaView files into ``out``
+    (:func:`analysis.export.export`): frames as ``fmt`` (``"vtp"`` or ``"vtu"``) with a
+    ``.pvd`` series, and (``with_fields``) the coarse-grained fields of ``options`` as
+    ``fields.vtr``; ``progress(done, total)`` over the frames.  Returns the ``.pvd`` files."""
+    with open_output(out, "export", arguments or {"target": str(target)},
+                     target_inputs(target), overwrite=overwrite):
+        return export_files(target, out, fmt=fmt, every=every, with_fields=with_fields,
+                            field_options=options, progress=progress)
 
 
 def report(target, out, options: FieldOptions | None = None, *, overwrite: bool = False,

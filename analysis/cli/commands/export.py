@@ -1,4 +1,5 @@
-"""``splitbottom export``: a run or an ensemble as ParaView files (:mod:`analysis.export`)."""
+"""``splitbottom export``: a run or an ensemble as ParaView files
+(:func:`analysis.pipelines.products.export`)."""
 
 from __future__ import annotations
 
@@ -8,22 +9,22 @@ from analysis.cli._args import (
     add_no_progress,
     add_output,
     add_overwrite,
-    claim,
 )
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
 
-analysis_export = load("analysis.export")
 analysis_fields = load("analysis.fields")
+outputs = load("analysis.outputs")
+products_pipeline = load("analysis.pipelines.products")
 
 
 def _export(args) -> int:
     opts = analysis_fields.FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
-    with claim(args, "export", args.target), \
-            Counter("frames", "frame", enabled=not args.no_progress) as bar:
-        written = analysis_export.export(args.target, args.out, fmt=args.format,
-                                         every=args.every, with_fields=not args.no_fields,
-                                         field_options=opts, progress=bar)
+    with Counter("frames", "frame", enabled=not args.no_progress) as bar:
+        written = products_pipeline.export(
+            args.target, args.out, args.format, every=args.every, with_fields=not args.no_fields,
+            options=opts, overwrite=args.overwrite, arguments=outputs.arguments_of(args),
+            progress=bar)
     for pvd in written:
         print(f"wrote {pvd}" + ("" if args.no_fields else f" and {pvd.parent / 'fields.vtr'}"))
     return 0
