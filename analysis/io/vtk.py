@@ -25,6 +25,7 @@ import re
 import warnings
 from pathlib import Path
 
+import meshio.vtu
 import numpy as np
 
 from analysis.io.frame import (
@@ -166,8 +167,6 @@ def _read_mesh(path: Path):
         if why is not None:
             raise DumpFormatError(f"incomplete legacy VTK file: {why}", path)
     if suffix == ".vtu":
-        import meshio.vtu
-
         try:
             # the format's own reader: meshio.read() prints and calls sys.exit on failure
             mesh = meshio.vtu.read(path)
