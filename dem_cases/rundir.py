@@ -35,6 +35,7 @@ __all__ = [
     "PackingCache",
     "default_run_dir",
     "frame_steps",
+    "present_names",
     "read_run_json",
 ]
 
@@ -49,8 +50,36 @@ def default_run_dir(case, root: str | os.PathLike = "runs") -> Path:
     return Path(root) / f"{case.name}-{case.hash()}"
 
 
+#: run.json keys of older run directories -> their present name (the case file's, in SI units:
+#: lengths in m, speeds in m/s, the timestep in s; the units are no longer in the names)
+OLD_KEYS = {"timestep_s": "timestep"}
+#: the same for the ``geometry`` record
+OLD_GEOMETRY_KEYS = {"d_m": "d", "fill_height_m": "fill_height", "drive_speed_m_s": "drive_speed",
+                     "z_bottom_m": "z_bottom", "length_m": "length", "width_m": "width",
+                     "outer_radius_m": "outer_radius", "split_radius_m": "split_radius",
+                     "axis_m": "axis", "cell_size_m": "cell_size", "speed_m_s": "speed",
+                     "angular_velocity_rad_s": "angular_velocity"}
+
+
+def present_names(run_json: dict) -> dict:
+    """``run_json`` with the keys of older run directories (:data:`OLD_KEYS`,
+    :data:`OLD_GEOMETRY_KEYS`) under their present names; a present name already there wins."""
+    def renamed(d: dict, old: dict) -> dict:
+        out = {old.get(k, k): v for k, v in d.items() if k not in old}
+        for k, v in d.items():
+            if k in old:
+                out.setdefault(old[k], v)
+        return out
+
+    out = renamed(run_json, OLD_KEYS)
+    if isinstance(out.get("geometry"), dict):
+        out["geometry"] = renamed(out["geometry"], OLD_GEOMETRY_KEYS)
+    return out
+
+
 def read_run_json(run_dir: str | os.PathLike) -> dict:
-    """The ``run.json`` of a run directory, as a dict.
+    """The ``run.json`` of a run directory, as a dict, the keys of older run directories under
+    their present names (:func:`present_names`).
 
     Raises
     ------
@@ -61,10 +90,11 @@ def read_run_json(run_dir: str | os.PathLike) -> dict:
     """
     path = Path(run_dir) / RUN_JSON
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        raw = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not valid JSON ({exc}); restore it or start the run "
                          f"afresh (splitbottom dem run --fresh)") from exc
+    return present_names(raw) if isinstance(raw, dict) else raw
 
 
 def frame_steps(directory: str | os.PathLike, prefix: str = "") -> dict[str, list[int]]:

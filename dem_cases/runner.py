@@ -133,7 +133,7 @@ class RunResult:
                          + (f"  to step {steps}" if steps is not None else "") + extra)
         for kind, n in self.frames.items():
             lines.append(f"  frames {kind}: {n}  ({st.get('dumps', {}).get(kind, '')})")
-        lines.append(f"grains         {st.get('n_grains')}   timestep {st.get('timestep_s')} s   "
+        lines.append(f"grains         {st.get('n_grains')}   timestep {st.get('timestep')} s   "
                      f"inertial number {st.get('inertial_number', float('nan')):.3g}")
         lines.append(f"wall time      {self.wall_s:.1f} s (this call)")
         if st.get("cpu_s"):
@@ -152,16 +152,16 @@ def _case_limits(case) -> Limits:
 
 def _geometry_record(case) -> dict:
     g, p = case.geometry, case.protocol
-    rec = {"kind": case.kind, "d_m": case.d, "fill_height_m": g["fill_height"],
-           "drive_speed_m_s": case.drive_speed, "z_bottom_m": case.base_height}
+    rec = {"kind": case.kind, "d": case.d, "fill_height": g["fill_height"],
+           "drive_speed": case.drive_speed, "z_bottom": case.base_height}
     if case.kind == "straight":
-        rec.update(length_m=g["length"], width_m=g["width"], speed=p["speed"],
+        rec.update(length=g["length"], width=g["width"], speed=p["speed"],
                    split="y = 0, the y > 0 half-bottom moves along +x")
     else:
-        rec.update(outer_radius_m=g["outer_radius"], split_radius_m=g["split_radius"],
-                   angular_velocity=p["angular_velocity"], axis_m=[0.0, 0.0],
+        rec.update(outer_radius=g["outer_radius"], split_radius=g["split_radius"],
+                   angular_velocity=p["angular_velocity"], axis=[0.0, 0.0],
                    split="the bottom disk r < split_radius rotates about z at the origin")
-    rec["cell_size_m"] = list(case.cell_lengths) + [float(g["fill_height"])]
+    rec["cell_size"] = list(case.cell_lengths) + [float(g["fill_height"])]
     return rec
 
 
@@ -306,7 +306,7 @@ def _initial_state(job: _Job, old: dict, cache_root: Path) -> RunState:
                   "np": job.np, "mpirun": job.np > 1,
                   "processors": processors_line(job.grid).removeprefix("processors ")
                   if job.np > 1 else None},
-        seeds=_seeds(case), timestep_s=case.timestep, inertial_number=case.inertial_number,
+        seeds=_seeds(case), timestep=case.timestep, inertial_number=case.inertial_number,
         n_grains=case.n_grains, geometry=_geometry_record(case),
         dump_every=summary.get("dump_every"), restart_every=case.output.restart_every,
         limits={"v_max_m_s": job.limits.v_max, "ke_max_J": job.limits.ke_max},

@@ -100,7 +100,7 @@ class RunState:
     case: dict
     liggghts: dict
     seeds: dict
-    timestep_s: float
+    timestep: float
     inertial_number: float
     n_grains: int
     geometry: dict
@@ -141,7 +141,7 @@ class RunState:
             kw.setdefault(k, {})
         kw.setdefault("status", "unknown")
         kw.setdefault("created", "")
-        for k in ("timestep_s", "inertial_number", "n_grains", "dump_every", "restart_every"):
+        for k in ("timestep", "inertial_number", "n_grains", "dump_every", "restart_every"):
             kw.setdefault(k, None)
         state = cls(**kw)
         state.stages = {k: StageState.from_dict(v) for k, v in d.get("stages", {}).items()}
@@ -152,7 +152,7 @@ class RunState:
         return {
             "status": self.status, "reason": self.reason, "error": self.error,
             "created": self.created, "case": self.case, "liggghts": self.liggghts,
-            "seeds": self.seeds, "timestep_s": self.timestep_s,
+            "seeds": self.seeds, "timestep": self.timestep,
             "inertial_number": self.inertial_number, "n_grains": self.n_grains,
             "geometry": self.geometry, "dump_every": self.dump_every,
             "restart_every": self.restart_every, "dumps": self.dumps, "frames": self.frames,

@@ -3,7 +3,7 @@
 A run directory holds the dumps of one DEM run and a ``run.json`` that says what the dumps do
 not carry (geometry, grain diameter, timestep, drive).  Two layouts are understood: flat keys
 (:data:`RUN_JSON_KEYS`, for run directories written by hand), and the layout the ``dem_cases``
-runner writes (``timestep_s``; ``geometry: {kind, d_m, ...}``; ``dumps: {kind: pattern}``).
+runner writes (``timestep``; ``geometry: {kind, d, ...}``; ``dumps: {kind: pattern}``).
 :func:`flatten_run_json` maps both onto the flat keys; the observables
 (:meth:`analysis.observables.series.CellParams.from_mapping`) and the calibration
 (:func:`analysis.calibration.load_curve`) read them from there.
@@ -14,6 +14,7 @@ from __future__ import annotations
 import glob
 from pathlib import Path
 
+from dem_cases.rundir import present_names
 from dem_cases.rundir import read_run_json as read
 
 __all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
@@ -39,13 +40,10 @@ RUN_JSON_KEYS = {
 #: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
 DUMP_PREFERENCE = ("shear_grains", "bulk", "grains", "shear_surface", "surface")
 
-#: dem_cases ``geometry`` keys -> flat keys (lengths in m, speeds in m/s); a later key wins,
-#: so the present name (``speed``, ``angular_velocity``) over the one older run.json files
-#: carry (``speed_m_s``, ``angular_velocity_rad_s``)
-_GEOMETRY_KEYS = (("d_m", "d"), ("speed_m_s", "speed"), ("speed", "speed"),
-                  ("angular_velocity_rad_s", "angular_velocity"),
-                  ("angular_velocity", "angular_velocity"), ("z_bottom_m", "z_bottom"),
-                  ("fill_height_m", "fill_height"), ("split_radius_m", "split_radius"))
+#: dem_cases ``geometry`` keys read as flat keys (lengths in m, speeds in m/s, the angular
+#: velocity in rad/s); older run.json files' names (``d_m``, ``speed_m_s`` ...) are renamed on
+#: reading (:func:`dem_cases.rundir.present_names`)
+_GEOMETRY_KEYS = ("d", "speed", "angular_velocity", "z_bottom", "fill_height", "split_radius")
 
 #: flat keys of older run.json files (and analysis outputs) -> their present name; like the
 #: other flat keys they win over the nested ones, and the present name wins over the old one
@@ -81,18 +79,17 @@ def read_run_json(run_dir) -> dict:
 def flatten_run_json(meta: dict) -> dict:
     """Map a run.json onto :data:`RUN_JSON_KEYS`.
 
-    Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep_s``;
-    ``geometry: {kind, d_m, speed | angular_velocity, z_bottom_m, axis_m}`` with
-    the cylinder axis at the origin unless ``axis_m`` is given; ``dumps: {kind: pattern}``,
-    of which the first of :data:`DUMP_PREFERENCE` present is used).  Flat keys win over
-    nested ones.  The dem_cases layout also gives ``fill_height`` and ``split_radius`` [m]
-    (from ``geometry: {fill_height_m, split_radius_m}``) when present, and ``shear_start``
-    from ``shear_start_step`` (or, in run directories written before that key, from
-    ``stages.shear.first_step``).  The names of older run.json files are still read: the flat
-    keys of :data:`OLD_FLAT_KEYS` (``slider_speed`` for ``speed``, ``omega`` for
-    ``angular_velocity``), ``geometry.speed_m_s`` and ``geometry.angular_velocity_rad_s`` for
-    ``geometry.speed`` and ``geometry.angular_velocity``, and ``grain_diameter`` for ``d``
-    when nothing else gives it.
+    Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep``;
+    ``geometry: {kind, d, speed | angular_velocity, z_bottom, axis}`` with the cylinder axis
+    at the origin unless ``axis`` is given; ``dumps: {kind: pattern}``, of which the first of
+    :data:`DUMP_PREFERENCE` present is used).  Flat keys win over nested ones.  The dem_cases
+    layout also gives ``fill_height`` and ``split_radius`` [m] when present, and
+    ``shear_start`` from ``shear_start_step`` (or, in run directories written before that key,
+    from ``stages.shear.first_step``).  The names of older run.json files are still read: the
+    unit-suffixed keys (``timestep_s``, ``geometry.d_m``, ``geometry.speed_m_s``,
+    ``geometry.angular_velocity_rad_s``, ...: :func:`dem_cases.rundir.present_names`), the
+    flat keys of :data:`OLD_FLAT_KEYS` (``slider_speed`` for ``speed``, ``omega`` for
+    ``angular_velocity``), and ``grain_diameter`` for ``d`` when nothing else gives it.
 
     Parameters
     ----------
@@ -104,18 +101,15 @@ def flatten_run_json(meta: dict) -> dict:
     dict
         The flat keys found.
     """
+    meta = present_names(meta)
     flat = {}
     geo = meta.get("geometry")
     if isinstance(geo, dict):
         if "kind" in geo:
             flat["geometry"] = geo["kind"]
-        for src, dst in _GEOMETRY_KEYS:
-            if src in geo:
-                flat[dst] = geo[src]
+        flat.update({k: geo[k] for k in _GEOMETRY_KEYS if k in geo})
         if geo.get("kind") == "cylinder":
-            flat["axis"] = tuple(geo.get("axis_m", (0.0, 0.0)))
-    if "timestep_s" in meta:
-        flat["timestep"] = meta["timestep_s"]
+            flat["axis"] = tuple(geo.get("axis", (0.0, 0.0)))
     dumps = meta.get("dumps")
     if isinstance(dumps, dict) and dumps:
         key = next((k for k in DUMP_PREFERENCE if k in dumps), next(iter(dumps)))

@@ -43,6 +43,7 @@ import pandas as pd
 
 from analysis.pipelines.analyze import analyze_run
 from dem_cases.liggghts.log import parse_log
+from dem_cases.rundir import read_run_json
 
 __all__ = ["OBSERVABLE_UNITS", "gamma_points", "observable_unit", "run_observables",
            "thermo_observables"]
@@ -105,13 +106,13 @@ def _rows(logs: list[Path]) -> pd.DataFrame:
 def thermo_observables(run_dir: str | Path) -> dict[str, float]:
     """Observables from the thermo output of the settle and shear logs (see the module)."""
     run_dir = Path(run_dir)
-    meta = json.loads((run_dir / "run.json").read_text())
+    meta = read_run_json(run_dir)
     out: dict[str, float] = {}
     settle = _rows(_logs(run_dir, meta, "settle"))
     shear = _rows(_logs(run_dir, meta, "shear"))
     if not settle.empty:
         # in seconds, not timesteps: a stiffer material (smaller timestep) is not a slower settle
-        out["settle_time"] = float(settle["Step"].iloc[-1]) * float(meta["timestep_s"])
+        out["settle_time"] = float(settle["Step"].iloc[-1]) * float(meta["timestep"])
         out["ke_settled"] = float(settle["kegrain"].iloc[-1])
         inserted = float(settle["ngrain"].max())
     else:
@@ -148,7 +149,7 @@ def analysis_observables(analysis_dir: str | Path, meta: dict,
     """Observables from a run's analysis directory (widths, density, order, summary)."""
     an = Path(analysis_dir)
     geo = meta.get("geometry") or {}
-    d = float(geo.get("d_m") or meta.get("case_summary", {}).get("grain_diameter_m"))
+    d = float(geo.get("d") or meta.get("case_summary", {}).get("grain_diameter_m"))
     out: dict[str, float] = {}
     summary = json.loads((an / "summary.json").read_text())
     zone = summary.get("stationary_zone") or {}
@@ -169,8 +170,8 @@ def analysis_observables(analysis_dir: str | Path, meta: dict,
     if height.is_file():
         dh = pd.read_csv(height)
         cols = _phi_columns(dh)
-        zb = float(geo.get("z_bottom_m", 0.0))
-        fill = float(geo.get("fill_height_m", math.nan))
+        zb = float(geo.get("z_bottom", 0.0))
+        fill = float(geo.get("fill_height", math.nan))
         z = (dh["z [m]"].to_numpy(float) - zb) / d
         h = fill / d
         bulk = (z >= 1.0) & (z <= h - 1.0)
@@ -219,7 +220,7 @@ def run_observables(run_dir: str | Path, gammas: list[float] | None = None,
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").is_file():
         raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
-    meta = json.loads((run_dir / "run.json").read_text())
+    meta = read_run_json(run_dir)
     if meta.get("status") != "completed":
         raise ValueError(f"{run_dir}: run status {meta.get('status')!r}, not completed: "
                          f"finish it with `splitbottom dem run {run_dir}`")

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
-from dem_cases.rundir import PackingCache, RunDir, frame_steps, read_run_json
+from dem_cases.rundir import PackingCache, RunDir, frame_steps, present_names, read_run_json
 
 
 def touch(p, text="x"):
@@ -136,3 +137,22 @@ def test_a_damaged_run_json_is_started_afresh_only_by_its_own_case(tmp_path):
     rd.case_toml.unlink()
     with pytest.raises(RunDirError, match="nothing was changed"):
         rd.check_owner(case, fresh=True)
+
+
+def test_an_older_run_json_is_read_with_the_present_names():
+    """The unit-suffixed names of run directories written before (``timestep_s``,
+    ``geometry.d_m``, ``speed_m_s`` ...; tests/data/contacts_run is one, unchanged) are read
+    under the case file's names; a present name wins over an old one."""
+    from datafiles import CONTACTS_RUN
+
+    raw = json.loads((Path(CONTACTS_RUN) / "run.json").read_text())
+    assert "timestep_s" in raw and "d_m" in raw["geometry"]  # the file is of the old layout
+    st = read_run_json(CONTACTS_RUN)
+    geo = st["geometry"]
+    assert st["timestep"] == raw["timestep_s"] and "timestep_s" not in st
+    assert geo["d"] == raw["geometry"]["d_m"] and geo["speed"] == raw["geometry"]["speed_m_s"]
+    assert geo["z_bottom"] == raw["geometry"]["z_bottom_m"]
+    assert not [k for k in geo if k.endswith(("_m", "_m_s", "_rad_s"))]
+    both = present_names({"timestep": 1.0, "timestep_s": 2.0,
+                          "geometry": {"d": 3.0, "d_m": 4.0, "axis_m": [1, 2]}})
+    assert both == {"timestep": 1.0, "geometry": {"d": 3.0, "axis": [1, 2]}}

@@ -8,6 +8,7 @@ packing is made per session and reused through the packing cache.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -89,9 +90,12 @@ def test_run_case_completes_and_documents_the_run(first_run):
                           "packing_hash": case.packing_hash(), "file": "case.toml"}
     assert Case.from_toml(run_dir / "case.toml").hash() == case.hash()
     assert st["liggghts"]["version"] == "LIGGGHTS-PUBLIC 3.8.0"
-    assert st["timestep_s"] == case.timestep and st["inertial_number"] > 0
-    assert st["geometry"]["d_m"] == case.d and st["geometry"]["speed"] == 0.02
-    assert st["geometry"]["z_bottom_m"] == case.base_height  # read by splitbottom analyze
+    assert st["timestep"] == case.timestep and st["inertial_number"] > 0
+    assert st["geometry"]["d"] == case.d and st["geometry"]["speed"] == 0.02
+    assert st["geometry"]["z_bottom"] == case.base_height  # read by splitbottom analyze
+    raw = json.loads((run_dir / "run.json").read_text())  # the names as written
+    assert raw["timestep"] == case.timestep and "timestep_s" not in raw
+    assert not [k for k in raw["geometry"] if k.endswith(("_m", "_m_s", "_rad_s"))]
     assert st["seeds"]["seed"] == case.seed
     assert list(st["stages"]) == ["settle", "shear"]
     assert all(s["status"] == "completed" and s["wall_s"] > 0 for s in st["stages"].values())

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dem_cases.rundir import RunDir, read_run_json
 from dem_cases.state import RunState, StageState
 
-TOP_KEYS = ["status", "reason", "error", "created", "case", "liggghts", "seeds", "timestep_s",
+TOP_KEYS = ["status", "reason", "error", "created", "case", "liggghts", "seeds", "timestep",
             "inertial_number", "n_grains", "geometry", "dump_every", "restart_every", "dumps",
             "frames", "shear_start_step", "limits", "packing_cache", "stages", "resumes",
             "case_summary", "wall_s", "cpu_s"]
@@ -16,7 +16,7 @@ STAGE_KEYS = ["status", "steps", "first_step", "last_step", "wall_s", "cpu_s", "
 def _state() -> RunState:
     st = RunState(status="running", created="2026-01-01T00:00:00+00:00",
                   case={"name": "x", "hash": "h"}, liggghts={"np": 1}, seeds={"seed": 1},
-                  timestep_s=1e-5, inertial_number=1e-4, n_grains=100, geometry={},
+                  timestep=1e-5, inertial_number=1e-4, n_grains=100, geometry={},
                   dump_every=10, restart_every=1000, limits={}, packing_cache={},
                   case_summary={})
     st.stages["settle"] = StageState("pending", None, 0, 500, input="in.settle.liggghts")

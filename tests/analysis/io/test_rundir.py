@@ -1,6 +1,7 @@
 """run.json keys: the present names, and the older names still read (``flatten_run_json``)."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -12,8 +13,11 @@ from tests.support import datafiles as df
 
 def test_a_real_run_directory_with_the_old_speed_key_is_read():
     # tests/data/contacts_run was written when run.json said geometry.speed_m_s
-    meta = read_run_json(df.CONTACTS_RUN)
-    assert "speed_m_s" in meta["geometry"] and "speed" not in meta["geometry"]
+    raw = json.loads((Path(df.CONTACTS_RUN) / "run.json").read_text())
+    assert "speed_m_s" in raw["geometry"] and "speed" not in raw["geometry"]
+    assert flatten_run_json(raw)["speed"] == 0.02
+    meta = read_run_json(df.CONTACTS_RUN)  # the present names (dem_cases.rundir.present_names)
+    assert meta["geometry"]["speed"] == 0.02 and "speed_m_s" not in meta["geometry"]
     flat = flatten_run_json(meta)
     assert flat["speed"] == 0.02 and "slider_speed" not in flat
     params = CellParams.from_mapping(meta)
