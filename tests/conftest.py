@@ -8,7 +8,7 @@ a new signature by one worker must not race another worker's write. numba reads 
 it is first imported, which happens after this module is loaded.
 
 A test not marked ``slow`` that takes longer than 5 s is listed at the end of the session, and
-fails it beyond 10 s (``tests/support/slowcheck.py``; ini option ``slow_test_seconds``).
+fails it beyond 15 s (``tests/support/slowcheck.py``; ini option ``slow_test_seconds``).
 """
 
 from __future__ import annotations

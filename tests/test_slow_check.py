@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 SUPPORT = Path(__file__).resolve().parent / "support"
-THRESHOLD = 0.25  # [s]: the fail limit is twice that
+THRESHOLD = 0.25  # [s]: the fail limit is three times that
 
 TESTS = f"""
 import time
@@ -22,15 +22,15 @@ def test_unmarked_listed():
     time.sleep({1.3 * THRESHOLD})
 
 def test_unmarked_fails():
-    time.sleep({2.6 * THRESHOLD})
+    time.sleep({3.6 * THRESHOLD})
 
 @pytest.mark.slow
 def test_marked():
-    time.sleep({2.6 * THRESHOLD})
+    time.sleep({3.6 * THRESHOLD})
 
 @pytest.fixture(scope="module")
 def expensive():
-    time.sleep({2.6 * THRESHOLD})
+    time.sleep({3.6 * THRESHOLD})
 
 def test_fixture_setup_does_not_count(expensive):
     pass

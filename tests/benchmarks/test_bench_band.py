@@ -12,6 +12,7 @@ from analysis.cli import main
 pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
+@pytest.mark.slow  # 2 s with a warm numba cache, 21 s in a fresh clone (the bench's kernels)
 def test_bench_band_quick_runs(bench_results):
     """Every section's figures reach the JSON record (the printed tables are made from them)."""
     assert main(["bench", "band", "--quick"]) == 0

@@ -1,10 +1,11 @@
 """The ``slow`` marker's check: a test not marked ``slow`` whose call phase takes longer than
 ``slow_test_seconds`` (ini option, default 5 s) is listed in a terminal summary section, and one
-over twice that makes the session fail.
+over three times that makes the session fail.
 
-A loaded machine (CI, or cores shared with other work) makes the zone between one and two times
-the threshold noisy, so there a test is only listed, as a warning; beyond it the test is slow on
-any machine and has to be marked.  Only the call phase counts (a module fixture's set-up is not
+A loaded machine (CI, or cores shared with other work) and a cold numba cache (a fresh clone
+compiles what the warm-up did not: a benchmark's smoke test took 2 s warm and 21 s in a fresh
+clone here) make the zone between one and three times the threshold noisy, so there a test is
+only listed, as a warning; beyond it the test is slow on any machine and has to be marked.  Only the call phase counts (a module fixture's set-up is not
 a test's own time).  With pytest-xdist the workers' reports reach the controller, which keeps the
 list, prints the section and sets the exit status; whether a test carries the marker travels with
 its report (``slow_marked``).
@@ -21,7 +22,7 @@ import pytest
 OPTION = "slow_test_seconds"
 DEFAULT_SECONDS = 5.0
 #: an unmarked test over ``FAIL_FACTOR`` times the threshold fails the session
-FAIL_FACTOR = 2.0
+FAIL_FACTOR = 3.0
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
