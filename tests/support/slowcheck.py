@@ -5,10 +5,10 @@ over three times that makes the session fail.
 A loaded machine (CI, or cores shared with other work) and a cold numba cache (a fresh clone
 compiles what the warm-up did not: a benchmark's smoke test took 2 s warm and 21 s in a fresh
 clone here) make the zone between one and three times the threshold noisy, so there a test is
-only listed, as a warning; beyond it the test is slow on any machine and has to be marked.
-Only the call phase counts (a module fixture's set-up is not a test's own time).  With pytest-xdist the workers' reports reach the controller, which keeps the
-list, prints the section and sets the exit status; whether a test carries the marker travels with
-its report (``slow_marked``).
+only listed, as a warning; beyond it the test is slow on any machine and has to be marked. Only
+the call phase counts (a module fixture's set-up is not a test's own time). With pytest-xdist
+the workers' reports reach the controller, which keeps the list, prints the section and sets the
+exit status; whether a test carries the marker travels with its report (``slow_marked``).
 
 Loaded by ``tests/conftest.py``; ``pytest -p slowcheck`` loads it anywhere ``tests/support`` is
 importable (its own tests, ``tests/test_slow_check.py``, do that).
