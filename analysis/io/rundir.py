@@ -14,8 +14,8 @@ from __future__ import annotations
 import glob
 from pathlib import Path
 
-from dem_cases.rundir import present_names
-from dem_cases.rundir import read_run_json as read
+# read_run_json: dem_cases' reader (the present names of older run.json files), re-exported
+from dem_cases.rundir import present_names, read_run_json
 
 __all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
            "find_inputs", "flatten_run_json", "is_run_dir", "read_run_json"]
@@ -53,27 +53,6 @@ OLD_FLAT_KEYS = {"slider_speed": "speed", "omega": "angular_velocity"}
 def is_run_dir(path) -> bool:
     """Whether ``path`` is a directory with a ``run.json``."""
     return (Path(path) / "run.json").exists()
-
-
-def read_run_json(run_dir) -> dict:
-    """The ``run.json`` mapping of a run directory (:func:`dem_cases.rundir.read_run_json`).
-
-    Parameters
-    ----------
-    run_dir : str or pathlib.Path
-        The run directory.
-
-    Returns
-    -------
-    dict
-        The mapping as written (see :func:`flatten_run_json` for its meaning).
-
-    Raises
-    ------
-    ValueError
-        Naming the file, when run.json is not UTF-8 JSON (e.g. a damaged file).
-    """
-    return read(run_dir)
 
 
 def flatten_run_json(meta: dict) -> dict:

@@ -69,8 +69,7 @@ def report(target, out, options: FieldOptions | None = None, *, overwrite: bool 
     """Write ``out/index.html`` for a run, an ensemble or a calibration directory
     (:func:`analysis.report.write_html_report`), a run or an ensemble analysed first when its
     analysis is missing or stale; returns the page's path."""
-    if not (Path(target) / "calibration.json").is_file():
-        ensure_analysis(target)
+    ensure_analysis(target)  # a calibration directory needs none
     with open_output(out, "report", arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite):
         return Path(write_html_report(target, out, field_options=options))
