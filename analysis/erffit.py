@@ -24,7 +24,12 @@ import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
 from scipy.special import erf
 
-__all__ = ["ErfFit", "erf_profile", "fit_erf"]
+__all__ = ["ErfFit", "erf_profile", "fit_erf", "fit_width"]
+
+#: Half-width of the moment window of :func:`fit_width`, in standard deviations of dD/dy.
+MOMENT_WINDOW = 6.0
+#: Smallest rise of D inside the moment window (a profile that does not contain its zone).
+MIN_RISE = 0.5
 
 #: Smallest number of finite points an erf fit accepts (two parameters plus two dof).
 MIN_POINTS = 4
@@ -205,3 +210,123 @@ def _bin_corrected(w_fit: float, w_err: float, b: float) -> tuple[float, float]:
         return float("nan"), float("nan")
     w = float(np.sqrt(w2))
     return w, w_err * w_fit / w
+
+
+def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=None) -> ErfFit:
+    """The zone width: the standard deviation of dD/dy, the package's one width estimator.
+
+    ``w`` is the second moment of the strain-rate profile ``dD/dy`` (for the erf profile of
+    :func:`erf_profile` exactly its ``w``; for any other shape the shape-free width the
+    benchmark ``splitbottom bench estimator`` calls the estimand), ``y0`` its mean.  The
+    differences ``D[i+1] − D[i]`` are masses at the midpoints; the moments are taken within
+    ``|y − y0| <= window · w`` (iterated from the whole profile, at most four passes), the
+    sampling's ``Δ²/12`` is removed (the difference of samples ``Δ`` apart is the derivative
+    averaged over ``Δ``), and with ``bin_width=b`` the binning's ``b²/12`` as well.  Chosen
+    over weighted and unweighted erf fits by measurement (:doc:`/science/definitions`): it
+    needs no weights and no shape, and is linear in the profile.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,)
+        Bin centres along the shear gradient (any order).
+    d : array_like, shape (n,)
+        Normalised displacement rising from 0 to 1.
+    sigma : array_like, shape (n,), optional
+        Standard errors of ``d`` (independent points): the errors of ``w`` and ``y0`` are
+        propagated from them (NaN without).
+    bin_width : float, optional
+        Remove the bin average, ``w² − b²/12``.
+    window : float
+        Half-width of the moment window in units of ``w``.
+    cov : array_like, shape (n, n), optional
+        Full covariance of ``d`` (correlated points, e.g. a cumulative band-model profile);
+        replaces ``sigma`` for the errors.  Needs every ``y`` and ``d`` finite.
+
+    Returns
+    -------
+    ErfFit
+        ``w``, ``y0`` and their errors, or a flagged result (``ok = False``, a reason) for a
+        profile that is too short, flat, does not rise by :data:`MIN_RISE` inside the window,
+        or whose zone lies outside the data or is narrower than the corrections.
+    """
+    y, d, s = _finite_inputs(y, d, sigma)
+    n = y.size
+    if cov is not None:
+        cov = np.asarray(cov, dtype=float)
+        if cov.shape != (n, n):
+            raise ValueError(f"fit_width: cov must be ({n}, {n}) for the {n} finite points, "
+                             f"got {cov.shape}")
+    if n < MIN_POINTS:
+        return ErfFit.failed(f"too few finite points ({n} < {MIN_POINTS})", n)
+    if np.ptp(d) < MIN_CONTRAST:
+        return ErfFit.failed(f"flat profile (range {np.ptp(d):.3g} < {MIN_CONTRAST})", n)
+    if np.ptp(y) <= 0:
+        return ErfFit.failed("all points at the same y", n)
+    order = np.argsort(y, kind="stable")
+    cov = None if cov is None else cov[np.ix_(order, order)]
+    y, d = y[order], d[order]
+    s = None if s is None else s[order]
+    mom = _moments(y, d, window)
+    if isinstance(mom, str):
+        return ErfFit.failed(mom, n)
+    y0, var, keep, total = mom
+    b2 = 0.0 if bin_width is None else _check_bin(bin_width) ** 2 / 12.0
+    if var - b2 <= 0:
+        return ErfFit.failed(f"zone narrower than the bin correction (w_fit² <= b²/12, "
+                             f"b = {bin_width:.3g})", n)
+    w = float(np.sqrt(var - b2))
+    w_err = y0_err = float("nan")
+    if cov is not None or s is not None:
+        g_var, g_y0 = _moment_gradients(y, keep, y0, var, total)
+        if cov is None:
+            cov = np.diag(s * s)
+        w_err = float(np.sqrt(max(g_var @ cov @ g_var, 0.0)) / (2.0 * w))
+        y0_err = float(np.sqrt(max(g_y0 @ cov @ g_y0, 0.0)))
+    return ErfFit(w, float(y0), w_err, y0_err, True, "", n)
+
+
+def _moments(y, d, window):
+    """Mean and variance of dD/dy (sampling-corrected) in the iterated window, the mask of
+    the differences used and their sum; a reason string when there is no zone."""
+    dd = np.diff(d)
+    mid = 0.5 * (y[1:] + y[:-1])
+    box = np.diff(y) ** 2 / 12.0
+    keep = np.ones(dd.size, bool)
+    span = float(np.ptp(y))
+    for rep in range(4):
+        total = float(dd[keep].sum())
+        if total < MIN_RISE:
+            return (f"zone outside the profile: D rises by {total:.3g} < {MIN_RISE} "
+                    f"inside the window (no zone, or not from 0 to 1)")
+        y0 = float(np.sum(dd[keep] * mid[keep]) / total)
+        var = float(np.sum(dd[keep] * ((mid[keep] - y0) ** 2 - box[keep])) / total)
+        if not (y.min() <= y0 <= y.max() and 0 < var and np.sqrt(var) <= span):
+            return (f"zone outside the profile (y0 = {y0:.3g}, w² = {var:.3g}, "
+                    f"range [{y.min():.3g}, {y.max():.3g}])")
+        new = np.abs(mid - y0) <= window * np.sqrt(var)
+        if rep == 3 or np.array_equal(new, keep):
+            break
+        keep = new
+    return y0, var, keep, total
+
+
+def _moment_gradients(y, keep, y0, var, total):
+    """Derivatives of the variance and the mean of dD/dy with respect to each point of D."""
+    mid = 0.5 * (y[1:] + y[:-1])
+    box = np.diff(y) ** 2 / 12.0
+    g_dd = np.where(keep, ((mid - y0) ** 2 - box - var) / total, 0.0)
+    m_dd = np.where(keep, (mid - y0) / total, 0.0)
+    g_var = np.zeros(y.size)
+    g_y0 = np.zeros(y.size)
+    g_var[1:] += g_dd
+    g_var[:-1] -= g_dd
+    g_y0[1:] += m_dd
+    g_y0[:-1] -= m_dd
+    return g_var, g_y0
+
+
+def _check_bin(b) -> float:
+    b = float(b)
+    if not (np.isfinite(b) and b >= 0):
+        raise ValueError(f"fit_width: bin_width must be a finite width >= 0, got {b}")
+    return b

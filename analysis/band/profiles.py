@@ -7,11 +7,10 @@ The definitions (moved fraction, its error, the sandwich error of the width) are
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import replace
 
 import numpy as np
 
-from analysis.erffit import ErfFit, fit_erf
+from analysis.erffit import ErfFit, fit_width
 
 __all__ = [
     "fit_profile",
@@ -111,16 +110,13 @@ def profile_covariance(d, p, n):
 
 def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None,
                 absolute_sigma=True) -> ErfFit:
-    """Erf fit of a moved-fraction profile weighted by its standard errors; the cylinder's is
-    reflected (1 − D).
+    """Zone width of a moved-fraction profile (:func:`analysis.erffit.fit_width`, the
+    package's one estimator); the cylinder's is reflected (1 − D).
 
-    The fit is :func:`analysis.fit_erf` weighted by ``d_err`` (the binomial errors of
-    :func:`surface_profile`), the estimator used for DEM profiles (weighted by their per-bin
-    standard errors), so that every width in this package is the same estimator.  When the
-    column fractions ``p`` of ``n`` independent paths are given, the standard errors are
-    replaced by the sandwich estimate with the exact covariance of the profile
-    (:func:`profile_covariance`): the points of a cumulative profile are strongly correlated,
-    and the fit's own errors would understate the error of ``w`` several-fold.
+    The errors come from ``d_err`` (independent points); when the column fractions ``p`` of
+    ``n`` independent paths are given, from the exact covariance of the profile
+    (:func:`profile_covariance`) instead: the points of a cumulative profile are strongly
+    correlated, and independent errors would misstate the error of ``w``.
 
     Parameters
     ----------
@@ -130,51 +126,31 @@ def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None,
         Moved fraction (:func:`surface_profile`).
     geometry : {"straight", "cylinder"}
     p : numpy.ndarray, shape (W,), optional
-        Fraction of the paths through each column (for the sandwich errors).
+        Fraction of the paths through each column (for the exact covariance).
     n : float, optional
         Number of independent paths behind ``d``.
     d_err : numpy.ndarray, shape (W,), optional
-        Standard errors of ``d`` (:func:`surface_profile`), the fit's weights; unweighted
-        when None.
+        Standard errors of ``d`` (:func:`surface_profile`); no errors when None (and no
+        ``p``).
     bin_width : float, optional
         Correct the width for averaging over bins of this width (see
-        :func:`analysis.fit_erf`); the band model's own widths are not corrected (its lattice
-        sites are the model, not bins of an analysis).
+        :func:`analysis.erffit.fit_width`); the band model's own widths are not corrected
+        (its lattice sites are the model, not bins of an analysis).
     absolute_sigma : bool
-        Passed to :func:`analysis.fit_erf` (False: errors scaled by the residuals).
+        Kept for callers of the former erf fit; the moment's errors are always absolute.
 
     Returns
     -------
     analysis.erffit.ErfFit
     """
+    del absolute_sigma  # the moment width is linear in the profile: errors are propagated
     target = d if geometry == "straight" else 1.0 - d
-    fit = fit_erf(y, target, d_err, bin_width=bin_width, absolute_sigma=absolute_sigma)
-    if not fit.ok or p is None:
-        return fit
+    if p is None:
+        return fit_width(y, target, d_err, bin_width=bin_width)
     good = np.isfinite(target) & (np.isfinite(d_err) if d_err is not None else True)
-    yy = y[good]
-    w_raw = fit.w if bin_width is None else float(np.sqrt(fit.w**2 + bin_width**2 / 12.0))
-    u = (yy - fit.y0) / (np.sqrt(2.0) * w_raw)
-    g = np.exp(-u * u) / np.sqrt(np.pi)
-    jac = np.column_stack([-g / (np.sqrt(2.0) * w_raw), -g * u / w_raw])  # d/dy0, d/dw
-    if d_err is None:
-        wt = np.ones(yy.size)
-    else:
-        s = np.asarray(d_err, float)[good]
-        s = np.where(s > 0, s, s[s > 0].min() if np.any(s > 0) else 1.0)
-        wt = 1.0 / s**2
-    a = jac.T @ (wt[:, None] * jac)
-    cov = profile_covariance(d[good], np.asarray(p)[good], n)
-    wj = wt[:, None] * jac
-    b = wj.T @ cov @ wj
-    try:
-        ainv = np.linalg.inv(a)
-    except np.linalg.LinAlgError:
-        return replace(fit, w_err=float("nan"), y0_err=float("nan"))
-    c = ainv @ b @ ainv
-    err = np.sqrt(np.clip(np.diag(c), 0.0, None))
-    w_err = float(err[1]) if bin_width is None else float(err[1]) * w_raw / fit.w
-    return replace(fit, y0_err=float(err[0]), w_err=w_err)
+    cov = profile_covariance(np.asarray(d, float)[good], np.asarray(p, float)[good], n)
+    return fit_width(np.asarray(y, float)[good], target[good], None, bin_width=bin_width,
+                     cov=cov)
 
 
 def quarter_circle(z_over_h):

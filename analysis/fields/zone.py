@@ -2,7 +2,7 @@
 
 At every height z of a :class:`~analysis.fields.Fields` grid the velocity across the cell is
 normalised by the drive, ``D(a) = (u − u_fixed) / drive`` (``1 − D`` when it falls with a,
-as for the cylinder), and the erf zone profile is fitted with :func:`analysis.erffit.fit_erf`,
+as for the cylinder), and the zone width is :func:`analysis.erffit.fit_width`,
 the one erf estimator of the package.  The kernel smooths an erf of width w into one of width
 ``sqrt(w² + s²)`` (s = :attr:`Kernel.std`); the fit removes it with the same correction that
 removes a bin's box average, passing the equivalent bin width ``b = √12 s`` (``b²/12 = s²``).
@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.band.profiles import quarter_circle
-from analysis.erffit import fit_erf
+from analysis.erffit import fit_width
 
 __all__ = ["BulkZone", "bed_height", "bulk_zone", "zone_width_profile"]
 
@@ -63,7 +63,7 @@ def zone_width_profile(fields, drive: float, fixed: float = 0.0, min_points: int
         a, d = fields.a[ok], (u[ok] - fixed) / drive
         if np.polyfit(a, d, 1)[0] < 0:
             d = 1.0 - d
-        fit = fit_erf(a, d, bin_width=b)
+        fit = fit_width(a, d, bin_width=b)
         rows.append({"z [m]": z, "w [m]": fit.w, "w_err [m]": fit.w_err, "y0 [m]": fit.y0,
                      "y0_err [m]": fit.y0_err, "ok": fit.ok, "reason": fit.reason})
     return pd.DataFrame(rows, columns=["z [m]", "w [m]", "w_err [m]", "y0 [m]", "y0_err [m]",

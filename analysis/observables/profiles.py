@@ -15,7 +15,7 @@ below the local free-surface height ``h`` of its bin, where ``h`` is the top ``z
 of the grains in that bin (a quantile below 1 makes it robust to a few loose grains) — or
 in a horizontal *slice* ``z_lo <= z < z_hi``, or all grains.  Each grain is binned at the
 midpoint of its two positions.  Profiles are pandas DataFrames with units in the column
-names; the zone fit is :func:`analysis.fit_erf` (a profile that falls with the coordinate —
+names; the zone width is :func:`analysis.erffit.fit_width` (a profile that falls with the coordinate —
 the cylinder, or a cell whose moving side is at low ``y`` — is fitted as ``1 − D``).
 
 The strain γ is the paper's: the local shear strain of the *cumulative* displacement profile
@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from analysis.erffit import ErfFit, fit_erf
+from analysis.erffit import ErfFit, fit_width
 from analysis.observables._base import Observable, as_array
 from analysis.strain import local_strain, zone_strain
 
@@ -303,7 +303,7 @@ class _ZoneProfile(Observable):
 
     @property
     def fit(self) -> ErfFit:
-        """Erf fit of :attr:`normalised` (``1 − D`` when the profile falls) weighted by its
+        """Zone width of :attr:`normalised` (``1 − D`` when the profile falls), errors from its
         standard errors, the width corrected for the bin width when the profile was made with
         ``bin_correction=True``."""
         if self._get("fit") is None:
@@ -318,14 +318,12 @@ class _ZoneProfile(Observable):
 
 
 def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
-    """Erf fit of a zone profile that may rise or fall with ``x`` (falling: fit ``1 − D``).
+    """Zone width and centre of a profile that may rise or fall with ``x`` (falling: ``1 − D``).
 
-    The one estimator of the zone width: DEM pairs, DEM ensembles and the band model call it
-    (or :func:`analysis.fit_erf`) weighted by the standard error of each point of the profile
-    (the choice is measured by ``benchmarks/estimator_weighting.py``, see
-    :doc:`/science/definitions`).  A fit whose centre lies outside the binned range,
-    or whose width exceeds that range, is returned flagged by :func:`analysis.fit_erf`: such a
-    profile does not contain its zone.
+    The one estimator of the zone width, :func:`analysis.erffit.fit_width` (the standard
+    deviation of dD/dy): DEM pairs, DEM ensembles and the band model call it (chosen by
+    ``splitbottom bench estimator``, see :doc:`/science/definitions`).  A profile that does
+    not contain its zone is returned flagged.
 
     Parameters
     ----------
@@ -334,8 +332,8 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
     d : array_like, shape (n,)
         Normalised displacement profile.
     sigma : array_like, shape (n,), optional
-        Standard errors of ``d``, the absolute weights (see :func:`analysis.fit_erf`); points
-        with a non-finite error are left out.
+        Standard errors of ``d``, propagated into the errors of ``w`` and ``y0`` (see
+        :func:`analysis.erffit.fit_width`); points with a non-finite error are left out.
     bin_width : float, optional
         Correct the width for the averaging over bins of this width (``w² − b²/12``).
 
@@ -351,7 +349,7 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
         dg = d[good]
         if np.mean(dg[-third:]) < np.mean(dg[:third]):
             d = 1.0 - d
-    return fit_erf(x, d, sigma, bin_width=bin_width)
+    return fit_width(x, d, sigma, bin_width=bin_width)
 
 
 class StraightProfile(_ZoneProfile):

@@ -2,7 +2,9 @@
 
 Each realization's grains of pair k sit at uniform random y across the cell; their x
 displacement is ``drive · D(y)`` with the erf profile of width ``w(k)`` about a centre that
-wanders between realizations (and pairs), plus Gaussian noise.  The tables are binned by the
+wanders between realizations (and pairs), plus Gaussian noise of standard deviation
+``noise · (0.05 + 2 sqrt(D (1 − D)))``: ``noise`` in the zone centre, a floor of 5 % of it on
+the plateaus (the structure measured on DEM dumps, ``splitbottom bench estimator --noise``).  The tables are binned by the
 real per-run binning (:func:`analysis.observables.profiles.binned_mean`) and laid out as
 :func:`analysis.results.write_run_results` writes them, so :mod:`analysis.ensemble` reads them as it
 reads a run's ``analysis/``.
@@ -39,8 +41,9 @@ def realization(rng: np.random.Generator, *, n_pairs: int = 12, n_grains: int = 
         for k in range(n_pairs):
             y = rng.uniform(*y_range, n_grains)
             y0 = y0_r + rng.normal(0.0, pair_sd)
-            u = DRIVE * (erf_profile(y, y0, width(k, n_pairs))
-                         + noise * rng.normal(size=n_grains))
+            prof = erf_profile(y, y0, width(k, n_pairs))
+            spread = noise * (0.05 + 2.0 * np.sqrt(prof * (1.0 - prof)))
+            u = DRIVE * (prof + spread * rng.normal(size=n_grains))
             grains[ly].append((y, u))
             mean, sem, n = binned_mean(y, u, EDGES)
             rows.append(pd.DataFrame({"pair": k, "layer": ly, "gamma [1]": 0.0,

@@ -34,13 +34,15 @@ def test_exact_erf_at_coarse_bins_adds_b2_over_12_and_is_corrected(b, w):
 
 
 def test_bin_correction_through_the_dem_path_with_noisy_grains():
-    # grains with a per-grain noise that dominates the spread inside a bin (as in DEM), so
-    # the per-bin errors that weight the fit are about uniform
+    # grains with a per-grain noise that dominates the spread inside a bin, concentrated in
+    # the zone as measured in DEM (``bench estimator --noise``)
     rng = np.random.default_rng(0)
     n, b, w = 400_000, 2.0, 1.5
     pos0 = np.column_stack([rng.uniform(0, 10, n), rng.uniform(-12, 12, n), np.zeros(n)])
     pos1 = pos0.copy()
-    pos1[:, 0] += 0.1 * (erf_profile(pos0[:, 1], 0.3, w) + 0.5 * rng.standard_normal(n))
+    prof = erf_profile(pos0[:, 1], 0.3, w)
+    spread = 0.01 + 0.5 * np.sqrt(prof * (1 - prof))
+    pos1[:, 0] += 0.1 * (prof + spread * rng.standard_normal(n))
     ids = np.arange(n)
     edges = np.arange(-12, 12 + b / 2, b)
     raw = StraightProfile(edges, layer="all").compute(ids, pos0, ids, pos1, 0.1).fit
