@@ -30,6 +30,9 @@ __all__ = ["ErfFit", "erf_profile", "fit_erf", "fit_width"]
 MOMENT_WINDOW = 6.0
 #: Smallest rise of D inside the moment window (a profile that does not contain its zone).
 MIN_RISE = 0.5
+#: The profile must extend this many widths on both sides of the zone centre (an erf profile
+#: cut at 3 w loses 2.7 % of the variance of dD/dy, 1.4 % of w).
+MIN_REACH = 3.0
 
 #: Smallest number of finite points an erf fit accepts (two parameters plus two dof).
 MIN_POINTS = 4
@@ -247,7 +250,8 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     ErfFit
         ``w``, ``y0`` and their errors, or a flagged result (``ok = False``, a reason) for a
         profile that is too short, flat, does not rise by :data:`MIN_RISE` inside the window,
-        or whose zone lies outside the data or is narrower than the corrections.
+        does not reach :data:`MIN_REACH` widths on both sides of the centre, or whose zone is
+        narrower than the corrections.
     """
     y, d, s = _finite_inputs(y, d, sigma)
     n = y.size
@@ -270,6 +274,11 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     if isinstance(mom, str):
         return ErfFit.failed(mom, n)
     y0, var, keep, total = mom
+    if min(y0 - y[0], y[-1] - y0) < MIN_REACH * np.sqrt(var):
+        return ErfFit.failed(
+            f"zone outside the profile: it reaches {y0 - y[0]:.3g} and {y[-1] - y0:.3g} "
+            f"from the centre y0 = {y0:.3g}, less than {MIN_REACH:g} w = "
+            f"{MIN_REACH * np.sqrt(var):.3g} on a side", n)
     b2 = 0.0 if bin_width is None else _check_bin(bin_width) ** 2 / 12.0
     if var - b2 <= 0:
         return ErfFit.failed(f"zone narrower than the bin correction (w_fit² <= b²/12, "

@@ -34,8 +34,8 @@ import numpy as np
 from scipy.special import gamma as gamma_fn
 from scipy.stats import gennorm
 
-from analysis.erffit import fit_erf
-from analysis.observables.profiles import binned_mean, fit_zone
+from analysis.erffit import fit_erf, fit_width
+from analysis.observables.profiles import binned_mean
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import write_result  # noqa: E402
@@ -76,21 +76,21 @@ def synthetic_pairs(rng, n_pairs, w, beta, s_zone=S_ZONE, s_floor=S_FLOOR, wande
 
 # ---------------------------------------------------------------- candidate estimators
 def _erf_weighted(x, m, sem, b):
-    f = fit_zone(x, m, sem, bin_width=b)
+    f = fit_erf(x, m, sem, bin_width=b)
     return f.w if f.ok else np.nan
 
 
 def _erf_unweighted(x, m, sem, b):
-    f = fit_zone(x, m, None, bin_width=b)
+    f = fit_erf(x, m, None, bin_width=b)
     return f.w if f.ok else np.nan
 
 
 def _erf_window(x, m, sem, b, k=3.0):
-    f = fit_zone(x, m, None, bin_width=b)
+    f = fit_erf(x, m, None, bin_width=b)
     if not f.ok:
         return np.nan
     near = np.abs(x - f.y0) <= k * f.w
-    g = fit_zone(x[near], m[near], None, bin_width=b)
+    g = fit_erf(x[near], m[near], None, bin_width=b)
     return g.w if g.ok else np.nan
 
 
@@ -98,7 +98,7 @@ def _erf_plateaus(x, m, sem, b):
     from scipy.optimize import curve_fit
 
     from analysis.erffit import erf_profile
-    f = fit_zone(x, m, None)
+    f = fit_erf(x, m, None)
     good = np.isfinite(m)
     if not f.ok:
         return np.nan
@@ -117,7 +117,7 @@ def _moment(x, m, sem, b, window=None):
     dd = np.diff(m)
     mid = 0.5 * (x[1:] + x[:-1])
     if window is not None:
-        f = fit_zone(x, m, None)
+        f = fit_erf(x, m, None)
         if not f.ok:
             return np.nan
         keep = np.abs(mid - f.y0) <= window * f.w
@@ -128,21 +128,29 @@ def _moment(x, m, sem, b, window=None):
     return float(np.sqrt(var)) if var > 0 else np.nan
 
 
+def _default(x, m, sem, b):
+    f = fit_width(x, m, sem, bin_width=b)
+    return f.w if f.ok else np.nan
+
+
+#: the candidates; "moment, |y-y0|<6w" is :func:`analysis.erffit.fit_width`, the default
 ESTIMATORS = {
     "erf weighted": _erf_weighted,
     "erf unweighted": _erf_unweighted,
     "erf unweighted, |y-y0|<3w": _erf_window,
     "erf free plateaus": _erf_plateaus,
     "moment, whole cell": _moment,
-    "moment, |y-y0|<4w": lambda x, m, s, b: _moment(x, m, s, b, window=4.0),
+    "moment, |y-y0|<6w (default)": _default,
 }
+DEFAULT = "moment, |y-y0|<6w (default)"
 
 
-def run_case(rng, n, w, beta, pairs, estimators, s_zone=S_ZONE, wander=(0.0, 0.0)):
+def run_case(rng, n, w, beta, pairs, estimators, s_zone=S_ZONE, wander=(0.0, 0.0),
+             s_floor=S_FLOOR):
     """Relative bias, its standard error, relative spread and failures per estimator."""
     vals = {k: [] for k in estimators}
     for _ in range(n):
-        y, d, edges, true = synthetic_pairs(rng, pairs, w, beta, s_zone, wander=wander)
+        y, d, edges, true = synthetic_pairs(rng, pairs, w, beta, s_zone, s_floor, wander)
         mean, sem, _ = binned_mean(y, d, edges)
         x = 0.5 * (edges[1:] + edges[:-1])
         for key, est in estimators.items():
@@ -157,3 +165,173 @@ def run_case(rng, n, w, beta, pairs, estimators, s_zone=S_ZONE, wander=(0.0, 0.0
                     "spread": float(np.std(v[ok], ddof=1)) if k > 1 else np.nan,
                     "failed": int(n - k)}
     return out
+
+
+#: (w [d], β, pairs pooled, s_zone, s_floor): one pair, a pooled 4-realization γ point, a
+#: run's stationary profile (20 pairs); the last row is uniform noise (not DEM-like)
+CASES = [(w, beta, pairs, S_ZONE, S_FLOOR) for pairs in (1, 4, 20) for w in (2.0, 3.5, 5.0)
+         for beta in (2.0, 1.6)] + [(3.5, 1.6, 4, 0.0, 0.1)]
+QUICK = [(3.5, 2.0, 1, S_ZONE, S_FLOOR), (3.5, 1.6, 4, S_ZONE, S_FLOOR)]
+
+
+def table(n, seed, cases):
+    """Rows of the bias/spread table (one per case and estimator)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for w, beta, pairs, s_zone, s_floor in cases:
+        res = run_case(rng, n, w, beta, pairs, ESTIMATORS, s_zone, s_floor=s_floor)
+        for key, v in res.items():
+            rows.append({"w [d]": w, "beta": beta, "pairs": pairs, "s_zone": s_zone,
+                         "s_floor": s_floor, "estimator": key, "n": n} | v)
+    return rows
+
+
+# ---------------------------------------------------------------- noise of real dumps
+def run_grains(run_dir):
+    """Per pair: (y − y0_s in d, per-grain D) of the surface layer of a run directory, and
+    the run's stationary zone (y0_s, w_s in d) from its ``analysis/summary.json``."""
+    import json
+
+    from analysis.io import read
+    from analysis.io.rundir import find_inputs
+    from analysis.observables.cell import CellParams
+    from analysis.observables.profiles import (
+        StraightProfile,
+        _frame_args,
+        _matched_radius,
+        match_displacements,
+        select_layer,
+    )
+    from analysis.observables.transient import keep_types
+
+    dumps, meta, _ = find_inputs(run_dir)
+    p = CellParams.from_mapping(meta)
+    summ = json.loads((Path(run_dir) / "analysis" / "summary.json").read_text())
+    y0_s = summ["stationary_zone"]["y0 [m]"] / p.d
+    w_s = summ["stationary_zone"]["w [m]"] / p.d
+    pairs, prev = [], None
+    for f in read(dumps):
+        f = keep_types(f, p.types)
+        if prev is not None:
+            a = _frame_args(prev, f)
+            ids, start, disp = match_displacements(a["ids0"], a["pos0"], a["ids1"], a["pos1"],
+                                                   a["box"], a["periodic"], a["image0"],
+                                                   a["image1"])
+            rad = _matched_radius(a["radius"], a["ids0"], ids)
+            coord, z, along = StraightProfile.grain_coordinates(start, disp)
+            lo, hi = f.box[1]
+            edges = np.linspace(lo, hi, int(round((hi - lo) / (p.bin_width * p.d))) + 1)
+            m = select_layer(coord, z, rad, edges, "surface", p.surface_depth * p.d)
+            drive = p.speed * (f.timestep - prev.timestep) * p.timestep
+            pairs.append((coord[m] / p.d - y0_s, along[m] / drive))
+        prev = f
+    return pairs, (y0_s, w_s)
+
+
+def noise_structure(run_dirs, first_pair=20):
+    """Per-grain spread against y − y0, bin occupancy, correlations and the mean shape."""
+    out = {"spread": [], "runs": []}
+    edges = np.arange(-18.0, 18.01, 1.0)
+    x = 0.5 * (edges[1:] + edges[:-1])
+    ys, ds = [], []
+    for run in run_dirs:
+        pairs, (y0_s, w_s) = run_grains(run)
+        prof = []
+        counts = []
+        for y, d in pairs:
+            mean, _, n = binned_mean(y, d, edges)
+            prof.append(mean)
+            counts.append(n)
+        prof, counts = np.array(prof), np.array(counts)
+        late = prof[first_pair:]
+        resid = late - np.nanmean(late, axis=0)
+        zone = np.abs(x) < 6
+        a, b = resid[:, zone][:, :-1].ravel(), resid[:, zone][:, 1:].ravel()
+        ok = np.isfinite(a) & np.isfinite(b)
+        c_bins = float(np.corrcoef(a[ok], b[ok])[0, 1])
+        a, b = resid[:-1][:, zone].ravel(), resid[1:][:, zone].ravel()
+        ok = np.isfinite(a) & np.isfinite(b)
+        c_pairs = float(np.corrcoef(a[ok], b[ok])[0, 1])
+        beta, w_gn = _shape(x, np.nanmean(late, axis=0))
+        single = [fit_width(x, m, bin_width=BIN) for m in late]
+        ws = np.array([f.w for f in single if f.ok])
+        out["runs"].append({"run": Path(run).name, "y0_s [d]": y0_s, "w_s [d]": w_s,
+                            "grains per bin": float(counts.mean()),
+                            "count var/mean": float(np.mean(counts.var(axis=0)
+                                                            / counts.mean(axis=0))),
+                            "corr neighbour bins": c_bins, "corr consecutive pairs": c_pairs,
+                            "beta (pooled late)": beta, "w std (pooled late) [d]": w_gn,
+                            "single-pair w sd [d]": float(np.std(ws, ddof=1))})
+        for y, d in pairs[first_pair:]:
+            ys.append(y)
+            ds.append(d)
+    y, d = np.concatenate(ys), np.concatenate(ds)
+    idx = np.digitize(y, edges) - 1
+    for k in range(x.size):
+        v = d[idx == k]
+        if v.size > 10:
+            mad = 1.4826 * np.median(np.abs(v - np.median(v)))
+            out["spread"].append({"y-y0 [d]": float(x[k]), "grains": int(v.size),
+                                  "mean D": float(v.mean()), "sd": float(v.std(ddof=1)),
+                                  "mad sd": float(mad)})
+    return out
+
+
+def _shape(x, mean):
+    """Generalised-normal shape β and std width of a pooled profile (least squares)."""
+    from scipy.optimize import curve_fit
+
+    good = np.isfinite(mean)
+    try:
+        p, _ = curve_fit(lambda y, y0, w, b: expected_profile(y, y0, w, b), x[good],
+                         mean[good], p0=[0.0, 3.0, 2.0], bounds=([-5, 0.3, 0.8], [5, 15, 6]))
+    except RuntimeError:
+        return float("nan"), float("nan")
+    return float(p[2]), float(p[1])
+
+
+def _print_table(rows):
+    print(f"{'w[d]':>5} {'beta':>4} {'pairs':>5} {'s_zn':>5} {'s_fl':>5}  {'estimator':<28} "
+          f"{'bias':>7} {'± se':>6} {'spread':>7} {'fail':>4}")
+    for r in rows:
+        print(f"{r['w [d]']:5.1f} {r['beta']:4.1f} {r['pairs']:5d} {r['s_zone']:5.2f} "
+              f"{r['s_floor']:5.3f}  {r['estimator']:<28} {r['bias']:+7.2%} "
+              f"{r['bias_se']:6.2%} {r['spread']:7.2%} {r['failed']:4d}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=300, help="synthetic profiles per case")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quick", action="store_true", help="two cases, 60 profiles each")
+    ap.add_argument("--noise", nargs="+", metavar="RUN_DIR",
+                    help="measure the noise structure of these DEM run directories instead")
+    args = ap.parse_args(argv)
+    started = __import__("datetime").datetime.now(__import__("datetime").timezone.utc)
+    t0 = time.perf_counter()
+    if args.noise:
+        res = noise_structure(args.noise)
+        for r in res["runs"]:
+            print("  ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
+                            for k, v in r.items()))
+        print(f"{'y-y0':>6} {'grains':>7} {'mean D':>7} {'sd':>7} {'mad sd':>7}")
+        for r in res["spread"]:
+            print(f"{r['y-y0 [d]']:6.1f} {r['grains']:7d} {r['mean D']:7.4f} {r['sd']:7.4f} "
+                  f"{r['mad sd']:7.4f}")
+        write_result("estimator_noise", {"runs": res["runs"], "spread": res["spread"]},
+                     args=args, started=started)
+        return 0
+    n = 60 if args.quick else args.n
+    rows = table(n, args.seed, QUICK if args.quick else CASES)
+    _print_table(rows)
+    worst = max(abs(r["bias"]) for r in rows if r["estimator"] == DEFAULT and r["s_zone"] > 0)
+    print(f"default ({DEFAULT}): largest |bias| on DEM-like noise {worst:.2%} "
+          f"({time.perf_counter() - t0:.0f} s)")
+    write_result("estimator", {"table": rows, "summary": {"default": DEFAULT,
+                                                          "max_abs_bias": worst}},
+                 args=args, quick=args.quick, started=started)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

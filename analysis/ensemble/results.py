@@ -9,7 +9,8 @@ writes into ``ENSEMBLE/analysis/`` (the pipeline that runs it all:
 ``widths.csv``
     Per pair: ``pair``, ``gamma [1]``, ``gamma_err [1]`` and per layer ``<layer>: w``,
     ``: w_err``, ``: y0``, ``: y0_err`` (m; errors by the jackknife over realizations, or the
-    fit's covariance with one realization), ``: ok``, ``: reason``, ``: w_fit_err``, plus
+    single-run error with one realization: the pairs' scatter and ``: w_fit_err`` in
+    quadrature), ``: ok``, ``: reason``, ``: w_fit_err`` (propagated per-bin errors), plus
     ``n_realizations``: the single-run columns, so the readers of a run's ``widths.csv``
     (:func:`analysis.calibration.load_curve`) read it as they are.
 ``profiles.csv``
@@ -60,6 +61,7 @@ from analysis.ensemble.pool import (
 from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
 from analysis.figures import save_figure
 from analysis.observables.relax import fit_relaxation
+from analysis.observables.series import width_scatter
 from analysis.results import plot_profiles, plot_relaxation
 from dem_cases.ensemble import EnsembleDir
 from splitbase.files import write_json
@@ -127,7 +129,10 @@ class EnsembleAnalysis:
             reason = [r if r or not jk or c else "a leave-one-out fit failed"
                       for r, c in zip(p.reason[ly], e.complete[ly], strict=True)]
             df[f"{ly}: w"] = p.w[ly]
-            df[f"{ly}: w_err"] = e.w[ly] if jk else p.w_fit_err[ly]
+            # one realization is one run: its error is the run's (ShearSeries: the pairs'
+            # scatter with the propagated error in quadrature)
+            df[f"{ly}: w_err"] = e.w[ly] if jk else np.hypot(width_scatter(p.w[ly]),
+                                                             p.w_fit_err[ly])
             df[f"{ly}: y0"] = p.y0[ly]
             df[f"{ly}: y0_err"] = e.y0[ly] if jk else p.y0_fit_err[ly]
             df[f"{ly}: ok"] = ok

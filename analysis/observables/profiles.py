@@ -15,8 +15,8 @@ below the local free-surface height ``h`` of its bin, where ``h`` is the top ``z
 of the grains in that bin (a quantile below 1 makes it robust to a few loose grains) — or
 in a horizontal *slice* ``z_lo <= z < z_hi``, or all grains.  Each grain is binned at the
 midpoint of its two positions.  Profiles are pandas DataFrames with units in the column
-names; the zone width is :func:`analysis.erffit.fit_width` (a profile that falls with the coordinate —
-the cylinder, or a cell whose moving side is at low ``y`` — is fitted as ``1 − D``).
+names; the zone width is :func:`analysis.erffit.fit_width` (a profile that falls with the
+coordinate — the cylinder, or a cell whose moving side is at low ``y`` — is taken as ``1 − D``).
 
 The strain γ is the paper's: the local shear strain of the *cumulative* displacement profile
 averaged over the stationary zone ``[y0 − w_s, y0 + w_s]`` (:func:`analysis.zone_strain`);

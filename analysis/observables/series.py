@@ -4,8 +4,11 @@
 the grains of the flowing types ``params.types``; no frame before ``params.shear_start``) and
 
 1. bins the incremental displacement of every frame pair (surface layer, and horizontal
-   slices) and fits the erf zone profile to each (w, y0 per pair), weighted by the per-bin
-   standard errors and corrected for the bin width (``params.bin_correction``); with
+   slices) and takes its zone width and centre (w, y0 per pair;
+   :func:`~analysis.observables.profiles.fit_zone`, the standard deviation of dD/dy),
+   corrected for the bin width (``params.bin_correction``); the error of w is its
+   pair-to-pair scatter (:func:`width_scatter`) with the propagated per-bin error
+   (``w_fit_err``) in quadrature; with
    ``params.profile = "cumulative"`` the fitted profile is the displacement since the first
    frame instead;
 2. fits the *stationary zone* ``(y0_s, w_s)`` to the surface increment profile averaged over
@@ -66,8 +69,57 @@ class NonFiniteFrameWarning(UserWarning):
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["CellParams", "NonFiniteFrameWarning", "RUN_JSON_KEYS", "ShearSeries",
-           "flatten_run_json"]
+__all__ = ["CellParams", "NonFiniteFrameWarning", "RUN_JSON_KEYS", "SCATTER_HALF_WINDOW",
+           "ShearSeries", "flatten_run_json", "width_scatter"]
+
+#: Neighbours on each side of a pair in :func:`width_scatter`.
+SCATTER_HALF_WINDOW = 5
+
+
+def width_scatter(w, half=SCATTER_HALF_WINDOW) -> np.ndarray:
+    """The pair-to-pair scatter of a width series: the error of a single pair's width.
+
+    A single frame pair's width scatters about the run's w(γ) by several times its
+    propagated per-bin error (the grains of neighbouring bins and of consecutive pairs move
+    together, the zone itself fluctuates; measured by ``splitbottom bench estimator
+    --noise``).  For every finite ``w[k]``: the residual of each finite ``w[j]`` from the mean
+    of its ``half`` finite neighbours on each side (itself left out; scaled by
+    ``m / (m + 1)`` for ``m`` neighbours, so that white noise of variance σ² gives σ²), then
+    the root mean of those squared residuals over ``j`` within ``half`` finite positions of
+    ``k``.  A slow trend (the transient) is followed by the running mean; what it cannot
+    see is an offset of the whole run from the ensemble (see :doc:`/science/definitions`).
+
+    Parameters
+    ----------
+    w : array_like, shape (K,)
+        Widths of consecutive pairs (NaN for failed fits, skipped).
+    half : int
+        Neighbours on each side (>= 1).
+
+    Returns
+    -------
+    numpy.ndarray, shape (K,)
+        The scatter at each pair; NaN where ``w`` is NaN or fewer than 3 widths are finite.
+    """
+    if int(half) < 1:
+        raise ValueError(f"width_scatter: half must be >= 1, got {half}")
+    half = int(half)
+    w = np.asarray(w, dtype=float)
+    out = np.full(w.shape, np.nan)
+    idx = np.flatnonzero(np.isfinite(w))
+    if idx.size < 3:
+        return out
+    v = w[idx]
+    n = v.size
+    c1 = np.concatenate([[0.0], np.cumsum(v)])
+    pos = np.arange(n)
+    lo, hi = np.maximum(pos - half, 0), np.minimum(pos + half + 1, n)
+    m = hi - lo - 1  # neighbours, itself left out
+    nb_mean = (c1[hi] - c1[lo] - v) / m
+    r2 = (v - nb_mean) ** 2 * m / (m + 1)
+    c2 = np.concatenate([[0.0], np.cumsum(r2)])
+    out[idx] = np.sqrt((c2[hi] - c2[lo]) / (hi - lo))
+    return out
 
 
 class ShearSeries(Observable):
@@ -337,6 +389,11 @@ class ShearSeries(Observable):
             gamma_pairs = 0.5 * (gamma_frames[1:] + gamma_frames[:-1])
         widths = pd.DataFrame(pair_rows)
         widths.insert(2, "gamma [1]", gamma_pairs)
+        for name in self._layers:  # the propagated error understates the pairs' scatter
+            fit_err = widths[f"{name}: w_err"].to_numpy(float)
+            widths[f"{name}: w_fit_err"] = fit_err
+            widths[f"{name}: w_err"] = np.hypot(
+                width_scatter(widths[f"{name}: w"].to_numpy(float)), fit_err)
         coord = "y" if p.geometry == "straight" else "r"
         du = "m" if p.geometry == "straight" else "rad"
         prof_rows = []
@@ -405,7 +462,7 @@ class ShearSeries(Observable):
                 mean = np.nanmean(stack, axis=0) if stack.size else stack
                 sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
                        if len(stack) > 1 else None)
-            # weighted, as every width, by the standard error of the mean over the pairs
+            # errors propagated from the standard error of the mean over the pairs
             stat_fit = fit_zone(x, mean, sem, bin_width=self._layers["surface"].fit_bin_width)
             if not stat_fit.ok:
                 raise ValueError(f"no stationary zone in the surface profile averaged over the "

@@ -1,10 +1,15 @@
+import importlib.util
+import sys
+from pathlib import Path
+
+import naive
 import numpy as np
 import pytest
 from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.erffit import erf_profile, fit_erf
+from analysis.erffit import erf_profile, fit_erf, fit_width
 
 
 def test_exact_profile_recovered():
@@ -71,3 +76,105 @@ def test_zone_outside_the_profile_is_flagged():
     y = np.linspace(-10, 5.5, 32)
     fit = fit_erf(y, erf_profile(y, 6.0, 2.0))  # D rises to 0.4 only
     assert not fit.ok and "zone outside" in fit.reason
+
+
+# ---------------------------------------------------------------- the one width: fit_width
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_estimator.py"
+
+
+@pytest.fixture(scope="module")
+def bench():
+    """The estimator benchmark's synthetic profiles and candidates (benchmarks/)."""
+    spec = importlib.util.spec_from_file_location("bench_estimator", BENCH)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["bench_estimator"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_fit_width_matches_the_naive_moments():
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        y = np.sort(rng.uniform(-15, 15, 31)) if rng.random() < 0.3 else np.arange(-15., 16.)
+        d = erf_profile(y, rng.uniform(-2, 2), rng.uniform(1.5, 4)) + rng.normal(0, 0.01, y.size)
+        s = rng.uniform(0.005, 0.02, y.size)
+        b = 1.0 if rng.random() < 0.5 else None
+        fit = fit_width(y, d, s, bin_width=b)
+        w, y0, w_err = naive.moment_width(y, d, bin_width=b, sigma=s)
+        assert fit.ok
+        assert fit.w == pytest.approx(w, rel=1e-9)
+        assert fit.y0 == pytest.approx(y0, abs=1e-9)
+        assert fit.w_err == pytest.approx(w_err, rel=1e-4)
+
+
+@pytest.mark.parametrize("b, w", [(2.0, 1.5), (1.0, 1.0), (1.0, 2.4)])
+def test_fit_width_is_exact_on_bin_averaged_erf_profiles(b, w):
+    # the std of dD/dy of an erf profile is its w: the box averages of the bins add b²/12,
+    # the differences of samples b apart another b²/12; both are removed
+    edges = np.arange(-14, 14 + b / 2, b)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    fine = np.linspace(-14, 14, 280_001)
+    idx = np.clip(np.digitize(fine, edges) - 1, 0, centres.size - 1)
+    box = np.bincount(idx, erf_profile(fine, 0.3, w)) / np.bincount(idx)
+    raw, fixed = fit_width(centres, box), fit_width(centres, box, bin_width=b)
+    assert raw.w**2 - w**2 == pytest.approx(b * b / 12, rel=0.01)
+    assert fixed.w == pytest.approx(w, rel=1e-3) and fixed.y0 == pytest.approx(0.3, abs=1e-3)
+
+
+def test_fit_width_flags_profiles_without_a_zone():
+    y = np.arange(-10.0, 11.0)
+    assert not fit_width(y, np.zeros_like(y)).ok
+    half = fit_width(y, erf_profile(y, 9.0, 2.0))  # the zone runs off the profile
+    assert not half.ok and "outside" in half.reason
+    assert not fit_width(y, erf_profile(y, 0.0, 0.2), bin_width=4.0).ok
+
+
+def test_fit_width_error_covers_with_independent_points():
+    # the propagated error is right for independent points (DEM pairs are not: see
+    # tests/analysis/observables/test_estimator.py for the pair scatter)
+    rng = np.random.default_rng(5)
+    y = np.arange(-15.0, 16.0)
+    # a pooled profile's noise (relative error of w ~ 5 %, where the propagation is linear)
+    s = 0.002 + 0.04 * np.sqrt(erf_profile(y, 0, 3) * (1 - erf_profile(y, 0, 3)))
+    trials = 400
+    hits = sum(abs(fit_width(y, erf_profile(y, 0.2, 3.0) + s * rng.standard_normal(y.size),
+                             s).w - 3.0) < fit_width(y, erf_profile(y, 0.2, 3.0), s).w_err
+               for _ in range(trials))
+    # binomial: 0.683 ± 3 sqrt(0.683 · 0.317 / 400) = 0.683 ± 0.070
+    assert 0.61 < hits / trials < 0.75
+
+
+def _bias(bench, estimator, w, beta, pairs, n, seed, s_zone=None, s_floor=None):
+    rng = np.random.default_rng(seed)
+    res = bench.run_case(rng, n, w, beta, pairs, {"e": estimator},
+                         bench.S_ZONE if s_zone is None else s_zone,
+                         s_floor=bench.S_FLOOR if s_floor is None else s_floor)["e"]
+    assert res["failed"] <= 0.01 * n
+    return res["bias"], res["bias_se"]
+
+
+# DEM-like noise (measured, bench estimator --noise): erf (β = 2) and the heavier-tailed
+# pooled shape (β = 1.6), a narrow and the demo's zone, a pooled ensemble γ point (4 pairs)
+BIAS_CASES = [(2.0, 2.0), (3.5, 2.0), (2.0, 1.6), (3.5, 1.6)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("w, beta", BIAS_CASES)
+def test_default_width_bias_below_one_percent_on_dem_like_profiles(bench, w, beta):
+    # 300 profiles: the bias's standard error is spread/sqrt(300) ≈ 0.2 % (spread 3-4 %);
+    # the claim |bias| < 1 % is accepted when the 2-se upper bound of |bias| is below 1 %
+    # (a one-sided 2.3 % test against |bias| = 1 %)
+    bias, se = _bias(bench, bench.ESTIMATORS[bench.DEFAULT], w, beta, 4, 300, seed=int(10 * w))
+    assert abs(bias) + 2 * se < 0.01, (bias, se)
+
+
+@pytest.mark.slow
+def test_the_bias_test_rejects_the_erf_fits(bench):
+    # the same criterion fails for the unweighted erf on the heavier-tailed shape, and for
+    # the weighted erf when the noise is not concentrated in the zone (its estimand moves
+    # with the noise), so the test above can fail
+    bias, se = _bias(bench, bench.ESTIMATORS["erf unweighted"], 3.5, 1.6, 4, 300, seed=1)
+    assert abs(bias) + 2 * se > 0.01 and bias < -0.02
+    bias, se = _bias(bench, bench.ESTIMATORS["erf weighted"], 3.5, 1.6, 4, 300, seed=2,
+                     s_zone=0.0, s_floor=0.1)
+    assert abs(bias) + 2 * se > 0.01 and bias < -0.02

@@ -24,6 +24,11 @@
   :func:`analysis.regress.stats.holm`).
 - :func:`largest_hole`: the largest hole of a rough base by brute force over a grid (reference
   of :func:`dem_cases.grains.largest_hole`).
+- :func:`moment_width`: the zone width as the standard deviation of dD/dy, by Python loops
+  over the differences, and its error by finite differences (reference of
+  :func:`analysis.erffit.fit_width`).
+- :func:`width_scatter`: the pair-to-pair scatter of a width series by explicit neighbour
+  lists (reference of :func:`analysis.observables.series.width_scatter`).
 """
 
 from __future__ import annotations
@@ -436,3 +441,74 @@ def largest_hole(xy, grid) -> float:
     ``xy`` (shape (n, 2)), by brute force (reference of :func:`dem_cases.grains.largest_hole`)."""
     d2 = ((np.asarray(grid)[:, None, :] - np.asarray(xy)[None, :, :]) ** 2).sum(axis=2)
     return float(np.sqrt(d2.min(axis=1)).max())
+
+
+def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
+    """(w, y0, w_err) of :func:`analysis.erffit.fit_width`, written out with loops.
+
+    The mass ``D[i+1] − D[i]`` sits at the midpoint of its interval and is spread uniformly
+    over it (variance ``Δ²/12``, removed); the window keeps the intervals whose midpoint lies
+    within ``window · w`` of the mean, recomputed until it no longer changes (at most four
+    passes); the error is the first-order propagation of ``sigma`` by central differences.
+    """
+    def moments(dvals):
+        pts = sorted(zip(y, dvals, strict=True))
+        pairs = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)]
+        keep = None
+        for rep in range(4):
+            mass, first, second = 0.0, 0.0, 0.0
+            used = []
+            for (ya, da), (yb, db) in pairs:
+                mid = (ya + yb) / 2
+                if keep is not None and mid not in keep:
+                    continue
+                m = db - da
+                used.append(mid)
+                mass += m
+                first += m * mid
+            mean = first / mass
+            for (ya, da), (yb, db) in pairs:
+                mid = (ya + yb) / 2
+                if mid in used:
+                    second += (db - da) * ((mid - mean) ** 2 - (yb - ya) ** 2 / 12)
+            var = second / mass
+            new = {(ya + yb) / 2 for (ya, _), (yb, _) in pairs
+                   if abs((ya + yb) / 2 - mean) <= window * math.sqrt(var)}
+            if rep == 3 or new == set(used):
+                break
+            keep = new
+        if bin_width is not None:
+            var -= bin_width ** 2 / 12
+        return math.sqrt(var), mean
+
+    w, y0 = moments(list(d))
+    w_err = float("nan")
+    if sigma is not None:
+        total = 0.0
+        for i, s in enumerate(sigma):
+            h = 1e-6
+            up = list(d)
+            dn = list(d)
+            up[i] += h
+            dn[i] -= h
+            total += ((moments(up)[0] - moments(dn)[0]) / (2 * h) * s) ** 2
+        w_err = math.sqrt(total)
+    return w, y0, w_err
+
+
+def width_scatter(w, half=5):
+    """:func:`analysis.observables.series.width_scatter` by explicit neighbour lists."""
+    finite = [(k, v) for k, v in enumerate(w) if math.isfinite(v)]
+    out = [float("nan")] * len(w)
+    if len(finite) < 3:
+        return out
+    vals = [v for _, v in finite]
+    res = []
+    for p, v in enumerate(vals):
+        nb = vals[max(0, p - half):p] + vals[p + 1:p + half + 1]
+        mean = sum(nb) / len(nb)
+        res.append((v - mean) ** 2 * len(nb) / (len(nb) + 1))
+    for p, (k, _) in enumerate(finite):
+        near = res[max(0, p - half):p + half + 1]
+        out[k] = math.sqrt(sum(near) / len(near))
+    return out

@@ -4,8 +4,9 @@ Each realization's grains of pair k sit at uniform random y across the cell; the
 displacement is ``drive · D(y)`` with the erf profile of width ``w(k)`` about a centre that
 wanders between realizations (and pairs), plus Gaussian noise of standard deviation
 ``noise · (0.05 + 2 sqrt(D (1 − D)))``: ``noise`` in the zone centre, a floor of 5 % of it on
-the plateaus (the structure measured on DEM dumps, ``splitbottom bench estimator --noise``).  The tables are binned by the
-real per-run binning (:func:`analysis.observables.profiles.binned_mean`) and laid out as
+the plateaus (the structure measured on DEM dumps, ``splitbottom bench estimator --noise``).
+The tables are binned by the real per-run binning
+(:func:`analysis.observables.profiles.binned_mean`) and laid out as
 :func:`analysis.results.write_run_results` writes them, so :mod:`analysis.ensemble` reads them as it
 reads a run's ``analysis/``.
 """
