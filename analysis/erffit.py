@@ -17,12 +17,13 @@ fitted width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the cor
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
-from scipy.special import erf
+from scipy.special import erf, ndtr
 
 __all__ = ["ErfFit", "erf_profile", "fit_erf", "fit_width"]
 
@@ -30,9 +31,11 @@ __all__ = ["ErfFit", "erf_profile", "fit_erf", "fit_width"]
 MOMENT_WINDOW = 6.0
 #: Smallest rise of D inside the moment window (a profile that does not contain its zone).
 MIN_RISE = 0.5
-#: The profile must extend this many widths on both sides of the zone centre (an erf profile
-#: cut at 3 w loses 2.7 % of the variance of dD/dy, 1.4 % of w).
-MIN_REACH = 3.0
+#: The moments must span this many widths on both sides of the zone centre; the part of
+#: dD/dy beyond the span is completed with Gaussian tails (:func:`_complete_tails`).
+MIN_REACH = 2.0
+
+SQRT_2PI = math.sqrt(2.0 * math.pi)
 
 #: Smallest number of finite points an erf fit accepts (two parameters plus two dof).
 MIN_POINTS = 4
@@ -224,7 +227,10 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     differences ``D[i+1] − D[i]`` are masses at the midpoints; the moments are taken within
     ``|y − y0| <= window · w`` (iterated from the whole profile, at most four passes), the
     sampling's ``Δ²/12`` is removed (the difference of samples ``Δ`` apart is the derivative
-    averaged over ``Δ``), and with ``bin_width=b`` the binning's ``b²/12`` as well.  Chosen
+    averaged over ``Δ``), the part of dD/dy beyond the span of the differences used is
+    completed with Gaussian tails (:func:`_complete_tails`: 1.4 % of w for a profile that
+    ends 3 w from its centre, nothing measurable inside the demo's cells), and with
+    ``bin_width=b`` the binning's ``b²/12`` is removed as well.  Chosen
     over weighted and unweighted erf fits by measurement (:doc:`/science/definitions`): it
     needs no weights and no shape, and is linear in the profile.
 
@@ -273,12 +279,14 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     mom = _moments(y, d, window)
     if isinstance(mom, str):
         return ErfFit.failed(mom, n)
-    y0, var, keep, total = mom
-    if min(y0 - y[0], y[-1] - y0) < MIN_REACH * np.sqrt(var):
+    y0_t, var_t, keep, total = mom
+    used = np.flatnonzero(keep)
+    lo, hi = y[used[0]], y[used[-1] + 1]  # the differences used cover [lo, hi]
+    y0, var = _complete_tails(y0_t, var_t, lo, hi)
+    if not (np.isfinite(var) and min(y0 - lo, hi - y0) >= MIN_REACH * np.sqrt(var)):
         return ErfFit.failed(
-            f"zone outside the profile: it reaches {y0 - y[0]:.3g} and {y[-1] - y0:.3g} "
-            f"from the centre y0 = {y0:.3g}, less than {MIN_REACH:g} w = "
-            f"{MIN_REACH * np.sqrt(var):.3g} on a side", n)
+            f"zone outside the profile: the moments span {y0_t - lo:.3g} and {hi - y0_t:.3g} "
+            f"from the centre y0 = {y0_t:.3g}, less than {MIN_REACH:g} w on a side", n)
     b2 = 0.0 if bin_width is None else _check_bin(bin_width) ** 2 / 12.0
     if var - b2 <= 0:
         return ErfFit.failed(f"zone narrower than the bin correction (w_fit² <= b²/12, "
@@ -286,7 +294,10 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     w = float(np.sqrt(var - b2))
     w_err = y0_err = float("nan")
     if cov is not None or s is not None:
-        g_var, g_y0 = _moment_gradients(y, keep, y0, var, total)
+        g_var_t, g_y0_t = _moment_gradients(y, keep, y0_t, var_t, total)
+        jac = _completion_jacobian(y0_t, var_t, lo, hi)  # d(y0, var)/d(y0_t, var_t)
+        g_y0 = jac[0, 0] * g_y0_t + jac[0, 1] * g_var_t
+        g_var = jac[1, 0] * g_y0_t + jac[1, 1] * g_var_t
         if cov is None:
             cov = np.diag(s * s)
         w_err = float(np.sqrt(max(g_var @ cov @ g_var, 0.0)) / (2.0 * w))
@@ -317,6 +328,48 @@ def _moments(y, d, window):
             break
         keep = new
     return y0, var, keep, total
+
+
+def _complete_tails(mean_t, var_t, lo, hi):
+    """Mean and variance of a Gaussian whose part on ``[lo, hi]`` has the moments given.
+
+    The moments of dD/dy measured on ``[lo, hi]`` miss its tails; a Gaussian (the erf
+    profile) truncated to ``[lo, hi]`` has mean ``μ + σ (φ(a) − φ(b))/Z`` and variance
+    ``σ² (1 + (a φ(a) − b φ(b))/Z − ((φ(a) − φ(b))/Z)²)``, ``a, b = (lo − μ)/σ, (hi − μ)/σ``,
+    ``Z = Φ(b) − Φ(a)``; this inverts them by fixed-point iteration.  The correction is
+    1.4 % of w at a span of 3 w on both sides and 10⁻⁸ beyond 6 w; NaN when it does not
+    converge.
+    """
+    mu, sd = float(mean_t), float(np.sqrt(var_t))
+    for _ in range(50):
+        a, b = (lo - mu) / sd, (hi - mu) / sd
+        z = float(ndtr(b) - ndtr(a))
+        if not z > 0.5:
+            return mu, float("nan")
+        pa, pb = math.exp(-0.5 * a * a) / SQRT_2PI, math.exp(-0.5 * b * b) / SQRT_2PI
+        shift = (pa - pb) / z
+        factor = 1.0 + (a * pa - b * pb) / z - shift * shift
+        new_sd = np.sqrt(var_t / factor)
+        new_mu = mean_t - new_sd * shift
+        done = abs(new_sd - sd) < 1e-12 * sd and abs(new_mu - mu) < 1e-12 * sd
+        mu, sd = new_mu, new_sd
+        if done:
+            return float(mu), float(sd * sd)
+    return float(mu), float("nan")
+
+
+def _completion_jacobian(mean_t, var_t, lo, hi):
+    """Derivatives of :func:`_complete_tails` (central differences), rows (mean, var)."""
+    jac = np.eye(2)
+    steps = (1e-6 * np.sqrt(var_t), 1e-6 * var_t)
+    for j, h in enumerate(steps):
+        up = np.array(_complete_tails(mean_t + (h if j == 0 else 0.0),
+                                      var_t + (h if j == 1 else 0.0), lo, hi))
+        dn = np.array(_complete_tails(mean_t - (h if j == 0 else 0.0),
+                                      var_t - (h if j == 1 else 0.0), lo, hi))
+        if np.all(np.isfinite(up)) and np.all(np.isfinite(dn)):
+            jac[:, j] = (up - dn) / (2.0 * h)
+    return jac
 
 
 def _moment_gradients(y, keep, y0, var, total):

@@ -449,8 +449,21 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
     The mass ``D[i+1] − D[i]`` sits at the midpoint of its interval and is spread uniformly
     over it (variance ``Δ²/12``, removed); the window keeps the intervals whose midpoint lies
     within ``window · w`` of the mean, recomputed until it no longer changes (at most four
-    passes); the error is the first-order propagation of ``sigma`` by central differences.
+    passes); the moments on the span ``[lo, hi]`` of the differences used are those of a
+    Gaussian truncated to it (``scipy.stats.truncnorm``, solved by ``scipy.optimize.fsolve``);
+    the error is the first-order propagation of ``sigma`` by central differences.
     """
+    from scipy.optimize import fsolve
+    from scipy.stats import truncnorm
+
+    def untruncate(mean_t, var_t, lo, hi):
+        def eqs(p):
+            mu, sd = p
+            dist = truncnorm((lo - mu) / sd, (hi - mu) / sd, loc=mu, scale=sd)
+            return [dist.mean() - mean_t, dist.var() - var_t]
+        mu, sd = fsolve(eqs, [mean_t, math.sqrt(var_t)], xtol=1e-12)
+        return mu, sd * sd
+
     def moments(dvals):
         pts = sorted(zip(y, dvals, strict=True))
         pairs = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)]
@@ -472,14 +485,17 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
                 if mid in used:
                     second += (db - da) * ((mid - mean) ** 2 - (yb - ya) ** 2 / 12)
             var = second / mass
+            lo = min(ya for (ya, _), (yb, _) in pairs if (ya + yb) / 2 in used)
+            hi = max(yb for (ya, _), (yb, _) in pairs if (ya + yb) / 2 in used)
             new = {(ya + yb) / 2 for (ya, _), (yb, _) in pairs
                    if abs((ya + yb) / 2 - mean) <= window * math.sqrt(var)}
             if rep == 3 or new == set(used):
                 break
             keep = new
+        mean_c, var = untruncate(mean, var, lo, hi)
         if bin_width is not None:
             var -= bin_width ** 2 / 12
-        return math.sqrt(var), mean
+        return math.sqrt(var), mean_c
 
     w, y0 = moments(list(d))
     w_err = float("nan")

@@ -1,6 +1,10 @@
 """The one estimator (issue 9): bin-width correction, one weighting for DEM and band model,
 γ origin at the shear start, the cumulative profile, and the flowing grains by atom type."""
 
+import importlib.util
+from pathlib import Path
+
+import naive
 import numpy as np
 import pandas as pd
 import pytest
@@ -10,7 +14,8 @@ from analysis.band.profiles import fit_profile, surface_profile
 from analysis.erffit import erf_profile
 from analysis.io.rundir import flatten_run_json
 from analysis.observables import StraightProfile, fit_zone
-from analysis.observables.series import CellParams, ShearSeries
+from analysis.observables.profiles import binned_mean
+from analysis.observables.series import CellParams, ShearSeries, width_scatter
 
 # ---------------------------------------------------------------- bin width
 
@@ -303,3 +308,51 @@ def test_cylinder_cumulative_profile_beyond_half_a_turn():
     last = t[(t["pair"] == 11) & (t["layer"] == "surface")]
     assert last["D [1]"].iloc[0] == pytest.approx(1.0, abs=1e-3)
     np.testing.assert_allclose(series.widths["surface: w"], 2.0, rtol=0.03)
+
+
+# ---------------------------------------------------------------- the error of a pair's width
+BENCH = Path(__file__).resolve().parents[3] / "benchmarks" / "bench_estimator.py"
+
+
+def test_width_scatter_matches_the_naive_neighbour_lists():
+    rng = np.random.default_rng(4)
+    for half in (1, 3, 5):
+        w = rng.normal(3, 0.5, 40)
+        w[rng.random(40) < 0.15] = np.nan
+        np.testing.assert_allclose(width_scatter(w, half), naive.width_scatter(list(w), half),
+                                   rtol=1e-12, equal_nan=True)
+    assert np.all(np.isnan(width_scatter([1.0, np.nan, 2.0])))
+    with pytest.raises(ValueError, match="half"):
+        width_scatter([1.0, 2.0, 3.0], 0)
+
+
+@pytest.mark.slow
+def test_single_run_width_error_covers_the_ensemble_value():
+    # synthetic realizations with the measured noise (bench estimator): every pair's zone
+    # fluctuates (width ±20 %, centre ±0.5 d) about a transient w(γ); the ensemble's value at
+    # pair k is the width of the expected pooled profile, sqrt(w_k² (1 + 0.2²) + 0.5²)
+    spec = importlib.util.spec_from_file_location("bench_estimator", BENCH)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    rng = np.random.default_rng(8)
+    n_pairs, n_real = 60, 6
+    true = 3.5 - 1.5 * np.exp(-np.arange(n_pairs) / 15.0)
+    ref = np.sqrt(true**2 * (1 + 0.2**2) + 0.5**2)
+    hits_run, hits_fit = [], []
+    for _ in range(n_real):
+        w, fit_err = np.empty(n_pairs), np.empty(n_pairs)
+        for k in range(n_pairs):
+            y, d, edges, _ = bench.synthetic_pairs(rng, 1, true[k], 1.8, wander=(0.2, 0.5))
+            mean, sem, _ = binned_mean(y, d, edges)
+            f = fit_zone(0.5 * (edges[1:] + edges[:-1]), mean, sem, bin_width=1.0)
+            w[k], fit_err[k] = f.w, f.w_err
+        err = np.hypot(width_scatter(w), fit_err)
+        ok = np.isfinite(w)
+        hits_run.append(np.abs(w - ref)[ok] < err[ok])
+        hits_fit.append(np.abs(w - ref)[ok] < fit_err[ok])
+    cover, cover_fit = np.concatenate(hits_run).mean(), np.concatenate(hits_fit).mean()
+    # 360 pairs: binomial 3 se = 0.074 about 0.68 (the errors are estimated from ~10
+    # residuals each, which lowers the expected coverage to ~0.66); the fit's own error
+    # (the estimate before this change) covers far less
+    assert 0.58 < cover < 0.78, cover
+    assert cover_fit < 0.5, cover_fit
