@@ -10,7 +10,7 @@ from __future__ import annotations
 import lazy_loader
 
 __getattr__, _, __all__ = lazy_loader.attach(__name__, submod_attrs={
-    "erffit": ["ErfFit", "fit_erf"],
+    "erffit": ["ErfFit", "fit_erf", "fit_width"],
     "io": ["Frame", "Trajectory", "read"],
     "strain": ["local_strain", "zone_strain"],
 })

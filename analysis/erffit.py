@@ -32,8 +32,9 @@ MOMENT_WINDOW = 6.0
 #: Smallest rise of D inside the moment window (a profile that does not contain its zone).
 MIN_RISE = 0.5
 #: The moments must span this many widths on both sides of the zone centre; the part of
-#: dD/dy beyond the span is completed with Gaussian tails (:func:`_complete_tails`).
-MIN_REACH = 2.0
+#: dD/dy beyond the span is completed with Gaussian tails (:func:`_complete_tails`).  A
+#: narrower cell does not determine the width without a shape: there the erf's tails decide.
+MIN_REACH = 1.5
 
 SQRT_2PI = math.sqrt(2.0 * math.pi)
 

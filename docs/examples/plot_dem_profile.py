@@ -7,7 +7,8 @@ spheres, straight cell 6 d × 14 d, H = 5 d; the frames are shipped in
 ``docs/examples/data/``) are read with :func:`analysis.read`.  Between two frames every grain
 near the surface is matched by id, its x-displacement is binned against y and normalised by
 the slider displacement: ``D(y) = <Δx>_bin / Δx_slider``.  The zone profile is the erf of the
-paper's Eq. 1, ``D(y) = ½(1 + erf((y − y0)/(√2 w)))``, fitted by :func:`analysis.fit_erf`.
+paper's Eq. 1, ``D(y) = ½(1 + erf((y − y0)/(√2 w)))``; its width is measured by
+:func:`analysis.fit_width`, the standard deviation of dD/dy (the erf's w for an erf profile).
 """
 
 from pathlib import Path
@@ -45,18 +46,22 @@ print(f"w = {fit.w / d:.2f} ± {fit.w_err / d:.2f} d, y0 = {fit.y0 / d:.2f} ± "
 print(prof.profile.head())
 
 # %%
-# The same fit by hand: :func:`analysis.fit_erf` takes any profile (coordinates, values and
-# optional errors) and returns the width, the centre and their standard errors.
+# The same width by hand: :func:`analysis.fit_width` (the standard deviation of dD/dy, the
+# package's one estimator) takes any profile (coordinates, values and optional errors) and
+# returns the width, the centre and their standard errors; :func:`analysis.fit_erf` is the
+# least-squares erf fit, drawn below.
 ok = np.isfinite(prof.normalised)
-again = analysis.fit_erf(prof.centres[ok], prof.normalised[ok], prof.normalised_err[ok])
-print(f"fit_erf: w = {again.w / d:.2f} d, y0 = {again.y0 / d:.2f} d")
+again = analysis.fit_width(prof.centres[ok], prof.normalised[ok], prof.normalised_err[ok])
+erf_fit = analysis.fit_erf(prof.centres[ok], prof.normalised[ok])
+print(f"fit_width: w = {again.w / d:.2f} d, y0 = {again.y0 / d:.2f} d; "
+      f"erf fit: w = {erf_fit.w / d:.2f} d")
 
 fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
 ax.errorbar(prof.centres / d, prof.normalised, yerr=prof.normalised_err, fmt="o",
             label="DEM, surface layer")
 y = np.linspace(edges[0], edges[-1], 300)
 ax.plot(y / d, 0.5 * (1 + erf((y - fit.y0) / (np.sqrt(2) * fit.w))),
-        label=f"erf fit, w = {fit.w / d:.2f} d")
+        label=f"erf of the zone width, w = {fit.w / d:.2f} d")
 ax.set_xlabel("y / d (split at 0; the y > 0 half moves)")
 ax.set_ylabel("D(y)")
 ax.legend(loc="upper left")
