@@ -95,7 +95,10 @@ def synthetic_straight_cell(path, n_pairs=50, n=3600, rods=False, seed=0):
             # displacement of the next pair: erf profile with the width at the current γ
             w = W_INF + (W0 - W_INF) * np.exp(-gamma / GC_W)
             prof = 0.5 * (1 + erf(centre[:, 1] / (np.sqrt(2) * w)))
-            unwrapped_x += ds * prof + rng.normal(0, 0.02 * D, len(prof))
+            # grain noise concentrated in the zone, as measured in DEM (bench estimator
+            # --noise): 0.07 ds in the centre, 0.004 ds on the plateaus
+            spread = ds * (0.004 + 0.14 * np.sqrt(prof * (1 - prof)))
+            unwrapped_x += ds * prof + spread * rng.standard_normal(len(prof))
             # the paper's strain: mean of d(Δx)/dy over [−w_s, w_s] of the erf profile
             gamma += ds * erf(W_S / (np.sqrt(2) * w)) / (2 * W_S)
             widths.append(w)
