@@ -8,11 +8,12 @@ with ``y`` the coordinate along the shear gradient, ``y0`` the zone centre and `
 width.  :func:`fit_erf` never raises from inside scipy for a profile that carries no zone; it
 returns an :class:`ErfFit` with ``ok = False``, NaN parameters and the reason.
 
-Weighting: every width of this package (DEM pairs, DEM ensembles, band model) is the
-least-squares fit weighted by the standard error of each point of the profile.  Bin width: a profile
-binned in bins of width ``b`` is the true profile averaged over a box of width ``b``, whose
-fitted width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
-``w = sqrt(w_fit² − b²/12)``.  Both choices are measured in the docs (:doc:`/science/definitions`).
+The one width: every width of this package (DEM pairs, DEM ensembles, band model) is
+:func:`fit_width`, the standard deviation of dD/dy (the erf's ``w`` for an erf profile),
+chosen over weighted and unweighted erf fits by ``splitbottom bench estimator``.  Bin width:
+a profile binned in bins of width ``b`` is the true profile averaged over a box of width
+``b``, whose width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
+``w = sqrt(w_fit² − b²/12)``.  Both are measured in the docs (:doc:`/science/definitions`).
 """
 
 from __future__ import annotations

@@ -1,7 +1,9 @@
 """The zone-width estimator: bias and spread of candidates on DEM-like synthetic profiles.
 
-Run with ``splitbottom bench estimator [--n 300] [--quick] [--seed 0]`` (the table) and
-``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM runs).
+Run with ``splitbottom bench estimator [--n 300] [--quick] [--seed 0]`` (the table),
+``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM runs) and
+``splitbottom bench estimator --coverage ANALYSIS_DIR ... [--pooled WIDTHS_CSV]`` (how often a
+single realization's ``w ± w_err`` contains the ensemble's w).
 
 Synthetic profiles (:func:`synthetic_pairs`) copy the noise structure measured on this
 project's DEM dumps (``--noise``, documented in :doc:`/science/definitions`): a straight cell
@@ -243,22 +245,25 @@ def noise_structure(run_dirs, first_pair=20):
             prof.append(mean)
             counts.append(n)
         prof, counts = np.array(prof), np.array(counts)
+        filled = counts.min(axis=0) > 0  # bins inside the cell in every pair
+        prof = prof[:, filled]
         late = prof[first_pair:]
         resid = late - np.nanmean(late, axis=0)
-        zone = np.abs(x) < 6
+        xs = x[filled]
+        zone = np.abs(xs) < 6
         a, b = resid[:, zone][:, :-1].ravel(), resid[:, zone][:, 1:].ravel()
         ok = np.isfinite(a) & np.isfinite(b)
         c_bins = float(np.corrcoef(a[ok], b[ok])[0, 1])
         a, b = resid[:-1][:, zone].ravel(), resid[1:][:, zone].ravel()
         ok = np.isfinite(a) & np.isfinite(b)
         c_pairs = float(np.corrcoef(a[ok], b[ok])[0, 1])
-        beta, w_gn = _shape(x, np.nanmean(late, axis=0))
-        single = [fit_width(x, m, bin_width=BIN) for m in late]
+        beta, w_gn = _shape(xs, np.nanmean(late, axis=0))
+        single = [fit_width(xs, m, bin_width=BIN) for m in late]
         ws = np.array([f.w for f in single if f.ok])
         out["runs"].append({"run": Path(run).name, "y0_s [d]": y0_s, "w_s [d]": w_s,
                             "grains per bin": float(counts.mean()),
-                            "count var/mean": float(np.mean(counts.var(axis=0)
-                                                            / counts.mean(axis=0))),
+                            "count var/mean": float(np.mean(
+                                counts.var(axis=0)[filled] / counts.mean(axis=0)[filled])),
                             "corr neighbour bins": c_bins, "corr consecutive pairs": c_pairs,
                             "beta (pooled late)": beta, "w std (pooled late) [d]": w_gn,
                             "single-pair w sd [d]": float(np.std(ws, ddof=1))})
@@ -275,6 +280,52 @@ def noise_structure(run_dirs, first_pair=20):
                                   "mean D": float(v.mean()), "sd": float(v.std(ddof=1)),
                                   "mad sd": float(mad)})
     return out
+
+
+def coverage(analysis_dirs, pooled_csv=None, first_pair=5, error="w_err"):
+    """Coverage of each realization's ``w ± w_err`` of the ensemble's w, pair by pair.
+
+    ``analysis_dirs``: the realizations' analysis directories (``<run>/analysis``, or an
+    ``analyze -o`` directory); the ensemble's w is their pool fitted by the current estimator
+    (:func:`analysis.ensemble.pool.estimate`), or read from ``pooled_csv`` (an ensemble's
+    ``widths.csv``, e.g. one written by an older version).  Also against the pool of the
+    other realizations (current estimator).  ``error``: the column of the realizations'
+    errors (``w_err``; ``w_fit_err`` is the propagated error alone).
+    """
+    import pandas as pd
+
+    from analysis.ensemble.pool import EnsembleProfiles, estimate, read_realization
+
+    tabs = [read_realization(d) for d in analysis_dirs]
+    ens = EnsembleProfiles.from_tables(tabs)
+    if pooled_csv is not None:
+        pooled = pd.read_csv(pooled_csv)["surface: w"].to_numpy(float)
+    else:
+        pooled = estimate(ens, layers=["surface"]).w["surface"]
+    hits, hits_loo, ratio = [], [], []
+    for i, t in enumerate(tabs):
+        w = t.widths["surface: w"].to_numpy(float)
+        e = t.widths[f"surface: {error}"].to_numpy(float)
+        others = estimate(ens, [j for j in range(len(tabs)) if j != i], ["surface"])
+        loo = others.w["surface"]
+        ok = (np.isfinite(w) & np.isfinite(e) & np.isfinite(pooled) & np.isfinite(loo)
+              & (np.arange(w.size) >= first_pair))
+        hits.append(np.abs(w - pooled)[ok] < e[ok])
+        hits_loo.append(np.abs(w - loo)[ok] < e[ok])
+        ratio.append(float(np.std((w - pooled)[ok], ddof=1) / np.median(e[ok])))
+    n = len(tabs)
+    return {"realizations": n, "points": int(sum(h.size for h in hits)),
+            "coverage vs pooled": float(np.concatenate(hits).mean()),
+            "coverage vs others": float(np.concatenate(hits_loo).mean()),
+            "expected vs pooled": float(_two_sided(np.sqrt(n / (n - 1.0)))),
+            "expected vs others": float(_two_sided(np.sqrt((n - 1.0) / n))),
+            "sd(w_r - w_pool) / median w_err": ratio}
+
+
+def _two_sided(z):
+    from scipy.stats import norm
+
+    return norm.cdf(z) - norm.cdf(-z)
 
 
 def _shape(x, mean):
@@ -306,6 +357,12 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="two cases, 60 profiles each")
     ap.add_argument("--noise", nargs="+", metavar="RUN_DIR",
                     help="measure the noise structure of these DEM run directories instead")
+    ap.add_argument("--coverage", nargs="+", metavar="ANALYSIS_DIR",
+                    help="coverage of the realizations' w_err of the pooled w instead")
+    ap.add_argument("--pooled", metavar="WIDTHS_CSV",
+                    help="with --coverage: the ensemble's widths.csv (default: pool anew)")
+    ap.add_argument("--error", default="w_err", choices=("w_err", "w_fit_err"),
+                    help="with --coverage: the realizations' error column")
     args = ap.parse_args(argv)
     started = __import__("datetime").datetime.now(__import__("datetime").timezone.utc)
     t0 = time.perf_counter()
@@ -320,6 +377,12 @@ def main(argv=None) -> int:
                   f"{r['mad sd']:7.4f}")
         write_result("estimator_noise", {"runs": res["runs"], "spread": res["spread"]},
                      args=args, started=started)
+        return 0
+    if args.coverage:
+        res = coverage(args.coverage, args.pooled, error=args.error)
+        for k, v in res.items():
+            print(f"{k}: {np.round(v, 3) if isinstance(v, (float, list)) else v}")
+        write_result("estimator_coverage", {"coverage": res}, args=args, started=started)
         return 0
     n = 60 if args.quick else args.n
     rows = table(n, args.seed, QUICK if args.quick else CASES)

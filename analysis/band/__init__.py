@@ -22,11 +22,10 @@ Surface profile of event ``n`` (exact, from the histogram of the path's top-row 
     histogram (a realization contributes 1, ½ or 0); it is floored at the error of half a
     realization, ``sqrt(p(1-p)/R)`` with ``p = 1/(2R)``.
 Width ``w_n``
-    From :func:`analysis.fit_erf` of ``D_n`` weighted by its standard errors (for the
-    cylinder of ``1 − D_n``, the same erf reflected), the least-squares estimator used for
-    DEM profiles (weighted by their per-bin standard errors); unit ``a`` (the paper's ``w̃``).
-    Its standard error is the sandwich estimate with the exact
-    (multinomial) covariance of the cumulative profile, see :func:`profile_covariance`.
+    From :func:`analysis.erffit.fit_width` of ``D_n`` (for the cylinder of ``1 − D_n``), the
+    standard deviation of dD/dy, the estimator of DEM profiles too; unit ``a`` (the paper's
+    ``w̃``).  Its standard error is propagated with the exact (multinomial) covariance of the
+    cumulative profile, see :func:`profile_covariance`.
 Local strain
     A top-row column accumulates ``δ/a`` per event whose path ends in it; the ensemble local
     strain after ``n`` events is ``δ · (cumulative count of paths through column y) / R``.

@@ -7,10 +7,11 @@ The definitions (moved fraction, its error, the sandwich error of the width) are
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import replace
 
 import numpy as np
 
-from analysis.erffit import ErfFit, fit_width
+from analysis.erffit import ErfFit, erf_profile, fit_width
 
 __all__ = [
     "fit_profile",
@@ -137,20 +138,35 @@ def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None,
         :func:`analysis.erffit.fit_width`); the band model's own widths are not corrected
         (its lattice sites are the model, not bins of an analysis).
     absolute_sigma : bool
-        Kept for callers of the former erf fit; the moment's errors are always absolute.
+        False (with ``d_err`` and no ``p``): the errors are scaled by ``sqrt(χ²/dof)`` of the
+        residuals from the erf of the width and centre found, as a least-squares fit with
+        relative weights would (for correlated points such as a window of events).
 
     Returns
     -------
     analysis.erffit.ErfFit
     """
-    del absolute_sigma  # the moment width is linear in the profile: errors are propagated
     target = d if geometry == "straight" else 1.0 - d
     if p is None:
-        return fit_width(y, target, d_err, bin_width=bin_width)
+        fit = fit_width(y, target, d_err, bin_width=bin_width)
+        if absolute_sigma or d_err is None or not fit.ok:
+            return fit
+        return _scaled_by_residuals(fit, y, target, d_err, bin_width)
     good = np.isfinite(target) & (np.isfinite(d_err) if d_err is not None else True)
     cov = profile_covariance(np.asarray(d, float)[good], np.asarray(p, float)[good], n)
     return fit_width(np.asarray(y, float)[good], target[good], None, bin_width=bin_width,
                      cov=cov)
+
+
+def _scaled_by_residuals(fit: ErfFit, y, target, d_err, bin_width) -> ErfFit:
+    """``fit`` with its errors scaled by ``sqrt(χ²/dof)`` of the residuals from its erf."""
+    y, target, d_err = (np.asarray(a, float) for a in (y, target, d_err))
+    good = np.isfinite(target) & np.isfinite(d_err) & (d_err > 0)
+    w_raw = fit.w if bin_width is None else float(np.sqrt(fit.w**2 + bin_width**2 / 12.0))
+    r = (target[good] - erf_profile(y[good], fit.y0, w_raw)) / d_err[good]
+    dof = max(int(good.sum()) - 2, 1)
+    scale = float(np.sqrt(np.sum(r * r) / dof))
+    return replace(fit, w_err=fit.w_err * scale, y0_err=fit.y0_err * scale)
 
 
 def quarter_circle(z_over_h):

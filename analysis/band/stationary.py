@@ -61,11 +61,12 @@ class Stationary:
 
 
 def window_fit(hist, R: int, y, geometry: str, first: int, last: int) -> ErfFit:
-    """erf fit of the surface profile summed over events ``first .. last`` (1-based, inclusive).
+    """Zone width of the surface profile summed over events ``first .. last`` (1-based,
+    inclusive; :func:`analysis.erffit.fit_width`, the one estimator).
 
-    Weighted by the binomial errors of the summed profile (the one weighting), the errors
-    scaled by the residuals: consecutive events are correlated, the multinomial covariance of
-    independent paths would understate them.
+    The errors, propagated from the binomial errors of the summed profile, are scaled by the
+    residuals: consecutive events are correlated, the multinomial covariance of independent
+    paths would understate them.
 
     Parameters
     ----------

@@ -8,7 +8,7 @@ grains) so that any subset of realizations pools exactly as if all its grains ha
 together: pooled mean ``Σ_r n_r u_r / Σ_r n_r``, pooled standard error from the pooled
 per-grain variance, normalised by the drive of the pair (which must agree across the
 realizations).  :func:`estimate` fits the pooled profiles with the single-run estimator
-(:func:`analysis.observables.profiles.fit_zone`, weighted by the per-bin standard errors as
+(:func:`analysis.observables.profiles.fit_zone`, errors from the per-bin standard errors as
 :class:`~analysis.observables.series.ShearSeries` does), takes the stationary zone from the
 pooled stationary profile (the last ``stationary_fraction`` of the pairs, the rule of
 ``ShearSeries``) and γ from the pooled surface increments (:func:`cumulative_strain`).
