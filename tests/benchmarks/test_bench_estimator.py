@@ -1,0 +1,30 @@
+"""Smoke test of ``splitbottom bench estimator --quick`` (the table and its JSON)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from analysis.cli import main
+
+pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
+
+
+@pytest.mark.slow
+def test_bench_estimator_quick_prints_the_table_and_writes_json(capsys, bench_results):
+    assert main(["bench", "estimator", "--quick", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "erf weighted" in out and "(default)" in out
+    (path,) = bench_results.glob("estimator-*-quick.json")
+    rec = json.loads(path.read_text())
+    assert rec["bench"] == "estimator" and rec["quick"]
+    assert {"commit", "hostname", "command"} <= set(rec)
+    rows = rec["figures"]["table"]
+    assert {r["estimator"] for r in rows} >= {"erf weighted", "erf unweighted"}
+    assert all(r["n"] == 60 and r["failed"] == 0 for r in rows)
+    # two cases of 60 profiles: the default's bias lies within 3 of its standard errors of
+    # the measured ±1 % band (a smoke check, the real test is tests/analysis/test_erffit.py)
+    for r in rows:
+        if "(default)" in r["estimator"]:
+            assert abs(r["bias"]) < 0.01 + 3 * r["bias_se"]
