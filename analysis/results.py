@@ -2,7 +2,8 @@
 
 Files written by :func:`write_run_results` into the output directory:
 
-``widths.csv``  per frame pair: γ, w, y0 (m) with errors and fit flags, per layer
+``widths.csv``  per frame pair: γ, w, y0 (m) with errors and fit flags, per layer (``w_err``:
+the pairs' scatter with ``w_fit_err``, the propagated error, in quadrature)
 ``profiles.csv``  every normalised profile D(y) or D(r) (long format)
 ``density.csv``  per frame: γ and the packing fraction in the zone centre
 ``density_profiles.csv``  packing fraction across the cell, one column per frame
