@@ -8,7 +8,11 @@ the versions of the numerical libraries and LIGGGHTS, start and end time and the
 
 It also guards the directory: :meth:`Manifest.claim` refuses a directory that holds another
 command's results or results of other inputs (unless ``force``), and clears the old results
-before the new ones are written, so no stale file survives a rerun.
+before the new ones are written, so no stale file survives a rerun.  The manifest lists every
+file the command wrote (``files``: path relative to the directory → size and BLAKE2b digest);
+only those are ever removed or replaced.  Anything else in the directory (a user's notes, a
+folder of their own, an input) is left alone, and a recorded file edited since it was written
+is refused by name rather than replaced (unless ``force``).
 
 It lives in the neutral base (:mod:`splitbase`): ``dem_cases`` and ``analysis`` both write
 manifests.
@@ -21,8 +25,8 @@ import errno
 import functools
 import hashlib
 import json
+import logging
 import os
-import shutil
 import subprocess
 import sys
 from collections.abc import Iterable, Mapping, Sequence
@@ -34,8 +38,10 @@ from .environment import liggghts_info
 from .files import canonical_digest, write_json, write_json_in_place
 
 __all__ = ["MANIFEST", "SMALL_FILE", "Manifest", "OutputConflict", "describe_input",
-           "git_commit", "library_versions", "package_version", "provenance", "read_manifest",
-           "utc_now"]
+           "file_digest", "git_commit", "library_versions", "package_version", "provenance",
+           "read_manifest", "recorded_files", "remove_recorded", "utc_now"]
+
+log = logging.getLogger(__name__)
 
 MANIFEST = "manifest.json"
 #: files up to this size (bytes) get a SHA-256 digest in the manifest; larger ones size+mtime
@@ -105,6 +111,115 @@ def library_versions(liggghts: bool = True) -> dict[str, str | None]:
     if liggghts:
         out["liggghts"] = _liggghts_version()
     return out
+
+
+def file_digest(path: str | os.PathLike) -> str:
+    """The BLAKE2b (64-byte) hex digest of a file's content (``hashlib.file_digest``).
+
+    About 1 GB/s on one core (``benchmarks/bench_digest.py`` measures it): the staleness of
+    analyses and the ownership of output files are judged by it, never by modification time.
+    """
+    with open(path, "rb") as fh:
+        return hashlib.file_digest(fh, "blake2b").hexdigest()
+
+
+def _tree(out: Path) -> tuple[dict[str, Path], set[str]]:
+    """Files (``{relative posix path: path}``, symlinks as files, not followed) and
+    directories (relative paths) under ``out``."""
+    files: dict[str, Path] = {}
+    dirs: set[str] = set()
+    if not out.is_dir() or out.is_symlink():
+        return files, dirs
+    for root, dnames, fnames in os.walk(out):
+        base = Path(root)
+        for d in list(dnames):
+            if (base / d).is_symlink():
+                dnames.remove(d)
+                fnames.append(d)
+            else:
+                dirs.add((base / d).relative_to(out).as_posix())
+        for f in fnames:
+            files[(base / f).relative_to(out).as_posix()] = base / f
+    return files, dirs
+
+
+def _signature(path: Path) -> tuple:
+    st = path.lstat()
+    return (st.st_size, st.st_mtime_ns, st.st_ino)
+
+
+def recorded_files(out: str | os.PathLike) -> dict[str, dict]:
+    """The ``files`` a directory's manifest records (``{}`` without a manifest or a record)."""
+    m = read_manifest(out) or {}
+    files = m.get("files")
+    return dict(files) if isinstance(files, dict) else {}
+
+
+def _record(path: Path) -> dict:
+    if path.is_symlink():
+        return {"size": None, "symlink": os.readlink(path)}
+    return {"size": path.stat().st_size, "blake2b": file_digest(path)}
+
+
+def _edited(out: Path, recorded: Mapping[str, Mapping]) -> list[str]:
+    """Recorded files whose content is no longer what the command wrote."""
+    out_files = []
+    for rel, rec in recorded.items():
+        p = out / rel
+        if not (p.exists() or p.is_symlink()) or not isinstance(rec, Mapping):
+            continue
+        if p.is_symlink() or "blake2b" not in rec:
+            continue
+        if p.stat().st_size != rec.get("size") or file_digest(p) != rec["blake2b"]:
+            out_files.append(rel)
+    return sorted(out_files)
+
+
+def remove_recorded(out: str | os.PathLike, recorded: Mapping[str, Mapping] | None = None, *,
+                    keep: Iterable[str] = (), protect: Iterable[str | os.PathLike] = (),
+                    manifest: bool = True) -> list[str]:
+    """Remove the files a manifest recorded in ``out`` (and the folders they leave empty);
+    nothing else.
+
+    Parameters
+    ----------
+    out : path-like
+        The directory.
+    recorded : mapping, optional
+        ``{relative path: record}`` (default: its manifest's ``files``).
+    keep : iterable of str
+        Top-level names whose recorded files stay.
+    protect : iterable of path-like
+        Files never removed (a command's inputs), compared by resolved path.
+    manifest : bool
+        Remove the manifest too (when nothing recorded is left).
+
+    Returns
+    -------
+    list of str
+        The relative paths removed.
+    """
+    out = Path(out)
+    recorded = recorded_files(out) if recorded is None else recorded
+    keep, guarded = set(keep), {Path(p).resolve() for p in protect}
+    removed, left = [], False
+    for rel in sorted(recorded):
+        p = out / rel
+        if rel == MANIFEST or rel.split("/", 1)[0] in keep or p.resolve() in guarded:
+            left = left or p.exists()
+            continue
+        if p.is_symlink() or p.is_file():
+            p.unlink()
+            removed.append(rel)
+    for rel in sorted({str(Path(r).parent) for r in removed}, key=len, reverse=True):
+        for parent in [Path(rel), *Path(rel).parents]:
+            d = out / parent
+            if parent == Path(".") or not d.is_dir() or any(d.iterdir()):
+                break
+            d.rmdir()
+    if manifest and not left and (out / MANIFEST).is_file():
+        (out / MANIFEST).unlink()
+    return removed
 
 
 def _sha256(path: Path) -> str:
@@ -241,6 +356,18 @@ class Manifest:
     def path(self) -> Path:
         return self.out / MANIFEST
 
+    def _recorded_now(self) -> dict[str, dict]:
+        """The files of ``out`` this command owns before it runs: the old manifest's record,
+        or (no manifest) every file of the :attr:`legacy` names when only those are there."""
+        old = read_manifest(self.out)
+        if old is not None:
+            return recorded_files(self.out)
+        entries = {p.name for p in self.out.iterdir()} if self.out.is_dir() else set()
+        if entries and self.legacy and entries <= self.legacy:
+            files, _ = _tree(self.out)
+            return {rel: {} for rel in files}
+        return {}
+
     def conflict(self) -> str | None:
         """Why ``out`` may not be written without ``force`` (None when it may)."""
         old = read_manifest(self.out)
@@ -254,16 +381,26 @@ class Manifest:
         if old.get("identity") != self.data["identity"]:
             return (f"{self.out} holds the results of {_describe(old)}; this is "
                     f"{_describe(self.data)}")
+        edited = _edited(self.out, recorded_files(self.out))
+        if edited:
+            return (f"{self.out}: files splitbottom wrote were changed since "
+                    f"({', '.join(edited[:5])}{' ...' if len(edited) > 5 else ''}; their "
+                    f"digests in {MANIFEST} differ)")
         return None
 
     def claim(self, *, force: bool = False, keep: Iterable[str] = (),
               clear: bool = True) -> Manifest:
         """Check the directory, clear old results and write the manifest (status running).
 
+        Only files the old manifest recorded (``files``) are removed; every other file and
+        folder in ``out`` is left alone (and not recorded as this command's), and so is every
+        input of this command.
+
         Parameters
         ----------
         force : bool
-            Write into a directory holding other results: they are removed first.
+            Write into a directory holding other results: their recorded files are removed
+            first (other files stay).
         keep : iterable of str
             Names in ``out`` kept when the directory holds this command's results of the
             same inputs (e.g. a model-evaluation cache, a resumable DEM run).
@@ -279,31 +416,57 @@ class Manifest:
         reason = self.conflict()
         if reason is not None and not force:
             raise OutputConflict(f"{reason}: refusing to mix results; choose another output "
-                                 f"directory, or pass {self.flag} to remove the old results "
-                                 f"first")
+                                 f"directory, or pass {self.flag} to remove the results "
+                                 f"splitbottom recorded there first (other files are left "
+                                 f"alone)")
+        self._guard()
+        recorded = self._recorded_now()
         if reason is not None:
-            self._clear(keep=())
+            remove_recorded(self.out, recorded, protect=self._inputs(), manifest=False)
         elif clear:
-            self._clear(keep=set(keep))
+            remove_recorded(self.out, recorded, keep=keep, protect=self._inputs(),
+                            manifest=False)
+        files, _ = _tree(self.out)
+        #: files in ``out`` this command did not write (left alone, never recorded)
+        self.foreign = {rel: _signature(p) for rel, p in files.items()
+                        if rel not in recorded and rel != MANIFEST}
+        self.data["files"] = {rel: recorded[rel] for rel in files
+                              if rel in recorded and recorded[rel]}
         self.out.mkdir(parents=True, exist_ok=True)
         self.save()
         return self
 
-    def _clear(self, keep: Iterable[str]) -> None:
+    def _inputs(self) -> list[str]:
+        return [r["path"] for r in self.data.get("inputs", []) if r.get("path")]
+
+    def _guard(self) -> None:
         if not self.out.is_dir():
             return
-        keep = set(keep) | {MANIFEST}
         if (self.out / ".git").exists() or self.out.resolve() in (Path.home().resolve(),
                                                                  Path("/")):
             raise OutputConflict(f"{self.out}: refusing to clear a home, root or git "
                                  f"directory; choose an output directory of its own")
-        for p in self.out.iterdir():
-            if p.name in keep:
+
+    def record_files(self) -> None:
+        """Record every file now in ``out`` that was not there as a foreign file at
+        :meth:`claim` (``files``: size and BLAKE2b digest); a foreign file a command wrote
+        over is listed under ``replaced_foreign`` (and logged)."""
+        files, _ = _tree(self.out)
+        foreign = getattr(self, "foreign", {})
+        rec, replaced = {}, []
+        for rel, p in sorted(files.items()):
+            if rel == MANIFEST or (p.name.startswith(f".{MANIFEST}.") and rel.count("/") == 0):
                 continue
-            if p.is_dir() and not p.is_symlink():
-                shutil.rmtree(p)
-            else:
-                p.unlink()
+            if rel in foreign:
+                if _signature(p) != foreign[rel]:
+                    replaced.append(rel)
+                continue
+            rec[rel] = _record(p)
+        self.data["files"] = rec
+        if replaced:
+            self.data["replaced_foreign"] = replaced
+            log.warning("%s: files that were there before were written over: %s", self.out,
+                        ", ".join(replaced))
 
     def save(self) -> None:
         """Write the manifest atomically."""
@@ -315,8 +478,13 @@ class Manifest:
         self.save()
 
     def finish(self, status: str = "completed", error: BaseException | None = None) -> None:
-        """Record the end time and the final status (with the error for ``failed``)."""
+        """Record the end time, the files written (:meth:`record_files`) and the final status
+        (with the error for ``failed``)."""
         self.data.update(status=status, finished=utc_now())
+        try:
+            self.record_files()
+        except OSError:  # a vanished or unreadable file: the status still has to be written
+            pass
         if error is not None:
             self.data["error"] = {"type": type(error).__name__, "message": str(error)}
         self.save()

@@ -10,6 +10,7 @@ import pytest
 
 from analysis.cli import main
 from tests.support import datafiles as df
+from tests.support.owned import check_foreign, plant_foreign, plant_recorded
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_dem.csv"
 BAND_A = "[model]\nH = 8\nR = 8\nT = 50\nbulk_every = 5\nzone_stats = true\n[run]\nseed = 1\n"
@@ -38,11 +39,20 @@ def test_band_run_with_another_config_is_refused_and_overwrite_leaves_no_stale_f
     assert main(["band", "run", str(b), "-o", str(out), "--overwrite"]) == 0
     assert not (out / "bulk_widths.csv").exists() and not (out / "zone_mu.csv").exists()
     assert _manifest(out)["inputs"][0]["path"] == str(b)
-    # the same command on the same config reruns in place
-    (out / "stale.txt").write_text("old")
-    assert main(["band", "run", str(b), "-o", str(out), "--seed", "2"]) == 0
+    # the same command on the same config reruns in place: its recorded files are replaced,
+    # a user's are left alone
+    plant_recorded(out, "stale.txt")
+    mine = plant_foreign(out)
+    assert main(["band", "run", str(b), "-o", str(out)]) == 0
     assert not (out / "stale.txt").exists()
+    check_foreign(mine)
+    # another seed is other results (issue 24): refused, then replaced with --overwrite
+    capsys.readouterr()
+    assert main(["band", "run", str(b), "-o", str(out), "--seed", "2"]) == 1
+    assert "seed" in capsys.readouterr().err
+    assert main(["band", "run", str(b), "-o", str(out), "--seed", "2", "--overwrite"]) == 0
     assert _manifest(out)["arguments"]["seed"] == 2
+    check_foreign(mine)
 
 
 @pytest.mark.slow
@@ -76,7 +86,8 @@ def test_calibrate_twice_into_one_directory(tmp_path, capsys):
     m = _manifest(out)
     assert m["command"] == "calibrate" and m["status"] == "failed"
     assert "filling height is unknown" in m["error"]["message"]
-    (out / "stale.csv").write_text("old")
+    plant_recorded(out, "stale.csv")
+    mine = plant_foreign(out)
     capsys.readouterr()
     assert main(["calibrate", str(other), *args]) == 1
     err = capsys.readouterr().err
@@ -84,6 +95,7 @@ def test_calibrate_twice_into_one_directory(tmp_path, capsys):
     assert (out / "stale.csv").exists()
     main(["calibrate", str(other), *args, "--overwrite"])
     assert not (out / "stale.csv").exists()
+    check_foreign(mine)
     assert _manifest(out)["inputs"][0]["path"] == str(other)
 
 
