@@ -23,10 +23,16 @@ from analysis.observables.cell import CellParams
 from dem_cases.ensemble import EnsembleDir
 from dem_cases.rundir import RunDir, read_run_json
 from splitbase.files import canonical_digest, json_clean
-from splitbase.provenance import Manifest, OutputConflict, describe_input, read_manifest
+from splitbase.provenance import (
+    Manifest,
+    OutputConflict,
+    describe_input,
+    file_digest,
+    read_manifest,
+)
 
 __all__ = ["OutputConflict", "analysis_inputs", "analysis_is_current", "arguments_of",
-           "default_options", "ensemble_analysis_is_current", "ensemble_state", "open_output",
+           "check_output", "default_options", "ensemble_analysis_is_current", "ensemble_state", "open_output",
            "run_state", "target_inputs"]
 
 
@@ -103,14 +109,36 @@ def open_output(out: str | os.PathLike, command: str, arguments: Mapping | None 
     return m.claim(force=overwrite, keep=keep, clear=clear)
 
 
+def check_output(out: str | os.PathLike, command: str, inputs: Sequence[dict] = (), *,
+                 overwrite: bool = False, flag: str = "--overwrite") -> None:
+    """Refuse ``out`` now, before long work, when :func:`open_output` would refuse it later
+    (another command's or other inputs' results, foreign files without a manifest).
+
+    Raises
+    ------
+    splitbase.provenance.OutputConflict
+    """
+    if overwrite:
+        return
+    m = Manifest(out, command, {}, inputs)
+    reason = m.conflict()
+    if reason is not None:
+        raise OutputConflict(f"{reason}: refusing to mix results (nothing was computed); "
+                             f"choose another output directory, or pass {flag} to remove "
+                             f"the results splitbottom recorded there first (other files are "
+                             f"left alone)")
+
+
 def run_state(run_dir: str | os.PathLike, options: Mapping) -> dict:
     """What a run's analysis depends on: the case hash, run status and creation time, every
-    frame (kind → timesteps, and a digest of the dump files' names, sizes and modification
-    times) and a digest of the analysis options."""
+    frame (kind → timesteps, and a digest of the dump files' names, sizes and BLAKE2b content
+    digests: :func:`splitbase.provenance.file_digest`) and a digest of the analysis
+    options."""
     rd = RunDir(run_dir)
     meta = read_run_json(rd.path)
     files = sorted(rd.dumps.glob("*.txt")) if rd.dumps.is_dir() else []
-    stats = [(p.name, p.stat().st_size, p.stat().st_mtime_ns) for p in files]
+    # by content (an edit that keeps size and mtime, a re-pointed symlink), never by mtime
+    stats = [(p.name, p.stat().st_size, file_digest(p)) for p in files]
     return {"case_hash": (meta.get("case") or {}).get("hash"), "status": meta.get("status"),
             "created": meta.get("created"), "frames": rd.frames(),
             "frame_files": canonical_digest(stats, 16),

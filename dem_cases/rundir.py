@@ -24,7 +24,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from splitbase.files import atomic_write_bytes, write_json, write_json_in_place
-from splitbase.provenance import provenance, utc_now
+from splitbase.provenance import provenance, remove_recorded, utc_now
 
 from .case import Case
 from .errors import RunDirError
@@ -119,7 +119,14 @@ def frame_steps(directory: str | os.PathLike, prefix: str = "") -> dict[str, lis
 
 #: outputs of a run beside dumps/ and restart/: the logs, and the restart LIGGGHTS writes
 #: into its working directory when it is stopped by a signal (a wall limit, Ctrl-C)
-_OUTPUT_PATTERNS = ("log.*", "screen.*", "stdout.*", "restart_forced_*")
+#: the files a run writes at the top of its directory: stage logs (``.r<step>``: a resumed
+#: attempt), rendered inputs, forced restarts; only names of this shape are a run's own
+_STAGES = r"(?:settle|shear|reverse)"
+_OWN_TOP = re.compile(rf"^(?:(?:log|screen|stdout)\.{_STAGES}(?:\.r\d+)?"
+                      rf"|in\.{_STAGES}\.liggghts|restart_forced_[\w.]+)$")
+_OWN_FRAME = re.compile(rf"^{_STAGES}_[A-Za-z0-9]+\.\d+\.txt$")
+_OWN_RESTART = re.compile(rf"^(?:(?:restart|settle)\.\d+\.bin|settled\.restart"
+                          rf"|{_STAGES}\.end\.restart)$")
 
 
 class RunDir:
@@ -265,12 +272,31 @@ class RunDir:
         return removed
 
     def outputs(self) -> list[Path]:
-        """What a run left here: dump frames, restart files and logs (the rendered inputs and
-        case.toml are not outputs)."""
-        found = [p for d in (self.dumps, self.restart) if d.is_dir() for p in d.iterdir()]
-        for pattern in _OUTPUT_PATTERNS:
-            found += [p for p in self.path.glob(pattern) if p.is_file()]
+        """What a run left here: dump frames, restart files and logs, by the names a run
+        gives them (``dumps/<stage>_<kind>.<step>.txt``, ``restart/...``, ``log.<stage>``
+        ...); the rendered inputs and case.toml are not outputs, and no other file is."""
+        found = [p for d, own in ((self.dumps, _OWN_FRAME), (self.restart, _OWN_RESTART))
+                 if d.is_dir() for p in d.iterdir() if p.is_file() and own.match(p.name)]
+        found += [p for p in self.path.iterdir() if p.is_file() and _OWN_TOP.match(p.name)
+                  and not p.name.startswith("in.")] if self.path.is_dir() else []
         return sorted(found)
+
+    def missing_frames(self) -> str | None:
+        """Why the frames present fall short of those run.json records (a frame deleted or
+        moved since the run wrote it), or None when every recorded frame is there."""
+        rec = (self.load().get("frames") or {}) if self.exists() else {}
+        present = self.frames()
+        short = []
+        for kind, r in rec.items():
+            if not isinstance(r, dict) or r.get("count") is None:
+                continue
+            steps = present.get(kind, [])
+            inside = [s for s in steps if r.get("first_step", s) <= s <= r.get("last_step", s)]
+            if len(inside) < r["count"]:
+                short.append(f"{kind}: {r['count'] - len(inside)} of {r['count']} frames "
+                             f"(steps {r.get('first_step')}..{r.get('last_step')}) missing "
+                             f"from {self.dumps}")
+        return "; ".join(short) or None
 
     def case_hash_on_disk(self) -> str | None:
         """The case hash this directory belongs to: run.json's, else (run.json missing or not
@@ -331,17 +357,30 @@ class RunDir:
                     f"resumed; start afresh with `splitbottom dem run --fresh` (deletes "
                     f"them) or choose another -o directory")
 
-    def clean_outputs(self) -> None:
-        """Remove every output (dumps, restarts, logs, inputs, run.json) and the results
-        derived from them (``analysis/``) for a fresh start."""
-        for d in (self.dumps, self.restart, self.path / "analysis"):
-            if d.is_dir():
-                shutil.rmtree(d)
-        for pattern in (*_OUTPUT_PATTERNS, "in.*.liggghts", RUN_JSON):
-            for p in self.path.glob(pattern):
-                if p.is_file():
-                    p.unlink()
+    def clean_outputs(self) -> list[Path]:
+        """Remove what a run wrote (dumps, restarts, logs, inputs, run.json: by the names a
+        run gives them, :meth:`outputs`) and the files its analysis recorded in
+        ``analysis/manifest.json`` for a fresh start; every other file (a user's script in
+        ``analysis/``, their data in ``dumps/``, their notes) is left alone.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files removed.
+        """
+        gone = self.outputs()
+        if self.path.is_dir():
+            gone += [p for p in self.path.iterdir() if p.is_file() and _OWN_TOP.match(p.name)
+                     and p.name.startswith("in.")]
+        if self.exists():
+            gone.append(self.run_json)
+        for p in gone:
+            p.unlink(missing_ok=True)
+        analysis = self.path / "analysis"
+        if analysis.is_dir():
+            gone += [analysis / r for r in remove_recorded(analysis, protect=[])]
         self.create()
+        return gone
 
 
 class PackingCache:

@@ -364,6 +364,11 @@ def _run_locked(job: _Job, cache_dir) -> RunResult:
     _check_old(case, rd, {}, job.resume)  # refuses a damaged run.json unless fresh
     old = rd.load() if job.resume else {}
     if old and job.resume and old.get("status") == "completed":
+        missing = rd.missing_frames()
+        if missing:
+            raise RunDirError(f"{rd.path} completed, but frames it wrote are gone ({missing}): "
+                              f"nothing was changed; restore them, or rerun with `splitbottom "
+                              f"dem run --fresh` (its analysis is then redone)")
         return RunResult(rd.path, "completed", old, time.monotonic() - job.t0, resumed=False,
                          packing_cache_hit=bool(old.get("packing_cache", {}).get("hit")),
                          frames={k: len(v) for k, v in rd.frames().items()})

@@ -12,13 +12,15 @@ runner writes (``timestep``; ``geometry: {kind, d, ...}``; ``dumps: {kind: patte
 from __future__ import annotations
 
 import glob
+import re
 from pathlib import Path
 
 # read_run_json: dem_cases' reader (the present names of older run.json files), re-exported
-from dem_cases.rundir import present_names, read_run_json
+from dem_cases.rundir import RunDir, present_names, read_run_json
 
 __all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
-           "find_inputs", "flatten_run_json", "is_run_dir", "read_run_json"]
+           "default_dump_output", "find_inputs", "flatten_run_json", "is_run_dir",
+           "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
 RUN_JSON_KEYS = {
@@ -148,15 +150,30 @@ def find_inputs(target: str | Path) -> tuple[str, dict, Path]:
     meta : dict
         The ``run.json`` beside the dumps (empty when there is none).
     default_out : pathlib.Path
-        Where the analysis goes by default (``<dir>/analysis``).
+        Where the analysis goes by default: ``<run dir>/analysis`` for a directory,
+        :func:`default_dump_output` (under the working directory) for dumps.
     """
     path = Path(target)
     if path.is_dir():
         meta = read_run_json(path) if is_run_dir(path) else {}
+        if meta and meta.get("status") not in (None, "running"):
+            missing = RunDir(path).missing_frames()
+            if missing:
+                raise FileNotFoundError(f"{path}: frames its run.json records are gone "
+                                        f"({missing}); restore them, or rerun the run "
+                                        f"(`splitbottom dem run --fresh`)")
         return _dumps_in_dir(path, meta), meta, path / "analysis"
     first = sorted(glob.glob(str(target)))
     if not first:
         raise FileNotFoundError(f"{target}: no such file or pattern")
     parent = Path(first[0]).parent
     meta = read_run_json(parent) if is_run_dir(parent) else {}
-    return str(target), meta, Path(first[0]).parent / "analysis"
+    return str(target), meta, default_dump_output(target)
+
+
+def default_dump_output(target: str | Path) -> Path:
+    """Where the analysis of a dump or dump pattern goes by default: ``analysis-<name>``
+    under the working directory (``<name>``: the file name up to its first glob character),
+    never beside the dumps, which may be another's or read-only."""
+    name = re.split(r"[*?\[]", Path(target).name, maxsplit=1)[0].strip("._-") or "dumps"
+    return Path.cwd() / f"analysis-{name}"

@@ -122,5 +122,7 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
 
     if not claim:
         return go()
-    with open_output(out, "band run", arguments, [record], overwrite=overwrite):
+    # the seed is part of what the results are of: another seed's are other results
+    seed_record = {"role": "seed", "kind": "seed", "key": f"seed:{cfg.seed}"}
+    with open_output(out, "band run", arguments, [record, seed_record], overwrite=overwrite):
         return go()

@@ -20,7 +20,7 @@ from pydantic import Field, field_validator, model_validator
 from analysis.calibration import CalibrationConfig, CalibrationResult, calibrate
 from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
 from analysis.calibration.target import CalibrationTarget
-from analysis.outputs import open_output, target_inputs
+from analysis.outputs import check_output, open_output, target_inputs
 from analysis.pipelines.analyze import calibration_target, load_target
 from analysis.pipelines.status import needs_analysis, run_status
 from splitbase.validation import ConfigModel
@@ -225,6 +225,9 @@ def calibrate_target(target, out, options: FitOptions | None = None, *, compare:
     """
     options = options or FitOptions()
     out = Path(out)
+    command = "compare" if compare else "calibrate"
+    # another calibration's directory is refused before the target is analysed
+    check_output(out, command, target_inputs(target), overwrite=overwrite)
     if needs_analysis(target):
         notify(f"{target}: no current analysis/ (missing, or the run changed since): analyzing "
                f"the dumps (as `splitbottom analyze {target}`)")
@@ -235,7 +238,6 @@ def calibrate_target(target, out, options: FitOptions | None = None, *, compare:
         notify(f"{meta['ensemble_dir']}: pooled w(γ) of {meta['n_realizations']} realizations "
                f"(errors: jackknife over realizations)")
     t0 = time.perf_counter()
-    command = "compare" if compare else "calibrate"
     with open_output(out, command, arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite, keep=("cache",)):
         res = fit_curve(curve, meta, options, out, progress=progress)

@@ -133,7 +133,8 @@ def register(sub) -> None:
                    help="dump file, glob pattern (quote it), run directory or ensemble "
                         "directory")
     add_output(p, dest="out", required=False,
-               help="output directory (default: <run or ensemble dir>/analysis)")
+               help="output directory (default: <run or ensemble dir>/analysis; for dumps "
+                    "./analysis-<dump name> under the working directory)")
     p.add_argument("--force", action="store_true",
                    help="ensemble: re-analyse realizations that have an analysis already")
     add_overwrite(p)
