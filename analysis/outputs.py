@@ -136,7 +136,7 @@ def run_state(run_dir: str | os.PathLike, options: Mapping) -> dict:
     options."""
     rd = RunDir(run_dir)
     meta = read_run_json(rd.path)
-    files = sorted(rd.dumps.glob("*.txt")) if rd.dumps.is_dir() else []
+    files = rd.frame_files()
     # by content (an edit that keeps size and mtime, a re-pointed symlink), never by mtime
     stats = [(p.name, p.stat().st_size, file_digest(p)) for p in files]
     return {"case_hash": (meta.get("case") or {}).get("hash"), "status": meta.get("status"),

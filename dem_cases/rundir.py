@@ -16,6 +16,7 @@ Frames and restarts are found by file name only; nothing here runs LIGGGHTS.
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import re
@@ -281,21 +282,31 @@ class RunDir:
                   and not p.name.startswith("in.")] if self.path.is_dir() else []
         return sorted(found)
 
+    def frame_files(self) -> list[Path]:
+        """The dump files of the frames: those matching run.json's ``dumps`` patterns
+        (``{kind: "dumps/<kind>.*.txt"}``; compressed frames too), else ``dumps/*.txt``."""
+        meta = self.load() if self.exists() else {}
+        dumps = meta.get("dumps") if isinstance(meta.get("dumps"), dict) else {}
+        patterns = [str(v) for v in dumps.values()] or ["dumps/*.txt"]
+        found = {Path(p) for pat in patterns for p in glob.glob(str(self.path / pat))}
+        return sorted(p for p in found if p.is_file())
+
     def missing_frames(self) -> str | None:
         """Why the frames present fall short of those run.json records (a frame deleted or
         moved since the run wrote it), or None when every recorded frame is there."""
-        rec = (self.load().get("frames") or {}) if self.exists() else {}
-        present = self.frames()
+        meta = self.load() if self.exists() else {}
+        rec = meta.get("frames") if isinstance(meta.get("frames"), dict) else {}
+        dumps = meta.get("dumps") if isinstance(meta.get("dumps"), dict) else {}
         short = []
         for kind, r in rec.items():
-            if not isinstance(r, dict) or r.get("count") is None:
+            if not isinstance(r, dict) or not isinstance(r.get("count"), int):
                 continue
-            steps = present.get(kind, [])
-            inside = [s for s in steps if r.get("first_step", s) <= s <= r.get("last_step", s)]
-            if len(inside) < r["count"]:
-                short.append(f"{kind}: {r['count'] - len(inside)} of {r['count']} frames "
-                             f"(steps {r.get('first_step')}..{r.get('last_step')}) missing "
-                             f"from {self.dumps}")
+            pattern = str(dumps.get(kind, f"dumps/{kind}.*.txt"))
+            n = len(glob.glob(str(self.path / pattern)))
+            if n < r["count"]:
+                short.append(f"{kind}: {r['count'] - n} of {r['count']} frames "
+                             f"({pattern}, steps {r.get('first_step')}..{r.get('last_step')}) "
+                             f"missing")
         return "; ".join(short) or None
 
     def case_hash_on_disk(self) -> str | None:

@@ -11,7 +11,9 @@ realizations).  :func:`estimate` fits the pooled profiles with the single-run es
 (:func:`analysis.observables.profiles.fit_zone`, weighted by the per-bin standard errors as
 :class:`~analysis.observables.series.ShearSeries` does), takes the stationary zone from the
 pooled stationary profile (the last ``stationary_fraction`` of the pairs, the rule of
-``ShearSeries``) and γ from the pooled surface increments (:func:`cumulative_strain`).
+``ShearSeries``) and γ from the pooled surface increments (:func:`cumulative_strain`),
+starting, as a single run's, at the strain γ0 before the first frame when the realizations'
+``shear_start`` precedes it.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.observables.profiles import cumulative_strain, fit_zone
+from analysis.observables.transient import pre_shear_strain
 
 __all__ = ["EnsembleProfiles", "PoolEstimate", "RealizationTables", "estimate",
            "read_realization", "stationary_profile"]
@@ -150,6 +153,8 @@ class EnsembleProfiles:
     d: float
     params: dict
     sources: tuple[str, ...]
+    #: timesteps (first frame, end of the first pair) of the first pair, for γ0
+    first_pair: tuple[float, float] = (np.nan, np.nan)
 
     @property
     def n_realizations(self) -> int:
@@ -191,9 +196,11 @@ class EnsembleProfiles:
                                      f"with the same bins")
         stack = {q: {layer: np.stack([s[i] for s in sums[layer]]) for layer in layers}
                  for i, q in ((1, "n"), (2, "s1"), (3, "s2"))}
+        w0 = ref.widths.iloc[0] if len(ref.widths) else {}
+        first = (float(w0.get("timestep0", np.nan)), float(w0.get("timestep1", np.nan)))
         return cls(x=x, layers=layers, drive=drives[0], geometry=params.get("geometry",
                    "straight"), d=float(params["d"]), params=params,
-                   sources=tuple(t.source for t in tables), **stack)
+                   sources=tuple(t.source for t in tables), first_pair=first, **stack)
 
     def pool(self, members=None) -> dict[str, dict[str, np.ndarray]]:
         """The pooled profiles of the realizations ``members`` (default all).
@@ -312,6 +319,18 @@ def _fit_pairs(x, prof, bin_width) -> tuple[np.ndarray, ...]:
             np.array([f.ok for f in fits], bool), [f.reason for f in fits])
 
 
+def _gamma0(ens: EnsembleProfiles, gamma_frames: np.ndarray) -> float:
+    """γ0 of the pool: the strain between the realizations' shear start (``shear_start`` of
+    their analyses) and the first frame, at the pooled strain per drive of the first pair
+    (the single-run rule, ``ShearSeries._gamma_before_first_frame``)."""
+    start = ens.params.get("shear_start")
+    t0, t1 = ens.first_pair
+    if start is None or not np.isfinite(t0) or t0 <= float(start) or gamma_frames.size < 2:
+        return 0.0
+    return float(pre_shear_strain(gamma_frames[1] - gamma_frames[0], t1 - t0,
+                                  t0 - float(start)))
+
+
 def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
     """Fit the pooled profiles of ``members`` (default all realizations).
 
@@ -350,6 +369,7 @@ def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
             ens.x, pooled["surface"]["u"], y0_s, w_s, ens.geometry)])
     else:
         gamma_frames = np.full(n + 1, np.nan)
+    gamma_frames = gamma_frames + _gamma0(ens, gamma_frames)
     gamma = 0.5 * (gamma_frames[1:] + gamma_frames[:-1])
     return PoolEstimate(gamma=gamma, gamma_frames=gamma_frames, y0_s=float(y0_s),
                         w_s=float(w_s), stationary_ok=bool(st_ok),

@@ -27,6 +27,7 @@ from analysis.outputs import (
     ensemble_state,
     open_output,
     run_state,
+    target_inputs,
 )
 from analysis.pipelines.status import needs_analysis, partial_run_note, run_status
 from analysis.results import write_run_results
@@ -34,7 +35,8 @@ from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from splitbase.provenance import describe_input
 
 __all__ = ["LOCAL_KEYS", "RunAnalysis", "analyze", "analyze_dumps", "analyze_ensemble",
-           "analyze_run", "calibration_target", "ensure_analysis", "load_target"]
+           "analyze_realizations", "analyze_run", "calibration_target", "ensure_analysis",
+           "load_target"]
 
 #: keys of ``local_names`` (arguments of :func:`analysis.observables.axes_from_local_frame`)
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
@@ -251,6 +253,81 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
     return result, out
 
 
+def analyze_realizations(targets, out=None, *, cell: Mapping | None = None,
+                         n_subsets: int = 4, seed: int = 0, overwrite: bool = False,
+                         arguments: Mapping | None = None, progress: Callable | None = None,
+                         realizations: Callable[[int, int], None] | None = None,
+                         **dumps) -> tuple[EnsembleAnalysis, Path]:
+    """Pool dumps from anywhere as realizations of one case (``splitbottom analyze DUMP1
+    DUMP2 ... --ensemble``).
+
+    Each target is one realization — a dump file, a glob pattern of its frames or a run
+    directory — analysed exactly as ``analyze TARGET`` with the same run parameters and
+    analysis options (``cell``, ``dumps``) into ``OUT/realizations/rNN/``; the analyses are
+    then pooled as an ensemble's (:class:`~analysis.ensemble.results.EnsembleAnalysis`).
+
+    Parameters
+    ----------
+    targets : sequence of str or path-like
+        Two or more realizations.
+    out : path-like, optional
+        Output directory (default ``./analysis-ensemble`` under the working directory).
+    cell, dumps
+        As in :func:`analyze_dumps`, applied to every realization.
+    n_subsets, seed : int
+        The error-against-N table's random subsets per size, and their seed.
+    overwrite, arguments
+        As in :func:`analyze_dumps`.
+    progress : callable, optional
+        Frame-iterator wrapper ``(frames, total=None) -> iterable``.
+    realizations : callable, optional
+        ``(done, total)`` over the realizations.
+
+    Returns
+    -------
+    (EnsembleAnalysis, pathlib.Path)
+
+    Raises
+    ------
+    ValueError
+        Fewer than two targets, an ensemble directory among them, or realizations that do
+        not pool (other bins, drives or dump schedules).
+    """
+    targets = [str(t) for t in targets]
+    if len(targets) < 2:
+        raise ValueError(f"--ensemble pools two or more realizations (dumps, dump patterns or "
+                         f"run directories), got {len(targets)}")
+    ensembles = [t for t in targets if is_ensemble_dir(t)]
+    if ensembles:
+        raise ValueError(f"{ensembles[0]} is an ensemble directory: analyse it on its own "
+                         f"(`splitbottom analyze {ensembles[0]}`), not as one realization")
+    given = {k: v for k, v in (cell or {}).items() if v is not None}
+    for t in targets:  # every realization's inputs and parameters, before anything is written
+        _, meta, _ = find_inputs(t)
+        try:
+            CellParams.from_mapping(meta, **given)
+        except ValueError as exc:
+            raise ValueError(f"{t}: {exc}") from exc
+    inputs = [rec for i, t in enumerate(targets) for rec in target_inputs(t, f"realization {i}")]
+    out = Path(out) if out is not None else Path.cwd() / "analysis-ensemble"
+    manifest = open_output(out, "analyze --ensemble", arguments or {"targets": targets},
+                           inputs, overwrite=overwrite, extra={"options": dict(cell or {})})
+    with manifest:
+        tables = []
+        for i, t in enumerate(targets):
+            sub = out / "realizations" / f"r{i:02d}"
+            res = analyze_dumps(t, sub, cell=cell, overwrite=True, progress=progress,
+                                arguments={"target": t, "realization": i}, **dumps)
+            tables.append(read_realization(res.out))
+            if realizations is not None:
+                realizations(i + 1, len(targets))
+        result = EnsembleAnalysis.compute(EnsembleProfiles.from_tables(tables), [],
+                                          n_subsets=n_subsets, seed=seed)
+        result.base = out
+        write_ensemble_results(result, out)
+    return result, out
+
+
 def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = False,
             overwrite: bool = False, arguments: Mapping | None = None,
             progress: Callable | None = None, realizations: Callable | None = None, **dumps):
@@ -282,8 +359,9 @@ def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = Fals
     RunAnalysis or (EnsembleAnalysis, pathlib.Path)
     """
     if is_ensemble_dir(target):
-        given = sorted(k for k, v in {**(cell or {}), **dumps}.items()
-                       if v not in (None, False))
+        # an option given is one that cannot be applied: refused, never recorded as applied
+        given = sorted([k for k, v in (cell or {}).items() if v is not None or k == "types"]
+                       + [k for k, v in dumps.items() if v not in (None, False)])
         if given:
             raise ValueError(f"{target} is an ensemble directory: {', '.join(given)} cannot be "
                              f"applied (each realization is analysed with its run's defaults)")

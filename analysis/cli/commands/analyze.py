@@ -5,6 +5,11 @@ realization analysed as a run, then pooled, output ``ENSEMBLE/analysis/``); the 
 :func:`analysis.pipelines.analyze.analyze`.  Run parameters come from a ``run.json`` in the
 run directory (or beside the dump) — keys listed by ``splitbottom analyze --help-keys`` — and
 explicit options override them, so dumps from any input script work with options alone.
+
+``analyze T1 T2 ... --ensemble`` pools dumps from anywhere as realizations of one case: each
+target (a dump file, a quoted glob pattern of one run's frames, or a run directory) is analysed
+with the same options into ``OUT/realizations/rNN/`` and the analyses are pooled as an
+ensemble directory's are (default output ``./analysis-ensemble``).
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ dem_ensemble = load("dem_cases.ensemble")
 _RUN_OPTIONS = ("format", "periodic", "geometry", "d", "timestep", "speed",
                 "fixed_speed", "angular_velocity", "axis", "z_bottom", "bin_width", "surface_depth",
                 "slice", "zone_halfwidth", "density_z", "stationary_fraction",
-                "stationary_zone", "every", "local", "local_names")
+                "stationary_zone", "every", "local", "local_names", "profile", "shear_start",
+                "types", "no_bin_correction")
 
 
 def _print_result(res) -> None:
@@ -90,18 +96,24 @@ def _analyze(args) -> int:
     if args.target is None:
         raise ValueError("give a dump file, a dump pattern, a run directory or an ensemble "
                          "directory")
+    targets = [args.target, *args.more]
+    if len(targets) > 1 and not args.ensemble:
+        raise ValueError(f"{len(targets)} targets given ({', '.join(targets[:3])}"
+                         f"{' ...' if len(targets) > 3 else ''}): pass --ensemble to pool them "
+                         f"as realizations of one case, or analyse one at a time (quote a "
+                         f"glob pattern of one run's frames)")
+    if args.ensemble:
+        return _analyze_realizations(args, targets)
     ensemble = dem_ensemble.is_ensemble_dir(args.target)
-    given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS if getattr(args, k) is not None]
+    given = [f"--{k.replace('_', '-')}" for k in _RUN_OPTIONS
+             if getattr(args, k) not in (None, False)]
     if ensemble and given:
         raise ValueError(f"{args.target} is an ensemble directory: {', '.join(given)} cannot be "
                          f"applied (each realization is analysed with its run's defaults)")
     note = None if ensemble else status_pipeline.partial_run_note(args.target)
     if note:
         print(f"warning: {note}")
-    names = (dict(item.split("=", 1) for item in args.local_names.split(","))
-             if args.local_names else None)
-    dumps = {"format": args.format, "periodic": _periodic(args.periodic), "local": args.local,
-             "local_names": names, "skip_nonfinite": args.skip_nonfinite}
+    dumps = _dump_options(args)
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with Counter("realizations", "run", enabled=not args.no_progress and ensemble) as runs:
         res = analyze_pipeline.analyze(args.target, args.out, cell=_cell_overrides(args),
@@ -123,6 +135,28 @@ def _analyze(args) -> int:
     return 0
 
 
+def _dump_options(args) -> dict:
+    names = (dict(item.split("=", 1) for item in args.local_names.split(","))
+             if args.local_names else None)
+    return {"format": args.format, "periodic": _periodic(args.periodic), "local": args.local,
+            "local_names": names, "skip_nonfinite": args.skip_nonfinite}
+
+
+def _analyze_realizations(args, targets) -> int:
+    """``analyze T1 T2 ... --ensemble``: every target one realization, pooled."""
+    frames = Counter("frames", "frame", enabled=not args.no_progress)
+    with Counter("realizations", "run", enabled=not args.no_progress) as runs:
+        result, out = analyze_pipeline.analyze_realizations(
+            targets, args.out, cell=_cell_overrides(args), overwrite=args.overwrite,
+            arguments=outputs.arguments_of(args), progress=frames.wrap, realizations=runs,
+            **_dump_options(args))
+    frames.close()
+    print("\n".join(result.summary_lines()))
+    print(f"wrote the pooled tables and plots to {out} (each realization's analysis in "
+          f"{out / 'realizations'})")
+    return 0
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "analyze",
@@ -132,6 +166,14 @@ def register(sub) -> None:
     p.add_argument("target", nargs="?", metavar="DUMP_OR_RUN_DIR",
                    help="dump file, glob pattern (quote it), run directory or ensemble "
                         "directory")
+    p.add_argument("more", nargs="*", metavar="MORE",
+                   help="--ensemble: further realizations (dump, quoted pattern or run "
+                        "directory each)")
+    p.add_argument("--ensemble", action="store_true",
+                   help="pool the targets as realizations of one case (each a dump file, a "
+                        "quoted glob pattern of one run's frames, or a run directory; the run "
+                        "parameters below apply to every one); default output "
+                        "./analysis-ensemble")
     add_output(p, dest="out", required=False,
                help="output directory (default: <run or ensemble dir>/analysis; for dumps "
                     "./analysis-<dump name> under the working directory)")
