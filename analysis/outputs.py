@@ -131,7 +131,7 @@ def check_output(out: str | os.PathLike, command: str, inputs: Sequence[dict] = 
 
 def run_state(run_dir: str | os.PathLike, options: Mapping) -> dict:
     """What a run's analysis depends on: the case hash, run status and creation time, every
-    frame (kind → timesteps, and a digest of the dump files' names, sizes and BLAKE2b content
+    frame (kind → timesteps, and a digest of the dump files' names, sizes and SHA-256 content
     digests: :func:`splitbase.provenance.file_digest`) and a digest of the analysis
     options."""
     rd = RunDir(run_dir)

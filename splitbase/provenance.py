@@ -9,7 +9,7 @@ the versions of the numerical libraries and LIGGGHTS, start and end time and the
 It also guards the directory: :meth:`Manifest.claim` refuses a directory that holds another
 command's results or results of other inputs (unless ``force``), and clears the old results
 before the new ones are written, so no stale file survives a rerun.  The manifest lists every
-file the command wrote (``files``: path relative to the directory → size and BLAKE2b digest);
+file the command wrote (``files``: path relative to the directory → size and SHA-256 digest);
 only those are ever removed or replaced.  Anything else in the directory (a user's notes, a
 folder of their own, an input) is left alone, and a recorded file edited since it was written
 is refused by name rather than replaced (unless ``force``).
@@ -114,13 +114,14 @@ def library_versions(liggghts: bool = True) -> dict[str, str | None]:
 
 
 def file_digest(path: str | os.PathLike) -> str:
-    """The BLAKE2b (64-byte) hex digest of a file's content (``hashlib.file_digest``).
+    """The SHA-256 hex digest of a file's content (``hashlib.file_digest``).
 
-    About 1 GB/s on one core (``benchmarks/bench_digest.py`` measures it): the staleness of
-    analyses and the ownership of output files are judged by it, never by modification time.
+    The staleness of analyses and the ownership of output files are judged by it, never by
+    modification time.  SHA-256 rather than BLAKE2b: with the CPU's SHA instructions it is the
+    faster of the two here (``splitbottom bench digest`` measures both, see docs/outputs).
     """
     with open(path, "rb") as fh:
-        return hashlib.file_digest(fh, "blake2b").hexdigest()
+        return hashlib.file_digest(fh, "sha256").hexdigest()
 
 
 def _tree(out: Path) -> tuple[dict[str, Path], set[str]]:
@@ -158,7 +159,7 @@ def recorded_files(out: str | os.PathLike) -> dict[str, dict]:
 def _record(path: Path) -> dict:
     if path.is_symlink():
         return {"size": None, "symlink": os.readlink(path)}
-    return {"size": path.stat().st_size, "blake2b": file_digest(path)}
+    return {"size": path.stat().st_size, "sha256": file_digest(path)}
 
 
 def _edited(out: Path, recorded: Mapping[str, Mapping]) -> list[str]:
@@ -168,9 +169,9 @@ def _edited(out: Path, recorded: Mapping[str, Mapping]) -> list[str]:
         p = out / rel
         if not (p.exists() or p.is_symlink()) or not isinstance(rec, Mapping):
             continue
-        if p.is_symlink() or "blake2b" not in rec:
+        if p.is_symlink() or "sha256" not in rec:
             continue
-        if p.stat().st_size != rec.get("size") or file_digest(p) != rec["blake2b"]:
+        if p.stat().st_size != rec.get("size") or file_digest(p) != rec["sha256"]:
             out_files.append(rel)
     return sorted(out_files)
 
@@ -449,7 +450,7 @@ class Manifest:
 
     def record_files(self) -> None:
         """Record every file now in ``out`` that was not there as a foreign file at
-        :meth:`claim` (``files``: size and BLAKE2b digest); a foreign file a command wrote
+        :meth:`claim` (``files``: size and SHA-256 digest); a foreign file a command wrote
         over is listed under ``replaced_foreign`` (and logged)."""
         files, _ = _tree(self.out)
         foreign = getattr(self, "foreign", {})

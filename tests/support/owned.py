@@ -15,7 +15,7 @@ def plant_recorded(out: Path, rel: str, text: str = "old") -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(text)
     m = json.loads((Path(out) / MANIFEST).read_text())
-    m.setdefault("files", {})[rel] = {"size": p.stat().st_size, "blake2b": file_digest(p)}
+    m.setdefault("files", {})[rel] = {"size": p.stat().st_size, "sha256": file_digest(p)}
     (Path(out) / MANIFEST).write_text(json.dumps(m))
     return p
 
