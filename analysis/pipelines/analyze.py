@@ -302,12 +302,17 @@ def analyze_realizations(targets, out=None, *, cell: Mapping | None = None,
         raise ValueError(f"{ensembles[0]} is an ensemble directory: analyse it on its own "
                          f"(`splitbottom analyze {ensembles[0]}`), not as one realization")
     given = {k: v for k, v in (cell or {}).items() if v is not None}
-    for t in targets:  # every realization's inputs and parameters, before anything is written
-        _, meta, _ = find_inputs(t)
+    for i, t in enumerate(targets):  # inputs, parameters and frames, before anything is written
+        dumps_of, meta, _ = find_inputs(t)
         try:
             CellParams.from_mapping(meta, **given)
         except ValueError as exc:
-            raise ValueError(f"{t}: {exc}") from exc
+            raise ValueError(f"realization {i} ({t}): {exc}") from exc
+        n = len(read(dumps_of, format=dumps.get("format"), periodic=dumps.get("periodic")))
+        if n < 2:
+            raise ValueError(f"realization {i} ({t}): {n} frame; a realization needs frame "
+                             f"pairs (each argument of --ensemble is one realization: quote a "
+                             f"glob pattern of one run's frame files)")
     inputs = [rec for i, t in enumerate(targets) for rec in target_inputs(t, f"realization {i}")]
     out = Path(out) if out is not None else Path.cwd() / "analysis-ensemble"
     manifest = open_output(out, "analyze --ensemble", arguments or {"targets": targets},

@@ -241,6 +241,11 @@ def test_two_paths_without_ensemble_and_one_with_are_clear_errors(run, tmp_path,
                  "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert a in err and "missing run parameters" in err
+    # an unquoted glob: every frame file one realization
+    frames = [str(p) for p in sorted(Path(a).parent.glob("*.gz"))]
+    assert main(["analyze", *frames, "--ensemble", "-o", str(tmp_path / "o"), "--no-progress",
+                 *PARAMS]) == 1
+    assert "realization 0" in (err := capsys.readouterr().err) and "quote a glob" in err
     assert not (tmp_path / "o").exists()  # refused before anything was written
 
 
