@@ -293,15 +293,21 @@ class RunDir:
 
     def missing_frames(self) -> str | None:
         """Why the frames present fall short of those run.json records (a frame deleted or
-        moved since the run wrote it), or None when every recorded frame is there."""
+        moved since the run wrote it), or None when every recorded frame is there.
+
+        Kinds whose ``dumps`` pattern run.json records (``{kind: pattern}``, one file per
+        frame, as the runner writes them) are counted; others are not checked."""
         meta = self.load() if self.exists() else {}
         rec = meta.get("frames") if isinstance(meta.get("frames"), dict) else {}
         dumps = meta.get("dumps") if isinstance(meta.get("dumps"), dict) else {}
         short = []
         for kind, r in rec.items():
-            if not isinstance(r, dict) or not isinstance(r.get("count"), int):
+            # one file per frame: the layout the runner writes (a hand-written run.json's
+            # "dumps" may name one multi-frame file, which is not counted)
+            if not isinstance(r, dict) or not isinstance(r.get("count"), int) or (
+                    kind not in dumps):
                 continue
-            pattern = str(dumps.get(kind, f"dumps/{kind}.*.txt"))
+            pattern = str(dumps[kind])
             n = len(glob.glob(str(self.path / pattern)))
             if n < r["count"]:
                 short.append(f"{kind}: {r['count'] - n} of {r['count']} frames "
