@@ -382,7 +382,10 @@ class Manifest:
         if old.get("identity") != self.data["identity"]:
             return (f"{self.out} holds the results of {_describe(old)}; this is "
                     f"{_describe(self.data)}")
-        edited = _edited(self.out, recorded_files(self.out))
+        # a command killed while it ran (status still running) may have rewritten its files
+        # after the record: only a record written at the end is compared
+        edited = (_edited(self.out, recorded_files(self.out))
+                  if old.get("status") != "running" else [])
         if edited:
             return (f"{self.out}: files splitbottom wrote were changed since "
                     f"({', '.join(edited[:5])}{' ...' if len(edited) > 5 else ''}; their "

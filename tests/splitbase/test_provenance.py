@@ -150,3 +150,52 @@ def test_a_manifest_on_a_full_disk_says_failed_and_the_message_says_so_truly(tmp
     with pytest.raises(OSError, match=r"manifest\.json could not be updated"):
         with m:
             raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_only_recorded_files_are_removed_and_an_edited_one_is_refused_by_name(tmp_path):
+    """Issue 24: the manifest lists what the command wrote (size, SHA-256); a rerun and
+    ``force`` remove those files only; a user's files, folders and the inputs stay."""
+    a = tmp_path / "a.toml"
+    a.write_text("x = 1\n")
+    out = tmp_path / "o"
+    with _manifest(out, a).claim():
+        (out / "sub").mkdir(parents=True)
+        (out / "sub" / "r.csv").write_text("1\n")
+        (out / "r.csv").write_text("2\n")
+    files = read_manifest(out)["files"]
+    assert sorted(files) == ["r.csv", "sub/r.csv"] and files["r.csv"]["size"] == 2
+    (out / "notes.txt").write_text("mine")
+    (out / "keep").mkdir()
+    (out / "keep" / "data").write_text("mine")
+    (out / "empty").mkdir()
+    with _manifest(out, a).claim():
+        pass
+    assert sorted(p.name for p in out.iterdir()) == ["empty", "keep", MANIFEST, "notes.txt"]
+    assert read_manifest(out)["files"] == {}  # a user's files are never recorded
+    with _manifest(out, a).claim():
+        (out / "r.csv").write_text("3\n")
+    (out / "r.csv").write_text("4\n")  # edited by hand: same size
+    with pytest.raises(OutputConflict, match=r"changed since \(r\.csv"):
+        _manifest(out, a).claim()
+    with _manifest(out, a).claim(force=True):
+        pass
+    assert not (out / "r.csv").exists() and (out / "keep" / "data").read_text() == "mine"
+    # an input inside the directory is never removed, even when recorded
+    inp = out / "in.csv"
+    with _manifest(out, a).claim():
+        inp.write_text("5\n")
+    with _manifest(out, inp, command="calibrate").claim(force=True):
+        pass
+    assert inp.read_text() == "5\n"
+
+
+def test_a_foreign_file_written_over_is_listed_as_replaced(tmp_path):
+    a = tmp_path / "a.toml"
+    a.write_text("x = 1\n")
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "widths.csv").write_text("a user's table")
+    with _manifest(out, a).claim(force=True):  # no manifest: refused without force
+        (out / "widths.csv").write_text("the command's")
+    m = read_manifest(out)
+    assert m["replaced_foreign"] == ["widths.csv"] and "widths.csv" not in m["files"]
