@@ -32,8 +32,8 @@ from splitbase.provenance import (
 )
 
 __all__ = ["OutputConflict", "analysis_inputs", "analysis_is_current", "arguments_of",
-           "check_output", "default_options", "ensemble_analysis_is_current", "ensemble_state", "open_output",
-           "run_state", "target_inputs"]
+           "check_output", "default_options", "ensemble_analysis_is_current", "ensemble_state",
+           "open_output", "run_state", "target_inputs"]
 
 
 def arguments_of(namespace) -> dict:

@@ -1,4 +1,4 @@
-"""`splitbottom bench digest --quick` runs (speed is never asserted: this keeps the script alive)."""
+"""`splitbottom bench digest --quick` runs (speed is never asserted: this keeps it alive)."""
 
 import json
 
