@@ -191,7 +191,8 @@ def remove_recorded(out: str | os.PathLike, recorded: Mapping[str, Mapping] | No
     keep : iterable of str
         Top-level names whose recorded files stay.
     protect : iterable of path-like
-        Files never removed (a command's inputs), compared by resolved path.
+        A command's inputs, never removed (compared by resolved path): files, and the
+        whole tree of an input directory inside ``out``.
     manifest : bool
         Remove the manifest too (when nothing recorded is left).
 
@@ -203,10 +204,16 @@ def remove_recorded(out: str | os.PathLike, recorded: Mapping[str, Mapping] | No
     out = Path(out)
     recorded = recorded_files(out) if recorded is None else recorded
     keep, guarded = set(keep), {Path(p).resolve() for p in protect}
+    # an input directory inside ``out`` (``analyze OUT/run -o OUT``) is guarded whole; one
+    # that holds ``out`` (``RUN/analysis``) or is ``out`` is not: its recorded files are ours
+    top = out.resolve()
+    trees = [g for g in guarded if g.is_dir() and g != top and g.is_relative_to(top)]
     removed, left = [], False
     for rel in sorted(recorded):
         p = out / rel
-        if rel == MANIFEST or rel.split("/", 1)[0] in keep or p.resolve() in guarded:
+        rp = p.resolve()
+        if (rel == MANIFEST or rel.split("/", 1)[0] in keep or rp in guarded
+                or any(rp.is_relative_to(t) for t in trees)):
             left = left or p.exists()
             continue
         if p.is_symlink() or p.is_file():

@@ -187,6 +187,14 @@ def test_only_recorded_files_are_removed_and_an_edited_one_is_refused_by_name(tm
     with _manifest(out, inp, command="calibrate").claim(force=True):
         pass
     assert inp.read_text() == "5\n"
+    # a run directory another command wrote inside the directory, now an input: kept whole
+    run = out / "dem"
+    with _manifest(out, a).claim(force=True):
+        (run / "dumps").mkdir(parents=True)
+        (run / "dumps" / "shear_grains.0.txt").write_text("frame")
+    with _manifest(out, run, command="analyze").claim(force=True):
+        pass
+    assert (run / "dumps" / "shear_grains.0.txt").read_text() == "frame"
 
 
 def test_a_foreign_file_written_over_is_listed_as_replaced(tmp_path):
