@@ -257,7 +257,8 @@ def register(sub) -> None:
     r.add_argument("--wall-limit", type=float, metavar="S",
                    help="stop after S seconds of wall time (resumable; for an ensemble, per "
                    "realization)")
-    r.add_argument("--fresh", action="store_true", help="delete the run's earlier outputs (only files a run wrote), start afresh")
+    r.add_argument("--fresh", action="store_true",
+                   help="delete the run's earlier outputs (only files a run wrote), start afresh")
     r.add_argument("--cache-dir", help="settled-packing cache (default RUNS_ROOT/.cache or "
                    "$SPLITBOTTOM_CACHE)")
     r.add_argument("--no-cache", action="store_true", help="neither reuse nor store packings")
