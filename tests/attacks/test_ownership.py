@@ -350,3 +350,22 @@ def test_no_command_deletes_a_file_it_did_not_write(run, tmp_path, command):
         if m.is_file():
             files = json.loads(m.read_text()).get("files", {})
             assert not any("out" in k.split("/")[0][:3] and "_notes" in k for k in files)
+
+
+@pytest.mark.slow
+def test_demo_band_only_rerun_keeps_a_users_files(tmp_path, monkeypatch):
+    """``demo --band-only`` (a small lattice, as tests/cli/test_band.py runs it): foreign
+    files in DIR and DIR/band survive a rerun and a rerun with --overwrite."""
+    import analysis.pipelines.demo as demo
+
+    small = {**demo.DEMO_CONFIG, "model": {**demo.DEMO_CONFIG["model"], "H": 6, "R": 8,
+                                          "T": 60}}
+    monkeypatch.setattr(demo, "DEMO_CONFIG", small)
+    out = tmp_path / "DEMO"
+    assert main(["demo", "-o", str(out), "--band-only"]) == 0
+    planted = {**plant_foreign(out, "top"), **plant_foreign(out / "band", "band")}
+    assert main(["demo", "-o", str(out), "--band-only"]) == 0
+    check_foreign(planted)
+    assert main(["demo", "-o", str(out), "--band-only", "--overwrite"]) == 0
+    check_foreign(planted)
+    assert "band/summary.json" in _manifest(out)["files"]
