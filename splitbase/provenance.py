@@ -211,6 +211,8 @@ def remove_recorded(out: str | os.PathLike, recorded: Mapping[str, Mapping] | No
     removed, left = [], False
     for rel in sorted(recorded):
         p = out / rel
+        if not p.parent.resolve().is_relative_to(top):  # "../x" or "/x": not out's, ever
+            continue
         rp = p.resolve()
         if (rel == MANIFEST or rel.split("/", 1)[0] in keep or rp in guarded
                 or any(rp.is_relative_to(t) for t in trees)):

@@ -207,3 +207,13 @@ def test_a_foreign_file_written_over_is_listed_as_replaced(tmp_path):
         (out / "widths.csv").write_text("the command's")
     m = read_manifest(out)
     assert m["replaced_foreign"] == ["widths.csv"] and "widths.csv" not in m["files"]
+
+
+def test_a_tampered_record_never_reaches_outside_the_directory(tmp_path):
+    outside = tmp_path / "outside.txt"
+    outside.write_text("keep")
+    out = tmp_path / "o"
+    out.mkdir()
+    from splitbase.provenance import remove_recorded
+    assert remove_recorded(out, {"../outside.txt": {}, str(outside): {}}) == []
+    assert outside.read_text() == "keep"
