@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 
 from bandmodel import _events, _path
@@ -30,8 +32,35 @@ BATCH_MEMORY = 256 * 2**20
 #: State bytes per lattice site and realization (mu, half costs, strain, crossing bounds,
 #: previous path, strip-bound reference costs), for the batch size.
 _STATE_BYTES_PER_SITE = 64
-#: Events x realizations per kernel call between two progress reports.
+#: Most events x realizations per kernel call between two progress reports (small lattices).
 CHUNK_WORK = 40_000
+#: Target wall time of one kernel call, seconds: numba code cannot be interrupted, so Ctrl-C
+#: and progress reports wait for the call to return.  The events per call follow from the
+#: measured time of the previous call (:func:`_next_step`), the first from
+#: :func:`event_seconds`; a single event of a very large lattice can still take longer.
+CHUNK_SECONDS = 1.0
+#: Cost of one event of one realization, seconds per ``(H * (W + 2)) ** 1.5``: the mean of
+#: the first events at H = 600 (W = 2400, one thread, this 2-core machine, a loaded one):
+#: 4 s per event (0.5 .. 10 s).  It overestimates smaller lattices (H = 200: 0.15 s
+#: estimated, 0.027 s measured), so the first call of a run is short rather than long.
+_EVENT_SECONDS = 2.3e-9
+
+
+def event_seconds(H: int, W: int) -> float:
+    """A (generous) estimate of the wall time of one event of one realization, seconds.
+
+    ``_EVENT_SECONDS * (H * (W + 2)) ** 1.5``; used for the first kernel call's size and by
+    the configuration's time check (:func:`analysis.band.config.estimate_seconds`).
+    """
+    return _EVENT_SECONDS * float(H * (W + 2)) ** 1.5
+
+
+def _next_step(step: int, events: int, elapsed: float, cap: int) -> int:
+    """Events per realization of the next kernel call: ``CHUNK_SECONDS`` at the rate of the
+    last call (``events`` in ``elapsed`` s), at most 4 times ``step`` and at most ``cap``."""
+    rate = elapsed / max(events, 1)
+    want = int(CHUNK_SECONDS / rate) if rate > 0 else cap
+    return max(1, min(want, 4 * step, cap))
 
 
 def cost_factor(params: BandParams) -> np.ndarray:
@@ -270,6 +299,13 @@ def _batch_state(B: int, H: int, W: int, n_strips: int) -> dict[str, np.ndarray]
     }
 
 
+def _first_step(B: int, H: int, W: int, cap: int) -> int:
+    """Events per realization of a batch's first kernel call (:data:`CHUNK_SECONDS` at the
+    estimated :func:`event_seconds`, the ``B`` realizations spread over numba's threads)."""
+    rounds = -(-B // max(1, min(B, numba.get_num_threads())))
+    return max(1, min(cap, int(CHUNK_SECONDS / (rounds * event_seconds(H, W)))))
+
+
 def _add_histograms(surface, bulk, top_col, bulk_col, n0: int, n1: int, bulk_every: int):
     """Add one chunk's top-row columns (events n0..n1) and bulk boundary columns in place."""
     W = surface.shape[1] if surface is not None else None
@@ -305,8 +341,10 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
         Called with the total number of events done so far (over all realizations), after
         every chunk of events.
     chunk : int, optional
-        Events per kernel call (per realization) between two progress reports; default
-        ``CHUNK_WORK // batch size``.  Does not change any result.
+        Events per kernel call (per realization) between two progress reports; default: as
+        many as take about :data:`CHUNK_SECONDS` (measured on the previous call), at most
+        ``CHUNK_WORK // batch size``.  Does not change any result.  A Ctrl-C
+        (KeyboardInterrupt) stops the run when the current call returns.
     first_realization : int
         First realization (``>= 0``): the run holds realizations ``first_realization + (0 ..
         R-1)``; :func:`merge_results` merges shards bit for bit (snapshots: realization 0).
@@ -335,9 +373,12 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
         _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p, mc, bc)
         if first + r0 == 0 and snap_mask[0]:
             snaps[snap_index[0]] = mu[0]
-        step = chunk if chunk is not None else max(1, CHUNK_WORK // B)
-        for n0 in range(0, T, step):
+        cap = max(1, CHUNK_WORK // B)
+        step = chunk if chunk is not None else _first_step(B, H, W, cap)
+        n0 = 0
+        while n0 < T:
             n1 = min(T, n0 + step)
+            t0 = time.perf_counter()
             nb = n1 // p.bulk_every - n0 // p.bulk_every if p.bulk_every else 0
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
@@ -350,8 +391,11 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
                 p.bulk_every, snap_mask, snap_index, snaps,
                 top_col, bulk_col, path_cost[r0 : r0 + B, n0:n1],
             )  # fmt: skip
+            if chunk is None:
+                step = _next_step(step, n1 - n0, time.perf_counter() - t0, cap)
             _add_histograms(surface, bulk, top_col, bulk_col, n0, n1, p.bulk_every)
             done_events += B * (n1 - n0)
+            n0 = n1
             if progress is not None:
                 progress(done_events)
         if p.zone_stats:
