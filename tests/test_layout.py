@@ -332,8 +332,8 @@ def test_benchmarks_import_nothing_from_the_tests(tmp_path):
 
 
 #: directories of tests/ that mirror no package: helpers, data, the CLI's tests (analysis/cli,
-#: by command) and the benchmarks' smoke tests (benchmarks/)
-TEST_DIRS_OF_THEIR_OWN = {"support", "data", "cli", "benchmarks"}
+#: by command), the benchmarks' smoke tests (benchmarks/) and the attack tables (attacks/)
+TEST_DIRS_OF_THEIR_OWN = {"support", "data", "cli", "benchmarks", "attacks"}
 
 
 def test_test_directories_mirror_the_packages():

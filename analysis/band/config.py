@@ -34,8 +34,9 @@ from bandmodel.model import BATCH, BATCH_MEMORY
 from splitbase.files import read_toml
 from splitbase.validation import errors_by_field
 
-__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
-           "memory_limit", "parse_config"]
+__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "TIME_BUDGET_H", "check_time",
+           "estimate_bytes", "estimate_seconds", "load_config", "memory_limit", "parse_config",
+           "time_budget"]
 
 
 class ConfigError(ValueError):
@@ -312,11 +313,71 @@ def memory_limit() -> int:
 def _check_memory(params, source: str) -> None:
     need, limit = estimate_bytes(params), memory_limit()
     if need > limit:
+        R, T = int(params.R), int(params.T)
+        per_r = 8 * T + (8 * int(params.H) * int(params.W) if params.zone_stats else 0)
+        big_r = R * per_r > need / 2  # the per-realization outputs dominate
+        fix = (f"fewer realizations R (each keeps {per_r / 2**20:.3g} MiB of results)" if big_r
+               else "a smaller lattice H, W or fewer events T")
         raise ConfigError(
-            f"{source}: [model] H = {params.H}, W = {params.W}, T = {params.T} would need "
-            f"about {need / 2**30:.3g} GiB, above the limit of {limit / 2**30:.3g} GiB (half "
-            f"of this machine's memory, or $SPLITBOTTOM_MEMORY_LIMIT_GB); expected a smaller "
-            f"lattice")
+            f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
+            f"{params.T} would need about {need / 2**30:.3g} GiB, above the limit of "
+            f"{limit / 2**30:.3g} GiB (half of this machine's memory, or "
+            f"$SPLITBOTTOM_MEMORY_LIMIT_GB); expected {fix}")
+
+
+#: Default time budget of one band-model run, hours ($SPLITBOTTOM_TIME_BUDGET_H overrides it).
+TIME_BUDGET_H = 2.0
+
+
+def estimate_seconds(params) -> float:
+    """Wall time a band-model run of ``params`` may take (seconds, a generous estimate).
+
+    ``R * T`` events at :func:`bandmodel.model.event_seconds` each, the realizations of a
+    batch spread over numba's threads.  Calibrated on the first events of H = 600 on this
+    2-core machine; it overestimates smaller lattices (H = 30, R = 64, T = 1000 is estimated
+    at about 2 min, runs in about 10 s).
+    """
+    H, W, R, T = int(params.H), int(params.W), int(params.R), int(params.T)
+    site = H * (W + 2)
+    batch = max(1, min(BATCH, R, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * site)))
+    par = max(1, min(batch, int(numba_config.NUMBA_NUM_THREADS)))
+    return R * T * bandmodel.model.event_seconds(H, W) / par
+
+
+def time_budget() -> float:
+    """Seconds a band-model run may be estimated to take without ``--force``:
+    ``$SPLITBOTTOM_TIME_BUDGET_H`` (hours), else :data:`TIME_BUDGET_H`."""
+    raw = os.environ.get("SPLITBOTTOM_TIME_BUDGET_H")
+    if raw is None:
+        return TIME_BUDGET_H * 3600.0
+    try:
+        return float(raw) * 3600.0
+    except ValueError:
+        raise ConfigError(f"$SPLITBOTTOM_TIME_BUDGET_H: expected a number of hours, got "
+                          f"{raw!r}") from None
+
+
+def _duration(s: float) -> str:
+    return f"{s:.3g} s" if s < 120 else (f"{s / 60:.3g} min" if s < 7200 else f"{s / 3600:.3g} h")
+
+
+def check_time(params, source: str = "config", force: bool = False) -> float:
+    """Refuse a run whose :func:`estimate_seconds` exceeds :func:`time_budget` (unless
+    ``force``); the estimate, seconds.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``H``, ``W``, ``R``, ``T``, the estimate and the budget.
+    """
+    est, budget = estimate_seconds(params), time_budget()
+    if est > budget and not force:
+        raise ConfigError(
+            f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
+            f"{params.T} would take about {_duration(est)} (estimated), above the budget of "
+            f"{_duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected a smaller lattice, "
+            f"fewer realizations R or events T, or --force to run it anyway")
+    return est
 
 
 def load_config(path: str | Path) -> BandConfig:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from analysis.band import BandRun, NotStationaryWarning, simulate
-from analysis.band.config import BandConfig, load_config, parse_config
+from analysis.band.config import BandConfig, check_time, load_config, parse_config
 from analysis.band.output import write_run
 from analysis.band.reproduce import reproduce
 from analysis.outputs import open_output
@@ -74,7 +74,7 @@ def write_band(brun: BandRun, cfg: BandConfig, out, elapsed_s: float) -> BandOut
 
 def run_band(config, out, *, seed: int | None = None, progress: Callable | None = None,
              claim: bool = True, overwrite: bool = False, arguments: Mapping | None = None,
-             source=None) -> BandOutcome:
+             source=None, force: bool = False) -> BandOutcome:
     """Run the band model of ``config`` and write it into ``out``.
 
     Parameters
@@ -97,10 +97,19 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
     source : path-like, optional
         The configuration's file, recorded in the manifest (default: ``config`` when it is a
         path).
+    force : bool
+        Run even when the estimated time exceeds the budget (:func:`~analysis.band.config.
+        check_time`, checked before anything is written).
 
     Returns
     -------
     BandOutcome
+
+    Notes
+    -----
+    A Ctrl-C (KeyboardInterrupt) stops the run within about a second (when the current kernel
+    call returns, :data:`bandmodel.model.CHUNK_SECONDS`); the manifest then says
+    ``interrupted`` and a rerun of the same command starts the run again.
     """
     cfg = as_config(config, source=str(config) if not isinstance(config, Mapping) else "config")
     if source is None and isinstance(config, (str, Path)):
@@ -112,6 +121,7 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
         if seed < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
         cfg = replace(cfg, seed=seed)
+    check_time(cfg.params, str(source or "config"), force=force)
     out = Path(out)
 
     def go() -> BandOutcome:

@@ -18,6 +18,7 @@ def _run(args) -> int:
     with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
         res = band_pipeline.run_band(cfg, args.output, seed=args.seed, progress=bar,
                                      source=args.config, overwrite=args.overwrite,
+                                     force=args.force,
                                      arguments=outputs.arguments_of(args))
     for line in res.warnings:
         print(f"warning: {line}", file=sys.stderr)
@@ -51,6 +52,9 @@ def register(sub) -> None:
     add_output(r)
     r.add_argument("--seed", type=int, default=None, help="override [run].seed")
     add_overwrite(r, "another configuration's")
+    r.add_argument("--force", action="store_true",
+                   help="run even when the estimated time exceeds the budget "
+                        "($SPLITBOTTOM_TIME_BUDGET_H, default 2 h)")
     r.set_defaults(func=_run)
 
     q = bsub.add_parser("reproduce", help="the paper's model figures (PNG + CSV) and exponents")

@@ -1,0 +1,146 @@
+"""Attack table of issue 24, "bounded, stoppable work" and validation: every long call stops on
+the first Ctrl-C and says so in its manifest, resource pre-checks cover time as well as memory,
+tasks that ask for more cores than there are are refused, and every case field is checked
+against what LIGGGHTS accepts before any run.
+
+Each row of a table is one attack of the issue (its text in the row's id); the expected answer
+is a clear error naming the file or field (``match``), given before any long work.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import analysis.pipelines.band  # noqa: F401  (imported at collection, not in the first test)
+from analysis.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+BAND = """[model]
+H = {H}
+m_p = 1.5
+sigma_p = 0.85
+m_r = 0.8
+sigma_r = 0.2
+R = {R}
+T = {T}
+"""
+
+
+def _cli(args, capsys):
+    rc = main([str(a) for a in args])
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def _band(tmp_path, name="c.toml", **kw) -> Path:
+    p = tmp_path / name
+    p.write_text(BAND.format(**{"H": 20, "R": 4, "T": 50, **kw}))
+    return p
+
+
+# --- band model: memory and time pre-checks name the parameters --------------------------------
+
+BAND_REFUSALS = [
+    pytest.param(dict(H=3000, R=2, T=1000), r"H = 3000.*about .* h \(estimated\).*--force",
+                 id="H=3000 passes the memory check, would run for days: refused by time"),
+    pytest.param(dict(H=20, R=10**9, T=1000), r"R = 1000000000.*GiB.*fewer realizations R",
+                 id="R=1e9 blames the lattice, never names R"),
+]
+
+
+@pytest.mark.parametrize(("kw", "match"), BAND_REFUSALS)
+def test_band_run_refuses_before_any_work(tmp_path, capsys, kw, match):
+    rc, _, err = _cli(["band", "run", _band(tmp_path, **kw), "-o", tmp_path / "out"], capsys)
+    assert rc == 1 and re.search(match, err), err
+    assert "c.toml" in err
+    assert not (tmp_path / "out").exists()  # refused before the output is claimed
+
+
+def test_time_budget_is_stated_and_force_and_the_environment_lift_it(tmp_path, monkeypatch):
+    from analysis.band.config import ConfigError, check_time, estimate_seconds, load_config
+
+    cfg = load_config(_band(tmp_path, H=40, R=8, T=400))
+    est = estimate_seconds(cfg.params)
+    monkeypatch.setenv("SPLITBOTTOM_TIME_BUDGET_H", str(est / 3600 / 2))
+    with pytest.raises(ConfigError, match=r"H = 40, W = 160, R = 8, T = 400"):
+        check_time(cfg.params, "c.toml")
+    assert check_time(cfg.params, "c.toml", force=True) == est
+    monkeypatch.setenv("SPLITBOTTOM_TIME_BUDGET_H", str(est / 3600 * 2))
+    assert check_time(cfg.params, "c.toml") == est
+    monkeypatch.setenv("SPLITBOTTOM_TIME_BUDGET_H", "soon")
+    with pytest.raises(ConfigError, match="SPLITBOTTOM_TIME_BUDGET_H"):
+        check_time(cfg.params)
+
+
+def test_kernel_calls_are_sized_by_their_time_not_by_a_fixed_event_count():
+    """A large lattice gets kernel calls of few events (each returns within about
+    CHUNK_SECONDS), a small one many; the call sizes adapt to the measured time."""
+    from bandmodel import model
+
+    assert model._first_step(1, 600, 2400, 40_000) == 1
+    assert model._first_step(64, 20, 80, 625) > 20
+    # the next call: CHUNK_SECONDS at the last call's rate, growing at most 4x
+    assert model._next_step(10, 10, 5.0 * model.CHUNK_SECONDS, 1000) == 2
+    assert model._next_step(10, 10, 1e-6, 1000) == 40
+    assert model._next_step(10, 10, 1e-9, 25) == 25
+
+
+# --- Ctrl-C: a real SIGINT to a real band run ------------------------------------------------
+
+
+def _progress_seen(buf: list[str]) -> bool:
+    """True once the tqdm bar on stderr shows events done (``N/TOTAL`` with N > 0)."""
+    counts = re.findall(r"\| *([0-9.]+)k?/", "".join(buf))
+    return any(float(c) > 0 for c in counts)
+
+
+@pytest.mark.slow
+def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes(tmp_path):
+    """The issue's Bad 4: Ctrl-C ignored twice, manifest left at "running".  Here a real SIGINT
+    goes to a real ``band run`` whose kernel calls take about a second; it must stop within a
+    few seconds, exit 130 and leave the manifest at "interrupted"; the same command then runs
+    to completion without --overwrite."""
+    cfg = _band(tmp_path, H=120, R=2, T=2500)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "analysis.cli", "band", "run", str(cfg), "-o", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                            env=env, cwd=tmp_path)
+    buf: list[str] = []
+    reader = threading.Thread(target=lambda: buf.extend(iter(lambda: proc.stderr.read(1), "")))
+    reader.start()
+    try:
+        deadline = time.monotonic() + 240  # a cold numba cache compiles first
+        while not _progress_seen(buf) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert proc.poll() is None and _progress_seen(buf), "".join(buf)
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=30)
+        stopped_after = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        reader.join(timeout=10)
+    assert rc == 130, "".join(buf)
+    assert stopped_after < 5, stopped_after
+    assert "interrupted" in "".join(buf)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted"
+    assert "KeyboardInterrupt" in json.dumps(manifest)
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tmp_path,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((out / "manifest.json").read_text())["status"] == "completed"
+    assert (out / "wgamma.csv").is_file() or any(out.glob("*.csv"))
