@@ -1,13 +1,22 @@
-"""What this machine offers the runner: the LIGGGHTS binary and its version, MPI."""
+"""What this machine offers the runner: the LIGGGHTS binary and its version, MPI, cores."""
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
 import tempfile
 
-__all__ = ["liggghts_info", "mpi_info"]
+__all__ = ["available_cores", "liggghts_info", "mpi_info"]
+
+
+def available_cores() -> int:
+    """Cores this process may use (the CPU affinity mask, else ``os.cpu_count()``)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
 
 
 def liggghts_info() -> dict[str, str | None]:

@@ -36,12 +36,16 @@ def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
     with optional("distributed", "the dask engine (--sequential runs without it)"):
         from analysis.sweep.engine import Engine, available_cores
 
+    embedded = args.scheduler is None and args.scheduler_file is None
+    if embedded and threads_per_worker > available_cores():
+        raise ValueError(f"each task asks for {threads_per_worker} cores (--np) but this machine "
+                         f"gives this process {available_cores()}: expected --np <= "
+                         f"{available_cores()}, or --scheduler with larger workers")
     if not getattr(args, "verbose", False):  # dask logs its start-up at INFO by default
         logging.getLogger("distributed").setLevel(logging.WARNING)
 
     workers = args.workers
-    if workers is None and n_tasks is not None and args.scheduler is None \
-            and args.scheduler_file is None:
+    if workers is None and n_tasks is not None and embedded:
         workers = max(1, min(n_tasks, available_cores() // threads_per_worker))
     with Engine(args.scheduler, args.scheduler_file, n_workers=workers,
                 threads_per_worker=threads_per_worker) as eng:

@@ -40,6 +40,7 @@ from pathlib import Path
 
 from filelock import FileLock
 
+from splitbase.environment import available_cores
 from splitbase.extras import optional
 
 with optional("distributed", "the dask engine (sweeps, ensembles in parallel)"):
@@ -70,14 +71,6 @@ QUIET_CONFIG = {
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
-
-
-def available_cores() -> int:
-    """Cores this process may use (the CPU affinity mask, else ``os.cpu_count()``)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return os.cpu_count() or 1
 
 
 def _worker_key(name) -> str:
@@ -271,6 +264,10 @@ class Engine:
 
         if self.warmup is not None:
             self.warmup()
+        if self.embedded and self.threads_per_worker > available_cores():
+            raise ValueError(
+                f"an embedded cluster's worker cannot have {self.threads_per_worker} threads "
+                f"(cores): this machine gives this process {available_cores()}")
         if self.embedded:
             n = self.n_workers or max(1, available_cores() // self.threads_per_worker)
             net = {"host": "127.0.0.1", "scheduler_port": 0} if self.processes else {}

@@ -26,16 +26,17 @@ from pathlib import Path
 
 import bandmodel
 from analysis.band.config import parse_config
+from splitbase.environment import available_cores
 from splitbase.extras import optional
 from splitbase.files import write_json
 from splitbase.provenance import utc_now
 
 from . import tasks
 from .shards import shard_ranges
-from .spec import Point, Sweep
+from .spec import Point, Sweep, SweepError
 from .table import point_complete, results_table, write_table
 
-__all__ = ["SweepResult", "run_sweep"]
+__all__ = ["SweepResult", "check_cores", "run_sweep"]
 
 Progress = Callable[[int, int], None]
 
@@ -222,6 +223,32 @@ def _distributed(engine, sweep: Sweep, todo: list[Point], out: Path, progress, d
     return failed
 
 
+def check_cores(sweep: Sweep, engine=None) -> None:
+    """Refuse a sweep whose DEM points ask for more cores (``[sweep].np``) than any worker of
+    ``engine`` has (``None``: than this machine gives this process).
+
+    Raises
+    ------
+    SweepError
+        Naming the sweep file, ``[sweep].np``, the points and the cores there are.
+    """
+    dem = [p.index for p in sweep.points if p.case is not None]
+    np_ = sweep.options.np
+    if not dem:
+        return
+    if engine is None:
+        have, where = available_cores(), "this machine gives this process"
+    else:
+        cores = engine.worker_cores()
+        have, where = (max(cores.values()) if cores else np_), "the largest worker has"
+    if np_ > have:
+        pts = ", ".join(str(i) for i in dem[:8]) + (", ..." if len(dem) > 8 else "")
+        raise SweepError(
+            f"{sweep.path}: [sweep].np = {np_} (MPI ranks, so cores, of each DEM point: "
+            f"points {pts}) but {where} {have:g} cores; expected np <= {have:g} (or --np), "
+            f"or a cluster whose workers have --resources cores={np_}")
+
+
 def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,
               progress: Progress | None = None) -> SweepResult:
     """Run every point of a sweep that is not complete, and write the results table.
@@ -248,8 +275,7 @@ def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,
     t0 = time.perf_counter()
     if not keep_going:
         sweep.check()
-    if engine is not None and any(p.case is not None for p in sweep.points):
-        engine.check_cores(sweep.options.np)  # before anything runs
+    check_cores(sweep, engine)  # before anything runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _manifest(sweep, out)

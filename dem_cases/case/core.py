@@ -17,7 +17,15 @@ from .checks import cross_check
 from .physics import CasePhysics
 from .schema import SCHEMA, SECTIONS, CaseError, validate_case
 
-__all__ = ["Case"]
+__all__ = ["Case", "MAX_FRAMES", "MAX_RUN_STEPS"]
+
+#: Most steps of one ``run N`` command in LIGGGHTS: N is checked against MAXSMALLINT
+#: (``ERROR: Invalid run command N value (./src/run.cpp:150)`` for ``run 2147483648``; the
+#: shear stage is ``run N upto``, limited the same way from the settled step).
+MAX_RUN_STEPS = 2**31 - 1
+#: Most frames of one stage (every frame is one dump file per dump kind); a stated limit,
+#: 40 times the default (shear_displacement / profile_every = 500 d / 0.5 d).
+MAX_FRAMES = 20_000
 
 
 class Case(CasePhysics):
@@ -33,12 +41,51 @@ class Case(CasePhysics):
         cross_check(self._p)
         # derived checks that need the timestep must run now, before any work
         _ = self.timestep
+        self._check_stage_limits()
         self._check_bottom_holes()
         if self.n_grains < 10:
             raise CaseError(
                 f"geometry.fill_height: the cell holds only {self.n_grains} grains; "
                 "expected a cell with at least 10 grains"
             )
+
+    def _given(self, section: str, *names: str) -> str:
+        """The field of ``names`` the case gives (``section.name``): its error names it."""
+        sec = self._p[section]
+        return f"{section}." + next((n for n in names if sec.get(n) is not None), names[0])
+
+    def _check_stage_limits(self) -> None:
+        """Refuse what LIGGGHTS would refuse after settling, and frames below one step or in
+        their tens of thousands: before any run, naming the field."""
+        step_d = self.drive_speed * self.timestep / self.d  # slider displacement of a step, d
+        o = self._p["output"]
+        every_d = (o["profile_every"] if o["profile_every"] is not None else
+                   self.strain_to_displacement(o["profile_every_strain"])) / self.d
+        every = self._given("output", "profile_every", "profile_every_strain")
+        if every_d < 0.5 * step_d:
+            raise CaseError(
+                f"{every}: {every_d:.3g} d is below one timestep's slider displacement "
+                f"{step_d:.3g} d (protocol.speed × dt); expected profile_every >= {step_d:.3g} d")
+        stages = [("shear", self.shear_displacement, self.shear_steps,
+                   self._given("protocol", "shear_displacement", "shear_strain"))]
+        if self._p["protocol"]["reverse"]:
+            stages.append(("reverse", self.reverse_displacement, self.reverse_steps,
+                           self._given("protocol", "reverse_displacement", "shear_displacement",
+                                       "shear_strain")))
+        for stage, disp, steps, name in stages:
+            if steps > MAX_RUN_STEPS:
+                raise CaseError(
+                    f"{name}: the {stage} stage of {disp / self.d:.4g} d is {steps:.4g} steps "
+                    f"(dt {self.timestep:.3g} s at {self.drive_speed:.3g} m/s); LIGGGHTS runs "
+                    f"at most {MAX_RUN_STEPS} steps in one stage (run N is a 32-bit integer); "
+                    f"expected at most {MAX_RUN_STEPS * step_d:.4g} d")
+            frames = steps // self.dump_every
+            if frames > MAX_FRAMES:
+                raise CaseError(
+                    f"{every}: {every_d:.3g} d gives {frames} frames in the {stage} stage "
+                    f"({name} {disp / self.d:.4g} d), above the limit of {MAX_FRAMES} (one file "
+                    f"per frame and dump kind); expected profile_every >= "
+                    f"{disp / self.d / MAX_FRAMES:.3g} d")
 
     def _check_bottom_holes(self) -> None:
         """Refuse a rough bottom whose holes let the smallest grain spheres reach the floor."""

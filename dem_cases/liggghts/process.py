@@ -17,6 +17,8 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from splitbase.environment import available_cores
+
 from ..errors import (
     DumpWriteError,
     LiggghtsCrash,
@@ -151,10 +153,20 @@ def ensure_thermo_flush(input_file: str | os.PathLike) -> bool:
 def liggghts_command(input_name: str, log_name: str, screen_name: str, *, np: int = 1,
                      binary: str | None = None, extra: Sequence[str] = ()) -> list[str]:
     """The command line: ``[mpirun [--allow-run-as-root] -np N] liggghts -in .. -log ..
-    -screen ..`` (``--allow-run-as-root`` when running as root, ``--oversubscribe`` when N
-    exceeds the cores)."""
+    -screen ..`` (``--allow-run-as-root`` when running as root).
+
+    Raises
+    ------
+    ValueError
+        ``np`` below 1 or above the cores this process may use
+        (:func:`splitbase.environment.available_cores`): an oversubscribed MPI run is slower
+        than a smaller one and fails in ways that name neither np nor the cores.
+    """
     if np < 1:
         raise ValueError(f"np must be >= 1, got {np}")
+    if np > available_cores():
+        raise ValueError(f"np = {np} MPI ranks, but this machine gives this process "
+                         f"{available_cores()} cores: expected np <= {available_cores()}")
     exe = find_liggghts(binary)
     cmd = [exe, "-in", input_name, "-log", log_name, "-screen", screen_name, *extra]
     if np == 1:
@@ -166,8 +178,6 @@ def liggghts_command(input_name: str, log_name: str, screen_name: str, *, np: in
     pre = [mpirun]
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         pre.append("--allow-run-as-root")
-    if np > (os.cpu_count() or 1):
-        pre.append("--oversubscribe")
     return [*pre, "-np", str(np), *cmd]
 
 

@@ -144,3 +144,104 @@ def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes
     assert done.returncode == 0, done.stderr
     assert json.loads((out / "manifest.json").read_text())["status"] == "completed"
     assert (out / "wgamma.csv").is_file() or any(out.glob("*.csv"))
+
+
+# --- cores: a task asking for more cores than any worker has ----------------------------------
+
+SWEEP = """[sweep]
+case = "tiny_spheres_straight"
+np = {np}
+
+[grid]
+material.friction = [0.3, 0.5]
+"""
+
+
+def test_sweep_point_asking_for_more_cores_than_the_machine_is_refused_at_once(tmp_path, capsys):
+    """The issue's Bad 5: np = 64 on a 2-core machine ran ``mpirun --oversubscribe -np 64``."""
+    from splitbase.environment import available_cores
+
+    f = tmp_path / "s.toml"
+    f.write_text(SWEEP.format(np=available_cores() + 62))
+    for extra in ([], ["--sequential"]):
+        t0 = time.perf_counter()
+        rc, _, err = _cli(["sweep", f, "-o", tmp_path / "out", *extra], capsys)
+        assert rc == 1, err
+        assert re.search(rf"s\.toml: \[sweep\]\.np = {available_cores() + 62} .*points 0, 1.*"
+                         rf"{available_cores()} cores", err), err
+        assert time.perf_counter() - t0 < 5
+        assert not (tmp_path / "out").exists()
+
+
+def test_dem_run_and_the_embedded_engine_refuse_more_ranks_than_cores(tmp_path, capsys):
+    from analysis.sweep.engine import Engine
+    from dem_cases.liggghts.process import liggghts_command
+    from splitbase.environment import available_cores
+
+    n = available_cores() + 1
+    rc, _, err = _cli(["dem", "run", "--preset", "tiny_spheres_straight", "-o", tmp_path / "r",
+                       "--np", n], capsys)
+    assert rc == 1 and f"np = {n} MPI ranks" in err and f"{n - 1} cores" in err, err
+    assert not (tmp_path / "r" / "run.json").exists()
+    with pytest.raises(ValueError, match=f"np = {n} MPI ranks"):
+        liggghts_command("in.a", "log.a", "screen.a", np=n)
+    with pytest.raises(ValueError, match=f"cannot have {n} threads"):
+        Engine(threads_per_worker=n).start()
+
+
+# --- case fields against what LIGGGHTS accepts ------------------------------------------------
+
+CASE_REFUSALS = [
+    pytest.param("protocol", "shear_displacement", "1e9 d",
+                 r"protocol\.shear_displacement: .*9\.\d+e\+12 steps.*at most 2147483647 steps",
+                 id="shear_displacement 1e9 d failed in LIGGGHTS after settling"),
+    pytest.param("output", "profile_every", "1e-7 d",
+                 r"output\.profile_every: 1e-07 d is below one timestep.*expected profile_every",
+                 id="profile_every 1e-7 d clamped silently to a frame every step"),
+    pytest.param("output", "profile_every", "1e-4 d",
+                 r"output\.profile_every: .*frames in the shear stage.*limit of 20000",
+                 id="profile_every of a few steps: tens of thousands of dump files"),
+    pytest.param("protocol", "shear_strain", 100, r"protocol\.shear_strain: .*steps",
+                 id="shear_strain (at a creeping speed) whose stage exceeds LIGGGHTS' run N"),
+    pytest.param("protocol", "reverse_displacement", "1e9 d",
+                 r"protocol\.reverse_displacement: the reverse stage.*at most 2147483647",
+                 id="reverse_displacement beyond LIGGGHTS' run N"),
+]
+
+
+@pytest.mark.parametrize(("section", "key", "value", "match"), CASE_REFUSALS)
+def test_case_fields_liggghts_would_refuse_are_refused_before_any_run(tmp_path, capsys,
+                                                                      section, key, value, match):
+    from dem_cases.case import Case
+
+    d = Case.from_preset("tiny_spheres_straight").to_dict()
+    if key == "shear_strain":
+        d["protocol"].pop("shear_displacement", None)
+        d["protocol"]["speed"] = 1e-9  # m/s
+    if key == "reverse_displacement":
+        d["protocol"]["reverse"] = True
+    d[section][key] = value
+    f = tmp_path / "case.toml"
+    import tomli_w
+
+    f.write_text(tomli_w.dumps(d))
+    rc, _, err = _cli(["dem", "run", f, "-o", tmp_path / "r"], capsys)
+    assert rc == 1 and re.search(match, err), err
+    assert "case.toml" in err
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.dem
+@pytest.mark.parametrize(("steps", "accepted"), [(2**31 - 1, True), (2**31, False)])
+def test_max_run_steps_is_liggghts_own_limit(tmp_path, liggghts_bin, steps, accepted):
+    """MAX_RUN_STEPS is what the binary accepts: ``run 2**31`` is "Invalid run command N
+    value", ``run 2**31 - 1`` passes the parse (and stops at the empty box's next error)."""
+    from dem_cases.case.core import MAX_RUN_STEPS
+
+    assert MAX_RUN_STEPS == 2**31 - 1
+    (tmp_path / "in.t").write_text("units si\natom_style sphere\nregion box block 0 1 0 1 0 1\n"
+                                   f"create_box 1 box\nrun {steps}\n")
+    out = subprocess.run([liggghts_bin, "-in", "in.t", "-log", "none"], capture_output=True,
+                         text=True, errors="replace", cwd=tmp_path, timeout=60)
+    assert out.returncode != 0  # the empty box never runs
+    assert ("Invalid run command N value" in out.stdout) is not accepted, out.stdout[-500:]

@@ -38,6 +38,8 @@ def _run(args) -> int:
         sweep.options = sweep.options.model_copy(update={"np": args.np})
     if not args.keep_going:
         sweep.check()
+    if args.scheduler is None and args.scheduler_file is None:
+        sweep_runner.check_cores(sweep)  # this machine's cores, before any cluster starts
     print(f"sweep {sweep.name}: {len(sweep.points)} points -> {args.output}")
     manifest = outputs.open_output(args.output, "sweep", outputs.arguments_of(args),
                                    outputs.target_inputs(args.target, "sweep"),
