@@ -306,6 +306,22 @@ def _first_step(B: int, H: int, W: int, cap: int) -> int:
     return max(1, min(cap, int(CHUNK_SECONDS / (rounds * event_seconds(H, W)))))
 
 
+def _chunks(T: int, B: int, H: int, W: int, chunk: int | None):
+    """The event ranges ``(n0, n1)`` of a batch's kernel calls: ``chunk`` events each, or
+    (``None``) as many as take about :data:`CHUNK_SECONDS` at the time the caller took
+    between the previous yield and this one (:func:`_next_step`)."""
+    cap = max(1, CHUNK_WORK // B)
+    step = chunk if chunk is not None else _first_step(B, H, W, cap)
+    n0 = 0
+    while n0 < T:
+        n1 = min(T, n0 + step)
+        t0 = time.perf_counter()
+        yield n0, n1
+        if chunk is None:
+            step = _next_step(step, n1 - n0, time.perf_counter() - t0, cap)
+        n0 = n1
+
+
 def _add_histograms(surface, bulk, top_col, bulk_col, n0: int, n1: int, bulk_every: int):
     """Add one chunk's top-row columns (events n0..n1) and bulk boundary columns in place."""
     W = surface.shape[1] if surface is not None else None
@@ -373,12 +389,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
         _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p, mc, bc)
         if first + r0 == 0 and snap_mask[0]:
             snaps[snap_index[0]] = mu[0]
-        cap = max(1, CHUNK_WORK // B)
-        step = chunk if chunk is not None else _first_step(B, H, W, cap)
-        n0 = 0
-        while n0 < T:
-            n1 = min(T, n0 + step)
-            t0 = time.perf_counter()
+        for n0, n1 in _chunks(T, B, H, W, chunk):
             nb = n1 // p.bulk_every - n0 // p.bulk_every if p.bulk_every else 0
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
@@ -391,28 +402,17 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
                 p.bulk_every, snap_mask, snap_index, snaps,
                 top_col, bulk_col, path_cost[r0 : r0 + B, n0:n1],
             )  # fmt: skip
-            if chunk is None:
-                step = _next_step(step, n1 - n0, time.perf_counter() - t0, cap)
             _add_histograms(surface, bulk, top_col, bulk_col, n0, n1, p.bulk_every)
             done_events += B * (n1 - n0)
-            n0 = n1
             if progress is not None:
                 progress(done_events)
         if p.zone_stats:
             mu_final[r0 : r0 + B] = mu
             gam_final[r0 : r0 + B] = gam
     snapshots = {int(e): snaps[k].copy() for k, e in enumerate(p.snapshot_events)}
-    return BandResult(
-        params=p,
-        seed=seed,
-        surface_hist=surface,
-        bulk_hist=bulk,
-        bulk_events=bulk_events,
-        snapshots=snapshots,
-        mu_final=mu_final,
-        gamma_loc_final=gam_final,
-        path_cost=path_cost,
-    )
+    return BandResult(params=p, seed=seed, surface_hist=surface, bulk_hist=bulk,
+                      bulk_events=bulk_events, snapshots=snapshots, mu_final=mu_final,
+                      gamma_loc_final=gam_final, path_cost=path_cost)
 
 
 def merge_results(parts) -> BandResult:
