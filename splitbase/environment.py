@@ -8,7 +8,43 @@ import shutil
 import subprocess
 import tempfile
 
-__all__ = ["available_cores", "liggghts_info", "mpi_info"]
+__all__ = ["TIME_BUDGET_H", "available_cores", "duration", "liggghts_info", "memory_limit",
+           "mpi_info", "time_budget"]
+
+#: Default time budget of one long call (a band-model run, a field grid), hours;
+#: ``$SPLITBOTTOM_TIME_BUDGET_H`` overrides it.
+TIME_BUDGET_H = 2.0
+
+
+def memory_limit() -> int:
+    """Bytes one long call may use: ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` (GiB), else half of this
+    machine's memory.  ValueError for a variable that is not a number."""
+    raw = os.environ.get("SPLITBOTTOM_MEMORY_LIMIT_GB")
+    if raw is not None:
+        try:
+            return int(float(raw) * 2**30)
+        except ValueError:
+            raise ValueError(f"$SPLITBOTTOM_MEMORY_LIMIT_GB: expected a number of GiB, got "
+                             f"{raw!r}") from None
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+
+
+def time_budget() -> float:
+    """Seconds one long call may be estimated to take before it is refused (or needs
+    ``--force``): ``$SPLITBOTTOM_TIME_BUDGET_H`` (hours), else :data:`TIME_BUDGET_H`."""
+    raw = os.environ.get("SPLITBOTTOM_TIME_BUDGET_H")
+    if raw is None:
+        return TIME_BUDGET_H * 3600.0
+    try:
+        return float(raw) * 3600.0
+    except ValueError:
+        raise ValueError(f"$SPLITBOTTOM_TIME_BUDGET_H: expected a number of hours, got "
+                         f"{raw!r}") from None
+
+
+def duration(s: float) -> str:
+    """``s`` seconds for a message: seconds, minutes or hours."""
+    return f"{s:.3g} s" if s < 120 else (f"{s / 60:.3g} min" if s < 7200 else f"{s / 3600:.3g} h")
 
 
 def available_cores() -> int:

@@ -20,7 +20,6 @@ Errors are :class:`ConfigError` (a ValueError) naming the table and field.
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -31,6 +30,7 @@ from pydantic.dataclasses import dataclass
 import bandmodel
 from analysis.band.stationary import STATIONARY_FRACTION
 from bandmodel.model import BATCH, BATCH_MEMORY
+from splitbase import environment
 from splitbase.files import read_toml
 from splitbase.validation import errors_by_field
 
@@ -298,16 +298,12 @@ def estimate_bytes(params) -> int:
 
 
 def memory_limit() -> int:
-    """Bytes a band-model run may use: ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` (GiB), else half of
-    this machine's memory."""
-    raw = os.environ.get("SPLITBOTTOM_MEMORY_LIMIT_GB")
-    if raw is not None:
-        try:
-            return int(float(raw) * 2**30)
-        except ValueError:
-            raise ConfigError(f"$SPLITBOTTOM_MEMORY_LIMIT_GB: expected a number of GiB, got "
-                              f"{raw!r}") from None
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    """Bytes a band-model run may use (:func:`splitbase.environment.memory_limit`:
+    ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` GiB, else half of this machine's memory)."""
+    try:
+        return environment.memory_limit()
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _check_memory(params, source: str) -> None:
@@ -326,7 +322,7 @@ def _check_memory(params, source: str) -> None:
 
 
 #: Default time budget of one band-model run, hours ($SPLITBOTTOM_TIME_BUDGET_H overrides it).
-TIME_BUDGET_H = 2.0
+TIME_BUDGET_H = environment.TIME_BUDGET_H
 
 
 def estimate_seconds(params) -> float:
@@ -345,20 +341,12 @@ def estimate_seconds(params) -> float:
 
 
 def time_budget() -> float:
-    """Seconds a band-model run may be estimated to take without ``--force``:
-    ``$SPLITBOTTOM_TIME_BUDGET_H`` (hours), else :data:`TIME_BUDGET_H`."""
-    raw = os.environ.get("SPLITBOTTOM_TIME_BUDGET_H")
-    if raw is None:
-        return TIME_BUDGET_H * 3600.0
+    """Seconds a band-model run may be estimated to take without ``--force``
+    (:func:`splitbase.environment.time_budget`)."""
     try:
-        return float(raw) * 3600.0
-    except ValueError:
-        raise ConfigError(f"$SPLITBOTTOM_TIME_BUDGET_H: expected a number of hours, got "
-                          f"{raw!r}") from None
-
-
-def _duration(s: float) -> str:
-    return f"{s:.3g} s" if s < 120 else (f"{s / 60:.3g} min" if s < 7200 else f"{s / 3600:.3g} h")
+        return environment.time_budget()
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def check_time(params, source: str = "config", force: bool = False) -> float:
@@ -374,9 +362,9 @@ def check_time(params, source: str = "config", force: bool = False) -> float:
     if est > budget and not force:
         raise ConfigError(
             f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
-            f"{params.T} would take about {_duration(est)} (estimated), above the budget of "
-            f"{_duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected a smaller lattice, "
-            f"fewer realizations R or events T, or --force to run it anyway")
+            f"{params.T} would take about {environment.duration(est)} (estimated), above the "
+            f"budget of {environment.duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected a "
+            f"smaller lattice, fewer realizations R or events T, or --force to run it anyway")
     return est
 
 

@@ -9,11 +9,18 @@ See :doc:`/analysis/fields` for the definitions.
 
 from analysis.fields.compute import FieldOptions, Fields, compute_fields, fields_from_samples
 from analysis.fields.kernels import Grid, Kernel, deposit
-from analysis.fields.run import RunFields, contact_dumps, field_maps, run_fields, write_fields
+from analysis.fields.run import (
+    RunFields,
+    check_run_fields,
+    contact_dumps,
+    field_maps,
+    run_fields,
+    write_fields,
+)
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 from analysis.fields.zone import BulkZone, bed_height, bulk_zone, zone_width_profile
 
 __all__ = ["BulkZone", "FieldOptions", "Fields", "Grid", "Kernel", "RunFields", "Stress",
-           "bed_height", "bulk_zone", "compute_fields", "contact_dumps", "contact_stress",
-           "contacts_of_frame", "deposit", "field_maps", "fields_from_samples", "run_fields",
-           "write_fields", "zone_width_profile"]
+           "bed_height", "bulk_zone", "check_run_fields", "compute_fields", "contact_dumps",
+           "contact_stress", "contacts_of_frame", "deposit", "field_maps", "fields_from_samples",
+           "run_fields", "write_fields", "zone_width_profile"]

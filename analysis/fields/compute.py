@@ -39,13 +39,62 @@ from analysis.observables.bodies import sphere_weights
 from analysis.observables.cell import CellParams
 from analysis.observables.profiles import _frame_args, frame_column, match_displacements
 from analysis.observables.transient import keep_types
+from splitbase import environment
 from splitbase.validation import ConfigModel
 
-__all__ = ["FieldOptions", "Fields", "compute_fields", "fields_from_samples", "pooled_fields"]
+__all__ = ["FieldOptions", "Fields", "check_grid", "compute_fields", "fields_from_samples",
+           "pooled_fields", "prepare_pooled"]
 
 
 def _allowed(text: str) -> dict:
     return {"allowed": text}
+
+
+#: Bytes per grid point of a field computation: the accumulator's 6 sums, the fields and
+#: the temporaries of their ratios, stress fields beside them (an upper estimate; the issue's
+#: 0.005 d grid of a tiny case: 1.6 GB for 3.4e6 points, 470 B per point with stress).
+GRID_BYTES_PER_POINT = 500
+#: Seconds per kernel point deposited (one grain, one grid point in its support, two weights):
+#: ``splitbottom bench fields`` measured 7.4 µs per grain and frame for 452 points (spacing
+#: 0.25 d, c = 1 d, cutoff 3 c) on this machine, 16 ns; rounded up.
+DEPOSIT_SECONDS_PER_POINT = 20e-9
+
+
+def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples: int) -> None:
+    """Refuse a grid whose memory or deposit time is beyond the limits, before any sample.
+
+    Parameters
+    ----------
+    grid, kernel : Grid, Kernel
+    spacing : float
+        The grid spacing [d] (named in the message: ``--spacing``).
+    grains, samples : int
+        Grains per sample (frame) and samples to deposit.
+
+    Raises
+    ------
+    ValueError
+        Naming ``spacing``, the grid's size, the estimate and the limit
+        (``$SPLITBOTTOM_MEMORY_LIMIT_GB``, ``$SPLITBOTTOM_TIME_BUDGET_H``).
+    """
+    points = float(grid.na) * float(grid.nz)
+    need, limit = points * GRID_BYTES_PER_POINT, environment.memory_limit()
+    support = math.pi * (kernel.radius / min(grid.da, grid.dz) + 1) ** 2
+    est = DEPOSIT_SECONDS_PER_POINT * support * grains * samples
+    budget = environment.time_budget()
+    size = f"spacing = {spacing:g} d gives a grid of {grid.na} x {grid.nz} points"
+    if need > limit:
+        ok = spacing * math.sqrt(need / limit)
+        raise ValueError(f"fields: {size}, about {need / 2**30:.3g} GiB, above the limit of "
+                         f"{limit / 2**30:.3g} GiB ($SPLITBOTTOM_MEMORY_LIMIT_GB); expected "
+                         f"--spacing >= {ok:.2g} d")
+    if est > budget:
+        ok = spacing * math.sqrt(est / budget)
+        raise ValueError(f"fields: {size} and {support:.3g} kernel points per grain; "
+                         f"{samples} sample(s) of {grains} grains would take about "
+                         f"{environment.duration(est)} (estimated), above the budget of "
+                         f"{environment.duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected "
+                         f"--spacing >= {ok:.2g} d, or fewer frames (--every)")
 
 
 class FieldOptions(ConfigModel):
@@ -343,6 +392,53 @@ def one_realization_meta(meta: dict) -> dict:
     return {k: v[0] if k in ("frames", "timesteps") else v for k, v in meta.items()}
 
 
+def prepare_pooled(trajectories, cells, options: FieldOptions, grid: Grid | None = None):
+    """Everything :func:`pooled_fields` decides before it deposits a sample: the chosen frames
+    and first frame of every realization, the grid, the kernel, the samples per realization
+    and the cell length; the grid's memory and time are checked (:func:`check_grid`).
+
+    Reads only the first chosen frame of each trajectory, so a caller can check a field
+    computation before it claims an output directory.
+
+    Returns
+    -------
+    tuple
+        ``(preps, grid, kernel, totals, length)``.
+    """
+    if not trajectories or len(trajectories) != len(cells):
+        raise ValueError(f"fields: need one cell per trajectory, got {len(trajectories)} "
+                         f"trajectories and {len(cells)} cells")
+    pairs = options.velocity == "positions"
+    preps = []
+    for k, (traj, cell) in enumerate(zip(trajectories, cells, strict=True)):
+        idx = _chosen_frames(traj, cell, options)
+        if len(idx) < (2 if pairs else 1):
+            which = f"realization {k}: " if len(trajectories) > 1 else ""
+            raise ValueError(f"fields: {which}{len(idx)} frame(s) chosen; velocity = "
+                             f"{options.velocity!r} needs at least {2 if pairs else 1}")
+        first = keep_types(traj[idx[0]], cell.types)
+        preps.append((idx, first, _setup(first, cell, options)))
+    c0 = cells[0]
+    length = preps[0][2][3]
+    for k, (cell, (_, _, setup)) in enumerate(zip(cells, preps, strict=True)):
+        if (cell.geometry, cell.d) != (c0.geometry, c0.d) or not math.isclose(
+                setup[3], length, rel_tol=1e-9):
+            raise ValueError(f"fields: realization {k} has another cell ({cell.geometry}, "
+                             f"d = {cell.d:g} m, length {setup[3]:g} m) than realization 0 "
+                             f"({c0.geometry}, d = {c0.d:g} m, length {length:g} m)")
+    if grid is None:
+        grids = [setup[0] for _, _, setup in preps]
+        grid = Grid.spanning(
+            (min(g.a0 for g in grids), max(g.a0 + g.na * g.da for g in grids)),
+            (min(g.z0 for g in grids), max(g.z0 + g.nz * g.dz for g in grids)),
+            options.spacing * c0.d)
+    kernel = preps[0][2][1]
+    totals = [len(idx) - 1 if pairs else len(idx) for idx, _, _ in preps]
+    check_grid(grid, kernel, options.spacing, max(len(first["radius"]) for _, first, _ in preps),
+               sum(totals))
+    return preps, grid, kernel, totals, length
+
+
 def pooled_fields(trajectories, cells, options: FieldOptions | None = None,
                   progress: Callable[[int, int], None] | None = None,
                   grid: Grid | None = None) -> Fields:
@@ -377,36 +473,8 @@ def pooled_fields(trajectories, cells, options: FieldOptions | None = None,
     """
     options = options or FieldOptions()
     trajectories, cells = list(trajectories), list(cells)
-    if not trajectories or len(trajectories) != len(cells):
-        raise ValueError(f"fields: need one cell per trajectory, got {len(trajectories)} "
-                         f"trajectories and {len(cells)} cells")
     pairs = options.velocity == "positions"
-    preps = []
-    for k, (traj, cell) in enumerate(zip(trajectories, cells, strict=True)):
-        idx = _chosen_frames(traj, cell, options)
-        if len(idx) < (2 if pairs else 1):
-            which = f"realization {k}: " if len(trajectories) > 1 else ""
-            raise ValueError(f"fields: {which}{len(idx)} frame(s) chosen; velocity = "
-                             f"{options.velocity!r} needs at least {2 if pairs else 1}")
-        first = keep_types(traj[idx[0]], cell.types)
-        preps.append((idx, first, _setup(first, cell, options)))
-    c0 = cells[0]
-    length = preps[0][2][3]
-    for k, (cell, (_, _, setup)) in enumerate(zip(cells, preps, strict=True)):
-        if (cell.geometry, cell.d) != (c0.geometry, c0.d) or not math.isclose(
-                setup[3], length, rel_tol=1e-9):
-            raise ValueError(f"fields: realization {k} has another cell ({cell.geometry}, "
-                             f"d = {cell.d:g} m, length {setup[3]:g} m) than realization 0 "
-                             f"({c0.geometry}, d = {c0.d:g} m, length {length:g} m)")
-    if grid is None:
-        grids = [setup[0] for _, _, setup in preps]
-        grid = Grid.spanning(
-            (min(g.a0 for g in grids), max(g.a0 + g.na * g.da for g in grids)),
-            (min(g.z0 for g in grids), max(g.z0 + g.nz * g.dz for g in grids)),
-            options.spacing * c0.d)
-    kernel = preps[0][2][1]
-    totals = [len(idx) - 1 if pairs else len(idx) for idx, _, _ in preps]
-
+    preps, grid, kernel, totals, length = prepare_pooled(trajectories, cells, options, grid)
     def all_samples():
         done = 0
         for traj, cell, (idx, first, setup), total in zip(trajectories, cells, preps, totals,
@@ -417,7 +485,7 @@ def pooled_fields(trajectories, cells, options: FieldOptions | None = None,
             yield from _samples(traj, idx, cell, setup[2], pairs, step, first)
             done += total
 
-    out = fields_from_samples(all_samples(), grid, kernel, c0.geometry, length,
+    out = fields_from_samples(all_samples(), grid, kernel, cells[0].geometry, length,
                               options.theta_extent)
     out.meta = {"frames": [[int(i) for i in idx] for idx, _, _ in preps],
                 "timesteps": [[int(traj[idx[0]].timestep), int(traj[idx[-1]].timestep)]

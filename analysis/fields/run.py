@@ -28,7 +28,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis.fields.compute import FieldOptions, Fields, one_realization_meta, pooled_fields
+from analysis.fields.compute import (
+    FieldOptions,
+    Fields,
+    one_realization_meta,
+    pooled_fields,
+    prepare_pooled,
+)
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 from analysis.io import read
 from analysis.io.rundir import find_inputs, is_run_dir, read_run_json
@@ -37,8 +43,8 @@ from analysis.observables.transient import keep_types
 from dem_cases.ensembledir import EnsembleDir, is_ensemble_dir
 from splitbase.files import atomic_write_text
 
-__all__ = ["BULK_PHI", "RunFields", "contact_dumps", "field_maps", "run_fields",
-           "write_fields"]
+__all__ = ["BULK_PHI", "RunFields", "check_run_fields", "contact_dumps", "field_maps",
+           "run_fields", "write_fields"]
 
 #: Packing fraction below which a grid point counts as outside the bed (free surface).
 BULK_PHI = 0.3
@@ -125,6 +131,45 @@ class RunFields:
         return np.where(self.bulk(), self.stress.mu, np.nan)
 
 
+def _load_runs(target):
+    """``(ensemble?, run directories, dump patterns, cells, trajectories)`` of a run or an
+    ensemble directory (its completed realizations); the trajectories are read lazily."""
+    ensemble = is_ensemble_dir(target)
+    if ensemble:
+        ed = EnsembleDir(target)
+        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
+        if not runs:
+            raise ValueError(f"{ed.path}: no completed realization to coarse-grain (run "
+                             f"`splitbottom dem run {ed.path}`)")
+    else:
+        runs = [Path(target)]
+    dumps, cells, trajs = [], [], []
+    for run in runs:
+        pattern, meta, _ = find_inputs(run)
+        if not meta:
+            raise ValueError(f"{run}: the fields need a run directory with run.json "
+                             "(geometry, d, timestep); a bare dump has none")
+        dumps.append(pattern)
+        cells.append(CellParams.from_mapping(meta))
+        trajs.append(read(pattern))
+    return ensemble, runs, dumps, cells, trajs
+
+
+def check_run_fields(target, options: FieldOptions | None = None) -> None:
+    """Check a field computation of ``target`` before any work: its inputs, frames and grid
+    (:func:`~analysis.fields.compute.prepare_pooled`: memory and time of the grid).  Reads
+    only the first chosen frame of each realization.
+
+    Raises
+    ------
+    ValueError
+        What :func:`run_fields` would raise before its first sample, ``--spacing`` named for
+        a grid beyond the memory limit or the time budget.
+    """
+    _, _, _, cells, trajs = _load_runs(target)
+    prepare_pooled(trajs, cells, options or FieldOptions())
+
+
 def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
                n_quad: int = 5, progress: Callable[[int, int], None] | None = None
                ) -> RunFields:
@@ -155,24 +200,7 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
         ``dumps``/``contacts`` are lists, one per realization.
     """
     options = options or FieldOptions()
-    ensemble = is_ensemble_dir(target)
-    if ensemble:
-        ed = EnsembleDir(target)
-        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
-        if not runs:
-            raise ValueError(f"{ed.path}: no completed realization to coarse-grain (run "
-                             f"`splitbottom dem run {ed.path}`)")
-    else:
-        runs = [Path(target)]
-    dumps, cells, trajs = [], [], []
-    for run in runs:
-        pattern, meta, _ = find_inputs(run)
-        if not meta:
-            raise ValueError(f"{run}: the fields need a run directory with run.json "
-                             "(geometry, d, timestep); a bare dump has none")
-        dumps.append(pattern)
-        cells.append(CellParams.from_mapping(meta))
-        trajs.append(read(pattern))
+    ensemble, runs, dumps, cells, trajs = _load_runs(target)
     f = pooled_fields(trajs, cells, options, progress)
     patterns = [contact_dumps(run) if stress else None for run in runs]
     st, frames = None, []

@@ -8,10 +8,13 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from analysis.export import export as export_files
-from analysis.fields import FieldOptions, run_fields, write_fields
+from analysis.fields import FieldOptions, check_run_fields, run_fields, write_fields
+from analysis.io.rundir import is_run_dir
 from analysis.outputs import open_output, target_inputs
 from analysis.pipelines.analyze import ensure_analysis
 from analysis.report import write_html_report
+from analysis.report.build import MAP_SPACING
+from dem_cases.ensembledir import is_ensemble_dir
 
 __all__ = ["export", "fields", "report"]
 
@@ -44,6 +47,7 @@ def fields(target, out, options: FieldOptions | None = None, *, stress: bool = T
     (RunFields, list of pathlib.Path)
         The fields (:func:`analysis.fields.run_fields`) and the files written.
     """
+    check_run_fields(target, options)  # inputs, frames, grid: before the output is claimed
     with open_output(out, "fields", arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite):
         rf = run_fields(target, options or FieldOptions(), stress=stress, progress=progress)
@@ -58,6 +62,8 @@ def export(target, out, fmt: str = "vtp", *, every: int = 1, with_fields: bool =
     (:func:`analysis.export.export`): frames as ``fmt`` (``"vtp"`` or ``"vtu"``) with a
     ``.pvd`` series, and (``with_fields``) the coarse-grained fields of ``options`` as
     ``fields.vtr``; ``progress(done, total)`` over the frames.  Returns the ``.pvd`` files."""
+    if with_fields:
+        check_run_fields(target, options)  # before the output is claimed
     with open_output(out, "export", arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite):
         return export_files(target, out, fmt=fmt, every=every, with_fields=with_fields,
@@ -69,6 +75,8 @@ def report(target, out, options: FieldOptions | None = None, *, overwrite: bool 
     """Write ``out/index.html`` for a run, an ensemble or a calibration directory
     (:func:`analysis.report.write_html_report`), a run or an ensemble analysed first when its
     analysis is missing or stale; returns the page's path."""
+    if is_run_dir(target) or is_ensemble_dir(target):
+        check_run_fields(target, options or FieldOptions(spacing=MAP_SPACING))
     ensure_analysis(target)  # a calibration directory needs none
     with open_output(out, "report", arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite):
