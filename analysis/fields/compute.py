@@ -58,9 +58,14 @@ GRID_BYTES_PER_POINT = 500
 #: ``splitbottom bench fields`` measured 7.4 µs per grain and frame for 452 points (spacing
 #: 0.25 d, c = 1 d, cutoff 3 c) on this machine, 16 ns; rounded up.
 DEPOSIT_SECONDS_PER_POINT = 20e-9
+#: The contact stress costs this many grain deposits per grain: tests/data/contacts_run
+#: (481 grains, 1557 contacts, n_quad = 5, spacing 0.02 d) took 1.8 s for the grain fields of
+#: 4 samples and 125 s for their contact stress on this machine (45 times), rounded up.
+STRESS_COST_PER_GRAIN = 50
 
 
-def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples: int) -> None:
+def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples: int,
+               stress: bool = False) -> None:
     """Refuse a grid whose memory or deposit time is beyond the limits, before any sample.
 
     Parameters
@@ -70,6 +75,8 @@ def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples:
         The grid spacing [d] (named in the message: ``--spacing``).
     grains, samples : int
         Grains per sample (frame) and samples to deposit.
+    stress : bool
+        The contact stress is computed too (:data:`STRESS_COST_PER_GRAIN`).
 
     Raises
     ------
@@ -80,7 +87,8 @@ def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples:
     points = float(grid.na) * float(grid.nz)
     need, limit = points * GRID_BYTES_PER_POINT, environment.memory_limit()
     support = math.pi * (kernel.radius / min(grid.da, grid.dz) + 1) ** 2
-    est = DEPOSIT_SECONDS_PER_POINT * support * grains * samples
+    est = (DEPOSIT_SECONDS_PER_POINT * support * grains * samples
+           * (1 + (STRESS_COST_PER_GRAIN if stress else 0)))
     budget = environment.time_budget()
     size = f"spacing = {spacing:g} d gives a grid of {grid.na} x {grid.nz} points"
     if need > limit:
@@ -91,7 +99,8 @@ def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples:
     if est > budget:
         ok = spacing * math.sqrt(est / budget)
         raise ValueError(f"fields: {size} and {support:.3g} kernel points per grain; "
-                         f"{samples} sample(s) of {grains} grains would take about "
+                         f"{samples} sample(s) of {grains} grains"
+                         f"{' with their contact stress' if stress else ''} would take about "
                          f"{environment.duration(est)} (estimated), above the budget of "
                          f"{environment.duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected "
                          f"--spacing >= {ok:.2g} d, or fewer frames (--every)")
@@ -392,10 +401,12 @@ def one_realization_meta(meta: dict) -> dict:
     return {k: v[0] if k in ("frames", "timesteps") else v for k, v in meta.items()}
 
 
-def prepare_pooled(trajectories, cells, options: FieldOptions, grid: Grid | None = None):
+def prepare_pooled(trajectories, cells, options: FieldOptions, grid: Grid | None = None,
+                   stress: bool = False):
     """Everything :func:`pooled_fields` decides before it deposits a sample: the chosen frames
     and first frame of every realization, the grid, the kernel, the samples per realization
-    and the cell length; the grid's memory and time are checked (:func:`check_grid`).
+    and the cell length; the grid's memory and time are checked (:func:`check_grid`, with
+    the contact stress's time when ``stress``).
 
     Reads only the first chosen frame of each trajectory, so a caller can check a field
     computation before it claims an output directory.
@@ -435,7 +446,7 @@ def prepare_pooled(trajectories, cells, options: FieldOptions, grid: Grid | None
     kernel = preps[0][2][1]
     totals = [len(idx) - 1 if pairs else len(idx) for idx, _, _ in preps]
     check_grid(grid, kernel, options.spacing, max(len(first["radius"]) for _, first, _ in preps),
-               sum(totals))
+               sum(totals), stress)
     return preps, grid, kernel, totals, length
 
 

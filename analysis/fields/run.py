@@ -155,7 +155,7 @@ def _load_runs(target):
     return ensemble, runs, dumps, cells, trajs
 
 
-def check_run_fields(target, options: FieldOptions | None = None) -> None:
+def check_run_fields(target, options: FieldOptions | None = None, stress: bool = True) -> None:
     """Check a field computation of ``target`` before any work: its inputs, frames and grid
     (:func:`~analysis.fields.compute.prepare_pooled`: memory and time of the grid).  Reads
     only the first chosen frame of each realization.
@@ -166,8 +166,9 @@ def check_run_fields(target, options: FieldOptions | None = None) -> None:
         What :func:`run_fields` would raise before its first sample, ``--spacing`` named for
         a grid beyond the memory limit or the time budget.
     """
-    _, _, _, cells, trajs = _load_runs(target)
-    prepare_pooled(trajs, cells, options or FieldOptions())
+    _, runs, _, cells, trajs = _load_runs(target)
+    stress = stress and all(contact_dumps(run) is not None for run in runs)
+    prepare_pooled(trajs, cells, options or FieldOptions(), stress=stress)
 
 
 def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
@@ -191,7 +192,8 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
     n_quad : int
         Gauss–Legendre points of the branch-vector integral.
     progress : callable, optional
-        Called with cumulative ``(done, total)`` samples of the grain fields.
+        Called with cumulative ``(done, total)`` samples: those of the grain fields, then
+        (``total`` grows by them) the contact frames of the stress.
 
     Returns
     -------
@@ -201,7 +203,14 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
     """
     options = options or FieldOptions()
     ensemble, runs, dumps, cells, trajs = _load_runs(target)
-    f = pooled_fields(trajs, cells, options, progress)
+    done = [0]
+
+    def track(n: int, total: int) -> None:
+        done[0] = n
+        if progress is not None:
+            progress(n, total)
+
+    f = pooled_fields(trajs, cells, options, track)
     patterns = [contact_dumps(run) if stress else None for run in runs]
     st, frames = None, []
     if all(p is not None for p in patterns):
@@ -212,7 +221,7 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
         cell, first = cells[0], trajs[0][f.meta["frames"][0][0]]
         box = np.asarray(first.box, float)
         axis = (cell.axis if cell.axis is not None else tuple(box[:2].mean(axis=1)))
-        st = contact_stress((c for gen, _ in samples for c in gen), f.grid, f.kernel,
+        st = contact_stress(_counted(samples, done[0], progress), f.grid, f.kernel,
                             cell.geometry, length=float(box[0, 1] - box[0, 0]),
                             theta_extent=options.theta_extent, axis=axis, n_quad=n_quad)
     if not ensemble:
@@ -224,6 +233,19 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
                   "contact_frames": [t for fr in frames for t in fr],
                   "realizations": [str(r) for r in runs]}
     return RunFields(f, st, cells[0], source)
+
+
+def _counted(samples, offset: int, progress):
+    """The contact samples of every realization in turn, ``progress(offset + k, offset +
+    frames)`` after each (the samples' bar goes on over the contact frames)."""
+    total = offset + sum(len(t) for _, t in samples)
+    k = offset
+    for gen, _ in samples:
+        for c in gen:
+            yield c
+            k += 1
+            if progress is not None:
+                progress(k, total)
 
 
 def _contact_samples(pattern: str, traj, cell, meta: dict, k: int):

@@ -47,7 +47,7 @@ def fields(target, out, options: FieldOptions | None = None, *, stress: bool = T
     (RunFields, list of pathlib.Path)
         The fields (:func:`analysis.fields.run_fields`) and the files written.
     """
-    check_run_fields(target, options)  # inputs, frames, grid: before the output is claimed
+    check_run_fields(target, options, stress)  # inputs, frames, grid: before the output
     with open_output(out, "fields", arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite):
         rf = run_fields(target, options or FieldOptions(), stress=stress, progress=progress)

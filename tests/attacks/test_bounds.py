@@ -245,3 +245,30 @@ def test_max_run_steps_is_liggghts_own_limit(tmp_path, liggghts_bin, steps, acce
                          text=True, errors="replace", cwd=tmp_path, timeout=60)
     assert out.returncode != 0  # the empty box never runs
     assert ("Invalid run command N value" in out.stdout) is not accepted, out.stdout[-500:]
+
+
+# --- field grids: memory and time before the output is claimed --------------------------------
+
+
+@pytest.mark.parametrize("command", ["fields", "export", "report"])
+def test_a_grid_too_fine_is_refused_naming_spacing_before_the_output(tmp_path, capsys, command):
+    """The issue: ``--spacing 1e-6`` ended in numpy's "Unable to allocate 1.17 PiB"."""
+    from tests.support.datafiles import CONTACTS_RUN
+
+    out = tmp_path / "out"
+    rc, _, err = _cli([command, CONTACTS_RUN, "-o", out, "--spacing", "1e-6"], capsys)
+    assert rc == 1 and re.search(r"spacing = 1e-06 d gives a grid of .* GiB.*"
+                                 r"\$SPLITBOTTOM_MEMORY_LIMIT_GB.*--spacing >= ", err), err
+    assert not out.exists()
+
+
+def test_a_grid_within_memory_but_beyond_the_time_budget_is_refused(tmp_path, capsys,
+                                                                     monkeypatch):
+    from tests.support.datafiles import CONTACTS_RUN
+
+    monkeypatch.setenv("SPLITBOTTOM_TIME_BUDGET_H", "0.001")  # 3.6 s
+    rc, _, err = _cli(["fields", CONTACTS_RUN, "-o", tmp_path / "out", "--spacing", "0.02"],
+                      capsys)
+    assert rc == 1 and re.search(r"spacing = 0.02 d .* kernel points per grain.*would take "
+                                 r"about .*above the budget of 3.6 s.*--spacing >= ", err), err
+    assert not (tmp_path / "out").exists()
