@@ -70,6 +70,7 @@ __all__ = [
     "processor_grid",
     "processors_line",
     "run_case",
+    "runner_alive",
     "run_input",
     "set_processors",
     "verify_restart",
@@ -180,6 +181,24 @@ def _lock_holder(path: Path) -> str:
         return path.read_text().strip()
     except OSError:
         return ""
+
+
+def runner_alive(run_dir: str | os.PathLike) -> bool:
+    """True when a runner holds the run directory's lock now.
+
+    The lock is an OS file lock, released when its process dies however it ends (SIGKILL
+    included), so a run.json that says ``running`` without a live holder is stale.
+    """
+    path = Path(run_dir) / LOCK_FILE
+    if not path.exists():
+        return False
+    lock = filelock.FileLock(path, timeout=0, thread_local=False)
+    try:
+        lock.acquire()
+    except filelock.Timeout:
+        return True
+    lock.release()
+    return False
 
 
 @contextlib.contextmanager

@@ -115,12 +115,32 @@ def flatten_run_json(meta: dict) -> dict:
 DEFAULT_DUMP_PATTERNS = ("dump*.gz", "dump.*", "dump*", "post/dump*")
 
 
+def _not_sheared(path: Path, meta: dict) -> str | None:
+    """Why a splitbottom run directory has no frames yet (its status and stage, and what to
+    do), or None when run.json says nothing of stages."""
+    stages = meta.get("stages")
+    if not isinstance(stages, dict) or not stages:
+        return None
+    status = meta.get("status")
+    stage = next((n for n, s in stages.items() if isinstance(s, dict)
+                  and s.get("status") != "completed"), None)
+    if status == "completed" or stage is None:
+        return None
+    at = f" at stage {stage!r} ({stages[stage].get('status')})"
+    todo = (f"wait for it to finish (`splitbottom dem status {path}`)" if status == "running"
+            else f"resume it with `splitbottom dem run {path}`")
+    return (f"{path}: the run is {status}{at} and has written no frame yet (frames are "
+            f"written from the shear stage on); {todo}")
+
+
 def _dumps_in_dir(path: Path, meta: dict) -> str:
     pattern = flatten_run_json(meta).get("dumps")
     if pattern is not None:
         dumps = str(path / pattern)
         if not glob.glob(dumps):
-            raise FileNotFoundError(f"run.json 'dumps' = {pattern!r} matches no file in {path}")
+            why = _not_sheared(path, meta)
+            raise FileNotFoundError(why or f"run.json 'dumps' = {pattern!r} matches no file "
+                                    f"in {path}")
         return dumps
     for pattern in DEFAULT_DUMP_PATTERNS:
         hits = sorted(p for p in glob.glob(str(path / pattern))
@@ -129,8 +149,9 @@ def _dumps_in_dir(path: Path, meta: dict) -> str:
             return hits[0]
         if len(hits) > 1:
             return str(path / pattern)
-    raise FileNotFoundError(f"no dump file in {path} (tried {', '.join(DEFAULT_DUMP_PATTERNS)}); "
-                            f"give run.json 'dumps' or the dump path")
+    raise FileNotFoundError(_not_sheared(path, meta) or (
+        f"no dump file in {path} (tried {', '.join(DEFAULT_DUMP_PATTERNS)}); give run.json "
+        f"'dumps' or the dump path"))
 
 
 def find_inputs(target: str | Path) -> tuple[str, dict, Path]:

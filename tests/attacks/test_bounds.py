@@ -272,3 +272,57 @@ def test_a_grid_within_memory_but_beyond_the_time_budget_is_refused(tmp_path, ca
     assert rc == 1 and re.search(r"spacing = 0.02 d .* kernel points per grain.*would take "
                                  r"about .*above the budget of 3.6 s.*--spacing >= ", err), err
     assert not (tmp_path / "out").exists()
+
+
+# --- run state: a killed runner, a run still settling -----------------------------------------
+
+
+def _copy_run(tmp_path, status: str, settle: str, shear: str = "pending") -> Path:
+    import shutil
+
+    from tests.support.datafiles import CONTACTS_RUN
+
+    run = tmp_path / "run"
+    shutil.copytree(CONTACTS_RUN, run)
+    meta = json.loads((run / "run.json").read_text())
+    meta["status"] = status
+    meta["stages"]["settle"]["status"] = settle
+    meta["stages"]["shear"]["status"] = shear
+    meta.pop("frames", None)
+    (run / "run.json").write_text(json.dumps(meta))
+    shutil.rmtree(run / "dumps")
+    return run
+
+
+def test_status_of_a_run_whose_runner_was_sigkilled_says_so(tmp_path, capsys):
+    """The issue: ``dem status`` said "running" after the runner was SIGKILLed.  A real
+    process takes the run directory's lock as the runner does and is SIGKILLed."""
+    run = _copy_run(tmp_path, "running", "running")
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
+         "from dem_cases.runner import _locked\n"
+         "with _locked(Path(sys.argv[1])):\n    print('locked', flush=True); time.sleep(60)",
+         str(run)], stdout=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        rc, out, _ = _cli(["dem", "status", run], capsys)
+        assert "running" in out and "no runner holds" not in out, out
+        holder.send_signal(signal.SIGKILL)
+        holder.wait(timeout=10)
+    finally:
+        if holder.poll() is None:
+            holder.kill()
+    rc, out, _ = _cli(["dem", "status", run], capsys)
+    assert rc == 1 and "no runner holds its lock" in out and f"dem run {run}" in out, out
+
+
+@pytest.mark.parametrize("command", ["analyze", "fields", "export", "report"])
+@pytest.mark.parametrize(("status", "todo"), [("interrupted", "resume it with"),
+                                              ("running", "wait for it")])
+def test_a_run_still_settling_says_so_not_give_run_json_dumps(tmp_path, capsys, command,
+                                                               status, todo):
+    run = _copy_run(tmp_path, status, status)
+    rc, _, err = _cli([command, run, "-o", tmp_path / "out"], capsys)
+    assert rc == 1, err
+    assert f"the run is {status} at stage 'settle'" in err and todo in err, err
+    assert "give run.json" not in err and "matches no file" not in err

@@ -221,6 +221,9 @@ def _status(args) -> int:
         line = f"{d}: {case.get('name')} [{case.get('hash')}] {st.get('status')}"
         if st.get("reason"):
             line += f" ({st['reason']})"
+        if st.get("status") == "running" and not dem_runner.runner_alive(d):
+            line += (" -- but no runner holds its lock: the runner was killed or its machine "
+                     f"stopped; resume with: splitbottom dem run {d}")
         print(line)
         for name, s in st.get("stages", {}).items():
             print(f"  {name:<8} {s.get('status'):<11} {s.get('wall_s', 0):8.1f} s  "
