@@ -25,6 +25,7 @@ Everything goes through pyvista (VTK's own writers), so the files open in ParaVi
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -38,6 +39,7 @@ from analysis.io.rundir import find_inputs
 from analysis.observables import axes_from_spheres
 from analysis.observables.cell import CellParams
 from dem_cases.ensemble import is_ensemble_dir
+from dem_cases.ensembledir import EnsembleDir
 from splitbase.extras import optional
 from splitbase.files import atomic_write_text
 
@@ -313,19 +315,31 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
         cell = g.cell
         name = f"frames/frame_{int(g.frame.timestep)}.{fmt}"
         poly = frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes)
-        (poly if fmt == "vtp" else poly.cast_to_unstructured_grid()).save(out / name)
+        _save(poly if fmt == "vtp" else poly.cast_to_unstructured_grid(), out / name)
         entries.append((g.time, name))
     pvd = write_pvd(out / "grains.pvd", entries)
     if with_fields and cell is not None and len(entries) >= 2:
         opts = (field_options or FieldOptions()).model_copy(update={"every": every})
         rf = run_fields(run_dir, opts)
-        fields_grid(rf.fields, rf.stress).save(out / "fields.vtr")
+        _save(fields_grid(rf.fields, rf.stress), out / "fields.vtr")
     return pvd
+
+
+def _save(mesh, path: Path) -> None:
+    """``mesh.save(path)`` through a temporary name in the same directory, renamed into place
+    (a reader, or an interrupted export, never leaves half a file under the final name)."""
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        mesh.save(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool = True,
            field_options=None, progress=None) -> list[Path]:
-    """Export a run directory or every realization of an ensemble directory.
+    """Export a run directory or every completed realization of an ensemble directory (the
+    others are left out, as the pooled fields leave them out; `export` warns of them).
 
     Parameters
     ----------
@@ -350,10 +364,13 @@ def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool 
         import pyvista  # noqa: F401
     target, out_dir = Path(target), Path(out_dir)
     if is_ensemble_dir(target):
-        runs = sorted(p for p in (target / "realizations").iterdir()
-                      if (p / "run.json").exists())
+        ed = EnsembleDir(target)
+        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
         if not runs:
-            raise FileNotFoundError(f"{target}: ensemble without realization run directories")
+            raise FileNotFoundError(f"{target}: no completed realization to export (run "
+                                    f"`splitbottom dem run {target}`)")
+        for r in runs:  # every input found before the first file is written
+            find_inputs(r)
         return [export_run(r, out_dir / r.name, fmt, every, with_fields, field_options,
                            progress) for r in runs]
     if not (target / "run.json").exists():

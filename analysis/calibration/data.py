@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from analysis.io.rundir import flatten_run_json, is_run_dir, read_run_json
+from analysis.io.tables import read_table
 from dem_cases.ensemble import is_ensemble_dir
 
 __all__ = ["MIN_POINTS", "MIN_WIDTH_D", "load_curve", "validate_curve"]
@@ -117,7 +118,7 @@ def load_curve(path) -> tuple[pd.DataFrame, dict[str, Any]]:
     meta: dict[str, Any] = {"source": str(p)}
     if p.is_file():
         try:
-            df = pd.read_csv(p, comment="#")
+            df = read_table(p, comment="#")
         except (pd.errors.ParserError, UnicodeDecodeError, pd.errors.EmptyDataError) as exc:
             raise ValueError(f"{p}: not a readable CSV ({exc})") from exc
         return validate_curve(df, str(p)), meta
@@ -151,7 +152,7 @@ def _ensemble_curve(ens: Path, meta: dict[str, Any]) -> tuple[pd.DataFrame, dict
         raise FileNotFoundError(f"{ens}: no analysis/widths.csv; run `splitbottom analyze "
                                 f"{ens}` first")
     summary = json.loads((an / "summary.json").read_text())
-    reals = pd.read_csv(an / "realizations.csv")
+    reals = read_table(an / "realizations.csv")
     dirs = [ens / a for a in reals["analysis_dir"]]  # relative to the ensemble directory
     if is_run_dir(dirs[0].parent):
         meta.update(_run_meta(read_run_json(dirs[0].parent)))
@@ -181,7 +182,7 @@ def _run_meta(run: dict) -> dict[str, Any]:
 def _analysis_curve(an: Path, meta: dict[str, Any]) -> pd.DataFrame:
     """The surface w(γ) in d of an analyze directory; adds ``d_m``, ``geometry``,
     ``w_stationary_d`` and ``analysis_dir`` to ``meta``."""
-    widths = pd.read_csv(an / "widths.csv")
+    widths = read_table(an / "widths.csv")
     summary = json.loads((an / "summary.json").read_text()) if (an / "summary.json").exists() \
         else {}
     d = summary.get("params", {}).get("d")

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.io.tables import read_table
+
 __all__ = ["err_column", "frame_means"]
 
 #: Columns that describe the frame, not a measured quantity.
@@ -62,7 +64,7 @@ def frame_means(sources, name: str, gamma_frames) -> pd.DataFrame | None:
     paths = [Path(s) / name for s in sources]
     if not paths or not all(p.is_file() for p in paths):
         return None
-    tables = [pd.read_csv(p) for p in paths]
+    tables = [read_table(p) for p in paths]
     gamma_frames = np.asarray(gamma_frames, dtype=float)
     ref = tables[0]
     for p, t in zip(paths, tables, strict=True):

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.io.tables import read_table
 from analysis.observables.profiles import cumulative_strain, fit_zone
 
 __all__ = ["EnsembleProfiles", "PoolEstimate", "RealizationTables", "estimate",
@@ -59,8 +60,8 @@ def read_realization(analysis_dir: str | Path) -> RealizationTables:
     for name in ("profiles.csv", "widths.csv", "summary.json"):
         if not (an / name).is_file():
             raise FileNotFoundError(f"{an}: no {name} (analyse the run first)")
-    return RealizationTables(str(an), pd.read_csv(an / "profiles.csv"),
-                             pd.read_csv(an / "widths.csv"),
+    return RealizationTables(str(an), read_table(an / "profiles.csv"),
+                             read_table(an / "widths.csv"),
                              json.loads((an / "summary.json").read_text()))
 
 

@@ -59,6 +59,7 @@ from analysis.ensemble.pool import (
 )
 from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
 from analysis.figures import save_figure
+from analysis.io.tables import read_table
 from analysis.observables.relax import fit_relaxation
 from analysis.results import plot_profiles, plot_relaxation
 from dem_cases.ensemble import EnsembleDir
@@ -364,5 +365,5 @@ def ensemble_curves(ensemble_dir) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
     """
     ed = EnsembleDir(ensemble_dir)
     pooled, _ = load_curve(ed.path)
-    reals = pd.read_csv(ed.analysis / "realizations.csv")
+    reals = read_table(ed.analysis / "realizations.csv")
     return pooled, [load_curve(ed.path / a)[0] for a in reals["analysis_dir"]]

@@ -229,6 +229,11 @@ def calibrate_target(target, out, options: FitOptions | None = None, *, compare:
         notify(f"{target}: no current analysis/ (missing, or the run changed since): analyzing "
                f"the dumps (as `splitbottom analyze {target}`)")
     curve, meta = load_target(target, progress=frames)
+    n_boot = options.settings.get("n_boot")
+    if n_boot and not (isinstance(curve, CalibrationTarget) and curve.can_bootstrap):
+        raise ValueError(f"n_boot (--boot) = {n_boot}: the bootstrap refits resample DEM "
+                         f"realizations, and {meta['source']} is a single curve (no ensemble "
+                         f"of at least 2 realizations); omit --boot or give --boot 0")
     notify(f"{meta['source']}: {len(curve)} points, γ = {curve['gamma'].min():.3g} .. "
            f"{curve['gamma'].max():.3g}")
     if compare and meta.get("n_realizations"):

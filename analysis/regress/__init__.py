@@ -21,7 +21,7 @@ __getattr__, _, __all__ = lazy_loader.attach(__name__, submod_attrs={
                  "load_baseline"],
     "observables": ["run_observables"],
     "stats": ["Comparison", "Summary", "compare", "holm", "summarise"],
-    "workflow": ["DEFAULT_ALPHA", "CheckResult", "check", "record"],
+    "workflow": ["DEFAULT_ALPHA", "CheckResult", "check", "check_junit_path", "record"],
 })
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 import pandas as pd
 import tomli_w
 
+from analysis.io.tables import read_table
 from analysis.regress.stats import Summary
 from dem_cases.case import MODEL_VERSION, Case, CaseError, list_presets
 from splitbase.files import atomic_write_text, canonical_digest
@@ -237,7 +238,7 @@ def _load_case(d: Path) -> CaseBaseline:
         raise RegressError(f"{case_file}: {exc}") from exc
     values = None
     if (d / "realizations.csv").is_file():
-        values = pd.read_csv(d / "realizations.csv")
+        values = read_table(d / "realizations.csv")
     return CaseBaseline(name=name, source=_get(doc, path, "case.source", str), case=case,
                         case_hash=_get(doc, path, "case.hash", str),
                         key=_get(doc, path, "case.key", str), seeds=list(seeds),

@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.io.tables import read_table
 from analysis.pipelines.analyze import analyze_run
 from dem_cases.liggghts.log import parse_log
 from dem_cases.rundir import read_run_json
@@ -157,7 +158,7 @@ def analysis_observables(analysis_dir: str | Path, meta: dict,
         v = zone.get(key)
         out[name] = math.nan if v is None else float(v) / d
     out["gamma_final"] = float(summary.get("gamma_final", math.nan))
-    widths = pd.read_csv(an / "widths.csv")
+    widths = read_table(an / "widths.csv")
     if "surface: w" in widths:
         ok = widths["surface: ok"].astype(str).str.lower() == "true" \
             if "surface: ok" in widths else np.ones(len(widths), bool)
@@ -168,7 +169,7 @@ def analysis_observables(analysis_dir: str | Path, meta: dict,
                 out[f"{name}(gamma={gp:.2f})"] = _interp(g, v, gp) / d
     height = an / "density_height.csv"
     if height.is_file():
-        dh = pd.read_csv(height)
+        dh = read_table(height)
         cols = _phi_columns(dh)
         zb = float(geo.get("z_bottom", 0.0))
         fill = float(geo.get("fill_height", math.nan))
@@ -183,7 +184,7 @@ def analysis_observables(analysis_dir: str | Path, meta: dict,
             out[f"phi(z={zi:.2f}d)"] = float(v)
     order = an / "order.csv"
     if order.is_file():
-        o = pd.read_csv(order)
+        o = read_table(order)
         if len(o):
             out["S_final"] = float(o["S [1]"].iloc[-1])
             out["theta_av"] = float(o["theta_av [deg]"].iloc[-1])

@@ -54,8 +54,8 @@ from dem_cases.ensemble import (
 )
 from splitbase.provenance import describe_input, provenance, utc_now
 
-__all__ = ["DEFAULT_ALPHA", "CheckResult", "CaseCheck", "check", "check_seed", "observe",
-           "record", "run_realizations"]
+__all__ = ["DEFAULT_ALPHA", "CheckResult", "CaseCheck", "check", "check_junit_path",
+           "check_seed", "observe", "record", "run_realizations"]
 
 #: default family-wise false-alarm rate of a check
 DEFAULT_ALPHA = 0.01
@@ -316,6 +316,29 @@ class CheckResult:
         ET.indent(root)
         ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
         return path
+
+
+def check_junit_path(path: str | os.PathLike) -> Path:
+    """Check that a JUnit XML file can be written at ``path`` (before a check runs): not a
+    directory, its nearest existing parent a writable directory.  Writes nothing.
+
+    Raises
+    ------
+    RegressError
+        Naming ``--junit`` and the path.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise RegressError(f"--junit {path}: is a directory; expected a file name")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise RegressError(f"--junit {path}: the file is not writable")
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise RegressError(f"--junit {path}: cannot create it in {parent} (not a writable "
+                           f"directory)")
+    return path
 
 
 def _g(v: float, digits: int) -> str:

@@ -23,6 +23,7 @@ from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
 from analysis.fields import FieldOptions, field_maps, run_fields
+from analysis.io.tables import read_table
 from analysis.snapshot import render_snapshot
 from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from splitbase.extras import MissingExtra
@@ -144,7 +145,7 @@ def _analysis_sections(an: Path) -> dict:
         out[sid] = {"images": imgs}
     relax = an / "relaxation.csv"
     if relax.exists():
-        out["strains"] = {"tables": [_table(pd.read_csv(relax))]}
+        out["strains"] = {"tables": [_table(read_table(relax))]}
     return out
 
 

@@ -32,6 +32,7 @@ import filelock
 import numpy as np
 import pandas as pd
 
+from analysis.io.tables import read_table
 from analysis.outputs import ensemble_analysis_is_current
 from analysis.pipelines.analyze import analyze_ensemble
 from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
@@ -93,7 +94,7 @@ def dem_observables(run_dir: Path) -> dict:
     d = float(summary["params"]["d"])
     frac = float(summary["params"].get("stationary_fraction") or 1 / 3)
     rec["w_s [d]"] = float(summary["stationary_zone"]["w [m]"]) / d
-    widths = pd.read_csv(an / "widths.csv")
+    widths = read_table(an / "widths.csv")
     ok = widths[widths["surface: ok"].astype(bool)]
     if len(ok):
         rec["gamma_min"] = float(ok["gamma [1]"].min())
@@ -102,12 +103,12 @@ def dem_observables(run_dir: Path) -> dict:
         if len(w) > 1:
             rec["w_s_err [d]"] = float(np.std(w, ddof=1) / np.sqrt(len(w)) / d)
     if (an / "density.csv").is_file():
-        phi = _window(pd.read_csv(an / "density.csv"), frac)["phi_zone [1]"].to_numpy(float)
+        phi = _window(read_table(an / "density.csv"), frac)["phi_zone [1]"].to_numpy(float)
         rec["phi_zone"] = float(phi.mean())
         if len(phi) > 1:
             rec["phi_zone_err"] = float(phi.std(ddof=1) / np.sqrt(len(phi)))
     if (an / "order.csv").is_file():
-        order = pd.read_csv(an / "order.csv")
+        order = read_table(an / "order.csv")
         if "S [1]" in order:
             rec["S"] = float(_window(order, frac)["S [1]"].mean())
     return rec

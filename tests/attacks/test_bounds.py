@@ -326,3 +326,80 @@ def test_a_run_still_settling_says_so_not_give_run_json_dumps(tmp_path, capsys, 
     assert rc == 1, err
     assert f"the run is {status} at stage 'settle'" in err and todo in err, err
     assert "give run.json" not in err and "matches no file" not in err
+
+
+# --- partial ensembles: fields warn, export checks first and writes only whole files -----------
+
+
+def _partial_ensemble(tmp_path) -> Path:
+    """Two completed realizations (copies of the contacts run) and one interrupted while
+    settling: its run directory exists, with no frames."""
+    import shutil
+
+    from tests.support.datafiles import CONTACTS_RUN
+
+    ens = tmp_path / "ens"
+    for i in range(2):
+        shutil.copytree(CONTACTS_RUN, ens / "realizations" / f"r{i}")
+    bad = _copy_run(tmp_path, "interrupted", "interrupted")
+    shutil.move(bad, ens / "realizations" / "r2")
+    recs = [{"index": i, "run_dir": f"realizations/r{i}", "status": s}
+            for i, s in enumerate(["completed", "completed", "interrupted"])]
+    (ens / "ensemble.json").write_text(json.dumps({"realizations": recs}))
+    return ens
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", ["fields", "export"])
+def test_fields_and_export_of_a_partial_ensemble_warn_and_use_the_completed(tmp_path, capsys,
+                                                                            command):
+    """The issue: ``fields`` on a partial ensemble gave no partial warning; ``export`` failed
+    halfway and left half its output."""
+    ens = _partial_ensemble(tmp_path)
+    out = tmp_path / "out"
+    rc, stdout, err = _cli([command, ens, "-o", out, "--no-progress", "--spacing", "0.5"],
+                           capsys)
+    assert rc == 0, err
+    assert stdout.count("PARTIAL ensemble: 1 of 3 realizations not completed") == 2, stdout
+    if command == "export":
+        assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["r0", "r1"]
+        assert not list(out.rglob("*.tmp*"))  # every file renamed into place
+
+
+# --- the rest of the poor items -----------------------------------------------------------
+
+
+def test_boot_on_a_single_curve_is_refused_not_ignored(tmp_path, capsys):
+    curve = tmp_path / "curve.csv"
+    curve.write_text("gamma,w\n" + "".join(f"{g},{1 + g / 10:.3f}\n" for g in range(1, 30)))
+    rc, _, err = _cli(["calibrate", curve, "-o", tmp_path / "out", "--height-d", "20",
+                       "--boot", "5", "--quick", "--no-progress"], capsys)
+    assert rc == 1 and "n_boot (--boot) = 5" in err and "single curve" in err, err
+    assert "--boot 0" in err
+
+
+def test_a_binary_realizations_csv_names_the_file(tmp_path):
+    from analysis.io.tables import read_table
+
+    f = tmp_path / "realizations.csv"
+    import gzip
+
+    f.write_bytes(gzip.compress(b"gamma,w\n" * 1000))  # e.g. a compressed copy saved as .csv
+    with pytest.raises(ValueError, match=r"realizations\.csv: cannot read it as a CSV table"):
+        read_table(f)
+
+
+@pytest.mark.parametrize("where", ["parent is a file", "a directory"])
+def test_an_unwritable_junit_path_is_refused_before_the_check(tmp_path, capsys, where):
+    from analysis.regress import RegressError, check_junit_path
+
+    (tmp_path / "file").write_text("x")
+    path = tmp_path / "file" / "j.xml" if where == "parent is a file" else tmp_path
+    with pytest.raises(RegressError, match=r"--junit"):
+        check_junit_path(path)
+    t0 = time.perf_counter()
+    rc, out, err = _cli(["regress", "check", ROOT / "tests" / "data" / "baselines", "--junit",
+                         path, "--sequential"], capsys)
+    assert rc == 1 and "--junit" in err and "PASSED" not in out, err
+    assert time.perf_counter() - t0 < 10  # refused before any realization runs
+    check_junit_path(tmp_path / "new" / "dir" / "j.xml")  # a path to be created is fine

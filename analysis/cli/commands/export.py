@@ -15,10 +15,14 @@ from analysis.cli._progress import Counter
 
 analysis_fields = load("analysis.fields")
 outputs = load("analysis.outputs")
+status_pipeline = load("analysis.pipelines.status")
 products_pipeline = load("analysis.pipelines.products")
 
 
 def _export(args) -> int:
+    note = status_pipeline.partial_run_note(args.target)  # first and last
+    if note:
+        print(f"warning: {note}")
     opts = analysis_fields.FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
     with Counter("frames", "frame", enabled=not args.no_progress) as bar:
         written = products_pipeline.export(
@@ -27,6 +31,8 @@ def _export(args) -> int:
             progress=bar)
     for pvd in written:
         print(f"wrote {pvd}" + ("" if args.no_fields else f" and {pvd.parent / 'fields.vtr'}"))
+    if note:
+        print(f"warning: {note}")
     return 0
 
 

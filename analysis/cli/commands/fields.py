@@ -17,9 +17,13 @@ from analysis.cli._progress import Counter
 products_pipeline = load("analysis.pipelines.products")
 analysis_fields = load("analysis.fields")
 outputs = load("analysis.outputs")
+status_pipeline = load("analysis.pipelines.status")
 
 
 def _fields(args) -> int:
+    note = status_pipeline.partial_run_note(args.run)  # first and last
+    if note:
+        print(f"warning: {note}")
     opts = analysis_fields.FieldOptions(kernel=args.kernel, width=args.width,
                                         cutoff=args.cutoff, spacing=args.spacing,
                                         every=args.every, velocity=args.velocity)
@@ -40,6 +44,8 @@ def _fields(args) -> int:
               f"median {info['mu_median']:.3f} over {info['n_bulk']} grid points")
     for p in paths:
         print(f"wrote {p}")
+    if note:
+        print(f"warning: {note}")
     return 0
 
 

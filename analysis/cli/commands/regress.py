@@ -54,6 +54,8 @@ def _record(args) -> int:
 
 def _check(args) -> int:
     regress.load_baseline(args.baseline)  # a bad baseline or option fails before the engine starts
+    if args.junit:
+        regress.check_junit_path(args.junit)
     if not 0.0 < args.alpha < 1.0:
         raise regress.RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), "
                                    f"got {args.alpha}")
