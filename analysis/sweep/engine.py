@@ -31,6 +31,7 @@ Retries
 from __future__ import annotations
 
 import itertools
+import logging
 import os
 import shutil
 import sys
@@ -47,7 +48,8 @@ with optional("distributed", "the dask engine (sweeps, ensembles in parallel)"):
     from distributed.cfexecutor import ClientExecutor
     from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "available_cores", "merge_cache"]
+__all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "QuietRetriesPlugin", "available_cores",
+           "merge_cache"]
 
 #: Retries of a task that raised (a LIGGGHTS crash, an I/O error) before it counts as failed.
 DEFAULT_RETRIES = 2
@@ -145,6 +147,32 @@ class NumbaCachePlugin(WorkerPlugin):
                 merge_cache(Path(self.path), Path(self.path).parent.parent)
             finally:
                 shutil.rmtree(self.path, ignore_errors=True)
+
+
+class _DropComputeFailed(logging.Filter):
+    """Drops distributed.worker's "Compute Failed" records (an exception with its traceback)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("Compute Failed")
+
+
+class QuietRetriesPlugin(WorkerPlugin):
+    """Worker plugin of the embedded cluster: a task that raised is not logged by the worker.
+
+    dask's worker logs every exception of a task at ERROR with its traceback, also when
+    :meth:`Engine.submit`'s retries then recover it (a LIGGGHTS crash that the rerun from the
+    last restart survives).  The failures that remain after the retries reach the client as
+    the task's exception, and the sweep and ensemble runners report them (a failed point,
+    a failed realization, with the message), so nothing real goes unsaid.
+    """
+
+    name = "splitbottom-quiet-retries"
+
+    def setup(self, worker) -> None:
+        """Install the filter on the worker process's ``distributed.worker`` logger."""
+        log = logging.getLogger("distributed.worker")
+        if not any(isinstance(f, _DropComputeFailed) for f in log.filters):
+            log.addFilter(_DropComputeFailed())
 
 
 def merge_cache(mine: Path, base: Path) -> list[Path]:
@@ -283,6 +311,7 @@ class Engine:
             self.client.register_plugin(NumbaCachePlugin(self.numba_cache if self.embedded
                                                          else None))
         if self.embedded:
+            self.client.register_plugin(QuietRetriesPlugin())
             self.client.wait_for_workers(len(self.cluster.workers))
         return self
 

@@ -403,3 +403,33 @@ def test_an_unwritable_junit_path_is_refused_before_the_check(tmp_path, capsys, 
     assert rc == 1 and "--junit" in err and "PASSED" not in out, err
     assert time.perf_counter() - t0 < 10  # refused before any realization runs
     check_junit_path(tmp_path / "new" / "dir" / "j.xml")  # a path to be created is fine
+
+
+def _flaky(marker: str) -> int:
+    """Fails on its first call (a LIGGGHTS crash the retry recovers), then returns 42."""
+    m = Path(marker)
+    if not m.exists():
+        m.write_text("crashed once")
+        raise RuntimeError("simulated LIGGGHTS crash, first attempt")
+    return 42
+
+
+def _always_fails(_: int) -> int:
+    raise RuntimeError("simulated LIGGGHTS crash, every attempt")
+
+
+@pytest.mark.slow
+def test_a_recovered_retry_prints_no_dask_error_and_a_real_failure_still_raises(tmp_path,
+                                                                               capfd):
+    """The issue: a LIGGGHTS crash that was retried and recovered still printed dask's ERROR
+    and a full traceback.  A real LocalCluster; the worker's stderr is captured by capfd."""
+    from analysis.sweep.engine import Engine
+
+    with Engine(n_workers=1, threads_per_worker=1) as eng:
+        assert eng.submit(_flaky, str(tmp_path / "marker"), retries=2).result() == 42
+        time.sleep(1.0)  # the worker's log lines reach its stderr
+        err = capfd.readouterr().err
+        assert (tmp_path / "marker").exists()  # it did fail once
+        assert "Compute Failed" not in err and "Traceback" not in err, err
+        with pytest.raises(RuntimeError, match="every attempt"):
+            eng.submit(_always_fails, 0, retries=1).result()
