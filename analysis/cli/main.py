@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 
 from splitbase.extras import MissingExtra
@@ -48,8 +49,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame) -> None:
+    """SIGTERM stops a command as the first Ctrl-C does (KeyboardInterrupt): its manifest
+    says ``interrupted`` and a DEM run stays resumable."""
+    raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``splitbottom`` console script."""
+    if argv is None:  # the command line's own process (a caller passing argv keeps its own)
+        signal.signal(signal.SIGTERM, _terminate)
     ensure_cache_dir()  # before any numba kernel is imported (the workers copy this cache)
     parser = build_parser()
     args = parser.parse_args(argv)

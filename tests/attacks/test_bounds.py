@@ -106,11 +106,12 @@ def _progress_seen(buf: list[str]) -> bool:
 
 
 @pytest.mark.slow
-def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes(tmp_path):
-    """The issue's Bad 4: Ctrl-C ignored twice, manifest left at "running".  Here a real SIGINT
-    goes to a real ``band run`` whose kernel calls take about a second; it must stop within a
-    few seconds, exit 130 and leave the manifest at "interrupted"; the same command then runs
-    to completion without --overwrite."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes(tmp_path, sig):
+    """The issue's Bad 4: Ctrl-C ignored twice, SIGTERM left the manifest at "running".  Here
+    a real SIGINT (SIGTERM) goes to a real ``band run`` whose kernel calls take about a
+    second; it must stop within a few seconds, exit 130 and leave the manifest at
+    "interrupted"; the same command then runs to completion without --overwrite."""
     cfg = _band(tmp_path, H=120, R=2, T=2500)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "analysis.cli", "band", "run", str(cfg), "-o", str(out)]
@@ -126,7 +127,7 @@ def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes
             time.sleep(0.1)
         assert proc.poll() is None and _progress_seen(buf), "".join(buf)
         t0 = time.monotonic()
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         rc = proc.wait(timeout=30)
         stopped_after = time.monotonic() - t0
     finally:
@@ -139,6 +140,8 @@ def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "interrupted"
     assert "KeyboardInterrupt" in json.dumps(manifest)
+    if sig != signal.SIGINT:
+        return
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=tmp_path,
                           timeout=600)
     assert done.returncode == 0, done.stderr
