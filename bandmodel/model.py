@@ -38,7 +38,7 @@ CHUNK_WORK = 40_000
 #: and progress reports wait for the call to return.  The events per call follow from the
 #: measured time of the previous call (:func:`_next_step`), the first from
 #: :func:`event_seconds`; a single event of a very large lattice can still take longer.
-CHUNK_SECONDS = 1.0
+CHUNK_SECONDS = 2.0
 #: Cost of one event of one realization, seconds per ``(H * (W + 2)) ** 1.5``: the mean of
 #: the first events at H = 600 (W = 2400, one thread, this 2-core machine, a loaded one):
 #: 4 s per event (0.5 .. 10 s).  It overestimates smaller lattices (H = 200: 0.15 s
@@ -57,10 +57,10 @@ def event_seconds(H: int, W: int) -> float:
 
 def _next_step(step: int, events: int, elapsed: float, cap: int) -> int:
     """Events per realization of the next kernel call: ``CHUNK_SECONDS`` at the rate of the
-    last call (``events`` in ``elapsed`` s), at most 4 times ``step`` and at most ``cap``."""
+    last call (``events`` in ``elapsed`` s), at most 16 times ``step`` and at most ``cap``."""
     rate = elapsed / max(events, 1)
     want = int(CHUNK_SECONDS / rate) if rate > 0 else cap
-    return max(1, min(want, 4 * step, cap))
+    return max(1, min(want, 16 * step, cap))
 
 
 def cost_factor(params: BandParams) -> np.ndarray:

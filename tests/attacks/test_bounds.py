@@ -90,9 +90,9 @@ def test_kernel_calls_are_sized_by_their_time_not_by_a_fixed_event_count():
 
     assert model._first_step(1, 600, 2400, 40_000) == 1
     assert model._first_step(64, 20, 80, 625) > 20
-    # the next call: CHUNK_SECONDS at the last call's rate, growing at most 4x
+    # the next call: CHUNK_SECONDS at the last call's rate, growing at most 16x
     assert model._next_step(10, 10, 5.0 * model.CHUNK_SECONDS, 1000) == 2
-    assert model._next_step(10, 10, 1e-6, 1000) == 40
+    assert model._next_step(10, 10, 1e-6, 1000) == 160
     assert model._next_step(10, 10, 1e-9, 25) == 25
 
 
