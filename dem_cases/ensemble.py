@@ -51,6 +51,7 @@ from typing import Any
 
 import filelock
 
+from splitbase.environment import available_cores
 from splitbase.files import canonical_digest
 from splitbase.provenance import utc_now
 
@@ -325,6 +326,10 @@ def run_ensemble(case: Case, ensemble_dir: str | os.PathLike | None = None, *, n
     """
     if isinstance(np, bool) or not isinstance(np, int) or np < 1:
         raise ValueError(f"np: expected an integer >= 1, got {np!r}")
+    if executor is None and np > available_cores():  # here: this machine's cores
+        raise ValueError(f"np = {np} MPI ranks per realization, but this machine gives this "
+                         f"process {available_cores()} cores: expected np <= "
+                         f"{available_cores()}")
     t0 = time.monotonic()
     cases = realization_cases(case, n)
     n = len(cases)
