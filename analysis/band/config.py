@@ -349,9 +349,11 @@ def time_budget() -> float:
         raise ConfigError(str(exc)) from None
 
 
-def check_time(params, source: str = "config", force: bool = False) -> float:
+def check_time(params, source: str = "config", force: bool = False,
+               flag: str | None = "--force") -> float:
     """Refuse a run whose :func:`estimate_seconds` exceeds :func:`time_budget` (unless
-    ``force``); the estimate, seconds.
+    ``force``); the estimate, seconds.  ``flag``: the option that forces it, named in the
+    message (None: there is none, only $SPLITBOTTOM_TIME_BUDGET_H).
 
     Raises
     ------
@@ -364,7 +366,8 @@ def check_time(params, source: str = "config", force: bool = False) -> float:
             f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
             f"{params.T} would take about {environment.duration(est)} (estimated), above the "
             f"budget of {environment.duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected a "
-            f"smaller lattice, fewer realizations R or events T, or --force to run it anyway")
+            f"smaller lattice, fewer realizations R or events T"
+            + (f", or {flag} to run it anyway" if flag else ""))
     return est
 
 

@@ -29,6 +29,7 @@ once; invalid points are collected (:attr:`Sweep.invalid`).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +37,7 @@ from typing import Any
 
 from pydantic import Field, StrictBool, StrictInt, StrictStr
 
-from analysis.band.config import ConfigError, parse_config
+from analysis.band.config import ConfigError, check_time, parse_config
 from dem_cases.case import SCHEMA, Case, CaseError
 from dem_cases.case.schema import SECTIONS
 from dem_cases.ensemble import EnsembleDir, default_ensemble_dir, realization_cases
@@ -284,7 +285,8 @@ def _base_band(raw: dict, opts: SweepOptions, src: Path) -> dict | None:
         raise SweepError(f"{src}: [sweep] band = {opts.band!r}: {exc}") from None
 
 
-def _point(i: int, ov: dict, case0: dict | None, band0: dict | None, src: Path) -> Point:
+def _point(i: int, ov: dict, case0: dict | None, band0: dict | None, src: Path,
+           shards: int = 1) -> Point:
     """Apply the overrides and validate; a failure becomes the point's ``error``."""
     pt = Point(i, ov)
     where = f"{src}: point {i} ({pt.label})"
@@ -306,7 +308,9 @@ def _point(i: int, ov: dict, case0: dict | None, band0: dict | None, src: Path) 
             band = copy.deepcopy(band0)
             for k, v in band_ov.items():
                 _set(band, k, v)
-            parse_config(band, source=where)
+            params = parse_config(band, source=where).params
+            # each shard runs on a worker of its own: its share of the realizations
+            check_time(dataclasses.replace(params, R=-(-params.R // shards)), where, flag=None)
             pt.band = band
     except (CaseError, ConfigError, ValueError, TypeError) as exc:
         msg = str(exc)
@@ -357,5 +361,6 @@ def load_sweep(path: str | Path) -> Sweep:
     if case0 is None and band0 is None:
         raise SweepError(f"{src}: [sweep] names no case and no band model: give case = PRESET "
                          "or FILE, and/or band = FILE (or a [band] table)")
-    points = [_point(i, ov, case0, band0, src) for i, ov in enumerate(_overrides(raw, src))]
+    points = [_point(i, ov, case0, band0, src, opts.shards)
+              for i, ov in enumerate(_overrides(raw, src))]
     return Sweep(src, opts, canonical_digest(raw), points)

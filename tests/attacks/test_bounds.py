@@ -436,3 +436,17 @@ def test_a_recovered_retry_prints_no_dask_error_and_a_real_failure_still_raises(
         assert "Compute Failed" not in err and "Traceback" not in err, err
         with pytest.raises(RuntimeError, match="every attempt"):
             eng.submit(_always_fails, 0, retries=1).result()
+
+
+def test_a_sweep_band_point_beyond_the_time_budget_is_an_invalid_point(tmp_path):
+    from analysis.sweep.spec import load_sweep
+
+    f = tmp_path / "s.toml"
+    f.write_text("[sweep]\nshards = 2\n\n[band.model]\nH = 20\nm_p = 1.5\nsigma_p = 0.85\n"
+                 "m_r = 0.8\nsigma_r = 0.2\nR = 4\nT = 50\n\n[[points]]\nmodel.H = 20\n\n"
+                 "[[points]]\nmodel.H = 3000\nmodel.T = 1000\n")
+    sweep = load_sweep(f)
+    assert sweep.points[0].error is None
+    err = sweep.points[1].error
+    assert err and "H = 3000" in err and "R = 2" in err and "(estimated)" in err, err
+    assert "--force" not in err and "SPLITBOTTOM_TIME_BUDGET_H" in err
