@@ -39,10 +39,10 @@ CHUNK_WORK = 40_000
 #: measured time of the previous call (:func:`_next_step`), the first from
 #: :func:`event_seconds`; a single event of a very large lattice can still take longer.
 CHUNK_SECONDS = 2.0
-#: Cost of one event of one realization, seconds per ``(H * (W + 2)) ** 1.5``: the mean of
-#: the first events at H = 600 (W = 2400, one thread, this 2-core machine, a loaded one):
-#: 4 s per event (0.5 .. 10 s).  It overestimates smaller lattices (H = 200: 0.15 s
-#: estimated, 0.027 s measured), so the first call of a run is short rather than long.
+#: Cost of one event of one realization, seconds per ``(H * (W + 2)) ** 1.5``, a generous
+#: estimate: ``splitbottom bench band_chunks --H 200 400 600`` (this 2-core machine at load
+#: average 19) measured mean 0.063, 0.54, 1.66 s per event (max 0.14, 1.23, 4.25 s) against
+#: 0.15, 1.18, 3.98 s estimated.
 _EVENT_SECONDS = 2.3e-9
 
 

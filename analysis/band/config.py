@@ -329,9 +329,8 @@ def estimate_seconds(params) -> float:
     """Wall time a band-model run of ``params`` may take (seconds, a generous estimate).
 
     ``R * T`` events at :func:`bandmodel.model.event_seconds` each, the realizations of a
-    batch spread over numba's threads.  Calibrated on the first events of H = 600 on this
-    2-core machine; it overestimates smaller lattices (H = 30, R = 64, T = 1000 is estimated
-    at about 2 min, runs in about 10 s).
+    batch spread over numba's threads (``splitbottom bench band_chunks`` compares the
+    estimate with measured events).
     """
     H, W, R, T = int(params.H), int(params.W), int(params.R), int(params.T)
     site = H * (W + 2)
