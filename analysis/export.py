@@ -364,8 +364,15 @@ def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool 
         import pyvista  # noqa: F401
     target, out_dir = Path(target), Path(out_dir)
     if is_ensemble_dir(target):
-        ed = EnsembleDir(target)
-        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
+        try:
+            recs = EnsembleDir(target).records()
+        except (KeyError, TypeError, ValueError):  # a hand-built ensemble.json without records
+            recs = None
+        if recs is None:  # every realization directory with a run.json
+            runs = sorted(p for p in (target / "realizations").iterdir()
+                          if (p / "run.json").exists())
+        else:
+            runs = [target / r["run_dir"] for r in recs if r["status"] == "completed"]
         if not runs:
             raise FileNotFoundError(f"{target}: no completed realization to export (run "
                                     f"`splitbottom dem run {target}`)")
