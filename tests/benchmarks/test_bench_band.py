@@ -54,3 +54,13 @@ def test_bench_band_scaling_only_for_chosen_heights(capsys):
     assert "time per event vs H" in out and "exact minimal paths per second" not in out
     rows = [ln.split() for ln in out.splitlines() if ln.strip()[:2] in ("12", "50")]
     assert [r[0] for r in rows] == ["12", "50"] and rows[1][-1].endswith("x")
+
+
+def test_bench_band_chunks_quick_runs(bench_results):
+    assert main(["bench", "band_chunks", "--quick"]) == 0
+    (path,) = bench_results.glob("band_chunks-*-quick.json")
+    fig = json.loads(path.read_text())["figures"]
+    assert [r["H"] for r in fig["events"]] == [10, 20]
+    assert all(r["estimate_s"] > 0 and r["mean_rest_s"] > 0 for r in fig["events"])
+    (sp,) = fig["chunk_speed"]
+    assert sp["wall_ratio"] > 0 and sp["calls"]["one call"] == 1
