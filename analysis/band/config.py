@@ -20,7 +20,6 @@ Errors are :class:`ConfigError` (a ValueError) naming the table and field.
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -31,11 +30,13 @@ from pydantic.dataclasses import dataclass
 import bandmodel
 from analysis.band.stationary import STATIONARY_FRACTION
 from bandmodel.model import BATCH, BATCH_MEMORY
+from splitbase import environment
 from splitbase.files import read_toml
 from splitbase.validation import errors_by_field
 
-__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "estimate_bytes", "load_config",
-           "memory_limit", "parse_config"]
+__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "TIME_BUDGET_H", "check_time",
+           "estimate_bytes", "estimate_seconds", "load_config", "memory_limit", "parse_config",
+           "time_budget"]
 
 
 class ConfigError(ValueError):
@@ -297,26 +298,76 @@ def estimate_bytes(params) -> int:
 
 
 def memory_limit() -> int:
-    """Bytes a band-model run may use: ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` (GiB), else half of
-    this machine's memory."""
-    raw = os.environ.get("SPLITBOTTOM_MEMORY_LIMIT_GB")
-    if raw is not None:
-        try:
-            return int(float(raw) * 2**30)
-        except ValueError:
-            raise ConfigError(f"$SPLITBOTTOM_MEMORY_LIMIT_GB: expected a number of GiB, got "
-                              f"{raw!r}") from None
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    """Bytes a band-model run may use (:func:`splitbase.environment.memory_limit`:
+    ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` GiB, else half of this machine's memory)."""
+    try:
+        return environment.memory_limit()
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def _check_memory(params, source: str) -> None:
     need, limit = estimate_bytes(params), memory_limit()
     if need > limit:
+        R, T = int(params.R), int(params.T)
+        per_r = 8 * T + (8 * int(params.H) * int(params.W) if params.zone_stats else 0)
+        big_r = R * per_r > need / 2  # the per-realization outputs dominate
+        fix = (f"fewer realizations R (each keeps {per_r / 2**20:.3g} MiB of results)" if big_r
+               else "a smaller lattice H, W or fewer events T")
         raise ConfigError(
-            f"{source}: [model] H = {params.H}, W = {params.W}, T = {params.T} would need "
-            f"about {need / 2**30:.3g} GiB, above the limit of {limit / 2**30:.3g} GiB (half "
-            f"of this machine's memory, or $SPLITBOTTOM_MEMORY_LIMIT_GB); expected a smaller "
-            f"lattice")
+            f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
+            f"{params.T} would need about {need / 2**30:.3g} GiB, above the limit of "
+            f"{limit / 2**30:.3g} GiB (half of this machine's memory, or "
+            f"$SPLITBOTTOM_MEMORY_LIMIT_GB); expected {fix}")
+
+
+#: Default time budget of one band-model run, hours ($SPLITBOTTOM_TIME_BUDGET_H overrides it).
+TIME_BUDGET_H = environment.TIME_BUDGET_H
+
+
+def estimate_seconds(params) -> float:
+    """Wall time a band-model run of ``params`` may take (seconds, a generous estimate).
+
+    ``R * T`` events at :func:`bandmodel.model.event_seconds` each, the realizations of a
+    batch spread over numba's threads (``splitbottom bench band_chunks`` compares the
+    estimate with measured events).
+    """
+    H, W, R, T = int(params.H), int(params.W), int(params.R), int(params.T)
+    site = H * (W + 2)
+    batch = max(1, min(BATCH, R, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * site)))
+    par = max(1, min(batch, int(numba_config.NUMBA_NUM_THREADS)))
+    return R * T * bandmodel.model.event_seconds(H, W) / par
+
+
+def time_budget() -> float:
+    """Seconds a band-model run may be estimated to take without ``--force``
+    (:func:`splitbase.environment.time_budget`)."""
+    try:
+        return environment.time_budget()
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def check_time(params, source: str = "config", force: bool = False,
+               flag: str | None = "--force") -> float:
+    """Refuse a run whose :func:`estimate_seconds` exceeds :func:`time_budget` (unless
+    ``force``); the estimate, seconds.  ``flag``: the option that forces it, named in the
+    message (None: there is none, only $SPLITBOTTOM_TIME_BUDGET_H).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``H``, ``W``, ``R``, ``T``, the estimate and the budget.
+    """
+    est, budget = estimate_seconds(params), time_budget()
+    if est > budget and not force:
+        raise ConfigError(
+            f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
+            f"{params.T} would take about {environment.duration(est)} (estimated), above the "
+            f"budget of {environment.duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected a "
+            f"smaller lattice, fewer realizations R or events T"
+            + (f", or {flag} to run it anyway" if flag else ""))
+    return est
 
 
 def load_config(path: str | Path) -> BandConfig:

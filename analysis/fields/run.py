@@ -28,7 +28,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis.fields.compute import FieldOptions, Fields, one_realization_meta, pooled_fields
+from analysis.fields.compute import (
+    FieldOptions,
+    Fields,
+    one_realization_meta,
+    pooled_fields,
+    prepare_pooled,
+)
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 from analysis.io import read
 from analysis.io.rundir import find_inputs, is_run_dir, read_run_json
@@ -37,8 +43,8 @@ from analysis.observables.transient import keep_types
 from dem_cases.ensembledir import EnsembleDir, is_ensemble_dir
 from splitbase.files import atomic_write_text
 
-__all__ = ["BULK_PHI", "RunFields", "contact_dumps", "field_maps", "run_fields",
-           "write_fields"]
+__all__ = ["BULK_PHI", "RunFields", "check_run_fields", "contact_dumps", "field_maps",
+           "run_fields", "write_fields"]
 
 #: Packing fraction below which a grid point counts as outside the bed (free surface).
 BULK_PHI = 0.3
@@ -125,6 +131,46 @@ class RunFields:
         return np.where(self.bulk(), self.stress.mu, np.nan)
 
 
+def _load_runs(target):
+    """``(ensemble?, run directories, dump patterns, cells, trajectories)`` of a run or an
+    ensemble directory (its completed realizations); the trajectories are read lazily."""
+    ensemble = is_ensemble_dir(target)
+    if ensemble:
+        ed = EnsembleDir(target)
+        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
+        if not runs:
+            raise ValueError(f"{ed.path}: no completed realization to coarse-grain (run "
+                             f"`splitbottom dem run {ed.path}`)")
+    else:
+        runs = [Path(target)]
+    dumps, cells, trajs = [], [], []
+    for run in runs:
+        pattern, meta, _ = find_inputs(run)
+        if not meta:
+            raise ValueError(f"{run}: the fields need a run directory with run.json "
+                             "(geometry, d, timestep); a bare dump has none")
+        dumps.append(pattern)
+        cells.append(CellParams.from_mapping(meta))
+        trajs.append(read(pattern))
+    return ensemble, runs, dumps, cells, trajs
+
+
+def check_run_fields(target, options: FieldOptions | None = None, stress: bool = True) -> None:
+    """Check a field computation of ``target`` before any work: its inputs, frames and grid
+    (:func:`~analysis.fields.compute.prepare_pooled`: memory and time of the grid).  Reads
+    only the first chosen frame of each realization.
+
+    Raises
+    ------
+    ValueError
+        What :func:`run_fields` would raise before its first sample, ``--spacing`` named for
+        a grid beyond the memory limit or the time budget.
+    """
+    _, runs, _, cells, trajs = _load_runs(target)
+    stress = stress and all(contact_dumps(run) is not None for run in runs)
+    prepare_pooled(trajs, cells, options or FieldOptions(), stress=stress)
+
+
 def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
                n_quad: int = 5, progress: Callable[[int, int], None] | None = None
                ) -> RunFields:
@@ -146,7 +192,8 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
     n_quad : int
         Gauss–Legendre points of the branch-vector integral.
     progress : callable, optional
-        Called with cumulative ``(done, total)`` samples of the grain fields.
+        Called with cumulative ``(done, total)`` samples: those of the grain fields, then
+        (``total`` grows by them) the contact frames of the stress.
 
     Returns
     -------
@@ -155,25 +202,15 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
         ``dumps``/``contacts`` are lists, one per realization.
     """
     options = options or FieldOptions()
-    ensemble = is_ensemble_dir(target)
-    if ensemble:
-        ed = EnsembleDir(target)
-        runs = [ed.path / r["run_dir"] for r in ed.records() if r["status"] == "completed"]
-        if not runs:
-            raise ValueError(f"{ed.path}: no completed realization to coarse-grain (run "
-                             f"`splitbottom dem run {ed.path}`)")
-    else:
-        runs = [Path(target)]
-    dumps, cells, trajs = [], [], []
-    for run in runs:
-        pattern, meta, _ = find_inputs(run)
-        if not meta:
-            raise ValueError(f"{run}: the fields need a run directory with run.json "
-                             "(geometry, d, timestep); a bare dump has none")
-        dumps.append(pattern)
-        cells.append(CellParams.from_mapping(meta))
-        trajs.append(read(pattern))
-    f = pooled_fields(trajs, cells, options, progress)
+    ensemble, runs, dumps, cells, trajs = _load_runs(target)
+    done = [0]
+
+    def track(n: int, total: int) -> None:
+        done[0] = n
+        if progress is not None:
+            progress(n, total)
+
+    f = pooled_fields(trajs, cells, options, track)
     patterns = [contact_dumps(run) if stress else None for run in runs]
     st, frames = None, []
     if all(p is not None for p in patterns):
@@ -184,7 +221,7 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
         cell, first = cells[0], trajs[0][f.meta["frames"][0][0]]
         box = np.asarray(first.box, float)
         axis = (cell.axis if cell.axis is not None else tuple(box[:2].mean(axis=1)))
-        st = contact_stress((c for gen, _ in samples for c in gen), f.grid, f.kernel,
+        st = contact_stress(_counted(samples, done[0], progress), f.grid, f.kernel,
                             cell.geometry, length=float(box[0, 1] - box[0, 0]),
                             theta_extent=options.theta_extent, axis=axis, n_quad=n_quad)
     if not ensemble:
@@ -196,6 +233,19 @@ def run_fields(target, options: FieldOptions | None = None, stress: bool = True,
                   "contact_frames": [t for fr in frames for t in fr],
                   "realizations": [str(r) for r in runs]}
     return RunFields(f, st, cells[0], source)
+
+
+def _counted(samples, offset: int, progress):
+    """The contact samples of every realization in turn, ``progress(offset + k, offset +
+    frames)`` after each (the samples' bar goes on over the contact frames)."""
+    total = offset + sum(len(t) for _, t in samples)
+    k = offset
+    for gen, _ in samples:
+        for c in gen:
+            yield c
+            k += 1
+            if progress is not None:
+                progress(k, total)
 
 
 def _contact_samples(pattern: str, traj, cell, meta: dict, k: int):
