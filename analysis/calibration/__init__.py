@@ -17,7 +17,9 @@ Modules
 :mod:`~analysis.calibration.objective`
     The χ², profiled over the strain scale.
 :mod:`~analysis.calibration.fit`
-    :func:`calibrate`: the fit; :func:`select_height`: which H̃ the height scan chooses.
+    :func:`calibrate`: the fit and the profile over H̃.
+:mod:`~analysis.calibration.profile`
+    The intervals from the profile (68 %, 95 %, one-sided, identifiable).
 :mod:`~analysis.calibration.uncertainty`, :mod:`~analysis.calibration.bootstrap`
     Curvature and model-seed errors; the bootstrap over DEM realizations.
 :mod:`~analysis.calibration.checks`
@@ -35,7 +37,7 @@ import lazy_loader
 from analysis.calibration.checks import CalibrationError
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import MIN_POINTS, load_curve, validate_curve
-from analysis.calibration.fit import calibrate, choice_note, select_height
+from analysis.calibration.fit import calibrate
 from analysis.calibration.model import CACHE_VERSION, ModelCache, ModelCurve, model_curve
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import CalibrationTarget, as_target, curve_from_widths, mean_pool
@@ -56,12 +58,10 @@ __all__ = [
     "ModelCurve",
     "as_target",
     "calibrate",
-    "choice_note",
     "curve_from_widths",
     "load_curve",
     "mean_pool",
     "model_curve",
-    "select_height",
     "validate_curve",
     *_COMPARE,
 ]

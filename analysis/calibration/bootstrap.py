@@ -23,7 +23,7 @@ from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
 from analysis.calibration.objective import _Objective
 
-__all__ = ["boot_std", "bootstrap", "bound_note", "resample_curve"]
+__all__ = ["boot_std", "bootstrap", "bound_note", "draws", "resample_curve", "stationary_error"]
 
 
 def _tail_mean(data: pd.DataFrame) -> float:
@@ -69,8 +69,56 @@ def _refit(ob: _Objective, cands, fit_gamma0: bool, window: float):
     return ratio, gamma0, s, w_s, float(c2[k])
 
 
+def draws(target, cfg, w_s_given: float | None) -> tuple[list, Counter]:
+    """The ``cfg.n_boot`` re-pooled resamples of the target's realizations (drawn with
+    ``cfg.boot_seed``): ``[(curve, w_s), ...]`` with each resample's stationary width, and the
+    reasons of the skipped ones.  Empty when the bootstrap is off or impossible."""
+    skipped: Counter = Counter()
+    if cfg.n_boot <= 0 or not target.can_bootstrap:
+        return [], skipped
+    reals = list(target.realizations)
+    n = len(reals)
+    rng = np.random.default_rng(cfg.boot_seed)
+    base_tail = _tail_mean(validate_curve(target.curve))
+    full = target.pool(reals)
+    out = []
+    for _ in range(cfg.n_boot):
+        pick = rng.integers(0, n, n)
+        try:
+            cb = validate_curve(resample_curve(target.pool([reals[i] for i in pick]), full),
+                                "bootstrap resample")
+        except ValueError as exc:  # e.g. every draw the same realization: w_err = 0
+            skipped[str(exc).removeprefix("bootstrap resample: ")] += 1
+            continue
+        w_s = (w_s_given * _tail_mean(cb) / base_tail) if w_s_given else _tail_mean(cb)
+        out.append((cb, w_s))
+    return out, skipped
+
+
+def stationary_error(data: pd.DataFrame, resamples: list, w_s: float) -> float:
+    """σ of the stationary width w_s [d] in the height term of the profile.
+
+    With resamples over realizations: their spread of w_s.  Else the tail's ``w_err`` taken
+    as fully correlated, ``sqrt(mean(w_err²))`` over the last third of the γ range: the points
+    of a pooled curve share its realizations, so the tail mean is not ``n`` independent
+    measurements (dividing by ``sqrt(n)`` would understate it); without ``w_err`` the tail's
+    standard deviation, on the same grounds.  ``w_s`` only scales the fallback of a single
+    point (10 % of it).
+    """
+    if len(resamples) >= 2:
+        return float(np.std([v for _, v in resamples], ddof=1))
+    g = data["gamma"]
+    tail = data[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
+    e = tail["w_err"].to_numpy(float)
+    if len(e) and np.all(np.isfinite(e)):
+        return float(np.sqrt(np.mean(e ** 2)))
+    if len(tail) >= 2:
+        return float(tail["w"].std(ddof=1))
+    return 0.1 * float(w_s)
+
+
 def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
-              notes: list[str]) -> pd.DataFrame | None:
+              notes: list[str], resamples: list | None = None) -> pd.DataFrame | None:
     """Refit ``cfg.n_boot`` re-pooled resamples of the target's realizations.
 
     Parameters
@@ -86,6 +134,8 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
         ratio of its tail mean to the pooled curve's; None uses each resample's tail mean.
     notes : list of str
         Appended to (resamples that could not be pooled or validated).
+    resamples : list, optional
+        :func:`draws` made before (the same resamples; pooled once).
 
     Returns
     -------
@@ -102,21 +152,11 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
         return None
     # two coarse-grid spacings: the grid points there and the refinement points between
     window = 2.01 * (cfg.ratio_bounds[1] - cfg.ratio_bounds[0]) / (cfg.n_grid - 1)
-    reals = list(target.realizations)
-    n = len(reals)
-    rng = np.random.default_rng(cfg.boot_seed)
-    base_tail = _tail_mean(validate_curve(target.curve))
-    full = target.pool(reals)
-    rows, skipped = [], Counter()
-    for _ in range(cfg.n_boot):
-        pick = rng.integers(0, n, n)
-        try:
-            cb = validate_curve(resample_curve(target.pool([reals[i] for i in pick]), full),
-                                "bootstrap resample")
-        except ValueError as exc:  # e.g. every draw the same realization: w_err = 0
-            skipped[str(exc).removeprefix("bootstrap resample: ")] += 1
-            continue
-        w_s = (w_s_given * _tail_mean(cb) / base_tail) if w_s_given else _tail_mean(cb)
+    skipped: Counter = Counter()
+    if resamples is None:
+        resamples, skipped = draws(target, cfg, w_s_given)
+    rows = []
+    for cb, w_s in resamples:
         cb = cb[cb["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
         if len(cb) < 5:
             skipped[f"fewer than 5 points at gamma >= {cfg.gamma_min:g}"] += 1

@@ -2,20 +2,21 @@
 
 Failures (a :class:`CalibrationError` naming every reason, unless ``allow_unreliable``):
 
-1. **H̃ at the edge**: the height condition ``H̃·a = H`` has no root inside ``H_tilde_range``
-   (its mismatch has one sign over the whole scan), so the best H̃ is a bound, not a solution.
-2. **Height inconsistent**: ``|H̃·a − H|`` exceeds half a lattice step (``a/2``: H̃ is an
-   integer) plus ``height_tolerance_sigma`` standard errors of ``H̃·a``; or by more than
-   ``max_height_mismatch`` of H whatever its error (a lattice half again as deep as the cell,
-   or half as deep, is no model of it: a large error of a must not make any depth pass).
-3. **Transient below the model's resolution**: more than ``max_below_first_event`` of the
+1. **Height inconsistent**: at the profile's best lattice the height condition's mismatch
+   ``H̃ − H·w̃_s/w_s`` exceeds half a row (H̃ is an integer) plus ``height_tolerance_sigma``
+   of its σ; or ``max_height_mismatch`` of H̃ whatever its σ (a large error must not make any
+   depth pass).  A best lattice at a bound of the scanned range is *not* a failure: the
+   intervals are then one-sided and the notes say so
+   (:mod:`~analysis.calibration.profile`).
+2. **Transient below the model's resolution**: more than ``max_below_first_event`` of the
    measured points lie at strains below the model's first event (the model's width is
    constant there).
-4. **χ²/dof far above 1**: with the curve's errors, ``χ²/dof > max_chi2_red``: the model does
+3. **χ²/dof far above 1**: with the curve's errors, ``χ²/dof > max_chi2_red``: the model does
    not describe the curve within its errors.
 
-Warnings (recorded in the result's ``notes``): a parameter at a bound of its range, fewer
-points below the first event than rule 3 allows, χ²/dof above 1 with a p-value below 1 %, no
+Warnings (recorded in the result's ``notes``): a one-sided or unidentifiable
+interval, a parameter at a bound of its range, fewer points below the first event than rule 2
+allows, χ²/dof above 1 with a p-value below 1 %, no
 ``w_err`` (χ² then carries no scale), a non-stationary best model run, no curvature error.
 """
 
@@ -87,40 +88,32 @@ class Verdict:
         return not self.failures
 
     # ---- the rules ---------------------------------------------------------------------
-    def edge(self, bracketed: bool, H: int, h_range, w_s: float, height_d: float,
-             reach: str = "") -> None:
-        """Rule 1: the height condition has no root inside the H̃ range.
+    def height(self, H: int, mismatch: float, sigma: float, k_sigma: float,
+               max_fraction: float = math.inf, ws_over_h: float = math.nan,
+               reach: str = "") -> None:
+        """Rule 1: the best lattice misses the height condition by more than half a row plus
+        ``k_sigma`` σ of its mismatch, or by more than ``max_fraction`` of H̃ whatever σ is.
 
-        ``reach`` (see :func:`~analysis.calibration.fit.reach_note`) says what the model gives
-        at that edge and which σ_r/m_r would give the measured w_s/H there.
+        ``mismatch = H̃ − H·w̃_s/w_s`` in rows (a = H/H̃ makes the model predict w_s = a·w̃_s;
+        the mismatch says by how many rows that prediction misses), ``sigma`` its σ.
         """
-        if not bracketed:
-            self.fail(f"H̃ = {H} is at the edge of the scanned range {tuple(h_range)}: the "
-                      f"height condition H̃·a = H has no solution inside it (measured "
-                      f"w_s/H = {w_s / height_d:.3f} is outside what the model gives there"
-                      f"{'; ' + reach if reach else ''})")
-
-    def height(self, H: int, a: float, a_err: float, height_d: float, k_sigma: float,
-               max_fraction: float = math.inf) -> None:
-        """Rule 2: H̃·a against the filling height H, beyond half a step plus k σ, or beyond
-        ``max_fraction`` of H whatever σ is."""
-        if not math.isfinite(height_d):
+        if not math.isfinite(mismatch):
             return
-        tol = 0.5 * a + k_sigma * H * (a_err if math.isfinite(a_err) else 0.0)
-        mis = H * a - height_d
-        if abs(mis) > tol:
-            self.fail(f"H̃·a = {H * a:.2f} d differs from the filling height H = "
-                      f"{height_d:.2f} d by {mis:+.2f} d, more than a/2 + {k_sigma:g}σ = "
-                      f"{tol:.2f} d")
-        elif abs(mis) > max_fraction * height_d:
-            self.fail(f"H̃·a = {H * a:.2f} ± {H * a_err:.2f} d differs from the filling height "
-                      f"H = {height_d:.2f} d by {abs(mis) / height_d:.0%} of H, more than "
-                      f"{max_fraction:.0%}: within its error only because a's error is large "
-                      f"(a = {a:.2f} ± {a_err:.2f} d), the lattice is no model of this depth")
+        sig = sigma if math.isfinite(sigma) else 0.0
+        tol = 0.5 + k_sigma * sig
+        where = (f" (measured w_s/H = {ws_over_h:.3f}; {reach})" if reach else "")
+        if abs(mismatch) > tol:
+            self.fail(f"the height condition fails at the best lattice H̃ = {H}: the model's "
+                      f"w̃_s puts the cell's depth {mismatch:+.2f} rows from H̃, more than "
+                      f"half a row + {k_sigma:g}σ = {tol:.2f} rows{where}")
+        elif abs(mismatch) > max_fraction * H:
+            self.fail(f"the height condition at H̃ = {H} holds only within its large error: "
+                      f"mismatch {mismatch:+.2f} ± {sig:.2f} rows, more than "
+                      f"{max_fraction:.0%} of H̃; the lattice is no model of this depth")
 
     def below_first_event(self, n_below: int, n: int, g1: float, H: int,
                           max_fraction: float) -> None:
-        """Rule 3 (and its warning): measured points below the model's first event."""
+        """Rule 2 (and its warning): measured points below the model's first event."""
         if n_below == 0:
             return
         text = (f"{n_below} of {n} point(s) lie at γ below the model's first event (γ = "
@@ -132,7 +125,7 @@ class Verdict:
             self.notes.append(text)
 
     def chi2(self, chi2: float, dof: int, weighted: bool, max_red: float) -> None:
-        """Rule 4 (and its warnings): χ²/dof with the curve's errors."""
+        """Rule 3 (and its warnings): χ²/dof with the curve's errors."""
         red = chi2 / dof
         if not weighted:
             self.notes.append(f"no w_err: χ²/dof = {red:.3g} is in units of an assumed error "

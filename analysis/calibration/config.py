@@ -9,7 +9,14 @@ from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from splitbase.validation import ConfigModel, invalid
 
-__all__ = ["CalibrationConfig"]
+__all__ = ["MIN_H_TILDE", "CalibrationConfig"]
+
+#: The smallest H̃ a calibration scans or accepts.  Measured (band model at σ_r/m_r = 0.33,
+#: R = 1024, straight; the command in docs/science/calibration.rst, "The lower bound of H̃"):
+#: at H̃ = 2 the first event is at model strain γ ≈ 0.91 (0.44 at H̃ = 3, 0.30 at 4) and
+#: w̃/w̃_s is still 1.27 at γ = 1: the transient is one or two events, nothing to fit its
+#: shape to; w̃_s/H̃ = 0.19 (0.228 at 3, 0.229 at 4), both stationary, < 0.4 s per evaluation.
+MIN_H_TILDE = 3
 
 
 def _allowed(text: str) -> dict:
@@ -47,7 +54,8 @@ class CalibrationConfig(ConfigModel):
     n_seed_boot : int
         Further seeds ``seed + 1 ..`` whose refits give the model-noise spread (0 = off).
     H_tilde_range : (int, int)
-        Integers scanned for ``H̃`` (``4 <= lo <= hi``).
+        Integers the profile over ``H̃`` may scan (``3 <= lo <= hi``, :data:`MIN_H_TILDE`); it
+        stops early once the profile has clearly risen past its 95 % threshold.
     gamma_target : float
         Minimum strain a model run reaches (its last 25 % define w̃_s).
     fit_strain_scale : bool
@@ -77,11 +85,11 @@ class CalibrationConfig(ConfigModel):
     max_chi2_red : float
         Largest χ²/dof (weighted by the curve's errors) of a meaningful fit; more is a failure.
     height_tolerance_sigma : float
-        ``|H̃·a − H|`` may exceed half a lattice step by this many σ of ``H̃·a`` before the
-        height condition fails.
+        The height condition's mismatch ``H̃ − H·w̃_s/w_s`` at the best lattice may exceed half
+        a row by this many of its σ before the calibration fails.
     max_height_mismatch : float
-        Largest ``|H̃·a − H| / H`` whatever the error of ``H̃·a`` (0.5: a lattice 1.5× or 0.5×
-        the cell's depth is no model of it, however uncertain a is); more is a failure.
+        Largest ``|mismatch| / H̃`` whatever its σ (0.5: a lattice 1.5× or 0.5× the cell's
+        depth is no model of it, however uncertain w_s is); more is a failure.
     allow_unreliable : bool
         Return the numbers of a failed calibration anyway, flagged (``reliable = False``, the
         reasons in ``failures`` and ``notes``), instead of raising ``CalibrationError``.
@@ -118,8 +126,9 @@ class CalibrationConfig(ConfigModel):
     seed: int = Field(0, json_schema_extra=_allowed("an integer"))
     n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     H_tilde_range: tuple[int, int] = Field(
-        (4, 40), json_schema_extra=_allowed("two integers 4 <= lo <= hi (a lattice of 2-3 "
-                                            "rows is no model of a cell)"))
+        (MIN_H_TILDE, 40), json_schema_extra=_allowed(
+            f"two integers {MIN_H_TILDE} <= lo <= hi (at H̃ = 2 the model's transient is one "
+            f"or two events)"))
     gamma_target: float = Field(20.0, gt=0, allow_inf_nan=False,
                                 json_schema_extra=_allowed("a finite number > 0"))
     fit_strain_scale: bool = True
@@ -159,7 +168,7 @@ class CalibrationConfig(ConfigModel):
     @field_validator("H_tilde_range")
     @classmethod
     def _h_tilde_range(cls, v: tuple[int, int]) -> tuple[int, int]:
-        if not 4 <= v[0] <= v[1]:
+        if not MIN_H_TILDE <= v[0] <= v[1]:
             raise invalid()
         return v
 
@@ -183,7 +192,7 @@ class CalibrationConfig(ConfigModel):
         -------
         CalibrationConfig
         """
-        base = {"n_grid": 5, "R": 96, "H_tilde_range": (4, 16),
+        base = {"n_grid": 5, "R": 96, "H_tilde_range": (MIN_H_TILDE, 16),
                 "n_seed_boot": 0, "n_boot": 10}
         base.update(kw)
         return cls(**base)

@@ -34,17 +34,31 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
-from analysis.calibration.bootstrap import _candidates, boot_std, bootstrap
+from analysis.calibration.bootstrap import (
+    _candidates,
+    boot_std,
+    bootstrap,
+    draws,
+    stationary_error,
+)
 from analysis.calibration.checks import Verdict, at_bound
-from analysis.calibration.config import CalibrationConfig
+from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
+from analysis.calibration.profile import (
+    DCHI2,
+    describe,
+    gaussian_entry,
+    half_width,
+    interval_entry,
+    profile_intervals,
+)
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import as_target
 from analysis.calibration.uncertainty import errors
 
-__all__ = ["calibrate", "choice_note", "select_height"]
+__all__ = ["calibrate"]
 
 #: Most evaluations of one bounded 1-D refinement, one 2-D refinement.
 _MAXITER_1D, _MAXFEV_2D = 20, 40
@@ -54,9 +68,10 @@ _MAXITER_1D, _MAXFEV_2D = 20, 40
 def _check_inputs(curve, height_d, w_stationary_d, H_tilde):
     """The validated curve, the filling height (NaN when only H̃ is given) and w_s [d]."""
     data = validate_curve(curve)
-    if H_tilde is not None and (int(H_tilde) != H_tilde or H_tilde < 4):
-        raise ValueError(f"H_tilde = {H_tilde!r} is invalid: allowed an integer >= 4 (a "
-                         f"lattice of 2-3 rows is no model of a cell)")
+    if H_tilde is not None and (int(H_tilde) != H_tilde or H_tilde < MIN_H_TILDE):
+        raise ValueError(f"H_tilde = {H_tilde!r} is invalid: allowed an integer >= "
+                         f"{MIN_H_TILDE} (at H̃ = 2 the model's first event is at γ ≈ 0.9: "
+                         f"no transient to fit; docs/science/calibration.rst)")
     if height_d is None and H_tilde is not None:
         height_d = math.nan
     elif height_d is None or not (math.isfinite(float(height_d)) and float(height_d) > 0):
@@ -135,117 +150,136 @@ def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
     return _fit_ratio(obj, sp, H, gamma0)
 
 
-# ----------------------------------------------------------------------------- H̃ scan
-#: A lattice satisfies the height condition when the condition's root lies within half a row
-#: of it (H̃ is an integer): ``|mismatch| <= 0.5``.
+# ----------------------------------------------------------------------------- H̃ profile
+#: A lattice satisfies the height condition when its mismatch is within half a row (H̃ is an
+#: integer) plus ``height_tolerance_sigma`` of its σ (:meth:`Verdict.height`).
 _HALF_ROW = 0.5
 
-
-def _admissible(fits: dict[int, tuple]) -> list[int]:
-    """The scanned lattices that satisfy the height condition within half a row, ascending."""
-    return sorted(h for h, v in fits.items() if abs(v[3]) <= _HALF_ROW)
-
-
-def select_height(fits: dict[int, tuple]) -> int:
-    """The H̃ a height scan chooses, from ``{H̃: (ratio, γ0, χ², mismatch in rows)}``.
-
-    Among the lattices that satisfy the height condition as well as an integer H̃ can
-    (``|mismatch| <= 0.5``), the one whose transient shape fits best (lowest χ²; ties to the
-    smaller H̃); when none does, the one nearest the condition's root.  The height condition
-    tells neighbouring lattices apart only weakly (the shape fit's σ_r/m_r moves with H̃, so
-    the mismatch need not even be monotonic: corundum's ran −0.28, −0.84, −0.90, −0.43, +0.14
-    rows over H̃ = 4…8); the shape's χ² is the information left to choose with.
-    """
-    ok = _admissible(fits)
-    if ok:
-        return min(ok, key=lambda h: (fits[h][2], h))
-    return min(fits, key=lambda h: abs(fits[h][3]))
+#: The scan stops when two consecutive lattices above the profile's minimum lie this far
+#: above its 95 % threshold ("clearly risen").
+_RISEN_MARGIN = 1.0
 
 
-def choice_note(fits: dict[int, tuple], H: int) -> str:
-    """A note when several lattices satisfy the height condition: their mismatches and χ²,
-    and by how much the chosen ``H`` fits better than the next ("" when only one does)."""
-    ok = _admissible(fits)
-    if len(ok) < 2 or H not in ok:
-        return ""
-    rows = ", ".join(f"{h} ({fits[h][3]:+.2f}, {fits[h][2]:.1f})" for h in ok)
-    nxt = min((h for h in ok if h != H), key=lambda h: fits[h][2])
-    return (f"lattices that satisfy the height condition within half a row (mismatch in rows, "
-            f"χ²): H̃ = {rows}; the transient's shape fits best at H̃ = {H} (the next, "
-            f"H̃ = {nxt}, has Δχ² = {fits[nxt][2] - fits[H][2]:+.1f})")
+#: Most evaluations of the refinement of χ²_tot over σ_r/m_r at one lattice.
+_MAXITER_JOINT = 10
 
 
-def _scan_height(obj, sp, height_d, H_tilde):
-    """Solve the height condition by a scan over H̃.
+def _chi2_scale(shape_min: list[float], dof: int, weighted: bool) -> float:
+    """c: the smallest shape χ²/dof of the profile, at least 1 with the curve's errors."""
+    red = min(shape_min) / dof
+    return max(red, 1.0) if weighted else max(red, 1e-12)
 
-    At each H̃ the shape fit gives (σ_r/m_r, γ0, s) and w̃_s; the height condition
-    H̃ = H_d · w̃_s / w_s (i.e. H̃·a = H_d) has the mismatch H̃ − H_d·w̃_s/w_s in rows, which
-    grows with H̃ on the whole (w̃_s ∝ H̃^0.65); the scan stops at the first lattice beyond
-    half a row above the root, and :func:`select_height` chooses among the scanned ones.
+
+def _height(m: ModelCurve, H: int, height_d: float, w_s: float, ws_err: float) -> dict:
+    """The height condition of model curve ``m`` at H̃ = ``H`` (a = H/H̃; see
+    :mod:`~analysis.calibration.profile`)."""
+    if not math.isfinite(height_d):
+        return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "mismatch_lattice": math.nan,
+                "sigma_mismatch": math.nan, "height_term": 0.0, "a_d": w_s / m.w_s,
+                "a_amplitude_d": w_s / m.w_s}
+    q = height_d * m.w_s / w_s  # the root's H̃ if w̃_s stayed put
+    mis = H - q
+    sig = q * math.hypot(m.w_s_err / m.w_s, ws_err / w_s)
+    hterm = (mis / sig) ** 2 if sig > 0 else (0.0 if mis == 0 else math.inf)
+    return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "mismatch_lattice": mis,
+            "sigma_mismatch": sig, "height_term": hterm, "a_d": height_d / H,
+            "a_amplitude_d": w_s / m.w_s}
+
+
+def _points(obj, H: int, height_d: float, ws_err: float) -> pd.DataFrame:
+    """Every model curve evaluated at H̃ = ``H`` with the fit's seed: its shape χ² (profiled
+    over s), s and its height condition; no model run (the curves are in the cache)."""
+    rows = {(round(r["ratio"], 12), round(r["gamma0"], 12)): r for r in obj.rows
+            if r["H_tilde"] == H and r["seed"] == obj.cfg.seed}
+    out = []
+    for ratio, g0, m in _candidates(obj, H):
+        r = rows[(round(ratio, 12), round(g0, 12))]
+        out.append({"H_tilde": int(H), "ratio": ratio, "gamma0": g0,
+                    "strain_scale": r["strain_scale"], "chi2": r["chi2"],
+                    **_height(m, H, height_d, obj.w_s, ws_err),
+                    "n_below_first_event": obj.n_below(m, r["strain_scale"]),
+                    "stationary_ok": m.stationary_ok})
+    return pd.DataFrame(out)
+
+
+def _best_point(pts: pd.DataFrame, c: float) -> dict:
+    """The evaluated point of one lattice with the lowest χ²_shape/c + height term."""
+    q = pts["chi2"].to_numpy(float) / c + pts["height_term"].to_numpy(float)
+    return pts.iloc[int(np.argmin(q))].to_dict()
+
+
+def _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts) -> None:
+    """Refine χ²_shape/c + height term over σ_r/m_r at one lattice (1-D fits with a height):
+    w̃_s moves with σ_r/m_r, so its minimum need not be the shape's."""
+    pts = pts[np.isclose(pts["gamma0"], gamma0, rtol=1e-9, atol=1e-12)].sort_values("ratio")
+    r = pts["ratio"].to_numpy(float)
+    q = pts["chi2"].to_numpy(float) / c + pts["height_term"].to_numpy(float)
+    k = int(np.argmin(q))
+    lo, hi = r[max(k - 1, 0)], r[min(k + 1, r.size - 1)]
+    if hi <= lo:
+        return
+
+    def tot(x):
+        c2 = obj.chi2(H, x, gamma0)
+        return c2 / c + _height(obj.last_curve, H, height_d, obj.w_s, ws_err)["height_term"]
+
+    optimize.minimize_scalar(tot, bounds=(lo, hi), method="bounded",
+                             options={"xatol": 1e-3 * (sp.r_hi - sp.r_lo),
+                                      "maxiter": _MAXITER_JOINT})
+
+
+def _risen(best: list[dict], c: float) -> bool:
+    """The profile has risen clearly past its 95 % threshold above its minimum: the last two
+    lattices (both above the minimum's) lie :data:`_RISEN_MARGIN` above it."""
+    tot = np.array([b["chi2"] / c + b["height_term"] for b in best])
+    k = int(np.argmin(tot))
+    thr = tot[k] + DCHI2["95"] + _RISEN_MARGIN
+    return len(tot) - k >= 3 and bool(np.all(tot[-2:] > thr))
+
+
+def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
+    """The profile over H̃: upward from the range's lower bound until it has clearly risen
+    past the 95 % threshold (:func:`_risen`) or the range's upper bound is reached.
+
+    At each lattice the shape fit (σ_r/m_r, γ0, s), then (with a height, 1-D) a refinement
+    of χ²_shape/c + height term over σ_r/m_r; the lattice's row is its best evaluated point.
 
     Returns
     -------
-    (int, dict, list, bool)
-        H̃, ``{H̃: (ratio, γ0, χ², mismatch)}``, the history rows, and whether the
-        mismatch changed sign inside the range (always True for a fixed H̃).
+    (pandas.DataFrame, pandas.DataFrame, (int, int), float)
+        The profile table (with ``chi2_shape_min`` and ``chi2_tot``), every evaluated point
+        of the scanned lattices, the range H̃ could take (one-sidedness is judged against it)
+        and c.
     """
     cfg = obj.cfg
     ratio = float(np.clip(0.25, sp.r_lo, sp.r_hi))
     gamma0 = cfg.gamma0 if not cfg.fit_gamma0 else (
         cfg.gamma0 if cfg.gamma0 > 0 else math.sqrt(cfg.gamma0_bounds[0] * cfg.gamma0_bounds[1]))
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
-    history = []
-    fits: dict[int, tuple] = {}
+    fixed = H_tilde is not None or not math.isfinite(height_d)
     H_scan = [int(H_tilde)] if H_tilde is not None else range(hmin, hmax + 1)
+    shape_min, points, best = [], {}, []
     for H in H_scan:
-        ratio, gamma0, c2 = _fit_at(obj, sp, H, ratio, gamma0)
-        m = obj.curve(H, ratio, gamma0, cfg.seed)
-        s = obj.best_scale(m)
-        mis = H - height_d * m.w_s / obj.w_s if math.isfinite(height_d) else math.nan
-        fits[H] = (ratio, gamma0, c2, mis)
-        history.append({"H_tilde": H, "ratio": ratio, "gamma0": gamma0, "strain_scale": s,
-                        "chi2": c2, "mismatch_lattice": mis, "w_s_model": m.w_s,
-                        "n_below_first_event": obj.n_below(m, s)})
-        if mis > _HALF_ROW:
+        fit = _fit_at(obj, sp, H, ratio, gamma0)
+        ratio, gamma0 = fit[0], fit[1]
+        obj.curve(H, ratio, gamma0)  # the best curve (cached): w̃_s for the height term
+        shape_min.append(fit[2])
+        c = _chi2_scale(shape_min, dof, obj.weighted)
+        pts = _points(obj, H, height_d, ws_err)
+        if math.isfinite(height_d) and not cfg.fit_gamma0:
+            obj.expect(_MAXITER_JOINT)
+            _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts)
+            pts = _points(obj, H, height_d, ws_err)
+        points[H] = pts
+        best.append(_best_point(pts, c))
+        if not fixed and _risen(best, c):
             break
-    if H_tilde is not None:
-        return int(H_tilde), fits, history, True
-    H = select_height(fits)
-    mis_all = [v[3] for v in fits.values()]
-    bracketed = not (all(v > 0 for v in mis_all) or all(v < 0 for v in mis_all))
-    return H, fits, history, bracketed
-
-
-def reach_note(obj, H: int, height_d: float, ratio: float, gamma0: float, dof: int) -> str:
-    """What the model gives at H̃ = ``H`` against the measured ``w_s/H``, from the curves the
-    shape fit evaluated there: its w̃_s/H̃ at the best σ_r/m_r, and the σ_r/m_r (interpolated
-    between evaluated curves) at which it would equal the measured ratio, with the shape's
-    χ²/dof there — how far the data's transient is from a consistent calibration."""
-    if not math.isfinite(height_d):
-        return ""
-    c = sorted((r, m) for r, g0, m in _candidates(obj, H)
-               if math.isclose(g0, gamma0, rel_tol=1e-9, abs_tol=1e-12))
-    if len(c) < 2:
-        return ""
-    r = np.array([x for x, _ in c])
-    q = np.array([m.w_s / H for _, m in c])  # the model's w̃_s/H̃ = w_s/H with a = H/H̃
-    c2 = np.array([obj.profile(m)[0] for _, m in c])
-    target = obj.w_s / height_d
-    q_best = float(np.interp(ratio, r, q))
-    text = (f"at H̃ = {H} the model gives w_s/H = {q_best:.3f} at the best-fitting σ_r/m_r = "
-            f"{ratio:.3g}")
-    # the crossings of q = target between neighbouring evaluated ratios (q is noisy, not
-    # always monotonic), interpolated linearly; the one nearest the best ratio is quoted
-    d = q - target
-    cross = [r[i] + (r[i + 1] - r[i]) * d[i] / (d[i] - d[i + 1])
-             for i in range(len(r) - 1) if d[i] == 0 or d[i] * d[i + 1] < 0]
-    if cross:
-        r_need = float(min(cross, key=lambda x: abs(x - ratio)))
-        c2_need = float(np.interp(r_need, r, c2))
-        return (text + f" and {target:.3f} at σ_r/m_r ≈ {r_need:.3g}, where the shape fits with "
-                f"χ²/dof ≈ {c2_need / dof:.2f} (against {float(c2.min()) / dof:.2f} at best)")
-    return (text + f"; over σ_r/m_r in [{r.min():.3g}, {r.max():.3g}] it spans "
-            f"{q.min():.3f}–{q.max():.3f}")
+    c = _chi2_scale(shape_min, dof, obj.weighted)
+    table = pd.DataFrame([_best_point(points[h], c) for h in points])
+    table["chi2_shape_min"] = shape_min
+    table["chi2_tot"] = table["chi2"] / c + table["height_term"]
+    rng = (int(H_tilde),) * 2 if H_tilde is not None else (hmin, hmax)
+    return table, pd.concat(points.values(), ignore_index=True), rng, c
 
 
 def _range_notes(obj, sp, ratio, gamma0, s, notes) -> None:
@@ -295,52 +329,15 @@ def _lattice_length(data, w_stationary_d: float, best: ModelCurve) -> tuple[floa
     return a, a_err
 
 
-def _height_spread(history, H: int, height_d: float, w_s: float, ws_rel_err: float,
-                   best: ModelCurve, chi2_red: float) -> tuple[float, float]:
-    """(σ of H̃, the resulting σ of a) from the choice among the scanned lattices.
-
-    A lattice competes with H̃ when its height mismatch lies within half a row plus the
-    mismatch's error, ``σ_mis = (H_d w̃_s / w_s) · hypot(σ_w̃s/w̃_s, σ_ws/w_s)`` (the relative
-    errors of H̃'s best curve and of w_s), and :func:`select_height` chooses among them by the
-    shape's χ².  Each competitor is weighted by its likelihood against H̃'s,
-    ``exp(−Δχ² / (2 max(χ²/dof, 1)))`` (the errors scaled by sqrt(χ²/dof) when it exceeds 1,
-    as the parameter errors are); σ_H̃ and σ_a are the weighted RMS distances of their H̃ and
-    of their ``a = w_s / w̃_s`` from H̃'s.  Zero when the shape's χ² leaves no competitor a
-    weight; NaN when H̃ was fixed or only one lattice was scanned.
-    """
-    rows = {h["H_tilde"]: h for h in history}
-    if len(rows) < 2 or H not in rows or not math.isfinite(height_d):
-        return math.nan, math.nan
-    rel = math.hypot(best.w_s_err / best.w_s, ws_rel_err if math.isfinite(ws_rel_err) else 0)
-    scale = 2.0 * max(chi2_red, 1.0) if math.isfinite(chi2_red) else 2.0
-    a_H = w_s / rows[H]["w_s_model"]
-    num_h = num_a = 0.0
-    norm = 1.0  # H̃ itself, at distance 0
-    for h, row in rows.items():
-        sig_mis = (h - row["mismatch_lattice"]) * rel  # H_d w̃_s(h) / w_s = h − mismatch
-        if h == H or abs(row["mismatch_lattice"]) > _HALF_ROW + abs(sig_mis):
-            continue
-        wgt = math.exp(-max(row["chi2"] - rows[H]["chi2"], 0.0) / scale)
-        norm += wgt
-        num_h += wgt * (h - H) ** 2
-        num_a += wgt * (w_s / row["w_s_model"] - a_H) ** 2
-    return float(math.sqrt(num_h / norm)), float(math.sqrt(num_a / norm))
-
-
-def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ratio_err,
-             chi2_red):
-    """(a, σ_a, σ_H̃): a = w_s/w̃_s with the errors of w̃_s (model noise), of w_s (bootstrap,
-    else the tail's standard error), of σ_r/m_r through d ln w̃_s / d(σ_r/m_r) over the
-    evaluated curves, and of H̃ (:func:`_height_spread`), in quadrature (conservative: the
+def _a_error(obj, data, w_s, best, boot, H, ratio, gamma0, ratio_err):
+    """(a, σ_a) of a fixed H̃: a = w_s/w̃_s with the errors of w̃_s (model noise), of w_s
+    (bootstrap, else the tail's standard error) and of σ_r/m_r through
+    d ln w̃_s / d(σ_r/m_r) over the evaluated curves, in quadrature (conservative: the
     bootstrap's spread of a already holds part of the ratio's)."""
     a, a_err = _lattice_length(data, w_s, best)
     a_boot = boot_std(boot, "a_d")
-    tail = _tail(data)
-    ws_rel = (float(data["w"][tail].std(ddof=1)) / math.sqrt(int(tail.sum())) / w_s
-              if tail.sum() > 1 else math.nan)
     if math.isfinite(a_boot):  # the data part from the bootstrap, the model's w̃_s error kept
         a_err = math.hypot(a * best.w_s_err / best.w_s, a_boot)
-        ws_rel = boot_std(boot, "w_stationary_d") / w_s
     cfg = obj.cfg
     window = 2.01 * (cfg.ratio_bounds[1] - cfg.ratio_bounds[0]) / (cfg.n_grid - 1)
     c = [(r, m.w_s) for r, g0, m in _candidates(obj, H)
@@ -348,10 +345,7 @@ def _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio, gamma0, ra
     if len({round(r, 9) for r, _ in c}) >= 3 and math.isfinite(ratio_err):
         dln = float(np.polyfit([r for r, _ in c], np.log([w for _, w in c]), 1)[0])
         a_err = math.hypot(a_err, a * abs(dln) * ratio_err)
-    H_err, a_err_H = _height_spread(history, H, height_d, w_s, ws_rel, best, chi2_red)
-    if math.isfinite(a_err_H):
-        a_err = math.hypot(a_err, a_err_H)
-    return a, a_err, H_err
+    return a, a_err
 
 
 def _quote(curv: float, boot: float, seed: float) -> float:
@@ -420,72 +414,115 @@ def calibrate(
     sp = _Space.of(cfg)
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
-    H, fits, history, bracketed = _scan_height(obj, sp, height_d, H_tilde)
-    if not bracketed and abs(fits[H][3]) <= _HALF_ROW:
-        # no sign change, but a lattice satisfies the condition within half a row
-        bracketed = True
-        edge = min(fits) if fits[min(fits)][3] > 0 else max(fits)
-        if abs(fits[edge][3]) <= _HALF_ROW:
-            notes.append(f"the height condition's root H̃ = {edge - fits[edge][3]:.2f} lies "
-                         f"just outside the scanned range {tuple(cfg.H_tilde_range)}, within "
-                         f"half a row of H̃ = {edge}")
-    if H_tilde is None and (note := choice_note(fits, H)):
-        notes.append(note)
-    reach = "" if bracketed else reach_note(
-        obj, H, height_d, fits[H][0], fits[H][1],
-        max(obj.g.size - 1 - int(cfg.fit_gamma0) - int(cfg.fit_strain_scale), 1))
-    verdict.edge(bracketed, H, cfg.H_tilde_range, w_s, height_d, reach)
-    verdict.settle()  # nothing else is meaningful at the edge: fail before the error runs
-    return _assess(obj, sp, target, data, cache, (H, fits, history), height_d, w_s,
-                   w_stationary_d, verdict)
+    resamples, skipped = draws(target, cfg, w_stationary_d)
+    for reason, count in skipped.items():
+        notes.append(f"bootstrap: {count} of {cfg.n_boot} resamples skipped ({reason})")
+    ws_err = stationary_error(data, resamples, w_s)
+    n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
+    dof = max(obj.g.size - n_par, 1)
+    table, points, h_range, scale = _scan_height(obj, sp, height_d, H_tilde, ws_err, dof)
+    return _assess(obj, sp, target, data, cache,
+                   (table, points, h_range, scale, H_tilde is not None),
+                   height_d, (w_s, ws_err), w_stationary_d, verdict, resamples)
 
 
-def _assess(obj, sp, target, data, cache, scan, height_d, w_s, w_stationary_d,
-            verdict) -> CalibrationResult:
-    """Errors, bootstrap, the failure rules and the result, at the scan's best H̃."""
+def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err, scale):
+    """The result's intervals (:func:`~analysis.calibration.profile.profile_intervals`);
+    with a fixed H̃ (or no height), H̃'s is the value and a's ``± σ_a``."""
+    cfg = obj.cfg
+
+    def s_extra(H, thr):  # s at fixed σ_r/m_r: the lattice's best curve, no model run
+        row = table[table["H_tilde"] == H].iloc[0]
+        m = obj.curve(H, row["ratio"], row["gamma0"])
+        xs = math.log(row["strain_scale"]) + np.linspace(-1.0, 1.0, 81)
+        q = np.array([obj.chi2_at(m, math.exp(x)) for x in xs]) / scale
+        sel = q <= thr
+        return ((math.nan, math.nan) if not sel.any()
+                else (math.exp(xs[sel].min()), math.exp(xs[sel].max())))
+
+    iv = profile_intervals(points, table, scale, cfg, h_range, height_d, best_row,
+                           s_extra if cfg.fit_strain_scale else None)
+    if fixed or not math.isfinite(height_d):
+        h = float(best_row["H_tilde"])
+        iv["H_tilde"] = interval_entry(h, (h, h), (h, h), (h, h), fixed=True)
+        iv["a_d"] = gaussian_entry(a, a_err, (0.0, math.inf))
+    return iv
+
+
+def _interval_notes(iv: dict, notes: list[str]) -> None:
+    """A plain-words note per parameter whose interval is one-sided or not identifiable."""
+    names = {"H_tilde": ("H̃", ""), "a_d": ("a", "d"), "ratio": ("σ_r/m_r", ""),
+             "strain_scale": ("s", ""), "gamma0": ("γ0", "")}
+    for k, e in iv.items():
+        if e["one_sided"] is not None or (not e["identifiable"] and e["lo95"] != e["hi95"]):
+            notes.append(describe(names[k][0], e, names[k][1]))
+
+
+def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
+            verdict, resamples) -> CalibrationResult:
+    """Errors, bootstrap, the failure rules and the result, at the profile's best lattice."""
     cfg, notes = obj.cfg, verdict.notes
-    H, fits, history = scan
-    ratio, gamma0, _, _ = fits[H]
+    w_s, ws_err = ws
+    table, points, h_range, scale, fixed = scan
+    k = int(np.argmin(table["chi2_tot"].to_numpy(float)))
+    best_row = table.iloc[k].to_dict()
+    H, ratio, gamma0 = int(best_row["H_tilde"]), best_row["ratio"], best_row["gamma0"]
     best = obj.curve(H, ratio, gamma0)
     s = obj.best_scale(best)
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
-    chi2_best, ratio_err, gamma0_err, s_err, seed_std = errors(obj, sp, H, ratio, gamma0, s,
-                                                               dof, notes)
-    boot = bootstrap(obj, target, H, w_stationary_d, notes)
-    obj.finish()
+    chi2_best, ratio_err, _, _, seed_std = errors(obj, sp, H, ratio, gamma0, s, dof, notes)
+    boot = bootstrap(obj, target, H, w_stationary_d, [], resamples)
     if not best.stationary_ok:
         notes.append("the best model run is not stationary by the band-model test")
-    ratio_boot = boot_std(boot, "ratio")
-    a, a_err, H_err = _a_error(obj, data, w_s, best, boot, history, H, height_d, ratio,
-                               gamma0, _quote(ratio_err, ratio_boot, seed_std),
-                               chi2_best / dof)
-    verdict.height(H, a, a_err, height_d, cfg.height_tolerance_sigma, cfg.max_height_mismatch)
+    a_amp, a_err = _a_error(obj, data, w_s, best, boot, H, ratio, gamma0,
+                            _quote(ratio_err, boot_std(boot, "ratio"), seed_std))
+    iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
+                    scale)
+    obj.finish()
+    _interval_notes(iv, notes)
+    a = iv["a_d"]["best"]
+    verdict.height(H, best_row["mismatch_lattice"], best_row["sigma_mismatch"],
+                   cfg.height_tolerance_sigma, cfg.max_height_mismatch,
+                   obj.w_s / height_d if math.isfinite(height_d) else math.nan,
+                   _height_reach(obj, table, height_d))
     verdict.below_first_event(obj.n_below(best, s), obj.g.size, s * best.gamma_first, H,
                               cfg.max_below_first_event)
     verdict.chi2(chi2_best, dof, obj.weighted, cfg.max_chi2_red)
     verdict.settle()
     chi2_red = chi2_best / dof
     curve_df, model_df = _tables(obj, data, best, s, a, chi2_red)
+    g0 = iv.get("gamma0")
     return CalibrationResult(
         ratio=ratio, ratio_err=float(ratio_err), ratio_seed_std=seed_std,
-        ratio_boot_std=ratio_boot, ratio_err_total=_quote(ratio_err, ratio_boot, seed_std),
-        gamma0=float(gamma0), gamma0_err=_quote(gamma0_err, boot_std(boot, "gamma0", True),
-                                                math.nan),
+        ratio_boot_std=boot_std(boot, "ratio"), ratio_err_total=half_width(iv["ratio"]),
+        gamma0=float(gamma0), gamma0_err=half_width(g0) if g0 else math.nan,
         fit_gamma0=cfg.fit_gamma0, strain_scale=float(s),
-        strain_scale_err=_quote(s_err, boot_std(boot, "strain_scale", True), math.nan),
+        strain_scale_err=half_width(iv["strain_scale"]) if cfg.fit_strain_scale else math.nan,
         fit_strain_scale=cfg.fit_strain_scale, gamma_first_event=float(s * best.gamma_first),
         n_below_first_event=obj.n_below(best, s),
-        H_tilde=int(H), H_tilde_err=H_err, a_d=float(a), a_err_d=float(a_err),
+        H_tilde=int(H), H_tilde_err=half_width(iv["H_tilde"]) if not fixed else math.nan,
+        a_d=float(a), a_err_d=half_width(iv["a_d"]),
         w_stationary_d=float(w_s), w_s_model=float(best.w_s),
-        height_d=height_d, height_mismatch=float(H * a - height_d),
+        height_d=height_d, height_mismatch=float(H * a_amp - height_d),
         chi2=float(chi2_best), dof=int(dof), chi2_red=float(chi2_red), weighted=obj.weighted,
         reliable=verdict.reliable, failures=list(verdict.failures),
         n_realizations=target.n_realizations, n_boot=0 if boot is None else len(boot),
         bootstrap=[] if boot is None else boot.to_dict("records"),
         params=dict(best.params), curve=curve_df, model=model_df,
-        landscape=pd.DataFrame(obj.rows).drop_duplicates(), history=history,
+        landscape=obj.rows_frame(), history=table.to_dict("records"),
         n_eval=obj.n_eval, cache_hits=cache.hits, notes=notes,
         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.model_dump().items()},
+        intervals=iv, profile=table, w_stationary_err_d=float(ws_err), chi2_scale=float(scale),
     )
+
+
+def _height_reach(obj, table, height_d) -> str:
+    """What the scanned lattices give for w_s/H (a = H/H̃): their w̃_s/H̃ range ("" without
+    a height)."""
+    if not math.isfinite(height_d):
+        return ""
+    q = table["w_s_model"] / table["H_tilde"]
+    return (f"over the scanned H̃ = {int(table['H_tilde'].min())}..{int(table['H_tilde'].max())}"
+            f" the model gives w_s/H = w̃_s/H̃ = {q.min():.3f}–{q.max():.3f}")

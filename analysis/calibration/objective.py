@@ -70,6 +70,7 @@ class _Objective:
         self.progress = progress
         self.cover = float(self.g.max()) if cover is None else float(cover)
         self.rows: list[dict] = []
+        self.last_curve: ModelCurve | None = None  # the curve of the last chi2() call
         self.n_eval = 0
         self.total = 0
         lo, hi = cfg.strain_scale_bounds
@@ -126,10 +127,19 @@ class _Objective:
         """Profiled χ² at (H̃, σ_r/m_r, γ0); the landscape row records the best s."""
         seed = self.cfg.seed if seed is None else seed
         m = self.curve(H, ratio, gamma0, seed)
+        self.last_curve = m
         c2, s = self.profile(m)
         self.rows.append({"H_tilde": int(H), "ratio": float(ratio), "gamma0": float(gamma0),
                           "seed": int(seed), "strain_scale": float(s), "chi2": c2})
         return c2
+
+    def rows_frame(self):
+        """Every evaluation so far as a table (``H_tilde, ratio, gamma0, seed, strain_scale,
+        chi2``; repeated evaluations once)."""
+        import pandas as pd
+
+        cols = ["H_tilde", "ratio", "gamma0", "seed", "strain_scale", "chi2"]
+        return pd.DataFrame(self.rows, columns=cols).drop_duplicates()
 
     def best_scale(self, m: ModelCurve) -> float:
         """The best strain scale of model curve ``m``."""

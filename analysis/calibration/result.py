@@ -19,37 +19,45 @@ class CalibrationResult:
     Attributes
     ----------
     ratio, ratio_err : float
-        σ_r/m_r and its error (curvature of χ², marginal over the strain scale).
+        σ_r/m_r and the curvature error of the shape's χ² at the best lattice (a diagnostic:
+        the interval to quote is ``intervals["ratio"]``).
     ratio_seed_std : float
-        Spread of the best ratio over further seeds (NaN when ``n_seed_boot = 0``).
+        Spread of the best ratio over further seeds at the best lattice (NaN when
+        ``n_seed_boot = 0``; a diagnostic).
     ratio_boot_std : float
-        Spread of the best ratio over the bootstrap over DEM realizations (NaN without).
+        Spread of the best ratio over the bootstrap over DEM realizations at the best lattice
+        (NaN without; a diagnostic).
     ratio_err_total : float
-        The error to quote: the data part (``ratio_boot_std`` when the bootstrap ran, else
-        ``ratio_err``) and ``ratio_seed_std`` in quadrature.
+        Half the 68 % profile interval of σ_r/m_r (NaN when the interval is one-sided).
     gamma0, gamma0_err : float
         γ0 of the model (in model strain: multiply by ``strain_scale`` for the measured
-        strain); fixed value and NaN error when not fitted.
+        strain); fixed value and NaN error when not fitted; the error is half the 68 %
+        interval.
     strain_scale, strain_scale_err : float
         The strain scale s: measured γ = s × model strain at one lattice displacement per
-        event (the model's δ).  Its error: bootstrap when it ran, else curvature.
+        event (the model's δ).  Its error: half the 68 % profile interval.
     fit_strain_scale : bool
     gamma_first_event : float
         Measured strain of the model's first event (``s · γ_1``).
     n_below_first_event : int
         Measured points below it (the model's width is the first event's there).
     H_tilde : int
-        Reduced height H̃ = H/a.
+        The best lattice (lowest χ²_tot of the profile; the model curves shown are its).
     H_tilde_err : float
-        σ of H̃ from the choice among the lattices that satisfy the height condition within
-        its error, weighted by the shape's χ² (NaN when H̃ was fixed).
+        Half the 68 % interval of H̃ (NaN when one-sided or H̃ was fixed).
     a_d, a_err_d : float
-        Lattice length a in grain diameters (``w_s / w̃_s``) and its error (w̃_s's, the
-        data's stationary width (bootstrap when it ran) and H̃'s σ propagated).
+        Lattice length a in grain diameters and half its 68 % interval (NaN when one-sided).
+        With a filling height and a scanned H̃, ``a = H/H̃`` (the height condition exact; the
+        model then predicts w_s = a·w̃_s, tested by the profile's height term); with H̃ fixed,
+        ``a = w_s/w̃_s`` (its error: w̃_s's, w_s's and σ_r/m_r's, in quadrature).
     w_stationary_d, w_s_model : float
         Stationary width of the data (d) and of the best model (lattice units).
+    w_stationary_err_d : float
+        σ of w_s in the height term (bootstrap over realizations, else the tail's w_err taken
+        as fully correlated).
     height_d : float
-        Filling height of the cell (d); ``H̃ · a`` differs from it by ``height_mismatch``.
+        Filling height of the cell (d); ``height_mismatch = H̃ · w_s/w̃_s − H`` [d] at the best
+        lattice (how far the amplitude's lattice length is from the height's).
     chi2, dof, chi2_red : float
         χ² with the curve's errors (``weighted``), its degrees of freedom, χ²/dof.
     weighted : bool
@@ -77,7 +85,20 @@ class CalibrationResult:
         ``H̃`` iterations.
     n_eval, cache_hits : int
     notes : list of str
-        Warnings (H̃ at the edge of its range, non-stationary model, ...).
+        Warnings (one-sided intervals, non-stationary model, ...).
+    config : dict
+        The settings.
+    intervals : dict
+        Per parameter (``H_tilde``, ``a_d``, ``ratio``, ``strain_scale``, and ``gamma0`` when
+        fitted): ``{"best", "lo68", "hi68", "lo95", "hi95", "one_sided", "identifiable"}``
+        (:mod:`~analysis.calibration.profile`); flat views ``a_interval``, ``a_interval95``,
+        ``H_tilde_interval`` ... and ``one_sided``, ``identifiable`` (per parameter).
+    profile : pandas.DataFrame
+        One row per scanned lattice: ``H_tilde, ratio, gamma0, strain_scale, chi2, w_s_model,
+        w_s_model_err, mismatch_lattice, sigma_mismatch, height_term, chi2_tot, a_d,
+        a_amplitude_d, n_below_first_event, stationary_ok``.
+    chi2_scale : float
+        c, the divisor of the shape χ² in χ²_tot.
     """
 
     ratio: float
@@ -119,11 +140,81 @@ class CalibrationResult:
     cache_hits: int = 0
     notes: list = field(default_factory=list)
     config: dict = field(default_factory=dict)
+    intervals: dict = field(default_factory=dict)
+    profile: pd.DataFrame = field(default_factory=pd.DataFrame)
+    w_stationary_err_d: float = math.nan
+    chi2_scale: float = 1.0
+
+    # ---- the flat interval fields (68 % and 95 %) of calibration.json ------------------
+    def _iv(self, name: str, level: str) -> list:
+        e = self.intervals.get(name)
+        return [math.nan, math.nan] if e is None else [e[f"lo{level}"], e[f"hi{level}"]]
+
+    @property
+    def a_interval(self) -> list:
+        """a's 68 % interval [d]."""
+        return self._iv("a_d", "68")
+
+    @property
+    def a_interval95(self) -> list:
+        """a's 95 % interval [d]."""
+        return self._iv("a_d", "95")
+
+    @property
+    def H_tilde_interval(self) -> list:
+        """H̃'s 68 % interval (continuous: χ²_tot linear between lattices)."""
+        return self._iv("H_tilde", "68")
+
+    @property
+    def H_tilde_interval95(self) -> list:
+        """H̃'s 95 % interval."""
+        return self._iv("H_tilde", "95")
+
+    @property
+    def ratio_interval(self) -> list:
+        """σ_r/m_r's 68 % interval."""
+        return self._iv("ratio", "68")
+
+    @property
+    def ratio_interval95(self) -> list:
+        """σ_r/m_r's 95 % interval."""
+        return self._iv("ratio", "95")
+
+    @property
+    def strain_scale_interval(self) -> list:
+        """s's 68 % interval."""
+        return self._iv("strain_scale", "68")
+
+    @property
+    def strain_scale_interval95(self) -> list:
+        """s's 95 % interval."""
+        return self._iv("strain_scale", "95")
+
+    @property
+    def one_sided(self) -> dict:
+        """Per parameter: None, ``"lower"``, ``"upper"`` or ``"both"`` (the 95 % interval
+        reaches that bound of the searched range)."""
+        return {k: v["one_sided"] for k, v in self.intervals.items()}
+
+    @property
+    def identifiable(self) -> dict:
+        """Per parameter: the data constrain it (95 % interval two-sided, within a factor
+        :data:`~analysis.calibration.profile.IDENT_FACTOR`)."""
+        return {k: v["identifiable"] for k, v in self.intervals.items()}
+
+    _FLAT = ("a_interval", "a_interval95", "H_tilde_interval", "H_tilde_interval95",
+             "ratio_interval", "ratio_interval95", "strain_scale_interval",
+             "strain_scale_interval95", "one_sided", "identifiable")
 
     def to_dict(self) -> dict:
         """JSON-ready summary (no tables)."""
         out = {f.name: getattr(self, f.name) for f in fields(self)
-               if f.name not in ("curve", "model", "landscape")}
+               if f.name not in ("curve", "model", "landscape", "profile")}
+        out.update({k: getattr(self, k) for k in self._FLAT})
+        if "gamma0" in self.intervals:
+            out["gamma0_interval"] = self._iv("gamma0", "68")
+            out["gamma0_interval95"] = self._iv("gamma0", "95")
+        out["profile"] = self.profile.to_dict("records")
         return json_clean(out)
 
     def summary_lines(self) -> list[str]:

@@ -1,0 +1,256 @@
+"""The profile over H̃ and the intervals a calibration reports.
+
+At every scanned lattice H̃ the shape fit gives the best σ_r/m_r (and γ0), s, the shape's χ²
+and the model's stationary width w̃_s.  The lattice length is ``a = H/H̃`` (the filling height
+H is known: the height condition ``H̃ · a = H`` holds exactly), and the model then *predicts*
+the stationary width ``a · w̃_s``; the height term measures that prediction against the
+measured ``w_s`` in rows::
+
+    mismatch(H̃)   = H̃ − H · w̃_s(H̃) / w_s
+    σ_mismatch(H̃) = (H · w̃_s / w_s) · hypot(σ(w̃_s)/w̃_s, σ(w_s)/w_s)
+    χ²_tot(H̃)     = χ²_shape(H̃) / c + (mismatch / σ_mismatch)²,   c = max(1, min χ²_shape/dof)
+
+(``c = min χ²_shape/dof`` without ``w_err``: the shape's χ² has no scale then).  σ(w_s) is the
+spread of w_s over the bootstrap over realizations when the target has them; else the tail's
+``w_err`` taken as fully correlated (a pooled curve's points share the realizations), see
+:func:`~analysis.calibration.bootstrap.stationary_error`.
+
+Intervals (68 % and 95 %: ``Δχ²_tot = 1`` and ``3.84``): H̃'s from χ²_tot interpolated linearly
+between lattices (so the interval contains every admissible lattice, ``χ²_tot ≤ min + 3.84``),
+a's ``= H / H̃``'s; σ_r/m_r's, s's (and γ0's) the union over the admissible lattices of each
+lattice's own interval, ``χ²_shape(H̃, ·)/c + height term(H̃) ≤ min χ²_tot + Δ`` over the
+evaluated model curves there.  An interval whose 95 % end reaches a bound of the searched range
+is *one-sided* (``"lower"``: open towards the range's lower bound, i.e. the data give only an
+upper limit; ``"upper"`` the opposite; ``"both"`` when it spans the range).  A parameter is
+*identifiable* when its 95 % interval is two-sided and ``hi95 ≤`` :data:`IDENT_FACTOR` ``· lo95``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["DCHI2", "IDENT_FACTOR", "interval_entry", "profile_intervals"]
+
+#: Δχ² of the 68 % and 95 % intervals of one parameter.
+DCHI2 = {"68": 1.0, "95": 3.841458820694124}
+
+#: A parameter is identifiable when its 95 % interval is two-sided and spans at most this
+#: factor (hi95 / lo95).
+IDENT_FACTOR = 2.0
+
+
+def _crossings(x: np.ndarray, q: np.ndarray, thr: float) -> tuple[float, float]:
+    """The lowest and highest x where ``q <= thr``, ``q`` linear between the points ``x``
+    (sorted); (NaN, NaN) when no point is below."""
+    below = q <= thr
+    if not below.any():
+        return math.nan, math.nan
+    i, j = int(np.argmax(below)), int(len(q) - 1 - np.argmax(below[::-1]))
+    lo = x[i] if i == 0 else x[i - 1] + (x[i] - x[i - 1]) * (thr - q[i - 1]) / (q[i] - q[i - 1])
+    hi = x[j] if j == len(q) - 1 else x[j] + (x[j + 1] - x[j]) * (q[j] - thr) / (q[j] - q[j + 1])
+    return float(lo), float(hi)
+
+
+def _side(lo: float, hi: float, bounds, tol: float = 1e-6) -> str | None:
+    """Which side of ``bounds`` the interval [lo, hi] reaches."""
+    b_lo, b_hi = bounds
+    span = max(abs(b_hi - b_lo), 1e-12)
+    at_lo = math.isfinite(lo) and lo <= b_lo + tol * span
+    at_hi = math.isfinite(hi) and hi >= b_hi - tol * span
+    return "both" if at_lo and at_hi else "lower" if at_lo else "upper" if at_hi else None
+
+
+def interval_entry(best: float, i68, i95, bounds, fixed: bool = False) -> dict:
+    """One parameter's entry of ``CalibrationResult.intervals``.
+
+    Parameters
+    ----------
+    best : float
+    i68, i95 : (float, float)
+        The 68 % and 95 % intervals.
+    bounds : (float, float)
+        The searched range (one-sidedness is judged against it).
+    fixed : bool
+        The parameter was not fitted (its intervals are the value itself; not identifiable).
+
+    Returns
+    -------
+    dict
+        ``best, lo68, hi68, lo95, hi95, one_sided, identifiable``.
+    """
+    lo68, hi68 = (float(v) for v in i68)
+    lo95, hi95 = (float(v) for v in i95)
+    side = None if fixed else _side(lo95, hi95, bounds)
+    ident = (not fixed and side is None and math.isfinite(lo95) and lo95 > 0
+             and hi95 <= IDENT_FACTOR * lo95)
+    return {"best": float(best), "lo68": lo68, "hi68": hi68, "lo95": lo95, "hi95": hi95,
+            "one_sided": side, "identifiable": bool(ident)}
+
+
+def mirrored(entry: dict, fun, bounds) -> dict:
+    """The entry of a decreasing function ``fun`` of a parameter (a = H/H̃ of H̃'s entry)."""
+    flip = {None: None, "lower": "upper", "upper": "lower", "both": "both"}
+    out = interval_entry(fun(entry["best"]), (fun(entry["hi68"]), fun(entry["lo68"])),
+                         (fun(entry["hi95"]), fun(entry["lo95"])), bounds)
+    out["one_sided"] = flip[entry["one_sided"]]
+    out["identifiable"] = bool(out["identifiable"] and entry["one_sided"] is None)
+    return out
+
+
+def height_entry(table: pd.DataFrame, scanned_range) -> dict:
+    """H̃'s entry from the profile table (``H_tilde``, ``chi2_tot``), χ²_tot linear between
+    lattices; one-sided against ``scanned_range`` (the range's bound, or the scan's last
+    lattice when the scan reached the range's upper bound)."""
+    t = table.sort_values("H_tilde")
+    x = t["H_tilde"].to_numpy(float)
+    q = t["chi2_tot"].to_numpy(float)
+    k = int(np.argmin(q))
+    out = {}
+    for lev, d in DCHI2.items():
+        out[lev] = _crossings(x, q, q[k] + d)
+    return interval_entry(x[k], out["68"], out["95"], scanned_range)
+
+
+def _lattice_interval(rows: pd.DataFrame, scale: float, thr: float, col: str,
+                      one_d: bool) -> tuple[float, float]:
+    """One lattice's interval of ``col`` (ratio, strain_scale or gamma0) where
+    ``chi2/scale + height_term <= thr`` over its evaluated model curves."""
+    q = rows["chi2"].to_numpy(float) / scale + rows["height_term"].to_numpy(float)
+    if one_d and col in ("ratio", "strain_scale"):
+        r = rows["ratio"].to_numpy(float)
+        lo, hi = _crossings(r, q, thr)
+        if col == "ratio" or not math.isfinite(lo):
+            return lo, hi
+        # s along the ratio interval: interpolated in log s at its ends, and every point in it
+        ls = np.log(rows["strain_scale"].to_numpy(float))
+        inside = np.exp(ls[(r >= lo) & (r <= hi)])
+        ends = np.exp(np.interp([lo, hi], r, ls))
+        vals = np.concatenate([inside, ends])
+        return float(vals.min()), float(vals.max())
+    sel = q <= thr
+    if not sel.any():
+        return math.nan, math.nan
+    v = rows[col].to_numpy(float)[sel]
+    return float(v.min()), float(v.max())
+
+
+def union_intervals(points: pd.DataFrame, table: pd.DataFrame, scale: float, col: str,
+                    fit_gamma0: bool, extra=None) -> dict:
+    """The union over the admissible lattices of each lattice's own interval of ``col``.
+
+    ``points``: every evaluated model curve of the scanned lattices (``H_tilde, ratio,
+    gamma0, strain_scale, chi2, height_term``).  ``extra(H, thr) -> (lo, hi)``, when given,
+    widens a lattice's interval (the strain scale's conditional width at the lattice's best
+    curve).  Returns ``{"68": (lo, hi), "95": (lo, hi)}``.
+    """
+    best = float(table["chi2_tot"].min())
+    out = {}
+    for lev, d in DCHI2.items():
+        thr = best + d
+        los, his = [], []
+        for row in table.itertuples():
+            if row.chi2_tot > thr:
+                continue
+            rows = points[(points["H_tilde"] == row.H_tilde) & (points["chi2"] < 1e11)]
+            if not fit_gamma0:
+                rows = rows[np.isclose(rows["gamma0"], row.gamma0, rtol=1e-9, atol=1e-12)]
+            rows = rows.drop_duplicates("ratio" if not fit_gamma0 else ["ratio", "gamma0"])
+            rows = rows.sort_values("ratio")
+            lo, hi = _lattice_interval(rows, scale, thr, col, not fit_gamma0)
+            if extra is not None:
+                e_lo, e_hi = extra(int(row.H_tilde), thr - row.height_term)
+                lo, hi = np.nanmin([lo, e_lo]), np.nanmax([hi, e_hi])
+            best_v = getattr(row, col)
+            los += [lo, best_v]
+            his += [hi, best_v]
+        out[lev] = (float(np.nanmin(los)), float(np.nanmax(his)))
+    return out
+
+
+def profile_intervals(points, table, scale, cfg, scanned_range, height_d, best_row,
+                      s_extra=None) -> dict:
+    """``CalibrationResult.intervals`` of a scanned calibration (see the module docstring).
+
+    Parameters
+    ----------
+    points : pandas.DataFrame
+        Every evaluated curve of the scanned lattices (:func:`union_intervals`).
+    table : pandas.DataFrame
+        The profile (one row per lattice: ``H_tilde, ratio, gamma0, strain_scale, chi2,
+        height_term, chi2_tot``).
+    scale : float
+        c, the shape χ²'s scale.
+    cfg : CalibrationConfig
+    scanned_range : (int, int)
+        The range H̃ could take (one-sidedness of H̃ and a).
+    height_d : float
+        H [d] (a = H/H̃).
+    best_row : namedtuple or dict-like
+        The best lattice's row.
+    s_extra : callable, optional
+        See :func:`union_intervals`.
+
+    Returns
+    -------
+    dict
+        name -> :func:`interval_entry`.
+    """
+    out = {"H_tilde": height_entry(table, scanned_range)}
+    lo_h, hi_h = scanned_range
+    out["a_d"] = mirrored(out["H_tilde"], lambda h: height_d / h,
+                          (height_d / hi_h, height_d / lo_h))
+    r = union_intervals(points, table, scale, "ratio", cfg.fit_gamma0)
+    out["ratio"] = interval_entry(best_row["ratio"], r["68"], r["95"], cfg.ratio_bounds)
+    if cfg.fit_strain_scale:
+        s = union_intervals(points, table, scale, "strain_scale", cfg.fit_gamma0,
+                            s_extra)
+        out["strain_scale"] = interval_entry(best_row["strain_scale"], s["68"], s["95"],
+                                             cfg.strain_scale_bounds)
+    else:
+        v = float(cfg.strain_scale)
+        out["strain_scale"] = interval_entry(v, (v, v), (v, v), (v, v), fixed=True)
+    if cfg.fit_gamma0:
+        g = union_intervals(points, table, scale, "gamma0", True)
+        out["gamma0"] = interval_entry(best_row["gamma0"], g["68"], g["95"], cfg.gamma0_bounds)
+    return out
+
+
+def gaussian_entry(best: float, sigma: float, bounds, fixed: bool = False) -> dict:
+    """An entry from a value and a standard error (``± 1σ``, ``± 1.96σ``; a fixed H̃'s
+    a and the parameters of a calibration without a profile)."""
+    if not math.isfinite(sigma):
+        return interval_entry(best, (math.nan,) * 2, (math.nan,) * 2, bounds, fixed)
+    z = math.sqrt(DCHI2["95"])
+    return interval_entry(best, (best - sigma, best + sigma), (best - z * sigma,
+                                                               best + z * sigma), bounds, fixed)
+
+
+def half_width(entry: dict) -> float:
+    """Half the 68 % interval (the ``*_err`` fields); NaN when the 95 % one is one-sided."""
+    if entry["one_sided"] is not None:
+        return math.nan
+    return 0.5 * (entry["hi68"] - entry["lo68"])
+
+
+def describe(name: str, entry: dict, unit: str = "", fmt: str = ".3g") -> str:
+    """One line of the intervals in words (one-sided said as such)."""
+    u = f" {unit}" if unit else ""
+    side = entry["one_sided"]
+    b = format(entry["best"], fmt)
+    i68 = f"[{entry['lo68']:{fmt}}, {entry['hi68']:{fmt}}]"
+    i95 = f"[{entry['lo95']:{fmt}}, {entry['hi95']:{fmt}}]"
+    text = f"{name} = {b}{u}: 68 % {i68}{u}, 95 % {i95}{u}"
+    if side == "lower":
+        text += (f" — one-sided: the data admit values down to the searched range's lower "
+                 f"bound, {name} ≤ {entry['hi95']:{fmt}}{u} (95 %)")
+    elif side == "upper":
+        text += (f" — one-sided: the data admit values up to the searched range's upper "
+                 f"bound, {name} ≥ {entry['lo95']:{fmt}}{u} (95 %)")
+    elif side == "both":
+        text += " — the data admit the whole searched range"
+    if not entry["identifiable"]:
+        text += "; not identifiable"
+    return text
