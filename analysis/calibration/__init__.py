@@ -44,7 +44,7 @@ from analysis.calibration.target import CalibrationTarget, as_target, curve_from
 
 #: the names of :mod:`analysis.calibration.compare` are imported on first use (matplotlib)
 __getattr__, _, _COMPARE = lazy_loader.attach(__name__, submod_attrs={"compare": [
-    "comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
+    "comparison_table", "plot_calibration", "plot_comparison", "plot_profile", "rms_residual",
     "write_calibration", "write_comparison"]})
 
 __all__ = [

@@ -18,7 +18,8 @@ from analysis.figures import save_figure
 from splitbase.files import write_json
 from splitbase.provenance import provenance
 
-__all__ = ["comparison_table", "plot_calibration", "plot_comparison", "rms_residual",
+__all__ = ["comparison_table", "plot_calibration", "plot_comparison", "plot_profile",
+           "rms_residual",
            "write_calibration", "write_comparison"]
 
 
@@ -51,12 +52,26 @@ def comparison_table(result) -> pd.DataFrame:
     })
 
 
+def _iv(result, name: str, fmt: str) -> str:
+    """``[lo, hi]`` of a parameter's 68 % interval ("" without one; ``≤``/``≥`` one-sided)."""
+    e = getattr(result, "intervals", {}).get(name)
+    if not e or e["lo68"] == e["hi68"]:
+        return ""
+    side = e["one_sided"]
+    if side == "lower":
+        return f" (≤ {e['hi95']:{fmt}} at 95 %)"
+    if side == "upper":
+        return f" (≥ {e['lo95']:{fmt}} at 95 %)"
+    return f" [{e['lo68']:{fmt}}, {e['hi68']:{fmt}}]"
+
+
 def _title(result) -> str:
     g0 = (f"γ0 = {result.gamma0:.2g}" if result.fit_gamma0 or result.gamma0 > 0
           else "γ0 off")
     flag = "" if getattr(result, "reliable", True) else "UNRELIABLE (forced): "
-    return (f"{flag}σ_r/m_r = {result.ratio:.3f} ± {result.ratio_err_total:.3f}, {g0}, "
-            f"s = {result.strain_scale:.2g}, H̃ = {result.H_tilde}, a = {result.a_d:.2f} d")
+    return (f"{flag}σ_r/m_r = {result.ratio:.3f}{_iv(result, 'ratio', '.3f')}, {g0}, "
+            f"s = {result.strain_scale:.2g}, H̃ = {result.H_tilde}"
+            f"{_iv(result, 'H_tilde', '.2g')}, a = {result.a_d:.2f}{_iv(result, 'a_d', '.2f')} d")
 
 
 def _resolved(c) -> np.ndarray:
@@ -124,16 +139,63 @@ def plot_calibration(result, path, label: str = "data") -> Path:
         land = land.sort_values("ratio")
         bx.plot(land["ratio"], land["chi2"], "o", ms=4, color="C0", label="evaluations")
         bx.axvline(result.ratio, color="C3", ls="--", label="best")
-        if np.isfinite(result.ratio_err_total):
-            bx.axvspan(result.ratio - result.ratio_err_total,
-                       result.ratio + result.ratio_err_total,
-                       color="C3", alpha=0.15, label="± 1σ")
+        e = getattr(result, "intervals", {}).get("ratio")
+        if e and np.isfinite(e["lo68"]):
+            bx.axvspan(e["lo68"], e["hi68"], color="C3", alpha=0.15,
+                       label="68 % (profile over H̃)")
         bx.set_ylabel("χ²")
         bx.set_yscale("log")
     bx.set_xlabel("σ_r / m_r")
     bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
                  f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
     bx.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_profile(result, path) -> Path:
+    """The profile over H̃: χ²_tot, the shape's χ²/c and the height term against H̃ with the
+    68 % and 95 % thresholds, and a = H/H̃ on a second axis.
+
+    Parameters
+    ----------
+    result : analysis.calibration.CalibrationResult
+        The calibration (its ``profile`` table).
+    path : path-like
+        PNG file to write.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    from analysis.calibration.profile import DCHI2
+
+    t = result.profile.sort_values("H_tilde")
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.subplots()
+    h = t["H_tilde"].to_numpy(float)
+    ax.plot(h, t["chi2_tot"], "o-", color="C0", label="χ²_tot")
+    ax.plot(h, t["chi2"] / result.chi2_scale, "s--", color="C2", ms=4,
+            label=f"shape χ² / {result.chi2_scale:.2f}")
+    ax.plot(h, t["height_term"], "^:", color="C1", ms=4, label="height term")
+    lo = float(t["chi2_tot"].min())
+    for lev, ls in (("68", "--"), ("95", ":")):
+        ax.axhline(lo + DCHI2[lev], color="0.4", ls=ls, lw=0.8,
+                   label=f"min + {DCHI2[lev]:.2f} ({lev} %)")
+    e = result.intervals.get("H_tilde")
+    if e and e["lo95"] < e["hi95"]:
+        ax.axvspan(e["lo95"], e["hi95"], color="C0", alpha=0.08)
+        ax.axvspan(e["lo68"], e["hi68"], color="C0", alpha=0.15)
+    top = max(lo + 4 * DCHI2["95"], float(np.nanmin([t["chi2_tot"].max(), lo + 40])))
+    ax.set_ylim(0, top)
+    ax.set_xlabel("H̃ (lattice rows)")
+    ax.set_ylabel("χ²")
+    ax.legend(fontsize=8, loc="upper left")
+    bx = ax.twinx()
+    bx.plot(h, t["a_d"], "x", color="C3", label="a [d]")
+    bx.set_ylabel("a [d]", color="C3")
+    ax.set_title(f"profile over H̃ (best H̃ = {result.H_tilde}, a = {result.a_d:.2f} d)",
+                 fontsize=9)
     return save_figure(fig, path)
 
 
@@ -184,7 +246,8 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
 def write_calibration(result, out_dir, label: str = "data",
                       run: dict | None = None) -> dict[str, Path]:
     """Write ``calibration.csv`` (data and model on the data's γ), ``calibration.json``,
-    ``landscape.csv``, ``model_curve.csv`` and ``calibration.png`` into ``out_dir``.
+    ``landscape.csv``, ``model_curve.csv``, ``calibration.png``, ``profile.csv`` and
+    ``profile.png`` (the profile over H̃) into ``out_dir``.
 
     Parameters
     ----------
@@ -213,6 +276,10 @@ def write_calibration(result, out_dir, label: str = "data",
     result.landscape.to_csv(files["landscape"], index=False)
     result.model.to_csv(files["model"], index=False)
     files["plot"] = plot_calibration(result, out / "calibration.png", label=label)
+    if len(result.profile):
+        files["profile"] = out / "profile.csv"
+        result.profile.to_csv(files["profile"], index=False)
+        files["profile_plot"] = plot_profile(result, out / "profile.png")
     return files
 
 

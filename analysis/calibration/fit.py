@@ -28,6 +28,7 @@ so a rerun or an interrupted calibration resumes without recomputing.  Errors:
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -414,16 +415,19 @@ def calibrate(
     sp = _Space.of(cfg)
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
+    clock = {"start": time.perf_counter()}
     resamples, skipped = draws(target, cfg, w_stationary_d)
     for reason, count in skipped.items():
         notes.append(f"bootstrap: {count} of {cfg.n_boot} resamples skipped ({reason})")
     ws_err = stationary_error(data, resamples, w_s)
+    clock["resamples"] = time.perf_counter()
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     table, points, h_range, scale = _scan_height(obj, sp, height_d, H_tilde, ws_err, dof)
+    clock["profile"] = time.perf_counter()
     return _assess(obj, sp, target, data, cache,
                    (table, points, h_range, scale, H_tilde is not None),
-                   height_d, (w_s, ws_err), w_stationary_d, verdict, resamples)
+                   height_d, (w_s, ws_err), w_stationary_d, verdict, (resamples, clock))
 
 
 def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err, scale):
@@ -459,9 +463,10 @@ def _interval_notes(iv: dict, notes: list[str]) -> None:
 
 
 def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
-            verdict, resamples) -> CalibrationResult:
+            verdict, boot_clock) -> CalibrationResult:
     """Errors, bootstrap, the failure rules and the result, at the profile's best lattice."""
     cfg, notes = obj.cfg, verdict.notes
+    resamples, clock = boot_clock
     w_s, ws_err = ws
     table, points, h_range, scale, fixed = scan
     k = int(np.argmin(table["chi2_tot"].to_numpy(float)))
@@ -473,13 +478,16 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
     chi2_best, ratio_err, _, _, seed_std = errors(obj, sp, H, ratio, gamma0, s, dof, notes)
+    clock["errors"] = time.perf_counter()
     boot = bootstrap(obj, target, H, w_stationary_d, [], resamples)
+    clock["bootstrap"] = time.perf_counter()
     if not best.stationary_ok:
         notes.append("the best model run is not stationary by the band-model test")
     a_amp, a_err = _a_error(obj, data, w_s, best, boot, H, ratio, gamma0,
                             _quote(ratio_err, boot_std(boot, "ratio"), seed_std))
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale)
+    clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)
     a = iv["a_d"]["best"]
@@ -515,7 +523,15 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
         n_eval=obj.n_eval, cache_hits=cache.hits, notes=notes,
         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.model_dump().items()},
         intervals=iv, profile=table, w_stationary_err_d=float(ws_err), chi2_scale=float(scale),
+        timings=_stages(clock),
     )
+
+
+def _stages(clock: dict) -> dict:
+    """Wall seconds of each stage: the resamples (pooling), the profile, the errors at the
+    best lattice (curvature and seed refits), the bootstrap refits and the intervals."""
+    keys = list(clock)
+    return {k: round(clock[k] - clock[p], 3) for p, k in zip(keys, keys[1:], strict=False)}
 
 
 def _height_reach(obj, table, height_d) -> str:

@@ -99,6 +99,8 @@ class CalibrationResult:
         a_amplitude_d, n_below_first_event, stationary_ok``.
     chi2_scale : float
         c, the divisor of the shape χ² in χ²_tot.
+    timings : dict
+        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``).
     """
 
     ratio: float
@@ -144,6 +146,7 @@ class CalibrationResult:
     profile: pd.DataFrame = field(default_factory=pd.DataFrame)
     w_stationary_err_d: float = math.nan
     chi2_scale: float = 1.0
+    timings: dict = field(default_factory=dict)
 
     # ---- the flat interval fields (68 % and 95 %) of calibration.json ------------------
     def _iv(self, name: str, level: str) -> list:
@@ -218,9 +221,11 @@ class CalibrationResult:
         return json_clean(out)
 
     def summary_lines(self) -> list[str]:
-        """Human-readable lines for the CLI."""
-        g0 = (f"γ0 = {self.gamma0:.3g} ± {self.gamma0_err:.2g}" if self.fit_gamma0
-              else f"γ0 = {self.gamma0:g} (fixed)")
+        """Human-readable lines for the CLI: the intervals from the profile (one-sided ones
+        said as such), then the fit's diagnostics."""
+        from analysis.calibration.profile import describe
+
+        g0 = (f"γ0 = {self.gamma0:.3g}" if self.fit_gamma0 else f"γ0 = {self.gamma0:g} (fixed)")
         if self.gamma0 > 0:
             g0 += f" in model strain (s·γ0 = {self.strain_scale * self.gamma0:.3g} measured)"
         parts = [f"curvature {self.ratio_err:.2g}"]
@@ -229,22 +234,32 @@ class CalibrationResult:
                          f"{self.ratio_boot_std:.2g} ({self.n_boot} refits)")
         if math.isfinite(self.ratio_seed_std):
             parts.append(f"seed spread {self.ratio_seed_std:.2g}")
-        seed = f" ({', '.join(parts)})" if len(parts) > 1 else ""
-        sc = (f"strain scale s = {self.strain_scale:.3g} ± {self.strain_scale_err:.2g}"
-              if self.fit_strain_scale else f"strain scale s = {self.strain_scale:g} (fixed)")
-        h_err = ("" if not math.isfinite(self.H_tilde_err) else
-                 f" (± {self.H_tilde_err:.2g} from the choice among lattices)"
-                 if self.H_tilde_err >= 0.01 else " (± < 0.01: the shape rules out the others)")
         flag = [] if self.reliable else [
             "UNRELIABLE (forced): " + "; ".join(self.failures)]
-        return flag + [
-            f"σ_r/m_r = {self.ratio:.3f} ± {self.ratio_err_total:.3f}{seed};  {g0}",
-            f"{sc}: the model's first event is at γ = {self.gamma_first_event:.3g} "
-            f"({self.n_below_first_event} point(s) below it)",
-            f"H̃ = {self.H_tilde}{h_err},  a = {self.a_d:.3f} ± {self.a_err_d:.3f} d  "
-            f"(w_s = {self.w_stationary_d:.3f} d = {self.w_s_model:.3f} a;  H̃·a = "
-            f"{self.H_tilde * self.a_d:.2f} d vs H = {self.height_d:.2f} d)",
+        names = {"H_tilde": ("H̃", "", ".3g"), "a_d": ("a", "d", ".3g"),
+                 "ratio": ("σ_r/m_r", "", ".3f"), "strain_scale": ("s", "", ".3g"),
+                 "gamma0": ("γ0", "", ".3g")}
+        ivs = []
+        for k, e in self.intervals.items():
+            n, u, f = names.get(k, (k, "", ".3g"))
+            if e["lo95"] == e["hi95"] and not e["identifiable"]:
+                ivs.append(f"{n} = {e['best']:{f}}{' ' + u if u else ''} (fixed)")
+            else:
+                ivs.append(describe(n, e, u, f))
+        prof = ""
+        if len(self.profile) > 1:
+            prof = ("profile χ²_tot over H̃: " + ", ".join(
+                f"{int(h)}: {t:.1f}" for h, t in zip(self.profile["H_tilde"],
+                                                    self.profile["chi2_tot"], strict=False))
+                    + f" (shape χ² / {self.chi2_scale:.2f} + height term)")
+        return flag + ivs + [p for p in (prof,) if p] + [
+            f"best lattice H̃ = {self.H_tilde}: σ_r/m_r = {self.ratio:.3f} (single-lattice "
+            f"diagnostics: {', '.join(parts)});  {g0}",
+            f"strain scale s = {self.strain_scale:.3g}: the model's first event is at γ = "
+            f"{self.gamma_first_event:.3g} ({self.n_below_first_event} point(s) below it)",
+            f"w_s = {self.w_stationary_d:.3f} ± {self.w_stationary_err_d:.3f} d = "
+            f"{self.w_s_model:.3f} a at H̃ = {self.H_tilde};  H = {self.height_d:.2f} d",
             f"χ² = {self.chi2:.2f} for {self.dof} dof (χ²/dof = {self.chi2_red:.2f}"
             f"{'' if self.weighted else ', unweighted: errors scaled by residuals'});  "
             f"{self.n_eval} model evaluations, {self.cache_hits} from the cache",
-        ] + [f"note: {n}" for n in self.notes if not n.startswith("UNRELIABLE")]
+        ] + [f"note: {n}" for n in self.notes if not n.startswith("UNRELIABLE") and n not in ivs]
