@@ -171,20 +171,29 @@ def _chi2_scale(shape_min: list[float], dof: int, weighted: bool) -> float:
     return max(red, 1.0) if weighted else max(red, 1e-12)
 
 
-def _height(m: ModelCurve, H: int, height_d: float, w_s: float, ws_err: float) -> dict:
-    """The height condition of model curve ``m`` at H̃ = ``H`` (a = H/H̃; see
-    :mod:`~analysis.calibration.profile`)."""
+def _height(m: ModelCurve, H: int, height_d: float, obj, ws_err: float, s: float) -> dict:
+    """The height condition of model curve ``m`` (strain scale ``s``) at H̃ = ``H``
+    (a = H/H̃; see :mod:`~analysis.calibration.profile`).
+
+    Like is compared with like: the data's w_s is the mean w over the last third of its γ
+    range, where the model's transient need not be over (at H̃ = 5 its w̃/w̃_s is still
+    0.93-0.98 at γ = 2); so the model's amplitude there, ``w̃_s · f_tail`` with ``f_tail`` the
+    mean of ``w̃/w̃_s`` at the data's tail strains, is what a·(…) must match.
+    """
+    w_s = obj.w_s
+    f_tail = float(np.mean(m.shape_at(obj.g_tail, s)[0])) if obj.g_tail.size else 1.0
+    ws_model = m.w_s * f_tail
     if not math.isfinite(height_d):
-        return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "mismatch_lattice": math.nan,
-                "sigma_mismatch": math.nan, "height_term": 0.0, "a_d": w_s / m.w_s,
-                "a_amplitude_d": w_s / m.w_s}
-    q = height_d * m.w_s / w_s  # the root's H̃ if w̃_s stayed put
+        return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,
+                "mismatch_lattice": math.nan, "sigma_mismatch": math.nan, "height_term": 0.0,
+                "a_d": w_s / ws_model, "a_amplitude_d": w_s / ws_model}
+    q = height_d * ws_model / w_s  # the root's H̃ if w̃_s stayed put
     mis = H - q
     sig = q * math.hypot(m.w_s_err / m.w_s, ws_err / w_s)
     hterm = (mis / sig) ** 2 if sig > 0 else (0.0 if mis == 0 else math.inf)
-    return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "mismatch_lattice": mis,
-            "sigma_mismatch": sig, "height_term": hterm, "a_d": height_d / H,
-            "a_amplitude_d": w_s / m.w_s}
+    return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,
+            "mismatch_lattice": mis, "sigma_mismatch": sig, "height_term": hterm,
+            "a_d": height_d / H, "a_amplitude_d": w_s / ws_model}
 
 
 def _points(obj, H: int, height_d: float, ws_err: float) -> pd.DataFrame:
@@ -197,7 +206,7 @@ def _points(obj, H: int, height_d: float, ws_err: float) -> pd.DataFrame:
         r = rows[(round(ratio, 12), round(g0, 12))]
         out.append({"H_tilde": int(H), "ratio": ratio, "gamma0": g0,
                     "strain_scale": r["strain_scale"], "chi2": r["chi2"],
-                    **_height(m, H, height_d, obj.w_s, ws_err),
+                    **_height(m, H, height_d, obj, ws_err, r["strain_scale"]),
                     "n_below_first_event": obj.n_below(m, r["strain_scale"]),
                     "stationary_ok": m.stationary_ok})
     return pd.DataFrame(out)
@@ -222,7 +231,8 @@ def _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts) -> None:
 
     def tot(x):
         c2 = obj.chi2(H, x, gamma0)
-        return c2 / c + _height(obj.last_curve, H, height_d, obj.w_s, ws_err)["height_term"]
+        m = obj.last_curve
+        return c2 / c + _height(m, H, height_d, obj, ws_err, obj.best_scale(m))["height_term"]
 
     optimize.minimize_scalar(tot, bounds=(lo, hi), method="bounded",
                              options={"xatol": 1e-3 * (sp.r_hi - sp.r_lo),
@@ -412,6 +422,7 @@ def calibrate(
     fitted = _fitted(data, cfg.gamma_min)
     cache = ModelCache(cache_dir)
     obj = _Objective(fitted, w_s, cfg, cache, progress)
+    obj.g_tail = data["gamma"][_tail(data)].to_numpy(float)  # where w_s was measured
     sp = _Space.of(cfg)
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
@@ -485,6 +496,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
         notes.append("the best model run is not stationary by the band-model test")
     a_amp, a_err = _a_error(obj, data, w_s, best, boot, H, ratio, gamma0,
                             _quote(ratio_err, boot_std(boot, "ratio"), seed_std))
+    # the amplitude compared at the data's tail strains (see _height)
+    a_err *= best_row["a_amplitude_d"] / a_amp
+    a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale)
     clock["intervals"] = time.perf_counter()

@@ -164,6 +164,7 @@ class _Depth:
         self.w_s = float(jt.w_stationary_d) if jt.w_stationary_d else float(tail["w"].mean())
         res, _ = draws(target, cfg, jt.w_stationary_d)
         self.ws_err = stationary_error(data, res, self.w_s)
+        self.g_tail = tail["gamma"].to_numpy(float)  # where w_s was measured
         self.data = data[g.to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
         if len(self.data) < 5:
             raise ValueError(f"{self.name}: fewer than 5 points at gamma >= {cfg.gamma_min:g}")
@@ -176,9 +177,12 @@ class _Depth:
     def add(self, H: int, curves) -> None:
         """The shape χ² (min over s), s and w̃_s of the lattice's curves on the ratio grid."""
         prof = [self.obj.profile(m) for m in curves]  # (each curve's χ² is cheap: no run)
+        # the model's amplitude at the data's tail strains (as in the single calibration)
+        tail = [float(np.mean(m.shape_at(self.g_tail, p[1])[0])) for m, p in zip(
+            curves, prof, strict=True)]
         self.tab[H] = {"chi2": np.array([p[0] for p in prof]),
                        "s": np.array([p[1] for p in prof]),
-                       "ws": np.array([m.w_s for m in curves]),
+                       "ws": np.array([m.w_s * f for m, f in zip(curves, tail, strict=True)]),
                        "ws_err": np.array([m.w_s_err for m in curves])}
 
     def scale(self) -> float:

@@ -71,6 +71,7 @@ class _Objective:
         self.cover = float(self.g.max()) if cover is None else float(cover)
         self.rows: list[dict] = []
         self.last_curve: ModelCurve | None = None  # the curve of the last chi2() call
+        self.g_tail = self.g[self.g >= self.g.min() + (2.0 / 3.0) * (self.g.max() - self.g.min())]
         self.n_eval = 0
         self.total = 0
         lo, hi = cfg.strain_scale_bounds

@@ -3,7 +3,8 @@
 :class:`FitOptions` holds what a calibration needs beyond its
 :class:`~analysis.calibration.CalibrationConfig` settings (the data's filling height and
 stationary width, a fixed H̃, the model cache ...); :func:`calibrate_target` is
-``splitbottom calibrate`` and ``splitbottom compare``; :func:`fit_curve` the fit alone (the demo).
+``splitbottom calibrate`` and ``splitbottom compare``; :func:`fit_curve` the fit alone (the demo);
+:func:`calibrate_joint_targets` the joint calibration of several depths.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from analysis.pipelines.status import needs_analysis, run_status
 from splitbase.validation import ConfigModel
 
 __all__ = ["ONSET_STRAIN", "ONSET_STRAIN_NONSPHERICAL", "Calibrated", "FitOptions",
-           "calibrate_target", "fit_curve", "onset_strain"]
+           "calibrate_joint_targets", "calibrate_target", "fit_curve", "onset_strain"]
 
 #: The strain where the paper sees the transient start ("when the strain reached about
 #: γ ≈ 0.1 ... approximately a factor of 2 smaller for the case of spherical beads"): below it
@@ -245,3 +246,69 @@ def calibrate_target(target, out, options: FitOptions | None = None, *, compare:
             files.update(write_comparison(res, out, label=label))
     return Calibrated(res, files, curve, meta, time.perf_counter() - t0,
                       rms_residual(res) if compare else None)
+
+
+def calibrate_joint_targets(targets, out, options: FitOptions | None = None, *,
+                            heights: list | None = None, overwrite: bool = False,
+                            arguments: Mapping | None = None, progress: Callable | None = None,
+                            frames: Callable | None = None,
+                            notify: Callable[[str], None] = _quiet):
+    """Calibrate one a and one σ_r/m_r against several depths of one material (``splitbottom
+    calibrate ENS1 ENS2 ...``) and write the joint files into ``out``.
+
+    Parameters
+    ----------
+    targets : sequence of path-like
+        At least two curves or directories (as for :func:`calibrate_target`).
+    out : path-like
+        Output directory (``out/cache`` keeps the model evaluations).
+    options : FitOptions, optional
+        Shared settings (``height_d``, ``w_stationary_d`` and ``H_tilde`` are per target:
+        use ``heights``; ``fit_gamma0`` is not supported).
+    heights : list of float, optional
+        The filling height of each target [d], in order (default: each target's metadata).
+    overwrite, arguments, progress, frames, notify
+        As for :func:`calibrate_target`.
+
+    Returns
+    -------
+    (JointResult, dict)
+        The result and ``{role: path}`` of the files.
+    """
+    from analysis.calibration.joint import JointTarget, calibrate_joint
+    from analysis.calibration.joint_files import write_joint
+
+    options = options or FitOptions()
+    targets = [Path(t) for t in targets]
+    if heights is not None and len(heights) not in (0, len(targets)):
+        raise ValueError(f"height_d: {len(heights)} height(s) for {len(targets)} targets: give "
+                         f"one --height-d per target, in order (or none: from run.json)")
+    loaded, inputs, metas = [], [], []
+    for k, t in enumerate(targets):
+        if needs_analysis(t):
+            notify(f"{t}: no current analysis/: analyzing the dumps")
+        curve, meta = load_target(t, progress=frames)
+        h = heights[k] if heights else meta.get("height_d")
+        if h is None:
+            raise ValueError(f"{meta['source']}: height_d: the filling height is unknown (give "
+                             f"--height-d once per target)")
+        notify(f"{meta['source']}: {len(curve)} points, H = {h:g} d")
+        metas.append(meta)
+        loaded.append(JointTarget(calibration_target(curve, dict(meta)), float(h),
+                                  meta.get("w_stationary_d"), name=Path(meta["source"]).name))
+        inputs.extend(target_inputs(t))
+    names = [j.name for j in loaded]
+    for k, j in enumerate(loaded):  # equal names (e.g. analysis/ dirs): number them
+        if names.count(j.name) > 1:
+            j.name = f"{j.name}#{k}"
+    cfg = options.config(metas[0])  # γ_min from the first target's grains
+    if cfg.geometry == "cylinder":
+        raise ValueError("geometry: the joint calibration supports the straight cell only (a "
+                         "cylinder's R̃ = H̃·R_s/H differs per depth)")
+    with open_output(out, "calibrate joint", arguments or {"targets": [str(t) for t in targets]},
+                     inputs, overwrite=overwrite, keep=("cache",)):
+        res = calibrate_joint(loaded, config=cfg,
+                              cache_dir=options.model_cache or Path(out) / "cache",
+                              progress=progress)
+        files = write_joint(res, out, inputs=[str(t) for t in targets])
+    return res, files

@@ -15,13 +15,14 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_
 @pytest.mark.slow
 def test_calibrate_fails_with_its_reason_on_the_single_run_example(tmp_path, capsys):
     """The shipped single-run curve (w_s/H = 0.38) lies outside what the model gives at any
-    H̃ >= 4: the calibration fails, naming the reason, and writes no numbers."""
+    H̃ >= 3 (w̃_s/H̃ <= 0.23): the calibration fails on the height condition, naming the
+    reason, and writes no numbers."""
     out = tmp_path / "cal"
     rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
                "--w-stationary", "3.007", "--quick", "--no-progress"])
     assert rc == 1
     err = capsys.readouterr().err
-    assert "calibration not meaningful" in err and "edge of the scanned range" in err
+    assert "calibration not meaningful" in err and "height condition fails" in err
     assert "--force" in err
     assert not (out / "calibration.json").exists()
 
@@ -33,11 +34,15 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
                "--w-stationary", "3.007", "--quick", "--no-progress", "--force"])
     assert rc == 0
     for name in ("calibration.csv", "calibration.json", "landscape.csv", "model_curve.csv",
-                 "calibration.png"):
+                 "calibration.png", "profile.csv", "profile.png"):
         assert (out / name).stat().st_size > 0, name
     summary = json.loads((out / "calibration.json").read_text())
     assert 0.05 <= summary["ratio"] <= 1.0
-    assert summary["H_tilde"] >= 4 and summary["a_d"] > 0
+    assert summary["H_tilde"] >= 3 and summary["a_d"] > 0
+    for key in ("a_interval", "H_tilde_interval", "ratio_interval", "strain_scale_interval",
+                "a_interval95", "one_sided", "identifiable", "profile"):
+        assert key in summary, key
+    assert summary["one_sided"].keys() == summary["identifiable"].keys()
     table = pd.read_csv(out / "calibration.csv")
     assert len(table) == 20 and {"w_model", "w_model_over_ws", "used"} <= set(table.columns)
     assert summary["reliable"] is False and summary["failures"]
@@ -49,6 +54,31 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
     assert rc == 0
     again = json.loads((out / "calibration.json").read_text())
     assert again["cache_hits"] == again["n_eval"] and again["ratio"] == summary["ratio"]
+
+
+GLASS = EXAMPLE.parent / "wgamma_glass_beads_dem.csv"
+
+
+@pytest.mark.slow
+def test_readme_example_succeeds(tmp_path, capsys):
+    """The README's `splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out/cal
+    --height-d 8` (with --quick here: coarse grid and R): exit 0, reliable, intervals printed,
+    and the profile's 95 % interval of H̃ holds every admissible lattice."""
+    out = tmp_path / "cal"
+    rc = main(["calibrate", str(GLASS), "-o", str(out), "--height-d", "8", "--quick",
+               "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    summary = json.loads((out / "calibration.json").read_text())
+    assert summary["reliable"] is True
+    assert "H̃ = " in text and "68 %" in text and "95 %" in text
+    prof = pd.DataFrame(summary["profile"])
+    ok = prof["H_tilde"][prof["chi2_tot"] <= prof["chi2_tot"].min() + 3.84]
+    lo, hi = summary["H_tilde_interval95"]
+    assert lo <= ok.min() and ok.max() <= hi
+    if summary["one_sided"]["H_tilde"] == "lower":  # said in plain words
+        assert "one-sided" in text
+    assert (out / "profile.png").stat().st_size > 0
 
 
 def test_calibrate_needs_a_height(tmp_path, capsys):

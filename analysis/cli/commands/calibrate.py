@@ -3,8 +3,11 @@
 The curve is a CSV with ``gamma, w[, w_err]`` (w in grain diameters), a ``splitbottom
 analyze`` output directory (``widths.csv`` + ``summary.json``) or a dem_cases run directory
 (analyzed first when ``analysis/`` is missing; its filling height comes from run.json).
-Writes calibration.csv/json, landscape.csv, model_curve.csv and calibration.png; the model
-evaluations are cached in DIR/cache, so a rerun (or a resumed, interrupted one) is fast.
+Writes calibration.csv/json, landscape.csv, model_curve.csv, calibration.png and the profile
+over H̃ (profile.csv, profile.png); the model evaluations are cached in DIR/cache, so a rerun
+(or a resumed, interrupted one) is fast.  With several targets (``calibrate ENS1 ENS2 ...
+--height-d H1 --height-d H2``): the joint calibration of one material at several depths
+(joint.json, joint_targets.csv, joint_profile.csv, joint_curves.csv, joint.png).
 """
 
 from __future__ import annotations
@@ -18,16 +21,22 @@ status_pipeline = load("analysis.pipelines.status")
 outputs = load("analysis.outputs")
 
 
-def add_fit_args(p) -> None:
-    """Options shared by ``calibrate``, ``compare`` and ``demo``."""
+def add_fit_args(p, several: bool = False) -> None:
+    """Options shared by ``calibrate``, ``compare`` and ``demo`` (``several``: calibrate's
+    ``--height-d`` may be given once per target)."""
     g = p.add_argument_group("calibration")
-    g.add_argument("--height-d", type=float,
-                   help="filling height H in grain diameters (default: from run.json)")
+    if several:
+        g.add_argument("--height-d", type=float, action="append",
+                       help="filling height H in grain diameters (default: from run.json); "
+                            "with several targets give it once per target, in order")
+    else:
+        g.add_argument("--height-d", type=float,
+                       help="filling height H in grain diameters (default: from run.json)")
     g.add_argument("--w-stationary", type=float, dest="w_stationary_d",
                    help="stationary width in d (default: analyze's stationary zone, or the "
                         "mean w of the last third of the γ range)")
     g.add_argument("--H-tilde", type=int, dest="H_tilde",
-                   help="fix H̃ = H/a instead of solving it from the height")
+                   help="fix H̃ = H/a (an integer >= 3) instead of profiling over it")
     g.add_argument("--fit", choices=("ratio", "gamma0"), default="ratio",
                    help="'gamma0': fit γ0 as well as σ_r/m_r (default: only σ_r/m_r)")
     g.add_argument("--gamma0", type=float,
@@ -59,9 +68,10 @@ def add_fit_args(p) -> None:
                    help="bootstrap refits over the DEM realizations (default 20, quick 10; "
                         "0 = off; needs an ensemble)")
     g.add_argument("--force", action="store_true",
-                   help="return the numbers of a calibration that is not meaningful (H̃ at "
-                        "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
-                        "too large), flagged UNRELIABLE, instead of failing")
+                   help="return the numbers of a calibration that is not meaningful (the "
+                        "height condition fails at the best lattice, transient below the "
+                        "model's first event, χ²/dof too large), flagged UNRELIABLE, instead "
+                        "of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
     g.add_argument("--model-cache", dest="model_cache", metavar="DIR",
                    help="band-model evaluation cache to use instead of OUTPUT/cache, e.g. "
@@ -101,8 +111,11 @@ def _fit_options(args):
         settings.update(fit_strain_scale=False, strain_scale=args.strain_scale)
     if args.force:
         settings["allow_unreliable"] = True
+    height = args.height_d
+    if isinstance(height, list):  # calibrate's --height-d (once per target)
+        height = height[0] if len(height) == 1 else None
     return calibrate_pipeline.FitOptions(
-        height_d=args.height_d, w_stationary_d=args.w_stationary_d, H_tilde=args.H_tilde,
+        height_d=height, w_stationary_d=args.w_stationary_d, H_tilde=args.H_tilde,
         split_radius_d=args.split_radius_d, unweighted=args.unweighted, quick=args.quick,
         model_cache=args.model_cache, settings=settings)
 
@@ -131,7 +144,28 @@ def calibrate_command(args, target: str, compare: bool):
     return done
 
 
+def _joint(args) -> int:
+    """Several targets: the joint calibration (one a, one σ_r/m_r)."""
+    if args.H_tilde is not None or args.w_stationary_d is not None or args.fit == "gamma0":
+        raise ValueError("--H-tilde, --w-stationary and --fit gamma0 apply to one target; a "
+                         "joint calibration profiles over the shared a with γ0 fixed")
+    options = fit_options(args)
+    with flag_errors(FLAGS), \
+            Counter("band-model evaluations", "eval", enabled=not args.no_progress) as bar:
+        res, files = calibrate_pipeline.calibrate_joint_targets(
+            args.target, args.output, options, heights=args.height_d or [],
+            overwrite=args.overwrite, arguments=outputs.arguments_of(args), progress=bar,
+            notify=print)
+    print("\n".join(res.summary_lines()))
+    for role, path in files.items():
+        print(f"  {role:10s} {path}")
+    return 0
+
+
 def _calibrate(args) -> int:
+    if len(args.target) > 1:
+        return _joint(args)
+    args.target = args.target[0]
     done = calibrate_command(args, args.target, compare=False)
     print("\n".join(done.result.summary_lines()))
     print(f"calibration took {done.wall_s:.1f} s")
@@ -144,8 +178,10 @@ def _calibrate(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("calibrate", help="fit band-model parameters (σ_r/m_r, γ0, a, H̃) to a "
                                          "measured w(γ)", description=__doc__)
-    p.add_argument("target", metavar="CURVE_OR_DIR",
-                   help="CSV (gamma, w[, w_err] in d), analyze output dir or run dir")
+    p.add_argument("target", metavar="CURVE_OR_DIR", nargs="+",
+                   help="CSV (gamma, w[, w_err] in d), analyze output dir, run dir or ensemble "
+                        "dir; several: a joint calibration of depths of one material (one a, "
+                        "one σ_r/m_r; --height-d once per target)")
     add_output(p)
-    add_fit_args(p)
+    add_fit_args(p, several=True)
     p.set_defaults(func=_calibrate)

@@ -32,21 +32,23 @@ def _curve(H=5, ratio=0.3, g=None, rel_err=0.05, s=0.5):
 
 
 @pytest.mark.slow
-def test_edge_of_the_H_tilde_range_is_an_error():
+def test_a_height_no_lattice_meets_is_an_error_not_the_bound():
     df, ws = _curve()
-    # H = 2 d with w_s = 1.5 w̃_s: even H̃ = 4 gives H̃·a > H; the condition has no root
-    with pytest.raises(CalibrationError, match="edge of the scanned range") as exc:
+    # H = 2 d with w_s = 1.5 w̃_s: even the lowest lattice gives H̃·a > H; the calibration
+    # fails on the height condition (the bound alone would only make it one-sided)
+    with pytest.raises(CalibrationError, match="height condition fails") as exc:
         calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
     assert len(exc.value.reasons) == 1 and "--force" in str(exc.value)
 
 
 @pytest.mark.slow
-def test_forced_edge_returns_flagged_numbers():
+def test_forced_height_failure_returns_flagged_numbers():
     df, ws = _curve()
     r = calibrate(df, height_d=2.0, w_stationary_d=ws,
                   config=CalibrationConfig(**CHEAP, allow_unreliable=True))
-    assert not r.reliable and r.H_tilde == 4
-    assert any("edge" in f for f in r.failures)
+    assert not r.reliable and r.H_tilde == CHEAP["H_tilde_range"][0]
+    assert r.intervals["H_tilde"]["one_sided"] == "lower"
+    assert any("height condition" in f for f in r.failures)
     assert any(n.startswith("UNRELIABLE (forced)") for n in r.notes)
     assert r.to_dict()["reliable"] is False
     assert r.summary_lines()[0].startswith("UNRELIABLE")
@@ -87,8 +89,12 @@ def test_height_mismatch_is_an_error_with_a_fixed_H_tilde():
     cfg = CalibrationConfig(**CHEAP, allow_unreliable=True)
     # H̃ = 5 fits the shape, but H = 30 d is far from H̃·a ≈ 7.5 d
     r = calibrate(df, height_d=30.0, w_stationary_d=ws, H_tilde=5, config=cfg)
-    assert any("differs from the filling height" in f for f in r.failures)
+    assert any("height condition fails" in f for f in r.failures)
     assert r.height_mismatch == pytest.approx(5 * r.a_d - 30.0)
+    # a fixed H̃: its interval is the value, not identifiable; a = w_s/w̃_s with its error
+    assert r.intervals["H_tilde"]["lo95"] == r.intervals["H_tilde"]["hi95"] == 5
+    assert not r.identifiable["H_tilde"]
+    assert r.a_interval[0] < r.a_d < r.a_interval[1]
 
 
 # ---------------------------------------------------------------------- the target's tables
@@ -159,39 +165,11 @@ def test_paper_table_puts_ours_next_to_the_papers():
     assert ".. list-table::" in paper_table_rst() and "generated" in paper_table_rst()
 
 
-def test_reach_note_names_the_ratio_that_would_give_the_measured_width():
-    """At H̃ = 4 with curves evaluated at σ_r/m_r = 0.2, 0.35, 0.5: a measured w_s/H equal to
-    the model's at 0.42 (run apart) is placed at ≈ 0.42 by interpolation, with the shape's
-    χ²/dof there above the best one (the data are a σ_r/m_r = 0.3 curve)."""
-    import re
-
-    from analysis.calibration.fit import reach_note
-    from analysis.calibration.model import ModelCache
-    from analysis.calibration.objective import _Objective
-
-    df, ws = _curve()
-    cfg = CalibrationConfig(**CHEAP)
-    obj = _Objective(validate_curve(df), ws, cfg, ModelCache(None), None)
-    for r in (0.2, 0.35, 0.5):
-        obj.chi2(4, r, 0.0)
-    q = model_curve(_band_params(cfg, 4, 0.42, 0.0, obj.cover), cfg.seed, obj.cover).w_s / 4
-    text = reach_note(obj, 4, ws / q, 0.2, 0.0, len(df) - 2)
-    m = re.fullmatch(r"at H̃ = 4 the model gives w_s/H = ([0-9.]+) at the best-fitting "
-                     r"σ_r/m_r = 0.2 and ([0-9.]+) at σ_r/m_r ≈ ([0-9.]+), where the shape fits "
-                     r"with χ²/dof ≈ ([0-9.]+) \(against ([0-9.]+) at best\)", text)
-    assert m, text
-    assert float(m.group(2)) == pytest.approx(q, abs=1e-3)
-    assert float(m.group(1)) < q  # a narrower zone at 0.2
-    assert abs(float(m.group(3)) - 0.42) < 0.04
-    assert float(m.group(4)) >= float(m.group(5))
-
-
 @pytest.mark.slow
-def test_edge_error_says_what_the_model_spans_when_no_ratio_reaches():
+def test_height_error_says_what_the_model_spans():
     df, ws = _curve()
-    with pytest.raises(CalibrationError, match=r"at H̃ = 4 the model gives w_s/H = [0-9.]+ at "
-                       r"the best-fitting σ_r/m_r = [0-9.]+; over σ_r/m_r in \[[0-9.]+, "
-                       r"[0-9.]+\] it spans [0-9.]+–[0-9.]+"):
+    with pytest.raises(CalibrationError, match=r"measured w_s/H = [0-9.]+; over the scanned "
+                       r"H̃ = 4\.\.\d+ the model gives w_s/H = w̃_s/H̃ = [0-9.]+–[0-9.]+"):
         calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
 
 
@@ -234,86 +212,24 @@ def test_gamma_min_fits_only_the_points_past_the_onset_and_shows_the_others():
                   config=CalibrationConfig(**cfg, gamma_min=10.0))
 
 
-@pytest.mark.slow
-def test_a_root_within_half_a_row_of_the_edge_rounds_to_it_and_one_beyond_fails():
-    """The shape fit at H̃ = 4 gives a (``a4``, a calibration at fixed H̃ = 4): H = 3.75 a4
-    puts the height condition's root at H̃ = 3.75 (nearest integer 4: accepted, with a note);
-    H = 3.2 a4 puts it at 3.2 (the edge rule fails)."""
-    import re
-
-    df, ws = _curve(H=4, s=0.5)
-    cfg = CalibrationConfig(**CHEAP)
-    a4 = calibrate(df, height_d=4 * 1.5, w_stationary_d=ws, H_tilde=4,
-                   config=cfg.model_copy(update={"allow_unreliable": True})).a_d
-    r = calibrate(df, height_d=3.75 * a4, w_stationary_d=ws,
-                  config=cfg.model_copy(update={"allow_unreliable": True}))
-    assert r.H_tilde == 4 and not any("edge" in f for f in r.failures), r.failures
-    note = [n for n in r.notes if "within half a row of H̃ = 4" in n]
-    assert note, r.notes
-    assert float(re.search(r"root H̃ = ([0-9.]+)", note[0]).group(1)) == pytest.approx(3.75)
-    # every scanned lattice within half a row of the condition is a candidate, and the
-    # shape's χ² chooses among them; each candidate's χ² is that of a calibration with H̃
-    # fixed there (same grid, seed and data)
-    rows = {h["H_tilde"]: h for h in r.history}
-    ok = sorted(h for h, v in rows.items() if abs(v["mismatch_lattice"]) <= 0.5)
-    assert 4 in ok and max(rows) == max(ok) + 1  # the scan stops one lattice beyond
-    assert r.H_tilde == min(ok, key=lambda h: rows[h]["chi2"])
-    for h in ok:
-        rh = calibrate(df, height_d=3.75 * a4, w_stationary_d=ws, H_tilde=h,
-                       config=cfg.model_copy(update={"allow_unreliable": True}))
-        assert rows[h]["chi2"] == pytest.approx(rh.chi2, abs=0.051), h
-    if len(ok) > 1:
-        assert any(n.startswith("lattices that satisfy the height condition") for n in r.notes)
-    with pytest.raises(CalibrationError, match="edge of the scanned range"):
-        calibrate(df, height_d=3.2 * a4, w_stationary_d=ws, config=cfg)
-
-
-#: corundum's height scan, 4 realizations, R = 1024 (σ_r/m_r, γ0, χ², mismatch in rows), 2026-12-22
-CORUNDUM_SCAN = {4: (0.31, 1.0, 215.7, -0.28), 5: (0.40, 1.0, 217.3, -0.84),
-                 6: (0.64, 7.5, 224.1, -0.90), 7: (0.64, 7.5, 219.4, -0.43),
-                 8: (0.64, 7.5, 229.8, +0.14)}
-
-
-def test_the_shape_chooses_among_the_lattices_that_satisfy_the_height_condition():
-    from analysis.calibration import choice_note, select_height
-
-    # 4, 7 and 8 lie within half a row; 8 is nearest the root, 4 fits the shape best
-    assert select_height(CORUNDUM_SCAN) == 4
-    note = choice_note(CORUNDUM_SCAN, 4)
-    assert "H̃ = 4 (-0.28, 215.7), 7 (-0.43, 219.4), 8 (+0.14, 229.8)" in note
-    assert "the next, H̃ = 7, has Δχ² = +3.7" in note
-    # none within half a row: the one nearest the root (the rule-2 check then judges it)
-    far = {h: (r, g, c, m * 3) for h, (r, g, c, m) in CORUNDUM_SCAN.items()}
-    assert select_height(far) == 8 and choice_note(far, 8) == ""
-    # a single candidate gets no note; equal χ² goes to the smaller lattice
-    one = {4: (0.3, 0, 10.0, -0.9), 5: (0.3, 0, 12.0, 0.2)}
-    assert select_height(one) == 5 and choice_note(one, 5) == ""
-    assert select_height({4: (0.3, 0, 10.0, 0.4), 5: (0.3, 0, 10.0, -0.1)}) == 4
-
-
-def test_a_large_error_of_a_does_not_let_any_depth_pass():
+def test_a_large_error_does_not_let_any_depth_pass():
     from analysis.calibration.checks import Verdict
-    # corundum's one-scale fit: H̃ = 5, a = 7.7 ± 5.5 d, H = 15.6 d: H̃·a = 38.7 d is within
-    # 2σ (55 d) of H only because a is so uncertain
+    # a mismatch of 3 rows at H̃ = 5 with σ = 2 rows passes half a row + 2σ, but is 60 % of H̃
     v = Verdict(True, [])
-    v.height(5, 7.73, 5.46, 15.6, 2.0, max_fraction=math.inf)
+    v.height(5, 3.0, 2.0, 2.0, max_fraction=math.inf)
     assert v.reliable
-    v.height(5, 7.73, 5.46, 15.6, 2.0, max_fraction=0.5)
-    assert not v.reliable and "148% of H" in v.failures[0] and "a's error is large" in \
-        v.failures[0]
-    # the committed calibrations (docs/science/calibrations: silica gel beads, corundum with
-    # γ0) pass the rule with their own numbers
-    import json
-    from pathlib import Path
-    docs = Path(__file__).resolve().parents[3] / "docs" / "science" / "calibrations"
-    files = sorted(docs.glob("*.json"))
-    assert len(files) >= 2
-    for f in files:
-        r = json.loads(f.read_text())
-        v = Verdict(True, [])
-        v.height(r["H_tilde"], r["a_d"], r["a_err_d"], r["height_d"], 2.0,
-                 max_fraction=CalibrationConfig().max_height_mismatch)
-        assert v.reliable, (f.name, v.failures)
+    v.height(5, 3.0, 2.0, 2.0, max_fraction=0.5)
+    assert not v.reliable and "more than 50% of H̃" in v.failures[0]
+    # within half a row + 2σ: passes; beyond: fails, naming the rows
+    v = Verdict(True, [])
+    v.height(4, 0.6, 0.1, 2.0)
+    assert v.reliable
+    v.height(4, 0.8, 0.1, 2.0)
+    assert not v.reliable and "+0.80 rows" in v.failures[0] and "0.70 rows" in v.failures[0]
+    # no height (a fixed H̃ without H): nothing to check
+    v = Verdict(True, [])
+    v.height(4, math.nan, math.nan, 2.0)
+    assert v.reliable
 
 
 def test_bootstrap_refits_at_a_bound_are_noted():
@@ -341,36 +257,3 @@ def test_a_bootstrap_resample_is_weighted_with_the_full_ensembles_errors():
     assert list(resample_curve(extra, full)["pair"]) == [1, 2, 3]
     nopair = resample_curve(res.drop(columns="pair"), full.drop(columns="pair").iloc[1:])
     assert list(nopair["w_err"]) == [0.3, 0.2, 0.1]
-
-
-def test_the_error_of_H_tilde_is_the_chi2_weighted_spread_of_the_competing_lattices():
-    from analysis.calibration.fit import _height_spread
-    from analysis.calibration.model import ModelCurve
-
-    best = ModelCurve.__new__(ModelCurve)  # only its w̃_s and error are read
-    best.w_s, best.w_s_err = 1.0, 0.0
-
-    def hist(*rows):  # (H̃, mismatch in rows, χ², w̃_s)
-        return [{"H_tilde": h, "mismatch_lattice": m, "chi2": c, "w_s_model": w}
-                for h, m, c, w in rows]
-
-    w_s = 4.0  # a = w_s / w̃_s: 4 d at H̃ = 4, 2 d at H̃ = 5
-    # H̃ = 5 fits the shape as well: equal weights, RMS distance sqrt(1/2) row, sqrt(2) d
-    sh, sa = _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.2, 50.0, 2.0)), 4, 16.0, w_s,
-                            0.0, best, 1.0)
-    assert sh == pytest.approx(math.sqrt(0.5)) and sa == pytest.approx(2 / math.sqrt(2))
-    # Δχ² = 4 at χ²/dof = 2: weight exp(-4 / 4) against 1
-    wgt = math.exp(-1.0)
-    sh, sa = _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.2, 54.0, 2.0)), 4, 16.0, w_s,
-                            0.0, best, 2.0)
-    assert sh == pytest.approx(math.sqrt(wgt / (1 + wgt)))
-    assert sa == pytest.approx(2 * math.sqrt(wgt / (1 + wgt)))
-    # a lattice beyond half a row (plus the mismatch's error, 0 here) does not compete
-    assert _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.7, 50.0, 2.0)), 4, 16.0, w_s, 0.0,
-                          best, 1.0) == (0.0, 0.0)
-    # ... unless the mismatch's error reaches it: 10 % of (5 - 0.7) = 0.43 rows
-    assert _height_spread(hist((4, 0.1, 50.0, 1.0), (5, 0.7, 50.0, 2.0)), 4, 16.0, w_s, 0.1,
-                          best, 1.0)[0] == pytest.approx(math.sqrt(0.5))
-    # one lattice (H̃ fixed, or a scan of one): unknown
-    assert all(math.isnan(v) for v in _height_spread(hist((4, 0.1, 50.0, 1.0)), 4, 16.0, w_s,
-                                                     0.0, best, 1.0))

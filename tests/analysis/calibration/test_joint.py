@@ -1,0 +1,59 @@
+"""The joint calibration of several depths recovers a shared a from two synthetic depths."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calibration import CalibrationConfig, model_curve
+from analysis.calibration.joint import JointTarget, calibrate_joint
+from analysis.calibration.model import _band_params
+
+A_TRUE, RATIO = 1.5, 0.3
+
+
+def _depth(H: int, seed: int) -> pd.DataFrame:
+    """w(γ) of the model at H̃ = ``H`` (model seed 99, R = 512: not the fit's seeds or R),
+    times a = 1.5 d, with 2 % Gaussian noise (rng ``seed``) and that error as w_err."""
+    p = _band_params(CalibrationConfig.quick(), H, RATIO, 0.0, 5.0)
+    p["R"] = 512
+    m = model_curve(p, 99, 5.0)
+    g = np.geomspace(0.3, 5.0, 20)
+    f, _ = m.shape_at(g)
+    w = A_TRUE * m.w_s * f
+    err = 0.02 * w
+    rng = np.random.default_rng(seed)
+    return pd.DataFrame({"gamma": g, "w": w + err * rng.standard_normal(g.size), "w_err": err})
+
+
+@pytest.mark.slow
+def test_joint_calibration_recovers_a_shared_a_from_two_depths(tmp_path):
+    """Depths H = 6 d and 9 d (H̃ = 4 and 6) of one material: the joint 95 % intervals of a
+    and σ_r/m_r contain the injected values (a 95 % interval misses with probability 5 %
+    when it covers; the seeds are fixed, so the test is deterministic), the depths' H̃ are
+    H_i/a, and one a fits both (the Δχ² test's p-value is not small)."""
+    targets = [JointTarget(_depth(4, 1), 4 * A_TRUE, name="shallow"),
+               JointTarget(_depth(6, 2), 6 * A_TRUE, name="deep")]
+    cfg = CalibrationConfig.quick(R=128, fit_strain_scale=False, H_tilde_range=(3, 7),
+                                  n_grid=5, n_boot=0)
+    r = calibrate_joint(targets, config=cfg, cache_dir=tmp_path / "cache")
+    a = r.intervals["a_d"]
+    assert a["lo95"] <= A_TRUE <= a["hi95"], a
+    ratio = r.intervals["ratio"]
+    assert ratio["lo95"] - 0.02 <= RATIO <= ratio["hi95"] + 0.02, ratio
+    t = r.targets.set_index("name")
+    assert t.loc["deep", "H_tilde"] / t.loc["shallow", "H_tilde"] == pytest.approx(1.5)
+    assert t.loc["shallow", "H_tilde"] == pytest.approx(6.0 / r.a_d)
+    assert r.p_value > 0.01 and r.delta_dof == 2
+    # the joint minimum is never below the separate fits' sum (a constraint cannot help)
+    assert r.chi2_tot >= r.chi2_separate - 1e-9
+    d = r.to_dict()
+    assert d["a_interval"][0] <= r.a_d <= d["a_interval"][1]
+
+
+def test_joint_calibration_needs_two_depths_and_no_gamma0():
+    one = [JointTarget(pd.DataFrame({"gamma": [0.1, 0.2, 0.3, 0.4, 0.5],
+                                     "w": [2.0, 1.9, 1.8, 1.8, 1.8]}), 6.0)]
+    with pytest.raises(ValueError, match="at least two depths"):
+        calibrate_joint(one)
+    with pytest.raises(ValueError, match="fit_gamma0"):
+        calibrate_joint(one * 2, config=CalibrationConfig.quick(fit_gamma0=True))

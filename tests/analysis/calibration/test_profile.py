@@ -1,0 +1,107 @@
+"""The profile over H̃ and its intervals: one-sided at a bound, the identifiable flag, and an
+injected H̃ that the profile's interval contains where a single lattice's error excluded it."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.calibration import CalibrationConfig, calibrate, model_curve
+from analysis.calibration.model import _band_params
+from analysis.calibration.profile import (
+    DCHI2,
+    IDENT_FACTOR,
+    _crossings,
+    height_entry,
+    interval_entry,
+    mirrored,
+)
+
+
+def test_crossings_interpolate_linearly_between_points():
+    x = np.array([3.0, 4.0, 5.0, 6.0])
+    q = np.array([4.0, 0.0, 2.0, 10.0])
+    lo, hi = _crossings(x, q, 1.0)
+    assert lo == pytest.approx(3.75) and hi == pytest.approx(4.5)
+    # below the threshold at the first point: the interval starts there
+    lo, hi = _crossings(x, np.array([0.0, 0.5, 3.0, 9.0]), 1.0)
+    assert lo == 3.0 and hi == pytest.approx(4.2)
+    assert all(math.isnan(v) for v in _crossings(x, q + 5, 1.0))
+
+
+def _table(tot):
+    h = np.arange(3, 3 + len(tot))
+    return pd.DataFrame({"H_tilde": h, "chi2_tot": np.asarray(tot, float)})
+
+
+def test_interval_at_the_range_bound_is_one_sided_and_not_identifiable():
+    # the profile's minimum is at the range's lower bound H̃ = 3 and rises upward
+    e = height_entry(_table([10.0, 10.5, 12.0, 20.0, 40.0]), (3, 40))
+    assert e["best"] == 3 and e["lo95"] == 3 and e["one_sided"] == "lower"
+    assert not e["identifiable"]
+    assert e["hi95"] == pytest.approx(5 + (10 + DCHI2["95"] - 12.0) / 8.0)
+    # a = H/H̃ of it: open towards large a (the range's upper bound of a)
+    a = mirrored(e, lambda h: 15.6 / h, (15.6 / 40, 15.6 / 3))
+    assert a["one_sided"] == "upper" and a["hi95"] == pytest.approx(15.6 / 3)
+    assert a["lo95"] == pytest.approx(15.6 / e["hi95"]) and not a["identifiable"]
+
+
+def test_interval_inside_the_range_is_two_sided_and_identifiable_when_narrow():
+    e = height_entry(_table([30.0, 12.0, 10.0, 13.0, 30.0]), (3, 40))
+    assert e["one_sided"] is None and e["lo95"] < 5 < e["hi95"]
+    assert e["lo68"] > e["lo95"] and e["hi68"] < e["hi95"]
+    assert e["identifiable"] and e["hi95"] <= IDENT_FACTOR * e["lo95"]
+    # a flat profile over a wide range is two-sided but spans more than the factor
+    wide = height_entry(pd.DataFrame({"H_tilde": np.arange(3, 21),
+                                      "chi2_tot": [20.0] + [10.0] * 16 + [20.0]}), (3, 40))
+    assert wide["one_sided"] is None and wide["hi95"] > IDENT_FACTOR * wide["lo95"]
+    assert not wide["identifiable"]
+    # every admissible lattice (χ²_tot <= min + 3.84) lies inside the 95 % interval
+    t = _table([30.0, 12.0, 10.0, 13.0, 30.0])
+    ok = t["H_tilde"][t["chi2_tot"] <= 10.0 + DCHI2["95"]]
+    assert ok.min() >= e["lo95"] and ok.max() <= e["hi95"]
+
+
+def test_a_fixed_parameter_is_not_identifiable_and_not_one_sided():
+    e = interval_entry(5.0, (5.0, 5.0), (5.0, 5.0), (5.0, 5.0), fixed=True)
+    assert e["one_sided"] is None and not e["identifiable"]
+
+
+# ---------------------------------------------------------------------- injection
+H_TRUE, A_TRUE, RATIO = 5, 3.12, 0.33  # the paper's beads at H/d = 15.6
+
+
+def _injected(seed: int) -> pd.DataFrame:
+    """w(γ) of the model at H̃ = 5 (model seed 99, R = 512: not the fit's), on a γ grid like
+    the demo's (0.1 .. 2.5), with 2 % Gaussian noise and that error as w_err."""
+    p = _band_params(CalibrationConfig.quick(), H_TRUE, RATIO, 0.0, 2.5)
+    p["R"] = 512
+    m = model_curve(p, 99, 2.5)
+    g = np.geomspace(0.1, 2.5, 24)
+    f, _ = m.shape_at(g)
+    w = A_TRUE * m.w_s * f
+    err = 0.02 * w
+    rng = np.random.default_rng(seed)
+    return pd.DataFrame({"gamma": g, "w": w + err * rng.standard_normal(g.size), "w_err": err})
+
+
+@pytest.mark.slow
+def test_profile_interval_contains_an_injected_H_tilde_the_single_lattice_error_excluded():
+    """The best lattice alone says a = w_s/w̃_s ± (w_s's and w̃_s's errors): that excludes
+    the injected a by more than 2σ, while the profile's 95 % intervals of H̃ and a (which
+    hold every lattice the data admit) contain the injected H̃ and a."""
+    cfg = CalibrationConfig.quick(R=128, H_tilde_range=(3, 9), n_boot=0, allow_unreliable=True)
+    r = calibrate(_injected(seed=2), height_d=H_TRUE * A_TRUE, config=cfg)
+    best = r.profile.set_index("H_tilde").loc[r.H_tilde]
+    a_single = best["a_amplitude_d"]
+    sig = a_single * math.hypot(best["w_s_model_err"] / best["w_s_model"],
+                                r.w_stationary_err_d / r.w_stationary_d)
+    assert abs(a_single - A_TRUE) > 2 * sig  # the single lattice's error excludes the truth
+    lo, hi = r.H_tilde_interval95
+    assert lo <= H_TRUE <= hi
+    lo, hi = r.a_interval95
+    assert lo <= A_TRUE <= hi
+    # and the result's intervals hold every admissible lattice
+    ok = r.profile["H_tilde"][r.profile["chi2_tot"] <= r.profile["chi2_tot"].min() + 3.84]
+    assert r.intervals["H_tilde"]["lo95"] <= ok.min() and ok.max() <= r.intervals["H_tilde"]["hi95"]
