@@ -124,7 +124,8 @@ def _summary_lines(summary: dict, cal, curve, case, out: Path, an: Path) -> list
         lines.append("CALIBRATION NOT RELIABLE (the numbers above are flagged): "
                      + "; ".join(getattr(cal, "failures", [])))
     band_plot = band["files"].get("plot", out / "band" / "band.png")
-    lines.append(f"plots: {files['plot']}, {files['comparison_plot']}, "
+    lines.append(f"plots: {files['plot']}, {files.get('profile_plot', '')}, "
+                 f"{files['comparison_plot']}, "
                  f"{an / 'w_vs_gamma.png'}, {band_plot}")
     lines.append(f"tables: {files['comparison']}, {files['table']}; summary: "
                  f"{out / 'summary.json'}")
@@ -178,6 +179,10 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
         "total_wall_s": time.perf_counter() - t_start,
         "n_points": len(curve), "gamma_max": float(curve["gamma"].max()),
         "rms_w_over_ws": rms, "calibration": cal.to_dict(), "band_reference": band,
+        # the calibration's intervals at the top (also under "calibration")
+        **{k: getattr(cal, k) for k in ("a_interval", "a_interval95", "H_tilde_interval",
+                                        "H_tilde_interval95", "ratio_interval",
+                                        "ratio_interval95", "one_sided", "identifiable")},
         "files": {k: str(v) for k, v in files.items()}, "provenance": provenance(),
     }
     write_json(out / "summary.json", summary)

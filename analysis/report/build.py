@@ -247,6 +247,14 @@ def _calibration_section(target: Path) -> dict:
     summary = json.loads((target / "calibration.json").read_text())
     flat = {k: v for k, v in summary.items() if isinstance(v, (int, float, str, bool))
             and not (isinstance(v, float) and not np.isfinite(v))}
+    def g(v):  # JSON null (a NaN) as "nan"
+        return "nan" if v is None else f"{v:.4g}"
+
+    for name, e in (summary.get("intervals") or {}).items():  # the profile's intervals
+        flat[f"interval: {name}"] = (
+            f"{g(e['best'])}; 68 % [{g(e['lo68'])}, {g(e['hi68'])}], 95 % [{g(e['lo95'])}, "
+            f"{g(e['hi95'])}]" + (f"; one-sided ({e['one_sided']})" if e["one_sided"] else "")
+            + ("" if e["identifiable"] else "; not identifiable"))
     imgs = [{"data": _png(p), "alt": p.name} for p in sorted(target.glob("*.png"))]
     return {"images": imgs, "tables": [_table(pd.DataFrame(
         {"quantity": list(flat), "value": [str(v) for v in flat.values()]}))]}

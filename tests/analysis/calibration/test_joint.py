@@ -33,7 +33,7 @@ def test_joint_calibration_recovers_a_shared_a_from_two_depths(tmp_path):
     H_i/a, and one a fits both (the Δχ² test's p-value is not small)."""
     targets = [JointTarget(_depth(4, 1), 4 * A_TRUE, name="shallow"),
                JointTarget(_depth(6, 2), 6 * A_TRUE, name="deep")]
-    cfg = CalibrationConfig.quick(R=128, fit_strain_scale=False, H_tilde_range=(3, 7),
+    cfg = CalibrationConfig.quick(R=256, fit_strain_scale=False, H_tilde_range=(3, 7),
                                   n_grid=5, n_boot=0)
     r = calibrate_joint(targets, config=cfg, cache_dir=tmp_path / "cache")
     a = r.intervals["a_d"]
