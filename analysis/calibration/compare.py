@@ -168,9 +168,10 @@ def plot_profile(result, path) -> Path:
     pathlib.Path
         ``path``.
     """
-    from analysis.calibration.profile import DCHI2
+    from analysis.calibration.profile import thresholds
 
     t = result.profile.sort_values("H_tilde")
+    thr = thresholds(getattr(result, "model_allowance", 0.0))
     fig = Figure(figsize=(7, 4.5))
     ax = fig.subplots()
     h = t["H_tilde"].to_numpy(float)
@@ -180,13 +181,13 @@ def plot_profile(result, path) -> Path:
     ax.plot(h, t["height_term"], "^:", color="C1", ms=4, label="height term")
     lo = float(t["chi2_tot"].min())
     for lev, ls in (("68", "--"), ("95", ":")):
-        ax.axhline(lo + DCHI2[lev], color="0.4", ls=ls, lw=0.8,
-                   label=f"min + {DCHI2[lev]:.2f} ({lev} %)")
+        ax.axhline(lo + thr[lev], color="0.4", ls=ls, lw=0.8,
+                   label=f"min + {thr[lev]:.2f} ({lev} %)")
     e = result.intervals.get("H_tilde")
     if e and e["lo95"] < e["hi95"]:
         ax.axvspan(e["lo95"], e["hi95"], color="C0", alpha=0.08)
         ax.axvspan(e["lo68"], e["hi68"], color="C0", alpha=0.15)
-    top = max(lo + 4 * DCHI2["95"], float(np.nanmin([t["chi2_tot"].max(), lo + 40])))
+    top = max(lo + 4 * thr["95"], float(np.nanmin([t["chi2_tot"].max(), lo + 40])))
     ax.set_ylim(0, top)
     ax.set_xlabel("H̃ (lattice rows)")
     ax.set_ylabel("χ²")

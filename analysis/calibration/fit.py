@@ -289,7 +289,9 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
     table = pd.DataFrame([_best_point(points[h], c) for h in points])
     table["chi2_shape_min"] = shape_min
     table["chi2_tot"] = table["chi2"] / c + table["height_term"]
-    rng = (int(H_tilde),) * 2 if H_tilde is not None else (hmin, hmax)
+    # one-sidedness is judged against what was scanned: the range's lower bound and the last
+    # lattice (the range's upper bound, or where the profile had risen)
+    rng = (int(H_tilde),) * 2 if H_tilde is not None else (hmin, int(max(points)))
     return table, pd.concat(points.values(), ignore_index=True), rng, c
 
 
@@ -441,7 +443,19 @@ def calibrate(
                    height_d, (w_s, ws_err), w_stationary_d, verdict, (resamples, clock))
 
 
-def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err, scale):
+def _model_allowance(seed_chi2_std: float, scale: float) -> float:
+    """σ of a difference of two lattices' χ²_tot due to the model's finite ensemble:
+    ``√2 · σ_seed(χ²_min) / c``, σ_seed the spread of the best lattice's minimum χ² over the
+    model seeds (``n_seed_boot``; 0 without them).  The model's per-point ensemble error in χ²
+    does not hold it: the model curve's noise is correlated along γ (measured at H̃ = 5, R =
+    1024, one synthetic target: χ²_min 17.6 / 10.8 / 15.0 for model seeds 0 / 99 / 5)."""
+    if not math.isfinite(seed_chi2_std):
+        return 0.0
+    return math.sqrt(2.0) * seed_chi2_std / scale
+
+
+def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err, scale,
+               allowance=0.0):
     """The result's intervals (:func:`~analysis.calibration.profile.profile_intervals`);
     with a fixed H̃ (or no height), H̃'s is the value and a's ``± σ_a``."""
     cfg = obj.cfg
@@ -456,7 +470,7 @@ def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err,
                 else (math.exp(xs[sel].min()), math.exp(xs[sel].max())))
 
     iv = profile_intervals(points, table, scale, cfg, h_range, height_d, best_row,
-                           s_extra if cfg.fit_strain_scale else None)
+                           s_extra if cfg.fit_strain_scale else None, allowance)
     if fixed or not math.isfinite(height_d):
         h = float(best_row["H_tilde"])
         iv["H_tilde"] = interval_entry(h, (h, h), (h, h), (h, h), fixed=True)
@@ -488,7 +502,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
-    chi2_best, ratio_err, _, _, seed_std = errors(obj, sp, H, ratio, gamma0, s, dof, notes)
+    chi2_best, ratio_err, _, _, (seed_std, seed_chi2) = errors(obj, sp, H, ratio, gamma0, s,
+                                                                dof, notes)
+    allowance = _model_allowance(seed_chi2, scale)
     clock["errors"] = time.perf_counter()
     boot = bootstrap(obj, target, H, w_stationary_d, [], resamples)
     clock["bootstrap"] = time.perf_counter()
@@ -500,7 +516,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     a_err *= best_row["a_amplitude_d"] / a_amp
     a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
-                    scale)
+                    scale, allowance)
     clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)
@@ -537,6 +553,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
         n_eval=obj.n_eval, cache_hits=cache.hits, notes=notes,
         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.model_dump().items()},
         intervals=iv, profile=table, w_stationary_err_d=float(ws_err), chi2_scale=float(scale),
+        model_allowance=float(allowance),
         timings=_stages(clock),
     )
 

@@ -15,8 +15,11 @@ spread of w_s over the bootstrap over realizations when the target has them; els
 ``w_err`` taken as fully correlated (a pooled curve's points share the realizations), see
 :func:`~analysis.calibration.bootstrap.stationary_error`.
 
-Intervals (68 % and 95 %: ``Δχ²_tot = 1`` and ``3.84``): H̃'s from χ²_tot interpolated linearly
-between lattices (so the interval contains every admissible lattice, ``χ²_tot ≤ min + 3.84``),
+Intervals (68 % and 95 %: ``Δχ²_tot = 1`` and ``3.84``, each plus ``z`` = 1 and 1.96 times the
+model-noise allowance, the σ of a difference of two lattices' χ²_tot from the model's finite
+ensemble, measured by the seed refits at the best lattice; :func:`thresholds`): H̃'s from
+χ²_tot interpolated linearly between lattices (so the interval contains every admissible
+lattice, ``χ²_tot ≤ min + 3.84``),
 a's ``= H / H̃``'s; σ_r/m_r's, s's (and γ0's) the union over the admissible lattices of each
 lattice's own interval, ``χ²_shape(H̃, ·)/c + height term(H̃) ≤ min χ²_tot + Δ`` over the
 evaluated model curves there.  An interval whose 95 % end reaches a bound of the searched range
@@ -36,6 +39,15 @@ __all__ = ["DCHI2", "IDENT_FACTOR", "interval_entry", "profile_intervals"]
 
 #: Δχ² of the 68 % and 95 % intervals of one parameter.
 DCHI2 = {"68": 1.0, "95": 3.841458820694124}
+
+#: The normal quantiles of the two levels (the model-noise allowance is added in units of σ).
+_Z = {"68": 1.0, "95": 1.959963984540054}
+
+
+def thresholds(allowance: float = 0.0) -> dict:
+    """Δχ²_tot of the 68 % and 95 % intervals: ``Δχ² + z · allowance`` (the model-noise
+    allowance, σ of a difference of two lattices' χ²_tot; 0 = none)."""
+    return {lev: DCHI2[lev] + _Z[lev] * float(allowance) for lev in DCHI2}
 
 #: A parameter is identifiable when its 95 % interval is two-sided and spans at most this
 #: factor (hi95 / lo95).
@@ -100,7 +112,7 @@ def mirrored(entry: dict, fun, bounds) -> dict:
     return out
 
 
-def height_entry(table: pd.DataFrame, scanned_range) -> dict:
+def height_entry(table: pd.DataFrame, scanned_range, allowance: float = 0.0) -> dict:
     """H̃'s entry from the profile table (``H_tilde``, ``chi2_tot``), χ²_tot linear between
     lattices; one-sided against ``scanned_range`` (the range's bound, or the scan's last
     lattice when the scan reached the range's upper bound)."""
@@ -109,7 +121,7 @@ def height_entry(table: pd.DataFrame, scanned_range) -> dict:
     q = t["chi2_tot"].to_numpy(float)
     k = int(np.argmin(q))
     out = {}
-    for lev, d in DCHI2.items():
+    for lev, d in thresholds(allowance).items():
         out[lev] = _crossings(x, q, q[k] + d)
     return interval_entry(x[k], out["68"], out["95"], scanned_range)
 
@@ -138,7 +150,7 @@ def _lattice_interval(rows: pd.DataFrame, scale: float, thr: float, col: str,
 
 
 def union_intervals(points: pd.DataFrame, table: pd.DataFrame, scale: float, col: str,
-                    fit_gamma0: bool, extra=None) -> dict:
+                    fit_gamma0: bool, extra=None, allowance: float = 0.0) -> dict:
     """The union over the admissible lattices of each lattice's own interval of ``col``.
 
     ``points``: every evaluated model curve of the scanned lattices (``H_tilde, ratio,
@@ -148,7 +160,7 @@ def union_intervals(points: pd.DataFrame, table: pd.DataFrame, scale: float, col
     """
     best = float(table["chi2_tot"].min())
     out = {}
-    for lev, d in DCHI2.items():
+    for lev, d in thresholds(allowance).items():
         thr = best + d
         los, his = [], []
         for row in table.itertuples():
@@ -171,7 +183,7 @@ def union_intervals(points: pd.DataFrame, table: pd.DataFrame, scale: float, col
 
 
 def profile_intervals(points, table, scale, cfg, scanned_range, height_d, best_row,
-                      s_extra=None) -> dict:
+                      s_extra=None, allowance: float = 0.0) -> dict:
     """``CalibrationResult.intervals`` of a scanned calibration (see the module docstring).
 
     Parameters
@@ -192,28 +204,32 @@ def profile_intervals(points, table, scale, cfg, scanned_range, height_d, best_r
         The best lattice's row.
     s_extra : callable, optional
         See :func:`union_intervals`.
+    allowance : float
+        The model-noise allowance (:func:`thresholds`).
 
     Returns
     -------
     dict
         name -> :func:`interval_entry`.
     """
-    out = {"H_tilde": height_entry(table, scanned_range)}
+    out = {"H_tilde": height_entry(table, scanned_range, allowance)}
     lo_h, hi_h = scanned_range
     out["a_d"] = mirrored(out["H_tilde"], lambda h: height_d / h,
                           (height_d / hi_h, height_d / lo_h))
-    r = union_intervals(points, table, scale, "ratio", cfg.fit_gamma0)
+    r = union_intervals(points, table, scale, "ratio", cfg.fit_gamma0,
+                        allowance=allowance)
     out["ratio"] = interval_entry(best_row["ratio"], r["68"], r["95"], cfg.ratio_bounds)
     if cfg.fit_strain_scale:
         s = union_intervals(points, table, scale, "strain_scale", cfg.fit_gamma0,
-                            s_extra)
+                            s_extra, allowance)
         out["strain_scale"] = interval_entry(best_row["strain_scale"], s["68"], s["95"],
                                              cfg.strain_scale_bounds)
     else:
         v = float(cfg.strain_scale)
         out["strain_scale"] = interval_entry(v, (v, v), (v, v), (v, v), fixed=True)
     if cfg.fit_gamma0:
-        g = union_intervals(points, table, scale, "gamma0", True)
+        g = union_intervals(points, table, scale, "gamma0", True,
+                            allowance=allowance)
         out["gamma0"] = interval_entry(best_row["gamma0"], g["68"], g["95"], cfg.gamma0_bounds)
     return out
 

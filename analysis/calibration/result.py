@@ -99,6 +99,9 @@ class CalibrationResult:
         a_amplitude_d, n_below_first_event, stationary_ok``.
     chi2_scale : float
         c, the divisor of the shape χ² in χ²_tot.
+    model_allowance : float
+        σ of a difference of two lattices' χ²_tot from the model's finite ensemble (the seed
+        refits at the best lattice; 0 without ``n_seed_boot``), added to the thresholds.
     timings : dict
         Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``).
     """
@@ -146,6 +149,7 @@ class CalibrationResult:
     profile: pd.DataFrame = field(default_factory=pd.DataFrame)
     w_stationary_err_d: float = math.nan
     chi2_scale: float = 1.0
+    model_allowance: float = 0.0
     timings: dict = field(default_factory=dict)
 
     # ---- the flat interval fields (68 % and 95 %) of calibration.json ------------------

@@ -97,19 +97,21 @@ def _curvature_errors(obj, sp, H, ratio, gamma0, scale, notes):
     return float(math.sqrt(cov[0, 0])), float(gamma0 * math.sqrt(cov[1, 1]))
 
 
-def _seed_spread(obj, sp, H, ratio, gamma0) -> float:
-    """Standard deviation of the best σ_r/m_r over the seed and ``n_seed_boot`` further ones."""
+def _seed_spread(obj, sp, H, ratio, gamma0, chi2_best=math.nan) -> tuple[float, float]:
+    """Standard deviations of the best σ_r/m_r and of the minimum χ² over the seed and
+    ``n_seed_boot`` further ones (NaN, NaN when off)."""
     cfg = obj.cfg
     if cfg.n_seed_boot <= 0:
-        return math.nan
-    fits = []
+        return math.nan, math.nan
+    fits, mins = [], []
     for s in range(cfg.seed + 1, cfg.seed + 1 + cfg.n_seed_boot):
         res = optimize.minimize_scalar(lambda r, s=s: obj.chi2(H, r, gamma0, seed=s),
                                        bounds=(max(sp.r_lo, ratio - 0.3 * (sp.r_hi - sp.r_lo)),
                                                min(sp.r_hi, ratio + 0.3 * (sp.r_hi - sp.r_lo))),
                                        method="bounded", options={"maxiter": _MAXITER_SEED})
         fits.append(float(res.x))
-    return float(np.std(fits + [ratio], ddof=1))
+        mins.append(float(res.fun))
+    return float(np.std(fits + [ratio], ddof=1)), float(np.std(mins + [chi2_best], ddof=1))
 
 
 def _scale_error(obj, H, ratio, gamma0, s_best, ratio_err, scale) -> float:
@@ -141,8 +143,9 @@ def errors(obj, sp, H, ratio, gamma0, s_best, dof, notes):
 
     Returns
     -------
-    (float, float, float, float, float)
-        χ², σ ratio, σ γ0, σ s (curvature) and the model-seed spread of the ratio.
+    (float, float, float, float, (float, float))
+        χ², σ ratio, σ γ0, σ s (curvature) and the model-seed spreads of the ratio and of
+        the minimum χ².
     """
     cfg = obj.cfg
     n_err = 9 if cfg.fit_gamma0 else 6  # Hessian or parabola points
@@ -152,5 +155,5 @@ def errors(obj, sp, H, ratio, gamma0, s_best, dof, notes):
     scale = max(chi2_red, 1.0) if obj.weighted else chi2_red
     ratio_err, gamma0_err = _curvature_errors(obj, sp, H, ratio, gamma0, scale, notes)
     s_err = _scale_error(obj, H, ratio, gamma0, s_best, ratio_err, scale)
-    seed_std = _seed_spread(obj, sp, H, ratio, gamma0)
-    return chi2_best, ratio_err, gamma0_err, s_err, seed_std
+    seed_std, seed_chi2_std = _seed_spread(obj, sp, H, ratio, gamma0, chi2_best)
+    return chi2_best, ratio_err, gamma0_err, s_err, (seed_std, seed_chi2_std)
