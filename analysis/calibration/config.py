@@ -52,7 +52,8 @@ class CalibrationConfig(ConfigModel):
     seed : int
         Seed of every evaluation (common random numbers).
     n_seed_boot : int
-        Further seeds ``seed + 1 ..`` whose refits give the model-noise spread (0 = off).
+        Further seeds ``seed + 1 ..`` whose refits at the best lattice give the model-noise
+        spread of σ_r/m_r and of χ²_min (the profile's model-noise allowance; 0 = off).
     H_tilde_range : (int, int)
         Integers the profile over ``H̃`` may scan (``3 <= lo <= hi``, :data:`MIN_H_TILDE`); it
         stops early once the profile has clearly risen past its 95 % threshold.

@@ -73,7 +73,8 @@ def test_readme_example_succeeds(tmp_path, capsys):
     assert summary["reliable"] is True
     assert "H̃ = " in text and "68 %" in text and "95 %" in text
     prof = pd.DataFrame(summary["profile"])
-    ok = prof["H_tilde"][prof["chi2_tot"] <= prof["chi2_tot"].min() + 3.84]
+    thr = 3.84 + 1.96 * summary["model_allowance"]
+    ok = prof["H_tilde"][prof["chi2_tot"] <= prof["chi2_tot"].min() + thr]
     lo, hi = summary["H_tilde_interval95"]
     assert lo <= ok.min() and ok.max() <= hi
     if summary["one_sided"]["H_tilde"] == "lower":  # said in plain words

@@ -74,14 +74,15 @@ H_TRUE, A_TRUE, RATIO = 5, 3.12, 0.33  # the paper's beads at H/d = 15.6
 
 def _injected(seed: int) -> pd.DataFrame:
     """w(γ) of the model at H̃ = 5 (model seed 99, R = 512: not the fit's), on a γ grid like
-    the demo's (0.1 .. 2.5), with 2 % Gaussian noise and that error as w_err."""
+    the demo's (0.1 .. 2.5), with 4 % Gaussian noise (about the demo ensemble's) and that
+    error as w_err."""
     p = _band_params(CalibrationConfig.quick(), H_TRUE, RATIO, 0.0, 2.5)
     p["R"] = 512
     m = model_curve(p, 99, 2.5)
     g = np.geomspace(0.1, 2.5, 24)
     f, _ = m.shape_at(g)
     w = A_TRUE * m.w_s * f
-    err = 0.02 * w
+    err = 0.04 * w
     rng = np.random.default_rng(seed)
     return pd.DataFrame({"gamma": g, "w": w + err * rng.standard_normal(g.size), "w_err": err})
 
@@ -90,9 +91,12 @@ def _injected(seed: int) -> pd.DataFrame:
 def test_profile_interval_contains_an_injected_H_tilde_the_single_lattice_error_excluded():
     """The best lattice alone says a = w_s/w̃_s ± (w_s's and w̃_s's errors): that excludes
     the injected a by more than 2σ, while the profile's 95 % intervals of H̃ and a (which
-    hold every lattice the data admit) contain the injected H̃ and a."""
-    cfg = CalibrationConfig.quick(R=128, H_tilde_range=(3, 9), n_boot=0, allow_unreliable=True)
-    r = calibrate(_injected(seed=2), height_d=H_TRUE * A_TRUE, config=cfg)
+    hold every lattice the data admit, with the model-noise allowance of two further model
+    seeds) contain the injected H̃ and a.  R = 1024 as the default: at R = 128-256 the
+    model's own noise moves a lattice's χ² by more than the thresholds."""
+    cfg = CalibrationConfig.quick(R=1024, H_tilde_range=(3, 9), n_boot=0, n_seed_boot=2,
+                                  allow_unreliable=True)
+    r = calibrate(_injected(seed=1), height_d=H_TRUE * A_TRUE, config=cfg)
     best = r.profile.set_index("H_tilde").loc[r.H_tilde]
     a_single = best["a_amplitude_d"]
     sig = a_single * math.hypot(best["w_s_model_err"] / best["w_s_model"],
@@ -103,5 +107,6 @@ def test_profile_interval_contains_an_injected_H_tilde_the_single_lattice_error_
     lo, hi = r.a_interval95
     assert lo <= A_TRUE <= hi
     # and the result's intervals hold every admissible lattice
-    ok = r.profile["H_tilde"][r.profile["chi2_tot"] <= r.profile["chi2_tot"].min() + 3.84]
+    thr = 3.84 + 1.96 * r.model_allowance
+    ok = r.profile["H_tilde"][r.profile["chi2_tot"] <= r.profile["chi2_tot"].min() + thr]
     assert r.intervals["H_tilde"]["lo95"] <= ok.min() and ok.max() <= r.intervals["H_tilde"]["hi95"]
