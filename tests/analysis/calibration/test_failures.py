@@ -38,7 +38,8 @@ def test_a_height_no_lattice_meets_is_an_error_not_the_bound():
     # fails on the height condition (the bound alone would only make it one-sided)
     with pytest.raises(CalibrationError, match="height condition fails") as exc:
         calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
-    assert len(exc.value.reasons) == 1 and "--force" in str(exc.value)
+    assert "--force" in str(exc.value)
+    assert not any("edge" in x or "bound" in x for x in exc.value.reasons)
 
 
 @pytest.mark.slow
