@@ -17,7 +17,8 @@ minimum.  γ0 is fixed (not fitted) here.
 Intervals (Δχ² = 1, 3.84) of a and σ_r/m_r from the profile; H̃_i's are ``H_i``/a's.  Whether
 one a fits all depths: ``Δχ² = χ²_tot,joint − Σ_i χ²_tot,i`` (each target's own best on the
 same tables) against χ² with ``2 (n − 1)`` degrees of freedom (a and σ_r/m_r shared instead of
-per target).
+per target).  No model-noise allowance yet (unlike the single calibration's profile): the
+thresholds are the plain Δχ².
 """
 
 from __future__ import annotations

@@ -140,3 +140,28 @@ def test_a_shared_model_cache_serves_the_calibration_of_another_curve(tmp_path, 
     assert main(["calibrate", str(other), "-o", str(tmp_path / "d"), "--model-cache",
                  str(other), *opts]) == 1
     assert "--model-cache" in capsys.readouterr().err and not (tmp_path / "d").exists()
+
+
+@pytest.mark.slow
+def test_calibrate_several_targets_is_the_joint_calibration(tmp_path, capsys):
+    """`calibrate A.csv B.csv --height-d 8 --height-d 12`: one a and σ_r/m_r, its files and
+    the goodness-of-fit line; a height count that does not match the targets is refused."""
+    g = np.geomspace(0.3, 5.0, 12)
+    for name, w0 in (("a.csv", 2.0), ("b.csv", 2.6)):
+        pd.DataFrame({"gamma": g, "w": w0 * (1 + 0.3 * np.exp(-g)),
+                      "w_err": 0.05 * w0}).to_csv(tmp_path / name, index=False)
+    out = tmp_path / "joint"
+    rc = main(["calibrate", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o", str(out),
+               "--height-d", "8", "--height-d", "12", "--quick", "--R", "16",
+               "--strain-scale", "1", "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    for name in ("joint.json", "joint_targets.csv", "joint_profile.csv", "joint_curves.csv",
+                 "joint.png"):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / "joint.json").read_text())
+    assert summary["a_interval95"][0] <= summary["a_d"] <= summary["a_interval95"][1]
+    assert "a (shared)" in text and ("one a fits" in text or "does NOT fit" in text)
+    rc = main(["calibrate", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o",
+               str(tmp_path / "j2"), "--height-d", "8", "--quick", "--no-progress"])
+    assert rc == 1 and "one --height-d per target" in capsys.readouterr().err
