@@ -478,6 +478,21 @@ def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err,
     return iv
 
 
+def _widened(entry: dict, sigma: float, bounds) -> dict:
+    """The σ_r/m_r entry with the model-seed spread ``sigma`` of the best ratio added in
+    quadrature to each side (``z`` = 1 and 1.96 σ), clipped to ``bounds``: the profile's
+    Δχ² holds the data's noise, the refits over further model seeds the model's."""
+    if not math.isfinite(sigma) or sigma <= 0:
+        return entry
+    b = entry["best"]
+    out = {}
+    for lev, z in (("68", 1.0), ("95", 1.959963984540054)):
+        lo, hi = entry[f"lo{lev}"], entry[f"hi{lev}"]
+        out[lev] = (max(bounds[0], b - math.hypot(b - lo, z * sigma)),
+                    min(bounds[1], b + math.hypot(hi - b, z * sigma)))
+    return interval_entry(b, out["68"], out["95"], bounds)
+
+
 def _interval_notes(iv: dict, notes: list[str]) -> None:
     """A plain-words note per parameter whose interval is one-sided or not identifiable."""
     names = {"H_tilde": ("H̃", ""), "a_d": ("a", "d"), "ratio": ("σ_r/m_r", ""),
@@ -517,6 +532,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale, allowance)
+    iv["ratio"] = _widened(iv["ratio"], seed_std, cfg.ratio_bounds)
     clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)
