@@ -15,13 +15,16 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_
 @pytest.mark.slow
 def test_calibrate_fails_with_its_reason_on_the_single_run_example(tmp_path, capsys):
     """The shipped single-run curve (w_s/H = 0.38) lies outside what the model gives at any
-    H̃ >= 4: the calibration fails, naming the reason, and writes no numbers."""
+    H̃ >= 3 with a fitting shape (w̃_s/H̃ <= 0.23 near the shape's σ_r/m_r): the profile meets
+    the height only at σ_r/m_r = 1, where the shape fails (χ²/dof = 15); the calibration
+    fails, naming the reason, and writes no numbers."""
     out = tmp_path / "cal"
     rc = main(["calibrate", str(EXAMPLE), "-o", str(out), "--height-d", "8",
                "--w-stationary", "3.007", "--quick", "--no-progress"])
     assert rc == 1
     err = capsys.readouterr().err
-    assert "calibration not meaningful" in err and "edge of the scanned range" in err
+    assert "calibration not meaningful" in err
+    assert "height condition fails" in err or "does not describe the curve" in err
     assert "--force" in err
     assert not (out / "calibration.json").exists()
 
@@ -33,11 +36,15 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
                "--w-stationary", "3.007", "--quick", "--no-progress", "--force"])
     assert rc == 0
     for name in ("calibration.csv", "calibration.json", "landscape.csv", "model_curve.csv",
-                 "calibration.png"):
+                 "calibration.png", "profile.csv", "profile.png"):
         assert (out / name).stat().st_size > 0, name
     summary = json.loads((out / "calibration.json").read_text())
     assert 0.05 <= summary["ratio"] <= 1.0
-    assert summary["H_tilde"] >= 4 and summary["a_d"] > 0
+    assert summary["H_tilde"] >= 3 and summary["a_d"] > 0
+    for key in ("a_interval", "H_tilde_interval", "ratio_interval", "strain_scale_interval",
+                "a_interval95", "one_sided", "identifiable", "profile"):
+        assert key in summary, key
+    assert summary["one_sided"].keys() == summary["identifiable"].keys()
     table = pd.read_csv(out / "calibration.csv")
     assert len(table) == 20 and {"w_model", "w_model_over_ws", "used"} <= set(table.columns)
     assert summary["reliable"] is False and summary["failures"]
@@ -49,6 +56,35 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
     assert rc == 0
     again = json.loads((out / "calibration.json").read_text())
     assert again["cache_hits"] == again["n_eval"] and again["ratio"] == summary["ratio"]
+
+
+GLASS = EXAMPLE.parent / "wgamma_glass_beads_dem.csv"
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 23 item 6 open: the example curve (γ from 0.008, "
+                   "a CSV: gamma_min = 0) has 14-19 of 39 points below the model's first event "
+                   "and shape χ²/dof >= 3.3 at every lattice (--quick, 2026-12-24)")
+def test_readme_example_succeeds(tmp_path, capsys):
+    """The README's `splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out/cal
+    --height-d 8` (with --quick here: coarse grid and R): exit 0, reliable, intervals printed,
+    and the profile's 95 % interval of H̃ holds every admissible lattice."""
+    out = tmp_path / "cal"
+    rc = main(["calibrate", str(GLASS), "-o", str(out), "--height-d", "8", "--quick",
+               "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    summary = json.loads((out / "calibration.json").read_text())
+    assert summary["reliable"] is True
+    assert "H̃ = " in text and "68 %" in text and "95 %" in text
+    prof = pd.DataFrame(summary["profile"])
+    thr = 3.84 + 1.96 * summary["model_allowance"]
+    ok = prof["H_tilde"][prof["chi2_tot"] <= prof["chi2_tot"].min() + thr]
+    lo, hi = summary["H_tilde_interval95"]
+    assert lo <= ok.min() and ok.max() <= hi
+    if summary["one_sided"]["H_tilde"] == "lower":  # said in plain words
+        assert "one-sided" in text
+    assert (out / "profile.png").stat().st_size > 0
 
 
 def test_calibrate_needs_a_height(tmp_path, capsys):
@@ -104,3 +140,28 @@ def test_a_shared_model_cache_serves_the_calibration_of_another_curve(tmp_path, 
     assert main(["calibrate", str(other), "-o", str(tmp_path / "d"), "--model-cache",
                  str(other), *opts]) == 1
     assert "--model-cache" in capsys.readouterr().err and not (tmp_path / "d").exists()
+
+
+@pytest.mark.slow
+def test_calibrate_several_targets_is_the_joint_calibration(tmp_path, capsys):
+    """`calibrate A.csv B.csv --height-d 8 --height-d 12`: one a and σ_r/m_r, its files and
+    the goodness-of-fit line; a height count that does not match the targets is refused."""
+    g = np.geomspace(0.3, 5.0, 12)
+    for name, w0 in (("a.csv", 2.0), ("b.csv", 2.6)):
+        pd.DataFrame({"gamma": g, "w": w0 * (1 + 0.3 * np.exp(-g)),
+                      "w_err": 0.05 * w0}).to_csv(tmp_path / name, index=False)
+    out = tmp_path / "joint"
+    rc = main(["calibrate", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o", str(out),
+               "--height-d", "8", "--height-d", "12", "--quick", "--R", "16",
+               "--strain-scale", "1", "--no-progress"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    for name in ("joint.json", "joint_targets.csv", "joint_profile.csv", "joint_curves.csv",
+                 "joint.png"):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / "joint.json").read_text())
+    assert summary["a_interval95"][0] <= summary["a_d"] <= summary["a_interval95"][1]
+    assert "a (shared)" in text and ("one a fits" in text or "does NOT fit" in text)
+    rc = main(["calibrate", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o",
+               str(tmp_path / "j2"), "--height-d", "8", "--quick", "--no-progress"])
+    assert rc == 1 and "one --height-d per target" in capsys.readouterr().err
