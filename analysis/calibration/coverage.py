@@ -1,0 +1,125 @@
+"""Injection–recovery statistics of calibrations: bias and interval coverage.
+
+A calibration's intervals per parameter have the shape
+``{"best", "lo68", "hi68", "lo95", "hi95", "one_sided", "identifiable"}``
+(:attr:`CalibrationResult.intervals` once the profile over H̃ provides them,
+``posterior_intervals`` from :mod:`~analysis.calibration.posterior`).  :func:`baseline_intervals`
+derives the same shape from a result's single-lattice errors (``best ± err``, ``H̃ ± H_tilde_err``,
+1.96 σ for 95 %): the intervals the calibration quoted before the profile.
+
+:func:`coverage_table` summarises injections: per parameter the bias of the best value, the
+fraction of 68 % and 95 % intervals that contain the injected value with its binomial error
+``sqrt(p (1 − p) / n)``, and the fractions of one-sided and unidentifiable intervals.
+:func:`binomial_band` is the acceptance band of a coverage measured from ``n`` injections.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+from scipy import stats
+
+__all__ = ["PARAMETERS", "baseline_intervals", "binomial_band", "covers", "coverage_table"]
+
+#: Parameters whose coverage is measured: (interval name, injection field).
+PARAMETERS = (("a_d", "a_d"), ("ratio", "ratio"), ("H_tilde", "H_tilde"),
+              ("strain_scale", "strain_scale"))
+
+_Z95 = float(stats.norm.ppf(0.975))
+
+
+def _sym(best: float, err: float) -> dict:
+    ok = math.isfinite(err)
+    e = err if ok else 0.0
+    return {"best": float(best), "lo68": best - e, "hi68": best + e,
+            "lo95": best - _Z95 * e, "hi95": best + _Z95 * e, "one_sided": None,
+            "identifiable": bool(ok and e > 0)}
+
+
+def baseline_intervals(res) -> dict:
+    """Intervals from a result's quoted errors (the single-lattice calibration's).
+
+    Parameters
+    ----------
+    res : CalibrationResult or mapping
+        With ``a_d, a_err_d, ratio, ratio_err_total, H_tilde, H_tilde_err, strain_scale,
+        strain_scale_err`` (attributes or keys).
+
+    Returns
+    -------
+    dict
+        Name -> interval; a NaN error gives a point interval and ``identifiable = False``.
+    """
+    get = (res.get if isinstance(res, Mapping) else lambda k: getattr(res, k))
+    return {"a_d": _sym(get("a_d"), get("a_err_d")),
+            "ratio": _sym(get("ratio"), get("ratio_err_total")),
+            "H_tilde": _sym(get("H_tilde"), get("H_tilde_err")),
+            "strain_scale": _sym(get("strain_scale"), get("strain_scale_err"))}
+
+
+def covers(iv: Mapping, truth: float, level: int) -> bool:
+    """Whether the ``level`` (68 or 95) interval contains ``truth`` (ends included; a small
+    relative slack of 1e-9 for integer H̃ at an end)."""
+    lo, hi = float(iv[f"lo{level}"]), float(iv[f"hi{level}"])
+    tol = 1e-9 * max(1.0, abs(truth))
+    return lo - tol <= truth <= hi + tol
+
+
+def binomial_band(p: float, n: int, prob: float = 0.99) -> tuple[float, float]:
+    """Central ``prob`` range of the fraction of ``n`` Bernoulli(p) successes (exact
+    binomial quantiles divided by ``n``): where a measured coverage of nominal ``p`` lies
+    with probability >= ``prob`` when the intervals are right."""
+    lo = stats.binom.ppf((1 - prob) / 2, n, p) / n
+    hi = stats.binom.ppf(1 - (1 - prob) / 2, n, p) / n
+    return float(lo), float(hi)
+
+
+def _frac(flags: list[bool]) -> dict:
+    n = len(flags)
+    p = float(np.mean(flags)) if n else math.nan
+    return {"value": p, "err": math.sqrt(p * (1 - p) / n) if n else math.nan, "n": n}
+
+
+def coverage_table(records: Iterable[Mapping], key: str = "intervals") -> list[dict]:
+    """Bias and coverage per parameter over injection records.
+
+    Parameters
+    ----------
+    records : iterable of mapping
+        Each with ``injection`` (the injected ``a_d, ratio, H_tilde, strain_scale``) and
+        ``key`` (name -> interval); records without ``key`` are skipped.
+    key : str
+        Which intervals: ``"intervals"`` (profile), ``"baseline"``, ``"posterior"`` ...
+
+    Returns
+    -------
+    list of dict
+        One row per parameter: ``parameter, n, bias, bias_err`` (mean and standard error of
+        best − true), ``rel_bias`` (mean of (best − true)/true), ``cov68, cov68_err, cov95,
+        cov95_err, one_sided, unidentifiable``.
+    """
+    recs = [r for r in records if r.get(key)]
+    rows = []
+    for name, field in PARAMETERS:
+        got = [(r[key][name], float(r["injection"][field])) for r in recs if name in r[key]]
+        if not got:
+            continue
+        d = np.array([iv["best"] - t for iv, t in got], float)
+        rel = np.array([(iv["best"] - t) / t for iv, t in got], float)
+        c68 = _frac([covers(iv, t, 68) for iv, t in got])
+        c95 = _frac([covers(iv, t, 95) for iv, t in got])
+        n = len(got)
+        rows.append({
+            "parameter": name, "n": n,
+            "bias": float(d.mean()), "bias_err": float(d.std(ddof=1) / math.sqrt(n)) if n > 1
+            else math.nan,
+            "rel_bias": float(rel.mean()),
+            "cov68": c68["value"], "cov68_err": c68["err"],
+            "cov95": c95["value"], "cov95_err": c95["err"],
+            "one_sided": float(np.mean([iv.get("one_sided") is not None for iv, _ in got])),
+            "unidentifiable": float(np.mean([not iv.get("identifiable", True)
+                                             for iv, _ in got])),
+        })
+    return rows

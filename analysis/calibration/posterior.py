@@ -1,0 +1,314 @@
+"""A posterior over (σ_r/m_r, s, H̃, a) from a calibration's cached model evaluations.
+
+No new model run: the curves are those the calibration evaluated at its seed (every lattice
+the height scan visited, the coarse grid and the refinement points; read back from its
+:class:`~analysis.calibration.model.ModelCache`).  On a weighted grid
+
+- σ_r/m_r: ``n_ratio`` points between the evaluated ratios of each lattice, the model curve
+  (shape ``f``, its ensemble error and slope) linearly interpolated between the two evaluated
+  neighbours;
+- log s: ``n_scale`` points over the configured range (s by rescaling γ: free);
+- H̃: the scanned lattices;
+
+the likelihood is ``exp(−χ²/(2 T)) · P_height``:
+
+- χ² is the calibration's own (:meth:`_Objective.chi2_at`: the curve's ``w_err``, the model's
+  ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance), and
+  ``T = max(χ²_min/dof, 1)`` scales the errors by χ²/dof where it exceeds 1, as the
+  calibration's errors are;
+- ``P_height`` is the probability that the height condition holds within half a row:
+  ``Φ((½ − m)/σ_m) − Φ((−½ − m)/σ_m)`` with the mismatch ``m = H̃ − H·w̃_s/w_s`` and ``σ_m``
+  from the errors of w̃_s (model) and w_s (the bootstrap's spread, else the tail's standard
+  error); 1 when H̃ was fixed.
+
+Priors: uniform in σ_r/m_r, in log s and over the scanned lattices.  Samples are drawn from the
+grid cells by weight (uniform within a cell), and ``a = w_s'/w̃_s`` with ``w_s'`` drawn from
+N(w_s, σ_ws) per sample (the stationary width's own error).  With a fitted γ0 the grid has a
+log γ0 axis and χ² is interpolated linearly over the scattered evaluated (σ_r/m_r, log γ0)
+points (:class:`scipy.interpolate.LinearNDInterpolator`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+from scipy.interpolate import LinearNDInterpolator
+
+from analysis.calibration.config import CalibrationConfig
+from analysis.calibration.data import validate_curve
+from analysis.calibration.model import ModelCache, _band_params, model_curve
+from analysis.calibration.objective import _Objective
+
+__all__ = ["Posterior", "height_probability", "posterior"]
+
+#: Samples drawn from the weighted grid.
+N_SAMPLES = 20_000
+
+
+@dataclass
+class Posterior:
+    """Weighted samples of the calibration's parameters and their intervals.
+
+    Attributes
+    ----------
+    samples : pandas.DataFrame
+        Columns ``ratio``, ``strain_scale``, ``H_tilde``, ``a_d`` (and ``gamma0`` when fitted).
+    intervals : dict
+        Name -> ``{"best", "lo68", "hi68", "lo95", "hi95", "one_sided", "identifiable"}``
+        (``best`` the posterior median; H̃'s the mode; ``one_sided`` ``"lower"`` /
+        ``"upper"`` when the 95 % interval reaches that end of the searched range).
+    lattice_probability : dict
+        H̃ -> posterior probability.
+    temperature : float
+        The χ² scale T.
+    """
+
+    samples: pd.DataFrame
+    intervals: dict
+    lattice_probability: dict
+    temperature: float
+    notes: list = field(default_factory=list)
+
+    def corner(self, path, truths: dict | None = None):
+        """Write the corner plot of the samples to ``path`` (PNG)."""
+        import corner
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        cols = [c for c in ("ratio", "strain_scale", "gamma0", "H_tilde", "a_d")
+                if c in self.samples]
+        labels = {"ratio": "σ_r/m_r", "strain_scale": "s", "gamma0": "γ0", "H_tilde": "H̃",
+                  "a_d": "a [d]"}
+        x = self.samples[cols].to_numpy(float)
+        rng = [(x[:, i].min() - 0.5, x[:, i].max() + 0.5) if c == "H_tilde" and
+               x[:, i].min() == x[:, i].max() else 0.999 for i, c in enumerate(cols)]
+        fig = corner.corner(x, labels=[labels[c] for c in cols], range=rng,
+                            quantiles=[0.16, 0.5, 0.84], show_titles=True,
+                            truths=None if truths is None else [truths.get(c) for c in cols])
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        return Path(path)
+
+
+def height_probability(mismatch, sigma):
+    """P(|mismatch + ε| <= ½) for ε ~ N(0, σ) (σ = 0: the indicator)."""
+    m = np.asarray(mismatch, float)
+    s = np.asarray(sigma, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = stats.norm.cdf((0.5 - m) / s) - stats.norm.cdf((-0.5 - m) / s)
+    return np.where(s > 0, p, (np.abs(m) <= 0.5).astype(float))
+
+
+def _curves(res, cfg, obj, cache):
+    """{H̃: [(ratio, γ0, ModelCurve), ...]} of the calibration's evaluations at its seed."""
+    land = res.landscape
+    land = land[land["seed"] == cfg.seed]
+    out: dict[int, list] = {}
+    for (H, r, g0), _ in land.groupby(["H_tilde", "ratio", "gamma0"]):
+        p = _band_params(cfg, int(H), float(r), float(g0), obj.cover)
+        out.setdefault(int(H), []).append(
+            (float(r), float(g0), model_curve(p, cfg.seed, obj.cover, cache)))
+    return out
+
+
+def _chi2_grid_1d(obj, cands, ratios, scales):
+    """χ²[ratio, s] and w̃_s[ratio] of the curves interpolated linearly in σ_r/m_r."""
+    cands = sorted(cands, key=lambda c: c[0])
+    rr = np.array([c[0] for c in cands])
+    keep = np.concatenate([[True], np.diff(rr) > 1e-12])
+    cands = [c for c, k in zip(cands, keep, strict=True) if k]
+    rr = rr[keep]
+    g = obj.g
+    F = np.empty((len(cands), scales.size, g.size))
+    FE, SL = np.empty_like(F), np.empty_like(F)
+    for k, (_, _, m) in enumerate(cands):
+        for j, s in enumerate(scales):
+            F[k, j], FE[k, j] = m.shape_at(g, s)
+            SL[k, j] = m.slope_at(g, s)
+    ws_model = np.array([c[2].w_s for c in cands])
+    ws_err = np.array([c[2].w_s_err for c in cands])
+    idx = np.clip(np.searchsorted(rr, ratios, side="right") - 1, 0, rr.size - 2)
+    t = np.clip((ratios - rr[idx]) / (rr[idx + 1] - rr[idx]), 0.0, 1.0)[:, None, None]
+    f = (1 - t) * F[idx] + t * F[idx + 1]
+    fe = (1 - t) * FE[idx] + t * FE[idx + 1]
+    sl = (1 - t) * SL[idx] + t * SL[idx + 1]
+    if obj.weighted:
+        var = obj.e ** 2 + (obj.w_s * fe) ** 2 + (obj.w_s * sl * obj.ge) ** 2
+    else:
+        var = np.ones_like(f)
+    c2 = np.sum((obj.w - obj.w_s * f) ** 2 / var, axis=-1)
+    tt = t[:, 0, 0]
+    return (c2, (1 - tt) * ws_model[idx] + tt * ws_model[idx + 1],
+            (1 - tt) * ws_err[idx] + tt * ws_err[idx + 1])
+
+
+def _chi2_grid_2d(obj, cands, ratios, lg0, scales):
+    """χ²[ratio, log γ0, s] and w̃_s, its error, interpolated over scattered evaluations."""
+    pts = np.array([[c[0], math.log(c[1])] for c in cands])
+    c2 = np.array([[obj.chi2_at(c[2], s) for s in scales] for c in cands])
+    ws = np.array([[c[2].w_s, c[2].w_s_err] for c in cands])
+    R, G = np.meshgrid(ratios, lg0, indexing="ij")
+    q = np.column_stack([R.ravel(), G.ravel()])
+    c2i = LinearNDInterpolator(pts, c2, fill_value=np.inf)(q).reshape(R.shape + (scales.size,))
+    wsi = LinearNDInterpolator(pts, ws, fill_value=np.nan)(q).reshape(R.shape + (2,))
+    return c2i, wsi[..., 0], wsi[..., 1]
+
+
+def _interval(x, w, lo_bound, hi_bound, best=None, tol=0.0):
+    """The 68/95 % central intervals of weighted values ``x`` (as the interval dict)."""
+    order = np.argsort(x)
+    xs, cw = x[order], np.cumsum(w[order]) / np.sum(w)
+    q = {p: float(xs[min(np.searchsorted(cw, p), xs.size - 1)])
+         for p in (0.025, 0.16, 0.5, 0.84, 0.975)}
+    lo95, hi95 = q[0.025], q[0.975]
+    one = ("lower" if lo95 <= lo_bound + tol else "upper" if hi95 >= hi_bound - tol else None)
+    span = hi_bound - lo_bound
+    return {"best": float(q[0.5] if best is None else best), "lo68": q[0.16], "hi68": q[0.84],
+            "lo95": lo95, "hi95": hi95, "one_sided": one,
+            "identifiable": bool(one is None and (hi95 - lo95) < 0.5 * span)}
+
+
+def _ws_error(res, obj_data) -> float:
+    """σ of the data's stationary width: the bootstrap's spread, else the tail's SE."""
+    boot = [b["w_stationary_d"] for b in (res.bootstrap or [])]
+    if len(boot) >= 2:
+        return float(np.std(boot, ddof=1))
+    g = obj_data["gamma"]
+    tail = obj_data["w"][g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
+    return float(tail.std(ddof=1) / math.sqrt(len(tail))) if len(tail) > 1 else 0.0
+
+
+def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=None, *,
+              cache: ModelCache | None = None, n_ratio: int = 121, n_scale: int = 161,
+              n_gamma0: int = 41, seed: int = 0) -> Posterior:
+    """The posterior of a calibration from its cached evaluations.
+
+    Parameters
+    ----------
+    res : CalibrationResult
+    curve : pandas.DataFrame or CalibrationTarget
+        What was calibrated (the same points: ``gamma_min`` of the config applies).
+    config : CalibrationConfig, optional
+        The calibration's settings (default: ``res.config``).
+    cache_dir : path-like, optional
+        The calibration's model cache (or pass ``cache``).
+    n_ratio, n_scale, n_gamma0 : int
+        Grid points of σ_r/m_r (per lattice), log s and log γ0.
+    seed : int
+        Seed of the sampling.
+
+    Returns
+    -------
+    Posterior
+
+    Raises
+    ------
+    ValueError
+        The result has fewer than 2 evaluated ratios at any lattice.
+    """
+    cfg = config or CalibrationConfig(**{k: tuple(v) if isinstance(v, list) else v
+                                         for k, v in res.config.items()})
+    cache = cache or ModelCache(cache_dir)
+    data = validate_curve(getattr(curve, "curve", curve))
+    if cfg.gamma_min > 0:
+        data = data[data["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
+    obj = _Objective(data, res.w_stationary_d, cfg, cache, None)
+    by_h = _curves(res, cfg, obj, cache)
+    lo_s, hi_s = cfg.strain_scale_bounds
+    scales = (np.exp(np.linspace(math.log(lo_s), math.log(hi_s), n_scale))
+              if cfg.fit_strain_scale else np.array([cfg.strain_scale]))
+    sp = {}
+    for H, cands in sorted(by_h.items()):
+        rr = sorted({c[0] for c in cands})
+        if len(rr) < 2:
+            raise ValueError(f"posterior: {len(rr)} evaluated σ_r/m_r at H̃ = {H}; at least "
+                             f"2 are needed (was the calibration run with this cache?)")
+        ratios = np.linspace(min(rr), max(rr), n_ratio)
+        if cfg.fit_gamma0:
+            lg = np.linspace(*np.log(cfg.gamma0_bounds), n_gamma0)
+            sp[H] = (ratios, lg, *_chi2_grid_2d(obj, cands, ratios, lg, scales))
+        else:
+            sp[H] = (ratios, np.array([math.log(cfg.gamma0)]) if cfg.gamma0 > 0 else
+                     np.array([-np.inf]), *[v[:, None] if v.ndim == 1 else v[:, None, :]
+                                            for v in _chi2_grid_1d(obj, cands, ratios,
+                                                                   scales)])
+    return _sample(res, cfg, obj, data, sp, scales, seed)
+
+
+def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
+    """Weights on the grid of every lattice, samples, intervals."""
+    n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
+    dof = max(obj.g.size - n_par, 1)
+    c2min = min(float(np.min(v[2])) for v in sp.values())
+    T = max(c2min / dof, 1.0) if obj.weighted else c2min / dof
+    ws, ws_err = obj.w_s, _ws_error(res, data)
+    hd = res.height_d
+    blocks, lat_p = [], {}
+    for H, (ratios, lg, c2, wsm, wse) in sp.items():
+        logl = -(c2 - c2min) / (2.0 * T)
+        if math.isfinite(hd):
+            m = H - hd * wsm / ws
+            rel = np.hypot(wse / wsm, ws_err / ws)
+            logl = logl + np.log(np.maximum(height_probability(m, (H - m) * rel),
+                                            1e-300))[..., None]
+        w = np.exp(logl)
+        w[~np.isfinite(w)] = 0.0
+        blocks.append((H, ratios, lg, w, wsm))
+        lat_p[H] = float(w.sum())
+    tot = sum(lat_p.values())
+    if not tot > 0:
+        raise ValueError("posterior: every grid point has zero weight")
+    rng = np.random.default_rng(seed)
+    flat = np.concatenate([b[3].ravel() for b in blocks])
+    pick = rng.choice(flat.size, size=N_SAMPLES, p=flat / tot)
+    cols = {"ratio": [], "gamma0": [], "strain_scale": [], "H_tilde": [], "ws_model": []}
+    start = 0
+    dls = np.diff(np.log(scales))[0] if scales.size > 1 else 0.0
+    for H, ratios, lg, w, wsm in blocks:
+        sel = pick[(pick >= start) & (pick < start + w.size)] - start
+        start += w.size
+        i, j, k = np.unravel_index(sel, w.shape)
+        dr = ratios[1] - ratios[0]
+        cols["ratio"].append(ratios[i] + rng.uniform(-0.5, 0.5, i.size) * dr)
+        cols["gamma0"].append(np.exp(lg[j]) if np.all(np.isfinite(lg)) else np.zeros(i.size))
+        cols["strain_scale"].append(scales[k] * np.exp(rng.uniform(-0.5, 0.5, i.size) * dls))
+        cols["H_tilde"].append(np.full(i.size, H, float))
+        cols["ws_model"].append(wsm[i, j])
+    s = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
+    s["a_d"] = (ws + ws_err * rng.standard_normal(len(s))) / s.pop("ws_model")
+    s["ratio"] = s["ratio"].clip(*cfg.ratio_bounds)
+    if not cfg.fit_gamma0:
+        s = s.drop(columns="gamma0")
+    one = np.ones(len(s))
+    Hs = sorted(sp)
+    lp = {h: lat_p[h] / tot for h in Hs}
+    r_lo, r_hi = cfg.ratio_bounds
+    iv = {"ratio": _interval(s["ratio"].to_numpy(), one, r_lo, r_hi,
+                             tol=0.5 * (r_hi - r_lo) / 120),
+          "strain_scale": _interval(np.log(s["strain_scale"].to_numpy()), one,
+                                    *np.log(cfg.strain_scale_bounds), tol=dls)}
+    iv["strain_scale"] = {k: (float(np.exp(v)) if k in ("best", "lo68", "hi68", "lo95", "hi95")
+                              else v) for k, v in iv["strain_scale"].items()}
+    lo_h = min(Hs) if min(Hs) == cfg.H_tilde_range[0] else -np.inf
+    hi_h = max(Hs) if max(Hs) == cfg.H_tilde_range[1] else np.inf
+    ih = _interval(s["H_tilde"].to_numpy(), one, lo_h, hi_h, best=max(lp, key=lp.get))
+    ih["identifiable"] = bool(ih["one_sided"] is None and ih["hi95"] - ih["lo95"] < 0.5 * (
+        max(Hs) - min(Hs) + 1))
+    iv["H_tilde"] = ih
+    a = s["a_d"].to_numpy()
+    a_lo = hd / hi_h if math.isfinite(hd) and math.isfinite(hi_h) else 0.0
+    a_hi = hd / lo_h if math.isfinite(hd) and math.isfinite(lo_h) else np.inf
+    ia = _interval(a, one, a_lo, a_hi)
+    ia["one_sided"] = {"lower": "upper", "upper": "lower"}.get(ih["one_sided"])
+    ia["identifiable"] = bool(ia["one_sided"] is None and ih["identifiable"])
+    iv["a_d"] = ia
+    if cfg.fit_gamma0:
+        iv["gamma0"] = _interval(s["gamma0"].to_numpy(), one, *cfg.gamma0_bounds)
+    return Posterior(samples=s, intervals=iv, lattice_probability=lp, temperature=float(T))

@@ -1,0 +1,258 @@
+"""``splitbottom bench calibration``: injection–recovery of the calibration (bias, coverage).
+
+Run with ``splitbottom bench calibration [--quick] [-o DIR] [--n-targets N] [--R R]``.
+
+Synthetic targets (:mod:`analysis.calibration.synthetic`): the band model at known
+(H̃, σ_r/m_r, s) with a seed the calibration never uses, at the filling height of a real
+ensemble (``a = H/H̃``), on that ensemble's γ grid, with as many realizations and the scatter
+between realizations measured on it (default: the demo ensemble
+``/tmp/demo_out/dem/demo_glass_beads_straight``, 4 realizations, H = 15.6 d; ``--ensemble``).
+The injections cycle through H̃ ∈ {4, 6, 10}, σ_r/m_r ∈ {0.25, 0.33, 0.4} and s ∈ {0.6, 1.0}
+(interleaved, so a partial run covers every H̃).  Each target is calibrated as
+``splitbottom calibrate`` would (height condition, bootstrap over its realizations; the
+``--R``, grid and range of this benchmark, stated in the output), with ``allow_unreliable``
+so that a failed rule is recorded instead of dropping the target.
+
+Per parameter (a, σ_r/m_r, H̃, s): the bias and the coverage of the 68 % and 95 % intervals
+with binomial errors, and the fractions of one-sided and unidentifiable intervals, for every
+kind of interval a result has: ``baseline`` (the quoted ``± err``), ``intervals`` (the profile
+over H̃, when the calibration provides it) and ``posterior``
+(:mod:`analysis.calibration.posterior`, when importable).
+
+Incremental and resumable: every calibration appends one JSON line to ``DIR/results.jsonl``
+as it finishes; a rerun skips the targets already there (``DIR/bench.json`` records what the
+runs depend on; another spec in the same directory is refused).  The model cache
+(``DIR/cache``) is shared by all targets (the model curves depend on the parameters and the
+γ range only, which every target shares).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import itertools
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import claim_directory, write_result  # noqa: E402
+
+DEMO = Path("/tmp/demo_out/dem/demo_glass_beads_straight")
+H_TILDES = (4, 6, 10)
+RATIOS = (0.25, 0.33, 0.4)
+SCALES = (0.6, 1.0)
+KINDS = ("baseline", "intervals", "posterior")
+
+
+def injections(n: int, h_tildes=H_TILDES, ratios=RATIOS, scales=SCALES):
+    """The first ``n`` injections (H̃, ratio, s), H̃ varying fastest."""
+    combos = [(h, r, s) for r, s in itertools.product(ratios, scales) for h in h_tildes]
+    return [combos[i % len(combos)] for i in range(n)]
+
+
+def noise_of(ensemble: Path):
+    """(NoiseModel, height_d, n_realizations) of an analysed ensemble (read only)."""
+    from analysis.calibration import load_curve
+    from analysis.calibration.synthetic import noise_from_realizations
+    from analysis.ensemble.pool import EnsembleProfiles, read_realization
+    from analysis.ensemble.target import pooled_curve
+    from analysis.pipelines.status import needs_analysis
+
+    if not ensemble.is_dir() or needs_analysis(ensemble):
+        raise SystemExit(f"bench calibration: {ensemble}: not an analysed ensemble directory "
+                         f"(expected ensemble.json and a current analysis/; run `splitbottom "
+                         f"analyze {ensemble}` first)")
+    _, meta = load_curve(ensemble)
+    dirs = meta.get("realization_analysis_dirs") or []
+    if len(dirs) < 3:
+        raise SystemExit(f"bench calibration: {ensemble}: {len(dirs)} realization(s); the "
+                         f"scatter between realizations needs at least 3")
+    ens = EnsembleProfiles.from_tables([read_realization(a) for a in dirs])
+    singles = [pooled_curve(ens, [i]) for i in range(ens.n_realizations)]
+    return noise_from_realizations(singles, str(ensemble)), float(meta["height_d"]), len(dirs)
+
+
+def config(args):
+    from analysis.calibration import CalibrationConfig
+
+    return CalibrationConfig(R=args.R, n_grid=args.n_grid, H_tilde_range=(4, args.H_max),
+                             n_seed_boot=args.n_seed_boot, gamma_min=args.gamma_min,
+                             allow_unreliable=True)
+
+
+def _posterior(res, target, cfg, cache_dir):
+    try:
+        from analysis.calibration.posterior import posterior
+    except ImportError:
+        return None
+    try:
+        return posterior(res, target.curve, cfg, cache_dir).intervals
+    except ValueError as exc:
+        return {"error": str(exc)}
+
+
+def run_one(i, inj, noise, n_real, cfg, root, R_truth):
+    """Calibrate target ``i`` and return its JSON record."""
+    from analysis.calibration import ModelCache, calibrate
+    from analysis.calibration.coverage import baseline_intervals
+    from analysis.calibration.synthetic import synthetic_target
+
+    cache_dir = root / "cache"
+    t0 = time.process_time()
+    tg = synthetic_target(inj, noise, n_real, i, cfg, R_truth=R_truth,
+                          cache=ModelCache(cache_dir))
+    t1 = time.process_time()
+    res = calibrate(tg, inj.height_d, config=cfg, cache_dir=cache_dir)
+    t2 = time.process_time()
+    rec = {"index": i, "injection": inj.to_dict(), "truth_seed": tg.meta["truth_seed"],
+           "baseline": baseline_intervals(res),
+           "intervals": getattr(res, "intervals", None) or None,
+           "H_tilde": res.H_tilde, "a_d": res.a_d, "ratio": res.ratio,
+           "strain_scale": res.strain_scale, "chi2_red": res.chi2_red,
+           "reliable": res.reliable, "failures": list(res.failures), "n_eval": res.n_eval,
+           "cpu_target_s": t1 - t0, "cpu_calibrate_s": t2 - t1,
+           # what a later posterior needs besides the (seeded, reproducible) target: the
+           # evaluated model points of the calibration's seed (their curves are in the cache)
+           "evaluated": [[int(x.H_tilde), float(x.ratio), float(x.gamma0)]
+                         for x in res.landscape.itertuples() if x.seed == cfg.seed],
+           "w_stationary_d": res.w_stationary_d}
+    t3 = time.process_time()
+    post = _posterior(res, tg, cfg, cache_dir)
+    rec["posterior"] = post if post and "error" not in post else None
+    if post and "error" in post:
+        rec["posterior_error"] = post["error"]
+    rec["cpu_posterior_s"] = time.process_time() - t3
+    return json.loads(json.dumps(rec, default=float))
+
+
+def _done(path: Path) -> dict[int, dict]:
+    out = {}
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            try:
+                r = json.loads(line)
+            except json.JSONDecodeError:  # a line cut by an interruption: recomputed
+                continue
+            out[int(r["index"])] = r
+    return out
+
+
+def summarise(records):
+    from analysis.calibration.coverage import binomial_band, coverage_table
+
+    figures = {}
+    for kind in KINDS:
+        rows = coverage_table(records, kind)
+        if rows:
+            figures[f"coverage_{kind}"] = rows
+    by_h = []
+    for h in sorted({r["injection"]["H_tilde"] for r in records}):
+        sub = [r for r in records if r["injection"]["H_tilde"] == h]
+        for row in coverage_table(sub, "baseline"):
+            by_h.append({"H_tilde_true": h, **row})
+        for row in coverage_table(sub, "posterior"):
+            by_h.append({"H_tilde_true": h, "kind": "posterior", **row})
+    if by_h:
+        figures["by_H_tilde"] = by_h
+    n = len(records)
+    lo, hi = binomial_band(0.68, n) if n else (math.nan, math.nan)
+    figures["summary"] = {
+        "n_targets": n, "reliable_fraction": float(np.mean([r["reliable"] for r in records])),
+        "cpu_calibrate_s_mean": float(np.mean([r["cpu_calibrate_s"] for r in records])),
+        "cpu_posterior_s_mean": float(np.mean([r.get("cpu_posterior_s", 0) for r in records])),
+        "cpu_total_s": float(sum(r["cpu_calibrate_s"] + r["cpu_target_s"]
+                                 + r.get("cpu_posterior_s", 0) for r in records)),
+        "band99_of_cov68_lo": lo, "band99_of_cov68_hi": hi,
+    }
+    return figures
+
+
+def _print(figures):
+    for kind in KINDS:
+        rows = figures.get(f"coverage_{kind}")
+        if not rows:
+            continue
+        print(f"\n{kind}: parameter   n   bias (rel)        cov68          cov95     "
+              f"one-sided unident.")
+        for r in rows:
+            print(f"  {r['parameter']:>12} {r['n']:3d} {r['bias']:+.3f}±{r['bias_err']:.3f} "
+                  f"({r['rel_bias']:+.1%})  {r['cov68']:.2f}±{r['cov68_err']:.2f}  "
+                  f"{r['cov95']:.2f}±{r['cov95_err']:.2f}  {r['one_sided']:.2f} "
+                  f"{r['unidentifiable']:.2f}")
+    print("\n" + json.dumps(figures["summary"], indent=1))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="6 targets at H̃ = 4, 6, R = 64")
+    ap.add_argument("-o", "--out", type=Path, default=None,
+                    help="resumable directory (default /tmp/coverage_bench[_quick])")
+    ap.add_argument("--ensemble", type=Path, default=DEMO,
+                    help="the analysed DEM ensemble whose γ grid, height, realization count "
+                         "and scatter the targets copy (read only)")
+    ap.add_argument("--n-targets", type=int, default=None, help="default 54 (quick 6)")
+    ap.add_argument("--R", type=int, default=None, help="model paths per evaluation "
+                    "(default 128; quick 64)")
+    ap.add_argument("--R-truth", type=int, default=2048, help="paths of the truth curves")
+    ap.add_argument("--n-grid", type=int, default=9)
+    ap.add_argument("--n-seed-boot", type=int, default=2)
+    ap.add_argument("--H-max", type=int, default=14, help="upper end of the scanned H̃ range")
+    ap.add_argument("--gamma-min", type=float, default=0.05)
+    args = ap.parse_args(argv)
+    args.n_targets = args.n_targets or (6 if args.quick else 54)
+    args.R = args.R or (64 if args.quick else 128)
+    root = args.out or Path("/tmp/coverage_bench_quick" if args.quick else "/tmp/coverage_bench")
+    started = datetime.datetime.now(datetime.UTC)
+
+    from analysis.calibration.synthetic import Injection
+
+    noise, height_d, n_real = noise_of(args.ensemble)
+    cfg = config(args)
+    hs = (4, 6) if args.quick else H_TILDES
+    spec = {"ensemble": str(args.ensemble), "R": args.R, "R_truth": args.R_truth,
+            "n_grid": args.n_grid, "n_seed_boot": args.n_seed_boot, "H_max": args.H_max,
+            "gamma_min": args.gamma_min, "H_tildes": list(hs), "ratios": list(RATIOS),
+            "scales": list(SCALES)}
+    claim_directory(root, spec, "bench calibration", "bench.json")
+    print(f"targets: {args.n_targets} on the γ grid of {args.ensemble} ({noise.gamma.size} "
+          f"points, {n_real} realizations, H = {height_d:g} d; scatter between realizations "
+          f"median {np.median(noise.rel_sd):.3f} of w, lag-1 correlation {noise.lag1:.2f}); "
+          f"R = {args.R}, truth R = {args.R_truth}, n_grid = {args.n_grid}, "
+          f"H̃ range 4..{args.H_max}, n_seed_boot = {args.n_seed_boot}", flush=True)
+    jl = root / "results.jsonl"
+    done = _done(jl)
+    todo = [(i, inj) for i, inj in enumerate(injections(args.n_targets, hs)) if i not in done]
+    print(f"{len(done)} done before, {len(todo)} to run -> {jl}", flush=True)
+    t_start = time.perf_counter()
+    for k, (i, (h, r, s)) in enumerate(todo):
+        inj = Injection(h, r, s, height_d)
+        rec = run_one(i, inj, noise, n_real, cfg, root, args.R_truth)
+        with jl.open("a") as f:
+            f.write(json.dumps(rec) + "\n")
+        done[i] = rec
+        el = time.perf_counter() - t_start
+        b = rec["baseline"]
+        print(f"[{k + 1}/{len(todo)}] #{i} H̃={h} ratio={r} s={s}: H̃ {rec['H_tilde']} "
+              f"a {b['a_d']['best']:.2f}±{b['a_d']['hi68'] - b['a_d']['best']:.2f} "
+              f"(true {inj.a_d:.2f}) ratio {rec['ratio']:.3f} χ²/dof {rec['chi2_red']:.2f} "
+              f"cpu {rec['cpu_calibrate_s']:.0f}+{rec['cpu_posterior_s']:.1f} s; "
+              f"elapsed {el:.0f} s, eta {el / (k + 1) * (len(todo) - k - 1):.0f} s",
+              flush=True)
+    records = [done[i] for i in sorted(done) if i < args.n_targets]
+    figures = summarise(records)
+    figures["setup"] = {**spec, "height_d": height_d, "n_realizations": n_real,
+                        "noise_rel_sd_median": float(np.median(noise.rel_sd)),
+                        "noise_lag1": noise.lag1, "n_gamma": int(noise.gamma.size)}
+    _print(figures)
+    path = write_result("calibration", figures, args=args, quick=args.quick, started=started)
+    print(f"\nresult: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
