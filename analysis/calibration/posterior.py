@@ -193,8 +193,9 @@ def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=Non
     Parameters
     ----------
     res : CalibrationResult
-    curve : pandas.DataFrame or CalibrationTarget
-        What was calibrated (the same points: ``gamma_min`` of the config applies).
+    curve : pandas.DataFrame or CalibrationTarget or None
+        What was calibrated (the same points: ``gamma_min`` of the config applies); None
+        takes the data from ``res.curve``.
     config : CalibrationConfig, optional
         The calibration's settings (default: ``res.config``).
     cache_dir : path-like, optional
@@ -216,6 +217,11 @@ def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=Non
     cfg = config or CalibrationConfig(**{k: tuple(v) if isinstance(v, list) else v
                                          for k, v in res.config.items()})
     cache = cache or ModelCache(cache_dir)
+    if curve is None:  # the result's own table: the data on their γ, as calibrated
+        curve = res.curve[[c for c in ("gamma", "w", "w_err", "gamma_err")
+                           if c in res.curve]].copy()
+        if not res.weighted:
+            curve["w_err"] = np.nan
     data = validate_curve(getattr(curve, "curve", curve))
     if cfg.gamma_min > 0:
         data = data[data["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)

@@ -78,6 +78,9 @@ class CalibrationResult:
     n_eval, cache_hits : int
     notes : list of str
         Warnings (H̃ at the edge of its range, non-stationary model, ...).
+    posterior_intervals : dict
+        Name -> 68/95 % interval of the posterior over the cached evaluations
+        (:mod:`~analysis.calibration.posterior`; empty when it was not computed).
     """
 
     ratio: float
@@ -119,6 +122,7 @@ class CalibrationResult:
     cache_hits: int = 0
     notes: list = field(default_factory=list)
     config: dict = field(default_factory=dict)
+    posterior_intervals: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """JSON-ready summary (no tables)."""

@@ -19,6 +19,7 @@ from pydantic import Field, field_validator, model_validator
 
 from analysis.calibration import CalibrationConfig, CalibrationResult, calibrate
 from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
+from analysis.calibration.posterior import posterior
 from analysis.calibration.target import CalibrationTarget
 from analysis.outputs import open_output, target_inputs
 from analysis.pipelines.analyze import calibration_target, load_target
@@ -75,6 +76,10 @@ class FitOptions(ConfigModel):
     model_cache : path, optional
         Directory of the model-evaluation cache (None: ``OUT/cache``); an evaluation depends on
         the band-model parameters, seed and R only, so calibrations of other data can share it.
+    posterior : bool
+        Also compute the posterior over the cached model evaluations
+        (:mod:`~analysis.calibration.posterior`: no model run, ~1 s): its intervals become
+        the result's ``posterior_intervals`` and its corner plot ``corner.png``.
     settings : dict
         Fields of :class:`~analysis.calibration.CalibrationConfig` (``fit_gamma0``, ``R``,
         ``n_boot``, ``allow_unreliable`` ...); the rest are its defaults, ``gamma_min`` the
@@ -92,6 +97,7 @@ class FitOptions(ConfigModel):
     quick: bool = False
     model_cache: Path | None = None
     settings: dict[str, Any] = Field(default_factory=dict)
+    posterior: bool = True
 
     @field_validator("model_cache")
     @classmethod
@@ -159,8 +165,24 @@ def fit_curve(curve, meta: Mapping, options: FitOptions, out, progress=None
         else:
             curve = curve.drop(columns="w_err")
     cache = options.model_cache or Path(out) / "cache"
-    return calibrate(curve, height_d, w_stationary_d=ws, H_tilde=options.H_tilde, config=cfg,
-                     cache_dir=cache, progress=progress)
+    res = calibrate(curve, height_d, w_stationary_d=ws, H_tilde=options.H_tilde, config=cfg,
+                    cache_dir=cache, progress=progress)
+    if options.posterior:
+        _posterior(res, cfg, cache, Path(out))
+    return res
+
+
+def _posterior(res: CalibrationResult, cfg: CalibrationConfig, cache, out: Path) -> None:
+    """The posterior's intervals into ``res.posterior_intervals`` and its corner plot into
+    ``out/corner.png`` (a note instead when the evaluations do not allow one)."""
+    try:
+        post = posterior(res, None, cfg, cache)
+    except ValueError as exc:
+        res.notes.append(f"no posterior: {exc}")
+        return
+    res.posterior_intervals = post.intervals
+    out.mkdir(parents=True, exist_ok=True)
+    post.corner(out / "corner.png")
 
 
 @dataclass
@@ -241,6 +263,8 @@ def calibrate_target(target, out, options: FitOptions | None = None, *, compare:
         res = fit_curve(curve, meta, options, out, progress=progress)
         label = "DEM" if compare else Path(meta["source"]).name
         files = write_calibration(res, out, label=label, run=run_status(target))
+        if (out / "corner.png").is_file() and res.posterior_intervals:
+            files["corner"] = out / "corner.png"
         if compare:
             files.update(write_comparison(res, out, label=label))
     return Calibrated(res, files, curve, meta, time.perf_counter() - t0,

@@ -22,6 +22,10 @@
   (reference of :func:`analysis.ensemble.frames.frame_means`).
 - :func:`holm`: Holm's adjusted p-values by the definition (reference of
   :func:`analysis.regress.stats.holm`).
+- :func:`interpolated_chi2`, :func:`height_probability`: the χ² of a model curve linearly
+  interpolated in σ_r/m_r between two evaluated ones, point by point, and the probability of
+  the height condition within half a row from ``math.erf`` (references of
+  :mod:`analysis.calibration.posterior`).
 - :func:`largest_hole`: the largest hole of a rough base by brute force over a grid (reference
   of :func:`dem_cases.grains.largest_hole`).
 """
@@ -436,3 +440,57 @@ def largest_hole(xy, grid) -> float:
     ``xy`` (shape (n, 2)), by brute force (reference of :func:`dem_cases.grains.largest_hole`)."""
     d2 = ((np.asarray(grid)[:, None, :] - np.asarray(xy)[None, :, :]) ** 2).sum(axis=2)
     return float(np.sqrt(d2.min(axis=1)).max())
+
+
+# --------------------------------------------------------------------------- calibration posterior
+def _interp1(x, xp, fp):
+    """Linear interpolation of one value, held beyond the ends (a loop, no numpy)."""
+    if x <= xp[0]:
+        return float(fp[0])
+    for k in range(len(xp) - 1):
+        if xp[k] <= x <= xp[k + 1]:
+            if xp[k + 1] == xp[k]:
+                return float(fp[k + 1])
+            t = (x - xp[k]) / (xp[k + 1] - xp[k])
+            return float(fp[k] + t * (fp[k + 1] - fp[k]))
+    return float(fp[-1])
+
+
+def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
+    """χ² of the model curve ``(1 − t) m0 + t m1`` (shape, its error and its slope each
+    interpolated) at strain scale ``s`` against ``w`` with errors ``w_err`` (model error
+    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time."""
+    total = 0.0
+    for g, wi, ei, gi in zip(gamma, w, w_err, gamma_err, strict=True):
+        vals = []
+        for m in (m0, m1):
+            ok = [k for k in range(len(m.w)) if math.isfinite(m.w[k])]
+            xs = [float(m.gamma[k]) for k in ok]
+            f = [m.w[k] / m.w_s for k in ok]
+            fe = [math.hypot(m.w_err[k] / m.w_s, f[j] * m.w_s_err / m.w_s)
+                  for j, k in enumerate(ok)]
+            x = g / s
+            slope = 0.0
+            if xs[0] <= x <= xs[-1]:
+                for k in range(len(xs) - 1):
+                    if xs[k] <= x <= xs[k + 1] and xs[k + 1] > xs[k]:
+                        slope = (f[k + 1] - f[k]) / (xs[k + 1] - xs[k]) / s
+                        # the right-continuous segment at a node, as searchsorted(right)
+                        if x == xs[k + 1] and k + 2 < len(xs):
+                            continue
+                        break
+            vals.append((_interp1(x, xs, f), _interp1(x, xs, fe), slope))
+        f = (1 - t) * vals[0][0] + t * vals[1][0]
+        fe = (1 - t) * vals[0][1] + t * vals[1][1]
+        sl = (1 - t) * vals[0][2] + t * vals[1][2]
+        var = ei ** 2 + (w_s * fe) ** 2 + (w_s * sl * gi) ** 2
+        total += (wi - w_s * f) ** 2 / var
+    return total
+
+
+def height_probability(m, sigma):
+    """P(|m + ε| <= 1/2), ε ~ N(0, σ), from math.erf."""
+    if sigma == 0:
+        return float(abs(m) <= 0.5)
+    cdf = (lambda z: 0.5 * (1 + math.erf(z / math.sqrt(2))))
+    return cdf((0.5 - m) / sigma) - cdf((-0.5 - m) / sigma)

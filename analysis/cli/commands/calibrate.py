@@ -63,6 +63,9 @@ def add_fit_args(p) -> None:
                         "the edge, H̃·a ≠ H, transient below the model's first event, χ²/dof "
                         "too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
+    g.add_argument("--no-posterior", dest="no_posterior", action="store_true",
+                   help="skip the posterior over the cached model evaluations (its intervals "
+                        "in calibration.json and corner.png; ~1 s, no model run)")
     g.add_argument("--model-cache", dest="model_cache", metavar="DIR",
                    help="band-model evaluation cache to use instead of OUTPUT/cache, e.g. "
                         "another calibration's: an evaluation depends on the model's parameters, "
@@ -104,7 +107,8 @@ def _fit_options(args):
     return calibrate_pipeline.FitOptions(
         height_d=args.height_d, w_stationary_d=args.w_stationary_d, H_tilde=args.H_tilde,
         split_radius_d=args.split_radius_d, unweighted=args.unweighted, quick=args.quick,
-        model_cache=args.model_cache, settings=settings)
+        model_cache=args.model_cache, posterior=not getattr(args, "no_posterior", False),
+        settings=settings)
 
 
 def partial_note(target: str) -> None:
