@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _results import claim_directory, write_result  # noqa: E402
+from _results import claim_directory, git_commit, write_result  # noqa: E402
 
 DEMO = Path("/tmp/demo_out/dem/demo_glass_beads_straight")
 H_TILDES = (4, 6, 10)
@@ -80,7 +80,8 @@ def noise_of(ensemble: Path):
 def config(args):
     from analysis.calibration import CalibrationConfig
 
-    return CalibrationConfig(R=args.R, n_grid=args.n_grid, H_tilde_range=(4, args.H_max),
+    lo = CalibrationConfig.model_fields["H_tilde_range"].default[0]  # the calibration's own
+    return CalibrationConfig(R=args.R, n_grid=args.n_grid, H_tilde_range=(lo, args.H_max),
                              n_seed_boot=args.n_seed_boot, gamma_min=args.gamma_min,
                              allow_unreliable=True)
 
@@ -109,7 +110,7 @@ def run_one(i, inj, noise, n_real, cfg, root, R_truth):
     t1 = time.process_time()
     res = calibrate(tg, inj.height_d, config=cfg, cache_dir=cache_dir)
     t2 = time.process_time()
-    rec = {"index": i, "injection": inj.to_dict(), "truth_seed": tg.meta["truth_seed"],
+    rec = {"index": i, "commit": git_commit()["commit_short"], "injection": inj.to_dict(), "truth_seed": tg.meta["truth_seed"],
            "baseline": baseline_intervals(res),
            "intervals": getattr(res, "intervals", None) or None,
            "H_tilde": res.H_tilde, "a_d": res.a_d, "ratio": res.ratio,
@@ -214,7 +215,7 @@ def main(argv=None):
     noise, height_d, n_real = noise_of(args.ensemble)
     cfg = config(args)
     hs = (4, 6) if args.quick else H_TILDES
-    spec = {"ensemble": str(args.ensemble), "R": args.R, "R_truth": args.R_truth,
+    spec = {"ensemble": str(args.ensemble), "H_min": cfg.H_tilde_range[0], "R": args.R, "R_truth": args.R_truth,
             "n_grid": args.n_grid, "n_seed_boot": args.n_seed_boot, "H_max": args.H_max,
             "gamma_min": args.gamma_min, "H_tildes": list(hs), "ratios": list(RATIOS),
             "scales": list(SCALES)}
@@ -223,7 +224,7 @@ def main(argv=None):
           f"points, {n_real} realizations, H = {height_d:g} d; scatter between realizations "
           f"median {np.median(noise.rel_sd):.3f} of w, lag-1 correlation {noise.lag1:.2f}); "
           f"R = {args.R}, truth R = {args.R_truth}, n_grid = {args.n_grid}, "
-          f"H̃ range 4..{args.H_max}, n_seed_boot = {args.n_seed_boot}", flush=True)
+          f"H̃ range {cfg.H_tilde_range[0]}..{args.H_max}, n_seed_boot = {args.n_seed_boot}", flush=True)
     jl = root / "results.jsonl"
     done = _done(jl)
     todo = [(i, inj) for i, inj in enumerate(injections(args.n_targets, hs)) if i not in done]

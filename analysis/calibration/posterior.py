@@ -10,22 +10,28 @@ the height scan visited, the coarse grid and the refinement points; read back fr
 - log s: ``n_scale`` points over the configured range (s by rescaling γ: free);
 - H̃: the scanned lattices;
 
-the likelihood is ``exp(−χ²/(2 T)) · P_height``:
+the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_tot
+(:mod:`~analysis.calibration.profile`):
 
 - χ² is the calibration's own (:meth:`_Objective.chi2_at`: the curve's ``w_err``, the model's
   ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance), and
-  ``T = max(χ²_min/dof, 1)`` scales the errors by χ²/dof where it exceeds 1, as the
-  calibration's errors are;
-- ``P_height`` is the probability that the height condition holds within half a row:
-  ``Φ((½ − m)/σ_m) − Φ((−½ − m)/σ_m)`` with the mismatch ``m = H̃ − H·w̃_s/w_s`` and ``σ_m``
-  from the errors of w̃_s (model) and w_s (the bootstrap's spread, else the tail's standard
-  error); 1 when H̃ was fixed.
+  ``c = max(χ²_min/dof, 1)`` scales the errors by χ²/dof where it exceeds 1, as the profile's
+  intervals do;
+- the height term: mismatch ``m = H̃ − H·w̃_s/w_s`` in rows, ``σ_m = (H·w̃_s/w_s) ·
+  hypot(σ(w̃_s)/w̃_s, σ(w_s)/w_s)`` with the result's ``w_stationary_err_d`` (the bootstrap's
+  spread of w_s); none when H̃ was fixed.
 
 Priors: uniform in σ_r/m_r, in log s and over the scanned lattices.  Samples are drawn from the
-grid cells by weight (uniform within a cell), and ``a = w_s'/w̃_s`` with ``w_s'`` drawn from
-N(w_s, σ_ws) per sample (the stationary width's own error).  With a fitted γ0 the grid has a
-log γ0 axis and χ² is interpolated linearly over the scattered evaluated (σ_r/m_r, log γ0)
-points (:class:`scipy.interpolate.LinearNDInterpolator`).
+grid cells by weight (uniform within a cell); ``a = H/H̃`` (as the profile's; without a height,
+``w_s/w̃_s`` with the stationary width's own error).  With a fitted γ0 the grid has a log γ0
+axis and χ² is interpolated linearly over the scattered evaluated (σ_r/m_r, log γ0) points
+(:class:`scipy.interpolate.LinearNDInterpolator`).  Intervals: the samples' central 68/95 %
+ranges, one-sided and identifiable by the profile's rules
+(:func:`~analysis.calibration.profile.interval_entry`).
+
+The model curves of one lattice share the calibration's seed (common random numbers), so their
+own noise is one smooth error of the whole curve that the per-point model error ``σ_f`` in
+the variance does not describe; the profile's seed spread measures it, this posterior does not.
 """
 
 from __future__ import annotations
@@ -36,15 +42,15 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 from scipy.interpolate import LinearNDInterpolator
 
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
 from analysis.calibration.objective import _Objective
+from analysis.calibration.profile import interval_entry, mirrored
 
-__all__ = ["Posterior", "height_probability", "posterior"]
+__all__ = ["Posterior", "posterior"]
 
 #: Samples drawn from the weighted grid.
 N_SAMPLES = 20_000
@@ -95,15 +101,6 @@ class Posterior:
         fig.savefig(path, dpi=90)
         plt.close(fig)
         return Path(path)
-
-
-def height_probability(mismatch, sigma):
-    """P(|mismatch + ε| <= ½) for ε ~ N(0, σ) (σ = 0: the indicator)."""
-    m = np.asarray(mismatch, float)
-    s = np.asarray(sigma, float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        p = stats.norm.cdf((0.5 - m) / s) - stats.norm.cdf((-0.5 - m) / s)
-    return np.where(s > 0, p, (np.abs(m) <= 0.5).astype(float))
 
 
 def _curves(res, cfg, obj, cache):
@@ -159,20 +156,6 @@ def _chi2_grid_2d(obj, cands, ratios, lg0, scales):
     c2i = LinearNDInterpolator(pts, c2, fill_value=np.inf)(q).reshape(R.shape + (scales.size,))
     wsi = LinearNDInterpolator(pts, ws, fill_value=np.nan)(q).reshape(R.shape + (2,))
     return c2i, wsi[..., 0], wsi[..., 1]
-
-
-def _interval(x, w, lo_bound, hi_bound, best=None, tol=0.0):
-    """The 68/95 % central intervals of weighted values ``x`` (as the interval dict)."""
-    order = np.argsort(x)
-    xs, cw = x[order], np.cumsum(w[order]) / np.sum(w)
-    q = {p: float(xs[min(np.searchsorted(cw, p), xs.size - 1)])
-         for p in (0.025, 0.16, 0.5, 0.84, 0.975)}
-    lo95, hi95 = q[0.025], q[0.975]
-    one = ("lower" if lo95 <= lo_bound + tol else "upper" if hi95 >= hi_bound - tol else None)
-    span = hi_bound - lo_bound
-    return {"best": float(q[0.5] if best is None else best), "lo68": q[0.16], "hi68": q[0.84],
-            "lo95": lo95, "hi95": hi95, "one_sided": one,
-            "identifiable": bool(one is None and (hi95 - lo95) < 0.5 * span)}
 
 
 def _ws_error(res, obj_data) -> float:
@@ -248,29 +231,44 @@ def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=Non
     return _sample(res, cfg, obj, data, sp, scales, seed)
 
 
+def _height_logl(H, hd, wsm, wse, ws, ws_err):
+    """−½ (mismatch/σ)² of the height condition at H̃ = ``H`` (the profile's height term;
+    0 when the height is unknown)."""
+    if not math.isfinite(hd):
+        return np.zeros_like(wsm)
+    q = hd * wsm / ws
+    sig = q * np.hypot(wse / wsm, ws_err / ws)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        term = np.where(sig > 0, ((H - q) / sig) ** 2, np.where(H == q, 0.0, np.inf))
+    return -0.5 * term
+
+
 def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     """Weights on the grid of every lattice, samples, intervals."""
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     c2min = min(float(np.min(v[2])) for v in sp.values())
-    T = max(c2min / dof, 1.0) if obj.weighted else c2min / dof
-    ws, ws_err = obj.w_s, _ws_error(res, data)
+    T = max(c2min / dof, 1.0) if obj.weighted else max(c2min / dof, 1e-12)
+    ws = obj.w_s
+    ws_err = getattr(res, "w_stationary_err_d", math.nan)
+    if not math.isfinite(ws_err):
+        ws_err = _ws_error(res, data)
     hd = res.height_d
-    blocks, lat_p = [], {}
+    blocks, logs = [], []
     for H, (ratios, lg, c2, wsm, wse) in sp.items():
-        logl = -(c2 - c2min) / (2.0 * T)
-        if math.isfinite(hd):
-            m = H - hd * wsm / ws
-            rel = np.hypot(wse / wsm, ws_err / ws)
-            logl = logl + np.log(np.maximum(height_probability(m, (H - m) * rel),
-                                            1e-300))[..., None]
-        w = np.exp(logl)
+        logl = -(c2 - c2min) / (2.0 * T) + _height_logl(H, hd, wsm, wse, ws, ws_err)[..., None]
+        blocks.append((H, ratios, lg, logl, wsm))
+        logs.append(float(np.max(logl)))
+    top = max(logs)
+    if not math.isfinite(top):
+        raise ValueError("posterior: every grid point has zero weight")
+    lat_p = {}
+    for k, (H, ratios, lg, logl, wsm) in enumerate(blocks):
+        w = np.exp(logl - top)
         w[~np.isfinite(w)] = 0.0
-        blocks.append((H, ratios, lg, w, wsm))
+        blocks[k] = (H, ratios, lg, w, wsm)
         lat_p[H] = float(w.sum())
     tot = sum(lat_p.values())
-    if not tot > 0:
-        raise ValueError("posterior: every grid point has zero weight")
     rng = np.random.default_rng(seed)
     flat = np.concatenate([b[3].ravel() for b in blocks])
     pick = rng.choice(flat.size, size=N_SAMPLES, p=flat / tot)
@@ -287,34 +285,48 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
         cols["strain_scale"].append(scales[k] * np.exp(rng.uniform(-0.5, 0.5, i.size) * dls))
         cols["H_tilde"].append(np.full(i.size, H, float))
         cols["ws_model"].append(wsm[i, j])
-    s = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
-    s["a_d"] = (ws + ws_err * rng.standard_normal(len(s))) / s.pop("ws_model")
-    s["ratio"] = s["ratio"].clip(*cfg.ratio_bounds)
+    smp = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
+    wsm = smp.pop("ws_model")
+    # a = H/H̃ when the height is known (the profile's), else the amplitude w_s/w̃_s with
+    # the stationary width's own error
+    smp["a_d"] = (hd / smp["H_tilde"] if math.isfinite(hd)
+                  else (ws + ws_err * rng.standard_normal(len(smp))) / wsm)
+    smp["ratio"] = smp["ratio"].clip(*cfg.ratio_bounds)
     if not cfg.fit_gamma0:
-        s = s.drop(columns="gamma0")
-    one = np.ones(len(s))
-    Hs = sorted(sp)
-    lp = {h: lat_p[h] / tot for h in Hs}
-    r_lo, r_hi = cfg.ratio_bounds
-    iv = {"ratio": _interval(s["ratio"].to_numpy(), one, r_lo, r_hi,
-                             tol=0.5 * (r_hi - r_lo) / 120),
-          "strain_scale": _interval(np.log(s["strain_scale"].to_numpy()), one,
-                                    *np.log(cfg.strain_scale_bounds), tol=dls)}
-    iv["strain_scale"] = {k: (float(np.exp(v)) if k in ("best", "lo68", "hi68", "lo95", "hi95")
-                              else v) for k, v in iv["strain_scale"].items()}
-    lo_h = min(Hs) if min(Hs) == cfg.H_tilde_range[0] else -np.inf
-    hi_h = max(Hs) if max(Hs) == cfg.H_tilde_range[1] else np.inf
-    ih = _interval(s["H_tilde"].to_numpy(), one, lo_h, hi_h, best=max(lp, key=lp.get))
-    ih["identifiable"] = bool(ih["one_sided"] is None and ih["hi95"] - ih["lo95"] < 0.5 * (
-        max(Hs) - min(Hs) + 1))
-    iv["H_tilde"] = ih
-    a = s["a_d"].to_numpy()
-    a_lo = hd / hi_h if math.isfinite(hd) and math.isfinite(hi_h) else 0.0
-    a_hi = hd / lo_h if math.isfinite(hd) and math.isfinite(lo_h) else np.inf
-    ia = _interval(a, one, a_lo, a_hi)
-    ia["one_sided"] = {"lower": "upper", "upper": "lower"}.get(ih["one_sided"])
-    ia["identifiable"] = bool(ia["one_sided"] is None and ih["identifiable"])
-    iv["a_d"] = ia
+        smp = smp.drop(columns="gamma0")
+    lp = {h: lat_p[h] / tot for h in sorted(lat_p)}
+    return Posterior(samples=smp, intervals=_intervals(smp, cfg, lp, hd), lattice_probability=lp,
+                     temperature=float(T))
+
+
+def _quantiles(x) -> dict:
+    return {p: float(np.quantile(x, p)) for p in (0.025, 0.16, 0.5, 0.84, 0.975)}
+
+
+def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, lp: dict, hd: float) -> dict:
+    """The samples' central 68/95 % intervals in the profile's entry shape
+    (:func:`~analysis.calibration.profile.interval_entry`: its one-sidedness and
+    identifiability rules); H̃'s best the most probable lattice, a's ``H/H̃`` of it."""
+
+    def entry(col, bounds, best=None, log=False):
+        x = smp[col].to_numpy(float)
+        q = _quantiles(np.log(x) if log else x)
+        if log:
+            q = {k: float(np.exp(v)) for k, v in q.items()}
+        return interval_entry(q[0.5] if best is None else best, (q[0.16], q[0.84]),
+                              (q[0.025], q[0.975]), bounds)
+
+    h_lo, h_hi = cfg.H_tilde_range
+    iv = {"ratio": entry("ratio", cfg.ratio_bounds),
+          "strain_scale": entry("strain_scale", cfg.strain_scale_bounds, log=True)}
+    if not cfg.fit_strain_scale:
+        v = float(cfg.strain_scale)
+        iv["strain_scale"] = interval_entry(v, (v, v), (v, v), (v, v), fixed=True)
+    iv["H_tilde"] = entry("H_tilde", (h_lo, h_hi), best=float(max(lp, key=lp.get)))
+    if math.isfinite(hd):
+        iv["a_d"] = mirrored(iv["H_tilde"], lambda h: hd / h, (hd / h_hi, hd / h_lo))
+    else:
+        iv["a_d"] = entry("a_d", (0.0, math.inf))
     if cfg.fit_gamma0:
-        iv["gamma0"] = _interval(s["gamma0"].to_numpy(), one, *cfg.gamma0_bounds)
-    return Posterior(samples=s, intervals=iv, lattice_probability=lp, temperature=float(T))
+        iv["gamma0"] = entry("gamma0", cfg.gamma0_bounds, log=True)
+    return iv

@@ -22,9 +22,8 @@
   (reference of :func:`analysis.ensemble.frames.frame_means`).
 - :func:`holm`: Holm's adjusted p-values by the definition (reference of
   :func:`analysis.regress.stats.holm`).
-- :func:`interpolated_chi2`, :func:`height_probability`: the χ² of a model curve linearly
-  interpolated in σ_r/m_r between two evaluated ones, point by point, and the probability of
-  the height condition within half a row from ``math.erf`` (references of
+- :func:`interpolated_chi2`: the χ² of a model curve linearly interpolated in σ_r/m_r
+  between two evaluated ones, point by point (reference of
   :mod:`analysis.calibration.posterior`).
 - :func:`largest_hole`: the largest hole of a rough base by brute force over a grid (reference
   of :func:`dem_cases.grains.largest_hole`).
@@ -487,10 +486,3 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
         total += (wi - w_s * f) ** 2 / var
     return total
 
-
-def height_probability(m, sigma):
-    """P(|m + ε| <= 1/2), ε ~ N(0, σ), from math.erf."""
-    if sigma == 0:
-        return float(abs(m) <= 0.5)
-    cdf = (lambda z: 0.5 * (1 + math.erf(z / math.sqrt(2))))
-    return cdf((0.5 - m) / sigma) - cdf((-0.5 - m) / sigma)
