@@ -80,7 +80,7 @@ def noise_of(ensemble: Path):
 def config(args):
     from analysis.calibration import CalibrationConfig
 
-    lo = CalibrationConfig.model_fields["H_tilde_range"].default[0]  # the calibration's own
+    lo = args.H_min or CalibrationConfig.model_fields["H_tilde_range"].default[0]
     return CalibrationConfig(R=args.R, n_grid=args.n_grid, H_tilde_range=(lo, args.H_max),
                              n_seed_boot=args.n_seed_boot, gamma_min=args.gamma_min,
                              allow_unreliable=True)
@@ -110,7 +110,8 @@ def run_one(i, inj, noise, n_real, cfg, root, R_truth):
     t1 = time.process_time()
     res = calibrate(tg, inj.height_d, config=cfg, cache_dir=cache_dir)
     t2 = time.process_time()
-    rec = {"index": i, "commit": git_commit()["commit_short"], "injection": inj.to_dict(), "truth_seed": tg.meta["truth_seed"],
+    rec = {"index": i, "commit": git_commit()["commit_short"], "injection": inj.to_dict(),
+           "truth_seed": tg.meta["truth_seed"],
            "baseline": baseline_intervals(res),
            "intervals": getattr(res, "intervals", None) or None,
            "H_tilde": res.H_tilde, "a_d": res.a_d, "ratio": res.ratio,
@@ -202,6 +203,8 @@ def main(argv=None):
     ap.add_argument("--R-truth", type=int, default=2048, help="paths of the truth curves")
     ap.add_argument("--n-grid", type=int, default=9)
     ap.add_argument("--n-seed-boot", type=int, default=2)
+    ap.add_argument("--H-min", type=int, default=None, help="lower end of the scanned H̃ "
+                    "range (default: the calibration's own)")
     ap.add_argument("--H-max", type=int, default=14, help="upper end of the scanned H̃ range")
     ap.add_argument("--gamma-min", type=float, default=0.05)
     args = ap.parse_args(argv)
@@ -215,7 +218,8 @@ def main(argv=None):
     noise, height_d, n_real = noise_of(args.ensemble)
     cfg = config(args)
     hs = (4, 6) if args.quick else H_TILDES
-    spec = {"ensemble": str(args.ensemble), "H_min": cfg.H_tilde_range[0], "R": args.R, "R_truth": args.R_truth,
+    spec = {"ensemble": str(args.ensemble), "H_min": cfg.H_tilde_range[0], "R": args.R,
+            "R_truth": args.R_truth,
             "n_grid": args.n_grid, "n_seed_boot": args.n_seed_boot, "H_max": args.H_max,
             "gamma_min": args.gamma_min, "H_tildes": list(hs), "ratios": list(RATIOS),
             "scales": list(SCALES)}
@@ -224,7 +228,8 @@ def main(argv=None):
           f"points, {n_real} realizations, H = {height_d:g} d; scatter between realizations "
           f"median {np.median(noise.rel_sd):.3f} of w, lag-1 correlation {noise.lag1:.2f}); "
           f"R = {args.R}, truth R = {args.R_truth}, n_grid = {args.n_grid}, "
-          f"H̃ range {cfg.H_tilde_range[0]}..{args.H_max}, n_seed_boot = {args.n_seed_boot}", flush=True)
+          f"H̃ range {cfg.H_tilde_range[0]}..{args.H_max}, n_seed_boot = {args.n_seed_boot}",
+          flush=True)
     jl = root / "results.jsonl"
     done = _done(jl)
     todo = [(i, inj) for i, inj in enumerate(injections(args.n_targets, hs)) if i not in done]
