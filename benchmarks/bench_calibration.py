@@ -47,6 +47,9 @@ H_TILDES = (4, 6, 10)
 RATIOS = (0.25, 0.33, 0.4)
 SCALES = (0.6, 1.0)
 KINDS = ("baseline", "intervals", "posterior")
+#: The synthetic noise's definition (2: the DEM scatter smoothed by a running RMS, unbiased;
+#: 1, unrecorded in a directory's bench.json: a running median, ~0.89× the DEM's scatter).
+NOISE_VERSION = 2
 
 
 def injections(n: int, h_tildes=H_TILDES, ratios=RATIOS, scales=SCALES):
@@ -132,6 +135,25 @@ def run_one(i, inj, noise, n_real, cfg, root, R_truth):
     return json.loads(json.dumps(rec, default=float))
 
 
+def noise_match(noise, n_real, height_d, cfg, root, R_truth) -> dict:
+    """The scatter between the synthetic realizations of the first injection, measured as
+    on the DEM ensemble (:func:`noise_from_realizations`), next to the DEM's."""
+    from analysis.calibration import ModelCache
+    from analysis.calibration.synthetic import (Injection, noise_from_realizations,
+                                                synthetic_target)
+
+    h, r, s = injections(1)[0]
+    k = 40  # many, so the measured scatter is precise (the targets have n_real)
+    tg = synthetic_target(Injection(h, r, s, height_d), noise, k, 0, cfg, R_truth=R_truth,
+                          cache=ModelCache(root / "cache"))
+    syn = noise_from_realizations(tg.realizations, smooth=0)
+    # both RMS over the γ points (the per-point sd from few realizations is a χ variate:
+    # a median of them is biased low)
+    return {"dem_rel_sd_rms": float(np.sqrt(np.mean(noise.rel_sd ** 2))), "dem_lag1": noise.lag1,
+            "synthetic_rel_sd_rms": float(np.sqrt(np.mean(syn.rel_sd ** 2))),
+            "synthetic_lag1": syn.lag1, "synthetic_realizations": k}
+
+
 def _done(path: Path) -> dict[int, dict]:
     out = {}
     if path.is_file():
@@ -170,6 +192,9 @@ def summarise(records):
         "cpu_total_s": float(sum(r["cpu_calibrate_s"] + r["cpu_target_s"]
                                  + r.get("cpu_posterior_s", 0) for r in records)),
         "band99_of_cov68_lo": lo, "band99_of_cov68_hi": hi,
+        # the code that made the records (a resumed directory may hold several; records
+        # made before the commit was recorded say "unrecorded")
+        "record_commits": sorted({r.get("commit", "unrecorded") for r in records}),
     }
     return figures
 
@@ -219,14 +244,14 @@ def main(argv=None):
     cfg = config(args)
     hs = (4, 6) if args.quick else H_TILDES
     spec = {"ensemble": str(args.ensemble), "H_min": cfg.H_tilde_range[0], "R": args.R,
-            "R_truth": args.R_truth,
+            "R_truth": args.R_truth, "noise": NOISE_VERSION,
             "n_grid": args.n_grid, "n_seed_boot": args.n_seed_boot, "H_max": args.H_max,
             "gamma_min": args.gamma_min, "H_tildes": list(hs), "ratios": list(RATIOS),
             "scales": list(SCALES)}
     claim_directory(root, spec, "bench calibration", "bench.json")
     print(f"targets: {args.n_targets} on the γ grid of {args.ensemble} ({noise.gamma.size} "
           f"points, {n_real} realizations, H = {height_d:g} d; scatter between realizations "
-          f"median {np.median(noise.rel_sd):.3f} of w, lag-1 correlation {noise.lag1:.2f}); "
+          f"RMS {np.sqrt(np.mean(noise.rel_sd ** 2)):.3f} of w, lag-1 correlation {noise.lag1:.2f}); "
           f"R = {args.R}, truth R = {args.R_truth}, n_grid = {args.n_grid}, "
           f"H̃ range {cfg.H_tilde_range[0]}..{args.H_max}, n_seed_boot = {args.n_seed_boot}",
           flush=True)
@@ -251,10 +276,12 @@ def main(argv=None):
               flush=True)
     records = [done[i] for i in sorted(done) if i < args.n_targets]
     figures = summarise(records)
+    figures["noise_match"] = noise_match(noise, n_real, height_d, cfg, root, args.R_truth)
     figures["setup"] = {**spec, "height_d": height_d, "n_realizations": n_real,
-                        "noise_rel_sd_median": float(np.median(noise.rel_sd)),
+                        "noise_rel_sd_rms": float(np.sqrt(np.mean(noise.rel_sd ** 2))),
                         "noise_lag1": noise.lag1, "n_gamma": int(noise.gamma.size)}
     _print(figures)
+    print("scatter between realizations:", json.dumps(figures["noise_match"]))
     path = write_result("calibration", figures, args=args, quick=args.quick, started=started)
     print(f"\nresult: {path}")
     return 0

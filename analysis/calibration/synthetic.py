@@ -82,7 +82,8 @@ class NoiseModel:
     gamma : ndarray
         The ensemble's γ grid.
     rel_sd : ndarray
-        Standard deviation of ``w_r/w̄ − 1`` over realizations at each point (smoothed).
+        Standard deviation of ``w_r/w̄ − 1`` over realizations at each point (smoothed: the
+        running RMS over 7 points).
     lag1 : float
         Correlation of neighbouring points' relative residuals.
     source : str
@@ -106,8 +107,12 @@ class NoiseModel:
         return e * self.rel_sd
 
 
-def _running_median(x: np.ndarray, half: int) -> np.ndarray:
-    return np.array([np.median(x[max(0, i - half):i + half + 1]) for i in range(x.size)])
+def _running_rms(x: np.ndarray, half: int) -> np.ndarray:
+    """sqrt of the running mean of x² (window 2·half + 1): an unbiased variance per point
+    from few realizations' standard deviations (a running median of them is ~0.89 σ with 4
+    realizations, the median of a χ with 3 degrees of freedom)."""
+    return np.array([math.sqrt(np.mean(x[max(0, i - half):i + half + 1] ** 2))
+                     for i in range(x.size)])
 
 
 def noise_from_realizations(curves: Sequence[pd.DataFrame], source: str = "",
@@ -122,8 +127,8 @@ def noise_from_realizations(curves: Sequence[pd.DataFrame], source: str = "",
     source : str
         For the record.
     smooth : int
-        Half-width of the running median applied to the pointwise relative standard
-        deviation (one per point from a few realizations is itself noisy: with 4, ±40 %).
+        Half-width of the running RMS applied to the pointwise relative standard deviation
+        (one per point from a few realizations is itself noisy: with 4, ±40 %).
 
     Returns
     -------
@@ -140,7 +145,7 @@ def noise_from_realizations(curves: Sequence[pd.DataFrame], source: str = "",
     rel = w / w.mean(axis=0) - 1.0
     sd = rel.std(axis=0, ddof=1)
     lag1 = float(np.mean([np.corrcoef(r[:-1], r[1:])[0, 1] for r in rel]))
-    return NoiseModel(gamma=g, rel_sd=_running_median(sd, smooth), lag1=lag1, source=source)
+    return NoiseModel(gamma=g, rel_sd=_running_rms(sd, smooth), lag1=lag1, source=source)
 
 
 def truth_curve(inj: Injection, cfg: CalibrationConfig, gamma: np.ndarray, seed: int,

@@ -4,7 +4,7 @@ variant of ``splitbottom bench calibration``).
 The coverage tests calibrate synthetic targets (:mod:`analysis.calibration.synthetic`) on a
 γ grid like the demo ensemble's (59 points, γ = 0.013..2.52, 4 realizations, H = 15.6 d)
 with the scatter between realizations measured there (``splitbottom bench calibration``
-prints it: median 0.196 of w, lag-1 correlation 0.12; constant here so the test needs no DEM
+prints it: RMS 0.207 of w, lag-1 correlation 0.12; constant here so the test needs no DEM
 ensemble), and check that the 68 % intervals contain the injected values as often as a
 binomial with p = 0.68 allows (the central 99 % band, Bonferroni over the parameters).
 """
@@ -23,7 +23,7 @@ from analysis.calibration.posterior import _chi2_grid_1d, posterior
 from analysis.calibration.synthetic import Injection, NoiseModel, synthetic_target
 from tests.support import naive
 
-DEMO_NOISE = NoiseModel(gamma=np.linspace(0.0131, 2.52, 59), rel_sd=np.full(59, 0.196),
+DEMO_NOISE = NoiseModel(gamma=np.linspace(0.0131, 2.52, 59), rel_sd=np.full(59, 0.207),
                         lag1=0.12, source="demo ensemble's measured scatter")
 
 
