@@ -139,8 +139,7 @@ def noise_match(noise, n_real, height_d, cfg, root, R_truth) -> dict:
     """The scatter between the synthetic realizations of the first injection, measured as
     on the DEM ensemble (:func:`noise_from_realizations`), next to the DEM's."""
     from analysis.calibration import ModelCache
-    from analysis.calibration.synthetic import (Injection, noise_from_realizations,
-                                                synthetic_target)
+    from analysis.calibration.synthetic import Injection, noise_from_realizations, synthetic_target
 
     h, r, s = injections(1)[0]
     k = 40  # many, so the measured scatter is precise (the targets have n_real)
@@ -251,7 +250,8 @@ def main(argv=None):
     claim_directory(root, spec, "bench calibration", "bench.json")
     print(f"targets: {args.n_targets} on the γ grid of {args.ensemble} ({noise.gamma.size} "
           f"points, {n_real} realizations, H = {height_d:g} d; scatter between realizations "
-          f"RMS {np.sqrt(np.mean(noise.rel_sd ** 2)):.3f} of w, lag-1 correlation {noise.lag1:.2f}); "
+          f"RMS {np.sqrt(np.mean(noise.rel_sd ** 2)):.3f} of w, lag-1 correlation "
+          f"{noise.lag1:.2f}); "
           f"R = {args.R}, truth R = {args.R_truth}, n_grid = {args.n_grid}, "
           f"H̃ range {cfg.H_tilde_range[0]}..{args.H_max}, n_seed_boot = {args.n_seed_boot}",
           flush=True)
