@@ -153,6 +153,30 @@ def noise_match(noise, n_real, height_d, cfg, root, R_truth) -> dict:
             "synthetic_lag1": syn.lag1, "synthetic_realizations": k}
 
 
+def model_noise_check(Rs, root: Path) -> list[dict]:
+    """The calibration's own model noise alone: one injection (H̃ = 4 fixed, σ_r/m_r = 0.25,
+    s = 1, H = 15.6 d) with 3 % independent scatter on the demo's γ range, fitted at each R."""
+    from analysis.calibration import CalibrationConfig, ModelCache, calibrate
+    from analysis.calibration.synthetic import Injection, NoiseModel, synthetic_target
+
+    noise = NoiseModel(gamma=np.linspace(0.0131, 2.52, 59), rel_sd=np.full(59, 0.03), lag1=0.0)
+    inj = Injection(4, 0.25, 1.0, 15.6)
+    rows = []
+    for R in Rs:
+        cfg = CalibrationConfig(R=R, n_grid=7, n_seed_boot=0, n_boot=0, gamma_min=0.05,
+                                allow_unreliable=True)
+        tg = synthetic_target(inj, noise, 4, 900, cfg, R_truth=2048,
+                              cache=ModelCache(root / "cache"))
+        res = calibrate(tg, inj.height_d, H_tilde=4, config=cfg, cache_dir=root / "cache")
+        iv = res.intervals.get("ratio", {})
+        rows.append({"R": R, "ratio_true": inj.ratio, "ratio": res.ratio,
+                     "ratio_lo95": iv.get("lo95"), "ratio_hi95": iv.get("hi95"),
+                     "strain_scale_true": inj.strain_scale, "strain_scale": res.strain_scale,
+                     "chi2_red": res.chi2_red})
+        print(json.dumps(rows[-1], default=float), flush=True)
+    return rows
+
+
 def _done(path: Path) -> dict[int, dict]:
     out = {}
     if path.is_file():
@@ -231,7 +255,16 @@ def main(argv=None):
                     "range (default: the calibration's own)")
     ap.add_argument("--H-max", type=int, default=14, help="upper end of the scanned H̃ range")
     ap.add_argument("--gamma-min", type=float, default=0.05)
+    ap.add_argument("--model-noise", type=int, nargs="+", metavar="R", default=None,
+                    help="only the check of the model's own noise: one low-noise injection at "
+                         "fixed H̃ fitted at each of these R")
     args = ap.parse_args(argv)
+    if args.model_noise:
+        started = datetime.datetime.now(datetime.UTC)
+        rows = model_noise_check(args.model_noise, args.out or Path("/tmp/coverage_noise"))
+        print(f"result: {write_result('calibration', {'model_noise': rows}, args=args,
+                                      started=started)}")
+        return 0
     args.n_targets = args.n_targets or (6 if args.quick else 54)
     args.R = args.R or (64 if args.quick else 128)
     root = args.out or Path("/tmp/coverage_bench_quick" if args.quick else "/tmp/coverage_bench")
