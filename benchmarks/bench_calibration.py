@@ -262,8 +262,8 @@ def main(argv=None):
     if args.model_noise:
         started = datetime.datetime.now(datetime.UTC)
         rows = model_noise_check(args.model_noise, args.out or Path("/tmp/coverage_noise"))
-        print(f"result: {write_result('calibration', {'model_noise': rows}, args=args,
-                                      started=started)}")
+        path = write_result("calibration", {"model_noise": rows}, args=args, started=started)
+        print(f"result: {path}")
         return 0
     args.n_targets = args.n_targets or (6 if args.quick else 54)
     args.R = args.R or (64 if args.quick else 128)
