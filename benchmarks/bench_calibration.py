@@ -100,6 +100,11 @@ def _posterior(res, target, cfg, cache_dir):
         return {"error": str(exc)}
 
 
+#: The commit of the code this process runs (taken once: a checkout changing under a long run
+#: must not relabel its records).
+_COMMIT = git_commit()["commit_short"]
+
+
 def run_one(i, inj, noise, n_real, cfg, root, R_truth):
     """Calibrate target ``i`` and return its JSON record."""
     from analysis.calibration import ModelCache, calibrate
@@ -113,7 +118,7 @@ def run_one(i, inj, noise, n_real, cfg, root, R_truth):
     t1 = time.process_time()
     res = calibrate(tg, inj.height_d, config=cfg, cache_dir=cache_dir)
     t2 = time.process_time()
-    rec = {"index": i, "commit": git_commit()["commit_short"], "injection": inj.to_dict(),
+    rec = {"index": i, "commit": _COMMIT, "injection": inj.to_dict(),
            "truth_seed": tg.meta["truth_seed"],
            "baseline": baseline_intervals(res),
            "intervals": getattr(res, "intervals", None) or None,
