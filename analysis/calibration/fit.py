@@ -28,6 +28,7 @@ so a rerun or an interrupted calibration resumes without recomputing.  Errors:
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -170,20 +171,29 @@ def _chi2_scale(shape_min: list[float], dof: int, weighted: bool) -> float:
     return max(red, 1.0) if weighted else max(red, 1e-12)
 
 
-def _height(m: ModelCurve, H: int, height_d: float, w_s: float, ws_err: float) -> dict:
-    """The height condition of model curve ``m`` at H̃ = ``H`` (a = H/H̃; see
-    :mod:`~analysis.calibration.profile`)."""
+def _height(m: ModelCurve, H: int, height_d: float, obj, ws_err: float, s: float) -> dict:
+    """The height condition of model curve ``m`` (strain scale ``s``) at H̃ = ``H``
+    (a = H/H̃; see :mod:`~analysis.calibration.profile`).
+
+    Like is compared with like: the data's w_s is the mean w over the last third of its γ
+    range, where the model's transient need not be over (at H̃ = 5 its w̃/w̃_s is still
+    0.93-0.98 at γ = 2); so the model's amplitude there, ``w̃_s · f_tail`` with ``f_tail`` the
+    mean of ``w̃/w̃_s`` at the data's tail strains, is what a·(…) must match.
+    """
+    w_s = obj.w_s
+    f_tail = float(np.mean(m.shape_at(obj.g_tail, s)[0])) if obj.g_tail.size else 1.0
+    ws_model = m.w_s * f_tail
     if not math.isfinite(height_d):
-        return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "mismatch_lattice": math.nan,
-                "sigma_mismatch": math.nan, "height_term": 0.0, "a_d": w_s / m.w_s,
-                "a_amplitude_d": w_s / m.w_s}
-    q = height_d * m.w_s / w_s  # the root's H̃ if w̃_s stayed put
+        return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,
+                "mismatch_lattice": math.nan, "sigma_mismatch": math.nan, "height_term": 0.0,
+                "a_d": w_s / ws_model, "a_amplitude_d": w_s / ws_model}
+    q = height_d * ws_model / w_s  # the root's H̃ if w̃_s stayed put
     mis = H - q
     sig = q * math.hypot(m.w_s_err / m.w_s, ws_err / w_s)
     hterm = (mis / sig) ** 2 if sig > 0 else (0.0 if mis == 0 else math.inf)
-    return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "mismatch_lattice": mis,
-            "sigma_mismatch": sig, "height_term": hterm, "a_d": height_d / H,
-            "a_amplitude_d": w_s / m.w_s}
+    return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,
+            "mismatch_lattice": mis, "sigma_mismatch": sig, "height_term": hterm,
+            "a_d": height_d / H, "a_amplitude_d": w_s / ws_model}
 
 
 def _points(obj, H: int, height_d: float, ws_err: float) -> pd.DataFrame:
@@ -196,7 +206,7 @@ def _points(obj, H: int, height_d: float, ws_err: float) -> pd.DataFrame:
         r = rows[(round(ratio, 12), round(g0, 12))]
         out.append({"H_tilde": int(H), "ratio": ratio, "gamma0": g0,
                     "strain_scale": r["strain_scale"], "chi2": r["chi2"],
-                    **_height(m, H, height_d, obj.w_s, ws_err),
+                    **_height(m, H, height_d, obj, ws_err, r["strain_scale"]),
                     "n_below_first_event": obj.n_below(m, r["strain_scale"]),
                     "stationary_ok": m.stationary_ok})
     return pd.DataFrame(out)
@@ -221,7 +231,8 @@ def _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts) -> None:
 
     def tot(x):
         c2 = obj.chi2(H, x, gamma0)
-        return c2 / c + _height(obj.last_curve, H, height_d, obj.w_s, ws_err)["height_term"]
+        m = obj.last_curve
+        return c2 / c + _height(m, H, height_d, obj, ws_err, obj.best_scale(m))["height_term"]
 
     optimize.minimize_scalar(tot, bounds=(lo, hi), method="bounded",
                              options={"xatol": 1e-3 * (sp.r_hi - sp.r_lo),
@@ -411,19 +422,23 @@ def calibrate(
     fitted = _fitted(data, cfg.gamma_min)
     cache = ModelCache(cache_dir)
     obj = _Objective(fitted, w_s, cfg, cache, progress)
+    obj.g_tail = data["gamma"][_tail(data)].to_numpy(float)  # where w_s was measured
     sp = _Space.of(cfg)
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
+    clock = {"start": time.perf_counter()}
     resamples, skipped = draws(target, cfg, w_stationary_d)
     for reason, count in skipped.items():
         notes.append(f"bootstrap: {count} of {cfg.n_boot} resamples skipped ({reason})")
     ws_err = stationary_error(data, resamples, w_s)
+    clock["resamples"] = time.perf_counter()
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     table, points, h_range, scale = _scan_height(obj, sp, height_d, H_tilde, ws_err, dof)
+    clock["profile"] = time.perf_counter()
     return _assess(obj, sp, target, data, cache,
                    (table, points, h_range, scale, H_tilde is not None),
-                   height_d, (w_s, ws_err), w_stationary_d, verdict, resamples)
+                   height_d, (w_s, ws_err), w_stationary_d, verdict, (resamples, clock))
 
 
 def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err, scale):
@@ -459,9 +474,10 @@ def _interval_notes(iv: dict, notes: list[str]) -> None:
 
 
 def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
-            verdict, resamples) -> CalibrationResult:
+            verdict, boot_clock) -> CalibrationResult:
     """Errors, bootstrap, the failure rules and the result, at the profile's best lattice."""
     cfg, notes = obj.cfg, verdict.notes
+    resamples, clock = boot_clock
     w_s, ws_err = ws
     table, points, h_range, scale, fixed = scan
     k = int(np.argmin(table["chi2_tot"].to_numpy(float)))
@@ -473,13 +489,19 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
     chi2_best, ratio_err, _, _, seed_std = errors(obj, sp, H, ratio, gamma0, s, dof, notes)
+    clock["errors"] = time.perf_counter()
     boot = bootstrap(obj, target, H, w_stationary_d, [], resamples)
+    clock["bootstrap"] = time.perf_counter()
     if not best.stationary_ok:
         notes.append("the best model run is not stationary by the band-model test")
     a_amp, a_err = _a_error(obj, data, w_s, best, boot, H, ratio, gamma0,
                             _quote(ratio_err, boot_std(boot, "ratio"), seed_std))
+    # the amplitude compared at the data's tail strains (see _height)
+    a_err *= best_row["a_amplitude_d"] / a_amp
+    a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale)
+    clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)
     a = iv["a_d"]["best"]
@@ -515,7 +537,15 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
         n_eval=obj.n_eval, cache_hits=cache.hits, notes=notes,
         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.model_dump().items()},
         intervals=iv, profile=table, w_stationary_err_d=float(ws_err), chi2_scale=float(scale),
+        timings=_stages(clock),
     )
+
+
+def _stages(clock: dict) -> dict:
+    """Wall seconds of each stage: the resamples (pooling), the profile, the errors at the
+    best lattice (curvature and seed refits), the bootstrap refits and the intervals."""
+    keys = list(clock)
+    return {k: round(clock[k] - clock[p], 3) for p, k in zip(keys, keys[1:], strict=False)}
 
 
 def _height_reach(obj, table, height_d) -> str:
