@@ -17,9 +17,10 @@ the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_t
   ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance), and
   ``c = max(χ²_min/dof, 1)`` scales the errors by χ²/dof where it exceeds 1, as the profile's
   intervals do;
-- the height term: mismatch ``m = H̃ − H·w̃_s/w_s`` in rows, ``σ_m = (H·w̃_s/w_s) ·
-  hypot(σ(w̃_s)/w̃_s, σ(w_s)/w_s)`` with the result's ``w_stationary_err_d`` (the bootstrap's
-  spread of w_s); none when H̃ was fixed.
+- the height term: mismatch ``m = H̃ − H·w̃_s f_tail/w_s`` in rows (``f_tail`` the model's
+  mean w̃/w̃_s at the data's tail strains, where w_s was measured, at each s), ``σ_m =
+  (H·w̃_s f_tail/w_s) · hypot(σ(w̃_s)/w̃_s, σ(w_s)/w_s)`` with the result's
+  ``w_stationary_err_d`` (the bootstrap's spread of w_s); none when H̃ was fixed.
 
 Priors: uniform in σ_r/m_r, in log s and over the scanned lattices.  Samples are drawn from the
 grid cells by weight (uniform within a cell); ``a = H/H̃`` (as the profile's; without a height,
@@ -115,8 +116,17 @@ def _curves(res, cfg, obj, cache):
     return out
 
 
+def _tail_shape(obj, m, scales) -> np.ndarray:
+    """Mean ``w̃/w̃_s`` of curve ``m`` at the data's tail strains, per strain scale (the
+    profile's height term compares the data's tail mean with ``w̃_s`` times this)."""
+    if obj.g_tail.size == 0:
+        return np.ones(scales.size)
+    return np.array([float(np.mean(m.shape_at(obj.g_tail, s)[0])) for s in scales])
+
+
 def _chi2_grid_1d(obj, cands, ratios, scales):
-    """χ²[ratio, s] and w̃_s[ratio] of the curves interpolated linearly in σ_r/m_r."""
+    """χ²[ratio, s], the model's tail amplitude ``w̃_s·f_tail`` [ratio, s] and the relative
+    error of w̃_s [ratio] of the curves interpolated linearly in σ_r/m_r."""
     cands = sorted(cands, key=lambda c: c[0])
     rr = np.array([c[0] for c in cands])
     keep = np.concatenate([[True], np.diff(rr) > 1e-12])
@@ -129,8 +139,8 @@ def _chi2_grid_1d(obj, cands, ratios, scales):
         for j, s in enumerate(scales):
             F[k, j], FE[k, j] = m.shape_at(g, s)
             SL[k, j] = m.slope_at(g, s)
-    ws_model = np.array([c[2].w_s for c in cands])
-    ws_err = np.array([c[2].w_s_err for c in cands])
+    amp = np.array([c[2].w_s * _tail_shape(obj, c[2], scales) for c in cands])
+    rel = np.array([c[2].w_s_err / c[2].w_s for c in cands])
     idx = np.clip(np.searchsorted(rr, ratios, side="right") - 1, 0, rr.size - 2)
     t = np.clip((ratios - rr[idx]) / (rr[idx + 1] - rr[idx]), 0.0, 1.0)[:, None, None]
     f = (1 - t) * F[idx] + t * F[idx + 1]
@@ -141,21 +151,25 @@ def _chi2_grid_1d(obj, cands, ratios, scales):
     else:
         var = np.ones_like(f)
     c2 = np.sum((obj.w - obj.w_s * f) ** 2 / var, axis=-1)
-    tt = t[:, 0, 0]
-    return (c2, (1 - tt) * ws_model[idx] + tt * ws_model[idx + 1],
-            (1 - tt) * ws_err[idx] + tt * ws_err[idx + 1])
+    t2, t1 = t[:, :, 0], t[:, 0, 0]
+    return (c2, (1 - t2) * amp[idx] + t2 * amp[idx + 1],
+            (1 - t1) * rel[idx] + t1 * rel[idx + 1])
 
 
 def _chi2_grid_2d(obj, cands, ratios, lg0, scales):
-    """χ²[ratio, log γ0, s] and w̃_s, its error, interpolated over scattered evaluations."""
+    """χ²[ratio, log γ0, s], the tail amplitude [ratio, log γ0, s] and w̃_s's relative error
+    [ratio, log γ0], interpolated linearly over the scattered evaluations."""
     pts = np.array([[c[0], math.log(c[1])] for c in cands])
     c2 = np.array([[obj.chi2_at(c[2], s) for s in scales] for c in cands])
-    ws = np.array([[c[2].w_s, c[2].w_s_err] for c in cands])
+    amp = np.array([c[2].w_s * _tail_shape(obj, c[2], scales) for c in cands])
+    rel = np.array([c[2].w_s_err / c[2].w_s for c in cands])
     R, G = np.meshgrid(ratios, lg0, indexing="ij")
     q = np.column_stack([R.ravel(), G.ravel()])
-    c2i = LinearNDInterpolator(pts, c2, fill_value=np.inf)(q).reshape(R.shape + (scales.size,))
-    wsi = LinearNDInterpolator(pts, ws, fill_value=np.nan)(q).reshape(R.shape + (2,))
-    return c2i, wsi[..., 0], wsi[..., 1]
+    shape = R.shape + (scales.size,)
+    c2i = LinearNDInterpolator(pts, c2, fill_value=np.inf)(q).reshape(shape)
+    ampi = LinearNDInterpolator(pts, amp, fill_value=np.nan)(q).reshape(shape)
+    reli = LinearNDInterpolator(pts, rel, fill_value=np.nan)(q).reshape(R.shape)
+    return c2i, ampi, reli
 
 
 def _ws_error(res, obj_data) -> float:
@@ -205,10 +219,13 @@ def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=Non
                            if c in res.curve]].copy()
         if not res.weighted:
             curve["w_err"] = np.nan
-    data = validate_curve(getattr(curve, "curve", curve))
+    full = validate_curve(getattr(curve, "curve", curve))
+    data = full
     if cfg.gamma_min > 0:
-        data = data[data["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
+        data = full[full["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
     obj = _Objective(data, res.w_stationary_d, cfg, cache, None)
+    g = full["gamma"].to_numpy(float)
+    obj.g_tail = g[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]  # as the calibration's
     by_h = _curves(res, cfg, obj, cache)
     lo_s, hi_s = cfg.strain_scale_bounds
     scales = (np.exp(np.linspace(math.log(lo_s), math.log(hi_s), n_scale))
@@ -224,20 +241,20 @@ def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=Non
             lg = np.linspace(*np.log(cfg.gamma0_bounds), n_gamma0)
             sp[H] = (ratios, lg, *_chi2_grid_2d(obj, cands, ratios, lg, scales))
         else:
+            c2, amp, rel = _chi2_grid_1d(obj, cands, ratios, scales)
             sp[H] = (ratios, np.array([math.log(cfg.gamma0)]) if cfg.gamma0 > 0 else
-                     np.array([-np.inf]), *[v[:, None] if v.ndim == 1 else v[:, None, :]
-                                            for v in _chi2_grid_1d(obj, cands, ratios,
-                                                                   scales)])
+                     np.array([-np.inf]), c2[:, None, :], amp[:, None, :], rel[:, None])
     return _sample(res, cfg, obj, data, sp, scales, seed)
 
 
-def _height_logl(H, hd, wsm, wse, ws, ws_err):
-    """−½ (mismatch/σ)² of the height condition at H̃ = ``H`` (the profile's height term;
+def _height_logl(H, hd, amp, rel, ws, ws_err):
+    """−½ (mismatch/σ)² of the height condition at H̃ = ``H`` (the profile's height term:
+    ``amp`` the model's tail amplitude w̃_s·f_tail, ``rel`` the relative error of w̃_s;
     0 when the height is unknown)."""
     if not math.isfinite(hd):
-        return np.zeros_like(wsm)
-    q = hd * wsm / ws
-    sig = q * np.hypot(wse / wsm, ws_err / ws)
+        return np.zeros_like(amp)
+    q = hd * amp / ws
+    sig = q * np.hypot(rel, ws_err / ws)
     with np.errstate(divide="ignore", invalid="ignore"):
         term = np.where(sig > 0, ((H - q) / sig) ** 2, np.where(H == q, 0.0, np.inf))
     return -0.5 * term
@@ -256,7 +273,7 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     hd = res.height_d
     blocks, logs = [], []
     for H, (ratios, lg, c2, wsm, wse) in sp.items():
-        logl = -(c2 - c2min) / (2.0 * T) + _height_logl(H, hd, wsm, wse, ws, ws_err)[..., None]
+        logl = -(c2 - c2min) / (2.0 * T) + _height_logl(H, hd, wsm, wse[..., None], ws, ws_err)
         blocks.append((H, ratios, lg, logl, wsm))
         logs.append(float(np.max(logl)))
     top = max(logs)
@@ -284,7 +301,7 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
         cols["gamma0"].append(np.exp(lg[j]) if np.all(np.isfinite(lg)) else np.zeros(i.size))
         cols["strain_scale"].append(scales[k] * np.exp(rng.uniform(-0.5, 0.5, i.size) * dls))
         cols["H_tilde"].append(np.full(i.size, H, float))
-        cols["ws_model"].append(wsm[i, j])
+        cols["ws_model"].append(wsm[i, j, k])
     smp = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
     wsm = smp.pop("ws_model")
     # a = H/H̃ when the height is known (the profile's), else the amplitude w_s/w̃_s with
