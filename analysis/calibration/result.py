@@ -104,7 +104,8 @@ class CalibrationResult:
         shape as ``intervals`` (:mod:`~analysis.calibration.posterior`; empty when it was not
         computed).
     timings : dict
-        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``).
+        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``; the
+        pipeline adds ``posterior`` and ``corner``).
     """
 
     ratio: float

@@ -176,14 +176,17 @@ def fit_curve(curve, meta: Mapping, options: FitOptions, out, progress=None
 def _posterior(res: CalibrationResult, cfg: CalibrationConfig, cache, out: Path) -> None:
     """The posterior's intervals into ``res.posterior_intervals`` and its corner plot into
     ``out/corner.png`` (a note instead when the evaluations do not allow one)."""
+    t0 = time.perf_counter()
     try:
         post = posterior(res, None, cfg, cache)
     except ValueError as exc:
         res.notes.append(f"no posterior: {exc}")
         return
     res.posterior_intervals = post.intervals
+    t1 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     post.corner(out / "corner.png")
+    res.timings.update({"posterior": t1 - t0, "corner": time.perf_counter() - t1})
 
 
 @dataclass
