@@ -94,8 +94,10 @@ class Posterior:
         labels = {"ratio": "σ_r/m_r", "strain_scale": "s", "gamma0": "γ0", "H_tilde": "H̃",
                   "a_d": "a [d]"}
         x = self.samples[cols].to_numpy(float)
-        rng = [(x[:, i].min() - 0.5, x[:, i].max() + 0.5) if c == "H_tilde" and
-               x[:, i].min() == x[:, i].max() else 0.999 for i, c in enumerate(cols)]
+        # a parameter with one value (one lattice: H̃ and a = H/H̃) gets a small range
+        rng = [0.999 if x[:, i].min() < x[:, i].max() else
+               (x[0, i] - 0.5, x[0, i] + 0.5) if c == "H_tilde" else
+               (x[0, i] * 0.99 - 1e-9, x[0, i] * 1.01 + 1e-9) for i, c in enumerate(cols)]
         fig = corner.corner(x, labels=[labels[c] for c in cols], range=rng,
                             quantiles=[0.16, 0.5, 0.84], show_titles=True,
                             truths=None if truths is None else [truths.get(c) for c in cols])

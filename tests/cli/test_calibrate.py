@@ -34,9 +34,13 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
                "--w-stationary", "3.007", "--quick", "--no-progress", "--force"])
     assert rc == 0
     for name in ("calibration.csv", "calibration.json", "landscape.csv", "model_curve.csv",
-                 "calibration.png", "profile.csv", "profile.png"):
+                 "calibration.png", "profile.csv", "profile.png", "corner.png"):
         assert (out / name).stat().st_size > 0, name
     summary = json.loads((out / "calibration.json").read_text())
+    post = summary["posterior_intervals"]  # beside the profile's, in the same shape
+    assert {"ratio", "strain_scale", "H_tilde", "a_d"} <= post.keys()
+    for entry in post.values():
+        assert entry["lo95"] <= entry["lo68"] <= entry["best"] <= entry["hi68"] <= entry["hi95"]
     assert 0.05 <= summary["ratio"] <= 1.0
     assert summary["H_tilde"] >= 3 and summary["a_d"] > 0
     for key in ("a_interval", "H_tilde_interval", "ratio_interval", "strain_scale_interval",
