@@ -99,11 +99,12 @@ def _check(recs, key):
                      f"({table})")
 
 
-#: Measured when these tests were written (8 injections at R = 64): both interval kinds miss.
-#: strict: once the intervals cover, the xfail fails and has to go.
-UNDERCOVERS = ("68 % coverage below the binomial band: measured 0/8 for the posterior's σ_r/m_r "
-               "(intervals ~0.01 wide, the shape fit's σ_r/m_r biased low by ~0.04 at these "
-               "settings), see docs/science/calibration.rst, Coverage")
+#: Measured when these tests were written (8 injections at R = 64, commit of the merge of the
+#: profile's tail-mean height term): both interval kinds miss for σ_r/m_r.  strict: once the
+#: intervals cover, the xfail fails and has to go.
+UNDERCOVERS = ("68 % coverage of σ_r/m_r 0/8 for the profile's intervals and for the "
+               "posterior's (bias −16 % and −13 %; s 2/8 and 3/8): intervals ~0.001-0.01 wide, "
+               "pinned by the height term; docs/science/calibration.rst, Coverage")
 
 
 @pytest.mark.slow
