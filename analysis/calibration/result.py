@@ -102,8 +102,13 @@ class CalibrationResult:
     model_allowance : float
         σ of a difference of two lattices' χ²_tot from the model's finite ensemble (the seed
         refits at the best lattice; 0 without ``n_seed_boot``), added to the thresholds.
+    posterior_intervals : dict
+        Name -> 68/95 % interval of the posterior over the cached evaluations, the same
+        shape as ``intervals`` (:mod:`~analysis.calibration.posterior`; empty when it was not
+        computed).
     timings : dict
-        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``).
+        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``; the
+        pipeline adds ``posterior`` and ``corner``).
     """
 
     ratio: float
@@ -150,6 +155,7 @@ class CalibrationResult:
     w_stationary_err_d: float = math.nan
     chi2_scale: float = 1.0
     model_allowance: float = 0.0
+    posterior_intervals: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
 
     # ---- the flat interval fields (68 % and 95 %) of calibration.json ------------------
