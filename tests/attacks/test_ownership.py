@@ -369,3 +369,82 @@ def test_demo_band_only_rerun_keeps_a_users_files(tmp_path, monkeypatch):
     assert main(["demo", "-o", str(out), "--band-only", "--overwrite"]) == 0
     check_foreign(planted)
     assert "band/summary.json" in _manifest(out)["files"]
+
+
+SWEEP_BAND = """
+[sweep]
+shards = 2
+[band.model]
+H = 6
+R = 6
+T = 40
+[band.run]
+seed = 3
+[grid]
+model.sigma_r = [0.1, 0.3]
+"""
+
+
+def _dirs_below(top: Path) -> list[Path]:
+    """``top`` and every folder below it (before anything is planted)."""
+    return [top, *sorted(p for p in top.rglob("*") if p.is_dir())]
+
+
+@pytest.mark.slow
+def test_a_band_sweep_rerun_keeps_a_users_files(tmp_path):
+    """``sweep`` of two band points on a real LocalCluster of 2 workers: foreign files in the
+    sweep directory and every folder the sweep made (points/, each point's band directory)
+    survive a rerun (which resumes: nothing runs) and a rerun with --overwrite."""
+    spec = tmp_path / "sweep.toml"
+    spec.write_text(SWEEP_BAND)
+    out = tmp_path / "SW"
+    argv = ["sweep", str(spec), "-o", str(out), "--workers", "2", "--no-progress"]
+    assert main(argv) == 0
+    dirs = _dirs_below(out)
+    assert len(dirs) >= 3, dirs  # the sweep's own folders are planted in too
+    planted = {}
+    for i, d in enumerate(dirs):
+        planted.update(plant_foreign(d, tag=f"sw{i}"))
+    assert main(argv) == 0
+    check_foreign(planted)
+    assert main([*argv, "--overwrite"]) == 0
+    check_foreign(planted)
+    files = _manifest(out).get("files", {})
+    assert not any("_notes" in k or "_keep" in k for k in files)
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_regress_record_and_check_reruns_keep_a_users_files(tmp_path, liggghts_bin,
+                                                             monkeypatch):
+    """The real LIGGGHTS on ``tiny_spheres_straight`` (two realizations recorded, one
+    checked): foreign files in the baseline directory, the runs root and every folder of the
+    ensembles (realizations, dumps/, analysis/, restart/) survive a rerun of ``regress
+    record``, a rerun with --overwrite and a rerun of ``regress check``."""
+    monkeypatch.chdir(tmp_path)
+    base, root = tmp_path / "BASE", tmp_path / "ROOT"
+    common = ["--runs-root", str(root), "--cache-dir", str(tmp_path / "cache"),
+              "--sequential"]
+    record = ["regress", "record", "tiny_spheres_straight", "-o", str(base),
+              "--realizations", "2", *common]
+    assert main(record) == 0
+    planted = {}
+    for i, d in enumerate(_dirs_below(base) + [
+            p for p in _dirs_below(root) if "cache" not in p.parts]):
+        planted.update(plant_foreign(d, tag=f"rg{i}"))
+    assert main(record) == 0
+    check_foreign(planted)
+    assert main([*record, "--overwrite"]) == 0
+    check_foreign(planted)
+    check = ["regress", "check", str(base), "--realizations", "1", *common]
+    before = set(_dirs_below(root))
+    assert main(check) in (0, 1)  # a verdict either way; the files are the claim
+    new = [p for p in _dirs_below(root) if p not in before and "cache" not in p.parts]
+    assert new, "the check ran its realization under the runs root"
+    for i, d in enumerate(new):
+        planted.update(plant_foreign(d, tag=f"ck{i}"))
+    assert main(check) in (0, 1)
+    check_foreign(planted)
+    files = _manifest(base).get("files", {})
+    assert not any("_notes" in k or "_keep" in k for k in files)
+
