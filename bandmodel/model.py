@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from dataclasses import dataclass, field, replace
@@ -10,6 +11,7 @@ import numba
 import numpy as np
 
 from bandmodel import _events, _path
+from bandmodel._checkpoint import Checkpoint, DeferredInterrupt, fingerprint
 from bandmodel._rng import seed_states, trunc_normal_array
 from bandmodel.params import BandParams
 
@@ -306,13 +308,13 @@ def _first_step(B: int, H: int, W: int, cap: int) -> int:
     return max(1, min(cap, int(CHUNK_SECONDS / (rounds * event_seconds(H, W)))))
 
 
-def _chunks(T: int, B: int, H: int, W: int, chunk: int | None):
-    """The event ranges ``(n0, n1)`` of a batch's kernel calls: ``chunk`` events each, or
-    (``None``) as many as take about :data:`CHUNK_SECONDS` at the time the caller took
-    between the previous yield and this one (:func:`_next_step`)."""
+def _chunks(T: int, B: int, H: int, W: int, chunk: int | None, start: int = 0):
+    """The event ranges ``(n0, n1)`` of a batch's kernel calls from event ``start``: ``chunk``
+    events each, or (``None``) as many as take about :data:`CHUNK_SECONDS` at the time the
+    caller took between the previous yield and this one (:func:`_next_step`)."""
     cap = max(1, CHUNK_WORK // B)
     step = chunk if chunk is not None else _first_step(B, H, W, cap)
-    n0 = 0
+    n0 = start
     while n0 < T:
         n1 = min(T, n0 + step)
         t0 = time.perf_counter()
@@ -337,7 +339,7 @@ def _add_histograms(surface, bulk, top_col, bulk_col, n0: int, n1: int, bulk_eve
 
 
 def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
-        first_realization: int = 0) -> BandResult:
+        first_realization: int = 0, checkpoint=None) -> BandResult:
     """Run the ensemble of the fluctuating band model.
 
     Each realization: every site drawn from ``P_p`` (row-major); then T events, each finding
@@ -364,6 +366,14 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
     first_realization : int
         First realization (``>= 0``): the run holds realizations ``first_realization + (0 ..
         R-1)``; :func:`merge_results` merges shards bit for bit (snapshots: realization 0).
+    checkpoint : path-like, optional
+        A file (``.npz``) to continue from and save to between kernel calls: a run that
+        finds a checkpoint of the same parameters, seed and first realization continues from
+        it, bit for bit the uninterrupted run.  It is saved every
+        :data:`bandmodel._checkpoint.CHECKPOINT_SECONDS` and, in the main thread, at the first
+        SIGINT / SIGTERM, which is deferred until the current kernel call returns and then
+        raised as KeyboardInterrupt (a second one raises at once).  Left in place when the run
+        completes (the caller removes it once the results are written).
 
     Returns
     -------
@@ -373,46 +383,115 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
         raise TypeError("run: params must be a BandParams")
     seed, first = _check_seed(seed), _check_options(first_realization, chunk)
     p = params
+    out = dict(zip(_OUT_NAMES, _outputs(params), strict=True))
+    snap_mask, snap_index, out["snaps"] = _snapshot_slots(p)
+    ck = Checkpoint(checkpoint, fingerprint(p, seed, first)) if checkpoint is not None else None
+    saved = ck.load() if ck is not None else None
+    if saved is not None:
+        log.info("%s: continuing from batch %d, event %d", checkpoint, int(saved["r0"]),
+                 int(saved["n_done"]))
+    with DeferredInterrupt() if ck is not None else contextlib.nullcontext() as stop:
+        _run_batches(p, seed, first, out, (snap_mask, snap_index), progress, chunk, ck,
+                     saved, stop)
+    snapshots = {int(e): out["snaps"][k].copy() for k, e in enumerate(p.snapshot_events)}
+    return BandResult(params=p, seed=seed, surface_hist=out["surface"],
+                      bulk_hist=out["bulk"], bulk_events=out["bulk_events"],
+                      snapshots=snapshots, mu_final=out["mu_final"],
+                      gamma_loc_final=out["gam_final"], path_cost=out["path_cost"])
+
+
+#: The result arrays of :func:`_outputs`, by name.
+_OUT_NAMES = ("surface", "bulk", "bulk_events", "path_cost", "mu_final", "gam_final")
+#: What a checkpoint holds besides the batch state and the random-number states.
+_SAVED_OUT = ("surface", "bulk", "path_cost", "mu_final", "gam_final", "snaps")
+
+
+def _save(ck: Checkpoint, out: dict, st: dict | None, rng, r0: int, n_done: int,
+          done: int) -> None:
+    """Save the outputs and (``st`` given) batch ``r0``'s state after ``n_done`` events;
+    ``st=None``: batch ``r0`` has not started."""
+    arrays = {f"out_{k}": out[k] for k in _SAVED_OUT if out[k] is not None}
+    if st is not None:
+        arrays |= {f"st_{k}": v for k, v in st.items()} | {"rng": rng}
+    ck.save(arrays | {"r0": np.int64(r0), "n_done": np.int64(n_done),
+                      "done_events": np.int64(done)})
+
+
+def _restore_outputs(saved: dict, out: dict) -> None:
+    for k in _SAVED_OUT:
+        if out[k] is not None:
+            out[k][...] = saved[f"out_{k}"]
+
+
+def _restore(saved: dict, out: dict, B: int, H: int, W: int, n_strips: int):
+    """The batch state, random-number states, events done and total events of ``saved``
+    (the outputs restored into ``out`` in place)."""
+    _restore_outputs(saved, out)
+    st = _batch_state(B, H, W, n_strips)
+    for k in st:
+        st[k] = np.ascontiguousarray(saved[f"st_{k}"]).astype(st[k].dtype, copy=False)
+    rng = np.ascontiguousarray(saved["rng"], dtype=np.uint64)
+    return st, rng, int(saved["n_done"]), int(saved["done_events"])
+
+
+def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, stop) -> None:
+    """The batches of :func:`run` (from a checkpoint when ``saved``), into ``out``."""
     H, W, R, T = p.H, p.W, p.R, p.T
     fac = 0.5 * cost_factor(p)
-    surface, bulk, bulk_events, path_cost, mu_final, gam_final = _outputs(p)
-    snap_mask, snap_index, snaps = _snapshot_slots(p)
+    snap_mask, snap_index = snap_slots
+    snaps = out["snaps"]
     solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
     done_events = 0
     batch = max(1, min(BATCH, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * H * (W + 2))))
     kk = _events.strip_heights(H, solver)
     for r0 in range(0, R, batch):
         B = min(batch, R - r0)
-        st = _batch_state(B, H, W, len(kk))
-        mu, hc, gam, mc, bc = st["mu"], st["hc"], st["gam"], st["mc"], st["bc"]
-        rng = seed_states(seed, first + r0, B)
-        _events.prepare(mu, hc, gam, rng, fac, p.m_p, p.sigma_p, mc, bc)
-        if first + r0 == 0 and snap_mask[0]:
-            snaps[snap_index[0]] = mu[0]
-        for n0, n1 in _chunks(T, B, H, W, chunk):
+        if saved is not None and r0 < int(saved["r0"]):
+            continue  # this batch's outputs are in the checkpoint
+        if saved is not None and "rng" in saved:
+            st, rng, start, done_events = _restore(saved, out, B, H, W, len(kk))
+            saved = None
+        else:
+            if saved is not None:  # the batch had not started: outputs only
+                _restore_outputs(saved, out)
+                done_events, saved = int(saved["done_events"]), None
+            st, start = _batch_state(B, H, W, len(kk)), 0
+            rng = seed_states(seed, first + r0, B)
+            _events.prepare(st["mu"], st["hc"], st["gam"], rng, fac, p.m_p, p.sigma_p,
+                            st["mc"], st["bc"])
+            if first + r0 == 0 and snap_mask[0]:
+                snaps[snap_index[0]] = st["mu"][0]
+        for n0, n1 in _chunks(T, B, H, W, chunk, start):
             nb = n1 // p.bulk_every - n0 // p.bulk_every if p.bulk_every else 0
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
             _events.run_chunk(
-                mu, hc, gam, rng, st["prev_n"], st["prev_z"], st["prev_y"], fac, mc, bc,
+                st["mu"], st["hc"], st["gam"], rng, st["prev_n"], st["prev_z"], st["prev_y"],
+                fac, st["mc"], st["bc"],
                 kk, st["tval"], st["rowbud"], st["sref"], st["slast"], st["sex0"],
                 n0, n1, first + r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
                 p.bulk_every, snap_mask, snap_index, snaps,
-                top_col, bulk_col, path_cost[r0 : r0 + B, n0:n1],
+                top_col, bulk_col, out["path_cost"][r0 : r0 + B, n0:n1],
             )  # fmt: skip
-            _add_histograms(surface, bulk, top_col, bulk_col, n0, n1, p.bulk_every)
+            _add_histograms(out["surface"], out["bulk"], top_col, bulk_col, n0, n1,
+                            p.bulk_every)
             done_events += B * (n1 - n0)
             if progress is not None:
                 progress(done_events)
+            if ck is not None and n1 < T and (stop.pending() or ck.due()):
+                _save(ck, out, st, rng, r0, n1, done_events)
+                if stop.pending():
+                    stop.raise_it()
         if p.zone_stats:
-            mu_final[r0 : r0 + B] = mu
-            gam_final[r0 : r0 + B] = gam
-    snapshots = {int(e): snaps[k].copy() for k, e in enumerate(p.snapshot_events)}
-    return BandResult(params=p, seed=seed, surface_hist=surface, bulk_hist=bulk,
-                      bulk_events=bulk_events, snapshots=snapshots, mu_final=mu_final,
-                      gamma_loc_final=gam_final, path_cost=path_cost)
+            out["mu_final"][r0 : r0 + B] = st["mu"]
+            out["gam_final"][r0 : r0 + B] = st["gam"]
+        if ck is not None and r0 + B < R and (stop.pending() or ck.due()):
+            _save(ck, out, None, None, r0 + B, 0, done_events)  # the next batch from 0
+            if stop.pending():
+                stop.raise_it()
+    # a signal during the very last kernel call: the run is whole, it returns
 
 
 def merge_results(parts) -> BandResult:
