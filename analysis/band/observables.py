@@ -471,6 +471,7 @@ def simulate(
     seed: int = 0,
     progress: Callable[[int, int], None] | None = None,
     stationary_fraction: float = STATIONARY_FRACTION,
+    checkpoint=None,
 ) -> BandRun:
     """Run the band model and wrap the result with the paper's observables.
 
@@ -485,6 +486,9 @@ def simulate(
         (cumulative counts, after every chunk of events).  None (or False) reports nothing.
     stationary_fraction : float
         See :class:`BandRun`.
+    checkpoint : path-like, optional
+        Continue from and save to this file between kernel calls (``checkpoint`` of
+        :func:`bandmodel.run`: bit for bit the uninterrupted run).
 
     Returns
     -------
@@ -510,5 +514,5 @@ def simulate(
         def cb(n_done: int) -> None:
             progress(int(n_done), total)
 
-    res = bandmodel.run(params, seed=seed, progress=cb)
+    res = bandmodel.run(params, seed=seed, progress=cb, checkpoint=checkpoint)
     return BandRun(res, params, stationary_fraction=stationary_fraction)

@@ -19,7 +19,11 @@ from splitbase.provenance import describe_input
 
 #: reproduce: the paper's model results (``splitbottom band reproduce``), here so that the
 #: command line finds every band-model pipeline in this module
-__all__ = ["BandOutcome", "as_config", "reproduce", "run_band", "write_band"]
+__all__ = ["CHECKPOINT", "BandOutcome", "as_config", "reproduce", "run_band", "write_band"]
+
+#: The checkpoint of an interrupted ``band run`` in its output directory (the command's own
+#: file, recorded in the manifest; removed once the results are written)
+CHECKPOINT = "band_checkpoint.npz"
 
 
 @dataclass
@@ -107,9 +111,13 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
 
     Notes
     -----
-    A Ctrl-C (KeyboardInterrupt) stops the run within about a second (when the current kernel
-    call returns, :data:`bandmodel.model.CHUNK_SECONDS`); the manifest then says
-    ``interrupted`` and a rerun of the same command starts the run again.
+    The first Ctrl-C (SIGINT) or SIGTERM stops the run when the current kernel call returns
+    (about :data:`bandmodel.model.CHUNK_SECONDS`), after saving the state into
+    ``out/band_checkpoint.npz`` (:data:`CHECKPOINT`; also saved every
+    :data:`bandmodel._checkpoint.CHECKPOINT_SECONDS`); the manifest then says ``interrupted``
+    and lists the checkpoint.  A rerun of the same configuration and seed into ``out``
+    continues from it, bit for bit the uninterrupted run, and removes it once the results are
+    written.  (With ``claim=False`` nothing is checkpointed.)
     """
     cfg = as_config(config, source=str(config) if not isinstance(config, Mapping) else "config")
     if source is None and isinstance(config, (str, Path)):
@@ -124,15 +132,20 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
     check_time(cfg.params, str(source or "config"), force=force)
     out = Path(out)
 
-    def go() -> BandOutcome:
+    def go(checkpoint: Path | None = None) -> BandOutcome:
         t0 = time.perf_counter()
         brun = simulate(cfg.params, seed=cfg.seed, progress=progress,
-                        stationary_fraction=cfg.analysis.stationary_fraction)
-        return write_band(brun, cfg, out, time.perf_counter() - t0)
+                        stationary_fraction=cfg.analysis.stationary_fraction,
+                        checkpoint=checkpoint)
+        outcome = write_band(brun, cfg, out, time.perf_counter() - t0)
+        if checkpoint is not None:
+            checkpoint.unlink(missing_ok=True)  # the results are written: nothing to resume
+        return outcome
 
     if not claim:
         return go()
     # the seed is part of what the results are of: another seed's are other results
     seed_record = {"role": "seed", "kind": "seed", "key": f"seed:{cfg.seed}"}
-    with open_output(out, "band run", arguments, [record, seed_record], overwrite=overwrite):
-        return go()
+    with open_output(out, "band run", arguments, [record, seed_record], overwrite=overwrite,
+                     keep=(CHECKPOINT,)):
+        return go(out / CHECKPOINT)
