@@ -153,3 +153,96 @@ def test_demo_writes_wgamma_table_and_plot(tmp_path, capsys, monkeypatch):
         assert summary["w_stationary_lattice"] > 0 and summary["w_stationary_err_lattice"] > 0
     else:
         assert summary["stationary_reason"]
+
+
+#: about 30 kernel calls of ~0.2 s on this machine (two batches of realizations)
+RESUME = """
+[model]
+H = 8
+R = 400
+T = 3000
+bulk_every = 50
+zone_stats = true
+
+[run]
+seed = 11
+"""
+
+
+def _interrupt_after_progress(proc, percent: int, timeout: float = 300.0) -> int:
+    """Read the bar on ``proc``'s stderr until it shows ``percent`` % or more, then SIGINT;
+    returns the percentage shown."""
+    import os
+    import re
+    import select
+    import signal
+    import time
+
+    buf, t_end = b"", time.monotonic() + timeout
+    while time.monotonic() < t_end and proc.poll() is None:
+        ready, _, _ = select.select([proc.stderr], [], [], 1.0)
+        if ready:
+            buf += os.read(proc.stderr.fileno(), 4096)
+            shown = [int(x) for x in re.findall(rb"(\d+)%\|", buf)]
+            if shown and shown[-1] >= percent:
+                proc.send_signal(signal.SIGINT)
+                return shown[-1]
+    raise AssertionError(f"the run showed no {percent} % (stderr: {buf[-500:]!r})")
+
+
+@pytest.mark.slow
+def test_an_interrupted_band_run_resumes_to_the_uninterrupted_results(tmp_path):
+    """A real ``band run`` subprocess stopped with SIGINT after a few kernel calls: it says
+    interrupted and leaves its checkpoint (recorded in the manifest); the rerun continues from
+    it (not from event 0) and its results are bit for bit those of an uninterrupted run."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from analysis.pipelines.band import CHECKPOINT
+
+    cfg = _write(tmp_path, RESUME)
+    root = Path(__file__).resolve().parents[2]
+    env = {**__import__("os").environ, "PYTHONPATH": str(root)}
+    ref, out = tmp_path / "REF", tmp_path / "OUT"
+    cmd = [sys.executable, "-m", "analysis.cli", "band", "run", str(cfg), "-o", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            cwd=tmp_path)
+    shown = _interrupt_after_progress(proc, 10)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err.decode()[-2000:]
+    assert b"run the same command again to continue" in err
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and CHECKPOINT in man["files"]
+    with np.load(out / CHECKPOINT) as z:
+        resumed_at = int(z["done_events"])
+    assert 0 < resumed_at < 400 * 3000 and shown < 100
+    assert not (out / "histograms.npz").exists()
+
+    again = subprocess.run(cmd, capture_output=True, env=env, cwd=tmp_path, timeout=600)
+    assert again.returncode == 0, again.stderr.decode()[-2000:]
+    shown = [int(x) for x in __import__("re").findall(rb"(\d+)%\|", again.stderr)]
+    first = next(x for x in shown if x > 0)  # the bar opens at 0 %
+    assert first >= 100 * resumed_at // (400 * 3000)  # continued, not from event 0
+    assert b"continuing from" in again.stderr
+    assert main(["band", "run", str(cfg), "-o", str(ref)]) == 0  # uninterrupted, in-process
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "completed" and CHECKPOINT not in man["files"]
+    assert not (out / CHECKPOINT).exists()
+    names = sorted(p.name for p in ref.iterdir() if p.name not in ("manifest.json",
+                                                                    "summary.json"))
+    assert "histograms.npz" in names and "zone_mu.csv" in names
+    assert sorted(p.name for p in out.iterdir() if p.name not in ("manifest.json",
+                                                                   "summary.json")) == names
+    for name in names:
+        if name.endswith(".npz"):
+            a, b = np.load(ref / name), np.load(out / name)
+            assert a.files == b.files
+            for k in a.files:
+                assert a[k].tobytes() == b[k].tobytes(), f"{name}:{k}"
+        else:
+            assert (ref / name).read_bytes() == (out / name).read_bytes(), name
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (ref, out))
+    for s in (sa, sb):
+        s.pop("run_time_s")  # wall time: of the continued part only, in OUT
+    assert sa == sb

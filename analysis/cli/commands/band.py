@@ -15,11 +15,21 @@ outputs = load("analysis.outputs")
 
 def _run(args) -> int:
     cfg = band_pipeline.as_config(args.config)  # all validation before any work
-    with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
-        res = band_pipeline.run_band(cfg, args.output, seed=args.seed, progress=bar,
-                                     source=args.config, overwrite=args.overwrite,
-                                     force=args.force,
-                                     arguments=outputs.arguments_of(args))
+    ck = Path(args.output) / band_pipeline.CHECKPOINT
+    if ck.is_file():
+        print(f"continuing from {ck} (an interrupted run; another configuration or seed is "
+              f"refused as usual)", file=sys.stderr)
+    try:
+        with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
+            res = band_pipeline.run_band(cfg, args.output, seed=args.seed, progress=bar,
+                                         source=args.config, overwrite=args.overwrite,
+                                         force=args.force,
+                                         arguments=outputs.arguments_of(args))
+    except KeyboardInterrupt:
+        if ck.is_file():
+            print(f"stopped; the state is saved in {ck}: run the same command again to "
+                  f"continue", file=sys.stderr)
+        raise
     for line in res.warnings:
         print(f"warning: {line}", file=sys.stderr)
     brun, st = res.run, res.stationary
