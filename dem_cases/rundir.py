@@ -395,7 +395,10 @@ class RunDir:
             p.unlink(missing_ok=True)
         analysis = self.path / "analysis"
         if analysis.is_dir():
-            gone += [analysis / r for r in remove_recorded(analysis, protect=[])]
+            mine = [analysis / r for r in remove_recorded(analysis, protect=[])]
+            if mine and not any(analysis.iterdir()):
+                analysis.rmdir()  # it held only the analysis's files: it goes with them
+            gone += mine
         self.create()
         return gone
 
