@@ -31,6 +31,9 @@ VERSION = 1
 #: A checkpoint is written at most this often while a run goes on (and always at a deferred
 #: interrupt): the state of a batch can be ~256 MB (``bandmodel.model.BATCH_MEMORY``).
 CHECKPOINT_SECONDS = 30.0
+#: ... and at most this fraction of the run's wall time goes into periodic saves: a save of
+#: 256 MiB took 1.1-2.1 s here (with fsync), so the interval grows with the save's cost.
+MAX_SAVE_FRACTION = 0.05
 
 
 def fingerprint(params, seed: int, first: int) -> str:
@@ -54,6 +57,7 @@ class Checkpoint:
         self.path = Path(path)
         self.key = key
         self.saved_at = time.monotonic()
+        self.save_cost = 0.0
 
     def load(self) -> dict | None:
         """The saved arrays (``None``: no checkpoint, or one of another run — logged)."""
@@ -73,11 +77,14 @@ class Checkpoint:
         return data
 
     def due(self) -> bool:
-        """True when :data:`CHECKPOINT_SECONDS` have passed since the last save."""
-        return time.monotonic() - self.saved_at >= CHECKPOINT_SECONDS
+        """True when :data:`CHECKPOINT_SECONDS` have passed since the last save, and enough
+        for the last save's cost to be :data:`MAX_SAVE_FRACTION` of the time."""
+        wait = max(CHECKPOINT_SECONDS, self.save_cost / MAX_SAVE_FRACTION)
+        return time.monotonic() - self.saved_at >= wait
 
     def save(self, arrays: dict[str, np.ndarray]) -> None:
         """Write ``arrays`` (and the key) atomically to :attr:`path`."""
+        t0 = time.monotonic()
         fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp",
                                    dir=self.path.parent)
         try:
@@ -91,6 +98,7 @@ class Checkpoint:
                 os.unlink(tmp)
             raise
         self.saved_at = time.monotonic()
+        self.save_cost = self.saved_at - t0
 
     def remove(self) -> None:
         """Remove the checkpoint (the run's results are written)."""

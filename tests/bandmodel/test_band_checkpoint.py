@@ -81,3 +81,27 @@ def test_without_a_checkpoint_sigint_is_not_deferred(tmp_path):
         bandmodel.run(bandmodel.BandParams.from_dict(PARAMS), seed=4, chunk=3,
                       progress=_interrupt_at(2))
     assert signal.getsignal(signal.SIGINT) is handler and not list(tmp_path.iterdir())
+
+
+def test_the_periodic_checkpoint_survives_a_hard_stop(ref, tmp_path, monkeypatch):
+    """With saves due at every call (the interval and the save-cost bound set to 0), a run stopped by an error in
+    call 6 (standing in for a SIGKILL: nothing runs after it) left the checkpoint of call 5,
+    and continues from it bit for bit."""
+    from bandmodel import _checkpoint
+
+    monkeypatch.setattr(_checkpoint, "CHECKPOINT_SECONDS", 0.0)
+    monkeypatch.setattr(_checkpoint, "MAX_SAVE_FRACTION", float("inf"))
+    p = bandmodel.BandParams.from_dict(PARAMS)
+    ck, n = tmp_path / "ck.npz", [0]
+
+    def die(_done):
+        n[0] += 1
+        if n[0] == 6:
+            raise RuntimeError("hard stop")
+
+    with pytest.raises(RuntimeError, match="hard stop"):
+        bandmodel.run(p, seed=4, chunk=3, checkpoint=ck, progress=die)
+    with np.load(ck) as z:
+        assert (int(z["r0"]), int(z["n_done"])) == (0, 15)
+    assert not [q for q in tmp_path.iterdir() if q.name != "ck.npz"]  # no temporary left
+    _same(bandmodel.run(p, seed=4, chunk=4, checkpoint=ck), ref)
