@@ -36,9 +36,10 @@ CHECKPOINT_SECONDS = 30.0
 MAX_SAVE_FRACTION = 0.05
 
 
-def fingerprint(params, seed: int, first: int) -> str:
-    """What a checkpoint is of: the parameters, the seed and the first realization."""
-    key = repr((sorted(asdict(params).items()), int(seed), int(first), VERSION))
+def fingerprint(params, seed: int, first: int, batch: int) -> str:
+    """What a checkpoint is of: the parameters, the seed, the first realization and the
+    batch size (the shape of the saved state)."""
+    key = repr((sorted(asdict(params).items()), int(seed), int(first), int(batch), VERSION))
     return hashlib.sha256(key.encode()).hexdigest()
 
 

@@ -301,6 +301,11 @@ def _batch_state(B: int, H: int, W: int, n_strips: int) -> dict[str, np.ndarray]
     }
 
 
+def _batch_size(H: int, W: int) -> int:
+    """Realizations per batch (:data:`BATCH`, fewer for large lattices)."""
+    return max(1, min(BATCH, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * H * (W + 2))))
+
+
 def _first_step(B: int, H: int, W: int, cap: int) -> int:
     """Events per realization of a batch's first kernel call (:data:`CHUNK_SECONDS` at the
     estimated :func:`event_seconds`, the ``B`` realizations spread over numba's threads)."""
@@ -385,7 +390,8 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
     p = params
     out = dict(zip(_OUT_NAMES, _outputs(params), strict=True))
     snap_mask, snap_index, out["snaps"] = _snapshot_slots(p)
-    ck = Checkpoint(checkpoint, fingerprint(p, seed, first)) if checkpoint is not None else None
+    key = fingerprint(p, seed, first, _batch_size(p.H, p.W))  # the batch shapes the state
+    ck = Checkpoint(checkpoint, key) if checkpoint is not None else None
     saved = ck.load() if ck is not None else None
     if saved is not None:
         log.info("%s: continuing from batch %d, event %d", checkpoint, int(saved["r0"]),
@@ -442,7 +448,7 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
     snaps = out["snaps"]
     solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
     done_events = 0
-    batch = max(1, min(BATCH, BATCH_MEMORY // (_STATE_BYTES_PER_SITE * H * (W + 2))))
+    batch = _batch_size(H, W)
     kk = _events.strip_heights(H, solver)
     for r0 in range(0, R, batch):
         B = min(batch, R - r0)
