@@ -3,7 +3,10 @@
 Each test is one item of the attack table (Bad 1–3, the poor items of files and staleness, the
 foreign-dumps items); :func:`test_no_command_deletes_a_file_it_did_not_write` is the property
 test: foreign files and folders planted in every output and run directory of every command
-survive byte-identical a run, a rerun and a rerun with ``--overwrite``.
+survive byte-identical a run, a rerun and a rerun with ``--overwrite``.  The commands with
+directories of their own layout have a test each: ``dem run`` (with ``--fresh``), ``demo
+--band-only``, ``sweep`` (band points on a LocalCluster) and ``regress record``/``check`` (the
+real LIGGGHTS).
 """
 
 from __future__ import annotations
