@@ -84,9 +84,9 @@ def test_without_a_checkpoint_sigint_is_not_deferred(tmp_path):
 
 
 def test_the_periodic_checkpoint_survives_a_hard_stop(ref, tmp_path, monkeypatch):
-    """With saves due at every call (the interval and the save-cost bound set to 0), a run stopped by an error in
-    call 6 (standing in for a SIGKILL: nothing runs after it) left the checkpoint of call 5,
-    and continues from it bit for bit."""
+    """With saves due at every call (the interval and the save-cost bound set to 0), a run
+    stopped by an error in call 6 (standing in for a SIGKILL: nothing runs after it) left the
+    checkpoint of call 5, and continues from it bit for bit."""
     from bandmodel import _checkpoint
 
     monkeypatch.setattr(_checkpoint, "CHECKPOINT_SECONDS", 0.0)
