@@ -78,7 +78,8 @@ def write_band(brun: BandRun, cfg: BandConfig, out, elapsed_s: float) -> BandOut
 
 def run_band(config, out, *, seed: int | None = None, progress: Callable | None = None,
              claim: bool = True, overwrite: bool = False, arguments: Mapping | None = None,
-             source=None, force: bool = False) -> BandOutcome:
+             source=None, force: bool = False,
+             notify: Callable[[str], None] | None = None) -> BandOutcome:
     """Run the band model of ``config`` and write it into ``out``.
 
     Parameters
@@ -104,6 +105,8 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
     force : bool
         Run even when the estimated time exceeds the budget (:func:`~analysis.band.config.
         check_time`, checked before anything is written).
+    notify : callable, optional
+        Receives a line when the run continues from a checkpoint.
 
     Returns
     -------
@@ -133,6 +136,9 @@ def run_band(config, out, *, seed: int | None = None, progress: Callable | None 
     out = Path(out)
 
     def go(checkpoint: Path | None = None) -> BandOutcome:
+        if checkpoint is not None and checkpoint.is_file() and notify is not None:
+            notify(f"continuing from {checkpoint} (an interrupted run of this configuration "
+                   f"and seed)")
         t0 = time.perf_counter()
         brun = simulate(cfg.params, seed=cfg.seed, progress=progress,
                         stationary_fraction=cfg.analysis.stationary_fraction,

@@ -16,15 +16,13 @@ outputs = load("analysis.outputs")
 def _run(args) -> int:
     cfg = band_pipeline.as_config(args.config)  # all validation before any work
     ck = Path(args.output) / band_pipeline.CHECKPOINT
-    if ck.is_file():
-        print(f"continuing from {ck} (an interrupted run; another configuration or seed is "
-              f"refused as usual)", file=sys.stderr)
     try:
         with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
             res = band_pipeline.run_band(cfg, args.output, seed=args.seed, progress=bar,
                                          source=args.config, overwrite=args.overwrite,
                                          force=args.force,
-                                         arguments=outputs.arguments_of(args))
+                                         arguments=outputs.arguments_of(args),
+                                         notify=lambda s: print(s, file=sys.stderr))
     except KeyboardInterrupt:
         if ck.is_file():
             print(f"stopped; the state is saved in {ck}: run the same command again to "
