@@ -95,18 +95,23 @@ def draws(target, cfg, w_s_given: float | None) -> tuple[list, Counter]:
     return out, skipped
 
 
-def stationary_error(data: pd.DataFrame, resamples: list, w_s: float) -> float:
+def stationary_error(data: pd.DataFrame, resamples: list, w_s: float,
+                     n_realizations: int | None = None) -> float:
     """σ of the stationary width w_s [d] in the height term of the profile.
 
-    With resamples over realizations: their spread of w_s.  Else the tail's ``w_err`` taken
-    as fully correlated, ``sqrt(mean(w_err²))`` over the last third of the γ range: the points
-    of a pooled curve share its realizations, so the tail mean is not ``n`` independent
-    measurements (dividing by ``sqrt(n)`` would understate it); without ``w_err`` the tail's
-    standard deviation, on the same grounds.  ``w_s`` only scales the fallback of a single
-    point (10 % of it).
+    With resamples over realizations: their spread of w_s, times ``√(N/(N − 1))`` when the
+    number ``N`` of realizations is given (the bootstrap's variance of a mean of ``N`` is
+    ``(N − 1)/N`` of the standard error's square: 0.87× in σ for the demo's 4).  Else the
+    tail's ``w_err`` taken as fully correlated, ``sqrt(mean(w_err²))`` over the last third of
+    the γ range: the points of a pooled curve share its realizations, so the tail mean is not
+    ``n`` independent measurements (dividing by ``sqrt(n)`` would understate it); without
+    ``w_err`` the tail's standard deviation, on the same grounds.  ``w_s`` only scales the
+    fallback of a single point (10 % of it).
     """
     if len(resamples) >= 2:
-        return float(np.std([v for _, v in resamples], ddof=1))
+        n = int(n_realizations or 0)
+        k = math.sqrt(n / (n - 1)) if n >= 2 else 1.0
+        return k * float(np.std([v for _, v in resamples], ddof=1))
     g = data["gamma"]
     tail = data[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
     e = tail["w_err"].to_numpy(float)

@@ -48,12 +48,12 @@ from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
 from analysis.calibration.profile import (
-    DCHI2,
     describe,
     gaussian_entry,
     half_width,
     interval_entry,
     profile_intervals,
+    thresholds,
 )
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import as_target
@@ -239,12 +239,52 @@ def _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts) -> None:
                                       "maxiter": _MAXITER_JOINT})
 
 
-def _risen(best: list[dict], c: float) -> bool:
+def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> list:
+    """(χ²_shape, height term) of one lattice's best point (its σ_r/m_r, γ0 fixed, s profiled)
+    with the model seeds ``seed + 1 .. seed + n_seed_boot``: the same parameters, independent
+    model noise (one model run each)."""
+    cfg = obj.cfg
+    out = []
+    for k in range(cfg.seed + 1, cfg.seed + 1 + cfg.n_seed_boot):
+        c2 = obj.chi2(H, point["ratio"], point["gamma0"], seed=k)
+        m = obj.last_curve
+        s = obj.rows[-1]["strain_scale"]
+        out.append((c2, _height(m, H, height_d, obj, ws_err, s)["height_term"]))
+    return out
+
+
+def _seed_profile(best: list[dict], seeds: list[list], c: float) -> tuple[np.ndarray, float]:
+    """The profile over H̃ averaged over the model seeds, and the model-noise allowance.
+
+    Per lattice, χ²_tot of its best point with the fit's seed and each further seed
+    (:func:`_seed_values`); the profile value is their mean (the fit's seed chose the point,
+    so its own value is biased low: the winner's curse of a minimum over noisy curves; the
+    mean dilutes it).  The model noise of one χ²_tot, σ_seed, is the spread over the seeds
+    pooled over the lattices (``L · n_seed_boot`` degrees of freedom: a per-lattice spread from
+    2-3 seeds is itself ±50 % noisy); the allowance is the σ of a difference of two lattices'
+    means, ``√2 · σ_seed / √(1 + n_seed_boot)``.  Without further seeds: the fit's seed's
+    values and allowance 0.
+    """
+    tot0 = np.array([b["chi2"] / c + b["height_term"] for b in best])
+    if not seeds or not seeds[0]:
+        return tot0, 0.0
+    vals = [np.array([t0] + [c2 / c + h for c2, h in sv]) for t0, sv in zip(tot0, seeds,
+                                                                          strict=True)]
+    mean = np.array([v.mean() for v in vals])
+    ss = sum(float(np.sum((v - v.mean()) ** 2)) for v in vals)
+    dof = sum(v.size - 1 for v in vals)
+    sigma = math.sqrt(ss / dof) if dof > 0 else 0.0
+    n = vals[0].size
+    return mean, math.sqrt(2.0) * sigma / math.sqrt(n)
+
+
+def _risen(best: list[dict], c: float, seeds: list | None = None) -> bool:
     """The profile has risen clearly past its 95 % threshold above its minimum: the last two
-    lattices (both above the minimum's) lie :data:`_RISEN_MARGIN` above it."""
-    tot = np.array([b["chi2"] / c + b["height_term"] for b in best])
+    lattices (both above the minimum's) lie :data:`_RISEN_MARGIN` above it (the threshold
+    with the model-noise allowance, :func:`_seed_profile`)."""
+    tot, allowance = _seed_profile(best, seeds or [], c)
     k = int(np.argmin(tot))
-    thr = tot[k] + DCHI2["95"] + _RISEN_MARGIN
+    thr = tot[k] + thresholds(allowance)["95"] + _RISEN_MARGIN
     return len(tot) - k >= 3 and bool(np.all(tot[-2:] > thr))
 
 
@@ -269,7 +309,7 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
     fixed = H_tilde is not None or not math.isfinite(height_d)
     H_scan = [int(H_tilde)] if H_tilde is not None else range(hmin, hmax + 1)
-    shape_min, points, best = [], {}, []
+    shape_min, points, best, seeds = [], {}, [], []
     for H in H_scan:
         fit = _fit_at(obj, sp, H, ratio, gamma0)
         ratio, gamma0 = fit[0], fit[1]
@@ -283,12 +323,24 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
             pts = _points(obj, H, height_d, ws_err)
         points[H] = pts
         best.append(_best_point(pts, c))
-        if not fixed and _risen(best, c):
+        if not fixed:
+            obj.expect(cfg.n_seed_boot)
+            seeds.append(_seed_values(obj, H, best[-1], height_d, ws_err))
+        if not fixed and _risen(best, c, seeds):
             break
     c = _chi2_scale(shape_min, dof, obj.weighted)
     table = pd.DataFrame([_best_point(points[h], c) for h in points])
     table["chi2_shape_min"] = shape_min
-    table["chi2_tot"] = table["chi2"] / c + table["height_term"]
+    table["chi2_tot_seed0"] = table["chi2"] / c + table["height_term"]
+    best = [_best_point(points[h], c) for h in points]
+    if not fixed:  # the fit's seed's point may have changed with c: its seeds' values kept
+        table["chi2_tot"], allowance = _seed_profile(best, seeds, c)
+    else:
+        table["chi2_tot"], allowance = table["chi2_tot_seed0"], 0.0
+    # the per-lattice offset of the seed mean from the fit's seed's value (the intervals of
+    # σ_r/m_r, s on the fit's seed's points are shifted by it)
+    table["seed_offset"] = table["chi2_tot"] - table["chi2_tot_seed0"]
+    table.attrs["model_allowance"] = float(allowance)
     # one-sidedness is judged against what was scanned: the range's lower bound and the last
     # lattice (the range's upper bound, or where the profile had risen)
     rng = (int(H_tilde),) * 2 if H_tilde is not None else (hmin, int(max(points)))
@@ -432,7 +484,7 @@ def calibrate(
     resamples, skipped = draws(target, cfg, w_stationary_d)
     for reason, count in skipped.items():
         notes.append(f"bootstrap: {count} of {cfg.n_boot} resamples skipped ({reason})")
-    ws_err = stationary_error(data, resamples, w_s)
+    ws_err = stationary_error(data, resamples, w_s, target.n_realizations)
     clock["resamples"] = time.perf_counter()
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
@@ -519,7 +571,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     _range_notes(obj, sp, ratio, gamma0, s, notes)
     chi2_best, ratio_err, _, _, (seed_std, seed_chi2) = errors(obj, sp, H, ratio, gamma0, s,
                                                                 dof, notes)
-    allowance = _model_allowance(seed_chi2, scale)
+    # scanned: the seeds' spread at every lattice (_seed_profile); fixed H̃: the refits'
+    allowance = (float(table.attrs["model_allowance"]) if "model_allowance" in table.attrs
+                 and not fixed else _model_allowance(seed_chi2, scale))
     clock["errors"] = time.perf_counter()
     boot = bootstrap(obj, target, H, w_stationary_d, [], resamples)
     clock["bootstrap"] = time.perf_counter()

@@ -166,14 +166,17 @@ def union_intervals(points: pd.DataFrame, table: pd.DataFrame, scale: float, col
         for row in table.itertuples():
             if row.chi2_tot > thr:
                 continue
+            # the lattice's points carry the fit's seed's noise; its profile value is the
+            # mean over the model seeds: shift the threshold by the difference
+            thr_i = thr - float(getattr(row, "seed_offset", 0.0))
             rows = points[(points["H_tilde"] == row.H_tilde) & (points["chi2"] < 1e11)]
             if not fit_gamma0:
                 rows = rows[np.isclose(rows["gamma0"], row.gamma0, rtol=1e-9, atol=1e-12)]
             rows = rows.drop_duplicates("ratio" if not fit_gamma0 else ["ratio", "gamma0"])
             rows = rows.sort_values("ratio")
-            lo, hi = _lattice_interval(rows, scale, thr, col, not fit_gamma0)
+            lo, hi = _lattice_interval(rows, scale, thr_i, col, not fit_gamma0)
             if extra is not None:
-                e_lo, e_hi = extra(int(row.H_tilde), thr - row.height_term)
+                e_lo, e_hi = extra(int(row.H_tilde), thr_i - row.height_term)
                 lo, hi = np.nanmin([lo, e_lo]), np.nanmax([hi, e_hi])
             best_v = getattr(row, col)
             los += [lo, best_v]
