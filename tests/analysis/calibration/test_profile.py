@@ -110,3 +110,58 @@ def test_profile_interval_contains_an_injected_H_tilde_the_single_lattice_error_
     thr = 3.84 + 1.96 * r.model_allowance
     ok = r.profile["H_tilde"][r.profile["chi2_tot"] <= r.profile["chi2_tot"].min() + thr]
     assert r.intervals["H_tilde"]["lo95"] <= ok.min() and ok.max() <= r.intervals["H_tilde"]["hi95"]
+
+
+def test_seed_profile_is_the_seed_mean_and_its_allowance_the_pooled_spread():
+    from analysis.calibration.fit import _seed_profile
+
+    best = [{"chi2": 20.0, "height_term": 1.0}, {"chi2": 30.0, "height_term": 0.0}]
+    seeds = [[(24.0, 1.0), (26.0, 1.0)], [(20.0, 4.0), (28.0, 2.0)]]  # (χ²_shape, height)
+    tot, allowance = _seed_profile(best, seeds, c=2.0)
+    v = [np.array([11.0, 13.0, 14.0]), np.array([15.0, 14.0, 16.0])]
+    assert tot == pytest.approx([v[0].mean(), v[1].mean()])
+    pooled = math.sqrt(sum(float(np.sum((x - x.mean()) ** 2)) for x in v) / 4)
+    assert allowance == pytest.approx(math.sqrt(2) * pooled / math.sqrt(3))
+    # without further seeds: the fit's seed's values, no allowance
+    tot, allowance = _seed_profile(best, [], c=2.0)
+    assert tot == pytest.approx([11.0, 15.0]) and allowance == 0.0
+
+
+def test_seed_profile_allowance_estimates_the_noise_of_a_difference_of_lattices():
+    """Lattices whose χ²_tot carries model noise of σ = 6 (the size measured at R = 128 on
+    the bench's targets) over 1 + 2 seeds: the allowance estimates σ of a difference of two
+    lattices' means, √2 · 6/√3 = 4.90.  Over 400 profiles of 8 lattices the mean allowance
+    is within 3 % of that (a pooled σ from 16 dof has relative σ ≈ 1/√32 = 0.18 per
+    profile, /√400 → 0.9 %; its bias, E[s] < σ, is 1.6 % at 16 dof)."""
+    from analysis.calibration.fit import _seed_profile
+
+    rng = np.random.default_rng(5)
+    got, diffs = [], []
+    for _ in range(400):
+        truth = rng.uniform(20, 60, 8)
+        noise = 6.0 * rng.standard_normal((8, 3))
+        best = [{"chi2": t + n[0], "height_term": 0.0} for t, n in zip(truth, noise)]
+        seeds = [[(t + x, 0.0) for x in n[1:]] for t, n in zip(truth, noise)]
+        tot, allowance = _seed_profile(best, seeds, c=1.0)
+        got.append(allowance)
+        diffs.append((tot[0] - truth[0]) - (tot[1] - truth[1]))
+    expect = math.sqrt(2) * 6.0 / math.sqrt(3)
+    assert np.mean(got) == pytest.approx(expect, rel=0.03)
+    # and the actual spread of a difference of two lattices' means is that σ (400 draws:
+    # relative σ of a standard deviation 1/√800 = 3.5 %; 4 σ)
+    assert np.std(diffs, ddof=1) == pytest.approx(expect, rel=0.14)
+
+
+def test_stationary_error_of_a_bootstrap_is_the_standard_error_of_the_mean():
+    """The bootstrap's σ of a mean of N realizations is √((N−1)/N) of the standard error
+    s/√N; with N given, stationary_error returns the standard error (2000 resamples: σ of a
+    standard deviation 1/√4000 = 1.6 %; 5 % tolerance)."""
+    from analysis.calibration.bootstrap import stationary_error
+
+    vals = np.array([2.6, 2.9, 2.75, 3.05])
+    rng = np.random.default_rng(3)
+    res = [(None, float(vals[rng.integers(0, 4, 4)].mean())) for _ in range(2000)]
+    se = vals.std(ddof=1) / 2.0
+    assert stationary_error(pd.DataFrame(), res, 2.8, 4) == pytest.approx(se, rel=0.05)
+    assert stationary_error(pd.DataFrame(), res, 2.8) == pytest.approx(
+        se * math.sqrt(3 / 4), rel=0.05)
