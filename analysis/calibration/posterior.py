@@ -32,7 +32,10 @@ ranges, one-sided and identifiable by the profile's rules
 
 The model curves of one lattice share the calibration's seed (common random numbers), so their
 own noise is one smooth error of the whole curve that the per-point model error ``σ_f`` in
-the variance does not describe; the profile's seed spread measures it, this posterior does not.
+the variance does not describe.  The profile measures it by further model seeds at every
+lattice; the posterior takes the same (:func:`_model_noise`): each lattice's log-likelihood is
+shifted by half the offset of its seed-mean χ²_tot from the fit's seed's, and the whole
+log-likelihood is divided by ``1 + allowance``.
 """
 
 from __future__ import annotations
@@ -262,6 +265,20 @@ def _height_logl(H, hd, amp, rel, ws, ws_err):
     return -0.5 * term
 
 
+def _model_noise(res) -> tuple[dict, float]:
+    """The profile's model-noise treatment (:mod:`~analysis.calibration.fit`): per lattice the
+    offset of its seed-mean χ²_tot from the fit's seed's (the cached curves carry that seed's
+    noise), and the tempering ``1 + allowance`` (the allowance, σ of a difference of two
+    lattices' χ²_tot from the model's finite ensemble: a 68 % region of Δχ² ≤ 1 + allowance,
+    as the profile's)."""
+    prof = getattr(res, "profile", None)
+    offset = ({int(h): float(o) for h, o in zip(prof["H_tilde"], prof["seed_offset"],
+                                                strict=True)}
+              if prof is not None and "seed_offset" in prof else {})
+    allowance = float(getattr(res, "model_allowance", 0.0) or 0.0)
+    return offset, 1.0 + max(allowance, 0.0)
+
+
 def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     """Weights on the grid of every lattice, samples, intervals."""
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
@@ -273,9 +290,11 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     if not math.isfinite(ws_err):
         ws_err = _ws_error(res, data)
     hd = res.height_d
+    offset, temper = _model_noise(res)
     blocks, logs = [], []
     for H, (ratios, lg, c2, wsm, wse) in sp.items():
         logl = -(c2 - c2min) / (2.0 * T) + _height_logl(H, hd, wsm, wse[..., None], ws, ws_err)
+        logl = (logl - 0.5 * offset.get(int(H), 0.0)) / temper
         blocks.append((H, ratios, lg, logl, wsm))
         logs.append(float(np.max(logl)))
     top = max(logs)
