@@ -15,14 +15,24 @@ spread of w_s over the bootstrap over realizations when the target has them; els
 ``w_err`` taken as fully correlated (a pooled curve's points share the realizations), see
 :func:`~analysis.calibration.bootstrap.stationary_error`.
 
+The model's finite ensemble (one seed for every curve of a lattice, R paths) moves a
+lattice's χ²_tot by far more than these thresholds: the model curve's noise is correlated
+along γ, which the per-point model error in the χ² variance does not describe (measured on
+one bench target at R = 128: the same lattice's χ²_tot over 4 model seeds 40 / 59 / 20 / 24 at
+H̃ = 6, 33 / 50 / 54 / 38 at H̃ = 4).  So with ``n_seed_boot`` > 0 each scanned lattice's
+χ²_tot is the mean over the fit's seed and ``n_seed_boot`` further seeds at the lattice's best
+point (``seed_offset`` the mean's difference from the fit's seed's value), and the
+*model-noise allowance* is the σ of a difference of two lattices' means from their spread
+pooled over the lattices (:func:`~analysis.calibration.fit._seed_profile`; with a fixed H̃
+the seed refits' spread at that lattice).
+
 Intervals (68 % and 95 %: ``Δχ²_tot = 1`` and ``3.84``, each plus ``z`` = 1 and 1.96 times the
-model-noise allowance, the σ of a difference of two lattices' χ²_tot from the model's finite
-ensemble, measured by the seed refits at the best lattice; :func:`thresholds`): H̃'s from
+model-noise allowance; :func:`thresholds`): H̃'s from
 χ²_tot interpolated linearly between lattices (so the interval contains every admissible
 lattice, ``χ²_tot ≤ min + 3.84``),
 a's ``= H / H̃``'s; σ_r/m_r's, s's (and γ0's) the union over the admissible lattices of each
-lattice's own interval, ``χ²_shape(H̃, ·)/c + height term(H̃) ≤ min χ²_tot + Δ`` over the
-evaluated model curves there.  An interval whose 95 % end reaches a bound of the searched range
+lattice's own interval, ``χ²_shape(H̃, ·)/c + height term(H̃) + seed_offset(H̃) ≤ min χ²_tot
++ Δ`` over the evaluated model curves there.  An interval whose 95 % end reaches a bound of the searched range
 is *one-sided* (``"lower"``: open towards the range's lower bound, i.e. the data give only an
 upper limit; ``"upper"`` the opposite; ``"both"`` when it spans the range).  A parameter is
 *identifiable* when its 95 % interval is two-sided and ``hi95 ≤`` :data:`IDENT_FACTOR` ``· lo95``.

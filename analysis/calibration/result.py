@@ -96,12 +96,14 @@ class CalibrationResult:
     profile : pandas.DataFrame
         One row per scanned lattice: ``H_tilde, ratio, gamma0, strain_scale, chi2, w_s_model,
         w_s_model_err, mismatch_lattice, sigma_mismatch, height_term, chi2_tot, a_d,
-        a_amplitude_d, n_below_first_event, stationary_ok``.
+        a_amplitude_d, n_below_first_event, stationary_ok, chi2_tot_seed0, seed_offset``
+        (``chi2_tot`` the mean over the model seeds, ``chi2_tot_seed0`` the fit's seed's).
     chi2_scale : float
         c, the divisor of the shape χ² in χ²_tot.
     model_allowance : float
-        σ of a difference of two lattices' χ²_tot from the model's finite ensemble (the seed
-        refits at the best lattice; 0 without ``n_seed_boot``), added to the thresholds.
+        σ of a difference of two lattices' χ²_tot from the model's finite ensemble (scanned:
+        the spread over ``n_seed_boot`` further seeds at every lattice, pooled; fixed H̃: the
+        seed refits at it; 0 without ``n_seed_boot``), added to the thresholds.
     posterior_intervals : dict
         Name -> 68/95 % interval of the posterior over the cached evaluations, the same
         shape as ``intervals`` (:mod:`~analysis.calibration.posterior`; empty when it was not

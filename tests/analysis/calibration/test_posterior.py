@@ -74,7 +74,7 @@ def injected(tmp_path_factory):
     """Records of 8 calibrations at R = 64 (a quick grid): intervals of the profile,
     the posterior's and the old single-lattice errors."""
     cache = tmp_path_factory.mktemp("cache")
-    cfg = CalibrationConfig(R=64, n_grid=7, H_tilde_range=(3, 10), n_seed_boot=0, n_boot=10,
+    cfg = CalibrationConfig(R=64, n_grid=7, H_tilde_range=(3, 10), n_seed_boot=2, n_boot=10,
                             gamma_min=0.05, allow_unreliable=True)
     recs = []
     for i, inj in enumerate(_injections(8)):
