@@ -99,21 +99,11 @@ def _check(recs, key):
                      f"({table})")
 
 
-#: Measured when these tests were written (8 injections at R = 64, commit of the merge of the
-#: profile's tail-mean height term): both interval kinds miss for σ_r/m_r.  strict: once the
-#: intervals cover, the xfail fails and has to go.
-UNDERCOVERS = ("68 % coverage of σ_r/m_r 0/8 for the profile's intervals and for the "
-               "posterior's (bias −16 % and −13 %; s 2/8 and 3/8): intervals ~0.001-0.01 wide, "
-               "pinned by the height term; docs/science/calibration.rst, Coverage")
-
-
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=UNDERCOVERS)
 def test_profile_intervals_cover_injections(injected):
     _check(injected, "intervals")
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=UNDERCOVERS)
 def test_posterior_intervals_cover_injections(injected):
     _check(injected, "posterior")
