@@ -254,27 +254,30 @@ def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> li
 
 
 def _seed_profile(best: list[dict], seeds: list[list], c: float) -> tuple[np.ndarray, float]:
-    """The profile over H̃ averaged over the model seeds, and the model-noise allowance.
+    """The profile over H̃ from the further model seeds, and the model-noise allowance.
 
-    Per lattice, χ²_tot of its best point with the fit's seed and each further seed
-    (:func:`_seed_values`); the profile value is their mean (the fit's seed chose the point,
-    so its own value is biased low: the winner's curse of a minimum over noisy curves; the
-    mean dilutes it).  The model noise of one χ²_tot, σ_seed, is the spread over the seeds
-    pooled over the lattices (``L · n_seed_boot`` degrees of freedom: a per-lattice spread from
-    2-3 seeds is itself ±50 % noisy); the allowance is the σ of a difference of two lattices'
-    means, ``√2 · σ_seed / √(1 + n_seed_boot)``.  Without further seeds: the fit's seed's
-    values and allowance 0.
+    Per lattice, χ²_tot of its best point with each further seed (:func:`_seed_values`); the
+    profile value is their mean.  The fit's seed's own value is left out: that seed chose the
+    point, so its value is biased low (the winner's curse of a minimum over noisy curves) and
+    would inflate the spread too.  The model noise of one χ²_tot, σ_seed, is the spread over
+    the further seeds pooled over the lattices (``L · (n_seed_boot − 1)`` degrees of freedom: a
+    per-lattice spread from 2-3 seeds is itself ±50 % noisy); the allowance is the σ of a
+    difference of two lattices' means, ``√2 · σ_seed / √n_seed_boot``.  With one further seed
+    its values and the spread of its offsets from the fit's seed's (an upper bound: that
+    holds the selection's bias); without any, the fit's seed's values and allowance 0.
     """
     tot0 = np.array([b["chi2"] / c + b["height_term"] for b in best])
     if not seeds or not seeds[0]:
         return tot0, 0.0
-    vals = [np.array([t0] + [c2 / c + h for c2, h in sv]) for t0, sv in zip(tot0, seeds,
-                                                                          strict=True)]
+    vals = [np.array([c2 / c + h for c2, h in sv]) for sv in seeds]
     mean = np.array([v.mean() for v in vals])
-    ss = sum(float(np.sum((v - v.mean()) ** 2)) for v in vals)
-    dof = sum(v.size - 1 for v in vals)
-    sigma = math.sqrt(ss / dof) if dof > 0 else 0.0
     n = vals[0].size
+    if n == 1:
+        d = mean - tot0
+        sigma = float(np.std(d, ddof=1)) / math.sqrt(2.0) if d.size >= 2 else 0.0
+    else:
+        ss = sum(float(np.sum((v - v.mean()) ** 2)) for v in vals)
+        sigma = math.sqrt(ss / sum(v.size - 1 for v in vals))
     return mean, math.sqrt(2.0) * sigma / math.sqrt(n)
 
 

@@ -20,8 +20,9 @@ lattice's χ²_tot by far more than these thresholds: the model curve's noise is
 along γ, which the per-point model error in the χ² variance does not describe (measured on
 one bench target at R = 128: the same lattice's χ²_tot over 4 model seeds 40 / 59 / 20 / 24 at
 H̃ = 6, 33 / 50 / 54 / 38 at H̃ = 4).  So with ``n_seed_boot`` > 0 each scanned lattice's
-χ²_tot is the mean over the fit's seed and ``n_seed_boot`` further seeds at the lattice's best
-point (``seed_offset`` the mean's difference from the fit's seed's value), and the
+χ²_tot is the mean over ``n_seed_boot`` further seeds at the lattice's best point (the fit's
+seed, which chose the point, left out; ``seed_offset`` the mean's difference from the fit's
+seed's value), and the
 *model-noise allowance* is the σ of a difference of two lattices' means from their spread
 pooled over the lattices (:func:`~analysis.calibration.fit._seed_profile`; with a fixed H̃
 the seed refits' spread at that lattice).
@@ -32,10 +33,11 @@ model-noise allowance; :func:`thresholds`): H̃'s from
 lattice, ``χ²_tot ≤ min + 3.84``),
 a's ``= H / H̃``'s; σ_r/m_r's, s's (and γ0's) the union over the admissible lattices of each
 lattice's own interval, ``χ²_shape(H̃, ·)/c + height term(H̃) + seed_offset(H̃) ≤ min χ²_tot
-+ Δ`` over the evaluated model curves there.  An interval whose 95 % end reaches a bound of the searched range
-is *one-sided* (``"lower"``: open towards the range's lower bound, i.e. the data give only an
-upper limit; ``"upper"`` the opposite; ``"both"`` when it spans the range).  A parameter is
-*identifiable* when its 95 % interval is two-sided and ``hi95 ≤`` :data:`IDENT_FACTOR` ``· lo95``.
++ Δ`` over the evaluated model curves there.  An interval whose 95 % end reaches a bound of the
+searched range is *one-sided* (``"lower"``: open towards the range's lower bound, i.e. the data
+give only an upper limit; ``"upper"`` the opposite; ``"both"`` when it spans the range).  A
+parameter is *identifiable* when its 95 % interval is two-sided and ``hi95 ≤``
+:data:`IDENT_FACTOR` ``· lo95``.
 """
 
 from __future__ import annotations
