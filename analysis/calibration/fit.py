@@ -53,7 +53,10 @@ from analysis.calibration.profile import (
     half_width,
     interval_entry,
     profile_intervals,
+    refit_allowance,
+    seed_profile,
     thresholds,
+    widened,
 )
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.target import as_target
@@ -253,39 +256,11 @@ def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> li
     return out
 
 
-def _seed_profile(best: list[dict], seeds: list[list], c: float) -> tuple[np.ndarray, float]:
-    """The profile over H̃ from the further model seeds, and the model-noise allowance.
-
-    Per lattice, χ²_tot of its best point with each further seed (:func:`_seed_values`); the
-    profile value is their mean.  The fit's seed's own value is left out: that seed chose the
-    point, so its value is biased low (the winner's curse of a minimum over noisy curves) and
-    would inflate the spread too.  The model noise of one χ²_tot, σ_seed, is the spread over
-    the further seeds pooled over the lattices (``L · (n_seed_boot − 1)`` degrees of freedom: a
-    per-lattice spread from 2-3 seeds is itself ±50 % noisy); the allowance is the σ of a
-    difference of two lattices' means, ``√2 · σ_seed / √n_seed_boot``.  With one further seed
-    its values and the spread of its offsets from the fit's seed's (an upper bound: that
-    holds the selection's bias); without any, the fit's seed's values and allowance 0.
-    """
-    tot0 = np.array([b["chi2"] / c + b["height_term"] for b in best])
-    if not seeds or not seeds[0]:
-        return tot0, 0.0
-    vals = [np.array([c2 / c + h for c2, h in sv]) for sv in seeds]
-    mean = np.array([v.mean() for v in vals])
-    n = vals[0].size
-    if n == 1:
-        d = mean - tot0
-        sigma = float(np.std(d, ddof=1)) / math.sqrt(2.0) if d.size >= 2 else 0.0
-    else:
-        ss = sum(float(np.sum((v - v.mean()) ** 2)) for v in vals)
-        sigma = math.sqrt(ss / sum(v.size - 1 for v in vals))
-    return mean, math.sqrt(2.0) * sigma / math.sqrt(n)
-
-
 def _risen(best: list[dict], c: float, seeds: list | None = None) -> bool:
     """The profile has risen clearly past its 95 % threshold above its minimum: the last two
     lattices (both above the minimum's) lie :data:`_RISEN_MARGIN` above it (the threshold
-    with the model-noise allowance, :func:`_seed_profile`)."""
-    tot, allowance = _seed_profile(best, seeds or [], c)
+    with the model-noise allowance, :func:`~analysis.calibration.profile.seed_profile`)."""
+    tot, allowance = seed_profile(best, seeds or [], c)
     k = int(np.argmin(tot))
     thr = tot[k] + thresholds(allowance)["95"] + _RISEN_MARGIN
     return len(tot) - k >= 3 and bool(np.all(tot[-2:] > thr))
@@ -337,7 +312,7 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
     table["chi2_tot_seed0"] = table["chi2"] / c + table["height_term"]
     best = [_best_point(points[h], c) for h in points]
     if not fixed:  # the fit's seed's point may have changed with c: its seeds' values kept
-        table["chi2_tot"], allowance = _seed_profile(best, seeds, c)
+        table["chi2_tot"], allowance = seed_profile(best, seeds, c)
     else:
         table["chi2_tot"], allowance = table["chi2_tot_seed0"], 0.0
     # the per-lattice offset of the seed mean from the fit's seed's value (the intervals of
@@ -498,17 +473,6 @@ def calibrate(
                    height_d, (w_s, ws_err), w_stationary_d, verdict, (resamples, clock))
 
 
-def _model_allowance(seed_chi2_std: float, scale: float) -> float:
-    """σ of a difference of two lattices' χ²_tot due to the model's finite ensemble:
-    ``√2 · σ_seed(χ²_min) / c``, σ_seed the spread of the best lattice's minimum χ² over the
-    model seeds (``n_seed_boot``; 0 without them).  The model's per-point ensemble error in χ²
-    does not hold it: the model curve's noise is correlated along γ (measured at H̃ = 5, R =
-    1024, one synthetic target: χ²_min 17.6 / 10.8 / 15.0 for model seeds 0 / 99 / 5)."""
-    if not math.isfinite(seed_chi2_std):
-        return 0.0
-    return math.sqrt(2.0) * seed_chi2_std / scale
-
-
 def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err, scale,
                allowance=0.0):
     """The result's intervals (:func:`~analysis.calibration.profile.profile_intervals`);
@@ -531,21 +495,6 @@ def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err,
         iv["H_tilde"] = interval_entry(h, (h, h), (h, h), (h, h), fixed=True)
         iv["a_d"] = gaussian_entry(a, a_err, (0.0, math.inf))
     return iv
-
-
-def _widened(entry: dict, sigma: float, bounds) -> dict:
-    """The σ_r/m_r entry with the model-seed spread ``sigma`` of the best ratio added in
-    quadrature to each side (``z`` = 1 and 1.96 σ), clipped to ``bounds``: the profile's
-    Δχ² holds the data's noise, the refits over further model seeds the model's."""
-    if not math.isfinite(sigma) or sigma <= 0:
-        return entry
-    b = entry["best"]
-    out = {}
-    for lev, z in (("68", 1.0), ("95", 1.959963984540054)):
-        lo, hi = entry[f"lo{lev}"], entry[f"hi{lev}"]
-        out[lev] = (max(bounds[0], b - math.hypot(b - lo, z * sigma)),
-                    min(bounds[1], b + math.hypot(hi - b, z * sigma)))
-    return interval_entry(b, out["68"], out["95"], bounds)
 
 
 def _interval_notes(iv: dict, notes: list[str]) -> None:
@@ -574,9 +523,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     _range_notes(obj, sp, ratio, gamma0, s, notes)
     chi2_best, ratio_err, _, _, (seed_std, seed_chi2) = errors(obj, sp, H, ratio, gamma0, s,
                                                                 dof, notes)
-    # scanned: the seeds' spread at every lattice (_seed_profile); fixed H̃: the refits'
+    # scanned: the seeds' spread at every lattice (seed_profile); fixed H̃: the refits'
     allowance = (float(table.attrs["model_allowance"]) if "model_allowance" in table.attrs
-                 and not fixed else _model_allowance(seed_chi2, scale))
+                 and not fixed else refit_allowance(seed_chi2, scale))
     clock["errors"] = time.perf_counter()
     boot = bootstrap(obj, target, H, w_stationary_d, [], resamples)
     clock["bootstrap"] = time.perf_counter()
@@ -589,7 +538,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale, allowance)
-    iv["ratio"] = _widened(iv["ratio"], seed_std, cfg.ratio_bounds)
+    iv["ratio"] = widened(iv["ratio"], seed_std, cfg.ratio_bounds)
     clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)

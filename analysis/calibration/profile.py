@@ -24,7 +24,7 @@ H̃ = 6, 33 / 50 / 54 / 38 at H̃ = 4).  So with ``n_seed_boot`` > 0 each scanne
 seed, which chose the point, left out; ``seed_offset`` the mean's difference from the fit's
 seed's value), and the
 *model-noise allowance* is the σ of a difference of two lattices' means from their spread
-pooled over the lattices (:func:`~analysis.calibration.fit._seed_profile`; with a fixed H̃
+pooled over the lattices (:func:`seed_profile`; with a fixed H̃
 the seed refits' spread at that lattice).
 
 Intervals (68 % and 95 %: ``Δχ²_tot = 1`` and ``3.84``, each plus ``z`` = 1 and 1.96 times the
@@ -285,3 +285,57 @@ def describe(name: str, entry: dict, unit: str = "", fmt: str = ".3g") -> str:
     if not entry["identifiable"]:
         text += "; not identifiable"
     return text
+
+
+def seed_profile(best: list[dict], seeds: list[list], c: float) -> tuple[np.ndarray, float]:
+    """The profile over H̃ from the further model seeds, and the model-noise allowance.
+
+    Per lattice, χ²_tot of its best point with each further seed (:func:`_seed_values`); the
+    profile value is their mean.  The fit's seed's own value is left out: that seed chose the
+    point, so its value is biased low (the winner's curse of a minimum over noisy curves) and
+    would inflate the spread too.  The model noise of one χ²_tot, σ_seed, is the spread over
+    the further seeds pooled over the lattices (``L · (n_seed_boot − 1)`` degrees of freedom: a
+    per-lattice spread from 2-3 seeds is itself ±50 % noisy); the allowance is the σ of a
+    difference of two lattices' means, ``√2 · σ_seed / √n_seed_boot``.  With one further seed
+    its values and the spread of its offsets from the fit's seed's (an upper bound: that
+    holds the selection's bias); without any, the fit's seed's values and allowance 0.
+    """
+    tot0 = np.array([b["chi2"] / c + b["height_term"] for b in best])
+    if not seeds or not seeds[0]:
+        return tot0, 0.0
+    vals = [np.array([c2 / c + h for c2, h in sv]) for sv in seeds]
+    mean = np.array([v.mean() for v in vals])
+    n = vals[0].size
+    if n == 1:
+        d = mean - tot0
+        sigma = float(np.std(d, ddof=1)) / math.sqrt(2.0) if d.size >= 2 else 0.0
+    else:
+        ss = sum(float(np.sum((v - v.mean()) ** 2)) for v in vals)
+        sigma = math.sqrt(ss / sum(v.size - 1 for v in vals))
+    return mean, math.sqrt(2.0) * sigma / math.sqrt(n)
+
+
+def refit_allowance(seed_chi2_std: float, scale: float) -> float:
+    """σ of a difference of two lattices' χ²_tot due to the model's finite ensemble:
+    ``√2 · σ_seed(χ²_min) / c``, σ_seed the spread of the best lattice's minimum χ² over the
+    model seeds (``n_seed_boot``; 0 without them).  The model's per-point ensemble error in χ²
+    does not hold it: the model curve's noise is correlated along γ (measured at H̃ = 5, R =
+    1024, one synthetic target: χ²_min 17.6 / 10.8 / 15.0 for model seeds 0 / 99 / 5)."""
+    if not math.isfinite(seed_chi2_std):
+        return 0.0
+    return math.sqrt(2.0) * seed_chi2_std / scale
+
+
+def widened(entry: dict, sigma: float, bounds) -> dict:
+    """The σ_r/m_r entry with the model-seed spread ``sigma`` of the best ratio added in
+    quadrature to each side (``z`` = 1 and 1.96 σ), clipped to ``bounds``: the profile's
+    Δχ² holds the data's noise, the refits over further model seeds the model's."""
+    if not math.isfinite(sigma) or sigma <= 0:
+        return entry
+    b = entry["best"]
+    out = {}
+    for lev, z in (("68", 1.0), ("95", 1.959963984540054)):
+        lo, hi = entry[f"lo{lev}"], entry[f"hi{lev}"]
+        out[lev] = (max(bounds[0], b - math.hypot(b - lo, z * sigma)),
+                    min(bounds[1], b + math.hypot(hi - b, z * sigma)))
+    return interval_entry(b, out["68"], out["95"], bounds)

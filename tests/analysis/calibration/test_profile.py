@@ -113,17 +113,17 @@ def test_profile_interval_contains_an_injected_H_tilde_the_single_lattice_error_
 
 
 def test_seed_profile_is_the_further_seeds_mean_and_its_allowance_their_pooled_spread():
-    from analysis.calibration.fit import _seed_profile
+    from analysis.calibration.profile import seed_profile
 
     best = [{"chi2": 20.0, "height_term": 1.0}, {"chi2": 30.0, "height_term": 0.0}]
     seeds = [[(24.0, 1.0), (26.0, 1.0)], [(20.0, 4.0), (28.0, 2.0)]]  # (χ²_shape, height)
-    tot, allowance = _seed_profile(best, seeds, c=2.0)
+    tot, allowance = seed_profile(best, seeds, c=2.0)
     v = [np.array([13.0, 14.0]), np.array([14.0, 16.0])]  # the fit's seed's 11, 15 left out
     assert tot == pytest.approx([v[0].mean(), v[1].mean()])
     pooled = math.sqrt(sum(float(np.sum((x - x.mean()) ** 2)) for x in v) / 2)
     assert allowance == pytest.approx(math.sqrt(2) * pooled / math.sqrt(2))
     # without further seeds: the fit's seed's values, no allowance
-    tot, allowance = _seed_profile(best, [], c=2.0)
+    tot, allowance = seed_profile(best, [], c=2.0)
     assert tot == pytest.approx([11.0, 15.0]) and allowance == 0.0
 
 
@@ -134,7 +134,7 @@ def test_seed_profile_allowance_estimates_the_noise_of_a_difference_of_lattices(
     = 4.90, the bias left out.  Over 400 profiles of 8 lattices the mean allowance is within
     3 % of that (a pooled σ from 16 dof has relative σ ≈ 1/√32 = 0.18 per profile, /√400 →
     0.9 %; its bias, E[s] < σ, is 1.6 % at 16 dof)."""
-    from analysis.calibration.fit import _seed_profile
+    from analysis.calibration.profile import seed_profile
 
     rng = np.random.default_rng(5)
     got, diffs = [], []
@@ -144,7 +144,7 @@ def test_seed_profile_allowance_estimates_the_noise_of_a_difference_of_lattices(
         best = [{"chi2": t + n[0] - 8.0, "height_term": 0.0}
                 for t, n in zip(truth, noise, strict=True)]
         seeds = [[(t + x, 0.0) for x in n[1:]] for t, n in zip(truth, noise, strict=True)]
-        tot, allowance = _seed_profile(best, seeds, c=1.0)
+        tot, allowance = seed_profile(best, seeds, c=1.0)
         got.append(allowance)
         diffs.append((tot[0] - truth[0]) - (tot[1] - truth[1]))
     expect = math.sqrt(2) * 6.0 / math.sqrt(3)
