@@ -66,9 +66,6 @@ GLASS = EXAMPLE.parent / "wgamma_glass_beads_dem.csv"
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 23 item 6 open: the example curve (γ from 0.008, "
-                   "a CSV: gamma_min = 0) has 14-19 of 39 points below the model's first event "
-                   "and shape χ²/dof >= 3.3 at every lattice (--quick, 2026-12-24)")
 def test_readme_example_succeeds(tmp_path, capsys):
     """The README's `splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out/cal
     --height-d 8` (with --quick here: coarse grid and R): exit 0, reliable, intervals printed,
