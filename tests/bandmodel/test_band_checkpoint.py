@@ -76,11 +76,16 @@ def test_a_checkpoint_of_another_seed_is_not_continued_from(ref, tmp_path):
 
 
 def test_without_a_checkpoint_sigint_is_not_deferred(tmp_path):
-    handler = signal.getsignal(signal.SIGINT)
-    with pytest.raises(KeyboardInterrupt):
-        bandmodel.run(bandmodel.BandParams.from_dict(PARAMS), seed=4, chunk=3,
-                      progress=_interrupt_at(2))
-    assert signal.getsignal(signal.SIGINT) is handler and not list(tmp_path.iterdir())
+    # Python's own handler, as in a command-line run (a pytest-xdist worker ignores SIGINT)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            bandmodel.run(bandmodel.BandParams.from_dict(PARAMS), seed=4, chunk=3,
+                          progress=_interrupt_at(2))
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert not list(tmp_path.iterdir())
 
 
 def test_the_periodic_checkpoint_survives_a_hard_stop(ref, tmp_path, monkeypatch):
