@@ -68,7 +68,11 @@ def test_cache_makes_a_rerun_free(tmp_path):
     assert r2.ratio == r1.ratio and r2.chi2 == r1.chi2
 
 
-@pytest.mark.xfail(strict=True, reason='issue 23 open: with the profile merged, the γ0 fit at fixed H̃ = 5 returns χ² = 2.5006 at (0.2824, 0.961) while the grid point (0.2875, 1.0) has 2.4890 (measured 2026-12-24 on c56122e)')
+@pytest.mark.xfail(strict=True, reason=(
+    'issue 23 open: with the profile merged, the γ0 fit at fixed H̃ = 5 returns χ² = '
+    '2.5006 at (0.2824, 0.961) while the grid point (0.2875, 1.0) has 2.4890 '
+    '(measured 2026-12-24 on c56122e)'
+))
 @pytest.mark.slow
 def test_two_parameter_fit_with_gamma0():
     df, ws = synthetic(5, 0.25, gamma0=1.0)

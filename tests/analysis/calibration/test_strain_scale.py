@@ -57,7 +57,11 @@ def test_strain_scale_is_the_models_delta():
     assert one.shape_at([1e-4], s)[0][0] == pytest.approx(one.w[0] / one.w_s)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 23 open: without seed refits (quick: n_seed_boot = 0) the profile has no model-noise allowance, so σ_r/m_r's interval is ±0.0002 against an error of 0.017 (bootstrap 0.018); measured 2026-12-24 on c56122e")
+@pytest.mark.xfail(strict=True, reason=(
+    'issue 23 open: without seed refits (quick: n_seed_boot = 0) the profile has no '
+    "model-noise allowance, so σ_r/m_r's interval is ±0.0002 against an error of "
+    '0.017 (bootstrap 0.018); measured 2026-12-24 on c56122e'
+))
 @pytest.mark.slow
 def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
     H, ratio, s = 6, 0.3, 0.35

@@ -123,7 +123,11 @@ def _mean_jackknife_error(seed: int, n: int) -> tuple[float, np.ndarray]:
     return float(np.mean(jk.w["surface"])), full.w["surface"]
 
 
-@pytest.mark.xfail(strict=True, reason='issue 23 open: with the windowed-moment width and the zone-concentrated synthetic noise the jackknife error falls as N^-0.34 (0.090, 0.077, 0.035 mm at N = 4, 16, 64), not N^-0.5; measured 2026-12-24 on c56122e')
+@pytest.mark.xfail(strict=True, reason=(
+    'issue 23 open: with the windowed-moment width and the zone-concentrated '
+    'synthetic noise the jackknife error falls as N^-0.34 (0.090, 0.077, 0.035 mm at '
+    'N = 4, 16, 64), not N^-0.5; measured 2026-12-24 on c56122e'
+))
 @pytest.mark.slow
 def test_jackknife_error_falls_as_n_to_the_minus_half():
     """Independent synthetic ensembles of N = 4, 16, 64 realizations (seeded).

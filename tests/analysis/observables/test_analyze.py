@@ -220,7 +220,11 @@ def synthetic_cylinder_cell(path, n_pairs=40, n=6000, seed=2, r_zone=12 * D):
 OMEGA = 0.3 * D / (12 * D) / (STEPS * DT)  # the disk edge moves 0.3 d per pair
 
 
-@pytest.mark.xfail(strict=True, reason='issue 23 open: the windowed-moment width of the first resolved pair of this synthetic cylinder (zone 12 d from the axis, w = 3.86 d) reads 2.74 d, 29 % low (measured 2026-12-24 on c56122e); the old erf fit read it within 10 %')
+@pytest.mark.xfail(strict=True, reason=(
+    'issue 23 open: the windowed-moment width of the first resolved pair of this '
+    'synthetic cylinder (zone 12 d from the axis, w = 3.86 d) reads 2.74 d, 29 % low '
+    '(measured 2026-12-24 on c56122e); the old erf fit read it within 10 %'
+))
 @pytest.mark.slow
 def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     path = tmp_path / "dump.cylinder"
