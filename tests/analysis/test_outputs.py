@@ -20,6 +20,9 @@ from dem_cases.errors import RunDirError, WallLimitExceeded
 from dem_cases.rundir import RunDir
 from dem_cases.runner import render_case, run_case
 
+#: Shear frames of a completed tiny_spheres_straight run.
+FRAMES = 9
+
 
 def _interrupted_run(case, run, cache, binary) -> int:
     """Run until the wall limit stops the shear with >= 6 of its 9 frames; the number of
@@ -34,9 +37,12 @@ def _interrupted_run(case, run, cache, binary) -> int:
             run_case(case, run, wall_limit=limit, resume=False, cache_dir=cache, binary=binary)
         except WallLimitExceeded:
             n = len(RunDir(run).frames().get("shear_surface", []))
-            if n >= 6:
+            if 6 <= n < FRAMES:
                 return n
-            early = limit
+            if n < 6:
+                early = limit
+            else:  # stopped after the last frame (a loaded machine): as good as complete
+                complete = limit
         else:
             complete = limit
         if complete is None:
