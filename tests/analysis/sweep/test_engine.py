@@ -20,9 +20,11 @@ def _pid_sleep(dt: float):
     return os.getpid(), t0, time.time()
 
 
+@pytest.mark.slow
 def test_two_workers_run_tasks_in_parallel(engine):
     assert sorted(engine.worker_cores().values()) == [1.0, 1.0]
-    res = [f.result() for f in engine.map(_pid_sleep, [0.5, 0.5])]
+    # 2 s each: on a loaded machine the second task has started up to 1.4 s after the first
+    res = [f.result() for f in engine.map(_pid_sleep, [2.0, 2.0])]
     assert len({pid for pid, _, _ in res}) == 2
     (_, a0, a1), (_, b0, b1) = res
     assert min(a1, b1) > max(a0, b0)  # overlapped in time
