@@ -28,7 +28,6 @@ import json
 import math
 from pathlib import Path
 
-import filelock
 import numpy as np
 import pandas as pd
 
@@ -37,6 +36,7 @@ from analysis.outputs import ensemble_analysis_is_current
 from analysis.pipelines.analyze import analyze_ensemble
 from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from dem_cases.errors import RunDirError
+from dem_cases.runner import runner_alive
 from splitbase.files import atomic_write_text
 
 __all__ = ["STATES", "dem_observables", "point_complete", "results_table", "sweep_status",
@@ -217,19 +217,6 @@ def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
     return files
 
 
-def _lock_held(run_dir: Path) -> bool:
-    path = run_dir / ".lock"
-    if not path.exists():
-        return False
-    lock = filelock.FileLock(path, timeout=0, thread_local=False)
-    try:
-        lock.acquire()
-    except filelock.Timeout:
-        return True
-    lock.release()
-    return False
-
-
 def _run_dirs(rd: Path | None) -> list[Path]:
     """The run directories of a point: its own, or its ensemble's realizations."""
     if rd is None:
@@ -272,7 +259,7 @@ def sweep_status(out) -> dict:
                     and (bd is None or (bd / "summary.json").is_file()))
         if complete:
             state = "done"
-        elif any(_lock_held(r) for r in runs):
+        elif any(runner_alive(r) for r in runs):
             state = "running"
         elif rec.get("status") == "failed" or p.get("invalid"):
             state = "failed"
