@@ -31,16 +31,22 @@ import bandmodel
 from analysis.band.stationary import STATIONARY_FRACTION
 from bandmodel.model import BATCH, BATCH_MEMORY
 from splitbase import environment
+from splitbase.errors import Refused
 from splitbase.files import read_toml
 from splitbase.validation import errors_by_field
 
-__all__ = ["AnalysisOptions", "BandConfig", "ConfigError", "TIME_BUDGET_H", "check_time",
-           "estimate_bytes", "estimate_seconds", "load_config", "memory_limit", "parse_config",
-           "time_budget"]
+__all__ = ["AnalysisOptions", "BandConfig", "BudgetExceeded", "ConfigError", "TIME_BUDGET_H",
+           "check_time", "estimate_bytes", "estimate_seconds", "load_config", "memory_limit",
+           "parse_config", "time_budget"]
 
 
 class ConfigError(ValueError):
     """A band-model configuration field is missing, unknown or out of range."""
+
+
+class BudgetExceeded(Refused, ConfigError):
+    """A run whose estimated time exceeds the budget (:func:`check_time`); ``force`` runs
+    it anyway."""
 
 
 _Count = Annotated[StrictInt, Field(ge=1)]
@@ -356,12 +362,12 @@ def check_time(params, source: str = "config", force: bool = False,
 
     Raises
     ------
-    ConfigError
-        Naming ``H``, ``W``, ``R``, ``T``, the estimate and the budget.
+    BudgetExceeded
+        A :class:`ConfigError` naming ``H``, ``W``, ``R``, ``T``, the estimate and the budget.
     """
     est, budget = estimate_seconds(params), time_budget()
     if est > budget and not force:
-        raise ConfigError(
+        raise BudgetExceeded(
             f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
             f"{params.T} would take about {environment.duration(est)} (estimated), above the "
             f"budget of {environment.duration(budget)} ($SPLITBOTTOM_TIME_BUDGET_H); expected a "

@@ -26,6 +26,8 @@ import math
 
 from scipy import stats
 
+from splitbase.errors import Refused
+
 __all__ = ["CalibrationError", "Verdict", "at_bound"]
 
 
@@ -36,7 +38,7 @@ def at_bound(val: float, lo: float, hi: float, log: bool = False) -> bool:
     return min(abs(v - a), abs(v - b)) <= 1e-3 * (b - a)
 
 
-class CalibrationError(RuntimeError):
+class CalibrationError(Refused, RuntimeError):
     """The calibration is not meaningful; ``reasons`` lists why (the message joins them).
 
     Parameters

@@ -1,5 +1,8 @@
 """Options several commands share, defined once: the output directory, ``--overwrite``,
-``--no-progress`` and the coarse-graining grid of the field maps (parsing only)."""
+``--fresh``, ``--force``, ``--no-progress`` and the coarse-graining grid of the field maps
+(parsing only).  The three flags have one meaning each (``docs/cli_contract.rst``):
+``--overwrite`` replaces an output directory's results of another input, ``--fresh`` discards
+a run's earlier progress and starts afresh, ``--force`` proceeds past a refused check."""
 
 from __future__ import annotations
 
@@ -8,10 +11,11 @@ import re
 from collections.abc import Mapping
 
 
-def add_output(p, *, dest: str = "output", required: bool = True,
-               help: str = "output directory", **kw) -> None:
-    """``-o``: ``-o/--output`` (``dest="output"``) or ``-o/--out`` (``dest="out"``)."""
-    p.add_argument("-o", f"--{dest}", required=required, help=help, **kw)
+def add_output(p, *, required: bool = True, help: str = "output directory", **kw) -> None:
+    """``-o/--output``, the one spelling of every command's output (``args.output``; the
+    ``--out`` of 0.1 still works as argparse's abbreviation of it, with a deprecation
+    warning from :func:`analysis.cli.main.main`)."""
+    p.add_argument("-o", "--output", required=required, help=help, **kw)
 
 
 def add_overwrite(p, other: str = "another input's", note: str = "") -> None:
@@ -23,8 +27,21 @@ def add_overwrite(p, other: str = "another input's", note: str = "") -> None:
 
 
 def add_no_progress(p) -> None:
-    """``--no-progress``."""
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
+    """``--no-progress`` (bars are drawn only when stderr is a terminal anyway,
+    :func:`analysis.cli._progress.shown`)."""
+    p.add_argument("--no-progress", action="store_true",
+                   help="hide the progress bars (never drawn when stderr is not a terminal)")
+
+
+def add_fresh(p, what: str) -> None:
+    """``--fresh``: discard ``what`` (the progress or results of an earlier run of the same
+    input) and start afresh."""
+    p.add_argument("--fresh", action="store_true", help=f"discard {what} and start afresh")
+
+
+def add_force(p, refused: str) -> None:
+    """``--force``: proceed past the check that ``refused`` describes."""
+    p.add_argument("--force", action="store_true", help=f"proceed past a refused check: {refused}")
 
 
 def add_kernel(p, what: str = "the fields") -> None:

@@ -8,7 +8,8 @@ Library code reports progress through callbacks and never draws anything itself:
 - the DEM runner calls ``progress(report)`` with a ``dem_cases`` progress report per check of
   the log: :class:`StageBars` (one bar per stage).
 
-Bars go to stderr, so that the tables printed on stdout stay clean.
+Bars go to stderr, so that the tables printed on stdout stay clean, and only when stderr is a
+terminal (:func:`shown`): a log file or a pipe gets no bars, with or without ``--no-progress``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,20 @@ from collections.abc import Iterable
 
 from tqdm import tqdm
 
-__all__ = ["Counter", "StageBars"]
+__all__ = ["Counter", "StageBars", "shown", "stderr_is_terminal"]
+
+
+def stderr_is_terminal() -> bool:
+    """Whether stderr is an interactive terminal (tqdm's own test for ``disable=None``)."""
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):  # replaced by an object without it, or closed
+        return False
+
+
+def shown(enabled: bool) -> bool:
+    """Whether a bar is drawn: asked for (not ``--no-progress``) and stderr a terminal."""
+    return bool(enabled) and stderr_is_terminal()
 
 
 class _Bar:
@@ -47,7 +61,8 @@ class Counter(_Bar):
     desc, unit : str
         Label and unit of the bar.
     enabled : bool
-        ``False`` draws nothing (``--no-progress``).
+        ``False`` draws nothing (``--no-progress``); ``True`` draws the bar when stderr is a
+        terminal (:func:`shown`).
     unit_scale : bool
         Show 1.2k instead of 1200.
     """
@@ -59,7 +74,7 @@ class Counter(_Bar):
     def _open(self, total: int | None) -> tqdm:
         if self.bar is None:
             self.bar = tqdm(total=total, desc=self.desc, unit=self.unit, file=sys.stderr,
-                            unit_scale=self.unit_scale, disable=not self.enabled)
+                            unit_scale=self.unit_scale, disable=not shown(self.enabled))
         return self.bar
 
     def __call__(self, done: int, total: int | None = None) -> None:
@@ -73,7 +88,7 @@ class Counter(_Bar):
         if total is None and hasattr(frames, "__len__"):
             total = len(frames)
         return tqdm(frames, total=total, desc=self.desc, unit=self.unit, file=sys.stderr,
-                    disable=not self.enabled)
+                    disable=not shown(self.enabled))
 
 
 class StageBars(_Bar):
@@ -84,13 +99,13 @@ class StageBars(_Bar):
     """
 
     def __init__(self, enabled: bool = True) -> None:
-        self.enabled = enabled
+        self.enabled = enabled  # drawn when stderr is a terminal (shown), checked per stage
         self.bar: tqdm | None = None
         self.stage = None
         self.first = 0
 
     def __call__(self, p) -> None:
-        if not self.enabled:
+        if not shown(self.enabled):
             return
         if p.stage != self.stage:
             self.close()

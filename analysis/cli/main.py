@@ -24,6 +24,8 @@ import logging
 import signal
 import sys
 
+from analysis.cli._contract import EXIT_INPUT, EXIT_REFUSED, Parser, VersionAction
+from splitbase.errors import Refused
 from splitbase.extras import MissingExtra
 from splitbase.numbacache import ensure_cache_dir
 
@@ -36,12 +38,15 @@ COMMANDS = ("analyze", "band", "bench", "calibrate", "compare", "dem", "demo", "
 
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with the subcommands of every command module."""
-    parser = argparse.ArgumentParser(
-        prog="splitbottom",
+    parser = Parser(
+        prog="splitbottom", top=True,
         description="Granular shear in split-bottom cells: LIGGGHTS DEM, dump analysis and "
         "the fluctuating band model.",
+        epilog="Every command: -o/--output for what it writes, --no-progress where it shows "
+        "bars, -v/-q before or after the command; exit 0 passed, 1 regression or refused "
+        "result, 2 usage or input error (docs: the command-line contract).",
     )
-    parser.add_argument("-v", "--verbose", action="store_true", help="log at INFO level")
+    parser.add_argument("--version", action=VersionAction)
     parser.add_argument("--traceback", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
@@ -55,28 +60,61 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
 
 
+#: errors of the input or the usage (exit 2): a malformed or missing file, a bad option value
+#: (the library's ValueErrors: CaseError, ConfigError, RegressError, DumpFormatError,
+#: OutputConflict, ...), a missing column, an optional dependency not installed (the message
+#: names its extra)
+INPUT_ERRORS = (ValueError, LookupError, FileNotFoundError, NotADirectoryError,
+                IsADirectoryError, MissingExtra)
+#: errors of the work (exit 1): a DEM run that failed, a full disk, ...
+WORK_ERRORS = (OSError, RuntimeError)
+
+
+def _deprecated_out(argv: list[str]) -> None:
+    """``--out`` (export, report, fields and analyze before 0.2) still reaches ``--output``
+    as argparse's abbreviation of it; say so once."""
+    if any(a == "--out" or a.startswith("--out=") for a in argv):
+        print("splitbottom: warning: --out is deprecated, use -o/--output", file=sys.stderr)
+
+
+def exit_code(exc: BaseException) -> int | None:
+    """The exit code of an error the command line reports in one line (None: not one of
+    them, let it propagate): a refused check or result (:class:`splitbase.errors.Refused`)
+    1, an input or usage error 2, another error of the work 1."""
+    if isinstance(exc, Refused):
+        return EXIT_REFUSED
+    if isinstance(exc, INPUT_ERRORS):
+        return EXIT_INPUT
+    if isinstance(exc, WORK_ERRORS):
+        return EXIT_REFUSED
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``splitbottom`` console script."""
     if argv is None:  # the command line's own process (a caller passing argv keeps its own)
         signal.signal(signal.SIGTERM, _terminate)
     ensure_cache_dir()  # before any numba kernel is imported (the workers copy this cache)
     parser = build_parser()
+    _deprecated_out(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.INFO if args.verbose else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
-    )
+    if args.verbose and args.quiet:  # one before the command, the other after it
+        parser.error("-q/--quiet: not allowed with -v/--verbose")
+    level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if args.quiet and hasattr(args, "no_progress"):
+        args.no_progress = True
     if not getattr(args, "func", None):
         parser.print_help()
-        return 2
+        return EXIT_INPUT
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (ValueError, OSError, RuntimeError, LookupError, MissingExtra) as exc:
-        # MissingExtra: an optional dependency is not installed (the message names its extra)
-        if args.traceback:
+    except Exception as exc:
+        code = exit_code(exc)
+        if code is None or args.traceback:
             raise
         print(f"splitbottom {args.command}: error: {exc}", file=sys.stderr)
-        return 1
+        return code

@@ -71,13 +71,14 @@ def export(target, out, fmt: str = "vtp", *, every: int = 1, with_fields: bool =
 
 
 def report(target, out, options: FieldOptions | None = None, *, overwrite: bool = False,
-           arguments: Mapping | None = None) -> Path:
+           arguments: Mapping | None = None, progress: Callable | None = None) -> Path:
     """Write ``out/index.html`` for a run, an ensemble or a calibration directory
     (:func:`analysis.report.write_html_report`), a run or an ensemble analysed first when its
-    analysis is missing or stale; returns the page's path."""
+    analysis is missing or stale (``progress`` wraps that analysis's frame loop); returns the
+    page's path."""
     if is_run_dir(target) or is_ensemble_dir(target):
         check_run_fields(target, options or FieldOptions(spacing=MAP_SPACING))
-    ensure_analysis(target)  # a calibration directory needs none
+    ensure_analysis(target, progress=progress)  # a calibration directory needs none
     with open_output(out, "report", arguments or {"target": str(target)},
                      target_inputs(target), overwrite=overwrite):
         return Path(write_html_report(target, out, field_options=options))

@@ -9,7 +9,8 @@ adds one item ``BASELINE_DIR/regress.toml::<case>`` per case of the baseline (ma
 ``splitbottom_regress``; ``-m splitbottom_regress`` runs only these).  Each item checks its
 case as ``splitbottom regress check`` does (:func:`analysis.regress.check` with ``only`` the
 case, so the Holm family of an item is its case's observables) and fails with the table of
-the observables that moved.  Options: ``--splitbottom-realizations M`` (default 3),
+the observables that moved.  Options: ``--splitbottom-realizations M`` (default 5,
+:data:`analysis.regress.defaults.DEFAULT_REALIZATIONS`),
 ``--splitbottom-alpha`` (default 0.01), ``--splitbottom-runs-root DIR`` (where the fresh
 realizations run; default ``runs``: content-addressed, so a rerun reuses them) and
 ``--splitbottom-runs DIR ...`` (existing run or ensemble directories instead of running).
@@ -24,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+from analysis.regress.defaults import DEFAULT_REALIZATIONS
+
 MARKER = "splitbottom_regress"
 
 
@@ -31,8 +34,8 @@ def pytest_addoption(parser) -> None:
     g = parser.getgroup("splitbottom", "splitbottom regression baselines")
     g.addoption("--splitbottom-baselines", action="append", default=[], metavar="DIR",
                 help="a regress baseline directory: one test item per case (repeatable)")
-    g.addoption("--splitbottom-realizations", type=int, default=3, metavar="M",
-                help="fresh realizations per case (default 3)")
+    g.addoption("--splitbottom-realizations", type=int, default=DEFAULT_REALIZATIONS,
+                metavar="M", help=f"fresh realizations per case (default {DEFAULT_REALIZATIONS})")
     g.addoption("--splitbottom-alpha", type=float, default=0.01,
                 help="family-wise false-alarm rate per case (Holm; default 0.01)")
     g.addoption("--splitbottom-runs-root", default="runs", metavar="DIR",

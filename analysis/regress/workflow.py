@@ -42,6 +42,7 @@ from analysis.regress.baseline import (
     write_case_baseline,
     write_index,
 )
+from analysis.regress.defaults import DEFAULT_REALIZATIONS
 from analysis.regress.observables import gamma_points, observable_unit, run_observables
 from analysis.regress.stats import Comparison, Summary, compare, summarise
 from dem_cases.case import Case
@@ -124,7 +125,7 @@ def _seeds(run_dirs: Sequence[Path]) -> list[int]:
 
 
 # ---- record ------------------------------------------------------------------------------
-def record(specs: Sequence[str], out: str | os.PathLike, n: int = 5, *,
+def record(specs: Sequence[str], out: str | os.PathLike, n: int = DEFAULT_REALIZATIONS, *,
            runs_root: str | os.PathLike = "runs", np: int = 1, executor=None,
            seed: int | None = None, overwrite: bool = False, notify: Notify = _quiet,
            progress=None, arguments: dict | None = None, **run_case_kwargs) -> Baseline:
@@ -385,7 +386,8 @@ def _current_case(cb: CaseBaseline, override: Case | None) -> tuple[Case, str]:
     return cb.case, "recorded"
 
 
-def check(baseline_dir: str | os.PathLike, m: int = 3, *, runs: Sequence[str] = (),
+def check(baseline_dir: str | os.PathLike, m: int = DEFAULT_REALIZATIONS, *,
+          runs: Sequence[str] = (),
           cases: Sequence[str] = (), alpha: float = DEFAULT_ALPHA,
           runs_root: str | os.PathLike = "runs", np: int = 1, executor=None,
           seed_offset: int = 0, only: Sequence[str] = (), notify: Notify = _quiet,

@@ -1,8 +1,20 @@
-"""The CLI's tqdm adapters follow the library's progress protocols."""
+"""The CLI's tqdm adapters follow the library's progress protocols; bars are drawn only on a
+terminal."""
 
+import subprocess
+import sys
 from types import SimpleNamespace
 
+import pytest
+
+from analysis.cli import _progress
 from analysis.cli._progress import Counter, StageBars
+
+
+@pytest.fixture(autouse=True)
+def terminal(monkeypatch):
+    """stderr counts as a terminal (pytest's capture is none): the bars are drawn."""
+    monkeypatch.setattr(_progress, "stderr_is_terminal", lambda: True)
 
 
 def test_counter_takes_done_and_total_or_done_alone(capsys):
@@ -48,3 +60,23 @@ def test_stage_bars_one_bar_per_stage():
     assert bars.bar.n == 60  # a finished stage fills its bar
     bars.close()
     assert bars.bar is None
+
+
+def test_no_bars_when_stderr_is_not_a_terminal(monkeypatch, capsys):
+    monkeypatch.setattr(_progress, "stderr_is_terminal", lambda: False)
+    with Counter("events", "ev") as bar:
+        bar(5, 10)
+    assert list(Counter("frames", "frame").wrap(range(3))) == [0, 1, 2]
+    StageBars()(SimpleNamespace(stage="shear", step=50, first_step=0, last_step=100, atoms=10,
+                                values={}, done=False))
+    assert capsys.readouterr().err == ""
+
+
+def test_stderr_of_a_pipe_is_no_terminal():
+    """The real test, in a process whose stderr is a pipe (a log file behaves the same)."""
+    code = ("from analysis.cli._progress import Counter, stderr_is_terminal\n"
+            "print(stderr_is_terminal())\n"
+            "with Counter('events', 'ev') as bar:\n    bar(5, 10)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False" and out.stderr == ""

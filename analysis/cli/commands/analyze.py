@@ -8,13 +8,13 @@ explicit options override them, so dumps from any input script work with options
 
 ``analyze T1 T2 ... --ensemble`` pools dumps from anywhere as realizations of one case: each
 target (a dump file, a quoted glob pattern of one run's frames, or a run directory) is analysed
-with the same options into ``OUT/realizations/rNN/`` and the analyses are pooled as an
+with the same options into ``OUTPUT/realizations/rNN/`` and the analyses are pooled as an
 ensemble directory's are (default output ``./analysis-ensemble``).
 """
 
 from __future__ import annotations
 
-from analysis.cli._args import add_no_progress, add_output, add_overwrite
+from analysis.cli._args import add_fresh, add_no_progress, add_output, add_overwrite
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
 
@@ -116,8 +116,8 @@ def _analyze(args) -> int:
     dumps = _dump_options(args)
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with Counter("realizations", "run", enabled=not args.no_progress and ensemble) as runs:
-        res = analyze_pipeline.analyze(args.target, args.out, cell=_cell_overrides(args),
-                                       force=args.force, overwrite=args.overwrite,
+        res = analyze_pipeline.analyze(args.target, args.output, cell=_cell_overrides(args),
+                                       force=args.fresh, overwrite=args.overwrite,
                                        arguments=outputs.arguments_of(args),
                                        progress=frames.wrap, realizations=runs, **dumps)
     frames.close()
@@ -147,7 +147,7 @@ def _analyze_realizations(args, targets) -> int:
     frames = Counter("frames", "frame", enabled=not args.no_progress)
     with Counter("realizations", "run", enabled=not args.no_progress) as runs:
         result, out = analyze_pipeline.analyze_realizations(
-            targets, args.out, cell=_cell_overrides(args), overwrite=args.overwrite,
+            targets, args.output, cell=_cell_overrides(args), overwrite=args.overwrite,
             arguments=outputs.arguments_of(args), progress=frames.wrap, realizations=runs,
             **_dump_options(args))
     frames.close()
@@ -174,11 +174,10 @@ def register(sub) -> None:
                         "quoted glob pattern of one run's frames, or a run directory; the run "
                         "parameters below apply to every one); default output "
                         "./analysis-ensemble")
-    add_output(p, dest="out", required=False,
+    add_output(p, required=False,
                help="output directory (default: <run or ensemble dir>/analysis; for dumps "
                     "./analysis-<dump name> under the working directory)")
-    p.add_argument("--force", action="store_true",
-                   help="ensemble: re-analyse realizations that have an analysis already")
+    add_fresh(p, "an ensemble's analyses of its realizations (re-analyse every one)")
     add_overwrite(p)
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from analysis.cli._args import add_output, add_overwrite
+from analysis.cli._args import add_force, add_no_progress, add_output, add_overwrite
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
 
@@ -17,7 +17,8 @@ def _run(args) -> int:
     cfg = band_pipeline.as_config(args.config)  # all validation before any work
     ck = Path(args.output) / band_pipeline.CHECKPOINT
     try:
-        with Counter(f"band H={cfg.params.H}", "ev", unit_scale=True) as bar:
+        with Counter(f"band H={cfg.params.H}", "ev", enabled=not args.no_progress,
+                     unit_scale=True) as bar:
             res = band_pipeline.run_band(cfg, args.output, seed=args.seed, progress=bar,
                                          source=args.config, overwrite=args.overwrite,
                                          force=args.force,
@@ -43,7 +44,7 @@ def _run(args) -> int:
 def _reproduce(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    with Counter("band reproduce", "ev", unit_scale=True) as bar:
+    with Counter("band reproduce", "ev", enabled=not args.no_progress, unit_scale=True) as bar:
         report = band_pipeline.reproduce(out, quick=args.quick, seed=args.seed, progress=bar,
                                          only=args.only, refresh=args.refresh)
     print(report.text())
@@ -60,9 +61,9 @@ def register(sub) -> None:
     add_output(r)
     r.add_argument("--seed", type=int, default=None, help="override [run].seed")
     add_overwrite(r, "another configuration's")
-    r.add_argument("--force", action="store_true",
-                   help="run even when the estimated time exceeds the budget "
-                        "($SPLITBOTTOM_TIME_BUDGET_H, default 2 h)")
+    add_force(r, "run even when the estimated time exceeds the budget "
+                 "($SPLITBOTTOM_TIME_BUDGET_H, default 2 h)")
+    add_no_progress(r)
     r.set_defaults(func=_run)
 
     q = bsub.add_parser("reproduce", help="the paper's model figures (PNG + CSV) and exponents")
@@ -73,4 +74,5 @@ def register(sub) -> None:
                    help="refresh mode(s) to run (default both; each writes its own subdirectory)")
     q.add_argument("--only", nargs="*", default=None, metavar="PART",
                    help="run only these parts (size, same, ratio, mr, snapshots, mu, bulk)")
+    add_no_progress(q)
     q.set_defaults(func=_reproduce)

@@ -12,7 +12,7 @@ over H̃ (profile.csv, profile.png); the model evaluations are cached in DIR/cac
 
 from __future__ import annotations
 
-from analysis.cli._args import add_no_progress, add_output, add_overwrite, flag_errors
+from analysis.cli._args import add_force, add_no_progress, add_output, add_overwrite, flag_errors
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
 
@@ -67,11 +67,9 @@ def add_fit_args(p, several: bool = False) -> None:
     g.add_argument("--boot", type=int, dest="n_boot",
                    help="bootstrap refits over the DEM realizations (default 20, quick 10; "
                         "0 = off; needs an ensemble)")
-    g.add_argument("--force", action="store_true",
-                   help="return the numbers of a calibration that is not meaningful (the "
-                        "height condition fails at the best lattice, transient below the "
-                        "model's first event, χ²/dof too large), flagged UNRELIABLE, instead "
-                        "of failing")
+    add_force(g, "return the numbers of a calibration that is not meaningful (the height "
+                 "condition fails at the best lattice, transient below the model's first "
+                 "event, χ²/dof too large), flagged UNRELIABLE, instead of failing")
     g.add_argument("--quick", action="store_true", help="coarse grid and R (smoke runs)")
     g.add_argument("--no-posterior", dest="no_posterior", action="store_true",
                    help="skip the posterior over the cached model evaluations (its intervals "

@@ -73,10 +73,10 @@ def _demo(args) -> int:
                                         overwrite=args.overwrite,
                                         arguments=outputs.arguments_of(args))
     if args.band_only:
-        with manifest, _band_bar(True) as bar:
+        with manifest, _band_bar(shown) as bar:
             demo_pipeline.band_reference(out, notify=print, progress=bar)
         return 0
-    bars = [StageBars(enabled=shown), _band_bar(True),
+    bars = [StageBars(enabled=shown), _band_bar(shown),
             Counter("band-model evaluations", "eval", enabled=shown)]
 
     def notify(line: str) -> None:

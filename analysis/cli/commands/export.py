@@ -26,7 +26,7 @@ def _export(args) -> int:
     opts = analysis_fields.FieldOptions(kernel=args.kernel, width=args.width, spacing=args.spacing)
     with Counter("frames", "frame", enabled=not args.no_progress) as bar:
         written = products_pipeline.export(
-            args.target, args.out, args.format, every=args.every, with_fields=not args.no_fields,
+            args.target, args.output, args.format, every=args.every, with_fields=not args.no_fields,
             options=opts, overwrite=args.overwrite, arguments=outputs.arguments_of(args),
             progress=bar)
     for pvd in written:
@@ -41,7 +41,7 @@ def register(sub) -> None:
     p = sub.add_parser("export", help="write a run or ensemble as ParaView files (.vtp/.vtu, "
                                       ".vtr fields, .pvd)")
     p.add_argument("target", help="a run directory or an ensemble directory")
-    add_output(p, dest="out")
+    add_output(p)
     add_overwrite(p, "another run's")
     p.add_argument("--format", choices=("vtp", "vtu"), default="vtp",
                    help="frames as PolyData (vtp, default) or UnstructuredGrid (vtu)")

@@ -28,7 +28,7 @@ def _fields(args) -> int:
                                         cutoff=args.cutoff, spacing=args.spacing,
                                         every=args.every, velocity=args.velocity)
     with Counter("samples", "sample", enabled=not args.no_progress) as bar:
-        rf, paths = products_pipeline.fields(args.run, args.out, opts, stress=not args.no_stress,
+        rf, paths = products_pipeline.fields(args.run, args.output, opts, stress=not args.no_stress,
                                              overwrite=args.overwrite,
                                              arguments=outputs.arguments_of(args), progress=bar)
     f, info = rf.fields, rf.summary()
@@ -55,7 +55,7 @@ def register(sub) -> None:
                                       "with a contact dump) as CSV/NPZ and PNG maps")
     p.add_argument("run", help="a run directory (run.json), or an ensemble directory "
                                "(ensemble.json): its completed realizations pooled")
-    add_output(p, dest="out")
+    add_output(p)
     add_overwrite(p, "another run's")
     add_kernel(p)
     p.add_argument("--cutoff", type=float, default=3.0,

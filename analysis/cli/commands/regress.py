@@ -13,9 +13,12 @@ import contextlib
 import sys
 
 from analysis import regress
+from analysis.cli._args import add_no_progress, add_output, add_overwrite
 from analysis.cli._engine import add_engine_options
 from analysis.cli._engine import engine as _engine
 from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
+from analysis.regress.defaults import DEFAULT_REALIZATIONS
 
 regress_baseline = load("analysis.regress.baseline")
 outputs = load("analysis.outputs")
@@ -30,6 +33,20 @@ def _executor(args, n_tasks: int):
     return cm()
 
 
+def _bar(args) -> Counter:
+    """The realizations' bar (one per case: each case's ensemble counts from 0)."""
+    return Counter("realizations", "run", enabled=not args.no_progress)
+
+
+def _notify(say, bar: Counter):
+    """``say`` a line between the bars: the finished case's bar is closed first."""
+    def notify(line: str) -> None:
+        bar.close()
+        say(line)
+
+    return notify
+
+
 def _run_kwargs(args) -> dict:
     return {"cache_dir": args.cache_dir, "use_cache": not args.no_cache}
 
@@ -40,10 +57,10 @@ def _record(args) -> int:
                                    f"{args.realizations}")
     for spec in args.cases:  # bad cases fail now, before the engine starts
         regress_baseline.resolve_case(spec)
-    with _executor(args, args.realizations) as ex:
+    with _executor(args, args.realizations) as ex, _bar(args) as bar:
         base = regress.record(args.cases, args.output, args.realizations,
                               runs_root=args.runs_root, np=args.np, executor=ex, seed=args.seed,
-                              overwrite=args.overwrite, notify=print,
+                              overwrite=args.overwrite, notify=_notify(print, bar), progress=bar,
                               arguments=outputs.arguments_of(args), **_run_kwargs(args))
     for name, cb in base.cases.items():
         print(f"{name}: {len(cb.observables)} observables, {cb.n} realizations, hash "
@@ -59,11 +76,12 @@ def _check(args) -> int:
     if not 0.0 < args.alpha < 1.0:
         raise regress.RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), "
                                    f"got {args.alpha}")
-    with _executor(args, args.realizations) as ex:
+    with _executor(args, args.realizations) as ex, _bar(args) as bar:
         res = regress.check(args.baseline, args.realizations, runs=args.runs or (),
                             cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
                             np=args.np, executor=ex, seed_offset=args.seed_offset,
-                            notify=lambda s: print(s, file=sys.stderr), **_run_kwargs(args))
+                            notify=_notify(lambda s: print(s, file=sys.stderr), bar),
+                            progress=bar, **_run_kwargs(args))
     for line in res.notes():
         print(line)
     print("\n".join(res.table_lines(only_moved=args.only_moved)))
@@ -82,6 +100,7 @@ def _common(p, what: str) -> None:
     p.add_argument("--cache-dir", help="settled-packing cache (default RUNS_ROOT/.cache)")
     p.add_argument("--no-cache", action="store_true", help="neither reuse nor store packings")
     add_engine_options(p, "realizations")
+    add_no_progress(p)
 
 
 def register(sub) -> None:
@@ -93,14 +112,12 @@ def register(sub) -> None:
                         "ensemble statistics")
     r.add_argument("cases", nargs="+", metavar="CASE_OR_PRESET",
                    help="case TOML files or preset names")
-    r.add_argument("-o", "--output", required=True, metavar="BASELINE_DIR",
-                   help="the baseline directory")
+    add_output(r, metavar="BASELINE_DIR", help="the baseline directory")
     r.add_argument("--seed", type=int, default=None,
                    help="base seed of every case instead of its own")
-    r.add_argument("--overwrite", action="store_true",
-                   help="replace other results in BASELINE_DIR")
-    _common(r, "default 5")
-    r.set_defaults(func=_record, realizations=5)
+    add_overwrite(r, "another baseline's")
+    _common(r, f"default {DEFAULT_REALIZATIONS}")
+    r.set_defaults(func=_record, realizations=DEFAULT_REALIZATIONS)
 
     c = rsub.add_parser("check", help="rerun the baseline's cases (or take --runs) and compare "
                         "every observable; exit 1 on a regression")
@@ -118,5 +135,5 @@ def register(sub) -> None:
     c.add_argument("--junit", metavar="FILE", help="write JUnit XML")
     c.add_argument("--only-moved", action="store_true",
                    help="print only the observables that moved")
-    _common(c, "default 3")
-    c.set_defaults(func=_check, realizations=3)
+    _common(c, f"default {DEFAULT_REALIZATIONS}, as record's")
+    c.set_defaults(func=_check, realizations=DEFAULT_REALIZATIONS)

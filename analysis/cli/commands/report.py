@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from analysis.cli._args import add_field_grid, add_output, add_overwrite
+from analysis.cli._args import add_field_grid, add_no_progress, add_output, add_overwrite
 from analysis.cli._lazy import load
+from analysis.cli._progress import Counter
 
 products_pipeline = load("analysis.pipelines.products")
 analysis_fields = load("analysis.fields")
@@ -12,8 +13,11 @@ outputs = load("analysis.outputs")
 
 def _report(args) -> int:
     options = analysis_fields.FieldOptions(width=args.width, spacing=args.spacing)
-    path = products_pipeline.report(args.target, args.out, options, overwrite=args.overwrite,
-                                    arguments=outputs.arguments_of(args))
+    with Counter("frames (analysis)", "frame", enabled=not args.no_progress) as frames:
+        path = products_pipeline.report(args.target, args.output, options,
+                                        overwrite=args.overwrite,
+                                        arguments=outputs.arguments_of(args),
+                                        progress=frames.wrap)
     print(f"wrote {path}")
     return 0
 
@@ -23,8 +27,9 @@ def register(sub) -> None:
     p = sub.add_parser("report", help="write one self-contained index.html for a run, an "
                                       "ensemble or a calibration directory")
     p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
-    add_output(p, dest="out")
+    add_output(p)
     add_overwrite(p, "another target's")
     # analysis.report.MAP_SPACING (not imported: the CLI starts without matplotlib)
     add_field_grid(p, width="the maps", spacing=0.5)
+    add_no_progress(p)
     p.set_defaults(func=_report)

@@ -1,0 +1,15 @@
+"""The one error class shared across the packages: :class:`Refused`."""
+
+from __future__ import annotations
+
+__all__ = ["Refused"]
+
+
+class Refused(Exception):
+    """A mixin of the errors that refuse work or a result on purpose — a run estimated to
+    exceed its time budget, a calibration that is not meaningful — and that an explicit
+    ``force`` (``--force`` on the command line) lets through.
+
+    The command line exits 1 on them (a refused result), not 2 (an input error), even when
+    the class is also a ``ValueError``.
+    """
