@@ -6,7 +6,9 @@ average, time, command) and writes ``<dir>/<bench>-<short commit>-<UTC time>[-qu
 
 ``<dir>`` is ``benchmarks/results/`` of the source tree, or ``$SPLITBOTTOM_BENCH_RESULTS``
 when that is set (the smoke tests point it at a temporary directory, so that they never write
-into the repository).  The documentation renders the newest file of each benchmark.
+into the repository); a benchmark run from an installed package (no source tree around it)
+writes into ``./benchmark-results/`` of the working directory.  The commit is
+:func:`splitbase.buildinfo.commit`'s: git's in a checkout, the wheel's build file otherwise.  The documentation renders the newest file of each benchmark.
 
 ``figures`` is a mapping of section name to either a mapping of scalar figures (one row per
 figure) or a list of mappings with the same keys (a table, one mapping per row).
@@ -18,13 +20,13 @@ import datetime as _dt
 import os
 import platform
 import socket
-import subprocess
 import sys
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from splitbase import buildinfo
 from splitbase.files import write_json
 
 #: Environment variable that redirects the results directory (used by the smoke tests).
@@ -32,7 +34,10 @@ ENV_VAR = "SPLITBOTTOM_BENCH_RESULTS"
 #: Version of the layout of a result file.
 SCHEMA = 1
 REPO = Path(__file__).resolve().parents[1]
-DEFAULT_DIR = REPO / "benchmarks" / "results"
+#: a source tree (pyproject.toml beside benchmarks/), not site-packages
+IN_SOURCE_TREE = (REPO / "pyproject.toml").is_file()
+DEFAULT_DIR = (REPO / "benchmarks" / "results" if IN_SOURCE_TREE
+               else Path("benchmark-results").absolute())
 
 __all__ = ["DEFAULT_DIR", "ENV_VAR", "SCHEMA", "claim_directory", "git_commit", "machine_info",
            "results_dir", "write_result"]
@@ -89,24 +94,11 @@ def results_dir() -> Path:
     return DEFAULT_DIR
 
 
-def _git(*args: str) -> str | None:
-    try:
-        out = subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True,
-                             check=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip()
-
-
 def git_commit() -> dict[str, Any]:
-    """The checked-out commit: full and short hash, and whether the tree had local changes."""
-    full = _git("rev-parse", "HEAD")
-    status = _git("status", "--porcelain", "--untracked-files=no")
-    return {
-        "commit": full or "unknown",
-        "commit_short": full[:10] if full else "unknown",
-        "dirty": bool(status) if status is not None else None,
-    }
+    """The commit of the code: full and short hash, and whether the tree had local changes
+    (:func:`splitbase.buildinfo.commit`; from an installed wheel its build's commit)."""
+    c = buildinfo.commit()
+    return {k: c[k] for k in ("commit", "commit_short", "dirty")}
 
 
 def machine_info() -> dict[str, Any]:

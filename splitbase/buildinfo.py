@@ -10,6 +10,7 @@ build (``setup.py``): an installed wheel knows its commit without git.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from functools import cache
 from importlib import metadata, resources
@@ -36,9 +37,11 @@ def version() -> str:
 
 
 def _git(root: Path, *args: str) -> str | None:
+    # GIT_OPTIONAL_LOCKS=0: ``git status`` only reads (it would refresh the index otherwise)
+    env = {**os.environ, "GIT_OPTIONAL_LOCKS": "0"}
     try:
         out = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
-                             check=True, timeout=10)
+                             check=True, timeout=10, stdin=subprocess.DEVNULL, env=env)
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip()

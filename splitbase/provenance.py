@@ -27,13 +27,13 @@ import hashlib
 import json
 import logging
 import os
-import subprocess
 import sys
 from collections.abc import Iterable, Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from . import buildinfo
 from .environment import liggghts_info
 from .files import canonical_digest, write_json, write_json_in_place
 
@@ -62,31 +62,18 @@ class OutputConflict(ValueError):
     """An output directory holds results of another command or other inputs."""
 
 
-@functools.lru_cache(maxsize=1)
 def package_version() -> str:
-    """The installed ``splitbottom`` version, or ``"unknown"``."""
-    try:
-        return metadata.version("splitbottom")
-    except metadata.PackageNotFoundError:
-        return "unknown"
+    """The installed ``splitbottom`` version, or ``"unknown"``
+    (:func:`splitbase.buildinfo.version`)."""
+    return buildinfo.version()
 
 
-@functools.lru_cache(maxsize=1)
 def git_commit() -> str:
-    """The git commit of the source checkout this package runs from (``+dirty`` when it has
-    uncommitted changes), or ``"unknown"`` outside a checkout or without git."""
-    here = Path(__file__).resolve().parent
-    try:
-        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True,
-                              text=True, timeout=10, stdin=subprocess.DEVNULL)
-        if head.returncode != 0:
-            return "unknown"
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
-                                "--untracked-files=no"], capture_output=True, text=True,
-                               timeout=10, stdin=subprocess.DEVNULL)
-    except (OSError, subprocess.TimeoutExpired):
-        return "unknown"
-    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    """The commit this code was checked out or built from (``+dirty`` when the tree had
+    uncommitted changes), or ``"unknown"`` (:func:`splitbase.buildinfo.commit`: git in a
+    checkout, the wheel's build file in an installed package)."""
+    c = buildinfo.commit()
+    return c["commit"] + ("+dirty" if c["dirty"] else "")
 
 
 def provenance() -> dict[str, str]:

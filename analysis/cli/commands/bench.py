@@ -1,7 +1,9 @@
-"""``splitbottom bench NAME``: run a benchmark script from ``benchmarks/``.
+"""``splitbottom bench NAME``: run a benchmark script of the ``benchmarks`` package.
 
 The benchmarks are plain scripts (``benchmarks/bench_<name>.py``) so that they can also be run
-directly; this subcommand finds them in the source tree and passes the remaining arguments.
+directly; the package is installed beside ``analysis`` (pyproject.toml), so this subcommand
+finds them next to it — in the source tree or in an installed wheel's site-packages — runs the
+script by its path and passes the remaining arguments.
 """
 
 from __future__ import annotations
@@ -12,11 +14,12 @@ import runpy
 import sys
 from pathlib import Path
 
+#: the ``benchmarks`` package beside ``analysis`` (found by path: nothing imports it)
 BENCH_DIR = Path(__file__).resolve().parents[3] / "benchmarks"
 
 
 def available() -> list[str]:
-    """Names of the benchmark scripts in the source tree."""
+    """Names of the benchmark scripts."""
     return sorted(p.stem.removeprefix("bench_") for p in BENCH_DIR.glob("bench_*.py"))
 
 
@@ -25,10 +28,10 @@ def _bench(args) -> int:
     if args.name not in names:
         raise LookupError(
             f"unknown benchmark {args.name!r}; known: {', '.join(names) or 'none'} "
-            f"(looked in {BENCH_DIR}; benchmarks run from a source checkout)"
+            f"(looked in {BENCH_DIR})"
         )
     script = BENCH_DIR / f"bench_{args.name}.py"
-    if not args.verbose:  # benchmarks on the dask engine: its start-up is logged at INFO
+    if not getattr(args, "verbose", False):  # benchmarks on the dask engine: its start-up is logged at INFO
         try:  # distributed sets its loggers' levels when imported: import it first (here: the
             import distributed  # noqa: F401  # import is for that effect, and optional)
         except ImportError:  # pragma: no cover - the sweep extra is not installed
