@@ -8,7 +8,8 @@ average, time, command) and writes ``<dir>/<bench>-<short commit>-<UTC time>[-qu
 when that is set (the smoke tests point it at a temporary directory, so that they never write
 into the repository); a benchmark run from an installed package (no source tree around it)
 writes into ``./benchmark-results/`` of the working directory.  The commit is
-:func:`splitbase.buildinfo.commit`'s: git's in a checkout, the wheel's build file otherwise.  The documentation renders the newest file of each benchmark.
+:func:`splitbase.buildinfo.commit`'s: git's in a checkout, the wheel's build file
+otherwise.  The documentation renders the newest file of each benchmark.
 
 ``figures`` is a mapping of section name to either a mapping of scalar figures (one row per
 figure) or a list of mappings with the same keys (a table, one mapping per row).

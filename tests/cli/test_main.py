@@ -11,7 +11,7 @@ def test_help_lists_subcommands(capsys):
 
 
 def test_unknown_benchmark_is_a_clear_error(capsys):
-    assert main(["bench", "no-such-bench"]) == 1
+    assert main(["bench", "no-such-bench"]) == 2  # a usage error
     err = capsys.readouterr().err
     assert "unknown benchmark" in err and "known:" in err
 

@@ -31,7 +31,7 @@ def _bench(args) -> int:
             f"(looked in {BENCH_DIR})"
         )
     script = BENCH_DIR / f"bench_{args.name}.py"
-    if not getattr(args, "verbose", False):  # benchmarks on the dask engine: its start-up is logged at INFO
+    if not args.verbose:  # benchmarks on the dask engine: its start-up is logged at INFO
         try:  # distributed sets its loggers' levels when imported: import it first (here: the
             import distributed  # noqa: F401  # import is for that effect, and optional)
         except ImportError:  # pragma: no cover - the sweep extra is not installed
