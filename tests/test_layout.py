@@ -7,6 +7,9 @@
   never imports ``analysis.pipelines``, the pipelines never import the sweep engine, the
   regression workflow or the CLI, and nothing outside ``analysis/cli/`` imports ``analysis.cli``;
 - no module imports another top-level package's private (``_name``) module;
+- no package imports ``benchmarks``: it is installed with them (issue 25: ``splitbottom bench``
+  works from a wheel), but as scripts that ``splitbottom bench`` runs by their path, above
+  every layer;
 - no module outside the kernels is over ~600 lines, no function over ~80 lines, unless a
   ``# length:`` comment just above it or in its first lines says why.
 
@@ -107,6 +110,8 @@ def violations(root: Path) -> list[str]:
                      "an import back up the tiers of analysis"),
                     (top in PACKAGES and top != pkg and any(p.startswith("_") for p in parts[1:]),
                      "private module of another package"),
+                    (top == "benchmarks",
+                     "nothing imports the benchmarks (splitbottom bench runs them by path)"),
                 ]
                 for broken, rule in rules:
                     if broken:
@@ -244,6 +249,7 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
     ("analysis/cli/commands/dem.py", "from analysis.cli._lazy import load\n"
                                      "path = load('bandmodel._path')\n"),
     ("dem_cases/runner.py", "import lazy_loader\nio = lazy_loader.load('analysis.io')\n"),
+    ("analysis/cli/commands/bench.py", "from benchmarks._results import write_result\n"),
 ])
 def test_a_forbidden_import_is_found(tmp_path, name, source):
     root = _tree(tmp_path, {name: source})

@@ -14,7 +14,7 @@ import contextlib
 import sys
 from pathlib import Path
 
-from analysis.cli._args import add_no_progress
+from analysis.cli._args import add_fresh, add_no_progress
 from analysis.cli._engine import add_engine_options
 from analysis.cli._engine import engine as _engine
 from analysis.cli._lazy import load
@@ -260,8 +260,7 @@ def register(sub) -> None:
     r.add_argument("--wall-limit", type=float, metavar="S",
                    help="stop after S seconds of wall time (resumable; for an ensemble, per "
                    "realization)")
-    r.add_argument("--fresh", action="store_true",
-                   help="delete the run's earlier outputs (only files a run wrote), start afresh")
+    add_fresh(r, "the run's earlier progress and outputs (only files a run wrote)")
     r.add_argument("--cache-dir", help="settled-packing cache (default RUNS_ROOT/.cache or "
                    "$SPLITBOTTOM_CACHE)")
     r.add_argument("--no-cache", action="store_true", help="neither reuse nor store packings")
