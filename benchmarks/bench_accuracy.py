@@ -531,7 +531,7 @@ def _claim_study(root: Path, spec: dict) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="splitbottom bench accuracy", description=__doc__.split(
         "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("-o", "--out", type=Path, default=Path("runs/accuracy"),
+    ap.add_argument("-o", "--output", dest="out", type=Path, default=Path("runs/accuracy"),
                     help="study directory (resumable; default runs/accuracy[-quick])")
     ap.add_argument("--quick", action="store_true", help="tiny preset, minutes")
     ap.add_argument("--workers", type=int, default=2, help="engine workers (one core each)")

@@ -245,7 +245,7 @@ def _print(figures):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="6 targets at H̃ = 4, 6, R = 64")
-    ap.add_argument("-o", "--out", type=Path, default=None,
+    ap.add_argument("-o", "--output", dest="out", type=Path, default=None,
                     help="resumable directory (default /tmp/coverage_bench[_quick])")
     ap.add_argument("--ensemble", type=Path, default=DEMO,
                     help="the analysed DEM ensemble whose γ grid, height, realization count "

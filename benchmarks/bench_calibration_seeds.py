@@ -67,7 +67,7 @@ def main(argv=None):
     ap.add_argument("index", type=int, help="the bench's target number")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     ap.add_argument("--R", type=int, default=128)
-    ap.add_argument("-o", "--out", type=Path, default=Path("/tmp/coverage_seeds"))
+    ap.add_argument("-o", "--output", dest="out", type=Path, default=Path("/tmp/coverage_seeds"))
     args = ap.parse_args(argv)
     started = datetime.datetime.now(datetime.UTC)
     rows = []

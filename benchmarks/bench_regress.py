@@ -113,7 +113,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="splitbottom bench regress",
                                  description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("-o", "--out", type=Path, default=None,
+    ap.add_argument("-o", "--output", dest="out", type=Path, default=None,
                     help="benchmark directory (resumable; default runs/bench_regress[-quick])")
     ap.add_argument("--preset", default="tiny_spheres_straight")
     ap.add_argument("--n-baseline", type=int, default=8, help="baseline realizations")

@@ -134,7 +134,8 @@ def main(argv=None):
     ap.add_argument("--window", type=float, default=10.0,
                     help="window of slider displacement [d] for the spread of w(z) (default 10)")
     ap.add_argument("--band-R", type=int, default=512, help="band-model realizations")
-    ap.add_argument("-o", "--out", default="docs/analysis/bulk_zone", help="output folder")
+    ap.add_argument("-o", "--output", dest="out", default="docs/analysis/bulk_zone",
+                    help="output folder")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
