@@ -1,8 +1,8 @@
-"""The one error class shared across the packages: :class:`Refused`."""
+"""The error classes shared across the packages: :class:`Refused` and :class:`OverBudget`."""
 
 from __future__ import annotations
 
-__all__ = ["Refused"]
+__all__ = ["OverBudget", "Refused"]
 
 
 class Refused(Exception):
@@ -13,3 +13,9 @@ class Refused(Exception):
     The command line exits 1 on them (a refused result), not 2 (an input error), even when
     the class is also a ``ValueError``.
     """
+
+
+class OverBudget(Refused, ValueError):
+    """A run whose estimated time or memory is above its budget
+    (``$SPLITBOTTOM_TIME_BUDGET_H``, ``$SPLITBOTTOM_MEMORY_LIMIT_GB``): refused before any
+    work, a ``ValueError`` that names the estimate, the budget and what to change."""

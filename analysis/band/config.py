@@ -31,7 +31,7 @@ import bandmodel
 from analysis.band.stationary import STATIONARY_FRACTION
 from bandmodel.model import BATCH, BATCH_MEMORY
 from splitbase import environment
-from splitbase.errors import Refused
+from splitbase.errors import OverBudget
 from splitbase.files import read_toml
 from splitbase.validation import errors_by_field
 
@@ -44,9 +44,10 @@ class ConfigError(ValueError):
     """A band-model configuration field is missing, unknown or out of range."""
 
 
-class BudgetExceeded(Refused, ConfigError):
-    """A run whose estimated time exceeds the budget (:func:`check_time`); ``force`` runs
-    it anyway."""
+class BudgetExceeded(OverBudget, ConfigError):
+    """A run whose estimated time exceeds the budget (:func:`check_time`; ``force`` runs it
+    anyway) or whose estimated memory exceeds the limit (only a larger
+    ``$SPLITBOTTOM_MEMORY_LIMIT_GB`` lets it run)."""
 
 
 _Count = Annotated[StrictInt, Field(ge=1)]
@@ -320,7 +321,7 @@ def _check_memory(params, source: str) -> None:
         big_r = R * per_r > need / 2  # the per-realization outputs dominate
         fix = (f"fewer realizations R (each keeps {per_r / 2**20:.3g} MiB of results)" if big_r
                else "a smaller lattice H, W or fewer events T")
-        raise ConfigError(
+        raise BudgetExceeded(
             f"{source}: [model] H = {params.H}, W = {params.W}, R = {params.R}, T = "
             f"{params.T} would need about {need / 2**30:.3g} GiB, above the limit of "
             f"{limit / 2**30:.3g} GiB (half of this machine's memory, or "

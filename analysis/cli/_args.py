@@ -1,6 +1,7 @@
 """Options several commands share, defined once: the output directory, ``--overwrite``,
 ``--fresh``, ``--force``, ``--no-progress`` and the coarse-graining grid of the field maps
-(parsing only).  The three flags have one meaning each (``docs/cli_contract.rst``):
+(parsing only).  The three flags have one meaning each (``docs/cli.rst``, "The command-line
+contract"):
 ``--overwrite`` replaces an output directory's results of another input, ``--fresh`` discards
 a run's earlier progress and starts afresh, ``--force`` proceeds past a refused check."""
 

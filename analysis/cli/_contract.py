@@ -1,5 +1,5 @@
 """The command-line contract every ``splitbottom`` parser follows, in one place (parsing only;
-the docs page ``docs/cli_contract.rst`` states it for users):
+the docs page ``docs/cli.rst`` states it for users):
 
 - :class:`Parser`: every parser and subparser accepts ``-v/--verbose`` and ``-q/--quiet``, before
   or after the subcommand (a subparser's copies default to ``SUPPRESS``, so that they never
@@ -17,6 +17,8 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+
+from splitbase.buildinfo import describe
 
 __all__ = ["EXIT_INPUT", "EXIT_OK", "EXIT_REFUSED", "HelpFormatter", "Parser", "VersionAction",
            "plain"]
@@ -65,8 +67,6 @@ class VersionAction(argparse.Action):
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from splitbase.buildinfo import describe
-
         print(describe(), file=sys.stdout)
         parser.exit()
 

@@ -40,6 +40,7 @@ from analysis.observables.cell import CellParams
 from analysis.observables.profiles import _frame_args, frame_column, match_displacements
 from analysis.observables.transient import keep_types
 from splitbase import environment
+from splitbase.errors import OverBudget
 from splitbase.validation import ConfigModel
 
 __all__ = ["FieldOptions", "Fields", "check_grid", "compute_fields", "fields_from_samples",
@@ -80,8 +81,8 @@ def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples:
 
     Raises
     ------
-    ValueError
-        Naming ``spacing``, the grid's size, the estimate and the limit
+    splitbase.errors.OverBudget
+        A ValueError naming ``spacing``, the grid's size, the estimate and the limit
         (``$SPLITBOTTOM_MEMORY_LIMIT_GB``, ``$SPLITBOTTOM_TIME_BUDGET_H``).
     """
     points = float(grid.na) * float(grid.nz)
@@ -93,12 +94,12 @@ def check_grid(grid: Grid, kernel: Kernel, spacing: float, grains: int, samples:
     size = f"spacing = {spacing:g} d gives a grid of {grid.na} x {grid.nz} points"
     if need > limit:
         ok = spacing * math.sqrt(need / limit)
-        raise ValueError(f"fields: {size}, about {need / 2**30:.3g} GiB, above the limit of "
+        raise OverBudget(f"fields: {size}, about {need / 2**30:.3g} GiB, above the limit of "
                          f"{limit / 2**30:.3g} GiB ($SPLITBOTTOM_MEMORY_LIMIT_GB); expected "
                          f"--spacing >= {ok:.2g} d")
     if est > budget:
         ok = spacing * math.sqrt(est / budget)
-        raise ValueError(f"fields: {size} and {support:.3g} kernel points per grain; "
+        raise OverBudget(f"fields: {size} and {support:.3g} kernel points per grain; "
                          f"{samples} sample(s) of {grains} grains"
                          f"{' with their contact stress' if stress else ''} would take about "
                          f"{environment.duration(est)} (estimated), above the budget of "

@@ -169,7 +169,7 @@ def test_sweep_point_asking_for_more_cores_than_the_machine_is_refused_at_once(t
     for extra in ([], ["--sequential"]):
         t0 = time.perf_counter()
         rc, _, err = _cli(["sweep", f, "-o", tmp_path / "out", *extra], capsys)
-        assert rc == 1, err
+        assert rc == 2, err
         assert re.search(rf"s\.toml: \[sweep\]\.np = {available_cores() + 62} .*points 0, 1.*"
                          rf"{available_cores()} cores", err), err
         assert time.perf_counter() - t0 < 5
@@ -184,7 +184,7 @@ def test_dem_run_and_the_embedded_engine_refuse_more_ranks_than_cores(tmp_path, 
     n = available_cores() + 1
     rc, _, err = _cli(["dem", "run", "--preset", "tiny_spheres_straight", "-o", tmp_path / "r",
                        "--np", n], capsys)
-    assert rc == 1 and f"np = {n} MPI ranks" in err and f"{n - 1} cores" in err, err
+    assert rc == 2 and f"np = {n} MPI ranks" in err and f"{n - 1} cores" in err, err
     assert not (tmp_path / "r" / "run.json").exists()
     with pytest.raises(ValueError, match=f"np = {n} MPI ranks"):
         liggghts_command("in.a", "log.a", "screen.a", np=n)
@@ -229,7 +229,7 @@ def test_case_fields_liggghts_would_refuse_are_refused_before_any_run(tmp_path, 
 
     f.write_text(tomli_w.dumps(d))
     rc, _, err = _cli(["dem", "run", f, "-o", tmp_path / "r"], capsys)
-    assert rc == 1 and re.search(match, err), err
+    assert rc == 2 and re.search(match, err), err
     assert "case.toml" in err
     assert not (tmp_path / "r").exists()
 
@@ -326,7 +326,7 @@ def test_a_run_still_settling_says_so_not_give_run_json_dumps(tmp_path, capsys, 
                                                                status, todo):
     run = _copy_run(tmp_path, status, status)
     rc, _, err = _cli([command, run, "-o", tmp_path / "out"], capsys)
-    assert rc == 1, err
+    assert rc == 2, err
     assert f"the run is {status} at stage 'settle'" in err and todo in err, err
     assert "give run.json" not in err and "matches no file" not in err
 
@@ -377,7 +377,7 @@ def test_boot_on_a_single_curve_is_refused_not_ignored(tmp_path, capsys):
     curve.write_text("gamma,w\n" + "".join(f"{g},{1 + g / 10:.3f}\n" for g in range(1, 30)))
     rc, _, err = _cli(["calibrate", curve, "-o", tmp_path / "out", "--height-d", "20",
                        "--boot", "5", "--quick", "--no-progress"], capsys)
-    assert rc == 1 and "n_boot (--boot) = 5" in err and "single curve" in err, err
+    assert rc == 2 and "n_boot (--boot) = 5" in err and "single curve" in err, err
     assert "--boot 0" in err
 
 
@@ -403,7 +403,7 @@ def test_an_unwritable_junit_path_is_refused_before_the_check(tmp_path, capsys, 
     t0 = time.perf_counter()
     rc, out, err = _cli(["regress", "check", ROOT / "tests" / "data" / "baselines", "--junit",
                          path, "--sequential"], capsys)
-    assert rc == 1 and "--junit" in err and "PASSED" not in out, err
+    assert rc == 2 and "--junit" in err and "PASSED" not in out, err
     assert time.perf_counter() - t0 < 10  # refused before any realization runs
     check_junit_path(tmp_path / "new" / "dir" / "j.xml")  # a path to be created is fine
 

@@ -179,7 +179,7 @@ def test_calibrate_into_another_calibrations_directory_is_refused_before_the_ana
     main(["calibrate", str(EXAMPLE), "-o", str(out), "--quick", "--no-progress"])
     assert _manifest(out)["command"] == "calibrate"
     capsys.readouterr()
-    assert main(["calibrate", str(run), "-o", str(out), "--quick", "--no-progress"]) == 1
+    assert main(["calibrate", str(run), "-o", str(out), "--quick", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "nothing was computed" in err and "--overwrite" in err
     assert not (run / "analysis").exists()  # refused before the run was analysed
@@ -236,7 +236,7 @@ def test_foreign_dumps_pool_with_one_command_like_a_single_run(run, tmp_path, mo
 
 def test_two_paths_without_ensemble_and_one_with_are_clear_errors(run, tmp_path, capsys):
     a = _foreign_copy(run, tmp_path / "A")
-    assert main(["analyze", a, a, "--no-progress", *PARAMS]) == 1
+    assert main(["analyze", a, a, "--no-progress", *PARAMS]) == 2
     assert "pass --ensemble" in capsys.readouterr().err
     assert main(["analyze", a, "--ensemble", "--no-progress", *PARAMS]) == 1
     assert "two or more realizations" in capsys.readouterr().err
@@ -260,7 +260,7 @@ def test_an_option_an_ensemble_directory_cannot_apply_is_refused_not_recorded(
     ens = tmp_path / "ens"
     ens.mkdir()
     (ens / "ensemble.json").write_text(json.dumps({"n_realizations": 0}))
-    assert main(["analyze", str(ens), "--no-progress", *option]) == 1
+    assert main(["analyze", str(ens), "--no-progress", *option]) == 2
     err = capsys.readouterr().err
     assert option[0] in err and "cannot be applied" in err
     assert not (ens / "analysis").exists()

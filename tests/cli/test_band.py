@@ -85,7 +85,7 @@ def test_band_run_writes_all_files_and_params_rerun_identically(tmp_path, capsys
 def test_bad_config_is_a_clear_error_naming_the_field(tmp_path, capsys, edit, field):
     cfg = _write(tmp_path, SMALL.replace(*edit))
     out = tmp_path / "out"
-    assert main(["band", "run", str(cfg), "-o", str(out)]) == 1
+    assert main(["band", "run", str(cfg), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert field in err
     assert not out.exists()  # validated before any work
@@ -129,7 +129,7 @@ def test_reproduce_quick_writes_every_part(tmp_path, capsys):
 
 
 def test_reproduce_rejects_unknown_part(tmp_path, capsys):
-    assert main(["band", "reproduce", "-o", str(tmp_path), "--only", "sizes"]) == 1
+    assert main(["band", "reproduce", "-o", str(tmp_path), "--only", "sizes"]) == 2
     assert "unknown part" in capsys.readouterr().err
 
 

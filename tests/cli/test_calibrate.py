@@ -91,7 +91,7 @@ def test_readme_example_succeeds(tmp_path, capsys):
 def test_calibrate_needs_a_height(tmp_path, capsys):
     rc = main(["calibrate", str(EXAMPLE), "-o", str(tmp_path / "c"), "--quick",
                "--no-progress"])
-    assert rc == 1
+    assert rc == 2
     assert "--height-d" in capsys.readouterr().err
 
 
@@ -100,7 +100,7 @@ def test_calibrate_bad_csv(tmp_path, capsys):
     bad.write_text("gamma,w\n0.1,2\n0.2,nan\n0.3,3\n0.4,3\n")
     rc = main(["calibrate", str(bad), "-o", str(tmp_path / "c"), "--height-d", "5",
                "--no-progress"])
-    assert rc == 1
+    assert rc == 2
     assert "column 'w'" in capsys.readouterr().err
 
 

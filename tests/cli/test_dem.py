@@ -32,7 +32,7 @@ def test_render_writes_the_case_and_one_input_per_stage(tmp_path, capsys):
 
 
 def test_run_without_a_case_is_a_clear_error(capsys):
-    assert main(["dem", "run"]) == 1
+    assert main(["dem", "run"]) == 2
     assert "--preset NAME" in capsys.readouterr().err
 
 
@@ -70,7 +70,7 @@ def test_ensemble_run_records_failures_and_status_lists_realizations(tmp_path, c
     assert [ln.split()[0] for ln in lines[1:]] == ["r000", "r001", "r002"]
     assert all("failed" in ln and "liggghts-missing" in ln for ln in lines[1:])
     # the ensemble directory resumes with its own N; another N is refused
-    assert main(["dem", "run", str(ens), "--realizations", "2", "--no-progress"]) == 1
+    assert main(["dem", "run", str(ens), "--realizations", "2", "--no-progress"]) == 2
     assert "ensemble of 3 realizations" in capsys.readouterr().err
 
 
@@ -122,7 +122,7 @@ def test_an_absurd_case_file_is_refused_naming_the_file_before_any_work(tmp_path
     for cmd in ("render", "run"):
         t0 = time.perf_counter()
         assert main(["dem", cmd, str(case), "-o", str(tmp_path / "r"), "--no-progress"]
-                    if cmd == "run" else ["dem", cmd, str(case), "-o", str(tmp_path / "r")]) == 1
+                    if cmd == "run" else ["dem", cmd, str(case), "-o", str(tmp_path / "r")]) == 2
         assert time.perf_counter() - t0 < 10
         err = capsys.readouterr().err
         assert f"error: {case}: " in err and re.search(expect, err), err

@@ -82,7 +82,7 @@ def test_calibrate_twice_into_one_directory(tmp_path, capsys):
     shutil.copy(EXAMPLE, other)
     out = tmp_path / "cal"
     args = ["-o", str(out), "--quick", "--no-progress"]
-    assert main(["calibrate", str(EXAMPLE), *args]) == 1
+    assert main(["calibrate", str(EXAMPLE), *args]) == 2
     m = _manifest(out)
     assert m["command"] == "calibrate" and m["status"] == "failed"
     assert "filling height is unknown" in m["error"]["message"]
@@ -206,7 +206,7 @@ def test_fields_export_report_refuse_another_runs_results_and_change_nothing(
     assert _manifest(out)["command"] == command[0]
     before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
     capsys.readouterr()
-    assert main([command[0], str(_other_run(tmp_path)), "-o", str(out), *command[1:]]) == 1
+    assert main([command[0], str(_other_run(tmp_path)), "-o", str(out), *command[1:]]) == 2
     err = capsys.readouterr().err
     assert "refusing to mix results" in err and "--overwrite" in err
     assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before

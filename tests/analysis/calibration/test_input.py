@@ -132,5 +132,5 @@ def test_widths_in_metres_are_refused_before_any_evaluation(tmp_path, capsys):
     path = tmp_path / "m.csv"
     metres.to_csv(path, index=False)
     assert main(["calibrate", str(path), "-o", str(tmp_path / "c"), "--height-d", "8",
-                 "--quick", "--no-progress"]) == 1
+                 "--quick", "--no-progress"]) == 2
     assert "look like metres" in capsys.readouterr().err

@@ -99,4 +99,4 @@ def test_run_without_contacts_and_bad_targets(tmp_path):
     assert "mu" not in pd.read_csv(tmp_path / "o" / "fields.csv").columns
     with pytest.raises(ValueError, match="need a run directory with run.json"):
         run_fields(SPHERES, OPTS)
-    assert main(["fields", str(tmp_path / "nowhere"), "-o", str(tmp_path / "x")]) == 1
+    assert main(["fields", str(tmp_path / "nowhere"), "-o", str(tmp_path / "x")]) == 2

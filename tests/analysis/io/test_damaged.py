@@ -78,6 +78,6 @@ def test_a_frame_missing_a_position_column_names_file_and_timestep(tmp_path, cap
     assert main(["analyze", str(tmp_path / "dump.spheres_*.txt"), "-o", str(tmp_path / "o"),
                  "--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5",
                  "--speed", "0.1", "--stationary-zone", "0.008", "0.004",
-                 "--no-progress"]) == 1
+                 "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert f"file {victim}, timestep 24000: frame has no position columns" in err

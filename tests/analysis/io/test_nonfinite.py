@@ -44,7 +44,7 @@ def test_nan_positions_name_file_frame_timestep_column_and_count(tmp_path, capsy
     common = ["--geometry", "straight", "--d", "2e-3", "--timestep", "1e-5", "--no-progress",
               "--speed", "0.1", "--stationary-zone", "0.008", "0.004"]
     out = tmp_path / "o"
-    assert main(["analyze", str(bad), "-o", str(out), *common]) == 1
+    assert main(["analyze", str(bad), "-o", str(out), *common]) == 2
     err = capsys.readouterr().err
     assert "frame 2" in err and "x: 60" in err
     assert not (out / "widths.csv").exists()

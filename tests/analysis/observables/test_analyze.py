@@ -168,7 +168,7 @@ def test_cli_needs_the_drive_for_a_bare_dump(spheres_dump, tmp_path, capsys):
     path, _ = spheres_dump
     code = main(["analyze", str(path), "-o", str(tmp_path), "--geometry", "straight",
                  "--d", str(D), "--timestep", str(DT)])
-    assert code == 1
+    assert code == 2
     assert "speed [m/s] must be given" in capsys.readouterr().err
     with pytest.raises(ValueError, match="stationary_fraction"):
         CellParams("straight", d=D, timestep=DT, speed=V, stationary_fraction=2)

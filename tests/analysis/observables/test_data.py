@@ -102,7 +102,7 @@ def test_analyze_cli_on_the_shipped_dumps(tmp_path, capsys):
     common = ["--geometry", "straight", "--d", "2e-3", "--timestep", str(DT), "--no-progress"]
     # the shallow bed slides rigidly: no zone, a clear error that says what to do
     assert main(["analyze", df.SPHERES, "-o", str(tmp_path / "s"), "--speed",
-                 str(PLATE_SPEED), *common]) == 1
+                 str(PLATE_SPEED), *common]) == 2
     assert "--stationary-zone" in capsys.readouterr().err
     out = tmp_path / "r"
     assert main(["analyze", df.RODS, "-o", str(out), "--speed", "0.1",
@@ -160,5 +160,5 @@ def test_analyze_vtk_dumps_warns_when_frames_are_too_far_apart(tmp_path, caplog,
     assert "minimum image" in caplog.text
     prof = pd.read_csv(tmp_path / "profiles.csv")
     np.testing.assert_allclose(prof["u [m]"], PLATE_SPEED * 4000 * DT - 0.012, atol=1e-4)
-    assert main([*args, "--periodic", "pxf"]) == 1
+    assert main([*args, "--periodic", "pxf"]) == 2
     assert "--periodic" in capsys.readouterr().err

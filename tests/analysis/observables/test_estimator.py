@@ -275,7 +275,7 @@ def test_cli_options_of_the_estimator(tmp_path, capsys):
     ds = V * STEPS * DT
     assert widths["gamma [1]"].iloc[0] == pytest.approx(
         3 * ds * erf_one_sigma() / 6.0, rel=0.05)
-    assert main(common + ["-o", str(tmp_path / "bad"), "--types", "one"]) == 1
+    assert main(common + ["-o", str(tmp_path / "bad"), "--types", "one"]) == 2
     assert "--types" in capsys.readouterr().err
 
 

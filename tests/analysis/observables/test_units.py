@@ -20,6 +20,6 @@ def test_d_in_millimetres_is_refused_naming_the_dump_diameter(tmp_path, capsys):
         check_diameter(2e-6, frame)
     common = ["--geometry", "straight", "--timestep", "1e-5", "--no-progress",
               "--speed", "0.1", "--stationary-zone", "0.008", "0.004"]
-    assert main(["analyze", df.RODS, "--d", "2", "-o", str(tmp_path / "o"), *common]) == 1
+    assert main(["analyze", df.RODS, "--d", "2", "-o", str(tmp_path / "o"), *common]) == 2
     err = capsys.readouterr().err
     assert "d = 2 m" in err and "--d 0.00" in err and "no stationary zone" not in err

@@ -149,7 +149,7 @@ def test_table_notes_and_junit(tmp_path):
 
 
 def test_cli_refuses_before_running(tmp_path, capsys):
-    assert main(["regress", "check", str(tmp_path / "none")]) == 1
+    assert main(["regress", "check", str(tmp_path / "none")]) == 2
     assert "no such baseline directory" in capsys.readouterr().err
     assert main(["regress", "record", "no_such_preset", "-o", str(tmp_path / "o"),
                  "--sequential"]) == 1
