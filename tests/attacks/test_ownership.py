@@ -167,7 +167,7 @@ def test_band_run_with_another_seed_is_refused(tmp_path, capsys):
     assert main(["band", "run", str(cfg), "-o", str(out)]) == 0
     before = (out / "summary.json").read_bytes()
     capsys.readouterr()
-    assert main(["band", "run", str(cfg), "-o", str(out), "--seed", "5"]) == 1
+    assert main(["band", "run", str(cfg), "-o", str(out), "--seed", "5"]) == 2
     err = capsys.readouterr().err
     assert "seed:1" in err and "seed:5" in err and "--overwrite" in err
     assert (out / "summary.json").read_bytes() == before
@@ -238,7 +238,7 @@ def test_two_paths_without_ensemble_and_one_with_are_clear_errors(run, tmp_path,
     a = _foreign_copy(run, tmp_path / "A")
     assert main(["analyze", a, a, "--no-progress", *PARAMS]) == 2
     assert "pass --ensemble" in capsys.readouterr().err
-    assert main(["analyze", a, "--ensemble", "--no-progress", *PARAMS]) == 1
+    assert main(["analyze", a, "--ensemble", "--no-progress", *PARAMS]) == 2
     assert "two or more realizations" in capsys.readouterr().err
     assert main(["analyze", a, str(run), "--ensemble", "-o", str(tmp_path / "o"),
                  "--no-progress"]) == 1

@@ -47,5 +47,5 @@ def test_analyze_an_ensemble_fits_the_pooled_profile(tiny_ensemble, capsys):
     assert len(curve) == ok.sum() and curve["w_err"].gt(0).all()
     pooled, singles = ensemble_curves(ens)
     assert len(singles) == 2 and pooled.equals(curve)
-    assert main(["analyze", str(ens), "--bin-width", "0.5"]) == 1
+    assert main(["analyze", str(ens), "--bin-width", "0.5"]) == 2
     assert "--bin-width cannot be applied" in capsys.readouterr().err

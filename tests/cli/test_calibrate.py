@@ -165,4 +165,4 @@ def test_calibrate_several_targets_is_the_joint_calibration(tmp_path, capsys):
     assert "a (shared)" in text and ("one a fits" in text or "does NOT fit" in text)
     rc = main(["calibrate", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o",
                str(tmp_path / "j2"), "--height-d", "8", "--quick", "--no-progress"])
-    assert rc == 1 and "one --height-d per target" in capsys.readouterr().err
+    assert rc == 2 and "one --height-d per target" in capsys.readouterr().err

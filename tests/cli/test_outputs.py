@@ -33,7 +33,7 @@ def test_band_run_with_another_config_is_refused_and_overwrite_leaves_no_stale_f
     assert m["command"] == "band run" and m["status"] == "completed"
     assert m["inputs"][0]["path"] == str(a) and m["inputs"][0]["hash"]
     capsys.readouterr()
-    assert main(["band", "run", str(b), "-o", str(out)]) == 1
+    assert main(["band", "run", str(b), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert str(out) in err and str(a) in err and str(b) in err and "--overwrite" in err
     assert main(["band", "run", str(b), "-o", str(out), "--overwrite"]) == 0
@@ -48,7 +48,7 @@ def test_band_run_with_another_config_is_refused_and_overwrite_leaves_no_stale_f
     check_foreign(mine)
     # another seed is other results (issue 24): refused, then replaced with --overwrite
     capsys.readouterr()
-    assert main(["band", "run", str(b), "-o", str(out), "--seed", "2"]) == 1
+    assert main(["band", "run", str(b), "-o", str(out), "--seed", "2"]) == 2
     assert "seed" in capsys.readouterr().err
     assert main(["band", "run", str(b), "-o", str(out), "--seed", "2", "--overwrite"]) == 0
     assert _manifest(out)["arguments"]["seed"] == 2
@@ -67,7 +67,7 @@ def test_analyze_rods_then_spheres_into_one_directory(tmp_path, capsys):
     assert m["command"] == "analyze" and m["inputs"][0]["path"] == str(Path(df.RODS).resolve())
     assert m["options"]["d"] == 2e-3
     capsys.readouterr()
-    assert main(["analyze", df.SPHERES, "-o", str(out), *common]) == 1
+    assert main(["analyze", df.SPHERES, "-o", str(out), *common]) == 2
     err = capsys.readouterr().err
     assert "dump.rods" in err and "dump.spheres" in err and "--overwrite" in err
     assert main(["analyze", df.SPHERES, "-o", str(out), "--overwrite", *common]) == 0
@@ -89,7 +89,7 @@ def test_calibrate_twice_into_one_directory(tmp_path, capsys):
     plant_recorded(out, "stale.csv")
     mine = plant_foreign(out)
     capsys.readouterr()
-    assert main(["calibrate", str(other), *args]) == 1
+    assert main(["calibrate", str(other), *args]) == 2
     err = capsys.readouterr().err
     assert "other.csv" in err and EXAMPLE.name in err and "--overwrite" in err
     assert (out / "stale.csv").exists()

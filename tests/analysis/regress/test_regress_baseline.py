@@ -152,15 +152,15 @@ def test_cli_refuses_before_running(tmp_path, capsys):
     assert main(["regress", "check", str(tmp_path / "none")]) == 2
     assert "no such baseline directory" in capsys.readouterr().err
     assert main(["regress", "record", "no_such_preset", "-o", str(tmp_path / "o"),
-                 "--sequential"]) == 1
+                 "--sequential"]) == 2
     assert "neither a case file nor a preset" in capsys.readouterr().err
     assert main(["regress", "record", "tiny_spheres_straight", "-o", str(tmp_path / "o"),
-                 "--realizations", "1", "--sequential"]) == 1
+                 "--realizations", "1", "--sequential"]) == 2
     assert "at least 2" in capsys.readouterr().err
     b = write_baseline(tmp_path / "b")
-    assert main(["regress", "check", str(b), "--alpha", "2", "--sequential"]) == 1
+    assert main(["regress", "check", str(b), "--alpha", "2", "--sequential"]) == 2
     assert "--alpha" in capsys.readouterr().err
-    assert main(["regress", "check", str(b), "--runs", str(tmp_path), "--sequential"]) == 1
+    assert main(["regress", "check", str(b), "--runs", str(tmp_path), "--sequential"]) == 2
     assert "neither a run directory" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
