@@ -241,13 +241,13 @@ def test_two_paths_without_ensemble_and_one_with_are_clear_errors(run, tmp_path,
     assert main(["analyze", a, "--ensemble", "--no-progress", *PARAMS]) == 2
     assert "two or more realizations" in capsys.readouterr().err
     assert main(["analyze", a, str(run), "--ensemble", "-o", str(tmp_path / "o"),
-                 "--no-progress"]) == 1
+                 "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert a in err and "missing run parameters" in err
     # an unquoted glob: every frame file one realization
     frames = [str(p) for p in sorted(Path(a).parent.glob("*.gz"))]
     assert main(["analyze", *frames, "--ensemble", "-o", str(tmp_path / "o"), "--no-progress",
-                 *PARAMS]) == 1
+                 *PARAMS]) == 2
     assert "realization 0" in (err := capsys.readouterr().err) and "quote a glob" in err
     assert not (tmp_path / "o").exists()  # refused before anything was written
 
