@@ -2,7 +2,10 @@
 
 Every module of :mod:`analysis.cli.commands` defines ``register(subparsers)``, which adds its
 parsers and sets ``func`` (called with the parsed namespace, returning an exit code) on each.
-The commands parse and print only; the work is done by library functions they call.
+The commands parse and print only; the work is done by library functions they call.  Every
+parser is an :class:`analysis.cli._contract.Parser` (``-v``/``-q`` before or after the command,
+help without markup); :func:`main` maps the errors it reports in one line to the exit codes of
+the contract (:func:`exit_code`: 2 for an input or usage error, 1 for a refused result).
 
 Building the tree imports every command module, so each reaches the library's heavy modules
 through one mechanism, a ``lazy_loader.load`` proxy bound at its top
