@@ -9,11 +9,14 @@ Library code reports progress through callbacks and never draws anything itself:
   the log: :class:`StageBars` (one bar per stage).
 
 Bars go to stderr, so that the tables printed on stdout stay clean, and only when stderr is a
-terminal (:func:`shown`): a log file or a pipe gets no bars, with or without ``--no-progress``.
+terminal (:func:`shown`): a log file or a pipe gets no bars, with or without ``--no-progress``,
+unless ``$SPLITBOTTOM_PROGRESS`` is ``always`` (bars into a pipe: a test that watches them, a
+log that wants them).
 """
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Iterable
 
@@ -22,8 +25,15 @@ from tqdm import tqdm
 __all__ = ["Counter", "StageBars", "shown", "stderr_is_terminal"]
 
 
+#: ``always``: draw the bars when stderr is not a terminal too
+ENV_VAR = "SPLITBOTTOM_PROGRESS"
+
+
 def stderr_is_terminal() -> bool:
-    """Whether stderr is an interactive terminal (tqdm's own test for ``disable=None``)."""
+    """Whether stderr is an interactive terminal (tqdm's own test for ``disable=None``), or
+    ``$SPLITBOTTOM_PROGRESS`` is ``always``."""
+    if os.environ.get(ENV_VAR, "").strip().lower() == "always":
+        return True
     try:
         return sys.stderr.isatty()
     except (AttributeError, ValueError):  # replaced by an object without it, or closed

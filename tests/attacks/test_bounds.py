@@ -115,7 +115,8 @@ def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes
     cfg = _band(tmp_path, H=120, R=2, T=2500)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "analysis.cli", "band", "run", str(cfg), "-o", str(out)]
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    # the bar into the pipe: stderr is no terminal (the test reads it to time the signal)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "SPLITBOTTOM_PROGRESS": "always"}
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                             env=env, cwd=tmp_path)
     buf: list[str] = []

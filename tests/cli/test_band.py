@@ -203,7 +203,8 @@ def test_an_interrupted_band_run_resumes_to_the_uninterrupted_results(tmp_path):
 
     cfg = _write(tmp_path, RESUME)
     root = Path(__file__).resolve().parents[2]
-    env = {**__import__("os").environ, "PYTHONPATH": str(root)}
+    # the bar into the pipe: stderr is no terminal (the test reads it to time the SIGINT)
+    env = {**__import__("os").environ, "PYTHONPATH": str(root), "SPLITBOTTOM_PROGRESS": "always"}
     ref, out = tmp_path / "REF", tmp_path / "OUT"
     cmd = [sys.executable, "-m", "analysis.cli", "band", "run", str(cfg), "-o", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,

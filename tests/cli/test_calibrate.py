@@ -139,7 +139,7 @@ def test_a_shared_model_cache_serves_the_calibration_of_another_curve(tmp_path, 
         assert jb[key] == jc[key], key
     capsys.readouterr()
     assert main(["calibrate", str(other), "-o", str(tmp_path / "d"), "--model-cache",
-                 str(other), *opts]) == 1
+                 str(other), *opts]) == 2
     assert "--model-cache" in capsys.readouterr().err and not (tmp_path / "d").exists()
 
 

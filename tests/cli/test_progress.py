@@ -72,11 +72,15 @@ def test_no_bars_when_stderr_is_not_a_terminal(monkeypatch, capsys):
     assert capsys.readouterr().err == ""
 
 
-def test_stderr_of_a_pipe_is_no_terminal():
+def test_stderr_of_a_pipe_is_no_terminal_unless_asked(monkeypatch):
     """The real test, in a process whose stderr is a pipe (a log file behaves the same)."""
     code = ("from analysis.cli._progress import Counter, stderr_is_terminal\n"
             "print(stderr_is_terminal())\n"
             "with Counter('events', 'ev') as bar:\n    bar(5, 10)\n")
+    monkeypatch.delenv("SPLITBOTTOM_PROGRESS", raising=False)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "False" and out.stderr == ""
+    monkeypatch.setenv("SPLITBOTTOM_PROGRESS", "always")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "True" and "5/10" in out.stderr

@@ -133,7 +133,7 @@ def test_analyze_rod_axes_from_the_dump_local_match_the_spheres(tmp_path):
     np.testing.assert_allclose(local["S [1]"], spheres["S [1]"], atol=1e-4)
     np.testing.assert_allclose(local["theta_av [deg]"], spheres["theta_av [deg]"], atol=0.05)
     assert main(["analyze", df.RODS, "-o", str(tmp_path / "x"), "--local", df.RODS_LOCAL,
-                 "--local-names", "axis=c_msex", *common]) == 1
+                 "--local-names", "axis=c_msex", *common]) == 2
 
 
 def test_series_on_a_dump_with_insertion_skips_empty_frames(caplog):
