@@ -17,7 +17,7 @@ from numba import njit
 
 from splitbase.jit import NJIT
 
-__all__ = ["OK", "FALLBACK", "parse_block"]
+__all__ = ["OK", "FALLBACK", "NOT_DENSE", "parse_block", "parse_frame"]
 
 OK = 0
 #: The block has a token the fast path cannot convert exactly, or a syntax error.
@@ -173,3 +173,100 @@ def parse(buf, nrows: int, ncols: int, colmap: np.ndarray, nout: int):
     out = np.empty((nout, nrows), dtype=np.float64)
     status, row = parse_block(buf, nrows, ncols, colmap, out, _POW10)
     return int(status), int(row), out
+
+
+
+#: :func:`parse_frame`: the ids are not dense enough (span > 4 n), not integers, or repeat;
+#: the caller orders the rows itself (``text.id_order``), which also reports a duplicate.
+NOT_DENSE = 5
+
+
+# length: the fused frame kernel (parse, order by id, split into float and int tables) is one
+# nogil call so that a reader's threads parse frames in parallel.
+@njit(**NJIT)
+def parse_frame(buf, nrows, ncols, colmap, id_slot, is_int, scratch, slots, out_f, out_i,
+                pow10):
+    """Parse a frame's data lines, put the rows in ``id`` order and split the columns into a
+    float and an int64 table, in one call that holds no GIL.
+
+    Parameters
+    ----------
+    buf, nrows, ncols, colmap, pow10
+        As for :func:`parse_block`.
+    id_slot : int
+        Parsed column (output row of ``colmap``) holding the ids; -1 keeps the file order.
+    is_int : numpy.ndarray of bool, shape (nout,)
+        Whether parsed column k goes to ``out_i`` (else ``out_f``), in order of k.
+    scratch : numpy.ndarray of float64, shape (nout, nrows)
+        Work table (reused between frames: warm pages cost nothing to write).
+    slots : numpy.ndarray of int64, shape (>= 4 * nrows + 1,)
+        Work array for the ordering.
+    out_f, out_i : numpy.ndarray, shapes (n_float, nrows) and (n_int, nrows)
+        Filled in place, rows sorted by id when the status is ``OK``.
+
+    Returns
+    -------
+    status : int
+        ``OK``, a code of :func:`parse_block`, or ``NOT_DENSE`` (nothing written to the
+        outputs; ``scratch`` holds the table in file order).
+    row : int
+        As for :func:`parse_block`.
+    """
+    nout = scratch.shape[0]
+    status, row = parse_block(buf, nrows, ncols, colmap, scratch, pow10)
+    if status != OK:
+        return status, row
+    order = slots[:nrows]
+    ordered = True
+    if id_slot >= 0 and nrows > 1:
+        ids = scratch[id_slot]
+        for r in range(1, nrows):
+            if not ids[r] > ids[r - 1]:
+                ordered = False
+                break
+        if not ordered:
+            lo = ids[0]
+            hi = ids[0]
+            for r in range(nrows):
+                v = ids[r]
+                if v != np.floor(v):  # not an integer id: the caller sorts
+                    return NOT_DENSE, 0
+                lo = min(lo, v)
+                hi = max(hi, v)
+            span = hi - lo + 1.0
+            if span > 4.0 * nrows:
+                return NOT_DENSE, 0
+            table = slots[nrows:nrows + int(span)]
+            table[:] = -1
+            for r in range(nrows):
+                s = int(ids[r] - lo)
+                if table[s] >= 0:
+                    return NOT_DENSE, 0  # a duplicate id
+                table[s] = r
+            j = 0
+            for s in range(table.shape[0]):
+                if table[s] >= 0:
+                    order[j] = table[s]
+                    j += 1
+    kf = 0
+    ki = 0
+    for k in range(nout):
+        src = scratch[k]
+        if is_int[k]:
+            dst_i = out_i[ki]
+            ki += 1
+            if ordered:
+                for i in range(nrows):
+                    dst_i[i] = np.int64(src[i])
+            else:
+                for i in range(nrows):
+                    dst_i[i] = np.int64(src[order[i]])
+        else:
+            dst_f = out_f[kf]
+            kf += 1
+            if ordered:
+                dst_f[:] = src
+            else:
+                for i in range(nrows):
+                    dst_f[i] = src[order[i]]
+    return OK, 0

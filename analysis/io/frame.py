@@ -338,6 +338,10 @@ class Trajectory(Sequence):
         raise TypeError(f"frame index must be an int or a slice, got {type(item).__name__}")
 
     def __iter__(self) -> Iterator[Frame]:
+        ahead = getattr(self._reader, "iter_frames", None)
+        if ahead is not None:  # frames parsed ahead by the reader's threads, in order
+            yield from ahead(self._indices)
+            return
         for i in self._indices:
             yield self._reader.read_frame(int(i))
 

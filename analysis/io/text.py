@@ -14,11 +14,15 @@ the tokenizer does not handle, which also locates errors to the line.
 
 from __future__ import annotations
 
+import collections
 import gzip
+import io
+import itertools
 import mmap
 import os
 import re
 import tempfile
+import threading
 import warnings
 import weakref
 import zlib
@@ -46,6 +50,40 @@ GZIP_MAGIC = b"\x1f\x8b"
 SCALED = {"x": "xs", "y": "ys", "z": "zs", "xu": "xsu", "yu": "ysu", "zu": "zsu"}
 
 
+class SlowGzipWarning(UserWarning):
+    """A faster inflater (``isal``, ``rapidgzip``) is not installed: gzip dumps are read with
+    the standard library's zlib, about 2.5x slower."""
+
+
+_NOTICED: set[str] = set()
+
+
+def _notice(name: str, what: str) -> None:
+    """Say once per process that an optional package is missing (one line)."""
+    if name not in _NOTICED:
+        _NOTICED.add(name)
+        warnings.warn(f"{name} is not installed: {what} (pip install {name})", SlowGzipWarning,
+                      stacklevel=user_stacklevel())
+
+
+def _decompressobj():
+    """A gzip stream decompressor: ISA-L's (``isal``, ~2.5x zlib) or zlib's."""
+    try:
+        from isal import isal_zlib
+    except ImportError:
+        _notice("isal", "gzip dumps are inflated with zlib, ~2.5x slower")
+        return zlib.decompressobj(wbits=31)
+    return isal_zlib.decompressobj(31)
+
+
+def _inflate_errors():
+    try:
+        from isal import isal_zlib
+    except ImportError:
+        return (zlib.error,)
+    return (zlib.error, isal_zlib.error)
+
+
 def is_gzip(path) -> bool:
     with open(path, "rb") as fh:
         return fh.read(2) == GZIP_MAGIC
@@ -69,13 +107,14 @@ def _chunks(path, size=CHUNK):
                 yield chunk
             return
         fh.seek(0)
-        dec = zlib.decompressobj(wbits=31)
+        dec = _decompressobj()
+        errors = _inflate_errors()
         done = 0
         while raw := fh.read(size // 4):
             while raw:
                 try:
                     out = dec.decompress(raw)
-                except zlib.error as exc:
+                except errors as exc:
                     where = f" after {done} uncompressed bytes" if done else ""
                     raise DumpFormatError(f"corrupt gzip data ({exc}){where}; the file is "
                                           f"damaged", path) from None
@@ -84,7 +123,7 @@ def _chunks(path, size=CHUNK):
                     yield out
                 if dec.eof:  # another gzip member may follow
                     raw = dec.unused_data
-                    dec = zlib.decompressobj(wbits=31)
+                    dec = _decompressobj()
                 else:
                     raw = b""
         tail = dec.flush()
@@ -319,6 +358,202 @@ def _scan_plain(path, file_index, kind, frame_base):
     return frames, truncated
 
 
+def _check_last_frame(block: bytes, n: int, columns) -> int:
+    """Data lines in the last frame's bytes (a complete last line may lack its newline)."""
+    data_lines = block.count(b"\n")
+    last = block[block.rfind(b"\n") + 1:] if data_lines else block
+    if last.strip() and len(last.split()) == len(columns):
+        data_lines += 1
+    return data_lines
+
+
+def _stream_headers(chunks, path, frame_base):
+    """Find the frame markers and their 9 header lines in a stream of uncompressed chunks.
+
+    Returns ``(headers, size, incomplete)``: ``headers`` lists ``(start, data_start, lines)``,
+    ``size`` is the stream's length and ``incomplete`` the offset of a last marker whose
+    header the stream cut short (or None).  Only the current chunk and a few header bytes are
+    held: the headers of a multi-GB stream are found in one pass.
+    """
+    headers = []
+    pending = b""
+    base = 0  # stream offset of pending[0]
+    search = 0
+    size = 0
+    incomplete = None
+    for chunk in chunks:
+        size += len(chunk)
+        data = pending + chunk if pending else chunk
+        keep = None  # offset in data of a marker whose header continues in the next chunk
+        k = data.find(MARKER, search)
+        while k >= 0:
+            if base + k == 0 or data[k - 1] == 0x0A:
+                p = k
+                ends = []
+                for _ in range(HEADER_LINES):
+                    q = data.find(b"\n", p)
+                    if q < 0:
+                        break
+                    ends.append(q)
+                    p = q + 1
+                if len(ends) < HEADER_LINES:
+                    keep = k
+                    break
+                lines = [data[a:b] for a, b in zip([k] + [e + 1 for e in ends[:-1]], ends,
+                                                   strict=True)]
+                headers.append((base + k, base + p, lines))
+            k = data.find(MARKER, k + len(MARKER))
+        if keep is not None:
+            cut = keep - 1 if base + keep > 0 else keep
+        else:
+            cut = max(len(data) - len(MARKER), 0)
+        pending = data[cut:]
+        search = keep - cut if keep is not None else (1 if cut > 0 else 0)
+        base += cut
+        incomplete = base + search if keep is not None else None
+    return headers, size, incomplete
+
+
+def _scan_stream(source, path, file_index, kind, frame_base):
+    """Index the frames of a gzip dump in one pass over its inflated stream (no temporary
+    copy): like :func:`_scan_plain`, with the offsets in the uncompressed stream, which
+    ``source`` then reads at random (:class:`_GzipSource`)."""
+    frames: list[FrameIndex] = []
+    truncated = None
+    headers, size, incomplete = _stream_headers(source.chunks(), path, frame_base)
+    if size == 0:
+        return frames, "the file is empty"
+    if not headers and incomplete is None:
+        raise DumpFormatError("no 'ITEM: TIMESTEP' line: not a LIGGGHTS text dump", path)
+    starts = [h[0] for h in headers] + ([incomplete] if incomplete is not None else [])
+    for j, (k, p, lines) in enumerate(headers):
+        end = starts[j + 1] if j + 1 < len(starts) else size
+        if p > end or any(ln.startswith(MARKER) for ln in lines[1:]):
+            raise DumpFormatError(
+                "incomplete header (fewer than 9 lines before the next frame)", path,
+                frame=frame_base + j, line=1 + count_lines(path, k))
+        try:
+            timestep, n, box, boundary, columns = _parse_header(
+                lines, path, frame_base + j, 1, kind)
+        except DumpFormatError as exc:  # put the real line number in
+            raise DumpFormatError(exc.reason, path, frame=exc.frame, timestep=exc.timestep,
+                                  line=count_lines(path, k) + exc.line) from None
+        data_lines = None
+        if j + 1 == len(starts):  # the last frame: is it complete?
+            data_lines = _check_last_frame(source.read(p, end - p), n, columns)
+            if data_lines < n:
+                truncated = (f"frame {frame_base + len(frames)} (timestep {timestep}) has "
+                             f"{data_lines} of {n} data lines")
+                break
+        frames.append(FrameIndex(
+            file=file_index, start=k, data_start=p, end=end, line=None,
+            data_lines=data_lines, timestep=timestep, n=n, box=box, boundary=boundary,
+            columns=columns))
+    if incomplete is not None and truncated is None:
+        truncated = (f"header of frame {frame_base + len(frames)} (line "
+                     f"{1 + count_lines(path, incomplete)}) is incomplete")
+    return frames, truncated
+
+
+def _complete_single_member(path, size: int) -> bool:
+    """The gzip file's footer announces ``size`` uncompressed bytes (mod 2**32): one complete
+    member.  A file cut short (or of several members) fails this, but for a chance of
+    2**-32."""
+    with open(path, "rb") as fh:
+        if fh.seek(0, 2) < 18:
+            return False
+        fh.seek(-4, 2)
+        return int.from_bytes(fh.read(4), "little") == size % (1 << 32)
+
+
+def _rapidgzip():
+    try:
+        import rapidgzip
+    except ImportError:
+        _notice("rapidgzip", "a gzip dump is decompressed into a temporary file to be read "
+                             "at random")
+        return None
+    return rapidgzip
+
+
+class _GzipSource:
+    """Random access into a gzip file by offset of the uncompressed stream (``rapidgzip``).
+
+    The first pass (:meth:`chunks`) inflates the file once and leaves rapidgzip's seek index
+    (a window per ~4 MiB chunk); :meth:`read` then inflates from the nearest seek point only.
+    :meth:`close` closes the file and keeps the index in memory, so a later read reopens it
+    without a new pass.  Reads are serialized by a lock: one thread inflates while the others
+    parse.
+    """
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.size = 0  # of the uncompressed stream, known after the first pass
+        self._fh = None
+        self._index: bytes | None = None
+        self._lock = threading.Lock()
+
+    def _file(self):
+        if self._fh is None:
+            self._fh = _rapidgzip().open(str(self.path), parallelization=1)
+            if self._index is not None:
+                self._fh.import_index(io.BytesIO(self._index))
+        return self._fh
+
+    def _error(self, exc):
+        return DumpFormatError(f"corrupt gzip data ({exc}); the file is damaged", self.path)
+
+    def chunks(self, size=CHUNK):
+        """The uncompressed stream from its start, in pieces of ``size`` bytes."""
+        offset = 0
+        while True:
+            with self._lock:
+                fh = self._file()
+                try:
+                    fh.seek(offset)
+                    chunk = fh.read(size)
+                except (RuntimeError, ValueError, OSError) as exc:
+                    raise self._error(exc) from None
+            if not chunk:
+                self.size = offset
+                return
+            offset += len(chunk)
+            yield chunk
+
+    def readinto(self, offset: int, view) -> int:
+        """Fill ``view`` from ``offset`` of the uncompressed stream; bytes read."""
+        got = 0
+        with self._lock:
+            fh = self._file()
+            try:
+                fh.seek(offset)
+                while got < len(view):
+                    k = fh.readinto(view[got:])
+                    if not k:
+                        break
+                    got += k
+            except (RuntimeError, ValueError, OSError) as exc:
+                raise self._error(exc) from None
+        return got
+
+    def read(self, offset: int, size: int) -> bytes:
+        buf = bytearray(size)
+        got = self.readinto(offset, memoryview(buf))
+        return bytes(buf[:got])
+
+    def close(self):
+        with self._lock:
+            if self._fh is not None:
+                try:
+                    out = io.BytesIO()
+                    self._fh.export_index(out)
+                    self._index = out.getvalue()
+                except (RuntimeError, ValueError, OSError):
+                    self._index = None
+                self._fh.close()
+                self._fh = None
+
+
 def _decompress_to_temp(path) -> Path:
     """Decompress a gzip file (cut-short files up to the cut) into a temporary file."""
     fd, name = tempfile.mkstemp(prefix=f"{Path(path).name}.", suffix=".dump")
@@ -369,25 +604,18 @@ class TextDumpReader:
         self.path = self.paths[0] if len(self.paths) == 1 else self.paths[0].parent
         self._gz = [is_gzip(p) for p in self.paths]
         self._periodic = None if periodic is None else tuple(bool(p) for p in periodic)
-        # gzip files are decompressed once, into a temporary file that is then indexed and
-        # read like a plain dump (memory-mapped scan, direct reads); removed on close
+        # gzip files are inflated once to index them (rapidgzip keeps its seek index, and
+        # frames are inflated again from the nearest seek point); without rapidgzip, they are
+        # decompressed into a temporary file read like a plain dump, removed on close
         self._data = list(self.paths)
+        self._sources: list[_GzipSource | None] = [None] * len(self.paths)
         self._tmp: list[Path] = []
         self._finalizer = weakref.finalize(self, _remove_files, self._tmp)
+        self._local = threading.local()
         frames: list[FrameIndex] = []
         truncated = []
         for i, p in enumerate(self.paths):
-            base = len(frames) if len(self.paths) == 1 else 0
-            if self._gz[i]:
-                self._data[i] = _decompress_to_temp(p)
-                self._tmp.append(self._data[i])
-                try:
-                    fr, tr = _scan_plain(self._data[i], i, kind, base)
-                except DumpFormatError as exc:  # name the .gz file, not the temporary one
-                    raise DumpFormatError(exc.reason, p, frame=exc.frame,
-                                          timestep=exc.timestep, line=exc.line) from None
-            else:
-                fr, tr = scan(p, i, kind, frame_base=base)
+            fr, tr = self._index_file(i, p, kind, len(frames) if len(self.paths) == 1 else 0)
             frames.extend(fr)
             if tr:
                 truncated.append((i, p, tr))
@@ -421,6 +649,38 @@ class TextDumpReader:
             self.columns = tuple(self._output_names(self.columns))
 
     # -- index -----------------------------------------------------------------------------
+    def _index_file(self, i, p, kind, base):
+        """Scan file i: ``(frames, truncated)``."""
+        if not self._gz[i]:
+            return scan(p, i, kind, frame_base=base)
+        if _rapidgzip() is not None:
+            source = _GzipSource(p)
+            weakref.finalize(self, source.close)
+            try:
+                fr, tr = _scan_stream(source, p, i, kind, base)
+                ok = _complete_single_member(p, source.size)
+            except DumpFormatError as exc:
+                # a gzip error: the stream reader below says what it is and where
+                ok, fr = False, exc
+            except BaseException:
+                source.close()
+                raise
+            if ok:
+                self._sources[i] = source
+                return fr, tr
+            source.close()
+            if isinstance(fr, DumpFormatError) and not fr.reason.startswith("corrupt gzip"):
+                raise fr
+            # cut short (a run killed while writing), damaged or of several members:
+            # rapidgzip's index does not hold up to the cut; decompress into a temporary copy
+        self._data[i] = _decompress_to_temp(p)
+        self._tmp.append(self._data[i])
+        try:
+            return _scan_plain(self._data[i], i, kind, base)
+        except DumpFormatError as exc:  # name the .gz file, not the temporary one
+            raise DumpFormatError(exc.reason, p, frame=exc.frame, timestep=exc.timestep,
+                                  line=exc.line) from None
+
     @property
     def n_frames(self) -> int:
         return len(self._frames)
@@ -450,20 +710,41 @@ class TextDumpReader:
             self._tmp.append(path)
         return path
 
-    def _raw(self, fi: FrameIndex) -> np.ndarray:
-        """The data lines of a frame as uint8, plus one NUL sentinel byte."""
-        path = self._data_path(fi.file)
+    def _buffers(self, size: int, cells: int, nrows: int):
+        """This thread's work arrays, grown as needed and reused between frames (fresh
+        pages cost a page fault each, as much as parsing them): the text buffer (``size``
+        bytes and the sentinel), the float scratch table and the ordering slots."""
+        loc = self._local
+        raw = getattr(loc, "raw", None)
+        if raw is None or raw.size < size + 1:
+            loc.raw = raw = np.empty(max(size + 1, int(1.25 * size)), dtype=np.uint8)
+        scratch = getattr(loc, "scratch", None)
+        if scratch is None or scratch.size < cells:
+            loc.scratch = scratch = np.empty(max(cells, int(1.25 * cells)), dtype=np.float64)
+        slots = getattr(loc, "slots", None)
+        if slots is None or slots.size < 5 * nrows + 1:
+            loc.slots = slots = np.empty(5 * nrows + 1, dtype=np.int64)
+        return raw[:size + 1], scratch, slots
+
+    def _raw(self, fi: FrameIndex, buf: np.ndarray | None = None) -> np.ndarray:
+        """The data lines of a frame as uint8, plus one NUL sentinel byte (in ``buf`` when
+        given, of that size + 1)."""
         size = fi.end - fi.data_start
-        buf = np.empty(size + 1, dtype=np.uint8)
+        if buf is None:
+            buf = np.empty(size + 1, dtype=np.uint8)
         view = memoryview(buf)[:size]
-        got = 0
-        with open(path, "rb", buffering=0) as fh:
-            fh.seek(fi.data_start)
-            while got < size:
-                k = fh.readinto(view[got:])
-                if not k:
-                    break
-                got += k
+        source = self._sources[fi.file]
+        if source is not None:
+            got = source.readinto(fi.data_start, view)
+        else:
+            got = 0
+            with open(self._data_path(fi.file), "rb", buffering=0) as fh:
+                fh.seek(fi.data_start)
+                while got < size:
+                    k = fh.readinto(view[got:])
+                    if not k:
+                        break
+                    got += k
         if got != size:
             raise DumpFormatError(f"file shrank while reading ({got} of {size} bytes)",
                                   self.paths[fi.file], timestep=fi.timestep)
@@ -511,18 +792,55 @@ class TextDumpReader:
             if name not in slot:
                 slot[name] = len(slot)
                 colmap[fi.columns.index(name)] = slot[name]
+        data = self._parse_fast(fi, colmap, slot, out_names, src)
+        if data is None:
+            data = self._parse_general(fi, colmap, slot, out_names, src, fail, data_line)
+        periodic = self._periodic or tuple(b == "pp" for b in fi.boundary)
+        return Frame(fi.timestep, fi.box, periodic, data, boundary=fi.boundary,
+                     source=str(path))
+
+    def _parse_fast(self, fi, colmap, slot, out_names, src):
+        """The columns of a frame by the fused kernel (:func:`_tokenize.parse_frame`: parse,
+        order by id, int64 columns; no GIL held), or None when it leaves the frame to
+        :meth:`_parse_general` (a token off its exact fast path, an error, sparse or repeated
+        ids)."""
+        nout = len(slot)
+        names = list(slot)  # parsed columns in slot order
+        is_int = np.array([name in INT_COLUMNS for name in names], dtype=np.bool_)
+        raw, scratch, slots = self._buffers(fi.end - fi.data_start, nout * fi.n, fi.n)
+        self._raw(fi, raw)
+        table = scratch[:nout * fi.n].reshape(nout, fi.n)
+        id_slot = slot.get(self.id_column, -1) if self.id_column else -1
+        out_f = np.empty((int(nout - is_int.sum()), fi.n), dtype=np.float64)
+        out_i = np.empty((int(is_int.sum()), fi.n), dtype=np.int64)
+        status, _ = _tokenize.parse_frame(raw, fi.n, len(fi.columns), colmap, id_slot, is_int,
+                                          table, slots, out_f, out_i, _tokenize._POW10)
+        if status != _tokenize.OK:
+            return None
+        where = {}
+        kf = ki = 0
+        for name, flag in zip(names, is_int, strict=True):
+            if flag:
+                where[name] = out_i[ki]
+                ki += 1
+            else:
+                where[name] = out_f[kf]
+                kf += 1
+        return {name: _scaled(fi, name, where[s]) if s != name else where[s]
+                for name, s in zip(out_names, src, strict=True)}
+
+    def _parse_general(self, fi, colmap, slot, out_names, src, fail, data_line):
+        """The columns of a frame by the general path: the tokenizer (or ``float()`` per
+        field, which locates errors by line), then ``id_order``; reports repeated ids."""
         raw = self._raw(fi)
         status, row, table = _tokenize.parse(raw, fi.n, len(fi.columns), colmap, len(slot))
         if status != _tokenize.OK:
             table = _slow_parse(raw[:-1].tobytes(), fi, colmap, len(slot), fail, data_line)
-        lo = np.array([b[0] for b in fi.box])
-        length = np.array([b[1] - b[0] for b in fi.box])
         data = {}
         for name, s in zip(out_names, src, strict=True):
             col = table[slot[s]]
             if s != name:  # scaled -> box units
-                axis = "xyz".index(name[0])
-                col = lo[axis] + col * length[axis]
+                col = _scaled(fi, name, col)
             if name in INT_COLUMNS:
                 col = col.astype(np.int64)
             data[name] = col
@@ -534,14 +852,69 @@ class TextDumpReader:
             dup = np.flatnonzero(ids[1:] == ids[:-1])
             if dup.size:
                 raise fail(f"duplicate {self.id_column} {ids[dup[0]]}", None)
-        periodic = self._periodic or tuple(b == "pp" for b in fi.boundary)
-        return Frame(fi.timestep, fi.box, periodic, data, boundary=fi.boundary,
-                     source=str(path))
+        return data
+
+    def iter_frames(self, indices, workers: int | None = None):
+        """Yield the frames ``indices`` in order, parsed ahead by a pool of threads (the
+        kernel and the reads release the GIL): up to ``workers`` frames are in flight, so
+        memory stays that of a few frames however many are read.
+
+        Parameters
+        ----------
+        indices : sequence of int
+            Frames to read, in the order to yield them.
+        workers : int, optional
+            Threads (default: the CPUs this process may use, at most 4; 1 reads in the
+            calling thread).
+        """
+        workers = default_workers() if workers is None else max(1, int(workers))
+        indices = [int(i) for i in indices]
+        if workers == 1 or len(indices) < 2:
+            for i in indices:
+                yield self.read_frame(i)
+            return
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="dump-read") as pool:
+            pending = collections.deque()
+            it = iter(indices)
+            try:
+                for i in itertools.islice(it, workers):
+                    pending.append(pool.submit(self.read_frame, i))
+                while pending:
+                    frame = pending.popleft().result()
+                    nxt = next(it, None)
+                    if nxt is not None:
+                        pending.append(pool.submit(self.read_frame, nxt))
+                    yield frame
+            finally:
+                for fut in pending:
+                    fut.cancel()
 
     def close(self):
-        """Remove the temporary decompressed copies of gzip files (a later frame read
+        """Close the gzip files (their seek index is kept: a later read reopens them without
+        a new pass) and remove the temporary decompressed copies (a later frame read
         decompresses again)."""
+        for source in self._sources:
+            if source is not None:
+                source.close()
         self._finalizer()
+
+
+def default_workers() -> int:
+    """Threads that read frames in parallel: the CPUs this process may use, at most 4."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        n = os.cpu_count() or 1
+    return max(1, min(4, n))
+
+
+def _scaled(fi: FrameIndex, name: str, col: np.ndarray) -> np.ndarray:
+    """A scaled column (``xs``...) in box units, as output column ``name`` (``x``...)."""
+    axis = "xyz".index(name[0])
+    lo, hi = fi.box[axis]
+    return lo + col * (hi - lo)
 
 
 class _LazyLine:

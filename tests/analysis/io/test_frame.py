@@ -86,9 +86,32 @@ def test_same_columns_any_order_selection():
         np.testing.assert_array_equal(a[c], b[c])
 
 
-def test_context_manager_removes_the_decompressed_copy():
-    """A gzip dump is decompressed once into a temporary file (indexed and read like a plain
-    dump); closing removes it, and a later read decompresses again."""
+def test_gzip_frames_are_read_at_random_without_a_temporary_copy():
+    """With rapidgzip, a gzip dump is inflated once to index it and each frame is then
+    inflated from the nearest seek point: no temporary copy; closing closes the file and keeps
+    the seek index, and a later read reopens it."""
+    pytest.importorskip("rapidgzip")
+    full = analysis.read(D.SPHERES)
+    with analysis.read(D.SPHERES_GZ) as traj:
+        reader = traj.reader
+        assert reader._tmp == [] and reader._sources[0] is not None
+        a = traj[3]
+    assert reader._sources[0]._fh is None and reader._sources[0]._index
+    b = traj[3]  # reopens on demand, from the kept index
+    assert b.timestep == a.timestep == D.SPHERES_TIMESTEPS[3]
+    np.testing.assert_array_equal(a.positions(), full[3].positions())
+    np.testing.assert_array_equal(b.positions(), full[3].positions())
+    for k in (len(traj) - 1, 0, len(traj) // 2):  # backwards and forwards
+        np.testing.assert_array_equal(traj[k].positions(), full[k].positions())
+    traj.close()
+
+
+def test_context_manager_removes_the_decompressed_copy(monkeypatch):
+    """Without rapidgzip, a gzip dump is decompressed once into a temporary file (indexed and
+    read like a plain dump); closing removes it, and a later read decompresses again."""
+    from analysis.io import text
+
+    monkeypatch.setattr(text, "_rapidgzip", lambda: None)
     with analysis.read(D.SPHERES_GZ) as traj:
         plain = traj.reader._data[0]
         assert plain != D.SPHERES_GZ and plain.is_file()
