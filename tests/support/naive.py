@@ -18,6 +18,11 @@
   (reference of :func:`analysis.fields.kernels.deposit`).
 - :func:`parse_block`, :func:`needs_fallback`: the dump tokenizer by ``split`` and ``float()``,
   and when its exact fast path does not apply (references of ``analysis.io._tokenize``).
+- :func:`parse_frame`: a frame's columns by ``float()``, the rows sorted by id with
+  ``sorted``, the int columns by ``int()`` (reference of ``_tokenize.parse_frame``).
+- :func:`frame_headers`: the frame markers and header lines of a dump found with
+  ``splitlines`` (reference of the one-pass streaming scan of gzip dumps,
+  ``analysis.io.text._stream_headers``).
 - :func:`frame_stats`: an ensemble's per-frame mean, error and range over the realizations
   (reference of :func:`analysis.ensemble.frames.frame_means`).
 - :func:`holm`: Holm's adjusted p-values by the definition (reference of
@@ -410,6 +415,34 @@ def needs_fallback(text: bytes) -> bool:
         if len(digits) > 15 or (sig and abs(e) > 22):
             return True
     return False
+
+
+def parse_frame(text: bytes, nrows: int, ncols: int, colmap, id_slot: int, is_int):
+    """Reference of ``analysis.io._tokenize.parse_frame``: parse with :func:`parse_block`,
+    order the rows by the ids of parsed column ``id_slot`` (-1: file order) with ``sorted``,
+    and return ``(float_rows, int_rows)`` as lists of lists (ints by ``int()``)."""
+    table = parse_block(text, nrows, ncols, colmap).tolist()
+    rows = list(range(nrows))
+    if id_slot >= 0:
+        rows = sorted(rows, key=lambda r: table[id_slot][r])
+    floats = [[table[k][r] for r in rows] for k in range(len(table)) if not is_int[k]]
+    ints = [[int(table[k][r]) for r in rows] for k in range(len(table)) if is_int[k]]
+    return floats, ints
+
+
+def frame_headers(text: bytes):
+    """Reference of the streaming scan: ``(start, data_start, header_lines)`` of every
+    ``ITEM: TIMESTEP`` line that starts a line and has 9 header lines, found by walking the
+    lines of the whole text."""
+    lines = text.split(b"\n")  # every line but the last was ended by a newline
+    offsets = [0]
+    for ln in lines:
+        offsets.append(offsets[-1] + len(ln) + 1)
+    out = []
+    for i, ln in enumerate(lines):
+        if ln.startswith(b"ITEM: TIMESTEP") and i + 9 < len(lines):
+            out.append((offsets[i], offsets[i + 9], lines[i:i + 9]))
+    return out
 
 
 # --------------------------------------------------------------------------- ensemble frames
