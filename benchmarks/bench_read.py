@@ -5,19 +5,25 @@ Writes (or reuses, with ``--file``) a LIGGGHTS-style ``dump custom`` text file o
 directory, then in the same run times
 
 1. the index scan (``analysis.read``), no frame parsed;
-2. reading all columns of all frames (scan included);
+2. reading all columns of all frames (scan included), on the reader's threads (default: the
+   CPUs this process may use, at most 4) and on one thread;
 3. reading 4 of the 12 columns (``id x y z``) of all frames;
 4. ``numpy.loadtxt`` on the same file, frame by frame (header lines skipped), all columns
    and the same 4 columns (``usecols``);
 5. ``pandas.read_csv(engine="c")`` on the same frames, all columns and ``usecols``, for
-   reference (the library a hand-written tokenizer has to beat);
-6. the same dump gzip-compressed: ``analysis.read`` of the ``.gz`` against the bare gzip
-   decompression (the floor) and the plain file;
+   reference (the library a hand-written tokenizer has to beat; goal: ours >= 2.5x);
+6. the same dump gzip-compressed (level 1): ``analysis.read`` of the ``.gz`` (index pass
+   included) against each inflater alone -- zlib (the standard library), ISA-L (``isal``)
+   and rapidgzip's first pass (which the reader's index pass is) -- the floor; goal: ours
+   >= 0.85x the faster inflater alone;
+7. random access inside the ``.gz``: a middle frame from the seek index of a closed (then
+   reopened) trajectory against inflating the stream from its start up to that frame;
 
 and reports MB/s (file bytes / wall time; best of ``--repeat``), and the peak traced memory
 (tracemalloc) while streaming the first frames and all frames, which must not grow with the
-number of frames.  The values read are checked against numpy.loadtxt.  Every printed figure
-is also written as JSON under ``benchmarks/results/`` (see ``_results.py``).
+number of frames, and the resident memory added by streaming the ``.gz``.  The values read
+are checked against numpy.loadtxt.  Every printed figure is also written as JSON under
+``benchmarks/results/`` (see ``_results.py``).
 
 Usage: ``splitbottom bench read [--quick] [--size-mb 120] [--file DUMP] [--repeat 3]``
 """
@@ -35,11 +41,13 @@ import sys
 import tempfile
 import time
 import tracemalloc
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 import analysis
+from analysis.io.text import default_workers
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _results import write_result  # noqa: E402
@@ -82,10 +90,10 @@ def write_dump(path: Path, n_particles: int, n_frames: int, seed: int = 1) -> in
     return path.stat().st_size
 
 
-def read_all(path, columns=None):
+def read_all(path, columns=None, workers=None):
     traj = analysis.read(path, columns=columns)
     total = 0
-    for f in traj:
+    for f in traj.reader.iter_frames(range(len(traj)), workers=workers):
         total += f.n
     return traj, total
 
@@ -212,6 +220,8 @@ def _plain(path, mb, args, columns, subset):
     rows.append(("index scan (analysis.read)", t_scan))
     t_all, _ = best_time(lambda: read_all(path), args.repeat)
     rows.append((f"analysis.read, all {len(columns)} columns (scan incl.)", t_all))
+    t_one, _ = best_time(lambda: read_all(path, workers=1), args.repeat)
+    rows.append((f"analysis.read, all {len(columns)} columns, 1 thread", t_one))
     t_sub, _ = best_time(lambda: read_all(path, columns=list(subset)), args.repeat)
     rows.append((f"analysis.read, {len(subset)} columns ({' '.join(subset)})", t_sub))
     sub_idx = [columns.index(c) for c in subset]
@@ -240,6 +250,16 @@ def _plain(path, mb, args, columns, subset):
               f"{mb / t_all[1]:.0f} MB/s cpu (target >= 200)")
         fig["speedup_over_loadtxt_wall"] = t_lt[0] / t_all[0]
         fig["speedup_over_loadtxt_cpu"] = t_lt[1] / t_all[1]
+    print(f"all columns: {mb / t_all[0]:.0f} MB/s wall on {default_workers()} threads "
+          f"(goal >= 500 idle), {t_pd[0] / t_all[0]:.2f}x pandas' C engine (goal >= 2.5); "
+          f"1 thread: {mb / t_one[0]:.0f} MB/s, {t_pd[0] / t_one[0]:.2f}x pandas")
+    fig["threads"] = default_workers()
+    fig["mb_per_s_all"] = mb / t_all[0]
+    fig["mb_per_s_all_1_thread"] = mb / t_one[0]
+    fig["mb_per_s_pandas"] = mb / t_pd[0]
+    fig["speedup_over_pandas_wall"] = t_pd[0] / t_all[0]
+    fig["speedup_over_pandas_wall_1_thread"] = t_pd[0] / t_one[0]
+    fig["speedup_over_pandas_cpu"] = t_pd[1] / t_all[1]
     print(f"{len(subset)} of {len(columns)} columns: {t_all[0] / t_sub[0]:.2f}x faster than "
           f"all columns (wall), {t_all[1] / t_sub[1]:.2f}x (cpu)")
     fig["subset_speedup_wall"] = t_all[0] / t_sub[0]
@@ -247,38 +267,122 @@ def _plain(path, mb, args, columns, subset):
     return fig, t_all, n_frames
 
 
+def _inflaters(gz):
+    """Each inflater alone on the .gz, as ``name -> callable`` (those installed)."""
+    def zlib_alone():
+        dec = zlib.decompressobj(wbits=31)
+        with open(gz, "rb", buffering=0) as fh:
+            while raw := fh.read(1 << 20):
+                dec.decompress(raw)
+
+    out = {"zlib (standard library)": zlib_alone}
+    try:
+        from isal import isal_zlib
+
+        def isal_alone():
+            dec = isal_zlib.decompressobj(31)
+            with open(gz, "rb", buffering=0) as fh:
+                while raw := fh.read(1 << 20):
+                    dec.decompress(raw)
+
+        out["isal (ISA-L)"] = isal_alone
+    except ImportError:
+        print("isal is not installed: no ISA-L figure")
+    try:
+        import rapidgzip
+
+        def rapidgzip_alone():
+            with rapidgzip.open(str(gz), parallelization=1) as fh:
+                while fh.read(1 << 22):
+                    pass
+
+        out["rapidgzip first pass (the index pass)"] = rapidgzip_alone
+    except ImportError:
+        print("rapidgzip is not installed: no rapidgzip figure")
+    return out
+
+
 def _gzip(path, tmp, mb, args, columns, subset, t_all):
-    """Section 6: the same dump gzip-compressed (level 1); the reader decompresses it once
-    into a temporary file and then reads it like the plain one."""
+    """Section 6: the same dump gzip-compressed (level 1) against each inflater alone."""
     gz = Path(tmp) / "dump.bench.gz"
     t0 = time.perf_counter()
     with open(path, "rb") as src, gzip.open(gz, "wb", compresslevel=1) as dst:
         while chunk := src.read(1 << 24):
             dst.write(chunk)
     gz_mb, took = gz.stat().st_size / 1e6, time.perf_counter() - t0
-    print(f"\ngzip: {gz_mb:.1f} MB compressed (level 1, {took:.1f} s)")
-
-    def inflate():
-        with gzip.open(gz, "rb") as fh:
-            while fh.read(1 << 24):
-                pass
-
-    g_dec, _ = best_time(inflate, args.repeat)
+    print(f"\ngzip: {gz_mb:.1f} MB compressed (level 1, {took:.1f} s); MB/s of uncompressed "
+          f"bytes")
+    timed = [(f"{name} alone", best_time(fn, args.repeat)[0])
+             for name, fn in _inflaters(gz).items()]
     g_all, _ = best_time(lambda: read_all(gz), args.repeat)
     g_sub, _ = best_time(lambda: read_all(gz, columns=list(subset)), args.repeat)
-    rows = [_row(name, t, mb) for name, t in (
-        ("gzip decompression alone (the floor)", g_dec),
-        (f"analysis.read .gz, all {len(columns)} columns", g_all),
-        (f"analysis.read .gz, {len(subset)} columns", g_sub))]
-    print(f"(MB/s of uncompressed bytes) all columns from .gz: {g_all[0] / g_dec[0]:.2f}x "
-          f"the decompression alone, {g_all[0] / t_all[0]:.2f}x the plain file")
-    return {"compressed_mb": gz_mb, "compress_s": took, "readers": rows,
-            "all_vs_decompression": g_all[0] / g_dec[0], "all_vs_plain": g_all[0] / t_all[0]}
+    timed += [(f"analysis.read .gz, all {len(columns)} columns", g_all),
+              (f"analysis.read .gz, {len(subset)} columns", g_sub)]
+    rows = [_row(name, t, mb) for name, t in timed]
+    floor = {name: t for name, t in timed if name.endswith(" alone")}
+    fastest = min(floor, key=lambda k: floor[k][0])
+    ratio = floor[fastest][0] / g_all[0]
+    print(f"all columns from .gz: {mb / g_all[0]:.0f} MB/s, {ratio:.2f}x the fastest inflater "
+          f"alone ({fastest}, {mb / floor[fastest][0]:.0f} MB/s; goal >= 0.85x), "
+          f"{floor['zlib (standard library) alone'][0] / g_all[0]:.2f}x zlib alone, "
+          f"{t_all[0] / g_all[0]:.2f}x the plain file")
+    fig = {"compressed_mb": gz_mb, "compress_s": took, "readers": rows,
+           "fastest_inflater": fastest, "all_vs_fastest_inflater": ratio,
+           "all_vs_zlib": floor["zlib (standard library) alone"][0] / g_all[0],
+           "all_vs_plain": g_all[0] / t_all[0]}
+    fig.update(_random_access(gz, args.repeat))
+    fig.update(_gzip_memory(gz))
+    return fig
+
+
+def _random_access(gz, repeat):
+    """Section 7: a middle frame of the .gz from the seek index (the trajectory closed, so the
+    file is reopened and nothing is cached) against inflating the stream up to that frame."""
+    traj = analysis.read(gz)
+    mid = len(traj) // 2
+    fi = traj.reader.index(mid)
+
+    def indexed():
+        traj.close()
+        return traj[mid]
+
+    def sequential():
+        with gzip.open(gz, "rb") as fh:  # what a reader without an index does
+            fh.seek(fi.start)  # inflates everything before the frame
+            fh.read(fi.end - fi.start)
+
+    t_idx, frame = best_time(indexed, repeat)
+    t_seq, _ = best_time(sequential, repeat)
+    if frame.timestep != fi.timestep:
+        raise AssertionError("the middle frame read at random has the wrong timestep")
+    print(f"middle frame {mid} of {len(traj)} in the .gz: {t_idx[0] * 1e3:.1f} ms from the "
+          f"seek index (reopened, parsed) against {t_seq[0] * 1e3:.1f} ms inflating up to it "
+          f"(gzip module, not parsed): {t_seq[0] / t_idx[0]:.1f}x")
+    traj.close()
+    return {"random_frame": mid, "random_frame_ms": t_idx[0] * 1e3,
+            "sequential_to_frame_ms": t_seq[0] * 1e3, "random_speedup": t_seq[0] / t_idx[0]}
+
+
+def _gzip_memory(gz):
+    """Resident memory added by streaming every frame of the .gz (rapidgzip keeps a bounded
+    cache of inflated chunks)."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not on Linux
+        return {}
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+    with analysis.read(gz) as traj:
+        for _ in traj:
+            pass
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+    print(f"max RSS of this process before/after streaming the .gz: {before:.0f} / "
+          f"{after:.0f} MB")
+    return {"max_rss_before_gz_mb": before, "max_rss_after_gz_mb": after}
 
 
 def _memory(path, mb, n_frames):
     """Peak traced memory streaming a quarter of the frames and all of them."""
-    few = max(2, n_frames // 4)
+    few = max(2 * default_workers() + 1, n_frames // 4)  # more than the frames in flight
     peak_few = peak_memory(path, few)
     peak_all = peak_memory(path, n_frames)
     frame_mb = mb / n_frames

@@ -1,32 +1,28 @@
 """Readers for LIGGGHTS text dumps: ``dump custom`` (``ITEM: ATOMS``) and ``dump local``
 (``ITEM: ENTRIES``), plain or gzip, one file with many frames or one file per frame.
 
-The reader scans each file once for the ``ITEM: TIMESTEP`` lines and records each frame's byte
-offset and header (timestep, count, box, boundary flags, columns) without parsing the data
-lines: plain files are memory-mapped and searched with ``mmap.find`` (about 1.5 GB/s; line
-numbers are counted only when an error message needs one, and the data lines only for the
-last frame, to detect truncation); gzip files are decompressed once, in chunks, into a
-temporary file that is then scanned and read the same way (removed by ``close``).  A frame is
-parsed only when it is accessed, by the numba tokenizer of :mod:`analysis.io._tokenize`
-(which skips unrequested columns), with a general slow path (``float()`` per field) for what
-the tokenizer does not handle, which also locates errors to the line.
+The reader indexes each file once (:mod:`analysis.io.scan`: each frame's byte offsets and
+header, no data line parsed): plain files are memory-mapped and searched; gzip files are
+inflated once in a stream (:mod:`analysis.io.gzip_source`), and their frames are then read
+at random inside the ``.gz`` through rapidgzip's seek index (a file cut short, damaged, of
+several members, or without rapidgzip: a temporary decompressed copy, removed by ``close``).
+A frame is parsed only when it is accessed, by the numba kernel of
+:mod:`analysis.io._tokenize` (which skips unrequested columns, orders the rows by id and holds
+no GIL, so that iteration parses the next frames ahead on threads), with a general slow path
+(``float()`` per field) for what the kernel does not handle, which also locates errors to the
+line.
 """
 
 from __future__ import annotations
 
 import collections
-import gzip
-import io
 import itertools
-import mmap
 import os
 import re
-import tempfile
 import threading
 import warnings
 import weakref
 import zlib
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -39,96 +35,29 @@ from analysis.io.frame import (
     TruncatedFrameWarning,
     user_stacklevel,
 )
+from analysis.io.gzip_source import (
+    GzipSource,
+    complete_single_member,
+    decompress_to_temp,
+    is_gzip,
+    open_dump,
+    rapidgzip_module,
+    remove_files,
+)
+from analysis.io.scan import (
+    HEADER_LINES,
+    MARKER,
+    FrameIndex,
+    count_lines,
+    scan,
+    scan_plain,
+    scan_stream,
+)
 
-__all__ = ["TextDumpReader", "is_gzip", "sniff_text"]
-
-MARKER = b"ITEM: TIMESTEP"
-CHUNK = 1 << 22  # 4 MiB of (uncompressed) text per read while scanning
-GZIP_MAGIC = b"\x1f\x8b"
+__all__ = ["TextDumpReader", "default_workers", "id_order", "is_gzip", "sniff_text"]
 
 #: Scaled column -> the box-unit column it is converted to when the latter is requested.
 SCALED = {"x": "xs", "y": "ys", "z": "zs", "xu": "xsu", "yu": "ysu", "zu": "zsu"}
-
-
-class SlowGzipWarning(UserWarning):
-    """A faster inflater (``isal``, ``rapidgzip``) is not installed: gzip dumps are read with
-    the standard library's zlib, about 2.5x slower."""
-
-
-_NOTICED: set[str] = set()
-
-
-def _notice(name: str, what: str) -> None:
-    """Say once per process that an optional package is missing (one line)."""
-    if name not in _NOTICED:
-        _NOTICED.add(name)
-        warnings.warn(f"{name} is not installed: {what} (pip install {name})", SlowGzipWarning,
-                      stacklevel=user_stacklevel())
-
-
-def _decompressobj():
-    """A gzip stream decompressor: ISA-L's (``isal``, ~2.5x zlib) or zlib's."""
-    try:
-        from isal import isal_zlib
-    except ImportError:
-        _notice("isal", "gzip dumps are inflated with zlib, ~2.5x slower")
-        return zlib.decompressobj(wbits=31)
-    return isal_zlib.decompressobj(31)
-
-
-def _inflate_errors():
-    try:
-        from isal import isal_zlib
-    except ImportError:
-        return (zlib.error,)
-    return (zlib.error, isal_zlib.error)
-
-
-def is_gzip(path) -> bool:
-    with open(path, "rb") as fh:
-        return fh.read(2) == GZIP_MAGIC
-
-
-def _open(path):
-    return gzip.open(path, "rb") if is_gzip(path) else open(path, "rb")
-
-
-def _chunks(path, size=CHUNK):
-    """Yield the (uncompressed) content of a plain or gzip file in pieces of about ``size``.
-
-    For gzip, the stream is decompressed with :mod:`zlib` (multi-member files included) so
-    that a file cut short -- a run killed while writing -- yields everything up to the cut
-    instead of raising like :class:`gzip.GzipFile`.
-    """
-    with open(path, "rb") as fh:
-        if fh.read(2) != GZIP_MAGIC:
-            fh.seek(0)
-            while chunk := fh.read(size):
-                yield chunk
-            return
-        fh.seek(0)
-        dec = _decompressobj()
-        errors = _inflate_errors()
-        done = 0
-        while raw := fh.read(size // 4):
-            while raw:
-                try:
-                    out = dec.decompress(raw)
-                except errors as exc:
-                    where = f" after {done} uncompressed bytes" if done else ""
-                    raise DumpFormatError(f"corrupt gzip data ({exc}){where}; the file is "
-                                          f"damaged", path) from None
-                done += len(out)
-                if out:
-                    yield out
-                if dec.eof:  # another gzip member may follow
-                    raw = dec.unused_data
-                    dec = _decompressobj()
-                else:
-                    raw = b""
-        tail = dec.flush()
-        if tail:
-            yield tail
 
 
 def _check_names_against_headers(paths, frames) -> None:
@@ -157,7 +86,7 @@ def _check_names_against_headers(paths, frames) -> None:
 def sniff_text(path) -> str | None:
     """``"custom"`` or ``"local"`` for a LIGGGHTS text dump (plain or gzip), else None."""
     try:
-        with _open(path) as fh:
+        with open_dump(path) as fh:
             head = fh.read(4096)
     except zlib.error as exc:
         raise DumpFormatError(f"corrupt gzip data ({exc}); the file is damaged", path) from None
@@ -170,410 +99,6 @@ def sniff_text(path) -> str | None:
     return "custom"
 
 
-@dataclass(frozen=True)
-class FrameIndex:
-    """Where a frame is and what its header says (made by the scan, no data parsed)."""
-
-    file: int  # index into the reader's file list
-    start: int  # byte offset of "ITEM: TIMESTEP" in the uncompressed stream
-    data_start: int  # byte offset of the first data line
-    end: int  # byte offset just past the frame
-    line: int | None  # 1-based line number of "ITEM: TIMESTEP" (None: count on demand)
-    data_lines: int | None  # newline-terminated lines in the data (None: not counted)
-    timestep: int
-    n: int
-    box: tuple
-    boundary: tuple
-    columns: tuple
-
-
-def _header_error(reason, path, frame, timestep, line):
-    return DumpFormatError(reason, path, frame=frame, timestep=timestep, line=line)
-
-
-def _parse_header(lines: list[bytes], path, frame: int, line0: int, kind: str):
-    """Parse the 9 header lines of a frame; returns (timestep, n, box, boundary, columns)."""
-    count_item = b"ITEM: NUMBER OF ATOMS" if kind == "custom" else b"ITEM: NUMBER OF ENTRIES"
-    body_item = b"ITEM: ATOMS" if kind == "custom" else b"ITEM: ENTRIES"
-    timestep = None
-    try:
-        timestep = int(lines[1])
-    except ValueError:
-        raise _header_error(
-            f"timestep {lines[1].decode(errors='replace').strip()!r} is not an integer",
-            path, frame, None, line0 + 1) from None
-    if not lines[2].startswith(count_item):
-        raise _header_error(
-            f"expected {count_item.decode()!r}, found {lines[2].decode(errors='replace')!r}",
-            path, frame, timestep, line0 + 2)
-    try:
-        n = int(lines[3])
-    except ValueError:
-        raise _header_error(
-            f"count {lines[3].decode(errors='replace').strip()!r} is not an integer",
-            path, frame, timestep, line0 + 3) from None
-    if n < 0:
-        raise _header_error(f"negative count {n}", path, frame, timestep, line0 + 3)
-    if not lines[4].startswith(b"ITEM: BOX BOUNDS"):
-        raise _header_error(
-            f"expected 'ITEM: BOX BOUNDS', found {lines[4].decode(errors='replace')!r}",
-            path, frame, timestep, line0 + 4)
-    flags = lines[4][len(b"ITEM: BOX BOUNDS"):].decode(errors="replace").split()
-    if flags[:3] == ["xy", "xz", "yz"]:
-        raise _header_error(
-            "triclinic box (tilt factors xy xz yz) is not supported; only orthogonal boxes "
-            "are read", path, frame, timestep, line0 + 4)
-    if len(flags) == 0:
-        flags = ["pp", "pp", "pp"]
-    if len(flags) != 3 or any(len(f) != 2 or set(f) - set("pfsm") for f in flags):
-        raise _header_error(
-            f"boundary flags {' '.join(flags)!r} are not three of pp/ff/fm/ss...",
-            path, frame, timestep, line0 + 4)
-    box = []
-    for k in range(3):
-        vals = lines[5 + k].split()
-        if len(vals) != 2:
-            raise _header_error(
-                f"box bounds line has {len(vals)} values, expected 2 (lo hi)"
-                + ("; 3 values mean a triclinic box, which is not supported"
-                   if len(vals) == 3 else ""),
-                path, frame, timestep, line0 + 5 + k)
-        try:
-            box.append((float(vals[0]), float(vals[1])))
-        except ValueError:
-            raise _header_error(
-                f"box bounds {lines[5 + k].decode(errors='replace').strip()!r} are not numbers",
-                path, frame, timestep, line0 + 5 + k) from None
-    if not lines[8].startswith(body_item):
-        raise _header_error(
-            f"expected {body_item.decode()!r}, found {lines[8].decode(errors='replace')!r}",
-            path, frame, timestep, line0 + 8)
-    columns = tuple(lines[8][len(body_item):].decode(errors="replace").split())
-    if not columns:
-        raise _header_error("no column names", path, frame, timestep, line0 + 8)
-    if len(set(columns)) != len(columns):
-        raise _header_error(
-            f"duplicate column names in {' '.join(columns)!r}", path, frame, timestep,
-            line0 + 8)
-    return timestep, n, tuple(box), tuple(flags), columns
-
-
-HEADER_LINES = 9
-
-
-def scan(path, file_index: int, kind: str, frame_base: int = 0):
-    """Index the frames of one text dump in one pass: ``(frames, truncated)``.
-
-    Plain files are memory-mapped and searched for the markers without copying or counting
-    lines (line numbers are counted only when an error message needs them); a gzip file must be
-    decompressed first (:class:`TextDumpReader` does).  ``truncated`` says why the last frame
-    was dropped, or is None.
-    """
-    if is_gzip(path):
-        raise ValueError(f"scan: {path} is gzip-compressed; decompress it first "
-                         "(TextDumpReader does, into a temporary file)")
-    return _scan_plain(path, file_index, kind, frame_base)
-
-
-def count_lines(path, offset: int) -> int:
-    """Newlines in the first ``offset`` (uncompressed) bytes of a file."""
-    total = 0
-    done = 0
-    for chunk in _chunks(path):
-        take = chunk[: offset - done]
-        total += take.count(b"\n")
-        done += len(take)
-        if done >= offset:
-            break
-    return total
-
-
-def _scan_plain(path, file_index, kind, frame_base):
-    frames: list[FrameIndex] = []
-    truncated = None
-    with open(path, "rb") as fh:
-        size = fh.seek(0, 2)
-        if size == 0:
-            return frames, "the file is empty"
-        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-            # find the first byte with memchr (~15 GB/s; a 14-byte find runs at ~1.5 GB/s)
-            # and check the marker there: "I" starts only ITEM lines in numeric data
-            starts = []
-            k = mm.find(b"I", 0)
-            while k >= 0:
-                if mm[k:k + len(MARKER)] == MARKER and (k == 0 or mm[k - 1] == 0x0A):
-                    starts.append(k)
-                    k = mm.find(b"I", k + len(MARKER))
-                else:
-                    k = mm.find(b"I", k + 1)
-            for j, k in enumerate(starts):
-                end = starts[j + 1] if j + 1 < len(starts) else size
-                p = k
-                ends = []
-                for _ in range(HEADER_LINES):
-                    q = mm.find(b"\n", p, end)
-                    if q < 0:
-                        break
-                    ends.append(q)
-                    p = q + 1
-                if len(ends) < HEADER_LINES:
-                    if j + 1 == len(starts):
-                        line = 1 + count_lines(path, k)
-                        truncated = (f"header of frame {frame_base + len(frames)} "
-                                     f"(line {line}) is incomplete")
-                        break
-                    raise DumpFormatError(
-                        "incomplete header (fewer than 9 lines before the next frame)", path,
-                        frame=frame_base + j, line=1 + count_lines(path, k))
-                lines = []
-                s = k
-                for q in ends:
-                    lines.append(mm[s:q])
-                    s = q + 1
-                try:
-                    timestep, n, box, boundary, columns = _parse_header(
-                        lines, path, frame_base + j, 1, kind)
-                except DumpFormatError as exc:  # put the real line number in
-                    line = count_lines(path, k) + exc.line
-                    raise DumpFormatError(exc.reason, path, frame=exc.frame,
-                                          timestep=exc.timestep, line=line) from None
-                data_lines = None
-                if j + 1 == len(starts):  # the last frame: is it complete?
-                    block = np.frombuffer(mm, dtype=np.uint8, count=end - p, offset=p)
-                    data_lines = int(np.count_nonzero(block == 0x0A))
-                    del block
-                    last = mm[mm.rfind(b"\n", p, end) + 1:end] if data_lines else mm[p:end]
-                    if last.strip() and len(last.split()) == len(columns):
-                        data_lines += 1  # a complete last line without its newline
-                    if data_lines < n:
-                        truncated = (f"frame {frame_base + len(frames)} (timestep "
-                                     f"{timestep}) has {data_lines} of {n} data lines")
-                        break
-                frames.append(FrameIndex(
-                    file=file_index, start=k, data_start=p, end=end, line=None,
-                    data_lines=data_lines, timestep=timestep, n=n, box=box,
-                    boundary=boundary, columns=columns))
-    if not frames and truncated is None and not starts:
-        raise DumpFormatError("no 'ITEM: TIMESTEP' line: not a LIGGGHTS text dump", path)
-    return frames, truncated
-
-
-def _check_last_frame(block: bytes, n: int, columns) -> int:
-    """Data lines in the last frame's bytes (a complete last line may lack its newline)."""
-    data_lines = block.count(b"\n")
-    last = block[block.rfind(b"\n") + 1:] if data_lines else block
-    if last.strip() and len(last.split()) == len(columns):
-        data_lines += 1
-    return data_lines
-
-
-def _stream_headers(chunks, path, frame_base):
-    """Find the frame markers and their 9 header lines in a stream of uncompressed chunks.
-
-    Returns ``(headers, size, incomplete)``: ``headers`` lists ``(start, data_start, lines)``,
-    ``size`` is the stream's length and ``incomplete`` the offset of a last marker whose
-    header the stream cut short (or None).  Only the current chunk and a few header bytes are
-    held: the headers of a multi-GB stream are found in one pass.
-    """
-    headers = []
-    pending = b""
-    base = 0  # stream offset of pending[0]
-    search = 0
-    size = 0
-    incomplete = None
-    for chunk in chunks:
-        size += len(chunk)
-        data = pending + chunk if pending else chunk
-        keep = None  # offset in data of a marker whose header continues in the next chunk
-        k = data.find(MARKER, search)
-        while k >= 0:
-            if base + k == 0 or data[k - 1] == 0x0A:
-                p = k
-                ends = []
-                for _ in range(HEADER_LINES):
-                    q = data.find(b"\n", p)
-                    if q < 0:
-                        break
-                    ends.append(q)
-                    p = q + 1
-                if len(ends) < HEADER_LINES:
-                    keep = k
-                    break
-                lines = [data[a:b] for a, b in zip([k] + [e + 1 for e in ends[:-1]], ends,
-                                                   strict=True)]
-                headers.append((base + k, base + p, lines))
-            k = data.find(MARKER, k + len(MARKER))
-        if keep is not None:
-            cut = keep - 1 if base + keep > 0 else keep
-        else:
-            cut = max(len(data) - len(MARKER), 0)
-        pending = data[cut:]
-        search = keep - cut if keep is not None else (1 if cut > 0 else 0)
-        base += cut
-        incomplete = base + search if keep is not None else None
-    return headers, size, incomplete
-
-
-def _scan_stream(source, path, file_index, kind, frame_base):
-    """Index the frames of a gzip dump in one pass over its inflated stream (no temporary
-    copy): like :func:`_scan_plain`, with the offsets in the uncompressed stream, which
-    ``source`` then reads at random (:class:`_GzipSource`)."""
-    frames: list[FrameIndex] = []
-    truncated = None
-    headers, size, incomplete = _stream_headers(source.chunks(), path, frame_base)
-    if size == 0:
-        return frames, "the file is empty"
-    if not headers and incomplete is None:
-        raise DumpFormatError("no 'ITEM: TIMESTEP' line: not a LIGGGHTS text dump", path)
-    starts = [h[0] for h in headers] + ([incomplete] if incomplete is not None else [])
-    for j, (k, p, lines) in enumerate(headers):
-        end = starts[j + 1] if j + 1 < len(starts) else size
-        if p > end or any(ln.startswith(MARKER) for ln in lines[1:]):
-            raise DumpFormatError(
-                "incomplete header (fewer than 9 lines before the next frame)", path,
-                frame=frame_base + j, line=1 + count_lines(path, k))
-        try:
-            timestep, n, box, boundary, columns = _parse_header(
-                lines, path, frame_base + j, 1, kind)
-        except DumpFormatError as exc:  # put the real line number in
-            raise DumpFormatError(exc.reason, path, frame=exc.frame, timestep=exc.timestep,
-                                  line=count_lines(path, k) + exc.line) from None
-        data_lines = None
-        if j + 1 == len(starts):  # the last frame: is it complete?
-            data_lines = _check_last_frame(source.read(p, end - p), n, columns)
-            if data_lines < n:
-                truncated = (f"frame {frame_base + len(frames)} (timestep {timestep}) has "
-                             f"{data_lines} of {n} data lines")
-                break
-        frames.append(FrameIndex(
-            file=file_index, start=k, data_start=p, end=end, line=None,
-            data_lines=data_lines, timestep=timestep, n=n, box=box, boundary=boundary,
-            columns=columns))
-    if incomplete is not None and truncated is None:
-        truncated = (f"header of frame {frame_base + len(frames)} (line "
-                     f"{1 + count_lines(path, incomplete)}) is incomplete")
-    return frames, truncated
-
-
-def _complete_single_member(path, size: int) -> bool:
-    """The gzip file's footer announces ``size`` uncompressed bytes (mod 2**32): one complete
-    member.  A file cut short (or of several members) fails this, but for a chance of
-    2**-32."""
-    with open(path, "rb") as fh:
-        if fh.seek(0, 2) < 18:
-            return False
-        fh.seek(-4, 2)
-        return int.from_bytes(fh.read(4), "little") == size % (1 << 32)
-
-
-def _rapidgzip():
-    try:
-        import rapidgzip
-    except ImportError:
-        _notice("rapidgzip", "a gzip dump is decompressed into a temporary file to be read "
-                             "at random")
-        return None
-    return rapidgzip
-
-
-class _GzipSource:
-    """Random access into a gzip file by offset of the uncompressed stream (``rapidgzip``).
-
-    The first pass (:meth:`chunks`) inflates the file once and leaves rapidgzip's seek index
-    (a window per ~4 MiB chunk); :meth:`read` then inflates from the nearest seek point only.
-    :meth:`close` closes the file and keeps the index in memory, so a later read reopens it
-    without a new pass.  Reads are serialized by a lock: one thread inflates while the others
-    parse.
-    """
-
-    def __init__(self, path):
-        self.path = Path(path)
-        self.size = 0  # of the uncompressed stream, known after the first pass
-        self._fh = None
-        self._index: bytes | None = None
-        self._lock = threading.Lock()
-
-    def _file(self):
-        if self._fh is None:
-            self._fh = _rapidgzip().open(str(self.path), parallelization=1)
-            if self._index is not None:
-                self._fh.import_index(io.BytesIO(self._index))
-        return self._fh
-
-    def _error(self, exc):
-        return DumpFormatError(f"corrupt gzip data ({exc}); the file is damaged", self.path)
-
-    def chunks(self, size=CHUNK):
-        """The uncompressed stream from its start, in pieces of ``size`` bytes."""
-        offset = 0
-        while True:
-            with self._lock:
-                fh = self._file()
-                try:
-                    fh.seek(offset)
-                    chunk = fh.read(size)
-                except (RuntimeError, ValueError, OSError) as exc:
-                    raise self._error(exc) from None
-            if not chunk:
-                self.size = offset
-                return
-            offset += len(chunk)
-            yield chunk
-
-    def readinto(self, offset: int, view) -> int:
-        """Fill ``view`` from ``offset`` of the uncompressed stream; bytes read."""
-        got = 0
-        with self._lock:
-            fh = self._file()
-            try:
-                fh.seek(offset)
-                while got < len(view):
-                    k = fh.readinto(view[got:])
-                    if not k:
-                        break
-                    got += k
-            except (RuntimeError, ValueError, OSError) as exc:
-                raise self._error(exc) from None
-        return got
-
-    def read(self, offset: int, size: int) -> bytes:
-        buf = bytearray(size)
-        got = self.readinto(offset, memoryview(buf))
-        return bytes(buf[:got])
-
-    def close(self):
-        with self._lock:
-            if self._fh is not None:
-                try:
-                    out = io.BytesIO()
-                    self._fh.export_index(out)
-                    self._index = out.getvalue()
-                except (RuntimeError, ValueError, OSError):
-                    self._index = None
-                self._fh.close()
-                self._fh = None
-
-
-def _decompress_to_temp(path) -> Path:
-    """Decompress a gzip file (cut-short files up to the cut) into a temporary file."""
-    fd, name = tempfile.mkstemp(prefix=f"{Path(path).name}.", suffix=".dump")
-    try:
-        with os.fdopen(fd, "wb") as out:
-            for chunk in _chunks(path):
-                out.write(chunk)
-    except BaseException:
-        os.unlink(name)
-        raise
-    return Path(name)
-
-
-def _remove_files(paths):
-    for p in paths:
-        try:
-            os.unlink(p)
-        except OSError:
-            pass
-    paths.clear()
 
 
 class TextDumpReader:
@@ -608,9 +133,9 @@ class TextDumpReader:
         # frames are inflated again from the nearest seek point); without rapidgzip, they are
         # decompressed into a temporary file read like a plain dump, removed on close
         self._data = list(self.paths)
-        self._sources: list[_GzipSource | None] = [None] * len(self.paths)
+        self._sources: list[GzipSource | None] = [None] * len(self.paths)
         self._tmp: list[Path] = []
-        self._finalizer = weakref.finalize(self, _remove_files, self._tmp)
+        self._finalizer = weakref.finalize(self, remove_files, self._tmp)
         self._local = threading.local()
         frames: list[FrameIndex] = []
         truncated = []
@@ -653,12 +178,12 @@ class TextDumpReader:
         """Scan file i: ``(frames, truncated)``."""
         if not self._gz[i]:
             return scan(p, i, kind, frame_base=base)
-        if _rapidgzip() is not None:
-            source = _GzipSource(p)
+        if rapidgzip_module() is not None:
+            source = GzipSource(p)
             weakref.finalize(self, source.close)
             try:
-                fr, tr = _scan_stream(source, p, i, kind, base)
-                ok = _complete_single_member(p, source.size)
+                fr, tr = scan_stream(source, p, i, kind, base)
+                ok = complete_single_member(p, source.size)
             except DumpFormatError as exc:
                 # a gzip error: the stream reader below says what it is and where
                 ok, fr = False, exc
@@ -673,10 +198,10 @@ class TextDumpReader:
                 raise fr
             # cut short (a run killed while writing), damaged or of several members:
             # rapidgzip's index does not hold up to the cut; decompress into a temporary copy
-        self._data[i] = _decompress_to_temp(p)
+        self._data[i] = decompress_to_temp(p)
         self._tmp.append(self._data[i])
         try:
-            return _scan_plain(self._data[i], i, kind, base)
+            return scan_plain(self._data[i], i, kind, base)
         except DumpFormatError as exc:  # name the .gz file, not the temporary one
             raise DumpFormatError(exc.reason, p, frame=exc.frame, timestep=exc.timestep,
                                   line=exc.line) from None
@@ -703,10 +228,10 @@ class TextDumpReader:
         again when :meth:`close` removed it)."""
         path = self._data[i]
         if self._gz[i] and not path.exists():
-            path = self._data[i] = _decompress_to_temp(self.paths[i])
+            path = self._data[i] = decompress_to_temp(self.paths[i])
             if not self._finalizer.alive:
                 self._tmp = []
-                self._finalizer = weakref.finalize(self, _remove_files, self._tmp)
+                self._finalizer = weakref.finalize(self, remove_files, self._tmp)
             self._tmp.append(path)
         return path
 

@@ -21,6 +21,12 @@ def test_bench_read_quick(bench_results):
     assert all(r["wall_s"] > 0 and r["mb_per_s"] > 0 for r in plain["readers"])
     assert plain["speedup_over_loadtxt_wall"] > 0 and plain["subset_speedup_wall"] > 0
     assert plain["n_frames"] >= 3 and plain["file_mb"] > 0
-    assert len(rec["figures"]["gzip"]["readers"]) == 3
+    gz = rec["figures"]["gzip"]
+    names = [r["reader"] for r in gz["readers"]]
+    assert "zlib (standard library) alone" in names and "isal (ISA-L) alone" in names
+    assert "rapidgzip first pass (the index pass) alone" in names
+    assert gz["all_vs_fastest_inflater"] > 0 and gz["random_frame_ms"] > 0
+    assert gz["sequential_to_frame_ms"] > 0
+    assert plain["speedup_over_pandas_wall"] > 0 and plain["threads"] >= 1
     memory = rec["figures"]["memory"]  # streaming: the peak does not grow with the frames
     assert 0 < memory["growth"] <= 1.5 and memory["peak_all_mb"] > 0

@@ -22,7 +22,7 @@
   ``sorted``, the int columns by ``int()`` (reference of ``_tokenize.parse_frame``).
 - :func:`frame_headers`: the frame markers and header lines of a dump found with
   ``splitlines`` (reference of the one-pass streaming scan of gzip dumps,
-  ``analysis.io.text._stream_headers``).
+  ``analysis.io.scan.stream_headers``).
 - :func:`frame_stats`: an ensemble's per-frame mean, error and range over the realizations
   (reference of :func:`analysis.ensemble.frames.frame_means`).
 - :func:`holm`: Holm's adjusted p-values by the definition (reference of

@@ -111,7 +111,7 @@ def test_context_manager_removes_the_decompressed_copy(monkeypatch):
     read like a plain dump); closing removes it, and a later read decompresses again."""
     from analysis.io import text
 
-    monkeypatch.setattr(text, "_rapidgzip", lambda: None)
+    monkeypatch.setattr(text, "rapidgzip_module", lambda: None)
     with analysis.read(D.SPHERES_GZ) as traj:
         plain = traj.reader._data[0]
         assert plain != D.SPHERES_GZ and plain.is_file()

@@ -1,5 +1,5 @@
 """The text reader's fast paths against slow references: the one-pass streaming scan of a
-gzip dump (``naive.frame_headers``), frames parsed ahead by threads (the same frames as one
+gzip dump (``analysis.io.scan.stream_headers`` against ``naive.frame_headers``), frames parsed ahead by threads (the same frames as one
 at a time, errors at the same frame), and a gzip dump read at random (the plain file)."""
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ import pytest
 
 import analysis
 from analysis.io import DumpFormatError, TruncatedFrameWarning
-from analysis.io import text as T
+from analysis.io import gzip_source as G
+from analysis.io import scan as S
 
 
 def _pieces(data: bytes, size: int):
@@ -37,7 +38,7 @@ def test_streaming_scan_finds_the_headers_of_the_line_by_line_reference(size):
     """Chunks of any size (markers and headers split across chunks, a chunk of one byte)
     give the headers that walking the lines of the whole text gives."""
     data = _odd_dump()
-    headers, total, incomplete = T._stream_headers(_pieces(data, size), "dump", 0)
+    headers, total, incomplete = S.stream_headers(_pieces(data, size), "dump", 0)
     assert total == len(data) and incomplete is None
     assert headers == naive.frame_headers(data)
 
@@ -47,7 +48,7 @@ def test_streaming_scan_reports_a_header_cut_short(size):
     data = open(D.SPHERES, "rb").read()
     starts = [i for i in range(len(data)) if data.startswith(b"ITEM: TIMESTEP", i)]
     cut = data[:starts[4] + 40]
-    headers, total, incomplete = T._stream_headers(_pieces(cut, size), "dump", 0)
+    headers, total, incomplete = S.stream_headers(_pieces(cut, size), "dump", 0)
     assert incomplete == starts[4] and len(headers) == 4
     assert headers == naive.frame_headers(cut)
 
@@ -131,8 +132,8 @@ def test_without_the_faster_inflaters_gzip_falls_back_to_zlib_with_one_notice(mo
 
     monkeypatch.setitem(sys.modules, "isal", None)
     monkeypatch.setitem(sys.modules, "rapidgzip", None)
-    monkeypatch.setattr(T, "_NOTICED", set())
-    with pytest.warns(T.SlowGzipWarning) as record:
+    monkeypatch.setattr(G, "_NOTICED", set())
+    with pytest.warns(G.SlowGzipWarning) as record:
         traj = analysis.read(D.SPHERES_GZ)
         frames = list(traj)
     names = sorted(str(w.message).split()[0] for w in record)
@@ -140,7 +141,7 @@ def test_without_the_faster_inflaters_gzip_falls_back_to_zlib_with_one_notice(mo
     assert all("\n" not in str(w.message) for w in record)
     assert traj.reader._tmp and traj.reader._sources[0] is None
     with warnings.catch_warnings():
-        warnings.simplefilter("error", T.SlowGzipWarning)  # said once only
+        warnings.simplefilter("error", G.SlowGzipWarning)  # said once only
         analysis.read(D.SPHERES_GZ)
     plain = analysis.read(D.SPHERES)
     for f, g in zip(frames, plain, strict=True):
