@@ -1,6 +1,7 @@
 """The text reader's fast paths against slow references: the one-pass streaming scan of a
-gzip dump (``analysis.io.scan.stream_headers`` against ``naive.frame_headers``), frames parsed ahead by threads (the same frames as one
-at a time, errors at the same frame), and a gzip dump read at random (the plain file)."""
+gzip dump (``analysis.io.scan.stream_headers`` against ``naive.frame_headers``), frames
+parsed ahead by threads (the same frames as one at a time, errors at the same frame), and a
+gzip dump read at random (the plain file)."""
 
 from __future__ import annotations
 
