@@ -363,21 +363,37 @@ def _random_access(gz, repeat):
             "sequential_to_frame_ms": t_seq[0] * 1e3, "random_speedup": t_seq[0] / t_idx[0]}
 
 
-def _gzip_memory(gz):
-    """Resident memory added by streaming every frame of the .gz (rapidgzip keeps a bounded
-    cache of inflated chunks)."""
+def _rss_mb() -> float | None:
+    """Resident memory of this process now (Linux ``/proc``), MB."""
     try:
-        import resource
-    except ImportError:  # pragma: no cover - not on Linux
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1e3
+    except OSError:  # pragma: no cover - not on Linux
+        return None
+    return None
+
+
+def _gzip_memory(gz):
+    """Resident memory added by streaming every frame of the .gz, the file still open
+    (rapidgzip keeps a bounded cache of inflated chunks), and after closing it."""
+    gc.collect()
+    before = _rss_mb()
+    traj = analysis.read(gz)
+    for _ in traj:
+        pass
+    during = _rss_mb()
+    traj.close()
+    del traj
+    gc.collect()
+    after = _rss_mb()
+    if before is None:
         return {}
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-    with analysis.read(gz) as traj:
-        for _ in traj:
-            pass
-    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-    print(f"max RSS of this process before/after streaming the .gz: {before:.0f} / "
-          f"{after:.0f} MB")
-    return {"max_rss_before_gz_mb": before, "max_rss_after_gz_mb": after}
+    print(f"resident memory before / after streaming the .gz (open) / closed: {before:.0f} / "
+          f"{during:.0f} / {after:.0f} MB")
+    return {"rss_before_gz_mb": before, "rss_streamed_gz_open_mb": during,
+            "rss_gz_closed_mb": after}
 
 
 def _memory(path, mb, n_frames):
