@@ -147,3 +147,15 @@ def test_without_the_faster_inflaters_gzip_falls_back_to_zlib_with_one_notice(mo
     plain = analysis.read(D.SPHERES)
     for f, g in zip(frames, plain, strict=True):
         np.testing.assert_array_equal(f.positions(), g.positions())
+
+
+def test_breaking_out_of_an_iteration_stops_its_threads():
+    import threading
+
+    traj = analysis.read(D.SPHERES)
+    before = threading.active_count()
+    for k, _ in enumerate(traj):
+        if k == 1:
+            break
+    assert threading.active_count() == before  # the pool was shut down with the generator
+    assert [f.timestep for f in traj[:3]] == list(D.SPHERES_TIMESTEPS[:3])
