@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +58,13 @@ from analysis.ensemble.pool import (
     PoolEstimate,
     estimate,
 )
-from analysis.ensemble.stats import JackknifeErrors, centre_wander, error_vs_n, jackknife_errors
+from analysis.ensemble.stats import (
+    JackknifeErrors,
+    centre_wander,
+    error_vs_n,
+    jackknife_errors,
+    leave_one_out,
+)
 from analysis.figures import save_figure
 from analysis.io.tables import read_table
 from analysis.observables.relax import fit_relaxation
@@ -100,6 +106,8 @@ class EnsembleAnalysis:
     excluded: list
     #: the ensemble directory: realizations.csv gives the analysis directories relative to it
     base: Path | None = None
+    #: the pooled estimates with each realization left out (the jackknife's; [] for N = 1)
+    loo: list = field(default_factory=list)
 
     @classmethod
     def compute(cls, ens: EnsembleProfiles, excluded: list | None = None, n_subsets: int = 4,
@@ -109,10 +117,12 @@ class EnsembleAnalysis:
         if not pooled.stationary_ok:
             raise ValueError(f"no stationary zone in the pooled surface profile of "
                              f"{ens.n_realizations} realizations ({pooled.stationary_reason})")
-        errors = jackknife_errors(ens, full=pooled)
+        loo = leave_one_out(ens)
+        errors = jackknife_errors(ens, full=pooled, loo=loo)
         singles = [estimate(ens, [r], ["surface"]) for r in range(ens.n_realizations)]
         return cls(ens, pooled, errors, singles, centre_wander(ens, pooled, singles),
-                   error_vs_n(ens, n_subsets=n_subsets, seed=seed), list(excluded or []))
+                   error_vs_n(ens, n_subsets=n_subsets, seed=seed), list(excluded or []),
+                   loo=loo)
 
     @property
     def n_realizations(self) -> int:

@@ -44,7 +44,7 @@ from analysis.observables.profiles import fit_zone
 from splitbase.stats import jackknife
 
 __all__ = ["JackknifeErrors", "centre_wander", "error_vs_n", "jackknife_errors",
-           "subset_sizes"]
+           "leave_one_out", "subset_sizes"]
 
 
 @dataclass(frozen=True)
@@ -74,8 +74,20 @@ def _jk(full: np.ndarray, loo: np.ndarray) -> np.ndarray:
     return np.array([jackknife(full[k], loo[:, k]) for k in range(full.size)])
 
 
+def leave_one_out(ens: EnsembleProfiles, members=None, layers=None) -> list[PoolEstimate]:
+    """The pooled estimates with each of ``members`` (default all) left out in turn (by
+    position: a resample that draws a realization twice leaves out one copy); [] for fewer
+    than two members.  What the jackknife of any derived quantity needs (the claims'
+    estimators, :mod:`analysis.claims`, reuse them)."""
+    members = list(range(ens.n_realizations)) if members is None else list(members)
+    if len(members) < 2:
+        return []
+    return [estimate(ens, members[:i] + members[i + 1:], layers) for i in range(len(members))]
+
+
 def jackknife_errors(ens: EnsembleProfiles, members=None, layers=None,
-                     full: PoolEstimate | None = None) -> JackknifeErrors:
+                     full: PoolEstimate | None = None,
+                     loo: list[PoolEstimate] | None = None) -> JackknifeErrors:
     """Delete-one jackknife errors over the realizations ``members`` (default all).
 
     Parameters
@@ -86,6 +98,8 @@ def jackknife_errors(ens: EnsembleProfiles, members=None, layers=None,
         Layers to compute (default all).
     full : PoolEstimate, optional
         The estimate of all ``members`` (computed when not given).
+    loo : list of PoolEstimate, optional
+        :func:`leave_one_out` of ``members`` (computed when not given).
 
     Returns
     -------
@@ -94,9 +108,7 @@ def jackknife_errors(ens: EnsembleProfiles, members=None, layers=None,
     members = list(range(ens.n_realizations)) if members is None else list(members)
     full = full if full is not None else estimate(ens, members, layers)
     layers = list(full.w)
-    # delete-one by position: a resample that draws a realization twice leaves out one copy
-    loo = [estimate(ens, members[:i] + members[i + 1:], layers) for i in range(len(members))] \
-        if len(members) > 1 else []
+    loo = loo if loo is not None else leave_one_out(ens, members, layers)
     k = ens.n_pairs
     nan_k = np.full(k, np.nan)
     if not loo:

@@ -18,7 +18,7 @@ from pathlib import Path
 # read_run_json: dem_cases' reader (the present names of older run.json files), re-exported
 from dem_cases.rundir import RunDir, present_names, read_run_json
 
-__all__ = ["DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
+__all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "branch_inputs", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
            "default_dump_output", "find_inputs", "flatten_run_json", "is_run_dir",
            "read_run_json"]
 
@@ -93,8 +93,7 @@ def flatten_run_json(meta: dict) -> dict:
             flat["axis"] = tuple(geo.get("axis", (0.0, 0.0)))
     dumps = meta.get("dumps")
     if isinstance(dumps, dict) and dumps:
-        key = next((k for k in DUMP_PREFERENCE if k in dumps), next(iter(dumps)))
-        flat["dumps"] = dumps[key]
+        flat["dumps"] = dumps[_dump_kind(dumps)]
     for key, value in meta.items():
         if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
                 "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
@@ -111,6 +110,78 @@ def flatten_run_json(meta: dict) -> dict:
     if "d" not in flat and "grain_diameter" in meta:
         flat["d"] = meta["grain_diameter"]
     return flat
+
+
+def _dump_kind(dumps: dict) -> str:
+    """The dump kind analysed: the first of :data:`DUMP_PREFERENCE`, else the first kind that
+    is not of the reversed branch (``reverse_*``, read only by :func:`branch_inputs`)."""
+    forward = [k for k in dumps if not str(k).startswith("reverse_")] or list(dumps)
+    return next((k for k in DUMP_PREFERENCE if k in dumps), forward[0])
+
+
+#: the branches of a run: the forward shear and, with ``protocol.reverse``, the reversed one
+BRANCHES = ("forward", "reverse")
+
+
+def branch_inputs(run_dir, branch: str = "forward") -> tuple[str, dict]:
+    """The dumps and the run.json mapping of one branch of a dem_cases run.
+
+    ``forward`` is what :func:`find_inputs` gives.  ``reverse`` is the stage after the
+    reversal of the drive: its frames (the forward kind with ``shear_`` replaced by
+    ``reverse_``), γ counted from the reversal (``shear_start_step`` = the reverse stage's
+    first step) and the drive's sign flipped (``geometry.speed`` or
+    ``geometry.angular_velocity``), so that the normalised profiles D = u / drive rise from 0
+    to 1 as the forward ones do.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A dem_cases run directory.
+    branch : {"forward", "reverse"}
+
+    Returns
+    -------
+    (str, dict)
+        The dump pattern and the run.json mapping to give :meth:`CellParams.from_mapping`.
+
+    Raises
+    ------
+    ValueError
+        An unknown branch, or a run without a completed reverse stage (the message names
+        run.json and the stage).
+    """
+    if branch not in BRANCHES:
+        raise ValueError(f"branch: expected one of {list(BRANCHES)}, got {branch!r}")
+    dumps, meta, _ = find_inputs(run_dir)
+    if branch == "forward":
+        return dumps, meta
+    path = Path(run_dir)
+    st = (meta.get("stages") or {}).get("reverse") if isinstance(meta.get("stages"), dict) \
+        else None
+    if not isinstance(st, dict):
+        raise ValueError(f"{path / 'run.json'}: stages has no 'reverse' (the case has no "
+                         f"protocol.reverse = true)")
+    if st.get("status") != "completed":
+        raise ValueError(f"{path / 'run.json'}: stages.reverse is {st.get('status')!r}, "
+                         f"expected 'completed' (resume it with `splitbottom dem run {path}`)")
+    kinds = meta.get("dumps") if isinstance(meta.get("dumps"), dict) else {}
+    fwd = _dump_kind(kinds) if kinds else ""
+    kind = "reverse_" + fwd.removeprefix("shear_")
+    if kind not in kinds:
+        raise ValueError(f"{path / 'run.json'}: dumps has no {kind!r} (the reversed branch of "
+                         f"the analysed kind {fwd!r}); have {sorted(kinds)}")
+    out = dict(meta)
+    out["dumps"] = {kind: kinds[kind]}
+    out["shear_start_step"] = int(st["first_step"])
+    geo = dict(present_names(meta).get("geometry") or {})
+    for key in ("speed", "angular_velocity", "drive_speed"):
+        if key in geo and geo[key] is not None:
+            geo[key] = -float(geo[key])
+    out["geometry"] = geo
+    for key in ("speed", "angular_velocity", "slider_speed", "omega"):
+        if isinstance(out.get(key), (int, float)):
+            out[key] = -float(out[key])
+    return str(path / kinds[kind]), out
 
 
 #: Dump names tried in a run directory when run.json has no "dumps" key.

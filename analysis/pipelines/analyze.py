@@ -18,7 +18,7 @@ from analysis.ensemble.pool import EnsembleProfiles, read_realization
 from analysis.ensemble.results import EnsembleAnalysis, write_ensemble_results
 from analysis.ensemble.target import ensemble_target
 from analysis.io import read
-from analysis.io.rundir import find_inputs
+from analysis.io.rundir import branch_inputs, find_inputs
 from analysis.observables.cell import CellParams
 from analysis.observables.series import NonFiniteFrameWarning, ShearSeries
 from analysis.outputs import (
@@ -35,6 +35,7 @@ from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from splitbase.provenance import describe_input
 
 __all__ = ["LOCAL_KEYS", "RunAnalysis", "analyze", "analyze_dumps", "analyze_ensemble",
+           "branch_analysis_dir",
            "analyze_realizations", "analyze_run", "calibration_target", "ensure_analysis",
            "load_target"]
 
@@ -42,7 +43,24 @@ __all__ = ["LOCAL_KEYS", "RunAnalysis", "analyze", "analyze_dumps", "analyze_ens
 LOCAL_KEYS = {"ex", "ey", "ez", "inertia", "body_id", "xcm"}
 
 
-def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
+def branch_analysis_dir(run_dir, branch: str = "forward") -> Path:
+    """A run's own analysis directory of a branch: ``RUN/analysis`` (forward) or
+    ``RUN/analysis-reverse``."""
+    return Path(run_dir) / ("analysis" if branch == "forward" else f"analysis-{branch}")
+
+
+def _branch_options(run_dir, branch: str) -> tuple[str, CellParams, dict]:
+    """(dumps, parameters, analysis options) of a run's branch.  The forward options are the
+    run's defaults (what :func:`analysis.outputs.ensemble_state` records); the reversed
+    branch's differ (drive sign, start) and name the branch."""
+    dumps, meta = branch_inputs(run_dir, branch)
+    params = CellParams.from_mapping(meta)
+    options = params.as_dict() | ({} if branch == "forward" else {"branch": branch})
+    return dumps, params, options
+
+
+def analyze_run(run_dir, progress=None, force: bool = False, *, branch: str = "forward",
+                out=None) -> Path:
     """Write ``RUN_DIR/analysis/`` (widths.csv, summary.json, plots, manifest.json) unless it
     is current.
 
@@ -60,6 +78,12 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
         Wraps the frame iterator (``frames -> iterable``, e.g. a progress bar).
     force : bool
         Recompute even when the analysis is current.
+    branch : {"forward", "reverse"}
+        The forward shear, or the branch after the reversal (γ from the reversal:
+        :func:`analysis.io.rundir.branch_inputs`), written to ``RUN/analysis-reverse``.
+    out : path-like, optional
+        Write elsewhere than the run's own directory (:func:`branch_analysis_dir`); e.g. for
+        a run directory that must stay untouched.
 
     Returns
     -------
@@ -69,14 +93,14 @@ def analyze_run(run_dir, progress=None, force: bool = False) -> Path:
     run_dir = Path(run_dir)
     if not (run_dir / "run.json").exists():
         raise FileNotFoundError(f"{run_dir}: no run.json (not a dem_cases run directory)")
-    out = run_dir / "analysis"
-    dumps, meta, _ = find_inputs(run_dir)
-    params = CellParams.from_mapping(meta)
-    options = params.as_dict()
-    if not force and analysis_is_current(run_dir, options):
+    own = out is None
+    out = branch_analysis_dir(run_dir, branch) if own else Path(out)
+    dumps, params, options = _branch_options(run_dir, branch)
+    if not force and analysis_is_current(run_dir, options, out):
         return out
-    manifest = open_output(out, "analyze", {"target": str(run_dir)},
-                           [describe_input(run_dir, "target")], overwrite=True,
+    args = {"target": str(run_dir)} | ({} if branch == "forward" else {"branch": branch})
+    manifest = open_output(out, "analyze", args,
+                           [describe_input(run_dir, "target")], overwrite=own,
                            extra={"run_state": run_state(run_dir, options)})
     with manifest:
         series = ShearSeries(params).compute(read(dumps), progress=progress)
@@ -193,7 +217,8 @@ def analyze_dumps(target, out=None, *, cell: Mapping | None = None, format: str 
 def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], None] | None
                      = None, frames=None, force: bool = False, n_subsets: int = 4,
                      seed: int = 0, overwrite: bool = False,
-                     arguments: dict | None = None) -> tuple[EnsembleAnalysis, Path]:
+                     arguments: dict | None = None, branch: str = "forward",
+                     realization_root=None) -> tuple[EnsembleAnalysis, Path]:
     """Analyse every completed realization, pool them and write the ensemble's report.
 
     Parameters
@@ -215,6 +240,15 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
         ensemble's own and always replaced).
     arguments : dict, optional
         The command's arguments, recorded in ``out/manifest.json``.
+    branch : {"forward", "reverse"}
+        ``reverse``: the branch after the reversal of the drive, γ counted from the reversal
+        (each realization's ``RUN/analysis-reverse``, :func:`analyze_run`), pooled into
+        ``ENSEMBLE/analysis-reverse`` by default; its stationary zone is the pooled one of the
+        last third of the reversed pairs (the forward rule).
+    realization_root : path-like, optional
+        Leave the realizations' directories untouched: a realization whose own analysis is
+        not current is analysed into ``realization_root/<run dir name>`` (reused there while
+        current).
 
     Returns
     -------
@@ -236,7 +270,8 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
                          f"dem run {ed.path}`)")
     tables = []
     for i, r in enumerate(done):
-        an = analyze_run(ed.path / r["run_dir"], progress=frames, force=force)
+        run = ed.path / r["run_dir"]
+        an = _realization_analysis(run, branch, realization_root, frames, force)
         tables.append(read_realization(an))
         if progress is not None:
             progress(i + 1, len(done))
@@ -244,13 +279,26 @@ def analyze_ensemble(ensemble_dir, out=None, *, progress: Callable[[int, int], N
                                       n_subsets=n_subsets, seed=seed)
     result.base = ed.path
     own = out is None
-    out = Path(out) if out is not None else ed.analysis
+    out = Path(out) if out is not None else branch_analysis_dir(ed.path, branch)
     manifest = open_output(out, "analyze", arguments or {"target": str(ed.path)},
                            [describe_input(ed.path, "target")], overwrite=overwrite or own,
                            extra={"realizations": ensemble_state(ed.path)})
     with manifest:
         write_ensemble_results(result, out)
     return result, out
+
+
+def _realization_analysis(run: Path, branch: str, root, frames, force: bool) -> Path:
+    """The analysis of one realization's branch: its own (``analyze_run``), or, with
+    ``root``, its own when current and else one under ``root``."""
+    if root is None:
+        return analyze_run(run, progress=frames, force=force, branch=branch)
+    _, _, opts = _branch_options(run, branch)
+    own = branch_analysis_dir(run, branch)
+    if not force and analysis_is_current(run, opts, own):
+        return own
+    return analyze_run(run, progress=frames, force=force, branch=branch,
+                       out=Path(root) / run.name)
 
 
 def analyze_realizations(targets, out=None, *, cell: Mapping | None = None,
