@@ -20,8 +20,11 @@ late slope
     The least-squares slope dw/dγ of the (unsmoothed) curve over γ ≥ γ_end (at least
     :data:`MIN_POINTS` pairs, else NaN).
 early rise (rods)
-    The maximum of the smoothed curve before γ_on minus w0.  The maximum of a noisy curve is
-    biased upwards: its false-alarm rate is measured in the tests, not assumed.
+    The mean of w over the pairs after the first :data:`N_START` and before γ_on, minus w0.
+    Not the maximum: the maximum of a noisy curve is biased upwards (a flat start would
+    "rise"); the mean over a window that ends at the onset includes the first tenth of the
+    decrease, so it is biased low, i.e. conservative (its false-alarm rate and power are
+    measured in the tests).
 reversal jump
     w0 of the reversed branch (γ from the reversal) minus w0 of the random start.
 reversal plateau
@@ -120,14 +123,15 @@ def late_slope(gamma, w, gamma_end: float) -> float:
 
 
 def early_rise(gamma, w, gamma_on: float) -> float:
-    """max of the smoothed curve over γ < ``gamma_on`` minus w0 (NaN without an onset)."""
+    """Mean of w over the pairs after the first N_START and before ``gamma_on``, minus w0
+    (NaN without an onset or without such pairs)."""
     g, w = _finite(gamma, w)
     if not np.isfinite(gamma_on):
         return math.nan
-    sel = g < gamma_on
+    sel = (g < gamma_on) & (np.arange(g.size) >= N_START)
     if not sel.any():
         return math.nan
-    return float(np.max(smooth(w)[sel]) - initial_width(g, w))
+    return float(np.mean(w[sel]) - initial_width(g, w))
 
 
 def reversal_jump(gamma_rev, w_rev, gamma_fwd, w_fwd) -> float:
