@@ -41,7 +41,7 @@ def test_false_alarm_and_power_on_gaussian_estimates():
     est = rng.normal(1.0, 0.1, m)
     calls = np.array([verdict(v, 0.1, 1.0) for v in est])
     assert abs(np.mean(calls == REPRODUCED) - p) <= tol
-    assert np.mean(calls == NOT_REPRODUCED) == 0.0  # a one-sided claim is never refuted at it
+    assert abs(np.mean(calls == NOT_REPRODUCED) - p) <= tol  # refuted as often, by symmetry
     est = rng.normal(1.4, 0.1, m)
     calls = np.array([verdict(v, 0.1, 1.0) for v in est])
     assert abs(np.mean(calls == REPRODUCED) - (1 - p)) <= tol
