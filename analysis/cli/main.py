@@ -30,8 +30,8 @@ from splitbase.numbacache import ensure_cache_dir
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules under analysis/cli/commands/, in the order of ``--help``.
-COMMANDS = ("analyze", "band", "bench", "calibrate", "compare", "dem", "demo", "doctor",
-            "export", "fields", "regress", "report", "sweep")
+COMMANDS = ("analyze", "band", "bench", "calibrate", "claims", "compare", "dem", "demo",
+            "doctor", "export", "fields", "regress", "report", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -383,7 +383,8 @@ def analyze_realizations(targets, out=None, *, cell: Mapping | None = None,
 
 def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = False,
             overwrite: bool = False, arguments: Mapping | None = None,
-            progress: Callable | None = None, realizations: Callable | None = None, **dumps):
+            progress: Callable | None = None, realizations: Callable | None = None,
+            branch: str = "forward", **dumps):
     """``splitbottom analyze``: an ensemble directory through :func:`analyze_ensemble`,
     anything else through :func:`analyze_dumps`.
 
@@ -404,6 +405,9 @@ def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = Fals
         Frame-iterator wrapper ``(frames, total=None) -> iterable``.
     realizations : callable, optional
         Ensemble: ``(done, total)`` over the realizations.
+    branch : {"forward", "reverse"}
+        Ensemble: the branch pooled (:func:`analyze_ensemble`); ``reverse`` only for an
+        ensemble directory.
     **dumps
         Further keywords of :func:`analyze_dumps` (not allowed for an ensemble).
 
@@ -419,7 +423,11 @@ def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = Fals
             raise ValueError(f"{target} is an ensemble directory: {', '.join(given)} cannot be "
                              f"applied (each realization is analysed with its run's defaults)")
         return analyze_ensemble(target, out, progress=realizations, frames=progress,
-                                force=force, overwrite=overwrite, arguments=arguments)
+                                force=force, overwrite=overwrite, arguments=arguments,
+                                branch=branch)
+    if branch != "forward":
+        raise ValueError(f"branch = {branch!r}: only for an ensemble directory, and {target} "
+                         f"is none (a run's reversed branch: analyze_run(..., branch=...))")
     return analyze_dumps(target, out, cell=cell, overwrite=overwrite, arguments=arguments,
                          progress=progress, **dumps)
 

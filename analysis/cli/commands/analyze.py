@@ -119,7 +119,8 @@ def _analyze(args) -> int:
         res = analyze_pipeline.analyze(args.target, args.out, cell=_cell_overrides(args),
                                        force=args.force, overwrite=args.overwrite,
                                        arguments=outputs.arguments_of(args),
-                                       progress=frames.wrap, realizations=runs, **dumps)
+                                       progress=frames.wrap, realizations=runs,
+                                       branch=args.branch, **dumps)
     frames.close()
     if ensemble:
         result, out = res
@@ -179,6 +180,9 @@ def register(sub) -> None:
                     "./analysis-<dump name> under the working directory)")
     p.add_argument("--force", action="store_true",
                    help="ensemble: re-analyse realizations that have an analysis already")
+    p.add_argument("--branch", choices=("forward", "reverse"), default="forward",
+                   help="ensemble: the branch pooled; reverse = after the reversal of the "
+                        "drive, γ from the reversal (default: <ensemble>/analysis-reverse)")
     add_overwrite(p)
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
