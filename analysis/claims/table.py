@@ -174,7 +174,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("4b", "(corundum)", "dw/dγ > 0 after the decrease", "dw/dγ (γ > γ_end) corundum",
           0.0, INF, "> 0", "decrease.png", lambda d: _late(_need(d, "corundum")), "d"),
     Claim("5", "rods: w slightly increases before it decreases",
-          "max w before γ_on − w0 > 0", "early rise rods", 0.0, INF, "> 0", "decrease.png",
+          "mean w before γ_on − w0 > 0", "early rise rods", 0.0, INF, "> 0", "decrease.png",
           lambda d: _rise(_need(d, "rods")), "d"),
     Claim("6a", "rods: the strain of the decrease is 3–6× larger (than corundum)",
           "γ_end rods / corundum in 3–6", "γ_end rods / γ_end corundum", 3.0, 6.0, "in [3, 6]",

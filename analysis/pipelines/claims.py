@@ -35,7 +35,8 @@ from dem_cases.rundir import read_run_json
 from splitbase.files import atomic_write_text, write_json
 from splitbase.provenance import describe_input, provenance
 
-__all__ = ["DEPTH_NOTE", "PRESETS", "ClaimsResult", "run_claims"]
+__all__ = ["DEPTH_NOTE", "PRESETS", "ClaimsResult", "display_table", "markdown",
+           "missing_commands", "rst", "run_claims"]
 
 #: the reversal presets of the claims' ensembles
 PRESETS = {"beads": "calib_glass_beads_straight_reversal",
@@ -106,11 +107,18 @@ def _material(path: Path, out: Path, notify) -> tuple[Material, dict]:
     cs = CurveSet.from_analysis(fwd)
     m = Material(cs, CurveSet.from_analysis(rev) if rev is not None else None,
                  tuple(fwd.profiles.sources))
-    if rev is not None and [Path(s).parent.name for s in rev.profiles.sources] != \
-            [Path(s).parent.name for s in m.sources]:
+    if rev is not None and [_run_name(s) for s in rev.profiles.sources] != \
+            [_run_name(s) for s in m.sources]:
         raise ValueError(f"{path}: the forward and reversed branches pooled different "
                          f"realizations")
     return m, _summary(ed, m, fwd)
+
+
+def _run_name(analysis_dir) -> str:
+    """The run directory name of a realization's analysis (its own ``RUN/analysis*`` or
+    ``ROOT/<run name>``)."""
+    p = Path(analysis_dir)
+    return p.parent.name if p.name.startswith("analysis") else p.name
 
 
 def _summary(ed: EnsembleDir, m: Material, fwd) -> dict:
@@ -211,14 +219,24 @@ def _fmt(v: float, e: float) -> str:
     return f"{v:.{digits}f} ± {e:.{digits}f}"
 
 
-def _display(table: pd.DataFrame) -> pd.DataFrame:
+def display_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The table as shown (one "ours" column, value ± error, and short notes)."""
     return pd.DataFrame({
         "claim": table["id"] + ". " + table["claim"], "paper": table["paper"],
         "quantity": table["quantity"], "rule": table["rule"],
         "ours": [_fmt(v, e) + (f" {u}" if u and math.isfinite(v) else "")
                  for v, e, u in zip(table["value"], table["err"], table["unit"], strict=True)],
         "N": table["n"], "verdict": table["verdict"], "figure": table["figure"],
-        "note": table["note"]})
+        "note": [n.split(":")[0] for n in table["note"]]})
+
+
+def missing_commands(table: pd.DataFrame) -> list[str]:
+    """One line per missing material: the command (from the rows' notes) that runs it."""
+    out = {}
+    for v, n in zip(table["verdict"], table["note"], strict=True):
+        if v == "missing" and ": " in n:
+            out.setdefault(n.split(" ")[1], n.split(": ", 1)[1])
+    return [f"{k}: {v}" for k, v in out.items()]
 
 
 def markdown(df: pd.DataFrame) -> str:
@@ -244,9 +262,12 @@ def _write(table: pd.DataFrame, materials: pd.DataFrame, data: dict, out: Path) 
     write_json(out / "claims.json", {"claims": table.to_dict(orient="records"),
                                      "materials": materials.to_dict(orient="records"),
                                      "depth_note": DEPTH_NOTE, "provenance": provenance()})
-    disp = _display(table)
-    atomic_write_text(out / "claims.md", markdown(disp) + "\n" + DEPTH_NOTE + "\n")
-    atomic_write_text(out / "claims.rst", rst(disp) + "\n" + DEPTH_NOTE + "\n")
+    disp = display_table(table)
+    todo = missing_commands(table)
+    tail = "\n" + DEPTH_NOTE + "\n" + ("\nMissing ensembles:\n\n" + "".join(
+        f"- {line}\n" for line in todo) if todo else "")
+    atomic_write_text(out / "claims.md", markdown(disp) + tail)
+    atomic_write_text(out / "claims.rst", rst(disp) + tail)
     files += [out / f for f in ("claims.csv", "materials.csv", "claims.json", "claims.md",
                                 "claims.rst")]
     if data:

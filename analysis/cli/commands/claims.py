@@ -48,7 +48,9 @@ def _claims(args) -> int:
             progress=count, notify=lambda s: print(s, file=sys.stderr),
             overwrite=args.overwrite, arguments=outputs.arguments_of(args))
     print(res.materials.to_string(index=False))
-    print(claims_pipeline.markdown(claims_pipeline._display(res.table)))
+    print(claims_pipeline.markdown(claims_pipeline.display_table(res.table)))
+    for line in claims_pipeline.missing_commands(res.table):
+        print(f"missing {line}")
     for path in res.files:
         print(f"  {path}")
     return 0
