@@ -27,20 +27,24 @@ __all__ = ["Curve", "CurveSet", "Measured", "combine", "jackknife_measure"]
 
 @dataclass(frozen=True)
 class Curve:
-    """One w(γ): strains, widths and the stationary width (widths in grain diameters)."""
+    """One w(γ): strains, widths and the stationary width (widths in grain diameters);
+    ``w_err`` the pointwise errors when known (the pooled curve's jackknife errors, for the
+    figures only: the claims' errors come from the leave-one-out curves)."""
 
     gamma: np.ndarray
     w: np.ndarray
     w_s: float
+    w_err: np.ndarray | None = None
 
     @classmethod
-    def from_estimate(cls, est, d: float, layer: str = "surface") -> Curve:
+    def from_estimate(cls, est, d: float, layer: str = "surface", w_err=None) -> Curve:
         """The curve of a :class:`~analysis.ensemble.pool.PoolEstimate` (failed fits left
-        out), widths divided by ``d``."""
+        out), widths (and ``w_err``, per pair) divided by ``d``."""
         ok = np.asarray(est.ok[layer], bool) & np.isfinite(est.w[layer]) \
             & np.isfinite(est.gamma)
+        err = None if w_err is None else np.asarray(w_err, float)[ok] / d
         return cls(np.asarray(est.gamma, float)[ok], np.asarray(est.w[layer], float)[ok] / d,
-                   float(est.w_s) / d)
+                   float(est.w_s) / d, err)
 
 
 @dataclass(frozen=True)
@@ -61,7 +65,7 @@ class CurveSet:
     def from_analysis(cls, result) -> CurveSet:
         """From an :class:`~analysis.ensemble.results.EnsembleAnalysis`."""
         d = result.profiles.d
-        return cls(Curve.from_estimate(result.pooled, d),
+        return cls(Curve.from_estimate(result.pooled, d, w_err=result.errors.w["surface"]),
                    [Curve.from_estimate(e, d) for e in result.loo],
                    tuple(result.profiles.sources))
 

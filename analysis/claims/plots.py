@@ -16,13 +16,10 @@ __all__ = ["plot_decrease", "plot_reversal"]
 
 
 def _errors(cs) -> np.ndarray:
-    """Pointwise jackknife errors of the pooled curve from its leave-one-out curves (the
-    ensemble's rule), NaN for fewer than two."""
-    if len(cs.loo) < 2 or any(c.gamma.size != cs.full.gamma.size for c in cs.loo):
-        return np.full(cs.full.w.size, np.nan)
-    loo = np.array([c.w for c in cs.loo])
-    n = loo.shape[0]
-    return np.sqrt((n - 1) / n * ((loo - loo.mean(0)) ** 2).sum(0))
+    """The pooled curve's pointwise jackknife errors (the ensemble analysis'), NaN when
+    unknown."""
+    e = cs.full.w_err
+    return np.full(cs.full.w.size, np.nan) if e is None else e
 
 
 def plot_decrease(data: dict, path) -> Path:

@@ -18,8 +18,9 @@ from pathlib import Path
 # read_run_json: dem_cases' reader (the present names of older run.json files), re-exported
 from dem_cases.rundir import RunDir, present_names, read_run_json
 
-__all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "branch_inputs", "DUMP_PREFERENCE", "OLD_FLAT_KEYS", "RUN_JSON_KEYS",
-           "default_dump_output", "find_inputs", "flatten_run_json", "is_run_dir",
+__all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS",
+           "RUN_JSON_KEYS", "branch_inputs", "default_dump_output", "find_inputs",
+           "flatten_run_json", "is_run_dir",
            "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.

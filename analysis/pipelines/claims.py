@@ -139,7 +139,8 @@ def _summary(ed: EnsembleDir, m: Material, fwd) -> dict:
 
 
 def run_claims(out, *, ensembles: Mapping[str, str | Path] | None = None, run=(),
-               presets: Mapping[str, str] | None = None, runs_root: str | Path = "runs", n: int | None = None, executor=None,
+               presets: Mapping[str, str] | None = None, runs_root: str | Path = "runs",
+               n: int | None = None, executor=None,
                progress: Callable[[int, int], None] | None = None,
                notify: Callable[[str], None] | None = None, overwrite: bool = False,
                arguments: Mapping | None = None) -> ClaimsResult:
