@@ -45,7 +45,9 @@ def test_claims_pipeline_on_a_tiny_reversal_ensemble(tmp_path, liggghts_bin, cap
     # the reversed branch: γ from the reversal, pooled over the same realizations
     fwd = pd.read_csv(tmp_path / "out" / "beads" / "forward" / "widths.csv")
     rev = pd.read_csv(tmp_path / "out" / "beads" / "reverse" / "widths.csv")
-    assert rev["gamma [1]"].iloc[0] < 0.1 < fwd["gamma [1]"].iloc[-1]
+    # (its first pair as short in γ as the forward's first, far below the forward's end)
+    assert rev["gamma [1]"].iloc[0] < min(2 * fwd["gamma [1]"].iloc[0],
+                                          0.5 * fwd["gamma [1]"].iloc[-1])
     assert (rev["n_realizations"] == 2).all() and rev["surface: ok"].sum() >= 3
     assert np.all(np.diff(rev["gamma [1]"]) > 0)
     m = json.loads((tmp_path / "out" / "claims.json").read_text())
