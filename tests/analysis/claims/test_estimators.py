@@ -21,9 +21,9 @@ import math
 
 import numpy as np
 import pytest
-import synthetic_claims as sc
 
 from analysis.claims import estimators as est
+from analysis.claims import synthetic as sc
 from analysis.claims.measure import Curve, CurveSet, Measured, combine, jackknife_measure
 from analysis.claims.verdict import REPRODUCED, verdict
 

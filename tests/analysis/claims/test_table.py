@@ -4,8 +4,8 @@ ensembles missing."""
 from __future__ import annotations
 
 import numpy as np
-import synthetic_claims as sc
 
+from analysis.claims import synthetic as sc
 from analysis.claims.table import CLAIMS, Material, claims_table
 from analysis.claims.verdict import NOT_REPRODUCED, REPRODUCED
 

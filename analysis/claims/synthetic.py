@@ -1,4 +1,5 @@
-"""Synthetic ensembles of w(γ) curves with known onsets, ratios, slopes and jumps.
+"""Synthetic ensembles of w(γ) curves with known onsets, ratios, slopes and jumps (the tests'
+and :func:`coverage_report`'s).
 
 A realization's forward curve on the strain grid ``GAMMA`` is
 ``w(γ) = w_s + Δ (1 − F(γ)) + rise(γ) + slope · max(γ − γ_b, 0)`` with ``F`` a smoothstep in
@@ -16,8 +17,10 @@ realizations; the pooled stationary width is the mean over the last third of the
 from __future__ import annotations
 
 import numpy as np
+from scipy.stats import t as student_t
 
-from analysis.claims.measure import Curve, CurveSet
+from analysis.claims import estimators as est
+from analysis.claims.measure import Curve, CurveSet, jackknife_measure
 
 GAMMA = np.arange(1, 61) * 0.05
 
@@ -77,3 +80,46 @@ def _pool(reals, g) -> Curve:
 def paired_sets(fwd, rev, rng, n=8, sigma=0.7, rho=0.5):
     """Forward and reversed branches of the same n realizations (independent noise)."""
     return curve_set(fwd, rng, n, sigma, rho), curve_set(rev, rng, n, sigma, rho)
+
+
+def coverage_report(m: int = 300, n: int = 8, seed: int = 0) -> str:
+    """Bias and coverage of the claims' jackknife errors on ``m`` synthetic ensembles of ``n``
+    realizations (the numbers of :doc:`/science/claims`; the tests assert them within
+    binomial tolerances, ``tests/analysis/claims/test_estimators.py``).
+
+    Returns
+    -------
+    str
+        One line per quantity: truth (the estimator on the noise-free curve), mean, standard
+        deviation and mean jackknife error of the estimates, and the fraction of ±2σ intervals
+        that contain the truth.
+    """
+    rng = np.random.default_rng(seed)
+    fw, rv = forward_mean(slope=0.3), reverse_mean()
+    nff, nfr = noise_free(fw), noise_free(rv)
+    g_end = est.decrease_strains(nff.gamma, nff.w, nff.w_s)[1]
+    quantities = {
+        "gamma_on": lambda f, r: est.decrease_strains(f.gamma, f.w, f.w_s)[0],
+        "gamma_end": lambda f, r: est.decrease_strains(f.gamma, f.w, f.w_s)[1],
+        "w0/w_s": lambda f, r: est.initial_width(f.gamma, f.w) / f.w_s,
+        "late slope": lambda f, r: est.late_slope(f.gamma, f.w, g_end),
+        "jump": lambda f, r: est.reversal_jump(r.gamma, r.w, f.gamma, f.w),
+        "plateau contrast": lambda f, r: est.reversal_contrast(r.gamma, r.w)}
+    sets = [paired_sets(fw, rv, rng, n) for _ in range(m)]
+    lines = [f"{m} synthetic ensembles of {n} realizations (sigma 0.7 d, AR(1) rho 0.5); "
+             f"nominal coverage of ±2σ with {n - 1} degrees of freedom: "
+             f"{_t_coverage(n - 1):.3f}",
+             f"{'quantity':18s} {'truth':>8s} {'mean':>8s} {'sd':>8s} {'mean err':>8s} "
+             f"{'coverage':>8s}"]
+    for name, fn in quantities.items():
+        truth = fn(nff, nfr)
+        v = np.array([(x.value, x.err) for x in
+                      (jackknife_measure(fn, f, r) for f, r in sets)])
+        cov = np.mean(np.abs(v[:, 0] - truth) <= 2 * v[:, 1])
+        lines.append(f"{name:18s} {truth:8.4f} {v[:, 0].mean():8.4f} {v[:, 0].std():8.4f} "
+                     f"{v[:, 1].mean():8.4f} {cov:8.3f}")
+    return "\n".join(lines)
+
+
+def _t_coverage(dof: int) -> float:
+    return float(student_t.cdf(2, dof) - student_t.cdf(-2, dof))
