@@ -223,7 +223,7 @@ def _fmt(v: float, e: float) -> str:
 def display_table(table: pd.DataFrame) -> pd.DataFrame:
     """The table as shown (one "ours" column, value ± error, and short notes)."""
     return pd.DataFrame({
-        "claim": table["id"] + ". " + table["claim"], "paper": table["paper"],
+        "claim": "(" + table["id"] + ") " + table["claim"], "paper": table["paper"],
         "quantity": table["quantity"], "rule": table["rule"],
         "ours": [_fmt(v, e) + (f" {u}" if u and math.isfinite(v) else "")
                  for v, e, u in zip(table["value"], table["err"], table["unit"], strict=True)],
