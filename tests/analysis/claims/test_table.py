@@ -4,6 +4,8 @@ ensembles missing."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
+import pytest
 
 from analysis.claims import synthetic as sc
 from analysis.claims.table import CLAIMS, Material, claims_table
@@ -45,3 +47,23 @@ def test_hint_names_the_command():
     t = claims_table({}, lambda what: f"run it: {what}")
     assert (t["verdict"] == "missing").all()
     assert t.set_index("id").loc["9a", "note"] == "needs beads (reverse): run it: beads (reverse)"
+
+
+def test_order_change_over_realizations(tmp_path):
+    from analysis.claims.table import order_change
+
+    dirs = []
+    for r, (s0, s1) in enumerate([(0.1, 0.5), (0.2, 0.5), (0.1, 0.7)]):
+        d = tmp_path / f"r{r}"
+        d.mkdir()
+        s = np.r_[s0, np.linspace(s0, s1, 8)[1:], [s1] * 4]
+        pd.DataFrame({"gamma [1]": np.arange(s.size), "S [1]": s,
+                      "theta_av [deg]": 60 - 80 * s}).to_csv(d / "order.csv", index=False)
+        dirs.append(d)
+    m = order_change(dirs, "S [1]")
+    deltas = np.array([0.4, 0.3, 0.6])
+    assert m.value == pytest.approx(deltas.mean())
+    assert m.err == pytest.approx(deltas.std(ddof=1) / np.sqrt(3))  # jackknife of a mean
+    assert order_change(dirs, "theta_av [deg]", -1.0).value == pytest.approx(80 * deltas.mean())
+    with pytest.raises(ValueError, match="no column 'phi'"):
+        order_change(dirs, "phi")
