@@ -17,6 +17,7 @@ own analysis is reused while current).  The claims table
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -247,10 +248,15 @@ def markdown(df: pd.DataFrame) -> str:
     return head + "".join("| " + " | ".join(r) + " |\n" for r in cells)
 
 
+def _rst_cell(text: str) -> str:
+    """A cell that does not start an enumerated list (``(3) ...``, ``3. ...``)."""
+    return "\\" + text if re.match(r"^\(?\d+[a-z]?[.)]", text) else text
+
+
 def rst(df: pd.DataFrame) -> str:
     """A ``list-table`` directive."""
     lines = [".. list-table::", "   :header-rows: 1", ""]
-    for row in [list(df.columns), *df.astype(str).values.tolist()]:
+    for row in [list(df.columns), *df.astype(str).map(_rst_cell).values.tolist()]:
         lines.append("   * - " + str(row[0]))
         lines += [f"     - {c}" for c in row[1:]]
     return "\n".join(lines) + "\n"

@@ -10,61 +10,61 @@
      - verdict
      - figure
      - note
-   * - (1) the decrease of w is more pronounced for irregular grains
+   * - \(1) the decrease of w is more pronounced for irregular grains
      - (w0/w_s) corundum / beads ≈ 1.1 at H/d = 15.6 (1.4 sand / glass at H/d = 68)
      - (w0/w_s)_corundum / (w0/w_s)_beads
      - > 1
-     - 0.79 ± 0.24
+     - \0.79 ± 0.24
      - 3
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
-   * - (2a) w starts decreasing at γ ≈ 0.1 (irregular grains)
+   * - \(2a) w starts decreasing at γ ≈ 0.1 (irregular grains)
      - γ_on ≈ 0.1
      - γ_on corundum
      - within a factor 2 of 0.1
-     - 0.069 ± 0.021
+     - \0.069 ± 0.021
      - 3
      - not resolved
      - decrease.png
      - jackknife over realizations
-   * - (2b) ... and stops around γ ≈ 1 (irregular grains)
+   * - \(2b) ... and stops around γ ≈ 1 (irregular grains)
      - γ_end ≈ 1
      - γ_end corundum
      - within a factor 2 of 1
-     - 0.66 ± 0.15
+     - \0.66 ± 0.15
      - 3
      - not resolved
      - decrease.png
      - jackknife over realizations
-   * - (2c) these strains are about 2× smaller for spherical beads
+   * - \(2c) these strains are about 2× smaller for spherical beads
      - γ_on corundum / beads ≈ 2
      - γ_on corundum / γ_on beads
      - within a factor 1.5 of 2
-     - 1.57 ± 0.52
+     - \1.57 ± 0.52
      - 3
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
-   * - (2d) (the end strain)
+   * - \(2d) (the end strain)
      - γ_end corundum / beads ≈ 2
      - γ_end corundum / γ_end beads
      - within a factor 1.5 of 2
-     - 1.06 ± 0.30
+     - \1.06 ± 0.30
      - 3
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
-   * - (3) w_s (in d) is about 30 % larger for beads than for irregular grains
+   * - \(3) w_s (in d) is about 30 % larger for beads than for irregular grains
      - w_s beads / corundum ≈ 1.3
      - w_s beads / w_s corundum
-     - 1.3 ± 0.15
-     - 1.159 ± 0.057
+     - \1.3 ± 0.15
+     - \1.159 ± 0.057
      - 3
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
-   * - (4a) the rapid decrease is followed by a slight increase (beads)
+   * - \(4a) the rapid decrease is followed by a slight increase (beads)
      - dw/dγ > 0 after the decrease
      - dw/dγ (γ > γ_end) beads
      - > 0
@@ -73,16 +73,16 @@
      - not resolved
      - decrease.png
      - jackknife over realizations
-   * - (4b) (corundum)
+   * - \(4b) (corundum)
      - dw/dγ > 0 after the decrease
      - dw/dγ (γ > γ_end) corundum
      - > 0
-     - 0.09 ± 0.12 d
+     - \0.09 ± 0.12 d
      - 3
      - not resolved
      - decrease.png
      - jackknife over realizations
-   * - (5) rods: w slightly increases before it decreases
+   * - \(5) rods: w slightly increases before it decreases
      - mean w before γ_on − w0 > 0
      - early rise rods
      - > 0
@@ -91,7 +91,7 @@
      - missing
      - decrease.png
      - needs rods (forward)
-   * - (6a) rods: the strain of the decrease is 3–6× larger (than corundum)
+   * - \(6a) rods: the strain of the decrease is 3–6× larger (than corundum)
      - γ_end rods / corundum in 3–6
      - γ_end rods / γ_end corundum
      - in [3, 6]
@@ -100,7 +100,7 @@
      - missing
      - decrease.png
      - needs rods (forward)
-   * - (6b) (than silica gel beads)
+   * - \(6b) (than silica gel beads)
      - γ_end rods / beads in 3–6
      - γ_end rods / γ_end beads
      - in [3, 6]
@@ -109,7 +109,7 @@
      - missing
      - decrease.png
      - needs rods (forward)
-   * - (6c) rods: the late increase is significant
+   * - \(6c) rods: the late increase is significant
      - dw/dγ > 0 after the decrease
      - dw/dγ (γ > γ_end) rods
      - > 0
@@ -118,7 +118,7 @@
      - missing
      - decrease.png
      - needs rods (forward)
-   * - (7) rods: w_s lies between the beads' and the irregular grains'
+   * - \(7) rods: w_s lies between the beads' and the irregular grains'
      - w_s corundum < w_s rods < w_s beads
      - (w_s rods − w_s cor) / (w_s beads − w_s cor)
      - in (0, 1)
@@ -127,7 +127,7 @@
      - missing
      - decrease.png
      - needs rods (forward)
-   * - (8a) rods order under shear (S grows)
+   * - \(8a) rods order under shear (S grows)
      - S increases with shear
      - S(late) − S(start) rods
      - > 0
@@ -136,7 +136,7 @@
      - missing
      - rods/forward/order_vs_gamma.png
      - needs rods (order)
-   * - (8b) rods align (Θ_av falls towards the streamlines)
+   * - \(8b) rods align (Θ_av falls towards the streamlines)
      - Θ_av decreases
      - Θ_av(start) − Θ_av(late) rods
      - > 0
@@ -145,7 +145,7 @@
      - missing
      - rods/forward/order_vs_gamma.png
      - needs rods (order)
-   * - (9a) reversal: w jumps above the random start's w0 (beads)
+   * - \(9a) reversal: w jumps above the random start's w0 (beads)
      - w0(reversed) − w0(random) > 0
      - jump beads
      - > 0
@@ -154,7 +154,7 @@
      - missing
      - reversal.png
      - needs beads (reverse)
-   * - (9b) reversal: w jumps above the random start's w0 (corundum)
+   * - \(9b) reversal: w jumps above the random start's w0 (corundum)
      - w0(reversed) − w0(random) > 0
      - jump corundum
      - > 0
@@ -163,7 +163,7 @@
      - missing
      - reversal.png
      - needs corundum (reverse)
-   * - (9c) reversal: w jumps above the random start's w0 (rods)
+   * - \(9c) reversal: w jumps above the random start's w0 (rods)
      - w0(reversed) − w0(random) > 0
      - jump rods
      - > 0
@@ -172,7 +172,7 @@
      - missing
      - reversal.png
      - needs rods (reverse)
-   * - (10a) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (beads)
+   * - \(10a) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (beads)
      - slope on 0.1–0.5 above the slope on 0.5–1.5
      - dw/dγ[0.1, 0.5] − dw/dγ[0.5, 1.5] beads
      - > 0
@@ -181,7 +181,7 @@
      - missing
      - reversal.png
      - needs beads (reverse)
-   * - (10b) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (corundum)
+   * - \(10b) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (corundum)
      - slope on 0.1–0.5 above the slope on 0.5–1.5
      - dw/dγ[0.1, 0.5] − dw/dγ[0.5, 1.5] corundum
      - > 0
@@ -190,7 +190,7 @@
      - missing
      - reversal.png
      - needs corundum (reverse)
-   * - (10c) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (rods)
+   * - \(10c) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (rods)
      - slope on 0.1–0.5 above the slope on 0.5–1.5
      - dw/dγ[0.1, 0.5] − dw/dγ[0.5, 1.5] rods
      - > 0
@@ -199,7 +199,7 @@
      - missing
      - reversal.png
      - needs rods (reverse)
-   * - (10d) reversal: rods' w even increases on the plateau
+   * - \(10d) reversal: rods' w even increases on the plateau
      - dw/dγ[0.1, 0.5] > 0
      - dw/dγ[0.1, 0.5] rods
      - > 0
@@ -208,11 +208,3 @@
      - missing
      - reversal.png
      - needs rods (reverse)
-
-The paper's straight cell at H/d = 68 (glass beads vs sand, claim 1's 1.4) is out of reach: 4.4x the grains of the H/d = 15.6 cells and, since γ ∝ displacement / H, 4.4x the displacement for the same strain, about 20x a calibration realization.  Every ensemble here is a straight cell at the depth listed in materials (the paper's cylindrical H/d = 15.6 for beads and corundum, 14.7 for rods); the paper's reversal was done in the cylindrical cell, ours in the straight cell (the drive reversed).
-
-Missing ensembles:
-
-- rods: `splitbottom claims --run rods --runs-root /work/runs/claims -o OUT` runs calib_glass_rods_straight_reversal (resumable), or give one with --ensemble rods=DIR
-- beads: `splitbottom claims --run beads --runs-root /work/runs/claims -o OUT` runs calib_glass_beads_straight_reversal (resumable), or give one with --ensemble beads=DIR
-- corundum: `splitbottom claims --run corundum --runs-root /work/runs/claims -o OUT` runs calib_corundum_straight_reversal (resumable), or give one with --ensemble corundum=DIR
