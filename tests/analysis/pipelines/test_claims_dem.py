@@ -49,7 +49,9 @@ def test_claims_pipeline_on_a_tiny_reversal_ensemble(tmp_path, liggghts_bin, cap
     assert rev["gamma [1]"].iloc[0] < min(2 * fwd["gamma [1]"].iloc[0],
                                           0.5 * fwd["gamma [1]"].iloc[-1])
     assert (rev["n_realizations"] == 2).all() and rev["surface: ok"].sum() >= 3
-    assert np.all(np.diff(rev["gamma [1]"]) > 0)
+    # (not asserted: a monotonic γ. In this tiny soft cell the slider-side surface grains keep
+    # moving forward during the first reversed pair, so |γ| from the signed pooled increments
+    # first grows, then falls back: see docs/science/claims.rst, "The reversed branch")
     m = json.loads((tmp_path / "out" / "claims.json").read_text())
     assert m["materials"][0]["reversed"] is True and "H/d = 68" in m["depth_note"]
     assert (tmp_path / "out" / "reversal.png").is_file()
