@@ -16,6 +16,11 @@ def test_bad_material_is_refused(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_bad_run_material_is_refused(tmp_path, capsys):
+    assert main(["claims", "-o", str(tmp_path / "o"), "--run", "sand"]) != 0
+    assert "--run sand: expected materials among beads" in capsys.readouterr().err
+
+
 @pytest.mark.slow  # imports the pipeline (scipy, numba, matplotlib)
 def test_a_directory_that_is_no_ensemble_is_named(tmp_path, capsys):
     code = main(["claims", "-o", str(tmp_path / "o"), "--ensemble", f"beads={tmp_path}"])

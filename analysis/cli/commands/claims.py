@@ -39,6 +39,10 @@ def _claims(args) -> int:
     given = _pairs(args.ensemble, "--ensemble")
     presets = _pairs(args.preset, "--preset")
     run = list(MATERIALS) if args.run == [] else (args.run or [])
+    bad = [m for m in run if m not in MATERIALS]
+    if bad:  # before a dask cluster starts
+        raise ValueError(f"--run {' '.join(bad)}: expected materials among "
+                         f"{', '.join(MATERIALS)}")
     with _engine(args, n_tasks=args.realizations or 4) if run and not args.sequential \
             else _null() as eng, \
             Counter("realizations", "run", enabled=not args.no_progress) as count:
