@@ -119,7 +119,8 @@ def _analyze(args) -> int:
         res = analyze_pipeline.analyze(args.target, args.output, cell=_cell_overrides(args),
                                        force=args.fresh, overwrite=args.overwrite,
                                        arguments=outputs.arguments_of(args),
-                                       progress=frames.wrap, realizations=runs, **dumps)
+                                       progress=frames.wrap, realizations=runs,
+                                       branch=args.branch, **dumps)
     frames.close()
     if ensemble:
         result, out = res
@@ -178,6 +179,9 @@ def register(sub) -> None:
                help="output directory (default: <run or ensemble dir>/analysis; for dumps "
                     "./analysis-<dump name> under the working directory)")
     add_fresh(p, "an ensemble's analyses of its realizations (re-analyse every one)")
+    p.add_argument("--branch", choices=("forward", "reverse"), default="forward",
+                   help="ensemble: the branch pooled; reverse = after the reversal of the "
+                        "drive, γ from the reversal (default: <ensemble>/analysis-reverse)")
     add_overwrite(p)
     p.add_argument("--format", help="dump format (default: detected)")
     p.add_argument("--periodic", metavar="XYZ",
