@@ -34,9 +34,9 @@ IGNORE = shutil.ignore_patterns(".git", ".venv*", "runs", "demo_out", "build", "
                                 "__pycache__", ".*_cache", ".hypothesis", "_build", "results",
                                 "*.nbi", "*.nbc")
 #: the bench's wall time from the installed wheel once numba has compiled its kernels (the
-#: cache is keyed by the files' paths, so the first run compiles them all: 407 s cold, 15 s
-#: warm at a load average of 8.4 on 2 cores, printed by ``pytest -s`` of this test; the cold
-#: run is bounded only by COLD_TIMEOUT_S)
+#: cache is keyed by the files' paths, so the first run compiles them all): 407 s cold, 15 s
+#: warm at a load average of 8.4 on 2 cores; 162 s cold, 7 s warm at 9.6 (printed by
+#: ``pytest -s tests/cli/test_wheel.py``); the cold run is bounded only by COLD_TIMEOUT_S
 BENCH_LIMIT_S = 60
 COLD_TIMEOUT_S = 900
 
