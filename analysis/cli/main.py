@@ -4,6 +4,12 @@ Every module of :mod:`analysis.cli.commands` defines ``register(subparsers)``, w
 parsers and sets ``func`` (called with the parsed namespace, returning an exit code) on each.
 The commands parse and print only; the work is done by library functions they call.
 
+Exit status: 0 done (a check passed), 1 a failed check, a refused result or a failed run, 2 a
+usage or input error — argparse's own, and :class:`splitbase.errors.InputError` from the library
+(a missing or malformed file, a bad option value).  An input error names a library parameter
+(``alpha``); a command shows it as its flag through ``set_defaults(param_flags={"alpha":
+"--alpha"})`` on its parser.
+
 Building the tree imports every command module, so each reaches the library's heavy modules
 through one mechanism, a ``lazy_loader.load`` proxy bound at its top
 (:func:`analysis.cli._lazy.load`: ``analyze_pipeline = load("analysis.pipelines.analyze")``,
@@ -24,6 +30,7 @@ import logging
 import signal
 import sys
 
+from splitbase.errors import InputError
 from splitbase.extras import MissingExtra
 from splitbase.numbacache import ensure_cache_dir
 
@@ -74,6 +81,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except InputError as exc:  # usage or input error: exit 2, the parameter named as a flag
+        if args.traceback:
+            raise
+        names = getattr(args, "param_flags", None) or {}
+        print(f"splitbottom {args.command}: error: {exc.message_for(names)}", file=sys.stderr)
+        return 2
     except (ValueError, OSError, RuntimeError, LookupError, MissingExtra) as exc:
         # MissingExtra: an optional dependency is not installed (the message names its extra)
         if args.traceback:

@@ -12,6 +12,10 @@ Layout (``BASELINE_DIR``)::
                                observable (the values the statistics come from)
     <case name>/phi_z.csv      packing fraction against height (last frame): z [d], mean,
                                std, n
+    <case name>/exact.toml     what exact mode needs: the LIGGGHTS binary (path, SHA-256),
+                               rank count, platform; per realization the seed, the rendered
+                               inputs' SHA-256, the dumps' SHA-256 and every observable's
+                               exact value (:mod:`analysis.regress.exact`)
 
 The *key* of a case is the digest of its parameters without ``name``, ``description``,
 ``seed`` and ``realizations`` (:func:`case_key`): a check's realizations have other seeds, so
@@ -31,11 +35,14 @@ import pandas as pd
 import tomli_w
 
 from analysis.io.tables import read_table
+from analysis.regress.exact import EXACT_FILE, ExactCase, read_exact
 from analysis.regress.stats import Summary
 from dem_cases.case import MODEL_VERSION, Case, CaseError, list_presets
+from splitbase.errors import InputError
 from splitbase.files import atomic_write_text, canonical_digest
 
-__all__ = ["INDEX", "SCHEMA", "Baseline", "CaseBaseline", "RegressError", "case_diff",
+__all__ = ["INDEX", "SCHEMA", "Baseline", "CaseBaseline", "RegressError", "RegressRunError",
+           "case_diff",
            "case_key", "load_baseline", "resolve_case", "write_case_baseline", "write_index"]
 
 INDEX = "regress.toml"
@@ -45,8 +52,13 @@ SCHEMA = 1
 NOT_IN_KEY = ("name", "description", "seed", "realizations")
 
 
-class RegressError(ValueError):
-    """A baseline that cannot be read or used, or a check that cannot be made."""
+class RegressError(InputError):
+    """A baseline that cannot be read or used, or a check that cannot be made from what it
+    was given (an input error: the ``splitbottom`` command exits 2)."""
+
+
+class RegressRunError(RuntimeError):
+    """Realizations that did not complete (a failed run, not bad input: exit 1)."""
 
 
 def case_key(case: Case) -> str:
@@ -123,6 +135,8 @@ class CaseBaseline:
     provenance: dict = field(default_factory=dict)
     values: pd.DataFrame | None = None
     directory: Path | None = None
+    #: what exact mode needs (``exact.toml``; None for a baseline recorded before it)
+    exact: ExactCase | None = None
 
     @property
     def n(self) -> int:
@@ -243,7 +257,15 @@ def _load_case(d: Path) -> CaseBaseline:
                         case_hash=_get(doc, path, "case.hash", str),
                         key=_get(doc, path, "case.key", str), seeds=list(seeds),
                         gamma_points=gammas, observables=obs, units=units,
-                        provenance=dict(doc.get("provenance", {})), values=values, directory=d)
+                        provenance=dict(doc.get("provenance", {})), values=values, directory=d,
+                        exact=_read_exact(d / EXACT_FILE))
+
+
+def _read_exact(path: Path) -> ExactCase | None:
+    try:
+        return read_exact(path)
+    except InputError as exc:
+        raise RegressError(str(exc)) from exc
 
 
 def load_baseline(path: str | os.PathLike) -> Baseline:

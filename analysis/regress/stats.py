@@ -22,6 +22,17 @@ Fisher (another observable without spread on either side)
     Fisher's exact test on the 2×2 table (:func:`scipy.stats.fisher_exact`): a constant that
     changed is flagged only when enough realizations say so (``1 / C(n_b + n_c, n_c)``).
 
+Power
+    For an observable with spread, :func:`detectable_change` is the smallest shift of its mean
+    that the Student test flags with probability :data:`POWER_LEVEL` at the level ``alpha / m``
+    (``m`` tested observables: the first step of Holm, so a conservative bound for one changed
+    observable among unchanged ones), when both ensembles scatter with the baseline's standard
+    deviation: ``delta = lambda * s_b * sqrt(1/n_b + 1/n_c)``, where the noncentral t
+    distribution with ``n_b + n_c - 2`` degrees of freedom and noncentrality ``lambda`` exceeds
+    the two-sided critical value with that probability (:func:`power`).  An exactly compared
+    observable detects any change; a constant one (Fisher) only a change in every check
+    realization, and only when ``1 / C(n_b + n_c, n_c) <= alpha / m``.
+
 The two-sided p-values of all observables of a check (every case of the baseline) are then
 Holm-corrected (:func:`holm`, written out below: scipy has no Holm step-down and statsmodels is
 not a dependency), so that the probability of flagging at least one observable when nothing
@@ -37,14 +48,25 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy import stats
+from scipy import optimize, stats
 
-__all__ = ["EXACT", "Comparison", "Summary", "compare", "holm", "summarise"]
+from splitbase.errors import InputError
+
+__all__ = ["EXACT", "KEY_EFFECTS", "POWER_LEVEL", "Comparison", "Summary", "compare",
+           "detectable_change", "holm", "power", "state_power", "summarise"]
 
 #: relative tolerance under which two zero-spread means count as equal
 EXACT_RTOL = 1e-9
 #: observables the case determines exactly: any change is a regression
 EXACT = frozenset({"n_grains", "lost_grains"})
+#: the power a check states its detectable changes at
+POWER_LEVEL = 0.8
+#: key observables of a case and the relative change of each that a check should detect with
+#: :data:`POWER_LEVEL` (a warning otherwise; ``require_power`` makes it a failure): the
+#: stationary zone width and the drive's load by 10 %, the sheared bulk packing fraction by 1 %
+#: (its realization-to-realization spread is ~0.3 %, a 1 % change is a large one)
+KEY_EFFECTS = {"w_s": 0.10, "drive_force": 0.10, "drive_torque": 0.10,
+               "phi_bulk_sheared": 0.01}
 
 
 @dataclass(frozen=True)
@@ -93,14 +115,27 @@ class Comparison:
     p_holm: float = math.nan
     verdict: str = "untested"
     note: str = ""
+    #: the smallest change flagged with :data:`POWER_LEVEL` (unit of the observable; 0: any
+    #: change, NaN: none) at this check's sizes and alpha
+    detectable: float = math.nan
+    #: key observables (:data:`KEY_EFFECTS`): the power for the stated relative change
+    key_effect: float = math.nan
+    key_power: float = math.nan
 
     @property
     def difference(self) -> float:
         return self.now.mean - self.baseline.mean
 
+    @property
+    def detectable_relative(self) -> float:
+        """:attr:`detectable` over the baseline's mean (NaN for a zero mean)."""
+        m = abs(self.baseline.mean)
+        return self.detectable / m if m > 0 and math.isfinite(m) else math.nan
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["difference"] = self.difference
+        d["detectable_relative"] = self.detectable_relative
         return d
 
 
@@ -123,6 +158,78 @@ def _test(b: Summary, c: Summary, exact: bool = False) -> tuple[str, float, floa
                                          equal_var=True)
         return "student", float(res.statistic), float(res.pvalue), ""
     return "none", math.nan, math.nan, "one realization on each side: no spread to test with"
+
+
+def power(delta: float, sigma: float, n_b: int, n_c: int, alpha: float, m: int = 1) -> float:
+    """Probability that the two-sided pooled Student test at level ``alpha / m`` flags a shift
+    ``delta`` of the mean, both ensembles normal with standard deviation ``sigma``.
+
+    Parameters
+    ----------
+    delta : float
+        The true change of the mean.
+    sigma : float
+        The realization-to-realization standard deviation (``> 0``).
+    n_b, n_c : int
+        Baseline and check realizations (``n_b + n_c >= 3``).
+    alpha : float
+        Family-wise rate; ``m`` the number of tests it is shared by (Bonferroni, Holm's first
+        step).
+
+    Returns
+    -------
+    float
+        The power (NaN when it is not defined: no spread, too few realizations).
+    """
+    df = n_b + n_c - 2
+    if df < 1 or not sigma > 0 or not math.isfinite(sigma):
+        return math.nan
+    lam = abs(delta) / (sigma * math.sqrt(1 / n_b + 1 / n_c))
+    return _two_sided(stats.t.isf(alpha / (2 * m), df), df, lam)
+
+
+def _two_sided(tc: float, df: int, lam: float) -> float:
+    """P(|T| > tc) for T noncentral t (df, lam >= 0).  scipy's ``nct.cdf`` of the far tail
+    returns NaN for large ``lam`` (scipy 1.x); that tail is below 1e-12 there: taken as 0."""
+    lower = stats.nct.cdf(-tc, df, lam)
+    return float(stats.nct.sf(tc, df, lam) + (0.0 if math.isnan(lower) else lower))
+
+
+def detectable_change(sigma: float, n_b: int, n_c: int, alpha: float, m: int = 1,
+                      level: float = POWER_LEVEL) -> float:
+    """The smallest shift of the mean that :func:`power` flags with probability ``level``.
+
+    Returns
+    -------
+    float
+        ``delta > 0`` in the observable's unit (NaN when the power is not defined).
+    """
+    if not 0.0 < level < 1.0:
+        raise InputError(f"expected a probability in (0, 1), got {level!r}", "power")
+    if math.isnan(power(1.0, sigma, n_b, n_c, alpha, m)):
+        return math.nan
+    se = sigma * math.sqrt(1 / n_b + 1 / n_c)
+    df = n_b + n_c - 2
+    tc = stats.t.isf(alpha / (2 * m), df)
+
+    def gap(lam: float) -> float:
+        return _two_sided(tc, df, lam) - level
+
+    hi = max(2 * tc, 1.0)
+    while gap(hi) < 0:  # the power grows with the noncentrality: widen until it brackets
+        hi *= 2
+    return float(optimize.brentq(gap, 0.0, hi, xtol=1e-10, rtol=1e-10)) * se
+
+
+def _detectable(test: str, b: Summary, n_c: int, alpha: float, m: int) -> float:
+    """The detectable change of a row by its test (0: any change; NaN: none, or untested)."""
+    if test == "exact":
+        return 0.0
+    if test == "fisher":
+        return 0.0 if 1 / math.comb(b.n + n_c, n_c) <= alpha / m else math.nan
+    if test == "student":
+        return detectable_change(b.std, b.n, n_c, alpha, m)
+    return math.nan
 
 
 def holm(p: Sequence[float]) -> np.ndarray:
@@ -168,8 +275,8 @@ def compare(baseline: Mapping[str, Mapping[str, Summary]],
         In case, then baseline order.
     """
     if not 0.0 < alpha < 1.0:
-        raise ValueError(f"alpha: expected a family-wise false-alarm rate in (0, 1), got "
-                         f"{alpha!r}")
+        raise InputError(f"expected a family-wise false-alarm rate in (0, 1), got {alpha!r}",
+                         "alpha")
     units = units or {}
     exact = frozenset(exact)
     rows: list[Comparison] = []
@@ -186,3 +293,20 @@ def compare(baseline: Mapping[str, Mapping[str, Summary]],
         if math.isfinite(pa):
             r.verdict = "REGRESSION" if pa <= alpha else "ok"
     return rows
+
+
+def state_power(rows: Sequence[Comparison], alpha: float) -> list[Comparison]:
+    """Fill every row's :attr:`~Comparison.detectable` (and the key observables' power) for
+    the family of its tested rows at ``alpha``, from the baseline's spread and the check's
+    count (apart from :func:`compare`: the noncentral t costs ~10 ms a row)."""
+    m = max(1, sum(math.isfinite(r.p) for r in rows))
+    for r in rows:
+        if r.test == "none" or r.now.n == 0:
+            continue
+        r.detectable = _detectable(r.test, r.baseline, r.now.n, alpha, m)
+        rel = KEY_EFFECTS.get(r.observable)
+        if rel is not None and r.test == "student" and math.isfinite(r.baseline.mean):
+            r.key_effect = rel
+            r.key_power = power(rel * abs(r.baseline.mean), r.baseline.std, r.baseline.n,
+                                r.now.n, alpha, m)
+    return list(rows)

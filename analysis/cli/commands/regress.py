@@ -1,9 +1,14 @@
 """``splitbottom regress record|check``: regression baselines of DEM cases.
 
 ``record`` runs each case as an ensemble and writes a baseline directory
-(:func:`analysis.regress.record`); ``check`` runs fresh realizations (or takes ``--runs``) and
-compares every observable (:func:`analysis.regress.check`), printing the table, writing JUnit
-XML with ``--junit``, and exiting 1 on a regression.  The realizations run on the dask engine
+(:func:`analysis.regress.record`); ``check`` reruns the baseline's seeds and compares every dump
+and observable exactly when it runs on the baseline's LIGGGHTS binary, rank count and machine,
+else (or with ``--statistical``) runs fresh realizations (or takes ``--runs``) and compares
+them statistically, stating the change each observable can detect
+(:func:`analysis.regress.check`).  It prints the table, writes JUnit XML with ``--junit`` and
+a JSON summary with ``--json``.  Exit status: 0 passed, 1 a regression (or, with
+``--require-power``, a key observable without the power asked for), 2 a usage or input error
+(a missing or malformed baseline, a bad option).  The realizations run on the dask engine
 (``--sequential`` for none).
 """
 
@@ -34,14 +39,28 @@ def _run_kwargs(args) -> dict:
     return {"cache_dir": args.cache_dir, "use_cache": not args.no_cache}
 
 
+#: the library's parameter names -> this command's flags (for its input errors, exit 2)
+PARAM_FLAGS = {"n_realizations": "--realizations", "alpha": "--alpha", "runs": "--runs",
+               "cases": "--case", "junit": "--junit", "json": "--json",
+               "seed_offset": "--seed-offset", "require_power": "--require-power",
+               "specs": "CASE_OR_PRESET"}
+#: ``--realizations`` of record and check (analysis.regress.DEFAULT_REALIZATIONS; not imported
+#: here: building the parser must not import the library)
+DEFAULT_REALIZATIONS = 4
+
+
+def _n(args) -> int:
+    return DEFAULT_REALIZATIONS if args.realizations is None else args.realizations
+
+
 def _record(args) -> int:
-    if args.realizations < 2:
-        raise regress.RegressError(f"--realizations: a baseline needs at least 2, got "
-                                   f"{args.realizations}")
+    if _n(args) < 2:
+        raise regress.RegressError(f"a baseline needs at least 2, got {_n(args)}",
+                                   "n_realizations")
     for spec in args.cases:  # bad cases fail now, before the engine starts
         regress_baseline.resolve_case(spec)
-    with _executor(args, args.realizations) as ex:
-        base = regress.record(args.cases, args.output, args.realizations,
+    with _executor(args, _n(args)) as ex:
+        base = regress.record(args.cases, args.output, _n(args),
                               runs_root=args.runs_root, np=args.np, executor=ex, seed=args.seed,
                               overwrite=args.overwrite, notify=print,
                               arguments=outputs.arguments_of(args), **_run_kwargs(args))
@@ -54,22 +73,27 @@ def _record(args) -> int:
 
 def _check(args) -> int:
     regress.load_baseline(args.baseline)  # a bad baseline or option fails before the engine starts
+    regress.check_options(args.alpha, _n(args), args.require_power)
     if args.junit:
         regress.check_junit_path(args.junit)
-    if not 0.0 < args.alpha < 1.0:
-        raise regress.RegressError(f"--alpha: expected a family-wise false-alarm rate in (0, 1), "
-                                   f"got {args.alpha}")
-    with _executor(args, args.realizations) as ex:
-        res = regress.check(args.baseline, args.realizations, runs=args.runs or (),
+    if args.json:
+        regress.check_junit_path(args.json, param="json")
+    with _executor(args, _n(args)) as ex:
+        res = regress.check(args.baseline, _n(args), runs=args.runs or (),
                             cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
                             np=args.np, executor=ex, seed_offset=args.seed_offset,
+                            statistical=args.statistical, require_power=args.require_power,
                             notify=lambda s: print(s, file=sys.stderr), **_run_kwargs(args))
     for line in res.notes():
         print(line)
     print("\n".join(res.table_lines(only_moved=args.only_moved)))
+    for line in res.power_warnings():
+        print(line)
     print(res.summary_line())
     if args.junit:
         print(f"JUnit XML: {res.write_junit(args.junit)}")
+    if args.json:
+        print(f"JSON summary: {res.write_json(args.json)}")
     return 0 if res.passed else 1
 
 
@@ -99,11 +123,12 @@ def register(sub) -> None:
                    help="base seed of every case instead of its own")
     r.add_argument("--overwrite", action="store_true",
                    help="replace other results in BASELINE_DIR")
-    _common(r, "default 5")
-    r.set_defaults(func=_record, realizations=5)
+    _common(r, f"default {DEFAULT_REALIZATIONS}, as check")
+    r.set_defaults(func=_record, param_flags=PARAM_FLAGS)
 
-    c = rsub.add_parser("check", help="rerun the baseline's cases (or take --runs) and compare "
-                        "every observable; exit 1 on a regression")
+    c = rsub.add_parser("check", help="rerun the baseline's cases and compare every "
+                        "observable: exactly on the baseline's binary, ranks and machine, else "
+                        "statistically; exit 1 on a regression, 2 on bad input")
     c.add_argument("baseline", metavar="BASELINE_DIR")
     c.add_argument("--runs", nargs="+", metavar="DIR",
                    help="existing run or ensemble directories instead of running")
@@ -111,12 +136,22 @@ def register(sub) -> None:
                    help="run this case instead of the baseline's source (matched by name; "
                    "repeatable)")
     c.add_argument("--alpha", type=float, default=0.01,
-                   help="family-wise false-alarm rate over all observables (Holm; default "
-                   "0.01)")
+                   help="statistical mode: family-wise false-alarm rate over all observables "
+                   "(Holm; default 0.01)")
+    c.add_argument("--statistical", action="store_true",
+                   help="compare statistically (fresh seeds) even where the exact mode "
+                   "applies")
+    c.add_argument("--require-power", type=float, default=None, metavar="P",
+                   help="statistical mode: fail (exit 1) when a key observable (w_s, the "
+                   "drive's force or torque, the sheared bulk packing fraction) has power "
+                   "below P for its stated change (10 %%, 10 %%, 1 %%); default: a warning "
+                   "below 0.8")
+    c.add_argument("--json", metavar="FILE", help="write a JSON summary")
     c.add_argument("--seed-offset", type=int, default=0, metavar="K",
-                   help="use the K-th block of fresh seeds (default 0)")
+                   help="statistical mode: use the K-th block of fresh seeds (default 0)")
     c.add_argument("--junit", metavar="FILE", help="write JUnit XML")
     c.add_argument("--only-moved", action="store_true",
                    help="print only the observables that moved")
-    _common(c, "default 3")
-    c.set_defaults(func=_check, realizations=3)
+    _common(c, f"default {DEFAULT_REALIZATIONS}, as record; exact mode reruns as many of the "
+            f"baseline's seeds")
+    c.set_defaults(func=_check, param_flags=PARAM_FLAGS)
