@@ -398,12 +398,12 @@ def test_an_unwritable_junit_path_is_refused_before_the_check(tmp_path, capsys, 
 
     (tmp_path / "file").write_text("x")
     path = tmp_path / "file" / "j.xml" if where == "parent is a file" else tmp_path
-    with pytest.raises(RegressError, match=r"--junit"):
+    with pytest.raises(RegressError, match=r"^junit: "):  # the library names its parameter
         check_junit_path(path)
     t0 = time.perf_counter()
     rc, out, err = _cli(["regress", "check", ROOT / "tests" / "data" / "baselines", "--junit",
                          path, "--sequential"], capsys)
-    assert rc == 1 and "--junit" in err and "PASSED" not in out, err
+    assert rc == 2 and "--junit: " in err and "PASSED" not in out, err  # an input error: 2
     assert time.perf_counter() - t0 < 10  # refused before any realization runs
     check_junit_path(tmp_path / "new" / "dir" / "j.xml")  # a path to be created is fine
 

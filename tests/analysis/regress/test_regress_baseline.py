@@ -134,14 +134,15 @@ def test_table_notes_and_junit(tmp_path):
     assert [r.observable for r in res.regressions] == ["w_s"]
     table = res.table_lines()
     assert table[0].split() == ["case", "observable", "unit", "baseline", "now", "diff/err", "p",
-                                "p_holm", "verdict"]
+                                "p_holm", "detects@80%", "power@key", "verdict"]
     assert len(res.table_lines(only_moved=True)) == 2
     notes = "\n".join(res.notes())
     assert "material.friction: 0.5 -> 0.3" in notes
     assert "LIGGGHTS LIGGGHTS-PUBLIC 3.8.0 (baseline) -> LIGGGHTS-PUBLIC 3.9.0 (now)" in notes
     assert "drive_force (not measured in the baseline)" in notes
     assert "phi(z=0.25d) (not measured in the check)" in notes
-    assert res.summary_line().startswith("FAILED: 1 observable(s) moved (3 observables tested")
+    assert res.summary_line().startswith("FAILED: 1 observable(s) moved (3 observables tested "
+                                         "statistically")
     suite = ET.parse(res.write_junit(tmp_path / "junit.xml")).getroot().find("testsuite")
     assert (suite.get("tests"), suite.get("failures"), suite.get("skipped")) == ("5", "1", "2")
     failed = [tc.get("name") for tc in suite.iter("testcase") if tc.find("failure") is not None]
@@ -149,20 +150,62 @@ def test_table_notes_and_junit(tmp_path):
 
 
 def test_cli_refuses_before_running(tmp_path, capsys):
-    assert main(["regress", "check", str(tmp_path / "none")]) == 1
+    """Usage and input errors exit 2 (a failed check exits 1), naming the command's flags."""
+    assert main(["regress", "check", str(tmp_path / "none")]) == 2
     assert "no such baseline directory" in capsys.readouterr().err
     assert main(["regress", "record", "no_such_preset", "-o", str(tmp_path / "o"),
-                 "--sequential"]) == 1
+                 "--sequential"]) == 2
     assert "neither a case file nor a preset" in capsys.readouterr().err
     assert main(["regress", "record", "tiny_spheres_straight", "-o", str(tmp_path / "o"),
-                 "--realizations", "1", "--sequential"]) == 1
-    assert "at least 2" in capsys.readouterr().err
+                 "--realizations", "1", "--sequential"]) == 2
+    err = capsys.readouterr().err
+    assert "--realizations: a baseline needs at least 2" in err and "n_realizations" not in err
     b = write_baseline(tmp_path / "b")
-    assert main(["regress", "check", str(b), "--alpha", "2", "--sequential"]) == 1
-    assert "--alpha" in capsys.readouterr().err
-    assert main(["regress", "check", str(b), "--runs", str(tmp_path), "--sequential"]) == 1
-    assert "neither a run directory" in capsys.readouterr().err
+    assert main(["regress", "check", str(b), "--alpha", "2", "--sequential"]) == 2
+    assert "--alpha: expected a family-wise" in capsys.readouterr().err
+    assert main(["regress", "check", str(b), "--realizations", "0", "--sequential"]) == 2
+    assert "--realizations: expected an integer >= 1" in capsys.readouterr().err
+    assert main(["regress", "check", str(b), "--require-power", "1.5", "--sequential"]) == 2
+    assert "--require-power: expected a power in (0, 1)" in capsys.readouterr().err
+    assert main(["regress", "check", str(b), "--runs", str(tmp_path), "--sequential"]) == 2
+    assert "--runs: " in (err := capsys.readouterr().err) and "neither a run directory" in err
+    assert main(["regress", "check", str(b), "--json", str(tmp_path), "--sequential"]) == 2
+    assert "--json: " in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # argparse's own usage errors: 2 as well
+        main(["regress", "check", str(b), "--no-such-option"])
+    assert exc.value.code == 2
     assert not (tmp_path / "o").exists()
+
+
+def test_library_errors_name_parameters(tmp_path):
+    from analysis.regress import check, check_junit_path, record
+
+    b = write_baseline(tmp_path / "b")
+    for kwargs, param in (({"alpha": 2.0}, "alpha"), ({"n_realizations": 0}, "n_realizations"),
+                          ({"require_power": 0.0}, "require_power")):
+        with pytest.raises(RegressError) as exc:
+            check(b, **kwargs)
+        assert exc.value.param == param and str(exc.value).startswith(f"{param}: ")
+        assert "--" not in str(exc.value)
+    with pytest.raises(RegressError, match=r"^n_realizations: a baseline needs at least 2"):
+        record(["tiny_spheres_straight"], tmp_path / "o", 1)
+    with pytest.raises(RegressError, match=r"^junit: .*is a directory"):
+        check_junit_path(tmp_path)
+
+
+def test_record_and_check_default_to_the_same_count():
+    from analysis.cli.commands import regress as cmd
+    from analysis.regress import DEFAULT_REALIZATIONS
+    from analysis.regress.pytest_plugin import pytest_addoption  # noqa: F401
+    import inspect
+
+    from analysis.regress import check, record
+
+    assert cmd.DEFAULT_REALIZATIONS == DEFAULT_REALIZATIONS
+    for f in (check, record):
+        assert inspect.signature(f).parameters["n_realizations"].default == DEFAULT_REALIZATIONS
+    src = inspect.getsource(pytest_addoption)
+    assert f'"--splitbottom-realizations", type=int, default={DEFAULT_REALIZATIONS}' in src
 
 
 def test_plugin_reports_a_broken_baseline_at_collection(pytester, tmp_path):

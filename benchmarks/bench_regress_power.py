@@ -1,0 +1,145 @@
+"""``splitbottom bench regress_power``: the stated power of a statistical check, on real DEM.
+
+For baselines of M = 2, 4, 8 realizations of a preset (default ``tiny_spheres_straight``; the
+first M of 8 realizations, the seeds ``regress record`` would use) and checks of N = 1, 2, 4
+fresh realizations of the unchanged case and of three changes — friction 0.5 → 0.3, Young's
+modulus 5e6 → 2e7 Pa, drive speed 0.02 → 0.04 m/s — it prints, per (change, M, N): whether
+the statistical check (alpha, Holm) flags the change and by which observables, and for the key
+observables (w_s, the drive's force, the sheared bulk packing fraction) the change the check
+states it detects with 80 % power, the shift actually measured and the power the formula
+gives for that shift (:func:`analysis.regress.stats.power`, with the baseline's spread).
+
+Every run is a content-addressed, resumable run directory under ``-o DIR/runs`` (an
+interrupted benchmark started again runs only what is missing), one LIGGGHTS process at a
+time.  8 + 4 x 4 = 24 tiny runs (~15 s of LIGGGHTS and ~5 s of analysis each on one core);
+``--quick`` is a smoke run (M = 2, N = 1, one change: 3 runs).
+
+Outputs: ``DIR/power_table.csv`` and the JSON result under ``benchmarks/results/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _results import claim_directory, write_result  # noqa: E402
+
+CHANGES = {
+    "none": {},
+    "friction 0.5->0.3": {"material": {"friction": 0.3}},
+    "youngs_modulus 5e6->2e7": {"material": {"youngs_modulus": 2e7}},
+    "speed 0.02->0.04": {"protocol": {"speed": 0.04}},
+}
+KEYS = ("w_s", "drive_force", "phi_bulk_sheared")
+
+
+def _changed(case, change: dict):
+    from dem_cases.case import Case
+
+    d = case.to_dict()
+    for section, fields in change.items():
+        d[section] = dict(d[section]) | fields
+    return Case.from_dict(d)
+
+
+def _runs(case, n: int, root: Path) -> list[Path]:
+    from analysis.regress.workflow import _observe_all, run_realizations
+
+    dirs = run_realizations(case, n, root / "runs", cache_dir=root / "runs" / ".cache")
+    _observe_all(dirs, None)
+    return dirs
+
+
+def _row(label: str, m: int, n: int, rows, alpha: float) -> dict:
+    from analysis.regress.stats import power
+
+    flagged = [r.observable for r in rows if r.verdict == "REGRESSION"]
+    out = {"change": label, "M": m, "N": n, "detected": bool(flagged),
+           "flagged": ";".join(flagged), "tested": sum(math.isfinite(r.p) for r in rows)}
+    fam = max(1, out["tested"])
+    for r in rows:
+        if r.observable not in KEYS:
+            continue
+        mean = abs(r.baseline.mean)
+        out[f"{r.observable} detects"] = r.detectable_relative
+        out[f"{r.observable} shift"] = r.difference / mean if mean else math.nan
+        out[f"{r.observable} power@shift"] = power(r.difference, r.baseline.std, r.baseline.n,
+                                                   r.now.n, alpha, fam)
+        out[f"{r.observable} z"] = r.z
+    return out
+
+
+def main(argv=None) -> int:
+    from analysis.regress.observables import gamma_points
+    from analysis.regress.stats import compare, state_power, summarise
+    from analysis.regress.workflow import _rows, check_seed
+    from dem_cases.case import Case
+
+    ap = argparse.ArgumentParser(prog="splitbottom bench regress_power",
+                                 description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-o", "--out", type=Path, default=None,
+                    help="benchmark directory (resumable; default runs/bench_regress_power)")
+    ap.add_argument("--preset", default="tiny_spheres_straight")
+    ap.add_argument("--m", type=int, nargs="+", default=[2, 4, 8],
+                    help="baseline sizes (the first M of max(M) realizations)")
+    ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 4],
+                    help="check sizes (the first N of max(N) fresh realizations)")
+    ap.add_argument("--changes", nargs="+", choices=list(CHANGES), default=list(CHANGES),
+                    metavar="CHANGE", help="; ".join(CHANGES))
+    ap.add_argument("--alpha", type=float, default=0.01, help="family-wise rate (Holm)")
+    ap.add_argument("--quick", action="store_true", help="smoke run (3 runs)")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.m, args.n, args.changes = [2], [1], ["friction 0.5->0.3"]
+    root = args.out or Path("runs/bench_regress_power" + ("-quick" if args.quick else ""))
+    claim_directory(root, {"preset": args.preset}, "bench regress_power", "bench.json")
+    started = datetime.datetime.now(datetime.UTC)
+    m_max, n_max = max(args.m), max(args.n)
+    print(f"bench regress_power: {args.preset}, baseline {m_max}, {len(args.changes)} "
+          f"change(s) x {n_max}: {m_max + len(args.changes) * n_max} runs in {root}",
+          flush=True)
+    base_case = Case.from_preset(args.preset)
+    base_dirs = _runs(base_case, m_max, root)
+    first = _rows(base_dirs, None)
+    gammas = gamma_points([r.get("gamma_final", math.nan) for r in first])
+    base_rows = _rows(base_dirs, gammas)
+    table = []
+    for label in args.changes:
+        j = list(CHANGES).index(label)  # its seed block does not depend on --changes
+        case = _changed(base_case, CHANGES[label])
+        case = Case.from_dict(case.to_dict() | {"seed": check_seed(base_case.seed, m_max,
+                                                                   100 + j)})
+        dirs = _runs(case, n_max, root)
+        rows_c = _rows(dirs, gammas)
+        for m in args.m:
+            b = {"c": summarise(base_rows[:m])}
+            for n in args.n:
+                rows = state_power(compare(b, {"c": summarise(rows_c[:n])}, args.alpha),
+                                   args.alpha)
+                table.append(_row(label, m, n, rows, args.alpha))
+                t = table[-1]
+                print(f"  {label}, M = {m}, N = {n}: "
+                      f"{'DETECTED ' + t['flagged'] if t['detected'] else 'not detected'}",
+                      flush=True)
+    df = pd.DataFrame(table)
+    df.to_csv(root / "power_table.csv", index=False, float_format="%.4g")
+    with pd.option_context("display.width", 250, "display.max_columns", 40):
+        print(df.drop(columns=[c for c in df if c.endswith(" z")]).to_string(
+            index=False, float_format=lambda v: f"{v:.3g}"))
+    path = write_result("regress_power_table", {"table": table, "setup": {
+        "preset": args.preset, "m": args.m, "n": args.n, "changes": args.changes,
+        "alpha": args.alpha, "gamma_points": gammas}}, args=args, quick=args.quick,
+        started=started)
+    print(f"wrote {root / 'power_table.csv'}; result: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
