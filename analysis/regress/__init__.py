@@ -7,8 +7,9 @@ the baseline's seeds and compares every dump and observable bit for bit when it 
 baseline's LIGGGHTS binary, rank count and machine (exact mode), and otherwise runs fresh
 realizations and compares every observable with a t-test whose tolerance comes from both
 ensembles' spreads, Holm-corrected over all observables, stating the change it can detect
-(:mod:`~analysis.regress.stats`); :mod:`~analysis.regress.result` holds what it found.  :mod:`~analysis.regress.workflow` has :func:`record` and
-:func:`check`; :mod:`~analysis.regress.pytest_plugin` turns a baseline into pytest items.
+(:mod:`~analysis.regress.stats`); :mod:`~analysis.regress.result` holds what it found.
+:mod:`~analysis.regress.workflow` has :func:`record` and :func:`check`;
+:mod:`~analysis.regress.pytest_plugin` turns a baseline into pytest items.
 
 The public names are imported on first use (PEP 562, through ``lazy_loader.attach``): the pytest
 plugin, loaded by every pytest run in an environment where the package is installed, must not

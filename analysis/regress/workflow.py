@@ -62,7 +62,6 @@ from analysis.regress.exact import (
     provenance_diff,
     provenance_now,
     realization_record,
-    run_input_digest,
     write_exact,
 )
 from analysis.regress.observables import gamma_points, observable_unit, run_observables

@@ -194,12 +194,11 @@ def test_library_errors_name_parameters(tmp_path):
 
 
 def test_record_and_check_default_to_the_same_count():
-    from analysis.cli.commands import regress as cmd
-    from analysis.regress import DEFAULT_REALIZATIONS
-    from analysis.regress.pytest_plugin import pytest_addoption  # noqa: F401
     import inspect
 
-    from analysis.regress import check, record
+    from analysis.cli.commands import regress as cmd
+    from analysis.regress import DEFAULT_REALIZATIONS, check, record
+    from analysis.regress.pytest_plugin import pytest_addoption  # noqa: F401
 
     assert cmd.DEFAULT_REALIZATIONS == DEFAULT_REALIZATIONS
     for f in (check, record):
@@ -224,3 +223,36 @@ def test_plugin_collects_one_item_per_case(pytester, tmp_path):
     res = pytester.runpytest_inprocess("--splitbottom-baselines", str(b), "--collect-only",
                                        "-q", "-p", "no:cacheprovider")
     assert "regress.toml::tiny_spheres_straight" in res.stdout.str()
+
+
+def test_underpowered_key_observables_warn_or_fail(tmp_path):
+    """A key observable below the power level is a warning; with ``require_power`` the
+    check fails (refused result), in the table's warnings, the JSON and the JUnit XML."""
+    import json
+
+    from analysis.regress.stats import POWER_LEVEL, state_power
+
+    base = load_baseline(write_baseline(tmp_path / "b"))
+    cb = base.cases["tiny_spheres_straight"]
+    now = {"tiny_spheres_straight": {k: Summary(s.mean, s.std, 1) for k, s in
+                                     cb.observables.items() if s.n}}
+    rows = state_power(compare({cb.name: cb.observables}, now, 0.01, cb.units), 0.01)
+    cc = CaseCheck(cb.name, cb.case, "given", [9], [], why="runs were given")
+    warn = CheckResult(base, 0.01, rows, {cb.name: cc})
+    w_s = next(r for r in rows if r.observable == "w_s")
+    assert w_s.key_power < POWER_LEVEL
+    assert warn.passed and any(line.startswith("warning: tiny_spheres_straight:w_s: power")
+                               for line in warn.power_warnings())
+    strict = CheckResult(base, 0.01, rows, {cb.name: cc}, require_power=0.5)
+    assert not strict.passed and strict.refused
+    assert "below the required power 0.5" in strict.summary_line()
+    doc = strict.to_json()
+    assert doc["passed"] is False and doc["power_warnings"][0].startswith("error: ")
+    row = next(r for r in doc["rows"] if r["observable"] == "w_s")
+    assert row["detectable"] == pytest.approx(w_s.detectable) and row["key_power"] < 0.5
+    json.loads(json.dumps(doc, allow_nan=False))  # strict JSON: no NaN
+    suite = ET.parse(strict.write_junit(tmp_path / "j.xml")).getroot().find("testsuite")
+    tc = next(t for t in suite.iter("testcase") if t.get("name") == "w_s")
+    props = {p.get("name"): p.get("value") for p in tc.find("properties")}
+    assert float(props["detectable_change"]) == pytest.approx(w_s.detectable, rel=1e-3)
+    assert float(props["key_power"]) == pytest.approx(w_s.key_power, rel=1e-3)
