@@ -79,8 +79,8 @@ from dem_cases.ensemble import (
 from splitbase.provenance import describe_input, provenance, utc_now
 
 __all__ = ["DEFAULT_ALPHA", "DEFAULT_REALIZATIONS", "CheckResult", "CaseCheck", "check",
-           "check_junit_path", "check_options", "check_seed", "observe", "record",
-           "run_realizations"]
+           "check_junit_path", "check_options", "check_seed", "choose_mode", "observe",
+           "record", "run_realizations"]
 
 #: default family-wise false-alarm rate of a check
 DEFAULT_ALPHA = 0.01
@@ -387,7 +387,7 @@ def check(baseline_dir: str | os.PathLike, n_realizations: int = DEFAULT_REALIZA
               **run_case_kwargs)
     for name, cb in base.cases.items():
         case, source = _current_case(cb, overrides.get(name))
-        mode, why = _mode(cb, name in given, statistical, prov)
+        mode, why = choose_mode(cb, name in given, statistical, prov)
         if mode == "exact":
             checks[name], rows = _check_exact(cb, case, source, n_realizations, prov, **kw)
             exact_rows += rows
@@ -419,7 +419,7 @@ def check_options(alpha, n_realizations, require_power=None) -> None:
                            "require_power")
 
 
-def _mode(cb: CaseBaseline, given: bool, statistical: bool, prov: dict | None
+def choose_mode(cb: CaseBaseline, given: bool, statistical: bool, prov: dict | None
           ) -> tuple[str, str]:
     """``("exact", "")`` or ``("statistical", why)`` for a case of a check."""
     if given:

@@ -160,6 +160,10 @@ def test_cli_refuses_before_running(tmp_path, capsys):
                  "--realizations", "1", "--sequential"]) == 2
     err = capsys.readouterr().err
     assert "--realizations: a baseline needs at least 2" in err and "n_realizations" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_check_refuses_bad_options_with_2(tmp_path, capsys):
     b = write_baseline(tmp_path / "b")
     assert main(["regress", "check", str(b), "--alpha", "2", "--sequential"]) == 2
     assert "--alpha: expected a family-wise" in capsys.readouterr().err
@@ -174,7 +178,6 @@ def test_cli_refuses_before_running(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:  # argparse's own usage errors: 2 as well
         main(["regress", "check", str(b), "--no-such-option"])
     assert exc.value.code == 2
-    assert not (tmp_path / "o").exists()
 
 
 def test_library_errors_name_parameters(tmp_path):
@@ -256,3 +259,73 @@ def test_underpowered_key_observables_warn_or_fail(tmp_path):
     props = {p.get("name"): p.get("value") for p in tc.find("properties")}
     assert float(props["detectable_change"]) == pytest.approx(w_s.detectable, rel=1e-3)
     assert float(props["key_power"]) == pytest.approx(w_s.key_power, rel=1e-3)
+
+
+PROV = {"liggghts_binary": "/usr/bin/liggghts", "liggghts_sha256": "a" * 64, "np": 1,
+        "platform": "Linux-x", "machine": "x86_64", "liggghts_version": "LIGGGHTS-PUBLIC 3.8.0"}
+
+
+def _exact_baseline(tmp_path, **prov):
+    from analysis.regress.exact import EXACT_FILE, ExactCase, write_exact
+
+    b = write_baseline(tmp_path / "b")
+    recs = [{"index": i, "seed": s, "input_sha256": "b" * 64, "resumes": 0,
+             "values": {"w_s": 2.3 + i, "drive_force": math.nan}, "dumps": {"f.txt": "c" * 64}}
+            for i, s in enumerate([1, 2, 3, 4])]
+    write_exact(b / "tiny_spheres_straight" / EXACT_FILE, ExactCase(PROV | prov, recs))
+    return b
+
+
+def test_exact_file_round_trips_every_bit(tmp_path):
+    b = _exact_baseline(tmp_path)
+    ex = load_baseline(b).cases["tiny_spheres_straight"].exact
+    assert ex.realizations[1]["values"]["w_s"] == 2.3 + 1  # repr in TOML: the same float
+    assert math.isnan(ex.realizations[0]["values"]["drive_force"])
+    assert load_baseline(write_baseline(tmp_path / "old")).cases[
+        "tiny_spheres_straight"].exact is None  # recorded before exact mode
+
+
+@pytest.mark.parametrize(("old", "new", "field"), [
+    ("schema = 1", "schema = 9", "schema"), ("seed = 1\n", 'seed = "x"\n', "realizations[0].seed"),
+    ('np = 1', 'nq = 1', "provenance")])
+def test_a_malformed_exact_file_names_file_and_field(tmp_path, old, new, field):
+    b = _exact_baseline(tmp_path)
+    f = b / "tiny_spheres_straight" / "exact.toml"
+    text = f.read_text()
+    assert old in text
+    f.write_text(text.replace(old, new, 1))
+    with pytest.raises(RegressError) as exc:
+        load_baseline(b)
+    assert "exact.toml" in str(exc.value) and field in str(exc.value)
+
+
+def test_the_mode_and_why(tmp_path):
+    from analysis.regress.workflow import choose_mode
+
+    cb = load_baseline(_exact_baseline(tmp_path)).cases["tiny_spheres_straight"]
+    assert choose_mode(cb, False, False, PROV) == ("exact", "")
+    mode, why = choose_mode(cb, False, False, PROV | {"np": 2, "liggghts_sha256": "d" * 64})
+    assert mode == "statistical" and "provenance differs" in why
+    assert f"liggghts_sha256: {'a' * 64!r} -> {'d' * 64!r}" in why and "np: 1 -> 2" in why
+    assert choose_mode(cb, False, True, PROV)[1] == "asked for: statistical mode forced"
+    assert "runs were given" in choose_mode(cb, True, False, PROV)[1]
+    old = load_baseline(write_baseline(tmp_path / "old")).cases["tiny_spheres_straight"]
+    assert "recorded before exact mode" in choose_mode(old, False, False, PROV)[1]
+
+
+def test_compare_exact_is_bitwise():
+    from analysis.regress.exact import compare_exact
+
+    rec = [{"values": {"a": 1.0, "b": math.nan, "c": 0.1 + 0.2}, "dumps": {"x": "1", "y": "2"}}]
+    same = compare_exact("k", rec, rec, {"a": "d"})
+    assert [r.verdict for r in same] == ["identical"] * 4 and same[0].note == "2 files identical"
+    now = [{"values": {"a": 1.0, "b": math.nan, "c": 0.3}, "dumps": {"x": "1", "y": "3"}}]
+    rows = {r.observable: r for r in compare_exact("k", rec, now, {})}
+    assert rows["c"].verdict == "DIFFERS"  # 0.1 + 0.2 != 0.3: one bit is a difference
+    assert rows["b"].verdict == "identical"  # not measured on either side: the same
+    assert rows["dumps (SHA-256)"].verdict == "DIFFERS"
+    assert rows["dumps (SHA-256)"].note == "1 of 2 files differ: r0:y"
+    gone = [{"values": {"a": 1.0, "c": 0.1 + 0.2}, "dumps": {"x": "1"}}]
+    rows = {r.observable: r for r in compare_exact("k", rec, gone, {})}
+    assert rows["dumps (SHA-256)"].verdict == "DIFFERS"
+    assert rows["b"].verdict == "identical" and rows["a"].verdict == "identical"
