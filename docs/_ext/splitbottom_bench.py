@@ -22,6 +22,8 @@ TITLES = {
     "dem": "DEM runner (``splitbottom bench dem``)",
     "regress_power": "Regression checks, the power part for chosen changes "
                      "(``bench regress --power-only --changes ...``)",
+    "regress_power_table": "Regression checks, the stated power of the statistical mode "
+                           "(``splitbottom bench regress_power``)",
 }
 
 

@@ -56,3 +56,42 @@ def test_a_directory_of_another_preset_is_refused_before_any_run(bench, tmp_path
         bench.main(["-o", str(tmp_path), "--preset", "tiny_spheres_straight"])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.json"]
     assert "bench regress:" not in capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def power_bench():
+    path = BENCH.with_name("bench_regress_power.py")
+    spec = importlib.util.spec_from_file_location("bench_regress_power", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["bench_regress_power"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_power_bench_changes_and_rows(power_bench):
+    """``bench regress_power``'s changes are valid cases that change what they say, and a
+    row states the key observables' detectable change, shift and power at that shift."""
+    from analysis.regress import case_diff
+    from analysis.regress.stats import Summary, compare, power, state_power
+    from dem_cases.case import Case
+
+    base = Case.from_preset("tiny_spheres_straight")
+    for label, change in power_bench.CHANGES.items():
+        diff = case_diff(base, power_bench._changed(base, change))
+        assert bool(diff) == (label != "none"), (label, diff)
+    b = {"c": {"w_s": Summary(2.0, 0.2, 4), "drive_force": Summary(-0.005, 5e-4, 4),
+               "phi_bulk_sheared": Summary(0.6, 0.002, 4), "gamma_final": Summary(0.6, 0.04, 4)}}
+    now = {"c": {"w_s": Summary(2.5, 0.2, 2), "drive_force": Summary(-0.005, 5e-4, 2),
+                 "phi_bulk_sheared": Summary(0.6, 0.002, 2), "gamma_final": Summary(0.6, 0.04, 2)}}
+    rows = state_power(compare(b, now, 0.01), 0.01)
+    row = power_bench._row("x", 4, 2, rows, 0.01)
+    assert row["tested"] == 4 and row["w_s shift"] == pytest.approx(0.25)
+    assert row["w_s power@shift"] == pytest.approx(power(0.5, 0.2, 4, 2, 0.01, 4))
+    w = next(r for r in rows if r.observable == "w_s")
+    assert row["w_s detects"] == pytest.approx(w.detectable / 2.0)
+    assert "gamma_final detects" not in row
+
+
+def test_power_bench_help(capsys):
+    assert main(["bench", "regress_power", "--help"]) == 0
+    assert "power" in capsys.readouterr().out.lower()
