@@ -381,7 +381,8 @@ def check(baseline_dir: str | os.PathLike, n_realizations: int = DEFAULT_REALIZA
         given = {n: v for n, v in given.items() if n in base.cases}
     check_options(alpha, n_realizations, require_power)
     overrides = _overrides(base, cases)
-    prov = None if statistical else provenance_now(run_case_kwargs.get("binary"), np)
+    needs_prov = not statistical and any(n not in given for n in base.cases)
+    prov = provenance_now(run_case_kwargs.get("binary"), np) if needs_prov else None
     stat_base, now, checks, exact_rows = {}, {}, {}, []
     kw = dict(runs_root=runs_root, np=np, executor=executor, notify=notify, progress=progress,
               **run_case_kwargs)

@@ -329,3 +329,16 @@ def test_compare_exact_is_bitwise():
     rows = {r.observable: r for r in compare_exact("k", rec, gone, {})}
     assert rows["dumps (SHA-256)"].verdict == "DIFFERS"
     assert rows["b"].verdict == "identical" and rows["a"].verdict == "identical"
+
+
+def test_plugin_names_its_own_options_in_errors(pytester, tmp_path):
+    b = write_baseline(tmp_path / "b")
+    res = pytester.runpytest_inprocess("--splitbottom-baselines", str(b), "--splitbottom-alpha",
+                                       "2", "-p", "no:cacheprovider")
+    res.assert_outcomes(failed=1)
+    out = res.stdout.str()
+    assert "--splitbottom-alpha: expected a family-wise" in out and " --alpha:" not in out
+    res = pytester.runpytest_inprocess("--splitbottom-baselines", str(b),
+                                       "--splitbottom-workers", "0", "-p", "no:cacheprovider")
+    res.assert_outcomes(failed=1)
+    assert "--splitbottom-workers: expected an integer >= 1, got 0" in res.stdout.str()
