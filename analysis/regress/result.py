@@ -149,8 +149,9 @@ class CheckResult:
             out += _columns(head, body)
         ex = self.differences if only_moved else self.exact_rows
         if ex:
-            head = ("case", "observable", "unit", "baseline", "now", "verdict")
-            body = [(r.case, r.observable, r.unit, _vals(r.baseline), _vals(r.now),
+            head = ("case", "observable", "unit", "baseline", "now", "max|rel diff|",
+                    "verdict")
+            body = [(r.case, r.observable, r.unit, _vals(r.baseline), _vals(r.now), _rd(r),
                      r.verdict + (f" ({r.note})" if r.note else "")) for r in ex]
             out += _columns(head, body)
         return out
@@ -167,7 +168,8 @@ class CheckResult:
         if self.regressions:
             bad.append(f"{len(self.regressions)} observable(s) moved")
         if self.differences:
-            bad.append(f"{len(self.differences)} differ from the exact baseline")
+            bad.append(f"{len(self.differences)} of {len(self.exact_rows)} exact comparisons "
+                       f"differ from the baseline")
         if self.refused:
             bad.append(f"{len(self.underpowered)} key observable(s) below the required power "
                        f"{self.require_power:g}")
@@ -302,6 +304,19 @@ def _kp(r: Comparison) -> str:
     if not math.isfinite(r.key_effect):
         return "-"
     return f"{_g(r.key_power, 2)}@{r.key_effect:.0%}"
+
+
+def _rd(r: ExactRow) -> str:
+    """The largest relative difference of an exact row's values ("-" for the dumps' row)."""
+    if r.observable.startswith("dumps"):
+        return "-"
+    d = [abs(c - b) / abs(b) if b else abs(c - b) for b, c in zip(r.baseline, r.now, strict=True)
+         if math.isfinite(b) and math.isfinite(c)]
+    bad = any(math.isfinite(b) != math.isfinite(c) for b, c in zip(r.baseline, r.now,
+                                                                     strict=True))
+    if bad:
+        return "nan vs value"
+    return f"{max(d):.2g}" if d else "-"
 
 
 def _vals(v: list) -> str:
