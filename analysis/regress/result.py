@@ -287,7 +287,8 @@ def _ms(s: Summary) -> str:
 
 def _rel(r: Comparison) -> str:
     rel = r.detectable_relative
-    return f"{r.detectable:.2g} {r.unit}" + (f" ({rel:.0%})" if math.isfinite(rel) else "")
+    unit = "" if r.unit in ("1", "?") else f" {r.unit}"
+    return f"{r.detectable:.2g}{unit}" + (f" ({rel:.0%})" if math.isfinite(rel) else "")
 
 
 def _det(r: Comparison) -> str:

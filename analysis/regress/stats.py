@@ -206,10 +206,10 @@ def detectable_change(sigma: float, n_b: int, n_c: int, alpha: float, m: int = 1
     """
     if not 0.0 < level < 1.0:
         raise InputError(f"expected a probability in (0, 1), got {level!r}", "power")
-    if math.isnan(power(1.0, sigma, n_b, n_c, alpha, m)):
+    df = n_b + n_c - 2
+    if df < 1 or not sigma > 0 or not math.isfinite(sigma):
         return math.nan
     se = sigma * math.sqrt(1 / n_b + 1 / n_c)
-    df = n_b + n_c - 2
     tc = stats.t.isf(alpha / (2 * m), df)
 
     def gap(lam: float) -> float:

@@ -115,3 +115,11 @@ def test_state_power_fills_rows_by_test():
                                                   r.baseline.std, 4, 2, 0.01, m))
     assert math.isnan(rows["ke_settled"].detectable) and rows["ke_settled"].verdict == \
         "untested"
+
+
+def test_detectable_change_does_not_depend_on_the_unit():
+    """Kinetic energies are ~1e-11 J: the formula must be scale-free (a regression of the
+    first version, which tested a shift of 1 unit to decide whether power was defined)."""
+    d = detectable_change(1.0, 2, 2, 0.01, 27)
+    assert detectable_change(7e-13, 2, 2, 0.01, 27) == pytest.approx(7e-13 * d)
+    assert power(7e-13 * d, 7e-13, 2, 2, 0.01, 27) == pytest.approx(POWER_LEVEL)
