@@ -7,6 +7,12 @@ parser is an :class:`analysis.cli._contract.Parser` (``-v``/``-q`` before or aft
 help without markup); :func:`main` maps the errors it reports in one line to the exit codes of
 the contract (:func:`exit_code`: 2 for an input or usage error, 1 for a refused result).
 
+Exit status: 0 done (a check passed), 1 a failed check, a refused result or a failed run, 2 a
+usage or input error — argparse's own, and :class:`splitbase.errors.InputError` from the library
+(a missing or malformed file, a bad option value).  An input error names a library parameter
+(``alpha``); a command shows it as its flag through ``set_defaults(param_flags={"alpha":
+"--alpha"})`` on its parser.
+
 Building the tree imports every command module, so each reaches the library's heavy modules
 through one mechanism, a ``lazy_loader.load`` proxy bound at its top
 (:func:`analysis.cli._lazy.load`: ``analyze_pipeline = load("analysis.pipelines.analyze")``,
@@ -28,7 +34,7 @@ import signal
 import sys
 
 from analysis.cli._contract import EXIT_INPUT, EXIT_REFUSED, Parser, VersionAction
-from splitbase.errors import Refused
+from splitbase.errors import InputError, Refused
 from splitbase.extras import MissingExtra
 from splitbase.numbacache import ensure_cache_dir
 
@@ -119,5 +125,9 @@ def main(argv: list[str] | None = None) -> int:
         code = exit_code(exc)
         if code is None or args.traceback:
             raise
-        print(f"splitbottom {args.command}: error: {exc}", file=sys.stderr)
+        if isinstance(exc, InputError):  # the library's parameter named as this command's flag
+            message = exc.message_for(getattr(args, "param_flags", None) or {})
+        else:
+            message = str(exc)
+        print(f"splitbottom {args.command}: error: {message}", file=sys.stderr)
         return code

@@ -5,5 +5,6 @@ the command line's parser and the plugin import it at start-up)."""
 __all__ = ["DEFAULT_REALIZATIONS"]
 
 #: realizations per case of a baseline (record) and of a check: the same count, so that the
-#: default check's two samples are balanced (issue 25)
-DEFAULT_REALIZATIONS = 5
+#: default check's two samples are balanced (issue 25); an exact check reruns as many of the
+#: baseline's seeds
+DEFAULT_REALIZATIONS = 4
