@@ -48,6 +48,7 @@ from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
 from analysis.calibration.profile import (
+    at_least,
     describe,
     gaussian_entry,
     half_width,
@@ -521,8 +522,8 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
-    chi2_best, ratio_err, _, _, (seed_std, seed_chi2) = errors(obj, sp, H, ratio, gamma0, s,
-                                                                dof, notes)
+    chi2_best, ratio_err, g0_err, s_err, (seed_std, seed_chi2) = errors(
+        obj, sp, H, ratio, gamma0, s, dof, notes)
     # scanned: the seeds' spread at every lattice (seed_profile); fixed H̃: the refits'
     allowance = (float(table.attrs["model_allowance"]) if "model_allowance" in table.attrs
                  and not fixed else refit_allowance(seed_chi2, scale))
@@ -538,7 +539,13 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale, allowance)
-    iv["ratio"] = widened(iv["ratio"], seed_std, cfg.ratio_bounds)
+    # each at least its curvature error (profile.at_least), σ_r/m_r's widened by the seeds'
+    iv["ratio"] = widened(at_least(iv["ratio"], ratio_err, cfg.ratio_bounds), seed_std,
+                          cfg.ratio_bounds)
+    if cfg.fit_strain_scale:
+        iv["strain_scale"] = at_least(iv["strain_scale"], s_err, cfg.strain_scale_bounds)
+    if cfg.fit_gamma0:
+        iv["gamma0"] = at_least(iv["gamma0"], g0_err, cfg.gamma0_bounds)
     clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)

@@ -326,6 +326,28 @@ def refit_allowance(seed_chi2_std: float, scale: float) -> float:
     return math.sqrt(2.0) * seed_chi2_std / scale
 
 
+def at_least(entry: dict, sigma: float, bounds) -> dict:
+    """The entry with each side reaching at least ``z · sigma`` from the best value (``z`` = 1
+    and 1.96), clipped to ``bounds``; ``sigma`` is the parameter's curvature error (σ_r/m_r's a
+    parabola through the coarse grid, :func:`~analysis.calibration.uncertainty.errors`).
+
+    At fixed model seed χ² is jagged in σ_r/m_r (the model's events move with it: measured on
+    a synthetic 16-realization target at H̃ = 5, R = 96, χ² 19.7 / 23.5 / 27.4 at σ_r/m_r =
+    0.2830 / 0.2835 / 0.2875), so the Δχ² crossings among the refinement's points bracket the
+    noise dip the minimum sits in, not the data's error (±0.0002 there against a curvature
+    error of 0.021 and a bootstrap spread over the realizations of 0.018).  The smoothed
+    curvature measures the data's noise; without seed refits nothing else would.
+    """
+    if not math.isfinite(sigma) or sigma <= 0:
+        return entry
+    b = entry["best"]
+    out = {}
+    for lev, z in _Z.items():
+        out[lev] = (max(bounds[0], min(entry[f"lo{lev}"], b - z * sigma)),
+                    min(bounds[1], max(entry[f"hi{lev}"], b + z * sigma)))
+    return interval_entry(b, out["68"], out["95"], bounds)
+
+
 def widened(entry: dict, sigma: float, bounds) -> dict:
     """The σ_r/m_r entry with the model-seed spread ``sigma`` of the best ratio added in
     quadrature to each side (``z`` = 1 and 1.96 σ), clipped to ``bounds``: the profile's

@@ -57,11 +57,6 @@ def test_strain_scale_is_the_models_delta():
     assert one.shape_at([1e-4], s)[0][0] == pytest.approx(one.w[0] / one.w_s)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'issue 23 open: without seed refits (quick: n_seed_boot = 0) the profile has no '
-    "model-noise allowance, so σ_r/m_r's interval is ±0.0002 against an error of "
-    '0.017 (bootstrap 0.018); measured 2026-12-24 on c56122e'
-))
 @pytest.mark.slow
 def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
     H, ratio, s = 6, 0.3, 0.35
@@ -78,6 +73,9 @@ def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
     # a = 2.16 d for this truth at H̃ = 6, a = 1.5 d; H̃·a = 8.6 d against H = 9 d)
     assert abs(r.H_tilde - H) <= 2
     assert abs(r.H_tilde * r.a_d - H * A_D) <= 0.5 * r.a_d + 2 * r.H_tilde * r.a_err_d
+    # quick: no seed refits, so the ratio's interval is at least its curvature error (the
+    # profile's crossings among jagged fixed-seed χ² values gave ±0.0002; profile.at_least)
+    assert r.ratio_err_total >= r.ratio_err * (1 - 1e-9)
     assert abs(r.ratio - ratio) < 3 * r.ratio_err_total
     # the invariant of the strain scale is the measured strain of the model's first event
     # (s · γ_1; γ_1 depends on H̃): compare it when H̃ is off by one
