@@ -115,35 +115,43 @@ def test_disagreeing_realizations_are_refused():
         EnsembleProfiles.from_tables([])
 
 
-def _mean_jackknife_error(seed: int, n: int) -> tuple[float, np.ndarray]:
-    ens = EnsembleProfiles.from_tables(syn.ensemble(seed, n)[0])
+def _mean_jackknife_error(seed: int, n: int, **kw) -> tuple[float, np.ndarray]:
+    ens = EnsembleProfiles.from_tables(syn.ensemble(seed, n, **kw)[0])
     full = estimate(ens, layers=["surface"])
     jk = jackknife_errors(ens, full=full)
     assert np.all(np.isfinite(jk.w["surface"]))
     return float(np.mean(jk.w["surface"])), full.w["surface"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'issue 23 open: with the windowed-moment width and the zone-concentrated '
-    'synthetic noise the jackknife error falls as N^-0.34 (0.090, 0.077, 0.035 mm at '
-    'N = 4, 16, 64), not N^-0.5; measured 2026-12-24 on c56122e'
-))
 @pytest.mark.slow
 def test_jackknife_error_falls_as_n_to_the_minus_half():
-    """Independent synthetic ensembles of N = 4, 16, 64 realizations (seeded).
+    """Independent synthetic ensembles of N = 4, 16, 64 realizations (seeded), grain noise only.
+
+    The N^-1/2 law is a claim about the grains' noise: the width is linear in the pooled
+    profile, whose noise variance is 1/N of one realization's.  The centres' wander is left
+    out (``y0_sd = pair_sd = 0``) for two measured reasons.  (1) With it the pooled width holds
+    the sample variance of the N realization centres, a statistic whose spread falls as
+    sqrt(2(N − 1))/N, not N^-1/2.  (2) One realization's centre is common to its 12 pairs, so
+    their jackknife errors are correlated and averaging over the pairs does not reduce the
+    scatter: with the default wander a single ensemble's exponent ranged −0.30 to −0.54 over
+    five seed triples (N^1/2·error at N = 16 from 0.22 to 0.41 mm), which is what made this an
+    expected failure (−0.34).  The jackknife with the wander is tested against independent
+    ensembles below.
 
     The jackknife estimate of one pair's variance from N realizations scatters by about
     sqrt(2/(N - 1)) relatively, so its standard error by about 1/sqrt(2(N - 1)); averaged over
-    the 12 pairs, the mean error at N = 4 is known to about 1/sqrt(2·3·12) = 12 %, at N = 64 to
-    3 %.  The exponent fitted through the three points (a lever arm of ln 16 = 2.8) then has a
-    standard deviation of about 0.05: a tolerance of ±0.15 is three of them.  Each N^1/2·error
-    is within 25 % (2 σ at N = 4) of their mean.  Measured with these seeds: 0.070, 0.046,
-    0.022 d, exponent −0.41; averaged over 8 ensembles of 4 and 3 of 16 (seeds 300...), N^1/2·
-    error is 0.146 ± 0.006 d and 0.161 ± 0.008 d: the jackknife of 4 realizations reads about
-    10 % low, a small-N bias inside the tolerance.
+    the 12 independent pairs, the mean error at N = 4 is known to about 1/sqrt(2·3·12) = 12 %,
+    at N = 64 to 3 %.  The exponent through the three points (a lever arm of ln 16 = 2.8) then
+    has a standard deviation of about sqrt(0.12² + 0.03²)/2.8 = 0.045: a tolerance of ±0.15 is
+    three of them.  A standard error from N values reads low by c4(N) (0.92 at N = 4, 0.98 at
+    16), which shifts the expected exponent to −0.47, inside the tolerance.  Each N^1/2·error
+    is within 25 % (2 σ at N = 4) of their mean.  Measured over five seed triples: exponents
+    −0.40 to −0.50 (mean −0.46), N^1/2·error 0.18 ± 0.03, 0.20 ± 0.01, 0.20 ± 0.01 mm; with
+    these seeds 0.0906, 0.0495, 0.0249 mm, exponent −0.465.
     """
     ns = np.array([4, 16, 64])
-    errs = np.array([_mean_jackknife_error(100 + i, n)[0] for i, n in enumerate(ns)])
+    errs = np.array([_mean_jackknife_error(100 + i, n, y0_sd=0.0, pair_sd=0.0)[0]
+                     for i, n in enumerate(ns)])
     slope = np.polyfit(np.log(ns), np.log(errs), 1)[0]
     assert slope == pytest.approx(-0.5, abs=0.15), (errs, slope)
     scaled = errs * np.sqrt(ns)
