@@ -221,9 +221,11 @@ OMEGA = 0.3 * D / (12 * D) / (STEPS * DT)  # the disk edge moves 0.3 d per pair
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    'issue 23 open: the windowed-moment width of the first resolved pair of this '
-    'synthetic cylinder (zone 12 d from the axis, w = 3.86 d) reads 2.74 d, 29 % low '
-    '(measured 2026-12-24 on c56122e); the old erf fit read it within 10 %'
+    'issue 23 open: the moment width of the first resolved pair of this synthetic cylinder '
+    '(zone 12 d from the axis, w = 3.86 d) reads 2.75 ± 12.3 d (its own w_err): the bins at '
+    'r < 3.5 d (6-19 grains, angular noise / r) carry D_err 0.04-0.4 and enter the second '
+    'moment with lever arms of 9-12 d; windows of 3-6 w do not help (4.61 ± 3.1, 3.30 ± 0.85 d '
+    'at 4 w, 3 w; the window is iterated from the whole profile); measured 2026-12-24'
 ))
 @pytest.mark.slow
 def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
