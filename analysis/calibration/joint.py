@@ -17,8 +17,17 @@ minimum.  γ0 is fixed (not fitted) here.
 Intervals (Δχ² = 1, 3.84) of a and σ_r/m_r from the profile; H̃_i's are ``H_i``/a's.  Whether
 one a fits all depths: ``Δχ² = χ²_tot,joint − Σ_i χ²_tot,i`` (each target's own best on the
 same tables) against χ² with ``2 (n − 1)`` degrees of freedom (a and σ_r/m_r shared instead of
-per target).  No model-noise allowance yet (unlike the single calibration's profile): the
-thresholds are the plain Δχ².
+per target).
+
+Model noise as in the single calibration (:func:`~analysis.calibration.profile.seed_profile`,
+the same code): with ``n_seed_boot`` > 0 each depth's best point of every lattice is refitted
+with the further model seeds; the lattice's χ²_tot is their mean (its offset from the fit's
+seed's value is interpolated in H̃ like the tables and added to the depth's χ²_tot), and the
+depth's model-noise allowance is the σ of a difference of two lattices' means.  The joint
+χ²_tot is a sum over the depths, so its allowance is ``sqrt(Σ allowance_i²)`` and the
+intervals' thresholds are :func:`~analysis.calibration.profile.thresholds` of it.  σ(w_s)
+is the bootstrap's spread times ``√(N/(N − 1))`` for N realizations
+(:func:`~analysis.calibration.bootstrap.stationary_error`), as in the single calibration.
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache
 from analysis.calibration.objective import _Objective, _Space
-from analysis.calibration.profile import DCHI2, interval_entry
+from analysis.calibration.profile import DCHI2, interval_entry, seed_profile, thresholds
 from analysis.calibration.target import as_target
 from splitbase.files import json_clean
 
@@ -92,6 +101,8 @@ class JointResult:
         freedom and p-value.
     one_a_fits : bool
         ``p_value >= 0.05``.
+    model_allowance : float
+        The model-noise allowance of the joint χ²_tot (0 without seed refits).
     lattices : list of int
         The lattices evaluated.
     n_eval : int
@@ -114,13 +125,14 @@ class JointResult:
     n_eval: int = 0
     notes: list = field(default_factory=list)
     config: dict = field(default_factory=dict)
+    model_allowance: float = 0.0
 
     def to_dict(self) -> dict:
         """JSON-ready summary (the tables as records)."""
         out = {k: getattr(self, k) for k in ("a_d", "ratio", "intervals", "chi2_tot",
                                              "chi2_separate", "delta_chi2", "delta_dof",
                                              "p_value", "one_a_fits", "lattices", "n_eval",
-                                             "notes", "config")}
+                                             "notes", "config", "model_allowance")}
         out["a_interval"] = [self.intervals["a_d"]["lo68"], self.intervals["a_d"]["hi68"]]
         out["a_interval95"] = [self.intervals["a_d"]["lo95"], self.intervals["a_d"]["hi95"]]
         out["ratio_interval"] = [self.intervals["ratio"]["lo68"],
@@ -145,7 +157,8 @@ class JointResult:
             "one a does NOT fit all depths")
         lines.append(f"{verdict}: χ²_tot = {self.chi2_tot:.2f} joint vs {self.chi2_separate:.2f}"
                      f" separate, Δχ² = {self.delta_chi2:.2f} for {self.delta_dof} dof, "
-                     f"p = {self.p_value:.3g};  {self.n_eval} model evaluations")
+                     f"p = {self.p_value:.3g}; model-noise allowance "
+                     f"{self.model_allowance:.2f};  {self.n_eval} model evaluations")
         return lines + [f"note: {n}" for n in self.notes]
 
 
@@ -164,7 +177,7 @@ class _Depth:
         tail = data[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
         self.w_s = float(jt.w_stationary_d) if jt.w_stationary_d else float(tail["w"].mean())
         res, _ = draws(target, cfg, jt.w_stationary_d)
-        self.ws_err = stationary_error(data, res, self.w_s)
+        self.ws_err = stationary_error(data, res, self.w_s, target.n_realizations)
         self.g_tail = tail["gamma"].to_numpy(float)  # where w_s was measured
         self.data = data[g.to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
         if len(self.data) < 5:
@@ -174,6 +187,8 @@ class _Depth:
         n_par = 1 + int(cfg.fit_strain_scale)
         self.dof = max(len(self.data) - n_par, 1)
         self.tab: dict[int, dict] = {}
+        self.offset: dict[int, float] = {}  # seed mean − fit's seed's χ²_tot per lattice
+        self.allowance = 0.0
 
     def add(self, H: int, curves) -> None:
         """The shape χ² (min over s), s and w̃_s of the lattice's curves on the ratio grid."""
@@ -197,11 +212,40 @@ class _Depth:
         f = Ht - lo if hi != lo else 0.0
         A, B = self.tab[lo], self.tab[hi]
         mix = {k: (1 - f) * A[k] + f * B[k] for k in A}
-        q = self.H * mix["ws"] / self.w_s
-        sig = q * np.hypot(mix["ws_err"] / mix["ws"], self.ws_err / self.w_s)
-        hterm = ((Ht - q) / sig) ** 2
-        return {"shape": mix["chi2"] / c, "height": hterm, "tot": mix["chi2"] / c + hterm,
-                "s": mix["s"], "chi2": mix["chi2"], "mis": Ht - q}
+        hterm, mis = self.height(Ht, mix["ws"], mix["ws_err"])
+        off = (1 - f) * self.offset.get(lo, 0.0) + f * self.offset.get(hi, 0.0)
+        return {"shape": mix["chi2"] / c, "height": hterm, "tot": mix["chi2"] / c + hterm + off,
+                "s": mix["s"], "chi2": mix["chi2"], "mis": mis}
+
+    def height(self, Ht, ws, ws_err):
+        """The height term and the mismatch in rows of model amplitude(s) ``ws`` at H̃."""
+        q = self.H * ws / self.w_s
+        sig = q * np.hypot(ws_err / ws, self.ws_err / self.w_s)
+        return ((Ht - q) / sig) ** 2, Ht - q
+
+    def seed_average(self, r: np.ndarray, cfg) -> None:
+        """Every lattice's best point refitted with the further model seeds:
+        :attr:`offset` and :attr:`allowance` (:func:`seed_profile`); nothing without them."""
+        if cfg.n_seed_boot <= 0:
+            return
+        c = self.scale()
+        lattices = sorted(self.tab)
+        best, seeds = [], []
+        self.obj.expect(cfg.n_seed_boot * len(lattices))
+        for H in lattices:
+            t = self.at(H, c)
+            k = int(np.argmin(t["tot"]))
+            best.append({"chi2": float(t["chi2"][k]), "height_term": float(t["height"][k])})
+            vals = []
+            for seed in range(cfg.seed + 1, cfg.seed + 1 + cfg.n_seed_boot):
+                c2 = self.obj.chi2(H, float(r[k]), cfg.gamma0, seed=seed)
+                m, s = self.obj.last_curve, self.obj.rows[-1]["strain_scale"]
+                ws = m.w_s * float(np.mean(m.shape_at(self.g_tail, s)[0]))
+                vals.append((c2, float(self.height(H, ws, m.w_s_err)[0])))
+            seeds.append(vals)
+        mean, self.allowance = seed_profile(best, seeds, c)
+        tot0 = [b["chi2"] / c + b["height_term"] for b in best]
+        self.offset = {H: float(v - v0) for H, v, v0 in zip(lattices, mean, tot0, strict=True)}
 
 
 def _vertex(r: np.ndarray, q: np.ndarray) -> tuple[float, float, int]:
@@ -235,6 +279,11 @@ def _profile(depths, a_grid, r) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _allowance(depths) -> float:
+    """The joint χ²_tot's model-noise allowance: the depths' in quadrature."""
+    return math.sqrt(sum(d.allowance ** 2 for d in depths))
+
+
 def _ratio_interval(depths, a_grid, r, tot_min) -> dict:
     """σ_r/m_r's intervals: the ratio grid's profile (min over a) below min + Δ."""
     from analysis.calibration.profile import _crossings
@@ -244,7 +293,8 @@ def _ratio_interval(depths, a_grid, r, tot_min) -> dict:
     for a in a_grid:
         tot = sum(d.at(d.H / a, c)["tot"] for d, c in zip(depths, cs, strict=False))
         q = np.minimum(q, tot)
-    return {lev: _crossings(r, q, tot_min + dv) for lev, dv in DCHI2.items()}
+    return {lev: _crossings(r, q, tot_min + dv)
+            for lev, dv in thresholds(_allowance(depths)).items()}
 
 
 def calibrate_joint(targets: Sequence[JointTarget], *, config: CalibrationConfig | None = None,
@@ -312,6 +362,8 @@ def calibrate_joint(targets: Sequence[JointTarget], *, config: CalibrationConfig
     fine = np.linspace(max(x0 - step, sp.r_lo), min(x0 + step, sp.r_hi), 2 * cfg.n_grid + 1)
     r = np.unique(np.round(np.concatenate([r, fine]), 12))
     _evaluate(depths, runner, sorted(depths[0].tab), r, cfg)
+    for d in depths:
+        d.seed_average(r, cfg)
     prof = _profile(depths, a_grid, r)
     runner.finish()
     return _result(depths, prof, a_grid, r, cfg, (ref, hmin, hmax), runner.n_eval, notes)
@@ -330,7 +382,7 @@ def _evaluate(depths, runner, lattices, r, cfg) -> None:
             d.add(H, curves)
 
 
-def _depth_row(d, i, cs, prof, a_grid, r, tmin, best, ivs, bounds_a, cfg):
+def _depth_row(d, i, cs, prof, a_grid, r, tmin, best, ivs, bounds_a, cfg, depths_all):
     """One target's row at the joint best, its own best alone, its H̃ and s intervals."""
     a = prof["a_d"].to_numpy(float)
     tot = prof["chi2_tot"].to_numpy(float)
@@ -349,8 +401,8 @@ def _depth_row(d, i, cs, prof, a_grid, r, tmin, best, ivs, bounds_a, cfg):
         (d.H / bounds_a[1], d.H / bounds_a[0]))
     s_best = on_grid(t["s"])
     s_at = [on_grid(d.at(d.H / a[m], cs[i])["s"], prof["ratio"][m]) for m in range(len(a))]
-    lev = {v: [s for s, q in zip(s_at, tot, strict=False) if q <= tmin + DCHI2[v]] + [s_best]
-           for v in DCHI2}
+    lev = {v: [s for s, q in zip(s_at, tot, strict=False) if q <= tmin + dv] + [s_best]
+           for v, dv in thresholds(_allowance(depths_all)).items()}
     ivs[f"strain_scale[{d.name}]"] = interval_entry(
         s_best, (min(lev["68"]), max(lev["68"])), (min(lev["95"]), max(lev["95"])),
         cfg.strain_scale_bounds)
@@ -358,6 +410,7 @@ def _depth_row(d, i, cs, prof, a_grid, r, tmin, best, ivs, bounds_a, cfg):
            "chi2_shape": on_grid(t["chi2"]), "dof": d.dof, "c": cs[i],
            "height_term": on_grid(t["height"]), "mismatch_rows": on_grid(t["mis"]),
            "w_stationary_d": d.w_s, "w_stationary_err_d": d.ws_err,
+           "model_allowance": d.allowance,
            "chi2_tot_separate": float(alone["chi2_tot"][ka]),
            "a_separate_d": float(alone["a_d"][ka]),
            "ratio_separate": float(alone["ratio"][ka])}
@@ -374,7 +427,9 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
     k = int(np.argmin(tot))
     best_a, best_r, tmin = float(a[k]), float(prof["ratio"][k]), float(tot[k])
     order = np.argsort(a)
-    iv_a = {lev: _crossings(a[order], tot[order], tmin + dv) for lev, dv in DCHI2.items()}
+    allowance = _allowance(depths)
+    iv_a = {lev: _crossings(a[order], tot[order], tmin + dv)
+            for lev, dv in thresholds(allowance).items()}
     # the a grid spans [ref/top, ref/hmin]: a one-sided end is the scan's, or the range's
     bounds_a = (float(a.min()), ref / hmin)
     iv_r = _ratio_interval(depths, a_grid, r, tmin)
@@ -384,7 +439,7 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
     rows, curves = [], []
     for i, d in enumerate(depths):
         row, curve = _depth_row(d, i, cs, prof, a_grid, r, tmin, (best_a, best_r), ivs,
-                                bounds_a, cfg)
+                                bounds_a, cfg, depths)
         rows.append(row)
         curves.append(curve)
     sep_total = float(sum(row["chi2_tot_separate"] for row in rows))
@@ -400,6 +455,7 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
                        chi2_tot=tmin, chi2_separate=sep_total, delta_chi2=delta,
                        delta_dof=ddof, p_value=p, one_a_fits=bool(p >= 0.05),
                        lattices=sorted(depths[0].tab), n_eval=n_eval, notes=notes,
+                       model_allowance=allowance,
                        config={k: (list(v) if isinstance(v, tuple) else v)
                                for k, v in cfg.model_dump().items()})
 

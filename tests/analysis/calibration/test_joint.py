@@ -57,3 +57,46 @@ def test_joint_calibration_needs_two_depths_and_no_gamma0():
         calibrate_joint(one)
     with pytest.raises(ValueError, match="fit_gamma0"):
         calibrate_joint(one * 2, config=CalibrationConfig.quick(fit_gamma0=True))
+
+
+@pytest.mark.slow
+def test_joint_profile_is_seed_averaged_like_the_single_one(tmp_path):
+    """With ``n_seed_boot`` the joint profile carries the single calibration's model-noise
+    allowance (profile.seed_profile, the same code): every depth's lattices get an offset and
+    an allowance > 0, the joint allowance is theirs in quadrature, its thresholds widen the
+    intervals, and the 95 % interval of a still contains the injected a."""
+    from analysis.calibration.profile import thresholds
+
+    targets = [JointTarget(_depth(4, 1), 4 * A_TRUE, name="shallow"),
+               JointTarget(_depth(6, 2), 6 * A_TRUE, name="deep")]
+    cfg = CalibrationConfig.quick(R=128, fit_strain_scale=False, H_tilde_range=(3, 7),
+                                  n_grid=5, n_boot=0, n_seed_boot=2)
+    r = calibrate_joint(targets, config=cfg, cache_dir=tmp_path / "cache")
+    per = r.targets["model_allowance"].to_numpy(float)
+    assert np.all(per > 0)
+    assert r.model_allowance == pytest.approx(float(np.sqrt(np.sum(per ** 2))))
+    assert thresholds(r.model_allowance)["95"] > thresholds(0.0)["95"]
+    a = r.intervals["a_d"]
+    assert a["lo95"] <= A_TRUE <= a["hi95"], a
+    assert r.to_dict()["model_allowance"] == pytest.approx(r.model_allowance)
+
+
+def test_joint_stationary_error_has_the_single_calibrations_correction():
+    """σ(w_s) of a depth with realizations is the bootstrap's spread × √(N/(N − 1)), as in
+    the single calibration (bootstrap.stationary_error with N)."""
+    from analysis.calibration import CalibrationTarget, mean_pool
+    from analysis.calibration.bootstrap import draws, stationary_error
+    from analysis.calibration.joint import _Depth
+    from analysis.calibration.model import ModelCache
+
+    rng = np.random.default_rng(3)
+    g = np.geomspace(0.3, 5.0, 12)
+    reals = [pd.DataFrame({"gamma": g, "w": 3.0 * (1 + 0.2 * rng.standard_normal(g.size))})
+             for _ in range(4)]
+    target = CalibrationTarget(curve=mean_pool(reals), realizations=reals, pool=mean_pool)
+    cfg = CalibrationConfig.quick(n_boot=40)
+    d = _Depth(JointTarget(target, 9.0), cfg, ModelCache(None), 5.0, None, 0)
+    res, _ = draws(target, cfg, None)
+    spread = float(np.std([v for _, v in res], ddof=1))
+    assert d.ws_err == pytest.approx(spread * np.sqrt(4 / 3), rel=1e-12)
+    assert d.ws_err == pytest.approx(stationary_error(d.data, res, d.w_s, 4), rel=1e-12)
