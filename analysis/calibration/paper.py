@@ -4,7 +4,9 @@
 silica gel beads σ_r/m_r = 0.38, a = 3.1 (no γ0); corundum σ_r/m_r = 0.33, γ0 = 1,
 a = 1.95.  The paper does not state the unit of a (grain diameters or mm; d = 1.8 mm for
 both materials).  :func:`paper_table` adds a column per calibration result
-(``calibration.json`` of ``splitbottom calibrate``); :func:`paper_table_rst` renders the
+(``calibration.json`` of ``splitbottom calibrate``: each parameter as its profile interval,
+best value and 68 % interval, or the 95 % bound when the interval is one-sided at a bound
+of the searched range); :func:`paper_table_rst` renders the
 list-table included by the documentation (``docs/science/calibrated_values.py`` writes it).
 """
 
@@ -36,10 +38,40 @@ def _fmt(v, e=None, digits=3) -> str:
     return f"{v:.{digits}g} ± {e:.2g}"
 
 
+def _interval(entry: dict, scale: float = 1.0, digits: int = 3) -> str:
+    """One parameter's profile interval (``CalibrationResult.intervals`` entry) in words:
+    ``best, 68 % [lo, hi]`` or, one-sided, the 95 % bound the data give (``≤ hi95`` when the
+    interval is open towards the searched range's lower bound, ``≥ lo95`` towards its upper
+    one); "unconstrained" when it spans the whole range."""
+    def f(v):
+        return _fmt(v * scale, None, digits)
+
+    side = entry.get("one_sided")
+    if side == "both":
+        return f"{f(entry['best'])}, unconstrained in the searched range"
+    if side == "lower":
+        return f"{f(entry['best'])}, ≤ {f(entry['hi95'])} (95 %, one-sided)"
+    if side == "upper":
+        return f"{f(entry['best'])}, ≥ {f(entry['lo95'])} (95 %, one-sided)"
+    return f"{f(entry['best'])} [{f(entry['lo68'])}, {f(entry['hi68'])}]"
+
+
+def _value(cal: dict, key: str, err_key: str | None, scale: float = 1.0) -> str:
+    """A parameter from the result's profile interval when it has one, else ``± err`` (a
+    calibration.json written before the profile over H̃)."""
+    iv = (cal.get("intervals") or {}).get(key)
+    if iv and all(math.isfinite(float(iv[k])) for k in ("lo95", "hi95")):
+        return _interval(iv, scale)
+    e = cal.get(err_key, math.nan) if err_key else None
+    v = cal.get(key, 1.0 if key == "strain_scale" else math.nan)  # s defaults to 1
+    return _fmt(v * scale, None if e is None else e * scale)
+
+
 def _ours(cal: dict) -> dict[str, str]:
-    """Our columns from a ``calibration.json`` summary."""
+    """Our columns from a ``calibration.json`` summary (profile intervals: best and 68 %
+    interval, or the one-sided 95 % bound; ``±`` only for results without intervals)."""
     s = cal.get("strain_scale", 1.0)
-    g0 = (_fmt(cal["gamma0"] * s, cal.get("gamma0_err", math.nan) * s)
+    g0 = (_value(cal, "gamma0", "gamma0_err", s)
           if cal.get("fit_gamma0") or cal.get("gamma0", 0) > 0 else "off")
     lo, hi = (cal.get("config") or {}).get("gamma0_bounds", (math.nan, math.nan))
     for bound, sign in ((hi, "≥"), (lo, "≤")):  # at a bound the fit only bounds it
@@ -47,11 +79,11 @@ def _ours(cal: dict) -> dict[str, str]:
             g0 = f"{sign} {_fmt(cal['gamma0'] * s, None, 2)} (at its bound)"
     flag = "" if cal.get("reliable", True) else " (UNRELIABLE, forced)"
     return {
-        "ours: σ_r/m_r": _fmt(cal["ratio"], cal.get("ratio_err_total")) + flag,
+        "ours: σ_r/m_r": _value(cal, "ratio", "ratio_err_total") + flag,
         "ours: γ0 (measured strain)": g0,
-        "ours: a [d]": _fmt(cal["a_d"], cal.get("a_err_d")),
-        "ours: H̃": str(cal["H_tilde"]),
-        "ours: strain scale s": _fmt(s, cal.get("strain_scale_err")),
+        "ours: a [d]": _value(cal, "a_d", "a_err_d"),
+        "ours: H̃": _value(cal, "H_tilde", None),
+        "ours: strain scale s": _value(cal, "strain_scale", "strain_scale_err"),
         "ours: χ²/dof": _fmt(cal.get("chi2_red"), None, 3),
         "ours: DEM realizations": str(cal.get("n_realizations", 1)),
     }

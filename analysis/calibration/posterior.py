@@ -321,7 +321,10 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
         cols["ratio"].append(ratios[i] + rng.uniform(-0.5, 0.5, i.size) * dr)
         cols["gamma0"].append(np.exp(lg[j]) if np.all(np.isfinite(lg)) else np.zeros(i.size))
         cols["strain_scale"].append(scales[k] * np.exp(rng.uniform(-0.5, 0.5, i.size) * dls))
-        cols["H_tilde"].append(np.full(i.size, H, float))
+        # H̃ continuous, as the profile's (linear between lattices): a lattice stands for the
+        # cell of H̃ within half a row of it, cut at the range's bounds
+        cell = (max(H - 0.5, cfg.H_tilde_range[0]), min(H + 0.5, cfg.H_tilde_range[1]))
+        cols["H_tilde"].append(rng.uniform(*cell, i.size))
         cols["ws_model"].append(wsm[i, j, k])
     smp = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
     wsm = smp.pop("ws_model")

@@ -166,6 +166,34 @@ def test_paper_table_puts_ours_next_to_the_papers():
     assert ".. list-table::" in paper_table_rst() and "generated" in paper_table_rst()
 
 
+def test_paper_table_shows_the_profile_intervals_and_one_sided_bounds():
+    """A result with profile intervals is shown by them (best and 68 % interval, or the 95 %
+    bound of a one-sided interval), not by a ±."""
+    from analysis.calibration.paper import paper_table
+
+    def e(best, lo68, hi68, lo95, hi95, side=None):
+        return {"best": best, "lo68": lo68, "hi68": hi68, "lo95": lo95, "hi95": hi95,
+                "one_sided": side, "identifiable": side is None}
+
+    cal = {"ratio": 0.363, "ratio_err_total": 0.02, "a_d": 5.2, "a_err_d": math.nan,
+           "H_tilde": 3, "strain_scale": 0.686, "chi2_red": 2.52, "gamma0": 0.0,
+           "fit_gamma0": False, "n_realizations": 4, "reliable": True,
+           "intervals": {"ratio": e(0.363, 0.339, 0.383, 0.328, 0.399),
+                         "H_tilde": e(3.0, 3.0, 3.33, 3.0, 3.83, "lower"),
+                         "a_d": e(5.2, 4.68, 5.2, 4.08, 5.2, "upper"),
+                         "strain_scale": e(0.686, 0.563, 0.721, 0.541, 0.758)}}
+    row = paper_table({"silica gel beads": cal}).iloc[0]
+    assert row["ours: σ_r/m_r"] == "0.363 [0.339, 0.383]"
+    assert row["ours: H̃"] == "3, ≤ 3.83 (95 %, one-sided)"
+    assert row["ours: a [d]"] == "5.2, ≥ 4.08 (95 %, one-sided)"
+    assert row["ours: strain scale s"] == "0.686 [0.563, 0.721]"
+    assert row["ours: γ0 (measured strain)"] == "off"
+    assert "±" not in "".join(row.astype(str))
+    both = cal | {"intervals": cal["intervals"] | {"H_tilde": e(3.0, 3, 14, 3, 14, "both")}}
+    assert paper_table({"silica gel beads": both}).iloc[0]["ours: H̃"] == (
+        "3, unconstrained in the searched range")
+
+
 @pytest.mark.slow
 def test_height_error_says_what_the_model_spans():
     df, ws = _curve()
