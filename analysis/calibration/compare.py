@@ -20,7 +20,7 @@ from splitbase.provenance import provenance
 
 __all__ = ["comparison_table", "plot_calibration", "plot_comparison", "plot_profile",
            "rms_residual",
-           "write_calibration", "write_comparison"]
+           "write_calibration", "write_comparison", "write_tables"]
 
 
 def comparison_table(result) -> pd.DataFrame:
@@ -244,6 +244,21 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     return save_figure(fig, path)
 
 
+def write_tables(out_dir, summary: tuple[str, dict],
+                 tables: dict[str, tuple[str, pd.DataFrame]]) -> dict[str, Path]:
+    """Create ``out_dir``; write the JSON summary ``(name, dict)`` with the provenance and
+    each table ``role: (name, frame)`` as CSV.  Returns ``{role: path}`` (the summary's role
+    ``"summary"``)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"summary": out / summary[0]}
+    write_json(files["summary"], {**summary[1], "provenance": provenance()})
+    for role, (name, frame) in tables.items():
+        files[role] = out / name
+        frame.to_csv(files[role], index=False)
+    return files
+
+
 def write_calibration(result, out_dir, label: str = "data",
                       run: dict | None = None) -> dict[str, Path]:
     """Write ``calibration.csv`` (data and model on the data's γ), ``calibration.json``,
@@ -268,14 +283,10 @@ def write_calibration(result, out_dir, label: str = "data",
         ``{role: path}``.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files = {"table": out / "calibration.csv", "summary": out / "calibration.json",
-             "landscape": out / "landscape.csv", "model": out / "model_curve.csv"}
-    result.curve.to_csv(files["table"], index=False)
-    write_json(files["summary"], {**result.to_dict(), "target_run": run,
-                                  "provenance": provenance()})
-    result.landscape.to_csv(files["landscape"], index=False)
-    result.model.to_csv(files["model"], index=False)
+    files = write_tables(out, ("calibration.json", {**result.to_dict(), "target_run": run}),
+                         {"table": ("calibration.csv", result.curve),
+                          "landscape": ("landscape.csv", result.landscape),
+                          "model": ("model_curve.csv", result.model)})
     files["plot"] = plot_calibration(result, out / "calibration.png", label=label)
     if len(result.profile):
         files["profile"] = out / "profile.csv"

@@ -7,16 +7,16 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from analysis.calibration.compare import write_tables
 from analysis.figures import save_figure
-from splitbase.files import write_json
-from splitbase.provenance import provenance
 
 __all__ = ["plot_joint", "write_joint"]
 
 
 def plot_joint(result, path) -> Path:
     """Left: each depth's w(γ) with the joint model; right: the profile over a (χ²_tot and
-    each depth's part) with the 68 % and 95 % thresholds.
+    each depth's part) with the 68 % and 95 % thresholds (with the model-noise allowance,
+    :func:`~analysis.calibration.profile.thresholds`).
 
     Parameters
     ----------
@@ -28,7 +28,9 @@ def plot_joint(result, path) -> Path:
     -------
     pathlib.Path
     """
-    from analysis.calibration.profile import DCHI2
+    from analysis.calibration.profile import thresholds
+
+    thr = thresholds(getattr(result, "model_allowance", 0.0))
 
     fig = Figure(figsize=(11, 4.2))
     ax, bx = fig.subplots(1, 2)
@@ -47,8 +49,8 @@ def plot_joint(result, path) -> Path:
         bx.plot(p["a_d"], p[f"chi2_tot:{name}"], "--", color=f"C{k}", lw=0.8, label=name)
     lo = float(p["chi2_tot"].min())
     for lev, ls in (("68", "--"), ("95", ":")):
-        bx.axhline(lo + DCHI2[lev], color="0.4", ls=ls, lw=0.8, label=f"min + {DCHI2[lev]:.2f}")
-    bx.set_ylim(0, lo + 10 * DCHI2["95"])
+        bx.axhline(lo + thr[lev], color="0.4", ls=ls, lw=0.8, label=f"min + {thr[lev]:.2f}")
+    bx.set_ylim(0, lo + 10 * thr["95"])
     bx.set_xlabel("a [d]")
     bx.set_ylabel("χ²")
     bx.legend(fontsize=8)
@@ -71,14 +73,9 @@ def write_joint(result, out_dir, inputs: list | None = None) -> dict[str, Path]:
     dict
         ``{role: path}``.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    files = {"summary": out / "joint.json", "targets": out / "joint_targets.csv",
-             "profile": out / "joint_profile.csv", "curves": out / "joint_curves.csv"}
-    write_json(files["summary"], {**result.to_dict(), "inputs": inputs or [],
-                                  "provenance": provenance()})
-    result.targets.to_csv(files["targets"], index=False)
-    result.profile.to_csv(files["profile"], index=False)
-    result.curves.to_csv(files["curves"], index=False)
-    files["plot"] = plot_joint(result, out / "joint.png")
+    files = write_tables(out_dir, ("joint.json", {**result.to_dict(), "inputs": inputs or []}),
+                         {"targets": ("joint_targets.csv", result.targets),
+                          "profile": ("joint_profile.csv", result.profile),
+                          "curves": ("joint_curves.csv", result.curves)})
+    files["plot"] = plot_joint(result, Path(out_dir) / "joint.png")
     return files

@@ -8,7 +8,9 @@ the height scan visited, the coarse grid and the refinement points; read back fr
   (shape ``f``, its ensemble error and slope) linearly interpolated between the two evaluated
   neighbours;
 - log s: ``n_scale`` points over the configured range (s by rescaling γ: free);
-- H̃: the scanned lattices;
+- H̃: the scanned lattices, each standing for its cell of ±½ row (cut at the range's bounds):
+  H̃ is continuous, as in the profile's interpolation between lattices, so a central interval
+  is not widened to whole lattices (measured: the discrete one over-covered);
 
 the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_tot
 (:mod:`~analysis.calibration.profile`):
@@ -70,7 +72,7 @@ class Posterior:
         Columns ``ratio``, ``strain_scale``, ``H_tilde``, ``a_d`` (and ``gamma0`` when fitted).
     intervals : dict
         Name -> ``{"best", "lo68", "hi68", "lo95", "hi95", "one_sided", "identifiable"}``
-        (``best`` the posterior median; H̃'s the mode; ``one_sided`` ``"lower"`` /
+        (``best`` the posterior median, H̃ continuous in cells of ±½ row; ``one_sided`` ``"lower"`` /
         ``"upper"`` when the 95 % interval reaches that end of the searched range).
     lattice_probability : dict
         H̃ -> posterior probability.
@@ -336,7 +338,7 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     if not cfg.fit_gamma0:
         smp = smp.drop(columns="gamma0")
     lp = {h: lat_p[h] / tot for h in sorted(lat_p)}
-    return Posterior(samples=smp, intervals=_intervals(smp, cfg, lp, hd), lattice_probability=lp,
+    return Posterior(samples=smp, intervals=_intervals(smp, cfg, hd), lattice_probability=lp,
                      temperature=float(T))
 
 
@@ -344,10 +346,10 @@ def _quantiles(x) -> dict:
     return {p: float(np.quantile(x, p)) for p in (0.025, 0.16, 0.5, 0.84, 0.975)}
 
 
-def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, lp: dict, hd: float) -> dict:
+def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, hd: float) -> dict:
     """The samples' central 68/95 % intervals in the profile's entry shape
     (:func:`~analysis.calibration.profile.interval_entry`: its one-sidedness and
-    identifiability rules); H̃'s best the most probable lattice, a's ``H/H̃`` of it."""
+    identifiability rules); a's ``H/H̃`` of H̃'s."""
 
     def entry(col, bounds, best=None, log=False):
         x = smp[col].to_numpy(float)
@@ -363,7 +365,7 @@ def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, lp: dict, hd: float) -
     if not cfg.fit_strain_scale:
         v = float(cfg.strain_scale)
         iv["strain_scale"] = interval_entry(v, (v, v), (v, v), (v, v), fixed=True)
-    iv["H_tilde"] = entry("H_tilde", (h_lo, h_hi), best=float(max(lp, key=lp.get)))
+    iv["H_tilde"] = entry("H_tilde", (h_lo, h_hi))  # continuous (cells of ±½ row): median
     if math.isfinite(hd):
         iv["a_d"] = mirrored(iv["H_tilde"], lambda h: hd / h, (hd / h_hi, hd / h_lo))
     else:
