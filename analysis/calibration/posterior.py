@@ -338,18 +338,36 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     if not cfg.fit_gamma0:
         smp = smp.drop(columns="gamma0")
     lp = {h: lat_p[h] / tot for h in sorted(lat_p)}
-    return Posterior(samples=smp, intervals=_intervals(smp, cfg, hd), lattice_probability=lp,
-                     temperature=float(T))
+    iv = _intervals(smp, cfg, hd, (min(lat_p), max(lat_p)))
+    return Posterior(samples=smp, intervals=iv, lattice_probability=lp, temperature=float(T))
 
 
 def _quantiles(x) -> dict:
     return {p: float(np.quantile(x, p)) for p in (0.025, 0.16, 0.5, 0.84, 0.975)}
 
 
-def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, hd: float) -> dict:
+def _one_sided_cells(e: dict, scanned) -> dict:
+    """H̃'s entry made one-sided when a 95 % end lies in the cell of the lowest or the highest
+    scanned lattice (within half a row of it: the data do not exclude the range's end, as
+    the profile's rule says of an interval that reaches a bound); that end is then the bound
+    (the lowest lattice, or the top of the highest lattice's cell)."""
+    lo, hi = scanned
+    at_lo, at_hi = e["lo95"] < lo + 0.5, e["hi95"] > hi - 0.5
+    if not (at_lo or at_hi):
+        return e
+    out = dict(e, one_sided="both" if at_lo and at_hi else "lower" if at_lo else "upper",
+               identifiable=False)
+    for lev in ("68", "95"):
+        if at_lo and e[f"lo{lev}"] < lo + 0.5:
+            out[f"lo{lev}"] = float(lo)
+    return out
+
+
+def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, hd: float, scanned) -> dict:
     """The samples' central 68/95 % intervals in the profile's entry shape
     (:func:`~analysis.calibration.profile.interval_entry`: its one-sidedness and
-    identifiability rules); a's ``H/H̃`` of H̃'s."""
+    identifiability rules; H̃'s one-sided by :func:`_one_sided_cells`); a's ``H/H̃`` of
+    H̃'s."""
 
     def entry(col, bounds, best=None, log=False):
         x = smp[col].to_numpy(float)
@@ -365,7 +383,8 @@ def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, hd: float) -> dict:
     if not cfg.fit_strain_scale:
         v = float(cfg.strain_scale)
         iv["strain_scale"] = interval_entry(v, (v, v), (v, v), (v, v), fixed=True)
-    iv["H_tilde"] = entry("H_tilde", (h_lo, h_hi))  # continuous (cells of ±½ row): median
+    # continuous (cells of ±½ row): the median; one-sided by the end cells
+    iv["H_tilde"] = _one_sided_cells(entry("H_tilde", (h_lo, h_hi)), scanned)
     if math.isfinite(hd):
         iv["a_d"] = mirrored(iv["H_tilde"], lambda h: hd / h, (hd / h_hi, hd / h_lo))
     else:

@@ -107,3 +107,23 @@ def test_profile_intervals_cover_injections(injected):
 @pytest.mark.slow
 def test_posterior_intervals_cover_injections(injected):
     _check(injected, "posterior")
+
+
+def test_posterior_H_tilde_is_one_sided_when_a_95_end_lies_in_an_end_cell():
+    """H̃ is continuous in the posterior (a lattice stands for its ±½-row cell), so a central
+    interval never ends on the range's bound exactly: a 95 % end inside the lowest (highest)
+    scanned lattice's cell means the data do not exclude that end, as the profile's rule
+    says of an interval reaching a bound."""
+    from analysis.calibration.posterior import _one_sided_cells
+
+    def e(lo95, lo68, hi68, hi95):
+        return {"best": 0.5 * (lo68 + hi68), "lo68": lo68, "hi68": hi68, "lo95": lo95,
+                "hi95": hi95, "one_sided": None, "identifiable": True}
+
+    low = _one_sided_cells(e(3.03, 3.2, 4.4, 5.4), (3, 9))
+    assert low["one_sided"] == "lower" and not low["identifiable"]
+    assert low["lo95"] == 3.0 and low["lo68"] == 3.0 and low["hi95"] == 5.4
+    mid = e(3.6, 4.2, 5.1, 6.0)
+    assert _one_sided_cells(mid, (3, 9)) == mid
+    assert _one_sided_cells(e(5.0, 6.5, 8.0, 8.7), (3, 9))["one_sided"] == "upper"
+    assert _one_sided_cells(e(3.1, 4.0, 8.0, 13.8), (3, 14))["one_sided"] == "both"
