@@ -3,10 +3,10 @@
 import numpy as np
 import pandas as pd
 import pytest
+from injected_curve import injected_curve
 
-from analysis.calibration import CalibrationConfig, model_curve
+from analysis.calibration import CalibrationConfig
 from analysis.calibration.joint import JointTarget, calibrate_joint
-from analysis.calibration.model import _band_params
 
 A_TRUE, RATIO = 1.5, 0.3
 
@@ -14,15 +14,7 @@ A_TRUE, RATIO = 1.5, 0.3
 def _depth(H: int, seed: int) -> pd.DataFrame:
     """w(γ) of the model at H̃ = ``H`` (model seed 99, R = 512: not the fit's seeds or R),
     times a = 1.5 d, with 2 % Gaussian noise (rng ``seed``) and that error as w_err."""
-    p = _band_params(CalibrationConfig.quick(), H, RATIO, 0.0, 5.0)
-    p["R"] = 512
-    m = model_curve(p, 99, 5.0)
-    g = np.geomspace(0.3, 5.0, 20)
-    f, _ = m.shape_at(g)
-    w = A_TRUE * m.w_s * f
-    err = 0.02 * w
-    rng = np.random.default_rng(seed)
-    return pd.DataFrame({"gamma": g, "w": w + err * rng.standard_normal(g.size), "w_err": err})
+    return injected_curve(H, RATIO, A_TRUE, np.geomspace(0.3, 5.0, 20), 0.02, seed)
 
 
 @pytest.mark.slow

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from injected_curve import injected_curve
 
-from analysis.calibration import CalibrationConfig, calibrate, model_curve
-from analysis.calibration.model import _band_params
+from analysis.calibration import CalibrationConfig, calibrate
 from analysis.calibration.profile import (
     DCHI2,
     IDENT_FACTOR,
@@ -76,15 +76,7 @@ def _injected(seed: int) -> pd.DataFrame:
     """w(γ) of the model at H̃ = 5 (model seed 99, R = 512: not the fit's), on a γ grid like
     the demo's (0.1 .. 2.5), with 4 % Gaussian noise (about the demo ensemble's) and that
     error as w_err."""
-    p = _band_params(CalibrationConfig.quick(), H_TRUE, RATIO, 0.0, 2.5)
-    p["R"] = 512
-    m = model_curve(p, 99, 2.5)
-    g = np.geomspace(0.1, 2.5, 24)
-    f, _ = m.shape_at(g)
-    w = A_TRUE * m.w_s * f
-    err = 0.04 * w
-    rng = np.random.default_rng(seed)
-    return pd.DataFrame({"gamma": g, "w": w + err * rng.standard_normal(g.size), "w_err": err})
+    return injected_curve(H_TRUE, RATIO, A_TRUE, np.geomspace(0.1, 2.5, 24), 0.04, seed)
 
 
 @pytest.mark.slow
