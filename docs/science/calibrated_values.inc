@@ -18,24 +18,24 @@
      - 0.38
      - —
      - 3.1
-     - 0.328 ± 0.019
+     - 0.371 [0.335, 0.407]
      - off
-     - 4.01 ± 0.21
+     - 5.2, ≥ 4.5 (95 %, one-sided)
+     - 3, ≤ 3.47 (95 %, one-sided)
+     - 0.696 [0.561, 0.831]
+     - 2.5
      - 4
-     - 0.802 ± 0.4
-     - 1.89
-     - 8
    * - corundum
      - 0.33
      - 1
      - 1.95
-     - 0.263 ± 0.18
-     - 0.431 ± 0.33
-     - 4.18 ± 1.2
-     - 4
-     - 0.0684 ± 0.07
-     - 0.863
-     - 8
+     - not calibrated yet
+     -  
+     -  
+     -  
+     -  
+     -  
+     -  
 
-- silica gel beads: calib_glass_beads_straight (spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 5.4; fitted from γ ≥ 0.05), 8 realizations
-- corundum: calib_corundum_straight (4-sphere clumps, H/d = 15.6, straight cell 5 × 36 d, γ up to 6.5; fitted from γ ≥ 0.1 with the second strain scale γ0), 8 realizations
+- silica gel beads: demo_glass_beads_straight (the glass beads of calib_glass_beads_straight: spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 2.5; fitted from γ ≥ 0.05), 4 realizations; splitbottom calibrate demo_out/dem/demo_glass_beads_straight -o cal/beads15 (2026-12-24, the profile over H̃)
+- corundum: not re-calibrated with the profile: the former single-lattice calibration (docs/science/calibrations/corundum.json: σ_r/m_r = 0.263 ± 0.18, a = 4.18 ± 1.2 d at the scanned range's lowest lattice H̃ = 4, widths by the former weighted-erf estimator) is withdrawn; its ensemble is not on disk
