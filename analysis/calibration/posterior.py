@@ -61,6 +61,31 @@ __all__ = ["Posterior", "posterior"]
 #: Samples drawn from the weighted grid.
 N_SAMPLES = 20_000
 
+#: The posterior's 68 % coverage as measured by injection–recovery (27 targets at R = 128 on
+#: the demo's γ grid and scatter: `splitbottom bench calibration -o DIR --n-targets 27 --R
+#: 128`, 2026-12-24; :doc:`/science/calibration`, "Coverage").  a and H̃ cover; σ_r/m_r and s
+#: over-cover (their intervals are wider than stated): :func:`coverage_note` says so.
+MEASURED_COV68 = {"a_d": 0.74, "H_tilde": 0.74, "ratio": 0.89, "strain_scale": 0.96}
+
+#: The band a measured 68 % coverage must lie in to call the intervals calibrated (the
+#: issue's goal for 50+ injections).
+CALIBRATED_BAND = (0.58, 0.78)
+
+
+def coverage_note() -> str:
+    """A plain-words note of which posterior intervals are not calibrated (measured)."""
+    lo, hi = CALIBRATED_BAND
+    names = {"a_d": "a", "H_tilde": "H̃", "ratio": "σ_r/m_r", "strain_scale": "s"}
+    bad = [f"{names[k]} {v:.2f}" for k, v in MEASURED_COV68.items() if not lo <= v <= hi]
+    good = [f"{names[k]} {v:.2f}" for k, v in MEASURED_COV68.items() if lo <= v <= hi]
+    if not bad:
+        return ""
+    which = ", ".join(n.split()[0] for n in bad)
+    return (f"the posterior's intervals are not calibrated for {which}: "
+            f"their measured 68 % coverage is {', '.join(bad)} (27 injections at R = 128; "
+            f"{', '.join(good) or 'none'} within {lo}-{hi}), so they are wider than stated; "
+            f"quote the profile's intervals")
+
 
 @dataclass
 class Posterior:
@@ -339,7 +364,9 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
         smp = smp.drop(columns="gamma0")
     lp = {h: lat_p[h] / tot for h in sorted(lat_p)}
     iv = _intervals(smp, cfg, hd, (min(lat_p), max(lat_p)))
-    return Posterior(samples=smp, intervals=iv, lattice_probability=lp, temperature=float(T))
+    note = coverage_note()
+    return Posterior(samples=smp, intervals=iv, lattice_probability=lp, temperature=float(T),
+                     notes=[note] if note else [])
 
 
 def _quantiles(x) -> dict:

@@ -183,6 +183,7 @@ def _posterior(res: CalibrationResult, cfg: CalibrationConfig, cache, out: Path)
         res.notes.append(f"no posterior: {exc}")
         return
     res.posterior_intervals = post.intervals
+    res.notes.extend(post.notes)  # e.g. which of its intervals are not calibrated
     t1 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     post.corner(out / "corner.png")
