@@ -8,7 +8,9 @@ the height scan visited, the coarse grid and the refinement points; read back fr
   (shape ``f``, its ensemble error and slope) linearly interpolated between the two evaluated
   neighbours;
 - log s: ``n_scale`` points over the configured range (s by rescaling γ: free);
-- H̃: the scanned lattices;
+- H̃: the scanned lattices, each standing for its cell of ±½ row (cut at the range's bounds):
+  H̃ is continuous, as in the profile's interpolation between lattices, so a central interval
+  is not widened to whole lattices (measured: the discrete one over-covered);
 
 the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_tot
 (:mod:`~analysis.calibration.profile`):
@@ -59,6 +61,31 @@ __all__ = ["Posterior", "posterior"]
 #: Samples drawn from the weighted grid.
 N_SAMPLES = 20_000
 
+#: The posterior's 68 % coverage as measured by injection–recovery (27 targets at R = 128 on
+#: the demo's γ grid and scatter: `splitbottom bench calibration -o DIR --n-targets 27 --R
+#: 128`, 2026-12-24; :doc:`/science/calibration`, "Coverage").  a and H̃ cover; σ_r/m_r and s
+#: over-cover (their intervals are wider than stated): :func:`coverage_note` says so.
+MEASURED_COV68 = {"a_d": 0.74, "H_tilde": 0.74, "ratio": 0.89, "strain_scale": 0.96}
+
+#: The band a measured 68 % coverage must lie in to call the intervals calibrated (the
+#: issue's goal for 50+ injections).
+CALIBRATED_BAND = (0.58, 0.78)
+
+
+def coverage_note() -> str:
+    """A plain-words note of which posterior intervals are not calibrated (measured)."""
+    lo, hi = CALIBRATED_BAND
+    names = {"a_d": "a", "H_tilde": "H̃", "ratio": "σ_r/m_r", "strain_scale": "s"}
+    bad = [f"{names[k]} {v:.2f}" for k, v in MEASURED_COV68.items() if not lo <= v <= hi]
+    good = [f"{names[k]} {v:.2f}" for k, v in MEASURED_COV68.items() if lo <= v <= hi]
+    if not bad:
+        return ""
+    which = ", ".join(n.split()[0] for n in bad)
+    return (f"the posterior's intervals are not calibrated for {which}: "
+            f"their measured 68 % coverage is {', '.join(bad)} (27 injections at R = 128; "
+            f"{', '.join(good) or 'none'} within {lo}-{hi}), so they are wider than stated; "
+            f"quote the profile's intervals")
+
 
 @dataclass
 class Posterior:
@@ -70,7 +97,7 @@ class Posterior:
         Columns ``ratio``, ``strain_scale``, ``H_tilde``, ``a_d`` (and ``gamma0`` when fitted).
     intervals : dict
         Name -> ``{"best", "lo68", "hi68", "lo95", "hi95", "one_sided", "identifiable"}``
-        (``best`` the posterior median; H̃'s the mode; ``one_sided`` ``"lower"`` /
+        (``best`` the posterior median, H̃ continuous in cells of ±½ row; ``one_sided`` ``"lower"`` /
         ``"upper"`` when the 95 % interval reaches that end of the searched range).
     lattice_probability : dict
         H̃ -> posterior probability.
@@ -321,7 +348,10 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
         cols["ratio"].append(ratios[i] + rng.uniform(-0.5, 0.5, i.size) * dr)
         cols["gamma0"].append(np.exp(lg[j]) if np.all(np.isfinite(lg)) else np.zeros(i.size))
         cols["strain_scale"].append(scales[k] * np.exp(rng.uniform(-0.5, 0.5, i.size) * dls))
-        cols["H_tilde"].append(np.full(i.size, H, float))
+        # H̃ continuous, as the profile's (linear between lattices): a lattice stands for the
+        # cell of H̃ within half a row of it, cut at the range's bounds
+        cell = (max(H - 0.5, cfg.H_tilde_range[0]), min(H + 0.5, cfg.H_tilde_range[1]))
+        cols["H_tilde"].append(rng.uniform(*cell, i.size))
         cols["ws_model"].append(wsm[i, j, k])
     smp = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
     wsm = smp.pop("ws_model")
@@ -333,18 +363,38 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     if not cfg.fit_gamma0:
         smp = smp.drop(columns="gamma0")
     lp = {h: lat_p[h] / tot for h in sorted(lat_p)}
-    return Posterior(samples=smp, intervals=_intervals(smp, cfg, lp, hd), lattice_probability=lp,
-                     temperature=float(T))
+    iv = _intervals(smp, cfg, hd, (min(lat_p), max(lat_p)))
+    note = coverage_note()
+    return Posterior(samples=smp, intervals=iv, lattice_probability=lp, temperature=float(T),
+                     notes=[note] if note else [])
 
 
 def _quantiles(x) -> dict:
     return {p: float(np.quantile(x, p)) for p in (0.025, 0.16, 0.5, 0.84, 0.975)}
 
 
-def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, lp: dict, hd: float) -> dict:
+def _one_sided_cells(e: dict, scanned) -> dict:
+    """H̃'s entry made one-sided when a 95 % end lies in the cell of the lowest or the highest
+    scanned lattice (within half a row of it: the data do not exclude the range's end, as
+    the profile's rule says of an interval that reaches a bound); that end is then the bound
+    (the lowest lattice, or the top of the highest lattice's cell)."""
+    lo, hi = scanned
+    at_lo, at_hi = e["lo95"] < lo + 0.5, e["hi95"] > hi - 0.5
+    if not (at_lo or at_hi):
+        return e
+    out = dict(e, one_sided="both" if at_lo and at_hi else "lower" if at_lo else "upper",
+               identifiable=False)
+    for lev in ("68", "95"):
+        if at_lo and e[f"lo{lev}"] < lo + 0.5:
+            out[f"lo{lev}"] = float(lo)
+    return out
+
+
+def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, hd: float, scanned) -> dict:
     """The samples' central 68/95 % intervals in the profile's entry shape
     (:func:`~analysis.calibration.profile.interval_entry`: its one-sidedness and
-    identifiability rules); H̃'s best the most probable lattice, a's ``H/H̃`` of it."""
+    identifiability rules; H̃'s one-sided by :func:`_one_sided_cells`); a's ``H/H̃`` of
+    H̃'s."""
 
     def entry(col, bounds, best=None, log=False):
         x = smp[col].to_numpy(float)
@@ -360,7 +410,8 @@ def _intervals(smp: pd.DataFrame, cfg: CalibrationConfig, lp: dict, hd: float) -
     if not cfg.fit_strain_scale:
         v = float(cfg.strain_scale)
         iv["strain_scale"] = interval_entry(v, (v, v), (v, v), (v, v), fixed=True)
-    iv["H_tilde"] = entry("H_tilde", (h_lo, h_hi), best=float(max(lp, key=lp.get)))
+    # continuous (cells of ±½ row): the median; one-sided by the end cells
+    iv["H_tilde"] = _one_sided_cells(entry("H_tilde", (h_lo, h_hi)), scanned)
     if math.isfinite(hd):
         iv["a_d"] = mirrored(iv["H_tilde"], lambda h: hd / h, (hd / h_hi, hd / h_lo))
     else:
