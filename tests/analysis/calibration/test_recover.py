@@ -106,7 +106,12 @@ def test_cylinder_ratio_recovered():
     df = pd.DataFrame({"gamma": g, "w": A_D * m.w_s * f, "w_err": A_D * m.w_s * fe})
     r = calibrate(df, height_d=5 * A_D, w_stationary_d=A_D * m.w_s, H_tilde=5, config=cfg)
     assert r.params["geometry"] == "cylinder"
-    assert abs(r.ratio - 0.3) < 3 * r.ratio_err_total + 0.02
+    # the quoted interval (95 %; it may be one-sided at a bound of the ratio's range, when the
+    # curvature error of this quick 12-point fit reaches it) holds the truth, and the best
+    # value is within 3 of its curvature errors
+    iv = r.intervals["ratio"]
+    assert iv["lo95"] <= 0.3 <= iv["hi95"], iv
+    assert abs(r.ratio - 0.3) < 3 * r.ratio_err + 0.02
 
 
 def test_cylinder_config_needs_the_split_radius():
