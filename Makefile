@@ -13,9 +13,14 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 BARE_VENV := .venv-bare
 BARE_RUN := $(CURDIR)/tests/data/contacts_run
 
-.PHONY: bootstrap liggghts chromium render venv bare demo test lint docs bench clean
+.PHONY: bootstrap kernels liggghts chromium render venv bare demo test lint docs bench clean
 
-bootstrap: venv liggghts chromium render
+bootstrap: venv liggghts chromium render kernels
+
+# the band-model kernels compiled once into $(NUMBA_CACHE_DIR) (about a minute the first time,
+# announced; a few seconds to load them when the cache is warm)
+kernels: venv
+	$(BIN)/python -m bandmodel.warm
 
 venv: $(VENV)/.installed
 

@@ -11,6 +11,7 @@ import numba
 import numpy as np
 
 from bandmodel import _events, _path
+from bandmodel._cache import announce
 from bandmodel._checkpoint import Checkpoint, DeferredInterrupt, fingerprint
 from bandmodel._rng import seed_states, trunc_normal_array
 from bandmodel.params import BandParams
@@ -387,6 +388,7 @@ def run(params: BandParams, seed: int = 0, progress=None, chunk=None,
     if not isinstance(params, BandParams):
         raise TypeError("run: params must be a BandParams")
     seed, first = _check_seed(seed), _check_options(first_realization, chunk)
+    announce()  # one line on stderr when the kernels are about to be compiled
     p = params
     out = dict(zip(_OUT_NAMES, _outputs(params), strict=True))
     snap_mask, snap_index, out["snaps"] = _snapshot_slots(p)

@@ -22,10 +22,11 @@ def add_engine_options(p, what: str) -> None:
 
 
 @contextlib.contextmanager
-def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
+def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None, warmup=None):
     """The engine the options ask for (None with ``--sequential``), started and closed.
 
-    An embedded cluster gets at most ``n_tasks`` workers (no idle worker processes).
+    An embedded cluster gets at most ``n_tasks`` workers (no idle worker processes);
+    ``warmup`` runs here before the workers start (:class:`analysis.sweep.engine.Engine`).
     """
     if args.sequential:
         yield None
@@ -48,5 +49,5 @@ def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None):
     if workers is None and n_tasks is not None and embedded:
         workers = max(1, min(n_tasks, available_cores() // threads_per_worker))
     with Engine(args.scheduler, args.scheduler_file, n_workers=workers,
-                threads_per_worker=threads_per_worker) as eng:
+                threads_per_worker=threads_per_worker, warmup=warmup) as eng:
         yield eng

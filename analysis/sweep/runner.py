@@ -26,6 +26,7 @@ from pathlib import Path
 
 import bandmodel
 from analysis.band.config import parse_config
+from bandmodel.warm import warm_if_cold
 from splitbase.environment import available_cores
 from splitbase.extras import optional
 from splitbase.files import write_json
@@ -36,7 +37,7 @@ from .shards import shard_ranges
 from .spec import Point, Sweep, SweepError
 from .table import point_complete, results_table, write_table
 
-__all__ = ["SweepResult", "check_cores", "run_sweep"]
+__all__ = ["SweepResult", "check_cores", "kernel_warmup", "run_sweep"]
 
 Progress = Callable[[int, int], None]
 
@@ -247,6 +248,19 @@ def check_cores(sweep: Sweep, engine=None) -> None:
             f"{sweep.path}: [sweep].np = {np_} (MPI ranks, so cores, of each DEM point: "
             f"points {pts}) but {where} {have:g} cores; expected np <= {have:g} (or --np), "
             f"or a cluster whose workers have --resources cores={np_}")
+
+
+def kernel_warmup(sweep: Sweep) -> Callable[[], object] | None:
+    """What the engine runs here before its workers start: compiling the band-model kernels
+    into the base numba cache when it is cold (:func:`bandmodel.warm.warm_if_cold`), for a
+    sweep with band-model points; None for a sweep of DEM points only.
+
+    Every worker starts from a copy of the base cache (:class:`analysis.sweep.engine.
+    NumbaCachePlugin`): warmed here once, no worker compiles; cold, each worker compiled the
+    kernels itself, at once, and the copies back into the base were lost whenever workers
+    were killed at shutdown.
+    """
+    return warm_if_cold if any(p.band is not None for p in sweep.points) else None
 
 
 def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,

@@ -45,7 +45,8 @@ def _run(args) -> int:
                                    outputs.target_inputs(args.target, "sweep"),
                                    overwrite=args.overwrite, clear=False)
     with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
-            engine(args, threads_per_worker=sweep.options.np) as eng:
+            engine(args, threads_per_worker=sweep.options.np,
+                   warmup=sweep_runner.kernel_warmup(sweep)) as eng:
         res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
                                      progress=bar)
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")

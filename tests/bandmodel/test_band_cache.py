@@ -1,0 +1,46 @@
+"""A cold numba cache is announced once, on stderr; a warm one is silent (real compilations)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bandmodel._cache import MESSAGE
+
+ROOT = Path(__file__).resolve().parents[2]
+# a run that calls the ensemble kernels twice in one process: the line comes at most once
+RUN = ("import bandmodel\n"
+       "p = bandmodel.BandParams(H=6, W=9, R=2, T=3)\n"
+       "bandmodel.run(p, seed=0)\n"
+       "bandmodel.run(p, seed=1)\n")
+
+
+def _run(cache: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache),
+           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True,
+                          timeout=900, check=True)
+
+
+@pytest.mark.slow
+def test_a_fresh_cache_says_so_once_and_a_warm_one_is_silent(tmp_path):
+    cache = tmp_path / "numba"
+    first = _run(cache)
+    assert first.stderr.count(MESSAGE) == 1, first.stderr
+    assert first.stdout == ""
+    assert any(cache.rglob("*run_chunk*.nbi"))  # numba wrote the kernel's index there
+    second = _run(cache)
+    assert MESSAGE not in second.stderr, second.stderr
+
+
+def test_a_warm_cache_in_this_process_is_not_cold():
+    import bandmodel
+    from bandmodel import _cache
+
+    bandmodel.run(bandmodel.BandParams(H=6, W=9, R=1, T=2), seed=0)
+    assert not _cache.cache_is_cold()
+    assert not _cache.announce()
