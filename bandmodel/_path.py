@@ -524,9 +524,11 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEP
                 pi = 4
             while z != zend:
                 limz = lim - hrow[z]
+                source = first
                 if first:
                     ca = src if src > 0 else 1
                     cb = src if src > 0 else W
+                    rb = cb
                     first = False
                 else:
                     n = z - dz
@@ -539,50 +541,81 @@ def sweep_solve(hc, src, ubound, hrow, g, rows, qnext, inq, pz, py, sweeps=SWEEP
                     rows[n, pi + 1] = 0
                     a = pa - 1 if pa > 1 else 1
                     b = pb + 1 if pb < W else W
-                    # relax row z from row n over [a, b] (vectorisable: selects and integer
-                    # min/max reductions only)
                     ca = W + 1
                     cb = 0
-                    for y in range(a, b + 1):
-                        h = hc[z, y]
-                        c0 = g[n, y] + (hc[n, y] + h)
-                        cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + h)
-                        cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + h)
-                        m = c0 if c0 < cl else cl
-                        m = m if m < cr else cr
-                        cur = g[z, y]
-                        imp = (m < cur) & (m <= limz)
-                        g[z, y] = m if imp else cur
-                        ya = y if imp else W + 1
-                        yb = y if imp else 0
-                        ca = ya if ya < ca else ca
-                        cb = yb if yb > cb else cb
+                    if z < top:
+                        # relax row z from row n over [a, b] and propagate along the row to
+                        # the right in the same scan (the row is consistent along itself
+                        # before, so the left neighbour improves a site only once a change
+                        # reached it; the scan stops at the first site beyond [a, b] that it
+                        # does not improve); rb: the last site of [a, b] improved
+                        rb = 0
+                        prev = g[z, a - 1]
+                        y = a
+                        while y <= W:
+                            h = hc[z, y]
+                            cand = prev + (hc[z, y - 1] + h)
+                            if y <= b:
+                                c0 = g[n, y] + (hc[n, y] + h)
+                                cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + h)
+                                cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + h)
+                                m = c0 if c0 < cl else cl
+                                m = m if m < cr else cr
+                                cand = m if m < cand else cand
+                            cur = g[z, y]
+                            imp = (cand < cur) & (cand <= limz)
+                            new = cand if imp else cur
+                            g[z, y] = new
+                            ca = y if (imp & (y < ca)) else ca
+                            cb = y if imp else cb
+                            rb = y if (imp & (y <= b)) else rb
+                            if (not imp) & (y > b):
+                                break
+                            prev = new
+                            y += 1
+                    else:
+                        # the top row (terminal sites: no propagation along it); vectorisable:
+                        # selects and integer min/max reductions only
+                        for y in range(a, b + 1):
+                            h = hc[z, y]
+                            c0 = g[n, y] + (hc[n, y] + h)
+                            cl = g[n, y - 1] + SQ2 * (hc[n, y - 1] + h)
+                            cr = g[n, y + 1] + SQ2 * (hc[n, y + 1] + h)
+                            m = c0 if c0 < cl else cl
+                            m = m if m < cr else cr
+                            cur = g[z, y]
+                            imp = (m < cur) & (m <= limz)
+                            g[z, y] = m if imp else cur
+                            ya = y if imp else W + 1
+                            yb = y if imp else 0
+                            ca = ya if ya < ca else ca
+                            cb = yb if yb > cb else cb
                     if ca > cb:
                         z += dz
                         continue
                 changed = True
                 if z < top:
-                    # propagate the changes in [a, b] along the row: right ...  (branch-free
-                    # updates: the improvement pattern is unpredictable; a scan stops at the
-                    # first site beyond [a, b] that it does not improve)
+                    # (branch-free updates: the improvement pattern is unpredictable)
                     a = ca
-                    b = cb
-                    prev = g[z, a]
-                    y = a + 1
-                    while y <= W:
-                        cand = prev + (hc[z, y - 1] + hc[z, y])
-                        cur = g[z, y]
-                        imp = (cand < cur) & (cand <= limz)
-                        new = cand if imp else cur
-                        g[z, y] = new
-                        cb = y if (imp & (y > cb)) else cb
-                        if (not imp) & (y > b):
-                            break
-                        prev = new
-                        y += 1
-                    # ... and left
-                    prev = g[z, b]
-                    y = b - 1
+                    if source:
+                        # the source row: propagate right from the sources
+                        prev = g[z, a]
+                        y = a + 1
+                        while y <= W:
+                            cand = prev + (hc[z, y - 1] + hc[z, y])
+                            cur = g[z, y]
+                            imp = (cand < cur) & (cand <= limz)
+                            new = cand if imp else cur
+                            g[z, y] = new
+                            cb = y if (imp & (y > cb)) else cb
+                            if (not imp) & (y > rb):
+                                break
+                            prev = new
+                            y += 1
+                    # propagate left from the last changed site of the relaxed range (the
+                    # sites beyond it were improved from their left: they cannot improve it)
+                    prev = g[z, rb]
+                    y = rb - 1
                     while y >= 1:
                         cand = prev + (hc[z, y + 1] + hc[z, y])
                         cur = g[z, y]
