@@ -53,11 +53,17 @@ from _results import write_result  # noqa: E402
 REFRESH = "path"
 
 
-def timed(p, seed=0):
-    """Wall and process CPU time of ``run(p, seed)``."""
+#: Another tree's band model (``--baseline``), timed beside this one in section 1.
+BASELINE = None
+
+
+def timed(p, seed=0, mod=None):
+    """Wall and process CPU time of ``run(p, seed)`` (of module ``mod``'s band model)."""
+    if mod is not None:
+        p = mod.BandParams(**dataclasses.asdict(p))
     t0 = time.perf_counter()
     c0 = time.process_time()
-    res = run(p, seed=seed)
+    res = (mod.run if mod is not None else run)(p, seed=seed)
     return time.perf_counter() - t0, time.process_time() - c0, res
 
 
@@ -79,14 +85,14 @@ def thread_cpu():
     return out
 
 
-def timed_threads(p, seed, threads):
+def timed_threads(p, seed, threads, mod=None):
     """Like :func:`timed` with ``threads`` numba threads; also the CPU seconds of the busiest
     ``threads`` threads during the run (shows whether every thread really worked)."""
     old = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
         before = thread_cpu()
-        wall, cpu, res = timed(p, seed)
+        wall, cpu, res = timed(p, seed, mod)
         after = thread_cpu()
     finally:
         numba.set_num_threads(old)
@@ -108,17 +114,23 @@ def throughput(quick):
     nthreads = numba.get_num_threads()
     reps = 1 if quick else 3
     best = {}
+    last = {}
+    runs = [
+        ("exact", dataclasses.replace(base, R=R, T=T), nthreads, None),
+        ("dijkstra", dataclasses.replace(base, R=Rd, T=Td, solver="dijkstra"), nthreads, None),
+        ("exact1", dataclasses.replace(base, R=R1, T=T1), 1, None),
+    ]
+    if BASELINE is not None:  # the other tree's exact solver, same runs, interleaved
+        runs.insert(1, ("baseline", dataclasses.replace(base, R=R, T=T), nthreads, BASELINE[0]))
+        timed(dataclasses.replace(base, R=2, T=5), 0, BASELINE[0])  # compile or load
     # interleaved repetitions, best wall time of each kept: the machine's load changes between
     # runs, and the best of several is the least disturbed one
     for _ in range(reps):
-        for key, p, threads in (
-            ("exact", dataclasses.replace(base, R=R, T=T), nthreads),
-            ("dijkstra", dataclasses.replace(base, R=Rd, T=Td, solver="dijkstra"), nthreads),
-            ("exact1", dataclasses.replace(base, R=R1, T=T1), 1),
-        ):
-            got = timed_threads(p, 2, threads)[:3]
+        for key, p, threads, mod in runs:
+            got = timed_threads(p, 2, threads, mod)
+            last[key] = got[3]
             if key not in best or got[0] < best[key][0]:
-                best[key] = got
+                best[key] = got[:3]
     wall, cpu, per = best["exact"]
     wall1, cpu1, _ = best["exact1"]
     wall_d, cpu_d, _ = best["dijkstra"]
@@ -150,8 +162,23 @@ def throughput(quick):
         f"process competes for the cores: {nthreads / (cpu / n):,.0f} paths/s"
     )
     print(f"   solvers agree on a common run (60 events x 4): {same}")
+    extra = {}
+    if BASELINE is not None:
+        wall_b, cpu_b, _ = best["baseline"]
+        ident = (last["baseline"].path_cost.tobytes() == last["exact"].path_cost.tobytes()
+                 and last["baseline"].surface_hist.tobytes()
+                 == last["exact"].surface_hist.tobytes())
+        extra = {"baseline_tree": BASELINE[1], "baseline_commit": BASELINE[2],
+                 "baseline_paths_per_s": n / wall_b, "baseline_cpu_us_per_path": cpu_b / n * 1e6,
+                 "speedup_over_baseline_cpu": cpu_b / cpu,
+                 "speedup_over_baseline_wall": wall_b / wall,
+                 "baseline_bit_identical": bool(ident)}
+        print(f"   baseline exact solver ({BASELINE[1]}, commit {str(BASELINE[2])[:10]}), "
+              f"{nthreads} threads, same runs interleaved: {n / wall_b:,.0f} paths/s, "
+              f"{cpu_b / n * 1e6:.2f} CPU us/path; this tree / baseline: {cpu_b / cpu:.2f}x "
+              f"CPU, {wall_b / wall:.2f}x wall; results bit for bit the same: {ident}")
     print()
-    return {
+    return {**extra,
         "H": 30, "W": 120, "numba_threads": nthreads, "repeats": reps,
         "load_average_1min": os.getloadavg()[0],
         "solvers": [{"solver": name, "R": r_, "T": t_, "paths_per_s": rt,
@@ -164,6 +191,34 @@ def throughput(quick):
     }  # fmt: skip
 
 
+def profile_section(quick):
+    """Section 0: CPU time per event by piece, and the search's inner loops (one thread)."""
+    from _band_profile import line_counts, profile
+
+    p = BandParams(H=30, W=120, m_p=1.5, sigma_p=0.85, m_r=0.8, sigma_r=0.2, refresh=REFRESH)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        us, plen = profile(p, S=40 if quick else 300, reps=2 if quick else 10,
+                           repeat=1 if quick else 3)
+    finally:
+        numba.set_num_threads(old)
+    loops, labelled = line_counts(p, S=3 if quick else 20)
+    print("0. profile of one event, H=30, W=120 (1 thread, CPU us per event, pieces timed apart "
+          f"on the same captured fields; mean path {plen:.1f} sites)")
+    whole = us["whole event"]
+    for k, v in us.items():
+        print(f"   {k:<24} {v:8.2f} us  {v / whole:6.1%}")
+    print(f"   the search's busiest loops, iterations per event ({labelled} sites labelled in "
+          "the last search):")
+    for c, fn, line in loops:
+        print(f"   {c:8.1f}  {fn:<15} {line}")
+    print()
+    return {"us_per_event": us, "mean_path_sites": plen, "labelled_sites": labelled,
+            "loops": [{"iterations_per_event": c, "function": fn, "line": line}
+                      for c, fn, line in loops]}
+
+
 def _per_event(H, R, quick, strips=True):
     """Median CPU time per event after the warm-up (see :func:`scaling`)."""
     from bandmodel import _events
@@ -172,7 +227,8 @@ def _per_event(H, R, quick, strips=True):
     # >= ~20 progress reports after the warm-up, each >= ~0.1 ms of work (kernel-call
     # overhead negligible)
     step = max(5, 2000 // H) if not quick else 5
-    n = max(20 * step, 2 * H) if not quick else 10
+    # measured events: 2H, at least 20 reports, at most 200 beyond that (short at large H)
+    n = max(20 * step, min(2 * H, 200)) if not quick else 10
     stamps = []
     saved = _events.STRIP_MIN_H
     if not strips:
@@ -202,7 +258,7 @@ def scaling(quick, repeat=2, Hs=None):
     from bandmodel import _events
 
     if Hs is None:
-        Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200)
+        Hs = (10, 20) if quick else (10, 20, 30, 50, 100, 200, 400)
     R = numba.get_num_threads()
     print("2. time per event vs H (W = 4H), exact solver, events after a warm-up of 4H events")
     print(
@@ -213,7 +269,8 @@ def scaling(quick, repeat=2, Hs=None):
     times = []
     table = []
     for H in Hs:
-        strips = len(_events.strip_heights(H)) > 0
+        # the row-bound-only baseline up to H = 200 (beyond, it alone would take minutes)
+        strips = len(_events.strip_heights(H)) > 0 and H <= 200
         per, base = [], []
         for _ in range(repeat):
             t, n = _per_event(H, R, quick)
@@ -314,16 +371,25 @@ def main(argv=None):
     )  # fmt: skip
     ap.add_argument("--refresh", choices=("path", "path+neighbours"), default="path",
                     help="band-model refresh of every run (default path, as the recorded runs)")
+    ap.add_argument("--baseline", metavar="TREE", default=None,
+                    help="also time TREE's band model (a source tree, e.g. main's checkout) in "
+                         "section 1, interleaved with this one")
     args = ap.parse_args(argv)
-    global REFRESH
+    global REFRESH, BASELINE
     REFRESH = args.refresh
+    if args.baseline:
+        from _baseline import import_band_model
+
+        mod, commit = import_band_model(args.baseline)
+        BASELINE = (mod, args.baseline, commit)
     started = datetime.datetime.now(datetime.UTC)
     if args.threads:
         numba.set_num_threads(args.threads)
     if args.H:
         figures = {"scaling": scaling(args.quick, Hs=tuple(args.H))}
     else:
-        figures = {"throughput": throughput(args.quick), "scaling": scaling(args.quick),
+        figures = {"profile": profile_section(args.quick),
+                   "throughput": throughput(args.quick), "scaling": scaling(args.quick),
                    "wgamma_error": wgamma_error(args.quick)}
     name = "band_scaling" if args.H else "band"
     path = write_result(name, figures, args=args, quick=args.quick, started=started)
