@@ -21,6 +21,13 @@ On a shared machine the speed-up is bounded by the idle cores: the load average 
 stored with the figures, and so is the CPU steal of each leg (``/proc/stat``: the time a
 virtual machine's hypervisor gave to other guests).  Speed is printed, never asserted; every
 figure is also written as JSON (``_results.py``).
+
+``--cold``: the first sweep on a fresh install instead.  In an empty ``NUMBA_CACHE_DIR``,
+``splitbottom sweep`` of one band-model point (``--workers`` shards on the embedded cluster),
+then ``splitbottom band run`` of the same configuration (the cache warm by then): each point's
+own run time (``run_time_s`` of its ``summary.json``) and each command's wall time, and their
+ratio.  ``--tree DIR`` runs the commands of another source tree (e.g. main's checkout, to
+compare side by side).
 """
 
 from __future__ import annotations
@@ -168,6 +175,59 @@ def _distributed(sweep_path: Path, warm_path: Path, work: Path, params, workers:
             "failed": res.failed, "merged": merged, **over}
 
 
+COLD_MODEL = ('[model]\nH = 20\nR = 256\nT = 800\nrefresh = "path+neighbours"\nbulk_every = 0\n'
+              'zone_stats = false\n[run]\nseed = 3\n')
+
+
+def _command(tree: Path, cache: Path, *argv: str) -> float:
+    """Wall time of ``splitbottom ARGV`` of ``tree`` in a fresh process with ``cache``."""
+    import subprocess
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(tree)}
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "analysis.cli", *argv], env=env, cwd=tree,
+                          capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode:
+        raise SystemExit(f"bench sweep --cold: splitbottom {' '.join(argv)} failed:\n"
+                         f"{proc.stdout}\n{proc.stderr}")
+    if proc.stderr.strip():
+        print("   " + proc.stderr.strip().replace("\n", "\n   "))
+    return wall
+
+
+def _run_time(root: Path) -> float:
+    import json
+
+    (summary,) = root.rglob("summary.json")
+    return float(json.loads(summary.read_text())["run_time_s"])
+
+
+def cold(tree: Path, workers: int) -> dict:
+    """The ``--cold`` figures (see the module docstring)."""
+    with tempfile.TemporaryDirectory(prefix="bench_cold_") as tmp:
+        root = Path(tmp)
+        cache = root / "numba"
+        (root / "band.toml").write_text(COLD_MODEL)
+        model = COLD_MODEL.replace("[model]", "[band.model]").replace("[run]", "[band.run]")
+        (root / "sweep.toml").write_text(f"[sweep]\nshards = {workers}\n{model}")
+        print(f"first sweep on an empty numba cache ({tree}): one band point, {workers} workers")
+        sweep_wall = _command(tree, cache, "sweep", str(root / "sweep.toml"), "-o",
+                              str(root / "sweep"), "--workers", str(workers), "--no-progress")
+        sweep_point = _run_time(root / "sweep")
+        direct_wall = _command(tree, cache, "band", "run", str(root / "band.toml"), "-o",
+                               str(root / "direct"))
+        direct_point = _run_time(root / "direct")
+    fig = {"tree": str(tree), "workers": workers, "sweep_wall_s": sweep_wall,
+           "sweep_point_run_s": sweep_point, "direct_band_run_wall_s": direct_wall,
+           "direct_band_run_s": direct_point, "point_ratio": sweep_point / direct_point,
+           "load_average_1min": os.getloadavg()[0]}
+    print(f"   band point in the first sweep: {sweep_point:.1f} s (command {sweep_wall:.1f} s); "
+          f"the same `band run` afterwards: {direct_point:.1f} s (command {direct_wall:.1f} s); "
+          f"ratio {sweep_point / direct_point:.2f}; load average {fig['load_average_1min']:.1f}")
+    return fig
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="splitbottom bench sweep",
                                  description=__doc__.split("\n")[0])
@@ -175,8 +235,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trivial", type=int, default=200, help="trivial tasks for the overhead")
     ap.add_argument("--quick", action="store_true", help="2 short points, small ensemble")
     ap.add_argument("--keep", metavar="DIR", help="keep the sweep directories under DIR")
+    ap.add_argument("--cold", action="store_true",
+                    help="the first sweep's band point on an empty numba cache against a "
+                         "direct band run")
+    ap.add_argument("--tree", default=None, help="--cold: the source tree whose commands run "
+                    "(default this one)")
     args = ap.parse_args(argv)
     started = datetime.datetime.now(datetime.UTC)
+    if args.cold:
+        tree = Path(args.tree).resolve() if args.tree else Path(__file__).resolve().parents[1]
+        path = write_result("sweep_cold", {"cold": cold(tree, args.workers)}, args=args,
+                            quick=False, started=started)
+        print(f"results: {path}")
+        return 0
     frictions = FRICTIONS[:2] if args.quick else FRICTIONS
     params = _band_params(args.quick)
     with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
