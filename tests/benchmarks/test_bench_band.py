@@ -32,6 +32,25 @@ def test_bench_band_quick_runs(bench_results):
     assert [r["H"] for r in table] == sorted(r["H"] for r in table)
     err = fig["wgamma_error"]  # run time vs error of w(gamma)
     assert err["table"] and all(r["wall_s"] > 0 and r["rms_error"] >= 0 for r in err["table"])
+    prof = fig["profile"]  # one event by piece, and the search's loops
+    us = prof["us_per_event"]
+    assert {"path search", "refresh draws", "crossing-bound update", "whole event",
+            "bookkeeping (the rest)"} == set(us) and us["path search"] > 0
+    assert prof["labelled_sites"] > 0 and prof["loops"][0]["iterations_per_event"] > 0
+    assert prof["loops"][0]["function"] == "sweep_solve"
+
+
+@pytest.mark.slow  # the baseline tree's kernels compile into their own cache entries
+def test_bench_band_times_a_baseline_tree_beside_this_one(bench_results):
+    """``--baseline`` with this very tree: the same kernel, so bit for bit the same results."""
+    from pathlib import Path
+
+    tree = Path(__file__).resolve().parents[2]
+    assert main(["bench", "band", "--quick", "--baseline", str(tree)]) == 0
+    (path,) = bench_results.glob("band-*-quick.json")
+    thr = json.loads(path.read_text())["figures"]["throughput"]
+    assert thr["baseline_bit_identical"] is True and thr["baseline_tree"] == str(tree)
+    assert thr["speedup_over_baseline_cpu"] > 0
 
 
 def test_bench_band_window_quick_runs(capsys, bench_results):
