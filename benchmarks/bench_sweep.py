@@ -24,10 +24,10 @@ figure is also written as JSON (``_results.py``).
 
 ``--cold``: the first sweep on a fresh install instead.  In an empty ``NUMBA_CACHE_DIR``,
 ``splitbottom sweep`` of one band-model point (``--workers`` shards on the embedded cluster),
-then ``splitbottom band run`` of the same configuration (the cache warm by then): each point's
-own run time (``run_time_s`` of its ``summary.json``) and each command's wall time, and their
-ratio.  ``--tree DIR`` runs the commands of another source tree (e.g. main's checkout, to
-compare side by side).
+then ``splitbottom band run`` of the same configuration (the cache warm by then), then the same
+sweep again: each point's own run time (``run_time_s`` of its ``summary.json``: the simulation
+and the written outputs) and each command's wall time, and the first ratio.  ``--tree DIR``
+runs the commands of another source tree (e.g. main's checkout, to compare side by side).
 """
 
 from __future__ import annotations
@@ -218,13 +218,19 @@ def cold(tree: Path, workers: int) -> dict:
         direct_wall = _command(tree, cache, "band", "run", str(root / "band.toml"), "-o",
                                str(root / "direct"))
         direct_point = _run_time(root / "direct")
+        again_wall = _command(tree, cache, "sweep", str(root / "sweep.toml"), "-o",
+                              str(root / "again"), "--workers", str(workers), "--no-progress")
+        again_point = _run_time(root / "again")
     fig = {"tree": str(tree), "workers": workers, "sweep_wall_s": sweep_wall,
            "sweep_point_run_s": sweep_point, "direct_band_run_wall_s": direct_wall,
            "direct_band_run_s": direct_point, "point_ratio": sweep_point / direct_point,
+           "second_sweep_wall_s": again_wall, "second_sweep_point_run_s": again_point,
            "load_average_1min": os.getloadavg()[0]}
     print(f"   band point in the first sweep: {sweep_point:.1f} s (command {sweep_wall:.1f} s); "
           f"the same `band run` afterwards: {direct_point:.1f} s (command {direct_wall:.1f} s); "
-          f"ratio {sweep_point / direct_point:.2f}; load average {fig['load_average_1min']:.1f}")
+          f"ratio {sweep_point / direct_point:.2f}; the same sweep again (warm cache): "
+          f"{again_point:.1f} s (command {again_wall:.1f} s); load average "
+          f"{fig['load_average_1min']:.1f}")
     return fig
 
 
