@@ -206,9 +206,12 @@ def profile_section(quick):
     loops, labelled = line_counts(p, S=3 if quick else 20)
     print("0. profile of one event, H=30, W=120 (1 thread, CPU us per event, pieces timed apart "
           f"on the same captured fields; mean path {plen:.1f} sites)")
-    whole = us["whole event"]
+    # shares of the sum of the pieces timed apart (the whole event, timed as a whole at
+    # another moment of a shared machine, can come out below that sum)
+    parts = sum(v for k, v in us.items() if k not in ("whole event", "bookkeeping (the rest)"))
     for k, v in us.items():
-        print(f"   {k:<24} {v:8.2f} us  {v / whole:6.1%}")
+        share = f"{v / parts:6.1%} of the timed pieces" if k != "whole event" else ""
+        print(f"   {k:<24} {v:8.2f} us  {share}")
     print(f"   the search's busiest loops, iterations per event ({labelled} sites labelled in "
           "the last search):")
     for c, fn, line in loops:
