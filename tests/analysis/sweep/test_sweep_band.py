@@ -40,3 +40,18 @@ def test_band_points_sharded_on_workers_equal_the_sequential_sweep(engine, tmp_p
         assert a["path_cost"].tobytes() == b["path_cost"].tobytes()
     again = run_sweep(load_sweep(path), tmp_path / "dist", engine)
     assert again.ran == 0 and again.skipped == 2
+
+
+def test_a_sweep_with_band_points_warms_the_kernels_before_its_workers(tmp_path):
+    """The engine's warm-up (run here before the workers copy the base numba cache) compiles
+    the band kernels for a sweep with band points; a DEM-only sweep gets none."""
+    from analysis.sweep.runner import kernel_warmup
+    from bandmodel.warm import warm_if_cold
+
+    band = tmp_path / "band.toml"
+    band.write_text(BAND)
+    assert kernel_warmup(load_sweep(band)) is warm_if_cold
+    dem = tmp_path / "dem.toml"
+    dem.write_text('[sweep]\ncase = "tiny_spheres_straight"\n[grid]\n'
+                   '"material.friction" = [0.3, 0.4]\n')
+    assert kernel_warmup(load_sweep(dem)) is None
