@@ -18,11 +18,16 @@ __all__ = ["cache_is_cold", "warm", "warm_if_cold"]
 
 
 def warm() -> float:
-    """Compile (or load) every band-model kernel; the wall time, seconds.
+    """Compile (or load) every band-model kernel.
 
     Runs a tiny ensemble of each solver (the refresh modes and geometries are run-time flags
     of the same compiled kernel), one with the strip bounds (H >= 48), and the single-path
     solvers of :func:`bandmodel.minimal_path`.
+
+    Returns
+    -------
+    float
+        Wall time, seconds.
     """
     import numpy as np
 
@@ -40,7 +45,13 @@ def warm() -> float:
 
 
 def warm_if_cold() -> float | None:
-    """:func:`warm` when :func:`cache_is_cold`; its wall time, or None when warm already."""
+    """:func:`warm` when :func:`cache_is_cold`.
+
+    Returns
+    -------
+    float or None
+        The wall time of :func:`warm`, or None when the kernels were warm already.
+    """
     return warm() if cache_is_cold() else None
 
 
