@@ -20,7 +20,7 @@ from dem_cases.rundir import RunDir, present_names, read_run_json
 
 __all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS",
            "RUN_JSON_KEYS", "branch_inputs", "default_dump_output", "find_inputs",
-           "flatten_run_json", "is_run_dir",
+           "flatten_run_json", "is_run_dir", "is_surface_kind",
            "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
@@ -38,6 +38,8 @@ RUN_JSON_KEYS = {
     "dumps": "dump file or glob pattern, relative to the run directory",
     "shear_start": "timestep at which the drive started, γ = 0 (default: the first frame)",
     "types": "LIGGGHTS atom types of the flowing grains, e.g. [1] (default [1]; null: all)",
+    "complete_dump": "whether the dumps hold every flowing grain (default true; false for a "
+                     "surface dump: then no packing fraction is computed)",
 }
 
 #: dump kinds of a dem_cases run.json "dumps" mapping, in order of preference
@@ -64,7 +66,8 @@ def flatten_run_json(meta: dict) -> dict:
     Accepts the flat keys above, and the layout written by ``dem_cases`` (``timestep``;
     ``geometry: {kind, d, speed | angular_velocity, z_bottom, axis}`` with the cylinder axis
     at the origin unless ``axis`` is given; ``dumps: {kind: pattern}``, of which the first of
-    :data:`DUMP_PREFERENCE` present is used).  Flat keys win over nested ones.  The dem_cases
+    :data:`DUMP_PREFERENCE` present is used; a surface kind, :func:`is_surface_kind`, gives
+    ``complete_dump = False``).  Flat keys win over nested ones.  The dem_cases
     layout also gives ``fill_height`` and ``split_radius`` [m] when present, and
     ``shear_start`` from ``shear_start_step`` (or, in run directories written before that key,
     from ``stages.shear.first_step``).  The names of older run.json files are still read: the
@@ -94,7 +97,10 @@ def flatten_run_json(meta: dict) -> dict:
             flat["axis"] = tuple(geo.get("axis", (0.0, 0.0)))
     dumps = meta.get("dumps")
     if isinstance(dumps, dict) and dumps:
-        flat["dumps"] = dumps[_dump_kind(dumps)]
+        kind = _dump_kind(dumps)
+        flat["dumps"] = dumps[kind]
+        if is_surface_kind(kind):
+            flat["complete_dump"] = False
     for key, value in meta.items():
         if key in RUN_JSON_KEYS and not isinstance(value, dict) and key not in (
                 "geometry", "dumps") or key in ("geometry", "dumps") and isinstance(value, str):
@@ -111,6 +117,13 @@ def flatten_run_json(meta: dict) -> dict:
     if "d" not in flat and "grain_diameter" in meta:
         flat["d"] = meta["grain_diameter"]
     return flat
+
+
+def is_surface_kind(kind: str) -> bool:
+    """Whether a dem_cases dump kind is a surface dump (``surface``, ``shear_surface``,
+    ``reverse_surface``): its frames hold only the grains within ``output.surface_depth`` of
+    the top (``dump_modify thresh``), not the whole packing."""
+    return str(kind).endswith("surface")
 
 
 def _dump_kind(dumps: dict) -> str:

@@ -104,6 +104,14 @@ class CellParams(ConfigModel):
         Default ``[1]``; None keeps every grain; ignored for dumps without a ``type`` column.
     bin_correction : bool
         Correct each fitted width for the bin width, ``w = sqrt(w_fit² − b²/12)``.
+    complete_dump : bool
+        Whether every frame holds every flowing grain (default).  False for a surface dump
+        (run.json's dumps kind ``surface``/``shear_surface``, set by
+        :func:`~analysis.io.rundir.flatten_run_json`), which holds only the grains near the
+        top: the packing fraction is then not computed (NaN in ``density.csv``,
+        ``density_profiles.csv``, ``density_height.csv``), since the missing grains below
+        would make it far too small; φ needs the grains dump (``output.dumps`` with
+        ``"bulk"``).
     """
 
     positional: ClassVar[int] = 3
@@ -139,6 +147,7 @@ class CellParams(ConfigModel):
     types: list[int] | None = Field(default_factory=lambda: [1], json_schema_extra=_allowed(
         "must be a non-empty list of atom types"))
     bin_correction: bool = Field(True, json_schema_extra=_allowed("must be true or false"))
+    complete_dump: bool = Field(True, json_schema_extra=_allowed("must be true or false"))
 
     @classmethod
     def invalid_message(cls, name: str, value) -> str:

@@ -21,7 +21,8 @@ the grains of the flowing types ``params.types``; no frame before ``params.shear
    the zone centre ``|y − y0_s| < zone_halfwidth`` (overlap-weighted bins of width d/4),
    and the packing fraction against height over the whole cell (bins d/2);
    for multisphere grains the rod axes, and S, Θ_av of the rods whose centre lies in the zone
-   centre region and in ``density_z``;
+   centre region and in ``density_z``; no packing fraction (NaN) when
+   ``params.complete_dump`` is False (a surface dump, which lacks the grains below the top);
 5. fits the exponential relaxation of w, density, S and Θ_av against γ.
 
 The definitions and their measured justification: :doc:`/science/definitions`.
@@ -285,6 +286,11 @@ class ShearSeries(Observable):
         self._warned_period = False
         self.mol_column = next((c for c in ("mol", "id_multisphere")
                                 if frame_column(frame, c) is not None), None)
+        if not p.complete_dump:
+            logger.warning("%s: a surface dump (only the grains near the top): no packing "
+                           "fraction is computed (phi NaN in density.csv, density_profiles.csv "
+                           "and density_height.csv); phi needs the grains dump (the case's "
+                           "output.dumps with \"bulk\")", frame.source)
 
     def _pair(self, f0, f1, profiles, increments) -> dict:
         p = self.params
@@ -344,10 +350,11 @@ class ShearSeries(Observable):
         _, _, along = self._layers["surface"].grain_coordinates(start, disp)
         self._cumulative.add(ids, disp, along, drive)
 
-    def _frame_observables(self, frame) -> dict:
-        pos = frame.positions()
-        rad = frame["radius"]
-        mol = frame[self.mol_column] if self.mol_column else None
+    def _packing_fractions(self, frame, pos, rad, mol) -> tuple[np.ndarray, np.ndarray]:
+        """(φ across the cell, φ against height) of a frame; NaN without a complete dump."""
+        if not self.params.complete_dump:
+            return (np.full(len(self.fine_edges) - 1, np.nan),
+                    np.full(len(self.z_edges) - 1, np.nan))
         phi = self._packing.compute(pos, rad, frame.box, frame.periodic, mol=mol).phi.copy()
         if self.params.geometry == "straight":
             height = self._height.compute(pos, rad, frame.box, frame.periodic, mol=mol)
@@ -356,7 +363,14 @@ class ShearSeries(Observable):
             inside = np.hypot(pos[:, 0] - self.axis_xy[0], pos[:, 1] - self.axis_xy[1]) < reach
             height = self._height.compute(pos, rad, frame.box, frame.periodic, mol=mol,
                                           select=inside, area=np.pi * reach**2)
-        row = {"timestep": frame.timestep, "phi_profile": phi, "phi_height": height.phi.copy(),
+        return phi, height.phi.copy()
+
+    def _frame_observables(self, frame) -> dict:
+        pos = frame.positions()
+        rad = frame["radius"]
+        mol = frame[self.mol_column] if self.mol_column else None
+        phi, phi_height = self._packing_fractions(frame, pos, rad, mol)
+        row = {"timestep": frame.timestep, "phi_profile": phi, "phi_height": phi_height,
                "rods": None}
         if self._local is not None:
             traj, index, names = self._local
