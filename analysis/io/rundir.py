@@ -20,7 +20,7 @@ from dem_cases.rundir import RunDir, present_names, read_run_json
 
 __all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS",
            "RUN_JSON_KEYS", "branch_inputs", "default_dump_output", "find_inputs",
-           "flatten_run_json", "is_run_dir", "is_surface_kind",
+           "flatten_run_json", "is_run_dir", "is_surface_dump_name", "is_surface_kind",
            "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
@@ -124,6 +124,12 @@ def is_surface_kind(kind: str) -> bool:
     ``reverse_surface``): its frames hold only the grains within ``output.surface_depth`` of
     the top (``dump_modify thresh``), not the whole packing."""
     return str(kind).endswith("surface")
+
+
+def is_surface_dump_name(pattern) -> bool:
+    """Whether a dump file or pattern is named as the dem_cases surface dumps are
+    (``<stage>_surface.<step>.txt``; the word ``surface`` between ``_ . -`` or the ends)."""
+    return re.search(r"(^|[_.-])surface([_.-]|$)", Path(str(pattern)).name) is not None
 
 
 def _dump_kind(dumps: dict) -> str:

@@ -18,7 +18,7 @@ from analysis.ensemble.pool import EnsembleProfiles, read_realization
 from analysis.ensemble.results import EnsembleAnalysis, write_ensemble_results
 from analysis.ensemble.target import ensemble_target
 from analysis.io import read
-from analysis.io.rundir import branch_inputs, find_inputs
+from analysis.io.rundir import branch_inputs, find_inputs, is_surface_dump_name
 from analysis.observables.cell import CellParams
 from analysis.observables.series import NonFiniteFrameWarning, ShearSeries
 from analysis.outputs import (
@@ -152,7 +152,10 @@ def analyze_dumps(target, out=None, *, cell: Mapping | None = None, format: str 
     Parameters
     ----------
     target : str or path-like
-        A dump file, a glob pattern of dump files or a run directory.
+        A dump file, a glob pattern of dump files or a run directory.  Dumps named as the
+        surface dumps are (:func:`~analysis.io.rundir.is_surface_dump_name`, e.g.
+        ``shear_surface.*.txt``), like a run whose run.json records only a surface dump, give
+        no packing fraction (``complete_dump = False``) unless ``cell`` says otherwise.
     out : path-like, optional
         Output directory (default ``<run dir or the dumps' dir>/analysis``).
     cell : mapping, optional
@@ -190,6 +193,9 @@ def analyze_dumps(target, out=None, *, cell: Mapping | None = None, format: str 
                                               if v is not None})
     if cell and "types" in cell and cell["types"] is None:
         params = params.model_copy(update={"types": None})
+    if not Path(target).is_dir() and (cell or {}).get("complete_dump") is None \
+            and is_surface_dump_name(dumps):  # a surface dump given by name: no φ from it
+        params = params.model_copy(update={"complete_dump": False})
     traj = read(dumps, format=format, periodic=periodic)
     # the default output of a run directory is the run's own: its old analysis is replaced
     own = out is None and (default_out.parent / "run.json").is_file()

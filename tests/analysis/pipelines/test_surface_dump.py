@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.pipelines.analyze import analyze_run
+from analysis.io.rundir import is_surface_dump_name, read_run_json
+from analysis.pipelines.analyze import analyze_dumps, analyze_run
 from tests.support.datafiles import CONTACTS_RUN
 
 DEPTH = 0.003  # m: a surface dump of the top 1.5 d of the 5 d deep bed
@@ -97,3 +98,24 @@ def test_a_surface_dump_gives_no_packing_fraction_and_says_why(tmp_path, caplog)
     ok = wg["surface: w"].notna()
     assert ok.sum() >= 2
     assert np.all(np.abs(ws["surface: w"] - wg["surface: w"])[ok] < wg["surface: w_err"][ok])
+
+
+def test_surface_dumps_given_by_name_give_no_packing_fraction(tmp_path, caplog):
+    surface = _surface_run(tmp_path)
+    meta = read_run_json(surface)
+    cell = {"geometry": "straight", "d": 0.002, "timestep": meta["timestep"], "speed": 0.02,
+            "z_bottom": 0.0023}
+    pattern = str(surface / "dumps" / "shear_surface.*.txt")  # no run.json beside them
+    with caplog.at_level(logging.WARNING, logger="analysis.observables.series"):
+        res = analyze_dumps(pattern, tmp_path / "by_name", cell=cell)
+    assert not res.params.complete_dump
+    assert pd.read_csv(res.out / "density.csv")["phi_zone [1]"].isna().all()
+    assert sum("surface dump" in r.getMessage() for r in caplog.records) == 1
+    # the user may say the frames are complete (then φ is computed, here of the top only)
+    res = analyze_dumps(pattern, tmp_path / "forced", cell=cell | {"complete_dump": True})
+    phi = pd.read_csv(res.out / "density.csv")["phi_zone [1]"].to_numpy()
+    assert res.params.complete_dump and np.all(np.isfinite(phi)) and np.all(phi < 0.5)
+    names = ("shear_surface.*.txt", "reverse_surface.100.txt", "surface.dump", "dump.surface")
+    assert all(is_surface_dump_name(n) for n in names)
+    assert not any(is_surface_dump_name(n) for n in ("shear_grains.*.txt", "dump.surfaces",
+                                                      "subsurface.txt"))
