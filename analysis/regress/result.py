@@ -113,6 +113,14 @@ class CheckResult:
             old = cb.provenance.get("liggghts")
             if cc.liggghts and old and cc.liggghts != old:
                 lines.append(f"{name}: LIGGGHTS {old} (baseline) -> {cc.liggghts} (now)")
+        for r in self.rows:
+            if r.spread_suspect:
+                lines.append(f"{r.case}:{r.observable}: note: the baseline's spread "
+                             f"({r.baseline.std:.3g}, {r.baseline.n} realizations) is "
+                             f"implausibly small against the check's ({r.now.std:.3g}, "
+                             f"{r.now.n}): F-test p = {r.spread_p:.2g}; the t-test, its alpha "
+                             f"and its power assume one normal scatter (a bimodal observable "
+                             f"breaks it): record more realizations")
         untested = [r for r in self.rows if r.verdict == "untested"]
         if untested:
             lines.append("untested: " + ", ".join(f"{r.case}:{r.observable} ({r.note})"

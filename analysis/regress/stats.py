@@ -39,6 +39,16 @@ not a dependency), so that the probability of flagging at least one observable w
 changed (the family-wise false-alarm rate) is at most ``alpha``.  The t-tests assume roughly
 normal realization-to-realization scatter; ``splitbottom bench regress`` measures the actual
 false-alarm rate.
+
+Spread
+    For every Student row with spread on both sides, :func:`spread_p` is the one-sided F-test
+    p-value of "the check's variance exceeds the baseline's" (``F = s_c² / s_b²`` with
+    ``(n_c - 1, n_b - 1)`` degrees of freedom).  Below :data:`SPREAD_P` the check notes that
+    the baseline's spread is implausibly small against the check's: the t-test, its α and its
+    stated power assume one normal scatter, which a bimodal observable (w_s of
+    ``tiny_spheres_straight``) breaks.  Under normal scatter a note appears for a fraction
+    :data:`SPREAD_P` of the observables (tested).  It cannot see two ensembles that each fall
+    into one mode with a small spread: that looks like a shift of the mean.
 """
 
 from __future__ import annotations
@@ -52,8 +62,9 @@ from scipy import optimize, stats
 
 from splitbase.errors import InputError
 
-__all__ = ["EXACT", "KEY_EFFECTS", "POWER_LEVEL", "Comparison", "Summary", "compare",
-           "detectable_change", "holm", "power", "state_power", "summarise"]
+__all__ = ["EXACT", "KEY_EFFECTS", "POWER_LEVEL", "SPREAD_P", "Comparison", "Summary",
+           "compare", "detectable_change", "holm", "power", "spread_p", "state_power",
+           "summarise"]
 
 #: relative tolerance under which two zero-spread means count as equal
 EXACT_RTOL = 1e-9
@@ -67,6 +78,9 @@ POWER_LEVEL = 0.8
 #: (its realization-to-realization spread is ~0.3 %, a 1 % change is a large one)
 KEY_EFFECTS = {"w_s": 0.10, "drive_force": 0.10, "drive_torque": 0.10,
                "phi_bulk_sheared": 0.01}
+#: one-sided F-test p-value under which a check notes that the baseline's spread is
+#: implausibly small against the check's (:func:`spread_p`)
+SPREAD_P = 0.01
 
 
 @dataclass(frozen=True)
@@ -121,6 +135,14 @@ class Comparison:
     #: key observables (:data:`KEY_EFFECTS`): the power for the stated relative change
     key_effect: float = math.nan
     key_power: float = math.nan
+    #: one-sided F-test p-value of a check's spread above the baseline's (:func:`spread_p`)
+    spread_p: float = math.nan
+
+    @property
+    def spread_suspect(self) -> bool:
+        """The baseline's spread is implausibly small against the check's (``spread_p <
+        SPREAD_P``): the stated α and power are not to be trusted for this row."""
+        return self.spread_p < SPREAD_P
 
     @property
     def difference(self) -> float:
@@ -158,6 +180,15 @@ def _test(b: Summary, c: Summary, exact: bool = False) -> tuple[str, float, floa
                                          equal_var=True)
         return "student", float(res.statistic), float(res.pvalue), ""
     return "none", math.nan, math.nan, "one realization on each side: no spread to test with"
+
+
+def spread_p(b: Summary, c: Summary) -> float:
+    """One-sided F-test p-value of the check's variance exceeding the baseline's:
+    ``P(F >= s_c² / s_b²)`` for F with ``(n_c - 1, n_b - 1)`` degrees of freedom (NaN without
+    spread on both sides or with fewer than 2 realizations on one)."""
+    if b.n < 2 or c.n < 2 or not (b.std > 0 and c.std > 0):
+        return math.nan
+    return float(stats.f.sf((c.std / b.std) ** 2, c.n - 1, b.n - 1))
 
 
 def power(delta: float, sigma: float, n_b: int, n_c: int, alpha: float, m: int = 1) -> float:
@@ -286,7 +317,8 @@ def compare(baseline: Mapping[str, Mapping[str, Summary]],
             c = cur.get(name, Summary(math.nan, math.nan, 0))
             test, z, p, note = _test(b, c, name in exact)
             rows.append(Comparison(case, name, units.get(name, "?"), b, c, test, z, p,
-                                   note=note))
+                                   note=note,
+                                   spread_p=spread_p(b, c) if test == "student" else math.nan))
     adj = holm([r.p for r in rows])
     for r, pa in zip(rows, adj, strict=True):
         r.p_holm = float(pa)

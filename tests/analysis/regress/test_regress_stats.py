@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis.regress.stats import EXACT, Summary, compare, holm
+from analysis.regress.stats import EXACT, SPREAD_P, Summary, compare, holm, spread_p
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -141,3 +141,37 @@ def test_summary_ignores_nan():
 def test_holm_every_order():
     for perm in itertools.permutations([0.001, 0.01, 0.02, 0.5]):
         np.testing.assert_allclose(holm(perm), naive.holm(perm))
+
+
+def test_spread_p_matches_scipy():
+    b, c = Summary(2.0, 0.1, 4), Summary(2.0, 0.5, 3)
+    assert spread_p(b, c) == pytest.approx(stats.f.sf(25.0, 2, 3), rel=1e-12)
+    assert math.isnan(spread_p(Summary(1.0, 0.0, 3), c))  # no spread: no F-test
+    assert math.isnan(spread_p(b, Summary(2.0, 0.3, 1)))
+
+
+@pytest.mark.parametrize(("n_b", "n_c"), [(2, 2), (4, 2), (8, 2)])
+def test_spread_note_rate_on_normal_noise(n_b, n_c):
+    """Under one normal scatter the note appears for a fraction SPREAD_P of the rows (within
+    4 binomial standard errors over 2000 rows)."""
+    rng = np.random.default_rng(7)
+    n = 2000
+    b, c = rng.normal(0, 1, (n, n_b)), rng.normal(0, 1, (n, n_c))
+    rows = compare({"c": {f"o{k}": Summary.of(b[k]) for k in range(n)}},
+                   {"c": {f"o{k}": Summary.of(c[k]) for k in range(n)}}, 0.05)
+    rate = np.mean([r.spread_suspect for r in rows])
+    assert abs(rate - SPREAD_P) < 4 * math.sqrt(SPREAD_P * (1 - SPREAD_P) / n)
+
+
+def test_spread_note_on_a_bimodal_observable():
+    """A two-mode observable (w_s of tiny_spheres_straight: modes ~1.6 d and ~2.3 d, each
+    with ~0.05 d scatter): a 4-realization baseline from one mode against 4 check
+    realizations from both is noted far more often than SPREAD_P."""
+    rng = np.random.default_rng(11)
+    found = 0
+    for _ in range(400):
+        b = rng.normal(2.3, 0.05, 4)
+        c = np.r_[rng.normal(2.3, 0.05, 2), rng.normal(1.6, 0.05, 2)]
+        (row,) = compare({"c": {"w_s": Summary.of(b)}}, {"c": {"w_s": Summary.of(c)}}, 0.01)
+        found += row.spread_suspect
+    assert found / 400 > 0.9
