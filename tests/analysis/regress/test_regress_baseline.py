@@ -350,3 +350,18 @@ def test_plugin_names_its_own_options_in_errors(pytester, tmp_path):
                                        "--splitbottom-workers", "0", "-p", "no:cacheprovider")
     res.assert_outcomes(failed=1)
     assert "--splitbottom-workers: expected an integer >= 1, got 0" in res.stdout.str()
+
+
+def test_a_baseline_spread_too_small_for_the_check_is_noted(tmp_path):
+    """w(gamma=0.10): baseline 0.1 (4 realizations) against the check's 1.5 (3): F = 225,
+    one-sided p ~ 5e-4 < SPREAD_P: noted in notes() and in the JSON rows; w_s (0.3 against
+    0.3) is not."""
+    import json
+
+    now = {"n_grains": Summary(481.0, 0.0, 3), "w_s": Summary(2.3, 0.3, 3),
+           "w(gamma=0.10)": Summary(2.5, 1.5, 3)}
+    res = _result(tmp_path, now)
+    notes = [line for line in res.notes() if "implausibly small" in line]
+    assert len(notes) == 1 and notes[0].startswith("tiny_spheres_straight:w(gamma=0.10): note:")
+    rows = {r["observable"]: r for r in json.loads(json.dumps(res.to_json()))["rows"]}
+    assert rows["w(gamma=0.10)"]["spread_p"] < 1e-3 < rows["w_s"]["spread_p"]
