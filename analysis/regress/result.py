@@ -88,7 +88,8 @@ class CheckResult:
 
     def notes(self) -> list[str]:
         """The mode of each case and why, case and input changes, LIGGGHTS version changes,
-        untested observables."""
+        observables whose baseline spread is implausibly small against the check's
+        (:attr:`~analysis.regress.stats.Comparison.spread_suspect`), untested observables."""
         lines = []
         for name, cc in self.cases.items():
             cb = self.baseline.cases[name]
