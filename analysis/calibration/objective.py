@@ -9,6 +9,16 @@ it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``�
 no model or γ term) and ``σ_γ,i`` its ``gamma_err``.  When the strain scale is fitted, every
 model curve's χ² is minimised over ``s`` (a log grid, then a bounded 1-D refinement): a
 rescaling of γ, no model run.
+
+**Pooled errors.** ``σ_i²`` is not the point's own ``w_err²`` but its running mean over the
+``2·POOL_HALF + 1`` neighbouring points (:func:`pooled_variance`).  An ensemble's ``w_err`` is
+a jackknife over N realizations: each point's variance estimate has only k = N − 1 degrees of
+freedom, and with s² ~ σ² χ²_k/k, E[σ²/s²] = k/(k − 2): at N = 4 a correct model has
+E[χ²/dof] ≈ 3 with an infinite variance, so the χ²/dof rule refused a correct model about half
+the time.  The running mean has about (2·POOL_HALF + 1)·k degrees of freedom (33 at N = 4;
+fewer near the ends and with correlated neighbours), so E[χ²/dof] ≈ 1.07 under a correct
+model; ``w_err`` itself (the tables, the plots) is unchanged.  Measured by
+``tests/analysis/calibration/test_chi2_null.py``.
 """
 
 from __future__ import annotations
@@ -17,15 +27,39 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy import optimize
 
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.model import ModelCurve, _band_params, model_curve
 
-__all__: list[str] = []
+__all__ = ["POOL_HALF", "pooled_variance"]
+
+#: Neighbours on each side whose ``w_err²`` the χ²'s variance of a point averages.
+POOL_HALF = 5
 
 #: Grid points of the strain-scale scan per model curve, and most refinement evaluations.
 _N_SCALE, _MAXITER_SCALE = 41, 25
+
+
+def pooled_variance(err, half: int = POOL_HALF) -> np.ndarray:
+    """The χ²'s data variance: the running mean of ``err²`` over ``2·half + 1`` points.
+
+    Parameters
+    ----------
+    err : array_like, shape (n,)
+        Per-point errors (``w_err``), ordered by γ; all finite.
+    half : int
+        Points on each side (>= 0; 0 returns ``err²``); the window is cut at the ends.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+    """
+    if int(half) < 0:
+        raise ValueError(f"pooled_variance: half must be >= 0, got {half}")
+    v = pd.Series(np.asarray(err, float) ** 2)
+    return v.rolling(2 * int(half) + 1, center=True, min_periods=1).mean().to_numpy()
 
 
 @dataclass(frozen=True)
@@ -61,7 +95,11 @@ class _Objective:
         self.w = data["w"].to_numpy(float)
         e = data["w_err"].to_numpy(float)
         self.weighted = bool(np.all(np.isfinite(e)))
-        self.e = e if self.weighted else np.ones_like(self.w)
+        # the χ²'s data error: pooled over neighbours (module docstring), in γ order
+        order = np.argsort(self.g, kind="stable")
+        pooled = np.empty_like(e)
+        pooled[order] = np.sqrt(pooled_variance(e[order])) if self.weighted else 1.0
+        self.e = pooled
         ge = data["gamma_err"].to_numpy(float) if "gamma_err" in data else np.zeros_like(self.g)
         self.ge = np.where(np.isfinite(ge), ge, 0.0)
         self.w_s = float(w_s)
