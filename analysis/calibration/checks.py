@@ -11,8 +11,9 @@ Failures (a :class:`CalibrationError` naming every reason, unless ``allow_unreli
 2. **Transient below the model's resolution**: more than ``max_below_first_event`` of the
    measured points lie at strains below the model's first event (the model's width is
    constant there).
-3. **χ²/dof far above 1**: with the curve's errors, ``χ²/dof > max_chi2_red``: the model does
-   not describe the curve within its errors.
+3. **χ²/dof far above 1**: with the curve's errors (pooled over neighbouring points,
+   :func:`~analysis.calibration.objective.pooled_variance`), ``χ²/dof > max_chi2_red``: the
+   model does not describe the curve within its errors.
 
 Warnings (recorded in the result's ``notes``): a one-sided or unidentifiable
 interval, a parameter at a bound of its range, fewer points below the first event than rule 2
