@@ -11,7 +11,8 @@ model curve's χ² is minimised over ``s`` (a log grid, then a bounded 1-D refin
 rescaling of γ, no model run.
 
 **Pooled errors.** ``σ_i²`` is not the point's own ``w_err²`` but its running mean over the
-``2·POOL_HALF + 1`` neighbouring points (:func:`pooled_variance`).  An ensemble's ``w_err`` is
+``2·POOL_HALF + 1`` neighbouring points (:func:`pooled_variance`: of the relative
+variance, times the window's mean w²).  An ensemble's ``w_err`` is
 a jackknife over N realizations: each point's variance estimate has only k = N − 1 degrees of
 freedom, and with s² ~ σ² χ²_k/k, E[σ²/s²] = k/(k − 2): at N = 4 a correct model has
 E[χ²/dof] ≈ 3 with an infinite variance, so the χ²/dof rule refused a correct model about half
@@ -42,13 +43,18 @@ POOL_HALF = 5
 _N_SCALE, _MAXITER_SCALE = 41, 25
 
 
-def pooled_variance(err, half: int = POOL_HALF) -> np.ndarray:
-    """The χ²'s data variance: the running mean of ``err²`` over ``2·half + 1`` points.
+def pooled_variance(err, w, half: int = POOL_HALF) -> np.ndarray:
+    """The χ²'s data variance: the relative variance ``(err/w)²`` averaged over ``2·half + 1``
+    points, times the square of ``w`` averaged over the same points.
+
+    Relative, because a width's error grows with the width (the transient changes w by tens of
+    per cent across a window); the window's mean of w, not the point's own, so that a point's
+    weight does not follow its own noise.
 
     Parameters
     ----------
-    err : array_like, shape (n,)
-        Per-point errors (``w_err``), ordered by γ; all finite.
+    err, w : array_like, shape (n,)
+        Per-point errors (``w_err``) and values, ordered by γ; all finite, ``w`` > 0.
     half : int
         Points on each side (>= 0; 0 returns ``err²``); the window is cut at the ends.
 
@@ -58,8 +64,15 @@ def pooled_variance(err, half: int = POOL_HALF) -> np.ndarray:
     """
     if int(half) < 0:
         raise ValueError(f"pooled_variance: half must be >= 0, got {half}")
-    v = pd.Series(np.asarray(err, float) ** 2)
-    return v.rolling(2 * int(half) + 1, center=True, min_periods=1).mean().to_numpy()
+    e, v = np.asarray(err, float), np.asarray(w, float)
+    if int(half) == 0:
+        return e ** 2
+
+    def run(x):
+        return (pd.Series(x).rolling(2 * int(half) + 1, center=True, min_periods=1)
+                .mean().to_numpy())
+
+    return run((e / v) ** 2) * run(v) ** 2
 
 
 @dataclass(frozen=True)
@@ -98,7 +111,8 @@ class _Objective:
         # the χ²'s data error: pooled over neighbours (module docstring), in γ order
         order = np.argsort(self.g, kind="stable")
         pooled = np.empty_like(e)
-        pooled[order] = np.sqrt(pooled_variance(e[order])) if self.weighted else 1.0
+        pooled[order] = (np.sqrt(pooled_variance(e[order], self.w[order])) if self.weighted
+                         else 1.0)
         self.e = pooled
         ge = data["gamma_err"].to_numpy(float) if "gamma_err" in data else np.zeros_like(self.g)
         self.ge = np.where(np.isfinite(ge), ge, 0.0)

@@ -64,7 +64,7 @@ def _red_null(n_real: int, half: int) -> np.ndarray:
     w_true = _truth()
     dof = GAMMA.size - N_PAR
     return np.array([np.sum((t["w"].to_numpy() - w_true) ** 2
-                            / pooled_variance(t["w_err"].to_numpy(), half)) / dof
+                            / pooled_variance(t["w_err"].to_numpy(), t["w"].to_numpy(), half)) / dof
                      for t in _targets(n_real)])
 
 
@@ -92,19 +92,23 @@ def test_objective_uses_the_pooled_variance():
     t = next(_targets(4, 1))
     w_true = _truth()
     obj = _objective(t)
-    want = np.sum((t["w"].to_numpy() - w_true) ** 2 / pooled_variance(t["w_err"].to_numpy()))
+    w = t["w"].to_numpy()
+    want = np.sum((w - w_true) ** 2 / pooled_variance(t["w_err"].to_numpy(), w))
     assert obj.chi2_at(_curve(w_true), 1.0) == pytest.approx(want, rel=1e-12)
     per_point = np.sum((t["w"].to_numpy() - w_true) ** 2 / t["w_err"].to_numpy() ** 2)
     assert not math.isclose(want, per_point, rel_tol=1e-3)
 
 
 def test_pooled_variance_is_the_running_mean():
-    e = np.arange(1.0, 8.0)
-    v = pooled_variance(e, 1)
-    assert v[0] == pytest.approx((1 + 4) / 2) and v[3] == pytest.approx((9 + 16 + 25) / 3)
-    assert np.array_equal(pooled_variance(e, 0), e ** 2)
+    """Relative variance averaged over the window, times the window's mean w, squared."""
+    w = np.array([1.0, 2.0, 4.0, 4.0, 2.0])
+    e = 0.1 * w * np.array([1.0, 2.0, 1.0, 3.0, 1.0])
+    v = pooled_variance(e, w, 1)
+    assert v[0] == pytest.approx(0.01 * (1 + 4) / 2 * 1.5 ** 2)
+    assert v[3] == pytest.approx(0.01 * (1 + 9 + 1) / 3 * (10 / 3) ** 2)
+    assert np.array_equal(pooled_variance(e, w, 0), e ** 2)
     with pytest.raises(ValueError, match="half"):
-        pooled_variance(e, -1)
+        pooled_variance(e, w, -1)
 
 
 @pytest.mark.parametrize("n_real", [4, 8])
