@@ -115,7 +115,7 @@ def test_pooled_variance_is_the_running_mean():
 def test_false_refusal_rate_of_a_correct_model(n_real):
     """A correct model is refused (χ²/dof > 3) in at most 1 % of targets: the count among
     400 stays below Binomial(400, 0.01)'s 99.9th percentile (11); the per-point errors (the
-    old χ²) are refused far more often at N = 4 (measured ≈ 40 %), which the test also
+    old χ²) are refused far more often at N = 4 (measured 37 %), which the test also
     checks so that it cannot pass by a χ² that ignores the errors."""
     red = _red_null(n_real, POOL_HALF)
     assert np.sum(red > MAX_RED) <= _binom_max(N_TARGETS, 0.01)
@@ -132,9 +132,9 @@ def test_false_refusal_rate_of_a_correct_model(n_real):
 def test_a_wrong_shape_is_still_refused(n_real, power):
     """A model without the transient (its stationary width throughout; the true transient is
     +40 % of w at the start) is refused with a power of at least 60 % at N = 4 and 95 % at
-    N = 8 (measured 74 % and 100 %): the refusals among 200 targets stay above Binomial(200,
+    N = 8 (measured 72 % and 100 %): the refusals among 200 targets stay above Binomial(200,
     power)'s 0.1th percentile.  A model with half the true transient is *not* refused by
-    χ²/dof > 3 (measured 0.5 % at N = 4, 4 % at N = 8: ``_report``): at this noise the rule
+    χ²/dof > 3 (measured 1 % at N = 4, 4 % at N = 8: ``_report``): at this noise the rule
     catches gross misfits only."""
     red = _red_wrong(n_real, 0.0)
     assert np.sum(red > MAX_RED) >= int(stats.binom.ppf(1e-3, 200, power))
