@@ -30,6 +30,8 @@
 - :func:`interpolated_chi2`: the χ² of a model curve linearly interpolated in σ_r/m_r
   between two evaluated ones, point by point (reference of
   :mod:`analysis.calibration.posterior`).
+- :func:`pooled_variance`: the χ²'s pooled data variance by an explicit window per point
+  (reference of :func:`analysis.calibration.objective.pooled_variance`).
 - :func:`largest_hole`: the largest hole of a rough base by brute force over a grid (reference
   of :func:`dem_cases.grains.largest_hole`).
 - :func:`moment_width`: the zone width as the standard deviation of dD/dy, by Python loops
@@ -577,6 +579,19 @@ def _interp1(x, xp, fp):
             t = (x - xp[k]) / (xp[k + 1] - xp[k])
             return float(fp[k] + t * (fp[k + 1] - fp[k]))
     return float(fp[-1])
+
+
+def pooled_variance(err, w, half):
+    """Per point i: the mean of ``(err_j/w_j)²`` over ``j`` within ``half`` positions of
+    ``i`` (cut at the ends) times the square of the mean of ``w_j`` over the same ``j``."""
+    n = len(err)
+    out = []
+    for i in range(n):
+        js = [j for j in range(n) if abs(j - i) <= half]
+        rel = sum((err[j] / w[j]) ** 2 for j in js) / len(js)
+        mean_w = sum(w[j] for j in js) / len(js)
+        out.append(rel * mean_w ** 2)
+    return out
 
 
 def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):

@@ -28,6 +28,7 @@ from analysis.calibration.model import ModelCurve
 from analysis.calibration.objective import POOL_HALF, _Objective, pooled_variance
 from analysis.calibration.synthetic import NoiseModel
 from analysis.calibration.target import mean_pool
+from tests.support import naive
 from tests.support.injected_curve import injected_curve
 
 GAMMA = np.linspace(0.05, 1.5, 58)  # model strain: the transient fills the first half
@@ -59,13 +60,13 @@ def _targets(n_real: int, n: int = N_TARGETS, seed: int = 7):
         yield mean_pool([pd.DataFrame({"gamma": GAMMA, "w": w_true * (1 + e)}) for e in eps])
 
 
-def _red_null(n_real: int, half: int) -> np.ndarray:
-    """χ²/dof at the truth over :data:`N_TARGETS` targets, variance pooled over ``half``."""
+def _red_null(n_real: int, half: int, n: int = N_TARGETS) -> np.ndarray:
+    """χ²/dof at the truth over ``n`` targets, variance pooled over ``half``."""
     w_true = _truth()
     dof = GAMMA.size - N_PAR
     return np.array([np.sum((t["w"].to_numpy() - w_true) ** 2
                             / pooled_variance(t["w_err"].to_numpy(), t["w"].to_numpy(), half)) / dof
-                     for t in _targets(n_real)])
+                     for t in _targets(n_real, n)])
 
 
 def _objective(data) -> _Objective:
@@ -107,6 +108,11 @@ def test_pooled_variance_is_the_running_mean():
     assert v[0] == pytest.approx(0.01 * (1 + 4) / 2 * 1.5 ** 2)
     assert v[3] == pytest.approx(0.01 * (1 + 9 + 1) / 3 * (10 / 3) ** 2)
     assert np.array_equal(pooled_variance(e, w, 0), e ** 2)
+    rng = np.random.default_rng(3)
+    w, e = 1 + rng.random(23), 0.1 * rng.random(23)
+    for half in (1, 5):
+        np.testing.assert_allclose(pooled_variance(e, w, half), naive.pooled_variance(e, w, half),
+                                   rtol=1e-12)
     with pytest.raises(ValueError, match="half"):
         pooled_variance(e, w, -1)
 
@@ -124,7 +130,8 @@ def test_false_refusal_rate_of_a_correct_model(n_real):
     expect = GAMMA.size / (GAMMA.size - N_PAR) * k / (k - 2)
     assert abs(np.median(red) - expect) < 0.15
     if n_real == 4:
-        old = _red_null(n_real, 0)
+        # 100 targets: P(≤ 20 refusals | p = 0.37) ≈ 1e-4
+        old = _red_null(n_real, 0, 100)
         assert np.mean(old > MAX_RED) > 0.2
 
 

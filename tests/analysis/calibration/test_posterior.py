@@ -18,7 +18,7 @@ import pytest
 from analysis.calibration import CalibrationConfig, ModelCache, calibrate, model_curve
 from analysis.calibration.coverage import baseline_intervals, binomial_band, coverage_table, covers
 from analysis.calibration.model import _band_params
-from analysis.calibration.objective import _Objective
+from analysis.calibration.objective import POOL_HALF, _Objective
 from analysis.calibration.posterior import _chi2_grid_1d, posterior
 from analysis.calibration.synthetic import Injection, NoiseModel, synthetic_target
 from tests.support import naive
@@ -36,6 +36,8 @@ def test_interpolated_chi2_matches_the_naive_reference():
     data = pd.DataFrame({"gamma": g, "w": 3.0 * (1 + 0.1 * rng.standard_normal(g.size)),
                          "w_err": np.full(g.size, 0.2), "gamma_err": np.full(g.size, 0.01)})
     obj = _Objective(data, 3.0, cfg, None, None)
+    # the χ²'s data error is the pooled one (objective.pooled_variance)
+    err = np.sqrt(naive.pooled_variance(list(data["w_err"]), list(data["w"]), POOL_HALF))
     ratios = np.array([0.2, 0.27, 0.31, 0.4])
     scales = np.array([0.5, 0.9, 1.7])
     c2, _, _ = _chi2_grid_1d(obj, [(0.2, 0.0, curves[0]), (0.4, 0.0, curves[1])], ratios,
@@ -43,7 +45,7 @@ def test_interpolated_chi2_matches_the_naive_reference():
     for i, r in enumerate(ratios):
         for j, s in enumerate(scales):
             ref = naive.interpolated_chi2(*curves, (r - 0.2) / 0.2, s, g, data["w"],
-                                          data["w_err"], data["gamma_err"], 3.0)
+                                          err, data["gamma_err"], 3.0)
             assert c2[i, j] == pytest.approx(ref, rel=1e-9)
 
 
