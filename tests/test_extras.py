@@ -99,7 +99,7 @@ def test_export_and_sweep_name_their_extra_without_a_traceback(tmp_path):
         ["export", str(RUN), "-o", str(tmp_path / "vtk")],
         ["sweep", str(sweep), "-o", str(tmp_path / "sweep"), "--no-progress"],
     ], tmp_path)
-    assert res["codes"] == [1, 1], err
+    assert res["codes"] == [2, 2], err  # a missing optional dependency: an input error
     assert ("splitbottom export: error: the ParaView export needs the optional dependency "
             "pyvista: pip install 'splitbottom[viz]'") in err
     assert re.search(r"splitbottom sweep: error: the dask engine .*needs the optional "

@@ -136,7 +136,12 @@ def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes
             proc.kill()
         reader.join(timeout=10)
     assert rc == 130, "".join(buf)
-    assert stopped_after < 5, stopped_after
+    # the run stops when the kernel call in flight returns: a call is sized to CHUNK_SECONDS
+    # (2 s) of the kernel's measured speed, which a loaded 2-core machine can stretch to twice
+    # that (5.7 s measured once with the other test worker busy); 3 calls is the bound
+    from bandmodel.model import CHUNK_SECONDS
+
+    assert stopped_after < 3 * CHUNK_SECONDS, stopped_after
     assert "interrupted" in "".join(buf)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "interrupted"

@@ -20,14 +20,28 @@ def _pid_sleep(dt: float):
     return os.getpid(), t0, time.time()
 
 
+def _rendezvous(me: str, other: str, folder: str, timeout: float = 60.0):
+    """Mark ``me`` and wait for ``other``'s mark: True only if the two tasks ran at the same
+    time (run one after the other, the first one waits in vain until ``timeout``)."""
+    Path(folder, me).touch()
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if Path(folder, other).exists():
+            return os.getpid(), True
+        time.sleep(0.05)
+    return os.getpid(), False
+
+
 @pytest.mark.slow
-def test_two_workers_run_tasks_in_parallel(engine):
+def test_two_workers_run_tasks_in_parallel(engine, tmp_path):
+    """Concurrency by a rendezvous, not by timing (a loaded machine started the second of two
+    2 s sleeps 2.04 s after the first): each task waits for the other's mark."""
     assert sorted(engine.worker_cores().values()) == [1.0, 1.0]
-    # 2 s each: on a loaded machine the second task has started up to 1.4 s after the first
-    res = [f.result() for f in engine.map(_pid_sleep, [2.0, 2.0])]
-    assert len({pid for pid, _, _ in res}) == 2
-    (_, a0, a1), (_, b0, b1) = res
-    assert min(a1, b1) > max(a0, b0)  # overlapped in time
+    futs = [engine.submit(_rendezvous, me, other, str(tmp_path))
+            for me, other in (("a", "b"), ("b", "a"))]
+    res = [f.result() for f in futs]
+    assert len({pid for pid, _ in res}) == 2
+    assert all(met for _, met in res)
 
 
 def test_a_task_holding_more_cores_than_a_worker_is_refused(engine):
