@@ -41,27 +41,26 @@ def _header_error(reason, path, frame, timestep, line):
     return DumpFormatError(reason, path, frame=frame, timestep=timestep, line=line)
 
 
+def _header_int(lines: list[bytes], i: int, what: str, path, frame: int, timestep, line0: int):
+    """Header line ``i`` as an integer, or the error naming ``what`` and the line."""
+    try:
+        return int(lines[i])
+    except ValueError:
+        raise _header_error(
+            f"{what} {lines[i].decode(errors='replace').strip()!r} is not an integer",
+            path, frame, timestep, line0 + i) from None
+
+
 def _parse_header(lines: list[bytes], path, frame: int, line0: int, kind: str):
     """Parse the 9 header lines of a frame; returns (timestep, n, box, boundary, columns)."""
     count_item = b"ITEM: NUMBER OF ATOMS" if kind == "custom" else b"ITEM: NUMBER OF ENTRIES"
     body_item = b"ITEM: ATOMS" if kind == "custom" else b"ITEM: ENTRIES"
-    timestep = None
-    try:
-        timestep = int(lines[1])
-    except ValueError:
-        raise _header_error(
-            f"timestep {lines[1].decode(errors='replace').strip()!r} is not an integer",
-            path, frame, None, line0 + 1) from None
+    timestep = _header_int(lines, 1, "timestep", path, frame, None, line0)
     if not lines[2].startswith(count_item):
         raise _header_error(
             f"expected {count_item.decode()!r}, found {lines[2].decode(errors='replace')!r}",
             path, frame, timestep, line0 + 2)
-    try:
-        n = int(lines[3])
-    except ValueError:
-        raise _header_error(
-            f"count {lines[3].decode(errors='replace').strip()!r} is not an integer",
-            path, frame, timestep, line0 + 3) from None
+    n = _header_int(lines, 3, "count", path, frame, timestep, line0)
     if n < 0:
         raise _header_error(f"negative count {n}", path, frame, timestep, line0 + 3)
     if not lines[4].startswith(b"ITEM: BOX BOUNDS"):

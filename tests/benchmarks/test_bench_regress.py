@@ -15,13 +15,18 @@ from analysis.cli import main
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_regress.py"
 
 
-@pytest.fixture(scope="module")
-def bench():
-    spec = importlib.util.spec_from_file_location("bench_regress", BENCH)
+def _load(name: str):
+    """The benchmark script ``benchmarks/NAME.py`` as a module (registered under its name)."""
+    spec = importlib.util.spec_from_file_location(name, BENCH.with_name(f"{name}.py"))
     mod = importlib.util.module_from_spec(spec)
-    sys.modules["bench_regress"] = mod
+    sys.modules[name] = mod
     spec.loader.exec_module(mod)
     return mod
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return _load("bench_regress")
 
 
 def test_clopper_pearson(bench):
@@ -60,12 +65,7 @@ def test_a_directory_of_another_preset_is_refused_before_any_run(bench, tmp_path
 
 @pytest.fixture(scope="module")
 def power_bench():
-    path = BENCH.with_name("bench_regress_power.py")
-    spec = importlib.util.spec_from_file_location("bench_regress_power", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["bench_regress_power"] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    return _load("bench_regress_power")
 
 
 def test_power_bench_changes_and_rows(power_bench):

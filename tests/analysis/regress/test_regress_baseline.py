@@ -86,14 +86,8 @@ def test_malformed_toml_names_the_file(tmp_path):
     ("schema = 1", "schema = 7", "schema"),
 ])
 def test_bad_field_names_file_and_field(tmp_path, old, new, field):
-    b = write_baseline(tmp_path / "b")
-    f = b / "tiny_spheres_straight" / "baseline.toml"
-    text = f.read_text()
-    assert old in text
-    f.write_text(text.replace(old, new, 1))
-    with pytest.raises(RegressError) as exc:
-        load_baseline(b)
-    assert "baseline.toml" in str(exc.value) and field in str(exc.value)
+    _assert_edit_names_file_and_field(write_baseline(tmp_path / "b"), "baseline.toml", old, new,
+                                      field)
 
 
 def test_case_key_and_diff():
@@ -293,18 +287,23 @@ def test_exact_file_round_trips_every_bit(tmp_path):
         "tiny_spheres_straight"].exact is None  # recorded before exact mode
 
 
-@pytest.mark.parametrize(("old", "new", "field"), [
-    ("schema = 1", "schema = 9", "schema"), ("seed = 1\n", 'seed = "x"\n', "realizations[0].seed"),
-    ('np = 1', 'nq = 1', "provenance")])
-def test_a_malformed_exact_file_names_file_and_field(tmp_path, old, new, field):
-    b = _exact_baseline(tmp_path)
-    f = b / "tiny_spheres_straight" / "exact.toml"
+def _assert_edit_names_file_and_field(b, name: str, old: str, new: str, field: str) -> None:
+    """Edit ``old`` -> ``new`` in the case's ``name`` file of baseline ``b``: loading it raises
+    an error naming the file and the field."""
+    f = b / "tiny_spheres_straight" / name
     text = f.read_text()
     assert old in text
     f.write_text(text.replace(old, new, 1))
     with pytest.raises(RegressError) as exc:
         load_baseline(b)
-    assert "exact.toml" in str(exc.value) and field in str(exc.value)
+    assert name in str(exc.value) and field in str(exc.value)
+
+
+@pytest.mark.parametrize(("old", "new", "field"), [
+    ("schema = 1", "schema = 9", "schema"), ("seed = 1\n", 'seed = "x"\n', "realizations[0].seed"),
+    ('np = 1', 'nq = 1', "provenance")])
+def test_a_malformed_exact_file_names_file_and_field(tmp_path, old, new, field):
+    _assert_edit_names_file_and_field(_exact_baseline(tmp_path), "exact.toml", old, new, field)
 
 
 def test_the_mode_and_why(tmp_path):
