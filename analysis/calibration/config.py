@@ -11,12 +11,15 @@ from splitbase.validation import ConfigModel, invalid
 
 __all__ = ["MIN_H_TILDE", "CalibrationConfig"]
 
-#: The smallest H̃ a calibration scans or accepts.  Measured (band model at σ_r/m_r = 0.33,
-#: R = 1024, straight; the command in docs/science/calibration.rst, "The lower bound of H̃"):
-#: at H̃ = 2 the first event is at model strain γ ≈ 0.91 (0.44 at H̃ = 3, 0.30 at 4) and
-#: w̃/w̃_s is still 1.27 at γ = 1: the transient is one or two events, nothing to fit its
-#: shape to; w̃_s/H̃ = 0.19 (0.228 at 3, 0.229 at 4), both stationary, < 0.4 s per evaluation.
-MIN_H_TILDE = 3
+#: The smallest H̃ a calibration scans or accepts: the band model's own smallest lattice (two
+#: rows; ``bandmodel`` accepts H >= 2), so that no bound of the scan decides a result.  It was
+#: 3, set from the model alone (at H̃ = 2 the first event is at model strain γ ≈ 0.9); the data
+#: decide otherwise, since the fitted strain scale rescales that transient: the demo's 4 bead
+#: realizations and the 4 corundum ones at H = 15.6 d both fit best at H̃ = 2 (χ²_shape 60.6 and
+#: 56.8 for 55 and 52 dof, against 78.7 and 66.2 at H̃ = 3; measured 2026-12-24 by
+#: ``splitbottom calibrate ENSEMBLE -o OUT``, profile.csv), where σ_r/m_r has no effect (χ²
+#: identical at 0 and 0.05).  A result at H̃ = 2 is one-sided: the model has no smaller lattice.
+MIN_H_TILDE = 2
 
 
 def _allowed(text: str) -> dict:
@@ -55,7 +58,7 @@ class CalibrationConfig(ConfigModel):
         Further seeds ``seed + 1 ..`` whose refits at the best lattice give the model-noise
         spread of σ_r/m_r and of χ²_min (the profile's model-noise allowance; 0 = off).
     H_tilde_range : (int, int)
-        Integers the profile over ``H̃`` may scan (``3 <= lo <= hi``, :data:`MIN_H_TILDE`); it
+        Integers the profile over ``H̃`` may scan (``2 <= lo <= hi``, :data:`MIN_H_TILDE`); it
         stops early once the profile has clearly risen past its 95 % threshold.
     gamma_target : float
         Minimum strain a model run reaches (its last 25 % define w̃_s).
@@ -128,8 +131,8 @@ class CalibrationConfig(ConfigModel):
     n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     H_tilde_range: tuple[int, int] = Field(
         (MIN_H_TILDE, 40), json_schema_extra=_allowed(
-            f"two integers {MIN_H_TILDE} <= lo <= hi (at H̃ = 2 the model's transient is one "
-            f"or two events)"))
+            f"two integers {MIN_H_TILDE} <= lo <= hi (the band model's smallest lattice has "
+            f"{MIN_H_TILDE} rows)"))
     gamma_target: float = Field(20.0, gt=0, allow_inf_nan=False,
                                 json_schema_extra=_allowed("a finite number > 0"))
     fit_strain_scale: bool = True

@@ -49,6 +49,7 @@ from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
 from analysis.calibration.profile import (
     at_least,
+    at_model_floor,
     describe,
     gaussian_entry,
     half_width,
@@ -75,8 +76,7 @@ def _check_inputs(curve, height_d, w_stationary_d, H_tilde):
     data = validate_curve(curve)
     if H_tilde is not None and (int(H_tilde) != H_tilde or H_tilde < MIN_H_TILDE):
         raise ValueError(f"H_tilde = {H_tilde!r} is invalid: allowed an integer >= "
-                         f"{MIN_H_TILDE} (at H̃ = 2 the model's first event is at γ ≈ 0.9: "
-                         f"no transient to fit; docs/science/calibration.rst)")
+                         f"{MIN_H_TILDE} (the band model's smallest lattice)")
     if height_d is None and H_tilde is not None:
         height_d = math.nan
     elif height_d is None or not (math.isfinite(float(height_d)) and float(height_d) > 0):
@@ -504,7 +504,8 @@ def _interval_notes(iv: dict, notes: list[str]) -> None:
              "strain_scale": ("s", ""), "gamma0": ("γ0", "")}
     for k, e in iv.items():
         if e["one_sided"] is not None or (not e["identifiable"] and e["lo95"] != e["hi95"]):
-            notes.append(describe(names[k][0], e, names[k][1]))
+            notes.append(describe(names[k][0], e, names[k][1],
+                                  model_floor=at_model_floor(k, iv)))
 
 
 def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,

@@ -47,7 +47,9 @@ import math
 import numpy as np
 import pandas as pd
 
-__all__ = ["DCHI2", "IDENT_FACTOR", "interval_entry", "profile_intervals"]
+from analysis.calibration.config import MIN_H_TILDE
+
+__all__ = ["DCHI2", "IDENT_FACTOR", "at_model_floor", "interval_entry", "profile_intervals"]
 
 #: Δχ² of the 68 % and 95 % intervals of one parameter.
 DCHI2 = {"68": 1.0, "95": 3.841458820694124}
@@ -266,20 +268,28 @@ def half_width(entry: dict) -> float:
     return 0.5 * (entry["hi68"] - entry["lo68"])
 
 
-def describe(name: str, entry: dict, unit: str = "", fmt: str = ".3g") -> str:
-    """One line of the intervals in words (one-sided said as such)."""
+def describe(name: str, entry: dict, unit: str = "", fmt: str = ".3g",
+             model_floor: bool = False) -> str:
+    """One line of the intervals in words (one-sided said as such).  ``model_floor``: the
+    one-sided end is the band model's smallest lattice (H̃ = 2, a = H/2), not a choice of the
+    scan."""
     u = f" {unit}" if unit else ""
     side = entry["one_sided"]
     b = format(entry["best"], fmt)
     i68 = f"[{entry['lo68']:{fmt}}, {entry['hi68']:{fmt}}]"
     i95 = f"[{entry['lo95']:{fmt}}, {entry['hi95']:{fmt}}]"
     text = f"{name} = {b}{u}: 68 % {i68}{u}, 95 % {i95}{u}"
+    where = {"lower": "the searched range's lower bound", "upper": "the searched range's upper "
+             "bound"}
+    if model_floor:
+        where = {"lower": "the band model's smallest lattice", "upper": "the band model's "
+                 "smallest lattice (a = H/2)"}
     if side == "lower":
-        text += (f" — one-sided: the data admit values down to the searched range's lower "
-                 f"bound, {name} ≤ {entry['hi95']:{fmt}}{u} (95 %)")
+        text += (f" — one-sided: the data admit values down to {where['lower']}, "
+                 f"{name} ≤ {entry['hi95']:{fmt}}{u} (95 %)")
     elif side == "upper":
-        text += (f" — one-sided: the data admit values up to the searched range's upper "
-                 f"bound, {name} ≥ {entry['lo95']:{fmt}}{u} (95 %)")
+        text += (f" — one-sided: the data admit values up to {where['upper']}, "
+                 f"{name} ≥ {entry['lo95']:{fmt}}{u} (95 %)")
     elif side == "both":
         text += " — the data admit the whole searched range"
     if not entry["identifiable"]:
@@ -361,3 +371,11 @@ def widened(entry: dict, sigma: float, bounds) -> dict:
         out[lev] = (max(bounds[0], b - math.hypot(b - lo, z * sigma)),
                     min(bounds[1], b + math.hypot(hi - b, z * sigma)))
     return interval_entry(b, out["68"], out["95"], bounds)
+
+
+def at_model_floor(key: str, intervals: dict) -> bool:
+    """Whether ``intervals[key]`` (H̃'s, or a's) is one-sided at the band model's smallest
+    lattice, :data:`~analysis.calibration.config.MIN_H_TILDE`."""
+    h = intervals.get("H_tilde")
+    return (key in ("H_tilde", "a_d") and h is not None and h["one_sided"] in ("lower", "both")
+            and h["lo95"] <= MIN_H_TILDE)

@@ -235,7 +235,7 @@ class CalibrationResult:
     def summary_lines(self) -> list[str]:
         """Human-readable lines for the CLI: the intervals from the profile (one-sided ones
         said as such), then the fit's diagnostics."""
-        from analysis.calibration.profile import describe
+        from analysis.calibration.profile import at_model_floor, describe
 
         g0 = (f"γ0 = {self.gamma0:.3g}" if self.fit_gamma0 else f"γ0 = {self.gamma0:g} (fixed)")
         if self.gamma0 > 0:
@@ -257,7 +257,8 @@ class CalibrationResult:
             if e["lo95"] == e["hi95"] and not e["identifiable"]:
                 ivs.append(f"{n} = {e['best']:{f}}{' ' + u if u else ''} (fixed)")
             else:
-                ivs.append(describe(n, e, u, f))
+                ivs.append(describe(n, e, u, f,
+                                    model_floor=at_model_floor(k, self.intervals)))
         prof = ""
         if len(self.profile) > 1:
             prof = ("profile χ²_tot over H̃: " + ", ".join(

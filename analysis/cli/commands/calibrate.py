@@ -36,7 +36,7 @@ def add_fit_args(p, several: bool = False) -> None:
                    help="stationary width in d (default: analyze's stationary zone, or the "
                         "mean w of the last third of the γ range)")
     g.add_argument("--H-tilde", type=int, dest="H_tilde",
-                   help="fix H̃ = H/a (an integer >= 3) instead of profiling over it")
+                   help="fix H̃ = H/a (an integer >= 2) instead of profiling over it")
     g.add_argument("--fit", choices=("ratio", "gamma0"), default="ratio",
                    help="'gamma0': fit γ0 as well as σ_r/m_r (default: only σ_r/m_r)")
     g.add_argument("--gamma0", type=float,
