@@ -37,7 +37,7 @@ own noise is one smooth error of the whole curve that the per-point model error 
 the variance does not describe.  The profile measures it by further model seeds at every
 lattice; the posterior takes the same (:func:`_model_noise`): each lattice's log-likelihood is
 shifted by half the offset of its seed-mean χ²_tot from the fit's seed's, and the whole
-log-likelihood is divided by ``1 + allowance``.
+log-likelihood is divided by the profile's 68 % threshold ``t68(allowance)``.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
 from analysis.calibration.objective import _Objective
-from analysis.calibration.profile import interval_entry, mirrored
+from analysis.calibration.profile import interval_entry, mirrored, thresholds
 
 __all__ = ["Posterior", "posterior"]
 
@@ -295,15 +295,16 @@ def _height_logl(H, hd, amp, rel, ws, ws_err):
 def _model_noise(res) -> tuple[dict, float]:
     """The profile's model-noise treatment (:mod:`~analysis.calibration.fit`): per lattice the
     offset of its seed-mean χ²_tot from the fit's seed's (the cached curves carry that seed's
-    noise), and the tempering ``1 + allowance`` (the allowance, σ of a difference of two
-    lattices' χ²_tot from the model's finite ensemble: a 68 % region of Δχ² ≤ 1 + allowance,
-    as the profile's)."""
+    noise), and the tempering ``t68(allowance)``, the profile's 68 % threshold
+    (:func:`~analysis.calibration.profile.thresholds`: χ²₁ plus the model's normal noise of a
+    difference of two lattices' χ²_tot, σ = allowance), so that the posterior's 68 % region of
+    Δχ² is the profile's."""
     prof = getattr(res, "profile", None)
     offset = ({int(h): float(o) for h, o in zip(prof["H_tilde"], prof["seed_offset"],
                                                 strict=True)}
               if prof is not None and "seed_offset" in prof else {})
     allowance = float(getattr(res, "model_allowance", 0.0) or 0.0)
-    return offset, 1.0 + max(allowance, 0.0)
+    return offset, thresholds(max(allowance, 0.0))["68"]
 
 
 def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:

@@ -27,10 +27,10 @@ seed's value), and the
 pooled over the lattices (:func:`seed_profile`; with a fixed H̃
 the seed refits' spread at that lattice).
 
-Intervals (68 % and 95 %: ``Δχ²_tot = 1`` and ``3.84``, each plus ``z`` = 1 and 1.96 times the
-model-noise allowance; :func:`thresholds`): H̃'s from
+Intervals (68 % and 95 %: ``Δχ²_tot`` up to the quantiles of χ²₁ plus the model's normal noise
+of σ = the model-noise allowance, 1 and 3.84 without it; :func:`thresholds`): H̃'s from
 χ²_tot interpolated linearly between lattices (so the interval contains every admissible
-lattice, ``χ²_tot ≤ min + 3.84``),
+lattice, ``χ²_tot ≤ min + t95``),
 a's ``= H / H̃``'s; σ_r/m_r's, s's (and γ0's) the union over the admissible lattices of each
 lattice's own interval, ``χ²_shape(H̃, ·)/c + height term(H̃) + seed_offset(H̃) ≤ min χ²_tot
 + Δ`` over the evaluated model curves there.  An interval whose 95 % end reaches a bound of the
@@ -54,14 +54,42 @@ __all__ = ["DCHI2", "IDENT_FACTOR", "at_model_floor", "interval_entry", "profile
 #: Δχ² of the 68 % and 95 % intervals of one parameter.
 DCHI2 = {"68": 1.0, "95": 3.841458820694124}
 
-#: The normal quantiles of the two levels (the model-noise allowance is added in units of σ).
+#: The normal quantiles of the two levels (a curvature error's z · σ).
 _Z = {"68": 1.0, "95": 1.959963984540054}
+
+#: The probability content of the two levels.
+_P = {"68": 0.6826894921370859, "95": 0.95}
+
+#: Gauss–Hermite nodes and weights (probabilists', normalised) for E over a standard normal.
+_GH_Z, _GH_W = np.polynomial.hermite_e.hermegauss(96)
+_GH_W = _GH_W / _GH_W.sum()
+
+
+def noisy_chi2_quantile(p: float, allowance: float) -> float:
+    """The ``p`` quantile of ``X + ε``, X ~ χ²₁ (the data's Δχ² at the truth) and ε ~ N(0, A²)
+    (the model's finite-ensemble noise of a difference of two lattices' χ²_tot, A the
+    allowance): ``P(X + ε ≤ t) = E_Z[Φ((t − Z²)/A)]``, Z standard normal, by Gauss–Hermite
+    quadrature and a root in t.  ``A = 0`` gives χ²₁'s own quantile (1 and 3.84)."""
+    from scipy import optimize, stats
+
+    a = float(allowance)
+    if not a > 0:
+        return float(stats.chi2.ppf(p, 1))
+    z2 = _GH_Z ** 2
+
+    def f(t):
+        return float(np.sum(_GH_W * stats.norm.cdf((t - z2) / a))) - p
+
+    lo, hi = -10.0 * a, float(stats.chi2.ppf(p, 1)) + 10.0 * a
+    return float(optimize.brentq(f, lo, hi, xtol=1e-10))
 
 
 def thresholds(allowance: float = 0.0) -> dict:
-    """Δχ²_tot of the 68 % and 95 % intervals: ``Δχ² + z · allowance`` (the model-noise
-    allowance, σ of a difference of two lattices' χ²_tot; 0 = none)."""
-    return {lev: DCHI2[lev] + _Z[lev] * float(allowance) for lev in DCHI2}
+    """Δχ²_tot of the 68 % and 95 % intervals: the quantiles of the data's Δχ² (χ²₁) plus the
+    model's noise of a difference of two lattices' χ²_tot (normal, σ = ``allowance``; 0 =
+    none), :func:`noisy_chi2_quantile`.  (Until 2026-12-24 ``Δχ² + z · allowance``, which adds
+    the two as if they were one-sided at once: 3.0 instead of 2.0 at allowance 2 for 68 %.)"""
+    return {lev: noisy_chi2_quantile(_P[lev], allowance) for lev in DCHI2}
 
 #: A parameter is identifiable when its 95 % interval is two-sided and spans at most this
 #: factor (hi95 / lo95).

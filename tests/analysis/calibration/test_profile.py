@@ -159,3 +159,24 @@ def test_stationary_error_of_a_bootstrap_is_the_standard_error_of_the_mean():
     assert stationary_error(pd.DataFrame(), res, 2.8, 4) == pytest.approx(se, rel=0.05)
     assert stationary_error(pd.DataFrame(), res, 2.8) == pytest.approx(
         se * math.sqrt(3 / 4), rel=0.05)
+
+
+@pytest.mark.parametrize("allowance", [0.0, 0.7, 2.0, 6.0])
+def test_noisy_threshold_is_the_quantile_of_chi2_plus_model_noise(allowance):
+    # the reference: the same quantile from a million draws of χ²₁ + N(0, A²); its binomial
+    # error in probability is sqrt(p(1-p)/n) <= 5e-4, i.e. the drawn quantile lies within
+    # ~2e-3 / density of the exact one (checked through the probability: 4 sigma)
+    from analysis.calibration.profile import thresholds
+
+    rng = np.random.default_rng(11)
+    n = 1_000_000
+    x = rng.chisquare(1, n) + allowance * rng.standard_normal(n)
+    for lev, p in (("68", 0.6826894921370859), ("95", 0.95)):
+        t = thresholds(allowance)[lev]
+        frac = np.mean(x <= t)
+        assert abs(frac - p) < 4 * np.sqrt(p * (1 - p) / n), (lev, t, frac)
+    if allowance == 0.0:
+        assert thresholds(0.0) == pytest.approx({"68": 1.0, "95": 3.841458820694124})
+    else:  # never below χ²₁'s own, never above the sum of the one-sided terms
+        t = thresholds(allowance)
+        assert 1.0 < t["68"] < 1.0 + allowance and 3.84 < t["95"] < 3.85 + 1.96 * allowance
