@@ -260,6 +260,10 @@ def main(argv=None):
                     "range (default: the calibration's own)")
     ap.add_argument("--H-max", type=int, default=14, help="upper end of the scanned H̃ range")
     ap.add_argument("--gamma-min", type=float, default=0.05)
+    ap.add_argument("--first", type=int, default=0, metavar="K",
+                    help="start at target K (a second process on the same directory takes the "
+                         "second half; the records and the model cache are shared, a target "
+                         "both ran is kept once)")
     ap.add_argument("--model-noise", type=int, nargs="+", metavar="R", default=None,
                     help="only the check of the model's own noise: one low-noise injection at "
                          "fixed H̃ fitted at each of these R")
@@ -295,7 +299,8 @@ def main(argv=None):
           flush=True)
     jl = root / "results.jsonl"
     done = _done(jl)
-    todo = [(i, inj) for i, inj in enumerate(injections(args.n_targets, hs)) if i not in done]
+    todo = [(i, inj) for i, inj in enumerate(injections(args.n_targets, hs))
+            if i not in done and i >= args.first]
     print(f"{len(done)} done before, {len(todo)} to run -> {jl}", flush=True)
     t_start = time.perf_counter()
     for k, (i, (h, r, s)) in enumerate(todo):
