@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["PAPER", "paper_table", "paper_table_rst"]
+__all__ = ["PAPER", "a_ratio", "paper_table", "paper_table_rst"]
 
 #: The paper's fitted values per material: σ_r/m_r, γ0 (None: not used), a (unit not stated).
 PAPER = {
@@ -124,6 +124,62 @@ def paper_table(calibrations: Mapping[str, str | Path | dict] | None = None) -> 
     return pd.DataFrame(rows)
 
 
+def _load(cal):
+    return cal if isinstance(cal, dict) else json.loads(Path(cal).read_text())
+
+
+def _at_floor(cal: dict) -> bool:
+    """Whether the calibration's H̃ interval reaches the band model's smallest lattice."""
+    from analysis.calibration.profile import at_model_floor
+
+    return at_model_floor("a_d", cal.get("intervals") or {})
+
+
+def a_ratio(beads, corundum) -> dict:
+    """a_beads / a_corundum (the paper: 3.1 / 1.95 = 1.59) from two calibrations' a
+    intervals.
+
+    Each end of the ratio's interval pairs one end of each material's interval (``lo_b /
+    hi_c`` and ``hi_b / lo_c``): if both intervals hold their true a, so does this box, so its
+    coverage is at least 1 − 2·(1 − level) (90 % from the 95 % intervals; 36 % from the 68 %
+    ones, stated as such).  An end that rests on a material's interval ending at the band
+    model's smallest lattice (``a = H/2``, H̃ = 2: :func:`~analysis.calibration.profile.
+    at_model_floor`) is the model's, not the data's: ``floor_ends`` names them, and the ratio
+    is ``determined`` only when neither end is.
+
+    Parameters
+    ----------
+    beads, corundum : path-like or dict
+        ``calibration.json`` of each (with ``intervals``).
+
+    Returns
+    -------
+    dict
+        ``best, lo68, hi68, lo95, hi95, paper, floor_ends, determined, text``.
+    """
+    b, c = _load(beads), _load(corundum)
+    ib, ic = b["intervals"]["a_d"], c["intervals"]["a_d"]
+    out = {"best": ib["best"] / ic["best"], "paper": PAPER["silica gel beads"]["a"]
+           / PAPER["corundum"]["a"]}
+    for lev in ("68", "95"):
+        out[f"lo{lev}"] = ib[f"lo{lev}"] / ic[f"hi{lev}"]
+        out[f"hi{lev}"] = ib[f"hi{lev}"] / ic[f"lo{lev}"]
+    fb, fc = _at_floor(b), _at_floor(c)
+    ends = (["lower (corundum's a at H/2)"] if fc else []) + (
+        ["upper (the beads' a at H/2)"] if fb else [])
+    out["floor_ends"], out["determined"] = ends, not ends
+    inside = out["lo95"] <= out["paper"] <= out["hi95"]
+    text = (f"a_beads / a_corundum = {out['best']:.2f}, 95 % box [{out['lo95']:.2f}, "
+            f"{out['hi95']:.2f}] (coverage ≥ 90 %; 68 % box [{out['lo68']:.2f}, "
+            f"{out['hi68']:.2f}]); the paper's {out['paper']:.2f} lies "
+            f"{'inside' if inside else 'outside'} it")
+    if ends:
+        text += (f". Not determined by the data: its {' and '.join(ends)} end is the band "
+                 f"model's smallest lattice (H̃ = 2), not a bound the data set")
+    out["text"] = text
+    return out
+
+
 def paper_table_rst(calibrations=None, sources: Mapping[str, str] | None = None) -> str:
     """:func:`paper_table` as an RST list-table (the docs' generated include).
 
@@ -147,4 +203,8 @@ def paper_table_rst(calibrations=None, sources: Mapping[str, str] | None = None)
     lines.append("")
     for name, src in (sources or {}).items():
         lines.append(f"- {name}: {src}")
+    cals = dict(calibrations or {})
+    if {"silica gel beads", "corundum"} <= set(cals):
+        r = a_ratio(cals["silica gel beads"], cals["corundum"])
+        lines += ["", f"The paper's comparison: {r['text']}."]
     return "\n".join(lines) + "\n"

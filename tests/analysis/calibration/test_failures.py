@@ -286,3 +286,25 @@ def test_a_bootstrap_resample_is_weighted_with_the_full_ensembles_errors():
     assert list(resample_curve(extra, full)["pair"]) == [1, 2, 3]
     nopair = resample_curve(res.drop(columns="pair"), full.drop(columns="pair").iloc[1:])
     assert list(nopair["w_err"]) == [0.3, 0.2, 0.1]
+
+
+def test_a_ratio_pairs_the_interval_ends_and_names_the_model_floor():
+    from analysis.calibration.paper import a_ratio
+    from analysis.calibration.profile import interval_entry
+
+    def cal(best_h, h68, h95, H=15.6):
+        h = interval_entry(best_h, h68, h95, (2, 40))
+        a = interval_entry(H / best_h, (H / h68[1], H / h68[0]), (H / h95[1], H / h95[0]),
+                           (H / 40, H / 2))
+        return {"intervals": {"H_tilde": h, "a_d": a}}
+
+    # two two-sided intervals: the box pairs lo with hi; the paper's 1.59 inside it
+    r = a_ratio(cal(5, (4, 6), (3, 7)), cal(8, (7, 9), (6, 10)))
+    assert r["best"] == pytest.approx(8 / 5)
+    assert r["lo95"] == pytest.approx((15.6 / 7) / (15.6 / 6)) and r["hi95"] == pytest.approx(10 / 3)
+    assert r["determined"] and not r["floor_ends"] and "inside" in r["text"]
+    # both at the band model's smallest lattice: both ends are the model's, not the data's
+    r = a_ratio(cal(2, (2, 2.8), (2, 3.2)), cal(2, (2, 2.4), (2, 3.0)))
+    assert r["best"] == pytest.approx(1.0) and not r["determined"]
+    assert len(r["floor_ends"]) == 2 and "Not determined" in r["text"]
+    assert r["hi95"] == pytest.approx(3.0 / 2) and r["lo95"] == pytest.approx(2 / 3.2)
