@@ -59,7 +59,7 @@ class CalibrationConfig(ConfigModel):
         spread of σ_r/m_r and of χ²_min (the profile's model-noise allowance; 0 = off).
     H_tilde_range : (int, int)
         Integers the profile over ``H̃`` may scan (``2 <= lo <= hi``, :data:`MIN_H_TILDE`); it
-        stops early once the profile has clearly risen past its 95 % threshold.
+        is scanned whole, up to ``floor(H/d)`` when the filling height is known (a ≥ d).
     gamma_target : float
         Minimum strain a model run reaches (its last 25 % define w̃_s).
     fit_strain_scale : bool

@@ -57,7 +57,6 @@ from analysis.calibration.profile import (
     profile_intervals,
     refit_allowance,
     seed_profile,
-    thresholds,
     widened,
 )
 from analysis.calibration.result import CalibrationResult
@@ -160,9 +159,6 @@ def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
 #: integer) plus ``height_tolerance_sigma`` of its σ (:meth:`Verdict.height`).
 _HALF_ROW = 0.5
 
-#: The scan stops when two consecutive lattices above the profile's minimum lie this far
-#: above its 95 % threshold ("clearly risen").
-_RISEN_MARGIN = 1.0
 
 
 #: Most evaluations of the refinement of χ²_tot over σ_r/m_r at one lattice.
@@ -257,19 +253,24 @@ def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> li
     return out
 
 
-def _risen(best: list[dict], c: float, seeds: list | None = None) -> bool:
-    """The profile has risen clearly past its 95 % threshold above its minimum: the last two
-    lattices (both above the minimum's) lie :data:`_RISEN_MARGIN` above it (the threshold
-    with the model-noise allowance, :func:`~analysis.calibration.profile.seed_profile`)."""
-    tot, allowance = seed_profile(best, seeds or [], c)
-    k = int(np.argmin(tot))
-    thr = tot[k] + thresholds(allowance)["95"] + _RISEN_MARGIN
-    return len(tot) - k >= 3 and bool(np.all(tot[-2:] > thr))
+def _scan_top(hmin: int, hmax: int, height_d: float) -> int:
+    """The last lattice scanned: ``hmax``, or ``floor(H/d)`` when smaller (a < d would be a
+    coarse-graining cell smaller than a grain); ``hmax`` when even ``hmin`` has a < d (the
+    height condition then fails and says so)."""
+    top = int(math.floor(height_d + 1e-9)) if math.isfinite(height_d) else hmax
+    return min(hmax, top) if top >= hmin else hmax
 
 
 def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
-    """The profile over H̃: upward from the range's lower bound until it has clearly risen
-    past the 95 % threshold (:func:`_risen`) or the range's upper bound is reached.
+    """The profile over H̃: every lattice of the range, up to ``floor(H/d)`` when the filling
+    height is known (a ≥ d: a coarse-graining cell is at least one grain; :func:`_scan_top`).
+
+    The scan no longer stops once the profile has risen past its 95 % threshold: the profile
+    is not unimodal.  Measured by injection–recovery (``bench calibration``, R = 1024, the
+    demo's γ grid and noise, H̃ from 2): with the early stop, 15 of 25 targets made at H̃ = 4–10
+    ended at H̃ = 2 with intervals excluding their truth (68 % coverage of H̃ 0.40); on one of
+    them (truth H̃ = 10) the full scan's χ²_tot was 73 / 134 / 116 / 96 / 71 / 66 / 51 / 46 / 50
+    at H̃ = 2 … 10, the minimum at 9 and the truth inside the 68 % interval.
 
     At each lattice the shape fit (σ_r/m_r, γ0, s), then (with a height, 1-D) a refinement
     of χ²_shape/c + height term over σ_r/m_r; the lattice's row is its best evaluated point.
@@ -287,7 +288,8 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
         cfg.gamma0 if cfg.gamma0 > 0 else math.sqrt(cfg.gamma0_bounds[0] * cfg.gamma0_bounds[1]))
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
     fixed = H_tilde is not None or not math.isfinite(height_d)
-    H_scan = [int(H_tilde)] if H_tilde is not None else range(hmin, hmax + 1)
+    H_scan = [int(H_tilde)] if H_tilde is not None else range(
+        hmin, _scan_top(hmin, hmax, height_d) + 1)
     shape_min, points, best, seeds = [], {}, [], []
     for H in H_scan:
         fit = _fit_at(obj, sp, H, ratio, gamma0)
@@ -305,8 +307,6 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
         if not fixed:
             obj.expect(cfg.n_seed_boot)
             seeds.append(_seed_values(obj, H, best[-1], height_d, ws_err))
-        if not fixed and _risen(best, c, seeds):
-            break
     c = _chi2_scale(shape_min, dof, obj.weighted)
     table = pd.DataFrame([_best_point(points[h], c) for h in points])
     table["chi2_shape_min"] = shape_min

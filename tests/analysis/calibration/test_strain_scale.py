@@ -72,7 +72,9 @@ def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
     # so the height condition fixes their product H̃·a = H, not each (measured: H̃ = 4,
     # a = 2.16 d for this truth at H̃ = 6, a = 1.5 d; H̃·a = 8.6 d against H = 9 d)
     assert abs(r.H_tilde - H) <= 2
-    assert abs(r.H_tilde * r.a_d - H * A_D) <= 0.5 * r.a_d + 2 * r.H_tilde * r.a_err_d
+    # (a_err_d is NaN when the interval is one-sided: the scan ends at floor(H/d), a >= d)
+    assert abs(r.H_tilde * r.a_d - H * A_D) <= (0.5 * r.a_d
+                                               + 2 * r.H_tilde * np.nan_to_num(r.a_err_d))
     # quick: no seed refits, so the ratio's interval is at least its curvature error (the
     # profile's crossings among jagged fixed-seed χ² values gave ±0.0002; profile.at_least)
     assert r.ratio_err_total >= r.ratio_err * (1 - 1e-9)
