@@ -301,7 +301,8 @@ def test_a_ratio_pairs_the_interval_ends_and_names_the_model_floor():
     # two two-sided intervals: the box pairs lo with hi; the paper's 1.59 inside it
     r = a_ratio(cal(5, (4, 6), (3, 7)), cal(8, (7, 9), (6, 10)))
     assert r["best"] == pytest.approx(8 / 5)
-    assert r["lo95"] == pytest.approx((15.6 / 7) / (15.6 / 6)) and r["hi95"] == pytest.approx(10 / 3)
+    assert r["lo95"] == pytest.approx((15.6 / 7) / (15.6 / 6))
+    assert r["hi95"] == pytest.approx(10 / 3)
     assert r["determined"] and not r["floor_ends"] and "inside" in r["text"]
     # both at the band model's smallest lattice: both ends are the model's, not the data's
     r = a_ratio(cal(2, (2, 2.8), (2, 3.2)), cal(2, (2, 2.4), (2, 3.0)))
