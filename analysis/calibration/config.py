@@ -9,7 +9,7 @@ from pydantic import ConfigDict, Field, field_validator, model_validator
 
 from splitbase.validation import ConfigModel, invalid
 
-__all__ = ["MIN_H_TILDE", "CalibrationConfig"]
+__all__ = ["MIN_H_TILDE", "CalibrationConfig", "scan_top"]
 
 #: The smallest H̃ a calibration scans or accepts: the band model's own smallest lattice (two
 #: rows; ``bandmodel`` accepts H >= 2), so that no bound of the scan decides a result.  It was
@@ -20,6 +20,14 @@ __all__ = ["MIN_H_TILDE", "CalibrationConfig"]
 #: ``splitbottom calibrate ENSEMBLE -o OUT``, profile.csv), where σ_r/m_r has no effect (χ²
 #: identical at 0 and 0.05).  A result at H̃ = 2 is one-sided: the model has no smaller lattice.
 MIN_H_TILDE = 2
+
+
+def scan_top(hmin: int, hmax: int, height_d: float) -> int:
+    """The last lattice scanned: ``hmax``, or ``floor(H/d)`` when smaller (a < d would be a
+    coarse-graining cell smaller than a grain); ``hmax`` when even ``hmin`` has a < d (the
+    height condition then fails and says so)."""
+    top = int(math.floor(height_d + 1e-9)) if math.isfinite(height_d) else hmax
+    return min(hmax, top) if top >= hmin else hmax
 
 
 def _allowed(text: str) -> dict:

@@ -43,7 +43,7 @@ from analysis.calibration.bootstrap import (
     stationary_error,
 )
 from analysis.calibration.checks import Verdict, at_bound
-from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig
+from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig, scan_top
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
@@ -253,17 +253,10 @@ def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> li
     return out
 
 
-def _scan_top(hmin: int, hmax: int, height_d: float) -> int:
-    """The last lattice scanned: ``hmax``, or ``floor(H/d)`` when smaller (a < d would be a
-    coarse-graining cell smaller than a grain); ``hmax`` when even ``hmin`` has a < d (the
-    height condition then fails and says so)."""
-    top = int(math.floor(height_d + 1e-9)) if math.isfinite(height_d) else hmax
-    return min(hmax, top) if top >= hmin else hmax
-
-
 def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
     """The profile over H̃: every lattice of the range, up to ``floor(H/d)`` when the filling
-    height is known (a ≥ d: a coarse-graining cell is at least one grain; :func:`_scan_top`).
+    height is known (a ≥ d: a coarse-graining cell is at least one grain;
+    :func:`~analysis.calibration.config.scan_top`).
 
     The scan no longer stops once the profile has risen past its 95 % threshold: the profile
     is not unimodal.  Measured by injection–recovery (``bench calibration``, R = 1024, the
@@ -289,7 +282,7 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
     fixed = H_tilde is not None or not math.isfinite(height_d)
     H_scan = [int(H_tilde)] if H_tilde is not None else range(
-        hmin, _scan_top(hmin, hmax, height_d) + 1)
+        hmin, scan_top(hmin, hmax, height_d) + 1)
     shape_min, points, best, seeds = [], {}, [], []
     for H in H_scan:
         fit = _fit_at(obj, sp, H, ratio, gamma0)

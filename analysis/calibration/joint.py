@@ -41,11 +41,11 @@ import pandas as pd
 from scipy import stats
 
 from analysis.calibration.bootstrap import draws, stationary_error
-from analysis.calibration.config import CalibrationConfig
+from analysis.calibration.config import CalibrationConfig, scan_top
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache
 from analysis.calibration.objective import _Objective, _Space
-from analysis.calibration.profile import DCHI2, interval_entry, seed_profile, thresholds
+from analysis.calibration.profile import interval_entry, seed_profile, thresholds
 from analysis.calibration.target import as_target
 from splitbase.files import json_clean
 
@@ -343,17 +343,13 @@ def calibrate_joint(targets: Sequence[JointTarget], *, config: CalibrationConfig
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
     runner = depths[0].obj  # evaluations counted on one objective: one progress count
     notes: list[str] = []
-    for top in range(hmin + 1, hmax + 1):
-        a_grid = np.linspace(ref / top, ref / hmin, _A_PER_ROW * (top - hmin) + 1)
-        _evaluate(depths, runner, sorted(_needed(depths, a_grid)), r, cfg)
-        prof = _profile(depths, a_grid, r)
-        tot = prof["chi2_tot"].to_numpy(float)
-        k = int(np.argmin(tot))
-        # risen on the small-a side (large H̃): the grid's smallest a lies clearly above the
-        # 95 % threshold and the minimum is not in the last lattice step
-        if tot[0] > tot[k] + DCHI2["95"] + 1.0 and k > _A_PER_ROW:
-            break
-    else:
+    # every lattice of the shallowest depth up to floor(H/d) (a >= d) or the range's end, no
+    # early stop: the profile is not unimodal (as the single calibration's scan, config.scan_top)
+    top = scan_top(hmin + 1, hmax, ref)
+    a_grid = np.linspace(ref / top, ref / hmin, _A_PER_ROW * (top - hmin) + 1)
+    _evaluate(depths, runner, sorted(_needed(depths, a_grid)), r, cfg)
+    prof = _profile(depths, a_grid, r)
+    if top == hmax:
         notes.append(f"the profile over a reaches the scanned range's bound H̃ = {hmax} for "
                      f"the shallowest depth")
     # a finer σ_r/m_r grid around the best: n_grid points within one coarse step each side
