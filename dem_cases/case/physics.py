@@ -7,7 +7,7 @@ With ``t_R = π r sqrt(ρ/G) / (0.1631 ν + 0.8766)`` (Rayleigh time of the smal
 ``t_H = 2.87 (m*² / (r* E*² v))^(1/5)`` for two smallest spheres meeting at ``v`` =
 :attr:`Case.characteristic_velocity` (``m* = m/2, r* = r/2, E* = E / 2(1-ν²)``):
 
-* automatic ``dt = min(DT_RAYLEIGH_FRACTION t_R, DT_HERTZ_FRACTION t_H)`` (0.10, 0.04);
+* automatic ``dt = min(DT_RAYLEIGH_FRACTION t_R, DT_HERTZ_FRACTION t_H)`` (0.15, 0.06);
 * stable limit ``dt_max = min(DT_MAX_RAYLEIGH t_R, DT_MAX_HERTZ t_H)`` (0.30, 0.10); a user
   ``protocol.dt`` above it is refused with the limit in the message.
 
@@ -50,8 +50,13 @@ __all__ = [
 ]
 
 GRAVITY = 9.81
-DT_RAYLEIGH_FRACTION = 0.10
-DT_HERTZ_FRACTION = 0.04
+#: the automatic timestep's fractions of the Rayleigh and the Hertz time: 1.5x the former
+#: (0.10, 0.04), the point of the accuracy study (docs/dem/accuracy.rst, "Timestep") that agreed
+#: with 0.5x and 1x within the seed noise at 33 % less CPU; checked again with the new inputs by
+#: ``regress check --statistical`` of tiny_spheres_straight and one calib_glass_beads_straight
+#: realization against its ensemble (docs/benchmarks.rst, "LIGGGHTS inputs")
+DT_RAYLEIGH_FRACTION = 0.15
+DT_HERTZ_FRACTION = 0.06
 DT_MAX_RAYLEIGH = 0.30
 DT_MAX_HERTZ = 0.10
 #: inertial number above which a case gets a warning (outside the quasi-static regime the
