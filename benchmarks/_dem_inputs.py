@@ -212,19 +212,36 @@ def _skin(case, frac):
     return (r"^neighbor\s+\S+\s+bin$", f"neighbor        {frac * case.d:.6g} bin")
 
 
+#: the inputs before issue 26: a skin of 0.5 d and dt = min(0.10 t_R, 0.04 t_H)
+PREVIOUS_SKIN_D, PREVIOUS_DT_FRACTIONS = 0.5, (0.10, 0.04)
+
+
+def previous_timestep(case) -> float:
+    """The automatic timestep of the former fractions (rounded as the case rounds it)."""
+    fr, fh = PREVIOUS_DT_FRACTIONS
+    return float(f"{min(fr * case.rayleigh_time, fh * case.hertz_time):.3g}")
+
+
 def input_variants(case) -> list[tuple[str, dict, list]]:
     """The variants of section 4: (label, case changes, line edits), the first is the reference
     (the inputs as the templates render them)."""
+    from dem_cases.render import NEIGHBOR_SKIN_D
+
     every = r"^neigh_modify\s+delay 0$"
     sort_at = (r"^(read_restart\s+\S+)$", r"\1\natom_modify     sort {} {}")
-    half_cut = 0.5 * (case.d * 1.05 + 0.5 * case.d)
-    variants = [("as rendered", {}, [])]
-    for f in (1.0, 0.25, 0.1, 0.05):
-        if f * case.d != 0.5 * case.d:
-            variants.append((f"skin {f:g} d", {}, [_skin(case, f)]))
+    half_cut = 0.5 * (case.d * 1.05 + NEIGHBOR_SKIN_D * case.d)
+    prev_dt = {"protocol": {"dt": previous_timestep(case)}}
+    variants = [(f"as rendered (skin {NEIGHBOR_SKIN_D:g} d, dt {case.timestep:.3g})", {}, []),
+                (f"previous: skin {PREVIOUS_SKIN_D:g} d + dt {previous_timestep(case):.3g}",
+                 prev_dt, [_skin(case, PREVIOUS_SKIN_D)]),
+                (f"previous dt {previous_timestep(case):.3g} only", prev_dt, [])]
+    for f in (PREVIOUS_SKIN_D, 1.0, 0.1, 0.05):
+        variants.append((f"skin {f:g} d", {}, [_skin(case, f)]))
     variants += [
-        ("neigh_modify every 5 check yes", {}, [(every, "neigh_modify    every 5 delay 0 check yes")]),
-        ("neigh_modify every 20 check yes", {}, [(every, "neigh_modify    every 20 delay 0 check yes")]),
+        ("neigh_modify every 5 check yes", {},
+         [(every, "neigh_modify    every 5 delay 0 check yes")]),
+        ("neigh_modify every 20 check yes", {},
+         [(every, "neigh_modify    every 20 delay 0 check yes")]),
         ("atom_modify sort 0 (off)", {}, [(sort_at[0], sort_at[1].format(0, 0.0))]),
         ("atom_modify sort 100", {}, [(sort_at[0], sort_at[1].format(100, f"{half_cut:.4g}"))]),
         ("communicate vel no", {}, [(r"^communicate\s+single vel yes$",
@@ -234,13 +251,9 @@ def input_variants(case) -> list[tuple[str, dict, list]]:
         ("dumps: none", {}, [(r"^dump\s+surface .*$", ""), (r"^dump_modify\s+surface .*$", "")]),
         ("dumps: surface + bulk", {"output": {"dumps": ["surface", "bulk"]}}, []),
         ("dumps: surface + contacts", {"output": {"dumps": ["surface", "contacts"]}}, []),
+        (f"dt {2 * previous_timestep(case):.3g} (2x previous)",
+         {"protocol": {"dt": 2 * previous_timestep(case)}}, []),
     ]
-    auto = case.timestep
-    for f in (1.5, 2.0):
-        variants.append((f"dt {f:g} x auto", {"protocol": {"dt": f * auto}}, []))
-    for skin in (0.25, 0.1):
-        variants.append((f"skin {skin:g} d + dt 1.5 x auto", {"protocol": {"dt": 1.5 * auto}},
-                         [_skin(case, skin)]))
     return variants
 
 
@@ -296,9 +309,15 @@ def inputs_section(preset, state_d, segment_d, repeat, root, exe, adopted=None):
     rows = [_summary(label, runs[label]) for label, _, _ in variants]
     print(f"\n4. LIGGGHTS inputs on {preset}: {segment_d:g} d segments ({rows[0]['steps']} "
           f"steps at the rendered dt) from one state sheared {state_d:g} d; CPU of the "
-          f"liggghts process, least of {repeat} interleaved; timing columns: LIGGGHTS' own s/1000 steps "
-          "(Other = Modify, the fixes); x ref: CPU per d of displacement, reference / variant")
+          f"liggghts process, least of {repeat} interleaved; timing columns: LIGGGHTS' own "
+          "wall s/1000 steps (Other = Modify, the fixes); x ref: CPU per d of displacement, "
+          "reference / variant")
     _print_rows(rows, rows[0])
+    if "error" not in rows[1]:
+        gain = 1 / rows[1]["speedup_vs_ref"]
+        rows[0]["speedup_vs_previous"] = gain
+        print(f"   as rendered against the previous inputs: {gain:.2f}x less LIGGGHTS CPU per d "
+              "of shear")
     return {"preset": preset, "state_d": state_d, "segment_d": segment_d, "repeat": repeat,
             "n_grains": base.n_grains, "variants": rows}
 
@@ -324,7 +343,8 @@ def failures(row, ref) -> list[str]:
 def margin_section(preset, state_d, segment_d, factors, root, exe):
     """Section 5: the timestep pushed to ``factors`` x the automatic one, one segment each."""
     state, _ = make_state(preset, state_d, root)
-    auto = segment_case(preset, segment_d).timestep
+    case0 = segment_case(preset, segment_d)
+    auto = case0.timestep
     rows = []
     with timestep_limit_lifted():
         for f in factors:
@@ -332,13 +352,15 @@ def margin_section(preset, state_d, segment_d, factors, root, exe):
             seg = run_segment(case, state, root / "margin", exe,
                               [(r"^thermo\s+\d+$", "thermo          100")])
             row = _summary(f"dt = {f:g} x auto", [seg])
-            row["factor"] = f
+            row.update(factor=f, dt_over_t_hertz=case.timestep / case.hertz_time,
+                       dt_over_t_rayleigh=case.timestep / case.rayleigh_time)
             rows.append(row)
     ref = rows[0]
     print(f"\n5. timestep margin on {preset}: {segment_d:g} d segments from one state sheared "
           f"{state_d:g} d; auto dt {auto:.4g} s; a segment fails on lost grains, KE per grain > "
-          f"{KE_BLOWUP:g}x, largest overlap > min({OVERLAP_GROWTH:g}x, {MAX_OVERLAP_D:g} d) or drive force off by > "
-          f"{100 * FDRIVE_TOL:g} % (against {factors[0]:g} x)")
+          f"{KE_BLOWUP:g}x, largest overlap > min({OVERLAP_GROWTH:g}x, {MAX_OVERLAP_D:g} d) or "
+          f"drive force off by > {100 * FDRIVE_TOL:g} % (against {factors[0]:g} x); auto dt = "
+          f"{auto / case0.hertz_time:.3g} t_H = {auto / case0.rayleigh_time:.3g} t_R")
     _print_rows(rows, ref)
     first_bad = None
     for r in rows:

@@ -148,7 +148,8 @@ def _parse(argv):
         args.sections = sorted({int(x) for x in args.sections.split(",")})
         args.factors = [float(x) for x in args.factors.split(",")]
     except ValueError as exc:
-        raise SystemExit(f"--sections / --factors: expected comma-separated numbers ({exc})")
+        raise SystemExit(f"--sections / --factors: expected comma-separated numbers "
+                         f"({exc})") from None
     if not set(args.sections) <= {1, 2, 3, 4, 5, 6}:
         raise SystemExit(f"--sections: expected numbers among 1-6, got {args.sections}")
     return args
