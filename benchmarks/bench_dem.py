@@ -371,7 +371,9 @@ def main(argv: list[str] | None = None) -> int:
             args.realizations, root / "regress")
     if not args.keep:
         shutil.rmtree(root, ignore_errors=True)
-    path = write_result("dem", figures, args=args, quick=args.quick, started=started)
+    # the input study alone is its own record, so that the newest runner record stays shown
+    name = "dem" if 1 in args.sections else "dem_inputs"
+    path = write_result(name, figures, args=args, quick=args.quick, started=started)
     print(f"results: {path}", file=sys.stderr)
     return 0
 
