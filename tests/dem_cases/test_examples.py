@@ -37,5 +37,5 @@ def test_the_deep_example_differs_from_the_calibration_preset_only_in_depth_shea
     assert {k for k in ex["geometry"] if ex["geometry"][k] != pre["geometry"][k]} == {
         "fill_height"}
     # dt: the example pins the timestep its ensemble ran with (see MEASURED)
-    assert {k for k in ex["protocol"] if ex["protocol"][k] != pre["protocol"][k]} == {
+    assert {k for k in ex["protocol"] if ex["protocol"][k] != pre["protocol"].get(k)} == {
         "shear_displacement", "dt"}
