@@ -8,8 +8,8 @@ With ``t_R = π r sqrt(ρ/G) / (0.1631 ν + 0.8766)`` (Rayleigh time of the smal
 :attr:`Case.characteristic_velocity` (``m* = m/2, r* = r/2, E* = E / 2(1-ν²)``):
 
 * automatic ``dt = min(DT_RAYLEIGH_FRACTION t_R, DT_HERTZ_FRACTION t_H)`` (0.15, 0.06);
-* stable limit ``dt_max = min(DT_MAX_RAYLEIGH t_R, DT_MAX_HERTZ t_H)`` (0.29, 0.14), half the
-  first measured blow-up; a user ``protocol.dt`` above it is refused with the limit in the
+* stable limit ``dt_max = min(DT_MAX_RAYLEIGH t_R, DT_MAX_HERTZ t_H)`` (0.25, 0.12), half the
+  first measured failure; a user ``protocol.dt`` above it is refused with the limit in the
   message.
 
 Inertial number
@@ -58,18 +58,19 @@ GRAVITY = 9.81
 #: realization against its ensemble (docs/benchmarks.rst, "LIGGGHTS inputs")
 DT_RAYLEIGH_FRACTION = 0.15
 DT_HERTZ_FRACTION = 0.06
-#: the refusal threshold: half the smallest timestep at which a run was measured to blow up.
+#: the refusal threshold: half the smallest timestep at which a run was measured to go wrong.
 #: ``splitbottom bench dem --sections 5 --factors 1,2,3.333,4,4.667,5.333,6.667`` (shear
 #: segments from one sheared state; docs/benchmarks.rst, "LIGGGHTS inputs and the timestep
-#: margin"): tiny_spheres_straight blew up at 4.67x the automatic dt (0.28 t_H = 0.59 t_R:
-#: grains lost, kinetic energy 1000x) and was clean at 3.33x (0.20 t_H); calib_glass_beads_
-#: straight blew up at 6.67x (0.40 t_H = 0.82 t_R) and was clean at 5.33x.  ``bench dem
-#: --sections 6 --factors 2,3.333`` (4 fresh realizations each, ``regress check
-#: --statistical`` against tests/data/baselines) found no observable of tiny_spheres_straight
-#: moved at 2x and 3.33x (w_s detectable at 80 % power: 0.93 d = 45 %).  Half of 0.28 t_H and
-#: 0.59 t_R, rounded down: accepted up to ~2.3x the automatic timestep (was 0.30 t_R, 0.10 t_H)
-DT_MAX_RAYLEIGH = 0.29
-DT_MAX_HERTZ = 0.14
+#: margin"; failure: grains lost, kinetic energy > 10x, largest overlap > 1.5x, or the mean
+#: drive force > 25 % off the automatic dt's): tiny_spheres_straight went wrong first at 4x the
+#: automatic dt (0.24 t_H = 0.51 t_R: drive force 61 % off) and blew up at 4.67x (grains
+#: lost); calib_glass_beads_straight was clean up to 5.33x and blew up at 6.67x.  Every
+#: criterion was clean at 2x on both, and ``bench dem --sections 6 --factors 2,3.333``
+#: (``regress check --statistical`` of 4 fresh realizations against tests/data/baselines)
+#: moved no observable of tiny_spheres_straight at 2x or 3.33x.  Half of 0.24 t_H and 0.51 t_R,
+#: rounded down: accepted up to ~2x the automatic timestep (was 0.30 t_R, 0.10 t_H)
+DT_MAX_RAYLEIGH = 0.25
+DT_MAX_HERTZ = 0.12
 #: inertial number above which a case gets a warning (outside the quasi-static regime the
 #: widths depend on the drive speed).  Measured by ``splitbottom bench accuracy`` (speed axis,
 #: calib_glass_beads_straight, docs/dem/accuracy.rst): I = 0.0047, 0.0093 and 0.019 give the
