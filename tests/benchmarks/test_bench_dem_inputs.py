@@ -19,10 +19,10 @@ BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
 # the tail of a real LIGGGHTS 3.8.0 shear log (a demo realization), shortened
 LOG = """\
-Step Atoms ngrain kegrain vmax disp fdrive 
-       0     3510           3198  2.4e-08     0.13        0.0   -0.030 
-    1000     3510           3198  2.5e-08     0.12      0.001   -0.020 
-    2000     3510           3197  3.5e-08     0.14      0.002   -0.040 
+Step Atoms ngrain kegrain vmax disp fdrive
+       0     3510           3198  2.4e-08     0.13        0.0   -0.030
+    1000     3510           3198  2.5e-08     0.12      0.001   -0.020
+    2000     3510           3197  3.5e-08     0.14      0.002   -0.040
 Loop time of 77.766 on 1 procs for 2000 steps with 3510 atoms, finish time Thu Dec 24 2026
 
 
