@@ -35,6 +35,7 @@ CHANGES = {
     "friction 0.5->0.3": {"material": {"friction": 0.3}},
     "youngs_modulus 5e6->2e7": {"material": {"youngs_modulus": 2e7}},
     "speed 0.02->0.04": {"protocol": {"speed": 0.04}},
+    "friction 0.5->0.05": {"material": {"friction": 0.05}},  # last: keeps the others' seeds
 }
 KEYS = ("w_s", "drive_force", "phi_bulk_sheared")
 

@@ -9,13 +9,21 @@ pytest plugin its options (``--splitbottom-alpha``).
 
 :class:`Refused` marks errors that refuse work or a result on purpose (exit status 1, a
 refused result); :class:`OverBudget` is the refusal of a run above its time or memory budget.
+
+:data:`INPUT_ERRORS` is the one list of what counts as an input error (exit status 2 of the
+command line): :class:`InputError` and the other library errors of the input (every one is a
+``ValueError``: ``CaseError``, ``ConfigError``, ``DumpFormatError``, ``OutputConflict``, ...),
+a missing key or column, a missing or misplaced file, an optional dependency not installed
+(:class:`splitbase.extras.MissingExtra`, whose message names its extra).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-__all__ = ["InputError", "OverBudget", "Refused"]
+from splitbase.extras import MissingExtra
+
+__all__ = ["INPUT_ERRORS", "InputError", "OverBudget", "Refused"]
 
 
 class InputError(ValueError):
@@ -56,3 +64,10 @@ class OverBudget(Refused, ValueError):
     """A run whose estimated time or memory is above its budget
     (``$SPLITBOTTOM_TIME_BUDGET_H``, ``$SPLITBOTTOM_MEMORY_LIMIT_GB``): refused before any
     work, a ``ValueError`` that names the estimate, the budget and what to change."""
+
+
+#: the errors of the input or the usage (exit status 2; see the module docstring): a
+#: :class:`Refused` error is not one of them even when it is a ``ValueError``
+INPUT_ERRORS: tuple[type[BaseException], ...] = (
+    InputError, ValueError, LookupError, FileNotFoundError, NotADirectoryError,
+    IsADirectoryError, MissingExtra)

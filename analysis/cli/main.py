@@ -34,8 +34,7 @@ import signal
 import sys
 
 from analysis.cli._contract import EXIT_INPUT, EXIT_REFUSED, Parser, VersionAction
-from splitbase.errors import InputError, Refused
-from splitbase.extras import MissingExtra
+from splitbase.errors import INPUT_ERRORS, InputError, Refused
 from splitbase.numbacache import ensure_cache_dir
 
 __all__ = ["COMMANDS", "build_parser", "main"]
@@ -69,12 +68,6 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
 
 
-#: errors of the input or the usage (exit 2): a malformed or missing file, a bad option value
-#: (the library's ValueErrors: CaseError, ConfigError, RegressError, DumpFormatError,
-#: OutputConflict, ...), a missing column, an optional dependency not installed (the message
-#: names its extra)
-INPUT_ERRORS = (ValueError, LookupError, FileNotFoundError, NotADirectoryError,
-                IsADirectoryError, MissingExtra)
 #: errors of the work (exit 1): a DEM run that failed, a full disk, ...
 WORK_ERRORS = (OSError, RuntimeError)
 
@@ -92,7 +85,7 @@ def exit_code(exc: BaseException) -> int | None:
     1, an input or usage error 2, another error of the work 1."""
     if isinstance(exc, Refused):
         return EXIT_REFUSED
-    if isinstance(exc, INPUT_ERRORS):
+    if isinstance(exc, INPUT_ERRORS):  # splitbase.errors: the one list of them
         return EXIT_INPUT
     if isinstance(exc, WORK_ERRORS):
         return EXIT_REFUSED

@@ -61,18 +61,16 @@ PARAM_FLAGS = {"n_realizations": "--realizations", "alpha": "--alpha", "runs": "
                "cases": "--case", "junit": "--junit", "json": "--json",
                "seed_offset": "--seed-offset", "require_power": "--require-power",
                "specs": "CASE_OR_PRESET"}
-def _n(args) -> int:
-    return DEFAULT_REALIZATIONS if args.realizations is None else args.realizations
 
 
 def _record(args) -> int:
-    if _n(args) < 2:
-        raise regress.RegressError(f"a baseline needs at least 2, got {_n(args)}",
+    if args.realizations < 2:
+        raise regress.RegressError(f"a baseline needs at least 2, got {args.realizations}",
                                    "n_realizations")
     for spec in args.cases:  # bad cases fail now, before the engine starts
         regress_baseline.resolve_case(spec)
-    with _executor(args, _n(args)) as ex, _bar(args) as bar:
-        base = regress.record(args.cases, args.output, _n(args),
+    with _executor(args, args.realizations) as ex, _bar(args) as bar:
+        base = regress.record(args.cases, args.output, args.realizations,
                               runs_root=args.runs_root, np=args.np, executor=ex, seed=args.seed,
                               overwrite=args.overwrite, notify=_notify(print, bar), progress=bar,
                               arguments=outputs.arguments_of(args), **_run_kwargs(args))
@@ -85,13 +83,13 @@ def _record(args) -> int:
 
 def _check(args) -> int:
     regress.load_baseline(args.baseline)  # a bad baseline or option fails before the engine starts
-    regress.check_options(args.alpha, _n(args), args.require_power)
+    regress.check_options(args.alpha, args.realizations, args.require_power)
     if args.junit:
         regress.check_junit_path(args.junit)
     if args.json:
         regress.check_junit_path(args.json, param="json")
-    with _executor(args, _n(args)) as ex, _bar(args) as bar:
-        res = regress.check(args.baseline, _n(args), runs=args.runs or (),
+    with _executor(args, args.realizations) as ex, _bar(args) as bar:
+        res = regress.check(args.baseline, args.realizations, runs=args.runs or (),
                             cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
                             np=args.np, executor=ex, seed_offset=args.seed_offset,
                             statistical=args.statistical, require_power=args.require_power,
@@ -111,7 +109,7 @@ def _check(args) -> int:
 
 
 def _common(p, what: str) -> None:
-    p.add_argument("--realizations", type=int, default=None, metavar="N",
+    p.add_argument("--realizations", type=int, default=DEFAULT_REALIZATIONS, metavar="N",
                    help=f"realizations per case ({what})")
     p.add_argument("--runs-root", default="runs", help="where the ensembles run "
                    "(content-addressed, resumable; default runs/)")
@@ -136,7 +134,7 @@ def register(sub) -> None:
                    help="base seed of every case instead of its own")
     add_overwrite(r, "another baseline's")
     _common(r, f"default {DEFAULT_REALIZATIONS}, as check")
-    r.set_defaults(func=_record, realizations=DEFAULT_REALIZATIONS, param_flags=PARAM_FLAGS)
+    r.set_defaults(func=_record, param_flags=PARAM_FLAGS)
 
     c = rsub.add_parser("check", help="rerun the baseline's cases and compare every "
                         "observable: exactly on the baseline's binary, ranks and machine, else "
@@ -166,4 +164,4 @@ def register(sub) -> None:
                    help="print only the observables that moved")
     _common(c, f"default {DEFAULT_REALIZATIONS}, as record; exact mode reruns as many of the "
             f"baseline's seeds")
-    c.set_defaults(func=_check, realizations=DEFAULT_REALIZATIONS, param_flags=PARAM_FLAGS)
+    c.set_defaults(func=_check, param_flags=PARAM_FLAGS)
