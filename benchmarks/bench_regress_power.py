@@ -14,7 +14,18 @@ interrupted benchmark started again runs only what is missing), one LIGGGHTS pro
 time.  8 + 4 x 4 = 24 tiny runs (~15 s of LIGGGHTS and ~5 s of analysis each on one core);
 ``--quick`` is a smoke run (M = 2, N = 1, one change: 3 runs).
 
-Outputs: ``DIR/power_table.csv`` and the JSON result under ``benchmarks/results/``.
+False alarms: the unchanged case's rows are one check each; the false-alarm rate per
+observable is measured over many checks drawn from the pool of unchanged realizations (the
+baseline's max(M) and the unchanged check's max(N), all distinct seeds): for each (M, N),
+``--splits`` random disjoint draws of M baseline and N check realizations, the fraction in
+which the observable's own p < alpha (a per-observable test at alpha) and in which Holm flags
+it, and the fraction of draws with any flag (the family-wise rate, at most alpha if the t-test's
+assumptions hold).  The draws share realizations, so they are not independent: with P pooled
+realizations there are at most P / (M + N) disjoint checks, and a rate is known only to about
+its binomial error for that many (stated in the output).
+
+Outputs: ``DIR/power_table.csv``, ``DIR/false_alarms.csv`` and the JSON result under
+``benchmarks/results/``.
 """
 
 from __future__ import annotations
@@ -25,6 +36,7 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -76,6 +88,59 @@ def _row(label: str, m: int, n: int, rows, alpha: float) -> dict:
     return out
 
 
+def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int,
+                 seed: int = 0) -> tuple[list[dict], list[dict]]:
+    """False-alarm rates of the statistical check of unchanged realizations (the module
+    docstring): ``(per_observable, family)`` rows for every (M, N) with M + N <= len(pool)."""
+    from analysis.regress.stats import compare, summarise
+
+    rng = np.random.default_rng(seed)
+    per_obs, family = [], []
+    for m in ms:
+        for n in ns:
+            if m + n > len(pool):
+                continue
+            below: dict[str, int] = {}
+            flagged: dict[str, int] = {}
+            tested: dict[str, int] = {}
+            any_flag = 0
+            for _ in range(splits):
+                idx = rng.permutation(len(pool))
+                rows = compare({"c": summarise([pool[i] for i in idx[:m]])},
+                               {"c": summarise([pool[i] for i in idx[m:m + n]])}, alpha)
+                any_flag += any(r.verdict == "REGRESSION" for r in rows)
+                for r in rows:
+                    if math.isfinite(r.p):
+                        tested[r.observable] = tested.get(r.observable, 0) + 1
+                        below[r.observable] = below.get(r.observable, 0) + (r.p < alpha)
+                        flagged[r.observable] = flagged.get(r.observable, 0) + (
+                            r.verdict == "REGRESSION")
+            indep = len(pool) // (m + n)
+            family.append({"M": m, "N": n, "draws": splits, "independent_checks": indep,
+                           "family_wise": any_flag / splits, "alpha": alpha})
+            for k, t in tested.items():
+                per_obs.append({"M": m, "N": n, "observable": k, "draws": t,
+                                "p<alpha": below[k] / t, "flagged (Holm)": flagged[k] / t,
+                                "alpha": alpha})
+    return per_obs, family
+
+
+def _print_false_alarms(per_obs: list[dict], family: list[dict], alpha: float) -> None:
+    fo = pd.DataFrame(per_obs)
+    keys = [k for k in (*KEYS, "gamma_final") if k in set(fo["observable"])]
+    wide = fo.pivot_table(index=["M", "N"], columns="observable", values="p<alpha")
+    worst = fo.loc[fo.groupby(["M", "N"])["p<alpha"].idxmax()].set_index(["M", "N"])
+    out = pd.DataFrame(family).set_index(["M", "N"])[["independent_checks", "family_wise"]]
+    out = out.join(wide[keys].add_prefix("p<a: ")).join(
+        worst[["observable", "p<alpha"]].rename(columns={"observable": "worst",
+                                                         "p<alpha": "p<a: worst"}))
+    print(f"false alarms of the unchanged case (draws from the pooled unchanged "
+          f"realizations; alpha = {alpha}; 'p<a' = fraction of draws with the observable's "
+          f"own p < alpha, expected alpha):")
+    with pd.option_context("display.width", 250, "display.max_columns", 40):
+        print(out.to_string(float_format=lambda v: f"{v:.3g}"))
+
+
 def main(argv=None) -> int:
     from analysis.regress.observables import gamma_points
     from analysis.regress.stats import compare, state_power, summarise
@@ -95,6 +160,8 @@ def main(argv=None) -> int:
     ap.add_argument("--changes", nargs="+", choices=list(CHANGES), default=list(CHANGES),
                     metavar="CHANGE", help="; ".join(CHANGES))
     ap.add_argument("--alpha", type=float, default=0.01, help="family-wise rate (Holm)")
+    ap.add_argument("--splits", type=int, default=400,
+                    help="draws per (M, N) for the false-alarm rates (default 400)")
     ap.add_argument("--quick", action="store_true", help="smoke run (3 runs)")
     args = ap.parse_args(argv)
     if args.quick:
@@ -111,7 +178,7 @@ def main(argv=None) -> int:
     first = _rows(base_dirs, None)
     gammas = gamma_points([r.get("gamma_final", math.nan) for r in first])
     base_rows = _rows(base_dirs, gammas)
-    table = []
+    table, pool = [], list(base_rows)
     for label in args.changes:
         j = list(CHANGES).index(label)  # its seed block does not depend on --changes
         case = _changed(base_case, CHANGES[label])
@@ -119,6 +186,8 @@ def main(argv=None) -> int:
                                                                    100 + j)})
         dirs = _runs(case, n_max, root)
         rows_c = _rows(dirs, gammas)
+        if label == "none":
+            pool += rows_c
         for m in args.m:
             b = {"c": summarise(base_rows[:m])}
             for n in args.n:
@@ -134,11 +203,16 @@ def main(argv=None) -> int:
     with pd.option_context("display.width", 250, "display.max_columns", 40):
         print(df.drop(columns=[c for c in df if c.endswith(" z")]).to_string(
             index=False, float_format=lambda v: f"{v:.3g}"))
-    path = write_result("regress_power_table", {"table": table, "setup": {
-        "preset": args.preset, "m": args.m, "n": args.n, "changes": args.changes,
-        "alpha": args.alpha, "gamma_points": gammas}}, args=args, quick=args.quick,
+    per_obs, family = false_alarms(pool, args.m, args.n, args.alpha, args.splits)
+    pd.DataFrame(per_obs).to_csv(root / "false_alarms.csv", index=False, float_format="%.4g")
+    _print_false_alarms(per_obs, family, args.alpha)
+    path = write_result("regress_power_table", {
+        "table": table, "false_alarm_family": family, "false_alarm_observables": per_obs,
+        "setup": {"preset": args.preset, "m": args.m, "n": args.n, "changes": args.changes,
+                  "alpha": args.alpha, "gamma_points": gammas, "splits": args.splits,
+                  "pooled_unchanged": len(pool)}}, args=args, quick=args.quick,
         started=started)
-    print(f"wrote {root / 'power_table.csv'}; result: {path}")
+    print(f"wrote {root / 'power_table.csv'}, {root / 'false_alarms.csv'}; result: {path}")
     return 0
 
 
