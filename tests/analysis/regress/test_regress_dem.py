@@ -1,7 +1,11 @@
 """The project's preset against its recorded baseline, with the real LIGGGHTS: the shared
 two-realization ensemble of ``tiny_spheres_straight`` passes at the default family-wise rate
 0.01, one fresh realization with the grain friction 0.5 -> 0.1 is flagged at 0.05 — through
-the library and through the pytest plugin.
+the library and through the pytest plugin, in the statistical mode (the runs are given, so
+their seeds are not the baseline's).  The baseline has an ``exact.toml``: an unchanged check
+of one realization reruns the baseline's first seed and is bit-for-bit equal where the
+provenance (binary, ranks, platform) is the recording machine's, and falls back to the
+statistical mode naming the field that differs elsewhere.
 
 One realization of friction 0.3 is not enough (measured: the largest shift, of the sheared
 bulk packing fraction, is 3 errors, Holm p = 0.74; see ``splitbottom bench regress`` for the
@@ -9,7 +13,7 @@ realizations it takes); friction 0.1 moves the sheared bulk packing fraction by 
 errors and w at the largest strain by about 12 (Holm p = 0.003 and 0.002 for the seed used
 here), so the test keeps a margin of a factor 2 in the shift at alpha 0.05.
 
-Costs one extra tiny run (~25 s of CPU); the two passing realizations are the session's
+Costs two extra tiny runs (~12 s of CPU each); the two passing realizations are the session's
 ``tiny_ensemble``.  The baseline is ``tests/data/baselines`` (its README says how to record
 it again).
 """
@@ -70,6 +74,30 @@ def test_tiny_preset_passes_against_its_baseline(tiny_ensemble):
     assert sum(o.startswith("phi(z=") for o in tested) >= 8
     assert res.cases[CASE].changed == [] and res.cases[CASE].seeds[0] == 1001
     assert all(r.now.n == 2 for r in res.rows if r.verdict != "untested")
+    assert res.cases[CASE].mode == "statistical" and "runs were given" in res.cases[CASE].why
+
+
+@pytest.mark.slow
+def test_an_unchanged_check_of_the_baseline_is_exact_here(liggghts_bin, tmp_path):
+    """Exact mode where the provenance matches (one seed rerun: every dump and observable
+    equal), else the statistical fallback with one fresh realization, saying why."""
+    from analysis.regress.exact import provenance_diff, provenance_now
+
+    cb = load_baseline(BASELINES).cases[CASE]
+    assert cb.exact is not None and len(cb.exact.realizations) == cb.n
+    diff = provenance_diff(cb.exact.provenance, provenance_now(liggghts_bin))
+    res = check(BASELINES, 1, runs_root=tmp_path / "runs", binary=liggghts_bin,
+                cache_dir=tmp_path / ".cache")
+    cc = res.cases[CASE]
+    if diff:  # another machine or binary: the statistical mode, and the check says why
+        assert cc.mode == "statistical" and diff[0] in cc.why, (diff, cc.why)
+        assert res.exact_rows == [] and res.rows
+        return
+    assert cc.mode == "exact" and cc.seeds == cb.seeds[:1]
+    assert res.passed, "\n".join(res.notes() + res.table_lines())
+    assert cc.input_differs == [] and cc.changed == []
+    assert all(r.verdict == "identical" for r in res.exact_rows)
+    assert res.exact_rows[0].note == "18 files identical"
 
 
 @pytest.mark.slow
