@@ -37,16 +37,17 @@ The two-sided p-values of all observables of a check (every case of the baseline
 Holm-corrected (:func:`holm`, written out below: scipy has no Holm step-down and statsmodels is
 not a dependency), so that the probability of flagging at least one observable when nothing
 changed (the family-wise false-alarm rate) is at most ``alpha``.  The t-tests assume roughly
-normal realization-to-realization scatter; ``splitbottom bench regress`` measures the actual
-false-alarm rate.
+normal realization-to-realization scatter; ``splitbottom bench regress`` and ``splitbottom
+bench regress_power`` measure the actual false-alarm rate (per observable, on DEM).
 
 Spread
     For every Student row with spread on both sides, :func:`spread_p` is the one-sided F-test
     p-value of "the check's variance exceeds the baseline's" (``F = s_c² / s_b²`` with
     ``(n_c - 1, n_b - 1)`` degrees of freedom).  Below :data:`SPREAD_P` the check notes that
     the baseline's spread is implausibly small against the check's: the t-test, its α and its
-    stated power assume one normal scatter, which a bimodal observable (w_s of
-    ``tiny_spheres_straight``) breaks.  Under normal scatter a note appears for a fraction
+    stated power assume one normal scatter, which a bimodal observable breaks (w_s of
+    ``tiny_spheres_straight`` looked bimodal over 9 seeds, but not over 19: Shapiro-Wilk
+    p = 0.0096 -> 0.165, see :doc:`/dem/regress`).  Under normal scatter a note appears for a fraction
     :data:`SPREAD_P` of the observables (tested).  It cannot see two ensembles that each fall
     into one mode with a small spread: that looks like a shift of the mean.
 """
