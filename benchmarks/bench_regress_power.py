@@ -2,27 +2,30 @@
 
 For baselines of M = 2, 4, 8 realizations of a preset (default ``tiny_spheres_straight``; the
 first M of 8 realizations, the seeds ``regress record`` would use) and checks of N = 1, 2, 4
-fresh realizations of the unchanged case and of three changes — friction 0.5 → 0.3, Young's
-modulus 5e6 → 2e7 Pa, drive speed 0.02 → 0.04 m/s — it prints, per (change, M, N): whether
-the statistical check (alpha, Holm) flags the change and by which observables, and for the key
-observables (w_s, the drive's force, the sheared bulk packing fraction) the change the check
-states it detects with 80 % power, the shift actually measured and the power the formula
-gives for that shift (:func:`analysis.regress.stats.power`, with the baseline's spread).
+fresh realizations of the unchanged case and of four changes — friction 0.5 → 0.3 and 0.5 →
+0.05, Young's modulus 5e6 → 2e7 Pa, drive speed 0.02 → 0.04 m/s — it prints, per (change, M,
+N): whether the statistical check (alpha, Holm) flags the change and by which observables, and
+for the key observables (w_s, the drive's force, the sheared bulk packing fraction) the change
+the check states it detects with 80 % power, the shift actually measured and the power the
+formula gives for that shift (:func:`analysis.regress.stats.power`, with the baseline's
+spread).
 
-Every run is a content-addressed, resumable run directory under ``-o DIR/runs`` (an
-interrupted benchmark started again runs only what is missing), one LIGGGHTS process at a
-time.  8 + 4 x 4 = 24 tiny runs (~15 s of LIGGGHTS and ~5 s of analysis each on one core);
-``--quick`` is a smoke run (M = 2, N = 1, one change: 3 runs).
+Every run is a content-addressed, resumable run directory under ``-o DIR/runs`` (an interrupted
+benchmark started again runs only what is missing), one LIGGGHTS process at a time. 8 + 5 x 4 =
+28 tiny runs (~10 s of LIGGGHTS and ~3 s of analysis each on one core: 7 CPU-minutes in all,
+measured); ``--quick`` is a smoke run (M = 2, N = 1, one change: 3 runs).
 
-False alarms: the unchanged case's rows are one check each; the false-alarm rate per
-observable is measured over many checks drawn from the pool of unchanged realizations (the
-baseline's max(M) and the unchanged check's max(N), all distinct seeds): for each (M, N),
-``--splits`` random disjoint draws of M baseline and N check realizations, the fraction in
-which the observable's own p < alpha (a per-observable test at alpha) and in which Holm flags
-it, and the fraction of draws with any flag (the family-wise rate, at most alpha if the t-test's
-assumptions hold).  The draws share realizations, so they are not independent: with P pooled
-realizations there are at most P / (M + N) disjoint checks, and a rate is known only to about
-its binomial error for that many (stated in the output).
+False alarms: the unchanged case's rows are one check each; the false-alarm rate per observable
+is measured over many checks drawn from the pool of unchanged realizations (the baseline's
+max(M) and the unchanged check's max(N), all distinct seeds): for each (M, N), ``--splits``
+random disjoint draws of M baseline and N check realizations, the fraction in which the
+observable's own p < alpha (a per-observable test at alpha) and in which Holm flags it, and the
+fraction of draws with any flag (the family-wise rate, at most alpha if the t-test's
+assumptions hold). For comparison, the median and 95th percentile of the first fraction for an
+observable with normal scatter in a pool of the same size (400 simulated pools). The draws
+share realizations, so they are not independent: with P pooled realizations there are at most P
+/ (M + N) disjoint checks, and a rate is known only to about its binomial error for that many
+(stated in the output).
 
 Outputs: ``DIR/power_table.csv``, ``DIR/false_alarms.csv`` and the JSON result under
 ``benchmarks/results/``.
@@ -88,8 +91,8 @@ def _row(label: str, m: int, n: int, rows, alpha: float) -> dict:
     return out
 
 
-def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int,
-                 seed: int = 0) -> tuple[list[dict], list[dict]]:
+def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int, seed: int = 0,
+                 reference_pools: int = 400) -> tuple[list[dict], list[dict]]:
     """False-alarm rates of the statistical check of unchanged realizations (the module
     docstring): ``(per_observable, family)`` rows for every (M, N) with M + N <= len(pool)."""
     from analysis.regress.stats import compare, summarise
@@ -116,8 +119,10 @@ def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int,
                         flagged[r.observable] = flagged.get(r.observable, 0) + (
                             r.verdict == "REGRESSION")
             indep = len(pool) // (m + n)
+            med, p95 = normal_reference(len(pool), m, n, alpha, splits, reference_pools)
             family.append({"M": m, "N": n, "draws": splits, "independent_checks": indep,
-                           "family_wise": any_flag / splits, "alpha": alpha})
+                           "family_wise": any_flag / splits, "alpha": alpha,
+                           "normal p<alpha median": med, "normal p<alpha p95": p95})
             for k, t in tested.items():
                 per_obs.append({"M": m, "N": n, "observable": k, "draws": t,
                                 "p<alpha": below[k] / t, "flagged (Holm)": flagged[k] / t,
@@ -125,18 +130,42 @@ def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int,
     return per_obs, family
 
 
+def normal_reference(size: int, m: int, n: int, alpha: float, draws: int, pools: int = 400,
+                     seed: int = 1) -> tuple[float, float]:
+    """Median and 95th percentile of the fraction of ``draws`` (M baseline, N check, disjoint)
+    from a pool of ``size`` normal values in which the pooled Student test gives p < alpha:
+    what :func:`false_alarms` reads for an observable with normal scatter, given that the
+    draws share one pool (vectorised; df = M + N - 2)."""
+    from scipy import stats
+
+    rng = np.random.default_rng(seed)
+    frac = np.empty(pools)
+    for k in range(pools):
+        v = rng.normal(size=size)
+        idx = np.argsort(rng.random((draws, size)), axis=1)
+        a, b = v[idx[:, :m]], v[idx[:, m:m + n]]
+        ss = (a.var(axis=1, ddof=1) * (m - 1) if m > 1 else 0.0) + \
+             (b.var(axis=1, ddof=1) * (n - 1) if n > 1 else 0.0)
+        sp = np.sqrt(ss / (m + n - 2))
+        t = (b.mean(axis=1) - a.mean(axis=1)) / (sp * np.sqrt(1 / m + 1 / n))
+        frac[k] = np.mean(2 * stats.t.sf(np.abs(t), m + n - 2) < alpha)
+    return float(np.median(frac)), float(np.percentile(frac, 95))
+
+
 def _print_false_alarms(per_obs: list[dict], family: list[dict], alpha: float) -> None:
     fo = pd.DataFrame(per_obs)
     keys = [k for k in (*KEYS, "gamma_final") if k in set(fo["observable"])]
     wide = fo.pivot_table(index=["M", "N"], columns="observable", values="p<alpha")
     worst = fo.loc[fo.groupby(["M", "N"])["p<alpha"].idxmax()].set_index(["M", "N"])
-    out = pd.DataFrame(family).set_index(["M", "N"])[["independent_checks", "family_wise"]]
+    out = pd.DataFrame(family).set_index(["M", "N"])[[
+        "independent_checks", "family_wise", "normal p<alpha median", "normal p<alpha p95"]]
     out = out.join(wide[keys].add_prefix("p<a: ")).join(
         worst[["observable", "p<alpha"]].rename(columns={"observable": "worst",
                                                          "p<alpha": "p<a: worst"}))
     print(f"false alarms of the unchanged case (draws from the pooled unchanged "
           f"realizations; alpha = {alpha}; 'p<a' = fraction of draws with the observable's "
-          f"own p < alpha, expected alpha):")
+          f"own p < alpha, expected alpha; 'normal p<alpha': that fraction for an observable "
+          f"with normal scatter and a pool of this size, median and 95th percentile):")
     with pd.option_context("display.width", 250, "display.max_columns", 40):
         print(out.to_string(float_format=lambda v: f"{v:.3g}"))
 

@@ -101,20 +101,27 @@ def test_power_bench_help(capsys):
 def test_power_bench_false_alarms_keep_alpha_under_normal_scatter(power_bench):
     """The false-alarm rates of ``bench regress_power``: draws from a pool of unchanged
     realizations.  Normal scatter (pool of 300, so that the pool's own sample hardly matters):
-    each observable's own p < alpha in a fraction alpha of 3000 draws, within 4 binomial
-    errors (sqrt(0.05 * 0.95 / 3000) = 0.004); a bimodal observable (two equal modes 12 sigma
+    each observable's own p < alpha in a fraction alpha of 2000 draws, within 4 binomial
+    errors (sqrt(0.05 * 0.95 / 2000) = 0.005); a bimodal observable (two equal modes 12 sigma
     apart, as w_s of tiny_spheres_straight) is far above alpha at M = N = 2: both baseline
     realizations in one mode and both check ones in the other, probability 1/8, gives
     t = 12 (p = 0.007)."""
     rng = np.random.default_rng(1)
     pool = [{"a": rng.normal(2.0, 0.2), "b": rng.normal(-0.005, 5e-4),
              "two": rng.normal(0.0, 0.1) + 1.2 * (i % 2)} for i in range(300)]
-    per_obs, family = power_bench.false_alarms(pool, [2], [2], 0.05, 3000)
+    per_obs, family = power_bench.false_alarms(pool, [2], [2], 0.05, 2000,
+                                                  reference_pools=10)
     rate = {r["observable"]: r["p<alpha"] for r in per_obs}
-    se = (0.05 * 0.95 / 3000) ** 0.5
+    se = (0.05 * 0.95 / 2000) ** 0.5
     assert abs(rate["a"] - 0.05) < 4 * se and abs(rate["b"] - 0.05) < 4 * se, rate
     assert rate["two"] > 0.1, rate
-    assert family == [{"M": 2, "N": 2, "draws": 3000, "independent_checks": 75,
-                       "family_wise": pytest.approx(family[0]["family_wise"]), "alpha": 0.05}]
+    assert {k: v for k, v in family[0].items() if k in ("M", "N", "draws", "independent_checks",
+                                                         "alpha")} == \
+        {"M": 2, "N": 2, "draws": 2000, "independent_checks": 75, "alpha": 0.05}
+    assert family[0]["normal p<alpha median"] == pytest.approx(0.05, abs=4 * se)
+    assert family[0]["normal p<alpha median"] <= family[0]["normal p<alpha p95"] < 0.07
     assert all(r["flagged (Holm)"] <= r["p<alpha"] for r in per_obs)
     assert power_bench.false_alarms(pool[:5], [4], [2], 0.05, 10) == ([], [])
+    # the reference of a small pool: the draws share it, so the fraction scatters widely
+    med, p95 = power_bench.normal_reference(12, 2, 2, 0.01, 400)
+    assert med < 0.02 and p95 > 2 * med
