@@ -27,7 +27,8 @@ share realizations, so they are not independent: with P pooled realizations ther
 / (M + N) disjoint checks, and a rate is known only to about its binomial error for that many
 (stated in the output).
 
-Outputs: ``DIR/power_table.csv``, ``DIR/false_alarms.csv`` and the JSON result under
+Outputs: ``DIR/power_table.csv``, ``DIR/false_alarms.csv`` (per observable),
+``DIR/false_alarm_family.csv`` (family-wise, normal reference) and the JSON result under
 ``benchmarks/results/``.
 """
 
@@ -120,7 +121,8 @@ def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int, seed: int 
                             r.verdict == "REGRESSION")
             indep = len(pool) // (m + n)
             med, p95 = normal_reference(len(pool), m, n, alpha, splits, reference_pools)
-            family.append({"M": m, "N": n, "draws": splits, "independent_checks": indep,
+            family.append({"M": m, "N": n, "pool": len(pool), "draws": splits,
+                           "independent_checks": indep,
                            "family_wise": any_flag / splits, "alpha": alpha,
                            "normal p<alpha median": med, "normal p<alpha p95": p95})
             for k, t in tested.items():
@@ -234,6 +236,8 @@ def main(argv=None) -> int:
             index=False, float_format=lambda v: f"{v:.3g}"))
     per_obs, family = false_alarms(pool, args.m, args.n, args.alpha, args.splits)
     pd.DataFrame(per_obs).to_csv(root / "false_alarms.csv", index=False, float_format="%.4g")
+    pd.DataFrame(family).to_csv(root / "false_alarm_family.csv", index=False,
+                                float_format="%.4g")
     _print_false_alarms(per_obs, family, args.alpha)
     path = write_result("regress_power_table", {
         "table": table, "false_alarm_family": family, "false_alarm_observables": per_obs,
@@ -241,7 +245,8 @@ def main(argv=None) -> int:
                   "alpha": args.alpha, "gamma_points": gammas, "splits": args.splits,
                   "pooled_unchanged": len(pool)}}, args=args, quick=args.quick,
         started=started)
-    print(f"wrote {root / 'power_table.csv'}, {root / 'false_alarms.csv'}; result: {path}")
+    print(f"wrote {root / 'power_table.csv'}, {root / 'false_alarms.csv'}, "
+          f"{root / 'false_alarm_family.csv'}; result: {path}")
     return 0
 
 

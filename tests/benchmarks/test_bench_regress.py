@@ -115,9 +115,9 @@ def test_power_bench_false_alarms_keep_alpha_under_normal_scatter(power_bench):
     se = (0.05 * 0.95 / 2000) ** 0.5
     assert abs(rate["a"] - 0.05) < 4 * se and abs(rate["b"] - 0.05) < 4 * se, rate
     assert rate["two"] > 0.1, rate
-    assert {k: v for k, v in family[0].items() if k in ("M", "N", "draws", "independent_checks",
-                                                         "alpha")} == \
-        {"M": 2, "N": 2, "draws": 2000, "independent_checks": 75, "alpha": 0.05}
+    assert {k: v for k, v in family[0].items() if k in ("M", "N", "pool", "draws",
+                                                         "independent_checks", "alpha")} == \
+        {"M": 2, "N": 2, "pool": 300, "draws": 2000, "independent_checks": 75, "alpha": 0.05}
     assert family[0]["normal p<alpha median"] == pytest.approx(0.05, abs=4 * se)
     assert family[0]["normal p<alpha median"] <= family[0]["normal p<alpha p95"] < 0.07
     assert all(r["flagged (Holm)"] <= r["p<alpha"] for r in per_obs)
