@@ -12,7 +12,7 @@ spread).
 
 Every run is a content-addressed, resumable run directory under ``-o DIR/runs`` (an interrupted
 benchmark started again runs only what is missing), one LIGGGHTS process at a time. 8 + 5 x 4 =
-28 tiny runs (~10 s of LIGGGHTS and ~3 s of analysis each on one core: 7 CPU-minutes in all,
+28 tiny runs (~10 s of LIGGGHTS and ~3 s of analysis each on one core: 6.3 CPU-minutes in all,
 measured); ``--quick`` is a smoke run (M = 2, N = 1, one change: 3 runs).
 
 False alarms: the unchanged case's rows are one check each; the false-alarm rate per observable
