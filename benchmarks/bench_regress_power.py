@@ -17,15 +17,15 @@ measured); ``--quick`` is a smoke run (M = 2, N = 1, one change: 3 runs).
 
 False alarms: the unchanged case's rows are one check each; the false-alarm rate per observable
 is measured over many checks drawn from the pool of unchanged realizations (the baseline's
-max(M) and the unchanged check's max(N), all distinct seeds): for each (M, N), ``--splits``
-random disjoint draws of M baseline and N check realizations, the fraction in which the
-observable's own p < alpha (a per-observable test at alpha) and in which Holm flags it, and the
-fraction of draws with any flag (the family-wise rate, at most alpha if the t-test's
-assumptions hold). For comparison, the median and 95th percentile of the first fraction for an
-observable with normal scatter in a pool of the same size (400 simulated pools). The draws
-share realizations, so they are not independent: with P pooled realizations there are at most P
-/ (M + N) disjoint checks, and a rate is known only to about its binomial error for that many
-(stated in the output).
+max(M) and the unchanged check's max(N), and those of ``--pool-runs``; all distinct seeds): for
+each (M, N), ``--splits`` random disjoint draws of M baseline and N check realizations, the
+fraction in which the observable's own p < alpha (a per-observable test at alpha) and in which
+Holm flags it, and the fraction of draws with any flag (the family-wise rate, at most alpha if
+the t-test's assumptions hold). For comparison, the median and 95th percentile of the first
+fraction for an observable with normal scatter in a pool of the same size (400 simulated
+pools). The draws share realizations, so they are not independent: with P pooled realizations
+there are at most P / (M + N) disjoint checks, and a rate is known only to about its binomial
+error for that many (stated in the output).
 
 Outputs: ``DIR/power_table.csv``, ``DIR/false_alarms.csv`` (per observable),
 ``DIR/false_alarm_family.csv`` (family-wise, normal reference) and the JSON result under
@@ -132,6 +132,28 @@ def false_alarms(pool: list[dict], ms, ns, alpha: float, splits: int, seed: int 
     return per_obs, family
 
 
+def extra_unchanged(roots, base_case, seen: set[str], gammas) -> list[dict]:
+    """Observables of the completed realizations under ``roots`` (runs roots holding ensemble
+    directories, or ensemble directories) of the unchanged ``base_case`` (same physics, any
+    seed) whose case hash is not in ``seen`` (distinct seeds only; ``seen`` is updated)."""
+    from analysis.regress.baseline import case_key
+    from analysis.regress.workflow import _observe_all, _rows, _run_dirs_of
+    from dem_cases.case import Case
+    from dem_cases.ensemble import is_ensemble_dir
+
+    key, dirs = case_key(base_case), []
+    for root in map(Path, roots):
+        ens = [root] if is_ensemble_dir(root) else sorted(
+            p for p in root.iterdir() if p.is_dir() and is_ensemble_dir(p))
+        for d in _run_dirs_of(ens):
+            c = Case.from_toml(d / "case.toml")
+            if case_key(c) == key and c.hash() not in seen:
+                seen.add(c.hash())
+                dirs.append(d)
+    _observe_all(dirs, None)
+    return _rows(dirs, gammas)
+
+
 def normal_reference(size: int, m: int, n: int, alpha: float, draws: int, pools: int = 400,
                      seed: int = 1) -> tuple[float, float]:
     """Median and 95th percentile of the fraction of ``draws`` (M baseline, N check, disjoint)
@@ -191,6 +213,9 @@ def main(argv=None) -> int:
     ap.add_argument("--changes", nargs="+", choices=list(CHANGES), default=list(CHANGES),
                     metavar="CHANGE", help="; ".join(CHANGES))
     ap.add_argument("--alpha", type=float, default=0.01, help="family-wise rate (Holm)")
+    ap.add_argument("--pool-runs", nargs="+", type=Path, default=[], metavar="DIR",
+                    help="more realizations of the unchanged preset (runs roots or ensemble "
+                    "directories, e.g. a `regress record`'s) for the false-alarm pool")
     ap.add_argument("--splits", type=int, default=400,
                     help="draws per (M, N) for the false-alarm rates (default 400)")
     ap.add_argument("--quick", action="store_true", help="smoke run (3 runs)")
@@ -210,6 +235,7 @@ def main(argv=None) -> int:
     gammas = gamma_points([r.get("gamma_final", math.nan) for r in first])
     base_rows = _rows(base_dirs, gammas)
     table, pool = [], list(base_rows)
+    seen = {Case.from_toml(d / "case.toml").hash() for d in base_dirs}
     for label in args.changes:
         j = list(CHANGES).index(label)  # its seed block does not depend on --changes
         case = _changed(base_case, CHANGES[label])
@@ -219,6 +245,7 @@ def main(argv=None) -> int:
         rows_c = _rows(dirs, gammas)
         if label == "none":
             pool += rows_c
+            seen |= {Case.from_toml(d / "case.toml").hash() for d in dirs}
         for m in args.m:
             b = {"c": summarise(base_rows[:m])}
             for n in args.n:
@@ -234,6 +261,11 @@ def main(argv=None) -> int:
     with pd.option_context("display.width", 250, "display.max_columns", 40):
         print(df.drop(columns=[c for c in df if c.endswith(" z")]).to_string(
             index=False, float_format=lambda v: f"{v:.3g}"))
+    if args.pool_runs:
+        extra = extra_unchanged(args.pool_runs, base_case, seen, gammas)
+        print(f"false-alarm pool: {len(pool)} + {len(extra)} realizations from "
+              f"{', '.join(map(str, args.pool_runs))}", flush=True)
+        pool += extra
     per_obs, family = false_alarms(pool, args.m, args.n, args.alpha, args.splits)
     pd.DataFrame(per_obs).to_csv(root / "false_alarms.csv", index=False, float_format="%.4g")
     pd.DataFrame(family).to_csv(root / "false_alarm_family.csv", index=False,
@@ -243,7 +275,8 @@ def main(argv=None) -> int:
         "table": table, "false_alarm_family": family, "false_alarm_observables": per_obs,
         "setup": {"preset": args.preset, "m": args.m, "n": args.n, "changes": args.changes,
                   "alpha": args.alpha, "gamma_points": gammas, "splits": args.splits,
-                  "pooled_unchanged": len(pool)}}, args=args, quick=args.quick,
+                  "pooled_unchanged": len(pool),
+                  "pool_runs": [str(p) for p in args.pool_runs]}}, args=args, quick=args.quick,
         started=started)
     print(f"wrote {root / 'power_table.csv'}, {root / 'false_alarms.csv'}, "
           f"{root / 'false_alarm_family.csv'}; result: {path}")
