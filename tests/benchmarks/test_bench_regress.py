@@ -125,3 +125,23 @@ def test_power_bench_false_alarms_keep_alpha_under_normal_scatter(power_bench):
     # the reference of a small pool: the draws share it, so the fraction scatters widely
     med, p95 = power_bench.normal_reference(12, 2, 2, 0.01, 400)
     assert med < 0.02 and p95 > 2 * med
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_power_bench_pools_only_distinct_unchanged_realizations(power_bench, tiny_ensemble):
+    """``--pool-runs``: the realizations of the unchanged preset under a runs root or an
+    ensemble directory, each seed once, none of another case (real runs: the session's two
+    tiny realizations, analysed here if they are not yet)."""
+    from dem_cases.case import Case
+
+    ens = tiny_ensemble.ensemble_dir
+    base = Case.from_preset("tiny_spheres_straight")
+    seen: set[str] = set()
+    rows = power_bench.extra_unchanged([ens, ens.parent], base, seen, [0.1])
+    assert len(rows) == 2 and len(seen) == 2  # the runs root finds the same two again
+    assert all(np.isfinite(r["w_s"]) and "w(gamma=0.10)" in r for r in rows)
+    first = Case.from_toml(tiny_ensemble.run_dirs[0] / "case.toml").hash()
+    assert len(power_bench.extra_unchanged([ens], base, {first}, [])) == 1
+    other = power_bench._changed(base, {"material": {"friction": 0.3}})
+    assert power_bench.extra_unchanged([ens], other, set(), []) == []
