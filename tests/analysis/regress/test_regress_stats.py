@@ -164,9 +164,10 @@ def test_spread_note_rate_on_normal_noise(n_b, n_c):
 
 
 def test_spread_note_on_a_bimodal_observable():
-    """A two-mode observable (w_s of tiny_spheres_straight: modes ~1.6 d and ~2.3 d, each
-    with ~0.05 d scatter): a 4-realization baseline from one mode against 4 check
-    realizations from both is noted far more often than SPREAD_P."""
+    """A two-mode observable (as w_s of tiny_spheres_straight looked over 9 seeds, though not
+    over 19: modes ~1.6 d and ~2.3 d, each with ~0.05 d scatter): a 4-realization baseline
+    from one mode against 4 check realizations from both is noted far more often than
+    SPREAD_P."""
     rng = np.random.default_rng(11)
     found = 0
     for _ in range(400):
