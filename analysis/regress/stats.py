@@ -47,9 +47,9 @@ Spread
     the baseline's spread is implausibly small against the check's: the t-test, its α and its
     stated power assume one normal scatter, which a bimodal observable breaks (w_s of
     ``tiny_spheres_straight`` looked bimodal over 9 seeds, but not over 19: Shapiro-Wilk
-    p = 0.0096 -> 0.165, see :doc:`/dem/regress`).  Under normal scatter a note appears for a fraction
-    :data:`SPREAD_P` of the observables (tested).  It cannot see two ensembles that each fall
-    into one mode with a small spread: that looks like a shift of the mean.
+    p = 0.0096 -> 0.165, see :doc:`/dem/regress`).  Under normal scatter a note appears for a
+    fraction :data:`SPREAD_P` of the observables (tested).  It cannot see two ensembles that
+    each fall into one mode with a small spread: that looks like a shift of the mean.
 """
 
 from __future__ import annotations
