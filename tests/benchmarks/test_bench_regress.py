@@ -7,6 +7,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from scipy import stats
 
@@ -95,3 +96,52 @@ def test_power_bench_changes_and_rows(power_bench):
 def test_power_bench_help(capsys):
     assert main(["bench", "regress_power", "--help"]) == 0
     assert "power" in capsys.readouterr().out.lower()
+
+
+def test_power_bench_false_alarms_keep_alpha_under_normal_scatter(power_bench):
+    """The false-alarm rates of ``bench regress_power``: draws from a pool of unchanged
+    realizations.  Normal scatter (pool of 300, so that the pool's own sample hardly matters):
+    each observable's own p < alpha in a fraction alpha of 2000 draws, within 4 binomial
+    errors (sqrt(0.05 * 0.95 / 2000) = 0.005); a bimodal observable (two equal modes 12 sigma
+    apart, as w_s of tiny_spheres_straight) is far above alpha at M = N = 2: both baseline
+    realizations in one mode and both check ones in the other, probability 1/8, gives
+    t = 12 (p = 0.007)."""
+    rng = np.random.default_rng(1)
+    pool = [{"a": rng.normal(2.0, 0.2), "b": rng.normal(-0.005, 5e-4),
+             "two": rng.normal(0.0, 0.1) + 1.2 * (i % 2)} for i in range(300)]
+    per_obs, family = power_bench.false_alarms(pool, [2], [2], 0.05, 2000,
+                                                  reference_pools=10)
+    rate = {r["observable"]: r["p<alpha"] for r in per_obs}
+    se = (0.05 * 0.95 / 2000) ** 0.5
+    assert abs(rate["a"] - 0.05) < 4 * se and abs(rate["b"] - 0.05) < 4 * se, rate
+    assert rate["two"] > 0.1, rate
+    assert {k: v for k, v in family[0].items() if k in ("M", "N", "pool", "draws",
+                                                         "independent_checks", "alpha")} == \
+        {"M": 2, "N": 2, "pool": 300, "draws": 2000, "independent_checks": 75, "alpha": 0.05}
+    assert family[0]["normal p<alpha median"] == pytest.approx(0.05, abs=4 * se)
+    assert family[0]["normal p<alpha median"] <= family[0]["normal p<alpha p95"] < 0.07
+    assert all(r["flagged (Holm)"] <= r["p<alpha"] for r in per_obs)
+    assert power_bench.false_alarms(pool[:5], [4], [2], 0.05, 10) == ([], [])
+    # the reference of a small pool: the draws share it, so the fraction scatters widely
+    med, p95 = power_bench.normal_reference(12, 2, 2, 0.01, 400)
+    assert med < 0.02 and p95 > 2 * med
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_power_bench_pools_only_distinct_unchanged_realizations(power_bench, tiny_ensemble):
+    """``--pool-runs``: the realizations of the unchanged preset under a runs root or an
+    ensemble directory, each seed once, none of another case (real runs: the session's two
+    tiny realizations, analysed here if they are not yet)."""
+    from dem_cases.case import Case
+
+    ens = tiny_ensemble.ensemble_dir
+    base = Case.from_preset("tiny_spheres_straight")
+    seen: set[str] = set()
+    rows = power_bench.extra_unchanged([ens, ens.parent], base, seen, [0.1])
+    assert len(rows) == 2 and len(seen) == 2  # the runs root finds the same two again
+    assert all(np.isfinite(r["w_s"]) and "w(gamma=0.10)" in r for r in rows)
+    first = Case.from_toml(tiny_ensemble.run_dirs[0] / "case.toml").hash()
+    assert len(power_bench.extra_unchanged([ens], base, {first}, [])) == 1
+    other = power_bench._changed(base, {"material": {"friction": 0.3}})
+    assert power_bench.extra_unchanged([ens], other, set(), []) == []
