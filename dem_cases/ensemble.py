@@ -67,6 +67,7 @@ from .ensembledir import (
     status_lines,
 )
 from .errors import DEMRunError, RunDirError
+from .rundir import LOCK_FILE
 from .runner import run_case
 
 __all__ = [
@@ -89,7 +90,6 @@ __all__ = [
 
 #: case seeds live in [1, SEED_MODULUS]; the modulus is prime (2^31 - 1)
 SEED_MODULUS = 2**31 - 1
-LOCK_FILE = ".lock"
 
 
 # ---- seeds and cases ---------------------------------------------------------------------------

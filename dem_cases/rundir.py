@@ -31,6 +31,7 @@ from .case import Case
 from .errors import RunDirError
 
 __all__ = [
+    "LOCK_FILE",
     "RUN_JSON",
     "RunDir",
     "PackingCache",
@@ -41,6 +42,9 @@ __all__ = [
 ]
 
 RUN_JSON = "run.json"
+#: the lock file of a run directory (dem_cases.runner) and of an ensemble directory
+#: (dem_cases.ensemble): a filelock held while a process runs it
+LOCK_FILE = ".lock"
 SCHEMA_VERSION = 1
 _FRAME_RE = re.compile(r"^(?P<kind>.+)\.(?P<step>\d+)\.txt$")
 _RESTART_RE = re.compile(r"^(?P<prefix>restart|settle)\.(?P<step>\d+)\.bin$")

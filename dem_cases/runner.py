@@ -45,7 +45,7 @@ from .liggghts.process import (
     set_processors,
 )
 from .liggghts.restart import RestartInfo, last_good_restart, verify_restart
-from .rundir import PackingCache, RunDir, default_run_dir
+from .rundir import LOCK_FILE, PackingCache, RunDir, default_run_dir
 from .state import RunState, StageState
 
 __all__ = [
@@ -85,7 +85,6 @@ CASE_V_COLUMNS = ("vmax", "v_vmax")
 #: blow-up limit: speeds beyond this multiple of the case's characteristic velocity
 V_LIMIT_FACTOR = 10.0
 V_LIMIT_FLOOR = 1.0  # m/s
-LOCK_FILE = ".lock"
 
 
 @dataclass
