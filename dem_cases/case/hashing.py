@@ -20,6 +20,13 @@ MODEL_VERSION = 2
 #: a ``run 0`` (version 1 restarts could hold a body whose centre had crossed the periodic
 #: boundary since the last reneighbouring; LIGGGHTS deletes such a body when it reads them)
 MULTISPHERE_PACKING_VERSION = 2
+#: enters the case hash of cases with ``protocol.reverse`` only: 2 = the reverse stage drives
+#: the bottom with a fix of its own ID (``drive_reverse``).  Version 1 re-declared the shear
+#: stage's ``fix drive ... move``, whose original coordinates and time origin LIGGGHTS restores
+#: from the restart, so the driven bottom jumped by about a grain diameter (2.4 mm in
+#: ``tiny_spheres_straight_reversal``) in the first step after the reversal and kicked the
+#: packing (kinetic energy per grain ×60).  Forward cases keep their hashes.
+REVERSE_VERSION = 2
 
 
 def case_hash(params: dict, timestep: float) -> str:
@@ -45,6 +52,8 @@ def case_hash(params: dict, timestep: float) -> str:
     d.pop("realizations", None)
     d["timestep"] = timestep
     d["model_version"] = MODEL_VERSION
+    if d.get("protocol", {}).get("reverse"):
+        d["reverse_version"] = REVERSE_VERSION
     return canonical_digest(d)
 
 

@@ -196,8 +196,11 @@ def test_reverse_stage_turns_the_drive_around(rendered):
     assert c.protocol["reverse"]
     rev = commands(rendered["tiny_spheres_cylinder"]["reverse"])
     assert rev[first_index(rev, "^read_restart")].split()[1] == "restart/shear.end.restart"
-    assert any(re.match(r"fix\s+drive basemoving move rotate 0.0 0.0 0.0 0.0 0.0 -1.0 ", ln)
+    assert any(re.match(r"fix\s+drive_reverse basemoving move rotate 0.0 0.0 0.0 0.0 0.0 -1.0 ", ln)
                for ln in rev)
+    # not the shear stage's fix ID: LIGGGHTS would restore that fix move's original
+    # coordinates and time origin from the restart, and the bottom would jump at the reversal
+    assert not any(re.match(r"fix\s+drive\s", ln) for ln in rev)
     assert f"reset_timestep  {c.shear_steps}" in rev
     assert f"run             {c.shear_steps + c.reverse_steps} upto" in rev
     assert "write_restart   restart/reverse.end.restart" in rev
