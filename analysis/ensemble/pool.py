@@ -367,7 +367,8 @@ def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
     n = ens.n_pairs
     if st_ok:
         gamma_frames = np.concatenate([[0.0], cumulative_strain(
-            ens.x, pooled["surface"]["u"], y0_s, w_s, ens.geometry)])
+            ens.x, pooled["surface"]["u"], y0_s, w_s, ens.geometry,
+            ens.params.get("gamma_accumulation", "net"))])
     else:
         gamma_frames = np.full(n + 1, np.nan)
     gamma_frames = gamma_frames + _gamma0(ens, gamma_frames)

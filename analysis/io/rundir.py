@@ -19,8 +19,8 @@ from pathlib import Path
 from dem_cases.rundir import RunDir, present_names, read_run_json
 
 __all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS",
-           "RUN_JSON_KEYS", "branch_inputs", "default_dump_output", "find_inputs",
-           "flatten_run_json", "is_run_dir", "is_surface_dump_name", "is_surface_kind",
+           "REVERSE_ACCUMULATION", "RUN_JSON_KEYS", "branch_inputs", "default_dump_output",
+           "find_inputs", "flatten_run_json", "is_run_dir", "is_surface_dump_name", "is_surface_kind",
            "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
@@ -141,6 +141,12 @@ def _dump_kind(dumps: dict) -> str:
 
 #: the branches of a run: the forward shear and, with ``protocol.reverse``, the reversed one
 BRANCHES = ("forward", "reverse")
+#: γ of the reversed branch: the strain path length Σ_k |Δγ_k| (CellParams.gamma_accumulation).
+#: After the reversal the surface zone can keep shearing the old way for some pairs (the
+#: calibration beads' ensemble at H = 15.6 d: its first 5 reversed pairs, Δγ = -0.054 ...
+#: -0.005, docs/science/claims.rst), and the net |Σ Δγ| then first grows, falls back to 0
+#: and grows again; the path length counts the strain the zone underwent since the reversal.
+REVERSE_ACCUMULATION = "path"
 
 
 def branch_inputs(run_dir, branch: str = "forward") -> tuple[str, dict]:
@@ -151,7 +157,8 @@ def branch_inputs(run_dir, branch: str = "forward") -> tuple[str, dict]:
     ``reverse_``), γ counted from the reversal (``shear_start_step`` = the reverse stage's
     first step) and the drive's sign flipped (``geometry.speed`` or
     ``geometry.angular_velocity``), so that the normalised profiles D = u / drive rise from 0
-    to 1 as the forward ones do.
+    to 1 as the forward ones do; γ is the strain path length (``gamma_accumulation =
+    "path"``, :data:`REVERSE_ACCUMULATION`: Σ_k |Δγ_k| of the pairs, never decreasing).
 
     Parameters
     ----------
@@ -201,6 +208,7 @@ def branch_inputs(run_dir, branch: str = "forward") -> tuple[str, dict]:
     for key in ("speed", "angular_velocity", "slider_speed", "omega"):
         if isinstance(out.get(key), (int, float)):
             out[key] = -float(out[key])
+    out["gamma_accumulation"] = REVERSE_ACCUMULATION
     return str(path / kinds[kind]), out
 
 

@@ -112,6 +112,11 @@ class CellParams(ConfigModel):
         ``density_profiles.csv``, ``density_height.csv``), since the missing grains below
         would make it far too small; φ needs the grains dump (``output.dumps`` with
         ``"bulk"``).
+    gamma_accumulation : {"net", "path"}
+        How the pairs' strains add up (:func:`~analysis.observables.profiles.cumulative_strain`):
+        ``net`` (default), the zone strain of the displacement since the start; ``path``, the
+        sum of each pair's |zone strain| (never decreasing; the reversed branch's,
+        :func:`~analysis.io.rundir.branch_inputs`).
     """
 
     positional: ClassVar[int] = 3
@@ -148,6 +153,8 @@ class CellParams(ConfigModel):
         "must be a non-empty list of atom types"))
     bin_correction: bool = Field(True, json_schema_extra=_allowed("must be true or false"))
     complete_dump: bool = Field(True, json_schema_extra=_allowed("must be true or false"))
+    gamma_accumulation: Literal["net", "path"] = Field(
+        "net", json_schema_extra=_allowed("must be 'net' or 'path'"))
 
     @classmethod
     def invalid_message(cls, name: str, value) -> str:
@@ -232,4 +239,8 @@ class CellParams(ConfigModel):
         dict
             The fields.
         """
-        return self.model_dump()
+        d = self.model_dump()
+        # a field added later enters only when set, so the analyses made before stay current
+        if d["gamma_accumulation"] == "net":
+            del d["gamma_accumulation"]
+        return d

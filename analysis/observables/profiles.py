@@ -36,6 +36,7 @@ __all__ = [
     "CylinderProfile",
     "StraightProfile",
     "binned_mean",
+    "ACCUMULATIONS",
     "cumulative_strain",
     "fit_zone",
     "match_displacements",
@@ -499,7 +500,12 @@ class CylinderProfile(_ZoneProfile):
         return self.compute(dtheta_disk=dtheta_disk, **_frame_args(frame0, frame1))
 
 
-def cumulative_strain(centres, increments, y0_s, w_s, geometry="straight"):
+#: how the strain of consecutive increments adds up (:func:`cumulative_strain`)
+ACCUMULATIONS = ("net", "path")
+
+
+def cumulative_strain(centres, increments, y0_s, w_s, geometry="straight",
+                      accumulation="net"):
     """The paper's strain γ after each step, from incremental displacement profiles.
 
     Parameters
@@ -513,14 +519,23 @@ def cumulative_strain(centres, increments, y0_s, w_s, geometry="straight"):
         Centre and width of the stationary zone.
     geometry : {"straight", "cylinder"}
         The cylinder's local strain is ``r ∂(Δθ)/∂r``.
+    accumulation : {"net", "path"}
+        ``net``: ``|Σ_k Δγ_k|``, the zone strain of the displacement since the first frame
+        (the forward branch's rule).  ``path``: ``Σ_k |Δγ_k|``, the strain path length, which
+        never decreases (the reversed branch's rule: a zone that still moves the old way
+        after the drive reversed adds strain instead of taking it back).  The two agree while
+        every increment shears the zone the same way.
 
     Returns
     -------
     numpy.ndarray, shape (nsteps,)
-        ``|γ|`` accumulated up to and including each step (dimensionless).
+        γ accumulated up to and including each step (dimensionless, ≥ 0).
     """
     if geometry not in ("straight", "cylinder"):
         raise ValueError(f"geometry must be 'straight' or 'cylinder', got {geometry!r}")
+    if accumulation not in ACCUMULATIONS:
+        raise ValueError(f"accumulation must be one of {list(ACCUMULATIONS)}, got "
+                         f"{accumulation!r}")
     x = np.asarray(centres, float)
     inc = np.atleast_2d(np.asarray(increments, float)).copy()
     if inc.shape[-1] != x.size:
@@ -530,6 +545,11 @@ def cumulative_strain(centres, increments, y0_s, w_s, geometry="straight"):
         if good.sum() < 2:
             raise ValueError("every step needs at least two non-empty bins to define a strain")
         row[~good] = np.interp(x[~good], x[good], row[good])
+    if accumulation == "path":  # zone_strain is linear: the strain of each increment
+        local = local_strain(x, inc)
+        if geometry == "cylinder":
+            local = local * x
+        return np.cumsum(np.abs(zone_strain(x, local, y0_s, w_s)))
     cum = np.cumsum(inc, axis=0)
     local = local_strain(x, cum)
     if geometry == "cylinder":

@@ -394,7 +394,8 @@ class ShearSeries(Observable):
         x = 0.5 * (self.edges[1:] + self.edges[:-1])
         n_pairs = len(pair_rows)
         y0_s, w_s, stat_fit = self._stationary_zone(x, n_pairs)
-        gamma = cumulative_strain(x, np.array(increments), y0_s, w_s, p.geometry)
+        gamma = cumulative_strain(x, np.array(increments), y0_s, w_s, p.geometry,
+                                  p.gamma_accumulation)
         gamma0 = self._gamma_before_first_frame(gamma[0], pair_rows[0])
         gamma_frames = gamma0 + np.concatenate([[0.0], gamma])
         if p.profile == "cumulative":  # a profile since the start belongs to its end

@@ -157,6 +157,27 @@ def test_linear_shear_gives_its_strain():
     np.testing.assert_allclose(cumulative_strain(y, incs, 0.0, 3.0), 0.05 * np.arange(1, 5))
 
 
+def test_net_and_path_strain_of_a_reversal():
+    """Two increments one way, then three the other: the net strain goes 1, 2, 1, 0, 1 (its
+    |Σ|), the path length 1 ... 5 (Σ|·|, never decreasing); both agree while the sign holds,
+    also in the cylinder (local strain r ∂Δθ/∂r)."""
+    y = np.linspace(-10, 10, 21)
+    sign = np.array([1, 1, -1, -1, -1])
+    incs = 0.05 * sign[:, None] * y[None, :]
+    np.testing.assert_allclose(cumulative_strain(y, incs, 0.0, 3.0),
+                               0.05 * np.array([1, 2, 1, 0, 1]), atol=1e-12)
+    np.testing.assert_allclose(cumulative_strain(y, incs, 0.0, 3.0, accumulation="path"),
+                               0.05 * np.arange(1, 6))
+    r = np.linspace(1, 11, 21)
+    rot = 0.05 * np.log(r)[None, :] * np.ones((3, 1))  # r ∂θ/∂r = 0.05 per step
+    for acc in ("net", "path"):
+        np.testing.assert_allclose(
+            cumulative_strain(r, rot, 6.0, 3.0, "cylinder", acc), 0.05 * np.arange(1, 4),
+            rtol=5e-3)  # the finite-difference gradient of log r: 0.3 %
+    with pytest.raises(ValueError, match="accumulation must be one of"):
+        cumulative_strain(y, incs, 0.0, 3.0, accumulation="abs")
+
+
 def test_surface_layer_follows_a_sloped_surface():
     # simple cubic pile whose height rises with y: 5 layers at y<0, 8 layers at y>=0
     xs, ys, zs = np.meshgrid(np.arange(8) + 0.5, np.arange(-10, 10) + 0.5, np.arange(8) + 0.5,
