@@ -48,9 +48,9 @@ def test_claims_pipeline_on_a_tiny_reversal_ensemble(tmp_path, liggghts_bin, cap
     # (it starts again from 0: its first pair far below the forward branch's end)
     assert rev["gamma [1]"].iloc[0] < 0.5 * fwd["gamma [1]"].iloc[-1]
     assert (rev["n_realizations"] == 2).all() and rev["surface: ok"].sum() >= 3
-    # (not asserted: a monotonic γ. In this tiny soft cell the slider-side surface grains keep
-    # moving forward during the first reversed pair, so |γ| from the signed pooled increments
-    # first grows, then falls back: see docs/science/claims.rst, "The reversed branch")
+    # γ of the reversed branch is the strain path length: it only grows (with the bottom's
+    # jump at the reversal, fixed, it read 0.10, 0.19, 0.15, 0.08, ...: docs/science/claims.rst)
+    assert (np.diff(rev["gamma [1]"]) > 0).all(), rev["gamma [1]"].tolist()
     m = json.loads((tmp_path / "out" / "claims.json").read_text())
     assert m["materials"][0]["reversed"] is True and "H/d = 68" in m["depth_note"]
     assert (tmp_path / "out" / "reversal.png").is_file()
