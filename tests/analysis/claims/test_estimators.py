@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import binom
 
 from analysis.claims import estimators as est
 from analysis.claims import synthetic as sc
@@ -98,24 +99,81 @@ def test_forward_estimators_bias_and_coverage():
             assert 0.70 <= cov <= P_T7 + COV_TOL, cov
 
 
-@pytest.mark.slow
-def test_reversal_jump_and_plateau_bias_and_coverage():
-    rng = np.random.default_rng(15)
+#: the seeds of the reversal coverage test: the first ten, by rule (not chosen by outcome)
+REVERSAL_SEEDS = range(10)
+
+
+def _reversal_coverage(seeds):
+    """The truths of the jump and the contrast, and per seed the (value, err) of M synthetic
+    ensembles of N realizations."""
     fw, rv = sc.forward_mean(), sc.reverse_mean()
     nff, nfr = sc.noise_free(fw), sc.noise_free(rv)
-    pairs = [sc.paired_sets(fw, rv, rng, N) for _ in range(M)]
     jump = lambda r, f: est.reversal_jump(r.gamma, r.w, f.gamma, f.w)  # noqa: E731
-    truth = jump(nfr, nff)
-    assert truth > 0
-    m, sd, err, cov = _stats(jump, [(r, f) for f, r in pairs], truth)
-    _check_bias(m, sd, err, truth)
-    assert abs(cov - P_T7) <= COV_TOL, cov
     contrast = lambda r: est.reversal_contrast(r.gamma, r.w)  # noqa: E731
-    truth = contrast(nfr)
-    assert truth == pytest.approx(1.5, rel=0.05)  # flat plateau, then a fall of 1.5 d per unit γ
-    m, sd, err, cov = _stats(contrast, [(r,) for _, r in pairs], truth)
-    _check_bias(m, sd, err, truth)
-    assert abs(cov - P_T7) <= COV_TOL, cov
+    values = {"jump": [], "contrast": []}
+    for seed in seeds:
+        rng = np.random.default_rng(seed)
+        pairs = [sc.paired_sets(fw, rv, rng, N) for _ in range(M)]
+        for name, fn, args in (("jump", jump, [(r, f) for f, r in pairs]),
+                               ("contrast", contrast, [(r,) for _, r in pairs])):
+            values[name].append(np.array([(m.value, m.err) for m in
+                                          (jackknife_measure(fn, *a) for a in args)]))
+    return {"jump": jump(nfr, nff), "contrast": contrast(nfr)}, values
+
+
+def _report(seeds=range(200)) -> None:
+    """Print the per-seed coverage statistics quoted in the reversal test (about 7 min)."""
+    truths, values = _reversal_coverage(seeds)
+    for name, per_seed in values.items():
+        cov = np.array([np.mean(np.abs(v[:, 0] - truths[name]) <= 2 * v[:, 1])
+                        for v in per_seed])
+        bad = np.flatnonzero(np.abs(cov - P_T7) > COV_TOL)
+        print(f"{name}: {len(cov)} seeds x {M}: per-seed coverage mean {cov.mean():.4f}, sd "
+              f"{cov.std(ddof=1):.4f} (binomial {math.sqrt(P_T7 * (1 - P_T7) / M):.4f}); "
+              f"{len(cov) - bad.size} in P_T7 ± {COV_TOL:.3f}; outside: "
+              f"{dict(zip(bad.tolist(), cov[bad].round(3).tolist(), strict=True))}")
+
+
+def _seed_band_probability(p: float, m: int, tol: float) -> float:
+    """P(|k/m − p| ≤ tol) for k ~ Binomial(m, p): one seed's chance to pass the band."""
+    lo, hi = math.ceil((p - tol) * m - 1e-9), math.floor((p + tol) * m + 1e-9)
+    return float(binom.cdf(hi, m, p) - binom.cdf(lo - 1, m, p))
+
+
+@pytest.mark.slow
+def test_reversal_jump_and_plateau_bias_and_coverage():
+    """Coverage of the reversal jump and the plateau contrast over the ten seeds
+    :data:`REVERSAL_SEEDS`, M = 300 ensembles each.
+
+    One seed's coverage is Binomial(300, p)/300; with p = P(|t_7| < 2) it lies in the band
+    P_T7 ± COV_TOL (3 binomial sd) with probability q = 0.9973 (exact binomial,
+    :func:`_seed_band_probability`), so a correct estimator fails one seed in about 370.
+    Measured over seeds 0–199 (``python -m tests.analysis.claims.test_estimators``): the
+    contrast's per-seed coverage has mean 0.9152 and sd 0.0162 (binomial: 0.0162), 199 of 200
+    seeds in the band (seed 12: 0.860, the one that made an earlier version of this test pick
+    its seed); the jump's mean 0.9143, sd 0.0170, 198 of 200 in the band (0.54 outside
+    expected).  The test requires (a) at least 9 of the 10 seeds in the band — ≥ 2 of 10 fail
+    with probability 1 − F_Binom(1; 10, 1 − q) = 3.2e-4 when the errors are right — and (b) the
+    pooled coverage over the 3000 ensembles within 3 of its binomial sd (±0.015) of P_T7,
+    which fails a correct estimator with probability 0.27 % and a jackknife covering 0.88
+    (6.7 pooled sd low) almost surely."""
+    truths, values = _reversal_coverage(REVERSAL_SEEDS)
+    assert truths["jump"] > 0
+    assert truths["contrast"] == pytest.approx(1.5, rel=0.05)  # flat, then a fall of 1.5 d/γ
+    q = _seed_band_probability(P_T7, M, COV_TOL)
+    assert q == pytest.approx(0.9973, abs=1e-4)
+    k = len(REVERSAL_SEEDS)
+    assert 1 - binom.cdf(1, k, 1 - q) < 1e-3  # (a)'s false-failure rate, stated above
+    pooled_tol = 3 * math.sqrt(P_T7 * (1 - P_T7) / (k * M))
+    for name, per_seed in values.items():
+        truth = truths[name]
+        cov = np.array([np.mean(np.abs(v[:, 0] - truth) <= 2 * v[:, 1]) for v in per_seed])
+        assert np.sum(np.abs(cov - P_T7) <= COV_TOL) >= k - 1, (name, cov)
+        v = np.concatenate(per_seed)
+        assert np.isfinite(v).all()
+        assert abs(np.mean(np.abs(v[:, 0] - truth) <= 2 * v[:, 1]) - P_T7) <= pooled_tol, name
+        assert abs(v[:, 0].mean() - truth) <= 0.25 * v[:, 1].mean() \
+            + 3 * v[:, 0].std() / math.sqrt(v.shape[0]), name
 
 
 @pytest.mark.slow
@@ -156,3 +214,7 @@ def test_combine_propagates_independent_errors():
     draws = rng.normal(2, 0.1, 20000) / rng.normal(4, 0.2, 20000)
     assert r.err == pytest.approx(draws.std(), rel=0.03)  # MC sd of the sd: 0.5 %·√2
     assert math.isnan(combine(lambda x: x, Measured(1.0, math.nan)).err)
+
+
+if __name__ == "__main__":
+    _report()
