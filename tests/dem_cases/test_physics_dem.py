@@ -252,6 +252,15 @@ def test_reverse_turns_the_core_back(runs):
     assert profile[0] > 0.3, profile
     assert profile[0] > profile[1] > -0.05, profile
     assert rev["ngrain"].min() == case.n_grains
+    # no kick at the reversal: a reverse stage that re-declared the shear stage's `fix drive`
+    # got its original coordinates and time origin back from the restart, and the bottom
+    # jumped in the first step (the straight tiny case: 2.4 mm).  Max kinetic energy per grain
+    # over the first reversed frame interval / over the last forward one, measured: 52.5 and
+    # 18.8 with the jump (tiny_spheres_straight_reversal), 1.27 and 1.00 without, 2.0 here
+    shear = thermo(run_dir / "log.shear")
+    late = shear["kegrain"][shear["Step"] >= shear["Step"].max() - case.dump_every].max()
+    first = rev["kegrain"][rev["Step"] <= case.shear_steps + case.dump_every].max()
+    assert first < 5 * late, (first, late)
 
 
 @pytest.mark.slow
