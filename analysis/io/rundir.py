@@ -20,8 +20,8 @@ from dem_cases.rundir import RunDir, present_names, read_run_json
 
 __all__ = ["BRANCHES", "DEFAULT_DUMP_PATTERNS", "DUMP_PREFERENCE", "OLD_FLAT_KEYS",
            "REVERSE_ACCUMULATION", "RUN_JSON_KEYS", "branch_inputs", "default_dump_output",
-           "find_inputs", "flatten_run_json", "is_run_dir", "is_surface_dump_name", "is_surface_kind",
-           "read_run_json"]
+           "find_inputs", "flatten_run_json", "is_run_dir", "is_surface_dump_name",
+           "is_surface_kind", "read_run_json"]
 
 #: Keys of a run directory's ``run.json`` that :meth:`CellParams.from_mapping` reads.
 RUN_JSON_KEYS = {

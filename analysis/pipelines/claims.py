@@ -31,13 +31,14 @@ from analysis.claims.table import MATERIALS, Material, claims_table
 from analysis.outputs import open_output
 from analysis.pipelines.analyze import analyze_ensemble
 from dem_cases.case import Case
+from dem_cases.case.hashing import case_hash
 from dem_cases.ensemble import EnsembleDir, default_ensemble_dir, is_ensemble_dir, run_ensemble
 from dem_cases.rundir import read_run_json
 from splitbase.files import atomic_write_text, write_json
 from splitbase.provenance import describe_input, provenance
 
-__all__ = ["DEPTH_NOTE", "PRESETS", "ClaimsResult", "display_table", "markdown",
-           "missing_commands", "rst", "run_claims"]
+__all__ = ["DEPTH_NOTE", "OLD_REVERSAL", "PRESETS", "ClaimsResult", "display_table",
+           "markdown", "missing_commands", "reversal_input", "rst", "run_claims"]
 
 #: the reversal presets of the claims' ensembles
 PRESETS = {"beads": "calib_glass_beads_straight_reversal",
@@ -86,6 +87,24 @@ def _ensemble_for(name: str, given: Mapping, presets: Mapping, runs_root: Path, 
     return path if is_ensemble_dir(path) else None
 
 
+#: the materials row of a reversed branch run with an input of before REVERSE_VERSION 2
+OLD_REVERSAL = ("made before dem_cases REVERSE_VERSION 2: the driven bottom jumped at the "
+                "reversal (docs/science/claims.rst, 'The reversed branch'); run it again")
+
+
+def reversal_input(ed: EnsembleDir) -> str:
+    """``current``; :data:`OLD_REVERSAL` when the ensemble's recorded case hash is the one
+    its case had before :data:`dem_cases.case.hashing.REVERSE_VERSION` (the reverse stage
+    re-declared the shear stage's drive fix); else a line naming both hashes."""
+    recorded = (ed.load().get("case") or {}).get("hash")
+    case = ed.case()
+    if recorded in (None, case.hash()):
+        return "current"
+    if recorded == case_hash(case.to_dict(), case.timestep, reverse_version=None):
+        return OLD_REVERSAL
+    return f"case hash {recorded} recorded, {case.hash()} now (another model version)"
+
+
 def _has_reverse(ed: EnsembleDir) -> bool:
     recs = [r for r in ed.records() if r["status"] == "completed"]
     return bool(recs) and all(
@@ -99,6 +118,8 @@ def _material(path: Path, out: Path, notify) -> tuple[Material, dict]:
     fwd, _ = analyze_ensemble(ed.path, out / "forward", overwrite=True,
                               realization_root=out / "realizations" / "forward")
     rev = None
+    if _has_reverse(ed) and reversal_input(ed) != "current":
+        notify(f"{path}: reversed branch {OLD_REVERSAL}")
     if _has_reverse(ed):
         rev, _ = analyze_ensemble(ed.path, out / "reverse", overwrite=True, branch="reverse",
                                   realization_root=out / "realizations" / "reverse")
@@ -130,6 +151,7 @@ def _summary(ed: EnsembleDir, m: Material, fwd) -> dict:
     row = {"ensemble": str(ed.path), "case": case.name, "geometry": case.kind,
            "H/d": case.geometry["fill_height"] / case.d, "N": m.forward.n,
            "reversed": m.reverse is not None,
+           "reverse_input": reversal_input(ed) if m.reverse is not None else "",
            "gamma_max": float(fwd.pooled.gamma_frames[-1]),
            "gamma_of_w0": float(m.forward.full.gamma[:est.N_START].mean())
            if m.forward.full.gamma.size else math.nan}

@@ -29,7 +29,8 @@ MULTISPHERE_PACKING_VERSION = 2
 REVERSE_VERSION = 2
 
 
-def case_hash(params: dict, timestep: float) -> str:
+def case_hash(params: dict, timestep: float, reverse_version: int | None = REVERSE_VERSION
+              ) -> str:
     """12 hex digits of the canonical parameters (name, description, realizations excluded).
 
     Parameters
@@ -38,6 +39,8 @@ def case_hash(params: dict, timestep: float) -> str:
         :meth:`Case.to_dict` (defaults filled, lengths in metres, None fields omitted).
     timestep : float
         The case's timestep (s).
+    reverse_version : int or None
+        :data:`REVERSE_VERSION` (None: the hash a reversal case had before it, version 1).
 
     Returns
     -------
@@ -52,8 +55,8 @@ def case_hash(params: dict, timestep: float) -> str:
     d.pop("realizations", None)
     d["timestep"] = timestep
     d["model_version"] = MODEL_VERSION
-    if d.get("protocol", {}).get("reverse"):
-        d["reverse_version"] = REVERSE_VERSION
+    if d.get("protocol", {}).get("reverse") and reverse_version is not None:
+        d["reverse_version"] = reverse_version
     return canonical_digest(d)
 
 

@@ -177,8 +177,8 @@ def test_presets_listed_with_size_and_runtime():
     infos = {p.name: p for p in list_presets()}
     tiny = [n for n in infos if n.startswith("tiny_")]
     assert sorted(tiny) == ["tiny_rods_cylinder", "tiny_rods_straight",
-                            "tiny_rods_straight_reversal", "tiny_spheres_cylinder", "tiny_spheres_straight",
-                            "tiny_spheres_straight_reversal"]
+                            "tiny_rods_straight_reversal", "tiny_spheres_cylinder",
+                            "tiny_spheres_straight", "tiny_spheres_straight_reversal"]
     for n in tiny:
         assert 100 <= infos[n].n_grains <= 800, (n, infos[n].n_grains)
     for info in infos.values():
