@@ -141,11 +141,13 @@ def _dump_kind(dumps: dict) -> str:
 
 #: the branches of a run: the forward shear and, with ``protocol.reverse``, the reversed one
 BRANCHES = ("forward", "reverse")
-#: γ of the reversed branch: the strain path length Σ_k |Δγ_k| (CellParams.gamma_accumulation).
+#: γ of the reversed branch: the strain path length ``Σ_k |Δγ_k|``
+#: (CellParams.gamma_accumulation).
 #: After the reversal the surface zone can keep shearing the old way for some pairs (the
-#: calibration beads' ensemble at H = 15.6 d: its first 5 reversed pairs, Δγ = -0.054 ...
-#: -0.005, docs/science/claims.rst), and the net |Σ Δγ| then first grows, falls back to 0
-#: and grows again; the path length counts the strain the zone underwent since the reversal.
+#: calibration beads' ensemble at H = 15.6 d, run with the bottom's jump at the reversal: its
+#: first four pooled reversed pairs, Δγ = -0.052 ... -0.016, docs/science/claims.rst), and the
+#: net ``|Σ Δγ|`` then first grows, falls back to 0 and grows again; the path length counts
+#: the strain the zone underwent since the reversal.
 REVERSE_ACCUMULATION = "path"
 
 
@@ -158,7 +160,7 @@ def branch_inputs(run_dir, branch: str = "forward") -> tuple[str, dict]:
     first step) and the drive's sign flipped (``geometry.speed`` or
     ``geometry.angular_velocity``), so that the normalised profiles D = u / drive rise from 0
     to 1 as the forward ones do; γ is the strain path length (``gamma_accumulation =
-    "path"``, :data:`REVERSE_ACCUMULATION`: Σ_k |Δγ_k| of the pairs, never decreasing).
+    "path"``, :data:`REVERSE_ACCUMULATION`: ``Σ_k |Δγ_k|`` of the pairs, never decreasing).
 
     Parameters
     ----------

@@ -115,7 +115,7 @@ class CellParams(ConfigModel):
     gamma_accumulation : {"net", "path"}
         How the pairs' strains add up (:func:`~analysis.observables.profiles.cumulative_strain`):
         ``net`` (default), the zone strain of the displacement since the start; ``path``, the
-        sum of each pair's |zone strain| (never decreasing; the reversed branch's,
+        sum of each pair's ``|zone strain|`` (never decreasing; the reversed branch's,
         :func:`~analysis.io.rundir.branch_inputs`).
     """
 
