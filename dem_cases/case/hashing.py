@@ -20,9 +20,17 @@ MODEL_VERSION = 2
 #: a ``run 0`` (version 1 restarts could hold a body whose centre had crossed the periodic
 #: boundary since the last reneighbouring; LIGGGHTS deletes such a body when it reads them)
 MULTISPHERE_PACKING_VERSION = 2
+#: enters the case hash of cases with ``protocol.reverse`` only: 2 = the reverse stage drives
+#: the bottom with a fix of its own ID (``drive_reverse``).  Version 1 re-declared the shear
+#: stage's ``fix drive ... move``, whose original coordinates and time origin LIGGGHTS restores
+#: from the restart, so the driven bottom jumped by about a grain diameter (2.4 mm in
+#: ``tiny_spheres_straight_reversal``) in the first step after the reversal and kicked the
+#: packing (kinetic energy per grain ×60).  Forward cases keep their hashes.
+REVERSE_VERSION = 2
 
 
-def case_hash(params: dict, timestep: float) -> str:
+def case_hash(params: dict, timestep: float, reverse_version: int | None = REVERSE_VERSION
+              ) -> str:
     """12 hex digits of the canonical parameters (name, description, realizations excluded).
 
     Parameters
@@ -31,6 +39,8 @@ def case_hash(params: dict, timestep: float) -> str:
         :meth:`Case.to_dict` (defaults filled, lengths in metres, None fields omitted).
     timestep : float
         The case's timestep (s).
+    reverse_version : int or None
+        :data:`REVERSE_VERSION` (None: the hash a reversal case had before it, version 1).
 
     Returns
     -------
@@ -45,6 +55,8 @@ def case_hash(params: dict, timestep: float) -> str:
     d.pop("realizations", None)
     d["timestep"] = timestep
     d["model_version"] = MODEL_VERSION
+    if d.get("protocol", {}).get("reverse") and reverse_version is not None:
+        d["reverse_version"] = reverse_version
     return canonical_digest(d)
 
 
