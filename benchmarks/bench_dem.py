@@ -25,7 +25,10 @@ each variant once (a smoke test).
 shear steps of input variants (neighbour skin, ``neigh_modify every``, atom sorting,
 ``communicate vel``, each dump, thermo, ``fix check/timestep/gran``, the timestep) on short
 segments from one sheared state, with LIGGGHTS' own Pair/Neigh/Comm/Output/Other breakdown;
-5. the timestep pushed to ``--factors`` × the automatic one until a segment goes wrong.
+5. the timestep pushed to ``--factors`` × the automatic one until a segment goes wrong;
+``--sections 6``: whole realizations of ``--margin-preset`` at those factors, each ensemble
+checked by ``regress check --statistical`` against ``--baseline``.  Runs without section 1
+are recorded as ``dem_inputs``.
 
 Speed is printed, never asserted; every printed figure is also written as JSON under
 ``benchmarks/results/`` (see ``_results.py``).
