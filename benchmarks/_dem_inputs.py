@@ -60,7 +60,8 @@ def parse_timing(log: Path) -> dict:
         ``loop_s``, ``steps``, ``atoms``, seconds per :data:`TIMING` entry (lower-case keys),
         ``neigh_builds`` and ``dangerous_builds``.
     """
-    text = log.read_text()
+    # LIGGGHTS logs are not always valid UTF-8 (a smoke run once held a stray byte)
+    text = log.read_text(errors="replace")
     blocks = [m for m in re.finditer(r"Loop time of ([\d.eE+-]+) on \d+ procs for (\d+) steps "
                                      r"with (\d+) atoms", text) if int(m.group(2)) > 0]
     if not blocks:
@@ -81,7 +82,7 @@ def parse_timing(log: Path) -> dict:
 def parse_thermo(log: Path) -> dict:
     """The shear run's thermo rows: lost grains, largest KE per grain and speed, mean force."""
     rows, cols = [], None
-    for line in log.read_text().splitlines():
+    for line in log.read_text(errors="replace").splitlines():
         s = line.split()
         if s[:2] == ["Step", "Atoms"]:
             cols = s
@@ -108,7 +109,7 @@ def overlaps(frame: Path, length: float, d: float) -> dict:
     (periodic along x with period ``length``)."""
     from scipy.spatial import cKDTree
 
-    lines = frame.read_text().splitlines()
+    lines = frame.read_text(errors="replace").splitlines()
     start = next(i for i, s in enumerate(lines) if s.startswith("ITEM: ATOMS")) + 1
     a = np.loadtxt(lines[start:], ndmin=2)
     xyz, r = a[:, 1:4], a[:, 4]
@@ -185,7 +186,7 @@ def run_segment(case, state: Path, run_dir: Path, exe: str, edits=()) -> dict:
         shutil.rmtree(run_dir)
     path = render_stage(case, "shear", run_dir, read_restart=Path("restart/settled.restart"),
                         start_step=0)
-    text = _edit(path.read_text(), edits)
+    text = _edit(path.read_text(errors="replace"), edits)
     # one frame of every grain at the end (after the timed run) for the overlaps
     text += ("\ndump            final flow custom 1 final.txt id x y z radius\n"
              "run             0\nundump          final\n")
@@ -198,7 +199,8 @@ def run_segment(case, state: Path, run_dir: Path, exe: str, edits=()) -> dict:
     cpu = _child_cpu() - c0
     out = {"returncode": proc.returncode, "cpu_s": cpu, "dt_s": case.timestep}
     if proc.returncode != 0 or not (run_dir / "final.txt").is_file():
-        err = [s for s in (run_dir / "log.shear").read_text().splitlines() if "ERROR" in s]
+        log = (run_dir / "log.shear").read_text(errors="replace")
+        err = [s for s in log.splitlines() if "ERROR" in s]
         out["error"] = err[-1] if err else f"liggghts exited {proc.returncode}"
         return out
     out.update(parse_timing(run_dir / "log.shear"))
