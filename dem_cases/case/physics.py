@@ -54,8 +54,9 @@ GRAVITY = 9.81
 #: the automatic timestep's fractions of the Rayleigh and the Hertz time: 1.5x the former
 #: (0.10, 0.04), the point of the accuracy study (docs/dem/accuracy.rst, "Timestep") that agreed
 #: with 0.5x and 1x within the seed noise at 33 % less CPU; checked again with the new inputs by
-#: ``regress check --statistical`` of tiny_spheres_straight and one calib_glass_beads_straight
-#: realization against its ensemble (docs/benchmarks.rst, "LIGGGHTS inputs")
+#: ``regress check --statistical`` of tiny_spheres_straight and two calib_glass_beads_straight
+#: realizations against its ensemble (docs/benchmarks.rst, "LIGGGHTS inputs"): w_s unchanged,
+#: the drive force +8.5 % at p = 0.07 (not resolved)
 DT_RAYLEIGH_FRACTION = 0.15
 DT_HERTZ_FRACTION = 0.06
 #: the refusal threshold: half the smallest timestep at which a run was measured to go wrong.
