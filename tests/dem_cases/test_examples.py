@@ -10,10 +10,8 @@ from dem_cases.case import Case
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: case file -> (hash of realization 0, realizations): docs/science/calibration.rst quotes
-#: the 8-realization ensemble of this case (measured 2026-12-22 as fc9f852fc030, with the
-#: automatic timestep of then, 9.29e-06 s; the file now pins that dt, which changes the hash
-#: but not the simulation; only the neighbour skin of the rendered inputs differs)
-MEASURED = {"case_glass_beads_deep24.toml": ("45dec3788d16", 8)}
+#: the 8-realization ensemble of this case (measured 2026-12-22)
+MEASURED = {"case_glass_beads_deep24.toml": ("fc9f852fc030", 8)}
 
 
 @pytest.mark.parametrize("name", sorted(MEASURED))
@@ -36,6 +34,5 @@ def test_the_deep_example_differs_from_the_calibration_preset_only_in_depth_shea
     assert diff == {"geometry", "protocol", "realizations"}, diff
     assert {k for k in ex["geometry"] if ex["geometry"][k] != pre["geometry"][k]} == {
         "fill_height"}
-    # dt: the example pins the timestep its ensemble ran with (see MEASURED)
-    assert {k for k in ex["protocol"] if ex["protocol"][k] != pre["protocol"].get(k)} == {
-        "shear_displacement", "dt"}
+    assert {k for k in ex["protocol"] if ex["protocol"][k] != pre["protocol"][k]} == {
+        "shear_displacement"}

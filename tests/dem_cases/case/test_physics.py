@@ -24,7 +24,7 @@ def test_timestep_is_documented_fraction_of_rayleigh_and_hertz():
     t_r = reference_rayleigh(0.001, 2500.0, 5e6, 0.45)
     assert math.isclose(c.rayleigh_time, t_r, rel_tol=1e-12)
     assert c.hertz_time > 0
-    assert math.isclose(c.timestep, min(0.15 * t_r, 0.06 * c.hertz_time), rel_tol=5e-3)
+    assert math.isclose(c.timestep, min(0.1 * t_r, 0.04 * c.hertz_time), rel_tol=5e-3)
     assert c.timestep <= c.timestep_limit
 
 
