@@ -235,10 +235,12 @@ def input_variants(case) -> list[tuple[str, dict, list]]:
     prev_dt = {"protocol": {"dt": previous_timestep(case)}}
     variants = [(f"as rendered (skin {NEIGHBOR_SKIN_D:g} d, dt {case.timestep:.3g})", {}, []),
                 (f"previous: skin {PREVIOUS_SKIN_D:g} d + dt {previous_timestep(case):.3g}",
-                 prev_dt, [_skin(case, PREVIOUS_SKIN_D)]),
-                (f"previous dt {previous_timestep(case):.3g} only", prev_dt, [])]
+                 prev_dt, [_skin(case, PREVIOUS_SKIN_D)])]
+    if previous_timestep(case) != case.timestep:
+        variants.append((f"previous dt {previous_timestep(case):.3g} only", prev_dt, []))
     for f in (PREVIOUS_SKIN_D, 1.0, 0.1, 0.05):
-        variants.append((f"skin {f:g} d", {}, [_skin(case, f)]))
+        if f != PREVIOUS_SKIN_D or previous_timestep(case) != case.timestep:
+            variants.append((f"skin {f:g} d", {}, [_skin(case, f)]))
     variants += [
         ("neigh_modify every 5 check yes", {},
          [(every, "neigh_modify    every 5 delay 0 check yes")]),
@@ -253,9 +255,10 @@ def input_variants(case) -> list[tuple[str, dict, list]]:
         ("dumps: none", {}, [(r"^dump\s+surface .*$", ""), (r"^dump_modify\s+surface .*$", "")]),
         ("dumps: surface + bulk", {"output": {"dumps": ["surface", "bulk"]}}, []),
         ("dumps: surface + contacts", {"output": {"dumps": ["surface", "contacts"]}}, []),
-        (f"dt {2 * previous_timestep(case):.3g} (2x previous)",
-         {"protocol": {"dt": 2 * previous_timestep(case)}}, []),
     ]
+    for f in (1.5, 2.0):
+        variants.append((f"dt {f * previous_timestep(case):.3g} ({f:g}x previous)",
+                         {"protocol": {"dt": f * previous_timestep(case)}}, []))
     return variants
 
 
