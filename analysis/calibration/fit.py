@@ -543,6 +543,11 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)
+    if len(table) > 1:  # a profile over H̃: what its measured coverage says
+        from analysis.calibration.posterior import coverage_note
+
+        if note := coverage_note("profile"):
+            notes.append(note)
     a = iv["a_d"]["best"]
     verdict.height(H, best_row["mismatch_lattice"], best_row["sigma_mismatch"],
                    cfg.height_tolerance_sigma, cfg.max_height_mismatch,

@@ -140,6 +140,9 @@ def test_coverage_note_names_the_posterior_intervals_that_are_not_calibrated(mon
                                               "strain_scale": 0.5})
     note = P.coverage_note()
     assert "not calibrated for σ_r/m_r, s" in note
-    assert "σ_r/m_r 0.89" in note and "s 0.50" in note and "a 0.74" in note
+    assert "σ_r/m_r 0.89 (wider than stated)" in note and "s 0.50 (narrower" in note
+    assert "a 0.74" in note
     monkeypatch.setattr(P, "MEASURED_COV68", {"a_d": 0.7, "ratio": 0.6})
     assert P.coverage_note() == ""
+    monkeypatch.setattr(P, "MEASURED_COV68_PROFILE", {"a_d": 0.61, "ratio": 0.80})
+    assert "profile's intervals are not calibrated for σ_r/m_r" in P.coverage_note("profile")
