@@ -18,24 +18,26 @@
      - 0.38
      - —
      - 3.1
-     - 0.371 [0.335, 0.407]
+     - 0.05, ≤ 0.456 (95 %, one-sided)
      - off
-     - 5.2, ≥ 4.5 (95 %, one-sided)
-     - 3, ≤ 3.47 (95 %, one-sided)
-     - 0.696 [0.561, 0.831]
-     - 2.5
+     - 7.8, ≥ 4.18 (95 %, one-sided)
+     - 2, ≤ 3.73 (95 %, one-sided)
+     - 0.374 [0.299, 0.755]
+     - 1.1
      - 4
    * - corundum
      - 0.33
      - 1
      - 1.95
-     - not calibrated yet
-     -  
-     -  
-     -  
-     -  
-     -  
-     -  
+     - 0.05, ≤ 0.419 (95 %, one-sided)
+     - off
+     - 7.8, ≥ 3.67 (95 %, one-sided)
+     - 2, ≤ 4.25 (95 %, one-sided)
+     - 0.445 [0.291, 0.616]
+     - 1.09
+     - 4
 
-- silica gel beads: demo_glass_beads_straight (the glass beads of calib_glass_beads_straight: spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 2.5; fitted from γ ≥ 0.05), 4 realizations; splitbottom calibrate demo_out/dem/demo_glass_beads_straight -o cal/beads15 (2026-12-24, the profile over H̃)
-- corundum: not re-calibrated with the profile: the former single-lattice calibration (docs/science/calibrations/corundum.json: σ_r/m_r = 0.263 ± 0.18, a = 4.18 ± 1.2 d at the scanned range's lowest lattice H̃ = 4, widths by the former weighted-erf estimator) is withdrawn; its ensemble is not on disk
+- silica gel beads: demo_glass_beads_straight (the glass beads of calib_glass_beads_straight: spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 2.5; fitted from γ ≥ 0.05), 4 realizations; splitbottom calibrate demo_out/dem/demo_glass_beads_straight -o cal/beads15 (2026-12-24, every lattice H̃ = 2 … 15 scanned)
+- corundum: corundum_h15_s30 (irregular 4-sphere clumps, H/d = 15.6, straight cell, 30 d of drive, γ up to 3.2; a case file of the corundum preset's material), 4 realizations; splitbottom calibrate ENSEMBLE -o cal/corundum15 (2026-12-24, every lattice H̃ = 2 … 15 scanned)
+
+The paper's comparison: a_beads / a_corundum = 1.00, 95 % box [0.54, 2.13] (coverage ≥ 90 %; 68 % box [0.64, 1.27]); the paper's 1.59 lies inside it. Not determined by the data: its lower (corundum's a at H/2) and upper (the beads' a at H/2) end is the band model's smallest lattice (H̃ = 2), not a bound the data set.
