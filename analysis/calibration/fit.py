@@ -43,12 +43,13 @@ from analysis.calibration.bootstrap import (
     stationary_error,
 )
 from analysis.calibration.checks import Verdict, at_bound
-from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig
+from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig, scan_top
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
 from analysis.calibration.profile import (
     at_least,
+    at_model_floor,
     describe,
     gaussian_entry,
     half_width,
@@ -56,7 +57,6 @@ from analysis.calibration.profile import (
     profile_intervals,
     refit_allowance,
     seed_profile,
-    thresholds,
     widened,
 )
 from analysis.calibration.result import CalibrationResult
@@ -75,8 +75,7 @@ def _check_inputs(curve, height_d, w_stationary_d, H_tilde):
     data = validate_curve(curve)
     if H_tilde is not None and (int(H_tilde) != H_tilde or H_tilde < MIN_H_TILDE):
         raise ValueError(f"H_tilde = {H_tilde!r} is invalid: allowed an integer >= "
-                         f"{MIN_H_TILDE} (at H̃ = 2 the model's first event is at γ ≈ 0.9: "
-                         f"no transient to fit; docs/science/calibration.rst)")
+                         f"{MIN_H_TILDE} (the band model's smallest lattice)")
     if height_d is None and H_tilde is not None:
         height_d = math.nan
     elif height_d is None or not (math.isfinite(float(height_d)) and float(height_d) > 0):
@@ -160,9 +159,6 @@ def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
 #: integer) plus ``height_tolerance_sigma`` of its σ (:meth:`Verdict.height`).
 _HALF_ROW = 0.5
 
-#: The scan stops when two consecutive lattices above the profile's minimum lie this far
-#: above its 95 % threshold ("clearly risen").
-_RISEN_MARGIN = 1.0
 
 
 #: Most evaluations of the refinement of χ²_tot over σ_r/m_r at one lattice.
@@ -257,19 +253,17 @@ def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> li
     return out
 
 
-def _risen(best: list[dict], c: float, seeds: list | None = None) -> bool:
-    """The profile has risen clearly past its 95 % threshold above its minimum: the last two
-    lattices (both above the minimum's) lie :data:`_RISEN_MARGIN` above it (the threshold
-    with the model-noise allowance, :func:`~analysis.calibration.profile.seed_profile`)."""
-    tot, allowance = seed_profile(best, seeds or [], c)
-    k = int(np.argmin(tot))
-    thr = tot[k] + thresholds(allowance)["95"] + _RISEN_MARGIN
-    return len(tot) - k >= 3 and bool(np.all(tot[-2:] > thr))
-
-
 def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
-    """The profile over H̃: upward from the range's lower bound until it has clearly risen
-    past the 95 % threshold (:func:`_risen`) or the range's upper bound is reached.
+    """The profile over H̃: every lattice of the range, up to ``floor(H/d)`` when the filling
+    height is known (a ≥ d: a coarse-graining cell is at least one grain;
+    :func:`~analysis.calibration.config.scan_top`).
+
+    The scan no longer stops once the profile has risen past its 95 % threshold: the profile
+    is not unimodal.  Measured by injection–recovery (``bench calibration``, R = 1024, the
+    demo's γ grid and noise, H̃ from 2): with the early stop, 15 of 25 targets made at H̃ = 4–10
+    ended at H̃ = 2 with intervals excluding their truth (68 % coverage of H̃ 0.40); on one of
+    them (truth H̃ = 10) the full scan's χ²_tot was 73 / 134 / 116 / 96 / 71 / 66 / 51 / 46 / 50
+    at H̃ = 2 … 10, the minimum at 9 and the truth inside the 68 % interval.
 
     At each lattice the shape fit (σ_r/m_r, γ0, s), then (with a height, 1-D) a refinement
     of χ²_shape/c + height term over σ_r/m_r; the lattice's row is its best evaluated point.
@@ -287,7 +281,8 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
         cfg.gamma0 if cfg.gamma0 > 0 else math.sqrt(cfg.gamma0_bounds[0] * cfg.gamma0_bounds[1]))
     hmin, hmax = (int(v) for v in cfg.H_tilde_range)
     fixed = H_tilde is not None or not math.isfinite(height_d)
-    H_scan = [int(H_tilde)] if H_tilde is not None else range(hmin, hmax + 1)
+    H_scan = [int(H_tilde)] if H_tilde is not None else range(
+        hmin, scan_top(hmin, hmax, height_d) + 1)
     shape_min, points, best, seeds = [], {}, [], []
     for H in H_scan:
         fit = _fit_at(obj, sp, H, ratio, gamma0)
@@ -305,8 +300,6 @@ def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
         if not fixed:
             obj.expect(cfg.n_seed_boot)
             seeds.append(_seed_values(obj, H, best[-1], height_d, ws_err))
-        if not fixed and _risen(best, c, seeds):
-            break
     c = _chi2_scale(shape_min, dof, obj.weighted)
     table = pd.DataFrame([_best_point(points[h], c) for h in points])
     table["chi2_shape_min"] = shape_min
@@ -504,7 +497,8 @@ def _interval_notes(iv: dict, notes: list[str]) -> None:
              "strain_scale": ("s", ""), "gamma0": ("γ0", "")}
     for k, e in iv.items():
         if e["one_sided"] is not None or (not e["identifiable"] and e["lo95"] != e["hi95"]):
-            notes.append(describe(names[k][0], e, names[k][1]))
+            notes.append(describe(names[k][0], e, names[k][1],
+                                  model_floor=at_model_floor(k, iv)))
 
 
 def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
@@ -549,6 +543,11 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     clock["intervals"] = time.perf_counter()
     obj.finish()
     _interval_notes(iv, notes)
+    if len(table) > 1:  # a profile over H̃: what its measured coverage says
+        from analysis.calibration.posterior import coverage_note
+
+        if note := coverage_note("profile"):
+            notes.append(note)
     a = iv["a_d"]["best"]
     verdict.height(H, best_row["mismatch_lattice"], best_row["sigma_mismatch"],
                    cfg.height_tolerance_sigma, cfg.max_height_mismatch,
