@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.calibration.config import MIN_H_TILDE
 from analysis.cli import main
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_dem.csv"
@@ -44,7 +45,7 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
     for entry in post.values():
         assert entry["lo95"] <= entry["lo68"] <= entry["best"] <= entry["hi68"] <= entry["hi95"]
     assert 0.05 <= summary["ratio"] <= 1.0
-    assert summary["H_tilde"] >= 3 and summary["a_d"] > 0
+    assert summary["H_tilde"] >= MIN_H_TILDE and summary["a_d"] > 0
     for key in ("a_interval", "H_tilde_interval", "ratio_interval", "strain_scale_interval",
                 "a_interval95", "one_sided", "identifiable", "profile"):
         assert key in summary, key

@@ -5,6 +5,7 @@ import json
 import pandas as pd
 import pytest
 
+from analysis.calibration.config import MIN_H_TILDE
 from analysis.cli import main
 
 
@@ -27,7 +28,7 @@ def test_demo_runs_the_whole_pipeline(demo_dir):
     assert (run / "analysis" / "widths.csv").exists()
     assert summary["n_points"] >= 5
     cal = summary["calibration"]
-    assert cal["H_tilde"] >= 3 and cal["a_d"] > 0 and cal["chi2"] >= 0
+    assert cal["H_tilde"] >= MIN_H_TILDE and cal["a_d"] > 0 and cal["chi2"] >= 0
     # the demo ends with the one-page report of the run and its calibration
     page = (demo_dir / "report" / "index.html").read_text()
     assert 'id="calibration"' in page and "calibration.png" in page
