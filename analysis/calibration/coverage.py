@@ -21,13 +21,49 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 from scipy import stats
 
-__all__ = ["PARAMETERS", "baseline_intervals", "binomial_band", "covers", "coverage_table"]
+from analysis.calibration.profile import PARAM_DISPLAY
+
+__all__ = ["CALIBRATED_BAND", "MEASURED_COV68", "MEASURED_COV68_PROFILE", "PARAMETERS",
+           "baseline_intervals", "binomial_band", "coverage_note", "covers", "coverage_table"]
 
 #: Parameters whose coverage is measured: (interval name, injection field).
 PARAMETERS = (("a_d", "a_d"), ("ratio", "ratio"), ("H_tilde", "H_tilde"),
               ("strain_scale", "strain_scale"))
 
 _Z95 = float(stats.norm.ppf(0.975))
+
+#: The 68 % coverage of the profile's and the posterior's intervals as measured by
+#: injection–recovery: 54 targets (H̃ = 4, 6, 10; σ_r/m_r = 0.25, 0.33, 0.4; s = 0.6, 1) on
+#: the demo's γ grid and scatter, R = 128, H̃ scanned 2..14 whole (`splitbottom bench
+#: calibration -o DIR --R 128 --H-min 2`, 2026-12-24, records of commit 845774c;
+#: :doc:`/science/calibration`, "Coverage").  Binomial σ ≈ 0.06 at 54.
+MEASURED_COV68 = {"a_d": 0.78, "H_tilde": 0.78, "ratio": 0.85, "strain_scale": 0.93}
+MEASURED_COV68_PROFILE = {"a_d": 0.61, "H_tilde": 0.61, "ratio": 0.80, "strain_scale": 0.76}
+#: How many injections and at which R they were measured (said in the notes).
+MEASURED_AT = "54 injections at R = 128"
+
+#: The band a measured 68 % coverage must lie in to call the intervals calibrated (the
+#: issue's goal for 50+ injections).
+CALIBRATED_BAND = (0.58, 0.78)
+
+
+def coverage_note(kind: str = "posterior") -> str:
+    """A plain-words note of which intervals (``kind``: ``"posterior"`` or ``"profile"``) the
+    measured coverage does not support, and in which direction; "" when all lie in the band."""
+    lo, hi = CALIBRATED_BAND
+    names = {k: v[0] for k, v in PARAM_DISPLAY.items()}
+    measured = MEASURED_COV68 if kind == "posterior" else MEASURED_COV68_PROFILE
+    bad = {k: v for k, v in measured.items() if not lo <= v <= hi}
+    good = [f"{names[k]} {v:.2f}" for k, v in measured.items() if lo <= v <= hi]
+    if not bad:
+        return ""
+    which = ", ".join(names[k] for k in bad)
+    what = "; ".join(f"{names[k]} {v:.2f} ({'wider' if v > hi else 'narrower'} than stated)"
+                     for k, v in bad.items())
+    text = (f"the {kind}'s intervals are not calibrated for {which}: their measured 68 % "
+            f"coverage is {what} ({MEASURED_AT}; {', '.join(good) or 'none'} within "
+            f"{lo}-{hi})")
+    return text + ("; quote the profile's intervals" if kind == "posterior" else "")
 
 
 def _sym(best: float, err: float) -> dict:

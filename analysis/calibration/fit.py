@@ -44,10 +44,12 @@ from analysis.calibration.bootstrap import (
 )
 from analysis.calibration.checks import Verdict, at_bound
 from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig, scan_top
+from analysis.calibration.coverage import coverage_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
 from analysis.calibration.objective import _Objective, _Space
 from analysis.calibration.profile import (
+    PARAM_DISPLAY,
     at_least,
     at_model_floor,
     describe,
@@ -493,11 +495,9 @@ def _intervals(obj, table, points, h_range, fixed, height_d, best_row, a, a_err,
 
 def _interval_notes(iv: dict, notes: list[str]) -> None:
     """A plain-words note per parameter whose interval is one-sided or not identifiable."""
-    names = {"H_tilde": ("H̃", ""), "a_d": ("a", "d"), "ratio": ("σ_r/m_r", ""),
-             "strain_scale": ("s", ""), "gamma0": ("γ0", "")}
     for k, e in iv.items():
         if e["one_sided"] is not None or (not e["identifiable"] and e["lo95"] != e["hi95"]):
-            notes.append(describe(names[k][0], e, names[k][1],
+            notes.append(describe(PARAM_DISPLAY[k][0], e, PARAM_DISPLAY[k][1],
                                   model_floor=at_model_floor(k, iv)))
 
 
@@ -544,8 +544,6 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     obj.finish()
     _interval_notes(iv, notes)
     if len(table) > 1:  # a profile over H̃: what its measured coverage says
-        from analysis.calibration.posterior import coverage_note
-
         if note := coverage_note("profile"):
             notes.append(note)
     a = iv["a_d"]["best"]

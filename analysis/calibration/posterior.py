@@ -51,49 +51,16 @@ import pandas as pd
 from scipy.interpolate import LinearNDInterpolator
 
 from analysis.calibration.config import CalibrationConfig
+from analysis.calibration.coverage import coverage_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
 from analysis.calibration.objective import _Objective
-from analysis.calibration.profile import interval_entry, mirrored, thresholds
+from analysis.calibration.profile import PARAM_DISPLAY, interval_entry, mirrored, thresholds
 
 __all__ = ["Posterior", "posterior"]
 
 #: Samples drawn from the weighted grid.
 N_SAMPLES = 20_000
-
-#: The 68 % coverage of the profile's and the posterior's intervals as measured by
-#: injection–recovery: 54 targets (H̃ = 4, 6, 10; σ_r/m_r = 0.25, 0.33, 0.4; s = 0.6, 1) on
-#: the demo's γ grid and scatter, R = 128, H̃ scanned 2..14 whole (`splitbottom bench
-#: calibration -o DIR --R 128 --H-min 2`, 2026-12-24, records of commit 845774c;
-#: :doc:`/science/calibration`, "Coverage").  Binomial σ ≈ 0.06 at 54.
-MEASURED_COV68 = {"a_d": 0.78, "H_tilde": 0.78, "ratio": 0.85, "strain_scale": 0.93}
-MEASURED_COV68_PROFILE = {"a_d": 0.61, "H_tilde": 0.61, "ratio": 0.80, "strain_scale": 0.76}
-#: How many injections and at which R they were measured (said in the notes).
-MEASURED_AT = "54 injections at R = 128"
-
-#: The band a measured 68 % coverage must lie in to call the intervals calibrated (the
-#: issue's goal for 50+ injections).
-CALIBRATED_BAND = (0.58, 0.78)
-
-
-def coverage_note(kind: str = "posterior") -> str:
-    """A plain-words note of which intervals (``kind``: ``"posterior"`` or ``"profile"``) the
-    measured coverage does not support, and in which direction; "" when all lie in the band."""
-    lo, hi = CALIBRATED_BAND
-    names = {"a_d": "a", "H_tilde": "H̃", "ratio": "σ_r/m_r", "strain_scale": "s"}
-    measured = MEASURED_COV68 if kind == "posterior" else MEASURED_COV68_PROFILE
-    bad = {k: v for k, v in measured.items() if not lo <= v <= hi}
-    good = [f"{names[k]} {v:.2f}" for k, v in measured.items() if lo <= v <= hi]
-    if not bad:
-        return ""
-    which = ", ".join(names[k] for k in bad)
-    what = "; ".join(f"{names[k]} {v:.2f} ({'wider' if v > hi else 'narrower'} than stated)"
-                     for k, v in bad.items())
-    text = (f"the {kind}'s intervals are not calibrated for {which}: their measured 68 % "
-            f"coverage is {what} ({MEASURED_AT}; {', '.join(good) or 'none'} within "
-            f"{lo}-{hi})")
-    return text + ("; quote the profile's intervals" if kind == "posterior" else "")
-
 
 @dataclass
 class Posterior:
@@ -129,8 +96,7 @@ class Posterior:
 
         cols = [c for c in ("ratio", "strain_scale", "gamma0", "H_tilde", "a_d")
                 if c in self.samples]
-        labels = {"ratio": "σ_r/m_r", "strain_scale": "s", "gamma0": "γ0", "H_tilde": "H̃",
-                  "a_d": "a [d]"}
+        labels = {k: n + (f" [{u}]" if u else "") for k, (n, u, _) in PARAM_DISPLAY.items()}
         x = self.samples[cols].to_numpy(float)
         # a parameter with one value (one lattice: H̃ and a = H/H̃) gets a small range
         rng = [0.999 if x[:, i].min() < x[:, i].max() else

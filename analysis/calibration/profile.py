@@ -49,7 +49,14 @@ import pandas as pd
 
 from analysis.calibration.config import MIN_H_TILDE
 
-__all__ = ["DCHI2", "IDENT_FACTOR", "at_model_floor", "interval_entry", "profile_intervals"]
+__all__ = ["DCHI2", "IDENT_FACTOR", "PARAM_DISPLAY", "at_model_floor", "interval_entry",
+           "profile_intervals"]
+
+#: How a calibrated parameter is written (notes, summaries, coverage notes, plots): interval
+#: name -> (symbol, unit, number format).
+PARAM_DISPLAY = {"H_tilde": ("H̃", "", ".3g"), "a_d": ("a", "d", ".3g"),
+                 "ratio": ("σ_r/m_r", "", ".3f"), "strain_scale": ("s", "", ".3g"),
+                 "gamma0": ("γ0", "", ".3g")}
 
 #: Δχ² of the 68 % and 95 % intervals of one parameter.
 DCHI2 = {"68": 1.0, "95": 3.841458820694124}

@@ -235,7 +235,7 @@ class CalibrationResult:
     def summary_lines(self) -> list[str]:
         """Human-readable lines for the CLI: the intervals from the profile (one-sided ones
         said as such), then the fit's diagnostics."""
-        from analysis.calibration.profile import at_model_floor, describe
+        from analysis.calibration.profile import PARAM_DISPLAY, at_model_floor, describe
 
         g0 = (f"γ0 = {self.gamma0:.3g}" if self.fit_gamma0 else f"γ0 = {self.gamma0:g} (fixed)")
         if self.gamma0 > 0:
@@ -248,12 +248,9 @@ class CalibrationResult:
             parts.append(f"seed spread {self.ratio_seed_std:.2g}")
         flag = [] if self.reliable else [
             "UNRELIABLE (forced): " + "; ".join(self.failures)]
-        names = {"H_tilde": ("H̃", "", ".3g"), "a_d": ("a", "d", ".3g"),
-                 "ratio": ("σ_r/m_r", "", ".3f"), "strain_scale": ("s", "", ".3g"),
-                 "gamma0": ("γ0", "", ".3g")}
         ivs = []
         for k, e in self.intervals.items():
-            n, u, f = names.get(k, (k, "", ".3g"))
+            n, u, f = PARAM_DISPLAY.get(k, (k, "", ".3g"))
             if e["lo95"] == e["hi95"] and not e["identifiable"]:
                 ivs.append(f"{n} = {e['best']:{f}}{' ' + u if u else ''} (fixed)")
             else:

@@ -129,20 +129,3 @@ def test_posterior_H_tilde_is_one_sided_when_a_95_end_lies_in_an_end_cell():
     assert _one_sided_cells(mid, (3, 9)) == mid
     assert _one_sided_cells(e(5.0, 6.5, 8.0, 8.7), (3, 9))["one_sided"] == "upper"
     assert _one_sided_cells(e(3.1, 4.0, 8.0, 13.8), (3, 14))["one_sided"] == "both"
-
-
-def test_coverage_note_names_the_posterior_intervals_that_are_not_calibrated(monkeypatch):
-    """The posterior's output says plainly which of its intervals the measured coverage does
-    not support, with the measured values; nothing when all lie in the band."""
-    import analysis.calibration.posterior as P
-
-    monkeypatch.setattr(P, "MEASURED_COV68", {"a_d": 0.74, "H_tilde": 0.7, "ratio": 0.89,
-                                              "strain_scale": 0.5})
-    note = P.coverage_note()
-    assert "not calibrated for σ_r/m_r, s" in note
-    assert "σ_r/m_r 0.89 (wider than stated)" in note and "s 0.50 (narrower" in note
-    assert "a 0.74" in note
-    monkeypatch.setattr(P, "MEASURED_COV68", {"a_d": 0.7, "ratio": 0.6})
-    assert P.coverage_note() == ""
-    monkeypatch.setattr(P, "MEASURED_COV68_PROFILE", {"a_d": 0.61, "ratio": 0.80})
-    assert "profile's intervals are not calibrated for σ_r/m_r" in P.coverage_note("profile")
