@@ -86,7 +86,7 @@ def config(args):
     lo = args.H_min or CalibrationConfig.model_fields["H_tilde_range"].default[0]
     return CalibrationConfig(R=args.R, n_grid=args.n_grid, H_tilde_range=(lo, args.H_max),
                              n_seed_boot=args.n_seed_boot, gamma_min=args.gamma_min,
-                             allow_unreliable=True)
+                             survey=args.survey, allow_unreliable=True)
 
 
 def _posterior(res, target, cfg, cache_dir):
@@ -260,6 +260,9 @@ def main(argv=None):
                     "range (default: the calibration's own)")
     ap.add_argument("--H-max", type=int, default=14, help="upper end of the scanned H̃ range")
     ap.add_argument("--gamma-min", type=float, default=0.05)
+    ap.add_argument("--no-survey", dest="survey", action="store_false",
+                    help="fit every lattice in full (the calibration's default surveys each "
+                         "on the coarse grid first: analysis.calibration.scan)")
     ap.add_argument("--first", type=int, default=0, metavar="K",
                     help="start at target K (a second process on the same directory takes the "
                          "second half; the records and the model cache are shared, a target "
@@ -288,6 +291,7 @@ def main(argv=None):
             "R_truth": args.R_truth, "noise": NOISE_VERSION,
             "n_grid": args.n_grid, "n_seed_boot": args.n_seed_boot, "H_max": args.H_max,
             "gamma_min": args.gamma_min, "H_tildes": list(hs), "ratios": list(RATIOS),
+            "survey": args.survey,
             "scales": list(SCALES)}
     claim_directory(root, spec, "bench calibration", "bench.json")
     print(f"targets: {args.n_targets} on the γ grid of {args.ensemble} ({noise.gamma.size} "

@@ -175,7 +175,12 @@ def plot_profile(result, path) -> Path:
     fig = Figure(figsize=(7, 4.5))
     ax = fig.subplots()
     h = t["H_tilde"].to_numpy(float)
-    ax.plot(h, t["chi2_tot"], "o-", color="C0", label="χ²_tot")
+    ax.plot(h, t["chi2_tot"], "-", color="C0")
+    done = t["refined"].to_numpy(bool) if "refined" in t else np.ones(h.size, bool)
+    ax.plot(h[done], t["chi2_tot"][done], "o", color="C0", label="χ²_tot")
+    if not done.all():  # the survey's grid alone: an upper bound, far beyond the threshold
+        ax.plot(h[~done], t["chi2_tot"][~done], "o", mfc="none", color="C0",
+                label="χ²_tot, the survey's grid alone")
     ax.plot(h, t["chi2"] / result.chi2_scale, "s--", color="C2", ms=4,
             label=f"shape χ² / {result.chi2_scale:.2f}")
     ax.plot(h, t["height_term"], "^:", color="C1", ms=4, label="height term")

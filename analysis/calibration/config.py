@@ -60,6 +60,10 @@ class CalibrationConfig(ConfigModel):
         Realizations per model evaluation (1024: at 256 the model's own noise, σ_r/m_r spread
         over seeds 0.056, exceeded the error of an 8-realization DEM ensemble, 0.021, and sent
         its fit to a corner; docs/science/calibration.rst).
+    survey : bool
+        Survey every lattice on the coarse σ_r/m_r grid first and fit in full only the
+        lattices the survey cannot exclude (:mod:`~analysis.calibration.scan`); with
+        ``n_seed_boot >= 2`` and σ_r/m_r alone fitted, else every lattice is fitted in full.
     seed : int
         Seed of every evaluation (common random numbers).
     n_seed_boot : int
@@ -135,6 +139,7 @@ class CalibrationConfig(ConfigModel):
         None, json_schema_extra=_allowed("a finite R_s/H > 0.5 for the cylinder "
                                          "(--split-radius-d)"))
     R: int = Field(1024, ge=8, json_schema_extra=_allowed("an integer >= 8"))
+    survey: bool = True
     seed: int = Field(0, json_schema_extra=_allowed("an integer"))
     n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     H_tilde_range: tuple[int, int] = Field(

@@ -33,7 +33,6 @@ from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
-from scipy import optimize
 
 from analysis.calibration.bootstrap import (
     _candidates,
@@ -43,7 +42,7 @@ from analysis.calibration.bootstrap import (
     stationary_error,
 )
 from analysis.calibration.checks import Verdict, at_bound
-from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig, scan_top
+from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig
 from analysis.calibration.coverage import coverage_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
@@ -58,17 +57,14 @@ from analysis.calibration.profile import (
     interval_entry,
     profile_intervals,
     refit_allowance,
-    seed_profile,
     widened,
 )
 from analysis.calibration.result import CalibrationResult
+from analysis.calibration.scan import scan_height
 from analysis.calibration.target import as_target
 from analysis.calibration.uncertainty import errors
 
 __all__ = ["calibrate"]
-
-#: Most evaluations of one bounded 1-D refinement, one 2-D refinement.
-_MAXITER_1D, _MAXFEV_2D = 20, 40
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -107,218 +103,6 @@ def _tail(data: pd.DataFrame):
     """The points in the last third of the γ range."""
     g = data["gamma"]
     return g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())
-
-
-# ----------------------------------------------------------------------------- shape fit
-def _fit_ratio(obj: _Objective, sp: _Space, H: int, gamma0: float):
-    """Grid scan + bounded refinement of σ_r/m_r at fixed H̃, γ0: (ratio, gamma0, χ²)."""
-    cfg = obj.cfg
-    grid = sp.ratio_grid(cfg.n_grid)
-    vals = [obj.chi2(H, r, gamma0) for r in grid]
-    k = int(np.argmin(vals))
-    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
-    res = optimize.minimize_scalar(lambda r: obj.chi2(H, r, gamma0),
-                                   bounds=(lo, hi), method="bounded",
-                                   options={"xatol": 1e-3 * (sp.r_hi - sp.r_lo),
-                                            "maxiter": _MAXITER_1D})
-    if res.fun <= vals[k]:
-        return float(res.x), gamma0, float(res.fun)
-    return float(grid[k]), gamma0, float(vals[k])
-
-
-def _fit_ratio_gamma0(obj: _Objective, sp: _Space, H: int):
-    """Grid scan + Nelder–Mead of (σ_r/m_r, log γ0) at fixed H̃: (ratio, gamma0, χ²)."""
-    cfg = obj.cfg
-    gr = sp.ratio_grid(cfg.n_grid)
-    gg = sp.log_gamma0_grid(cfg.n_grid)
-    vals = np.array([[obj.chi2(H, r, math.exp(lg)) for lg in gg] for r in gr])
-    i, j = np.unravel_index(int(np.argmin(vals)), vals.shape)
-    res = optimize.minimize(
-        lambda x: obj.chi2(H, x[0], math.exp(x[1])),
-        x0=[gr[i], gg[j]], method="Nelder-Mead",
-        bounds=[(sp.r_lo, sp.r_hi), (sp.lg_lo, sp.lg_hi)],
-        options={"xatol": 1e-3, "fatol": 1e-3, "maxfev": _MAXFEV_2D,
-                 "initial_simplex": [[gr[i], gg[j]],
-                                     [gr[i] + 0.5 * (gr[1] - gr[0]), gg[j]],
-                                     [gr[i], gg[j] + 0.5 * (gg[1] - gg[0])]]})
-    if res.fun <= vals[i, j]:
-        return float(res.x[0]), float(math.exp(res.x[1])), float(res.fun)
-    return float(gr[i]), float(math.exp(gg[j])), float(vals[i, j])
-
-
-def _fit_at(obj: _Objective, sp: _Space, H: int, ratio: float, gamma0: float):
-    """The shape fit at fixed H̃, started at (ratio, gamma0): (ratio, gamma0, χ²)."""
-    cfg = obj.cfg
-    n_fit = cfg.n_grid ** 2 + _MAXFEV_2D if cfg.fit_gamma0 else cfg.n_grid + _MAXITER_1D
-    obj.expect(n_fit + 1)  # + the best curve after
-    if cfg.fit_gamma0:
-        return _fit_ratio_gamma0(obj, sp, H)
-    return _fit_ratio(obj, sp, H, gamma0)
-
-
-# ----------------------------------------------------------------------------- H̃ profile
-#: A lattice satisfies the height condition when its mismatch is within half a row (H̃ is an
-#: integer) plus ``height_tolerance_sigma`` of its σ (:meth:`Verdict.height`).
-_HALF_ROW = 0.5
-
-
-
-#: Most evaluations of the refinement of χ²_tot over σ_r/m_r at one lattice.
-_MAXITER_JOINT = 10
-
-
-def _chi2_scale(shape_min: list[float], dof: int, weighted: bool) -> float:
-    """c: the smallest shape χ²/dof of the profile, at least 1 with the curve's errors."""
-    red = min(shape_min) / dof
-    return max(red, 1.0) if weighted else max(red, 1e-12)
-
-
-def _height(m: ModelCurve, H: int, height_d: float, obj, ws_err: float, s: float) -> dict:
-    """The height condition of model curve ``m`` (strain scale ``s``) at H̃ = ``H``
-    (a = H/H̃; see :mod:`~analysis.calibration.profile`).
-
-    Like is compared with like: the data's w_s is the mean w over the last third of its γ
-    range, where the model's transient need not be over (at H̃ = 5 its w̃/w̃_s is still
-    0.93-0.98 at γ = 2); so the model's amplitude there, ``w̃_s · f_tail`` with ``f_tail`` the
-    mean of ``w̃/w̃_s`` at the data's tail strains, is what a·(…) must match.
-    """
-    w_s = obj.w_s
-    f_tail = float(np.mean(m.shape_at(obj.g_tail, s)[0])) if obj.g_tail.size else 1.0
-    ws_model = m.w_s * f_tail
-    if not math.isfinite(height_d):
-        return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,
-                "mismatch_lattice": math.nan, "sigma_mismatch": math.nan, "height_term": 0.0,
-                "a_d": w_s / ws_model, "a_amplitude_d": w_s / ws_model}
-    q = height_d * ws_model / w_s  # the root's H̃ if w̃_s stayed put
-    mis = H - q
-    sig = q * math.hypot(m.w_s_err / m.w_s, ws_err / w_s)
-    hterm = (mis / sig) ** 2 if sig > 0 else (0.0 if mis == 0 else math.inf)
-    return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,
-            "mismatch_lattice": mis, "sigma_mismatch": sig, "height_term": hterm,
-            "a_d": height_d / H, "a_amplitude_d": w_s / ws_model}
-
-
-def _points(obj, H: int, height_d: float, ws_err: float) -> pd.DataFrame:
-    """Every model curve evaluated at H̃ = ``H`` with the fit's seed: its shape χ² (profiled
-    over s), s and its height condition; no model run (the curves are in the cache)."""
-    rows = {(round(r["ratio"], 12), round(r["gamma0"], 12)): r for r in obj.rows
-            if r["H_tilde"] == H and r["seed"] == obj.cfg.seed}
-    out = []
-    for ratio, g0, m in _candidates(obj, H):
-        r = rows[(round(ratio, 12), round(g0, 12))]
-        out.append({"H_tilde": int(H), "ratio": ratio, "gamma0": g0,
-                    "strain_scale": r["strain_scale"], "chi2": r["chi2"],
-                    **_height(m, H, height_d, obj, ws_err, r["strain_scale"]),
-                    "n_below_first_event": obj.n_below(m, r["strain_scale"]),
-                    "stationary_ok": m.stationary_ok})
-    return pd.DataFrame(out)
-
-
-def _best_point(pts: pd.DataFrame, c: float) -> dict:
-    """The evaluated point of one lattice with the lowest χ²_shape/c + height term."""
-    q = pts["chi2"].to_numpy(float) / c + pts["height_term"].to_numpy(float)
-    return pts.iloc[int(np.argmin(q))].to_dict()
-
-
-def _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts) -> None:
-    """Refine χ²_shape/c + height term over σ_r/m_r at one lattice (1-D fits with a height):
-    w̃_s moves with σ_r/m_r, so its minimum need not be the shape's."""
-    pts = pts[np.isclose(pts["gamma0"], gamma0, rtol=1e-9, atol=1e-12)].sort_values("ratio")
-    r = pts["ratio"].to_numpy(float)
-    q = pts["chi2"].to_numpy(float) / c + pts["height_term"].to_numpy(float)
-    k = int(np.argmin(q))
-    lo, hi = r[max(k - 1, 0)], r[min(k + 1, r.size - 1)]
-    if hi <= lo:
-        return
-
-    def tot(x):
-        c2 = obj.chi2(H, x, gamma0)
-        m = obj.last_curve
-        return c2 / c + _height(m, H, height_d, obj, ws_err, obj.best_scale(m))["height_term"]
-
-    optimize.minimize_scalar(tot, bounds=(lo, hi), method="bounded",
-                             options={"xatol": 1e-3 * (sp.r_hi - sp.r_lo),
-                                      "maxiter": _MAXITER_JOINT})
-
-
-def _seed_values(obj, H: int, point: dict, height_d: float, ws_err: float) -> list:
-    """(χ²_shape, height term) of one lattice's best point (its σ_r/m_r, γ0 fixed, s profiled)
-    with the model seeds ``seed + 1 .. seed + n_seed_boot``: the same parameters, independent
-    model noise (one model run each)."""
-    cfg = obj.cfg
-    out = []
-    for k in range(cfg.seed + 1, cfg.seed + 1 + cfg.n_seed_boot):
-        c2 = obj.chi2(H, point["ratio"], point["gamma0"], seed=k)
-        m = obj.last_curve
-        s = obj.rows[-1]["strain_scale"]
-        out.append((c2, _height(m, H, height_d, obj, ws_err, s)["height_term"]))
-    return out
-
-
-def _scan_height(obj, sp, height_d, H_tilde, ws_err, dof):
-    """The profile over H̃: every lattice of the range, up to ``floor(H/d)`` when the filling
-    height is known (a ≥ d: a coarse-graining cell is at least one grain;
-    :func:`~analysis.calibration.config.scan_top`).
-
-    The scan no longer stops once the profile has risen past its 95 % threshold: the profile
-    is not unimodal.  Measured by injection–recovery (``bench calibration``, R = 1024, the
-    demo's γ grid and noise, H̃ from 2): with the early stop, 15 of 25 targets made at H̃ = 4–10
-    ended at H̃ = 2 with intervals excluding their truth (68 % coverage of H̃ 0.40); on one of
-    them (truth H̃ = 10) the full scan's χ²_tot was 73 / 134 / 116 / 96 / 71 / 66 / 51 / 46 / 50
-    at H̃ = 2 … 10, the minimum at 9 and the truth inside the 68 % interval.
-
-    At each lattice the shape fit (σ_r/m_r, γ0, s), then (with a height, 1-D) a refinement
-    of χ²_shape/c + height term over σ_r/m_r; the lattice's row is its best evaluated point.
-
-    Returns
-    -------
-    (pandas.DataFrame, pandas.DataFrame, (int, int), float)
-        The profile table (with ``chi2_shape_min`` and ``chi2_tot``), every evaluated point
-        of the scanned lattices, the range H̃ could take (one-sidedness is judged against it)
-        and c.
-    """
-    cfg = obj.cfg
-    ratio = float(np.clip(0.25, sp.r_lo, sp.r_hi))
-    gamma0 = cfg.gamma0 if not cfg.fit_gamma0 else (
-        cfg.gamma0 if cfg.gamma0 > 0 else math.sqrt(cfg.gamma0_bounds[0] * cfg.gamma0_bounds[1]))
-    hmin, hmax = (int(v) for v in cfg.H_tilde_range)
-    fixed = H_tilde is not None or not math.isfinite(height_d)
-    H_scan = [int(H_tilde)] if H_tilde is not None else range(
-        hmin, scan_top(hmin, hmax, height_d) + 1)
-    shape_min, points, best, seeds = [], {}, [], []
-    for H in H_scan:
-        fit = _fit_at(obj, sp, H, ratio, gamma0)
-        ratio, gamma0 = fit[0], fit[1]
-        obj.curve(H, ratio, gamma0)  # the best curve (cached): w̃_s for the height term
-        shape_min.append(fit[2])
-        c = _chi2_scale(shape_min, dof, obj.weighted)
-        pts = _points(obj, H, height_d, ws_err)
-        if math.isfinite(height_d) and not cfg.fit_gamma0:
-            obj.expect(_MAXITER_JOINT)
-            _refine_joint(obj, sp, H, gamma0, height_d, ws_err, c, pts)
-            pts = _points(obj, H, height_d, ws_err)
-        points[H] = pts
-        best.append(_best_point(pts, c))
-        if not fixed:
-            obj.expect(cfg.n_seed_boot)
-            seeds.append(_seed_values(obj, H, best[-1], height_d, ws_err))
-    c = _chi2_scale(shape_min, dof, obj.weighted)
-    table = pd.DataFrame([_best_point(points[h], c) for h in points])
-    table["chi2_shape_min"] = shape_min
-    table["chi2_tot_seed0"] = table["chi2"] / c + table["height_term"]
-    best = [_best_point(points[h], c) for h in points]
-    if not fixed:  # the fit's seed's point may have changed with c: its seeds' values kept
-        table["chi2_tot"], allowance = seed_profile(best, seeds, c)
-    else:
-        table["chi2_tot"], allowance = table["chi2_tot_seed0"], 0.0
-    # the per-lattice offset of the seed mean from the fit's seed's value (the intervals of
-    # σ_r/m_r, s on the fit's seed's points are shifted by it)
-    table["seed_offset"] = table["chi2_tot"] - table["chi2_tot_seed0"]
-    table.attrs["model_allowance"] = float(allowance)
-    # one-sidedness is judged against what was scanned: the range's lower bound and the last
-    # lattice (the range's upper bound, or where the profile had risen)
-    rng = (int(H_tilde),) * 2 if H_tilde is not None else (hmin, int(max(points)))
-    return table, pd.concat(points.values(), ignore_index=True), rng, c
 
 
 def _range_notes(obj, sp, ratio, gamma0, s, notes) -> None:
@@ -462,7 +246,7 @@ def calibrate(
     clock["resamples"] = time.perf_counter()
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
-    table, points, h_range, scale = _scan_height(obj, sp, height_d, H_tilde, ws_err, dof)
+    table, points, h_range, scale = scan_height(obj, sp, height_d, H_tilde, ws_err, dof)
     clock["profile"] = time.perf_counter()
     return _assess(obj, sp, target, data, cache,
                    (table, points, h_range, scale, H_tilde is not None),
@@ -580,7 +364,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.model_dump().items()},
         intervals=iv, profile=table, w_stationary_err_d=float(ws_err), chi2_scale=float(scale),
         model_allowance=float(allowance),
-        timings=_stages(clock),
+        timings=_stages(clock), H_tilde_scanned=[int(v) for v in h_range],
     )
 
 

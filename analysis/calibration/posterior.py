@@ -338,7 +338,9 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     if not cfg.fit_gamma0:
         smp = smp.drop(columns="gamma0")
     lp = {h: lat_p[h] / tot for h in sorted(lat_p)}
-    iv = _intervals(smp, cfg, hd, (min(lat_p), max(lat_p)))
+    # one-sidedness against what the profile scanned (a survey leaves lattices out here)
+    scanned = getattr(res, "H_tilde_scanned", None) or (min(lat_p), max(lat_p))
+    iv = _intervals(smp, cfg, hd, tuple(scanned))
     note = coverage_note()
     return Posterior(samples=smp, intervals=iv, lattice_probability=lp, temperature=float(T),
                      notes=[note] if note else [])

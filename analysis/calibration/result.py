@@ -96,8 +96,10 @@ class CalibrationResult:
     profile : pandas.DataFrame
         One row per scanned lattice: ``H_tilde, ratio, gamma0, strain_scale, chi2, w_s_model,
         w_s_model_err, mismatch_lattice, sigma_mismatch, height_term, chi2_tot, a_d,
-        a_amplitude_d, n_below_first_event, stationary_ok, chi2_tot_seed0, seed_offset``
-        (``chi2_tot`` the mean over the model seeds, ``chi2_tot_seed0`` the fit's seed's).
+        a_amplitude_d, n_below_first_event, stationary_ok, chi2_tot_seed0, seed_offset,
+        refined`` (``chi2_tot`` the mean over the model seeds, ``chi2_tot_seed0`` the fit's seed's,
+        ``refined`` False for a lattice the survey excluded: its values are those of the
+        coarse σ_r/m_r grid, :mod:`~analysis.calibration.scan`).
     chi2_scale : float
         c, the divisor of the shape χ² in χ²_tot.
     model_allowance : float
@@ -108,6 +110,8 @@ class CalibrationResult:
         Name -> 68/95 % interval of the posterior over the cached evaluations, the same
         shape as ``intervals`` (:mod:`~analysis.calibration.posterior`; empty when it was not
         computed).
+    H_tilde_scanned : list
+        ``[lo, hi]``: the range of H̃ the profile scanned (one-sidedness is judged against it).
     timings : dict
         Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``; the
         pipeline adds ``posterior`` and ``corner``).
@@ -159,6 +163,7 @@ class CalibrationResult:
     model_allowance: float = 0.0
     posterior_intervals: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    H_tilde_scanned: list = field(default_factory=list)
 
     # ---- the flat interval fields (68 % and 95 %) of calibration.json ------------------
     def _iv(self, name: str, level: str) -> list:
@@ -258,10 +263,14 @@ class CalibrationResult:
                                     model_floor=at_model_floor(k, self.intervals)))
         prof = ""
         if len(self.profile) > 1:
+            t = self.profile
             prof = ("profile χ²_tot over H̃: " + ", ".join(
-                f"{int(h)}: {t:.1f}" for h, t in zip(self.profile["H_tilde"],
-                                                    self.profile["chi2_tot"], strict=False))
+                f"{int(h)}: {v:.1f}" for h, v in zip(t["H_tilde"], t["chi2_tot"],
+                                                    strict=True))
                     + f" (shape χ² / {self.chi2_scale:.2f} + height term)")
+            if "refined" in t and not t["refined"].all():
+                prof += ("; the survey's grid alone (no admissible lattice) at H̃ = "
+                         + ", ".join(str(int(h)) for h in t.loc[~t["refined"], "H_tilde"]))
         return flag + ivs + [p for p in (prof,) if p] + [
             f"best lattice H̃ = {self.H_tilde}: σ_r/m_r = {self.ratio:.3f} (single-lattice "
             f"diagnostics: {', '.join(parts)});  {g0}",

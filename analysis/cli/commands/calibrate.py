@@ -49,6 +49,10 @@ def add_fit_args(p, several: bool = False) -> None:
                    help="cylinder: split radius R_s in d (default: from run.json)")
     g.add_argument("--R", type=int, help="realizations per model evaluation (default 1024, "
                                          "quick 96)")
+    g.add_argument("--no-survey", dest="survey", action="store_false", default=None,
+                   help="fit every lattice of the H̃ profile in full (default: survey each on "
+                        "the coarse σ_r/m_r grid first, fit in full only those it cannot "
+                        "exclude)")
     g.add_argument("--seed", type=int, help="seed of all evaluations (default 0)")
     g.add_argument("--seed-boot", type=int,
                    help="refits with N further seeds for the model-noise spread (default 3, "
@@ -87,13 +91,13 @@ def add_fit_args(p, several: bool = False) -> None:
 FLAGS = {"height_d": "--height-d", "w_stationary_d": "--w-stationary", "H_tilde": "--H-tilde",
          "split_radius_d": "--split-radius-d", "model_cache": "--model-cache",
          "n_seed_boot": "--seed-boot", "n_boot": "--boot", "gamma_min": "--gamma-min",
-         "strain_scale": "--strain-scale"}
+         "strain_scale": "--strain-scale", "survey": "--no-survey"}
 
 #: calibration options that are fields of CalibrationConfig (dest -> field); the rest of
 #: add_fit_args' options are those of FitOptions, under their own names
 _SETTINGS = {"gamma0": "gamma0", "refresh": "refresh", "geometry": "geometry", "R": "R",
              "seed": "seed", "seed_boot": "n_seed_boot", "gamma_min": "gamma_min",
-             "n_boot": "n_boot"}
+             "n_boot": "n_boot", "survey": "survey"}
 
 
 def fit_options(args):

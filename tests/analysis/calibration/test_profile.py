@@ -16,6 +16,7 @@ from analysis.calibration.profile import (
     height_entry,
     interval_entry,
     mirrored,
+    thresholds,
 )
 
 
@@ -99,7 +100,7 @@ def test_profile_interval_contains_an_injected_H_tilde_the_single_lattice_error_
     lo, hi = r.a_interval95
     assert lo <= A_TRUE <= hi
     # and the result's intervals hold every admissible lattice
-    thr = 3.84 + 1.96 * r.model_allowance
+    thr = thresholds(r.model_allowance)["95"]
     ok = r.profile["H_tilde"][r.profile["chi2_tot"] <= r.profile["chi2_tot"].min() + thr]
     assert r.intervals["H_tilde"]["lo95"] <= ok.min() and ok.max() <= r.intervals["H_tilde"]["hi95"]
 
