@@ -52,6 +52,10 @@ _MAXITER_1D, _MAXFEV_2D = 20, 40
 #: missed only when the survey's noise pushed it up by more than this many σ.
 SURVEY_MARGIN = 3.0
 
+import os  # noqa: E402  (experiment switch, to be removed)
+
+_POOL = os.environ.get("SPLITBOTTOM_SURVEY_POOL", "all")
+
 
 # ----------------------------------------------------------------------------- shape fit
 def _fit_ratio(obj: _Objective, sp: _Space, H: int, gamma0: float):
@@ -262,6 +266,10 @@ def _table(raw: dict, dof: int, weighted: bool, fixed: bool, c: float | None = N
     table["chi2_tot_seed0"] = table["chi2"] / c + table["height_term"]
     if not fixed:  # the fit's seed's point may have changed with c: its seeds' values kept
         table["chi2_tot"], allowance = seed_profile(best, [raw["seeds"][h] for h in hs], c)
+        fitted = [i for i, h in enumerate(hs) if h not in raw["gain"]]
+        if _POOL == "refined" and 0 < len(fitted) < len(hs):
+            _, allowance = seed_profile([best[i] for i in fitted],
+                                        [raw["seeds"][hs[i]] for i in fitted], c)
     else:
         table["chi2_tot"], allowance = table["chi2_tot_seed0"], 0.0
     # the per-lattice offset of the seed mean from the fit's seed's value (the intervals of
