@@ -117,14 +117,13 @@ def paper_table(calibrations: Mapping[str, str | Path | dict] | None = None) -> 
             row.update({k: _NOT_YET if k == "ours: σ_r/m_r" else ""
                         for k in _ours({"ratio": 0, "a_d": 0, "H_tilde": 0})})
         else:
-            if not isinstance(cal, dict):
-                cal = json.loads(Path(cal).read_text())
-            row.update(_ours(cal))
+            row.update(_ours(_load(cal)))
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def _load(cal):
+def _load(cal) -> dict:
+    """A calibration: its parsed ``calibration.json``, or the path of one."""
     return cal if isinstance(cal, dict) else json.loads(Path(cal).read_text())
 
 
