@@ -364,7 +364,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
         config={k: (list(v) if isinstance(v, tuple) else v) for k, v in cfg.model_dump().items()},
         intervals=iv, profile=table, w_stationary_err_d=float(ws_err), chi2_scale=float(scale),
         model_allowance=float(allowance),
-        timings=_stages(clock), H_tilde_scanned=[int(v) for v in h_range],
+        timings=_stages(clock) | ({"profile_survey": round(table.attrs["survey_s"], 3)}
+                                  if "survey_s" in table.attrs else {}),
+        H_tilde_scanned=[int(v) for v in h_range],
     )
 
 

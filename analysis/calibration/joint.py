@@ -352,6 +352,9 @@ def calibrate_joint(targets: Sequence[JointTarget], *, config: CalibrationConfig
     if top == hmax:
         notes.append(f"the profile over a reaches the scanned range's bound H̃ = {hmax} for "
                      f"the shallowest depth")
+    else:
+        notes.append(f"the profile over a ends at a = {ref / top:.3g} d (H̃ = {top} = floor(H/d) "
+                     f"of the shallowest depth: a coarse-graining cell is at least one grain)")
     # a finer σ_r/m_r grid around the best: n_grid points within one coarse step each side
     step = r[1] - r[0]
     x0 = float(prof["ratio"][int(np.argmin(prof["chi2_tot"]))])

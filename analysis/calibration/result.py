@@ -113,8 +113,9 @@ class CalibrationResult:
     H_tilde_scanned : list
         ``[lo, hi]``: the range of H̃ the profile scanned (one-sidedness is judged against it).
     timings : dict
-        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``; the
-        pipeline adds ``posterior`` and ``corner``).
+        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``;
+        ``profile_survey`` the part of ``profile`` spent surveying; the pipeline adds
+        ``posterior`` and ``corner``).
     """
 
     ratio: float

@@ -31,6 +31,7 @@ admissible lattice either way.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pandas as pd
@@ -51,10 +52,6 @@ _MAXITER_1D, _MAXFEV_2D = 20, 40
 #: survey's 95 % threshold and still be fitted again at R: a lattice admissible at R is
 #: missed only when the survey's noise pushed it up by more than this many σ.
 SURVEY_MARGIN = 3.0
-
-import os  # noqa: E402  (experiment switch, to be removed)
-
-_POOL = os.environ.get("SPLITBOTTOM_SURVEY_POOL", "all")
 
 
 # ----------------------------------------------------------------------------- shape fit
@@ -266,10 +263,6 @@ def _table(raw: dict, dof: int, weighted: bool, fixed: bool, c: float | None = N
     table["chi2_tot_seed0"] = table["chi2"] / c + table["height_term"]
     if not fixed:  # the fit's seed's point may have changed with c: its seeds' values kept
         table["chi2_tot"], allowance = seed_profile(best, [raw["seeds"][h] for h in hs], c)
-        fitted = [i for i, h in enumerate(hs) if h not in raw["gain"]]
-        if _POOL == "refined" and 0 < len(fitted) < len(hs):
-            _, allowance = seed_profile([best[i] for i in fitted],
-                                        [raw["seeds"][hs[i]] for i in fitted], c)
     else:
         table["chi2_tot"], allowance = table["chi2_tot_seed0"], 0.0
     # the per-lattice offset of the seed mean from the fit's seed's value (the intervals of
@@ -340,13 +333,16 @@ def _surveyed(obj, sp, lattices, start, height_d, ws_err, dof, raw):
     """The survey of every lattice, then the full fits where it cannot exclude (module
     docstring); ``raw`` ends with the fitted lattices' values and the others' surveys (their
     ``gain`` kept: those are the ones not refined).  Returns (table, allowance, c)."""
+    t0 = time.perf_counter()
     for H in lattices:
         _grid_only(obj, sp, H, start[1], height_d, ws_err, dof, raw)
+    t_survey = time.perf_counter() - t0
     done: set[int] = set()
     while True:
         table, allowance, c = _table(raw, dof, obj.weighted, False)
         todo = _to_fit(raw, table, allowance, lattices) - done
         if not todo:
+            table.attrs["survey_s"] = t_survey  # wall seconds of the survey alone
             return table, allowance, c
         for H in sorted(todo):
             del raw["gain"][H]
