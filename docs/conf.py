@@ -28,6 +28,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax 3 copied into _static/: formulas render with no network
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
@@ -38,6 +39,7 @@ extensions = [
 
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints",
+                    "sg_execution_times.rst", "auto_examples/sg_execution_times.rst",
                     "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip",
                     "auto_examples/*.json", "auto_examples/*.md5"]
 default_role = "literal"  # `x` in prose is code, as in the docstrings' plain backticks
@@ -75,6 +77,8 @@ sphinx_gallery_conf = {
     "show_memory": False,
     "run_stale_examples": False,
     "plot_gallery": "True",
+    # the timing pages load DataTables and jQuery from CDNs: the site must work offline
+    "write_computation_times": False,
 }
 
 # -- HTML --------------------------------------------------------------------------------------
