@@ -32,7 +32,7 @@ extensions = [
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
-    "splitbottom_cli",
+    "sphinxarg.ext",  # the command-line reference: option tables from the real parser
     "splitbottom_schema",
     "splitbottom_bench",
 ]
@@ -44,6 +44,8 @@ exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "**.ipynb_ch
                     "auto_examples/*.json", "auto_examples/*.md5"]
 default_role = "literal"  # `x` in prose is code, as in the docstrings' plain backticks
 nitpicky = False
+# quotes and ellipses only: "--ensemble" in a help text must not become an en dash
+smartquotes_action = "qe"
 
 # -- API reference: autosummary over the three packages, numpydoc docstrings ------------------
 autosummary_generate = True
@@ -95,6 +97,8 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
 }
 html_context = {"default_mode": "light"}
+# the whole table of contents in the left sidebar of every page (_templates/sidebar-nav-full.html)
+html_sidebars = {"**": ["sidebar-nav-full"]}
 
 # -- Generated reference pages -----------------------------------------------------------------
 #: Where the benchmark results are read from (see benchmarks/_results.py).

@@ -1,80 +1,47 @@
-"""``.. splitbottom-cli::``: the command-line reference, generated from the argparse parser.
+"""The parser that ``sphinx-argparse`` documents on the command-line reference (``docs/cli.rst``).
 
-The parser is :func:`analysis.cli.main.build_parser`.  Every command and subcommand gets a
-section with its help text and its ``--help`` output, walking the subparsers recursively.
+:func:`parser` is :func:`analysis.cli.main.build_parser` with every help text, description and
+epilog as ``--help`` prints them: without their reStructuredText roles
+(:func:`analysis.cli._contract.plain`), because ``sphinx-argparse`` parses help texts outside
+Sphinx, where roles such as ``:func:`` fail, and with the characters of inline markup escaped,
+so that a text like ``r00*`` stays text.  The ``False`` default of an on/off flag is not shown.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 
-from _rstgen import GeneratedRST, escape
-
-WIDTH = 92
-LEVELS = "-~^\""
+from _rstgen import escape
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``splitbottom`` parser."""
-    from analysis.cli.main import build_parser as build
+def _text(text: str | None) -> str | None:
+    from analysis.cli._contract import plain
 
-    return build()
+    return None if text is None or text == argparse.SUPPRESS else escape(plain(text))
 
 
-def subcommands(parser: argparse.ArgumentParser):
-    """``(name, help, subparser)`` of every subcommand of ``parser``, in definition order."""
+def _clean(parser: argparse.ArgumentParser, seen: set[int]) -> None:
+    if id(parser) in seen:  # an alias of a command already cleaned
+        return
+    seen.add(id(parser))
+    parser.description = _text(parser.description)
+    parser.epilog = _text(parser.epilog)
     for action in parser._actions:
-        if not isinstance(action, argparse._SubParsersAction):
-            continue
-        helps = {a.dest: a.help for a in action._choices_actions}
-        seen = set()
-        for name, sub in action.choices.items():
-            if id(sub) in seen:  # an alias
-                continue
-            seen.add(id(sub))
-            yield name, helps.get(name) or "", sub
+        if action.help is not None and action.help != argparse.SUPPRESS:
+            action.help = _text(action.help)
+        if isinstance(action, (argparse._StoreTrueAction, argparse._StoreFalseAction)):
+            action.default = argparse.SUPPRESS
+        if isinstance(action, argparse._SubParsersAction):
+            for choice in action._choices_actions:
+                choice.help = _text(choice.help)
+            for sub in action.choices.values():
+                _clean(sub, seen)
 
 
-def _help(parser: argparse.ArgumentParser) -> str:
-    """``parser.format_help()`` at a fixed width (argparse reads it from ``$COLUMNS``)."""
-    old = os.environ.get("COLUMNS")
-    os.environ["COLUMNS"] = str(WIDTH + 2)
-    try:
-        return parser.format_help().rstrip()
-    finally:
-        if old is None:
-            del os.environ["COLUMNS"]
-        else:
-            os.environ["COLUMNS"] = old
+def parser() -> argparse.ArgumentParser:
+    """The ``splitbottom`` parser with the help texts of ``--help``, escaped for RST."""
+    from analysis.cli.main import build_parser
 
-
-def _section(parser, title, doc, depth, out):
-    out += [escape(title), LEVELS[min(depth, len(LEVELS) - 1)] * len(escape(title)), ""]
-    if doc:
-        out += [escape(doc[0].upper() + doc[1:]) + ("" if doc.endswith(".") else "."), ""]
-    out += [".. code-block:: text", ""]
-    out += ["   " + line if line else "" for line in _help(parser).splitlines()]
-    out.append("")
-    for name, helptext, sub in subcommands(parser):
-        _section(sub, f"{title} {name}", helptext, depth + 1, out)
-
-
-class CLIReference(GeneratedRST):
-    """The whole command tree of ``splitbottom``."""
-
-    def lines(self) -> list[str]:
-        parser = build_parser()
-        out: list[str] = []
-        prog = parser.prog
-        out += [".. code-block:: text", ""]
-        out += ["   " + line if line else "" for line in _help(parser).splitlines()]
-        out.append("")
-        for name, helptext, sub in subcommands(parser):
-            _section(sub, f"{prog} {name}", helptext, 0, out)
-        return out
-
-
-def setup(app):
-    app.add_directive("splitbottom-cli", CLIReference)
-    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
+    p = build_parser()
+    _clean(p, set())
+    return p
