@@ -81,6 +81,8 @@ sphinx_gallery_conf = {
     "plot_gallery": "True",
     # the timing pages load DataTables and jQuery from CDNs: the site must work offline
     "write_computation_times": False,
+    # no repr of a block's last expression (a stray "<matplotlib.legend.Legend ...>" line)
+    "capture_repr": (),
 }
 
 # -- HTML --------------------------------------------------------------------------------------

@@ -2,55 +2,52 @@
 Calibrating the band model against a DEM w(γ)
 =============================================
 
-The measured surface width transient of a real LIGGGHTS run (the demo preset
-``small_glass_beads_straight``, shipped as ``examples/wgamma_glass_beads_dem.csv``) fixes the
-band model's refresh distribution through ``σ_r/m_r``: the *shape* of ``w/w_s`` against γ is
-fitted, the lattice length ``a`` follows from the stationary width and ``H̃`` from the filling
-height (see :doc:`/science/calibration`).
+The measured surface width transient of a real LIGGGHTS run (the preset
+``small_glass_beads_straight`` sheared 30 d, H = 8 d; shipped with the package as
+``analysis.exampledata.path("wgamma_glass_beads_dem.csv")``, the same file as
+``examples/wgamma_glass_beads_dem.csv``) fixes the band model's refresh distribution through
+``σ_r/m_r``: the *shape* of ``w/w_s`` against γ is fitted, the lattice height H̃ is profiled
+(every admissible lattice is fitted, and its χ² plus a height term ranks it) and the lattice
+length ``a`` follows from the stationary width (see :doc:`/science/calibration`).
 
-One run of an 8 d deep cell does **not** calibrate: its zone is wider relative to the height
-than the model's at any H̃ >= 4, so the height condition has no solution (the full command
-``splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out --height-d 8
---w-stationary 2.364`` fails with that reason).  The example forces the fit through
-(``allow_unreliable=True``) at ``H̃ = 4`` with the coarse settings
-(``CalibrationConfig.quick``: a 5-point grid, R = 96) to show what the flags say; the
-strain scale s is fitted as always.
+This is the README's ``splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out/cal
+--height-d 8`` with the coarse settings of ``--quick`` (``CalibrationConfig.quick()``: a
+5-point grid of σ_r/m_r, R = 96 realizations per model evaluation, 10 bootstrap refits), so
+that it runs in a few seconds; the full settings take minutes.
 """
 
+import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+from PIL import Image
 
+from analysis import exampledata
 from analysis.calibration import CalibrationConfig, calibrate, load_curve
+from analysis.calibration.compare import plot_calibration, plot_profile
 
-try:  # run by sphinx-gallery (no __file__) or as a script from anywhere
-    ROOT = Path(__file__).resolve().parents[2]
-except NameError:
-    ROOT = Path.cwd().parents[1]
-curve, meta = load_curve(ROOT / "examples" / "wgamma_glass_beads_dem.csv")
-print(curve.head())
+curve, meta = load_curve(exampledata.path("wgamma_glass_beads_dem.csv"))
+print(f"{len(curve)} points, γ = {curve['gamma'].min():.2f} .. {curve['gamma'].max():.2f}")
 
-res = calibrate(curve, height_d=8.0, w_stationary_d=2.364, H_tilde=4,
-                config=CalibrationConfig.quick(allow_unreliable=True))
+res = calibrate(curve, height_d=8.0, config=CalibrationConfig.quick())
 print("\n".join(res.summary_lines()))
 print("reliable:", res.reliable)
-for reason in res.failures:
-    print("failed:", reason)
 
 # %%
-# Data against the best model: both as ``w/w_s``; open symbols are the points at strains below
-# the model's first event, where the model's width is the first event's.
-c = res.curve
-used, skipped = c[~c["below_first_event"]], c[c["below_first_event"]]
-fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
-ax.errorbar(used["gamma"], used["w_over_ws"], yerr=used["w_err"] / res.w_stationary_d,
-            fmt="o", ms=4, label="DEM")
-ax.plot(skipped["gamma"], skipped["w_over_ws"], "o", mfc="none", ms=4, color="C0",
-        label="DEM (below the first model event)")
-ax.plot(c["gamma"], c["w_model_over_ws"], "-", color="C1",
-        label=f"band model, σ_r/m_r = {res.ratio:.2f}, s = {res.strain_scale:.2g} "
-              f"(UNRELIABLE)")
-ax.set_xscale("log")
-ax.set_xlabel("strain γ")
-ax.set_ylabel("w / w_s")
-ax.legend(loc="upper right", fontsize="small")
+# Left: the data and the best model (``w`` in d; open symbols are points below the model's
+# first event, which are not fitted), the band is the model's error.  Right: χ² of the
+# evaluations against ``σ_r/m_r`` at the best H̃, with the 68 % interval of the profile over
+# H̃.  This is the ``calibration.png`` that ``splitbottom calibrate`` writes.
+out = Path(tempfile.mkdtemp())
+plt.figure(figsize=(11, 4.2))
+plt.imshow(Image.open(plot_calibration(res, out / "calibration.png", label="DEM")))
+_ = plt.axis("off")
+
+# %%
+# The profile over H̃ (``profile.png``): for every lattice height the best χ² of the shape
+# (scaled by the model's noise) plus the height term, with the 68 % and 95 % thresholds above
+# the minimum; the lattices below a threshold form the interval of H̃, and ``a = H/H̃``
+# follows on the right axis.
+plt.figure(figsize=(7, 4.5))
+plt.imshow(Image.open(plot_profile(res, out / "profile.png")))
+_ = plt.axis("off")

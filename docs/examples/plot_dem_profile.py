@@ -1,30 +1,28 @@
-"""
+r"""
 DEM: a surface displacement profile and its erf fit
 ===================================================
 
 The surface frames of a real LIGGGHTS run of the ``tiny_spheres_straight`` preset (481
-spheres, straight cell 6 d × 14 d, H = 5 d; the frames are shipped in
-``docs/examples/data/``) are read with :func:`analysis.read`.  Between two frames every grain
-near the surface is matched by id, its x-displacement is binned against y and normalised by
-the slider displacement: ``D(y) = <Δx>_bin / Δx_slider``.  The zone profile is the erf of the
-paper's Eq. 1, ``D(y) = ½(1 + erf((y − y0)/(√2 w)))``; its width is measured by
-:func:`analysis.fit_width`, the standard deviation of dD/dy (the erf's w for an erf profile).
+spheres, straight cell 6 d × 14 d, H = 5 d; the frames are shipped with the package,
+``analysis.exampledata.path("surface_frames")``) are read with :func:`analysis.read`.
+Between two frames every grain near the surface is matched by id, its x-displacement is binned
+against y and normalised by the slider displacement,
+:math:`D(y) = \langle \Delta x \rangle_\mathrm{bin} / \Delta x_\mathrm{slider}`.  The zone
+profile is the erf of the paper's Eq. 1,
+:math:`D(y) = \tfrac12 \bigl(1 + \operatorname{erf}\frac{y - y_0}{\sqrt2\, w}\bigr)`; its width
+is measured by :func:`analysis.fit_width`, the standard deviation of
+:math:`\mathrm{d}D/\mathrm{d}y` (the erf's :math:`w` for an erf profile).
 """
-
-from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 from scipy.special import erf
 
 import analysis
+from analysis import exampledata
 from analysis.observables import StraightProfile
 
-try:  # run by sphinx-gallery (no __file__) or as a script from anywhere
-    HERE = Path(__file__).resolve().parent
-except NameError:
-    HERE = Path.cwd()
-DATA = HERE / "data" / "tiny_spheres_straight"
+DATA = exampledata.path("surface_frames")
 
 d = 2e-3  # grain diameter (m)
 speed, dt = 0.02, 1.07e-5  # slider speed (m/s) and timestep (s) of the run

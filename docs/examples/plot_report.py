@@ -3,7 +3,8 @@ One report of a run: fields, μ = τ/p and a 3D snapshot
 ======================================================
 
 ``splitbottom report RUN -o DIR`` writes one self-contained ``index.html``.  This example
-builds it for the real ``tiny_spheres_straight`` run shipped in ``tests/data/contacts_run``
+builds it for the real ``tiny_spheres_straight`` run shipped with the package
+(``analysis.exampledata.path("contacts_run")``, also ``tests/data/contacts_run``)
 (481 spheres, sheared 2 d, with the contact dump ``"contacts"`` of ``[output] dumps``) and
 shows two of its sections: the coarse-grained maps (velocity, packing fraction, shear rate
 and, from the contact forces, the friction μ = τ/p in the bulk) and the 3D snapshot of the
@@ -20,15 +21,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 from PIL import Image
 
+from analysis import exampledata
 from analysis.fields import FieldOptions, field_maps, run_fields
 from analysis.report import SECTIONS, write_html_report
 from analysis.snapshot import render_snapshot
 
-try:  # run by sphinx-gallery (no __file__) or as a script from anywhere
-    ROOT = Path(__file__).resolve().parents[2]
-except NameError:
-    ROOT = Path.cwd().parents[1]
-RUN = ROOT / "tests" / "data" / "contacts_run"
+RUN = exampledata.path("contacts_run")  # read only: the report goes to a temporary directory
 
 # %%
 # The page: every section of :data:`analysis.report.SECTIONS`, the images embedded.

@@ -82,6 +82,12 @@ def test_installed_wheel_runs_version_and_bench(tmp_path):
                             " benchmarks.__file__)"], capture_output=True, text=True, env=env,
                            cwd=work, check=True).stdout.split()
     assert all(str(tmp_path / "venv") in p for p in where), where  # the wheel's, not the tree
+    # the gallery's data (analysis/data/, package data) are installed with the wheel
+    shipped = subprocess.run([str(py), "-c", "from analysis import exampledata as e; "
+                              "print(*(e.path(n) for n in e.NAMES))"], capture_output=True,
+                             text=True, env=env, cwd=work)
+    assert shipped.returncode == 0, shipped.stderr
+    assert all(str(tmp_path / "venv") in p for p in shipped.stdout.split()), shipped.stdout
 
     version = subprocess.run([str(exe), "--version"], capture_output=True, text=True, env=env,
                              cwd=work)
