@@ -8,6 +8,7 @@ it with warnings as errors (``-W --keep-going``).  Generated sources (``api/``,
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -33,6 +34,7 @@ extensions = [
     "numpydoc",
     "sphinx_gallery.gen_gallery",
     "sphinxarg.ext",  # the command-line reference: option tables from the real parser
+    "sphinxcontrib.programoutput",  # tutorial.rst: its commands run when the docs are built
     "splitbottom_schema",
     "splitbottom_bench",
 ]
@@ -88,7 +90,8 @@ sphinx_gallery_conf = {
 # -- HTML --------------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = "splitbottom"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["splitbottom.css"]  # _static/splitbottom.css
 html_show_sourcelink = False
 html_theme_options = {
     "navigation_depth": 3,
@@ -101,6 +104,28 @@ html_theme_options = {
 html_context = {"default_mode": "light"}
 # the whole table of contents in the left sidebar of every page (_templates/sidebar-nav-full.html)
 html_sidebars = {"**": ["sidebar-nav-full"]}
+
+# -- The tutorial: its commands run at every build --------------------------------------------
+#: Where tutorial.rst's commands run (``:cwd: /_build/tutorial``), emptied at every build, so
+#: that the page shows what its commands do from nothing.  It runs LIGGGHTS (about a minute).
+TUTORIAL_DIR = DOCS / "_build" / "tutorial"
+shutil.rmtree(TUTORIAL_DIR, ignore_errors=True)
+TUTORIAL_DIR.mkdir(parents=True)
+# `splitbottom` of the environment that builds the docs, also when it is not activated
+os.environ["PATH"] = str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")
+os.environ.pop("SPLITBOTTOM_PROGRESS", None)  # no bars in the page
+
+
+def _tutorial_is_always_outdated(app, env, added, changed, removed):
+    """Read tutorial.rst at every build, with no cached outputs, so that its commands run in
+    the emptied :data:`TUTORIAL_DIR` in their order (each uses the results of the ones before)."""
+    getattr(env, "programoutput_cache", {}).clear()
+    return ["tutorial"] if "tutorial" in env.found_docs else []
+
+
+def setup(app):
+    app.connect("env-get-outdated", _tutorial_is_always_outdated)
+
 
 # -- Generated reference pages -----------------------------------------------------------------
 #: Where the benchmark results are read from (see benchmarks/_results.py).
