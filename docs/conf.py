@@ -8,9 +8,14 @@ it with warnings as errors (``-W --keep-going``).  Generated sources (``api/``,
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import sys
 from pathlib import Path
+
+from sphinx.util import logging
+
+logger = logging.getLogger("splitbottom.docs")
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
@@ -123,8 +128,22 @@ def _tutorial_is_always_outdated(app, env, added, changed, removed):
     return ["tutorial"] if "tutorial" in env.found_docs else []
 
 
+_REMOTE = re.compile(r'<(?:script|link|img)\b[^>]*\b(?:src|href)="(?:https?:)?//[^"]*"')
+
+
+def _no_remote_assets(app, exc):
+    """The site must work offline (clusters, trains): a page that loads a script, style sheet or
+    image from the network is a warning, an error under ``-W``."""
+    if exc is not None or app.builder.format != "html":
+        return
+    for page in sorted(Path(app.outdir).rglob("*.html")):
+        for tag in _REMOTE.findall(page.read_text(errors="replace")):
+            logger.warning("%s loads %s from the network", page.relative_to(app.outdir), tag)
+
+
 def setup(app):
     app.connect("env-get-outdated", _tutorial_is_always_outdated)
+    app.connect("build-finished", _no_remote_assets)
 
 
 # -- Generated reference pages -----------------------------------------------------------------
