@@ -82,8 +82,9 @@ lint: venv
 
 # the documentation site (docs/_build/html/index.html); warnings are errors, so that `make test`
 # catches broken docstrings, examples and generated pages; the generated API pages are made anew
-# each time, so that a moved module leaves no stale page behind
-docs: venv
+# each time, so that a moved module leaves no stale page behind; docs/tutorial.rst runs its commands
+# (a tiny DEM ensemble, its analysis and calibration: about a minute), hence LIGGGHTS
+docs: venv liggghts
 	rm -rf docs/api
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
