@@ -4,14 +4,19 @@
 epilog as ``--help`` prints them: without their reStructuredText roles
 (:func:`analysis.cli._contract.plain`), because ``sphinx-argparse`` parses help texts outside
 Sphinx, where roles such as ``:func:`` fail, and with the characters of inline markup escaped,
-so that a text like ``r00*`` stays text.  The ``False`` default of an on/off flag is not shown.
+so that a text like ``r00*`` stays text.  The ``False`` default of an on/off flag is not shown,
+and the usage lines are wrapped at :data:`WIDTH` whatever the terminal that builds the docs.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 
 from _rstgen import escape
+
+#: the usage lines' width: argparse takes it from the terminal, the page's code blocks hold ~80
+WIDTH = 80
 
 
 def _text(text: str | None) -> str | None:
@@ -24,6 +29,7 @@ def _clean(parser: argparse.ArgumentParser, seen: set[int]) -> None:
     if id(parser) in seen:  # an alias of a command already cleaned
         return
     seen.add(id(parser))
+    parser.formatter_class = functools.partial(parser.formatter_class, width=WIDTH)
     parser.description = _text(parser.description)
     parser.epilog = _text(parser.epilog)
     for action in parser._actions:
