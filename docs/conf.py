@@ -8,8 +8,14 @@ it with warnings as errors (``-W --keep-going``).  Generated sources (``api/``,
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import sys
 from pathlib import Path
+
+from sphinx.util import logging
+
+logger = logging.getLogger("splitbottom.docs")
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
@@ -28,20 +34,25 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax 3 copied into _static/: formulas render with no network
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
-    "splitbottom_cli",
+    "sphinxarg.ext",  # the command-line reference: option tables from the real parser
+    "sphinxcontrib.programoutput",  # tutorial.rst: its commands run when the docs are built
     "splitbottom_schema",
     "splitbottom_bench",
 ]
 
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints",
+                    "sg_execution_times.rst", "auto_examples/sg_execution_times.rst",
                     "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip",
                     "auto_examples/*.json", "auto_examples/*.md5"]
 default_role = "literal"  # `x` in prose is code, as in the docstrings' plain backticks
 nitpicky = False
+# quotes and ellipses only: "--ensemble" in a help text must not become an en dash
+smartquotes_action = "qe"
 
 # -- API reference: autosummary over the three packages, numpydoc docstrings ------------------
 autosummary_generate = True
@@ -75,12 +86,17 @@ sphinx_gallery_conf = {
     "show_memory": False,
     "run_stale_examples": False,
     "plot_gallery": "True",
+    # the timing pages load DataTables and jQuery from CDNs: the site must work offline
+    "write_computation_times": False,
+    # no repr of a block's last expression (a stray "<matplotlib.legend.Legend ...>" line)
+    "capture_repr": (),
 }
 
 # -- HTML --------------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = "splitbottom"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["splitbottom.css"]  # _static/splitbottom.css
 html_show_sourcelink = False
 html_theme_options = {
     "navigation_depth": 3,
@@ -91,6 +107,44 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
 }
 html_context = {"default_mode": "light"}
+# the whole table of contents in the left sidebar of every page (_templates/sidebar-nav-full.html)
+html_sidebars = {"**": ["sidebar-nav-full"]}
+
+# -- The tutorial: its commands run at every build --------------------------------------------
+#: Where tutorial.rst's commands run (``:cwd: /_build/tutorial``), emptied at every build, so
+#: that the page shows what its commands do from nothing.  It runs LIGGGHTS (about a minute).
+TUTORIAL_DIR = DOCS / "_build" / "tutorial"
+shutil.rmtree(TUTORIAL_DIR, ignore_errors=True)
+TUTORIAL_DIR.mkdir(parents=True)
+# `splitbottom` of the environment that builds the docs, also when it is not activated
+os.environ["PATH"] = str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")
+os.environ.pop("SPLITBOTTOM_PROGRESS", None)  # no bars in the page
+
+
+def _tutorial_is_always_outdated(app, env, added, changed, removed):
+    """Read tutorial.rst at every build, with no cached outputs, so that its commands run in
+    the emptied :data:`TUTORIAL_DIR` in their order (each uses the results of the ones before)."""
+    getattr(env, "programoutput_cache", {}).clear()
+    return ["tutorial"] if "tutorial" in env.found_docs else []
+
+
+_REMOTE = re.compile(r'<(?:script|link|img)\b[^>]*\b(?:src|href)="(?:https?:)?//[^"]*"')
+
+
+def _no_remote_assets(app, exc):
+    """The site must work offline (clusters, trains): a page that loads a script, style sheet or
+    image from the network is a warning, an error under ``-W``."""
+    if exc is not None or app.builder.format != "html":
+        return
+    for page in sorted(Path(app.outdir).rglob("*.html")):
+        for tag in _REMOTE.findall(page.read_text(errors="replace")):
+            logger.warning("%s loads %s from the network", page.relative_to(app.outdir), tag)
+
+
+def setup(app):
+    app.connect("env-get-outdated", _tutorial_is_always_outdated)
+    app.connect("build-finished", _no_remote_assets)
+
 
 # -- Generated reference pages -----------------------------------------------------------------
 #: Where the benchmark results are read from (see benchmarks/_results.py).
