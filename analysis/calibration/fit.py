@@ -204,7 +204,7 @@ def calibrate(
         Stationary width in d; default the mean ``w`` of the points in the last third of the
         γ range.
     H_tilde : int, optional
-        Fix H̃ (>= 4) instead of solving ``H̃ = H[d] · w̃_s(H̃) / w_s[d]``.
+        Fix H̃ (>= MIN_H_TILDE = 2) instead of solving ``H̃ = H[d] · w̃_s(H̃) / w_s[d]``.
     config : CalibrationConfig, optional
         Settings; the defaults of
         :class:`~analysis.calibration.config.CalibrationConfig` when None.
@@ -212,7 +212,7 @@ def calibrate(
         Directory of the model-evaluation cache (reruns reuse it); None = memory only.
     progress : callable, optional
         ``progress(done, total)`` after each model evaluation: ``done`` evaluations so far,
-        ``total`` the expected number (revised as the fit goes: the H̃ scan stops early;
+        ``total`` the expected number (revised as the fit goes, stage by stage;
         ``total == done`` on the last call).
 
     Returns
