@@ -96,8 +96,10 @@ class CalibrationResult:
     profile : pandas.DataFrame
         One row per scanned lattice: ``H_tilde, ratio, gamma0, strain_scale, chi2, w_s_model,
         w_s_model_err, mismatch_lattice, sigma_mismatch, height_term, chi2_tot, a_d,
-        a_amplitude_d, n_below_first_event, stationary_ok, chi2_tot_seed0, seed_offset``
-        (``chi2_tot`` the mean over the model seeds, ``chi2_tot_seed0`` the fit's seed's).
+        a_amplitude_d, n_below_first_event, stationary_ok, chi2_tot_seed0, seed_offset,
+        refined`` (``chi2_tot`` the mean over the model seeds, ``chi2_tot_seed0`` the fit's seed's,
+        ``refined`` False for a lattice the survey excluded: its values are those of the
+        coarse σ_r/m_r grid, :mod:`~analysis.calibration.scan`).
     chi2_scale : float
         c, the divisor of the shape χ² in χ²_tot.
     model_allowance : float
@@ -108,9 +110,12 @@ class CalibrationResult:
         Name -> 68/95 % interval of the posterior over the cached evaluations, the same
         shape as ``intervals`` (:mod:`~analysis.calibration.posterior`; empty when it was not
         computed).
+    H_tilde_scanned : list
+        ``[lo, hi]``: the range of H̃ the profile scanned (one-sidedness is judged against it).
     timings : dict
-        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``; the
-        pipeline adds ``posterior`` and ``corner``).
+        Wall seconds per stage (``resamples, profile, errors, bootstrap, intervals``;
+        ``profile_survey`` the part of ``profile`` spent surveying; the pipeline adds
+        ``posterior`` and ``corner``).
     """
 
     ratio: float
@@ -159,6 +164,7 @@ class CalibrationResult:
     model_allowance: float = 0.0
     posterior_intervals: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    H_tilde_scanned: list = field(default_factory=list)
 
     # ---- the flat interval fields (68 % and 95 %) of calibration.json ------------------
     def _iv(self, name: str, level: str) -> list:
@@ -235,7 +241,7 @@ class CalibrationResult:
     def summary_lines(self) -> list[str]:
         """Human-readable lines for the CLI: the intervals from the profile (one-sided ones
         said as such), then the fit's diagnostics."""
-        from analysis.calibration.profile import at_model_floor, describe
+        from analysis.calibration.profile import PARAM_DISPLAY, at_model_floor, describe
 
         g0 = (f"γ0 = {self.gamma0:.3g}" if self.fit_gamma0 else f"γ0 = {self.gamma0:g} (fixed)")
         if self.gamma0 > 0:
@@ -248,12 +254,9 @@ class CalibrationResult:
             parts.append(f"seed spread {self.ratio_seed_std:.2g}")
         flag = [] if self.reliable else [
             "UNRELIABLE (forced): " + "; ".join(self.failures)]
-        names = {"H_tilde": ("H̃", "", ".3g"), "a_d": ("a", "d", ".3g"),
-                 "ratio": ("σ_r/m_r", "", ".3f"), "strain_scale": ("s", "", ".3g"),
-                 "gamma0": ("γ0", "", ".3g")}
         ivs = []
         for k, e in self.intervals.items():
-            n, u, f = names.get(k, (k, "", ".3g"))
+            n, u, f = PARAM_DISPLAY.get(k, (k, "", ".3g"))
             if e["lo95"] == e["hi95"] and not e["identifiable"]:
                 ivs.append(f"{n} = {e['best']:{f}}{' ' + u if u else ''} (fixed)")
             else:
@@ -261,10 +264,14 @@ class CalibrationResult:
                                     model_floor=at_model_floor(k, self.intervals)))
         prof = ""
         if len(self.profile) > 1:
+            t = self.profile
             prof = ("profile χ²_tot over H̃: " + ", ".join(
-                f"{int(h)}: {t:.1f}" for h, t in zip(self.profile["H_tilde"],
-                                                    self.profile["chi2_tot"], strict=False))
+                f"{int(h)}: {v:.1f}" for h, v in zip(t["H_tilde"], t["chi2_tot"],
+                                                    strict=True))
                     + f" (shape χ² / {self.chi2_scale:.2f} + height term)")
+            if "refined" in t and not t["refined"].all():
+                prof += ("; the survey's grid alone (no admissible lattice) at H̃ = "
+                         + ", ".join(str(int(h)) for h in t.loc[~t["refined"], "H_tilde"]))
         return flag + ivs + [p for p in (prof,) if p] + [
             f"best lattice H̃ = {self.H_tilde}: σ_r/m_r = {self.ratio:.3f} (single-lattice "
             f"diagnostics: {', '.join(parts)});  {g0}",
