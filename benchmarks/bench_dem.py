@@ -20,6 +20,16 @@ in interleaved runner/bare pairs of a short shear (``--pairs``) from one cached 
 The variants run interleaved ``--repeat`` times (wall: the minimum, CPU: the median).
 ``--quick`` uses the tiny preset, shortens the shear to 1 d of slider displacement and runs
 each variant once (a smoke test).
+``--sections 4`` / ``--sections 5`` (or ``4,5``) run the LIGGGHTS-input study instead
+(``_dem_inputs.py``, default preset ``calib_glass_beads_straight``): 4. CPU seconds per 1000
+shear steps of input variants (neighbour skin, ``neigh_modify every``, atom sorting,
+``communicate vel``, each dump, thermo, ``fix check/timestep/gran``, the timestep) on short
+segments from one sheared state, with LIGGGHTS' own Pair/Neigh/Comm/Output/Other breakdown;
+5. the timestep pushed to ``--factors`` × the automatic one until a segment goes wrong;
+``--sections 6``: whole realizations of ``--margin-preset`` at those factors, each ensemble
+checked by ``regress check --statistical`` against ``--baseline``.  Runs without section 1
+are recorded as ``dem_inputs``.
+
 Speed is printed, never asserted; every printed figure is also written as JSON under
 ``benchmarks/results/`` (see ``_results.py``).
 """
@@ -38,6 +48,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _dem_inputs  # noqa: E402
 from _results import write_result  # noqa: E402
 
 
@@ -114,9 +125,36 @@ def _parse(argv):
     ap.add_argument("--quick", action="store_true",
                     help="smoke test: the tiny preset, 1 d of shear, 1 repeat")
     ap.add_argument("--keep", metavar="DIR", help="keep the run directories under DIR")
+    ap.add_argument("--sections", default="1,2,3",
+                    help="sections to run: 1,2,3 (runner, default) and/or 4 (input variants), "
+                         "5 (timestep margin)")
+    ap.add_argument("--inputs-preset", default="calib_glass_beads_straight",
+                    help="sections 4-5: the preset (default calib_glass_beads_straight)")
+    ap.add_argument("--state-d", type=float, default=4.0,
+                    help="sections 4-5: shear (d) before the segments (default 4)")
+    ap.add_argument("--segment-d", type=float, default=2.0,
+                    help="sections 4-5: slider displacement (d) per segment (default 2)")
+    ap.add_argument("--baseline", default=str(Path(__file__).resolve().parents[1] / "tests"
+                                              / "data" / "baselines"),
+                    help="section 6: the regress baseline (default tests/data/baselines)")
+    ap.add_argument("--margin-preset", default="tiny_spheres_straight",
+                    help="section 6: the baseline's preset (default tiny_spheres_straight)")
+    ap.add_argument("--realizations", type=int, default=4,
+                    help="section 6: fresh realizations per timestep factor (default 4)")
+    ap.add_argument("--factors", default="1,1.5,2,2.5,3,4,5",
+                    help="section 5: timestep factors x the automatic one, the first is the "
+                         "reference (default 1,1.5,2,2.5,3,4,5)")
     args = ap.parse_args(argv)
     if args.repeat < 1:
         raise SystemExit("--repeat must be >= 1")
+    try:
+        args.sections = sorted({int(x) for x in args.sections.split(",")})
+        args.factors = [float(x) for x in args.factors.split(",")]
+    except ValueError as exc:
+        raise SystemExit(f"--sections / --factors: expected comma-separated numbers "
+                         f"({exc})") from None
+    if not set(args.sections) <= {1, 2, 3, 4, 5, 6}:
+        raise SystemExit(f"--sections: expected numbers among 1-6, got {args.sections}")
     return args
 
 
@@ -280,6 +318,23 @@ def _scene_output(args, case, shear_d, root, repeat):
             **saved}
 
 
+def _runner_sections(args, case, shear_d, names, root, exe, repeat):
+    """Sections 1-3: the runner's overhead, scene-aware output, grain-steps per second."""
+    case_toml = root / "case.toml"
+    case.to_toml(case_toml)
+    figures = {}
+    figures["overhead"], bare_shear = _overhead(case, case_toml, names, root, exe, repeat)
+    figures["fixed_costs"] = _fixed_costs(case, root)
+    figures["paired_loop_time"] = _paired(args, root, exe)
+    figures["scene_output"] = _scene_output(args, case, shear_d, root, repeat)
+    # 3. grain-steps per second of bare LIGGGHTS
+    gs = case.n_grains * case.shear_steps / bare_shear
+    print(f"\n3. grain-steps per second (bare shear, 1 rank): {gs:.3g} "
+          f"({case.n_grains} grains x {case.shear_steps} steps)")
+    figures["grain_steps_per_s"] = {"bare_shear_1_rank": gs}
+    return figures
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     started = datetime.datetime.now(datetime.UTC)
@@ -297,25 +352,31 @@ def main(argv: list[str] | None = None) -> int:
     names = [s.name for s in stages(case)]
     root = Path(args.keep or tempfile.mkdtemp(prefix="bench-dem-"))
     root.mkdir(parents=True, exist_ok=True)
-    print(f"case {case.name}: {case.n_grains} grains, dt {case.timestep:.3g} s, "
-          f"shear {case.shear_steps} steps, dumps {list(case.output['dumps'])}; "
-          f"{repeat} repeat(s), work dir {root}")
-    case_toml = root / "case.toml"
-    case.to_toml(case_toml)
-    figures = {"case": {"preset": args.preset, "name": case.name, "n_grains": case.n_grains,
-                        "timestep_s": case.timestep, "shear_steps": case.shear_steps}}
-    figures["overhead"], bare_shear = _overhead(case, case_toml, names, root, exe, repeat)
-    figures["fixed_costs"] = _fixed_costs(case, root)
-    figures["paired_loop_time"] = _paired(args, root, exe)
-    figures["scene_output"] = _scene_output(args, case, shear_d, root, repeat)
-    # 3. grain-steps per second of bare LIGGGHTS
-    gs = case.n_grains * case.shear_steps / bare_shear
-    print(f"\n3. grain-steps per second (bare shear, 1 rank): {gs:.3g} "
-          f"({case.n_grains} grains x {case.shear_steps} steps)")
-    figures["grain_steps_per_s"] = {"bare_shear_1_rank": gs}
+    if 1 in args.sections:
+        print(f"case {case.name}: {case.n_grains} grains, dt {case.timestep:.3g} s, "
+              f"shear {case.shear_steps} steps, dumps {list(case.output['dumps'])}; "
+              f"{repeat} repeat(s), work dir {root}")
+    figures = {}
+    if 1 in args.sections:
+        figures["case"] = {"preset": args.preset, "name": case.name, "n_grains": case.n_grains,
+                           "timestep_s": case.timestep, "shear_steps": case.shear_steps}
+        figures.update(_runner_sections(args, case, shear_d, names, root, exe, repeat))
+    if 4 in args.sections:
+        figures["inputs"] = _dem_inputs.inputs_section(
+            args.inputs_preset, args.state_d, args.segment_d, repeat, root / "inputs", exe)
+    if 5 in args.sections:
+        figures["timestep_margin"] = _dem_inputs.margin_section(
+            args.inputs_preset, args.state_d, args.segment_d, args.factors, root / "inputs",
+            exe)
+    if 6 in args.sections:
+        figures["timestep_margin_regress"] = _dem_inputs.regress_margin_section(
+            args.margin_preset, args.baseline, [f for f in args.factors if f != 1.0],
+            args.realizations, root / "regress")
     if not args.keep:
         shutil.rmtree(root, ignore_errors=True)
-    path = write_result("dem", figures, args=args, quick=args.quick, started=started)
+    # the input study alone is its own record, so that the newest runner record stays shown
+    name = "dem" if 1 in args.sections else "dem_inputs"
+    path = write_result(name, figures, args=args, quick=args.quick, started=started)
     print(f"results: {path}", file=sys.stderr)
     return 0
 

@@ -63,7 +63,16 @@ import jinja2
 from .case import DT_MAX_HERTZ, DT_MAX_RAYLEIGH, Case
 from .liggghts.process import processor_grid, processors_line
 
-__all__ = ["SETTLED_RESTART", "THERMO_COLUMNS", "StageSpec", "dump_columns", "liggghts_seed",
+#: neighbour skin in grain diameters.  Measured by ``splitbottom bench dem --sections 4``
+#: (calib_glass_beads_straight, 1 d segments from one sheared state, docs/benchmarks.rst):
+#: 0.25 d costs 12 % less LIGGGHTS CPU per step than the former 0.5 d (Pair time falls with
+#: the shorter lists; 25 instead of 12 list builds per 3228 steps), 0.1 d and 0.05 d no less
+#: than 0.25 d (their rebuilds eat the gain), 1 d 41 % more; no dangerous builds beyond the
+#: one at set-up in any of them (lists are checked every step: ``neigh_modify delay 0``)
+NEIGHBOR_SKIN_D = 0.25
+
+__all__ = ["NEIGHBOR_SKIN_D", "SETTLED_RESTART", "THERMO_COLUMNS", "StageSpec", "dump_columns",
+           "liggghts_seed",
            "render_all", "render_stage", "settle_restart_every", "stages"]
 
 #: thermo header names and their meaning, in print order
@@ -248,7 +257,8 @@ def _material_context(case: Case) -> dict:
     rolling = m["rolling_friction"] > 0
     return {
         "soft_particles": m["soft_particles"], "hard_particles": m["hard_particles"],
-        "skin": _g(0.5 * case.d), "E": _g(m["youngs_modulus"]), "nu": _g(m["poisson_ratio"]),
+        "skin": _g(NEIGHBOR_SKIN_D * case.d), "E": _g(m["youngs_modulus"]),
+        "nu": _g(m["poisson_ratio"]),
         "restitution_matrix": _matrix(m["restitution"], m["restitution"]),
         "friction_matrix": _matrix(m["friction"], m["wall_friction"]),
         "rolling": rolling,

@@ -8,8 +8,9 @@ With ``t_R = π r sqrt(ρ/G) / (0.1631 ν + 0.8766)`` (Rayleigh time of the smal
 :attr:`Case.characteristic_velocity` (``m* = m/2, r* = r/2, E* = E / 2(1-ν²)``):
 
 * automatic ``dt = min(DT_RAYLEIGH_FRACTION t_R, DT_HERTZ_FRACTION t_H)`` (0.10, 0.04);
-* stable limit ``dt_max = min(DT_MAX_RAYLEIGH t_R, DT_MAX_HERTZ t_H)`` (0.30, 0.10); a user
-  ``protocol.dt`` above it is refused with the limit in the message.
+* stable limit ``dt_max = min(DT_MAX_RAYLEIGH t_R, DT_MAX_HERTZ t_H)`` (0.25, 0.12), half the
+  first measured failure; a user ``protocol.dt`` above it is refused with the limit in the
+  message.
 
 Inertial number
 ---------------
@@ -50,10 +51,27 @@ __all__ = [
 ]
 
 GRAVITY = 9.81
+#: the automatic timestep's fractions of the Rayleigh and the Hertz time.  1.5x these (the
+#: accuracy study's cheaper point, docs/dem/accuracy.rst) was measured for issue 26: 1.6x less
+#: LIGGGHTS CPU per d of shear, w_s unchanged (+0.5 %), but the drive force of
+#: calib_glass_beads_straight +8.4 % (4 realizations against 4, Welch p = 0.019;
+#: docs/benchmarks.rst, "LIGGGHTS inputs and the timestep margin"), so it is not the default
 DT_RAYLEIGH_FRACTION = 0.10
 DT_HERTZ_FRACTION = 0.04
-DT_MAX_RAYLEIGH = 0.30
-DT_MAX_HERTZ = 0.10
+#: the refusal threshold: half the smallest timestep at which a run was measured to go wrong.
+#: ``splitbottom bench dem --sections 5 --factors 1,2,3.333,4,4.667,5.333,6.667`` (shear
+#: segments from one sheared state; docs/benchmarks.rst, "LIGGGHTS inputs and the timestep
+#: margin"; failure: grains lost, kinetic energy > 10x, largest overlap > 1.5x, or the mean
+#: drive force > 25 % off the automatic dt's): tiny_spheres_straight went wrong first at 4x the
+#: automatic dt (0.24 t_H = 0.51 t_R: drive force 61 % off) and blew up at 4.67x (grains
+#: lost); calib_glass_beads_straight was clean up to 5.33x and blew up at 6.67x.  Every
+#: criterion was clean at 2x on both, and ``bench dem --sections 6 --factors 2,3.333``
+#: (``regress check --statistical`` of 4 fresh realizations against tests/data/baselines)
+#: moved no observable of tiny_spheres_straight at 2x or 3.33x.  (The factors are of the
+#: automatic dt of the study, min(0.15 t_R, 0.06 t_H).)  Half of 0.24 t_H and 0.51 t_R, rounded
+#: down: accepted up to 0.12 t_H, 3x the automatic timestep (was 0.30 t_R, 0.10 t_H, a guess)
+DT_MAX_RAYLEIGH = 0.25
+DT_MAX_HERTZ = 0.12
 #: inertial number above which a case gets a warning (outside the quasi-static regime the
 #: widths depend on the drive speed).  Measured by ``splitbottom bench accuracy`` (speed axis,
 #: calib_glass_beads_straight, docs/dem/accuracy.rst): I = 0.0047, 0.0093 and 0.019 give the

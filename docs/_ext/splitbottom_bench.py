@@ -20,6 +20,7 @@ TITLES = {
     "band_window": "Exact solver's pruning window (``splitbottom bench band_window``)",
     "read": "Dump reader (``splitbottom bench read``)",
     "dem": "DEM runner (``splitbottom bench dem``)",
+    "dem_inputs": "LIGGGHTS inputs and the timestep margin (``bench dem --sections 4,5,6``)",
     "regress_power": "Regression checks, the power part for chosen changes "
                      "(``bench regress --power-only --changes ...``)",
     "regress_power_table": "Regression checks, the stated power of the statistical mode "

@@ -18,6 +18,8 @@
   (reference of :func:`analysis.fields.kernels.deposit`).
 - :func:`parse_block`, :func:`needs_fallback`: the dump tokenizer by ``split`` and ``float()``,
   and when its exact fast path does not apply (references of ``analysis.io._tokenize``).
+- :func:`grain_overlaps`: sphere overlaps by a loop over all pairs (reference of the
+  ``bench dem`` overlap check).
 - :func:`parse_frame`: a frame's columns by ``float()``, the rows sorted by id with
   ``sorted``, the int columns by ``int()`` (reference of ``_tokenize.parse_frame``).
 - :func:`frame_headers`: the frame markers and header lines of a dump found with
@@ -625,3 +627,20 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
         total += (wi - w_s * f) ** 2 / var
     return total
 
+
+
+def grain_overlaps(xyz, r, length):
+    """Every positive overlap ``r_i + r_j - |x_i - x_j|`` of a set of spheres, periodic along x
+    with period ``length`` (nearest image), by a double loop over all pairs (reference of
+    ``benchmarks/_dem_inputs.overlaps``)."""
+    out = []
+    n = len(r)
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = xyz[i][0] - xyz[j][0]
+            dx -= length * round(dx / length)
+            dist = math.sqrt(dx * dx + (xyz[i][1] - xyz[j][1]) ** 2
+                             + (xyz[i][2] - xyz[j][2]) ** 2)
+            if r[i] + r[j] - dist > 0:
+                out.append(r[i] + r[j] - dist)
+    return out
