@@ -71,9 +71,20 @@ from .liggghts.process import processor_grid, processors_line
 #: one at set-up in any of them (lists are checked every step: ``neigh_modify delay 0``)
 NEIGHBOR_SKIN_D = 0.25
 
-__all__ = ["NEIGHBOR_SKIN_D", "SETTLED_RESTART", "THERMO_COLUMNS", "StageSpec", "dump_columns",
-           "liggghts_seed",
-           "render_all", "render_stage", "settle_restart_every", "stages"]
+#: MPI ranks of the settle stage, whatever ``run_case(np=...)``: LIGGGHTS' ``fix insert/pack``
+#: never puts a grain centre within the grain's radius of a sub-domain face
+#: (``check_dist_from_subdomain_border``, on by default; off, grains inserted by two ranks
+#: overlap), so a fill on 2 ranks of a straight cell (grid 1 2 1) leaves an empty 1 d slab at
+#: y = 0, the shear zone's centre.  Measured (docs/benchmarks.rst, "Two MPI ranks"): the
+#: settled packing then stays looser there, and the zone-centre packing fraction after the
+#: shear came out 0.514 on 2 ranks against 0.548 serial (4 and 5 realizations of
+#: tiny_spheres_straight).  Settled on one rank the packing is the serial one (as the packing
+#: cache, keyed by ``case.packing_hash()`` without ``np``, already assumed)
+SETTLE_NP = 1
+
+__all__ = ["NEIGHBOR_SKIN_D", "SETTLED_RESTART", "SETTLE_NP", "THERMO_COLUMNS", "StageSpec",
+           "dump_columns", "liggghts_seed", "render_all", "render_stage", "settle_restart_every",
+           "stages"]
 
 #: thermo header names and their meaning, in print order
 THERMO_COLUMNS: dict[str, str] = {
@@ -412,7 +423,8 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
         must equal the stage end.
     np : int
         MPI ranks the input is for: ``np > 1`` adds a ``processors px py 1`` line (see
-        :func:`dem_cases.liggghts.process.processor_grid`); ``np = 1`` renders none.
+        :func:`dem_cases.liggghts.process.processor_grid`); ``np = 1`` renders none.  The
+        settle stage is always rendered for :data:`SETTLE_NP` ranks.
 
     Returns
     -------
@@ -425,7 +437,7 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
     run_dir = Path(run_dir)
     (run_dir / "dumps").mkdir(parents=True, exist_ok=True)
     (run_dir / "restart").mkdir(parents=True, exist_ok=True)
-    ctx = _context(case, name, np)
+    ctx = _context(case, name, SETTLE_NP if name == "settle" else np)
     if name == "settle":
         template = "settle.liggghts.j2"
         if read_restart is not None:

@@ -238,8 +238,10 @@ def run_case(case, run_dir: str | os.PathLike | None = None, *, np: int = 1,
     run_dir : path-like, optional
         Run directory; default ``<runs_root>/<case.name>-<case.hash()>``.
     np : int
-        MPI ranks (``>= 1``); ``np > 1`` runs ``mpirun -np N`` with a ``processors px py 1``
-        line chosen from the cell's horizontal extents (:func:`processor_grid`).
+        MPI ranks (``>= 1``); ``np > 1`` runs the shear/reverse stages as ``mpirun -np N``
+        with a ``processors px py 1`` line chosen from the cell's horizontal extents
+        (:func:`processor_grid`).  The settle stage always runs on one rank
+        (:data:`dem_cases.render.SETTLE_NP`), so the packing is the serial one whatever ``np``.
     progress : callable, optional
         Receives :class:`Progress` reports (the CLI draws a tqdm bar from them).
     wall_limit : float, optional
@@ -572,8 +574,9 @@ def _attempt(job: _Job, spec, *, read_restart, start_step, steps, atoms_expected
     suffix = "" if read_restart is None or start_step == spec.first_step else f".r{start_step}"
     log_name, screen_name, stdout_name = (f"{x}.{name}{suffix}"
                                           for x in ("log", "screen", "stdout"))
+    np_ = _render.SETTLE_NP if spec.steps is None else job.np
     input_path = _render.render_stage(job.case, name, rd.path, read_restart=read_restart,
-                                      start_step=start_step, steps=steps, np=job.np)
+                                      start_step=start_step, steps=steps, np=np_)
     ensure_thermo_flush(input_path)
     attempt = {"started": utc_now(), "started_epoch": time.time(), "start_step": start_step,
                "read_restart": read_restart, "log": log_name, "screen": screen_name,
@@ -583,7 +586,7 @@ def _attempt(job: _Job, spec, *, read_restart, start_step, steps, atoms_expected
     rd.save(state)
     try:
         res = run_input(input_path, cwd=rd.path, stage=name, log_name=log_name,
-                        screen_name=screen_name, stdout_name=stdout_name, np=job.np,
+                        screen_name=screen_name, stdout_name=stdout_name, np=np_,
                         first_step=start_step, last_step=spec.last_step, limits=job.limits,
                         atoms_expected=atoms_expected, progress=job.progress,
                         deadline=job.deadline, poll_interval=job.poll_interval,
