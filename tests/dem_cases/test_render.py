@@ -19,7 +19,7 @@ import pytest
 from case_helpers import BASE, GOLDEN, with_  # noqa: E402
 
 from dem_cases.case import Case, list_presets
-from dem_cases.render import _env, dump_columns, liggghts_seed, render_stage, stages
+from dem_cases.render import SETTLE_NP, _env, dump_columns, liggghts_seed, render_stage, stages
 
 UPDATE = os.environ.get("SPLITBOTTOM_UPDATE_GOLDEN") == "1"
 GOLDEN_PRESETS = ["tiny_spheres_straight", "tiny_spheres_cylinder", "tiny_rods_straight",
@@ -325,13 +325,18 @@ def test_render_all_is_the_stage_chain(tmp_path):
 
 
 def test_processors_are_a_template_variable(tmp_path):
-    """np > 1 puts `processors px py 1` right after `units si`; np = 1 renders none."""
+    """np > 1 puts `processors px py 1` right after `units si` in the shear/reverse stages;
+    np = 1 renders none, and the settle stage is rendered for one rank whatever np."""
+    assert SETTLE_NP == 1
     case = Case.from_preset("tiny_spheres_straight")
     for spec in stages(case):
         kw = {} if spec.read_restart is None else {"read_restart": spec.read_restart}
         serial = render_stage(case, spec.name, tmp_path / "1", **kw).read_text()
         mpi = render_stage(case, spec.name, tmp_path / "2", np=2, **kw).read_text()
         assert "processors" not in serial
+        if spec.name == "settle":
+            assert mpi == serial
+            continue
         lines = mpi.splitlines()
         i = lines.index("processors 1 2 1")  # the cell is wider than long
         assert lines[i - 1].startswith("units")

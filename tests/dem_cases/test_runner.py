@@ -283,6 +283,8 @@ def test_two_mpi_ranks_split_the_cell_along_its_width(first_run, cache_dir, tmp_
     assert lig["np"] == 2 and lig["mpirun"] and lig["processors"] == "1 2 1"  # width > length
     assert "1 by 2 by 1 MPI processor grid" in (tmp_path / "np2" / "log.shear").read_text()
     assert "mpirun" in res.state["stages"]["shear"]["attempts"][0]["command"][0]
+    for att in res.state["stages"]["settle"]["attempts"]:  # one rank (render.SETTLE_NP)
+        assert "mpirun" not in att["command"][0]
     assert_frames_contiguous(tmp_path / "np2", case)
 
 

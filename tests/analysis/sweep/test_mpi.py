@@ -1,14 +1,17 @@
 """A tiny DEM case under ``mpirun -np 2`` against the serial run of the same case.
 
-The two runs are not the same trajectory: with two ranks each subdomain inserts its grains
-with its own random stream and sums forces in another order, so the packings differ and only
-statistical agreement is expected.  Tolerance: three combined standard errors, for the
-stationary width (the error of each run: the scatter of the fitted surface widths over the
-stationary window) and for the packing fraction in the zone centre (the scatter of its frames
-over the same window; in this 500-grain cell a frame's value moves by ~0.04 from frame to
-frame).  Consecutive frames are correlated, so these errors are if anything too small and the
-test too strict, not too lax.  Measured on this machine (load ~11 on 2 cores): serial
-w_s = 2.08 ± 0.25 d, φ = 0.573 ± 0.022; two ranks w_s = 2.62 ± 0.62 d, φ = 0.605 ± 0.002.
+The settle stage runs on one rank whatever ``np`` (``dem_cases.render.SETTLE_NP``), so both
+runs shear the same packing (the first frame is the same file, byte for byte); on two ranks
+the forces are summed in another order and the trajectories part, so only statistical
+agreement is expected.  Tolerance: three combined standard errors, for the stationary width
+(the error of each run: the scatter of the fitted surface widths over the stationary window)
+and for the packing fraction in the zone centre (the scatter of its frames over the same
+window).  Consecutive frames are correlated, so these errors are if anything too small and
+the test too strict, not too lax.  Measured on this machine (skin 0.25 d): serial w_s = 1.71
+± 0.34 d, φ = 0.620 ± 0.007; two ranks w_s = 1.78 ± 0.35 d, φ = 0.639 ± 0.022.  Before the
+settle ran on one rank, each rank inserted its own grains and ``fix insert/pack`` leaves no
+grain centre within a radius of the sub-domain face at y = 0, the zone centre: φ came out
+0.547 on two ranks (docs/benchmarks.rst, "Two MPI ranks").
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ def test_two_ranks_give_the_serial_width_and_packing_fraction(swept, tmp_path):
     assert serial.name.endswith(case.hash())
     run = run_case(case, tmp_path / "np2", np=2, cache_dir=tmp_path / "cache")  # own settle
     assert run.state["liggghts"]["np"] == 2 and run.state["liggghts"]["mpirun"]
+    first = "dumps/shear_grains.0.txt"  # the settled packing: the serial one
+    assert (run.run_dir / first).read_bytes() == (serial / first).read_bytes()
     analyze_run(run.run_dir)
     a, b = dem_observables(serial), dem_observables(run.run_dir)
     sigma_w = math.hypot(a["w_s_err [d]"], b["w_s_err [d]"])
