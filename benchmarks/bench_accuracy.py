@@ -442,10 +442,10 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
         rows.append(_row(base, m, list(range(m)), cur, base_full, root, costs, d)
                     | {"axis": "realizations"})
     at_base = base_values(base.case.to_dict())
+    curves_of, unanalysable = _point_curves(points[1:], root, members_point)
     for axis in AXES:
-        pts = [p for p in points if p.axis == axis]
-        curves = {p.value: _curve(_profiles(_realization_dirs(p, root)), members_point)
-                  for p in pts}
+        pts = [p for p in points if p.axis == axis and p.label in curves_of]
+        curves = {p.value: curves_of[p.label] for p in pts}
         curves[at_base[axis]] = base_sub
         ref_value = REFERENCE[axis](curves)
         by_value = {p.value: p for p in pts}
@@ -456,7 +456,23 @@ def analyse_study(points: list[Point], root: Path, spec: dict):
     df = pd.DataFrame(rows)
     df["pareto"] = pareto_front(df["cpu_s"].to_numpy(), df["err_curve"].to_numpy())
     df.attrs["pending"] = pending
+    df.attrs["unanalysable"] = unanalysable
     return df
+
+
+def _point_curves(points: list[Point], root: Path, members: list[int]):
+    """``{label: curve}`` of the finished points, and ``[{point, reason}]`` of those whose
+    realizations cannot be analysed (a one-realization point of the tiny preset can end
+    without a stationary zone to fit: "no stationary zone in the surface profile ..."),
+    left out of the table with the reason printed instead of ending the study."""
+    curves, failed = {}, []
+    for p in points:
+        try:
+            curves[p.label] = _curve(_profiles(_realization_dirs(p, root)), members)
+        except ValueError as exc:
+            failed.append({"point": p.label, "reason": str(exc)})
+            print(f"could not be analysed, left out of the table: {p.label} ({exc})")
+    return curves, failed
 
 
 def analyse_more(extras: list[Point], base: Point, root: Path) -> list[dict]:
@@ -574,6 +590,7 @@ def main(argv=None) -> int:
         print(pd.DataFrame(more).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     rows = json.loads(df.to_json(orient="records"))
     path = write_result("accuracy", {"points": rows, "pending": df.attrs.get("pending", []),
+                                     "unanalysable": df.attrs.get("unanalysable", []),
                                      "more": more},
                         args=args, quick=args.quick,
                         started=started)
