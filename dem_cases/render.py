@@ -65,11 +65,12 @@ from .liggghts.process import processor_grid, processors_line
 
 #: neighbour skin in grain diameters.  Measured by ``splitbottom bench dem --sections 4``
 #: (calib_glass_beads_straight, 1 d segments from one sheared state, docs/benchmarks.rst):
-#: 0.25 d costs 12 % less LIGGGHTS CPU per step than the former 0.5 d (Pair time falls with
-#: the shorter lists; 25 instead of 12 list builds per 3228 steps), 0.1 d and 0.05 d no less
-#: than 0.25 d (their rebuilds eat the gain), 1 d 41 % more; no dangerous builds beyond the
-#: one at set-up in any of them (lists are checked every step: ``neigh_modify delay 0``)
-NEIGHBOR_SKIN_D = 0.25
+#: 0.25 d costs 12 % less LIGGGHTS CPU per step than 0.5 d (25 instead of 12 list builds per
+#: 3228 steps), 0.1 d and 0.05 d no less than 0.25 d, 1 d 41 % more; no dangerous builds.
+#: 0.5 d is kept: at 0.25 d the tiny claims presets lost a realization's reversed zone (1 of 6
+#: against 0 of 6, not resolved) and the regression baseline's w_s spread over 6 seeds was
+#: 0.50 d against 0.14 d at 0.5 d, also not understood (docs/benchmarks.rst, "Neighbour skin")
+NEIGHBOR_SKIN_D = 0.5
 
 #: MPI ranks of the settle stage, whatever ``run_case(np=...)``: LIGGGHTS' ``fix insert/pack``
 #: never puts a grain centre within the grain's radius of a sub-domain face
