@@ -63,8 +63,29 @@ import jinja2
 from .case import DT_MAX_HERTZ, DT_MAX_RAYLEIGH, Case
 from .liggghts.process import processor_grid, processors_line
 
-__all__ = ["SETTLED_RESTART", "THERMO_COLUMNS", "StageSpec", "dump_columns", "liggghts_seed",
-           "render_all", "render_stage", "settle_restart_every", "stages"]
+#: neighbour skin in grain diameters.  Measured by ``splitbottom bench dem --sections 4``
+#: (calib_glass_beads_straight, 1 d segments from one sheared state, docs/benchmarks.rst):
+#: 0.25 d costs 12 % less LIGGGHTS CPU per step than 0.5 d (25 instead of 12 list builds per
+#: 3228 steps), 0.1 d and 0.05 d no less than 0.25 d, 1 d 41 % more; no dangerous builds.
+#: 0.5 d is kept: at 0.25 d the tiny claims presets lost a realization's reversed zone (1 of 6
+#: against 0 of 6, not resolved) and the regression baseline's w_s spread over 6 seeds was
+#: 0.50 d against 0.14 d at 0.5 d, also not understood (docs/benchmarks.rst, "Neighbour skin")
+NEIGHBOR_SKIN_D = 0.5
+
+#: MPI ranks of the settle stage, whatever ``run_case(np=...)``: LIGGGHTS' ``fix insert/pack``
+#: never puts a grain centre within the grain's radius of a sub-domain face
+#: (``check_dist_from_subdomain_border``, on by default; off, grains inserted by two ranks
+#: overlap), so a fill on 2 ranks of a straight cell (grid 1 2 1) leaves an empty 1 d slab at
+#: y = 0, the shear zone's centre.  Measured (docs/benchmarks.rst, "Two MPI ranks"): the
+#: settled packing then stays looser there, and the zone-centre packing fraction after the
+#: shear came out 0.514 on 2 ranks against 0.548 serial (4 and 5 realizations of
+#: tiny_spheres_straight).  Settled on one rank the packing is the serial one (as the packing
+#: cache, keyed by ``case.packing_hash()`` without ``np``, already assumed)
+SETTLE_NP = 1
+
+__all__ = ["NEIGHBOR_SKIN_D", "SETTLED_RESTART", "SETTLE_NP", "THERMO_COLUMNS", "StageSpec",
+           "dump_columns", "liggghts_seed", "render_all", "render_stage", "settle_restart_every",
+           "stages"]
 
 #: thermo header names and their meaning, in print order
 THERMO_COLUMNS: dict[str, str] = {
@@ -248,7 +269,8 @@ def _material_context(case: Case) -> dict:
     rolling = m["rolling_friction"] > 0
     return {
         "soft_particles": m["soft_particles"], "hard_particles": m["hard_particles"],
-        "skin": _g(0.5 * case.d), "E": _g(m["youngs_modulus"]), "nu": _g(m["poisson_ratio"]),
+        "skin": _g(NEIGHBOR_SKIN_D * case.d), "E": _g(m["youngs_modulus"]),
+        "nu": _g(m["poisson_ratio"]),
         "restitution_matrix": _matrix(m["restitution"], m["restitution"]),
         "friction_matrix": _matrix(m["friction"], m["wall_friction"]),
         "rolling": rolling,
@@ -402,7 +424,8 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
         must equal the stage end.
     np : int
         MPI ranks the input is for: ``np > 1`` adds a ``processors px py 1`` line (see
-        :func:`dem_cases.liggghts.process.processor_grid`); ``np = 1`` renders none.
+        :func:`dem_cases.liggghts.process.processor_grid`); ``np = 1`` renders none.  The
+        settle stage is always rendered for :data:`SETTLE_NP` ranks.
 
     Returns
     -------
@@ -415,7 +438,7 @@ def render_stage(case: Case, name: str, run_dir: str | Path, *, read_restart: Pa
     run_dir = Path(run_dir)
     (run_dir / "dumps").mkdir(parents=True, exist_ok=True)
     (run_dir / "restart").mkdir(parents=True, exist_ok=True)
-    ctx = _context(case, name, np)
+    ctx = _context(case, name, SETTLE_NP if name == "settle" else np)
     if name == "settle":
         template = "settle.liggghts.j2"
         if read_restart is not None:
