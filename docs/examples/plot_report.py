@@ -29,15 +29,17 @@ from analysis.snapshot import render_snapshot
 RUN = exampledata.path("contacts_run")  # read only: the report goes to a temporary directory
 
 # %%
-# The page: every section of :data:`analysis.report.SECTIONS`, the images embedded.
+# The page: the sections of :data:`analysis.report.SECTIONS` this run has data for (a run
+# without an analysis has no w(γ) section; the page lists what it leaves out), images
+# embedded.
 out = Path(tempfile.mkdtemp()) / "report"
 page = write_html_report(RUN, out, field_options=FieldOptions(width=1.0, spacing=0.5))
 html = page.read_text()
 print(f"{page.name}: {len(html) / 1e3:.0f} kB, {html.count('data:image/png')} embedded images")
 for sid, title in SECTIONS:
-    sec = re.search(rf'<section id="{sid}">(.*?)</section>', html, re.S).group(1)
-    state = "image" if "data:image" in sec else "text" if "<p>" in sec else "not available"
-    print(f"  {title}: {state}")
+    sec = re.search(rf'<section id="{sid}">(.*?)</section>', html, re.S)
+    if sec is not None:
+        print(f"  {title}: {'figure' if 'data:image' in sec.group(1) else 'table'}")
 
 # %%
 # The maps of the fields section (the same figure as ``splitbottom fields RUN -o DIR``).

@@ -1,16 +1,20 @@
 """`splitbottom report`: index.html rendered in a real headless Chromium (Debian `chromium`,
-installed by `make bootstrap`): every image decodes, every section is there, no console
-error, nothing fetched from the network."""
+installed by `make bootstrap`): every image decodes, no console error, nothing fetched from
+the network, and the page reads as a report (:func:`check_page`): a table of contents whose
+links resolve, no empty section, a caption on every figure, no number printed beyond its
+precision."""
 
 import json
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from analysis.cli import main
-from analysis.report import SECTIONS, write_html_report
+from analysis.report import write_html_report
 from tests.support.datafiles import CONTACTS_RUN
 
 
@@ -49,16 +53,19 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     density = re.search(r'<section id="density">(.*?)</section>', text, re.S).group(1)
     assert "mean over 2 realizations" in density and density.count("data:image/png") == 1
     strains = re.search(r'<section id="strains">(.*?)</section>', text, re.S).group(1)
-    assert "averaged over 2 realizations" in strains and "phi_zone [1]" in strains
+    assert "averaged over 2 realizations" in strains and "<td>phi_zone</td>" in strains
+    assert re.search(r"<td>w</td>\s*<td>d</td>", strains) and "[m]" not in strains  # in d
+    assert "rod order" not in text  # spheres: no rod-order heading
     fields = re.search(r'<section id="fields">(.*?)</section>', text, re.S).group(1)
     assert "each of 2 realizations, their samples pooled" in fields
     dom, log = render(html, tmp_path)
     attrs = rendered_attrs(dom)
     assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot
     assert attrs["images-ok"] == attrs["images-total"]
-    assert attrs["sections"] == len(SECTIONS)
-    for sid, title in SECTIONS:
-        assert f'id="{sid}"' in dom and title in dom
+    ids = check_page(dom, attrs)
+    assert ids == ["provenance", "widths", "profiles", "density", "fields", "strains",
+                   "snapshot"]
+    assert "2 realizations" in figure_captions(dom)[0]
     console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
     assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
 
@@ -66,6 +73,53 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
 def rendered_attrs(dom):
     body = re.search(r"<body([^>]*)>", dom).group(1)
     return {k: int(v) for k, v in re.findall(r'data-([a-z-]+)="(\d+)"', body)}
+
+
+def figure_captions(dom):
+    return [re.sub(r"<[^>]+>", "", c).strip()
+            for c in re.findall(r"<figcaption>(.*?)</figcaption>", dom, re.S)]
+
+
+#: a decimal number in a table cell (not part of a hash, a date or a version)
+_NUMBER = re.compile(r"(?<![\w.:-])-?(\d+\.\d+|\d+)(?:e[-+]?\d+)?(?![\w.:-])")
+
+
+def significant_digits(number: str) -> int:
+    mantissa = number.lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+    return len(mantissa)
+
+
+def check_page(dom, attrs):
+    """The reader's checks on the rendered DOM; returns the section ids in page order.
+
+    Every section has content (a figure, a table, a list or the case file) besides its
+    heading; the table of contents lists every section and each link's target exists (the
+    page's load script counts them); every figure has a caption that says what it shows (not
+    a file name); no table cell prints a number with more than 6 significant digits (the
+    report prints 4 without an error and two digits of the error with one)."""
+    ids = re.findall(r'<section id="([a-z0-9_-]+)">', dom)
+    assert ids and len(ids) == len(set(ids)) == attrs["sections"]
+    for sid, body in re.findall(r'<section id="([a-z0-9_-]+)">(.*?)</section>', dom, re.S):
+        assert re.search(r"<(img|table|pre|li)\b", body), f"section {sid} is empty"
+        assert "not available" not in body, sid
+    toc = re.search(r'<nav id="toc">(.*?)</nav>', dom, re.S).group(1)
+    assert re.findall(r'href="#([a-z0-9_-]+)"', toc) == ids
+    assert attrs["toc-links"] == attrs["toc-ok"] == len(ids)
+    caps = figure_captions(dom)
+    assert len(caps) == attrs["figures"] == attrs["captioned"] == attrs["images-total"]
+    for cap in caps:
+        assert len(cap) > 40 and not re.search(r"\.png\b", cap), cap
+    for cell in re.findall(r"<td>(.*?)</td>", dom, re.S):
+        for m in _NUMBER.finditer(cell):
+            assert significant_digits(m.group(0)) <= 6, f"{m.group(0)!r} in {cell!r}"
+    return ids
+
+
+def test_the_precision_check_catches_a_17_digit_float():
+    cell = "<td>0.011800107246490102</td>"
+    assert [significant_digits(m.group(0)) for m in _NUMBER.finditer(cell)] == [17]
+    ok = "<td>5.90 ± 0.21</td><td>9ab9df718202</td><td>2026-12-24T12:41:11+00:00</td>"
+    assert max(significant_digits(m.group(0)) for m in _NUMBER.finditer(ok)) == 3
 
 
 @pytest.mark.slow
@@ -82,25 +136,70 @@ def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
     dom, _ = render(html, tmp_path)
     attrs = rendered_attrs(dom)
     assert attrs["images-total"] == 2 and attrs["images-ok"] == 2
-    assert attrs["sections"] == len(SECTIONS)
+    assert check_page(dom, attrs) == ["provenance", "fields", "snapshot"]
+    # provenance: the versions and the case hash run.json records
+    prov = re.search(r'<section id="provenance">(.*?)</section>', text, re.S).group(1)
+    run = json.loads((Path(CONTACTS_RUN) / "run.json").read_text())
+    for value in (run["provenance"]["version"], run["provenance"]["git_commit"],
+                  run["liggghts"]["version"], run["case"]["hash"]):
+        assert f"<td>{value}</td>" in prov
+    # no analysis: said once under the contents, no empty sections for it
+    assert "Not in this report" in text and "splitbottom analyze" in text
 
 
-def test_report_of_a_calibration_dir_and_bad_targets(tmp_path):
-    cal = tmp_path / "cal"
-    cal.mkdir()
-    (cal / "calibration.json").write_text(json.dumps({"m_p": 1.5, "sigma_p": 0.8,
-                                                      "chi2": 3.2, "nested": {"a": 1}}))
-    page = write_html_report(cal, tmp_path / "out").read_text()
-    assert "m_p" in page and "1.5" in page and 'id="calibration"' in page
-    assert "not available for this target" in page  # the run-only sections say so
+@pytest.fixture(scope="module")
+def calibration_dir(tmp_path_factory):
+    """A real calibration output (``write_calibration``) of a band-model curve with 4 %
+    noise, at R = 128 over H̃ = 4..6 (about 5 s once the kernels are compiled)."""
+    from analysis.calibration import CalibrationConfig, calibrate
+    from analysis.calibration.compare import write_calibration
+    from tests.support.injected_curve import injected_curve
+
+    curve = injected_curve(5, 0.3, 3.0, np.geomspace(0.05, 2.5, 20), 0.04, 1, R=128)
+    cfg = CalibrationConfig.quick(R=128, H_tilde_range=(4, 6), n_boot=0, n_seed_boot=0,
+                                  allow_unreliable=True)
+    out = tmp_path_factory.mktemp("cal") / "cal"
+    write_calibration(calibrate(curve, height_d=15.0, config=cfg), out)
+    return out
+
+
+@pytest.mark.slow
+def test_report_of_a_calibration_dir_renders_a_calibration_report(calibration_dir, tmp_path):
+    assert main(["report", str(calibration_dir), "-o", str(tmp_path / "rep")]) == 0
+    html = tmp_path / "rep" / "index.html"
+    text = html.read_text()
+    summary = json.loads((calibration_dir / "calibration.json").read_text())
+    cal = re.search(r'<section id="calibration">(.*?)</section>', text, re.S).group(1)
+    # one ratio error: half the 68 % profile interval, rounded to it
+    from analysis.report.numbers import fmt_value
+
+    ratio = fmt_value(summary["ratio"], summary["ratio_err_total"])
+    assert f"<td>{ratio}</td>" in cal and "ratio_err_total" in cal
+    err = f"{summary['ratio_err']:.2g}"
+    assert err not in text.replace(ratio, "")  # the curvature error is not shown
+    iv = re.search(r'<section id="intervals">(.*?)</section>', text, re.S).group(1)
+    assert "σ_r/m_r" in iv and "68 %" in iv
+    dom, log = render(html, tmp_path)
+    attrs = rendered_attrs(dom)
+    assert attrs["images-ok"] == attrs["images-total"] == 2  # calibration.png, profile.png
+    assert check_page(dom, attrs) == ["provenance", "calibration", "intervals", "profile"]
+    caps = figure_captions(dom)
+    assert all("one run" in c and "γ ≤ 2.5" in c for c in caps), caps
+    assert summary["provenance"]["git_commit"] in dom
+
+
+def test_report_of_a_bare_run_and_bad_targets(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
-    (run / "run.json").write_text(json.dumps({"name": "r"}))
-    page = write_html_report(run, tmp_path / "o2", calibration=cal).read_text()
-    assert "sigma_p" in page and "run (run)" in page
-    assert "not available: no dump file" in page
+    (run / "run.json").write_text(json.dumps({"name": "r", "x": 0.011800107246490102}))
+    page = write_html_report(run, tmp_path / "o2").read_text()
+    assert "run (run)" in page and "0.0118" in page and "0.01180010" not in page
+    sections = re.findall(r'<section id="([a-z]+)">', page)
+    assert sections == ["provenance"]  # nothing else to show: no empty sections
+    assert "no dump file" in page and "Not in this report" in page
+    assert page.count("not recorded") >= 3  # the versions and the hash this run.json lacks
     with pytest.raises(FileNotFoundError, match="not a run directory"):
-        write_html_report(tmp_path / "out", tmp_path / "x")
+        write_html_report(tmp_path / "o2", tmp_path / "x")
 
 
 def test_the_report_command_and_the_demo_draw_the_maps_on_one_grid():
