@@ -124,7 +124,9 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     ax.set_xlabel("strain γ")
     ax.set_ylabel("zone width w [d]")
     ax.set_title(_title(result), fontsize=9)
-    ax.legend(fontsize=8)
+    # below the axes: inside, any corner covers points of some curve (the first, large w)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+              frameon=False)
     land = result.landscape[(result.landscape["H_tilde"] == result.H_tilde)
                             & (result.landscape["seed"] == result.config.get("seed", 0))]
     if result.fit_gamma0:
@@ -148,7 +150,8 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     bx.set_xlabel("σ_r / m_r")
     bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
                  f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
-    bx.legend(fontsize=8)
+    bx.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3,
+              frameon=False)
     return save_figure(fig, path)
 
 
