@@ -240,14 +240,16 @@ _PLOTS = {
 }
 
 
-def _analysis_sections(an: Path, n: int, d: float | None, errors: str) -> dict:
+def _analysis_sections(an: Path, who: str, d: float | None, errors: str) -> dict:
+    """The analysis' figures (captions say ``who``: "4 realizations", "one run", ...) and
+    the characteristic strains of the analysis directory ``an``."""
     out = {}
     for sid, plots in _PLOTS.items():
         imgs = []
         for png, csv, what in plots:
             if (an / png).exists():
                 g = _gamma_range(an, csv)
-                cap = (f"{what.format(errors=errors)}; {_n_text(n)}"
+                cap = (f"{what.format(errors=errors)}; {who}"
                        + (f", {g}" if g else "") + ".")
                 imgs.append({"data": _png(an / png), "alt": cap, "caption": cap})
         out[sid] = {"images": imgs}
@@ -295,11 +297,12 @@ def _dem_sections(target: Path, kind: str, field_options) -> tuple[dict, list[st
         # realization 0's sections, replaced by the ensemble's own analysis where it has
         # them (w(γ) and the profiles pooled, density and strains averaged/fitted)
         d0, err0 = _summary(runs[0])
-        first = _analysis_sections(runs[0] / "analysis", 1, d or d0, err0)
+        first = _analysis_sections(runs[0] / "analysis", f"realization {runs[0].name} alone",
+                                   d or d0, err0)
         for sec in first.values():
             sec["text"] = f"realization {runs[0].name} (the first of {len(runs)})"
         sections.update(first)
-    own = _analysis_sections(target / "analysis", len(runs) or 1, d, errors)
+    own = _analysis_sections(target / "analysis", _n_text(len(runs) or 1), d, errors)
     sections.update({k: v for k, v in own.items() if v.get("images") or v.get("tables")})
     if kind == "ensemble":
         _ensemble_texts(sections, own, len(runs))
