@@ -54,7 +54,8 @@ def _results(s: dict) -> pd.DataFrame:
     seed and bootstrap spreads are diagnostics and not shown."""
     g = s.get
     rows = [("σ_r/m_r", "1", _quoted(s, "ratio", "ratio", "ratio_err_total"),
-             "± half the 68 % profile interval (ratio_err_total), as in the plot title"),
+             "the plot title's interval: ± ratio_err_total (half the 68 % profile "
+             "interval), or the 95 % bound when one-sided"),
             ("H̃", "lattice rows", _quoted(s, "H_tilde", "H_tilde", "H_tilde_err"),
              "best lattice; ± half its 68 % interval"),
             ("a", "d", _quoted(s, "a_d", "a_d", "a_err_d"), "lattice length a = H/H̃"),
