@@ -115,9 +115,11 @@ def test_the_report_renders_without_pyvista_and_says_why_there_is_no_snapshot(tm
     res, err = without_extras([["report", str(run), "-o", str(tmp_path / "report")]], tmp_path)
     assert res == {"codes": [0], "attempted": ["pyvista"]}, err
     html = (tmp_path / "report" / "index.html").read_text()
-    snapshot = re.search(r'<section id="snapshot">(.*?)</section>', html, re.S).group(1)
-    assert "the 3-D snapshot needs the optional dependency pyvista" in snapshot
-    assert "splitbottom[viz]" in snapshot and "data:image/png" not in snapshot
+    # no snapshot section; the page's list of what it leaves out says why
+    assert '<section id="snapshot">' not in html
+    missing = re.search(r'Not in this report:(.*?)</div>', html, re.S).group(1)
+    assert "the 3-D snapshot needs the optional dependency pyvista" in missing
+    assert "splitbottom[viz]" in missing
     fields = re.search(r'<section id="fields">(.*?)</section>', html, re.S).group(1)
     assert "data:image/png" in fields  # the rest of the report is there
 

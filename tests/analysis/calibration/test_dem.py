@@ -31,7 +31,7 @@ def test_demo_runs_the_whole_pipeline(demo_dir):
     assert cal["H_tilde"] >= MIN_H_TILDE and cal["a_d"] > 0 and cal["chi2"] >= 0
     # the demo ends with the one-page report of the run and its calibration
     page = (demo_dir / "report" / "index.html").read_text()
-    assert 'id="calibration"' in page and "calibration.png" in page
+    assert 'id="calibration"' in page and "with the band model at the best lattice" in page
     for key in ("chi2_red", "height_mismatch", "height_d", "notes", "reliable", "failures",
                 "strain_scale"):
         assert key in cal, key
