@@ -238,8 +238,9 @@ def input_variants(case) -> list[tuple[str, dict, list]]:
                  prev_dt, [_skin(case, PREVIOUS_SKIN_D)])]
     if previous_timestep(case) != case.timestep:
         variants.append((f"previous dt {previous_timestep(case):.3g} only", prev_dt, []))
-    for f in (PREVIOUS_SKIN_D, 1.0, 0.1, 0.05):
-        if f != PREVIOUS_SKIN_D or previous_timestep(case) != case.timestep:
+    for f in (PREVIOUS_SKIN_D, 0.25, 1.0, 0.1, 0.05):  # each skin but the rendered one
+        if f != NEIGHBOR_SKIN_D and (f != PREVIOUS_SKIN_D
+                                     or previous_timestep(case) != case.timestep):
             variants.append((f"skin {f:g} d", {}, [_skin(case, f)]))
     variants += [
         ("neigh_modify every 5 check yes", {},

@@ -130,7 +130,10 @@ def test_sections_4_and_5_run_on_the_tiny_preset(capsys, liggghts_bin, bench_res
                  "tiny_spheres_straight", "--state-d", "0.2", "--segment-d", "0.2",
                  "--factors", "1,2"]) == 0
     out = capsys.readouterr().out
-    assert "as rendered (skin 0.25 d" in out and "previous: skin 0.5 d" in out
+    from dem_cases.render import NEIGHBOR_SKIN_D
+
+    assert f"as rendered (skin {NEIGHBOR_SKIN_D:g} d" in out and "previous: skin 0.5 d" in out
+    assert "skin 0.25 d" in out  # the measured, not adopted, skin is still measured
     assert re.search(r"communicate vel no\s+refused by LIGGGHTS: .*ghost atoms store velocity",
                      out)
     assert "as rendered against the previous inputs:" in out
