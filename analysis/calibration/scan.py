@@ -252,11 +252,10 @@ def _expected_gain(pts: pd.DataFrame, c: float) -> float:
     return float(abs(q[1] - q[0]) if k == 0 else abs(q[-1] - q[-2]))
 
 
-def _table(raw: dict, dof: int, weighted: bool, fixed: bool, c: float | None = None):
-    """The profile table of the lattices in ``raw`` (``c`` when given, else their own), its
-    model-noise allowance and c."""
+def _table(raw: dict, dof: int, weighted: bool, fixed: bool):
+    """The profile table of the lattices in ``raw``, its model-noise allowance and c."""
     hs = sorted(raw["points"])
-    c = _chi2_scale([raw["shape_min"][h] for h in hs], dof, weighted) if c is None else c
+    c = _chi2_scale([raw["shape_min"][h] for h in hs], dof, weighted)
     best = [_best_point(raw["points"][h], c) for h in hs]
     table = pd.DataFrame(best)
     table["chi2_shape_min"] = [raw["shape_min"][h] for h in hs]
