@@ -8,7 +8,8 @@ Directory layout of ``splitbottom sweep SWEEP.toml -o DIR``::
     DIR/runs/.cache/            the packing cache the points share
     DIR/band/<digest>/          one directory per band-model point (write_run's files)
     DIR/points/<index>.json     the last outcome of each point (status, message)
-    DIR/results.csv             the results table (and results.parquet with pyarrow)
+    DIR/results.csv             the results table (and results.parquet, the same rows and dtypes,
+                                with pyarrow)
 
 A point whose run directory is complete (``run.json`` completed and, with ``analyze``,
 ``analysis/widths.csv``) or whose band directory has its ``summary.json`` is skipped, so a

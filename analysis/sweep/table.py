@@ -24,8 +24,10 @@ point's directories and its key observables:
 from __future__ import annotations
 
 import importlib.util
+import io
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -193,7 +195,13 @@ def results_table(sweep, out) -> pd.DataFrame:
 
 
 def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
-    """``results.csv`` and, when pyarrow is importable, ``results.parquet``.
+    """``results.csv`` and, when pyarrow is importable (the ``distributed`` extra),
+    ``results.parquet`` beside it.
+
+    The parquet file holds the table as the CSV reads back (:func:`pandas.read_csv` of the
+    text just written): the same rows, columns and dtypes whichever file a reader opens (a
+    column of mixed override values, or of ``None`` for points without that key, is typed by
+    the CSV's inference in both).
 
     Parameters
     ----------
@@ -208,12 +216,14 @@ def write_table(table: pd.DataFrame, out) -> dict[str, Path]:
     """
     out = Path(out)
     files = {"csv": out / "results.csv"}
-    atomic_write_text(files["csv"], table.to_csv(index=False))
+    text = table.to_csv(index=False)
+    atomic_write_text(files["csv"], text)
     if importlib.util.find_spec("pyarrow") is None:
         return files
     files["parquet"] = out / "results.parquet"
-    table.astype({c: str for c in table.columns if table[c].dtype == object}).to_parquet(
-        files["parquet"], index=False)
+    tmp = out / f".results.parquet.{os.getpid()}.tmp"
+    pd.read_csv(io.StringIO(text)).to_parquet(tmp, index=False)
+    os.replace(tmp, files["parquet"])
     return files
 
 

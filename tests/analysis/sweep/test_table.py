@@ -24,3 +24,44 @@ def test_an_ensemble_point_reports_the_pooled_w_s(tiny_ensemble):
     assert _pooled_observables(tiny_ensemble.ensemble_dir) == rec
     assert summary.stat().st_mtime_ns == stamp
     assert _pooled_observables(tiny_ensemble.ensemble_dir / "nowhere") == {}
+
+
+BAND_MIXED = """
+[sweep]
+[band.model]
+H = 6
+R = 4
+T = 20
+refresh = "path+neighbours"
+[band.run]
+seed = 3
+[grid]
+model.sigma_r = [0.1, 0.3]
+[[points]]
+model.H = 8
+"""
+
+
+@pytest.mark.slow  # compiles the band kernels when numba's cache is cold
+def test_results_parquet_holds_the_rows_and_dtypes_of_results_csv(tmp_path):
+    """results.parquet beside results.csv: the same rows, columns and dtypes, also for a
+    column a point lacks (model.sigma_r of the H = 8 point, model.H of the grid points)."""
+    import pandas as pd
+
+    from analysis.sweep.runner import run_sweep
+    from analysis.sweep.spec import load_sweep
+
+    path = tmp_path / "band.toml"
+    path.write_text(BAND_MIXED)
+    res = run_sweep(load_sweep(path), tmp_path / "out", None)
+    assert set(res.files) == {"csv", "parquet"}
+    assert res.files["parquet"] == tmp_path / "out" / "results.parquet"
+    csv = pd.read_csv(res.files["csv"])
+    pq = pd.read_parquet(res.files["parquet"])
+    assert len(csv) == 3 and list(csv["status"]) == ["completed"] * 3
+    assert list(pq.columns) == list(csv.columns)
+    assert dict(pq.dtypes) == dict(csv.dtypes)
+    pd.testing.assert_frame_equal(pq, csv)
+    assert pq["w_s [lattice]"].dtype.kind == "f" and pq["w_s [lattice]"].notna().all()
+    assert pq["model.H"].isna().sum() == 2 and pq["model.sigma_r"].isna().sum() == 1
+    assert not list(tmp_path.glob("out/.results.parquet.*"))  # no temporary left behind
