@@ -51,3 +51,15 @@ def engine(args, threads_per_worker: int = 1, n_tasks: int | None = None, warmup
     with Engine(args.scheduler, args.scheduler_file, n_workers=workers,
                 threads_per_worker=threads_per_worker, warmup=warmup) as eng:
         yield eng
+
+
+def dashboard_line(eng) -> str | None:
+    """The one line that gives the dask dashboard of a started engine (None: no engine,
+    ``--sequential``)."""
+    if eng is None:
+        return None
+    link = eng.dashboard_link
+    if link is None:
+        return ("dask dashboard: not served (bokeh>=3.1 is missing: "
+                "pip install 'splitbottom[distributed]')")
+    return f"dask dashboard: {link}"

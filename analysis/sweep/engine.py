@@ -30,6 +30,7 @@ Retries
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
 import logging
 import os
@@ -314,6 +315,16 @@ class Engine:
             self.client.register_plugin(QuietRetriesPlugin())
             self.client.wait_for_workers(len(self.cluster.workers))
         return self
+
+    @property
+    def dashboard_link(self) -> str | None:
+        """The address of the dask dashboard (``http://127.0.0.1:PORT/status`` on the
+        embedded cluster), or None before :meth:`start` and when bokeh (>= 3.1, the
+        ``distributed`` extra), which serves it, is not importable: without it the address
+        opens on "Dask needs bokeh>=3.1.0" only."""
+        if self.client is None or importlib.util.find_spec("bokeh") is None:
+            return None
+        return self.client.dashboard_link
 
     def close(self) -> None:
         """Close the client (and the embedded cluster)."""

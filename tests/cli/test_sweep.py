@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import re
+
+import pytest
+
 from analysis.cli import main
 
 
@@ -19,3 +23,33 @@ def test_invalid_points_stop_the_sweep_before_it_starts(tmp_path, capsys):
 def test_status_of_a_directory_that_is_no_sweep(tmp_path, capsys):
     assert main(["sweep", "status", str(tmp_path)]) == 2
     assert "no sweep.json" in capsys.readouterr().err
+
+
+BAND = """
+[sweep]
+[band.model]
+H = 6
+R = 4
+T = 20
+refresh = "path+neighbours"
+[band.run]
+seed = 3
+[grid]
+model.sigma_r = [0.1, 0.3]
+"""
+
+
+@pytest.mark.slow
+def test_a_sweep_prints_its_dashboard_link_at_start(tmp_path, capsys):
+    """One line with the dashboard's address, before any point's result, also without -v;
+    from a real embedded LocalCluster."""
+    path = tmp_path / "band.toml"
+    path.write_text(BAND)
+    assert main(["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1",
+                 "--no-progress"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    dash = [i for i, s in enumerate(lines) if s.startswith("dask dashboard:")]
+    assert len(dash) == 1, lines
+    assert re.fullmatch(r"dask dashboard: http://127\.0\.0\.1:\d+/status", lines[dash[0]])
+    assert dash[0] == 1 and lines[0].startswith("sweep band: 2 points")
+    assert (tmp_path / "out" / "results.parquet").is_file()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from analysis.cli._args import add_no_progress, add_overwrite
-from analysis.cli._engine import add_engine_options, engine
+from analysis.cli._engine import add_engine_options, dashboard_line, engine
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
 
@@ -47,6 +47,8 @@ def _run(args) -> int:
     with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
             engine(args, threads_per_worker=sweep.options.np,
                    warmup=sweep_runner.kernel_warmup(sweep)) as eng:
+        if (line := dashboard_line(eng)) is not None:
+            print(line, flush=True)
         res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
                                      progress=bar)
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")

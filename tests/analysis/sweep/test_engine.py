@@ -209,3 +209,17 @@ def test_merge_cache_adds_missing_entries_whole_and_never_replaces_one(tmp_path)
     assert (base / "pkg_abc/g-20.py311.1.nbc").read_text() == "base data"
     assert not list(base.rglob("*.tmp"))
     assert merge_cache(mine, base) == []  # idempotent
+
+
+def test_the_dashboard_link_serves_the_dask_dashboard(engine):
+    """The embedded cluster's dashboard answers at its link with bokeh's page, not with
+    "Dask needs bokeh>=3.1.0" (bokeh is in the distributed extra)."""
+    import re
+    import urllib.request
+
+    link = engine.dashboard_link
+    assert re.fullmatch(r"http://127\.0\.0\.1:\d+/status", link), link
+    with urllib.request.urlopen(link, timeout=30) as r:
+        assert r.status == 200
+        page = r.read().decode("utf-8", "replace")
+    assert "needs bokeh" not in page and "bokeh" in page.lower()
