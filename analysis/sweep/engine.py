@@ -30,13 +30,16 @@ Retries
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import itertools
 import logging
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 from concurrent.futures import Executor
 from pathlib import Path
 
@@ -49,8 +52,8 @@ with optional("distributed", "the dask engine (sweeps, ensembles in parallel)"):
     from distributed.cfexecutor import ClientExecutor
     from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["DEFAULT_RETRIES", "Engine", "NumbaCachePlugin", "QuietRetriesPlugin", "available_cores",
-           "merge_cache"]
+__all__ = ["DEFAULT_RETRIES", "Engine", "IgnoreSigintPlugin", "NumbaCachePlugin",
+           "QuietRetriesPlugin", "available_cores", "merge_cache"]
 
 #: Retries of a task that raised (a LIGGGHTS crash, an I/O error) before it counts as failed.
 DEFAULT_RETRIES = 2
@@ -174,6 +177,40 @@ class QuietRetriesPlugin(WorkerPlugin):
         log = logging.getLogger("distributed.worker")
         if not any(isinstance(f, _DropComputeFailed) for f in log.filters):
             log.addFilter(_DropComputeFailed())
+
+
+class IgnoreSigintPlugin(WorkerPlugin):
+    """Worker plugin of the embedded cluster: its worker processes ignore SIGINT.
+
+    A Ctrl-C at the terminal sends SIGINT to the whole foreground process group, the worker
+    processes with it: each then printed a KeyboardInterrupt traceback from the middle of its
+    task, and the nannies warned about the workers that died.  The process that owns the
+    cluster stops it instead (:meth:`Engine.close`).  The workers are started with SIGINT
+    ignored (:func:`_sigint_ignored`, inherited through ``exec``); this plugin keeps it so
+    in a worker the nanny restarts later.
+    """
+
+    name = "splitbottom-ignore-sigint"
+
+    def setup(self, worker) -> None:
+        """Ignore SIGINT in the worker process (its main thread)."""
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored in this process while the block starts child processes (they inherit
+    it: an ignored signal stays ignored across ``exec``, and Python keeps it so); a no-op
+    outside the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def merge_cache(mine: Path, base: Path) -> list[Path]:
@@ -300,7 +337,7 @@ class Engine:
         if self.embedded:
             n = self.n_workers or max(1, available_cores() // self.threads_per_worker)
             net = {"host": "127.0.0.1", "scheduler_port": 0} if self.processes else {}
-            with dask.config.set(QUIET_CONFIG):  # the workers inherit it from the nanny
+            with dask.config.set(QUIET_CONFIG), _sigint_ignored():  # inherited by the workers
                 self.cluster = LocalCluster(
                     n_workers=n, threads_per_worker=self.threads_per_worker,
                     processes=self.processes, dashboard_address=":0",
@@ -313,6 +350,8 @@ class Engine:
                                                          else None))
         if self.embedded:
             self.client.register_plugin(QuietRetriesPlugin())
+            if self.processes:
+                self.client.register_plugin(IgnoreSigintPlugin())
             self.client.wait_for_workers(len(self.cluster.workers))
         return self
 
@@ -326,19 +365,30 @@ class Engine:
             return None
         return self.client.dashboard_link
 
-    def close(self) -> None:
-        """Close the client (and the embedded cluster)."""
-        if self.client is not None:
-            self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+    def close(self, interrupted: bool = False) -> None:
+        """Close the client (and the embedded cluster).
+
+        Parameters
+        ----------
+        interrupted : bool
+            Closing because of a Ctrl-C (the ``with`` block's KeyboardInterrupt): the tasks
+            still running are cancelled with their workers, and dask's warnings about that
+            (tasks it cannot reschedule, worker processes killed after the close timeout)
+            are not logged; what the interruption left is the caller's to report.
+        """
+        quiet = contextlib.nullcontext() if not interrupted else _logs_below(logging.CRITICAL)
+        with quiet:
+            if self.client is not None:
+                self.client.close()
+            if self.cluster is not None:
+                self.cluster.close()
         self.client = self.cluster = None
 
     def __enter__(self) -> Engine:
         return self.start()
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(interrupted=exc_type is not None and issubclass(exc_type, KeyboardInterrupt))
 
     # ---- resources -----------------------------------------------------------------------
     def worker_cores(self) -> dict[str, float]:
@@ -445,6 +495,19 @@ class Engine:
         """
         return [self.submit(fn, *args, cores=cores, retries=retries)
                 for args in zip(*iterables, strict=True)]
+
+
+@contextlib.contextmanager
+def _logs_below(level: int):
+    """The ``distributed`` loggers of this process (scheduler, nannies, client) log only
+    records at ``level`` and above inside the block."""
+    log = logging.getLogger("distributed")
+    old = log.level
+    log.setLevel(level)
+    try:
+        yield
+    finally:
+        log.setLevel(old)
 
 
 class _FifoExecutor(ClientExecutor):

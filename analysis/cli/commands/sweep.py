@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shlex
+import sys
+
 from analysis.cli._args import add_no_progress, add_overwrite
 from analysis.cli._engine import add_engine_options, dashboard_line, engine
 from analysis.cli._lazy import load
@@ -26,6 +29,17 @@ def _status(args) -> int:
     return 0
 
 
+def _stopped(sweep, args) -> str:
+    """The one line of a sweep stopped by Ctrl-C: what is complete, and how to resume."""
+    try:
+        done = sweep_table.sweep_status(args.output)["counts"]["done"]
+    except (OSError, ValueError, KeyError):  # stopped before sweep.json was written
+        done = 0
+    again = shlex.join(["splitbottom", "sweep", args.target, "-o", args.output])
+    return (f"sweep {sweep.name}: stopped (Ctrl-C) with {done} of {len(sweep.points)} points "
+            f"complete; the same command resumes it: {again}")
+
+
 def _run(args) -> int:
     if args.dir is not None:
         raise ValueError(f"sweep: unexpected argument {args.dir!r} (did you mean -o DIR?)")
@@ -44,13 +58,17 @@ def _run(args) -> int:
     manifest = outputs.open_output(args.output, "sweep", outputs.arguments_of(args),
                                    outputs.target_inputs(args.target, "sweep"),
                                    overwrite=args.overwrite, clear=False)
-    with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
-            engine(args, threads_per_worker=sweep.options.np,
-                   warmup=sweep_runner.kernel_warmup(sweep)) as eng:
-        if (line := dashboard_line(eng)) is not None:
-            print(line, flush=True)
-        res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
-                                     progress=bar)
+    try:
+        with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
+                engine(args, threads_per_worker=sweep.options.np,
+                       warmup=sweep_runner.kernel_warmup(sweep)) as eng:
+            if (line := dashboard_line(eng)) is not None:
+                print(line, flush=True)
+            res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
+                                         progress=bar)
+    except KeyboardInterrupt:
+        print(_stopped(sweep, args), file=sys.stderr)
+        return 130
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")
                                   if c in res.table]).to_string(index=False))
     for _, row in res.table[res.table["status"] != "completed"].iterrows():
