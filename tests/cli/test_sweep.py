@@ -46,14 +46,19 @@ model.sigma_r = [0.1, 0.3]
 
 
 @pytest.mark.slow
-def test_a_sweep_prints_its_dashboard_link_at_start(tmp_path, capsys):
+def test_a_sweep_prints_its_dashboard_link_at_start_and_progress_per_point(tmp_path, capsys,
+                                                                          monkeypatch):
     """One line with the dashboard's address, before any point's result, also without -v;
-    from a real embedded LocalCluster."""
+    from a real embedded LocalCluster.  The bar on stderr counts points as each ends."""
+    monkeypatch.setenv("SPLITBOTTOM_PROGRESS", "always")  # bars into the captured stderr
     path = tmp_path / "band.toml"
     path.write_text(BAND)
-    assert main(["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1",
-                 "--no-progress"]) == 0
-    lines = capsys.readouterr().out.splitlines()
+    assert main(["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    bar = captured.err.replace("\r", "\n")
+    assert re.search(r"points: +0%.* 0/2 ", bar)  # tqdm may skip 1/2 (redrawn every 0.1 s)
+    assert re.search(r"points: 100%.* 2/2 ", bar), bar
+    lines = captured.out.splitlines()
     dash = [i for i, s in enumerate(lines) if s.startswith("dask dashboard:")]
     assert len(dash) == 1, lines
     assert re.fullmatch(r"dask dashboard: http://127\.0\.0\.1:\d+/status", lines[dash[0]])
