@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import _thread
+import contextlib
 import shlex
+import signal
 import sys
+import threading
 
 from analysis.cli._args import add_no_progress, add_overwrite
 from analysis.cli._engine import add_engine_options, dashboard_line, engine
@@ -27,6 +31,61 @@ def _status(args) -> int:
     print(f"{len(st['points'])} points: {c['done']} done, {c['running']} running, "
           f"{c['failed']} failed, {c['pending']} pending")
     return 0
+
+
+class _CtrlC:
+    """SIGINT raises KeyboardInterrupt until one reaches the end of the sweep's ``with`` block.
+
+    Python raises the KeyboardInterrupt of a signal in whatever code runs then; in a weakref
+    callback or a ``__del__`` (dask's futures have both) it is printed as "Exception ignored"
+    and lost, and the sweep went on to its end (seen once in five runs of the Ctrl-C test).
+    So the handler raises again every second, from a timer thread (:func:`_thread.
+    interrupt_main`), until :meth:`caught` sees the exception leave the block, and the lost one
+    is not printed (:data:`sys.unraisablehook`); a Ctrl-C after that (during the cluster's
+    shutdown) raises as usual.
+    """
+
+    def __init__(self):
+        self.seen = False
+        self.old = None
+        self.hook = sys.unraisablehook
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGINT, self._handler)
+            sys.unraisablehook = self._unraisable
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.old is not None:
+            signal.signal(signal.SIGINT, self.old)
+            sys.unraisablehook = self.hook
+
+    def _unraisable(self, info) -> None:
+        """A KeyboardInterrupt lost in a callback is not printed (it is raised again); other
+        unraisable exceptions are, by the hook there was."""
+        if not issubclass(info.exc_type, KeyboardInterrupt):
+            self.hook(info)
+
+    def _handler(self, signum, frame) -> None:
+        if not self.seen:
+            timer = threading.Timer(1.0, self._again)
+            timer.daemon = True
+            timer.start()
+        raise KeyboardInterrupt
+
+    def _again(self) -> None:
+        if not self.seen:
+            _thread.interrupt_main(signal.SIGINT)
+
+    @contextlib.contextmanager
+    def caught(self):
+        """The innermost block of the sweep: a KeyboardInterrupt leaving it was not lost."""
+        try:
+            yield
+        except KeyboardInterrupt:
+            self.seen = True
+            raise
 
 
 def _stopped(sweep, args) -> str:
@@ -59,9 +118,10 @@ def _run(args) -> int:
                                    outputs.target_inputs(args.target, "sweep"),
                                    overwrite=args.overwrite, clear=False)
     try:
-        with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
+        with _CtrlC() as ctrl_c, manifest, \
+                Counter("points", "point", enabled=not args.no_progress) as bar, \
                 engine(args, threads_per_worker=sweep.options.np,
-                       warmup=sweep_runner.kernel_warmup(sweep)) as eng:
+                       warmup=sweep_runner.kernel_warmup(sweep)) as eng, ctrl_c.caught():
             if (line := dashboard_line(eng)) is not None:
                 print(line, flush=True)
             res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
