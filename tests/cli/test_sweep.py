@@ -114,3 +114,24 @@ def test_ctrl_c_stops_a_sweep_in_one_line_and_the_same_command_resumes_it(tmp_pa
     assert f"{4 - done} run, {done} already complete, 0 failed" in stdout
     table = pd.read_parquet(out / "results.parquet")
     assert list(table["status"]) == ["completed"] * 4
+
+
+def test_a_ctrl_c_lost_in_a_finalizer_is_raised_again(capsys):
+    """SIGINT handled while a ``__del__`` runs: Python loses that KeyboardInterrupt ("Exception
+    ignored in"); the sweep's handler raises it again within a second, silently."""
+    from analysis.cli.commands.sweep import _CtrlC
+
+    class Kills:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs here, inside __del__
+
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt), _CtrlC() as ctrl_c, ctrl_c.caught():
+        Kills()  # deleted at once: the first KeyboardInterrupt is lost
+        assert not ctrl_c.seen
+        while time.monotonic() - t0 < 10:
+            time.sleep(0.01)
+    assert ctrl_c.seen and time.monotonic() - t0 < 5
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert capsys.readouterr().err == ""
