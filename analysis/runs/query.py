@@ -1,0 +1,193 @@
+"""Queries of the run index: ``KEY=VALUE`` filters, the matching rows as a DataFrame.
+
+A filter is ``KEY OP VALUE`` with ``OP`` one of ``=``, ``!=``, ``<=``, ``>=``, ``<``, ``>``.
+A value that reads as a number (``0.02``, ``1e-3``) is compared with the stored numbers
+(booleans are 1 and 0, ``true``/``false`` too); any other value with the stored text (``=``
+and ``!=`` with shell-style wildcards ``*`` and ``?``; the order operators compare text
+lexicographically).  A row without the key matches no filter on it, ``!=`` neither.
+"""
+
+from __future__ import annotations
+
+import re
+import sqlite3
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from splitbase.errors import InputError
+
+from .index import connect, index_path, refresh
+
+__all__ = ["Filter", "UnknownKeyError", "find", "known_keys", "parse_filter"]
+
+_FILTER = re.compile(r"^\s*(?P<key>[^<>=!\s]+)\s*(?P<op><=|>=|!=|=|<|>)\s*(?P<value>.*?)\s*$")
+#: the columns in front, when present (then the rest, sorted)
+FRONT = ("path", "kind", "status", "preset", "material", "shape", "friction", "I", "N", "seed",
+         "realizations", "w_s", "w_s_err", "gamma_final")
+
+
+class UnknownKeyError(InputError, KeyError):
+    """A filter or a column names a key no row of the index has."""
+
+    def __str__(self) -> str:  # KeyError's would quote the message
+        return self.args[0] if self.args else ""
+
+
+@dataclass(frozen=True)
+class Filter:
+    """One parsed filter: ``key``, ``op`` (SQL), ``value`` as given, its number (or None)."""
+
+    key: str
+    op: str
+    value: str
+    number: float | None
+
+    def sql(self, column: str = "text") -> tuple[str, list]:
+        """The condition on ``params`` (or on the text ``column`` of ``entries``) and its
+        arguments."""
+        if self.number is not None and column == "text":
+            if self.op == "=":  # a hash of digits only is still matched as text
+                return "(num = ? OR text = ?)", [self.number, self.value]
+            if self.op == "!=":
+                return "(NOT (num IS NOT NULL AND num = ?) AND text != ?)", [self.number,
+                                                                             self.value]
+            return f"num {self.op} ?", [self.number]
+        if self.op in ("=", "!=") and any(c in self.value for c in "*?["):
+            return ("" if self.op == "=" else "NOT ") + f"{column} GLOB ?", [self.value]
+        return f"{column} {self.op} ?", [self.value]
+
+
+def _number(text: str) -> float | None:
+    low = text.lower()
+    if low in ("true", "false"):
+        return 1.0 if low == "true" else 0.0
+    try:
+        x = float(text)
+    except ValueError:
+        return None
+    return x if x == x else None  # "nan" compares with nothing
+
+
+def parse_filter(text: str) -> Filter:
+    """``"I<=0.02"`` -> :class:`Filter`; an error naming the filter and the forms."""
+    m = _FILTER.match(text)
+    if m is None or m.group("value") == "":
+        raise InputError(f"filter {text!r}: expected KEY=VALUE, KEY!=VALUE, KEY<=VALUE, "
+                         f"KEY>=VALUE, KEY<VALUE or KEY>VALUE")
+    v = m.group("value")
+    return Filter(m.group("key"), m.group("op"), v, _number(v))
+
+
+def _filters(args: Iterable[str], kwargs: dict) -> list[Filter]:
+    out = [parse_filter(a) for a in args]
+    for k, v in kwargs.items():
+        text = ("true" if v else "false") if isinstance(v, bool) else str(v)
+        out.append(Filter(k, "=", text, _number(text)))
+    return out
+
+
+def known_keys(con: sqlite3.Connection) -> list[str]:
+    """Every key some row of the index has (``path`` and ``kind`` too)."""
+    return ["kind", "path"] + [k for (k,) in con.execute(
+        "SELECT DISTINCT key FROM params ORDER BY key")]
+
+
+def _unknown(bad: list[str], known: list[str], root: Path) -> UnknownKeyError:
+    return UnknownKeyError(f"unknown key{'s' if len(bad) > 1 else ''} {', '.join(bad)}: no "
+                           f"row of the run index {index_path(root)} has "
+                           f"{'them' if len(bad) > 1 else 'it'}; the known keys: "
+                           f"{', '.join(known)}")
+
+
+def _select(con, filters: list[Filter]) -> list[tuple[str, str]]:
+    """(path, kind) of the entries every filter matches."""
+    where, args = [], []
+    for f in filters:
+        if f.key in ("path", "kind"):
+            cond, a = f.sql(f"e.{f.key}")
+            where.append(cond)
+        else:
+            cond, a = f.sql()
+            where.append(f"e.path IN (SELECT path FROM params WHERE key = ? AND {cond})")
+            a = [f.key, *a]
+        args += a
+    sql = "SELECT e.path, e.kind FROM entries e" + (
+        " WHERE " + " AND ".join(where) if where else "") + " ORDER BY e.path"
+    return list(con.execute(sql, args))
+
+
+def _typed(col: pd.Series, nums: pd.Series) -> pd.Series:
+    """A column as numbers when every value present is one (booleans as bool)."""
+    present = col.notna()
+    if present.any() and nums[present].notna().all():
+        texts = set(col[present])
+        if texts <= {"true", "false"}:
+            return col.map({"true": True, "false": False})
+        return pd.to_numeric(nums)
+    return col
+
+
+def find(root: str | Path, *filters: str, columns: Iterable[str] | None = None,
+         refresh_first: bool = True, **equal) -> pd.DataFrame:
+    """The rows of the run index of ``root`` that match every filter, one per directory.
+
+    Parameters
+    ----------
+    root : path-like
+        The index's root (its index created when missing).
+    *filters : str
+        ``"KEY=VALUE"``, ``"KEY<=VALUE"``, ... (module docstring).
+    columns : iterable of str, optional
+        The columns returned (``path`` first always); default every key of the rows found,
+        :data:`FRONT` first.
+    refresh_first : bool
+        Record new and changed directories and drop vanished ones first
+        (:func:`analysis.runs.index.refresh`): the rows are those of the directories now.
+    **equal
+        ``KEY=VALUE`` filters as keywords (``material="corundum"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``path`` (relative to ``root``), ``kind`` and the keys; numbers as numbers.
+
+    Raises
+    ------
+    UnknownKeyError
+        A filter or a column names a key no row has (the message lists the known ones).
+    """
+    root = Path(root)
+    parsed = _filters(filters, equal)
+    if refresh_first:
+        refresh(root)
+    with connect(root, create=not refresh_first) as con:
+        known = known_keys(con)
+        cols = list(columns) if columns is not None else None
+        bad = sorted({f.key for f in parsed} - set(known) | set(cols or ()) - set(known))
+        if bad:
+            raise _unknown(bad, known, root)
+        hits = _select(con, parsed)
+        rows = {p: {"path": p, "kind": k} for p, k in hits}
+        nums: dict = {p: {} for p in rows}
+        chunk = list(rows)
+        for i in range(0, len(chunk), 500):  # SQLite's limit on bound parameters
+            part = chunk[i:i + 500]
+            q = ("SELECT path, key, num, text FROM params WHERE path IN (" +
+                 ",".join("?" * len(part)) + ")")
+            for p, k, num, text in con.execute(q, part):
+                rows[p][k] = text
+                nums[p][k] = num
+    df = pd.DataFrame(list(rows.values()), columns=None if rows else ["path", "kind"])
+    nf = pd.DataFrame(list(nums.values()), index=df.index)
+    for c in df.columns:
+        if c not in ("path", "kind"):
+            df[c] = _typed(df[c], nf[c] if c in nf else pd.Series(index=df.index, dtype=float))
+    front = [c for c in FRONT if c in df.columns]
+    order = front + sorted(c for c in df.columns if c not in front)
+    if cols is not None:
+        order = ["path"] + [c for c in cols if c != "path"]
+        df = df.reindex(columns=order)
+    return df[order].reset_index(drop=True)
