@@ -41,7 +41,7 @@ __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The command modules under analysis/cli/commands/, in the order of ``--help``.
 COMMANDS = ("analyze", "band", "bench", "calibrate", "claims", "compare", "dem", "demo",
-            "doctor", "export", "fields", "regress", "report", "sweep")
+            "doctor", "export", "fields", "regress", "report", "runs", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

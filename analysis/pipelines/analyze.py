@@ -31,6 +31,7 @@ from analysis.outputs import (
 )
 from analysis.pipelines.status import needs_analysis, partial_run_note, run_status
 from analysis.results import write_run_results
+from analysis.runs import kind_of, record_quietly
 from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from splitbase.provenance import describe_input
 
@@ -420,7 +421,22 @@ def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = Fals
     Returns
     -------
     RunAnalysis or (EnsembleAnalysis, pathlib.Path)
+
+    A run or an ensemble directory analysed is recorded in the run index after
+    (:func:`analysis.runs.record_quietly`; root: the nearest ancestor holding an index, else
+    the directory's parent).
     """
+    result = _analyze(target, out, cell=cell, force=force, overwrite=overwrite,
+                      arguments=arguments, progress=progress, realizations=realizations,
+                      branch=branch, **dumps)
+    if kind_of(Path(target)) in ("run", "ensemble"):  # its w_s and γ_final into the run index
+        record_quietly(target, Path(target).resolve().parent)
+    return result
+
+
+def _analyze(target, out, *, cell, force, overwrite, arguments, progress, realizations,
+             branch, **dumps):
+    """:func:`analyze` but the run index."""
     if is_ensemble_dir(target):
         # an option given is one that cannot be applied: refused, never recorded as applied
         given = sorted([k for k, v in (cell or {}).items() if v is not None or k == "types"]

@@ -25,6 +25,7 @@ from analysis.calibration.target import CalibrationTarget
 from analysis.outputs import check_output, open_output, target_inputs
 from analysis.pipelines.analyze import calibration_target, load_target
 from analysis.pipelines.status import needs_analysis, run_status
+from analysis.runs import record_quietly
 from splitbase.validation import ConfigModel
 
 __all__ = ["ONSET_STRAIN", "ONSET_STRAIN_NONSPHERICAL", "Calibrated", "FitOptions",
@@ -279,6 +280,7 @@ def calibrate_target(target, out, options: FitOptions | None = None, *, compare:
             files["corner"] = out / "corner.png"
         if compare:
             files.update(write_comparison(res, out, label=label))
+    record_quietly(out, None)  # into the run index of an ancestor, if one holds an index
     return Calibrated(res, files, curve, meta, time.perf_counter() - t0,
                       rms_residual(res) if compare else None)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from .index import (
     INDEX_NAME,
+    default_root,
     index_path,
     index_root,
     rebuild,
@@ -21,9 +22,10 @@ from .index import (
     record_quietly,
     refresh,
 )
-from .query import UnknownKeyError, find, parse_filter
+from .query import FRONT, UnknownKeyError, find, known_keys, parse_filter
 from .scan import ALIASES, KINDS, describe, kind_of
 
-__all__ = ["ALIASES", "INDEX_NAME", "KINDS", "UnknownKeyError", "describe", "find",
+__all__ = ["ALIASES", "FRONT", "INDEX_NAME", "KINDS", "UnknownKeyError", "default_root",
+           "describe", "find", "known_keys",
            "index_path", "index_root", "kind_of", "parse_filter", "rebuild", "record",
            "record_quietly", "refresh"]

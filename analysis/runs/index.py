@@ -34,7 +34,8 @@ from splitbase.provenance import utc_now
 
 from .scan import describe, stamp, walk
 
-__all__ = ["INDEX_NAME", "SCHEMA", "TIMEOUT_S", "connect", "index_path", "index_root",
+__all__ = ["INDEX_NAME", "SCHEMA", "TIMEOUT_S", "connect", "default_root", "index_path",
+           "index_root",
            "record", "record_quietly", "rebuild", "refresh"]
 
 log = logging.getLogger(__name__)
@@ -215,3 +216,14 @@ def rebuild(root: str | Path) -> dict:
         raise FileNotFoundError(f"{root}: no such directory")
     return _sync(root, root, force=True)
 
+
+
+def default_root(cwd: str | Path = ".", runs_root: str | Path = "runs") -> Path:
+    """The root ``splitbottom runs`` queries without ``--root``: the nearest of ``cwd`` and
+    its ancestors holding an index, else ``runs_root`` (``dem run``'s default runs root,
+    relative to ``cwd``) when it is a directory, else ``cwd``."""
+    found = index_root(cwd)
+    if found is not None:
+        return found
+    rr = Path(cwd) / runs_root
+    return rr if rr.is_dir() else Path(cwd)

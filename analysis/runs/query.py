@@ -74,7 +74,7 @@ def _number(text: str) -> float | None:
 def parse_filter(text: str) -> Filter:
     """``"I<=0.02"`` -> :class:`Filter`; an error naming the filter and the forms."""
     m = _FILTER.match(text)
-    if m is None or m.group("value") == "":
+    if m is None or m.group("value") == "" or m.group("value")[0] in "<>=!":
         raise InputError(f"filter {text!r}: expected KEY=VALUE, KEY!=VALUE, KEY<=VALUE, "
                          f"KEY>=VALUE, KEY<VALUE or KEY>VALUE")
     v = m.group("value")
@@ -126,6 +126,8 @@ def _typed(col: pd.Series, nums: pd.Series) -> pd.Series:
         texts = set(col[present])
         if texts <= {"true", "false"}:
             return col.map({"true": True, "false": False})
+        if all(t.lstrip("-").isdigit() for t in texts):  # integers stay integers beside NaN
+            return pd.to_numeric(nums).astype("Int64")
         return pd.to_numeric(nums)
     return col
 

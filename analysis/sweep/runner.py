@@ -14,6 +14,10 @@ Directory layout of ``splitbottom sweep SWEEP.toml -o DIR``::
 A point whose run directory is complete (``run.json`` completed and, with ``analyze``,
 ``analysis/widths.csv``) or whose band directory has its ``summary.json`` is skipped, so a
 sweep started again after an interruption runs only what is missing.
+
+As each point ends, and again when the sweep ends, its directories are recorded in the run
+index (:func:`analysis.runs.record_quietly`): the index of the nearest ancestor of ``DIR`` holding
+one, else ``DIR/.splitbottom-runs.sqlite``.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from pathlib import Path
 
 import bandmodel
 from analysis.band.config import parse_config
+from analysis.runs import record_quietly
 from bandmodel.warm import warm_if_cold
 from splitbase.environment import available_cores
 from splitbase.extras import optional
@@ -97,6 +102,9 @@ def _rel(path: Path | None, out: Path) -> str | None:
 def _record(out: Path, point: Point, rec: dict) -> dict:
     rec = {"index": point.index, "key": point.key, "updated": utc_now(), **rec}
     write_json(out / "points" / f"{point.index}.json", rec)
+    for d in (point.run_dir(out), point.band_dir(out)):  # the run index, as each point ends
+        if d is not None and d.is_dir():
+            record_quietly(d, out)
     return rec
 
 
@@ -314,4 +322,5 @@ def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,
         failed += run(*args) if engine is None else run(engine, *args)
     table = results_table(sweep, out)
     files = write_table(table, out)
+    record_quietly(out, out)  # every run, ensemble and band point into the run index
     return SweepResult(out, table, len(todo), skipped, failed, time.perf_counter() - t0, files)

@@ -5,6 +5,8 @@ with a summary; run again on an interrupted directory to resume.  A case with
 ``realizations = N > 1`` (or ``--realizations N``) runs an ensemble
 (:func:`dem_cases.ensemble.run_ensemble`) into an ensemble directory.  ``render`` only writes
 the inputs.  ``presets`` lists the shipped cases.  ``status`` reads run.json or ensemble.json.
+A run or an ensemble is recorded in the run index when it ends
+(:mod:`analysis.pipelines.dem`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ dem_case = load("dem_cases.case")
 dem_ensemble = load("dem_cases.ensemble")
 dem_rundir = load("dem_cases.rundir")
 dem_runner = load("dem_cases.runner")
+dem_pipeline = load("analysis.pipelines.dem")
 
 
 def _warn_regime(case) -> None:
@@ -101,7 +104,7 @@ def _run_ensemble(args, case, ens_dir, n: int) -> int:
     with _ensemble_executor(args, n) as executor, \
             Counter("realizations", "run", enabled=not args.no_progress) as count:
         try:
-            res = dem_ensemble.run_ensemble(
+            res = dem_pipeline.run_many(
                 case, ens_dir, n=n, np=args.np, executor=executor, progress=count,
                 run_progress=bars if executor is None else None, wall_limit=args.wall_limit,
                 resume=not args.fresh, cache_dir=args.cache_dir, use_cache=not args.no_cache)
@@ -145,9 +148,9 @@ def _run(args) -> int:
     print(f"run directory {run_dir}")
     bars = StageBars(enabled=not args.no_progress)
     try:
-        res = dem_runner.run_case(case, run_dir, np=args.np, progress=bars,
-                                  wall_limit=args.wall_limit, resume=not args.fresh,
-                                  cache_dir=args.cache_dir, use_cache=not args.no_cache)
+        res = dem_pipeline.run(case, run_dir, np=args.np, progress=bars,
+                               wall_limit=args.wall_limit, resume=not args.fresh,
+                               cache_dir=args.cache_dir, use_cache=not args.no_cache)
     except DEMRunError as exc:
         bars.close()
         print(f"splitbottom dem run: {type(exc).__name__}: {exc}", file=sys.stderr)
