@@ -161,7 +161,7 @@ def _sync(root: Path, top: Path, *, force: bool) -> dict:
     return counts
 
 
-def record(path: str | Path, root: str | Path | None = None) -> dict:
+def record(path: str | Path, root: str | Path | None = None, *, force: bool = False) -> dict:
     """Record ``path`` (a run, an ensemble with its realizations, a sweep directory: every
     recorded kind of directory at or under it) in the index of ``root``.
 
@@ -172,6 +172,8 @@ def record(path: str | Path, root: str | Path | None = None) -> dict:
     root : path-like, optional
         The index's root, an ancestor of ``path`` (or ``path``); default
         :func:`index_root` of ``path`` with ``path``'s parent as the default.
+    force : bool
+        Record every directory again, also those unchanged since they were recorded.
 
     Returns
     -------
@@ -182,7 +184,7 @@ def record(path: str | Path, root: str | Path | None = None) -> dict:
     root = Path(root) if root is not None else index_root(path, path.resolve().parent)
     if not path.resolve().is_relative_to(root.resolve()):
         raise ValueError(f"{path} is not under the index root {root}")
-    return _sync(root, path, force=False)
+    return _sync(root, path, force=force)
 
 
 def record_quietly(path: str | Path, default_root: str | Path | None) -> Path | None:
