@@ -31,7 +31,7 @@ from analysis.outputs import (
 )
 from analysis.pipelines.status import needs_analysis, partial_run_note, run_status
 from analysis.results import write_run_results
-from analysis.runs import kind_of, record_quietly
+from analysis.runs import kind_of, record_quietly, runs_root_of
 from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
 from splitbase.provenance import describe_input
 
@@ -424,13 +424,13 @@ def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = Fals
 
     A run or an ensemble directory analysed is recorded in the run index after
     (:func:`analysis.runs.record_quietly`; root: the nearest ancestor holding an index, else
-    the directory's parent).
+    the runs root the directory is in, :func:`analysis.runs.runs_root_of`).
     """
     result = _analyze(target, out, cell=cell, force=force, overwrite=overwrite,
                       arguments=arguments, progress=progress, realizations=realizations,
                       branch=branch, **dumps)
     if kind_of(Path(target)) in ("run", "ensemble"):  # its w_s and γ_final into the run index
-        record_quietly(target, Path(target).resolve().parent)
+        record_quietly(target, runs_root_of(target))
     return result
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from analysis.runs import record_quietly
+from analysis.runs import record_quietly, runs_root_of
 from dem_cases.ensemble import EnsembleResult, run_ensemble
 from dem_cases.runner import RunResult, run_case
 
@@ -27,7 +27,7 @@ def run(case, run_dir, **kwargs) -> RunResult:
     try:
         return run_case(case, run_dir, **kwargs)
     finally:
-        record_quietly(run_dir, run_dir.resolve().parent)
+        record_quietly(run_dir, runs_root_of(run_dir))
 
 
 def run_many(case, ensemble_dir, **kwargs) -> EnsembleResult:
@@ -37,4 +37,4 @@ def run_many(case, ensemble_dir, **kwargs) -> EnsembleResult:
     try:
         return run_ensemble(case, ensemble_dir, **kwargs)
     finally:
-        record_quietly(ensemble_dir, ensemble_dir.resolve().parent)
+        record_quietly(ensemble_dir, runs_root_of(ensemble_dir))

@@ -21,6 +21,7 @@ from .index import (
     record,
     record_quietly,
     refresh,
+    runs_root_of,
 )
 from .query import FRONT, UnknownKeyError, find, known_keys, parse_filter
 from .scan import ALIASES, KINDS, describe, kind_of
@@ -28,4 +29,4 @@ from .scan import ALIASES, KINDS, describe, kind_of
 __all__ = ["ALIASES", "FRONT", "INDEX_NAME", "KINDS", "UnknownKeyError", "default_root",
            "describe", "find", "known_keys",
            "index_path", "index_root", "kind_of", "parse_filter", "rebuild", "record",
-           "record_quietly", "refresh"]
+           "record_quietly", "refresh", "runs_root_of"]

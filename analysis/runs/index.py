@@ -35,7 +35,7 @@ from splitbase.provenance import utc_now
 from .scan import describe, stamp, walk
 
 __all__ = ["INDEX_NAME", "SCHEMA", "TIMEOUT_S", "connect", "default_root", "index_path",
-           "index_root",
+           "index_root", "runs_root_of",
            "record", "record_quietly", "rebuild", "refresh"]
 
 log = logging.getLogger(__name__)
@@ -185,6 +185,15 @@ def record(path: str | Path, root: str | Path | None = None, *, force: bool = Fa
     if not path.resolve().is_relative_to(root.resolve()):
         raise ValueError(f"{path} is not under the index root {root}")
     return _sync(root, path, force=force)
+
+
+def runs_root_of(path: str | Path) -> Path:
+    """The runs root a run or ensemble directory is in: its parent, or for a realization
+    (``ENS/realizations/rNNN-HASH``) its ensemble's parent."""
+    p = Path(path).resolve()
+    if p.parent.name == "realizations" and (p.parent.parent / "ensemble.json").is_file():
+        return p.parent.parent.parent
+    return p.parent
 
 
 def record_quietly(path: str | Path, default_root: str | Path | None) -> Path | None:

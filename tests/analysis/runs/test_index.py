@@ -18,6 +18,8 @@ from analysis import exampledata, runs
 from analysis.pipelines.analyze import analyze
 from analysis.sweep.runner import run_sweep
 from analysis.sweep.spec import load_sweep
+from dem_cases.case import Case
+from dem_cases.ensemble import EnsembleDir, realization_cases
 from dem_cases.rundir import RunDir
 
 BAND = """
@@ -182,6 +184,21 @@ def test_the_root_is_the_nearest_ancestor_holding_an_index(tmp_path):
     assert runs.default_root(tmp_path / "x") == tmp_path / "x" / "runs"
     with pytest.raises(ValueError, match="not under the index root"):
         runs.record(tmp_path / "x", tmp_path / "a")
+
+
+def test_the_runs_root_of_a_realization_is_its_ensembles_parent(tmp_path):
+    """A realization analysed alone records into the index beside its ensemble, never into
+    one in ``realizations/``."""
+    case = Case.from_preset("tiny_spheres_straight")
+    ens = EnsembleDir(tmp_path / "runs" / "ens")
+    ens.prepare(case, realization_cases(case, 2))
+    first = ens.run_dirs()[0]
+    assert runs.runs_root_of(first) == (tmp_path / "runs").resolve()
+    assert runs.runs_root_of(ens.path) == (tmp_path / "runs").resolve()
+    assert runs.runs_root_of(tmp_path / "runs" / "plain") == (tmp_path / "runs").resolve()
+    df = runs.find(tmp_path / "runs")  # an ensemble prepared, nothing run yet
+    assert list(df["kind"]) == ["ensemble"] and df["status"].item() == "pending"
+    assert df["realizations"].item() == 2 and df["completed"].item() == 0
 
 
 WRITER = textwrap.dedent("""
