@@ -37,13 +37,16 @@ from . import buildinfo
 from .environment import liggghts_info
 from .files import canonical_digest, write_json, write_json_in_place
 
-__all__ = ["MANIFEST", "SMALL_FILE", "Manifest", "OutputConflict", "describe_input",
-           "file_digest", "git_commit", "library_versions", "package_version", "provenance",
+__all__ = ["BOOKKEEPING_PREFIX", "MANIFEST", "SMALL_FILE", "Manifest", "OutputConflict",
+           "describe_input", "file_digest", "git_commit", "library_versions", "package_version", "provenance",
            "read_manifest", "recorded_files", "remove_recorded", "utc_now"]
 
 log = logging.getLogger(__name__)
 
 MANIFEST = "manifest.json"
+#: files whose name starts so are splitbottom's own bookkeeping beside results (the run index,
+#: ``analysis.runs``): an output directory holding only such files counts as empty
+BOOKKEEPING_PREFIX = ".splitbottom-"
 #: files up to this size (bytes) get a SHA-256 digest in the manifest; larger ones size+mtime
 SMALL_FILE = 1 << 20
 _LIBRARIES = ("numpy", "numba", "scipy", "pandas", "dask", "pydantic", "matplotlib")
@@ -369,7 +372,8 @@ class Manifest:
         """Why ``out`` may not be written without ``force`` (None when it may)."""
         old = read_manifest(self.out)
         if old is None:
-            entries = [p.name for p in self.out.iterdir()] if self.out.is_dir() else []
+            entries = [p.name for p in self.out.iterdir()
+                       if not p.name.startswith(BOOKKEEPING_PREFIX)] if self.out.is_dir() else []
             if not entries or (self.legacy and set(entries) <= self.legacy):
                 return None
             return (f"{self.out} is not empty and has no {MANIFEST} (files not written by a "

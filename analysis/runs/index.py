@@ -30,7 +30,7 @@ import sqlite3
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from splitbase.provenance import utc_now
+from splitbase.provenance import BOOKKEEPING_PREFIX, utc_now
 
 from .scan import describe, stamp, walk
 
@@ -40,8 +40,9 @@ __all__ = ["INDEX_NAME", "SCHEMA", "TIMEOUT_S", "connect", "default_root", "inde
 
 log = logging.getLogger(__name__)
 
-#: the index's file name, at its root
-INDEX_NAME = ".splitbottom-runs.sqlite"
+#: the index's file name, at its root (an output directory holding only it counts as empty:
+#: :data:`splitbase.provenance.BOOKKEEPING_PREFIX`)
+INDEX_NAME = BOOKKEEPING_PREFIX + "runs.sqlite"
 SCHEMA = 1
 #: how long a writer waits for another's transaction (s)
 TIMEOUT_S = 120.0

@@ -22,6 +22,9 @@ NO_OUTPUT = {
     "doctor": "prints what the machine offers",
     "dem presets": "prints the shipped presets",
     "dem status": "reads run.json / ensemble.json",
+    "runs find": "prints a table; the run index is the file at --root",
+    "runs list": "prints a table; the run index is the file at --root",
+    "runs rebuild": "rewrites the run index, the file at --root",
     "regress check": "reads a baseline; its runs go to --runs-root (content-addressed) and "
                      "its report to --junit FILE",
 }
