@@ -38,8 +38,8 @@ from .environment import liggghts_info
 from .files import canonical_digest, write_json, write_json_in_place
 
 __all__ = ["BOOKKEEPING_PREFIX", "MANIFEST", "SMALL_FILE", "Manifest", "OutputConflict",
-           "describe_input", "file_digest", "git_commit", "library_versions", "package_version", "provenance",
-           "read_manifest", "recorded_files", "remove_recorded", "utc_now"]
+           "describe_input", "file_digest", "git_commit", "library_versions", "package_version",
+           "provenance", "read_manifest", "recorded_files", "remove_recorded", "utc_now"]
 
 log = logging.getLogger(__name__)
 

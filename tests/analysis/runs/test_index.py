@@ -227,3 +227,15 @@ def test_two_processes_writing_at_once_lose_nothing(tree):
     assert [p.returncode for p in procs] == [0, 0], [o[1][-2000:] for o in outs]
     assert all(int(o[0]) >= 5 for o in outs)  # each wrote many times while the other did
     pd.testing.assert_frame_equal(runs.find(tree, refresh_first=False), before)
+
+
+def test_an_output_directory_holding_only_the_index_counts_as_empty(tmp_path):
+    """``runs rebuild --root OUT`` then a command writing into OUT: not refused as a
+    directory of foreign files (the index is splitbottom's bookkeeping)."""
+    from analysis.outputs import check_output, open_output
+
+    runs.rebuild(tmp_path)
+    check_output(tmp_path, "analyze")
+    with open_output(tmp_path, "analyze"):
+        (tmp_path / "x.csv").write_text("a\n1\n")
+    assert runs.index_path(tmp_path).is_file()
