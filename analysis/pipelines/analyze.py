@@ -422,14 +422,17 @@ def analyze(target, out=None, *, cell: Mapping | None = None, force: bool = Fals
     -------
     RunAnalysis or (EnsembleAnalysis, pathlib.Path)
 
-    A run or an ensemble directory analysed is recorded in the run index after
+    A run or an ensemble directory analysed into its own ``analysis/`` (``out`` None) is
+    recorded in the run index after
     (:func:`analysis.runs.record_quietly`; root: the nearest ancestor holding an index, else
     the runs root the directory is in, :func:`analysis.runs.runs_root_of`).
     """
     result = _analyze(target, out, cell=cell, force=force, overwrite=overwrite,
                       arguments=arguments, progress=progress, realizations=realizations,
                       branch=branch, **dumps)
-    if kind_of(Path(target)) in ("run", "ensemble"):  # its w_s and γ_final into the run index
+    own = Path(target) / "analysis"  # the run's own analysis: its w_s, γ_final in the index
+    if kind_of(Path(target)) in ("run", "ensemble") and (
+            out is None or Path(out).resolve() == own.resolve()):
         record_quietly(target, runs_root_of(target))
     return result
 

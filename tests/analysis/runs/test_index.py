@@ -239,3 +239,15 @@ def test_an_output_directory_holding_only_the_index_counts_as_empty(tmp_path):
     with open_output(tmp_path, "analyze"):
         (tmp_path / "x.csv").write_text("a\n1\n")
     assert runs.index_path(tmp_path).is_file()
+
+
+@pytest.mark.slow
+def test_an_analysis_written_elsewhere_records_nothing_beside_the_run(tmp_path):
+    """``analyze RUN -o OUT`` leaves the run's own results (and its directory's parent, which
+    may be read-only shipped data) alone; into its own ``analysis/`` it records the run."""
+    run = tmp_path / "data" / "run"
+    shutil.copytree(exampledata.path("contacts_run"), run)
+    analyze(run, tmp_path / "out")
+    assert not runs.index_path(tmp_path / "data").exists()
+    analyze(run)
+    assert list(runs.find(tmp_path / "data", refresh_first=False)["path"]) == ["run"]
