@@ -2,11 +2,15 @@
 
 The kinds of directory (:func:`kind_of`, by the file that marks them):
 
-``run``          a DEM run directory (``run.json``)
-``ensemble``     a DEM ensemble directory (``ensemble.json``); its realizations are runs
-``band``         a band-model run (``summary.json`` and ``params.toml``: a sweep's
-                 ``band/<digest>/``, ``splitbottom band run -o DIR``)
-``calibration``  a calibration's output (``calibration.json`` and ``manifest.json``)
+``run``
+    a DEM run directory (``run.json``)
+``ensemble``
+    a DEM ensemble directory (``ensemble.json``); its realizations are runs
+``band``
+    a band-model run (``summary.json`` and ``params.toml``: a sweep's ``band/<digest>/``,
+    ``splitbottom band run -o DIR``)
+``calibration``
+    a calibration's output (``calibration.json`` and ``manifest.json``)
 
 :func:`describe` flattens a directory's files into ``{key: value}`` of scalars: every field of
 ``case.toml`` under its dotted name (``material.friction``), the short names of
