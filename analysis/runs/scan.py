@@ -215,9 +215,11 @@ def _ensemble(path: Path) -> dict:
                     "n_grains": st.get("n_grains"),
                     "liggghts_version": (st.get("liggghts") or {}).get("version"),
                     "ranks": (st.get("liggghts") or {}).get("np")})
+        rec.update(_provenance(st.get("provenance") or {}))  # the pooled analysis' wins
     summary = _json(path / "analysis" / "summary.json")
     rec.update(_summary_results(summary))
-    rec.update(_provenance(summary.get("provenance") or {}))
+    if summary.get("provenance"):
+        rec.update(_provenance(summary["provenance"]))
     return rec
 
 
@@ -236,8 +238,8 @@ def _calibration(path: Path, root: Path) -> dict:
     man = _json(path / "manifest.json")
     rec = {f"cal.{k}": c.get(k) for k in CALIBRATION_KEYS}
     rec.update({"status": man.get("status"), "command": man.get("command"),
-                "created": man.get("created"), "updated": man.get("updated")})
-    rec.update(_provenance(man.get("provenance") or {}))
+                "created": man.get("started"), "updated": man.get("finished")})
+    rec.update(_provenance(man))  # a manifest's version and git_commit
     target = next((i for i in man.get("inputs") or [] if isinstance(i, dict)
                    and i.get("role") == "target"), None)
     if target and target.get("path"):

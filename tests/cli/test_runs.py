@@ -128,3 +128,24 @@ def test_dem_run_and_analyze_record_an_ensemble(tmp_path, capsys, liggghts_bin):
     capsys.readouterr()
     assert main(["runs", "find", "kind=run", "I<=0.02", "--root", str(root)]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 3
+
+
+@pytest.mark.slow
+def test_a_calibration_under_an_indexed_root_is_recorded_with_its_values(tmp_path, capsys):
+    """``calibrate -o ROOT/cal`` records into ROOT's index (made first): the calibration's
+    values as ``cal.*``, its target and provenance."""
+    from analysis import exampledata
+
+    curve = exampledata.path("wgamma_glass_beads_dem.csv")
+    assert main(["runs", "rebuild", "--root", str(tmp_path)]) == 0
+    assert main(["calibrate", str(curve), "-o", str(tmp_path / "cal"), "--height-d", "8",
+                 "--quick", "--no-progress"]) == 0
+    row = runs.find(tmp_path, kind="calibration", refresh_first=False).iloc[0]
+    cal = json.loads((tmp_path / "cal" / "calibration.json").read_text())
+    man = json.loads((tmp_path / "cal" / "manifest.json").read_text())
+    assert row["path"] == "cal" and row["status"] == "completed"
+    for key in ("ratio", "ratio_err", "a_d", "strain_scale", "chi2_red"):
+        assert row[f"cal.{key}"] == pytest.approx(cal[key], rel=1e-12), key
+    assert row["cal.reliable"] == cal["reliable"]
+    assert row["target"] == str(curve.resolve())
+    assert row["splitbottom_commit"] == man["git_commit"]
