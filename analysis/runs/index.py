@@ -218,6 +218,8 @@ def record_quietly(path: str | Path, default_root: str | Path | None) -> Path | 
 def refresh(root: str | Path) -> dict:
     """Bring the index of ``root`` up to date with the directories (created when missing):
     new and changed directories recorded, vanished ones dropped."""
+    if not Path(root).is_dir():
+        raise FileNotFoundError(f"{root}: no such directory (the run index's root)")
     return _sync(Path(root), Path(root), force=False)
 
 
@@ -225,7 +227,7 @@ def rebuild(root: str | Path) -> dict:
     """Record every directory under ``root`` afresh (the index created when deleted)."""
     root = Path(root)
     if not root.is_dir():
-        raise FileNotFoundError(f"{root}: no such directory")
+        raise FileNotFoundError(f"{root}: no such directory (the run index's root)")
     return _sync(root, root, force=True)
 
 

@@ -9,6 +9,7 @@ lexicographically).  A row without the key matches no filter on it, ``!=`` neith
 
 from __future__ import annotations
 
+import logging
 import re
 import sqlite3
 from collections.abc import Iterable
@@ -22,6 +23,8 @@ from splitbase.errors import InputError
 from .index import connect, index_path, refresh
 
 __all__ = ["Filter", "UnknownKeyError", "find", "known_keys", "parse_filter"]
+
+log = logging.getLogger(__name__)
 
 _FILTER = re.compile(r"^\s*(?P<key>[^<>=!\s]+)\s*(?P<op><=|>=|!=|=|<|>)\s*(?P<value>.*?)\s*$")
 #: the columns in front, when present (then the rest, sorted)
@@ -164,8 +167,15 @@ def find(root: str | Path, *filters: str, columns: Iterable[str] | None = None,
     root = Path(root)
     parsed = _filters(filters, equal)
     if refresh_first:
-        refresh(root)
-    with connect(root, create=not refresh_first) as con:
+        try:
+            refresh(root)
+        except (sqlite3.OperationalError, PermissionError) as exc:
+            if not index_path(root).is_file():
+                raise
+            # a read-only root: the index as it is (what it misses is not shown)
+            log.warning("run index %s not brought up to date (%s): its rows as recorded",
+                        index_path(root), exc)
+    with connect(root, create=False) as con:
         known = known_keys(con)
         cols = list(columns) if columns is not None else None
         bad = sorted({f.key for f in parsed} - set(known) | set(cols or ()) - set(known))

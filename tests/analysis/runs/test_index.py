@@ -251,3 +251,11 @@ def test_an_analysis_written_elsewhere_records_nothing_beside_the_run(tmp_path):
     assert not runs.index_path(tmp_path / "data").exists()
     analyze(run)
     assert list(runs.find(tmp_path / "data", refresh_first=False)["path"]) == ["run"]
+
+
+def test_a_root_that_is_no_directory_is_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nope: no such directory"):
+        runs.find(tmp_path / "nope")
+    with pytest.raises(FileNotFoundError, match="no run index"):
+        runs.find(tmp_path, refresh_first=False)
+    assert not runs.index_path(tmp_path).exists()
