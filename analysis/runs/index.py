@@ -120,10 +120,7 @@ def _relative(path: Path, root: Path) -> str:
     return rel or "."
 
 
-def _put(con: sqlite3.Connection, root: Path, path: Path, kind: str) -> None:
-    rel = _relative(path, root)
-    st = stamp(path, kind)  # before reading: a change while reading leaves the row stale
-    values = describe(path, kind, root)
+def _put(con: sqlite3.Connection, rel: str, kind: str, st: str, values: dict) -> None:
     con.execute("DELETE FROM params WHERE path = ?", (rel,))
     con.execute("INSERT OR REPLACE INTO entries VALUES (?, ?, ?, ?)", (rel, kind, st, utc_now()))
     con.executemany("INSERT INTO params VALUES (?, ?, ?, ?)", _rows(rel, values))
@@ -141,25 +138,29 @@ def _under(rel: str, top: str) -> bool:
 
 def _sync(root: Path, top: Path, *, force: bool) -> dict:
     """Record the directories at or under ``top`` that are new or changed (all with
-    ``force``), drop the rows under ``top`` whose directory is gone."""
+    ``force``), drop the rows under ``top`` whose directory is gone.
+
+    The files are read before the write transaction, so that the lock is held only while
+    the rows are written (a long rebuild never makes another writer wait for its reads)."""
     root = Path(root).resolve()
     top = Path(top).resolve()
     top_rel = _relative(top, root)
     found = {_relative(p, root): (p, k) for p, k in walk(top)}
-    counts = {"recorded": 0, "dropped": 0, "unchanged": 0}
-    with connect(root) as con, _write(con):
-        old = {rel: st for rel, st in con.execute("SELECT path, stamp FROM entries")
-               if _under(rel, top_rel)}
-        gone = [rel for rel in old if rel not in found]
-        _drop(con, gone)
-        counts["dropped"] = len(gone)
+    with connect(root) as con:
+        old = dict(con.execute("SELECT path, stamp FROM entries"))
+        new = {}
         for rel, (p, kind) in found.items():
-            if not force and old.get(rel) == stamp(p, kind):
-                counts["unchanged"] += 1
-                continue
-            _put(con, root, p, kind)
-            counts["recorded"] += 1
-    return counts
+            st = stamp(p, kind)  # before reading: a change while reading leaves it stale
+            if force or old.get(rel) != st:
+                new[rel] = (kind, st, describe(p, kind, root))
+        with _write(con):
+            present = [rel for (rel,) in con.execute("SELECT path FROM entries")
+                       if _under(rel, top_rel)]
+            gone = [rel for rel in present if rel not in found]
+            _drop(con, gone)
+            for rel, (kind, st, values) in new.items():
+                _put(con, rel, kind, st, values)
+    return {"recorded": len(new), "dropped": len(gone), "unchanged": len(found) - len(new)}
 
 
 def record(path: str | Path, root: str | Path | None = None, *, force: bool = False) -> dict:
