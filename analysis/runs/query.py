@@ -105,8 +105,8 @@ def _unknown(bad: list[str], known: list[str], root: Path) -> UnknownKeyError:
                            f"{', '.join(known)}")
 
 
-def _select(con, filters: list[Filter]) -> list[tuple[str, str]]:
-    """(path, kind) of the entries every filter matches."""
+def _select(filters: list[Filter]) -> tuple[str, list]:
+    """The query of the paths of the entries every filter matches, and its arguments."""
     where, args = [], []
     for f in filters:
         if f.key in ("path", "kind"):
@@ -117,22 +117,22 @@ def _select(con, filters: list[Filter]) -> list[tuple[str, str]]:
             where.append(f"e.path IN (SELECT path FROM params WHERE key = ? AND {cond})")
             a = [f.key, *a]
         args += a
-    sql = "SELECT e.path, e.kind FROM entries e" + (
-        " WHERE " + " AND ".join(where) if where else "") + " ORDER BY e.path"
-    return list(con.execute(sql, args))
+    return "SELECT e.path FROM entries e" + (
+        " WHERE " + " AND ".join(where) if where else ""), args
 
 
-def _typed(col: pd.Series, nums: pd.Series) -> pd.Series:
-    """A column as numbers when every value present is one (booleans as bool)."""
-    present = col.notna()
-    if present.any() and nums[present].notna().all():
-        texts = set(col[present])
-        if texts <= {"true", "false"}:
-            return col.map({"true": True, "false": False})
-        if all(t.lstrip("-").isdigit() for t in texts):  # integers stay integers beside NaN
-            return pd.to_numeric(nums).astype("Int64")
-        return pd.to_numeric(nums)
-    return col
+def _typed(text: pd.Series, num: pd.Series) -> pd.Series:
+    """A column as numbers when every value present is one (booleans as bool, integers as
+    ``Int64`` beside the rows without the key), else its text."""
+    present = text.notna()
+    if not present.any() or num[present].isna().any():
+        return text.astype(object).where(present, None)
+    given = text[present].astype(str)
+    if given.isin(["true", "false"]).all():
+        return (text == "true").astype(object).where(present, None)
+    if given.str.fullmatch(r"-?\d+").all():  # integers stay integers beside NaN
+        return num.round().astype("Int64")
+    return num.astype(float)
 
 
 def find(root: str | Path, *filters: str, columns: Iterable[str] | None = None,
@@ -181,22 +181,16 @@ def find(root: str | Path, *filters: str, columns: Iterable[str] | None = None,
         bad = sorted({f.key for f in parsed} - set(known) | set(cols or ()) - set(known))
         if bad:
             raise _unknown(bad, known, root)
-        hits = _select(con, parsed)
-        rows = {p: {"path": p, "kind": k} for p, k in hits}
-        nums: dict = {p: {} for p in rows}
-        chunk = list(rows)
-        for i in range(0, len(chunk), 500):  # SQLite's limit on bound parameters
-            part = chunk[i:i + 500]
-            q = ("SELECT path, key, num, text FROM params WHERE path IN (" +
-                 ",".join("?" * len(part)) + ")")
-            for p, k, num, text in con.execute(q, part):
-                rows[p][k] = text
-                nums[p][k] = num
-    df = pd.DataFrame(list(rows.values()), columns=None if rows else ["path", "kind"])
-    nf = pd.DataFrame(list(nums.values()), index=df.index)
-    for c in df.columns:
-        if c not in ("path", "kind"):
-            df[c] = _typed(df[c], nf[c] if c in nf else pd.Series(index=df.index, dtype=float))
+        sel, args = _select(parsed)
+        entries = pd.read_sql_query(f"SELECT e.path, e.kind FROM entries e WHERE e.path IN "
+                                    f"({sel}) ORDER BY e.path", con, params=args)
+        long = pd.read_sql_query(f"SELECT p.path, p.key, p.num, p.text FROM params p WHERE "
+                                 f"p.path IN ({sel})", con, params=args)
+    text = long.pivot(index="path", columns="key", values="text").reindex(entries["path"])
+    num = long.pivot(index="path", columns="key", values="num").reindex(entries["path"])
+    df = pd.concat([entries.set_index("path")["kind"]] + [
+        _typed(text[c], num[c]).rename(c) for c in text.columns], axis=1)
+    df = df.rename_axis("path").reset_index()
     front = [c for c in FRONT if c in df.columns]
     order = front + sorted(c for c in df.columns if c not in front)
     if cols is not None:
