@@ -149,3 +149,29 @@ def test_a_calibration_under_an_indexed_root_is_recorded_with_its_values(tmp_pat
     assert row["cal.reliable"] == cal["reliable"]
     assert row["target"] == str(curve.resolve())
     assert row["splitbottom_commit"] == man["git_commit"]
+
+
+def test_a_dem_run_that_ran_nothing_writes_no_index(tmp_path, monkeypatch, capsys):
+    """``dem run -o ROOT/run`` with no LIGGGHTS binary writes no run.json: the hook records
+    nothing and leaves no index behind."""
+    monkeypatch.setenv("LIGGGHTS", str(tmp_path / "no-liggghts"))
+    assert main(["dem", "run", "--preset", "tiny_spheres_straight", "-o",
+                 str(tmp_path / "root" / "run"), "--no-progress"]) == 1
+    assert "run.json: none (nothing was run)" in capsys.readouterr().err
+    assert not runs.index_path(tmp_path / "root").exists()
+    assert not (tmp_path / "root" / "run" / "run.json").exists()
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_an_interrupted_dem_run_is_recorded_as_interrupted(tmp_path, capsys, liggghts_bin):
+    """A run stopped by its wall limit (resumable) is recorded however it ended: the row says
+    interrupted, as its run.json does."""
+    root = tmp_path / "runs"
+    assert main(["dem", "run", "--preset", "tiny_spheres_straight", "--runs-root", str(root),
+                 "--wall-limit", "2", "--no-progress"]) == 3
+    df = runs.find(root, refresh_first=False)
+    (rd,) = [p for p in root.iterdir() if (p / "run.json").is_file()]
+    st = json.loads((rd / "run.json").read_text())
+    assert list(df["path"]) == [rd.name] and df["status"].item() == st["status"] == "interrupted"
+    assert df["reason"].item() == st["reason"]
