@@ -9,6 +9,8 @@ from pathlib import Path
 
 from analysis.export import export as export_files
 from analysis.fields import FieldOptions, check_run_fields, run_fields, write_fields
+from analysis.fields.series_files import write_field_series
+from analysis.fields.windows import check_field_series, field_series
 from analysis.io.rundir import is_run_dir
 from analysis.outputs import open_output, target_inputs
 from analysis.pipelines.analyze import ensure_analysis
@@ -21,9 +23,11 @@ __all__ = ["export", "fields", "report"]
 
 def fields(target, out, options: FieldOptions | None = None, *, stress: bool = True,
            overwrite: bool = False, arguments: Mapping | None = None,
-           progress: Callable | None = None):
+           progress: Callable | None = None, windows=None):
     """Coarse-grain a run (or the completed realizations of an ensemble, pooled) and write
-    the fields into ``out``.
+    the fields into ``out``; with ``windows``, also one average per γ window
+    (:func:`analysis.fields.windows.field_series`, files of
+    :func:`analysis.fields.series_files.write_field_series`).
 
     Parameters
     ----------
@@ -41,18 +45,32 @@ def fields(target, out, options: FieldOptions | None = None, *, stress: bool = T
         The command's arguments, recorded in ``out/manifest.json``.
     progress : callable, optional
         ``(done, total)`` over the samples.
+    windows : None, "pairs", int or sequence of float
+        The γ windows (:func:`analysis.fields.windows.gamma_windows`: ``"pairs"`` those of
+        the w(γ) frame pairs, an int that many equal windows, or the edges); None: the time
+        average only.  The target must be analysed (its frames' γ).
 
     Returns
     -------
     (RunFields, list of pathlib.Path)
-        The fields (:func:`analysis.fields.run_fields`) and the files written.
+        The fields (:func:`analysis.fields.run_fields`; with windows the series'
+        :attr:`~analysis.fields.windows.FieldSeries.total`, the same average) and the files
+        written.
     """
-    check_run_fields(target, options, stress)  # inputs, frames, grid: before the output
-    with open_output(out, "fields", arguments or {"target": str(target)},
+    options = options or FieldOptions()
+    if windows is None:
+        check_run_fields(target, options, stress)  # inputs, frames, grid: before the output
+    else:
+        check_field_series(target, options, windows, stress)  # and the windows
+    with open_output(out, "fields", arguments or {"target": str(target),
+                                                  "windows": windows},
                      target_inputs(target), overwrite=overwrite):
-        rf = run_fields(target, options or FieldOptions(), stress=stress, progress=progress)
-        paths = write_fields(rf, out)
-    return rf, paths
+        if windows is None:
+            rf = run_fields(target, options, stress=stress, progress=progress)
+            return rf, write_fields(rf, out)
+        series = field_series(target, options, windows, stress=stress, progress=progress)
+        paths = write_fields(series.total, out) + write_field_series(series, out)
+    return series.total, paths
 
 
 def export(target, out, fmt: str = "vtp", *, every: int = 1, with_fields: bool = True,

@@ -20,6 +20,23 @@ outputs = load("analysis.outputs")
 status_pipeline = load("analysis.pipelines.status")
 
 
+def _windows(text: str):
+    """``--gamma-windows``: ``pairs``, a count ``N`` or comma-separated edges."""
+    import argparse
+
+    text = text.strip()
+    if text == "pairs":
+        return "pairs"
+    try:
+        if "," not in text:
+            return int(text)
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected 'pairs', a count N (an integer) or comma-separated γ edges "
+            "(e.g. 0,0.5,1,2.5)") from None
+
+
 def _fields(args) -> int:
     note = status_pipeline.partial_run_note(args.run)  # first and last
     if note:
@@ -30,7 +47,8 @@ def _fields(args) -> int:
     with Counter("samples", "sample", enabled=not args.no_progress) as bar:
         rf, paths = products_pipeline.fields(args.run, args.output, opts, stress=not args.no_stress,
                                              overwrite=args.overwrite,
-                                             arguments=outputs.arguments_of(args), progress=bar)
+                                             arguments=outputs.arguments_of(args), progress=bar,
+                                             windows=args.gamma_windows)
     f, info = rf.fields, rf.summary()
     pooled = (f" pooled over {len(rf.source['realizations'])} realizations"
               if "realizations" in rf.source else "")
@@ -42,6 +60,10 @@ def _fields(args) -> int:
     else:
         print(f"contact stress from {info['contact_frames']} contact frames; bulk μ = τ/p "
               f"median {info['mu_median']:.3f} over {info['n_bulk']} grid points")
+    if args.gamma_windows is not None:
+        n_win = sum(1 for p in paths if p.suffix == ".vtr")
+        print(f"{n_win} γ windows (--gamma-windows {args.gamma_windows}): "
+              "fields_series.npz/.csv/.pvd, zone_series.csv")
     for p in paths:
         print(f"wrote {p}")
     if note:
@@ -66,5 +88,9 @@ def register(sub) -> None:
                    help="velocities from consecutive frames' displacements (default) or the "
                         "dump's vx vy columns")
     p.add_argument("--no-stress", action="store_true", help="skip the contact stress")
+    p.add_argument("--gamma-windows", type=_windows, default=None, metavar="SPEC",
+                   help="also the fields resolved in γ, one average per window: 'pairs' (the "
+                        "w(γ) frame pairs), a count N of equal windows, or comma-separated γ "
+                        "edges; needs the target's analysis (`splitbottom analyze`)")
     add_no_progress(p)
     p.set_defaults(func=_fields)
