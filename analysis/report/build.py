@@ -25,6 +25,8 @@ from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
 from analysis.fields import FieldOptions, field_maps, run_fields
+from analysis.fields.series_files import series_plot
+from analysis.fields.windows import field_series
 from analysis.io.tables import read_table
 from analysis.report.calibration import calibration_sections
 from analysis.report.numbers import fmt_number, fmt_value, is_number
@@ -49,6 +51,7 @@ SECTIONS = (
     ("profiles", "Profiles and their fits"),
     ("density", "Packing fraction against γ"),
     ("fields", "Coarse-grained velocity and friction μ = τ/p"),
+    ("fieldseries", "Coarse-grained fields against γ"),
     ("strains", "Characteristic strains"),
     ("snapshot", "3D snapshot of the cell"),
     ("calibration", "Calibrated band model"),
@@ -163,8 +166,67 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
     return []
 
 
-def _fields_section(target: Path, options, d: float | None) -> dict:
-    rf = run_fields(target, options or FieldOptions(spacing=MAP_SPACING))
+def _field_sections(target: Path, options, d: float | None) -> tuple[dict, list[str]]:
+    """The fields section and, when the target's analysis gives the frames' γ, the fields
+    against γ (one pass over the samples: the maps are the series' time average); the
+    second list says why the series is not shown."""
+    options = options or FieldOptions(spacing=MAP_SPACING)
+    try:
+        series = field_series(target, options)
+    except (FileNotFoundError, ValueError) as exc:  # no analysis, no γ, an empty window
+        return {"fields": _fields_section(run_fields(target, options), target, d)}, [
+            f"{dict(SECTIONS)['fieldseries']}: {exc}"]
+    out = {"fields": _fields_section(series.total, target, d)}
+    if "reason" in series.zone_info:
+        return out, [f"{dict(SECTIONS)['fieldseries']}: {series.zone_info['reason']}"]
+    out["fieldseries"] = _series_section(series, d)
+    return out, []
+
+
+def _series_section(series, d: float | None) -> dict:
+    """The zone-centre φ, shear rate and μ against γ: table and plot."""
+    t, info = series.zone, series.zone_info
+    n = series.n_realizations
+    stress = series.total.stress is not None
+    rows = []
+    for _, r in t.iterrows():
+        row = {"window": int(r["window"]),
+               "γ window [1]": f"{fmt_number(r['gamma_lo [1]'])} – "
+                               f"{fmt_number(r['gamma_hi [1]'])}",
+               "γ (centre) [1]": fmt_number(r["gamma [1]"]),
+               "samples": int(r["n_samples"]),
+               "φ [1]": fmt_value(r["phi [1]"], r["phi_err [1]"]),
+               "|γ̇| [1/s]": fmt_value(r["shear_rate [1/s]"], r["shear_rate_err [1/s]"])}
+        if stress:
+            row["contact frames"] = int(r["n_contact_frames"])
+            row["μ = τ/p [1]"] = fmt_value(r["mu [1]"], r["mu_err [1]"])
+        rows.append(row)
+    scale, unit = (1.0 / d, "d") if d else (1e3, "mm")
+    where = (f"the zone centre |{series.total.fields.a_name} − y0_s| ≤ "
+             f"{fmt_number(info['halfwidth [m]'] * scale, 3)} {unit} around y0_s = "
+             f"{fmt_number(info['y0_s [m]'] * scale, 3)} {unit}, in the bulk "
+             f"({info['points']} grid points)")
+    how = {"pairs": "one per w(γ) frame pair", "count": "of equal width",
+           "edges": "with the given edges"}[series.choice]
+    errors = ("errors: delete-one jackknife over the realizations" if n >= 2 else
+              "one run: no error across realizations")
+    g = series.edges
+    caption = ("Packing fraction φ, shear rate |γ̇|" + (" and μ = τ/p" if stress else "")
+               + f" at {where} against γ, each from the samples of one of {len(t)} γ windows "
+               f"({how}), {_n_text(n)}"
+               + (", samples pooled" if n > 1 else "")
+               + f"; {fmt_number(g[0], 2)} ≤ γ ≤ {fmt_number(g[-1], 2)} ({errors}).")
+    text = (f"{len(t)} γ windows ({how}); in each window the coarse-grained fields of the "
+            f"samples whose strain lies in it, {_n_text(n)}"
+            + (" pooled as the maps above" if n > 1 else "")
+            + f"; values at {where}, {errors}; the windows' sample-weighted mean is the "
+            "time average of the maps above (see the fields page of the docs).")
+    return {"images": [{"data": _fig_png(series_plot(series)), "caption": caption,
+                        "alt": "zone-centre fields against γ"}],
+            "tables": [_table(pd.DataFrame(rows))], "text": text}
+
+
+def _fields_section(rf, target: Path, d: float | None) -> dict:
     f = rf.fields
     runs = rf.source.get("realizations")
     dumps = (f"{Path(rf.source['dumps']).name}" if runs is None else
@@ -309,10 +371,13 @@ def _dem_sections(target: Path, kind: str, field_options) -> tuple[dict, list[st
     if runs:
         # the fields of an ensemble pool its realizations; the snapshot is one grain
         # configuration, realization 0's
-        for sid, make in (("fields", lambda: _fields_section(target, field_options, d)),
-                          ("snapshot", lambda: _snapshot_section(runs[0]))):
+        for sid, make in (("fields", lambda: _field_sections(target, field_options, d)),
+                          ("snapshot", lambda: ({"snapshot": _snapshot_section(runs[0])},
+                                                []))):
             try:
-                sections[sid] = make()
+                made, why = make()
+                sections.update(made)
+                missing += why
             except (FileNotFoundError, ValueError, RuntimeError, MissingExtra) as exc:
                 # no dumps, too few frames, no off-screen rendering, no pyvista (viz extra)
                 missing.append(f"{dict(SECTIONS)[sid]}: {exc}")
