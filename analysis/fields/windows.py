@@ -104,7 +104,7 @@ def frame_strains(target) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _span(gamma) -> str:
-    return f"{gamma[0]:.4g} ≤ γ ≤ {gamma[-1]:.4g}"
+    return f"{gamma[0]:.6g} ≤ γ ≤ {gamma[-1]:.6g}"
 
 
 def gamma_windows(gamma_frames, spec=None) -> tuple[np.ndarray, str]:
@@ -149,7 +149,7 @@ def gamma_windows(gamma_frames, spec=None) -> tuple[np.ndarray, str]:
         raise ValueError(f"γ windows: the edges {edges.tolist()} must increase strictly")
     tol = 1e-9 * max(g[-1] - g[0], 1e-12)
     if edges[0] < g[0] - tol or edges[-1] > g[-1] + tol:
-        raise ValueError(f"γ windows [{edges[0]:.4g}, {edges[-1]:.4g}] reach outside the "
+        raise ValueError(f"γ windows [{edges[0]:.6g}, {edges[-1]:.6g}] reach outside the "
                          f"run's γ range: its analysed frames span {_span(g)}")
     return edges, "edges"
 
@@ -247,8 +247,8 @@ def _plan(target, options, windows, stress):
             0.5 * (_timesteps(tr)[i][1:] + _timesteps(tr)[i][:-1]) if pairs
             else _timesteps(tr)[i], table) for tr, (i, _, _) in zip(trajs, preps, strict=True)])
         have = have[np.isfinite(have)]
-        rng = (f"{have.min():.4g} ≤ γ ≤ {have.max():.4g}" if have.size else "none")
-        raise ValueError(f"γ window {k} [{edges[k]:.4g}, {edges[k + 1]:.4g}] holds no sample "
+        rng = (f"{have.min():.6g} ≤ γ ≤ {have.max():.6g}" if have.size else "none")
+        raise ValueError(f"γ window {k} [{edges[k]:.6g}, {edges[k + 1]:.6g}] holds no sample "
                          f"({empty.size} of {w} windows empty); the samples' strains span "
                          f"{rng} (the analysed frames {_span(table[1])}); choose wider "
                          "windows (--gamma-windows N or edges)")

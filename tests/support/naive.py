@@ -16,6 +16,9 @@
 - :func:`coarse_grain_dense`: kernel sums and their gradients on a grid by dense numpy
   broadcasting over every (grain, grid point) pair, the kernels written from their formulas
   (reference of :func:`analysis.fields.kernels.deposit`).
+- :func:`window_packing_velocity`: the packing fraction and mean velocity of one γ window of a
+  straight run by explicit loops over the frame pairs, their grains and the grid points, the
+  pair's γ interpolated by hand (reference of :func:`analysis.fields.windows.field_series`).
 - :func:`parse_block`, :func:`needs_fallback`: the dump tokenizer by ``split`` and ``float()``,
   and when its exact fast path does not apply (references of ``analysis.io._tokenize``).
 - :func:`grain_overlaps`: sphere overlaps by a loop over all pairs (reference of the
@@ -388,6 +391,65 @@ def coarse_grain_dense(a, z, weights, a_centres, z_centres, kernel, width, cutof
         ga += np.einsum("kn,nij->kij", ws, dpsi_drho * unit_a)
         gz += np.einsum("kn,nij->kij", ws, dpsi_drho * unit_z)
     return val, ga, gz
+
+
+def _gamma_at(step, steps, gammas):
+    """γ at ``step``: linear between the two analysed frames around it (None outside)."""
+    for (t0, g0), (t1, g1) in zip(zip(steps, gammas), zip(steps[1:], gammas[1:])):
+        if t0 <= step <= t1:
+            return g0 + (g1 - g0) * (step - t0) / (t1 - t0)
+    return None
+
+
+def window_packing_velocity(frames, types, timestep, steps, gammas, lo, hi, last, a_centres,
+                            z_centres, width, cutoff=3.0):
+    """φ and the volume-weighted velocity v_x of one γ window of a straight cell, grain by
+    grain.
+
+    ``frames``: the trajectory's frames (``id type x y z ix radius``, x periodic); a pair of
+    consecutive frames belongs to the window when the γ of its midpoint timestep (``steps``
+    / ``gammas``: the analysed frames) lies in ``[lo, hi)`` (``[lo, hi]`` when ``last``).
+    Every grain of ``types`` present in both frames deposits its volume ``4/3 π r³`` and
+    its volume times its velocity ``Δx_unwrapped / Δt`` at the midpoint of its
+    displacement with the cut, shifted 2-D Gaussian of width ``width`` onto every grid
+    point; φ = mean ΣV ψ / L_x, u = Σ V u ψ / Σ V ψ (NaN where nothing reaches).
+    """
+    h = cutoff**2 / 2
+    norm = 1 / (2 * math.pi * width**2 * (1 - (1 + h) * math.exp(-h)))
+    na, nz = len(a_centres), len(z_centres)
+    sv = [[0.0] * nz for _ in range(na)]
+    sp = [[0.0] * nz for _ in range(na)]
+    n = 0
+    for f0, f1 in zip(frames, frames[1:]):
+        g = _gamma_at(0.5 * (int(f0.timestep) + int(f1.timestep)), steps, gammas)
+        if g is None or not (lo <= g < hi or (last and g == hi)):
+            continue
+        n += 1
+        dt = (int(f1.timestep) - int(f0.timestep)) * timestep
+        length = float(f0.box[0][1] - f0.box[0][0])
+        rows1 = {int(i): k for k, i in enumerate(f1["id"])}
+        for k0, gid in enumerate(f0["id"]):
+            k1 = rows1.get(int(gid))
+            if k1 is None or int(f0["type"][k0]) not in types:
+                continue
+            x0 = float(f0["x"][k0]) + int(f0["ix"][k0]) * length
+            x1 = float(f1["x"][k1]) + int(f1["ix"][k1]) * length
+            y = 0.5 * (float(f0["y"][k0]) + float(f1["y"][k1]))
+            z = 0.5 * (float(f0["z"][k0]) + float(f1["z"][k1]))
+            vol = 4.0 / 3.0 * math.pi * float(f0["radius"][k0]) ** 3
+            u = (x1 - x0) / dt
+            for i, a_c in enumerate(a_centres):
+                for j, z_c in enumerate(z_centres):
+                    rho = math.hypot(a_c - y, z_c - z)
+                    if rho < cutoff * width:
+                        psi = norm * (math.exp(-rho**2 / (2 * width**2)) - math.exp(-h))
+                        sv[i][j] += vol * psi
+                        sp[i][j] += vol * u * psi
+    top = max(max(row) for row in sv)
+    phi = np.array([[v / n / length for v in row] for row in sv])
+    vel = np.array([[sp[i][j] / sv[i][j] if sv[i][j] > 1e-12 * top else math.nan
+                     for j in range(nz)] for i in range(na)])
+    return phi, vel, n
 
 
 # --------------------------------------------------------------------------- dump tokenizer
