@@ -143,8 +143,37 @@ def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
     for value in (run["provenance"]["version"], run["provenance"]["git_commit"],
                   run["liggghts"]["version"], run["case"]["hash"]):
         assert f"<td>{value}</td>" in prov
-    # no analysis: said once under the contents, no empty sections for it
+    # no analysis: said once under the contents, no empty sections for it (nor for the
+    # fields against γ, which need the frames' γ of the analysis)
     assert "Not in this report" in text and "splitbottom analyze" in text
+    assert "Coarse-grained fields against γ: " in text and "density.csv" in text
+
+
+@pytest.mark.slow
+def test_report_of_an_analysed_run_has_the_fields_against_gamma(tmp_path):
+    # the contacts run analysed (the frames' γ): the γ windows of its 4 w(γ) frame pairs as
+    # a table and a plot, beside the time-averaged maps of the same pass
+    from analysis.pipelines.analyze import analyze_run
+
+    run = tmp_path / "run"
+    shutil.copytree(CONTACTS_RUN, run, symlinks=False)
+    analyze_run(run)
+    html = write_html_report(run, tmp_path / "rep")
+    text = html.read_text()
+    series = re.search(r'<section id="fieldseries">(.*?)</section>', text, re.S).group(1)
+    assert series.count("data:image/png") == 1 and series.count("<tr>") == 4  # the 4 windows
+    assert "4 γ windows (one per w(γ) frame pair)" in series
+    assert "|y − y0_s| ≤ 2 d" in series and "[m]" not in series  # lengths in d
+    assert "<th>μ = τ/p [1]</th>" in series and "one run: no error" in series
+    dom, log = render(html, tmp_path)
+    attrs = rendered_attrs(dom)
+    assert attrs["images-ok"] == attrs["images-total"]
+    ids = check_page(dom, attrs)
+    assert ids[ids.index("fields") + 1] == "fieldseries"
+    cap = [c for c in figure_captions(dom) if "γ windows" in c]
+    assert len(cap) == 1 and "one run" in cap[0] and "0 ≤ γ ≤ 0.26" in cap[0], cap
+    console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
+    assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
 
 
 @pytest.fixture(scope="module")
