@@ -395,7 +395,8 @@ def coarse_grain_dense(a, z, weights, a_centres, z_centres, kernel, width, cutof
 
 def _gamma_at(step, steps, gammas):
     """γ at ``step``: linear between the two analysed frames around it (None outside)."""
-    for (t0, g0), (t1, g1) in zip(zip(steps, gammas), zip(steps[1:], gammas[1:])):
+    for k in range(len(steps) - 1):
+        t0, t1, g0, g1 = steps[k], steps[k + 1], gammas[k], gammas[k + 1]
         if t0 <= step <= t1:
             return g0 + (g1 - g0) * (step - t0) / (t1 - t0)
     return None
@@ -420,7 +421,8 @@ def window_packing_velocity(frames, types, timestep, steps, gammas, lo, hi, last
     sv = [[0.0] * nz for _ in range(na)]
     sp = [[0.0] * nz for _ in range(na)]
     n = 0
-    for f0, f1 in zip(frames, frames[1:]):
+    for p in range(len(frames) - 1):
+        f0, f1 = frames[p], frames[p + 1]
         g = _gamma_at(0.5 * (int(f0.timestep) + int(f1.timestep)), steps, gammas)
         if g is None or not (lo <= g < hi or (last and g == hi)):
             continue
