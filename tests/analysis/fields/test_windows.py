@@ -17,6 +17,7 @@ import pytest
 
 import analysis
 from analysis.cli import main
+from analysis.export import fields_grid
 from analysis.fields import (
     FieldOptions,
     RunFields,
@@ -187,8 +188,11 @@ def test_cli_writes_the_series_and_a_rerun_replaces_only_its_files(run, tmp_path
     reader.set_active_time_point(1)
     grid = reader.read()[0]
     ref = pv.read(out / "fields_series" / "window_001.vtr")
-    assert set(grid.point_data) == set(ref.point_data) >= {"packing", "velocity", "mu",
-                                                           "sigma"}
+    # the arrays of fields.vtr (analysis.export.fields_grid), whatever it names them
+    whole = run_fields(run, FieldOptions(width=1.0, spacing=0.5))
+    names = set(fields_grid(whole.fields, whole.stress).point_data)
+    assert set(grid.point_data) == set(ref.point_data) == names
+    assert {"packing", "shear_rate", "mu", "sigma"} <= names
     assert float(ref.field_data["gamma_lo"][0]) == pytest.approx(0.1)
     np.testing.assert_allclose(ref.point_data["packing"],
                                z["packing"][1].ravel(order="F"), rtol=1e-12)
