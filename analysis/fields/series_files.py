@@ -57,6 +57,9 @@ def series_plot(series: FieldSeries) -> Figure:
         err = t[f"{name}_err {unit}"].to_numpy(float)
         ax.errorbar(t["gamma [1]"], t[col], xerr=half,
                     yerr=err if np.isfinite(err).any() else None, fmt="o", ms=3, lw=0.8)
+        g = t["gamma [1]"].to_numpy(float)
+        if g.min() > 0 and g.max() > 100 * g.min():  # a transient over decades of γ
+            ax.set_xscale("log")
         ax.set_xlabel("γ (window centre; bars: window)")
         ax.set_ylabel(label)
     n = series.n_realizations

@@ -346,7 +346,7 @@ def field_series(target, options: FieldOptions | None = None, windows=None,
             done += 1
             if progress is not None:
                 progress(done, total)
-    sig, nc, frames = _stress_sums(p, n_w, n_quad, options, done, progress)
+    sig, nc, frames, by_window = _stress_sums(p, n_w, n_quad, options, done, progress)
     win_fields = [_window_run_fields([accs[r][k] for r in range(n_r)],
                                      None if sig is None else sig[:, k], nc[:, k], p, measure)
                   for k in range(n_w)]
@@ -357,6 +357,7 @@ def field_series(target, options: FieldOptions | None = None, windows=None,
     for k, rf in enumerate(win_fields):
         rf.fields.meta = {"window": k, "gamma": [float(p["edges"][k]),
                                                  float(p["edges"][k + 1])]}
+        rf.source = {"contact_frames": by_window[k]}
     zone, info = zone_table(p, accs, sig, nc, everything, target, measure)
     n_samples = np.array([[accs[r][k].n for k in range(n_w)] for r in range(n_r)])
     return FieldSeries(p["edges"], p["choice"], win_fields, n_samples, nc[:, :n_w],
@@ -364,13 +365,15 @@ def field_series(target, options: FieldOptions | None = None, windows=None,
 
 
 def _stress_sums(p, n_w, n_quad, options, done, progress):
-    """Per realization and window the contact frames' summed deposits (R, W + 1, 9, na,
-    nz), their counts (R, W + 1) and the contact timesteps used; (None, zeros, []) without
-    a stress."""
+    """Per realization and window the contact frames' summed stresses (R, W + 1, 9, na,
+    nz), their counts (R, W + 1), the contact timesteps used per realization and per window
+    (W + 1 lists; the last: outside every window); (None, zeros, [], empty lists) without a
+    stress."""
     n_r = len(p["runs"])
     counts = np.zeros((n_r, n_w + 1), int)
+    by_window = [[] for _ in range(n_w + 1)]
     if p["patterns"] is None:
-        return None, counts, []
+        return None, counts, [], by_window
     grid, kernel = p["grid"], p["kernel"]
     sums = np.zeros((n_r, n_w + 1, 9, grid.na, grid.nz))
     cell = p["cells"][0]
@@ -402,10 +405,11 @@ def _stress_sums(p, n_w, n_quad, options, done, progress):
                                 theta_extent=options.theta_extent, axis=axis, n_quad=n_quad)
             sums[r, k] += st.sigma.reshape(9, grid.na, grid.nz)
             counts[r, k] += 1
+            by_window[k].append(int(local.timesteps[i]))
             done += 1
             if progress is not None:
                 progress(done, total)
-    return sums, counts, frames
+    return sums, counts, frames, by_window
 
 
 def _window_run_fields(accs, sig, nc, p, measure) -> RunFields:
@@ -414,7 +418,7 @@ def _window_run_fields(accs, sig, nc, p, measure) -> RunFields:
     st = None
     if sig is not None:
         st = _stress_of(sig.sum(0), int(np.sum(nc)), p["grid"], p["cells"][0].geometry)
-    return RunFields(f, st, p["cells"][0], {"n_contact_frames": int(np.sum(nc))})
+    return RunFields(f, st, p["cells"][0], {})
 
 
 def _source(p, rf, frames) -> dict:

@@ -58,13 +58,17 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     assert "rod order" not in text  # spheres: no rod-order heading
     fields = re.search(r'<section id="fields">(.*?)</section>', text, re.S).group(1)
     assert "each of 2 realizations, their samples pooled" in fields
+    # the fields against γ: the windows of the pooled w(γ) frame pairs, jackknife errors
+    series = re.search(r'<section id="fieldseries">(.*?)</section>', text, re.S).group(1)
+    assert "(one per w(γ) frame pair)" in series and "2 realizations pooled" in series
+    assert "delete-one jackknife over the realizations" in series and " ± " in series
     dom, log = render(html, tmp_path)
     attrs = rendered_attrs(dom)
-    assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot
+    assert attrs["images-total"] >= 6  # w(γ), profiles, density, fields, γ series, snapshot
     assert attrs["images-ok"] == attrs["images-total"]
     ids = check_page(dom, attrs)
-    assert ids == ["provenance", "widths", "profiles", "density", "fields", "strains",
-                   "snapshot"]
+    assert ids == ["provenance", "widths", "profiles", "density", "fields", "fieldseries",
+                   "strains", "snapshot"]
     assert "2 realizations" in figure_captions(dom)[0]
     console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
     assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
