@@ -18,6 +18,7 @@ import base64
 import datetime as _dt
 import io
 import json
+import math
 from pathlib import Path
 
 import pandas as pd
@@ -26,7 +27,7 @@ from matplotlib.figure import Figure
 
 from analysis.fields import FieldOptions, field_maps, run_fields
 from analysis.fields.series_files import series_plot
-from analysis.fields.windows import field_series
+from analysis.fields.windows import field_series, frame_strains
 from analysis.io.tables import read_table
 from analysis.report.calibration import calibration_sections
 from analysis.report.numbers import fmt_number, fmt_value, is_number
@@ -42,6 +43,10 @@ __all__ = ["MAP_SPACING", "SECTIONS", "write_html_report"]
 #: half the default kernel width c = 1 d resolves the maps, and the contact stress of an
 #: ensemble costs a quarter of it at 0.25 d (the stress deposit dominates the report).
 MAP_SPACING = 0.5
+
+#: At most this many γ windows in the report's fields against γ (more w(γ) frame pairs are
+#: grouped: the table stays readable and the windows' sums, kept per realization, small).
+MAX_SERIES_WINDOWS = 80
 
 #: (id, title) of the sections a report can have, in page order; a report has those its
 #: target has data for (the density section's title names the rod order only for rods).
@@ -172,18 +177,32 @@ def _field_sections(target: Path, options, d: float | None) -> tuple[dict, list[
     second list says why the series is not shown."""
     options = options or FieldOptions(spacing=MAP_SPACING)
     try:
-        series = field_series(target, options)
+        windows, how = _report_windows(target)
+        series = field_series(target, options, windows)
     except (FileNotFoundError, ValueError) as exc:  # no analysis, no γ, an empty window
         return {"fields": _fields_section(run_fields(target, options), target, d)}, [
             f"{dict(SECTIONS)['fieldseries']}: {exc}"]
     out = {"fields": _fields_section(series.total, target, d)}
     if "reason" in series.zone_info:
         return out, [f"{dict(SECTIONS)['fieldseries']}: {series.zone_info['reason']}"]
-    out["fieldseries"] = _series_section(series, d)
+    out["fieldseries"] = _series_section(series, d, how)
     return out, []
 
 
-def _series_section(series, d: float | None) -> dict:
+def _report_windows(target: Path) -> tuple[object, str]:
+    """The report's γ windows: one per w(γ) frame pair, or, beyond
+    :data:`MAX_SERIES_WINDOWS` pairs, every k consecutive pairs together (k the smallest
+    that keeps the windows within it); and how they were chosen, for the text."""
+    _, gamma = frame_strains(target)
+    pairs = gamma.size - 1
+    k = math.ceil(pairs / MAX_SERIES_WINDOWS)
+    if k <= 1:
+        return "pairs", "one per w(γ) frame pair"
+    edges = list(gamma[::k]) + ([] if pairs % k == 0 else [gamma[-1]])
+    return edges, f"each {k} consecutive w(γ) frame pairs (the last fewer), of {pairs}"
+
+
+def _series_section(series, d: float | None, how: str) -> dict:
     """The zone-centre φ, shear rate and μ against γ: table and plot."""
     t, info = series.zone, series.zone_info
     n = series.n_realizations
@@ -206,8 +225,6 @@ def _series_section(series, d: float | None) -> dict:
              f"{fmt_number(info['halfwidth [m]'] * scale, 3)} {unit} around y0_s = "
              f"{fmt_number(info['y0_s [m]'] * scale, 3)} {unit}, in the bulk "
              f"({info['points']} grid points)")
-    how = {"pairs": "one per w(γ) frame pair", "count": "of equal width",
-           "edges": "with the given edges"}[series.choice]
     errors = ("errors: delete-one jackknife over the realizations" if n >= 2 else
               "one run: no error across realizations")
     g = series.edges

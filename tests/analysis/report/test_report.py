@@ -153,16 +153,22 @@ def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
     assert "Coarse-grained fields against γ: " in text and "density.csv" in text
 
 
-@pytest.mark.slow
-def test_report_of_an_analysed_run_has_the_fields_against_gamma(tmp_path):
-    # the contacts run analysed (the frames' γ): the γ windows of its 4 w(γ) frame pairs as
-    # a table and a plot, beside the time-averaged maps of the same pass
+@pytest.fixture(scope="module")
+def analysed_run(tmp_path_factory):
+    """An analysed copy of tests/data/contacts_run (5 frames: 4 w(γ) frame pairs)."""
     from analysis.pipelines.analyze import analyze_run
 
-    run = tmp_path / "run"
+    run = tmp_path_factory.mktemp("analysed") / "run"
     shutil.copytree(CONTACTS_RUN, run, symlinks=False)
     analyze_run(run)
-    html = write_html_report(run, tmp_path / "rep")
+    return run
+
+
+@pytest.mark.slow
+def test_report_of_an_analysed_run_has_the_fields_against_gamma(analysed_run, tmp_path):
+    # the contacts run analysed (the frames' γ): the γ windows of its 4 w(γ) frame pairs as
+    # a table and a plot, beside the time-averaged maps of the same pass
+    html = write_html_report(analysed_run, tmp_path / "rep")
     text = html.read_text()
     series = re.search(r'<section id="fieldseries">(.*?)</section>', text, re.S).group(1)
     assert series.count("data:image/png") == 1 and series.count("<tr>") == 4  # the 4 windows
@@ -178,6 +184,20 @@ def test_report_of_an_analysed_run_has_the_fields_against_gamma(tmp_path):
     assert len(cap) == 1 and "one run" in cap[0] and "0 ≤ γ ≤ 0.26" in cap[0], cap
     console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
     assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
+
+
+def test_report_groups_many_frame_pairs_into_fewer_windows(analysed_run, monkeypatch):
+    from analysis.fields.windows import frame_strains
+    from analysis.report import build
+
+    _, gamma = frame_strains(analysed_run)
+    assert build._report_windows(analysed_run) == ("pairs", "one per w(γ) frame pair")
+    monkeypatch.setattr(build, "MAX_SERIES_WINDOWS", 2)
+    edges, how = build._report_windows(analysed_run)
+    np.testing.assert_array_equal(edges, gamma[[0, 2, 4]])
+    assert how == "each 2 consecutive w(γ) frame pairs (the last fewer), of 4"
+    monkeypatch.setattr(build, "MAX_SERIES_WINDOWS", 1)
+    np.testing.assert_array_equal(build._report_windows(analysed_run)[0], gamma[[0, 4]])
 
 
 @pytest.fixture(scope="module")
