@@ -57,7 +57,7 @@ from splitbase.errors import OverBudget
 from splitbase.stats import jackknife
 
 __all__ = ["FieldSeries", "check_field_series", "field_series", "frame_strains",
-           "gamma_windows", "window_of"]
+           "gamma_windows", "window_of", "zone_estimate"]
 
 #: the zone-centre table's quantities: (column, what is averaged)
 ZONE_COLUMNS = ("phi [1]", "shear_rate [1/s]", "mu [1]")
@@ -461,10 +461,36 @@ def _zone_values(rf: RunFields, mask) -> list[float]:
     return [float(v) for v in vals]
 
 
+def zone_estimate(pooled: Callable[[list[int]], RunFields], n: int, mask
+                  ) -> tuple[list[float], list[float]]:
+    """Zone-centre φ, shear rate and μ of a pool of ``n`` realizations and their delete-one
+    jackknife errors over the realizations.
+
+    Parameters
+    ----------
+    pooled : callable
+        ``pooled(members)``: the RunFields of the realizations ``members`` pooled.
+    n : int
+        Realizations.
+    mask : numpy.ndarray of bool, shape (na, nz)
+        The zone centre's grid points.
+
+    Returns
+    -------
+    (list of float, list of float)
+        The three values of all ``n`` pooled and their errors
+        (:func:`splitbase.stats.jackknife` of the leave-one-out pools; NaN for n < 2).
+    """
+    full = _zone_values(pooled(list(range(n))), mask)
+    loo = ([_zone_values(pooled([m for m in range(n) if m != r]), mask) for r in range(n)]
+           if n >= 2 else [])
+    return full, [jackknife(full[q], [v[q] for v in loo]) for q in range(len(full))]
+
+
 def zone_table(p, accs, sig, nc, total: RunFields, target, measure):
     """The zone-centre φ, shear rate and μ of every window, pooled over the realizations,
-    with delete-one jackknife errors over them (NaN for one realization); see the module
-    docstring for the zone centre."""
+    with delete-one jackknife errors over them (:func:`zone_estimate`; NaN for one
+    realization); see the module docstring for the zone centre."""
     n_r, n_w = len(accs), len(accs[0]) - 1
     mask, info = _zone_mask(target, total, p["cells"][0].d)
     rows = []
@@ -473,20 +499,16 @@ def zone_table(p, accs, sig, nc, total: RunFields, target, measure):
                "gamma [1]": 0.5 * (p["edges"][k] + p["edges"][k + 1]),
                "n_samples": int(sum(accs[r][k].n for r in range(n_r))),
                "n_contact_frames": int(nc[:, k].sum()), "n_realizations": n_r}
+        full, err = [float("nan")] * 3, [float("nan")] * 3
         if mask is not None:
-            def values(members, k=k):
-                return _zone_values(_window_run_fields(
-                    [accs[r][k] for r in members], None if sig is None else sig[members, k],
-                    nc[members, k], p, measure), mask)
-            full = values(list(range(n_r)))
-            loo = ([values([m for m in range(n_r) if m != r]) for r in range(n_r)]
-                   if n_r >= 2 else [])
-        else:
-            full, loo = [float("nan")] * 3, []
+            def pooled(members, k=k):
+                return _window_run_fields([accs[r][k] for r in members],
+                                          None if sig is None else sig[members, k],
+                                          nc[members, k], p, measure)
+            full, err = zone_estimate(pooled, n_r, mask)
         for q, col in enumerate(ZONE_COLUMNS):
             name, unit = col.split(" ")
-            row[col] = full[q]
-            row[f"{name}_err {unit}"] = jackknife(full[q], [v[q] for v in loo])
+            row[col], row[f"{name}_err {unit}"] = full[q], err[q]
         rows.append(row)
     return pd.DataFrame(rows), info
 
