@@ -74,11 +74,13 @@ def test_zone_errors_are_unbiased_and_cover_as_students_t():
     for i in range(m):
         (phi[i], _, _), (err[i], _, _) = _estimate([_realization(rng, 2) for _ in range(r)])
     sd = phi.std(ddof=1)
-    assert abs(phi.mean() - PHI_TRUE) < 3 * sd / math.sqrt(m)
     ratio = np.mean(err**2) / sd**2
-    assert abs(ratio - 1) < 3 * math.sqrt(2 / (m - 1) + 2 / ((r - 1) * m)), ratio
     p = 2 * stats.t.cdf(1.0, r - 1) - 1
     cover = np.mean(np.abs(phi - PHI_TRUE) <= err)
+    print(f"bias {(phi.mean() - PHI_TRUE) / sd:.3f} sd, jackknife/spread variance "
+          f"{ratio:.3f}, coverage {cover:.4f} (Student t: {p:.4f})")  # the docs' figures
+    assert abs(phi.mean() - PHI_TRUE) < 3 * sd / math.sqrt(m)
+    assert abs(ratio - 1) < 3 * math.sqrt(2 / (m - 1) + 2 / ((r - 1) * m)), ratio
     assert abs(cover - p) < 3 * math.sqrt(p * (1 - p) / m), (cover, p)
     # the same test fails for errors that are √2 too small or too large
     assert abs(np.mean(np.abs(phi - PHI_TRUE) <= err / math.sqrt(2)) - p) > 0.1
