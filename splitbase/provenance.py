@@ -247,8 +247,28 @@ def _dir_record(p: Path) -> dict:
     if (p / MANIFEST).is_file():
         m = read_manifest(p) or {}
         return {"kind": "output", "command": m.get("command"),
-                "hash": canonical_digest(m.get("identity"))}
+                "hash": canonical_digest({"identity": m.get("identity"),
+                                          "results": _results_digests(m)})}
     return {"kind": "directory"}
+
+
+#: Top-level folders of an output whose files are not its results (a model-evaluation cache
+#: grows on every rerun while the results stay the same), left out of its key.
+NOT_RESULTS = ("cache",)
+
+
+def _results_digests(manifest: Mapping) -> dict:
+    """The digests of the result files an output's manifest records, by relative path.
+
+    They key an output directory as another command's input: two outputs of one command on
+    one input made with other settings (``calibrate --no-survey`` and the default) hold other
+    results, so a report of one must not silently replace a report of the other.
+    """
+    files = manifest.get("files")
+    if not isinstance(files, Mapping):
+        return {}
+    return {rel: rec.get("sha256", rec.get("symlink")) for rel, rec in sorted(files.items())
+            if isinstance(rec, Mapping) and rel.split("/")[0] not in NOT_RESULTS}
 
 
 def describe_input(path: str | os.PathLike, role: str = "input",

@@ -217,3 +217,32 @@ def test_a_tampered_record_never_reaches_outside_the_directory(tmp_path):
     from splitbase.provenance import remove_recorded
     assert remove_recorded(out, {"../outside.txt": {}, str(outside): {}}) == []
     assert outside.read_text() == "keep"
+
+
+def _output(out, src, result, command="calibrate"):
+    with _manifest(out, src, command).claim(keep=("cache",)):
+        (out / "calibration.json").write_text(result)
+        (out / "cache").mkdir(exist_ok=True)
+        (out / "cache" / f"{len(list((out / 'cache').iterdir()))}.npz").write_text("curve")
+
+
+def test_an_output_is_keyed_by_its_results_not_only_its_command_and_inputs(tmp_path):
+    """Two outputs of one command on one input with other results (other settings) are other
+    inputs to a later command; a grown cache with the same results is the same input."""
+    src = tmp_path / "ensemble.toml"
+    src.write_text("x = 1\n")
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    _output(a, src, '{"a": 0.1}')
+    _output(b, src, '{"a": 0.2}')
+    _output(c, src, '{"a": 0.1}')
+    key = {d: describe_input(d)["key"] for d in (a, b, c)}
+    assert key[a].startswith("output:") and key[a] != key[b] and key[a] == key[c]
+    before = key[a]
+    _output(a, src, '{"a": 0.1}')  # a rerun: same results, one more cache file
+    assert len(list((a / "cache").iterdir())) == 2
+    assert describe_input(a)["key"] == before
+    report = tmp_path / "report"
+    with _manifest(report, a, "report").claim():
+        (report / "index.html").write_text("of a")
+    with pytest.raises(OutputConflict, match="holds the results of"):
+        _manifest(report, b, "report").claim()
