@@ -33,9 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.fields import FieldOptions, run_fields
+from analysis.export_parts import cell_geometry, cell_surfaces, force_chains, stamp
+from analysis.fields import FieldOptions, contact_dumps, run_fields
 from analysis.io import read, unwrap
-from analysis.io.rundir import find_inputs
+from analysis.io.rundir import find_inputs, read_run_json
 from analysis.observables import axes_from_spheres
 from analysis.observables.cell import CellParams
 from dem_cases.ensemble import is_ensemble_dir
@@ -43,8 +44,9 @@ from dem_cases.ensembledir import EnsembleDir
 from splitbase.extras import optional
 from splitbase.files import atomic_write_text
 
-__all__ = ["FORMATS", "STRESS_NAMES", "GrainFrame", "export", "export_run", "fields_grid",
-           "frame_points", "grain_frames", "rod_axes", "write_pvd"]
+__all__ = ["FORMATS", "PARTS", "STRESS_NAMES", "GrainFrame", "RunExport", "export",
+           "export_run", "field_name", "fields_grid", "frame_points", "grain_frames",
+           "rod_axes", "step_width", "write_pvd"]
 
 FORMATS = ("vtp", "vtu")
 
@@ -147,7 +149,7 @@ def fields_grid(fields, stress=None):
         return np.asarray(values, float).ravel(order="F")
 
     for name in fields.NAMES:
-        grid.point_data[name] = flat(getattr(fields, name))
+        grid.point_data[field_name(name, fields.geometry)] = flat(getattr(fields, name))
     if stress is not None:
         if stress.sigma.shape[2:] != fields.packing.shape:
             raise ValueError(f"fields_grid: stress grid {stress.sigma.shape[2:]} differs from "
@@ -159,6 +161,16 @@ def fields_grid(fields, stress=None):
     return grid
 
 
+def field_name(name: str, geometry: str) -> str:
+    """The exported name of a :attr:`Fields.NAMES <analysis.fields.Fields>` field: the
+    scalar ``velocity`` is ``velocity_x`` [m/s] (straight) or ``angular_velocity`` [rad/s]
+    (cylinder), ``rate_a`` is ``rate_y`` or ``rate_r``, so that ``velocity`` is the grains'
+    3-vector in every file; the rest keep their names."""
+    straight = geometry == "straight"
+    return {"velocity": "velocity_x" if straight else "angular_velocity",
+            "rate_a": "rate_y" if straight else "rate_r"}.get(name, name)
+
+
 def write_pvd(path, entries) -> Path:
     """Write a ParaView collection file.
 
@@ -166,8 +178,9 @@ def write_pvd(path, entries) -> Path:
     ----------
     path : path-like
         The ``.pvd`` file.
-    entries : iterable of (float, str)
-        ``(time, file name relative to the .pvd)``.
+    entries : iterable of (float, str) or (float, str, int, str, str)
+        ``(time, file name relative to the .pvd)``, or with ``part`` (an integer: ParaView
+        makes one block of each), ``group`` and ``name`` (the block's name).
 
     Returns
     -------
@@ -175,9 +188,12 @@ def write_pvd(path, entries) -> Path:
     """
     root = ET.Element("VTKFile", type="Collection", version="0.1")
     coll = ET.SubElement(root, "Collection")
-    for time, name in entries:
-        ET.SubElement(coll, "DataSet", timestep=repr(float(time)), group="", part="0",
-                      file=str(name))
+    for entry in entries:
+        time, name, part, group, block = (*entry, 0, "", "")[:5] if len(entry) == 2 else entry
+        attrs = {"timestep": repr(float(time)), "group": str(group), "part": str(int(part))}
+        if block:
+            attrs["name"] = str(block)
+        ET.SubElement(coll, "DataSet", **attrs, file=str(name))
     ET.indent(root)
     path = Path(path)
     atomic_write_text(path, ET.tostring(root, encoding="unicode") + "\n")
@@ -279,9 +295,64 @@ def grain_frames(run_dir, every: int = 1, progress: Callable[[int, int], None] |
             progress(k + 1, len(idx))
 
 
+#: The parts of a run in ``run.pvd`` (their ``part`` index), and of each realization in
+#: ``ensemble.pvd`` (index ``4 k + part`` for realization ``k``; the pooled fields last).
+PARTS = ("grains", "forces", "walls", "fields")
+
+
+@dataclass
+class RunExport:
+    """The files :func:`export_run` wrote.
+
+    Attributes
+    ----------
+    grains_pvd : pathlib.Path
+        The grains' series.
+    entries : list of (float, str, str)
+        ``(time since the shear start [s], file relative to the run's folder, part)`` of
+        every frame file, ``part`` one of :data:`PARTS` but ``"fields"``.
+    fields : pathlib.Path or None
+        ``fields.vtr``, when written.
+    """
+
+    grains_pvd: Path
+    entries: list
+    fields: Path | None
+
+
+def _run_record(run_dir) -> tuple[str | None, dict | None]:
+    """``(case hash, geometry record)`` of a dem_cases run.json (None, None otherwise)."""
+    try:
+        meta = read_run_json(run_dir)
+    except (FileNotFoundError, NotADirectoryError, ValueError):
+        return None, None
+    case = meta.get("case")
+    geo = meta.get("geometry")
+    return (case.get("hash") if isinstance(case, dict) else None,
+            geo if isinstance(geo, dict) else None)
+
+
+def step_width(run_dirs) -> int:
+    """Digits of the largest timestep in the grain dumps of ``run_dirs``: the frame files'
+    zero padding, so that their names sort as their times."""
+    top = max(max(int(t) for t in read(find_inputs(r)[0]).timesteps) for r in run_dirs)
+    return len(str(top))
+
+
+def _contact_frames(run_dir):
+    """``{timestep: frame}`` accessor of the run's contact dump, or None without one."""
+    pattern = contact_dumps(run_dir)
+    if pattern is None:
+        return None
+    local = read(pattern, format="local")
+    return local, {int(t): i for i, t in enumerate(local.timesteps)}
+
+
 def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool = True,
-               field_options=None, progress: Callable[[int, int], None] | None = None) -> Path:
-    """Write one run's frames, ``grains.pvd`` and ``fields.vtr`` into ``out_dir``.
+               field_options=None, progress: Callable[[int, int], None] | None = None,
+               width: int | None = None) -> Path:
+    """Write one run's frames, force chains, cell surfaces, their ``.pvd`` series,
+    ``fields.vtr`` and ``run.pvd`` (all of them as one dataset) into ``out_dir``.
 
     Parameters
     ----------
@@ -290,7 +361,7 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
     out_dir : path-like
         Created if missing.
     fmt : {"vtp", "vtu"}
-        PolyData or UnstructuredGrid (vertex cells) for the frames.
+        PolyData or UnstructuredGrid (vertex cells) for the grains' frames.
     every : int
         Export every k-th frame.
     with_fields : bool
@@ -299,30 +370,78 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
         Options of the coarse graining (its ``every`` is replaced by ``every``).
     progress : callable, optional
         Called with cumulative ``(done, total)`` frames.
+    width : int, optional
+        Digits of the timestep in the file names (default :func:`step_width` of the run).
 
     Returns
     -------
     pathlib.Path
         The ``grains.pvd`` file.
     """
+    return _export_run(run_dir, out_dir, fmt, every, with_fields, field_options, progress,
+                       width).grains_pvd
+
+
+def _export_run(run_dir, out_dir, fmt, every, with_fields, field_options, progress, width
+                ) -> RunExport:
     if fmt not in FORMATS:
         raise ValueError(f"export format = {fmt!r} is invalid: allowed {', '.join(FORMATS)}")
     out = Path(out_dir)
-    (out / "frames").mkdir(parents=True, exist_ok=True)
-    entries = []
-    cell = None
+    width = step_width([run_dir]) if width is None else int(width)
+    case_hash, geo_record = _run_record(run_dir)
+    contacts = _contact_frames(run_dir)
+    for sub in ("frames", "forces", "walls"):
+        (out / sub).mkdir(parents=True, exist_ok=True)
+    entries, cell, geometry, start = [], None, None, None
     for g in grain_frames(run_dir, every, progress):
-        cell = g.cell
-        name = f"frames/frame_{int(g.frame.timestep)}.{fmt}"
-        poly = frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes)
+        cell, step = g.cell, int(g.frame.timestep)
+        if start is None:
+            start = cell.shear_start if cell is not None and cell.shear_start is not None \
+                else step
+        dt = cell.timestep if cell is not None else 1.0
+        t = (step - start) * dt
+        tag = f"{step:0{width}d}"
+        poly = stamp(frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes),
+                     g.frame.source or str(run_dir), case_hash, t, step)
+        name = f"frames/frame_{tag}.{fmt}"
         _save(poly if fmt == "vtp" else poly.cast_to_unstructured_grid(), out / name)
-        entries.append((g.time, name))
-    pvd = write_pvd(out / "grains.pvd", entries)
-    if with_fields and cell is not None and len(entries) >= 2:
+        entries.append((t, name, "grains"))
+        if contacts is not None and step in contacts[1]:
+            cf = contacts[0][contacts[1][step]]
+            name = f"forces/forces_{tag}.vtp"
+            _save(stamp(force_chains(cf), cf.source or "", case_hash, t, step), out / name)
+            entries.append((t, name, "forces"))
+        if cell is not None:
+            geometry = geometry or cell_geometry(cell, g.frame.box, geo_record)
+        if geometry is not None:
+            name = f"walls/walls_{tag}.vtp"
+            _save(stamp(cell_surfaces(geometry, t), str(Path(run_dir) / "run.json"),
+                        case_hash, t, step), out / name)
+            entries.append((t, name, "walls"))
+    pvd = write_pvd(out / "grains.pvd", [(t, n) for t, n, k in entries if k == "grains"])
+    for kind in ("forces", "walls"):
+        if any(k == kind for _, _, k in entries):
+            write_pvd(out / f"{kind}.pvd", [(t, n) for t, n, k in entries if k == kind])
+    fields = None
+    if with_fields and cell is not None and sum(k == "grains" for *_, k in entries) >= 2:
         opts = (field_options or FieldOptions()).model_copy(update={"every": every})
         rf = run_fields(run_dir, opts)
-        _save(fields_grid(rf.fields, rf.stress), out / "fields.vtr")
-    return pvd
+        fields = out / "fields.vtr"
+        _save(stamp(fields_grid(rf.fields, rf.stress), rf.source["dumps"], case_hash), fields)
+    write_pvd(out / "run.pvd", _grouped(entries, fields.name if fields else None))
+    return RunExport(pvd, entries, fields)
+
+
+def _grouped(entries, fields: str | None, prefix: str = "", group: str = "", base: int = 0):
+    """``write_pvd`` entries of one run: its files as the parts of :data:`PARTS` (index
+    ``base + part``), a static ``fields`` file at every frame time."""
+    rows = [(t, prefix + n, base + PARTS.index(k), group, f"{group}/{k}" if group else k)
+            for t, n, k in entries]
+    if fields is not None:
+        times = sorted({t for t, _, k in entries if k == "grains"})
+        rows += [(t, prefix + fields, base + PARTS.index("fields"), group,
+                  f"{group}/fields" if group else "fields") for t in times]
+    return sorted(rows, key=lambda r: (r[0], r[2]))
 
 
 def _save(mesh, path: Path) -> None:
@@ -378,9 +497,33 @@ def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool 
                                     f"`splitbottom dem run {target}`)")
         for r in runs:  # every input found before the first file is written
             find_inputs(r)
-        return [export_run(r, out_dir / r.name, fmt, every, with_fields, field_options,
-                           progress) for r in runs]
+        width = step_width(runs)
+        done = [_export_run(r, out_dir / r.name, fmt, every, with_fields, field_options,
+                            progress, width) for r in runs]
+        _ensemble_pvd(target, out_dir, runs, done, with_fields and recs is not None,
+                      field_options, every)
+        return [d.grains_pvd for d in done]
     if not (target / "run.json").exists():
         raise FileNotFoundError(f"{target}: neither a run directory (run.json) nor an "
                                 "ensemble directory (ensemble.json)")
     return [export_run(target, out_dir, fmt, every, with_fields, field_options, progress)]
+
+
+def _ensemble_pvd(target: Path, out_dir: Path, runs, done, pooled: bool, field_options,
+                  every: int) -> Path:
+    """``out_dir/ensemble.pvd``: every realization's parts (``group`` = its name) and, when
+    ``pooled``, the fields pooled over the realizations (``out_dir/fields.vtr``, the samples
+    of all of them averaged together: :func:`analysis.fields.run_fields` of the ensemble)."""
+    rows = []
+    for k, (run, d) in enumerate(zip(runs, done, strict=True)):
+        rows += _grouped(d.entries, None, f"{run.name}/", run.name, len(PARTS) * k)
+    if pooled:
+        opts = (field_options or FieldOptions()).model_copy(update={"every": every})
+        rf = run_fields(target, opts)
+        case_hash = _run_record(runs[0])[0]
+        _save(stamp(fields_grid(rf.fields, rf.stress), ";".join(rf.source["dumps"]),
+                    case_hash), out_dir / "fields.vtr")
+        times = sorted({t for t, _, _, _, blk in rows if blk.endswith("/grains")})
+        rows += [(t, "fields.vtr", len(PARTS) * len(runs), "pooled", "pooled/fields")
+                 for t in times]
+    return write_pvd(out_dir / "ensemble.pvd", sorted(rows, key=lambda r: (r[0], r[2])))
