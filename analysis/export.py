@@ -39,6 +39,7 @@ from analysis.io import read, unwrap
 from analysis.io.rundir import find_inputs, read_run_json
 from analysis.observables import axes_from_spheres
 from analysis.observables.cell import CellParams
+from analysis.observables.transient import keep_types
 from dem_cases.ensemble import is_ensemble_dir
 from dem_cases.ensembledir import EnsembleDir
 from splitbase.extras import optional
@@ -402,14 +403,17 @@ def _export_run(run_dir, out_dir, fmt, every, with_fields, field_options, progre
         t = (step - start) * dt
         tag = f"{step:0{width}d}"
         poly = stamp(frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes),
-                     g.frame.source or str(run_dir), case_hash, t, step)
+                     g.frame.source or str(run_dir), case_hash, t, step, fmt == "vtu")
         name = f"frames/frame_{tag}.{fmt}"
         _save(poly if fmt == "vtp" else poly.cast_to_unstructured_grid(), out / name)
         entries.append((t, name, "grains"))
         if contacts is not None and step in contacts[1]:
             cf = contacts[0][contacts[1][step]]
             name = f"forces/forces_{tag}.vtp"
-            _save(stamp(force_chains(cf), cf.source or "", case_hash, t, step), out / name)
+            flow = (keep_types(g.frame, cell.types)["id"] if cell is not None
+                    and cell.types is not None and "type" in g.frame.columns else None)
+            _save(stamp(force_chains(cf, flow), cf.source or "", case_hash, t, step),
+                  out / name)
             entries.append((t, name, "forces"))
         if cell is not None:
             geometry = geometry or cell_geometry(cell, g.frame.box, geo_record)

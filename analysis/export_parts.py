@@ -38,7 +38,7 @@ UNITS = {
     "rate_r": "1/s", "rate_z": "1/s", "shear_rate": "1/s", "pressure": "Pa",
     "shear_stress": "Pa", "mu": "-", "sigma": "Pa",
     # force chains (forces/)
-    "id1": "-", "id2": "-", "periodic": "-", "force": "N", "normal_force": "N",
+    "id1": "-", "id2": "-", "periodic": "-", "flowing": "-", "force": "N", "normal_force": "N",
     "tangential_force": "N", "normal_force_magnitude": "N",
     "tangential_force_magnitude": "N", "branch_length": "m",
     # cell surfaces (walls/)
@@ -54,14 +54,17 @@ PARTS_CYLINDER = ("base_moving", "base_fixed", "wall", "floor")
 
 
 def stamp(mesh, source: str, case_hash: str | None = None, time: float | None = None,
-          timestep: int | None = None):
+          timestep: int | None = None, text_as_bytes: bool = False):
     """Add the export's FieldData to ``mesh`` (in place) and return it.
 
     ``units`` (one string ``"<array> [<unit>]"`` per point, cell and field array of the
     mesh, and ``"coordinates [m]"``), ``splitbottom_version``, ``splitbottom_commit`` (of
-    the code that exported), ``case_hash`` (the run's ``run.json`` ``case.hash``, ``""`` when
-    unknown), ``source`` (the input file or pattern) and, for a frame, ``TimeValue`` (s since
-    the shear start, the name ParaView reads) and ``timestep``.
+    the code that exported), ``case_hash`` (the run's ``run.json`` ``case.hash``,
+    ``unknown`` without one), ``source`` (the input file or pattern) and, for a frame,
+    ``TimeValue`` (s since the shear start, the name ParaView reads) and ``timestep``.
+    With ``text_as_bytes`` the text arrays are UTF-8 bytes (``uint8``; the strings joined
+    by newlines): meshio's vtu reader refuses VTK string arrays ("Illegal data type
+    'String'").
     """
     if time is not None:
         mesh.field_data["TimeValue"] = np.array([float(time)])
@@ -70,15 +73,20 @@ def stamp(mesh, source: str, case_hash: str | None = None, time: float | None = 
     prov = provenance()
     mesh.field_data["splitbottom_version"] = [str(prov["version"])]
     mesh.field_data["splitbottom_commit"] = [str(prov["git_commit"])]
-    mesh.field_data["case_hash"] = [case_hash or ""]
+    mesh.field_data["case_hash"] = [case_hash or "unknown"]
     mesh.field_data["source"] = [str(source)]
     names = [*mesh.point_data.keys(), *mesh.cell_data.keys(), *mesh.field_data.keys()]
     units = ["coordinates [m]"] + [f"{n} [{UNITS[n]}]" for n in names if n in UNITS]
     mesh.field_data["units"] = units
+    if text_as_bytes:
+        for name in ("splitbottom_version", "splitbottom_commit", "case_hash", "source",
+                     "units"):
+            text = "\n".join(str(v) for v in mesh.field_data[name])
+            mesh.field_data[name] = np.frombuffer(text.encode(), np.uint8).copy()
     return mesh
 
 
-def force_chains(frame):
+def force_chains(frame, flow_ids=None):
     """The contacts of one contact-dump frame as a ``pyvista.PolyData`` of lines.
 
     Parameters
@@ -86,6 +94,12 @@ def force_chains(frame):
     frame : analysis.io.Frame
         A ``dump local`` frame of ``compute pair/gran/local pos id force`` (12 columns,
         :data:`analysis.fields.stress.CONTACT_COLUMNS` or ``c_pairs[1..12]``).
+    flow_ids : array_like of int, optional
+        Ids of the flowing grains (``CellParams.types``): adds the cell data ``flowing``,
+        how many of the contact's two grains flow (2 grain–grain, 1 grain–base, 0 between
+        two glued grains of the rough base, whose overlaps give large meaningless forces:
+        see :func:`analysis.fields.contacts_of_frame`; threshold ``flowing >= 1`` in
+        ParaView to hide them).
 
     Returns
     -------
@@ -93,7 +107,8 @@ def force_chains(frame):
         Points ``x_1`` (rows 0..m-1) and ``x_2`` (rows m..2m-1, the minimum image of grain 2
         across a periodic boundary, so it may lie outside the box); one line per contact,
         in the dump's row order, with cell data ``id1``, ``id2``, ``periodic`` (the dump's
-        flag), ``branch_length`` ``|x_1 − x_2|`` [m], ``force`` (on grain 1) [N],
+        flag), ``flowing`` (with ``flow_ids``), ``branch_length`` ``|x_1 − x_2|`` [m],
+        ``force`` (on grain 1) [N],
         ``normal_force`` ``(f·n) n``, ``tangential_force`` ``f − (f·n) n`` [N] and their
         magnitudes ``normal_force_magnitude`` ``|f·n|`` and ``tangential_force_magnitude``.
     """
@@ -114,6 +129,10 @@ def force_chains(frame):
     ft = f - fn
     for name, col in zip(("id1", "id2", "periodic"), names, strict=True):
         poly.cell_data[name] = np.asarray(frame[col]).astype(np.int64)
+    if flow_ids is not None:
+        flow = np.asarray(flow_ids, np.int64)
+        poly.cell_data["flowing"] = (np.isin(poly.cell_data["id1"], flow).astype(np.int8)
+                                     + np.isin(poly.cell_data["id2"], flow))
     poly.cell_data["branch_length"] = length
     poly.cell_data["force"] = f
     poly.cell_data["normal_force"] = fn

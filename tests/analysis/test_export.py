@@ -11,7 +11,7 @@ import pyvista as pv
 
 import analysis
 from analysis.cli import main
-from analysis.export import export
+from analysis.export import export, field_name
 from analysis.fields import FieldOptions, compute_fields
 from analysis.io import unwrap
 from analysis.observables.cell import CellParams
@@ -64,8 +64,10 @@ def test_fields_read_back_equal(exported):
     g = pv.read(out / "fields.vtr")
     assert g.dimensions == (1, f.a.size, f.z.size)
     np.testing.assert_array_equal(np.unique(g.points[:, 1]), f.a)
+    assert "velocity" not in g.point_data.keys()  # the grains' 3-vector; here velocity_x
     for name in f.NAMES:
-        back = np.asarray(g.point_data[name]).reshape(f.a.size, f.z.size, order="F")
+        back = np.asarray(g.point_data[field_name(name, f.geometry)]).reshape(
+            f.a.size, f.z.size, order="F")
         np.testing.assert_array_equal(back, getattr(f, name))
 
 
@@ -80,6 +82,11 @@ def test_vtu_and_bodies_and_the_cli(tmp_path):
     m = meshio.read(files[-1])  # meshio's reader, not VTK's
     np.testing.assert_array_equal(m.point_data["body"], last["mol"])
     np.testing.assert_array_equal(m.point_data["id"], last["id"])
+    # the units and provenance as UTF-8 bytes in a vtu (meshio refuses VTK string arrays)
+    units = bytes(m.field_data["units"]).decode().splitlines()
+    assert "velocity [m/s]" in units and "axis [-]" in units and "body [-]" in units
+    assert bytes(m.field_data["source"]).decode() == last.source
+    assert m.field_data["timestep"][0] == last.timestep
     # the rod axis of each sphere's body: unit, shared by the body's spheres, and along the
     # line through its sphere centres (the 4 spheres of a rod are collinear)
     axis = m.point_data["axis"]

@@ -644,3 +644,27 @@ def grain_overlaps(xyz, r, length):
             if r[i] + r[j] - dist > 0:
                 out.append(r[i] + r[j] - dist)
     return out
+
+
+def contact_forces(path, length_x=None):
+    """``[(id1, id2, branch_length, |f·n|, |f − (f·n) n|), ...]`` of one contact-dump frame
+    file (gzip), rows in file order; ``n`` the unit vector from grain 2 to grain 1, its x
+    component the nearest image when ``length_x`` (the periodic length along x) is given."""
+    import gzip
+
+    lines = gzip.open(path, "rt").read().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("ITEM: ENTRIES")) + 1
+    out = []
+    for line in lines[start:]:
+        v = [float(t) for t in line.split()]
+        b = [v[0] - v[3], v[1] - v[4], v[2] - v[5]]
+        if length_x is not None:
+            b[0] -= length_x * round(b[0] / length_x)
+        dist = math.sqrt(b[0] ** 2 + b[1] ** 2 + b[2] ** 2)
+        n = [c / dist for c in b]
+        f = v[9:12]
+        fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+        ft = [f[k] - fn * n[k] for k in range(3)]
+        out.append((int(v[6]), int(v[7]), dist, abs(fn),
+                    math.sqrt(ft[0] ** 2 + ft[1] ** 2 + ft[2] ** 2)))
+    return out

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from analysis.cli._args import (
     add_field_grid,
     add_kernel,
@@ -30,7 +32,12 @@ def _export(args) -> int:
             options=opts, overwrite=args.overwrite, arguments=outputs.arguments_of(args),
             progress=bar)
     for pvd in written:
-        print(f"wrote {pvd}" + ("" if args.no_fields else f" and {pvd.parent / 'fields.vtr'}"))
+        print(f"wrote {pvd.parent / 'run.pvd'} (the run's parts in one dataset: {pvd.parent})")
+    ensemble = Path(args.output) / "ensemble.pvd"
+    if ensemble.exists():
+        pooled = (ensemble.parent / "fields.vtr").exists()
+        print(f"wrote {ensemble} (every realization" + (" and the pooled fields.vtr" if pooled
+                                                         else "") + ")")
     if note:
         print(f"warning: {note}")
     return 0
@@ -38,8 +45,8 @@ def _export(args) -> int:
 
 def register(sub) -> None:
     """Add the ``export`` command."""
-    p = sub.add_parser("export", help="write a run or ensemble as ParaView files (.vtp/.vtu, "
-                                      ".vtr fields, .pvd)")
+    p = sub.add_parser("export", help="write a run or ensemble as ParaView files (grains "
+                                      ".vtp/.vtu, force chains, walls, .vtr fields, .pvd)")
     p.add_argument("target", help="a run directory or an ensemble directory")
     add_output(p)
     add_overwrite(p, "another run's")
