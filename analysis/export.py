@@ -362,7 +362,8 @@ def export_run(run_dir, out_dir, fmt: str = "vtp", every: int = 1, with_fields: 
     out_dir : path-like
         Created if missing.
     fmt : {"vtp", "vtu"}
-        PolyData or UnstructuredGrid (vertex cells) for the grains' frames.
+        PolyData or UnstructuredGrid for the grains (vertex cells), force chains (lines)
+        and cell surfaces (quads); ``vtu`` is the one meshio reads.
     every : int
         Export every k-th frame.
     with_fields : bool
@@ -391,37 +392,17 @@ def _export_run(run_dir, out_dir, fmt, every, with_fields, field_options, progre
     width = step_width([run_dir]) if width is None else int(width)
     case_hash, geo_record = _run_record(run_dir)
     contacts = _contact_frames(run_dir)
-    for sub in ("frames", "forces", "walls"):
-        (out / sub).mkdir(parents=True, exist_ok=True)
     entries, cell, geometry, start = [], None, None, None
     for g in grain_frames(run_dir, every, progress):
         cell, step = g.cell, int(g.frame.timestep)
         if start is None:
             start = cell.shear_start if cell is not None and cell.shear_start is not None \
                 else step
-        dt = cell.timestep if cell is not None else 1.0
-        t = (step - start) * dt
-        tag = f"{step:0{width}d}"
-        poly = stamp(frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes),
-                     g.frame.source or str(run_dir), case_hash, t, step, fmt == "vtu")
-        name = f"frames/frame_{tag}.{fmt}"
-        _save(poly if fmt == "vtp" else poly.cast_to_unstructured_grid(), out / name)
-        entries.append((t, name, "grains"))
-        if contacts is not None and step in contacts[1]:
-            cf = contacts[0][contacts[1][step]]
-            name = f"forces/forces_{tag}.vtp"
-            flow = (keep_types(g.frame, cell.types)["id"] if cell is not None
-                    and cell.types is not None and "type" in g.frame.columns else None)
-            _save(stamp(force_chains(cf, flow), cf.source or "", case_hash, t, step),
-                  out / name)
-            entries.append((t, name, "forces"))
         if cell is not None:
             geometry = geometry or cell_geometry(cell, g.frame.box, geo_record)
-        if geometry is not None:
-            name = f"walls/walls_{tag}.vtp"
-            _save(stamp(cell_surfaces(geometry, t), str(Path(run_dir) / "run.json"),
-                        case_hash, t, step), out / name)
-            entries.append((t, name, "walls"))
+        t = (step - start) * (cell.timestep if cell is not None else 1.0)
+        entries += _write_frame(out, g, t, f"{step:0{width}d}", fmt, contacts, geometry,
+                                (case_hash, str(Path(run_dir) / "run.json")))
     pvd = write_pvd(out / "grains.pvd", [(t, n) for t, n, k in entries if k == "grains"])
     for kind in ("forces", "walls"):
         if any(k == kind for _, _, k in entries):
@@ -434,6 +415,31 @@ def _export_run(run_dir, out_dir, fmt, every, with_fields, field_options, progre
         _save(stamp(fields_grid(rf.fields, rf.stress), rf.source["dumps"], case_hash), fields)
     write_pvd(out / "run.pvd", _grouped(entries, fields.name if fields else None))
     return RunExport(pvd, entries, fields)
+
+
+def _write_frame(out: Path, g: GrainFrame, t: float, tag: str, fmt: str, contacts, geometry,
+                 record) -> list:
+    """Write one frame's grains, force chains (when the contact dump has its timestep) and
+    cell surfaces (when the geometry is known); their ``(t, file, part)`` entries."""
+    case_hash, run_json = record
+    step, vtu = int(g.frame.timestep), fmt == "vtu"  # vtu: text FieldData as bytes (meshio)
+    poly = frame_points(g.frame, g.displacement, g.velocity, g.body_column, g.axes)
+    written = [(f"frames/frame_{tag}.{fmt}", "grains", poly, g.frame.source or run_json)]
+    if contacts is not None and step in contacts[1]:
+        cf = contacts[0][contacts[1][step]]
+        cell = g.cell
+        flow = (keep_types(g.frame, cell.types)["id"] if cell is not None
+                and cell.types is not None and "type" in g.frame.columns else None)
+        written.append((f"forces/forces_{tag}.{fmt}", "forces", force_chains(cf, flow),
+                        cf.source or ""))
+    if geometry is not None:
+        written.append((f"walls/walls_{tag}.{fmt}", "walls", cell_surfaces(geometry, t),
+                        run_json))
+    for name, _, mesh, source in written:
+        mesh = stamp(mesh, source, case_hash, t, step, vtu)
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        _save(mesh if fmt == "vtp" else mesh.cast_to_unstructured_grid(), out / name)
+    return [(t, name, part) for name, part, _, _ in written]
 
 
 def _grouped(entries, fields: str | None, prefix: str = "", group: str = "", base: int = 0):

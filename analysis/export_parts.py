@@ -79,8 +79,8 @@ def stamp(mesh, source: str, case_hash: str | None = None, time: float | None = 
     units = ["coordinates [m]"] + [f"{n} [{UNITS[n]}]" for n in names if n in UNITS]
     mesh.field_data["units"] = units
     if text_as_bytes:
-        for name in ("splitbottom_version", "splitbottom_commit", "case_hash", "source",
-                     "units"):
+        for name in [n for n in mesh.field_data.keys()
+                     if np.asarray(mesh.field_data[n]).dtype.kind in "USO"]:
             text = "\n".join(str(v) for v in mesh.field_data[name])
             mesh.field_data[name] = np.frombuffer(text.encode(), np.uint8).copy()
     return mesh

@@ -78,6 +78,11 @@ def test_vtu_and_bodies_and_the_cli(tmp_path):
     files = sorted((tmp_path / "o" / "frames").glob("*.vtu"))
     traj = analysis.read(str(run / "dump.txt"))
     assert len(files) == len(traj) and not (tmp_path / "o" / "fields.vtr").exists()
+    assert not (tmp_path / "o" / "forces").exists()  # no contact dump, no force chains
+    walls = sorted((tmp_path / "o" / "walls").glob("*.vtu"))  # meshio reads them too
+    assert [w.name[6:] for w in walls] == [f.name[6:] for f in files]
+    surf = meshio.read(walls[-1])
+    assert surf.cells_dict["quad"].shape[1] == 4 and surf.point_data["velocity"].shape[1] == 3
     last = traj[-1]
     m = meshio.read(files[-1])  # meshio's reader, not VTK's
     np.testing.assert_array_equal(m.point_data["body"], last["mol"])

@@ -263,6 +263,20 @@ def test_cylinder_disc_turns_and_the_rest_stays(tmp_path):
     assert m.points[wall, 2].max() == box[2, 1]
 
 
+def test_vtu_force_chains_read_with_meshio(tmp_path):
+    import meshio
+
+    export(CONTACTS_RUN, tmp_path / "o", "vtu", every=4, with_fields=False)
+    (path,) = sorted((tmp_path / "o" / "forces").glob("forces_18692.vtu"))
+    m = meshio.read(path)
+    ref = np.array(naive.contact_forces(Path(CONTACTS_RUN) / "dumps" /
+                                        "shear_contacts.18692.txt.gz", LENGTH))
+    assert m.cells_dict["line"].shape == (len(ref), 2)
+    np.testing.assert_allclose(m.cell_data["normal_force_magnitude"][0], ref[:, 3], rtol=1e-9)
+    units = bytes(m.field_data["units"]).decode().splitlines()
+    assert "normal_force_magnitude [N]" in units
+
+
 def test_the_cli_prints_the_grouping_files(tmp_path, capsys):
     assert main(["export", CONTACTS_RUN, "-o", str(tmp_path / "o"), "--no-fields",
                  "--no-progress", "--every", "2"]) == 0
