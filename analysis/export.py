@@ -1,9 +1,13 @@
-"""ParaView output of a run or an ensemble: grains as point data, coarse-grained fields as a
-rectilinear grid, and a ``.pvd`` time series (``splitbottom export``).
+"""ParaView output of a run or an ensemble: grains as point data, force chains as lines, the
+cell's surfaces moving with the drive, coarse-grained fields as a rectilinear grid, and
+``.pvd`` files grouping them (``splitbottom export``; the files and arrays with their units:
+:doc:`/analysis/export`).
 
-For a run directory, :func:`export_run` writes into ``OUT``:
+For a run directory, :func:`export_run` writes into ``OUT`` (``<step>`` the timestep
+zero-padded to the digits of the largest one, :func:`step_width`, so that names sort as
+times):
 
-- ``frames/frame_<timestep>.vtp`` (or ``.vtu``): one file per frame, the grain centres as
+- ``frames/frame_<step>.vtp`` (or ``.vtu``): one file per frame, the grain centres as
   points with the arrays ``id``, ``type``, ``radius``, ``displacement`` (3 components, since
   the first exported frame at or after the shear start, unwrapped), ``velocity`` (the ``vx vy
   vz`` columns, or the displacement since the previous frame over the time between them)
@@ -11,16 +15,24 @@ For a run directory, :func:`export_run` writes into ``OUT``:
   id) and ``axis`` (the unit rod axis of the sphere's body, the principal axis of the
   body's sphere centres from :func:`analysis.observables.axes_from_spheres`; head-tail
   symmetric, so its sign is arbitrary);
-- ``grains.pvd``: the time series of those files (``timestep`` attribute = simulated time
-  since the shear start, in s);
+- ``forces/forces_<step>.vtp`` (with a contact dump): the contacts of that timestep as lines
+  with the normal and tangential force (:func:`analysis.export_parts.force_chains`);
+- ``walls/walls_<step>.vtp``: the base halves, walls and floor at that time
+  (:func:`analysis.export_parts.cell_surfaces`);
+- ``grains.pvd``, ``forces.pvd``, ``walls.pvd``: their time series (``timestep`` attribute =
+  simulated time since the shear start, in s);
 - ``fields.vtr``: the coarse-grained fields of :func:`analysis.fields.compute_fields`
   averaged over the exported frames, as point data of a rectilinear grid whose points are
-  ``(x, y, z) = (0, a, z)`` (straight cell, a = y) or ``(a, 0, z)`` (cylinder, a = r); with a
-  contact dump also the stress (``pressure``, ``shear_stress``, ``mu``, ``sigma``) of
-  :func:`analysis.fields.run_fields`.
+  ``(x, y, z) = (0, a, z)`` (straight cell, a = y) or ``(a, 0, z)`` (cylinder, a = r), the
+  scalar velocity named by :func:`field_name`; with a contact dump also the stress
+  (``pressure``, ``shear_stress``, ``mu``, ``sigma``) of :func:`analysis.fields.run_fields`;
+- ``run.pvd``: all of them as the parts (:data:`PARTS`) of one dataset.
 
-An ensemble directory gets one such folder per realization, ``OUT/<realization>/``.
-Everything goes through pyvista (VTK's own writers), so the files open in ParaView.
+An ensemble directory gets one such folder per realization, ``OUT/<realization>/``, the
+fields pooled over the realizations in ``OUT/fields.vtr`` and ``OUT/ensemble.pvd`` grouping
+everything.  Every VTK file carries the FieldData of :func:`analysis.export_parts.stamp`
+(units, provenance, time).  Everything goes through pyvista (VTK's own writers), so the files
+open in ParaView.
 """
 
 from __future__ import annotations
