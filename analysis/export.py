@@ -56,6 +56,7 @@ from dem_cases.ensemble import is_ensemble_dir
 from dem_cases.ensembledir import EnsembleDir
 from splitbase.extras import optional
 from splitbase.files import atomic_write_text
+from splitbase.provenance import provenance
 
 __all__ = ["FORMATS", "PARTS", "STRESS_NAMES", "GrainFrame", "RunExport", "export",
            "export_run", "field_name", "fields_grid", "frame_points", "grain_frames",
@@ -185,7 +186,7 @@ def field_name(name: str, geometry: str) -> str:
 
 
 def write_pvd(path, entries) -> Path:
-    """Write a ParaView collection file.
+    """Write a ParaView collection file (a comment names the splitbottom version and commit).
 
     Parameters
     ----------
@@ -200,6 +201,9 @@ def write_pvd(path, entries) -> Path:
     pathlib.Path
     """
     root = ET.Element("VTKFile", type="Collection", version="0.1")
+    prov = provenance()
+    root.append(ET.Comment(f" written by splitbottom {prov['version']} "
+                           f"(commit {prov['git_commit']}) "))
     coll = ET.SubElement(root, "Collection")
     for entry in entries:
         time, name, part, group, block = (*entry, 0, "", "")[:5] if len(entry) == 2 else entry

@@ -13,6 +13,7 @@ from the exported files alone: the contacts of flowing grains as lines whose wid
 colour give the normal force, the moving half of the base and its wall in orange.
 """
 
+import os
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -59,6 +60,10 @@ chains = chains.cell_data_to_point_data()
 tubes = chains.tube(scalars="normal_force_magnitude", radius=0.00004, radius_factor=8.0,
                     absolute=False, n_sides=8)
 
+# off-screen: without an X display VTK's wheels render with EGL (no Xvfb needed); choosing it
+# up front keeps VTK from first trying X and warning (as analysis.snapshot does)
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 pv.OFF_SCREEN = True
 plotter = pv.Plotter(off_screen=True, window_size=(1100, 700))
 plotter.add_mesh(tubes, scalars="normal_force_magnitude", cmap="inferno_r",
