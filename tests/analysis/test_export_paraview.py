@@ -286,3 +286,19 @@ def test_the_cli_prints_the_grouping_files(tmp_path, capsys):
     assert names == ["frame_00000.vtp", "frame_09346.vtp", "frame_18692.vtp"]
     assert {d["name"] for d in _datasets(tmp_path / "o" / "run.pvd")} == {
         "grains", "forces", "walls"}
+
+
+def test_the_cli_prints_the_ensemble_grouping_file(tmp_path, capsys):
+    ens = tmp_path / "ens"
+    for i in range(2):
+        shutil.copytree(CONTACTS_RUN, ens / "realizations" / f"r{i}")
+    (ens / "ensemble.json").write_text(json.dumps({"realizations": [
+        {"index": i, "run_dir": f"realizations/r{i}", "status": "completed"}
+        for i in range(2)]}))
+    assert main(["export", str(ens), "-o", str(tmp_path / "e"), "--no-fields",
+                 "--no-progress", "--every", "4"]) == 0
+    printed = capsys.readouterr().out
+    assert f"wrote {tmp_path / 'e' / 'ensemble.pvd'} (every realization)" in printed
+    assert f"wrote {tmp_path / 'e' / 'r1' / 'run.pvd'}" in printed
+    assert not (tmp_path / "e" / "fields.vtr").exists()
+    assert {d["group"] for d in _datasets(tmp_path / "e" / "ensemble.pvd")} == {"r0", "r1"}
