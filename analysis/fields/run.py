@@ -264,18 +264,20 @@ def _contact_samples(pattern: str, traj, cell, meta: dict, k: int):
             [int(local.timesteps[i]) for i in sel])
 
 
-def _panel(fig, ax, f: Fields, values, label, title, **kw):
-    mesh = ax.pcolormesh(f.a * 1e3, f.z * 1e3, np.asarray(values, float).T, shading="nearest",
+def _panel(fig, ax, f: Fields, d: float, values, label, title, **kw):
+    """One map on the a–z plane, its axes in grain diameters ``d`` (m)."""
+    mesh = ax.pcolormesh(f.a / d, f.z / d, np.asarray(values, float).T, shading="nearest",
                          **kw)
     fig.colorbar(mesh, ax=ax, label=label)
-    ax.set_xlabel(f"{f.a_name} [mm]")
-    ax.set_ylabel("z [mm]")
+    ax.set_xlabel(f"{f.a_name} [d]")
+    ax.set_ylabel("z [d]")
     ax.set_aspect("equal")
     ax.set_title(title, fontsize=9)
 
 
 def field_maps(rf: RunFields) -> Figure:
-    """Maps of u, φ, the shear rate and (with a contact dump) μ = τ/p in the bulk.
+    """Maps of u, φ, the shear rate and (with a contact dump) μ = τ/p in the bulk; lengths
+    (the axes, the kernel width) in grain diameters d of the run's cell.
 
     Parameters
     ----------
@@ -291,10 +293,11 @@ def field_maps(rf: RunFields) -> Figure:
     width = 2.2 * max(2.0, 3.2 * (f.a[-1] - f.a[0]) / max(f.z[-1] - f.z[0], 1e-12))
     fig = Figure(figsize=(min(width, 16.0), 7.2))
     axes = fig.subplots(2, 2)
-    kern = f"{f.kernel.name} c = {f.kernel.width * 1e3:.2g} mm, {f.n_samples} samples"
-    _panel(fig, axes[0, 0], f, f.velocity, f"u [{unit}]", f"velocity ({kern})")
-    _panel(fig, axes[0, 1], f, f.packing, "φ", "packing fraction", vmin=0)
-    _panel(fig, axes[1, 0], f, f.shear_rate, "|γ̇| [1/s]", "shear-rate magnitude", vmin=0)
+    d = float(rf.cell.d)
+    kern = f"{f.kernel.name} c = {f.kernel.width / d:.2g} d, {f.n_samples} samples"
+    _panel(fig, axes[0, 0], f, d, f.velocity, f"u [{unit}]", f"velocity ({kern})")
+    _panel(fig, axes[0, 1], f, d, f.packing, "φ", "packing fraction", vmin=0)
+    _panel(fig, axes[1, 0], f, d, f.shear_rate, "|γ̇| [1/s]", "shear-rate magnitude", vmin=0)
     ax = axes[1, 1]
     if rf.stress is None:
         ax.set_axis_off()
@@ -302,7 +305,7 @@ def field_maps(rf: RunFields) -> Figure:
                 "case's [output] dumps)", ha="center", va="center", transform=ax.transAxes,
                 fontsize=9)
     else:
-        _panel(fig, ax, f, rf.mu_bulk(), "μ = τ/p", f"friction μ = τ/p in the bulk "
+        _panel(fig, ax, f, d, rf.mu_bulk(), "μ = τ/p", f"friction μ = τ/p in the bulk "
                f"({len(rf.source['contact_frames'])} contact frames)", vmin=0,
                vmax=max(0.6, float(np.nanpercentile(rf.mu_bulk(), 98)) if
                         np.isfinite(rf.mu_bulk()).any() else 0.6))

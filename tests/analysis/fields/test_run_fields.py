@@ -100,3 +100,21 @@ def test_run_without_contacts_and_bad_targets(tmp_path):
     with pytest.raises(ValueError, match="need a run directory with run.json"):
         run_fields(SPHERES, OPTS)
     assert main(["fields", str(tmp_path / "nowhere"), "-o", str(tmp_path / "x")]) == 2
+
+
+def test_field_maps_are_drawn_in_grain_diameters(rf):
+    """The maps' axes and the kernel width are in d, the length unit of every other figure."""
+    from analysis.fields import field_maps
+
+    fig = field_maps(rf)
+    d = rf.cell.d
+    maps = [ax for ax in fig.axes if ax.collections and ax.get_xlabel()]
+    assert len(maps) == 4  # velocity, φ, shear rate and μ (the run has a contact dump)
+    for ax in maps:
+        assert ax.get_xlabel() == f"{rf.fields.a_name} [d]" and ax.get_ylabel() == "z [d]"
+        lo, hi = ax.get_xlim()  # the grid's extent in d, not in mm
+        assert lo <= rf.fields.a[0] / d and hi >= rf.fields.a[-1] / d
+        assert hi - lo < 1.5 * (rf.fields.a[-1] - rf.fields.a[0]) / d + 1
+    width = rf.fields.kernel.width / d
+    assert f"c = {width:.2g} d" in maps[0].get_title()
+    assert "mm" not in " ".join(ax.get_title() + ax.get_xlabel() for ax in fig.axes)
