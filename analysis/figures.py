@@ -6,11 +6,38 @@ figure state, no backend selection at import, safe in tests, threads and batch j
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
-__all__ = ["save_figure"]
+__all__ = ["save_figure", "set_wrapped_title"]
+
+#: width of an average character of the default font (DejaVu Sans) in units of the font size;
+#: a conservative mean over the digits, letters, brackets and Greek letters of our titles
+_CHAR_EM = 0.6
+
+
+def set_wrapped_title(ax, text: str, fontsize: float = 9) -> None:
+    """Set ``ax``'s title, wrapped at spaces into lines no wider than the axes.
+
+    A title longer than its axes is cut off at the figure's edge or runs into the next panel's;
+    the line length is the axes' width (at the figure's present layout) over an average
+    character's width.  Line breaks already in ``text`` are kept.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    text : str
+        The title.
+    fontsize : float
+        Its font size in points.
+    """
+    width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72
+    n = max(20, int(width_pt / (_CHAR_EM * fontsize)))
+    lines = [textwrap.fill(part, n, break_on_hyphens=False) for part in text.split("\n")]
+    ax.set_title("\n".join(lines), fontsize=fontsize)
 
 
 def save_figure(fig: Figure, path, dpi: int = 110) -> Path:

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis.figures import save_figure
+from analysis.figures import save_figure, set_wrapped_title
 from splitbase.files import write_json
 from splitbase.provenance import provenance
 
@@ -68,7 +68,8 @@ def _iv(result, name: str, fmt: str) -> str:
 def _title(result) -> str:
     g0 = (f"γ0 = {result.gamma0:.2g}" if result.fit_gamma0 or result.gamma0 > 0
           else "γ0 off")
-    flag = "" if getattr(result, "reliable", True) else "UNRELIABLE (forced): "
+    # the flag on a line of its own: the reasons are in the calibration's summary and notes
+    flag = "" if getattr(result, "reliable", True) else "UNRELIABLE (forced)\n"
     return (f"{flag}σ_r/m_r = {result.ratio:.3f}{_iv(result, 'ratio', '.3f')}, {g0}, "
             f"s = {result.strain_scale:.2g}, H̃ = {result.H_tilde}"
             f"{_iv(result, 'H_tilde', '.2g')}, a = {result.a_d:.2f}{_iv(result, 'a_d', '.2f')} d")
@@ -123,7 +124,7 @@ def plot_calibration(result, path, label: str = "data") -> Path:
     ax.axhline(result.w_stationary_d, color="0.5", ls=":", label="w_s (data)")
     ax.set_xlabel("strain γ")
     ax.set_ylabel("zone width w [d]")
-    ax.set_title(_title(result), fontsize=9)
+    set_wrapped_title(ax, _title(result))
     # below the axes: inside, any corner covers points of some curve (the first, large w)
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
               frameon=False)
@@ -148,8 +149,8 @@ def plot_calibration(result, path, label: str = "data") -> Path:
         bx.set_ylabel("χ²")
         bx.set_yscale("log")
     bx.set_xlabel("σ_r / m_r")
-    bx.set_title(f"χ² landscape at H̃ = {result.H_tilde} (seed {result.config.get('seed', 0)}); "
-                 f"min χ²/dof = {result.chi2_red:.2f}", fontsize=9)
+    set_wrapped_title(bx, f"χ² landscape at H̃ = {result.H_tilde} (seed "
+                          f"{result.config.get('seed', 0)}); min χ²/dof = {result.chi2_red:.2f}")
     bx.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3,
               frameon=False)
     return save_figure(fig, path)
@@ -199,7 +200,9 @@ def plot_profile(result, path) -> Path:
     ax.set_ylim(0, top)
     ax.set_xlabel("H̃ (lattice rows)")
     ax.set_ylabel("χ²")
-    ax.legend(fontsize=8, loc="upper left")
+    # below the axes: inside, it covered the profile's points at small H̃
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+              frameon=False)
     bx = ax.twinx()
     bx.plot(h, t["a_d"], "x", color="C3", label="a [d]")
     bx.set_ylabel("a [d]", color="C3")
@@ -242,7 +245,7 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
                     alpha=0.2, lw=0)
     ax.axhline(1.0, color="0.5", ls=":")
     ax.set_ylabel("w / w_s")
-    ax.set_title(_title(result), fontsize=9)
+    set_wrapped_title(ax, _title(result))
     ax.legend(fontsize=8)
     bx.axhline(0.0, color="0.5", lw=0.8)
     bx.plot(t["gamma"][used], t["residual_over_ws"][used], "o", ms=4, color="C0")
