@@ -18,9 +18,11 @@ import base64
 import datetime as _dt
 import io
 import json
+import tomllib
 from pathlib import Path
 
 import pandas as pd
+import tomli_w
 from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
@@ -148,9 +150,29 @@ def _provenance(target: Path, kind: str) -> dict:
         tables.append(_table(pd.DataFrame({f"{name} key": list(flat),
                                            "value": [_cell(v) for v in flat.values()]})))
     case = target / "case.toml"
-    return {"tables": tables, "pre": case.read_text() if case.exists() else "",
-            "text": f"from {name}" + (" and case.toml (below as written, SI units)"
-                                      if case.exists() else "")}
+    return {"tables": tables, "pre": _case_text(case) if case.exists() else "",
+            "text": f"from {name}" + (" and case.toml (below, SI units; floats to 15 "
+                                      "significant digits)" if case.exists() else "")}
+
+
+def _short_floats(v):
+    if isinstance(v, dict):
+        return {k: _short_floats(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_short_floats(x) for x in v]
+    return float(f"{v:.15g}") if isinstance(v, float) else v
+
+
+def _case_text(path: Path) -> str:
+    """``case.toml`` for reading: every float to 15 significant digits, so that a length
+    given in d shows as 0.072, not as its binary product 36 × 0.002 = 0.07200000000000001.
+    The file keeps the exact floats: the case's hash is computed from them.  A file that is
+    not TOML is shown as it is."""
+    text = path.read_text()
+    try:
+        return tomli_w.dumps(_short_floats(tomllib.loads(text)))
+    except (tomllib.TOMLDecodeError, TypeError, ValueError):
+        return text
 
 
 def _run_dirs(target: Path, kind: str) -> list[Path]:

@@ -209,3 +209,30 @@ def test_the_report_command_and_the_demo_draw_the_maps_on_one_grid():
 
     args = build_parser().parse_args(["report", "TARGET", "-o", "OUT"])
     assert args.spacing == MAP_SPACING
+
+
+def test_the_case_file_shows_lengths_given_in_d_without_binary_noise(tmp_path):
+    """The provenance's case.toml: the demo's 36 d width is 0.072 m, not the product
+    0.07200000000000001 that the file holds (exactly, for the case's hash); every float of the
+    shown file reads back equal to the file's to 15 significant digits."""
+    import tomllib
+
+    from analysis.report.build import _provenance
+    from dem_cases.case import Case
+
+    shutil.copy(Path(CONTACTS_RUN) / "run.json", tmp_path / "run.json")
+    Case.from_preset("demo_glass_beads_straight").to_toml(tmp_path / "case.toml")
+    written = (tmp_path / "case.toml").read_text()
+    assert "width = 0.07200000000000001" in written  # the exact float, kept in the file
+    shown = _provenance(tmp_path, "run")["pre"]
+    assert "width = 0.072\n" in shown
+    for m in _NUMBER.finditer(shown):
+        assert significant_digits(m.group(0)) <= 15, m.group(0)
+
+    def floats(d, out):
+        for v in d.values():
+            floats(v, out) if isinstance(v, dict) else out.append(v)
+        return out
+    for a, b in zip(floats(tomllib.loads(shown), []), floats(tomllib.loads(written), []),
+                    strict=True):
+        assert a == b if not isinstance(a, float) else abs(a - b) <= 1e-15 * abs(b)
