@@ -38,7 +38,8 @@ extensions = [
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
-    "sphinxarg.ext",  # the command-line reference: option tables from the real parser
+    "sphinxarg.ext",  # the command-line reference: every command from the real parser
+    "splitbottom_cli",  # ... its options as tables (the argparse-table directive)
     "sphinxcontrib.programoutput",  # tutorial.rst: its commands run when the docs are built
     "splitbottom_schema",
     "splitbottom_bench",
