@@ -41,9 +41,16 @@ extensions = [
     "sphinxarg.ext",  # the command-line reference: every command from the real parser
     "splitbottom_cli",  # ... its options as tables (the argparse-table directive)
     "sphinxcontrib.programoutput",  # tutorial.rst: its commands run when the docs are built
+    "matplotlib.sphinxext.plot_directive",  # science pages: figures drawn when the docs build
     "splitbottom_schema",
     "splitbottom_bench",
 ]
+
+# the ``plot`` directive of the science pages: the figure alone, no source or format links
+plot_include_source = False
+plot_html_show_source_link = False
+plot_html_show_formats = False
+plot_formats = [("png", 110)]
 
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints",
