@@ -28,7 +28,7 @@ from sphinxarg.utils import command_pos_args
 
 #: the column headers and relative widths of an option table
 HEADER = ["option", "argument", "default", "help"]
-WIDTHS = [20, 16, 10, 54]
+WIDTHS = [23, 20, 10, 47]
 
 #: the usage lines' width: argparse takes it from the terminal, the page's code blocks hold ~80
 WIDTH = 80
@@ -137,7 +137,8 @@ class ArgParseTable(ArgParseDirective):
             node_id = make_id(self.env, self.state.document, "", f"{command}-{slug}")
             section = nodes.section(ids=[node_id, f"{id_prefix}-{slug}"])
             section += nodes.title(title, title)
-            cells = [[literal(r[0]), literal(r[1]), literal(r[2]), r[3]] for r in rows]
+            cells = [[", ".join(literal(o) for o in r[0].split(", ")), literal(r[1]),
+                      literal(r[2]), r[3]] for r in rows]
             lines = list_table(HEADER, cells, WIDTHS)
             holder = nodes.container()
             self.state.nested_parse(StringList(lines, source=f"<{command} --help>"),
