@@ -23,7 +23,8 @@ def set_wrapped_title(ax, text: str, fontsize: float = 9) -> None:
 
     A title longer than its axes is cut off at the figure's edge or runs into the next panel's;
     the line length is the axes' width (at the figure's present layout) over an average
-    character's width.  Line breaks already in ``text`` are kept.
+    character's width.  Line breaks already in ``text`` are kept, and none is made inside an
+    ``x = value``.
 
     Parameters
     ----------
@@ -36,8 +37,10 @@ def set_wrapped_title(ax, text: str, fontsize: float = 9) -> None:
     """
     width_pt = ax.get_position().width * ax.figure.get_figwidth() * 72
     n = max(20, int(width_pt / (_CHAR_EM * fontsize)))
-    lines = [textwrap.fill(part, n, break_on_hyphens=False) for part in text.split("\n")]
-    ax.set_title("\n".join(lines), fontsize=fontsize)
+    # "x = 1" stays on one line: textwrap breaks at ASCII whitespace only, not at U+00A0
+    lines = [textwrap.fill(part.replace(" = ", "\u00a0=\u00a0"), n, break_on_hyphens=False)
+             for part in text.split("\n")]
+    ax.set_title("\n".join(lines).replace("\u00a0", " "), fontsize=fontsize)
 
 
 def save_figure(fig: Figure, path, dpi: int = 110) -> Path:
