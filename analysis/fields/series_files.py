@@ -16,7 +16,8 @@
 ``fields_series.pvd`` and ``fields_series/window_NNN.vtr``
     The windows as ParaView rectilinear grids (the arrays of ``fields.vtr``,
     :func:`analysis.export.fields_grid`), the ``.pvd``'s time the window centre γ; each
-    ``.vtr`` carries ``gamma_lo``, ``gamma_hi`` and ``n_samples`` as field data.
+    ``.vtr`` carries ``gamma_lo``, ``gamma_hi`` and ``n_samples`` as field data, and the
+    units and provenance of :func:`analysis.export_parts.stamp`.
 ``fields_series.png``
     The zone-centre φ, shear rate and μ against γ.
 ``fields_series.json``
@@ -34,6 +35,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from analysis.export import fields_grid, write_pvd
+from analysis.export_parts import stamp
 from analysis.fields.windows import FieldSeries, windows_summary
 from splitbase.files import atomic_write_text
 
@@ -99,6 +101,15 @@ def _arrays(series: FieldSeries) -> dict:
     return out
 
 
+def _case_hash(series: FieldSeries) -> str | None:
+    """``case.hash`` of the run's ``run.json`` (an ensemble's first realization's)."""
+    runs = series.total.source.get("realizations") or [series.target]
+    try:
+        return json.loads((Path(runs[0]) / "run.json").read_text())["case"]["hash"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def _save(mesh, path: Path) -> None:
     """``mesh.save`` through a temporary name renamed into place (no half file)."""
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
@@ -137,11 +148,14 @@ def write_field_series(series: FieldSeries, out_dir) -> list[Path]:
     atomic_write_text(paths[4], json.dumps(info, indent=2, default=str) + "\n")
     width = len(str(max(len(series.windows) - 1, 0)))
     entries = []
+    dumps = series.total.source.get("dumps")
+    source = ";".join(dumps) if isinstance(dumps, list) else str(dumps)
     for k, rf in enumerate(series.windows):
         grid = fields_grid(rf.fields, rf.stress)
         grid.field_data["gamma_lo"] = [float(series.edges[k])]
         grid.field_data["gamma_hi"] = [float(series.edges[k + 1])]
         grid.field_data["n_samples"] = [int(series.n_samples[:, k].sum())]
+        stamp(grid, source, _case_hash(series))  # units and provenance, as fields.vtr
         name = f"window_{k:0{max(width, 3)}d}.vtr"
         _save(grid, vtr_dir / name)
         paths.append(vtr_dir / name)

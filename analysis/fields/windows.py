@@ -199,6 +199,8 @@ class FieldSeries:
         The zone-centre table (:func:`zone_table`).
     zone_info : dict
         ``y0_s [m]``, ``halfwidth [m]``, ``points`` (grid points averaged) or ``reason``.
+    target : str
+        The run or ensemble directory.
     """
 
     edges: np.ndarray
@@ -209,6 +211,7 @@ class FieldSeries:
     total: RunFields
     zone: pd.DataFrame
     zone_info: dict
+    target: str = ""
 
     @property
     def gamma(self) -> np.ndarray:
@@ -361,7 +364,7 @@ def field_series(target, options: FieldOptions | None = None, windows=None,
     zone, info = zone_table(p, accs, sig, nc, everything, target, measure)
     n_samples = np.array([[accs[r][k].n for k in range(n_w)] for r in range(n_r)])
     return FieldSeries(p["edges"], p["choice"], win_fields, n_samples, nc[:, :n_w],
-                       everything, zone, info)
+                       everything, zone, info, str(target))
 
 
 def _stress_sums(p, n_w, n_quad, options, done, progress):

@@ -194,6 +194,10 @@ def test_cli_writes_the_series_and_a_rerun_replaces_only_its_files(run, tmp_path
     assert set(grid.point_data) == set(ref.point_data) == names
     assert {"packing", "shear_rate", "mu", "sigma"} <= names
     assert float(ref.field_data["gamma_lo"][0]) == pytest.approx(0.1)
+    units = [str(u) for u in ref.field_data["units"]]  # the export's FieldData
+    assert {"packing [-]", "gamma_lo [-]", "sigma [Pa]"} <= set(units)
+    assert str(ref.field_data["case_hash"][0]) == json.loads(
+        (run / "run.json").read_text())["case"]["hash"]
     np.testing.assert_allclose(ref.point_data["packing"],
                                z["packing"][1].ravel(order="F"), rtol=1e-12)
     capsys.readouterr()
