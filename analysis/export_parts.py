@@ -37,6 +37,8 @@ UNITS = {
     "packing": "-", "velocity_x": "m/s", "angular_velocity": "rad/s", "rate_y": "1/s",
     "rate_r": "1/s", "rate_z": "1/s", "shear_rate": "1/s", "pressure": "Pa",
     "shear_stress": "Pa", "mu": "-", "sigma": "Pa",
+    # γ-resolved fields (fields_series/, analysis.fields.series_files)
+    "gamma_lo": "-", "gamma_hi": "-", "n_samples": "-",
     # force chains (forces/)
     "id1": "-", "id2": "-", "periodic": "-", "flowing": "-", "force": "N", "normal_force": "N",
     "tangential_force": "N", "normal_force_magnitude": "N",

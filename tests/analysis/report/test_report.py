@@ -58,13 +58,17 @@ def test_report_renders_in_headless_chromium(tiny_ensemble, tmp_path):
     assert "rod order" not in text  # spheres: no rod-order heading
     fields = re.search(r'<section id="fields">(.*?)</section>', text, re.S).group(1)
     assert "each of 2 realizations, their samples pooled" in fields
+    # the fields against γ: the windows of the pooled w(γ) frame pairs, jackknife errors
+    series = re.search(r'<section id="fieldseries">(.*?)</section>', text, re.S).group(1)
+    assert "(one per w(γ) frame pair)" in series and "2 realizations pooled" in series
+    assert "delete-one jackknife over the realizations" in series and " ± " in series
     dom, log = render(html, tmp_path)
     attrs = rendered_attrs(dom)
-    assert attrs["images-total"] >= 5  # w(γ), profiles, density, fields, snapshot
+    assert attrs["images-total"] >= 6  # w(γ), profiles, density, fields, γ series, snapshot
     assert attrs["images-ok"] == attrs["images-total"]
     ids = check_page(dom, attrs)
-    assert ids == ["provenance", "widths", "profiles", "density", "fields", "strains",
-                   "snapshot"]
+    assert ids == ["provenance", "widths", "profiles", "density", "fields", "fieldseries",
+                   "strains", "snapshot"]
     assert "2 realizations" in figure_captions(dom)[0]
     console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
     assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
@@ -143,8 +147,57 @@ def test_report_with_mu_map_and_snapshot_renders_in_headless_chromium(tmp_path):
     for value in (run["provenance"]["version"], run["provenance"]["git_commit"],
                   run["liggghts"]["version"], run["case"]["hash"]):
         assert f"<td>{value}</td>" in prov
-    # no analysis: said once under the contents, no empty sections for it
+    # no analysis: said once under the contents, no empty sections for it (nor for the
+    # fields against γ, which need the frames' γ of the analysis)
     assert "Not in this report" in text and "splitbottom analyze" in text
+    assert "Coarse-grained fields against γ: " in text and "density.csv" in text
+
+
+@pytest.fixture(scope="module")
+def analysed_run(tmp_path_factory):
+    """An analysed copy of tests/data/contacts_run (5 frames: 4 w(γ) frame pairs)."""
+    from analysis.pipelines.analyze import analyze_run
+
+    run = tmp_path_factory.mktemp("analysed") / "run"
+    shutil.copytree(CONTACTS_RUN, run, symlinks=False)
+    analyze_run(run)
+    return run
+
+
+@pytest.mark.slow
+def test_report_of_an_analysed_run_has_the_fields_against_gamma(analysed_run, tmp_path):
+    # the contacts run analysed (the frames' γ): the γ windows of its 4 w(γ) frame pairs as
+    # a table and a plot, beside the time-averaged maps of the same pass
+    html = write_html_report(analysed_run, tmp_path / "rep")
+    text = html.read_text()
+    series = re.search(r'<section id="fieldseries">(.*?)</section>', text, re.S).group(1)
+    assert series.count("data:image/png") == 1 and series.count("<tr>") == 4  # the 4 windows
+    assert "4 γ windows (one per w(γ) frame pair)" in series
+    assert "|y − y0_s| ≤ 2 d" in series and "[m]" not in series  # lengths in d
+    assert "<th>μ = τ/p [1]</th>" in series and "one run: no error" in series
+    dom, log = render(html, tmp_path)
+    attrs = rendered_attrs(dom)
+    assert attrs["images-ok"] == attrs["images-total"]
+    ids = check_page(dom, attrs)
+    assert ids[ids.index("fields") + 1] == "fieldseries"
+    cap = [c for c in figure_captions(dom) if "γ windows" in c]
+    assert len(cap) == 1 and "one run" in cap[0] and "0 ≤ γ ≤ 0.26" in cap[0], cap
+    console = [ln for ln in log.splitlines() if "CONSOLE" in ln]
+    assert not [ln for ln in console if "rror" in ln or "Uncaught" in ln], console
+
+
+def test_report_groups_many_frame_pairs_into_fewer_windows(analysed_run, monkeypatch):
+    from analysis.fields.windows import frame_strains
+    from analysis.report import build
+
+    _, gamma = frame_strains(analysed_run)
+    assert build._report_windows(analysed_run) == ("pairs", "one per w(γ) frame pair")
+    monkeypatch.setattr(build, "MAX_SERIES_WINDOWS", 2)
+    edges, how = build._report_windows(analysed_run)
+    np.testing.assert_array_equal(edges, gamma[[0, 2, 4]])
+    assert how == "each 2 consecutive w(γ) frame pairs (the last fewer), of 4"
+    monkeypatch.setattr(build, "MAX_SERIES_WINDOWS", 1)
+    np.testing.assert_array_equal(build._report_windows(analysed_run)[0], gamma[[0, 4]])
 
 
 @pytest.fixture(scope="module")
