@@ -18,13 +18,18 @@ import base64
 import datetime as _dt
 import io
 import json
+import math
+import tomllib
 from pathlib import Path
 
 import pandas as pd
+import tomli_w
 from jinja2 import Environment, PackageLoader, select_autoescape
 from matplotlib.figure import Figure
 
 from analysis.fields import FieldOptions, field_maps, run_fields
+from analysis.fields.series_files import series_plot
+from analysis.fields.windows import field_series, frame_strains
 from analysis.io.tables import read_table
 from analysis.report.calibration import calibration_sections
 from analysis.report.numbers import fmt_number, fmt_value, is_number
@@ -41,6 +46,10 @@ __all__ = ["MAP_SPACING", "SECTIONS", "write_html_report"]
 #: ensemble costs a quarter of it at 0.25 d (the stress deposit dominates the report).
 MAP_SPACING = 0.5
 
+#: At most this many γ windows in the report's fields against γ (more w(γ) frame pairs are
+#: grouped: the table stays readable and the windows' sums, kept per realization, small).
+MAX_SERIES_WINDOWS = 80
+
 #: (id, title) of the sections a report can have, in page order; a report has those its
 #: target has data for (the density section's title names the rod order only for rods).
 SECTIONS = (
@@ -49,6 +58,7 @@ SECTIONS = (
     ("profiles", "Profiles and their fits"),
     ("density", "Packing fraction against γ"),
     ("fields", "Coarse-grained velocity and friction μ = τ/p"),
+    ("fieldseries", "Coarse-grained fields against γ"),
     ("strains", "Characteristic strains"),
     ("snapshot", "3D snapshot of the cell"),
     ("calibration", "Calibrated band model"),
@@ -148,9 +158,29 @@ def _provenance(target: Path, kind: str) -> dict:
         tables.append(_table(pd.DataFrame({f"{name} key": list(flat),
                                            "value": [_cell(v) for v in flat.values()]})))
     case = target / "case.toml"
-    return {"tables": tables, "pre": case.read_text() if case.exists() else "",
-            "text": f"from {name}" + (" and case.toml (below as written, SI units)"
-                                      if case.exists() else "")}
+    return {"tables": tables, "pre": _case_text(case) if case.exists() else "",
+            "text": f"from {name}" + (" and case.toml (below, SI units; floats to 15 "
+                                      "significant digits)" if case.exists() else "")}
+
+
+def _short_floats(v):
+    if isinstance(v, dict):
+        return {k: _short_floats(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_short_floats(x) for x in v]
+    return float(f"{v:.15g}") if isinstance(v, float) else v
+
+
+def _case_text(path: Path) -> str:
+    """``case.toml`` for reading: every float to 15 significant digits, so that a length
+    given in d shows as 0.072, not as its binary product 36 × 0.002 = 0.07200000000000001.
+    The file keeps the exact floats: the case's hash is computed from them.  A file that is
+    not TOML is shown as it is."""
+    text = path.read_text()
+    try:
+        return tomli_w.dumps(_short_floats(tomllib.loads(text)))
+    except (tomllib.TOMLDecodeError, TypeError, ValueError):
+        return text
 
 
 def _run_dirs(target: Path, kind: str) -> list[Path]:
@@ -163,8 +193,79 @@ def _run_dirs(target: Path, kind: str) -> list[Path]:
     return []
 
 
-def _fields_section(target: Path, options, d: float | None) -> dict:
-    rf = run_fields(target, options or FieldOptions(spacing=MAP_SPACING))
+def _field_sections(target: Path, options, d: float | None) -> tuple[dict, list[str]]:
+    """The fields section and, when the target's analysis gives the frames' γ, the fields
+    against γ (one pass over the samples: the maps are the series' time average); the
+    second list says why the series is not shown."""
+    options = options or FieldOptions(spacing=MAP_SPACING)
+    try:
+        windows, how = _report_windows(target)
+        series = field_series(target, options, windows)
+    except (FileNotFoundError, ValueError) as exc:  # no analysis, no γ, an empty window
+        return {"fields": _fields_section(run_fields(target, options), target, d)}, [
+            f"{dict(SECTIONS)['fieldseries']}: {exc}"]
+    out = {"fields": _fields_section(series.total, target, d)}
+    if "reason" in series.zone_info:
+        return out, [f"{dict(SECTIONS)['fieldseries']}: {series.zone_info['reason']}"]
+    out["fieldseries"] = _series_section(series, d, how)
+    return out, []
+
+
+def _report_windows(target: Path) -> tuple[object, str]:
+    """The report's γ windows: one per w(γ) frame pair, or, beyond
+    :data:`MAX_SERIES_WINDOWS` pairs, every k consecutive pairs together (k the smallest
+    that keeps the windows within it); and how they were chosen, for the text."""
+    _, gamma = frame_strains(target)
+    pairs = gamma.size - 1
+    k = math.ceil(pairs / MAX_SERIES_WINDOWS)
+    if k <= 1:
+        return "pairs", "one per w(γ) frame pair"
+    edges = list(gamma[::k]) + ([] if pairs % k == 0 else [gamma[-1]])
+    return edges, f"each {k} consecutive w(γ) frame pairs (the last fewer), of {pairs}"
+
+
+def _series_section(series, d: float | None, how: str) -> dict:
+    """The zone-centre φ, shear rate and μ against γ: table and plot."""
+    t, info = series.zone, series.zone_info
+    n = series.n_realizations
+    stress = series.total.stress is not None
+    rows = []
+    for _, r in t.iterrows():
+        row = {"window": int(r["window"]),
+               "γ window [1]": f"{fmt_number(r['gamma_lo [1]'])} – "
+                               f"{fmt_number(r['gamma_hi [1]'])}",
+               "γ (centre) [1]": fmt_number(r["gamma [1]"]),
+               "samples": int(r["n_samples"]),
+               "φ [1]": fmt_value(r["phi [1]"], r["phi_err [1]"]),
+               "|γ̇| [1/s]": fmt_value(r["shear_rate [1/s]"], r["shear_rate_err [1/s]"])}
+        if stress:
+            row["contact frames"] = int(r["n_contact_frames"])
+            row["μ = τ/p [1]"] = fmt_value(r["mu [1]"], r["mu_err [1]"])
+        rows.append(row)
+    scale, unit = (1.0 / d, "d") if d else (1e3, "mm")
+    where = (f"the zone centre |{series.total.fields.a_name} − y0_s| ≤ "
+             f"{fmt_number(info['halfwidth [m]'] * scale, 3)} {unit} around y0_s = "
+             f"{fmt_number(info['y0_s [m]'] * scale, 3)} {unit}, in the bulk "
+             f"({info['points']} grid points)")
+    errors = ("errors: delete-one jackknife over the realizations" if n >= 2 else
+              "one run: no error across realizations")
+    g = series.edges
+    caption = ("Packing fraction φ, shear rate |γ̇|" + (" and μ = τ/p" if stress else "")
+               + f" at {where} against γ, each from the samples of one of {len(t)} γ windows "
+               f"({how}), {_n_text(n)}"
+               + (", samples pooled" if n > 1 else "")
+               + f"; {fmt_number(g[0], 2)} ≤ γ ≤ {fmt_number(g[-1], 2)} ({errors}).")
+    text = (f"{len(t)} γ windows ({how}); in each window the coarse-grained fields of the "
+            f"samples whose strain lies in it, {_n_text(n)}"
+            + (" pooled as the maps above" if n > 1 else "")
+            + f"; values at {where}, {errors}; the windows' sample-weighted mean is the "
+            "time average of the maps above (see the fields page of the docs).")
+    return {"images": [{"data": _fig_png(series_plot(series)), "caption": caption,
+                        "alt": "zone-centre fields against γ"}],
+            "tables": [_table(pd.DataFrame(rows))], "text": text}
+
+
+def _fields_section(rf, target: Path, d: float | None) -> dict:
     f = rf.fields
     runs = rf.source.get("realizations")
     dumps = (f"{Path(rf.source['dumps']).name}" if runs is None else
@@ -309,10 +410,13 @@ def _dem_sections(target: Path, kind: str, field_options) -> tuple[dict, list[st
     if runs:
         # the fields of an ensemble pool its realizations; the snapshot is one grain
         # configuration, realization 0's
-        for sid, make in (("fields", lambda: _fields_section(target, field_options, d)),
-                          ("snapshot", lambda: _snapshot_section(runs[0]))):
+        for sid, make in (("fields", lambda: _field_sections(target, field_options, d)),
+                          ("snapshot", lambda: ({"snapshot": _snapshot_section(runs[0])},
+                                                []))):
             try:
-                sections[sid] = make()
+                made, why = make()
+                sections.update(made)
+                missing += why
             except (FileNotFoundError, ValueError, RuntimeError, MissingExtra) as exc:
                 # no dumps, too few frames, no off-screen rendering, no pyvista (viz extra)
                 missing.append(f"{dict(SECTIONS)[sid]}: {exc}")
