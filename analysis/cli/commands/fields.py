@@ -4,6 +4,8 @@ over an ensemble's realizations) as CSV/NPZ and maps (:func:`analysis.fields.run
 
 from __future__ import annotations
 
+import argparse
+
 from analysis.cli._args import (
     add_field_grid,
     add_kernel,
@@ -22,8 +24,6 @@ status_pipeline = load("analysis.pipelines.status")
 
 def _windows(text: str):
     """``--gamma-windows``: ``pairs``, a count ``N`` or comma-separated edges."""
-    import argparse
-
     text = text.strip()
     if text == "pairs":
         return "pairs"
