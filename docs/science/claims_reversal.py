@@ -111,11 +111,17 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("claims_dir", help="a splitbottom claims -o directory")
     ap.add_argument("-o", "--output", default=str(CSV))
+    ap.add_argument("--pairs", type=int, default=12, help="fitted pairs printed per branch")
     a = ap.parse_args(argv)
     t = collect(a.claims_dir)
     t.to_csv(a.output, index=False, float_format="%.6g")
     print(f"{a.output}: {len(t)} points of {t['material'].nunique()} materials "
           f"({', '.join(t['material'].unique())})")
+    for (name, branch), c in t.groupby(["material", "branch"], sort=False):
+        c = c.head(a.pairs)
+        print(f"{name} {branch}, the first {len(c)} fitted pairs (ok False: no jackknife error)")
+        print(c[["pair", "gamma", "w [d]", "w_err [d]", "ok"]].to_string(
+            index=False, float_format=lambda v: f"{v:.3f}"))
     return 0
 
 

@@ -14,26 +14,26 @@
      - (w0/w_s) corundum / beads ≈ 1.1 at H/d = 15.6 (1.4 sand / glass at H/d = 68)
      - (w0/w_s)_corundum / (w0/w_s)_beads
      - > 1
-     - \0.79 ± 0.24
-     - 3
-     - not resolved
+     - \0.721 ± 0.058
+     - 4
+     - not reproduced
      - decrease.png
      - jackknife per ensemble, propagated
    * - \(2a) w starts decreasing at γ ≈ 0.1 (irregular grains)
      - γ_on ≈ 0.1
      - γ_on corundum
      - within a factor 2 of 0.1
-     - \0.069 ± 0.021
-     - 3
-     - not resolved
+     - \0.089 ± 0.017
+     - 4
+     - reproduced
      - decrease.png
      - jackknife over realizations
    * - \(2b) ... and stops around γ ≈ 1 (irregular grains)
      - γ_end ≈ 1
      - γ_end corundum
      - within a factor 2 of 1
-     - \0.66 ± 0.15
-     - 3
+     - \0.76 ± 0.19
+     - 4
      - not resolved
      - decrease.png
      - jackknife over realizations
@@ -41,8 +41,8 @@
      - γ_on corundum / beads ≈ 2
      - γ_on corundum / γ_on beads
      - within a factor 1.5 of 2
-     - \1.57 ± 0.52
-     - 3
+     - \2.05 ± 0.42
+     - 4
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
@@ -50,8 +50,8 @@
      - γ_end corundum / beads ≈ 2
      - γ_end corundum / γ_end beads
      - within a factor 1.5 of 2
-     - \1.06 ± 0.30
-     - 3
+     - \1.24 ± 0.76
+     - 4
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
@@ -59,8 +59,8 @@
      - w_s beads / corundum ≈ 1.3
      - w_s beads / w_s corundum
      - \1.3 ± 0.15
-     - \1.159 ± 0.057
-     - 3
+     - \1.188 ± 0.060
+     - 4
      - not resolved
      - decrease.png
      - jackknife per ensemble, propagated
@@ -68,7 +68,7 @@
      - dw/dγ > 0 after the decrease
      - dw/dγ (γ > γ_end) beads
      - > 0
-     - -0.22 ± 0.13 d
+     - -0.039 ± 0.043 d
      - 4
      - not resolved
      - decrease.png
@@ -77,8 +77,8 @@
      - dw/dγ > 0 after the decrease
      - dw/dγ (γ > γ_end) corundum
      - > 0
-     - \0.09 ± 0.12 d
-     - 3
+     - -0.08 ± 0.15 d
+     - 4
      - not resolved
      - decrease.png
      - jackknife over realizations
@@ -149,11 +149,11 @@
      - w0(reversed) − w0(random) > 0
      - jump beads
      - > 0
-     - —
-     - 0
-     - missing
+     - -0.8 ± 1.5 d
+     - 4
+     - not resolved
      - reversal.png
-     - needs beads (reverse)
+     - jackknife over realizations
    * - \(9b) reversal: w jumps above the random start's w0 (corundum)
      - w0(reversed) − w0(random) > 0
      - jump corundum
@@ -176,11 +176,11 @@
      - slope on 0.1–0.5 above the slope on 0.5–1.5
      - dw/dγ[0.1, 0.5] − dw/dγ[0.5, 1.5] beads
      - > 0
-     - —
-     - 0
-     - missing
+     - -4.9 ± 1.7 d
+     - 4
+     - not reproduced
      - reversal.png
-     - needs beads (reverse)
+     - jackknife over realizations
    * - \(10b) reversal: w stops decreasing until γ ≈ 0.5, then shrinks (corundum)
      - slope on 0.1–0.5 above the slope on 0.5–1.5
      - dw/dγ[0.1, 0.5] − dw/dγ[0.5, 1.5] corundum
