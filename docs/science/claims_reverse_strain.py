@@ -29,13 +29,18 @@ def increments(analysis_dir) -> tuple[np.ndarray, float]:
     y0, w_s = zone["y0 [m]"], zone["w [m]"]
     if "y [m]" not in prof:
         raise ValueError(f"{an / 'profiles.csv'}: no column 'y [m]' (straight cells only)")
+    widths = an / "widths.csv"  # its "drive" column: the pair's drive displacement, signed
+    drives = pd.read_csv(widths)["drive"].to_numpy(float) if widths.exists() else None
     out = []
-    for _, g in prof[prof["layer"] == "surface"].groupby("pair"):
+    for k, (_, g) in enumerate(prof[prof["layer"] == "surface"].groupby("pair")):
         x, u, dn = (g[c].to_numpy(float) for c in ("y [m]", "u [m]", "D [1]"))
         ok = np.isfinite(u)
         u = np.interp(x, x[ok], u[ok])
-        big = ok & (np.abs(dn) > 0.2)
-        drive = np.median(u[big] / dn[big])  # the pair's drive displacement, signed
+        if drives is not None and k < drives.size and np.isfinite(drives[k]):
+            drive = drives[k]
+        else:  # from the profile (undefined where the surface barely moves: no |D| > 0.2)
+            big = ok & (np.abs(dn) > 0.2)
+            drive = np.median(u[big] / dn[big]) if big.any() else np.nan
         out.append(float(zone_strain(x, local_strain(x, u), y0, w_s)) * np.sign(drive))
     return np.array(out), float(w_s)
 
