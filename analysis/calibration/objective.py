@@ -6,9 +6,24 @@
 
 with ``f = w̃/w̃_s`` the model curve (linear between events, the first event's value below
 it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``σ_i = 1`` and
-no model or γ term) and ``σ_γ,i`` its ``gamma_err``.  When the strain scale is fitted, every
-model curve's χ² is minimised over ``s`` (a log grid, then a bounded 1-D refinement): a
-rescaling of γ, no model run.
+no model or γ term) and ``σ_γ,i`` its ``gamma_err``.
+
+**The variance the model adds is paid for.** What is minimised and compared is the Gaussian
+deviance with that variance, relative to the data's own errors::
+
+    D(s) = χ²(s) + Σ_i log(var_i / σ_i²),   var_i the denominator above
+
+(``−2 log L`` up to a constant; ``D = χ²`` when the model adds nothing).  χ² alone rewards a
+noisy model curve: a larger ``σ_f`` shrinks every term without a better fit.  Measured on an
+injection–recovery target at R = 1024 (true H̃ = 10, σ_r/m_r = 0.33): the model's per-point
+error is 0.66 of the data's at H̃ = 2, σ_r/m_r = 0.05 and 0.27 at the truth, so χ² was 37–51
+there over five model seeds against 72–85 at the truth, and 6 of the first 14 targets at
+R = 1024 were recovered at H̃ = 2 with σ_r/m_r at its grid's lower end (``python
+docs/science/deviance_check.py`` prints these).  The log term is ≈ Σ (w_s σ_f/σ_i)² for a
+small model error, so D/dof ≥ χ²/dof; the χ²/dof rules use D.
+
+When the strain scale is fitted, every model curve's χ² is minimised over ``s`` (a log grid,
+then a bounded 1-D refinement): a rescaling of γ, no model run.
 
 **Pooled errors.** ``σ_i²`` is not the point's own ``w_err²`` but its running mean over the
 ``2·POOL_HALF + 1`` neighbouring points (:func:`pooled_variance`: of the relative
@@ -34,7 +49,7 @@ from scipy import optimize
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.model import ModelCurve, _band_params, model_curve
 
-__all__ = ["POOL_HALF", "pooled_variance"]
+__all__ = ["POOL_HALF", "deviance", "pooled_variance"]
 
 #: Neighbours on each side whose ``w_err²`` the χ²'s variance of a point averages.
 POOL_HALF = 5
@@ -96,6 +111,17 @@ class _Space:
         return np.linspace(self.lg_lo, self.lg_hi, n)
 
 
+def deviance(resid, var, var_data, axis=-1):
+    """χ² with the variance the model adds, as a Gaussian deviance: ``Σ r²/var + Σ log(var /
+    var_data)`` (module docstring); ``= Σ r²/var`` when the model adds none."""
+    return (np.sum(resid ** 2 / var, axis=axis)
+            + np.sum(np.log(var / var_data), axis=axis))
+
+
+def _finite(c2: float) -> float:
+    return c2 if math.isfinite(c2) else 1e12
+
+
 class _Objective:
     """χ² of the model against the data, counting (and caching) every model evaluation.
 
@@ -153,14 +179,12 @@ class _Objective:
     def chi2_at(self, m: ModelCurve, s: float) -> float:
         """χ² of model curve ``m`` at strain scale ``s``."""
         f, fe = m.shape_at(self.g, s)
-        if self.weighted:
-            var = self.e ** 2 + (self.w_s * fe) ** 2
-            if np.any(self.ge > 0):
-                var = var + (self.w_s * m.slope_at(self.g, s) * self.ge) ** 2
-        else:
-            var = np.ones_like(self.w)
-        c2 = float(np.sum((self.w - self.w_s * f) ** 2 / var))
-        return c2 if math.isfinite(c2) else 1e12
+        if not self.weighted:
+            return _finite(float(np.sum((self.w - self.w_s * f) ** 2)))
+        var = self.e ** 2 + (self.w_s * fe) ** 2
+        if np.any(self.ge > 0):
+            var = var + (self.w_s * m.slope_at(self.g, s) * self.ge) ** 2
+        return _finite(deviance(self.w - self.w_s * f, var, self.e ** 2))
 
     def profile(self, m: ModelCurve) -> tuple[float, float]:
         """(min over s of χ², the best s) of one model curve (s fixed when not fitted)."""
