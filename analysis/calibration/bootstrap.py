@@ -167,6 +167,7 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
             skipped[f"fewer than 5 points at gamma >= {cfg.gamma_min:g}"] += 1
             continue
         ob = _Objective(cb, w_s, cfg, obj.cache, None, cover=obj.cover)
+        ob.g_tail = obj.g_tail  # w_s of a resample is measured where the data's was
         ratio, gamma0, s, w_s_model, c2 = _refit(ob, cands, cfg.fit_gamma0, window)
         rows.append({"ratio": ratio, "gamma0": gamma0, "strain_scale": s,
                      "a_d": w_s / w_s_model, "w_stationary_d": w_s, "chi2": c2})

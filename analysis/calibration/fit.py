@@ -123,7 +123,7 @@ def _range_notes(obj, sp, ratio, gamma0, s, notes) -> None:
 def _tables(obj, data, best: ModelCurve, s: float, a: float, chi2_red: float):
     """The data-and-model table on the data's γ, and the best model on its own events."""
     w_s = obj.w_s
-    f, fe = best.shape_at(data["gamma"], s)
+    f, fe = obj.shape(best, data["gamma"].to_numpy(float), s)
     curve_df = pd.DataFrame({
         "gamma": data["gamma"], "w": data["w"], "w_err": data["w_err"],
         "gamma_err": data["gamma_err"], "w_model": w_s * f, "w_model_err": w_s * fe,

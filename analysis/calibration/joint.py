@@ -184,6 +184,7 @@ class _Depth:
             raise ValueError(f"{self.name}: fewer than 5 points at gamma >= {cfg.gamma_min:g}")
         self.H = h
         self.obj = _Objective(self.data, self.w_s, cfg, cache, progress, cover=cover)
+        self.obj.g_tail = self.g_tail
         n_par = 1 + int(cfg.fit_strain_scale)
         self.dof = max(len(self.data) - n_par, 1)
         self.tab: dict[int, dict] = {}
@@ -474,6 +475,6 @@ def _model_on_data(d: _Depth, ht: float, ratio: float, s: float, cfg, r) -> pd.D
         for x, wr in ((r[j], 1 - fr), (r[j + 1], fr)):
             m = model_curve(_band_params(cfg, H, x, cfg.gamma0, d.obj.cover), cfg.seed,
                             d.obj.cover, d.obj.cache)
-            f += wh * wr * m.shape_at(d.data["gamma"], s)[0]
+            f += wh * wr * d.obj.shape(m, d.data["gamma"].to_numpy(float), s)[0]
     return pd.DataFrame({"name": d.name, "gamma": d.data["gamma"], "w": d.data["w"],
                          "w_err": d.data["w_err"], "w_model": d.w_s * f})

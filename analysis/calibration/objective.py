@@ -4,9 +4,19 @@
 
     χ²(s) = Σ_i (w_i − w_s f(γ_i/s))² / (σ_i² + (w_s σ_f,i)² + (w_s f'(γ_i/s)/s · σ_γ,i)²)
 
-with ``f = w̃/w̃_s`` the model curve (linear between events, the first event's value below
-it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``σ_i = 1`` and
+with ``f = w̃/(w̃_s f_tail)`` the model curve (linear between events, the first event's value
+below it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``σ_i = 1`` and
 no model or γ term) and ``σ_γ,i`` its ``gamma_err``.
+
+**The model is normalised where the data are.** ``w_s`` is the data's mean width over the
+last third of their γ range (a DEM ensemble's: the fit of its last third of frames), where
+the model too may still relax (``f_tail``, the model's mean ``w̃/w̃_s`` over those strains
+:attr:`_Objective.g_tail`, is 0.94 at H̃ = 10, σ_r/m_r = 0.33, s = 1 on the demo's γ grid,
+and 1.00 at H̃ = 2).  Without the ``f_tail`` the model curve was scaled by the wrong amplitude
+and a lattice that relaxes slowly paid for it: an injection at H̃ = 10 had χ² = 50 against its
+own truth curve and 100 against that curve scaled to the measured ``w_s``, which favoured
+small lattices (the bias of H̃, −25 % over 54 injections at R = 128).  The height term
+(:mod:`~analysis.calibration.profile`) already used ``f_tail``.
 
 **The variance the model adds is paid for.** What is minimised and compared is the Gaussian
 deviance with that variance, relative to the data's own errors::
@@ -176,14 +186,30 @@ class _Objective:
             self.progress(self.n_eval, self.total)
         return m
 
+    def tail_norm(self, m: ModelCurve, s: float) -> float:
+        """``1 / f_tail``: the model's mean ``w̃/w̃_s`` over the data's tail strains
+        (:attr:`g_tail`, where ``w_s`` was measured) inverted (module docstring)."""
+        if self.g_tail.size == 0:
+            return 1.0
+        f_tail = float(np.mean(m.shape_at(self.g_tail, s)[0]))
+        return 1.0 / f_tail if f_tail > 0 and math.isfinite(f_tail) else 1.0
+
+    def shape(self, m: ModelCurve, g, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The model's ``w/w_s`` at strains ``g`` and its error, as the data's are measured:
+        ``w̃(γ/s) / (w̃_s f_tail)``."""
+        f, fe = m.shape_at(g, s)
+        k = self.tail_norm(m, s)
+        return f * k, fe * k
+
     def chi2_at(self, m: ModelCurve, s: float) -> float:
         """χ² of model curve ``m`` at strain scale ``s``."""
-        f, fe = m.shape_at(self.g, s)
+        f, fe = self.shape(m, self.g, s)
         if not self.weighted:
             return _finite(float(np.sum((self.w - self.w_s * f) ** 2)))
         var = self.e ** 2 + (self.w_s * fe) ** 2
         if np.any(self.ge > 0):
-            var = var + (self.w_s * m.slope_at(self.g, s) * self.ge) ** 2
+            slope = m.slope_at(self.g, s) * self.tail_norm(m, s)
+            var = var + (self.w_s * slope * self.ge) ** 2
         return _finite(deviance(self.w - self.w_s * f, var, self.e ** 2))
 
     def profile(self, m: ModelCurve) -> tuple[float, float]:

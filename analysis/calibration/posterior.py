@@ -144,8 +144,8 @@ def _chi2_grid_1d(obj, cands, ratios, scales):
     FE, SL = np.empty_like(F), np.empty_like(F)
     for k, (_, _, m) in enumerate(cands):
         for j, s in enumerate(scales):
-            F[k, j], FE[k, j] = m.shape_at(g, s)
-            SL[k, j] = m.slope_at(g, s)
+            F[k, j], FE[k, j] = obj.shape(m, g, s)
+            SL[k, j] = m.slope_at(g, s) * obj.tail_norm(m, s)
     amp = np.array([c[2].w_s * _tail_shape(obj, c[2], scales) for c in cands])
     rel = np.array([c[2].w_s_err / c[2].w_s for c in cands])
     idx = np.clip(np.searchsorted(rr, ratios, side="right") - 1, 0, rr.size - 2)

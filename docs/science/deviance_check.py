@@ -1,0 +1,65 @@
+"""Why the calibration's χ² carries the log-determinant of the model's variance
+(:func:`analysis.calibration.objective.deviance`): one injection–recovery target of
+``splitbottom bench calibration`` (default: #11, true H̃ = 10, σ_r/m_r = 0.33, s = 1) and
+the model at two points over five model seeds — the spurious optimum H̃ = 2, σ_r/m_r = 0.05
+and the truth — each with χ² as it was (the model's variance in the denominator only), the
+deviance, χ² with the data's errors alone, and the model's median per-point error relative
+to the data's.
+
+Usage (from the repository root; needs the analysed demo ensemble, ``make demo``)::
+
+    python docs/science/deviance_check.py [--ensemble DIR] [--index K] [--R 1024]
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+
+import bench_calibration as B  # noqa: E402
+
+from analysis.calibration import ModelCache  # noqa: E402
+from analysis.calibration.fit import _check_inputs, _fitted, _tail  # noqa: E402
+from analysis.calibration.objective import _Objective, deviance  # noqa: E402
+from analysis.calibration.synthetic import Injection, synthetic_target  # noqa: E402
+from analysis.calibration.target import as_target  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--ensemble", type=Path, default=B.DEMO)
+    ap.add_argument("--index", type=int, default=11)
+    ap.add_argument("--R", type=int, default=1024)
+    ap.add_argument("--cache", type=Path, default=Path("/tmp/deviance_check"))
+    args = ap.parse_args()
+    cfg = B.config(argparse.Namespace(H_min=2, R=args.R, n_grid=9, H_max=14, n_seed_boot=2,
+                                      gamma_min=0.05, survey=True))
+    noise, height_d, n_real = B.noise_of(args.ensemble)
+    h, r, s = B.injections(54, B.H_TILDES)[args.index]
+    inj = Injection(h, r, s, height_d)
+    cache = ModelCache(args.cache)
+    tg = synthetic_target(inj, noise, n_real, args.index, cfg, R_truth=2048, cache=cache)
+    data, height_d, w_s = _check_inputs(as_target(tg).curve, height_d, None, None)
+    obj = _Objective(_fitted(data, cfg.gamma_min), w_s, cfg, cache, None)
+    obj.g_tail = data["gamma"][_tail(data)].to_numpy(float)
+    print(f"target #{args.index}: H̃ = {h}, σ_r/m_r = {r}, s = {s}; model R = {args.R}, "
+          f"{obj.g.size} points")
+    print(f"{'H̃':>3} {'σ_r/m_r':>8} {'seed':>4} {'s':>6} {'χ² (old)':>9} {'deviance':>9} "
+          f"{'χ² data err':>11} {'σ_model/σ':>9}")
+    for H, ratio in ((2, 0.05), (h, r)):
+        for seed in range(5):
+            obj.chi2(H, ratio, 0.0, seed=seed)
+            m, sc = obj.last_curve, obj.rows[-1]["strain_scale"]
+            f, fe = obj.shape(m, obj.g, sc)
+            resid, var = obj.w - obj.w_s * f, obj.e ** 2 + (obj.w_s * fe) ** 2
+            print(f"{H:3d} {ratio:8.2f} {seed:4d} {sc:6.3f} {np.sum(resid ** 2 / var):9.1f} "
+                  f"{deviance(resid, var, obj.e ** 2):9.1f} "
+                  f"{np.sum(resid ** 2 / obj.e ** 2):11.1f} "
+                  f"{np.median(obj.w_s * fe / obj.e):9.2f}")
+
+
+if __name__ == "__main__":
+    main()
