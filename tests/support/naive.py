@@ -596,10 +596,12 @@ def pooled_variance(err, w, half):
     return out
 
 
-def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
+def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s, g_tail=()):
     """χ² of the model curve ``(1 − t) m0 + t m1`` (shape, its error and its slope each
     interpolated) at strain scale ``s`` against ``w`` with errors ``w_err`` (model error
-    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time."""
+    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time, as the
+    Gaussian deviance (``+ log(var / w_err²)`` per point); each curve's shape divided by its
+    mean over the strains ``g_tail`` (where w_s was measured) first."""
     total = 0.0
     for g, wi, ei, gi in zip(gamma, w, w_err, gamma_err, strict=True):
         vals = []
@@ -609,6 +611,10 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
             f = [m.w[k] / m.w_s for k in ok]
             fe = [math.hypot(m.w_err[k] / m.w_s, f[j] * m.w_s_err / m.w_s)
                   for j, k in enumerate(ok)]
+            if len(g_tail):
+                f_tail = sum(_interp1(gt / s, xs, f) for gt in g_tail) / len(g_tail)
+                f = [v / f_tail for v in f]
+                fe = [v / f_tail for v in fe]
             x = g / s
             slope = 0.0
             if xs[0] <= x <= xs[-1]:
@@ -624,7 +630,7 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
         fe = (1 - t) * vals[0][1] + t * vals[1][1]
         sl = (1 - t) * vals[0][2] + t * vals[1][2]
         var = ei ** 2 + (w_s * fe) ** 2 + (w_s * sl * gi) ** 2
-        total += (wi - w_s * f) ** 2 / var
+        total += (wi - w_s * f) ** 2 / var + math.log(var / ei ** 2)
     return total
 
 

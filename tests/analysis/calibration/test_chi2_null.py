@@ -69,9 +69,17 @@ def _red_null(n_real: int, half: int, n: int = N_TARGETS) -> np.ndarray:
                      for t in _targets(n_real, n)])
 
 
+def _tail(g: np.ndarray) -> np.ndarray:
+    """The last third of the γ range, where the calibration measures w_s."""
+    return g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())
+
+
 def _objective(data) -> _Objective:
+    """The calibration's objective on ``data``, w_s measured as the calibration measures it
+    (the mean w over the tail) and the model normalised there."""
     cfg = CalibrationConfig.quick()
-    return _Objective(data, 1.0, cfg, None, None)
+    g = data["gamma"].to_numpy(float)
+    return _Objective(data, float(data["w"][_tail(g)].mean()), cfg, None, None)
 
 
 def _red_wrong(n_real: int, keep: float, n: int = 200) -> np.ndarray:
@@ -94,7 +102,9 @@ def test_objective_uses_the_pooled_variance():
     w_true = _truth()
     obj = _objective(t)
     w = t["w"].to_numpy()
-    want = np.sum((w - w_true) ** 2 / pooled_variance(t["w_err"].to_numpy(), w))
+    tail = _tail(GAMMA)
+    model = w[tail].mean() * w_true / w_true[tail].mean()  # normalised where w_s is measured
+    want = np.sum((w - model) ** 2 / pooled_variance(t["w_err"].to_numpy(), w))
     assert obj.chi2_at(_curve(w_true), 1.0) == pytest.approx(want, rel=1e-12)
     per_point = np.sum((t["w"].to_numpy() - w_true) ** 2 / t["w_err"].to_numpy() ** 2)
     assert not math.isclose(want, per_point, rel_tol=1e-3)

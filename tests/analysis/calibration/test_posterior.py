@@ -45,7 +45,7 @@ def test_interpolated_chi2_matches_the_naive_reference():
     for i, r in enumerate(ratios):
         for j, s in enumerate(scales):
             ref = naive.interpolated_chi2(*curves, (r - 0.2) / 0.2, s, g, data["w"],
-                                          err, data["gamma_err"], 3.0)
+                                          err, data["gamma_err"], 3.0, g_tail=obj.g_tail)
             assert c2[i, j] == pytest.approx(ref, rel=1e-9)
 
 
