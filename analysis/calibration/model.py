@@ -64,7 +64,8 @@ class ModelCurve:
         """Strain after the first event (strain scale 1): the model's strain per event."""
         return float(self.gamma[0]) if self.gamma.size else math.nan
 
-    def shape_at(self, gamma, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    def shape_at(self, gamma, scale: float = 1.0, *, w_s_error: bool = True
+                 ) -> tuple[np.ndarray, np.ndarray]:
         """``f = w̃/w̃_s`` and its error at the measured strains ``gamma``.
 
         Parameters
@@ -74,6 +75,9 @@ class ModelCurve:
         scale : float
             Strain scale ``s`` (> 0): the model's strain is multiplied by ``s``, i.e. the
             measured γ corresponds to the model strain ``γ / s``.
+        w_s_error : bool
+            Include w̃_s's error in ``f``'s (False: the widths' own errors only, for a shape
+            normalised otherwise, whose scale w̃_s cancels).
 
         Returns
         -------
@@ -85,7 +89,8 @@ class ModelCurve:
         g = np.asarray(gamma, float) / float(scale)
         good = np.isfinite(self.w)
         f = self.w[good] / self.w_s
-        fe = np.hypot(self.w_err[good] / self.w_s, f * self.w_s_err / self.w_s)
+        fe = (np.hypot(self.w_err[good] / self.w_s, f * self.w_s_err / self.w_s) if w_s_error
+              else self.w_err[good] / self.w_s)
         return np.interp(g, self.gamma[good], f), np.interp(g, self.gamma[good], fe)
 
     def slope_at(self, gamma, scale: float = 1.0) -> np.ndarray:

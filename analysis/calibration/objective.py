@@ -18,19 +18,19 @@ own truth curve and 100 against that curve scaled to the measured ``w_s``, which
 small lattices (the bias of H̃, −25 % over 54 injections at R = 128).  The height term
 (:mod:`~analysis.calibration.profile`) already used ``f_tail``.
 
-**The variance the model adds is paid for.** What is minimised and compared is the Gaussian
-deviance with that variance, relative to the data's own errors::
-
-    D(s) = χ²(s) + Σ_i log(var_i / σ_i²),   var_i the denominator above
-
-(``−2 log L`` up to a constant; ``D = χ²`` when the model adds nothing).  χ² alone rewards a
-noisy model curve: a larger ``σ_f`` shrinks every term without a better fit.  Measured on an
-injection–recovery target at R = 1024 (true H̃ = 10, σ_r/m_r = 0.33): the model's per-point
-error is 0.66 of the data's at H̃ = 2, σ_r/m_r = 0.05 and 0.27 at the truth, so χ² was 37–51
-there over five model seeds against 72–85 at the truth, and 6 of the first 14 targets at
-R = 1024 were recovered at H̃ = 2 with σ_r/m_r at its grid's lower end (``python
-docs/science/deviance_check.py`` prints these).  The log term is ≈ Σ (w_s σ_f/σ_i)² for a
-small model error, so D/dof ≥ χ²/dof; the χ²/dof rules use D.
+**w̃_s's error is not a point's error.**  Normalised at the tail, the model's shape is its
+widths over their own tail mean, so w̃_s (and its error) cancel; ``σ_f`` is the widths' own
+ensemble error.  In the former ``f = w̃/w̃_s`` the error of w̃_s was added to every point's
+variance as if independent, though it scales the whole curve: where w̃_s is poorly determined
+(H̃ = 2, σ_r/m_r = 0.05: σ(w̃_s)/w̃_s = 4.9 %, 0.66 of the data's error per point) every
+point's variance grew and χ² shrank without a better fit — on an injection–recovery target at
+R = 1024 (true H̃ = 10, σ_r/m_r = 0.33, s = 1) χ² was 37–51 there over five model seeds against
+72–85 at the truth (with the amplitude error above), and 6 of the first 14 targets at R = 1024
+were recovered at H̃ = 2 with σ_r/m_r at its grid's lower end.  Now: 54–75 there, 43–50 at the
+truth, s = 0.93–1.06 (``python docs/science/objective_check.py`` prints these).  A Gaussian
+deviance (χ² + Σ log var/σ²) was tried as the remedy and rejected: it favours lattices whose
+model curves are smoother (at R = 96 it moved a synthetic ensemble's H̃ from the true 6 to 9),
+while E[χ²] = n at the truth whatever the model's noise.
 
 When the strain scale is fitted, every model curve's χ² is minimised over ``s`` (a log grid,
 then a bounded 1-D refinement): a rescaling of γ, no model run.
@@ -59,7 +59,7 @@ from scipy import optimize
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.model import ModelCurve, _band_params, model_curve
 
-__all__ = ["POOL_HALF", "deviance", "pooled_variance"]
+__all__ = ["POOL_HALF", "pooled_variance"]
 
 #: Neighbours on each side whose ``w_err²`` the χ²'s variance of a point averages.
 POOL_HALF = 5
@@ -119,13 +119,6 @@ class _Space:
 
     def log_gamma0_grid(self, n: int) -> np.ndarray:
         return np.linspace(self.lg_lo, self.lg_hi, n)
-
-
-def deviance(resid, var, var_data, axis=-1):
-    """χ² with the variance the model adds, as a Gaussian deviance: ``Σ r²/var + Σ log(var /
-    var_data)`` (module docstring); ``= Σ r²/var`` when the model adds none."""
-    return (np.sum(resid ** 2 / var, axis=axis)
-            + np.sum(np.log(var / var_data), axis=axis))
 
 
 def _finite(c2: float) -> float:
@@ -196,8 +189,11 @@ class _Objective:
 
     def shape(self, m: ModelCurve, g, s: float) -> tuple[np.ndarray, np.ndarray]:
         """The model's ``w/w_s`` at strains ``g`` and its error, as the data's are measured:
-        ``w̃(γ/s) / (w̃_s f_tail)``."""
-        f, fe = m.shape_at(g, s)
+        ``w̃(γ/s) / (w̃_s f_tail)``, i.e. the model's widths over their own mean at the tail
+        strains, so w̃_s and its error cancel (module docstring)."""
+        if self.g_tail.size == 0:
+            return m.shape_at(g, s)
+        f, fe = m.shape_at(g, s, w_s_error=False)
         k = self.tail_norm(m, s)
         return f * k, fe * k
 
@@ -210,7 +206,7 @@ class _Objective:
         if np.any(self.ge > 0):
             slope = m.slope_at(self.g, s) * self.tail_norm(m, s)
             var = var + (self.w_s * slope * self.ge) ** 2
-        return _finite(deviance(self.w - self.w_s * f, var, self.e ** 2))
+        return _finite(float(np.sum((self.w - self.w_s * f) ** 2 / var)))
 
     def profile(self, m: ModelCurve) -> tuple[float, float]:
         """(min over s of χ², the best s) of one model curve (s fixed when not fitted)."""

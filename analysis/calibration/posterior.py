@@ -16,8 +16,8 @@ the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_t
 (:mod:`~analysis.calibration.profile`):
 
 - χ² is the calibration's own (:meth:`_Objective.chi2_at`: the curve's ``w_err``, the model's
-  ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance; with the
-  variance's log-determinant, :func:`~analysis.calibration.objective.deviance`), and
+  ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance; the model
+  normalised at the data's tail strains, :meth:`_Objective.shape`), and
   ``c = max(χ²_min/dof, 1)`` scales the errors by χ²/dof where it exceeds 1, as the profile's
   intervals do;
 - the height term: mismatch ``m = H̃ − H·w̃_s f_tail/w_s`` in rows (``f_tail`` the model's
@@ -55,7 +55,7 @@ from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.coverage import coverage_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
-from analysis.calibration.objective import _Objective, deviance
+from analysis.calibration.objective import _Objective
 from analysis.calibration.profile import PARAM_DISPLAY, interval_entry, mirrored, thresholds
 
 __all__ = ["Posterior", "posterior"]
@@ -155,9 +155,9 @@ def _chi2_grid_1d(obj, cands, ratios, scales):
     sl = (1 - t) * SL[idx] + t * SL[idx + 1]
     if obj.weighted:
         var = obj.e ** 2 + (obj.w_s * fe) ** 2 + (obj.w_s * sl * obj.ge) ** 2
-        c2 = deviance(obj.w - obj.w_s * f, var, obj.e ** 2)
     else:
-        c2 = np.sum((obj.w - obj.w_s * f) ** 2, axis=-1)
+        var = np.ones_like(f)
+    c2 = np.sum((obj.w - obj.w_s * f) ** 2 / var, axis=-1)
     t2, t1 = t[:, :, 0], t[:, 0, 0]
     return (c2, (1 - t2) * amp[idx] + t2 * amp[idx + 1],
             (1 - t1) * rel[idx] + t1 * rel[idx + 1])

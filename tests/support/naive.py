@@ -599,9 +599,9 @@ def pooled_variance(err, w, half):
 def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s, g_tail=()):
     """χ² of the model curve ``(1 − t) m0 + t m1`` (shape, its error and its slope each
     interpolated) at strain scale ``s`` against ``w`` with errors ``w_err`` (model error
-    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time, as the
-    Gaussian deviance (``+ log(var / w_err²)`` per point); each curve's shape divided by its
-    mean over the strains ``g_tail`` (where w_s was measured) first."""
+    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time; with
+    ``g_tail`` each curve's widths divided by their mean over the strains ``g_tail`` (where
+    w_s was measured) first, and σ_f the widths' own error (w̃_s cancels)."""
     total = 0.0
     for g, wi, ei, gi in zip(gamma, w, w_err, gamma_err, strict=True):
         vals = []
@@ -614,7 +614,7 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s, g_tail=()):
             if len(g_tail):
                 f_tail = sum(_interp1(gt / s, xs, f) for gt in g_tail) / len(g_tail)
                 f = [v / f_tail for v in f]
-                fe = [v / f_tail for v in fe]
+                fe = [m.w_err[k] / m.w_s / f_tail for k in ok]
             x = g / s
             slope = 0.0
             if xs[0] <= x <= xs[-1]:
@@ -630,7 +630,7 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s, g_tail=()):
         fe = (1 - t) * vals[0][1] + t * vals[1][1]
         sl = (1 - t) * vals[0][2] + t * vals[1][2]
         var = ei ** 2 + (w_s * fe) ** 2 + (w_s * sl * gi) ** 2
-        total += (wi - w_s * f) ** 2 / var + math.log(var / ei ** 2)
+        total += (wi - w_s * f) ** 2 / var
     return total
 
 
