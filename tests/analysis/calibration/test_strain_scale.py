@@ -86,8 +86,9 @@ def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
         * r.gamma_first_event
     if r.H_tilde == H:
         assert abs(r.strain_scale - s) < 3 * r.strain_scale_err
-    if r.H_tilde == H:
-        assert abs(r.a_d - A_D) < 3 * r.a_err_d
+    if r.H_tilde == H:  # a_err_d is NaN for a one-sided interval: then the interval's 95 %
+        iv = r.intervals["a_d"]
+        assert iv["lo95"] <= A_D <= iv["hi95"]
     assert 0.3 < r.chi2_red < 2.0
 
 
@@ -95,9 +96,12 @@ def test_synthetic_ensemble_recovers_ratio_strain_scale_and_a():
 def test_bootstrap_spread_grows_with_the_realizations_noise(tmp_path):
     """The bootstrap over realizations measures the DEM ensemble's error: 4× the noise per
     realization gives a clearly larger spread of σ_r/m_r (the model curves come from the
-    cache the second time)."""
+    cache the second time).  At R = 96 (quick's): at R = 32 the model curves' own noise —
+    each candidate normalised by its own tail mean — pinned the resamples' minima and hid the
+    data's (measured spreads 0.029 / 0.014 / 0.034 at noise 0.1 / 0.2 / 0.4; 0.005 / 0.025 /
+    0.054 at R = 96)."""
     m = _truth(5, 0.3)
-    cfg = CalibrationConfig.quick(R=32, n_boot=16, allow_unreliable=True)
+    cfg = CalibrationConfig.quick(R=96, n_boot=16, allow_unreliable=True)
     spread = []
     for noise in (0.1, 0.4):
         reals = _ensemble(m, 0.5, noise=noise, seed=7)
