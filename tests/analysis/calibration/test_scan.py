@@ -32,11 +32,12 @@ def test_the_survey_fits_every_lattice_the_full_scan_admits_and_runs_fewer_curve
     """A target of the model at H̃ = 5 (another seed, 4 % noise, the demo's γ range and
     H = 15.6 d), profiled over H̃ = 2..10 at R = 256 with every lattice fitted in full and with
     the survey: the survey run fits in full every lattice the full scan admits at 95 % and the
-    neighbours of its own admissible lattices, finds the same best lattice, and runs at most its
-    seed runs more model curves; each lattice it left at the survey lies beyond the 95 % threshold.  (On this
-    target the survey leaves none out since the model's curve is normalised at the tail: the
-    model-noise allowance is 6.2 and the lattices' seed means lie within 11.6 + 3 · 6.2 of the
-    minimum, so it saves nothing here and costs its seed runs: 262 model runs against 246.)"""
+    neighbours of its own admissible lattices, finds the same best lattice, and runs at most
+    its seed runs more model curves; each lattice it left at the survey lies beyond the 95 %
+    threshold.  (On this target the survey leaves none out since the model's curve is
+    normalised at the tail: the model-noise allowance is 6.2 and the lattices' seed means lie
+    within 11.6 + 3 · 6.2 of the minimum, so it saves nothing here and costs its seed runs:
+    262 model runs against 246.)"""
     curve = injected_curve(5, 0.33, 3.12, np.geomspace(0.1, 2.5, 24), 0.04, 1)
     kw = {"R": 256, "H_tilde_range": (2, 10), "n_boot": 0, "n_seed_boot": 2,
           "allow_unreliable": True}
