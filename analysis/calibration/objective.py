@@ -4,11 +4,36 @@
 
     χ²(s) = Σ_i (w_i − w_s f(γ_i/s))² / (σ_i² + (w_s σ_f,i)² + (w_s f'(γ_i/s)/s · σ_γ,i)²)
 
-with ``f = w̃/w̃_s`` the model curve (linear between events, the first event's value below
-it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``σ_i = 1`` and
-no model or γ term) and ``σ_γ,i`` its ``gamma_err``.  When the strain scale is fitted, every
-model curve's χ² is minimised over ``s`` (a log grid, then a bounded 1-D refinement): a
-rescaling of γ, no model run.
+with ``f = w̃/(w̃_s f_tail)`` the model curve (linear between events, the first event's value
+below it), ``σ_f`` its ensemble error, ``σ_i`` the curve's ``w_err`` (without it ``σ_i = 1`` and
+no model or γ term) and ``σ_γ,i`` its ``gamma_err``.
+
+**The model is normalised where the data are.** ``w_s`` is the data's mean width over the
+last third of their γ range (a DEM ensemble's: the fit of its last third of frames), where
+the model too may still relax (``f_tail``, the model's mean ``w̃/w̃_s`` over those strains
+:attr:`_Objective.g_tail`, is 0.94 at H̃ = 10, σ_r/m_r = 0.33, s = 1 on the demo's γ grid,
+and 1.00 at H̃ = 2).  Without the ``f_tail`` the model curve was scaled by the wrong amplitude
+and a lattice that relaxes slowly paid for it: an injection at H̃ = 10 had χ² = 50 against its
+own truth curve and 100 against that curve scaled to the measured ``w_s``, which favoured
+small lattices (the bias of H̃, −25 % over 54 injections at R = 128).  The height term
+(:mod:`~analysis.calibration.profile`) already used ``f_tail``.
+
+**w̃_s's error is not a point's error.**  Normalised at the tail, the model's shape is its
+widths over their own tail mean, so w̃_s (and its error) cancel; ``σ_f`` is the widths' own
+ensemble error.  In the former ``f = w̃/w̃_s`` the error of w̃_s was added to every point's
+variance as if independent, though it scales the whole curve: where w̃_s is poorly determined
+(H̃ = 2, σ_r/m_r = 0.05: σ(w̃_s)/w̃_s = 4.9 %, 0.66 of the data's error per point) every
+point's variance grew and χ² shrank without a better fit — on an injection–recovery target at
+R = 1024 (true H̃ = 10, σ_r/m_r = 0.33, s = 1) χ² was 37–51 there over five model seeds against
+72–85 at the truth (with the amplitude error above), and 6 of the first 14 targets at R = 1024
+were recovered at H̃ = 2 with σ_r/m_r at its grid's lower end.  Now: 54–75 there, 43–50 at the
+truth, s = 0.93–1.06 (``python docs/science/objective_check.py`` prints these).  A Gaussian
+deviance (χ² + Σ log var/σ²) was tried as the remedy and rejected: it favours lattices whose
+model curves are smoother (at R = 96 it moved a synthetic ensemble's H̃ from the true 6 to 9),
+while E[χ²] = n at the truth whatever the model's noise.
+
+When the strain scale is fitted, every model curve's χ² is minimised over ``s`` (a log grid,
+then a bounded 1-D refinement): a rescaling of γ, no model run.
 
 **Pooled errors.** ``σ_i²`` is not the point's own ``w_err²`` but its running mean over the
 ``2·POOL_HALF + 1`` neighbouring points (:func:`pooled_variance`: of the relative
@@ -96,6 +121,10 @@ class _Space:
         return np.linspace(self.lg_lo, self.lg_hi, n)
 
 
+def _finite(c2: float) -> float:
+    return c2 if math.isfinite(c2) else 1e12
+
+
 class _Objective:
     """χ² of the model against the data, counting (and caching) every model evaluation.
 
@@ -150,17 +179,34 @@ class _Objective:
             self.progress(self.n_eval, self.total)
         return m
 
+    def tail_norm(self, m: ModelCurve, s: float) -> float:
+        """``1 / f_tail``: the model's mean ``w̃/w̃_s`` over the data's tail strains
+        (:attr:`g_tail`, where ``w_s`` was measured) inverted (module docstring)."""
+        if self.g_tail.size == 0:
+            return 1.0
+        f_tail = float(np.mean(m.shape_at(self.g_tail, s)[0]))
+        return 1.0 / f_tail if f_tail > 0 and math.isfinite(f_tail) else 1.0
+
+    def shape(self, m: ModelCurve, g, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """The model's ``w/w_s`` at strains ``g`` and its error, as the data's are measured:
+        ``w̃(γ/s) / (w̃_s f_tail)``, i.e. the model's widths over their own mean at the tail
+        strains, so w̃_s and its error cancel (module docstring)."""
+        if self.g_tail.size == 0:
+            return m.shape_at(g, s)
+        f, fe = m.shape_at(g, s, w_s_error=False)
+        k = self.tail_norm(m, s)
+        return f * k, fe * k
+
     def chi2_at(self, m: ModelCurve, s: float) -> float:
         """χ² of model curve ``m`` at strain scale ``s``."""
-        f, fe = m.shape_at(self.g, s)
-        if self.weighted:
-            var = self.e ** 2 + (self.w_s * fe) ** 2
-            if np.any(self.ge > 0):
-                var = var + (self.w_s * m.slope_at(self.g, s) * self.ge) ** 2
-        else:
-            var = np.ones_like(self.w)
-        c2 = float(np.sum((self.w - self.w_s * f) ** 2 / var))
-        return c2 if math.isfinite(c2) else 1e12
+        f, fe = self.shape(m, self.g, s)
+        if not self.weighted:
+            return _finite(float(np.sum((self.w - self.w_s * f) ** 2)))
+        var = self.e ** 2 + (self.w_s * fe) ** 2
+        if np.any(self.ge > 0):
+            slope = m.slope_at(self.g, s) * self.tail_norm(m, s)
+            var = var + (self.w_s * slope * self.ge) ** 2
+        return _finite(float(np.sum((self.w - self.w_s * f) ** 2 / var)))
 
     def profile(self, m: ModelCurve) -> tuple[float, float]:
         """(min over s of χ², the best s) of one model curve (s fixed when not fitted)."""

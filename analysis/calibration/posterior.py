@@ -16,7 +16,8 @@ the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_t
 (:mod:`~analysis.calibration.profile`):
 
 - χ² is the calibration's own (:meth:`_Objective.chi2_at`: the curve's ``w_err``, the model's
-  ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance), and
+  ensemble error ``w_s σ_f`` and the γ error through the slope, in the variance; the model
+  normalised at the data's tail strains, :meth:`_Objective.shape`), and
   ``c = max(χ²_min/dof, 1)`` scales the errors by χ²/dof where it exceeds 1, as the profile's
   intervals do;
 - the height term: mismatch ``m = H̃ − H·w̃_s f_tail/w_s`` in rows (``f_tail`` the model's
@@ -143,8 +144,8 @@ def _chi2_grid_1d(obj, cands, ratios, scales):
     FE, SL = np.empty_like(F), np.empty_like(F)
     for k, (_, _, m) in enumerate(cands):
         for j, s in enumerate(scales):
-            F[k, j], FE[k, j] = m.shape_at(g, s)
-            SL[k, j] = m.slope_at(g, s)
+            F[k, j], FE[k, j] = obj.shape(m, g, s)
+            SL[k, j] = m.slope_at(g, s) * obj.tail_norm(m, s)
     amp = np.array([c[2].w_s * _tail_shape(obj, c[2], scales) for c in cands])
     rel = np.array([c[2].w_s_err / c[2].w_s for c in cands])
     idx = np.clip(np.searchsorted(rr, ratios, side="right") - 1, 0, rr.size - 2)

@@ -660,10 +660,12 @@ def pooled_variance(err, w, half):
     return out
 
 
-def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
+def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s, g_tail=()):
     """χ² of the model curve ``(1 − t) m0 + t m1`` (shape, its error and its slope each
     interpolated) at strain scale ``s`` against ``w`` with errors ``w_err`` (model error
-    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time."""
+    ``w_s σ_f`` and γ error ``w_s f' σ_γ`` in the variance), one point at a time; with
+    ``g_tail`` each curve's widths divided by their mean over the strains ``g_tail`` (where
+    w_s was measured) first, and σ_f the widths' own error (w̃_s cancels)."""
     total = 0.0
     for g, wi, ei, gi in zip(gamma, w, w_err, gamma_err, strict=True):
         vals = []
@@ -673,6 +675,10 @@ def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s):
             f = [m.w[k] / m.w_s for k in ok]
             fe = [math.hypot(m.w_err[k] / m.w_s, f[j] * m.w_s_err / m.w_s)
                   for j, k in enumerate(ok)]
+            if len(g_tail):
+                f_tail = sum(_interp1(gt / s, xs, f) for gt in g_tail) / len(g_tail)
+                f = [v / f_tail for v in f]
+                fe = [m.w_err[k] / m.w_s / f_tail for k in ok]
             x = g / s
             slope = 0.0
             if xs[0] <= x <= xs[-1]:
