@@ -14,8 +14,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from analysis.runs import record_quietly, runs_root_of
-from dem_cases.ensemble import EnsembleResult, run_ensemble
-from dem_cases.runner import RunResult, run_case
+from dem_cases import ensemble as _ensemble
+from dem_cases import runner as _runner
+from dem_cases.ensemble import EnsembleResult
+from dem_cases.runner import RunResult
 
 __all__ = ["run", "run_many"]
 
@@ -25,7 +27,7 @@ def run(case, run_dir, **kwargs) -> RunResult:
     directory recorded in the run index."""
     run_dir = Path(run_dir)
     try:
-        return run_case(case, run_dir, **kwargs)
+        return _runner.run_case(case, run_dir, **kwargs)  # looked up at call time
     finally:
         record_quietly(run_dir, runs_root_of(run_dir))
 
@@ -35,6 +37,6 @@ def run_many(case, ensemble_dir, **kwargs) -> EnsembleResult:
     ensemble directory and its realizations recorded in the run index."""
     ensemble_dir = Path(ensemble_dir)
     try:
-        return run_ensemble(case, ensemble_dir, **kwargs)
+        return _ensemble.run_ensemble(case, ensemble_dir, **kwargs)
     finally:
         record_quietly(ensemble_dir, runs_root_of(ensemble_dir))

@@ -34,6 +34,7 @@ import contextlib
 import importlib.util
 import itertools
 import logging
+import multiprocessing
 import os
 import shutil
 import signal
@@ -193,7 +194,10 @@ class IgnoreSigintPlugin(WorkerPlugin):
     name = "splitbottom-ignore-sigint"
 
     def setup(self, worker) -> None:
-        """Ignore SIGINT in the worker process (its main thread)."""
+        """Ignore SIGINT in the worker process (its main thread); never in the process that
+        runs the command (an in-process worker: the command's own Ctrl-C must still work)."""
+        if multiprocessing.parent_process() is None:  # not a worker process of a nanny
+            return
         if threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGINT, signal.SIG_IGN)
 

@@ -126,6 +126,7 @@ def test_a_ctrl_c_lost_in_a_finalizer_is_raised_again(capsys):
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.05)  # the handler runs here, inside __del__
 
+    before = signal.getsignal(signal.SIGINT)  # what the block must restore
     t0 = time.monotonic()
     with pytest.raises(KeyboardInterrupt), _CtrlC() as ctrl_c, ctrl_c.caught():
         Kills()  # deleted at once: the first KeyboardInterrupt is lost
@@ -133,5 +134,5 @@ def test_a_ctrl_c_lost_in_a_finalizer_is_raised_again(capsys):
         while time.monotonic() - t0 < 10:
             time.sleep(0.01)
     assert ctrl_c.seen and time.monotonic() - t0 < 5
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
     assert capsys.readouterr().err == ""

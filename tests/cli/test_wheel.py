@@ -30,9 +30,18 @@ from splitbase import buildinfo
 
 ROOT = Path(__file__).resolve().parents[2]
 #: what the copy leaves out: environments, outputs, caches, results, the docs' build
-IGNORE = shutil.ignore_patterns(".git", ".venv*", "runs", "demo_out", "build", "*.egg-info",
-                                "__pycache__", ".*_cache", ".hypothesis", "_build", "results",
-                                "*.nbi", "*.nbc")
+_PATTERNS = shutil.ignore_patterns(".git", ".venv*", "build", "*.egg-info", "__pycache__",
+                                   ".*_cache", ".hypothesis", "_build", "results", "*.nbi",
+                                   "*.nbc")
+#: output folders left out only at the top (``analysis/runs`` is a package)
+TOP_ONLY = {"runs", "demo_out"}
+
+
+def IGNORE(dirpath, names):  # noqa: N802  (shutil.copytree's ignore)
+    out = set(_PATTERNS(dirpath, names))
+    if Path(dirpath).resolve() == ROOT:
+        out |= TOP_ONLY & set(names)
+    return out
 #: the bench's wall time from the installed wheel once numba has compiled its kernels (the
 #: cache is keyed by the files' paths, so the first run compiles them all): 407 s cold, 15 s
 #: warm at a load average of 8.4 on 2 cores; 162 s cold, 7 s warm at 9.6 (printed by
