@@ -27,6 +27,7 @@ from dem_cases.errors import RunDirError
 from dem_cases.rundir import RunDir
 from dem_cases.runner import run_case
 from tests.support import datafiles as df
+from tests.support.band_sweep import write_band_sweep
 from tests.support.owned import check_foreign, plant_foreign, plant_recorded
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -374,20 +375,6 @@ def test_demo_band_only_rerun_keeps_a_users_files(tmp_path, monkeypatch):
     assert "band/summary.json" in _manifest(out)["files"]
 
 
-SWEEP_BAND = """
-[sweep]
-shards = 2
-[band.model]
-H = 6
-R = 6
-T = 40
-[band.run]
-seed = 3
-[grid]
-model.sigma_r = [0.1, 0.3]
-"""
-
-
 def _dirs_below(top: Path) -> list[Path]:
     """``top`` and every folder below it (before anything is planted)."""
     return [top, *sorted(p for p in top.rglob("*") if p.is_dir())]
@@ -398,8 +385,7 @@ def test_a_band_sweep_rerun_keeps_a_users_files(tmp_path):
     """``sweep`` of two band points on a real LocalCluster of 2 workers: foreign files in the
     sweep directory and every folder the sweep made (points/, each point's band directory)
     survive a rerun (which resumes: nothing runs) and a rerun with --overwrite."""
-    spec = tmp_path / "sweep.toml"
-    spec.write_text(SWEEP_BAND)
+    spec = write_band_sweep(tmp_path / "sweep.toml", shards=2, R=6, T=40, refresh=None)
     out = tmp_path / "SW"
     argv = ["sweep", str(spec), "-o", str(out), "--workers", "2", "--no-progress"]
     assert main(argv) == 0

@@ -12,24 +12,11 @@ import pytest
 
 from analysis import runs
 from analysis.cli import main
-
-BAND = """
-[sweep]
-[band.model]
-H = 6
-R = 4
-T = 20
-refresh = "path+neighbours"
-[band.run]
-seed = {seed}
-[grid]
-model.sigma_r = {sigmas}
-"""
+from tests.support.band_sweep import run_band_sweep, write_band_sweep
 
 
 def _sweep(root, name, seed, sigmas, workers="1"):
-    path = root / f"{name}.toml"
-    path.write_text(BAND.format(seed=seed, sigmas=sigmas))
+    path = write_band_sweep(root / f"{name}.toml", sigmas, seed=seed)
     assert main(["sweep", str(path), "-o", str(root / name), "--workers", workers,
                  "--no-progress"]) == 0
     return pd.read_csv(root / name / "results.csv")
@@ -65,13 +52,8 @@ def test_runs_find_answers_across_two_sweeps(tmp_path, tmp_path_factory, capsys)
 def indexed(tmp_path):
     """Two sequential band sweeps under ``tmp_path`` (no LocalCluster: the command line's
     formats are what is tested here)."""
-    from analysis.sweep.runner import run_sweep
-    from analysis.sweep.spec import load_sweep
-
     for name, seed, sigmas in (("s1", 3, [0.1, 0.3]), ("s2", 4, [0.2])):
-        path = tmp_path / f"{name}.toml"
-        path.write_text(BAND.format(seed=seed, sigmas=sigmas))
-        run_sweep(load_sweep(path), tmp_path / name)
+        run_band_sweep(tmp_path, name, seed, sigmas)
     return tmp_path
 
 

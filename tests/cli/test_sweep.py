@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from analysis.cli import main
+from tests.support.band_sweep import write_band_sweep
 
 
 def test_invalid_points_stop_the_sweep_before_it_starts(tmp_path, capsys):
@@ -31,28 +32,13 @@ def test_status_of_a_directory_that_is_no_sweep(tmp_path, capsys):
     assert "no sweep.json" in capsys.readouterr().err
 
 
-BAND = """
-[sweep]
-[band.model]
-H = 6
-R = 4
-T = 20
-refresh = "path+neighbours"
-[band.run]
-seed = 3
-[grid]
-model.sigma_r = [0.1, 0.3]
-"""
-
-
 @pytest.mark.slow
 def test_a_sweep_prints_its_dashboard_link_at_start_and_progress_per_point(tmp_path, capsys,
                                                                           monkeypatch):
     """One line with the dashboard's address, before any point's result, also without -v;
     from a real embedded LocalCluster.  The bar on stderr counts points as each ends."""
     monkeypatch.setenv("SPLITBOTTOM_PROGRESS", "always")  # bars into the captured stderr
-    path = tmp_path / "band.toml"
-    path.write_text(BAND)
+    path = write_band_sweep(tmp_path / "band.toml")
     assert main(["sweep", str(path), "-o", str(tmp_path / "out"), "--workers", "1"]) == 0
     captured = capsys.readouterr()
     bar = captured.err.replace("\r", "\n")
@@ -64,9 +50,6 @@ def test_a_sweep_prints_its_dashboard_link_at_start_and_progress_per_point(tmp_p
     assert re.fullmatch(r"dask dashboard: http://127\.0\.0\.1:\d+/status", lines[dash[0]])
     assert dash[0] == 1 and lines[0].startswith("sweep band: 2 points")
     assert (tmp_path / "out" / "results.parquet").is_file()
-
-
-SLOW_BAND = BAND.replace("T = 20", "T = 300").replace("[0.1, 0.3]", "[0.1, 0.2, 0.3, 0.4]")
 
 
 def _sweep_process(path, out):
@@ -83,8 +66,7 @@ def test_ctrl_c_stops_a_sweep_in_one_line_and_the_same_command_resumes_it(tmp_pa
     worker processes), sent while points run.  stderr is one line (no KeyboardInterrupt
     traceback of a worker, no nanny or scheduler warning) saying how many points are complete
     and the command that resumes; that command runs only the missing points."""
-    path = tmp_path / "band.toml"
-    path.write_text(SLOW_BAND)
+    path = write_band_sweep(tmp_path / "band.toml", [0.1, 0.2, 0.3, 0.4], T=300)
     out = tmp_path / "out"
     proc = _sweep_process(path, out)
     try:

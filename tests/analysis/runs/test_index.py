@@ -16,30 +16,10 @@ import pytest
 
 from analysis import exampledata, runs
 from analysis.pipelines.analyze import analyze
-from analysis.sweep.runner import run_sweep
-from analysis.sweep.spec import load_sweep
 from dem_cases.case import Case
 from dem_cases.ensemble import EnsembleDir, realization_cases
 from dem_cases.rundir import RunDir
-
-BAND = """
-[sweep]
-[band.model]
-H = 6
-R = 4
-T = 20
-refresh = "path+neighbours"
-[band.run]
-seed = {seed}
-[grid]
-model.sigma_r = {sigmas}
-"""
-
-
-def _band_sweep(root: Path, name: str, seed: int, sigmas: list[float]):
-    path = root / f"{name}.toml"
-    path.write_text(BAND.format(seed=seed, sigmas=sigmas))
-    return run_sweep(load_sweep(path), root / name)
+from tests.support.band_sweep import run_band_sweep
 
 
 @pytest.fixture(scope="module")
@@ -51,8 +31,8 @@ def built(tmp_path_factory):
     runs.rebuild(root)
     shutil.copytree(exampledata.path("contacts_run"), root / "runs" / "contacts")
     analyze(root / "runs" / "contacts")
-    s1 = _band_sweep(root, "s1", 3, [0.1, 0.3])
-    s2 = _band_sweep(root, "s2", 4, [0.2, 0.4])
+    s1 = run_band_sweep(root, "s1", 3, [0.1, 0.3])
+    s2 = run_band_sweep(root, "s2", 4, [0.2, 0.4])
     return root, s1, s2
 
 

@@ -7,20 +7,10 @@ import pytest
 
 from analysis.sweep.runner import run_sweep
 from analysis.sweep.spec import load_sweep
+from tests.support.band_sweep import band_sweep_text
 
-BAND = """
-[sweep]
-shards = 2
-[band.model]
-H = 6
-R = 6
-T = 40
-refresh = "path+neighbours"
-[band.run]
-seed = 3
-[grid]
-model.sigma_r = [0.1, 0.3]
-"""
+#: two σ_r points, each in two shards, on a lattice a little larger than the helper's default
+BAND = band_sweep_text(shards=2, R=6, T=40)
 
 
 @pytest.mark.slow

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from tests.support.band_sweep import write_band_sweep
+
 
 @pytest.mark.slow
 @pytest.mark.dem
@@ -26,22 +28,6 @@ def test_an_ensemble_point_reports_the_pooled_w_s(tiny_ensemble):
     assert _pooled_observables(tiny_ensemble.ensemble_dir / "nowhere") == {}
 
 
-BAND_MIXED = """
-[sweep]
-[band.model]
-H = 6
-R = 4
-T = 20
-refresh = "path+neighbours"
-[band.run]
-seed = 3
-[grid]
-model.sigma_r = [0.1, 0.3]
-[[points]]
-model.H = 8
-"""
-
-
 @pytest.mark.slow  # compiles the band kernels when numba's cache is cold
 def test_results_parquet_holds_the_rows_and_dtypes_of_results_csv(tmp_path):
     """results.parquet beside results.csv: the same rows, columns and dtypes, also for a
@@ -51,8 +37,7 @@ def test_results_parquet_holds_the_rows_and_dtypes_of_results_csv(tmp_path):
     from analysis.sweep.runner import run_sweep
     from analysis.sweep.spec import load_sweep
 
-    path = tmp_path / "band.toml"
-    path.write_text(BAND_MIXED)
+    path = write_band_sweep(tmp_path / "band.toml", points=[{"model.H": 8}])
     res = run_sweep(load_sweep(path), tmp_path / "out", None)
     assert set(res.files) == {"csv", "parquet"}
     assert res.files["parquet"] == tmp_path / "out" / "results.parquet"
