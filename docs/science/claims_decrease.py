@@ -7,18 +7,21 @@ Two uses:
   material the pooled forward w(γ) (``OUT/<material>/forward/widths.csv``, in d, with its
   jackknife error) and the ensemble's w_s and N (``OUT/materials.csv``);
 - the documentation build draws the figure from that CSV (:func:`draw`, called by a ``plot``
-  directive on the claims page), with the onset and end of the decrease computed by
-  :func:`analysis.claims.estimators.decrease_strains`, the estimator of ``splitbottom claims``.
+  directive on the claims page) with :func:`analysis.claims.plots.decrease_figure`, the
+  drawing of ``splitbottom claims``' ``decrease.png`` (the onset and end of the decrease
+  computed by :func:`analysis.claims.estimators.decrease_strains`, its estimator).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import pandas as pd
+
+from analysis.claims.measure import Curve
+from analysis.claims.plots import Branch, decrease_figure
 
 HERE = Path(__file__).resolve().parent
 CSV = HERE / "claims_decrease.csv"
@@ -41,26 +44,19 @@ def collect(out_dir) -> pd.DataFrame:
     return pd.concat(rows, ignore_index=True)
 
 
+def branches(csv=CSV) -> dict[str, Branch]:
+    """Each material's pooled forward branch, from :data:`CSV`."""
+    return {name: Branch(Curve(c["gamma"].to_numpy(), c["w [d]"].to_numpy(),
+                               float(c["w_s [d]"].iloc[0]), c["w_err [d]"].to_numpy()),
+                         int(c["N"].iloc[0]))
+            for name, c in pd.read_csv(csv).groupby("material", sort=False)}
+
+
 def draw(csv=CSV):
     """The figure (pyplot: the ``plot`` directive saves the current figure)."""
     import matplotlib.pyplot as plt
 
-    from analysis.claims.estimators import decrease_strains
-
-    t = pd.read_csv(csv)
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    for i, (name, c) in enumerate(t.groupby("material", sort=False)):
-        g, w, ws = c["gamma"].to_numpy(), c["w [d]"].to_numpy(), float(c["w_s [d]"].iloc[0])
-        ax.errorbar(g, w, yerr=c["w_err [d]"], fmt="o-", ms=3, lw=0.8, color=f"C{i}",
-                    label=f"{name} (N = {c['N'].iloc[0]}), w_s = {ws:.2f} d")
-        for x, ls in zip(decrease_strains(g, w, ws), (":", "--"), strict=True):
-            if math.isfinite(x):
-                ax.axvline(x, color=f"C{i}", ls=ls, lw=0.9)
-    ax.set_xscale("log")
-    ax.set_xlabel("strain γ (random start)")
-    ax.set_ylabel("zone width w [d]")
-    ax.set_title("dotted: γ_on, dashed: γ_end (10 % levels of w0 − w_s)", fontsize=9)
-    ax.legend(fontsize=8)
+    fig = decrease_figure(branches(csv), figure=plt.figure)
     fig.tight_layout()
     return fig
 

@@ -11,8 +11,9 @@ Two uses:
   ``splitbottom claims`` take them all); ``ok`` is False where a leave-one-out fit failed and
   the pair has no error;
 - the documentation build draws the figure from that CSV (:func:`draw`, called by a ``plot``
-  directive on the claims page), with the quantities of claims 9 and 10 computed by
-  :mod:`analysis.claims.estimators`, the estimators of ``splitbottom claims``: both branches'
+  directive on the claims page) with :func:`analysis.claims.plots.reversal_panels_figure`,
+  the quantities of claims 9 and 10 computed by :mod:`analysis.claims.estimators`, the
+  estimators of ``splitbottom claims``: both branches'
   w0 (the jump is their difference) and the least-squares lines over the plateau window
   (:data:`~analysis.claims.estimators.PLATEAU`) and the window after it
   (:data:`~analysis.claims.estimators.AFTER`).
@@ -26,6 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from analysis.claims.measure import Curve
+from analysis.claims.plots import Branch, reversal_panels_figure
 
 HERE = Path(__file__).resolve().parent
 CSV = HERE / "claims_reversal.csv"
@@ -54,55 +58,27 @@ def collect(out_dir) -> pd.DataFrame:
     return pd.concat(rows, ignore_index=True)
 
 
-def _window_line(ax, g, w, lo, hi, color):
-    """The least-squares line of the estimator over ``lo <= γ <= hi``; its slope."""
-    from analysis.claims.estimators import slope
-
-    s = slope(g, w, lo, hi)
-    sel = (g >= lo) & (g <= hi)
-    if np.isfinite(s):
-        x = np.array([max(lo, g[sel].min()), min(hi, g[sel].max())])
-        b = np.mean(w[sel]) - s * np.mean(g[sel])
-        ax.plot(x, b + s * x, color=color, lw=2.2, alpha=0.6)
-    return s
+def branches(csv=CSV) -> dict[str, tuple[Branch, Branch]]:
+    """Each material's pooled ``(forward, reverse)`` branches from :data:`CSV`, the pairs
+    without a jackknife error (``ok`` False) ringed; w_s unknown (NaN: the CSV has none and
+    the figure draws none)."""
+    pairs = {}
+    for name, c in pd.read_csv(csv).groupby("material", sort=False):
+        pair = []
+        for branch in BRANCHES:
+            b = c[c["branch"] == branch]
+            curve = Curve(b["gamma"].to_numpy(), b["w [d]"].to_numpy(), np.nan,
+                          b["w_err [d]"].to_numpy())
+            pair.append(Branch(curve, int(b["N"].iloc[0]), ~b["ok"].to_numpy(bool)))
+        pairs[name] = tuple(pair)
+    return pairs
 
 
 def draw(csv=CSV):
     """The figure (pyplot: the ``plot`` directive saves the current figure)."""
     import matplotlib.pyplot as plt
 
-    from analysis.claims.estimators import AFTER, PLATEAU, initial_width
-
-    t = pd.read_csv(csv)
-    fig, axes = plt.subplots(t["material"].nunique(), 1, squeeze=False,
-                             figsize=(6.4, 4.8 * t["material"].nunique()))
-    for ax, (name, c) in zip(axes[:, 0], t.groupby("material", sort=False), strict=True):
-        ax.axvspan(*PLATEAU, color="0.92")
-        ax.axvspan(*AFTER, color="0.97")
-        w0 = {}
-        for i, branch in enumerate(BRANCHES):
-            b = c[c["branch"] == branch]
-            g, w = b["gamma"].to_numpy(), b["w [d]"].to_numpy()
-            label = ("forward, γ from the random start" if branch == "forward"
-                     else "reversed, γ from the reversal")
-            ax.errorbar(g, w, yerr=b["w_err [d]"], fmt="o-", ms=3, lw=0.8, color=f"C{i}",
-                        label=f"{label} (N = {b['N'].iloc[0]})")
-            bad = ~b["ok"].to_numpy(bool)
-            ax.plot(g[bad], w[bad], "o", ms=7, mfc="none", color="k")
-            w0[branch] = initial_width(g, w)
-            ax.plot(g[:2], [w0[branch]] * 2, color=f"C{i}", lw=3, alpha=0.5)
-        r = c[c["branch"] == "reverse"]
-        g, w = r["gamma"].to_numpy(), r["w [d]"].to_numpy()
-        s1 = _window_line(ax, g, w, *PLATEAU, "C3")
-        s2 = _window_line(ax, g, w, *AFTER, "C2")
-        ax.set_xscale("log")
-        ax.set_xlabel("strain γ")
-        ax.set_ylabel("zone width w [d]")
-        ax.set_title(f"{name}: w0 forward {w0['forward']:.2f} d, reversed {w0['reverse']:.2f} d "
-                     f"(jump {w0['reverse'] - w0['forward']:+.2f} d); reversed dw/dγ "
-                     f"{s1:+.2f} d on [{PLATEAU[0]}, {PLATEAU[1]}] (red), {s2:+.2f} d on "
-                     f"[{AFTER[0]}, {AFTER[1]}] (green)", fontsize=8, wrap=True)
-        ax.legend(fontsize=8, loc="upper right")
+    fig = reversal_panels_figure(branches(csv), figure=plt.figure)
     fig.tight_layout()
     return fig
 

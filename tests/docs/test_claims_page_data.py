@@ -52,3 +52,27 @@ def test_the_list_table_is_cut_from_claims_rst(tmp_path):
     (tmp_path / "claims.rst").write_text("no table\n")
     with pytest.raises(ValueError, match="claims.rst: expected"):
         claims_tables.claims_list_table(tmp_path)
+
+
+@pytest.mark.parametrize("script", ["claims_decrease", "claims_reversal"])
+def test_the_page_figures_are_the_librarys_drawing_of_the_committed_csv(script):
+    """What the ``plot`` directive runs: ``draw()`` gives a figure pyplot keeps (the
+    directive saves those), drawn by :mod:`analysis.claims.plots` from the CSV's curves."""
+    import importlib
+
+    import matplotlib.pyplot as plt
+
+    mod = importlib.import_module(script)
+    t = pd.read_csv(mod.CSV)
+    fig = mod.draw()
+    try:
+        assert fig.number in plt.get_fignums()
+        drawn = [ln.get_ydata() for ax in fig.axes for ln in ax.get_lines()
+                 if ln.get_marker() == "o" and ln.get_linestyle() == "-"]
+        keys = ["material", "branch"] if "branch" in t else ["material"]
+        want = [c["w [d]"].to_numpy() for _, c in t.groupby(keys, sort=False)]
+        assert len(drawn) == len(want) and all(
+            (a == b).all() for a, b in zip(drawn, want, strict=True))
+        assert all(ax.get_ylabel() == "zone width w / d" for ax in fig.axes)
+    finally:
+        plt.close(fig)
