@@ -149,12 +149,8 @@ def fit_erf(y, d, sigma=None, *, bin_width=None, absolute_sigma=True) -> ErfFit:
     """
     y, d, s = _finite_inputs(y, d, sigma)
     n = y.size
-    if n < MIN_POINTS:
-        return ErfFit.failed(f"too few finite points ({n} < {MIN_POINTS})", n)
-    if np.ptp(d) < MIN_CONTRAST:
-        return ErfFit.failed(f"flat profile (range {np.ptp(d):.3g} < {MIN_CONTRAST})", n)
-    if np.ptp(y) <= 0:
-        return ErfFit.failed("all points at the same y", n)
+    if unfit := _unfittable(y, d):
+        return ErfFit.failed(unfit, n)
     y0, w = _initial_guess(y, d)
     span = float(np.ptp(y))
     lo = [y.min() - span, 1e-6 * span]
@@ -207,6 +203,19 @@ def _finite_inputs(y, d, sigma):
         pos = s[s > 0]
         s = None if pos.size == 0 else np.where(s > 0, s, pos.min())
     return y[good], d[good], s
+
+
+def _unfittable(y: np.ndarray, d: np.ndarray) -> str | None:
+    """Why the finite points ``y, d`` of a profile have no zone to fit (too few of them, a
+    flat profile, all at one y), or None."""
+    n = y.size
+    if n < MIN_POINTS:
+        return f"too few finite points ({n} < {MIN_POINTS})"
+    if np.ptp(d) < MIN_CONTRAST:
+        return f"flat profile (range {np.ptp(d):.3g} < {MIN_CONTRAST})"
+    if np.ptp(y) <= 0:
+        return "all points at the same y"
+    return None
 
 
 def _bin_corrected(w_fit: float, w_err: float, b: float) -> tuple[float, float]:
@@ -268,12 +277,8 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         if cov.shape != (n, n):
             raise ValueError(f"fit_width: cov must be ({n}, {n}) for the {n} finite points, "
                              f"got {cov.shape}")
-    if n < MIN_POINTS:
-        return ErfFit.failed(f"too few finite points ({n} < {MIN_POINTS})", n)
-    if np.ptp(d) < MIN_CONTRAST:
-        return ErfFit.failed(f"flat profile (range {np.ptp(d):.3g} < {MIN_CONTRAST})", n)
-    if np.ptp(y) <= 0:
-        return ErfFit.failed("all points at the same y", n)
+    if unfit := _unfittable(y, d):
+        return ErfFit.failed(unfit, n)
     order = np.argsort(y, kind="stable")
     cov = None if cov is None else cov[np.ix_(order, order)]
     y, d = y[order], d[order]

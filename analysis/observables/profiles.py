@@ -247,6 +247,18 @@ class _ZoneProfile(Observable):
                      np.asarray(disp, float), norm)
         return self
 
+    def _compute_pair(self, ids0, pos0, ids1, pos1, norm, radius, box, periodic, image0,
+                      image1):
+        """The grains of two frames matched (:func:`match_displacements`), their coordinates
+        and displacements along the flow (the subclass' ``grain_coordinates``) binned and
+        normalised by ``norm``; self."""
+        ids, start, disp = match_displacements(ids0, pos0, ids1, pos1, box, periodic,
+                                               image0, image1)
+        rad = _matched_radius(radius, ids0, ids)
+        coord, z, along = self.grain_coordinates(start, disp)
+        self._finish(coord, z, rad, along, norm)
+        return self
+
     def _finish(self, coord, z, radius, disp, norm):
         if not (np.isfinite(norm) and norm != 0):
             raise ValueError(f"the normalising drive displacement must be finite and != 0, "
@@ -406,12 +418,8 @@ class StraightProfile(_ZoneProfile):
         StraightProfile
             self
         """
-        ids, start, disp = match_displacements(ids0, pos0, ids1, pos1, box, periodic,
-                                               image0, image1)
-        rad = _matched_radius(radius, ids0, ids)
-        coord, z, along = self.grain_coordinates(start, disp)
-        self._finish(coord, z, rad, along, slider_dx)
-        return self
+        return self._compute_pair(ids0, pos0, ids1, pos1, slider_dx, radius, box, periodic,
+                                  image0, image1)
 
     @staticmethod
     def grain_coordinates(start, disp):
@@ -468,12 +476,8 @@ class CylinderProfile(_ZoneProfile):
         others
             As in :meth:`StraightProfile.compute`.
         """
-        ids, start, disp = match_displacements(ids0, pos0, ids1, pos1, box, periodic,
-                                               image0, image1)
-        rad = _matched_radius(radius, ids0, ids)
-        coord, z, along = self.grain_coordinates(start, disp)
-        self._finish(coord, z, rad, along, dtheta_disk)
-        return self
+        return self._compute_pair(ids0, pos0, ids1, pos1, dtheta_disk, radius, box, periodic,
+                                  image0, image1)
 
     def grain_coordinates(self, start, disp):
         """Mean distance ``r`` from the axis, midpoint height ``z`` and angle ``Δθ`` (wrapped

@@ -113,11 +113,7 @@ def test_fit_width_matches_the_naive_moments():
 def test_fit_width_is_exact_on_bin_averaged_erf_profiles(b, w):
     # the std of dD/dy of an erf profile is its w: the box averages of the bins add b²/12,
     # the differences of samples b apart another b²/12; both are removed
-    edges = np.arange(-14, 14 + b / 2, b)
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    fine = np.linspace(-14, 14, 280_001)
-    idx = np.clip(np.digitize(fine, edges) - 1, 0, centres.size - 1)
-    box = np.bincount(idx, erf_profile(fine, 0.3, w)) / np.bincount(idx)
+    centres, box = naive.bin_averaged_erf(14, b, 0.3, w)
     raw, fixed = fit_width(centres, box), fit_width(centres, box, bin_width=b)
     assert raw.w**2 - w**2 == pytest.approx(b * b / 12, rel=0.01)
     assert fixed.w == pytest.approx(w, rel=1e-3) and fixed.y0 == pytest.approx(0.3, abs=1e-3)

@@ -44,6 +44,9 @@
   :func:`analysis.erffit.fit_width`).
 - :func:`width_scatter`: the pair-to-pair scatter of a width series by explicit neighbour
   lists (reference of :func:`analysis.observables.series.width_scatter`).
+- :func:`bin_averaged_erf`: the exact bin averages of an erf profile by fine quadrature, as
+  binning grains gives them (the input of the bin-width corrections of
+  :func:`analysis.erffit.fit_width` and :func:`analysis.observables.fit_zone`).
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ import math
 import statistics
 
 import numpy as np
+from scipy.special import erf
 
 M64 = (1 << 64) - 1
 SQ2 = math.sqrt(2.0)
@@ -634,6 +638,17 @@ def width_scatter(w, half=5):
     return out
 
 # --------------------------------------------------------------------------- calibration posterior
+def bin_averaged_erf(half: float, b: float, y0: float, w: float):
+    """Bins of width ``b`` on ``[-half, half]`` and the mean of D(y) = ½(1 + erf((y − y0)/(√2
+    w))) over each, by 20 000 samples a unit length; ``(centres, means)``."""
+    edges = np.arange(-half, half + b / 2, b)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    fine = np.linspace(-half, half, int(round(20_000 * half)) + 1)
+    idx = np.clip(np.digitize(fine, edges) - 1, 0, centres.size - 1)
+    d = 0.5 * (1.0 + erf((fine - y0) / (np.sqrt(2.0) * w)))
+    return centres, np.bincount(idx, d) / np.bincount(idx)
+
+
 def _interp1(x, xp, fp):
     """Linear interpolation of one value, held beyond the ends (a loop, no numpy)."""
     if x <= xp[0]:

@@ -23,11 +23,7 @@ from analysis.observables.series import CellParams, ShearSeries, width_scatter
 @pytest.mark.parametrize("b, w", [(2.0, 1.5), (1.0, 1.0), (1.0, 2.4)])
 def test_exact_erf_at_coarse_bins_adds_b2_over_12_and_is_corrected(b, w):
     # the exact bin averages of an erf profile (fine quadrature), as binning grains gives them
-    edges = np.arange(-12, 12 + b / 2, b)
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    fine = np.linspace(-12, 12, 240_001)
-    idx = np.clip(np.digitize(fine, edges) - 1, 0, centres.size - 1)
-    box = np.bincount(idx, erf_profile(fine, 0.3, w)) / np.bincount(idx)
+    centres, box = naive.bin_averaged_erf(12, b, 0.3, w)
     raw = fit_zone(centres, box)
     fixed = fit_zone(centres, box, bin_width=b)
     assert raw.ok and fixed.ok
