@@ -34,6 +34,7 @@ import signal
 import sys
 
 from analysis.cli._contract import EXIT_INPUT, EXIT_REFUSED, Parser, VersionAction
+from analysis.cli._engine import remember_command_line
 from splitbase.errors import INPUT_ERRORS, InputError, Refused
 from splitbase.numbacache import ensure_cache_dir
 
@@ -100,6 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     _deprecated_out(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    remember_command_line(sys.argv[1:] if argv is None else argv)  # for the stop line
     if args.verbose and args.quiet:  # one before the command, the other after it
         parser.error("-q/--quiet: not allowed with -v/--verbose")
     level = logging.INFO if args.verbose else logging.ERROR if args.quiet else logging.WARNING

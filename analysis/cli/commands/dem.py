@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from analysis.cli._args import add_fresh, add_no_progress
-from analysis.cli._engine import add_engine_options
+from analysis.cli._engine import EXIT_STOPPED, add_engine_options, stop_line
 from analysis.cli._engine import engine as _engine
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter, StageBars
@@ -93,23 +93,40 @@ def _ensemble_executor(args, n: int):
         yield None if eng is None else eng.executor(cores=args.np)
 
 
+def _ensemble_stopped(case, ens_dir: Path, n: int) -> str:
+    """The one line of an ensemble stopped by Ctrl-C: its complete realizations, the command
+    that resumes it."""
+    try:
+        done = sum(r["status"] == "completed"
+                   for r in dem_ensemble.EnsembleDir(ens_dir).records())
+    except (OSError, ValueError, KeyError):  # stopped before ensemble.json was written
+        done = 0
+    return stop_line(f"dem run {case.name}", done, n, "realizations", str(ens_dir),
+                     drop=("--fresh",))
+
+
 def _run_ensemble(args, case, ens_dir, n: int) -> int:
     ens_dir = Path(args.output) if args.output else ens_dir
     if ens_dir is None:
         ens_dir = dem_ensemble.default_ensemble_dir(case, args.runs_root, n)
     print(f"case {case.name} (hash {case.hash()}): ensemble of {n} realizations, "
           f"{case.n_grains} grains each, dt {case.timestep:.3g} s")
-    print(f"ensemble directory {ens_dir}")
+    print(f"ensemble directory {ens_dir}", flush=True)
     bars = StageBars(enabled=not args.no_progress)
-    with _ensemble_executor(args, n) as executor, \
-            Counter("realizations", "run", enabled=not args.no_progress) as count:
-        try:
-            res = dem_pipeline.run_many(
-                case, ens_dir, n=n, np=args.np, executor=executor, progress=count,
-                run_progress=bars if executor is None else None, wall_limit=args.wall_limit,
-                resume=not args.fresh, cache_dir=args.cache_dir, use_cache=not args.no_cache)
-        finally:
-            bars.close()
+    try:
+        with _ensemble_executor(args, n) as executor, \
+                Counter("realizations", "run", enabled=not args.no_progress) as count:
+            try:
+                res = dem_pipeline.run_many(
+                    case, ens_dir, n=n, np=args.np, executor=executor, progress=count,
+                    run_progress=bars if executor is None else None,
+                    wall_limit=args.wall_limit, resume=not args.fresh,
+                    cache_dir=args.cache_dir, use_cache=not args.no_cache)
+            finally:
+                bars.close()
+    except KeyboardInterrupt:
+        print(_ensemble_stopped(case, ens_dir, n), file=sys.stderr)
+        return EXIT_STOPPED
     print("\n".join(res.summary_lines()))
     if res.failed:
         interrupted = all(r["status"] == "interrupted" for r in res.manifest["realizations"]

@@ -19,7 +19,7 @@ import sys
 
 from analysis import regress
 from analysis.cli._args import add_no_progress, add_output, add_overwrite
-from analysis.cli._engine import add_engine_options
+from analysis.cli._engine import EXIT_STOPPED, Tally, add_engine_options, stop_line
 from analysis.cli._engine import engine as _engine
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
@@ -36,6 +36,13 @@ def _executor(args, n_tasks: int):
             yield None if eng is None else eng.executor(cores=args.np)
 
     return cm()
+
+
+def _stopped(action: str, args, tally: Tally, total: int | None) -> int:
+    """Print the one line of a ``regress ACTION`` stopped by Ctrl-C; its exit status."""
+    print(stop_line(f"regress {action}", tally.done, total, "realizations", args.runs_root,
+                    drop=("--overwrite",)), file=sys.stderr)
+    return EXIT_STOPPED
 
 
 def _bar(args) -> Counter:
@@ -69,11 +76,18 @@ def _record(args) -> int:
                                    "n_realizations")
     for spec in args.cases:  # bad cases fail now, before the engine starts
         regress_baseline.resolve_case(spec)
-    with _executor(args, args.realizations) as ex, _bar(args) as bar:
-        base = regress.record(args.cases, args.output, args.realizations,
-                              runs_root=args.runs_root, np=args.np, executor=ex, seed=args.seed,
-                              overwrite=args.overwrite, notify=_notify(print, bar), progress=bar,
-                              arguments=outputs.arguments_of(args), **_run_kwargs(args))
+    tally = None
+    try:
+        with _executor(args, args.realizations) as ex, _bar(args) as bar:
+            tally = Tally(bar)
+            base = regress.record(args.cases, args.output, args.realizations,
+                                  runs_root=args.runs_root, np=args.np, executor=ex,
+                                  seed=args.seed, overwrite=args.overwrite,
+                                  notify=_notify(print, bar), progress=tally,
+                                  arguments=outputs.arguments_of(args), **_run_kwargs(args))
+    except KeyboardInterrupt:
+        return _stopped("record", args, tally or Tally(),
+                        args.realizations * len(args.cases))
     for name, cb in base.cases.items():
         print(f"{name}: {len(cb.observables)} observables, {cb.n} realizations, hash "
               f"{cb.case_hash}, LIGGGHTS {cb.provenance.get('liggghts')}")
@@ -88,13 +102,19 @@ def _check(args) -> int:
         regress.check_junit_path(args.junit)
     if args.json:
         regress.check_junit_path(args.json, param="json")
-    with _executor(args, args.realizations) as ex, _bar(args) as bar:
-        res = regress.check(args.baseline, args.realizations, runs=args.runs or (),
-                            cases=args.case or (), alpha=args.alpha, runs_root=args.runs_root,
-                            np=args.np, executor=ex, seed_offset=args.seed_offset,
-                            statistical=args.statistical, require_power=args.require_power,
-                            notify=_notify(lambda s: print(s, file=sys.stderr), bar),
-                            progress=bar, **_run_kwargs(args))
+    tally = None
+    try:
+        with _executor(args, args.realizations) as ex, _bar(args) as bar:
+            tally = Tally(bar)
+            res = regress.check(args.baseline, args.realizations, runs=args.runs or (),
+                                cases=args.case or (), alpha=args.alpha,
+                                runs_root=args.runs_root, np=args.np, executor=ex,
+                                seed_offset=args.seed_offset, statistical=args.statistical,
+                                require_power=args.require_power,
+                                notify=_notify(lambda s: print(s, file=sys.stderr), bar),
+                                progress=tally, **_run_kwargs(args))
+    except KeyboardInterrupt:
+        return _stopped("check", args, tally or Tally(), None)
     for line in res.notes():
         print(line)
     print("\n".join(res.table_lines(only_moved=args.only_moved)))

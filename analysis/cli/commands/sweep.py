@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-import _thread
-import contextlib
-import shlex
-import signal
 import sys
-import threading
 
 from analysis.cli._args import add_no_progress, add_overwrite
-from analysis.cli._engine import add_engine_options, dashboard_line, engine
+from analysis.cli._engine import (
+    EXIT_STOPPED,
+    add_engine_options,
+    dashboard_line,
+    engine,
+    stop_line,
+)
 from analysis.cli._lazy import load
 from analysis.cli._progress import Counter
 
@@ -33,70 +34,14 @@ def _status(args) -> int:
     return 0
 
 
-class _CtrlC:
-    """SIGINT raises KeyboardInterrupt until one reaches the end of the sweep's ``with`` block.
-
-    Python raises the KeyboardInterrupt of a signal in whatever code runs then; in a weakref
-    callback or a ``__del__`` (dask's futures have both) it is printed as "Exception ignored"
-    and lost, and the sweep went on to its end (seen once in five runs of the Ctrl-C test).
-    So the handler raises again every second, from a timer thread (:func:`_thread.
-    interrupt_main`), until :meth:`caught` sees the exception leave the block, and the lost one
-    is not printed (:data:`sys.unraisablehook`); a Ctrl-C after that (during the cluster's
-    shutdown) raises as usual.
-    """
-
-    def __init__(self):
-        self.seen = False
-        self.old = None
-        self.hook = sys.unraisablehook
-
-    def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            self.old = signal.signal(signal.SIGINT, self._handler)
-            sys.unraisablehook = self._unraisable
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self.old is not None:
-            signal.signal(signal.SIGINT, self.old)
-            sys.unraisablehook = self.hook
-
-    def _unraisable(self, info) -> None:
-        """A KeyboardInterrupt lost in a callback is not printed (it is raised again); other
-        unraisable exceptions are, by the hook there was."""
-        if not issubclass(info.exc_type, KeyboardInterrupt):
-            self.hook(info)
-
-    def _handler(self, signum, frame) -> None:
-        if not self.seen:
-            timer = threading.Timer(1.0, self._again)
-            timer.daemon = True
-            timer.start()
-        raise KeyboardInterrupt
-
-    def _again(self) -> None:
-        if not self.seen:
-            _thread.interrupt_main(signal.SIGINT)
-
-    @contextlib.contextmanager
-    def caught(self):
-        """The innermost block of the sweep: a KeyboardInterrupt leaving it was not lost."""
-        try:
-            yield
-        except KeyboardInterrupt:
-            self.seen = True
-            raise
-
-
 def _stopped(sweep, args) -> str:
     """The one line of a sweep stopped by Ctrl-C: what is complete, and how to resume."""
     try:
         done = sweep_table.sweep_status(args.output)["counts"]["done"]
     except (OSError, ValueError, KeyError):  # stopped before sweep.json was written
         done = 0
-    again = shlex.join(["splitbottom", "sweep", args.target, "-o", args.output])
-    return (f"sweep {sweep.name}: stopped (Ctrl-C) with {done} of {len(sweep.points)} points "
-            f"complete; the same command resumes it: {again}")
+    return stop_line(f"sweep {sweep.name}", done, len(sweep.points), "points", args.output,
+                     drop=("--overwrite",))
 
 
 def _run(args) -> int:
@@ -118,17 +63,16 @@ def _run(args) -> int:
                                    outputs.target_inputs(args.target, "sweep"),
                                    overwrite=args.overwrite, clear=False)
     try:
-        with _CtrlC() as ctrl_c, manifest, \
-                Counter("points", "point", enabled=not args.no_progress) as bar, \
+        with manifest, Counter("points", "point", enabled=not args.no_progress) as bar, \
                 engine(args, threads_per_worker=sweep.options.np,
-                       warmup=sweep_runner.kernel_warmup(sweep)) as eng, ctrl_c.caught():
+                       warmup=sweep_runner.kernel_warmup(sweep)) as eng:
             if (line := dashboard_line(eng)) is not None:
                 print(line, flush=True)
             res = sweep_runner.run_sweep(sweep, args.output, eng, keep_going=args.keep_going,
                                          progress=bar)
     except KeyboardInterrupt:
         print(_stopped(sweep, args), file=sys.stderr)
-        return 130
+        return EXIT_STOPPED
     print(res.table.drop(columns=[c for c in ("message", "run_dir", "band_dir")
                                   if c in res.table]).to_string(index=False))
     for _, row in res.table[res.table["status"] != "completed"].iterrows():
