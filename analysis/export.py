@@ -24,7 +24,8 @@ times):
 - ``fields.vtr``: the coarse-grained fields of :func:`analysis.fields.compute_fields`
   averaged over the exported frames, as point data of a rectilinear grid whose points are
   ``(x, y, z) = (0, a, z)`` (straight cell, a = y) or ``(a, 0, z)`` (cylinder, a = r), the
-  scalar velocity named by :func:`field_name`; with a contact dump also the stress
+  fields named as in every file of them (:mod:`analysis.fields.names`: ``velocity_x`` or
+  ``angular_velocity``, ``rate_y`` or ``rate_r``, ...); with a contact dump also the stress
   (``pressure``, ``shear_stress``, ``mu``, ``sigma``) of :func:`analysis.fields.run_fields`;
 - ``run.pvd``: all of them as the parts (:data:`PARTS`) of one dataset.
 
@@ -47,6 +48,7 @@ import numpy as np
 
 from analysis.export_parts import cell_geometry, cell_surfaces, force_chains, stamp
 from analysis.fields import FieldOptions, contact_dumps, run_fields
+from analysis.fields.names import STRESS_FIELDS, field_name
 from analysis.io import read, unwrap
 from analysis.io.rundir import find_inputs, read_run_json
 from analysis.observables import axes_from_spheres
@@ -132,7 +134,7 @@ def frame_points(frame, displacement, velocity, body_column=None, axes=None):
 
 
 #: Stress arrays of ``fields.vtr`` when the run has a contact dump (:class:`Stress` properties).
-STRESS_NAMES = ("pressure", "shear_stress", "mu")
+STRESS_NAMES = STRESS_FIELDS
 
 
 def fields_grid(fields, stress=None):
@@ -163,7 +165,7 @@ def fields_grid(fields, stress=None):
         return np.asarray(values, float).ravel(order="F")
 
     for name in fields.NAMES:
-        grid.point_data[field_name(name, fields.geometry)] = flat(getattr(fields, name))
+        grid.point_data[fields.file_name(name)] = flat(getattr(fields, name))
     if stress is not None:
         if stress.sigma.shape[2:] != fields.packing.shape:
             raise ValueError(f"fields_grid: stress grid {stress.sigma.shape[2:]} differs from "
@@ -173,16 +175,6 @@ def fields_grid(fields, stress=None):
         grid.point_data["sigma"] = np.column_stack(
             [flat(stress.sigma[i, j]) for i in range(3) for j in range(3)])
     return grid
-
-
-def field_name(name: str, geometry: str) -> str:
-    """The exported name of a :attr:`Fields.NAMES <analysis.fields.Fields>` field: the
-    scalar ``velocity`` is ``velocity_x`` [m/s] (straight) or ``angular_velocity`` [rad/s]
-    (cylinder), ``rate_a`` is ``rate_y`` or ``rate_r``, so that ``velocity`` is the grains'
-    3-vector in every file; the rest keep their names."""
-    straight = geometry == "straight"
-    return {"velocity": "velocity_x" if straight else "angular_velocity",
-            "rate_a": "rate_y" if straight else "rate_r"}.get(name, name)
 
 
 def write_pvd(path, entries) -> Path:

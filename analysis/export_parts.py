@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.fields.names import FIELDS
 from analysis.fields.stress import contacts_of_frame
 from splitbase.extras import optional
 from splitbase.provenance import provenance
@@ -28,17 +29,16 @@ from splitbase.provenance import provenance
 __all__ = ["PARTS_CYLINDER", "PARTS_STRAIGHT", "UNITS", "CellGeometry", "cell_geometry",
            "cell_surfaces", "force_chains", "stamp"]
 
-#: Units of every array the export writes (point, cell and field data), ``-`` when none.
+#: Units of every array the export writes (point, cell and field data): ``1`` for a
+#: dimensionless quantity (φ, μ, γ), ``-`` for a label or count (id, part, n_samples).
 UNITS = {
     # grains (frames/)
     "id": "-", "type": "-", "radius": "m", "displacement": "m", "velocity": "m/s",
     "body": "-", "axis": "-",
-    # fields (fields.vtr)
-    "packing": "-", "velocity_x": "m/s", "angular_velocity": "rad/s", "rate_y": "1/s",
-    "rate_r": "1/s", "rate_z": "1/s", "shear_rate": "1/s", "pressure": "Pa",
-    "shear_stress": "Pa", "mu": "-", "sigma": "Pa",
-    # γ-resolved fields (fields_series/, analysis.fields.series_files)
-    "gamma_lo": "-", "gamma_hi": "-", "n_samples": "-",
+    # fields (fields.vtr): the units of every fields file (analysis.fields.names)
+    **{name: unit for name, (unit, _) in FIELDS.items()},
+    # γ-resolved fields (fields_series/, analysis.fields.series_files): γ as in the CSVs
+    "gamma_lo": "1", "gamma_hi": "1", "n_samples": "-",
     # force chains (forces/)
     "id1": "-", "id2": "-", "periodic": "-", "flowing": "-", "force": "N", "normal_force": "N",
     "tangential_force": "N", "normal_force_magnitude": "N",

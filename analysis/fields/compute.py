@@ -35,6 +35,7 @@ import pandas as pd
 from pydantic import Field
 
 from analysis.fields.kernels import Grid, Kernel, deposit
+from analysis.fields.names import csv_column, field_name
 from analysis.observables.bodies import sphere_weights
 from analysis.observables.cell import CellParams
 from analysis.observables.profiles import _frame_args, frame_column, match_displacements
@@ -201,12 +202,23 @@ class Fields:
         """``"y"`` or ``"r"``."""
         return "y" if self.geometry == "straight" else "r"
 
+    def file_name(self, name: str) -> str:
+        """The name in the files of the field ``name`` of :attr:`NAMES` (``velocity`` is
+        ``velocity_x`` or ``angular_velocity``: :func:`analysis.fields.names.field_name`)."""
+        return field_name(name, self.geometry)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The grid axes and every field under their file names (``fields.npz``'s keys)."""
+        return {self.a_name: self.a, "z": self.z,
+                **{self.file_name(n): getattr(self, n) for n in self.NAMES}}
+
     def to_frame(self) -> pd.DataFrame:
-        """One row per grid point: ``a, z`` and every field (long format)."""
+        """One row per grid point: ``y [m]`` (or ``r [m]``), ``z [m]`` and every field as
+        ``name [unit]`` (long format; :mod:`analysis.fields.names`)."""
         A, Z = np.meshgrid(self.a, self.z, indexing="ij")
-        data = {f"{self.a_name} [m]": A.ravel(), "z [m]": Z.ravel()}
+        data = {csv_column(self.a_name): A.ravel(), csv_column("z"): Z.ravel()}
         for name in self.NAMES:
-            data[name] = getattr(self, name).ravel()
+            data[csv_column(self.file_name(name))] = getattr(self, name).ravel()
         return pd.DataFrame(data)
 
 

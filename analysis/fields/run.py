@@ -35,6 +35,7 @@ from analysis.fields.compute import (
     pooled_fields,
     prepare_pooled,
 )
+from analysis.fields.names import STRESS_FIELDS, csv_column, units_of
 from analysis.fields.stress import Stress, contact_stress, contacts_of_frame
 from analysis.io import read
 from analysis.io.rundir import find_inputs, is_run_dir, read_run_json
@@ -316,10 +317,13 @@ def field_maps(rf: RunFields) -> Figure:
 def write_fields(rf: RunFields, out_dir) -> list[Path]:
     """Write ``fields.csv``, ``fields.npz``, ``fields.png`` and ``fields.json`` into ``out_dir``.
 
-    ``fields.csv`` has one row per grid point (``y [m]`` or ``r [m]``, ``z [m]``, the fields
-    of :attr:`Fields.NAMES`, and with a stress ``p [Pa]``, ``tau [Pa]``, ``mu``, ``bulk``);
-    ``fields.npz`` the grid axes ``a``, ``z`` and every field as (na, nz) arrays (with a
-    stress also ``sigma``, (3, 3, na, nz)); ``fields.json`` the options, frames and sources.
+    Every field has one name in both files (:mod:`analysis.fields.names`): ``fields.csv`` has
+    one row per grid point, the columns ``y [m]`` or ``r [m]``, ``z [m]``, the fields of
+    :attr:`Fields.NAMES` under their file names and, with a stress, ``pressure [Pa]``,
+    ``shear_stress [Pa]``, ``mu [1]``, then ``bulk [1]``; ``fields.npz`` the grid axes ``y``
+    (or ``r``), ``z`` and every field as (na, nz) arrays (with a stress also ``sigma``,
+    (3, 3, na, nz)); ``fields.json`` the options, frames, sources and the unit of every
+    array (``units``).
 
     Parameters
     ----------
@@ -336,21 +340,21 @@ def write_fields(rf: RunFields, out_dir) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     f = rf.fields
     df = f.to_frame()
-    arrays = {"a": f.a, "z": f.z, **{n: getattr(f, n) for n in f.NAMES},
-              "bulk": rf.bulk()}
+    arrays = f.arrays()
     if rf.stress is not None:
         st = rf.stress
-        df["p [Pa]"] = st.pressure.ravel()
-        df["tau [Pa]"] = st.shear_stress.ravel()
-        df["mu"] = st.mu.ravel()
-        arrays.update(sigma=st.sigma, pressure=st.pressure, shear_stress=st.shear_stress,
-                      mu=st.mu)
-    df["bulk"] = rf.bulk().ravel()
+        for name in STRESS_FIELDS:
+            df[csv_column(name)] = getattr(st, name).ravel()
+            arrays[name] = getattr(st, name)
+        arrays["sigma"] = st.sigma
+    df[csv_column("bulk")] = rf.bulk().ravel()
+    arrays["bulk"] = rf.bulk()
     paths = [out / "fields.csv", out / "fields.npz", out / "fields.png", out / "fields.json"]
     atomic_write_text(paths[0], df.to_csv(index=False))
     np.savez_compressed(paths[1], **arrays)
     field_maps(rf).savefig(paths[2], dpi=110)
-    info = {"geometry": f.geometry, "a": f.a_name, "n_samples": f.n_samples,
+    info = {"geometry": f.geometry, "a": f.a_name, "units": units_of(arrays),
+            "n_samples": f.n_samples,
             "kernel": {"name": f.kernel.name, "width_m": f.kernel.width,
                        "cutoff": f.kernel.cutoff}, **f.meta, **rf.source}
     atomic_write_text(paths[3], json.dumps(info, indent=2, default=str) + "\n")

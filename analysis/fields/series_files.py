@@ -3,11 +3,12 @@
 :func:`write_field_series` writes, beside the time average's ``fields.*``:
 
 ``fields_series.npz``
-    ``a``, ``z`` [m] (the grid), ``gamma_lo``, ``gamma_hi``, ``gamma`` (window edges and
-    centres), ``n_samples``, ``n_contact_frames`` (W,), and each field with the window axis
-    first: ``packing``, ``velocity``, ``rate_a``, ``rate_z``, ``shear_rate``, ``bulk``
-    (W, na, nz); with a stress also ``pressure``, ``shear_stress``, ``mu`` (W, na, nz) and
-    ``sigma`` (W, 3, 3, na, nz).
+    ``y`` (or ``r``), ``z`` [m] (the grid), ``gamma_lo``, ``gamma_hi``, ``gamma`` (window
+    edges and centres), ``n_samples``, ``n_contact_frames`` (W,), and each field of
+    ``fields.npz`` with the window axis first (the names of :mod:`analysis.fields.names`):
+    ``packing``, ``velocity_x`` or ``angular_velocity``, ``rate_y`` or ``rate_r``,
+    ``rate_z``, ``shear_rate``, ``bulk`` (W, na, nz); with a stress also ``pressure``,
+    ``shear_stress``, ``mu`` (W, na, nz) and ``sigma`` (W, 3, 3, na, nz).
 ``fields_series.csv``
     One row per window and grid point: ``window``, ``gamma_lo [1]``, ``gamma_hi [1]``,
     ``gamma [1]``, the columns of ``fields.csv``.
@@ -36,6 +37,7 @@ from matplotlib.figure import Figure
 
 from analysis.export import fields_grid, write_pvd
 from analysis.export_parts import stamp
+from analysis.fields.names import STRESS_FIELDS, csv_column
 from analysis.fields.windows import FieldSeries, windows_summary
 from splitbase.files import atomic_write_text
 
@@ -76,10 +78,9 @@ def _long_table(series: FieldSeries) -> pd.DataFrame:
     for k, rf in enumerate(series.windows):
         df = rf.fields.to_frame()
         if rf.stress is not None:
-            df["p [Pa]"] = rf.stress.pressure.ravel()
-            df["tau [Pa]"] = rf.stress.shear_stress.ravel()
-            df["mu"] = rf.stress.mu.ravel()
-        df["bulk"] = series.total.bulk().ravel()
+            for name in STRESS_FIELDS:
+                df[csv_column(name)] = getattr(rf.stress, name).ravel()
+        df[csv_column("bulk")] = series.total.bulk().ravel()
         head = pd.DataFrame({"window": k, "gamma_lo [1]": series.edges[k],
                              "gamma_hi [1]": series.edges[k + 1],
                              "gamma [1]": series.gamma[k]}, index=df.index)
@@ -89,14 +90,14 @@ def _long_table(series: FieldSeries) -> pd.DataFrame:
 
 def _arrays(series: FieldSeries) -> dict:
     f0 = series.total.fields
-    out = {"a": f0.a, "z": f0.z, "gamma_lo": series.edges[:-1], "gamma_hi": series.edges[1:],
-           "gamma": series.gamma, "n_samples": series.n_samples.sum(0),
-           "n_contact_frames": series.n_contacts.sum(0)}
+    out = {f0.a_name: f0.a, "z": f0.z, "gamma_lo": series.edges[:-1],
+           "gamma_hi": series.edges[1:], "gamma": series.gamma,
+           "n_samples": series.n_samples.sum(0), "n_contact_frames": series.n_contacts.sum(0)}
     for name in f0.NAMES:
-        out[name] = np.stack([getattr(rf.fields, name) for rf in series.windows])
+        out[f0.file_name(name)] = np.stack([getattr(rf.fields, name) for rf in series.windows])
     out["bulk"] = np.stack([series.total.bulk()] * len(series.windows))
     if series.total.stress is not None:
-        for name in ("pressure", "shear_stress", "mu", "sigma"):
+        for name in (*STRESS_FIELDS, "sigma"):
             out[name] = np.stack([getattr(rf.stress, name) for rf in series.windows])
     return out
 

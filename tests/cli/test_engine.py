@@ -175,9 +175,18 @@ def _completed(ens: Path) -> list[dict]:
 
 
 def _digest(run_dir: Path) -> dict[str, str]:
-    """SHA-256 of every file of a finished run but run.json (which a resume may re-save)."""
+    """SHA-256 of every file of a finished run but its lock and run.json (a resume re-saves
+    them)."""
     return {str(f.relative_to(run_dir)): hashlib.sha256(f.read_bytes()).hexdigest()
-            for f in sorted(run_dir.rglob("*")) if f.is_file() and f.name != "run.json"}
+            for f in sorted(run_dir.rglob("*"))
+            if f.is_file() and f.name not in ("run.json", ".lock")}
+
+
+def _kept(before: dict[str, str], run_dir: Path) -> bool:
+    """Whether every file of ``before`` is still there, unchanged (files may be added: the
+    analysis)."""
+    after = _digest(run_dir)
+    return {k: after.get(k) for k in before} == before
 
 
 def _the_ensemble(runs: Path) -> Path:
@@ -189,26 +198,26 @@ def _the_ensemble(runs: Path) -> Path:
 @pytest.mark.slow
 def test_ctrl_c_stops_a_dem_ensemble_in_one_line_and_the_same_command_resumes_it(
         tmp_path, liggghts_bin):
-    """``dem run --realizations 3`` on one dask worker, stopped once the first realization is
+    """``dem run --realizations 2`` on one dask worker, stopped once the first realization is
     complete: the line counts it, its files are untouched by the resume, and the same command
-    runs only the others."""
+    runs only the other."""
     runs = tmp_path / "runs"
-    argv = ["dem", "run", "--preset", CASE, "--realizations", "3", "--workers", "1",
+    argv = ["dem", "run", "--preset", CASE, "--realizations", "2", "--workers", "1",
             "--runs-root", str(runs), "--cache-dir", str(tmp_path / "cache"), "--no-progress"]
     proc = _start(argv)
     m = _one_stop_line(proc, *_ctrl_c_when(proc, lambda: _completed(_the_ensemble(runs))))
     ens = _the_ensemble(runs)
     kept = _completed(ens)
-    assert m["what"] == f"dem run {CASE}" and (m["total"], m["unit"]) == ("3", "realizations")
-    assert int(m["done"]) == len(kept) and 1 <= len(kept) < 3 and m["kept"] == str(ens)
+    assert m["what"] == f"dem run {CASE}" and (m["total"], m["unit"]) == ("2", "realizations")
+    assert m["done"] == "1" and len(kept) == 1 and m["kept"] == str(ens)
     assert m["again"] == " ".join(["splitbottom", *argv])
     assert {r["status"] for r in _realizations(ens)} <= {"completed", "interrupted", "pending"}
     before = {r["run_dir"]: _digest(ens / r["run_dir"]) for r in kept}
     again = _start(argv)
     stdout, stderr = again.communicate(timeout=300)
     assert again.returncode == 0, (stdout, stderr)
-    assert f"(3/3 realizations completed, {3 - len(kept)} run by this call)" in stdout
-    assert {d: _digest(ens / d) for d in before} == before
+    assert "(2/2 realizations completed, 1 run by this call)" in stdout
+    assert all(_kept(b, ens / d) for d, b in before.items())
 
 
 @pytest.mark.dem
@@ -233,5 +242,5 @@ def test_ctrl_c_stops_regress_record_in_one_line_and_the_same_command_resumes_it
     stdout, stderr = again.communicate(timeout=300)
     assert again.returncode == 0, (stdout, stderr)
     assert f"{CASE}: " in stdout and "2 realizations" in stdout
-    assert _digest(ens / kept[0]["run_dir"]) == before
+    assert _kept(before, ens / kept[0]["run_dir"])
     assert len(_completed(ens)) == 2

@@ -71,15 +71,18 @@ def test_fields_command_writes_grids_and_maps(rf, tmp_path, capsys):
     f = rf.fields
     npz = np.load(out / "fields.npz")
     for name in f.NAMES:
-        np.testing.assert_array_equal(npz[name], getattr(f, name))
+        np.testing.assert_array_equal(npz[f.file_name(name)], getattr(f, name))
     np.testing.assert_array_equal(npz["mu"], rf.stress.mu)
+    np.testing.assert_array_equal(npz["y"], f.a)
     assert npz["sigma"].shape == (3, 3, f.a.size, f.z.size)
     df = pd.read_csv(out / "fields.csv")
     assert len(df) == f.a.size * f.z.size
-    assert {"y [m]", "z [m]", "packing", "velocity", "shear_rate", "p [Pa]", "mu",
-            "bulk"} <= set(df.columns)
-    np.testing.assert_allclose(df["velocity"], f.velocity.ravel())
+    assert list(df.columns) == ["y [m]", "z [m]", "packing [1]", "velocity_x [m/s]",
+                                "rate_y [1/s]", "rate_z [1/s]", "shear_rate [1/s]",
+                                "pressure [Pa]", "shear_stress [Pa]", "mu [1]", "bulk [1]"]
+    np.testing.assert_allclose(df["velocity_x [m/s]"], f.velocity.ravel())
     info = json.loads((out / "fields.json").read_text())
+    assert info["units"]["velocity_x"] == "m/s" and info["units"]["y"] == "m"
     assert info["contact_frames"] == rf.source["contact_frames"] and info["n_samples"] == 4
     png = matplotlib.image.imread(out / "fields.png")
     assert png.shape[0] > 300 and np.ptp(png[..., :3]) > 0.5
@@ -96,7 +99,7 @@ def test_run_without_contacts_and_bad_targets(tmp_path):
     assert got.stress is None and contact_dumps(run) is None
     assert np.isnan(got.mu_bulk()).all()
     assert main(["fields", str(run), "-o", str(tmp_path / "o"), "--no-progress"]) == 0
-    assert "mu" not in pd.read_csv(tmp_path / "o" / "fields.csv").columns
+    assert "mu [1]" not in pd.read_csv(tmp_path / "o" / "fields.csv").columns
     with pytest.raises(ValueError, match="need a run directory with run.json"):
         run_fields(SPHERES, OPTS)
     assert main(["fields", str(tmp_path / "nowhere"), "-o", str(tmp_path / "x")]) == 2

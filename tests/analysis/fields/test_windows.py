@@ -175,12 +175,13 @@ def test_cli_writes_the_series_and_a_rerun_replaces_only_its_files(run, tmp_path
     assert not (out / "fields_series" / "window_003.vtr").exists()
     assert (out / "notes.txt").read_text() == "mine"
     z = np.load(out / "fields_series.npz")
-    na, nz = z["a"].size, z["z"].size
+    na, nz = z["y"].size, z["z"].size
     assert z["packing"].shape == (2, na, nz) and z["sigma"].shape == (2, 3, 3, na, nz)
     assert z["n_samples"].tolist() == [2, 2]  # sample γ 0.029, 0.095 | 0.16, 0.23
     np.testing.assert_allclose(z["gamma_lo"], [0, 0.1])
     long = pd.read_csv(out / "fields_series.csv")
-    assert len(long) == 2 * na * nz and {"window", "gamma [1]", "packing", "mu"} <= set(long)
+    assert len(long) == 2 * na * nz and {"window", "gamma [1]", "packing [1]",
+                                                  "mu [1]"} <= set(long)
     zone = pd.read_csv(out / "zone_series.csv")
     assert list(zone["n_samples"]) == [2, 2]
     reader = pv.get_reader(str(out / "fields_series.pvd"))
@@ -195,7 +196,7 @@ def test_cli_writes_the_series_and_a_rerun_replaces_only_its_files(run, tmp_path
     assert {"packing", "shear_rate", "mu", "sigma"} <= names
     assert float(ref.field_data["gamma_lo"][0]) == pytest.approx(0.1)
     units = [str(u) for u in ref.field_data["units"]]  # the export's FieldData
-    assert {"packing [-]", "gamma_lo [-]", "sigma [Pa]"} <= set(units)
+    assert {"packing [1]", "gamma_lo [1]", "sigma [Pa]"} <= set(units)
     assert str(ref.field_data["case_hash"][0]) == json.loads(
         (run / "run.json").read_text())["case"]["hash"]
     np.testing.assert_allclose(ref.point_data["packing"],
