@@ -24,11 +24,11 @@ name                          unit     what it is
                                        components, row-major ``σ_xx, σ_xy, …``; cylinder r, θ, z)
 ============================  =======  ==========================================================
 
-``velocity`` is the grains' 3-vector in every file (``frames/*.vtp``), never a field.  Before
-0.3 the NPZ and CSV files named the flow velocity ``velocity``, the first rate ``rate_a``,
-the NPZ grid axis ``a``, the CSV stress columns ``p [Pa]`` and ``tau [Pa]``, and the CSV
-columns of the fields carried no unit; :func:`read_fields_file` reads those files as well,
-under the names above.
+``velocity`` is the grains' 3-vector in every file (``frames/*.vtp``), never a field.  Until
+2026-12-25 the NPZ and CSV files named the flow velocity ``velocity``, the first rate
+``rate_a``, the NPZ grid axis ``a``, the CSV stress columns ``p [Pa]`` and ``tau [Pa]``, and
+the CSV columns of the fields carried no unit; :func:`read_fields_file` reads those files as
+well, under the names above.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ STRESS_FIELDS = ("pressure", "shear_stress", "mu")
 #: unit of the grid coordinates ``y``, ``r`` and ``z``
 COORDINATE_UNIT = "m"
 
-#: the files' names before 0.3, per geometry (NPZ keys and CSV columns)
+#: the files' names before 2026-12-25, per geometry (NPZ keys and CSV columns)
 _OLD = {"straight": {"velocity": "velocity_x", "rate_a": "rate_y", "a": "y"},
         "cylinder": {"velocity": "angular_velocity", "rate_a": "rate_r", "a": "r"}}
 _OLD_CSV = {"p [Pa]": "pressure", "tau [Pa]": "shear_stress"}
@@ -125,8 +125,8 @@ def _read_csv(path: Path) -> pd.DataFrame:
 
 
 def _npz_geometry(path: Path, keys) -> str:
-    """The geometry of a fields NPZ: its grid axis (``y`` / ``r``), else (a file before 0.3,
-    axis ``a``) the ``fields.json`` beside it."""
+    """The geometry of a fields NPZ: its grid axis (``y`` / ``r``), else (an older file, axis
+    ``a``) the ``fields.json`` beside it."""
     if "y" in keys:
         return "straight"
     if "r" in keys:
@@ -135,9 +135,9 @@ def _npz_geometry(path: Path, keys) -> str:
     try:
         geometry = json.loads(info.read_text())["geometry"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{path}: field 'a' (the grid axis of a file before 0.3) is y or r "
-                         f"by the geometry in {info}, which could not be read ({exc}); "
-                         f"expected the axis 'y' or 'r'") from None
+        raise ValueError(f"{path}: field 'a' (the grid axis of a file written before "
+                         f"2026-12-25) is y or r by the geometry in {info}, which could not "
+                         f"be read ({exc}); expected the axis 'y' or 'r'") from None
     if geometry not in _OLD:
         raise ValueError(f"{info}: field 'geometry' is {geometry!r}: expected 'straight' or "
                          f"'cylinder'")
@@ -154,7 +154,7 @@ def _read_npz(path: Path) -> dict[str, np.ndarray]:
 
 def read_fields_file(path: str | os.PathLike):
     """Read a fields file (``fields.npz``/``.csv``, ``fields_series.npz``/``.csv``) under the
-    current names (the module's table), also one written before 0.3.
+    current names (the module's table), also one written before 2026-12-25.
 
     Parameters
     ----------

@@ -1,8 +1,8 @@
 """One name per field in every file (:mod:`analysis.fields.names`): the keys of
 ``fields.npz``, the columns of ``fields.csv`` (``name [unit]``) and the arrays of
 ``fields.vtr`` are the same names, for the straight cell (a real run) and the cylinder; files
-written under the names before 0.3 read back under the current ones, and a file that is no
-fields file is refused naming the file and the field."""
+written under the names used before 2026-12-25 read back under the current ones, and a file
+that is no fields file is refused naming the file and the field."""
 
 import json
 import re
@@ -78,8 +78,8 @@ OLD_CSV = {"packing [1]": "packing", "velocity_x [m/s]": "velocity", "rate_y [1/
            "bulk [1]": "bulk"}
 
 
-def test_files_of_the_names_before_0_3_read_under_the_current_ones(written, tmp_path):
-    """The CSV and NPZ as 0.2 wrote them (the same numbers, the old names)."""
+def test_files_of_the_names_before_the_change_read_under_the_current_ones(written, tmp_path):
+    """The CSV and NPZ as written before 2026-12-25 (the same numbers, the old names)."""
     new_csv = pd.read_csv(written / "f" / "fields.csv")
     new_csv.rename(columns=OLD_CSV).to_csv(tmp_path / "fields.csv", index=False)
     pd.testing.assert_frame_equal(read_fields_file(tmp_path / "fields.csv"), new_csv)
