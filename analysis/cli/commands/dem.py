@@ -3,8 +3,10 @@
 ``run`` renders a case into its run directory, runs every stage with a progress bar and ends
 with a summary; run again on an interrupted directory to resume.  A case with
 ``realizations = N > 1`` (or ``--realizations N``) runs an ensemble
-(:func:`dem_cases.ensemble.run_ensemble`) into an ensemble directory.  ``render`` only writes
-the inputs.  ``presets`` lists the shipped cases.  ``status`` reads run.json or ensemble.json.
+(:func:`dem_cases.ensemble.run_ensemble`) into an ensemble directory; Ctrl-C stops it with
+the one line of ``analysis/cli/_engine.py`` (exit 130), the same command resumes.  ``render``
+only writes the inputs.  ``presets`` lists the shipped cases.  ``status`` reads run.json or
+ensemble.json.
 A run or an ensemble is recorded in the run index when it ends
 (:mod:`analysis.pipelines.dem`).
 """

@@ -8,8 +8,10 @@ them statistically, stating the change each observable can detect
 (:func:`analysis.regress.check`).  It prints the table, writes JUnit XML with ``--junit`` and
 a JSON summary with ``--json``.  Exit status: 0 passed, 1 a regression (or, with
 ``--require-power``, a key observable without the power asked for), 2 a usage or input error
-(a missing or malformed baseline, a bad option).  The realizations run on the dask engine
-(``--sequential`` for none).
+(a missing or malformed baseline, a bad option), 130 stopped by Ctrl-C (one line: the
+realizations complete, kept under ``--runs-root``, and the command that resumes;
+``analysis/cli/_engine.py``).  The realizations run on the dask engine (``--sequential`` for
+none).
 """
 
 from __future__ import annotations
