@@ -150,11 +150,15 @@ def test_ctrl_c_stops_a_sweep_in_one_line_and_the_same_command_resumes_it(tmp_pa
     assert m["what"] == "sweep band" and m["total"] == "4" and m["unit"] == "points"
     assert 1 <= done < 4 and m["kept"] == str(out)
     assert m["again"] == " ".join(["splitbottom", *argv])
-    assert len(list((out / "points").glob("*.json"))) == done
+    points = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+              for p in (out / "points").glob("*.json")}
+    assert len(points) == done
     again = _start(argv)
     stdout, stderr = again.communicate(timeout=600)
     assert again.returncode == 0, stderr
     assert f"{4 - done} run, {done} already complete, 0 failed" in stdout
+    assert all(hashlib.sha256((out / "points" / n).read_bytes()).hexdigest() == h
+               for n, h in points.items())  # the complete points were kept as they were
     table = pd.read_parquet(out / "results.parquet")
     assert list(table["status"]) == ["completed"] * 4
 
