@@ -11,7 +11,8 @@ range, "about X" a stated band around X).  With the interval I = [θ − kσ, θ
   leave-one-out curve without the feature).
 
 For a Gaussian estimate whose true value sits on the boundary of a one-sided claim the rule
-says ``reproduced`` with probability Φ(−k) = 2.3 %: its false-alarm rate (tested).
+says ``reproduced`` with probability Φ(−k) = 2.3 %: its false-alarm rate (tested).  With a
+jackknife error of N − 1 degrees of freedom it is P(t_{N−1} > k): 4.3 % at N = 8.
 """
 
 from __future__ import annotations
