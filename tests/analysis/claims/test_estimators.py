@@ -357,6 +357,10 @@ def _report(parts, seeds=REPORT_SEEDS) -> None:
             print(summary(name, [_called(v) for v in values[name]], p, one_sided=one_sided,
                           n_ref=0 if one_sided else N_REF))
             print(_bias_summary(name, values[name], truths[name]))
+        v = np.concatenate(values["false alarm"])
+        above = np.mean(v[:, 0] - truths["false alarm"] > 2 * v[:, 1])
+        print(f"  flat starts with (w - truth)/err > 2: {above:.4f} "
+              f"(P(t_7 > 2) = {P_FALSE_ALARM:.4f})")
     if "combine" in parts:
         z = _ratio_sd_z(seeds)
         print(f"combine: {z.size} seeds x 20000 draws of x/y: z of the sample sd against the "
