@@ -7,7 +7,9 @@ evaluated there (the cached grid and refinement points; no new model run): σ_r/
 parabola through the evaluated ratios within two grid spacings of the bootstrap minimum of
 the profiled χ²
 (2-D with γ0: the best evaluated point), the strain scale from that curve's profile, and
-``a = w_s / w̃_s`` with the re-pooled stationary width.  H̃ is kept at the calibration's.
+``a = w_s / (w̃_s f_tail)`` with the re-pooled stationary width and the model's amplitude at
+the data's tail strains (:meth:`~analysis.calibration.objective._Objective.amplitude`, as the
+calibration's a).  H̃ is kept at the calibration's.
 """
 
 from __future__ import annotations
@@ -21,14 +23,13 @@ import pandas as pd
 from analysis.calibration.checks import at_bound
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
-from analysis.calibration.objective import _Objective
+from analysis.calibration.objective import _Objective, tail_mask
 
 __all__ = ["boot_std", "bootstrap", "bound_note", "draws", "resample_curve", "stationary_error"]
 
 
 def _tail_mean(data: pd.DataFrame) -> float:
-    g = data["gamma"]
-    return float(data["w"][g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())].mean())
+    return float(data["w"][tail_mask(data["gamma"])].mean())
 
 
 def _candidates(obj: _Objective, H: int):
@@ -48,9 +49,11 @@ def _candidates(obj: _Objective, H: int):
 
 
 def _refit(ob: _Objective, cands, fit_gamma0: bool, window: float):
-    """(ratio, γ0, s, w̃_s, χ²) of the best candidate, the ratio refined by a parabola
-    through the candidates within ``window`` of it."""
+    """(ratio, γ0, s, w̃_s f_tail, χ²) of the best candidate, the ratio refined by a parabola
+    through the candidates within ``window`` of it; the amplitude ``w̃_s f_tail`` (each
+    candidate's at its own best s) and s interpolated to the refined ratio."""
     prof = [ob.profile(m) for _, _, m in cands]
+    amp = [ob.amplitude(m, p[1]) for (_, _, m), p in zip(cands, prof, strict=True)]
     c2 = np.array([p[0] for p in prof])
     k = int(np.argmin(c2))
     ratio, gamma0, m = cands[k]
@@ -62,10 +65,10 @@ def _refit(ob: _Objective, cands, fit_gamma0: bool, window: float):
             if c[0] > 0:
                 ratio = float(np.clip(-c[1] / (2 * c[0]), rr[near].min(), rr[near].max()))
         srt = np.argsort(rr)
-        w_s = float(np.interp(ratio, rr[srt], [cands[i][2].w_s for i in srt]))
+        w_s = float(np.interp(ratio, rr[srt], [amp[i] for i in srt]))
         s = float(np.exp(np.interp(ratio, rr[srt], np.log([prof[i][1] for i in srt]))))
     else:
-        w_s, s = m.w_s, prof[k][1]
+        w_s, s = amp[k], prof[k][1]
     return ratio, gamma0, s, w_s, float(c2[k])
 
 
@@ -112,8 +115,7 @@ def stationary_error(data: pd.DataFrame, resamples: list, w_s: float,
         n = int(n_realizations or 0)
         k = math.sqrt(n / (n - 1)) if n >= 2 else 1.0
         return k * float(np.std([v for _, v in resamples], ddof=1))
-    g = data["gamma"]
-    tail = data[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
+    tail = data[tail_mask(data["gamma"])]
     e = tail["w_err"].to_numpy(float)
     if len(e) and np.all(np.isfinite(e)):
         return float(np.sqrt(np.mean(e ** 2)))
@@ -166,11 +168,11 @@ def bootstrap(obj: _Objective, target, H: int, w_s_given: float | None,
         if len(cb) < 5:
             skipped[f"fewer than 5 points at gamma >= {cfg.gamma_min:g}"] += 1
             continue
-        ob = _Objective(cb, w_s, cfg, obj.cache, None, cover=obj.cover)
-        ob.g_tail = obj.g_tail  # w_s of a resample is measured where the data's was
-        ratio, gamma0, s, w_s_model, c2 = _refit(ob, cands, cfg.fit_gamma0, window)
+        # w_s of a resample is measured where the data's was
+        ob = _Objective(cb, w_s, cfg, obj.cache, None, cover=obj.cover, g_tail=obj.g_tail)
+        ratio, gamma0, s, amp, c2 = _refit(ob, cands, cfg.fit_gamma0, window)
         rows.append({"ratio": ratio, "gamma0": gamma0, "strain_scale": s,
-                     "a_d": w_s / w_s_model, "w_stationary_d": w_s, "chi2": c2})
+                     "a_d": w_s / amp, "w_stationary_d": w_s, "chi2": c2})
     for reason, count in skipped.items():
         notes.append(f"bootstrap: {count} of {cfg.n_boot} resamples skipped ({reason})")
     note = bound_note([r["ratio"] for r in rows], cfg.ratio_bounds)

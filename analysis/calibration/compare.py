@@ -239,7 +239,7 @@ def plot_comparison(result, path, label: str = "DEM") -> Path:
     gmax = float(t["gamma"].max())
     sel = m["gamma"] <= 1.3 * gmax
     ax.plot(m["gamma"][sel], m["w_over_ws"][sel], "-", color="C3",
-            label=f"band model: w̃/w̃_s (w̃_s = {result.w_s_model:.2f} a)")
+            label=f"band model: w̃/(w̃_s f_tail) (w̃_s = {result.w_s_model:.2f} a)")
     ax.fill_between(t["gamma"][used], (t["model_w_over_ws"] - t["model_w_over_ws_err"])[used],
                     (t["model_w_over_ws"] + t["model_w_over_ws_err"])[used], color="C3",
                     alpha=0.2, lw=0)

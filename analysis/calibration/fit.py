@@ -3,11 +3,13 @@
 Following the paper ("Model results"), the *shape* of ``w/w_s`` against γ fixes the refresh
 distribution through ``σ_r/m_r`` (``m_r`` fixed, default 0.8) and optionally the
 strain-dependent refresh ``γ0``; the lattice length ``a`` (in grain diameters ``d``) then
-follows from the stationary width, ``w_s[d] = w̃_s · a``, and the reduced height from the
-filling height, ``H̃ = H[d] / a``.  Because ``w̃_s`` depends on ``H̃`` (and on σ_r/m_r) the
-two conditions are solved together by a scan: at each integer ``H̃`` the shape is fitted, and
-among the integers that satisfy ``H̃ = H[d] · w̃_s(H̃) / w_s[d]`` within half a row the one whose
-shape fits best is ``H̃`` (:func:`select_height`).
+follows from the stationary width, ``w_s[d] = w̃_s f_tail · a`` (``w_s`` the data's mean
+width over the last third of their γ range, ``w̃_s f_tail`` the model's there:
+:meth:`~analysis.calibration.objective._Objective.amplitude`), and the reduced height from
+the filling height, ``H̃ = H[d] / a``.  Because ``w̃_s`` depends on ``H̃`` (and on σ_r/m_r) the
+two conditions are solved together by a profile over H̃
+(:mod:`~analysis.calibration.scan`, :mod:`~analysis.calibration.profile`): at each integer
+``H̃`` the shape is fitted and tested against ``H̃ = H[d] · w̃_s f_tail / w_s[d]``.
 
 The paper never defines the model's strain.  Here the measured γ is ``s`` times the model's
 zone strain at one lattice displacement per event (``δ = 1``): ``s`` is the model's δ, pure
@@ -46,7 +48,7 @@ from analysis.calibration.config import MIN_H_TILDE, CalibrationConfig
 from analysis.calibration.coverage import coverage_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, ModelCurve
-from analysis.calibration.objective import _Objective, _Space
+from analysis.calibration.objective import _Objective, _Space, tail_mask
 from analysis.calibration.profile import (
     PARAM_DISPLAY,
     at_least,
@@ -99,10 +101,9 @@ def _fitted(data: pd.DataFrame, gamma_min: float, source: str = "") -> pd.DataFr
     return out
 
 
-def _tail(data: pd.DataFrame):
-    """The points in the last third of the γ range."""
-    g = data["gamma"]
-    return g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())
+def _tail(data: pd.DataFrame) -> np.ndarray:
+    """The points in the last third of the γ range (:func:`~.objective.tail_mask`)."""
+    return tail_mask(data["gamma"])
 
 
 def _range_notes(obj, sp, ratio, gamma0, s, notes) -> None:
@@ -136,14 +137,18 @@ def _tables(obj, data, best: ModelCurve, s: float, a: float, chi2_red: float):
     curve_df["used"] = data["gamma"].to_numpy(float) >= obj.cfg.gamma_min
     curve_df["below_first_event"] = data["gamma"].to_numpy(float) < s * best.gamma_first
     good = np.isfinite(best.w)
+    # normalised as the fitted curve is (curve_df's w_model_over_ws): by w̃_s f_tail
     model_df = pd.DataFrame({"gamma": s * best.gamma[good], "w_d": a * best.w[good],
-                             "w_over_ws": best.w[good] / best.w_s})
+                             "w_over_ws": best.w[good] / obj.amplitude(best, s)})
     return curve_df, model_df
 
 
-def _lattice_length(data, w_stationary_d: float, best: ModelCurve) -> tuple[float, float]:
-    """a = w_s / w̃_s [d] and its error (model w̃_s error and the data's tail scatter)."""
-    a = w_stationary_d / best.w_s
+def _lattice_length(data, w_stationary_d: float, best: ModelCurve,
+                    amplitude: float) -> tuple[float, float]:
+    """a = w_s / (w̃_s f_tail) [d] (``amplitude`` = w̃_s f_tail, the model's width at the data's
+    tail strains: :meth:`~.objective._Objective.amplitude`) and its error (model w̃_s error
+    and the data's tail scatter)."""
+    a = w_stationary_d / amplitude
     tail = _tail(data)
     ws_err_data = (float(data["w"][tail].std(ddof=1) / math.sqrt(max(int(tail.sum()), 1)))
                    if tail.sum() > 1 else math.nan)
@@ -152,18 +157,19 @@ def _lattice_length(data, w_stationary_d: float, best: ModelCurve) -> tuple[floa
     return a, a_err
 
 
-def _a_error(obj, data, w_s, best, boot, H, ratio, gamma0, ratio_err):
-    """(a, σ_a) of a fixed H̃: a = w_s/w̃_s with the errors of w̃_s (model noise), of w_s
-    (bootstrap, else the tail's standard error) and of σ_r/m_r through
-    d ln w̃_s / d(σ_r/m_r) over the evaluated curves, in quadrature (conservative: the
-    bootstrap's spread of a already holds part of the ratio's)."""
-    a, a_err = _lattice_length(data, w_s, best)
+def _a_error(obj, data, w_s, best, s, boot, H, ratio, gamma0, ratio_err):
+    """(a, σ_a) of a fixed H̃: a = w_s/(w̃_s f_tail) at strain scale ``s`` with the errors of
+    w̃_s (model noise), of w_s (bootstrap, else the tail's standard error) and of σ_r/m_r
+    through d ln(w̃_s f_tail) / d(σ_r/m_r) over the evaluated curves (each at its best s), in
+    quadrature (conservative: the bootstrap's spread of a already holds part of the
+    ratio's)."""
+    a, a_err = _lattice_length(data, w_s, best, obj.amplitude(best, s))
     a_boot = boot_std(boot, "a_d")
     if math.isfinite(a_boot):  # the data part from the bootstrap, the model's w̃_s error kept
         a_err = math.hypot(a * best.w_s_err / best.w_s, a_boot)
     cfg = obj.cfg
     window = 2.01 * (cfg.ratio_bounds[1] - cfg.ratio_bounds[0]) / (cfg.n_grid - 1)
-    c = [(r, m.w_s) for r, g0, m in _candidates(obj, H)
+    c = [(r, obj.amplitude(m, obj.best_scale(m))) for r, g0, m in _candidates(obj, H)
          if math.isclose(g0, gamma0, rel_tol=1e-9, abs_tol=1e-12) and abs(r - ratio) <= window]
     if len({round(r, 9) for r, _ in c}) >= 3 and math.isfinite(ratio_err):
         dln = float(np.polyfit([r for r, _ in c], np.log([w for _, w in c]), 1)[0])
@@ -233,8 +239,9 @@ def calibrate(
     data, height_d, w_s = _check_inputs(target.curve, height_d, w_stationary_d, H_tilde)
     fitted = _fitted(data, cfg.gamma_min)
     cache = ModelCache(cache_dir)
-    obj = _Objective(fitted, w_s, cfg, cache, progress)
-    obj.g_tail = data["gamma"][_tail(data)].to_numpy(float)  # where w_s was measured
+    # normalised where w_s was measured: the tail of the whole curve (before gamma_min)
+    obj = _Objective(fitted, w_s, cfg, cache, progress,
+                     g_tail=data["gamma"].to_numpy(float)[_tail(data)])
     sp = _Space.of(cfg)
     notes: list[str] = []
     verdict = Verdict(cfg.allow_unreliable, notes)
@@ -310,11 +317,9 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     clock["bootstrap"] = time.perf_counter()
     if not best.stationary_ok:
         notes.append("the best model run is not stationary by the band-model test")
-    a_amp, a_err = _a_error(obj, data, w_s, best, boot, H, ratio, gamma0,
+    # the amplitude's a, w_s/(w̃_s f_tail): the profile's a_amplitude_d at the best lattice
+    a_amp, a_err = _a_error(obj, data, w_s, best, s, boot, H, ratio, gamma0,
                             _quote(ratio_err, boot_std(boot, "ratio"), seed_std))
-    # the amplitude compared at the data's tail strains (see _height)
-    a_err *= best_row["a_amplitude_d"] / a_amp
-    a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale, allowance)
     # each at least its curvature error (profile.at_least), σ_r/m_r's widened by the seeds'
@@ -378,10 +383,10 @@ def _stages(clock: dict) -> dict:
 
 
 def _height_reach(obj, table, height_d) -> str:
-    """What the scanned lattices give for w_s/H (a = H/H̃): their w̃_s/H̃ range ("" without
-    a height)."""
+    """What the scanned lattices give for w_s/H (a = H/H̃): their range of w̃_s f_tail/H̃, the
+    height condition's (:func:`~.scan._height`; "" without a height)."""
     if not math.isfinite(height_d):
         return ""
-    q = table["w_s_model"] / table["H_tilde"]
+    q = table["w_s_model"] * table["f_tail"] / table["H_tilde"]
     return (f"over the scanned H̃ = {int(table['H_tilde'].min())}..{int(table['H_tilde'].max())}"
-            f" the model gives w_s/H = w̃_s/H̃ = {q.min():.3f}–{q.max():.3f}")
+            f" the model gives w_s/H = w̃_s f_tail/H̃ = {q.min():.3f}–{q.max():.3f}")

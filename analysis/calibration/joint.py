@@ -44,7 +44,7 @@ from analysis.calibration.bootstrap import draws, stationary_error
 from analysis.calibration.config import CalibrationConfig, scan_top
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache
-from analysis.calibration.objective import _Objective, _Space
+from analysis.calibration.objective import _Objective, _Space, tail_mask
 from analysis.calibration.profile import interval_entry, seed_profile, thresholds
 from analysis.calibration.target import as_target
 from splitbase.files import json_clean
@@ -174,7 +174,7 @@ class _Depth:
         self.name = jt.name or f"target{k}"
         data = validate_curve(target.curve, self.name)
         g = data["gamma"]
-        tail = data[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
+        tail = data[tail_mask(g)]
         self.w_s = float(jt.w_stationary_d) if jt.w_stationary_d else float(tail["w"].mean())
         res, _ = draws(target, cfg, jt.w_stationary_d)
         self.ws_err = stationary_error(data, res, self.w_s, target.n_realizations)
@@ -183,8 +183,8 @@ class _Depth:
         if len(self.data) < 5:
             raise ValueError(f"{self.name}: fewer than 5 points at gamma >= {cfg.gamma_min:g}")
         self.H = h
-        self.obj = _Objective(self.data, self.w_s, cfg, cache, progress, cover=cover)
-        self.obj.g_tail = self.g_tail
+        self.obj = _Objective(self.data, self.w_s, cfg, cache, progress, cover=cover,
+                              g_tail=self.g_tail)
         n_par = 1 + int(cfg.fit_strain_scale)
         self.dof = max(len(self.data) - n_par, 1)
         self.tab: dict[int, dict] = {}
@@ -195,11 +195,10 @@ class _Depth:
         """The shape χ² (min over s), s and w̃_s of the lattice's curves on the ratio grid."""
         prof = [self.obj.profile(m) for m in curves]  # (each curve's χ² is cheap: no run)
         # the model's amplitude at the data's tail strains (as in the single calibration)
-        tail = [float(np.mean(m.shape_at(self.g_tail, p[1])[0])) for m, p in zip(
-            curves, prof, strict=True)]
         self.tab[H] = {"chi2": np.array([p[0] for p in prof]),
                        "s": np.array([p[1] for p in prof]),
-                       "ws": np.array([m.w_s * f for m, f in zip(curves, tail, strict=True)]),
+                       "ws": np.array([self.obj.amplitude(m, p[1]) for m, p in zip(
+                           curves, prof, strict=True)]),
                        "ws_err": np.array([m.w_s_err for m in curves])}
 
     def scale(self) -> float:
@@ -241,7 +240,7 @@ class _Depth:
             for seed in range(cfg.seed + 1, cfg.seed + 1 + cfg.n_seed_boot):
                 c2 = self.obj.chi2(H, float(r[k]), cfg.gamma0, seed=seed)
                 m, s = self.obj.last_curve, self.obj.rows[-1]["strain_scale"]
-                ws = m.w_s * float(np.mean(m.shape_at(self.g_tail, s)[0]))
+                ws = self.obj.amplitude(m, s)
                 vals.append((c2, float(self.height(H, ws, m.w_s_err)[0])))
             seeds.append(vals)
         mean, self.allowance = seed_profile(best, seeds, c)

@@ -59,13 +59,32 @@ from scipy import optimize
 from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.model import ModelCurve, _band_params, model_curve
 
-__all__ = ["POOL_HALF", "pooled_variance"]
+__all__ = ["POOL_HALF", "pooled_variance", "tail_mask"]
 
 #: Neighbours on each side whose ``w_err²`` the χ²'s variance of a point averages.
 POOL_HALF = 5
 
 #: Grid points of the strain-scale scan per model curve, and most refinement evaluations.
 _N_SCALE, _MAXITER_SCALE = 41, 25
+
+
+def tail_mask(gamma) -> np.ndarray:
+    """The points in the last third of the γ range, where the data's stationary width w_s is
+    measured (the mean w there) and so where the model is normalised (:attr:`_Objective.g_tail`).
+
+    Parameters
+    ----------
+    gamma : array_like, shape (n,)
+        Strains of a curve (any order).
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (n,)
+    """
+    g = np.asarray(gamma, float)
+    if g.size == 0:
+        return np.zeros(0, bool)
+    return g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())
 
 
 def pooled_variance(err, w, half: int = POOL_HALF) -> np.ndarray:
@@ -129,10 +148,12 @@ class _Objective:
     """χ² of the model against the data, counting (and caching) every model evaluation.
 
     ``progress(done, total)`` is called after each evaluation; ``total`` is the expected
-    number (:meth:`expect` revises it stage by stage; exact on the last call).
+    number (:meth:`expect` revises it stage by stage; exact on the last call).  ``g_tail``:
+    the strains where ``w_s`` was measured (:func:`tail_mask` of the whole curve, before
+    ``gamma_min`` cut it); default the last third of ``data``'s own γ range.
     """
 
-    def __init__(self, data, w_s, cfg, cache, progress, cover=None):
+    def __init__(self, data, w_s, cfg, cache, progress, cover=None, g_tail=None):
         self.g = data["gamma"].to_numpy(float)
         self.w = data["w"].to_numpy(float)
         e = data["w_err"].to_numpy(float)
@@ -152,7 +173,8 @@ class _Objective:
         self.cover = float(self.g.max()) if cover is None else float(cover)
         self.rows: list[dict] = []
         self.last_curve: ModelCurve | None = None  # the curve of the last chi2() call
-        self.g_tail = self.g[self.g >= self.g.min() + (2.0 / 3.0) * (self.g.max() - self.g.min())]
+        self.g_tail = (self.g[tail_mask(self.g)] if g_tail is None
+                       else np.asarray(g_tail, float))
         self.n_eval = 0
         self.total = 0
         lo, hi = cfg.strain_scale_bounds
@@ -179,13 +201,24 @@ class _Objective:
             self.progress(self.n_eval, self.total)
         return m
 
-    def tail_norm(self, m: ModelCurve, s: float) -> float:
-        """``1 / f_tail``: the model's mean ``w̃/w̃_s`` over the data's tail strains
-        (:attr:`g_tail`, where ``w_s`` was measured) inverted (module docstring)."""
+    def f_tail(self, m: ModelCurve, s: float) -> float:
+        """``f_tail``: the model's mean ``w̃/w̃_s`` over the data's tail strains
+        (:attr:`g_tail`, where ``w_s`` was measured) at strain scale ``s`` (module
+        docstring); 1 without tail strains or when the mean is not a positive number."""
         if self.g_tail.size == 0:
             return 1.0
-        f_tail = float(np.mean(m.shape_at(self.g_tail, s)[0]))
-        return 1.0 / f_tail if f_tail > 0 and math.isfinite(f_tail) else 1.0
+        f = float(np.mean(m.shape_at(self.g_tail, s, w_s_error=False)[0]))
+        return f if f > 0 and math.isfinite(f) else 1.0
+
+    def tail_norm(self, m: ModelCurve, s: float) -> float:
+        """``1 / f_tail`` (:meth:`f_tail`): the factor of the model's ``w̃/w̃_s``."""
+        return 1.0 / self.f_tail(m, s)
+
+    def amplitude(self, m: ModelCurve, s: float) -> float:
+        """The model's width where the data's ``w_s`` was measured, ``w̃_s · f_tail`` (lattice
+        units, strain scale ``s``): what ``w_s`` is compared with, so a lattice length from the
+        widths is ``w_s / amplitude`` (:meth:`f_tail`)."""
+        return m.w_s * self.f_tail(m, s)
 
     def shape(self, m: ModelCurve, g, s: float) -> tuple[np.ndarray, np.ndarray]:
         """The model's ``w/w_s`` at strains ``g`` and its error, as the data's are measured:

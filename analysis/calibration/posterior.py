@@ -27,7 +27,7 @@ the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_t
 
 Priors: uniform in σ_r/m_r, in log s and over the scanned lattices.  Samples are drawn from the
 grid cells by weight (uniform within a cell); ``a = H/H̃`` (as the profile's; without a height,
-``w_s/w̃_s`` with the stationary width's own error).  With a fitted γ0 the grid has a log γ0
+``w_s/(w̃_s f_tail)`` with the stationary width's own error).  With a fitted γ0 the grid has a log γ0
 axis and χ² is interpolated linearly over the scattered evaluated (σ_r/m_r, log γ0) points
 (:class:`scipy.interpolate.LinearNDInterpolator`).  Intervals: the samples' central 68/95 %
 ranges, one-sided and identifiable by the profile's rules
@@ -55,7 +55,7 @@ from analysis.calibration.config import CalibrationConfig
 from analysis.calibration.coverage import coverage_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache, _band_params, model_curve
-from analysis.calibration.objective import _Objective
+from analysis.calibration.objective import _Objective, tail_mask
 from analysis.calibration.profile import PARAM_DISPLAY, interval_entry, mirrored, thresholds
 
 __all__ = ["Posterior", "posterior"]
@@ -123,12 +123,11 @@ def _curves(res, cfg, obj, cache):
     return out
 
 
-def _tail_shape(obj, m, scales) -> np.ndarray:
-    """Mean ``w̃/w̃_s`` of curve ``m`` at the data's tail strains, per strain scale (the
-    profile's height term compares the data's tail mean with ``w̃_s`` times this)."""
-    if obj.g_tail.size == 0:
-        return np.ones(scales.size)
-    return np.array([float(np.mean(m.shape_at(obj.g_tail, s)[0])) for s in scales])
+def _amplitudes(obj, m, scales) -> np.ndarray:
+    """The model's amplitude ``w̃_s·f_tail`` of curve ``m`` per strain scale
+    (:meth:`_Objective.amplitude`: the profile's height term compares the data's tail mean
+    with it)."""
+    return np.array([obj.amplitude(m, s) for s in scales])
 
 
 def _chi2_grid_1d(obj, cands, ratios, scales):
@@ -146,7 +145,7 @@ def _chi2_grid_1d(obj, cands, ratios, scales):
         for j, s in enumerate(scales):
             F[k, j], FE[k, j] = obj.shape(m, g, s)
             SL[k, j] = m.slope_at(g, s) * obj.tail_norm(m, s)
-    amp = np.array([c[2].w_s * _tail_shape(obj, c[2], scales) for c in cands])
+    amp = np.array([_amplitudes(obj, c[2], scales) for c in cands])
     rel = np.array([c[2].w_s_err / c[2].w_s for c in cands])
     idx = np.clip(np.searchsorted(rr, ratios, side="right") - 1, 0, rr.size - 2)
     t = np.clip((ratios - rr[idx]) / (rr[idx + 1] - rr[idx]), 0.0, 1.0)[:, None, None]
@@ -168,7 +167,7 @@ def _chi2_grid_2d(obj, cands, ratios, lg0, scales):
     [ratio, log γ0], interpolated linearly over the scattered evaluations."""
     pts = np.array([[c[0], math.log(c[1])] for c in cands])
     c2 = np.array([[obj.chi2_at(c[2], s) for s in scales] for c in cands])
-    amp = np.array([c[2].w_s * _tail_shape(obj, c[2], scales) for c in cands])
+    amp = np.array([_amplitudes(obj, c[2], scales) for c in cands])
     rel = np.array([c[2].w_s_err / c[2].w_s for c in cands])
     R, G = np.meshgrid(ratios, lg0, indexing="ij")
     q = np.column_stack([R.ravel(), G.ravel()])
@@ -184,8 +183,7 @@ def _ws_error(res, obj_data) -> float:
     boot = [b["w_stationary_d"] for b in (res.bootstrap or [])]
     if len(boot) >= 2:
         return float(np.std(boot, ddof=1))
-    g = obj_data["gamma"]
-    tail = obj_data["w"][g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]
+    tail = obj_data["w"][tail_mask(obj_data["gamma"])]
     return float(tail.std(ddof=1) / math.sqrt(len(tail))) if len(tail) > 1 else 0.0
 
 
@@ -230,9 +228,8 @@ def posterior(res, curve, config: CalibrationConfig | None = None, cache_dir=Non
     data = full
     if cfg.gamma_min > 0:
         data = full[full["gamma"].to_numpy(float) >= cfg.gamma_min].reset_index(drop=True)
-    obj = _Objective(data, res.w_stationary_d, cfg, cache, None)
-    g = full["gamma"].to_numpy(float)
-    obj.g_tail = g[g >= g.min() + (2.0 / 3.0) * (g.max() - g.min())]  # as the calibration's
+    g = full["gamma"].to_numpy(float)  # normalised at the whole curve's tail, as calibrated
+    obj = _Objective(data, res.w_stationary_d, cfg, cache, None, g_tail=g[tail_mask(g)])
     by_h = _curves(res, cfg, obj, cache)
     lo_s, hi_s = cfg.strain_scale_bounds
     scales = (np.exp(np.linspace(math.log(lo_s), math.log(hi_s), n_scale))
@@ -331,8 +328,8 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
         cols["ws_model"].append(wsm[i, j, k])
     smp = pd.DataFrame({k: np.concatenate(v) for k, v in cols.items()})
     wsm = smp.pop("ws_model")
-    # a = H/H̃ when the height is known (the profile's), else the amplitude w_s/w̃_s with
-    # the stationary width's own error
+    # a = H/H̃ when the height is known (the profile's), else the amplitude's
+    # w_s/(w̃_s f_tail) with the stationary width's own error
     smp["a_d"] = (hd / smp["H_tilde"] if math.isfinite(hd)
                   else (ws + ws_err * rng.standard_normal(len(smp))) / wsm)
     smp["ratio"] = smp["ratio"].clip(*cfg.ratio_bounds)

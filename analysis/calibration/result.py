@@ -48,16 +48,18 @@ class CalibrationResult:
     a_d, a_err_d : float
         Lattice length a in grain diameters and half its 68 % interval (NaN when one-sided).
         With a filling height and a scanned H̃, ``a = H/H̃`` (the height condition exact; the
-        model then predicts w_s = a·w̃_s, tested by the profile's height term); with H̃ fixed,
-        ``a = w_s/w̃_s`` (its error: w̃_s's, w_s's and σ_r/m_r's, in quadrature).
+        model then predicts w_s = a·w̃_s f_tail, tested by the profile's height term); with H̃
+        fixed, ``a = w_s/(w̃_s f_tail)`` (its error: w̃_s's, w_s's and σ_r/m_r's, in
+        quadrature).  ``w̃_s f_tail`` is the model's width where w_s was measured (the mean of
+        w̃ over the data's last third of γ; the profile's ``f_tail``).
     w_stationary_d, w_s_model : float
         Stationary width of the data (d) and of the best model (lattice units).
     w_stationary_err_d : float
         σ of w_s in the height term (bootstrap over realizations, else the tail's w_err taken
         as fully correlated).
     height_d : float
-        Filling height of the cell (d); ``height_mismatch = H̃ · w_s/w̃_s − H`` [d] at the best
-        lattice (how far the amplitude's lattice length is from the height's).
+        Filling height of the cell (d); ``height_mismatch = H̃ · w_s/(w̃_s f_tail) − H`` [d] at
+        the best lattice (how far the amplitude's lattice length is from the height's).
     chi2, dof, chi2_red : float
         χ² with the curve's errors (``weighted``), its degrees of freedom, χ²/dof.
     weighted : bool
@@ -95,7 +97,7 @@ class CalibrationResult:
         ``H_tilde_interval`` ... and ``one_sided``, ``identifiable`` (per parameter).
     profile : pandas.DataFrame
         One row per scanned lattice: ``H_tilde, ratio, gamma0, strain_scale, chi2, w_s_model,
-        w_s_model_err, mismatch_lattice, sigma_mismatch, height_term, chi2_tot, a_d,
+        w_s_model_err, f_tail, mismatch_lattice, sigma_mismatch, height_term, chi2_tot, a_d,
         a_amplitude_d, n_below_first_event, stationary_ok, chi2_tot_seed0, seed_offset,
         refined`` (``chi2_tot`` the mean over the model seeds, ``chi2_tot_seed0`` the fit's seed's,
         ``refined`` False for a lattice the survey excluded: its values are those of the
@@ -238,6 +240,14 @@ class CalibrationResult:
         out["profile"] = self.profile.to_dict("records")
         return json_clean(out)
 
+    def _amplitude_text(self) -> str:
+        """``", w̃_s f_tail = … a"`` at the best lattice ("" when the profile lacks it)."""
+        t = self.profile
+        if t is None or "f_tail" not in t or not (t["H_tilde"] == self.H_tilde).any():
+            return ""
+        f = float(t.loc[t["H_tilde"] == self.H_tilde, "f_tail"].iloc[0])
+        return f", w̃_s f_tail = {self.w_s_model * f:.3f} a (where w_s is measured)"
+
     def summary_lines(self) -> list[str]:
         """Human-readable lines for the CLI: the intervals from the profile (one-sided ones
         said as such), then the fit's diagnostics."""
@@ -277,8 +287,9 @@ class CalibrationResult:
             f"diagnostics: {', '.join(parts)});  {g0}",
             f"strain scale s = {self.strain_scale:.3g}: the model's first event is at γ = "
             f"{self.gamma_first_event:.3g} ({self.n_below_first_event} point(s) below it)",
-            f"w_s = {self.w_stationary_d:.3f} ± {self.w_stationary_err_d:.3f} d = "
-            f"{self.w_s_model:.3f} a at H̃ = {self.H_tilde};  H = {self.height_d:.2f} d",
+            f"w_s = {self.w_stationary_d:.3f} ± {self.w_stationary_err_d:.3f} d; the model's "
+            f"w̃_s = {self.w_s_model:.3f} a{self._amplitude_text()} at H̃ = {self.H_tilde};  "
+            f"H = {self.height_d:.2f} d",
             f"χ² = {self.chi2:.2f} for {self.dof} dof (χ²/dof = {self.chi2_red:.2f}"
             f"{'' if self.weighted else ', unweighted: errors scaled by residuals'});  "
             f"{self.n_eval} model evaluations, {self.cache_hits} from the cache",

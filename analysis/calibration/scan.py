@@ -119,10 +119,11 @@ def _height(m: ModelCurve, H: int, height_d: float, obj, ws_err: float, s: float
     Like is compared with like: the data's w_s is the mean w over the last third of its γ
     range, where the model's transient need not be over (at H̃ = 5 its w̃/w̃_s is still
     0.93-0.98 at γ = 2); so the model's amplitude there, ``w̃_s · f_tail`` with ``f_tail`` the
-    mean of ``w̃/w̃_s`` at the data's tail strains, is what a·(…) must match.
+    mean of ``w̃/w̃_s`` at the data's tail strains (:meth:`_Objective.amplitude`), is what
+    a·(…) must match, and the amplitude's lattice length is ``w_s / (w̃_s · f_tail)``.
     """
     w_s = obj.w_s
-    f_tail = float(np.mean(m.shape_at(obj.g_tail, s)[0])) if obj.g_tail.size else 1.0
+    f_tail = obj.f_tail(m, s)
     ws_model = m.w_s * f_tail
     if not math.isfinite(height_d):
         return {"w_s_model": m.w_s, "w_s_model_err": m.w_s_err, "f_tail": f_tail,

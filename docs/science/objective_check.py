@@ -49,8 +49,8 @@ def main() -> None:
     cache = ModelCache(args.cache)
     tg = synthetic_target(inj, noise, n_real, args.index, cfg, R_truth=2048, cache=cache)
     data, height_d, w_s = _check_inputs(as_target(tg).curve, height_d, None, None)
-    obj = _Objective(_fitted(data, cfg.gamma_min), w_s, cfg, cache, None)
-    obj.g_tail = data["gamma"][_tail(data)].to_numpy(float)
+    obj = _Objective(_fitted(data, cfg.gamma_min), w_s, cfg, cache, None,
+                     g_tail=data["gamma"].to_numpy(float)[_tail(data)])
     print(f"target #{args.index}: H̃ = {h}, σ_r/m_r = {r}, s = {s}; model R = {args.R}, "
           f"{obj.g.size} points")
     print(f"{'H̃':>3} {'σ_r/m_r':>8} {'seed':>4} | {'s':>6} {'former χ²':>9} | {'s':>6} "
