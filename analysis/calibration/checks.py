@@ -3,7 +3,7 @@
 Failures (a :class:`CalibrationError` naming every reason, unless ``allow_unreliable``):
 
 1. **Height inconsistent**: at the profile's best lattice the height condition's mismatch
-   ``H̃ − H·w̃_s/w_s`` exceeds half a row (H̃ is an integer) plus ``height_tolerance_sigma``
+   ``H̃ − H·w̃_s f_tail/w_s`` exceeds half a row (H̃ is an integer) plus ``height_tolerance_sigma``
    of its σ; or ``max_height_mismatch`` of H̃ whatever its σ (a large error must not make any
    depth pass).  A best lattice at a bound of the scanned range is *not* a failure: the
    intervals are then one-sided and the notes say so
@@ -97,8 +97,9 @@ class Verdict:
         """Rule 1: the best lattice misses the height condition by more than half a row plus
         ``k_sigma`` σ of its mismatch, or by more than ``max_fraction`` of H̃ whatever σ is.
 
-        ``mismatch = H̃ − H·w̃_s/w_s`` in rows (a = H/H̃ makes the model predict w_s = a·w̃_s;
-        the mismatch says by how many rows that prediction misses), ``sigma`` its σ.
+        ``mismatch = H̃ − H·w̃_s f_tail/w_s`` in rows (a = H/H̃ makes the model predict
+        w_s = a·w̃_s f_tail, its width where w_s was measured; the mismatch says by how many
+        rows that prediction misses), ``sigma`` its σ.
         """
         if not math.isfinite(mismatch):
             return

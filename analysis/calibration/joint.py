@@ -4,12 +4,12 @@ The band model says the lattice length a and the refresh distribution are proper
 material, not of the cell: cells of depths H_i share them, with ``H̃_i = H_i/a``.
 :func:`calibrate_joint` profiles over a::
 
-    χ²_tot(a, r) = Σ_i  χ²_i(H_i/a, r) / c_i + ((H̃_i − H_i w̃_s(H̃_i, r)/w_s,i) / σ_i)²
+    χ²_tot(a, r) = Σ_i  χ²_i(H_i/a, r) / c_i + ((H̃_i − H_i w̃_s f_tail(H̃_i, r)/w_s,i) / σ_i)²
 
 with, per target, the shape's χ² (profiled over its own strain scale s_i: s is the model's
 displacement per event and absorbs how each run's strain is counted, so it is not shared),
 ``c_i = max(1, min χ²_i/dof_i)`` and the height term of :mod:`~analysis.calibration.profile`.
-H̃_i is not an integer: χ²_i, w̃_s and s_i are interpolated linearly in H̃ between the two
+H̃_i is not an integer: χ²_i, w̃_s f_tail and s_i are interpolated linearly in H̃ between the two
 lattices around it (the model runs on integer lattices only).  σ_r/m_r runs over a grid of
 ``2 n_grid − 1`` points shared by every lattice; the profile in σ_r/m_r at each a is the grid's
 minimum.  γ0 is fixed (not fitted) here.

@@ -660,6 +660,16 @@ def pooled_variance(err, w, half):
     return out
 
 
+def tail_amplitude(m, g_tail, s):
+    """``w̃_s · f_tail``: the model's stationary width times its mean ``w̃/w̃_s`` over the
+    measured strains ``g_tail`` at strain scale ``s`` (linear between events, held beyond the
+    ends; one strain at a time)."""
+    ok = [k for k in range(len(m.w)) if math.isfinite(m.w[k])]
+    xs = [float(m.gamma[k]) for k in ok]
+    f = [m.w[k] / m.w_s for k in ok]
+    return m.w_s * sum(_interp1(g / s, xs, f) for g in g_tail) / len(g_tail)
+
+
 def interpolated_chi2(m0, m1, t, s, gamma, w, w_err, gamma_err, w_s, g_tail=()):
     """χ² of the model curve ``(1 − t) m0 + t m1`` (shape, its error and its slope each
     interpolated) at strain scale ``s`` against ``w`` with errors ``w_err`` (model error
