@@ -198,7 +198,8 @@ def test_paper_table_shows_the_profile_intervals_and_one_sided_bounds():
 def test_height_error_says_what_the_model_spans():
     df, ws = _curve()
     with pytest.raises(CalibrationError, match=r"measured w_s/H = [0-9.]+; over the scanned "
-                       r"H̃ = 4\.\.\d+ the model gives w_s/H = w̃_s/H̃ = [0-9.]+–[0-9.]+"):
+                       r"H̃ = 4\.\.\d+ the model gives w_s/H = w̃_s f_tail/H̃ = "
+                       r"[0-9.]+–[0-9.]+"):
         calibrate(df, height_d=2.0, w_stationary_d=ws, config=CalibrationConfig(**CHEAP))
 
 
