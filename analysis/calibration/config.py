@@ -101,8 +101,8 @@ class CalibrationConfig(ConfigModel):
     max_chi2_red : float
         Largest χ²/dof (weighted by the curve's errors) of a meaningful fit; more is a failure.
     height_tolerance_sigma : float
-        The height condition's mismatch ``H̃ − H·w̃_s f_tail/w_s`` at the best lattice may exceed half
-        a row by this many of its σ before the calibration fails.
+        The height condition's mismatch ``H̃ − H·w̃_s f_tail/w_s`` at the best lattice may
+        exceed half a row by this many of its σ before the calibration fails.
     max_height_mismatch : float
         Largest ``|mismatch| / H̃`` whatever its σ (0.5: a lattice 1.5× or 0.5× the cell's
         depth is no model of it, however uncertain w_s is); more is a failure.

@@ -26,9 +26,10 @@ the likelihood is ``exp(−χ²/(2 c) − ½ (m/σ_m)²)``, the profile's χ²_t
   ``w_stationary_err_d`` (the bootstrap's spread of w_s); none when H̃ was fixed.
 
 Priors: uniform in σ_r/m_r, in log s and over the scanned lattices.  Samples are drawn from the
-grid cells by weight (uniform within a cell); ``a = H/H̃`` (as the profile's; without a height,
-``w_s/(w̃_s f_tail)`` with the stationary width's own error).  With a fitted γ0 the grid has a log γ0
-axis and χ² is interpolated linearly over the scattered evaluated (σ_r/m_r, log γ0) points
+grid cells by weight (uniform within a cell); ``a = H/H̃`` (as the profile's; without a
+height, ``w_s/(w̃_s f_tail)`` with the stationary width's own error).  With a fitted γ0 the
+grid has a log γ0 axis and χ² is interpolated linearly over the scattered evaluated
+(σ_r/m_r, log γ0) points
 (:class:`scipy.interpolate.LinearNDInterpolator`).  Intervals: the samples' central 68/95 %
 ranges, one-sided and identifiable by the profile's rules
 (:func:`~analysis.calibration.profile.interval_entry`).
