@@ -29,9 +29,8 @@ Priors: uniform in σ_r/m_r, in log s and over the scanned lattices.  Samples ar
 grid cells by weight (uniform within a cell); ``a = H/H̃`` (as the profile's; without a
 height, ``w_s/(w̃_s f_tail)`` with the stationary width's own error).  With a fitted γ0 the
 grid has a log γ0 axis and χ² is interpolated linearly over the scattered evaluated
-(σ_r/m_r, log γ0) points
-(:class:`scipy.interpolate.LinearNDInterpolator`).  Intervals: the samples' central 68/95 %
-ranges, one-sided and identifiable by the profile's rules
+(σ_r/m_r, log γ0) points (:class:`scipy.interpolate.LinearNDInterpolator`).  Intervals:
+the samples' central 68/95 % ranges, one-sided and identifiable by the profile's rules
 (:func:`~analysis.calibration.profile.interval_entry`).
 
 The model curves of one lattice share the calibration's seed (common random numbers), so their
