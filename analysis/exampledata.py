@@ -7,9 +7,14 @@ example finds them from any working directory and from an installed wheel:
     the 9 ``shear_surface.<step>.txt`` frames of a LIGGGHTS run of the preset
     ``tiny_spheres_straight`` (481 spheres, straight cell 6 d × 14 d, H = 5 d; its
     ``README.md`` says how it was made);
+``wgamma_glass_beads_15d.csv``
+    the pooled surface w(γ) of the demo's LIGGGHTS ensemble (4 realizations of
+    ``demo_glass_beads_straight``, H = 15.6 d; the header says how it was made; also
+    ``examples/wgamma_glass_beads_15d.csv``, the README's calibration example);
 ``wgamma_glass_beads_dem.csv``
     the surface w(γ) of a LIGGGHTS run of ``small_glass_beads_straight`` sheared 30 d (H = 8 d;
-    the header says how it was made; also ``examples/wgamma_glass_beads_dem.csv``);
+    the header says how it was made; also ``examples/wgamma_glass_beads_dem.csv``): a cell too
+    shallow for the model, whose calibration fails on the height condition;
 ``contacts_run``
     a run directory of ``tiny_spheres_straight`` with gzip'd grain and contact dumps
     (``tests/data/README.md``; also ``tests/data/contacts_run``).
@@ -23,7 +28,8 @@ from pathlib import Path
 __all__ = ["NAMES", "path"]
 
 #: The shipped data sets (files or directories under ``analysis/data/``).
-NAMES = ("surface_frames", "wgamma_glass_beads_dem.csv", "contacts_run")
+NAMES = ("surface_frames", "wgamma_glass_beads_15d.csv", "wgamma_glass_beads_dem.csv",
+         "contacts_run")
 
 
 def path(name: str) -> Path:

@@ -24,6 +24,7 @@ def test_the_shipped_data_are_what_their_users_read():
     assert len(frames) == 9
     assert (exampledata.path("contacts_run") / "run.json").is_file()
     assert exampledata.path("wgamma_glass_beads_dem.csv").read_text().count("\n") > 100
+    assert exampledata.path("wgamma_glass_beads_15d.csv").read_text().count("\n") > 70
 
 
 def test_an_unknown_data_set_is_refused_with_the_known_names():
