@@ -1,6 +1,8 @@
 """``splitbottom calibrate --quick`` on the shipped DEM example curve writes its files."""
 
 import json
+import re
+import shlex
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,8 @@ import pytest
 from analysis.calibration.config import MIN_H_TILDE
 from analysis.cli import main
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "wgamma_rape_seeds_dem.csv"
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "examples" / "wgamma_rape_seeds_dem.csv"
 
 
 @pytest.mark.slow
@@ -63,17 +66,36 @@ def test_calibrate_quick_on_example(tmp_path, capsys):
     assert again["cache_hits"] == again["n_eval"] and again["ratio"] == summary["ratio"]
 
 
-GLASS = EXAMPLE.parent / "wgamma_glass_beads_dem.csv"
+def readme_calibrate_command() -> list[str]:
+    """The arguments of the README's one ``splitbottom calibrate`` command line ("Five
+    commands"), as a shell splits them."""
+    (line,) = re.findall(r"^splitbottom calibrate .*$", (ROOT / "README.md").read_text(), re.M)
+    return shlex.split(line)[1:]
+
+
+def test_the_usage_page_quotes_the_readme_calibration():
+    line = "splitbottom " + shlex.join(readme_calibrate_command())
+    assert line in (ROOT / "docs" / "usage.rst").read_text()
 
 
 @pytest.mark.slow
 def test_readme_example_succeeds(tmp_path, capsys):
-    """The README's `splitbottom calibrate examples/wgamma_glass_beads_dem.csv -o out/cal
-    --height-d 8` (with --quick here: coarse grid and R): exit 0, reliable, intervals printed,
-    and the profile's 95 % interval of H̃ holds every admissible lattice."""
+    """The README's calibrate command, with its curve from the checkout and ``-o`` in a
+    temporary directory, plus ``--quick`` (coarse grid and R: ~40 s; the full command takes
+    about 8 minutes, too long for the suite): exit 0, reliable, intervals printed, and the
+    profile's 95 % interval of H̃ holds every admissible lattice.
+
+    The full command was run by hand (`splitbottom calibrate examples/wgamma_glass_beads_15d.csv
+    -o out/cal --height-d 15.6`, 472 s on a loaded 2-core machine, model cache cold): exit 0,
+    reliable, H̃ = 10 with 68 % [2.74, 10.7] and 95 % [2.16, 13.1], a = 1.56 d with 68 %
+    [1.46, 5.7] d, σ_r/m_r = 0.600 with 68 % [0.277, 0.753] (one-sided upper), s = 2.28,
+    χ² = 100.0 for 56 dof; none of H̃, a, σ_r/m_r, s identifiable."""
+    args = readme_calibrate_command()
+    assert args[0] == "calibrate" and args.count("-o") == 1
+    args[1] = str(ROOT / args[1])  # the curve, relative to the checkout
+    args[args.index("-o") + 1] = str(tmp_path / "cal")
     out = tmp_path / "cal"
-    rc = main(["calibrate", str(GLASS), "-o", str(out), "--height-d", "8", "--quick",
-               "--no-progress"])
+    rc = main([*args, "--quick", "--no-progress"])
     text = capsys.readouterr().out
     assert rc == 0, text
     summary = json.loads((out / "calibration.json").read_text())
