@@ -84,6 +84,8 @@ def config(args):
     from analysis.calibration import CalibrationConfig
 
     lo = args.H_min or CalibrationConfig.model_fields["H_tilde_range"].default[0]
+    if args.n_seed_boot is None:
+        args.n_seed_boot = CalibrationConfig.model_fields["n_seed_boot"].default
     return CalibrationConfig(R=args.R, n_grid=args.n_grid, H_tilde_range=(lo, args.H_max),
                              n_seed_boot=args.n_seed_boot, gamma_min=args.gamma_min,
                              survey=args.survey, allow_unreliable=True)
@@ -255,7 +257,8 @@ def main(argv=None):
                     "(default 128; quick 64)")
     ap.add_argument("--R-truth", type=int, default=2048, help="paths of the truth curves")
     ap.add_argument("--n-grid", type=int, default=9)
-    ap.add_argument("--n-seed-boot", type=int, default=2)
+    ap.add_argument("--n-seed-boot", type=int, default=None,
+                    help="further model seeds (default: the calibration's own, 8)")
     ap.add_argument("--H-min", type=int, default=None, help="lower end of the scanned H̃ "
                     "range (default: the calibration's own)")
     ap.add_argument("--H-max", type=int, default=14, help="upper end of the scanned H̃ range")

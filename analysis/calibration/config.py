@@ -67,8 +67,14 @@ class CalibrationConfig(ConfigModel):
     seed : int
         Seed of every evaluation (common random numbers).
     n_seed_boot : int
-        Further seeds ``seed + 1 ..`` whose refits at the best lattice give the model-noise
-        spread of σ_r/m_r and of χ²_min (the profile's model-noise allowance; 0 = off).
+        Further seeds ``seed + 1 ..``: every scanned lattice's χ²_tot is their mean at the
+        lattice's best point and their spread is the profile's model-noise allowance
+        (:func:`~analysis.calibration.profile.seed_profile`); their refits at the best lattice
+        give the model-noise spread of σ_r/m_r (0 = off).  8: with 2 the model's noise made
+        the profile over H̃ so jagged that the H̃ interval, which spans every admissible
+        lattice, covered its truth in 0.83 of 54 injections at 68 % (R = 128); with 8 the
+        allowance halves and the coverage lies in the band (docs/science/calibration.rst,
+        "Coverage").
     H_tilde_range : (int, int)
         Integers the profile over ``H̃`` may scan (``2 <= lo <= hi``, :data:`MIN_H_TILDE`); it
         is scanned whole, up to ``floor(H/d)`` when the filling height is known (a ≥ d).
@@ -141,7 +147,7 @@ class CalibrationConfig(ConfigModel):
     R: int = Field(1024, ge=8, json_schema_extra=_allowed("an integer >= 8"))
     survey: bool = True
     seed: int = Field(0, json_schema_extra=_allowed("an integer"))
-    n_seed_boot: int = Field(3, ge=0, json_schema_extra=_allowed("an integer >= 0"))
+    n_seed_boot: int = Field(8, ge=0, json_schema_extra=_allowed("an integer >= 0"))
     H_tilde_range: tuple[int, int] = Field(
         (MIN_H_TILDE, 40), json_schema_extra=_allowed(
             f"two integers {MIN_H_TILDE} <= lo <= hi (the band model's smallest lattice has "

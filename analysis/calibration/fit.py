@@ -57,7 +57,6 @@ from analysis.calibration.profile import (
     interval_entry,
     profile_intervals,
     refit_allowance,
-    widened,
 )
 from analysis.calibration.result import CalibrationResult
 from analysis.calibration.scan import scan_height
@@ -317,9 +316,12 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     a_amp = best_row["a_amplitude_d"]
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale, allowance)
-    # each at least its curvature error (profile.at_least), σ_r/m_r's widened by the seeds'
-    iv["ratio"] = widened(at_least(iv["ratio"], ratio_err, cfg.ratio_bounds), seed_std,
-                          cfg.ratio_bounds)
+    # each at least its curvature error (profile.at_least).  σ_r/m_r's is no longer widened
+    # by the seed refits' spread of the best ratio besides: the union's thresholds hold the
+    # model's noise already (the allowance), and the two together covered σ_r/m_r in 0.93 of
+    # 27 injections at 68 % against 0.74 without (R = 128, n_seed_boot = 8; docs/science/
+    # calibration.rst, "Coverage")
+    iv["ratio"] = at_least(iv["ratio"], ratio_err, cfg.ratio_bounds)
     if cfg.fit_strain_scale:
         iv["strain_scale"] = at_least(iv["strain_scale"], s_err, cfg.strain_scale_bounds)
     if cfg.fit_gamma0:

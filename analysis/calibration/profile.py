@@ -393,21 +393,6 @@ def at_least(entry: dict, sigma: float, bounds) -> dict:
     return interval_entry(b, out["68"], out["95"], bounds)
 
 
-def widened(entry: dict, sigma: float, bounds) -> dict:
-    """The σ_r/m_r entry with the model-seed spread ``sigma`` of the best ratio added in
-    quadrature to each side (``z`` = 1 and 1.96 σ), clipped to ``bounds``: the profile's
-    Δχ² holds the data's noise, the refits over further model seeds the model's."""
-    if not math.isfinite(sigma) or sigma <= 0:
-        return entry
-    b = entry["best"]
-    out = {}
-    for lev, z in (("68", 1.0), ("95", 1.959963984540054)):
-        lo, hi = entry[f"lo{lev}"], entry[f"hi{lev}"]
-        out[lev] = (max(bounds[0], b - math.hypot(b - lo, z * sigma)),
-                    min(bounds[1], b + math.hypot(hi - b, z * sigma)))
-    return interval_entry(b, out["68"], out["95"], bounds)
-
-
 def at_model_floor(key: str, intervals: dict) -> bool:
     """Whether ``intervals[key]`` (H̃'s, or a's) is one-sided at the band model's smallest
     lattice, :data:`~analysis.calibration.config.MIN_H_TILDE`."""
