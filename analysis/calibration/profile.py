@@ -118,9 +118,13 @@ def _crossings(x: np.ndarray, q: np.ndarray, thr: float) -> tuple[float, float]:
 def _side(lo: float, hi: float, bounds, tol: float = 1e-6) -> str | None:
     """Which side of ``bounds`` the interval [lo, hi] reaches."""
     b_lo, b_hi = bounds
-    span = max(abs(b_hi - b_lo), 1e-12)
-    at_lo = math.isfinite(lo) and lo <= b_lo + tol * span
-    at_hi = math.isfinite(hi) and hi >= b_hi - tol * span
+    # an infinite bound (a's (0, ∞) at a fixed H̃) is never reached, and it must not make the
+    # tolerance of the finite one infinite: relative to the finite bound's size then
+    span = abs(b_hi - b_lo) if math.isfinite(b_hi - b_lo) else max(
+        [abs(b) for b in bounds if math.isfinite(b)] + [1.0])
+    span = max(span, 1e-12)
+    at_lo = math.isfinite(lo) and math.isfinite(b_lo) and lo <= b_lo + tol * span
+    at_hi = math.isfinite(hi) and math.isfinite(b_hi) and hi >= b_hi - tol * span
     return "both" if at_lo and at_hi else "lower" if at_lo else "upper" if at_hi else None
 
 

@@ -181,3 +181,13 @@ def test_noisy_threshold_is_the_quantile_of_chi2_plus_model_noise(allowance):
     else:  # never below χ²₁'s own, never above the sum of the one-sided terms
         t = thresholds(allowance)
         assert 1.0 < t["68"] < 1.0 + allowance and 3.84 < t["95"] < 3.85 + 1.96 * allowance
+
+
+def test_an_infinite_bound_does_not_make_an_interval_one_sided():
+    """a at a fixed H̃ has the range (0, ∞): a two-sided [1.69, 1.95] must not read "a ≤ 1.95,
+    one-sided" (the infinite span made the finite bound's tolerance infinite)."""
+    from analysis.calibration.profile import gaussian_entry
+    e = gaussian_entry(1.82, 0.066, (0.0, math.inf))
+    assert e["one_sided"] is None and e["identifiable"]
+    assert interval_entry(0.0, (0.0, 1.0), (0.0, 2.0), (0.0, math.inf))["one_sided"] == "lower"
+    assert interval_entry(5.0, (4.0, 9.0), (3.0, 1e9), (2.0, math.inf))["one_sided"] is None
