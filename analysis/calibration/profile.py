@@ -118,9 +118,13 @@ def _crossings(x: np.ndarray, q: np.ndarray, thr: float) -> tuple[float, float]:
 def _side(lo: float, hi: float, bounds, tol: float = 1e-6) -> str | None:
     """Which side of ``bounds`` the interval [lo, hi] reaches."""
     b_lo, b_hi = bounds
-    span = max(abs(b_hi - b_lo), 1e-12)
-    at_lo = math.isfinite(lo) and lo <= b_lo + tol * span
-    at_hi = math.isfinite(hi) and hi >= b_hi - tol * span
+    # an infinite bound (a's (0, ∞) at a fixed H̃) is never reached, and it must not make the
+    # tolerance of the finite one infinite: relative to the finite bound's size then
+    span = abs(b_hi - b_lo) if math.isfinite(b_hi - b_lo) else max(
+        [abs(b) for b in bounds if math.isfinite(b)] + [1.0])
+    span = max(span, 1e-12)
+    at_lo = math.isfinite(lo) and math.isfinite(b_lo) and lo <= b_lo + tol * span
+    at_hi = math.isfinite(hi) and math.isfinite(b_hi) and hi >= b_hi - tol * span
     return "both" if at_lo and at_hi else "lower" if at_lo else "upper" if at_hi else None
 
 
@@ -390,21 +394,6 @@ def at_least(entry: dict, sigma: float, bounds) -> dict:
     for lev, z in _Z.items():
         out[lev] = (max(bounds[0], min(entry[f"lo{lev}"], b - z * sigma)),
                     min(bounds[1], max(entry[f"hi{lev}"], b + z * sigma)))
-    return interval_entry(b, out["68"], out["95"], bounds)
-
-
-def widened(entry: dict, sigma: float, bounds) -> dict:
-    """The σ_r/m_r entry with the model-seed spread ``sigma`` of the best ratio added in
-    quadrature to each side (``z`` = 1 and 1.96 σ), clipped to ``bounds``: the profile's
-    Δχ² holds the data's noise, the refits over further model seeds the model's."""
-    if not math.isfinite(sigma) or sigma <= 0:
-        return entry
-    b = entry["best"]
-    out = {}
-    for lev, z in (("68", 1.0), ("95", 1.959963984540054)):
-        lo, hi = entry[f"lo{lev}"], entry[f"hi{lev}"]
-        out[lev] = (max(bounds[0], b - math.hypot(b - lo, z * sigma)),
-                    min(bounds[1], b + math.hypot(hi - b, z * sigma)))
     return interval_entry(b, out["68"], out["95"], bounds)
 
 
