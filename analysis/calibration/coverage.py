@@ -34,12 +34,12 @@ _Z95 = float(stats.norm.ppf(0.975))
 
 #: The 68 % coverage of the profile's and the posterior's intervals as measured by
 #: injection–recovery: 54 targets (H̃ = 4, 6, 10; σ_r/m_r = 0.25, 0.33, 0.4; s = 0.6, 1) on
-#: the demo's γ grid and scatter, R = 128, H̃ scanned 2..14 whole, the model normalised at the
-#: data's tail strains (`splitbottom bench calibration -o DIR --R 128 --H-min 2`, 2026-12-25,
-#: records of commit 0b48797, benchmarks/results/calibration-0b48797efb-20261225T040046Z.json;
+#: the demo's γ grid and scatter, R = 128, n_seed_boot = 8, H̃ scanned 2..14 whole
+#: (`splitbottom bench calibration -o DIR --R 128 --H-min 2`, 2026-12-25, records of commit
+#: 56e4e64, benchmarks/results/calibration-56e4e641f9-20261225T064704Z.json;
 #: :doc:`/science/calibration`, "Coverage").  Binomial σ ≈ 0.06 at 54.
-MEASURED_COV68 = {"a_d": 0.94, "H_tilde": 0.94, "ratio": 0.80, "strain_scale": 0.98}
-MEASURED_COV68_PROFILE = {"a_d": 0.83, "H_tilde": 0.83, "ratio": 0.93, "strain_scale": 0.87}
+MEASURED_COV68 = {"a_d": 0.89, "H_tilde": 0.89, "ratio": 0.81, "strain_scale": 0.91}
+MEASURED_COV68_PROFILE = {"a_d": 0.74, "H_tilde": 0.74, "ratio": 0.76, "strain_scale": 0.63}
 #: How many injections and at which R they were measured (said in the notes).
 MEASURED_AT = "54 injections at R = 128"
 
