@@ -18,10 +18,10 @@
      - 0.38
      - —
      - 3.1
-     - 0.539, ≥ 0.0515 (95 %, one-sided)
+     - 0.539, ≥ 0.0577 (95 %, one-sided)
      - off
-     - 2.6 [1.94, 5.37]
-     - 6 [2.9, 8.03]
+     - 2.6 [1.9, 5.43]
+     - 6 [2.88, 8.22]
      - 2.15, unconstrained in the searched range
      - 1.42
      - 4
@@ -29,15 +29,15 @@
      - 0.33
      - 1
      - 1.95
-     - 0.944, unconstrained in the searched range
+     - 0.944, ≥ 0.182 (95 %, one-sided)
      - off
-     - 1.2, ≥ 1.08 (95 %, one-sided)
-     - 13, ≤ 14.5 (95 %, one-sided)
-     - 1.8, ≥ 0.381 (95 %, one-sided)
+     - 1.2, ≥ 1.07 (95 %, one-sided)
+     - 13, ≤ 14.6 (95 %, one-sided)
+     - 1.8, ≥ 0.436 (95 %, one-sided)
      - 1.1
      - 4
 
-- silica gel beads: demo_glass_beads_straight (the glass beads of calib_glass_beads_straight: spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 2.5; fitted from γ ≥ 0.05), 4 realizations; splitbottom calibrate demo_out/dem/demo_glass_beads_straight -o cal/beads15 (2026-12-25, the model normalised at the data's tail strains, every lattice H̃ = 2 … 15 scanned)
-- corundum: corundum_h15_s30 (irregular 4-sphere clumps, H/d = 15.6, straight cell, 30 d of drive, γ up to 3.2; a case file of the corundum preset's material), 4 realizations; splitbottom calibrate ENSEMBLE -o cal/corundum15 --gamma-min 0.1 (2026-12-25, the model normalised at the data's tail strains, every lattice H̃ = 2 … 15 scanned)
+- silica gel beads: demo_glass_beads_straight (the glass beads of calib_glass_beads_straight: spheres, H/d = 15.6, straight cell 5 × 36 d, γ up to 2.5; fitted from γ ≥ 0.05), 4 realizations; splitbottom calibrate demo_out/dem/demo_glass_beads_straight -o cal/beads15 (2026-12-25, every lattice H̃ = 2 … 15 scanned, 8 model seeds per lattice)
+- corundum: corundum_h15_s30 (irregular 4-sphere clumps, H/d = 15.6, straight cell, 30 d of drive, γ up to 3.2; a case file of the corundum preset's material), 4 realizations; splitbottom calibrate ENSEMBLE -o cal/corundum15 --gamma-min 0.1 (2026-12-25, every lattice H̃ = 2 … 15 scanned, 8 model seeds per lattice)
 
-The paper's comparison: a_beads / a_corundum = 2.17, 95 % box [0.19, 6.14] (coverage ≥ 90 %; 68 % box [1.11, 4.67]); the paper's 1.59 lies inside it. Not determined by the data: its lower (corundum's a at H/2) end is the band model's smallest lattice (H̃ = 2), not a bound the data set.
+The paper's comparison: a_beads / a_corundum = 2.17, 95 % box [0.19, 6.13] (coverage ≥ 90 %; 68 % box [1.49, 4.72]); the paper's 1.59 lies inside it. Not determined by the data: its lower (corundum's a at H/2) end is the band model's smallest lattice (H̃ = 2), not a bound the data set.
