@@ -55,8 +55,8 @@ def add_fit_args(p, several: bool = False) -> None:
                         "exclude)")
     g.add_argument("--seed", type=int, help="seed of all evaluations (default 0)")
     g.add_argument("--seed-boot", type=int,
-                   help="refits with N further seeds for the model-noise spread (default 3, "
-                        "quick 0)")
+                   help="N further model seeds: every lattice's χ²_tot is their mean and "
+                        "their spread the model-noise allowance (default 8, quick 0)")
     g.add_argument("--unweighted", action="store_true",
                    help="ignore w_err: σ_i = 1 and errors scaled by the residuals (when the "
                         "per-fit errors understate the frame-to-frame scatter)")
