@@ -38,7 +38,6 @@ open in ParaView.
 
 from __future__ import annotations
 
-import os
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -57,7 +56,7 @@ from analysis.observables.transient import keep_types
 from dem_cases.ensemble import is_ensemble_dir
 from dem_cases.ensembledir import EnsembleDir
 from splitbase.extras import optional
-from splitbase.files import atomic_write_text
+from splitbase.files import atomic_save, atomic_write_text
 from splitbase.provenance import provenance
 
 __all__ = ["FORMATS", "PARTS", "STRESS_NAMES", "GrainFrame", "RunExport", "export",
@@ -463,14 +462,8 @@ def _grouped(entries, fields: str | None, prefix: str = "", group: str = "", bas
 
 
 def _save(mesh, path: Path) -> None:
-    """``mesh.save(path)`` through a temporary name in the same directory, renamed into place
-    (a reader, or an interrupted export, never leaves half a file under the final name)."""
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        mesh.save(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """``mesh.save(path)`` atomically (:func:`splitbase.files.atomic_save`)."""
+    atomic_save(path, mesh.save)
 
 
 def export(target, out_dir, fmt: str = "vtp", every: int = 1, with_fields: bool = True,

@@ -48,6 +48,20 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         raise
 
 
+def atomic_save(path: str | os.PathLike, save) -> None:
+    """Write ``path`` through ``save(tmp)`` (a library's own writer, e.g. pyvista's
+    ``mesh.save``) into a temporary name in the same folder, renamed into place: a reader, or
+    an interrupted write, never leaves half a file under the final name.  The temporary name
+    keeps ``path``'s suffix, which such writers read the format from."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """:func:`atomic_write_bytes` of ``text`` encoded as UTF-8."""
     atomic_write_bytes(path, text.encode("utf-8"))

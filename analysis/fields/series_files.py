@@ -28,7 +28,6 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +38,7 @@ from analysis.export import fields_grid, write_pvd
 from analysis.export_parts import stamp
 from analysis.fields.names import STRESS_FIELDS, csv_column
 from analysis.fields.windows import FieldSeries, windows_summary
-from splitbase.files import atomic_write_text
+from splitbase.files import atomic_save, atomic_write_text
 
 __all__ = ["series_plot", "write_field_series"]
 
@@ -112,13 +111,8 @@ def _case_hash(series: FieldSeries) -> str | None:
 
 
 def _save(mesh, path: Path) -> None:
-    """``mesh.save`` through a temporary name renamed into place (no half file)."""
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-    try:
-        mesh.save(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """``mesh.save(path)`` atomically (:func:`splitbase.files.atomic_save`)."""
+    atomic_save(path, mesh.save)
 
 
 def write_field_series(series: FieldSeries, out_dir) -> list[Path]:
