@@ -42,21 +42,25 @@ def _notice(name: str, what: str) -> None:
 
 
 def _decompressobj():
-    """A gzip stream decompressor: ISA-L's (``isal``, ~2.5x zlib) or zlib's."""
+    """A gzip stream decompressor: ISA-L's (``isal``, ~2.5x zlib) or zlib's.
+
+    ISA-L's through ``igzip_lib.IgzipDecompressor``, which releases the GIL while it inflates
+    (``isal_zlib.decompressobj`` holds it), so that other threads run meanwhile.
+    """
     try:
-        from isal import isal_zlib
+        from isal import igzip_lib
     except ImportError:
         _notice("isal", "gzip dumps are inflated with zlib, ~2.5x slower")
         return zlib.decompressobj(wbits=31)
-    return isal_zlib.decompressobj(31)
+    return igzip_lib.IgzipDecompressor(flag=igzip_lib.DECOMP_GZIP)
 
 
 def _inflate_errors():
     try:
-        from isal import isal_zlib
+        from isal import igzip_lib, isal_zlib
     except ImportError:
         return (zlib.error,)
-    return (zlib.error, isal_zlib.error)
+    return (zlib.error, isal_zlib.error, igzip_lib.IsalError)
 
 
 def is_gzip(path) -> bool:
@@ -71,8 +75,8 @@ def open_dump(path):
 def chunks(path, size=CHUNK):
     """Yield the (uncompressed) content of a plain or gzip file in pieces of about ``size``.
 
-    For gzip, the stream is decompressed with :mod:`zlib` (multi-member files included) so
-    that a file cut short -- a run killed while writing -- yields everything up to the cut
+    For gzip, the stream is decompressed by :func:`_decompressobj` (multi-member files
+    included; the GIL released with ``isal``) so that a file cut short -- a run killed while writing -- yields everything up to the cut
     instead of raising like :class:`gzip.GzipFile`.
     """
     with open(path, "rb") as fh:
@@ -101,7 +105,7 @@ def chunks(path, size=CHUNK):
                     dec = _decompressobj()
                 else:
                     raw = b""
-        tail = dec.flush()
+        tail = dec.flush() if hasattr(dec, "flush") else b""  # igzip's keeps nothing back
         if tail:
             yield tail
 
