@@ -18,14 +18,20 @@ directory, then in the same run times
    >= 0.85x the faster inflater alone;
 7. random access inside the ``.gz``: a middle frame from the seek index of a closed (then
    reopened) trajectory against inflating the stream from its start up to that frame;
+8. where one frame's time goes (one thread): the kernel tokenizing only, + the float
+   conversion, + the ordering by id, + reading the text (``read_frame``);
+9. with ``--run-dir``: ``analyze`` of a copy of a real run directory with the reader asked for
+   all columns against only the columns analyze uses, and the reading alone both ways;
 
-and reports MB/s (file bytes / wall time; best of ``--repeat``), and the peak traced memory
+and reports MB/s (file bytes / wall time; best of ``--repeat`` rounds, each running every
+reader once in turn, so that the machine's load hits them alike), and the peak traced memory
 (tracemalloc) while streaming the first frames and all frames, which must not grow with the
 number of frames, and the resident memory added by streaming the ``.gz``.  The values read
 are checked against numpy.loadtxt.  Every printed figure is also written as JSON under
 ``benchmarks/results/`` (see ``_results.py``).
 
-Usage: ``splitbottom bench read [--quick] [--size-mb 120] [--file DUMP] [--repeat 3]``
+Usage: ``splitbottom bench read [--quick] [--size-mb 120] [--file DUMP] [--repeat 3]
+[--run-dir RUN]``
 """
 
 from __future__ import annotations
@@ -129,6 +135,22 @@ def pandas_all(path, usecols=None):
     return out
 
 
+def interleaved(fns, repeat):
+    """Best wall and CPU time of each callable of ``fns`` (name -> callable) over ``repeat``
+    rounds, each round running every callable once in turn (so that a change of the machine's
+    load hits all of them alike): name -> (wall, cpu)."""
+    wall = {k: [] for k in fns}
+    cpu = {k: [] for k in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            gc.collect()
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
+    return {k: (min(wall[k]), min(cpu[k])) for k in fns}
+
+
 def best_time(fn, repeat):
     """Best wall time and best CPU time (this process) of ``repeat`` runs, and the result."""
     wall, cpu = [], []
@@ -188,6 +210,8 @@ def _parse(argv):
     p.add_argument("--file", help="time this existing dump custom file instead of a generated one")
     p.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     p.add_argument("--no-loadtxt", action="store_true", help="skip the numpy.loadtxt baseline")
+    p.add_argument("--run-dir", help="also time splitbottom analyze of a copy of this run "
+                                     "directory, all columns against those analyze uses")
     args = p.parse_args(argv)
     if args.quick:
         args.size_mb, args.particles, args.repeat = 1.5, 2000, 1
@@ -214,21 +238,26 @@ def _input(args, tmp):
 
 def _plain(path, mb, args, columns, subset):
     """Sections 1-5 on the plain file: printed table; (figures, all-columns time)."""
-    rows = []
-    t_scan, traj = best_time(lambda: analysis.read(path), args.repeat)
-    n_frames = len(traj)
-    rows.append(("index scan (analysis.read)", t_scan))
-    t_all, _ = best_time(lambda: read_all(path), args.repeat)
-    rows.append((f"analysis.read, all {len(columns)} columns (scan incl.)", t_all))
-    t_one, _ = best_time(lambda: read_all(path, workers=1), args.repeat)
-    rows.append((f"analysis.read, all {len(columns)} columns, 1 thread", t_one))
-    t_sub, _ = best_time(lambda: read_all(path, columns=list(subset)), args.repeat)
-    rows.append((f"analysis.read, {len(subset)} columns ({' '.join(subset)})", t_sub))
+    n_frames = len(analysis.read(path))
     sub_idx = [columns.index(c) for c in subset]
-    t_pd, _ = best_time(lambda: pandas_all(path), args.repeat)
-    rows.append(("pandas.read_csv(engine='c') per frame", t_pd))
-    t_pd4, _ = best_time(lambda: pandas_all(path, usecols=sub_idx), args.repeat)
-    rows.append((f"pandas.read_csv, usecols {len(subset)} columns", t_pd4))
+    names = {
+        "scan": "index scan (analysis.read)",
+        "all": f"analysis.read, all {len(columns)} columns (scan incl.)",
+        "one": f"analysis.read, all {len(columns)} columns, 1 thread",
+        "sub": f"analysis.read, {len(subset)} columns ({' '.join(subset)})",
+        "pd": "pandas.read_csv(engine='c') per frame",
+        "pd4": f"pandas.read_csv, usecols {len(subset)} columns",
+    }
+    timed = interleaved({
+        "scan": lambda: analysis.read(path),
+        "all": lambda: read_all(path),
+        "one": lambda: read_all(path, workers=1),
+        "sub": lambda: read_all(path, columns=list(subset)),
+        "pd": lambda: pandas_all(path),
+        "pd4": lambda: pandas_all(path, usecols=sub_idx),
+    }, args.repeat)
+    t_all, t_one, t_sub, t_pd = timed["all"], timed["one"], timed["sub"], timed["pd"]
+    rows = [(names[k], timed[k]) for k in names]
     t_lt = None
     if not args.no_loadtxt:
         t_lt, _ = best_time(lambda: loadtxt_all(path), 1)
@@ -236,7 +265,7 @@ def _plain(path, mb, args, columns, subset):
         t_lt4, _ = best_time(lambda: loadtxt_all(path, usecols=sub_idx), 1)
         rows.append((f"numpy.loadtxt, usecols {len(subset)} columns (1 run)", t_lt4))
 
-    print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} "
+    print(f"\nfile: {mb:.1f} MB, {n_frames} frames; best of {args.repeat} interleaved rounds "
           f"(loadtxt: 1 run); python {sys.version.split()[0]}, numpy {np.__version__}, "
           f"{os.cpu_count()} cpus")
     print("MB/s = file MB / time; 'cpu' uses this process's CPU time (robust to a loaded "
@@ -265,6 +294,99 @@ def _plain(path, mb, args, columns, subset):
     fig["subset_speedup_wall"] = t_all[0] / t_sub[0]
     fig["subset_speedup_cpu"] = t_all[1] / t_sub[1]
     return fig, t_all, n_frames
+
+
+def _profile(path, rounds=25):
+    """Where one frame's time goes: the kernel tokenizing only (every field skipped), parsing
+    every field in file order (+ float conversion), the fused frame kernel (+ ordering by id
+    and the int64 split), and ``read_frame`` (+ reading the text, the Python around it);
+    interleaved rounds on one frame of the middle, best of each."""
+    from analysis.io import _tokenize
+    from analysis.io.frame import INT_COLUMNS
+
+    reader = analysis.read(path).reader
+    i = reader.n_frames // 2
+    fi = reader.index(i)
+    raw = reader._raw(fi)
+    nb, ncols, n = raw.size - 1, len(fi.columns), fi.n
+    every = np.arange(ncols, dtype=np.int64)
+    none = np.full(ncols, -1, dtype=np.int64)
+    is_int = np.array([c in INT_COLUMNS for c in fi.columns])
+    out = np.empty((ncols, n))
+    scratch, slots = np.empty((ncols, n)), np.empty(5 * n + 1, dtype=np.int64)
+    id_slot = fi.columns.index("id") if "id" in fi.columns else -1
+
+    def fused():
+        out_f = np.empty((int((~is_int).sum()), n))
+        out_i = np.empty((int(is_int.sum()), n), dtype=np.int64)
+        _tokenize.parse_frame(raw, n, ncols, every, id_slot, is_int, scratch, slots, out_f,
+                              out_i, _tokenize._POW10)
+
+    steps = {
+        "tokenize only (every field skipped)":
+            lambda: _tokenize.parse_block(raw, n, ncols, none, out, _tokenize._POW10),
+        "+ float conversion (file order)":
+            lambda: _tokenize.parse_block(raw, n, ncols, every, out, _tokenize._POW10),
+        "+ order by id, int64 split (parse_frame)": fused,
+        "+ read the text, Python (read_frame)": lambda: reader.read_frame(i),
+    }
+    timed = interleaved(steps, rounds)
+    print(f"\none frame ({nb / 1e6:.2f} MB, {n} rows), one thread, best of {rounds} interleaved:")
+    rows = []
+    for name, (w, _) in timed.items():
+        print(f"  {name:44s} {w * 1e3:6.2f} ms {nb / w / 1e6:7.0f} MB/s")
+        rows.append({"step": name, "ms": w * 1e3, "mb_per_s": nb / w / 1e6})
+    return rows
+
+
+def _run_dir(run_dir, repeat):
+    """``analyze`` of a copy of a real run directory, the reader asked for all columns (as
+    analyze does) against only those analyze uses (the velocities dropped: analyze checks
+    them for NaN only), interleaved; and the reading alone, both ways."""
+    import shutil
+    import unittest.mock
+
+    import analysis.pipelines.analyze as pipeline
+    from analysis.io.rundir import find_inputs
+
+    src = Path(run_dir)
+    with tempfile.TemporaryDirectory(prefix="bench_read_run_") as tmp:
+        run = Path(tmp) / src.name
+        shutil.copytree(src, run, ignore=shutil.ignore_patterns("analysis", "restart"))
+        dumps = find_inputs(run)[0]
+        columns = analysis.read(dumps).columns
+        used = [c for c in columns if c not in ("vx", "vy", "vz")]
+        mb = sum(p.stat().st_size for p in analysis.read(dumps).reader.paths) / 1e6
+
+        def analyze(cols):
+            def run_it():
+                read = pipeline.read
+                with unittest.mock.patch.object(  # the reader asked for ``cols`` only
+                        pipeline, "read", lambda *a, **k: read(*a, columns=cols, **k)):
+                    pipeline.analyze_dumps(run, out=Path(tmp) / "out", overwrite=True)
+            return run_it
+
+        def read_only(cols):
+            return lambda: [f.n for f in analysis.read(dumps, columns=cols)]
+
+        analyze(None)()  # warm: numba, matplotlib
+        timed = interleaved({"analyze, all columns": analyze(None),
+                             f"analyze, {len(used)} columns": analyze(used),
+                             "read only, all columns": read_only(None),
+                             f"read only, {len(used)} columns": read_only(used)}, repeat)
+    names = list(timed)
+    print(f"\nrun directory {src} ({mb:.1f} MB of grain dumps, {len(columns)} columns); "
+          f"best of {repeat} interleaved:")
+    for name in names:
+        print(f"  {name:32s} {timed[name][0]:7.3f} s wall {timed[name][1]:7.3f} s cpu")
+    a_all, a_sub, r_all, r_sub = (timed[k][0] for k in names)
+    print(f"analyze: {a_all:.2f} s with all columns, {a_sub:.2f} s with {len(used)}: "
+          f"{a_all / a_sub:.3f}x; reading is {r_all / a_all:.1%} of analyze, the columns save "
+          f"{r_all - r_sub:.3f} s of it")
+    return {"run_dir": str(src), "dump_mb": mb, "columns_all": list(columns),
+            "columns_used": used, "repeat": repeat,
+            **{name: {"wall_s": w, "cpu_s": c} for name, (w, c) in timed.items()},
+            "analyze_speedup": a_all / a_sub, "read_share_of_analyze": r_all / a_all}
 
 
 def _inflaters(gz):
@@ -312,12 +434,11 @@ def _gzip(path, tmp, mb, args, columns, subset, t_all):
     gz_mb, took = gz.stat().st_size / 1e6, time.perf_counter() - t0
     print(f"\ngzip: {gz_mb:.1f} MB compressed (level 1, {took:.1f} s); MB/s of uncompressed "
           f"bytes")
-    timed = [(f"{name} alone", best_time(fn, args.repeat)[0])
-             for name, fn in _inflaters(gz).items()]
-    g_all, _ = best_time(lambda: read_all(gz), args.repeat)
-    g_sub, _ = best_time(lambda: read_all(gz, columns=list(subset)), args.repeat)
-    timed += [(f"analysis.read .gz, all {len(columns)} columns", g_all),
-              (f"analysis.read .gz, {len(subset)} columns", g_sub)]
+    fns = {f"{name} alone": fn for name, fn in _inflaters(gz).items()}
+    fns[f"analysis.read .gz, all {len(columns)} columns"] = lambda: read_all(gz)
+    fns[f"analysis.read .gz, {len(subset)} columns"] = lambda: read_all(gz, columns=list(subset))
+    timed = list(interleaved(fns, args.repeat).items())
+    g_all = timed[-2][1]
     rows = [_row(name, t, mb) for name, t in timed]
     floor = {name: t for name, t in timed if name.endswith(" alone")}
     fastest = min(floor, key=lambda k: floor[k][0])
@@ -433,9 +554,13 @@ def main(argv=None) -> int:
         columns = analysis.read(path).columns
         subset = SUBSET if set(SUBSET) <= set(columns) else columns[:4]
         plain, t_all, n_frames = _plain(path, mb, args, columns, subset)
+        profile = _profile(path, 5 if args.quick else 25)
         gz = _gzip(path, tmp, mb, args, columns, subset, t_all)
         memory = _memory(path, mb, n_frames)
-    figures = {"input": source, "plain": plain, "gzip": gz, "memory": memory}
+    figures = {"input": source, "plain": plain, "profile": profile, "gzip": gz,
+               "memory": memory}
+    if args.run_dir:
+        figures["run_dir"] = _run_dir(args.run_dir, args.repeat)
     out = write_result("read", figures, args=args, quick=args.quick, started=started)
     print(f"results: {out}", file=sys.stderr)
     if memory["growth"] > 1.5:
