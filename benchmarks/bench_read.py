@@ -554,7 +554,7 @@ def main(argv=None) -> int:
         columns = analysis.read(path).columns
         subset = SUBSET if set(SUBSET) <= set(columns) else columns[:4]
         plain, t_all, n_frames = _plain(path, mb, args, columns, subset)
-        profile = _profile(path, 5 if args.quick else 25)
+        profile = _profile(path, 3 if args.quick else 25)
         gz = _gzip(path, tmp, mb, args, columns, subset, t_all)
         memory = _memory(path, mb, n_frames)
     figures = {"input": source, "plain": plain, "profile": profile, "gzip": gz,

@@ -76,8 +76,9 @@ def chunks(path, size=CHUNK):
     """Yield the (uncompressed) content of a plain or gzip file in pieces of about ``size``.
 
     For gzip, the stream is decompressed by :func:`_decompressobj` (multi-member files
-    included; the GIL released with ``isal``) so that a file cut short -- a run killed while writing -- yields everything up to the cut
-    instead of raising like :class:`gzip.GzipFile`.
+    included; the GIL released with ``isal``) so that a file cut short -- a run killed while
+    writing -- yields everything up to the cut instead of raising like
+    :class:`gzip.GzipFile`.
     """
     with open(path, "rb") as fh:
         if fh.read(2) != GZIP_MAGIC:

@@ -28,5 +28,8 @@ def test_bench_read_quick(bench_results):
     assert gz["all_vs_fastest_inflater"] > 0 and gz["random_frame_ms"] > 0
     assert gz["sequential_to_frame_ms"] > 0
     assert plain["speedup_over_pandas_wall"] > 0 and plain["threads"] >= 1
+    steps = [r["step"] for r in rec["figures"]["profile"]]  # the kernel's steps, cumulative
+    assert steps[0].startswith("tokenize only") and steps[-1].endswith("(read_frame)")
+    assert all(r["ms"] > 0 and r["mb_per_s"] > 0 for r in rec["figures"]["profile"])
     memory = rec["figures"]["memory"]  # streaming: the peak does not grow with the frames
     assert 0 < memory["growth"] <= 1.5 and memory["peak_all_mb"] > 0
