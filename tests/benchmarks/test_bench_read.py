@@ -9,6 +9,7 @@ from analysis.cli import main
 pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
+@pytest.mark.slow  # 9 to 17 s on the shared 2-core machine (every section once, loadtxt)
 def test_bench_read_quick(bench_results):
     assert main(["bench", "read", "--quick"]) == 0  # 1: the peak memory grew with the frames
     (path,) = bench_results.glob("read-*-quick.json")
