@@ -9,6 +9,7 @@ from analysis.cli import main
 pytestmark = pytest.mark.usefixtures("bench_results")  # results into tmp_path (conftest)
 
 
+@pytest.mark.slow  # 9 to 17 s on the shared 2-core machine (every section once, loadtxt)
 def test_bench_read_quick(bench_results):
     assert main(["bench", "read", "--quick"]) == 0  # 1: the peak memory grew with the frames
     (path,) = bench_results.glob("read-*-quick.json")
@@ -28,5 +29,8 @@ def test_bench_read_quick(bench_results):
     assert gz["all_vs_fastest_inflater"] > 0 and gz["random_frame_ms"] > 0
     assert gz["sequential_to_frame_ms"] > 0
     assert plain["speedup_over_pandas_wall"] > 0 and plain["threads"] >= 1
+    steps = [r["step"] for r in rec["figures"]["profile"]]  # the kernel's steps, cumulative
+    assert steps[0].startswith("tokenize only") and steps[-1].endswith("(read_frame)")
+    assert all(r["ms"] > 0 and r["mb_per_s"] > 0 for r in rec["figures"]["profile"])
     memory = rec["figures"]["memory"]  # streaming: the peak does not grow with the frames
     assert 0 < memory["growth"] <= 1.5 and memory["peak_all_mb"] > 0
