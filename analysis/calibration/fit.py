@@ -306,8 +306,10 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     n_par = 1 + int(cfg.fit_gamma0) + int(cfg.fit_strain_scale)
     dof = max(obj.g.size - n_par, 1)
     _range_notes(obj, sp, ratio, gamma0, s, notes)
+    # seed refits at the best lattice: for a fixed H̃'s a and allowance only (a profile over
+    # H̃ holds the model's noise in its seeds at every lattice)
     chi2_best, ratio_err, g0_err, s_err, (seed_std, seed_chi2) = errors(
-        obj, sp, H, ratio, gamma0, s, dof, notes)
+        obj, sp, H, ratio, gamma0, s, dof, notes, fixed or not math.isfinite(height_d))
     # scanned: the seeds' spread at every lattice (seed_profile); fixed H̃: the refits'
     allowance = (float(table.attrs["model_allowance"]) if "model_allowance" in table.attrs
                  and not fixed else refit_allowance(seed_chi2, scale))
@@ -321,11 +323,8 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
                             _quote(ratio_err, boot_std(boot, "ratio"), seed_std))
     iv = _intervals(obj, table, points, h_range, fixed, height_d, best_row, a_amp, a_err,
                     scale, allowance)
-    # each at least its curvature error (profile.at_least).  σ_r/m_r's is no longer widened
-    # by the seed refits' spread of the best ratio besides: the union's thresholds hold the
-    # model's noise already (the allowance), and the two together covered σ_r/m_r in 0.93 of
-    # 27 injections at 68 % against 0.74 without (R = 128, n_seed_boot = 8; docs/science/
-    # calibration.rst, "Coverage")
+    # each at least its curvature error (profile.at_least); not widened by the seed refits'
+    # spread: the thresholds hold the model's noise (docs/science/calibration.rst, "Coverage")
     iv["ratio"] = at_least(iv["ratio"], ratio_err, cfg.ratio_bounds)
     if cfg.fit_strain_scale:
         iv["strain_scale"] = at_least(iv["strain_scale"], s_err, cfg.strain_scale_bounds)

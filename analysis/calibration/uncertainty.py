@@ -138,8 +138,13 @@ def _scale_error(obj, H, ratio, gamma0, s_best, ratio_err, scale) -> float:
     return s_best * sig
 
 
-def errors(obj, sp, H, ratio, gamma0, s_best, dof, notes):
+def errors(obj, sp, H, ratio, gamma0, s_best, dof, notes, seed_refits: bool = True):
     """χ² and the errors at the best (H̃, ratio, γ0, s).
+
+    ``seed_refits`` False skips the refits over the further model seeds (their spreads are
+    NaN): with H̃ profiled, the profile's own seeds at every lattice hold the model's noise
+    and nothing else uses the refits, which cost ``n_seed_boot × ~15`` model runs at the best
+    lattice (14 of 239 s of the demo's calibration at R = 1024).
 
     Returns
     -------
@@ -149,11 +154,12 @@ def errors(obj, sp, H, ratio, gamma0, s_best, dof, notes):
     """
     cfg = obj.cfg
     n_err = 9 if cfg.fit_gamma0 else 6  # Hessian or parabola points
-    obj.expect(3 + n_err + cfg.n_seed_boot * (_MAXITER_SEED + 1))
+    obj.expect(3 + n_err + (cfg.n_seed_boot * (_MAXITER_SEED + 1) if seed_refits else 0))
     chi2_best = obj.chi2(H, ratio, gamma0)
     chi2_red = chi2_best / dof
     scale = max(chi2_red, 1.0) if obj.weighted else chi2_red
     ratio_err, gamma0_err = _curvature_errors(obj, sp, H, ratio, gamma0, scale, notes)
     s_err = _scale_error(obj, H, ratio, gamma0, s_best, ratio_err, scale)
-    seed_std, seed_chi2_std = _seed_spread(obj, sp, H, ratio, gamma0, chi2_best)
+    seed_std, seed_chi2_std = (_seed_spread(obj, sp, H, ratio, gamma0, chi2_best)
+                               if seed_refits else (math.nan, math.nan))
     return chi2_best, ratio_err, gamma0_err, s_err, (seed_std, seed_chi2_std)

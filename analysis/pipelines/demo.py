@@ -23,8 +23,8 @@ from dem_cases.runner import run_case
 from splitbase.files import write_json
 from splitbase.provenance import provenance
 
-__all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DemoProgress", "band_reference", "claim_demo",
-           "demo_case", "demo_report", "demo_run_dir", "run_demo"]
+__all__ = ["DEMO_CONFIG", "DEMO_PRESET", "DEMO_R", "DemoProgress", "band_reference", "claim_demo",
+           "demo_case", "demo_options", "demo_report", "demo_run_dir", "run_demo"]
 
 #: The demo's band-model configuration (a small version of examples/band.toml).
 DEMO_CONFIG = {
@@ -34,6 +34,13 @@ DEMO_CONFIG = {
     "run": {"seed": 0},
     "analysis": {"events": "log", "n_events": 150},
 }
+
+#: Realizations per model evaluation of the demo's calibration (``calibrate``'s default is
+#: 1024).  Measured on the demo's ensemble, cold model cache, idle 2-core machine
+#: (``splitbottom calibrate DIR -o OUT --R N``, ``timings`` in calibration.json): 239 s at
+#: 1024 against 87 s at 256, the intervals wider (H̃ 68 % [2.9, 8.2] against [2.5, 10.2]).
+#: Their coverage at 256 is measured as at 128 (docs/science/calibration.rst, "Coverage").
+DEMO_R = 256
 
 Notify = Callable[[str], None]
 
@@ -57,6 +64,14 @@ def band_reference(out: Path, notify: Notify = _quiet, progress=None) -> dict:
     return {"H": brun.H, "R": brun.R, "T": brun.T, "w_s_lattice": st.w,
             "w_s_err_lattice": st.w_err, "stationary_ok": st.ok, "wall_s": res.elapsed_s,
             "files": {k: str(v) for k, v in res.files.items()}}
+
+
+def demo_options(options: FitOptions) -> FitOptions:
+    """The demo's calibration options: ``options`` with ``R =`` :data:`DEMO_R` unless it sets
+    R or asks for the quick settings."""
+    if options.quick or "R" in options.settings:
+        return options
+    return options.model_copy(update={"settings": {**options.settings, "R": DEMO_R}})
 
 
 def demo_run_dir(out: Path, preset: str = DEMO_PRESET) -> Path:
@@ -150,6 +165,7 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
     """
     t_start = time.perf_counter()
     out, options, progress = Path(out), options or FitOptions(), progress or DemoProgress()
+    options = demo_options(options)
     case = demo_case(preset, realizations)
     run_dir = demo_run_dir(out, preset)
     n_real, t_dem = _demo_dem(case, run_dir, out, np, executor, progress, notify)

@@ -21,9 +21,10 @@ status_pipeline = load("analysis.pipelines.status")
 outputs = load("analysis.outputs")
 
 
-def add_fit_args(p, several: bool = False) -> None:
+def add_fit_args(p, several: bool = False, R_default: int = 1024) -> None:
     """Options shared by ``calibrate``, ``compare`` and ``demo`` (``several``: calibrate's
-    ``--height-d`` may be given once per target)."""
+    ``--height-d`` may be given once per target; ``R_default``: the default ``--R`` the help
+    names)."""
     g = p.add_argument_group("calibration")
     if several:
         g.add_argument("--height-d", type=float, action="append",
@@ -47,8 +48,8 @@ def add_fit_args(p, several: bool = False) -> None:
                    help="band-model cell (default: the run's geometry, else straight)")
     g.add_argument("--split-radius-d", type=float,
                    help="cylinder: split radius R_s in d (default: from run.json)")
-    g.add_argument("--R", type=int, help="realizations per model evaluation (default 1024, "
-                                         "quick 96)")
+    g.add_argument("--R", type=int, help=f"realizations per model evaluation (default "
+                                         f"{R_default}, quick 96)")
     g.add_argument("--no-survey", dest="survey", action="store_false", default=None,
                    help="fit every lattice of the H̃ profile in full (default: survey each on "
                         "the coarse σ_r/m_r grid first, fit in full only those it cannot "

@@ -30,6 +30,10 @@ from analysis.cli.commands.calibrate import add_fit_args, fit_options
 from dem_cases.errors import DEMRunError
 from dem_cases.presets import DEMO_PRESET
 
+#: the demo calibration's default R (analysis.pipelines.demo.DEMO_R, which the tests check;
+#: not imported here: the CLI's start stays light)
+DEMO_R = 256
+
 demo_pipeline = load("analysis.pipelines.demo")
 calibration = load("analysis.calibration")
 outputs = load("analysis.outputs")
@@ -122,7 +126,7 @@ def register(sub) -> None:
     p.add_argument("--np", type=int, default=1, help="MPI ranks of the DEM run (default 1)")
     p.add_argument("--realizations", type=int, default=None, metavar="N",
                    help="size of the DEM ensemble (default: the preset's)")
-    add_fit_args(p)
+    add_fit_args(p, R_default=DEMO_R)
     p.add_argument("--strict", action="store_true",
                    help="fail (exit 1) when the calibration is not meaningful; by default the "
                         "demo completes and flags it UNRELIABLE with its reasons")
