@@ -122,7 +122,9 @@ def _ratio_entry(r, hs, q, adm, d, kb, widen):
         out[lev] = (float(np.nanmin(los)), float(np.nanmax(his)))
     e = P.interval_entry(float(t.loc[hs[kb], "ratio"]), out["68"], out["95"], RATIO_BOUNDS)
     e = P.at_least(e, r["at_least"][0], RATIO_BOUNDS)
-    if widen:  # the former rule: the seed refits' spread of the best ratio in quadrature
+    # the former rule: the seed refits' spread of the best ratio in quadrature (profiles
+    # recorded since the refits are skipped for a profiled H̃ have NaN there: a no-op)
+    if widen:
         b, sd = e["best"], float(r.get("ratio_seed_std", math.nan))
         if math.isfinite(sd):
             for lev, z in (("68", 1.0), ("95", 1.96)):
