@@ -189,3 +189,15 @@ def test_calibrate_several_targets_is_the_joint_calibration(tmp_path, capsys):
     rc = main(["calibrate", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o",
                str(tmp_path / "j2"), "--height-d", "8", "--quick", "--no-progress"])
     assert rc == 2 and "one --height-d per target" in capsys.readouterr().err
+
+
+def test_the_help_names_the_configuration_defaults():
+    """--R and --seed-boot say their defaults in words; they must be CalibrationConfig's."""
+    from analysis.calibration import CalibrationConfig
+    from analysis.cli.main import build_parser
+
+    cal = build_parser()._subparsers._group_actions[0].choices["calibrate"]
+    helps = {a.dest: a.help for a in cal._actions}
+    cfg, quick = CalibrationConfig(), CalibrationConfig.quick()
+    assert f"default {cfg.R}, quick {quick.R}" in helps["R"]
+    assert f"default {cfg.n_seed_boot}, quick {quick.n_seed_boot}" in helps["seed_boot"]
