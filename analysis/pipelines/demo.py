@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.calibration import CalibrationConfig
 from analysis.calibration.compare import rms_residual, write_calibration, write_comparison
 from analysis.outputs import open_output
 from analysis.pipelines.analyze import analyze_ensemble, analyze_run, load_target
@@ -180,7 +181,10 @@ def run_demo(out: Path, preset: str = DEMO_PRESET, np: int = 1,
            f"H = {meta.get('height_d', float('nan')):.2f} d")
     notify("[3/4] band model: reference run of the paper's case")
     band = band_reference(out, notify, progress=progress.events)
-    notify("[4/4] calibration of the band model against the DEM w(γ)")
+    R = options.settings.get("R") or (CalibrationConfig.quick() if options.quick
+                                      else CalibrationConfig()).R
+    notify(f"[4/4] calibration of the band model against the DEM w(γ) (R = {R} model paths "
+           f"per evaluation; `splitbottom calibrate` defaults to 1024)")
     cal_dir = out / "calibration"
     t0 = time.perf_counter()
     cal = fit_curve(curve, meta, options, cal_dir, progress=progress.evaluations)
