@@ -38,14 +38,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from analysis.calibration.bootstrap import draws, stationary_error
 from analysis.calibration.config import CalibrationConfig, scan_top
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache
 from analysis.calibration.objective import _Objective, _Space, tail_mask
-from analysis.calibration.profile import interval_entry, seed_profile, thresholds
+from analysis.calibration.profile import interval_entry, noisy_chi2_sf, seed_profile, thresholds
 from analysis.calibration.target import as_target
 from splitbase.files import json_clean
 
@@ -98,7 +97,8 @@ class JointResult:
         Data and the joint model on each target's γ: ``name, gamma, w, w_err, w_model``.
     chi2_tot, chi2_separate, delta_chi2, delta_dof, p_value : float
         The joint minimum, the sum of the separate minima, their difference, its degrees of
-        freedom and p-value.
+        freedom and p-value (of Δχ² against χ² with ``delta_dof`` dof plus the model's noise,
+        normal with σ = ``model_allowance``: :func:`~analysis.calibration.profile.noisy_chi2_sf`).
     one_a_fits : bool
         ``p_value >= 0.05``.
     model_allowance : float
@@ -444,7 +444,8 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
     sep_total = float(sum(row["chi2_tot_separate"] for row in rows))
     delta = max(tmin - sep_total, 0.0)
     ddof = 2 * (len(depths) - 1)
-    p = float(stats.chi2.sf(delta, ddof))
+    # the model's noise of the difference is the joint allowance's, as in the thresholds
+    p = noisy_chi2_sf(delta, ddof, allowance)
     for key, e in ivs.items():
         if e["one_sided"] is not None:
             notes.append(f"{key}: the 95 % interval reaches the {e['one_sided']} bound of "

@@ -91,6 +91,23 @@ def noisy_chi2_quantile(p: float, allowance: float) -> float:
     return float(optimize.brentq(f, lo, hi, xtol=1e-10))
 
 
+def noisy_chi2_sf(x: float, dof: int, allowance: float) -> float:
+    """``P(X + ε ≥ x)``, X ~ χ² with ``dof`` degrees of freedom and ε ~ N(0, A²) (the model's
+    finite-ensemble noise, as in :func:`noisy_chi2_quantile`): ``E_Z[sf(x − A Z)]``, Z
+    standard normal; the survival function is 1 for ``Z > x/A``, which gives ``Φ̄(x/A)``, and
+    the rest is one quadrature (``scipy.integrate.quad``: the kink at ``x/A`` defeats a fixed
+    Gauss–Hermite rule, 1.5 % off at A = 10).  ``A = 0`` gives χ²'s own survival function."""
+    from scipy import integrate, stats
+
+    a, x = float(allowance), float(x)
+    if not a > 0:
+        return float(stats.chi2.sf(x, dof))
+    edge = x / a
+    rest, _ = integrate.quad(lambda z: stats.norm.pdf(z) * stats.chi2.sf(x - a * z, dof),
+                             -np.inf, edge)
+    return float(np.clip(stats.norm.sf(edge) + rest, 0.0, 1.0))
+
+
 def thresholds(allowance: float = 0.0) -> dict:
     """Δχ²_tot of the 68 % and 95 % intervals: the quantiles of the data's Δχ² (χ²₁) plus the
     model's noise of a difference of two lattices' χ²_tot (normal, σ = ``allowance``; 0 =

@@ -191,3 +191,27 @@ def test_an_infinite_bound_does_not_make_an_interval_one_sided():
     assert e["one_sided"] is None and e["identifiable"]
     assert interval_entry(0.0, (0.0, 1.0), (0.0, 2.0), (0.0, math.inf))["one_sided"] == "lower"
     assert interval_entry(5.0, (4.0, 9.0), (3.0, 1e9), (2.0, math.inf))["one_sided"] is None
+
+
+def test_the_noisy_chi2_survival_function_is_that_of_chi2_plus_normal_noise():
+    """noisy_chi2_sf against draws of X + ε (X ~ χ²_k, ε ~ N(0, A²)); A = 0 is χ²'s own; with
+    one dof it inverts noisy_chi2_quantile."""
+    from scipy import stats as st
+
+    from analysis.calibration.profile import noisy_chi2_quantile, noisy_chi2_sf
+
+    rng = np.random.default_rng(23)
+    n = 200_000
+    for k, a, x in ((2, 0.0, 3.0), (2, 3.0, 6.0), (4, 8.0, 2.0), (2, 12.0, 20.0)):
+        got = noisy_chi2_sf(x, k, a)
+        draws = rng.chisquare(k, n) + a * rng.standard_normal(n)
+        emp = float(np.mean(draws >= x))
+        # 5 binomial σ of the empirical fraction (a false failure ~ 6e-7 per case)
+        assert abs(got - emp) <= 5 * math.sqrt(emp * (1 - emp) / n) + 1e-4, (k, a, x, got, emp)
+    assert noisy_chi2_sf(3.0, 2, 0.0) == pytest.approx(st.chi2.sf(3.0, 2))
+    # (the quantile's fixed Gauss–Hermite rule is 4e-4 off at A = 0.5, where Φ((t − Z²)/A)
+    # is steep; exact to 1e-11 from A = 2)
+    for a, tol in ((0.5, 1e-3), (2.0, 1e-6), (10.0, 1e-6)):
+        for p in (0.6826894921370859, 0.95):
+            assert noisy_chi2_sf(noisy_chi2_quantile(p, a), 1, a) == pytest.approx(1 - p,
+                                                                                 abs=tol)
