@@ -473,6 +473,11 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
             nb = n1 // p.bulk_every - n0 // p.bulk_every if p.bulk_every else 0
             top_col = np.empty((B, n1 - n0), dtype=np.int64)
             bulk_col = np.empty((B, nb, H), dtype=np.int64)
+            # a C-contiguous buffer, copied below: the slice path_cost[r0:r0+B, n0:n1] is
+            # contiguous only when one call covers all T events, and numba compiles the
+            # kernel once per array layout (~40 s each; a warm-up's tiny run had 'C', every
+            # chunked run 'A', so each sweep worker compiled the kernel again)
+            cost = np.empty((B, n1 - n0))
             _events.run_chunk(
                 st["mu"], st["hc"], st["gam"], rng, st["prev_n"], st["prev_z"], st["prev_y"],
                 fac, st["mc"], st["bc"],
@@ -481,8 +486,9 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
                 p.bulk_every, snap_mask, snap_index, snaps,
-                top_col, bulk_col, out["path_cost"][r0 : r0 + B, n0:n1],
+                top_col, bulk_col, cost,
             )  # fmt: skip
+            out["path_cost"][r0 : r0 + B, n0:n1] = cost
             _add_histograms(out["surface"], out["bulk"], top_col, bulk_col, n0, n1,
                             p.bulk_every)
             done_events += B * (n1 - n0)
