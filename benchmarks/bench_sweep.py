@@ -22,12 +22,18 @@ stored with the figures, and so is the CPU steal of each leg (``/proc/stat``: th
 virtual machine's hypervisor gave to other guests).  Speed is printed, never asserted; every
 figure is also written as JSON (``_results.py``).
 
-``--cold``: the first sweep on a fresh install instead.  In an empty ``NUMBA_CACHE_DIR``,
-``splitbottom sweep`` of one band-model point (``--workers`` shards on the embedded cluster),
-then ``splitbottom band run`` of the same configuration (the cache warm by then), then the same
-sweep again: each point's own run time (``run_time_s`` of its ``summary.json``: the simulation
-and the written outputs) and each command's wall time, and the first ratio.  ``--tree DIR``
-runs the commands of another source tree (e.g. main's checkout, to compare side by side).
+``--cold``: the first sweep on a fresh install instead (issue 26's goal: within 1.5x of a
+direct run, both on an empty cache).  Side by side, ``--repeat`` times (the order of the two
+swapped every other time, on a noisy machine): ``splitbottom sweep`` of one band-model point
+(``--workers`` shards on the embedded cluster) in an empty ``NUMBA_CACHE_DIR`` and
+``splitbottom band run`` of the same configuration in another empty one; then both again on
+their now warm caches.  Reported: each command's wall time (what the user waits: start-up,
+compilation, cluster, run, writes, shutdown) and each point's own run time (``run_time_s``
+of its ``summary.json``: the simulation from the point's start, the kernel loading on the
+workers included), the ratios sweep / direct of each, and the best and median over the
+repeats.  ``point_ratio`` keeps the figure of earlier runs: the first sweep's point time
+against the direct run's on a warm cache.  ``--tree DIR`` runs the commands of another source
+tree (e.g. main's checkout, to compare side by side).
 """
 
 from __future__ import annotations
@@ -203,35 +209,69 @@ def _run_time(root: Path) -> float:
     return float(json.loads(summary.read_text())["run_time_s"])
 
 
-def cold(tree: Path, workers: int) -> dict:
-    """The ``--cold`` figures (see the module docstring)."""
+def _pair(tree: Path, root: Path, caches: dict, tag: str, workers: int,
+          direct_first: bool) -> dict:
+    """The sweep and the direct run of one configuration, each on its own cache."""
+    legs = {
+        "sweep": ("sweep", str(root / "sweep.toml"), "-o", str(root / f"sweep-{tag}"),
+                  "--workers", str(workers), "--no-progress"),
+        "direct": ("band", "run", str(root / "band.toml"), "-o", str(root / f"direct-{tag}")),
+    }
+    out = {}
+    for leg in (("direct", "sweep") if direct_first else ("sweep", "direct")):
+        wall = _command(tree, caches[leg], *legs[leg])
+        out[f"{leg}_wall_s"] = wall
+        out[f"{leg}_point_s"] = _run_time(root / f"{leg}-{tag}")
+    out["wall_ratio"] = out["sweep_wall_s"] / out["direct_wall_s"]
+    out["point_ratio"] = out["sweep_point_s"] / out["direct_point_s"]
+    return out
+
+
+def _cold_once(tree: Path, workers: int, direct_first: bool) -> dict:
+    """One repeat of ``--cold``: both commands on empty caches, then on the warm ones."""
     with tempfile.TemporaryDirectory(prefix="bench_cold_") as tmp:
         root = Path(tmp)
-        cache = root / "numba"
+        caches = {"sweep": root / "numba-sweep", "direct": root / "numba-direct"}
         (root / "band.toml").write_text(COLD_MODEL)
         model = COLD_MODEL.replace("[model]", "[band.model]").replace("[run]", "[band.run]")
         (root / "sweep.toml").write_text(f"[sweep]\nshards = {workers}\n{model}")
-        print(f"first sweep on an empty numba cache ({tree}): one band point, {workers} workers")
-        sweep_wall = _command(tree, cache, "sweep", str(root / "sweep.toml"), "-o",
-                              str(root / "sweep"), "--workers", str(workers), "--no-progress")
-        sweep_point = _run_time(root / "sweep")
-        direct_wall = _command(tree, cache, "band", "run", str(root / "band.toml"), "-o",
-                               str(root / "direct"))
-        direct_point = _run_time(root / "direct")
-        again_wall = _command(tree, cache, "sweep", str(root / "sweep.toml"), "-o",
-                              str(root / "again"), "--workers", str(workers), "--no-progress")
-        again_point = _run_time(root / "again")
-    fig = {"tree": str(tree), "workers": workers, "sweep_wall_s": sweep_wall,
-           "sweep_point_run_s": sweep_point, "direct_band_run_wall_s": direct_wall,
-           "direct_band_run_s": direct_point, "point_ratio": sweep_point / direct_point,
-           "second_sweep_wall_s": again_wall, "second_sweep_point_run_s": again_point,
-           "load_average_1min": os.getloadavg()[0]}
-    print(f"   band point in the first sweep: {sweep_point:.1f} s (command {sweep_wall:.1f} s); "
-          f"the same `band run` afterwards: {direct_point:.1f} s (command {direct_wall:.1f} s); "
-          f"ratio {sweep_point / direct_point:.2f}; the same sweep again (warm cache): "
-          f"{again_point:.1f} s (command {again_wall:.1f} s); load average "
-          f"{fig['load_average_1min']:.1f}")
-    return fig
+        load = os.getloadavg()[0]
+        cold = _pair(tree, root, caches, "cold", workers, direct_first)
+        warm = _pair(tree, root, caches, "warm", workers, direct_first)
+    return {"direct_first": direct_first, "load_average_1min": load,
+            **{f"cold_{k}": v for k, v in cold.items()},
+            **{f"warm_{k}": v for k, v in warm.items()},
+            "point_ratio": cold["sweep_point_s"] / warm["direct_point_s"]}
+
+
+def cold(tree: Path, workers: int, repeat: int = 2) -> dict:
+    """The ``--cold`` figures (see the module docstring)."""
+    import statistics
+
+    print(f"first sweep against a direct band run, each on an empty numba cache ({tree}): "
+          f"one band point, {workers} workers, {repeat} times")
+    print(f"{'':3}{'cache':6}{'sweep wall':>11}{'direct wall':>12}{'ratio':>7}"
+          f"{'sweep point':>13}{'direct point':>13}{'ratio':>7}{'load':>6}")
+    rows = []
+    for k in range(repeat):
+        row = _cold_once(tree, workers, direct_first=bool(k % 2))
+        rows.append(row)
+        for c in ("cold", "warm"):
+            print(f"{k + 1:<3}{c:6}{row[f'{c}_sweep_wall_s']:10.1f}s"
+                  f"{row[f'{c}_direct_wall_s']:11.1f}s{row[f'{c}_wall_ratio']:7.2f}"
+                  f"{row[f'{c}_sweep_point_s']:12.1f}s{row[f'{c}_direct_point_s']:12.1f}s"
+                  f"{row[f'{c}_point_ratio']:7.2f}{row['load_average_1min']:6.1f}")
+    summary = {"tree": str(tree), "workers": workers, "repeat": repeat}
+    for key in ("cold_wall_ratio", "cold_point_ratio", "warm_wall_ratio", "warm_point_ratio",
+                "point_ratio"):
+        vals = [r[key] for r in rows]
+        summary[f"{key}_best"] = min(vals)
+        summary[f"{key}_median"] = statistics.median(vals)
+    print(f"   first sweep / first band run, wall: best {summary['cold_wall_ratio_best']:.2f}, "
+          f"median {summary['cold_wall_ratio_median']:.2f} (goal <= 1.5); on warm caches: "
+          f"median {summary['warm_wall_ratio_median']:.2f}; the first sweep's point against "
+          f"a warm band run's: median {summary['point_ratio_median']:.2f}")
+    return {"summary": summary, "runs": rows}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -244,13 +284,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cold", action="store_true",
                     help="the first sweep's band point on an empty numba cache against a "
                          "direct band run")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="--cold: times the pair of commands runs (default 2)")
     ap.add_argument("--tree", default=None, help="--cold: the source tree whose commands run "
                     "(default this one)")
     args = ap.parse_args(argv)
     started = datetime.datetime.now(datetime.UTC)
     if args.cold:
         tree = Path(args.tree).resolve() if args.tree else Path(__file__).resolve().parents[1]
-        path = write_result("sweep_cold", {"cold": cold(tree, args.workers)}, args=args,
+        path = write_result("sweep_cold", cold(tree, args.workers, args.repeat), args=args,
                             quick=False, started=started)
         print(f"results: {path}")
         return 0

@@ -44,3 +44,21 @@ def test_a_warm_cache_in_this_process_is_not_cold():
     bandmodel.run(bandmodel.BandParams(H=6, W=9, R=1, T=2), seed=0)
     assert not _cache.cache_is_cold()
     assert not _cache.announce()
+
+
+def test_a_run_in_chunks_calls_the_kernel_the_warm_up_compiled():
+    # bandmodel.warm's tiny runs make one kernel call that covers every event; a real run is
+    # cut into chunks (T larger than one call).  Both must call the ensemble kernel with the
+    # same argument types, one compiled signature: a chunk's slice of the path costs used to
+    # be non-contiguous (numba layout 'A' against the warm-up's 'C'), so every chunked run
+    # after the warm-up compiled the kernel again (~40 s; in a sweep, on every worker).
+    import bandmodel
+    from bandmodel import _events
+
+    p = bandmodel.BandParams(H=6, W=9, R=3, T=12)
+    whole = bandmodel.run(p, seed=0, chunk=p.T)  # one call per batch, as the warm-up's
+    chunked = bandmodel.run(p, seed=0, chunk=5)
+    assert len(_events.run_chunk.signatures) == 1, _events.run_chunk.signatures
+    assert len(_events.prepare.signatures) == 1
+    assert chunked.path_cost.tobytes() == whole.path_cost.tobytes()  # the copy is complete
+    assert chunked.surface_hist.tobytes() == whole.surface_hist.tobytes()
