@@ -22,6 +22,7 @@ one, else ``DIR/.splitbottom-runs.sqlite``.
 
 from __future__ import annotations
 
+import functools
 import json
 import shutil
 import time
@@ -261,15 +262,19 @@ def check_cores(sweep: Sweep, engine=None) -> None:
 
 def kernel_warmup(sweep: Sweep) -> Callable[[], object] | None:
     """What the engine runs here before its workers start: compiling the band-model kernels
-    into the base numba cache when it is cold (:func:`bandmodel.warm.warm_if_cold`), for a
-    sweep with band-model points; None for a sweep of DEM points only.
+    that the sweep's band-model points run into the base numba cache when it is cold
+    (:func:`bandmodel.warm.warm_if_cold` of their parameters), for a sweep with band-model
+    points; None for a sweep of DEM points only.
 
     Every worker starts from a copy of the base cache (:class:`analysis.sweep.engine.
     NumbaCachePlugin`): warmed here once, no worker compiles; cold, each worker compiled the
     kernels itself, at once, and the copies back into the base were lost whenever workers
-    were killed at shutdown.
+    were killed at shutdown.  Only the points' kernels: compiling every kernel
+    (:func:`bandmodel.warm.warm`) took a third longer than a direct ``band run`` compiles.
     """
-    return warm_if_cold if any(p.band is not None for p in sweep.points) else None
+    params = [parse_config(p.band, source=str(sweep.path)).params for p in sweep.points
+              if p.band is not None and p.error is None]
+    return functools.partial(warm_if_cold, params) if params else None
 
 
 def run_sweep(sweep: Sweep, out, engine=None, *, keep_going: bool = False,

@@ -62,3 +62,21 @@ def test_a_run_in_chunks_calls_the_kernel_the_warm_up_compiled():
     assert len(_events.prepare.signatures) == 1
     assert chunked.path_cost.tobytes() == whole.path_cost.tobytes()  # the copy is complete
     assert chunked.surface_hist.tobytes() == whole.surface_hist.tobytes()
+
+
+def test_warm_for_compiles_what_the_runs_call():
+    # a sweep warms only its band points' kernels (bandmodel.warm.warm_for, one realization
+    # and one event per kind of point); the full runs after it then find every kernel
+    # compiled: nothing new for the ensemble kernels in this process
+    import bandmodel
+    from bandmodel import _events
+    from bandmodel.warm import warm_for
+
+    points = [bandmodel.BandParams(H=7, W=9, R=3, T=9, bulk_every=3, zone_stats=True,
+                                   snapshot_events=(0, 4)),
+              bandmodel.BandParams(H=6, W=11, R=2, T=4, refresh="path")]
+    assert warm_for(points) >= 0.0
+    for p in points:
+        bandmodel.run(p, seed=1, chunk=2)
+    assert len(_events.run_chunk.signatures) == 1, _events.run_chunk.signatures
+    assert len(_events.prepare.signatures) == 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from analysis.band.config import parse_config
 from analysis.sweep.runner import run_sweep
 from analysis.sweep.spec import load_sweep
 from tests.support.band_sweep import band_sweep_text
@@ -40,7 +41,10 @@ def test_a_sweep_with_band_points_warms_the_kernels_before_its_workers(tmp_path)
 
     band = tmp_path / "band.toml"
     band.write_text(BAND)
-    assert kernel_warmup(load_sweep(band)) is warm_if_cold
+    sweep = load_sweep(band)
+    warmup = kernel_warmup(sweep)
+    assert warmup.func is warm_if_cold  # only the points' kernels: their parameters
+    assert warmup.args == ([parse_config(p.band, source="x").params for p in sweep.points],)
     dem = tmp_path / "dem.toml"
     dem.write_text('[sweep]\ncase = "tiny_spheres_straight"\n[grid]\n'
                    '"material.friction" = [0.3, 0.4]\n')
