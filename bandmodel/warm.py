@@ -54,7 +54,7 @@ def warm_for(params: Iterable[BandParams]) -> float:
     One tiny ensemble (one realization, one event) per solver, geometry, refresh mode and
     strip-bound regime among ``params``: the kernels' argument types do not depend on the
     sizes, so these compile exactly the signatures the full runs call (:func:`warm` also
-    compiles the other solver's and the single-path kernels, a third more compilation).
+    compiles the single-path kernels' entry points).
 
     Parameters
     ----------

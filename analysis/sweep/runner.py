@@ -269,8 +269,8 @@ def kernel_warmup(sweep: Sweep) -> Callable[[], object] | None:
     Every worker starts from a copy of the base cache (:class:`analysis.sweep.engine.
     NumbaCachePlugin`): warmed here once, no worker compiles; cold, each worker compiled the
     kernels itself, at once, and the copies back into the base were lost whenever workers
-    were killed at shutdown.  Only the points' kernels: compiling every kernel
-    (:func:`bandmodel.warm.warm`) took a third longer than a direct ``band run`` compiles.
+    were killed at shutdown.  Only the points' kernels: every kernel
+    (:func:`bandmodel.warm.warm`) is more than a direct ``band run`` of a point compiles.
     """
     params = [parse_config(p.band, source=str(sweep.path)).params for p in sweep.points
               if p.band is not None and p.error is None]
