@@ -18,6 +18,7 @@ from bandmodel._path import (
     STRIP_SITE_FACTOR,
     cross_init,
     cross_sites_changed,
+    cross_sites_changed_once,
     dijkstra_solve,
     directed_cost,
     path_cost_padded,
@@ -171,6 +172,7 @@ def run_chunk(
         pz = np.empty(L, dtype=np.int64)
         py = np.empty(L, dtype=np.int64)
         stamp = np.zeros((H, W), dtype=np.int64)
+        cmark = np.zeros((H - 1, Wp), dtype=np.int64)  # crossing entries recomputed, by event
         # (sized once: conditional re-assignment of arrays inside prange confuses refcounting)
         nd = H if solver == SOLVER_DIJKSTRA else 1
         nh = 8 * L + 1 if solver == SOLVER_DIJKSTRA else 1
@@ -292,7 +294,7 @@ def run_chunk(
                 if strips:
                     _budget(rowbud[i], sref[i], hci, z, y + 1, c)
                 hci[z, y + 1] = c
-            cross_sites_changed(hci, mci, bci, stale, rz, ry, nref, hrow)
+            cross_sites_changed_once(hci, mci, bci, stale, rz, ry, nref, hrow, cmark, n)
             # --- keep the path for the next upper bound
             for j in range(npath):
                 prev_z[i, j] = pz[j]

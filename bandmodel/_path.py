@@ -213,6 +213,60 @@ def cross_sites_changed(hc, mc, bc, stale, sz, sy, ns, hrow):
 
 
 @njit(**NJIT)
+def cross_sites_changed_once(hc, mc, bc, stale, sz, sy, ns, hrow, mark, tag):
+    """:func:`cross_sites_changed` computing each touched entry once (same results).
+
+    ``mark`` is an (H - 1, W + 2) int64 work array holding, per entry, the last ``tag`` it
+    was recomputed with; ``tag`` must differ from every value in it (e.g. the event number,
+    with ``mark`` zeroed once).  A second recomputation of an entry in the same update finds
+    the value it stored (all half costs changed before the call), so it can neither lower
+    ``bc`` nor raise the entry: skipping it leaves ``mc``, ``bc`` and ``stale`` as they are.
+    Refreshing a path and its neighbours touches most entries three to four times.
+    """
+    H = hc.shape[0]
+    W = hc.shape[1] - 2
+    for j in range(ns):
+        z = sz[j]
+        y = sy[j]
+        # entries touched: (z - 1, y) [steps into (z, y)] and (z, y - 1 .. y + 1)
+        for t in range(4):
+            if t == 0:
+                k = z - 1
+                x = y
+            else:
+                k = z
+                x = y + t - 2
+            if k < 0 or k > H - 2 or x < 1 or x > W or mark[k, x] == tag:
+                continue
+            mark[k, x] = tag
+            h = hc[k + 1, x]
+            m = hc[k, x] + h
+            if x > 1:
+                d = SQ2 * (hc[k, x - 1] + h)
+                m = d if d < m else m
+            if x < W:
+                d = SQ2 * (hc[k, x + 1] + h)
+                m = d if d < m else m
+            old = mc[k, x]
+            mc[k, x] = m
+            if m < bc[k]:
+                bc[k] = m
+            elif m > old and old == bc[k]:
+                stale[k] = True
+    for k in range(H - 1):
+        if stale[k]:
+            best = INF
+            for y in range(1, W + 1):
+                m = mc[k, y]
+                best = m if m < best else best
+            bc[k] = best
+            stale[k] = False
+    hrow[H - 1] = 0.0
+    for k in range(H - 2, -1, -1):
+        hrow[k] = hrow[k + 1] + bc[k]
+
+
+@njit(**NJIT)
 def _extract_tight(g, hc, src, top, yt, pz, py):
     """Path from the source to (top, yt) along tight steps, source first; returns its length.
 

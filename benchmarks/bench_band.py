@@ -20,6 +20,8 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
 3. Run time vs error of the w(γ) curve: the erf width w at a common γ grid against a large
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
+4. The calibration's own runs (H = 4 .. 15, refresh ``path+neighbours``, R = 256): CPU and
+   wall time per event, beside ``--baseline``'s kernel (``--only calibration`` runs it alone).
 
 Every run refreshes the path only (``refresh = "path"``, :data:`REFRESH`): the model's default
 until it became ``"path+neighbours"``, kept here so that the recorded results stay comparable
@@ -53,7 +55,7 @@ from _results import write_result  # noqa: E402
 REFRESH = "path"
 
 
-#: Another tree's band model (``--baseline``), timed beside this one in section 1.
+#: Another tree's band model (``--baseline``), timed beside this one in sections 1 and 4.
 BASELINE = None
 
 
@@ -364,6 +366,61 @@ def wgamma_error(quick):
             "seeds": list(seeds), "table": table}
 
 
+def calibration_cases(quick, repeat=3, Hs=(4, 8, 12, 15)):
+    """Section 4: the calibration's band-model runs (``splitbottom calibrate``'s defaults:
+    refresh ``path+neighbours``, W = 4H, T = 10H events, σ_r/m_r = 0.5, γ0 = 0), R = 256, all
+    numba threads, from the prepared state: process CPU time and wall time per event, best of
+    ``repeat`` interleaved runs; beside the ``--baseline`` tree's kernel when given (the same
+    runs, interleaved; bit-for-bit comparison of the costs and histograms)."""
+    from analysis.calibration.config import CalibrationConfig
+    from analysis.calibration.model import _band_params
+
+    R = 16 if quick else 256
+    cfg = CalibrationConfig()
+    mods = [("this tree", None)] + ([("baseline", BASELINE[0])] if BASELINE else [])
+    print(f"4. the calibration's runs (R = {R}, refresh {cfg.refresh}, W = 4H, T = 10H, "
+          f"{numba.get_num_threads()} threads, best of {repeat} interleaved runs)")
+    print(f"   {'H':>3} {'W':>4} {'T':>4} {'CPU us/event':>13} {'wall us/event':>14}"
+          + (f" {'baseline CPU':>13} {'CPU ratio':>10} {'wall ratio':>11} {'identical':>9}"
+             if BASELINE else ""))
+    table = []
+    for H in Hs:
+        d = _band_params(cfg, H, 0.5, 0.0, 5.0) | {"R": R}
+        if quick:
+            d["T"] = 20
+        p = BandParams.from_dict(d)
+        best, last = {}, {}
+        for name, mod in mods:
+            timed(dataclasses.replace(p, R=2, T=3), 0, mod)  # compile or load
+        for _ in range(repeat):
+            for name, mod in mods:
+                wall, cpu, res = timed(p, 0, mod)
+                last[name] = res
+                b = best.setdefault(name, [np.inf, np.inf])
+                b[0], b[1] = min(b[0], cpu), min(b[1], wall)
+        n = p.R * p.T
+        row = {"H": H, "W": p.W, "T": p.T, "R": p.R,
+               "cpu_us_per_event": best["this tree"][0] / n * 1e6,
+               "wall_us_per_event": best["this tree"][1] / n * 1e6}
+        line = (f"   {H:>3} {p.W:>4} {p.T:>4} {row['cpu_us_per_event']:>13.2f} "
+                f"{row['wall_us_per_event']:>14.2f}")
+        if BASELINE:
+            a, b = last["this tree"], last["baseline"]
+            ident = all(getattr(a, k).tobytes() == getattr(b, k).tobytes()
+                        for k in ("path_cost", "surface_hist"))
+            row |= {"baseline_cpu_us_per_event": best["baseline"][0] / n * 1e6,
+                    "baseline_wall_us_per_event": best["baseline"][1] / n * 1e6,
+                    "speedup_cpu": best["baseline"][0] / best["this tree"][0],
+                    "speedup_wall": best["baseline"][1] / best["this tree"][1],
+                    "bit_identical": bool(ident)}
+            line += (f" {row['baseline_cpu_us_per_event']:>13.2f} {row['speedup_cpu']:>9.2f}x"
+                     f" {row['speedup_wall']:>10.2f}x {str(ident):>9}")
+        print(line)
+        table.append(row)
+    print()
+    return table
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="tiny sizes (smoke test)")
@@ -374,9 +431,12 @@ def main(argv=None):
     )  # fmt: skip
     ap.add_argument("--refresh", choices=("path", "path+neighbours"), default="path",
                     help="band-model refresh of every run (default path, as the recorded runs)")
+    ap.add_argument("--only", nargs="+", default=None,
+                    choices=("profile", "throughput", "scaling", "wgamma_error", "calibration"),
+                    help="run only these sections")
     ap.add_argument("--baseline", metavar="TREE", default=None,
                     help="also time TREE's band model (a source tree, e.g. main's checkout) in "
-                         "section 1, interleaved with this one")
+                         "sections 1 and 4, interleaved with this one")
     args = ap.parse_args(argv)
     global REFRESH, BASELINE
     REFRESH = args.refresh
@@ -391,9 +451,10 @@ def main(argv=None):
     if args.H:
         figures = {"scaling": scaling(args.quick, Hs=tuple(args.H))}
     else:
-        figures = {"profile": profile_section(args.quick),
-                   "throughput": throughput(args.quick), "scaling": scaling(args.quick),
-                   "wgamma_error": wgamma_error(args.quick)}
+        sections = {"profile": profile_section, "throughput": throughput, "scaling": scaling,
+                    "wgamma_error": wgamma_error, "calibration": calibration_cases}
+        figures = {k: f(args.quick) for k, f in sections.items()
+                   if args.only is None or k in args.only}
     name = "band_scaling" if args.H else "band"
     path = write_result(name, figures, args=args, quick=args.quick, started=started)
     print(f"results: {path}", file=sys.stderr)
