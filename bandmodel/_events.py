@@ -201,15 +201,20 @@ def run_chunk(
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
             else:
-                # pruning bound: the previous path re-costed on the refreshed field (first
-                # event: the cheapest directed path), or the vertical path if cheaper
+                # pruning bound: the cheapest of the vertical path, the cheapest directed path
+                # (one site per row) and the previous path re-costed on the refreshed field.
+                # The directed path is mostly optimal (re-drawn sites make the previous path
+                # ~1.5 x the optimum with path+neighbours refresh): a bound that tight labels
+                # a fraction of the sites.  Any valid path bounds the optimum, and the labels
+                # of the sites of optimal paths do not depend on the bound (see sweep_solve).
                 ub = vertical_cost(hci, src)
-                if prev_n[i] > 0:
-                    u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
-                else:
-                    u2 = directed_cost(hci, src, dbuf)
+                u2 = directed_cost(hci, src, dbuf)
                 if u2 < ub:
                     ub = u2
+                if prev_n[i] > 0:
+                    u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
+                    if u2 < ub:
+                        ub = u2
                 if strips:
                     hb0 = strip_hrow(bci, kk, tval[i], rowbud[i], cbud, hrow)
                     due = slast[i, 0] < 0 or n - slast[i, 0] >= STRIP_RENEW_EVENTS

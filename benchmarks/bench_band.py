@@ -366,7 +366,7 @@ def wgamma_error(quick):
             "seeds": list(seeds), "table": table}
 
 
-def calibration_cases(quick, repeat=3, Hs=(4, 8, 12, 15)):
+def calibration_cases(quick, repeat=3, Hs=(4, 8, 12, 15, 30)):
     """Section 4: the calibration's band-model runs (``splitbottom calibrate``'s defaults:
     refresh ``path+neighbours``, W = 4H, T = 10H events, σ_r/m_r = 0.5, γ0 = 0), R = 256, all
     numba threads, from the prepared state: process CPU time and wall time per event, best of
