@@ -53,6 +53,11 @@ STRIP_MAX_EVENTS = 1024
 #: incrementally summed budget, far below the solver's 1e-9 relative pruning margin anyway).
 STRIP_RENEW_EVENTS = 4096
 
+#: The cheapest directed path is costed for the pruning bound at every event while it is
+#: below this fraction of the other bounds, else at intervals doubling up to DIRECTED_GAP events.
+DIRECTED_GAIN = 0.98
+DIRECTED_GAP = 64
+
 
 def strip_heights(H, solver=SOLVER_SWEEP):
     """Strip heights used for an H-row lattice (empty: no strip bounds), int64 array."""
@@ -196,23 +201,34 @@ def run_chunk(
         bci = bc[i]
         cross_sites_changed(hci, mci, bci, stale, rz, ry, 0, hrow)
         src = W // 2 + 1
+        dgap = 1  # events between two costings of the directed path (speed only)
+        dwait = 0
         for n in range(n0 + 1, n1 + 1):
             # --- exact minimal path
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
             else:
-                # pruning bound: the cheapest of the vertical path, the cheapest directed path
-                # (one site per row) and the previous path re-costed on the refreshed field.
-                # The directed path is mostly optimal (re-drawn sites make the previous path
-                # ~1.5 x the optimum with path+neighbours refresh): a bound that tight labels
-                # a fraction of the sites.  Any valid path bounds the optimum, and the labels
-                # of the sites of optimal paths do not depend on the bound (see sweep_solve).
+                # pruning bound: the cheapest of the vertical path, the previous path re-costed
+                # on the refreshed field and the cheapest directed path (one site per row).
+                # Any valid path bounds the optimum, and the labels of the sites of optimal
+                # paths do not depend on the bound (see sweep_solve): only the speed does.
+                # The directed path is mostly optimal, the previous path ~1.5 x the optimum
+                # with path+neighbours refresh (its re-drawn sites) but mostly optimal with
+                # path refresh: the directed path is costed at every event while it beats
+                # the others by DIRECTED_GAIN, else at intervals doubling up to DIRECTED_GAP.
                 ub = vertical_cost(hci, src)
-                u2 = directed_cost(hci, src, dbuf)
-                if u2 < ub:
-                    ub = u2
                 if prev_n[i] > 0:
                     u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
+                    if u2 < ub:
+                        ub = u2
+                dwait -= 1
+                if prev_n[i] == 0 or dwait <= 0:
+                    u2 = directed_cost(hci, src, dbuf)
+                    if u2 < DIRECTED_GAIN * ub:
+                        dgap = 1
+                    else:
+                        dgap = min(2 * dgap, DIRECTED_GAP)
+                    dwait = dgap
                     if u2 < ub:
                         ub = u2
                 if strips:
