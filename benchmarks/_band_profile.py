@@ -5,7 +5,7 @@ numba code cannot be profiled from Python, so the pieces are timed apart on the 
 loops time, over those fields, the minimal-path search (pruning bound and
 :func:`bandmodel._path.sweep_solve`, the row-crossing lower bound given), the refresh draws
 (one truncated Gaussian per path site) and the update of the crossing bounds
-(:func:`bandmodel._path.cross_sites_changed`); the whole event loop
+(:func:`bandmodel._path.cross_sites_changed_once`); the whole event loop
 (:func:`bandmodel._events.run_chunk`) runs the same number of events from the last captured
 state, and the rest of its time is bookkeeping (histograms, strain, path copies).  One thread,
 process CPU time, best of ``repeat`` interleaved rounds.  Inside the search, :func:`line_counts`
@@ -97,11 +97,15 @@ def _time_cross(states, pns, pzs, pys, reps):
     bc = np.zeros(H - 1)
     hrow = np.zeros(H)
     stale = np.zeros(H - 1, np.bool_)
+    mark = np.zeros((H - 1, Wp), np.int64)
+    tag = 0
     tot = 0.0
     for _ in range(reps):
         _path.cross_init(states[0], mc, bc)
         for k in range(S):
-            _path.cross_sites_changed(states[k], mc, bc, stale, pzs[k], pys[k], pns[k], hrow)
+            tag += 1
+            _path.cross_sites_changed_once(states[k], mc, bc, stale, pzs[k], pys[k], pns[k],
+                                           hrow, mark, tag)
             tot += hrow[0]
     return tot
 
