@@ -147,6 +147,42 @@ def test_cost_factor_geometry():
     np.testing.assert_allclose(f, naive.cost_factor(p))
 
 
+def test_crossing_bound_update_once_matches_the_plain_update():
+    """The event loop's update (each touched entry recomputed once, marked by a tag) leaves
+    the crossing bounds, the stale flags and the row bounds bit for bit as the plain update
+    does, on site lists with many repeats (a path and its neighbours) and changes that both
+    raise and lower row minima."""
+    from bandmodel import _path
+
+    rng = np.random.default_rng(11)
+    H, W = 8, 12
+    hc = np.zeros((H, W + 2))
+    hc[:, 1:-1] = rng.gamma(1.5, 0.6, size=(H, W))
+    state = []
+    for _ in range(2):
+        mc, bc = np.zeros((H - 1, W + 2)), np.zeros(H - 1)
+        _path.cross_init(hc, mc, bc)
+        state.append((mc, bc, np.zeros(H - 1, dtype=np.bool_), np.zeros(H)))
+    mark = np.zeros((H - 1, W + 2), dtype=np.int64)
+    for tag in range(1, 301):
+        k = rng.integers(1, 6)
+        zc, yc = rng.integers(0, H, size=k), rng.integers(1, W + 1, size=k)
+        # each site with its 3 x 3 block (clipped), blocks overlapping: repeated entries
+        sz = np.clip((zc[:, None] + np.arange(-1, 2)[None, :]).repeat(3, axis=1), 0, H - 1)
+        sy = np.clip((yc[:, None] + np.tile(np.arange(-1, 2), 3)[None, :]), 1, W)
+        sz, sy = sz.ravel(), sy.ravel()
+        low = rng.random(sz.size) < 0.5
+        hc[sz, sy] = np.where(low, 0.1 * rng.random(sz.size), rng.gamma(3.0, 1.0, sz.size))
+        (mc, bc, stale, hrow), (mc1, bc1, stale1, hrow1) = state
+        _path.cross_sites_changed(hc, mc, bc, stale, sz, sy, sz.size, hrow)
+        _path.cross_sites_changed_once(hc, mc1, bc1, stale1, sz, sy, sz.size, hrow1, mark, tag)
+        for a, b in ((mc, mc1), (bc, bc1), (stale, stale1), (hrow, hrow1)):
+            assert a.tobytes() == b.tobytes()
+    full_mc, full_bc = np.zeros((H - 1, W + 2)), np.zeros(H - 1)
+    _path.cross_init(hc, full_mc, full_bc)
+    np.testing.assert_array_equal(state[1][1], full_bc)
+
+
 def test_crossing_bound_is_maintained_incrementally():
     """After random site changes, the incrementally updated crossing bounds equal a full
     recomputation, and the bound never exceeds the true cost to the top."""
