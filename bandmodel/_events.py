@@ -59,7 +59,14 @@ DIRECTED_GAIN = 0.98
 DIRECTED_GAP = 64
 
 
-def strip_heights(H, solver=SOLVER_SWEEP):
+#: With refresh ``path`` (a field that changes little per event), lattices from this height
+#: up to STRIP_MIN_H use one strip of the whole height (each row's exact cheapest way to the
+#: top, within the pruning bound): 1.2-1.3x at H = 30-40 (measured with ``splitbottom bench
+#: band``), a loss below about 24 rows and with refresh ``path+neighbours``.
+FULL_STRIP_MIN_H = 28
+
+
+def strip_heights(H, solver=SOLVER_SWEEP, refresh="path+neighbours"):
     """Strip heights used for an H-row lattice (empty: no strip bounds), int64 array."""
     kk = []
     if solver == SOLVER_SWEEP and H >= STRIP_MIN_H:
@@ -67,6 +74,8 @@ def strip_heights(H, solver=SOLVER_SWEEP):
         while k <= H - 1:
             kk.append(k)
             k *= 2
+    elif solver == SOLVER_SWEEP and refresh == "path" and H >= FULL_STRIP_MIN_H:
+        kk.append(H - 1)
     return np.array(kk, dtype=np.int64)
 
 

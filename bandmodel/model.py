@@ -451,7 +451,7 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
     solver = _events.SOLVER_DIJKSTRA if p.solver == "dijkstra" else _events.SOLVER_SWEEP
     done_events = 0
     batch = _batch_size(H, W)
-    kk = _events.strip_heights(H, solver)
+    kk = _events.strip_heights(H, solver, p.refresh)
     for r0 in range(0, R, batch):
         B = min(batch, R - r0)
         if saved is not None and r0 < int(saved["r0"]):

@@ -14,9 +14,10 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
    the same costs on a common run.
 2. CPU time per event vs H from 10 to 200 (W = 4H): one run per H with a progress report every
    max(5, 2000 // H) events, median over the reports after a warm-up of 4H events, normalised
-   by the area.  From H = 48 on, the solver also prunes with the strip bounds
-   (``bandmodel._path.strip_values``); the baseline next to it is the same run with the
-   row-crossing bound only (strip bounds switched off), interleaved, best of the repeats.
+   by the area.  From H = 48 on (from H = 28 with one full-height strip, refresh ``path``), the
+   solver also prunes with the strip bounds (``bandmodel._path.strip_values``); the baseline
+   next to it is the same run with the row-crossing bound only (strip bounds switched off),
+   interleaved, best of the repeats.
 3. Run time vs error of the w(γ) curve: the erf width w at a common γ grid against a large
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
@@ -235,9 +236,9 @@ def _per_event(H, R, quick, strips=True):
     # measured events: 2H, at least 20 reports, at most 200 beyond that (short at large H)
     n = max(20 * step, min(2 * H, 200)) if not quick else 10
     stamps = []
-    saved = _events.STRIP_MIN_H
+    saved = _events.STRIP_MIN_H, _events.FULL_STRIP_MIN_H
     if not strips:
-        _events.STRIP_MIN_H = 10**9
+        _events.STRIP_MIN_H = _events.FULL_STRIP_MIN_H = 10**9
     try:
         run(
             BandParams(H=H, R=R, T=T1 + n, refresh=REFRESH),
@@ -246,7 +247,7 @@ def _per_event(H, R, quick, strips=True):
             progress=lambda k, stamps=stamps: stamps.append((k, time.process_time())),
         )
     finally:
-        _events.STRIP_MIN_H = saved
+        _events.STRIP_MIN_H, _events.FULL_STRIP_MIN_H = saved
     k, t = np.array(stamps).T
     keep = k > R * T1
     return float(np.median(np.diff(t[keep]) / np.diff(k[keep]))), n
@@ -275,7 +276,7 @@ def scaling(quick, repeat=2, Hs=None):
     table = []
     for H in Hs:
         # the row-bound-only baseline up to H = 200 (beyond, it alone would take minutes)
-        strips = len(_events.strip_heights(H)) > 0 and H <= 200
+        strips = len(_events.strip_heights(H, _events.SOLVER_SWEEP, REFRESH)) > 0 and H <= 200
         per, base = [], []
         for _ in range(repeat):
             t, n = _per_event(H, R, quick)
@@ -308,11 +309,13 @@ def scaling(quick, repeat=2, Hs=None):
     )
     print("   (median CPU time of all threads per event; a constant or falling 'rel.' column =")
     print("   growth no faster than the lattice area; strip bounds from H = "
-          f"{_events.STRIP_MIN_H} on)")
+          f"{_events.STRIP_MIN_H} on, one full-height strip from H = "
+          f"{_events.FULL_STRIP_MIN_H} with refresh path)")
     print()
     return {"table": table, "growth_exponent_fit": slope, "growth_exponent_end_to_end": end,
             "growth_exponent_neighbours": [float(x) for x in local],
-            "strip_min_H": _events.STRIP_MIN_H}  # fmt: skip
+            "strip_min_H": _events.STRIP_MIN_H,
+            "full_strip_min_H": _events.FULL_STRIP_MIN_H}  # fmt: skip
 
 
 def wgamma_error(quick):
@@ -390,7 +393,7 @@ def calibration_cases(quick, repeat=3, Hs=(4, 8, 12, 15, 30)):
             d["T"] = 20
         p = BandParams.from_dict(d)
         best, last = {}, {}
-        for name, mod in mods:
+        for _name, mod in mods:
             timed(dataclasses.replace(p, R=2, T=3), 0, mod)  # compile or load
         for _ in range(repeat):
             for name, mod in mods:

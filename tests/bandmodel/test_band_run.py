@@ -233,3 +233,22 @@ def test_strip_bounds_change_no_result(monkeypatch, kw):
     np.testing.assert_array_equal(a.mu_final, b.mu_final)
     c = run(dataclasses.replace(p, solver="dijkstra", T=12), seed=9)
     np.testing.assert_allclose(a.path_cost[:, :12], c.path_cost, rtol=1e-9)
+
+
+@pytest.mark.parametrize("H, kw", [(30, {}), (40, dict(geometry="cylinder", R_tilde=90.0)),
+                                   (28, dict(m_r=0.3, sigma_r=0.7, gamma0=1.0))])
+def test_full_height_strip_changes_no_result(monkeypatch, H, kw):
+    """With refresh ``path``, lattices of FULL_STRIP_MIN_H <= H < STRIP_MIN_H rows prune with
+    one strip of the whole height: bit for bit the run without it."""
+    from bandmodel import _events
+
+    p = BandParams(H=H, W=3 * H, R=2, T=200, refresh="path", bulk_every=20, zone_stats=True,
+                   **kw)
+    assert list(_events.strip_heights(p.H, _events.SOLVER_SWEEP, p.refresh)) == [H - 1]
+    assert len(_events.strip_heights(p.H, _events.SOLVER_SWEEP, "path+neighbours")) == 0
+    a = run(p, seed=4)
+    monkeypatch.setattr(_events, "FULL_STRIP_MIN_H", 10**9)
+    assert len(_events.strip_heights(p.H, _events.SOLVER_SWEEP, p.refresh)) == 0
+    b = run(p, seed=4)
+    for k in ("path_cost", "surface_hist", "bulk_hist", "mu_final", "gamma_loc_final"):
+        assert getattr(a, k).tobytes() == getattr(b, k).tobytes(), k

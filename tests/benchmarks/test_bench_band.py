@@ -38,6 +38,9 @@ def test_bench_band_quick_runs(bench_results):
             "bookkeeping (the rest)"} == set(us) and us["path search"] > 0
     assert prof["labelled_sites"] > 0 and prof["loops"][0]["iterations_per_event"] > 0
     assert prof["loops"][0]["function"] == "sweep_solve"
+    cal = fig["calibration"]  # the calibration's runs, H = 4 .. 30
+    assert [r["H"] for r in cal] == [4, 8, 12, 15, 30]
+    assert all(r["cpu_us_per_event"] > 0 and r["W"] == 4 * r["H"] for r in cal)
 
 
 @pytest.mark.slow  # the baseline tree's kernels compile into their own cache entries
