@@ -69,14 +69,15 @@ def directed_cost(hc, src, buf):
     Wp = hc.shape[1]
     for y in range(Wp):
         buf[0, y] = INF
+        buf[1, y] = INF
     buf[0, src] = 0.0
     for z in range(1, H):
         a = (z - 1) & 1
         b = z & 1
         lo = src - z if src - z > 1 else 1
         hi = src + z if src + z < Wp - 2 else Wp - 2
-        for y in range(Wp):
-            buf[b, y] = INF
+        # (no reset per row: the cone [lo, hi] only grows, so row b's entries from two rows
+        # before lie inside it and are overwritten; the rest of the row stays inf)
         for y in range(lo, hi + 1):
             h = hc[z, y]
             c0 = buf[a, y] + (hc[z - 1, y] + h)
