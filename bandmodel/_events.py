@@ -18,6 +18,7 @@ from bandmodel._path import (
     STRIP_SITE_FACTOR,
     cross_init,
     cross_sites_changed,
+    cross_sites_changed_once,
     dijkstra_solve,
     directed_cost,
     path_cost_padded,
@@ -52,8 +53,20 @@ STRIP_MAX_EVENTS = 1024
 #: incrementally summed budget, far below the solver's 1e-9 relative pruning margin anyway).
 STRIP_RENEW_EVENTS = 4096
 
+#: The cheapest directed path is costed for the pruning bound at every event while it is
+#: below this fraction of the other bounds, else at intervals doubling up to DIRECTED_GAP events.
+DIRECTED_GAIN = 0.98
+DIRECTED_GAP = 64
 
-def strip_heights(H, solver=SOLVER_SWEEP):
+
+#: With refresh ``path`` (a field that changes little per event), lattices from this height
+#: up to STRIP_MIN_H use one strip of the whole height (each row's exact cheapest way to the
+#: top, within the pruning bound): 1.2-1.3x at H = 30-40 (measured with ``splitbottom bench
+#: band``), a loss below about 24 rows and with refresh ``path+neighbours``.
+FULL_STRIP_MIN_H = 28
+
+
+def strip_heights(H, solver=SOLVER_SWEEP, refresh="path+neighbours"):
     """Strip heights used for an H-row lattice (empty: no strip bounds), int64 array."""
     kk = []
     if solver == SOLVER_SWEEP and H >= STRIP_MIN_H:
@@ -61,6 +74,8 @@ def strip_heights(H, solver=SOLVER_SWEEP):
         while k <= H - 1:
             kk.append(k)
             k *= 2
+    elif solver == SOLVER_SWEEP and refresh == "path" and H >= FULL_STRIP_MIN_H:
+        kk.append(H - 1)
     return np.array(kk, dtype=np.int64)
 
 
@@ -171,6 +186,7 @@ def run_chunk(
         pz = np.empty(L, dtype=np.int64)
         py = np.empty(L, dtype=np.int64)
         stamp = np.zeros((H, W), dtype=np.int64)
+        cmark = np.zeros((H - 1, Wp), dtype=np.int64)  # crossing entries recomputed, by event
         # (sized once: conditional re-assignment of arrays inside prange confuses refcounting)
         nd = H if solver == SOLVER_DIJKSTRA else 1
         nh = 8 * L + 1 if solver == SOLVER_DIJKSTRA else 1
@@ -194,20 +210,36 @@ def run_chunk(
         bci = bc[i]
         cross_sites_changed(hci, mci, bci, stale, rz, ry, 0, hrow)
         src = W // 2 + 1
+        dgap = 1  # events between two costings of the directed path (speed only)
+        dwait = 0
         for n in range(n0 + 1, n1 + 1):
             # --- exact minimal path
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
             else:
-                # pruning bound: the previous path re-costed on the refreshed field (first
-                # event: the cheapest directed path), or the vertical path if cheaper
+                # pruning bound: the cheapest of the vertical path, the previous path re-costed
+                # on the refreshed field and the cheapest directed path (one site per row).
+                # Any valid path bounds the optimum, and the labels of the sites of optimal
+                # paths do not depend on the bound (see sweep_solve): only the speed does.
+                # The directed path is mostly optimal, the previous path ~1.5 x the optimum
+                # with path+neighbours refresh (its re-drawn sites) but mostly optimal with
+                # path refresh: the directed path is costed at every event while it beats
+                # the others by DIRECTED_GAIN, else at intervals doubling up to DIRECTED_GAP.
                 ub = vertical_cost(hci, src)
                 if prev_n[i] > 0:
                     u2 = path_cost_padded(hci, prev_z[i], prev_y[i], prev_n[i])
-                else:
+                    if u2 < ub:
+                        ub = u2
+                dwait -= 1
+                if prev_n[i] == 0 or dwait <= 0:
                     u2 = directed_cost(hci, src, dbuf)
-                if u2 < ub:
-                    ub = u2
+                    if u2 < DIRECTED_GAIN * ub:
+                        dgap = 1
+                    else:
+                        dgap = min(2 * dgap, DIRECTED_GAP)
+                    dwait = dgap
+                    if u2 < ub:
+                        ub = u2
                 if strips:
                     hb0 = strip_hrow(bci, kk, tval[i], rowbud[i], cbud, hrow)
                     due = slast[i, 0] < 0 or n - slast[i, 0] >= STRIP_RENEW_EVENTS
@@ -292,7 +324,7 @@ def run_chunk(
                 if strips:
                     _budget(rowbud[i], sref[i], hci, z, y + 1, c)
                 hci[z, y + 1] = c
-            cross_sites_changed(hci, mci, bci, stale, rz, ry, nref, hrow)
+            cross_sites_changed_once(hci, mci, bci, stale, rz, ry, nref, hrow, cmark, n)
             # --- keep the path for the next upper bound
             for j in range(npath):
                 prev_z[i, j] = pz[j]
