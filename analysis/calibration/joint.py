@@ -90,7 +90,9 @@ class JointResult:
     targets : pandas.DataFrame
         Per target at the joint best: ``name, height_d, H_tilde, strain_scale, chi2_shape,
         dof, c, height_term, mismatch_rows, w_stationary_d, w_stationary_err_d,
-        chi2_tot_separate, a_separate_d, ratio_separate``.
+        chi2_tot_separate, a_separate_d, ratio_separate``, and ``seed_lattice_lo, _hi``: the
+        lattices whose further seeds make its allowance (those its ``H/a`` reaches; −1
+        without seeds).
     profile : pandas.DataFrame
         Over the a grid: ``a_d, chi2_tot, ratio`` and per target ``chi2_tot:NAME``.
     curves : pandas.DataFrame
@@ -190,6 +192,7 @@ class _Depth:
         self.tab: dict[int, dict] = {}
         self.offset: dict[int, float] = {}  # seed mean − fit's seed's χ²_tot per lattice
         self.allowance = 0.0
+        self.seeded: list[int] = []  # the lattices refitted with the further seeds
 
     def add(self, H: int, curves) -> None:
         """The shape χ² (min over s), s and w̃_s of the lattice's curves on the ratio grid."""
@@ -223,13 +226,21 @@ class _Depth:
         sig = q * np.hypot(ws_err / ws, self.ws_err / self.w_s)
         return ((Ht - q) / sig) ** 2, Ht - q
 
-    def seed_average(self, r: np.ndarray, cfg) -> None:
-        """Every lattice's best point refitted with the further model seeds:
-        :attr:`offset` and :attr:`allowance` (:func:`seed_profile`); nothing without them."""
+    def seed_average(self, r: np.ndarray, cfg, lattices) -> None:
+        """The best point of every lattice this depth reaches (``lattices``: floor and ceil of
+        ``H/a`` over the a grid) refitted with the further model seeds: :attr:`offset` and
+        :attr:`allowance` (:func:`seed_profile`); nothing without them.
+
+        Only the reached ones: the tables hold every depth's lattices, and a lattice the depth
+        never reaches has a large height term whose seed spread is large too.  Pooled into the
+        allowance it inflated it (measured on the glass beads at 15.6 and 24 d, R = 256: the
+        shallow depth's 21.9 with its unreached H̃ = 16–24, against 5.3 in its own
+        calibration), and its seed runs are the costliest."""
         if cfg.n_seed_boot <= 0:
             return
         c = self.scale()
-        lattices = sorted(self.tab)
+        lattices = sorted(int(h) for h in lattices)
+        self.seeded = lattices
         best, seeds = [], []
         self.obj.expect(cfg.n_seed_boot * len(lattices))
         for H in lattices:
@@ -362,7 +373,7 @@ def calibrate_joint(targets: Sequence[JointTarget], *, config: CalibrationConfig
     r = np.unique(np.round(np.concatenate([r, fine]), 12))
     _evaluate(depths, runner, sorted(depths[0].tab), r, cfg)
     for d in depths:
-        d.seed_average(r, cfg)
+        d.seed_average(r, cfg, _needed([d], a_grid))
     prof = _profile(depths, a_grid, r)
     runner.finish()
     return _result(depths, prof, a_grid, r, cfg, (ref, hmin, hmax), runner.n_eval, notes)
@@ -410,6 +421,8 @@ def _depth_row(d, i, cs, prof, a_grid, r, tmin, best, ivs, bounds_a, cfg, depths
            "height_term": on_grid(t["height"]), "mismatch_rows": on_grid(t["mis"]),
            "w_stationary_d": d.w_s, "w_stationary_err_d": d.ws_err,
            "model_allowance": d.allowance,
+           "seed_lattice_lo": min(d.seeded, default=-1),
+           "seed_lattice_hi": max(d.seeded, default=-1),
            "chi2_tot_separate": float(alone["chi2_tot"][ka]),
            "a_separate_d": float(alone["a_d"][ka]),
            "ratio_separate": float(alone["ratio"][ka])}

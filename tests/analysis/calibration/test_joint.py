@@ -92,3 +92,19 @@ def test_joint_stationary_error_has_the_single_calibrations_correction():
     spread = float(np.std([v for _, v in res], ddof=1))
     assert d.ws_err == pytest.approx(spread * np.sqrt(4 / 3), rel=1e-12)
     assert d.ws_err == pytest.approx(stationary_error(d.data, res, d.w_s, 4), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_each_depth_is_seed_averaged_on_the_lattices_it_reaches(tmp_path):
+    """A depth's allowance pools the seeds of the lattices its H/a reaches over the a grid, not
+    those only the other depth needs: H̃ ≤ 7 gives a from 6/6 = 1 to 6/3 = 2 d, so the
+    shallow depth (6 d) reaches H̃ = 3–6 and the deep one (9 d) 4.5–9 (lattices 4–9); the
+    tables hold 3–9 for both."""
+    targets = [JointTarget(_depth(4, 1), 4 * A_TRUE, name="shallow"),
+               JointTarget(_depth(6, 2), 6 * A_TRUE, name="deep")]
+    cfg = CalibrationConfig.quick(R=96, fit_strain_scale=False, H_tilde_range=(3, 7),
+                                  n_grid=3, n_boot=0, n_seed_boot=2)
+    t = calibrate_joint(targets, config=cfg, cache_dir=tmp_path / "cache").targets
+    t = t.set_index("name")
+    assert (t.loc["shallow", "seed_lattice_lo"], t.loc["shallow", "seed_lattice_hi"]) == (3, 6)
+    assert (t.loc["deep", "seed_lattice_lo"], t.loc["deep", "seed_lattice_hi"]) == (4, 9)
