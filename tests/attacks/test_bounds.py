@@ -112,7 +112,9 @@ def test_first_ctrl_c_stops_a_band_run_marks_it_interrupted_and_a_rerun_finishes
     a real SIGINT (SIGTERM) goes to a real ``band run`` whose kernel calls take about a
     second; it must stop within a few seconds, exit 130 and leave the manifest at
     "interrupted"; the same command then runs to completion without --overwrite."""
-    cfg = _band(tmp_path, H=120, R=2, T=2500)
+    # 40,000 events: 8-10 s of kernel at 4,500 events/s (2,500 per realization ran out
+    # before the signal once the kernel got faster)
+    cfg = _band(tmp_path, H=120, R=2, T=20000)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "analysis.cli", "band", "run", str(cfg), "-o", str(out)]
     # the bar into the pipe: stderr is no terminal (the test reads it to time the signal)
