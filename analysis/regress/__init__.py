@@ -30,7 +30,7 @@ __getattr__, _, __all__ = lazy_loader.attach(__name__, submod_attrs={
               "detectable_change", "holm", "power", "state_power", "summarise"],
     "workflow": ["DEFAULT_ALPHA", "DEFAULT_REALIZATIONS", "check", "check_junit_path",
                  "check_options",
-                 "record"],
+                 "completed_realizations", "record"],
 })
 
 

@@ -221,6 +221,24 @@ def record(specs: Sequence[str], out: str | os.PathLike,
     return load_baseline(out)
 
 
+def completed_realizations(specs: Sequence[str], runs_root: str | os.PathLike, n: int, *,
+                            seed: int | None = None) -> int:
+    """How many realizations of :func:`record`'s ensembles are complete on disk now (what a
+    stopped ``record`` keeps), read from their manifests: the count a progress callback holds
+    can lag the manifest by one (the manifest is saved first)."""
+    done = 0
+    for spec in specs:
+        case, _ = resolve_case(spec)
+        if seed is not None:
+            case = Case.from_dict(case.to_dict() | {"seed": seed})
+        try:
+            recs = EnsembleDir(default_ensemble_dir(case, runs_root, n)).records()
+        except (OSError, ValueError, KeyError):  # not started, or ensemble.json not written
+            continue
+        done += sum(r["status"] == "completed" for r in recs)
+    return done
+
+
 def _record_case(case: Case, source: str, n: int, out: Path, prov_now: dict, *, runs_root,
                  np: int, executor, notify: Notify, progress, **run_case_kwargs) -> None:
     """Run, measure and write one case of :func:`record` (with its ``exact.toml``)."""

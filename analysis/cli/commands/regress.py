@@ -40,9 +40,9 @@ def _executor(args, n_tasks: int):
     return cm()
 
 
-def _stopped(action: str, args, tally: Tally, total: int | None) -> int:
+def _stopped(action: str, args, done: int, total: int | None) -> int:
     """Print the one line of a ``regress ACTION`` stopped by Ctrl-C; its exit status."""
-    print(stop_line(f"regress {action}", tally.done, total, "realizations", args.runs_root,
+    print(stop_line(f"regress {action}", done, total, "realizations", args.runs_root,
                     drop=("--overwrite",)), file=sys.stderr)
     return EXIT_STOPPED
 
@@ -78,18 +78,17 @@ def _record(args) -> int:
                                    "n_realizations")
     for spec in args.cases:  # bad cases fail now, before the engine starts
         regress_baseline.resolve_case(spec)
-    tally = None
     try:
         with _executor(args, args.realizations) as ex, _bar(args) as bar:
-            tally = Tally(bar)
             base = regress.record(args.cases, args.output, args.realizations,
                                   runs_root=args.runs_root, np=args.np, executor=ex,
                                   seed=args.seed, overwrite=args.overwrite,
-                                  notify=_notify(print, bar), progress=tally,
+                                  notify=_notify(print, bar), progress=bar,
                                   arguments=outputs.arguments_of(args), **_run_kwargs(args))
     except KeyboardInterrupt:
-        return _stopped("record", args, tally or Tally(),
-                        args.realizations * len(args.cases))
+        return _stopped("record", args, regress.completed_realizations(
+            args.cases, args.runs_root, args.realizations, seed=args.seed),
+            args.realizations * len(args.cases))
     for name, cb in base.cases.items():
         print(f"{name}: {len(cb.observables)} observables, {cb.n} realizations, hash "
               f"{cb.case_hash}, LIGGGHTS {cb.provenance.get('liggghts')}")
@@ -116,7 +115,7 @@ def _check(args) -> int:
                                 notify=_notify(lambda s: print(s, file=sys.stderr), bar),
                                 progress=tally, **_run_kwargs(args))
     except KeyboardInterrupt:
-        return _stopped("check", args, tally or Tally(), None)
+        return _stopped("check", args, (tally or Tally()).done, None)
     for line in res.notes():
         print(line)
     print("\n".join(res.table_lines(only_moved=args.only_moved)))
