@@ -14,6 +14,8 @@ chosen over weighted and unweighted erf fits by ``splitbottom bench estimator``.
 a profile binned in bins of width ``b`` is the true profile averaged over a box of width
 ``b``, whose width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
 ``w = sqrt(w_fit² − b²/12)``.  Both are measured in the docs (:doc:`/science/definitions`).
+Given the errors of the profile, the moments stop short of noisy ends (a cylinder's axis
+side, :data:`EDGE_NOISE`).
 """
 
 from __future__ import annotations
@@ -36,6 +38,9 @@ MIN_RISE = 0.5
 #: dD/dy beyond the span is completed with Gaussian tails (:func:`_complete_tails`).  A
 #: narrower cell does not determine the width without a shape: there the erf's tails decide.
 MIN_REACH = 1.5
+#: A point at an end of the moment window whose standard error alone moves the width by
+#: more than this fraction of it is left out of the window (:func:`_quiet_span`).
+EDGE_NOISE = 0.1
 
 SQRT_2PI = math.sqrt(2.0 * math.pi)
 
@@ -245,6 +250,23 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     over weighted and unweighted erf fits by measurement (:doc:`/science/definitions`): it
     needs no weights and no shape, and is linear in the profile.
 
+    Noisy ends: a point inside the window enters the variance with the lever
+    ``2 |y − y0| Δ``, a point at an end of it with ``(y − y0)²`` (it sets the level the rise
+    is counted from), so one noisy end point can outweigh the whole zone.  Given the errors
+    of ``d`` (``sigma`` or ``cov``), the window stops short of a noisy end
+    (:func:`_quiet_span`): on the weighted erf fit of the profile, taken noise-free, the
+    end point of the window whose error alone moves ``w`` by more than :data:`EDGE_NOISE`
+    (10 %) of it (propagated as ``w_err`` is, tail completion included) is cut with all the
+    points beyond it, the noisier end first, until neither end does; the window of the
+    data is then iterated as above from the profile less its cut ends.  One rule for every
+    geometry and model: it cuts where the noise grows towards an end, as on a cylinder's
+    axis side (few grains per bin, angular noise growing as 1/r), and nothing in the
+    straight cells of ``splitbottom bench estimator`` (whose end points move ``w`` by at
+    most 7 %: their widths are bit-identical with and without the rule).  A cut window leans
+    more on the tail completion (an erf is completed exactly; a heavier-tailed zone is
+    underestimated), and the reach rule below applies to the cut window.  Without errors
+    nothing is cut.
+
     Parameters
     ----------
     y : array_like, shape (n,)
@@ -253,14 +275,15 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         Normalised displacement rising from 0 to 1.
     sigma : array_like, shape (n,), optional
         Standard errors of ``d`` (independent points): the errors of ``w`` and ``y0`` are
-        propagated from them (NaN without).
+        propagated from them (NaN without), and noisy ends are cut from the window.
     bin_width : float, optional
         Remove the bin average, ``w² − b²/12``.
     window : float
         Half-width of the moment window in units of ``w``.
     cov : array_like, shape (n, n), optional
         Full covariance of ``d`` (correlated points, e.g. a cumulative band-model profile);
-        replaces ``sigma`` for the errors.  Needs every ``y`` and ``d`` finite.
+        replaces ``sigma`` for the errors (its diagonal for the noisy ends).  Needs every
+        ``y`` and ``d`` finite.
 
     Returns
     -------
@@ -268,7 +291,7 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         ``w``, ``y0`` and their errors, or a flagged result (``ok = False``, a reason) for a
         profile that is too short, flat, does not rise by :data:`MIN_RISE` inside the window,
         does not reach :data:`MIN_REACH` widths on both sides of the centre, or whose zone is
-        narrower than the corrections.
+        narrower than the corrections; the reason names a cut of noisy ends.
     """
     y, d, s = _finite_inputs(y, d, sigma)
     n = y.size
@@ -283,9 +306,15 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     cov = None if cov is None else cov[np.ix_(order, order)]
     y, d = y[order], d[order]
     s = None if s is None else s[order]
-    mom = _moments(y, d, window)
+    b2 = 0.0 if bin_width is None else _check_bin(bin_width) ** 2 / 12.0
+    allowed = np.ones(n - 1, bool)
+    if cov is not None or s is not None:
+        sd = s if cov is None else np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        allowed = _quiet_span(y, d, sd, window, b2)
+    cut = "" if allowed.all() else _cut_note(y, allowed)
+    mom = _moments(y, d, window, allowed)
     if isinstance(mom, str):
-        return ErfFit.failed(mom, n)
+        return ErfFit.failed(mom + cut, n)
     y0_t, var_t, keep, total = mom
     used = np.flatnonzero(keep)
     lo, hi = y[used[0]], y[used[-1] + 1]  # the differences used cover [lo, hi]
@@ -293,18 +322,14 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     if not (np.isfinite(var) and min(y0 - lo, hi - y0) >= MIN_REACH * np.sqrt(var)):
         return ErfFit.failed(
             f"zone outside the profile: the moments span {y0_t - lo:.3g} and {hi - y0_t:.3g} "
-            f"from the centre y0 = {y0_t:.3g}, less than {MIN_REACH:g} w on a side", n)
-    b2 = 0.0 if bin_width is None else _check_bin(bin_width) ** 2 / 12.0
+            f"from the centre y0 = {y0_t:.3g}, less than {MIN_REACH:g} w on a side" + cut, n)
     if var - b2 <= 0:
         return ErfFit.failed(f"zone narrower than the bin correction (w_fit² <= b²/12, "
                              f"b = {bin_width:.3g})", n)
     w = float(np.sqrt(var - b2))
     w_err = y0_err = float("nan")
     if cov is not None or s is not None:
-        g_var_t, g_y0_t = _moment_gradients(y, keep, y0_t, var_t, total)
-        jac = _completion_jacobian(y0_t, var_t, lo, hi)  # d(y0, var)/d(y0_t, var_t)
-        g_y0 = jac[0, 0] * g_y0_t + jac[0, 1] * g_var_t
-        g_var = jac[1, 0] * g_y0_t + jac[1, 1] * g_var_t
+        g_y0, g_var = _completed_gradients(y, keep, y0_t, var_t, total, lo, hi)
         if cov is None:
             cov = np.diag(s * s)
         w_err = float(np.sqrt(max(g_var @ cov @ g_var, 0.0)) / (2.0 * w))
@@ -312,13 +337,15 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     return ErfFit(w, float(y0), w_err, y0_err, True, "", n)
 
 
-def _moments(y, d, window):
+def _moments(y, d, window, allowed=None):
     """Mean and variance of dD/dy (sampling-corrected) in the iterated window, the mask of
-    the differences used and their sum; a reason string when there is no zone."""
+    the differences used and their sum; a reason string when there is no zone.  ``allowed``:
+    the differences the window may use (all when None)."""
     dd = np.diff(d)
     mid = 0.5 * (y[1:] + y[:-1])
     box = np.diff(y) ** 2 / 12.0
-    keep = np.ones(dd.size, bool)
+    allowed = np.ones(dd.size, bool) if allowed is None else allowed
+    keep = allowed.copy()
     span = float(np.ptp(y))
     for rep in range(4):
         total = float(dd[keep].sum())
@@ -330,11 +357,49 @@ def _moments(y, d, window):
         if not (y.min() <= y0 <= y.max() and 0 < var and np.sqrt(var) <= span):
             return (f"zone outside the profile (y0 = {y0:.3g}, w² = {var:.3g}, "
                     f"range [{y.min():.3g}, {y.max():.3g}])")
-        new = np.abs(mid - y0) <= window * np.sqrt(var)
+        new = allowed & (np.abs(mid - y0) <= window * np.sqrt(var))
         if rep == 3 or np.array_equal(new, keep):
             break
         keep = new
     return y0, var, keep, total
+
+
+def _quiet_span(y, d, sd, window, b2):
+    """The differences the moment window may use (mask, shape (n − 1,)): all but the noisy
+    ends of the sorted profile ``y, d`` with standard errors ``sd``.
+
+    Measured on the weighted erf fit of the profile (:func:`fit_erf`) taken noise-free, so
+    that the noise of ``d`` decides nothing but through ``sd``: its moments are taken as
+    :func:`fit_width` takes them (``window``, tail completion, ``b2 = b²/12`` removed), and
+    of the two points at the ends of the window the one whose error alone moves the width
+    by more than :data:`EDGE_NOISE` of it (``|∂w/∂D_i| sd_i``) is cut with all the points
+    beyond it, the noisier first, until neither does.  Nothing is cut when the erf fit
+    fails or its moments do not make a width.
+    """
+    allowed = np.ones(y.size - 1, bool)
+    f = fit_erf(y, d, np.maximum(sd, np.median(sd)))
+    if not f.ok:
+        return allowed
+    model = erf_profile(y, f.y0, f.w)
+    while True:
+        mom = _moments(y, model, window, allowed)
+        if isinstance(mom, str):
+            return allowed
+        y0_t, var_t, keep, total = mom
+        used = np.flatnonzero(keep)
+        lo, hi = y[used[0]], y[used[-1] + 1]
+        var = _complete_tails(y0_t, var_t, lo, hi)[1] - b2
+        if not var > 0:
+            return allowed
+        g_var = _completed_gradients(y, keep, y0_t, var_t, total, lo, hi)[1]
+        ends = [used[0], used[-1] + 1]
+        rel = np.abs(g_var[ends]) * sd[ends] / (2.0 * var)  # |dw| / w, w = sqrt(var)
+        if not rel.max() > EDGE_NOISE:
+            return allowed
+        if rel[0] >= rel[1]:
+            allowed[: used[0] + 1] = False
+        else:
+            allowed[used[-1]:] = False
 
 
 def _complete_tails(mean_t, var_t, lo, hi):
@@ -392,6 +457,24 @@ def _moment_gradients(y, keep, y0, var, total):
     g_y0[1:] += m_dd
     g_y0[:-1] -= m_dd
     return g_var, g_y0
+
+
+def _cut_note(y, allowed):
+    """The end of a failure's reason that names the window's cut at noisy ends."""
+    idx = np.flatnonzero(allowed)
+    if idx.size == 0:
+        return "; every point was cut as a noisy end"
+    return (f"; the window was cut at noisy ends to [{y[idx[0]]:.3g}, {y[idx[-1] + 1]:.3g}] "
+            f"(EDGE_NOISE = {EDGE_NOISE:g})")
+
+
+def _completed_gradients(y, keep, y0_t, var_t, total, lo, hi):
+    """Derivatives of the mean and the variance of dD/dy, tails completed on ``[lo, hi]``
+    (:func:`_complete_tails`), with respect to each point of D."""
+    g_var_t, g_y0_t = _moment_gradients(y, keep, y0_t, var_t, total)
+    jac = _completion_jacobian(y0_t, var_t, lo, hi)  # d(y0, var)/d(y0_t, var_t)
+    return (jac[0, 0] * g_y0_t + jac[0, 1] * g_var_t,
+            jac[1, 0] * g_y0_t + jac[1, 1] * g_var_t)
 
 
 def _check_bin(b) -> float:

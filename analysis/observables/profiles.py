@@ -360,7 +360,7 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
     if good.sum() >= 2:
         third = max(1, good.sum() // 3)
         dg = d[good]
-        if np.mean(dg[-third:]) < np.mean(dg[:third]):
+        if np.median(dg[-third:]) < np.median(dg[:third]):  # medians: a few noisy bins
             d = 1.0 - d
     return fit_width(x, d, sigma, bin_width=bin_width)
 

@@ -40,8 +40,8 @@
 - :func:`largest_hole`: the largest hole of a rough base by brute force over a grid (reference
   of :func:`dem_cases.grains.largest_hole`).
 - :func:`moment_width`: the zone width as the standard deviation of dD/dy, by Python loops
-  over the differences, and its error by finite differences (reference of
-  :func:`analysis.erffit.fit_width`).
+  over the differences, its error and the cut of noisy ends by finite differences (reference
+  of :func:`analysis.erffit.fit_width`).
 - :func:`width_scatter`: the pair-to-pair scatter of a width series by explicit neighbour
   lists (reference of :func:`analysis.observables.series.width_scatter`).
 - :func:`bin_averaged_erf`: the exact bin averages of an erf profile by fine quadrature, as
@@ -559,10 +559,16 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
     within ``window · w`` of the mean, recomputed until it no longer changes (at most four
     passes); the moments on the span ``[lo, hi]`` of the differences used are those of a
     Gaussian truncated to it (``scipy.stats.truncnorm``, solved by ``scipy.optimize.fsolve``);
-    the error is the first-order propagation of ``sigma`` by central differences.
+    the error is the first-order propagation of ``sigma`` by central differences.  With
+    ``sigma`` the noisy ends are cut first: on the erf fit of the profile (``fit_erf``,
+    errors floored at their median) taken noise-free, the end point of the window whose
+    ``sigma`` times the central-difference derivative of ``w`` exceeds ``EDGE_NOISE · w`` is
+    dropped with all beyond it, the larger of the two ends first, until neither does.
     """
     from scipy.optimize import fsolve
     from scipy.stats import truncnorm
+
+    from analysis.erffit import EDGE_NOISE, erf_profile, fit_erf
 
     def untruncate(mean_t, var_t, lo, hi):
         def eqs(p):
@@ -572,12 +578,16 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
         mu, sd = fsolve(eqs, [mean_t, math.sqrt(var_t)], xtol=1e-12)
         return mu, sd * sd
 
-    def moments(dvals):
-        pts = sorted(zip(y, dvals, strict=True))
-        pairs = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)]
+    order = sorted(range(len(y)), key=lambda i: y[i])
+    ys = [float(y[i]) for i in order]
+    sig = None if sigma is None else [float(sigma[i]) for i in order]
+
+    def moments(dvals, first, last):
+        """w, y0 and the indices of the end points used, from the differences first..last."""
+        pairs = [((ys[i], dvals[i]), (ys[i + 1], dvals[i + 1])) for i in range(first, last + 1)]
         keep = None
         for rep in range(4):
-            mass, first, second = 0.0, 0.0, 0.0
+            mass, first_m, second = 0.0, 0.0, 0.0
             used = []
             for (ya, da), (yb, db) in pairs:
                 mid = (ya + yb) / 2
@@ -586,8 +596,8 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
                 m = db - da
                 used.append(mid)
                 mass += m
-                first += m * mid
-            mean = first / mass
+                first_m += m * mid
+            mean = first_m / mass
             for (ya, da), (yb, db) in pairs:
                 mid = (ya + yb) / 2
                 if mid in used:
@@ -603,19 +613,35 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
         mean_c, var = untruncate(mean, var, lo, hi)
         if bin_width is not None:
             var -= bin_width ** 2 / 12
-        return math.sqrt(var), mean_c
+        return math.sqrt(var), mean_c, ys.index(lo), ys.index(hi)
 
-    w, y0 = moments(list(d))
+    def derivative(dvals, i, first, last, h=1e-6):
+        up, dn = list(dvals), list(dvals)
+        up[i] += h
+        dn[i] -= h
+        return (moments(up, first, last)[0] - moments(dn, first, last)[0]) / (2 * h)
+
+    dsorted = [float(d[i]) for i in order]
+    first, last = 0, len(ys) - 2
+    if sig is not None:
+        floor = statistics.median(sig)
+        fit = fit_erf(ys, dsorted, [max(v, floor) for v in sig])
+        if fit.ok:
+            model = [float(erf_profile(v, fit.y0, fit.w)) for v in ys]
+            while True:
+                w, _, i_lo, i_hi = moments(model, first, last)
+                rel_lo = abs(derivative(model, i_lo, first, last)) * sig[i_lo] / w
+                rel_hi = abs(derivative(model, i_hi, first, last)) * sig[i_hi] / w
+                if max(rel_lo, rel_hi) <= EDGE_NOISE:
+                    break
+                if rel_lo >= rel_hi:
+                    first = i_lo + 1
+                else:
+                    last = i_hi - 2
+    w, y0, _, _ = moments(dsorted, first, last)
     w_err = float("nan")
-    if sigma is not None:
-        total = 0.0
-        for i, s in enumerate(sigma):
-            h = 1e-6
-            up = list(d)
-            dn = list(d)
-            up[i] += h
-            dn[i] -= h
-            total += ((moments(up)[0] - moments(dn)[0]) / (2 * h) * s) ** 2
+    if sig is not None:
+        total = sum((derivative(dsorted, i, first, last) * sig[i]) ** 2 for i in range(len(ys)))
         w_err = math.sqrt(total)
     return w, y0, w_err
 
