@@ -220,13 +220,6 @@ def synthetic_cylinder_cell(path, n_pairs=40, n=6000, seed=2, r_zone=12 * D):
 OMEGA = 0.3 * D / (12 * D) / (STEPS * DT)  # the disk edge moves 0.3 d per pair
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'issue 23 open: the moment width of the first resolved pair of this synthetic cylinder '
-    '(zone 12 d from the axis, w = 3.86 d) reads 2.75 ± 12.3 d (its own w_err): the bins at '
-    'r < 3.5 d (6-19 grains, angular noise / r) carry D_err 0.04-0.4 and enter the second '
-    'moment with lever arms of 9-12 d; windows of 3-6 w do not help (4.61 ± 3.1, 3.30 ± 0.85 d '
-    'at 4 w, 3 w; the window is iterated from the whole profile); measured 2026-12-24'
-))
 @pytest.mark.slow
 def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     path = tmp_path / "dump.cylinder"
@@ -240,7 +233,17 @@ def test_cylinder_series_recovers_zone_and_width_relaxation(tmp_path):
     # 1.5 w on both sides of the zone); the first resolved one has the width put in
     ok = np.flatnonzero(wt["surface: ok"].to_numpy(bool))
     assert ok.size and ok[0] <= 2
-    assert wt["surface: w"].iloc[ok[0]] == pytest.approx(true_w[ok[0]], rel=0.1)
+    # the noisy axis side (a few grains per bin, angular noise / r) is cut from the moments
+    # (analysis.erffit.EDGE_NOISE): 39 of the 40 pairs are resolved (9 without the cut), each
+    # to about 9 % (its propagated error w_fit_err), and that error is honest: the rms of
+    # (w − w_true) / w_fit_err over the pairs is 1.00 (sampling sd ≈ 0.11)
+    w, err = wt["surface: w"].to_numpy(), wt["surface: w_fit_err"].to_numpy()
+    assert ok.size >= 35
+    assert abs(w[ok[0]] - true_w[ok[0]]) < 3 * err[ok[0]] and err[ok[0]] < 0.15 * true_w[ok[0]]
+    z = (w[ok] - true_w[ok]) / err[ok]
+    assert 0.7 < np.sqrt(np.mean(z**2)) < 1.4
+    # the first ten resolved pairs together (se ≈ 3 %): measured 0.935
+    assert np.mean(w[ok[:10]] / true_w[ok[:10]]) == pytest.approx(1.0, abs=0.1)
     fit = series.relaxation["w [m]"]
     assert fit.ok and fit.gamma_c == pytest.approx(GC_W * W_S / w_s, rel=0.2)
     prof = series.profiles
