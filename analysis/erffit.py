@@ -14,8 +14,24 @@ chosen over weighted and unweighted erf fits by ``splitbottom bench estimator``.
 a profile binned in bins of width ``b`` is the true profile averaged over a box of width
 ``b``, whose width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
 ``w = sqrt(w_fit² − b²/12)``.  Both are measured in the docs (:doc:`/science/definitions`).
-Given the errors of the profile, the moments stop short of noisy ends (a cylinder's axis
-side, :data:`EDGE_NOISE`).
+
+Noisy ends: the moments of :func:`fit_width` take a point inside the window with the lever
+``2 |y − y0| Δ`` and a point at an end of it with ``(y − y0)²`` (it sets the level the rise
+is counted from), so that one noisy end point can outweigh the whole zone.  Given the errors
+of ``d`` (``sigma``, or the diagonal of ``cov``), the window therefore stops short of noisy
+ends (:func:`_quiet_span`): on the erf fit of the profile taken noise-free (weights from the
+errors floored at their median), the end point of the window whose error alone moves ``w``
+by more than :data:`EDGE_NOISE` = 10 % of it (propagated as ``w_err`` is, tail completion
+included) is cut with all the points beyond it, the noisier end first, until neither end
+does; the window of the data is then iterated from the profile less its cut ends.  One rule
+for every geometry and model: it cuts where the noise grows towards an end, as on a
+cylinder's axis side (few grains per bin, angular noise growing as 1/r), and almost never in
+a straight cell (the end points of the DEM-like profiles of ``splitbottom bench estimator``
+move ``w`` by 0.5–7 %, and its table's default and "no cut of noisy ends" rows agree in
+every digit; ``bench estimator --cylinder`` compares the two on cylinder profiles).  A cut
+window leans more on the tail completion (exact for an erf; a heavier-tailed zone comes out
+narrower), and the reach rule :data:`MIN_REACH` applies to the cut window.  Without errors
+nothing is cut.
 """
 
 from __future__ import annotations
@@ -234,38 +250,27 @@ def _bin_corrected(w_fit: float, w_err: float, b: float) -> tuple[float, float]:
     return w, w_err * w_fit / w
 
 
-def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=None) -> ErfFit:
+def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=None,
+              edge_noise=EDGE_NOISE) -> ErfFit:
     """The zone width: the standard deviation of dD/dy, the package's one width estimator.
 
     ``w`` is the second moment of the strain-rate profile ``dD/dy`` (for the erf profile of
     :func:`erf_profile` exactly its ``w``; for any other shape the shape-free width the
     benchmark ``splitbottom bench estimator`` calls the estimand), ``y0`` its mean.  The
     differences ``D[i+1] − D[i]`` are masses at the midpoints; the moments are taken within
-    ``|y − y0| <= window · w`` (iterated from the whole profile, at most four passes), the
-    sampling's ``Δ²/12`` is removed (the difference of samples ``Δ`` apart is the derivative
-    averaged over ``Δ``), the part of dD/dy beyond the span of the differences used is
-    completed with Gaussian tails (:func:`_complete_tails`: 1.4 % of w for a profile that
-    ends 3 w from its centre, nothing measurable inside the demo's cells), and with
+    ``|y − y0| <= window · w`` (iterated from the whole profile less its noisy ends, at most
+    four passes), the sampling's ``Δ²/12`` is removed (the difference of samples ``Δ``
+    apart is the derivative averaged over ``Δ``), the part of dD/dy beyond the span of the
+    differences used is completed with Gaussian tails (:func:`_complete_tails`: 1.4 % of w
+    for a profile that ends 3 w from its centre, nothing measurable inside the demo's
+    cells), and with
     ``bin_width=b`` the binning's ``b²/12`` is removed as well.  Chosen
     over weighted and unweighted erf fits by measurement (:doc:`/science/definitions`): it
     needs no weights and no shape, and is linear in the profile.
 
-    Noisy ends: a point inside the window enters the variance with the lever
-    ``2 |y − y0| Δ``, a point at an end of it with ``(y − y0)²`` (it sets the level the rise
-    is counted from), so one noisy end point can outweigh the whole zone.  Given the errors
-    of ``d`` (``sigma`` or ``cov``), the window stops short of a noisy end
-    (:func:`_quiet_span`): on the weighted erf fit of the profile, taken noise-free, the
-    end point of the window whose error alone moves ``w`` by more than :data:`EDGE_NOISE`
-    (10 %) of it (propagated as ``w_err`` is, tail completion included) is cut with all the
-    points beyond it, the noisier end first, until neither end does; the window of the
-    data is then iterated as above from the profile less its cut ends.  One rule for every
-    geometry and model: it cuts where the noise grows towards an end, as on a cylinder's
-    axis side (few grains per bin, angular noise growing as 1/r), and nothing in the
-    straight cells of ``splitbottom bench estimator`` (whose end points move ``w`` by at
-    most 7 %: their widths are bit-identical with and without the rule).  A cut window leans
-    more on the tail completion (an erf is completed exactly; a heavier-tailed zone is
-    underestimated), and the reach rule below applies to the cut window.  Without errors
-    nothing is cut.
+    Given the errors of ``d``, the window stops short of noisy ends (a cylinder's axis side):
+    an end point whose error alone moves ``w`` by more than ``edge_noise`` (10 %) of it is
+    cut, as the module's introduction describes (:func:`_quiet_span`).
 
     Parameters
     ----------
@@ -284,6 +289,9 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         Full covariance of ``d`` (correlated points, e.g. a cumulative band-model profile);
         replaces ``sigma`` for the errors (its diagonal for the noisy ends).  Needs every
         ``y`` and ``d`` finite.
+    edge_noise : float
+        The cut of noisy ends, :data:`EDGE_NOISE`; ``numpy.inf`` cuts nothing (the
+        benchmark's comparison).
 
     Returns
     -------
@@ -293,25 +301,16 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         does not reach :data:`MIN_REACH` widths on both sides of the centre, or whose zone is
         narrower than the corrections; the reason names a cut of noisy ends.
     """
-    y, d, s = _finite_inputs(y, d, sigma)
+    y, d, s, cov = _sorted_inputs(y, d, sigma, cov)
     n = y.size
-    if cov is not None:
-        cov = np.asarray(cov, dtype=float)
-        if cov.shape != (n, n):
-            raise ValueError(f"fit_width: cov must be ({n}, {n}) for the {n} finite points, "
-                             f"got {cov.shape}")
     if unfit := _unfittable(y, d):
         return ErfFit.failed(unfit, n)
-    order = np.argsort(y, kind="stable")
-    cov = None if cov is None else cov[np.ix_(order, order)]
-    y, d = y[order], d[order]
-    s = None if s is None else s[order]
     b2 = 0.0 if bin_width is None else _check_bin(bin_width) ** 2 / 12.0
     allowed = np.ones(n - 1, bool)
     if cov is not None or s is not None:
         sd = s if cov is None else np.sqrt(np.clip(np.diag(cov), 0.0, None))
-        allowed = _quiet_span(y, d, sd, window, b2)
-    cut = "" if allowed.all() else _cut_note(y, allowed)
+        allowed = _quiet_span(y, d, sd, window, b2, edge_noise)
+    cut = "" if allowed.all() else _cut_note(y, allowed, edge_noise)
     mom = _moments(y, d, window, allowed)
     if isinstance(mom, str):
         return ErfFit.failed(mom + cut, n)
@@ -335,6 +334,21 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         w_err = float(np.sqrt(max(g_var @ cov @ g_var, 0.0)) / (2.0 * w))
         y0_err = float(np.sqrt(max(g_y0 @ cov @ g_y0, 0.0)))
     return ErfFit(w, float(y0), w_err, y0_err, True, "", n)
+
+
+def _sorted_inputs(y, d, sigma, cov):
+    """The finite points of :func:`fit_width`'s ``y, d, sigma`` and its ``cov`` checked,
+    sorted by ``y``."""
+    y, d, s = _finite_inputs(y, d, sigma)
+    n = y.size
+    if cov is not None:
+        cov = np.asarray(cov, dtype=float)
+        if cov.shape != (n, n):
+            raise ValueError(f"fit_width: cov must be ({n}, {n}) for the {n} finite points, "
+                             f"got {cov.shape}")
+    order = np.argsort(y, kind="stable")
+    cov = None if cov is None else cov[np.ix_(order, order)]
+    return y[order], d[order], None if s is None else s[order], cov
 
 
 def _moments(y, d, window, allowed=None):
@@ -364,7 +378,7 @@ def _moments(y, d, window, allowed=None):
     return y0, var, keep, total
 
 
-def _quiet_span(y, d, sd, window, b2):
+def _quiet_span(y, d, sd, window, b2, edge_noise=EDGE_NOISE):
     """The differences the moment window may use (mask, shape (n − 1,)): all but the noisy
     ends of the sorted profile ``y, d`` with standard errors ``sd``.
 
@@ -372,11 +386,13 @@ def _quiet_span(y, d, sd, window, b2):
     that the noise of ``d`` decides nothing but through ``sd``: its moments are taken as
     :func:`fit_width` takes them (``window``, tail completion, ``b2 = b²/12`` removed), and
     of the two points at the ends of the window the one whose error alone moves the width
-    by more than :data:`EDGE_NOISE` of it (``|∂w/∂D_i| sd_i``) is cut with all the points
+    by more than ``edge_noise`` of it (``|∂w/∂D_i| sd_i``) is cut with all the points
     beyond it, the noisier first, until neither does.  Nothing is cut when the erf fit
     fails or its moments do not make a width.
     """
     allowed = np.ones(y.size - 1, bool)
+    if not edge_noise < np.inf:
+        return allowed
     f = fit_erf(y, d, np.maximum(sd, np.median(sd)))
     if not f.ok:
         return allowed
@@ -394,7 +410,7 @@ def _quiet_span(y, d, sd, window, b2):
         g_var = _completed_gradients(y, keep, y0_t, var_t, total, lo, hi)[1]
         ends = [used[0], used[-1] + 1]
         rel = np.abs(g_var[ends]) * sd[ends] / (2.0 * var)  # |dw| / w, w = sqrt(var)
-        if not rel.max() > EDGE_NOISE:
+        if not rel.max() > edge_noise:
             return allowed
         if rel[0] >= rel[1]:
             allowed[: used[0] + 1] = False
@@ -459,13 +475,13 @@ def _moment_gradients(y, keep, y0, var, total):
     return g_var, g_y0
 
 
-def _cut_note(y, allowed):
+def _cut_note(y, allowed, edge_noise):
     """The end of a failure's reason that names the window's cut at noisy ends."""
     idx = np.flatnonzero(allowed)
     if idx.size == 0:
         return "; every point was cut as a noisy end"
     return (f"; the window was cut at noisy ends to [{y[idx[0]]:.3g}, {y[idx[-1] + 1]:.3g}] "
-            f"(EDGE_NOISE = {EDGE_NOISE:g})")
+            f"(edge_noise = {edge_noise:g})")
 
 
 def _completed_gradients(y, keep, y0_t, var_t, total, lo, hi):

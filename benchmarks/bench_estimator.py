@@ -1,6 +1,8 @@
 """The zone-width estimator: bias and spread of candidates on DEM-like synthetic profiles.
 
 Run with ``splitbottom bench estimator [--n 300] [--quick] [--seed 0]`` (the table),
+``splitbottom bench estimator --cylinder [--n 300]`` (the default with and without its cut of
+noisy ends on a cylinder's noisy axis side, :func:`noisy_axis_profile`),
 ``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM runs) and
 ``splitbottom bench estimator --coverage ANALYSIS_DIR ... [--pooled WIDTHS_CSV]`` (how often a
 single realization's ``w ± w_err`` contains the ensemble's w).
@@ -34,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.special import gamma as gamma_fn
+from scipy.special import ndtr
 from scipy.stats import gennorm
 
 from analysis.erffit import fit_erf, fit_width
@@ -135,6 +138,11 @@ def _default(x, m, sem, b):
     return f.w if f.ok else np.nan
 
 
+def _no_end_cut(x, m, sem, b):
+    f = fit_width(x, m, sem, bin_width=b, edge_noise=np.inf)
+    return f.w if f.ok else np.nan
+
+
 #: the candidates; "moment, |y-y0|<6w" is :func:`analysis.erffit.fit_width`, the default
 ESTIMATORS = {
     "erf weighted": _erf_weighted,
@@ -142,6 +150,7 @@ ESTIMATORS = {
     "erf unweighted, |y-y0|<3w": _erf_window,
     "erf free plateaus": _erf_plateaus,
     "moment, whole cell": _moment,
+    "moment, no cut of noisy ends": _no_end_cut,
     "moment, |y-y0|<6w (default)": _default,
 }
 DEFAULT = "moment, |y-y0|<6w (default)"
@@ -185,6 +194,51 @@ def table(n, seed, cases):
         for key, v in res.items():
             rows.append({"w [d]": w, "beta": beta, "pairs": pairs, "s_zone": s_zone,
                          "s_floor": s_floor, "estimator": key, "n": n} | v)
+    return rows
+
+
+# ---------------------------------------------------------------- a cylinder's noisy axis side
+def noisy_axis_profile(rng, w, r0=12.0, grains=1368, r_max=20.0, jitter=0.8):
+    """A cylinder's surface profile ``(r, 1 − D, D_err)`` in bins of 1 d, as binned from the
+    grains of one frame pair of the synthetic cylinder of
+    ``tests/analysis/observables/test_analyze.py``: grains uniform over the disk of radius
+    ``r_max`` (d), D(r) = 1 − Φ((r − r0)/w) plus an angular jitter that is ``jitter / r`` in
+    D; the few grains of the inner bins (3.4 expected in r < 1 d) carry errors of D up to
+    ~0.5, the zone's bins ~0.01."""
+    r = r_max * np.sqrt(rng.uniform(0.0, 1.0, grains))
+    d = 1.0 - ndtr((r - r0) / w) + jitter / r * rng.standard_normal(grains)
+    edges = np.arange(0.0, r_max + 0.5, 1.0)
+    mean, sem, _ = binned_mean(r, d, edges)
+    good = np.isfinite(mean) & np.isfinite(sem)
+    return 0.5 * (edges[1:] + edges[:-1])[good], 1.0 - mean[good], sem[good]
+
+
+#: zone widths (d) of the cylinder table: the late and the early zones of the test's cell
+CYLINDER_WIDTHS = (2.0, 3.0, 3.86)
+
+
+def cylinder_table(n, seed, widths=CYLINDER_WIDTHS):
+    """Rows (one per width and variant): relative bias, its se, spread, coverage of
+    ``w ± w_err`` and failures of :func:`fit_width` on :func:`noisy_axis_profile`."""
+    rows = []
+    for w in widths:
+        for key, edge in (("default", None), ("no cut of noisy ends", np.inf)):
+            rng = np.random.default_rng(seed)  # the same profiles for both variants
+            rel, z = [], []
+            for _ in range(n):
+                r, d, s = noisy_axis_profile(rng, w)
+                f = fit_width(r, d, s) if edge is None else fit_width(r, d, s, edge_noise=edge)
+                if f.ok:
+                    rel.append(f.w / w - 1.0)
+                    z.append((f.w - w) / f.w_err)
+            rel, z = np.asarray(rel), np.asarray(z)
+            k = rel.size
+            rows.append({"w [d]": w, "estimator": key, "n": n,
+                         "bias": float(np.mean(rel)) if k else np.nan,
+                         "bias_se": float(np.std(rel, ddof=1) / np.sqrt(k)) if k > 1 else np.nan,
+                         "spread": float(np.std(rel, ddof=1)) if k > 1 else np.nan,
+                         "coverage": float(np.mean(np.abs(z) < 1.0)) if k else np.nan,
+                         "failed": int(n - k)})
     return rows
 
 
@@ -355,6 +409,9 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=300, help="synthetic profiles per case")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true", help="two cases, 60 profiles each")
+    ap.add_argument("--cylinder", action="store_true",
+                    help="the default with and without its cut of noisy ends on synthetic "
+                         "cylinder profiles (noisy axis side) instead")
     ap.add_argument("--noise", nargs="+", metavar="RUN_DIR",
                     help="measure the noise structure of these DEM run directories instead")
     ap.add_argument("--coverage", nargs="+", metavar="ANALYSIS_DIR",
@@ -377,6 +434,17 @@ def main(argv=None) -> int:
                   f"{r['mad sd']:7.4f}")
         write_result("estimator_noise", {"runs": res["runs"], "spread": res["spread"]},
                      args=args, started=started)
+        return 0
+    if args.cylinder:
+        rows = cylinder_table(60 if args.quick else args.n, args.seed)
+        print(f"{'w[d]':>5}  {'estimator':<22} {'bias':>7} {'± se':>6} {'spread':>7} "
+              f"{'cover':>5} {'fail':>4}")
+        for r in rows:
+            print(f"{r['w [d]']:5.2f}  {r['estimator']:<22} {r['bias']:+7.2%} "
+                  f"{r['bias_se']:6.2%} {r['spread']:7.2%} {r['coverage']:5.2f} "
+                  f"{r['failed']:4d}")
+        write_result("estimator_cylinder", {"table": rows}, args=args, quick=args.quick,
+                     started=started)
         return 0
     if args.coverage:
         res = coverage(args.coverage, args.pooled, error=args.error)

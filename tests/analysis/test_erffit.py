@@ -8,10 +8,8 @@ import pytest
 from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.special import ndtr
 
 from analysis.erffit import erf_profile, fit_erf, fit_width
-from analysis.observables.profiles import binned_mean
 
 
 def test_exact_profile_recovered():
@@ -149,25 +147,11 @@ def test_fit_width_error_covers_with_independent_points():
 
 
 # ---------------------------------------------------------------- noisy ends (a cylinder's axis)
-def noisy_axis_profile(rng, w, r0=12.0, grains=1368, r_max=20.0, jitter=0.8):
-    """A cylinder's surface profile ``(r, 1 − D, D_err)`` in bins of 1 d, as binned from the
-    grains of one frame pair of the synthetic cylinder of tests/analysis/observables/
-    test_analyze.py: grains uniform over the disk of radius ``r_max`` (d), D(r) = 1 − Φ((r −
-    r0)/w) plus an angular jitter that is ``jitter / r`` in D; the few grains of the inner
-    bins (3.4 expected in r < 1 d) carry errors of D up to ~0.5."""
-    r = r_max * np.sqrt(rng.uniform(0.0, 1.0, grains))
-    d = 1.0 - ndtr((r - r0) / w) + jitter / r * rng.standard_normal(grains)
-    edges = np.arange(0.0, r_max + 0.5, 1.0)
-    mean, sem, _ = binned_mean(r, d, edges)
-    good = np.isfinite(mean) & np.isfinite(sem)
-    return 0.5 * (edges[1:] + edges[:-1])[good], 1.0 - mean[good], sem[good]
-
-
 @pytest.mark.slow
-def test_fit_width_cuts_noisy_ends_as_the_naive_moments():
+def test_fit_width_cuts_noisy_ends_as_the_naive_moments(bench):
     rng = np.random.default_rng(4)
     for w in (2.0, 3.0, 2.5):
-        r, d, s = noisy_axis_profile(rng, w)
+        r, d, s = bench.noisy_axis_profile(rng, w)
         fit = fit_width(r, d, s)
         ref_w, ref_y0, ref_err = naive.moment_width(r, d, sigma=s)
         assert fit.ok
@@ -179,11 +163,12 @@ def test_fit_width_cuts_noisy_ends_as_the_naive_moments():
 
 
 @pytest.mark.parametrize("w", [2.0, 3.0])
-def test_fit_width_is_unbiased_with_an_honest_error_on_noisy_axis_profiles(w):
+def test_fit_width_is_unbiased_with_an_honest_error_on_noisy_axis_profiles(bench, w):
     # without the cut of noisy ends: 84-86 % of these profiles fail, the rest err by 17-75 %
+    # (splitbottom bench estimator --cylinder)
     rng = np.random.default_rng(int(10 * w))
     n = 300
-    fits = [fit_width(*noisy_axis_profile(rng, w)) for _ in range(n)]
+    fits = [fit_width(*bench.noisy_axis_profile(rng, w)) for _ in range(n)]
     ok = [f for f in fits if f.ok]
     assert len(ok) >= 0.98 * n
     rel = np.array([f.w / w - 1.0 for f in ok])

@@ -28,3 +28,15 @@ def test_bench_estimator_quick_prints_the_table_and_writes_json(capsys, bench_re
     for r in rows:
         if "(default)" in r["estimator"]:
             assert abs(r["bias"]) < 0.01 + 3 * r["bias_se"]
+
+
+@pytest.mark.slow
+def test_bench_estimator_cylinder_compares_the_cut_of_noisy_ends(capsys, bench_results):
+    assert main(["bench", "estimator", "--cylinder", "--quick", "--seed", "1"]) == 0
+    assert "no cut of noisy ends" in capsys.readouterr().out
+    (path,) = bench_results.glob("estimator_cylinder-*-quick.json")
+    rows = json.loads(path.read_text())["figures"]["table"]
+    by = {(r["w [d]"], r["estimator"]): r for r in rows}
+    for w in (2.0, 3.0):  # the axis side's noise: most profiles fail without the cut
+        assert by[w, "default"]["failed"] <= 1 < 30 < by[w, "no cut of noisy ends"]["failed"]
+        assert abs(by[w, "default"]["bias"]) < 0.03 + 3 * by[w, "default"]["bias_se"]

@@ -54,6 +54,7 @@ from __future__ import annotations
 import heapq
 import math
 import statistics
+import warnings
 
 import numpy as np
 from scipy.special import erf
@@ -629,9 +630,11 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
         if fit.ok:
             model = [float(erf_profile(v, fit.y0, fit.w)) for v in ys]
             while True:
-                w, _, i_lo, i_hi = moments(model, first, last)
-                rel_lo = abs(derivative(model, i_lo, first, last)) * sig[i_lo] / w
-                rel_hi = abs(derivative(model, i_hi, first, last)) * sig[i_hi] / w
+                with warnings.catch_warnings():  # fsolve at the rounding floor on the model
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    w, _, i_lo, i_hi = moments(model, first, last)
+                    rel_lo = abs(derivative(model, i_lo, first, last)) * sig[i_lo] / w
+                    rel_hi = abs(derivative(model, i_hi, first, last)) * sig[i_hi] / w
                 if max(rel_lo, rel_hi) <= EDGE_NOISE:
                     break
                 if rel_lo >= rel_hi:
