@@ -20,18 +20,19 @@ Noisy ends: the moments of :func:`fit_width` take a point inside the window with
 is counted from), so that one noisy end point can outweigh the whole zone.  Given the errors
 of ``d`` (``sigma``, or the diagonal of ``cov``), the window therefore stops short of noisy
 ends (:func:`_quiet_span`): on the erf fit of the profile taken noise-free (weights from the
-errors floored at their median), the end point of the window whose error alone moves ``w``
-by more than :data:`EDGE_NOISE` = 10 % of it (propagated as ``w_err`` is, tail completion
-included) is cut with all the points beyond it, the noisier end first, until neither end
-does; the window of the data is then iterated from the profile less its cut ends.  One rule
-for every geometry and model: it cuts where the noise grows towards an end, as on a
-cylinder's axis side (few grains per bin, angular noise growing as 1/r), and almost never in
-a straight cell (the end points of the DEM-like profiles of ``splitbottom bench estimator``
-move ``w`` by 0.5–7 %, and its table's default and "no cut of noisy ends" rows agree in
-every digit; ``bench estimator --cylinder`` compares the two on cylinder profiles).  A cut
-window leans more on the tail completion (exact for an erf; a heavier-tailed zone comes out
-narrower), and the reach rule :data:`MIN_REACH` applies to the cut window.  Without errors
-nothing is cut.
+errors floored at their median), an end point of the window that is noisier than the median
+point and whose error alone moves ``w`` by more than :data:`EDGE_NOISE` = 10 % of it
+(propagated as ``w_err`` is, tail completion included) is cut with all the points beyond it,
+the noisier end first, until neither end is such a point or a cut would leave less than
+:data:`MIN_REACH` widths on a side; the window of the data is then iterated from the profile
+less its cut ends.  One rule for every geometry and model: it cuts where the noise grows
+towards an end, as on a cylinder's axis side (few grains per bin, angular noise growing as
+1/r), and almost never in a straight cell (the end points of the DEM-like profiles of
+``splitbottom bench estimator`` move ``w`` by 0.5–7 %, and its table's default and "no cut
+of noisy ends" rows agree in every digit; ``bench estimator --cylinder`` compares the two on
+cylinder profiles).  A cut window leans more on the tail completion (exact for an erf; a
+heavier-tailed zone comes out narrower), and the reach rule :data:`MIN_REACH` applies to the
+cut window.  Without errors nothing is cut.
 """
 
 from __future__ import annotations
@@ -269,8 +270,9 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     needs no weights and no shape, and is linear in the profile.
 
     Given the errors of ``d``, the window stops short of noisy ends (a cylinder's axis side):
-    an end point whose error alone moves ``w`` by more than ``edge_noise`` (10 %) of it is
-    cut, as the module's introduction describes (:func:`_quiet_span`).
+    an end point noisier than the median point whose error alone moves ``w`` by more than
+    ``edge_noise`` (10 %) of it is cut, as the module's introduction describes
+    (:func:`_quiet_span`).
 
     Parameters
     ----------
@@ -382,13 +384,15 @@ def _quiet_span(y, d, sd, window, b2, edge_noise=EDGE_NOISE):
     """The differences the moment window may use (mask, shape (n − 1,)): all but the noisy
     ends of the sorted profile ``y, d`` with standard errors ``sd``.
 
-    Measured on the weighted erf fit of the profile (:func:`fit_erf`) taken noise-free, so
-    that the noise of ``d`` decides nothing but through ``sd``: its moments are taken as
-    :func:`fit_width` takes them (``window``, tail completion, ``b2 = b²/12`` removed), and
-    of the two points at the ends of the window the one whose error alone moves the width
-    by more than ``edge_noise`` of it (``|∂w/∂D_i| sd_i``) is cut with all the points
-    beyond it, the noisier first, until neither does.  Nothing is cut when the erf fit
-    fails or its moments do not make a width.
+    Measured on the erf fit of the profile (:func:`fit_erf`, weights from ``sd`` floored at
+    its median) taken noise-free, so that the noise of ``d`` decides nothing but through
+    ``sd``: its moments are taken as :func:`fit_width` takes them (``window``, tail
+    completion, ``b2 = b²/12`` removed).  An end point of the window that is noisier than
+    the median point and whose error alone moves the width by more than ``edge_noise`` of
+    it (``|∂w/∂D_i| sd_i / w``) is cut with all the points beyond it, the noisier end
+    first, until neither end is such a point or a cut would leave the window reaching less
+    than :data:`MIN_REACH` widths on a side (a cut never runs into the zone).  Nothing is
+    cut when the erf fit fails or its moments do not make a width.
     """
     allowed = np.ones(y.size - 1, bool)
     if not edge_noise < np.inf:
@@ -397,25 +401,42 @@ def _quiet_span(y, d, sd, window, b2, edge_noise=EDGE_NOISE):
     if not f.ok:
         return allowed
     model = erf_profile(y, f.y0, f.w)
-    while True:
-        mom = _moments(y, model, window, allowed)
-        if isinstance(mom, str):
-            return allowed
-        y0_t, var_t, keep, total = mom
-        used = np.flatnonzero(keep)
-        lo, hi = y[used[0]], y[used[-1] + 1]
-        var = _complete_tails(y0_t, var_t, lo, hi)[1] - b2
-        if not var > 0:
-            return allowed
-        g_var = _completed_gradients(y, keep, y0_t, var_t, total, lo, hi)[1]
-        ends = [used[0], used[-1] + 1]
-        rel = np.abs(g_var[ends]) * sd[ends] / (2.0 * var)  # |dw| / w, w = sqrt(var)
+    typical = float(np.median(sd))
+    here = _end_noise(y, model, sd, window, b2, allowed)
+    while here is not None:
+        rel, used = here
+        rel = np.where(sd[[used[0], used[-1] + 1]] > typical, rel, 0.0)  # noisier than most
         if not rel.max() > edge_noise:
-            return allowed
+            break
+        trial = allowed.copy()
         if rel[0] >= rel[1]:
-            allowed[: used[0] + 1] = False
+            trial[: used[0] + 1] = False
         else:
-            allowed[used[-1]:] = False
+            trial[used[-1]:] = False
+        here = _end_noise(y, model, sd, window, b2, trial)
+        if here is not None:
+            allowed = trial
+    return allowed
+
+
+def _end_noise(y, model, sd, window, b2, allowed):
+    """For the moments of the noise-free ``model`` within ``allowed``: the relative change
+    of the width by the errors ``sd`` of the two end points of the window (shape (2,)) and
+    the differences used; None when the moments make no width or do not reach
+    :data:`MIN_REACH` widths on a side."""
+    mom = _moments(y, model, window, allowed)
+    if isinstance(mom, str):
+        return None
+    y0_t, var_t, keep, total = mom
+    used = np.flatnonzero(keep)
+    lo, hi = y[used[0]], y[used[-1] + 1]
+    y0, var = _complete_tails(y0_t, var_t, lo, hi)
+    if not (var - b2 > 0 and min(y0 - lo, hi - y0) >= MIN_REACH * np.sqrt(var)):
+        return None
+    var -= b2
+    g_var = _completed_gradients(y, keep, y0_t, var_t, total, lo, hi)[1]
+    ends = [used[0], used[-1] + 1]
+    return np.abs(g_var[ends]) * sd[ends] / (2.0 * var), used  # |dw| / w, w = sqrt(var)
 
 
 def _complete_tails(mean_t, var_t, lo, hi):

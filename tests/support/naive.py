@@ -563,13 +563,14 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
     the error is the first-order propagation of ``sigma`` by central differences.  With
     ``sigma`` the noisy ends are cut first: on the erf fit of the profile (``fit_erf``,
     errors floored at their median) taken noise-free, the end point of the window whose
-    ``sigma`` times the central-difference derivative of ``w`` exceeds ``EDGE_NOISE · w`` is
-    dropped with all beyond it, the larger of the two ends first, until neither does.
+    ``sigma`` exceeds the median ``sigma`` and times the central-difference derivative of
+    ``w`` exceeds ``EDGE_NOISE · w`` is dropped with all beyond it, the larger of the two ends
+    first, until neither does or the cut would leave less than ``MIN_REACH`` widths on a side.
     """
     from scipy.optimize import fsolve
     from scipy.stats import truncnorm
 
-    from analysis.erffit import EDGE_NOISE, erf_profile, fit_erf
+    from analysis.erffit import EDGE_NOISE, MIN_REACH, erf_profile, fit_erf
 
     def untruncate(mean_t, var_t, lo, hi):
         def eqs(p):
@@ -612,9 +613,10 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
                 break
             keep = new
         mean_c, var = untruncate(mean, var, lo, hi)
+        reach = min(mean_c - lo, hi - mean_c) / math.sqrt(var)  # in widths before the bins'
         if bin_width is not None:
             var -= bin_width ** 2 / 12
-        return math.sqrt(var), mean_c, ys.index(lo), ys.index(hi)
+        return math.sqrt(var), mean_c, ys.index(lo), ys.index(hi), reach
 
     def derivative(dvals, i, first, last, h=1e-6):
         up, dn = list(dvals), list(dvals)
@@ -632,16 +634,18 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
             while True:
                 with warnings.catch_warnings():  # fsolve at the rounding floor on the model
                     warnings.simplefilter("ignore", RuntimeWarning)
-                    w, _, i_lo, i_hi = moments(model, first, last)
+                    w, _, i_lo, i_hi, _ = moments(model, first, last)
                     rel_lo = abs(derivative(model, i_lo, first, last)) * sig[i_lo] / w
                     rel_hi = abs(derivative(model, i_hi, first, last)) * sig[i_hi] / w
-                if max(rel_lo, rel_hi) <= EDGE_NOISE:
-                    break
-                if rel_lo >= rel_hi:
-                    first = i_lo + 1
-                else:
-                    last = i_hi - 2
-    w, y0, _, _ = moments(dsorted, first, last)
+                    rel_lo = rel_lo if sig[i_lo] > floor else 0.0  # only ends noisier than most
+                    rel_hi = rel_hi if sig[i_hi] > floor else 0.0
+                    if max(rel_lo, rel_hi) <= EDGE_NOISE:
+                        break
+                    trial = (i_lo + 1, last) if rel_lo >= rel_hi else (first, i_hi - 2)
+                    if moments(model, *trial)[4] < MIN_REACH:  # a cut never runs into the zone
+                        break
+                    first, last = trial
+    w, y0 = moments(dsorted, first, last)[:2]
     w_err = float("nan")
     if sig is not None:
         total = sum((derivative(dsorted, i, first, last) * sig[i]) ** 2 for i in range(len(ys)))
