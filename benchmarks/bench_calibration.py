@@ -19,6 +19,16 @@ kind of interval a result has: ``baseline`` (the quoted ``± err``), ``intervals
 over H̃, when the calibration provides it) and ``posterior``
 (:mod:`analysis.calibration.posterior`, when importable).
 
+``--joint ENSEMBLE2``: injection–recovery of the joint calibration of two depths of one
+material (:func:`~analysis.calibration.joint.calibrate_joint`).  Each target is a pair: the
+first depth on ``--ensemble``'s γ grid and scatter at its height H_1, the second on
+``ENSEMBLE2``'s at ``H_2 = 1.5 H_1`` (not ENSEMBLE2's own height: the model runs on integer
+lattices only, and 1.5 puts both truths on lattices, H̃_2 = 1.5 H̃_1 for H̃_1 = 4, 6, 10 ->
+a = H_1/H̃_1), one a, σ_r/m_r and s shared by the truth, other truth seeds and noise for the
+second depth.  Per target: the joint intervals of a, σ_r/m_r and each depth's H̃ and s, and
+the one-a test's p-value (one a is true here: its rejections at p < 0.05 are false alarms).
+The joint fit has no posterior.
+
 Incremental and resumable: every calibration appends one JSON line to ``DIR/results.jsonl``
 as it finishes; a rerun skips the targets already there (``DIR/bench.json`` records what the
 runs depend on; another spec in the same directory is refused).  The model cache
@@ -140,6 +150,108 @@ def run_one(i, inj, noise, n_real, cfg, root, R_truth):
         rec["posterior_error"] = post["error"]
     rec["cpu_posterior_s"] = time.process_time() - t3
     return json.loads(json.dumps(rec, default=float))
+
+
+#: The second depth's height over the first's in ``--joint`` (both truths on lattices).
+JOINT_DEPTH_RATIO = 1.5
+#: Added to a target's index for its second depth's truth seed and noise.
+JOINT_SECOND_SEED = 100_000
+
+
+def _joint_entry(iv: dict) -> dict:
+    return {k: iv[k] for k in ("best", "lo68", "hi68", "lo95", "hi95", "one_sided",
+                               "identifiable") if k in iv}
+
+
+def run_one_joint(i, inj, noises, n_reals, cfg, root, R_truth):
+    """Calibrate the two-depth target ``i`` jointly; its JSON record.
+
+    ``inj`` is the first depth's injection; the second's has the same σ_r/m_r, s and a at
+    ``JOINT_DEPTH_RATIO`` times the height (H̃ times the same)."""
+    from analysis.calibration import ModelCache
+    from analysis.calibration.joint import JointTarget, calibrate_joint
+    from analysis.calibration.synthetic import Injection, synthetic_target
+
+    cache_dir = root / "cache"
+    k = JOINT_DEPTH_RATIO
+    inj2 = Injection(int(round(inj.H_tilde * k)), inj.ratio, inj.strain_scale,
+                     inj.height_d * k)
+    t0 = time.process_time()
+    tgs = [synthetic_target(j, nz, n, idx, cfg, R_truth=R_truth, cache=ModelCache(cache_dir))
+           for j, nz, n, idx in ((inj, noises[0], n_reals[0], i),
+                                  (inj2, noises[1], n_reals[1], i + JOINT_SECOND_SEED))]
+    t1 = time.process_time()
+    names = ("shallow", "deep")
+    res = calibrate_joint([JointTarget(t, j.height_d, name=nm)
+                           for t, j, nm in zip(tgs, (inj, inj2), names, strict=True)],
+                          config=cfg, cache_dir=cache_dir)
+    t2 = time.process_time()
+    iv = res.intervals
+    per = {nm: {"H_tilde": _joint_entry(iv[f"H_tilde[{nm}]"]),
+                "strain_scale": _joint_entry(iv[f"strain_scale[{nm}]"])}
+           for nm in names if f"H_tilde[{nm}]" in iv}
+    rec = {"index": i, "commit": _COMMIT, "joint": True,
+           "injection": inj.to_dict(), "injection_deep": inj2.to_dict(),
+           "truth_seeds": [t.meta["truth_seed"] for t in tgs],
+           # one record per depth for coverage_table: the shared a and σ_r/m_r with each
+           # depth's own H̃ and s
+           "intervals": {"a_d": _joint_entry(iv["a_d"]), "ratio": _joint_entry(iv["ratio"]),
+                         **per.get("shallow", {})},
+           "intervals_deep": {"a_d": _joint_entry(iv["a_d"]),
+                              "ratio": _joint_entry(iv["ratio"]), **per.get("deep", {})},
+           "a_d": res.a_d, "ratio": res.ratio, "p_value": res.p_value,
+           "one_a_fits": bool(res.one_a_fits), "delta_chi2": res.delta_chi2,
+           "model_allowance": res.model_allowance, "n_eval": res.n_eval,
+           "cpu_target_s": t1 - t0, "cpu_calibrate_s": t2 - t1}
+    return json.loads(json.dumps(rec, default=float))
+
+
+def summarise_joint(records) -> dict:
+    """Coverage of the joint intervals (a and σ_r/m_r once per target; H̃ and s per depth)
+    and the one-a test's false-alarm rate."""
+    from analysis.calibration.coverage import binomial_band, coverage_table
+
+    deep = [{"injection": r["injection_deep"], "intervals": r["intervals_deep"]}
+            for r in records]
+    figures = {"coverage_joint": coverage_table(records, "intervals"),
+               "coverage_joint_deep": [row for row in coverage_table(deep, "intervals")
+                                       if row["parameter"] in ("H_tilde", "strain_scale")]}
+    by_h = []
+    for h in sorted({r["injection"]["H_tilde"] for r in records}):
+        sub = [r for r in records if r["injection"]["H_tilde"] == h]
+        by_h.extend({"H_tilde_true": h, **row} for row in coverage_table(sub, "intervals"))
+    figures["by_H_tilde"] = by_h
+    n = len(records)
+    rejected = [not r["one_a_fits"] for r in records]
+    fa = float(np.mean(rejected)) if n else math.nan
+    lo, hi = binomial_band(0.68, n) if n else (math.nan, math.nan)
+    figures["summary"] = {
+        "n_targets": n, "one_a_false_alarm": fa,
+        "one_a_false_alarm_err": math.sqrt(fa * (1 - fa) / n) if n else math.nan,
+        "one_a_alpha": 0.05,
+        "p_values": [float(r["p_value"]) for r in records],
+        "cpu_calibrate_s_mean": float(np.mean([r["cpu_calibrate_s"] for r in records])),
+        "cpu_total_s": float(sum(r["cpu_calibrate_s"] + r["cpu_target_s"] for r in records)),
+        "band99_of_cov68_lo": lo, "band99_of_cov68_hi": hi,
+        "record_commits": sorted({r.get("commit", "unrecorded") for r in records}),
+    }
+    return figures
+
+
+def _print_joint(figures):
+    for key in ("coverage_joint", "coverage_joint_deep"):
+        print(f"\n{key}: parameter   n   bias (rel)        cov68          cov95     one-sided "
+              f"unident.")
+        for r in figures[key]:
+            print(f"  {r['parameter']:>12} {r['n']:3d} {r['bias']:+.3f}±{r['bias_err']:.3f} "
+                  f"({r['rel_bias']:+.1%})  {r['cov68']:.2f}±{r['cov68_err']:.2f}  "
+                  f"{r['cov95']:.2f}±{r['cov95_err']:.2f}  {r['one_sided']:.2f} "
+                  f"{r['unidentifiable']:.2f}")
+    s = figures["summary"]
+    print(f"\none a rejected at p < 0.05 (a false alarm: one a is true): "
+          f"{s['one_a_false_alarm']:.2f} ± {s['one_a_false_alarm_err']:.2f} of "
+          f"{s['n_targets']}")
+    print(json.dumps({k: v for k, v in s.items() if k != "p_values"}, indent=1))
 
 
 def noise_match(noise, n_real, height_d, cfg, root, R_truth) -> dict:
@@ -270,6 +382,9 @@ def main(argv=None):
                     help="start at target K (a second process on the same directory takes the "
                          "second half; the records and the model cache are shared, a target "
                          "both ran is kept once)")
+    ap.add_argument("--joint", type=Path, default=None, metavar="ENSEMBLE2",
+                    help="injection–recovery of the joint calibration: a second depth at 1.5× "
+                         "the first's height, on this analysed ensemble's γ grid and scatter")
     ap.add_argument("--model-noise", type=int, nargs="+", metavar="R", default=None,
                     help="only the check of the model's own noise: one low-noise injection at "
                          "fixed H̃ fitted at each of these R")
@@ -289,6 +404,10 @@ def main(argv=None):
 
     noise, height_d, n_real = noise_of(args.ensemble)
     cfg = config(args)
+    if args.joint:
+        noise2, _, n_real2 = noise_of(args.joint)
+        # γ0 is held fixed in the joint fit; one γ range for both (the model cache's key)
+        cfg = cfg.model_copy(update={"fit_gamma0": False})
     hs = (4, 6) if args.quick else H_TILDES
     spec = {"ensemble": str(args.ensemble), "H_min": cfg.H_tilde_range[0], "R": args.R,
             "R_truth": args.R_truth, "noise": NOISE_VERSION,
@@ -296,6 +415,8 @@ def main(argv=None):
             "gamma_min": args.gamma_min, "H_tildes": list(hs), "ratios": list(RATIOS),
             "survey": args.survey,
             "scales": list(SCALES)}
+    if args.joint:
+        spec |= {"joint": str(args.joint), "depth_ratio": JOINT_DEPTH_RATIO}
     claim_directory(root, spec, "bench calibration", "bench.json")
     print(f"targets: {args.n_targets} on the γ grid of {args.ensemble} ({noise.gamma.size} "
           f"points, {n_real} realizations, H = {height_d:g} d; scatter between realizations "
@@ -312,11 +433,23 @@ def main(argv=None):
     t_start = time.perf_counter()
     for k, (i, (h, r, s)) in enumerate(todo):
         inj = Injection(h, r, s, height_d)
-        rec = run_one(i, inj, noise, n_real, cfg, root, args.R_truth)
+        if args.joint:
+            rec = run_one_joint(i, inj, (noise, noise2), (n_real, n_real2), cfg, root,
+                                args.R_truth)
+        else:
+            rec = run_one(i, inj, noise, n_real, cfg, root, args.R_truth)
         with jl.open("a") as f:
             f.write(json.dumps(rec) + "\n")
         done[i] = rec
         el = time.perf_counter() - t_start
+        if args.joint:
+            a = rec["intervals"]["a_d"]
+            print(f"[{k + 1}/{len(todo)}] #{i} H̃={h},{rec['injection_deep']['H_tilde']} "
+                  f"ratio={r} s={s}: a {a['best']:.2f} 68 % [{a['lo68']:.2f}, {a['hi68']:.2f}] "
+                  f"(true {inj.a_d:.2f}) ratio {rec['ratio']:.3f} p(one a) "
+                  f"{rec['p_value']:.2f} cpu {rec['cpu_calibrate_s']:.0f} s; elapsed {el:.0f} "
+                  f"s, eta {el / (k + 1) * (len(todo) - k - 1):.0f} s", flush=True)
+            continue
         b = rec["baseline"]
         print(f"[{k + 1}/{len(todo)}] #{i} H̃={h} ratio={r} s={s}: H̃ {rec['H_tilde']} "
               f"a {b['a_d']['best']:.2f}±{b['a_d']['hi68'] - b['a_d']['best']:.2f} "
@@ -325,6 +458,15 @@ def main(argv=None):
               f"elapsed {el:.0f} s, eta {el / (k + 1) * (len(todo) - k - 1):.0f} s",
               flush=True)
     records = [done[i] for i in sorted(done) if i < args.n_targets]
+    if args.joint:
+        figures = summarise_joint(records)
+        figures["setup"] = {**spec, "height_d": height_d, "n_realizations": [n_real, n_real2],
+                            "n_gamma": [int(noise.gamma.size), int(noise2.gamma.size)]}
+        _print_joint(figures)
+        path = write_result("calibration_joint", figures, args=args, quick=args.quick,
+                            started=started)
+        print(f"\nresult: {path}")
+        return 0
     figures = summarise(records)
     figures["noise_match"] = noise_match(noise, n_real, height_d, cfg, root, args.R_truth)
     figures["setup"] = {**spec, "height_d": height_d, "n_realizations": n_real,
