@@ -7,8 +7,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO_DIR ?= demo_out
-# numba compiles each kernel once into this cache; later runs (and test workers) load it.
-export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+# numba compiles each kernel once into this cache; later runs (and test workers) load it.  It
+# is the `splitbottom` command's own default (splitbase.numbacache.default_cache_dir), so the
+# kernels `make bootstrap` compiles are the ones every later command loads.
+export NUMBA_CACHE_DIR ?= $(or $(XDG_CACHE_HOME),$(HOME)/.cache)/splitbottom/numba
 
 BARE_VENV := .venv-bare
 BARE_RUN := $(CURDIR)/tests/data/contacts_run
