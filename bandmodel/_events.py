@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import config, get_thread_id, njit, prange
 
 from bandmodel._path import (
     INF,
@@ -79,6 +79,41 @@ def strip_heights(H, solver=SOLVER_SWEEP, refresh="path+neighbours"):
     return np.array(kk, dtype=np.int64)
 
 
+def workspace(H, W, kk, solver):
+    """Work arrays of :func:`run_chunk`, one set per numba thread (indexed by thread id).
+
+    Their invariants hold between any two events, so one set serves every realization and
+    kernel call of a run: the solver's labels ``g`` are ``inf`` outside the windows in
+    ``rows`` (empty), the bucket queues empty; ``stamp`` and ``cmark`` mark sites and
+    crossing entries with a per-thread event tag (``tag``, counting up from 1, so that stale
+    marks never match).  Returns a tuple (see the unpacking in :func:`run_chunk`).
+    """
+    nt = config.NUMBA_NUM_THREADS  # numba.get_thread_id() < get_num_threads() <= this
+    Wp = W + 2
+    L = H * W
+    dij = solver == SOLVER_DIJKSTRA
+    nd = H if dij else 1
+    nh = 8 * L + 1 if dij else 1
+    ks = int(kk.max()) + 1 if kk.shape[0] > 0 else 1
+    rows = np.zeros((nt, H, 6), dtype=np.int64)
+    rows[:, :, 0] = W + 1
+    srows = np.zeros((nt, ks, 6), dtype=np.int64)
+    srows[:, :, 0] = W + 1
+    return (
+        np.full((nt, H, Wp), INF), np.zeros((nt, nd, Wp), dtype=np.int8), np.zeros((nt, H)),
+        np.empty((nt, 2, Wp)), np.full((nt, H * Wp + QBUCKETS), -1, dtype=np.int64),
+        np.zeros((nt, H * Wp), dtype=np.uint8), np.zeros((nt, H - 1), dtype=np.bool_),
+        np.empty((nt, L), dtype=np.int64), np.empty((nt, L), dtype=np.int64), rows,
+        np.empty((nt, L), dtype=np.int64), np.empty((nt, L), dtype=np.int64),
+        np.zeros((nt, H, W), dtype=np.int64), np.zeros((nt, H - 1, Wp), dtype=np.int64),
+        np.zeros((nt, nd, Wp), dtype=np.uint8), np.empty((nt, nh)),
+        np.empty((nt, nh), dtype=np.int64), np.empty((nt, H), dtype=np.int64),
+        np.empty((nt, H + 1)), np.empty((nt, ks, Wp)), np.full((nt, ks, Wp), INF), srows,
+        np.full((nt, ks * Wp + QBUCKETS), -1, dtype=np.int64),
+        np.zeros((nt, ks * Wp), dtype=np.uint8), np.zeros(nt, dtype=np.int64),
+    )  # fmt: skip
+
+
 @njit(**NJIT)
 def _draw(s, gam, gamma0, m_p, sigma_p, m_r, sigma_r):
     """One refreshed value: from P_p with probability exp(-gam/gamma0), else from P_r."""
@@ -126,7 +161,7 @@ def run_chunk(
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
-    top_col, bulk_col, path_cost,
+    top_col, bulk_col, path_cost, work,
 ):  # fmt: skip
     """Events ``n0+1 .. n1`` (1-based) for every realization of the batch.
 
@@ -161,50 +196,47 @@ def run_chunk(
         cylinder: the moving side is beyond it).
     path_cost : (B, n1 - n0) float64
         Output: minimal cost of each event.
+    work : tuple
+        Work arrays of every numba thread, from :func:`workspace` (the same for every call of
+        a run: they are allocated once, not per call and realization; at H = 400 the fresh
+        pages of per-call arrays cost more CPU time than the events of a progress-sized call).
     """
     B, H, W = mu.shape
     Wp = W + 2
-    L = H * W
     first_bulk = 0
     if bulk_every > 0:
         first_bulk = (n0 // bulk_every) + 1  # index (1-based multiple) of first bulk event
+    (wg, wpred, whrow, wdbuf, wq, winq, wstale, wrz, wry, wrows, wpz, wpy, wstamp, wcmark,
+     wdone, whk, whv, wbcol, wcbud, wsfb, wsg, wsrows, wsq, wsinq, wtag) = work
+    strips = kk.shape[0] > 0
     for i in prange(B):
         s = rng[i]
-        g = np.full((H, Wp), INF)
-        pred = np.zeros((H, Wp), dtype=np.int8)
-        hrow = np.zeros(H)
-        dbuf = np.empty((2, Wp))
-        qnext = np.full(H * Wp + QBUCKETS, -1, dtype=np.int64)
-        inq = np.zeros(H * Wp, dtype=np.uint8)
-        stale = np.zeros(H - 1, dtype=np.bool_)
-        rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
-        ry = np.empty(L, dtype=np.int64)
-        rows = np.empty((H, 6), dtype=np.int64)
-        for z in range(H):
-            rows[z, 0] = W + 1
-            rows[z, 1] = 0
-        pz = np.empty(L, dtype=np.int64)
-        py = np.empty(L, dtype=np.int64)
-        stamp = np.zeros((H, W), dtype=np.int64)
-        cmark = np.zeros((H - 1, Wp), dtype=np.int64)  # crossing entries recomputed, by event
-        # (sized once: conditional re-assignment of arrays inside prange confuses refcounting)
-        nd = H if solver == SOLVER_DIJKSTRA else 1
-        nh = 8 * L + 1 if solver == SOLVER_DIJKSTRA else 1
-        done = np.zeros((nd, Wp), dtype=np.uint8)
-        hk = np.empty(nh)
-        hv = np.empty(nh, dtype=np.int64)
-        bcol = np.empty(H, dtype=np.int64)
-        strips = kk.shape[0] > 0
-        ks = kk.max() + 1 if strips else 1
-        cbud = np.empty(H + 1)
-        sfb = np.empty((ks, Wp))
-        sg = np.full((ks, Wp), INF)
-        srows = np.empty((ks, 6), dtype=np.int64)
-        for z in range(ks):
-            srows[z, 0] = W + 1
-            srows[z, 1] = 0
-        sq = np.full(ks * Wp + QBUCKETS, -1, dtype=np.int64)
-        sinq = np.zeros(ks * Wp, dtype=np.uint8)
+        # this thread's work arrays (see workspace): their invariants hold between events
+        t = get_thread_id()
+        g = wg[t]
+        pred = wpred[t]
+        hrow = whrow[t]
+        dbuf = wdbuf[t]
+        qnext = wq[t]
+        inq = winq[t]
+        stale = wstale[t]
+        rz = wrz[t]  # sites refreshed in the current event
+        ry = wry[t]
+        rows = wrows[t]
+        pz = wpz[t]
+        py = wpy[t]
+        stamp = wstamp[t]  # sites already refreshed, by event tag
+        cmark = wcmark[t]  # crossing entries recomputed, by event tag
+        done = wdone[t]
+        hk = whk[t]
+        hv = whv[t]
+        bcol = wbcol[t]
+        cbud = wcbud[t]
+        sfb = wsfb[t]
+        sg = wsg[t]
+        srows = wsrows[t]
+        sq = wsq[t]
+        sinq = wsinq[t]
         hci = hc[i]
         mci = mc[i]
         bci = bc[i]
@@ -213,6 +245,8 @@ def run_chunk(
         dgap = 1  # events between two costings of the directed path (speed only)
         dwait = 0
         for n in range(n0 + 1, n1 + 1):
+            tag = wtag[t] + 1  # unique per event of this thread (stamp, cmark)
+            wtag[t] = tag
             # --- exact minimal path
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
@@ -293,7 +327,7 @@ def run_chunk(
                 z = pz[j]
                 y = py[j] - 1
                 gam[i, z, y] += delta
-                stamp[z, y] = n
+                stamp[z, y] = tag
             # the sites to refresh (padded columns): the path, then its new neighbours
             for j in range(npath):
                 rz[j] = pz[j]
@@ -309,9 +343,9 @@ def run_chunk(
                             continue
                         for dy in range(-1, 2):
                             y = yc + dy
-                            if y < 0 or y >= W or stamp[z, y] == n:
+                            if y < 0 or y >= W or stamp[z, y] == tag:
                                 continue
-                            stamp[z, y] = n
+                            stamp[z, y] = tag
                             rz[nref] = z
                             ry[nref] = y + 1
                             nref += 1
@@ -324,7 +358,7 @@ def run_chunk(
                 if strips:
                     _budget(rowbud[i], sref[i], hci, z, y + 1, c)
                 hci[z, y + 1] = c
-            cross_sites_changed_once(hci, mci, bci, stale, rz, ry, nref, hrow, cmark, n)
+            cross_sites_changed_once(hci, mci, bci, stale, rz, ry, nref, hrow, cmark, tag)
             # --- keep the path for the next upper bound
             for j in range(npath):
                 prev_z[i, j] = pz[j]

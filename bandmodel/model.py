@@ -452,6 +452,7 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
     done_events = 0
     batch = _batch_size(H, W)
     kk = _events.strip_heights(H, solver, p.refresh)
+    work = _events.workspace(H, W, kk, solver)
     for r0 in range(0, R, batch):
         B = min(batch, R - r0)
         if saved is not None and r0 < int(saved["r0"]):
@@ -486,7 +487,7 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,
                 p.bulk_every, snap_mask, snap_index, snaps,
-                top_col, bulk_col, cost,
+                top_col, bulk_col, cost, work,
             )  # fmt: skip
             out["path_cost"][r0 : r0 + B, n0:n1] = cost
             _add_histograms(out["surface"], out["bulk"], top_col, bulk_col, n0, n1,
