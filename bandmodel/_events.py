@@ -49,9 +49,12 @@ STRIP_KEEP = 0.5
 #: (down to the start) when it lasted longer, at most:
 STRIP_MIN_EVENTS = 16
 STRIP_MAX_EVENTS = 1024
-#: A recomputation after this many events in any case (it also resets the rounding of the
-#: incrementally summed budget, far below the solver's 1e-9 relative pruning margin anyway).
-STRIP_RENEW_EVENTS = 4096
+#: A recomputation after this many events in any case: the decay test above compares with the
+#: gain the strips had when computed, on an older field (at H = 400 the strips of event ~170
+#: were still in use at event 1600, and a recomputation then cut the events' CPU time from
+#: ~2 to ~1.5 ms at ~20 events' cost).  It also resets the rounding of the incrementally summed
+#: budget, far below the solver's 1e-9 relative pruning margin anyway.
+STRIP_RENEW_EVENTS = 256
 
 #: The cheapest directed path is costed for the pruning bound at every event while it is
 #: below this fraction of the other bounds, else at intervals doubling up to DIRECTED_GAP events.
