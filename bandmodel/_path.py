@@ -202,11 +202,30 @@ def cross_sites_changed(hc, mc, bc, stale, sz, sy, ns, hrow):
                 stale[k] = True
     for k in range(H - 1):
         if stale[k]:
-            best = INF
-            for y in range(1, W + 1):
+            # four independent minima (min is exact in any order; one chain would wait on
+            # the compare-select latency at every entry)
+            b0 = INF
+            b1 = INF
+            b2 = INF
+            b3 = INF
+            y = 1
+            while y + 3 <= W:
                 m = mc[k, y]
-                best = m if m < best else best
-            bc[k] = best
+                b0 = m if m < b0 else b0
+                m = mc[k, y + 1]
+                b1 = m if m < b1 else b1
+                m = mc[k, y + 2]
+                b2 = m if m < b2 else b2
+                m = mc[k, y + 3]
+                b3 = m if m < b3 else b3
+                y += 4
+            while y <= W:
+                m = mc[k, y]
+                b0 = m if m < b0 else b0
+                y += 1
+            b0 = b1 if b1 < b0 else b0
+            b2 = b3 if b3 < b2 else b2
+            bc[k] = b2 if b2 < b0 else b0
             stale[k] = False
     hrow[H - 1] = 0.0
     for k in range(H - 2, -1, -1):
@@ -256,11 +275,30 @@ def cross_sites_changed_once(hc, mc, bc, stale, sz, sy, ns, hrow, mark, tag):
                 stale[k] = True
     for k in range(H - 1):
         if stale[k]:
-            best = INF
-            for y in range(1, W + 1):
+            # four independent minima (min is exact in any order; one chain would wait on
+            # the compare-select latency at every entry)
+            b0 = INF
+            b1 = INF
+            b2 = INF
+            b3 = INF
+            y = 1
+            while y + 3 <= W:
                 m = mc[k, y]
-                best = m if m < best else best
-            bc[k] = best
+                b0 = m if m < b0 else b0
+                m = mc[k, y + 1]
+                b1 = m if m < b1 else b1
+                m = mc[k, y + 2]
+                b2 = m if m < b2 else b2
+                m = mc[k, y + 3]
+                b3 = m if m < b3 else b3
+                y += 4
+            while y <= W:
+                m = mc[k, y]
+                b0 = m if m < b0 else b0
+                y += 1
+            b0 = b1 if b1 < b0 else b0
+            b2 = b3 if b3 < b2 else b2
+            bc[k] = b2 if b2 < b0 else b0
             stale[k] = False
     hrow[H - 1] = 0.0
     for k in range(H - 2, -1, -1):
