@@ -83,17 +83,20 @@ def strip_heights(H, solver=SOLVER_SWEEP, refresh="path+neighbours"):
 
 
 def workspace(H, W, kk, solver):
-    """Work arrays of :func:`run_chunk`, one set per numba thread (indexed by thread id).
+    """Work arrays of :func:`run_chunk`, one set per numba thread.
 
     Their invariants hold between any two events, so one set serves every realization and
     kernel call of a run: the solver's labels ``g`` are ``inf`` outside the windows in
     ``rows`` (empty), the bucket queues empty; ``stamp`` and ``cmark`` mark sites and
     crossing entries with a per-thread event tag (``tag``, counting up from 1, so that stale
-    marks never match).  Returns a tuple (see the unpacking in :func:`run_chunk`).
+    marks never match).  Thread ``t`` uses slot ``2 t`` of each array: the unused slot between
+    two threads' slots (every slot at least 64 bytes) keeps them off each other's cache lines.
+    Returns a tuple (see the unpacking in :func:`run_chunk`).
     """
-    nt = config.NUMBA_NUM_THREADS  # numba.get_thread_id() < get_num_threads() <= this
+    nt = 2 * config.NUMBA_NUM_THREADS  # numba.get_thread_id() < get_num_threads() <= this / 2
     Wp = W + 2
     L = H * W
+    P = 64  # padding of the short arrays (their length is not used by the kernels)
     dij = solver == SOLVER_DIJKSTRA
     nd = H if dij else 1
     nh = 8 * L + 1 if dij else 1
@@ -103,17 +106,18 @@ def workspace(H, W, kk, solver):
     srows = np.zeros((nt, ks, 6), dtype=np.int64)
     srows[:, :, 0] = W + 1
     return (
-        np.full((nt, H, Wp), INF), np.zeros((nt, nd, Wp), dtype=np.int8), np.zeros((nt, H)),
-        np.empty((nt, 2, Wp)), np.full((nt, H * Wp + QBUCKETS), -1, dtype=np.int64),
-        np.zeros((nt, H * Wp), dtype=np.uint8), np.zeros((nt, H - 1), dtype=np.bool_),
+        np.full((nt, H, Wp), INF), np.zeros((nt, nd, Wp + P), dtype=np.int8),
+        np.zeros((nt, H + P)), np.empty((nt, 2, Wp)),
+        np.full((nt, H * Wp + QBUCKETS), -1, dtype=np.int64),
+        np.zeros((nt, H * Wp + P), dtype=np.uint8), np.zeros((nt, H - 1 + P), dtype=np.bool_),
         np.empty((nt, L), dtype=np.int64), np.empty((nt, L), dtype=np.int64), rows,
         np.empty((nt, L), dtype=np.int64), np.empty((nt, L), dtype=np.int64),
         np.zeros((nt, H, W), dtype=np.int64), np.zeros((nt, H - 1, Wp), dtype=np.int64),
-        np.zeros((nt, nd, Wp), dtype=np.uint8), np.empty((nt, nh)),
-        np.empty((nt, nh), dtype=np.int64), np.empty((nt, H), dtype=np.int64),
-        np.empty((nt, H + 1)), np.empty((nt, ks, Wp)), np.full((nt, ks, Wp), INF), srows,
+        np.zeros((nt, nd, Wp + P), dtype=np.uint8), np.empty((nt, nh + P)),
+        np.empty((nt, nh + P), dtype=np.int64), np.empty((nt, H + P), dtype=np.int64),
+        np.empty((nt, H + 1 + P)), np.empty((nt, ks, Wp)), np.full((nt, ks, Wp), INF), srows,
         np.full((nt, ks * Wp + QBUCKETS), -1, dtype=np.int64),
-        np.zeros((nt, ks * Wp), dtype=np.uint8), np.zeros(nt, dtype=np.int64),
+        np.zeros((nt, ks * Wp + P), dtype=np.uint8), np.zeros((nt, 8), dtype=np.int64),
     )  # fmt: skip
 
 
@@ -215,7 +219,7 @@ def run_chunk(
     for i in prange(B):
         s = rng[i]
         # this thread's work arrays (see workspace): their invariants hold between events
-        t = get_thread_id()
+        t = 2 * get_thread_id()
         g = wg[t]
         pred = wpred[t]
         hrow = whrow[t]
@@ -247,9 +251,9 @@ def run_chunk(
         src = W // 2 + 1
         dgap = 1  # events between two costings of the directed path (speed only)
         dwait = 0
+        tag = wtag[t, 0]  # counts this thread's events (stamp, cmark); stored back below
         for n in range(n0 + 1, n1 + 1):
-            tag = wtag[t] + 1  # unique per event of this thread (stamp, cmark)
-            wtag[t] = tag
+            tag += 1
             # --- exact minimal path
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
@@ -369,3 +373,4 @@ def run_chunk(
             prev_n[i] = npath
             if r0 + i == 0 and snap_mask[n]:
                 snaps[snap_index[n]] = mu[i]
+        wtag[t, 0] = tag

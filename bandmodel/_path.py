@@ -813,9 +813,10 @@ def strip_hrow(bc, kk, tval, rowbud, cbud, hrow):
     use disjoint steps.  ``B_p(z) = sum(rowbud[z : z1_p + 1]) <= 0`` is the largest decrease
     of any such path since ``tval`` was computed (``rowbud[r]``: ``STRIP_SITE_FACTOR`` times
     the sum over row r of ``min(0, hc - hc_at_computation)``).  ``cbud``: (H + 1,) work
-    array.  Returns the row-only bound ``sum(bc)`` of row 0.
+    array.  Returns the row-only bound ``sum(bc)`` of row 0.  (``hrow`` and ``cbud`` may be
+    longer than H and H + 1.)
     """
-    H = hrow.shape[0]
+    H = bc.shape[0] + 1
     cbud[H] = 0.0
     for z in range(H - 1, -1, -1):
         cbud[z] = cbud[z + 1] + rowbud[z]
