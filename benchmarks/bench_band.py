@@ -17,7 +17,8 @@ Run with ``splitbottom bench band [--quick] [--threads N]`` (or directly with py
    by the area.  From H = 48 on (from H = 28 with one full-height strip, refresh ``path``), the
    solver also prunes with the strip bounds (``bandmodel._path.strip_values``); the baseline
    next to it is the same run with the row-crossing bound only (strip bounds switched off),
-   interleaved, best of the repeats.
+   interleaved, best of the repeats; with ``--baseline``, that tree's band model on the same runs
+   (interleaved, best of the repeats) and its growth exponent.
 3. Run time vs error of the w(γ) curve: the erf width w at a common γ grid against a large
    reference ensemble, as a function of R.  There is no inexact solver option (both solvers
    are exact and give identical results), so R is the only accuracy knob.
@@ -38,6 +39,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import importlib
 import os
 import sys
 import time
@@ -56,7 +58,7 @@ from _results import write_result  # noqa: E402
 REFRESH = "path"
 
 
-#: Another tree's band model (``--baseline``), timed beside this one in sections 1 and 4.
+#: Another tree's band model (``--baseline``), timed beside this one in sections 1, 2, 4.
 BASELINE = None
 
 
@@ -225,9 +227,16 @@ def profile_section(quick):
                       for c, fn, line in loops]}
 
 
-def _per_event(H, R, quick, strips=True):
-    """Median CPU time per event after the warm-up (see :func:`scaling`)."""
-    from bandmodel import _events
+def _per_event(H, R, quick, strips=True, mod=None):
+    """Median CPU time per event after the warm-up (see :func:`scaling`); of module ``mod``'s
+    band model when given (``--baseline``)."""
+    if mod is not None:
+        _events = importlib.import_module(mod.__name__ + "._events")
+        run_, params = mod.run, mod.BandParams
+    else:
+        from bandmodel import _events
+
+        run_, params = run, BandParams
 
     T1 = 4 * H if not quick else 10
     # >= ~20 progress reports after the warm-up, each >= ~0.1 ms of work (kernel-call
@@ -240,8 +249,8 @@ def _per_event(H, R, quick, strips=True):
     if not strips:
         _events.STRIP_MIN_H = _events.FULL_STRIP_MIN_H = 10**9
     try:
-        run(
-            BandParams(H=H, R=R, T=T1 + n, refresh=REFRESH),
+        run_(
+            params(H=H, R=R, T=T1 + n, refresh=REFRESH),
             seed=3,
             chunk=step,
             progress=lambda k, stamps=stamps: stamps.append((k, time.process_time())),
@@ -270,28 +279,41 @@ def scaling(quick, repeat=2, Hs=None):
     print(
         f"   {'H':>5} {'W':>5} {'events':>7} {'CPU us/event':>13} {'ns/event/site':>14} "
         f"{'rel. to H=10':>13} {'row bound only: us/event':>25} {'speed-up':>9}"
+        + (f" {'baseline us':>13} {'ratio':>9}" if BASELINE is not None else "")
     )
     first = None
     times = []
+    others = []
     table = []
+    if BASELINE is not None:
+        _per_event(10, R, True, mod=BASELINE[0])  # compile or load
     for H in Hs:
         # the row-bound-only baseline up to H = 200 (beyond, it alone would take minutes)
         strips = len(_events.strip_heights(H, _events.SOLVER_SWEEP, REFRESH)) > 0 and H <= 200
-        per, base = [], []
+        per, base, other = [], [], []
         for _ in range(repeat):
             t, n = _per_event(H, R, quick)
             per.append(t)
             if strips:
                 base.append(_per_event(H, R, quick, strips=False)[0])
+            if BASELINE is not None:
+                other.append(_per_event(H, R, quick, mod=BASELINE[0])[0])
         per = min(per)
+        if other:
+            others.append(min(other))
         times.append(per)
         per_site = per / (H * 4 * H)
         first = first or per_site
-        extra = f"{min(base) * 1e6:>25.1f} {min(base) / per:>8.2f}x" if strips else f"{'-':>25}"
+        extra = (f"{min(base) * 1e6:>25.1f} {min(base) / per:>8.2f}x" if strips
+                 else f"{'-':>25} {'':>9}")
         table.append({"H": H, "W": 4 * H, "events": n, "cpu_us_per_event": per * 1e6,
                       "ns_per_event_per_site": per_site * 1e9, "rel_to_first": per_site / first,
                       "row_bound_only_us_per_event": min(base) * 1e6 if strips else None,
                       "strip_speedup": min(base) / per if strips else None})  # fmt: skip
+        if others:
+            table[-1] |= {"baseline_cpu_us_per_event": others[-1] * 1e6,
+                          "speedup_over_baseline": others[-1] / per}
+            extra += f" {others[-1] * 1e6:>13.1f} {others[-1] / per:>8.2f}x"
         print(
             f"   {H:>5} {4 * H:>5} {n:>7} {per * 1e6:>13.1f} {per_site * 1e9:>14.2f} "
             f"{per_site / first:>13.2f} {extra}"
@@ -307,12 +329,23 @@ def scaling(quick, repeat=2, Hs=None):
         + ", ".join(f"{x:.2f}" for x in local)
         + " (lattice area: 2)"
     )
+    extra = {}
+    if others:
+        lo = np.log(np.array(others))
+        extra = {"baseline_tree": BASELINE[1], "baseline_commit": BASELINE[2],
+                 "baseline_growth_exponent_fit": float(np.polyfit(lh, lo, 1)[0]),
+                 "baseline_growth_exponent_end_to_end":
+                     float((lo[-1] - lo[0]) / (lh[-1] - lh[0]))}  # fmt: skip
+        print(f"   baseline ({BASELINE[1]}, commit {str(BASELINE[2])[:10]}), same runs "
+              f"interleaved: growth exponent {extra['baseline_growth_exponent_fit']:.2f} fitted, "
+              f"{extra['baseline_growth_exponent_end_to_end']:.2f} end to end")
     print("   (median CPU time of all threads per event; a constant or falling 'rel.' column =")
     print("   growth no faster than the lattice area; strip bounds from H = "
           f"{_events.STRIP_MIN_H} on, one full-height strip from H = "
           f"{_events.FULL_STRIP_MIN_H} with refresh path)")
     print()
-    return {"table": table, "growth_exponent_fit": slope, "growth_exponent_end_to_end": end,
+    return {**extra, "table": table, "growth_exponent_fit": slope,
+            "growth_exponent_end_to_end": end,
             "growth_exponent_neighbours": [float(x) for x in local],
             "strip_min_H": _events.STRIP_MIN_H,
             "full_strip_min_H": _events.FULL_STRIP_MIN_H}  # fmt: skip
@@ -439,7 +472,7 @@ def main(argv=None):
                     help="run only these sections")
     ap.add_argument("--baseline", metavar="TREE", default=None,
                     help="also time TREE's band model (a source tree, e.g. main's checkout) in "
-                         "sections 1 and 4, interleaved with this one")
+                         "sections 1, 2 and 4, interleaved with this one")
     args = ap.parse_args(argv)
     global REFRESH, BASELINE
     REFRESH = args.refresh
