@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from analysis.cli import main
@@ -51,9 +52,14 @@ def test_bench_band_times_a_baseline_tree_beside_this_one(bench_results):
     tree = Path(__file__).resolve().parents[2]
     assert main(["bench", "band", "--quick", "--baseline", str(tree)]) == 0
     (path,) = bench_results.glob("band-*-quick.json")
-    thr = json.loads(path.read_text())["figures"]["throughput"]
+    fig = json.loads(path.read_text())["figures"]
+    thr = fig["throughput"]
     assert thr["baseline_bit_identical"] is True and thr["baseline_tree"] == str(tree)
     assert thr["speedup_over_baseline_cpu"] > 0
+    sc = fig["scaling"]  # the time per event vs H of both trees, and the baseline's exponent
+    assert sc["baseline_tree"] == str(tree) and np.isfinite(sc["baseline_growth_exponent_fit"])
+    assert all(r["baseline_cpu_us_per_event"] > 0 and r["speedup_over_baseline"] > 0
+               for r in sc["table"])
 
 
 def test_bench_band_window_quick_runs(capsys, bench_results):
