@@ -28,7 +28,8 @@ log = logging.getLogger(__name__)
 
 #: Format of the checkpoint file (a different one is not resumed from).  2: the strip state
 #: of refresh ``path`` lattices of FULL_STRIP_MIN_H <= H < STRIP_MIN_H rows (one strip).
-VERSION = 2
+#: 3: the spacing of the directed path's costings (``st_dstate``).
+VERSION = 3
 #: A checkpoint is written at most this often while a run goes on (and always at a deferred
 #: interrupt): the state of a batch can be ~256 MB (``bandmodel.model.BATCH_MEMORY``).
 CHECKPOINT_SECONDS = 30.0

@@ -164,7 +164,7 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
 @njit(**NJIT_PARALLEL)
 def run_chunk(
     mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-    kk, tval, rowbud, sref, slast, sex0,
+    kk, tval, rowbud, sref, slast, sex0, dstate,
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
@@ -193,6 +193,9 @@ def run_chunk(
         top, the per-row budget of changes since they were computed, the half costs then, the
         event then (-1: never) with the current spacing of recomputations, and the bound's
         gain over the row-crossing bound at row 0 then (``sref`` may be (B, 1, 1) when off).
+    dstate : (B, 2) int64
+        Events between two costings of the directed path and events until the next one
+        (speed only; kept across calls, else every call would start costing it at each event).
     snap_mask, snap_index : (T + 1,) bool / int64; snaps : (n_snap, H, W) float64
         Snapshot of realization ``r0 + i == 0`` after event n when ``snap_mask[n]``.
     top_col : (B, n1 - n0) int64
@@ -249,8 +252,8 @@ def run_chunk(
         bci = bc[i]
         cross_sites_changed(hci, mci, bci, stale, rz, ry, 0, hrow)
         src = W // 2 + 1
-        dgap = 1  # events between two costings of the directed path (speed only)
-        dwait = 0
+        dgap = dstate[i, 0]  # events between two costings of the directed path (speed only)
+        dwait = dstate[i, 1]
         tag = wtag[t, 0]  # counts this thread's events (stamp, cmark); stored back below
         for n in range(n0 + 1, n1 + 1):
             tag += 1
@@ -374,3 +377,5 @@ def run_chunk(
             if r0 + i == 0 and snap_mask[n]:
                 snaps[snap_index[n]] = mu[i]
         wtag[t, 0] = tag
+        dstate[i, 0] = dgap
+        dstate[i, 1] = dwait

@@ -290,6 +290,8 @@ def _batch_state(B: int, H: int, W: int, n_strips: int) -> dict[str, np.ndarray]
     slast = np.empty((B, 2), dtype=np.int64)
     slast[:, 0] = -1
     slast[:, 1] = _events.STRIP_MIN_EVENTS
+    dstate = np.zeros((B, 2), dtype=np.int64)
+    dstate[:, 0] = 1
     return {
         "mu": np.empty((B, H, W)), "hc": np.empty((B, H, W + 2)), "gam": np.empty((B, H, W)),
         "mc": np.zeros((B, H - 1, W + 2)), "bc": np.zeros((B, H - 1)),
@@ -298,7 +300,7 @@ def _batch_state(B: int, H: int, W: int, n_strips: int) -> dict[str, np.ndarray]
         "prev_y": np.empty((B, H * W), dtype=np.int64),
         "tval": np.zeros((B, n_strips, H)), "rowbud": np.zeros((B, H)),
         "sref": np.zeros((B, H, W + 2) if n_strips else (B, 1, 1)),
-        "slast": slast, "sex0": np.zeros(B),
+        "slast": slast, "sex0": np.zeros(B), "dstate": dstate,
     }
 
 
@@ -482,7 +484,7 @@ def _run_batches(p, seed, first, out, snap_slots, progress, chunk, ck, saved, st
             _events.run_chunk(
                 st["mu"], st["hc"], st["gam"], rng, st["prev_n"], st["prev_z"], st["prev_y"],
                 fac, st["mc"], st["bc"],
-                kk, st["tval"], st["rowbud"], st["sref"], st["slast"], st["sex0"],
+                kk, st["tval"], st["rowbud"], st["sref"], st["slast"], st["sex0"], st["dstate"],
                 n0, n1, first + r0,
                 p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0,
                 p.refresh == "path+neighbours", p.geometry == "cylinder", solver,

@@ -35,6 +35,7 @@ def _state(p):
           "prev_n": np.zeros(1, np.int64), "prev_z": np.empty((1, H * W), np.int64),
           "prev_y": np.empty((1, H * W), np.int64)}
     st["fac"] = 0.5 * cost_factor(p)
+    st["dstate"] = np.array([[1, 0]], np.int64)
     st["work"] = _events.workspace(H, W, np.zeros(0, np.int64), _events.SOLVER_SWEEP)
     _events.prepare(st["mu"], st["hc"], st["gam"], st["rng"], st["fac"], p.m_p, p.sigma_p,
                     st["mc"], st["bc"])
@@ -49,7 +50,7 @@ def _events_run(p, st, n0, n1):
     _events.run_chunk(
         st["mu"], st["hc"], st["gam"], st["rng"], st["prev_n"], st["prev_z"], st["prev_y"],
         st["fac"], st["mc"], st["bc"], kk, np.zeros((1, 0, H)), np.zeros((1, H)),
-        np.zeros((1, 1, 1)), slast, np.zeros(1), n0, n1, 0,
+        np.zeros((1, 1, 1)), slast, np.zeros(1), st["dstate"], n0, n1, 0,
         p.m_p, p.sigma_p, p.m_r, p.sigma_r, p.delta, p.gamma0, False, False, 0, 0,
         snap, np.zeros(n1 + 1, np.int64), np.zeros((0, H, p.W)),
         np.empty((1, n1 - n0), np.int64), np.empty((1, 0, H), np.int64),
