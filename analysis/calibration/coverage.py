@@ -23,8 +23,9 @@ from scipy import stats
 
 from analysis.calibration.profile import PARAM_DISPLAY
 
-__all__ = ["CALIBRATED_BAND", "MEASURED_COV68", "MEASURED_COV68_PROFILE", "PARAMETERS",
-           "baseline_intervals", "binomial_band", "coverage_note", "covers", "coverage_table"]
+__all__ = ["CALIBRATED_BAND", "MEASURED_COV68", "MEASURED_COV68_PROFILE", "MEASURED_N",
+           "PARAMETERS", "baseline_intervals", "binomial_band", "coverage_note", "covers",
+           "coverage_table"]
 
 #: Parameters whose coverage is measured: (interval name, injection field).
 PARAMETERS = (("a_d", "a_d"), ("ratio", "ratio"), ("H_tilde", "H_tilde"),
@@ -32,28 +33,46 @@ PARAMETERS = (("a_d", "a_d"), ("ratio", "ratio"), ("H_tilde", "H_tilde"),
 
 _Z95 = float(stats.norm.ppf(0.975))
 
-#: The 68 % coverage of the profile's and the posterior's intervals as measured by
-#: injection–recovery: 54 targets (H̃ = 4, 6, 10; σ_r/m_r = 0.25, 0.33, 0.4; s = 0.6, 1) on
-#: the demo's γ grid and scatter, R = 128, n_seed_boot = 8, H̃ scanned 2..14 whole
-#: (`splitbottom bench calibration -o DIR --R 128 --H-min 2`, 2026-12-25, records of commit
-#: 56e4e64, benchmarks/results/calibration-56e4e641f9-20261225T064704Z.json;
-#: :doc:`/science/calibration`, "Coverage").  Binomial σ ≈ 0.06 at 54.
-MEASURED_COV68 = {"a_d": 0.89, "H_tilde": 0.89, "ratio": 0.81, "strain_scale": 0.91}
-MEASURED_COV68_PROFILE = {"a_d": 0.74, "H_tilde": 0.74, "ratio": 0.76, "strain_scale": 0.63}
-#: How many injections and at which R they were measured (said in the notes).
-MEASURED_AT = "54 injections at R = 128"
+#: The 68 % coverage of the posterior's (``MEASURED_COV68``) and the profile's
+#: (``MEASURED_COV68_PROFILE``) intervals as measured by injection–recovery, per model R: 54
+#: targets (H̃ = 4, 6, 10; σ_r/m_r = 0.25, 0.33, 0.4; s = 0.6, 1) on the demo's γ grid and
+#: scatter, n_seed_boot = 8, H̃ scanned 2..14 whole (`splitbottom bench calibration -o DIR --R R
+#: --H-min 2`; :doc:`/science/calibration`, "Coverage").  R = 128: 2026-12-25, records of
+#: commit 56e4e64, benchmarks/results/calibration-56e4e641f9-20261225T064704Z.json; R = 256
+#: (the demo's): records of a7e0cbe,
+#: benchmarks/results/calibration-42dcdeb1fd-20261225T131332Z.json.
+#: Binomial σ ≈ 0.06–0.07 at 54.
+MEASURED_COV68 = {128: {"a_d": 0.89, "H_tilde": 0.89, "ratio": 0.81, "strain_scale": 0.91},
+                  256: {"a_d": 0.93, "H_tilde": 0.93, "ratio": 0.81, "strain_scale": 0.91}}
+MEASURED_COV68_PROFILE = {
+    128: {"a_d": 0.74, "H_tilde": 0.74, "ratio": 0.76, "strain_scale": 0.63},
+    256: {"a_d": 0.61, "H_tilde": 0.61, "ratio": 0.70, "strain_scale": 0.57}}
+#: How many injections each measurement has (said in the notes).
+MEASURED_N = {128: 54, 256: 54}
 
 #: The band a measured 68 % coverage must lie in to call the intervals calibrated (the
 #: issue's goal for 50+ injections).
 CALIBRATED_BAND = (0.58, 0.78)
 
 
-def coverage_note(kind: str = "posterior") -> str:
+def coverage_note(kind: str = "posterior", R: int | None = None) -> str:
     """A plain-words note of which intervals (``kind``: ``"posterior"`` or ``"profile"``) the
-    measured coverage does not support, and in which direction; "" when all lie in the band."""
+    measured coverage does not support, and in which direction, at the model's ``R`` paths
+    per evaluation; "" when all lie in the band.  At an R without a measurement the note says
+    so, with the measured values of a at the R's that have one.  ``R = None``: the smallest
+    measured R."""
     lo, hi = CALIBRATED_BAND
     names = {k: v[0] for k, v in PARAM_DISPLAY.items()}
-    measured = MEASURED_COV68 if kind == "posterior" else MEASURED_COV68_PROFILE
+    table = MEASURED_COV68 if kind == "posterior" else MEASURED_COV68_PROFILE
+    if R is None:
+        R = min(table)
+    if R not in table:
+        known = ", ".join(f"{table[r]['a_d']:.2f} at R = {r} ({MEASURED_N.get(r, '?')} "
+                          f"injections)" for r in sorted(table))
+        return (f"the {kind}'s intervals' coverage is not measured at R = {R} (the 68 % "
+                f"coverage of a: {known})"
+                + ("; quote the profile's intervals" if kind == "posterior" else ""))
+    measured = table[R]
     bad = {k: v for k, v in measured.items() if not lo <= v <= hi}
     good = [f"{names[k]} {v:.2f}" for k, v in measured.items() if lo <= v <= hi]
     if not bad:
@@ -62,8 +81,8 @@ def coverage_note(kind: str = "posterior") -> str:
     what = "; ".join(f"{names[k]} {v:.2f} ({'wider' if v > hi else 'narrower'} than stated)"
                      for k, v in bad.items())
     text = (f"the {kind}'s intervals are not calibrated for {which}: their measured 68 % "
-            f"coverage is {what} ({MEASURED_AT}; {', '.join(good) or 'none'} within "
-            f"{lo}-{hi})")
+            f"coverage is {what} ({MEASURED_N.get(R, '?')} injections at R = {R}; "
+            f"{', '.join(good) or 'none'} within {lo}-{hi})")
     return text + ("; quote the profile's intervals" if kind == "posterior" else "")
 
 

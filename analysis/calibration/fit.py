@@ -334,7 +334,7 @@ def _assess(obj, sp, target, data, cache, scan, height_d, ws, w_stationary_d,
     obj.finish()
     _interval_notes(iv, notes)
     if len(table) > 1:  # a profile over H̃: what its measured coverage says
-        if note := coverage_note("profile"):
+        if note := coverage_note("profile", cfg.R):
             notes.append(note)
     a = iv["a_d"]["best"]
     verdict.height(H, best_row["mismatch_lattice"], best_row["sigma_mismatch"],

@@ -339,7 +339,7 @@ def _sample(res, cfg, obj, data, sp, scales, seed) -> Posterior:
     # one-sidedness against what the profile scanned (a survey leaves lattices out here)
     scanned = getattr(res, "H_tilde_scanned", None) or (min(lat_p), max(lat_p))
     iv = _intervals(smp, cfg, hd, tuple(scanned))
-    note = coverage_note()
+    note = coverage_note("posterior", cfg.R)
     return Posterior(samples=smp, intervals=iv, lattice_probability=lp, temperature=float(T),
                      notes=[note] if note else [])
 

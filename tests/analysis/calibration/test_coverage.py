@@ -6,13 +6,28 @@ def test_coverage_note_names_the_posterior_intervals_that_are_not_calibrated(mon
     not support, with the measured values; nothing when all lie in the band."""
     import analysis.calibration.coverage as C
 
-    monkeypatch.setattr(C, "MEASURED_COV68", {"a_d": 0.74, "H_tilde": 0.7, "ratio": 0.89,
-                                              "strain_scale": 0.5})
-    note = C.coverage_note()
+    monkeypatch.setattr(C, "MEASURED_COV68", {256: {"a_d": 0.74, "H_tilde": 0.7,
+                                                    "ratio": 0.89, "strain_scale": 0.5}})
+    note = C.coverage_note("posterior", 256)
     assert "not calibrated for σ_r/m_r, s" in note
     assert "σ_r/m_r 0.89 (wider than stated)" in note and "s 0.50 (narrower" in note
-    assert "a 0.74" in note
-    monkeypatch.setattr(C, "MEASURED_COV68", {"a_d": 0.7, "ratio": 0.6})
-    assert C.coverage_note() == ""
-    monkeypatch.setattr(C, "MEASURED_COV68_PROFILE", {"a_d": 0.61, "ratio": 0.80})
-    assert "profile's intervals are not calibrated for σ_r/m_r" in C.coverage_note("profile")
+    assert "a 0.74" in note and "at R = 256" in note
+    monkeypatch.setattr(C, "MEASURED_COV68", {128: {"a_d": 0.7, "ratio": 0.6}})
+    assert C.coverage_note("posterior", 128) == ""
+    monkeypatch.setattr(C, "MEASURED_COV68_PROFILE", {128: {"a_d": 0.61, "ratio": 0.80}})
+    assert "profile's intervals are not calibrated for σ_r/m_r" in C.coverage_note("profile",
+                                                                                     128)
+
+
+def test_coverage_note_says_when_the_R_has_no_measurement(monkeypatch):
+    """At an R without an injection–recovery measurement the note says so, with a's
+    measured coverage at the R's that have one (coverage depends on R: the model's noise is
+    in the thresholds)."""
+    import analysis.calibration.coverage as C
+
+    monkeypatch.setattr(C, "MEASURED_COV68_PROFILE", {128: {"a_d": 0.74}, 256: {"a_d": 0.61}})
+    monkeypatch.setattr(C, "MEASURED_N", {128: 54, 256: 40})
+    note = C.coverage_note("profile", 1024)
+    assert note.startswith("the profile's intervals' coverage is not measured at R = 1024")
+    assert "0.74 at R = 128 (54 injections)" in note and "0.61 at R = 256 (40" in note
+    assert C.coverage_note("profile", 128) == ""  # measured and within the band
