@@ -23,9 +23,9 @@ from scipy import stats
 
 from analysis.calibration.profile import PARAM_DISPLAY
 
-__all__ = ["CALIBRATED_BAND", "MEASURED_COV68", "MEASURED_COV68_PROFILE", "MEASURED_N",
-           "PARAMETERS", "baseline_intervals", "binomial_band", "coverage_note", "covers",
-           "coverage_table"]
+__all__ = ["CALIBRATED_BAND", "MEASURED_COV68", "MEASURED_COV68_PROFILE", "MEASURED_JOINT",
+           "MEASURED_N", "PARAMETERS", "baseline_intervals", "binomial_band", "coverage_note",
+           "covers", "coverage_table", "joint_note"]
 
 #: Parameters whose coverage is measured: (interval name, injection field).
 PARAMETERS = (("a_d", "a_d"), ("ratio", "ratio"), ("H_tilde", "H_tilde"),
@@ -84,6 +84,34 @@ def coverage_note(kind: str = "posterior", R: int | None = None) -> str:
             f"coverage is {what} ({MEASURED_N.get(R, '?')} injections at R = {R}; "
             f"{', '.join(good) or 'none'} within {lo}-{hi})")
     return text + ("; quote the profile's intervals" if kind == "posterior" else "")
+
+
+#: The joint calibration's injection–recovery per model R (`splitbottom bench calibration
+#: --joint ENSEMBLE2`: 36 pairs of depths, 15.6 d on the demo's γ grid and scatter and 23.4 d
+#: on case_glass_beads_deep24's; records of d8bbe71,
+#: benchmarks/results/calibration_joint-86a2496f20-20261225T131833Z.json): the profile's
+#: 68 % coverage, the one-a test's rejections at p < 0.05 with one a true, and the mean of its
+#: Δχ² under that null (χ²₂: 2).
+MEASURED_JOINT = {256: {"n": 36, "cov68": {"a_d": 0.64, "ratio": 0.61, "H_tilde": 0.64},
+                        "false_alarm": 0.11, "null_delta_chi2_mean": 8.1}}
+
+
+def joint_note(R: int) -> str:
+    """What the joint calibration's injection–recovery says of a joint fit at ``R`` model
+    paths per evaluation: its intervals' measured coverage and that the one-a test's p-value
+    is not calibrated (or that nothing is measured at this R)."""
+    names = {k: v[0] for k, v in PARAM_DISPLAY.items()}
+    if R not in MEASURED_JOINT:
+        known = "; ".join(f"R = {r}: {m['n']} injections" for r, m in
+                          sorted(MEASURED_JOINT.items()))
+        return (f"the joint fit's coverage and its one-a test are not measured at R = {R} "
+                f"(measured at {known})")
+    m = MEASURED_JOINT[R]
+    cov = ", ".join(f"{names[k]} {v:.2f}" for k, v in m["cov68"].items())
+    return (f"measured by injection–recovery at R = {R} ({m['n']} injections): the joint "
+            f"intervals' 68 % coverage is {cov}; the one-a test's p-value is not calibrated: "
+            f"with one a true it fell below 0.05 in {m['false_alarm'] * 100:.0f} % of them (nominal "
+            f"5 %), and the null Δχ² has a mean of {m['null_delta_chi2_mean']:g}, not 2")
 
 
 def _sym(best: float, err: float) -> dict:

@@ -41,6 +41,7 @@ import pandas as pd
 
 from analysis.calibration.bootstrap import draws, stationary_error
 from analysis.calibration.config import CalibrationConfig, scan_top
+from analysis.calibration.coverage import joint_note
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache
 from analysis.calibration.objective import _Objective, _Space, tail_mask
@@ -463,6 +464,7 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
         if e["one_sided"] is not None:
             notes.append(f"{key}: the 95 % interval reaches the {e['one_sided']} bound of "
                          f"what was scanned (one-sided)")
+    notes.append(joint_note(cfg.R))
     return JointResult(a_d=best_a, ratio=best_r, intervals=ivs, targets=pd.DataFrame(rows),
                        profile=prof, curves=pd.concat(curves, ignore_index=True),
                        chi2_tot=tmin, chi2_separate=sep_total, delta_chi2=delta,

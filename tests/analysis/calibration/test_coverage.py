@@ -31,3 +31,18 @@ def test_coverage_note_says_when_the_R_has_no_measurement(monkeypatch):
     assert note.startswith("the profile's intervals' coverage is not measured at R = 1024")
     assert "0.74 at R = 128 (54 injections)" in note and "0.61 at R = 256 (40" in note
     assert C.coverage_note("profile", 128) == ""  # measured and within the band
+
+
+def test_joint_note_states_the_measured_coverage_and_the_uncalibrated_one_a_test(monkeypatch):
+    """A joint fit says what its injection–recovery measured at its R — the intervals'
+    coverage and the one-a test's false-alarm rate — or that nothing is measured there."""
+    import analysis.calibration.coverage as C
+
+    monkeypatch.setattr(C, "MEASURED_JOINT", {256: {
+        "n": 36, "cov68": {"a_d": 0.64, "ratio": 0.61}, "false_alarm": 0.11,
+        "null_delta_chi2_mean": 8.1}})
+    note = C.joint_note(256)
+    assert "(36 injections)" in note and "a 0.64, σ_r/m_r 0.61" in note
+    assert "not calibrated" in note and "11 % of them" in note and "mean of 8.1" in note
+    assert C.joint_note(1024).startswith("the joint fit's coverage and its one-a test are not "
+                                         "measured at R = 1024 (measured at R = 256: 36")
