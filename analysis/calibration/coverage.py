@@ -110,8 +110,9 @@ def joint_note(R: int) -> str:
     cov = ", ".join(f"{names[k]} {v:.2f}" for k, v in m["cov68"].items())
     return (f"measured by injection–recovery at R = {R} ({m['n']} injections): the joint "
             f"intervals' 68 % coverage is {cov}; the one-a test's p-value is not calibrated: "
-            f"with one a true it fell below 0.05 in {m['false_alarm'] * 100:.0f} % of them (nominal "
-            f"5 %), and the null Δχ² has a mean of {m['null_delta_chi2_mean']:g}, not 2")
+            f"with one a true it fell below 0.05 in {m['false_alarm'] * 100:.0f} % of them "
+            f"(nominal 5 %), and the null Δχ² has a mean of {m['null_delta_chi2_mean']:g}, "
+            f"not 2")
 
 
 def _sym(best: float, err: float) -> dict:
