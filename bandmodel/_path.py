@@ -200,6 +200,16 @@ def cross_sites_changed(hc, mc, bc, stale, sz, sy, ns, hrow):
                 bc[k] = m
             elif m > old and old == bc[k]:
                 stale[k] = True
+    _rescan_stale_rows(mc, bc, stale, hrow)
+
+
+@njit(**NJIT)
+def _rescan_stale_rows(mc, bc, stale, hrow):
+    """The end of :func:`cross_sites_changed` and :func:`cross_sites_changed_once`: each
+    stale row's minimum ``bc`` rescanned from ``mc``, then ``hrow`` (the rows' minima summed
+    from the top) rebuilt."""
+    H = mc.shape[0] + 1
+    W = mc.shape[1] - 2
     for k in range(H - 1):
         if stale[k]:
             # four independent minima (min is exact in any order; one chain would wait on
@@ -273,36 +283,7 @@ def cross_sites_changed_once(hc, mc, bc, stale, sz, sy, ns, hrow, mark, tag):
                 bc[k] = m
             elif m > old and old == bc[k]:
                 stale[k] = True
-    for k in range(H - 1):
-        if stale[k]:
-            # four independent minima (min is exact in any order; one chain would wait on
-            # the compare-select latency at every entry)
-            b0 = INF
-            b1 = INF
-            b2 = INF
-            b3 = INF
-            y = 1
-            while y + 3 <= W:
-                m = mc[k, y]
-                b0 = m if m < b0 else b0
-                m = mc[k, y + 1]
-                b1 = m if m < b1 else b1
-                m = mc[k, y + 2]
-                b2 = m if m < b2 else b2
-                m = mc[k, y + 3]
-                b3 = m if m < b3 else b3
-                y += 4
-            while y <= W:
-                m = mc[k, y]
-                b0 = m if m < b0 else b0
-                y += 1
-            b0 = b1 if b1 < b0 else b0
-            b2 = b3 if b3 < b2 else b2
-            bc[k] = b2 if b2 < b0 else b0
-            stale[k] = False
-    hrow[H - 1] = 0.0
-    for k in range(H - 2, -1, -1):
-        hrow[k] = hrow[k + 1] + bc[k]
+    _rescan_stale_rows(mc, bc, stale, hrow)
 
 
 @njit(**NJIT)
