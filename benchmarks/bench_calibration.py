@@ -406,8 +406,6 @@ def main(argv=None):
     cfg = config(args)
     if args.joint:
         noise2, _, n_real2 = noise_of(args.joint)
-        # γ0 is held fixed in the joint fit; one γ range for both (the model cache's key)
-        cfg = cfg.model_copy(update={"fit_gamma0": False})
     hs = (4, 6) if args.quick else H_TILDES
     spec = {"ensemble": str(args.ensemble), "H_min": cfg.H_tilde_range[0], "R": args.R,
             "R_truth": args.R_truth, "noise": NOISE_VERSION,
