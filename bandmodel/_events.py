@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import config, get_thread_id, njit, prange
 
 from bandmodel._path import (
     INF,
@@ -49,9 +49,12 @@ STRIP_KEEP = 0.5
 #: (down to the start) when it lasted longer, at most:
 STRIP_MIN_EVENTS = 16
 STRIP_MAX_EVENTS = 1024
-#: A recomputation after this many events in any case (it also resets the rounding of the
-#: incrementally summed budget, far below the solver's 1e-9 relative pruning margin anyway).
-STRIP_RENEW_EVENTS = 4096
+#: A recomputation after this many events in any case: the decay test above compares with the
+#: gain the strips had when computed, on an older field (at H = 400 the strips of event ~170
+#: were still in use at event 1600, and a recomputation then cut the events' CPU time from
+#: ~2 to ~1.5 ms at ~20 events' cost).  It also resets the rounding of the incrementally summed
+#: budget, far below the solver's 1e-9 relative pruning margin anyway.
+STRIP_RENEW_EVENTS = 256
 
 #: The cheapest directed path is costed for the pruning bound at every event while it is
 #: below this fraction of the other bounds, else at intervals doubling up to DIRECTED_GAP events.
@@ -77,6 +80,45 @@ def strip_heights(H, solver=SOLVER_SWEEP, refresh="path+neighbours"):
     elif solver == SOLVER_SWEEP and refresh == "path" and H >= FULL_STRIP_MIN_H:
         kk.append(H - 1)
     return np.array(kk, dtype=np.int64)
+
+
+def workspace(H, W, kk, solver):
+    """Work arrays of :func:`run_chunk`, one set per numba thread.
+
+    Their invariants hold between any two events, so one set serves every realization and
+    kernel call of a run: the solver's labels ``g`` are ``inf`` outside the windows in
+    ``rows`` (empty), the bucket queues empty; ``stamp`` and ``cmark`` mark sites and
+    crossing entries with a per-thread event tag (``tag``, counting up from 1, so that stale
+    marks never match).  Thread ``t`` uses slot ``2 t`` of each array: the unused slot between
+    two threads' slots (every slot at least 64 bytes) keeps them off each other's cache lines.
+    Returns a tuple (see the unpacking in :func:`run_chunk`).
+    """
+    nt = 2 * config.NUMBA_NUM_THREADS  # numba.get_thread_id() < get_num_threads() <= this / 2
+    Wp = W + 2
+    L = H * W
+    P = 64  # padding of the short arrays (their length is not used by the kernels)
+    dij = solver == SOLVER_DIJKSTRA
+    nd = H if dij else 1
+    nh = 8 * L + 1 if dij else 1
+    ks = int(kk.max()) + 1 if kk.shape[0] > 0 else 1
+    rows = np.zeros((nt, H, 6), dtype=np.int64)
+    rows[:, :, 0] = W + 1
+    srows = np.zeros((nt, ks, 6), dtype=np.int64)
+    srows[:, :, 0] = W + 1
+    return (
+        np.full((nt, H, Wp), INF), np.zeros((nt, nd, Wp + P), dtype=np.int8),
+        np.zeros((nt, H + P)), np.empty((nt, 2, Wp)),
+        np.full((nt, H * Wp + QBUCKETS), -1, dtype=np.int64),
+        np.zeros((nt, H * Wp + P), dtype=np.uint8), np.zeros((nt, H - 1 + P), dtype=np.bool_),
+        np.empty((nt, L), dtype=np.int64), np.empty((nt, L), dtype=np.int64), rows,
+        np.empty((nt, L), dtype=np.int64), np.empty((nt, L), dtype=np.int64),
+        np.zeros((nt, H, W), dtype=np.int64), np.zeros((nt, H - 1, Wp), dtype=np.int64),
+        np.zeros((nt, nd, Wp + P), dtype=np.uint8), np.empty((nt, nh + P)),
+        np.empty((nt, nh + P), dtype=np.int64), np.empty((nt, H + P), dtype=np.int64),
+        np.empty((nt, H + 1 + P)), np.empty((nt, ks, Wp)), np.full((nt, ks, Wp), INF), srows,
+        np.full((nt, ks * Wp + QBUCKETS), -1, dtype=np.int64),
+        np.zeros((nt, ks * Wp + P), dtype=np.uint8), np.zeros((nt, 8), dtype=np.int64),
+    )  # fmt: skip
 
 
 @njit(**NJIT)
@@ -122,11 +164,11 @@ def prepare(mu, hc, gam, rng, fac, m_p, sigma_p, mc, bc):
 @njit(**NJIT_PARALLEL)
 def run_chunk(
     mu, hc, gam, rng, prev_n, prev_z, prev_y, fac, mc, bc,
-    kk, tval, rowbud, sref, slast, sex0,
+    kk, tval, rowbud, sref, slast, sex0, dstate,
     n0, n1, r0,
     m_p, sigma_p, m_r, sigma_r, delta, gamma0, neighbours, cylinder, solver,
     bulk_every, snap_mask, snap_index, snaps,
-    top_col, bulk_col, path_cost,
+    top_col, bulk_col, path_cost, work,
 ):  # fmt: skip
     """Events ``n0+1 .. n1`` (1-based) for every realization of the batch.
 
@@ -151,6 +193,9 @@ def run_chunk(
         top, the per-row budget of changes since they were computed, the half costs then, the
         event then (-1: never) with the current spacing of recomputations, and the bound's
         gain over the row-crossing bound at row 0 then (``sref`` may be (B, 1, 1) when off).
+    dstate : (B, 2) int64
+        Events between two costings of the directed path and events until the next one
+        (speed only; kept across calls, else every call would start costing it at each event).
     snap_mask, snap_index : (T + 1,) bool / int64; snaps : (n_snap, H, W) float64
         Snapshot of realization ``r0 + i == 0`` after event n when ``snap_mask[n]``.
     top_col : (B, n1 - n0) int64
@@ -161,58 +206,57 @@ def run_chunk(
         cylinder: the moving side is beyond it).
     path_cost : (B, n1 - n0) float64
         Output: minimal cost of each event.
+    work : tuple
+        Work arrays of every numba thread, from :func:`workspace` (the same for every call of
+        a run: they are allocated once, not per call and realization; at H = 400 the fresh
+        pages of per-call arrays cost more CPU time than the events of a progress-sized call).
     """
     B, H, W = mu.shape
     Wp = W + 2
-    L = H * W
     first_bulk = 0
     if bulk_every > 0:
         first_bulk = (n0 // bulk_every) + 1  # index (1-based multiple) of first bulk event
+    (wg, wpred, whrow, wdbuf, wq, winq, wstale, wrz, wry, wrows, wpz, wpy, wstamp, wcmark,
+     wdone, whk, whv, wbcol, wcbud, wsfb, wsg, wsrows, wsq, wsinq, wtag) = work
+    strips = kk.shape[0] > 0
     for i in prange(B):
         s = rng[i]
-        g = np.full((H, Wp), INF)
-        pred = np.zeros((H, Wp), dtype=np.int8)
-        hrow = np.zeros(H)
-        dbuf = np.empty((2, Wp))
-        qnext = np.full(H * Wp + QBUCKETS, -1, dtype=np.int64)
-        inq = np.zeros(H * Wp, dtype=np.uint8)
-        stale = np.zeros(H - 1, dtype=np.bool_)
-        rz = np.empty(L, dtype=np.int64)  # sites refreshed in the current event
-        ry = np.empty(L, dtype=np.int64)
-        rows = np.empty((H, 6), dtype=np.int64)
-        for z in range(H):
-            rows[z, 0] = W + 1
-            rows[z, 1] = 0
-        pz = np.empty(L, dtype=np.int64)
-        py = np.empty(L, dtype=np.int64)
-        stamp = np.zeros((H, W), dtype=np.int64)
-        cmark = np.zeros((H - 1, Wp), dtype=np.int64)  # crossing entries recomputed, by event
-        # (sized once: conditional re-assignment of arrays inside prange confuses refcounting)
-        nd = H if solver == SOLVER_DIJKSTRA else 1
-        nh = 8 * L + 1 if solver == SOLVER_DIJKSTRA else 1
-        done = np.zeros((nd, Wp), dtype=np.uint8)
-        hk = np.empty(nh)
-        hv = np.empty(nh, dtype=np.int64)
-        bcol = np.empty(H, dtype=np.int64)
-        strips = kk.shape[0] > 0
-        ks = kk.max() + 1 if strips else 1
-        cbud = np.empty(H + 1)
-        sfb = np.empty((ks, Wp))
-        sg = np.full((ks, Wp), INF)
-        srows = np.empty((ks, 6), dtype=np.int64)
-        for z in range(ks):
-            srows[z, 0] = W + 1
-            srows[z, 1] = 0
-        sq = np.full(ks * Wp + QBUCKETS, -1, dtype=np.int64)
-        sinq = np.zeros(ks * Wp, dtype=np.uint8)
+        # this thread's work arrays (see workspace): their invariants hold between events
+        t = 2 * get_thread_id()
+        g = wg[t]
+        pred = wpred[t]
+        hrow = whrow[t]
+        dbuf = wdbuf[t]
+        qnext = wq[t]
+        inq = winq[t]
+        stale = wstale[t]
+        rz = wrz[t]  # sites refreshed in the current event
+        ry = wry[t]
+        rows = wrows[t]
+        pz = wpz[t]
+        py = wpy[t]
+        stamp = wstamp[t]  # sites already refreshed, by event tag
+        cmark = wcmark[t]  # crossing entries recomputed, by event tag
+        done = wdone[t]
+        hk = whk[t]
+        hv = whv[t]
+        bcol = wbcol[t]
+        cbud = wcbud[t]
+        sfb = wsfb[t]
+        sg = wsg[t]
+        srows = wsrows[t]
+        sq = wsq[t]
+        sinq = wsinq[t]
         hci = hc[i]
         mci = mc[i]
         bci = bc[i]
         cross_sites_changed(hci, mci, bci, stale, rz, ry, 0, hrow)
         src = W // 2 + 1
-        dgap = 1  # events between two costings of the directed path (speed only)
-        dwait = 0
+        dgap = dstate[i, 0]  # events between two costings of the directed path (speed only)
+        dwait = dstate[i, 1]
+        tag = wtag[t, 0]  # counts this thread's events (stamp, cmark); stored back below
         for n in range(n0 + 1, n1 + 1):
+            tag += 1
             # --- exact minimal path
             if solver == SOLVER_DIJKSTRA:
                 cost, npath = dijkstra_solve(hci, src, g, pred, done, hk, hv, pz, py)
@@ -293,7 +337,7 @@ def run_chunk(
                 z = pz[j]
                 y = py[j] - 1
                 gam[i, z, y] += delta
-                stamp[z, y] = n
+                stamp[z, y] = tag
             # the sites to refresh (padded columns): the path, then its new neighbours
             for j in range(npath):
                 rz[j] = pz[j]
@@ -309,9 +353,9 @@ def run_chunk(
                             continue
                         for dy in range(-1, 2):
                             y = yc + dy
-                            if y < 0 or y >= W or stamp[z, y] == n:
+                            if y < 0 or y >= W or stamp[z, y] == tag:
                                 continue
-                            stamp[z, y] = n
+                            stamp[z, y] = tag
                             rz[nref] = z
                             ry[nref] = y + 1
                             nref += 1
@@ -324,7 +368,7 @@ def run_chunk(
                 if strips:
                     _budget(rowbud[i], sref[i], hci, z, y + 1, c)
                 hci[z, y + 1] = c
-            cross_sites_changed_once(hci, mci, bci, stale, rz, ry, nref, hrow, cmark, n)
+            cross_sites_changed_once(hci, mci, bci, stale, rz, ry, nref, hrow, cmark, tag)
             # --- keep the path for the next upper bound
             for j in range(npath):
                 prev_z[i, j] = pz[j]
@@ -332,3 +376,6 @@ def run_chunk(
             prev_n[i] = npath
             if r0 + i == 0 and snap_mask[n]:
                 snaps[snap_index[n]] = mu[i]
+        wtag[t, 0] = tag
+        dstate[i, 0] = dgap
+        dstate[i, 1] = dwait
