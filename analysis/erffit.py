@@ -42,7 +42,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import OptimizeWarning, curve_fit
+from scipy.optimize import OptimizeWarning, curve_fit, isotonic_regression
 from scipy.special import erf, ndtr
 
 __all__ = ["ErfFit", "erf_profile", "fit_erf", "fit_width"]
@@ -395,7 +395,7 @@ def _quiet_span(y, d, sd, window, b2, edge_noise=EDGE_NOISE):
     cut when the erf fit fails or its moments do not make a width.
     """
     allowed = np.ones(y.size - 1, bool)
-    if not edge_noise < np.inf:
+    if not edge_noise < np.inf or not _may_cut(y, d, sd, edge_noise):
         return allowed
     f = fit_erf(y, d, np.maximum(sd, np.median(sd)))
     if not f.ok:
@@ -417,6 +417,40 @@ def _quiet_span(y, d, sd, window, b2, edge_noise=EDGE_NOISE):
         if here is not None:
             allowed = trial
     return allowed
+
+
+def _may_cut(y, d, sd, edge_noise):
+    """False when :func:`_quiet_span` can cut nothing, decided without the erf fit (the fit
+    costs 10-20 times the moments; most profiles, a straight cell's and the band model's,
+    have quiet ends and need no fit).
+
+    A cut needs a point noisier than the median point, at least :data:`MIN_REACH` widths
+    from the centre (a cut never runs closer), whose error moves the width by more than
+    ``edge_noise``; to first order that move is ``|(y − y0)² − w²| sd / (2 w²)`` for the
+    noise-free unit rise the rule measures on.  The screen locates the zone on the
+    isotonic (monotone, weighted by ``1/sd²``) fit of the profile, which noisy points barely
+    move (``scipy.optimize.isotonic_regression``; the moments of noisy data do not locate
+    it): ``y0`` and ``w`` from its crossings of 0.5 and of 0.16/0.84.  It passes a point
+    from 0.75 of the reach with twice the bound ``((y − y0)² + w²) sd / w²``, so that every
+    profile the rule could cut is fitted (``splitbottom bench estimator`` and ``--cylinder``
+    give the same rows with and without the screen).  True when the crossings are not
+    found.
+    """
+
+    noisy = sd > np.median(sd)
+    if not noisy.any():
+        return False
+    wgt = 1.0 / np.maximum(sd, max(float(np.min(sd[sd > 0], initial=1.0)), 1e-12)) ** 2
+    iso = isotonic_regression(d, weights=wgt).x
+    if not (iso[0] < 0.16 and iso[-1] > 0.84):
+        return True
+    lo, mid, hi = (float(np.interp(q, iso, y)) for q in (0.16, 0.5, 0.84))
+    w = 0.5 * (hi - lo)
+    if not w > 0:
+        return True
+    far = np.abs(y - mid) >= 0.75 * MIN_REACH * w
+    lever = ((y - mid) ** 2 / w**2 + 1.0) * sd
+    return bool(np.any(far & noisy & (lever > edge_noise)))
 
 
 def _end_noise(y, model, sd, window, b2, allowed):

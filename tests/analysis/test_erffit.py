@@ -162,6 +162,60 @@ def test_fit_width_cuts_noisy_ends_as_the_naive_moments(bench):
         assert not uncut.ok or abs(uncut.w - fit.w) > 0.01 * w
 
 
+def _axis_noise_profile(rng, amp, w):
+    """A cylinder-like profile: quiet floor, noise growing as 1/r² towards the axis (r < 8)."""
+    r = np.arange(0.5, 20.0, 1.0)
+    sd = 0.003 + amp * (4.0 / r) ** 2 * (r < 8)
+    return r, erf_profile(r, 12.0, w) + sd * rng.standard_normal(r.size), sd
+
+
+def test_the_screen_of_noisy_ends_changes_no_width(bench, monkeypatch):
+    # the screen (_may_cut) skips the erf fit only where the rule cuts nothing: with it and
+    # with the erf fit forced on every profile, widths and errors agree bit for bit.  The
+    # axis-noise family spans the rule's threshold (about half its profiles are cut; a
+    # screen with half its margin already misses one, measured), plus DEM-like straight
+    # profiles and the bench's noisy-axis ones
+    import analysis.erffit as ef
+
+    rng = np.random.default_rng(0)
+    cases = [_axis_noise_profile(rng, amp, w) for amp in np.geomspace(1e-6, 0.03, 40)
+             for w in (2.0, 3.0, 4.0)]
+    cases += [bench.noisy_axis_profile(rng, w) for w in (2.0, 3.86) for _ in range(5)]
+    for pairs in (1, 4):
+        for _ in range(5):
+            y, d, edges, _ = bench.synthetic_pairs(rng, pairs, 3.5, 1.6)
+            mean, sem, _ = bench.binned_mean(y, d, edges)
+            cases.append((0.5 * (edges[1:] + edges[:-1]), mean, sem))
+    screened = [fit_width(*c) for c in cases]
+    skipped = sum(not ef._may_cut(*ef._sorted_inputs(*c, None)[:3], ef.EDGE_NOISE)
+                  for c in cases[:120])
+    uncut = [fit_width(*c, edge_noise=np.inf) for c in cases[:120]]
+    monkeypatch.setattr(ef, "_may_cut", lambda *a: True)
+    forced = [fit_width(*c) for c in cases]
+    n_cut = sum(f.ok != u.ok or (f.ok and f.w != u.w) for f, u in zip(forced, uncut))
+    assert 30 <= n_cut <= 90 and skipped >= 20  # the family spans the threshold
+    for f, g in zip(screened, forced, strict=True):
+        assert f.ok == g.ok and (not f.ok or (f.w, f.w_err, f.y0) == (g.w, g.w_err, g.y0))
+
+
+def test_the_screen_skips_the_erf_fit_on_quiet_ends(bench, monkeypatch):
+    # a pooled straight profile (4 pairs) and a band-model profile have quiet ends: the
+    # erf fit behind the cut of noisy ends is not run (it costs 10-20 times the moments)
+    import analysis.erffit as ef
+
+    calls = []
+    real = ef.fit_erf
+    monkeypatch.setattr(ef, "fit_erf", lambda *a, **k: calls.append(1) or real(*a, **k))
+    rng = np.random.default_rng(3)
+    y, d, edges, _ = bench.synthetic_pairs(rng, 4, 3.5, 2.0)
+    mean, sem, _ = bench.binned_mean(y, d, edges)
+    assert fit_width(0.5 * (edges[1:] + edges[:-1]), mean, sem).ok
+    assert not calls
+    r, dn, s = bench.noisy_axis_profile(rng, 3.0)
+    assert fit_width(r, dn, s).ok
+    assert calls  # a noisy axis side is fitted
+
+
 @pytest.mark.parametrize("w", [2.0, 3.0])
 def test_fit_width_is_unbiased_with_an_honest_error_on_noisy_axis_profiles(bench, w):
     # without the cut of noisy ends: 84-86 % of these profiles fail, the rest err by 17-75 %
