@@ -39,7 +39,7 @@ from scipy.special import gamma as gamma_fn
 from scipy.special import ndtr
 from scipy.stats import gennorm
 
-from analysis.erffit import fit_erf, fit_width
+from analysis.erffit import EDGE_NOISE, fit_erf, fit_width
 from analysis.observables.profiles import binned_mean
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -224,10 +224,12 @@ def cylinder_table(n, seed, widths=CYLINDER_WIDTHS):
     for w in widths:
         for key, edge in (("default", None), ("no cut of noisy ends", np.inf)):
             rng = np.random.default_rng(seed)  # the same profiles for both variants
-            rel, z = [], []
+            rel, z, cpu = [], [], 0.0
             for _ in range(n):
                 r, d, s = noisy_axis_profile(rng, w)
+                t = time.process_time()
                 f = fit_width(r, d, s) if edge is None else fit_width(r, d, s, edge_noise=edge)
+                cpu += time.process_time() - t
                 if f.ok:
                     rel.append(f.w / w - 1.0)
                     z.append((f.w - w) / f.w_err)
@@ -238,7 +240,46 @@ def cylinder_table(n, seed, widths=CYLINDER_WIDTHS):
                          "bias_se": float(np.std(rel, ddof=1) / np.sqrt(k)) if k > 1 else np.nan,
                          "spread": float(np.std(rel, ddof=1)) if k > 1 else np.nan,
                          "coverage": float(np.mean(np.abs(z) < 1.0)) if k else np.nan,
-                         "failed": int(n - k)})
+                         "failed": int(n - k), "cpu_us_per_fit": 1e6 * cpu / n})
+    return rows
+
+
+def cut_cost(n, seed):
+    """CPU per :func:`fit_width` call with and without the cut of noisy ends, side by side,
+    on profiles whose ends are quiet (the screen ``analysis.erffit._may_cut`` skips the erf
+    fit behind the cut there) and on the noisy-axis ones: rows of profile kind, variant,
+    µs per fit and the ratio to no cut."""
+    from analysis.band.profiles import profile_covariance
+    from analysis.erffit import erf_profile
+
+    rng = np.random.default_rng(seed)
+    kinds = {}
+    for pairs in (1, 4):
+        profs = []
+        for _ in range(n):
+            y, d, edges, _ = synthetic_pairs(rng, pairs, 3.5, 1.6)
+            mean, sem, _ = binned_mean(y, d, edges)
+            profs.append(((0.5 * (edges[1:] + edges[:-1]), mean, sem), {"bin_width": BIN}))
+        kinds[f"straight, DEM-like, {pairs} pair(s)"] = profs
+    yb = np.arange(48.0)
+    band = []
+    for _ in range(n):  # a band-model surface profile: one event of R = 256 paths
+        db = erf_profile(yb, 24.0 + rng.uniform(-2, 2), rng.uniform(2.0, 5.0))
+        p = np.gradient(db)
+        band.append(((yb, db), {"cov": profile_covariance(db, p / p.sum(), 256)}))
+    kinds["band model, exact covariance, R = 256"] = band
+    kinds["cylinder, noisy axis side"] = [(noisy_axis_profile(rng, 3.0), {}) for _ in range(n)]
+    rows = []
+    for kind, profs in kinds.items():
+        cpu = {}
+        for key, edge in (("no cut of noisy ends", np.inf), ("default", EDGE_NOISE)):
+            t = time.process_time()
+            for args, kw in profs:
+                fit_width(*args, edge_noise=edge, **kw)
+            cpu[key] = 1e6 * (time.process_time() - t) / n
+        for key, v in cpu.items():
+            rows.append({"profiles": kind, "estimator": key, "n": n, "cpu_us_per_fit": v,
+                         "ratio_to_no_cut": v / cpu["no cut of noisy ends"]})
     return rows
 
 
@@ -443,8 +484,13 @@ def main(argv=None) -> int:
             print(f"{r['w [d]']:5.2f}  {r['estimator']:<22} {r['bias']:+7.2%} "
                   f"{r['bias_se']:6.2%} {r['spread']:7.2%} {r['coverage']:5.2f} "
                   f"{r['failed']:4d}")
-        write_result("estimator_cylinder", {"table": rows}, args=args, quick=args.quick,
-                     started=started)
+        cost = cut_cost(60 if args.quick else 200, args.seed)
+        print(f"\n{'profiles':<40} {'estimator':<22} {'µs/fit':>8} {'× no cut':>8}")
+        for r in cost:
+            print(f"{r['profiles']:<40} {r['estimator']:<22} {r['cpu_us_per_fit']:8.0f} "
+                  f"{r['ratio_to_no_cut']:8.2f}")
+        write_result("estimator_cylinder", {"table": rows, "cost": cost}, args=args,
+                     quick=args.quick, started=started)
         return 0
     if args.coverage:
         res = coverage(args.coverage, args.pooled, error=args.error)

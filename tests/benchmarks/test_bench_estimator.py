@@ -40,3 +40,9 @@ def test_bench_estimator_cylinder_compares_the_cut_of_noisy_ends(capsys, bench_r
     for w in (2.0, 3.0):  # the axis side's noise: most profiles fail without the cut
         assert by[w, "default"]["failed"] <= 1 < 30 < by[w, "no cut of noisy ends"]["failed"]
         assert abs(by[w, "default"]["bias"]) < 0.03 + 3 * by[w, "default"]["bias_se"]
+    # the cost of the cut, side by side: the screen skips the erf fit on quiet ends (the
+    # band model's profiles: 1.4x the uncut moments, measured; 7-10x without the screen)
+    cost = {(r["profiles"], r["estimator"]): r["ratio_to_no_cut"]
+            for r in json.loads(path.read_text())["figures"]["cost"]}
+    assert cost["band model, exact covariance, R = 256", "default"] < 3.0
+    assert cost["cylinder, noisy axis side", "default"] > 3.0  # there the erf fit runs
