@@ -15,22 +15,24 @@ a profile binned in bins of width ``b`` is the true profile averaged over a box 
 ``b``, whose width obeys ``w_fit² ≈ w² + b²/12``; ``bin_width=b`` returns the corrected
 ``w = sqrt(w_fit² − b²/12)``.  Both are measured in the docs (:doc:`/science/definitions`).
 
-Noisy ends: the moments of :func:`fit_width` take a point inside the window with the lever
-``2 |y − y0| Δ`` and a point at an end of it with ``(y − y0)²`` (it sets the level the rise
-is counted from), so that one noisy end point can outweigh the whole zone.  Given the errors
-of ``d`` (``sigma``, or the diagonal of ``cov``), the window therefore stops short of noisy
-ends (:func:`_quiet_span`): on the erf fit of the profile taken noise-free (weights from the
+Noisy ends (the cylinder's): the moments of :func:`fit_width` take a point inside the window
+with the lever ``2 |y − y0| Δ`` and a point at an end of it with ``(y − y0)²`` (it sets the
+level the rise is counted from), so that one noisy end point can outweigh the whole zone.
+With ``edge_noise`` (:func:`edge_noise_for`: the cylinder's callers) and the errors of ``d``
+(``sigma``, or the diagonal of ``cov``), the window therefore stops short of noisy ends
+(:func:`_quiet_span`): on the erf fit of the profile taken noise-free (weights from the
 errors floored at their median), an end point of the window that is noisier than the median
 point and whose error alone moves ``w`` by more than :data:`EDGE_NOISE` = 10 % of it
 (propagated as ``w_err`` is, tail completion included) is cut with all the points beyond it,
 the noisier end first, until neither end is such a point or a cut would leave less than
 :data:`MIN_REACH` widths on a side; the window of the data is then iterated from the profile
-less its cut ends.  One rule for every geometry and model: it cuts where the noise grows
-towards an end, as on a cylinder's axis side (few grains per bin, angular noise growing as
-1/r), and almost never in a straight cell (the end points of the DEM-like profiles of
-``splitbottom bench estimator`` move ``w`` by 0.5–7 %, and its table's default and "no cut
-of noisy ends" rows agree in every digit; ``bench estimator --cylinder`` compares the two on
-cylinder profiles).  A cut window leans more on the tail completion (exact for an erf; a
+less its cut ends.  It cuts where the noise grows towards an end, as on a cylinder's axis
+side (few grains per bin, angular noise growing as 1/r; ``bench estimator --cylinder``
+compares the two on cylinder profiles).  The straight cell keeps its whole window: its end
+bins touch the side walls, whose drag pulls D off the plateau, and there the rule would cut
+some leave-one-out pools of an early transient and not others (``bench estimator
+--straight-cut ENSEMBLE``), making the jackknife error jump.  A screen (:func:`_may_cut`)
+runs the erf fit only where an end could be cut.  A cut window leans more on the tail completion (exact for an erf; a
 heavier-tailed zone comes out narrower), and the reach rule :data:`MIN_REACH` applies to the
 cut window.  Without errors nothing is cut.
 """
@@ -45,7 +47,7 @@ import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit, isotonic_regression
 from scipy.special import erf, ndtr
 
-__all__ = ["ErfFit", "erf_profile", "fit_erf", "fit_width"]
+__all__ = ["ErfFit", "edge_noise_for", "erf_profile", "fit_erf", "fit_width"]
 
 #: Half-width of the moment window of :func:`fit_width`, in standard deviations of dD/dy.
 MOMENT_WINDOW = 6.0
@@ -252,7 +254,7 @@ def _bin_corrected(w_fit: float, w_err: float, b: float) -> tuple[float, float]:
 
 
 def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=None,
-              edge_noise=EDGE_NOISE) -> ErfFit:
+              edge_noise=np.inf) -> ErfFit:
     """The zone width: the standard deviation of dD/dy, the package's one width estimator.
 
     ``w`` is the second moment of the strain-rate profile ``dD/dy`` (for the erf profile of
@@ -269,10 +271,11 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     over weighted and unweighted erf fits by measurement (:doc:`/science/definitions`): it
     needs no weights and no shape, and is linear in the profile.
 
-    Given the errors of ``d``, the window stops short of noisy ends (a cylinder's axis side):
-    an end point noisier than the median point whose error alone moves ``w`` by more than
-    ``edge_noise`` (10 %) of it is cut, as the module's introduction describes
-    (:func:`_quiet_span`).
+    With ``edge_noise`` (the cylinder's callers pass :data:`EDGE_NOISE`,
+    :func:`edge_noise_for`) and the errors of ``d``, the window stops short of noisy ends (a
+    cylinder's axis side): an end point noisier than the median point whose error alone
+    moves ``w`` by more than ``edge_noise`` (10 %) of it is cut, as the module's
+    introduction describes (:func:`_quiet_span`).
 
     Parameters
     ----------
@@ -292,8 +295,8 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         replaces ``sigma`` for the errors (its diagonal for the noisy ends).  Needs every
         ``y`` and ``d`` finite.
     edge_noise : float
-        The cut of noisy ends, :data:`EDGE_NOISE`; ``numpy.inf`` cuts nothing (the
-        benchmark's comparison).
+        The cut of noisy ends: ``numpy.inf`` (the default, the straight cell's) cuts
+        nothing; the cylinder's is :data:`EDGE_NOISE` (:func:`edge_noise_for`).
 
     Returns
     -------
@@ -336,6 +339,21 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         w_err = float(np.sqrt(max(g_var @ cov @ g_var, 0.0)) / (2.0 * w))
         y0_err = float(np.sqrt(max(g_y0 @ cov @ g_y0, 0.0)))
     return ErfFit(w, float(y0), w_err, y0_err, True, "", n)
+
+
+def edge_noise_for(geometry: str) -> float:
+    """The ``edge_noise`` of :func:`fit_width` for a cell's geometry: :data:`EDGE_NOISE` for
+    the cylinder (its axis side's few grains per bin), ``inf`` (no cut) for the straight cell.
+
+    The straight cell's end bins touch the side walls, whose drag pulls D off its plateau (the
+    demo's wall bin reads 0.98 with errors 0.02): there the rule cuts the wall bin from some
+    leave-one-out pools of the early transient and not from others, and moves their widths by
+    up to 40 % (the demo ensemble, γ = 0.12–0.2), which would make the jackknife error jump
+    with it; the straight cell keeps the whole window.
+    """
+    if geometry not in ("straight", "cylinder"):
+        raise ValueError(f"geometry must be 'straight' or 'cylinder', got {geometry!r}")
+    return EDGE_NOISE if geometry == "cylinder" else np.inf
 
 
 def _sorted_inputs(y, d, sigma, cov):

@@ -3,7 +3,10 @@
 Run with ``splitbottom bench estimator [--n 300] [--quick] [--seed 0]`` (the table),
 ``splitbottom bench estimator --cylinder [--n 300]`` (the default with and without its cut of
 noisy ends on a cylinder's noisy axis side, :func:`noisy_axis_profile`),
-``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM runs) and
+``splitbottom bench estimator --straight-cut ENSEMBLE`` (what that cut would do to a
+straight DEM ensemble's full and leave-one-out pools: why the straight cell keeps the whole
+window), ``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM
+runs) and
 ``splitbottom bench estimator --coverage ANALYSIS_DIR ... [--pooled WIDTHS_CSV]`` (how often a
 single realization's ``w ± w_err`` contains the ensemble's w).
 
@@ -138,8 +141,8 @@ def _default(x, m, sem, b):
     return f.w if f.ok else np.nan
 
 
-def _no_end_cut(x, m, sem, b):
-    f = fit_width(x, m, sem, bin_width=b, edge_noise=np.inf)
+def _end_cut(x, m, sem, b):
+    f = fit_width(x, m, sem, bin_width=b, edge_noise=EDGE_NOISE)
     return f.w if f.ok else np.nan
 
 
@@ -150,7 +153,7 @@ ESTIMATORS = {
     "erf unweighted, |y-y0|<3w": _erf_window,
     "erf free plateaus": _erf_plateaus,
     "moment, whole cell": _moment,
-    "moment, no cut of noisy ends": _no_end_cut,
+    "moment, with the cylinder's cut of noisy ends": _end_cut,
     "moment, |y-y0|<6w (default)": _default,
 }
 DEFAULT = "moment, |y-y0|<6w (default)"
@@ -222,13 +225,13 @@ def cylinder_table(n, seed, widths=CYLINDER_WIDTHS):
     ``w ± w_err`` and failures of :func:`fit_width` on :func:`noisy_axis_profile`."""
     rows = []
     for w in widths:
-        for key, edge in (("default", None), ("no cut of noisy ends", np.inf)):
+        for key, edge in (("default", EDGE_NOISE), ("no cut of noisy ends", np.inf)):
             rng = np.random.default_rng(seed)  # the same profiles for both variants
             rel, z, cpu = [], [], 0.0
             for _ in range(n):
                 r, d, s = noisy_axis_profile(rng, w)
                 t = time.process_time()
-                f = fit_width(r, d, s) if edge is None else fit_width(r, d, s, edge_noise=edge)
+                f = fit_width(r, d, s, edge_noise=edge)
                 cpu += time.process_time() - t
                 if f.ok:
                     rel.append(f.w / w - 1.0)
@@ -272,7 +275,7 @@ def cut_cost(n, seed):
     rows = []
     for kind, profs in kinds.items():
         cpu = {}
-        for key, edge in (("no cut of noisy ends", np.inf), ("default", EDGE_NOISE)):
+        for key, edge in (("no cut of noisy ends", np.inf), ("cut of noisy ends", EDGE_NOISE)):
             t = time.process_time()
             for args, kw in profs:
                 fit_width(*args, edge_noise=edge, **kw)
@@ -281,6 +284,42 @@ def cut_cost(n, seed):
             rows.append({"profiles": kind, "estimator": key, "n": n, "cpu_us_per_fit": v,
                          "ratio_to_no_cut": v / cpu["no cut of noisy ends"]})
     return rows
+
+
+# ---------------------------------------------------------------- the cut in a straight DEM cell
+def straight_cut(ensemble_dir):
+    """What the cylinder's cut of noisy ends would do to a straight DEM ensemble: for the full
+    pool and every leave-one-out pool (the jackknife's), per frame pair of the surface layer,
+    the width with and without the cut.  Returns the pools' rows where the cut acts (pool,
+    pair, γ, both widths in d, the relative change) and the counts."""
+    from analysis.ensemble.pool import EnsembleProfiles, fit_bin_width, read_realization
+
+    ens_dir = Path(ensemble_dir)
+    dirs = sorted(p for p in (ens_dir / "realizations").glob("*/analysis") if p.is_dir())
+    if len(dirs) < 2:
+        raise SystemExit(f"{ens_dir}: needs >= 2 analysed realizations under realizations/*/"
+                         f"analysis (run `splitbottom analyze {ens_dir}` first)")
+    ens = EnsembleProfiles.from_tables([read_realization(d) for d in dirs])
+    if ens.geometry != "straight":
+        raise SystemExit(f"{ens_dir}: geometry {ens.geometry!r}; --straight-cut takes a "
+                         "straight cell")
+    b = fit_bin_width(ens)
+    pools = {"all": list(range(len(dirs)))} | {
+        f"without {k}": [i for i in range(len(dirs)) if i != k] for k in range(len(dirs))}
+    rows, fits = [], 0
+    for name, members in pools.items():
+        surf = ens.pool(members)["surface"]
+        for k in range(len(surf["D"])):
+            args = (ens.x / ens.d, surf["D"][k], surf["D_err"][k])
+            cut = fit_width(*args, bin_width=b / ens.d if b else None, edge_noise=EDGE_NOISE)
+            whole = fit_width(*args, bin_width=b / ens.d if b else None)
+            fits += 1
+            if cut.ok != whole.ok or (cut.ok and cut.w != whole.w):
+                rows.append({"pool": name, "pair": k, "w cut [d]": cut.w,
+                             "w whole [d]": whole.w,
+                             "change": cut.w / whole.w - 1.0 if cut.ok and whole.ok else np.nan})
+    return {"ensemble": str(ens_dir), "pools": len(pools), "fits": fits,
+            "cut": len(rows), "rows": rows}
 
 
 # ---------------------------------------------------------------- noise of real dumps
@@ -453,6 +492,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cylinder", action="store_true",
                     help="the default with and without its cut of noisy ends on synthetic "
                          "cylinder profiles (noisy axis side) instead")
+    ap.add_argument("--straight-cut", metavar="ENSEMBLE",
+                    help="what the cylinder's cut of noisy ends would do to the full and the "
+                         "leave-one-out pools of a straight DEM ensemble instead")
     ap.add_argument("--noise", nargs="+", metavar="RUN_DIR",
                     help="measure the noise structure of these DEM run directories instead")
     ap.add_argument("--coverage", nargs="+", metavar="ANALYSIS_DIR",
@@ -464,6 +506,15 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     started = __import__("datetime").datetime.now(__import__("datetime").timezone.utc)
     t0 = time.perf_counter()
+    if args.straight_cut:
+        res = straight_cut(args.straight_cut)
+        print(f"{res['ensemble']}: the cut acts in {res['cut']} of {res['fits']} fits "
+              f"({res['pools']} pools: all and leave-one-out)")
+        for r in res["rows"]:
+            print(f"  {r['pool']:<12} pair {r['pair']:3d}  w {r['w whole [d]']:.3f} d -> "
+                  f"{r['w cut [d]']:.3f} d ({r['change']:+.1%})")
+        write_result("estimator_straight_cut", res, args=args, started=started)
+        return 0
     if args.noise:
         res = noise_structure(args.noise)
         for r in res["runs"]:

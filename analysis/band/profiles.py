@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from analysis.erffit import ErfFit, erf_profile, fit_width
+from analysis.erffit import ErfFit, edge_noise_for, erf_profile, fit_width
 
 __all__ = [
     "fit_profile",
@@ -148,14 +148,15 @@ def fit_profile(y, d, geometry: str, p=None, n=None, d_err=None, bin_width=None,
     """
     target = d if geometry == "straight" else 1.0 - d
     if p is None:
-        fit = fit_width(y, target, d_err, bin_width=bin_width)
+        fit = fit_width(y, target, d_err, bin_width=bin_width,
+                        edge_noise=edge_noise_for(geometry))
         if absolute_sigma or d_err is None or not fit.ok:
             return fit
         return _scaled_by_residuals(fit, y, target, d_err, bin_width)
     good = np.isfinite(target) & (np.isfinite(d_err) if d_err is not None else True)
     cov = profile_covariance(np.asarray(d, float)[good], np.asarray(p, float)[good], n)
     return fit_width(np.asarray(y, float)[good], target[good], None, bin_width=bin_width,
-                     cov=cov)
+                     cov=cov, edge_noise=edge_noise_for(geometry))
 
 
 def _scaled_by_residuals(fit: ErfFit, y, target, d_err, bin_width) -> ErfFit:

@@ -311,9 +311,9 @@ def fit_bin_width(ens: EnsembleProfiles) -> float | None:
     return float(np.mean(np.diff(ens.x)))
 
 
-def _fit_pairs(x, prof, bin_width) -> tuple[np.ndarray, ...]:
+def _fit_pairs(x, prof, bin_width, geometry) -> tuple[np.ndarray, ...]:
     # the single-run estimator and weighting (ShearSeries._pair: fit_zone(x, D, D_err, b))
-    fits = [fit_zone(x, prof["D"][k], prof["D_err"][k], bin_width=bin_width)
+    fits = [fit_zone(x, prof["D"][k], prof["D_err"][k], bin_width=bin_width, geometry=geometry)
             for k in range(len(prof["D"]))]
     return (np.array([f.w for f in fits]), np.array([f.y0 for f in fits]),
             np.array([f.w_err for f in fits]), np.array([f.y0_err for f in fits]),
@@ -352,7 +352,7 @@ def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
     res: dict[str, dict] = {q: {} for q in ("w", "y0", "w_fit_err", "y0_fit_err", "ok",
                                             "reason")}
     for layer in layers:
-        vals = _fit_pairs(ens.x, pooled[layer], fit_bin_width(ens))
+        vals = _fit_pairs(ens.x, pooled[layer], fit_bin_width(ens), ens.geometry)
         for q, v in zip(res, vals, strict=True):
             res[q][layer] = v
     fixed = ens.params.get("stationary_zone")
@@ -362,7 +362,7 @@ def estimate(ens: EnsembleProfiles, members=None, layers=None) -> PoolEstimate:
     else:
         mean, sem, _ = stationary_profile(pooled["surface"]["D"],
                                           float(ens.params.get("stationary_fraction", 1 / 3)))
-        fit = fit_zone(ens.x, mean, sem, bin_width=fit_bin_width(ens))
+        fit = fit_zone(ens.x, mean, sem, bin_width=fit_bin_width(ens), geometry=ens.geometry)
         y0_s, w_s, st_ok, st_reason = fit.y0, fit.w, fit.ok, fit.reason
     n = ens.n_pairs
     if st_ok:

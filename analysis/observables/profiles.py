@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from analysis.erffit import ErfFit, fit_width
+from analysis.erffit import ErfFit, edge_noise_for, fit_width
 from analysis.observables._base import Observable, as_array
 from analysis.strain import local_strain, zone_strain
 
@@ -321,7 +321,8 @@ class _ZoneProfile(Observable):
         ``bin_correction=True``."""
         if self._get("fit") is None:
             self._results["fit"] = fit_zone(self.centres, self.normalised,
-                                            self.normalised_err, bin_width=self.fit_bin_width)
+                                            self.normalised_err, bin_width=self.fit_bin_width,
+                                            geometry=self.geometry)
         return self._results["fit"]
 
     @property
@@ -330,7 +331,7 @@ class _ZoneProfile(Observable):
         return float(np.mean(np.diff(self.edges))) if self.bin_correction else None
 
 
-def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
+def fit_zone(x, d, sigma=None, *, bin_width=None, geometry="straight") -> ErfFit:
     """Zone width and centre of a profile that may rise or fall with ``x`` (falling: ``1 − D``).
 
     The one estimator of the zone width, :func:`analysis.erffit.fit_width` (the standard
@@ -349,11 +350,15 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
         :func:`analysis.erffit.fit_width`); points with a non-finite error are left out.
     bin_width : float, optional
         Correct the width for the averaging over bins of this width (``w² − b²/12``).
+    geometry : {"straight", "cylinder"}
+        The cell's; the cylinder's window stops short of noisy ends (its axis side,
+        :func:`analysis.erffit.edge_noise_for`).
 
     Returns
     -------
     analysis.erffit.ErfFit
     """
+    edge_noise = edge_noise_for(geometry)
     x = np.asarray(x, float)
     d = np.asarray(d, float)
     good = np.isfinite(d)
@@ -362,7 +367,7 @@ def fit_zone(x, d, sigma=None, *, bin_width=None) -> ErfFit:
         dg = d[good]
         if np.median(dg[-third:]) < np.median(dg[:third]):  # medians: a few noisy bins
             d = 1.0 - d
-    return fit_width(x, d, sigma, bin_width=bin_width)
+    return fit_width(x, d, sigma, bin_width=bin_width, edge_noise=edge_noise)
 
 
 class StraightProfile(_ZoneProfile):
@@ -393,6 +398,7 @@ class StraightProfile(_ZoneProfile):
     >>> prof.profile, prof.fit.w
     """
 
+    geometry = "straight"
     coordinate = "y"
 
     def __init__(self, y_edges, layer="surface", depth=None, z_range=None, quantile=1.0,
@@ -455,6 +461,7 @@ class CylinderProfile(_ZoneProfile):
         As in :class:`StraightProfile`.
     """
 
+    geometry = "cylinder"
     coordinate = "r"
     disp_unit = "rad"
 

@@ -324,7 +324,8 @@ class ShearSeries(Observable):
                 prof.compute_grains(coord, z, c.radius, c.along, c.drive)
                 u, d_norm, d_err = self._relative(prof, (f1.timestep - self.first_timestep)
                                                   * p.timestep)
-            fit = fit_zone(prof.centres, d_norm, d_err, bin_width=prof.fit_bin_width)
+            fit = fit_zone(prof.centres, d_norm, d_err, bin_width=prof.fit_bin_width,
+                           geometry=p.geometry)
             profiles[name].append((d_norm, d_err, u, prof.count))
             row.update({f"{name}: w": fit.w, f"{name}: w_err": fit.w_err,
                         f"{name}: y0": fit.y0, f"{name}: y0_err": fit.y0_err,
@@ -478,7 +479,8 @@ class ShearSeries(Observable):
                 sem = (np.nanstd(stack, axis=0, ddof=1) / np.sqrt(len(stack))
                        if len(stack) > 1 else None)
             # errors propagated from the standard error of the mean over the pairs
-            stat_fit = fit_zone(x, mean, sem, bin_width=self._layers["surface"].fit_bin_width)
+            stat_fit = fit_zone(x, mean, sem, bin_width=self._layers["surface"].fit_bin_width,
+                                geometry=p.geometry)
             if not stat_fit.ok:
                 raise ValueError(f"no stationary zone in the surface profile averaged over the "
                                  f"last {n_pairs - k0} pairs ({stat_fit.reason}); pass "

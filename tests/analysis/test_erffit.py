@@ -9,7 +9,7 @@ from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.erffit import erf_profile, fit_erf, fit_width
+from analysis.erffit import EDGE_NOISE, edge_noise_for, erf_profile, fit_erf, fit_width
 
 
 def test_exact_profile_recovered():
@@ -152,14 +152,22 @@ def test_fit_width_cuts_noisy_ends_as_the_naive_moments(bench):
     rng = np.random.default_rng(4)
     for w in (2.0, 3.0, 2.5):
         r, d, s = bench.noisy_axis_profile(rng, w)
-        fit = fit_width(r, d, s)
-        ref_w, ref_y0, ref_err = naive.moment_width(r, d, sigma=s)
+        fit = fit_width(r, d, s, edge_noise=EDGE_NOISE)
+        ref_w, ref_y0, ref_err = naive.moment_width(r, d, sigma=s, edge_noise=EDGE_NOISE)
         assert fit.ok
         assert fit.w == pytest.approx(ref_w, rel=1e-9)
         assert fit.y0 == pytest.approx(ref_y0, abs=1e-9)
         assert fit.w_err == pytest.approx(ref_err, rel=1e-4)
-        uncut = fit_width(r, d)  # without errors nothing is cut
+        uncut = fit_width(r, d, edge_noise=EDGE_NOISE)  # without errors nothing is cut
         assert not uncut.ok or abs(uncut.w - fit.w) > 0.01 * w
+        default = fit_width(r, d, s)  # nor by default (the straight cell's)
+        assert default.ok == uncut.ok and (not default.ok or default.w == uncut.w)
+
+
+def test_the_cut_of_noisy_ends_is_the_cylinders():
+    assert edge_noise_for("cylinder") == EDGE_NOISE and edge_noise_for("straight") == np.inf
+    with pytest.raises(ValueError, match="geometry"):
+        edge_noise_for("annulus")
 
 
 def _axis_noise_profile(rng, amp, w):
@@ -186,13 +194,14 @@ def test_the_screen_of_noisy_ends_changes_no_width(bench, monkeypatch):
             y, d, edges, _ = bench.synthetic_pairs(rng, pairs, 3.5, 1.6)
             mean, sem, _ = bench.binned_mean(y, d, edges)
             cases.append((0.5 * (edges[1:] + edges[:-1]), mean, sem))
-    screened = [fit_width(*c) for c in cases]
+    screened = [fit_width(*c, edge_noise=EDGE_NOISE) for c in cases]
     skipped = sum(not ef._may_cut(*ef._sorted_inputs(*c, None)[:3], ef.EDGE_NOISE)
                   for c in cases[:120])
     uncut = [fit_width(*c, edge_noise=np.inf) for c in cases[:120]]
     monkeypatch.setattr(ef, "_may_cut", lambda *a: True)
-    forced = [fit_width(*c) for c in cases]
-    n_cut = sum(f.ok != u.ok or (f.ok and f.w != u.w) for f, u in zip(forced, uncut))
+    forced = [fit_width(*c, edge_noise=EDGE_NOISE) for c in cases]
+    n_cut = sum(f.ok != u.ok or (f.ok and f.w != u.w)
+                for f, u in zip(forced[:120], uncut, strict=True))
     assert 30 <= n_cut <= 90 and skipped >= 20  # the family spans the threshold
     for f, g in zip(screened, forced, strict=True):
         assert f.ok == g.ok and (not f.ok or (f.w, f.w_err, f.y0) == (g.w, g.w_err, g.y0))
@@ -209,10 +218,12 @@ def test_the_screen_skips_the_erf_fit_on_quiet_ends(bench, monkeypatch):
     rng = np.random.default_rng(3)
     y, d, edges, _ = bench.synthetic_pairs(rng, 4, 3.5, 2.0)
     mean, sem, _ = bench.binned_mean(y, d, edges)
-    assert fit_width(0.5 * (edges[1:] + edges[:-1]), mean, sem).ok
+    assert fit_width(0.5 * (edges[1:] + edges[:-1]), mean, sem, edge_noise=EDGE_NOISE).ok
     assert not calls
     r, dn, s = bench.noisy_axis_profile(rng, 3.0)
-    assert fit_width(r, dn, s).ok
+    fit_width(r, dn, s)
+    assert not calls  # no cut asked: no fit
+    assert fit_width(r, dn, s, edge_noise=EDGE_NOISE).ok
     assert calls  # a noisy axis side is fitted
 
 
@@ -222,7 +233,8 @@ def test_fit_width_is_unbiased_with_an_honest_error_on_noisy_axis_profiles(bench
     # (splitbottom bench estimator --cylinder)
     rng = np.random.default_rng(int(10 * w))
     n = 300
-    fits = [fit_width(*bench.noisy_axis_profile(rng, w)) for _ in range(n)]
+    fits = [fit_width(*bench.noisy_axis_profile(rng, w), edge_noise=EDGE_NOISE)
+            for _ in range(n)]
     ok = [f for f in fits if f.ok]
     assert len(ok) >= 0.98 * n
     rel = np.array([f.w / w - 1.0 for f in ok])

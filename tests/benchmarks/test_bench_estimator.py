@@ -44,5 +44,38 @@ def test_bench_estimator_cylinder_compares_the_cut_of_noisy_ends(capsys, bench_r
     # band model's profiles: 1.4x the uncut moments, measured; 7-10x without the screen)
     cost = {(r["profiles"], r["estimator"]): r["ratio_to_no_cut"]
             for r in json.loads(path.read_text())["figures"]["cost"]}
-    assert cost["band model, exact covariance, R = 256", "default"] < 3.0
-    assert cost["cylinder, noisy axis side", "default"] > 3.0  # there the erf fit runs
+    assert cost["band model, exact covariance, R = 256", "cut of noisy ends"] < 3.0
+    assert cost["cylinder, noisy axis side", "cut of noisy ends"] > 3.0  # there the erf fit runs
+
+
+@pytest.mark.slow
+def test_bench_estimator_straight_cut_counts_every_pool_and_pair(tmp_path, capsys, bench_results):
+    # the full pool and each leave-one-out pool, every pair: widths with and without the
+    # cylinder's cut of noisy ends, the pairs where it acts listed (the demo's: 6 of 305)
+    import synthetic_ensemble as syn
+
+    from analysis.ensemble.pool import EnsembleProfiles, fit_bin_width, read_realization
+    from analysis.erffit import EDGE_NOISE, fit_width
+
+    tables, _ = syn.ensemble(5, 3, n_pairs=4, n_grains=150, noise=0.6)
+    ens = tmp_path / "ens"
+    for k, t in enumerate(tables):
+        an = ens / "realizations" / f"{k:03d}" / "analysis"
+        an.mkdir(parents=True)
+        t.profiles.to_csv(an / "profiles.csv", index=False)
+        t.widths.to_csv(an / "widths.csv", index=False)
+        (an / "summary.json").write_text(json.dumps(t.summary))
+    assert main(["bench", "estimator", "--straight-cut", str(ens)]) == 0
+    (path,) = bench_results.glob("estimator_straight_cut-*.json")
+    res = json.loads(path.read_text())["figures"]
+    assert res["pools"] == 4 and res["fits"] == 16 and res["cut"] == len(res["rows"])
+    # the counted pairs, recomputed from the full pool's own fits
+    prof = EnsembleProfiles.from_tables([read_realization(p) for p in
+                                         sorted((ens / "realizations").glob("*/analysis"))])
+    surf, b = prof.pool()["surface"], fit_bin_width(prof)
+    acts = [k for k in range(4)
+            if fit_width(prof.x / prof.d, surf["D"][k], surf["D_err"][k], bin_width=b / prof.d,
+                         edge_noise=EDGE_NOISE).w
+            != fit_width(prof.x / prof.d, surf["D"][k], surf["D_err"][k], bin_width=b / prof.d).w]
+    assert [r["pair"] for r in res["rows"] if r["pool"] == "all"] == acts
+    assert f"the cut acts in {res['cut']} of 16 fits" in capsys.readouterr().out

@@ -552,7 +552,7 @@ def largest_hole(xy, grid) -> float:
     return float(np.sqrt(d2.min(axis=1)).max())
 
 
-def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
+def moment_width(y, d, window=6.0, bin_width=None, sigma=None, edge_noise=math.inf):
     """(w, y0, w_err) of :func:`analysis.erffit.fit_width`, written out with loops.
 
     The mass ``D[i+1] − D[i]`` sits at the midpoint of its interval and is spread uniformly
@@ -561,16 +561,17 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
     passes); the moments on the span ``[lo, hi]`` of the differences used are those of a
     Gaussian truncated to it (``scipy.stats.truncnorm``, solved by ``scipy.optimize.fsolve``);
     the error is the first-order propagation of ``sigma`` by central differences.  With
-    ``sigma`` the noisy ends are cut first: on the erf fit of the profile (``fit_erf``,
+    ``sigma`` and a finite ``edge_noise`` (the cylinder's ``EDGE_NOISE``) the noisy ends are cut
+    first: on the erf fit of the profile (``fit_erf``,
     errors floored at their median) taken noise-free, the end point of the window whose
     ``sigma`` exceeds the median ``sigma`` and times the central-difference derivative of
-    ``w`` exceeds ``EDGE_NOISE · w`` is dropped with all beyond it, the larger of the two ends
+    ``w`` exceeds ``edge_noise · w`` is dropped with all beyond it, the larger of the two ends
     first, until neither does or the cut would leave less than ``MIN_REACH`` widths on a side.
     """
     from scipy.optimize import fsolve
     from scipy.stats import truncnorm
 
-    from analysis.erffit import EDGE_NOISE, MIN_REACH, erf_profile, fit_erf
+    from analysis.erffit import MIN_REACH, erf_profile, fit_erf
 
     def untruncate(mean_t, var_t, lo, hi):
         def eqs(p):
@@ -626,7 +627,7 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
 
     dsorted = [float(d[i]) for i in order]
     first, last = 0, len(ys) - 2
-    if sig is not None:
+    if sig is not None and edge_noise < math.inf:
         floor = statistics.median(sig)
         fit = fit_erf(ys, dsorted, [max(v, floor) for v in sig])
         if fit.ok:
@@ -639,7 +640,7 @@ def moment_width(y, d, window=6.0, bin_width=None, sigma=None):
                     rel_hi = abs(derivative(model, i_hi, first, last)) * sig[i_hi] / w
                     rel_lo = rel_lo if sig[i_lo] > floor else 0.0  # only ends noisier than most
                     rel_hi = rel_hi if sig[i_hi] > floor else 0.0
-                    if max(rel_lo, rel_hi) <= EDGE_NOISE:
+                    if max(rel_lo, rel_hi) <= edge_noise:
                         break
                     trial = (i_lo + 1, last) if rel_lo >= rel_hi else (first, i_hi - 2)
                     if moments(model, *trial)[4] < MIN_REACH:  # a cut never runs into the zone
