@@ -1,7 +1,12 @@
 """The zone-width estimator: bias and spread of candidates on DEM-like synthetic profiles.
 
 Run with ``splitbottom bench estimator [--n 300] [--quick] [--seed 0]`` (the table),
-``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM runs) and
+``splitbottom bench estimator --cylinder [--n 300]`` (the default with and without its cut of
+noisy ends on a cylinder's noisy axis side, :func:`noisy_axis_profile`),
+``splitbottom bench estimator --straight-cut ENSEMBLE`` (what that cut would do to a
+straight DEM ensemble's full and leave-one-out pools: why the straight cell keeps the whole
+window), ``splitbottom bench estimator --noise RUN_DIR ...`` (the noise structure of real DEM
+runs) and
 ``splitbottom bench estimator --coverage ANALYSIS_DIR ... [--pooled WIDTHS_CSV]`` (how often a
 single realization's ``w ± w_err`` contains the ensemble's w).
 
@@ -34,9 +39,10 @@ from pathlib import Path
 
 import numpy as np
 from scipy.special import gamma as gamma_fn
+from scipy.special import ndtr
 from scipy.stats import gennorm
 
-from analysis.erffit import fit_erf, fit_width
+from analysis.erffit import EDGE_NOISE, fit_erf, fit_width
 from analysis.observables.profiles import binned_mean
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -135,6 +141,11 @@ def _default(x, m, sem, b):
     return f.w if f.ok else np.nan
 
 
+def _end_cut(x, m, sem, b):
+    f = fit_width(x, m, sem, bin_width=b, edge_noise=EDGE_NOISE)
+    return f.w if f.ok else np.nan
+
+
 #: the candidates; "moment, |y-y0|<6w" is :func:`analysis.erffit.fit_width`, the default
 ESTIMATORS = {
     "erf weighted": _erf_weighted,
@@ -142,6 +153,7 @@ ESTIMATORS = {
     "erf unweighted, |y-y0|<3w": _erf_window,
     "erf free plateaus": _erf_plateaus,
     "moment, whole cell": _moment,
+    "moment, with the cylinder's cut of noisy ends": _end_cut,
     "moment, |y-y0|<6w (default)": _default,
 }
 DEFAULT = "moment, |y-y0|<6w (default)"
@@ -186,6 +198,128 @@ def table(n, seed, cases):
             rows.append({"w [d]": w, "beta": beta, "pairs": pairs, "s_zone": s_zone,
                          "s_floor": s_floor, "estimator": key, "n": n} | v)
     return rows
+
+
+# ---------------------------------------------------------------- a cylinder's noisy axis side
+def noisy_axis_profile(rng, w, r0=12.0, grains=1368, r_max=20.0, jitter=0.8):
+    """A cylinder's surface profile ``(r, 1 − D, D_err)`` in bins of 1 d, as binned from the
+    grains of one frame pair of the synthetic cylinder of
+    ``tests/analysis/observables/test_analyze.py``: grains uniform over the disk of radius
+    ``r_max`` (d), D(r) = 1 − Φ((r − r0)/w) plus an angular jitter that is ``jitter / r`` in
+    D; the few grains of the inner bins (3.4 expected in r < 1 d) carry errors of D up to
+    ~0.5, the zone's bins ~0.01."""
+    r = r_max * np.sqrt(rng.uniform(0.0, 1.0, grains))
+    d = 1.0 - ndtr((r - r0) / w) + jitter / r * rng.standard_normal(grains)
+    edges = np.arange(0.0, r_max + 0.5, 1.0)
+    mean, sem, _ = binned_mean(r, d, edges)
+    good = np.isfinite(mean) & np.isfinite(sem)
+    return 0.5 * (edges[1:] + edges[:-1])[good], 1.0 - mean[good], sem[good]
+
+
+#: zone widths (d) of the cylinder table: the late and the early zones of the test's cell
+CYLINDER_WIDTHS = (2.0, 3.0, 3.86)
+
+
+def cylinder_table(n, seed, widths=CYLINDER_WIDTHS):
+    """Rows (one per width and variant): relative bias, its se, spread, coverage of
+    ``w ± w_err`` and failures of :func:`fit_width` on :func:`noisy_axis_profile`."""
+    rows = []
+    for w in widths:
+        for key, edge in (("default", EDGE_NOISE), ("no cut of noisy ends", np.inf)):
+            rng = np.random.default_rng(seed)  # the same profiles for both variants
+            rel, z, cpu = [], [], 0.0
+            for _ in range(n):
+                r, d, s = noisy_axis_profile(rng, w)
+                t = time.process_time()
+                f = fit_width(r, d, s, edge_noise=edge)
+                cpu += time.process_time() - t
+                if f.ok:
+                    rel.append(f.w / w - 1.0)
+                    z.append((f.w - w) / f.w_err)
+            rel, z = np.asarray(rel), np.asarray(z)
+            k = rel.size
+            rows.append({"w [d]": w, "estimator": key, "n": n,
+                         "bias": float(np.mean(rel)) if k else np.nan,
+                         "bias_se": float(np.std(rel, ddof=1) / np.sqrt(k)) if k > 1 else np.nan,
+                         "spread": float(np.std(rel, ddof=1)) if k > 1 else np.nan,
+                         "coverage": float(np.mean(np.abs(z) < 1.0)) if k else np.nan,
+                         "failed": int(n - k), "cpu_us_per_fit": 1e6 * cpu / n})
+    return rows
+
+
+def cut_cost(n, seed):
+    """CPU per :func:`fit_width` call with and without the cut of noisy ends, side by side,
+    on profiles whose ends are quiet (the screen ``analysis.erffit._may_cut`` skips the erf
+    fit behind the cut there) and on the noisy-axis ones: rows of profile kind, variant,
+    µs per fit and the ratio to no cut."""
+    from analysis.band.profiles import profile_covariance
+    from analysis.erffit import erf_profile
+
+    rng = np.random.default_rng(seed)
+    kinds = {}
+    for pairs in (1, 4):
+        profs = []
+        for _ in range(n):
+            y, d, edges, _ = synthetic_pairs(rng, pairs, 3.5, 1.6)
+            mean, sem, _ = binned_mean(y, d, edges)
+            profs.append(((0.5 * (edges[1:] + edges[:-1]), mean, sem), {"bin_width": BIN}))
+        kinds[f"straight, DEM-like, {pairs} pair(s)"] = profs
+    yb = np.arange(48.0)
+    band = []
+    for _ in range(n):  # a band-model surface profile: one event of R = 256 paths
+        db = erf_profile(yb, 24.0 + rng.uniform(-2, 2), rng.uniform(2.0, 5.0))
+        p = np.gradient(db)
+        band.append(((yb, db), {"cov": profile_covariance(db, p / p.sum(), 256)}))
+    kinds["band model, exact covariance, R = 256"] = band
+    kinds["cylinder, noisy axis side"] = [(noisy_axis_profile(rng, 3.0), {}) for _ in range(n)]
+    rows = []
+    for kind, profs in kinds.items():
+        cpu = {}
+        for key, edge in (("no cut of noisy ends", np.inf), ("cut of noisy ends", EDGE_NOISE)):
+            t = time.process_time()
+            for args, kw in profs:
+                fit_width(*args, edge_noise=edge, **kw)
+            cpu[key] = 1e6 * (time.process_time() - t) / n
+        for key, v in cpu.items():
+            rows.append({"profiles": kind, "estimator": key, "n": n, "cpu_us_per_fit": v,
+                         "ratio_to_no_cut": v / cpu["no cut of noisy ends"]})
+    return rows
+
+
+# ---------------------------------------------------------------- the cut in a straight DEM cell
+def straight_cut(ensemble_dir):
+    """What the cylinder's cut of noisy ends would do to a straight DEM ensemble: for the full
+    pool and every leave-one-out pool (the jackknife's), per frame pair of the surface layer,
+    the width with and without the cut.  Returns the pools' rows where the cut acts (pool,
+    pair, γ, both widths in d, the relative change) and the counts."""
+    from analysis.ensemble.pool import EnsembleProfiles, fit_bin_width, read_realization
+
+    ens_dir = Path(ensemble_dir)
+    dirs = sorted(p for p in (ens_dir / "realizations").glob("*/analysis") if p.is_dir())
+    if len(dirs) < 2:
+        raise SystemExit(f"{ens_dir}: needs >= 2 analysed realizations under realizations/*/"
+                         f"analysis (run `splitbottom analyze {ens_dir}` first)")
+    ens = EnsembleProfiles.from_tables([read_realization(d) for d in dirs])
+    if ens.geometry != "straight":
+        raise SystemExit(f"{ens_dir}: geometry {ens.geometry!r}; --straight-cut takes a "
+                         "straight cell")
+    b = fit_bin_width(ens)
+    pools = {"all": list(range(len(dirs)))} | {
+        f"without {k}": [i for i in range(len(dirs)) if i != k] for k in range(len(dirs))}
+    rows, fits = [], 0
+    for name, members in pools.items():
+        surf = ens.pool(members)["surface"]
+        for k in range(len(surf["D"])):
+            args = (ens.x / ens.d, surf["D"][k], surf["D_err"][k])
+            cut = fit_width(*args, bin_width=b / ens.d if b else None, edge_noise=EDGE_NOISE)
+            whole = fit_width(*args, bin_width=b / ens.d if b else None)
+            fits += 1
+            if cut.ok != whole.ok or (cut.ok and cut.w != whole.w):
+                rows.append({"pool": name, "pair": k, "w cut [d]": cut.w,
+                             "w whole [d]": whole.w,
+                             "change": cut.w / whole.w - 1.0 if cut.ok and whole.ok else np.nan})
+    return {"ensemble": str(ens_dir), "pools": len(pools), "fits": fits,
+            "cut": len(rows), "rows": rows}
 
 
 # ---------------------------------------------------------------- noise of real dumps
@@ -355,6 +489,12 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=300, help="synthetic profiles per case")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true", help="two cases, 60 profiles each")
+    ap.add_argument("--cylinder", action="store_true",
+                    help="the default with and without its cut of noisy ends on synthetic "
+                         "cylinder profiles (noisy axis side) instead")
+    ap.add_argument("--straight-cut", metavar="ENSEMBLE",
+                    help="what the cylinder's cut of noisy ends would do to the full and the "
+                         "leave-one-out pools of a straight DEM ensemble instead")
     ap.add_argument("--noise", nargs="+", metavar="RUN_DIR",
                     help="measure the noise structure of these DEM run directories instead")
     ap.add_argument("--coverage", nargs="+", metavar="ANALYSIS_DIR",
@@ -366,6 +506,15 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     started = __import__("datetime").datetime.now(__import__("datetime").timezone.utc)
     t0 = time.perf_counter()
+    if args.straight_cut:
+        res = straight_cut(args.straight_cut)
+        print(f"{res['ensemble']}: the cut acts in {res['cut']} of {res['fits']} fits "
+              f"({res['pools']} pools: all and leave-one-out)")
+        for r in res["rows"]:
+            print(f"  {r['pool']:<12} pair {r['pair']:3d}  w {r['w whole [d]']:.3f} d -> "
+                  f"{r['w cut [d]']:.3f} d ({r['change']:+.1%})")
+        write_result("estimator_straight_cut", res, args=args, started=started)
+        return 0
     if args.noise:
         res = noise_structure(args.noise)
         for r in res["runs"]:
@@ -377,6 +526,22 @@ def main(argv=None) -> int:
                   f"{r['mad sd']:7.4f}")
         write_result("estimator_noise", {"runs": res["runs"], "spread": res["spread"]},
                      args=args, started=started)
+        return 0
+    if args.cylinder:
+        rows = cylinder_table(60 if args.quick else args.n, args.seed)
+        print(f"{'w[d]':>5}  {'estimator':<22} {'bias':>7} {'± se':>6} {'spread':>7} "
+              f"{'cover':>5} {'fail':>4}")
+        for r in rows:
+            print(f"{r['w [d]']:5.2f}  {r['estimator']:<22} {r['bias']:+7.2%} "
+                  f"{r['bias_se']:6.2%} {r['spread']:7.2%} {r['coverage']:5.2f} "
+                  f"{r['failed']:4d}")
+        cost = cut_cost(60 if args.quick else 200, args.seed)
+        print(f"\n{'profiles':<40} {'estimator':<22} {'µs/fit':>8} {'× no cut':>8}")
+        for r in cost:
+            print(f"{r['profiles']:<40} {r['estimator']:<22} {r['cpu_us_per_fit']:8.0f} "
+                  f"{r['ratio_to_no_cut']:8.2f}")
+        write_result("estimator_cylinder", {"table": rows, "cost": cost}, args=args,
+                     quick=args.quick, started=started)
         return 0
     if args.coverage:
         res = coverage(args.coverage, args.pooled, error=args.error)

@@ -9,7 +9,7 @@ from hyp import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.erffit import erf_profile, fit_erf, fit_width
+from analysis.erffit import EDGE_NOISE, edge_noise_for, erf_profile, fit_erf, fit_width
 
 
 def test_exact_profile_recovered():
@@ -144,6 +144,105 @@ def test_fit_width_error_covers_with_independent_points():
                for _ in range(trials))
     # binomial: 0.683 ± 3 sqrt(0.683 · 0.317 / 400) = 0.683 ± 0.070
     assert 0.61 < hits / trials < 0.75
+
+
+# ---------------------------------------------------------------- noisy ends (a cylinder's axis)
+@pytest.mark.slow
+def test_fit_width_cuts_noisy_ends_as_the_naive_moments(bench):
+    rng = np.random.default_rng(4)
+    for w in (2.0, 3.0, 2.5):
+        r, d, s = bench.noisy_axis_profile(rng, w)
+        fit = fit_width(r, d, s, edge_noise=EDGE_NOISE)
+        ref_w, ref_y0, ref_err = naive.moment_width(r, d, sigma=s, edge_noise=EDGE_NOISE)
+        assert fit.ok
+        assert fit.w == pytest.approx(ref_w, rel=1e-9)
+        assert fit.y0 == pytest.approx(ref_y0, abs=1e-9)
+        assert fit.w_err == pytest.approx(ref_err, rel=1e-4)
+        uncut = fit_width(r, d, edge_noise=EDGE_NOISE)  # without errors nothing is cut
+        assert not uncut.ok or abs(uncut.w - fit.w) > 0.01 * w
+        default = fit_width(r, d, s)  # nor by default (the straight cell's)
+        assert default.ok == uncut.ok and (not default.ok or default.w == uncut.w)
+
+
+def test_the_cut_of_noisy_ends_is_the_cylinders():
+    assert edge_noise_for("cylinder") == EDGE_NOISE and edge_noise_for("straight") == np.inf
+    with pytest.raises(ValueError, match="geometry"):
+        edge_noise_for("annulus")
+
+
+def _axis_noise_profile(rng, amp, w):
+    """A cylinder-like profile: quiet floor, noise growing as 1/r² towards the axis (r < 8)."""
+    r = np.arange(0.5, 20.0, 1.0)
+    sd = 0.003 + amp * (4.0 / r) ** 2 * (r < 8)
+    return r, erf_profile(r, 12.0, w) + sd * rng.standard_normal(r.size), sd
+
+
+def test_the_screen_of_noisy_ends_changes_no_width(bench, monkeypatch):
+    # the screen (_may_cut) skips the erf fit only where the rule cuts nothing: with it and
+    # with the erf fit forced on every profile, widths and errors agree bit for bit.  The
+    # axis-noise family spans the rule's threshold (about half its profiles are cut; a
+    # screen with half its margin already misses one, measured), plus DEM-like straight
+    # profiles and the bench's noisy-axis ones
+    import analysis.erffit as ef
+
+    rng = np.random.default_rng(0)
+    cases = [_axis_noise_profile(rng, amp, w) for amp in np.geomspace(1e-6, 0.03, 40)
+             for w in (2.0, 3.0, 4.0)]
+    cases += [bench.noisy_axis_profile(rng, w) for w in (2.0, 3.86) for _ in range(5)]
+    for pairs in (1, 4):
+        for _ in range(5):
+            y, d, edges, _ = bench.synthetic_pairs(rng, pairs, 3.5, 1.6)
+            mean, sem, _ = bench.binned_mean(y, d, edges)
+            cases.append((0.5 * (edges[1:] + edges[:-1]), mean, sem))
+    screened = [fit_width(*c, edge_noise=EDGE_NOISE) for c in cases]
+    skipped = sum(not ef._may_cut(*ef._sorted_inputs(*c, None)[:3], ef.EDGE_NOISE)
+                  for c in cases[:120])
+    uncut = [fit_width(*c, edge_noise=np.inf) for c in cases[:120]]
+    monkeypatch.setattr(ef, "_may_cut", lambda *a: True)
+    forced = [fit_width(*c, edge_noise=EDGE_NOISE) for c in cases]
+    n_cut = sum(f.ok != u.ok or (f.ok and f.w != u.w)
+                for f, u in zip(forced[:120], uncut, strict=True))
+    assert 30 <= n_cut <= 90 and skipped >= 20  # the family spans the threshold
+    for f, g in zip(screened, forced, strict=True):
+        assert f.ok == g.ok and (not f.ok or (f.w, f.w_err, f.y0) == (g.w, g.w_err, g.y0))
+
+
+def test_the_screen_skips_the_erf_fit_on_quiet_ends(bench, monkeypatch):
+    # a pooled straight profile (4 pairs) and a band-model profile have quiet ends: the
+    # erf fit behind the cut of noisy ends is not run (it costs 10-20 times the moments)
+    import analysis.erffit as ef
+
+    calls = []
+    real = ef.fit_erf
+    monkeypatch.setattr(ef, "fit_erf", lambda *a, **k: calls.append(1) or real(*a, **k))
+    rng = np.random.default_rng(3)
+    y, d, edges, _ = bench.synthetic_pairs(rng, 4, 3.5, 2.0)
+    mean, sem, _ = bench.binned_mean(y, d, edges)
+    assert fit_width(0.5 * (edges[1:] + edges[:-1]), mean, sem, edge_noise=EDGE_NOISE).ok
+    assert not calls
+    r, dn, s = bench.noisy_axis_profile(rng, 3.0)
+    fit_width(r, dn, s)
+    assert not calls  # no cut asked: no fit
+    assert fit_width(r, dn, s, edge_noise=EDGE_NOISE).ok
+    assert calls  # a noisy axis side is fitted
+
+
+@pytest.mark.parametrize("w", [2.0, 3.0])
+def test_fit_width_is_unbiased_with_an_honest_error_on_noisy_axis_profiles(bench, w):
+    # without the cut of noisy ends: 84-86 % of these profiles fail, the rest err by 17-75 %
+    # (splitbottom bench estimator --cylinder)
+    rng = np.random.default_rng(int(10 * w))
+    n = 300
+    fits = [fit_width(*bench.noisy_axis_profile(rng, w), edge_noise=EDGE_NOISE)
+            for _ in range(n)]
+    ok = [f for f in fits if f.ok]
+    assert len(ok) >= 0.98 * n
+    rel = np.array([f.w / w - 1.0 for f in ok])
+    z = np.array([(f.w - w) / f.w_err for f in ok])
+    # bias: measured -0.7 / -0.9 % (se 0.5 %, spread 9 %); accepted within 3 se of 0 and 2 %
+    assert abs(rel.mean()) < min(0.02, 3 * rel.std(ddof=1) / np.sqrt(rel.size))
+    # coverage of w ± w_err: binomial 0.683 ± 3 sqrt(0.683 · 0.317 / 300) = 0.683 ± 0.081
+    assert abs(np.mean(np.abs(z) < 1.0) - 0.683) < 3 * np.sqrt(0.683 * 0.317 / z.size)
 
 
 def _bias(bench, estimator, w, beta, pairs, n, seed, s_zone=None, s_floor=None):
