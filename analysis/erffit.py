@@ -34,8 +34,7 @@ some leave-one-out pools of an early transient and not others (``bench estimator
 --straight-cut ENSEMBLE``), making the jackknife error jump.  A screen (:func:`_may_cut`)
 runs the erf fit only where an end could be cut.  A cut window leans more on the tail
 completion (exact for an erf; a heavier-tailed zone comes out narrower), and the reach rule
-:data:`MIN_REACH` applies to the
-cut window.  Without errors nothing is cut.
+:data:`MIN_REACH` applies to the cut window.  Without errors nothing is cut.
 """
 
 from __future__ import annotations
