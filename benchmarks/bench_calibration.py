@@ -230,6 +230,10 @@ def summarise_joint(records) -> dict:
         "one_a_false_alarm_err": math.sqrt(fa * (1 - fa) / n) if n else math.nan,
         "one_a_alpha": 0.05,
         "p_values": [float(r["p_value"]) for r in records],
+        # the one-a test's null (one a true): analysis.calibration.coverage.MEASURED_JOINT
+        "null_delta_chi2": sorted(round(float(r["delta_chi2"]), 3) for r in records),
+        "null_delta_chi2_mean": float(np.mean([r["delta_chi2"] for r in records])) if n
+        else math.nan,
         "cpu_calibrate_s_mean": float(np.mean([r["cpu_calibrate_s"] for r in records])),
         "cpu_total_s": float(sum(r["cpu_calibrate_s"] + r["cpu_target_s"] for r in records)),
         "band99_of_cov68_lo": lo, "band99_of_cov68_hi": hi,
@@ -251,7 +255,8 @@ def _print_joint(figures):
     print(f"\none a rejected at p < 0.05 (a false alarm: one a is true): "
           f"{s['one_a_false_alarm']:.2f} ± {s['one_a_false_alarm_err']:.2f} of "
           f"{s['n_targets']}")
-    print(json.dumps({k: v for k, v in s.items() if k != "p_values"}, indent=1))
+    print(json.dumps({k: v for k, v in s.items() if k not in ("p_values", "null_delta_chi2")},
+                     indent=1))
 
 
 def noise_match(noise, n_real, height_d, cfg, root, R_truth) -> dict:

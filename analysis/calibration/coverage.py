@@ -25,7 +25,7 @@ from analysis.calibration.profile import PARAM_DISPLAY
 
 __all__ = ["CALIBRATED_BAND", "MEASURED_COV68", "MEASURED_COV68_PROFILE", "MEASURED_JOINT",
            "MEASURED_N", "PARAMETERS", "baseline_intervals", "binomial_band", "coverage_note",
-           "covers", "coverage_table", "joint_note"]
+           "covers", "coverage_table", "joint_note", "joint_null_p"]
 
 #: Parameters whose coverage is measured: (interval name, injection field).
 PARAMETERS = (("a_d", "a_d"), ("ratio", "ratio"), ("H_tilde", "H_tilde"),
@@ -89,11 +89,31 @@ def coverage_note(kind: str = "posterior", R: int | None = None) -> str:
 #: The joint calibration's injection–recovery per model R (`splitbottom bench calibration
 #: --joint ENSEMBLE2`: 36 pairs of depths, 15.6 d on the demo's γ grid and scatter and 23.4 d
 #: on case_glass_beads_deep24's; records of d8bbe71,
-#: benchmarks/results/calibration_joint-86a2496f20-20261225T131833Z.json): the profile's
-#: 68 % coverage, the one-a test's rejections at p < 0.05 with one a true, and the mean of its
-#: Δχ² under that null (χ²₂: 2).
-MEASURED_JOINT = {256: {"n": 36, "cov68": {"a_d": 0.64, "ratio": 0.61, "H_tilde": 0.64},
-                        "false_alarm": 0.11, "null_delta_chi2_mean": 8.1}}
+#: benchmarks/results/calibration_joint-86a2496f20-20261225T131833Z.json, its null Δχ² listed
+#: in calibration_joint-7dca2b141c-20261225T151721Z.json): the profile's 68 % coverage, the
+#: one-a test's rejections at p < 0.05 with one a true, and its Δχ² under that null (χ²₂
+#: would have a mean of 2), sorted, for the measured p-value (:func:`joint_null_p`).
+MEASURED_JOINT = {256: {
+    "n": 36, "cov68": {"a_d": 0.64, "ratio": 0.61, "H_tilde": 0.64},
+    "false_alarm": 0.11, "null_delta_chi2_mean": 8.1, "n_depths": 2,
+    "null_delta_chi2": (1.321, 1.52, 2.799, 4.028, 4.156, 4.358, 4.9, 4.948, 5.03, 5.089,
+                        5.176, 5.209, 5.491, 6.475, 6.552, 6.917, 7.143, 7.242, 7.272, 7.408,
+                        7.511, 7.567, 7.75, 8.443, 8.655, 8.874, 9.453, 9.665, 9.693, 10.33,
+                        10.522, 14.315, 15.664, 18.686, 18.864, 21.725)}}
+
+
+def joint_null_p(delta_chi2: float, R: int, n_depths: int) -> float:
+    """The one-a test's p-value against its measured null: ``(1 + k) / (n + 1)`` for the
+    ``k`` of the ``n`` null Δχ² of :data:`MEASURED_JOINT` at this ``R`` that reach
+    ``delta_chi2`` (the rank p-value of a Monte Carlo test, valid at any level that is a
+    multiple of ``1/(n + 1)``; its resolution is ``1/(n + 1)``).  NaN where the null is not
+    measured (another R, or not two depths: the null is of two depths' fits).
+    """
+    m = MEASURED_JOINT.get(int(R))
+    if m is None or int(n_depths) != m["n_depths"] or not math.isfinite(delta_chi2):
+        return math.nan
+    null = m["null_delta_chi2"]
+    return (1 + sum(v >= delta_chi2 for v in null)) / (len(null) + 1)
 
 
 def joint_note(R: int) -> str:
@@ -109,10 +129,13 @@ def joint_note(R: int) -> str:
     m = MEASURED_JOINT[R]
     cov = ", ".join(f"{names[k]} {v:.2f}" for k, v in m["cov68"].items())
     return (f"measured by injection–recovery at R = {R} ({m['n']} injections): the joint "
-            f"intervals' 68 % coverage is {cov}; the one-a test's p-value is not calibrated: "
-            f"with one a true it fell below 0.05 in {m['false_alarm'] * 100:.0f} % of them "
-            f"(nominal 5 %), and the null Δχ² has a mean of {m['null_delta_chi2_mean']:g}, "
-            f"not 2")
+            f"intervals' 68 % coverage is {cov}; the one-a test's nominal p-value is not "
+            f"calibrated (with one a true it fell below 0.05 in "
+            f"{m['false_alarm'] * 100:.0f} % of them, nominal 5 %; the null Δχ² has a mean "
+            f"of {m['null_delta_chi2_mean']:g}, not 2), so for {m['n_depths']} depths the "
+            f"verdict takes p_null, the rank of Δχ² among the {m['n']} measured null values "
+            f"(resolution 1/{m['n'] + 1}; measured on the beads' γ grids and scatter at 15.6 "
+            f"and 23.4 d, an approximation for other cells)")
 
 
 def _sym(best: float, err: float) -> dict:

@@ -41,7 +41,7 @@ import pandas as pd
 
 from analysis.calibration.bootstrap import draws, stationary_error
 from analysis.calibration.config import CalibrationConfig, scan_top
-from analysis.calibration.coverage import joint_note
+from analysis.calibration.coverage import joint_note, joint_null_p
 from analysis.calibration.data import validate_curve
 from analysis.calibration.model import ModelCache
 from analysis.calibration.objective import _Objective, _Space, tail_mask
@@ -103,7 +103,13 @@ class JointResult:
         freedom and p-value (of Δχ² against χ² with ``delta_dof`` dof plus the model's noise,
         normal with σ = ``model_allowance``: :func:`~analysis.calibration.profile.noisy_chi2_sf`).
     one_a_fits : bool
-        ``p_value >= 0.05``.
+        ``p_value_null >= 0.05`` where the null is measured
+        (:func:`~analysis.calibration.coverage.joint_null_p`: two depths at a measured R),
+        else ``p_value >= 0.05``.
+    p_value_null : float
+        The p-value of Δχ² against the one-a test's measured null (NaN where there is
+        none): the nominal ``p_value`` is not calibrated
+        (:func:`~analysis.calibration.coverage.joint_note`).
     model_allowance : float
         The model-noise allowance of the joint χ²_tot (0 without seed refits).
     lattices : list of int
@@ -129,12 +135,14 @@ class JointResult:
     notes: list = field(default_factory=list)
     config: dict = field(default_factory=dict)
     model_allowance: float = 0.0
+    p_value_null: float = math.nan
 
     def to_dict(self) -> dict:
         """JSON-ready summary (the tables as records)."""
         out = {k: getattr(self, k) for k in ("a_d", "ratio", "intervals", "chi2_tot",
                                              "chi2_separate", "delta_chi2", "delta_dof",
-                                             "p_value", "one_a_fits", "lattices", "n_eval",
+                                             "p_value", "p_value_null", "one_a_fits",
+                                             "lattices", "n_eval",
                                              "notes", "config", "model_allowance")}
         out["a_interval"] = [self.intervals["a_d"]["lo68"], self.intervals["a_d"]["hi68"]]
         out["a_interval95"] = [self.intervals["a_d"]["lo95"], self.intervals["a_d"]["hi95"]]
@@ -160,7 +168,8 @@ class JointResult:
             "one a does NOT fit all depths")
         lines.append(f"{verdict}: χ²_tot = {self.chi2_tot:.2f} joint vs {self.chi2_separate:.2f}"
                      f" separate, Δχ² = {self.delta_chi2:.2f} for {self.delta_dof} dof, "
-                     f"p = {self.p_value:.3g}; model-noise allowance "
+                     f"p = {self.p_value:.3g} (nominal), p_null = {self.p_value_null:.3g} "
+                     f"(against the measured null); model-noise allowance "
                      f"{self.model_allowance:.2f};  {self.n_eval} model evaluations")
         return lines + [f"note: {n}" for n in self.notes]
 
@@ -460,6 +469,7 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
     ddof = 2 * (len(depths) - 1)
     # the model's noise of the difference is the joint allowance's, as in the thresholds
     p = noisy_chi2_sf(delta, ddof, allowance)
+    p_null = joint_null_p(delta, cfg.R, len(depths))
     for key, e in ivs.items():
         if e["one_sided"] is not None:
             notes.append(f"{key}: the 95 % interval reaches the {e['one_sided']} bound of "
@@ -468,7 +478,8 @@ def _result(depths, prof, a_grid, r, cfg, rng, n_eval, notes) -> JointResult:
     return JointResult(a_d=best_a, ratio=best_r, intervals=ivs, targets=pd.DataFrame(rows),
                        profile=prof, curves=pd.concat(curves, ignore_index=True),
                        chi2_tot=tmin, chi2_separate=sep_total, delta_chi2=delta,
-                       delta_dof=ddof, p_value=p, one_a_fits=bool(p >= 0.05),
+                       delta_dof=ddof, p_value=p, p_value_null=p_null,
+                       one_a_fits=bool((p_null if math.isfinite(p_null) else p) >= 0.05),
                        lattices=sorted(depths[0].tab), n_eval=n_eval, notes=notes,
                        model_allowance=allowance,
                        config={k: (list(v) if isinstance(v, tuple) else v)

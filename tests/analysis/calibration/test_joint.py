@@ -36,6 +36,8 @@ def test_joint_calibration_recovers_a_shared_a_from_two_depths(tmp_path):
     assert t.loc["deep", "H_tilde"] / t.loc["shallow", "H_tilde"] == pytest.approx(1.5)
     assert t.loc["shallow", "H_tilde"] == pytest.approx(6.0 / r.a_d)
     assert r.p_value > 0.01 and r.delta_dof == 2
+    # R = 256, two depths: the verdict is against the measured null (coverage.joint_null_p)
+    assert 1 / 37 <= r.p_value_null <= 1 and r.one_a_fits == (r.p_value_null >= 0.05)
     # the joint minimum is never below the separate fits' sum (a constraint cannot help)
     assert r.chi2_tot >= r.chi2_separate - 1e-9
     d = r.to_dict()
