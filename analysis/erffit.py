@@ -261,21 +261,14 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
     :func:`erf_profile` exactly its ``w``; for any other shape the shape-free width the
     benchmark ``splitbottom bench estimator`` calls the estimand), ``y0`` its mean.  The
     differences ``D[i+1] − D[i]`` are masses at the midpoints; the moments are taken within
-    ``|y − y0| <= window · w`` (iterated from the whole profile less its noisy ends, at most
-    four passes), the sampling's ``Δ²/12`` is removed (the difference of samples ``Δ``
-    apart is the derivative averaged over ``Δ``), the part of dD/dy beyond the span of the
-    differences used is completed with Gaussian tails (:func:`_complete_tails`: 1.4 % of w
-    for a profile that ends 3 w from its centre, nothing measurable inside the demo's
-    cells), and with
-    ``bin_width=b`` the binning's ``b²/12`` is removed as well.  Chosen
-    over weighted and unweighted erf fits by measurement (:doc:`/science/definitions`): it
-    needs no weights and no shape, and is linear in the profile.
-
-    With ``edge_noise`` (the cylinder's callers pass :data:`EDGE_NOISE`,
-    :func:`edge_noise_for`) and the errors of ``d``, the window stops short of noisy ends (a
-    cylinder's axis side): an end point noisier than the median point whose error alone
-    moves ``w`` by more than ``edge_noise`` (10 %) of it is cut, as the module's
-    introduction describes (:func:`_quiet_span`).
+    ``|y − y0| <= window · w`` (iterated from the whole profile, less its noisy ends with
+    ``edge_noise``, at most four passes), the sampling's ``Δ²/12`` is removed (the
+    difference of samples ``Δ`` apart is the derivative averaged over ``Δ``), the part of
+    dD/dy beyond the span of the differences used is completed with Gaussian tails
+    (:func:`_complete_tails`: 1.4 % of w for a profile that ends 3 w from its centre), and
+    with ``bin_width=b`` the binning's ``b²/12`` is removed as well.  Chosen over weighted
+    and unweighted erf fits by measurement (:doc:`/science/definitions`): it needs no
+    weights and no shape, and is linear in the profile.
 
     Parameters
     ----------
@@ -285,7 +278,7 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         Normalised displacement rising from 0 to 1.
     sigma : array_like, shape (n,), optional
         Standard errors of ``d`` (independent points): the errors of ``w`` and ``y0`` are
-        propagated from them (NaN without), and noisy ends are cut from the window.
+        propagated from them (NaN without).
     bin_width : float, optional
         Remove the bin average, ``w² − b²/12``.
     window : float
@@ -296,7 +289,9 @@ def fit_width(y, d, sigma=None, *, bin_width=None, window=MOMENT_WINDOW, cov=Non
         ``y`` and ``d`` finite.
     edge_noise : float
         The cut of noisy ends: ``numpy.inf`` (the default, the straight cell's) cuts
-        nothing; the cylinder's is :data:`EDGE_NOISE` (:func:`edge_noise_for`).
+        nothing; the cylinder's is :data:`EDGE_NOISE` (:func:`edge_noise_for`): with the
+        errors of ``d``, an end point noisier than the median point whose error alone moves
+        ``w`` by more than this fraction is cut (the module's introduction, :func:`_quiet_span`).
 
     Returns
     -------

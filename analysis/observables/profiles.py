@@ -351,20 +351,17 @@ def fit_zone(x, d, sigma=None, *, bin_width=None, geometry="straight") -> ErfFit
     bin_width : float, optional
         Correct the width for the averaging over bins of this width (``w² − b²/12``).
     geometry : {"straight", "cylinder"}
-        The cell's; the cylinder's window stops short of noisy ends (its axis side,
-        :func:`analysis.erffit.edge_noise_for`).
+        The cylinder's window stops short of noisy ends (:func:`analysis.erffit.edge_noise_for`).
 
     Returns
     -------
     analysis.erffit.ErfFit
     """
-    edge_noise = edge_noise_for(geometry)
-    x = np.asarray(x, float)
-    d = np.asarray(d, float)
+    edge_noise = edge_noise_for(geometry)  # checks geometry first
+    x, d = np.asarray(x, float), np.asarray(d, float)
     good = np.isfinite(d)
     if good.sum() >= 2:
-        third = max(1, good.sum() // 3)
-        dg = d[good]
+        third, dg = max(1, good.sum() // 3), d[good]
         if np.median(dg[-third:]) < np.median(dg[:third]):  # medians: a few noisy bins
             d = 1.0 - d
     return fit_width(x, d, sigma, bin_width=bin_width, edge_noise=edge_noise)
