@@ -32,6 +32,7 @@ from analysis.fields.series_files import series_plot
 from analysis.fields.windows import field_series, frame_strains
 from analysis.io.tables import read_table
 from analysis.report.calibration import calibration_sections
+from analysis.report.claims import claims_sections
 from analysis.report.numbers import fmt_number, fmt_value, is_number
 from analysis.snapshot import render_snapshot
 from dem_cases.ensemble import EnsembleDir, is_ensemble_dir
@@ -65,7 +66,14 @@ SECTIONS = (
     ("intervals", "Profile intervals of the calibration"),
     ("profile", "χ² profile over the lattice H̃"),
     ("posterior", "Posterior of the calibration"),
+    ("claims", "The paper's claims on DEM ensembles"),
+    ("claims_materials", "The claims' ensembles"),
 )
+
+
+#: the record of each kind of target
+_RECORD = {"run": "run.json", "ensemble": "ensemble.json", "calibration": "calibration.json",
+           "claims": "claims.json"}
 
 
 def _png(path: Path) -> str:
@@ -82,12 +90,15 @@ def _fig_png(fig: Figure) -> str:
 def _kind(target: Path) -> str:
     if (target / "calibration.json").exists():
         return "calibration"
+    if (target / "claims.json").exists():
+        return "claims"
     if is_ensemble_dir(target):
         return "ensemble"
     if (target / "run.json").exists():
         return "run"
     raise FileNotFoundError(f"{target}: not a run directory (run.json), an ensemble directory "
-                            "(ensemble.json) or a calibration directory (calibration.json)")
+                            "(ensemble.json), a calibration directory (calibration.json) or a "
+                            "claims directory (claims.json)")
 
 
 def _cell(v) -> str:
@@ -110,8 +121,7 @@ def _read(path: Path) -> dict:
 def _versions(target: Path, kind: str) -> list[tuple[str, str]]:
     """(what, value) rows: splitbottom version and commit of the data and of this report,
     the LIGGGHTS version and the case hash, each from the record that holds it."""
-    meta = _read(target / {"run": "run.json", "ensemble": "ensemble.json",
-                           "calibration": "calibration.json"}[kind])
+    meta = _read(target / _RECORD[kind])
     rows = []
     run = meta
     if kind == "ensemble":
@@ -129,7 +139,7 @@ def _versions(target: Path, kind: str) -> list[tuple[str, str]]:
         rows.append((f"target hash (manifest.json inputs: {inputs[0].get('kind', '?')})",
                      inputs[0].get("hash")))
     prov = meta.get("provenance") or run.get("provenance") or {}
-    src = "calibration.json" if kind == "calibration" else "run.json"
+    src = _RECORD[kind] if kind in ("calibration", "claims") else "run.json"
     rows += [(f"splitbottom version ({src} provenance)", prov.get("version")),
              (f"splitbottom commit ({src} provenance)", prov.get("git_commit"))]
     an = _read(target / "analysis" / "manifest.json")
@@ -147,14 +157,13 @@ def _versions(target: Path, kind: str) -> list[tuple[str, str]]:
 
 
 def _provenance(target: Path, kind: str) -> dict:
-    name = {"run": "run.json", "ensemble": "ensemble.json",
-            "calibration": "calibration.json"}[kind]
+    name = _RECORD[kind]
     meta = json.loads((target / name).read_text())
     flat = {k: v for k, v in meta.items() if not isinstance(v, (dict, list))}
     ver = _versions(target, kind)
     tables = [_table(pd.DataFrame({"provenance": [k for k, _ in ver],
                                    "value": [v for _, v in ver]}))]
-    if kind != "calibration":  # a calibration's values are in its own sections, with errors
+    if kind not in ("calibration", "claims"):  # their values are in their own sections
         tables.append(_table(pd.DataFrame({f"{name} key": list(flat),
                                            "value": [_cell(v) for v in flat.values()]})))
     case = target / "case.toml"
@@ -446,15 +455,17 @@ def _ensemble_texts(sections: dict, own: dict, n: int) -> None:
 
 
 def write_html_report(target, out_dir, field_options=None, calibration=None) -> Path:
-    """Write ``out_dir/index.html`` for a run, an ensemble or a calibration directory.
+    """Write ``out_dir/index.html`` for a run, an ensemble, a calibration or a claims
+    directory.
 
     Parameters
     ----------
     target : path-like
         A run directory (``run.json``), an ensemble directory (``ensemble.json``) or a
         calibration output directory (``calibration.json``, ``splitbottom calibrate -o``):
-        the last gets a calibration report (result, profile intervals, χ² profile, corner
-        plot when present).
+        that gets a calibration report (result, profile intervals, χ² profile, corner plot
+        when present); or a claims directory (``claims.json``, ``splitbottom claims -o``):
+        its table, figures and materials (:mod:`analysis.report.claims`).
     out_dir : path-like
         Created if missing.
     field_options : analysis.fields.FieldOptions, optional
@@ -481,6 +492,8 @@ def write_html_report(target, out_dir, field_options=None, calibration=None) -> 
     if kind in ("run", "ensemble"):
         dem, missing = _dem_sections(target, kind, field_options)
         sections.update(dem)
+    if kind == "claims":
+        sections.update(claims_sections(target, _png, _table))
     cal = target if kind == "calibration" else calibration
     if cal is not None:
         sections.update(calibration_sections(Path(cal), _png))

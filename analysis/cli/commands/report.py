@@ -25,8 +25,9 @@ def _report(args) -> int:
 def register(sub) -> None:
     """Add the ``report`` command."""
     p = sub.add_parser("report", help="write one self-contained index.html for a run, an "
-                                      "ensemble or a calibration directory")
-    p.add_argument("target", help="a run, ensemble or calibration (calibrate -o) directory")
+                                      "ensemble, a calibration or a claims directory")
+    p.add_argument("target", help="a run, ensemble, calibration (calibrate -o) or claims "
+                                  "(claims -o) directory")
     add_output(p)
     add_overwrite(p, "another target's")
     # analysis.report.MAP_SPACING (not imported: the CLI starts without matplotlib)

@@ -7,6 +7,7 @@ an ensemble given with ``ensembles=`` untouched."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -16,6 +17,7 @@ from analysis.claims.table import CLAIMS
 from analysis.cli.main import main
 from analysis.pipelines.claims import run_claims
 from dem_cases.ensemble import EnsembleDir
+from tests.support.browser import check_page, render, rendered_attrs
 
 TINY = {"beads": "tiny_spheres_straight_reversal"}
 
@@ -65,3 +67,16 @@ def test_claims_pipeline_on_a_tiny_reversal_ensemble(tmp_path, liggghts_bin, cap
     assert "jump beads" in out and "missing corundum" in out
     again = pd.read_csv(tmp_path / "again" / "claims.csv").set_index("id")
     pd.testing.assert_series_equal(again["value"], t["value"])
+    # the report of a claims run: the table and its figures, read in headless Chromium
+    assert main(["report", str(tmp_path / "out"), "-o", str(tmp_path / "rep")]) == 0
+    html = tmp_path / "rep" / "index.html"
+    dom, log = render(html, tmp_path)
+    attrs = rendered_attrs(dom)
+    assert attrs["images-total"] == attrs["images-ok"] == 2  # decrease.png, reversal.png
+    assert check_page(dom, attrs) == ["provenance", "claims", "claims_materials"]
+    claims = re.search(r'<section id="claims">(.*?)</section>', dom, re.S).group(1)
+    assert claims.count("<tr>") == len(CLAIMS) and "(9a) reversal" in claims  # body rows
+    row = re.search(r"<td>\(9a\).*?</tr>", claims, re.S).group(0)
+    assert " ± " in row and t.loc["9a", "verdict"] in row
+    n_missing = int((t["verdict"] == "missing").sum())
+    assert f"{n_missing} missing an ensemble" in claims
