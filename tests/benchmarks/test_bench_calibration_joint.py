@@ -29,7 +29,8 @@ def _record(i, a_hit68, deep_hit68, p):
             "injection_deep": {"a_d": 3.9, "ratio": 0.25, "H_tilde": 6,
                                "strain_scale": 0.6, "height_d": 23.4},
             "intervals": shallow, "intervals_deep": deep, "p_value": p,
-            "one_a_fits": p >= 0.05, "cpu_calibrate_s": 1.0, "cpu_target_s": 0.5}
+            "delta_chi2": 10.0 - 0.25 * i, "one_a_fits": p >= 0.05, "cpu_calibrate_s": 1.0,
+            "cpu_target_s": 0.5}
 
 
 def test_the_joint_summary_counts_coverage_per_depth_and_the_false_alarms():
@@ -46,4 +47,7 @@ def test_the_joint_summary_counts_coverage_per_depth_and_the_false_alarms():
     assert s["n_targets"] == 20 and s["one_a_false_alarm"] == pytest.approx(0.2)
     assert s["one_a_false_alarm_err"] == pytest.approx((0.2 * 0.8 / 20) ** 0.5)
     assert s["cpu_total_s"] == pytest.approx(30.0)
+    # the one-a test's null Δχ², sorted (coverage.MEASURED_JOINT takes them from here)
+    assert s["null_delta_chi2"] == sorted(10.0 - 0.25 * i for i in range(20))
+    assert s["null_delta_chi2_mean"] == pytest.approx(10.0 - 0.25 * 9.5)
     assert {r["H_tilde_true"] for r in fig["by_H_tilde"]} == {4}

@@ -125,16 +125,19 @@ def _one_stop_line(proc, stdout: str, stderr: str) -> re.Match:
 def test_ctrl_c_stops_a_sweep_in_one_line_and_the_same_command_resumes_it(tmp_path):
     """Sent while points run: the line says how many points are complete and gives the
     command; that command runs only the missing points."""
-    path = write_band_sweep(tmp_path / "band.toml", [0.1, 0.2, 0.3, 0.4], T=300)
+    # 8 points: the first point's file can appear late on a loaded machine, and with 4 the
+    # other three had all finished before the Ctrl-C arrived (CI, 2026-12-25: done = 4)
+    path = write_band_sweep(tmp_path / "band.toml", [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8],
+                            T=300)
     out = tmp_path / "out"
     argv = ["sweep", str(path), "-o", str(out), "--workers", "2", "--no-progress"]
     proc = _start(argv)
-    assert proc.stdout.readline().startswith("sweep band: 4 points")
+    assert proc.stdout.readline().startswith("sweep band: 8 points")
     assert proc.stdout.readline().startswith("dask dashboard: http://")
     m = _one_stop_line(proc, *_ctrl_c_when(proc, lambda: list((out / "points").glob("*.json"))))
     done = int(m["done"])
-    assert m["what"] == "sweep band" and m["total"] == "4" and m["unit"] == "points"
-    assert 1 <= done < 4 and m["kept"] == str(out)
+    assert m["what"] == "sweep band" and m["total"] == "8" and m["unit"] == "points"
+    assert 1 <= done < 8 and m["kept"] == str(out)
     assert m["again"] == " ".join(["splitbottom", *argv])
     points = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
               for p in (out / "points").glob("*.json")}
@@ -142,11 +145,11 @@ def test_ctrl_c_stops_a_sweep_in_one_line_and_the_same_command_resumes_it(tmp_pa
     again = _start(argv)
     stdout, stderr = again.communicate(timeout=600)
     assert again.returncode == 0, stderr
-    assert f"{4 - done} run, {done} already complete, 0 failed" in stdout
+    assert f"{8 - done} run, {done} already complete, 0 failed" in stdout
     assert all(hashlib.sha256((out / "points" / n).read_bytes()).hexdigest() == h
                for n, h in points.items())  # the complete points were kept as they were
     table = pd.read_parquet(out / "results.parquet")
-    assert list(table["status"]) == ["completed"] * 4
+    assert list(table["status"]) == ["completed"] * 8
 
 
 # ---- DEM ------------------------------------------------------------------------------------
